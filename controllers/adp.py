@@ -1,0 +1,444 @@
+r"""Impedance adaptation by adaptive dynamic programming (sections 2.1.3 and 2.2).
+
+The world (:func:`collect`) runs the environment under the exploration impedance
+f = -K0 xi + nu (Step 1) and records what the robot can measure; the learner
+(:func:`learn`) sees only those measurements, Q, R and K0, never A or B, and runs the
+off-policy policy iteration (2.12)-(2.14):
+
+.. math::
+
+    \Theta_k = [\delta_\xi,\ -2 I_\xi (I_p \otimes K_k^T R) - 2 I_u (I_p \otimes R)],\quad
+    \Xi_k = -I_\xi \operatorname{vec}(Q + K_k^T R K_k),\quad
+    \Theta_k [\hat P_k; \operatorname{vec} K_{k+1}] = \Xi_k .
+
+Here u = f, the measured interaction force, with f = -K xi as in (2.20).  The interval
+integrals are extra ODE states integrated with the plant by the same RK4 step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ocp import validate
+from ocp.errors import InputError
+from ocp.interaction import InteractionProblem
+from ocp.simulate import Simulator, Trace
+
+from .exploration import exploration
+
+ESTIMATORS = ("lstsq",)
+
+
+@dataclass(frozen=True)
+class AdpSettings:
+    """Settings of Steps 1-3 (defaults from section 2.3.1).
+
+    K0 : (q, p) initial stabilising gain, f = -K0 xi; default: unit damping and stiffness
+        about x_d (the thesis's f0 translated to (2.4)/(2.5) as printed, docs/deviations.md).
+    explore_time : length of Step 1 [s]. interval : length of one data interval [s].
+    exploration_scale : multiplies nu of 2.3.1 (0 = no exploration).
+    noise_std : std of Gaussian measurement noise on x, x' and f (sampled every dt).
+    tol : stop rule ||P_k - P_{k-1}||_F < tol.  max_iter : iteration cap.
+    P0_scale : P_{-1} = P0_scale I for the first stop test (P0 = 10 I in 2.3.1).
+    seed : seed of the noise generator.
+    dt : RK4 step and sensor sample period [s]; ``None`` picks min(1 ms, 0.05 / |lambda|_max)
+        of the loop under K0 and under the LQR gain, rounded to divide ``interval``
+        (a stiff environment needs it: C_E = 0.001 gives a 2000 1/s pole).
+    estimator : how (2.12) is solved: "lstsq" (plain least squares, as printed).
+    """
+
+    K0: np.ndarray | None = None
+    explore_time: float = 2.0
+    interval: float = 0.1
+    exploration_scale: float = 1.0
+    noise_std: float = 0.0
+    tol: float = 1e-10
+    max_iter: int = 20
+    P0_scale: float = 10.0
+    seed: int = 0
+    dt: float | None = None
+    estimator: str = "lstsq"
+
+    def __post_init__(self):
+        if self.dt is not None:
+            object.__setattr__(self, "dt", validate.positive("adp.dt", self.dt))
+        for name in ("explore_time", "interval", "tol", "P0_scale"):
+            object.__setattr__(self, name, validate.positive(f"adp.{name}", getattr(self, name)))
+        for name in ("exploration_scale", "noise_std"):
+            object.__setattr__(self, name, validate.positive(f"adp.{name}", getattr(self, name), allow_zero=True))
+        object.__setattr__(self, "max_iter", validate.integer("adp.max_iter", self.max_iter, 1))
+        object.__setattr__(self, "seed", validate.integer("adp.seed", self.seed, 0))
+        if self.estimator not in ESTIMATORS:
+            raise InputError("adp.estimator", f"must be one of {', '.join(ESTIMATORS)}; got {self.estimator!r}")
+
+    def steps(self, duration: float, field_name: str, dt: float) -> int:
+        """Number of dt steps in ``duration``; refuses durations that are not multiples of dt."""
+        k = duration / dt
+        if abs(k - round(k)) > 1e-6 * max(1.0, k):
+            raise InputError(f"adp.{field_name}", f"must be a multiple of dt = {dt:g} s, got {duration}")
+        return int(round(k))
+
+
+def resolve_dt(problem: InteractionProblem, K0: np.ndarray, settings: AdpSettings) -> float:
+    """The world's RK4 step: ``settings.dt`` or an automatic one resolving the fastest mode."""
+    if settings.dt is not None:
+        return settings.dt
+    from ocp.riccati import solve_care
+
+    K_star = solve_care(problem.A, problem.B, problem.Q, problem.R, crosscheck=()).K
+    fastest = max(np.abs(np.linalg.eigvals(problem.A - problem.B @ K)).max() for K in (K0, K_star))
+    dt_max = min(1e-3, 0.05 / max(fastest, 1e-12))
+    return settings.interval / np.ceil(settings.interval / dt_max - 1e-9)
+
+
+def initial_gain(problem: InteractionProblem, settings: AdpSettings) -> np.ndarray:
+    """K0 of ``settings`` (validated), or the default unit damping/stiffness about x_d."""
+    if settings.K0 is None:
+        return problem.default_K0()
+    return validate.matrix("adp.K0", settings.K0, (problem.q, problem.p))
+
+
+@dataclass
+class AdpData:
+    """What the robot measured in Step 1 (2.13), one row per interval.
+
+    dxi : (l, p(p+1)/2) delta_xi.  Ixx : (l, p^2) I_xi.  Ixu : (l, p q) I_u.
+    Iff : (l, q) int f_m,j^2 dt (the force's energy, for the noise floor of the rank test).
+    noise_std, dt : the sensor's noise level and sample period (for the rank test's floor).
+    """
+
+    dxi: np.ndarray
+    Ixx: np.ndarray
+    Ixu: np.ndarray
+    Iff: np.ndarray
+    noise_std: float
+    dt: float
+    interval: float
+    trace: Trace | None = None
+
+    @property
+    def l(self) -> int:
+        return self.dxi.shape[0]
+
+
+@dataclass
+class AdpIteration:
+    """One policy-iteration step: P_k evaluates K_k; K_{k+1} is the improved gain."""
+
+    k: int
+    K: np.ndarray
+    P: np.ndarray
+    K_next: np.ndarray
+    cond: float
+    residual: float
+
+
+@dataclass
+class AdpResult:
+    """Outcome of :func:`learn`.
+
+    K : final gain.  P : final P_k.  converged : stop rule met within max_iter.
+    iterations : every step.  rank : (2.11) test.  diagnostics : numbers behind ``warnings``.
+    """
+
+    K: np.ndarray
+    P: np.ndarray
+    converged: bool
+    iterations: list[AdpIteration]
+    rank: dict
+    diagnostics: dict = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
+
+
+def state_size(p: int, q: int) -> int:
+    """Size of the loop state of :func:`loop_system`."""
+    return p + p * p + p * q + q + 1
+
+
+# -- Step 1: the world --------------------------------------------------------------------
+def loop_system(problem: InteractionProblem) -> ca.Function:
+    """ODE of the exploration/learned loop with the learner's integrals as extra states.
+
+    State [xi, cum int xi_m (x) xi_m, cum int xi_m (x) f_m, cum int f_m^2, cum cost]; held input: measurement
+    noise [n_e, n_f]; parameter [vec(K), exploration scale].  f = -K xi + scale nu(t) acts on
+    the environment; xi_m, f_m are the noisy measurements the learner integrates.
+    """
+    p, q = problem.p, problem.q
+    ne = problem.environment.state_size
+    t = ca.SX.sym("t")
+    s = ca.SX.sym("s", state_size(p, q))
+    w = ca.SX.sym("w", ne + q)
+    par = ca.SX.sym("par", p * q + 1)
+    xi = s[:p]
+    K = ca.reshape(par[:p * q], q, p)
+    f = -ca.mtimes(K, xi) + exploration(t, q, par[-1])
+    xi_m = xi + ca.vertcat(w[:ne], ca.SX.zeros(p - ne))
+    f_m = f + w[ne:]
+    rhs = ca.vertcat(problem.ode(xi, f), ca.kron(xi_m, xi_m), ca.kron(xi_m, f_m), f_m * f_m,
+                     problem.running_cost(xi, f))
+    return ca.Function("adp_loop", [t, s, w, par], [rhs], ["t", "s", "w", "p"], ["sdot"])
+
+
+def loop_signals(problem: InteractionProblem) -> ca.Function:
+    """Named signals of the loop: the applied interaction force f and the desired x_d."""
+    p, q = problem.p, problem.q
+    ne = problem.environment.state_size
+    t = ca.SX.sym("t")
+    s = ca.SX.sym("s", state_size(p, q))
+    w = ca.SX.sym("w", ne + q)
+    par = ca.SX.sym("par", p * q + 1)
+    K = ca.reshape(par[:p * q], q, p)
+    f = -ca.mtimes(K, s[:p]) + exploration(t, q, par[-1])
+    xd = ca.mtimes(ca.DM(problem.reference.V), s[ne:p])
+    return ca.Function("adp_signals", [t, s, w, par], [f, xd], ["t", "s", "w", "p"], ["f", "x_d"])
+
+
+class Loop:
+    """The interaction loop of one problem, compiled once and reused for every phase."""
+
+    def __init__(self, problem: InteractionProblem, dt: float = 1e-3):
+        self.problem = problem
+        p, q = problem.p, problem.q
+        names = problem.state_names + [f"Ixx{i}" for i in range(p * p)] + \
+            [f"Ixu{i}" for i in range(p * q)] + [f"Iff{i}" for i in range(q)] + ["cost"]
+        self.sim = Simulator(loop_system(problem), dt, names)
+        self.signals = loop_signals(problem)
+
+    def run(self, K, duration_steps: int, *, xi0=None, t0: float = 0.0, scale: float = 0.0,
+            noise: np.ndarray | None = None) -> Trace:
+        """Simulate f = -K xi + scale nu for ``duration_steps`` steps from ``xi0``."""
+        from ocp.simulate import evaluate_signals
+
+        pr = self.problem
+        s0 = np.zeros(self.sim.nx)
+        s0[:pr.p] = pr.xi0 if xi0 is None else xi0
+        par = np.concatenate([np.asarray(K, float).ravel(order="F"), [scale]])
+        trace = self.sim.run(s0, duration_steps, t0=t0, u=noise, p=par)
+        trace.signals.update(evaluate_signals(self.signals, trace, par))
+        return trace
+
+
+def collect(problem: InteractionProblem, settings: AdpSettings, loop: Loop | None = None) -> AdpData:
+    """Step 1: run f = -K0 xi + nu for ``explore_time`` and measure (2.13).
+
+    Refuses a K0 that does not stabilise the environment (the learner cannot tell; the
+    simulated world can, and Remark 5 requires it).
+    """
+    K0 = initial_gain(problem, settings)
+    eig = problem.closed_loop_env_eigenvalues(K0)
+    if eig.real.max() >= 0:
+        raise InputError(
+            "adp.K0", f"does not stabilise the environment: closed-loop eigenvalue(s) "
+            f"{np.round(eig[eig.real >= 0], 4).tolist()} have Re >= 0 (policy iteration from it "
+            "converges to a wrong, non-stabilising Riccati solution)",
+        )
+    dt = loop.sim.dt if loop is not None else resolve_dt(problem, K0, settings)
+    loop = loop or Loop(problem, dt)
+    n_steps = settings.steps(settings.explore_time, "explore_time", dt)
+    per = settings.steps(settings.interval, "interval", dt)
+    if n_steps % per:
+        raise InputError("adp.explore_time", f"must be a multiple of adp.interval = {settings.interval} s")
+    p, q = problem.p, problem.q
+    ne = problem.environment.state_size
+    rng = np.random.default_rng(settings.seed)
+    noise = settings.noise_std * rng.standard_normal((n_steps + 1, ne + q))
+    trace = loop.run(K0, n_steps, scale=settings.exploration_scale, noise=noise[:-1])
+    idx = np.arange(0, n_steps + 1, per)
+    S = trace.x[idx]
+    xi_m = S[:, :p].copy()
+    xi_m[:, :ne] += noise[idx, :ne]
+    iu = np.triu_indices(p)
+    xbar = (xi_m[:, :, None] * xi_m[:, None, :])[:, iu[0], iu[1]]
+    Ixx = np.diff(S[:, p:p + p * p], axis=0)
+    Ixu = np.diff(S[:, p + p * p:p + p * p + p * q], axis=0)
+    Iff = np.diff(S[:, p + p * p + p * q:p + p * p + p * q + q], axis=0)
+    return AdpData(np.diff(xbar, axis=0), Ixx, Ixu, Iff, settings.noise_std, dt,
+                   settings.interval, trace)
+
+
+# -- Step 2: the learner --------------------------------------------------------------------
+def unknowns(p: int, q: int) -> int:
+    """p(p+1)/2 + pq, the rank required by (2.11)."""
+    return p * (p + 1) // 2 + p * q
+
+
+def rank_condition(data: AdpData, p: int, q: int) -> dict:
+    """(2.11) with a noise-aware threshold.
+
+    The columns of [I_xibar, I_u] are normalised; a singular value counts only if it exceeds
+    3x an estimate of ||E||_F, the Frobenius norm of what measurement noise adds to the
+    (normalised) matrix (Weyl: singular values move by at most ||E||_2).  Without noise the
+    floor is the numerical one, max(l, c) * eps * sigma_max.
+    """
+    iu = np.triu_indices(p)
+    cols_xx = iu[0] * p + iu[1]
+    D = np.hstack([data.Ixx[:, cols_xx], data.Ixu])
+    need = unknowns(p, q)
+    norms = np.linalg.norm(D, axis=0)
+    norms[norms == 0] = 1.0
+    Dn = D / norms
+    sv = np.linalg.svd(Dn, compute_uv=False)
+    floor = max(Dn.shape) * np.finfo(float).eps * (sv[0] if sv.size else 1.0)
+    if data.noise_std > 0:
+        # per-entry std of int (a + n_a)(b + n_b) - int a b  ~  sig sqrt(dt) (||a|| + ||b||)
+        # + sig^2 sqrt(dt T), plus the bias sig^2 T on squares (||a|| = sqrt(int a^2 dt)).
+        sig, dt, T = data.noise_std, data.dt, data.interval
+        rx = np.sqrt(np.abs(data.Ixx[:, np.arange(p) * (p + 1)]))
+        rf = np.sqrt(np.abs(data.Iff))
+        E_xx = sig * np.sqrt(dt) * (rx[:, iu[0]] + rx[:, iu[1]]) + sig**2 * (np.sqrt(dt * T) + T * (iu[0] == iu[1]))
+        E_xu = sig * np.sqrt(dt) * (np.repeat(rx, q, axis=1) + np.tile(rf, p)) + sig**2 * np.sqrt(dt * T)
+        E = np.hstack([E_xx, E_xu]) / norms
+        floor = max(floor, 3.0 * float(np.linalg.norm(E)))
+    rank = int(np.sum(sv > floor))
+    return {"rank": rank, "required": need, "intervals": data.l,
+            "sigma_min": float(sv[-1]) if sv.size else 0.0, "sigma_max": float(sv[0]) if sv.size else 0.0,
+            "floor": float(floor), "holds": rank >= need}
+
+
+def _unpack_P(x: np.ndarray, p: int) -> np.ndarray:
+    """P from P_hat = [P11, 2P12, ..., 2P1p, P22, ...] of (2.14)."""
+    iu = np.triu_indices(p)
+    P = np.zeros((p, p))
+    P[iu] = x
+    off = ~np.eye(p, dtype=bool)
+    P[off] *= 0.5
+    return np.triu(P) + np.triu(P, 1).T
+
+
+class _Evaluator:
+    """Builds Theta_k, Xi_k of (2.14) and solves (2.12); the only place the data enter."""
+
+    def __init__(self, data: AdpData, Q: np.ndarray, R: np.ndarray, rows: np.ndarray | None = None):
+        sel = slice(None) if rows is None else rows
+        self.dxi, self.Ixx, self.Ixu = data.dxi[sel], data.Ixx[sel], data.Ixu[sel]
+        self.Q, self.R = Q, R
+        self.p, self.q = Q.shape[0], R.shape[0]
+        self.IuR = -2.0 * self.Ixu @ np.kron(np.eye(self.p), R)
+
+    def theta_xi(self, K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        p, R = self.p, self.R
+        Theta = np.hstack([self.dxi, -2.0 * self.Ixx @ np.kron(np.eye(p), K.T @ R) + self.IuR])
+        Xi = -self.Ixx @ (self.Q + K.T @ R @ K).ravel(order="F")
+        return Theta, Xi
+
+    def solve(self, K: np.ndarray):
+        Theta, Xi = self.theta_xi(K)
+        sol, *_ = np.linalg.lstsq(Theta, Xi, rcond=None)
+        c = self.p * (self.p + 1) // 2
+        P = _unpack_P(sol[:c], self.p)
+        K_next = sol[c:].reshape(self.q, self.p, order="F")
+        return P, K_next, Theta, Xi, sol
+
+
+def _iterate(ev: _Evaluator, K0, tol, max_iter, P0):
+    """Steps 2-3; raises on a non-positive-definite P_k (trap: non-stabilising K_k)."""
+    K, P_prev = K0, P0
+    its = []
+    for k in range(max_iter):
+        P, K_next, Theta, Xi, sol = ev.solve(K)
+        sv = np.linalg.svd(Theta, compute_uv=False)
+        if sv[-1] <= 1e-12 * sv[0]:
+            raise InputError(
+                "reference.U", "policy evaluation is singular (Theta_k loses rank) although the "
+                "rank condition (2.11) holds: U has eigenvalues with lambda_i + lambda_j ~ 0 "
+                "(e.g. U = 0 or an undamped oscillator); use a slightly damped U",
+            )
+        resid = float(np.linalg.norm(Theta @ sol - Xi) / max(np.linalg.norm(Xi), 1e-300))
+        its.append(AdpIteration(k, K, P, K_next, float(sv[0] / sv[-1]), resid))
+        lam = np.linalg.eigvalsh(P)
+        if lam.min() <= 0:
+            raise InputError(
+                "adp.K0", f"policy evaluation gave P_{k} with eigenvalue {lam.min():.3g} <= 0: "
+                f"K_{k} does not stabilise the environment (or the data are too noisy to tell)",
+            )
+        done = np.linalg.norm(P - P_prev) < tol
+        K, P_prev = K_next, P
+        if done:
+            return its, True
+    return its, False
+
+
+def learn(data: AdpData, Q, R, K0, settings: AdpSettings | None = None) -> AdpResult:
+    """Steps 2-3: off-policy policy iteration (2.12)-(2.14) from measured data only.
+
+    Parameters
+    ----------
+    data : measurements of Step 1.  Q : (p, p) PSD, R : (q, q) PD weights of (2.10).
+    K0 : the gain used in Step 1 (the first policy evaluated).
+    """
+    settings = settings or AdpSettings()
+    R = validate.positive_definite("weights.R", validate.square("weights.R", R))
+    q = R.shape[0]
+    Q = validate.positive_semidefinite("Q", validate.square("Q", Q))
+    p = Q.shape[0]
+    K0 = validate.matrix("adp.K0", K0, (q, p))
+    rank = rank_condition(data, p, q)
+    if not rank["holds"]:
+        need, l = rank["required"], data.l
+        if l < need:
+            more = f"need at least {need} intervals, have {l}: explore_time >= {need * data.interval:.3g} s"
+        else:
+            more = (f"excitation is missing in {need - rank['rank']} direction(s) (smallest normalised "
+                    f"singular value {rank['sigma_min']:.3g} vs noise floor {rank['floor']:.3g}): "
+                    "raise exploration_scale or explore_time")
+        raise InputError("adp", f"rank condition (2.11) fails: rank {rank['rank']} < {need}; {more}")
+    ev = _Evaluator(data, Q, R)
+    its, converged = _iterate(ev, K0, settings.tol, settings.max_iter, settings.P0_scale * np.eye(p))
+    last = its[-1]
+    result = AdpResult(last.K_next, last.P, converged, its, rank)
+    _diagnose(result, data, Q, R, K0, settings)
+    return result
+
+
+def _diagnose(result: AdpResult, data: AdpData, Q, R, K0, settings: AdpSettings) -> None:
+    """Numbers a user can trust the result by, and warnings when they say not to.
+
+    residual : relative least-squares residual of the last (2.12) (noise-free data are
+    consistent to ~1e-9);  cond : condition number of Theta;  jackknife : relative std of K
+    over leave-one-interval-out re-fits (needs l > unknowns).
+    """
+    p, q = Q.shape[0], R.shape[0]
+    last = result.iterations[-1]
+    d = result.diagnostics
+    d["residual"], d["cond"] = last.residual, last.cond
+    need, l = unknowns(p, q), data.l
+    if l > need:
+        Ks, failed = [], 0
+        for i in range(l):
+            rows = np.delete(np.arange(l), i)
+            try:
+                its, _ = _iterate(_Evaluator(data, Q, R, rows), K0, settings.tol, settings.max_iter,
+                                  settings.P0_scale * np.eye(p))
+                Ks.append(its[-1].K_next.ravel())
+            except InputError:
+                failed += 1
+        d["jackknife_failed"] = failed
+        if len(Ks) > 1:
+            Ks = np.array(Ks)
+            spread = np.sqrt((len(Ks) - 1) / len(Ks) * np.sum((Ks - Ks.mean(0)) ** 2, axis=0))
+            d["jackknife"] = float(np.linalg.norm(spread) / max(np.linalg.norm(result.K), 1e-300))
+        else:
+            d["jackknife"] = None
+    else:
+        d["jackknife"], d["jackknife_failed"] = None, 0
+    w = result.warnings
+    if not result.converged:
+        w.append(f"stop rule ||P_k - P_k-1|| < {settings.tol:g} not met in {settings.max_iter} iterations")
+    if d["jackknife_failed"]:
+        w.append(f"{d['jackknife_failed']} of {l} leave-one-interval-out re-fits gave a P_k that is "
+                 "not positive definite: the data barely determine the gain")
+    if d["jackknife"] is None and l <= need:
+        w.append(f"no redundancy: {l} intervals for {need} unknowns, so noise cannot be detected; "
+                 "collect more intervals")
+    elif d["jackknife"] > 1e-3:
+        w.append(f"gain uncertain: leave-one-interval-out re-fits spread by {100 * d['jackknife']:.3g} % "
+                 "of ||K|| (measurement noise or inner-loop error); collect longer data")
+    if d["residual"] > 1e-6:
+        w.append(f"data inconsistent with a linear time-invariant loop: relative least-squares "
+                 f"residual {d['residual']:.3g} of (2.12)")
+    if d["cond"] > 1e10:
+        w.append(f"policy evaluation ill-conditioned: cond(Theta) = {d['cond']:.3g} (very slow or "
+                 "very fast reference generator U, or weak excitation)")

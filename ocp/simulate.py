@@ -1,0 +1,168 @@
+"""Fixed-step RK4 simulation of plant (+) controller states (DESIGN.md, "Controllers are
+continuous-time systems").
+
+The system is one CasADi Function ``ode(t, x, u, p) -> xdot`` over the stacked plant and
+controller state ``x``; ``u`` is held constant over each step (zero-order hold: measurement
+noise samples, discrete laws) and ``p`` is constant over a run.  The RK4 step is built once as
+a CasADi Function and chained with ``mapaccum`` so that a whole run is a few calls.  For laws
+that cannot be symbolic (a QP filter, a learning trial) :meth:`Simulator.run_loop` calls a
+Python policy every step and returns the same :class:`Trace`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from . import validate
+from .errors import InputError
+
+
+@dataclass
+class Trace:
+    """A simulated run.
+
+    Attributes
+    ----------
+    t : (N+1,) time [s].  x : (N+1, nx) stacked state.  u : (N, nu) held input per step.
+    state_names : names of the columns of ``x``.  signals : named (N+1, k) or (N+1,) arrays.
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    state_names: list[str]
+    signals: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def state(self, name: str) -> np.ndarray:
+        """One state column by name."""
+        try:
+            return self.x[:, self.state_names.index(name)]
+        except ValueError:
+            raise InputError("state", f"unknown state {name!r}; known: {', '.join(self.state_names)}") from None
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """Flat name -> 1-D array map (time, states, signals), for saving."""
+        cols = {"t": self.t}
+        cols.update({n: self.x[:, i] for i, n in enumerate(self.state_names)})
+        for name, val in self.signals.items():
+            val = np.asarray(val)
+            if val.ndim == 1:
+                cols[name] = val
+            else:
+                cols.update({f"{name}{j}": val[:, j] for j in range(val.shape[1])})
+        return cols
+
+    def save(self, path: str | Path) -> Path:
+        """Write the trace as ``.npz`` or ``.csv`` (chosen by the suffix)."""
+        path = Path(path)
+        cols = self.columns()
+        if path.suffix == ".npz":
+            np.savez_compressed(path, **cols)
+        elif path.suffix == ".csv":
+            names = list(cols)
+            data = np.column_stack([cols[n] for n in names])
+            np.savetxt(path, data, delimiter=",", header=",".join(names), comments="")
+        else:
+            raise InputError("--out", f"file suffix must be .npz or .csv, got {path.suffix!r}")
+        return path
+
+
+def rk4_step(ode: ca.Function, dt: float) -> ca.Function:
+    """The classical RK4 step ``(x, t, u, p) -> x_next`` of ``ode(t, x, u, p)``."""
+    x = ca.MX.sym("x", ode.size1_in(1))
+    t = ca.MX.sym("t")
+    u = ca.MX.sym("u", ode.size1_in(2))
+    p = ca.MX.sym("p", ode.size1_in(3))
+    k1 = ode(t, x, u, p)
+    k2 = ode(t + dt / 2, x + dt / 2 * k1, u, p)
+    k3 = ode(t + dt / 2, x + dt / 2 * k2, u, p)
+    k4 = ode(t + dt, x + dt * k3, u, p)
+    return ca.Function("rk4", [x, t, u, p], [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)],
+                       ["x", "t", "u", "p"], ["x_next"])
+
+
+class Simulator:
+    """Fixed-step RK4 integrator of ``ode(t, x, u, p) -> xdot``.
+
+    Parameters
+    ----------
+    ode : CasADi Function with inputs (t [1], x [nx], u [nu], p [np]) and output xdot [nx];
+        use size-1 dummies for unused u or p.
+    dt : step [s] (default 1 ms, DESIGN.md).
+    state_names : names of the state components (default x0, x1, ...).
+    chunk : steps per ``mapaccum`` call; longer runs are chained.
+    """
+
+    def __init__(self, ode: ca.Function, dt: float = 1e-3, state_names: list[str] | None = None,
+                 chunk: int = 5000):
+        self.ode = ode
+        self.dt = validate.positive("dt", dt)
+        self.nx, self.nu, self.np_ = ode.size1_in(1), ode.size1_in(2), ode.size1_in(3)
+        self.state_names = state_names or [f"x{i}" for i in range(self.nx)]
+        self.chunk = chunk
+        self.step = rk4_step(ode, self.dt)
+        self._maps: dict[int, ca.Function] = {}
+
+    def _map(self, n: int) -> ca.Function:
+        if n not in self._maps:
+            self._maps[n] = self.step.mapaccum("rk4_chain", n)
+        return self._maps[n]
+
+    def _inputs(self, n_steps, u, p):
+        u = np.zeros((n_steps, self.nu)) if u is None else np.asarray(u, float).reshape(n_steps, self.nu)
+        p = np.zeros(self.np_) if p is None else np.asarray(p, float).reshape(self.np_)
+        return u, p
+
+    def run(self, x0, n_steps: int, *, t0: float = 0.0, u=None, p=None) -> Trace:
+        """Integrate ``n_steps`` steps from ``x0`` at ``t0``; ``u`` is (n_steps, nu) or None."""
+        x0 = validate.vector("x0", x0, self.nx)
+        n_steps = validate.integer("n_steps", n_steps, 1)
+        u, p = self._inputs(n_steps, u, p)
+        t = t0 + self.dt * np.arange(n_steps + 1)
+        X = np.empty((n_steps + 1, self.nx))
+        X[0] = x0
+        k = 0
+        while k < n_steps:
+            n = min(self.chunk, n_steps - k)
+            out = self._map(n)(X[k], t[k:k + n][None, :], u[k:k + n].T, p)
+            X[k + 1:k + n + 1] = np.asarray(out).T
+            k += n
+        return Trace(t, X, u, list(self.state_names))
+
+    def run_loop(self, x0, n_steps: int, policy: Callable[[float, np.ndarray], np.ndarray], *,
+                 t0: float = 0.0, p=None) -> Trace:
+        """Python-loop path: ``u_k = policy(t_k, x_k)`` is computed every step, then held."""
+        x0 = validate.vector("x0", x0, self.nx)
+        n_steps = validate.integer("n_steps", n_steps, 1)
+        _, p = self._inputs(n_steps, None, p)
+        t = t0 + self.dt * np.arange(n_steps + 1)
+        X = np.empty((n_steps + 1, self.nx))
+        U = np.empty((n_steps, self.nu))
+        X[0] = x0
+        step = self.step
+        for k in range(n_steps):
+            U[k] = np.asarray(policy(t[k], X[k]), float).reshape(self.nu)
+            X[k + 1] = np.asarray(step(X[k], t[k], U[k], p)).ravel()
+        return Trace(t, X, U, list(self.state_names))
+
+
+def evaluate_signals(fn: ca.Function, trace: Trace, p=None) -> dict[str, np.ndarray]:
+    """Evaluate ``fn(t, x, u, p)`` (named outputs) at every sample of ``trace`` in one call.
+
+    The held input of the last step is repeated for the final sample.
+    """
+    N = trace.t.size
+    u = np.vstack([trace.u, trace.u[-1:]]) if trace.u.size else np.zeros((N, fn.size1_in(2)))
+    p = np.zeros(fn.size1_in(3)) if p is None else np.asarray(p, float)
+    outs = fn.map(N)(trace.t[None, :], trace.x.T, u.T, p)
+    outs = outs if isinstance(outs, (list, tuple)) else [outs]
+    result = {}
+    for name, val in zip(fn.name_out(), outs):
+        arr = np.asarray(val).T
+        result[name] = arr[:, 0] if arr.shape[1] == 1 else arr
+    return result

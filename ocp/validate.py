@@ -1,0 +1,105 @@
+"""One validation helper for every public entry point (shapes, finiteness, definiteness)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import InputError
+
+
+def matrix(field: str, value, shape: tuple[int | None, int | None] | None = None) -> np.ndarray:
+    """Return ``value`` as a finite 2-D float array; scalars become 1x1.
+
+    ``shape`` entries that are ``None`` are free.  Raises :class:`InputError` naming ``field``.
+    """
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(field, f"expected a number or nested list of numbers ({exc})") from None
+    if a.ndim == 0:
+        a = a.reshape(1, 1)
+    elif a.ndim == 1:
+        a = a.reshape(1, -1) if shape is not None and shape[0] == 1 else a.reshape(-1, 1)
+    if a.ndim != 2:
+        raise InputError(field, f"expected a matrix (nested list), got {a.ndim} dimensions")
+    if not np.all(np.isfinite(a)):
+        raise InputError(field, "contains NaN or infinite entries; all entries must be finite")
+    if shape is not None:
+        rows, cols = shape
+        if (rows is not None and a.shape[0] != rows) or (cols is not None and a.shape[1] != cols):
+            want = f"{'any' if rows is None else rows}x{'any' if cols is None else cols}"
+            raise InputError(field, f"expected shape {want}, got {a.shape[0]}x{a.shape[1]}")
+    return a
+
+
+def vector(field: str, value, size: int | None = None) -> np.ndarray:
+    """Return ``value`` as a finite 1-D float array of length ``size`` (if given)."""
+    a = matrix(field, value)
+    if min(a.shape) != 1:
+        raise InputError(field, f"expected a vector, got shape {a.shape[0]}x{a.shape[1]}")
+    a = a.ravel()
+    if size is not None and a.size != size:
+        raise InputError(field, f"expected {size} entries, got {a.size}")
+    return a
+
+
+def square(field: str, value, n: int | None = None) -> np.ndarray:
+    """A finite square ``n x n`` matrix (a scalar stands for that multiple of I_n)."""
+    a = matrix(field, value)
+    if a.shape == (1, 1) and n is not None and n > 1:
+        a = a[0, 0] * np.eye(n)
+    if a.shape[0] != a.shape[1]:
+        raise InputError(field, f"must be square, got {a.shape[0]}x{a.shape[1]}")
+    if n is not None and a.shape[0] != n:
+        raise InputError(field, f"expected {n}x{n}, got {a.shape[0]}x{a.shape[1]}")
+    return a
+
+
+def symmetric(field: str, a: np.ndarray, rtol: float = 1e-10) -> np.ndarray:
+    """Check symmetry to ``rtol`` relative to the largest entry; return the symmetric part."""
+    scale = max(1.0, float(np.max(np.abs(a))))
+    asym = float(np.max(np.abs(a - a.T)))
+    if asym > rtol * scale:
+        raise InputError(field, f"must be symmetric; max |A - A^T| = {asym:.3g}")
+    return 0.5 * (a + a.T)
+
+
+def positive_semidefinite(field: str, a: np.ndarray) -> np.ndarray:
+    """Symmetric with all eigenvalues >= -1e-12 * scale."""
+    a = symmetric(field, a)
+    lam = np.linalg.eigvalsh(a)
+    if lam.min() < -1e-12 * max(1.0, abs(lam).max()):
+        raise InputError(field, f"must be positive semidefinite; smallest eigenvalue {lam.min():.3g}")
+    return a
+
+
+def positive_definite(field: str, a: np.ndarray) -> np.ndarray:
+    """Symmetric with all eigenvalues > 0."""
+    a = symmetric(field, a)
+    lam = np.linalg.eigvalsh(a)
+    if lam.min() <= 1e-12 * max(1.0, abs(lam).max()):
+        raise InputError(field, f"must be positive definite; smallest eigenvalue {lam.min():.3g}")
+    return a
+
+
+def positive(field: str, value, *, allow_zero: bool = False) -> float:
+    """A finite positive (or non-negative) scalar."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(field, f"expected a number, got {value!r}") from None
+    if not np.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
+        allowed = ">= 0" if allow_zero else "> 0"
+        raise InputError(field, f"must be finite and {allowed}, got {value!r}")
+    return v
+
+
+def integer(field: str, value, minimum: int = 0) -> int:
+    """An integer >= ``minimum``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        if not (isinstance(value, float) and value.is_integer()):
+            raise InputError(field, f"expected an integer >= {minimum}, got {value!r}")
+    v = int(value)
+    if v < minimum:
+        raise InputError(field, f"expected an integer >= {minimum}, got {v}")
+    return v
