@@ -38,7 +38,8 @@ class AdpSettings:
 
     K0 : (q, p) initial stabilising gain, f = -K0 xi; default: unit damping and stiffness
         about x_d (the thesis's f0 translated to (2.4)/(2.5) as printed, docs/deviations.md).
-    explore_time : length of Step 1 [s]. interval : length of one data interval [s].
+    explore_time : length of Step 1 [s]; ``None``: 2 s (section 2.3.1), or 2 (p(p+1)/2 + pq)
+        intervals when (2.11) needs more (n > 1).  interval : length of one data interval [s].
     exploration_scale : multiplies nu of 2.3.1 (0 = no exploration).
     noise_std : std of Gaussian measurement noise on x, x' and f (sampled every dt).
     tol : stop rule ||P_k - P_{k-1}||_F < tol.  max_iter : iteration cap.
@@ -51,7 +52,7 @@ class AdpSettings:
     """
 
     K0: np.ndarray | None = None
-    explore_time: float = 2.0
+    explore_time: float | None = None
     interval: float = 0.1
     exploration_scale: float = 1.0
     noise_std: float = 0.0
@@ -65,7 +66,9 @@ class AdpSettings:
     def __post_init__(self):
         if self.dt is not None:
             object.__setattr__(self, "dt", validate.positive("adp.dt", self.dt))
-        for name in ("explore_time", "interval", "tol", "P0_scale"):
+        if self.explore_time is not None:
+            object.__setattr__(self, "explore_time", validate.positive("adp.explore_time", self.explore_time))
+        for name in ("interval", "tol", "P0_scale"):
             object.__setattr__(self, name, validate.positive(f"adp.{name}", getattr(self, name)))
         for name in ("exploration_scale", "noise_std"):
             object.__setattr__(self, name, validate.positive(f"adp.{name}", getattr(self, name), allow_zero=True))
@@ -80,6 +83,14 @@ class AdpSettings:
         if abs(k - round(k)) > 1e-6 * max(1.0, k):
             raise InputError(f"adp.{field_name}", f"must be a multiple of dt = {dt:g} s, got {duration}")
         return int(round(k))
+
+
+def explore_time(problem: InteractionProblem, settings: AdpSettings) -> float:
+    """Length of Step 1: ``settings.explore_time`` or the automatic default (see AdpSettings)."""
+    if settings.explore_time is not None:
+        return settings.explore_time
+    need = unknowns(problem.p, problem.q)
+    return max(2.0, 2 * need * settings.interval)
 
 
 def resolve_dt(problem: InteractionProblem, K0: np.ndarray, settings: AdpSettings) -> float:
@@ -237,7 +248,7 @@ def collect(problem: InteractionProblem, settings: AdpSettings, loop: Loop | Non
         )
     dt = loop.sim.dt if loop is not None else resolve_dt(problem, K0, settings)
     loop = loop or Loop(problem, dt)
-    n_steps = settings.steps(settings.explore_time, "explore_time", dt)
+    n_steps = settings.steps(explore_time(problem, settings), "explore_time", dt)
     per = settings.steps(settings.interval, "interval", dt)
     if n_steps % per:
         raise InputError("adp.explore_time", f"must be a multiple of adp.interval = {settings.interval} s")
@@ -271,7 +282,7 @@ def rank_condition(data: AdpData, p: int, q: int) -> dict:
     The columns of [I_xibar, I_u] are normalised; a singular value counts only if it exceeds
     3x an estimate of ||E||_F, the Frobenius norm of what measurement noise adds to the
     (normalised) matrix (Weyl: singular values move by at most ||E||_2).  Without noise the
-    floor is the numerical one, max(l, c) * eps * sigma_max.
+    floor is the integration-accuracy one, 1e-9 sigma_max.
     """
     iu = np.triu_indices(p)
     cols_xx = iu[0] * p + iu[1]
@@ -281,7 +292,9 @@ def rank_condition(data: AdpData, p: int, q: int) -> dict:
     norms[norms == 0] = 1.0
     Dn = D / norms
     sv = np.linalg.svd(Dn, compute_uv=False)
-    floor = max(Dn.shape) * np.finfo(float).eps * (sv[0] if sv.size else 1.0)
+    # RK4 at the automatic dt reproduces the integrals to ~1e-10 relative: below 1e-9 a singular
+    # value cannot be told from integration error.
+    floor = max(1e-9, max(Dn.shape) * np.finfo(float).eps) * (sv[0] if sv.size else 1.0)
     if data.noise_std > 0:
         # per-entry std of int (a + n_a)(b + n_b) - int a b  ~  sig sqrt(dt) (||a|| + ||b||)
         # + sig^2 sqrt(dt T), plus the bias sig^2 T on squares (||a|| = sqrt(int a^2 dt)).
@@ -383,7 +396,9 @@ def learn(data: AdpData, Q, R, K0, settings: AdpSettings | None = None) -> AdpRe
         else:
             more = (f"excitation is missing in {need - rank['rank']} direction(s) (smallest normalised "
                     f"singular value {rank['sigma_min']:.3g} vs noise floor {rank['floor']:.3g}): "
-                    "raise exploration_scale or explore_time")
+                    "raise exploration_scale or explore_time; a reference generator with repeated "
+                    "eigenvalues (U = u I) keeps z on a line and can never meet (2.11): give U "
+                    "distinct eigenvalues")
         raise InputError("adp", f"rank condition (2.11) fails: rank {rank['rank']} < {need}; {more}")
     ev = _Evaluator(data, Q, R)
     its, converged = _iterate(ev, K0, settings.tol, settings.max_iter, settings.P0_scale * np.eye(p))

@@ -74,10 +74,11 @@ class Trace:
 
 def rk4_step(ode: ca.Function, dt: float) -> ca.Function:
     """The classical RK4 step ``(x, t, u, p) -> x_next`` of ``ode(t, x, u, p)``."""
-    x = ca.MX.sym("x", ode.size1_in(1))
-    t = ca.MX.sym("t")
-    u = ca.MX.sym("u", ode.size1_in(2))
-    p = ca.MX.sym("p", ode.size1_in(3))
+    sym = ca.SX.sym if ode.is_a("SXFunction") else ca.MX.sym  # SX inlines: ~5x faster steps
+    x = sym("x", ode.size1_in(1))
+    t = sym("t")
+    u = sym("u", ode.size1_in(2))
+    p = sym("p", ode.size1_in(3))
     k1 = ode(t, x, u, p)
     k2 = ode(t + dt / 2, x + dt / 2 * k1, u, p)
     k3 = ode(t + dt / 2, x + dt / 2 * k2, u, p)

@@ -1,0 +1,218 @@
+"""Chapter 2 end to end: LQR ground truth, ADP impedance adaptation, the switched loop,
+and the chapter's claims.
+
+A run has three phases on one compiled loop (ideal inner loop, x follows the impedance
+model exactly): exploration f = -K0 xi + nu on [0, explore_time] (Step 1), learning from the
+recorded data (Steps 2-3), then f = -K xi with the learned K until ``horizon``.  The LQR loop
+f = -K* xi from t = 0 is simulated alongside for comparison (Figs. 2.3-2.5).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from controllers import adp
+from ocp.errors import InputError
+from ocp.interaction import InteractionProblem
+from ocp.riccati import CareSolution, kleinman, solve_care
+from ocp.simulate import Trace
+
+from . import interaction_input
+from .claims import Check, Claim
+
+SCHEMA = {**interaction_input.SCHEMA, "horizon": 20.0}
+
+
+@dataclass
+class Ch2Run:
+    """Everything a chapter-2 run produced."""
+
+    problem: InteractionProblem
+    settings: adp.AdpSettings
+    dt: float
+    K0: np.ndarray
+    lqr: CareSolution
+    data: adp.AdpData
+    result: adp.AdpResult
+    kleinman_K: list
+    kleinman_P: list
+    explore: Trace
+    learned: Trace
+    optimal: Trace
+    horizon: float
+    explore_time: float
+    wall_time_s: float
+
+    def gain_errors(self) -> list[float]:
+        """||K_k - K*|| / ||K*|| for k = 0 .. final (K_0 is the initial gain)."""
+        Ks = [it.K for it in self.result.iterations] + [self.result.K]
+        return [rel_error(K, self.lqr.K) for K in Ks]
+
+
+def rel_error(K, K_star) -> float:
+    return float(np.linalg.norm(K - K_star) / np.linalg.norm(K_star))
+
+
+def run(cfg: dict) -> Ch2Run:
+    """Run the three phases of section 2.3.1 on the configuration ``cfg`` (see SCHEMA)."""
+    t_start = time.perf_counter()
+    pr = interaction_input.problem(cfg)
+    settings = interaction_input.adp_settings(cfg)
+    horizon = float(cfg["horizon"])
+    t_explore = adp.explore_time(pr, settings)
+    if not np.isfinite(horizon) or horizon <= t_explore:
+        raise InputError("horizon", f"must be > the exploration time {t_explore:g} s, got {cfg['horizon']}")
+    lqr = solve_care(pr.A, pr.B, pr.Q, pr.R)
+    K0 = adp.initial_gain(pr, settings)
+    dt = adp.resolve_dt(pr, K0, settings)
+    loop = adp.Loop(pr, dt)
+    data = adp.collect(pr, settings, loop)
+    result = adp.learn(data, pr.Q, pr.R, K0, settings)
+    n_total = settings.steps(round(horizon / dt) * dt, "horizon", dt)
+    n_explore = data.trace.t.size - 1
+    xi_T = data.trace.x[-1, :pr.p]
+    learned = loop.run(result.K, max(n_total - n_explore, 1), xi0=xi_T, t0=data.trace.t[-1])
+    optimal = loop.run(lqr.K, n_total)
+    kP, kK = kleinman(pr.A, pr.B, pr.Q, pr.R, K0, tol=0.0, max_iter=len(result.iterations))
+    return Ch2Run(pr, settings, dt, K0, lqr, data, result, kK, kP, data.trace, learned, optimal,
+                  horizon, t_explore, time.perf_counter() - t_start)
+
+
+def summary(r: Ch2Run) -> dict:
+    """Summary metrics of ``ricl simulate`` for a chapter-2 scenario."""
+    pr = r.problem
+    n = pr.n
+    off = n if pr.mass else 0
+    x_learned = r.learned.x[:, off:off + n]
+    e = x_learned - r.learned.signals["x_d"].reshape(x_learned.shape)
+    J_star = float(pr.xi0 @ r.lqr.P @ pr.xi0)
+    return {
+        "K": r.result.K.tolist(), "K_lqr": r.lqr.K.tolist(), "error": rel_error(r.result.K, r.lqr.K),
+        "converged": r.result.converged, "warnings": list(r.result.warnings),
+        "iterations": len(r.result.iterations),
+        "impedance": pr.impedance(r.result.K).as_dict(), "impedance_lqr": pr.impedance(r.lqr.K).as_dict(),
+        "cost_optimal": J_star, "cost_lqr_simulated": float(r.optimal.state("cost")[-1]),
+        "cost_adaptive_run": float(r.explore.state("cost")[-1] + r.learned.state("cost")[-1]),
+        "final_tracking_error": float(np.linalg.norm(e[-1])),
+        "rms_tracking_error": float(np.sqrt(np.mean(np.sum(e**2, axis=1)))),
+        "max_abs_force": float(np.max(np.abs(np.concatenate([r.explore.signals["f"].ravel(),
+                                                              r.learned.signals["f"].ravel()])))),
+        "dt": r.dt, "seed": r.settings.seed, "noise_std": r.settings.noise_std,
+        "wall_time_s": r.wall_time_s,
+    }
+
+
+# -- claims ----------------------------------------------------------------------------------
+def _exact_data(r: Ch2Run) -> str | None:
+    if r.settings.noise_std > 0:
+        return (f"the convergence results of [36] assume exact measurements; this run has noise_std = "
+                f"{r.settings.noise_std:g} (final error {rel_error(r.result.K, r.lqr.K):.3g}, see ricl.adp-warns)")
+    return None
+
+
+def _riccati(r: Ch2Run) -> Check:
+    worst = max(r.lqr.residual, *r.lqr.crosscheck.values())
+    return Check(1e-10 - worst, f"relative residual {r.lqr.residual:.2e}, Kleinman cross-check "
+                 f"{r.lqr.crosscheck.get('kleinman', float('nan')):.2e} (tolerance 1e-10)",
+                 {"residual": r.lqr.residual, **{f"crosscheck_{k}": v for k, v in r.lqr.crosscheck.items()}})
+
+
+def _rank(r: Ch2Run) -> Check:
+    k = r.result.rank
+    return Check(k["rank"] - k["required"], f"rank {k['rank']} of required {k['required']} from "
+                 f"{k['intervals']} intervals; smallest normalised singular value {k['sigma_min']:.3g}, "
+                 f"noise floor {k['floor']:.3g}", dict(k))
+
+
+def _stabilising(r: Ch2Run) -> Check:
+    Ks = [it.K for it in r.result.iterations] + [r.result.K]
+    worst = [float(r.problem.closed_loop_env_eigenvalues(K).real.max()) for K in Ks]
+    k = int(np.argmax(worst))
+    return Check(-max(worst), f"max Re(lambda) of the environment loop over K_0..K_{len(Ks) - 1}: "
+                 f"{max(worst):.4g} (at k = {k})", {"max_real_eigenvalue": max(worst), "worst_k": k})
+
+
+def _monotone(r: Ch2Run) -> Check:
+    Ps = [it.P for it in r.result.iterations]
+    tol = 1e-9 * np.linalg.norm(r.lqr.P)
+    if len(Ps) < 2:
+        return Check(0.0, "single iteration: nothing to compare", {})
+    d = [float(np.linalg.eigvalsh(Ps[k - 1] - Ps[k]).min()) for k in range(1, len(Ps))]
+    k = int(np.argmin(d)) + 1
+    return Check(min(d) + tol, f"min over k of lambda_min(P_k-1 - P_k) = {min(d):.3g} at k = {k} "
+                 f"(tolerance {tol:.2g} = 1e-9 ||P*||)", {"min_decrease": min(d), "worst_k": k})
+
+
+def _convergence(r: Ch2Run) -> Check:
+    err = rel_error(r.result.K, r.lqr.K)
+    n = len(r.result.iterations)
+    ok = r.result.converged and n <= 10
+    return Check((1e-6 - err) if ok else -abs(err) - 1e-300,
+                 f"||K - K*|| / ||K*|| = {err:.3g} after {n} iterations (tolerance 1e-6 within 10; "
+                 f"stop rule {'met' if r.result.converged else 'not met'})",
+                 {"error": err, "iterations": n, "converged": r.result.converged})
+
+
+def _kleinman(r: Ch2Run) -> Check:
+    Ks = [it.K for it in r.result.iterations] + [r.result.K]
+    m = min(len(Ks), len(r.kleinman_K))
+    d = [float(np.linalg.norm(Ks[k] - r.kleinman_K[k]) / np.linalg.norm(r.lqr.K)) for k in range(m)]
+    k = int(np.argmax(d))
+    return Check(1e-6 - max(d), f"max_k ||K_k(ADP) - K_k(Kleinman)|| / ||K*|| = {max(d):.3g} at k = {k} "
+                 "(tolerance 1e-6)", {"max_difference": max(d), "worst_k": k})
+
+
+def _cost_tail(r: Ch2Run) -> float:
+    xT = r.optimal.x[-1, :r.problem.p]
+    return float(xT @ r.lqr.P @ xT)
+
+
+def _tail_small(r: Ch2Run) -> str | None:
+    J_star = float(r.problem.xi0 @ r.lqr.P @ r.problem.xi0)
+    if _cost_tail(r) > 1e-2 * J_star:
+        return f"horizon {r.horizon:g} s leaves {100 * _cost_tail(r) / J_star:.2g} % of the cost untraversed (> 1 %)"
+    return None
+
+
+def _optimal_cost(r: Ch2Run) -> Check:
+    """J* = int_0^T l dt + xi(T)' P xi(T) for every T along the LQR loop; T leaves <= 1 % as tail."""
+    pr = r.problem
+    J_star = float(pr.xi0 @ r.lqr.P @ pr.xi0)
+    J_sim = float(r.optimal.state("cost")[-1])
+    tail = _cost_tail(r)
+    rel = abs(J_sim + tail - J_star) / J_star
+    return Check(1e-6 - rel, f"xi0' P xi0 = {J_star:.8g}; simulated cost over {r.horizon:g} s = {J_sim:.8g} "
+                 f"+ tail xi(T)' P xi(T) = {tail:.3g} (relative difference {rel:.2e}; tolerance 1e-6)",
+                 {"cost_riccati": J_star, "cost_simulated": J_sim, "tail": tail, "relative_difference": rel})
+
+
+def _warns(r: Ch2Run) -> Check:
+    err = rel_error(r.result.K, r.lqr.K)
+    flagged = bool(r.result.warnings)
+    if err <= 1e-3:
+        return Check(1e-3 - err, f"error {err:.2g} <= 1e-3: no warning needed ({len(r.result.warnings)} given)",
+                     {"error": err, "warnings": len(r.result.warnings)})
+    return Check(1.0 if flagged else -err, f"error {err:.3g} > 1e-3 and {len(r.result.warnings)} warning(s) "
+                 f"given: {'; '.join(r.result.warnings)[:300]}", {"error": err, "warnings": len(r.result.warnings)})
+
+
+CLAIMS = [
+    Claim("ch2.riccati", "(2.22)", "the LQR ground truth solves the Riccati equation",
+          "residual and Kleinman cross-check <= 1e-10", _riccati),
+    Claim("ch2.rank", "(2.11)", "the exploration data meet the rank condition", "noise-aware floor", _rank),
+    Claim("ch2.stabilising", "(2.9), Remark 5", "every iterate K_k stabilises the environment",
+          "max Re(lambda) < 0", _stabilising, _exact_data),
+    Claim("ch2.monotone", "(2.12)-(2.14)", "P_k is non-increasing (Kleinman's monotonicity)",
+          "1e-9 ||P*||", _monotone, _exact_data),
+    Claim("ch2.convergence", "(2.12)-(2.14), (2.20)", "K_k converges to the LQR gain K* of (2.21)",
+          "relative error <= 1e-6 within 10 iterations", _convergence, _exact_data),
+    Claim("ch2.kleinman", "(2.12)-(2.14)", "ADP iterates equal model-based Kleinman iterates from the same K0",
+          "1e-6 relative to ||K*||", _kleinman, _exact_data),
+    Claim("ch2.optimal-cost", "(2.10), (2.22)", "xi0' P xi0 equals the cost integral of the simulated LQR loop",
+          "relative 1e-6", _optimal_cost, _tail_small),
+    Claim("ricl.adp-warns", "-", "a learned gain off by more than 0.1 % carries a warning backed by a number",
+          "error <= 1e-3 or a warning", _warns),
+]

@@ -1,0 +1,105 @@
+"""Inputs: TOML/JSON files, ``--set dotted.key=value`` overrides, unknown keys refused.
+
+A *schema* is a nested dict of defaults; every key a user may set appears in it (a default
+of ``None`` means "optional, computed when absent").
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import tomllib
+from pathlib import Path
+
+from ocp.errors import InputError
+
+
+def load(path: str | Path) -> dict:
+    """Read a TOML (``.toml``) or JSON (``.json``) file into a dict."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError("FILE", f"no such file: {path}")
+    text = path.read_text()
+    try:
+        if path.suffix == ".json":
+            data = json.loads(text)
+        else:
+            data = tomllib.loads(text)
+    except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:
+        raise InputError("FILE", f"{path} is not valid {'JSON' if path.suffix == '.json' else 'TOML'}: {exc}") from None
+    if not isinstance(data, dict):
+        raise InputError("FILE", "the top level must be a table")
+    return data
+
+
+def parse_value(text: str):
+    """A ``--set`` value: any TOML value (``1e-3``, ``[1.0, -0.3]``, ``"x"``), else a bare string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def apply_set(data: dict, assignment: str) -> None:
+    """Apply one ``dotted.key=value`` (list elements by index: ``humans.0.center``) in place."""
+    if "=" not in assignment:
+        raise InputError("--set", f"expected KEY=VALUE, got {assignment!r}")
+    key, text = assignment.split("=", 1)
+    parts = key.strip().split(".")
+    if not all(parts):
+        raise InputError("--set", f"malformed key {key!r}")
+    node = data
+    for i, part in enumerate(parts[:-1]):
+        node = _child(node, part, ".".join(parts[: i + 1]), create=True)
+    last = parts[-1]
+    if isinstance(node, list):
+        node[_index(node, last, key)] = parse_value(text)
+    else:
+        node[last] = parse_value(text)
+
+
+def _index(node: list, part: str, path: str) -> int:
+    try:
+        i = int(part)
+        node[i]
+        return i
+    except (ValueError, IndexError):
+        raise InputError(path, f"index {part!r} out of range (list has {len(node)} entries)") from None
+
+
+def _child(node, part, path, create):
+    if isinstance(node, list):
+        return node[_index(node, part, path)]
+    if not isinstance(node, dict):
+        raise InputError(path, "is not a table")
+    if part not in node or node[part] is None:
+        if not create:
+            raise InputError(path, "missing")
+        node[part] = {}
+    return node[part]
+
+
+def merge(schema: dict, given: dict, prefix: str = "") -> dict:
+    """Defaults of ``schema`` overridden by ``given``; a key not in ``schema`` is refused by name."""
+    out = copy.deepcopy(schema)
+    for key, value in given.items():
+        path = f"{prefix}{key}"
+        if key not in schema:
+            allowed = ", ".join(sorted(schema)) or "(none)"
+            raise InputError(path, f"unknown key; allowed here: {allowed}")
+        if isinstance(schema[key], dict) and schema[key]:
+            if not isinstance(value, dict):
+                raise InputError(path, "must be a table")
+            out[key] = merge(schema[key], value, path + ".")
+        else:
+            out[key] = value
+    return out
+
+
+def resolve(schema: dict, file: str | Path | None = None, sets: list[str] | None = None) -> dict:
+    """File (optional) merged onto the schema's defaults, then ``--set`` overrides, all checked."""
+    data = load(file) if file is not None else {}
+    data = merge(schema, data)
+    for s in sets or []:
+        apply_set(data, s)
+    return merge(schema, data)

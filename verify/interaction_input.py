@@ -1,0 +1,68 @@
+"""The input tables of ``ricl lqr`` / ``ricl adp`` and the chapter-2 scenarios.
+
+``[environment]`` kind, M, C, G (nested lists; a scalar is that multiple of I_n), x0, xdot0;
+``[reference]`` U, V, z0; ``[weights]`` Q1, Q2, R; ``[adp]`` the fields of
+:class:`controllers.adp.AdpSettings`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ocp.environment import KINDS, Environment
+from ocp.errors import InputError
+from ocp.interaction import InteractionProblem, Weights
+from ocp.reference import Exosystem
+
+SCHEMA = {
+    "environment": {"kind": KINDS[0], "M": 1.0, "C": 1.0, "G": 1.0, "x0": None, "xdot0": None},
+    "reference": {"U": -0.5, "V": 1.0, "z0": 0.2},
+    "weights": {"Q1": None, "Q2": 1.0, "R": 1.0},
+    "adp": {"K0": None, "explore_time": None, "interval": 0.1, "exploration_scale": 1.0,
+            "noise_std": 0.0, "tol": 1e-10, "max_iter": 20, "seed": 0, "dt": None},
+}
+
+
+def _dim(value) -> int:
+    a = np.atleast_2d(np.asarray(value, dtype=object))
+    return a.shape[0]
+
+
+def _expand(value, n: int, m: int | None = None):
+    """A scalar stands for that multiple of the identity (n x m)."""
+    if np.ndim(value) == 0 and value is not None:
+        return float(value) * np.eye(n, m if m is not None else n)
+    return value
+
+
+def problem(cfg: dict) -> InteractionProblem:
+    """Build the interaction problem of (2.16)-(2.19) or (2.25)-(2.27) from resolved tables."""
+    e, r, w = cfg["environment"], cfg["reference"], cfg["weights"]
+    kind = e["kind"]
+    if kind not in KINDS:
+        raise InputError("environment.kind", f"must be one of {', '.join(map(repr, KINDS))}; got {kind!r}")
+    mass = kind == KINDS[0]
+    try:
+        keys = ["C", "G"] + (["M"] if mass else [])
+        n = max(_dim(e[k]) for k in keys)
+    except (TypeError, ValueError):
+        raise InputError("environment", "M, C, G must be numbers or nested lists of numbers") from None
+    M = _expand(e["M"], n) if mass else None
+    env = Environment(kind, C=_expand(e["C"], n), G=_expand(e["G"], n), M=M)
+    U = r["U"]
+    m = n if np.ndim(U) == 0 else _dim(U)
+    z0 = r["z0"]
+    z0 = np.full(m, float(z0)) if np.ndim(z0) == 0 else z0
+    ref = Exosystem(_expand(U, m), _expand(r["V"], n, m), z0)
+    if not mass and w["Q1"] is not None:
+        raise InputError("weights.Q1", "not part of the damping-stiffness cost (2.25); remove it")
+    Q1 = (1.0 if w["Q1"] is None else w["Q1"]) if mass else None
+    weights = Weights(Q2=w["Q2"], R=w["R"], Q1=Q1)
+    return InteractionProblem(env, ref, weights, x0=e["x0"], xdot0=e["xdot0"])
+
+
+def adp_settings(cfg: dict):
+    """:class:`controllers.adp.AdpSettings` from the resolved ``[adp]`` table."""
+    from controllers.adp import AdpSettings
+
+    return AdpSettings(**cfg["adp"])

@@ -1,0 +1,91 @@
+"""The built-in scenarios: name -> chapter, description, parameters, and the module that runs it.
+
+A scenario module provides ``SCHEMA`` (defaults), ``run(cfg)``, ``summary(run)``, ``CLAIMS``
+and ``FIGURES`` (``name -> run -> Figure``).  Modules are imported only when used.
+"""
+
+from __future__ import annotations
+
+import copy
+import importlib
+from dataclasses import dataclass, field
+
+from ocp.errors import InputError
+
+from . import config
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    chapter: int
+    description: str
+    module: str
+    overrides: dict = field(default_factory=dict)
+
+    def _mod(self):
+        return importlib.import_module(self.module)
+
+    def parameters(self) -> dict:
+        """Every key ``--set`` accepts, with this scenario's defaults."""
+        return config.merge(self._mod().SCHEMA, self.overrides)
+
+    def resolve(self, sets: list[str] | None = None) -> dict:
+        cfg = copy.deepcopy(self.parameters())
+        for s in sets or []:
+            config.apply_set(cfg, s)
+        return config.merge(self._mod().SCHEMA, cfg)
+
+    def run(self, cfg: dict):
+        return self._mod().run(cfg)
+
+    def summary(self, result) -> dict:
+        return self._mod().summary(result)
+
+    def claims(self, result):
+        from .claims import evaluate
+
+        return evaluate(self._mod().CLAIMS, result)
+
+    def figures(self) -> dict:
+        return self._mod().FIGURES
+
+
+# Thesis-matching: everything has settled 1 s after exploration, so a 6 s horizon shows it all.
+_THESIS_MDS = {"environment": {"kind": "mass-damping-stiffness", "M": 0.01, "C": 0.01, "G": 1.0},
+               "reference": {"U": -18.0, "V": 1.0, "z0": 0.2}, "horizon": 6.0}
+_THESIS_DS = {"environment": {"kind": "damping-stiffness", "M": None, "C": 0.001, "G": 1.0},
+              "reference": {"U": -18.0, "V": 1.0, "z0": 0.2}, "horizon": 6.0}
+_PLAUSIBLE = {"reference": {"U": -0.5, "V": 1.0, "z0": 0.2}}
+
+SCENARIOS = {s.name: s for s in [
+    Scenario("ch2-mds", 2, "2.3.2 case 1: mass-damping-stiffness environment fitted to the thesis's "
+             "printed gains (M=C=0.01, G=1, U=-18), Q1=Q2=R=1", "verify.ch2",
+             {**_THESIS_MDS, "weights": {"Q1": 1.0, "Q2": 1.0, "R": 1.0}}),
+    Scenario("ch2-mds-q10", 2, "2.3.2 case 2: as ch2-mds with Q1=10", "verify.ch2",
+             {**_THESIS_MDS, "weights": {"Q1": 10.0, "Q2": 1.0, "R": 1.0}}),
+    Scenario("ch2-ds", 2, "2.3.3: damping-stiffness environment fitted to the thesis (C=0.001, G=1, "
+             "U=-18), Q2=R=1", "verify.ch2", {**_THESIS_DS, "weights": {"Q2": 1.0, "R": 1.0}}),
+    Scenario("ch2-mds-plausible", 2, "physically plausible mass-damping-stiffness environment "
+             "(M=C=G=1, U=-0.5), Q1=Q2=R=1", "verify.ch2",
+             {"environment": {"kind": "mass-damping-stiffness", "M": 1.0, "C": 1.0, "G": 1.0}, **_PLAUSIBLE}),
+    Scenario("ch2-ds-plausible", 2, "physically plausible damping-stiffness environment (C=G=1, "
+             "U=-0.5), Q2=R=1", "verify.ch2",
+             {"environment": {"kind": "damping-stiffness", "M": None, "C": 1.0, "G": 1.0}, **_PLAUSIBLE}),
+    Scenario("ch2-mds-2d", 2, "two-dimensional coupled mass-damping-stiffness environment (n=2) "
+             "tracking a decaying circle, 8 s of exploration in 0.1 s intervals", "verify.ch2",
+             {"environment": {"kind": "mass-damping-stiffness", "M": [[1.0, 0.1], [0.1, 0.8]],
+                              "C": [[1.0, 0.2], [0.2, 0.5]], "G": [[2.0, -0.5], [-0.5, 1.0]]},
+              "reference": {"U": [[-0.3, 2.0], [-2.0, -0.3]], "V": [[1.0, 0.0], [0.0, 1.0]], "z0": [0.2, 0.0]},
+              "adp": {"explore_time": 8.0}}),
+    Scenario("ch2-mds-noise", 2, "ch2-mds-plausible with measurement noise std 1e-3 on x, x', f and "
+             "10 s of data in 0.5 s intervals: the method's fragile side", "verify.ch2",
+             {"environment": {"kind": "mass-damping-stiffness", "M": 1.0, "C": 1.0, "G": 1.0}, **_PLAUSIBLE,
+              "adp": {"noise_std": 1e-3, "explore_time": 10.0, "interval": 0.5}, "horizon": 30.0}),
+]}
+
+
+def get(name: str) -> Scenario:
+    if name not in SCENARIOS:
+        raise InputError("NAME", f"unknown scenario {name!r}; available: {', '.join(SCENARIOS)}")
+    return SCENARIOS[name]
