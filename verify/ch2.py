@@ -105,6 +105,23 @@ def summary(r: Ch2Run) -> dict:
     }
 
 
+def trace(r: Ch2Run) -> Trace:
+    """The adaptive run (exploration then learned gain) with the LQR loop alongside."""
+    p = r.problem.p
+    t = np.concatenate([r.explore.t, r.learned.t[1:]])
+    x = np.vstack([r.explore.x[:, :p], r.learned.x[1:, :p]])
+    signals = {k: np.concatenate([r.explore.signals[k], r.learned.signals[k][1:]]) for k in ("f", "x_d")}
+    n = min(t.size, r.optimal.t.size)
+    lqr = np.full((t.size, p), np.nan)
+    lqr[:n] = r.optimal.x[:n, :p]
+    f_lqr = np.full(t.size, np.nan) if r.problem.n == 1 else np.full((t.size, r.problem.n), np.nan)
+    f_lqr[:n] = r.optimal.signals["f"][:n]
+    signals.update({"lqr_" + name: lqr[:, i] for i, name in enumerate(r.problem.state_names)})
+    signals["lqr_f"] = f_lqr
+    u = np.zeros((t.size - 1, 0))
+    return Trace(t, x, u, list(r.problem.state_names), signals)
+
+
 # -- claims ----------------------------------------------------------------------------------
 def _exact_data(r: Ch2Run) -> str | None:
     if r.settings.noise_std > 0:
@@ -216,3 +233,11 @@ CLAIMS = [
     Claim("ricl.adp-warns", "-", "a learned gain off by more than 0.1 % carries a warning backed by a number",
           "error <= 1e-3 or a warning", _warns),
 ]
+
+
+def __getattr__(name):  # figures pull in matplotlib: import them only when asked for
+    if name == "FIGURES":
+        from .ch2_figures import FIGURES
+
+        return FIGURES
+    raise AttributeError(name)

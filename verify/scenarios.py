@@ -1,7 +1,7 @@
 """The built-in scenarios: name -> chapter, description, parameters, and the module that runs it.
 
-A scenario module provides ``SCHEMA`` (defaults), ``run(cfg)``, ``summary(run)``, ``CLAIMS``
-and ``FIGURES`` (``name -> run -> Figure``).  Modules are imported only when used.
+A scenario module provides ``SCHEMA`` (defaults), ``run(cfg)``, ``summary(run)``,
+``trace(run)``, ``CLAIMS`` and ``FIGURES`` (``name -> run -> Figure``).  Modules are imported only when used.
 """
 
 from __future__ import annotations
@@ -46,6 +46,10 @@ class Scenario:
         from .claims import evaluate
 
         return evaluate(self._mod().CLAIMS, result)
+
+    def trace(self, result):
+        """The run as one :class:`ocp.simulate.Trace` (for ``ricl simulate --out``)."""
+        return self._mod().trace(result)
 
     def figures(self) -> dict:
         return self._mod().FIGURES

@@ -1,0 +1,201 @@
+"""The ``ricl`` command (DESIGN.md, "The ricl command").
+
+Exit codes: 0 success, 1 a check it ran failed (a violated claim, ADP not converged,
+a numerical failure), 2 bad input (one line on stderr naming the field; never a traceback).
+Heavy modules are imported inside the sub-command that needs them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from ocp.errors import InputError, NumericalError
+
+
+def _print(args, payload: dict, text: str) -> None:
+    from .jsonout import dumps
+
+    print(dumps(payload) if args.json else text)
+
+
+def _fmt(a) -> str:
+    import numpy as np
+
+    return np.array2string(np.asarray(a), precision=6, suppress_small=True)
+
+
+# -- lqr / adp -----------------------------------------------------------------------------
+def _problem_cfg(args):
+    from . import config, interaction_input
+
+    cfg = config.resolve(interaction_input.SCHEMA, args.file, args.set)
+    return cfg, interaction_input.problem(cfg)
+
+
+def cmd_lqr(args) -> int:
+    from ocp.riccati import solve_care
+
+    cfg, pr = _problem_cfg(args)
+    sol = solve_care(pr.A, pr.B, pr.Q, pr.R, crosscheck=("kleinman",) + (("control",) if args.control else ()))
+    imp = pr.impedance(sol.K)
+    out = {"K": sol.K, "P": sol.P, "residual": sol.residual, "eigenvalues": list(sol.eigenvalues),
+           "impedance": imp.as_dict(), "crosscheck": sol.crosscheck, "state": pr.state_names,
+           "A": pr.A, "B": pr.B, "Q": pr.Q, "R": pr.R}
+    text = (f"state xi = [{', '.join(pr.state_names)}], f = -K xi\nK =\n{_fmt(sol.K)}\nP =\n{_fmt(sol.P)}\n"
+            f"Riccati residual (relative) = {sol.residual:.3e}; cross-checks: "
+            + ", ".join(f"{k} {v:.2e}" for k, v in sol.crosscheck.items())
+            + f"\nclosed-loop eigenvalues: {_fmt(sol.eigenvalues)}\n"
+            f"impedance (force on the environment): damping {_fmt(imp.damping) if imp.damping is not None else '-'}, "
+            f"stiffness {_fmt(imp.stiffness)}, feed-forward {_fmt(imp.feedforward) if imp.feedforward is not None else _fmt(imp.feedforward_z) + ' (on z)'}")
+    _print(args, out, text)
+    return 0
+
+
+def cmd_adp(args) -> int:
+    import numpy as np
+
+    from controllers import adp
+    from ocp.riccati import solve_care
+
+    from . import interaction_input
+
+    t0 = time.perf_counter()
+    cfg, pr = _problem_cfg(args)
+    settings = interaction_input.adp_settings(cfg)
+    sol = solve_care(pr.A, pr.B, pr.Q, pr.R)
+    K0 = adp.initial_gain(pr, settings)
+    data = adp.collect(pr, settings)
+    res = adp.learn(data, pr.Q, pr.R, K0, settings)
+    nK = np.linalg.norm(sol.K)
+    its = [{"k": it.k, "K": it.K, "P": it.P, "error": float(np.linalg.norm(it.K - sol.K) / nK)}
+           for it in res.iterations]
+    err = float(np.linalg.norm(res.K - sol.K) / nK)
+    out = {"K": res.K, "K_lqr": sol.K, "error": err, "converged": res.converged, "warnings": res.warnings,
+           "iterations": its, "impedance": pr.impedance(res.K).as_dict(),
+           "impedance_lqr": pr.impedance(sol.K).as_dict(), "rank": res.rank, "diagnostics": res.diagnostics,
+           "dt": data.dt, "explore_time": adp.explore_time(pr, settings), "seed": settings.seed,
+           "noise_std": settings.noise_std, "wall_time_s": time.perf_counter() - t0}
+    lines = [f"{'k':>3} {'||K_k - K*||/||K*||':>22}"] + [f"{i['k']:>3} {i['error']:>22.3e}" for i in its]
+    text = "\n".join(lines) + (f"\nK (learned) =\n{_fmt(res.K)}\nK* (LQR) =\n{_fmt(sol.K)}\n"
+                               f"relative error {err:.3e}; converged: {res.converged}; "
+                               f"cond(Theta) {res.diagnostics['cond']:.3g}")
+    if res.warnings:
+        text += "\nwarnings:\n" + "\n".join(f"  - {w}" for w in res.warnings)
+    _print(args, out, text)
+    return 0 if res.converged else 1
+
+
+# -- scenarios -----------------------------------------------------------------------------
+def cmd_scenarios(args) -> int:
+    from . import scenarios
+
+    if args.name:
+        sc = scenarios.get(args.name)
+        params = sc.parameters()
+        _print(args, params, f"{sc.name} (chapter {sc.chapter}): {sc.description}\n" + _flat_text(params))
+        return 0
+    rows = [{"name": s.name, "chapter": s.chapter, "description": s.description}
+            for s in scenarios.SCENARIOS.values()]
+    _print(args, rows, "\n".join(f"{r['name']:<20} ch{r['chapter']}  {r['description']}" for r in rows))
+    return 0
+
+
+def _flat_text(d: dict, prefix: str = "") -> str:
+    lines = []
+    for k, v in d.items():
+        if isinstance(v, dict) and v:
+            lines.append(_flat_text(v, f"{prefix}{k}."))
+        else:
+            lines.append(f"  {prefix}{k} = {v}")
+    return "\n".join(lines)
+
+
+def cmd_simulate(args) -> int:
+    from . import scenarios
+
+    sc = scenarios.get(args.name)
+    cfg = sc.resolve(args.set)
+    if args.out and not str(args.out).endswith((".npz", ".csv")):
+        raise InputError("--out", f"file suffix must be .npz or .csv, got {args.out!r}")
+    result = sc.run(cfg)
+    summary = sc.summary(result)
+    if args.out:
+        summary["trace"] = str(sc.trace(result).save(args.out))
+    _print(args, summary, _flat_text(summary))
+    return 0
+
+
+def cmd_verify(args) -> int:
+    from . import scenarios
+
+    sc = scenarios.get(args.name)
+    result = sc.run(sc.resolve(args.set))
+    verdicts = sc.claims(result)
+    out = {"scenario": sc.name, "claims": [v.as_dict() for v in verdicts]}
+    text = "\n".join(f"{v.verdict:<20} {v.id:<18} {v.equations:<16} {v.detail}" for v in verdicts)
+    _print(args, out, text)
+    return 1 if any(v.verdict == "violated" for v in verdicts) else 0
+
+
+def cmd_report(args) -> int:
+    from . import report, scenarios
+
+    names = list(scenarios.SCENARIOS) if not args.only else [n.strip() for n in args.only.split(",") if n.strip()]
+    for n in names:
+        scenarios.get(n)
+    index = report.write(names, args.out, progress=None if args.json else sys.stderr)
+    text = f"report written to {index['path']}: " + ", ".join(f"{k} {v}" for k, v in index["totals"].items())
+    _print(args, index, text)
+    return 1 if index["totals"].get("violated", 0) else 0
+
+
+# -- entry point ---------------------------------------------------------------------------
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="ricl", description="Optimal and adaptive control of robots "
+                                "interacting with environments: ground truth, simulation, verification.")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def add(name, fn, help_, file=False, name_arg=None, sets=True):
+        sp = sub.add_parser(name, help=help_, description=help_)
+        if file:
+            sp.add_argument("file", metavar="FILE", help="TOML (or .json) input file")
+        if name_arg:
+            sp.add_argument("name", metavar="NAME", nargs="?" if name_arg == "optional" else None,
+                            help="scenario name (see `ricl scenarios`)")
+        if sets:
+            sp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                            help="override a parameter, e.g. --set weights.Q1=10 (repeatable)")
+        sp.add_argument("--json", action="store_true", help="machine-readable result on stdout")
+        sp.set_defaults(func=fn)
+        return sp
+
+    lqr = add("lqr", cmd_lqr, "interaction LQR ground truth: P, K, impedance, residual, eigenvalues", file=True)
+    lqr.add_argument("--control", action="store_true", help="also cross-check with python-control (slower)")
+    add("adp", cmd_adp, "impedance adaptation on a simulated environment: K per iteration, error to LQR", file=True)
+    add("scenarios", cmd_scenarios, "list the built-in scenarios, or one scenario's parameters",
+        name_arg="optional", sets=False)
+    sim = add("simulate", cmd_simulate, "run a scenario and print summary metrics", name_arg="required")
+    sim.add_argument("--out", metavar="FILE", help="write the trace (.npz or .csv)")
+    add("verify", cmd_verify, "run a scenario and evaluate its claims", name_arg="required")
+    rep = add("report", cmd_report, "run scenarios, verify, and write a report folder", sets=False)
+    rep.add_argument("--only", metavar="NAMES", help="comma-separated scenario names")
+    rep.add_argument("--out", metavar="DIR", default="report", help="output folder (default: report)")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except InputError as exc:
+        print(f"ricl: error: {exc}", file=sys.stderr)
+        return 2
+    except NumericalError as exc:
+        print(f"ricl: numerical failure: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,117 @@
+"""``ricl report``: run scenarios, evaluate their claims, write Markdown + PNG + JSON.
+
+Layout of the output folder::
+
+    index.md       front page: every claim of every scenario with its verdict
+    report.json    everything below, machine-readable
+    <scenario>/    summary.json, claims.json, one PNG per figure, README.md
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import subprocess
+import time
+from pathlib import Path
+
+from .jsonout import dumps, plain
+
+
+def _versions() -> dict:
+    import casadi
+    import matplotlib
+    import numpy
+    import osqp
+    import scipy
+
+    return {"python": platform.python_version(), "numpy": numpy.__version__, "scipy": scipy.__version__,
+            "casadi": casadi.__version__, "osqp": getattr(osqp, "__version__", "?"),
+            "matplotlib": matplotlib.__version__}
+
+
+def _git_revision() -> str:
+    try:
+        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                             cwd=Path(__file__).resolve().parent, timeout=5)
+        dirty = subprocess.run(["git", "status", "--porcelain"], capture_output=True, text=True,
+                               cwd=Path(__file__).resolve().parent, timeout=5).stdout.strip()
+        return (out.stdout.strip() or "unknown") + ("+dirty" if dirty else "")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def _md_table(verdicts: list[dict], scenario: str | None = None) -> list[str]:
+    head = "| " + ("scenario | " if scenario is None else "") + "claim | equations | verdict | margin | detail |"
+    cols = head.count("|") - 1
+    lines = [head, "|" + "---|" * cols]
+    for v in verdicts:
+        margin = "-" if v["margin"] is None else f"{v['margin']:.3g}"
+        row = ([v["scenario"]] if scenario is None else []) + [
+            f"`{v['id']}`", v["equations"], f"**{v['verdict']}**", margin, v["detail"].replace("|", "/")]
+        lines.append("| " + " | ".join(row) + " |")
+    return lines
+
+
+def write(names: list[str], out: str | Path, progress=None) -> dict:
+    """Run ``names`` and write the report to ``out``; returns the index (also report.json)."""
+    import matplotlib.pyplot as plt
+
+    from . import scenarios
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    t_start = time.perf_counter()
+    entries, all_claims = [], []
+    for i, name in enumerate(names, 1):
+        sc = scenarios.get(name)
+        if progress:
+            print(f"[{i}/{len(names)}] {name} ...", end="", file=progress, flush=True)
+        t0 = time.perf_counter()
+        cfg = sc.resolve()
+        result = sc.run(cfg)
+        summary = sc.summary(result)
+        verdicts = [dict(v.as_dict(), scenario=name) for v in sc.claims(result)]
+        folder = out / name
+        folder.mkdir(exist_ok=True)
+        figs = []
+        for fig_name, fn in sc.figures().items():
+            fig = fn(result)
+            path = folder / f"{fig_name}.png"
+            fig.savefig(path, dpi=110)
+            plt.close(fig)
+            figs.append(path.name)
+        wall = time.perf_counter() - t0
+        (folder / "summary.json").write_text(dumps(summary))
+        (folder / "claims.json").write_text(dumps(verdicts))
+        (folder / "parameters.json").write_text(dumps(cfg))
+        md = [f"# {name}", "", sc.description, "", "## Claims", "", *_md_table(verdicts, name), "",
+              "## Summary", "", "```json", dumps(summary), "```", "", "## Figures", ""]
+        md += [f"![{f}]({f})" for f in figs]
+        md += ["", "## Parameters", "", "```json", dumps(cfg), "```", ""]
+        (folder / "README.md").write_text("\n".join(md))
+        entries.append({"name": name, "chapter": sc.chapter, "description": sc.description,
+                        "claims": verdicts, "summary": summary, "figures": [f"{name}/{f}" for f in figs],
+                        "parameters": cfg, "wall_time_s": wall})
+        all_claims += verdicts
+        if progress:
+            bad = sum(v["verdict"] == "violated" for v in verdicts)
+            print(f" {wall:.1f} s, {len(verdicts)} claims, {bad} violated", file=progress, flush=True)
+    totals = {k: sum(v["verdict"] == k for v in all_claims) for k in ("holds", "violated", "precondition-failed")}
+    repro = {"versions": _versions(), "git_revision": _git_revision(),
+             "wall_time_s": time.perf_counter() - t_start,
+             "scenarios": {e["name"]: {"seed": e["summary"].get("seed"), "dt": e["summary"].get("dt")}
+                           for e in entries}}
+    md = ["# ricl verification report", "",
+          f"{len(entries)} scenarios, {len(all_claims)} claim evaluations: "
+          + ", ".join(f"{v} {k}" for k, v in totals.items()) + ".", "",
+          "Violated and precondition-failed claims are explained in `docs/deviations.md` of the ricl "
+          "repository.", "", "## Every claim", "", *_md_table(all_claims), "", "## Scenarios", ""]
+    for e in entries:
+        md.append(f"- [{e['name']}]({e['name']}/README.md) (chapter {e['chapter']}): {e['description']} "
+                  f"({e['wall_time_s']:.1f} s)")
+    md += ["", "## Reproducibility", "", "```json", json.dumps(plain(repro), indent=2), "```", ""]
+    (out / "index.md").write_text("\n".join(md))
+    index = {"path": str(out / "index.md"), "totals": totals, "scenarios": entries, "reproducibility": repro}
+    (out / "report.json").write_text(dumps(index))
+    return index
