@@ -48,7 +48,7 @@ def _md_table(verdicts: list[dict], scenario: str | None = None) -> list[str]:
     for v in verdicts:
         margin = "-" if v["margin"] is None else f"{v['margin']:.3g}"
         row = ([v["scenario"]] if scenario is None else []) + [
-            f"`{v['id']}`", v["equations"], f"**{v['verdict']}**", margin, v["detail"].replace("|", "/")]
+            f"`{v['id']}`", v["equations"], f"**{v['verdict']}**", margin, v["detail"].replace("|", "\\|")]
         lines.append("| " + " | ".join(row) + " |")
     return lines
 

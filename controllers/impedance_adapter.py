@@ -1,0 +1,101 @@
+"""Impedance adaptation for a user's own robot loop: explore, learn, switch (Steps 1-3).
+
+:class:`ImpedanceAdapter` is the discrete counterpart of :mod:`controllers.adp` for a real
+loop: every call of :meth:`ImpedanceAdapter.step` takes the measured augmented state
+xi = [x'; x; z] (or [x; z]) and the measured interaction force f, accumulates the interval
+integrals (2.13) (trapezoidal in xi, the force held over each sample period), and returns the force the impedance model
+prescribes, f = -K0 xi + nu(t) while exploring and f = -K xi once the gain is learned.
+The learner never needs A or B.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ocp import validate
+
+from .adp import AdpData, AdpResult, AdpSettings, learn
+from .exploration import exploration
+
+
+class ImpedanceAdapter:
+    """Online off-policy impedance adaptation.
+
+    Parameters
+    ----------
+    Q : (p, p) PSD state weight of (2.18) (``InteractionProblem.Q``).
+    R : (q, q) PD force weight.
+    K0 : (q, p) stabilising initial gain, f = -K0 xi.
+    explore_time : length of Step 1 [s] (2 s in 2.3.1).  interval : data interval [s].
+    exploration_scale : multiplies nu of 2.3.1.  noise_std : the sensor's noise std (for the
+    rank test).  tol, max_iter, P0_scale : Steps 2-3 (see :class:`controllers.adp.AdpSettings`).
+    """
+
+    def __init__(self, Q, R, K0, explore_time: float = 2.0, interval: float = 0.1,
+                 exploration_scale: float = 1.0, noise_std: float = 0.0, tol: float = 1e-10,
+                 max_iter: int = 20, P0_scale: float = 10.0):
+        self.R = validate.positive_definite("R", validate.square("R", R))
+        self.Q = validate.positive_semidefinite("Q", validate.square("Q", Q))
+        self.p, self.q = self.Q.shape[0], self.R.shape[0]
+        self.K0 = validate.matrix("K0", K0, (self.q, self.p))
+        self.settings = AdpSettings(K0=self.K0, explore_time=explore_time, interval=interval,
+                                    exploration_scale=exploration_scale, noise_std=noise_std, tol=tol,
+                                    max_iter=max_iter, P0_scale=P0_scale)
+        self.K = self.K0.copy()
+        self.result: AdpResult | None = None
+        self._rows: list[tuple] = []
+        self._t0 = None
+        self._prev = None
+        self._acc = None
+        self._dt = []
+
+    @property
+    def learning(self) -> bool:
+        """True while exploring (Step 1), False once the learned gain is in use."""
+        return self.result is None
+
+    def _bar(self, xi):
+        iu = np.triu_indices(self.p)
+        return np.outer(xi, xi)[iu]
+
+    def step(self, t: float, xi, f, dt: float | None = None) -> np.ndarray:
+        """One loop tick at time ``t`` [s] with measured ``xi`` (p,) and force ``f`` (q,).
+
+        ``f`` is the interaction force that acted over the last sample period (in a
+        zero-order-hold force loop: the force prescribed at the previous tick); it is ignored
+        on the first call.  Returns the prescribed interaction force (q,).  ``dt`` is unused (the spacing of the
+        calls is taken from ``t``) and accepted for the common ``step(t, measurement, dt)`` form.
+        """
+        xi = validate.vector("xi", xi, self.p)
+        f = validate.vector("f", f, self.q)
+        if not self.learning:
+            return -self.K @ xi
+        if self._t0 is None:
+            self._t0, self._bar0 = t, self._bar(xi)
+            self._acc = [np.zeros(self.p * self.p), np.zeros(self.p * self.q), np.zeros(self.q)]
+        else:
+            tp, xp = self._prev
+            h = t - tp
+            self._dt.append(h)
+            self._acc[0] += 0.5 * h * (np.kron(xp, xp) + np.kron(xi, xi))
+            self._acc[1] += 0.5 * h * np.kron(xp + xi, f)
+            self._acc[2] += h * f * f
+            s = self.settings
+            if t - self._t0 >= (len(self._rows) + 1) * s.interval - 1e-9:
+                bar = self._bar(xi)
+                self._rows.append((bar - self._bar0, *[a.copy() for a in self._acc]))
+                self._bar0 = bar
+                for a in self._acc:
+                    a[:] = 0.0
+            if t - self._t0 >= s.explore_time - 1e-9:
+                self._learn()
+                return -self.K @ xi
+        self._prev = (t, xi)
+        return -self.K0 @ xi + np.asarray(exploration(t - self._t0, self.q, self.settings.exploration_scale)).ravel()
+
+    def _learn(self) -> None:
+        cols = list(zip(*self._rows))
+        data = AdpData(*(np.array(c) for c in cols), noise_std=self.settings.noise_std,
+                       dt=float(np.median(self._dt)), interval=self.settings.interval)
+        self.result = learn(data, self.Q, self.R, self.K0, self.settings)
+        self.K = self.result.K
