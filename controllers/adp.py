@@ -145,6 +145,7 @@ class AdpIteration:
     K_next: np.ndarray
     cond: float
     residual: float
+    uncertain: bool = False
 
 
 @dataclass
@@ -346,8 +347,28 @@ class _Evaluator:
         return P, K_next, Theta, Xi, sol
 
 
+def _min_eig_std(Theta, resid_vec, P, p) -> tuple[float, float]:
+    """lambda_min(P) and its least-squares standard error (0 without redundant rows)."""
+    lam, vecs = np.linalg.eigh(P)
+    l, c = Theta.shape
+    c_p = p * (p + 1) // 2
+    if l <= c:
+        return float(lam[0]), 0.0
+    s2 = float(resid_vec @ resid_vec) / (l - c)
+    cov = s2 * np.linalg.pinv(Theta.T @ Theta)[:c_p, :c_p]
+    v = vecs[:, 0]
+    iu = np.triu_indices(p)
+    g = v[iu[0]] * v[iu[1]]
+    return float(lam[0]), float(np.sqrt(max(g @ cov @ g, 0.0)))
+
+
 def _iterate(ev: _Evaluator, K0, tol, max_iter, P0):
-    """Steps 2-3; raises on a non-positive-definite P_k (trap: non-stabilising K_k)."""
+    """Steps 2-3; raises on a P_k that is not positive definite (trap: non-stabilising K_k).
+
+    With noisy data, lambda_min(P_k) is compared with its least-squares standard error:
+    below -3 std the iteration is refused, within +-3 std it goes on and the step is marked
+    ``uncertain`` (a warning follows).
+    """
     K, P_prev = K0, P0
     its = []
     for k in range(max_iter):
@@ -359,14 +380,18 @@ def _iterate(ev: _Evaluator, K0, tol, max_iter, P0):
                 "rank condition (2.11) holds: U has eigenvalues with lambda_i + lambda_j ~ 0 "
                 "(e.g. U = 0 or an undamped oscillator); use a slightly damped U",
             )
-        resid = float(np.linalg.norm(Theta @ sol - Xi) / max(np.linalg.norm(Xi), 1e-300))
-        its.append(AdpIteration(k, K, P, K_next, float(sv[0] / sv[-1]), resid))
-        lam = np.linalg.eigvalsh(P)
-        if lam.min() <= 0:
+        r = Theta @ sol - Xi
+        resid = float(np.linalg.norm(r) / max(np.linalg.norm(Xi), 1e-300))
+        lam, std = _min_eig_std(Theta, r, P, ev.p)
+        if lam <= -3.0 * std or (std == 0.0 and lam <= 0):
             raise InputError(
-                "adp.K0", f"policy evaluation gave P_{k} with eigenvalue {lam.min():.3g} <= 0: "
-                f"K_{k} does not stabilise the environment (or the data are too noisy to tell)",
+                "adp.K0", f"policy evaluation gave P_{k} with eigenvalue {lam:.3g} <= 0 (standard "
+                f"error {std:.2g}): K_{k} does not stabilise the environment, or the data are too "
+                "noisy to tell",
             )
+        it = AdpIteration(k, K, P, K_next, float(sv[0] / sv[-1]), resid)
+        it.uncertain = lam <= 3.0 * std
+        its.append(it)
         done = np.linalg.norm(P - P_prev) < tol
         K, P_prev = K_next, P
         if done:
@@ -451,6 +476,11 @@ def _diagnose(result: AdpResult, data: AdpData, Q, R, K0, settings: AdpSettings)
     elif d["jackknife"] > 1e-3:
         w.append(f"gain uncertain: leave-one-interval-out re-fits spread by {100 * d['jackknife']:.3g} % "
                  "of ||K|| (measurement noise or inner-loop error); collect longer data")
+    n_unc = sum(it.uncertain for it in result.iterations)
+    d["uncertain_iterations"] = n_unc
+    if n_unc:
+        w.append(f"{n_unc} iteration(s) had a P_k whose smallest eigenvalue is within 3 standard "
+                 "errors of 0: positive definiteness (a stabilising K_k) is not certain")
     if d["residual"] > 1e-6:
         w.append(f"data inconsistent with a linear time-invariant loop: relative least-squares "
                  f"residual {d['residual']:.3g} of (2.12)")

@@ -1,0 +1,131 @@
+"""ADP impedance adaptation (2.11)-(2.14) against CARE and model-based Kleinman, and its traps."""
+
+import numpy as np
+import pytest
+
+from controllers import adp
+from ocp.errors import InputError
+from ocp.riccati import kleinman, solve_care
+
+
+CASES = {
+    "mds-n1": dict(kind="mass-damping-stiffness", M=0.7, C=0.3, G=2.0, U=-0.8, Q1=0.5, Q2=3.0, R=0.4),
+    "ds-n1": dict(kind="damping-stiffness", C=0.6, G=0.4, U=-0.3, Q2=2.0, R=1.5),
+    "mds-thesis": dict(kind="mass-damping-stiffness", M=0.01, C=0.01, G=1.0, U=-18.0),
+    "ds-thesis": dict(kind="damping-stiffness", C=0.001, G=1.0, U=-18.0),
+    "mds-n2": dict(kind="mass-damping-stiffness", M=[[1.0, 0.2], [0.2, 0.6]], C=[[0.8, 0.1], [0.1, 0.4]],
+                   G=[[1.5, -0.3], [-0.3, 0.9]], U=[[-0.4, 1.5], [-1.5, -0.4]], V=np.eye(2), z0=[0.2, 0.1],
+                   Q1=np.eye(2), Q2=2 * np.eye(2), R=np.eye(2)),
+    "ds-n2": dict(kind="damping-stiffness", C=[[1.0, 0.3], [0.3, 0.7]], G=[[0.5, 0.0], [0.0, 1.2]],
+                  U=[[-0.3, 0.0], [0.0, -0.9]], V=np.eye(2), z0=[0.2, -0.1], Q2=np.eye(2), R=2 * np.eye(2)),
+}
+
+
+def run(pr, **kw):
+    st = adp.AdpSettings(**kw)
+    data = adp.collect(pr, st)
+    K0 = adp.initial_gain(pr, st)
+    return data, adp.learn(data, pr.Q, pr.R, K0, st), K0
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_noise_free_matches_care(problem_factory, name):
+    pr = problem_factory(**CASES[name])
+    explore = 8.0 if pr.n == 2 else None
+    data, res, K0 = run(pr, explore_time=explore)
+    K_star = solve_care(pr.A, pr.B, pr.Q, pr.R).K
+    assert np.linalg.norm(res.K - K_star) / np.linalg.norm(K_star) <= 1e-6
+    assert res.converged and len(res.iterations) <= 10
+    assert res.warnings == []
+    # every iterate equals model-based Kleinman from the same K0 (independent implementation)
+    _, Ks = kleinman(pr.A, pr.B, pr.Q, pr.R, K0, tol=0.0, max_iter=len(res.iterations))
+    for it, Kk in zip(res.iterations, Ks):
+        assert np.linalg.norm(it.K - Kk) / np.linalg.norm(K_star) <= 1e-6
+
+
+def test_one_policy_iteration_step_matches_lyapunov(problem_factory):
+    pr = problem_factory(**CASES["mds-n1"])
+    data, res, K0 = run(pr)
+    Ps, Ks = kleinman(pr.A, pr.B, pr.Q, pr.R, K0, tol=0.0, max_iter=1)
+    np.testing.assert_allclose(res.iterations[0].P, Ps[0], rtol=1e-7, atol=1e-9)
+
+
+def test_non_stabilising_K0_refused_before_collection(problem_factory):
+    pr = problem_factory(M=1.0, C=0.5, G=0.5)
+    with pytest.raises(InputError, match="does not stabilise") as exc:
+        run(pr, K0=[[1.0, 1.0, -1.0]])  # the thesis's f0 read literally: removes damping/stiffness
+    assert exc.value.field == "adp.K0"
+
+
+def test_learner_refuses_non_stabilising_policy(problem_factory):
+    # Off-policy data from a stabilising loop, policy evaluation of a destabilising gain: the
+    # iteration would converge to a wrong Riccati solution; P_k > 0 is checked at every step.
+    pr = problem_factory(M=1.0, C=0.5, G=0.5)
+    data, _, _ = run(pr)
+    bad = np.array([[1.0, 1.0, -1.0]])
+    with pytest.raises(InputError, match="not stabilise"):
+        adp.learn(data, pr.Q, pr.R, bad, adp.AdpSettings())
+
+
+def test_rank_test_is_noise_aware(problem_factory):
+    # with noise and no exploration numpy's rank test passes; the noise floor must not
+    pr = problem_factory()
+    st = adp.AdpSettings(noise_std=1e-3, exploration_scale=0.0, explore_time=10.0, interval=0.5)
+    data = adp.collect(pr, st)
+    iu = np.triu_indices(pr.p)
+    D = np.hstack([data.Ixx[:, iu[0] * pr.p + iu[1]], data.Ixu])
+    assert np.linalg.matrix_rank(D) == adp.unknowns(pr.p, pr.q)
+    with pytest.raises(InputError, match="rank condition"):
+        adp.learn(data, pr.Q, pr.R, pr.default_K0(), st)
+
+
+def test_too_few_intervals_says_how_many(problem_factory):
+    pr = problem_factory(**CASES["mds-n2"])
+    with pytest.raises(InputError, match=r"need at least 33 intervals, have 20"):
+        run(pr, explore_time=2.0)
+
+
+def test_repeated_reference_eigenvalues_refused(problem_factory):
+    pr = problem_factory(**{**CASES["mds-n2"], "U": -0.5 * np.eye(2)})
+    with pytest.raises(InputError, match="repeated"):
+        run(pr, explore_time=8.0)
+
+
+def test_default_exploration_time_grows_with_unknowns(problem_factory):
+    assert adp.explore_time(problem_factory(), adp.AdpSettings()) == 2.0
+    assert adp.explore_time(problem_factory(**CASES["mds-n2"]), adp.AdpSettings()) == pytest.approx(6.6)
+
+
+@pytest.mark.parametrize("kind", ["mass-damping-stiffness", "damping-stiffness"])
+def test_noise_median_error_and_warnings(problem_factory, kind):
+    # 1e-3 noise on x, x', f with 10 s / 0.5 s: median relative error <= 0.1 over seeds,
+    # and every result off by more than 0.1 % carries a warning
+    pr = problem_factory(kind=kind)
+    K_star = solve_care(pr.A, pr.B, pr.Q, pr.R).K
+    errs = []
+    for seed in range(7):
+        _, res, _ = run(pr, noise_std=1e-3, explore_time=10.0, interval=0.5, seed=seed)
+        err = np.linalg.norm(res.K - K_star) / np.linalg.norm(K_star)
+        errs.append(err)
+        if err > 1e-3:
+            assert res.warnings
+    assert np.median(errs) <= 0.1
+
+
+def test_noisy_data_are_flagged_with_numbers(problem_factory):
+    pr = problem_factory()
+    _, res, _ = run(pr, noise_std=1e-3, explore_time=10.0, interval=0.5)
+    assert res.diagnostics["residual"] > 1e-6
+    assert any("%" in w or "residual" in w for w in res.warnings)
+
+
+@pytest.mark.parametrize("field,kw", [
+    ("adp.interval", {"interval": 0.0}),
+    ("adp.noise_std", {"noise_std": -1.0}),
+    ("adp.max_iter", {"max_iter": 0}),
+    ("adp.estimator", {"estimator": "magic"}),
+])
+def test_settings_refuse_bad_values(field, kw):
+    with pytest.raises(InputError) as exc:
+        adp.AdpSettings(**kw)
+    assert exc.value.field == field

@@ -1,0 +1,57 @@
+"""CARE front against closed forms and independent solvers; refusal of ill-posed problems."""
+
+import numpy as np
+import pytest
+
+from ocp.errors import InputError
+from ocp.riccati import kleinman, solve_care
+
+
+@pytest.mark.parametrize("Q,R", [(1.0, 1.0), (4.0, 0.25), (10.0, 3.0)])
+def test_scalar_integrator_closed_form(Q, R):
+    # x' = u, cost int Q x^2 + R u^2: P = sqrt(QR), K = sqrt(Q/R) (python-control's reference case)
+    sol = solve_care([[0.0]], [[1.0]], [[Q]], [[R]])
+    assert sol.P[0, 0] == pytest.approx(np.sqrt(Q * R), rel=1e-12)
+    assert sol.K[0, 0] == pytest.approx(np.sqrt(Q / R), rel=1e-12)
+    assert sol.residual < 1e-12
+
+
+def test_double_integrator_closed_form():
+    # x'' = u, Q = I, R = 1: P = [[sqrt3, 1], [1, sqrt3]] (textbook closed form)
+    sol = solve_care([[0, 1], [0, 0]], [[0], [1]], np.eye(2), [[1]])
+    s3 = np.sqrt(3.0)
+    np.testing.assert_allclose(sol.P, [[s3, 1], [1, s3]], rtol=1e-12)
+
+
+def test_control_crosscheck(problem_factory):
+    pr = problem_factory()
+    sol = solve_care(pr.A, pr.B, pr.Q, pr.R, crosscheck=("kleinman", "control"))
+    assert sol.crosscheck["control"] < 1e-10
+    assert sol.crosscheck["kleinman"] < 1e-10
+
+
+def test_kleinman_converges_quadratically(problem_factory):
+    pr = problem_factory()
+    sol = solve_care(pr.A, pr.B, pr.Q, pr.R)
+    Ps, _ = kleinman(pr.A, pr.B, pr.Q, pr.R, pr.default_K0(), tol=0.0, max_iter=8)
+    errs = [np.linalg.norm(P - sol.P) / np.linalg.norm(sol.P) for P in Ps]
+    assert errs[-1] < 1e-12
+    # monotone non-increasing P_k (Kleinman 1968)
+    for a, b in zip(Ps, Ps[1:]):
+        assert np.linalg.eigvalsh(a - b).min() > -1e-12
+
+
+@pytest.mark.parametrize("A,B,Q,R,field", [
+    ([[0.0, 0.0], [0.0, 0.0]], [[1.0], [0.0]], np.eye(2), [[1.0]], "A, B"),   # mode 0 uncontrollable
+    ([[1.0]], [[1.0]], [[0.0]], [[1.0]], "Q"),                                 # unstable, no cost
+    ([[0.0]], [[1.0]], [[1.0]], [[0.0]], "R"),
+    ([[0.0]], [[1.0]], [[-1.0]], [[1.0]], "Q"),
+    ([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]], [[1.0, 0.5], [0.0, 1.0]], [[1.0]], "Q"),  # not symmetric
+    ([[0.0, 1.0]], [[1.0]], [[1.0]], [[1.0]], "A"),
+    ([[0.0]], [[1.0], [1.0]], [[1.0]], [[1.0]], "B"),
+    ([[np.nan]], [[1.0]], [[1.0]], [[1.0]], "A"),
+])
+def test_refuses_ill_posed(A, B, Q, R, field):
+    with pytest.raises(InputError) as exc:
+        solve_care(A, B, Q, R)
+    assert exc.value.field == field

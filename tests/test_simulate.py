@@ -1,0 +1,51 @@
+"""RK4 simulator against the matrix exponential; mapaccum path vs Python-loop path."""
+
+import casadi as ca
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+from ocp.simulate import Simulator, evaluate_signals
+
+A = np.array([[0.0, 1.0], [-4.0, -0.4]])
+
+
+def linear_ode():
+    t, x, u, p = ca.SX.sym("t"), ca.SX.sym("x", 2), ca.SX.sym("u", 1), ca.SX.sym("p", 1)
+    return ca.Function("lin", [t, x, u, p], [ca.mtimes(ca.DM(A), x) + ca.vertcat(0, u + p)])
+
+
+def test_rk4_matches_expm_and_is_fourth_order():
+    x0 = np.array([1.0, 0.0])
+    exact = expm(A * 2.0) @ x0
+    errs = []
+    for dt in (0.02, 0.01):
+        sim = Simulator(linear_ode(), dt, chunk=37)  # odd chunk: exercises chaining
+        tr = sim.run(x0, int(round(2.0 / dt)))
+        errs.append(np.linalg.norm(tr.x[-1] - exact))
+        assert tr.t[-1] == pytest.approx(2.0)
+    assert errs[1] < 1e-8
+    assert 12 < errs[0] / errs[1] < 20  # 2^4 = 16 for a fourth-order method
+
+
+def test_loop_path_equals_mapaccum_path():
+    sim = Simulator(linear_ode(), 1e-3)
+    u = np.sin(np.arange(500) * 1e-3)[:, None]
+    a = sim.run([0.3, -0.1], 500, u=u, p=[0.2])
+    b = sim.run_loop([0.3, -0.1], 500, lambda t, x: np.sin(t), p=[0.2])
+    np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(a.u, b.u, atol=1e-15)
+
+
+def test_signals_and_save(tmp_path):
+    sim = Simulator(linear_ode(), 1e-2, state_names=["pos", "vel"])
+    tr = sim.run([1.0, 0.0], 10)
+    t, x, u, p = ca.SX.sym("t"), ca.SX.sym("x", 2), ca.SX.sym("u", 1), ca.SX.sym("p", 1)
+    fn = ca.Function("sig", [t, x, u, p], [x[0] ** 2], ["t", "x", "u", "p"], ["energy"])
+    tr.signals.update(evaluate_signals(fn, tr))
+    np.testing.assert_allclose(tr.signals["energy"], tr.state("pos") ** 2)
+    for suffix in (".npz", ".csv"):
+        path = tr.save(tmp_path / f"trace{suffix}")
+        assert path.stat().st_size > 0
+    data = np.load(tmp_path / "trace.npz")
+    np.testing.assert_allclose(data["vel"], tr.state("vel"))
