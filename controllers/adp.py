@@ -247,12 +247,14 @@ def collect(problem: InteractionProblem, settings: AdpSettings, loop: Loop | Non
             f"{np.round(eig[eig.real >= 0], 4).tolist()} have Re >= 0 (policy iteration from it "
             "converges to a wrong, non-stabilising Riccati solution)",
         )
+    T = explore_time(problem, settings)
+    ratio = T / settings.interval
+    if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
+        raise InputError("adp.explore_time", f"must be a multiple of adp.interval = {settings.interval:g} s, got {T:g}")
     dt = loop.sim.dt if loop is not None else resolve_dt(problem, K0, settings)
     loop = loop or Loop(problem, dt)
-    n_steps = settings.steps(explore_time(problem, settings), "explore_time", dt)
     per = settings.steps(settings.interval, "interval", dt)
-    if n_steps % per:
-        raise InputError("adp.explore_time", f"must be a multiple of adp.interval = {settings.interval} s")
+    n_steps = per * int(round(ratio))
     p, q = problem.p, problem.q
     ne = problem.environment.state_size
     rng = np.random.default_rng(settings.seed)

@@ -1,0 +1,160 @@
+"""The ``ricl`` command: JSON fields, exit codes, one-line errors, lazy imports."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from verify.cli import main
+
+MDS = """
+[environment]
+kind = "mass-damping-stiffness"
+M = 1.0
+C = 1.0
+G = 1.0
+[reference]
+U = -0.5
+V = 1.0
+z0 = 0.2
+[weights]
+Q1 = 1.0
+Q2 = 1.0
+R = 1.0
+"""
+
+
+def ricl(*args):
+    return subprocess.run([sys.executable, "-m", "verify.cli", *args], capture_output=True, text=True)
+
+
+@pytest.fixture
+def mds_file(tmp_path):
+    p = tmp_path / "mds.toml"
+    p.write_text(MDS)
+    return p
+
+
+def test_lqr_json_fields(mds_file, capsys):
+    assert main(["lqr", str(mds_file), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert {"K", "P", "residual", "eigenvalues", "impedance"} <= set(out)
+    assert set(out["impedance"]) >= {"damping", "stiffness", "feedforward"}
+    assert out["impedance"]["stiffness"][0][0] == pytest.approx(np.sqrt(2) - 1, rel=1e-9)
+    assert out["residual"] < 1e-12
+
+
+def test_adp_json_fields_and_accuracy(mds_file, capsys):
+    assert main(["adp", str(mds_file), "--json", "--set", "weights.Q1=3.0"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert {"K", "K_lqr", "error", "converged", "warnings", "iterations"} <= set(out)
+    assert out["error"] <= 1e-6 and out["converged"] and out["warnings"] == []
+    assert set(out["iterations"][0]) >= {"k", "K", "P", "error"}
+
+
+def test_lqr_json_file_input(tmp_path, capsys):
+    p = tmp_path / "ds.json"
+    p.write_text(json.dumps({"environment": {"kind": "damping-stiffness", "C": 2.0, "G": 0.5},
+                             "weights": {"Q2": 1.0, "R": 1.0}}))
+    assert main(["lqr", str(p), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["impedance"]["damping"] is None
+
+
+@pytest.mark.parametrize("sets,field", [
+    (["adp.K0=[[1.0, 1.0, -1.0]]", "environment.C=0.5", "environment.G=0.5"], "adp.K0"),
+    (["adp.exploration_scale=0.0", "adp.noise_std=1e-3", "adp.explore_time=10.0", "adp.interval=0.5"], "adp"),
+    (["weights.R=0.0"], "weights.R"),
+    (["weights.Q2=-1.0"], "weights.Q2"),
+    (["environment.C=[[1.0, 0.0]]"], "environment.C"),
+    (["environment.C=[[1.0, 0.0], [0.0, 1.0]]", "environment.G=[[1, 0, 0], [0, 1, 0], [0, 0, 1]]"],
+     "environment."),
+    (["environment.M=nan"], "environment.M"),
+    (["weights.Q3=1.0"], "weights.Q3"),
+    (["reference.U=0.0"], "reference.U"),
+    (["adp.interval=0.0333"], "adp.explore_time"),
+    (["adp.dt=0.003"], "adp.interval"),
+])
+def test_bad_input_exits_2_with_one_line(mds_file, sets, field):
+    args = ["adp", str(mds_file)]
+    for s in sets:
+        args += ["--set", s]
+    r = ricl(*args)
+    assert r.returncode == 2, r.stderr
+    assert "Traceback" not in r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and field in lines[0]
+
+
+def test_unknown_table_in_file(tmp_path):
+    p = tmp_path / "bad.toml"
+    p.write_text(MDS + "\n[extra]\nx = 1\n")
+    r = ricl("lqr", str(p))
+    assert r.returncode == 2 and "extra" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_missing_file_and_unknown_scenario():
+    assert ricl("lqr", "/nonexistent.toml").returncode == 2
+    r = ricl("verify", "nope")
+    assert r.returncode == 2 and "ch2-mds" in r.stderr
+
+
+def test_lqr_does_not_import_control_or_matplotlib(mds_file):
+    code = ("import sys; from verify.cli import main; main(['lqr', %r, '--json']); "
+            "bad = [m for m in ('control', 'matplotlib') if m in sys.modules]; "
+            "sys.exit(1 if bad else 0)") % str(mds_file)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+
+
+def test_scenarios_list_and_parameters(capsys):
+    assert main(["scenarios", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    names = {r["name"] for r in rows}
+    assert {"ch2-mds", "ch2-mds-q10", "ch2-ds"} <= names
+    assert main(["scenarios", "ch2-mds", "--json"]) == 0
+    params = json.loads(capsys.readouterr().out)
+    assert params["environment"]["M"] == 0.01 and params["adp"]["interval"] == 0.1
+
+
+def test_verify_json(capsys):
+    assert main(["verify", "ch2-ds-plausible", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    ids = {c["id"] for c in out["claims"]}
+    assert {"ch2.convergence", "ch2.rank", "ch2.monotone", "ch2.optimal-cost"} <= ids
+    for c in out["claims"]:
+        assert set(c) >= {"id", "equations", "verdict", "margin", "detail"}
+        assert c["verdict"] in ("holds", "violated", "precondition-failed")
+
+
+def test_verify_reports_violation_with_exit_1(capsys):
+    # a horizon too short for the cost claim's 1 % tail is a precondition failure, not a pass;
+    # a max_iter of 2 cannot reach 1e-6: convergence is violated and the exit code says so
+    code = main(["verify", "ch2-mds-plausible", "--json", "--set", "adp.max_iter=2"])
+    out = json.loads(capsys.readouterr().out)
+    conv = next(c for c in out["claims"] if c["id"] == "ch2.convergence")
+    assert conv["verdict"] == "violated" and conv["margin"] < 0
+    assert code == 1
+
+
+def test_simulate_writes_trace(tmp_path, capsys):
+    out_file = tmp_path / "run.csv"
+    assert main(["simulate", "ch2-ds-plausible", "--json", "--out", str(out_file)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["error"] < 1e-6 and "wall_time_s" in summary
+    header = out_file.read_text().splitlines()[0].split(",")
+    assert header[:3] == ["t", "x0", "z0"] and "f" in header
+
+
+def test_report_writes_markdown_png_json(tmp_path):
+    r = ricl("report", "--only", "ch2-ds-plausible", "--out", str(tmp_path / "rep"))
+    assert r.returncode == 0, r.stderr
+    rep = tmp_path / "rep"
+    index = (rep / "index.md").read_text()
+    assert "ch2.convergence" in index and "Reproducibility" in index
+    pngs = sorted(p.name for p in (rep / "ch2-ds-plausible").glob("*.png"))
+    assert pngs == ["force.png", "gain_error.png", "position.png"]
+    data = json.loads((rep / "report.json").read_text())
+    assert data["totals"]["violated"] == 0

@@ -1,0 +1,23 @@
+"""``--set`` parsing and unknown-key refusal."""
+
+import pytest
+
+from ocp.errors import InputError
+from verify import config
+
+SCHEMA = {"a": {"b": 1.0, "c": None}, "humans": [{"center": [0.0, 0.0]}], "dt": 0.001}
+
+
+def test_set_parses_toml_values():
+    cfg = config.resolve(SCHEMA, sets=["a.b=2.5", "a.c=[1.0, -0.3]", "humans.0.center=[1.0,-0.3]", "dt=1e-4"])
+    assert cfg["a"]["b"] == 2.5 and cfg["a"]["c"] == [1.0, -0.3]
+    assert cfg["humans"][0]["center"] == [1.0, -0.3] and cfg["dt"] == 1e-4
+
+
+@pytest.mark.parametrize("assignment,field", [
+    ("a.x=1", "a.x"), ("zz=1", "zz"), ("humans.3.center=[0,0]", "humans.3"), ("novalue", "--set"),
+])
+def test_set_refuses(assignment, field):
+    with pytest.raises(InputError) as exc:
+        config.resolve(SCHEMA, sets=[assignment])
+    assert exc.value.field == field
