@@ -468,7 +468,12 @@ def _diagnose(result: AdpResult, data: AdpData, Q, R, K0, settings: AdpSettings)
         d["jackknife"], d["jackknife_failed"] = None, 0
     w = result.warnings
     if not result.converged:
-        w.append(f"stop rule ||P_k - P_k-1|| < {settings.tol:g} not met in {settings.max_iter} iterations")
+        its = result.iterations
+        dP = np.linalg.norm(its[-1].P - its[-2].P) if len(its) > 1 else float("nan")
+        nP = np.linalg.norm(its[-1].P)
+        w.append(f"stop rule ||P_k - P_k-1|| < {settings.tol:g} not met in {settings.max_iter} iterations "
+                 f"(last ||P_k - P_k-1|| = {dP:.2g} with ||P_k|| = {nP:.3g}, relative {dP / nP:.2g}; the "
+                 "tolerance is absolute, as in 2.3.1)")
     if d["jackknife_failed"]:
         w.append(f"{d['jackknife_failed']} of {l} leave-one-interval-out re-fits gave a P_k that is "
                  "not positive definite: the data barely determine the gain")
@@ -486,6 +491,6 @@ def _diagnose(result: AdpResult, data: AdpData, Q, R, K0, settings: AdpSettings)
     if d["residual"] > 1e-6:
         w.append(f"data inconsistent with a linear time-invariant loop: relative least-squares "
                  f"residual {d['residual']:.3g} of (2.12)")
-    if d["cond"] > 1e10:
+    if d["cond"] > 1e8:
         w.append(f"policy evaluation ill-conditioned: cond(Theta) = {d['cond']:.3g} (very slow or "
                  "very fast reference generator U, or weak excitation)")

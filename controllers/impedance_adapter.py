@@ -94,7 +94,7 @@ class ImpedanceAdapter:
         return -self.K0 @ xi + np.asarray(exploration(t - self._t0, self.q, self.settings.exploration_scale)).ravel()
 
     def _learn(self) -> None:
-        cols = list(zip(*self._rows))
+        cols = list(zip(*self._rows, strict=True))
         data = AdpData(*(np.array(c) for c in cols), noise_std=self.settings.noise_std,
                        dt=float(np.median(self._dt)), interval=self.settings.interval)
         self.result = learn(data, self.Q, self.R, self.K0, self.settings)

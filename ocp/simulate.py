@@ -163,7 +163,7 @@ def evaluate_signals(fn: ca.Function, trace: Trace, p=None) -> dict[str, np.ndar
     outs = fn.map(N)(trace.t[None, :], trace.x.T, u.T, p)
     outs = outs if isinstance(outs, (list, tuple)) else [outs]
     result = {}
-    for name, val in zip(fn.name_out(), outs):
+    for name, val in zip(fn.name_out(), outs, strict=True):
         arr = np.asarray(val).T
         result[name] = arr[:, 0] if arr.shape[1] == 1 else arr
     return result

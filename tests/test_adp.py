@@ -7,7 +7,6 @@ from controllers import adp
 from ocp.errors import InputError
 from ocp.riccati import kleinman, solve_care
 
-
 CASES = {
     "mds-n1": dict(kind="mass-damping-stiffness", M=0.7, C=0.3, G=2.0, U=-0.8, Q1=0.5, Q2=3.0, R=0.4),
     "ds-n1": dict(kind="damping-stiffness", C=0.6, G=0.4, U=-0.3, Q2=2.0, R=1.5),
@@ -39,7 +38,7 @@ def test_noise_free_matches_care(problem_factory, name):
     assert res.warnings == []
     # every iterate equals model-based Kleinman from the same K0 (independent implementation)
     _, Ks = kleinman(pr.A, pr.B, pr.Q, pr.R, K0, tol=0.0, max_iter=len(res.iterations))
-    for it, Kk in zip(res.iterations, Ks):
+    for it, Kk in zip(res.iterations, Ks[:-1], strict=True):
         assert np.linalg.norm(it.K - Kk) / np.linalg.norm(K_star) <= 1e-6
 
 
@@ -129,3 +128,19 @@ def test_settings_refuse_bad_values(field, kw):
     with pytest.raises(InputError) as exc:
         adp.AdpSettings(**kw)
     assert exc.value.field == field
+
+
+def test_slow_reference_conditioning_is_reported(problem_factory):
+    # trap 4a: a slow U makes Theta ill-conditioned (P_zz ~ 1/|U|); the number is reported
+    _, slow, _ = run(problem_factory(U=-1e-3))
+    _, normal, _ = run(problem_factory(U=-0.5))
+    assert slow.diagnostics["cond"] > 50 * normal.diagnostics["cond"]
+
+
+def test_fast_reference_feedforward_flagged(problem_factory):
+    # trap 4b: a fast U leaves the feed-forward gain poorly excited; the result carries warnings
+    pr = problem_factory(U=-50.0)
+    _, res, _ = run(pr)
+    K_star = solve_care(pr.A, pr.B, pr.Q, pr.R).K
+    assert np.linalg.norm(res.K - K_star) / np.linalg.norm(K_star) > 1e-6
+    assert res.warnings

@@ -102,9 +102,9 @@ def test_missing_file_and_unknown_scenario():
 
 
 def test_lqr_does_not_import_control_or_matplotlib(mds_file):
-    code = ("import sys; from verify.cli import main; main(['lqr', %r, '--json']); "
+    code = (f"import sys; from verify.cli import main; main(['lqr', {str(mds_file)!r}, '--json']); "
             "bad = [m for m in ('control', 'matplotlib') if m in sys.modules]; "
-            "sys.exit(1 if bad else 0)") % str(mds_file)
+            "sys.exit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
 

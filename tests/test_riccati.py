@@ -37,7 +37,7 @@ def test_kleinman_converges_quadratically(problem_factory):
     errs = [np.linalg.norm(P - sol.P) / np.linalg.norm(sol.P) for P in Ps]
     assert errs[-1] < 1e-12
     # monotone non-increasing P_k (Kleinman 1968)
-    for a, b in zip(Ps, Ps[1:]):
+    for a, b in zip(Ps[:-1], Ps[1:], strict=True):
         assert np.linalg.eigvalsh(a - b).min() > -1e-12
 
 

@@ -40,6 +40,8 @@ def cmd_lqr(args) -> int:
     cfg, pr = _problem_cfg(args)
     sol = solve_care(pr.A, pr.B, pr.Q, pr.R, crosscheck=("kleinman",) + (("control",) if args.control else ()))
     imp = pr.impedance(sol.K)
+    damping = _fmt(imp.damping) if imp.damping is not None else "-"
+    ff = _fmt(imp.feedforward) if imp.feedforward is not None else _fmt(imp.feedforward_z) + " (on z)"
     out = {"K": sol.K, "P": sol.P, "residual": sol.residual, "eigenvalues": list(sol.eigenvalues),
            "impedance": imp.as_dict(), "crosscheck": sol.crosscheck, "state": pr.state_names,
            "A": pr.A, "B": pr.B, "Q": pr.Q, "R": pr.R}
@@ -47,8 +49,8 @@ def cmd_lqr(args) -> int:
             f"Riccati residual (relative) = {sol.residual:.3e}; cross-checks: "
             + ", ".join(f"{k} {v:.2e}" for k, v in sol.crosscheck.items())
             + f"\nclosed-loop eigenvalues: {_fmt(sol.eigenvalues)}\n"
-            f"impedance (force on the environment): damping {_fmt(imp.damping) if imp.damping is not None else '-'}, "
-            f"stiffness {_fmt(imp.stiffness)}, feed-forward {_fmt(imp.feedforward) if imp.feedforward is not None else _fmt(imp.feedforward_z) + ' (on z)'}")
+            f"impedance (force on the environment): damping {damping}, stiffness {_fmt(imp.stiffness)}, "
+            f"feed-forward {ff}")
     _print(args, out, text)
     return 0
 
