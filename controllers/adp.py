@@ -29,7 +29,7 @@ from ocp.simulate import Simulator, Trace
 
 from .exploration import exploration
 
-ESTIMATORS = ("lstsq",)
+ESTIMATORS = ("lstsq", "window")
 
 
 @dataclass(frozen=True)
@@ -48,7 +48,13 @@ class AdpSettings:
     dt : RK4 step and sensor sample period [s]; ``None`` picks min(1 ms, 0.05 / |lambda|_max)
         of the loop under K0 and under the LQR gain, rounded to divide ``interval``
         (a stiff environment needs it: C_E = 0.001 gives a 2000 1/s pole).
-    estimator : how (2.12) is solved: "lstsq" (plain least squares, as printed).
+    estimator : how the data of (2.13) are formed: "lstsq" (point samples at the interval
+        ends, as printed) or "window": every interval end is replaced by the average over the
+        ``window`` seconds that follow it, on both sides of the identity
+        xibar(t_b)'P_hat - xibar(t_a)'P_hat = int_{t_a}^{t_b} (...) dt, which therefore stays
+        exact while the endpoint measurement noise -- the dominant error of (2.12) under noise --
+        is averaged over window/dt samples.  The last interval is shortened by ``window``.
+    window : averaging length [s] of "window" (default interval / 2).
     """
 
     K0: np.ndarray | None = None
@@ -62,6 +68,7 @@ class AdpSettings:
     seed: int = 0
     dt: float | None = None
     estimator: str = "lstsq"
+    window: float | None = None
 
     def __post_init__(self):
         if self.dt is not None:
@@ -74,6 +81,10 @@ class AdpSettings:
             object.__setattr__(self, name, validate.positive(f"adp.{name}", getattr(self, name), allow_zero=True))
         object.__setattr__(self, "max_iter", validate.integer("adp.max_iter", self.max_iter, 1))
         object.__setattr__(self, "seed", validate.integer("adp.seed", self.seed, 0))
+        if self.window is not None:
+            object.__setattr__(self, "window", validate.positive("adp.window", self.window))
+            if self.window >= self.interval:
+                raise InputError("adp.window", f"must be shorter than adp.interval = {self.interval:g} s")
         if self.estimator not in ESTIMATORS:
             raise InputError("adp.estimator", f"must be one of {', '.join(ESTIMATORS)}; got {self.estimator!r}")
 
@@ -260,17 +271,27 @@ def collect(problem: InteractionProblem, settings: AdpSettings, loop: Loop | Non
     rng = np.random.default_rng(settings.seed)
     noise = settings.noise_std * rng.standard_normal((n_steps + 1, ne + q))
     trace = loop.run(K0, n_steps, scale=settings.exploration_scale, noise=noise[:-1])
-    idx = np.arange(0, n_steps + 1, per)
-    S = trace.x[idx]
-    xi_m = S[:, :p].copy()
-    xi_m[:, :ne] += noise[idx, :ne]
+    xi_m = trace.x[:, :p].copy()
+    xi_m[:, :ne] += noise[:, :ne]
     iu = np.triu_indices(p)
-    xbar = (xi_m[:, :, None] * xi_m[:, None, :])[:, iu[0], iu[1]]
-    Ixx = np.diff(S[:, p:p + p * p], axis=0)
-    Ixu = np.diff(S[:, p + p * p:p + p * p + p * q], axis=0)
-    Iff = np.diff(S[:, p + p * p + p * q:p + p * p + p * q + q], axis=0)
-    return AdpData(np.diff(xbar, axis=0), Ixx, Ixu, Iff, settings.noise_std, dt,
-                   settings.interval, trace)
+    # every sample: [xibar_m, cumulative I_xi, I_u, int f^2] -- differences of these give (2.13)
+    samples = np.hstack([(xi_m[:, :, None] * xi_m[:, None, :])[:, iu[0], iu[1]],
+                         trace.x[:, p:p + p * p + p * q + q]])
+    idx = np.arange(0, n_steps + 1, per)
+    if settings.estimator == "window":
+        width = settings.steps(settings.window or settings.interval / 2, "window", dt)
+        samples = _moving_average(samples, width + 1)
+        idx = np.minimum(idx, samples.shape[0] - 1)
+    rows = np.diff(samples[idx], axis=0)
+    c = p * (p + 1) // 2
+    return AdpData(rows[:, :c], rows[:, c:c + p * p], rows[:, c + p * p:c + p * p + p * q],
+                   rows[:, c + p * p + p * q:], settings.noise_std, dt, settings.interval, trace)
+
+
+def _moving_average(a: np.ndarray, width: int) -> np.ndarray:
+    """Forward moving averages of ``width`` consecutive rows (len(a) - width + 1 rows)."""
+    c = np.cumsum(np.vstack([np.zeros((1, a.shape[1])), a]), axis=0)
+    return (c[width:] - c[:-width]) / width
 
 
 # -- Step 2: the learner --------------------------------------------------------------------

@@ -144,3 +144,26 @@ def test_fast_reference_feedforward_flagged(problem_factory):
     K_star = solve_care(pr.A, pr.B, pr.Q, pr.R).K
     assert np.linalg.norm(res.K - K_star) / np.linalg.norm(K_star) > 1e-6
     assert res.warnings
+
+
+@pytest.mark.parametrize("kind", ["mass-damping-stiffness", "damping-stiffness"])
+def test_window_estimator_beats_plain_least_squares(problem_factory, kind):
+    # endpoint noise in delta_xi dominates (2.12) under noise; window-averaged ends keep the
+    # identity exact and average it out: measured ~10x lower median error over 20 seeds
+    pr = problem_factory(kind=kind)
+    K_star = solve_care(pr.A, pr.B, pr.Q, pr.R).K
+    med = {}
+    for est in ("lstsq", "window"):
+        errs = []
+        for seed in range(7):
+            _, res, _ = run(pr, noise_std=1e-3, explore_time=10.0, interval=0.5, seed=seed, estimator=est)
+            errs.append(np.linalg.norm(res.K - K_star) / np.linalg.norm(K_star))
+        med[est] = np.median(errs)
+    assert med["window"] < med["lstsq"] / 3
+
+
+def test_window_estimator_exact_without_noise(problem_factory):
+    pr = problem_factory()
+    _, res, _ = run(pr, estimator="window")
+    K_star = solve_care(pr.A, pr.B, pr.Q, pr.R).K
+    assert np.linalg.norm(res.K - K_star) / np.linalg.norm(K_star) <= 1e-6

@@ -19,7 +19,8 @@ SCHEMA = {
     "reference": {"U": -0.5, "V": 1.0, "z0": 0.2},
     "weights": {"Q1": None, "Q2": 1.0, "R": 1.0},
     "adp": {"K0": None, "explore_time": None, "interval": 0.1, "exploration_scale": 1.0,
-            "noise_std": 0.0, "tol": 1e-10, "max_iter": 20, "seed": 0, "dt": None},
+            "noise_std": 0.0, "tol": 1e-10, "max_iter": 20, "seed": 0, "dt": None,
+            "estimator": "lstsq", "window": None},
 }
 
 

@@ -86,6 +86,11 @@ SCENARIOS = {s.name: s for s in [
              "10 s of data in 0.5 s intervals: the method's fragile side", "verify.ch2",
              {"environment": {"kind": "mass-damping-stiffness", "M": 1.0, "C": 1.0, "G": 1.0}, **_PLAUSIBLE,
               "adp": {"noise_std": 1e-3, "explore_time": 10.0, "interval": 0.5}, "horizon": 30.0}),
+    Scenario("ch2-mds-noise-window", 2, "ch2-mds-noise with the window-averaged estimator (ricl's "
+             "improvement over plain least squares)", "verify.ch2",
+             {"environment": {"kind": "mass-damping-stiffness", "M": 1.0, "C": 1.0, "G": 1.0}, **_PLAUSIBLE,
+              "adp": {"noise_std": 1e-3, "explore_time": 10.0, "interval": 0.5, "estimator": "window"},
+              "horizon": 30.0}),
 ]}
 
 
