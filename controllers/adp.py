@@ -177,17 +177,18 @@ class AdpResult:
 
 
 def state_size(p: int, q: int) -> int:
-    """Size of the loop state of :func:`loop_system`."""
+    """Size of the loop state of :func:`loop_functions`."""
     return p + p * p + p * q + q + 1
 
 
 # -- Step 1: the world --------------------------------------------------------------------
-def loop_system(problem: InteractionProblem) -> ca.Function:
-    """ODE of the exploration/learned loop with the learner's integrals as extra states.
+def loop_functions(problem: InteractionProblem) -> tuple[ca.Function, ca.Function]:
+    """ODE and named signals of the exploration/learned loop, from one set of expressions.
 
-    State [xi, cum int xi_m (x) xi_m, cum int xi_m (x) f_m, cum int f_m^2, cum cost]; held input: measurement
-    noise [n_e, n_f]; parameter [vec(K), exploration scale].  f = -K xi + scale nu(t) acts on
-    the environment; xi_m, f_m are the noisy measurements the learner integrates.
+    ODE ``(t, s, w, p) -> sdot``.  State s = [xi, cum int xi_m (x) xi_m, cum int xi_m (x) f_m,
+    cum int f_m^2, cum cost]; held input w: measurement noise [n_e, n_f]; parameter p:
+    [vec(K), exploration scale].  f = -K xi + scale nu(t) acts on the environment; xi_m, f_m are
+    the noisy measurements the learner integrates.  Signals: the applied force f and x_d.
     """
     p, q = problem.p, problem.q
     ne = problem.environment.state_size
@@ -202,21 +203,10 @@ def loop_system(problem: InteractionProblem) -> ca.Function:
     f_m = f + w[ne:]
     rhs = ca.vertcat(problem.ode(xi, f), ca.kron(xi_m, xi_m), ca.kron(xi_m, f_m), f_m * f_m,
                      problem.running_cost(xi, f))
-    return ca.Function("adp_loop", [t, s, w, par], [rhs], ["t", "s", "w", "p"], ["sdot"])
-
-
-def loop_signals(problem: InteractionProblem) -> ca.Function:
-    """Named signals of the loop: the applied interaction force f and the desired x_d."""
-    p, q = problem.p, problem.q
-    ne = problem.environment.state_size
-    t = ca.SX.sym("t")
-    s = ca.SX.sym("s", state_size(p, q))
-    w = ca.SX.sym("w", ne + q)
-    par = ca.SX.sym("par", p * q + 1)
-    K = ca.reshape(par[:p * q], q, p)
-    f = -ca.mtimes(K, s[:p]) + exploration(t, q, par[-1])
     xd = ca.mtimes(ca.DM(problem.reference.V), s[ne:p])
-    return ca.Function("adp_signals", [t, s, w, par], [f, xd], ["t", "s", "w", "p"], ["f", "x_d"])
+    names = ["t", "s", "w", "p"]
+    return (ca.Function("adp_loop", [t, s, w, par], [rhs], names, ["sdot"]),
+            ca.Function("adp_signals", [t, s, w, par], [f, xd], names, ["f", "x_d"]))
 
 
 class Loop:
@@ -227,8 +217,8 @@ class Loop:
         p, q = problem.p, problem.q
         names = problem.state_names + [f"Ixx{i}" for i in range(p * p)] + \
             [f"Ixu{i}" for i in range(p * q)] + [f"Iff{i}" for i in range(q)] + ["cost"]
-        self.sim = Simulator(loop_system(problem), dt, names)
-        self.signals = loop_signals(problem)
+        ode, self.signals = loop_functions(problem)
+        self.sim = Simulator(ode, dt, names)
 
     def run(self, K, duration_steps: int, *, xi0=None, t0: float = 0.0, scale: float = 0.0,
             noise: np.ndarray | None = None) -> Trace:

@@ -15,44 +15,41 @@ def _position_cols(r):
     return slice(off, off + n)
 
 
-def position(r):
-    """Desired and actual position: ADP run (explore, then learned) vs LQR (Figs. 2.3, 2.7, 2.10)."""
+def _adaptive_vs_lqr(r, adaptive, lqr, reference, name: str, ylabel: str):
+    """Plot an (N, n) signal of the ADP run (explore then learned) against the LQR loop."""
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
-    cols = _position_cols(r)
+    n = r.problem.n
     t = np.concatenate([r.explore.t, r.learned.t[1:]])
-    x = np.vstack([r.explore.x[:, cols], r.learned.x[1:, cols]])
-    xd = np.vstack([r.explore.signals["x_d"].reshape(-1, r.problem.n),
-                    r.learned.signals["x_d"][1:].reshape(-1, r.problem.n)])
-    for i in range(r.problem.n):
-        sfx = f"[{i}]" if r.problem.n > 1 else ""
-        ax.plot(t, xd[:, i], "k:", label=f"x_d{sfx}")
-        ax.plot(r.optimal.t, r.optimal.x[:, cols][:, i], "--", label=f"LQR x{sfx}")
-        ax.plot(t, x[:, i], label=f"ADP x{sfx}")
+    for i in range(n):
+        sfx = f"[{i}]" if n > 1 else ""
+        if reference is not None:
+            ax.plot(t, reference[:, i], "k:", label=f"x_d{sfx}")
+        ax.plot(r.optimal.t, lqr[:, i], "--", label=f"LQR {name}{sfx}")
+        ax.plot(t, adaptive[:, i], label=f"ADP {name}{sfx}")
     ax.axvline(r.explore_time, color="0.7", lw=0.8)
     ax.set_xlabel("t [s]")
-    ax.set_ylabel("position [m]")
+    ax.set_ylabel(ylabel)
     ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
+
+
+def _joined(r, key):
+    n = r.problem.n
+    return np.vstack([r.explore.signals[key].reshape(-1, n), r.learned.signals[key][1:].reshape(-1, n)])
+
+
+def position(r):
+    """Desired and actual position: ADP run (explore, then learned) vs LQR (Figs. 2.3, 2.7, 2.10)."""
+    cols = _position_cols(r)
+    x = np.vstack([r.explore.x[:, cols], r.learned.x[1:, cols]])
+    return _adaptive_vs_lqr(r, x, r.optimal.x[:, cols], _joined(r, "x_d"), "x", "position [m]")
 
 
 def force(r):
     """Interaction force f of (2.20): ADP run vs LQR (Figs. 2.4, 2.8, 2.11)."""
-    fig, ax = plt.subplots(figsize=(6.4, 3.6))
-    n = r.problem.n
-    t = np.concatenate([r.explore.t, r.learned.t[1:]])
-    f = np.vstack([r.explore.signals["f"].reshape(-1, n), r.learned.signals["f"][1:].reshape(-1, n)])
-    fo = r.optimal.signals["f"].reshape(-1, n)
-    for i in range(n):
-        sfx = f"[{i}]" if n > 1 else ""
-        ax.plot(r.optimal.t, fo[:, i], "--", label=f"LQR f{sfx}")
-        ax.plot(t, f[:, i], label=f"ADP f{sfx}")
-    ax.axvline(r.explore_time, color="0.7", lw=0.8)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("f [N]")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    return fig
+    fo = r.optimal.signals["f"].reshape(-1, r.problem.n)
+    return _adaptive_vs_lqr(r, _joined(r, "f"), fo, None, "f", "f [N]")
 
 
 def gain_error(r):
