@@ -157,13 +157,16 @@ class AdpIteration:
     cond: float
     residual: float
     uncertain: bool = False
+    dP: float = float("nan")
 
 
 @dataclass
 class AdpResult:
     """Outcome of :func:`learn`.
 
-    K : final gain.  P : final P_k.  converged : stop rule met within max_iter.
+    K : final gain.  P : final P_k.  converged : stop rule met within max_iter, either
+    ||P_k - P_k-1|| < tol (``diagnostics["stop_reason"] == "tolerance"``) or the change stopped
+    decreasing below 1e-6 ||P_k||, the accuracy floor of the data (``"stagnation"``).
     iterations : every step.  rank : (2.11) test.  diagnostics : numbers behind ``warnings``.
     """
 
@@ -404,12 +407,17 @@ def _iterate(ev: _Evaluator, K0, tol, max_iter, P0):
             )
         it = AdpIteration(k, K, P, K_next, float(sv[0] / sv[-1]), resid)
         it.uncertain = lam <= 3.0 * std
+        it.dP = np.linalg.norm(P - P_prev)
         its.append(it)
-        done = np.linalg.norm(P - P_prev) < tol
+        dP = it.dP
+        if dP < tol:
+            return its, "tolerance"
+        # Kleinman's iteration decreases ||P_k - P_k-1|| (quadratically, once close); a change
+        # that grows again while already below 1e-6 ||P_k|| is the data's accuracy floor
+        if k >= 2 and dP >= its[-2].dP and dP <= 1e-6 * np.linalg.norm(P):
+            return its, "stagnation"
         K, P_prev = K_next, P
-        if done:
-            return its, True
-    return its, False
+    return its, "max_iter"
 
 
 def learn(data: AdpData, Q, R, K0, settings: AdpSettings | None = None) -> AdpResult:
@@ -439,9 +447,10 @@ def learn(data: AdpData, Q, R, K0, settings: AdpSettings | None = None) -> AdpRe
                     "distinct eigenvalues")
         raise InputError("adp", f"rank condition (2.11) fails: rank {rank['rank']} < {need}; {more}")
     ev = _Evaluator(data, Q, R)
-    its, converged = _iterate(ev, K0, settings.tol, settings.max_iter, settings.P0_scale * np.eye(p))
+    its, reason = _iterate(ev, K0, settings.tol, settings.max_iter, settings.P0_scale * np.eye(p))
     last = its[-1]
-    result = AdpResult(last.K_next, last.P, converged, its, rank)
+    result = AdpResult(last.K_next, last.P, reason != "max_iter", its, rank)
+    result.diagnostics["stop_reason"] = reason
     _diagnose(result, data, Q, R, K0, settings)
     return result
 
@@ -503,5 +512,6 @@ def _diagnose(result: AdpResult, data: AdpData, Q, R, K0, settings: AdpSettings)
         w.append(f"data inconsistent with a linear time-invariant loop: relative least-squares "
                  f"residual {d['residual']:.3g} of (2.12)")
     if d["cond"] > 1e8:
-        w.append(f"policy evaluation ill-conditioned: cond(Theta) = {d['cond']:.3g} (very slow or "
-                 "very fast reference generator U, or weak excitation)")
+        w.append(f"policy evaluation ill-conditioned: cond(Theta) = {d['cond']:.3g} (a reference "
+                 "generator U that is very slow, very fast or has close real eigenvalues, or weak "
+                 "excitation); errors in the data are amplified up to that factor")

@@ -15,6 +15,9 @@ CASES = {
     "mds-n2": dict(kind="mass-damping-stiffness", M=[[1.0, 0.2], [0.2, 0.6]], C=[[0.8, 0.1], [0.1, 0.4]],
                    G=[[1.5, -0.3], [-0.3, 0.9]], U=[[-0.4, 1.5], [-1.5, -0.4]], V=np.eye(2), z0=[0.2, 0.1],
                    Q1=np.eye(2), Q2=2 * np.eye(2), R=np.eye(2)),
+    "mds-n2-real-U": dict(kind="mass-damping-stiffness", M=[[0.9, 0.3], [0.3, 0.5]], C=[[0.6, -0.1], [-0.1, 0.4]],
+                          G=[[1.1, 0.2], [0.2, 0.7]], U=[[-0.81, 0.0], [0.0, -0.9]], V=np.eye(2), z0=[0.15, -0.2],
+                          Q1=0.5 * np.eye(2), Q2=np.eye(2), R=np.eye(2)),
     "ds-n2": dict(kind="damping-stiffness", C=[[1.0, 0.3], [0.3, 0.7]], G=[[0.5, 0.0], [0.0, 1.2]],
                   U=[[-0.3, 0.0], [0.0, -0.9]], V=np.eye(2), z0=[0.2, -0.1], Q2=np.eye(2), R=2 * np.eye(2)),
 }
@@ -30,12 +33,14 @@ def run(pr, **kw):
 @pytest.mark.parametrize("name", list(CASES))
 def test_noise_free_matches_care(problem_factory, name):
     pr = problem_factory(**CASES[name])
-    explore = 8.0 if pr.n == 2 else None
-    data, res, K0 = run(pr, explore_time=explore)
+    data, res, K0 = run(pr)  # default exploration: 2 s for n = 1, 6.6 s for n = 2
     K_star = solve_care(pr.A, pr.B, pr.Q, pr.R).K
     assert np.linalg.norm(res.K - K_star) / np.linalg.norm(K_star) <= 1e-6
     assert res.converged and len(res.iterations) <= 10
-    assert res.warnings == []
+    if name == "mds-n2-real-U":  # z monomials e^{-1.62t}, e^{-1.71t}, e^{-1.8t}: nearly collinear
+        assert len(res.warnings) == 1 and "ill-conditioned" in res.warnings[0]
+    else:
+        assert res.warnings == []
     # every iterate equals model-based Kleinman from the same K0 (independent implementation)
     _, Ks = kleinman(pr.A, pr.B, pr.Q, pr.R, K0, tol=0.0, max_iter=len(res.iterations))
     for it, Kk in zip(res.iterations, Ks[:-1], strict=True):

@@ -153,14 +153,18 @@ def _stabilising(r: Ch2Run) -> Check:
 
 
 def _monotone(r: Ch2Run) -> Check:
+    """P_k-1 - P_k >= 0, to 1e-9 ||P*|| plus twice the measured distance of the ADP iterates
+    from the exact (Kleinman) ones: below that the data cannot resolve the ordering."""
     Ps = [it.P for it in r.result.iterations]
-    tol = 1e-9 * np.linalg.norm(r.lqr.P)
+    gap = max(np.linalg.norm(P - Pk) for P, Pk in zip(Ps, r.kleinman_P, strict=False))
+    tol = 1e-9 * np.linalg.norm(r.lqr.P) + 2 * gap
     if len(Ps) < 2:
         return Check(0.0, "single iteration: nothing to compare", {})
     d = [float(np.linalg.eigvalsh(Ps[k - 1] - Ps[k]).min()) for k in range(1, len(Ps))]
     k = int(np.argmin(d)) + 1
     return Check(min(d) + tol, f"min over k of lambda_min(P_k-1 - P_k) = {min(d):.3g} at k = {k} "
-                 f"(tolerance {tol:.2g} = 1e-9 ||P*||)", {"min_decrease": min(d), "worst_k": k})
+                 f"(tolerance {tol:.2g} = 1e-9 ||P*|| + 2 max_k ||P_k - P_k(Kleinman)||)",
+                 {"min_decrease": min(d), "worst_k": k, "tolerance": tol})
 
 
 def _convergence(r: Ch2Run) -> Check:
@@ -223,7 +227,7 @@ CLAIMS = [
     Claim("ch2.stabilising", "(2.9), Remark 5", "every iterate K_k stabilises the environment",
           "max Re(lambda) < 0", _stabilising, _exact_data),
     Claim("ch2.monotone", "(2.12)-(2.14)", "P_k is non-increasing (Kleinman's monotonicity)",
-          "1e-9 ||P*||", _monotone, _exact_data),
+          "1e-9 ||P*|| + twice the ADP-Kleinman distance", _monotone, _exact_data),
     Claim("ch2.convergence", "(2.12)-(2.14), (2.20)", "K_k converges to the LQR gain K* of (2.21)",
           "relative error <= 1e-6 within 10 iterations", _convergence, _exact_data),
     Claim("ch2.kleinman", "(2.12)-(2.14)", "ADP iterates equal model-based Kleinman iterates from the same K0",
