@@ -1,0 +1,140 @@
+r"""The planar two-link arm of chapters 2-3, written once as CasADi expressions.
+
+Joint space (3.2): M(q) q'' + C(q, q') q' + G(q) = tau + J^T(q) f.
+Cartesian space (3.3)-(3.4): M_R x'' + C_R x' + G_R = u + f with
+
+.. math::
+    M_R = J^{-T} M J^{-1},\quad C_R = J^{-T}(C - M J^{-1}\dot J)J^{-1},\quad G_R = J^{-T} G.
+
+The Lagrangian is written per link with the parameters that enter it linearly,
+Psi = [h1, J1, m2, h2, J2] (h_i = m_i l_ci first moment, J_i = I_i + m_i l_ci^2 inertia about
+joint i), so M, C (Christoffel form) and G follow by differentiation and the regressor of
+Property 3 (3.5) is Y = d(M_R a + C_R b + G_R)/dPsi.  Gravity acts along -y with ``g``
+(0: the arm moves in a horizontal plane).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from . import validate
+from .errors import InputError
+
+PSI_NAMES = ("h1", "J1", "m2", "h2", "J2")
+
+
+@dataclass(frozen=True)
+class ArmParameters:
+    """Link masses [kg], lengths [m], inertias about the centre of mass [kg m^2], centre-of-mass
+    distances from the joint [m] (default l/2) and gravity [m/s^2] along -y (default 0)."""
+
+    m1: float
+    m2: float
+    l1: float
+    l2: float
+    I1: float
+    I2: float
+    lc1: float | None = None
+    lc2: float | None = None
+    g: float = 0.0
+
+    def __post_init__(self):
+        for name in ("m1", "m2", "l1", "l2", "I1", "I2"):
+            object.__setattr__(self, name, validate.positive(f"arm.{name}", getattr(self, name)))
+        for name, l in (("lc1", self.l1), ("lc2", self.l2)):
+            v = getattr(self, name)
+            object.__setattr__(self, name, l / 2 if v is None else validate.positive(f"arm.{name}", v))
+        object.__setattr__(self, "g", validate.positive("arm.g", self.g, allow_zero=True))
+
+    @property
+    def psi(self) -> np.ndarray:
+        """True parameter vector Psi = [h1, J1, m2, h2, J2] of Property 3."""
+        return np.array([self.m1 * self.lc1, self.I1 + self.m1 * self.lc1**2, self.m2,
+                         self.m2 * self.lc2, self.I2 + self.m2 * self.lc2**2])
+
+
+TABLE_3_1 = ArmParameters(m1=2.0, m2=0.85, l1=0.4, l2=0.4, I1=0.02, I2=0.02)
+TABLE_3_2 = ArmParameters(m1=0.32, m2=0.44, l1=0.35, l2=0.35, I1=0.01, I2=0.02)
+ARM_2_3_1 = ArmParameters(m1=2.0, m2=2.0, l1=0.2, l2=0.2, I1=0.027, I2=0.027, lc1=0.1, lc2=0.1)
+
+
+@dataclass
+class TwoLinkArm:
+    """Symbolic two-link arm; every Function takes Psi as an input so that the plant uses the
+    true parameters and a controller its estimate."""
+
+    params: ArmParameters
+    fn: dict = field(init=False, repr=False)
+
+    def __post_init__(self):
+        self.fn = _build(self.params)
+
+    @property
+    def psi(self) -> np.ndarray:
+        return self.params.psi
+
+    def __getattr__(self, name):
+        fn = self.__dict__.get("fn", {})
+        if name in fn:
+            return fn[name]
+        raise AttributeError(name)
+
+    def inverse_kinematics(self, x, elbow: float = 1.0) -> np.ndarray:
+        """Joint angles reaching Cartesian ``x`` [m]; ``elbow`` = +1 or -1 picks sign(q2)."""
+        p = self.params
+        x = validate.vector("x", x, 2)
+        c2 = (x @ x - p.l1**2 - p.l2**2) / (2 * p.l1 * p.l2)
+        if abs(c2) > 1:
+            raise InputError("x", f"{x.tolist()} is out of reach (|x| must be in [{abs(p.l1 - p.l2)}, {p.l1 + p.l2}])")
+        q2 = elbow * np.arccos(c2)
+        q1 = np.arctan2(x[1], x[0]) - np.arctan2(p.l2 * np.sin(q2), p.l1 + p.l2 * np.cos(q2))
+        return np.array([q1, q2])
+
+
+def _build(p: ArmParameters) -> dict:
+    q, qd = ca.SX.sym("q", 2), ca.SX.sym("qd", 2)
+    psi = ca.SX.sym("psi", 5)
+    h1, J1, m2, h2, J2 = (psi[i] for i in range(5))
+    phi1, phi2 = q[0], q[0] + q[1]
+    w1, w2 = qd[0], qd[0] + qd[1]
+    e1, e2 = ca.vertcat(ca.cos(phi1), ca.sin(phi1)), ca.vertcat(ca.cos(phi2), ca.sin(phi2))
+    n2 = ca.vertcat(-ca.sin(phi2), ca.cos(phi2))
+    o2 = p.l1 * e1                                   # joint 2 position
+    v_o2 = ca.jtimes(o2, q, qd)
+    # link i: T = 1/2 m |v_o|^2 + h v_o.(w n) + 1/2 J w^2 (linear in m, h, J)
+    T = 0.5 * J1 * w1**2 + 0.5 * m2 * ca.dot(v_o2, v_o2) + h2 * w2 * ca.dot(v_o2, n2) + 0.5 * J2 * w2**2
+    Vg = p.g * (h1 * e1[1] + m2 * o2[1] + h2 * e2[1])
+    M = ca.hessian(T, qd)[0]
+    C = ca.SX.zeros(2, 2)
+    for i in range(2):
+        for j in range(2):
+            C[i, j] = sum(0.5 * (ca.jacobian(M[i, j], q)[k] + ca.jacobian(M[i, k], q)[j]
+                                 - ca.jacobian(M[j, k], q)[i]) * qd[k] for k in range(2))
+    G = ca.gradient(Vg, q)
+    x = o2 + p.l2 * e2
+    J = ca.jacobian(x, q)
+    Jd = ca.reshape(ca.jtimes(ca.vec(J), q, qd), 2, 2)
+    Ji = ca.inv(J)
+    MR = ca.mtimes([Ji.T, M, Ji])
+    CR = ca.mtimes([Ji.T, C - ca.mtimes([M, Ji, Jd]), Ji])
+    GR = ca.mtimes(Ji.T, G)
+    MRd = ca.reshape(ca.jtimes(ca.vec(MR), q, qd), 2, 2)
+    a, b = ca.SX.sym("a", 2), ca.SX.sym("b", 2)
+    Y = ca.jacobian(ca.mtimes(MR, a) + ca.mtimes(CR, b) + GR, psi)
+    tau, f = ca.SX.sym("tau", 2), ca.SX.sym("f", 2)
+    qdd = ca.solve(M, tau + ca.mtimes(J.T, f) - ca.mtimes(C, qd) - G)
+    F = ca.Function
+    return {
+        "fk": F("fk", [q], [x], ["q"], ["x"]),
+        "jacobian": F("J", [q], [J], ["q"], ["J"]),
+        "jacobian_dot": F("Jdot", [q, qd], [Jd], ["q", "qd"], ["Jdot"]),
+        "joint_model": F("joint_model", [q, qd, psi], [M, C, G], ["q", "qd", "psi"], ["M", "C", "G"]),
+        "cartesian_model": F("cartesian_model", [q, qd, psi], [MR, CR, GR, MRd], ["q", "qd", "psi"],
+                             ["M_R", "C_R", "G_R", "M_R_dot"]),
+        "regressor": F("Y", [a, b, qd, q], [Y], ["a", "b", "qd", "q"], ["Y"]),
+        "forward_dynamics": F("qdd", [q, qd, tau, f, psi], [qdd], ["q", "qd", "tau", "f", "psi"], ["qdd"]),
+        "energy": F("energy", [q, qd, psi], [T + Vg], ["q", "qd", "psi"], ["E"]),
+    }
