@@ -86,6 +86,17 @@ SCENARIOS = {s.name: s for s in [
              "10 s of data in 0.5 s intervals: the method's fragile side", "verify.ch2",
              {"environment": {"kind": "mass-damping-stiffness", "M": 1.0, "C": 1.0, "G": 1.0}, **_PLAUSIBLE,
               "adp": {"noise_std": 1e-3, "explore_time": 10.0, "interval": 0.5}, "horizon": 30.0}),
+    Scenario("ch3-ke110", 3, "3.4.2: 2-link arm (Table 3.1), radial force field K_E = 110 N/m, Q = R = 1, "
+             "quadratic Bezier reference, Algorithm 1 vs COBYQA vs the optimum theta*", "verify.ch3",
+             {"field": {"stiffness": 110.0}}),
+    Scenario("ch3-ke300", 3, "3.4.2: as ch3-ke110 with a strong field, K_E = 300 N/m", "verify.ch3",
+             {"field": {"stiffness": 300.0}}),
+    Scenario("ch3-ke10", 3, "3.4.2: as ch3-ke110 with a weak field, K_E = 10 N/m", "verify.ch3",
+             {"field": {"stiffness": 10.0}}),
+    Scenario("ch3-q100", 3, "3.4.3: K_E = 110 N/m, Q = 100 I, R = 1", "verify.ch3",
+             {"weights": {"Q": 100.0, "R": 1.0}}),
+    Scenario("ch3-r100", 3, "3.4.3: K_E = 110 N/m, Q = 1, R = 100 I", "verify.ch3",
+             {"weights": {"Q": 1.0, "R": 100.0}}),
     Scenario("ch2-mds-noise-window", 2, "ch2-mds-noise with the window-averaged estimator (ricl's "
              "improvement over plain least squares)", "verify.ch2",
              {"environment": {"kind": "mass-damping-stiffness", "M": 1.0, "C": 1.0, "G": 1.0}, **_PLAUSIBLE,

@@ -1,0 +1,110 @@
+r"""Adaptive impedance control in Cartesian space (section 3.3, (3.25)-(3.35)).
+
+Target impedance (3.7): M_D x'' + C_D x' + G_D (x - x_r) = f.  With K_C = M_D^{-1} C_D,
+K_G = M_D^{-1} G_D, K_F = M_D^{-1} and positive definite Lambda, Gamma with
+Lambda + Gamma = K_C, Lambda Gamma = K_G:
+
+.. math::
+    \dot x_l = K_G x_r + K_F f - \Lambda x_l \;(3.26),\quad x_v = -\Gamma x + x_l \;(3.32),\quad
+    z = \dot x - x_v \;(3.33),
+
+    u = -f - K z + Y(\dot x_v, x_v, \dot q, q)\hat\Psi \;(3.34),\quad
+    \dot{\hat\Psi} = -\Gamma_\Psi^{-1} Y^T z \;(3.35).
+
+The thesis writes Gamma for both the factor of (3.26) and the adaptation gain of (3.35);
+here they are ``Gamma`` and ``Gamma_psi``.  With W of (3.36), W' = -z^T K z (3.42).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ocp import validate
+from ocp.errors import InputError
+
+
+@dataclass(frozen=True)
+class ImpedanceGains:
+    """Target impedance M_D, C_D, G_D [kg, N s/m, N/m], its factors Lambda, Gamma (3.26), the
+    feedback K (3.34) and the adaptation gain Gamma_psi (3.35)."""
+
+    M_D: np.ndarray
+    C_D: np.ndarray
+    G_D: np.ndarray
+    K: np.ndarray
+    Gamma_psi: np.ndarray
+    Lambda: np.ndarray
+    Gamma: np.ndarray
+
+    @property
+    def K_C(self):
+        return np.linalg.solve(self.M_D, self.C_D)
+
+    @property
+    def K_G(self):
+        return np.linalg.solve(self.M_D, self.G_D)
+
+    @property
+    def K_F(self):
+        return np.linalg.inv(self.M_D)
+
+
+def factorise(K_C: np.ndarray, K_G: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Positive definite Lambda, Gamma with Lambda + Gamma = K_C, Lambda Gamma = K_G (3.26).
+
+    Solved mode by mode when K_C, K_G are symmetric and commute (a common orthonormal eigenbasis):
+    lambda, gamma are the roots of s^2 - k_c s + k_g, Lambda takes the smaller.  Refuses, naming
+    the mode, when k_c^2 < 4 k_g (complex roots: an under-damped target impedance) or a root <= 0.
+    """
+    K_C = validate.symmetric("K_C = M_D^-1 C_D", K_C)
+    K_G = validate.symmetric("K_G = M_D^-1 G_D", K_G)
+    if np.abs(K_C @ K_G - K_G @ K_C).max() > 1e-9 * max(1.0, np.abs(K_C).max() * np.abs(K_G).max()):
+        raise InputError("gains", "K_C and K_G do not commute: no symmetric factorisation Lambda, Gamma of (3.26)")
+    _, S = np.linalg.eigh(K_C + np.pi * K_G)
+    kc, kg = np.diag(S.T @ K_C @ S), np.diag(S.T @ K_G @ S)
+    disc = kc**2 - 4 * kg
+    bad = np.where((disc < -1e-12) | (kc <= 0) | (kg <= 0))[0]
+    if bad.size:
+        i = int(bad[0])
+        raise InputError("gains", f"Lambda + Gamma = K_C, Lambda Gamma = K_G has no positive definite solution: "
+                         f"mode {i} has k_c = {kc[i]:.4g}, k_g = {kg[i]:.4g}, needs k_c^2 >= 4 k_g > 0 "
+                         "(raise C_D or lower G_D)")
+    root = np.sqrt(np.maximum(disc, 0.0))
+    lam, gam = (kc - root) / 2, (kc + root) / 2
+    return S @ np.diag(lam) @ S.T, S @ np.diag(gam) @ S.T
+
+
+def gains(M_D, C_D, G_D, K, Gamma_psi, Lambda=None, Gamma=None, n_psi: int = 5) -> ImpedanceGains:
+    """Validated :class:`ImpedanceGains`; Lambda, Gamma from :func:`factorise` unless given
+    (given ones are checked against (3.26))."""
+    M_D = validate.positive_definite("M_D", validate.square("M_D", M_D, 2))
+    C_D = validate.positive_definite("C_D", validate.square("C_D", C_D, 2))
+    G_D = validate.positive_definite("G_D", validate.square("G_D", G_D, 2))
+    K = validate.positive_definite("K", validate.square("K", K, 2))
+    Gp = validate.positive_definite("Gamma_psi", validate.square("Gamma_psi", Gamma_psi, n_psi))
+    K_C, K_G = np.linalg.solve(M_D, C_D), np.linalg.solve(M_D, G_D)
+    if Lambda is None and Gamma is None:
+        Lam, Gam = factorise(K_C, K_G)
+    else:
+        Lam = validate.positive_definite("Lambda", validate.square("Lambda", Lambda, 2))
+        Gam = validate.positive_definite("Gamma", validate.square("Gamma", Gamma, 2))
+        err = max(np.abs(Lam + Gam - K_C).max(), np.abs(Lam @ Gam - K_G).max())
+        if err > 1e-9 * max(1.0, np.abs(K_G).max()):
+            raise InputError("Lambda, Gamma", f"violate Lambda + Gamma = K_C, Lambda Gamma = K_G (3.26) by {err:.3g}")
+    return ImpedanceGains(M_D, C_D, G_D, K, Gp, Lam, Gam)
+
+
+def law(g: ImpedanceGains, regressor: ca.Function, q, qd, x, xd, x_r, f, x_l, psi_hat):
+    """Symbolic (3.26), (3.32)-(3.35): returns (x_l', Psi_hat', u, z, x_v)."""
+    D = ca.DM
+    xl_dot = ca.mtimes(D(g.K_G), x_r) + ca.mtimes(D(g.K_F), f) - ca.mtimes(D(g.Lambda), x_l)
+    x_v = -ca.mtimes(D(g.Gamma), x) + x_l
+    xv_dot = -ca.mtimes(D(g.Gamma), xd) + xl_dot
+    z = xd - x_v
+    Y = regressor(xv_dot, x_v, qd, q)
+    u = -f - ca.mtimes(D(g.K), z) + ca.mtimes(Y, psi_hat)
+    psi_dot = -ca.solve(D(g.Gamma_psi), ca.mtimes(Y.T, z))
+    return xl_dot, psi_dot, u, z, x_v

@@ -1,0 +1,209 @@
+r"""Reference adaptation (section 3.2): learn the trajectory parameter theta from measured trial
+costs V(theta) of (3.9) only; the environment is never read.
+
+``trial`` is any callable theta -> V (one closed-loop run of the robot).  Learners:
+
+* ``"algorithm1"`` (default, thesis-faithful): Algorithm 1 with the update (3.18)
+  theta^{j+1} = theta^j - sigma^j V(theta^j), gradient magnitudes from (3.23)/(3.24), the 2^m
+  sign trials of steps 3 and 5, and the sigma reset of 3.5.2.
+* ``"cobyqa"``: a derivative-free trust-region method on quadratic models of the measured
+  costs (scipy's COBYQA, after Powell), which converges to a stationary point of V.
+
+Both count every closed-loop run as a trial and return every run.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ocp import validate
+from ocp.errors import InputError
+
+LEARNERS = ("algorithm1", "quadratic-model", "cobyqa")
+
+
+@dataclass
+class LearningResult:
+    """Every trial (theta, V) in the order run; ``accepted`` indexes the iterates theta^j."""
+
+    thetas: list = field(default_factory=list)
+    V: list = field(default_factory=list)
+    accepted: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
+
+    @property
+    def theta(self) -> np.ndarray:
+        """The best parameter found (the last accepted iterate for Algorithm 1)."""
+        return np.asarray(self.thetas[self.accepted[-1]])
+
+    @property
+    def V_final(self) -> float:
+        return float(self.V[self.accepted[-1]])
+
+    def record(self, theta, v) -> int:
+        self.thetas.append(np.asarray(theta, float).copy())
+        self.V.append(float(v))
+        return len(self.V) - 1
+
+
+def algorithm1(trial: Callable, theta0, trials: int, *, probe: float = 0.05, eta: float = 1.0,
+               reset_threshold: float = 1e-6, sigma_reset: float = 0.01) -> LearningResult:
+    """Algorithm 1 of section 3.2.3 with a budget of ``trials`` closed-loop runs.
+
+    Step 1 runs theta^0 and theta^1 = theta^0 + probe (every component, so (3.23) is defined).
+    Steps 2-5: |g_k| from (3.24); for each of the 2^m sign vectors s, sigma_k = eta s_k / (m |g_k|)
+    (|1 - g sigma| = |1 - eta| < 1 when the signs are right, (3.21)-(3.22)); every candidate
+    theta^j - sigma V(theta^j) is run and the one with the smallest V is accepted.  When
+    |V^{j-1} - V^{j-2}| < reset_threshold V^{j-1}, sigma_k = s_k sigma_reset (3.5.2).
+    """
+    theta = validate.vector("theta0", theta0)
+    trials = validate.integer("trials", trials, 2)
+    if not 0 < eta < 2:
+        raise InputError("eta", f"must be in (0, 2) so that |1 - g sigma| < 1, got {eta}")
+    m = theta.size
+    res = LearningResult()
+    res.accepted.append(res.record(theta, trial(theta)))
+    res.accepted.append(res.record(theta + probe, trial(theta + probe)))
+    signs = list(itertools.product((1.0, -1.0), repeat=m))
+    while len(res.V) + len(signs) <= trials:
+        a, b = res.accepted[-2], res.accepted[-1]
+        th_prev, th = res.thetas[a], res.thetas[b]
+        dV = res.V[b] - res.V[a]
+        dth = th - th_prev
+        reset = abs(dV) < reset_threshold * abs(res.V[b]) or np.any(np.abs(dth) < 1e-12)
+        g = np.abs(dV) / np.where(np.abs(dth) < 1e-12, np.inf, np.abs(dth))
+        cands = []
+        for s in signs:
+            s = np.array(s)
+            sigma = s * sigma_reset if reset else eta * s / (m * np.maximum(g, 1e-300))
+            cand = th - sigma * res.V[b]
+            cands.append(res.record(cand, trial(cand)))
+        if reset:
+            res.notes.append(f"iteration {len(res.accepted)}: sigma reset (|dV| = {abs(dV):.3g})")
+        best = min(cands, key=lambda i: _finite(res.V[i]))
+        if not np.isfinite(res.V[best]):
+            res.notes.append(f"iteration {len(res.accepted)}: every sign trial failed (non-finite V: the arm "
+                             "left its workspace); Algorithm 1 cannot continue")
+            break
+        res.accepted.append(best)
+    return res
+
+
+def _finite(v: float) -> float:
+    """Failed trials (non-finite V) rank last."""
+    return v if np.isfinite(v) else np.inf
+
+
+def cobyqa(trial: Callable, theta0, trials: int, *, radius: float = 0.1) -> LearningResult:
+    """Derivative-free trust-region minimisation of the measured cost (scipy COBYQA).
+
+    ``radius`` is the initial trust-region radius in theta's units; ``trials`` caps the runs.
+    Every run is recorded; accepted iterates are the running best.
+    """
+    from scipy.optimize import minimize
+
+    theta = validate.vector("theta0", theta0)
+    trials = validate.integer("trials", trials, 2)
+    radius = validate.positive("radius", radius)
+    res = LearningResult()
+
+    def f(th):
+        i = res.record(th, trial(th))
+        if not res.accepted or _finite(res.V[i]) < res.V[res.accepted[-1]]:
+            res.accepted.append(i)
+        return _finite(res.V[i]) if np.isfinite(res.V[i]) else 1e30
+
+    minimize(f, theta, method="COBYQA", options={"maxfev": trials, "initial_tr_radius": radius})
+    return res
+
+
+def learn(name: str, trial: Callable, theta0, trials: int, **options) -> LearningResult:
+    """Run learner ``name`` (one of LEARNERS)."""
+    if name not in LEARNERS:
+        raise InputError("learner", f"must be one of {', '.join(LEARNERS)}; got {name!r}")
+    return {"algorithm1": algorithm1, "cobyqa": cobyqa, "quadratic-model": quadratic_model}[name](
+        trial, theta0, trials, **options)
+
+
+def _quadratic_basis(D: np.ndarray) -> np.ndarray:
+    """Rows [1, d, upper-triangle of d d'] for displacements D (k, m)."""
+    m = D.shape[1]
+    iu = np.triu_indices(m)
+    return np.hstack([np.ones((D.shape[0], 1)), D, (D[:, :, None] * D[:, None, :])[:, iu[0], iu[1]]])
+
+
+def _trust_region_step(g: np.ndarray, H: np.ndarray, radius: float) -> np.ndarray:
+    """argmin g'd + 1/2 d'Hd over |d| <= radius (eigen-decomposition and a scalar search)."""
+    lam, U = np.linalg.eigh(H)
+    gt = U.T @ g
+    if lam.min() > 0:
+        d = -gt / lam
+        if np.linalg.norm(d) <= radius:
+            return U @ d
+
+    def norm(mu):
+        return np.linalg.norm(gt / (lam + mu))
+
+    lo = max(0.0, -lam.min()) + 1e-12
+    hi = lo + np.linalg.norm(g) / radius + 1.0
+    while norm(hi) > radius:
+        hi *= 2
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if norm(mid) > radius else (lo, mid)
+    return U @ (-gt / (lam + hi))
+
+
+def quadratic_model(trial: Callable, theta0, trials: int, *, radius: float = 0.1) -> LearningResult:
+    """Derivative-free trust-region Newton on a least-squares quadratic model of the measured costs.
+
+    The first 1 + 2m + m(m-1)/2 runs sample theta0, theta0 +- radius e_i and the diagonal
+    points; then every run minimises the current model within the trust radius Delta around the
+    best point.  The model is refitted to all runs so far, weighted by proximity to the best
+    point (1 / (1 + (|d| / Delta)^2)); Delta doubles when the model predicts well (ratio of
+    actual to predicted decrease > 0.75 at the boundary) and halves when it predicts badly
+    (< 0.25).  Failed runs (non-finite V) shrink Delta and are excluded from the fit.
+    """
+    theta = validate.vector("theta0", theta0)
+    trials = validate.integer("trials", trials, 2)
+    delta = validate.positive("radius", radius)
+    m = theta.size
+    res = LearningResult()
+    E = np.eye(m)
+    design = [theta] + [theta + s * delta * E[i] for i in range(m) for s in (1, -1)]
+    design += [theta + delta * (E[i] + E[j]) for i in range(m) for j in range(i + 1, m)]
+    for th in design[:trials]:
+        i = res.record(th, trial(th))
+        if not res.accepted or _finite(res.V[i]) < res.V[res.accepted[-1]]:
+            res.accepted.append(i)
+    while len(res.V) < trials:
+        best = res.accepted[-1]
+        tb, Vb = res.thetas[best], res.V[best]
+        ok = [k for k in range(len(res.V)) if np.isfinite(res.V[k])]
+        D = np.array([res.thetas[k] - tb for k in ok])
+        A = _quadratic_basis(D)
+        w = 1.0 / (1.0 + (np.linalg.norm(D, axis=1) / delta) ** 2)
+        coef, *_ = np.linalg.lstsq(A * w[:, None], np.array([res.V[k] for k in ok]) * w, rcond=None)
+        g = coef[1:1 + m]
+        Hu = np.zeros((m, m))
+        Hu[np.triu_indices(m)] = coef[1 + m:]
+        H = Hu + Hu.T  # d'Hd/2 = sum_{i<=j} c_ij d_i d_j
+        d = _trust_region_step(g, H, delta)
+        pred = -(g @ d + 0.5 * d @ H @ d)
+        i = res.record(tb + d, trial(tb + d))
+        Vn = res.V[i]
+        if not np.isfinite(Vn):
+            delta *= 0.5
+            continue
+        rho = (Vb - Vn) / pred if pred > 0 else -1.0
+        if Vn < Vb:
+            res.accepted.append(i)
+        if rho > 0.75 and np.linalg.norm(d) > 0.99 * delta:
+            delta *= 2.0
+        elif rho < 0.25:
+            delta *= 0.5
+    return res

@@ -1,0 +1,52 @@
+"""Environments of chapter 3 as CasADi expressions: the radial force field (3.49) and a
+stiff 1-D wall (the deformable surface of the experiment in 3.5)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from . import validate
+
+
+@dataclass(frozen=True)
+class RadialField:
+    """(3.49): f = K_E (r0 - r) n inside the disc r <= r0, 0 outside; n points from the centre
+    ``center`` [m] to the interaction point, ``stiffness`` K_E [N/m], ``radius`` r0 [m]."""
+
+    center: np.ndarray
+    radius: float
+    stiffness: float
+
+    def __post_init__(self):
+        object.__setattr__(self, "center", validate.vector("field.center", self.center, 2))
+        object.__setattr__(self, "radius", validate.positive("field.radius", self.radius))
+        object.__setattr__(self, "stiffness", validate.positive("field.stiffness", self.stiffness, allow_zero=True))
+
+    def force(self, x):
+        """Interaction force on the robot at position x (CasADi or numpy (2,))."""
+        d = x - ca.DM(self.center)
+        r = ca.sqrt(ca.dot(d, d) + 1e-12)  # n is undefined at the centre itself
+        return self.stiffness * ca.fmax(0.0, self.radius - r) * d / r
+
+    def function(self) -> ca.Function:
+        x = ca.SX.sym("x", 2)
+        return ca.Function("field", [x], [self.force(x)], ["x"], ["f"])
+
+
+@dataclass(frozen=True)
+class Wall:
+    """A deformable surface along x (3.5 analogue): f = -stiffness (x - position) for x > position
+    (pushes back toward smaller x), 0 before contact; acts on coordinate ``axis``."""
+
+    position: float
+    stiffness: float
+    axis: int = 0
+
+    def force(self, x):
+        pen = ca.fmax(0.0, x[self.axis] - self.position)
+        e = np.zeros(2)
+        e[self.axis] = 1.0
+        return -self.stiffness * pen * ca.DM(e)

@@ -1,0 +1,69 @@
+"""Trajectory parametrisations of chapter 3; every function accepts numpy or CasADi ``s``.
+
+``s`` = (t - t0) / (tf - t0) in [0, 1].
+"""
+
+from __future__ import annotations
+
+from math import comb
+
+import numpy as np
+
+
+def bezier(control_points, s):
+    """Bezier curve (3.12)-(3.13) of order N = len(control_points) - 1.
+
+    x_r(s) = sum_i O_i N! / (i! (N - i)!) s^i (1 - s)^(N - i); the thesis's first line of (3.12)
+    omits the (N - i)! factorial (docs/deviations.md).  ``control_points``: (N+1, n).
+    Returns (n,) for scalar s, or (len(s), n) for an array.
+    """
+    P = np.asarray(control_points, dtype=object if _symbolic(control_points) else float)
+    N = P.shape[0] - 1
+    terms = [comb(N, i) * s**i * (1 - s) ** (N - i) for i in range(N + 1)]
+    if _symbolic(s) or P.dtype == object:
+        import casadi as ca
+
+        return sum((terms[i] * ca.vertcat(*P[i]) for i in range(N + 1)), ca.SX.zeros(P.shape[1]))
+    B = np.stack(np.broadcast_arrays(*terms), axis=-1)
+    return B @ P
+
+
+def quadratic_reference(theta, x0, xf, s):
+    """(3.45): second-order Bezier with fixed ends x0, xf and middle control point theta."""
+    return bezier(_stack(x0, theta, xf), s)
+
+
+def task_trajectory(x0, xf, s):
+    """(3.46): (1 - s)^2 x0 + s^2 xf, i.e. (3.45) with theta = 0 (as printed)."""
+    return quadratic_reference(np.zeros(np.size(x0)), x0, xf, s)
+
+
+def minimum_jerk(theta, x0, xf, s):
+    """(3.50): x0 + (xf - x0) p(s) theta, p = 10 s^3 - 15 s^4 + 6 s^5 (theta scalar)."""
+    p = 10 * s**3 - 15 * s**4 + 6 * s**5
+    x0, xf = np.asarray(x0, float), np.asarray(xf, float)
+    if _symbolic(s) or _symbolic(theta):
+        import casadi as ca
+
+        return ca.DM(x0) + ca.DM(xf - x0) * (p * theta)
+    return x0 + np.multiply.outer(p * np.asarray(theta, float), xf - x0)
+
+
+def _symbolic(v) -> bool:
+    import casadi as ca
+
+    if isinstance(v, (ca.SX, ca.MX)):
+        return True
+    if isinstance(v, (list, tuple, np.ndarray)) and np.asarray(v, dtype=object).size:
+        return any(isinstance(e, (ca.SX, ca.MX)) for e in np.asarray(v, dtype=object).ravel())
+    return False
+
+
+def _stack(x0, theta, xf):
+    if _symbolic(theta):
+        import casadi as ca
+
+        n = np.size(x0)
+        return np.array([[ca.SX(float(x0[j])) for j in range(n)], [theta[j] for j in range(n)],
+                         [ca.SX(float(xf[j])) for j in range(n)]], dtype=object)
+    return np.vstack([np.asarray(x0, float), np.asarray(theta, float), np.asarray(xf, float)])

@@ -1,0 +1,96 @@
+"""Figures of section 3.4 (Figs. 3.2-3.8): trajectories and forces of the first and last three
+iterates, and cost/parameters per trial.  One function per figure, each returns it."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def _styled(r):
+    acc = r.primary.result.accepted
+    first, last = acc[:3], acc[-3:]
+    for k, i in enumerate(first):
+        if i in r.traces:
+            yield i, r.traces[i], dict(color="tab:blue", marker="s", markevery=400, lw=0.8 + 0.6 * k,
+                                      label=f"iterate {acc.index(i)}")
+    for k, i in enumerate(last):
+        if i in r.traces and i not in first:
+            yield i, r.traces[i], dict(color="tab:red", marker="o", markevery=400, lw=0.8 + 0.6 * k,
+                                      label=f"iterate {acc.index(i)}")
+
+
+def _field(ax, r):
+    env = r.trial.setup.environment
+    ax.add_patch(plt.Circle(env.center, env.radius, fill=False, ls="--", color="tab:green"))
+    ax.plot(*env.center, "+", color="tab:green")
+
+
+def _paths(r, signal: str, title: str):
+    fig, ax = plt.subplots(figsize=(5.2, 5.2))
+    _field(ax, r)
+    for _, tr, style in _styled(r):
+        x = tr.signals[signal]
+        if np.all(np.isfinite(x)):
+            ax.plot(x[:, 0], x[:, 1], **style)
+    tt = r.optimum_trace.signals["x_t"]
+    ax.plot(tt[:, 0], tt[:, 1], "k--", label="task x_t")
+    xo = r.optimum_trace.signals[signal]
+    ax.plot(xo[:, 0], xo[:, 1], color="tab:purple", lw=1.5, ls=":", label="at theta*")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(title)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def actual(r):
+    """Actual trajectories of the first and last three iterates (Figs. 3.2a, 3.5a-3.8a)."""
+    return _paths(r, "x", "actual trajectory")
+
+
+def reference(r):
+    """Reference trajectories x_r(theta) (Figs. 3.2b, 3.5b-3.8b)."""
+    return _paths(r, "x_r", "reference trajectory")
+
+
+def force(r):
+    """Interaction force |f| of the first and last three iterates (Fig. 3.3)."""
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    for _, tr, style in _styled(r):
+        f = np.linalg.norm(tr.signals["f"], axis=1)
+        if np.all(np.isfinite(f)):
+            ax.plot(tr.t, f, **style)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("|f| [N]")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def cost(r):
+    """V per trial for each learner against V(theta*), and theta per trial (Fig. 3.4)."""
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 5.4), sharex=True)
+    for lr in [r.primary, *r.others]:
+        V = np.array(lr.result.V, float)
+        a1.semilogy(np.arange(1, V.size + 1), np.where(np.isfinite(V), V, np.nan), ".-", label=f"{lr.name} (every run)")
+    a1.axhline(r.optimum.V, color="k", ls="--", label="V(theta*)")
+    a1.set_ylabel("V")
+    a1.legend(fontsize=7)
+    th = np.array(r.primary.result.thetas)
+    for k in range(th.shape[1]):
+        a2.plot(np.arange(1, th.shape[0] + 1), th[:, k], ".-", label=f"theta_{k} ({r.primary.name})")
+        a2.axhline(r.optimum.theta[k], color="0.5", ls=":")
+    a2.set_xlabel("run")
+    a2.set_ylabel("theta")
+    a2.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+FIGURES = {"actual": actual, "reference": reference, "force": force, "cost": cost}

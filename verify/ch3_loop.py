@@ -1,0 +1,134 @@
+"""One chapter-3 trial: the 2-link arm under adaptive impedance control (3.34)-(3.35) tracking
+the reference x_r(theta) inside a (learner-unknown) environment, with the cost V(theta) of (3.9)
+and the Lyapunov function W of (3.36) as outputs.
+
+Cartesian positions are relative to the initial end-effector position (3.4.1: x(t0) = [0, 0]).
+State s = [q (2), q' (2), x_l (2), Psi_hat (5), V, int z'Kz]; parameter theta.  One CasADi
+Function, compiled once per configuration, serves every trial and the NLP of the ground truth.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from controllers.impedance import ImpedanceGains, law
+from ocp.arm import TwoLinkArm
+from ocp.simulate import Simulator, Trace, evaluate_signals
+from ocp.trajectory import minimum_jerk, quadratic_reference, task_trajectory
+
+PARAMETRISATIONS = ("quadratic", "minimum-jerk")
+
+
+@dataclass
+class TrialSetup:
+    """Everything fixed across trials: arm, environment force(x) (CasADi), gains, task, weights."""
+
+    arm: TwoLinkArm
+    environment: object
+    gains: ImpedanceGains
+    q0: np.ndarray
+    x_start: np.ndarray
+    x_end: np.ndarray
+    duration: float
+    Q: np.ndarray
+    R: np.ndarray
+    parametrisation: str = "quadratic"
+    psi_hat0: np.ndarray | None = None
+    dt: float = 1e-3
+
+    @property
+    def n_theta(self) -> int:
+        return 2 if self.parametrisation == "quadratic" else 1
+
+
+class ArmTrial:
+    """Compiled closed loop of one :class:`TrialSetup`; ``run(theta)`` is one trial."""
+
+    N_STATE = 13
+
+    def __init__(self, setup: TrialSetup):
+        self.setup = setup
+        self.x_home = np.asarray(setup.arm.fk(setup.q0)).ravel()
+        ode, signals = self._functions()
+        names = ["q1", "q2", "qd1", "qd2", "xl1", "xl2", *[f"psi_hat{i}" for i in range(5)], "V", "Zint"]
+        self.sim = Simulator(ode, setup.dt, names, jit=True)
+        self.signals = signals
+        self._ode = ode
+        self._sens: Simulator | None = None
+        self.n_steps = int(round(setup.duration / setup.dt))
+        psi0 = setup.arm.psi * 0.5 if setup.psi_hat0 is None else np.asarray(setup.psi_hat0, float)
+        self.s0 = np.concatenate([setup.q0, np.zeros(4), psi0, np.zeros(2)])
+
+    def reference(self, theta, s):
+        st = self.setup
+        if st.parametrisation == "quadratic":
+            return quadratic_reference(theta, st.x_start, st.x_end, s)
+        return minimum_jerk(theta, st.x_start, st.x_end, s)
+
+    def task(self, s):
+        st = self.setup
+        if st.parametrisation == "quadratic":
+            return task_trajectory(st.x_start, st.x_end, s)
+        return ca.DM(st.x_start) + ca.DM(st.x_end - st.x_start) * s  # uniform motion (3.5.1)
+
+    def _functions(self):
+        st, arm = self.setup, self.setup.arm
+        t = ca.SX.sym("t")
+        s = ca.SX.sym("s", self.N_STATE)
+        w = ca.SX.sym("w", 1)
+        theta = ca.SX.sym("theta", st.n_theta)
+        q, qd, x_l, psi_hat = s[0:2], s[2:4], s[4:6], s[6:11]
+        J = arm.jacobian(q)
+        x = arm.fk(q) - ca.DM(self.x_home)
+        xd = ca.mtimes(J, qd)
+        sn = ca.fmin(t / st.duration, 1.0)
+        x_r = self.reference(theta, sn)
+        x_t = self.task(sn)
+        f = st.environment.force(x)
+        xl_dot, psi_dot, u, z, _ = law(st.gains, arm.regressor, q, qd, x, xd, x_r, f, x_l, psi_hat)
+        tau = ca.mtimes(J.T, u)
+        qdd = arm.forward_dynamics(q, qd, tau, f, ca.DM(arm.psi))
+        e = x - x_t
+        dV = ca.mtimes([e.T, ca.DM(st.Q), e]) + ca.mtimes([f.T, ca.DM(st.R), f])
+        zKz = ca.mtimes([z.T, ca.DM(st.gains.K), z])
+        rhs = ca.vertcat(qd, qdd, xl_dot, psi_dot, dV, zKz)
+        MR = arm.cartesian_model(q, qd, ca.DM(arm.psi))[0]
+        pt = psi_hat - ca.DM(arm.psi)
+        W = 0.5 * ca.mtimes([z.T, MR, z]) + 0.5 * ca.mtimes([pt.T, ca.DM(st.gains.Gamma_psi), pt])
+        args, names = [t, s, w, theta], ["t", "s", "w", "p"]
+        sv_min = ca.sqrt(ca.fmin(*ca.vertsplit(ca.eig_symbolic(ca.mtimes(J.T, J)))))
+        return (ca.Function("arm_trial", args, [rhs], names, ["sdot"]),
+                ca.Function("arm_signals", args, [x, x_r, x_t, f, z, W, u, tau, sv_min], names,
+                            ["x", "x_r", "x_t", "f", "z", "W", "u", "tau", "sigma_min_J"]))
+
+    def run(self, theta, *, signals: bool = True) -> Trace:
+        """One trial with parameter ``theta``; the trace's last V is V(theta) of (3.9)."""
+        theta = np.atleast_1d(np.asarray(theta, float))
+        tr = self.sim.run(self.s0, self.n_steps, p=theta)
+        if signals:
+            tr.signals.update(evaluate_signals(self.signals, tr, theta))
+        return tr
+
+    def cost(self, theta) -> float:
+        """V(theta) of (3.9), measured from one trial."""
+        return float(self.run(theta, signals=False).x[-1, 11])
+
+    def cost_and_gradient(self, theta) -> tuple[float, np.ndarray]:
+        """V(theta) and dV/dtheta from the forward-sensitivity ODE s_theta' = f_s s_theta + f_theta,
+        integrated by the same RK4 step (its discretisation error is O(dt^4), as V's)."""
+        nth = self.setup.n_theta
+        if self._sens is None:
+            t, s = ca.SX.sym("t"), ca.SX.sym("s", self.N_STATE)
+            w, th = ca.SX.sym("w", 1), ca.SX.sym("theta", nth)
+            S = ca.SX.sym("S", self.N_STATE, nth)
+            f = self._ode(t, s, w, th)
+            dS = ca.mtimes(ca.jacobian(f, s), S) + ca.jacobian(f, th)
+            aug = ca.Function("arm_trial_sens", [t, ca.vertcat(s, ca.vec(S)), w, th], [ca.vertcat(f, ca.vec(dS))])
+            self._sens = Simulator(aug, self.setup.dt, jit=True)
+        x0 = np.concatenate([self.s0, np.zeros(self.N_STATE * nth)])
+        X = self._sens.run(x0, self.n_steps, p=np.atleast_1d(np.asarray(theta, float))).x[-1]
+        S_end = X[self.N_STATE:].reshape(nth, self.N_STATE).T
+        return float(X[11]), S_end[11].copy()
