@@ -158,3 +158,24 @@ def test_report_writes_markdown_png_json(tmp_path):
     assert pngs == ["force.png", "gain_error.png", "position.png"]
     data = json.loads((rep / "report.json").read_text())
     assert data["totals"]["violated"] == 0
+
+
+def test_simulate_ch3_summary_fields(capsys):
+    args = ["simulate", "ch3-ke10", "--json", "--set", "trials=4", "--set", 'compare=["quadratic-model"]',
+            "--set", "ground_truth.grid=3"]
+    assert main(args) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert {"theta", "V", "theta_star", "V_star", "gap", "learners", "runs"} <= set(s)
+    # at most 4 iterates (Algorithm 1 stops early, with a note, when every sign trial fails)
+    assert 2 <= len(s["V"]) <= 4 and s["runs"] <= 2 + 4 * 2
+    assert len(s["V"]) == 4 or s["notes"]
+    assert s["gap"] == pytest.approx((s["V"][-1] - s["V_star"]) / s["V_star"])
+    assert s["learners"]["quadratic-model"]["runs"] == 15
+
+
+def test_ch3_scenario_names_learners(capsys):
+    assert main(["scenarios", "ch3-ke110", "--json"]) == 0
+    params = json.loads(capsys.readouterr().out)
+    assert params["learner"] == "algorithm1"
+    assert set(params["compare"]) == {"quadratic-model", "cobyqa"}
+    assert params["field"] == {"center": [-0.1, 0.25], "radius": 0.27, "stiffness": 110.0}

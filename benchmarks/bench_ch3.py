@@ -1,0 +1,48 @@
+"""Chapter-3 speed figures (medians): run ``python benchmarks/bench_ch3.py``.
+
+Targets (issue 3): one 4 s trial of the arm closed loop at dt = 1 ms < 0.3 s; a full 10-trial
+learning run < 5 s; the ground truth theta* < 30 s.
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+import time
+
+from controllers import reference_adaptation as ra
+from ocp.trial_optimum import minimise
+from verify import ch3, config
+from verify.ch3_loop import ArmTrial
+
+
+def median_time(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def main() -> dict:
+    cfg = config.merge(ch3.SCHEMA, {})
+    t0 = time.perf_counter()
+    trial = ArmTrial(ch3.setup(cfg))
+    build = time.perf_counter() - t0
+    trial.cost([0.2, 0.3])
+    one = median_time(lambda: trial.cost([0.2, 0.3]), 20)
+    alg1 = median_time(lambda: ra.algorithm1(trial.cost, [0.2, 0.3], 34), 3)
+    qm = median_time(lambda: ra.quadratic_model(trial.cost, [0.2, 0.3], 15, radius=0.2), 3)
+    gt = cfg["ground_truth"]
+    t0 = time.perf_counter()
+    minimise(trial.cost, trial.cost_and_gradient, gt["lower"], gt["upper"], grid=gt["grid"])
+    truth = time.perf_counter() - t0
+    result = {"build_and_jit_s": build, "one_trial_s": one, "algorithm1_10_iterates_34_runs_s": alg1,
+              "quadratic_model_15_runs_s": qm, "ground_truth_first_call_s (includes sensitivity JIT)": truth}
+    print(json.dumps(result, indent=2))
+    return result
+
+
+if __name__ == "__main__":
+    main()

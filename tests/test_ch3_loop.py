@@ -1,0 +1,67 @@
+"""Chapter-3 closed loop: Theorem 1 along a trial at dt and dt/2, exact gradient of V, learners."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from controllers import reference_adaptation as ra
+from verify import ch3, config
+from verify.ch3_loop import ArmTrial
+
+
+@pytest.fixture(scope="module")
+def trial():
+    return ArmTrial(ch3.setup(config.merge(ch3.SCHEMA, {})))
+
+
+def test_theorem1_identity_converges_at_fourth_order(trial):
+    half = ArmTrial(dataclasses.replace(trial.setup, dt=trial.setup.dt / 2))
+    res = []
+    for t in (trial, half):
+        tr = t.run([0.25, 0.3])
+        W = tr.signals["W"]
+        assert np.max(np.diff(W)) <= 1e-9 * W[0]      # W non-increasing (3.42)
+        res.append(np.max(np.abs(W - W[0] + tr.state("Zint"))) / W[0])
+    assert res[0] < 1e-8
+    assert res[0] / res[1] > 8  # RK4: 16
+
+
+@pytest.mark.parametrize("theta,rtol", [
+    ([0.2, 0.3], 1e-6),
+    # this path grazes the field boundary r = r0, where (3.49) has a kink: RK4 integrates the
+    # sensitivity ODE to first order across the crossing steps, ~1e-4 relative at dt = 1 ms
+    ([0.25, 0.3], 1e-3),
+])
+def test_cost_gradient_matches_central_differences(trial, theta, rtol):
+    theta = np.array(theta)
+    V, g = trial.cost_and_gradient(theta)
+    assert V == pytest.approx(trial.cost(theta), rel=1e-12)
+    h = 1e-5
+    fd = [(trial.cost(theta + h * e) - trial.cost(theta - h * e)) / (2 * h) for e in np.eye(2)]
+    np.testing.assert_allclose(g, fd, rtol=rtol)
+
+
+def bowl(theta):
+    d = np.asarray(theta) - np.array([0.3, -0.2])
+    return 1.0 + d @ np.array([[2.0, 0.5], [0.5, 1.0]]) @ d
+
+
+@pytest.mark.parametrize("name", ["quadratic-model", "cobyqa"])
+def test_model_based_learners_find_a_quadratic_minimum(name):
+    res = ra.learn(name, bowl, [0.0, 0.0], 15, radius=0.2)
+    assert len(res.V) <= 15
+    assert res.V_final - 1.0 < 1e-6
+
+
+def test_algorithm1_runs_2m_sign_trials_per_iterate():
+    res = ra.algorithm1(bowl, [0.0, 0.0], 2 + 4 * 3)
+    assert len(res.V) == 14 and len(res.accepted) == 5
+    # (3.18) drives V toward 0, not V* = 1: the iterates do not settle at the minimum
+    assert min(res.V) > 1.0
+
+
+def test_failed_runs_rank_last():
+    calls = iter([1.0, 0.9, np.nan, np.nan, np.nan, np.nan])
+    res = ra.algorithm1(lambda th: next(calls), [0.0, 0.0], 6)
+    assert res.accepted == [0, 1] and "cannot continue" in res.notes[0]
