@@ -150,7 +150,7 @@ def cmd_report(args) -> int:
     index = report.write(names, args.out, progress=None if args.json else sys.stderr)
     text = f"report written to {index['path']}: " + ", ".join(f"{k} {v}" for k, v in index["totals"].items())
     _print(args, index, text)
-    return 1 if index["totals"].get("violated", 0) else 0
+    return 1 if args.strict and index["totals"].get("violated", 0) else 0
 
 
 # -- entry point ---------------------------------------------------------------------------
@@ -184,6 +184,8 @@ def parser() -> argparse.ArgumentParser:
     rep = add("report", cmd_report, "run scenarios, verify, and write a report folder", sets=False)
     rep.add_argument("--only", metavar="NAMES", help="comma-separated scenario names")
     rep.add_argument("--out", metavar="DIR", default="report", help="output folder (default: report)")
+    rep.add_argument("--strict", action="store_true",
+                     help="exit 1 when any claim is violated (default: 0 once the report is written)")
     return p
 
 
