@@ -113,7 +113,7 @@ def cobyqa(trial: Callable, theta0, trials: int, *, radius: float = 0.1) -> Lear
 
     def f(th):
         i = res.record(th, trial(th))
-        if not res.accepted or _finite(res.V[i]) < res.V[res.accepted[-1]]:
+        if not res.accepted or _finite(res.V[i]) < _finite(res.V[res.accepted[-1]]):
             res.accepted.append(i)
         return _finite(res.V[i]) if np.isfinite(res.V[i]) else 1e30
 
@@ -158,13 +158,14 @@ def _trust_region_step(g: np.ndarray, H: np.ndarray, radius: float) -> np.ndarra
     return U @ (-gt / (lam + hi))
 
 
-def quadratic_model(trial: Callable, theta0, trials: int, *, radius: float = 0.1) -> LearningResult:
+def quadratic_model(trial: Callable, theta0, trials: int, *, radius: float = 0.1,
+                    local: float = 1.5) -> LearningResult:
     """Derivative-free trust-region Newton on a least-squares quadratic model of the measured costs.
 
     The first 1 + 2m + m(m-1)/2 runs sample theta0, theta0 +- radius e_i and the diagonal
     points; then every run minimises the current model within the trust radius Delta around the
-    best point.  The model is refitted to all runs so far, weighted by proximity to the best
-    point (1 / (1 + (|d| / Delta)^2)); Delta doubles when the model predicts well (ratio of
+    best point.  The model is refitted by least squares to the ceil(local n_coef) runs nearest the
+    best point (the others weigh 1e-3), so that it stays local; Delta doubles when the model predicts well (ratio of
     actual to predicted decrease > 0.75 at the boundary) and halves when it predicts badly
     (< 0.25).  Failed runs (non-finite V) shrink Delta and are excluded from the fit.
     """
@@ -178,15 +179,29 @@ def quadratic_model(trial: Callable, theta0, trials: int, *, radius: float = 0.1
     design += [theta + delta * (E[i] + E[j]) for i in range(m) for j in range(i + 1, m)]
     for th in design[:trials]:
         i = res.record(th, trial(th))
-        if not res.accepted or _finite(res.V[i]) < res.V[res.accepted[-1]]:
+        if not res.accepted or _finite(res.V[i]) < _finite(res.V[res.accepted[-1]]):
             res.accepted.append(i)
+    n_coef = 1 + m + m * (m + 1) // 2
+    rng = np.random.default_rng(0)
     while len(res.V) < trials:
         best = res.accepted[-1]
         tb, Vb = res.thetas[best], res.V[best]
         ok = [k for k in range(len(res.V)) if np.isfinite(res.V[k])]
+        if not ok:
+            res.notes.append("every run failed (non-finite V): no model can be fitted")
+            break
+        if len(ok) < n_coef:  # failed runs left too few points: sample closer to the best one
+            delta *= 0.5
+            res.record(tb + delta * rng.uniform(-1, 1, m), np.nan)
+            res.V[-1] = trial(res.thetas[-1])
+            if _finite(res.V[-1]) < _finite(Vb):
+                res.accepted.append(len(res.V) - 1)
+            continue
         D = np.array([res.thetas[k] - tb for k in ok])
         A = _quadratic_basis(D)
-        w = 1.0 / (1.0 + (np.linalg.norm(D, axis=1) / delta) ** 2)
+        dist = np.linalg.norm(D, axis=1)
+        k = min(len(dist), int(np.ceil(local * A.shape[1])))  # the fit is local: the k nearest runs
+        w = np.where(dist <= np.sort(dist)[k - 1], 1.0, 1e-3)
         coef, *_ = np.linalg.lstsq(A * w[:, None], np.array([res.V[k] for k in ok]) * w, rcond=None)
         g = coef[1:1 + m]
         Hu = np.zeros((m, m))
@@ -200,7 +215,7 @@ def quadratic_model(trial: Callable, theta0, trials: int, *, radius: float = 0.1
             delta *= 0.5
             continue
         rho = (Vb - Vn) / pred if pred > 0 else -1.0
-        if Vn < Vb:
+        if Vn < _finite(Vb):
             res.accepted.append(i)
         if rho > 0.75 and np.linalg.norm(d) > 0.99 * delta:
             delta *= 2.0

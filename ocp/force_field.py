@@ -25,11 +25,17 @@ class RadialField:
         object.__setattr__(self, "radius", validate.positive("field.radius", self.radius))
         object.__setattr__(self, "stiffness", validate.positive("field.stiffness", self.stiffness, allow_zero=True))
 
-    def force(self, x):
-        """Interaction force on the robot at position x (CasADi or numpy (2,))."""
-        d = x - ca.DM(self.center)
+    def parameters(self) -> np.ndarray:
+        """[center (2), radius, stiffness]: the numbers :meth:`force` may take symbolically."""
+        return np.array([*self.center, self.radius, self.stiffness])
+
+    def force(self, x, p=None):
+        """Interaction force on the robot at position x; ``p`` overrides :meth:`parameters`
+        (e.g. with CasADi symbols, so that one compiled loop serves many fields)."""
+        p = self.parameters() if p is None else p
+        d = x - ca.vertcat(p[0], p[1])
         r = ca.sqrt(ca.dot(d, d) + 1e-12)  # n is undefined at the centre itself
-        return self.stiffness * ca.fmax(0.0, self.radius - r) * d / r
+        return p[3] * ca.fmax(0.0, p[2] - r) * d / r
 
     def function(self) -> ca.Function:
         x = ca.SX.sym("x", 2)
@@ -45,8 +51,13 @@ class Wall:
     stiffness: float
     axis: int = 0
 
-    def force(self, x):
-        pen = ca.fmax(0.0, x[self.axis] - self.position)
+    def parameters(self) -> np.ndarray:
+        """[position, stiffness]."""
+        return np.array([self.position, self.stiffness])
+
+    def force(self, x, p=None):
+        p = self.parameters() if p is None else p
+        pen = ca.fmax(0.0, x[self.axis] - p[0])
         e = np.zeros(2)
         e[self.axis] = 1.0
-        return -self.stiffness * pen * ca.DM(e)
+        return -p[1] * pen * ca.DM(e)

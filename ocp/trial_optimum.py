@@ -2,8 +2,8 @@
 environment.
 
 V and its exact gradient (forward sensitivities of the same RK4 discretisation) come from the
-caller; the minimum is found by a grid over a box (to pick the basin) followed by BFGS from
-the best grid points, and certified by the gradient norm at the solution.  (A CasADi/IPOPT NLP
+caller; the minimum is found by a grid over a box (to pick the basins) followed by BFGS from
+the best grid points and any extra starting points, and certified by the gradient norm there.  (A CasADi/IPOPT NLP
 over the same RK4 chain reaches the same point but costs ~20 s per start because reverse-mode
 derivatives of 4000 chained steps are ~10x a simulation; see docs/deviations.md.)
 """
@@ -14,6 +14,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+
+from .errors import NumericalError
 
 
 @dataclass
@@ -26,8 +28,10 @@ class Optimum:
 
 
 def minimise(value: Callable[[np.ndarray], float], value_and_grad: Callable, lower, upper, *,
-             grid: int = 7, starts: int = 3, gtol: float = 1e-9) -> Optimum:
-    """Global-in-the-box minimum of V: ``grid`` points per axis, BFGS from the ``starts`` best."""
+             grid: int = 7, starts: int = 3, gtol: float = 1e-9, extra_starts=()) -> Optimum:
+    """Minimum of V: ``grid`` points per axis over the box [lower, upper] pick the basins, then
+    BFGS (unconstrained: the box only seeds the search) from the ``starts`` best grid points and
+    from ``extra_starts`` (e.g. the learners' results, so that theta* is never worse than them)."""
     from scipy.optimize import minimize
 
     lower, upper = np.atleast_1d(np.asarray(lower, float)), np.atleast_1d(np.asarray(upper, float))
@@ -36,10 +40,18 @@ def minimise(value: Callable[[np.ndarray], float], value_and_grad: Callable, low
     vals = np.array([value(p) for p in pts])
     vals[~np.isfinite(vals)] = np.inf
     order = np.argsort(vals)[:starts]
-    best, n_eval = None, pts.shape[0]
-    for i in order:
-        r = minimize(value_and_grad, pts[i], jac=True, method="BFGS", options={"gtol": gtol, "maxiter": 100})
+    if not np.isfinite(vals[order[0]]):
+        raise NumericalError("V is not finite anywhere on the ground-truth grid: widen or move the box")
+
+    def guarded(th):  # a run that leaves the workspace counts as a very high cost
+        v, g = value_and_grad(th)
+        return (v, g) if np.isfinite(v) and np.all(np.isfinite(g)) else (1e6, np.zeros_like(th))
+
+    best_x, best_v, best_g, n_eval = pts[order[0]], float(vals[order[0]]), np.full(lower.size, np.nan), pts.shape[0]
+    seeds = [pts[i] for i in order] + [np.atleast_1d(np.asarray(s, float)) for s in extra_starts]
+    for x0 in seeds:
+        r = minimize(guarded, x0, jac=True, method="BFGS", options={"gtol": gtol, "maxiter": 200})
         n_eval += r.nfev
-        if np.isfinite(r.fun) and (best is None or r.fun < best.fun):
-            best = r
-    return Optimum(np.asarray(best.x), float(best.fun), float(np.linalg.norm(best.jac)), len(order), n_eval)
+        if np.isfinite(r.fun) and r.fun < best_v:
+            best_x, best_v, best_g = np.asarray(r.x), float(r.fun), np.asarray(r.jac)
+    return Optimum(best_x, best_v, float(np.linalg.norm(best_g)), len(seeds), n_eval)

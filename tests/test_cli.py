@@ -179,3 +179,14 @@ def test_ch3_scenario_names_learners(capsys):
     assert params["learner"] == "algorithm1"
     assert set(params["compare"]) == {"quadratic-model", "cobyqa"}
     assert params["field"] == {"center": [-0.1, 0.25], "radius": 0.27, "stiffness": 110.0}
+
+
+def test_verify_ch3_trends_reduced(capsys):
+    args = ["verify", "ch3-trends", "--json", "--set", "stiffness_values=[0.0, 10.0, 110.0]",
+            "--set", "Q_values=[1.0]", "--set", "R_values=[1.0]", "--set", "ground_truth.grid=4"]
+    code = main(args)
+    out = json.loads(capsys.readouterr().out)
+    ids = {c["id"]: c for c in out["claims"]}
+    assert {"ch3.trend-stiffness", "ch3.trend-Q", "ch3.trend-R", "ch3.no-field"} <= set(ids)
+    # with no field the optimal reference must lead the task to overcome the impedance lag (docs)
+    assert ids["ch3.no-field"]["verdict"] == "violated" and code == 1

@@ -122,7 +122,8 @@ def run(cfg: dict) -> Ch3Run:
     others = [_learn(n, trial, cfg) for n in compare if n != cfg["learner"]]
     gt = cfg["ground_truth"]
     grid = validate.integer("ground_truth.grid", gt["grid"], 2)
-    opt = minimise(trial.cost, trial.cost_and_gradient, gt["lower"], gt["upper"], grid=grid)
+    finals = [lr.result.theta for lr in [primary, *others] if np.isfinite(lr.result.V_final)]
+    opt = minimise(trial.cost, trial.cost_and_gradient, gt["lower"], gt["upper"], grid=grid, extra_starts=finals)
     acc = primary.result.accepted
     keep = sorted(set(acc[:3]) | set(acc[-3:]))
     traces = {i: _run_tagged(trial, primary.result.thetas[i]) for i in keep}

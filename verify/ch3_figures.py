@@ -94,3 +94,25 @@ def cost(r):
 
 
 FIGURES = {"actual": actual, "reference": reference, "force": force, "cost": cost}
+
+
+def trend_paths(r):
+    """Equilibrium reference (dashed) and actual (solid) paths at theta* for every variant."""
+    fig, ax = plt.subplots(figsize=(5.6, 5.6))
+    f = r.cfg["field"]
+    ax.add_patch(plt.Circle(f["center"], f["radius"], fill=False, ls="--", color="tab:green"))
+    colors = plt.cm.viridis(np.linspace(0, 0.9, len(r.variants)))
+    for v, c in zip(r.variants, colors, strict=True):
+        ax.plot(*v.trace.signals["x"].T, color=c, label=v.label)
+        ax.plot(*v.trace.signals["x_r"].T, color=c, ls="--")
+    xt = r.variants[0].trace.signals["x_t"]
+    ax.plot(*xt.T, "k:", label="task x_t")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+TREND_FIGURES = {"paths": trend_paths}

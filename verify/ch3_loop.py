@@ -44,24 +44,49 @@ class TrialSetup:
         return 2 if self.parametrisation == "quadratic" else 1
 
 
+_COMPILED: dict = {}
+
+
+def _structure_key(st: TrialSetup) -> tuple:
+    """What the compiled loop depends on; environment numbers, Q and R are run-time parameters."""
+    g = st.gains
+    return (st.arm.params, type(st.environment).__name__, getattr(st.environment, "axis", None),
+            tuple(np.round(np.concatenate([g.K_G.ravel(), g.K_F.ravel(), g.Lambda.ravel(), g.Gamma.ravel(),
+                                           g.K.ravel(), g.Gamma_psi.ravel()]), 15)),
+            tuple(st.q0), tuple(st.x_start), tuple(st.x_end), st.duration, st.parametrisation,
+            None if st.psi_hat0 is None else tuple(st.psi_hat0), st.dt)
+
+
 class ArmTrial:
-    """Compiled closed loop of one :class:`TrialSetup`; ``run(theta)`` is one trial."""
+    """Compiled closed loop of one :class:`TrialSetup`; ``run(theta)`` is one trial.
+
+    The CasADi Functions (and their C code) are shared by every setup with the same structure:
+    the environment's numbers and the weights Q, R enter as parameters, so scenarios that differ
+    only in those compile once per process.
+    """
 
     N_STATE = 13
 
     def __init__(self, setup: TrialSetup):
         self.setup = setup
         self.x_home = np.asarray(setup.arm.fk(setup.q0)).ravel()
-        ode, signals = self._functions()
-        names = ["q1", "q2", "qd1", "qd2", "xl1", "xl2", *[f"psi_hat{i}" for i in range(5)], "V", "Zint"]
-        self.sim = Simulator(ode, setup.dt, names, jit=True)
-        self.signals = signals
-        self._ode = ode
-        self._sens: Simulator | None = None
         self.n_steps = int(round(setup.duration / setup.dt))
         psi0 = setup.arm.psi * 0.5 if setup.psi_hat0 is None else np.asarray(setup.psi_hat0, float)
         self.s0 = np.concatenate([setup.q0, np.zeros(4), psi0, np.zeros(2)])
+        key = _structure_key(setup)
+        if key not in _COMPILED:
+            ode, signals = self._functions()
+            names = ["q1", "q2", "qd1", "qd2", "xl1", "xl2", *[f"psi_hat{i}" for i in range(5)], "V", "Zint"]
+            _COMPILED[key] = {"sim": Simulator(ode, setup.dt, names, jit=True), "signals": signals,
+                              "ode": ode, "sens": None}
+        self._c = _COMPILED[key]
+        self.sim, self.signals, self._ode = self._c["sim"], self._c["signals"], self._c["ode"]
+        self._fixed = np.concatenate([setup.environment.parameters(), np.ravel(setup.Q, order="F"),
+                                      np.ravel(setup.R, order="F")])
 
+    def parameters(self, theta) -> np.ndarray:
+        """The run-time parameter vector [theta, environment numbers, vec Q, vec R]."""
+        return np.concatenate([np.atleast_1d(np.asarray(theta, float)), self._fixed])
     def reference(self, theta, s):
         st = self.setup
         if st.parametrisation == "quadratic":
@@ -79,7 +104,11 @@ class ArmTrial:
         t = ca.SX.sym("t")
         s = ca.SX.sym("s", self.N_STATE)
         w = ca.SX.sym("w", 1)
-        theta = ca.SX.sym("theta", st.n_theta)
+        n_env = st.environment.parameters().size
+        par = ca.SX.sym("p", st.n_theta + n_env + 8)
+        theta, p_env = par[:st.n_theta], par[st.n_theta:st.n_theta + n_env]
+        Q = ca.reshape(par[st.n_theta + n_env:st.n_theta + n_env + 4], 2, 2)
+        R = ca.reshape(par[st.n_theta + n_env + 4:], 2, 2)
         q, qd, x_l, psi_hat = s[0:2], s[2:4], s[4:6], s[6:11]
         J = arm.jacobian(q)
         x = arm.fk(q) - ca.DM(self.x_home)
@@ -87,18 +116,18 @@ class ArmTrial:
         sn = ca.fmin(t / st.duration, 1.0)
         x_r = self.reference(theta, sn)
         x_t = self.task(sn)
-        f = st.environment.force(x)
+        f = st.environment.force(x, p_env)
         xl_dot, psi_dot, u, z, _ = law(st.gains, arm.regressor, q, qd, x, xd, x_r, f, x_l, psi_hat)
         tau = ca.mtimes(J.T, u)
         qdd = arm.forward_dynamics(q, qd, tau, f, ca.DM(arm.psi))
         e = x - x_t
-        dV = ca.mtimes([e.T, ca.DM(st.Q), e]) + ca.mtimes([f.T, ca.DM(st.R), f])
+        dV = ca.mtimes([e.T, Q, e]) + ca.mtimes([f.T, R, f])
         zKz = ca.mtimes([z.T, ca.DM(st.gains.K), z])
         rhs = ca.vertcat(qd, qdd, xl_dot, psi_dot, dV, zKz)
         MR = arm.cartesian_model(q, qd, ca.DM(arm.psi))[0]
         pt = psi_hat - ca.DM(arm.psi)
         W = 0.5 * ca.mtimes([z.T, MR, z]) + 0.5 * ca.mtimes([pt.T, ca.DM(st.gains.Gamma_psi), pt])
-        args, names = [t, s, w, theta], ["t", "s", "w", "p"]
+        args, names = [t, s, w, par], ["t", "s", "w", "p"]
         sv_min = ca.sqrt(ca.fmin(*ca.vertsplit(ca.eig_symbolic(ca.mtimes(J.T, J)))))
         return (ca.Function("arm_trial", args, [rhs], names, ["sdot"]),
                 ca.Function("arm_signals", args, [x, x_r, x_t, f, z, W, u, tau, sv_min], names,
@@ -106,10 +135,10 @@ class ArmTrial:
 
     def run(self, theta, *, signals: bool = True) -> Trace:
         """One trial with parameter ``theta``; the trace's last V is V(theta) of (3.9)."""
-        theta = np.atleast_1d(np.asarray(theta, float))
-        tr = self.sim.run(self.s0, self.n_steps, p=theta)
+        p = self.parameters(theta)
+        tr = self.sim.run(self.s0, self.n_steps, p=p)
         if signals:
-            tr.signals.update(evaluate_signals(self.signals, tr, theta))
+            tr.signals.update(evaluate_signals(self.signals, tr, p))
         return tr
 
     def cost(self, theta) -> float:
@@ -120,15 +149,15 @@ class ArmTrial:
         """V(theta) and dV/dtheta from the forward-sensitivity ODE s_theta' = f_s s_theta + f_theta,
         integrated by the same RK4 step (its discretisation error is O(dt^4), as V's)."""
         nth = self.setup.n_theta
-        if self._sens is None:
+        if self._c["sens"] is None:
             t, s = ca.SX.sym("t"), ca.SX.sym("s", self.N_STATE)
-            w, th = ca.SX.sym("w", 1), ca.SX.sym("theta", nth)
+            w, par = ca.SX.sym("w", 1), ca.SX.sym("p", self._ode.size1_in(3))
             S = ca.SX.sym("S", self.N_STATE, nth)
-            f = self._ode(t, s, w, th)
-            dS = ca.mtimes(ca.jacobian(f, s), S) + ca.jacobian(f, th)
-            aug = ca.Function("arm_trial_sens", [t, ca.vertcat(s, ca.vec(S)), w, th], [ca.vertcat(f, ca.vec(dS))])
-            self._sens = Simulator(aug, self.setup.dt, jit=True)
+            f = self._ode(t, s, w, par)
+            dS = ca.mtimes(ca.jacobian(f, s), S) + ca.jacobian(f, par)[:, :nth]
+            aug = ca.Function("arm_trial_sens", [t, ca.vertcat(s, ca.vec(S)), w, par], [ca.vertcat(f, ca.vec(dS))])
+            self._c["sens"] = Simulator(aug, self.setup.dt, jit=True)
         x0 = np.concatenate([self.s0, np.zeros(self.N_STATE * nth)])
-        X = self._sens.run(x0, self.n_steps, p=np.atleast_1d(np.asarray(theta, float))).x[-1]
+        X = self._c["sens"].run(x0, self.n_steps, p=self.parameters(theta)).x[-1]
         S_end = X[self.N_STATE:].reshape(nth, self.N_STATE).T
         return float(X[11]), S_end[11].copy()

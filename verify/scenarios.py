@@ -97,6 +97,8 @@ SCENARIOS = {s.name: s for s in [
              {"weights": {"Q": 100.0, "R": 1.0}}),
     Scenario("ch3-r100", 3, "3.4.3: K_E = 110 N/m, Q = 1, R = 100 I", "verify.ch3",
              {"weights": {"Q": 1.0, "R": 100.0}}),
+    Scenario("ch3-trends", 3, "3.4.2-3.4.3 as measurable statements: the optimum theta* for K_E = 0, 10, 110, "
+             "300 N/m, Q = 1, 100 and R = 1, 100", "verify.ch3_trends"),
     Scenario("ch2-mds-noise-window", 2, "ch2-mds-noise with the window-averaged estimator (ricl's "
              "improvement over plain least squares)", "verify.ch2",
              {"environment": {"kind": "mass-damping-stiffness", "M": 1.0, "C": 1.0, "G": 1.0}, **_PLAUSIBLE,

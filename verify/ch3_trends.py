@@ -1,0 +1,150 @@
+"""The qualitative results of 3.4.2-3.4.3 as measurable statements on the optimum theta*.
+
+For each field stiffness K_E (Q = R = 1), each Q (K_E = 110, R = 1) and each R (K_E = 110,
+Q = 1) the known-environment optimum theta* is computed (:mod:`ocp.trial_optimum`) and the
+closed loop at theta* measured: penetration of the actual and reference paths into the field
+(max_t (r0 - |x - c|)_+), tracking error int |x - x_t|^2 dt, force energy int |f|^2 dt, and
+the largest distance of x_r and x from the task path.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ocp.trial_optimum import minimise
+
+from . import ch3
+from .ch3_loop import ArmTrial
+from .claims import Check, Claim
+
+SCHEMA = {**{k: v for k, v in ch3.SCHEMA.items() if k not in ("trials", "learner", "compare", "theta0")},
+          "stiffness_values": [0.0, 10.0, 110.0, 300.0], "Q_values": [1.0, 100.0], "R_values": [1.0, 100.0]}
+
+
+@dataclass
+class Variant:
+    label: str
+    K_E: float
+    Q: float
+    R: float
+    theta: np.ndarray
+    V: float
+    metrics: dict
+    trace: object
+
+
+@dataclass
+class TrendsRun:
+    cfg: dict
+    variants: list
+    wall_time_s: float
+
+    def get(self, K_E, Q, R) -> Variant:
+        return next(v for v in self.variants if (v.K_E, v.Q, v.R) == (K_E, Q, R))
+
+
+def _metrics(tr, field) -> dict:
+    c, r0 = np.asarray(field["center"], float), float(field["radius"])
+    x, xr, xt, f = (tr.signals[k] for k in ("x", "x_r", "x_t", "f"))
+    dt = np.diff(tr.t)
+
+    def integral(v):
+        return float(np.sum(0.5 * (v[1:] + v[:-1]) * dt))
+
+    return {"penetration_actual": float(np.max(np.maximum(0.0, r0 - np.linalg.norm(x - c, axis=1)))),
+            "penetration_reference": float(np.max(np.maximum(0.0, r0 - np.linalg.norm(xr - c, axis=1)))),
+            "tracking": integral(np.sum((x - xt) ** 2, axis=1)), "force_energy": integral(np.sum(f**2, axis=1)),
+            "max_reference_deviation": float(np.max(np.linalg.norm(xr - xt, axis=1))),
+            "max_actual_deviation": float(np.max(np.linalg.norm(x - xt, axis=1)))}
+
+
+def run(cfg: dict) -> TrendsRun:
+    t0 = time.perf_counter()
+    combos = {(float(k), 1.0, 1.0) for k in cfg["stiffness_values"]}
+    combos |= {(110.0, float(q), 1.0) for q in cfg["Q_values"]} | {(110.0, 1.0, float(r)) for r in cfg["R_values"]}
+    gt = cfg["ground_truth"]
+    variants = []
+    for K_E, Q, R in sorted(combos):
+        c = copy.deepcopy(cfg)
+        c["field"]["stiffness"], c["weights"] = K_E, {"Q": Q, "R": R}
+        trial = ArmTrial(ch3.setup({**c, **{k: ch3.SCHEMA[k] for k in ("trials", "learner", "compare", "theta0")}}))
+        opt = minimise(trial.cost, trial.cost_and_gradient, gt["lower"], gt["upper"], grid=gt["grid"], starts=2)
+        tr = trial.run(opt.theta)
+        variants.append(Variant(f"K_E={K_E:g}, Q={Q:g}, R={R:g}", K_E, Q, R, opt.theta, opt.V,
+                                _metrics(tr, c["field"]), tr))
+    return TrendsRun(cfg, variants, time.perf_counter() - t0)
+
+
+def summary(r: TrendsRun) -> dict:
+    return {"variants": [{"label": v.label, "K_E": v.K_E, "Q": v.Q, "R": v.R, "theta_star": v.theta.tolist(),
+                          "V_star": v.V, **v.metrics} for v in r.variants],
+            "dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s}
+
+
+def trace(r: TrendsRun):
+    return r.variants[0].trace
+
+
+def _stiffness_trend(r: TrendsRun) -> Check:
+    ks = sorted(k for k in {float(k) for k in r.cfg["stiffness_values"]} if k > 0)
+    pen = [r.get(k, 1.0, 1.0).metrics["penetration_actual"] for k in ks]
+    ref = [r.get(k, 1.0, 1.0).metrics["penetration_reference"] for k in ks]
+    steps = [a - b for seq in (pen, ref) for a, b in zip(seq[:-1], seq[1:], strict=True)]
+    return Check(min(steps), f"K_E = {ks}: penetration of the actual path {np.round(pen, 4).tolist()} m, of the "
+                 f"reference {np.round(ref, 4).tolist()} m (must decrease as K_E grows)",
+                 {"K_E": ks, "penetration_actual": pen, "penetration_reference": ref})
+
+
+def _weight_trend(key: str, metric: str, words: str):
+    def check(r: TrendsRun) -> Check:
+        vals = sorted(float(v) for v in r.cfg[f"{key}_values"])
+        get = (lambda w: r.get(110.0, w, 1.0)) if key == "Q" else (lambda w: r.get(110.0, 1.0, w))
+        m = [get(w).metrics[metric] for w in vals]
+        steps = [a - b for a, b in zip(m[:-1], m[1:], strict=True)]
+        return Check(min(steps) / max(abs(m[0]), 1e-300), f"{key} = {vals}: {metric} {np.round(m, 5).tolist()} "
+                     f"(must decrease as {key} grows: {words})", {key: vals, metric: m})
+    return check
+
+
+def _at_least_two(key: str, positive: bool = False):
+    def pre(r: TrendsRun) -> str | None:
+        vals = {float(v) for v in r.cfg[key]}
+        vals = {v for v in vals if v > 0} if positive else vals
+        return None if len(vals) >= 2 else f"{key} needs at least two {'positive ' if positive else ''}values"
+    return pre
+
+
+def _no_field(r: TrendsRun) -> str | None:
+    return None if 0.0 in {float(k) for k in r.cfg["stiffness_values"]} else "K_E = 0 is not among stiffness_values"
+
+
+def _coincide(r: TrendsRun) -> Check:
+    v = r.get(0.0, 1.0, 1.0)
+    d_r, d_x = v.metrics["max_reference_deviation"], v.metrics["max_actual_deviation"]
+    return Check(1e-3 - max(d_r, d_x), f"K_E = 0: theta* = {np.round(v.theta, 4).tolist()}; max |x_r - x_t| = "
+                 f"{1e3 * d_r:.1f} mm, max |x - x_t| = {1e3 * d_x:.1f} mm (tolerance 1 mm)",
+                 {"max_reference_deviation": d_r, "max_actual_deviation": d_x})
+
+
+CLAIMS = [
+    Claim("ch3.trend-stiffness", "3.4.2", "the equilibrium paths move toward the field boundary as K_E grows",
+          "strict decrease", _stiffness_trend, _at_least_two("stiffness_values", positive=True)),
+    Claim("ch3.trend-Q", "3.4.3", "the equilibrium actual path moves toward the task path as Q grows",
+          "strict decrease", _weight_trend("Q", "tracking", "smaller tracking error"), _at_least_two("Q_values")),
+    Claim("ch3.trend-R", "3.4.3", "the equilibrium paths move toward the field boundary as R grows",
+          "strict decrease", _weight_trend("R", "penetration_actual", "less penetration"), _at_least_two("R_values")),
+    Claim("ch3.no-field", "3.4.2", "with K_E = 0 the equilibrium reference and actual paths coincide with the task",
+          "1 mm", _coincide, _no_field),
+]
+
+
+def __getattr__(name):
+    if name == "FIGURES":
+        from .ch3_figures import TREND_FIGURES
+
+        return TREND_FIGURES
+    raise AttributeError(name)
