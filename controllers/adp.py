@@ -204,8 +204,7 @@ def loop_functions(problem: InteractionProblem) -> tuple[ca.Function, ca.Functio
     f = -ca.mtimes(K, xi) + exploration(t, q, par[-1])
     xi_m = xi + ca.vertcat(w[:ne], ca.SX.zeros(p - ne))
     f_m = f + w[ne:]
-    rhs = ca.vertcat(problem.ode(xi, f), ca.kron(xi_m, xi_m), ca.kron(xi_m, f_m), f_m * f_m,
-                     problem.running_cost(xi, f))
+    rhs = ca.vertcat(problem.ode(xi, f), measurement_integrands(xi_m, f_m), problem.running_cost(xi, f))
     xd = ca.mtimes(ca.DM(problem.reference.V), s[ne:p])
     names = ["t", "s", "w", "p"]
     return (ca.Function("adp_loop", [t, s, w, par], [rhs], names, ["sdot"]),
@@ -266,10 +265,27 @@ def collect(problem: InteractionProblem, settings: AdpSettings, loop: Loop | Non
     trace = loop.run(K0, n_steps, scale=settings.exploration_scale, noise=noise[:-1])
     xi_m = trace.x[:, :p].copy()
     xi_m[:, :ne] += noise[:, :ne]
+    return data_from_samples(xi_m, trace.x[:, p:p + p * p + p * q + q], per, q, settings, dt, trace)
+
+
+def measurement_integrands(xi_m, f_m):
+    """The integrands of (2.13) and of the force energy: [xi_m (x) xi_m, xi_m (x) f_m, f_m^2].
+
+    Any loop that integrates these as extra ODE states can hand its trace to
+    :func:`data_from_samples`.
+    """
+    return ca.vertcat(ca.kron(xi_m, xi_m), ca.kron(xi_m, f_m), f_m * f_m)
+
+
+def data_from_samples(xi_m: np.ndarray, cumulative: np.ndarray, per: int, q: int, settings: AdpSettings,
+                      dt: float, trace: Trace | None = None) -> AdpData:
+    """(2.13) from sampled measurements: xi_m (N+1, p) and the cumulative integrals of
+    :func:`measurement_integrands` (N+1, p^2 + pq + q); one row per ``per`` samples."""
+    p = xi_m.shape[1]
+    n_steps = xi_m.shape[0] - 1
     iu = np.triu_indices(p)
     # every sample: [xibar_m, cumulative I_xi, I_u, int f^2] -- differences of these give (2.13)
-    samples = np.hstack([(xi_m[:, :, None] * xi_m[:, None, :])[:, iu[0], iu[1]],
-                         trace.x[:, p:p + p * p + p * q + q]])
+    samples = np.hstack([(xi_m[:, :, None] * xi_m[:, None, :])[:, iu[0], iu[1]], cumulative])
     idx = np.arange(0, n_steps + 1, per)
     if settings.estimator == "window":
         width = settings.steps(settings.window or settings.interval / 2, "window", dt)

@@ -124,6 +124,7 @@ def _build(p: ArmParameters) -> dict:
     MRd = ca.reshape(ca.jtimes(ca.vec(MR), q, qd), 2, 2)
     a, b = ca.SX.sym("a", 2), ca.SX.sym("b", 2)
     Y = ca.jacobian(ca.mtimes(MR, a) + ca.mtimes(CR, b) + GR, psi)
+    Yj = ca.jacobian(ca.mtimes(M, a) + ca.mtimes(C, b) + G, psi)
     tau, f = ca.SX.sym("tau", 2), ca.SX.sym("f", 2)
     qdd = ca.solve(M, tau + ca.mtimes(J.T, f) - ca.mtimes(C, qd) - G)
     F = ca.Function
@@ -135,6 +136,7 @@ def _build(p: ArmParameters) -> dict:
         "cartesian_model": F("cartesian_model", [q, qd, psi], [MR, CR, GR, MRd], ["q", "qd", "psi"],
                              ["M_R", "C_R", "G_R", "M_R_dot"]),
         "regressor": F("Y", [a, b, qd, q], [Y], ["a", "b", "qd", "q"], ["Y"]),
+        "joint_regressor": F("Y_joint", [a, b, qd, q], [Yj], ["a", "b", "qd", "q"], ["Y"]),
         "forward_dynamics": F("qdd", [q, qd, tau, f, psi], [qdd], ["q", "qd", "tau", "f", "psi"], ["qdd"]),
         "energy": F("energy", [q, qd, psi], [T + Vg], ["q", "qd", "psi"], ["E"]),
     }

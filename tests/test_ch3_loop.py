@@ -65,3 +65,15 @@ def test_failed_runs_rank_last():
     calls = iter([1.0, 0.9, np.nan, np.nan, np.nan, np.nan])
     res = ra.algorithm1(lambda th: next(calls), [0.0, 0.0], 6)
     assert res.accepted == [0, 1] and "cannot continue" in res.notes[0]
+
+
+def test_chapter2_with_arm_inner_loop():
+    from verify import ch2_arm, scenarios
+    from verify.claims import evaluate
+
+    sc = scenarios.get("ch2-mds-arm")
+    r = ch2_arm.run(sc.resolve())
+    verdicts = {v.id: v for v in evaluate(ch2_arm.CLAIMS, r)}
+    assert verdicts["ch2.arm-inner-lyapunov"].verdict == "holds"
+    assert r.explore.signals["joint_error"].max() > 1e-3   # the inner loop does not track perfectly...
+    assert r.error < 1e-4                                   # ...yet the off-policy data give K*

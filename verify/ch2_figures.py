@@ -65,3 +65,37 @@ def gain_error(r):
 
 
 FIGURES = {"position": position, "force": force, "gain_error": gain_error}
+
+
+def arm_position(r):
+    """Chapter-2 run with the arm inner loop: the arm's x, the virtual x_0 and the ideal loop's x."""
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    t = np.concatenate([r.explore.t, r.learned.t[1:]])
+    x = np.concatenate([r.explore.signals["xi"][:, 1], r.learned.signals["xi"][1:, 1]])
+    x0 = np.concatenate([r.explore.signals["x_0"], r.learned.signals["x_0"][1:]])
+    ti = np.concatenate([r.ideal.explore.t, r.ideal.learned.t[1:]])
+    xi = np.concatenate([r.ideal.explore.x[:, 1], r.ideal.learned.x[1:, 1]])
+    ax.plot(ti, xi, "--", label="ideal inner loop x")
+    ax.plot(t, x0, ":", label="virtual x_0 (impedance model)")
+    ax.plot(t, x, label="arm x")
+    ax.axvline(r.ideal.explore_time, color="0.7", lw=0.8)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("position [m]")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def arm_tracking(r):
+    """Inner-loop joint tracking error |q - q_d| (Fig. 2.6)."""
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    t = np.concatenate([r.explore.t, r.learned.t[1:]])
+    e = np.concatenate([r.explore.signals["joint_error"], r.learned.signals["joint_error"][1:]])
+    ax.semilogy(t, np.maximum(e, 1e-12))
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("|q - q_d| [rad]")
+    fig.tight_layout()
+    return fig
+
+
+ARM_FIGURES = {"position": arm_position, "tracking": arm_tracking}

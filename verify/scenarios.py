@@ -86,6 +86,9 @@ SCENARIOS = {s.name: s for s in [
              "10 s of data in 0.5 s intervals: the method's fragile side", "verify.ch2",
              {"environment": {"kind": "mass-damping-stiffness", "M": 1.0, "C": 1.0, "G": 1.0}, **_PLAUSIBLE,
               "adp": {"noise_std": 1e-3, "explore_time": 10.0, "interval": 0.5}, "horizon": 30.0}),
+    Scenario("ch2-mds-arm", 2, "ch2-mds with the real inner loop of 2.3.1: the 2-link arm (m = 2 kg, l = 0.2 m) "
+             "under Slotine-Li adaptive control tracks the impedance model's virtual trajectory", "verify.ch2_arm",
+             {**_THESIS_MDS, "weights": {"Q1": 1.0, "Q2": 1.0, "R": 1.0}}),
     Scenario("ch3-ke110", 3, "3.4.2: 2-link arm (Table 3.1), radial force field K_E = 110 N/m, Q = R = 1, "
              "quadratic Bezier reference, Algorithm 1 vs COBYQA vs the optimum theta*", "verify.ch3",
              {"field": {"stiffness": 110.0}}),
