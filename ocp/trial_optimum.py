@@ -49,9 +49,14 @@ def minimise(value: Callable[[np.ndarray], float], value_and_grad: Callable, low
 
     best_x, best_v, best_g, n_eval = pts[order[0]], float(vals[order[0]]), np.full(lower.size, np.nan), pts.shape[0]
     seeds = [pts[i] for i in order] + [np.atleast_1d(np.asarray(s, float)) for s in extra_starts]
+    scale = 1e-3 * np.linalg.norm(upper - lower)
+    done: list[np.ndarray] = []  # starts and solutions already explored
     for x0 in seeds:
+        if any(np.linalg.norm(x0 - d) < scale for d in done):
+            continue  # a start this close to one already explored leads to the same minimum
         r = minimize(guarded, x0, jac=True, method="BFGS", options={"gtol": gtol, "maxiter": 200})
         n_eval += r.nfev
+        done += [x0, np.asarray(r.x)]
         if np.isfinite(r.fun) and r.fun < best_v:
             best_x, best_v, best_g = np.asarray(r.x), float(r.fun), np.asarray(r.jac)
-    return Optimum(best_x, best_v, float(np.linalg.norm(best_g)), len(seeds), n_eval)
+    return Optimum(best_x, best_v, float(np.linalg.norm(best_g)), len(done) // 2, n_eval)

@@ -20,12 +20,12 @@ from controllers.impedance import gains
 from ocp import validate
 from ocp.arm import ARM_2_3_1, TABLE_3_1, TABLE_3_2, TwoLinkArm
 from ocp.errors import InputError
-from ocp.force_field import RadialField
+from ocp.force_field import RadialField, Wall
 from ocp.simulate import Trace
 from ocp.trial_optimum import Optimum, minimise
 
 from . import arm_properties
-from .ch3_loop import ArmTrial, TrialSetup
+from .ch3_loop import PARAMETRISATIONS, ArmTrial, TrialSetup
 from .claims import Check, Claim
 
 ARMS = {"table-3.1": TABLE_3_1, "table-3.2": TABLE_3_2, "chapter-2": ARM_2_3_1}
@@ -33,7 +33,10 @@ ARMS = {"table-3.1": TABLE_3_1, "table-3.2": TABLE_3_2, "chapter-2": ARM_2_3_1}
 SCHEMA = {
     "arm": "table-3.1",
     "q0": [float(np.pi / 3), float(-2 * np.pi / 3)],
+    "environment": "field",
     "field": {"center": [-0.1, 0.25], "radius": 0.27, "stiffness": 110.0},
+    "wall": {"position": 0.015, "stiffness": 1000.0},
+    "parametrisation": "quadratic",
     "weights": {"Q": 1.0, "R": 1.0},
     "task": {"start": [0.0, 0.0], "end": [0.0, 0.5], "duration": 4.0},
     "impedance": {"M_D": 0.1, "C_D": 0.7, "G_D": 1.0, "K": 5.0, "Gamma_psi": 0.1},
@@ -41,6 +44,7 @@ SCHEMA = {
     "theta0": [0.2, 0.3],
     "trials": 10,
     "learner": "algorithm1",
+    "learner_radius": None,
     "compare": ["quadratic-model", "cobyqa"],
     "ground_truth": {"lower": [-0.3, -0.2], "upper": [0.6, 0.8], "grid": 7},
     "dt": 1e-3,
@@ -78,8 +82,17 @@ def setup(cfg: dict) -> TrialSetup:
     if cfg["arm"] not in ARMS:
         raise InputError("arm", f"must be one of {', '.join(ARMS)}; got {cfg['arm']!r}")
     arm = TwoLinkArm(ARMS[cfg["arm"]])
-    f = cfg["field"]
-    env = RadialField(f["center"], f["radius"], f["stiffness"])
+    if cfg["environment"] == "field":
+        f = cfg["field"]
+        env = RadialField(f["center"], f["radius"], f["stiffness"])
+    elif cfg["environment"] == "wall":
+        w = cfg["wall"]
+        env = Wall(float(w["position"]), validate.positive("wall.stiffness", w["stiffness"], allow_zero=True))
+    else:
+        raise InputError("environment", f"must be 'field' (3.49) or 'wall' (3.5); got {cfg['environment']!r}")
+    if cfg["parametrisation"] not in PARAMETRISATIONS:
+        raise InputError("parametrisation", f"must be one of {', '.join(PARAMETRISATIONS)}; "
+                         f"got {cfg['parametrisation']!r}")
     imp = cfg["impedance"]
     g = gains(imp["M_D"], imp["C_D"], imp["G_D"], imp["K"], imp["Gamma_psi"])
     task = cfg["task"]
@@ -89,7 +102,7 @@ def setup(cfg: dict) -> TrialSetup:
     scale = validate.positive("psi_hat0_scale", cfg["psi_hat0_scale"], allow_zero=True)
     return TrialSetup(arm, env, g, q0, validate.vector("task.start", task["start"], 2),
                       validate.vector("task.end", task["end"], 2),
-                      validate.positive("task.duration", task["duration"]), Q, R, "quadratic",
+                      validate.positive("task.duration", task["duration"]), Q, R, cfg["parametrisation"],
                       scale * arm.psi, validate.positive("dt", cfg["dt"]))
 
 
@@ -101,11 +114,12 @@ def _learn(name: str, trial: ArmTrial, cfg: dict) -> LearnerRun:
         runs_budget = 2 + (trials - 2) * 2 ** theta0.size
         res = ra.algorithm1(trial.cost, theta0, runs_budget)
     else:
-        # initial trust radius: 40 % of the task's span (0.2 m for 3.4.1); the model-based
-        # learners get ``trials`` runs in all (Algorithm 1 gets 2^m runs per iterate)
+        # initial trust radius: 40 % of the task's span for a Bezier control point in metres
+        # (0.2 m for 3.4.1), 0.2 for the dimensionless minimum-jerk scale; the model-based
+        # learners get max(trials, 15) runs in all (Algorithm 1 gets 2^m runs per iterate)
         span = float(np.linalg.norm(trial.setup.x_end - trial.setup.x_start))
-        res = ra.learn(name, trial.cost, theta0, max(trials, 15) if name != "algorithm1" else trials,
-                       radius=0.4 * span)
+        radius = cfg["learner_radius"] or (0.4 * span if trial.setup.parametrisation == "quadratic" else 0.2)
+        res = ra.learn(name, trial.cost, theta0, max(trials, 15), radius=radius)
     return LearnerRun(name, res, len(res.V), time.perf_counter() - t0)
 
 

@@ -25,11 +25,14 @@ def _styled(r):
 
 def _field(ax, r):
     env = r.trial.setup.environment
-    ax.add_patch(plt.Circle(env.center, env.radius, fill=False, ls="--", color="tab:green"))
-    ax.plot(*env.center, "+", color="tab:green")
+    if hasattr(env, "center"):
+        ax.add_patch(plt.Circle(env.center, env.radius, fill=False, ls="--", color="tab:green"))
+        ax.plot(*env.center, "+", color="tab:green")
 
 
 def _paths(r, signal: str, title: str):
+    if r.trial.setup.parametrisation == "minimum-jerk":
+        return _positions_in_time(r, signal, title)
     fig, ax = plt.subplots(figsize=(5.2, 5.2))
     _field(ax, r)
     for _, tr, style in _styled(r):
@@ -43,6 +46,27 @@ def _paths(r, signal: str, title: str):
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
+    ax.set_title(title)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def _positions_in_time(r, signal: str, title: str):
+    """1-D task (3.5): the X coordinate against time (Figs. 3.10a/b), the wall as a line."""
+    fig, ax = plt.subplots(figsize=(6.4, 3.8))
+    for _, tr, style in _styled(r):
+        x = tr.signals[signal][:, 0]
+        if np.all(np.isfinite(x)):
+            ax.plot(tr.t, x, **{**style, "markevery": max(1, tr.t.size // 10)})
+    ot = r.optimum_trace
+    ax.plot(ot.t, ot.signals["x_t"][:, 0], "k--", label="task x_t")
+    ax.plot(ot.t, ot.signals[signal][:, 0], color="tab:purple", ls=":", label="at theta*")
+    env = r.trial.setup.environment
+    if hasattr(env, "position"):
+        ax.axhline(env.position, color="tab:green", ls="--", label="surface")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("x [m] (relative to the start)")
     ax.set_title(title)
     ax.legend(fontsize=7)
     fig.tight_layout()

@@ -100,6 +100,14 @@ SCENARIOS = {s.name: s for s in [
              {"weights": {"Q": 100.0, "R": 1.0}}),
     Scenario("ch3-r100", 3, "3.4.3: K_E = 110 N/m, Q = 1, R = 100 I", "verify.ch3",
              {"weights": {"Q": 1.0, "R": 100.0}}),
+    Scenario("ch3-experiment", 3, "3.5 analogue: Table 3.2 arm pushing into a deformable surface (wall at "
+             "0.565 m, 1000 N/m) along x, minimum-jerk reference (3.50) over 50 s, impedance stiffness 3000 N/m, "
+             "Q = 2000, R = 0.001, 16 trials", "verify.ch3",
+             {"arm": "table-3.2", "q0": [0.63, -1.26], "environment": "wall",
+              "wall": {"position": 0.015, "stiffness": 1000.0}, "parametrisation": "minimum-jerk",
+              "weights": {"Q": 2000.0, "R": 0.001}, "task": {"start": [0.0, 0.0], "end": [0.05, 0.0], "duration": 50.0},
+              "impedance": {"M_D": 1.0, "C_D": 120.0, "G_D": 3000.0, "K": 5.0, "Gamma_psi": 0.1},
+              "theta0": [1.0], "trials": 16, "ground_truth": {"lower": [0.0], "upper": [1.5], "grid": 7}}),
     Scenario("ch3-trends", 3, "3.4.2-3.4.3 as measurable statements: the optimum theta* for K_E = 0, 10, 110, "
              "300 N/m, Q = 1, 100 and R = 1, 100", "verify.ch3_trends"),
     Scenario("ch2-mds-noise-window", 2, "ch2-mds-noise with the window-averaged estimator (ricl's "
