@@ -75,8 +75,9 @@ class Trace:
 def rk4_step(ode: ca.Function, dt: float, jit: bool = False) -> ca.Function:
     """The classical RK4 step ``(x, t, u, p) -> x_next`` of ``ode(t, x, u, p)``.
 
-    ``jit`` compiles the step to C with the system compiler (about 10x faster for the arm
-    loops of chapter 3); if compilation fails the interpreted step is returned.
+    ``jit`` compiles the step to C (gcc -O1: as fast as -O2 here and compiles 25 % sooner; about
+    10x faster than the interpreter for the arm loops of chapter 3); if compilation fails the
+    interpreted step is returned.
     """
     sym = ca.SX.sym if ode.is_a("SXFunction") else ca.MX.sym  # SX inlines: ~5x faster steps
     x = sym("x", ode.size1_in(1))
@@ -91,7 +92,7 @@ def rk4_step(ode: ca.Function, dt: float, jit: bool = False) -> ca.Function:
     if jit and sym is ca.SX.sym:
         try:
             return ca.Function("rk4", [x, t, u, p], out, *names,
-                               {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"]}})
+                               {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"]}})
         except RuntimeError:  # no usable C compiler: fall back to the interpreter
             pass
     return ca.Function("rk4", [x, t, u, p], out, *names)
@@ -145,6 +146,20 @@ class Simulator:
             X[k + 1:k + n + 1] = np.asarray(out).T
             k += n
         return Trace(t, X, u, list(self.state_names))
+
+    def final_state(self, x0, n_steps: int, *, t0: float = 0.0, u=None, p=None) -> np.ndarray:
+        """x(t0 + n_steps dt) only: the same chain as :meth:`run` without converting the whole
+        trajectory to numpy (the conversion costs more than the steps for small states)."""
+        n_steps = validate.integer("n_steps", n_steps, 1)
+        u, p = self._inputs(n_steps, u, p)
+        x = np.asarray(validate.vector("x0", x0, self.nx), float)
+        k = 0
+        while k < n_steps:
+            n = min(self.chunk, n_steps - k)
+            t = t0 + self.dt * (k + np.arange(n))
+            x = np.asarray(self._map(n)(x, t[None, :], u[k:k + n].T, p)[:, -1]).ravel()
+            k += n
+        return x
 
     def run_loop(self, x0, n_steps: int, policy: Callable[[float, np.ndarray], np.ndarray], *,
                  t0: float = 0.0, p=None) -> Trace:

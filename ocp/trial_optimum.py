@@ -28,7 +28,7 @@ class Optimum:
 
 
 def minimise(value: Callable[[np.ndarray], float], value_and_grad: Callable, lower, upper, *,
-             grid: int = 7, starts: int = 3, gtol: float = 1e-9, extra_starts=()) -> Optimum:
+             grid: int = 7, starts: int = 3, gtol: float = 1e-8, extra_starts=()) -> Optimum:
     """Minimum of V: ``grid`` points per axis over the box [lower, upper] pick the basins, then
     BFGS (unconstrained: the box only seeds the search) from the ``starts`` best grid points and
     from ``extra_starts`` (e.g. the learners' results, so that theta* is never worse than them)."""

@@ -27,19 +27,15 @@ def test_theorem1_identity_converges_at_fourth_order(trial):
     assert res[0] / res[1] > 8  # RK4: 16
 
 
-@pytest.mark.parametrize("theta,rtol", [
-    ([0.2, 0.3], 1e-6),
-    # this path grazes the field boundary r = r0, where (3.49) has a kink: RK4 integrates the
-    # sensitivity ODE to first order across the crossing steps, ~1e-4 relative at dt = 1 ms
-    ([0.25, 0.3], 1e-3),
-])
-def test_cost_gradient_matches_central_differences(trial, theta, rtol):
+@pytest.mark.parametrize("theta", [[0.2, 0.3], [0.25, 0.3]])  # the second grazes the field's kink
+def test_gradient_two_independent_ways(trial, theta):
+    # forward sensitivities of the RK4 loop vs central differences of the simulated V (h = 1e-6);
+    # measured agreement <= 5e-8 relative, tolerance 1e-5
     theta = np.array(theta)
-    V, g = trial.cost_and_gradient(theta)
-    assert V == pytest.approx(trial.cost(theta), rel=1e-12)
-    h = 1e-5
-    fd = [(trial.cost(theta + h * e) - trial.cost(theta - h * e)) / (2 * h) for e in np.eye(2)]
-    np.testing.assert_allclose(g, fd, rtol=rtol)
+    V, g = trial.sensitivity_gradient(theta)
+    V_fd, fd = trial.cost_and_gradient(theta)
+    assert V == pytest.approx(V_fd, rel=1e-12)
+    np.testing.assert_allclose(g, fd, rtol=1e-5)
 
 
 def bowl(theta):

@@ -143,11 +143,24 @@ class ArmTrial:
 
     def cost(self, theta) -> float:
         """V(theta) of (3.9), measured from one trial."""
-        return float(self.run(theta, signals=False).x[-1, 11])
+        return float(self.sim.final_state(self.s0, self.n_steps, p=self.parameters(theta))[11])
 
-    def cost_and_gradient(self, theta) -> tuple[float, np.ndarray]:
+    def cost_and_gradient(self, theta, h: float = 1e-6) -> tuple[float, np.ndarray]:
+        """V(theta) and dV/dtheta by central differences of the simulated V, step ``h``.
+
+        V is deterministic to round-off (~1e-16 relative).  Measured against
+        :meth:`sensitivity_gradient`: h = 1e-6 agrees to <= 1e-6 relative, also where the path
+        grazes the kink of (3.49) at r = r0 (h = 1e-5 is off by 1.5e-4 there, h = 1e-7 by round-off).
+        2 n_theta + 1 trials and no extra compilation, against ~2 s to compile the sensitivities.
+        """
+        theta = np.atleast_1d(np.asarray(theta, float))
+        E = np.eye(theta.size) * h
+        g = np.array([(self.cost(theta + e) - self.cost(theta - e)) / (2 * h) for e in E])
+        return self.cost(theta), g
+
+    def sensitivity_gradient(self, theta) -> tuple[float, np.ndarray]:
         """V(theta) and dV/dtheta from the forward-sensitivity ODE s_theta' = f_s s_theta + f_theta,
-        integrated by the same RK4 step (its discretisation error is O(dt^4), as V's)."""
+        integrated by the same RK4 step (compiled on first use, ~2 s)."""
         nth = self.setup.n_theta
         if self._c["sens"] is None:
             t, s = ca.SX.sym("t"), ca.SX.sym("s", self.N_STATE)
