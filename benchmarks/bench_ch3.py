@@ -7,8 +7,12 @@ learning run < 5 s; the ground truth theta* < 30 s.
 from __future__ import annotations
 
 import json
+import shutil
 import statistics
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 from controllers import reference_adaptation as ra
 from ocp.trial_optimum import minimise
@@ -38,8 +42,12 @@ def main() -> dict:
     t0 = time.perf_counter()
     minimise(trial.cost, trial.cost_and_gradient, gt["lower"], gt["upper"], grid=gt["grid"])
     truth = time.perf_counter() - t0
+    ricl = shutil.which("ricl") or str(Path(sys.executable).with_name("ricl"))
+    full = median_time(lambda: subprocess.run([ricl, "simulate", "ch3-ke110", "--json"], check=True,
+                                              capture_output=True), 3)
     result = {"build_and_jit_s": build, "one_trial_s": one, "algorithm1_10_iterates_34_runs_s": alg1,
-              "quadratic_model_15_runs_s": qm, "ground_truth_first_call_s (includes sensitivity JIT)": truth}
+              "quadratic_model_15_runs_s": qm, "ground_truth_s": truth,
+              "ricl_simulate_ch3_ke110_process_s (3 learners + ground truth)": full}
     print(json.dumps(result, indent=2))
     return result
 
