@@ -99,6 +99,10 @@ def setup(cfg: dict) -> TrialSetup:
     Q = validate.positive_semidefinite("weights.Q", validate.square("weights.Q", cfg["weights"]["Q"], 2))
     R = validate.positive_definite("weights.R", validate.square("weights.R", cfg["weights"]["R"], 2))
     q0 = validate.vector("q0", cfg["q0"], 2)
+    sv = np.linalg.svd(np.asarray(arm.jacobian(q0)), compute_uv=False)[-1]
+    if sv < SINGULAR * (arm.params.l1 + arm.params.l2):
+        raise InputError("q0", f"{q0.tolist()} is (nearly) singular: sigma_min(J) = {sv:.3g} m, needs >= "
+                         f"{SINGULAR * (arm.params.l1 + arm.params.l2):.3g} m (bend the elbow: |sin q2| > 0)")
     scale = validate.positive("psi_hat0_scale", cfg["psi_hat0_scale"], allow_zero=True)
     return TrialSetup(arm, env, g, q0, validate.vector("task.start", task["start"], 2),
                       validate.vector("task.end", task["end"], 2),
