@@ -15,7 +15,7 @@ from ocp.interaction import InteractionProblem, Weights
 from ocp.reference import Exosystem
 
 SCHEMA = {
-    "environment": {"kind": KINDS[0], "M": 1.0, "C": 1.0, "G": 1.0, "x0": None, "xdot0": None},
+    "environment": {"kind": KINDS[0], "M": None, "C": 1.0, "G": 1.0, "x0": None, "xdot0": None},
     "reference": {"U": -0.5, "V": 1.0, "z0": 0.2},
     "weights": {"Q1": None, "Q2": 1.0, "R": 1.0},
     "adp": {"K0": None, "explore_time": None, "interval": 0.1, "exploration_scale": 1.0,
@@ -43,6 +43,9 @@ def problem(cfg: dict) -> InteractionProblem:
     if kind not in KINDS:
         raise InputError("environment.kind", f"must be one of {', '.join(map(repr, KINDS))}; got {kind!r}")
     mass = kind == KINDS[0]
+    if not mass and e["M"] is not None:
+        raise InputError("environment.M", "not part of a damping-stiffness environment (2.5); remove it")
+    e = dict(e, M=1.0 if mass and e["M"] is None else e["M"])
     try:
         keys = ["C", "G"] + (["M"] if mass else [])
         n = max(_dim(e[k]) for k in keys)
