@@ -91,8 +91,12 @@ def rk4_step(ode: ca.Function, dt: float, jit: bool = False) -> ca.Function:
     out, names = [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)], (["x", "t", "u", "p"], ["x_next"])
     if jit and sym is ca.SX.sym:
         try:
-            return ca.Function("rk4", [x, t, u, p], out, *names,
-                               {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"]}})
+            import tempfile
+
+            # C sources and objects go to the temporary directory, not the caller's cwd
+            opts = {"jit": True, "compiler": "shell", "jit_name": "ricl_rk4",
+                    "jit_options": {"flags": ["-O1"], "directory": tempfile.gettempdir() + "/"}}
+            return ca.Function("rk4", [x, t, u, p], out, *names, opts)
         except RuntimeError:  # no usable C compiler: fall back to the interpreter
             pass
     return ca.Function("rk4", [x, t, u, p], out, *names)

@@ -73,3 +73,10 @@ def test_chapter2_with_arm_inner_loop():
     assert verdicts["ch2.arm-inner-lyapunov"].verdict == "holds"
     assert r.explore.signals["joint_error"].max() > 1e-3   # the inner loop does not track perfectly...
     assert r.error < 1e-4                                   # ...yet the off-policy data give K*
+
+
+def test_jit_leaves_no_files_in_the_working_directory(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    setup = ch3.setup(config.merge(ch3.SCHEMA, {"dt": 2e-3}))  # a new structure: compiles now
+    ArmTrial(setup).cost([0.2, 0.3])
+    assert list(tmp_path.iterdir()) == []
