@@ -110,6 +110,15 @@ SCENARIOS = {s.name: s for s in [
               "theta0": [1.0], "trials": 16, "ground_truth": {"lower": [0.0], "upper": [1.5], "grid": 7}}),
     Scenario("ch3-trends", 3, "3.4.2-3.4.3 as measurable statements: the optimum theta* for K_E = 0, 10, 110, "
              "300 N/m, Q = 1, 100 and R = 1, 100", "verify.ch3_trends"),
+    Scenario("ch4-tracking", 4, "4.4 first experiment (4.46): unicycle of 5.5, |v_c| <= 0.35, |omega_c| <= 0.3, "
+             "saturated kinematic control (4.26)-(4.30) + adaptive robust dynamic control (4.39)-(4.40)",
+             "verify.ch4"),
+    Scenario("ch4-tracking-kanayama", 4, "the same task with Kanayama's kinematic law [77] and a perfect "
+             "inner loop: the unconstrained baseline", "verify.ch4",
+             {"controller": "kanayama", "inner": "perfect"}),
+    Scenario("ch4-tracking-saturated-kanayama", 4, "ch4-tracking with Kanayama's law as the nominal z_0 inside the "
+             "soft saturation and auxiliary system (ricl's alternative to the least-squares (4.30))", "verify.ch4",
+             {"nominal": "kanayama"}),
     Scenario("ch2-mds-noise-window", 2, "ch2-mds-noise with the window-averaged estimator (ricl's "
              "improvement over plain least squares)", "verify.ch2",
              {"environment": {"kind": "mass-damping-stiffness", "M": 1.0, "C": 1.0, "G": 1.0}, **_PLAUSIBLE,

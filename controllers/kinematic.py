@@ -1,0 +1,107 @@
+r"""Kinematic tracking controllers for the unicycle (section 4.3.2).
+
+* :func:`kanayama`: Kanayama et al. [77], v = v_r cos e_th + k_x e_x,
+  omega = omega_r + v_r (k_y e_y + k_th sin e_th) (the unconstrained baseline).
+* :func:`saturated`: the control-velocity-constrained law of (4.24)-(4.30): soft saturation
+  (4.26) z_c = 2k/pi arctan(z_0), auxiliary system (4.27) and z_0 from (4.30).
+
+(4.30) asks G_e z_0' = -L_2 e - L_3 eta - F_e with G_e 3x2: three equations in two unknowns.
+ricl uses the least-squares solution z_0' = G_e^+ (-L_2 e - L_3 eta - F_e) and reports the
+residual, which enters V1' as e' r (docs/deviations.md).  The term z - z_c of (4.30) is left to
+the dynamic loop: compensating it with the measured z would make z_c depend on z and, through
+z_c' in (4.38)-(4.39), the torque depend on z' (an algebraic loop).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ocp import validate
+from ocp.unicycle import kanayama_terms
+
+KANAYAMA_GAINS = (10.0, 64.0, 16.0)  # k_x [1/s], k_y [1/m^2], k_th [1/m]: Kanayama et al. 1990
+
+
+def kanayama(e, z_r, gains=KANAYAMA_GAINS):
+    """Kanayama's tracking law [77] (no velocity limits)."""
+    kx, ky, kth = gains
+    return ca.vertcat(z_r[0] * ca.cos(e[2]) + kx * e[0], z_r[1] + z_r[0] * (ky * e[1] + kth * ca.sin(e[2])))
+
+
+@dataclass(frozen=True)
+class SaturatedGains:
+    """L1, L2, L3 (3x3 SPD), chi > 0 (dead zone of (4.27)), limits k = [v_max, omega_max]."""
+
+    L1: np.ndarray
+    L2: np.ndarray
+    L3: np.ndarray
+    chi: float
+    k: np.ndarray
+
+    @staticmethod
+    def make(L1, L2, L3, chi, v_max, omega_max) -> SaturatedGains:
+        pd = validate.positive_definite
+        return SaturatedGains(pd("L1", validate.square("L1", L1, 3)), pd("L2", validate.square("L2", L2, 3)),
+                              pd("L3", validate.square("L3", L3, 3)), validate.positive("chi", chi),
+                              np.array([validate.positive("v_max", v_max), validate.positive("omega_max", omega_max)]))
+
+
+def soft_saturation(z0, k, unit_slope: bool = True):
+    """(4.26) 2 k / pi arctan(z0), strictly inside (-k, k).
+
+    As printed its slope at 0 is 2k/pi (0.22 for k = 0.35), so z_c != z_0 even far from the
+    limits; ``unit_slope`` (default) uses 2 k / pi arctan(pi z0 / (2 k)), which has slope 1 at 0,
+    the same limits and smoothness (docs/deviations.md).
+    """
+    k = ca.DM(k)
+    return 2 * k / np.pi * ca.atan(np.pi * z0 / (2 * k) if unit_slope else z0)
+
+
+def saturated(g: SaturatedGains, e, eta, z_r, unit_slope: bool = True, nominal=None):
+    """(4.26)-(4.30): returns (z_c, eta', z_0, residual of (4.30)).
+
+    ``nominal``: None for the least-squares z_0 of (4.30); or a nominal law's z_0 (e.g.
+    :func:`kanayama`) to saturate instead -- the residual of (4.30) is then reported for it.
+    """
+    F_e, G_e = kanayama_terms(e, z_r)
+    D = ca.DM
+    rhs = -ca.mtimes(D(g.L2), e) - ca.mtimes(D(g.L3), eta) - F_e
+    z0 = ca.solve(ca.mtimes(G_e.T, G_e), ca.mtimes(G_e.T, rhs)) if nominal is None else nominal
+    residual = ca.mtimes(G_e, z0) - rhs
+    z_c = soft_saturation(z0, g.k, unit_slope)
+    dz = z_c - z0
+    n2 = ca.dot(eta, eta)
+    push = ca.fabs(ca.mtimes([e.T, G_e, dz])) * eta / ca.fmax(n2, 1e-300)  # (eta^T)^+ |e^T G_e dz|
+    eta_dot = ca.if_else(ca.sqrt(n2) >= g.chi, -ca.mtimes(D(g.L1), eta) - push, ca.SX.zeros(3))
+    return z_c, eta_dot, z0, residual
+
+
+def rho_condition(L1, L2, L3, factor: float = 0.5, samples: int = 4001) -> dict:
+    """Decay rate rho of (4.33) over sigma > 0 with the factor 0.5 of (4.33) (``factor=1``:
+    the conditions (4.34) as printed): sigma interval where both minima are positive, the best
+    sigma and rho = min(2 lambda_min(L1 - f sigma^-1 L3'L3), 2 lambda_min(L2 - f sigma)).
+    Closed-form intervals; rho maximised on a log grid refined by bisection."""
+    L1, L2, L3 = (np.asarray(a, float) for a in (L1, L2, L3))
+    S = L3.T @ L3
+
+    def terms(s):
+        return (np.linalg.eigvalsh(L1 - factor / s * S).min(), np.linalg.eigvalsh(L2 - factor * s * np.eye(3)).min())
+
+    grid = np.logspace(-6, 6, samples)
+    vals = np.array([min(2 * a, 2 * b) for a, b in map(terms, grid)])
+    ok = vals > 0
+    if not ok.any():
+        return {"holds": False, "sigma_interval": None, "sigma_best": None, "rho": float(vals.max())}
+    i = int(np.argmax(vals))
+    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
+    for _ in range(200):  # golden-section refinement of the concave-ish maximum
+        a, b = lo + 0.382 * (hi - lo), lo + 0.618 * (hi - lo)
+        fa, fb = (min(2 * x, 2 * y) for x, y in (terms(a), terms(b)))
+        lo, hi = (a, hi) if fa < fb else (lo, b)
+    s_best = 0.5 * (lo + hi)
+    idx = np.where(ok)[0]
+    return {"holds": True, "sigma_interval": [float(grid[idx[0]]), float(grid[idx[-1]])],
+            "sigma_best": float(s_best), "rho": float(min(2 * v for v in terms(s_best)))}

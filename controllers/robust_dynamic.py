@@ -1,0 +1,63 @@
+r"""Adaptive robust dynamic control of the reduced robot model (section 4.3.3, (4.35)-(4.40)).
+
+.. math::
+    \tau = -K e_z - \sum_j \frac{\hat\psi_j \phi_j^2}{\phi_j \|e_z\| + \sigma_j} e_z,\qquad
+    \dot{\hat\psi}_j = -a_j \hat\psi_j + \frac{b_j \phi_j^2 \|e_z\|}{\phi_j \|e_z\| + \sigma_j}
+
+with e_z = z - z_c and the regressor norms phi_j of (4.38) (spectral norms of H, H', p'
+computed from the symbolic H).  a_j(t), sigma_j(t) decay to 0 (4.4: e^{-0.01 t}).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ocp import validate
+from ocp.errors import InputError
+
+
+@dataclass(frozen=True)
+class RobustGains:
+    """K (2x2 SPD), b_j > 0 (4 values), and a_j(t) = sigma_j(t) = a0 e^{-decay t}."""
+
+    K: np.ndarray
+    b: np.ndarray
+    a0: float
+    decay: float
+
+    @staticmethod
+    def make(K, b, a0=1.0, decay=0.01) -> RobustGains:
+        b = validate.vector("b", np.broadcast_to(np.asarray(b, float), (4,)) if np.ndim(b) == 0 else b, 4)
+        if np.any(b <= 0):
+            raise InputError("b", f"every b_j must be > 0, got {b.tolist()}")
+        return RobustGains(validate.positive_definite("K", validate.square("K", K, 2)), b,
+                           validate.positive("a0", a0), validate.positive("decay", decay, allow_zero=True))
+
+
+def spectral_norm(A):
+    """Largest singular value of a CasADi matrix with 2 columns (closed form for A^T A, 2x2)."""
+    S = ca.mtimes(A.T, A)
+    a, b, c = S[0, 0], S[0, 1], S[1, 1]
+    return ca.sqrt(0.5 * (a + c) + ca.sqrt(0.25 * (a - c) ** 2 + b**2))
+
+
+def regressor_norms(H, H_dot, p_dot, z_c, zc_dot):
+    """phi_1..phi_4 of (4.38)."""
+    nH, nHd = spectral_norm(H), spectral_norm(H_dot)
+    nzc = ca.norm_2(z_c)
+    return ca.vertcat(nH * nH * ca.norm_2(zc_dot) + nH * nHd * nzc, nH * nH * nzc,
+                      nH * ca.norm_2(p_dot) * nH * nzc, nH)
+
+
+def law(g: RobustGains, t, e_z, phi, psi_hat):
+    """(4.39)-(4.40): returns (tau, psi_hat')."""
+    s = g.a0 * ca.exp(-g.decay * t)  # a_j = sigma_j
+    nez = ca.norm_2(e_z)
+    den = phi * nez + s
+    gain = ca.sum1(psi_hat * phi**2 / den)
+    tau = -ca.mtimes(ca.DM(g.K), e_z) - gain * e_z
+    psi_dot = -s * psi_hat + ca.DM(g.b) * phi**2 * nez / den
+    return tau, psi_dot

@@ -1,0 +1,115 @@
+r"""The differential-drive mobile robot of chapters 4-5, written once as CasADi expressions.
+
+Kinematics (4.1)-(4.4): p' = H(p) z with p = [x, y, theta], z = [v, omega].
+Dynamics (4.5)-(4.8): M p'' + C p' + G + F = B u + J^T lambda with J p' = 0, J = [sin, -cos, 0].
+Reduced model (4.9): M_1 z' + C_1 z + G_1 + F_1 = tau = B_1 u with M_1 = H^T M H,
+C_1 = H^T (M H' + C H), G_1 = H^T G, F_1 = H^T F, B_1 = H^T B -- all by differentiation.
+Kanayama error (4.21) and its dynamics (4.22)-(4.23).
+
+The default robot is the one of section 5.5 (M = diag(m0, m0, I0), C = G = F = 0,
+B = [[cos, cos], [sin, sin], [l/2, -l/2]] / r); viscous friction and a slope are optional,
+for robustness runs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from . import validate
+
+
+@dataclass(frozen=True)
+class RobotParameters:
+    """Mass m0 [kg], yaw inertia I0 [kg m^2], wheel separation l [m], wheel radius r [m],
+    viscous friction [N s/m, N m s] on (v, omega), and a slope [rad] along +x (gravity term)."""
+
+    m0: float = 2.0
+    I0: float = 0.5
+    l: float = 0.09
+    r: float = 0.02
+    friction_v: float = 0.0
+    friction_omega: float = 0.0
+    slope: float = 0.0
+
+    def __post_init__(self):
+        for name in ("m0", "I0", "l", "r"):
+            object.__setattr__(self, name, validate.positive(f"robot.{name}", getattr(self, name)))
+        for name in ("friction_v", "friction_omega"):
+            object.__setattr__(self, name, validate.positive(f"robot.{name}", getattr(self, name), allow_zero=True))
+
+
+@dataclass
+class Unicycle:
+    """Symbolic robot; Functions: ``H``, ``kinematics``, ``model`` (M, C, G, F, B, J),
+    ``reduced`` (M_1, C_1, G_1, F_1, B_1, M_1'), ``kanayama`` (e, e' = F_e + G_e z)."""
+
+    params: RobotParameters = field(default_factory=RobotParameters)
+    fn: dict = field(init=False, repr=False)
+
+    def __post_init__(self):
+        self.fn = _build(self.params)
+
+    def __getattr__(self, name):
+        fn = self.__dict__.get("fn", {})
+        if name in fn:
+            return fn[name]
+        raise AttributeError(name)
+
+
+def H_matrix(theta):
+    """(4.3)."""
+    return ca.vertcat(ca.horzcat(ca.cos(theta), 0), ca.horzcat(ca.sin(theta), 0), ca.horzcat(0, 1))
+
+
+def kanayama_error(p_r, p):
+    """(4.21): e = R(theta) (p_r - p)."""
+    th = p[2]
+    Rm = ca.vertcat(ca.horzcat(ca.cos(th), ca.sin(th), 0), ca.horzcat(-ca.sin(th), ca.cos(th), 0),
+                    ca.horzcat(0, 0, 1))
+    return ca.mtimes(Rm, p_r - p)
+
+
+def kanayama_terms(e, z_r):
+    """F_e, G_e of (4.22)-(4.23)."""
+    F_e = ca.vertcat(z_r[0] * ca.cos(e[2]), z_r[0] * ca.sin(e[2]), z_r[1])
+    G_e = ca.vertcat(ca.horzcat(-1, e[1]), ca.horzcat(0, -e[0]), ca.horzcat(0, -1))
+    return F_e, G_e
+
+
+def _build(pr: RobotParameters) -> dict:
+    p, pd, z = ca.SX.sym("p", 3), ca.SX.sym("pd", 3), ca.SX.sym("z", 2)
+    th = p[2]
+    H = H_matrix(th)
+    M = ca.diag(ca.vertcat(pr.m0, pr.m0, pr.I0))
+    C = ca.SX.zeros(3, 3)
+    G = ca.vertcat(pr.m0 * 9.81 * np.sin(pr.slope), 0, 0)
+    # viscous friction on the body velocities, mapped to p': F = H diag(f_v, f_w) H^T p' (H^T F = f z)
+    Fr = ca.mtimes([H, ca.diag(ca.vertcat(pr.friction_v, pr.friction_omega)), H.T, pd])
+    B = ca.vertcat(ca.horzcat(ca.cos(th), ca.cos(th)), ca.horzcat(ca.sin(th), ca.sin(th)),
+                   ca.horzcat(pr.l / 2, -pr.l / 2)) / pr.r
+    J = ca.horzcat(ca.sin(th), -ca.cos(th), 0)
+    pd_z = ca.mtimes(H, z)
+    Hd = ca.reshape(ca.jtimes(ca.vec(H), p, pd_z), 3, 2)
+    M1 = ca.mtimes([H.T, M, H])
+    C1 = ca.mtimes(H.T, ca.mtimes(M, Hd) + ca.mtimes(C, H))
+    G1 = ca.mtimes(H.T, G)
+    F1 = ca.mtimes(H.T, ca.substitute(Fr, pd, pd_z))
+    B1 = ca.mtimes(H.T, B)
+    M1d = ca.reshape(ca.jtimes(ca.vec(M1), p, pd_z), 2, 2)
+    p_r, z_r = ca.SX.sym("p_r", 3), ca.SX.sym("z_r", 2)
+    e = kanayama_error(p_r, p)
+    e_dot = ca.jtimes(e, ca.vertcat(p_r, p), ca.vertcat(ca.mtimes(H_matrix(p_r[2]), z_r), pd_z))
+    F_e, G_e = kanayama_terms(e, z_r)
+    F = ca.Function
+    return {
+        "H": F("H", [p], [H], ["p"], ["H"]),
+        "kinematics": F("kinematics", [p, z], [pd_z], ["p", "z"], ["pd"]),
+        "model": F("model", [p, pd], [M, C, G, Fr, B, J], ["p", "pd"], ["M", "C", "G", "F", "B", "J"]),
+        "reduced": F("reduced", [p, z], [M1, C1, G1, F1, B1, M1d], ["p", "z"],
+                     ["M_1", "C_1", "G_1", "F_1", "B_1", "M_1_dot"]),
+        "kanayama": F("kanayama", [p_r, p, z_r, z], [e, e_dot, F_e + ca.mtimes(G_e, z)],
+                      ["p_r", "p", "z_r", "z"], ["e", "e_dot", "e_dot_4_22"]),
+    }

@@ -1,0 +1,62 @@
+"""Chapter 4 (tracking part): robot model, Kanayama error, the rho of (4.33), controllers."""
+
+import numpy as np
+import pytest
+
+from controllers.kinematic import rho_condition
+from ocp.unicycle import RobotParameters, Unicycle
+from verify import ch4, config, unicycle_properties
+from verify.claims import evaluate
+
+
+def test_reduced_model_of_section_5_5():
+    u = Unicycle()
+    M1, C1, G1, F1, B1, _ = (np.asarray(v) for v in u.reduced([0.3, -0.2, 0.7], [0.1, 0.2]))
+    np.testing.assert_allclose(M1, np.diag([2.0, 0.5]), atol=1e-15)      # H'MH = diag(m0, I0)
+    np.testing.assert_allclose(C1, 0.0, atol=1e-15)
+    np.testing.assert_allclose(B1, [[50.0, 50.0], [2.25, -2.25]], atol=1e-12)  # H'B = [[1, 1], [l/2, -l/2]] / r
+
+
+def test_friction_reduces_to_body_velocities():
+    u = Unicycle(RobotParameters(friction_v=0.3, friction_omega=0.1))
+    F1 = np.asarray(u.reduced([0.0, 0.0, 1.1], [0.2, -0.4])[3]).ravel()
+    np.testing.assert_allclose(F1, [0.06, -0.04], atol=1e-15)
+
+
+def test_properties_and_kanayama_dynamics():
+    e = unicycle_properties.evaluate(Unicycle(RobotParameters(friction_v=0.2, slope=0.1)))
+    assert e["samples"] >= 1000 and e["min_eigenvalue"] > 0 and e["skew"] <= 1e-12 and e["kanayama"] <= 1e-12
+
+
+def test_rho_of_the_thesis_gains_closed_form():
+    # L1 = 10 I, L2 = L3 = 20 I: (4.33) needs 10 - 200/s > 0 and 20 - s/2 > 0, i.e. s in (20, 40);
+    # rho(s) = min(20 - 400/s, 40 - s) is largest where both are equal: s = 10 + sqrt(500)
+    I = np.eye(3)
+    r = rho_condition(10 * I, 20 * I, 20 * I)
+    assert r["holds"]
+    assert r["sigma_best"] == pytest.approx(10 + np.sqrt(500), rel=1e-6)
+    assert r["rho"] == pytest.approx(30 - np.sqrt(500), rel=1e-6)
+    assert r["sigma_interval"][0] == pytest.approx(20, rel=5e-3) and r["sigma_interval"][1] == pytest.approx(40, rel=5e-3)
+    # (4.34) as printed (factor 1) needs s > 40 and s < 20: no sigma
+    assert not rho_condition(10 * I, 20 * I, 20 * I, factor=1.0)["holds"]
+
+
+@pytest.mark.parametrize("nominal", ["least-squares", "kanayama"])
+def test_velocity_limits_hold(nominal):
+    cfg = config.merge(ch4.SCHEMA, {"horizon": 20.0, "nominal": nominal})
+    r = ch4.run(cfg)
+    zc = r.trace.signals["z_c"]
+    assert np.abs(zc[:, 0]).max() < cfg["v_max"] and np.abs(zc[:, 1]).max() < cfg["omega_max"]
+
+
+def test_least_squares_4_30_leaves_a_lateral_offset():
+    # G_e is 3x2: with e_x = 0 the least-squares omega ignores e_y, so e_y cannot be corrected
+    r = ch4.run(config.merge(ch4.SCHEMA, {"horizon": 20.0}))
+    e = r.trace.signals["e"][-1]
+    assert abs(e[0]) < 1e-2 and abs(e[2]) < 1e-2 and abs(e[1]) > 0.1
+
+
+def test_kanayama_nominal_converges():
+    r = ch4.run(config.merge(ch4.SCHEMA, {"nominal": "kanayama"}))
+    verdicts = {v.id: v.verdict for v in evaluate(ch4.CLAIMS, r)}
+    assert verdicts["ch4.theorem2-convergence"] == "holds" and verdicts["ch4.theorem3"] == "holds"

@@ -1,0 +1,215 @@
+"""Chapter 4, tracking part (4.4, first experiment): the unicycle of 5.5 under the saturated
+kinematic controller (4.24)-(4.30) and the adaptive robust dynamic controller (4.35)-(4.40),
+following x_r = c t, y_r = sin(x_r) (4.46).  ``controller = "kanayama"`` replaces the kinematic
+law by [77]; ``inner = "perfect"`` assumes z = z_c (no dynamics).
+
+State s = [p (3), z (2), eta (3), psi_hat (4)] (z and psi_hat unused with a perfect inner loop).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from controllers import kinematic, robust_dynamic
+from ocp import validate
+from ocp.errors import InputError
+from ocp.simulate import Simulator, Trace, evaluate_signals
+from ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error
+
+from . import unicycle_properties
+from .claims import Check, Claim
+
+SCHEMA = {
+    "dt": 1e-3, "horizon": 60.0, "seed": 0, "initial_pose": [-0.5, 0.5, float(np.pi / 3)],
+    "v_max": 0.35, "omega_max": 0.3,
+    "reference": {"speed": 0.1, "phase": 0.0},
+    "controller": "saturated", "inner": "dynamic", "saturation": "unit-slope", "nominal": "least-squares",
+    "gains": {"L1": 10.0, "L2": 20.0, "L3": 20.0, "chi": 0.02, "K": 15.0, "b": 0.01, "a0": 1.0, "decay": 0.01},
+    "kanayama": {"k_x": 10.0, "k_y": 64.0, "k_theta": 16.0},
+    "robot": {"m0": 2.0, "I0": 0.5, "l": 0.09, "r": 0.02, "friction_v": 0.0, "friction_omega": 0.0},
+}
+
+
+@dataclass
+class Ch4Run:
+    cfg: dict
+    trace: Trace
+    rho: dict
+    properties: dict
+    wall_time_s: float
+
+
+def reference(t, speed: float, phase: float):
+    """(4.46) p_r, z_r from xi_r(t) = [c t, sin(c t + phase)] by differentiation (4.18)-(4.20)."""
+    xi = ca.vertcat(speed * t, ca.sin(speed * t + phase))
+    d1 = ca.jacobian(xi, t)
+    d2 = ca.jacobian(d1, t)
+    v_r = ca.norm_2(d1)
+    th_r = ca.atan2(d1[1], d1[0])
+    w_r = (d1[0] * d2[1] - d1[1] * d2[0]) / (v_r**2)
+    return ca.vertcat(xi, th_r), ca.vertcat(v_r, w_r)
+
+
+def _functions(cfg):
+    rb = cfg["robot"]
+    robot = Unicycle(RobotParameters(**rb))
+    gk = cfg["gains"]
+    kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
+    dg = robust_dynamic.RobustGains.make(gk["K"], gk["b"], gk["a0"], gk["decay"])
+    if cfg["controller"] not in ("saturated", "kanayama"):
+        raise InputError("controller", f"must be 'saturated' or 'kanayama'; got {cfg['controller']!r}")
+    if cfg["inner"] not in ("dynamic", "perfect"):
+        raise InputError("inner", f"must be 'dynamic' or 'perfect'; got {cfg['inner']!r}")
+    ref = cfg["reference"]
+    speed = validate.positive("reference.speed", ref["speed"])
+    t = ca.SX.sym("t")
+    s = ca.SX.sym("s", 12)
+    w, par = ca.SX.sym("w", 1), ca.SX.sym("par", 1)
+    p, z, eta, psi_hat = s[0:3], s[3:5], s[5:8], s[8:12]
+    p_r, z_r = reference(t, speed, float(ref["phase"]))
+    e = kanayama_error(p_r, p)
+    if cfg["controller"] == "saturated":
+        if cfg["saturation"] not in ("unit-slope", "as-printed"):
+            raise InputError("saturation", f"must be 'unit-slope' or 'as-printed'; got {cfg['saturation']!r}")
+        if cfg["nominal"] not in ("least-squares", "kanayama"):
+            raise InputError("nominal", f"must be 'least-squares' ((4.30)) or 'kanayama'; got {cfg['nominal']!r}")
+        kn = cfg["kanayama"]
+        nominal = None if cfg["nominal"] == "least-squares" else kinematic.kanayama(
+            e, z_r, (kn["k_x"], kn["k_y"], kn["k_theta"]))
+        z_c, eta_dot, z0, resid = kinematic.saturated(kg, e, eta, z_r, cfg["saturation"] == "unit-slope", nominal)
+    else:
+        kn = cfg["kanayama"]
+        z_c = kinematic.kanayama(e, z_r, (kn["k_x"], kn["k_y"], kn["k_theta"]))
+        eta_dot, z0, resid = ca.SX.zeros(3), z_c, ca.SX.zeros(3)
+    H = H_matrix(p[2])
+    if cfg["inner"] == "perfect":
+        z_act = z_c
+        z_dot, psi_dot, tau = ca.SX.zeros(2), ca.SX.zeros(4), ca.SX.zeros(2)
+    else:
+        z_act = z
+        p_dot = ca.mtimes(H, z)
+        zc_dot = ca.jtimes(z_c, ca.vertcat(t, p, eta), ca.vertcat(1, p_dot, eta_dot))
+        H_dot = ca.reshape(ca.jtimes(ca.vec(H), p, p_dot), 3, 2)
+        phi = robust_dynamic.regressor_norms(H, H_dot, p_dot, z_c, zc_dot)
+        e_z = z - z_c
+        tau, psi_dot = robust_dynamic.law(dg, t, e_z, phi, psi_hat)
+        M1, C1, G1, F1, _, _ = robot.reduced(p, z)
+        z_dot = ca.solve(M1, tau - ca.mtimes(C1, z) - G1 - F1)
+    rhs = ca.vertcat(ca.mtimes(H, z_act), z_dot, eta_dot, psi_dot)
+    V1 = 0.5 * ca.dot(e, e) + 0.5 * ca.dot(eta, eta)
+    names = ["t", "s", "w", "p"]
+    sig = ca.Function("ch4_signals", [t, s, w, par],
+                      [e, z_c, z_act, z0, V1, ca.norm_2(resid), p_r, z_act - z_c, tau],
+                      names, ["e", "z_c", "z", "z_0", "V1", "residual_4_30", "p_r", "e_z", "tau"])
+    return ca.Function("ch4_loop", [t, s, w, par], [rhs], names, ["sdot"]), sig, kg
+
+
+def run(cfg: dict) -> Ch4Run:
+    t0 = time.perf_counter()
+    ode, sig, kg = _functions(cfg)
+    dt = validate.positive("dt", cfg["dt"])
+    n = int(round(validate.positive("horizon", cfg["horizon"]) / dt))
+    pose = validate.vector("initial_pose", cfg["initial_pose"], 3)
+    sim = Simulator(ode, dt, ["x", "y", "theta", "v", "omega", "eta1", "eta2", "eta3",
+                              "psi1", "psi2", "psi3", "psi4"], jit=True)
+    tr = sim.run(np.concatenate([pose, np.zeros(9)]), n)
+    tr.signals.update(evaluate_signals(sig, tr))
+    rho = kinematic.rho_condition(kg.L1, kg.L2, kg.L3)
+    props = unicycle_properties.evaluate(Unicycle(RobotParameters(**cfg["robot"])))
+    return Ch4Run(cfg, tr, rho, props, time.perf_counter() - t0)
+
+
+def summary(r: Ch4Run) -> dict:
+    tr = r.trace
+    pos_err = np.linalg.norm(tr.signals["p_r"][:, :2] - tr.x[:, :2], axis=1)
+    z, zc = tr.signals["z"], tr.signals["z_c"]
+    k = np.array([r.cfg["v_max"], r.cfg["omega_max"]])
+    return {"min_zone_margin_robot": None, "min_zone_margin_reference": None,
+            "max_abs_v_c": float(np.abs(zc[:, 0]).max()), "max_abs_omega_c": float(np.abs(zc[:, 1]).max()),
+            "max_abs_v": float(np.abs(z[:, 0]).max()), "max_abs_omega": float(np.abs(z[:, 1]).max()),
+            "final_tracking_error": float(pos_err[-1]), "rms_tracking_error": float(np.sqrt(np.mean(pos_err**2))),
+            "min_barrier_g": None, "max_velocity_ratio": float(np.max(np.abs(z) / k)),
+            "rho": r.rho["rho"], "sigma_best": r.rho["sigma_best"],
+            "max_residual_4_30": float(tr.signals["residual_4_30"].max()),
+            "dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s}
+
+
+def trace(r: Ch4Run) -> Trace:
+    return r.trace
+
+
+def _limits(r: Ch4Run) -> Check:
+    zc = r.trace.signals["z_c"]
+    mv, mw = float(np.abs(zc[:, 0]).max()), float(np.abs(zc[:, 1]).max())
+    kv, kw = r.cfg["v_max"], r.cfg["omega_max"]
+    return Check(min(kv - mv, kw - mw), f"max |v_c| = {mv:.4f} m/s (limit {kv}), max |omega_c| = {mw:.4f} rad/s "
+                 f"(limit {kw}) over {zc.shape[0]} steps", {"max_abs_v_c": mv, "max_abs_omega_c": mw})
+
+
+def _is_saturated(r: Ch4Run) -> str | None:
+    if r.cfg["controller"] != "saturated":
+        return "the kinematic law is Kanayama's, not (4.26)-(4.30)"
+    if r.cfg["nominal"] != "least-squares":
+        return "the nominal z_0 is Kanayama's law, not (4.30): Theorem 2's derivation does not apply"
+    return None
+
+
+def _bound(r: Ch4Run) -> Check:
+    tr = r.trace
+    V1 = tr.signals["V1"]
+    rho = r.rho["rho"]
+    if not r.rho["holds"]:
+        return Check(-1.0, f"(4.33) admits no sigma with rho > 0 (best {rho:.3g}): no bound to check", {"rho": rho})
+    bound = V1[0] * np.exp(-rho * tr.t)
+    excess = (V1 - bound) / V1[0]
+    k = int(np.argmax(excess))
+    res = float(tr.signals["residual_4_30"].max())
+    detail = (f"V1(t) <= V1(0) e^(-rho t) with rho = {rho:.4g} (sigma = {r.rho['sigma_best']:.4g}, (4.33)): "
+              f"worst V1 - bound = {excess[k]:.3g} V1(0) at t = {tr.t[k]:.3f} s (V1 = {V1[k]:.3g}, bound "
+              f"{bound[k]:.3g}); max |residual of (4.30)| = {res:.3g}")
+    return Check(-float(excess[k]), detail,
+                 {"worst_excess": float(excess[k]), "t": float(tr.t[k]), "rho": rho})
+
+
+def _tail_ratio(x: np.ndarray, t: np.ndarray) -> float:
+    nrm = np.linalg.norm(x, axis=1) if x.ndim > 1 else np.abs(x)
+    return float(nrm[t >= 0.9 * t[-1]].max() / max(nrm.max(), 1e-300))
+
+
+def _convergence(r: Ch4Run) -> Check:
+    q = _tail_ratio(r.trace.signals["e"], r.trace.t)
+    return Check(0.01 - q, f"max |e| over the last 10 % of the run / max |e| = {q:.3g} (tolerance 0.01)", {"ratio": q})
+
+
+def _is_dynamic(r: Ch4Run) -> str | None:
+    return None if r.cfg["inner"] == "dynamic" else "perfect inner loop: z = z_c by assumption"
+
+
+def _theorem3(r: Ch4Run) -> Check:
+    q = _tail_ratio(r.trace.signals["e_z"], r.trace.t)
+    psi = r.trace.x[:, 8:12]
+    return Check(0.01 - q, f"max |e_z| over the last 10 % / max |e_z| = {q:.3g} (tolerance 0.01); psi_hat stays in "
+                 f"[{psi.min():.3g}, {psi.max():.3g}]", {"ratio": q, "psi_hat_max": float(psi.max())})
+
+
+CLAIMS = [
+    *unicycle_properties.CLAIMS,
+    Claim("ch4.velocity-limits", "(4.24), (4.26)", "|v_c| <= k_1 and |omega_c| <= k_2 at every step", "exact", _limits),
+    Claim("ch4.theorem2-bound", "(4.33), Theorem 2", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound, _is_saturated),
+    Claim("ch4.theorem2-convergence", "Theorem 2", "the tracking error e converges to 0", "1 % of its peak",
+          _convergence),
+    Claim("ch4.theorem3", "(4.39)-(4.40), Theorem 3", "e_z converges to 0 with psi_hat bounded", "1 % of its peak",
+          _theorem3, _is_dynamic),
+]
+
+
+def __getattr__(name):
+    if name == "FIGURES":
+        from .ch4_figures import FIGURES
+
+        return FIGURES
+    raise AttributeError(name)

@@ -1,0 +1,52 @@
+"""Properties 5-6 (section 4.1.2) and the Kanayama error dynamics (4.22), checked on sampled
+states of the symbolic robot (vectorised maps, one call each)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ocp.unicycle import Unicycle
+
+from .claims import Check, Claim
+
+SAMPLES = 2000
+
+
+def evaluate(robot: Unicycle, n: int = SAMPLES, seed: int = 0) -> dict:
+    rng = np.random.default_rng(seed)
+    p, z = rng.uniform(-np.pi, np.pi, (3, n)), rng.uniform(-1, 1, (2, n))
+    p_r, z_r = rng.uniform(-np.pi, np.pi, (3, n)), rng.uniform(-1, 1, (2, n))
+    M1, C1, _, _, _, M1d = (np.asarray(v).reshape(2, n, 2).transpose(1, 0, 2) if np.asarray(v).shape[1] == 2 * n
+                            else np.asarray(v) for v in robot.reduced.map(n)(p, z))
+    sym = float(np.max(np.abs(M1 - M1.transpose(0, 2, 1))) / np.abs(M1).max())
+    lam = float(np.linalg.eigvalsh(M1)[:, 0].min())
+    S = M1d - 2 * C1
+    skew = float(np.max(np.abs(S + S.transpose(0, 2, 1))) / max(np.abs(M1d).max() + np.abs(C1).max(), 1e-300))
+    _, ed, ed2 = (np.asarray(v) for v in robot.kanayama.map(n)(p_r, p, z_r, z))
+    err = float(np.max(np.abs(ed - ed2)) / np.abs(ed).max())
+    return {"samples": n, "symmetry": sym, "min_eigenvalue": lam, "skew": skew, "kanayama": err}
+
+
+def _p5(ctx) -> Check:
+    e = ctx.properties
+    return Check(min(1e-12 - e["symmetry"], e["min_eigenvalue"]), f"{e['samples']} states: max |M_1 - M_1'| / |M_1| "
+                 f"= {e['symmetry']:.1e}, min eigenvalue {e['min_eigenvalue']:.4g} (> 0)", e)
+
+
+def _p6(ctx) -> Check:
+    e = ctx.properties
+    return Check(1e-12 - e["skew"], f"{e['samples']} states: max |S + S'| for S = dM_1/dt - 2 C_1, relative = "
+                 f"{e['skew']:.1e} (tolerance 1e-12; dM_1/dt by differentiation along p' = H z)", e)
+
+
+def _k(ctx) -> Check:
+    e = ctx.properties
+    return Check(1e-12 - e["kanayama"], f"{e['samples']} states: d/dt of (4.21) by differentiation vs (4.22): max "
+                 f"relative difference {e['kanayama']:.1e} (tolerance 1e-12)", e)
+
+
+CLAIMS = [
+    Claim("ch4.property5", "Property 5, (4.9)", "M_1 = H'MH is symmetric positive definite", "1e-12", _p5),
+    Claim("ch4.property6", "Property 6, (4.9)", "dM_1/dt - 2 C_1 is skew-symmetric", "1e-12", _p6),
+    Claim("ch4.kanayama-dynamics", "(4.21)-(4.22)", "the derivative of the Kanayama error is (4.22)", "1e-12", _k),
+]
