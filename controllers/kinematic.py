@@ -103,5 +103,14 @@ def rho_condition(L1, L2, L3, factor: float = 0.5, samples: int = 4001) -> dict:
         lo, hi = (a, hi) if fa < fb else (lo, b)
     s_best = 0.5 * (lo + hi)
     idx = np.where(ok)[0]
-    return {"holds": True, "sigma_interval": [float(grid[idx[0]]), float(grid[idx[-1]])],
+
+    def edge(a, b):  # bisect the sign change of rho between grid points a (one side) and b
+        good_b = min(terms(b)) > 0
+        for _ in range(100):
+            mid = np.sqrt(a * b)
+            a, b = (mid, b) if (min(terms(mid)) > 0) != good_b else (a, mid)
+        return b
+    left = edge(grid[idx[0] - 1], grid[idx[0]]) if idx[0] > 0 else grid[0]
+    right = edge(grid[idx[-1] + 1], grid[idx[-1]]) if idx[-1] < grid.size - 1 else grid[-1]
+    return {"holds": True, "sigma_interval": [float(left), float(right)],
             "sigma_best": float(s_best), "rho": float(min(2 * v for v in terms(s_best)))}

@@ -36,7 +36,7 @@ def test_rho_of_the_thesis_gains_closed_form():
     assert r["holds"]
     assert r["sigma_best"] == pytest.approx(10 + np.sqrt(500), rel=1e-6)
     assert r["rho"] == pytest.approx(30 - np.sqrt(500), rel=1e-6)
-    assert r["sigma_interval"][0] == pytest.approx(20, rel=5e-3) and r["sigma_interval"][1] == pytest.approx(40, rel=5e-3)
+    assert r["sigma_interval"] == pytest.approx([20.0, 40.0], rel=1e-9)
     # (4.34) as printed (factor 1) needs s > 40 and s < 20: no sigma
     assert not rho_condition(10 * I, 20 * I, 20 * I, factor=1.0)["holds"]
 
