@@ -108,14 +108,28 @@ def _functions(cfg):
     return ca.Function("ch4_loop", [t, s, w, par], [rhs], names, ["sdot"]), sig, kg
 
 
+_COMPILED: dict = {}
+
+
+def _compiled(cfg: dict, dt: float):
+    """The loop's Simulator and signals, built and compiled once per structure in a process."""
+    import json
+
+    key = json.dumps({k: v for k, v in cfg.items() if k not in ("horizon", "seed", "initial_pose")}, sort_keys=True)
+    if key not in _COMPILED:
+        ode, sig, kg = _functions(cfg)
+        sim = Simulator(ode, dt, ["x", "y", "theta", "v", "omega", "eta1", "eta2", "eta3",
+                                  "psi1", "psi2", "psi3", "psi4"], jit=True)
+        _COMPILED[key] = (sim, sig, kg)
+    return _COMPILED[key]
+
+
 def run(cfg: dict) -> Ch4Run:
     t0 = time.perf_counter()
-    ode, sig, kg = _functions(cfg)
     dt = validate.positive("dt", cfg["dt"])
+    sim, sig, kg = _compiled(cfg, dt)
     n = int(round(validate.positive("horizon", cfg["horizon"]) / dt))
     pose = validate.vector("initial_pose", cfg["initial_pose"], 3)
-    sim = Simulator(ode, dt, ["x", "y", "theta", "v", "omega", "eta1", "eta2", "eta3",
-                              "psi1", "psi2", "psi3", "psi4"], jit=True)
     tr = sim.run(np.concatenate([pose, np.zeros(9)]), n)
     tr.signals.update(evaluate_signals(sig, tr))
     rho = kinematic.rho_condition(kg.L1, kg.L2, kg.L3)
