@@ -54,9 +54,14 @@ def reference(t, speed: float, phase: float):
     return ca.vertcat(xi, th_r), ca.vertcat(v_r, w_r)
 
 
-def _functions(cfg):
-    rb = cfg["robot"]
-    robot = Unicycle(RobotParameters(**rb))
+def robot_terms(cfg, t, s_robot, p_r, z_r, ref_state=None, ref_state_dot=None):
+    """Kinematic + dynamic control of the robot tracking the reference pose p_r, z_r.
+
+    ``s_robot`` = [p (3), z (2), eta (3), psi_hat (4)]; ``ref_state``/``ref_state_dot``: states
+    the reference depends on (e.g. the social force model's) and their derivatives, so that z_c'
+    is the full time derivative.  Returns (rhs of s_robot, named outputs, kinematic gains).
+    """
+    robot = Unicycle(RobotParameters(**cfg["robot"]))
     gk = cfg["gains"]
     kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
     dg = robust_dynamic.RobustGains.make(gk["K"], gk["b"], gk["a0"], gk["decay"])
@@ -64,25 +69,18 @@ def _functions(cfg):
         raise InputError("controller", f"must be 'saturated' or 'kanayama'; got {cfg['controller']!r}")
     if cfg["inner"] not in ("dynamic", "perfect"):
         raise InputError("inner", f"must be 'dynamic' or 'perfect'; got {cfg['inner']!r}")
-    ref = cfg["reference"]
-    speed = validate.positive("reference.speed", ref["speed"])
-    t = ca.SX.sym("t")
-    s = ca.SX.sym("s", 12)
-    w, par = ca.SX.sym("w", 1), ca.SX.sym("par", 1)
-    p, z, eta, psi_hat = s[0:3], s[3:5], s[5:8], s[8:12]
-    p_r, z_r = reference(t, speed, float(ref["phase"]))
+    p, z, eta, psi_hat = s_robot[0:3], s_robot[3:5], s_robot[5:8], s_robot[8:12]
     e = kanayama_error(p_r, p)
+    kn = cfg["kanayama"]
     if cfg["controller"] == "saturated":
         if cfg["saturation"] not in ("unit-slope", "as-printed"):
             raise InputError("saturation", f"must be 'unit-slope' or 'as-printed'; got {cfg['saturation']!r}")
         if cfg["nominal"] not in ("least-squares", "kanayama"):
             raise InputError("nominal", f"must be 'least-squares' ((4.30)) or 'kanayama'; got {cfg['nominal']!r}")
-        kn = cfg["kanayama"]
         nominal = None if cfg["nominal"] == "least-squares" else kinematic.kanayama(
             e, z_r, (kn["k_x"], kn["k_y"], kn["k_theta"]))
         z_c, eta_dot, z0, resid = kinematic.saturated(kg, e, eta, z_r, cfg["saturation"] == "unit-slope", nominal)
     else:
-        kn = cfg["kanayama"]
         z_c = kinematic.kanayama(e, z_r, (kn["k_x"], kn["k_y"], kn["k_theta"]))
         eta_dot, z0, resid = ca.SX.zeros(3), z_c, ca.SX.zeros(3)
     H = H_matrix(p[2])
@@ -92,19 +90,32 @@ def _functions(cfg):
     else:
         z_act = z
         p_dot = ca.mtimes(H, z)
-        zc_dot = ca.jtimes(z_c, ca.vertcat(t, p, eta), ca.vertcat(1, p_dot, eta_dot))
+        wrt, along = [t, p, eta], [ca.SX(1), p_dot, eta_dot]
+        if ref_state is not None:
+            wrt.append(ref_state)
+            along.append(ref_state_dot)
+        zc_dot = ca.jtimes(z_c, ca.vertcat(*wrt), ca.vertcat(*along))
         H_dot = ca.reshape(ca.jtimes(ca.vec(H), p, p_dot), 3, 2)
         phi = robust_dynamic.regressor_norms(H, H_dot, p_dot, z_c, zc_dot)
-        e_z = z - z_c
-        tau, psi_dot = robust_dynamic.law(dg, t, e_z, phi, psi_hat)
+        tau, psi_dot = robust_dynamic.law(dg, t, z - z_c, phi, psi_hat)
         M1, C1, G1, F1, _, _ = robot.reduced(p, z)
         z_dot = ca.solve(M1, tau - ca.mtimes(C1, z) - G1 - F1)
     rhs = ca.vertcat(ca.mtimes(H, z_act), z_dot, eta_dot, psi_dot)
-    V1 = 0.5 * ca.dot(e, e) + 0.5 * ca.dot(eta, eta)
+    out = {"e": e, "z_c": z_c, "z": z_act, "z_0": z0, "V1": 0.5 * ca.dot(e, e) + 0.5 * ca.dot(eta, eta),
+           "residual_4_30": ca.norm_2(resid), "p_r": p_r, "e_z": z_act - z_c, "tau": tau}
+    return rhs, out, kg
+
+
+def _functions(cfg):
+    ref = cfg["reference"]
+    speed = validate.positive("reference.speed", ref["speed"])
+    t = ca.SX.sym("t")
+    s = ca.SX.sym("s", 12)
+    w, par = ca.SX.sym("w", 1), ca.SX.sym("par", 1)
+    p_r, z_r = reference(t, speed, float(ref["phase"]))
+    rhs, out, kg = robot_terms(cfg, t, s, p_r, z_r)
     names = ["t", "s", "w", "p"]
-    sig = ca.Function("ch4_signals", [t, s, w, par],
-                      [e, z_c, z_act, z0, V1, ca.norm_2(resid), p_r, z_act - z_c, tau],
-                      names, ["e", "z_c", "z", "z_0", "V1", "residual_4_30", "p_r", "e_z", "tau"])
+    sig = ca.Function("ch4_signals", [t, s, w, par], list(out.values()), names, list(out))
     return ca.Function("ch4_loop", [t, s, w, par], [rhs], names, ["sdot"]), sig, kg
 
 
