@@ -60,3 +60,31 @@ def test_kanayama_nominal_converges():
     r = ch4.run(config.merge(ch4.SCHEMA, {"nominal": "kanayama"}))
     verdicts = {v.id: v.verdict for v in evaluate(ch4.CLAIMS, r)}
     assert verdicts["ch4.theorem2-convergence"] == "holds" and verdicts["ch4.theorem3"] == "holds"
+
+
+def test_keepout_field_is_repulsive_and_blocks_the_reference():
+    import casadi as ca
+
+    from ocp.proxemics import Human, interaction_force
+
+    h = Human.make([0.0, 0.0], radius=1.0)
+    xi = ca.SX.sym("xi", 2)
+    f = ca.Function("f", [xi], [interaction_force([h], xi, 0.0, 1.0)])
+    assert float(f([1.5, 0.0])[0]) > 0  # pushes away from the human (the repulsive reading of (4.16))
+    from verify import ch4_social
+
+    cfg = config.merge(ch4_social.SCHEMA, {"horizon": 40.0, "social": {"alpha": 1.0}})
+    r = ch4_social.run(cfg)
+    assert r.trace.signals["margin_reference"].min() > 0
+    cfg0 = config.merge(ch4_social.SCHEMA, {"horizon": 40.0, "social": {"alpha": 0.0}})
+    assert ch4_social.run(cfg0).trace.signals["margin_reference"].min() < 0  # without the field it cuts through
+
+
+def test_humans_input_is_validated():
+    from ocp.errors import InputError
+    from verify import ch4_social
+
+    with pytest.raises(InputError, match="humans.0.radius"):
+        ch4_social.humans_of({"humans": [{"center": [0, 0], "radius": -1.0}]})
+    with pytest.raises(InputError, match="humans.0.size"):
+        ch4_social.humans_of({"humans": [{"center": [0, 0], "size": 1.0}]})

@@ -6,6 +6,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 
 
 def trajectory(r):
@@ -63,3 +64,61 @@ def parameters(r):
 
 FIGURES = {"trajectory": trajectory, "tracking_error": tracking_error, "velocities": velocities,
            "parameters": parameters}
+
+
+def social_paths(r):
+    """Desired path, social reference and robot around the humans' zones (Figs. 4.11-4.12)."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    tr = r.trace
+    ax.plot(tr.signals["xi_d"][:, 0], tr.signals["xi_d"][:, 1], "k:", label="desired xi_d")
+    ax.plot(tr.x[:, 0], tr.x[:, 1], "--", label="social reference xi_r")
+    ax.plot(tr.x[:, 5], tr.x[:, 6], label="robot")
+    hum = np.asarray(tr.signals["human"]).reshape(tr.t.size, -1)
+    for i, h in enumerate(r.humans):
+        path = hum[:, 2 * i:2 * i + 2]
+        ax.plot(path[:, 0], path[:, 1], color="0.5", lw=0.8)
+        for k in (0, tr.t.size - 1) if np.any(h.velocity) else (0,):
+            ax.add_patch(plt.Circle(path[k], h.radius, fill=False, color="tab:blue", ls="--"))
+            if h.enter_radius:
+                ax.add_patch(plt.Circle(path[k], h.enter_radius, fill=False, color="tab:green", ls="--"))
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def social_margins(r):
+    """Margins of reference and robot to each zone over time (negative: inside)."""
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    for key, ls in (("margin_reference", "--"), ("margin_robot", "-")):
+        m = r.trace.signals[key]
+        for i in range(m.shape[1]):
+            ax.plot(r.trace.t, m[:, i], ls=ls, label=f"{key.split('_')[1]} / human {i}")
+    ax.axhline(0, color="k", lw=0.8)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("margin [m]")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+SOCIAL_FIGURES = {"paths": social_paths, "margins": social_margins, "velocities": velocities}
+
+
+def alpha_paths(r):
+    """Social references for every alpha of a sweep around the human (Fig. 4.11)."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    first = r.runs[0]
+    ax.plot(first.trace.signals["xi_d"][:, 0], first.trace.signals["xi_d"][:, 1], "k:", label="desired")
+    for x in r.runs:
+        ax.plot(x.trace.x[:, 5], x.trace.x[:, 6], label=f"robot, alpha = {x.cfg['social']['alpha']:g}")
+    for h in first.humans:
+        ax.add_patch(plt.Circle(h.center, h.radius, fill=False, color="tab:blue", ls="--"))
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig

@@ -119,6 +119,17 @@ SCENARIOS = {s.name: s for s in [
     Scenario("ch4-tracking-saturated-kanayama", 4, "ch4-tracking with Kanayama's law as the nominal z_0 inside the "
              "soft saturation and auxiliary system (ricl's alternative to the least-squares (4.30))", "verify.ch4",
              {"nominal": "kanayama"}),
+    *[Scenario(f"ch4-keepout-a{tag}", 4, f"4.4 case 1: keep out of the personal zone (1.2 m) of a static human at "
+               f"[3.0, sin 3.0] on the desired path, alpha = {a}, m = 0.5, delta = 0.01", "verify.ch4_social",
+               {"social": {"alpha": a}}) for tag, a in (("0", 0.0), ("05", 0.5), ("1", 1.0), ("2", 2.0))],
+    Scenario("ch4-keepout-alpha", 4, "4.4 case 1 for alpha = 0, 0.5, 1, 2: the deviation from the desired path "
+             "grows with alpha", "verify.ch4_alpha"),
+    Scenario("ch4-follow", 4, "4.4 case 2: follow a human walking at 0.1 m/s into the personal zone (1.2 m) while "
+             "staying out of the intimate zone (0.45 m), field (4.15)", "verify.ch4_social",
+             {"desired": {"kind": "human", "speed": 0.1}, "social": {"alpha": 2.0},
+              "humans": [{"center": [1.0, 0.5], "velocity": [0.1, 0.0], "Q": 1.0, "radius": 0.45,
+                          "enter_radius": 1.2}],
+              "initial_pose": [-0.5, 0.0, 0.0]}),
     Scenario("ch2-mds-noise-window", 2, "ch2-mds-noise with the window-averaged estimator (ricl's "
              "improvement over plain least squares)", "verify.ch2",
              {"environment": {"kind": "mass-damping-stiffness", "M": 1.0, "C": 1.0, "G": 1.0}, **_PLAUSIBLE,

@@ -1,0 +1,72 @@
+r"""Proxemics (4.2.1) and the social proxemics potential fields (4.14)-(4.15), symbolic.
+
+g(xi) = (xi - xi_p)' Q (xi - xi_p) - R^2 measures the distance to a zone of radius R around the
+human at xi_p (Q shapes it).  Keep-out field (4.14): U = alpha / g.  Enter-but-keep-out field
+(4.15): U = alpha g_r + alpha (R_a^2 - R_r^2)^2 / g_r.  The interaction force is taken as
+f_i = -grad U (repulsive); (4.16) as printed, f_i = +grad U, would pull the robot into the zone
+(docs/deviations.md).  Humans move with constant velocity, xi_p(t) = center + velocity t.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from . import validate
+from .errors import InputError
+
+#: the four zones of 4.2.1 as (inner, outer) radii [m] around the human
+ZONES = {"intimate": (0.0, 0.45), "personal": (0.45, 1.2), "social": (1.2, 3.6), "public": (3.6, float("inf"))}
+
+
+@dataclass(frozen=True)
+class Human:
+    """A human at ``center`` [m] moving with ``velocity`` [m/s]; ``radius`` is the zone kept
+    out of (R_z^r); ``enter_radius`` (R_z^a > radius) selects the field (4.15)."""
+
+    center: np.ndarray
+    velocity: np.ndarray
+    Q: np.ndarray
+    radius: float
+    enter_radius: float | None = None
+
+    @staticmethod
+    def make(center, velocity=(0.0, 0.0), Q=1.0, radius=ZONES["personal"][1], enter_radius=None,
+             field: str = "humans.0") -> Human:
+        Qm = validate.positive_definite(f"{field}.Q", validate.square(f"{field}.Q", Q, 2))
+        r = validate.positive(f"{field}.radius", radius)
+        if enter_radius is not None and validate.positive(f"{field}.enter_radius", enter_radius) <= r:
+            raise InputError(f"{field}.enter_radius", f"must exceed radius = {r} (the zone entered surrounds the one "
+                             "kept out of)")
+        return Human(validate.vector(f"{field}.center", center, 2), validate.vector(f"{field}.velocity", velocity, 2),
+                     Qm, r, None if enter_radius is None else float(enter_radius))
+
+    def position(self, t):
+        return ca.DM(self.center) + ca.DM(self.velocity) * t
+
+    def g(self, xi, t):
+        """(xi - xi_p)' Q (xi - xi_p) - R^2: > 0 outside the zone kept out of."""
+        d = xi - self.position(t)
+        return ca.mtimes([d.T, ca.DM(self.Q), d]) - self.radius**2
+
+    def margin(self, xi, t):
+        """Distance to the zone boundary [m] (negative inside) for Q = I, else g."""
+        if np.allclose(self.Q, np.eye(2)):
+            return ca.norm_2(xi - self.position(t)) - self.radius
+        return self.g(xi, t)
+
+    def potential(self, xi, t, alpha):
+        g = self.g(xi, t)
+        if self.enter_radius is None:
+            return alpha / g                                                     # (4.14)
+        return alpha * g + alpha * (self.enter_radius**2 - self.radius**2) ** 2 / g  # (4.15)
+
+
+def interaction_force(humans: list[Human], xi, t, alpha):
+    """f_i = -grad_xi sum_h U_h (the repulsive reading of (4.16))."""
+    if not humans:
+        return ca.SX.zeros(2)
+    U = sum(h.potential(xi, t, alpha) for h in humans)
+    return -ca.gradient(U, xi)

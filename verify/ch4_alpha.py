@@ -1,0 +1,62 @@
+"""4.4 case 1 over alpha: the reference's deviation from the desired path grows with alpha."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import ch4_social
+from .claims import Check, Claim
+
+SCHEMA = ch4_social.SCHEMA
+
+
+@dataclass
+class AlphaRun:
+    cfg: dict
+    runs: list
+    wall_time_s: float
+
+
+def run(cfg: dict) -> AlphaRun:
+    t0 = time.perf_counter()
+    return AlphaRun(cfg, ch4_social.alpha_sweep(cfg), time.perf_counter() - t0)
+
+
+def _deviation(r) -> float:
+    return float(np.linalg.norm(r.trace.x[:, 0:2] - r.trace.signals["xi_d"], axis=1).max())
+
+
+def summary(r: AlphaRun) -> dict:
+    return {"alpha": [x.cfg["social"]["alpha"] for x in r.runs],
+            "max_deviation_from_desired": [_deviation(x) for x in r.runs],
+            "runs": [ch4_social.summary(x) for x in r.runs], "dt": r.cfg["dt"], "seed": r.cfg["seed"],
+            "wall_time_s": r.wall_time_s}
+
+
+def trace(r: AlphaRun):
+    return r.runs[-1].trace
+
+
+def _trend(r: AlphaRun) -> Check:
+    a = [x.cfg["social"]["alpha"] for x in r.runs]
+    d = [_deviation(x) for x in r.runs]
+    order = np.argsort(a)
+    steps = np.diff(np.array(d)[order])
+    return Check(float(steps.min()) if steps.size else 0.0, f"alpha = {np.array(a)[order].tolist()}: max deviation of "
+                 f"xi_r from xi_d = {np.round(np.array(d)[order], 4).tolist()} m (must increase with alpha)",
+                 {"alpha": a, "deviation": d})
+
+
+CLAIMS = [Claim("ch4.alpha-trend", "4.4, Fig. 4.11", "the reference deviates more from the desired path as alpha grows",
+                "strict increase", _trend)]
+
+
+def __getattr__(name):
+    if name == "FIGURES":
+        from .ch4_figures import alpha_paths
+
+        return {"paths": alpha_paths}
+    raise AttributeError(name)
