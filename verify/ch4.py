@@ -167,6 +167,19 @@ def trace(r: Ch4Run) -> Trace:
     return r.trace
 
 
+def _gain_condition(factor: float, label: str):
+    def check(r) -> Check:
+        g = r.cfg["gains"]
+        L = [validate.square(k, g[k], 3) for k in ("L1", "L2", "L3")]
+        c = kinematic.rho_condition(*L, factor=factor)
+        if not c["holds"]:
+            return Check(c["rho"], f"{label}: no sigma > 0 makes both minima positive (best rho {c['rho']:.4g})", c)
+        lo, hi = c["sigma_interval"]
+        return Check(c["rho"], f"{label}: holds for sigma in ({lo:.4g}, {hi:.4g}); best sigma {c['sigma_best']:.4g} "
+                     f"gives rho = {c['rho']:.4g}", c)
+    return check
+
+
 def _limits(r: Ch4Run) -> Check:
     zc = r.trace.signals["z_c"]
     mv, mw = float(np.abs(zc[:, 0]).max()), float(np.abs(zc[:, 1]).max())
@@ -221,8 +234,16 @@ def _theorem3(r: Ch4Run) -> Check:
                  f"[{psi.min():.3g}, {psi.max():.3g}]", {"ratio": q, "psi_hat_max": float(psi.max())})
 
 
+GAIN_CLAIMS = [
+    Claim("ch4.gains-4.34", "(4.34)", "the gains satisfy (4.34) as printed for some sigma", "rho > 0",
+          _gain_condition(1.0, "(4.34) as printed")),
+    Claim("ch4.gains-4.33", "(4.33)", "the gains satisfy the conditions (4.33) implies (factor 0.5)", "rho > 0",
+          _gain_condition(0.5, "(4.33)")),
+]
+
 CLAIMS = [
     *unicycle_properties.CLAIMS,
+    *GAIN_CLAIMS,
     Claim("ch4.velocity-limits", "(4.24), (4.26)", "|v_c| <= k_1 and |omega_c| <= k_2 at every step", "exact", _limits),
     Claim("ch4.theorem2-bound", "(4.33), Theorem 2", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound, _is_saturated),
     Claim("ch4.theorem2-convergence", "Theorem 2", "the tracking error e converges to 0", "1 % of its peak",

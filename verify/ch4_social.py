@@ -196,6 +196,7 @@ def _limits(r: SocialRun) -> Check:
 
 
 CLAIMS = [
+    *ch4.GAIN_CLAIMS,
     Claim("ch4.reference-keepout", "(4.14), (4.17)", "the social reference xi_r never enters the zone its field keeps "
           "it out of", "exact (margin >= 0)", _keepout("margin_reference", "reference"), _has_field),
     Claim("ch4.robot-keepout", "Theorems 2-3", "the robot never enters the zone (reported, not assumed)",
