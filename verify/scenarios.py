@@ -86,6 +86,11 @@ SCENARIOS = {s.name: s for s in [
              "10 s of data in 0.5 s intervals: the method's fragile side", "verify.ch2",
              {"environment": {"kind": "mass-damping-stiffness", "M": 1.0, "C": 1.0, "G": 1.0}, **_PLAUSIBLE,
               "adp": {"noise_std": 1e-3, "explore_time": 10.0, "interval": 0.5}, "horizon": 30.0}),
+    Scenario("ch2-mds-noise-window", 2, "ch2-mds-noise with the window-averaged estimator (ricl's "
+             "improvement over plain least squares)", "verify.ch2",
+             {"environment": {"kind": "mass-damping-stiffness", "M": 1.0, "C": 1.0, "G": 1.0}, **_PLAUSIBLE,
+              "adp": {"noise_std": 1e-3, "explore_time": 10.0, "interval": 0.5, "estimator": "window"},
+              "horizon": 30.0}),
     Scenario("ch2-mds-arm", 2, "ch2-mds with the real inner loop of 2.3.1: the 2-link arm (m = 2 kg, l = 0.2 m) "
              "under Slotine-Li adaptive control tracks the impedance model's virtual trajectory", "verify.ch2_arm",
              {**_THESIS_MDS, "weights": {"Q1": 1.0, "Q2": 1.0, "R": 1.0}}),
@@ -130,11 +135,6 @@ SCENARIOS = {s.name: s for s in [
               "humans": [{"center": [1.0, 0.5], "velocity": [0.1, 0.0], "Q": 1.0, "radius": 0.45,
                           "enter_radius": 1.2}],
               "initial_pose": [-0.5, 0.0, 0.0]}),
-    Scenario("ch2-mds-noise-window", 2, "ch2-mds-noise with the window-averaged estimator (ricl's "
-             "improvement over plain least squares)", "verify.ch2",
-             {"environment": {"kind": "mass-damping-stiffness", "M": 1.0, "C": 1.0, "G": 1.0}, **_PLAUSIBLE,
-              "adp": {"noise_std": 1e-3, "explore_time": 10.0, "interval": 0.5, "estimator": "window"},
-              "horizon": 30.0}),
 ]}
 
 
