@@ -60,18 +60,23 @@ def soft_saturation(z0, k, unit_slope: bool = True):
     return 2 * k / np.pi * ca.atan(np.pi * z0 / (2 * k) if unit_slope else z0)
 
 
-def saturated(g: SaturatedGains, e, eta, z_r, unit_slope: bool = True, nominal=None):
+def saturated(g: SaturatedGains, e, eta, z_r, unit_slope: bool = True, nominal=None, h=None, n=None,
+              saturation=None):
     """(4.26)-(4.30): returns (z_c, eta', z_0, residual of (4.30)).
 
     ``nominal``: None for the least-squares z_0 of (4.30); or a nominal law's z_0 (e.g.
     :func:`kanayama`) to saturate instead -- the residual of (4.30) is then reported for it.
+    ``h``, ``n``: the barrier-Lyapunov replacements of G_e and F_e ((5.13), (5.15)), which turn
+    (4.27)/(4.30) into (5.12)/(5.17).  ``saturation``: a callable z_0 -> z_c replacing (4.26).
     """
     F_e, G_e = kanayama_terms(e, z_r)
+    if h is not None:
+        G_e, F_e = h, n
     D = ca.DM
     rhs = -ca.mtimes(D(g.L2), e) - ca.mtimes(D(g.L3), eta) - F_e
     z0 = ca.solve(ca.mtimes(G_e.T, G_e), ca.mtimes(G_e.T, rhs)) if nominal is None else nominal
     residual = ca.mtimes(G_e, z0) - rhs
-    z_c = soft_saturation(z0, g.k, unit_slope)
+    z_c = soft_saturation(z0, g.k, unit_slope) if saturation is None else saturation(z0)
     dz = z_c - z0
     n2 = ca.dot(eta, eta)
     push = ca.fabs(ca.mtimes([e.T, G_e, dz])) * eta / ca.fmax(n2, 1e-300)  # (eta^T)^+ |e^T G_e dz|
@@ -114,3 +119,24 @@ def rho_condition(L1, L2, L3, factor: float = 0.5, samples: int = 4001) -> dict:
     right = edge(grid[idx[-1] + 1], grid[idx[-1]]) if idx[-1] < grid.size - 1 else grid[-1]
     return {"holds": True, "sigma_interval": [float(left), float(right)],
             "sigma_best": float(s_best), "rho": float(min(2 * v for v in terms(s_best)))}
+
+
+def sine_saturation(z0, limit):
+    """(5.8), continuous reading: limit sin(pi z0 / (2 limit)) for |z0| <= limit, +-limit beyond.
+
+    As printed the outer branch is limit sin(z0), which jumps at |z0| = limit (limit sin(limit)
+    instead of limit); the reading here is C^1 (both one-sided slopes vanish at the joint)."""
+    lim = ca.DM(limit)
+    inner = lim * ca.sin(np.pi * z0 / (2 * lim))
+    return ca.if_else(ca.fabs(z0) <= lim, inner, lim * ca.sign(z0))
+
+
+def barrier_terms(e, G_e, F_e, constraints, S):
+    """h and n of (5.13) and (5.15) for a sum of barriers, V1 = (1/2 + sum_k 1/(2 g_k)) e'e + eta'eta/2.
+
+    ``constraints``: list of (g_k, dg_k/dxi (1x2), dg_k/dxi_p xi_p' (scalar)) expressions.
+    """
+    inv = sum(1 / gk for gk, _, _ in constraints)
+    h = (1 + inv) * G_e - sum(ca.mtimes(e, ca.mtimes(dg, S)) / (2 * gk**2) for gk, dg, _ in constraints)
+    n = -sum(e * dgp / (2 * gk**2) for gk, _, dgp in constraints) + (1 + inv) * F_e
+    return h, n

@@ -135,6 +135,11 @@ SCENARIOS = {s.name: s for s in [
               "humans": [{"center": [1.0, 0.5], "velocity": [0.1, 0.0], "Q": 1.0, "radius": 0.45,
                           "enter_radius": 1.2}],
               "initial_pose": [-0.5, 0.0, 0.0]}),
+    Scenario("ch5-kobuki", 5, "5.6 in simulation: barrier-Lyapunov kinematic control (5.9)-(5.17), |v|, |omega| <= "
+             "0.4, keep-out zone R = 0.4 m around [1.0, -0.3], x_r = 0.2 t, y_r = sin(x_r), perfect inner loop",
+             "verify.ch5_kinematic"),
+    Scenario("ch5-kobuki-unconstrained", 5, "the same task with Kanayama's law [77] and no constraint (Figs. "
+             "5.8-5.9)", "verify.ch5_kinematic", {"controller": "kanayama"}),
 ]}
 
 

@@ -1,0 +1,51 @@
+"""Chapter 5 kinematic part: barrier terms (5.13)/(5.15), the continuous (5.8), Theorem 4's claims."""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from controllers import kinematic
+from ocp.errors import InputError
+from ocp.unicycle import H_matrix, kanayama_terms
+from verify import ch5_kinematic, config
+from verify.claims import evaluate
+
+
+def test_sine_saturation_is_continuous_and_bounded():
+    z = ca.SX.sym("z")
+    f = ca.Function("f", [z], [kinematic.sine_saturation(z, 0.4)])
+    lim = 0.4
+    assert float(f(lim - 1e-9)) == pytest.approx(lim, abs=1e-9) and float(f(lim + 1e-9)) == pytest.approx(lim)
+    assert all(abs(float(f(x))) <= lim for x in np.linspace(-5, 5, 101))
+
+
+def test_barrier_terms_reproduce_the_derivative_of_V1(rng):
+    # V1 = (1/2 + 1/(2g)) e'e: its derivative along z must equal e'(h z + n) + eta-terms (5.14)
+    e, z, zr = ca.SX.sym("e", 3), ca.SX.sym("z", 2), ca.SX.sym("zr", 2)
+    xi, th, t = ca.SX.sym("xi", 2), ca.SX.sym("th"), ca.SX.sym("t")
+    xi_p = ca.vertcat(1.0 + 0.1 * t, -0.3)
+    d = xi - xi_p
+    g = ca.dot(d, d) - 0.16
+    F_e, G_e = kanayama_terms(e, zr)
+    S = ca.mtimes(ca.horzcat(ca.DM.eye(2), ca.DM.zeros(2, 1)), H_matrix(th))
+    h, n = kinematic.barrier_terms(e, G_e, F_e, [(g, ca.jacobian(g, xi), ca.jacobian(g, t))], S)
+    V = (0.5 + 0.5 / g) * ca.dot(e, e)
+    e_dot = F_e + ca.mtimes(G_e, z)
+    dV = ca.jtimes(V, ca.vertcat(e, xi, t), ca.vertcat(e_dot, ca.mtimes(S, z), 1))
+    fn = ca.Function("f", [e, z, zr, xi, th, t], [dV, ca.mtimes(e.T, ca.mtimes(h, z) + n)])
+    for _ in range(20):
+        args = [rng.normal(size=3), rng.normal(size=2), rng.normal(size=2), rng.normal(size=2) + [3, 0],
+                rng.normal(), rng.normal()]
+        a, b = (float(v) for v in fn(*args))
+        assert a == pytest.approx(b, rel=1e-10, abs=1e-12)
+
+
+def test_blf_keeps_the_robot_out_and_respects_limits():
+    r = ch5_kinematic.run(config.merge(ch5_kinematic.SCHEMA, {"horizon": 15.0}))
+    v = {x.id: x for x in evaluate(ch5_kinematic.CLAIMS, r)}
+    assert v["ch5.theorem4-barrier"].verdict == "holds" and v["ch5.velocity-limits"].verdict == "holds"
+
+
+def test_start_inside_a_zone_is_refused():
+    with pytest.raises(InputError, match="initial_pose"):
+        ch5_kinematic.run(config.merge(ch5_kinematic.SCHEMA, {"initial_pose": [1.0, -0.3, 0.0], "horizon": 1.0}))

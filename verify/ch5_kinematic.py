@@ -1,0 +1,173 @@
+"""Chapter 5, kinematic part (5.2-5.3, experiment of 5.6 in simulation): the barrier-Lyapunov
+kinematic controller with ellipsoidal keep-out zones (5.9)-(5.17) and velocity limits (5.6)/(5.8),
+with a perfect inner loop z = z_c (the Kobuki only takes velocity commands, 5.6); or Kanayama's
+law [77] without any constraint, to show the violation of Figs. 5.8-5.9.
+
+State s = [p (3), eta (3)].  Reference (5.6): x_r = c t, y_r = sin(x_r).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from controllers import kinematic
+from ocp import validate
+from ocp.errors import InputError
+from ocp.simulate import Simulator, Trace, evaluate_signals
+from ocp.unicycle import H_matrix, kanayama_error, kanayama_terms
+
+from . import ch4
+from .ch4_social import humans_of
+from .claims import Check, Claim
+
+SCHEMA = {
+    "dt": 1e-3, "horizon": 30.0, "seed": 0, "initial_pose": [0.0, 0.0, 0.0],
+    "v_max": 0.40, "omega_max": 0.40,
+    "reference": {"speed": 0.2, "phase": 0.0},
+    "humans": [{"center": [1.0, -0.3], "velocity": [0.0, 0.0], "Q": 1.0, "radius": 0.40, "enter_radius": None}],
+    "controller": "blf",
+    "gains": {"L1": 114.0, "L2": 3.3, "L3": 0.4, "chi": 0.001},
+    "kanayama": {"k_x": 10.0, "k_y": 64.0, "k_theta": 16.0},
+}
+
+
+@dataclass
+class Ch5Run:
+    cfg: dict
+    humans: list
+    trace: Trace
+    rho: dict
+    wall_time_s: float
+
+
+def _functions(cfg, humans):
+    gk = cfg["gains"]
+    kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
+    if cfg["controller"] not in ("blf", "kanayama"):
+        raise InputError("controller", f"must be 'blf' ((5.12)-(5.17)) or 'kanayama' ([77]); got {cfg['controller']!r}")
+    ref = cfg["reference"]
+    t = ca.SX.sym("t")
+    s = ca.SX.sym("s", 6)
+    w, par = ca.SX.sym("w", 1), ca.SX.sym("par", 1)
+    p, eta = s[0:3], s[3:6]
+    p_r, z_r = ch4.reference(t, validate.positive("reference.speed", ref["speed"]), float(ref["phase"]))
+    e = kanayama_error(p_r, p)
+    xi, xi_r = p[0:2], p_r[0:2]
+    gs = [h.g(xi, t) for h in humans]
+    if cfg["controller"] == "blf":
+        F_e, G_e = kanayama_terms(e, z_r)
+        S = ca.mtimes(ca.horzcat(ca.DM.eye(2), ca.DM.zeros(2, 1)), H_matrix(p[2]))
+        cons = [(g, ca.jacobian(g, xi), ca.jacobian(g, t)) for g in gs]  # dg/dxi_p xi_p' = dg/dt
+        h, n = kinematic.barrier_terms(e, G_e, F_e, cons, S)
+        z_c, eta_dot, z0, resid = kinematic.saturated(
+            kg, e, eta, z_r, h=h, n=n, saturation=lambda z: kinematic.sine_saturation(z, kg.k))
+        V1 = (0.5 + sum(0.5 / g for g in gs)) * ca.dot(e, e) + 0.5 * ca.dot(eta, eta)
+    else:
+        kn = cfg["kanayama"]
+        z_c = kinematic.kanayama(e, z_r, (kn["k_x"], kn["k_y"], kn["k_theta"]))
+        eta_dot, resid = ca.SX.zeros(3), ca.SX.zeros(3)
+        V1 = 0.5 * ca.dot(e, e)
+    rhs = ca.vertcat(ca.mtimes(H_matrix(p[2]), z_c), eta_dot)
+    out = {"e": e, "z_c": z_c, "V1": V1, "residual_5_17": ca.norm_2(resid), "p_r": p_r,
+           "g": ca.vertcat(*gs) if gs else ca.SX.zeros(0),
+           "g_reference": ca.vertcat(*[h.g(xi_r, t) for h in humans]) if humans else ca.SX.zeros(0),
+           "margin_robot": ca.vertcat(*[h.margin(xi, t) for h in humans]) if humans else ca.SX.zeros(0),
+           "margin_reference": ca.vertcat(*[h.margin(xi_r, t) for h in humans]) if humans else ca.SX.zeros(0)}
+    names = ["t", "s", "w", "p"]
+    sig = ca.Function("ch5k_signals", [t, s, w, par], list(out.values()), names, list(out))
+    return ca.Function("ch5k_loop", [t, s, w, par], [rhs], names, ["sdot"]), sig, kg
+
+
+def run(cfg: dict) -> Ch5Run:
+    t0 = time.perf_counter()
+    humans = humans_of(cfg)
+    ode, sig, kg = _functions(cfg, humans)
+    dt = validate.positive("dt", cfg["dt"])
+    n = int(round(validate.positive("horizon", cfg["horizon"]) / dt))
+    pose = validate.vector("initial_pose", cfg["initial_pose"], 3)
+    for i, h in enumerate(humans):
+        g0 = float(h.g(ca.DM(pose[:2]), 0.0))
+        if g0 <= 0 and cfg["controller"] == "blf":
+            raise InputError("initial_pose", f"starts inside human {i}'s zone (g(xi(0)) = {g0:.3g} <= 0): Theorem 4 "
+                             "needs g(xi(0)) > 0")
+    sim = Simulator(ode, dt, ["x", "y", "theta", "eta1", "eta2", "eta3"], jit=True)
+    tr = sim.run(np.concatenate([pose, np.zeros(3)]), n)
+    tr.signals.update(evaluate_signals(sig, tr))
+    for key in ("g", "g_reference", "margin_robot", "margin_reference"):
+        tr.signals[key] = np.asarray(tr.signals[key]).reshape(tr.t.size, -1)
+    rho = kinematic.rho_condition(kg.L1, kg.L2, kg.L3)
+    return Ch5Run(cfg, humans, tr, rho, time.perf_counter() - t0)
+
+
+def summary(r: Ch5Run) -> dict:
+    tr = r.trace
+    err = np.linalg.norm(tr.signals["p_r"][:, :2] - tr.x[:, :2], axis=1)
+    zc = tr.signals["z_c"]
+    k = np.array([r.cfg["v_max"], r.cfg["omega_max"]])
+    mr, mb, g = tr.signals["margin_robot"], tr.signals["margin_reference"], tr.signals["g"]
+    return {"min_zone_margin_robot": float(mr.min()) if mr.size else None,
+            "min_zone_margin_reference": float(mb.min()) if mb.size else None,
+            "min_zone_margin_robot_per_human": mr.min(axis=0).tolist() if mr.size else [],
+            "max_abs_v_c": float(np.abs(zc[:, 0]).max()), "max_abs_omega_c": float(np.abs(zc[:, 1]).max()),
+            "max_abs_v": float(np.abs(zc[:, 0]).max()), "max_abs_omega": float(np.abs(zc[:, 1]).max()),
+            "final_tracking_error": float(err[-1]), "rms_tracking_error": float(np.sqrt(np.mean(err**2))),
+            "min_barrier_g": float(g.min()) if g.size else None, "max_velocity_ratio": float(np.max(np.abs(zc) / k)),
+            "rho": r.rho["rho"], "max_residual_5_17": float(tr.signals["residual_5_17"].max()),
+            "dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s}
+
+
+def trace(r: Ch5Run) -> Trace:
+    return r.trace
+
+
+def _is_blf(r: Ch5Run) -> str | None:
+    if r.cfg["controller"] != "blf":
+        return "Kanayama's law imposes no constraint: Theorem 4 is not asserted (see the summary's margins)"
+    gr = r.trace.signals["g_reference"]
+    if gr.size and gr.min() <= 0:
+        return f"Assumption 1 fails: the reference enters a zone (min g(xi_r) = {gr.min():.3g})"
+    return None
+
+
+def _barrier(r: Ch5Run) -> Check:
+    g = r.trace.signals["g"]
+    if not g.size:
+        return Check(0.0, "no constraint", {})
+    k = np.unravel_index(int(np.argmin(g)), g.shape)
+    return Check(float(g[k]), f"min over t of g(xi(t)) = {g[k]:.4g} (human {k[1]}, t = {r.trace.t[k[0]]:.3f} s; robot "
+                 f"margin {r.trace.signals['margin_robot'].min():.4f} m)", {"min_g": float(g[k])})
+
+
+def _bound(r: Ch5Run) -> Check:
+    V1, t = r.trace.signals["V1"], r.trace.t
+    rho = r.rho["rho"]
+    excess = (V1 - V1[0] * np.exp(-rho * t)) / V1[0]
+    k = int(np.argmax(excess))
+    return Check(-float(excess[k]), f"V1(t) <= V1(0) e^(-rho t), rho = {rho:.4g} ((5.20)): worst excess "
+                 f"{excess[k]:.3g} V1(0) at t = {t[k]:.3f} s; max |residual of (5.17)| = "
+                 f"{r.trace.signals['residual_5_17'].max():.3g}", {"worst_excess": float(excess[k])})
+
+
+def _limits(r: Ch5Run) -> Check:
+    return ch4._limits(r)
+
+
+CLAIMS = [
+    *ch4.GAIN_CLAIMS,
+    Claim("ch5.theorem4-barrier", "(5.9), (5.23)-(5.26), Theorem 4", "the robot never reaches a zone: g(xi(t)) > 0",
+          "exact", _barrier, _is_blf),
+    Claim("ch5.theorem4-bound", "(5.20), (5.22)", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound, _is_blf),
+    Claim("ch5.velocity-limits", "(5.6), (5.8)", "|v_c| <= k_1 and |omega_c| <= k_2 at every step", "exact", _limits),
+]
+
+
+def __getattr__(name):
+    if name == "FIGURES":
+        from .ch5_figures import KINEMATIC_FIGURES
+
+        return KINEMATIC_FIGURES
+    raise AttributeError(name)
