@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from .plotting import axes, finish
 
 
 def _position_cols(r):
@@ -17,7 +15,7 @@ def _position_cols(r):
 
 def _adaptive_vs_lqr(r, adaptive, lqr, reference, name: str, ylabel: str):
     """Plot an (N, n) signal of the ADP run (explore then learned) against the LQR loop."""
-    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    fig, ax = axes()
     n = r.problem.n
     t = np.concatenate([r.explore.t, r.learned.t[1:]])
     for i in range(n):
@@ -27,11 +25,7 @@ def _adaptive_vs_lqr(r, adaptive, lqr, reference, name: str, ylabel: str):
         ax.plot(r.optimal.t, lqr[:, i], "--", label=f"LQR {name}{sfx}")
         ax.plot(t, adaptive[:, i], label=f"ADP {name}{sfx}")
     ax.axvline(r.explore_time, color="0.7", lw=0.8)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel(ylabel)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    return fig
+    return finish(fig, ax, "t [s]", ylabel)
 
 
 def _joined(r, key):
@@ -54,14 +48,11 @@ def force(r):
 
 def gain_error(r):
     """||K_k - K*|| per iteration, log scale (Figs. 2.5, 2.9, 2.12)."""
-    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    fig, ax = axes()
     e = np.array(r.gain_errors()) * np.linalg.norm(r.lqr.K)
     ax.semilogy(np.arange(e.size), np.maximum(e, 1e-16), "o-")
-    ax.set_xlabel("iteration k")
-    ax.set_ylabel("||K_k - K*||")
     ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    return fig
+    return finish(fig, ax, "iteration k", "||K_k - K*||", legend=False)
 
 
 FIGURES = {"position": position, "force": force, "gain_error": gain_error}
@@ -69,7 +60,7 @@ FIGURES = {"position": position, "force": force, "gain_error": gain_error}
 
 def arm_position(r):
     """Chapter-2 run with the arm inner loop: the arm's x, the virtual x_0 and the ideal loop's x."""
-    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    fig, ax = axes()
     t = np.concatenate([r.explore.t, r.learned.t[1:]])
     x = np.concatenate([r.explore.signals["xi"][:, 1], r.learned.signals["xi"][1:, 1]])
     x0 = np.concatenate([r.explore.signals["x_0"], r.learned.signals["x_0"][1:]])
@@ -79,23 +70,16 @@ def arm_position(r):
     ax.plot(t, x0, ":", label="virtual x_0 (impedance model)")
     ax.plot(t, x, label="arm x")
     ax.axvline(r.ideal.explore_time, color="0.7", lw=0.8)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("position [m]")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    return fig
+    return finish(fig, ax, "t [s]", "position [m]")
 
 
 def arm_tracking(r):
     """Inner-loop joint tracking error |q - q_d| (Fig. 2.6)."""
-    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    fig, ax = axes()
     t = np.concatenate([r.explore.t, r.learned.t[1:]])
     e = np.concatenate([r.explore.signals["joint_error"], r.learned.signals["joint_error"][1:]])
     ax.semilogy(t, np.maximum(e, 1e-12))
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("|q - q_d| [rad]")
-    fig.tight_layout()
-    return fig
+    return finish(fig, ax, "t [s]", "|q - q_d| [rad]", legend=False)
 
 
 ARM_FIGURES = {"position": arm_position, "tracking": arm_tracking}

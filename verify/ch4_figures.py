@@ -2,64 +2,47 @@
 
 from __future__ import annotations
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from .plotting import axes, finish, limits
 
 
 def trajectory(r):
     """Desired and actual trajectories (Fig. 4.7)."""
-    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    fig, ax = axes((6.4, 4.0))
     pr = r.trace.signals["p_r"]
     ax.plot(pr[:, 0], pr[:, 1], "k--", label="desired")
     ax.plot(r.trace.x[:, 0], r.trace.x[:, 1], label="robot")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_aspect("equal")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    return fig
+    return finish(fig, ax, "x [m]", "y [m]", equal=True)
 
 
 def tracking_error(r):
     """Kanayama errors e_x, e_y, e_theta (Fig. 4.8)."""
-    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    fig, ax = axes()
     for i, name in enumerate(("e_x [m]", "e_y [m]", "e_theta [rad]")):
         ax.plot(r.trace.t, r.trace.signals["e"][:, i], label=name)
-    ax.set_xlabel("t [s]")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    return fig
+    return finish(fig, ax, "t [s]")
 
 
 def velocities(r):
     """Control and actual velocities with their limits (Fig. 4.9)."""
-    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    fig, ax = axes()
     t, zc, z = r.trace.t, r.trace.signals["z_c"], r.trace.signals["z"]
     ax.plot(t, zc[:, 0], label="v_c")
     ax.plot(t, z[:, 0], ":", label="v")
     ax.plot(t, zc[:, 1], label="omega_c")
     ax.plot(t, z[:, 1], ":", label="omega")
-    for k, ls in ((r.cfg["v_max"], "-"), (r.cfg["omega_max"], "--")):
-        ax.axhline(k, color="tab:green", ls=ls, lw=0.8)
-        ax.axhline(-k, color="tab:green", ls=ls, lw=0.8)
-    ax.set_xlabel("t [s]")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    return fig
+    limits(ax, ((r.cfg["v_max"], "-"), (r.cfg["omega_max"], "--")))
+    return finish(fig, ax, "t [s]")
 
 
 def parameters(r):
     """Adaptive parameters psi_hat_j (Fig. 4.10)."""
-    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    fig, ax = axes()
     for j in range(4):
         ax.plot(r.trace.t, r.trace.x[:, 8 + j], label=f"psi_hat_{j + 1}")
-    ax.set_xlabel("t [s]")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    return fig
+    return finish(fig, ax, "t [s]")
 
 
 FIGURES = {"trajectory": trajectory, "tracking_error": tracking_error, "velocities": velocities,
@@ -68,7 +51,7 @@ FIGURES = {"trajectory": trajectory, "tracking_error": tracking_error, "velociti
 
 def social_paths(r):
     """Desired path, social reference and robot around the humans' zones (Figs. 4.11-4.12)."""
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    fig, ax = axes((6.4, 4.4))
     tr = r.trace
     ax.plot(tr.signals["xi_d"][:, 0], tr.signals["xi_d"][:, 1], "k:", label="desired xi_d")
     ax.plot(tr.x[:, 0], tr.x[:, 1], "--", label="social reference xi_r")
@@ -81,27 +64,18 @@ def social_paths(r):
             ax.add_patch(plt.Circle(path[k], h.radius, fill=False, color="tab:blue", ls="--"))
             if h.enter_radius:
                 ax.add_patch(plt.Circle(path[k], h.enter_radius, fill=False, color="tab:green", ls="--"))
-    ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    return fig
+    return finish(fig, ax, "x [m]", "y [m]", equal=True)
 
 
 def social_margins(r):
     """Margins of reference and robot to each zone over time (negative: inside)."""
-    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    fig, ax = axes()
     for key, ls in (("margin_reference", "--"), ("margin_robot", "-")):
         m = r.trace.signals[key]
         for i in range(m.shape[1]):
             ax.plot(r.trace.t, m[:, i], ls=ls, label=f"{key.split('_')[1]} / human {i}")
     ax.axhline(0, color="k", lw=0.8)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("margin [m]")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    return fig
+    return finish(fig, ax, "t [s]", "margin [m]")
 
 
 SOCIAL_FIGURES = {"paths": social_paths, "margins": social_margins, "velocities": velocities}
@@ -109,16 +83,11 @@ SOCIAL_FIGURES = {"paths": social_paths, "margins": social_margins, "velocities"
 
 def alpha_paths(r):
     """Social references for every alpha of a sweep around the human (Fig. 4.11)."""
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    fig, ax = axes((6.4, 4.4))
     first = r.runs[0]
     ax.plot(first.trace.signals["xi_d"][:, 0], first.trace.signals["xi_d"][:, 1], "k:", label="desired")
     for x in r.runs:
         ax.plot(x.trace.x[:, 5], x.trace.x[:, 6], label=f"robot, alpha = {x.cfg['social']['alpha']:g}")
     for h in first.humans:
         ax.add_patch(plt.Circle(h.center, h.radius, fill=False, color="tab:blue", ls="--"))
-    ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    return fig
+    return finish(fig, ax, "x [m]", "y [m]", equal=True)

@@ -72,7 +72,7 @@ def _functions(cfg, humans):
         eta_dot, resid = ca.SX.zeros(3), ca.SX.zeros(3)
         V1 = 0.5 * ca.dot(e, e)
     rhs = ca.vertcat(ca.mtimes(H_matrix(p[2]), z_c), eta_dot)
-    out = {"e": e, "z_c": z_c, "V1": V1, "residual_5_17": ca.norm_2(resid), "p_r": p_r,
+    out = {"e": e, "z_c": z_c, "z": z_c, "V1": V1, "residual_5_17": ca.norm_2(resid), "p_r": p_r,
            "g": ca.vertcat(*gs) if gs else ca.SX.zeros(0),
            "g_reference": ca.vertcat(*[h.g(xi_r, t) for h in humans]) if humans else ca.SX.zeros(0),
            "margin_robot": ca.vertcat(*[h.margin(xi, t) for h in humans]) if humans else ca.SX.zeros(0),
