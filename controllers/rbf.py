@@ -1,0 +1,76 @@
+r"""Gaussian radial-basis-function networks (5.1)-(5.4) and the GL operator (5.5), vectorised.
+
+phi_i(kappa) = exp(-(kappa - nu_i)' (kappa - nu_i) / delta_i^2) (5.2);  a_hat = w' phi (5.4).
+A matrix function A(kappa) (n1 x n2) is approximated element-wise,
+A_hat = {W}' . {Phi}, with a weight vector and a basis vector per element (5.5).
+
+Centres and widths are data (``RBFLayer``); every evaluation is a matrix expression over all
+nodes at once (no Python loop over nodes), so 250 nodes per element cost one CasADi
+expression each.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ocp import validate
+from ocp.errors import InputError
+
+
+@dataclass(frozen=True)
+class RBFLayer:
+    """Centres ``centers`` (n_w, n_kappa) and widths ``widths`` (n_w,) of the Gaussians (5.2)."""
+
+    centers: np.ndarray
+    widths: np.ndarray
+
+    def __post_init__(self):
+        c = validate.matrix("rbf.centers", self.centers)
+        w = validate.vector("rbf.widths", self.widths, c.shape[0])
+        if np.any(w <= 0):
+            raise InputError("rbf.widths", "every width must be > 0")
+        object.__setattr__(self, "centers", c)
+        object.__setattr__(self, "widths", w)
+
+    @property
+    def n(self) -> int:
+        return self.centers.shape[0]
+
+    @staticmethod
+    def grid(n_nodes: int, n_inputs: int, low: float = -10.0, high: float = 10.0, seed: int = 0,
+             width: float | None = None) -> RBFLayer:
+        """``n_nodes`` centres spread evenly over [low, high]^n_inputs (a scrambled Halton
+        sequence, seeded: 5.5 gives 250 nodes "evenly distributed in [-10, 10]", which no regular
+        grid does in several dimensions), common width (default: twice the mean spacing per axis,
+        2 (high - low) / n_nodes^(1/n_inputs); with the spacing itself the Gaussians overlap too
+        little and a least-squares fit of sin x cos(y/2) misses by 0.1 instead of 4e-4))."""
+        from scipy.stats import qmc
+
+        u = qmc.Halton(d=n_inputs, scramble=True, seed=seed).random(n_nodes)
+        centers = low + (high - low) * u
+        w = width if width is not None else 2.0 * (high - low) / n_nodes ** (1.0 / n_inputs)
+        return RBFLayer(centers, np.full(n_nodes, float(w)))
+
+    def phi(self, kappa):
+        """(n_w,) basis vector (5.2) for a CasADi or numpy input kappa (n_kappa,)."""
+        C = self.centers
+        if isinstance(kappa, (ca.SX, ca.MX)):
+            d = ca.repmat(kappa.T, self.n, 1) - ca.DM(C)
+            return ca.exp(-ca.sum2(d * d) / ca.DM(self.widths**2))
+        d = np.asarray(kappa, float)[None, :] - C
+        return np.exp(-np.sum(d * d, axis=1) / self.widths**2)
+
+
+def gl_product(W, Phi, shape: tuple[int, int]):
+    """The GL operator (5.5): A_hat[i, j] = W[i, j]' Phi[i, j].
+
+    ``W`` and ``Phi`` are (n1 n2, n_w) stacks of the per-element weight and basis vectors in
+    row-major element order; the result is the (n1, n2) matrix (CasADi or numpy).
+    """
+    n1, n2 = shape
+    if isinstance(W, (ca.SX, ca.MX)) or isinstance(Phi, (ca.SX, ca.MX)):
+        return ca.reshape(ca.sum2(W * Phi), n2, n1).T
+    return np.sum(np.asarray(W) * np.asarray(Phi), axis=1).reshape(n1, n2)
