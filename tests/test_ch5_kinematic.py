@@ -49,3 +49,14 @@ def test_blf_keeps_the_robot_out_and_respects_limits():
 def test_start_inside_a_zone_is_refused():
     with pytest.raises(InputError, match="initial_pose"):
         ch5_kinematic.run(config.merge(ch5_kinematic.SCHEMA, {"initial_pose": [1.0, -0.3, 0.0], "horizon": 1.0}))
+
+
+def test_zone_on_the_unconstrained_path():
+    from verify import scenarios
+
+    verdicts = {}
+    for name in ("ch5-kobuki-cut", "ch5-kobuki-cut-unconstrained"):
+        sc = scenarios.get(name)
+        verdicts[name] = {v.id: v for v in sc.claims(sc.run(sc.resolve(["horizon=5.0"])))}
+    assert verdicts["ch5-kobuki-cut"]["ricl.robot-keepout"].verdict == "holds"
+    assert verdicts["ch5-kobuki-cut-unconstrained"]["ricl.robot-keepout"].verdict == "violated"

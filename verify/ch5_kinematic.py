@@ -156,12 +156,28 @@ def _limits(r: Ch5Run) -> Check:
     return ch4._limits(r)
 
 
+def _has_humans(r: Ch5Run) -> str | None:
+    return None if r.humans else "no zone"
+
+
+def _robot_keepout(r: Ch5Run) -> Check:
+    m = r.trace.signals["margin_robot"]
+    k = np.unravel_index(int(np.argmin(m)), m.shape)
+    rows = (m < 0).any(axis=1)
+    when = (f"; inside from t = {r.trace.t[np.argmax(rows)]:.3f} s for {rows.sum() * r.cfg['dt']:.3g} s, "
+            f"{-m.min():.3f} m deep" if rows.any() else "")
+    return Check(float(m[k]), f"{r.cfg['controller']}: min robot margin to human {k[1]}'s zone = {m[k]:.4f} m at "
+                 f"t = {r.trace.t[k[0]]:.3f} s{when}", {"min_margin": float(m[k])})
+
+
 CLAIMS = [
     *ch4.GAIN_CLAIMS,
     Claim("ch5.theorem4-barrier", "(5.9), (5.23)-(5.26), Theorem 4", "the robot never reaches a zone: g(xi(t)) > 0",
           "exact", _barrier, _is_blf),
     Claim("ch5.theorem4-bound", "(5.20), (5.22)", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound, _is_blf),
     Claim("ch5.velocity-limits", "(5.6), (5.8)", "|v_c| <= k_1 and |omega_c| <= k_2 at every step", "exact", _limits),
+    Claim("ricl.robot-keepout", "(5.9)", "whatever the controller, the robot stays out of every zone (reported)",
+          "exact (margin >= 0)", _robot_keepout, _has_humans),
 ]
 
 

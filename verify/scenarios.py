@@ -140,6 +140,16 @@ SCENARIOS = {s.name: s for s in [
              "verify.ch5_kinematic"),
     Scenario("ch5-kobuki-unconstrained", 5, "the same task with Kanayama's law [77] and no constraint (Figs. "
              "5.8-5.9)", "verify.ch5_kinematic", {"controller": "kanayama"}),
+    Scenario("ch5-kobuki-cut", 5, "ch5-kobuki from [0, -0.6, 0] with a 0.25 m zone at [0.26, -0.31], on the path "
+             "Kanayama's law takes but 0.39 m clear of the reference (Assumption 1)", "verify.ch5_kinematic",
+             {"initial_pose": [0.0, -0.6, 0.0],
+              "humans": [{"center": [0.26, -0.31], "velocity": [0.0, 0.0], "Q": 1.0, "radius": 0.25,
+                          "enter_radius": None}]}),
+    Scenario("ch5-kobuki-cut-unconstrained", 5, "ch5-kobuki-cut with Kanayama's law [77]: it drives through the "
+             "zone (the violation of Figs. 5.8-5.9)", "verify.ch5_kinematic",
+             {"controller": "kanayama", "initial_pose": [0.0, -0.6, 0.0],
+              "humans": [{"center": [0.26, -0.31], "velocity": [0.0, 0.0], "Q": 1.0, "radius": 0.25,
+                          "enter_radius": None}]}),
 ]}
 
 
