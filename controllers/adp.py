@@ -329,6 +329,7 @@ def rank_condition(data: AdpData, p: int, q: int) -> dict:
     # value cannot be told from integration error.
     floor = max(1e-9, max(Dn.shape) * np.finfo(float).eps) * (sv[0] if sv.size else 1.0)
     if data.noise_std > 0:
+        # (noise is applied to every column, z included, which only makes the floor conservative)
         # per-entry std of int (a + n_a)(b + n_b) - int a b  ~  sig sqrt(dt) (||a|| + ||b||)
         # + sig^2 sqrt(dt T), plus the bias sig^2 T on squares (||a|| = sqrt(int a^2 dt)).
         sig, dt, T = data.noise_std, data.dt, data.interval

@@ -192,10 +192,10 @@ def quadratic_model(trial: Callable, theta0, trials: int, *, radius: float = 0.1
             break
         if len(ok) < n_coef:  # failed runs left too few points: sample closer to the best one
             delta *= 0.5
-            res.record(tb + delta * rng.uniform(-1, 1, m), np.nan)
-            res.V[-1] = trial(res.thetas[-1])
-            if _finite(res.V[-1]) < _finite(Vb):
-                res.accepted.append(len(res.V) - 1)
+            th = tb + delta * rng.uniform(-1, 1, m)
+            i = res.record(th, trial(th))
+            if _finite(res.V[i]) < _finite(Vb):
+                res.accepted.append(i)
             continue
         D = np.array([res.thetas[k] - tb for k in ok])
         A = _quadratic_basis(D)
