@@ -532,3 +532,24 @@ def _diagnose(result: AdpResult, data: AdpData, Q, R, K0, settings: AdpSettings)
         w.append(f"policy evaluation ill-conditioned: cond(Theta) = {d['cond']:.3g} (a reference "
                  "generator U that is very slow, very fast or has close real eigenvalues, or weak "
                  "excitation); errors in the data are amplified up to that factor")
+
+
+def adapt(problem: InteractionProblem, settings: AdpSettings) -> tuple[AdpData, AdpResult, Loop]:
+    """Steps 1-3 on the simulated world: :func:`collect` then :func:`learn`.
+
+    With the automatic dt, an ill-conditioned policy evaluation (cond(Theta) > 1e6) amplifies
+    the RK4 error of the recorded integrals; the world then records again at dt/4 (RK4 error
+    /256) and the learner starts over.  Measured: M_E = 0.013, C_E = 0.079, G_E = 43 with
+    cond 1.2e8 has a gain error of 4.5e-6 at the automatic dt and 1.4e-8 at dt/4.
+    """
+    K0 = initial_gain(problem, settings)
+    dt = resolve_dt(problem, K0, settings)
+    loop = Loop(problem, dt)
+    data = collect(problem, settings, loop)
+    result = learn(data, problem.Q, problem.R, K0, settings)
+    if settings.dt is None and result.diagnostics["cond"] > 1e6:
+        loop = Loop(problem, dt / 4)
+        data = collect(problem, settings, loop)
+        result = learn(data, problem.Q, problem.R, K0, settings)
+        result.diagnostics["dt_refined"] = True
+    return data, result, loop

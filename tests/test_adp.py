@@ -172,3 +172,13 @@ def test_window_estimator_exact_without_noise(problem_factory):
     _, res, _ = run(pr, estimator="window")
     K_star = solve_care(pr.A, pr.B, pr.Q, pr.R).K
     assert np.linalg.norm(res.K - K_star) / np.linalg.norm(K_star) <= 1e-6
+
+
+def test_ill_conditioned_data_are_recorded_again_at_a_finer_step(problem_factory):
+    # cond(Theta) ~ 1e8 amplifies the RK4 error of the integrals: at the automatic dt the gain is
+    # off by 4.5e-6; adapt() re-records at dt/4 (RK4 error / 256) and reaches ~1e-8
+    pr = problem_factory(M=0.0126, C=0.0787, G=43.44, U=-0.2689, Q1=0.1212, Q2=5.2125, R=34.01)
+    data, res, loop = adp.adapt(pr, adp.AdpSettings())
+    K_star = solve_care(pr.A, pr.B, pr.Q, pr.R).K
+    assert res.diagnostics.get("dt_refined") is True
+    assert np.linalg.norm(res.K - K_star) / np.linalg.norm(K_star) <= 1e-6

@@ -67,10 +67,8 @@ def run(cfg: dict) -> Ch2Run:
         raise InputError("horizon", f"must be > the exploration time {t_explore:g} s, got {cfg['horizon']}")
     lqr = solve_care(pr.A, pr.B, pr.Q, pr.R)
     K0 = adp.initial_gain(pr, settings)
-    dt = adp.resolve_dt(pr, K0, settings)
-    loop = adp.Loop(pr, dt)
-    data = adp.collect(pr, settings, loop)
-    result = adp.learn(data, pr.Q, pr.R, K0, settings)
+    data, result, loop = adp.adapt(pr, settings)
+    dt = loop.sim.dt
     n_total = settings.steps(round(horizon / dt) * dt, "horizon", dt)
     n_explore = data.trace.t.size - 1
     xi_T = data.trace.x[-1, :pr.p]

@@ -67,9 +67,7 @@ def cmd_adp(args) -> int:
     cfg, pr = _problem_cfg(args)
     settings = interaction_input.adp_settings(cfg)
     sol = solve_care(pr.A, pr.B, pr.Q, pr.R)
-    K0 = adp.initial_gain(pr, settings)
-    data = adp.collect(pr, settings)
-    res = adp.learn(data, pr.Q, pr.R, K0, settings)
+    data, res, _ = adp.adapt(pr, settings)
     nK = np.linalg.norm(sol.K)
     its = [{"k": it.k, "K": it.K, "P": it.P, "error": float(np.linalg.norm(it.K - sol.K) / nK)}
            for it in res.iterations]
