@@ -135,10 +135,18 @@ class Simulator:
         p = np.zeros(self.np_) if p is None else np.asarray(p, float).reshape(self.np_)
         return u, p
 
-    def run(self, x0, n_steps: int, *, t0: float = 0.0, u=None, p=None) -> Trace:
-        """Integrate ``n_steps`` steps from ``x0`` at ``t0``; ``u`` is (n_steps, nu) or None."""
+    def run(self, x0, n_steps: int, *, t0: float = 0.0, u=None, p=None, every: int = 1) -> Trace:
+        """Integrate ``n_steps`` steps from ``x0`` at ``t0``; ``u`` is (n_steps, nu) or None.
+
+        ``every`` > 1 keeps only every ``every``-th sample (and the held inputs at those steps),
+        for long runs of large states: the steps are chained in chunks whose final states are
+        kept, so memory scales with n_steps / every.  ``n_steps`` must then be a multiple of it.
+        """
         x0 = validate.vector("x0", x0, self.nx)
         n_steps = validate.integer("n_steps", n_steps, 1)
+        every = validate.integer("every", every, 1)
+        if every > 1:
+            return self._run_decimated(x0, n_steps, t0, u, p, every)
         u, p = self._inputs(n_steps, u, p)
         t = t0 + self.dt * np.arange(n_steps + 1)
         X = np.empty((n_steps + 1, self.nx))
@@ -150,6 +158,21 @@ class Simulator:
             X[k + 1:k + n + 1] = np.asarray(out).T
             k += n
         return Trace(t, X, u, list(self.state_names))
+
+    def _run_decimated(self, x0, n_steps, t0, u, p, every) -> Trace:
+        if n_steps % every:
+            raise InputError("every", f"must divide n_steps = {n_steps}, got {every}")
+        u, p = self._inputs(n_steps, u, p)
+        n_out = n_steps // every
+        t = t0 + self.dt * np.arange(n_steps + 1)
+        X = np.empty((n_out + 1, self.nx))
+        X[0] = x0
+        x = np.asarray(x0, float)
+        for j in range(n_out):
+            k = j * every
+            x = self.final_state(x, every, t0=t[k], u=u[k:k + every], p=p)
+            X[j + 1] = x
+        return Trace(t[::every], X, u[::every], list(self.state_names))
 
     def final_state(self, x0, n_steps: int, *, t0: float = 0.0, u=None, p=None) -> np.ndarray:
         """x(t0 + n_steps dt) only: the same chain as :meth:`run` without converting the whole

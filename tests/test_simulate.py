@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
+from ocp.errors import InputError
 from ocp.simulate import Simulator, evaluate_signals
 
 A = np.array([[0.0, 1.0], [-4.0, -0.4]])
@@ -49,3 +50,14 @@ def test_signals_and_save(tmp_path):
         assert path.stat().st_size > 0
     data = np.load(tmp_path / "trace.npz")
     np.testing.assert_allclose(data["vel"], tr.state("vel"))
+
+
+def test_decimated_run_equals_every_kth_sample():
+    sim = Simulator(linear_ode(), 1e-3, chunk=7)
+    u = np.cos(np.arange(600) * 1e-3)[:, None]
+    full = sim.run([0.3, -0.1], 600, u=u, p=[0.1])
+    dec = sim.run([0.3, -0.1], 600, u=u, p=[0.1], every=50)
+    np.testing.assert_allclose(dec.x, full.x[::50], rtol=0, atol=1e-14)
+    np.testing.assert_allclose(dec.t, full.t[::50])
+    with pytest.raises(InputError):
+        sim.run([0.3, -0.1], 600, every=7)
