@@ -101,7 +101,7 @@ def explore_time(problem: InteractionProblem, settings: AdpSettings) -> float:
     if settings.explore_time is not None:
         return settings.explore_time
     need = unknowns(problem.p, problem.q)
-    return max(2.0, 2 * need * settings.interval)
+    return round(max(2.0, 2 * need * settings.interval), 12)
 
 
 def resolve_dt(problem: InteractionProblem, K0: np.ndarray, settings: AdpSettings) -> float:
