@@ -135,18 +135,22 @@ class Simulator:
         p = np.zeros(self.np_) if p is None else np.asarray(p, float).reshape(self.np_)
         return u, p
 
-    def run(self, x0, n_steps: int, *, t0: float = 0.0, u=None, p=None, every: int = 1) -> Trace:
+    def run(self, x0, n_steps: int, *, t0: float = 0.0, u=None, p=None, every: int = 1,
+            monitor: ca.Function | None = None) -> Trace:
         """Integrate ``n_steps`` steps from ``x0`` at ``t0``; ``u`` is (n_steps, nu) or None.
 
         ``every`` > 1 keeps only every ``every``-th sample (and the held inputs at those steps),
         for long runs of large states: the steps are chained in chunks whose final states are
         kept, so memory scales with n_steps / every.  ``n_steps`` must then be a multiple of it.
+        ``monitor`` ``(t, x, u, p) -> m`` is then evaluated at *every* step of each chunk and its
+        per-chunk minimum and maximum land in ``signals["monitor_min"]``/``["monitor_max"]``
+        (row j covers the steps that end at sample j), so constraints are checked at every step.
         """
         x0 = validate.vector("x0", x0, self.nx)
         n_steps = validate.integer("n_steps", n_steps, 1)
         every = validate.integer("every", every, 1)
         if every > 1:
-            return self._run_decimated(x0, n_steps, t0, u, p, every)
+            return self._run_decimated(x0, n_steps, t0, u, p, every, monitor)
         u, p = self._inputs(n_steps, u, p)
         t = t0 + self.dt * np.arange(n_steps + 1)
         X = np.empty((n_steps + 1, self.nx))
@@ -159,7 +163,7 @@ class Simulator:
             k += n
         return Trace(t, X, u, list(self.state_names))
 
-    def _run_decimated(self, x0, n_steps, t0, u, p, every) -> Trace:
+    def _run_decimated(self, x0, n_steps, t0, u, p, every, monitor=None) -> Trace:
         if n_steps % every:
             raise InputError("every", f"must divide n_steps = {n_steps}, got {every}")
         u, p = self._inputs(n_steps, u, p)
@@ -168,11 +172,23 @@ class Simulator:
         X = np.empty((n_out + 1, self.nx))
         X[0] = x0
         x = np.asarray(x0, float)
+        chain = self._map(every)
+        mon = monitor.map(every) if monitor is not None else None
+        lo, hi = [], []
         for j in range(n_out):
             k = j * every
-            x = self.final_state(x, every, t0=t[k], u=u[k:k + every], p=p)
+            tk, uk = t[k + 1:k + every + 1][None, :], u[k:k + every].T
+            out = chain(x, t[k:k + every][None, :], uk, p)
+            if mon is not None:  # states after each step of the chunk, at the times they are reached
+                m = np.asarray(mon(tk, out, uk, p))
+                lo.append(m.min(axis=1))
+                hi.append(m.max(axis=1))
+            x = np.asarray(out[:, -1]).ravel()
             X[j + 1] = x
-        return Trace(t[::every], X, u[::every], list(self.state_names))
+        tr = Trace(t[::every], X, u[::every], list(self.state_names))
+        if mon is not None:
+            tr.signals["monitor_min"], tr.signals["monitor_max"] = np.array(lo), np.array(hi)
+        return tr
 
     def final_state(self, x0, n_steps: int, *, t0: float = 0.0, u=None, p=None) -> np.ndarray:
         """x(t0 + n_steps dt) only: the same chain as :meth:`run` without converting the whole

@@ -61,3 +61,16 @@ def test_decimated_run_equals_every_kth_sample():
     np.testing.assert_allclose(dec.t, full.t[::50])
     with pytest.raises(InputError):
         sim.run([0.3, -0.1], 600, every=7)
+
+
+def test_monitor_sees_every_step():
+    import casadi as ca
+
+    sim = Simulator(linear_ode(), 1e-3)
+    t, x, u, p = ca.SX.sym("t"), ca.SX.sym("x", 2), ca.SX.sym("u", 1), ca.SX.sym("p", 1)
+    mon = ca.Function("m", [t, x, u, p], [x[0]])
+    full = sim.run([1.0, 0.0], 600)
+    dec = sim.run([1.0, 0.0], 600, every=100, monitor=mon)
+    blocks = full.x[1:, 0].reshape(6, 100)
+    np.testing.assert_allclose(dec.signals["monitor_min"].ravel(), blocks.min(axis=1), atol=1e-14)
+    np.testing.assert_allclose(dec.signals["monitor_max"].ravel(), blocks.max(axis=1), atol=1e-14)

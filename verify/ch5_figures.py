@@ -14,7 +14,7 @@ def paths(r):
     fig, ax = axes((6.4, 4.0))
     tr = r.trace
     ax.plot(tr.signals["p_r"][:, 0], tr.signals["p_r"][:, 1], "k--", label="reference")
-    ax.plot(tr.x[:, 0], tr.x[:, 1], label=f"robot ({r.cfg['controller']})")
+    ax.plot(tr.x[:, 0], tr.x[:, 1], label=f"robot ({r.cfg.get('controller', 'blf + neural')})")
     for h in r.humans:
         w, v = np.linalg.eigh(h.Q)
         ang = np.degrees(np.arctan2(v[1, 0], v[0, 0]))
@@ -24,3 +24,41 @@ def paths(r):
 
 
 KINEMATIC_FIGURES = {"paths": paths, "velocities": velocities}
+
+
+def weights(r):
+    """Norms of the network weights (Fig. 5.3)."""
+    fig, ax = axes()
+    ax.plot(r.trace.t, r.trace.signals["norm_W_M"], label="|W_M|")
+    ax.plot(r.trace.t, r.trace.signals["norm_W_P"], label="|W_P|")
+    return finish(fig, ax, "t [s]")
+
+
+def actual_velocities(r):
+    """Command and actual velocities against the limits (Fig. 5.4)."""
+    from .plotting import limits
+
+    fig, ax = axes()
+    t, z, zc = r.trace.t, r.trace.signals["z"], r.trace.signals["z_c"]
+    ax.plot(t, zc[:, 0], label="v_c")
+    ax.plot(t, z[:, 0], ":", label="v")
+    ax.plot(t, zc[:, 1], label="omega_c")
+    ax.plot(t, z[:, 1], ":", label="omega")
+    limits(ax, ((r.cfg["k_a"][0], "-"), (r.cfg["k_a"][1], "--")))
+    return finish(fig, ax, "t [s]")
+
+
+def dynamic_paths(r):
+    """Reference and robot with the keep-out ellipse (Fig. 5.1)."""
+    return paths(r)
+
+
+def tracking(r):
+    """Tracking errors (Fig. 5.2)."""
+    fig, ax = axes()
+    for i, name in enumerate(("e_x [m]", "e_y [m]", "e_theta [rad]")):
+        ax.plot(r.trace.t, r.trace.signals["e"][:, i], label=name)
+    return finish(fig, ax, "t [s]")
+
+
+DYNAMIC_FIGURES = {"paths": dynamic_paths, "tracking": tracking, "weights": weights, "velocities": actual_velocities}

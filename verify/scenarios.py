@@ -150,6 +150,9 @@ SCENARIOS = {s.name: s for s in [
              {"controller": "kanayama", "initial_pose": [0.0, -0.6, 0.0],
               "humans": [{"center": [0.26, -0.31], "velocity": [0.0, 0.0], "Q": 1.0, "radius": 0.25,
                           "enter_radius": None}]}),
+    Scenario("ch5-sim", 5, "5.5: barrier-Lyapunov kinematic control + adaptive neural dynamic control (250 RBF nodes "
+             "per element) with actual-velocity limits |v| <= 0.15, |omega| <= 0.25, keep-out zone R = 0.4 m at "
+             "[1.8, 0.9], x_r = 0.03 t, y_r = cos(x_r)", "verify.ch5_dynamic"),
 ]}
 
 

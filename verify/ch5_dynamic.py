@@ -1,0 +1,176 @@
+"""Chapter 5, section 5.5: the barrier-Lyapunov kinematic controller (5.17) and the adaptive
+neural dynamic controller (5.29)-(5.52) on the robot of 5.5, with the keep-out zone around
+xi_p = [1.8, 0.9] (R = 0.4 m) and actual-velocity limits k_a = [0.15 m/s, 0.25 rad/s].
+
+State s = [p (3), z (2), eta (3), W_M (4 n), W_P (2 n)]; traces keep every ``every``-th sample.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from controllers import kinematic, neural_dynamic
+from ocp import validate
+from ocp.simulate import Simulator, Trace, evaluate_signals
+from ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error, kanayama_terms
+
+from . import ch4
+from .ch4_social import humans_of
+from .claims import Check, Claim
+
+SCHEMA = {
+    "dt": 1e-3, "horizon": 100.0, "seed": 0, "every": 100, "initial_pose": [-0.2, 1.0, float(np.pi / 3)],
+    "k_a": [0.15, 0.25], "beta": 0.8,
+    "reference": {"speed": 0.03, "phase": float(np.pi / 2)},
+    "humans": [{"center": [1.8, 0.9], "velocity": [0.0, 0.0], "Q": 1.0, "radius": 0.40, "enter_radius": None}],
+    "gains": {"L1": 114.0, "L2": 3.3, "L3": 0.4, "chi": 0.001},
+    "neural": {"L_ez": 11.0, "c": 2.7, "Gamma": 0.02, "Lambda": 0.02, "gamma": 0.1, "beta": 0.1,
+               "s_M": 0.01, "s_P": 0.01, "mu": 1e-4, "nodes": 250, "low": -10.0, "high": 10.0,
+               "init_scale": 0.01},
+    "robot": {"m0": 2.0, "I0": 0.5, "l": 0.09, "r": 0.02, "friction_v": 0.0, "friction_omega": 0.0},
+}
+
+
+@dataclass
+class Ch5DynRun:
+    cfg: dict
+    humans: list
+    trace: Trace
+    wall_time_s: float
+
+
+def _functions(cfg, humans):
+    gk, nn = cfg["gains"], cfg["neural"]
+    k_a = validate.vector("k_a", cfg["k_a"], 2)
+    beta = validate.positive("beta", cfg["beta"])
+    kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], beta * k_a[0], beta * k_a[1])
+    ng = neural_dynamic.NeuralGains.make(nn["L_ez"], nn["c"], nn["Gamma"], nn["Lambda"], nn["gamma"], nn["beta"],
+                                         nn["s_M"], nn["s_P"], nn["mu"], nn["nodes"], nn["low"], nn["high"],
+                                         validate.integer("seed", cfg["seed"], 0))
+    n = ng.layer_M.n
+    robot = Unicycle(RobotParameters(**cfg["robot"]))
+    ref = cfg["reference"]
+    t = ca.SX.sym("t")
+    s = ca.SX.sym("s", 8 + 6 * n)
+    w, par = ca.SX.sym("w", 1), ca.SX.sym("par", 1)
+    p, z, eta = s[0:3], s[3:5], s[5:8]
+    W_M = ca.reshape(s[8:8 + 4 * n], n, 4).T
+    W_P = ca.reshape(s[8 + 4 * n:], n, 2).T
+    p_r, z_r = ch4.reference(t, validate.positive("reference.speed", ref["speed"]), float(ref["phase"]))
+    e = kanayama_error(p_r, p)
+    xi = p[0:2]
+    F_e, G_e = kanayama_terms(e, z_r)
+    H = H_matrix(p[2])
+    S = ca.mtimes(ca.horzcat(ca.DM.eye(2), ca.DM.zeros(2, 1)), H)
+    gs = [h.g(xi, t) for h in humans]
+    h_, n_ = kinematic.barrier_terms(e, G_e, F_e, [(g, ca.jacobian(g, xi), ca.jacobian(g, t)) for g in gs], S)
+    z_c, eta_dot, _, resid = kinematic.saturated(kg, e, eta, z_r, h=h_, n=n_,
+                                                 saturation=lambda x: kinematic.sine_saturation(x, kg.k))
+    p_dot = ca.mtimes(H, z)
+    zc_dot = ca.jtimes(z_c, ca.vertcat(t, p, eta), ca.vertcat(1, p_dot, eta_dot))
+    tau, WM_dot, WP_dot, B1, V2 = neural_dynamic.law(ng, k_a, p, z, z_c, zc_dot, W_M, W_P)
+    M1, C1, G1, F1, _, _ = robot.reduced(p, z)
+    z_dot = ca.solve(M1, tau - ca.mtimes(C1, z) - G1 - F1)
+    rhs = ca.vertcat(p_dot, z_dot, eta_dot, ca.vec(WM_dot.T), ca.vec(WP_dot.T))
+    out = {"e": e, "z_c": z_c, "z": z, "p_r": p_r, "tau": tau, "V2": V2,
+           "g": ca.vertcat(*gs), "margin_robot": ca.vertcat(*[h.margin(xi, t) for h in humans]),
+           "margin_reference": ca.vertcat(*[h.margin(p_r[0:2], t) for h in humans]),
+           "norm_W_M": ca.norm_fro(W_M), "norm_W_P": ca.norm_fro(W_P), "residual_5_17": ca.norm_2(resid)}
+    names = ["t", "s", "w", "p"]
+    sig = ca.Function("ch5d_signals", [t, s, w, par], list(out.values()), names, list(out))
+    # checked at every step: |z_i| / k_a,i, |z_c,i| / (beta k_a,i), g_k, V2
+    mon = ca.Function("ch5d_monitor", [t, s, w, par],
+                      [ca.vertcat(ca.fabs(z) / ca.DM(k_a), ca.fabs(z_c) / ca.DM(beta * k_a), *gs, V2)], names, ["m"])
+    return ca.Function("ch5d_loop", [t, s, w, par], [rhs], names, ["sdot"]), sig, mon, n
+
+
+def run(cfg: dict) -> Ch5DynRun:
+    t0 = time.perf_counter()
+    humans = humans_of(cfg)
+    ode, sig, mon, n = _functions(cfg, humans)
+    dt = validate.positive("dt", cfg["dt"])
+    every = validate.integer("every", cfg["every"], 1)
+    steps = int(round(validate.positive("horizon", cfg["horizon"]) / dt / every)) * every
+    pose = validate.vector("initial_pose", cfg["initial_pose"], 3)
+    rng = np.random.default_rng(validate.integer("seed", cfg["seed"], 0))
+    W0 = validate.positive("neural.init_scale", cfg["neural"]["init_scale"], allow_zero=True) * rng.random(6 * n)
+    sim = Simulator(ode, dt, jit=True, chunk=every)
+    tr = sim.run(np.concatenate([pose, np.zeros(5), W0]), steps, every=every, monitor=mon)
+    tr.signals.update(evaluate_signals(sig, tr))
+    for key in ("g", "margin_robot", "margin_reference"):
+        tr.signals[key] = np.asarray(tr.signals[key]).reshape(tr.t.size, -1)
+    return Ch5DynRun(cfg, humans, tr, time.perf_counter() - t0)
+
+
+def summary(r: Ch5DynRun) -> dict:
+    tr = r.trace
+    hi, lo = tr.signals["monitor_max"], tr.signals["monitor_min"]
+    nh = len(r.humans)
+    err = np.linalg.norm(tr.signals["p_r"][:, :2] - tr.x[:, :2], axis=1)
+    k_a, beta = np.asarray(r.cfg["k_a"]), r.cfg["beta"]
+    return {"min_zone_margin_robot": float(tr.signals["margin_robot"].min()),
+            "min_zone_margin_reference": float(tr.signals["margin_reference"].min()),
+            "max_abs_v_c": float(hi[:, 2].max() * beta * k_a[0]),
+            "max_abs_omega_c": float(hi[:, 3].max() * beta * k_a[1]),
+            "max_abs_v": float(hi[:, 0].max() * k_a[0]), "max_abs_omega": float(hi[:, 1].max() * k_a[1]),
+            "final_tracking_error": float(err[-1]), "rms_tracking_error": float(np.sqrt(np.mean(err**2))),
+            "min_barrier_g": float(lo[:, 4:4 + nh].min()), "max_velocity_ratio": float(hi[:, 0:2].max()),
+            "max_V2": float(hi[:, -1].max()), "max_norm_W_M": float(tr.signals["norm_W_M"].max()),
+            "max_norm_W_P": float(tr.signals["norm_W_P"].max()),
+            "dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s}
+
+
+def trace(r: Ch5DynRun) -> Trace:
+    return r.trace
+
+
+def _barrier(r: Ch5DynRun) -> Check:
+    g = r.trace.signals["monitor_min"][:, 4:4 + len(r.humans)]
+    k = np.unravel_index(int(np.argmin(g)), g.shape)
+    return Check(float(g[k]), f"min over every step of g(xi) = {g[k]:.4g} (human {k[1]}, by t = "
+                 f"{r.trace.t[k[0] + 1]:.1f} s)", {"min_g": float(g[k])})
+
+
+def _velocity(r: Ch5DynRun) -> Check:
+    hi = r.trace.signals["monitor_max"][:, 0:2]
+    worst = float(hi.max())
+    i = int(np.argmax(hi.max(axis=0)))
+    return Check(1.0 - worst, f"max over every step of |z_i| / k_a,i = {worst:.4f} ({('v', 'omega')[i]}; "
+                 f"k_a = {r.cfg['k_a']})", {"max_velocity_ratio": worst})
+
+
+def _command(r: Ch5DynRun) -> Check:
+    worst = float(r.trace.signals["monitor_max"][:, 2:4].max())
+    return Check(1.0 - worst, f"max over every step of |z_c,i| / (beta k_a,i) = {worst:.4f} (beta = {r.cfg['beta']})",
+                 {"ratio": worst})
+
+
+def _weights(r: Ch5DynRun) -> Check:
+    wm, wp = r.trace.signals["norm_W_M"], r.trace.signals["norm_W_P"]
+    tail = r.trace.t >= 0.5 * r.trace.t[-1]
+    growth = max(wm[tail].max() / max(wm[tail].min(), 1e-300), wp[tail].max() / max(wp[tail].min(), 1e-300))
+    return Check(2.0 - growth, f"|W_M| <= {wm.max():.4g}, |W_P| <= {wp.max():.4g}; over the second half of the run the "
+                 f"norms vary by a factor {growth:.3g} (bounded: tolerance 2)", {"max_W_M": float(wm.max()),
+                                                                                 "max_W_P": float(wp.max())})
+
+
+CLAIMS = [
+    Claim("ch5.theorem4-barrier-dynamic", "(5.9), Theorem 4", "the robot stays out of the zone with the real "
+          "inner loop", "exact (every step)", _barrier),
+    Claim("ch5.theorem5-velocity", "(5.28), Theorem 5", "|z_i| < k_a,i at every step", "exact (every step)", _velocity),
+    Claim("ch5.command-limits", "(5.6), (5.8)", "|z_c,i| <= beta k_a,i at every step", "exact (every step)", _command),
+    Claim("ch5.theorem5-weights", "(5.51)-(5.57)", "the network weights stay bounded", "factor 2 over the second half",
+          _weights),
+]
+
+
+def __getattr__(name):
+    if name == "FIGURES":
+        from .ch5_figures import DYNAMIC_FIGURES
+
+        return DYNAMIC_FIGURES
+    raise AttributeError(name)
