@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.patches import Ellipse
 
-from .ch4_figures import velocities
+from .ch4_figures import tracking_error, velocities
 from .plotting import axes, finish
 
 
@@ -53,12 +53,5 @@ def dynamic_paths(r):
     return paths(r)
 
 
-def tracking(r):
-    """Tracking errors (Fig. 5.2)."""
-    fig, ax = axes()
-    for i, name in enumerate(("e_x [m]", "e_y [m]", "e_theta [rad]")):
-        ax.plot(r.trace.t, r.trace.signals["e"][:, i], label=name)
-    return finish(fig, ax, "t [s]")
-
-
-DYNAMIC_FIGURES = {"paths": dynamic_paths, "tracking": tracking, "weights": weights, "velocities": actual_velocities}
+DYNAMIC_FIGURES = {"paths": dynamic_paths, "tracking": tracking_error, "weights": weights,
+                   "velocities": actual_velocities}
