@@ -174,3 +174,56 @@ def __getattr__(name):
 
         return DYNAMIC_FIGURES
     raise AttributeError(name)
+
+
+def optimal_weights(r: Ch5DynRun):
+    """W* of (5.3) on the visited states: least-squares fits of M_1^{-1}(p) and P(p, z) (5.37) with the
+    same RBF layers, on the trace's samples; returns (W*_M (4, n), W*_P (2, n), worst fit errors)."""
+    from controllers.neural_dynamic import NeuralGains
+
+    nn = r.cfg["neural"]
+    g = NeuralGains.make(nn["L_ez"], nn["c"], nn["Gamma"], nn["Lambda"], nn["gamma"], nn["beta"], nn["s_M"],
+                         nn["s_P"], nn["mu"], nn["nodes"], nn["low"], nn["high"], r.cfg["seed"])
+    robot = Unicycle(RobotParameters(**r.cfg["robot"]))
+    p, z = r.trace.x[:, 0:3], r.trace.x[:, 3:5]
+    Minv, P = [], []
+    for pk, zk in zip(p, z, strict=True):
+        M1, C1, G1, F1, _, _ = (np.asarray(v) for v in robot.reduced(pk, zk))
+        Mi = np.linalg.inv(M1)
+        Minv.append(Mi.ravel())
+        P.append(-(Mi @ (C1 @ zk + G1.ravel() + F1.ravel())))
+    Minv, P = np.array(Minv), np.array(P)
+    PhiM = np.array([g.layer_M.phi(pk) for pk in p])
+    PhiP = np.array([g.layer_P.phi(np.concatenate([pk, zk])) for pk, zk in zip(p, z, strict=True)])
+    WM = np.linalg.lstsq(PhiM, Minv, rcond=None)[0].T
+    WP = np.linalg.lstsq(PhiP, P, rcond=None)[0].T
+    return WM, WP, float(np.abs(PhiM @ WM.T - Minv).max()), float(np.abs(PhiP @ WP.T - P).max())
+
+
+def _D_bounds(r: Ch5DynRun) -> Check:
+    """(5.61) with the square root its proof derives ((5.61) prints k (1 - e^{-2c}) without it)."""
+    nn = r.cfg["neural"]
+    n = int(nn["nodes"])
+    WM, WP, errM, errP = optimal_weights(r)
+    W0 = r.trace.x[0, 8:]
+    W0M, W0P = W0[:4 * n].reshape(4, n), W0[4 * n:].reshape(2, n)
+    V2_0 = float(r.trace.signals["V2"][0])
+    V3_0 = V2_0 + 0.5 * np.sum((W0P - WP) ** 2) / nn["Lambda"] + 0.5 * np.sum((W0M - WM) ** 2) / nn["Gamma"]
+    L = np.broadcast_to(np.asarray(nn["L_ez"], float), (2,))
+    rho2 = min(2 * L.min(), nn["beta"] * nn["Lambda"], nn["gamma"] * nn["Gamma"])              # (5.58)
+    sig2 = 0.5 * nn["gamma"] * np.sum(WM**2) + 0.5 * nn["beta"] * np.sum(WP**2)                 # (5.59)
+    frac = np.sqrt(1 - np.exp(-2 * (V3_0 + sig2 / rho2)))
+    k_a = np.asarray(r.cfg["k_a"])
+    zc, z = r.trace.signals["z_c"], r.trace.signals["z"]
+    ez = z - zc
+    upper, lower = (k_a - zc) * frac, (k_a + zc) * frac
+    margin = float(min((upper - ez).min(), (ez + lower).min()))
+    return Check(margin, f"V3(0) = {V3_0:.4g} (W* fitted on the visited states: worst fit errors {errM:.2g} "
+                 f"for M_1^-1, {errP:.2g} for P), rho2 = {rho2:.3g}, sigma2 = {sig2:.3g}: the bounds are "
+                 f"{frac:.6f} of k_1, k_2, so they add little to the barrier itself; worst margin of e_z to them "
+                 f"{margin:.4g} (on the kept samples)", {"V3_0": V3_0, "rho2": rho2, "varsigma2": sig2,
+                                                        "fraction": float(frac)})
+
+
+CLAIMS.append(Claim("ch5.theorem5-bounds", "(5.58)-(5.61), Theorem 5 (ii)", "e_z stays within the bounds D_i",
+                    "exact (kept samples)", _D_bounds))
