@@ -55,12 +55,17 @@ class RBFLayer:
         return RBFLayer(centers, np.full(n_nodes, float(w)))
 
     def phi(self, kappa):
-        """(n_w,) basis vector (5.2) for a CasADi or numpy input kappa (n_kappa,)."""
+        """(n_w,) basis vector (5.2) for a CasADi or numpy input kappa (n_kappa,); a numpy
+        batch (N, n_kappa) gives (N, n_w)."""
         C = self.centers
         if isinstance(kappa, (ca.SX, ca.MX)):
             d = ca.repmat(kappa.T, self.n, 1) - ca.DM(C)
             return ca.exp(-ca.sum2(d * d) / ca.DM(self.widths**2))
-        d = np.asarray(kappa, float)[None, :] - C
+        k = np.asarray(kappa, float)
+        if k.ndim == 2:  # a batch (N, n_kappa) -> (N, n_w)
+            d2 = (k * k).sum(1)[:, None] - 2 * k @ C.T + (C * C).sum(1)[None, :]
+            return np.exp(-np.maximum(d2, 0.0) / self.widths**2)
+        d = k[None, :] - C
         return np.exp(-np.sum(d * d, axis=1) / self.widths**2)
 
 

@@ -51,6 +51,8 @@ def test_one_policy_iteration_step_matches_lyapunov(problem_factory):
     pr = problem_factory(**CASES["mds-n1"])
     data, res, K0 = run(pr)
     Ps, Ks = kleinman(pr.A, pr.B, pr.Q, pr.R, K0, tol=0.0, max_iter=1)
+    # data-based P_0 vs the Lyapunov solution: RK4 integrals at 1 ms are exact to ~1e-10 relative
+    # and cond(Theta) ~ 1e3 here, so 1e-7 leaves two orders of margin
     np.testing.assert_allclose(res.iterations[0].P, Ps[0], rtol=1e-7, atol=1e-9)
 
 

@@ -16,7 +16,8 @@ ARMS = {"table-3.1": TABLE_3_1, "table-3.2": TABLE_3_2,
 
 @pytest.mark.parametrize("name", list(ARMS))
 def test_joint_model_matches_textbook(name, rng):
-    # M = [[a1 + 2 a2 c2, a3 + a2 c2], [a3 + a2 c2, a3]], C Christoffel, G from the potential
+    # M = [[a1 + 2 a2 c2, a3 + a2 c2], [a3 + a2 c2, a3]], C Christoffel, G from the potential;
+    # both sides are exact formulas, so the tolerances are round-off (entries of order 0.1-10)
     p = ARMS[name]
     arm = TwoLinkArm(p)
     a1 = p.I1 + p.I2 + p.m1 * p.lc1**2 + p.m2 * (p.l1**2 + p.lc2**2)

@@ -25,15 +25,17 @@ def tracking_error(r):
     return finish(fig, ax, "t [s]")
 
 
-def velocities(r):
-    """Control and actual velocities with their limits (Fig. 4.9)."""
+def velocities(r, bounds=None):
+    """Control and actual velocities with their limits ``bounds`` = (v, omega), default the command
+    limits (Fig. 4.9; Fig. 5.4 with the actual-velocity limits k_a)."""
     fig, ax = axes()
     t, zc, z = r.trace.t, r.trace.signals["z_c"], r.trace.signals["z"]
     ax.plot(t, zc[:, 0], label="v_c")
     ax.plot(t, z[:, 0], ":", label="v")
     ax.plot(t, zc[:, 1], label="omega_c")
     ax.plot(t, z[:, 1], ":", label="omega")
-    limits(ax, ((r.cfg["v_max"], "-"), (r.cfg["omega_max"], "--")))
+    bv, bw = bounds if bounds is not None else (r.cfg["v_max"], r.cfg["omega_max"])
+    limits(ax, ((bv, "-"), (bw, "--")))
     return finish(fig, ax, "t [s]")
 
 

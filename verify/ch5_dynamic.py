@@ -186,15 +186,14 @@ def optimal_weights(r: Ch5DynRun):
                          nn["s_P"], nn["mu"], nn["nodes"], nn["low"], nn["high"], r.cfg["seed"])
     robot = Unicycle(RobotParameters(**r.cfg["robot"]))
     p, z = r.trace.x[:, 0:3], r.trace.x[:, 3:5]
-    Minv, P = [], []
-    for pk, zk in zip(p, z, strict=True):
-        M1, C1, G1, F1, _, _ = (np.asarray(v) for v in robot.reduced(pk, zk))
-        Mi = np.linalg.inv(M1)
-        Minv.append(Mi.ravel())
-        P.append(-(Mi @ (C1 @ zk + G1.ravel() + F1.ravel())))
-    Minv, P = np.array(Minv), np.array(P)
-    PhiM = np.array([g.layer_M.phi(pk) for pk in p])
-    PhiP = np.array([g.layer_P.phi(np.concatenate([pk, zk])) for pk, zk in zip(p, z, strict=True)])
+    N = p.shape[0]
+    M1, C1, G1, F1, _, _ = (np.asarray(v) for v in robot.reduced.map(N)(p.T, z.T))
+    M1, C1 = (a.reshape(2, N, 2).transpose(1, 0, 2) for a in (M1, C1))
+    Mi = np.linalg.inv(M1)
+    Minv = Mi.reshape(N, 4)
+    P = -np.einsum("nij,nj->ni", Mi, np.einsum("nij,nj->ni", C1, z) + G1.T + F1.T)
+    PhiM = g.layer_M.phi(p)
+    PhiP = g.layer_P.phi(np.hstack([p, z]))
     WM = np.linalg.lstsq(PhiM, Minv, rcond=None)[0].T
     WP = np.linalg.lstsq(PhiP, P, rcond=None)[0].T
     return WM, WP, float(np.abs(PhiM @ WM.T - Minv).max()), float(np.abs(PhiP @ WP.T - P).max())

@@ -35,17 +35,8 @@ def weights(r):
 
 
 def actual_velocities(r):
-    """Command and actual velocities against the limits (Fig. 5.4)."""
-    from .plotting import limits
-
-    fig, ax = axes()
-    t, z, zc = r.trace.t, r.trace.signals["z"], r.trace.signals["z_c"]
-    ax.plot(t, zc[:, 0], label="v_c")
-    ax.plot(t, z[:, 0], ":", label="v")
-    ax.plot(t, zc[:, 1], label="omega_c")
-    ax.plot(t, z[:, 1], ":", label="omega")
-    limits(ax, ((r.cfg["k_a"][0], "-"), (r.cfg["k_a"][1], "--")))
-    return finish(fig, ax, "t [s]")
+    """Command and actual velocities against the actual-velocity limits k_a (Fig. 5.4)."""
+    return velocities(r, r.cfg["k_a"])
 
 
 def dynamic_paths(r):
