@@ -10,6 +10,7 @@ from ocp.errors import InputError
 # name -> (module, class); modules are imported only when the controller is made
 _REGISTRY: dict[str, tuple[str, str]] = {
     "impedance-adaptation": ("controllers.impedance_adapter", "ImpedanceAdapter"),
+    "cbf-unicycle": ("controllers.unicycle_cbf", "UnicycleSafetyFilter"),
 }
 
 

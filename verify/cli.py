@@ -88,6 +88,10 @@ def cmd_adp(args) -> int:
 
 
 # -- scenarios -----------------------------------------------------------------------------
+def _chapter(c) -> str:
+    return f"ch{c}" if isinstance(c, int) else f"{c:<3}"
+
+
 def cmd_scenarios(args) -> int:
     from . import scenarios
 
@@ -98,7 +102,7 @@ def cmd_scenarios(args) -> int:
         return 0
     rows = [{"name": s.name, "chapter": s.chapter, "description": s.description}
             for s in scenarios.SCENARIOS.values()]
-    _print(args, rows, "\n".join(f"{r['name']:<20} ch{r['chapter']}  {r['description']}" for r in rows))
+    _print(args, rows, "\n".join(f"{r['name']:<20} {_chapter(r['chapter'])}  {r['description']}" for r in rows))
     return 0
 
 

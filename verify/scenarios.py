@@ -18,7 +18,7 @@ from . import config
 @dataclass(frozen=True)
 class Scenario:
     name: str
-    chapter: int
+    chapter: int | str  # the thesis chapter, or "cbf" for the safety filters (no chapter of the thesis)
     description: str
     module: str
     overrides: dict = field(default_factory=dict)
@@ -54,6 +54,19 @@ class Scenario:
     def figures(self) -> dict:
         return self._mod().FIGURES
 
+
+# cbf-crowd: verify.cbf.crowd(10, seed=4), written out so that every human is a --set path
+_CROWD = [{"center": list(c), "velocity": list(v), "Q": 1.0, "radius": 0.45, "enter_radius": None} for c, v in (
+    ((1.177, 1.406), (0.014, 0.048)),
+    ((1.505, 0.97), (-0.0468, 0.0176)),
+    ((2.19, 0.731), (0.0253, 0.0431)),
+    ((2.332, 1.071), (-0.0334, -0.0372)),
+    ((3.043, 0.679), (0.05, -0.0007)),
+    ((3.451, -0.46), (0.05, -0.002)),
+    ((4.121, -0.267), (0.05, 0.0001)),
+    ((4.37, -0.427), (-0.0483, 0.0129)),
+    ((5.149, -1.293), (0.0294, -0.0405)),
+    ((5.518, -0.562), (-0.0082, -0.0493)),)]
 
 # Thesis-matching: everything has settled 1 s after exploration, so a 6 s horizon shows it all.
 _THESIS_MDS = {"environment": {"kind": "mass-damping-stiffness", "M": 0.01, "C": 0.01, "G": 1.0},
@@ -153,6 +166,19 @@ SCENARIOS = {s.name: s for s in [
     Scenario("ch5-sim", 5, "5.5: barrier-Lyapunov kinematic control + adaptive neural dynamic control (250 RBF nodes "
              "per element) with actual-velocity limits |v| <= 0.15, |omega| <= 0.25, keep-out zone R = 0.4 m at "
              "[1.8, 0.9], x_r = 0.03 t, y_r = cos(x_r)", "verify.ch5_dynamic"),
+    Scenario("cbf-keepout", "cbf", "ch4 keep-out task (personal zone 1.2 m of a static human at [3.0, sin 3.0] on the "
+             "desired path x = 0.1 t, y = sin x): Kanayama's law [77] guarded by the OSQP CBF filter (look-ahead "
+             "0.1 m, gamma = 1/s) and the box |v| <= 0.35, |omega| <= 0.3", "verify.cbf"),
+    Scenario("cbf-crowd", "cbf", "the same task through 10 humans walking at 0.05 m/s in seeded directions, keeping "
+             "out of each intimate zone (0.45 m)", "verify.cbf", {"humans": _CROWD}),
+    Scenario("cbf-vs-blf", "cbf", "ch5-kobuki-cut (0.25 m zone at [0.26, -0.31], |v|, |omega| <= 0.4, x_r = 0.2 t, "
+             "y_r = sin x_r): chapter 5's barrier-Lyapunov controller vs Kanayama + CBF filter (look-ahead 0.05 m: "
+             "the robot starts 0.14 m from the zone)", "verify.cbf",
+             {"initial_pose": [0.0, -0.6, 0.0], "v_max": 0.4, "omega_max": 0.4, "horizon": 30.0,
+              "reference": {"speed": 0.2, "phase": 0.0}, "compare_blf": True,
+              "filter": {"enabled": True, "lookahead": 0.05, "gamma": 1.0, "reverse": True},
+              "humans": [{"center": [0.26, -0.31], "velocity": [0.0, 0.0], "Q": 1.0, "radius": 0.25,
+                          "enter_radius": None}]}),
 ]}
 
 

@@ -1,0 +1,221 @@
+r"""Control-barrier-function (CBF) safety filter solved with OSQP.
+
+For a control-affine system :math:`\dot x = f(x, t) + g(x, t) u` and barriers
+:math:`h_i(x, t, p) \ge 0` (``p``: run-time parameters such as the humans' positions, with known
+rate :math:`\dot p`), the filter returns the command closest to a nominal one that keeps every
+:math:`h_i` non-negative:
+
+.. math::
+
+    \min_{u, s}\ (u - u_{nom})^\top W (u - u_{nom}) + \rho_s \|s\|^2 + c_s \mathbf 1^\top s
+    \quad \text{s.t.}\quad L_g h_i\, u + s_i \ge -L_f h_i - \partial_t h_i - \partial_p h_i \dot p
+    - \gamma_i h_i,\quad u_{min} \le u \le u_{max},\quad 0 \le s \le s_{max}.
+
+The Lie derivatives come from differentiating the CasADi expressions once, at construction.
+The slack ``s`` is bounded to 0 (a hard QP); only when OSQP reports that QP infeasible is
+``s_max`` lifted to +inf and the QP solved again, so that the command is the one of least
+violation and the step is flagged ``"relaxed"`` with its slack.  When the nominal command
+already satisfies every constraint it is returned unchanged, without a solve (``"inactive"``).
+
+OSQP is set up once with a fixed sparsity pattern and updated in place (q, the values of A, l,
+u) with warm start and solution polishing; each returned command's worst constraint violation
+is measured and reported (``violation``).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sp
+
+from ocp import validate
+from ocp.errors import InputError
+from ocp.native import NativeFunction
+
+#: OSQP settings: ADMM to 1e-6, then polishing (an active-set solve) makes the command exact to ~1e-12
+OSQP_SETTINGS = {"verbose": False, "polishing": True, "warm_starting": True, "eps_abs": 1e-6, "eps_rel": 1e-6,
+                 "eps_prim_inf": 1e-6, "max_iter": 4000, "polish_refine_iter": 3}
+
+
+@dataclass(frozen=True)
+class FilterResult:
+    """One call of the filter.
+
+    u : returned command (m,).  status : ``"inactive"`` (u = u_nom, no solve), ``"solved"``,
+    ``"relaxed"`` (the hard QP was infeasible; slack used), ``"failed"`` (OSQP failed even with
+    slack; u is the nominal command clipped to the box).  slack : max_i s_i (0 unless relaxed).
+    violation : max over the constraints of the returned command's violation (>= 0).
+    h : barrier values (k,).  time_us : wall time of the whole call.  iterations : OSQP's.
+    """
+
+    u: np.ndarray
+    status: str
+    slack: float
+    violation: float
+    h: np.ndarray
+    time_us: float
+    iterations: int
+
+    @property
+    def active(self) -> bool:
+        return self.status != "inactive"
+
+
+class SafetyFilter:
+    r"""CBF-QP filter for :math:`\dot x = f + g u` with barriers ``h`` (see the module docstring).
+
+    Parameters
+    ----------
+    x, u : casadi.SX column vectors, state (n) and command (m) symbols.
+    f, g : casadi.SX, drift (n) and input matrix (n x m) in x (and t, p).
+    h : casadi.SX (k), barrier expressions, h >= 0 is safe.
+    t, p : casadi.SX or None, time and parameter symbols that f, g, h may depend on.
+    p_dot : casadi.SX or None, the known rate of p (same size), for :math:`\partial_p h\, \dot p`.
+    gamma : class-K gain(s) [1/s], alpha(h) = gamma h, scalar or (k,).
+    u_min, u_max : box on the command (m,).
+    W : weight of the command change (m x m SPD), default identity.
+    slack_weight : rho_s = c_s of the relaxed QP (large: violation is a last resort).
+    native : compile the Lie derivatives to C and call them through ctypes
+        (:class:`ocp.native.NativeFunction`; falls back to CasADi's own call without a compiler).
+    """
+
+    def __init__(self, x, u, f, g, h, *, t=None, p=None, p_dot=None, gamma=1.0, u_min, u_max, W=None,
+                 slack_weight: float = 1e6, native: bool = True):
+        self.n, self.m, self.k = x.numel(), u.numel(), h.numel()
+        if g.shape != (self.n, self.m):
+            raise InputError("g", f"must be {self.n} x {self.m} (states x commands); got {g.shape}")
+        self.u_min = validate.vector("u_min", u_min, self.m)
+        self.u_max = validate.vector("u_max", u_max, self.m)
+        if np.any(self.u_min >= self.u_max):
+            raise InputError("u_min", f"must be below u_max elementwise; got {self.u_min} and {self.u_max}")
+        gam = np.broadcast_to(np.asarray(gamma, float), (self.k,)).copy()
+        if not np.all(np.isfinite(gam)) or np.any(gam <= 0):
+            raise InputError("gamma", f"class-K gains must be positive and finite; got {gamma}")
+        self.W = validate.positive_definite("W", validate.square("W", np.eye(self.m) if W is None else W, self.m))
+        slack_weight = validate.positive("slack_weight", slack_weight)
+        t = ca.SX.sym("t") if t is None else t
+        p = ca.SX.zeros(0) if p is None else p
+        self.n_p = p.numel()
+        dh_dx = ca.jacobian(h, x)
+        hdot0 = ca.mtimes(dh_dx, f) + ca.jacobian(h, t)
+        if self.n_p:
+            p_dot = ca.DM.zeros(self.n_p) if p_dot is None else p_dot
+            hdot0 = hdot0 + ca.mtimes(ca.jacobian(h, p), p_dot)
+        A = ca.mtimes(dh_dx, g)                                    # L_g h (k x m)
+        b = -hdot0 - ca.DM(gam) * h                                # A u >= b
+        arg = ca.vertcat(x, t, p)
+        # one packed input and output: each CasADi call from Python costs its conversions once
+        self.rows_function = ca.Function("cbf_rows", [arg], [ca.densify(ca.vertcat(h, ca.vec(A), b))], ["x_t_p"],
+                                         ["h_A_b"])
+        self._rows = NativeFunction(self.rows_function, compile=native)
+        self._setup_qp(slack_weight)
+        self._solved = osqp_status("OSQP_SOLVED")
+        self._infeasible = (osqp_status("OSQP_PRIMAL_INFEASIBLE"), osqp_status("OSQP_PRIMAL_INFEASIBLE_INACCURATE"))
+
+    # -- QP ------------------------------------------------------------------------------------
+    def _setup_qp(self, slack_weight: float) -> None:
+        """Two OSQP instances, each set up once: the hard QP in u, and the relaxed QP in (u, s)
+        used only after the hard one is found infeasible (a separate instance keeps the large
+        slack weight out of the hard QP's conditioning)."""
+        import osqp
+
+        m, k = self.m, self.k
+        self._osqp = osqp
+        self._hard = _FixedPatternQP(osqp, sp.csc_matrix(2 * self.W), np.ones((k, m)), None,
+                                     np.concatenate([np.zeros(k), self.u_min]),
+                                     np.concatenate([np.full(k, np.inf), self.u_max]))
+        self._slack_weight = slack_weight
+        self._relaxed: _FixedPatternQP | None = None
+
+    def _relaxed_qp(self) -> _FixedPatternQP:
+        if self._relaxed is None:
+            m, k, w = self.m, self.k, self._slack_weight
+            P = sp.block_diag([2 * self.W, 2 * w * sp.eye(k)], format="csc")
+            self._relaxed = _FixedPatternQP(self._osqp, P, np.ones((k, m)), k,
+                                            np.concatenate([np.zeros(k), self.u_min, np.zeros(k)]),
+                                            np.concatenate([np.full(k, np.inf), self.u_max, np.full(k, np.inf)]),
+                                            q_slack=w)
+        return self._relaxed
+
+    def constraints(self, x, t: float = 0.0, p=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """h (k,), A (k x m), b (k,) at (x, t, p): the command is safe when A u >= b."""
+        return self._split(self._rows(np.concatenate([x, [t], () if p is None else p])))
+
+    def _split(self, out: np.ndarray):
+        k, m = self.k, self.m
+        return out[:k], out[k:k + k * m].reshape((k, m), order="F"), out[k + k * m:]
+
+    def filter(self, x, u_nom, t: float = 0.0, p=None) -> FilterResult:
+        """The safe command closest to ``u_nom`` at state ``x`` (n,), time ``t``, parameters ``p``."""
+        t0 = time.perf_counter()
+        u_nom = np.asarray(u_nom, float)
+        if u_nom.shape != (self.m,) or not np.isfinite(u_nom).all():
+            raise InputError("u_nom", f"must be {self.m} finite numbers; got {u_nom}")
+        out = self._rows(np.concatenate([x, (t,), () if p is None else p]))
+        if not np.isfinite(out).all():
+            raise InputError("x", "the barrier or its Lie derivatives are not finite here (e.g. at a zone's centre)")
+        h, A, b = self._split(out)
+        if (A @ u_nom >= b).all() and (u_nom >= self.u_min).all() and (u_nom <= self.u_max).all():
+            return FilterResult(u_nom.copy(), "inactive", 0.0, 0.0, h, (time.perf_counter() - t0) * 1e6, 0)
+        q = -2 * self.W @ u_nom
+        status_val, iters, z = self._hard.solve(A, b, q)
+        status = "solved"
+        if status_val in self._infeasible:
+            status_val, it2, z = self._relaxed_qp().solve(A, b, q)
+            status, iters = "relaxed", iters + it2
+        if status_val != self._solved or not np.isfinite(z).all():
+            u, status, slack = np.clip(u_nom, self.u_min, self.u_max), "failed", np.nan
+        else:
+            u = np.clip(z[:self.m], self.u_min, self.u_max)   # the box exactly; polishing leaves ~1e-12
+            slack = max(float(z[self.m:].max()), 0.0) if status == "relaxed" else 0.0
+        violation = max(float((b - A @ u).max()), 0.0)
+        return FilterResult(u, status, slack, violation, h, (time.perf_counter() - t0) * 1e6, int(iters))
+
+
+def osqp_status(name: str) -> int:
+    import osqp
+
+    return int(getattr(osqp.SolverStatus, name))
+
+
+class _FixedPatternQP:
+    """min 1/2 z'Pz + q'z s.t. l <= [[A, I_s], [I, 0], [0, I_s]] z <= u with z = [u (m); s (n_s)]:
+    the k x m block A and the first k entries of l change every call, the pattern never does."""
+
+    def __init__(self, osqp, P, A_pattern, n_slack, l, u, q_slack: float = 0.0):
+        k, m = A_pattern.shape
+        blocks = [[sp.csc_matrix(A_pattern)], [sp.eye(m)]]
+        if n_slack:
+            blocks = [[sp.csc_matrix(A_pattern), sp.eye(k)], [sp.eye(m), sp.csc_matrix((m, k))],
+                      [sp.csc_matrix((k, m)), sp.eye(k)]]
+        pattern = sp.bmat(blocks, format="csc")
+        pattern.sort_indices()
+        self.k, self.m = k, m
+        self.Ax = pattern.data.astype(float)
+        rows, cols = pattern.indices, np.repeat(np.arange(pattern.shape[1]), np.diff(pattern.indptr))
+        # positions of A's entries in the CSC data, column-major over the k x m block
+        self.A_pos = np.array([np.flatnonzero((rows == i) & (cols == j))[0] for j in range(m) for i in range(k)])
+        self.q = np.concatenate([np.zeros(m), np.full(n_slack or 0, q_slack)])
+        self.l = np.asarray(l, float).copy()
+        self.solver = osqp.OSQP()
+        self.solver.setup(sp.triu(P, format="csc"), self.q, pattern, self.l, np.asarray(u, float), **OSQP_SETTINGS)
+        self.ext = self.solver._solver  # the compiled solver (osqp >= 1.0), see solve()
+
+    def solve(self, A, b, q_u) -> tuple[int, int, np.ndarray]:
+        """(status_val, iterations, solution z) after updating A's block, q's u-part and l's CBF part.
+
+        Calls OSQP's compiled solver object directly (the ``osqp.OSQP`` wrapper's update/solve
+        add ~12 us of Python per call: bound clipping, a derivative cache, a results namespace);
+        the bounds passed are finite, so the wrapper's clipping to OSQP_INFTY is not needed."""
+        self.Ax[self.A_pos] = A.ravel(order="F")
+        self.q[:self.m] = q_u
+        self.l[:self.k] = b
+        ext = self.ext
+        ext.update_data_vec(q=self.q, l=self.l, u=None)
+        ext.update_data_mat(P_x=None, P_i=None, A_x=self.Ax, A_i=None)
+        ext.solve()
+        info = ext.info
+        return info.status_val, info.iter, ext.solution.x

@@ -1,0 +1,109 @@
+r"""CBF safety filter for the unicycle's velocity commands z_c = [v, omega] (kinematics (4.1)):
+elliptical keep-out zones around any number of humans, static or walking, and a command box.
+
+Relative degree.  A barrier on the robot's centre xi has L_g h = [dh/dxi (cos th, sin th), 0]:
+omega never appears, and v has no effect when the robot faces along the zone's boundary, so the
+QP loses authority exactly when it is needed.  ricl puts the barrier on the look-ahead point
+xi_l = xi + l [cos th, sin th], whose velocity [[cos, -l sin], [sin, l cos]] z_c is a full-rank
+function of both commands (relative degree 1 in v and omega), and inflates each zone by
+l sqrt(lambda_max(Q)) so that xi_l outside the inflated zone implies xi outside the zone:
+|xi - c|_Q >= |xi_l - c|_Q - l |[cos, sin]|_Q >= |xi_l - c|_Q - l sqrt(lambda_max(Q)).  A
+higher-order CBF on the dynamic model would be less conservative but needs the inertia that the
+adaptive controllers only estimate; the look-ahead filter needs nothing the kinematics do not give.
+
+Barrier per human: h = |xi_l - c|_Q - R - l sqrt(lambda_max(Q)) [m], with c(t), c'(t) = velocity
+passed at run time, so that dh/dt = dh/dc c' enters the constraint.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ocp import validate
+from ocp.errors import InputError
+from ocp.proxemics import Human
+
+from .safety_filter import FilterResult, SafetyFilter
+
+#: run-time parameters per human: centre (2), velocity (2), Q (q11, q12, q22), radius R
+HUMAN_PARAMS = 8
+
+
+def lookahead_point(pose, lookahead: float):
+    """xi_l = xi + l [cos th, sin th]."""
+    return pose[0:2] + lookahead * ca.vertcat(ca.cos(pose[2]), ca.sin(pose[2]))
+
+
+def zone_barrier(point, c, q11, q12, q22, R, inflation):
+    """|point - c|_Q - R - inflation sqrt(lambda_max(Q)) for Q = [[q11, q12], [q12, q22]]."""
+    d = point - c
+    qd = q11 * d[0] ** 2 + 2 * q12 * d[0] * d[1] + q22 * d[1] ** 2
+    lam_max = 0.5 * (q11 + q22) + ca.sqrt(0.25 * (q11 - q22) ** 2 + q12**2)
+    return ca.sqrt(qd) - R - inflation * ca.sqrt(lam_max)
+
+
+class UnicycleSafetyFilter:
+    """Keep-out CBF filter for ``n_humans`` zones and the box |v| <= v_max, |omega| <= omega_max.
+
+    Parameters
+    ----------
+    humans : the zones (:class:`ocp.proxemics.Human`: centre at t = 0, velocity, Q, radius); may
+        be given later with :meth:`set_humans`.
+    n_humans : number of zones (default len(humans); fixed, the QP's sparsity is built once).
+    v_max [m/s], omega_max [rad/s] : command limits ((4.46): 0.35, 0.3).
+    lookahead : l [m] of the look-ahead point (> 0; see the module docstring).
+    gamma : class-K gain [1/s] of alpha(h) = gamma h.
+    W : weight of the command change, 2x2 SPD (default diag(1, l^2): the look-ahead point's
+        speed change, so that v and omega are weighed in the same units).
+    reverse : allow v < 0 (down to -v_max); False restricts v to [0, v_max].
+    """
+
+    def __init__(self, humans: list[Human] | None = None, n_humans: int | None = None, v_max: float = 0.35,
+                 omega_max: float = 0.3, lookahead: float = 0.1, gamma: float = 1.0, W=None, reverse: bool = True):
+        if n_humans is None:
+            n_humans = 1 if humans is None else len(humans)
+        self.n_humans = validate.integer("n_humans", n_humans, 1)
+        self._p0 = self._rate = None
+        self.v_max = validate.positive("v_max", v_max)
+        self.omega_max = validate.positive("omega_max", omega_max)
+        self.lookahead = validate.positive("lookahead", lookahead)
+        pose, z = ca.SX.sym("pose", 3), ca.SX.sym("z", 2)
+        par = ca.SX.sym("humans", HUMAN_PARAMS * self.n_humans)
+        pl = lookahead_point(pose, self.lookahead)
+        hs, rates = [], []
+        for i in range(self.n_humans):
+            q = par[HUMAN_PARAMS * i:HUMAN_PARAMS * (i + 1)]
+            hs.append(zone_barrier(pl, q[0:2], q[4], q[5], q[6], q[7], self.lookahead))
+            rates.append(ca.vertcat(q[2:4], ca.DM.zeros(HUMAN_PARAMS - 2)))   # c' = velocity; the rest is constant
+        g = ca.vertcat(ca.horzcat(ca.cos(pose[2]), 0), ca.horzcat(ca.sin(pose[2]), 0), ca.horzcat(0, 1))
+        W = np.diag([1.0, self.lookahead**2]) if W is None else W
+        v_min = -self.v_max if reverse else 0.0
+        self.qp = SafetyFilter(pose, z, ca.DM.zeros(3), g, ca.vertcat(*hs), p=par, p_dot=ca.vertcat(*rates),
+                               gamma=validate.positive("gamma", gamma), u_min=[v_min, -self.omega_max],
+                               u_max=[self.v_max, self.omega_max], W=W)
+        if humans is not None:
+            self.set_humans(humans)
+
+    def set_humans(self, humans: list[Human]) -> None:
+        """Store the humans (centres at t = 0 and constant velocities) that :meth:`filter` uses;
+        call again whenever a tracker updates them."""
+        if len(humans) != self.n_humans:
+            raise InputError("humans", f"this filter was built for {self.n_humans} humans; got {len(humans)}")
+        self._p0 = np.concatenate([np.r_[h.center, h.velocity, h.Q[0, 0], h.Q[0, 1], h.Q[1, 1], h.radius]
+                                   for h in humans])
+        self._rate = np.concatenate([np.r_[h.velocity, np.zeros(HUMAN_PARAMS - 2)] for h in humans])
+
+    def parameters(self, t: float) -> np.ndarray:
+        """The run-time parameter vector at time ``t`` (centres moved to c + v t)."""
+        if self._p0 is None:
+            raise InputError("humans", "no humans given: pass them to the constructor or to set_humans")
+        return self._p0 + t * self._rate
+
+    def filter(self, pose, z_nom, t: float = 0.0) -> FilterResult:
+        """The safe command closest to ``z_nom`` = [v, omega] for the robot at ``pose`` [x, y, th]."""
+        return self.qp.filter(pose, z_nom, t, self.parameters(t))
+
+    def step(self, t: float, pose, z_nom) -> np.ndarray:
+        """Discrete use in a robot loop: the filtered command only."""
+        return self.filter(pose, z_nom, t).u

@@ -1,0 +1,174 @@
+"""CBF safety filter: the QP against closed forms, Lie derivatives against finite differences,
+the look-ahead inflation, infeasibility handling, input errors, and the filter scenarios' claims."""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from controllers import make
+from controllers.safety_filter import SafetyFilter
+from controllers.unicycle_cbf import UnicycleSafetyFilter
+from ocp.errors import InputError
+from ocp.proxemics import Human
+from verify import cbf, config
+from verify.claims import evaluate
+
+
+def single_integrator(a, c, u_lim=10.0, gamma=2.0):
+    """x' = u in the plane, one half-plane barrier h = a'x - c >= 0."""
+    x, u = ca.SX.sym("x", 2), ca.SX.sym("u", 2)
+    h = ca.dot(ca.DM(a), x) - c
+    return SafetyFilter(x, u, ca.DM.zeros(2), ca.DM.eye(2), h, gamma=gamma, u_min=[-u_lim] * 2, u_max=[u_lim] * 2)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_qp_equals_the_closed_form_projection_onto_the_half_space(seed):
+    # with W = I and an inactive box, the QP's solution is the Euclidean projection of u_nom
+    # onto {a'u >= -gamma h}: u = u_nom + max(0, -gamma h - a'u_nom) a / |a|^2
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=2)
+    f = single_integrator(a, 0.3)
+    for _ in range(20):
+        x, u_nom = rng.normal(size=2), rng.normal(size=2)
+        r = f.filter(x, u_nom)
+        h = a @ x - 0.3
+        expected = u_nom + max(0.0, -2.0 * h - a @ u_nom) * a / (a @ a)
+        np.testing.assert_allclose(r.u, expected, atol=1e-9)  # polished OSQP: exact to ~1e-12
+        assert r.violation <= 1e-9
+        assert r.active == (not np.allclose(expected, u_nom, atol=0))
+
+
+def test_inactive_returns_the_nominal_command_bit_for_bit():
+    f = single_integrator([1.0, 0.0], 0.0)
+    u_nom = np.array([0.123456789, -0.3])
+    r = f.filter([1.0, 0.0], u_nom)
+    assert r.status == "inactive" and np.array_equal(r.u, u_nom)
+
+
+def test_box_alone_is_a_clip():
+    f = single_integrator([1.0, 0.0], -100.0, u_lim=1.0)  # barrier far away: only the box binds
+    r = f.filter([0.0, 0.0], [3.0, -0.5])
+    np.testing.assert_allclose(r.u, [1.0, -0.5], atol=1e-9)
+    assert r.status == "solved"
+
+
+def test_infeasible_qp_is_relaxed_and_flagged():
+    # a'u >= -gamma h needs u_1 >= 2 but the box allows 1: hard QP infeasible
+    f = single_integrator([1.0, 0.0], 1.0, u_lim=1.0, gamma=2.0)
+    r = f.filter([0.0, 0.0], [0.0, 0.0])
+    assert r.status == "relaxed"
+    assert r.slack == pytest.approx(1.0, abs=1e-6)        # least violation: u_1 = 1, slack 2 - 1
+    assert r.u[0] == pytest.approx(1.0, abs=1e-9)
+    assert r.violation == pytest.approx(1.0, abs=1e-6)   # reported, not hidden
+
+
+def test_unicycle_rows_match_finite_differences_along_the_kinematics(rng):
+    hs = [Human.make([1.0, 0.4], [0.05, -0.02], [[1.0, 0.3], [0.3, 2.0]], 0.4),
+          Human.make([-0.8, 1.0], [0.0, 0.0], 1.0, 0.3)]
+    f = UnicycleSafetyFilter(hs, lookahead=0.1, gamma=1.5)
+    eps = 1e-6
+    for _ in range(10):
+        pose, z, t = rng.normal(size=3) * [0.3, 0.3, 3], rng.normal(size=2) * 0.2, rng.uniform(0, 5)
+        h, A, b = f.qp.constraints(pose, t, f.parameters(t))
+
+        def h_at(tt, pose=pose, z=z, t=t):  # h after tt of motion with command z (humans move too)
+            p = pose + tt * np.array([np.cos(pose[2]) * z[0], np.sin(pose[2]) * z[0], z[1]])
+            return f.qp.constraints(p, t + tt, f.parameters(t + tt))[0]
+
+        hdot = (h_at(eps) - h_at(-eps)) / (2 * eps)
+        # A z - b = h' + gamma h  (the CBF row is A z >= b)
+        np.testing.assert_allclose(A @ z - b, hdot + 1.5 * h, rtol=1e-6, atol=1e-7)
+
+
+@pytest.mark.parametrize("Q", [1.0, [[2.0, 0.5], [0.5, 0.7]]])
+def test_lookahead_barrier_implies_the_robot_is_outside_the_zone(rng, Q):
+    hm = Human.make([0.0, 0.0], [0.0, 0.0], Q, 0.5)
+    f = UnicycleSafetyFilter([hm], lookahead=0.2)
+    n_safe = 0
+    for _ in range(2000):
+        pose = np.r_[rng.uniform(-1.5, 1.5, 2), rng.uniform(-np.pi, np.pi)]
+        h = f.qp.constraints(pose, 0.0, f.parameters(0.0))[0][0]
+        if h >= 0:
+            n_safe += 1
+            assert float(hm.g(ca.DM(pose[:2]), 0.0)) > 0
+    assert n_safe > 500
+
+
+@pytest.mark.parametrize("kwargs, field", [({"gamma": 0.0}, "gamma"), ({"lookahead": -0.1}, "lookahead"),
+                                           ({"v_max": 0.0}, "v_max"), ({"n_humans": 2}, "humans")])
+def test_bad_unicycle_filter_parameters_name_the_field(kwargs, field):
+    with pytest.raises(InputError) as e:
+        UnicycleSafetyFilter([Human.make([1.0, 0.0])], **kwargs)
+    assert e.value.field == field
+
+
+def test_bad_command_and_box_are_refused():
+    with pytest.raises(InputError) as e:
+        single_integrator([1.0, 0.0], 0.0).filter([0.0, 0.0], [1.0, np.nan])
+    assert e.value.field == "u_nom"
+    x, u = ca.SX.sym("x", 2), ca.SX.sym("u", 2)
+    with pytest.raises(InputError) as e:
+        SafetyFilter(x, u, ca.DM.zeros(2), ca.DM.eye(2), x[0], u_min=[1, 1], u_max=[0, 2])
+    assert e.value.field == "u_min"
+
+
+def test_factory_makes_the_unicycle_filter_and_refuses_unknown_parameters():
+    f = make("cbf-unicycle", humans=[Human.make([1.0, 0.0], radius=0.3)], v_max=0.4)
+    assert f.step(0.0, np.zeros(3), np.array([0.5, 0.0]))[0] == pytest.approx(0.4)
+    with pytest.raises(InputError):
+        make("cbf-unicycle", speed=1.0)
+
+
+def _verdicts(name, **sets):
+    sc = config_scenario(name)
+    cfg = sc.resolve([f"{k}={v}" for k, v in sets.items()])
+    r = sc.run(cfg)
+    return r, {v.id: v for v in evaluate(cbf.CLAIMS, r)}
+
+
+def config_scenario(name):
+    from verify.scenarios import get
+
+    return get(name)
+
+
+def test_keepout_claims_hold_on_the_approach_to_the_zone():
+    # 30 s: the robot reaches the personal zone at ~16 s and slides along it
+    r, v = _verdicts("cbf-keepout", horizon=30.0)
+    assert all(x.verdict == "holds" for x in v.values()), {k: x.detail for k, x in v.items()}
+    s = cbf.summary(r)
+    assert s["filter_active_steps"] > 1000 and s["filter_infeasible_steps"] == 0
+    assert s["min_zone_margin_reference"] < 0 < s["min_zone_margin_robot"]  # the path cuts the zone, the robot not
+
+
+def test_unfiltered_kanayama_enters_the_zone():
+    r, v = _verdicts("cbf-keepout", horizon=30.0, **{"filter.enabled": "false"})
+    assert cbf.summary(r)["min_zone_margin_robot"] < 0
+    assert v["cbf.keepout"].verdict == "precondition-failed"
+
+
+def test_start_inside_a_zone_fails_the_precondition_and_reports_relaxed_steps():
+    r, v = _verdicts("cbf-keepout", horizon=0.5, initial_pose="[3.0,0.2,0.0]")
+    assert v["cbf.forward-invariance"].verdict == "precondition-failed"
+    assert v["cbf.commands"].verdict == "violated" and cbf.summary(r)["filter_infeasible_steps"] > 0
+
+
+def test_crowd_schema_matches_the_generator():
+    # the literal crowd of cbf-crowd is crowd(10, seed=4), rounded as the generator rounds
+    sc = config_scenario("cbf-crowd")
+    assert sc.parameters()["humans"] == [{**h, "center": list(h["center"]), "velocity": list(h["velocity"])}
+                                         for h in cbf.crowd()]
+    assert config.merge(cbf.SCHEMA, {})["filter"]["enabled"] is True
+
+
+def test_native_function_equals_the_casadi_call(rng):
+    from ocp.native import NativeFunction
+
+    x = ca.SX.sym("x", 4)
+    f = ca.Function("native_probe", [x], [ca.densify(ca.vertcat(ca.sin(x[0]) * x[1], 0, ca.exp(x[2]) / (1 + x[3]**2)))])
+    fast, slow = NativeFunction(f), NativeFunction(f, compile=False)
+    assert fast.native and not slow.native
+    for _ in range(10):
+        v = rng.normal(size=4)
+        np.testing.assert_allclose(fast(v), f(v).full().ravel(), rtol=1e-15, atol=0)
+        np.testing.assert_array_equal(slow(v), f(v).full().ravel())
