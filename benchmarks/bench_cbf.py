@@ -35,7 +35,7 @@ def _replay(name: str, horizon: float):
     tr = r.trace
     n = tr.u.shape[0]
     active = tr.signals["filter_status"] != 0
-    return r, tr.x[:n], tr.t[:n], tr.signals["z_nom"], active
+    return r, tr.x[:n], tr.t[:n], tr.signals["u_nom"], active
 
 
 def _time_filter(f: UnicycleSafetyFilter, X, T, Z) -> list[float]:

@@ -76,7 +76,8 @@ class SafetyFilter:
     p_dot : casadi.SX or None, the known rate of p (same size), for :math:`\partial_p h\, \dot p`.
     gamma : class-K gain(s) [1/s], alpha(h) = gamma h, scalar or (k,).
     u_min, u_max : box on the command (m,).
-    W : weight of the command change (m x m SPD), default identity.
+    W : weight of the command change (m x m SPD), default identity; or a casadi.SX expression in
+        x, t, p (a state-dependent metric, e.g. the arm's acceleration metric), updated every call.
     slack_weight : rho_s = c_s of the relaxed QP (large: violation is a last resort).
     native : compile the Lie derivatives to C and call them through ctypes
         (:class:`ocp.native.NativeFunction`; falls back to CasADi's own call without a compiler).
@@ -94,7 +95,14 @@ class SafetyFilter:
         gam = np.broadcast_to(np.asarray(gamma, float), (self.k,)).copy()
         if not np.all(np.isfinite(gam)) or np.any(gam <= 0):
             raise InputError("gamma", f"class-K gains must be positive and finite; got {gamma}")
-        self.W = validate.positive_definite("W", validate.square("W", np.eye(self.m) if W is None else W, self.m))
+        self.W_varies = isinstance(W, (ca.SX, ca.MX))
+        if self.W_varies:
+            if W.shape != (self.m, self.m):
+                raise InputError("W", f"must be {self.m} x {self.m}; got {W.shape}")
+            W_expr, self.W = W, np.eye(self.m)
+        else:
+            W_expr = None
+            self.W = validate.positive_definite("W", validate.square("W", np.eye(self.m) if W is None else W, self.m))
         slack_weight = validate.positive("slack_weight", slack_weight)
         t = ca.SX.sym("t") if t is None else t
         p = ca.SX.zeros(0) if p is None else p
@@ -108,8 +116,8 @@ class SafetyFilter:
         b = -hdot0 - ca.DM(gam) * h                                # A u >= b
         arg = ca.vertcat(x, t, p)
         # one packed input and output: each CasADi call from Python costs its conversions once
-        self.rows_function = ca.Function("cbf_rows", [arg], [ca.densify(ca.vertcat(h, ca.vec(A), b))], ["x_t_p"],
-                                         ["h_A_b"])
+        rows = [h, ca.vec(A), b] + ([ca.vec(W_expr)] if self.W_varies else [])
+        self.rows_function = ca.Function("cbf_rows", [arg], [ca.densify(ca.vertcat(*rows))], ["x_t_p"], ["h_A_b_W"])
         self._rows = NativeFunction(self.rows_function, compile=native)
         self._setup_qp(slack_weight)
         self._solved = osqp_status("OSQP_SOLVED")
@@ -124,7 +132,7 @@ class SafetyFilter:
 
         m, k = self.m, self.k
         self._osqp = osqp
-        self._hard = _FixedPatternQP(osqp, sp.csc_matrix(2 * self.W), np.ones((k, m)), None,
+        self._hard = _FixedPatternQP(osqp, 2 * self.W, np.ones((k, m)), None,
                                      np.concatenate([np.zeros(k), self.u_min]),
                                      np.concatenate([np.full(k, np.inf), self.u_max]))
         self._slack_weight = slack_weight
@@ -133,8 +141,7 @@ class SafetyFilter:
     def _relaxed_qp(self) -> _FixedPatternQP:
         if self._relaxed is None:
             m, k, w = self.m, self.k, self._slack_weight
-            P = sp.block_diag([2 * self.W, 2 * w * sp.eye(k)], format="csc")
-            self._relaxed = _FixedPatternQP(self._osqp, P, np.ones((k, m)), k,
+            self._relaxed = _FixedPatternQP(self._osqp, 2 * self.W, np.ones((k, m)), k,
                                             np.concatenate([np.zeros(k), self.u_min, np.zeros(k)]),
                                             np.concatenate([np.full(k, np.inf), self.u_max, np.full(k, np.inf)]),
                                             q_slack=w)
@@ -146,7 +153,7 @@ class SafetyFilter:
 
     def _split(self, out: np.ndarray):
         k, m = self.k, self.m
-        return out[:k], out[k:k + k * m].reshape((k, m), order="F"), out[k + k * m:]
+        return out[:k], out[k:k + k * m].reshape((k, m), order="F"), out[k + k * m:k + k * m + k]
 
     def filter(self, x, u_nom, t: float = 0.0, p=None) -> FilterResult:
         """The safe command closest to ``u_nom`` at state ``x`` (n,), time ``t``, parameters ``p``."""
@@ -158,13 +165,16 @@ class SafetyFilter:
         if not np.isfinite(out).all():
             raise InputError("x", "the barrier or its Lie derivatives are not finite here (e.g. at a zone's centre)")
         h, A, b = self._split(out)
+        k2 = self.k * (self.m + 2)
         if (A @ u_nom >= b).all() and (u_nom >= self.u_min).all() and (u_nom <= self.u_max).all():
             return FilterResult(u_nom.copy(), "inactive", 0.0, 0.0, h, (time.perf_counter() - t0) * 1e6, 0)
-        q = -2 * self.W @ u_nom
-        status_val, iters, z = self._hard.solve(A, b, q)
+        W = out[k2:].reshape((self.m, self.m)) if self.W_varies else self.W
+        q = -2 * W @ u_nom
+        Wv = W if self.W_varies else None
+        status_val, iters, z = self._hard.solve(A, b, q, Wv)
         status = "solved"
         if status_val in self._infeasible:
-            status_val, it2, z = self._relaxed_qp().solve(A, b, q)
+            status_val, it2, z = self._relaxed_qp().solve(A, b, q, Wv)
             status, iters = "relaxed", iters + it2
         if status_val != self._solved or not np.isfinite(z).all():
             u, status, slack = np.clip(u_nom, self.u_min, self.u_max), "failed", np.nan
@@ -185,8 +195,20 @@ class _FixedPatternQP:
     """min 1/2 z'Pz + q'z s.t. l <= [[A, I_s], [I, 0], [0, I_s]] z <= u with z = [u (m); s (n_s)]:
     the k x m block A and the first k entries of l change every call, the pattern never does."""
 
-    def __init__(self, osqp, P, A_pattern, n_slack, l, u, q_slack: float = 0.0):
+    def __init__(self, osqp, P_W, A_pattern, n_slack, l, u, q_slack: float = 0.0):
         k, m = A_pattern.shape
+        # P = blockdiag(P_W, 2 q_slack I): P_W's upper triangle stored dense (explicit entries, so
+        # that a state-dependent W can be updated in place); its CSC data are W's upper triangle
+        # column by column, first in P's data
+        iu = np.triu_indices(m)
+        order = np.lexsort((iu[0], iu[1]))
+        self.W_rows, self.W_cols = iu[0][order], iu[1][order]
+        PW = sp.csc_matrix((np.asarray(P_W, float)[self.W_rows, self.W_cols] + 0.0, (self.W_rows, self.W_cols)),
+                           shape=(m, m))
+        P = sp.block_diag([PW, 2 * q_slack * sp.eye(n_slack)], format="csc") if n_slack else PW
+        P.sort_indices()
+        self.Px = P.data.astype(float)
+        self.n_W = self.W_rows.size
         blocks = [[sp.csc_matrix(A_pattern)], [sp.eye(m)]]
         if n_slack:
             blocks = [[sp.csc_matrix(A_pattern), sp.eye(k)], [sp.eye(m), sp.csc_matrix((m, k))],
@@ -201,11 +223,12 @@ class _FixedPatternQP:
         self.q = np.concatenate([np.zeros(m), np.full(n_slack or 0, q_slack)])
         self.l = np.asarray(l, float).copy()
         self.solver = osqp.OSQP()
-        self.solver.setup(sp.triu(P, format="csc"), self.q, pattern, self.l, np.asarray(u, float), **OSQP_SETTINGS)
+        self.solver.setup(P, self.q, pattern, self.l, np.asarray(u, float), **OSQP_SETTINGS)
         self.ext = self.solver._solver  # the compiled solver (osqp >= 1.0), see solve()
 
-    def solve(self, A, b, q_u) -> tuple[int, int, np.ndarray]:
-        """(status_val, iterations, solution z) after updating A's block, q's u-part and l's CBF part.
+    def solve(self, A, b, q_u, W=None) -> tuple[int, int, np.ndarray]:
+        """(status_val, iterations, solution z) after updating A's block, q's u-part, l's CBF part
+        and, when given, the weight W (P = 2 W).
 
         Calls OSQP's compiled solver object directly (the ``osqp.OSQP`` wrapper's update/solve
         add ~12 us of Python per call: bound clipping, a derivative cache, a results namespace);
@@ -215,7 +238,11 @@ class _FixedPatternQP:
         self.l[:self.k] = b
         ext = self.ext
         ext.update_data_vec(q=self.q, l=self.l, u=None)
-        ext.update_data_mat(P_x=None, P_i=None, A_x=self.Ax, A_i=None)
+        if W is None:
+            ext.update_data_mat(P_x=None, P_i=None, A_x=self.Ax, A_i=None)
+        else:
+            self.Px[:self.n_W] = 2 * W[self.W_rows, self.W_cols]
+            ext.update_data_mat(P_x=self.Px, P_i=None, A_x=self.Ax, A_i=None)
         ext.solve()
         info = ext.info
         return info.status_val, info.iter, ext.solution.x

@@ -172,3 +172,39 @@ def test_native_function_equals_the_casadi_call(rng):
         v = rng.normal(size=4)
         np.testing.assert_allclose(fast(v), f(v).full().ravel(), rtol=1e-15, atol=0)
         np.testing.assert_array_equal(slow(v), f(v).full().ravel())
+
+
+def test_arm_filter_changes_the_acceleration_only_across_the_limit(rng):
+    # with the default metric W = (J M^-1)'(J M^-1), the QP is the projection of the end
+    # effector's acceleration onto the half-space the CBF allows: the tangential part is kept
+    from controllers.arm_cbf import ArmWorkspaceFilter
+    from ocp.arm import TABLE_3_1, TwoLinkArm
+
+    arm = TwoLinkArm(TABLE_3_1)
+    n = np.array([1.0, 0.0])
+    q0 = np.array([np.pi / 3, -2 * np.pi / 3])
+    x_home = np.asarray(arm.fk(q0)).ravel()
+    f = ArmWorkspaceFilter(arm, [(n, 0.02)], x_home=x_home, tau_max=1e3)
+    n_active = 0
+    for _ in range(20):
+        q, qd, tau = q0 + rng.normal(0, 0.05, 2), rng.normal(0, 0.2, 2), rng.normal(0, 20, 2)
+        r = f.filter(q, qd, tau)
+        M = np.asarray(arm.joint_model(q, qd, arm.psi)[0])
+        J = np.asarray(arm.jacobian(q))
+        da = J @ np.linalg.solve(M, r.u - tau)
+        assert abs(da[1]) <= 1e-8 * (1 + np.abs(J @ np.linalg.solve(M, tau)).max())   # tangential: unchanged
+        n_active += r.active
+    assert n_active >= 5
+
+
+def test_arm_scenario_keeps_the_workspace_limit_the_reference_crosses():
+    from verify import cbf_arm
+
+    sc = config_scenario("cbf-arm")
+    r = sc.run(sc.resolve([]))
+    v = {x.id: x for x in evaluate(cbf_arm.CLAIMS, r)}
+    assert all(x.verdict == "holds" for x in v.values()), {k: x.detail for k, x in v.items()}
+    s = cbf_arm.summary(r)
+    assert s["max_reference_beyond_limit"] > 0.04 and s["min_workspace_margin"] > -1e-4
+    free = sc.run(sc.resolve(["filter.enabled=false"]))
+    assert cbf_arm.summary(free)["min_workspace_margin"] < -0.05   # unfiltered, the arm crosses by ~7 cm

@@ -20,7 +20,8 @@ from controllers import kinematic
 from controllers.unicycle_cbf import UnicycleSafetyFilter
 from ocp import validate
 from ocp.errors import InputError
-from ocp.simulate import Simulator, Trace, evaluate_signals
+from ocp.native import NativeFunction
+from ocp.simulate import Trace, evaluate_signals, rk4_step
 from ocp.unicycle import H_matrix, kanayama_error
 
 from . import ch4, ch5_kinematic
@@ -65,16 +66,20 @@ class CbfRun:
 
 
 def _loop_functions(cfg):
+    """Nominal law [t; pose] -> z_nom and one RK4 step [pose; t; z] -> pose (command held), both
+    native (per-step calls from the Python loop), and the signals Function for the trace."""
     ref, kn = cfg["reference"], cfg["kanayama"]
     t, pose, z = ca.SX.sym("t"), ca.SX.sym("pose", 3), ca.SX.sym("z", 2)
     p_r, z_r = ch4.reference(t, validate.positive("reference.speed", ref["speed"]), float(ref["phase"]))
     e = kanayama_error(p_r, pose)
     z_nom = kinematic.kanayama(e, z_r, (kn["k_x"], kn["k_y"], kn["k_theta"]))
-    nominal = ca.Function("kanayama_nominal", [t, pose], [z_nom], ["t", "pose"], ["z_nom"])
+    nominal = NativeFunction(ca.Function("cbf_kanayama", [ca.vertcat(t, pose)], [ca.densify(z_nom)]))
     par = ca.SX.sym("p", 1)
     ode = ca.Function("unicycle", [t, pose, z, par], [ca.mtimes(H_matrix(pose[2]), z)], ["t", "x", "u", "p"], ["xdot"])
+    rk4 = rk4_step(ode, validate.positive("dt", cfg["dt"]))
+    step = NativeFunction(ca.Function("cbf_unicycle_rk4", [ca.vertcat(pose, t, z)], [rk4(pose, t, z, 0)]))
     sig = ca.Function("cbf_signals", [t, pose, z, par], [p_r, e], ["t", "x", "u", "p"], ["p_r", "e"])
-    return nominal, ode, sig
+    return nominal, step, sig
 
 
 def run(cfg: dict) -> CbfRun:
@@ -86,36 +91,35 @@ def run(cfg: dict) -> CbfRun:
     dt = validate.positive("dt", cfg["dt"])
     n = int(round(validate.positive("horizon", cfg["horizon"]) / dt))
     pose0 = validate.vector("initial_pose", cfg["initial_pose"], 3)
-    nominal, ode, sig = _loop_functions(cfg)
+    nominal, step, sig = _loop_functions(cfg)
     filt = None
     if fc["enabled"]:
         if not humans:
             raise InputError("humans", "the filter needs at least one zone (or set filter.enabled = false)")
         filt = UnicycleSafetyFilter(humans, v_max=cfg["v_max"], omega_max=cfg["omega_max"],
                                     lookahead=fc["lookahead"], gamma=fc["gamma"], reverse=fc["reverse"])
-    log = {"z_nom": [], "status": [], "slack": [], "violation": [], "time_us": [], "h": []}
-
-    def policy(t, pose):
-        z_nom = nominal(t, pose).full().ravel()
-        log["z_nom"].append(z_nom)
+    T = dt * np.arange(n + 1)
+    X, U, Z = np.empty((n + 1, 3)), np.empty((n, 2)), np.empty((n, 2))
+    X[0] = pose0
+    results = []
+    for k in range(n):
+        Z[k] = nominal(np.concatenate(((T[k],), X[k])))
         if filt is None:
-            return z_nom
-        r = filt.filter(pose, z_nom, t)
-        for key in ("status", "slack", "violation", "time_us", "h"):
-            log[key].append(getattr(r, key))
-        return r.u
-
-    tr = Simulator(ode, dt, ["x", "y", "theta"]).run_loop(pose0, n, policy)
+            U[k] = Z[k]
+        else:
+            r = filt.filter(X[k], Z[k], T[k])
+            results.append(r)
+            U[k] = r.u
+        X[k + 1] = step(np.concatenate((X[k], (T[k],), U[k])))
+    tr = Trace(T, X, U, ["x", "y", "theta"])
     tr.signals.update(evaluate_signals(sig, tr))
     tr.signals["z_c"] = np.vstack([tr.u, tr.u[-1:]])
     tr.signals["z"] = tr.signals["z_c"]
-    tr.signals["z_nom"] = np.array(log["z_nom"])
+    tr.signals["u_nom"] = Z
     if filt is not None:
-        tr.signals["filter_status"] = np.array([STATUS.index(s) for s in log["status"]])
-        for key in ("slack", "violation", "time_us"):
-            tr.signals[f"filter_{key}"] = np.array(log[key], float)
-        tr.signals["h_lookahead"] = np.vstack(log["h"] + [filt.qp.constraints(tr.x[-1], tr.t[-1], filt.parameters(
-            tr.t[-1]))[0]])
+        P = filt._p0[None, :] + T[:n, None] * filt._rate[None, :]
+        tr.signals["filter_p"] = P
+        record_filter(tr, results, filt.qp.constraints(X[-1], T[-1], filt.parameters(T[-1]))[0])
     tr.signals["margin_robot"] = _margins(humans, tr.x[:, :2], tr.t)
     tr.signals["margin_reference"] = _margins(humans, tr.signals["p_r"][:, :2], tr.t)
     tr.signals["g"] = _margins(humans, tr.x[:, :2], tr.t, g=True)
@@ -164,21 +168,34 @@ def _side_summary(cfg, tr: Trace) -> dict:
             **smoothness(tr.t, zc)}
 
 
+def record_filter(tr: Trace, results: list, h_end: np.ndarray) -> None:
+    """Per-step filter outcomes into the trace's signals (status code, slack, violation, time,
+    barrier values h with the final state's appended)."""
+    tr.signals["filter_status"] = np.array([STATUS.index(r.status) for r in results])
+    for key in ("slack", "violation", "time_us"):
+        tr.signals[f"filter_{key}"] = np.array([getattr(r, key) for r in results], float)
+    tr.signals["h_filter"] = np.vstack([r.h for r in results] + [h_end])
+
+
+def filter_summary(tr: Trace) -> dict:
+    """The filter fields of DESIGN.md's summary, and the relaxed/failed split."""
+    s = tr.signals
+    st = s["filter_status"]
+    return {"filter_active_steps": int(np.sum(st != 0)),
+            "filter_relaxed_steps": int(np.sum(st == STATUS.index("relaxed"))),
+            "filter_failed_steps": int(np.sum(st == STATUS.index("failed"))),
+            "filter_infeasible_steps": int(np.sum(st >= STATUS.index("relaxed"))),
+            "max_slack": float(np.nanmax(s["filter_slack"], initial=0.0)),
+            "max_constraint_violation": float(np.max(s["filter_violation"], initial=0.0)),
+            "filter_median_us": float(np.median(s["filter_time_us"])),
+            "filter_median_active_us": float(np.median(s["filter_time_us"][st != 0])) if np.any(st != 0) else None,
+            "min_barrier_h_filter": float(s["h_filter"].min())}
+
+
 def summary(r: CbfRun) -> dict:
-    tr = r.trace
-    out = _side_summary(r.cfg, tr)
+    out = _side_summary(r.cfg, r.trace)
     if r.filt is not None:
-        st = tr.signals["filter_status"]
-        out.update({"filter_active_steps": int(np.sum(st != 0)),
-                    "filter_relaxed_steps": int(np.sum(st == STATUS.index("relaxed"))),
-                    "filter_failed_steps": int(np.sum(st == STATUS.index("failed"))),
-                    "filter_infeasible_steps": int(np.sum(st >= STATUS.index("relaxed"))),
-                    "max_slack": float(np.nanmax(tr.signals["filter_slack"], initial=0.0)),
-                    "max_constraint_violation": float(np.max(tr.signals["filter_violation"], initial=0.0)),
-                    "filter_median_us": float(np.median(tr.signals["filter_time_us"])),
-                    "filter_median_active_us": float(np.median(tr.signals["filter_time_us"][st != 0]))
-                    if np.any(st != 0) else None,
-                    "min_barrier_h_lookahead": float(tr.signals["h_lookahead"].min())})
+        out.update(filter_summary(r.trace))
     if r.blf is not None:
         out["blf"] = _side_summary(r.cfg, r.blf.trace)
     out.update({"dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s})
@@ -190,14 +207,14 @@ def trace(r: CbfRun) -> Trace:
 
 
 # -- claims ------------------------------------------------------------------------------------
-def _has_filter(r: CbfRun) -> str | None:
+def has_filter(r) -> str | None:
     return "no filter (filter.enabled = false)" if r.filt is None else None
 
 
 def _filtered(r: CbfRun) -> str | None:
     if r.filt is None:
-        return _has_filter(r)
-    h0 = r.trace.signals["h_lookahead"][0]
+        return has_filter(r)
+    h0 = r.trace.signals["h_filter"][0]
     if np.any(h0 < 0):
         return (f"h(x(0)) = {h0.min():.4g} < 0 for human {int(np.argmin(h0))}: the robot's look-ahead point starts "
                 "inside an (inflated) zone, so forward invariance is not asserted")
@@ -211,7 +228,7 @@ def _keepout(r: CbfRun) -> Check:
 def _invariance(r: CbfRun) -> Check:
     """h(x_k) >= -tol: between samples the held command lets h drop below the continuous-time
     bound by at most dt max|h''| / (2 gamma) (h_{k+1} >= (1 - gamma dt) h_k - dt^2 max|h''| / 2)."""
-    h, dt, gam = r.trace.signals["h_lookahead"], r.cfg["dt"], r.cfg["filter"]["gamma"]
+    h, dt, gam = r.trace.signals["h_filter"], r.cfg["dt"], r.cfg["filter"]["gamma"]
     hdd = np.abs(np.diff(h, 2, axis=0)).max() / dt**2 if h.shape[0] > 2 else 0.0
     tol = dt * hdd / (2 * gam)
     k = np.unravel_index(int(np.argmin(h)), h.shape)
@@ -219,32 +236,31 @@ def _invariance(r: CbfRun) -> Check:
                  f"ZOH tolerance dt max|h''|/(2 gamma) = {tol:.2g} m", {"min_h": float(h[k]), "tolerance": tol})
 
 
-def _commands(r: CbfRun) -> Check:
-    s = r.trace.signals
+def commands_check(r) -> Check:
+    """Every returned command inside the box and on the safe side of every CBF row (1e-6)."""
+    s, qp = r.trace.signals, r.filt.qp
     bad = int(np.sum(s["filter_status"] >= STATUS.index("relaxed")))
     viol = float(s["filter_violation"].max(initial=0.0))
-    zc = s["z_c"][:-1]
-    box = float(max((np.abs(zc[:, 0]) - r.cfg["v_max"]).max(), (np.abs(zc[:, 1]) - r.cfg["omega_max"]).max(), 0.0))
+    box = float(max((r.trace.u - qp.u_max).max(), (qp.u_min - r.trace.u).max(), 0.0))
     margin = 1e-6 - max(viol, box) if bad == 0 else -float(np.nanmax(s["filter_slack"]))
     return Check(margin, f"max violation of the CBF rows {viol:.2g}, of the box {box:.2g} (tolerance 1e-6); "
                  f"{bad} steps relaxed or failed (max slack {np.nanmax(s['filter_slack'], initial=0.0):.3g})",
                  {"max_violation": viol, "max_box_violation": box, "infeasible_steps": bad})
 
 
-def _inactive(r: CbfRun) -> Check:
-    """Recompute the constraints at every step (one mapped CasADi call) and compare u with u_nom
-    wherever u_nom already satisfies them."""
-    tr, f = r.trace, r.filt
+def inactive_check(r) -> Check:
+    """Recompute the constraints at every step (one mapped CasADi call on the recorded states and
+    parameters) and compare u with u_nom wherever u_nom already satisfies them."""
+    tr, qp = r.trace, r.filt.qp
     N = tr.u.shape[0]
-    P = np.array([f.parameters(t) for t in tr.t[:N]])
-    out = f.qp.rows_function.map(N)(np.hstack([tr.x[:N], tr.t[:N, None], P]).T).full().T
-    k, m = f.qp.k, f.qp.m
+    out = qp.rows_function.map(N)(np.hstack([tr.x[:N, :qp.n], tr.t[:N, None], tr.signals["filter_p"]]).T).full().T
+    k, m = qp.k, qp.m
     A = out[:, k:k + k * m].reshape(N, m, k).transpose(0, 2, 1)
-    b = out[:, k + k * m:]
-    zn = tr.signals["z_nom"]
-    ok = np.all(np.einsum("nkm,nm->nk", A, zn) >= b, axis=1) & np.all(zn >= f.qp.u_min, axis=1) & \
-        np.all(zn <= f.qp.u_max, axis=1)
-    dev = float(np.abs(tr.u[ok] - zn[ok]).max(initial=0.0))
+    b = out[:, k + k * m:k + k * m + k]
+    un = tr.signals["u_nom"]
+    ok = np.all(np.einsum("nkm,nm->nk", A, un) >= b, axis=1) & np.all(un >= qp.u_min, axis=1) & \
+        np.all(un <= qp.u_max, axis=1)
+    dev = float(np.abs(tr.u[ok] - un[ok]).max(initial=0.0))
     return Check(1e-9 - dev, f"{int(ok.sum())} of {N} steps had a safe nominal command; max |u - u_nom| there = "
                  f"{dev:.2g} (tolerance 1e-9)", {"steps": int(ok.sum()), "max_deviation": dev})
 
@@ -259,11 +275,11 @@ CLAIMS = [
     Claim("cbf.forward-invariance", "ricl CBF filter", "h(x(0)) >= 0 => h(x(t)) >= 0 for all t (look-ahead barrier)",
           "ZOH: dt max|h''|/(2 gamma)", _invariance, _filtered),
     Claim("cbf.commands", "ricl CBF filter", "every returned command satisfies the CBF rows and the box",
-          "1e-6; relaxed or failed steps violate", _commands, _has_filter),
+          "1e-6; relaxed or failed steps violate", commands_check, has_filter),
     Claim("cbf.inactive", "ricl CBF filter", "u = u_nom whenever u_nom already satisfies the constraints", "1e-9",
-          _inactive, _has_filter),
+          inactive_check, has_filter),
     Claim("cbf.velocity-limits", "(4.46)", "|v_c| <= v_max and |omega_c| <= omega_max at every step", "exact",
-          _limits, _has_filter),
+          _limits, has_filter),
 ]
 
 

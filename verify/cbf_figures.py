@@ -10,7 +10,7 @@ from .plotting import axes, finish, limits, plt
 
 def paths(r):
     """Reference, robot (and the BLF robot of cbf-vs-blf) with the zones at t = 0 and the humans' walks."""
-    fig = zone_paths(r)
+    fig = zone_paths(r, "kanayama + CBF filter" if r.filt is not None else "kanayama, unfiltered")
     ax = fig.axes[0]
     t = r.trace.t
     for h in r.humans:
@@ -29,8 +29,8 @@ def margins(r):
     fig, ax = axes()
     tr = r.trace
     ax.plot(tr.t, tr.signals["margin_robot"].min(axis=1), label="robot margin (filter)")
-    if "h_lookahead" in tr.signals:
-        ax.plot(tr.t, tr.signals["h_lookahead"].min(axis=1), ":", label="look-ahead barrier h")
+    if "h_filter" in tr.signals:
+        ax.plot(tr.t, tr.signals["h_filter"].min(axis=1), ":", label="look-ahead barrier h")
     if r.blf is not None:
         ax.plot(r.blf.trace.t, r.blf.trace.signals["margin_robot"].min(axis=1), label="robot margin (blf)")
     ax.axhline(0.0, color="k", lw=0.8)
@@ -42,7 +42,7 @@ def commands(r):
     fig, (a1, a2) = plt.subplots(2, 1, sharex=True, figsize=(6.4, 5.0))
     tr = r.trace
     for ax, i, name, k in ((a1, 0, "v [m/s]", r.cfg["v_max"]), (a2, 1, "omega [rad/s]", r.cfg["omega_max"])):
-        ax.plot(tr.t[:-1], np.clip(tr.signals["z_nom"][:, i], -2 * k, 2 * k), color="0.7", lw=0.8,
+        ax.plot(tr.t[:-1], np.clip(tr.signals["u_nom"][:, i], -2 * k, 2 * k), color="0.7", lw=0.8,
                 label="nominal (clipped to 2x the limit for display)")
         ax.plot(tr.t, tr.signals["z_c"][:, i], label="filtered")
         if r.blf is not None:
@@ -66,3 +66,47 @@ def solve_times(r):
 
 
 FIGURES = {"paths": paths, "margins": margins, "commands": commands, "solve_times": solve_times}
+
+
+def arm_path(r):
+    """End effector, reference and the workspace limits (cbf-arm)."""
+    fig, ax = axes((5.0, 5.0))
+    s = r.trace.signals
+    ax.plot(s["x_r"][:, 0], s["x_r"][:, 1], "k--", label="reference x_r")
+    ax.plot(s["x"][:, 0], s["x"][:, 1], label="end effector (filtered)")
+    lo, hi = np.minimum(s["x_r"].min(axis=0), s["x"].min(axis=0)), np.maximum(s["x_r"].max(axis=0), s["x"].max(axis=0))
+    span = np.linspace(lo - 0.05, hi + 0.05, 2)
+    for w in r.cfg["workspace"]:
+        n, d = np.asarray(w["normal"], float), float(w["offset"])
+        n = n / np.linalg.norm(n)
+        if abs(n[0]) >= abs(n[1]):
+            ys = span[:, 1]
+            ax.plot((d - n[1] * ys) / n[0], ys, color="tab:red", label="workspace limit")
+        else:
+            xs = span[:, 0]
+            ax.plot(xs, (d - n[0] * xs) / n[1], color="tab:red", label="workspace limit")
+    return finish(fig, ax, "x1 [m]", "x2 [m]", equal=True)
+
+
+def arm_torques(r):
+    """Nominal and filtered joint torques."""
+    fig, ax = axes()
+    s, t = r.trace.signals, r.trace.t
+    for i in range(2):
+        ax.plot(t[:-1], s["tau_nom"][:, i], color="0.6", lw=0.8, label=f"tau_{i + 1} nominal")
+        ax.plot(t, s["tau"][:, i], label=f"tau_{i + 1} filtered")
+    return finish(fig, ax, "t [s]", "[N m]")
+
+
+def arm_margin(r):
+    """Distance to the workspace limits and the filter's barrier psi = h' + alpha1 h."""
+    fig, ax = axes()
+    s, t = r.trace.signals, r.trace.t
+    ax.plot(t, s["h_workspace"].min(axis=1), label="min_j (d_j - n_j' x) [m]")
+    if "h_filter" in s:
+        ax.plot(t, s["h_filter"].min(axis=1), ":", label="psi = h' + alpha1 h [m/s]")
+    ax.axhline(0.0, color="k", lw=0.8)
+    return finish(fig, ax, "t [s]")
+
+
+ARM_FIGURES = {"path": arm_path, "torques": arm_torques, "margin": arm_margin, "solve_times": solve_times}

@@ -9,12 +9,12 @@ from .ch4_figures import tracking_error, velocities
 from .plotting import axes, finish
 
 
-def paths(r):
+def paths(r, label: str | None = None):
     """Reference and robot with the keep-out zones (Figs. 5.6, 5.8)."""
     fig, ax = axes((6.4, 4.0))
     tr = r.trace
     ax.plot(tr.signals["p_r"][:, 0], tr.signals["p_r"][:, 1], "k--", label="reference")
-    ax.plot(tr.x[:, 0], tr.x[:, 1], label=f"robot ({r.cfg.get('controller', 'blf + neural')})")
+    ax.plot(tr.x[:, 0], tr.x[:, 1], label=f"robot ({label or r.cfg.get('controller', 'blf + neural')})")
     for h in r.humans:
         w, v = np.linalg.eigh(h.Q)
         ang = np.degrees(np.arctan2(v[1, 0], v[0, 0]))

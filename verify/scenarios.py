@@ -179,6 +179,9 @@ SCENARIOS = {s.name: s for s in [
               "filter": {"enabled": True, "lookahead": 0.05, "gamma": 1.0, "reverse": True},
               "humans": [{"center": [0.26, -0.31], "velocity": [0.0, 0.0], "Q": 1.0, "radius": 0.25,
                           "enter_radius": None}]}),
+    Scenario("cbf-arm", "cbf", "chapter-3 arm (Table 3.1, K_E = 110 N/m, theta = [0.3, 0.25]) whose reference "
+             "crosses a workspace limit x1 <= 0.1 m: adaptive impedance control (3.34) guarded by a second-order "
+             "CBF filter on the joint torques (|tau| <= 50 N m)", "verify.cbf_arm"),
 ]}
 
 

@@ -1,0 +1,194 @@
+"""Safety filter on the manipulator: the chapter-3 closed loop (2-link arm of Table 3.1 under the
+adaptive impedance controller (3.34)-(3.35), reference x_r(theta) of (3.45), force field (3.49))
+with the joint torques passed through :class:`controllers.arm_cbf.ArmWorkspaceFilter`, which keeps
+the end effector inside Cartesian half-planes (a workspace limit that the reference crosses).
+
+State s = [q (2), q' (2), x_l (2), Psi_hat (5)]; the torque is computed and filtered once per
+step and held over it (zero-order hold).
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from controllers.arm_cbf import ArmWorkspaceFilter
+from controllers.impedance import law
+from ocp import validate
+from ocp.errors import InputError
+from ocp.native import NativeFunction
+from ocp.simulate import Trace, rk4_step
+from ocp.trajectory import quadratic_reference
+
+from . import cbf, ch3
+from .claims import Check, Claim
+
+SCHEMA = {
+    **{k: copy.deepcopy(ch3.SCHEMA[k]) for k in ("arm", "q0", "field", "task", "impedance", "psi_hat0_scale", "dt",
+                                                 "seed")},
+    "theta": [0.3, 0.25],
+    "workspace": [{"normal": [1.0, 0.0], "offset": 0.1}],
+    "filter": {"enabled": True, "alpha1": 10.0, "alpha2": 10.0, "tau_max": 50.0},
+}
+
+
+@dataclass
+class ArmCbfRun:
+    cfg: dict
+    trace: Trace
+    filt: ArmWorkspaceFilter | None
+    wall_time_s: float
+    min_h_half_dt: float | None = None   # min_t h of the same run at dt/2 (the workspace claim's tolerance)
+
+
+def _setup(cfg):
+    full = {**copy.deepcopy(ch3.SCHEMA), **{k: cfg[k] for k in cfg if k in ch3.SCHEMA}, "environment": "field",
+            "parametrisation": "quadratic"}
+    return ch3.setup(full)
+
+
+def _planes(cfg):
+    ws = cfg["workspace"]
+    if not isinstance(ws, list) or not ws:
+        raise InputError("workspace", "must be a non-empty list of {normal, offset}")
+    out = []
+    for j, w in enumerate(ws):
+        if not isinstance(w, dict) or set(w) != {"normal", "offset"}:
+            raise InputError(f"workspace.{j}", "must be a table with exactly the keys normal and offset")
+        out.append((w["normal"], float(w["offset"])))
+    return out
+
+
+def _functions(st, theta, x_home):
+    arm, dt = st.arm, st.dt
+    t, s, tau = ca.SX.sym("t"), ca.SX.sym("s", 11), ca.SX.sym("tau", 2)
+    q, qd, x_l, psi_hat = s[0:2], s[2:4], s[4:6], s[6:11]
+    J = arm.jacobian(q)
+    x = arm.fk(q) - ca.DM(x_home)
+    xd = ca.mtimes(J, qd)
+    x_r = quadratic_reference(np.asarray(theta, float), st.x_start, st.x_end, ca.fmin(t / st.duration, 1.0))
+    f = st.environment.force(x, ca.DM(st.environment.parameters()))
+    xl_dot, psi_dot, u, _, _ = law(st.gains, arm.regressor, q, qd, x, xd, x_r, f, x_l, psi_hat)
+    ctrl = NativeFunction(ca.Function("cbf_arm_ctrl", [ca.vertcat(t, s)],
+                                      [ca.densify(ca.vertcat(ca.mtimes(J.T, u), f, x, x_r))]))
+    qdd = arm.forward_dynamics(q, qd, tau, f, ca.DM(arm.psi))
+    ode = ca.Function("arm_held", [t, s, tau, ca.SX.sym("p", 1)], [ca.vertcat(qd, qdd, xl_dot, psi_dot)])
+    step = NativeFunction(ca.Function("cbf_arm_rk4", [ca.vertcat(s, t, tau)], [rk4_step(ode, dt)(s, t, tau, 0)]))
+    return ctrl, step
+
+
+def run(cfg: dict, *, half_dt: bool = True) -> ArmCbfRun:
+    """The filtered closed loop; with ``half_dt`` also its min h at dt/2 (for the ZOH claim)."""
+    t0 = time.perf_counter()
+    st = _setup(cfg)
+    fc = cfg["filter"]
+    if not isinstance(fc["enabled"], bool):
+        raise InputError("filter.enabled", f"must be true or false; got {fc['enabled']!r}")
+    theta = validate.vector("theta", cfg["theta"], 2)
+    x_home = np.asarray(st.arm.fk(st.q0)).ravel()
+    filt = ArmWorkspaceFilter(st.arm, _planes(cfg), x_home=x_home, alpha1=fc["alpha1"], alpha2=fc["alpha2"],
+                              tau_max=fc["tau_max"])
+    ctrl, step = _functions(st, theta, x_home)
+    n = int(round(st.duration / st.dt))
+    T = st.dt * np.arange(n + 1)
+    S = np.empty((n + 1, 11))
+    S[0] = np.concatenate([st.q0, np.zeros(4), st.psi_hat0])
+    U, Z, P, out = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2)), np.empty((n + 1, 8))
+    results = []
+    for k in range(n + 1):
+        out[k] = ctrl(np.concatenate(((T[k],), S[k])))
+        if k == n:
+            break
+        Z[k], P[k] = out[k, 0:2], out[k, 2:4]
+        if fc["enabled"]:
+            r = filt.filter(S[k, 0:2], S[k, 2:4], Z[k], P[k])
+            results.append(r)
+            U[k] = r.u
+        else:
+            U[k] = Z[k]
+        S[k + 1] = step(np.concatenate((S[k], (T[k],), U[k])))
+    tr = Trace(T, S, U, ["q1", "q2", "qd1", "qd2", "xl1", "xl2", *[f"psi_hat{i}" for i in range(5)]])
+    tr.signals.update({"tau_nom": Z, "u_nom": Z, "tau": np.vstack([U, U[-1:]]), "f": out[:, 2:4], "x": out[:, 4:6],
+                       "x_r": out[:, 6:8], "filter_p": P,
+                       "h_workspace": np.array(filt.position_barrier.map(n + 1)(S[:, 0:2].T)).T})
+    half = None
+    if fc["enabled"]:
+        cbf.record_filter(tr, results, filt.qp.constraints(S[-1, 0:4], T[-1], P[-1])[0])
+        if half_dt:
+            half = float(run({**cfg, "dt": st.dt / 2}, half_dt=False).trace.signals["h_workspace"].min())
+    return ArmCbfRun(cfg, tr, filt if fc["enabled"] else None, time.perf_counter() - t0, half)
+
+
+def summary(r: ArmCbfRun) -> dict:
+    s = r.trace.signals
+    e = np.linalg.norm(s["x"] - s["x_r"], axis=1)
+    out = {"min_workspace_margin": float(s["h_workspace"].min()),
+           "max_reference_beyond_limit": float(max(-_reference_margin(r).min(), 0.0)),
+           "max_abs_tau": float(np.abs(s["tau"]).max()), "rms_reference_error": float(np.sqrt(np.mean(e**2))),
+           "max_abs_force": float(np.linalg.norm(s["f"], axis=1).max())}
+    if r.filt is not None:
+        out.update(cbf.filter_summary(r.trace))
+    out.update({"dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s})
+    return out
+
+
+def _reference_margin(r: ArmCbfRun) -> np.ndarray:
+    x_r = r.trace.signals["x_r"]
+    return np.column_stack([d - x_r @ n for n, d in r.filt.planes] if r.filt is not None else
+                           [float(w["offset"]) - x_r @ np.asarray(w["normal"], float) / np.linalg.norm(w["normal"])
+                            for w in r.cfg["workspace"]])
+
+
+def trace(r: ArmCbfRun) -> Trace:
+    return r.trace
+
+
+def _workspace(r: ArmCbfRun) -> Check:
+    """min_t h(q(t)) >= 0 up to the sampling of the held torque: a violation v(dt) = max(-min h, 0)
+    is accepted as a zero-order-hold artefact only if it shrinks when dt is halved,
+    v(dt/2) <= 0.75 v(dt) (it converges to 0 at first order or better)."""
+    h, t, dt = r.trace.signals["h_workspace"], r.trace.t, r.cfg["dt"]
+    k = np.unravel_index(int(np.argmin(h)), h.shape)
+    v, v2 = max(-float(h[k]), 0.0), max(-r.min_h_half_dt, 0.0) if r.min_h_half_dt is not None else None
+    ref = float(max(-_reference_margin(r).min(), 0.0))
+    if v <= 1e-12:
+        margin = float(h[k])
+    elif v2 is None:
+        margin = -v
+    else:
+        margin = 0.75 * v - v2
+    return Check(margin, f"min_t (d - n'x) = {h[k]:.3g} m (plane {k[1]}, t = {t[k[0]]:.3f} s) at dt = {dt:g}, "
+                 f"{r.min_h_half_dt if r.min_h_half_dt is not None else float('nan'):.3g} m at dt/2 (a violation "
+                 f"must shrink by >= 25 %); the reference goes {ref:.3f} m beyond the limit",
+                 {"min_h": float(h[k]), "min_h_half_dt": r.min_h_half_dt, "reference_beyond": ref})
+
+
+def _torques(r: ArmCbfRun) -> Check:
+    tau, lim = r.trace.signals["tau"], r.filt.qp.u_max
+    m = float((lim - np.abs(tau)).min())
+    return Check(m, f"max |tau| = {np.abs(tau).max():.4g} N m (limit {lim.min():.4g})", {"max_abs_tau": float(
+        np.abs(tau).max())})
+
+
+CLAIMS = [
+    Claim("cbf-arm.workspace", "ricl CBF filter (second order)", "the end effector never crosses a workspace limit",
+          "ZOH: a violation must shrink >= 25 % at dt/2", _workspace, cbf.has_filter),
+    Claim("cbf-arm.commands", "ricl CBF filter", "every returned torque satisfies the CBF rows and the box",
+          "1e-6; relaxed or failed steps violate", cbf.commands_check, cbf.has_filter),
+    Claim("cbf-arm.inactive", "ricl CBF filter", "tau = tau_nom whenever tau_nom already satisfies the constraints",
+          "1e-9", cbf.inactive_check, cbf.has_filter),
+    Claim("cbf-arm.torque-limits", "ricl CBF filter", "|tau_i| <= tau_max at every step", "exact", _torques,
+          cbf.has_filter),
+]
+
+
+def __getattr__(name):
+    if name == "FIGURES":
+        from .cbf_figures import ARM_FIGURES
+
+        return ARM_FIGURES
+    raise AttributeError(name)
