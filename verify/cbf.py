@@ -154,18 +154,7 @@ def smoothness(t: np.ndarray, z: np.ndarray) -> dict:
 
 
 def _side_summary(cfg, tr: Trace) -> dict:
-    err = np.linalg.norm(tr.signals["p_r"][:, :2] - tr.x[:, :2], axis=1)
-    zc = tr.signals["z_c"]
-    mr, mb, g = tr.signals["margin_robot"], tr.signals["margin_reference"], tr.signals["g"]
-    k = np.array([cfg["v_max"], cfg["omega_max"]])
-    return {"min_zone_margin_robot": float(mr.min()) if mr.size else None,
-            "min_zone_margin_reference": float(mb.min()) if mb.size else None,
-            "min_zone_margin_robot_per_human": mr.min(axis=0).tolist() if mr.size else [],
-            "max_abs_v_c": float(np.abs(zc[:, 0]).max()), "max_abs_omega_c": float(np.abs(zc[:, 1]).max()),
-            "max_abs_v": float(np.abs(zc[:, 0]).max()), "max_abs_omega": float(np.abs(zc[:, 1]).max()),
-            "final_tracking_error": float(err[-1]), "rms_tracking_error": float(np.sqrt(np.mean(err**2))),
-            "min_barrier_g": float(g.min()) if g.size else None, "max_velocity_ratio": float(np.max(np.abs(zc) / k)),
-            **smoothness(tr.t, zc)}
+    return {**ch5_kinematic.mobile_summary(cfg, tr), **smoothness(tr.t, tr.signals["z_c"])}
 
 
 def record_filter(tr: Trace, results: list, h_end: np.ndarray) -> None:

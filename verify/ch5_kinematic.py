@@ -103,11 +103,11 @@ def run(cfg: dict) -> Ch5Run:
     return Ch5Run(cfg, humans, tr, rho, time.perf_counter() - t0)
 
 
-def summary(r: Ch5Run) -> dict:
-    tr = r.trace
+def mobile_summary(cfg: dict, tr: Trace) -> dict:
+    """DESIGN.md's mobile-robot summary fields of a kinematic (perfect inner loop) run."""
     err = np.linalg.norm(tr.signals["p_r"][:, :2] - tr.x[:, :2], axis=1)
     zc = tr.signals["z_c"]
-    k = np.array([r.cfg["v_max"], r.cfg["omega_max"]])
+    k = np.array([cfg["v_max"], cfg["omega_max"]])
     mr, mb, g = tr.signals["margin_robot"], tr.signals["margin_reference"], tr.signals["g"]
     return {"min_zone_margin_robot": float(mr.min()) if mr.size else None,
             "min_zone_margin_reference": float(mb.min()) if mb.size else None,
@@ -115,8 +115,12 @@ def summary(r: Ch5Run) -> dict:
             "max_abs_v_c": float(np.abs(zc[:, 0]).max()), "max_abs_omega_c": float(np.abs(zc[:, 1]).max()),
             "max_abs_v": float(np.abs(zc[:, 0]).max()), "max_abs_omega": float(np.abs(zc[:, 1]).max()),
             "final_tracking_error": float(err[-1]), "rms_tracking_error": float(np.sqrt(np.mean(err**2))),
-            "min_barrier_g": float(g.min()) if g.size else None, "max_velocity_ratio": float(np.max(np.abs(zc) / k)),
-            "rho": r.rho["rho"], "max_residual_5_17": float(tr.signals["residual_5_17"].max()),
+            "min_barrier_g": float(g.min()) if g.size else None, "max_velocity_ratio": float(np.max(np.abs(zc) / k))}
+
+
+def summary(r: Ch5Run) -> dict:
+    return {**mobile_summary(r.cfg, r.trace), "rho": r.rho["rho"],
+            "max_residual_5_17": float(r.trace.signals["residual_5_17"].max()),
             "dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s}
 
 
