@@ -208,3 +208,13 @@ def test_arm_scenario_keeps_the_workspace_limit_the_reference_crosses():
     assert s["max_reference_beyond_limit"] > 0.04 and s["min_workspace_margin"] > -1e-4
     free = sc.run(sc.resolve(["filter.enabled=false"]))
     assert cbf_arm.summary(free)["min_workspace_margin"] < -0.05   # unfiltered, the arm crosses by ~7 cm
+
+
+def test_the_chapter5_blf_law_can_be_the_nominal():
+    # the BLF law keeps the zone by itself on this task: the filter never needs to act
+    r, v = _verdicts("cbf-vs-blf", horizon=5.0, nominal="blf", compare_blf="false")
+    assert v["cbf.keepout"].verdict == "holds" and v["cbf.inactive"].verdict == "holds"
+    assert cbf.summary(r)["filter_active_steps"] == 0
+    with pytest.raises(InputError) as e:
+        _verdicts("cbf-vs-blf", horizon=1.0, nominal="pid")
+    assert e.value.field == "nominal"

@@ -36,6 +36,7 @@ SCHEMA = {
     "reference": {"speed": 0.1, "phase": 0.0},
     "humans": [{"center": [3.0, float(np.sin(3.0))], "velocity": [0.0, 0.0], "Q": 1.0, "radius": 1.2,
                 "enter_radius": None}],
+    "nominal": "kanayama",
     "kanayama": {"k_x": 10.0, "k_y": 64.0, "k_theta": 16.0},
     "filter": {"enabled": True, "lookahead": 0.1, "gamma": 1.0, "reverse": True},
     "compare_blf": False,
@@ -65,21 +66,45 @@ class CbfRun:
     wall_time_s: float
 
 
-def _loop_functions(cfg):
-    """Nominal law [t; pose] -> z_nom and one RK4 step [pose; t; z] -> pose (command held), both
-    native (per-step calls from the Python loop), and the signals Function for the trace."""
-    ref, kn = cfg["reference"], cfg["kanayama"]
-    t, pose, z = ca.SX.sym("t"), ca.SX.sym("pose", 3), ca.SX.sym("z", 2)
+NOMINALS = ("kanayama", "blf")
+
+
+def _blf_config(cfg: dict) -> dict:
+    """The chapter-5 BLF scenario configuration of the same task."""
+    return {**copy.deepcopy(ch5_kinematic.SCHEMA), **{k: copy.deepcopy(cfg[k]) for k in (
+        "dt", "horizon", "seed", "initial_pose", "v_max", "omega_max", "humans", "gains", "reference")},
+        "controller": "blf"}
+
+
+def _loop_functions(cfg, humans):
+    """Nominal law [t; s] -> z_nom and one RK4 step [s; t; z] -> s with the command held, both
+    native (per-step calls from the Python loop), the signals Function for the trace, and the
+    state names.  s = pose for Kanayama's law [77]; s = [pose, eta] for the chapter-5 BLF law
+    (5.12)-(5.17), whose auxiliary state eta keeps its own dynamics whatever the filter does."""
+    ref = cfg["reference"]
+    t, z, par = ca.SX.sym("t"), ca.SX.sym("z", 2), ca.SX.sym("p", 1)
     p_r, z_r = ch4.reference(t, validate.positive("reference.speed", ref["speed"]), float(ref["phase"]))
-    e = kanayama_error(p_r, pose)
-    z_nom = kinematic.kanayama(e, z_r, (kn["k_x"], kn["k_y"], kn["k_theta"]))
-    nominal = NativeFunction(ca.Function("cbf_kanayama", [ca.vertcat(t, pose)], [ca.densify(z_nom)]))
-    par = ca.SX.sym("p", 1)
-    ode = ca.Function("unicycle", [t, pose, z, par], [ca.mtimes(H_matrix(pose[2]), z)], ["t", "x", "u", "p"], ["xdot"])
+    if cfg["nominal"] == "kanayama":
+        names = ["x", "y", "theta"]
+        s = ca.SX.sym("s", 3)
+        kn = cfg["kanayama"]
+        z_nom = kinematic.kanayama(kanayama_error(p_r, s), z_r, (kn["k_x"], kn["k_y"], kn["k_theta"]))
+        rhs = ca.mtimes(H_matrix(s[2]), z)
+    elif cfg["nominal"] == "blf":
+        names = ["x", "y", "theta", "eta1", "eta2", "eta3"]
+        s = ca.SX.sym("s", 6)
+        ode5, sig5, _ = ch5_kinematic._functions(_blf_config(cfg), humans)
+        z_nom = sig5.call({"t": t, "s": s, "w": 0, "p": 0})["z_c"]
+        rhs = ca.vertcat(ca.mtimes(H_matrix(s[2]), z), ode5(t, s, 0, 0)[3:6])
+    else:
+        raise InputError("nominal", f"must be one of {', '.join(NOMINALS)}; got {cfg['nominal']!r}")
+    nominal = NativeFunction(ca.Function(f"cbf_nominal_{cfg['nominal']}", [ca.vertcat(t, s)], [ca.densify(z_nom)]))
+    ode = ca.Function("unicycle", [t, s, z, par], [rhs], ["t", "x", "u", "p"], ["xdot"])
     rk4 = rk4_step(ode, validate.positive("dt", cfg["dt"]))
-    step = NativeFunction(ca.Function("cbf_unicycle_rk4", [ca.vertcat(pose, t, z)], [rk4(pose, t, z, 0)]))
-    sig = ca.Function("cbf_signals", [t, pose, z, par], [p_r, e], ["t", "x", "u", "p"], ["p_r", "e"])
-    return nominal, step, sig
+    step = NativeFunction(ca.Function(f"cbf_rk4_{cfg['nominal']}", [ca.vertcat(s, t, z)], [rk4(s, t, z, 0)]))
+    sig = ca.Function("cbf_signals", [t, s, z, par], [p_r, kanayama_error(p_r, s[0:3])], ["t", "x", "u", "p"],
+                      ["p_r", "e"])
+    return nominal, step, sig, names
 
 
 def run(cfg: dict) -> CbfRun:
@@ -91,7 +116,7 @@ def run(cfg: dict) -> CbfRun:
     dt = validate.positive("dt", cfg["dt"])
     n = int(round(validate.positive("horizon", cfg["horizon"]) / dt))
     pose0 = validate.vector("initial_pose", cfg["initial_pose"], 3)
-    nominal, step, sig = _loop_functions(cfg)
+    nominal, step, sig, names = _loop_functions(cfg, humans)
     filt = None
     if fc["enabled"]:
         if not humans:
@@ -99,19 +124,19 @@ def run(cfg: dict) -> CbfRun:
         filt = UnicycleSafetyFilter(humans, v_max=cfg["v_max"], omega_max=cfg["omega_max"],
                                     lookahead=fc["lookahead"], gamma=fc["gamma"], reverse=fc["reverse"])
     T = dt * np.arange(n + 1)
-    X, U, Z = np.empty((n + 1, 3)), np.empty((n, 2)), np.empty((n, 2))
-    X[0] = pose0
+    X, U, Z = np.empty((n + 1, len(names))), np.empty((n, 2)), np.empty((n, 2))
+    X[0] = np.concatenate([pose0, np.zeros(len(names) - 3)])
     results = []
     for k in range(n):
         Z[k] = nominal(np.concatenate(((T[k],), X[k])))
         if filt is None:
             U[k] = Z[k]
         else:
-            r = filt.filter(X[k], Z[k], T[k])
+            r = filt.filter(X[k, :3], Z[k], T[k])
             results.append(r)
             U[k] = r.u
         X[k + 1] = step(np.concatenate((X[k], (T[k],), U[k])))
-    tr = Trace(T, X, U, ["x", "y", "theta"])
+    tr = Trace(T, X, U, names)
     tr.signals.update(evaluate_signals(sig, tr))
     tr.signals["z_c"] = np.vstack([tr.u, tr.u[-1:]])
     tr.signals["z"] = tr.signals["z_c"]
@@ -119,17 +144,13 @@ def run(cfg: dict) -> CbfRun:
     if filt is not None:
         P = filt._p0[None, :] + T[:n, None] * filt._rate[None, :]
         tr.signals["filter_p"] = P
-        record_filter(tr, results, filt.qp.constraints(X[-1], T[-1], filt.parameters(T[-1]))[0])
+        record_filter(tr, results, filt.qp.constraints(X[-1, :3], T[-1], filt.parameters(T[-1]))[0])
     tr.signals["margin_robot"] = _margins(humans, tr.x[:, :2], tr.t)
     tr.signals["margin_reference"] = _margins(humans, tr.signals["p_r"][:, :2], tr.t)
     tr.signals["g"] = _margins(humans, tr.x[:, :2], tr.t, g=True)
     blf = None
     if cfg["compare_blf"]:
-        bcfg = {**copy.deepcopy(ch5_kinematic.SCHEMA), **{k: copy.deepcopy(cfg[k]) for k in
-                ("dt", "horizon", "seed", "initial_pose", "v_max", "omega_max", "humans", "gains")},
-                "reference": {"speed": cfg["reference"]["speed"], "phase": cfg["reference"]["phase"]},
-                "controller": "blf"}
-        blf = ch5_kinematic.run(bcfg)
+        blf = ch5_kinematic.run(_blf_config(cfg))
     return CbfRun(cfg, humans, tr, filt, blf, time.perf_counter() - t0)
 
 

@@ -10,7 +10,7 @@ from .plotting import axes, finish, limits, plt
 
 def paths(r):
     """Reference, robot (and the BLF robot of cbf-vs-blf) with the zones at t = 0 and the humans' walks."""
-    fig = zone_paths(r, "kanayama + CBF filter" if r.filt is not None else "kanayama, unfiltered")
+    fig = zone_paths(r, f"{r.cfg['nominal']} + CBF filter" if r.filt is not None else f"{r.cfg['nominal']}, unfiltered")
     ax = fig.axes[0]
     t = r.trace.t
     for h in r.humans:

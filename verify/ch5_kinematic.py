@@ -170,7 +170,7 @@ def _robot_keepout(r: Ch5Run) -> Check:
     rows = (m < 0).any(axis=1)
     when = (f"; inside from t = {r.trace.t[np.argmax(rows)]:.3f} s for {rows.sum() * r.cfg['dt']:.3g} s, "
             f"{-m.min():.3f} m deep" if rows.any() else "")
-    who = r.cfg.get("controller", "kanayama + CBF filter")
+    who = r.cfg.get("controller") or f"{r.cfg.get('nominal', 'kanayama')} + CBF filter"
     return Check(float(m[k]), f"{who}: min robot margin to human {k[1]}'s zone = {m[k]:.4f} m at "
                  f"t = {r.trace.t[k[0]]:.3f} s{when}", {"min_margin": float(m[k])})
 
