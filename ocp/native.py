@@ -40,7 +40,7 @@ class NativeFunction:
         self.native = False
         if compile:
             try:
-                self._load(_compile(f))
+                self._load(compile_library(f))
                 self.native = True
             except (OSError, subprocess.CalledProcessError, RuntimeError, FileNotFoundError):
                 self.native = False
@@ -71,8 +71,9 @@ class NativeFunction:
         return self._out.copy()
 
 
-def _compile(f: ca.Function) -> Path:
-    """Generate and compile ``f``; the library is cached in the temporary directory by content."""
+def compile_library(f: ca.Function, flags=("-O2",)) -> Path:
+    """Generate ``f``'s C code and compile it into a shared library, cached in the temporary
+    directory by the content of the code and the flags (a second call only hashes)."""
     cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
     if cc is None:
         raise FileNotFoundError("no C compiler")
@@ -86,11 +87,11 @@ def _compile(f: ca.Function) -> Path:
         finally:
             os.chdir(cwd)
         src = Path(work) / f"{f.name()}.c"
-        digest = hashlib.sha256(src.read_bytes()).hexdigest()[:16]
+        digest = hashlib.sha256(src.read_bytes() + " ".join(flags).encode()).hexdigest()[:16]
         lib = folder / f"{f.name()}_{digest}.so"
         if not lib.exists():
             tmp = Path(work) / lib.name
-            subprocess.run([cc, "-O2", "-shared", "-fPIC", "-o", str(tmp), str(src)], check=True,
+            subprocess.run([cc, *flags, "-shared", "-fPIC", "-o", str(tmp), str(src)], check=True,
                            capture_output=True)
             os.replace(tmp, lib)   # atomic: concurrent builders never load a half-written library
     return lib

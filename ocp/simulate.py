@@ -11,6 +11,7 @@ Python policy every step and returns the same :class:`Trace`.
 
 from __future__ import annotations
 
+import subprocess
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -72,14 +73,24 @@ class Trace:
         return path
 
 
+#: ODEs with more CasADi instructions than this are not inlined four times into the RK4 step
+INLINE_LIMIT = 5000
+
+
 def rk4_step(ode: ca.Function, dt: float, jit: bool = False) -> ca.Function:
     """The classical RK4 step ``(x, t, u, p) -> x_next`` of ``ode(t, x, u, p)``.
 
-    ``jit`` compiles the step to C (gcc -O1: as fast as -O2 here and compiles 25 % sooner; about
-    10x faster than the interpreter for the arm loops of chapter 3); if compilation fails the
-    interpreted step is returned.
+    A small SX ``ode`` is inlined into the step (SX: ~5x faster steps in CasADi's interpreter); a
+    large one (> INLINE_LIMIT instructions, e.g. the 1500-weight neural loop of chapter 5) is
+    called four times from an MX step, so its C code appears once (4x less to compile).
+    ``jit`` compiles the step to C with the system compiler (gcc -O1: as fast as -O2 here and
+    compiles faster; about 10x faster than the interpreter for the arm loops of chapter 3) into
+    a shared library cached by content in the temporary directory (:mod:`ocp.native`), so that a
+    model compiled once is loaded, not recompiled, by later runs and processes; without a usable
+    compiler the interpreted step is returned.
     """
-    sym = ca.SX.sym if ode.is_a("SXFunction") else ca.MX.sym  # SX inlines: ~5x faster steps
+    inline = ode.is_a("SXFunction") and ode.n_instructions() <= INLINE_LIMIT
+    sym = ca.SX.sym if inline else ca.MX.sym
     x = sym("x", ode.size1_in(1))
     t = sym("t")
     u = sym("u", ode.size1_in(2))
@@ -88,18 +99,16 @@ def rk4_step(ode: ca.Function, dt: float, jit: bool = False) -> ca.Function:
     k2 = ode(t + dt / 2, x + dt / 2 * k1, u, p)
     k3 = ode(t + dt / 2, x + dt / 2 * k2, u, p)
     k4 = ode(t + dt, x + dt * k3, u, p)
-    out, names = [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)], (["x", "t", "u", "p"], ["x_next"])
-    if jit and sym is ca.SX.sym:
-        try:
-            import tempfile
+    step = ca.Function("rk4", [x, t, u, p], [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)], ["x", "t", "u", "p"],
+                       ["x_next"])
+    if jit:
+        from .native import compile_library
 
-            # C sources and objects go to the temporary directory, not the caller's cwd
-            opts = {"jit": True, "compiler": "shell", "jit_name": "ricl_rk4",
-                    "jit_options": {"flags": ["-O1"], "directory": tempfile.gettempdir() + "/"}}
-            return ca.Function("rk4", [x, t, u, p], out, *names, opts)
-        except RuntimeError:  # no usable C compiler: fall back to the interpreter
-            pass
-    return ca.Function("rk4", [x, t, u, p], out, *names)
+        try:
+            return ca.external("rk4", str(compile_library(step, flags=("-O1",))))
+        except (OSError, RuntimeError, FileNotFoundError, subprocess.CalledProcessError):
+            pass  # no usable C compiler: the interpreter
+    return step
 
 
 class Simulator:
