@@ -218,3 +218,12 @@ def test_the_chapter5_blf_law_can_be_the_nominal():
     with pytest.raises(InputError) as e:
         _verdicts("cbf-vs-blf", horizon=1.0, nominal="pid")
     assert e.value.field == "nominal"
+
+
+def test_the_social_force_reference_can_be_the_nominal():
+    # Kanayama tracking the chapter-4 social reference (4.17): the reference stays out, and so
+    # does the filtered robot (the desired path cuts the zone)
+    r, v = _verdicts("cbf-keepout", horizon=40.0, nominal="social")
+    s = cbf.summary(r)
+    assert v["cbf.keepout"].verdict == "holds" and s["min_zone_margin_reference"] > 0
+    assert r.trace.state_names[:3] == ["x", "y", "theta"]

@@ -24,7 +24,7 @@ from ocp.native import NativeFunction
 from ocp.simulate import Trace, evaluate_signals, rk4_step
 from ocp.unicycle import H_matrix, kanayama_error
 
-from . import ch4, ch5_kinematic
+from . import ch4, ch4_social, ch5_kinematic
 from .ch4_social import humans_of
 from .claims import Check, Claim
 
@@ -37,6 +37,7 @@ SCHEMA = {
     "humans": [{"center": [3.0, float(np.sin(3.0))], "velocity": [0.0, 0.0], "Q": 1.0, "radius": 1.2,
                 "enter_radius": None}],
     "nominal": "kanayama",
+    "social": dict(ch4_social.SCHEMA["social"]),
     "kanayama": {"k_x": 10.0, "k_y": 64.0, "k_theta": 16.0},
     "filter": {"enabled": True, "lookahead": 0.1, "gamma": 1.0, "reverse": True},
     "compare_blf": False,
@@ -66,7 +67,12 @@ class CbfRun:
     wall_time_s: float
 
 
-NOMINALS = ("kanayama", "blf")
+NOMINALS = ("kanayama", "blf", "social")
+
+
+def _social_config(cfg: dict) -> dict:
+    """The chapter-4 social force configuration of the same task."""
+    return {"social": cfg["social"], "desired": {"kind": "sine", "speed": cfg["reference"]["speed"]}}
 
 
 def _blf_config(cfg: dict) -> dict:
@@ -80,7 +86,9 @@ def _loop_functions(cfg, humans):
     """Nominal law [t; s] -> z_nom and one RK4 step [s; t; z] -> s with the command held, both
     native (per-step calls from the Python loop), the signals Function for the trace, and the
     state names.  s = pose for Kanayama's law [77]; s = [pose, eta] for the chapter-5 BLF law
-    (5.12)-(5.17), whose auxiliary state eta keeps its own dynamics whatever the filter does."""
+    (5.12)-(5.17), whose auxiliary state eta keeps its own dynamics whatever the filter does;
+    s = [pose, xi_r, xi_r', theta_r] for Kanayama's law tracking the chapter-4 social force
+    reference (4.17)-(4.20) of the desired path x = c t, y = sin(c t).  The pose comes first."""
     ref = cfg["reference"]
     t, z, par = ca.SX.sym("t"), ca.SX.sym("z", 2), ca.SX.sym("p", 1)
     p_r, z_r = ch4.reference(t, validate.positive("reference.speed", ref["speed"]), float(ref["phase"]))
@@ -96,6 +104,15 @@ def _loop_functions(cfg, humans):
         ode5, sig5, _ = ch5_kinematic._functions(_blf_config(cfg), humans)
         z_nom = sig5.call({"t": t, "s": s, "w": 0, "p": 0})["z_c"]
         rhs = ca.vertcat(ca.mtimes(H_matrix(s[2]), z), ode5(t, s, 0, 0)[3:6])
+    elif cfg["nominal"] == "social":
+        if float(ref["phase"]) != 0.0:
+            raise InputError("reference.phase", "the social nominal uses the desired path of (4.46), phase 0")
+        names = ["x", "y", "theta", "x_r", "y_r", "xd_r", "yd_r", "theta_r"]
+        s = ca.SX.sym("s", 8)
+        p_r, z_r, ref_dot, *_ = ch4_social.social_reference(_social_config(cfg), humans, t, s[3:8])
+        kn = cfg["kanayama"]
+        z_nom = kinematic.kanayama(kanayama_error(p_r, s[0:3]), z_r, (kn["k_x"], kn["k_y"], kn["k_theta"]))
+        rhs = ca.vertcat(ca.mtimes(H_matrix(s[2]), z), ref_dot)
     else:
         raise InputError("nominal", f"must be one of {', '.join(NOMINALS)}; got {cfg['nominal']!r}")
     nominal = NativeFunction(ca.Function(f"cbf_nominal_{cfg['nominal']}", [ca.vertcat(t, s)], [ca.densify(z_nom)]))
@@ -126,6 +143,8 @@ def run(cfg: dict) -> CbfRun:
     T = dt * np.arange(n + 1)
     X, U, Z = np.empty((n + 1, len(names))), np.empty((n, 2)), np.empty((n, 2))
     X[0] = np.concatenate([pose0, np.zeros(len(names) - 3)])
+    if cfg["nominal"] == "social":  # the reference starts at the robot, with the desired velocity
+        X[0, 3:] = ch4_social.initial_reference(_social_config(cfg), humans, pose0)
     results = []
     for k in range(n):
         Z[k] = nominal(np.concatenate(((T[k],), X[k])))

@@ -73,24 +73,41 @@ def desired(cfg, humans, t):
     raise InputError("desired.kind", f"must be 'sine' (4.46) or 'human' (follow humans.0); got {d['kind']!r}")
 
 
-def _functions(cfg, humans):
+def social_reference(cfg, humans, t, ref_state):
+    """The target social force model (4.17) and pose reference (4.18)-(4.20) on the reference state
+    [xi_r (2), xi_r' (2), theta_r]: returns p_r, z_r, the state's derivative, xi_d, xi_d', f_i."""
     soc = cfg["social"]
     m, delta = validate.positive("social.m", soc["m"]), validate.positive("social.delta", soc["delta"])
     alpha = validate.positive("social.alpha", soc["alpha"], allow_zero=True)
     vmin = validate.positive("social.v_min", soc["v_min"])
-    t = ca.SX.sym("t")
-    s = ca.SX.sym("s", 17)
-    w, par = ca.SX.sym("w", 1), ca.SX.sym("par", 1)
-    xr, xr_d, th_r = s[0:2], s[2:4], s[4]
+    xr, xr_d, th_r = ref_state[0:2], ref_state[2:4], ref_state[4]
     xd = desired(cfg, humans, t)
     xd_d = ca.jacobian(xd, t)
     f_i = interaction_force(humans, xr, t, alpha)
     xr_dd = (f_i - (xr_d - xd_d) / delta) / m                                       # (4.17)
     v_r = ca.norm_2(xr_d)
     w_r = (xr_d[0] * xr_dd[1] - xr_d[1] * xr_dd[0]) / (v_r**2 + vmin**2)
-    p_r, z_r = ca.vertcat(xr, th_r), ca.vertcat(v_r, w_r)
+    return ca.vertcat(xr, th_r), ca.vertcat(v_r, w_r), ca.vertcat(xr_d, xr_dd, w_r), xd, xd_d, f_i
+
+
+def initial_reference(cfg, humans, pose=None) -> np.ndarray:
+    """[xi_r(0), xi_r'(0), theta_r(0)]: at the robot's position when ``pose`` is given (else at
+    xi_d(0)), moving with the desired velocity."""
+    t = ca.SX.sym("t")
+    xd = desired(cfg, humans, t)
+    x0, v0 = (np.asarray(v).ravel() for v in ca.Function("xd0", [t], [xd, ca.jacobian(xd, t)])(0.0))
+    if pose is not None:
+        x0 = np.asarray(pose, float)[:2].copy()
+    return np.concatenate([x0, v0, [np.arctan2(v0[1], v0[0])]])
+
+
+def _functions(cfg, humans):
+    t = ca.SX.sym("t")
+    s = ca.SX.sym("s", 17)
+    w, par = ca.SX.sym("w", 1), ca.SX.sym("par", 1)
+    xr = s[0:2]
     ref_state = s[0:5]
-    ref_dot = ca.vertcat(xr_d, xr_dd, w_r)
+    p_r, z_r, ref_dot, xd, xd_d, f_i = social_reference(cfg, humans, t, ref_state)
     rhs_robot, out, _ = ch4.robot_terms(cfg, t, s[5:17], p_r, z_r, ref_state, ref_dot)
     rhs = ca.vertcat(ref_dot, rhs_robot)
     robot_xy = s[5:7]
@@ -100,26 +117,24 @@ def _functions(cfg, humans):
                 "human": ca.vertcat(*[h.position(t) for h in humans]) if humans else ca.SX.zeros(0)})
     names = ["t", "s", "w", "p"]
     sig = ca.Function("social_signals", [t, s, w, par], list(out.values()), names, list(out))
-    return ca.Function("social_loop", [t, s, w, par], [rhs], names, ["sdot"]), sig, xd, xd_d, t
+    return ca.Function("social_loop", [t, s, w, par], [rhs], names, ["sdot"]), sig
 
 
 def run(cfg: dict) -> SocialRun:
     t0 = time.perf_counter()
     humans = humans_of(cfg)
-    ode, sig, xd, xd_d, tsym = _functions(cfg, humans)
+    ode, sig = _functions(cfg, humans)
     dt = validate.positive("dt", cfg["dt"])
     n = int(round(validate.positive("horizon", cfg["horizon"]) / dt))
-    f0 = ca.Function("xd0", [tsym], [xd, xd_d])
-    x0, v0 = (np.asarray(v).ravel() for v in f0(0.0))
-    th0 = float(np.arctan2(v0[1], v0[0]))
     if cfg["initial_pose"] is None:
-        pose = np.array([*x0, th0])
+        ref0 = initial_reference(cfg, humans)
+        pose = ref0[[0, 1, 4]]
     else:  # the reference starts where the robot does, moving with the desired velocity
         pose = validate.vector("initial_pose", cfg["initial_pose"], 3)
-        x0 = pose[:2].copy()
+        ref0 = initial_reference(cfg, humans, pose)
     sim = Simulator(ode, dt, ["x_r", "y_r", "xd_r", "yd_r", "theta_r", "x", "y", "theta", "v", "omega",
                               "eta1", "eta2", "eta3", "psi1", "psi2", "psi3", "psi4"], jit=True)
-    tr = sim.run(np.concatenate([x0, v0, [th0], pose, np.zeros(9)]), n)
+    tr = sim.run(np.concatenate([ref0, pose, np.zeros(9)]), n)
     if not np.all(np.isfinite(tr.x)):
         raise InputError("social", "the social force model diverged (a reference started inside a zone, or "
                          "dt is too coarse for m delta)")
