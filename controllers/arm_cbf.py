@@ -20,7 +20,7 @@ import casadi as ca
 import numpy as np
 
 from ocp import validate
-from ocp.arm import TwoLinkArm
+from ocp.arm import TwoLinkArm, resolve
 from ocp.errors import InputError
 
 from .safety_filter import FilterResult, SafetyFilter
@@ -31,7 +31,7 @@ class ArmWorkspaceFilter:
 
     Parameters
     ----------
-    arm : :class:`ocp.arm.TwoLinkArm`.
+    arm : :class:`ocp.arm.TwoLinkArm`, or "table-3.1" (default), "table-3.2", "chapter-2".
     planes : list of (n, d): outward normal n (2,) and offset d [m], in coordinates relative to
         ``x_home`` (the chapter-3 convention: the initial end-effector position is the origin).
     x_home : origin of those coordinates [m] (default [0, 0]: absolute).
@@ -44,8 +44,9 @@ class ArmWorkspaceFilter:
         projection couples through M and the arm stalls at the limit).
     """
 
-    def __init__(self, arm: TwoLinkArm, planes, *, x_home=(0.0, 0.0), alpha1: float = 10.0, alpha2: float = 10.0,
-                 tau_max=50.0, psi=None, W=None):
+    def __init__(self, arm: TwoLinkArm | str = "table-3.1", planes=(((1.0, 0.0), 0.1),), *, x_home=(0.0, 0.0),
+                 alpha1: float = 10.0, alpha2: float = 10.0, tau_max=50.0, psi=None, W=None):
+        arm = resolve(arm)
         if not isinstance(planes, (list, tuple)) or not planes:
             raise InputError("planes", "must be a non-empty list of (normal [2], offset) pairs")
         self.planes = []

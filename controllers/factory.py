@@ -9,8 +9,17 @@ from ocp.errors import InputError
 
 # name -> (module, class); modules are imported only when the controller is made
 _REGISTRY: dict[str, tuple[str, str]] = {
-    "impedance-adaptation": ("controllers.impedance_adapter", "ImpedanceAdapter"),
-    "cbf-unicycle": ("controllers.unicycle_cbf", "UnicycleSafetyFilter"),
+    "impedance-adaptation": ("controllers.impedance_adapter", "ImpedanceAdapter"),         # chapter 2
+    "adaptive-impedance": ("controllers.impedance", "AdaptiveImpedanceController"),        # chapter 3
+    "slotine-li": ("controllers.slotine_li", "SlotineLiController"),                        # 2.3.1
+    "reference-adaptation": ("controllers.reference_adaptation", "ReferenceAdaptation"),   # chapter 3
+    "kanayama": ("controllers.tracking", "KanayamaController"),                             # [77]
+    "saturated-kinematic": ("controllers.tracking", "SaturatedController"),                 # chapter 4
+    "robust-dynamic": ("controllers.robust_dynamic", "RobustDynamicController"),            # chapter 4
+    "blf-kinematic": ("controllers.tracking", "BarrierLyapunovController"),                 # chapter 5
+    "neural-dynamic": ("controllers.neural_dynamic", "NeuralDynamicController"),            # chapter 5
+    "cbf-unicycle": ("controllers.unicycle_cbf", "UnicycleSafetyFilter"),                   # safety filter
+    "cbf-arm": ("controllers.arm_cbf", "ArmWorkspaceFilter"),                               # safety filter
 }
 
 
@@ -19,12 +28,24 @@ def available() -> list[str]:
     return sorted(_REGISTRY)
 
 
-def make(name: str, **params):
-    """Build the controller ``name`` with keyword parameters; unknown parameters are refused by name."""
+def parameters(name: str) -> dict:
+    """The parameters ``make(name, ...)`` accepts, with their defaults (None: required or unset);
+    units and the thesis's values are in the class docstring (``help(make(name))``)."""
+    cls = _class(name)
+    return {p.name: (None if p.default is inspect.Parameter.empty else p.default)
+            for p in inspect.signature(cls).parameters.values()}
+
+
+def _class(name: str):
     if name not in _REGISTRY:
         raise InputError("controller", f"unknown controller {name!r}; available: {', '.join(available())}")
     module, cls_name = _REGISTRY[name]
-    cls = getattr(importlib.import_module(module), cls_name)
+    return getattr(importlib.import_module(module), cls_name)
+
+
+def make(name: str, **params):
+    """Build the controller ``name`` with keyword parameters; unknown parameters are refused by name."""
+    cls = _class(name)
     allowed = [p for p in inspect.signature(cls).parameters if p != "self"]
     unknown = sorted(set(params) - set(allowed))
     if unknown:

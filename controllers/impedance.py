@@ -108,3 +108,67 @@ def law(g: ImpedanceGains, regressor: ca.Function, q, qd, x, xd, x_r, f, x_l, ps
     u = -f - ca.mtimes(D(g.K), z) + ca.mtimes(Y, psi_hat)
     psi_dot = -ca.solve(D(g.Gamma_psi), ca.mtimes(Y.T, z))
     return xl_dot, psi_dot, u, z, x_v
+
+
+class ArmControllerStep:
+    """One compiled call [t, dt, inputs, state] -> [tau, state after one RK4 step, inputs held]."""
+
+    def _compile(self, name: str, inputs: list, state0: np.ndarray, law) -> None:
+        from ocp.native import NativeFunction
+
+        t, dt = ca.SX.sym("t"), ca.SX.sym("dt")
+        w = ca.SX.sym("w", state0.size)
+        tau, k1 = law(inputs, w)
+        k2 = law(inputs, w + dt / 2 * k1)[1]
+        k3 = law(inputs, w + dt / 2 * k2)[1]
+        k4 = law(inputs, w + dt * k3)[1]
+        self._fn = NativeFunction(ca.Function(name, [ca.vertcat(t, dt, *inputs, w)], [ca.densify(
+            ca.vertcat(tau, w + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)))]))
+        self.state = state0.astype(float).copy()
+
+    def _call(self, t, dt, *inputs) -> np.ndarray:
+        out = self._fn(np.concatenate([(t, dt), *inputs, self.state]))
+        self.state = out[2:]
+        return out[:2]
+
+
+class AdaptiveImpedanceController(ArmControllerStep):
+    """The adaptive Cartesian impedance controller (3.25)-(3.35) of a 2-link arm, for a user's loop.
+
+    ``step(t, q, qd, f, x_r, dt)`` returns the joint torques tau = J' u (3.34) for the measured
+    joint state (q, q'), interaction force f [N] and reference x_r [m] (relative to ``x_home``),
+    and advances the filtered reference x_l and the estimate Psi_hat (3.35) by dt.
+
+    Parameters: ``arm`` ("table-3.1" default, "table-3.2", "chapter-2" or a TwoLinkArm), target
+    impedance M_D [kg], C_D [N s/m], G_D [N/m] (3.4.1: 0.1, 0.7, 1; scalars mean kI), K (5),
+    Gamma_psi (0.1), psi_hat0_scale (Psi_hat(0) = scale Psi, 0.5), x_home [m] (origin of x and
+    x_r; default [0, 0], absolute).
+    """
+
+    def __init__(self, arm="table-3.1", M_D=0.1, C_D=0.7, G_D=1.0, K=5.0, Gamma_psi=0.1,
+                 psi_hat0_scale: float = 0.5, x_home=(0.0, 0.0)):
+        from ocp.arm import resolve
+
+        self.arm = resolve(arm)
+        self.gains = gains(M_D, C_D, G_D, K, Gamma_psi)
+        home = validate.vector("x_home", x_home, 2)
+        q, qd, f, x_r = (ca.SX.sym(n, 2) for n in ("q", "qd", "f", "x_r"))
+        J = self.arm.jacobian(q)
+        x = self.arm.fk(q) - ca.DM(home)
+
+        def control(inputs, w):
+            xl_dot, psi_dot, u, _, _ = law(self.gains, self.arm.regressor, q, qd, x, ca.mtimes(J, qd), x_r, f,
+                                           w[0:2], w[2:7])
+            return ca.mtimes(J.T, u), ca.vertcat(xl_dot, psi_dot)
+
+        s0 = np.concatenate([np.zeros(2), validate.positive("psi_hat0_scale", psi_hat0_scale, allow_zero=True)
+                             * self.arm.psi])
+        self._compile("impedance_step", [q, qd, f, x_r], s0, control)
+
+    @property
+    def psi_hat(self) -> np.ndarray:
+        return self.state[2:7]
+
+    def step(self, t: float, q, qd, f, x_r, dt: float = 1e-3) -> np.ndarray:
+        return self._call(t, dt, *(validate.vector(n, v, 2) for n, v in (("q", q), ("qd", qd), ("f", f),
+                                                                         ("x_r", x_r))))

@@ -83,3 +83,57 @@ def law(g: NeuralGains, k_a, p, z, z_c, zc_dot, W_M, W_P):
     coef = ca.vertcat(b[0] * tau[0], b[0] * tau[1], b[1] * tau[0], b[1] * tau[1])  # row-major ij
     W_M_dot = g.Gamma * (ca.mtimes(coef, phi_M.T) - g.gamma * W_M)
     return tau, W_M_dot, W_P_dot, B1, asymmetric_blf.value(e_z, k1, k2)
+
+
+class NeuralDynamicController:
+    """The asymmetric-BLF adaptive neural dynamic controller (5.29)-(5.52) for a user's loop.
+
+    ``step(t, pose, z, z_c, zc_dot, dt)`` returns tau (2,) from (5.40) and advances the network
+    weights W_M (4 x nodes), W_P (2 x nodes) by one RK4 step over dt with the inputs held.
+    The actual velocities must stay inside the barrier, |z_i| < k_a,i (Theorem 5's precondition);
+    ``step`` refuses a z outside it.
+
+    Parameters (5.5): k_a = [0.15, 0.25] (actual-velocity limits [m/s, rad/s]); L_ez = 11;
+    c = 2.7 (ricl's reading of the thesis's unused lambda, (5.43)); Gamma = Lambda = 0.02;
+    gamma = beta = 0.1 (leakages); s_M = s_P = 0.01 (robust terms (5.49)); mu = 1e-4 (Tikhonov
+    guard of (5.40)); nodes = 250 per element with centres in [low, high] = [-10, 10]; seed of
+    the centres and of the initial weights U(0, init_scale).
+    """
+
+    def __init__(self, k_a=(0.15, 0.25), L_ez=11.0, c: float = 2.7, Gamma: float = 0.02, Lambda: float = 0.02,
+                 gamma: float = 0.1, beta: float = 0.1, s_M: float = 0.01, s_P: float = 0.01, mu: float = 1e-4,
+                 nodes: int = 250, low: float = -10.0, high: float = 10.0, seed: int = 0, init_scale: float = 0.01):
+        from ocp.native import NativeFunction
+
+        self.k_a = validate.vector("k_a", k_a, 2)
+        self.gains = NeuralGains.make(L_ez, c, Gamma, Lambda, gamma, beta, s_M, s_P, mu, nodes, low, high,
+                                      validate.integer("seed", seed, 0))
+        n = self.gains.layer_M.n
+        pose, z, z_c, zc_dot = (ca.SX.sym(nm, 2 if nm != "pose" else 3) for nm in ("pose", "z", "z_c", "zc_dot"))
+        w = ca.SX.sym("W", 6 * n)
+        tau, WM_dot, WP_dot, _, _ = law(self.gains, self.k_a, pose, z, z_c, zc_dot, ca.reshape(w[:4 * n], n, 4).T,
+                                        ca.reshape(w[4 * n:], n, 2).T)
+        # the law once as SX, called four times by an MX RK4 step: its C code appears once
+        F = ca.Function("neural_law", [pose, z, z_c, zc_dot, w],
+                        [tau, ca.vertcat(ca.vec(WM_dot.T), ca.vec(WP_dot.T))])
+        arg = ca.MX.sym("arg", 2 + 3 + 6 + 6 * n)
+        dt, pm, zm, zcm, zcdm, W = (arg[1], arg[2:5], arg[5:7], arg[7:9], arg[9:11], arg[11:])
+        tau_m, k1 = F(pm, zm, zcm, zcdm, W)
+        k2 = F(pm, zm, zcm, zcdm, W + dt / 2 * k1)[1]
+        k3 = F(pm, zm, zcm, zcdm, W + dt / 2 * k2)[1]
+        k4 = F(pm, zm, zcm, zcdm, W + dt * k3)[1]
+        self._fn = NativeFunction(ca.Function("neural_step", [arg], [ca.vertcat(
+            tau_m, W + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4))]), flags=("-O1",))
+        rng = np.random.default_rng(validate.integer("seed", seed, 0))
+        self.W = validate.positive("init_scale", init_scale, allow_zero=True) * rng.random(6 * n)
+
+    def step(self, t: float, pose, z, z_c, zc_dot, dt: float = 1e-3) -> np.ndarray:
+        from ocp.errors import InputError
+
+        z = validate.vector("z", z, 2)
+        if np.any(np.abs(z) >= self.k_a):
+            raise InputError("z", f"|z| = {np.abs(z).tolist()} is outside the velocity barrier k_a = "
+                             f"{self.k_a.tolist()} (Theorem 5 needs |z_i| < k_a,i)")
+        out = self._fn(np.concatenate([(t, dt), pose, z, z_c, zc_dot, self.W]))
+        self.W = out[2:]
+        return out[:2]

@@ -222,3 +222,28 @@ def quadratic_model(trial: Callable, theta0, trials: int, *, radius: float = 0.1
         elif rho < 0.25:
             delta *= 0.5
     return res
+
+
+class ReferenceAdaptation:
+    """A reference-adaptation learner (section 3.2) for a user's trials.
+
+    ``run(trial)`` calls ``trial(theta) -> V`` (one closed-loop run of the robot, its measured
+    cost (3.9)) at most ``trials`` times and returns the :class:`LearningResult`.
+
+    Parameters: ``learner`` (one of LEARNERS; "algorithm1" is the thesis's), ``theta0`` (the
+    initial trajectory parameter), ``trials`` (closed-loop runs), and the learner's options:
+    ``eta`` (Algorithm 1's rate scale, 0 < eta < 2), ``probe`` (its first step), ``radius`` (the
+    model-based learners' initial trust radius, in theta's units).
+    """
+
+    def __init__(self, learner: str = "algorithm1", theta0=(0.2, 0.3), trials: int = 10, eta: float = 1.0,
+                 probe: float = 0.05, radius: float = 0.1):
+        if learner not in LEARNERS:
+            raise InputError("learner", f"must be one of {', '.join(LEARNERS)}; got {learner!r}")
+        self.learner, self.theta0 = learner, validate.vector("theta0", theta0)
+        self.trials = validate.integer("trials", trials, 2)
+        self.options = ({"eta": eta, "probe": validate.positive("probe", probe)} if learner == "algorithm1"
+                        else {"radius": validate.positive("radius", radius)})
+
+    def run(self, trial: Callable) -> LearningResult:
+        return learn(self.learner, trial, self.theta0, self.trials, **self.options)

@@ -61,3 +61,48 @@ def law(g: RobustGains, t, e_z, phi, psi_hat):
     tau = -ca.mtimes(ca.DM(g.K), e_z) - gain * e_z
     psi_dot = -s * psi_hat + ca.DM(g.b) * phi**2 * nez / den
     return tau, psi_dot
+
+
+class RobustDynamicController:
+    """The adaptive robust dynamic controller (4.39)-(4.40) for a user's loop.
+
+    ``step(t, pose, z, z_c, zc_dot, dt)`` returns the wheel-side torque tau (2,) that makes the
+    actual velocities z = [v, omega] follow the kinematic command z_c (with its derivative
+    zc_dot), and advances psi_hat (4,) by one RK4 step over dt with the inputs held.
+
+    Parameters
+    ----------
+    K : 2x2 SPD (or scalar k for kI); (4.46): 15.
+    b : b_j > 0 (scalar for all four); (4.46): 0.01.
+    a0, decay : a_j(t) = sigma_j(t) = a0 exp(-decay t) [1/s]; (4.46): 1, 0.01.
+    psi_hat0 : initial psi_hat (4,), default 0.
+    """
+
+    def __init__(self, K=15.0, b=0.01, a0: float = 1.0, decay: float = 0.01, psi_hat0=None):
+        from ocp.native import NativeFunction
+        from ocp.unicycle import H_matrix
+
+        self.gains = RobustGains.make(np.eye(2) * K if np.ndim(K) == 0 else K, b, a0, decay)
+        t, dt = ca.SX.sym("t"), ca.SX.sym("dt")
+        pose, z, z_c, zc_dot, psi = (ca.SX.sym(n, k) for n, k in (("pose", 3), ("z", 2), ("z_c", 2), ("zc_dot", 2),
+                                                                  ("psi", 4)))
+        H = H_matrix(pose[2])
+        H_dot = ca.jacobian(ca.vec(H), pose[2]).reshape((3, 2)) * z[1]
+        phi = regressor_norms(H, H_dot, ca.mtimes(H, z), z_c, zc_dot)
+
+        def f(tt, ps):
+            return law(self.gains, tt, z - z_c, phi, ps)
+
+        tau, k1 = f(t, psi)
+        k2 = f(t + dt / 2, psi + dt / 2 * k1)[1]
+        k3 = f(t + dt / 2, psi + dt / 2 * k2)[1]
+        k4 = f(t + dt, psi + dt * k3)[1]
+        arg = ca.vertcat(t, dt, pose, z, z_c, zc_dot, psi)
+        self._fn = NativeFunction(ca.Function("robust_step", [arg], [ca.densify(
+            ca.vertcat(tau, psi + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)))]))
+        self.psi_hat = np.zeros(4) if psi_hat0 is None else validate.vector("psi_hat0", psi_hat0, 4)
+
+    def step(self, t: float, pose, z, z_c, zc_dot, dt: float = 1e-3) -> np.ndarray:
+        out = self._fn(np.concatenate([(t, dt), pose, z, z_c, zc_dot, self.psi_hat]))
+        self.psi_hat = out[2:]
+        return out[:2]

@@ -44,3 +44,39 @@ def law(g: SlotineLiGains, joint_regressor: ca.Function, q, qd, q_d, qd_d, qdd_d
     tau = ca.mtimes(Y, psi_hat) - ca.mtimes(ca.DM(g.K_D), s)
     psi_dot = -ca.solve(ca.DM(g.Gamma), ca.mtimes(Y.T, s))
     return tau, psi_dot, s
+
+
+class SlotineLiController:
+    """Slotine-Li adaptive joint-space position control of a 2-link arm, for a user's loop.
+
+    ``step(t, q, qd, q_d, qd_d, qdd_d, dt)`` returns tau for the desired joint trajectory and
+    advances Psi_hat by one RK4 step over dt.  Parameters: ``arm`` (as
+    :class:`controllers.impedance.AdaptiveImpedanceController`), Lambda_q [1/s], K_D [N m s/rad],
+    Gamma (scalars mean kI; ch2-mds-arm: 20, 2, 0.05), psi_hat0_scale (Psi_hat(0) = scale Psi).
+    """
+
+    def __init__(self, arm="chapter-2", Lambda_q=20.0, K_D=2.0, Gamma=0.05, psi_hat0_scale: float = 0.5):
+        from ocp.arm import resolve
+
+        from .impedance import ArmControllerStep
+
+        self.arm = resolve(arm)
+        self.gains = SlotineLiGains.make(Lambda_q, K_D, Gamma)
+        q, qd, q_d, qd_d, qdd_d = (ca.SX.sym(n, 2) for n in ("q", "qd", "q_d", "qd_d", "qdd_d"))
+
+        def control(inputs, w):
+            tau, psi_dot, _ = law(self.gains, self.arm.joint_regressor, q, qd, q_d, qd_d, qdd_d, w)
+            return tau, psi_dot
+
+        self._impl = ArmControllerStep()
+        self._impl._compile("slotine_li_step", [q, qd, q_d, qd_d, qdd_d],
+                            validate.positive("psi_hat0_scale", psi_hat0_scale, allow_zero=True) * self.arm.psi,
+                            control)
+
+    @property
+    def psi_hat(self) -> np.ndarray:
+        return self._impl.state
+
+    def step(self, t: float, q, qd, q_d, qd_d, qdd_d, dt: float = 1e-3) -> np.ndarray:
+        return self._impl._call(t, dt, *(validate.vector(n, v, 2) for n, v in (
+            ("q", q), ("qd", qd), ("q_d", q_d), ("qd_d", qd_d), ("qdd_d", qdd_d))))

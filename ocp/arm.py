@@ -140,3 +140,16 @@ def _build(p: ArmParameters) -> dict:
         "forward_dynamics": F("qdd", [q, qd, tau, f, psi], [qdd], ["q", "qd", "tau", "f", "psi"], ["qdd"]),
         "energy": F("energy", [q, qd, psi], [T + Vg], ["q", "qd", "psi"], ["E"]),
     }
+
+
+#: the parameter sets of the thesis by name (Table 3.1, Table 3.2, the chapter-2 arm of 2.3.1)
+NAMED = {"table-3.1": TABLE_3_1, "table-3.2": TABLE_3_2, "chapter-2": ARM_2_3_1}
+
+
+def resolve(arm) -> TwoLinkArm:
+    """A :class:`TwoLinkArm` given one, or the named parameter set (``NAMED``)."""
+    if isinstance(arm, TwoLinkArm):
+        return arm
+    if arm not in NAMED:
+        raise InputError("arm", f"must be a TwoLinkArm or one of {', '.join(NAMED)}; got {arm!r}")
+    return TwoLinkArm(NAMED[arm])

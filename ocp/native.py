@@ -30,7 +30,7 @@ class NativeFunction:
     ``native`` tells whether the compiled path is in use.  The returned array is a fresh copy.
     """
 
-    def __init__(self, f: ca.Function, *, compile: bool = True):
+    def __init__(self, f: ca.Function, *, compile: bool = True, flags: tuple | None = None):
         if f.n_in() != 1 or f.n_out() != 1 or f.size2_in(0) != 1 or f.size2_out(0) != 1:
             raise ValueError("NativeFunction needs one column-vector input and one column-vector output")
         if not (f.sparsity_in(0).is_dense() and f.sparsity_out(0).is_dense()):
@@ -40,7 +40,9 @@ class NativeFunction:
         self.native = False
         if compile:
             try:
-                self._load(compile_library(f))
+                # -O2 for small functions; -O1 compiles large ones several times faster at ~10 % speed
+                big = f.is_a("SXFunction") and f.n_instructions() > 5000
+                self._load(compile_library(f, flags=flags or (("-O1",) if big else ("-O2",))))
                 self.native = True
             except (OSError, subprocess.CalledProcessError, RuntimeError, FileNotFoundError):
                 self.native = False

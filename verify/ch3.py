@@ -18,7 +18,7 @@ import numpy as np
 from controllers import reference_adaptation as ra
 from controllers.impedance import gains
 from ocp import validate
-from ocp.arm import ARM_2_3_1, TABLE_3_1, TABLE_3_2, TwoLinkArm
+from ocp.arm import NAMED, TwoLinkArm
 from ocp.errors import InputError
 from ocp.force_field import RadialField, Wall
 from ocp.simulate import Trace
@@ -28,7 +28,7 @@ from . import arm_properties
 from .ch3_loop import PARAMETRISATIONS, ArmTrial, TrialSetup
 from .claims import Check, Claim
 
-ARMS = {"table-3.1": TABLE_3_1, "table-3.2": TABLE_3_2, "chapter-2": ARM_2_3_1}
+ARMS = NAMED
 
 SCHEMA = {
     "arm": "table-3.1",

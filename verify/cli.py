@@ -106,6 +106,26 @@ def cmd_scenarios(args) -> int:
     return 0
 
 
+def cmd_check(args) -> int:
+    from . import config, gain_check
+
+    doc = config.load(args.file)
+    for assignment in args.set:
+        config.apply_set(doc, assignment)
+    out = gain_check.check(doc)
+    width = max(len(c["id"]) for c in out["conditions"]) if out["conditions"] else 10
+    lines = [f"{out['controller']}: " + ("every condition holds" if out["holds"] else "a condition FAILS")]
+    for c in out["conditions"]:
+        margin = "-" if c["margin"] is None else f"{c['margin']:.4g}"
+        verdict = "pass" if c["holds"] else "FAIL"
+        lines.append(f"  {verdict}  {c['id']:<{width}}  {c['equations']:<22} margin {margin:>10}  {c['detail']}")
+    for key in ("sigma_interval", "sigma_best", "rho", "note"):
+        if out.get(key) is not None:
+            lines.append(f"  {key} = {out[key]}")
+    _print(args, out, "\n".join(lines))
+    return 0 if out["holds"] else 1
+
+
 def _flat_text(d: dict, prefix: str = "") -> str:
     lines = []
     for k, v in d.items():
@@ -178,6 +198,8 @@ def parser() -> argparse.ArgumentParser:
     lqr = add("lqr", cmd_lqr, "interaction LQR ground truth: P, K, impedance, residual, eigenvalues", file=True)
     lqr.add_argument("--control", action="store_true", help="also cross-check with python-control (slower)")
     add("adp", cmd_adp, "impedance adaptation on a simulated environment: K per iteration, error to LQR", file=True)
+    add("check", cmd_check, "closed-form gain conditions of a controller: pass/fail, margins, best sigma and rho",
+        file=True)
     add("scenarios", cmd_scenarios, "list the built-in scenarios, or one scenario's parameters",
         name_arg="optional", sets=False)
     sim = add("simulate", cmd_simulate, "run a scenario and print summary metrics", name_arg="required")

@@ -1,0 +1,159 @@
+r"""The unicycle's kinematic tracking controllers as objects for a user's own loop.
+
+Each takes the robot's pose p = [x, y, theta], the reference pose p_r and reference velocities
+z_r = [v_r, omega_r] at every call of ``step`` and returns the velocity command z_c = [v, omega]:
+
+* :class:`KanayamaController`: Kanayama et al. [77] (no state, no limits).
+* :class:`SaturatedController`: the velocity-constrained law (4.24)-(4.30): soft saturation
+  (4.26), auxiliary state eta of (4.27) with dead zone chi, least-squares z_0 of (4.30).
+* :class:`BarrierLyapunovController`: the same with the keep-out barriers (5.9)-(5.17) of any
+  number of (static or walking) humans and the continuous soft saturation (5.8).
+
+The symbolic laws are those of :mod:`controllers.kinematic`; ``step`` holds its inputs over dt
+and integrates eta with one RK4 step, all in one compiled call (:mod:`ocp.native`).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ocp import validate
+from ocp.errors import InputError
+from ocp.native import NativeFunction
+from ocp.proxemics import Human
+from ocp.unicycle import H_matrix, kanayama_error, kanayama_terms
+
+from . import kinematic
+
+
+def _scalar_or_matrix(name: str, value, n: int = 3) -> np.ndarray:
+    """kI for a scalar k (the thesis writes L1 = 10 I), else an n x n matrix."""
+    if np.ndim(value) == 0:
+        return validate.positive(name, value) * np.eye(n)
+    return validate.square(name, value, n)
+
+
+class _KinematicController:
+    """Shared call machinery: one compiled function [t, dt, p, p_r, z_r, eta] -> [z_c, eta_next]."""
+
+    n_eta = 0
+
+    def _compile(self, name: str, law) -> None:
+        t, dt = ca.SX.sym("t"), ca.SX.sym("dt")
+        p, p_r, z_r = ca.SX.sym("p", 3), ca.SX.sym("p_r", 3), ca.SX.sym("z_r", 2)
+        eta = ca.SX.sym("eta", self.n_eta) if self.n_eta else ca.SX.zeros(0)
+        e = kanayama_error(p_r, p)
+        z_c, eta_dot_fn = law(t, p, e, z_r)
+        if self.n_eta:
+            k1 = eta_dot_fn(eta)
+            k2 = eta_dot_fn(eta + dt / 2 * k1)
+            k3 = eta_dot_fn(eta + dt / 2 * k2)
+            k4 = eta_dot_fn(eta + dt * k3)
+            eta_next = eta + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            z_c = z_c(eta)
+        else:
+            eta_next = ca.SX.zeros(0)
+        arg = ca.vertcat(t, dt, p, p_r, z_r, eta)
+        self._fn = NativeFunction(ca.Function(name, [arg], [ca.densify(ca.vertcat(z_c, eta_next))]))
+        self.eta = np.zeros(self.n_eta)
+
+    def step(self, t: float, pose, p_r, z_r, dt: float = 1e-3) -> np.ndarray:
+        """z_c = [v, omega] for the robot at ``pose`` tracking ``p_r``, ``z_r``; advances eta by dt."""
+        arg = np.concatenate([(t, dt), validate.vector("pose", pose, 3), validate.vector("p_r", p_r, 3),
+                              validate.vector("z_r", z_r, 2), self.eta])
+        out = self._fn(arg)
+        self.eta = out[2:]
+        return out[:2]
+
+    def reset(self) -> None:
+        """eta = 0 (the auxiliary system's initial state)."""
+        self.eta = np.zeros(self.n_eta)
+
+
+class KanayamaController(_KinematicController):
+    """Kanayama's law [77]: v = v_r cos e_th + k_x e_x, omega = omega_r + v_r (k_y e_y + k_theta sin e_th).
+
+    Parameters: k_x [1/s], k_y [1/m^2], k_theta [1/m] (defaults 10, 64, 16).
+    """
+
+    def __init__(self, k_x: float = 10.0, k_y: float = 64.0, k_theta: float = 16.0):
+        self.gains = tuple(validate.positive(n, v) for n, v in (("k_x", k_x), ("k_y", k_y), ("k_theta", k_theta)))
+        self._compile("kanayama_step", lambda t, p, e, z_r: (kinematic.kanayama(e, z_r, self.gains), None))
+
+
+class SaturatedController(_KinematicController):
+    """The velocity-constrained kinematic law (4.24)-(4.30).
+
+    Parameters
+    ----------
+    L1, L2, L3 : gains (scalar k for kI, or 3x3 SPD); (4.46): 10, 20, 20.
+    chi : dead zone of the auxiliary system (4.27) (> 0); (4.46): 0.02.
+    v_max [m/s], omega_max [rad/s] : command limits k; (4.46): 0.35, 0.3.
+    saturation : "unit-slope" (ricl's reading of (4.26)) or "as-printed".
+    """
+
+    n_eta = 3
+
+    def __init__(self, L1=10.0, L2=20.0, L3=20.0, chi: float = 0.02, v_max: float = 0.35, omega_max: float = 0.3,
+                 saturation: str = "unit-slope"):
+        if saturation not in ("unit-slope", "as-printed"):
+            raise InputError("saturation", f"must be 'unit-slope' or 'as-printed'; got {saturation!r}")
+        self.kg = kinematic.SaturatedGains.make(_scalar_or_matrix("L1", L1), _scalar_or_matrix("L2", L2),
+                                                _scalar_or_matrix("L3", L3), chi, v_max, omega_max)
+        unit = saturation == "unit-slope"
+
+        def law(t, p, e, z_r):
+            return (lambda eta: kinematic.saturated(self.kg, e, eta, z_r, unit)[0],
+                    lambda eta: kinematic.saturated(self.kg, e, eta, z_r, unit)[1])
+
+        self._compile("saturated_step", law)
+
+
+class BarrierLyapunovController(_KinematicController):
+    """The barrier-Lyapunov kinematic law (5.9)-(5.17) with keep-out zones and velocity limits.
+
+    Parameters
+    ----------
+    humans : list of :class:`ocp.proxemics.Human` (centre at t = 0, velocity, Q, radius); the
+        barrier g of (5.9) of each enters (5.13)/(5.15).
+    L1, L2, L3, chi : as :class:`SaturatedController`; (5.6): 114, 3.3, 0.4, 0.001.
+    v_max [m/s], omega_max [rad/s] : command limits; (5.6): 0.4, 0.4.
+    """
+
+    n_eta = 3
+
+    def __init__(self, humans: list[Human], L1=114.0, L2=3.3, L3=0.4, chi: float = 0.001, v_max: float = 0.4,
+                 omega_max: float = 0.4):
+        if not isinstance(humans, (list, tuple)) or not all(isinstance(h, Human) for h in humans):
+            raise InputError("humans", "must be a list of ocp.proxemics.Human")
+        self.humans = list(humans)
+        self.kg = kinematic.SaturatedGains.make(_scalar_or_matrix("L1", L1), _scalar_or_matrix("L2", L2),
+                                                _scalar_or_matrix("L3", L3), chi, v_max, omega_max)
+
+        def law(t, p, e, z_r):
+            xi = p[0:2]
+            F_e, G_e = kanayama_terms(e, z_r)
+            S = ca.mtimes(ca.horzcat(ca.DM.eye(2), ca.DM.zeros(2, 1)), H_matrix(p[2]))
+            gs = [h.g(xi, t) for h in self.humans]
+            h, n = kinematic.barrier_terms(e, G_e, F_e, [(g, ca.jacobian(g, xi), ca.jacobian(g, t)) for g in gs], S)
+
+            def full(eta):
+                return kinematic.saturated(self.kg, e, eta, z_r, h=h, n=n,
+                                           saturation=lambda z: kinematic.sine_saturation(z, self.kg.k))
+            return (lambda eta: full(eta)[0], lambda eta: full(eta)[1])
+
+        self._compile("blf_step", law)
+
+    def barrier(self, pose, t: float = 0.0) -> np.ndarray:
+        """g of (5.9) for each human at the robot's position (> 0 outside every zone)."""
+        xi = validate.vector("pose", pose, 3)[:2]
+        d = [xi - h.center - h.velocity * t for h in self.humans]
+        return np.array([di @ h.Q @ di - h.radius**2 for di, h in zip(d, self.humans, strict=True)])
+
+    def step(self, t: float, pose, p_r, z_r, dt: float = 1e-3) -> np.ndarray:
+        g = self.barrier(pose, t)
+        if np.any(g <= 0):
+            raise InputError("pose", f"inside human {int(np.argmin(g))}'s zone (g = {g.min():.3g} <= 0): (5.9) "
+                             "is undefined there (Theorem 4 needs g(xi(0)) > 0)")
+        return super().step(t, pose, p_r, z_r, dt)

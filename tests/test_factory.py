@@ -1,0 +1,131 @@
+"""controllers.make: every controller and filter, its step() against closed forms or the scenario
+loops it was taken from, and parameter errors named."""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import controllers
+from ocp.errors import InputError
+from ocp.proxemics import Human
+
+NEEDS = {"blf-kinematic": {"humans": [Human.make([1.0, -0.3], radius=0.4)]},
+         "cbf-unicycle": {"humans": [Human.make([1.0, -0.3], radius=0.4)]},
+         "impedance-adaptation": {"Q": np.eye(3), "R": np.eye(1), "K0": [[-1.0, -1.0, 1.0]]}}
+
+
+@pytest.mark.parametrize("name", controllers.available())
+def test_every_controller_is_made_from_its_documented_defaults(name):
+    c = controllers.make(name, **NEEDS.get(name, {}))
+    assert hasattr(c, "step") or hasattr(c, "run")
+    assert type(c).__doc__ and "Parameters" in type(c).__doc__ or "Parameters:" in type(c).__doc__
+    with pytest.raises(InputError) as e:
+        controllers.make(name, no_such_gain=1.0)
+    assert e.value.field == f"{name}.no_such_gain"
+
+
+def test_kanayama_step_is_the_closed_form(rng):
+    c = controllers.make("kanayama", k_x=10.0, k_y=64.0, k_theta=16.0)
+    for _ in range(5):
+        p, p_r, z_r = rng.normal(size=3), rng.normal(size=3), rng.normal(size=2)
+        th = p[2]
+        ex = np.cos(th) * (p_r[0] - p[0]) + np.sin(th) * (p_r[1] - p[1])
+        ey = -np.sin(th) * (p_r[0] - p[0]) + np.cos(th) * (p_r[1] - p[1])
+        eth = p_r[2] - p[2]
+        expected = [z_r[0] * np.cos(eth) + 10 * ex, z_r[1] + z_r[0] * (64 * ey + 16 * np.sin(eth))]
+        np.testing.assert_allclose(c.step(0.0, p, p_r, z_r), expected, rtol=1e-12, atol=1e-12)
+
+
+def _reference(speed):
+    from verify import ch4
+
+    t = ca.SX.sym("t")
+    return ca.Function("ref", [t], list(ch4.reference(t, speed, 0.0)))
+
+
+def _unicycle_rk4(pose, z, dt):
+    def f(p):
+        return np.array([z[0] * np.cos(p[2]), z[0] * np.sin(p[2]), z[1]])
+    k1 = f(pose)
+    k2 = f(pose + dt / 2 * k1)
+    k3 = f(pose + dt / 2 * k2)
+    return pose + dt / 6 * (k1 + 2 * k2 + 2 * k3 + f(pose + dt * k3))
+
+
+def test_blf_controller_in_a_loop_reproduces_the_ch5_kobuki_scenario():
+    # same law, same dt; the loop holds the command over each step (the scenario integrates it
+    # continuously), so the two differ at O(dt): measured 5e-5 m after 5 s
+    from verify import scenarios
+
+    sc = scenarios.get("ch5-kobuki")
+    end = sc.run(sc.resolve(["horizon=5"])).trace.x[-1, :3]
+    c = controllers.make("blf-kinematic", humans=[Human.make([1.0, -0.3], radius=0.4)])
+    ref, pose, dt = _reference(0.2), np.zeros(3), 1e-3
+    for k in range(5000):
+        p_r, z_r = (np.asarray(v).ravel() for v in ref(k * dt))
+        pose = _unicycle_rk4(pose, c.step(k * dt, pose, p_r, z_r, dt), dt)
+    assert np.abs(pose - end).max() < 5e-4
+
+
+def test_saturated_controller_respects_its_limits_and_runs_eta():
+    c = controllers.make("saturated-kinematic", v_max=0.35, omega_max=0.3)
+    z = c.step(0.0, np.zeros(3), [5.0, -3.0, 2.0], [1.0, 1.0])
+    assert abs(z[0]) < 0.35 and abs(z[1]) < 0.3
+    c.eta = np.array([0.1, 0.0, 0.0])                     # outside the dead zone chi = 0.02
+    c.step(0.0, np.zeros(3), [0.1, 0.0, 0.0], [0.1, 0.0], dt=1e-3)
+    assert c.eta[0] < 0.1                                 # (4.27): eta' = -L1 eta - ... decays
+
+
+def test_robust_dynamic_with_zero_estimate_is_proportional():
+    # psi_hat = 0: tau = -K e_z exactly (4.39)
+    c = controllers.make("robust-dynamic", K=15.0)
+    tau = c.step(0.0, [0.0, 0.0, 0.3], [0.1, 0.05], [0.12, 0.0], [0.0, 0.0])
+    np.testing.assert_allclose(tau, -15.0 * (np.array([0.1, 0.05]) - [0.12, 0.0]), rtol=1e-12)
+    assert np.all(c.psi_hat > 0)                          # (4.40) grows psi_hat while e_z != 0
+
+
+def test_neural_controller_refuses_a_velocity_outside_its_barrier():
+    c = controllers.make("neural-dynamic", nodes=10)
+    assert np.all(np.isfinite(c.step(0.0, [0.0, 0.0, 0.0], [0.05, 0.0], [0.06, 0.0], [0.0, 0.0])))
+    with pytest.raises(InputError) as e:
+        c.step(0.0, [0.0, 0.0, 0.0], [0.2, 0.0], [0.06, 0.0], [0.0, 0.0])
+    assert e.value.field == "z"
+
+
+def test_adaptive_impedance_in_a_loop_reproduces_the_chapter3_trial():
+    # free space (K_E = 0), the thesis's reference x_r(theta) of (3.45): the controller in a
+    # user loop (command held over each step) and the compiled chapter-3 trial agree to O(dt)
+    from ocp.trajectory import quadratic_reference
+    from verify import ch3
+    from verify.ch3_loop import ArmTrial
+
+    cfg = {**ch3.SCHEMA, "field": {**ch3.SCHEMA["field"], "stiffness": 0.0}}
+    trial = ArmTrial(ch3.setup(cfg))
+    theta = np.array([0.3, 0.25])
+    end = trial.run(theta).signals["x"][2000]
+    st = trial.setup
+    arm = st.arm
+    home = np.asarray(arm.fk(st.q0)).ravel()
+    c = controllers.make("adaptive-impedance", x_home=home)
+    s = ca.SX.sym("s")
+    xr = ca.Function("xr", [s], [quadratic_reference(theta, st.x_start, st.x_end, s)])
+    q, qd, dt = st.q0.copy(), np.zeros(2), st.dt
+    fd = arm.forward_dynamics
+    for k in range(2000):
+        tau = c.step(k * dt, q, qd, [0.0, 0.0], np.asarray(xr(min(k * dt / st.duration, 1.0))).ravel(), dt)
+
+        def f(x, tau=tau):
+            return np.concatenate([x[2:], np.asarray(fd(x[:2], x[2:], tau, [0.0, 0.0], arm.psi)).ravel()])
+        x = np.concatenate([q, qd])
+        k1 = f(x)
+        k2 = f(x + dt / 2 * k1)
+        k3 = f(x + dt / 2 * k2)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + f(x + dt * k3))
+        q, qd = x[:2], x[2:]
+    assert np.abs(np.asarray(arm.fk(q)).ravel() - home - end).max() < 1e-3
+
+
+def test_parameters_lists_defaults_and_refuses_unknown_names():
+    assert controllers.factory.parameters("kanayama") == {"k_x": 10.0, "k_y": 64.0, "k_theta": 16.0}
+    with pytest.raises(InputError):
+        controllers.factory.parameters("pid")

@@ -1,0 +1,109 @@
+"""`ricl check`: each controller's closed-form conditions, against closed forms and the thesis's gains,
+and broken gains that must be pinpointed."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from ocp.errors import InputError
+from verify.gain_check import check
+
+THESIS_4_46 = {"L1": 10.0, "L2": 20.0, "L3": 20.0, "chi": 0.02, "v_max": 0.35, "omega_max": 0.3}
+
+
+def _by_id(out):
+    return {c["id"]: c for c in out["conditions"]}
+
+
+def test_chapter4_gains_fail_the_printed_condition_and_pass_the_proofs():
+    out = check({"controller": "saturated-kinematic", "gains": THESIS_4_46})
+    c = _by_id(out)
+    assert not c["gains-4.34"]["holds"] and c["gains-4.33"]["holds"]
+    # scalar gains: sigma in (0.5 L3^2 / L1, L2 / 0.5) = (20, 40), closed form
+    assert out["sigma_interval"] == pytest.approx([20.0, 40.0], rel=1e-9)
+    # rho(sigma) = min(2 (L1 - 0.5 L3^2/sigma), 2 (L2 - 0.5 sigma)) is maximal where the two meet
+    s = out["sigma_best"]
+    assert 2 * (10 - 200 / s) == pytest.approx(2 * (20 - 0.5 * s), rel=1e-9) == pytest.approx(out["rho"], rel=1e-9)
+    assert not out["holds"] and "note" in out
+
+
+def test_scalar_kinematic_condition_matches_its_closed_form():
+    # (4.34) as printed holds iff L3^2 < L1 L2 for scalar gains
+    for L3, expected in ((14.0, True), (14.2, False)):
+        out = check({"controller": "saturated-kinematic", "gains": {**THESIS_4_46, "L3": L3}})
+        assert _by_id(out)["gains-4.34"]["holds"] is expected
+
+
+def test_indefinite_gain_is_pinpointed():
+    L1 = [[1, 0, 0], [0, -1, 0], [0, 0, 1]]
+    out = check({"controller": "saturated-kinematic", "gains": {**THESIS_4_46, "L1": L1}})
+    c = _by_id(out)
+    assert not c["L1-positive-definite"]["holds"] and c["L1-positive-definite"]["margin"] == pytest.approx(-1.0)
+
+
+def test_impedance_factorisation_and_its_failure():
+    ok = check({"controller": "adaptive-impedance", "gains": {"M_D": 0.1, "C_D": 0.7, "G_D": 1.0}})
+    assert ok["holds"]
+    lam, gam = np.diag(ok["Lambda"]), np.diag(ok["Gamma"])
+    np.testing.assert_allclose(lam + gam, 7.0, rtol=1e-12)     # K_C = C_D / M_D
+    np.testing.assert_allclose(lam * gam, 10.0, rtol=1e-12)    # K_G = G_D / M_D
+    bad = check({"controller": "adaptive-impedance", "gains": {"M_D": 0.1, "C_D": 0.3, "G_D": 1.0}})
+    assert not bad["holds"] and not _by_id(bad)["factorisation"]["holds"]
+
+
+def test_reference_adaptation_rate_condition():
+    g = {"sigma": [0.5, 0.5], "gradient_lower": [0.5, 0.2], "gradient_upper": [1.5, 2.0]}
+    c = _by_id(check({"controller": "reference-adaptation", "gains": g}))["rate-3.22"]
+    assert c["holds"] and c["margin"] == pytest.approx(min(0.5 * 0.7, 2 - 0.5 * 3.5))
+    c = _by_id(check({"controller": "reference-adaptation", "gains": {**g, "sigma": [1.0, 1.0]}}))["rate-3.22"]
+    assert not c["holds"]                                       # 1.5 + 2.0 > 2
+    c = _by_id(check({"controller": "reference-adaptation", "gains": {"eta": 2.5}}))["rate-algorithm1"]
+    assert not c["holds"]
+
+
+def test_adp_rank_and_stabilising_K0():
+    tables = {"environment": {"kind": "mass-damping-stiffness", "M": 1.0, "C": 1.0, "G": 1.0},
+              "reference": {"U": -0.5, "V": 1.0, "z0": 0.2}, "weights": {"Q1": 1.0, "Q2": 1.0, "R": 1.0}}
+    out = check({"controller": "impedance-adaptation", "gains": {"interval": 0.5, "explore_time": 2.0}, **tables})
+    assert not _by_id(out)["rank-intervals"]["holds"]           # 4 intervals for 3*4/2 + 3 = 9 unknowns
+    assert _by_id(out)["K0-stabilising"]["holds"]
+    # the model is x'' = -x' - x - f with f = -K0 xi: K0 = [5, 5, 0] gives x'' = 4x' + 4x (unstable)
+    out = check({"controller": "impedance-adaptation", "gains": {"K0": [[5.0, 5.0, 0.0]]}, **tables})
+    assert not _by_id(out)["K0-stabilising"]["holds"]
+
+
+def test_neural_and_blf_and_cbf_preconditions():
+    out = check({"controller": "neural-dynamic", "gains": {}, "state": {"z0": [0.2, 0.0]}})
+    c = _by_id(out)
+    assert not c["precondition-z0"]["holds"]                    # |v(0)| = 0.2 > k_a = 0.15
+    assert out["rho2"] == pytest.approx(min(22.0, 0.1 * 0.02, 0.1 * 0.02))
+    humans = [{"center": [1.0, -0.3], "radius": 0.4}]
+    out = check({"controller": "blf-kinematic", "gains": {"humans": humans}, "state": {"initial_pose": [1.0, -0.1, 0]}})
+    assert not _by_id(out)["precondition-g0-human0"]["holds"]
+    out = check({"controller": "cbf-unicycle", "gains": {"humans": humans}, "state": {"initial_pose": [0.0, 0.0, 0]}})
+    assert out["holds"]
+
+
+@pytest.mark.parametrize("doc, field", [({"gains": {}}, "controller"), ({"controller": "pid"}, "controller"),
+                                        ({"controller": "kanayama", "gains": {"k_z": 1}}, "gains.k_z"),
+                                        ({"controller": "kanayama", "extra": {}}, "extra")])
+def test_bad_input_names_the_field(doc, field):
+    with pytest.raises(InputError) as e:
+        check(doc)
+    assert e.value.field == field
+
+
+def test_cli_exit_codes_and_json(tmp_path):
+    f = tmp_path / "sat.toml"
+    f.write_text('controller = "saturated-kinematic"\n[gains]\nL1 = 10\nL2 = 20\nL3 = 20\n')
+    r = subprocess.run([sys.executable, "-m", "verify.cli", "check", str(f), "--json"], capture_output=True, text=True)
+    assert r.returncode == 1 and json.loads(r.stdout)["controller"] == "saturated-kinematic"
+    r = subprocess.run([sys.executable, "-m", "verify.cli", "check", str(f), "--set", "gains.L3=10"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0 and "every condition holds" in r.stdout
+    r = subprocess.run([sys.executable, "-m", "verify.cli", "check", str(f), "--set", "gains.L4=1"],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "gains.L4" in r.stderr and "Traceback" not in r.stderr

@@ -1,0 +1,290 @@
+"""``ricl check``: the closed-form gain conditions the thesis states for each controller, the
+tighter ones its own proofs imply where they differ, and the preconditions on an initial state.
+
+Input (TOML/JSON): ``controller`` (a name from ``controllers.available()``), a ``[gains]`` table
+with that controller's parameter names (a scalar stands for kI wherever the thesis writes kI),
+and, where a condition needs them, ``[state]`` (initial pose, velocities, joint state) and the
+``[environment]``, ``[reference]``, ``[weights]`` tables of ``ricl adp`` (impedance adaptation).
+Each condition: ``{id, equations, holds, margin, detail}`` (margin >= 0 when it holds).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+import controllers
+from controllers import kinematic
+from ocp.errors import InputError
+
+
+@dataclass
+class Condition:
+    id: str
+    equations: str
+    holds: bool
+    margin: float | None
+    detail: str
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["margin"] = None if self.margin is None or not np.isfinite(self.margin) else float(self.margin)
+        return d
+
+
+def _cond(id_, eq, margin, detail) -> Condition:
+    return Condition(id_, eq, bool(margin >= 0), float(margin), detail)
+
+
+def _matrix(name, value, n):
+    a = np.asarray(value, float)
+    if a.ndim == 0:
+        return float(a) * np.eye(n)
+    if a.shape != (n, n):
+        raise InputError(f"gains.{name}", f"must be a scalar (for kI) or {n}x{n}; got shape {a.shape}")
+    return a
+
+
+def _min_eig(name, value, n) -> float:
+    a = _matrix(name, value, n)
+    return float(np.linalg.eigvalsh(0.5 * (a + a.T)).min())
+
+
+def _positive(id_, eq, name, value, what="> 0") -> Condition:
+    v = np.atleast_1d(np.asarray(value, float))
+    return _cond(id_, eq, float(v.min()), f"{name} = {v.tolist() if v.size > 1 else float(v[0])} (needs {what})")
+
+
+def _pd(id_, eq, name, value, n) -> Condition:
+    m = _min_eig(name, value, n)
+    return _cond(id_, eq, m, f"lambda_min({name}) = {m:.4g} (needs > 0)")
+
+
+# -- kinematic controllers (4.33)/(4.34), (5.20)/(5.21) ------------------------------------------
+def _kinematic(g: dict, state: dict, blf: bool) -> tuple[list, dict]:
+    eq_print, eq_proof = ("(5.21)", "(5.20)") if blf else ("(4.34)", "(4.33)")
+    L1, L2, L3 = (_matrix(k, g[k], 3) for k in ("L1", "L2", "L3"))
+    conds = [_pd(f"{k}-positive-definite", "(4.27)" if k != "L2" else "(4.30)", k, g[k], 3) for k in ("L1", "L2")]
+    conds += [_positive("chi-positive", "(4.27)", "chi", g["chi"]),
+              _positive("limits-positive", "(4.24)", "[v_max, omega_max]", [g["v_max"], g["omega_max"]])]
+    extra = {}
+    for factor, eq, label in ((1.0, eq_print, "as printed"), (0.5, eq_proof, "implied by the proof (factor 0.5)")):
+        r = kinematic.rho_condition(L1, L2, L3, factor=factor)
+        if r["holds"]:
+            lo, hi = r["sigma_interval"]
+            detail = (f"{label}: L1 - {factor:g} sigma^-1 L3'L3 > 0 and L2 - {factor:g} sigma I > 0 for sigma in "
+                      f"({lo:.4g}, {hi:.4g}); best sigma = {r['sigma_best']:.4g}, rho = {r['rho']:.4g}")
+        else:
+            detail = (f"{label}: no sigma > 0 makes both L1 - {factor:g} sigma^-1 L3'L3 and L2 - {factor:g} sigma I "
+                      f"positive definite (best rho = {r['rho']:.4g}); raise L1 or L2 or lower L3 (scalar gains: "
+                      f"needs {factor:g}^2 L3^2 < L1 L2)")
+        conds.append(_cond(f"gains-{eq.strip('()')}", eq, r["rho"] if r["holds"] else min(r["rho"], -1e-300), detail))
+        extra[{1.0: "printed", 0.5: "proof"}[factor]] = r
+    proof = extra["proof"]
+    out = {"sigma_interval": proof["sigma_interval"], "sigma_best": proof["sigma_best"], "rho": proof["rho"],
+           "printed": {k: extra["printed"][k] for k in ("holds", "sigma_interval", "sigma_best", "rho")}}
+    if extra["proof"]["holds"] and not extra["printed"]["holds"]:
+        out["note"] = (f"the gains fail {eq_print} as printed but satisfy {eq_proof}, which is what the proof of "
+                       f"V1' <= -rho V1 uses (docs/deviations.md)")
+    if blf:
+        conds += _blf_precondition(g, state)
+    return conds, out
+
+
+def _humans(g: dict) -> list:
+    from .ch4_social import humans_of
+
+    return humans_of({"humans": g.get("humans") or []})
+
+
+def _blf_precondition(g: dict, state: dict) -> list:
+    humans = _humans(g)
+    if "initial_pose" not in state or not humans:
+        return []
+    xi = np.asarray(state["initial_pose"], float)[:2]
+    out = []
+    for i, h in enumerate(humans):
+        d = xi - h.center
+        gi = float(d @ h.Q @ d - h.radius**2)
+        out.append(_cond(f"precondition-g0-human{i}", "(5.9), Theorem 4", gi,
+                         f"g(xi(0)) = {gi:.4g} for human {i} (needs > 0: the robot starts outside the zone)"))
+    return out
+
+
+# -- the others --------------------------------------------------------------------------------
+def _impedance(g: dict, state: dict) -> tuple[list, dict]:
+    from controllers.impedance import factorise
+
+    M, C, G = (_matrix(k, g[k], 2) for k in ("M_D", "C_D", "G_D"))
+    conds = [_pd("M_D-positive-definite", "(3.25)", "M_D", M, 2), _pd("K-positive-definite", "(3.34)", "K", g["K"], 2),
+             _pd("Gamma_psi-positive-definite", "(3.35)", "Gamma_psi", g["Gamma_psi"], 5)]
+    K_C, K_G = np.linalg.solve(M, C), np.linalg.solve(M, G)
+    # scalar-like test of the discriminant along each eigen-direction of K_C (K_C, K_G commuting)
+    disc = float(np.min(np.linalg.eigvals(K_C @ K_C - 4 * K_G).real))
+    try:
+        Lam, Gam = factorise(K_C, K_G)
+        conds.append(_cond("factorisation", "(3.26)", max(disc, 0.0),
+                           f"Lambda + Gamma = K_C, Lambda Gamma = K_G with Lambda = {np.diag(Lam).round(6).tolist()}, "
+                           f"Gamma = {np.diag(Gam).round(6).tolist()} (both positive definite)"))
+        extra = {"Lambda": Lam.tolist(), "Gamma": Gam.tolist()}
+    except InputError as e:
+        conds.append(_cond("factorisation", "(3.26)", min(disc, -1e-300),
+                           f"no positive definite Lambda, Gamma: {str(e).split(': ', 1)[1]} (scalar target: needs "
+                           "C_D^2 >= 4 M_D G_D, an over- or critically damped impedance)"))
+        extra = {}
+    return conds, extra
+
+
+def _reference(g: dict, state: dict) -> tuple[list, dict]:
+    conds, extra = [], {}
+    if g.get("learner", "algorithm1") == "algorithm1":
+        eta = float(g.get("eta", 1.0))
+        conds.append(_cond("rate-algorithm1", "(3.21)-(3.22)", 1.0 - abs(1.0 - eta),
+                           f"Algorithm 1 picks sigma_k = eta s_k/(m |g_k|), so |1 - g sigma| = |1 - eta| = "
+                           f"{abs(1 - eta):.4g} (needs < 1 when the signs are right: 0 < eta < 2)"))
+    if "sigma" in g:
+        sig = np.atleast_1d(np.asarray(g["sigma"], float))
+        lo = np.atleast_1d(np.asarray(g.get("gradient_lower"), float)) if "gradient_lower" in g else None
+        hi = np.atleast_1d(np.asarray(g.get("gradient_upper"), float)) if "gradient_upper" in g else None
+        if lo is None or hi is None:
+            raise InputError("gains.gradient_lower", "a rate sigma is checked against gradient bounds: give "
+                             "gradient_lower and gradient_upper (alpha_k, beta_k of (3.22))")
+        if not (sig.size == lo.size == hi.size):
+            raise InputError("gains.sigma", "sigma, gradient_lower and gradient_upper must have one entry per theta_k")
+        if np.any(lo * hi <= 0):
+            conds.append(_cond("rate-3.22", "(3.22)", -1.0, "a gradient component's sign is unknown (its bounds "
+                               "straddle 0): no fixed sigma satisfies |1 - g sigma| < 1; use Algorithm 1's 2^m sign "
+                               "trials"))
+        else:
+            s = sig * np.sign(lo)
+            a, b = np.abs(np.minimum(np.abs(lo), np.abs(hi))), np.maximum(np.abs(lo), np.abs(hi))
+            low, high = float(a @ s), float(b @ s)
+            thesis = np.sign(lo) / (sig.size * b)
+            conds.append(_cond("rate-3.22", "(3.20)-(3.22)", min(low, 2.0 - high),
+                               f"g sigma ranges over [{low:.4g}, {high:.4g}] for g within the bounds (needs inside "
+                               f"(0, 2)); the thesis's choice sigma_k = 1/(m beta_k) = {thesis.round(6).tolist()}"))
+            extra["sigma_thesis"] = thesis.tolist()
+    return conds, extra
+
+
+def _adp(g: dict, state: dict, tables: dict) -> tuple[list, dict]:
+    from . import config, interaction_input
+
+    missing = [k for k in ("environment", "reference", "weights") if k not in tables]
+    if missing:
+        raise InputError(missing[0], "impedance adaptation is checked on a nominal environment: give the "
+                         "[environment], [reference] and [weights] tables of `ricl adp`")
+    prob = interaction_input.problem(config.merge(interaction_input.SCHEMA, {k: tables[k] for k in (
+        "environment", "reference", "weights")}))
+    A, B = np.asarray(prob.A), np.asarray(prob.B)
+    p, q = A.shape[0], B.shape[1]
+    K0 = np.atleast_2d(np.asarray(g["K0"], float)) if g.get("K0") is not None else prob.default_K0()
+    if K0.shape != (q, p):
+        raise InputError("gains.K0", f"must be {q}x{p} (inputs x states, f = -K0 xi); got {K0.shape}")
+    lam = np.linalg.eigvals(A - B @ K0)
+    conds = [_cond("K0-stabilising", "(2.8), Algorithm step 1", -float(lam.real.max()),
+                   f"max Re eig(A - B K0) = {lam.real.max():.4g} on the nominal environment (needs < 0; "
+                   f"{'given K0' if g.get('K0') is not None else 'default K0: unit damping and stiffness'})")]
+    need = p * (p + 1) // 2 + p * q
+    explore, interval = float(g.get("explore_time", 2.0)), float(g.get("interval", 0.1))
+    have = int(np.floor(explore / interval + 1e-9))
+    conds.append(_cond("rank-intervals", "(2.11)", have - need,
+                       f"{have} intervals planned (explore_time / interval) for {need} unknowns (p(p+1)/2 + pq with "
+                       f"p = {p}, q = {q}); the recorded data's rank is tested again by `ricl adp`"))
+    return conds, {"closed_loop_eigenvalues": [[float(v.real), float(v.imag)] for v in lam]}
+
+
+def _robust(g: dict, state: dict) -> tuple[list, dict]:
+    return [_pd("K-positive-definite", "(4.39)", "K", g["K"], 2), _positive("b-positive", "(4.40)", "b", g["b"]),
+            _positive("a0-positive", "(4.40), 4.4", "a0", g["a0"]),
+            _positive("decay-positive", "4.4", "decay", g["decay"],
+                      "> 0: a_j, sigma_j must decay for the robust terms to vanish")], {}
+
+
+def _neural(g: dict, state: dict) -> tuple[list, dict]:
+    L = np.broadcast_to(np.asarray(g["L_ez"], float), (2,))
+    conds = [_positive(f"{k}-positive", eq, k, g[k]) for k, eq in
+             (("L_ez", "(5.43)"), ("Gamma", "(5.52)"), ("Lambda", "(5.52)"), ("gamma", "(5.52)"), ("beta", "(5.52)"),
+              ("k_a", "(5.28)"))]
+    rho2 = float(min(2 * L.min(), g["beta"] * g["Lambda"], g["gamma"] * g["Gamma"]))
+    conds.append(_cond("rho2-positive", "(5.58)", rho2, f"rho_2 = min(2 L_ez, beta Lambda, gamma Gamma) = {rho2:.4g}"))
+    extra = {"rho2": rho2}
+    if "W_star_bound" in g:
+        B = float(g["W_star_bound"])
+        vs2 = 4 * g["gamma"] / 2 * B**2 + 2 * g["beta"] / 2 * B**2
+        extra.update({"varsigma2": vs2, "varsigma2_over_rho2": vs2 / rho2 if rho2 > 0 else None})
+    if "z0" in state:
+        z0, ka = np.abs(np.asarray(state["z0"], float)), np.asarray(g["k_a"], float)
+        conds.append(_cond("precondition-z0", "(5.28), Theorem 5", float((ka - z0).min()),
+                           f"|z(0)| = {z0.tolist()} against k_a = {ka.tolist()} (needs |z_i(0)| < k_a,i)"))
+    return conds, extra
+
+
+def _cbf_unicycle(g: dict, state: dict) -> tuple[list, dict]:
+    conds = [_positive("gamma-positive", "class-K", "gamma", g["gamma"]),
+             _positive("lookahead-positive", "ricl look-ahead", "lookahead", g["lookahead"]),
+             _positive("box-positive", "command box", "[v_max, omega_max]", [g["v_max"], g["omega_max"]])]
+    humans = _humans(g)
+    if "initial_pose" in state and humans:
+        from controllers.unicycle_cbf import UnicycleSafetyFilter
+
+        f = UnicycleSafetyFilter(humans, v_max=g["v_max"], omega_max=g["omega_max"], lookahead=g["lookahead"],
+                                 gamma=g["gamma"])
+        h = f.qp.constraints(np.asarray(state["initial_pose"], float), 0.0, f.parameters(0.0))[0]
+        conds += [_cond(f"precondition-h0-human{i}", "CBF forward invariance", float(hi),
+                        f"h(x(0)) = {hi:.4g} m for human {i} (needs >= 0: the look-ahead point outside the inflated "
+                        "zone)") for i, hi in enumerate(h)]
+    return conds, {}
+
+
+def _positives_only(names):
+    def check(g, state):
+        return [_positive(f"{k}-positive", "", k, g[k]) for k in names if g.get(k) is not None], {}
+    return check
+
+
+CHECKS = {
+    "saturated-kinematic": lambda g, s: _kinematic(g, s, blf=False),
+    "blf-kinematic": lambda g, s: _kinematic(g, s, blf=True),
+    "adaptive-impedance": _impedance,
+    "reference-adaptation": _reference,
+    "robust-dynamic": _robust,
+    "neural-dynamic": _neural,
+    "cbf-unicycle": _cbf_unicycle,
+    "kanayama": _positives_only(("k_x", "k_y", "k_theta")),
+    "slotine-li": lambda g, s: ([_pd(f"{k}-positive-definite", "2.3.1", k, g[k], 2 if k != "Gamma" else 5)
+                                 for k in ("Lambda_q", "K_D", "Gamma")], {}),
+    "cbf-arm": _positives_only(("alpha1", "alpha2", "tau_max")),
+}
+EXTRA_GAINS = {"reference-adaptation": ("sigma", "gradient_lower", "gradient_upper"),
+               "neural-dynamic": ("W_star_bound",)}
+
+
+def check(doc: dict) -> dict:
+    """Evaluate every condition of ``doc`` (see the module docstring); raises InputError on bad input."""
+    if not isinstance(doc, dict) or "controller" not in doc:
+        raise InputError("controller", f"missing: name one of {', '.join(controllers.available())}")
+    name = doc["controller"]
+    if name not in controllers.available():
+        raise InputError("controller", f"unknown controller {name!r}; available: {', '.join(controllers.available())}")
+    unknown_tables = set(doc) - {"controller", "gains", "state", "environment", "reference", "weights"}
+    if unknown_tables:
+        raise InputError(sorted(unknown_tables)[0], "unknown table; allowed: gains, state, environment, reference, "
+                         "weights")
+    defaults = controllers.factory.parameters(name)
+    given = doc.get("gains", {})
+    unknown = sorted(set(given) - set(defaults) - set(EXTRA_GAINS.get(name, ())))
+    if unknown:
+        raise InputError(f"gains.{unknown[0]}", f"unknown parameter of {name}; allowed: "
+                         f"{', '.join(list(defaults) + list(EXTRA_GAINS.get(name, ())))}")
+    gains = {**defaults, **given}
+    state = doc.get("state", {})
+    if name == "impedance-adaptation":
+        conds, extra = _adp(gains, state, doc)
+    elif name in CHECKS:
+        conds, extra = CHECKS[name](gains, state)
+    else:
+        raise InputError("controller", f"no closed-form conditions are known for {name!r}")
+    return {"controller": name, "holds": all(c.holds for c in conds),
+            "conditions": [c.as_dict() for c in conds], **extra}
