@@ -158,6 +158,12 @@ def test_report_writes_markdown_png_json(tmp_path):
     assert pngs == ["force.png", "gain_error.png", "position.png"]
     data = json.loads((rep / "report.json").read_text())
     assert data["totals"]["violated"] == 0
+    # the gain check of the scenario's gains, and one self-contained page with every figure inside
+    assert data["scenarios"][0]["gain_checks"][0]["controller"] == "impedance-adaptation"
+    assert "Gain check" in (rep / "ch2-ds-plausible" / "README.md").read_text()
+    page = (rep / "index.html").read_text()
+    assert page.count("src='data:image/png;base64,") == len(pngs) and "src='http" not in page
+    assert [r["id"] for r in data["thesis_claims"]][:1] == ["ch2.riccati"]
 
 
 def test_simulate_ch3_summary_fields(capsys):

@@ -2,9 +2,10 @@
 
 Layout of the output folder::
 
-    index.md       front page: every claim of every scenario with its verdict
+    index.md       front page: every thesis claim with its verdicts, every claim evaluation
+    index.html     the same report as one self-contained page (figures embedded)
     report.json    everything below, machine-readable
-    <scenario>/    summary.json, claims.json, one PNG per figure, README.md
+    <scenario>/    summary.json, claims.json, gains.json, one PNG per figure, README.md
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import subprocess
 import time
 from pathlib import Path
 
+from . import gain_check
 from .jsonout import dumps, plain
 
 
@@ -53,6 +55,29 @@ def _md_table(verdicts: list[dict], scenario: str | None = None) -> list[str]:
     return lines
 
 
+def _gain_table(checks: list[dict]) -> list[str]:
+    lines = ["| controller | condition | equations | pass | margin | detail |", "|---|---|---|---|---|---|"]
+    for ch in checks:
+        for c in ch["conditions"]:
+            margin = "-" if c["margin"] is None else f"{c['margin']:.3g}"
+            verdict = "pass" if c["holds"] else "**FAIL**"
+            detail = c["detail"].replace("|", "\\|")
+            lines.append(f"| {ch['controller']} | `{c['id']}` | {c['equations']} | {verdict} | {margin} | {detail} |")
+    return lines
+
+
+def thesis_summary(claims: list[dict]) -> list[dict]:
+    """One row per claim id: its equations and how many scenarios gave each verdict."""
+    rows: dict[str, dict] = {}
+    for v in claims:
+        r = rows.setdefault(v["id"], {"id": v["id"], "equations": v["equations"], "holds": 0, "violated": 0,
+                                      "precondition-failed": 0, "scenarios_violated": []})
+        r[v["verdict"]] += 1
+        if v["verdict"] == "violated":
+            r["scenarios_violated"].append(v["scenario"])
+    return list(rows.values())
+
+
 def write(names: list[str], out: str | Path, progress=None) -> dict:
     """Run ``names`` and write the report to ``out``; returns the index (also report.json)."""
     import matplotlib.pyplot as plt
@@ -72,6 +97,7 @@ def write(names: list[str], out: str | Path, progress=None) -> dict:
         result = sc.run(cfg)
         summary = sc.summary(result)
         verdicts = [dict(v.as_dict(), scenario=name) for v in sc.claims(result)]
+        checks = [gain_check.check(doc) for doc in gain_check.scenario_checks(sc.module, cfg)]
         folder = out / name
         folder.mkdir(exist_ok=True)
         figs = []
@@ -85,14 +111,17 @@ def write(names: list[str], out: str | Path, progress=None) -> dict:
         (folder / "summary.json").write_text(dumps(summary))
         (folder / "claims.json").write_text(dumps(verdicts))
         (folder / "parameters.json").write_text(dumps(cfg))
+        (folder / "gains.json").write_text(dumps(checks))
         md = [f"# {name}", "", sc.description, "", "## Claims", "", *_md_table(verdicts, name), "",
+              "## Gain check (`ricl check` of this scenario's gains)", "",
+              *(_gain_table(checks) if checks else ["(no closed-form gain conditions for this scenario)"]), "",
               "## Summary", "", "```json", dumps(summary), "```", "", "## Figures", ""]
         md += [f"![{f}]({f})" for f in figs]
         md += ["", "## Parameters", "", "```json", dumps(cfg), "```", ""]
         (folder / "README.md").write_text("\n".join(md))
         entries.append({"name": name, "chapter": sc.chapter, "description": sc.description,
                         "claims": verdicts, "summary": summary, "figures": [f"{name}/{f}" for f in figs],
-                        "parameters": cfg, "wall_time_s": wall})
+                        "parameters": cfg, "gain_checks": checks, "wall_time_s": wall})
         all_claims += verdicts
         if progress:
             bad = sum(v["verdict"] == "violated" for v in verdicts)
@@ -106,12 +135,21 @@ def write(names: list[str], out: str | Path, progress=None) -> dict:
           f"{len(entries)} scenarios, {len(all_claims)} claim evaluations: "
           + ", ".join(f"{v} {k}" for k, v in totals.items()) + ".", "",
           "Violated and precondition-failed claims are explained in `docs/deviations.md` of the ricl "
-          "repository.", "", "## Every claim", "", *_md_table(all_claims), "", "## Scenarios", ""]
+          "repository.", "", "## The thesis's claims", "", "| claim | equations | holds | violated | "
+          "precondition failed | violated in |", "|---|---|---|---|---|---|"]
+    summary_rows = thesis_summary(all_claims)
+    md += [f"| `{r['id']}` | {r['equations']} | {r['holds']} | {r['violated']} | {r['precondition-failed']} | "
+           f"{', '.join(r['scenarios_violated']) or '-'} |" for r in summary_rows]
+    md += ["", "## Every claim evaluation", "", *_md_table(all_claims), "", "## Scenarios", ""]
     for e in entries:
         md.append(f"- [{e['name']}]({e['name']}/README.md) (chapter {e['chapter']}): {e['description']} "
                   f"({e['wall_time_s']:.1f} s)")
     md += ["", "## Reproducibility", "", "```json", json.dumps(plain(repro), indent=2), "```", ""]
     (out / "index.md").write_text("\n".join(md))
-    index = {"path": str(out / "index.md"), "totals": totals, "scenarios": entries, "reproducibility": repro}
+    index = {"path": str(out / "index.md"), "totals": totals, "thesis_claims": summary_rows, "scenarios": entries,
+             "reproducibility": repro}
+    from .report_html import page
+
+    (out / "index.html").write_text(page(index, out))
     (out / "report.json").write_text(dumps(index))
     return index
