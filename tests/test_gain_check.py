@@ -107,3 +107,23 @@ def test_cli_exit_codes_and_json(tmp_path):
     r = subprocess.run([sys.executable, "-m", "verify.cli", "check", str(f), "--set", "gains.L4=1"],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "gains.L4" in r.stderr and "Traceback" not in r.stderr
+
+
+GAIN_FILES = {"ch3-adaptive-impedance": True, "ch3-reference-adaptation": True, "ch4-saturated-kinematic": False,
+              "ch4-robust-dynamic": True, "ch5-blf-kinematic": True, "ch5-neural-dynamic": True,
+              "broken-impedance": False}
+
+
+@pytest.mark.parametrize("name", sorted(GAIN_FILES))
+def test_shipped_gain_files(name):
+    # the thesis's gains of chapters 3-5: all hold except (4.34) as printed; the broken file fails (3.26)
+    from pathlib import Path
+
+    from verify import config
+
+    doc = config.load(Path(__file__).resolve().parent.parent / "examples" / "gains" / f"{name}.toml")
+    out = check(doc)
+    assert out["holds"] is GAIN_FILES[name]
+    failing = {c["id"] for c in out["conditions"] if not c["holds"]}
+    expected = {"ch4-saturated-kinematic": {"gains-4.34"}, "broken-impedance": {"factorisation"}}
+    assert failing == expected.get(name, set())
