@@ -126,6 +126,42 @@ def cmd_check(args) -> int:
     return 0 if out["holds"] else 1
 
 
+def cmd_sweep(args) -> int:
+    from . import sweep
+
+    spec = sweep.SweepSpec(args.name, sweep.parse_vary(args.vary), args.samples, args.seed, list(args.set))
+    from . import scenarios
+
+    scenarios.get(args.name).resolve(spec.sets)   # bad base overrides fail before any work
+    progress = None if args.json else sys.stderr
+    if args.falsify:
+        out = sweep.falsify(spec, args.falsify, workers=args.workers, scheduler=args.scheduler,
+                            maxiter=args.maxiter, progress=progress)
+        text = (f"{out['claim']} on {out['scenario']}: " + ("COUNTEREXAMPLE" if out["counterexample"] else
+                "no counterexample found") + f", margin {out['margin']:.4g} after {out['evaluations']} runs\n"
+                f"  at {out['params']}\n  reproduce: {out['command']}\n  every claim there: "
+                + ", ".join(f"{k} {v[0]}" for k, v in out["claims_there"].items()))
+        _print(args, out, text)
+        return 1 if out["counterexample"] else 0
+    if args.samples < 1:
+        raise InputError("--samples", f"must be >= 1; got {args.samples}")
+    out = sweep.run(spec, workers=args.workers, scheduler=args.scheduler, out=args.out, progress=progress)
+    lines = [f"{out['scenario']}: {out['samples']} samples (seed {out['seed']}, {out['path']}, {out['workers']} "
+             f"workers, {out['wall_time_s']:.1f} s" + (f", {out['resumed']} from {args.out}" if out["resumed"] else "")
+             + ")"] + [f"  note: {n}" for n in out["notes"]]
+    for cid, c in out["claims"].items():
+        frac = "-" if c["fraction_holds"] is None else f"{100 * c['fraction_holds']:.1f} %"
+        worst = "" if c["worst_margin"] is None else f", worst margin {c['worst_margin']:.4g}"
+        lines.append(f"  {cid:<28} holds {frac:>7} ({c['holds']} holds, {c['violated']} violated, "
+                     f"{c['precondition_failed']} precondition failed{worst})")
+        if c["violated"]:
+            lines.append(f"    worst: {c['worst'][0]['command']}")
+    if out["errors"]:
+        lines.append(f"  {len(out['errors'])} samples refused or failed, e.g. {out['errors'][0]['error']}")
+    _print(args, out, "\n".join(lines))
+    return 1 if any(c["violated"] for c in out["claims"].values()) else 0
+
+
 def _flat_text(d: dict, prefix: str = "") -> str:
     lines = []
     for k, v in d.items():
@@ -169,7 +205,7 @@ def cmd_report(args) -> int:
     names = list(scenarios.SCENARIOS) if not args.only else [n.strip() for n in args.only.split(",") if n.strip()]
     for n in names:
         scenarios.get(n)
-    index = report.write(names, args.out, progress=None if args.json else sys.stderr)
+    index = report.write(names, args.out, progress=None if args.json else sys.stderr, sweep_samples=args.sweep)
     text = f"report written to {index['path']}: " + ", ".join(f"{k} {v}" for k, v in index["totals"].items())
     _print(args, index, text)
     return 1 if args.strict and index["totals"].get("violated", 0) else 0
@@ -205,9 +241,23 @@ def parser() -> argparse.ArgumentParser:
     sim = add("simulate", cmd_simulate, "run a scenario and print summary metrics", name_arg="required")
     sim.add_argument("--out", metavar="FILE", help="write the trace (.npz or .csv)")
     add("verify", cmd_verify, "run a scenario and evaluate its claims", name_arg="required")
+    sw = add("sweep", cmd_sweep, "sample a scenario's parameters, run its claims, aggregate per claim; or search "
+             "for a counterexample", name_arg="required")
+    sw.add_argument("--samples", type=int, default=100, help="number of samples (default 100)")
+    sw.add_argument("--seed", type=int, default=0, help="seed of the sampling (default 0)")
+    sw.add_argument("--vary", action="append", default=[], metavar="KEY=DIST",
+                    help="e.g. initial_pose.0=uniform(-0.5,0.5), humans.0.radius=choice(0.3,0.4), dt=grid(1e-3,4e-3,3)")
+    sw.add_argument("--workers", type=int, default=1, help="Dask LocalCluster worker processes (default 1: serial)")
+    sw.add_argument("--scheduler", metavar="ADDRESS", help="use an existing Dask scheduler, e.g. tcp://host:8786")
+    sw.add_argument("--out", metavar="FILE", help="JSON-lines file of finished samples; an existing one is resumed")
+    sw.add_argument("--falsify", metavar="CLAIM", help="search the box of the uniform keys for a sample violating "
+                    "CLAIM (differential evolution)")
+    sw.add_argument("--maxiter", type=int, default=20, help="generations of the falsification search (default 20)")
     rep = add("report", cmd_report, "run scenarios, verify, and write a report folder", sets=False)
     rep.add_argument("--only", metavar="NAMES", help="comma-separated scenario names")
     rep.add_argument("--out", metavar="DIR", default="report", help="output folder (default: report)")
+    rep.add_argument("--sweep", type=int, default=0, metavar="N", nargs="?", const=20,
+                     help="add a robustness section: N samples (default 20) of each scenario's default varied keys")
     rep.add_argument("--strict", action="store_true",
                      help="exit 1 when any claim is violated (default: 0 once the report is written)")
     return p

@@ -78,8 +78,34 @@ def thesis_summary(claims: list[dict]) -> list[dict]:
     return list(rows.values())
 
 
-def write(names: list[str], out: str | Path, progress=None) -> dict:
-    """Run ``names`` and write the report to ``out``; returns the index (also report.json)."""
+def _robustness(sc, samples: int) -> dict | None:
+    """``ricl sweep`` of the scenario's default varied keys (sweep.DEFAULT_VARY), or None."""
+    from . import sweep
+
+    vary = sweep.DEFAULT_VARY.get(sc.module)
+    if not vary:
+        return None
+    return sweep.run(sweep.SweepSpec(sc.name, dict(vary), samples, seed=0))
+
+
+def _robust_table(agg: dict) -> list[str]:
+    lines = [f"{agg['samples']} samples (seed {agg['seed']}) of " + ", ".join(f"`{k}` ~ {v}" for k, v in
+                                                                             agg["vary"].items()) + ":", "",
+             "| claim | holds | violated | precondition failed | worst margin | reproduce the worst |",
+             "|---|---|---|---|---|---|"]
+    for cid, c in agg["claims"].items():
+        w = f"`{c['worst'][0]['command']}`" if c["worst"] else "-"
+        wm = "-" if c["worst_margin"] is None else f"{c['worst_margin']:.3g}"
+        lines.append(f"| `{cid}` | {c['holds']} | {c['violated']} | {c['precondition_failed']} | {wm} | {w} |")
+    if agg["errors"]:
+        lines += ["", f"{len(agg['errors'])} samples were refused or failed, e.g. `{agg['errors'][0]['command']}`: "
+                  f"{agg['errors'][0]['error']}"]
+    return lines
+
+
+def write(names: list[str], out: str | Path, progress=None, sweep_samples: int = 0) -> dict:
+    """Run ``names`` and write the report to ``out``; returns the index (also report.json).
+    ``sweep_samples`` > 0 adds a robustness section (:func:`_robustness`) per scenario."""
     import matplotlib.pyplot as plt
 
     from . import scenarios
@@ -98,6 +124,7 @@ def write(names: list[str], out: str | Path, progress=None) -> dict:
         summary = sc.summary(result)
         verdicts = [dict(v.as_dict(), scenario=name) for v in sc.claims(result)]
         checks = [gain_check.check(doc) for doc in gain_check.scenario_checks(sc.module, cfg)]
+        robust = _robustness(sc, sweep_samples) if sweep_samples > 0 else None
         folder = out / name
         folder.mkdir(exist_ok=True)
         figs = []
@@ -117,11 +144,13 @@ def write(names: list[str], out: str | Path, progress=None) -> dict:
               *(_gain_table(checks) if checks else ["(no closed-form gain conditions for this scenario)"]), "",
               "## Summary", "", "```json", dumps(summary), "```", "", "## Figures", ""]
         md += [f"![{f}]({f})" for f in figs]
+        if robust is not None:
+            md += ["", "## Robustness (`ricl report --sweep`)", "", *_robust_table(robust)]
         md += ["", "## Parameters", "", "```json", dumps(cfg), "```", ""]
         (folder / "README.md").write_text("\n".join(md))
         entries.append({"name": name, "chapter": sc.chapter, "description": sc.description,
                         "claims": verdicts, "summary": summary, "figures": [f"{name}/{f}" for f in figs],
-                        "parameters": cfg, "gain_checks": checks, "wall_time_s": wall})
+                        "parameters": cfg, "gain_checks": checks, "robustness": robust, "wall_time_s": wall})
         all_claims += verdicts
         if progress:
             bad = sum(v["verdict"] == "violated" for v in verdicts)

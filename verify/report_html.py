@@ -45,6 +45,18 @@ def _gains(checks: list[dict]) -> str:
         "<p>No closed-form gain conditions for this scenario.</p>"
 
 
+def _robust(agg: dict | None) -> str:
+    if not agg:
+        return ""
+    rows = [[f"<code>{_e(cid)}</code>", str(c["holds"]), str(c["violated"]), str(c["precondition_failed"]),
+             _margin(c["worst_margin"]), f"<code>{_e(c['worst'][0]['command'])}</code>" if c["worst"] else "-"]
+            for cid, c in agg["claims"].items()]
+    return (f"<h3>Robustness</h3><p>{agg['samples']} samples (seed {agg['seed']}) of "
+            + _e(", ".join(f"{k} ~ {v}" for k, v in agg["vary"].items())) + "</p>"
+            + _table(["claim", "holds", "violated", "precondition failed", "worst margin", "reproduce the worst"],
+                     rows))
+
+
 def _img(path: Path) -> str:
     data = base64.b64encode(path.read_bytes()).decode()
     return f"<img alt='{_e(path.stem)}' src='data:image/png;base64,{data}'>"
@@ -68,7 +80,8 @@ def page(index: dict, folder: Path) -> str:
     for e in index["scenarios"]:
         parts += [f"<h2 id='{_e(e['name'])}'>{_e(e['name'])}</h2><p>{_e(e['description'])} "
                   f"({e['wall_time_s']:.1f} s)</p>", "<h3>Claims</h3>", _claims(e["claims"]),
-                  "<h3>Gain check</h3>", _gains(e.get("gain_checks", [])), "<h3>Figures</h3>",
+                  "<h3>Gain check</h3>", _gains(e.get("gain_checks", [])), _robust(e.get("robustness")),
+                  "<h3>Figures</h3>",
                   "".join(_img(folder / f) for f in e["figures"]),
                   "<details><summary>Summary and parameters (JSON)</summary><pre>"
                   + _e(json.dumps(plain({"summary": e["summary"], "parameters": e["parameters"]}), indent=1))

@@ -1,0 +1,116 @@
+"""Sweeps: distributions, deterministic samples, the serial and Dask paths giving one aggregate,
+resuming after a kill, the reproducing command, and the falsification search."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from ocp.errors import InputError
+from verify import sweep
+from verify.cli import main
+
+VARY = {"initial_pose.0": "uniform(-0.3, 0.3)", "humans.0.center.1": "uniform(-0.5, -0.1)"}
+
+
+def small(samples=6, seed=3):
+    return sweep.SweepSpec("ch5-kobuki", dict(VARY), samples, seed, ["horizon=3"])
+
+
+@pytest.mark.parametrize("text, ok", [("uniform(0, 1)", True), ("normal(0, 0.1)", True), ("choice(0.3, [1, 2])", True),
+                                      ("grid(0, 1, 3)", True), ("uniform(1, 0)", False), ("normal(0, -1)", False),
+                                      ("grid(0, 1, 2.5)", False), ("beta(1, 2)", False), ("uniform(a, b)", False)])
+def test_distributions_are_parsed_or_refused_by_key(text, ok):
+    if ok:
+        assert sweep.Dist.parse("k", text).kind == text.split("(")[0]
+    else:
+        with pytest.raises(InputError) as e:
+            sweep.Dist.parse("k", text)
+        assert e.value.field == "--vary k"
+
+
+def test_samples_depend_only_on_seed_and_index():
+    spec = sweep.SweepSpec("ch5-kobuki", {"a": "uniform(0, 1)", "g": "grid(0, 1, 3)", "h": "grid(5, 6, 2)"}, 12, 9)
+    first = [spec.params(i) for i in range(12)]
+    assert [spec.params(i) for i in reversed(range(12))][::-1] == first
+    assert len({p["a"] for p in first}) == 12
+    # grid keys enumerated jointly, mixed radix of the index: all 3 x 2 combinations in 6 samples
+    assert {(p["g"], p["h"]) for p in first[:6]} == {(g, h) for g in (0.0, 0.5, 1.0) for h in (5.0, 6.0)}
+
+
+def test_serial_and_a_two_worker_local_cluster_give_the_same_aggregate():
+    serial = sweep.run(small())
+    cluster = sweep.run(small(), workers=2)
+    assert serial["path"] == "serial" and cluster["path"] == "dask" and cluster["workers"] == 2
+    assert serial["claims"] == cluster["claims"] and serial["samples"] == 6
+    assert serial["claims"]["ch5.theorem4-barrier"]["holds"] == 6
+
+
+def test_worst_case_command_reproduces_its_margin(capsys):
+    agg = sweep.run(small(samples=3))
+    w = agg["claims"]["ch5.theorem4-bound"]["worst"][0]
+    args = [a.strip("'") for a in w["command"].split()[2:] if a != "--set"]
+    main(["verify", "ch5-kobuki", "--json", *sum((["--set", a] for a in args[1:]), [])])
+    out = json.loads(capsys.readouterr().out)
+    got = next(c for c in out["claims"] if c["id"] == "ch5.theorem4-bound")
+    assert got["margin"] == pytest.approx(w["margin"], rel=1e-12)
+
+
+def test_resume_after_a_kill_loses_and_repeats_nothing(tmp_path):
+    out = tmp_path / "sweep.jsonl"
+    cmd = [sys.executable, "-m", "verify.cli", "sweep", "ch5-kobuki", "--samples", "16", "--seed", "3",
+           "--set", "horizon=3", "--out", str(out), "--json"] + sum((["--vary", f"{k}={v}"] for k, v in VARY.items()),
+                                                                   [])
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    t0 = time.time()
+    while time.time() - t0 < 60 and (not out.exists() or len(out.read_text().splitlines()) < 5):
+        time.sleep(0.05)
+    os.killpg(p.pid, signal.SIGKILL)
+    p.wait()
+    before = [json.loads(x)["index"] for x in out.read_text().splitlines()[1:] if x.strip().endswith("}")]
+    assert 4 <= len(before) < 16
+    spec = sweep.SweepSpec("ch5-kobuki", dict(VARY), 16, 3, ["horizon=3"])
+    resumed = sweep.run(spec, out=out)
+    idx = [json.loads(x)["index"] for x in out.read_text().splitlines()[1:] if x.strip()]
+    assert sorted(idx) == list(range(16))                      # every sample once
+    assert resumed["resumed"] == len(set(before))
+    assert resumed["claims"] == sweep.run(spec)["claims"]     # as if never interrupted
+
+
+def test_an_existing_file_of_another_sweep_is_refused(tmp_path):
+    out = tmp_path / "s.jsonl"
+    sweep.run(small(samples=2), out=out)
+    with pytest.raises(InputError) as e:
+        sweep.run(small(samples=2, seed=4), out=out)
+    assert e.value.field == "--out"
+
+
+def test_falsification_finds_the_chapter4_gains_that_fail_4_34():
+    # (4.34) as printed needs L3^2 < L1 L2 (scalar gains); the search finds a violating set and
+    # reports whether Theorem 2's bound fails on the trajectory there too
+    spec = sweep.SweepSpec("ch4-tracking", {"gains.L1": "uniform(1, 40)", "gains.L2": "uniform(1, 40)",
+                                            "gains.L3": "uniform(1, 40)"}, 1, 0, ["horizon=1"])
+    out = sweep.falsify(spec, "ch4.gains-4.34", maxiter=2, popsize=4)
+    p = out["params"]
+    assert out["counterexample"] and p["gains.L3"] ** 2 >= p["gains.L1"] * p["gains.L2"]
+    assert out["claims_there"]["ch4.gains-4.34"][0] == "violated"
+    assert out["claims_there"]["ch4.theorem2-bound"][0] in ("holds", "violated")
+
+
+def test_cli_refuses_bad_vary_and_unknown_claim(capsys):
+    assert main(["sweep", "ch5-kobuki", "--vary", "initial_pose.0=beta(1,2)"]) == 2
+    assert main(["sweep", "ch5-kobuki", "--falsify", "ch9.nothing", "--vary", "initial_pose.0=uniform(0,1)"]) == 2
+    assert "ch9.nothing" in capsys.readouterr().err
+
+
+def test_report_sweep_adds_a_robustness_section(tmp_path):
+    from verify import report
+
+    index = report.write(["ch5-kobuki"], tmp_path, sweep_samples=2)
+    rob = index["scenarios"][0]["robustness"]
+    assert rob["samples"] == 2 and "ch5.theorem4-barrier" in rob["claims"]
+    assert "## Robustness" in (tmp_path / "ch5-kobuki" / "README.md").read_text()

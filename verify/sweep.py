@@ -1,0 +1,376 @@
+"""Robustness sweeps and counterexample search over a scenario's parameters (``ricl sweep``).
+
+A sweep samples the parameters named by ``vary`` (keys as ``--set`` takes them, element paths
+such as ``initial_pose.0`` included) from distributions ``uniform(a, b)``, ``normal(m, s)``,
+``choice(v1, v2, ...)`` or ``grid(a, b, n)``, runs the scenario and its claims for each sample, and
+aggregates per claim: how often it holds, the worst margin, and the worst samples, each with the
+``ricl verify`` command that reproduces it.
+
+Sample i draws from its own generator, seeded by (seed, i): the samples, and so the aggregate, do
+not depend on how the work is split.  Grid keys are enumerated jointly (mixed radix of i).
+
+Execution: batches of samples are tasks on Dask (``dask.distributed``: an in-process
+``LocalCluster`` of ``workers`` processes by default, or the scheduler at ``scheduler``), or run
+in this process when ``workers`` is 1 or Dask is missing; both paths consume the same stream of
+finished batches.  Each finished sample is appended to a JSON-lines file at once, so an
+interrupted sweep resumes from that file, loses no finished sample and repeats none.
+
+Falsification (``falsify=CLAIM``) searches the box of the uniform keys with scipy's differential
+evolution for the sample that minimises that claim's margin, stops at the first negative margin
+(a counterexample), and evaluates every claim there.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import time
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ocp.errors import InputError
+
+_DIST = re.compile(r"^\s*(uniform|normal|choice|grid)\s*\((.*)\)\s*$", re.S)
+
+
+@dataclass(frozen=True)
+class Dist:
+    """A parameter distribution: kind in uniform | normal | choice | grid, and its arguments."""
+
+    kind: str
+    args: tuple
+
+    @staticmethod
+    def parse(key: str, text: str) -> Dist:
+        m = _DIST.match(text)
+        if not m:
+            raise InputError(f"--vary {key}", f"expected uniform(a,b), normal(m,s), choice(v1,...) or grid(a,b,n); "
+                             f"got {text!r}")
+        kind = m.group(1)
+        try:
+            args = tuple(json.loads(f"[{m.group(2)}]"))
+        except json.JSONDecodeError:
+            raise InputError(f"--vary {key}", f"arguments of {kind}(...) must be numbers or JSON values; "
+                             f"got {m.group(2)!r}") from None
+        need = {"uniform": 2, "normal": 2, "grid": 3}
+        if kind in need and (len(args) != need[kind] or not all(isinstance(a, (int, float)) for a in args)):
+            raise InputError(f"--vary {key}", f"{kind} takes {need[kind]} numbers; got {args}")
+        if kind == "uniform" and not args[0] < args[1]:
+            raise InputError(f"--vary {key}", f"uniform(a, b) needs a < b; got {args}")
+        if kind == "normal" and args[1] <= 0:
+            raise InputError(f"--vary {key}", f"normal(m, s) needs s > 0; got {args}")
+        if kind == "grid" and (int(args[2]) != args[2] or args[2] < 1):
+            raise InputError(f"--vary {key}", f"grid(a, b, n) needs an integer n >= 1; got {args}")
+        if kind == "choice" and not args:
+            raise InputError(f"--vary {key}", "choice(...) needs at least one value")
+        return Dist(kind, args)
+
+    def text(self) -> str:
+        return f"{self.kind}({', '.join(json.dumps(a) for a in self.args)})"
+
+    def levels(self) -> list | None:
+        if self.kind == "grid":
+            return np.linspace(self.args[0], self.args[1], int(self.args[2])).tolist()
+        return None
+
+    def draw(self, rng: np.random.Generator):
+        if self.kind == "uniform":
+            return float(rng.uniform(*self.args))
+        if self.kind == "normal":
+            return float(rng.normal(*self.args))
+        return self.args[int(rng.integers(len(self.args)))]
+
+
+@dataclass
+class SweepSpec:
+    """What a sweep runs: scenario, base overrides, varied keys, sample count and seed."""
+
+    name: str
+    vary: dict                      # key -> distribution text
+    samples: int
+    seed: int = 0
+    sets: list = field(default_factory=list)
+
+    def dists(self) -> dict[str, Dist]:
+        return {k: Dist.parse(k, v) for k, v in sorted(self.vary.items())}
+
+    def params(self, i: int) -> dict:
+        """The varied parameters of sample ``i`` (deterministic in (seed, i))."""
+        d = self.dists()
+        rng = np.random.default_rng(np.random.SeedSequence([self.seed, i]))
+        out, radix = {}, i
+        for k, dist in d.items():
+            lv = dist.levels()
+            if lv is not None:
+                out[k] = lv[radix % len(lv)]
+                radix //= len(lv)
+            else:
+                out[k] = dist.draw(rng)
+        return out
+
+    def command(self, params: dict) -> str:
+        """The ``ricl verify`` line that reproduces a sample."""
+        sets = list(self.sets) + [f"{k}={json.dumps(v)}" for k, v in params.items()]
+        return "ricl verify " + self.name + "".join(f" --set '{s}'" for s in sets)
+
+
+def _set_lines(spec: SweepSpec, params: dict) -> list[str]:
+    return list(spec.sets) + [f"{k}={json.dumps(v)}" for k, v in params.items()]
+
+
+def evaluate(spec_dict: dict, params: dict) -> dict:
+    """Run the scenario at ``params`` and evaluate its claims: {claims: {id: [verdict, margin]}, error}."""
+    from . import scenarios
+
+    spec = SweepSpec(**spec_dict)
+    t0 = time.perf_counter()
+    sc = scenarios.get(spec.name)
+    try:
+        result = sc.run(sc.resolve(_set_lines(spec, params)))
+        claims = {v.id: [v.verdict, v.margin] for v in sc.claims(result)}
+        error = None
+    except (InputError, ValueError, ArithmeticError, RuntimeError) as exc:   # refused or failed: recorded
+        claims, error = {}, f"{type(exc).__name__}: {exc}"
+    return {"params": params, "claims": claims, "error": error, "wall_s": time.perf_counter() - t0}
+
+
+def evaluate_batch(spec_dict: dict, indices: list[int]) -> list[dict]:
+    """One task: the samples ``indices`` of the sweep (module level, so Dask workers import it)."""
+    spec = SweepSpec(**spec_dict)
+    return [{"index": i, **evaluate(spec_dict, spec.params(i))} for i in indices]
+
+
+# -- execution -----------------------------------------------------------------------------------
+class _Serial:
+    """The executor of the serial path: runs each task when its result is asked for."""
+
+    workers = 1
+
+    def map_unordered(self, fn: Callable, args: list) -> Iterator:
+        for a in args:
+            yield fn(*a)
+
+    def close(self) -> None:
+        pass
+
+
+class _Dask:
+    """The executor of the Dask path: tasks on a cluster, results as they finish."""
+
+    def __init__(self, workers: int, scheduler: str | None):
+        from distributed import Client, LocalCluster
+
+        if scheduler:
+            self.cluster, self.client = None, Client(scheduler)
+        else:
+            self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                        dashboard_address=None, silence_logs=40)
+            self.client = Client(self.cluster)
+        self.workers = max(len(self.client.scheduler_info().get("workers", {})), 1)
+
+    def map_unordered(self, fn: Callable, args: list) -> Iterator:
+        from distributed import as_completed
+
+        futures = [self.client.submit(fn, *a, pure=False) for a in args]
+        for fut in as_completed(futures):
+            yield fut.result()
+
+    def close(self) -> None:
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
+def executor(workers: int = 1, scheduler: str | None = None, notes: list | None = None):
+    """Dask when asked for (workers > 1 or a scheduler) and installed; else the serial path."""
+    if workers > 1 or scheduler:
+        try:
+            return _Dask(workers, scheduler)
+        except ImportError:
+            if notes is not None:
+                notes.append("dask.distributed is not installed (pip install 'ricl[dist]'): running serially")
+    return _Serial()
+
+
+def _read(path: Path, spec: SweepSpec) -> dict[int, dict]:
+    """Finished samples of an earlier run of the same sweep (first record per index wins)."""
+    done: dict[int, dict] = {}
+    if not path.exists():
+        return done
+    lines = path.read_text().splitlines()
+    if lines:
+        head = json.loads(lines[0])
+        mine = {k: v for k, v in asdict(spec).items() if k != "samples"}
+        if head.get("sweep") != mine:
+            raise InputError("--out", f"{path} holds another sweep ({head.get('sweep')}); use another file")
+    for line in lines[1:]:
+        try:
+            rec = json.loads(line)
+        except json.JSONDecodeError:
+            continue                      # a line cut by an interruption: that sample is run again
+        done.setdefault(int(rec["index"]), rec)
+    return done
+
+
+def run(spec: SweepSpec, *, workers: int = 1, scheduler: str | None = None, out: str | Path | None = None,
+        batch: int | None = None, progress=None) -> dict:
+    """Run (or resume) the sweep; returns the aggregate (see :func:`aggregate`)."""
+    spec.dists()                          # validate before starting anything
+    notes: list[str] = []
+    path = Path(out) if out else None
+    done = _read(path, spec) if path else {}
+    todo = [i for i in range(spec.samples) if i not in done]
+    ex = executor(workers, scheduler, notes)
+    t0 = time.perf_counter()
+    try:
+        size = batch or max(1, min(25, math.ceil(len(todo) / (4 * ex.workers)))) if todo else 1
+        batches = [todo[k:k + size] for k in range(0, len(todo), size)]
+        fh = None
+        if path:
+            new = not path.exists() or path.stat().st_size == 0
+            fh = path.open("a")
+            if new:
+                fh.write(json.dumps({"sweep": {k: v for k, v in asdict(spec).items() if k != "samples"}}) + "\n")
+        n_done = len(done)
+        for recs in ex.map_unordered(evaluate_batch, [(asdict(spec), b) for b in batches]):
+            for r in recs:
+                done[r["index"]] = r
+                if fh:
+                    fh.write(json.dumps(r) + "\n")
+            if fh:
+                fh.flush()
+                os.fsync(fh.fileno())
+            n_done += len(recs)
+            if progress:
+                print(f"\r{n_done}/{spec.samples} samples", end="", file=progress, flush=True)
+        if progress and batches:
+            print(file=progress)
+        if fh:
+            fh.close()
+    finally:
+        ex.close()
+    agg = aggregate(spec, [done[i] for i in sorted(done) if i < spec.samples])
+    agg.update({"workers": ex.workers, "path": "dask" if isinstance(ex, _Dask) else "serial",
+                "resumed": spec.samples - len(todo), "wall_time_s": time.perf_counter() - t0, "notes": notes})
+    return agg
+
+
+def aggregate(spec: SweepSpec, records: list[dict], worst: int = 3) -> dict:
+    """Per claim: counts by verdict, fraction holding (of holds + violated), worst margin and the
+    ``worst`` lowest-margin samples with their reproducing command; errors listed by sample."""
+    claims: dict[str, dict] = {}
+    for r in records:
+        for cid, (verdict, margin) in r["claims"].items():
+            c = claims.setdefault(cid, {"holds": 0, "violated": 0, "precondition-failed": 0, "cases": []})
+            c[verdict] += 1
+            if margin is not None:
+                c["cases"].append((margin, r["index"], r["params"]))
+    out = {}
+    for cid, c in claims.items():
+        n = c["holds"] + c["violated"]
+        cases = sorted(c["cases"], key=lambda x: (x[0], x[1]))[:worst]
+        out[cid] = {"holds": c["holds"], "violated": c["violated"], "precondition_failed": c["precondition-failed"],
+                    "fraction_holds": c["holds"] / n if n else None,
+                    "worst_margin": cases[0][0] if cases else None,
+                    "worst": [{"index": i, "margin": m, "seed": spec.seed, "params": p, "command": spec.command(p)}
+                              for m, i, p in cases]}
+    errors = [{"index": r["index"], "error": r["error"], "command": spec.command(r["params"])}
+              for r in records if r["error"]]
+    return {"scenario": spec.name, "samples": len(records), "seed": spec.seed,
+            "vary": {k: d.text() for k, d in spec.dists().items()}, "claims": out, "errors": errors}
+
+
+# -- falsification ---------------------------------------------------------------------------
+def falsify(spec: SweepSpec, claim: str, *, workers: int = 1, scheduler: str | None = None, maxiter: int = 20,
+            popsize: int = 8, progress=None) -> dict:
+    """Minimise ``claim``'s margin over the box of the uniform keys (differential evolution,
+    seeded); stops at the first negative margin.  A sample where the claim is not asserted
+    (precondition failed) or the run is refused counts as margin +1e6."""
+    from scipy.optimize import differential_evolution
+
+    from . import scenarios
+
+    ids = [c.id for c in scenarios.get(spec.name)._mod().CLAIMS]
+    if claim not in ids:
+        raise InputError("--falsify", f"{spec.name} has no claim {claim!r}; its claims: {', '.join(ids)}")
+    dists = spec.dists()
+    bad = [k for k, d in dists.items() if d.kind != "uniform"]
+    if bad:
+        raise InputError(f"--vary {bad[0]}", "falsification searches a box: give every varied key as uniform(a,b)")
+    keys = list(dists)
+    bounds = [tuple(dists[k].args) for k in keys]
+    ex = executor(workers, scheduler)
+    evals = {"n": 0}
+
+    def margins(X) -> list[float]:
+        X = np.atleast_2d(X)
+        recs = list(ex.map_unordered(_margin_task, [(asdict(spec), claim, i, dict(zip(keys, map(float, x),
+                                                                                     strict=True)))
+                                                    for i, x in enumerate(X)]))
+        recs.sort(key=lambda r: r[0])
+        evals["n"] += len(recs)
+        if progress:
+            print(f"\r{evals['n']} evaluations, best margin so far {min(r[1] for r in recs):.4g}", end="",
+                  file=progress, flush=True)
+        return [r[1] for r in recs]
+
+    best = {"margin": np.inf, "x": None}
+
+    def objective_map(fn, X):   # DE's `workers` hook: evaluate a whole population at once
+        vals = margins(np.asarray(list(X)))
+        for x, v in zip(X, vals, strict=True):
+            if v < best["margin"]:
+                best.update(margin=v, x=np.asarray(x, float))
+        return vals
+
+    t0 = time.perf_counter()
+    try:
+        differential_evolution(lambda x: 0.0, bounds, seed=spec.seed, maxiter=maxiter, popsize=popsize,
+                               polish=False, updating="deferred", workers=objective_map,
+                               callback=lambda *a, **k: best["margin"] < 0, tol=0.0)
+    finally:
+        ex.close()
+    if progress:
+        print(file=progress)
+    params = dict(zip(keys, map(float, best["x"]), strict=True))
+    at = evaluate(asdict(spec), params)
+    return {"scenario": spec.name, "claim": claim, "counterexample": bool(best["margin"] < 0),
+            "margin": float(best["margin"]), "params": params, "seed": spec.seed, "command": spec.command(params),
+            "evaluations": evals["n"], "claims_there": at["claims"], "error_there": at["error"],
+            "wall_time_s": time.perf_counter() - t0}
+
+
+def _margin_task(spec_dict: dict, claim: str, i: int, params: dict) -> tuple[int, float]:
+    verdict, margin = evaluate(spec_dict, params)["claims"].get(claim, [None, None])
+    return i, (float(margin) if verdict in ("holds", "violated") and margin is not None else 1e6)
+
+
+#: the robustness section of ``ricl report --sweep``: what each scenario module varies by default
+#: (scenarios whose run takes seconds, or whose module is not listed, get no section)
+DEFAULT_VARY = {
+    "verify.ch2": {"environment.C": "uniform(0.5, 2.0)", "environment.G": "uniform(0.5, 2.0)"},
+    "verify.ch4": {"initial_pose.0": "uniform(-0.7, -0.3)", "initial_pose.1": "uniform(0.3, 0.7)",
+                   "initial_pose.2": "uniform(0.5, 1.5)"},
+    "verify.ch5_kinematic": {"initial_pose.0": "uniform(-0.2, 0.2)", "initial_pose.2": "uniform(-0.5, 0.5)",
+                             "humans.0.center.1": "uniform(-0.6, 0.0)"},
+    "verify.cbf": {"initial_pose.2": "uniform(-0.5, 1.5)", "humans.0.center.0": "uniform(2.5, 3.5)"},
+    "verify.cbf_arm": {"theta.0": "uniform(0.2, 0.4)", "workspace.0.offset": "uniform(0.05, 0.12)"},
+}
+
+
+def parse_vary(items: Iterable[str]) -> dict:
+    """``KEY=DIST`` strings -> {key: dist text} (validated)."""
+    out = {}
+    for item in items:
+        if "=" not in item:
+            raise InputError("--vary", f"expected KEY=DIST, e.g. initial_pose.0=uniform(-0.5,0.5); got {item!r}")
+        k, v = item.split("=", 1)
+        Dist.parse(k.strip(), v)
+        out[k.strip()] = v.strip()
+    return out
+
