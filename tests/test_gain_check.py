@@ -70,6 +70,19 @@ def test_adp_rank_and_stabilising_K0():
     out = check({"controller": "impedance-adaptation", "gains": {"interval": 0.5, "explore_time": 2.0}, **tables})
     assert not _by_id(out)["rank-intervals"]["holds"]           # 4 intervals for 3*4/2 + 3 = 9 unknowns
     assert _by_id(out)["K0-stabilising"]["holds"]
+    # over an interval: damping C in [0.2, 3] x nominal keeps the default K0 stabilising, a
+    # stiffness factor down to 0.1 too (x'' = -(1 + C) x' - (1 + G) x stays Hurwitz for C, G > 0)
+    rng = check({"controller": "impedance-adaptation", "gains": {}, **tables,
+                 "environment_range": {"C": [0.2, 3.0], "G": [0.1, 2.0]}})
+    assert _by_id(rng)["K0-stabilising-range"]["holds"]
+    # K0 = [0.5, 0.5, 0]: x'' = -(C - 0.5) x' - (G - 0.5) x, stable at the nominal C = 1 but not
+    # for a damping factor below 0.5
+    weak = check({"controller": "impedance-adaptation", "gains": {"K0": [[0.5, 0.5, 0.0]]}, **tables,
+                  "environment_range": {"C": [0.2, 1.0]}})
+    assert _by_id(weak)["K0-stabilising"]["holds"] and not _by_id(weak)["K0-stabilising-range"]["holds"]
+    with pytest.raises(InputError) as e:
+        check({"controller": "impedance-adaptation", "gains": {}, **tables, "environment_range": {"C": [2.0, 1.0]}})
+    assert e.value.field == "environment_range.C"
     # the model is x'' = -x' - x - f with f = -K0 xi: K0 = [5, 5, 0] gives x'' = 4x' + 4x (unstable)
     out = check({"controller": "impedance-adaptation", "gains": {"K0": [[5.0, 5.0, 0.0]]}, **tables})
     assert not _by_id(out)["K0-stabilising"]["holds"]

@@ -186,6 +186,8 @@ def _adp(g: dict, state: dict, tables: dict) -> tuple[list, dict]:
     conds = [_cond("K0-stabilising", "(2.8), Algorithm step 1", -float(lam.real.max()),
                    f"max Re eig(A - B K0) = {lam.real.max():.4g} on the nominal environment (needs < 0; "
                    f"{'given K0' if g.get('K0') is not None else 'default K0: unit damping and stiffness'})")]
+    if "environment_range" in tables:
+        conds.append(_adp_range(tables, K0))
     need = p * (p + 1) // 2 + p * q
     explore, interval = float(g.get("explore_time", 2.0)), float(g.get("interval", 0.1))
     have = int(np.floor(explore / interval + 1e-9))
@@ -193,6 +195,40 @@ def _adp(g: dict, state: dict, tables: dict) -> tuple[list, dict]:
                        f"{have} intervals planned (explore_time / interval) for {need} unknowns (p(p+1)/2 + pq with "
                        f"p = {p}, q = {q}); the recorded data's rank is tested again by `ricl adp`"))
     return conds, {"closed_loop_eigenvalues": [[float(v.real), float(v.imag)] for v in lam]}
+
+
+def _adp_range(tables: dict, K0: np.ndarray, points: int = 5) -> Condition:
+    """K0 stabilising over an interval of environments: ``[environment_range]`` gives factors
+    [lo, hi] on M, C and/or G (M in [lo M, hi M], ...), checked on a grid of ``points`` per factor
+    (the vertices included; stability over a box is not decided by its vertices alone)."""
+    import itertools
+
+    from . import config, interaction_input
+
+    rng = tables["environment_range"]
+    bad = sorted(set(rng) - {"M", "C", "G"})
+    if bad:
+        raise InputError(f"environment_range.{bad[0]}", "allowed keys: M, C, G (factors [lo, hi] on the nominal)")
+    axes = {}
+    for k, v in rng.items():
+        lo, hi = (float(x) for x in v) if isinstance(v, (list, tuple)) and len(v) == 2 else (None, None)
+        if lo is None or not 0 < lo <= hi:
+            raise InputError(f"environment_range.{k}", f"must be [lo, hi] with 0 < lo <= hi; got {v!r}")
+        axes[k] = np.linspace(lo, hi, points)
+    worst, where = -np.inf, None
+    for combo in itertools.product(*axes.values()):
+        env = dict(tables["environment"])
+        for k, f in zip(axes, combo, strict=True):
+            if env.get(k) is not None:
+                env[k] = (np.asarray(env[k], float) * f).tolist()
+        prob = interaction_input.problem(config.merge(interaction_input.SCHEMA, {
+            "environment": env, "reference": tables["reference"], "weights": tables["weights"]}))
+        m = float(np.linalg.eigvals(np.asarray(prob.A) - np.asarray(prob.B) @ K0).real.max())
+        if m > worst:
+            worst, where = m, dict(zip(axes, map(float, combo), strict=True))
+    return _cond("K0-stabilising-range", "(2.8) over an interval", -worst,
+                 f"max Re eig(A - B K0) = {worst:.4g} over {points ** len(axes)} environments (factors {where} at the "
+                 "worst); needs < 0 everywhere")
 
 
 def _robust(g: dict, state: dict) -> tuple[list, dict]:
@@ -268,10 +304,11 @@ def check(doc: dict) -> dict:
     name = doc["controller"]
     if name not in controllers.available():
         raise InputError("controller", f"unknown controller {name!r}; available: {', '.join(controllers.available())}")
-    unknown_tables = set(doc) - {"controller", "gains", "state", "environment", "reference", "weights"}
+    unknown_tables = set(doc) - {"controller", "gains", "state", "environment", "environment_range", "reference",
+                                 "weights"}
     if unknown_tables:
-        raise InputError(sorted(unknown_tables)[0], "unknown table; allowed: gains, state, environment, reference, "
-                         "weights")
+        raise InputError(sorted(unknown_tables)[0], "unknown table; allowed: gains, state, environment, "
+                         "environment_range, reference, weights")
     defaults = controllers.factory.parameters(name)
     given = doc.get("gains", {})
     unknown = sorted(set(given) - set(defaults) - set(EXTRA_GAINS.get(name, ())))
