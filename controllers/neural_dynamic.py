@@ -11,9 +11,12 @@ RBF networks estimate M_1^{-1}(p) and P(p, z) = -M_1^{-1}(C_1 z + G_1 + F_1) (5.
     \dot{\hat W}_{M,ij} = \Gamma_{ij}(\phi_M \tau_j B_{1,i} - \gamma_{ij}\hat W_{M,ij}) \;(5.52).
 
 Readings (docs/deviations.md): Phi_M takes p and Phi_P takes (p, z) as in (5.38) ((5.52) swaps
-them); delta_M's sign needs tau, so tau is computed first without it; the inverse in (5.40) is a
-Tikhonov-regularised solve, (A'A + mu I)^{-1} A' U_hat, which equals A^{-1} U_hat when A is well
-conditioned and stays bounded when the estimate A of M_1^{-1} becomes singular.
+them); delta_M's sign needs tau, so tau is computed first without it; the inverse in (5.40) is
+guarded: with floor > 0 (default) the symmetric part of the estimate A of M_1^{-1} is raised to
+at least floor I before solving (Property 4 bounds M_1^{-1} >= I / lambda_max(M_1), so a floor
+below that bound leaves a correct estimate untouched); with floor = 0 a Tikhonov-regularised
+solve, (A'A + mu I)^{-1} A' U_hat, which stays bounded but reverses the torque when A passes
+through singularity.
 """
 
 from __future__ import annotations
@@ -45,16 +48,30 @@ class NeuralGains:
     mu: float
     layer_M: RBFLayer
     layer_P: RBFLayer
+    floor: float = 0.0
 
     @staticmethod
-    def make(L_ez, c, Gamma, Lambda, gamma, beta, s_M, s_P, mu, nodes, low, high, seed) -> NeuralGains:
+    def make(L_ez, c, Gamma, Lambda, gamma, beta, s_M, s_P, mu, nodes, low, high, seed, floor=0.0) -> NeuralGains:
         pos = validate.positive
         return NeuralGains(validate.vector("L_ez", np.broadcast_to(np.asarray(L_ez, float), (2,))
                                            if np.ndim(L_ez) == 0 else L_ez, 2),
                            pos("c", c), pos("Gamma", Gamma), pos("Lambda", Lambda), pos("gamma", gamma),
                            pos("beta", beta), pos("s_M", s_M, allow_zero=True), pos("s_P", s_P, allow_zero=True),
                            pos("mu", mu), RBFLayer.grid(validate.integer("nodes", nodes, 1), 3, low, high, seed),
-                           RBFLayer.grid(nodes, 5, low, high, seed + 1))
+                           RBFLayer.grid(nodes, 5, low, high, seed + 1), pos("floor", floor, allow_zero=True))
+
+
+def pd_guard(A, floor: float):
+    """A 2x2 with the eigenvalues of its symmetric part raised to at least ``floor`` and its skew
+    part kept: x'Ax >= floor |x|^2, so the result is invertible with |inverse| <= 1/floor, and A
+    is returned unchanged when its symmetric part is already >= floor I."""
+    S, K = 0.5 * (A + A.T), 0.5 * (A - A.T)
+    a, b, c = S[0, 0], S[0, 1], S[1, 1]
+    m, r = 0.5 * (a + c), ca.sqrt(0.25 * (a - c) ** 2 + b**2)
+    eye = ca.DM.eye(2)
+    P_max = (S - (m - r) * eye) / (2 * ca.fmax(r, 1e-12))   # projector on the larger eigenvalue's vector
+    raised = ca.fmax(floor - (m - r), 0) * (eye - P_max) + ca.fmax(floor - (m + r), 0) * P_max
+    return S + raised + K
 
 
 def law(g: NeuralGains, k_a, p, z, z_c, zc_dot, W_M, W_P):
@@ -74,6 +91,8 @@ def law(g: NeuralGains, k_a, p, z, z_c, zc_dot, W_M, W_P):
     A0 = gl_product(W_M, ca.repmat(phi_M.T, 4, 1), (2, 2))
 
     def solve(A):
+        if g.floor > 0:   # the estimate of M_1^-1 kept invertible: symmetric part >= floor I
+            return ca.solve(pd_guard(A, g.floor), U_hat)
         return ca.solve(ca.mtimes(A.T, A) + g.mu * ca.DM.eye(2), ca.mtimes(A.T, U_hat))
 
     tau0 = solve(A0)
@@ -96,18 +115,21 @@ class NeuralDynamicController:
     Parameters (5.5): k_a = [0.15, 0.25] (actual-velocity limits [m/s, rad/s]); L_ez = 11;
     c = 2.7 (ricl's reading of the thesis's unused lambda, (5.43)); Gamma = Lambda = 0.02;
     gamma = beta = 0.1 (leakages); s_M = s_P = 0.01 (robust terms (5.49)); mu = 1e-4 (Tikhonov
-    guard of (5.40)); nodes = 250 per element with centres in [low, high] = [-10, 10]; seed of
-    the centres and of the initial weights U(0, init_scale).
+    fallback of (5.40) when floor = 0); floor = 0.3 (lower bound kept on the symmetric part of the
+    estimate of M_1^{-1}, below 1/lambda_max(M_1) = 0.5 for the robot of 5.5); nodes = 250 per
+    element with centres in [low, high] = [-10, 10]; seed of the centres and of the initial
+    weights U(0, init_scale).
     """
 
     def __init__(self, k_a=(0.15, 0.25), L_ez=11.0, c: float = 2.7, Gamma: float = 0.02, Lambda: float = 0.02,
                  gamma: float = 0.1, beta: float = 0.1, s_M: float = 0.01, s_P: float = 0.01, mu: float = 1e-4,
-                 nodes: int = 250, low: float = -10.0, high: float = 10.0, seed: int = 0, init_scale: float = 0.01):
+                 nodes: int = 250, low: float = -10.0, high: float = 10.0, seed: int = 0, init_scale: float = 0.01,
+                 floor: float = 0.3):
         from ocp.native import NativeFunction
 
         self.k_a = validate.vector("k_a", k_a, 2)
         self.gains = NeuralGains.make(L_ez, c, Gamma, Lambda, gamma, beta, s_M, s_P, mu, nodes, low, high,
-                                      validate.integer("seed", seed, 0))
+                                      validate.integer("seed", seed, 0), floor)
         n = self.gains.layer_M.n
         pose, z, z_c, zc_dot = (ca.SX.sym(nm, 2 if nm != "pose" else 3) for nm in ("pose", "z", "z_c", "zc_dot"))
         w = ca.SX.sym("W", 6 * n)

@@ -1,5 +1,7 @@
 """ch5-sim (section 5.5, 250 nodes per element): position and velocity constraints at every step."""
 
+import numpy as np
+
 from verify import ch5_dynamic, config
 from verify.claims import evaluate
 
@@ -10,3 +12,32 @@ def test_ch5_sim_keeps_position_and_velocity_constraints():
     for cid in ("ch5.theorem4-barrier-dynamic", "ch5.theorem5-velocity", "ch5.command-limits", "ch5.theorem5-bounds"):
         assert v[cid].verdict == "holds", v[cid].detail
     assert r.trace.signals["monitor_max"].shape[0] == r.trace.t.size - 1  # every step was monitored
+
+
+def test_pd_guard_raises_the_symmetric_part_and_keeps_the_rest(rng):
+    import casadi as ca
+
+    from controllers.neural_dynamic import pd_guard
+
+    A = ca.SX.sym("A", 2, 2)
+    f = ca.Function("guard", [A], [pd_guard(A, 0.3)])
+    for scale in (1e-3, 1.0, 30.0):
+        for _ in range(50):
+            M = rng.normal(size=(2, 2)) * scale
+            G = np.asarray(f(M))
+            assert np.linalg.eigvalsh(0.5 * (G + G.T)).min() >= 0.3 - 1e-12
+            np.testing.assert_allclose(G - G.T, M - M.T, atol=1e-12)          # skew part kept
+            if np.linalg.eigvalsh(0.5 * (M + M.T)).min() >= 0.3:
+                np.testing.assert_allclose(G, M, rtol=1e-12)                   # already safe: unchanged
+
+
+def test_the_guard_keeps_the_velocity_barrier_where_tikhonov_lost_it():
+    # weight seed 3: the estimate of M_1^-1 passes through singularity at t ~ 0.13 s; the
+    # Tikhonov-regularised (5.40) then reverses the torque and |v| crosses k_a (measured 1.08 k_a
+    # by 0.16 s); with the symmetric part kept >= 0.3 I the run stays inside
+    from verify import scenarios
+
+    sc = scenarios.get("ch5-sim")
+    guarded = sc.summary(sc.run(sc.resolve(["seed=3", "horizon=2", "every=10"])))
+    tikhonov = sc.summary(sc.run(sc.resolve(["seed=3", "horizon=2", "every=10", "neural.floor=0"])))
+    assert guarded["max_velocity_ratio"] < 1.0 < tikhonov["max_velocity_ratio"]

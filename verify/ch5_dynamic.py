@@ -29,7 +29,7 @@ SCHEMA = {
     "humans": [{"center": [1.8, 0.9], "velocity": [0.0, 0.0], "Q": 1.0, "radius": 0.40, "enter_radius": None}],
     "gains": {"L1": 114.0, "L2": 3.3, "L3": 0.4, "chi": 0.001},
     "neural": {"L_ez": 11.0, "c": 2.7, "Gamma": 0.02, "Lambda": 0.02, "gamma": 0.1, "beta": 0.1,
-               "s_M": 0.01, "s_P": 0.01, "mu": 1e-4, "nodes": 250, "low": -10.0, "high": 10.0,
+               "s_M": 0.01, "s_P": 0.01, "mu": 1e-4, "floor": 0.3, "nodes": 250, "low": -10.0, "high": 10.0,
                "init_scale": 0.01},
     "robot": {"m0": 2.0, "I0": 0.5, "l": 0.09, "r": 0.02, "friction_v": 0.0, "friction_omega": 0.0},
 }
@@ -50,7 +50,7 @@ def _functions(cfg, humans):
     kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], beta * k_a[0], beta * k_a[1])
     ng = neural_dynamic.NeuralGains.make(nn["L_ez"], nn["c"], nn["Gamma"], nn["Lambda"], nn["gamma"], nn["beta"],
                                          nn["s_M"], nn["s_P"], nn["mu"], nn["nodes"], nn["low"], nn["high"],
-                                         validate.integer("seed", cfg["seed"], 0))
+                                         validate.integer("seed", cfg["seed"], 0), nn["floor"])
     n = ng.layer_M.n
     robot = Unicycle(RobotParameters(**cfg["robot"]))
     ref = cfg["reference"]
@@ -183,7 +183,7 @@ def optimal_weights(r: Ch5DynRun):
 
     nn = r.cfg["neural"]
     g = NeuralGains.make(nn["L_ez"], nn["c"], nn["Gamma"], nn["Lambda"], nn["gamma"], nn["beta"], nn["s_M"],
-                         nn["s_P"], nn["mu"], nn["nodes"], nn["low"], nn["high"], r.cfg["seed"])
+                         nn["s_P"], nn["mu"], nn["nodes"], nn["low"], nn["high"], r.cfg["seed"], nn["floor"])
     robot = Unicycle(RobotParameters(**r.cfg["robot"]))
     p, z = r.trace.x[:, 0:3], r.trace.x[:, 3:5]
     N = p.shape[0]

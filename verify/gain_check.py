@@ -364,7 +364,7 @@ def scenario_checks(module: str, cfg: dict) -> list[dict]:
         docs.append({"controller": "blf-kinematic", "gains": g, "state": {"initial_pose": cfg["initial_pose"]}})
         nn = cfg["neural"]
         docs.append({"controller": "neural-dynamic", "gains": {"k_a": cfg["k_a"], **_pick(nn, (
-            "L_ez", "c", "Gamma", "Lambda", "gamma", "beta", "s_M", "s_P", "mu", "nodes", "low", "high"))},
+            "L_ez", "c", "Gamma", "Lambda", "gamma", "beta", "s_M", "s_P", "mu", "floor", "nodes", "low", "high"))},
             "state": {"z0": [0.0, 0.0]}})
     elif mod == "cbf":
         f = cfg["filter"]
