@@ -110,7 +110,10 @@ class NeuralDynamicController:
     ``step(t, pose, z, z_c, zc_dot, dt)`` returns tau (2,) from (5.40) and advances the network
     weights W_M (4 x nodes), W_P (2 x nodes) by one RK4 step over dt with the inputs held.
     The actual velocities must stay inside the barrier, |z_i| < k_a,i (Theorem 5's precondition);
-    ``step`` refuses a z outside it.
+    ``step`` refuses a z outside it.  z_c' must be the true derivative of the z_c given: feed a
+    first-order-filtered command z_f' = omega_f (z_c - z_f) with that z_f' (as ``ch5-sim`` and the
+    example do) rather than a differentiated kinematic law, whose derivative grows without bound
+    where (5.17)'s least squares nears rank loss (docs/deviations.md).
 
     Parameters (5.5): k_a = [0.15, 0.25] (actual-velocity limits [m/s, rad/s]); L_ez = 11;
     c = 2.7 (ricl's reading of the thesis's unused lambda, (5.43)); Gamma = Lambda = 0.02;

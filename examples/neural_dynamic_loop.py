@@ -2,7 +2,8 @@
 
 RBF networks learn M_1^-1 and the drift of the reduced model (4.9) online while the asymmetric
 barrier keeps the actual velocities inside |v| < 0.15 m/s, |omega| < 0.25 rad/s (5.5).  The
-kinematic command comes from the velocity-limited law at 0.8 of those limits (beta of (5.6)).
+kinematic command comes from the velocity-limited law at 0.8 of those limits (beta of (5.6)),
+passed through a first-order filter whose derivative is known exactly (as ch5-sim does).
 """
 
 import numpy as np
@@ -11,25 +12,23 @@ import controllers
 from ocp.unicycle import RobotParameters, Unicycle
 
 
-def main(dt: float = 1e-4, duration: float = 1.0) -> float:
-    # dt = 0.1 ms: the first torques (M_1^-1's estimate starts near 0) are ~90 N m, and a held
-    # torque over 1 ms steps the yaw rate across its barrier (docs/deviations.md, chapter 5)
+def main(dt: float = 1e-3, duration: float = 2.0, omega_f: float = 50.0) -> float:
     robot = Unicycle(RobotParameters(m0=2.0, I0=0.5, l=0.09, r=0.02))
     k_a = np.array([0.15, 0.25])
     kinematic = controllers.make("saturated-kinematic", L1=114.0, L2=3.3, L3=0.4, chi=0.001,
                                  v_max=0.8 * k_a[0], omega_max=0.8 * k_a[1])
     dynamic = controllers.make("neural-dynamic", k_a=k_a, nodes=250, seed=0)
-    pose, z, zc_prev, ratio = np.array([-0.2, 1.0, np.pi / 3]), np.zeros(2), None, 0.0
+    pose, z, z_f, ratio = np.array([-0.2, 1.0, np.pi / 3]), np.zeros(2), np.zeros(2), 0.0
     for k in range(int(round(duration / dt))):
         t = k * dt
         p_r, z_r = np.array([0.03 * t, 1.0, 0.0]), np.array([0.03, 0.0])
         z_c = kinematic.step(t, pose, p_r, z_r, dt)
-        zc_dot = np.zeros(2) if zc_prev is None else (z_c - zc_prev) / dt
-        tau = dynamic.step(t, pose, z, z_c, zc_dot, dt)          # refuses z outside the barrier
+        zf_dot = omega_f * (z_c - z_f)                            # command filter, z_f(0) = 0
+        tau = dynamic.step(t, pose, z, z_f, zf_dot, dt)           # refuses z outside the barrier
         M1, C1, G1, F1, _, _ = (np.asarray(m) for m in robot.reduced(pose, z))
         z = z + dt * np.linalg.solve(M1, tau - C1 @ z - G1.ravel() - F1.ravel())
         pose = pose + dt * np.array([z[0] * np.cos(pose[2]), z[0] * np.sin(pose[2]), z[1]])
-        zc_prev = z_c
+        z_f = z_f + dt * zf_dot
         ratio = max(ratio, float(np.max(np.abs(z) / k_a)))
     print(f"max |z_i| / k_a,i = {ratio:.3f} (< 1: Theorem 5 (iii)); |W| = {np.linalg.norm(dynamic.W):.3f}")
     return ratio

@@ -41,3 +41,18 @@ def test_the_guard_keeps_the_velocity_barrier_where_tikhonov_lost_it():
     guarded = sc.summary(sc.run(sc.resolve(["seed=3", "horizon=2", "every=10"])))
     tikhonov = sc.summary(sc.run(sc.resolve(["seed=3", "horizon=2", "every=10", "neural.floor=0"])))
     assert guarded["max_velocity_ratio"] < 1.0 < tikhonov["max_velocity_ratio"]
+
+
+def test_the_command_filter_keeps_the_velocity_barrier_near_a_singular_5_17():
+    # a second zone at [0.9, 1.1]: at t ~ 35 s the least squares of (5.17) nears rank loss and the
+    # differentiated z_c' grows e-fold every ~1.5 ms; at dt = 1 ms the loop steps across |v| = k_a
+    # (measured 7.4 k_a; dt = 0.1 ms stays at 0.90). Filtering z_c (omega_f = 50/s) keeps it inside.
+    from verify import scenarios
+
+    sc = scenarios.get("ch5-sim")
+    zones = 'humans=[{"center": [1.8, 0.9], "radius": 0.4}, {"center": [0.9, 1.1], "radius": 0.25}]'
+    sets = [zones, "horizon=36"]
+    filtered = sc.summary(sc.run(sc.resolve(sets)))
+    raw = sc.summary(sc.run(sc.resolve([*sets, "command_filter=0"])))
+    assert filtered["max_velocity_ratio"] < 1.0 < raw["max_velocity_ratio"]
+    assert filtered["min_barrier_g"] > 0

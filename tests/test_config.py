@@ -14,8 +14,16 @@ def test_set_parses_toml_values():
     assert cfg["humans"][0]["center"] == [1.0, -0.3] and cfg["dt"] == 1e-4
 
 
+@pytest.mark.parametrize("text", ['[{center = [1.8, 0.9]}, {center = [0.9, 1.1]}]',
+                                  '[{"center": [1.8, 0.9]}, {"center": [0.9, 1.1]}]'])
+def test_set_takes_a_list_of_tables_in_toml_or_json(text):
+    cfg = config.resolve(SCHEMA, sets=[f"humans={text}"])
+    assert cfg["humans"] == [{"center": [1.8, 0.9]}, {"center": [0.9, 1.1]}]
+
+
 @pytest.mark.parametrize("assignment,field", [
     ("a.x=1", "a.x"), ("zz=1", "zz"), ("humans.3.center=[0,0]", "humans.3"), ("novalue", "--set"),
+    ("humans=[{center: [1, 0]}]", "--set"),
 ])
 def test_set_refuses(assignment, field):
     with pytest.raises(InputError) as exc:

@@ -2,7 +2,10 @@
 neural dynamic controller (5.29)-(5.52) on the robot of 5.5, with the keep-out zone around
 xi_p = [1.8, 0.9] (R = 0.4 m) and actual-velocity limits k_a = [0.15 m/s, 0.25 rad/s].
 
-State s = [p (3), z (2), eta (3), W_M (4 n), W_P (2 n)]; traces keep every ``every``-th sample.
+State s = [p (3), z (2), eta (3), W_M (4 n), W_P (2 n), z_f (2)]; traces keep every ``every``-th
+sample.  z_f is the command-filtered z_c (``command_filter`` = omega_f > 0, docs/deviations.md):
+z_f' = omega_f (z_c - z_f), and the dynamic controller tracks z_f with the exactly known z_f'
+instead of z_c and a differentiated z_c'; with ``command_filter = 0`` it tracks z_c itself.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from .claims import Check, Claim
 
 SCHEMA = {
     "dt": 1e-3, "horizon": 100.0, "seed": 0, "every": 100, "initial_pose": [-0.2, 1.0, float(np.pi / 3)],
-    "k_a": [0.15, 0.25], "beta": 0.8,
+    "k_a": [0.15, 0.25], "beta": 0.8, "command_filter": 50.0,
     "reference": {"speed": 0.03, "phase": float(np.pi / 2)},
     "humans": [{"center": [1.8, 0.9], "velocity": [0.0, 0.0], "Q": 1.0, "radius": 0.40, "enter_radius": None}],
     "gains": {"L1": 114.0, "L2": 3.3, "L3": 0.4, "chi": 0.001},
@@ -55,11 +58,12 @@ def _functions(cfg, humans):
     robot = Unicycle(RobotParameters(**cfg["robot"]))
     ref = cfg["reference"]
     t = ca.SX.sym("t")
-    s = ca.SX.sym("s", 8 + 6 * n)
+    s = ca.SX.sym("s", 10 + 6 * n)
     w, par = ca.SX.sym("w", 1), ca.SX.sym("par", 1)
     p, z, eta = s[0:3], s[3:5], s[5:8]
     W_M = ca.reshape(s[8:8 + 4 * n], n, 4).T
-    W_P = ca.reshape(s[8 + 4 * n:], n, 2).T
+    W_P = ca.reshape(s[8 + 4 * n:8 + 6 * n], n, 2).T
+    z_f = s[8 + 6 * n:]
     p_r, z_r = ch4.reference(t, validate.positive("reference.speed", ref["speed"]), float(ref["phase"]))
     e = kanayama_error(p_r, p)
     xi = p[0:2]
@@ -71,12 +75,16 @@ def _functions(cfg, humans):
     z_c, eta_dot, _, resid = kinematic.saturated(kg, e, eta, z_r, h=h_, n=n_,
                                                  saturation=lambda x: kinematic.sine_saturation(x, kg.k))
     p_dot = ca.mtimes(H, z)
-    zc_dot = ca.jtimes(z_c, ca.vertcat(t, p, eta), ca.vertcat(1, p_dot, eta_dot))
-    tau, WM_dot, WP_dot, B1, V2 = neural_dynamic.law(ng, k_a, p, z, z_c, zc_dot, W_M, W_P)
+    omega_f = validate.positive("command_filter", cfg["command_filter"], allow_zero=True)
+    if omega_f > 0:
+        z_cmd, zcmd_dot = z_f, omega_f * (z_c - z_f)
+    else:
+        z_cmd, zcmd_dot = z_c, ca.jtimes(z_c, ca.vertcat(t, p, eta), ca.vertcat(1, p_dot, eta_dot))
+    tau, WM_dot, WP_dot, B1, V2 = neural_dynamic.law(ng, k_a, p, z, z_cmd, zcmd_dot, W_M, W_P)
     M1, C1, G1, F1, _, _ = robot.reduced(p, z)
     z_dot = ca.solve(M1, tau - ca.mtimes(C1, z) - G1 - F1)
-    rhs = ca.vertcat(p_dot, z_dot, eta_dot, ca.vec(WM_dot.T), ca.vec(WP_dot.T))
-    out = {"e": e, "z_c": z_c, "z": z, "p_r": p_r, "tau": tau, "V2": V2,
+    rhs = ca.vertcat(p_dot, z_dot, eta_dot, ca.vec(WM_dot.T), ca.vec(WP_dot.T), zcmd_dot if omega_f > 0 else 0 * z_f)
+    out = {"e": e, "z_c": z_c, "z_cmd": z_cmd, "z": z, "p_r": p_r, "tau": tau, "V2": V2,
            "g": ca.vertcat(*gs), "margin_robot": ca.vertcat(*[h.margin(xi, t) for h in humans]),
            "margin_reference": ca.vertcat(*[h.margin(p_r[0:2], t) for h in humans]),
            "norm_W_M": ca.norm_fro(W_M), "norm_W_P": ca.norm_fro(W_P), "residual_5_17": ca.norm_2(resid)}
@@ -99,7 +107,7 @@ def run(cfg: dict) -> Ch5DynRun:
     rng = np.random.default_rng(validate.integer("seed", cfg["seed"], 0))
     W0 = validate.positive("neural.init_scale", cfg["neural"]["init_scale"], allow_zero=True) * rng.random(6 * n)
     sim = Simulator(ode, dt, jit=True, chunk=every)
-    tr = sim.run(np.concatenate([pose, np.zeros(5), W0]), steps, every=every, monitor=mon)
+    tr = sim.run(np.concatenate([pose, np.zeros(5), W0, np.zeros(2)]), steps, every=every, monitor=mon)
     tr.signals.update(evaluate_signals(sig, tr))
     for key in ("g", "margin_robot", "margin_reference"):
         tr.signals[key] = np.asarray(tr.signals[key]).reshape(tr.t.size, -1)
@@ -204,7 +212,7 @@ def _D_bounds(r: Ch5DynRun) -> Check:
     nn = r.cfg["neural"]
     n = int(nn["nodes"])
     WM, WP, errM, errP = optimal_weights(r)
-    W0 = r.trace.x[0, 8:]
+    W0 = r.trace.x[0, 8:8 + 6 * n]
     W0M, W0P = W0[:4 * n].reshape(4, n), W0[4 * n:].reshape(2, n)
     V2_0 = float(r.trace.signals["V2"][0])
     V3_0 = V2_0 + 0.5 * np.sum((W0P - WP) ** 2) / nn["Lambda"] + 0.5 * np.sum((W0M - WM) ** 2) / nn["Gamma"]

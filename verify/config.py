@@ -33,10 +33,17 @@ def load(path: str | Path) -> dict:
 
 
 def parse_value(text: str):
-    """A ``--set`` value: any TOML value (``1e-3``, ``[1.0, -0.3]``, ``"x"``), else a bare string."""
+    """A ``--set`` value: any TOML value (``1e-3``, ``[1.0, -0.3]``, ``{center = [1, 0]}``), else
+    JSON (``[{"center": [1, 0]}]``), else a bare string; a list or table that is neither is refused."""
     try:
         return tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
+        pass
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError:
+        if text.lstrip()[:1] in "[{" and text.strip():
+            raise InputError("--set", f"value {text!r} is neither a TOML nor a JSON list/table") from None
         return text
 
 
