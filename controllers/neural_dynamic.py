@@ -53,8 +53,7 @@ class NeuralGains:
     @staticmethod
     def make(L_ez, c, Gamma, Lambda, gamma, beta, s_M, s_P, mu, nodes, low, high, seed, floor=0.0) -> NeuralGains:
         pos = validate.positive
-        return NeuralGains(validate.vector("L_ez", np.broadcast_to(np.asarray(L_ez, float), (2,))
-                                           if np.ndim(L_ez) == 0 else L_ez, 2),
+        return NeuralGains(validate.vector("L_ez", L_ez, 2, broadcast=True),
                            pos("c", c), pos("Gamma", Gamma), pos("Lambda", Lambda), pos("gamma", gamma),
                            pos("beta", beta), pos("s_M", s_M, allow_zero=True), pos("s_P", s_P, allow_zero=True),
                            pos("mu", mu), RBFLayer.grid(validate.integer("nodes", nodes, 1), 3, low, high, seed),

@@ -30,7 +30,7 @@ class RobustGains:
 
     @staticmethod
     def make(K, b, a0=1.0, decay=0.01) -> RobustGains:
-        b = validate.vector("b", np.broadcast_to(np.asarray(b, float), (4,)) if np.ndim(b) == 0 else b, 4)
+        b = validate.vector("b", b, 4, broadcast=True)
         if np.any(b <= 0):
             raise InputError("b", f"every b_j must be > 0, got {b.tolist()}")
         return RobustGains(validate.positive_definite("K", validate.square("K", K, 2)), b,
@@ -82,7 +82,7 @@ class RobustDynamicController:
         from ocp.native import NativeFunction
         from ocp.unicycle import H_matrix
 
-        self.gains = RobustGains.make(np.eye(2) * K if np.ndim(K) == 0 else K, b, a0, decay)
+        self.gains = RobustGains.make(K, b, a0, decay)
         t, dt = ca.SX.sym("t"), ca.SX.sym("dt")
         pose, z, z_c, zc_dot, psi = (ca.SX.sym(n, k) for n, k in (("pose", 3), ("z", 2), ("z_c", 2), ("zc_dot", 2),
                                                                   ("psi", 4)))

@@ -32,9 +32,12 @@ def matrix(field: str, value, shape: tuple[int | None, int | None] | None = None
     return a
 
 
-def vector(field: str, value, size: int | None = None) -> np.ndarray:
-    """Return ``value`` as a finite 1-D float array of length ``size`` (if given)."""
+def vector(field: str, value, size: int | None = None, *, broadcast: bool = False) -> np.ndarray:
+    """Return ``value`` as a finite 1-D float array of length ``size`` (if given); with
+    ``broadcast`` a single number stands for ``size`` equal entries."""
     a = matrix(field, value)
+    if broadcast and size is not None and a.size == 1:
+        a = np.full((size, 1), a.item())
     if min(a.shape) != 1:
         raise InputError(field, f"expected a vector, got shape {a.shape[0]}x{a.shape[1]}")
     a = a.ravel()

@@ -59,6 +59,8 @@ def apply_set(data: dict, assignment: str) -> None:
     for i, part in enumerate(parts[:-1]):
         node = _child(node, part, ".".join(parts[: i + 1]), create=True)
     last = parts[-1]
+    if not isinstance(node, dict | list):
+        raise InputError(".".join(parts[:-1]), f"is a value, not a table: {key!r} cannot be set")
     if isinstance(node, list):
         node[_index(node, last, key)] = parse_value(text)
     else:
@@ -86,6 +88,35 @@ def _child(node, part, path, create):
     return node[part]
 
 
+def _numeric(value) -> bool:
+    if isinstance(value, bool | str) or value is None:
+        return False
+    if isinstance(value, list):
+        return bool(value) and all(_numeric(v) for v in value)
+    return isinstance(value, int | float)
+
+
+def conform(path: str, default, value):
+    """``value`` if it is of the kind ``default`` is: a number or a numeric (nested) list where
+    the default is numeric (a scalar may stand for kI, a matrix for a scalar's kI), a string, a
+    boolean, a list of tables; anything where the default is None.  Else an InputError naming it."""
+    if default is None or isinstance(default, dict):
+        return value
+    if isinstance(default, bool):
+        ok, what = isinstance(value, bool), "true or false"
+    elif isinstance(default, str):
+        ok, what = isinstance(value, str), "a string"
+    elif isinstance(default, list) and default and all(isinstance(d, dict) for d in default):
+        ok, what = isinstance(value, list) and all(isinstance(v, dict) for v in value), "a list of tables"
+    elif _numeric(default):
+        ok, what = _numeric(value), "a number or a (nested) list of numbers"
+    else:
+        return value
+    if not ok:
+        raise InputError(path, f"expected {what}, got {value!r}")
+    return value
+
+
 def merge(schema: dict, given: dict, prefix: str = "") -> dict:
     """Defaults of ``schema`` overridden by ``given``; a key not in ``schema`` is refused by name."""
     out = copy.deepcopy(schema)
@@ -99,7 +130,7 @@ def merge(schema: dict, given: dict, prefix: str = "") -> dict:
                 raise InputError(path, "must be a table")
             out[key] = merge(schema[key], value, path + ".")
         else:
-            out[key] = value
+            out[key] = conform(path, schema[key], value)
     return out
 
 

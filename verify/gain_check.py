@@ -16,7 +16,10 @@ import numpy as np
 
 import controllers
 from controllers import kinematic
+from ocp import validate
 from ocp.errors import InputError
+
+from . import config
 
 
 @dataclass
@@ -37,8 +40,18 @@ def _cond(id_, eq, margin, detail) -> Condition:
     return Condition(id_, eq, bool(margin >= 0), float(margin), detail)
 
 
+def _numbers(field, value) -> np.ndarray:
+    try:
+        a = np.asarray(value, float)
+    except (TypeError, ValueError):
+        a = np.empty(0)
+    if a.size == 0:
+        raise InputError(field, f"expected a number or nested list of numbers, got {value!r}")
+    return a
+
+
 def _matrix(name, value, n):
-    a = np.asarray(value, float)
+    a = _numbers(f"gains.{name}", value)
     if a.ndim == 0:
         return float(a) * np.eye(n)
     if a.shape != (n, n):
@@ -52,7 +65,7 @@ def _min_eig(name, value, n) -> float:
 
 
 def _positive(id_, eq, name, value, what="> 0") -> Condition:
-    v = np.atleast_1d(np.asarray(value, float))
+    v = np.atleast_1d(_numbers(f"gains.{name}", value))
     return _cond(id_, eq, float(v.min()), f"{name} = {v.tolist() if v.size > 1 else float(v[0])} (needs {what})")
 
 
@@ -315,14 +328,21 @@ def check(doc: dict) -> dict:
     if unknown:
         raise InputError(f"gains.{unknown[0]}", f"unknown parameter of {name}; allowed: "
                          f"{', '.join(list(defaults) + list(EXTRA_GAINS.get(name, ())))}")
-    gains = {**defaults, **given}
+    gains = {**defaults, **{k: config.conform(f"gains.{k}", defaults.get(k), v) for k, v in given.items()}}
     state = doc.get("state", {})
-    if name == "impedance-adaptation":
-        conds, extra = _adp(gains, state, doc)
-    elif name in CHECKS:
-        conds, extra = CHECKS[name](gains, state)
-    else:
+    if not isinstance(state, dict):
+        raise InputError("state", "must be a table")
+    for key, size in (("initial_pose", 3), ("z0", 2)):
+        if key in state:
+            state = {**state, key: validate.vector(f"state.{key}", state[key], size)}
+    if name != "impedance-adaptation" and name not in CHECKS:
         raise InputError("controller", f"no closed-form conditions are known for {name!r}")
+    try:
+        conds, extra = _adp(gains, state, doc) if name == "impedance-adaptation" else CHECKS[name](gains, state)
+    except InputError:
+        raise
+    except (TypeError, ValueError) as exc:   # gains of the right kinds whose shapes do not fit together
+        raise InputError("gains", f"values that do not fit together: {exc}") from None
     return {"controller": name, "holds": all(c.holds for c in conds),
             "conditions": [c.as_dict() for c in conds], **extra}
 

@@ -29,16 +29,30 @@ def _dim(value) -> int:
     return a.shape[0]
 
 
+def _numbers(field: str, value):
+    """``value`` as a float array (None stays None), or an InputError naming ``field``."""
+    if value is None:
+        return None
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        a = np.empty(0)
+    if a.size == 0 or isinstance(value, bool | str):
+        raise InputError(field, f"expected a number or nested list of numbers, got {value!r}")
+    return a
+
+
 def _expand(value, n: int, m: int | None = None):
     """A scalar stands for that multiple of the identity (n x m)."""
-    if np.ndim(value) == 0 and value is not None:
+    if value is not None and np.ndim(value) == 0:
         return float(value) * np.eye(n, m if m is not None else n)
     return value
 
 
 def problem(cfg: dict) -> InteractionProblem:
     """Build the interaction problem of (2.16)-(2.19) or (2.25)-(2.27) from resolved tables."""
-    e, r, w = cfg["environment"], cfg["reference"], cfg["weights"]
+    e, r, w = ({k: v if k in ("kind",) else _numbers(f"{table}.{k}", v) for k, v in cfg[table].items()}
+               for table in ("environment", "reference", "weights"))
     kind = e["kind"]
     if kind not in KINDS:
         raise InputError("environment.kind", f"must be one of {', '.join(map(repr, KINDS))}; got {kind!r}")

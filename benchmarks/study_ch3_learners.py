@@ -1,0 +1,64 @@
+"""Chapter-3 learners on force fields nobody tuned for: ``python benchmarks/study_ch3_learners.py``.
+
+An accuracy study (not a speed figure, not a test): the five 3.4 scenarios plus ``--fields``
+random fields (seeded: centre in [-0.3, 0.25] x [0, 0.5] m, radius 0.15-0.35 m, K_E 5-500 N/m
+and Q, R 0.3-30, log-uniform), each run exactly as ``ricl simulate`` runs it (every learner on
+the same trial, the ground truth theta* seeded with their results).  Prints one JSON line per
+field with every learner's gap (V_final - V*)/V* and, at the end, how many are within 1 %.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from ocp.errors import NumericalError
+from verify import ch3, config
+
+SCENARIOS = {"ch3-ke110": {}, "ch3-ke300": {"field": {"stiffness": 300.0}},
+             "ch3-ke10": {"field": {"stiffness": 10.0}}, "ch3-q100": {"weights": {"Q": 100.0}},
+             "ch3-r100": {"weights": {"R": 100.0}}}
+
+
+def random_fields(seed: int, n: int) -> dict:
+    rng = np.random.default_rng(seed)
+    out = {}
+    for i in range(n):
+        def log_uniform(lo, hi):
+            return float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
+        out[f"field-{seed}-{i}"] = {
+            "field": {"center": [float(rng.uniform(-0.3, 0.25)), float(rng.uniform(0.0, 0.5))],
+                      "radius": float(rng.uniform(0.15, 0.35)), "stiffness": log_uniform(5, 500)},
+            "weights": {"Q": log_uniform(0.3, 30), "R": log_uniform(0.3, 30)}}
+    return out
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--fields", type=int, default=15)
+    args = ap.parse_args(argv)
+    cases = {**SCENARIOS, **random_fields(args.seed, args.fields)}
+    within: dict[str, int] = {}
+    counted = 0
+    for name, over in cases.items():
+        try:
+            s = ch3.summary(ch3.run(config.merge(ch3.SCHEMA, over)))
+        except NumericalError as exc:   # e.g. the closed loop diverges for every theta
+            print(json.dumps({"case": name, "skipped": str(exc)}), flush=True)
+            continue
+        counted += 1
+        gaps = {k: v["gap"] for k, v in s["learners"].items()}
+        for k, g in gaps.items():
+            within[k] = within.get(k, 0) + int(g <= 0.01)
+        print(json.dumps({"case": name, **over, "V_star": s["V_star"], "theta_star": s["theta_star"],
+                          "gaps": gaps, "runs": {k: v["runs"] for k, v in s["learners"].items()}}), flush=True)
+    result = {"cases": counted, "within_1_percent": within}
+    print(json.dumps(result))
+    return result
+
+
+if __name__ == "__main__":
+    main()
