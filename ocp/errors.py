@@ -11,8 +11,11 @@ class InputError(ValueError):
     """Input a user can fix; the message names the field and what is allowed."""
 
     def __init__(self, field: str, message: str):
-        self.field = field
+        self.field, self.message = field, message
         super().__init__(f"{field}: {message}")
+
+    def __reduce__(self):   # picklable, so that it crosses process boundaries (report workers)
+        return type(self), (self.field, self.message)
 
 
 class NumericalError(RuntimeError):

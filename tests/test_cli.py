@@ -196,3 +196,15 @@ def test_verify_ch3_trends_reduced(capsys):
     assert {"ch3.trend-stiffness", "ch3.trend-Q", "ch3.trend-R", "ch3.no-field"} <= set(ids)
     # with no field the optimal reference must lead the task to overcome the impedance lag (docs)
     assert ids["ch3.no-field"]["verdict"] == "violated" and code == 1
+
+
+def test_report_is_the_same_with_one_and_two_workers(tmp_path):
+    from verify import report
+
+    names = ["ch2-ds-plausible", "ch5-kobuki-unconstrained", "ch2-mds-plausible"]
+    one, two = (report.write(names, tmp_path / f"w{w}", workers=w) for w in (1, 2))
+    assert [e["name"] for e in two["scenarios"]] == names            # listed order, not finishing order
+    assert one["thesis_claims"] == two["thesis_claims"]
+    claims = [[(c["id"], c["verdict"], c["margin"]) for c in e["claims"]] for e in one["scenarios"]]
+    assert claims == [[(c["id"], c["verdict"], c["margin"]) for c in e["claims"]] for e in two["scenarios"]]
+    assert one["totals"] == two["totals"]

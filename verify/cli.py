@@ -205,7 +205,10 @@ def cmd_report(args) -> int:
     names = list(scenarios.SCENARIOS) if not args.only else [n.strip() for n in args.only.split(",") if n.strip()]
     for n in names:
         scenarios.get(n)
-    index = report.write(names, args.out, progress=None if args.json else sys.stderr, sweep_samples=args.sweep)
+    if args.workers is not None and args.workers < 1:
+        raise InputError("--workers", f"must be >= 1, got {args.workers}")
+    index = report.write(names, args.out, progress=None if args.json else sys.stderr, sweep_samples=args.sweep,
+                         workers=args.workers)
     text = f"report written to {index['path']}: " + ", ".join(f"{k} {v}" for k, v in index["totals"].items())
     _print(args, index, text)
     return 1 if args.strict and index["totals"].get("violated", 0) else 0
@@ -258,6 +261,8 @@ def parser() -> argparse.ArgumentParser:
     rep.add_argument("--out", metavar="DIR", default="report", help="output folder (default: report)")
     rep.add_argument("--sweep", type=int, default=0, metavar="N", nargs="?", const=20,
                      help="add a robustness section: N samples (default 20) of each scenario's default varied keys")
+    rep.add_argument("--workers", type=int, default=None, metavar="N",
+                     help="processes running scenarios side by side (default: 2 on a machine with 2+ cores)")
     rep.add_argument("--strict", action="store_true",
                      help="exit 1 when any claim is violated (default: 0 once the report is written)")
     return p

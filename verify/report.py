@@ -103,58 +103,79 @@ def _robust_table(agg: dict) -> list[str]:
     return lines
 
 
-def write(names: list[str], out: str | Path, progress=None, sweep_samples: int = 0) -> dict:
-    """Run ``names`` and write the report to ``out``; returns the index (also report.json).
-    ``sweep_samples`` > 0 adds a robustness section (:func:`_robustness`) per scenario."""
+def _scenario(name: str, out: Path, sweep_samples: int) -> dict:
+    """Run one scenario, verify it, write its folder (figures, JSON, README.md); its index entry."""
     import matplotlib.pyplot as plt
 
     from . import scenarios
 
+    sc = scenarios.get(name)
+    t0 = time.perf_counter()
+    cfg = sc.resolve()
+    result = sc.run(cfg)
+    summary = sc.summary(result)
+    verdicts = [dict(v.as_dict(), scenario=name) for v in sc.claims(result)]
+    checks = [gain_check.check(doc) for doc in gain_check.scenario_checks(sc.module, cfg)]
+    robust = _robustness(sc, sweep_samples) if sweep_samples > 0 else None
+    folder = out / name
+    folder.mkdir(exist_ok=True)
+    figs = []
+    for fig_name, fn in sc.figures().items():
+        fig = fn(result)
+        path = folder / f"{fig_name}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        figs.append(path.name)
+    wall = time.perf_counter() - t0
+    (folder / "summary.json").write_text(dumps(summary))
+    (folder / "claims.json").write_text(dumps(verdicts))
+    (folder / "parameters.json").write_text(dumps(cfg))
+    (folder / "gains.json").write_text(dumps(checks))
+    md = [f"# {name}", "", sc.description, "", "## Claims", "", *_md_table(verdicts, name), "",
+          "## Gain check (`ricl check` of this scenario's gains)", "",
+          *(_gain_table(checks) if checks else ["(no closed-form gain conditions for this scenario)"]), "",
+          "## Summary", "", "```json", dumps(summary), "```", "", "## Figures", ""]
+    md += [f"![{f}]({f})" for f in figs]
+    if robust is not None:
+        md += ["", "## Robustness (`ricl report --sweep`)", "", *_robust_table(robust)]
+    md += ["", "## Parameters", "", "```json", dumps(cfg), "```", ""]
+    (folder / "README.md").write_text("\n".join(md))
+    return plain({"name": name, "chapter": sc.chapter, "description": sc.description, "claims": verdicts,
+                  "summary": summary, "figures": [f"{name}/{f}" for f in figs], "parameters": cfg,
+                  "gain_checks": checks, "robustness": robust, "wall_time_s": wall})
+
+
+def write(names: list[str], out: str | Path, progress=None, sweep_samples: int = 0, workers: int | None = None) -> dict:
+    """Run ``names`` and write the report to ``out``; returns the index (also report.json).
+    ``sweep_samples`` > 0 adds a robustness section (:func:`_robustness`) per scenario.
+    ``workers`` processes run the scenarios side by side (default: 2 where the machine has two
+    cores or more, 1 with a sweep, which brings its own workers); the report does not depend on it."""
+    import os
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
-    entries, all_claims = [], []
-    for i, name in enumerate(names, 1):
-        sc = scenarios.get(name)
+    if workers is None:
+        workers = 1 if sweep_samples > 0 else min(2, os.cpu_count() or 1)
+    done: dict[str, dict] = {}
+
+    def finished(entry: dict) -> None:
+        done[entry["name"]] = entry
         if progress:
-            print(f"[{i}/{len(names)}] {name} ...", end="", file=progress, flush=True)
-        t0 = time.perf_counter()
-        cfg = sc.resolve()
-        result = sc.run(cfg)
-        summary = sc.summary(result)
-        verdicts = [dict(v.as_dict(), scenario=name) for v in sc.claims(result)]
-        checks = [gain_check.check(doc) for doc in gain_check.scenario_checks(sc.module, cfg)]
-        robust = _robustness(sc, sweep_samples) if sweep_samples > 0 else None
-        folder = out / name
-        folder.mkdir(exist_ok=True)
-        figs = []
-        for fig_name, fn in sc.figures().items():
-            fig = fn(result)
-            path = folder / f"{fig_name}.png"
-            fig.savefig(path, dpi=110)
-            plt.close(fig)
-            figs.append(path.name)
-        wall = time.perf_counter() - t0
-        (folder / "summary.json").write_text(dumps(summary))
-        (folder / "claims.json").write_text(dumps(verdicts))
-        (folder / "parameters.json").write_text(dumps(cfg))
-        (folder / "gains.json").write_text(dumps(checks))
-        md = [f"# {name}", "", sc.description, "", "## Claims", "", *_md_table(verdicts, name), "",
-              "## Gain check (`ricl check` of this scenario's gains)", "",
-              *(_gain_table(checks) if checks else ["(no closed-form gain conditions for this scenario)"]), "",
-              "## Summary", "", "```json", dumps(summary), "```", "", "## Figures", ""]
-        md += [f"![{f}]({f})" for f in figs]
-        if robust is not None:
-            md += ["", "## Robustness (`ricl report --sweep`)", "", *_robust_table(robust)]
-        md += ["", "## Parameters", "", "```json", dumps(cfg), "```", ""]
-        (folder / "README.md").write_text("\n".join(md))
-        entries.append({"name": name, "chapter": sc.chapter, "description": sc.description,
-                        "claims": verdicts, "summary": summary, "figures": [f"{name}/{f}" for f in figs],
-                        "parameters": cfg, "gain_checks": checks, "robustness": robust, "wall_time_s": wall})
-        all_claims += verdicts
-        if progress:
-            bad = sum(v["verdict"] == "violated" for v in verdicts)
-            print(f" {wall:.1f} s, {len(verdicts)} claims, {bad} violated", file=progress, flush=True)
+            bad = sum(v["verdict"] == "violated" for v in entry["claims"])
+            print(f"[{len(done)}/{len(names)}] {entry['name']}: {entry['wall_time_s']:.1f} s, "
+                  f"{len(entry['claims'])} claims, {bad} violated", file=progress, flush=True)
+
+    if workers <= 1 or len(names) <= 1:
+        for name in names:
+            finished(_scenario(name, out, sweep_samples))
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            for fut in as_completed([pool.submit(_scenario, name, out, sweep_samples) for name in names]):
+                finished(fut.result())
+    entries = [done[name] for name in names]
+    all_claims = [v for e in entries for v in e["claims"]]
     totals = {k: sum(v["verdict"] == k for v in all_claims) for k in ("holds", "violated", "precondition-failed")}
     repro = {"versions": _versions(), "git_revision": _git_revision(),
              "wall_time_s": time.perf_counter() - t_start,
