@@ -133,11 +133,24 @@ class Simulator:
         self.chunk = chunk
         self.step = rk4_step(ode, self.dt, jit)
         self._maps: dict[int, ca.Function] = {}
+        self._monitored_maps: dict[tuple, tuple] = {}
 
     def _map(self, n: int) -> ca.Function:
         if n not in self._maps:
             self._maps[n] = self.step.mapaccum("rk4_chain", n)
         return self._maps[n]
+
+    def _monitored(self, monitor: ca.Function, n: int) -> ca.Function:
+        """``n`` chained steps that also return ``monitor`` at each new state, in one call (the
+        monitor inside the chain: no second call on the chunk's states)."""
+        key = (id(monitor), n)
+        if key not in self._monitored_maps:
+            x, t = ca.MX.sym("x", self.nx), ca.MX.sym("t")
+            u, p = ca.MX.sym("u", self.nu), ca.MX.sym("p", self.np_)
+            x_next = self.step(x, t, u, p)
+            f = ca.Function("rk4_monitored", [x, t, u, p], [x_next, monitor(t + self.dt, x_next, u, p)])
+            self._monitored_maps[key] = (f.mapaccum("rk4_monitored_chain", n), monitor)  # monitor kept: id stays valid
+        return self._monitored_maps[key][0]
 
     def _inputs(self, n_steps, u, p):
         u = np.zeros((n_steps, self.nu)) if u is None else np.asarray(u, float).reshape(n_steps, self.nu)
@@ -181,21 +194,20 @@ class Simulator:
         X = np.empty((n_out + 1, self.nx))
         X[0] = x0
         x = np.asarray(x0, float)
-        chain = self._map(every)
-        mon = monitor.map(every) if monitor is not None else None
+        chain = self._map(every) if monitor is None else self._monitored(monitor, every)
         lo, hi = [], []
         for j in range(n_out):
             k = j * every
-            tk, uk = t[k + 1:k + every + 1][None, :], u[k:k + every].T
+            uk = u[k:k + every].T
             out = chain(x, t[k:k + every][None, :], uk, p)
-            if mon is not None:  # states after each step of the chunk, at the times they are reached
-                m = np.asarray(mon(tk, out, uk, p))
+            if monitor is not None:  # at the states after each step of the chunk, when they are reached
+                out, m = out[0], np.asarray(out[1])
                 lo.append(m.min(axis=1))
                 hi.append(m.max(axis=1))
             x = np.asarray(out[:, -1]).ravel()
             X[j + 1] = x
         tr = Trace(t[::every], X, u[::every], list(self.state_names))
-        if mon is not None:
+        if monitor is not None:
             tr.signals["monitor_min"], tr.signals["monitor_max"] = np.array(lo), np.array(hi)
         return tr
 
