@@ -31,8 +31,10 @@ def minimise(value: Callable[[np.ndarray], float], value_and_grad: Callable, low
              grid: int = 7, starts: int = 3, gtol: float = 1e-8, extra_starts=()) -> Optimum:
     """Minimum of V: ``grid`` points per axis over the box [lower, upper] pick the basins, then
     BFGS (unconstrained: the box only seeds the search) from the ``starts`` best grid points and
-    from ``extra_starts`` (e.g. the learners' results, so that theta* is never worse than them)."""
-    from scipy.optimize import minimize
+    from ``extra_starts`` (e.g. the learners' results, so that theta* is never worse than them).
+    For a scalar theta, Brent's method (bracketed from each start, no gradients) replaces BFGS:
+    about 3x fewer closed-loop runs; the gradient norm is then evaluated once at its minimum."""
+    from scipy.optimize import minimize, minimize_scalar
 
     lower, upper = np.atleast_1d(np.asarray(lower, float)), np.atleast_1d(np.asarray(upper, float))
     axes = [np.linspace(lo, hi, grid) for lo, hi in zip(lower, upper, strict=True)]
@@ -42,6 +44,10 @@ def minimise(value: Callable[[np.ndarray], float], value_and_grad: Callable, low
     order = np.argsort(vals)[:starts]
     if not np.isfinite(vals[order[0]]):
         raise NumericalError("V is not finite anywhere on the ground-truth grid: widen or move the box")
+
+    def guarded_value(th):
+        v = value(th)
+        return v if np.isfinite(v) else 1e6
 
     def guarded(th):  # a run that leaves the workspace counts as a very high cost
         v, g = value_and_grad(th)
@@ -54,9 +60,18 @@ def minimise(value: Callable[[np.ndarray], float], value_and_grad: Callable, low
     for x0 in seeds:
         if any(np.linalg.norm(x0 - d) < scale for d in done):
             continue  # a start this close to one already explored leads to the same minimum
-        r = minimize(guarded, x0, jac=True, method="BFGS", options={"gtol": gtol, "maxiter": 200})
-        n_eval += r.nfev
-        done += [x0, np.asarray(r.x)]
-        if np.isfinite(r.fun) and r.fun < best_v:
-            best_x, best_v, best_g = np.asarray(r.x), float(r.fun), np.asarray(r.jac)
+        if lower.size == 1:
+            h = 0.5 * (upper - lower)[0] / max(grid - 1, 1)
+            r = minimize_scalar(lambda th: guarded_value(np.array([th])), bracket=(x0[0] - h, x0[0] + h),
+                                method="brent", options={"xtol": 1e-10, "maxiter": 200})
+            x, fun, n_eval = np.atleast_1d(float(r.x)), float(r.fun), n_eval + r.nfev
+            jac = None
+        else:
+            r = minimize(guarded, x0, jac=True, method="BFGS", options={"gtol": gtol, "maxiter": 200})
+            x, fun, jac, n_eval = np.asarray(r.x), float(r.fun), np.asarray(r.jac), n_eval + r.nfev
+        done += [x0, x]
+        if np.isfinite(fun) and fun < best_v:
+            best_x, best_v, best_g = x, fun, jac
+    if lower.size == 1 and best_g is None:
+        best_g = guarded(best_x)[1]
     return Optimum(best_x, best_v, float(np.linalg.norm(best_g)), len(done) // 2, n_eval)

@@ -1,0 +1,44 @@
+"""The ground-truth minimiser on closed forms: BFGS (2-D) and Brent (scalar theta)."""
+
+import numpy as np
+import pytest
+
+from ocp.errors import NumericalError
+from ocp.trial_optimum import minimise
+
+
+def with_gradient(f, h=1e-6):
+    def vg(th):
+        th = np.atleast_1d(np.asarray(th, float))
+        g = np.array([(f(th + e) - f(th - e)) / (2 * h) for e in np.eye(th.size) * h])
+        return f(th), g
+    return vg
+
+
+def test_scalar_theta_two_basins_finds_the_deeper_one():
+    # V = (t^2 - 1)^2 + 0.3 t: minima near t = -1.04 (deeper) and t = 0.96; stationary points solve
+    # 4 t^3 - 4 t + 0.3 = 0, whose smallest root is the global minimum
+    def V(th):
+        t = float(np.atleast_1d(th)[0])
+        return (t * t - 1) ** 2 + 0.3 * t
+    t_star = min(np.roots([4.0, 0.0, -4.0, 0.3]).real)
+    opt = minimise(V, with_gradient(V), [-2.0], [2.0], grid=7, extra_starts=[[0.9]])
+    assert abs(opt.theta[0] - t_star) < 1e-7            # Brent's xtol 1e-10 relative; FD gradient unused
+    assert abs(opt.V - V([t_star])) < 1e-12 and opt.gradient_norm < 1e-5
+
+
+def test_two_dimensional_theta_by_bfgs():
+    A = np.array([[3.0, 1.0], [1.0, 2.0]])
+    c = np.array([0.3, -0.2])
+
+    def V(th):
+        d = np.asarray(th, float) - c
+        return float(d @ A @ d) + 0.5
+    opt = minimise(V, lambda th: (V(th), 2 * A @ (np.asarray(th, float) - c)), [-1.0, -1.0], [1.0, 1.0])
+    np.testing.assert_allclose(opt.theta, c, atol=1e-8)
+    assert abs(opt.V - 0.5) < 1e-14
+
+
+def test_nowhere_finite_is_refused():
+    with pytest.raises(NumericalError):
+        minimise(lambda th: np.nan, lambda th: (np.nan, np.zeros(1)), [0.0], [1.0])
