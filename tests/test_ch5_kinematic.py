@@ -7,7 +7,7 @@ import pytest
 from controllers import kinematic
 from ocp.errors import InputError
 from ocp.unicycle import H_matrix, kanayama_terms
-from verify import ch5_kinematic, config
+from verify import ch5_kinematic, config, scenarios
 from verify.claims import evaluate
 
 
@@ -60,3 +60,22 @@ def test_zone_on_the_unconstrained_path():
         verdicts[name] = {v.id: v for v in sc.claims(sc.run(sc.resolve(["horizon=5.0"])))}
     assert verdicts["ch5-kobuki-cut"]["ricl.robot-keepout"].verdict == "holds"
     assert verdicts["ch5-kobuki-cut-unconstrained"]["ricl.robot-keepout"].verdict == "violated"
+
+
+@pytest.mark.parametrize("scenario,sets,field", [
+    ("ch5-kobuki", ["initial_pose=[1.0, -0.3, 0.0]"], "initial_pose"),
+    ("ch5-kobuki", ['humans=[{center = [1.0, 0.84], radius = 0.3}]'], "humans.0"),
+    ("ch5-kobuki", ['humans=[{center = [1.0, -0.3], radius = 0.4}, {center = [3.0, 0.1], radius = 0.3}]'], "humans.1"),
+    ("ch5-sim", ['humans=[{center = [-0.2, 1.0], radius = 0.3}]'], "initial_pose"),
+    ("ch5-sim", ['humans=[{center = [1.5, 0.07], radius = 0.3}]'], "humans.0"),
+    ("ch5-sim", ["k_a=[0.15, -0.1]"], "k_a"),
+])
+def test_a_failed_precondition_is_refused_before_the_run(scenario, sets, field):
+    # Theorem 4 needs g(xi(0)) > 0 and Assumption 1 (the reference outside every zone, at every step)
+    from verify.cli import main
+
+    sc = scenarios.get(scenario)
+    with pytest.raises(InputError) as exc:
+        sc.run(sc.resolve(sets))
+    assert exc.value.field == field
+    assert main(["simulate", scenario, *[a for s in sets for a in ("--set", s)]]) == 2

@@ -18,11 +18,13 @@ import numpy as np
 
 from controllers import kinematic, neural_dynamic
 from ocp import validate
+from ocp.errors import InputError
 from ocp.simulate import Simulator, Trace, evaluate_signals
 from ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error, kanayama_terms
 
 from . import ch4
 from .ch4_social import humans_of
+from .ch5_kinematic import check_preconditions
 from .claims import Check, Claim
 
 SCHEMA = {
@@ -49,7 +51,11 @@ class Ch5DynRun:
 def _functions(cfg, humans):
     gk, nn = cfg["gains"], cfg["neural"]
     k_a = validate.vector("k_a", cfg["k_a"], 2)
+    if np.any(k_a <= 0):
+        raise InputError("k_a", f"both actual-velocity limits must be > 0, got {k_a.tolist()}")
     beta = validate.positive("beta", cfg["beta"])
+    if beta >= 1:
+        raise InputError("beta", f"must be < 1 so that |z_c| <= beta k_a stays inside the barrier (5.29), got {beta}")
     kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], beta * k_a[0], beta * k_a[1])
     ng = neural_dynamic.NeuralGains.make(nn["L_ez"], nn["c"], nn["Gamma"], nn["Lambda"], nn["gamma"], nn["beta"],
                                          nn["s_M"], nn["s_P"], nn["mu"], nn["nodes"], nn["low"], nn["high"],
@@ -104,6 +110,7 @@ def run(cfg: dict) -> Ch5DynRun:
     every = validate.integer("every", cfg["every"], 1)
     steps = int(round(validate.positive("horizon", cfg["horizon"]) / dt / every)) * every
     pose = validate.vector("initial_pose", cfg["initial_pose"], 3)
+    check_preconditions(cfg, humans, pose, steps * dt, dt)
     rng = np.random.default_rng(validate.integer("seed", cfg["seed"], 0))
     W0 = validate.positive("neural.init_scale", cfg["neural"]["init_scale"], allow_zero=True) * rng.random(6 * n)
     sim = Simulator(ode, dt, jit=True, chunk=every)

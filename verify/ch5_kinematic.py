@@ -82,6 +82,29 @@ def _functions(cfg, humans):
     return ca.Function("ch5k_loop", [t, s, w, par], [rhs], names, ["sdot"]), sig, kg
 
 
+def check_preconditions(cfg: dict, humans, pose: np.ndarray, horizon: float, dt: float) -> None:
+    """Theorem 4's preconditions, refused before any run: g(xi(0)) > 0 for every zone, and
+    Assumption 1, the reference outside every zone at every step of the horizon (moving zones
+    included)."""
+    for i, h in enumerate(humans):
+        g0 = float(h.g(ca.DM(pose[:2]), 0.0))
+        if g0 <= 0:
+            raise InputError("initial_pose", f"starts inside human {i}'s zone (g(xi(0)) = {g0:.3g} <= 0): Theorem 4 "
+                             "needs g(xi(0)) > 0")
+    if not humans:
+        return
+    ref = cfg["reference"]
+    t = ca.SX.sym("t")
+    p_r, _ = ch4.reference(t, validate.positive("reference.speed", ref["speed"]), float(ref["phase"]))
+    g = ca.Function("g_reference", [t], [ca.vertcat(*[h.g(p_r[0:2], t) for h in humans])])
+    times = dt * np.arange(int(round(horizon / dt)) + 1)
+    G = np.asarray(g.map(times.size)(times[None, :])).reshape(len(humans), -1)
+    i, k = np.unravel_index(np.argmin(G), G.shape)
+    if G[i, k] <= 0:
+        raise InputError(f"humans.{i}", f"the reference enters this zone at t = {times[k]:.3f} s (g = {G[i, k]:.3g}): "
+                         "Theorem 4 needs Assumption 1, the reference outside every zone; move or shrink the zone")
+
+
 def run(cfg: dict) -> Ch5Run:
     t0 = time.perf_counter()
     humans = humans_of(cfg)
@@ -89,11 +112,8 @@ def run(cfg: dict) -> Ch5Run:
     dt = validate.positive("dt", cfg["dt"])
     n = int(round(validate.positive("horizon", cfg["horizon"]) / dt))
     pose = validate.vector("initial_pose", cfg["initial_pose"], 3)
-    for i, h in enumerate(humans):
-        g0 = float(h.g(ca.DM(pose[:2]), 0.0))
-        if g0 <= 0 and cfg["controller"] == "blf":
-            raise InputError("initial_pose", f"starts inside human {i}'s zone (g(xi(0)) = {g0:.3g} <= 0): Theorem 4 "
-                             "needs g(xi(0)) > 0")
+    if cfg["controller"] == "blf":
+        check_preconditions(cfg, humans, pose, n * dt, dt)
     sim = Simulator(ode, dt, ["x", "y", "theta", "eta1", "eta2", "eta3"], jit=True)
     tr = sim.run(np.concatenate([pose, np.zeros(3)]), n)
     tr.signals.update(evaluate_signals(sig, tr))
