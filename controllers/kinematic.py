@@ -26,8 +26,8 @@ KANAYAMA_GAINS = (10.0, 64.0, 16.0)  # k_x [1/s], k_y [1/m^2], k_th [1/m]: Kanay
 
 
 def kanayama(e, z_r, gains=KANAYAMA_GAINS):
-    """Kanayama's tracking law [77] (no velocity limits)."""
-    kx, ky, kth = gains
+    """Kanayama's tracking law [77] (no velocity limits); ``gains`` = (k_x, k_y, k_theta) > 0."""
+    kx, ky, kth = (validate.positive(f"kanayama.{n}", k) for n, k in zip(("k_x", "k_y", "k_theta"), gains, strict=True))
     return ca.vertcat(z_r[0] * ca.cos(e[2]) + kx * e[0], z_r[1] + z_r[0] * (ky * e[1] + kth * ca.sin(e[2])))
 
 

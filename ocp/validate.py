@@ -85,6 +85,17 @@ def positive_definite(field: str, a: np.ndarray) -> np.ndarray:
     return a
 
 
+def number(field: str, value) -> float:
+    """A finite scalar of any sign."""
+    try:
+        v = float(value) if not isinstance(value, bool | str) else None
+    except (TypeError, ValueError):
+        v = None
+    if v is None or not np.isfinite(v):
+        raise InputError(field, f"expected a finite number, got {value!r}")
+    return v
+
+
 def positive(field: str, value, *, allow_zero: bool = False) -> float:
     """A finite positive (or non-negative) scalar."""
     try:

@@ -91,9 +91,12 @@ def test_random_toml_documents(seed, tmp_path, capsys):
     run([str(rng.choice(["check", "lqr", "adp"])), str(p)])
 
 
-@pytest.mark.parametrize("seed", range(12))
+SHORT = ["ch4-tracking", "ch5-kobuki", "cbf-keepout", "ch4-keepout-a05", "cbf-crowd", "ch2-mds"]
+
+
+@pytest.mark.parametrize("seed", range(18))
 def test_short_simulations_on_random_sets(seed, capsys):
     rng = np.random.default_rng(300 + seed)
-    name = ["ch4-tracking", "ch5-kobuki", "cbf-keepout"][seed % 3]
+    name = SHORT[seed % len(SHORT)]
     keys = leaf_keys(scenarios.get(name).parameters())
     run(["simulate", name, "--set", "horizon=0.05", *sets(rng, keys, 1)])

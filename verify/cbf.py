@@ -91,7 +91,7 @@ def _loop_functions(cfg, humans):
     reference (4.17)-(4.20) of the desired path x = c t, y = sin(c t).  The pose comes first."""
     ref = cfg["reference"]
     t, z, par = ca.SX.sym("t"), ca.SX.sym("z", 2), ca.SX.sym("p", 1)
-    p_r, z_r = ch4.reference(t, validate.positive("reference.speed", ref["speed"]), float(ref["phase"]))
+    p_r, z_r = ch4.configured_reference(cfg, t)
     if cfg["nominal"] == "kanayama":
         names = ["x", "y", "theta"]
         s = ca.SX.sym("s", 3)
@@ -105,7 +105,7 @@ def _loop_functions(cfg, humans):
         z_nom = sig5.call({"t": t, "s": s, "w": 0, "p": 0})["z_c"]
         rhs = ca.vertcat(ca.mtimes(H_matrix(s[2]), z), ode5(t, s, 0, 0)[3:6])
     elif cfg["nominal"] == "social":
-        if float(ref["phase"]) != 0.0:
+        if validate.number("reference.phase", ref["phase"]) != 0.0:
             raise InputError("reference.phase", "the social nominal uses the desired path of (4.46), phase 0")
         names = ["x", "y", "theta", "x_r", "y_r", "xd_r", "yd_r", "theta_r"]
         s = ca.SX.sym("s", 8)

@@ -54,6 +54,13 @@ def reference(t, speed: float, phase: float):
     return ca.vertcat(xi, th_r), ca.vertcat(v_r, w_r)
 
 
+def configured_reference(cfg: dict, t):
+    """(4.46) from the ``reference`` table {speed > 0, phase}: p_r, z_r at (symbolic) time t."""
+    ref = cfg["reference"]
+    return reference(t, validate.positive("reference.speed", ref["speed"]),
+                     validate.number("reference.phase", ref["phase"]))
+
+
 def robot_terms(cfg, t, s_robot, p_r, z_r, ref_state=None, ref_state_dot=None):
     """Kinematic + dynamic control of the robot tracking the reference pose p_r, z_r.
 
@@ -107,12 +114,10 @@ def robot_terms(cfg, t, s_robot, p_r, z_r, ref_state=None, ref_state_dot=None):
 
 
 def _functions(cfg):
-    ref = cfg["reference"]
-    speed = validate.positive("reference.speed", ref["speed"])
     t = ca.SX.sym("t")
     s = ca.SX.sym("s", 12)
     w, par = ca.SX.sym("w", 1), ca.SX.sym("par", 1)
-    p_r, z_r = reference(t, speed, float(ref["phase"]))
+    p_r, z_r = configured_reference(cfg, t)
     rhs, out, kg = robot_terms(cfg, t, s, p_r, z_r)
     names = ["t", "s", "w", "p"]
     sig = ca.Function("ch4_signals", [t, s, w, par], list(out.values()), names, list(out))

@@ -62,7 +62,6 @@ def _functions(cfg, humans):
                                          validate.integer("seed", cfg["seed"], 0), nn["floor"])
     n = ng.layer_M.n
     robot = Unicycle(RobotParameters(**cfg["robot"]))
-    ref = cfg["reference"]
     t = ca.SX.sym("t")
     s = ca.SX.sym("s", 10 + 6 * n)
     w, par = ca.SX.sym("w", 1), ca.SX.sym("par", 1)
@@ -70,7 +69,7 @@ def _functions(cfg, humans):
     W_M = ca.reshape(s[8:8 + 4 * n], n, 4).T
     W_P = ca.reshape(s[8 + 4 * n:8 + 6 * n], n, 2).T
     z_f = s[8 + 6 * n:]
-    p_r, z_r = ch4.reference(t, validate.positive("reference.speed", ref["speed"]), float(ref["phase"]))
+    p_r, z_r = ch4.configured_reference(cfg, t)
     e = kanayama_error(p_r, p)
     xi = p[0:2]
     F_e, G_e = kanayama_terms(e, z_r)

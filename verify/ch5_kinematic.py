@@ -49,12 +49,11 @@ def _functions(cfg, humans):
     kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
     if cfg["controller"] not in ("blf", "kanayama"):
         raise InputError("controller", f"must be 'blf' ((5.12)-(5.17)) or 'kanayama' ([77]); got {cfg['controller']!r}")
-    ref = cfg["reference"]
     t = ca.SX.sym("t")
     s = ca.SX.sym("s", 6)
     w, par = ca.SX.sym("w", 1), ca.SX.sym("par", 1)
     p, eta = s[0:3], s[3:6]
-    p_r, z_r = ch4.reference(t, validate.positive("reference.speed", ref["speed"]), float(ref["phase"]))
+    p_r, z_r = ch4.configured_reference(cfg, t)
     e = kanayama_error(p_r, p)
     xi, xi_r = p[0:2], p_r[0:2]
     gs = [h.g(xi, t) for h in humans]
@@ -93,9 +92,8 @@ def check_preconditions(cfg: dict, humans, pose: np.ndarray, horizon: float, dt:
                              "needs g(xi(0)) > 0")
     if not humans:
         return
-    ref = cfg["reference"]
     t = ca.SX.sym("t")
-    p_r, _ = ch4.reference(t, validate.positive("reference.speed", ref["speed"]), float(ref["phase"]))
+    p_r, _ = ch4.configured_reference(cfg, t)
     g = ca.Function("g_reference", [t], [ca.vertcat(*[h.g(p_r[0:2], t) for h in humans])])
     times = dt * np.arange(int(round(horizon / dt)) + 1)
     G = np.asarray(g.map(times.size)(times[None, :])).reshape(len(humans), -1)
