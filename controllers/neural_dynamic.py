@@ -97,9 +97,10 @@ def law(g: NeuralGains, k_a, p, z, z_c, zc_dot, W_M, W_P):
     tau0 = solve(A0)
     delta_M = -ca.sign(ca.mtimes(b, tau0.T)) * g.s_M                              # (5.49), with tau0
     tau = solve(A0 - delta_M)                                                     # (5.40)
-    W_P_dot = g.Lambda * (ca.mtimes(b, phi_P.T) - g.beta * W_P)                   # (5.52)
+    # (5.52) with the constant gains folded in: Lambda (b phi' - beta W) = (Lambda b) phi' - (Lambda beta) W
+    W_P_dot = ca.mtimes(g.Lambda * b, phi_P.T) - (g.Lambda * g.beta) * W_P
     coef = ca.vertcat(b[0] * tau[0], b[0] * tau[1], b[1] * tau[0], b[1] * tau[1])  # row-major ij
-    W_M_dot = g.Gamma * (ca.mtimes(coef, phi_M.T) - g.gamma * W_M)
+    W_M_dot = ca.mtimes(g.Gamma * coef, phi_M.T) - (g.Gamma * g.gamma) * W_M
     return tau, W_M_dot, W_P_dot, B1, asymmetric_blf.value(e_z, k1, k2)
 
 

@@ -59,8 +59,11 @@ class RBFLayer:
         batch (N, n_kappa) gives (N, n_w)."""
         C = self.centers
         if isinstance(kappa, (ca.SX, ca.MX)):
-            d = ca.repmat(kappa.T, self.n, 1) - ca.DM(C)
-            return ca.exp(-ca.sum2(d * d) / ca.DM(self.widths**2))
+            # -|kappa - c_i|^2 / w_i^2 expanded: (2 c_i' kappa - |c_i|^2 - |kappa|^2) / w_i^2, one
+            # matrix-vector product instead of n_kappa differences and squares per node
+            w2 = self.widths**2
+            lin = ca.mtimes(ca.DM(2 * C / w2[:, None]), kappa) - ca.DM((C * C).sum(1) / w2)
+            return ca.exp(lin - ca.dot(kappa, kappa) * ca.DM(1 / w2))
         k = np.asarray(kappa, float)
         if k.ndim == 2:  # a batch (N, n_kappa) -> (N, n_w)
             d2 = (k * k).sum(1)[:, None] - 2 * k @ C.T + (C * C).sum(1)[None, :]
