@@ -85,6 +85,17 @@ def positive_definite(field: str, a: np.ndarray) -> np.ndarray:
     return a
 
 
+def numbers(field: str, value) -> np.ndarray:
+    """``value`` (a number or nested list of numbers, any shape, not empty) as a float array."""
+    try:
+        a = np.asarray(value, dtype=float) if not isinstance(value, bool | str) else np.empty(0)
+    except (TypeError, ValueError):
+        a = np.empty(0)
+    if a.size == 0:
+        raise InputError(field, f"expected a number or nested list of numbers, got {value!r}")
+    return a
+
+
 def number(field: str, value) -> float:
     """A finite scalar of any sign."""
     try:

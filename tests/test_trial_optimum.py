@@ -35,7 +35,7 @@ def test_two_dimensional_theta_by_bfgs():
         d = np.asarray(th, float) - c
         return float(d @ A @ d) + 0.5
     opt = minimise(V, lambda th: (V(th), 2 * A @ (np.asarray(th, float) - c)), [-1.0, -1.0], [1.0, 1.0])
-    np.testing.assert_allclose(opt.theta, c, atol=1e-8)
+    np.testing.assert_allclose(opt.theta, c, atol=1e-8)   # BFGS stops at |grad| <= 1e-8; lambda_min(2A) = 2.76
     assert abs(opt.V - 0.5) < 1e-14
 
 

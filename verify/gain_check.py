@@ -40,18 +40,8 @@ def _cond(id_, eq, margin, detail) -> Condition:
     return Condition(id_, eq, bool(margin >= 0), float(margin), detail)
 
 
-def _numbers(field, value) -> np.ndarray:
-    try:
-        a = np.asarray(value, float)
-    except (TypeError, ValueError):
-        a = np.empty(0)
-    if a.size == 0:
-        raise InputError(field, f"expected a number or nested list of numbers, got {value!r}")
-    return a
-
-
 def _matrix(name, value, n):
-    a = _numbers(f"gains.{name}", value)
+    a = validate.numbers(f"gains.{name}", value)
     if a.ndim == 0:
         return float(a) * np.eye(n)
     if a.shape != (n, n):
@@ -65,7 +55,7 @@ def _min_eig(name, value, n) -> float:
 
 
 def _positive(id_, eq, name, value, what="> 0") -> Condition:
-    v = np.atleast_1d(_numbers(f"gains.{name}", value))
+    v = np.atleast_1d(validate.numbers(f"gains.{name}", value))
     return _cond(id_, eq, float(v.min()), f"{name} = {v.tolist() if v.size > 1 else float(v[0])} (needs {what})")
 
 

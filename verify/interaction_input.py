@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ocp import validate
 from ocp.environment import KINDS, Environment
 from ocp.errors import InputError
 from ocp.interaction import InteractionProblem, Weights
@@ -29,19 +30,6 @@ def _dim(value) -> int:
     return a.shape[0]
 
 
-def _numbers(field: str, value):
-    """``value`` as a float array (None stays None), or an InputError naming ``field``."""
-    if value is None:
-        return None
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        a = np.empty(0)
-    if a.size == 0 or isinstance(value, bool | str):
-        raise InputError(field, f"expected a number or nested list of numbers, got {value!r}")
-    return a
-
-
 def _expand(value, n: int, m: int | None = None):
     """A scalar stands for that multiple of the identity (n x m)."""
     if value is not None and np.ndim(value) == 0:
@@ -51,8 +39,11 @@ def _expand(value, n: int, m: int | None = None):
 
 def problem(cfg: dict) -> InteractionProblem:
     """Build the interaction problem of (2.16)-(2.19) or (2.25)-(2.27) from resolved tables."""
-    e, r, w = ({k: v if k in ("kind",) else _numbers(f"{table}.{k}", v) for k, v in cfg[table].items()}
-               for table in ("environment", "reference", "weights"))
+    def numeric(table):   # every entry a float array (None: absent), except the environment's kind
+        return {k: v if k == "kind" or v is None else validate.numbers(f"{table}.{k}", v)
+                for k, v in cfg[table].items()}
+
+    e, r, w = (numeric(table) for table in ("environment", "reference", "weights"))
     kind = e["kind"]
     if kind not in KINDS:
         raise InputError("environment.kind", f"must be one of {', '.join(map(repr, KINDS))}; got {kind!r}")
