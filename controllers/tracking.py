@@ -29,9 +29,10 @@ from . import kinematic
 
 def _scalar_or_matrix(name: str, value, n: int = 3) -> np.ndarray:
     """kI for a scalar k (the thesis writes L1 = 10 I), else an n x n matrix."""
-    if validate.matrix(name, value).size == 1:
-        return validate.positive(name, validate.matrix(name, value).item()) * np.eye(n)
-    return validate.square(name, value, n)
+    a = validate.matrix(name, value)
+    if a.size == 1:
+        return validate.positive(name, a.item()) * np.eye(n)
+    return validate.square(name, a, n)
 
 
 class _KinematicController:

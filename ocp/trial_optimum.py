@@ -72,6 +72,6 @@ def minimise(value: Callable[[np.ndarray], float], value_and_grad: Callable, low
         done += [x0, x]
         if np.isfinite(fun) and fun < best_v:
             best_x, best_v, best_g = x, fun, jac
-    if lower.size == 1 and best_g is None:
+    if best_g is None:   # Brent's minimum: its gradient, once
         best_g = guarded(best_x)[1]
     return Optimum(best_x, best_v, float(np.linalg.norm(best_g)), len(done) // 2, n_eval)

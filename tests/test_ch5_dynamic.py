@@ -26,6 +26,7 @@ def test_pd_guard_raises_the_symmetric_part_and_keeps_the_rest(rng):
             M = rng.normal(size=(2, 2)) * scale
             G = np.asarray(f(M))
             assert np.linalg.eigvalsh(0.5 * (G + G.T)).min() >= 0.3 - 1e-12
+            # exact algebra on entries <= ~100: round-off is ~1e-14, so 1e-12 only admits round-off
             np.testing.assert_allclose(G - G.T, M - M.T, atol=1e-12)          # skew part kept
             if np.linalg.eigvalsh(0.5 * (M + M.T)).min() >= 0.3:
                 np.testing.assert_allclose(G, M, rtol=1e-12)                   # already safe: unchanged
