@@ -38,6 +38,7 @@ def main() -> dict:
     one = median_time(lambda: trial.cost([0.2, 0.3]), 20)
     alg1 = median_time(lambda: ra.algorithm1(trial.cost, [0.2, 0.3], 34), 3)
     qm = median_time(lambda: ra.quadratic_model(trial.cost, [0.2, 0.3], 15, radius=0.2), 3)
+    bo = median_time(lambda: ra.bayesian(trial.cost, [0.2, 0.3], 15, radius=0.2), 3)
     gt = cfg["ground_truth"]
     t0 = time.perf_counter()
     minimise(trial.cost, trial.cost_and_gradient, gt["lower"], gt["upper"], grid=gt["grid"])
@@ -46,8 +47,8 @@ def main() -> dict:
     full = median_time(lambda: subprocess.run([ricl, "simulate", "ch3-ke110", "--json"], check=True,
                                               capture_output=True), 3)
     result = {"build_and_jit_s": build, "one_trial_s": one, "algorithm1_10_iterates_34_runs_s": alg1,
-              "quadratic_model_15_runs_s": qm, "ground_truth_s": truth,
-              "ricl_simulate_ch3_ke110_process_s (3 learners + ground truth)": full}
+              "quadratic_model_15_runs_s": qm, "bayesian_15_runs_s": bo, "ground_truth_s": truth,
+              "ricl_simulate_ch3_ke110_process_s (4 learners + ground truth)": full}
     print(json.dumps(result, indent=2))
     return result
 

@@ -1,10 +1,12 @@
 """Chapter-3 learners on force fields nobody tuned for: ``python benchmarks/study_ch3_learners.py``.
 
-An accuracy study (not a speed figure, not a test): the five 3.4 scenarios plus ``--fields``
-random fields (seeded: centre in [-0.3, 0.25] x [0, 0.5] m, radius 0.15-0.35 m, K_E 5-500 N/m
-and Q, R 0.3-30, log-uniform), each run exactly as ``ricl simulate`` runs it (every learner on
-the same trial, the ground truth theta* seeded with their results).  Prints one JSON line per
-field with every learner's gap (V_final - V*)/V* and, at the end, how many are within 1 %.
+An accuracy study (not a speed figure, not a test): the five 3.4 scenarios, 25 variants of
+ch3-ke110 that change one parameter (7 centres, 5 radii, 5 K_E, 4 Q, 4 R; ``--no-variants``
+skips them) and ``--fields`` random fields for each of ``--seeds`` (centre in [-0.3, 0.25] x
+[0, 0.5] m, radius 0.15-0.35 m, K_E 5-500 N/m and Q, R 0.3-30, log-uniform), each run exactly
+as ``ricl simulate`` runs it (every learner on the same trial, the ground truth theta* seeded
+with their results).  Prints one JSON line per field with every learner's gap (V_final - V*)/V*
+and, at the end, how many are within 1 %.
 """
 
 from __future__ import annotations
@@ -22,6 +24,21 @@ SCENARIOS = {"ch3-ke110": {}, "ch3-ke300": {"field": {"stiffness": 300.0}},
              "ch3-r100": {"weights": {"R": 100.0}}}
 
 
+def one_at_a_time() -> dict:
+    """Variants of ch3-ke110 that change one of field.center, field.radius, field.stiffness, Q, R."""
+    out = {}
+    for c in ([-0.2, 0.25], [0.0, 0.25], [0.05, 0.3], [-0.1, 0.35], [-0.1, 0.15], [-0.15, 0.3], [0.1, 0.2]):
+        out[f"center={c}"] = {"field": {"center": c}}
+    for r in (0.15, 0.2, 0.23, 0.3, 0.35):
+        out[f"radius={r}"] = {"field": {"radius": r}}
+    for k in (30.0, 60.0, 200.0, 500.0, 1000.0):
+        out[f"stiffness={k}"] = {"field": {"stiffness": k}}
+    for w in ("Q", "R"):
+        for v in (0.1, 3.0, 10.0, 30.0):
+            out[f"{w}={v}"] = {"weights": {w: v}}
+    return out
+
+
 def random_fields(seed: int, n: int) -> dict:
     rng = np.random.default_rng(seed)
     out = {}
@@ -37,10 +54,14 @@ def random_fields(seed: int, n: int) -> dict:
 
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--seeds", type=int, nargs="*", default=[7])
     ap.add_argument("--fields", type=int, default=15)
+    ap.add_argument("--no-scenarios", action="store_true")
+    ap.add_argument("--no-variants", action="store_true")
     args = ap.parse_args(argv)
-    cases = {**SCENARIOS, **random_fields(args.seed, args.fields)}
+    cases = {**({} if args.no_scenarios else SCENARIOS), **({} if args.no_variants else one_at_a_time())}
+    for seed in args.seeds:
+        cases.update(random_fields(seed, args.fields))
     within: dict[str, int] = {}
     counted = 0
     for name, over in cases.items():

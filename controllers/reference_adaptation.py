@@ -8,6 +8,10 @@ costs V(theta) of (3.9) only; the environment is never read.
   sign trials of steps 3 and 5, and the sigma reset of 3.5.2.
 * ``"cobyqa"``: a derivative-free trust-region method on quadratic models of the measured
   costs (scipy's COBYQA, after Powell), which converges to a stationary point of V.
+* ``"quadratic-model"``: ricl's trust-region Newton on a least-squares quadratic model.
+* ``"bayesian"``: Bayesian optimisation (efficient global optimisation): a Gaussian-process model
+  of log V over a box around theta0, expected improvement, then the model's minimum; it looks
+  beyond the basin of theta0, which the local learners cannot.
 
 Both count every closed-loop run as a trial and return every run.
 """
@@ -23,7 +27,7 @@ import numpy as np
 from ocp import validate
 from ocp.errors import InputError
 
-LEARNERS = ("algorithm1", "quadratic-model", "cobyqa")
+LEARNERS = ("algorithm1", "quadratic-model", "cobyqa", "bayesian")
 
 
 @dataclass
@@ -125,7 +129,7 @@ def learn(name: str, trial: Callable, theta0, trials: int, **options) -> Learnin
     """Run learner ``name`` (one of LEARNERS)."""
     if name not in LEARNERS:
         raise InputError("learner", f"must be one of {', '.join(LEARNERS)}; got {name!r}")
-    return {"algorithm1": algorithm1, "cobyqa": cobyqa, "quadratic-model": quadratic_model}[name](
+    return {"algorithm1": algorithm1, "cobyqa": cobyqa, "quadratic-model": quadratic_model, "bayesian": bayesian}[name](
         trial, theta0, trials, **options)
 
 
@@ -224,6 +228,71 @@ def quadratic_model(trial: Callable, theta0, trials: int, *, radius: float = 0.1
     return res
 
 
+def bayesian(trial: Callable, theta0, trials: int, *, radius: float = 0.1, half_width: float | None = None,
+             polish: int = 4, seed: int = 0) -> LearningResult:
+    """Bayesian optimisation of the measured cost over the box theta0 +- half_width (default 4 radius).
+
+    The first 1 + 2m runs are theta0 and theta0 +- radius e_i.  Every later run refits a
+    :class:`~controllers.kriging.Kriging` model of log V to all runs (a failed run, non-finite
+    V, counts as the worst cost seen; the prior mean is that worst cost) and runs the point of
+    largest expected improvement; the last ``polish`` runs go to the minimum of the model's mean
+    instead.  Both are found on 1280 seeded candidates (a scrambled Sobol set over the box and a
+    cloud around the best run), the best five refined by L-BFGS-B within the box.
+    """
+    from scipy.optimize import minimize
+    from scipy.stats import qmc
+
+    from . import kriging
+
+    theta0 = validate.vector("theta0", theta0)
+    trials = validate.integer("trials", trials, 2)
+    radius = validate.positive("radius", radius)
+    half = validate.positive("half_width", 4.0 * radius if half_width is None else half_width)
+    polish = validate.integer("polish", polish, 0)
+    m = theta0.size
+    res = LearningResult()
+
+    def run(u):
+        i = res.record(theta0 + half * u, trial(theta0 + half * u))
+        if not res.accepted or _finite(res.V[i]) < _finite(res.V[res.accepted[-1]]):
+            res.accepted.append(i)
+
+    for u in ([np.zeros(m)] + [s * radius / half * e for e in np.eye(m) for s in (1.0, -1.0)])[:trials]:
+        run(u)
+    rng = np.random.default_rng(seed)
+    sobol = 2.0 * qmc.Sobol(m, seed=rng).random(1024) - 1.0
+    bounds = [(-1.0, 1.0)] * m
+    while len(res.V) < trials:
+        U = (np.array(res.thetas) - theta0) / half
+        V = np.array(res.V)
+        ok = np.isfinite(V)
+        if not ok.any():
+            res.notes.append("every run failed (non-finite V): no model can be fitted")
+            break
+        y = np.log(np.where(ok, np.maximum(V, 1e-300), 1.0))
+        y[~ok] = y[ok].max()
+        model = kriging.Kriging(U, y, mean=y.max())
+        best = int(np.argmin(np.where(ok, y, np.inf)))
+        exploit = len(res.V) >= trials - polish
+
+        def score(X, model=model, yb=y[best], exploit=exploit):
+            mu, sd = model.predict(X)
+            return mu if exploit else -kriging.expected_improvement(mu, sd, yb)
+
+        cands = np.clip(np.vstack([sobol, U[best] + 0.05 * rng.standard_normal((256, m))]), -1.0, 1.0)
+        vals = score(cands)
+        order = np.argsort(vals)[:5]
+        u_next, f_next = cands[order[0]], vals[order[0]]
+        for u in cands[order]:
+            r = minimize(lambda x: score(x[None])[0], u, method="L-BFGS-B", bounds=bounds)
+            if r.fun < f_next:
+                u_next, f_next = r.x, r.fun
+        if np.min(np.linalg.norm(U - u_next, axis=1)) < 1e-6:   # nothing new to learn there: perturb
+            u_next = np.clip(u_next + 1e-3 * rng.standard_normal(m), -1.0, 1.0)
+        run(u_next)
+    return res
+
+
 class ReferenceAdaptation:
     """A reference-adaptation learner (section 3.2) for a user's trials.
 
@@ -233,17 +302,22 @@ class ReferenceAdaptation:
     Parameters: ``learner`` (one of LEARNERS; "algorithm1" is the thesis's), ``theta0`` (the
     initial trajectory parameter), ``trials`` (closed-loop runs), and the learner's options:
     ``eta`` (Algorithm 1's rate scale, 0 < eta < 2), ``probe`` (its first step), ``radius`` (the
-    model-based learners' initial trust radius, in theta's units).
+    model-based learners' initial trust radius, in theta's units; the Bayesian learner searches
+    theta0 +- 4 radius), ``seed`` (the Bayesian learner's candidate sets).
     """
 
     def __init__(self, learner: str = "algorithm1", theta0=(0.2, 0.3), trials: int = 10, eta: float = 1.0,
-                 probe: float = 0.05, radius: float = 0.1):
+                 probe: float = 0.05, radius: float = 0.1, seed: int = 0):
         if learner not in LEARNERS:
             raise InputError("learner", f"must be one of {', '.join(LEARNERS)}; got {learner!r}")
         self.learner, self.theta0 = learner, validate.vector("theta0", theta0)
         self.trials = validate.integer("trials", trials, 2)
-        self.options = ({"eta": eta, "probe": validate.positive("probe", probe)} if learner == "algorithm1"
-                        else {"radius": validate.positive("radius", radius)})
+        if learner == "algorithm1":
+            self.options = {"eta": eta, "probe": validate.positive("probe", probe)}
+        else:
+            self.options = {"radius": validate.positive("radius", radius)}
+            if learner == "bayesian":
+                self.options["seed"] = validate.integer("seed", seed, 0)
 
     def run(self, trial: Callable) -> LearningResult:
         return learn(self.learner, trial, self.theta0, self.trials, **self.options)

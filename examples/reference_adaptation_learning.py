@@ -2,7 +2,7 @@
 
 Each trial is one closed-loop run of the chapter-3 arm in the radial force field (3.49) under
 adaptive impedance control; the learner sees only the measured cost V(theta) of (3.9).  The
-thesis's Algorithm 1 and the quadratic-model learner get the same 15 runs.
+thesis's Algorithm 1, the quadratic-model learner and Bayesian optimisation get the same 15 runs.
 """
 
 import controllers
@@ -13,7 +13,7 @@ from verify.ch3_loop import ArmTrial
 def main() -> dict:
     trial = ArmTrial(ch3.setup(ch3.SCHEMA))        # ch3-ke110: K_E = 110 N/m, Q = R = 1, 4 s per run
     out = {}
-    for learner in ("algorithm1", "quadratic-model"):
+    for learner in ("algorithm1", "quadratic-model", "bayesian"):
         res = controllers.make("reference-adaptation", learner=learner, theta0=[0.2, 0.3], trials=15,
                                radius=0.2).run(trial.cost)
         out[learner] = res.V_final
@@ -23,4 +23,4 @@ def main() -> dict:
 
 if __name__ == "__main__":
     V = main()
-    assert V["quadratic-model"] < V["algorithm1"]
+    assert max(V["quadratic-model"], V["bayesian"]) < V["algorithm1"]

@@ -50,6 +50,39 @@ def test_model_based_learners_find_a_quadratic_minimum(name):
     assert res.V_final - 1.0 < 1e-6
 
 
+def two_basins(theta):
+    """A basin at theta0's side (V = 1.2 at [0.1, 0]) and the global one at [-0.45, 0.15]
+    (V = 1), behind a ridge: what a local learner started at [0.2, 0] cannot see."""
+    th = np.asarray(theta, float)
+    near = 1.2 + 4.0 * np.sum((th - [0.1, 0.0]) ** 2)
+    far = 1.0 + 4.0 * np.sum((th - [-0.45, 0.15]) ** 2)
+    return float(min(near, far))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_bayesian_learner_finds_the_basin_behind_a_ridge(seed):
+    res = ra.learn("bayesian", two_basins, [0.2, 0.0], 15, radius=0.2, seed=seed)
+    assert len(res.V) == 15
+    assert res.V_final < 1.01                        # the global basin, within 1 %
+    local = ra.learn("quadratic-model", two_basins, [0.2, 0.0], 15, radius=0.2)
+    assert local.V_final > 1.19                      # the local learner stays in the near one
+
+
+def test_bayesian_learner_is_seeded_and_survives_failed_runs():
+    def cost(th):   # the arm "leaves its workspace" for theta_1 > 0.5
+        return np.nan if th[0] > 0.5 else bowl(th)
+    a, b = (ra.bayesian(cost, [0.0, 0.0], 12, radius=0.2, seed=3) for _ in range(2))
+    assert np.array_equal(np.array(a.thetas), np.array(b.thetas))
+    assert any(np.isnan(a.V)) and np.isfinite(a.V_final) and a.V_final < 1.01
+    c = ra.bayesian(cost, [0.0, 0.0], 12, radius=0.2, seed=4)
+    assert not np.array_equal(np.array(a.thetas), np.array(c.thetas))
+
+
+def test_bayesian_learner_scalar_theta():
+    res = ra.bayesian(lambda th: 2.0 + (th[0] - 0.857) ** 2, [1.0], 10, radius=0.2)
+    assert abs(res.theta[0] - 0.857) < 0.02 and res.V_final - 2.0 < 1e-3
+
+
 def test_algorithm1_runs_2m_sign_trials_per_iterate():
     res = ra.algorithm1(bowl, [0.0, 0.0], 2 + 4 * 3)
     assert len(res.V) == 14 and len(res.accepted) == 5

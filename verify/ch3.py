@@ -45,7 +45,7 @@ SCHEMA = {
     "trials": 10,
     "learner": "algorithm1",
     "learner_radius": None,
-    "compare": ["quadratic-model", "cobyqa"],
+    "compare": ["quadratic-model", "cobyqa", "bayesian"],
     "ground_truth": {"lower": [-0.3, -0.2], "upper": [0.6, 0.8], "grid": 7},
     "dt": 1e-3,
     "seed": 0,
@@ -123,7 +123,8 @@ def _learn(name: str, trial: ArmTrial, cfg: dict) -> LearnerRun:
         # learners get max(trials, 15) runs in all (Algorithm 1 gets 2^m runs per iterate)
         span = float(np.linalg.norm(trial.setup.x_end - trial.setup.x_start))
         radius = cfg["learner_radius"] or (0.4 * span if trial.setup.parametrisation == "quadratic" else 0.2)
-        res = ra.learn(name, trial.cost, theta0, max(trials, 15), radius=radius)
+        seeded = {"seed": validate.integer("seed", cfg["seed"], 0)} if name == "bayesian" else {}
+        res = ra.learn(name, trial.cost, theta0, max(trials, 15), radius=radius, **seeded)
     return LearnerRun(name, res, len(res.V), time.perf_counter() - t0)
 
 
@@ -308,7 +309,7 @@ CLAIMS = [
     Claim("ch3.gap", "(3.11), Algorithm 1", "Algorithm 1's final V is within 1 % of V(theta*)", "1 %",
           _gap_of("algorithm1"), _ran("algorithm1")),
     *[Claim(f"ricl.gap-{n}", "(3.11)", f"{n}'s final V is within 1 % of V(theta*) in 15 runs", "1 %",
-            _gap_of(n), _ran(n)) for n in ("quadratic-model", "cobyqa")],
+            _gap_of(n), _ran(n)) for n in ("quadratic-model", "cobyqa", "bayesian")],
 ]
 
 
