@@ -13,7 +13,7 @@ costs V(theta) of (3.9) only; the environment is never read.
   of log V over a box around theta0, expected improvement, then the model's minimum; it looks
   beyond the basin of theta0, which the local learners cannot.
 
-Both count every closed-loop run as a trial and return every run.
+Every learner counts each closed-loop run as a trial and returns every run.
 """
 
 from __future__ import annotations
