@@ -53,6 +53,13 @@ class LearningResult:
         self.V.append(float(v))
         return len(self.V) - 1
 
+    def run_keep_best(self, trial: Callable, theta) -> int:
+        """Run and record one trial; accept it when it is the best so far (the model-based learners)."""
+        i = self.record(theta, trial(theta))
+        if not self.accepted or _finite(self.V[i]) < _finite(self.V[self.accepted[-1]]):
+            self.accepted.append(i)
+        return i
+
 
 def algorithm1(trial: Callable, theta0, trials: int, *, probe: float = 0.05, eta: float = 1.0,
                reset_threshold: float = 1e-6, sigma_reset: float = 0.01) -> LearningResult:
@@ -116,9 +123,7 @@ def cobyqa(trial: Callable, theta0, trials: int, *, radius: float = 0.1) -> Lear
     res = LearningResult()
 
     def f(th):
-        i = res.record(th, trial(th))
-        if not res.accepted or _finite(res.V[i]) < _finite(res.V[res.accepted[-1]]):
-            res.accepted.append(i)
+        i = res.run_keep_best(trial, th)
         return _finite(res.V[i]) if np.isfinite(res.V[i]) else 1e30
 
     minimize(f, theta, method="COBYQA", options={"maxfev": trials, "initial_tr_radius": radius})
@@ -182,9 +187,7 @@ def quadratic_model(trial: Callable, theta0, trials: int, *, radius: float = 0.1
     design = [theta] + [theta + s * delta * E[i] for i in range(m) for s in (1, -1)]
     design += [theta + delta * (E[i] + E[j]) for i in range(m) for j in range(i + 1, m)]
     for th in design[:trials]:
-        i = res.record(th, trial(th))
-        if not res.accepted or _finite(res.V[i]) < _finite(res.V[res.accepted[-1]]):
-            res.accepted.append(i)
+        res.run_keep_best(trial, th)
     n_coef = 1 + m + m * (m + 1) // 2
     rng = np.random.default_rng(0)
     while len(res.V) < trials:
@@ -196,10 +199,7 @@ def quadratic_model(trial: Callable, theta0, trials: int, *, radius: float = 0.1
             break
         if len(ok) < n_coef:  # failed runs left too few points: sample closer to the best one
             delta *= 0.5
-            th = tb + delta * rng.uniform(-1, 1, m)
-            i = res.record(th, trial(th))
-            if _finite(res.V[i]) < _finite(Vb):
-                res.accepted.append(i)
+            res.run_keep_best(trial, tb + delta * rng.uniform(-1, 1, m))
             continue
         D = np.array([res.thetas[k] - tb for k in ok])
         A = _quadratic_basis(D)
@@ -213,14 +213,11 @@ def quadratic_model(trial: Callable, theta0, trials: int, *, radius: float = 0.1
         H = Hu + Hu.T  # d'Hd/2 = sum_{i<=j} c_ij d_i d_j
         d = _trust_region_step(g, H, delta)
         pred = -(g @ d + 0.5 * d @ H @ d)
-        i = res.record(tb + d, trial(tb + d))
-        Vn = res.V[i]
+        Vn = res.V[res.run_keep_best(trial, tb + d)]
         if not np.isfinite(Vn):
             delta *= 0.5
             continue
         rho = (Vb - Vn) / pred if pred > 0 else -1.0
-        if Vn < _finite(Vb):
-            res.accepted.append(i)
         if rho > 0.75 and np.linalg.norm(d) > 0.99 * delta:
             delta *= 2.0
         elif rho < 0.25:
@@ -252,13 +249,8 @@ def bayesian(trial: Callable, theta0, trials: int, *, radius: float = 0.1, half_
     m = theta0.size
     res = LearningResult()
 
-    def run(u):
-        i = res.record(theta0 + half * u, trial(theta0 + half * u))
-        if not res.accepted or _finite(res.V[i]) < _finite(res.V[res.accepted[-1]]):
-            res.accepted.append(i)
-
     for u in ([np.zeros(m)] + [s * radius / half * e for e in np.eye(m) for s in (1.0, -1.0)])[:trials]:
-        run(u)
+        res.run_keep_best(trial, theta0 + half * u)
     rng = np.random.default_rng(seed)
     sobol = 2.0 * qmc.Sobol(m, seed=rng).random(1024) - 1.0
     bounds = [(-1.0, 1.0)] * m
@@ -289,7 +281,7 @@ def bayesian(trial: Callable, theta0, trials: int, *, radius: float = 0.1, half_
                 u_next, f_next = r.x, r.fun
         if np.min(np.linalg.norm(U - u_next, axis=1)) < 1e-6:   # nothing new to learn there: perturb
             u_next = np.clip(u_next + 1e-3 * rng.standard_normal(m), -1.0, 1.0)
-        run(u_next)
+        res.run_keep_best(trial, theta0 + half * u_next)
     return res
 
 

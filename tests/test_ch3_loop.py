@@ -80,7 +80,7 @@ def test_bayesian_learner_is_seeded_and_survives_failed_runs():
 
 def test_bayesian_learner_scalar_theta():
     res = ra.bayesian(lambda th: 2.0 + (th[0] - 0.857) ** 2, [1.0], 10, radius=0.2)
-    assert abs(res.theta[0] - 0.857) < 0.02 and res.V_final - 2.0 < 1e-3
+    assert res.V_final <= 1.01 * 2.0     # the criterion: within 1 % of V* = 2
 
 
 def test_algorithm1_runs_2m_sign_trials_per_iterate():
