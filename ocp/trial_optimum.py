@@ -43,7 +43,8 @@ def minimise(value: Callable[[np.ndarray], float], value_and_grad: Callable, low
     vals[~np.isfinite(vals)] = np.inf
     order = np.argsort(vals)[:starts]
     if not np.isfinite(vals[order[0]]):
-        raise NumericalError("V is not finite anywhere on the ground-truth grid: widen or move the box")
+        raise NumericalError(f"V is not finite at any of the {len(pts)} ground-truth grid points in "
+                             f"[{lower.tolist()}, {upper.tolist()}] (every closed-loop run failed)")
 
     def guarded_value(th):
         v = value(th)

@@ -179,6 +179,18 @@ def test_simulate_ch3_summary_fields(capsys):
     assert s["learners"]["quadratic-model"]["runs"] == 15
 
 
+@pytest.mark.parametrize("sets, cause", [(["dt=1e-3"], "RK4 steps"), (["dt=2e-4"], "out of its workspace")])
+def test_ch3_field_that_pushes_the_arm_out_says_why(sets, cause, capsys):
+    # a 0.5 m field around the start point pushes with 25 N from t = 0: every run fails, at 1 ms
+    # within a few steps (RK4 unstable), at 0.2 ms at t ~ 0.11 s (the arm leaves its workspace)
+    args = ["simulate", "ch3-ke110", "--set", "field.radius=0.5", "--set", "trials=4", "--set", "compare=[]",
+            "--set", "ground_truth.grid=3", *[a for s in sets for a in ("--set", s)]]
+    assert main(args) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert "every closed-loop run failed" in err and "diverges" in err and cause in err
+
+
 def test_ch3_scenario_names_learners(capsys):
     assert main(["scenarios", "ch3-ke110", "--json"]) == 0
     params = json.loads(capsys.readouterr().out)

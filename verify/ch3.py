@@ -19,7 +19,7 @@ from controllers import reference_adaptation as ra
 from controllers.impedance import gains
 from ocp import validate
 from ocp.arm import NAMED, TwoLinkArm
-from ocp.errors import InputError
+from ocp.errors import InputError, NumericalError
 from ocp.force_field import RadialField, Wall
 from ocp.simulate import Trace
 from ocp.trial_optimum import Optimum, minimise
@@ -142,13 +142,32 @@ def run(cfg: dict) -> Ch3Run:
     gt = cfg["ground_truth"]
     grid = validate.integer("ground_truth.grid", gt["grid"], 2)
     finals = [lr.result.theta for lr in [primary, *others] if np.isfinite(lr.result.V_final)]
-    opt = minimise(trial.cost, trial.cost_and_gradient, gt["lower"], gt["upper"], grid=grid, extra_starts=finals)
+    try:
+        opt = minimise(trial.cost, trial.cost_and_gradient, gt["lower"], gt["upper"], grid=grid, extra_starts=finals)
+    except NumericalError as exc:
+        raise NumericalError(f"{exc}; {_divergence(trial, primary.result.thetas[0])}") from None
     acc = primary.result.accepted
     keep = sorted(set(acc[:3]) | set(acc[-3:]))
     traces = {i: _run_tagged(trial, primary.result.thetas[i]) for i in keep}
     props = arm_properties.evaluate(trial.setup.arm)
     return Ch3Run(cfg, trial, primary, others, opt, traces, _run_tagged(trial, opt.theta), props,
                   time.perf_counter() - t0)
+
+
+def _divergence(trial: ArmTrial, theta) -> str:
+    """Why the run at ``theta`` fails: when the state first becomes non-finite, and the force before."""
+    tr = trial.run(theta)
+    bad = np.flatnonzero(~np.isfinite(tr.x).all(axis=1))
+    where = f"the run at theta0 = {np.round(theta, 4).tolist()}"
+    if not bad.size:
+        return f"{where} is finite"
+    f = np.nanmax(np.linalg.norm(tr.signals["f"][:bad[0]], axis=1))
+    if bad[0] <= 20:
+        return (f"{where} diverges after {bad[0]} RK4 steps (|f| up to {f:.3g} N): dt = {trial.setup.dt:g} s is "
+                "unstable at this force; a smaller dt may run, though a field this strong can still push the arm "
+                "out of its workspace")
+    return (f"{where} diverges at t = {tr.t[bad[0]]:.3f} s (|f| up to {f:.3g} N): the environment drives the arm "
+            "out of its workspace; try a weaker or farther field")
 
 
 def _run_tagged(trial: ArmTrial, theta) -> Trace:
