@@ -1,7 +1,7 @@
 """Chapter-3 learners on force fields nobody tuned for: ``python benchmarks/study_ch3_learners.py``.
 
-An accuracy study (not a speed figure, not a test): the five 3.4 scenarios, 25 variants of
-ch3-ke110 that change one parameter (7 centres, 5 radii, 5 K_E, 4 Q, 4 R; ``--no-variants``
+An accuracy study (not a speed figure, not a test): the five 3.4 scenarios, 56 variants of
+ch3-ke110 that change one parameter (16 centres, 10 radii, 10 K_E, 10 Q, 10 R; ``--no-variants``
 skips them) and ``--fields`` random fields for each of ``--seeds`` (centre in [-0.3, 0.25] x
 [0, 0.5] m, radius 0.15-0.35 m, K_E 5-500 N/m and Q, R 0.3-30, log-uniform), each run exactly
 as ``ricl simulate`` runs it (every learner on the same trial, the ground truth theta* seeded
@@ -25,17 +25,23 @@ SCENARIOS = {"ch3-ke110": {}, "ch3-ke300": {"field": {"stiffness": 300.0}},
 
 
 def one_at_a_time() -> dict:
-    """Variants of ch3-ke110 that change one of field.center, field.radius, field.stiffness, Q, R."""
+    """Variants of ch3-ke110 that change one of field.center (16 shifts of up to 0.15 m),
+    field.radius (10, 0.12-0.40 m), field.stiffness (10, 5-2000 N/m), Q and R (10 each, 0.05-100)."""
     out = {}
-    for c in ([-0.2, 0.25], [0.0, 0.25], [0.05, 0.3], [-0.1, 0.35], [-0.1, 0.15], [-0.15, 0.3], [0.1, 0.2]):
+    c0 = np.array([-0.1, 0.25])
+    shifts = [[s, 0.0] for s in (0.05, -0.05, 0.1, -0.1, 0.15, -0.15)] + \
+             [[0.0, s] for s in (0.05, -0.05, 0.1, -0.1, 0.15, -0.15)] + \
+             [[0.07, 0.07], [-0.07, 0.07], [0.07, -0.07], [-0.07, -0.07]]
+    for d in shifts:
+        c = (c0 + d).round(3).tolist()
         out[f"center={c}"] = {"field": {"center": c}}
-    for r in (0.15, 0.2, 0.23, 0.3, 0.35):
-        out[f"radius={r}"] = {"field": {"radius": r}}
-    for k in (30.0, 60.0, 200.0, 500.0, 1000.0):
-        out[f"stiffness={k}"] = {"field": {"stiffness": k}}
+    for r in np.round(np.linspace(0.12, 0.40, 10), 3):
+        out[f"radius={r}"] = {"field": {"radius": float(r)}}
+    for k in np.round(np.geomspace(5, 2000, 10), 1):
+        out[f"stiffness={k}"] = {"field": {"stiffness": float(k)}}
     for w in ("Q", "R"):
-        for v in (0.1, 3.0, 10.0, 30.0):
-            out[f"{w}={v}"] = {"weights": {w: v}}
+        for v in np.round(np.geomspace(0.05, 100, 10), 3):
+            out[f"{w}={v}"] = {"weights": {w: float(v)}}
     return out
 
 
