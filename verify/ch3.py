@@ -164,10 +164,10 @@ def _divergence(trial: ArmTrial, theta) -> str:
     f = np.nanmax(np.linalg.norm(tr.signals["f"][:bad[0]], axis=1))
     if bad[0] <= 20:
         return (f"{where} diverges after {bad[0]} RK4 steps (|f| up to {f:.3g} N): dt = {trial.setup.dt:g} s is "
-                "unstable at this force; a smaller dt may run, though a field this strong can still push the arm "
-                "out of its workspace")
+                "unstable at this force; a smaller dt may run, though an environment this strong can still push "
+                "the arm out of its workspace")
     return (f"{where} diverges at t = {tr.t[bad[0]]:.3f} s (|f| up to {f:.3g} N): the environment drives the arm "
-            "out of its workspace; try a weaker or farther field")
+            "out of its workspace; try a softer or more distant environment")
 
 
 def _run_tagged(trial: ArmTrial, theta) -> Trace:
