@@ -225,11 +225,27 @@ def quadratic_model(trial: Callable, theta0, trials: int, *, radius: float = 0.1
     return res
 
 
+def _star_step(V: np.ndarray, radius: float) -> np.ndarray:
+    """Newton step on the star V = [V(theta0), V(theta0 + r e_0), V(theta0 - r e_0), ...]: per component,
+    the minimiser of the parabola through the three runs on its axis, clipped to +-r; +-r toward the
+    lower run where the parabola is not convex; 0 on an axis with a failed run."""
+    step = np.zeros((V.size - 1) // 2)
+    for i in range(step.size):
+        vp, vm = V[1 + 2 * i], V[2 + 2 * i]
+        if not np.isfinite([V[0], vp, vm]).all():
+            continue
+        g, h = (vp - vm) / (2 * radius), (vp - 2 * V[0] + vm) / radius**2
+        step[i] = np.clip(-g / h, -radius, radius) if h > 0 else (radius if vp < vm else -radius)
+    return step
+
+
 def bayesian(trial: Callable, theta0, trials: int, *, radius: float = 0.1, half_width: float | None = None,
              polish: int = 4, seed: int = 0) -> LearningResult:
     """Bayesian optimisation of the measured cost over the box theta0 +- half_width (default 4 radius).
 
-    The first 1 + 2m runs are theta0 and theta0 +- radius e_i.  Every later run refits a
+    The first 1 + 2m runs are theta0 and theta0 +- radius e_i; the next is the Newton step those
+    runs define (:func:`_star_step`, a separable quadratic model, as a trust-region method's first
+    step: it finds the optimum of theta0's basin early when there is one).  Every later run refits a
     :class:`~controllers.kriging.Kriging` model of log V to all runs (a failed run, non-finite
     V, counts as the worst cost seen; the prior mean is that worst cost) and runs the point of
     largest expected improvement; the last ``polish`` runs go to the minimum of the model's mean
@@ -251,6 +267,10 @@ def bayesian(trial: Callable, theta0, trials: int, *, radius: float = 0.1, half_
 
     for u in ([np.zeros(m)] + [s * radius / half * e for e in np.eye(m) for s in (1.0, -1.0)])[:trials]:
         res.run_keep_best(trial, theta0 + half * u)
+    if len(res.V) == 1 + 2 * m < trials:
+        step = _star_step(np.array(res.V), radius)
+        if step.any():
+            res.run_keep_best(trial, theta0 + step)
     rng = np.random.default_rng(seed)
     sobol = 2.0 * qmc.Sobol(m, seed=rng).random(1024) - 1.0
     bounds = [(-1.0, 1.0)] * m

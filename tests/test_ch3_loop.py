@@ -69,13 +69,35 @@ def test_bayesian_learner_finds_the_basin_behind_a_ridge(seed):
 
 
 def test_bayesian_learner_is_seeded_and_survives_failed_runs():
-    def cost(th):   # the arm "leaves its workspace" for theta_1 > 0.5
-        return np.nan if th[0] > 0.5 else bowl(th)
+    def cost(th):   # the arm "leaves its workspace" for theta_1 < -0.15: the star's run at [-0.2, 0] fails
+        return np.nan if th[0] < -0.15 else bowl(th)
     a, b = (ra.bayesian(cost, [0.0, 0.0], 12, radius=0.2, seed=3) for _ in range(2))
     assert np.array_equal(np.array(a.thetas), np.array(b.thetas))
     assert any(np.isnan(a.V)) and np.isfinite(a.V_final) and a.V_final < 1.01
     c = ra.bayesian(cost, [0.0, 0.0], 12, radius=0.2, seed=4)
     assert not np.array_equal(np.array(a.thetas), np.array(c.thetas))
+
+
+def test_star_step_is_the_separable_newton_step():
+    r = 0.2
+    star = lambda f: np.array([f(np.zeros(2))] + [f(s * r * e) for e in np.eye(2) for s in (1.0, -1.0)])
+    # separable quadratic, minimum [0.13, -0.07] inside the +-r box: reached exactly
+    np.testing.assert_allclose(ra._star_step(star(lambda th: 1 + 3 * (th[0] - 0.13) ** 2 + (th[1] + 0.07) ** 2), r),
+                               [0.13, -0.07], atol=1e-12)
+    # minimum beyond r on axis 0: clipped; concave on axis 1 (maximum at -0.05, so V(+r) < V(-r)):
+    # r toward the lower run
+    step = ra._star_step(star(lambda th: 1 + (th[0] - 0.5) ** 2 - (th[1] + 0.05) ** 2), r)
+    np.testing.assert_allclose(step, [0.2, 0.2])
+    # a failed run on axis 0 leaves that component at 0
+    V = star(lambda th: 1 + (th[0] - 0.1) ** 2 + (th[1] - 0.1) ** 2)
+    V[2] = np.nan
+    np.testing.assert_allclose(ra._star_step(V, r), [0.0, 0.1], atol=1e-12)
+
+
+def test_bayesian_runs_the_star_step_sixth():
+    res = ra.bayesian(bowl, [0.0, 0.0], 8, radius=0.2)
+    np.testing.assert_allclose(res.thetas[5], ra._star_step(np.array(res.V[:5]), 0.2))
+    assert np.linalg.norm(res.thetas[5]) > 0
 
 
 def test_bayesian_learner_scalar_theta():
