@@ -9,9 +9,10 @@ costs V(theta) of (3.9) only; the environment is never read.
 * ``"cobyqa"``: a derivative-free trust-region method on quadratic models of the measured
   costs (scipy's COBYQA, after Powell), which converges to a stationary point of V.
 * ``"quadratic-model"``: ricl's trust-region Newton on a least-squares quadratic model.
-* ``"bayesian"``: Bayesian optimisation (efficient global optimisation): a Gaussian-process model
-  of log V over a box around theta0, expected improvement, then the model's minimum; it looks
-  beyond the basin of theta0, which the local learners cannot.
+* ``"bayesian"``: Bayesian optimisation (efficient global optimisation): a star of runs around
+  theta0 and the Newton step it defines, then a Gaussian-process model of log V over a box around
+  theta0, expected improvement, and the model's minimum; it looks beyond the basin of theta0,
+  which the local learners cannot.
 
 Every learner counts each closed-loop run as a trial and returns every run.
 """
