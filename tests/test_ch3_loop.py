@@ -80,7 +80,9 @@ def test_bayesian_learner_is_seeded_and_survives_failed_runs():
 
 def test_star_step_is_the_separable_newton_step():
     r = 0.2
-    star = lambda f: np.array([f(np.zeros(2))] + [f(s * r * e) for e in np.eye(2) for s in (1.0, -1.0)])
+
+    def star(f):
+        return np.array([f(np.zeros(2))] + [f(s * r * e) for e in np.eye(2) for s in (1.0, -1.0)])
     # separable quadratic, minimum [0.13, -0.07] inside the +-r box: reached exactly
     np.testing.assert_allclose(ra._star_step(star(lambda th: 1 + 3 * (th[0] - 0.13) ** 2 + (th[1] + 0.07) ** 2), r),
                                [0.13, -0.07], atol=1e-12)
