@@ -270,8 +270,8 @@ def bayesian(trial: Callable, theta0, trials: int, *, radius: float = 0.1, half_
         res.run_keep_best(trial, theta0 + half * u)
     if len(res.V) == 1 + 2 * m < trials:
         step = _star_step(np.array(res.V), radius)
-        if step.any():
-            res.run_keep_best(trial, theta0 + step)
+        if np.min(np.linalg.norm(np.array(res.thetas) - (theta0 + step), axis=1)) > 1e-12 * radius:
+            res.run_keep_best(trial, theta0 + step)   # (not a repeat of theta0 or of a star run)
     rng = np.random.default_rng(seed)
     sobol = 2.0 * qmc.Sobol(m, seed=rng).random(1024) - 1.0
     bounds = [(-1.0, 1.0)] * m

@@ -96,6 +96,18 @@ def test_star_step_is_the_separable_newton_step():
     np.testing.assert_allclose(ra._star_step(V, r), [0.0, 0.1], atol=1e-12)
 
 
+def test_bayesian_never_repeats_a_star_run():
+    # minimum beyond r along theta_1, a failed run along theta_2: the step would be +r e_1, the
+    # star's second run
+    def cost(th):
+        return np.nan if th[1] < -0.1 else 2.0 + (th[0] - 0.5) ** 2 + th[1] ** 2
+    assert np.allclose(ra._star_step(np.array([cost(t) for t in ([0, 0], [.2, 0], [-.2, 0], [0, .2], [0, -.2])]),
+                                     0.2), [0.2, 0.0])
+    res = ra.bayesian(cost, [0.0, 0.0], 8, radius=0.2)
+    U = np.array(res.thetas)
+    assert min(np.linalg.norm(U[i] - U[j]) for i in range(len(U)) for j in range(i)) > 1e-9
+
+
 def test_bayesian_runs_the_star_step_sixth():
     res = ra.bayesian(bowl, [0.0, 0.0], 8, radius=0.2)
     np.testing.assert_allclose(res.thetas[5], ra._star_step(np.array(res.V[:5]), 0.2))
