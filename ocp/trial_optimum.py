@@ -25,6 +25,30 @@ class Optimum:
     gradient_norm: float
     starts: int
     evaluations: int
+    spread: float = 0.0   # max |V(theta + h d) - V| / V over the stencil directions d (:func:`spread`)
+    spread_step: float = 0.0   # that h, in theta's units
+
+
+#: the step of :func:`spread`, as a fraction of the box diagonal (1.3e-5 m for chapter 3's box)
+SPREAD_STEP = 1e-5
+
+
+def stencil(m: int) -> np.ndarray:
+    """Unit directions +-e_i and +-(e_i +- e_j)/sqrt(2), i < j (2 m^2 rows; the 8 compass points for m = 2)."""
+    E = np.eye(m)
+    rows = [s * E[i] for i in range(m) for s in (1.0, -1.0)]
+    rows += [s * (E[i] + t * E[j]) / np.sqrt(2.0) for i in range(m) for j in range(i + 1, m)
+             for s in (1.0, -1.0) for t in (1.0, -1.0)]
+    return np.array(rows)
+
+
+def spread(value: Callable[[np.ndarray], float], x, v: float, h: float) -> float:
+    """max over the :func:`stencil` directions d of |V(x + h d) - v| / |v| (inf where a run fails).
+
+    Near a smooth minimum it is ~ h^2, near a kink ~ h; a value comparable to a gap tolerance
+    means V* is fragile: a point that close to theta* already costs that much more (or less)."""
+    vals = np.array([value(x + h * d) for d in stencil(np.size(x))])
+    return float(np.max(np.where(np.isfinite(vals), np.abs(vals - v), np.inf)) / abs(v))
 
 
 def minimise(value: Callable[[np.ndarray], float], value_and_grad: Callable, lower, upper, *,
@@ -33,7 +57,8 @@ def minimise(value: Callable[[np.ndarray], float], value_and_grad: Callable, low
     BFGS (unconstrained: the box only seeds the search) from the ``starts`` best grid points and
     from ``extra_starts`` (e.g. the learners' results, so that theta* is never worse than them).
     For a scalar theta, Brent's method (bracketed from each start, no gradients) replaces BFGS:
-    about 3x fewer closed-loop runs; the gradient norm is then evaluated once at its minimum."""
+    about 3x fewer closed-loop runs; the gradient norm is then evaluated once at its minimum.
+    :func:`spread` at SPREAD_STEP box diagonals (2 m^2 more runs) says how fragile V* is."""
     from scipy.optimize import minimize, minimize_scalar
 
     lower, upper = np.atleast_1d(np.asarray(lower, float)), np.atleast_1d(np.asarray(upper, float))
@@ -75,4 +100,6 @@ def minimise(value: Callable[[np.ndarray], float], value_and_grad: Callable, low
             best_x, best_v, best_g = x, fun, jac
     if best_g is None:   # Brent's minimum: its gradient, once
         best_g = guarded(best_x)[1]
-    return Optimum(best_x, best_v, float(np.linalg.norm(best_g)), len(done) // 2, n_eval)
+    h = SPREAD_STEP * float(np.linalg.norm(upper - lower))
+    return Optimum(best_x, best_v, float(np.linalg.norm(best_g)), len(done) // 2,
+                   n_eval + 2 * lower.size**2, spread(value, best_x, best_v, h), h)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ocp.errors import NumericalError
-from ocp.trial_optimum import minimise
+from ocp.trial_optimum import minimise, spread, stencil
 
 
 def with_gradient(f, h=1e-6):
@@ -37,6 +37,18 @@ def test_two_dimensional_theta_by_bfgs():
     opt = minimise(V, lambda th: (V(th), 2 * A @ (np.asarray(th, float) - c)), [-1.0, -1.0], [1.0, 1.0])
     np.testing.assert_allclose(opt.theta, c, atol=1e-8)   # BFGS stops at |grad| <= 1e-8; lambda_min(2A) = 2.76
     assert abs(opt.V - 0.5) < 1e-14
+    # smooth minimum: spread = h^2 max_d d'Ad / V*, max over the 8 directions at (1, 1)/sqrt 2: 3.5
+    h = 1e-5 * np.sqrt(8.0)
+    assert opt.spread_step == pytest.approx(h)
+    assert opt.spread == pytest.approx(3.5 * h**2 / 0.5, rel=1e-3)   # theta off c by <= 1e-8: 1e-6 relative
+
+
+def test_spread_is_linear_at_a_kink_and_infinite_where_a_run_fails():
+    def V(th):
+        return 1.0 + 2.0 * abs(th[0]) + th[1] ** 2
+    assert len(stencil(2)) == 8 and len(stencil(1)) == 2 and len(stencil(3)) == 18
+    assert spread(V, np.zeros(2), 1.0, 1e-4) == pytest.approx(2e-4, rel=1e-9)   # d = e_1: 2 h
+    assert spread(lambda th: np.nan if th[1] > 0 else V(th), np.zeros(2), 1.0, 1e-4) == np.inf
 
 
 def test_nowhere_finite_is_refused():

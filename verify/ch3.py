@@ -189,6 +189,7 @@ def summary(r: Ch3Run) -> dict:
         "learner": r.primary.name, "theta": res.theta.tolist(), "V": [res.V[i] for i in res.accepted],
         "theta_star": r.optimum.theta.tolist(), "V_star": r.optimum.V, "gap": r.gap,
         "runs": r.primary.runs, "gradient_norm_at_theta_star": r.optimum.gradient_norm,
+        "theta_star_spread": r.optimum.spread,
         "learners": {lr.name: _learner_summary(lr, r.optimum.V) for lr in [r.primary, *r.others]},
         "notes": list(res.notes), "dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s,
     }
@@ -304,8 +305,16 @@ def _gap_of(name: str):
         gap = (lr.result.V_final - r.optimum.V) / r.optimum.V
         return Check(0.01 - gap, f"(V_final - V*) / V* = {gap:.4g} with {name} after {lr.runs} runs; "
                      f"V* = {r.optimum.V:.6g} at theta* = {np.round(r.optimum.theta, 4).tolist()} "
-                     f"(|grad V| = {r.optimum.gradient_norm:.1e}); tolerance 1 %", {"gap": gap, "runs": lr.runs})
+                     f"(|grad V| = {r.optimum.gradient_norm:.1e}){_fragile(r.optimum)}; tolerance 1 %",
+                     {"gap": gap, "runs": lr.runs})
     return check
+
+
+def _fragile(opt: Optimum) -> str:
+    """A note when V* is fragile: V changes by more than the 1 % tolerance that close to theta*."""
+    if opt.spread <= 0.01:
+        return ""
+    return f"; V* is fragile: V differs by up to {100 * opt.spread:.3g} % at {opt.spread_step:.1e} from theta*"
 
 
 def _ran(name: str):
