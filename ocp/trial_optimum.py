@@ -43,12 +43,13 @@ def stencil(m: int) -> np.ndarray:
 
 
 def spread(value: Callable[[np.ndarray], float], x, v: float, h: float) -> float:
-    """max over the :func:`stencil` directions d of |V(x + h d) - v| / |v| (inf where a run fails).
+    """max over the :func:`stencil` directions d of |V(x + h d) - v| / |v| (inf where a run fails;
+    absolute where v = 0).
 
     Near a smooth minimum it is ~ h^2, near a kink ~ h; a value comparable to a gap tolerance
     means V* is fragile: a point that close to theta* already costs that much more (or less)."""
     vals = np.array([value(x + h * d) for d in stencil(np.size(x))])
-    return float(np.max(np.where(np.isfinite(vals), np.abs(vals - v), np.inf)) / abs(v))
+    return float(np.max(np.where(np.isfinite(vals), np.abs(vals - v), np.inf)) / (abs(v) or 1.0))
 
 
 def minimise(value: Callable[[np.ndarray], float], value_and_grad: Callable, lower, upper, *,

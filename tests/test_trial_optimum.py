@@ -49,6 +49,7 @@ def test_spread_is_linear_at_a_kink_and_infinite_where_a_run_fails():
     assert len(stencil(2)) == 8 and len(stencil(1)) == 2 and len(stencil(3)) == 18
     assert spread(V, np.zeros(2), 1.0, 1e-4) == pytest.approx(2e-4, rel=1e-9)   # d = e_1: 2 h
     assert spread(lambda th: np.nan if th[1] > 0 else V(th), np.zeros(2), 1.0, 1e-4) == np.inf
+    assert spread(lambda th: abs(th[0]), np.zeros(1), 0.0, 1e-4) == pytest.approx(1e-4)   # V* = 0: absolute
 
 
 def test_nowhere_finite_is_refused():
