@@ -83,7 +83,8 @@ def test_star_step_is_the_separable_newton_step():
 
     def star(f):
         return np.array([f(np.zeros(2))] + [f(s * r * e) for e in np.eye(2) for s in (1.0, -1.0)])
-    # separable quadratic, minimum [0.13, -0.07] inside the +-r box: reached exactly
+    # separable quadratic, minimum [0.13, -0.07] inside the +-r box: the parabola is the function, so the
+    # step is exact up to round-off (V ~ 1, differences over r^2 = 0.04: ~1e-14)
     np.testing.assert_allclose(ra._star_step(star(lambda th: 1 + 3 * (th[0] - 0.13) ** 2 + (th[1] + 0.07) ** 2), r),
                                [0.13, -0.07], atol=1e-12)
     # minimum beyond r on axis 0: clipped; concave on axis 1 (maximum at -0.05, so V(+r) < V(-r)):

@@ -40,7 +40,8 @@ def test_two_dimensional_theta_by_bfgs():
     # smooth minimum: spread = h^2 max_d d'Ad / V*, max over the 8 directions at (1, 1)/sqrt 2: 3.5
     h = 1e-5 * np.sqrt(8.0)
     assert opt.spread_step == pytest.approx(h)
-    assert opt.spread == pytest.approx(3.5 * h**2 / 0.5, rel=1e-3)   # theta off c by <= 1e-8: 1e-6 relative
+    # |theta - c| <= 1e-8 / 2.76 (BFGS's gtol) adds at most 2 |theta - c| |A| h, ~3e-4 of it
+    assert opt.spread == pytest.approx(3.5 * h**2 / 0.5, rel=1e-3)
 
 
 def test_spread_is_linear_at_a_kink_and_infinite_where_a_run_fails():
