@@ -88,6 +88,35 @@ def test_bad_input_exits_2_with_one_line(mds_file, sets, field):
     assert len(lines) == 1 and field in lines[0]
 
 
+@pytest.mark.parametrize("name,setting,field", [
+    ("ch3-ke110", "impedance.K=-1", "impedance.K"),
+    ("ch3-ke110", "learner_radius=0", "learner_radius"),
+    ("ch3-ke110", "ground_truth.lower=[0.1]", "ground_truth.lower"),
+    ("ch3-ke110", "ground_truth.lower=[0.7, 0.0]", "ground_truth.upper"),
+    ("ch3-trends", "field.stiffness=5.0", "field.stiffness"),   # the sweep sets K_E itself
+    ("ch3-trends", "R_values=[1.0, 0.0]", "R_values.1"),
+    ("ch4-tracking", "gains.K=-1", "gains.K"),
+    ("ch5-kobuki", "gains.L2=-1", "gains.L2"),
+    ("ch5-sim", "neural.nodes=0", "neural.nodes"),
+    ("cbf-keepout", "filter.gamma=-1", "filter.gamma"),
+    ("cbf-arm", "filter.tau_max=0", "filter.tau_max"),
+])
+def test_scenario_bad_input_names_the_full_key(name, setting, field, capsys):
+    """A nested key is named by its path (gains.L1, not L1), before anything runs."""
+    assert main(["simulate", name, "--set", setting, "--json"]) == 2
+    err = capsys.readouterr()
+    assert err.out == "" and err.err.startswith(f"ricl: error: {field}: "), err.err
+
+
+def test_closed_stdout_is_not_a_traceback():
+    p = subprocess.Popen([sys.executable, "-m", "verify.cli", "scenarios", "ch5-sim", "--json"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    p.stdout.close()   # the reader goes away before the command writes (as `ricl ... | head -c 0`)
+    with p.stderr:
+        err = p.stderr.read()
+    assert p.wait() == 1 and err == "", err
+
+
 def test_unknown_table_in_file(tmp_path):
     p = tmp_path / "bad.toml"
     p.write_text(MDS + "\n[extra]\nx = 1\n")

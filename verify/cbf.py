@@ -24,7 +24,7 @@ from ocp.native import NativeFunction
 from ocp.simulate import Trace, evaluate_signals, rk4_step
 from ocp.unicycle import H_matrix, kanayama_error
 
-from . import ch4, ch4_social, ch5_kinematic
+from . import ch4, ch4_social, ch5_kinematic, config
 from .ch4_social import humans_of
 from .claims import Check, Claim
 
@@ -138,8 +138,9 @@ def run(cfg: dict) -> CbfRun:
     if fc["enabled"]:
         if not humans:
             raise InputError("humans", "the filter needs at least one zone (or set filter.enabled = false)")
-        filt = UnicycleSafetyFilter(humans, v_max=cfg["v_max"], omega_max=cfg["omega_max"],
-                                    lookahead=fc["lookahead"], gamma=fc["gamma"], reverse=fc["reverse"])
+        with config.within("filter", fc):
+            filt = UnicycleSafetyFilter(humans, v_max=cfg["v_max"], omega_max=cfg["omega_max"],
+                                        lookahead=fc["lookahead"], gamma=fc["gamma"], reverse=fc["reverse"])
     T = dt * np.arange(n + 1)
     X, U, Z = np.empty((n + 1, len(names))), np.empty((n, 2)), np.empty((n, 2))
     X[0] = np.concatenate([pose0, np.zeros(len(names) - 3)])

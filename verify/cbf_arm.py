@@ -24,7 +24,7 @@ from ocp.native import NativeFunction
 from ocp.simulate import Trace, rk4_step
 from ocp.trajectory import quadratic_reference
 
-from . import cbf, ch3
+from . import cbf, ch3, config
 from .claims import Check, Claim
 
 SCHEMA = {
@@ -90,8 +90,9 @@ def run(cfg: dict, *, half_dt: bool = True) -> ArmCbfRun:
         raise InputError("filter.enabled", f"must be true or false; got {fc['enabled']!r}")
     theta = validate.vector("theta", cfg["theta"], 2)
     x_home = np.asarray(st.arm.fk(st.q0)).ravel()
-    filt = ArmWorkspaceFilter(st.arm, _planes(cfg), x_home=x_home, alpha1=fc["alpha1"], alpha2=fc["alpha2"],
-                              tau_max=fc["tau_max"])
+    with config.within("filter", fc):
+        filt = ArmWorkspaceFilter(st.arm, _planes(cfg), x_home=x_home, alpha1=fc["alpha1"], alpha2=fc["alpha2"],
+                                  tau_max=fc["tau_max"])
     ctrl, step = _functions(st, theta, x_home)
     n = int(round(st.duration / st.dt))
     T = st.dt * np.arange(n + 1)

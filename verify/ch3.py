@@ -24,7 +24,7 @@ from ocp.force_field import RadialField, Wall
 from ocp.simulate import Trace
 from ocp.trial_optimum import Optimum, minimise
 
-from . import arm_properties
+from . import arm_properties, config
 from .ch3_loop import PARAMETRISATIONS, ArmTrial, TrialSetup
 from .claims import Check, Claim
 
@@ -94,7 +94,8 @@ def setup(cfg: dict) -> TrialSetup:
         raise InputError("parametrisation", f"must be one of {', '.join(PARAMETRISATIONS)}; "
                          f"got {cfg['parametrisation']!r}")
     imp = cfg["impedance"]
-    g = gains(imp["M_D"], imp["C_D"], imp["G_D"], imp["K"], imp["Gamma_psi"])
+    with config.within("impedance", imp):
+        g = gains(imp["M_D"], imp["C_D"], imp["G_D"], imp["K"], imp["Gamma_psi"])
     task = cfg["task"]
     Q = validate.positive_semidefinite("weights.Q", validate.square("weights.Q", cfg["weights"]["Q"], 2))
     R = validate.positive_definite("weights.R", validate.square("weights.R", cfg["weights"]["R"], 2))
@@ -110,7 +111,17 @@ def setup(cfg: dict) -> TrialSetup:
                       scale * arm.psi, validate.positive("dt", cfg["dt"]))
 
 
-def _learn(name: str, trial: ArmTrial, cfg: dict) -> LearnerRun:
+def _radius(cfg: dict, setup: TrialSetup) -> float:
+    """The model-based learners' initial trust radius: ``learner_radius``, else 40 % of the task's span
+    for a Bezier control point in metres (0.2 m for 3.4.1), 0.2 for the dimensionless minimum-jerk scale."""
+    if cfg["learner_radius"] is not None:
+        return validate.positive("learner_radius", cfg["learner_radius"])
+    span = float(np.linalg.norm(setup.x_end - setup.x_start))
+    return 0.4 * span if setup.parametrisation == "quadratic" else 0.2
+
+
+def _learn(name: str, trial: ArmTrial, cfg: dict, radius: float) -> LearnerRun:
+    """Algorithm 1 gets 2^m runs per iterate; the model-based learners max(trials, 15) runs in all."""
     t0 = time.perf_counter()
     theta0 = validate.vector("theta0", cfg["theta0"], trial.setup.n_theta)
     trials = validate.integer("trials", cfg["trials"], 2)
@@ -118,11 +129,6 @@ def _learn(name: str, trial: ArmTrial, cfg: dict) -> LearnerRun:
         runs_budget = 2 + (trials - 2) * 2 ** theta0.size
         res = ra.algorithm1(trial.cost, theta0, runs_budget)
     else:
-        # initial trust radius: 40 % of the task's span for a Bezier control point in metres
-        # (0.2 m for 3.4.1), 0.2 for the dimensionless minimum-jerk scale; the model-based
-        # learners get max(trials, 15) runs in all (Algorithm 1 gets 2^m runs per iterate)
-        span = float(np.linalg.norm(trial.setup.x_end - trial.setup.x_start))
-        radius = cfg["learner_radius"] or (0.4 * span if trial.setup.parametrisation == "quadratic" else 0.2)
         seeded = {"seed": validate.integer("seed", cfg["seed"], 0)} if name == "bayesian" else {}
         res = ra.learn(name, trial.cost, theta0, max(trials, 15), radius=radius, **seeded)
     return LearnerRun(name, res, len(res.V), time.perf_counter() - t0)
@@ -132,18 +138,20 @@ def run(cfg: dict) -> Ch3Run:
     t0 = time.perf_counter()
     if cfg["learner"] not in ra.LEARNERS:
         raise InputError("learner", f"must be one of {', '.join(ra.LEARNERS)}; got {cfg['learner']!r}")
-    trial = ArmTrial(setup(cfg))
-    primary = _learn(cfg["learner"], trial, cfg)
     compare = cfg["compare"] if isinstance(cfg["compare"], list) else [cfg["compare"]]
     for n in compare:
         if n not in ra.LEARNERS:
             raise InputError("compare", f"entries must be among {', '.join(ra.LEARNERS)}; got {n!r}")
-    others = [_learn(n, trial, cfg) for n in compare if n != cfg["learner"]]
-    gt = cfg["ground_truth"]
-    grid = validate.integer("ground_truth.grid", gt["grid"], 2)
+    trial = ArmTrial(setup(cfg))
+    lower, upper = box(cfg["ground_truth"], trial.setup.n_theta)
+    grid = validate.integer("ground_truth.grid", cfg["ground_truth"]["grid"], 2)
+    radius = _radius(cfg, trial.setup)
+    validate.integer("seed", cfg["seed"], 0)
+    primary = _learn(cfg["learner"], trial, cfg, radius)
+    others = [_learn(n, trial, cfg, radius) for n in compare if n != cfg["learner"]]
     finals = [lr.result.theta for lr in [primary, *others] if np.isfinite(lr.result.V_final)]
     try:
-        opt = minimise(trial.cost, trial.cost_and_gradient, gt["lower"], gt["upper"], grid=grid, extra_starts=finals)
+        opt = minimise(trial.cost, trial.cost_and_gradient, lower, upper, grid=grid, extra_starts=finals)
     except NumericalError as exc:
         raise NumericalError(f"{exc}; {_divergence(trial, primary.result.thetas[0])}") from None
     acc = primary.result.accepted
@@ -152,6 +160,16 @@ def run(cfg: dict) -> Ch3Run:
     props = arm_properties.evaluate(trial.setup.arm)
     return Ch3Run(cfg, trial, primary, others, opt, traces, _run_tagged(trial, opt.theta), props,
                   time.perf_counter() - t0)
+
+
+def box(gt: dict, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ground truth's seeding box, checked before any trial runs."""
+    lower = validate.vector("ground_truth.lower", gt["lower"], n)
+    upper = validate.vector("ground_truth.upper", gt["upper"], n)
+    if np.any(lower >= upper):
+        raise InputError("ground_truth.upper", f"must exceed ground_truth.lower in every component; got lower "
+                         f"{lower.tolist()}, upper {upper.tolist()}")
+    return lower, upper
 
 
 def _divergence(trial: ArmTrial, theta) -> str:

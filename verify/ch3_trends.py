@@ -15,13 +15,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ocp import validate
 from ocp.trial_optimum import minimise
 
 from . import ch3
 from .ch3_loop import ArmTrial
 from .claims import Check, Claim
 
-SCHEMA = {**{k: v for k, v in ch3.SCHEMA.items() if k not in ("trials", "learner", "compare", "theta0")},
+#: ch3's parameters less the learners' and those the sweep sets itself (K_E, Q, R)
+_LEARNING = ("trials", "learner", "compare", "theta0", "learner_radius")
+SCHEMA = {**{k: v for k, v in ch3.SCHEMA.items() if k not in (*_LEARNING, "weights")},
+          "field": {k: v for k, v in ch3.SCHEMA["field"].items() if k != "stiffness"},
           "stiffness_values": [0.0, 10.0, 110.0, 300.0], "Q_values": [1.0, 100.0], "R_values": [1.0, 100.0]}
 
 
@@ -62,17 +66,27 @@ def _metrics(tr, field) -> dict:
             "max_actual_deviation": float(np.max(np.linalg.norm(x - xt, axis=1)))}
 
 
+def _values(cfg: dict, key: str, allow_zero: bool) -> list[float]:
+    """The list ``cfg[key]`` (a number stands for a list of one), each entry checked."""
+    vals = validate.numbers(key, cfg[key]).ravel()
+    return [validate.positive(f"{key}.{i}", v, allow_zero=allow_zero) for i, v in enumerate(vals)]
+
+
 def run(cfg: dict) -> TrendsRun:
     t0 = time.perf_counter()
-    combos = {(float(k), 1.0, 1.0) for k in cfg["stiffness_values"]}
-    combos |= {(110.0, float(q), 1.0) for q in cfg["Q_values"]} | {(110.0, 1.0, float(r)) for r in cfg["R_values"]}
+    ks, qs, rs = (_values(cfg, key, zero) for key, zero in (("stiffness_values", True), ("Q_values", True),
+                                                            ("R_values", False)))
+    cfg = {**cfg, "stiffness_values": ks, "Q_values": qs, "R_values": rs}   # (the claims read these lists)
+    combos = {(k, 1.0, 1.0) for k in ks} | {(110.0, q, 1.0) for q in qs} | {(110.0, 1.0, r) for r in rs}
     gt = cfg["ground_truth"]
+    lower, upper = ch3.box(gt, 2)
     variants = []
     for K_E, Q, R in sorted(combos):
         c = copy.deepcopy(cfg)
         c["field"]["stiffness"], c["weights"] = K_E, {"Q": Q, "R": R}
-        trial = ArmTrial(ch3.setup({**c, **{k: ch3.SCHEMA[k] for k in ("trials", "learner", "compare", "theta0")}}))
-        opt = minimise(trial.cost, trial.cost_and_gradient, gt["lower"], gt["upper"], grid=gt["grid"], starts=2)
+        trial = ArmTrial(ch3.setup(c))
+        opt = minimise(trial.cost, trial.cost_and_gradient, lower, upper,
+                       grid=validate.integer("ground_truth.grid", gt["grid"], 2), starts=2)
         tr = trial.run(opt.theta)
         variants.append(Variant(f"K_E={K_E:g}, Q={Q:g}, R={R:g}", K_E, Q, R, opt.theta, opt.V,
                                 _metrics(tr, c["field"]), tr))

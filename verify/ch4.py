@@ -20,7 +20,7 @@ from ocp.errors import InputError
 from ocp.simulate import Simulator, Trace, evaluate_signals
 from ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error
 
-from . import unicycle_properties
+from . import config, unicycle_properties
 from .claims import Check, Claim
 
 SCHEMA = {
@@ -70,8 +70,9 @@ def robot_terms(cfg, t, s_robot, p_r, z_r, ref_state=None, ref_state_dot=None):
     """
     robot = Unicycle(RobotParameters(**cfg["robot"]))
     gk = cfg["gains"]
-    kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
-    dg = robust_dynamic.RobustGains.make(gk["K"], gk["b"], gk["a0"], gk["decay"])
+    with config.within("gains", gk):
+        kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
+        dg = robust_dynamic.RobustGains.make(gk["K"], gk["b"], gk["a0"], gk["decay"])
     if cfg["controller"] not in ("saturated", "kanayama"):
         raise InputError("controller", f"must be 'saturated' or 'kanayama'; got {cfg['controller']!r}")
     if cfg["inner"] not in ("dynamic", "perfect"):

@@ -22,7 +22,7 @@ from ocp.errors import InputError
 from ocp.simulate import Simulator, Trace, evaluate_signals
 from ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error, kanayama_terms
 
-from . import ch4
+from . import ch4, config
 from .ch4_social import humans_of
 from .ch5_kinematic import check_preconditions
 from .claims import Check, Claim
@@ -56,10 +56,13 @@ def _functions(cfg, humans):
     beta = validate.positive("beta", cfg["beta"])
     if beta >= 1:
         raise InputError("beta", f"must be < 1 so that |z_c| <= beta k_a stays inside the barrier (5.29), got {beta}")
-    kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], beta * k_a[0], beta * k_a[1])
-    ng = neural_dynamic.NeuralGains.make(nn["L_ez"], nn["c"], nn["Gamma"], nn["Lambda"], nn["gamma"], nn["beta"],
-                                         nn["s_M"], nn["s_P"], nn["mu"], nn["nodes"], nn["low"], nn["high"],
-                                         validate.integer("seed", cfg["seed"], 0), nn["floor"])
+    with config.within("gains", gk):
+        kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], beta * k_a[0], beta * k_a[1])
+    seed = validate.integer("seed", cfg["seed"], 0)
+    with config.within("neural", nn):
+        ng = neural_dynamic.NeuralGains.make(nn["L_ez"], nn["c"], nn["Gamma"], nn["Lambda"], nn["gamma"], nn["beta"],
+                                             nn["s_M"], nn["s_P"], nn["mu"], nn["nodes"], nn["low"], nn["high"],
+                                             seed, nn["floor"])
     n = ng.layer_M.n
     robot = Unicycle(RobotParameters(**cfg["robot"]))
     t = ca.SX.sym("t")

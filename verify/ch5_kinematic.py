@@ -20,7 +20,7 @@ from ocp.errors import InputError
 from ocp.simulate import Simulator, Trace, evaluate_signals
 from ocp.unicycle import H_matrix, kanayama_error, kanayama_terms
 
-from . import ch4
+from . import ch4, config
 from .ch4_social import humans_of
 from .claims import Check, Claim
 
@@ -46,7 +46,8 @@ class Ch5Run:
 
 def _functions(cfg, humans):
     gk = cfg["gains"]
-    kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
+    with config.within("gains", gk):
+        kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
     if cfg["controller"] not in ("blf", "kanayama"):
         raise InputError("controller", f"must be 'blf' ((5.12)-(5.17)) or 'kanayama' ([77]); got {cfg['controller']!r}")
     t = ca.SX.sym("t")

@@ -8,6 +8,7 @@ Heavy modules are imported inside the sub-command that needs them.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 
@@ -277,6 +278,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except NumericalError as exc:
         print(f"ricl: numerical failure: {exc}", file=sys.stderr)
+        return 1
+    except BrokenPipeError:   # the reader (e.g. `| head`) closed stdout: stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
 
 

@@ -9,6 +9,8 @@ from __future__ import annotations
 import copy
 import json
 import tomllib
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from ocp.errors import InputError
@@ -115,6 +117,18 @@ def conform(path: str, default, value):
     if not ok:
         raise InputError(path, f"expected {what}, got {value!r}")
     return value
+
+
+@contextmanager
+def within(table: str, keys) -> Iterator[None]:
+    """Name a nested key by its path: an InputError raised inside for a key of ``table`` (e.g.
+    ``L1`` from a gains factory) is re-raised as ``table.L1``; other fields pass unchanged."""
+    try:
+        yield
+    except InputError as exc:
+        if exc.field in keys:
+            raise InputError(f"{table}.{exc.field}", exc.message) from None
+        raise
 
 
 def merge(schema: dict, given: dict, prefix: str = "") -> dict:
