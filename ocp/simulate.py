@@ -133,12 +133,27 @@ class Simulator:
         self.chunk = chunk
         self.step = rk4_step(ode, self.dt, jit)
         self._maps: dict[int, ca.Function] = {}
+        self._finals: dict[tuple[int, int], ca.Function] = {}
         self._monitored_maps: dict[tuple, tuple] = {}
 
     def _map(self, n: int) -> ca.Function:
         if n not in self._maps:
             self._maps[n] = self.step.mapaccum("rk4_chain", n)
         return self._maps[n]
+
+    def _final(self, n: int, runs: int = 1) -> ca.Function:
+        """``n`` chained steps returning only the last state, for ``runs`` parameter columns: a
+        run's whole (nx, n) output would cost more to hand back to Python than the steps (5.7 ms
+        against 3.8 ms for an arm trial)."""
+        if (n, runs) not in self._finals:
+            if runs == 1:
+                x, t = ca.MX.sym("x", self.nx), ca.MX.sym("t", 1, n)
+                u, p = ca.MX.sym("u", self.nu, n), ca.MX.sym("p", self.np_)
+                f = ca.Function("rk4_final", [x, t, u, p], [self._map(n)(x, t, u, p)[:, -1]])
+            else:
+                f = self._final(n).map(runs)
+            self._finals[(n, runs)] = f
+        return self._finals[(n, runs)]
 
     def _monitored(self, monitor: ca.Function, n: int) -> ca.Function:
         """``n`` chained steps that also return ``monitor`` at each new state, in one call (the
@@ -212,18 +227,25 @@ class Simulator:
         return tr
 
     def final_state(self, x0, n_steps: int, *, t0: float = 0.0, u=None, p=None) -> np.ndarray:
-        """x(t0 + n_steps dt) only: the same chain as :meth:`run` without converting the whole
-        trajectory to numpy (the conversion costs more than the steps for small states)."""
+        """x(t0 + n_steps dt) only: the same chain as :meth:`run` without handing the whole
+        trajectory back to Python (that costs more than the steps for small states)."""
+        return self.final_states(x0, n_steps, t0=t0, u=u, P=None if p is None else [p])[0]
+
+    def final_states(self, x0, n_steps: int, *, t0: float = 0.0, u=None, P=None) -> np.ndarray:
+        """:meth:`final_state` for each row of ``P`` (k, np), in one call: (k, nx), each row equal
+        to its own :meth:`final_state` to the bit."""
         n_steps = validate.integer("n_steps", n_steps, 1)
-        u, p = self._inputs(n_steps, u, p)
-        x = np.asarray(validate.vector("x0", x0, self.nx), float)
+        P = np.zeros((1, self.np_)) if P is None else np.asarray(P, float).reshape(-1, self.np_)
+        u, _ = self._inputs(n_steps, u, None)
+        k_runs = P.shape[0]
+        X = np.tile(np.asarray(validate.vector("x0", x0, self.nx), float)[:, None], (1, k_runs))
         k = 0
         while k < n_steps:
             n = min(self.chunk, n_steps - k)
             t = t0 + self.dt * (k + np.arange(n))
-            x = np.asarray(self._map(n)(x, t[None, :], u[k:k + n].T, p)[:, -1]).ravel()
+            X = np.asarray(self._final(n, k_runs)(X, t[None, :], u[k:k + n].T, P.T)).reshape(self.nx, k_runs)
             k += n
-        return x
+        return X.T
 
     def run_loop(self, x0, n_steps: int, policy: Callable[[float, np.ndarray], np.ndarray], *,
                  t0: float = 0.0, p=None) -> Trace:

@@ -38,6 +38,19 @@ def test_loop_path_equals_mapaccum_path():
     np.testing.assert_allclose(a.u, b.u, atol=1e-15)
 
 
+@pytest.mark.parametrize("chunk", [5000, 37])   # one call, and chained chunks
+def test_final_states_equal_the_runs_to_the_bit(chunk):
+    sim = Simulator(linear_ode(), 1e-3, chunk=chunk)
+    u = np.sin(np.arange(500) * 1e-3)[:, None]
+    P = np.array([[0.2], [-0.5], [1.0]])
+    X = sim.final_states([0.3, -0.1], 500, t0=0.25, u=u, P=P)
+    assert X.shape == (3, 2)
+    for row, p in zip(X, P, strict=True):
+        np.testing.assert_array_equal(row, sim.run([0.3, -0.1], 500, t0=0.25, u=u, p=p).x[-1])
+        np.testing.assert_array_equal(row, sim.final_state([0.3, -0.1], 500, t0=0.25, u=u, p=p))
+    assert not np.array_equal(X[0], X[1])
+
+
 def test_signals_and_save(tmp_path):
     sim = Simulator(linear_ode(), 1e-2, state_names=["pos", "vel"])
     tr = sim.run([1.0, 0.0], 10)

@@ -145,6 +145,11 @@ class ArmTrial:
         """V(theta) of (3.9), measured from one trial."""
         return float(self.sim.final_state(self.s0, self.n_steps, p=self.parameters(theta))[11])
 
+    def costs(self, thetas) -> np.ndarray:
+        """V of each parameter in ``thetas`` (one row each), the trials run in one call."""
+        P = np.array([self.parameters(th) for th in thetas])
+        return self.sim.final_states(self.s0, self.n_steps, P=P)[:, 11]
+
     def cost_and_gradient(self, theta, h: float = 1e-6) -> tuple[float, np.ndarray]:
         """V(theta) and dV/dtheta by central differences of the simulated V, step ``h``.
 
@@ -155,8 +160,8 @@ class ArmTrial:
         """
         theta = np.atleast_1d(np.asarray(theta, float))
         E = np.eye(theta.size) * h
-        g = np.array([(self.cost(theta + e) - self.cost(theta - e)) / (2 * h) for e in E])
-        return self.cost(theta), g
+        V = self.costs([theta, *(theta + E), *(theta - E)])
+        return float(V[0]), (V[1:1 + theta.size] - V[1 + theta.size:]) / (2 * h)
 
     def sensitivity_gradient(self, theta) -> tuple[float, np.ndarray]:
         """V(theta) and dV/dtheta from the forward-sensitivity ODE s_theta' = f_s s_theta + f_theta,
