@@ -206,6 +206,8 @@ def test_simulate_ch3_summary_fields(capsys):
     assert len(s["V"]) == 4 or s["notes"]
     assert s["gap"] == pytest.approx((s["V"][-1] - s["V_star"]) / s["V_star"])
     assert s["learners"]["quadratic-model"]["runs"] == 15
+    gaps = {k: v["gap"] for k, v in s["learners"].items()}
+    assert set(gaps) == {"algorithm1", "quadratic-model"} and gaps[s["best_learner"]] == min(gaps.values())
 
 
 @pytest.mark.parametrize("sets, cause", [(["dt=1e-3"], "RK4 steps"), (["dt=2e-4"], "out of its workspace")])

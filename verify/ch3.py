@@ -200,6 +200,11 @@ def _learner_summary(lr: LearnerRun, V_star: float) -> dict:
             "runs": lr.runs, "V": [r.V[i] for i in r.accepted], "wall_time_s": lr.wall_time_s}
 
 
+def _finite_gap(lr: LearnerRun, V_star: float) -> float:
+    v = lr.result.V_final
+    return (v - V_star) / V_star if np.isfinite(v) else np.inf
+
+
 def summary(r: Ch3Run) -> dict:
     """Summary of ``ricl simulate`` (DESIGN.md chapter-3 fields, and every learner's result)."""
     res = r.primary.result
@@ -209,6 +214,7 @@ def summary(r: Ch3Run) -> dict:
         "runs": r.primary.runs, "gradient_norm_at_theta_star": r.optimum.gradient_norm,
         "theta_star_spread": r.optimum.spread,
         "learners": {lr.name: _learner_summary(lr, r.optimum.V) for lr in [r.primary, *r.others]},
+        "best_learner": min([r.primary, *r.others], key=lambda lr: _finite_gap(lr, r.optimum.V)).name,
         "notes": list(res.notes), "dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s,
     }
     return out
