@@ -210,6 +210,19 @@ def test_simulate_ch3_summary_fields(capsys):
     assert set(gaps) == {"algorithm1", "quadratic-model"} and gaps[s["best_learner"]] == min(gaps.values())
 
 
+def test_ch3_with_v_star_zero_reports_absolute_gaps(capsys):
+    """Q = 0 and a field the path never meets: V = 0 for every theta, so no gap relative to V*."""
+    args = ["verify", "ch3-ke10", "--json", "--set", "weights.Q=0", "--set", "field.center=[5.0, 5.0]",
+            "--set", "trials=3", "--set", 'compare=["quadratic-model"]', "--set", "ground_truth.grid=3"]
+    assert main(args) == 0
+    claims = {c["id"]: c for c in json.loads(capsys.readouterr().out)["claims"]}
+    for cid in ("ch3.gap", "ricl.gap-quadratic-model"):
+        assert claims[cid]["verdict"] == "precondition-failed" and "V* = 0" in claims[cid]["detail"]
+    assert main(["simulate", *args[1:]]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["V_star"] == 0 and s["gap"] == 0 and s["learners"]["quadratic-model"]["gap"] == 0
+
+
 @pytest.mark.parametrize("sets, cause", [(["dt=1e-3"], "RK4 steps"), (["dt=2e-4"], "out of its workspace")])
 def test_ch3_field_that_pushes_the_arm_out_says_why(sets, cause, capsys):
     # a 0.5 m field around the start point pushes with 25 N from t = 0: every run fails, at 1 ms

@@ -74,7 +74,7 @@ class Ch3Run:
 
     @property
     def gap(self) -> float:
-        return (self.primary.result.V_final - self.optimum.V) / self.optimum.V
+        return gap(self.primary.result.V_final, self.optimum.V)
 
 
 def setup(cfg: dict) -> TrialSetup:
@@ -196,13 +196,16 @@ def _run_tagged(trial: ArmTrial, theta) -> Trace:
 
 def _learner_summary(lr: LearnerRun, V_star: float) -> dict:
     r = lr.result
-    return {"theta": r.theta.tolist(), "V_final": r.V_final, "gap": (r.V_final - V_star) / V_star,
+    return {"theta": r.theta.tolist(), "V_final": r.V_final, "gap": gap(r.V_final, V_star),
             "runs": lr.runs, "V": [r.V[i] for i in r.accepted], "wall_time_s": lr.wall_time_s}
 
 
-def _finite_gap(lr: LearnerRun, V_star: float) -> float:
-    v = lr.result.V_final
-    return (v - V_star) / V_star if np.isfinite(v) else np.inf
+def gap(V: float, V_star: float) -> float:
+    """(V - V*) / V* of (3.11); absolute, V - V*, where V* = 0 (Q = 0 and a path that never meets
+    the field: no scale to be relative to); inf for a failed run."""
+    if not np.isfinite(V):
+        return np.inf
+    return (V - V_star) / V_star if V_star != 0 else V - V_star
 
 
 def summary(r: Ch3Run) -> dict:
@@ -214,7 +217,7 @@ def summary(r: Ch3Run) -> dict:
         "runs": r.primary.runs, "gradient_norm_at_theta_star": r.optimum.gradient_norm,
         "theta_star_spread": r.optimum.spread,
         "learners": {lr.name: _learner_summary(lr, r.optimum.V) for lr in [r.primary, *r.others]},
-        "best_learner": min([r.primary, *r.others], key=lambda lr: _finite_gap(lr, r.optimum.V)).name,
+        "best_learner": min([r.primary, *r.others], key=lambda lr: gap(lr.result.V_final, r.optimum.V)).name,
         "notes": list(res.notes), "dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s,
     }
     return out
@@ -326,11 +329,11 @@ def _V_monotone(r: Ch3Run) -> Check:
 def _gap_of(name: str):
     def check(r: Ch3Run) -> Check:
         lr = next(x for x in [r.primary, *r.others] if x.name == name)
-        gap = (lr.result.V_final - r.optimum.V) / r.optimum.V
-        return Check(0.01 - gap, f"(V_final - V*) / V* = {gap:.4g} with {name} after {lr.runs} runs; "
+        g = gap(lr.result.V_final, r.optimum.V)
+        return Check(0.01 - g, f"(V_final - V*) / V* = {g:.4g} with {name} after {lr.runs} runs; "
                      f"V* = {r.optimum.V:.6g} at theta* = {np.round(r.optimum.theta, 4).tolist()} "
                      f"(|grad V| = {r.optimum.gradient_norm:.1e}){_fragile(r.optimum)}; tolerance 1 %",
-                     {"gap": gap, "runs": lr.runs})
+                     {"gap": g, "runs": lr.runs})
     return check
 
 
@@ -343,7 +346,11 @@ def _fragile(opt: Optimum) -> str:
 
 def _ran(name: str):
     def pre(r: Ch3Run) -> str | None:
-        return None if name in [x.name for x in [r.primary, *r.others]] else f"{name} was not run"
+        if name not in [x.name for x in [r.primary, *r.others]]:
+            return f"{name} was not run"
+        if r.optimum.V == 0:
+            return "V* = 0 (Q = 0 and a path that never meets the field): a gap relative to V* is undefined"
+        return None
     return pre
 
 
