@@ -143,7 +143,13 @@ def run(cfg: dict) -> Ch3Run:
         if n not in ra.LEARNERS:
             raise InputError("compare", f"entries must be among {', '.join(ra.LEARNERS)}; got {n!r}")
     trial = ArmTrial(setup(cfg))
-    lower, upper = box(cfg["ground_truth"], trial.setup.n_theta)
+    n = trial.setup.n_theta
+    try:   # the sizes first: they follow the parametrisation, which a user may just have changed
+        validate.vector("theta0", cfg["theta0"], n)
+        lower, upper = box(cfg["ground_truth"], n)
+    except InputError as exc:
+        raise InputError(exc.field, f"{exc.message} (theta has {n} component{'s' * (n > 1)} with the "
+                         f"{trial.setup.parametrisation} parametrisation)") from None
     grid = validate.integer("ground_truth.grid", cfg["ground_truth"]["grid"], 2)
     radius = _radius(cfg, trial.setup)
     validate.integer("seed", cfg["seed"], 0)
