@@ -57,3 +57,12 @@ def test_the_command_filter_keeps_the_velocity_barrier_near_a_singular_5_17():
     raw = sc.summary(sc.run(sc.resolve([*sets, "command_filter=0"])))
     assert filtered["max_velocity_ratio"] < 1.0 < raw["max_velocity_ratio"]
     assert filtered["min_barrier_g"] > 0
+
+
+def test_without_zones_the_margins_are_null_and_theorem4_is_not_asserted():
+    r = ch5_dynamic.run(config.merge(ch5_dynamic.SCHEMA, {"horizon": 1.0, "humans": []}))
+    s = ch5_dynamic.summary(r)
+    assert s["min_zone_margin_robot"] is None and s["min_barrier_g"] is None and s["max_velocity_ratio"] < 1
+    v = {x.id: x for x in evaluate(ch5_dynamic.CLAIMS, r)}
+    assert v["ch5.theorem4-barrier-dynamic"].verdict == "precondition-failed"
+    assert v["ch5.theorem5-velocity"].verdict == "holds"

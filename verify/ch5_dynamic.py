@@ -129,13 +129,16 @@ def summary(r: Ch5DynRun) -> dict:
     nh = len(r.humans)
     err = np.linalg.norm(tr.signals["p_r"][:, :2] - tr.x[:, :2], axis=1)
     k_a, beta = np.asarray(r.cfg["k_a"]), r.cfg["beta"]
-    return {"min_zone_margin_robot": float(tr.signals["margin_robot"].min()),
-            "min_zone_margin_reference": float(tr.signals["margin_reference"].min()),
+    def least(a):   # null without zones, as for the kinematic scenarios
+        return float(a.min()) if a.size else None
+
+    return {"min_zone_margin_robot": least(tr.signals["margin_robot"]),
+            "min_zone_margin_reference": least(tr.signals["margin_reference"]),
             "max_abs_v_c": float(hi[:, 2].max() * beta * k_a[0]),
             "max_abs_omega_c": float(hi[:, 3].max() * beta * k_a[1]),
             "max_abs_v": float(hi[:, 0].max() * k_a[0]), "max_abs_omega": float(hi[:, 1].max() * k_a[1]),
             "final_tracking_error": float(err[-1]), "rms_tracking_error": float(np.sqrt(np.mean(err**2))),
-            "min_barrier_g": float(lo[:, 4:4 + nh].min()), "max_velocity_ratio": float(hi[:, 0:2].max()),
+            "min_barrier_g": least(lo[:, 4:4 + nh]), "max_velocity_ratio": float(hi[:, 0:2].max()),
             "max_V2": float(hi[:, -1].max()), "max_norm_W_M": float(tr.signals["norm_W_M"].max()),
             "max_norm_W_P": float(tr.signals["norm_W_P"].max()),
             "dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s}
@@ -177,7 +180,7 @@ def _weights(r: Ch5DynRun) -> Check:
 
 CLAIMS = [
     Claim("ch5.theorem4-barrier-dynamic", "(5.9), Theorem 4", "the robot stays out of the zone with the real "
-          "inner loop", "exact (every step)", _barrier),
+          "inner loop", "exact (every step)", _barrier, lambda r: None if r.humans else "no zone"),
     Claim("ch5.theorem5-velocity", "(5.28), Theorem 5", "|z_i| < k_a,i at every step", "exact (every step)", _velocity),
     Claim("ch5.command-limits", "(5.6), (5.8)", "|z_c,i| <= beta k_a,i at every step", "exact (every step)", _command),
     Claim("ch5.theorem5-weights", "(5.51)-(5.57)", "the network weights stay bounded", "factor 2 over the second half",
