@@ -119,6 +119,16 @@ def positive(field: str, value, *, allow_zero: bool = False) -> float:
     return v
 
 
+def steps(field: str, duration, dt: float, multiple: int = 1) -> int:
+    """Number of steps dt in ``duration`` (rounded to a multiple of ``multiple``), at least one."""
+    d = positive(field, duration)
+    n = int(round(d / dt / multiple)) * multiple
+    if n < 1:
+        what = "one time step" if multiple == 1 else f"one recording interval ({multiple} steps)"
+        raise InputError(field, f"must be at least {what} of dt = {dt:g} s; got {duration!r}")
+    return n
+
+
 def integer(field: str, value, minimum: int = 0) -> int:
     """An integer >= ``minimum``."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):

@@ -97,6 +97,8 @@ def test_bad_input_exits_2_with_one_line(mds_file, sets, field):
     ("ch3-trends", "field.stiffness=5.0", "field.stiffness"),   # the sweep sets K_E itself
     ("ch3-trends", "R_values=[1.0, 0.0]", "R_values.1"),
     ("ch4-tracking", "gains.K=-1", "gains.K"),
+    ("ch4-tracking", "horizon=0.0001", "horizon"),   # shorter than one step dt
+    ("ch5-sim", "horizon=0.05", "horizon"),          # shorter than one recording interval
     ("ch5-kobuki", "gains.L2=-1", "gains.L2"),
     ("ch5-sim", "neural.nodes=0", "neural.nodes"),
     ("cbf-keepout", "filter.gamma=-1", "filter.gamma"),

@@ -131,7 +131,7 @@ def run(cfg: dict) -> CbfRun:
     if not isinstance(fc["enabled"], bool):
         raise InputError("filter.enabled", f"must be true or false; got {fc['enabled']!r}")
     dt = validate.positive("dt", cfg["dt"])
-    n = int(round(validate.positive("horizon", cfg["horizon"]) / dt))
+    n = validate.steps("horizon", cfg["horizon"], dt)
     pose0 = validate.vector("initial_pose", cfg["initial_pose"], 3)
     nominal, step, sig, names = _loop_functions(cfg, humans)
     filt = None

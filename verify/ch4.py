@@ -145,7 +145,7 @@ def run(cfg: dict) -> Ch4Run:
     t0 = time.perf_counter()
     dt = validate.positive("dt", cfg["dt"])
     sim, sig, kg = _compiled(cfg, dt)
-    n = int(round(validate.positive("horizon", cfg["horizon"]) / dt))
+    n = validate.steps("horizon", cfg["horizon"], dt)
     pose = validate.vector("initial_pose", cfg["initial_pose"], 3)
     tr = sim.run(np.concatenate([pose, np.zeros(9)]), n)
     tr.signals.update(evaluate_signals(sig, tr))

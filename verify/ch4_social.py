@@ -125,7 +125,7 @@ def run(cfg: dict) -> SocialRun:
     humans = humans_of(cfg)
     ode, sig = _functions(cfg, humans)
     dt = validate.positive("dt", cfg["dt"])
-    n = int(round(validate.positive("horizon", cfg["horizon"]) / dt))
+    n = validate.steps("horizon", cfg["horizon"], dt)
     if cfg["initial_pose"] is None:
         ref0 = initial_reference(cfg, humans)
         pose = ref0[[0, 1, 4]]

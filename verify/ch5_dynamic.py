@@ -110,7 +110,7 @@ def run(cfg: dict) -> Ch5DynRun:
     ode, sig, mon, n = _functions(cfg, humans)
     dt = validate.positive("dt", cfg["dt"])
     every = validate.integer("every", cfg["every"], 1)
-    steps = int(round(validate.positive("horizon", cfg["horizon"]) / dt / every)) * every
+    steps = validate.steps("horizon", cfg["horizon"], dt, every)
     pose = validate.vector("initial_pose", cfg["initial_pose"], 3)
     check_preconditions(cfg, humans, pose, steps * dt, dt)
     rng = np.random.default_rng(validate.integer("seed", cfg["seed"], 0))

@@ -109,7 +109,7 @@ def run(cfg: dict) -> Ch5Run:
     humans = humans_of(cfg)
     ode, sig, kg = _functions(cfg, humans)
     dt = validate.positive("dt", cfg["dt"])
-    n = int(round(validate.positive("horizon", cfg["horizon"]) / dt))
+    n = validate.steps("horizon", cfg["horizon"], dt)
     pose = validate.vector("initial_pose", cfg["initial_pose"], 3)
     if cfg["controller"] == "blf":
         check_preconditions(cfg, humans, pose, n * dt, dt)
