@@ -241,7 +241,7 @@ def _star_step(V: np.ndarray, radius: float) -> np.ndarray:
 
 
 def bayesian(trial: Callable, theta0, trials: int, *, radius: float = 0.1, half_width: float | None = None,
-             polish: int = 4, seed: int = 0) -> LearningResult:
+             polish: int = 4, seed: int = 0, reach: float = 0.5) -> LearningResult:
     """Bayesian optimisation of the measured cost over the box theta0 +- half_width (default 4 radius).
 
     The first 1 + 2m runs are theta0 and theta0 +- radius e_i; the next is the Newton step those
@@ -249,9 +249,11 @@ def bayesian(trial: Callable, theta0, trials: int, *, radius: float = 0.1, half_
     step: it finds the optimum of theta0's basin early when there is one).  Every later run refits a
     :class:`~controllers.kriging.Kriging` model of log V to all runs (a failed run, non-finite
     V, counts as the worst cost seen; the prior mean is that worst cost) and runs the point of
-    largest expected improvement; the last ``polish`` runs go to the minimum of the model's mean
-    instead.  Both are found on 1280 seeded candidates (a scrambled Sobol set over the box and a
-    cloud around the best run), the best five refined by L-BFGS-B within the box.
+    largest expected improvement, the first of them (run 2m + 3) only within ``reach`` half-widths
+    of the best run, since 2m + 2 runs say little about the far box; the last ``polish`` runs go to
+    the minimum of the model's mean instead.  Both are found on 1280 seeded candidates (a scrambled
+    Sobol set over the box and a cloud around the best run), the best five refined by L-BFGS-B
+    within the box.
     """
     from scipy.optimize import minimize
     from scipy.stats import qmc
@@ -263,6 +265,7 @@ def bayesian(trial: Callable, theta0, trials: int, *, radius: float = 0.1, half_
     radius = validate.positive("radius", radius)
     half = validate.positive("half_width", 4.0 * radius if half_width is None else half_width)
     polish = validate.integer("polish", polish, 0)
+    reach = validate.positive("reach", reach)
     m = theta0.size
     res = LearningResult()
 
@@ -274,7 +277,6 @@ def bayesian(trial: Callable, theta0, trials: int, *, radius: float = 0.1, half_
             res.run_keep_best(trial, theta0 + step)   # (not a repeat of theta0 or of a star run)
     rng = np.random.default_rng(seed)
     sobol = 2.0 * qmc.Sobol(m, seed=rng).random(1024) - 1.0
-    bounds = [(-1.0, 1.0)] * m
     while len(res.V) < trials:
         U = (np.array(res.thetas) - theta0) / half
         V = np.array(res.V)
@@ -292,7 +294,12 @@ def bayesian(trial: Callable, theta0, trials: int, *, radius: float = 0.1, half_
             mu, sd = model.predict(X)
             return mu if exploit else -kriging.expected_improvement(mu, sd, yb)
 
-        cands = np.clip(np.vstack([sobol, U[best] + 0.05 * rng.standard_normal((256, m))]), -1.0, 1.0)
+        lo, hi, space = -np.ones(m), np.ones(m), sobol
+        if not exploit and len(res.V) == 2 + 2 * m:   # the first after the star and its step: stay near
+            lo, hi = np.maximum(U[best] - reach, -1.0), np.minimum(U[best] + reach, 1.0)
+            space = lo + (hi - lo) * (sobol + 1.0) / 2.0
+        bounds = list(zip(lo, hi, strict=True))
+        cands = np.clip(np.vstack([space, U[best] + 0.05 * rng.standard_normal((256, m))]), lo, hi)
         vals = score(cands)
         order = np.argsort(vals)[:5]
         u_next, f_next = cands[order[0]], vals[order[0]]

@@ -115,6 +115,20 @@ def test_bayesian_runs_the_star_step_sixth():
     assert np.linalg.norm(res.thetas[5]) > 0
 
 
+@pytest.mark.parametrize("reach", [0.25, 0.5])
+def test_bayesian_seventh_run_stays_near_the_best(reach):
+    """Run 2m + 3 searches only within reach half-widths (half = 4 radius = 0.8) of the best run. On
+    this cost (a steep rise below theta_1 = 0.35, gentle slopes beyond) the unrestricted expected
+    improvement jumps 0.7 from the best run (reach = 2: the whole box)."""
+    def wall(th):
+        return float(1.0 + 50.0 * max(0.0, 0.35 - th[0]) ** 2 + 0.3 * abs(th[0] - 0.35) + 0.1 * (th[1] - 0.2) ** 2)
+    res = ra.bayesian(wall, [0.2, 0.3], 12, radius=0.2, reach=reach)
+    best = np.array(res.thetas[int(np.argmin(res.V[:6]))])
+    assert np.max(np.abs(res.thetas[6] - best)) <= reach * 0.8 + 1e-12
+    free = ra.bayesian(wall, [0.2, 0.3], 12, radius=0.2, reach=2.0)
+    assert np.max(np.abs(free.thetas[6] - best)) > 0.5 * 0.8
+
+
 def test_bayesian_learner_scalar_theta():
     res = ra.bayesian(lambda th: 2.0 + (th[0] - 0.857) ** 2, [1.0], 10, radius=0.2)
     assert res.V_final <= 1.01 * 2.0     # the issue's criterion: within 1 % of V* = 2
