@@ -95,6 +95,8 @@ def test_bad_input_exits_2_with_one_line(mds_file, sets, field):
     ("ch3-ke110", "ground_truth.lower=[0.7, 0.0]", "ground_truth.upper"),
     ("ch3-ke110", "parametrisation=minimum-jerk", "theta0"),   # a scalar theta: theta0 [0.2, 0.3] is named
     ("ch3-trends", "field.stiffness=5.0", "field.stiffness"),   # the sweep sets K_E itself
+    ("ch3-experiment", "field.stiffness=5.0", "field"),         # a wall scenario: the field keys would be ignored
+    ("ch3-ke110", "wall.stiffness=5.0", "wall"),
     ("ch3-trends", "R_values=[1.0, 0.0]", "R_values.1"),
     ("ch4-tracking", "gains.K=-1", "gains.K"),
     ("ch4-tracking", "horizon=0.0001", "horizon"),   # shorter than one step dt

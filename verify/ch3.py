@@ -82,6 +82,10 @@ def setup(cfg: dict) -> TrialSetup:
     if cfg["arm"] not in ARMS:
         raise InputError("arm", f"must be one of {', '.join(ARMS)}; got {cfg['arm']!r}")
     arm = TwoLinkArm(ARMS[cfg["arm"]])
+    for table, env in (("field", "wall"), ("wall", "field")):   # the other environment's keys would be ignored
+        if cfg["environment"] == env and cfg.get(table, SCHEMA[table]) != SCHEMA[table]:
+            raise InputError(table, f"sets the {table} environment, but environment = {env!r} here "
+                             f"(set environment = {table!r} to use it)")
     if cfg["environment"] == "field":
         f = cfg["field"]
         env = RadialField(f["center"], f["radius"], f["stiffness"])
