@@ -147,12 +147,12 @@ def run(cfg: dict) -> Ch3Run:
         if n not in ra.LEARNERS:
             raise InputError("compare", f"entries must be among {', '.join(ra.LEARNERS)}; got {n!r}")
     trial = ArmTrial(setup(cfg))
-    n = trial.setup.n_theta
+    m = trial.setup.n_theta
     try:   # the sizes first: they follow the parametrisation, which a user may just have changed
-        validate.vector("theta0", cfg["theta0"], n)
-        lower, upper = box(cfg["ground_truth"], n)
+        validate.vector("theta0", cfg["theta0"], m)
+        lower, upper = box(cfg["ground_truth"], m)
     except InputError as exc:
-        raise InputError(exc.field, f"{exc.message} (theta has {n} component{'s' * (n > 1)} with the "
+        raise InputError(exc.field, f"{exc.message} (theta has {m} component{'s' * (m > 1)} with the "
                          f"{trial.setup.parametrisation} parametrisation)") from None
     grid = validate.integer("ground_truth.grid", cfg["ground_truth"]["grid"], 2)
     radius = _radius(cfg, trial.setup)
@@ -211,8 +211,9 @@ def _learner_summary(lr: LearnerRun, V_star: float) -> dict:
 
 
 def gap(V: float, V_star: float) -> float:
-    """(V - V*) / V* of (3.11); absolute, V - V*, where V* = 0 (Q = 0 and a path that never meets
-    the field: no scale to be relative to); inf for a failed run."""
+    """(V - V*) / V* of (3.11); absolute, V - V*, where V* = 0 (the weighted tracking error and the
+    force both vanish at theta*, e.g. Q = 0 and a path that never meets the field: no scale to be
+    relative to); inf for a failed run."""
     if not np.isfinite(V):
         return np.inf
     return (V - V_star) / V_star if V_star != 0 else V - V_star
@@ -359,7 +360,7 @@ def _ran(name: str):
         if name not in [x.name for x in [r.primary, *r.others]]:
             return f"{name} was not run"
         if r.optimum.V == 0:
-            return "V* = 0 (Q = 0 and a path that never meets the field): a gap relative to V* is undefined"
+            return "V* = 0 (no weighted tracking error and no force at theta*): a gap relative to V* is undefined"
         return None
     return pre
 
