@@ -91,7 +91,7 @@ def test_star_step_is_the_separable_newton_step():
     # r toward the lower run
     step = ra._star_step(star(lambda th: 1 + (th[0] - 0.5) ** 2 - (th[1] + 0.05) ** 2), r)
     np.testing.assert_allclose(step, [0.2, 0.2])
-    # a failed run on axis 0 leaves that component at 0
+    # a failed run on axis 0 leaves that component at 0; axis 1's parabola is exact (round-off as above)
     V = star(lambda th: 1 + (th[0] - 0.1) ** 2 + (th[1] - 0.1) ** 2)
     V[2] = np.nan
     np.testing.assert_allclose(ra._star_step(V, r), [0.0, 0.1], atol=1e-12)

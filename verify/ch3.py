@@ -124,7 +124,7 @@ def _radius(cfg: dict, setup: TrialSetup) -> float:
     return 0.4 * span if setup.parametrisation == "quadratic" else 0.2
 
 
-def _learn(name: str, trial: ArmTrial, cfg: dict, radius: float) -> LearnerRun:
+def _learn(name: str, trial: ArmTrial, cfg: dict, radius: float, seed: int) -> LearnerRun:
     """Algorithm 1 gets 2^m runs per iterate; the model-based learners max(trials, 15) runs in all."""
     t0 = time.perf_counter()
     theta0 = validate.vector("theta0", cfg["theta0"], trial.setup.n_theta)
@@ -133,7 +133,7 @@ def _learn(name: str, trial: ArmTrial, cfg: dict, radius: float) -> LearnerRun:
         runs_budget = 2 + (trials - 2) * 2 ** theta0.size
         res = ra.algorithm1(trial.cost, theta0, runs_budget)
     else:
-        seeded = {"seed": validate.integer("seed", cfg["seed"], 0)} if name == "bayesian" else {}
+        seeded = {"seed": seed} if name == "bayesian" else {}
         res = ra.learn(name, trial.cost, theta0, max(trials, 15), radius=radius, **seeded)
     return LearnerRun(name, res, len(res.V), time.perf_counter() - t0)
 
@@ -156,9 +156,9 @@ def run(cfg: dict) -> Ch3Run:
                          f"{trial.setup.parametrisation} parametrisation)") from None
     grid = validate.integer("ground_truth.grid", cfg["ground_truth"]["grid"], 2)
     radius = _radius(cfg, trial.setup)
-    validate.integer("seed", cfg["seed"], 0)
-    primary = _learn(cfg["learner"], trial, cfg, radius)
-    others = [_learn(n, trial, cfg, radius) for n in compare if n != cfg["learner"]]
+    seed = validate.integer("seed", cfg["seed"], 0)
+    primary = _learn(cfg["learner"], trial, cfg, radius, seed)
+    others = [_learn(n, trial, cfg, radius, seed) for n in compare if n != cfg["learner"]]
     finals = [lr.result.theta for lr in [primary, *others] if np.isfinite(lr.result.V_final)]
     try:
         opt = minimise(trial.cost, trial.cost_and_gradient, lower, upper, grid=grid, extra_starts=finals)

@@ -80,13 +80,13 @@ def run(cfg: dict) -> TrendsRun:
     combos = {(k, 1.0, 1.0) for k in ks} | {(110.0, q, 1.0) for q in qs} | {(110.0, 1.0, r) for r in rs}
     gt = cfg["ground_truth"]
     lower, upper = ch3.box(gt, 2)
+    grid = validate.integer("ground_truth.grid", gt["grid"], 2)
     variants = []
     for K_E, Q, R in sorted(combos):
         c = copy.deepcopy(cfg)
         c["field"]["stiffness"], c["weights"] = K_E, {"Q": Q, "R": R}
         trial = ArmTrial(ch3.setup(c))
-        opt = minimise(trial.cost, trial.cost_and_gradient, lower, upper,
-                       grid=validate.integer("ground_truth.grid", gt["grid"], 2), starts=2)
+        opt = minimise(trial.cost, trial.cost_and_gradient, lower, upper, grid=grid, starts=2)
         tr = trial.run(opt.theta)
         variants.append(Variant(f"K_E={K_E:g}, Q={Q:g}, R={R:g}", K_E, Q, R, opt.theta, opt.V,
                                 _metrics(tr, c["field"]), tr))
