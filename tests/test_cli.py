@@ -228,12 +228,17 @@ def test_ch3_with_v_star_zero_reports_absolute_gaps(capsys):
     assert s["V_star"] == 0 and s["gap"] == 0 and s["learners"]["quadratic-model"]["gap"] == 0
 
 
-@pytest.mark.parametrize("sets, cause", [(["dt=1e-3"], "RK4 steps"), (["dt=2e-4"], "out of its workspace")])
+@pytest.mark.parametrize("sets, cause", [
+    (["field.radius=0.5", "dt=1e-3"], "RK4 steps at dt = 0.001 s and after"),
+    (["field.radius=0.5", "dt=2e-4"], "out of its workspace"),
+    (["field.center=[0.1, 0.1]"], "completes, so set dt=0.0005")])
 def test_ch3_field_that_pushes_the_arm_out_says_why(sets, cause, capsys):
     # a 0.5 m field around the start point pushes with 25 N from t = 0: every run fails, at 1 ms
-    # within a few steps (RK4 unstable), at 0.2 ms at t ~ 0.11 s (the arm leaves its workspace)
-    args = ["simulate", "ch3-ke110", "--set", "field.radius=0.5", "--set", "trials=4", "--set", "compare=[]",
-            "--set", "ground_truth.grid=3", *[a for s in sets for a in ("--set", s)]]
+    # within a few steps (RK4 unstable; at 0.5 ms too), at 0.2 ms at t ~ 0.11 s (the arm leaves its
+    # workspace).  A field centred at [0.1, 0.1] (14 N at t = 0) fails at 1 ms only: at 0.5 ms the run is
+    # finite and matches 0.25 ms, so the message names the step that works
+    args = ["simulate", "ch3-ke110", "--set", "trials=4", "--set", "compare=[]", "--set", "ground_truth.grid=3",
+            *[a for s in sets for a in ("--set", s)]]
     assert main(args) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "Traceback" not in err

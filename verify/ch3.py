@@ -10,6 +10,7 @@ a function of theta (the thesis does not say).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 
@@ -191,9 +192,20 @@ def _divergence(trial: ArmTrial, theta) -> str:
         return f"{where} is finite"
     f = np.nanmax(np.linalg.norm(tr.signals["f"][:bad[0]], axis=1))
     if bad[0] <= 20:
-        return (f"{where} diverges after {bad[0]} RK4 steps (|f| up to {f:.3g} N): dt = {trial.setup.dt:g} s is "
-                "unstable at this force; a smaller dt may run, though an environment this strong can still push "
-                "the arm out of its workspace")
+        # so early that the step, not the arm, is the likely cause: the same run at dt/2 says which
+        half = ArmTrial(dataclasses.replace(trial.setup, dt=trial.setup.dt / 2))
+        if np.isfinite(half.cost(theta)):
+            return (f"{where} diverges after {bad[0]} RK4 steps (|f| up to {f:.3g} N): dt = {trial.setup.dt:g} s is "
+                    f"unstable at this force; the same run at dt = {half.setup.dt:g} s completes, so set "
+                    f"dt={half.setup.dt:g} (or smaller)")
+        tr2 = half.run(theta)
+        bad2 = np.flatnonzero(~np.isfinite(tr2.x).all(axis=1))
+        if tr2.t[bad2[0]] <= 2 * tr.t[bad[0]]:
+            return (f"{where} diverges after {bad[0]} RK4 steps at dt = {trial.setup.dt:g} s and after {bad2[0]} "
+                    f"at dt = {half.setup.dt:g} s (|f| up to {f:.3g} N): the step is unstable at this force; a much "
+                    "smaller dt may run, though an environment this strong can still push the arm out of its workspace")
+        tr, bad, where = tr2, bad2, f"{where} at dt = {half.setup.dt:g} s"
+        f = np.nanmax(np.linalg.norm(tr.signals["f"][:bad[0]], axis=1))
     return (f"{where} diverges at t = {tr.t[bad[0]]:.3f} s (|f| up to {f:.3g} N): the environment drives the arm "
             "out of its workspace; try a softer or more distant environment")
 
