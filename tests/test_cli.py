@@ -98,6 +98,8 @@ def test_bad_input_exits_2_with_one_line(mds_file, sets, field):
     ("ch3-experiment", "field.stiffness=5.0", "field"),         # a wall scenario: the field keys would be ignored
     ("ch3-ke110", "wall.stiffness=5.0", "wall"),
     ("ch3-trends", "R_values=[1.0, 0.0]", "R_values.1"),
+    ("ch3-trends", "parametrisation=minimum-jerk", "parametrisation"),   # 3.4's setting: quadratic, in the field
+    ("ch3-trends", "environment=wall", "environment"),
     ("ch4-tracking", "gains.K=-1", "gains.K"),
     ("ch4-tracking", "horizon=0.0001", "horizon"),   # shorter than one step dt
     ("ch5-sim", "horizon=0.05", "horizon"),          # shorter than one recording interval

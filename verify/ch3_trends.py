@@ -22,9 +22,11 @@ from . import ch3
 from .ch3_loop import ArmTrial
 from .claims import Check, Claim
 
-#: ch3's parameters less the learners' and those the sweep sets itself (K_E, Q, R)
+#: ch3's parameters less the learners', those the sweep sets itself (K_E, Q, R), and those that would
+#: leave section 3.4's setting (the field environment and the quadratic reference (3.45)/(3.46))
 _LEARNING = ("trials", "learner", "compare", "theta0", "learner_radius")
-SCHEMA = {**{k: v for k, v in ch3.SCHEMA.items() if k not in (*_LEARNING, "weights")},
+_FIXED = {"environment": "field", "parametrisation": "quadratic", "wall": ch3.SCHEMA["wall"]}
+SCHEMA = {**{k: v for k, v in ch3.SCHEMA.items() if k not in (*_LEARNING, *_FIXED, "weights")},
           "field": {k: v for k, v in ch3.SCHEMA["field"].items() if k != "stiffness"},
           "stiffness_values": [0.0, 10.0, 110.0, 300.0], "Q_values": [1.0, 100.0], "R_values": [1.0, 100.0]}
 
@@ -83,7 +85,7 @@ def run(cfg: dict) -> TrendsRun:
     grid = validate.integer("ground_truth.grid", gt["grid"], 2)
     variants = []
     for K_E, Q, R in sorted(combos):
-        c = copy.deepcopy(cfg)
+        c = {**copy.deepcopy(cfg), **copy.deepcopy(_FIXED)}
         c["field"]["stiffness"], c["weights"] = K_E, {"Q": Q, "R": R}
         trial = ArmTrial(ch3.setup(c))
         opt = minimise(trial.cost, trial.cost_and_gradient, lower, upper, grid=grid, starts=2)
