@@ -121,11 +121,16 @@ def _radius(cfg: dict, setup: TrialSetup) -> float:
     for a Bezier control point in metres (0.2 m for 3.4.1), 0.2 for the dimensionless minimum-jerk scale."""
     if cfg["learner_radius"] is not None:
         return validate.positive("learner_radius", cfg["learner_radius"])
+    if setup.parametrisation != "quadratic":
+        return 0.2
     span = float(np.linalg.norm(setup.x_end - setup.x_start))
-    return 0.4 * span if setup.parametrisation == "quadratic" else 0.2
+    if span == 0:
+        raise InputError("learner_radius", "has no default for a task of zero length (task.start = task.end); "
+                         "set it, in metres")
+    return 0.4 * span
 
 
-def _learn(name: str, trial: ArmTrial, cfg: dict, radius: float, seed: int) -> LearnerRun:
+def _learn(name: str, trial: ArmTrial, cfg: dict, radius: float | None, seed: int) -> LearnerRun:
     """Algorithm 1 gets 2^m runs per iterate; the model-based learners max(trials, 15) runs in all."""
     t0 = time.perf_counter()
     theta0 = validate.vector("theta0", cfg["theta0"], trial.setup.n_theta)
@@ -156,7 +161,8 @@ def run(cfg: dict) -> Ch3Run:
         raise InputError(exc.field, f"{exc.message} (theta has {m} component{'s' * (m > 1)} with the "
                          f"{trial.setup.parametrisation} parametrisation)") from None
     grid = validate.integer("ground_truth.grid", cfg["ground_truth"]["grid"], 2)
-    radius = _radius(cfg, trial.setup)
+    models = {cfg["learner"], *compare} - {"algorithm1"}
+    radius = _radius(cfg, trial.setup) if models else None   # (Algorithm 1 has no trust radius)
     seed = validate.integer("seed", cfg["seed"], 0)
     primary = _learn(cfg["learner"], trial, cfg, radius, seed)
     others = [_learn(n, trial, cfg, radius, seed) for n in compare if n != cfg["learner"]]

@@ -122,12 +122,16 @@ def conform(path: str, default, value):
 @contextmanager
 def within(table: str, keys) -> Iterator[None]:
     """Name a nested key by its path: an InputError raised inside for a key of ``table`` (e.g.
-    ``L1`` from a gains factory) is re-raised as ``table.L1``; other fields pass unchanged."""
+    ``L1`` from a gains factory) is re-raised as ``table.L1``, and one for ``gains`` (the factories'
+    name for their parameters as a whole, e.g. values that do not fit together) as ``table``;
+    other fields pass unchanged."""
     try:
         yield
     except InputError as exc:
         if exc.field in keys:
             raise InputError(f"{table}.{exc.field}", exc.message) from None
+        if exc.field == "gains":
+            raise InputError(table, exc.message) from None
         raise
 
 
