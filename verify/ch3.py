@@ -189,30 +189,34 @@ def box(gt: dict, n: int) -> tuple[np.ndarray, np.ndarray]:
     return lower, upper
 
 
-def _divergence(trial: ArmTrial, theta) -> str:
-    """Why the run at ``theta`` fails: when the state first becomes non-finite, and the force before."""
+def _blowup(trial: ArmTrial, theta) -> tuple[Trace, int | None, float]:
+    """The run at ``theta``, the first step whose state is non-finite (None if none), and max |f| before it."""
     tr = trial.run(theta)
     bad = np.flatnonzero(~np.isfinite(tr.x).all(axis=1))
+    k = int(bad[0]) if bad.size else None
+    return tr, k, float(np.nanmax(np.linalg.norm(tr.signals["f"][:k], axis=1)))
+
+
+def _divergence(trial: ArmTrial, theta) -> str:
+    """Why the run at ``theta`` fails: when the state first becomes non-finite, and the force before."""
+    tr, k, f = _blowup(trial, theta)
     where = f"the run at theta0 = {np.round(theta, 4).tolist()}"
-    if not bad.size:
+    if k is None:
         return f"{where} is finite"
-    f = np.nanmax(np.linalg.norm(tr.signals["f"][:bad[0]], axis=1))
-    if bad[0] <= 20:
+    if k <= 20:
         # so early that the step, not the arm, is the likely cause: the same run at dt/2 says which
         half = ArmTrial(dataclasses.replace(trial.setup, dt=trial.setup.dt / 2))
-        if np.isfinite(half.cost(theta)):
-            return (f"{where} diverges after {bad[0]} RK4 steps (|f| up to {f:.3g} N): dt = {trial.setup.dt:g} s is "
+        tr2, k2, f2 = _blowup(half, theta)
+        if k2 is None:
+            return (f"{where} diverges after {k} RK4 steps (|f| up to {f:.3g} N): dt = {trial.setup.dt:g} s is "
                     f"unstable at this force; the same run at dt = {half.setup.dt:g} s completes, so set "
                     f"dt={half.setup.dt:g} (or smaller)")
-        tr2 = half.run(theta)
-        bad2 = np.flatnonzero(~np.isfinite(tr2.x).all(axis=1))
-        if tr2.t[bad2[0]] <= 2 * tr.t[bad[0]]:
-            return (f"{where} diverges after {bad[0]} RK4 steps at dt = {trial.setup.dt:g} s and after {bad2[0]} "
+        if tr2.t[k2] <= 2 * tr.t[k]:
+            return (f"{where} diverges after {k} RK4 steps at dt = {trial.setup.dt:g} s and after {k2} "
                     f"at dt = {half.setup.dt:g} s (|f| up to {f:.3g} N): the step is unstable at this force; a much "
                     "smaller dt may run, though an environment this strong can still push the arm out of its workspace")
-        tr, bad, where = tr2, bad2, f"{where} at dt = {half.setup.dt:g} s"
-        f = np.nanmax(np.linalg.norm(tr.signals["f"][:bad[0]], axis=1))
-    return (f"{where} diverges at t = {tr.t[bad[0]]:.3f} s (|f| up to {f:.3g} N): the environment drives the arm "
+        tr, k, f, where = tr2, k2, f2, f"{where} at dt = {half.setup.dt:g} s"
+    return (f"{where} diverges at t = {tr.t[k]:.3f} s (|f| up to {f:.3g} N): the environment drives the arm "
             "out of its workspace; try a softer or more distant environment")
 
 
