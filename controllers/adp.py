@@ -245,10 +245,11 @@ def collect(problem: InteractionProblem, settings: AdpSettings, loop: Loop | Non
     K0 = initial_gain(problem, settings)
     eig = problem.closed_loop_env_eigenvalues(K0)
     if eig.real.max() >= 0:
+        which = "the default K0 (unit damping and stiffness about x_d)" if settings.K0 is None else "K0"
         raise InputError(
-            "adp.K0", f"does not stabilise the environment: closed-loop eigenvalue(s) "
+            "adp.K0", f"{which} does not stabilise the environment: closed-loop eigenvalue(s) "
             f"{np.round(eig[eig.real >= 0], 4).tolist()} have Re >= 0 (policy iteration from it "
-            "converges to a wrong, non-stabilising Riccati solution)",
+            "converges to a wrong, non-stabilising Riccati solution); set adp.K0 to a stabilising gain",
         )
     T = explore_time(problem, settings)
     ratio = T / settings.interval

@@ -49,6 +49,9 @@ class RBFLayer:
         little and a least-squares fit of sin x cos(y/2) misses by 0.1 instead of 4e-4))."""
         from scipy.stats import qmc
 
+        low, high = validate.number("low", low), validate.number("high", high)
+        if high <= low:
+            raise InputError("high", f"must be > low = {low:g}, got {high:g}")
         u = qmc.Halton(d=n_inputs, scramble=True, seed=seed).random(n_nodes)
         centers = low + (high - low) * u
         w = width if width is not None else 2.0 * (high - low) / n_nodes ** (1.0 / n_inputs)

@@ -7,6 +7,7 @@ import sys
 import numpy as np
 import pytest
 
+from verify import scenarios
 from verify.cli import main
 
 MDS = """
@@ -109,12 +110,26 @@ def test_bad_input_exits_2_with_one_line(mds_file, sets, field):
     ("ch5-sim", "neural.nodes=0", "neural.nodes"),
     ("cbf-keepout", "filter.gamma=-1", "filter.gamma"),
     ("cbf-arm", "filter.tau_max=0", "filter.tau_max"),
+    ("ch2-mds", "horizon=[1, 2]", "horizon"),              # a list where a number belongs: no TypeError
+    ("ch5-sim", "neural.low=nan", "neural.low"),           # not the RBF centres it would make
+    ("cbf-arm", "workspace.0.offset=abc", "workspace.0.offset"),   # a key inside a list of tables
+    ("ch4-follow", "kanayama.k_x=nan", "kanayama.k_x"),    # nan would run to the end unnoticed
+    ("ch2-mds", "environment.C=-1", "adp.K0"),             # the default K0: said so, see below
+    ("ch2-mds-2d", "environment.C=[1]", "environment.C"),  # 1x1 in a 2-D problem: C named, not G
+    ("ch4-keepout-alpha", "alpha_values=[1, -1]", "alpha_values.1"),   # before any of the runs
+    ("ch3-experiment", "wall.position=[1]", "wall.position"),
+    ("cbf-arm", "workspace.0.normal=[0, 0]", "workspace.0.normal"),
 ])
 def test_scenario_bad_input_names_the_full_key(name, setting, field, capsys):
     """A nested key is named by its path (gains.L1, not L1), before anything runs."""
     assert main(["simulate", name, "--set", setting, "--json"]) == 2
     err = capsys.readouterr()
     assert err.out == "" and err.err.startswith(f"ricl: error: {field}: "), err.err
+
+
+def test_unstabilising_default_K0_is_named_as_the_default(capsys):
+    assert main(["simulate", "ch2-mds", "--set", "environment.C=-1", "--json"]) == 2
+    assert "the default K0" in capsys.readouterr().err
 
 
 def test_closed_stdout_is_not_a_traceback():
@@ -155,6 +170,13 @@ def test_scenarios_list_and_parameters(capsys):
     assert main(["scenarios", "ch2-mds", "--json"]) == 0
     params = json.loads(capsys.readouterr().out)
     assert params["environment"]["M"] == 0.01 and params["adp"]["interval"] == 0.1
+
+
+@pytest.mark.parametrize("name", list(scenarios.SCENARIOS))
+def test_every_scenario_lists_its_parameters(name, capsys):
+    """Each preset passes the same input checks as a user's --set (its values conform to the schema)."""
+    assert main(["scenarios", name, "--json"]) == 0
+    assert isinstance(json.loads(capsys.readouterr().out), dict)
 
 
 def test_verify_json(capsys):

@@ -21,9 +21,16 @@ def test_set_takes_a_list_of_tables_in_toml_or_json(text):
     assert cfg["humans"] == [{"center": [1.8, 0.9]}, {"center": [0.9, 1.1]}]
 
 
+def test_set_takes_a_matrix_for_a_scalar_and_a_scalar_for_a_list():
+    cfg = config.resolve(SCHEMA, sets=["a.b=[[1, 0], [0, 2]]", "humans.0.center=0.5"])
+    assert cfg["a"]["b"] == [[1, 0], [0, 2]] and cfg["humans"][0]["center"] == 0.5
+
+
 @pytest.mark.parametrize("assignment,field", [
     ("a.x=1", "a.x"), ("zz=1", "zz"), ("humans.3.center=[0,0]", "humans.3"), ("novalue", "--set"),
-    ("humans=[{center: [1, 0]}]", "--set"),
+    ("humans=[{center: [1, 0]}]", "--set"), ("dt=nan", "dt"), ("a.b=inf", "a.b"),
+    ("humans.0.center=abc", "humans.0.center"), ("humans.0.center=[0, nan]", "humans.0.center"),
+    ('humans=[{center = [0, 0]}, {center = "x"}]', "humans.1.center"),
 ])
 def test_set_refuses(assignment, field):
     with pytest.raises(InputError) as exc:

@@ -59,7 +59,10 @@ def _planes(cfg):
     for j, w in enumerate(ws):
         if not isinstance(w, dict) or set(w) != {"normal", "offset"}:
             raise InputError(f"workspace.{j}", "must be a table with exactly the keys normal and offset")
-        out.append((w["normal"], float(w["offset"])))
+        normal = validate.vector(f"workspace.{j}.normal", w["normal"], 2)
+        if not np.linalg.norm(normal) > 0:
+            raise InputError(f"workspace.{j}.normal", f"must be a non-zero 2-vector, got {w['normal']!r}")
+        out.append((normal.tolist(), validate.number(f"workspace.{j}.offset", w["offset"])))
     return out
 
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers import adp
+from ocp import validate
 from ocp.errors import InputError
 from ocp.interaction import InteractionProblem
 from ocp.riccati import CareSolution, kleinman, solve_care
@@ -61,9 +62,9 @@ def run(cfg: dict) -> Ch2Run:
     t_start = time.perf_counter()
     pr = interaction_input.problem(cfg)
     settings = interaction_input.adp_settings(cfg)
-    horizon = float(cfg["horizon"])
+    horizon = validate.positive("horizon", cfg["horizon"])
     t_explore = adp.explore_time(pr, settings)
-    if not np.isfinite(horizon) or horizon <= t_explore:
+    if horizon <= t_explore:
         raise InputError("horizon", f"must be > the exploration time {t_explore:g} s, got {cfg['horizon']}")
     lqr = solve_care(pr.A, pr.B, pr.Q, pr.R)
     K0 = adp.initial_gain(pr, settings)

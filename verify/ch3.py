@@ -92,7 +92,8 @@ def setup(cfg: dict) -> TrialSetup:
         env = RadialField(f["center"], f["radius"], f["stiffness"])
     elif cfg["environment"] == "wall":
         w = cfg["wall"]
-        env = Wall(float(w["position"]), validate.positive("wall.stiffness", w["stiffness"], allow_zero=True))
+        env = Wall(validate.number("wall.position", w["position"]),
+                   validate.positive("wall.stiffness", w["stiffness"], allow_zero=True))
     else:
         raise InputError("environment", f"must be 'field' (3.49) or 'wall' (3.5); got {cfg['environment']!r}")
     if cfg["parametrisation"] not in PARAMETRISATIONS:

@@ -232,9 +232,11 @@ def __getattr__(name):
 
 def alpha_sweep(cfg: dict) -> list:
     """Runs of ``cfg`` for every alpha of ``alpha_values`` (for the trend claim)."""
+    alphas = [validate.positive(f"alpha_values.{i}", a, allow_zero=True)
+              for i, a in enumerate(validate.vector("alpha_values", cfg["alpha_values"]).tolist())]
     runs = []
-    for a in cfg["alpha_values"]:
+    for a in alphas:
         c = copy.deepcopy(cfg)
-        c["social"]["alpha"] = float(a)
+        c["social"]["alpha"] = a
         runs.append(run(c))
     return runs

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 import tomllib
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -98,10 +99,16 @@ def _numeric(value) -> bool:
     return isinstance(value, int | float)
 
 
+def _finite(value) -> bool:
+    return all(_finite(v) for v in value) if isinstance(value, list) else math.isfinite(value)
+
+
 def conform(path: str, default, value):
-    """``value`` if it is of the kind ``default`` is: a number or a numeric (nested) list where
-    the default is numeric (a scalar may stand for kI, a matrix for a scalar's kI), a string, a
-    boolean, a list of tables; anything where the default is None.  Else an InputError naming it."""
+    """``value`` if it is of the kind ``default`` is: finite numbers, a number or a (nested) list,
+    where the default is numeric (a scalar may stand for kI, a list for a scalar in a problem of
+    higher dimension); a string; a boolean; a list of tables, each key that the default's first
+    table has checked the same way; anything where the default is None.  Else an InputError
+    naming it."""
     if default is None or isinstance(default, dict):
         return value
     if isinstance(default, bool):
@@ -110,8 +117,13 @@ def conform(path: str, default, value):
         ok, what = isinstance(value, str), "a string"
     elif isinstance(default, list) and default and all(isinstance(d, dict) for d in default):
         ok, what = isinstance(value, list) and all(isinstance(v, dict) for v in value), "a list of tables"
+        for i, table in enumerate(value if ok else []):
+            for key in [k for k in table if k in default[0]]:
+                conform(f"{path}.{i}.{key}", default[0][key], table[key])
     elif _numeric(default):
         ok, what = _numeric(value), "a number or a (nested) list of numbers"
+        if ok and not _finite(value):
+            raise InputError(path, f"must be finite, got {value!r}")
     else:
         return value
     if not ok:

@@ -56,8 +56,9 @@ def problem(cfg: dict) -> InteractionProblem:
         n = max(_dim(e[k]) for k in keys)
     except (TypeError, ValueError):
         raise InputError("environment", "M, C, G must be numbers or nested lists of numbers") from None
-    M = _expand(e["M"], n) if mass else None
-    env = Environment(kind, C=_expand(e["C"], n), G=_expand(e["G"], n), M=M)
+    M, C, G = (validate.matrix(f"environment.{k}", _expand(e[k], n), (n, n)) if e[k] is not None else None
+               for k in ("M", "C", "G"))
+    env = Environment(kind, C=C, G=G, M=M if mass else None)
     U = r["U"]
     m = n if np.ndim(U) == 0 else _dim(U)
     z0 = r["z0"]
