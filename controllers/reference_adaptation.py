@@ -177,7 +177,8 @@ def quadratic_model(trial: Callable, theta0, trials: int, *, radius: float = 0.1
     best point.  The model is refitted by least squares to the ceil(local n_coef) runs nearest the
     best point (the others weigh 1e-3), so that it stays local; Delta doubles when the model predicts well (ratio of
     actual to predicted decrease > 0.75 at the boundary) and halves when it predicts badly
-    (< 0.25).  Failed runs (non-finite V) shrink Delta and are excluded from the fit.
+    (< 0.25).  Failed runs (non-finite V) shrink Delta and are excluded from the fit.  The learner
+    stops early, with a note, once Delta < 1e-9 radius.
     """
     theta = validate.vector("theta0", theta0)
     trials = validate.integer("trials", trials, 2)
@@ -192,6 +193,9 @@ def quadratic_model(trial: Callable, theta0, trials: int, *, radius: float = 0.1
     n_coef = 1 + m + m * (m + 1) // 2
     rng = np.random.default_rng(0)
     while len(res.V) < trials:
+        if delta < 1e-9 * radius:   # further runs could not move theta by a meaningful amount
+            res.notes.append(f"stopped after {len(res.V)} runs: the trust radius fell below 1e-9 of its start")
+            break
         best = res.accepted[-1]
         tb, Vb = res.thetas[best], res.V[best]
         ok = [k for k in range(len(res.V)) if np.isfinite(res.V[k])]

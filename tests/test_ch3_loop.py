@@ -50,6 +50,14 @@ def test_model_based_learners_find_a_quadratic_minimum(name):
     assert res.V_final - 1.0 < 1e-6
 
 
+def test_quadratic_model_stops_once_its_trust_radius_is_spent():
+    """A large budget on an exactly quadratic V: the radius halves on every run past the minimum;
+    the learner stops (no division by a zero radius, a warning that the test configuration makes an error)."""
+    res = ra.quadratic_model(bowl, [0.0, 0.0], 5000, radius=0.2)
+    assert len(res.V) < 200 and res.notes and "trust radius" in res.notes[0]
+    assert res.V_final - 1.0 < 1e-12
+
+
 def two_basins(theta):
     """A basin at theta0's side (V = 1.2 at [0.1, 0]) and the global one at [-0.45, 0.15]
     (V = 1), behind a ridge: what a local learner started at [0.2, 0] cannot see."""

@@ -154,6 +154,22 @@ def test_missing_file_and_unknown_scenario():
     assert r.returncode == 2 and "ch2-mds" in r.stderr
 
 
+@pytest.mark.parametrize("argv", [
+    ["simulate", "ch2-ds", "--out", "{tmp}/missing/trace.npz"],   # no such folder: refused before the run
+    ["simulate", "ch2-ds", "--out", "{tmp}/a-folder.npz"],        # a folder, not a file
+    ["report", "--only", "ch2-ds", "--out", "{tmp}/a-file"],      # a file, not a folder
+    ["report", "--only", "ch2-ds", "--sweep", "-1", "--out", "{tmp}/r"],
+    ["sweep", "ch2-ds", "--out", "{tmp}/missing/samples.jsonl"],
+])
+def test_unusable_output_paths_are_refused_before_anything_runs(argv, tmp_path, capsys):
+    (tmp_path / "a-folder.npz").mkdir()
+    (tmp_path / "a-file").write_text("keep me")
+    assert main([a.format(tmp=tmp_path) for a in argv]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("ricl: error: --") and err.count("\n") == 1, err
+    assert (tmp_path / "a-file").read_text() == "keep me" and not (tmp_path / "r").exists()
+
+
 def test_lqr_does_not_import_control_or_matplotlib(mds_file):
     code = (f"import sys; from verify.cli import main; main(['lqr', {str(mds_file)!r}, '--json']); "
             "bad = [m for m in ('control', 'matplotlib') if m in sys.modules]; "

@@ -134,6 +134,8 @@ def cmd_sweep(args) -> int:
     from . import scenarios
 
     scenarios.get(args.name).resolve(spec.sets)   # bad base overrides fail before any work
+    if args.out:
+        _output_file(args.out)
     progress = None if args.json else sys.stderr
     if args.falsify:
         out = sweep.falsify(spec, args.falsify, workers=args.workers, scheduler=args.scheduler,
@@ -173,6 +175,28 @@ def _flat_text(d: dict, prefix: str = "") -> str:
     return "\n".join(lines)
 
 
+def _output_file(path: str) -> None:
+    """``--out FILE``, checked before anything runs: not a folder, in a folder that exists and is writable."""
+    parent = os.path.dirname(os.path.abspath(path))
+    if os.path.isdir(path):
+        raise InputError("--out", f"{path} is a folder; give a file name")
+    if not os.path.isdir(parent):
+        raise InputError("--out", f"folder {parent} does not exist")
+    if not os.access(parent, os.W_OK) or (os.path.exists(path) and not os.access(path, os.W_OK)):
+        raise InputError("--out", f"{path} is not writable")
+
+
+def _output_folder(path: str) -> None:
+    """``--out DIR``, checked before anything runs: a folder, or a name one can be made under."""
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise InputError("--out", f"{path} exists and is not a folder")
+    ancestor = os.path.abspath(path)
+    while not os.path.exists(ancestor):
+        ancestor = os.path.dirname(ancestor)
+    if not os.path.isdir(ancestor) or not os.access(ancestor, os.W_OK):
+        raise InputError("--out", f"cannot write under {ancestor}")
+
+
 def cmd_simulate(args) -> int:
     from . import scenarios
 
@@ -180,6 +204,8 @@ def cmd_simulate(args) -> int:
     cfg = sc.resolve(args.set)
     if args.out and not str(args.out).endswith((".npz", ".csv")):
         raise InputError("--out", f"file suffix must be .npz or .csv, got {args.out!r}")
+    if args.out:
+        _output_file(args.out)
     result = sc.run(cfg)
     summary = sc.summary(result)
     if args.out:
@@ -208,6 +234,9 @@ def cmd_report(args) -> int:
         scenarios.get(n)
     if args.workers is not None and args.workers < 1:
         raise InputError("--workers", f"must be >= 1, got {args.workers}")
+    if args.sweep < 0:
+        raise InputError("--sweep", f"must be >= 0 samples, got {args.sweep}")
+    _output_folder(args.out)
     index = report.write(names, args.out, progress=None if args.json else sys.stderr, sweep_samples=args.sweep,
                          workers=args.workers)
     text = f"report written to {index['path']}: " + ", ".join(f"{k} {v}" for k, v in index["totals"].items())
@@ -282,6 +311,9 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:   # the reader (e.g. `| head`) closed stdout: stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
+    except OSError as exc:   # an output path the checks above could not foresee (permissions, a full disk)
+        print(f"ricl: error: cannot write: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":
