@@ -51,15 +51,15 @@ class ArmWorkspaceFilter:
             raise InputError("planes", "must be a non-empty list of (normal [2], offset) pairs")
         self.planes = []
         for j, pl in enumerate(planes):
-            if len(pl) != 2:
+            if not isinstance(pl, list | tuple) or len(pl) != 2:
                 raise InputError(f"planes.{j}", "must be a pair (normal [2], offset)")
             n = validate.vector(f"planes.{j}.normal", pl[0], 2)
             if np.linalg.norm(n) < 1e-12:
                 raise InputError(f"planes.{j}.normal", "must be non-zero")
-            self.planes.append((n / np.linalg.norm(n), float(pl[1])))
+            self.planes.append((n / np.linalg.norm(n), validate.number(f"planes.{j}.offset", pl[1])))
         a1, a2 = validate.positive("alpha1", alpha1), validate.positive("alpha2", alpha2)
-        tmax = np.broadcast_to(np.asarray(tau_max, float), (2,)).copy()
-        if not np.all(np.isfinite(tmax)) or np.any(tmax <= 0):
+        tmax = validate.vector("tau_max", tau_max, 2, broadcast=True)
+        if np.any(tmax <= 0):
             raise InputError("tau_max", f"must be positive and finite; got {tau_max}")
         psi = arm.psi if psi is None else validate.vector("psi", psi, 5)
         self.arm, self.x_home = arm, validate.vector("x_home", x_home, 2)

@@ -44,10 +44,15 @@ def _class(name: str):
 
 
 def make(name: str, **params):
-    """Build the controller ``name`` with keyword parameters; unknown parameters are refused by name."""
+    """Build the controller ``name`` with keyword parameters; unknown or missing required parameters
+    are refused by name."""
     cls = _class(name)
-    allowed = [p for p in inspect.signature(cls).parameters if p != "self"]
+    signature = inspect.signature(cls).parameters
+    allowed = [p for p in signature if p != "self"]
     unknown = sorted(set(params) - set(allowed))
     if unknown:
         raise InputError(f"{name}.{unknown[0]}", f"unknown parameter; allowed: {', '.join(allowed)}")
+    missing = [p for p in allowed if signature[p].default is inspect.Parameter.empty and p not in params]
+    if missing:
+        raise InputError(f"{name}.{missing[0]}", f"required (no default); required here: {', '.join(missing)}")
     return cls(**params)

@@ -74,6 +74,7 @@ def algorithm1(trial: Callable, theta0, trials: int, *, probe: float = 0.05, eta
     """
     theta = validate.vector("theta0", theta0)
     trials = validate.integer("trials", trials, 2)
+    eta = validate.number("eta", eta)
     if not 0 < eta < 2:
         raise InputError("eta", f"must be in (0, 2) so that |1 - g sigma| < 1, got {eta}")
     m = theta.size
@@ -336,12 +337,15 @@ class ReferenceAdaptation:
             raise InputError("learner", f"must be one of {', '.join(LEARNERS)}; got {learner!r}")
         self.learner, self.theta0 = learner, validate.vector("theta0", theta0)
         self.trials = validate.integer("trials", trials, 2)
+        eta = validate.number("eta", eta)   # every option is checked, also those this learner leaves unused
+        if not 0 < eta < 2:
+            raise InputError("eta", f"must be in (0, 2) so that |1 - g sigma| < 1, got {eta}")
+        probe, radius = validate.positive("probe", probe), validate.positive("radius", radius)
+        seed = validate.integer("seed", seed, 0)
         if learner == "algorithm1":
-            self.options = {"eta": eta, "probe": validate.positive("probe", probe)}
+            self.options = {"eta": eta, "probe": probe}
         else:
-            self.options = {"radius": validate.positive("radius", radius)}
-            if learner == "bayesian":
-                self.options["seed"] = validate.integer("seed", seed, 0)
+            self.options = {"radius": radius, **({"seed": seed} if learner == "bayesian" else {})}
 
     def run(self, trial: Callable) -> LearningResult:
         return learn(self.learner, trial, self.theta0, self.trials, **self.options)

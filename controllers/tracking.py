@@ -21,7 +21,7 @@ import numpy as np
 from ocp import validate
 from ocp.errors import InputError
 from ocp.native import NativeFunction
-from ocp.proxemics import Human
+from ocp.proxemics import Human, humans_list
 from ocp.unicycle import H_matrix, kanayama_error, kanayama_terms
 
 from . import kinematic
@@ -126,9 +126,7 @@ class BarrierLyapunovController(_KinematicController):
 
     def __init__(self, humans: list[Human], L1=114.0, L2=3.3, L3=0.4, chi: float = 0.001, v_max: float = 0.4,
                  omega_max: float = 0.4):
-        if not isinstance(humans, (list, tuple)) or not all(isinstance(h, Human) for h in humans):
-            raise InputError("humans", "must be a list of ocp.proxemics.Human")
-        self.humans = list(humans)
+        self.humans = humans_list(humans)
         self.kg = kinematic.SaturatedGains.make(_scalar_or_matrix("L1", L1), _scalar_or_matrix("L2", L2),
                                                 _scalar_or_matrix("L3", L3), chi, v_max, omega_max)
 

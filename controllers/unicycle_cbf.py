@@ -22,7 +22,7 @@ import numpy as np
 
 from ocp import validate
 from ocp.errors import InputError
-from ocp.proxemics import Human
+from ocp.proxemics import Human, humans_list
 
 from .safety_filter import FilterResult, SafetyFilter
 
@@ -61,6 +61,9 @@ class UnicycleSafetyFilter:
 
     def __init__(self, humans: list[Human] | None = None, n_humans: int | None = None, v_max: float = 0.35,
                  omega_max: float = 0.3, lookahead: float = 0.1, gamma: float = 1.0, W=None, reverse: bool = True):
+        humans = None if humans is None else humans_list(humans)
+        if not isinstance(reverse, bool | np.bool_):
+            raise InputError("reverse", f"expected true or false, got {reverse!r}")
         if n_humans is None:
             n_humans = 1 if humans is None else len(humans)
         self.n_humans = validate.integer("n_humans", n_humans, 1)
@@ -88,6 +91,7 @@ class UnicycleSafetyFilter:
     def set_humans(self, humans: list[Human]) -> None:
         """Store the humans (centres at t = 0 and constant velocities) that :meth:`filter` uses;
         call again whenever a tracker updates them."""
+        humans = humans_list(humans)
         if len(humans) != self.n_humans:
             raise InputError("humans", f"this filter was built for {self.n_humans} humans; got {len(humans)}")
         self._p0 = np.concatenate([np.r_[h.center, h.velocity, h.Q[0, 0], h.Q[0, 1], h.Q[1, 1], h.radius]

@@ -150,6 +150,6 @@ def resolve(arm) -> TwoLinkArm:
     """A :class:`TwoLinkArm` given one, or the named parameter set (``NAMED``)."""
     if isinstance(arm, TwoLinkArm):
         return arm
-    if arm not in NAMED:
+    if not isinstance(arm, str) or arm not in NAMED:
         raise InputError("arm", f"must be a TwoLinkArm or one of {', '.join(NAMED)}; got {arm!r}")
     return TwoLinkArm(NAMED[arm])

@@ -64,6 +64,14 @@ class Human:
         return alpha * g + alpha * (self.enter_radius**2 - self.radius**2) ** 2 / g  # (4.15)
 
 
+def humans_list(humans, field: str = "humans") -> list[Human]:
+    """``humans`` as a list, refused by ``field`` unless every entry is a :class:`Human`."""
+    if not isinstance(humans, list | tuple) or not all(isinstance(h, Human) for h in humans):
+        raise InputError(field, f"must be a list of ocp.proxemics.Human (centre, velocity, Q, radius; see "
+                         f"Human.make); got {humans!r}")
+    return list(humans)
+
+
 def interaction_force(humans: list[Human], xi, t, alpha):
     """f_i = -grad_xi sum_h U_h (the repulsive reading of (4.16))."""
     if not humans:

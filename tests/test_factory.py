@@ -24,6 +24,25 @@ def test_every_controller_is_made_from_its_documented_defaults(name):
     assert e.value.field == f"{name}.no_such_gain"
 
 
+def test_a_missing_required_parameter_is_named():
+    with pytest.raises(InputError) as e:
+        controllers.make("blf-kinematic")
+    assert e.value.field == "blf-kinematic.humans"
+
+
+BAD = [float("nan"), "abc", [[1.0, 2.0], [3.0, 4.0], [5.0, 6.0]]]
+
+
+@pytest.mark.parametrize("name,param", [(n, p) for n in controllers.available()
+                                        for p in controllers.factory.parameters(n)])
+def test_every_parameter_refuses_nan_text_and_a_3x2_matrix_by_name(name, param):
+    """No TypeError, AttributeError or silent acceptance: an InputError whose message names the parameter."""
+    for bad in BAD:
+        with pytest.raises(InputError) as e:
+            controllers.make(name, **{**NEEDS.get(name, {}), param: bad})
+        assert param in e.value.field or param in e.value.message, (bad, str(e.value))
+
+
 def test_kanayama_step_is_the_closed_form(rng):
     c = controllers.make("kanayama", k_x=10.0, k_y=64.0, k_theta=16.0)
     for _ in range(5):
