@@ -83,7 +83,9 @@ class ArmWorkspaceFilter:
 
     def filter(self, q, qd, tau_nom, f=(0.0, 0.0)) -> FilterResult:
         """The safe torque closest to ``tau_nom`` at (q, q'), with the measured force ``f``."""
-        return self.qp.filter(np.concatenate([q, qd]), tau_nom, 0.0, np.asarray(f, float))
+        q, qd, tau_nom, f = (validate.vector(n, v, 2) for n, v in (("q", q), ("qd", qd), ("tau_nom", tau_nom),
+                                                                   ("f", f)))
+        return self.qp.filter(np.concatenate([q, qd]), tau_nom, 0.0, f)
 
     def step(self, t: float, q, qd, tau_nom, f=(0.0, 0.0)) -> np.ndarray:
         """Discrete use in a robot loop: the filtered torque only."""

@@ -30,6 +30,7 @@ from ocp import validate
 
 from . import asymmetric_blf
 from .rbf import RBFLayer, gl_product
+from .robust_dynamic import dynamic_inputs
 
 
 @dataclass(frozen=True)
@@ -155,7 +156,7 @@ class NeuralDynamicController:
     def step(self, t: float, pose, z, z_c, zc_dot, dt: float = 1e-3) -> np.ndarray:
         from ocp.errors import InputError
 
-        z = validate.vector("z", z, 2)
+        pose, z, z_c, zc_dot = dynamic_inputs(pose, z, z_c, zc_dot)
         if np.any(np.abs(z) >= self.k_a):
             raise InputError("z", f"|z| = {np.abs(z).tolist()} is outside the velocity barrier k_a = "
                              f"{self.k_a.tolist()} (Theorem 5 needs |z_i| < k_a,i)")

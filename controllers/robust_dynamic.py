@@ -63,6 +63,13 @@ def law(g: RobustGains, t, e_z, phi, psi_hat):
     return tau, psi_dot
 
 
+def dynamic_inputs(pose, z, z_c, zc_dot) -> tuple:
+    """A dynamic unicycle controller's step() inputs, checked: pose [x, y, theta], velocities
+    z = [v, omega], the kinematic command z_c and its derivative (each a finite vector)."""
+    return (validate.vector("pose", pose, 3), validate.vector("z", z, 2), validate.vector("z_c", z_c, 2),
+            validate.vector("zc_dot", zc_dot, 2))
+
+
 class RobustDynamicController:
     """The adaptive robust dynamic controller (4.39)-(4.40) for a user's loop.
 
@@ -103,6 +110,7 @@ class RobustDynamicController:
         self.psi_hat = np.zeros(4) if psi_hat0 is None else validate.vector("psi_hat0", psi_hat0, 4)
 
     def step(self, t: float, pose, z, z_c, zc_dot, dt: float = 1e-3) -> np.ndarray:
+        pose, z, z_c, zc_dot = dynamic_inputs(pose, z, z_c, zc_dot)
         out = self._fn(np.concatenate([(t, dt), pose, z, z_c, zc_dot, self.psi_hat]))
         self.psi_hat = out[2:]
         return out[:2]

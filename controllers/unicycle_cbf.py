@@ -106,7 +106,8 @@ class UnicycleSafetyFilter:
 
     def filter(self, pose, z_nom, t: float = 0.0) -> FilterResult:
         """The safe command closest to ``z_nom`` = [v, omega] for the robot at ``pose`` [x, y, th]."""
-        return self.qp.filter(pose, z_nom, t, self.parameters(t))
+        return self.qp.filter(validate.vector("pose", pose, 3), validate.vector("z_nom", z_nom, 2), t,
+                              self.parameters(t))
 
     def step(self, t: float, pose, z_nom) -> np.ndarray:
         """Discrete use in a robot loop: the filtered command only."""

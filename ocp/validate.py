@@ -35,6 +35,9 @@ def matrix(field: str, value, shape: tuple[int | None, int | None] | None = None
 def vector(field: str, value, size: int | None = None, *, broadcast: bool = False) -> np.ndarray:
     """Return ``value`` as a finite 1-D float array of length ``size`` (if given); with
     ``broadcast`` a single number stands for ``size`` equal entries."""
+    if (type(value) is np.ndarray and value.ndim == 1 and value.dtype == np.float64
+            and (size is None or value.size == size) and np.isfinite(value).all()):
+        return value.copy()   # the common case in a robot loop's step(), in about a microsecond
     a = matrix(field, value)
     if broadcast and size is not None and a.size == 1:
         a = np.full((size, 1), a.item())

@@ -43,6 +43,28 @@ def test_every_parameter_refuses_nan_text_and_a_3x2_matrix_by_name(name, param):
         assert param in e.value.field or param in e.value.message, (bad, str(e.value))
 
 
+#: step()'s measured inputs after t, with their lengths (README table); q's 1.2 rad elbow keeps the arm regular
+STEP_INPUTS = {"impedance-adaptation": {"xi": 3, "f": 1},
+               "adaptive-impedance": {"q": 2, "qd": 2, "f": 2, "x_r": 2},
+               "slotine-li": {"q": 2, "qd": 2, "q_d": 2, "qd_d": 2, "qdd_d": 2},
+               "kanayama": {"pose": 3, "p_r": 3, "z_r": 2}, "saturated-kinematic": {"pose": 3, "p_r": 3, "z_r": 2},
+               "blf-kinematic": {"pose": 3, "p_r": 3, "z_r": 2},
+               "robust-dynamic": {"pose": 3, "z": 2, "z_c": 2, "zc_dot": 2},
+               "neural-dynamic": {"pose": 3, "z": 2, "z_c": 2, "zc_dot": 2},
+               "cbf-unicycle": {"pose": 3, "z_nom": 2}, "cbf-arm": {"q": 2, "qd": 2, "tau_nom": 2, "f": 2}}
+
+
+@pytest.mark.parametrize("name,arg", [(n, a) for n, args in STEP_INPUTS.items() for a in args])
+def test_step_refuses_a_wrong_length_or_nan_input_by_name(name, arg):
+    sizes = STEP_INPUTS[name]
+    good = {a: (np.array([0.3, 1.2]) if a == "q" else np.full(k, 0.1)) for a, k in sizes.items()}
+    controllers.make(name, **NEEDS.get(name, {})).step(0.0, **good)
+    for bad in (np.full(sizes[arg] + 1, 0.1), np.full(sizes[arg], np.nan), "abc"):
+        with pytest.raises(InputError) as e:
+            controllers.make(name, **NEEDS.get(name, {})).step(0.0, **{**good, arg: bad})
+        assert e.value.field == arg, str(e.value)
+
+
 def test_kanayama_step_is_the_closed_form(rng):
     c = controllers.make("kanayama", k_x=10.0, k_y=64.0, k_theta=16.0)
     for _ in range(5):
