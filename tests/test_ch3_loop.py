@@ -172,3 +172,16 @@ def test_jit_leaves_no_files_in_the_working_directory(tmp_path, monkeypatch):
     setup = ch3.setup(config.merge(ch3.SCHEMA, {"dt": 2e-3}))  # a new structure: compiles now
     ArmTrial(setup).cost([0.2, 0.3])
     assert list(tmp_path.iterdir()) == []
+
+
+def test_lemma1_check_names_the_iterates_of_the_largest_rise():
+    """V over theta^0 (start), theta^1 (probe), theta^2, ...: the rise 0.4153 -> 1.044 is from j = 1 to 2."""
+    from types import SimpleNamespace
+
+    from verify import ch3
+
+    V = [0.4262, 0.4153, 1.0439, 0.4830, 0.4429]
+    run = SimpleNamespace(primary=SimpleNamespace(result=SimpleNamespace(V=V, accepted=list(range(5)))))
+    check = ch3._V_monotone(run)
+    assert check.margin == pytest.approx(-(1.0439 - 0.4153))
+    assert "at j = 1 (V(theta^1) = 0.4153, V(theta^2) = 1.044)" in check.detail

@@ -354,10 +354,13 @@ def _is_algorithm1(r: Ch3Run) -> str | None:
 def _V_monotone(r: Ch3Run) -> Check:
     V = [r.primary.result.V[i] for i in r.primary.result.accepted]
     inc = [V[j + 1] - V[j] for j in range(1, len(V) - 1)]  # from theta^1 on: theta^1 is a probe
-    worst = max(inc) if inc else -np.inf
-    j = int(np.argmax(inc)) + 2 if inc else 0
-    return Check(-worst if inc else 0.0, f"max_j V(theta^j+1) - V(theta^j) = {worst:.4g} (at j = {j}; V from "
-                 f"{V[0]:.4g} to {V[-1]:.4g})", {"max_increase": worst, "V": V})
+    if not inc:
+        return Check(0.0, f"fewer than three iterates (V = {[float(f'{v:.4g}') for v in V]}): nothing to compare",
+                     {"max_increase": -np.inf, "V": V})
+    j = int(np.argmax(inc)) + 1   # inc[k] = V(theta^(k+2)) - V(theta^(k+1))
+    return Check(-inc[j - 1], f"max_j V(theta^j+1) - V(theta^j) = {inc[j - 1]:.4g} at j = {j} (V(theta^{j}) = "
+                 f"{V[j]:.4g}, V(theta^{j + 1}) = {V[j + 1]:.4g}); over the {len(V)} iterates V went from {V[0]:.4g} "
+                 f"to {V[-1]:.4g}", {"max_increase": inc[j - 1], "V": V})
 
 
 def _gap_of(name: str):
