@@ -102,7 +102,12 @@ def test_neural_and_blf_and_cbf_preconditions():
 
 @pytest.mark.parametrize("doc, field", [({"gains": {}}, "controller"), ({"controller": "pid"}, "controller"),
                                         ({"controller": "kanayama", "gains": {"k_z": 1}}, "gains.k_z"),
-                                        ({"controller": "kanayama", "extra": {}}, "extra")])
+                                        ({"controller": "kanayama", "extra": {}}, "extra"),
+                                        # a tuple default (k_a = (0.15, 0.25)) is checked like a list: nan is bad
+                                        # input, not a failing condition
+                                        ({"controller": "neural-dynamic", "gains": {"k_a": float("nan")}},
+                                         "gains.k_a"),
+                                        ({"controller": "neural-dynamic", "state": {"z_0": [0.0, 0.0]}}, "state.z_0")])
 def test_bad_input_names_the_field(doc, field):
     with pytest.raises(InputError) as e:
         check(doc)

@@ -94,13 +94,13 @@ def _child(node, part, path, create):
 def _numeric(value) -> bool:
     if isinstance(value, bool | str) or value is None:
         return False
-    if isinstance(value, list):
+    if isinstance(value, list | tuple):
         return bool(value) and all(_numeric(v) for v in value)
     return isinstance(value, int | float)
 
 
 def _finite(value) -> bool:
-    return all(_finite(v) for v in value) if isinstance(value, list) else math.isfinite(value)
+    return all(_finite(v) for v in value) if isinstance(value, list | tuple) else math.isfinite(value)
 
 
 def conform(path: str, default, value):

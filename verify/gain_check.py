@@ -3,7 +3,7 @@ tighter ones its own proofs imply where they differ, and the preconditions on an
 
 Input (TOML/JSON): ``controller`` (a name from ``controllers.available()``), a ``[gains]`` table
 with that controller's parameter names (a scalar stands for kI wherever the thesis writes kI),
-and, where a condition needs them, ``[state]`` (initial pose, velocities, joint state) and the
+and, where a condition needs them, ``[state]`` (``initial_pose``, ``z0``) and the
 ``[environment]``, ``[reference]``, ``[weights]`` tables of ``ricl adp`` (impedance adaptation).
 Each condition: ``{id, equations, holds, margin, detail}`` (margin >= 0 when it holds).
 """
@@ -322,6 +322,10 @@ def check(doc: dict) -> dict:
     state = doc.get("state", {})
     if not isinstance(state, dict):
         raise InputError("state", "must be a table")
+    if set(state) - {"initial_pose", "z0"}:
+        raise InputError(f"state.{sorted(set(state) - {'initial_pose', 'z0'})[0]}",
+                         "unknown key; allowed: initial_pose ([x, y, theta], BLF/CBF preconditions), z0 ([v, omega], "
+                         "neural)")
     for key, size in (("initial_pose", 3), ("z0", 2)):
         if key in state:
             state = {**state, key: validate.vector(f"state.{key}", state[key], size)}
