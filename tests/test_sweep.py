@@ -107,6 +107,22 @@ def test_cli_refuses_bad_vary_and_unknown_claim(capsys):
     assert "ch9.nothing" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("vary, names", [
+    ("gains.L9=uniform(0,1)", "gains.L9"),                 # misspelt: every sample would be refused
+    ("humans.5.center.0=uniform(0,1)", "humans"),          # ch4-tracking has no humans
+    ('gains.L1=choice(10, "ten")', "expected a number"),   # one choice value of the wrong kind
+])
+@pytest.mark.parametrize("mode", [["--samples", "2"], ["--falsify", "ch4.gains-4.34"]])
+def test_a_varied_key_that_names_no_parameter_is_refused_before_any_sample(vary, names, mode, capsys):
+    key = vary.split("=")[0]
+    if mode[0] == "--falsify" and "choice" in vary:
+        vary = key + "=choice(1, 2)"
+        names = "uniform"                                  # falsification searches a box
+    assert main(["sweep", "ch4-tracking", *mode, "--vary", vary]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"ricl: error: --vary {key}: ") and names in err, err
+
+
 def test_report_sweep_adds_a_robustness_section(tmp_path):
     from verify import report
 

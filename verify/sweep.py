@@ -113,6 +113,23 @@ class SweepSpec:
                 out[k] = dist.draw(rng)
         return out
 
+    def check_keys(self) -> None:
+        """Each varied key must name a parameter of the scenario, and each value it can take must be
+        of that parameter's kind (every choice value; the centre of a uniform, normal or grid): checked
+        by resolving the scenario before any sample runs, so a misspelt key is refused, not recorded as
+        every sample's error.  Whether a value is admissible for the run stays a per-sample result."""
+        from . import scenarios
+
+        sc = scenarios.get(self.name)
+        for key, d in self.dists().items():
+            centre = d.args[0] if d.kind == "normal" else (d.args[0] + d.args[1]) / 2 if d.kind != "choice" else None
+            values = d.args if d.kind == "choice" else [centre]
+            for v in values:
+                try:
+                    sc.resolve(list(self.sets) + [f"{key}={json.dumps(v)}"])
+                except InputError as exc:
+                    raise InputError(f"--vary {key}", f"{exc.field}: {exc.message}") from None
+
     def command(self, params: dict) -> str:
         """The ``ricl verify`` line that reproduces a sample."""
         sets = list(self.sets) + [f"{k}={json.dumps(v)}" for k, v in params.items()]
@@ -220,7 +237,7 @@ def _read(path: Path, spec: SweepSpec) -> dict[int, dict]:
 def run(spec: SweepSpec, *, workers: int = 1, scheduler: str | None = None, out: str | Path | None = None,
         batch: int | None = None, progress=None) -> dict:
     """Run (or resume) the sweep; returns the aggregate (see :func:`aggregate`)."""
-    spec.dists()                          # validate before starting anything
+    spec.check_keys()                     # validate before starting anything
     notes: list[str] = []
     path = Path(out) if out else None
     done = _read(path, spec) if path else {}
@@ -302,6 +319,7 @@ def falsify(spec: SweepSpec, claim: str, *, workers: int = 1, scheduler: str | N
     bad = [k for k, d in dists.items() if d.kind != "uniform"]
     if bad:
         raise InputError(f"--vary {bad[0]}", "falsification searches a box: give every varied key as uniform(a,b)")
+    spec.check_keys()
     keys = list(dists)
     bounds = [tuple(dists[k].args) for k in keys]
     ex = executor(workers, scheduler)
