@@ -160,8 +160,9 @@ def test_missing_file_and_unknown_scenario():
     ["report", "--only", "ch2-ds", "--out", "{tmp}/a-file"],      # a file, not a folder
     ["report", "--only", "ch2-ds", "--sweep", "-1", "--out", "{tmp}/r"],
     ["sweep", "ch2-ds", "--out", "{tmp}/missing/samples.jsonl"],
+    ["report", "--only", " , ", "--out", "{tmp}/r"],             # no names at all (was: an empty report)
 ])
-def test_unusable_output_paths_are_refused_before_anything_runs(argv, tmp_path, capsys):
+def test_unusable_outputs_are_refused_before_anything_runs(argv, tmp_path, capsys):
     (tmp_path / "a-folder.npz").mkdir()
     (tmp_path / "a-file").write_text("keep me")
     assert main([a.format(tmp=tmp_path) for a in argv]) == 2
@@ -225,15 +226,16 @@ def test_simulate_writes_trace(tmp_path, capsys):
 
 
 def test_report_writes_markdown_png_json(tmp_path):
-    r = ricl("report", "--only", "ch2-ds-plausible", "--out", str(tmp_path / "rep"))
+    r = ricl("report", "--only", "ch2-ds-plausible, ch2-ds-plausible", "--out", str(tmp_path / "rep"))
     assert r.returncode == 0, r.stderr
+    assert "[1/1] ch2-ds-plausible" in r.stderr and "[1/2]" not in r.stderr   # a name given twice runs once
     rep = tmp_path / "rep"
     index = (rep / "index.md").read_text()
     assert "ch2.convergence" in index and "Reproducibility" in index
     pngs = sorted(p.name for p in (rep / "ch2-ds-plausible").glob("*.png"))
     assert pngs == ["force.png", "gain_error.png", "position.png"]
     data = json.loads((rep / "report.json").read_text())
-    assert data["totals"]["violated"] == 0
+    assert data["totals"]["violated"] == 0 and len(data["scenarios"]) == 1
     # the gain check of the scenario's gains, and one self-contained page with every figure inside
     assert data["scenarios"][0]["gain_checks"][0]["controller"] == "impedance-adaptation"
     assert "Gain check" in (rep / "ch2-ds-plausible" / "README.md").read_text()

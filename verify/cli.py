@@ -229,7 +229,13 @@ def cmd_verify(args) -> int:
 def cmd_report(args) -> int:
     from . import report, scenarios
 
-    names = list(scenarios.SCENARIOS) if not args.only else [n.strip() for n in args.only.split(",") if n.strip()]
+    if args.only is None:
+        names = list(scenarios.SCENARIOS)
+    else:
+        names = list(dict.fromkeys(n.strip() for n in args.only.split(",") if n.strip()))   # in order, once each
+        if not names:
+            raise InputError("--only", f"no scenario names in {args.only!r}; give comma-separated names from "
+                             "`ricl scenarios`")
     for n in names:
         scenarios.get(n)
     if args.workers is not None and args.workers < 1:
