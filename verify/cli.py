@@ -136,6 +136,10 @@ def cmd_sweep(args) -> int:
     scenarios.get(args.name).resolve(spec.sets)   # bad base overrides fail before any work
     if args.out:
         _output_file(args.out)
+    for flag, value, least in (("--workers", args.workers, 1), ("--seed", args.seed, 0),
+                               ("--maxiter", args.maxiter, 1)):
+        if value < least:
+            raise InputError(flag, f"must be >= {least}, got {value}")
     progress = None if args.json else sys.stderr
     if args.falsify:
         out = sweep.falsify(spec, args.falsify, workers=args.workers, scheduler=args.scheduler,
@@ -317,8 +321,8 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:   # the reader (e.g. `| head`) closed stdout: stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
-    except OSError as exc:   # an output path the checks above could not foresee (permissions, a full disk)
-        print(f"ricl: error: cannot write: {exc}", file=sys.stderr)
+    except OSError as exc:   # what the checks above could not foresee: permissions, a full disk, a lost network
+        print(f"ricl: error: {exc}", file=sys.stderr)
         return 2
 
 

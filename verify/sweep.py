@@ -183,7 +183,10 @@ class _Dask:
         from distributed import Client, LocalCluster
 
         if scheduler:
-            self.cluster, self.client = None, Client(scheduler)
+            try:
+                self.cluster, self.client = None, Client(scheduler, timeout=10)
+            except OSError as exc:
+                raise InputError("--scheduler", f"cannot connect to {scheduler}: {exc}") from None
         else:
             self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                         dashboard_address=None, silence_logs=40)
