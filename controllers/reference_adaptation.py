@@ -74,9 +74,7 @@ def algorithm1(trial: Callable, theta0, trials: int, *, probe: float = 0.05, eta
     """
     theta = validate.vector("theta0", theta0)
     trials = validate.integer("trials", trials, 2)
-    eta = validate.number("eta", eta)
-    if not 0 < eta < 2:
-        raise InputError("eta", f"must be in (0, 2) so that |1 - g sigma| < 1, got {eta}")
+    eta = _rate(eta)
     m = theta.size
     res = LearningResult()
     res.accepted.append(res.record(theta, trial(theta)))
@@ -104,6 +102,14 @@ def algorithm1(trial: Callable, theta0, trials: int, *, probe: float = 0.05, eta
             break
         res.accepted.append(best)
     return res
+
+
+def _rate(eta) -> float:
+    """Algorithm 1's rate scale eta, in (0, 2) so that |1 - g sigma| = |1 - eta| < 1 ((3.21)-(3.22))."""
+    eta = validate.number("eta", eta)
+    if not 0 < eta < 2:
+        raise InputError("eta", f"must be in (0, 2) so that |1 - g sigma| < 1, got {eta}")
+    return eta
 
 
 def _finite(v: float) -> float:
@@ -337,9 +343,7 @@ class ReferenceAdaptation:
             raise InputError("learner", f"must be one of {', '.join(LEARNERS)}; got {learner!r}")
         self.learner, self.theta0 = learner, validate.vector("theta0", theta0)
         self.trials = validate.integer("trials", trials, 2)
-        eta = validate.number("eta", eta)   # every option is checked, also those this learner leaves unused
-        if not 0 < eta < 2:
-            raise InputError("eta", f"must be in (0, 2) so that |1 - g sigma| < 1, got {eta}")
+        eta = _rate(eta)   # every option is checked, also those this learner leaves unused
         probe, radius = validate.positive("probe", probe), validate.positive("radius", radius)
         seed = validate.integer("seed", seed, 0)
         if learner == "algorithm1":
