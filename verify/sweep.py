@@ -122,7 +122,7 @@ class SweepSpec:
 
         sc = scenarios.get(self.name)
         for key, d in self.dists().items():
-            centre = d.args[0] if d.kind == "normal" else (d.args[0] + d.args[1]) / 2 if d.kind != "choice" else None
+            centre = d.args[0] if d.kind == "normal" else (d.args[0] + d.args[1]) / 2   # (uniform, grid: a, b, ...)
             values = d.args if d.kind == "choice" else [centre]
             for v in values:
                 try:
