@@ -122,8 +122,10 @@ class SweepSpec:
 
         sc = scenarios.get(self.name)
         for key, d in self.dists().items():
-            centre = d.args[0] if d.kind == "normal" else (d.args[0] + d.args[1]) / 2   # (uniform, grid: a, b, ...)
-            values = d.args if d.kind == "choice" else [centre]
+            if d.kind == "choice":
+                values = d.args
+            else:   # normal(m, s): m; uniform(a, b) and grid(a, b, n): their centre
+                values = [d.args[0] if d.kind == "normal" else (d.args[0] + d.args[1]) / 2]
             for v in values:
                 try:
                     sc.resolve(list(self.sets) + [f"{key}={json.dumps(v)}"])
