@@ -20,7 +20,7 @@ import casadi as ca
 import numpy as np
 
 from . import validate
-from .errors import InputError
+from .errors import InputError, NumericalError
 
 
 @dataclass
@@ -38,6 +38,19 @@ class Trace:
     u: np.ndarray
     state_names: list[str]
     signals: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def require_finite(self, dt: float) -> Trace:
+        """This trace, if its state stays finite; else a NumericalError saying when it diverged.
+
+        A run of a stable closed loop that blows up is the fixed-step RK4 (dt too large for gains
+        this stiff), not a verdict on the theorem: the claims are not evaluated on it."""
+        bad = np.flatnonzero(~np.isfinite(self.x).all(axis=1))
+        if bad.size:
+            k = int(bad[0])
+            raise NumericalError(f"the closed loop diverged: its state is not finite at t = {self.t[k]:.4g} s "
+                                 f"(recorded sample {k}); the RK4 step dt = {dt:g} s is too large for gains or a "
+                                 f"plant this stiff (set dt smaller, e.g. dt={dt / 10:g}, or milder gains)")
+        return self
 
     def state(self, name: str) -> np.ndarray:
         """One state column by name."""

@@ -55,3 +55,26 @@ def test_refuses_ill_posed(A, B, Q, R, field):
     with pytest.raises(InputError) as exc:
         solve_care(A, B, Q, R)
     assert exc.value.field == field
+
+
+def test_stiff_lightly_damped_environment_is_cross_checked():
+    """M = 0.01, C = 0.01, G = 1e6 (modes at -0.5 +- 1e4 j): Kleinman from K0 = 0 lost stability at
+    K_1 through the ill-conditioned Lyapunov solves; from the damping start it agrees with the CARE."""
+    M, C, G = 0.01, 0.01, 1e6
+    A = np.array([[-C / M, -G / M, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -18.0]])
+    B = np.array([[1.0 / M], [0.0], [0.0]])
+    Q = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, -1.0], [0.0, -1.0, 1.0]])
+    sol = solve_care(A, B, Q, np.eye(1))
+    assert sol.residual < 1e-9 and sol.crosscheck["kleinman"] < 1e-10
+
+
+def test_a_kleinman_iterate_that_loses_stability_is_a_numerical_failure(monkeypatch):
+    """Only K0 is the caller's input; a later iterate that does not stabilise is the arithmetic's fault."""
+    import scipy.linalg
+
+    from ocp.errors import NumericalError
+
+    A, B = np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]])
+    monkeypatch.setattr(scipy.linalg, "solve_continuous_lyapunov", lambda a, q: -1e3 * np.eye(2))
+    with pytest.raises(NumericalError, match="K_1"):
+        kleinman(A, B, np.eye(2), np.eye(1), [[1.0, 1.0]], max_iter=3)

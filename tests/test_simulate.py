@@ -87,3 +87,23 @@ def test_monitor_sees_every_step():
     blocks = full.x[1:, 0].reshape(6, 100)
     np.testing.assert_allclose(dec.signals["monitor_min"].ravel(), blocks.min(axis=1), atol=1e-14)
     np.testing.assert_allclose(dec.signals["monitor_max"].ravel(), blocks.max(axis=1), atol=1e-14)
+
+
+def test_a_diverged_run_is_a_numerical_failure_that_says_when():
+    """x' = -k x with k dt = 5 > 2.785 (RK4's stability limit on the real axis): it grows 13.7x a step."""
+    from ocp.errors import NumericalError
+
+    x = ca.SX.sym("x")
+    ode = ca.Function("f", [ca.SX.sym("t"), x, ca.SX.sym("u"), ca.SX.sym("p")], [-5000.0 * x])
+    sim = Simulator(ode, 1e-3)
+    assert np.isfinite(Simulator(ode, 1e-4).run([1.0], 2000).require_finite(1e-4).x).all()
+    with pytest.raises(NumericalError, match=r"not finite at t = 0\.\d+ s .*dt = 0\.001 s"):
+        sim.run([1.0], 2000).require_finite(1e-3)
+
+
+def test_cli_does_not_evaluate_claims_on_a_diverged_run(capsys):
+    from verify.cli import main
+
+    assert main(["verify", "ch4-tracking", "--set", "gains.K=1e7", "--set", "horizon=0.1", "--json"]) == 1
+    err = capsys.readouterr()
+    assert err.out == "" and "ricl: numerical failure: the closed loop diverged" in err.err

@@ -147,7 +147,7 @@ def run(cfg: dict) -> Ch4Run:
     sim, sig, kg = _compiled(cfg, dt)
     n = validate.steps("horizon", cfg["horizon"], dt)
     pose = validate.vector("initial_pose", cfg["initial_pose"], 3)
-    tr = sim.run(np.concatenate([pose, np.zeros(9)]), n)
+    tr = sim.run(np.concatenate([pose, np.zeros(9)]), n).require_finite(dt)
     tr.signals.update(evaluate_signals(sig, tr))
     rho = kinematic.rho_condition(kg.L1, kg.L2, kg.L3)
     props = unicycle_properties.evaluate(Unicycle(RobotParameters(**cfg["robot"])))

@@ -134,7 +134,7 @@ def run(cfg: dict) -> SocialRun:
         ref0 = initial_reference(cfg, humans, pose)
     sim = Simulator(ode, dt, ["x_r", "y_r", "xd_r", "yd_r", "theta_r", "x", "y", "theta", "v", "omega",
                               "eta1", "eta2", "eta3", "psi1", "psi2", "psi3", "psi4"], jit=True)
-    tr = sim.run(np.concatenate([ref0, pose, np.zeros(9)]), n)
+    tr = sim.run(np.concatenate([ref0, pose, np.zeros(9)]), n).require_finite(dt)
     if not np.all(np.isfinite(tr.x)):
         raise InputError("social", "the social force model diverged (a reference started inside a zone, or "
                          "dt is too coarse for m delta)")

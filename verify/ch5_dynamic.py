@@ -117,6 +117,7 @@ def run(cfg: dict) -> Ch5DynRun:
     W0 = validate.positive("neural.init_scale", cfg["neural"]["init_scale"], allow_zero=True) * rng.random(6 * n)
     sim = Simulator(ode, dt, jit=True, chunk=every)
     tr = sim.run(np.concatenate([pose, np.zeros(5), W0, np.zeros(2)]), steps, every=every, monitor=mon)
+    tr.require_finite(dt)
     tr.signals.update(evaluate_signals(sig, tr))
     for key in ("g", "margin_robot", "margin_reference"):
         tr.signals[key] = np.asarray(tr.signals[key]).reshape(tr.t.size, -1)

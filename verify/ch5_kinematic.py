@@ -114,7 +114,7 @@ def run(cfg: dict) -> Ch5Run:
     if cfg["controller"] == "blf":
         check_preconditions(cfg, humans, pose, n * dt, dt)
     sim = Simulator(ode, dt, ["x", "y", "theta", "eta1", "eta2", "eta3"], jit=True)
-    tr = sim.run(np.concatenate([pose, np.zeros(3)]), n)
+    tr = sim.run(np.concatenate([pose, np.zeros(3)]), n).require_finite(dt)
     tr.signals.update(evaluate_signals(sig, tr))
     for key in ("g", "g_reference", "margin_robot", "margin_reference"):
         tr.signals[key] = np.asarray(tr.signals[key]).reshape(tr.t.size, -1)
