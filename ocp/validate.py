@@ -122,10 +122,17 @@ def positive(field: str, value, *, allow_zero: bool = False) -> float:
     return v
 
 
+#: the most fixed steps one simulated run may take (1e8 steps of a 12-state loop is 10 GB of trace)
+MAX_STEPS = 10**8
+
+
 def steps(field: str, duration, dt: float, multiple: int = 1) -> int:
     """Number of steps dt in ``duration`` (rounded to a multiple of ``multiple``), at least one."""
     d = positive(field, duration)
     n = int(round(d / dt / multiple)) * multiple
+    if n > MAX_STEPS:
+        raise InputError(field, f"{duration!r} s is {n:.3g} steps of dt = {dt:g} s; one run takes at most "
+                         f"{MAX_STEPS:.0e} (hours of computing and gigabytes of trace)")
     if n < 1:
         what = "one time step" if multiple == 1 else f"one recording interval ({multiple} steps)"
         raise InputError(field, f"must be at least {what} of dt = {dt:g} s; got {duration!r}")

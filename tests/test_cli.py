@@ -119,6 +119,9 @@ def test_bad_input_exits_2_with_one_line(mds_file, sets, field):
     ("ch4-keepout-alpha", "alpha_values=[1, -1]", "alpha_values.1"),   # before any of the runs
     ("ch3-experiment", "wall.position=[1]", "wall.position"),
     ("cbf-arm", "workspace.0.normal=[0, 0]", "workspace.0.normal"),
+    ("ch4-tracking", "horizon=1e9", "horizon"),            # 1e12 steps: refused, not a MemoryError traceback
+    ("ch2-mds", "horizon=1e9", "horizon"),
+    ("ch3-ke110", "dt=1e-9", "task.duration"),             # 4e9 steps per trial
 ])
 def test_scenario_bad_input_names_the_full_key(name, setting, field, capsys):
     """A nested key is named by its path (gains.L1, not L1), before anything runs."""
@@ -130,6 +133,18 @@ def test_scenario_bad_input_names_the_full_key(name, setting, field, capsys):
 def test_unstabilising_default_K0_is_named_as_the_default(capsys):
     assert main(["simulate", "ch2-mds", "--set", "environment.C=-1", "--json"]) == 2
     assert "the default K0" in capsys.readouterr().err
+
+
+def test_running_out_of_memory_is_one_line(monkeypatch, capsys):
+    from verify import scenarios as sc
+
+    def exhausted(self, cfg):
+        raise MemoryError("Unable to allocate 7.28 TiB")
+
+    monkeypatch.setattr(sc.Scenario, "run", exhausted)
+    assert main(["simulate", "ch2-ds", "--json"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("ricl: error: not enough memory (Unable to allocate 7.28 TiB)") and err.count("\n") == 1
 
 
 def test_closed_stdout_is_not_a_traceback():
@@ -318,3 +333,14 @@ def test_report_is_the_same_with_one_and_two_workers(tmp_path):
     claims = [[(c["id"], c["verdict"], c["margin"]) for c in e["claims"]] for e in one["scenarios"]]
     assert claims == [[(c["id"], c["verdict"], c["margin"]) for c in e["claims"]] for e in two["scenarios"]]
     assert one["totals"] == two["totals"]
+
+
+@pytest.mark.parametrize("name, sets, claim, verdict", [
+    ("ch2-mds", ["reference.V=0"], "ch2.optimal-cost", "holds"),   # J* = 0: an absolute difference, no division
+    ("ch5-kobuki", ["gains.L3=1e9", "horizon=2"], "ch5.theorem4-bound", "precondition-failed"),   # rho <= 0
+])
+def test_degenerate_inputs_get_a_verdict_not_an_exception(name, sets, claim, verdict, capsys):
+    argv = ["verify", name, "--json"] + [a for s in sets for a in ("--set", s)]
+    assert main(argv) in (0, 1)
+    out = json.loads(capsys.readouterr().out)
+    assert next(c for c in out["claims"] if c["id"] == claim)["verdict"] == verdict

@@ -68,6 +68,7 @@ def run(cfg: dict) -> Ch2Run:
         raise InputError("horizon", f"must be > the exploration time {t_explore:g} s, got {cfg['horizon']}")
     lqr = solve_care(pr.A, pr.B, pr.Q, pr.R)
     K0 = adp.initial_gain(pr, settings)
+    validate.steps("horizon", horizon, adp.resolve_dt(pr, K0, settings))   # a run that fits, before any runs
     data, result, loop = adp.adapt(pr, settings)
     dt = loop.sim.dt
     n_total = settings.steps(round(horizon / dt) * dt, "horizon", dt)
@@ -203,9 +204,10 @@ def _optimal_cost(r: Ch2Run) -> Check:
     J_star = float(pr.xi0 @ r.lqr.P @ pr.xi0)
     J_sim = float(r.optimal.state("cost")[-1])
     tail = _cost_tail(r)
-    rel = abs(J_sim + tail - J_star) / J_star
+    rel = abs(J_sim + tail - J_star) / (J_star if J_star > 0 else 1.0)   # J* = 0 (xi0 = 0): the absolute difference
     return Check(1e-6 - rel, f"xi0' P xi0 = {J_star:.8g}; simulated cost over {r.horizon:g} s = {J_sim:.8g} "
-                 f"+ tail xi(T)' P xi(T) = {tail:.3g} (relative difference {rel:.2e}; tolerance 1e-6)",
+                 f"+ tail xi(T)' P xi(T) = {tail:.3g} ({'relative ' if J_star > 0 else 'absolute, J* = 0: '}difference "
+                 f"{rel:.2e}; tolerance 1e-6)",
                  {"cost_riccati": J_star, "cost_simulated": J_sim, "tail": tail, "relative_difference": rel})
 
 

@@ -113,7 +113,7 @@ def setup(cfg: dict) -> TrialSetup:
     scale = validate.positive("psi_hat0_scale", cfg["psi_hat0_scale"], allow_zero=True)
     return TrialSetup(arm, env, g, q0, validate.vector("task.start", task["start"], 2),
                       validate.vector("task.end", task["end"], 2),
-                      validate.positive("task.duration", task["duration"]), Q, R, cfg["parametrisation"],
+                      _duration(task["duration"], cfg["dt"]), Q, R, cfg["parametrisation"],
                       scale * arm.psi, validate.positive("dt", cfg["dt"]))
 
 
@@ -178,6 +178,13 @@ def run(cfg: dict) -> Ch3Run:
     props = arm_properties.evaluate(trial.setup.arm)
     return Ch3Run(cfg, trial, primary, others, opt, traces, _run_tagged(trial, opt.theta), props,
                   time.perf_counter() - t0)
+
+
+def _duration(duration, dt) -> float:
+    """task.duration, checked to span at least one and at most validate.MAX_STEPS steps of dt."""
+    d = validate.positive("task.duration", duration)
+    validate.steps("task.duration", d, validate.positive("dt", dt))
+    return d
 
 
 def box(gt: dict, n: int) -> tuple[np.ndarray, np.ndarray]:

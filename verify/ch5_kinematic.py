@@ -165,6 +165,15 @@ def _barrier(r: Ch5Run) -> Check:
                  f"margin {r.trace.signals['margin_robot'].min():.4f} m)", {"min_g": float(g[k])})
 
 
+def _decays(r: Ch5Run) -> str | None:
+    """Theorem 4's exponential bound needs the gain condition (5.20) to give a rate rho > 0."""
+    why = _is_blf(r)
+    if why is None and not r.rho["rho"] > 0:
+        why = (f"the gains meet no sigma of (5.20): the best rate is rho = {r.rho['rho']:.4g} <= 0, so (5.22) "
+               "bounds nothing")
+    return why
+
+
 def _bound(r: Ch5Run) -> Check:
     V1, t = r.trace.signals["V1"], r.trace.t
     rho = r.rho["rho"]
@@ -198,7 +207,7 @@ CLAIMS = [
     *ch4.GAIN_CLAIMS,
     Claim("ch5.theorem4-barrier", "(5.9), (5.23)-(5.26), Theorem 4", "the robot never reaches a zone: g(xi(t)) > 0",
           "exact", _barrier, _is_blf),
-    Claim("ch5.theorem4-bound", "(5.20), (5.22)", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound, _is_blf),
+    Claim("ch5.theorem4-bound", "(5.20), (5.22)", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound, _decays),
     Claim("ch5.velocity-limits", "(5.6), (5.8)", "|v_c| <= k_1 and |omega_c| <= k_2 at every step", "exact", _limits),
     Claim("ricl.robot-keepout", "(5.9)", "whatever the controller, the robot stays out of every zone (reported)",
           "exact (margin >= 0)", _robot_keepout, _has_humans),

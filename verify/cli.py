@@ -324,6 +324,9 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:   # what the checks above could not foresee: permissions, a full disk, a lost network
         print(f"ricl: error: {exc}", file=sys.stderr)
         return 2
+    except MemoryError as exc:
+        print(f"ricl: error: not enough memory ({exc}); shorten the run or coarsen it", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":
