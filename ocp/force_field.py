@@ -9,6 +9,7 @@ import casadi as ca
 import numpy as np
 
 from . import validate
+from .errors import InputError
 
 
 @dataclass(frozen=True)
@@ -50,6 +51,12 @@ class Wall:
     position: float
     stiffness: float
     axis: int = 0
+
+    def __post_init__(self):
+        object.__setattr__(self, "position", validate.number("wall.position", self.position))
+        object.__setattr__(self, "stiffness", validate.positive("wall.stiffness", self.stiffness, allow_zero=True))
+        if self.axis not in (0, 1) or isinstance(self.axis, bool):
+            raise InputError("wall.axis", f"must be 0 (x) or 1 (y), got {self.axis!r}")
 
     def parameters(self) -> np.ndarray:
         """[position, stiffness]."""

@@ -94,3 +94,14 @@ def test_factorisation_refuses_underdamped_target():
 def test_given_factors_are_checked():
     with pytest.raises(InputError, match=r"\(3\.26\)"):
         gains(np.eye(2) * 0.1, np.eye(2) * 0.7, np.eye(2), np.eye(2), np.eye(5), Lambda=np.eye(2), Gamma=np.eye(2))
+
+
+@pytest.mark.parametrize("kwargs, field", [({"position": 0.1, "stiffness": -1.0}, "wall.stiffness"),
+                                           ({"position": "a", "stiffness": 1.0}, "wall.position"),
+                                           ({"position": 0.1, "stiffness": 1.0, "axis": 2}, "wall.axis")])
+def test_wall_refuses_bad_parameters_by_name(kwargs, field):
+    from ocp.force_field import Wall
+
+    with pytest.raises(InputError) as e:
+        Wall(**kwargs)
+    assert e.value.field == field

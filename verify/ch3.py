@@ -92,8 +92,7 @@ def setup(cfg: dict) -> TrialSetup:
         env = RadialField(f["center"], f["radius"], f["stiffness"])
     elif cfg["environment"] == "wall":
         w = cfg["wall"]
-        env = Wall(validate.number("wall.position", w["position"]),
-                   validate.positive("wall.stiffness", w["stiffness"], allow_zero=True))
+        env = Wall(w["position"], w["stiffness"])   # (checked by Wall, by these names)
     else:
         raise InputError("environment", f"must be 'field' (3.49) or 'wall' (3.5); got {cfg['environment']!r}")
     if cfg["parametrisation"] not in PARAMETRISATIONS:
