@@ -88,5 +88,6 @@ class ArmWorkspaceFilter:
         return self.qp.filter(np.concatenate([q, qd]), tau_nom, 0.0, f)
 
     def step(self, t: float, q, qd, tau_nom, f=(0.0, 0.0)) -> np.ndarray:
-        """Discrete use in a robot loop: the filtered torque only."""
+        """Discrete use in a robot loop: the filtered torque only (the filter is time-invariant; t is checked)."""
+        validate.number("t", t)
         return self.filter(q, qd, tau_nom, f).u

@@ -127,7 +127,7 @@ class ArmControllerStep:
         self.state = state0.astype(float).copy()
 
     def _call(self, t, dt, *inputs) -> np.ndarray:
-        out = self._fn(np.concatenate([(t, dt), *inputs, self.state]))
+        out = self._fn(np.concatenate([validate.clock(t, dt), *inputs, self.state]))
         self.state = out[2:]
         return out[:2]
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ocp import validate
+from ocp.errors import InputError
 
 from .adp import AdpData, AdpResult, AdpSettings, learn
 from .exploration import exploration
@@ -66,6 +67,7 @@ class ImpedanceAdapter:
         on the first call.  Returns the prescribed interaction force (q,).  ``dt`` is unused (the spacing of the
         calls is taken from ``t``) and accepted for the common ``step(t, measurement, dt)`` form.
         """
+        t = validate.number("t", t)
         xi = validate.vector("xi", xi, self.p)
         f = validate.vector("f", f, self.q)
         if not self.learning:
@@ -76,6 +78,9 @@ class ImpedanceAdapter:
         else:
             tp, xp = self._prev
             h = t - tp
+            if not h > 0:
+                raise InputError("t", f"must increase from call to call (the integrals (2.13) step by it); got {t} "
+                                 f"after {tp}")
             self._dt.append(h)
             self._acc[0] += 0.5 * h * (np.kron(xp, xp) + np.kron(xi, xi))
             self._acc[1] += 0.5 * h * np.kron(xp + xi, f)

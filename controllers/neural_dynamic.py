@@ -160,6 +160,6 @@ class NeuralDynamicController:
         if np.any(np.abs(z) >= self.k_a):
             raise InputError("z", f"|z| = {np.abs(z).tolist()} is outside the velocity barrier k_a = "
                              f"{self.k_a.tolist()} (Theorem 5 needs |z_i| < k_a,i)")
-        out = self._fn(np.concatenate([(t, dt), pose, z, z_c, zc_dot, self.W]))
+        out = self._fn(np.concatenate([validate.clock(t, dt), pose, z, z_c, zc_dot, self.W]))
         self.W = out[2:]
         return out[:2]

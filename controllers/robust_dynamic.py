@@ -111,6 +111,6 @@ class RobustDynamicController:
 
     def step(self, t: float, pose, z, z_c, zc_dot, dt: float = 1e-3) -> np.ndarray:
         pose, z, z_c, zc_dot = dynamic_inputs(pose, z, z_c, zc_dot)
-        out = self._fn(np.concatenate([(t, dt), pose, z, z_c, zc_dot, self.psi_hat]))
+        out = self._fn(np.concatenate([validate.clock(t, dt), pose, z, z_c, zc_dot, self.psi_hat]))
         self.psi_hat = out[2:]
         return out[:2]

@@ -61,7 +61,7 @@ class _KinematicController:
 
     def step(self, t: float, pose, p_r, z_r, dt: float = 1e-3) -> np.ndarray:
         """z_c = [v, omega] for the robot at ``pose`` tracking ``p_r``, ``z_r``; advances eta by dt."""
-        arg = np.concatenate([(t, dt), validate.vector("pose", pose, 3), validate.vector("p_r", p_r, 3),
+        arg = np.concatenate([validate.clock(t, dt), validate.vector("pose", pose, 3), validate.vector("p_r", p_r, 3),
                               validate.vector("z_r", z_r, 2), self.eta])
         out = self._fn(arg)
         self.eta = out[2:]
@@ -151,6 +151,7 @@ class BarrierLyapunovController(_KinematicController):
         return np.array([di @ h.Q @ di - h.radius**2 for di, h in zip(d, self.humans, strict=True)])
 
     def step(self, t: float, pose, p_r, z_r, dt: float = 1e-3) -> np.ndarray:
+        t, dt = validate.clock(t, dt)
         g = self.barrier(pose, t)
         if np.any(g <= 0):
             raise InputError("pose", f"inside human {int(np.argmin(g))}'s zone (g = {g.min():.3g} <= 0): (5.9) "

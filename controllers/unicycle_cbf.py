@@ -106,6 +106,7 @@ class UnicycleSafetyFilter:
 
     def filter(self, pose, z_nom, t: float = 0.0) -> FilterResult:
         """The safe command closest to ``z_nom`` = [v, omega] for the robot at ``pose`` [x, y, th]."""
+        t = validate.number("t", t)
         return self.qp.filter(validate.vector("pose", pose, 3), validate.vector("z_nom", z_nom, 2), t,
                               self.parameters(t))
 

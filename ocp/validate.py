@@ -122,6 +122,11 @@ def positive(field: str, value, *, allow_zero: bool = False) -> float:
     return v
 
 
+def clock(t, dt) -> tuple[float, float]:
+    """A controller step's time ``t`` [s] (finite) and step ``dt`` [s] (finite, > 0)."""
+    return number("t", t), positive("dt", dt)
+
+
 #: the most fixed steps one simulated run may take (1e8 steps of a 12-state loop is 10 GB of trace)
 MAX_STEPS = 10**8
 

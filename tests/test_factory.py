@@ -65,6 +65,28 @@ def test_step_refuses_a_wrong_length_or_nan_input_by_name(name, arg):
         assert e.value.field == arg, str(e.value)
 
 
+@pytest.mark.parametrize("name", list(STEP_INPUTS))
+def test_step_refuses_a_bad_clock_by_name(name):
+    """t must be a finite number; dt, where step() integrates over it, finite and > 0."""
+    import inspect
+
+    good = {a: (np.array([0.3, 1.2]) if a == "q" else np.full(k, 0.1)) for a, k in STEP_INPUTS[name].items()}
+    c = controllers.make(name, **NEEDS.get(name, {}))
+    uses_dt = "dt" in inspect.signature(c.step).parameters and name != "impedance-adaptation"   # (its dt is unused)
+    for kwargs, field in [({"t": float("nan")}, "t"), ({"t": "abc"}, "t")] + \
+            ([({"t": 0.0, "dt": 0.0}, "dt"), ({"t": 0.0, "dt": float("nan")}, "dt")] if uses_dt else []):
+        with pytest.raises(InputError) as e:
+            controllers.make(name, **NEEDS.get(name, {})).step(**kwargs, **good)
+        assert e.value.field == field, str(e.value)
+
+
+def test_impedance_adaptation_needs_increasing_times():
+    c = controllers.make("impedance-adaptation", **NEEDS["impedance-adaptation"])
+    c.step(0.0, np.full(3, 0.1), [0.0])
+    with pytest.raises(InputError, match="must increase"):
+        c.step(0.0, np.full(3, 0.1), [0.0])
+
+
 def test_kanayama_step_is_the_closed_form(rng):
     c = controllers.make("kanayama", k_x=10.0, k_y=64.0, k_theta=16.0)
     for _ in range(5):
