@@ -72,14 +72,18 @@ class Trace:
         return cols
 
     def save(self, path: str | Path) -> Path:
-        """Write the trace as ``.npz`` or ``.csv`` (chosen by the suffix)."""
+        """Write the trace as ``.npz`` (each column at its own length) or ``.csv`` (chosen by the suffix).
+
+        In the CSV, one row per sample time: a per-step or per-interval signal (one value fewer
+        than samples, e.g. the nominal command or the filter status of each step) sits on the row of
+        its interval's start time, and its last row is empty (NaN)."""
         path = Path(path)
         cols = self.columns()
         if path.suffix == ".npz":
             np.savez_compressed(path, **cols)
         elif path.suffix == ".csv":
-            names = list(cols)
-            data = np.column_stack([cols[n] for n in names])
+            names, n = list(cols), self.t.size
+            data = np.column_stack([np.concatenate([cols[k], np.full(n - cols[k].size, np.nan)]) for k in names])
             np.savetxt(path, data, delimiter=",", header=",".join(names), comments="")
         else:
             raise InputError("--out", f"file suffix must be .npz or .csv, got {path.suffix!r}")

@@ -65,6 +65,18 @@ def test_signals_and_save(tmp_path):
     np.testing.assert_allclose(data["vel"], tr.state("vel"))
 
 
+def test_csv_holds_per_step_signals_on_their_interval_start_rows(tmp_path):
+    """A signal with one value per step (N, not N + 1, e.g. a filter's status) fills rows 0..N-1;
+    the last row is NaN (it made np.column_stack fail, a traceback in `ricl simulate --out x.csv`)."""
+    tr = Simulator(linear_ode(), 1e-2, state_names=["pos", "vel"]).run([1.0, 0.0], 10)
+    tr.signals["status"] = np.arange(10.0)
+    tr.signals["command"] = np.ones((10, 2))
+    data = np.genfromtxt(tr.save(tmp_path / "trace.csv"), delimiter=",", names=True)
+    assert data.shape == (11,)
+    np.testing.assert_array_equal(data["status"][:10], np.arange(10.0))
+    assert np.isnan(data["status"][10]) and np.isnan(data["command1"][10]) and data["vel"][10] == tr.state("vel")[10]
+
+
 def test_decimated_run_equals_every_kth_sample():
     sim = Simulator(linear_ode(), 1e-3, chunk=7)
     u = np.cos(np.arange(600) * 1e-3)[:, None]
