@@ -73,7 +73,7 @@ def algorithm1(trial: Callable, theta0, trials: int, *, probe: float = 0.05, eta
     |V^{j-1} - V^{j-2}| < reset_threshold V^{j-1}, sigma_k = s_k sigma_reset (3.5.2).
     """
     theta = validate.vector("theta0", theta0)
-    trials = validate.integer("trials", trials, 2)
+    trials = _budget(trials)
     eta = _rate(eta)
     m = theta.size
     res = LearningResult()
@@ -104,6 +104,20 @@ def algorithm1(trial: Callable, theta0, trials: int, *, probe: float = 0.05, eta
     return res
 
 
+#: the most closed-loop runs one learning may take (each is a whole trial; the thesis uses 10-16)
+MAX_TRIALS = 10_000
+#: the Bayesian learner refits its kriging model to every run before each new one (O(n^3))
+BAYESIAN_MAX_TRIALS = 200
+
+
+def _budget(trials, most: int = MAX_TRIALS) -> int:
+    """The trials budget, an integer in [2, most]."""
+    trials = validate.integer("trials", trials, 2)
+    if trials > most:
+        raise InputError("trials", f"expected at most {most} closed-loop runs for this learner, got {trials}")
+    return trials
+
+
 def _rate(eta) -> float:
     """Algorithm 1's rate scale eta, in (0, 2) so that |1 - g sigma| = |1 - eta| < 1 ((3.21)-(3.22))."""
     eta = validate.number("eta", eta)
@@ -126,7 +140,7 @@ def cobyqa(trial: Callable, theta0, trials: int, *, radius: float = 0.1) -> Lear
     from scipy.optimize import minimize
 
     theta = validate.vector("theta0", theta0)
-    trials = validate.integer("trials", trials, 2)
+    trials = _budget(trials)
     radius = validate.positive("radius", radius)
     res = LearningResult()
 
@@ -188,7 +202,7 @@ def quadratic_model(trial: Callable, theta0, trials: int, *, radius: float = 0.1
     stops early, with a note, once Delta < 1e-9 radius.
     """
     theta = validate.vector("theta0", theta0)
-    trials = validate.integer("trials", trials, 2)
+    trials = _budget(trials)
     delta = validate.positive("radius", radius)
     m = theta.size
     res = LearningResult()
@@ -272,7 +286,7 @@ def bayesian(trial: Callable, theta0, trials: int, *, radius: float = 0.1, half_
     from . import kriging
 
     theta0 = validate.vector("theta0", theta0)
-    trials = validate.integer("trials", trials, 2)
+    trials = _budget(trials, BAYESIAN_MAX_TRIALS)
     radius = validate.positive("radius", radius)
     half = validate.positive("half_width", 4.0 * radius if half_width is None else half_width)
     polish = validate.integer("polish", polish, 0)
@@ -342,7 +356,7 @@ class ReferenceAdaptation:
         if learner not in LEARNERS:
             raise InputError("learner", f"must be one of {', '.join(LEARNERS)}; got {learner!r}")
         self.learner, self.theta0 = learner, validate.vector("theta0", theta0)
-        self.trials = validate.integer("trials", trials, 2)
+        self.trials = _budget(trials, BAYESIAN_MAX_TRIALS if learner == "bayesian" else MAX_TRIALS)
         eta = _rate(eta)   # every option is checked, also those this learner leaves unused
         probe, radius = validate.positive("probe", probe), validate.positive("radius", radius)
         seed = validate.integer("seed", seed, 0)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from controllers import reference_adaptation as ra
+from ocp.errors import InputError
 from verify import ch3, config
 from verify.ch3_loop import ArmTrial
 
@@ -185,3 +186,12 @@ def test_lemma1_check_names_the_iterates_of_the_largest_rise():
     check = ch3._V_monotone(run)
     assert check.margin == pytest.approx(-(1.0439 - 0.4153))
     assert "at j = 1 (V(theta^1) = 0.4153, V(theta^2) = 1.044)" in check.detail
+
+
+@pytest.mark.parametrize("name, most", [("bayesian", ra.BAYESIAN_MAX_TRIALS), ("quadratic-model", ra.MAX_TRIALS),
+                                        ("cobyqa", ra.MAX_TRIALS), ("algorithm1", ra.MAX_TRIALS)])
+def test_a_trials_budget_beyond_the_learners_limit_is_refused_before_any_run(name, most):
+    runs = []
+    with pytest.raises(InputError, match=f"at most {most}"):
+        ra.learn(name, lambda th: runs.append(th) or bowl(th), [0.0, 0.0], most + 1)
+    assert runs == []

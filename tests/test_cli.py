@@ -122,6 +122,7 @@ def test_bad_input_exits_2_with_one_line(mds_file, sets, field):
     ("ch4-tracking", "horizon=1e9", "horizon"),            # 1e12 steps: refused, not a MemoryError traceback
     ("ch2-mds", "horizon=1e9", "horizon"),
     ("ch3-ke110", "dt=1e-9", "task.duration"),             # 4e9 steps per trial
+    ("ch3-ke110", "trials=300", "trials"),                 # the Bayesian comparison refits 300 runs: refused
 ])
 def test_scenario_bad_input_names_the_full_key(name, setting, field, capsys):
     """A nested key is named by its path (gains.L1, not L1), before anything runs."""

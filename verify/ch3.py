@@ -130,6 +130,23 @@ def _radius(cfg: dict, setup: TrialSetup) -> float:
     return 0.4 * span
 
 
+def _trials_fit(trials, names: set, m: int) -> int:
+    """``trials`` (Algorithm 1's iterates; the others' runs, at least 15), checked before any run
+    against the learners' budgets: Algorithm 1's 2 + (trials - 2) 2^m runs and the Bayesian
+    learner's runs within their limits (:data:`ra.MAX_TRIALS`, :data:`ra.BAYESIAN_MAX_TRIALS`)."""
+    trials = validate.integer("trials", trials, 2)
+    most = ra.MAX_TRIALS
+    if "algorithm1" in names:
+        most = min(most, (ra.MAX_TRIALS - 2) // 2**m + 2)
+    if "bayesian" in names:
+        most = min(most, ra.BAYESIAN_MAX_TRIALS)
+    if trials > most:
+        raise InputError("trials", f"at most {most} with the learners {', '.join(sorted(names))} (Algorithm 1 runs "
+                         f"2^m = {2**m} trials an iterate, at most {ra.MAX_TRIALS} runs; the Bayesian learner refits "
+                         f"its model to every run, at most {ra.BAYESIAN_MAX_TRIALS}); got {trials}")
+    return trials
+
+
 def _learn(name: str, trial: ArmTrial, cfg: dict, radius: float | None, seed: int) -> LearnerRun:
     """Algorithm 1 gets 2^m runs per iterate; the model-based learners max(trials, 15) runs in all."""
     t0 = time.perf_counter()
@@ -161,6 +178,7 @@ def run(cfg: dict) -> Ch3Run:
         raise InputError(exc.field, f"{exc.message} (theta has {m} component{'s' * (m > 1)} with the "
                          f"{trial.setup.parametrisation} parametrisation)") from None
     grid = validate.integer("ground_truth.grid", cfg["ground_truth"]["grid"], 2)
+    _trials_fit(cfg["trials"], {cfg["learner"], *compare}, m)
     models = {cfg["learner"], *compare} - {"algorithm1"}
     radius = _radius(cfg, trial.setup) if models else None   # (Algorithm 1 has no trust radius)
     seed = validate.integer("seed", cfg["seed"], 0)
