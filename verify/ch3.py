@@ -178,6 +178,9 @@ def run(cfg: dict) -> Ch3Run:
         raise InputError(exc.field, f"{exc.message} (theta has {m} component{'s' * (m > 1)} with the "
                          f"{trial.setup.parametrisation} parametrisation)") from None
     grid = validate.integer("ground_truth.grid", cfg["ground_truth"]["grid"], 2)
+    if grid**m > ra.MAX_TRIALS:
+        raise InputError("ground_truth.grid", f"{grid} points per axis of the {m}-component theta are {grid**m:.3g} "
+                         f"closed-loop runs before BFGS; at most {ra.MAX_TRIALS}")
     _trials_fit(cfg["trials"], {cfg["learner"], *compare}, m)
     models = {cfg["learner"], *compare} - {"algorithm1"}
     radius = _radius(cfg, trial.setup) if models else None   # (Algorithm 1 has no trust radius)
