@@ -124,6 +124,7 @@ def test_bad_input_exits_2_with_one_line(mds_file, sets, field):
     ("ch3-ke110", "dt=1e-9", "task.duration"),             # 4e9 steps per trial
     ("ch3-ke110", "trials=300", "trials"),                 # the Bayesian comparison refits 300 runs: refused
     ("ch3-ke110", "ground_truth.grid=1000", "ground_truth.grid"),   # 1e6 runs before BFGS
+    ("ch3-trends", "stiffness_values=[[1, 2], [3, 4]]", "stiffness_values"),   # a list, not a matrix
 ])
 def test_scenario_bad_input_names_the_full_key(name, setting, field, capsys):
     """A nested key is named by its path (gains.L1, not L1), before anything runs."""

@@ -70,7 +70,7 @@ def _metrics(tr, field) -> dict:
 
 def _values(cfg: dict, key: str, allow_zero: bool) -> list[float]:
     """The list ``cfg[key]`` (a number stands for a list of one), each entry checked."""
-    vals = validate.numbers(key, cfg[key]).ravel()
+    vals = validate.vector(key, cfg[key]).tolist()
     return [validate.positive(f"{key}.{i}", v, allow_zero=allow_zero) for i, v in enumerate(vals)]
 
 
