@@ -145,3 +145,14 @@ def test_shipped_gain_files(name):
     failing = {c["id"] for c in out["conditions"] if not c["holds"]}
     expected = {"ch4-saturated-kinematic": {"gains-4.34"}, "broken-impedance": {"factorisation"}}
     assert failing == expected.get(name, set())
+
+
+def test_a_non_finite_K0_is_named():
+    doc = {"controller": "impedance-adaptation", "gains": {"K0": [[float("nan"), 1.0, 1.0]]},
+           "environment": {"kind": "mass-damping-stiffness", "M": 0.01, "C": 0.01, "G": 1.0},
+           "reference": {"U": -18.0, "V": 1.0, "z0": 0.2}, "weights": {"Q1": 1.0, "Q2": 1.0, "R": 1.0}}
+    with pytest.raises(InputError) as e:
+        check(doc)
+    assert e.value.field == "gains.K0" and "finite" in e.value.message
+    doc["gains"]["K0"] = [-1.0, -1.0, 1.0]   # a flat row for the single input, as before
+    assert check(doc)["conditions"][0]["id"] == "K0-stabilising"

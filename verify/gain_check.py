@@ -182,7 +182,9 @@ def _adp(g: dict, state: dict, tables: dict) -> tuple[list, dict]:
         "environment", "reference", "weights")}))
     A, B = np.asarray(prob.A), np.asarray(prob.B)
     p, q = A.shape[0], B.shape[1]
-    K0 = np.atleast_2d(np.asarray(g["K0"], float)) if g.get("K0") is not None else prob.default_K0()
+    K0 = np.atleast_2d(validate.numbers("gains.K0", g["K0"])) if g.get("K0") is not None else prob.default_K0()
+    if not np.isfinite(K0).all():
+        raise InputError("gains.K0", f"entries must be finite; got {K0.tolist()}")
     if K0.shape != (q, p):
         raise InputError("gains.K0", f"must be {q}x{p} (inputs x states, f = -K0 xi); got {K0.shape}")
     lam = np.linalg.eigvals(A - B @ K0)
