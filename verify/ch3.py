@@ -130,6 +130,11 @@ def _radius(cfg: dict, setup: TrialSetup) -> float:
     return 0.4 * span
 
 
+def _algorithm1_runs(iterates: int, m: int) -> int:
+    """Closed-loop runs of Algorithm 1 for ``iterates``: theta^0, the probe theta^1, then 2^m sign trials each."""
+    return 2 + (iterates - 2) * 2**m
+
+
 def _trials_fit(trials, names: set, m: int) -> int:
     """``trials`` (Algorithm 1's iterates; the others' runs, at least 15), checked before any run
     against the learners' budgets: Algorithm 1's 2 + (trials - 2) 2^m runs and the Bayesian
@@ -137,7 +142,7 @@ def _trials_fit(trials, names: set, m: int) -> int:
     trials = validate.integer("trials", trials, 2)
     most = ra.MAX_TRIALS
     if "algorithm1" in names:
-        most = min(most, (ra.MAX_TRIALS - 2) // 2**m + 2)
+        most = min(most, (ra.MAX_TRIALS - 2) // 2**m + 2)   # the largest with _algorithm1_runs <= MAX_TRIALS
     if "bayesian" in names:
         most = min(most, ra.BAYESIAN_MAX_TRIALS)
     if trials > most:
@@ -153,8 +158,7 @@ def _learn(name: str, trial: ArmTrial, cfg: dict, radius: float | None, seed: in
     theta0 = validate.vector("theta0", cfg["theta0"], trial.setup.n_theta)
     trials = validate.integer("trials", cfg["trials"], 2)
     if name == "algorithm1":
-        runs_budget = 2 + (trials - 2) * 2 ** theta0.size
-        res = ra.algorithm1(trial.cost, theta0, runs_budget)
+        res = ra.algorithm1(trial.cost, theta0, _algorithm1_runs(trials, theta0.size))
     else:
         seeded = {"seed": seed} if name == "bayesian" else {}
         res = ra.learn(name, trial.cost, theta0, max(trials, 15), radius=radius, **seeded)
