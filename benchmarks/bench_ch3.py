@@ -15,6 +15,8 @@ import time
 from pathlib import Path
 
 from controllers import reference_adaptation as ra
+from controllers.identified_model import identified_model
+from ocp.force_field import RadialField
 from ocp.trial_optimum import minimise
 from verify import ch3, config
 from verify.ch3_loop import ArmTrial
@@ -39,6 +41,9 @@ def main() -> dict:
     alg1 = median_time(lambda: ra.algorithm1(trial.cost, [0.2, 0.3], 34), 3)
     qm = median_time(lambda: ra.quadratic_model(trial.cost, [0.2, 0.3], 15, radius=0.2), 3)
     bo = median_time(lambda: ra.bayesian(trial.cost, [0.2, 0.3], 15, radius=0.2), 3)
+    model = trial.model()
+    im = median_time(lambda: identified_model(trial.measure, model, RadialField.identify, [0.2, 0.3], 15,
+                                              radius=0.2), 3)
     gt = cfg["ground_truth"]
     t0 = time.perf_counter()
     minimise(trial.cost, trial.cost_and_gradient, gt["lower"], gt["upper"], grid=gt["grid"])
@@ -47,8 +52,9 @@ def main() -> dict:
     full = median_time(lambda: subprocess.run([ricl, "simulate", "ch3-ke110", "--json"], check=True,
                                               capture_output=True), 3)
     result = {"build_and_jit_s": build, "one_trial_s": one, "algorithm1_10_iterates_34_runs_s": alg1,
-              "quadratic_model_15_runs_s": qm, "bayesian_15_runs_s": bo, "ground_truth_s": truth,
-              "ricl_simulate_ch3_ke110_process_s (4 learners + ground truth)": full}
+              "quadratic_model_15_runs_s": qm, "bayesian_15_runs_s": bo,
+              "identified_model_15_runs_s": im, "ground_truth_s": truth,
+              "ricl_simulate_ch3_ke110_process_s (5 learners + ground truth)": full}
     print(json.dumps(result, indent=2))
     return result
 

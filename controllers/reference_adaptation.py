@@ -29,6 +29,8 @@ from ocp import validate
 from ocp.errors import InputError
 
 LEARNERS = ("algorithm1", "quadratic-model", "cobyqa", "bayesian")
+#: and the learner that also uses the measured force and the controller's z (:mod:`controllers.identified_model`)
+ALL_LEARNERS = (*LEARNERS, "identified-model")
 
 
 @dataclass
@@ -342,21 +344,25 @@ class ReferenceAdaptation:
     """A reference-adaptation learner (section 3.2) for a user's trials.
 
     ``run(trial)`` calls ``trial(theta) -> V`` (one closed-loop run of the robot, its measured
-    cost (3.9)) at most ``trials`` times and returns the :class:`LearningResult`.
+    cost (3.9)) at most ``trials`` times and returns the :class:`LearningResult`.  For
+    ``"identified-model"``, ``trial(theta)`` returns the run's record instead (``V`` and the samples
+    ``x``, ``f``, ``z``), and ``run`` also takes ``model=`` and ``identify=`` (see
+    :func:`controllers.identified_model.identified_model`).
 
-    Parameters: ``learner`` (one of LEARNERS; "algorithm1" is the thesis's), ``theta0`` (the
+    Parameters: ``learner`` (one of ALL_LEARNERS; "algorithm1" is the thesis's), ``theta0`` (the
     initial trajectory parameter), ``trials`` (closed-loop runs), and the learner's options:
     ``eta`` (Algorithm 1's rate scale, 0 < eta < 2), ``probe`` (its first step), ``radius`` (the
-    model-based learners' initial trust radius, in theta's units; the Bayesian learner searches
-    theta0 +- 4 radius), ``seed`` (the Bayesian learner's candidate sets).
+    model-based learners' initial trust radius, in theta's units; the Bayesian and identified-model
+    learners search theta0 +- 4 radius), ``seed`` (the Bayesian learner's candidate sets).
     """
 
     def __init__(self, learner: str = "algorithm1", theta0=(0.2, 0.3), trials: int = 10, eta: float = 1.0,
                  probe: float = 0.05, radius: float = 0.1, seed: int = 0):
-        if learner not in LEARNERS:
-            raise InputError("learner", f"must be one of {', '.join(LEARNERS)}; got {learner!r}")
+        if learner not in ALL_LEARNERS:
+            raise InputError("learner", f"must be one of {', '.join(ALL_LEARNERS)}; got {learner!r}")
         self.learner, self.theta0 = learner, validate.vector("theta0", theta0)
-        self.trials = _budget(trials, BAYESIAN_MAX_TRIALS if learner == "bayesian" else MAX_TRIALS)
+        self.trials = _budget(trials, MAX_TRIALS if learner in ("algorithm1", "quadratic-model", "cobyqa")
+                              else BAYESIAN_MAX_TRIALS)
         eta = _rate(eta)   # every option is checked, also those this learner leaves unused
         probe, radius = validate.positive("probe", probe), validate.positive("radius", radius)
         seed = validate.integer("seed", seed, 0)
@@ -365,5 +371,14 @@ class ReferenceAdaptation:
         else:
             self.options = {"radius": radius, **({"seed": seed} if learner == "bayesian" else {})}
 
-    def run(self, trial: Callable) -> LearningResult:
-        return learn(self.learner, trial, self.theta0, self.trials, **self.options)
+    def run(self, trial: Callable, *, model=None, identify: Callable | None = None) -> LearningResult:
+        if self.learner != "identified-model":
+            return learn(self.learner, trial, self.theta0, self.trials, **self.options)
+        if model is None or identify is None:
+            raise InputError("model" if model is None else "identify",
+                             "the identified-model learner needs model= (V predicted from theta, an environment "
+                             "and z, e.g. ocp.impedance_model.ImpedanceModel) and identify= (the environment fitted "
+                             "to contact samples, e.g. ocp.force_field.RadialField.identify)")
+        from .identified_model import identified_model
+
+        return identified_model(trial, model, identify, self.theta0, self.trials, **self.options)

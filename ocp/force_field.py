@@ -1,5 +1,9 @@
 """Environments of chapter 3 as CasADi expressions: the radial force field (3.49) and a
-stiff 1-D wall (the deformable surface of the experiment in 3.5)."""
+stiff 1-D wall (the deformable surface of the experiment in 3.5).
+
+Each also identifies its numbers from measured interaction: ``identify(X, F)`` fits them to the
+positions X (k, 2) [m] where a force F (k, 2) [N] was measured, by linear least squares on the
+samples in contact, and returns None when the samples cannot determine them."""
 
 from __future__ import annotations
 
@@ -42,6 +46,31 @@ class RadialField:
         x = ca.SX.sym("x", 2)
         return ca.Function("field", [x], [self.force(x)], ["x"], ["f"])
 
+    @classmethod
+    def identify(cls, X, F) -> RadialField | None:
+        """The field (3.49) that explains forces F measured at positions X.
+
+        Inside the disc each force points away from the centre c, so c is the least-squares
+        intersection of the lines through X_k along F_k; then |F_k| = K_E r0 - K_E |X_k - c| is
+        linear in (K_E r0, K_E).  Exact for noise-free samples.  None with fewer than three
+        contact samples or (nearly) parallel forces, which leave c undetermined.
+        """
+        X, F = _contact(X, F)
+        if len(X) < 3:
+            return None
+        mag = np.linalg.norm(F, axis=1)
+        n = F / mag[:, None]
+        P = np.eye(2)[None] - n[:, :, None] * n[:, None, :]    # projections across each force line
+        A = P.sum(axis=0)
+        if np.linalg.cond(A) > 1e8:
+            return None
+        c = np.linalg.solve(A, np.einsum("kij,kj->i", P, X))
+        d = np.linalg.norm(X - c, axis=1)
+        (k_r0, k), *_ = np.linalg.lstsq(np.column_stack([np.ones_like(d), -d]), mag, rcond=None)
+        if not (k > 0 and k_r0 > 0):
+            return None
+        return cls(c, k_r0 / k, k)
+
 
 @dataclass(frozen=True)
 class Wall:
@@ -68,3 +97,26 @@ class Wall:
         e = np.zeros(2)
         e[self.axis] = 1.0
         return -p[1] * pen * ca.DM(e)
+
+    @classmethod
+    def identify(cls, X, F, axis: int = 0) -> Wall | None:
+        """The wall that explains forces F measured at positions X: F_axis = -k x_axis + k position
+        on the contact samples, linear in (k, k position).  None with fewer than three contact
+        samples or no spread of their penetration."""
+        X, F = _contact(X, F)
+        if len(X) < 3 or np.ptp(X[:, axis]) <= 1e-9 * max(1.0, np.abs(X[:, axis]).max()):
+            return None
+        (slope, icpt), *_ = np.linalg.lstsq(np.column_stack([X[:, axis], np.ones(len(X))]), F[:, axis], rcond=None)
+        if not slope < 0:
+            return None
+        return cls(icpt / -slope, -slope, axis)
+
+
+def _contact(X, F) -> tuple[np.ndarray, np.ndarray]:
+    """The finite samples with a force above round-off (1e-9 of the largest)."""
+    X, F = np.asarray(X, float).reshape(-1, 2), np.asarray(F, float).reshape(-1, 2)
+    ok = np.isfinite(X).all(axis=1) & np.isfinite(F).all(axis=1)
+    X, F = X[ok], F[ok]
+    mag = np.linalg.norm(F, axis=1)
+    keep = mag > 1e-9 * mag.max() if mag.size and mag.max() > 0 else np.zeros(mag.size, bool)
+    return X[keep], F[keep]

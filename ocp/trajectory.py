@@ -49,6 +49,27 @@ def minimum_jerk(theta, x0, xf, s):
     return x0 + np.multiply.outer(p * np.asarray(theta, float), xf - x0)
 
 
+#: the reference parametrisations of chapter 3: (3.45) with theta in R^2, (3.50) with a scalar theta
+PARAMETRISATIONS = ("quadratic", "minimum-jerk")
+
+
+def reference_path(parametrisation: str, theta, x0, xf, s):
+    """x_r(theta, s) of a parametrisation: the quadratic Bezier (3.45) or the minimum-jerk form (3.50)."""
+    if parametrisation == "quadratic":
+        return quadratic_reference(theta, x0, xf, s)
+    return minimum_jerk(theta, x0, xf, s)
+
+
+def task_path(parametrisation: str, x0, xf, s):
+    """The task trajectory x_t(s) a reference is scored against in (3.9): (3.46) for the quadratic
+    parametrisation, uniform motion from x0 to xf for the minimum-jerk one (3.5.1)."""
+    if parametrisation == "quadratic":
+        return task_trajectory(x0, xf, s)
+    import casadi as ca
+
+    return ca.DM(np.asarray(x0, float)) + ca.DM(np.asarray(xf, float) - np.asarray(x0, float)) * s
+
+
 def _symbolic(v) -> bool:
     import casadi as ca
 

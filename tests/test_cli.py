@@ -311,7 +311,7 @@ def test_ch3_scenario_names_learners(capsys):
     assert main(["scenarios", "ch3-ke110", "--json"]) == 0
     params = json.loads(capsys.readouterr().out)
     assert params["learner"] == "algorithm1"
-    assert set(params["compare"]) == {"quadratic-model", "cobyqa", "bayesian"}
+    assert set(params["compare"]) == {"quadratic-model", "cobyqa", "bayesian", "identified-model"}
     assert params["field"] == {"center": [-0.1, 0.25], "radius": 0.27, "stiffness": 110.0}
 
 

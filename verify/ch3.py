@@ -11,25 +11,29 @@ a function of theta (the thesis does not say).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
 from controllers import reference_adaptation as ra
+from controllers.identified_model import identified_model
 from controllers.impedance import gains
 from ocp import validate
 from ocp.arm import NAMED, TwoLinkArm
 from ocp.errors import InputError, NumericalError
 from ocp.force_field import RadialField, Wall
 from ocp.simulate import Trace
+from ocp.trajectory import PARAMETRISATIONS
 from ocp.trial_optimum import Optimum, minimise
 
 from . import arm_properties, config
-from .ch3_loop import PARAMETRISATIONS, ArmTrial, TrialSetup
+from .ch3_loop import ArmTrial, TrialSetup
 from .claims import Check, Claim
 
 ARMS = NAMED
+LEARNERS = ra.ALL_LEARNERS
 
 SCHEMA = {
     "arm": "table-3.1",
@@ -46,7 +50,7 @@ SCHEMA = {
     "trials": 10,
     "learner": "algorithm1",
     "learner_radius": None,
-    "compare": ["quadratic-model", "cobyqa", "bayesian"],
+    "compare": ["quadratic-model", "cobyqa", "bayesian", "identified-model"],
     "ground_truth": {"lower": [-0.3, -0.2], "upper": [0.6, 0.8], "grid": 7},
     "dt": 1e-3,
     "seed": 0,
@@ -138,12 +142,12 @@ def _algorithm1_runs(iterates: int, m: int) -> int:
 def _trials_fit(trials, names: set, m: int) -> int:
     """``trials`` (Algorithm 1's iterates; the others' runs, at least 15), checked before any run
     against the learners' budgets: Algorithm 1's 2 + (trials - 2) 2^m runs and the Bayesian
-    learner's runs within their limits (:data:`ra.MAX_TRIALS`, :data:`ra.BAYESIAN_MAX_TRIALS`)."""
+    and identified-model learners' runs within their limits (:data:`ra.MAX_TRIALS`, :data:`ra.BAYESIAN_MAX_TRIALS`)."""
     trials = validate.integer("trials", trials, 2)
     most = ra.MAX_TRIALS
     if "algorithm1" in names:
         most = min(most, (ra.MAX_TRIALS - 2) // 2**m + 2)   # the largest with _algorithm1_runs <= MAX_TRIALS
-    if "bayesian" in names:
+    if names & {"bayesian", "identified-model"}:
         most = min(most, ra.BAYESIAN_MAX_TRIALS)
     if trials > most:
         raise InputError("trials", f"at most {most} with the learners {', '.join(sorted(names))} (Algorithm 1 runs "
@@ -159,20 +163,28 @@ def _learn(name: str, trial: ArmTrial, cfg: dict, radius: float | None, seed: in
     trials = validate.integer("trials", cfg["trials"], 2)
     if name == "algorithm1":
         res = ra.algorithm1(trial.cost, theta0, _algorithm1_runs(trials, theta0.size))
+    elif name == "identified-model":
+        res = identified_model(trial.measure, trial.model(), _identifier(trial.setup.environment), theta0,
+                               max(trials, 15), radius=radius)
     else:
         seeded = {"seed": seed} if name == "bayesian" else {}
         res = ra.learn(name, trial.cost, theta0, max(trials, 15), radius=radius, **seeded)
     return LearnerRun(name, res, len(res.V), time.perf_counter() - t0)
 
 
+def _identifier(env):
+    """How the identified-model learner fits an environment of this kind (its numbers are not passed on)."""
+    return functools.partial(Wall.identify, axis=env.axis) if isinstance(env, Wall) else RadialField.identify
+
+
 def run(cfg: dict) -> Ch3Run:
     t0 = time.perf_counter()
-    if cfg["learner"] not in ra.LEARNERS:
-        raise InputError("learner", f"must be one of {', '.join(ra.LEARNERS)}; got {cfg['learner']!r}")
+    if cfg["learner"] not in LEARNERS:
+        raise InputError("learner", f"must be one of {', '.join(LEARNERS)}; got {cfg['learner']!r}")
     compare = cfg["compare"] if isinstance(cfg["compare"], list) else [cfg["compare"]]
     for n in compare:
-        if n not in ra.LEARNERS:
-            raise InputError("compare", f"entries must be among {', '.join(ra.LEARNERS)}; got {n!r}")
+        if n not in LEARNERS:
+            raise InputError("compare", f"entries must be among {', '.join(LEARNERS)}; got {n!r}")
     trial = ArmTrial(setup(cfg))
     m = trial.setup.n_theta
     try:   # the sizes first: they follow the parametrisation, which a user may just have changed
@@ -436,7 +448,7 @@ CLAIMS = [
     Claim("ch3.gap", "(3.11), Algorithm 1", "Algorithm 1's final V is within 1 % of V(theta*)", "1 %",
           _gap_of("algorithm1"), _ran("algorithm1")),
     *[Claim(f"ricl.gap-{n}", "(3.11)", f"{n}'s final V is within 1 % of V(theta*) in 15 runs", "1 %",
-            _gap_of(n), _ran(n)) for n in ("quadratic-model", "cobyqa", "bayesian")],
+            _gap_of(n), _ran(n)) for n in LEARNERS[1:]],
 ]
 
 

@@ -16,10 +16,9 @@ import numpy as np
 
 from controllers.impedance import ImpedanceGains, law
 from ocp.arm import TwoLinkArm
+from ocp.impedance_model import ImpedanceModel
 from ocp.simulate import Simulator, Trace, evaluate_signals
-from ocp.trajectory import minimum_jerk, quadratic_reference, task_trajectory
-
-PARAMETRISATIONS = ("quadratic", "minimum-jerk")
+from ocp.trajectory import reference_path, task_path
 
 
 @dataclass
@@ -42,6 +41,16 @@ class TrialSetup:
     @property
     def n_theta(self) -> int:
         return 2 if self.parametrisation == "quadratic" else 1
+
+
+@dataclass
+class Measurement:
+    """What one trial records: its cost V (3.9) and the samples (N+1, 2) of x [m], f [N] and z [m/s]."""
+
+    V: float
+    x: np.ndarray
+    f: np.ndarray
+    z: np.ndarray
 
 
 _COMPILED: dict = {}
@@ -75,10 +84,11 @@ class ArmTrial:
         self.s0 = np.concatenate([setup.q0, np.zeros(4), psi0, np.zeros(2)])
         key = _structure_key(setup)
         if key not in _COMPILED:
-            ode, signals = self._functions()
+            ode, signals, measured = self._functions()
             names = ["q1", "q2", "qd1", "qd2", "xl1", "xl2", *[f"psi_hat{i}" for i in range(5)], "V", "Zint"]
             _COMPILED[key] = {"sim": Simulator(ode, setup.dt, names, jit=True), "signals": signals,
-                              "ode": ode, "sens": None}
+                              "ode": ode, "sens": None,
+                              "measured": measured}
         self._c = _COMPILED[key]
         self.sim, self.signals, self._ode = self._c["sim"], self._c["signals"], self._c["ode"]
         self._fixed = np.concatenate([setup.environment.parameters(), np.ravel(setup.Q, order="F"),
@@ -89,15 +99,11 @@ class ArmTrial:
         return np.concatenate([np.atleast_1d(np.asarray(theta, float)), self._fixed])
     def reference(self, theta, s):
         st = self.setup
-        if st.parametrisation == "quadratic":
-            return quadratic_reference(theta, st.x_start, st.x_end, s)
-        return minimum_jerk(theta, st.x_start, st.x_end, s)
+        return reference_path(st.parametrisation, theta, st.x_start, st.x_end, s)
 
     def task(self, s):
         st = self.setup
-        if st.parametrisation == "quadratic":
-            return task_trajectory(st.x_start, st.x_end, s)
-        return ca.DM(st.x_start) + ca.DM(st.x_end - st.x_start) * s  # uniform motion (3.5.1)
+        return task_path(st.parametrisation, st.x_start, st.x_end, s)
 
     def _functions(self):
         st, arm = self.setup, self.setup.arm
@@ -131,7 +137,8 @@ class ArmTrial:
         sv_min = ca.sqrt(ca.fmin(*ca.vertsplit(ca.eig_symbolic(ca.mtimes(J.T, J)))))
         return (ca.Function("arm_trial", args, [rhs], names, ["sdot"]),
                 ca.Function("arm_signals", args, [x, x_r, x_t, f, z, W, u, tau, sv_min], names,
-                            ["x", "x_r", "x_t", "f", "z", "W", "u", "tau", "sigma_min_J"]))
+                            ["x", "x_r", "x_t", "f", "z", "W", "u", "tau", "sigma_min_J"]),
+                ca.Function("arm_measured", args, [x, f, z], names, ["x", "f", "z"]))
 
     def run(self, theta, *, signals: bool = True) -> Trace:
         """One trial with parameter ``theta``; the trace's last V is V(theta) of (3.9)."""
@@ -140,6 +147,21 @@ class ArmTrial:
         if signals:
             tr.signals.update(evaluate_signals(self.signals, tr, p))
         return tr
+
+    def measure(self, theta) -> Measurement:
+        """One trial as the robot records it: V(theta) of (3.9) and, at every sample, the position x,
+        the force f and the controller's sliding variable z (3.33)."""
+        p = self.parameters(theta)
+        tr = self.sim.run(self.s0, self.n_steps, p=p)
+        sig = evaluate_signals(self._c["measured"], tr, p)
+        return Measurement(float(tr.x[-1, 11]), sig["x"], sig["f"], sig["z"])
+
+    def model(self) -> ImpedanceModel:
+        """The learner-side model of this trial (:class:`ocp.impedance_model.ImpedanceModel`): the
+        controller's own gains, the environment's kind (not its numbers), the task and the weights."""
+        st = self.setup
+        return ImpedanceModel(st.gains, st.environment, st.parametrisation, st.x_start, st.x_end, st.duration,
+                              st.dt, st.Q, st.R)
 
     def cost(self, theta) -> float:
         """V(theta) of (3.9), measured from one trial."""

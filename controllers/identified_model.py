@@ -1,0 +1,129 @@
+r"""Reference adaptation on an identified model: ricl's addition to section 3.2, not the thesis's.
+
+Algorithm 1 and the learners of :mod:`controllers.reference_adaptation` see only the measured
+cost V(theta) of (3.9).  A robot measures more: the interaction force f (the control law (3.34)
+uses it), and its controller knows its own sliding variable z = x' - x_v (3.33).  This learner
+uses both, and never reads the environment or the arm:
+
+1. the contact samples of every trial so far identify the environment's numbers (``identify``,
+   e.g. :meth:`ocp.force_field.RadialField.identify`, exact for noise-free forces);
+2. a model predicts V(theta) in that environment with the best trial's z(t) as input
+   (``model``, e.g. :class:`ocp.impedance_model.ImpedanceModel`, which reproduces that trial); the
+   next trial is the model's minimum over the search box theta0 +- half_width (a 9^m grid, then
+   Nelder-Mead from the two best grid points), within a trust region around the best trial;
+3. a trial that gains less than a quarter of the predicted decrease halves the trust region (to
+   half that step).  At the second such trial, or when the model proposes a parameter already
+   run, the model's error is what is left (chiefly how z itself reacts to contact, which the
+   model holds fixed), and the remaining runs go to COBYQA on the measured cost, started at the
+   best trial with radius ``polish_radius``.
+
+A failed trial (V non-finite: the arm left its workspace) halves the trust region but does not
+count as a model failure, since the model does not know the workspace.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from ocp import validate
+
+from .reference_adaptation import BAYESIAN_MAX_TRIALS, LearningResult, _budget, _finite, cobyqa
+
+#: predicted-to-actual decrease ratio below which a model step counts as a failure (trust-region rule)
+ACCEPT = 0.25
+#: model failures before the measured-cost polish takes over
+FAILURES = 2
+
+
+def identified_model(measure: Callable, model, identify: Callable, theta0, trials: int, *, radius: float = 0.1,
+                     half_width: float | None = None, polish_radius: float | None = None,
+                     grid: int = 9) -> LearningResult:
+    """Learn theta in ``trials`` closed-loop runs (see the module docstring).
+
+    Parameters
+    ----------
+    measure : theta -> a trial's record with ``V`` (3.9) and samples ``x``, ``f``, ``z`` (N+1, 2) each.
+    model : has ``costs(thetas, environment, z) -> V`` for rows ``thetas``; ``environment`` None means no force.
+    identify : (X, F) -> an environment, or None when the contact samples do not determine one.
+    theta0 : the first trial.  radius : the scale of theta [its units]; the search box is
+        theta0 +- half_width (default 4 radius), the polish starts with ``polish_radius`` (default 0.1 radius).
+    grid : points per axis of the model's first, global search.
+    """
+    from scipy.optimize import minimize
+
+    theta0 = validate.vector("theta0", theta0)
+    trials = _budget(trials, BAYESIAN_MAX_TRIALS)
+    radius = validate.positive("radius", radius)
+    half = validate.positive("half_width", 4.0 * radius if half_width is None else half_width)
+    polish = validate.positive("polish_radius", 0.1 * radius if polish_radius is None else polish_radius)
+    grid = validate.integer("grid", grid, 2)
+    m = theta0.size
+    res, records = LearningResult(), []
+
+    def run(theta) -> int:
+        rec = measure(theta)
+        records.append(rec)
+        i = res.record(theta, rec.V)
+        if not res.accepted or _finite(res.V[i]) < _finite(res.V[res.accepted[-1]]):
+            res.accepted.append(i)
+        return i
+
+    run(theta0)
+    unit = np.stack(np.meshgrid(*[np.linspace(-1.0, 1.0, grid)] * m), axis=-1).reshape(-1, m)
+    delta, failures, env = half, 0, None
+    while len(res.V) < trials:
+        b = res.accepted[-1]
+        if not np.isfinite(res.V[b]):
+            res.notes.append("every run failed (non-finite V): no trial to model")
+            break
+        found = identify(*_contact_samples(records))
+        env = found if found is not None else env
+        tb, zb = res.thetas[b], records[b].z
+        lo, hi = np.maximum(tb - delta, theta0 - half), np.minimum(tb + delta, theta0 + half)
+
+        def predicted(th, zb=zb, env=env):
+            v = model.costs(th, env, zb)
+            return np.where(np.isfinite(v), v, np.inf)
+
+        cands = lo + (hi - lo) * (unit + 1.0) / 2.0
+        vals = predicted(cands)
+        th_new, v_new = cands[np.argmin(vals)], float(np.min(vals))
+        spacing, bounds = (hi - lo) / (grid - 1), list(zip(lo, hi, strict=True))
+        for c in cands[np.argsort(vals)[:2]]:   # Nelder-Mead from the two best, first simplex one grid cell
+            simplex = np.vstack([c, c + np.diag(np.where(c + spacing <= hi, spacing, -spacing))])
+            r = minimize(lambda th: predicted(th[None])[0], c, method="Nelder-Mead", bounds=bounds,
+                         options={"xatol": 1e-4 * radius, "fatol": 1e-7 * abs(v_new), "maxfev": 200,
+                                  "initial_simplex": simplex})
+            if r.fun < v_new:
+                th_new, v_new = np.clip(r.x, lo, hi), float(r.fun)
+        if np.min(np.linalg.norm(np.array(res.thetas) - th_new, axis=1)) < 1e-6 * radius:
+            failures = FAILURES   # the model has nothing new to propose
+        else:
+            decrease = float(predicted(tb[None])[0]) - v_new
+            i = run(th_new)
+            if not np.isfinite(res.V[i]):
+                delta = 0.5 * np.linalg.norm(th_new - tb)
+            elif decrease <= 0 or (res.V[b] - res.V[i]) / decrease < ACCEPT:
+                delta = 0.5 * np.linalg.norm(th_new - tb)
+                failures += 1
+        if failures >= FAILURES and len(res.V) < trials:
+            tb, Vb, start = res.thetas[res.accepted[-1]], res.V[res.accepted[-1]], len(res.V)
+
+            def again(th, tb=tb, Vb=Vb):   # COBYQA's first evaluation is its start, already run
+                if np.array_equal(np.asarray(th, float), tb):
+                    return Vb
+                return res.V[run(th)] if len(res.V) < trials else np.inf
+
+            cobyqa(again, tb, trials - len(res.V) + 1, radius=polish)
+            res.notes.append(f"runs {start + 1}-{len(res.V)}: COBYQA on the measured cost from the best run "
+                             f"(radius {polish:.3g}), after {failures} model steps that gained < {ACCEPT:g} of "
+                             "their predicted decrease")
+            break
+    return res
+
+
+def _contact_samples(records) -> tuple[np.ndarray, np.ndarray]:
+    """Every trial's positions and forces, stacked (the environment keeps only the contact ones)."""
+    return np.vstack([r.x for r in records]), np.vstack([r.f for r in records])

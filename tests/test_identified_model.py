@@ -1,0 +1,144 @@
+"""The identified-model learner's parts: environment identification from measured forces, the
+impedance model of a trial, and the learner on a trial whose optimum no cost-only learner finds."""
+
+import casadi as ca
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from controllers.identified_model import identified_model
+from ocp.force_field import RadialField, Wall
+from verify import ch3, config
+from verify.ch3_loop import ArmTrial
+
+
+def forces(env, X):
+    fn = ca.Function("f", [x := ca.SX.sym("x", 2)], [env.force(x)])
+    return np.array([np.asarray(fn(p)).ravel() for p in X])
+
+
+def test_radial_field_is_identified_from_its_forces(rng):
+    true = RadialField([-0.1, 0.25], 0.27, 110.0)
+    X = rng.uniform(-0.4, 0.5, (300, 2))
+    found = RadialField.identify(X, forces(true, X))
+    # exact up to the 1e-12 m^2 that regularises |x - c| in force(): measured 1e-11 m, 2e-10 relative
+    np.testing.assert_allclose(found.center, true.center, atol=1e-9)
+    assert found.radius == pytest.approx(true.radius, rel=1e-8)
+    assert found.stiffness == pytest.approx(true.stiffness, rel=1e-7)
+
+
+def test_identification_needs_contact(rng):
+    X = rng.uniform(-0.4, 0.5, (50, 2))
+    assert RadialField.identify(X, np.zeros_like(X)) is None
+    F = np.tile([1.0, 0.0], (50, 1))             # parallel forces: the centre is anywhere on a line
+    assert RadialField.identify(X, F) is None
+    nan = np.full_like(X, np.nan)                 # a failed run's samples are ignored
+    assert RadialField.identify(nan, nan) is None
+
+
+def test_wall_is_identified_from_its_forces(rng):
+    true = Wall(0.015, 1000.0, axis=1)
+    X = rng.uniform(-0.05, 0.05, (100, 2))
+    found = Wall.identify(X, forces(true, X), axis=1)
+    assert found.position == pytest.approx(0.015, abs=1e-12) and found.stiffness == pytest.approx(1000.0, rel=1e-12)
+    assert Wall.identify(X[:2], forces(true, X[:2]), axis=1) is None
+
+
+@pytest.fixture(scope="module")
+def trial():
+    return ArmTrial(ch3.setup(config.merge(ch3.SCHEMA, {})))
+
+
+def test_model_reproduces_the_trial_its_z_comes_from(trial):
+    """With the measured z as input the model's V is the trial's: the difference is the z held at each
+    step's mean (second order in dt): measured 3.9e-6 relative at dt = 1 ms and 1.0e-6 at 0.5 ms."""
+    import dataclasses
+
+    errs = []
+    for t in (trial, ArmTrial(dataclasses.replace(trial.setup, dt=trial.setup.dt / 2))):
+        m = t.measure([0.25, 0.3])
+        env = RadialField.identify(m.x, m.f)
+        errs.append(abs(t.model().costs([[0.25, 0.3]], env, m.z)[0] / m.V - 1))
+    assert errs[0] < 1e-5 and errs[0] / errs[1] > 3
+
+
+def test_model_with_z_zero_is_the_target_impedance(trial):
+    """z = 0, no field: M_D x'' + C_D x' + G_D (x - x_r) = 0 (3.25) integrated independently (scipy, rtol 1e-10)."""
+    st, theta = trial.setup, np.array([0.1, 0.4])
+    M, C, G = (np.asarray(getattr(st.gains, k)) for k in ("M_D", "C_D", "G_D"))
+
+    def x_r(t):
+        s = min(t / st.duration, 1.0)
+        return (1 - s) ** 2 * st.x_start + 2 * s * (1 - s) * theta + s**2 * st.x_end
+
+    def x_t(t):
+        s = min(t / st.duration, 1.0)
+        return (1 - s) ** 2 * st.x_start + s**2 * st.x_end
+
+    def rhs(t, y):
+        x, v = y[:2], y[2:4]
+        e = x - x_t(t)
+        return np.concatenate([v, np.linalg.solve(M, -C @ v - G @ (x - x_r(t))), [e @ st.Q @ e]])
+
+    sol = solve_ivp(rhs, (0, st.duration), np.zeros(5), rtol=1e-10, atol=1e-13, max_step=0.01)
+    V_model = trial.model().costs([theta], None, np.zeros((trial.n_steps + 1, 2)))[0]
+    assert V_model == pytest.approx(sol.y[4, -1], rel=1e-8)
+
+
+def test_learner_finds_the_optimum_that_cost_only_learners_miss():
+    """ch3-r100 (R = 100): V* sits at the foot of a cliff, 0.27 m from theta0; Bayesian 29.6 %,
+    COBYQA 16.6 % after 15 runs.  The identified-model learner ends within 0.01 % of the ground truth."""
+    cfg = config.merge(ch3.SCHEMA, {"weights": {"Q": 1.0, "R": 100.0}})
+    trial = ArmTrial(ch3.setup(cfg))
+    res = identified_model(trial.measure, trial.model(), RadialField.identify, cfg["theta0"], 15, radius=0.2)
+    assert len(res.V) <= 15
+    # BFGS on the simulated V from the learner's result (the ground truth's local step) gains nothing
+    from scipy.optimize import minimize
+
+    opt = minimize(lambda th: trial.cost_and_gradient(th), res.theta, jac=True, method="BFGS")
+    assert res.V_final <= opt.fun * (1 + 1e-4)
+    assert np.linalg.norm(res.theta - np.asarray(cfg["theta0"])) > 0.2   # it left theta0's basin
+
+
+class _Record:
+    def __init__(self, V):
+        self.V, self.x, self.f, self.z = V, np.zeros((3, 2)), np.zeros((3, 2)), np.zeros((3, 2))
+
+
+class _Model:
+    """A model of V (no environment, no z): ``shift`` moves its minimum away from the true one."""
+
+    def __init__(self, V, shift=(0.0, 0.0)):
+        self.V, self.shift, self.calls = V, np.asarray(shift), 0
+
+    def costs(self, thetas, environment, z):
+        self.calls += 1
+        return np.array([self.V(th - self.shift) for th in np.asarray(thetas, float).reshape(-1, 2)])
+
+
+def two_basins(theta):
+    """A shallow basin at theta0 = 0 and the deeper one at [0.5, -0.3]."""
+    th = np.asarray(theta, float)
+    return 1.0 - 0.3 * np.exp(-th @ th / 0.02) - np.exp(-np.sum((th - [0.5, -0.3]) ** 2) / 0.05)
+
+
+def test_an_exact_model_sends_the_second_run_to_the_global_minimum():
+    res = identified_model(lambda th: _Record(two_basins(th)), _Model(two_basins), lambda X, F: None,
+                           [0.0, 0.0], 15, radius=0.2)
+    np.testing.assert_allclose(res.thetas[1], [0.5, -0.3], atol=1e-3)   # Nelder-Mead's xatol: 2e-5
+    assert len(res.V) <= 15 and res.V_final == pytest.approx(two_basins([0.5, -0.3]), abs=1e-6)
+
+
+def test_a_wrong_model_hands_over_to_the_measured_cost():
+    """The model's minimum is 5 cm off: its steps fail the ratio test twice, then COBYQA on the
+    measured cost finishes within the budget."""
+    res = identified_model(lambda th: _Record(two_basins(th)), _Model(two_basins, (0.05, 0.0)), lambda X, F: None,
+                           [0.0, 0.0], 15, radius=0.2)
+    assert len(res.V) == 15 and res.notes and "COBYQA" in res.notes[0]
+    assert res.V_final - two_basins([0.5, -0.3]) < 1e-4
+
+
+def test_failed_runs_are_survived_and_reported():
+    res = identified_model(lambda th: _Record(float("nan")), _Model(two_basins), lambda X, F: None,
+                           [0.0, 0.0], 15, radius=0.2)
+    assert len(res.V) == 1 and "every run failed" in res.notes[0]
