@@ -51,7 +51,7 @@ def trial():
 
 def test_model_reproduces_the_trial_its_z_comes_from(trial):
     """With the measured z as input the model's V is the trial's: the difference is the z held at each
-    step's mean (second order in dt): measured 3.9e-6 relative at dt = 1 ms and 1.0e-6 at 0.5 ms."""
+    step's mean (second order in dt): measured 4.2e-6 relative at dt = 1 ms, 1.1e-6 at 0.5 ms, 2.6e-7 at 0.25 ms."""
     import dataclasses
 
     errs = []
@@ -142,3 +142,16 @@ def test_failed_runs_are_survived_and_reported():
     res = identified_model(lambda th: _Record(float("nan")), _Model(two_basins), lambda X, F: None,
                            [0.0, 0.0], 15, radius=0.2)
     assert len(res.V) == 1 and "every run failed" in res.notes[0]
+
+
+def test_factory_runs_the_identified_model_learner():
+    import controllers
+    from ocp.errors import InputError
+
+    learner = controllers.make("reference-adaptation", learner="identified-model", theta0=[0.0, 0.0], trials=15,
+                               radius=0.2)
+    res = learner.run(lambda th: _Record(two_basins(th)), model=_Model(two_basins), identify=lambda X, F: None)
+    np.testing.assert_allclose(res.thetas[1], [0.5, -0.3], atol=1e-3)
+    with pytest.raises(InputError) as e:
+        learner.run(lambda th: _Record(two_basins(th)))
+    assert e.value.field == "model" and "identify=" in str(e.value)
