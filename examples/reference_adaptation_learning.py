@@ -1,21 +1,27 @@
 """Reference adaptation (section 3.2) on your own trials: make("reference-adaptation").run(trial).
 
 Each trial is one closed-loop run of the chapter-3 arm in the radial force field (3.49) under
-adaptive impedance control; the learner sees only the measured cost V(theta) of (3.9).  The
-thesis's Algorithm 1, the quadratic-model learner and Bayesian optimisation get the same 15 runs.
+adaptive impedance control.  The thesis's Algorithm 1, the quadratic-model learner and Bayesian
+optimisation see only the measured cost V(theta) of (3.9); the identified-model learner also sees
+the run's positions, forces and the controller's z, fits the field to the forces and learns on a
+model of the loop.  All get the same 15 runs, on ch3-r100 (R = 100), where V* sits at a cliff.
 """
 
 import controllers
-from verify import ch3
+from ocp.force_field import RadialField
+from verify import ch3, config
 from verify.ch3_loop import ArmTrial
 
 
 def main() -> dict:
-    trial = ArmTrial(ch3.setup(ch3.SCHEMA))        # ch3-ke110: K_E = 110 N/m, Q = R = 1, 4 s per run
+    trial = ArmTrial(ch3.setup(config.merge(ch3.SCHEMA, {"weights": {"R": 100.0}})))   # 4 s per run
     out = {}
-    for learner in ("algorithm1", "quadratic-model", "bayesian"):
-        res = controllers.make("reference-adaptation", learner=learner, theta0=[0.2, 0.3], trials=15,
-                               radius=0.2).run(trial.cost)
+    for learner in ("algorithm1", "quadratic-model", "bayesian", "identified-model"):
+        make = controllers.make("reference-adaptation", learner=learner, theta0=[0.2, 0.3], trials=15, radius=0.2)
+        if learner == "identified-model":   # trial.measure returns V and the samples x, f, z of the run
+            res = make.run(trial.measure, model=trial.model(), identify=RadialField.identify)
+        else:
+            res = make.run(trial.cost)
         out[learner] = res.V_final
         print(f"{learner:16s} {len(res.V)} runs, V: {res.V[0]:.4f} -> {res.V_final:.4f}, theta = {res.theta.round(3)}")
     return out
@@ -23,4 +29,4 @@ def main() -> dict:
 
 if __name__ == "__main__":
     V = main()
-    assert max(V["quadratic-model"], V["bayesian"]) < V["algorithm1"]
+    assert V["identified-model"] < min(V["quadratic-model"], V["bayesian"]) < V["algorithm1"]
