@@ -195,3 +195,16 @@ def test_a_trials_budget_beyond_the_learners_limit_is_refused_before_any_run(nam
     with pytest.raises(InputError, match=f"at most {most}"):
         ra.learn(name, lambda th: runs.append(th) or bowl(th), [0.0, 0.0], most + 1)
     assert runs == []
+
+
+@pytest.mark.parametrize("names, most, why", [
+    ({"identified-model"}, ra.BAYESIAN_MAX_TRIALS, "identified-model learner"),
+    ({"algorithm1", "cobyqa"}, 2501, "Algorithm 1 runs 2^m = 4"),
+    ({"cobyqa"}, ra.MAX_TRIALS, "at most 10000 runs")])
+def test_the_scenario_trials_limit_names_the_learner_that_sets_it(names, most, why):
+    import re
+
+    ch3._trials_fit(most, names, 2)
+    with pytest.raises(InputError, match=f"at most {most} with .*{re.escape(why)}") as e:
+        ch3._trials_fit(most + 1, names, 2)
+    assert ("bayesian" in str(e.value)) == ("bayesian" in names)

@@ -144,15 +144,19 @@ def _trials_fit(trials, names: set, m: int) -> int:
     against the learners' budgets: Algorithm 1's 2 + (trials - 2) 2^m runs and the Bayesian
     and identified-model learners' runs within their limits (:data:`ra.MAX_TRIALS`, :data:`ra.BAYESIAN_MAX_TRIALS`)."""
     trials = validate.integer("trials", trials, 2)
-    most = ra.MAX_TRIALS
-    if "algorithm1" in names:
-        most = min(most, (ra.MAX_TRIALS - 2) // 2**m + 2)   # the largest with _algorithm1_runs <= MAX_TRIALS
-    if names & {"bayesian", "identified-model"}:
-        most = min(most, ra.BAYESIAN_MAX_TRIALS)
+    limits = {}   # learner -> (most trials, why)
+    if "algorithm1" in names:   # the largest with _algorithm1_runs <= MAX_TRIALS
+        limits["algorithm1"] = ((ra.MAX_TRIALS - 2) // 2**m + 2, f"Algorithm 1 runs 2^m = {2**m} trials an iterate, "
+                                f"at most {ra.MAX_TRIALS} runs")
+    for name, does in (("bayesian", "refits its kriging model"), ("identified-model", "fits and searches its model")):
+        if name in names:
+            limits[name] = (ra.BAYESIAN_MAX_TRIALS, f"the {name} learner {does} again after every run, at most "
+                            f"{ra.BAYESIAN_MAX_TRIALS}")
+    most = min([ra.MAX_TRIALS, *(n for n, _ in limits.values())])
     if trials > most:
-        raise InputError("trials", f"at most {most} with the learners {', '.join(sorted(names))} (Algorithm 1 runs "
-                         f"2^m = {2**m} trials an iterate, at most {ra.MAX_TRIALS} runs; the Bayesian learner refits "
-                         f"its model to every run, at most {ra.BAYESIAN_MAX_TRIALS}); got {trials}")
+        why = "; ".join(w for n, w in limits.values() if n == most) or f"at most {ra.MAX_TRIALS} runs"
+        raise InputError("trials", f"at most {most} with the learners {', '.join(sorted(names))} ({why}); "
+                         f"got {trials}")
     return trials
 
 
