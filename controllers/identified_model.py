@@ -99,7 +99,7 @@ def identified_model(measure: Callable, model, identify: Callable, theta0, trial
             if r.fun < v_new:
                 th_new, v_new = np.clip(r.x, lo, hi), float(r.fun)
         if np.min(np.linalg.norm(np.array(res.thetas) - th_new, axis=1)) < 1e-6 * radius:
-            failures = FAILURES   # the model has nothing new to propose
+            failures, why = FAILURES, "the model's minimum had been run already"
         else:
             decrease = float(predicted(tb[None])[0]) - v_new
             i = run(th_new)
@@ -108,6 +108,7 @@ def identified_model(measure: Callable, model, identify: Callable, theta0, trial
             elif decrease <= 0 or (res.V[b] - res.V[i]) / decrease < ACCEPT:
                 delta = 0.5 * np.linalg.norm(th_new - tb)
                 failures += 1
+                why = f"{failures} model steps gained < {ACCEPT:g} of their predicted decrease"
         if failures >= FAILURES and len(res.V) < trials:
             tb, Vb, start = res.thetas[res.accepted[-1]], res.V[res.accepted[-1]], len(res.V)
 
@@ -118,8 +119,7 @@ def identified_model(measure: Callable, model, identify: Callable, theta0, trial
 
             cobyqa(again, tb, trials - len(res.V) + 1, radius=polish)
             res.notes.append(f"runs {start + 1}-{len(res.V)}: COBYQA on the measured cost from the best run "
-                             f"(radius {polish:.3g}), after {failures} model steps that gained < {ACCEPT:g} of "
-                             "their predicted decrease")
+                             f"(radius {polish:.3g}): {why}")
             break
     return res
 

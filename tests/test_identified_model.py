@@ -125,16 +125,19 @@ def two_basins(theta):
 def test_an_exact_model_sends_the_second_run_to_the_global_minimum():
     res = identified_model(lambda th: _Record(two_basins(th)), _Model(two_basins), lambda X, F: None,
                            [0.0, 0.0], 15, radius=0.2)
-    np.testing.assert_allclose(res.thetas[1], [0.5, -0.3], atol=1e-3)   # Nelder-Mead's xatol: 2e-5
-    assert len(res.V) <= 15 and res.V_final == pytest.approx(two_basins([0.5, -0.3]), abs=1e-6)
+    # Nelder-Mead stops at a simplex of xatol = 1e-4 radius = 2e-5 (measured: 1e-8 from the minimum)
+    np.testing.assert_allclose(res.thetas[1], [0.5, -0.3], atol=2e-5)
+    assert len(res.V) <= 15 and res.V_final == pytest.approx(two_basins([0.5, -0.3]), abs=1e-9)
+    assert "had been run already" in res.notes[0]    # the third model step proposed the second run again
 
 
 def test_a_wrong_model_hands_over_to_the_measured_cost():
-    """The model's minimum is 5 cm off: its steps fail the ratio test twice, then COBYQA on the
-    measured cost finishes within the budget."""
+    """The model's minimum is 5 cm off: the second run lands there, the model proposes it again,
+    and COBYQA on the measured cost finishes within the budget."""
     res = identified_model(lambda th: _Record(two_basins(th)), _Model(two_basins, (0.05, 0.0)), lambda X, F: None,
                            [0.0, 0.0], 15, radius=0.2)
-    assert len(res.V) == 15 and res.notes and "COBYQA" in res.notes[0]
+    np.testing.assert_allclose(res.thetas[1], [0.55, -0.3], atol=2e-5)
+    assert len(res.V) == 15 and res.notes and "had been run already" in res.notes[0]
     assert res.V_final - two_basins([0.5, -0.3]) < 1e-4
 
 
@@ -151,7 +154,23 @@ def test_factory_runs_the_identified_model_learner():
     learner = controllers.make("reference-adaptation", learner="identified-model", theta0=[0.0, 0.0], trials=15,
                                radius=0.2)
     res = learner.run(lambda th: _Record(two_basins(th)), model=_Model(two_basins), identify=lambda X, F: None)
-    np.testing.assert_allclose(res.thetas[1], [0.5, -0.3], atol=1e-3)
+    np.testing.assert_allclose(res.thetas[1], [0.5, -0.3], atol=2e-5)
     with pytest.raises(InputError) as e:
         learner.run(lambda th: _Record(two_basins(th)))
     assert e.value.field == "model" and "identify=" in str(e.value)
+
+
+def test_steps_that_gain_less_than_predicted_hand_over_after_two():
+    """V = |theta - [0.3, 0]|^2, the model's minimum at [0.9, 0]: the step to the box edge [0.8, 0] makes V
+    worse, the next (within 0.4 m) gains 0.08 of a predicted 0.56; then COBYQA finds the minimum."""
+    def true(th):
+        return float(np.sum((np.asarray(th) - [0.3, 0.0]) ** 2))
+
+    def bowl(th):
+        return float(np.sum(np.asarray(th) ** 2))
+
+    res = identified_model(lambda th: _Record(true(th)), _Model(bowl, (0.9, 0.0)), lambda X, F: None, [0.0, 0.0], 15,
+                           radius=0.2)
+    np.testing.assert_allclose(res.thetas[1:3], [[0.8, 0.0], [0.4, 0.0]], atol=2e-5)
+    assert "2 model steps gained < 0.25" in res.notes[0]
+    assert res.V_final < 1e-6
