@@ -49,7 +49,7 @@ def identified_model(measure: Callable, model, identify: Callable, theta0, trial
     identify : (X, F) -> an environment, or None when the contact samples do not determine one.
     theta0 : the first trial.  radius : the scale of theta [its units]; the search box is
         theta0 +- half_width (default 4 radius), the polish starts with ``polish_radius`` (default 0.1 radius).
-    grid : points per axis of the model's first, global search.
+    grid : points per axis of the model's search box at each step (the first step's box is the whole search box).
     """
     from scipy.optimize import minimize
 
