@@ -47,20 +47,22 @@ class RadialField:
         return ca.Function("field", [x], [self.force(x)], ["x"], ["f"])
 
     @classmethod
-    def identify(cls, X, F) -> RadialField | None:
+    def identify(cls, X, F, noise: float = 0.0) -> RadialField | None:
         """The field (3.49) that explains forces F measured at positions X.
 
         Inside the disc each force points away from the centre c, so c is the least-squares
         intersection of the lines through X_k along F_k; then |F_k| = K_E r0 - K_E |X_k - c| is
-        linear in (K_E r0, K_E).  Exact for noise-free samples.  None with fewer than three
-        contact samples or (nearly) parallel forces, which leave c undetermined.
+        linear in (K_E r0, K_E).  Exact for noise-free samples; ``noise`` (the force sensor's standard
+        deviation per component [N]) keeps only forces above 10 noise as contact, and the lines are
+        weighted by |F|^2 since a noisy force's direction errs by ~noise/|F|.  None with fewer than
+        three contact samples or (nearly) parallel forces, which leave c undetermined.
         """
-        X, F = _contact(X, F)
+        X, F = _contact(X, F, noise)
         if len(X) < 3:
             return None
         mag = np.linalg.norm(F, axis=1)
         n = F / mag[:, None]
-        P = np.eye(2)[None] - n[:, :, None] * n[:, None, :]    # projections across each force line
+        P = (mag**2)[:, None, None] * (np.eye(2)[None] - n[:, :, None] * n[:, None, :])   # across each force line
         A = P.sum(axis=0)
         if np.linalg.cond(A) > 1e8:
             return None
@@ -99,11 +101,11 @@ class Wall:
         return -p[1] * pen * ca.DM(e)
 
     @classmethod
-    def identify(cls, X, F, axis: int = 0) -> Wall | None:
+    def identify(cls, X, F, axis: int = 0, noise: float = 0.0) -> Wall | None:
         """The wall that explains forces F measured at positions X: F_axis = -k x_axis + k position
-        on the contact samples, linear in (k, k position).  None with fewer than three contact
-        samples or no spread of their penetration."""
-        X, F = _contact(X, F)
+        on the contact samples (forces above 10 ``noise`` [N]), linear in (k, k position).  None with
+        fewer than three contact samples or no spread of their penetration."""
+        X, F = _contact(X, F, noise)
         if len(X) < 3 or np.ptp(X[:, axis]) <= 1e-9 * max(1.0, np.abs(X[:, axis]).max()):
             return None
         (slope, icpt), *_ = np.linalg.lstsq(np.column_stack([X[:, axis], np.ones(len(X))]), F[:, axis], rcond=None)
@@ -112,11 +114,16 @@ class Wall:
         return cls(icpt / -slope, -slope, axis)
 
 
-def _contact(X, F) -> tuple[np.ndarray, np.ndarray]:
-    """The finite samples with a force above round-off (1e-9 of the largest)."""
+def _contact(X, F, noise: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """The finite samples in contact: a force above round-off (1e-9 of the largest) and above 10
+    ``noise`` (the force sensor's noise, a standard deviation per component [N]): the magnitude of a
+    noisy force errs upward by ~noise^2/|F|, which would bias the fit of |F| near the cut."""
+    noise = validate.positive("noise", noise, allow_zero=True)
     X, F = np.asarray(X, float).reshape(-1, 2), np.asarray(F, float).reshape(-1, 2)
     ok = np.isfinite(X).all(axis=1) & np.isfinite(F).all(axis=1)
     X, F = X[ok], F[ok]
     mag = np.linalg.norm(F, axis=1)
-    keep = mag > 1e-9 * mag.max() if mag.size and mag.max() > 0 else np.zeros(mag.size, bool)
+    if not mag.size or mag.max() == 0:
+        return X[:0], F[:0]
+    keep = mag > max(1e-9 * mag.max(), 10.0 * noise)
     return X[keep], F[keep]

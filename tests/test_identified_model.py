@@ -174,3 +174,18 @@ def test_steps_that_gain_less_than_predicted_hand_over_after_two():
     np.testing.assert_allclose(res.thetas[1:3], [[0.8, 0.0], [0.4, 0.0]], atol=2e-5)
     assert "2 model steps gained < 0.25" in res.notes[0]
     assert res.V_final < 1e-6
+
+
+def test_identification_with_a_noisy_sensor(rng):
+    """Forces with 0.01 N noise per component (0.03 % of the largest): with noise=0.01 the contact
+    samples are those above 0.1 N, and the centre comes within 1e-4 m, radius and K_E within 0.1 %
+    (measured on 4 seeds: <= 1.4e-5 m, 2.3e-5 and 3.9e-5); without it every noisy sample counts as
+    contact: the |F|^2-weighted centre stays close, but the magnitudes of noise alone spoil K_E and r0."""
+    true = RadialField([-0.1, 0.25], 0.27, 110.0)
+    X = rng.uniform(-0.4, 0.5, (4000, 2))
+    F = forces(true, X) + 0.01 * rng.standard_normal(X.shape)
+    found = RadialField.identify(X, F, noise=0.01)
+    np.testing.assert_allclose(found.center, true.center, atol=1e-4)
+    assert found.radius == pytest.approx(0.27, rel=1e-3) and found.stiffness == pytest.approx(110.0, rel=1e-3)
+    naive = RadialField.identify(X, F)   # every sample in the fit of |F|: measured K_E 22.7, r0 0.53 m
+    assert naive is None or abs(naive.stiffness / 110.0 - 1) > 0.1
