@@ -42,7 +42,7 @@ def test_wall_is_identified_from_its_forces(rng):
     found = Wall.identify(X, forces(true, X), axis=1)
     assert found.position == pytest.approx(0.015, abs=1e-12) and found.stiffness == pytest.approx(1000.0, rel=1e-12)
     assert Wall.identify(X[:2], forces(true, X[:2]), axis=1) is None
-    # 0.05 N noise (forces up to 35 N): measured on 4 seeds, position <= 6.3e-6 m and k <= 3.9e-4 off
+    # 0.05 N noise (forces up to 35 N), 100 samples: over 20 seeds position <= 4.2e-5 m and k <= 1.4e-3 off
     noisy = Wall.identify(X, forces(true, X) + 0.05 * rng.standard_normal(X.shape), axis=1, noise=0.05)
     assert noisy.position == pytest.approx(0.015, abs=1e-4) and noisy.stiffness == pytest.approx(1000.0, rel=5e-3)
 
