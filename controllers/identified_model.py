@@ -10,7 +10,8 @@ uses both, and never reads the environment or the arm:
 2. a model predicts V(theta) in that environment with the best trial's z(t) as input
    (``model``, e.g. :class:`ocp.impedance_model.ImpedanceModel`, which reproduces that trial); the
    next trial is the model's minimum over the search box theta0 +- half_width (a 9^m grid, then
-   Nelder-Mead from the two best grid points), within a trust region around the best trial;
+   Nelder-Mead, or Brent's method for a scalar theta, from the two best grid points), within a trust
+   region around the best trial;
 3. a trial that gains less than a quarter of the predicted decrease halves the trust region (to
    half that step).  At the second such trial, or when the model proposes a parameter already
    run, the model's error is what is left (chiefly how z itself reacts to contact, which the
@@ -51,7 +52,7 @@ def identified_model(measure: Callable, model, identify: Callable, theta0, trial
         theta0 +- half_width (default 4 radius), the polish starts with ``polish_radius`` (default 0.1 radius).
     grid : points per axis of the model's search box at each step (the first step's box is the whole search box).
     """
-    from scipy.optimize import minimize
+    from scipy.optimize import minimize, minimize_scalar
 
     theta0 = validate.vector("theta0", theta0)
     trials = _budget(trials, BAYESIAN_MAX_TRIALS)
@@ -91,11 +92,17 @@ def identified_model(measure: Callable, model, identify: Callable, theta0, trial
         vals = predicted(cands)
         th_new, v_new = cands[np.argmin(vals)], float(np.min(vals))
         spacing, bounds = (hi - lo) / (grid - 1), list(zip(lo, hi, strict=True))
-        for c in cands[np.argsort(vals)[:2]]:   # Nelder-Mead from the two best, first simplex one grid cell
-            simplex = np.vstack([c, c + np.diag(np.where(c + spacing <= hi, spacing, -spacing))])
-            r = minimize(lambda th: predicted(th[None])[0], c, method="Nelder-Mead", bounds=bounds,
-                         options={"xatol": 1e-4 * radius, "fatol": 1e-7 * abs(v_new), "maxfev": 200,
-                                  "initial_simplex": simplex})
+        for c in cands[np.argsort(vals)[:2]]:   # refined from the two best: Nelder-Mead, its first simplex one
+            if m == 1:                          # grid cell; Brent's method on the cells either side for a scalar
+                r = minimize_scalar(lambda t: predicted(np.array([[t]]))[0], method="bounded",
+                                    bounds=(max(lo[0], c[0] - spacing[0]), min(hi[0], c[0] + spacing[0])),
+                                    options={"xatol": 1e-4 * radius})
+                r.x = np.atleast_1d(r.x)
+            else:
+                simplex = np.vstack([c, c + np.diag(np.where(c + spacing <= hi, spacing, -spacing))])
+                r = minimize(lambda th: predicted(th[None])[0], c, method="Nelder-Mead", bounds=bounds,
+                             options={"xatol": 1e-4 * radius, "fatol": 1e-7 * abs(v_new), "maxfev": 200,
+                                      "initial_simplex": simplex})
             if r.fun < v_new:
                 th_new, v_new = np.clip(r.x, lo, hi), float(r.fun)
         if np.min(np.linalg.norm(np.array(res.thetas) - th_new, axis=1)) < 1e-6 * radius:

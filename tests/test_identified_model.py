@@ -192,3 +192,18 @@ def test_identification_with_a_noisy_sensor(rng):
     assert found.radius == pytest.approx(0.27, rel=1e-3) and found.stiffness == pytest.approx(110.0, rel=1e-3)
     naive = RadialField.identify(X, F)   # every sample in the fit of |F|: measured K_E 22.7, r0 0.53 m
     assert naive is None or abs(naive.stiffness / 110.0 - 1) > 0.1
+
+
+def test_a_scalar_theta_is_refined_by_brents_method():
+    class Scalar(_Model):
+        def costs(self, thetas, environment, z):
+            self.calls += 1
+            return np.array([self.V(th) for th in np.asarray(thetas, float).reshape(-1, 1)])
+
+    def V(th):
+        return 1.0 + float((th[0] - 0.7) ** 2)
+
+    model = Scalar(V)
+    res = identified_model(lambda th: _Record(V(th)), model, lambda X, F: None, [1.0], 15, radius=0.2)
+    assert res.thetas[1][0] == pytest.approx(0.7, abs=2e-5)   # Brent's xatol = 1e-4 radius
+    assert model.calls < 60   # a grid call and two bounded Brent searches per model step: measured 28 in all
