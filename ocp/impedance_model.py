@@ -83,9 +83,12 @@ class ImpedanceModel:
         if z.shape != (self.n_steps + 1, 2):
             raise InputError("z", f"expected shape ({self.n_steps + 1}, 2), one sample per step end, "
                              f"got {z.shape}")
+        thetas = np.asarray(thetas, float)
+        if thetas.size == 0 or thetas.size % self.n_theta or not np.isfinite(thetas).all():
+            raise InputError("thetas", f"expected finite rows of {self.n_theta} (theta's size), "
+                             f"got shape {thetas.shape}")
         p_env = np.zeros(self._env_size) if environment is None else environment.parameters()   # zero stiffness
-        P = np.array([np.concatenate([np.atleast_1d(np.asarray(th, float)), p_env, self._QR])
-                      for th in np.asarray(thetas, float).reshape(-1, self.n_theta)])
+        P = np.array([np.concatenate([th, p_env, self._QR]) for th in thetas.reshape(-1, self.n_theta)])
         k = P.shape[0]
         if k not in self._maps:
             self._maps[k] = self._run.map(k)

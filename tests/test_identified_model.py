@@ -207,3 +207,16 @@ def test_a_scalar_theta_is_refined_by_brents_method():
     res = identified_model(lambda th: _Record(V(th)), model, lambda X, F: None, [1.0], 15, radius=0.2)
     assert res.thetas[1][0] == pytest.approx(0.7, abs=2e-5)   # Brent's xatol = 1e-4 radius
     assert model.calls < 60   # a grid call and two bounded Brent searches per model step: measured 28 in all
+
+
+def test_model_refuses_inputs_of_the_wrong_shape(trial):
+    from ocp.errors import InputError
+
+    model, z = trial.model(), np.zeros((trial.n_steps + 1, 2))
+    for thetas, field in (([0.1, 0.2, 0.3], "thetas"), ([[np.nan, 0.2]], "thetas")):
+        with pytest.raises(InputError) as e:
+            model.costs(thetas, None, z)
+        assert e.value.field == field
+    with pytest.raises(InputError) as e:
+        model.costs([[0.1, 0.2]], None, z[:-1])
+    assert e.value.field == "z" and f"({trial.n_steps + 1}, 2)" in str(e.value)
