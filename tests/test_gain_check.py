@@ -64,6 +64,20 @@ def test_reference_adaptation_rate_condition():
     assert not c["holds"]
 
 
+def test_reference_adaptation_learners_other_than_algorithm1(tmp_path, capsys):
+    from verify.cli import main
+
+    f = tmp_path / "g.toml"
+    f.write_text('controller = "reference-adaptation"\n[gains]\nlearner = "bayesian"\n')
+    assert main(["check", str(f)]) == 0
+    assert capsys.readouterr().out.startswith("reference-adaptation: no condition to check")   # not "every ... holds"
+    out = check({"controller": "reference-adaptation", "gains": {"learner": "identified-model"}})
+    assert out["conditions"] == [] and "no closed-form condition applies to the identified-model" in out["note"]
+    with pytest.raises(InputError) as e:     # an unknown learner was accepted, with no condition to fail
+        check({"controller": "reference-adaptation", "gains": {"learner": "foo"}})
+    assert e.value.field == "gains.learner"
+
+
 def test_adp_rank_and_stabilising_K0():
     tables = {"environment": {"kind": "mass-damping-stiffness", "M": 1.0, "C": 1.0, "G": 1.0},
               "reference": {"U": -0.5, "V": 1.0, "z0": 0.2}, "weights": {"Q1": 1.0, "Q2": 1.0, "R": 1.0}}

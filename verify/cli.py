@@ -115,7 +115,8 @@ def cmd_check(args) -> int:
         config.apply_set(doc, assignment)
     out = gain_check.check(doc)
     width = max(len(c["id"]) for c in out["conditions"]) if out["conditions"] else 10
-    lines = [f"{out['controller']}: " + ("every condition holds" if out["holds"] else "a condition FAILS")]
+    headline = "every condition holds" if out["holds"] else "a condition FAILS"
+    lines = [f"{out['controller']}: " + (headline if out["conditions"] else "no condition to check")]
     for c in out["conditions"]:
         margin = "-" if c["margin"] is None else f"{c['margin']:.4g}"
         verdict = "pass" if c["holds"] else "FAIL"

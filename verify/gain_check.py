@@ -16,6 +16,7 @@ import numpy as np
 
 import controllers
 from controllers import kinematic
+from controllers.reference_adaptation import ALL_LEARNERS
 from ocp import validate
 from ocp.errors import InputError
 
@@ -141,7 +142,13 @@ def _impedance(g: dict, state: dict) -> tuple[list, dict]:
 
 def _reference(g: dict, state: dict) -> tuple[list, dict]:
     conds, extra = [], {}
-    if g.get("learner", "algorithm1") == "algorithm1":
+    learner = g.get("learner", "algorithm1")
+    if learner not in ALL_LEARNERS:
+        raise InputError("gains.learner", f"must be one of {', '.join(ALL_LEARNERS)}; got {learner!r}")
+    if learner != "algorithm1" and "sigma" not in g:
+        extra["note"] = (f"no closed-form condition applies to the {learner} learner: it chooses each run from "
+                         "the runs measured so far; (3.21)-(3.22) bound Algorithm 1's rate sigma")
+    if learner == "algorithm1":
         eta = float(g.get("eta", 1.0))
         conds.append(_cond("rate-algorithm1", "(3.21)-(3.22)", 1.0 - abs(1.0 - eta),
                            f"Algorithm 1 picks sigma_k = eta s_k/(m |g_k|), so |1 - g sigma| = |1 - eta| = "
