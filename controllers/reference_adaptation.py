@@ -108,7 +108,8 @@ def algorithm1(trial: Callable, theta0, trials: int, *, probe: float = 0.05, eta
 
 #: the most closed-loop runs one learning may take (each is a whole trial; the thesis uses 10-16)
 MAX_TRIALS = 10_000
-#: the Bayesian learner refits its kriging model to every run before each new one (O(n^3))
+#: the Bayesian learner refits its kriging model to every run before each new one (O(n^3)); the
+#: identified-model learner, which fits and searches its model after every run, has the same cap
 BAYESIAN_MAX_TRIALS = 200
 
 
