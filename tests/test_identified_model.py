@@ -66,7 +66,8 @@ def test_model_reproduces_the_trial_its_z_comes_from(trial):
 
 
 def test_model_with_z_zero_is_the_target_impedance(trial):
-    """z = 0, no field: M_D x'' + C_D x' + G_D (x - x_r) = 0 (3.25) integrated independently (scipy, rtol 1e-10)."""
+    """z = 0, no field: M_D x'' + C_D x' + G_D (x - x_r) = 0 (3.25) integrated independently (scipy, rtol
+    1e-10).  Measured agreement 4e-14 (RK4 at 1 ms on this slow linear filter); tolerance 1e-8."""
     st, theta = trial.setup, np.array([0.1, 0.4])
     M, C, G = (np.asarray(getattr(st.gains, k)) for k in ("M_D", "C_D", "G_D"))
 
@@ -90,7 +91,8 @@ def test_model_with_z_zero_is_the_target_impedance(trial):
 
 def test_learner_finds_the_optimum_that_cost_only_learners_miss():
     """ch3-r100 (R = 100): V* sits at the foot of a cliff, 0.27 m from theta0; Bayesian 29.6 %,
-    COBYQA 16.6 % after 15 runs.  The identified-model learner ends within 0.01 % of the ground truth."""
+    COBYQA 16.6 % after 15 runs.  The identified-model learner ends where BFGS on the simulated V (the
+    ground truth's local step) gains less than 0.01 % more (the full ground truth: 1.9e-5 above V*)."""
     cfg = config.merge(ch3.SCHEMA, {"weights": {"Q": 1.0, "R": 100.0}})
     trial = ArmTrial(ch3.setup(cfg))
     res = identified_model(trial.measure, trial.model(), RadialField.identify, cfg["theta0"], 15, radius=0.2)
