@@ -16,10 +16,10 @@ from pathlib import Path
 
 from controllers import reference_adaptation as ra
 from controllers.identified_model import identified_model
-from ocp.force_field import RadialField
 from ocp.trial_optimum import minimise
 from verify import ch3, config
 from verify.ch3_loop import ArmTrial
+from verify.ch3_model import TrialModel
 
 
 def median_time(fn, repeats: int) -> float:
@@ -41,9 +41,8 @@ def main() -> dict:
     alg1 = median_time(lambda: ra.algorithm1(trial.cost, [0.2, 0.3], 34), 3)
     qm = median_time(lambda: ra.quadratic_model(trial.cost, [0.2, 0.3], 15, radius=0.2), 3)
     bo = median_time(lambda: ra.bayesian(trial.cost, [0.2, 0.3], 15, radius=0.2), 3)
-    model = trial.model()
-    im = median_time(lambda: identified_model(trial.measure, model, RadialField.identify, [0.2, 0.3], 15,
-                                              radius=0.2), 3)
+    model = TrialModel(trial)
+    im = median_time(lambda: identified_model(trial.measure, model, [0.2, 0.3], 15, radius=0.2), 3)
     gt = cfg["ground_truth"]
     t0 = time.perf_counter()
     minimise(trial.cost, trial.cost_and_gradient, gt["lower"], gt["upper"], grid=gt["grid"])

@@ -1,25 +1,25 @@
 r"""Reference adaptation on an identified model: ricl's addition to section 3.2, not the thesis's.
 
 Algorithm 1 and the learners of :mod:`controllers.reference_adaptation` see only the measured
-cost V(theta) of (3.9).  A robot measures more: the interaction force f (the control law (3.34)
-uses it), and its controller knows its own sliding variable z = x' - x_v (3.33).  This learner
-uses both, and never reads the environment or the arm:
+cost V(theta) of (3.9).  A robot records more in each trial: the interaction force f (the control
+law (3.34) uses it), its joint angles, velocities and torques.  This learner uses them, and never
+reads the environment or the arm:
 
-1. the contact samples of every trial so far identify the environment's numbers (``identify``,
-   e.g. :meth:`ocp.force_field.RadialField.identify`, exact for noise-free forces);
-2. a model predicts V(theta) in that environment with the best trial's z(t) as input
-   (``model``, e.g. :class:`ocp.impedance_model.ImpedanceModel`, which reproduces that trial); the
-   next trial is the model's minimum over the search box theta0 +- half_width (a 9^m grid, then
-   Nelder-Mead, or Brent's method for a scalar theta, from the two best grid points), within a trust
-   region around the best trial;
+1. the records of every trial so far identify the environment's numbers and the arm's dynamic
+   parameters (``model.identify``, e.g. :class:`verify.ch3_model.TrialModel`: exact to ~1e-7
+   for noise-free records);
+2. the model, the same closed loop in the identified environment with the identified arm
+   (``model.costs``), predicts V(theta); the next trial is its minimum (a 9^m grid, then
+   Nelder-Mead, or Brent's method for a scalar theta, from the two best grid points) over the
+   search box theta0 +- half_width at the first step, and over the trust region around the best
+   trial after it (which starts as large, and may reach beyond the box);
 3. a trial that gains less than a quarter of the predicted decrease halves the trust region (to
    half that step).  At the second such trial, or when the model proposes a parameter already
-   run, the model's error is what is left (chiefly how z itself reacts to contact, which the
-   model holds fixed), and the remaining runs go to COBYQA on the measured cost, started at the
-   best trial with radius ``polish_radius``.
+   run, the model has told what it can, and the remaining runs go to COBYQA on the measured cost,
+   started at the best trial with radius ``polish_radius``.
 
 A failed trial (V non-finite: the arm left its workspace) halves the trust region but does not
-count as a model failure, since the model does not know the workspace.
+count as a model failure.
 """
 
 from __future__ import annotations
@@ -36,21 +36,25 @@ from .reference_adaptation import BAYESIAN_MAX_TRIALS, LearningResult, _budget, 
 ACCEPT = 0.25
 #: model failures before the measured-cost polish takes over
 FAILURES = 2
+#: a proposal this close to a run (in radii) is that run: Nelder-Mead places the model's minimum to 1e-4
+SAME = 1e-3
+#: the model's V where its run fails (finite, so that Nelder-Mead's simplex tests stay defined)
+FAILED = 1e300
 
 
-def identified_model(measure: Callable, model, identify: Callable, theta0, trials: int, *, radius: float = 0.1,
+def identified_model(measure: Callable, model, theta0, trials: int, *, radius: float = 0.1,
                      half_width: float | None = None, polish_radius: float | None = None,
                      grid: int = 9) -> LearningResult:
     """Learn theta in ``trials`` closed-loop runs (see the module docstring).
 
     Parameters
     ----------
-    measure : theta -> a trial's record with ``V`` (3.9) and samples ``x``, ``f``, ``z`` (N+1, 2) each.
-    model : has ``costs(thetas, environment, z) -> V`` for rows ``thetas``; ``environment`` None means no force.
-    identify : (X, F) -> an environment, or None when the contact samples do not determine one.
-    theta0 : the first trial.  radius : the scale of theta [its units]; the search box is
+    measure : theta -> a trial's record, with its cost ``V`` (3.9) and whatever ``model.identify`` reads.
+    model : has ``identify(records) -> fitted`` (None: the runs identify nothing, and learning stops
+        with a note) and ``costs(thetas, fitted) -> V`` for rows ``thetas`` (non-finite where a run would fail).
+    theta0 : the first trial.  radius : the scale of theta [its units]; the first step searches
         theta0 +- half_width (default 4 radius), the polish starts with ``polish_radius`` (default 0.1 radius).
-    grid : points per axis of the model's search box at each step (the first step's box is the whole search box).
+    grid : points per axis of the region the model is searched over at each step.
     """
     from scipy.optimize import minimize, minimize_scalar
 
@@ -73,20 +77,25 @@ def identified_model(measure: Callable, model, identify: Callable, theta0, trial
 
     run(theta0)
     unit = np.stack(np.meshgrid(*[np.linspace(-1.0, 1.0, grid)] * m), axis=-1).reshape(-1, m)
-    delta, failures, env = half, 0, None
+    delta, failures = half, 0
     while len(res.V) < trials:
         b = res.accepted[-1]
         if not np.isfinite(res.V[b]):
             res.notes.append("every run failed (non-finite V): no trial to model")
             break
-        found = identify(*_contact_samples(records))
-        env = found if found is not None else env
-        tb, zb = res.thetas[b], records[b].z
-        lo, hi = np.maximum(tb - delta, theta0 - half), np.minimum(tb + delta, theta0 + half)
+        fitted = model.identify(records)
+        if fitted is None:
+            res.notes.append("the runs so far identify no model")
+            break
+        tb = res.thetas[b]
+        if len(res.V) == 1:   # the first step searches the box; later ones the trust region, wherever it is
+            lo, hi = theta0 - half, theta0 + half
+        else:
+            lo, hi = tb - delta, tb + delta
 
-        def predicted(th, zb=zb, env=env):
-            v = model.costs(th, env, zb)
-            return np.where(np.isfinite(v), v, np.inf)
+        def predicted(th, fitted=fitted):
+            v = model.costs(th, fitted)
+            return np.where(np.isfinite(v), v, FAILED)
 
         cands = lo + (hi - lo) * (unit + 1.0) / 2.0
         vals = predicted(cands)
@@ -105,7 +114,7 @@ def identified_model(measure: Callable, model, identify: Callable, theta0, trial
                                       "initial_simplex": simplex})
             if r.fun < v_new:
                 th_new, v_new = np.clip(r.x, lo, hi), float(r.fun)
-        if np.min(np.linalg.norm(np.array(res.thetas) - th_new, axis=1)) < 1e-6 * radius:
+        if np.min(np.linalg.norm(np.array(res.thetas) - th_new, axis=1)) < SAME * radius:
             failures, why = FAILURES, "the model's minimum had been run already"
         else:
             decrease = float(predicted(tb[None])[0]) - v_new
@@ -129,8 +138,3 @@ def identified_model(measure: Callable, model, identify: Callable, theta0, trial
                              f"(radius {polish:.3g}): {why}")
             break
     return res
-
-
-def _contact_samples(records) -> tuple[np.ndarray, np.ndarray]:
-    """Every trial's positions and forces, stacked (the environment keeps only the contact ones)."""
-    return np.vstack([r.x for r in records]), np.vstack([r.f for r in records])

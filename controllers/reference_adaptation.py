@@ -29,7 +29,8 @@ from ocp import validate
 from ocp.errors import InputError
 
 LEARNERS = ("algorithm1", "quadratic-model", "cobyqa", "bayesian")
-#: and the learner that also uses the measured force and the controller's z (:mod:`controllers.identified_model`)
+#: and the learner that also identifies the environment and the arm from the runs' records
+#: (:mod:`controllers.identified_model`)
 ALL_LEARNERS = (*LEARNERS, "identified-model")
 
 
@@ -346,15 +347,16 @@ class ReferenceAdaptation:
 
     ``run(trial)`` calls ``trial(theta) -> V`` (one closed-loop run of the robot, its measured
     cost (3.9)) at most ``trials`` times and returns the :class:`LearningResult`.  For
-    ``"identified-model"``, ``trial(theta)`` returns the run's record instead (``V`` and the samples
-    ``x``, ``f``, ``z``), and ``run`` also takes ``model=`` and ``identify=`` (see
-    :func:`controllers.identified_model.identified_model`).
+    ``"identified-model"``, ``trial(theta)`` returns the run's record instead (its ``V`` and the samples
+    the model identifies from), and ``run`` also takes ``model=`` (see
+    :func:`controllers.identified_model.identified_model`; for the arm, :class:`verify.ch3_model.TrialModel`).
 
     Parameters: ``learner`` (one of ALL_LEARNERS; "algorithm1" is the thesis's), ``theta0`` (the
     initial trajectory parameter), ``trials`` (closed-loop runs), and the learner's options:
     ``eta`` (Algorithm 1's rate scale, 0 < eta < 2), ``probe`` (its first step), ``radius`` (the
-    model-based learners' initial trust radius, in theta's units; the Bayesian and identified-model
-    learners search theta0 +- 4 radius), ``seed`` (the Bayesian learner's candidate sets).
+    model-based learners' initial trust radius, in theta's units; the Bayesian learner searches
+    theta0 +- 4 radius, the identified-model learner's first step too), ``seed`` (the Bayesian
+    learner's candidate sets).
     """
 
     def __init__(self, learner: str = "algorithm1", theta0=(0.2, 0.3), trials: int = 10, eta: float = 1.0,
@@ -372,14 +374,13 @@ class ReferenceAdaptation:
         else:
             self.options = {"radius": radius, **({"seed": seed} if learner == "bayesian" else {})}
 
-    def run(self, trial: Callable, *, model=None, identify: Callable | None = None) -> LearningResult:
+    def run(self, trial: Callable, *, model=None) -> LearningResult:
         if self.learner != "identified-model":
             return learn(self.learner, trial, self.theta0, self.trials, **self.options)
-        if model is None or identify is None:
-            raise InputError("model" if model is None else "identify",
-                             "the identified-model learner needs model= (V predicted from theta, an environment "
-                             "and z, e.g. ocp.impedance_model.ImpedanceModel) and identify= (the environment fitted "
-                             "to contact samples, e.g. ocp.force_field.RadialField.identify)")
+        if not (callable(getattr(model, "identify", None)) and callable(getattr(model, "costs", None))):
+            raise InputError("model", "the identified-model learner needs model= with identify(records) (the numbers "
+                             "the runs so far determine) and costs(thetas, fitted) (V predicted from them), e.g. "
+                             f"verify.ch3_model.TrialModel(trial); got {model!r}")
         from .identified_model import identified_model
 
-        return identified_model(trial, model, identify, self.theta0, self.trials, **self.options)
+        return identified_model(trial, model, self.theta0, self.trials, **self.options)

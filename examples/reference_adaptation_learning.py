@@ -3,14 +3,15 @@
 Each trial is one closed-loop run of the chapter-3 arm in the radial force field (3.49) under
 adaptive impedance control.  The thesis's Algorithm 1, the quadratic-model learner and Bayesian
 optimisation see only the measured cost V(theta) of (3.9); the identified-model learner also sees
-the run's positions, forces and the controller's z, fits the field to the forces and learns on a
-model of the loop.  All get the same 15 runs, on ch3-r100 (R = 100), where V* sits at a cliff.
+the run's positions, forces, joint angles, velocities and torques, identifies the field and the
+arm's dynamic parameters from them and learns on the identified closed loop.  All get the same
+15 runs, on ch3-r100 (R = 100), where V* sits at a cliff.
 """
 
 import controllers
-from ocp.force_field import RadialField
 from verify import ch3, config
 from verify.ch3_loop import ArmTrial
+from verify.ch3_model import TrialModel
 
 
 def main() -> dict:
@@ -18,8 +19,8 @@ def main() -> dict:
     out = {}
     for learner in ("algorithm1", "quadratic-model", "bayesian", "identified-model"):
         make = controllers.make("reference-adaptation", learner=learner, theta0=[0.2, 0.3], trials=15, radius=0.2)
-        if learner == "identified-model":   # trial.measure returns V and the samples x, f, z of the run
-            res = make.run(trial.measure, model=trial.model(), identify=RadialField.identify)
+        if learner == "identified-model":   # trial.measure returns V and the samples of the run
+            res = make.run(trial.measure, model=TrialModel(trial))
         else:
             res = make.run(trial.cost)
         out[learner] = res.V_final

@@ -24,6 +24,10 @@ from . import validate
 from .errors import InputError
 
 PSI_NAMES = ("h1", "J1", "m2", "h2", "J2")
+#: :meth:`TwoLinkArm.identify` refits without the samples whose residual exceeds TRIM median residuals,
+#: until none changes side (at most TRIM_PASSES refits)
+TRIM = 10.0
+TRIM_PASSES = 10
 
 
 @dataclass(frozen=True)
@@ -81,6 +85,49 @@ class TwoLinkArm:
         if name in fn:
             return fn[name]
         raise AttributeError(name)
+
+    def identify(self, q, qd, tau, f, dt: float) -> np.ndarray | None:
+        """Psi from runs sampled every ``dt`` [s]: lists (one array (N+1, 2) per run) of q, q', the
+        joint torque tau and the contact force f.  Least squares on the joint equation (3.2),
+        Y_joint(q'', q', q', q) Psi = tau + J^T f, with q'' the five-point central difference of q'
+        (error O(dt^4): in contact the arm's third derivative reaches ~1e3 rad/s^3, and the
+        three-point difference put errors of 1e-4 into Psi).  Samples whose stencil spans a change of
+        contact (f = 0 or not) are left out, since the force, and with it q'', has a kink there.
+        Only combinations of Psi enter (3.2) (with g = 0, h1 not at all; J1 and m2 only as
+        J1 + m2 l1^2), so the minimum-norm solution is returned: it differs from the true Psi only
+        where M, C and G do not.  Then the samples whose residual exceeds TRIM times the median are
+        left out and Psi refitted, until the kept set stops changing: in a violent transient (a run
+        that starts inside a stiff field: q'' ~ 7e3 rad/s^2 in its first 10 ms) no difference quotient
+        at dt is the derivative, and those few samples alone turned a fitted inertia negative.  None
+        when no run has a usable sample."""
+        Ys, bs = [], []
+        for qk, qdk, tk, fk in zip(q, qd, tau, f, strict=True):
+            qk, qdk, tk, fk = (np.asarray(a, float) for a in (qk, qdk, tk, fk))
+            if len(qk) < 5:
+                continue
+            window = np.lib.stride_tricks.sliding_window_view(np.abs(fk).max(axis=1) > 0, 5)
+            keep = (window == window[:, :1]).all(axis=1) & np.isfinite(np.hstack([qk, qdk, tk, fk]))[2:-2].all(axis=1)
+            qdd = ((qdk[:-4] - 8.0 * qdk[1:-3] + 8.0 * qdk[3:-1] - qdk[4:]) / (12.0 * dt))[keep]
+            qi, qdi, ti, fi = (a[2:-2][keep] for a in (qk, qdk, tk, fk))
+            n = len(qi)
+            if n < 1:
+                continue
+            Ys.append(np.asarray(self.joint_regressor.map(n)(qdd.T, qdi.T, qdi.T, qi.T)).reshape(2, n, 5)
+                      .transpose(1, 0, 2).reshape(-1, 5))
+            J = np.asarray(self.jacobian.map(n)(qi.T)).reshape(2, n, 2).transpose(1, 0, 2)
+            bs.append((ti + np.einsum("kji,kj->ki", J, fi)).ravel())
+        if not Ys:
+            return None
+        Y, b = np.vstack(Ys), np.concatenate(bs)
+        rows = np.ones(len(b), bool)
+        for _ in range(TRIM_PASSES + 1):
+            psi = np.linalg.lstsq(Y[rows], b[rows], rcond=1e-9)[0]
+            r = np.hypot(*(Y @ psi - b).reshape(-1, 2).T)
+            kept = np.repeat(r <= TRIM * np.median(r), 2)
+            if np.array_equal(kept, rows):
+                break
+            rows = kept
+        return psi
 
     def inverse_kinematics(self, x, elbow: float = 1.0) -> np.ndarray:
         """Joint angles reaching Cartesian ``x`` [m]; ``elbow`` = +1 or -1 picks sign(q2)."""

@@ -1,15 +1,19 @@
-"""The identified-model learner's parts: environment identification from measured forces, the
-impedance model of a trial, and the learner on a trial whose optimum no cost-only learner finds."""
+"""The identified-model learner's parts: the environment and the arm identified from a trial's
+records, the model of a trial built on them, and the learner on a trial whose optimum no
+cost-only learner finds."""
+
+import dataclasses
 
 import casadi as ca
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
 from controllers.identified_model import identified_model
+from ocp.arm import ArmParameters, TwoLinkArm
 from ocp.force_field import RadialField, Wall
 from verify import ch3, config
 from verify.ch3_loop import ArmTrial
+from verify.ch3_model import TrialModel
 
 
 def forces(env, X):
@@ -52,50 +56,74 @@ def trial():
     return ArmTrial(ch3.setup(config.merge(ch3.SCHEMA, {})))
 
 
-def test_model_reproduces_the_trial_its_z_comes_from(trial):
-    """With the measured z as input the model's V is the trial's: the difference is the z held at each
-    step's mean (second order in dt): measured 4.2e-6 relative at dt = 1 ms, 1.1e-6 at 0.5 ms, 2.6e-7 at 0.25 ms."""
-    import dataclasses
-
-    errs = []
-    for t in (trial, ArmTrial(dataclasses.replace(trial.setup, dt=trial.setup.dt / 2))):
-        m = t.measure([0.25, 0.3])
-        env = RadialField.identify(m.x, m.f)
-        errs.append(abs(t.model().costs([[0.25, 0.3]], env, m.z)[0] / m.V - 1))
-    assert errs[0] < 1e-5 and errs[0] / errs[1] > 3
+def joint_models_agree(arm, psi, q, qd) -> float:
+    """Largest relative difference of M, C, G (3.2) between Psi and the arm's own, over samples."""
+    worst = 0.0
+    for qk, qdk in zip(q, qd, strict=True):
+        for a, b in zip(arm.joint_model(qk, qdk, psi), arm.joint_model(qk, qdk, arm.psi), strict=True):
+            a, b = np.asarray(a), np.asarray(b)
+            worst = max(worst, np.abs(a - b).max() / max(np.abs(b).max(), 1e-12))
+    return worst
 
 
-def test_model_with_z_zero_is_the_target_impedance(trial):
-    """z = 0, no field: M_D x'' + C_D x' + G_D (x - x_r) = 0 (3.25) integrated independently (scipy, rtol
-    1e-10).  Measured agreement 4e-14 (RK4 at 1 ms on this slow linear filter); tolerance 1e-8."""
-    st, theta = trial.setup, np.array([0.1, 0.4])
-    M, C, G = (np.asarray(getattr(st.gains, k)) for k in ("M_D", "C_D", "G_D"))
+def test_arm_is_identified_from_joint_records():
+    """Gravity on (every Psi combination that (3.2) contains is excited), a smooth motion sampled at
+    1 ms with torques from the arm's own inverse dynamics and a contact force: M, C and G of the fitted
+    Psi are the arm's to 1e-9 (measured 1.4e-12), though Psi itself is not (J1 and m2 enter as
+    J1 + m2 l1^2, and h1 with m2 as h1 + m2 l1)."""
+    arm = TwoLinkArm(ArmParameters(m1=2.0, m2=0.85, l1=0.4, l2=0.4, I1=0.02, I2=0.02, g=9.81))
+    dt, t = 1e-3, np.arange(0.0, 2.0, 1e-3)
+    q = np.column_stack([0.4 + 0.5 * np.sin(2.1 * t), 1.2 + 0.4 * np.sin(3.3 * t + 0.5)])
+    qd = np.column_stack([1.05 * np.cos(2.1 * t), 1.32 * np.cos(3.3 * t + 0.5)])
+    qdd = np.column_stack([-2.205 * np.sin(2.1 * t), -4.356 * np.sin(3.3 * t + 0.5)])
+    f = np.where(t[:, None] > 1.0, [[0.3, -0.2]], 0.0)   # contact in the second half
+    tau = np.array([np.asarray(arm.joint_regressor(a, b, b, c)) @ arm.psi
+                    - np.asarray(arm.jacobian(c)).T @ fk for a, b, c, fk in zip(qdd, qd, q, f, strict=True)])
+    psi = arm.identify([q], [qd], [tau], [f], dt)
+    assert joint_models_agree(arm, psi, q[::50], qd[::50]) < 1e-9
+    assert arm.identify([q[:4]], [qd[:4]], [tau[:4]], [f[:4]], dt) is None   # no five-point stencil fits
 
-    def x_r(t):
-        s = min(t / st.duration, 1.0)
-        return (1 - s) ** 2 * st.x_start + 2 * s * (1 - s) * theta + s**2 * st.x_end
 
-    def x_t(t):
-        s = min(t / st.duration, 1.0)
-        return (1 - s) ** 2 * st.x_start + s**2 * st.x_end
+@pytest.mark.parametrize("over, tol", [
+    ({}, 1e-6),                                     # measured 1.2e-8
+    ({"field": {"center": [-0.03, 0.18]}}, 1e-6),   # starts inside the field: 3.7e-9 (one untrimmed fit: 2.3)
+])
+def test_arm_is_identified_from_a_trial(over, tol):
+    trial = ArmTrial(ch3.setup(config.merge(ch3.SCHEMA, over)))
+    m = trial.measure([0.2, 0.3])
+    psi = trial.setup.arm.identify([m.q], [m.qd], [m.tau], [m.f], trial.setup.dt)
+    assert joint_models_agree(trial.setup.arm, psi, m.q[::40], m.qd[::40]) < tol
 
-    def rhs(t, y):
-        x, v = y[:2], y[2:4]
-        e = x - x_t(t)
-        return np.concatenate([v, np.linalg.solve(M, -C @ v - G @ (x - x_r(t))), [e @ st.Q @ e]])
 
-    sol = solve_ivp(rhs, (0, st.duration), np.zeros(5), rtol=1e-10, atol=1e-13, max_step=0.01)
-    V_model = trial.model().costs([theta], None, np.zeros((trial.n_steps + 1, 2)))[0]
-    assert V_model == pytest.approx(sol.y[4, -1], rel=1e-8)
+def test_model_predicts_trials_it_was_not_fitted_to(trial):
+    """Fitted to one run at theta0, the model predicts V at other theta as the trials measure it:
+    measured <= 2.5e-10 relative on these four (the fit's own run among them); tolerance 1e-6."""
+    model = TrialModel(trial)
+    fitted = model.identify([trial.measure([0.2, 0.3])])
+    thetas = np.array([[0.2, 0.3], [0.4, 0.2], [0.0, 0.5], [0.55, 0.25]])
+    np.testing.assert_allclose(model.costs(thetas, fitted), trial.costs(thetas), rtol=1e-6)
+
+
+def test_model_reads_nothing_of_the_trial_but_its_structure(trial):
+    """A model built on a trial with another field and another arm (same structure) predicts the same
+    from the same records, to the bit: the environment's numbers and Psi come only from the records."""
+    other = ArmTrial(dataclasses.replace(trial.setup, environment=RadialField([0.3, -0.1], 0.1, 5.0),
+                                         arm=TwoLinkArm(ArmParameters(m1=9.0, m2=4.0, l1=0.4, l2=0.4, I1=1.0,
+                                                                      I2=1.0))))
+    records = [trial.measure([0.2, 0.3])]
+    fits = [TrialModel(t).identify(records) for t in (trial, other)]
+    V = [TrialModel(t).costs([[0.4, 0.2]], f)[0] for t, f in zip((trial, other), fits, strict=True)]
+    assert V[0] == V[1]
+    assert TrialModel(trial).costs([[0.4, 0.2]], dataclasses.replace(fits[0], environment=None))[0] < V[0]
 
 
 def test_learner_finds_the_optimum_that_cost_only_learners_miss():
     """ch3-r100 (R = 100): V* sits at the foot of a cliff, 0.27 m from theta0; Bayesian 29.6 %,
     COBYQA 16.6 % after 15 runs.  The identified-model learner ends where BFGS on the simulated V (the
-    ground truth's local step) gains less than 0.01 % more (the full ground truth: 1.9e-5 above V*)."""
+    ground truth's local step) gains less than 0.01 % more (measured: nothing, 2e-13)."""
     cfg = config.merge(ch3.SCHEMA, {"weights": {"Q": 1.0, "R": 100.0}})
     trial = ArmTrial(ch3.setup(cfg))
-    res = identified_model(trial.measure, trial.model(), RadialField.identify, cfg["theta0"], 15, radius=0.2)
+    res = identified_model(trial.measure, TrialModel(trial), cfg["theta0"], 15, radius=0.2)
     assert len(res.V) <= 15
     # BFGS on the simulated V from the learner's result (the ground truth's local step) gains nothing
     from scipy.optimize import minimize
@@ -107,16 +135,19 @@ def test_learner_finds_the_optimum_that_cost_only_learners_miss():
 
 class _Record:
     def __init__(self, V):
-        self.V, self.x, self.f, self.z = V, np.zeros((3, 2)), np.zeros((3, 2)), np.zeros((3, 2))
+        self.V = V
 
 
 class _Model:
-    """A model of V (no environment, no z): ``shift`` moves its minimum away from the true one."""
+    """A model of V that identifies nothing: ``shift`` moves its minimum away from the true one."""
 
     def __init__(self, V, shift=(0.0, 0.0)):
         self.V, self.shift, self.calls = V, np.asarray(shift), 0
 
-    def costs(self, thetas, environment, z):
+    def identify(self, records):
+        return len(records)
+
+    def costs(self, thetas, fitted):
         self.calls += 1
         return np.array([self.V(th - self.shift) for th in np.asarray(thetas, float).reshape(-1, 2)])
 
@@ -128,8 +159,8 @@ def two_basins(theta):
 
 
 def test_an_exact_model_sends_the_second_run_to_the_global_minimum():
-    res = identified_model(lambda th: _Record(two_basins(th)), _Model(two_basins), lambda X, F: None,
-                           [0.0, 0.0], 15, radius=0.2)
+    res = identified_model(lambda th: _Record(two_basins(th)), _Model(two_basins), [0.0, 0.0], 15,
+                           radius=0.2)
     # Nelder-Mead stops at a simplex of xatol = 1e-4 radius = 2e-5 (measured: 1e-8 from the minimum)
     np.testing.assert_allclose(res.thetas[1], [0.5, -0.3], atol=2e-5)
     assert len(res.V) <= 15 and res.V_final == pytest.approx(two_basins([0.5, -0.3]), abs=1e-9)
@@ -139,16 +170,16 @@ def test_an_exact_model_sends_the_second_run_to_the_global_minimum():
 def test_a_wrong_model_hands_over_to_the_measured_cost():
     """The model's minimum is 5 cm off: the second run lands there, the model proposes it again,
     and COBYQA on the measured cost finishes within the budget."""
-    res = identified_model(lambda th: _Record(two_basins(th)), _Model(two_basins, (0.05, 0.0)), lambda X, F: None,
-                           [0.0, 0.0], 15, radius=0.2)
+    res = identified_model(lambda th: _Record(two_basins(th)), _Model(two_basins, (0.05, 0.0)), [0.0, 0.0],
+                           15, radius=0.2)
     np.testing.assert_allclose(res.thetas[1], [0.55, -0.3], atol=2e-5)
     assert len(res.V) == 15 and res.notes and "had been run already" in res.notes[0]
     assert res.V_final - two_basins([0.5, -0.3]) < 1e-4
 
 
 def test_failed_runs_are_survived_and_reported():
-    res = identified_model(lambda th: _Record(float("nan")), _Model(two_basins), lambda X, F: None,
-                           [0.0, 0.0], 15, radius=0.2)
+    res = identified_model(lambda th: _Record(float("nan")), _Model(two_basins), [0.0, 0.0], 15,
+                           radius=0.2)
     assert len(res.V) == 1 and "every run failed" in res.notes[0]
 
 
@@ -158,11 +189,11 @@ def test_factory_runs_the_identified_model_learner():
 
     learner = controllers.make("reference-adaptation", learner="identified-model", theta0=[0.0, 0.0], trials=15,
                                radius=0.2)
-    res = learner.run(lambda th: _Record(two_basins(th)), model=_Model(two_basins), identify=lambda X, F: None)
+    res = learner.run(lambda th: _Record(two_basins(th)), model=_Model(two_basins))
     np.testing.assert_allclose(res.thetas[1], [0.5, -0.3], atol=2e-5)
     with pytest.raises(InputError) as e:
         learner.run(lambda th: _Record(two_basins(th)))
-    assert e.value.field == "model" and "identify=" in str(e.value)
+    assert e.value.field == "model" and "identify(records)" in str(e.value)
 
 
 def test_steps_that_gain_less_than_predicted_hand_over_after_two():
@@ -174,8 +205,7 @@ def test_steps_that_gain_less_than_predicted_hand_over_after_two():
     def bowl(th):
         return float(np.sum(np.asarray(th) ** 2))
 
-    res = identified_model(lambda th: _Record(true(th)), _Model(bowl, (0.9, 0.0)), lambda X, F: None, [0.0, 0.0], 15,
-                           radius=0.2)
+    res = identified_model(lambda th: _Record(true(th)), _Model(bowl, (0.9, 0.0)), [0.0, 0.0], 15, radius=0.2)
     np.testing.assert_allclose(res.thetas[1:3], [[0.8, 0.0], [0.4, 0.0]], atol=2e-5)
     assert "2 model steps gained < 0.25" in res.notes[0]
     assert res.V_final < 1e-6
@@ -198,7 +228,7 @@ def test_identification_with_a_noisy_sensor(rng):
 
 def test_a_scalar_theta_is_refined_by_brents_method():
     class Scalar(_Model):
-        def costs(self, thetas, environment, z):
+        def costs(self, thetas, fitted):
             self.calls += 1
             return np.array([self.V(th) for th in np.asarray(thetas, float).reshape(-1, 1)])
 
@@ -206,7 +236,7 @@ def test_a_scalar_theta_is_refined_by_brents_method():
         return 1.0 + float((th[0] - 0.7) ** 2)
 
     model = Scalar(V)
-    res = identified_model(lambda th: _Record(V(th)), model, lambda X, F: None, [1.0], 15, radius=0.2)
+    res = identified_model(lambda th: _Record(V(th)), model, [1.0], 15, radius=0.2)
     assert res.thetas[1][0] == pytest.approx(0.7, abs=2e-5)   # Brent's xatol = 1e-4 radius
     assert model.calls < 60   # a grid call and two bounded Brent searches per model step: measured 28 in all
 
@@ -214,11 +244,9 @@ def test_a_scalar_theta_is_refined_by_brents_method():
 def test_model_refuses_inputs_of_the_wrong_shape(trial):
     from ocp.errors import InputError
 
-    model, z = trial.model(), np.zeros((trial.n_steps + 1, 2))
-    for thetas, field in (([0.1, 0.2, 0.3], "thetas"), ([[np.nan, 0.2]], "thetas")):
+    model = TrialModel(trial)
+    fitted = model.identify([trial.measure([0.2, 0.3])])
+    for thetas in ([0.1, 0.2, 0.3], [[np.nan, 0.2]], []):
         with pytest.raises(InputError) as e:
-            model.costs(thetas, None, z)
-        assert e.value.field == field
-    with pytest.raises(InputError) as e:
-        model.costs([[0.1, 0.2]], None, z[:-1])
-    assert e.value.field == "z" and f"({trial.n_steps + 1}, 2)" in str(e.value)
+            model.costs(thetas, fitted)
+        assert e.value.field == "thetas" and "rows of 2" in str(e.value)

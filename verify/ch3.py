@@ -11,7 +11,6 @@ a function of theta (the thesis does not say).
 from __future__ import annotations
 
 import dataclasses
-import functools
 import time
 from dataclasses import dataclass
 
@@ -30,6 +29,7 @@ from ocp.trial_optimum import Optimum, minimise
 
 from . import arm_properties, config
 from .ch3_loop import ArmTrial, TrialSetup
+from .ch3_model import TrialModel
 from .claims import Check, Claim
 
 ARMS = NAMED
@@ -168,17 +168,11 @@ def _learn(name: str, trial: ArmTrial, cfg: dict, radius: float | None, seed: in
     if name == "algorithm1":
         res = ra.algorithm1(trial.cost, theta0, _algorithm1_runs(trials, theta0.size))
     elif name == "identified-model":
-        res = identified_model(trial.measure, trial.model(), _identifier(trial.setup.environment), theta0,
-                               max(trials, 15), radius=radius)
+        res = identified_model(trial.measure, TrialModel(trial), theta0, max(trials, 15), radius=radius)
     else:
         seeded = {"seed": seed} if name == "bayesian" else {}
         res = ra.learn(name, trial.cost, theta0, max(trials, 15), radius=radius, **seeded)
     return LearnerRun(name, res, len(res.V), time.perf_counter() - t0)
-
-
-def _identifier(env):
-    """How the identified-model learner fits an environment of this kind (its numbers are not passed on)."""
-    return functools.partial(Wall.identify, axis=env.axis) if isinstance(env, Wall) else RadialField.identify
 
 
 def run(cfg: dict) -> Ch3Run:

@@ -3,8 +3,9 @@ the reference x_r(theta) inside a (learner-unknown) environment, with the cost V
 and the Lyapunov function W of (3.36) as outputs.
 
 Cartesian positions are relative to the initial end-effector position (3.4.1: x(t0) = [0, 0]).
-State s = [q (2), q' (2), x_l (2), Psi_hat (5), V, int z'Kz]; parameter theta.  One CasADi
-Function, compiled once per configuration, serves every trial and the NLP of the ground truth.
+State s = [q (2), q' (2), x_l (2), Psi_hat (5), V, int z'Kz]; parameters theta, the environment's
+numbers, Q, R and the arm's Psi.  One CasADi Function, compiled once per structure, serves every
+trial, the ground truth and the identified-model learner's model (:mod:`verify.ch3_model`).
 """
 
 from __future__ import annotations
@@ -16,7 +17,6 @@ import numpy as np
 
 from controllers.impedance import ImpedanceGains, law
 from ocp.arm import TwoLinkArm
-from ocp.impedance_model import ImpedanceModel
 from ocp.simulate import Simulator, Trace, evaluate_signals
 from ocp.trajectory import reference_path, task_path
 
@@ -45,33 +45,36 @@ class TrialSetup:
 
 @dataclass
 class Measurement:
-    """What one trial records: its cost V (3.9) and the samples (N+1, 2) of x [m], f [N] and z [m/s]."""
+    """What one trial records: its cost V (3.9) and the samples (N+1, 2) of the end-effector
+    position x [m], the force f [N], q [rad], q' [rad/s] and the joint torque tau [N m]."""
 
     V: float
     x: np.ndarray
     f: np.ndarray
-    z: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    tau: np.ndarray
 
 
 _COMPILED: dict = {}
 
 
 def _structure_key(st: TrialSetup) -> tuple:
-    """What the compiled loop depends on; environment numbers, Q and R are run-time parameters."""
+    """What the compiled loop depends on; the environment's numbers, Q, R, Psi and Psi_hat(0) do not."""
     g = st.gains
-    return (st.arm.params, type(st.environment).__name__, getattr(st.environment, "axis", None),
+    a = st.arm.params   # the kinematics and g; Psi (the plant's masses and inertias) is a run-time parameter
+    return ((a.l1, a.l2, a.g), type(st.environment).__name__, getattr(st.environment, "axis", None),
             tuple(np.round(np.concatenate([g.K_G.ravel(), g.K_F.ravel(), g.Lambda.ravel(), g.Gamma.ravel(),
                                            g.K.ravel(), g.Gamma_psi.ravel()]), 15)),
-            tuple(st.q0), tuple(st.x_start), tuple(st.x_end), st.duration, st.parametrisation,
-            None if st.psi_hat0 is None else tuple(st.psi_hat0), st.dt)
+            tuple(st.q0), tuple(st.x_start), tuple(st.x_end), st.duration, st.parametrisation, st.dt)
 
 
 class ArmTrial:
     """Compiled closed loop of one :class:`TrialSetup`; ``run(theta)`` is one trial.
 
     The CasADi Functions (and their C code) are shared by every setup with the same structure:
-    the environment's numbers and the weights Q, R enter as parameters, so scenarios that differ
-    only in those compile once per process.
+    the environment's numbers, the weights Q, R and the arm's Psi enter as parameters, so scenarios
+    that differ only in those compile once per process.
     """
 
     N_STATE = 13
@@ -91,12 +94,14 @@ class ArmTrial:
                               "measured": measured}
         self._c = _COMPILED[key]
         self.sim, self.signals, self._ode = self._c["sim"], self._c["signals"], self._c["ode"]
-        self._fixed = np.concatenate([setup.environment.parameters(), np.ravel(setup.Q, order="F"),
-                                      np.ravel(setup.R, order="F")])
+        self._QR = np.concatenate([np.ravel(setup.Q, order="F"), np.ravel(setup.R, order="F")])
 
-    def parameters(self, theta) -> np.ndarray:
-        """The run-time parameter vector [theta, environment numbers, vec Q, vec R]."""
-        return np.concatenate([np.atleast_1d(np.asarray(theta, float)), self._fixed])
+    def parameters(self, theta, environment=None, psi=None) -> np.ndarray:
+        """The run-time parameter vector [theta, environment numbers, vec Q, vec R, Psi]: the setup's
+        environment numbers and arm Psi, or those given (a model's, :mod:`verify.ch3_model`)."""
+        env = self.setup.environment.parameters() if environment is None else environment
+        psi = self.setup.arm.psi if psi is None else psi
+        return np.concatenate([np.atleast_1d(np.asarray(theta, float)), env, self._QR, psi])
     def reference(self, theta, s):
         st = self.setup
         return reference_path(st.parametrisation, theta, st.x_start, st.x_end, s)
@@ -111,10 +116,11 @@ class ArmTrial:
         s = ca.SX.sym("s", self.N_STATE)
         w = ca.SX.sym("w", 1)
         n_env = st.environment.parameters().size
-        par = ca.SX.sym("p", st.n_theta + n_env + 8)
+        par = ca.SX.sym("p", st.n_theta + n_env + 13)
         theta, p_env = par[:st.n_theta], par[st.n_theta:st.n_theta + n_env]
         Q = ca.reshape(par[st.n_theta + n_env:st.n_theta + n_env + 4], 2, 2)
-        R = ca.reshape(par[st.n_theta + n_env + 4:], 2, 2)
+        R = ca.reshape(par[st.n_theta + n_env + 4:st.n_theta + n_env + 8], 2, 2)
+        psi = par[st.n_theta + n_env + 8:]
         q, qd, x_l, psi_hat = s[0:2], s[2:4], s[4:6], s[6:11]
         J = arm.jacobian(q)
         x = arm.fk(q) - ca.DM(self.x_home)
@@ -125,20 +131,20 @@ class ArmTrial:
         f = st.environment.force(x, p_env)
         xl_dot, psi_dot, u, z, _ = law(st.gains, arm.regressor, q, qd, x, xd, x_r, f, x_l, psi_hat)
         tau = ca.mtimes(J.T, u)
-        qdd = arm.forward_dynamics(q, qd, tau, f, ca.DM(arm.psi))
+        qdd = arm.forward_dynamics(q, qd, tau, f, psi)
         e = x - x_t
         dV = ca.mtimes([e.T, Q, e]) + ca.mtimes([f.T, R, f])
         zKz = ca.mtimes([z.T, ca.DM(st.gains.K), z])
         rhs = ca.vertcat(qd, qdd, xl_dot, psi_dot, dV, zKz)
-        MR = arm.cartesian_model(q, qd, ca.DM(arm.psi))[0]
-        pt = psi_hat - ca.DM(arm.psi)
+        MR = arm.cartesian_model(q, qd, psi)[0]
+        pt = psi_hat - psi
         W = 0.5 * ca.mtimes([z.T, MR, z]) + 0.5 * ca.mtimes([pt.T, ca.DM(st.gains.Gamma_psi), pt])
         args, names = [t, s, w, par], ["t", "s", "w", "p"]
         sv_min = ca.sqrt(ca.fmin(*ca.vertsplit(ca.eig_symbolic(ca.mtimes(J.T, J)))))
         return (ca.Function("arm_trial", args, [rhs], names, ["sdot"]),
                 ca.Function("arm_signals", args, [x, x_r, x_t, f, z, W, u, tau, sv_min], names,
                             ["x", "x_r", "x_t", "f", "z", "W", "u", "tau", "sigma_min_J"]),
-                ca.Function("arm_measured", args, [x, f, z], names, ["x", "f", "z"]))
+                ca.Function("arm_measured", args, [x, f, q, qd, tau], names, ["x", "f", "q", "qd", "tau"]))
 
     def run(self, theta, *, signals: bool = True) -> Trace:
         """One trial with parameter ``theta``; the trace's last V is V(theta) of (3.9)."""
@@ -149,19 +155,11 @@ class ArmTrial:
         return tr
 
     def measure(self, theta) -> Measurement:
-        """One trial as the robot records it: V(theta) of (3.9) and, at every sample, the position x,
-        the force f and the controller's sliding variable z (3.33)."""
+        """One trial as the robot records it (:class:`Measurement`): V(theta) of (3.9) and the samples."""
         p = self.parameters(theta)
         tr = self.sim.run(self.s0, self.n_steps, p=p)
         sig = evaluate_signals(self._c["measured"], tr, p)
-        return Measurement(float(tr.x[-1, 11]), sig["x"], sig["f"], sig["z"])
-
-    def model(self) -> ImpedanceModel:
-        """The learner-side model of this trial (:class:`ocp.impedance_model.ImpedanceModel`): the
-        controller's own gains, the environment's kind (not its numbers), the task and the weights."""
-        st = self.setup
-        return ImpedanceModel(st.gains, st.environment, st.parametrisation, st.x_start, st.x_end, st.duration,
-                              st.dt, st.Q, st.R)
+        return Measurement(float(tr.x[-1, 11]), sig["x"], sig["f"], sig["q"], sig["qd"], sig["tau"])
 
     def cost(self, theta) -> float:
         """V(theta) of (3.9), measured from one trial."""

@@ -109,7 +109,8 @@ SCENARIOS = {s.name: s for s in [
              {**_THESIS_MDS, "weights": {"Q1": 1.0, "Q2": 1.0, "R": 1.0}}),
     Scenario("ch3-ke110", 3, "3.4.2: 2-link arm (Table 3.1), radial force field K_E = 110 N/m, Q = R = 1, "
              "quadratic Bezier reference; Algorithm 1, the quadratic-model, COBYQA and Bayesian learners (measured "
-             "costs only) and the identified-model learner (also the measured forces) against the optimum theta*",
+             "costs only) and the identified-model learner (also the measured forces and joint signals) against the "
+             "optimum theta*",
              "verify.ch3",
              {"field": {"stiffness": 110.0}}),
     Scenario("ch3-ke300", 3, "3.4.2: as ch3-ke110 with a strong field, K_E = 300 N/m", "verify.ch3",

@@ -1,0 +1,69 @@
+r"""The learner's model of a chapter-3 trial: the closed loop of :mod:`verify.ch3_loop` with the
+environment's numbers and the arm's Psi identified from the runs' measurements.
+
+What a robot records in a trial (:class:`verify.ch3_loop.Measurement`: x, f, q, q', tau) fits
+
+* the environment: :meth:`ocp.force_field.RadialField.identify` (or ``Wall.identify``) from the
+  contact forces, given only the environment's kind;
+* Psi of Property 3: :meth:`ocp.arm.TwoLinkArm.identify`, least squares on the joint equation
+  (3.2), given only the kinematics (l1, l2, g) that the controller's regressor needs anyway.
+
+The model then runs the same compiled loop, arm plus adaptive impedance controller (3.25)-(3.35)
+from the controller's own initial state, in the identified environment with the identified Psi,
+so that it predicts how the tracking error z of (3.33) reacts to contact at any theta.  It never
+reads the trial's environment numbers or its arm's Psi: they reach the loop only as run-time
+parameters, and here those are the fitted ones.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+
+from ocp.errors import InputError
+from ocp.force_field import RadialField, Wall
+
+from .ch3_loop import ArmTrial
+
+
+@dataclass(frozen=True)
+class Fitted:
+    """What the runs so far identify: the environment (None before any contact: no force in the
+    model) and the arm's Psi (minimum norm, see :meth:`ocp.arm.TwoLinkArm.identify`)."""
+
+    environment: object | None
+    psi: np.ndarray
+
+
+class TrialModel:
+    """V(theta) predicted from identified numbers, for the structure of ``trial``."""
+
+    def __init__(self, trial: ArmTrial):
+        env = trial.setup.environment
+        self._trial = trial
+        self._fit = functools.partial(Wall.identify, axis=env.axis) if isinstance(env, Wall) else RadialField.identify
+        self._no_force = np.zeros(env.parameters().size)   # zero stiffness (both kinds)
+
+    def identify(self, records) -> Fitted | None:
+        """The environment and Psi that explain ``records`` (the measurements of every run so far);
+        None when Psi is undetermined (no run with five finite samples)."""
+        st = self._trial.setup
+        psi = st.arm.identify([r.q for r in records], [r.qd for r in records], [r.tau for r in records],
+                              [r.f for r in records], st.dt)
+        if psi is None:
+            return None
+        env = self._fit(np.vstack([r.x for r in records]), np.vstack([r.f for r in records]))
+        return Fitted(env, psi)
+
+    def costs(self, thetas, fitted: Fitted) -> np.ndarray:
+        """Predicted V (3.9) of each row of ``thetas`` (non-finite where the run leaves the workspace)."""
+        tr = self._trial
+        m = tr.setup.n_theta
+        thetas = np.asarray(thetas, float)
+        if thetas.size == 0 or thetas.size % m or not np.isfinite(thetas).all():
+            raise InputError("thetas", f"expected finite rows of {m} (theta's size), got shape {thetas.shape}")
+        env = self._no_force if fitted.environment is None else fitted.environment.parameters()
+        P = np.array([tr.parameters(th, env, fitted.psi) for th in thetas.reshape(-1, m)])
+        return tr.sim.final_states(tr.s0, tr.n_steps, P=P)[:, 11]
