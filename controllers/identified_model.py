@@ -77,13 +77,13 @@ def identified_model(measure: Callable, model, theta0, trials: int, *, radius: f
 
     run(theta0)
     unit = np.stack(np.meshgrid(*[np.linspace(-1.0, 1.0, grid)] * m), axis=-1).reshape(-1, m)
-    delta, failures = half, 0
+    delta, failures, fitted = half, 0, None
     while len(res.V) < trials:
         b = res.accepted[-1]
         if not np.isfinite(res.V[b]):
             res.notes.append("every run failed (non-finite V): no trial to model")
             break
-        fitted = model.identify(records)
+        fitted, n_fit = model.identify(records), len(records)
         if fitted is None:
             res.notes.append("the runs so far identify no model")
             break
@@ -137,4 +137,6 @@ def identified_model(measure: Callable, model, theta0, trials: int, *, radius: f
             res.notes.append(f"runs {start + 1}-{len(res.V)}: COBYQA on the measured cost from the best run "
                              f"(radius {polish:.3g}): {why}")
             break
+    if fitted is not None:
+        res.notes.append(f"the model's last fit, from runs 1-{n_fit}: {fitted}")
     return res

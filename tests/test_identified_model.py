@@ -250,3 +250,9 @@ def test_model_refuses_inputs_of_the_wrong_shape(trial):
         with pytest.raises(InputError) as e:
             model.costs(thetas, fitted)
         assert e.value.field == "thetas" and "rows of 2" in str(e.value)
+
+
+def test_the_learner_reports_its_last_fit(trial):
+    res = identified_model(trial.measure, TrialModel(trial), [0.2, 0.3], 3, radius=0.2)
+    assert "radial field, centre [-0.1, 0.25] m, radius 0.27 m, K_E 110 N/m" in res.notes[-1]
+    assert res.notes[-1].startswith("the model's last fit, from runs 1-")

@@ -271,7 +271,7 @@ def _run_tagged(trial: ArmTrial, theta) -> Trace:
 def _learner_summary(lr: LearnerRun, V_star: float) -> dict:
     r = lr.result
     return {"theta": r.theta.tolist(), "V_final": r.V_final, "gap": gap(r.V_final, V_star),
-            "runs": lr.runs, "V": [r.V[i] for i in r.accepted], "wall_time_s": lr.wall_time_s}
+            "runs": lr.runs, "V": [r.V[i] for i in r.accepted], "notes": list(r.notes), "wall_time_s": lr.wall_time_s}
 
 
 def gap(V: float, V_star: float) -> float:

@@ -36,6 +36,18 @@ class Fitted:
     environment: object | None
     psi: np.ndarray
 
+    def __str__(self) -> str:
+        env = self.environment
+        if env is None:
+            where = "no contact yet"
+        elif isinstance(env, Wall):
+            where = f"wall at {env.position:.6g} m along axis {env.axis}, stiffness {env.stiffness:.6g} N/m"
+        else:
+            where = (f"radial field, centre [{env.center[0]:.6g}, {env.center[1]:.6g}] m, radius {env.radius:.6g} m, "
+                     f"K_E {env.stiffness:.6g} N/m")
+        psi = ", ".join(f"{v:.6g}" for v in self.psi)
+        return f"{where}; Psi [{psi}] (the minimum-norm one of those giving the same M, C, G)"
+
 
 class TrialModel:
     """V(theta) predicted from identified numbers, for the structure of ``trial``."""
