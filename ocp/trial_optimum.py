@@ -84,9 +84,15 @@ def minimise(value: Callable[[np.ndarray], float], value_and_grad: Callable, low
     seeds = [pts[i] for i in order] + [np.atleast_1d(np.asarray(s, float)) for s in extra_starts]
     scale = 1e-3 * np.linalg.norm(upper - lower)
     done: list[np.ndarray] = []  # starts and solutions already explored
-    for x0 in seeds:
+    for i, x0 in enumerate(seeds):
         if any(np.linalg.norm(x0 - d) < scale for d in done):
-            continue  # a start this close to one already explored leads to the same minimum
+            # a start this close to one already explored leads to the same minimum, unless it is an
+            # extra start already below the best (e.g. a learner's result 1 mm from a kink's minimum)
+            if i < len(order):
+                continue
+            n_eval += 1
+            if not guarded_value(x0) < best_v:
+                continue
         if lower.size == 1:
             h = 0.5 * (upper - lower)[0] / max(grid - 1, 1)
             r = minimize_scalar(lambda th: guarded_value(np.array([th])), bracket=(x0[0] - h, x0[0] + h),

@@ -56,3 +56,17 @@ def test_spread_is_linear_at_a_kink_and_infinite_where_a_run_fails():
 def test_nowhere_finite_is_refused():
     with pytest.raises(NumericalError):
         minimise(lambda th: np.nan, lambda th: (np.nan, np.zeros(1)), [0.0], [1.0])
+
+
+def test_an_extra_start_below_the_best_is_kept_however_close():
+    """A narrow dip 0.5 mm from the grid point at 0: BFGS from 0 never sees it, and the extra start
+    (a learner's result) lies within the 1e-3 box diagonals that mark a start as explored already.
+    It is still taken, being below every minimum found: V* is never above a point that was run."""
+    dip = np.array([5e-4, 0.0])
+
+    def V(th):
+        th = np.asarray(th, float)
+        return 1.0 + float(th @ th) - 0.1 * float(np.exp(-np.sum((th - dip) ** 2) / 1e-8))
+    opt = minimise(V, with_gradient(V, 1e-7), [-1.0, -1.0], [1.0, 1.0], extra_starts=[dip])
+    assert opt.V <= V(dip) and opt.V < 0.91
+    np.testing.assert_allclose(opt.theta, dip, atol=1e-5)
