@@ -10,6 +10,7 @@ trial, the ground truth and the identified-model learner's model (:mod:`verify.c
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import casadi as ca
@@ -43,17 +44,28 @@ class TrialSetup:
         return 2 if self.parametrisation == "quadratic" else 1
 
 
-@dataclass
 class Measurement:
     """What one trial records: its cost V (3.9) and the samples (N+1, 2) of the end-effector
-    position x [m], the force f [N], q [rad], q' [rad/s] and the joint torque tau [N m]."""
+    position x [m], the force f [N], q [rad], q' [rad/s] and the joint torque tau [N m].
 
-    V: float
-    x: np.ndarray
-    f: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    tau: np.ndarray
+    The samples are evaluated from the run's states when first read: a learner that reads only V
+    (the identified-model learner's COBYQA runs) does not pay for them (0.4 s a run of the 50 s
+    ch3-experiment trial, over three times the run itself)."""
+
+    def __init__(self, V: float, samples: Callable[[], dict]):
+        self.V = V
+        self._samples, self._values = samples, None
+
+    def _get(self, name: str) -> np.ndarray:
+        if self._values is None:
+            self._values, self._samples = self._samples(), None
+        return self._values[name]
+
+    x = property(lambda self: self._get("x"))
+    f = property(lambda self: self._get("f"))
+    q = property(lambda self: self._get("q"))
+    qd = property(lambda self: self._get("qd"))
+    tau = property(lambda self: self._get("tau"))
 
 
 _COMPILED: dict = {}
@@ -158,8 +170,7 @@ class ArmTrial:
         """One trial as the robot records it (:class:`Measurement`): V(theta) of (3.9) and the samples."""
         p = self.parameters(theta)
         tr = self.sim.run(self.s0, self.n_steps, p=p)
-        sig = evaluate_signals(self._c["measured"], tr, p)
-        return Measurement(float(tr.x[-1, 11]), sig["x"], sig["f"], sig["q"], sig["qd"], sig["tau"])
+        return Measurement(float(tr.x[-1, 11]), lambda: evaluate_signals(self._c["measured"], tr, p))
 
     def cost(self, theta) -> float:
         """V(theta) of (3.9), measured from one trial."""
