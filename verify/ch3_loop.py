@@ -108,12 +108,13 @@ class ArmTrial:
         self.sim, self.signals, self._ode = self._c["sim"], self._c["signals"], self._c["ode"]
         self._QR = np.concatenate([np.ravel(setup.Q, order="F"), np.ravel(setup.R, order="F")])
 
-    def parameters(self, theta, environment=None, psi=None) -> np.ndarray:
+    def parameters(self, theta, env_numbers=None, psi=None) -> np.ndarray:
         """The run-time parameter vector [theta, environment numbers, vec Q, vec R, Psi]: the setup's
         environment numbers and arm Psi, or those given (a model's, :mod:`verify.ch3_model`)."""
-        env = self.setup.environment.parameters() if environment is None else environment
+        env = self.setup.environment.parameters() if env_numbers is None else env_numbers
         psi = self.setup.arm.psi if psi is None else psi
         return np.concatenate([np.atleast_1d(np.asarray(theta, float)), env, self._QR, psi])
+
     def reference(self, theta, s):
         st = self.setup
         return reference_path(st.parametrisation, theta, st.x_start, st.x_end, s)
