@@ -100,33 +100,40 @@ class TwoLinkArm:
         that starts inside a stiff field: q'' ~ 7e3 rad/s^2 in its first 10 ms) no difference quotient
         at dt is the derivative, and those few samples alone turned a fitted inertia negative.  None
         when no run has a usable sample."""
-        Ys, bs = [], []
-        for qk, qdk, tk, fk in zip(q, qd, tau, f, strict=True):
-            qk, qdk, tk, fk = (np.asarray(a, float) for a in (qk, qdk, tk, fk))
-            if len(qk) < 5:
-                continue
-            window = np.lib.stride_tricks.sliding_window_view(np.abs(fk).max(axis=1) > 0, 5)
-            keep = (window == window[:, :1]).all(axis=1) & np.isfinite(np.hstack([qk, qdk, tk, fk]))[2:-2].all(axis=1)
-            qdd = ((qdk[:-4] - 8.0 * qdk[1:-3] + 8.0 * qdk[3:-1] - qdk[4:]) / (12.0 * dt))[keep]
-            qi, qdi, ti, fi = (a[2:-2][keep] for a in (qk, qdk, tk, fk))
-            n = len(qi)
-            if n < 1:
-                continue
-            Ys.append(np.asarray(self.joint_regressor.map(n)(qdd.T, qdi.T, qdi.T, qi.T)).reshape(2, n, 5)
-                      .transpose(1, 0, 2).reshape(-1, 5))
-            J = np.asarray(self.jacobian.map(n)(qi.T)).reshape(2, n, 2).transpose(1, 0, 2)
-            bs.append((ti + np.einsum("kji,kj->ki", J, fi)).ravel())
-        if not Ys:
+        return self.fit([self.regression_rows(*run, dt) for run in zip(q, qd, tau, f, strict=True)])
+
+    def regression_rows(self, q, qd, tau, f, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """One run's rows (Y, b) of :meth:`identify`'s least squares, two per usable sample."""
+        q, qd, tau, f = (np.asarray(a, float) for a in (q, qd, tau, f))
+        if len(q) < 5:
+            return np.zeros((0, 5)), np.zeros(0)
+        window = np.lib.stride_tricks.sliding_window_view(np.abs(f).max(axis=1) > 0, 5)
+        keep = (window == window[:, :1]).all(axis=1) & np.isfinite(np.hstack([q, qd, tau, f]))[2:-2].all(axis=1)
+        qdd = ((qd[:-4] - 8.0 * qd[1:-3] + 8.0 * qd[3:-1] - qd[4:]) / (12.0 * dt))[keep]
+        qi, qdi, ti, fi = (a[2:-2][keep] for a in (q, qd, tau, f))
+        n = len(qi)
+        if n < 1:
+            return np.zeros((0, 5)), np.zeros(0)
+        Y = np.asarray(self.joint_regressor.map(n)(qdd.T, qdi.T, qdi.T, qi.T)).reshape(2, n, 5).transpose(1, 0, 2)
+        J = np.asarray(self.jacobian.map(n)(qi.T)).reshape(2, n, 2).transpose(1, 0, 2)
+        return Y.reshape(-1, 5), (ti + np.einsum("kji,kj->ki", J, fi)).ravel()
+
+    @staticmethod
+    def fit(rows) -> np.ndarray | None:
+        """Psi from runs' :meth:`regression_rows`: minimum-norm least squares, refitted without the
+        samples whose residual exceeds TRIM median residuals until the kept set stops changing."""
+        rows = list(rows)
+        if not any(len(b) for _, b in rows):
             return None
-        Y, b = np.vstack(Ys), np.concatenate(bs)
-        rows = np.ones(len(b), bool)
+        Y, b = np.vstack([Y for Y, _ in rows]), np.concatenate([b for _, b in rows])
+        kept = np.ones(len(b), bool)
         for _ in range(TRIM_PASSES + 1):
-            psi = np.linalg.lstsq(Y[rows], b[rows], rcond=1e-9)[0]
+            psi = np.linalg.lstsq(Y[kept], b[kept], rcond=1e-9)[0]
             r = np.hypot(*(Y @ psi - b).reshape(-1, 2).T)
-            kept = np.repeat(r <= TRIM * np.median(r), 2)
-            if np.array_equal(kept, rows):
+            new = np.repeat(r <= TRIM * np.median(r), 2)
+            if np.array_equal(new, kept):
                 break
-            rows = kept
+            kept = new
         return psi
 
     def inverse_kinematics(self, x, elbow: float = 1.0) -> np.ndarray:

@@ -18,6 +18,7 @@ parameters, and here those are the fitted ones.
 from __future__ import annotations
 
 import functools
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,13 +58,16 @@ class TrialModel:
         self._trial = trial
         self._fit = functools.partial(Wall.identify, axis=env.axis) if isinstance(env, Wall) else RadialField.identify
         self._no_force = np.zeros(env.parameters().size)   # zero stiffness (both kinds)
+        self._rows = weakref.WeakKeyDictionary()   # record -> its regression rows (TwoLinkArm.regression_rows)
 
     def identify(self, records) -> Fitted | None:
         """The environment and Psi that explain ``records`` (the measurements of every run so far);
         None when Psi is undetermined (no run with five finite samples)."""
         st = self._trial.setup
-        psi = st.arm.identify([r.q for r in records], [r.qd for r in records], [r.tau for r in records],
-                              [r.f for r in records], st.dt)
+        for r in records:   # a run's rows once, not after every later run
+            if r not in self._rows:
+                self._rows[r] = st.arm.regression_rows(r.q, r.qd, r.tau, r.f, st.dt)
+        psi = st.arm.fit(self._rows[r] for r in records)
         if psi is None:
             return None
         env = self._fit(np.vstack([r.x for r in records]), np.vstack([r.f for r in records]))
