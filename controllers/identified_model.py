@@ -6,8 +6,8 @@ law (3.34) uses it), its joint angles, velocities and torques.  This learner use
 reads the environment or the arm:
 
 1. the records of every trial so far identify the environment's numbers and the arm's dynamic
-   parameters (``model.identify``, e.g. :class:`verify.ch3_model.TrialModel`: exact to ~1e-7
-   for noise-free records);
+   parameters (``model.identify``, e.g. :class:`verify.ch3_model.TrialModel`, whose fitted
+   M, C, G agree with the arm's to ~1e-8 on noise-free records);
 2. the model, the same closed loop in the identified environment with the identified arm
    (``model.costs``), predicts V(theta); the next trial is its minimum (a 9^m grid, then
    Nelder-Mead, or Brent's method for a scalar theta, from the two best grid points) over the
