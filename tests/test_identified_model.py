@@ -120,7 +120,7 @@ def test_model_reads_nothing_of_the_trial_but_its_structure(trial):
 def test_learner_finds_the_optimum_that_cost_only_learners_miss():
     """ch3-r100 (R = 100): V* sits at the foot of a cliff, 0.27 m from theta0; Bayesian 29.6 %,
     COBYQA 16.6 % after 15 runs.  The identified-model learner ends where BFGS on the simulated V (the
-    ground truth's local step) gains less than 0.01 % more (measured: nothing, 2e-13)."""
+    ground truth's local step) gains less than 0.01 % more (measured: 2.2e-8)."""
     cfg = config.merge(ch3.SCHEMA, {"weights": {"Q": 1.0, "R": 100.0}})
     trial = ArmTrial(ch3.setup(cfg))
     res = identified_model(trial.measure, TrialModel(trial), cfg["theta0"], 15, radius=0.2)
