@@ -23,8 +23,8 @@ import time
 
 import numpy as np
 
-from controllers.unicycle_cbf import UnicycleSafetyFilter
-from verify import scenarios
+from ricl.controllers.unicycle_cbf import UnicycleSafetyFilter
+from ricl.verify import scenarios
 
 CALLS = 2000
 

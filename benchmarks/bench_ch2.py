@@ -41,8 +41,8 @@ def toml_of(cfg: dict) -> str:
 
 
 def main() -> dict:
-    from controllers import adp
-    from verify import interaction_input, scenarios
+    from ricl.controllers import adp
+    from ricl.verify import interaction_input, scenarios
 
     ricl = shutil.which("ricl") or str(Path(sys.executable).with_name("ricl"))
     cfg = scenarios.get("ch2-mds").parameters()

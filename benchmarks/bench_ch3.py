@@ -14,12 +14,12 @@ import sys
 import time
 from pathlib import Path
 
-from controllers import reference_adaptation as ra
-from controllers.identified_model import identified_model
-from ocp.trial_optimum import minimise
-from verify import ch3, config
-from verify.ch3_loop import ArmTrial
-from verify.ch3_model import TrialModel
+from ricl.controllers import reference_adaptation as ra
+from ricl.controllers.identified_model import identified_model
+from ricl.ocp.trial_optimum import minimise
+from ricl.verify import ch3, config
+from ricl.verify.ch3_loop import ArmTrial
+from ricl.verify.ch3_model import TrialModel
 
 
 def median_time(fn, repeats: int) -> float:

@@ -11,8 +11,8 @@ import time
 
 import numpy as np
 
-from ocp.simulate import Simulator
-from verify import ch4, config
+from ricl.ocp.simulate import Simulator
+from ricl.verify import ch4, config
 
 
 def main() -> dict:

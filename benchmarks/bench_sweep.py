@@ -12,7 +12,7 @@ import json
 import sys
 import time
 
-from verify import sweep
+from ricl.verify import sweep
 
 VARY = {"initial_pose.0": "uniform(-0.3, 0.3)", "initial_pose.1": "uniform(-0.3, 0.3)",
         "initial_pose.2": "uniform(-0.5, 0.5)", "humans.0.center.0": "uniform(0.8, 1.4)",

@@ -22,10 +22,10 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ocp import validate
-from ocp.errors import InputError
-from ocp.interaction import InteractionProblem
-from ocp.simulate import Simulator, Trace
+from ricl.ocp import validate
+from ricl.ocp.errors import InputError
+from ricl.ocp.interaction import InteractionProblem
+from ricl.ocp.simulate import Simulator, Trace
 
 from .exploration import exploration
 
@@ -108,7 +108,7 @@ def resolve_dt(problem: InteractionProblem, K0: np.ndarray, settings: AdpSetting
     """The world's RK4 step: ``settings.dt`` or an automatic one resolving the fastest mode."""
     if settings.dt is not None:
         return settings.dt
-    from ocp.riccati import solve_care
+    from ricl.ocp.riccati import solve_care
 
     K_star = solve_care(problem.A, problem.B, problem.Q, problem.R, crosscheck=()).K
     fastest = max(np.abs(np.linalg.eigvals(problem.A - problem.B @ K)).max() for K in (K0, K_star))
@@ -225,7 +225,7 @@ class Loop:
     def run(self, K, duration_steps: int, *, xi0=None, t0: float = 0.0, scale: float = 0.0,
             noise: np.ndarray | None = None) -> Trace:
         """Simulate f = -K xi + scale nu for ``duration_steps`` steps from ``xi0``."""
-        from ocp.simulate import evaluate_signals
+        from ricl.ocp.simulate import evaluate_signals
 
         pr = self.problem
         s0 = np.zeros(self.sim.nx)

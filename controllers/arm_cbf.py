@@ -6,7 +6,7 @@ second-order (exponential) CBF psi = h' + alpha_1 h >= 0 with psi' >= -alpha_2 p
 {h >= 0, psi >= 0} is forward invariant when it contains the initial state (at rest inside the
 workspace, psi = alpha_1 h > 0).  With x' = J q', h' = -n' J q' and
 q'' = M^-1 (tau + J' f - C q' - G), psi' is affine in tau; the Lie derivatives are taken from the
-symbolic arm model by :class:`controllers.safety_filter.SafetyFilter`.
+symbolic arm model by :class:`ricl.controllers.safety_filter.SafetyFilter`.
 
 The filter needs the arm's model: ``psi`` (the parameter vector Psi of (3.5)) defaults to the
 arm's own parameters (a model-based filter in simulation; on a robot, the identified ones).  The
@@ -19,9 +19,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ocp import validate
-from ocp.arm import TwoLinkArm, resolve
-from ocp.errors import InputError
+from ricl.ocp import validate
+from ricl.ocp.arm import TwoLinkArm, resolve
+from ricl.ocp.errors import InputError
 
 from .safety_filter import FilterResult, SafetyFilter
 
@@ -31,7 +31,7 @@ class ArmWorkspaceFilter:
 
     Parameters
     ----------
-    arm : :class:`ocp.arm.TwoLinkArm`, or "table-3.1" (default), "table-3.2", "chapter-2".
+    arm : :class:`ricl.ocp.arm.TwoLinkArm`, or "table-3.1" (default), "table-3.2", "chapter-2".
     planes : list of (n, d): outward normal n (2,) and offset d [m], in coordinates relative to
         ``x_home`` (the chapter-3 convention: the initial end-effector position is the origin).
     x_home : origin of those coordinates [m] (default [0, 0]: absolute).

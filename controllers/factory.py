@@ -5,21 +5,21 @@ from __future__ import annotations
 import importlib
 import inspect
 
-from ocp.errors import InputError
+from ricl.ocp.errors import InputError
 
 # name -> (module, class); modules are imported only when the controller is made
 _REGISTRY: dict[str, tuple[str, str]] = {
-    "impedance-adaptation": ("controllers.impedance_adapter", "ImpedanceAdapter"),         # chapter 2
-    "adaptive-impedance": ("controllers.impedance", "AdaptiveImpedanceController"),        # chapter 3
-    "slotine-li": ("controllers.slotine_li", "SlotineLiController"),                        # 2.3.1
-    "reference-adaptation": ("controllers.reference_adaptation", "ReferenceAdaptation"),   # chapter 3
-    "kanayama": ("controllers.tracking", "KanayamaController"),                             # [77]
-    "saturated-kinematic": ("controllers.tracking", "SaturatedController"),                 # chapter 4
-    "robust-dynamic": ("controllers.robust_dynamic", "RobustDynamicController"),            # chapter 4
-    "blf-kinematic": ("controllers.tracking", "BarrierLyapunovController"),                 # chapter 5
-    "neural-dynamic": ("controllers.neural_dynamic", "NeuralDynamicController"),            # chapter 5
-    "cbf-unicycle": ("controllers.unicycle_cbf", "UnicycleSafetyFilter"),                   # safety filter
-    "cbf-arm": ("controllers.arm_cbf", "ArmWorkspaceFilter"),                               # safety filter
+    "impedance-adaptation": ("ricl.controllers.impedance_adapter", "ImpedanceAdapter"),         # chapter 2
+    "adaptive-impedance": ("ricl.controllers.impedance", "AdaptiveImpedanceController"),        # chapter 3
+    "slotine-li": ("ricl.controllers.slotine_li", "SlotineLiController"),                        # 2.3.1
+    "reference-adaptation": ("ricl.controllers.reference_adaptation", "ReferenceAdaptation"),   # chapter 3
+    "kanayama": ("ricl.controllers.tracking", "KanayamaController"),                             # [77]
+    "saturated-kinematic": ("ricl.controllers.tracking", "SaturatedController"),                 # chapter 4
+    "robust-dynamic": ("ricl.controllers.robust_dynamic", "RobustDynamicController"),            # chapter 4
+    "blf-kinematic": ("ricl.controllers.tracking", "BarrierLyapunovController"),                 # chapter 5
+    "neural-dynamic": ("ricl.controllers.neural_dynamic", "NeuralDynamicController"),            # chapter 5
+    "cbf-unicycle": ("ricl.controllers.unicycle_cbf", "UnicycleSafetyFilter"),                   # safety filter
+    "cbf-arm": ("ricl.controllers.arm_cbf", "ArmWorkspaceFilter"),                               # safety filter
 }
 
 

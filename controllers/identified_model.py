@@ -1,12 +1,12 @@
 r"""Reference adaptation on an identified model: ricl's addition to section 3.2, not the thesis's.
 
-Algorithm 1 and the learners of :mod:`controllers.reference_adaptation` see only the measured
+Algorithm 1 and the learners of :mod:`ricl.controllers.reference_adaptation` see only the measured
 cost V(theta) of (3.9).  A robot records more in each trial: the interaction force f (the control
 law (3.34) uses it), its joint angles, velocities and torques.  This learner uses them, and never
 reads the environment or the arm:
 
 1. the records of every trial so far identify the environment's numbers and the arm's dynamic
-   parameters (``model.identify``, e.g. :class:`verify.ch3_model.TrialModel`, whose fitted
+   parameters (``model.identify``, e.g. :class:`ricl.verify.ch3_model.TrialModel`, whose fitted
    M, C, G agree with the arm's to ~1e-8 on noise-free records);
 2. the model, the same closed loop in the identified environment with the identified arm
    (``model.costs``), predicts V(theta); the next trial is its minimum (a 9^m grid, then
@@ -28,7 +28,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ocp import validate
+from ricl.ocp import validate
 
 from .reference_adaptation import BAYESIAN_MAX_TRIALS, LearningResult, _budget, _finite, cobyqa
 

@@ -22,8 +22,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ocp import validate
-from ocp.errors import InputError
+from ricl.ocp import validate
+from ricl.ocp.errors import InputError
 
 
 @dataclass(frozen=True)
@@ -114,7 +114,7 @@ class ArmControllerStep:
     """One compiled call [t, dt, inputs, state] -> [tau, state after one RK4 step, inputs held]."""
 
     def _compile(self, name: str, inputs: list, state0: np.ndarray, law) -> None:
-        from ocp.native import NativeFunction
+        from ricl.ocp.native import NativeFunction
 
         t, dt = ca.SX.sym("t"), ca.SX.sym("dt")
         w = ca.SX.sym("w", state0.size)
@@ -147,7 +147,7 @@ class AdaptiveImpedanceController(ArmControllerStep):
 
     def __init__(self, arm="table-3.1", M_D=0.1, C_D=0.7, G_D=1.0, K=5.0, Gamma_psi=0.1,
                  psi_hat0_scale: float = 0.5, x_home=(0.0, 0.0)):
-        from ocp.arm import resolve
+        from ricl.ocp.arm import resolve
 
         self.arm = resolve(arm)
         self.gains = gains(M_D, C_D, G_D, K, Gamma_psi)

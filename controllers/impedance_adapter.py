@@ -1,6 +1,6 @@
 """Impedance adaptation for a user's own robot loop: explore, learn, switch (Steps 1-3).
 
-:class:`ImpedanceAdapter` is the discrete counterpart of :mod:`controllers.adp` for a real
+:class:`ImpedanceAdapter` is the discrete counterpart of :mod:`ricl.controllers.adp` for a real
 loop: every call of :meth:`ImpedanceAdapter.step` takes the measured augmented state
 xi = [x'; x; z] (or [x; z]) and the measured interaction force f, accumulates the interval
 integrals (2.13) (trapezoidal in xi, the force held over each sample period), and returns the force the impedance model
@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ocp import validate
-from ocp.errors import InputError
+from ricl.ocp import validate
+from ricl.ocp.errors import InputError
 
 from .adp import AdpData, AdpResult, AdpSettings, learn
 from .exploration import exploration
@@ -29,7 +29,7 @@ class ImpedanceAdapter:
     K0 : (q, p) stabilising initial gain, f = -K0 xi.
     explore_time : length of Step 1 [s] (2 s in 2.3.1).  interval : data interval [s].
     exploration_scale : multiplies nu of 2.3.1.  noise_std : the sensor's noise std (for the
-    rank test).  tol, max_iter, P0_scale : Steps 2-3 (see :class:`controllers.adp.AdpSettings`).
+    rank test).  tol, max_iter, P0_scale : Steps 2-3 (see :class:`ricl.controllers.adp.AdpSettings`).
     """
 
     def __init__(self, Q, R, K0, explore_time: float = 2.0, interval: float = 0.1,

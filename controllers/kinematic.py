@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ocp import validate
-from ocp.unicycle import kanayama_terms
+from ricl.ocp import validate
+from ricl.ocp.unicycle import kanayama_terms
 
 KANAYAMA_GAINS = (10.0, 64.0, 16.0)  # k_x [1/s], k_y [1/m^2], k_th [1/m]: Kanayama et al. 1990
 

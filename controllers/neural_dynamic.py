@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ocp import validate
+from ricl.ocp import validate
 
 from . import asymmetric_blf
 from .rbf import RBFLayer, gl_product
@@ -129,7 +129,7 @@ class NeuralDynamicController:
                  gamma: float = 0.1, beta: float = 0.1, s_M: float = 0.01, s_P: float = 0.01, mu: float = 1e-4,
                  nodes: int = 250, low: float = -10.0, high: float = 10.0, seed: int = 0, init_scale: float = 0.01,
                  floor: float = 0.3):
-        from ocp.native import NativeFunction
+        from ricl.ocp.native import NativeFunction
 
         self.k_a = validate.vector("k_a", k_a, 2)
         self.gains = NeuralGains.make(L_ez, c, Gamma, Lambda, gamma, beta, s_M, s_P, mu, nodes, low, high,
@@ -154,7 +154,7 @@ class NeuralDynamicController:
         self.W = validate.positive("init_scale", init_scale, allow_zero=True) * rng.random(6 * n)
 
     def step(self, t: float, pose, z, z_c, zc_dot, dt: float = 1e-3) -> np.ndarray:
-        from ocp.errors import InputError
+        from ricl.ocp.errors import InputError
 
         pose, z, z_c, zc_dot = dynamic_inputs(pose, z, z_c, zc_dot)
         if np.any(np.abs(z) >= self.k_a):

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ocp import validate
-from ocp.errors import InputError
+from ricl.ocp import validate
+from ricl.ocp.errors import InputError
 
 
 @dataclass(frozen=True)

@@ -25,12 +25,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ocp import validate
-from ocp.errors import InputError
+from ricl.ocp import validate
+from ricl.ocp.errors import InputError
 
 LEARNERS = ("algorithm1", "quadratic-model", "cobyqa", "bayesian")
 #: and the learner that also identifies the environment and the arm from the runs' records
-#: (:mod:`controllers.identified_model`)
+#: (:mod:`ricl.controllers.identified_model`)
 ALL_LEARNERS = (*LEARNERS, "identified-model")
 
 
@@ -276,7 +276,7 @@ def bayesian(trial: Callable, theta0, trials: int, *, radius: float = 0.1, half_
     The first 1 + 2m runs are theta0 and theta0 +- radius e_i; the next is the Newton step those
     runs define (:func:`_star_step`, a separable quadratic model, as a trust-region method's first
     step: it finds the optimum of theta0's basin early when there is one).  Every later run refits a
-    :class:`~controllers.kriging.Kriging` model of log V to all runs (a failed run, non-finite
+    :class:`~ricl.controllers.kriging.Kriging` model of log V to all runs (a failed run, non-finite
     V, counts as the worst cost seen; the prior mean is that worst cost) and runs the point of
     largest expected improvement, the first of them (run 2m + 3) only within ``reach`` half-widths
     of the best run, since 2m + 2 runs say little about the far box; the last ``polish`` runs go to
@@ -349,7 +349,7 @@ class ReferenceAdaptation:
     cost (3.9)) at most ``trials`` times and returns the :class:`LearningResult`.  For
     ``"identified-model"``, ``trial(theta)`` returns the run's record instead (its ``V`` and the samples
     the model identifies from), and ``run`` also takes ``model=`` (see
-    :func:`controllers.identified_model.identified_model`; for the arm, :class:`verify.ch3_model.TrialModel`).
+    :func:`ricl.controllers.identified_model.identified_model`; for the arm, :class:`ricl.verify.ch3_model.TrialModel`).
 
     Parameters: ``learner`` (one of ALL_LEARNERS; "algorithm1" is the thesis's), ``theta0`` (the
     initial trajectory parameter), ``trials`` (closed-loop runs), and the learner's options:

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ocp import validate
-from ocp.errors import InputError
+from ricl.ocp import validate
+from ricl.ocp.errors import InputError
 
 
 @dataclass(frozen=True)
@@ -86,8 +86,8 @@ class RobustDynamicController:
     """
 
     def __init__(self, K=15.0, b=0.01, a0: float = 1.0, decay: float = 0.01, psi_hat0=None):
-        from ocp.native import NativeFunction
-        from ocp.unicycle import H_matrix
+        from ricl.ocp.native import NativeFunction
+        from ricl.ocp.unicycle import H_matrix
 
         self.gains = RobustGains.make(K, b, a0, decay)
         t, dt = ca.SX.sym("t"), ca.SX.sym("dt")

@@ -31,9 +31,9 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
-from ocp import validate
-from ocp.errors import InputError
-from ocp.native import NativeFunction
+from ricl.ocp import validate
+from ricl.ocp.errors import InputError
+from ricl.ocp.native import NativeFunction
 
 #: OSQP settings: ADMM to 1e-6, then polishing (an active-set solve) makes the command exact to ~1e-12
 OSQP_SETTINGS = {"verbose": False, "polishing": True, "warm_starting": True, "eps_abs": 1e-6, "eps_rel": 1e-6,
@@ -80,7 +80,7 @@ class SafetyFilter:
         x, t, p (a state-dependent metric, e.g. the arm's acceleration metric), updated every call.
     slack_weight : rho_s = c_s of the relaxed QP (large: violation is a last resort).
     native : compile the Lie derivatives to C and call them through ctypes
-        (:class:`ocp.native.NativeFunction`; falls back to CasADi's own call without a compiler).
+        (:class:`ricl.ocp.native.NativeFunction`; falls back to CasADi's own call without a compiler).
     """
 
     def __init__(self, x, u, f, g, h, *, t=None, p=None, p_dot=None, gamma=1.0, u_min, u_max, W=None,

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ocp import validate
+from ricl.ocp import validate
 
 
 @dataclass(frozen=True)
@@ -51,12 +51,12 @@ class SlotineLiController:
 
     ``step(t, q, qd, q_d, qd_d, qdd_d, dt)`` returns tau for the desired joint trajectory and
     advances Psi_hat by one RK4 step over dt.  Parameters: ``arm`` (as
-    :class:`controllers.impedance.AdaptiveImpedanceController`), Lambda_q [1/s], K_D [N m s/rad],
+    :class:`ricl.controllers.impedance.AdaptiveImpedanceController`), Lambda_q [1/s], K_D [N m s/rad],
     Gamma (scalars mean kI; ch2-mds-arm: 20, 2, 0.05), psi_hat0_scale (Psi_hat(0) = scale Psi).
     """
 
     def __init__(self, arm="chapter-2", Lambda_q=20.0, K_D=2.0, Gamma=0.05, psi_hat0_scale: float = 0.5):
-        from ocp.arm import resolve
+        from ricl.ocp.arm import resolve
 
         from .impedance import ArmControllerStep
 

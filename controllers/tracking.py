@@ -9,8 +9,8 @@ z_r = [v_r, omega_r] at every call of ``step`` and returns the velocity command 
 * :class:`BarrierLyapunovController`: the same with the keep-out barriers (5.9)-(5.17) of any
   number of (static or walking) humans and the continuous soft saturation (5.8).
 
-The symbolic laws are those of :mod:`controllers.kinematic`; ``step`` holds its inputs over dt
-and integrates eta with one RK4 step, all in one compiled call (:mod:`ocp.native`).
+The symbolic laws are those of :mod:`ricl.controllers.kinematic`; ``step`` holds its inputs over dt
+and integrates eta with one RK4 step, all in one compiled call (:mod:`ricl.ocp.native`).
 """
 
 from __future__ import annotations
@@ -18,11 +18,11 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ocp import validate
-from ocp.errors import InputError
-from ocp.native import NativeFunction
-from ocp.proxemics import Human, humans_list
-from ocp.unicycle import H_matrix, kanayama_error, kanayama_terms
+from ricl.ocp import validate
+from ricl.ocp.errors import InputError
+from ricl.ocp.native import NativeFunction
+from ricl.ocp.proxemics import Human, humans_list
+from ricl.ocp.unicycle import H_matrix, kanayama_error, kanayama_terms
 
 from . import kinematic
 
@@ -116,7 +116,7 @@ class BarrierLyapunovController(_KinematicController):
 
     Parameters
     ----------
-    humans : list of :class:`ocp.proxemics.Human` (centre at t = 0, velocity, Q, radius); the
+    humans : list of :class:`ricl.ocp.proxemics.Human` (centre at t = 0, velocity, Q, radius); the
         barrier g of (5.9) of each enters (5.13)/(5.15).
     L1, L2, L3, chi : as :class:`SaturatedController`; (5.6): 114, 3.3, 0.4, 0.001.
     v_max [m/s], omega_max [rad/s] : command limits; (5.6): 0.4, 0.4.

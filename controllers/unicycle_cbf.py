@@ -20,9 +20,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ocp import validate
-from ocp.errors import InputError
-from ocp.proxemics import Human, humans_list
+from ricl.ocp import validate
+from ricl.ocp.errors import InputError
+from ricl.ocp.proxemics import Human, humans_list
 
 from .safety_filter import FilterResult, SafetyFilter
 
@@ -48,7 +48,7 @@ class UnicycleSafetyFilter:
 
     Parameters
     ----------
-    humans : the zones (:class:`ocp.proxemics.Human`: centre at t = 0, velocity, Q, radius); may
+    humans : the zones (:class:`ricl.ocp.proxemics.Human`: centre at t = 0, velocity, Q, radius); may
         be given later with :meth:`set_humans`.
     n_humans : number of zones (default len(humans); fixed, the QP's sparsity is built once).
     v_max [m/s], omega_max [rad/s] : command limits ((4.46): 0.35, 0.3).

@@ -6,16 +6,16 @@ adapts; the "world" is the arm's rigid-body model (3.1) with its true parameters
 
 import numpy as np
 
-import controllers
-from ocp.arm import TABLE_3_1, TwoLinkArm
-from ocp.trajectory import quadratic_reference
+import ricl
+from ricl.ocp.arm import TABLE_3_1, TwoLinkArm
+from ricl.ocp.trajectory import quadratic_reference
 
 
 def main(dt: float = 1e-3, duration: float = 4.0) -> float:
     arm = TwoLinkArm(TABLE_3_1)
     q, qd = np.array([np.pi / 3, -2 * np.pi / 3]), np.zeros(2)
     home = np.asarray(arm.fk(q)).ravel()                  # positions relative to the start (3.4.1)
-    law = controllers.make("adaptive-impedance", arm=arm, M_D=0.1, C_D=0.7, G_D=1.0, K=5.0, Gamma_psi=0.1,
+    law = ricl.make("adaptive-impedance", arm=arm, M_D=0.1, C_D=0.7, G_D=1.0, K=5.0, Gamma_psi=0.1,
                            x_home=home)
     theta, start, end = np.array([0.3, 0.25]), np.zeros(2), np.array([0.0, 0.5])
     for k in range(int(round(duration / dt))):

@@ -6,17 +6,17 @@ by changing the joint torques as little as possible (in the end effector's accel
 
 import numpy as np
 
-import controllers
-from ocp.arm import TABLE_3_1, TwoLinkArm
-from ocp.trajectory import quadratic_reference
+import ricl
+from ricl.ocp.arm import TABLE_3_1, TwoLinkArm
+from ricl.ocp.trajectory import quadratic_reference
 
 
 def main(dt: float = 1e-3, duration: float = 4.0) -> float:
     arm = TwoLinkArm(TABLE_3_1)
     q, qd = np.array([np.pi / 3, -2 * np.pi / 3]), np.zeros(2)
     home = np.asarray(arm.fk(q)).ravel()
-    nominal = controllers.make("adaptive-impedance", arm=arm, x_home=home)
-    guard = controllers.make("cbf-arm", arm=arm, planes=[([1.0, 0.0], 0.1)], x_home=home, tau_max=50.0)
+    nominal = ricl.make("adaptive-impedance", arm=arm, x_home=home)
+    guard = ricl.make("cbf-arm", arm=arm, planes=[([1.0, 0.0], 0.1)], x_home=home, tau_max=50.0)
     theta, worst = np.array([0.3, 0.25]), -np.inf
     for k in range(int(round(duration / dt))):
         x_r = np.asarray(quadratic_reference(theta, np.zeros(2), np.array([0.0, 0.5]), k * dt / duration)).ravel()

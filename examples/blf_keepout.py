@@ -7,14 +7,14 @@ around [1.0, -0.3], limits |v|, |omega| <= 0.4; the robot obeys the commands exa
 import casadi as ca
 import numpy as np
 
-import controllers
-from ocp.proxemics import Human
-from verify import ch4
+import ricl
+from ricl.ocp.proxemics import Human
+from ricl.verify import ch4
 
 
 def main(dt: float = 0.005, duration: float = 30.0) -> float:
     human = Human.make(center=[1.0, -0.3], radius=0.4)
-    law = controllers.make("blf-kinematic", humans=[human], L1=114.0, L2=3.3, L3=0.4, chi=0.001,
+    law = ricl.make("blf-kinematic", humans=[human], L1=114.0, L2=3.3, L3=0.4, chi=0.001,
                            v_max=0.4, omega_max=0.4)
     tau = ca.SX.sym("t")
     reference = ca.Function("reference", [tau], list(ch4.reference(tau, 0.2, 0.0)))  # x_r = 0.2 t, y_r = sin x_r

@@ -1,21 +1,21 @@
-"""Impedance adaptation in your own loop: controllers.make("impedance-adaptation") + step().
+"""Impedance adaptation in your own loop: ricl.make("impedance-adaptation") + step().
 
 The environment below stands in for the real one; the adapter only sees xi and f.
 """
 
 import numpy as np
 
-import controllers
-from ocp.environment import Environment
-from ocp.interaction import InteractionProblem, Weights
-from ocp.reference import decaying
-from ocp.riccati import solve_care
+import ricl
+from ricl.ocp.environment import Environment
+from ricl.ocp.interaction import InteractionProblem, Weights
+from ricl.ocp.reference import decaying
+from ricl.ocp.riccati import solve_care
 
 
 def main(dt: float = 1e-3, duration: float = 4.0) -> float:
     env = Environment("damping-stiffness", C=0.8, G=1.5)
     problem = InteractionProblem(env, decaying([0.2], rate=0.5), Weights(Q2=1.0, R=1.0))
-    adapter = controllers.make("impedance-adaptation", Q=problem.Q, R=problem.R,
+    adapter = ricl.make("impedance-adaptation", Q=problem.Q, R=problem.R,
                                K0=problem.default_K0(), explore_time=2.0, interval=0.1)
     xi, f = problem.xi0.copy(), np.zeros(problem.q)
     for k in range(int(round(duration / dt))):

@@ -1,4 +1,4 @@
-"""Kanayama's tracking law [77] in your own loop: controllers.make("kanayama") + step().
+"""Kanayama's tracking law [77] in your own loop: ricl.make("kanayama") + step().
 
 The robot starts off the sine reference of (4.46) and converges onto it; the "world" is the
 unicycle kinematics (4.1), integrated with Euler steps, and the commands are unlimited.
@@ -6,7 +6,7 @@ unicycle kinematics (4.1), integrated with Euler steps, and the commands are unl
 
 import numpy as np
 
-import controllers
+import ricl
 
 
 def reference(t: float, c: float = 0.1):
@@ -17,7 +17,7 @@ def reference(t: float, c: float = 0.1):
 
 
 def main(dt: float = 0.01, duration: float = 30.0) -> float:
-    law = controllers.make("kanayama", k_x=10.0, k_y=64.0, k_theta=16.0)
+    law = ricl.make("kanayama", k_x=10.0, k_y=64.0, k_theta=16.0)
     pose, peak = np.array([-0.5, 0.5, np.pi / 3]), 0.0
     for k in range(int(round(duration / dt))):
         p_r, z_r = reference(k * dt)

@@ -2,10 +2,10 @@
 
 import numpy as np
 
-from ocp.environment import Environment
-from ocp.interaction import InteractionProblem, Weights
-from ocp.reference import decaying
-from ocp.riccati import solve_care
+from ricl.ocp.environment import Environment
+from ricl.ocp.interaction import InteractionProblem, Weights
+from ricl.ocp.reference import decaying
+from ricl.ocp.riccati import solve_care
 
 
 def main() -> None:

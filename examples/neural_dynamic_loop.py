@@ -8,16 +8,16 @@ passed through a first-order filter whose derivative is known exactly (as ch5-si
 
 import numpy as np
 
-import controllers
-from ocp.unicycle import RobotParameters, Unicycle
+import ricl
+from ricl.ocp.unicycle import RobotParameters, Unicycle
 
 
 def main(dt: float = 1e-3, duration: float = 2.0, omega_f: float = 50.0) -> float:
     robot = Unicycle(RobotParameters(m0=2.0, I0=0.5, l=0.09, r=0.02))
     k_a = np.array([0.15, 0.25])
-    kinematic = controllers.make("saturated-kinematic", L1=114.0, L2=3.3, L3=0.4, chi=0.001,
+    kinematic = ricl.make("saturated-kinematic", L1=114.0, L2=3.3, L3=0.4, chi=0.001,
                                  v_max=0.8 * k_a[0], omega_max=0.8 * k_a[1])
-    dynamic = controllers.make("neural-dynamic", k_a=k_a, nodes=250, seed=0)
+    dynamic = ricl.make("neural-dynamic", k_a=k_a, nodes=250, seed=0)
     pose, z, z_f, ratio = np.array([-0.2, 1.0, np.pi / 3]), np.zeros(2), np.zeros(2), 0.0
     for k in range(int(round(duration / dt))):
         t = k * dt

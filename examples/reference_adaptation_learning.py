@@ -8,17 +8,17 @@ arm's dynamic parameters from them and learns on the identified closed loop.  Al
 15 runs, on ch3-r100 (R = 100), where V* sits at a cliff.
 """
 
-import controllers
-from verify import ch3, config
-from verify.ch3_loop import ArmTrial
-from verify.ch3_model import TrialModel
+import ricl
+from ricl.verify import ch3, config
+from ricl.verify.ch3_loop import ArmTrial
+from ricl.verify.ch3_model import TrialModel
 
 
 def main() -> dict:
     trial = ArmTrial(ch3.setup(config.merge(ch3.SCHEMA, {"weights": {"R": 100.0}})))   # 4 s per run
     out = {}
     for learner in ("algorithm1", "quadratic-model", "bayesian", "identified-model"):
-        make = controllers.make("reference-adaptation", learner=learner, theta0=[0.2, 0.3], trials=15, radius=0.2)
+        make = ricl.make("reference-adaptation", learner=learner, theta0=[0.2, 0.3], trials=15, radius=0.2)
         if learner == "identified-model":   # trial.measure returns V and the samples of the run
             res = make.run(trial.measure, model=TrialModel(trial))
         else:

@@ -8,14 +8,14 @@ does not know; z_c' is taken by a backward difference, as a robot loop would.
 
 import numpy as np
 
-import controllers
-from ocp.unicycle import RobotParameters, Unicycle
+import ricl
+from ricl.ocp.unicycle import RobotParameters, Unicycle
 
 
 def main(dt: float = 1e-3, duration: float = 10.0) -> float:
     robot = Unicycle(RobotParameters(m0=2.0, I0=0.5, l=0.09, r=0.02, friction_v=0.5, friction_omega=0.1))
-    kinematic = controllers.make("kanayama")
-    dynamic = controllers.make("robust-dynamic", K=15.0, b=0.01, a0=1.0, decay=0.01)
+    kinematic = ricl.make("kanayama")
+    dynamic = ricl.make("robust-dynamic", K=15.0, b=0.01, a0=1.0, decay=0.01)
     pose, z, zc_prev, worst_late = np.array([0.0, -0.2, 0.0]), np.zeros(2), None, 0.0
     for k in range(int(round(duration / dt))):
         t = k * dt

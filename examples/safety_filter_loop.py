@@ -1,4 +1,4 @@
-"""A CBF safety filter in your own loop: controllers.make("cbf-unicycle") + step().
+"""A CBF safety filter in your own loop: ricl.make("cbf-unicycle") + step().
 
 A robot drives straight at a walking human; the filter bends its command around the human's
 zone.  The "world" is the unicycle kinematics (4.1) integrated with Euler steps.
@@ -6,13 +6,13 @@ zone.  The "world" is the unicycle kinematics (4.1) integrated with Euler steps.
 
 import numpy as np
 
-import controllers
-from ocp.proxemics import Human
+import ricl
+from ricl.ocp.proxemics import Human
 
 
 def main(dt: float = 0.01, duration: float = 20.0) -> float:
     human = Human.make(center=[2.0, 0.05], velocity=[-0.02, 0.0], radius=0.45)
-    filt = controllers.make("cbf-unicycle", humans=[human], v_max=0.3, omega_max=0.5, lookahead=0.1, gamma=1.0)
+    filt = ricl.make("cbf-unicycle", humans=[human], v_max=0.3, omega_max=0.5, lookahead=0.1, gamma=1.0)
     pose, closest = np.array([0.0, 0.0, 0.0]), np.inf
     for k in range(int(round(duration / dt))):
         t = k * dt

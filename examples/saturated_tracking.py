@@ -7,12 +7,12 @@ limits |v| <= 0.35 m/s, |omega| <= 0.3 rad/s of (4.46) held at every step by the
 import casadi as ca
 import numpy as np
 
-import controllers
-from verify import ch4
+import ricl
+from ricl.verify import ch4
 
 
 def main(dt: float = 0.01, duration: float = 60.0) -> tuple[float, float]:
-    law = controllers.make("saturated-kinematic", L1=10.0, L2=20.0, L3=20.0, chi=0.02, v_max=0.35, omega_max=0.3)
+    law = ricl.make("saturated-kinematic", L1=10.0, L2=20.0, L3=20.0, chi=0.02, v_max=0.35, omega_max=0.3)
     tau = ca.SX.sym("t")
     c = 0.1
     reference = ca.Function("reference", [tau], list(ch4.reference(tau, c, 0.0)))   # (4.46) by differentiation

@@ -7,13 +7,13 @@ Psi_hat' = -Gamma^-1 Y' s (Gamma = 1 here: ch2-mds-arm's 0.05 suits a start on t
 
 import numpy as np
 
-import controllers
-from ocp.arm import resolve
+import ricl
+from ricl.ocp.arm import resolve
 
 
 def main(dt: float = 1e-3, duration: float = 6.0) -> tuple[float, float]:
     arm = resolve("chapter-2")
-    law = controllers.make("slotine-li", arm=arm, Lambda_q=20.0, K_D=2.0, Gamma=1.0, psi_hat0_scale=0.5)
+    law = ricl.make("slotine-li", arm=arm, Lambda_q=20.0, K_D=2.0, Gamma=1.0, psi_hat0_scale=0.5)
     q, qd = np.array([0.55, 0.45]), np.zeros(2)          # 0.05 rad off the desired start
     errors = []
     for k in range(int(round(duration / dt))):

@@ -1,6 +1,6 @@
 """Run a built-in scenario with an override and print its claims' verdicts."""
 
-from verify import scenarios
+from ricl.verify import scenarios
 
 
 def main(name: str = "ch2-mds-plausible") -> list:

@@ -67,7 +67,7 @@ class Human:
 def humans_list(humans, field: str = "humans") -> list[Human]:
     """``humans`` as a list, refused by ``field`` unless every entry is a :class:`Human`."""
     if not isinstance(humans, list | tuple) or not all(isinstance(h, Human) for h in humans):
-        raise InputError(field, f"must be a list of ocp.proxemics.Human (centre, velocity, Q, radius; see "
+        raise InputError(field, f"must be a list of ricl.ocp.proxemics.Human (centre, velocity, Q, radius; see "
                          f"Human.make); got {humans!r}")
     return list(humans)
 

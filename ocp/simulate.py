@@ -102,7 +102,7 @@ def rk4_step(ode: ca.Function, dt: float, jit: bool = False) -> ca.Function:
     called four times from an MX step, so its C code appears once (4x less to compile).
     ``jit`` compiles the step to C with the system compiler (gcc -O1: as fast as -O2 here and
     compiles faster; about 10x faster than the interpreter for the arm loops of chapter 3) into
-    a shared library cached by content in the temporary directory (:mod:`ocp.native`), so that a
+    a shared library cached by content in the temporary directory (:mod:`ricl.ocp.native`), so that a
     model compiled once is loaded, not recompiled, by later runs and processes; without a usable
     compiler the interpreted step is returned.
     """

@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
-from ocp.environment import Environment
-from ocp.interaction import InteractionProblem, Weights
-from ocp.reference import Exosystem
+from ricl.ocp.environment import Environment
+from ricl.ocp.interaction import InteractionProblem, Weights
+from ricl.ocp.reference import Exosystem
 
 
 def make_problem(kind="mass-damping-stiffness", M=1.0, C=1.0, G=1.0, U=-0.5, V=1.0, z0=0.2,

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from controllers import adp
-from ocp.errors import InputError
-from ocp.riccati import kleinman, solve_care
+from ricl.controllers import adp
+from ricl.ocp.errors import InputError
+from ricl.ocp.riccati import kleinman, solve_care
 
 CASES = {
     "mds-n1": dict(kind="mass-damping-stiffness", M=0.7, C=0.3, G=2.0, U=-0.8, Q1=0.5, Q2=3.0, R=0.4),

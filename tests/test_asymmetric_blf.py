@@ -4,7 +4,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from controllers import asymmetric_blf as ab
+from ricl.controllers import asymmetric_blf as ab
 
 
 def test_derivative_identity(rng):

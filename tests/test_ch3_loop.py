@@ -5,10 +5,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from controllers import reference_adaptation as ra
-from ocp.errors import InputError
-from verify import ch3, config
-from verify.ch3_loop import ArmTrial
+from ricl.controllers import reference_adaptation as ra
+from ricl.ocp.errors import InputError
+from ricl.verify import ch3, config
+from ricl.verify.ch3_loop import ArmTrial
 
 
 @pytest.fixture(scope="module")
@@ -157,8 +157,8 @@ def test_failed_runs_rank_last():
 
 
 def test_chapter2_with_arm_inner_loop():
-    from verify import ch2_arm, scenarios
-    from verify.claims import evaluate
+    from ricl.verify import ch2_arm, scenarios
+    from ricl.verify.claims import evaluate
 
     sc = scenarios.get("ch2-mds-arm")
     r = ch2_arm.run(sc.resolve())
@@ -179,7 +179,7 @@ def test_lemma1_check_names_the_iterates_of_the_largest_rise():
     """V over theta^0 (start), theta^1 (probe), theta^2, ...: the rise 0.4153 -> 1.044 is from j = 1 to 2."""
     from types import SimpleNamespace
 
-    from verify import ch3
+    from ricl.verify import ch3
 
     V = [0.4262, 0.4153, 1.0439, 0.4830, 0.4429]
     run = SimpleNamespace(primary=SimpleNamespace(result=SimpleNamespace(V=V, accepted=list(range(5)))))

@@ -4,11 +4,11 @@ impedance factorisation (3.26)."""
 import numpy as np
 import pytest
 
-from controllers.impedance import factorise, gains
-from ocp.arm import TABLE_3_1, TABLE_3_2, ArmParameters, TwoLinkArm
-from ocp.errors import InputError
-from ocp.trajectory import bezier, minimum_jerk, quadratic_reference, task_trajectory
-from verify.arm_properties import evaluate
+from ricl.controllers.impedance import factorise, gains
+from ricl.ocp.arm import TABLE_3_1, TABLE_3_2, ArmParameters, TwoLinkArm
+from ricl.ocp.errors import InputError
+from ricl.ocp.trajectory import bezier, minimum_jerk, quadratic_reference, task_trajectory
+from ricl.verify.arm_properties import evaluate
 
 ARMS = {"table-3.1": TABLE_3_1, "table-3.2": TABLE_3_2,
         "gravity": ArmParameters(1.0, 2.0, 0.3, 0.5, 0.01, 0.03, lc1=0.1, lc2=0.2, g=9.81)}
@@ -100,7 +100,7 @@ def test_given_factors_are_checked():
                                            ({"position": "a", "stiffness": 1.0}, "wall.position"),
                                            ({"position": 0.1, "stiffness": 1.0, "axis": 2}, "wall.axis")])
 def test_wall_refuses_bad_parameters_by_name(kwargs, field):
-    from ocp.force_field import Wall
+    from ricl.ocp.force_field import Wall
 
     with pytest.raises(InputError) as e:
         Wall(**kwargs)

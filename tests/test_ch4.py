@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from controllers.kinematic import rho_condition
-from ocp.unicycle import RobotParameters, Unicycle
-from verify import ch4, config, unicycle_properties
-from verify.claims import evaluate
+from ricl.controllers.kinematic import rho_condition
+from ricl.ocp.unicycle import RobotParameters, Unicycle
+from ricl.verify import ch4, config, unicycle_properties
+from ricl.verify.claims import evaluate
 
 
 def test_reduced_model_of_section_5_5():
@@ -65,13 +65,13 @@ def test_kanayama_nominal_converges():
 def test_keepout_field_is_repulsive_and_blocks_the_reference():
     import casadi as ca
 
-    from ocp.proxemics import Human, interaction_force
+    from ricl.ocp.proxemics import Human, interaction_force
 
     h = Human.make([0.0, 0.0], radius=1.0)
     xi = ca.SX.sym("xi", 2)
     f = ca.Function("f", [xi], [interaction_force([h], xi, 0.0, 1.0)])
     assert float(f([1.5, 0.0])[0]) > 0  # pushes away from the human (the repulsive reading of (4.16))
-    from verify import ch4_social
+    from ricl.verify import ch4_social
 
     cfg = config.merge(ch4_social.SCHEMA, {"horizon": 40.0, "social": {"alpha": 1.0}})
     r = ch4_social.run(cfg)
@@ -81,8 +81,8 @@ def test_keepout_field_is_repulsive_and_blocks_the_reference():
 
 
 def test_humans_input_is_validated():
-    from ocp.errors import InputError
-    from verify import ch4_social
+    from ricl.ocp.errors import InputError
+    from ricl.verify import ch4_social
 
     with pytest.raises(InputError, match="humans.0.radius"):
         ch4_social.humans_of({"humans": [{"center": [0, 0], "radius": -1.0}]})

@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from verify import ch5_dynamic, config
-from verify.claims import evaluate
+from ricl.verify import ch5_dynamic, config
+from ricl.verify.claims import evaluate
 
 
 def test_ch5_sim_keeps_position_and_velocity_constraints():
@@ -17,7 +17,7 @@ def test_ch5_sim_keeps_position_and_velocity_constraints():
 def test_pd_guard_raises_the_symmetric_part_and_keeps_the_rest(rng):
     import casadi as ca
 
-    from controllers.neural_dynamic import pd_guard
+    from ricl.controllers.neural_dynamic import pd_guard
 
     A = ca.SX.sym("A", 2, 2)
     f = ca.Function("guard", [A], [pd_guard(A, 0.3)])
@@ -36,7 +36,7 @@ def test_the_guard_keeps_the_velocity_barrier_where_tikhonov_lost_it():
     # weight seed 3: the estimate of M_1^-1 passes through singularity at t ~ 0.13 s; the
     # Tikhonov-regularised (5.40) then reverses the torque and |v| crosses k_a (measured 1.08 k_a
     # by 0.16 s); with the symmetric part kept >= 0.3 I the run stays inside
-    from verify import scenarios
+    from ricl.verify import scenarios
 
     sc = scenarios.get("ch5-sim")
     guarded = sc.summary(sc.run(sc.resolve(["seed=3", "horizon=2", "every=10"])))
@@ -48,7 +48,7 @@ def test_the_command_filter_keeps_the_velocity_barrier_near_a_singular_5_17():
     # a second zone at [0.9, 1.1]: at t ~ 35 s the least squares of (5.17) nears rank loss and the
     # differentiated z_c' grows e-fold every ~1.5 ms; at dt = 1 ms the loop steps across |v| = k_a
     # (measured 7.4 k_a; dt = 0.1 ms stays at 0.90). Filtering z_c (omega_f = 50/s) keeps it inside.
-    from verify import scenarios
+    from ricl.verify import scenarios
 
     sc = scenarios.get("ch5-sim")
     zones = 'humans=[{"center": [1.8, 0.9], "radius": 0.4}, {"center": [0.9, 1.1], "radius": 0.25}]'

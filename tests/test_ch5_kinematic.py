@@ -4,11 +4,11 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from controllers import kinematic
-from ocp.errors import InputError
-from ocp.unicycle import H_matrix, kanayama_terms
-from verify import ch5_kinematic, config, scenarios
-from verify.claims import evaluate
+from ricl.controllers import kinematic
+from ricl.ocp.errors import InputError
+from ricl.ocp.unicycle import H_matrix, kanayama_terms
+from ricl.verify import ch5_kinematic, config, scenarios
+from ricl.verify.claims import evaluate
 
 
 def test_sine_saturation_is_continuous_and_bounded():
@@ -52,7 +52,7 @@ def test_start_inside_a_zone_is_refused():
 
 
 def test_zone_on_the_unconstrained_path():
-    from verify import scenarios
+    from ricl.verify import scenarios
 
     verdicts = {}
     for name in ("ch5-kobuki-cut", "ch5-kobuki-cut-unconstrained"):
@@ -72,7 +72,7 @@ def test_zone_on_the_unconstrained_path():
 ])
 def test_a_failed_precondition_is_refused_before_the_run(scenario, sets, field):
     # Theorem 4 needs g(xi(0)) > 0 and Assumption 1 (the reference outside every zone, at every step)
-    from verify.cli import main
+    from ricl.verify.cli import main
 
     sc = scenarios.get(scenario)
     with pytest.raises(InputError) as exc:

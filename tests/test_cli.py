@@ -7,8 +7,8 @@ import sys
 import numpy as np
 import pytest
 
-from verify import scenarios
-from verify.cli import main
+from ricl.verify import scenarios
+from ricl.verify.cli import main
 
 MDS = """
 [environment]
@@ -28,7 +28,7 @@ R = 1.0
 
 
 def ricl(*args):
-    return subprocess.run([sys.executable, "-m", "verify.cli", *args], capture_output=True, text=True)
+    return subprocess.run([sys.executable, "-m", "ricl", *args], capture_output=True, text=True)
 
 
 @pytest.fixture
@@ -139,7 +139,7 @@ def test_unstabilising_default_K0_is_named_as_the_default(capsys):
 
 
 def test_running_out_of_memory_is_one_line(monkeypatch, capsys):
-    from verify import scenarios as sc
+    from ricl.verify import scenarios as sc
 
     def exhausted(self, cfg):
         raise MemoryError("Unable to allocate 7.28 TiB")
@@ -151,7 +151,7 @@ def test_running_out_of_memory_is_one_line(monkeypatch, capsys):
 
 
 def test_closed_stdout_is_not_a_traceback():
-    p = subprocess.Popen([sys.executable, "-m", "verify.cli", "scenarios", "ch5-sim", "--json"],
+    p = subprocess.Popen([sys.executable, "-m", "ricl", "scenarios", "ch5-sim", "--json"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     p.stdout.close()   # the reader goes away before the command writes (as `ricl ... | head -c 0`)
     with p.stderr:
@@ -190,7 +190,7 @@ def test_unusable_outputs_are_refused_before_anything_runs(argv, tmp_path, capsy
 
 
 def test_lqr_does_not_import_control_or_matplotlib(mds_file):
-    code = (f"import sys; from verify.cli import main; main(['lqr', {str(mds_file)!r}, '--json']); "
+    code = (f"import sys; from ricl.verify.cli import main; main(['lqr', {str(mds_file)!r}, '--json']); "
             "bad = [m for m in ('control', 'matplotlib') if m in sys.modules]; "
             "sys.exit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
@@ -327,7 +327,7 @@ def test_verify_ch3_trends_reduced(capsys):
 
 
 def test_report_is_the_same_with_one_and_two_workers(tmp_path):
-    from verify import report
+    from ricl.verify import report
 
     names = ["ch2-ds-plausible", "ch5-kobuki-unconstrained", "ch2-mds-plausible"]
     one, two = (report.write(names, tmp_path / f"w{w}", workers=w) for w in (1, 2))

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from test_cli import MDS
 
-from verify import config, scenarios
-from verify.cli import main
+from ricl.verify import config, scenarios
+from ricl.verify.cli import main
 
 GAINS = ["ch3-adaptive-impedance", "ch4-saturated-kinematic", "ch4-robust-dynamic", "ch5-blf-kinematic",
          "ch5-neural-dynamic", "broken-impedance"]

@@ -2,8 +2,8 @@
 
 import pytest
 
-from ocp.errors import InputError
-from verify import config
+from ricl.ocp.errors import InputError
+from ricl.verify import config
 
 SCHEMA = {"a": {"b": 1.0, "c": None}, "humans": [{"center": [0.0, 0.0]}], "dt": 0.001}
 

@@ -5,9 +5,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-import controllers
-from ocp.errors import InputError
-from ocp.proxemics import Human
+from ricl import controllers
+from ricl.ocp.errors import InputError
+from ricl.ocp.proxemics import Human
 
 NEEDS = {"blf-kinematic": {"humans": [Human.make([1.0, -0.3], radius=0.4)]},
          "cbf-unicycle": {"humans": [Human.make([1.0, -0.3], radius=0.4)]},
@@ -100,7 +100,7 @@ def test_kanayama_step_is_the_closed_form(rng):
 
 
 def _reference(speed):
-    from verify import ch4
+    from ricl.verify import ch4
 
     t = ca.SX.sym("t")
     return ca.Function("ref", [t], list(ch4.reference(t, speed, 0.0)))
@@ -118,7 +118,7 @@ def _unicycle_rk4(pose, z, dt):
 def test_blf_controller_in_a_loop_reproduces_the_ch5_kobuki_scenario():
     # same law, same dt; the loop holds the command over each step (the scenario integrates it
     # continuously), so the two differ at O(dt): measured 5e-5 m after 5 s
-    from verify import scenarios
+    from ricl.verify import scenarios
 
     sc = scenarios.get("ch5-kobuki")
     end = sc.run(sc.resolve(["horizon=5"])).trace.x[-1, :3]
@@ -158,9 +158,9 @@ def test_neural_controller_refuses_a_velocity_outside_its_barrier():
 def test_adaptive_impedance_in_a_loop_reproduces_the_chapter3_trial():
     # free space (K_E = 0), the thesis's reference x_r(theta) of (3.45): the controller in a
     # user loop (command held over each step) and the compiled chapter-3 trial agree to O(dt)
-    from ocp.trajectory import quadratic_reference
-    from verify import ch3
-    from verify.ch3_loop import ArmTrial
+    from ricl.ocp.trajectory import quadratic_reference
+    from ricl.verify import ch3
+    from ricl.verify.ch3_loop import ArmTrial
 
     cfg = {**ch3.SCHEMA, "field": {**ch3.SCHEMA["field"], "stiffness": 0.0}}
     trial = ArmTrial(ch3.setup(cfg))

@@ -8,8 +8,8 @@ import sys
 import numpy as np
 import pytest
 
-from ocp.errors import InputError
-from verify.gain_check import check
+from ricl.ocp.errors import InputError
+from ricl.verify.gain_check import check
 
 THESIS_4_46 = {"L1": 10.0, "L2": 20.0, "L3": 20.0, "chi": 0.02, "v_max": 0.35, "omega_max": 0.3}
 
@@ -65,7 +65,7 @@ def test_reference_adaptation_rate_condition():
 
 
 def test_reference_adaptation_learners_other_than_algorithm1(tmp_path, capsys):
-    from verify.cli import main
+    from ricl.verify.cli import main
 
     f = tmp_path / "g.toml"
     f.write_text('controller = "reference-adaptation"\n[gains]\nlearner = "bayesian"\n')
@@ -131,12 +131,12 @@ def test_bad_input_names_the_field(doc, field):
 def test_cli_exit_codes_and_json(tmp_path):
     f = tmp_path / "sat.toml"
     f.write_text('controller = "saturated-kinematic"\n[gains]\nL1 = 10\nL2 = 20\nL3 = 20\n')
-    r = subprocess.run([sys.executable, "-m", "verify.cli", "check", str(f), "--json"], capture_output=True, text=True)
+    r = subprocess.run([sys.executable, "-m", "ricl", "check", str(f), "--json"], capture_output=True, text=True)
     assert r.returncode == 1 and json.loads(r.stdout)["controller"] == "saturated-kinematic"
-    r = subprocess.run([sys.executable, "-m", "verify.cli", "check", str(f), "--set", "gains.L3=10"],
+    r = subprocess.run([sys.executable, "-m", "ricl", "check", str(f), "--set", "gains.L3=10"],
                        capture_output=True, text=True)
     assert r.returncode == 0 and "every condition holds" in r.stdout
-    r = subprocess.run([sys.executable, "-m", "verify.cli", "check", str(f), "--set", "gains.L4=1"],
+    r = subprocess.run([sys.executable, "-m", "ricl", "check", str(f), "--set", "gains.L4=1"],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "gains.L4" in r.stderr and "Traceback" not in r.stderr
 
@@ -151,7 +151,7 @@ def test_shipped_gain_files(name):
     # the thesis's gains of chapters 3-5: all hold except (4.34) as printed; the broken file fails (3.26)
     from pathlib import Path
 
-    from verify import config
+    from ricl.verify import config
 
     doc = config.load(Path(__file__).resolve().parent.parent / "examples" / "gains" / f"{name}.toml")
     out = check(doc)

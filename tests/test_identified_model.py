@@ -8,12 +8,12 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from controllers.identified_model import identified_model
-from ocp.arm import ArmParameters, TwoLinkArm
-from ocp.force_field import RadialField, Wall
-from verify import ch3, config
-from verify.ch3_loop import ArmTrial
-from verify.ch3_model import TrialModel
+from ricl.controllers.identified_model import identified_model
+from ricl.ocp.arm import ArmParameters, TwoLinkArm
+from ricl.ocp.force_field import RadialField, Wall
+from ricl.verify import ch3, config
+from ricl.verify.ch3_loop import ArmTrial
+from ricl.verify.ch3_model import TrialModel
 
 
 def forces(env, X):
@@ -184,8 +184,8 @@ def test_failed_runs_are_survived_and_reported():
 
 
 def test_factory_runs_the_identified_model_learner():
-    import controllers
-    from ocp.errors import InputError
+    from ricl import controllers
+    from ricl.ocp.errors import InputError
 
     learner = controllers.make("reference-adaptation", learner="identified-model", theta0=[0.0, 0.0], trials=15,
                                radius=0.2)
@@ -242,7 +242,7 @@ def test_a_scalar_theta_is_refined_by_brents_method():
 
 
 def test_model_refuses_inputs_of_the_wrong_shape(trial):
-    from ocp.errors import InputError
+    from ricl.ocp.errors import InputError
 
     model = TrialModel(trial)
     fitted = model.identify([trial.measure([0.2, 0.3])])

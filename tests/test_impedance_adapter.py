@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-import controllers
-from ocp.errors import InputError
-from ocp.riccati import solve_care
+from ricl import controllers
+from ricl.ocp.errors import InputError
+from ricl.ocp.riccati import solve_care
 
 
 def run_loop(problem, dt, duration=3.0):

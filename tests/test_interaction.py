@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from ocp.errors import InputError
-from ocp.riccati import solve_care
+from ricl.ocp.errors import InputError
+from ricl.ocp.riccati import solve_care
 
 
 def test_mds_matrices_match_2_19_and_2_18(problem_factory):

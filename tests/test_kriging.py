@@ -5,7 +5,7 @@ import pytest
 from scipy.integrate import quad
 from scipy.stats import norm
 
-from controllers import kriging
+from ricl.controllers import kriging
 
 
 @pytest.fixture

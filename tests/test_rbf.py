@@ -3,7 +3,7 @@
 import casadi as ca
 import numpy as np
 
-from controllers.rbf import RBFLayer, gl_product
+from ricl.controllers.rbf import RBFLayer, gl_product
 
 
 def test_least_squares_weights_approximate_a_smooth_function():

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from ocp.errors import InputError
-from ocp.riccati import kleinman, solve_care
+from ricl.ocp.errors import InputError
+from ricl.ocp.riccati import kleinman, solve_care
 
 
 @pytest.mark.parametrize("Q,R", [(1.0, 1.0), (4.0, 0.25), (10.0, 3.0)])
@@ -72,7 +72,7 @@ def test_a_kleinman_iterate_that_loses_stability_is_a_numerical_failure(monkeypa
     """Only K0 is the caller's input; a later iterate that does not stabilise is the arithmetic's fault."""
     import scipy.linalg
 
-    from ocp.errors import NumericalError
+    from ricl.ocp.errors import NumericalError
 
     A, B = np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]])
     monkeypatch.setattr(scipy.linalg, "solve_continuous_lyapunov", lambda a, q: -1e3 * np.eye(2))

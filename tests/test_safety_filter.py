@@ -5,13 +5,13 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from controllers import make
-from controllers.safety_filter import SafetyFilter
-from controllers.unicycle_cbf import UnicycleSafetyFilter
-from ocp.errors import InputError
-from ocp.proxemics import Human
-from verify import cbf, config
-from verify.claims import evaluate
+from ricl.controllers import make
+from ricl.controllers.safety_filter import SafetyFilter
+from ricl.controllers.unicycle_cbf import UnicycleSafetyFilter
+from ricl.ocp.errors import InputError
+from ricl.ocp.proxemics import Human
+from ricl.verify import cbf, config
+from ricl.verify.claims import evaluate
 
 
 def single_integrator(a, c, u_lim=10.0, gamma=2.0):
@@ -127,7 +127,7 @@ def _verdicts(name, **sets):
 
 
 def config_scenario(name):
-    from verify.scenarios import get
+    from ricl.verify.scenarios import get
 
     return get(name)
 
@@ -162,7 +162,7 @@ def test_crowd_schema_matches_the_generator():
 
 
 def test_native_function_equals_the_casadi_call(rng):
-    from ocp.native import NativeFunction
+    from ricl.ocp.native import NativeFunction
 
     x = ca.SX.sym("x", 4)
     f = ca.Function("native_probe", [x], [ca.densify(ca.vertcat(ca.sin(x[0]) * x[1], 0, ca.exp(x[2]) / (1 + x[3]**2)))])
@@ -177,8 +177,8 @@ def test_native_function_equals_the_casadi_call(rng):
 def test_arm_filter_changes_the_acceleration_only_across_the_limit(rng):
     # with the default metric W = (J M^-1)'(J M^-1), the QP is the projection of the end
     # effector's acceleration onto the half-space the CBF allows: the tangential part is kept
-    from controllers.arm_cbf import ArmWorkspaceFilter
-    from ocp.arm import TABLE_3_1, TwoLinkArm
+    from ricl.controllers.arm_cbf import ArmWorkspaceFilter
+    from ricl.ocp.arm import TABLE_3_1, TwoLinkArm
 
     arm = TwoLinkArm(TABLE_3_1)
     n = np.array([1.0, 0.0])
@@ -198,7 +198,7 @@ def test_arm_filter_changes_the_acceleration_only_across_the_limit(rng):
 
 
 def test_arm_scenario_keeps_the_workspace_limit_the_reference_crosses():
-    from verify import cbf_arm
+    from ricl.verify import cbf_arm
 
     sc = config_scenario("cbf-arm")
     r = sc.run(sc.resolve([]))

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from ocp.errors import InputError
-from ocp.simulate import Simulator, evaluate_signals
+from ricl.ocp.errors import InputError
+from ricl.ocp.simulate import Simulator, evaluate_signals
 
 A = np.array([[0.0, 1.0], [-4.0, -0.4]])
 
@@ -103,7 +103,7 @@ def test_monitor_sees_every_step():
 
 def test_a_diverged_run_is_a_numerical_failure_that_says_when():
     """x' = -k x with k dt = 5 > 2.785 (RK4's stability limit on the real axis): it grows 13.7x a step."""
-    from ocp.errors import NumericalError
+    from ricl.ocp.errors import NumericalError
 
     x = ca.SX.sym("x")
     ode = ca.Function("f", [ca.SX.sym("t"), x, ca.SX.sym("u"), ca.SX.sym("p")], [-5000.0 * x])
@@ -114,7 +114,7 @@ def test_a_diverged_run_is_a_numerical_failure_that_says_when():
 
 
 def test_cli_does_not_evaluate_claims_on_a_diverged_run(capsys):
-    from verify.cli import main
+    from ricl.verify.cli import main
 
     assert main(["verify", "ch4-tracking", "--set", "gains.K=1e7", "--set", "horizon=0.1", "--json"]) == 1
     err = capsys.readouterr()

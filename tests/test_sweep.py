@@ -10,9 +10,9 @@ import time
 
 import pytest
 
-from ocp.errors import InputError
-from verify import sweep
-from verify.cli import main
+from ricl.ocp.errors import InputError
+from ricl.verify import sweep
+from ricl.verify.cli import main
 
 VARY = {"initial_pose.0": "uniform(-0.3, 0.3)", "humans.0.center.1": "uniform(-0.5, -0.1)"}
 
@@ -62,7 +62,7 @@ def test_worst_case_command_reproduces_its_margin(capsys):
 
 def test_resume_after_a_kill_loses_and_repeats_nothing(tmp_path):
     out = tmp_path / "sweep.jsonl"
-    cmd = [sys.executable, "-m", "verify.cli", "sweep", "ch5-kobuki", "--samples", "16", "--seed", "3",
+    cmd = [sys.executable, "-m", "ricl", "sweep", "ch5-kobuki", "--samples", "16", "--seed", "3",
            "--set", "horizon=3", "--out", str(out), "--json"] + sum((["--vary", f"{k}={v}"] for k, v in VARY.items()),
                                                                    [])
     p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
@@ -131,7 +131,7 @@ def test_sweep_flags_out_of_range_are_refused(flags, field, capsys):
 
 
 def test_report_sweep_adds_a_robustness_section(tmp_path):
-    from verify import report
+    from ricl.verify import report
 
     index = report.write(["ch5-kobuki"], tmp_path, sweep_samples=2)
     rob = index["scenarios"][0]["robustness"]

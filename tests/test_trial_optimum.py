@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from ocp.errors import NumericalError
-from ocp.trial_optimum import minimise, spread, stencil
+from ricl.ocp.errors import NumericalError
+from ricl.ocp.trial_optimum import minimise, spread, stencil
 
 
 def with_gradient(f, h=1e-6):

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ocp.arm import TwoLinkArm
+from ricl.ocp.arm import TwoLinkArm
 
 from .claims import Check, Claim
 

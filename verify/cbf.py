@@ -1,6 +1,6 @@
 """QP safety filter scenarios: a nominal kinematic controller (Kanayama [77]) for the unicycle
 with a perfect inner loop (commands are the velocities, as on the Kobuki of 5.6), guarded by the
-CBF filter of ``controllers.unicycle_cbf`` against keep-out zones and the command box; and, for
+CBF filter of ``ricl.controllers.unicycle_cbf`` against keep-out zones and the command box; and, for
 ``cbf-vs-blf``, the chapter-5 barrier-Lyapunov controller on the same task, side by side.
 
 The filter runs once per step (zero-order hold, dt), so its continuous-time guarantee
@@ -16,13 +16,13 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from controllers import kinematic
-from controllers.unicycle_cbf import UnicycleSafetyFilter
-from ocp import validate
-from ocp.errors import InputError
-from ocp.native import NativeFunction
-from ocp.simulate import Trace, evaluate_signals, rk4_step
-from ocp.unicycle import H_matrix, kanayama_error
+from ricl.controllers import kinematic
+from ricl.controllers.unicycle_cbf import UnicycleSafetyFilter
+from ricl.ocp import validate
+from ricl.ocp.errors import InputError
+from ricl.ocp.native import NativeFunction
+from ricl.ocp.simulate import Trace, evaluate_signals, rk4_step
+from ricl.ocp.unicycle import H_matrix, kanayama_error
 
 from . import ch4, ch4_social, ch5_kinematic, config
 from .ch4_social import humans_of

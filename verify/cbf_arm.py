@@ -1,6 +1,6 @@
 """Safety filter on the manipulator: the chapter-3 closed loop (2-link arm of Table 3.1 under the
 adaptive impedance controller (3.34)-(3.35), reference x_r(theta) of (3.45), force field (3.49))
-with the joint torques passed through :class:`controllers.arm_cbf.ArmWorkspaceFilter`, which keeps
+with the joint torques passed through :class:`ricl.controllers.arm_cbf.ArmWorkspaceFilter`, which keeps
 the end effector inside Cartesian half-planes (a workspace limit that the reference crosses).
 
 State s = [q (2), q' (2), x_l (2), Psi_hat (5)]; the torque is computed and filtered once per
@@ -16,13 +16,13 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from controllers.arm_cbf import ArmWorkspaceFilter
-from controllers.impedance import law
-from ocp import validate
-from ocp.errors import InputError
-from ocp.native import NativeFunction
-from ocp.simulate import Trace, rk4_step
-from ocp.trajectory import quadratic_reference
+from ricl.controllers.arm_cbf import ArmWorkspaceFilter
+from ricl.controllers.impedance import law
+from ricl.ocp import validate
+from ricl.ocp.errors import InputError
+from ricl.ocp.native import NativeFunction
+from ricl.ocp.simulate import Trace, rk4_step
+from ricl.ocp.trajectory import quadratic_reference
 
 from . import cbf, ch3, config
 from .claims import Check, Claim

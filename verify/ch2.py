@@ -14,12 +14,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers import adp
-from ocp import validate
-from ocp.errors import InputError
-from ocp.interaction import InteractionProblem
-from ocp.riccati import CareSolution, kleinman, solve_care
-from ocp.simulate import Trace
+from ricl.controllers import adp
+from ricl.ocp import validate
+from ricl.ocp.errors import InputError
+from ricl.ocp.interaction import InteractionProblem
+from ricl.ocp.riccati import CareSolution, kleinman, solve_care
+from ricl.ocp.simulate import Trace
 
 from . import interaction_input
 from .claims import Check, Claim

@@ -18,14 +18,14 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from controllers import adp
-from controllers.exploration import exploration
-from controllers.slotine_li import SlotineLiGains, law
-from ocp import validate
-from ocp.arm import TwoLinkArm
-from ocp.errors import InputError, NumericalError
-from ocp.riccati import solve_care
-from ocp.simulate import Simulator, Trace, evaluate_signals
+from ricl.controllers import adp
+from ricl.controllers.exploration import exploration
+from ricl.controllers.slotine_li import SlotineLiGains, law
+from ricl.ocp import validate
+from ricl.ocp.arm import TwoLinkArm
+from ricl.ocp.errors import InputError, NumericalError
+from ricl.ocp.riccati import solve_care
+from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 
 from . import ch2
 from .ch3 import ARMS

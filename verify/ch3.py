@@ -16,16 +16,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers import reference_adaptation as ra
-from controllers.identified_model import identified_model
-from controllers.impedance import gains
-from ocp import validate
-from ocp.arm import NAMED, TwoLinkArm
-from ocp.errors import InputError, NumericalError
-from ocp.force_field import RadialField, Wall
-from ocp.simulate import Trace
-from ocp.trajectory import PARAMETRISATIONS
-from ocp.trial_optimum import Optimum, minimise
+from ricl.controllers import reference_adaptation as ra
+from ricl.controllers.identified_model import identified_model
+from ricl.controllers.impedance import gains
+from ricl.ocp import validate
+from ricl.ocp.arm import NAMED, TwoLinkArm
+from ricl.ocp.errors import InputError, NumericalError
+from ricl.ocp.force_field import RadialField, Wall
+from ricl.ocp.simulate import Trace
+from ricl.ocp.trajectory import PARAMETRISATIONS
+from ricl.ocp.trial_optimum import Optimum, minimise
 
 from . import arm_properties, config
 from .ch3_loop import ArmTrial, TrialSetup

@@ -1,11 +1,11 @@
-r"""The learner's model of a chapter-3 trial: the closed loop of :mod:`verify.ch3_loop` with the
+r"""The learner's model of a chapter-3 trial: the closed loop of :mod:`ricl.verify.ch3_loop` with the
 environment's numbers and the arm's Psi identified from the runs' measurements.
 
-What a robot records in a trial (:class:`verify.ch3_loop.Measurement`: x, f, q, q', tau) fits
+What a robot records in a trial (:class:`ricl.verify.ch3_loop.Measurement`: x, f, q, q', tau) fits
 
-* the environment: :meth:`ocp.force_field.RadialField.identify` (or ``Wall.identify``) from the
+* the environment: :meth:`ricl.ocp.force_field.RadialField.identify` (or ``Wall.identify``) from the
   contact forces, given only the environment's kind;
-* Psi of Property 3: :meth:`ocp.arm.TwoLinkArm.identify`, least squares on the joint equation
+* Psi of Property 3: :meth:`ricl.ocp.arm.TwoLinkArm.identify`, least squares on the joint equation
   (3.2), given only the kinematics (l1, l2, g) that the controller's regressor needs anyway.
 
 The model then runs the same compiled loop, arm plus adaptive impedance controller (3.25)-(3.35)
@@ -23,8 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ocp.errors import InputError
-from ocp.force_field import RadialField, Wall
+from ricl.ocp.errors import InputError
+from ricl.ocp.force_field import RadialField, Wall
 
 from .ch3_loop import ArmTrial
 
@@ -32,7 +32,7 @@ from .ch3_loop import ArmTrial
 @dataclass(frozen=True)
 class Fitted:
     """What the runs so far identify: the environment (None before any contact: no force in the
-    model) and the arm's Psi (minimum norm, see :meth:`ocp.arm.TwoLinkArm.identify`)."""
+    model) and the arm's Psi (minimum norm, see :meth:`ricl.ocp.arm.TwoLinkArm.identify`)."""
 
     environment: object | None
     psi: np.ndarray

@@ -1,7 +1,7 @@
 """The qualitative results of 3.4.2-3.4.3 as measurable statements on the optimum theta*.
 
 For each field stiffness K_E (Q = R = 1), each Q (K_E = 110, R = 1) and each R (K_E = 110,
-Q = 1) the known-environment optimum theta* is computed (:mod:`ocp.trial_optimum`) and the
+Q = 1) the known-environment optimum theta* is computed (:mod:`ricl.ocp.trial_optimum`) and the
 closed loop at theta* measured: penetration of the actual and reference paths into the field
 (max_t (r0 - |x - c|)_+), tracking error int |x - x_t|^2 dt, force energy int |f|^2 dt, and
 the largest distance of x_r and x from the task path.
@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ocp import validate
-from ocp.trial_optimum import minimise
+from ricl.ocp import validate
+from ricl.ocp.trial_optimum import minimise
 
 from . import ch3
 from .ch3_loop import ArmTrial

@@ -14,11 +14,11 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from controllers import kinematic, robust_dynamic
-from ocp import validate
-from ocp.errors import InputError
-from ocp.simulate import Simulator, Trace, evaluate_signals
-from ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error
+from ricl.controllers import kinematic, robust_dynamic
+from ricl.ocp import validate
+from ricl.ocp.errors import InputError
+from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
+from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error
 
 from . import config, unicycle_properties
 from .claims import Check, Claim

@@ -1,6 +1,6 @@
 """Chapter 4, social part (4.2-4.4): the target social force model (4.17) generates the
 reference xi_r from the desired trajectory xi_d and the proxemics field of the humans; the
-robot tracks it with the controllers of ``verify.ch4``.
+robot tracks it with the controllers of ``ricl.verify.ch4``.
 
 Reference model (4.17): m xi_r'' = f_i(xi_r, t) - (xi_r' - xi_d') / delta, with the field
 evaluated at the reference xi_r (the model the robot is made to obey; the robot's own position
@@ -20,10 +20,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ocp import validate
-from ocp.errors import InputError
-from ocp.proxemics import Human, interaction_force
-from ocp.simulate import Simulator, Trace, evaluate_signals
+from ricl.ocp import validate
+from ricl.ocp.errors import InputError
+from ricl.ocp.proxemics import Human, interaction_force
+from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 
 from . import ch4
 from .claims import Check, Claim

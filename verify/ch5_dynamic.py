@@ -16,11 +16,11 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from controllers import kinematic, neural_dynamic
-from ocp import validate
-from ocp.errors import InputError
-from ocp.simulate import Simulator, Trace, evaluate_signals
-from ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error, kanayama_terms
+from ricl.controllers import kinematic, neural_dynamic
+from ricl.ocp import validate
+from ricl.ocp.errors import InputError
+from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
+from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error, kanayama_terms
 
 from . import ch4, config
 from .ch4_social import humans_of
@@ -200,7 +200,7 @@ def __getattr__(name):
 def optimal_weights(r: Ch5DynRun):
     """W* of (5.3) on the visited states: least-squares fits of M_1^{-1}(p) and P(p, z) (5.37) with the
     same RBF layers, on the trace's samples; returns (W*_M (4, n), W*_P (2, n), worst fit errors)."""
-    from controllers.neural_dynamic import NeuralGains
+    from ricl.controllers.neural_dynamic import NeuralGains
 
     nn = r.cfg["neural"]
     g = NeuralGains.make(nn["L_ez"], nn["c"], nn["Gamma"], nn["Lambda"], nn["gamma"], nn["beta"], nn["s_M"],

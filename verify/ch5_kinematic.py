@@ -14,11 +14,11 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from controllers import kinematic
-from ocp import validate
-from ocp.errors import InputError
-from ocp.simulate import Simulator, Trace, evaluate_signals
-from ocp.unicycle import H_matrix, kanayama_error, kanayama_terms
+from ricl.controllers import kinematic
+from ricl.ocp import validate
+from ricl.ocp.errors import InputError
+from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
+from ricl.ocp.unicycle import H_matrix, kanayama_error, kanayama_terms
 
 from . import ch4, config
 from .ch4_social import humans_of

@@ -12,7 +12,7 @@ import os
 import sys
 import time
 
-from ocp.errors import InputError, NumericalError
+from ricl.ocp.errors import InputError, NumericalError
 
 
 def _print(args, payload: dict, text: str) -> None:
@@ -36,7 +36,7 @@ def _problem_cfg(args):
 
 
 def cmd_lqr(args) -> int:
-    from ocp.riccati import solve_care
+    from ricl.ocp.riccati import solve_care
 
     cfg, pr = _problem_cfg(args)
     sol = solve_care(pr.A, pr.B, pr.Q, pr.R, crosscheck=("kleinman",) + (("control",) if args.control else ()))
@@ -59,8 +59,8 @@ def cmd_lqr(args) -> int:
 def cmd_adp(args) -> int:
     import numpy as np
 
-    from controllers import adp
-    from ocp.riccati import solve_care
+    from ricl.controllers import adp
+    from ricl.ocp.riccati import solve_care
 
     from . import interaction_input
 

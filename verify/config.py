@@ -14,7 +14,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from ocp.errors import InputError
+from ricl.ocp.errors import InputError
 
 
 def load(path: str | Path) -> dict:

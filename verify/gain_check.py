@@ -1,7 +1,7 @@
 """``ricl check``: the closed-form gain conditions the thesis states for each controller, the
 tighter ones its own proofs imply where they differ, and the preconditions on an initial state.
 
-Input (TOML/JSON): ``controller`` (a name from ``controllers.available()``), a ``[gains]`` table
+Input (TOML/JSON): ``controller`` (a name from ``ricl.controllers.available()``), a ``[gains]`` table
 with that controller's parameter names (a scalar stands for kI wherever the thesis writes kI),
 and, where a condition needs them, ``[state]`` (``initial_pose``, ``z0``) and the
 ``[environment]``, ``[reference]``, ``[weights]`` tables of ``ricl adp`` (impedance adaptation).
@@ -14,11 +14,11 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-import controllers
-from controllers import kinematic
-from controllers.reference_adaptation import ALL_LEARNERS
-from ocp import validate
-from ocp.errors import InputError
+from ricl import controllers
+from ricl.controllers import kinematic
+from ricl.controllers.reference_adaptation import ALL_LEARNERS
+from ricl.ocp import validate
+from ricl.ocp.errors import InputError
 
 from . import config
 
@@ -118,7 +118,7 @@ def _blf_precondition(g: dict, state: dict) -> list:
 
 # -- the others --------------------------------------------------------------------------------
 def _impedance(g: dict, state: dict) -> tuple[list, dict]:
-    from controllers.impedance import factorise
+    from ricl.controllers.impedance import factorise
 
     M, C, G = (_matrix(k, g[k], 2) for k in ("M_D", "C_D", "G_D"))
     conds = [_pd("M_D-positive-definite", "(3.25)", "M_D", M, 2), _pd("K-positive-definite", "(3.34)", "K", g["K"], 2),
@@ -275,7 +275,7 @@ def _cbf_unicycle(g: dict, state: dict) -> tuple[list, dict]:
              _positive("box-positive", "command box", "[v_max, omega_max]", [g["v_max"], g["omega_max"]])]
     humans = _humans(g)
     if "initial_pose" in state and humans:
-        from controllers.unicycle_cbf import UnicycleSafetyFilter
+        from ricl.controllers.unicycle_cbf import UnicycleSafetyFilter
 
         f = UnicycleSafetyFilter(humans, v_max=g["v_max"], omega_max=g["omega_max"], lookahead=g["lookahead"],
                                  gamma=g["gamma"])

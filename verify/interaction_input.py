@@ -2,18 +2,18 @@
 
 ``[environment]`` kind, M, C, G (nested lists; a scalar is that multiple of I_n), x0, xdot0;
 ``[reference]`` U, V, z0; ``[weights]`` Q1, Q2, R; ``[adp]`` the fields of
-:class:`controllers.adp.AdpSettings`.
+:class:`ricl.controllers.adp.AdpSettings`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ocp import validate
-from ocp.environment import KINDS, Environment
-from ocp.errors import InputError
-from ocp.interaction import InteractionProblem, Weights
-from ocp.reference import Exosystem
+from ricl.ocp import validate
+from ricl.ocp.environment import KINDS, Environment
+from ricl.ocp.errors import InputError
+from ricl.ocp.interaction import InteractionProblem, Weights
+from ricl.ocp.reference import Exosystem
 
 SCHEMA = {
     "environment": {"kind": KINDS[0], "M": None, "C": 1.0, "G": 1.0, "x0": None, "xdot0": None},
@@ -72,7 +72,7 @@ def problem(cfg: dict) -> InteractionProblem:
 
 
 def adp_settings(cfg: dict):
-    """:class:`controllers.adp.AdpSettings` from the resolved ``[adp]`` table."""
-    from controllers.adp import AdpSettings
+    """:class:`ricl.controllers.adp.AdpSettings` from the resolved ``[adp]`` table."""
+    from ricl.controllers.adp import AdpSettings
 
     return AdpSettings(**cfg["adp"])

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ocp.errors import InputError
+from ricl.ocp.errors import InputError
 
 _DIST = re.compile(r"^\s*(uniform|normal|choice|grid)\s*\((.*)\)\s*$", re.S)
 
@@ -376,13 +376,13 @@ def _margin_task(spec_dict: dict, claim: str, i: int, params: dict) -> tuple[int
 #: the robustness section of ``ricl report --sweep``: what each scenario module varies by default
 #: (scenarios whose run takes seconds, or whose module is not listed, get no section)
 DEFAULT_VARY = {
-    "verify.ch2": {"environment.C": "uniform(0.5, 2.0)", "environment.G": "uniform(0.5, 2.0)"},
-    "verify.ch4": {"initial_pose.0": "uniform(-0.7, -0.3)", "initial_pose.1": "uniform(0.3, 0.7)",
+    "ricl.verify.ch2": {"environment.C": "uniform(0.5, 2.0)", "environment.G": "uniform(0.5, 2.0)"},
+    "ricl.verify.ch4": {"initial_pose.0": "uniform(-0.7, -0.3)", "initial_pose.1": "uniform(0.3, 0.7)",
                    "initial_pose.2": "uniform(0.5, 1.5)"},
-    "verify.ch5_kinematic": {"initial_pose.0": "uniform(-0.2, 0.2)", "initial_pose.2": "uniform(-0.5, 0.5)",
+    "ricl.verify.ch5_kinematic": {"initial_pose.0": "uniform(-0.2, 0.2)", "initial_pose.2": "uniform(-0.5, 0.5)",
                              "humans.0.center.1": "uniform(-0.6, 0.0)"},
-    "verify.cbf": {"initial_pose.2": "uniform(-0.5, 1.5)", "humans.0.center.0": "uniform(2.5, 3.5)"},
-    "verify.cbf_arm": {"theta.0": "uniform(0.2, 0.4)", "workspace.0.offset": "uniform(0.05, 0.12)"},
+    "ricl.verify.cbf": {"initial_pose.2": "uniform(-0.5, 1.5)", "humans.0.center.0": "uniform(2.5, 3.5)"},
+    "ricl.verify.cbf_arm": {"theta.0": "uniform(0.2, 0.4)", "workspace.0.offset": "uniform(0.05, 0.12)"},
 }
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ocp.unicycle import Unicycle
+from ricl.ocp.unicycle import Unicycle
 
 from .claims import Check, Claim
 

@@ -1,0 +1,7 @@
+"""``python -m ricl``: the ``ricl`` command."""
+
+import sys
+
+from ricl.verify.cli import main
+
+sys.exit(main())

@@ -1,0 +1,89 @@
+"""The distribution installs one import name, ``ricl``, and ``import ricl`` is cheap and complete."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import sysconfig
+import zipfile
+from importlib import metadata
+from pathlib import Path
+
+import pytest
+
+import ricl
+
+ROOT = Path(__file__).resolve().parent.parent
+SOURCES = ("ocp", "controllers", "verify")
+
+
+def _installed_files() -> list[str]:
+    """The files of the installed distribution, as the wheel laid them out in site-packages.
+
+    A normal install records the wheel's files; an editable install records only its finder, so the
+    wheel is built here (pip, isolated build) and its member names are read instead.
+    """
+    # the dist-info in site-packages, not a ricl.egg-info that a build leaves in the source tree
+    (dist,) = metadata.distributions(name="ricl", path=[sysconfig.get_paths()["purelib"]])
+    direct = dist.read_text("direct_url.json")
+    if direct is None or not json.loads(direct).get("dir_info", {}).get("editable"):
+        return [str(f) for f in dist.files]
+    out = Path(ROOT / "build" / "test-wheel")
+    r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(out), str(ROOT)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    wheel = max(out.glob("ricl-*.whl"), key=lambda p: p.stat().st_mtime)
+    return zipfile.ZipFile(wheel).namelist()
+
+
+@pytest.fixture(scope="module")
+def installed() -> list[str]:
+    return _installed_files()
+
+
+def test_only_ricl_at_top_level(installed):
+    top = {f.split("/")[0] for f in installed if not f.startswith("..") and ".dist-info" not in f.split("/")[0]}
+    assert top == {"ricl"}, top
+
+
+@pytest.mark.parametrize("folder", SOURCES)
+def test_every_source_file_is_installed_under_ricl(installed, folder):
+    have = set(installed)
+    missing = [str(p.relative_to(ROOT)) for p in (ROOT / folder).rglob("*.py")
+               if "__pycache__" not in p.parts and f"ricl/{p.relative_to(ROOT).as_posix()}" not in have]
+    assert not missing, missing
+
+
+def test_import_ricl_loads_nothing_heavy():
+    code = ("import sys, ricl; heavy = [m for m in ('casadi', 'control', 'matplotlib', 'scipy') if m in sys.modules];"
+            " print(','.join(heavy))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT.parent)
+    assert r.returncode == 0 and r.stdout.strip() == "", r.stdout + r.stderr
+
+
+@pytest.mark.parametrize("name", ricl.__all__)
+def test_every_entry_point_resolves(name):
+    assert getattr(ricl, name) is not None
+    assert name in dir(ricl)
+
+
+def test_unknown_attribute_is_an_attribute_error():
+    with pytest.raises(AttributeError, match="no_such_thing"):
+        ricl.no_such_thing  # noqa: B018
+
+
+def test_a_users_own_controllers_folder_does_not_shadow_ricl(tmp_path):
+    (tmp_path / "controllers").mkdir()
+    (tmp_path / "controllers" / "__init__.py").write_text("MINE = True\n")
+    code = ("import controllers, ricl; assert controllers.MINE; "
+            "print(type(ricl.make('kanayama')).__name__, ricl.controllers.make is ricl.make)")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["KanayamaController", "True"]
+
+
+def test_python_dash_m_ricl_is_the_command():
+    r = subprocess.run([sys.executable, "-m", "ricl", "scenarios", "--json"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert [s["name"] for s in json.loads(r.stdout)] == ricl.scenarios()
