@@ -35,7 +35,7 @@ _ENTRY_POINTS = {
     "available": ("ricl.controllers.factory", "available"),
     "parameters": ("ricl.controllers.factory", "parameters"),
     "lqr": ("ricl.ocp.riccati", "solve_care"),
-    "adapt": ("ricl.controllers.adp", "adapt"),
+    "adapt": ("ricl.verify.adp_world", "adapt"),
     "check": ("ricl.verify.gain_check", "check"),
     "scenario": ("ricl.verify.scenarios", "get"),
     "scenarios": ("ricl.verify.scenarios", "names"),
@@ -48,10 +48,10 @@ __all__ = ["__version__", "make", "available", "parameters", "lqr", "adapt", "ch
            "InputError", "NumericalError"]
 
 if TYPE_CHECKING:   # for IDEs and type checkers; at run time the names resolve lazily
-    from ricl.controllers.adp import adapt
     from ricl.controllers.factory import available, make, parameters
     from ricl.ocp.errors import InputError, NumericalError
     from ricl.ocp.riccati import solve_care as lqr
+    from ricl.verify.adp_world import adapt
     from ricl.verify.gain_check import check
     from ricl.verify.scenarios import get as scenario
     from ricl.verify.scenarios import names as scenarios

@@ -42,7 +42,7 @@ def toml_of(cfg: dict) -> str:
 
 def main() -> dict:
     from ricl.controllers import adp
-    from ricl.verify import interaction_input, scenarios
+    from ricl.verify import adp_world, interaction_input, scenarios
 
     ricl = shutil.which("ricl") or str(Path(sys.executable).with_name("ricl"))
     cfg = scenarios.get("ch2-mds").parameters()
@@ -53,7 +53,7 @@ def main() -> dict:
         adp_s = wall([ricl, "adp", path, "--json"], 5)
     pr = interaction_input.problem(cfg)
     settings = interaction_input.adp_settings(cfg)
-    data = adp.collect(pr, settings)
+    data = adp_world.collect(pr, settings)
     ev = adp._Evaluator(data, pr.Q, pr.R)
     K = pr.default_K0()
     n = 2000
@@ -61,7 +61,7 @@ def main() -> dict:
     for _ in range(n):
         ev.solve(K)
     pi_us = (time.perf_counter() - t0) / n * 1e6
-    loop = adp.Loop(pr, 1e-3)
+    loop = adp_world.Loop(pr, 1e-3)
     s0 = np.zeros(loop.sim.nx)
     s0[:pr.p] = pr.xi0
     par = np.concatenate([K.ravel(order="F"), [1.0]])

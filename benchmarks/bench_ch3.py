@@ -15,11 +15,12 @@ import time
 from pathlib import Path
 
 from ricl.controllers import reference_adaptation as ra
-from ricl.controllers.identified_model import identified_model
+from ricl.controllers.reference_adaptation import identified_model
 from ricl.ocp.trial_optimum import minimise
-from ricl.verify import ch3, config
-from ricl.verify.ch3_loop import ArmTrial
-from ricl.verify.ch3_model import TrialModel
+from ricl.verify import config
+from ricl.verify.scenarios import arm_trial, ch3
+from ricl.verify.scenarios.arm_trial import ArmTrial
+from ricl.verify.scenarios.trial_model import TrialModel
 
 
 def median_time(fn, repeats: int) -> float:
@@ -34,7 +35,7 @@ def median_time(fn, repeats: int) -> float:
 def main() -> dict:
     cfg = config.merge(ch3.SCHEMA, {})
     t0 = time.perf_counter()
-    trial = ArmTrial(ch3.setup(cfg))
+    trial = ArmTrial(arm_trial.setup(cfg))
     build = time.perf_counter() - t0
     trial.cost([0.2, 0.3])
     one = median_time(lambda: trial.cost([0.2, 0.3]), 20)

@@ -12,7 +12,8 @@ import time
 import numpy as np
 
 from ricl.ocp.simulate import Simulator
-from ricl.verify import ch4, config
+from ricl.verify import config
+from ricl.verify.scenarios import ch4
 
 
 def main() -> dict:

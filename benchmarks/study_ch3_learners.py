@@ -18,7 +18,8 @@ import json
 import numpy as np
 
 from ricl.ocp.errors import NumericalError
-from ricl.verify import ch3, config, scenarios
+from ricl.verify import config, scenarios
+from ricl.verify.scenarios import ch3
 
 SCENARIOS = {"ch3-ke110": {}, "ch3-ke300": {"field": {"stiffness": 300.0}},
              "ch3-ke10": {"field": {"stiffness": 10.0}}, "ch3-q100": {"weights": {"Q": 100.0}},

@@ -9,7 +9,7 @@ import numpy as np
 
 import ricl
 from ricl.ocp.proxemics import Human
-from ricl.verify import ch4
+from ricl.ocp.unicycle import sine_reference
 
 
 def main(dt: float = 0.005, duration: float = 30.0) -> float:
@@ -17,7 +17,7 @@ def main(dt: float = 0.005, duration: float = 30.0) -> float:
     law = ricl.make("blf-kinematic", humans=[human], L1=114.0, L2=3.3, L3=0.4, chi=0.001,
                            v_max=0.4, omega_max=0.4)
     tau = ca.SX.sym("t")
-    reference = ca.Function("reference", [tau], list(ch4.reference(tau, 0.2, 0.0)))  # x_r = 0.2 t, y_r = sin x_r
+    reference = ca.Function("reference", [tau], list(sine_reference(tau, 0.2, 0.0)))  # x_r = 0.2 t, y_r = sin x_r
     pose, closest = np.zeros(3), np.inf
     for k in range(int(round(duration / dt))):
         t = k * dt

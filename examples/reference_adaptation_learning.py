@@ -9,13 +9,14 @@ arm's dynamic parameters from them and learns on the identified closed loop.  Al
 """
 
 import ricl
-from ricl.verify import ch3, config
-from ricl.verify.ch3_loop import ArmTrial
-from ricl.verify.ch3_model import TrialModel
+from ricl.verify import config
+from ricl.verify.scenarios import arm_trial, ch3
+from ricl.verify.scenarios.arm_trial import ArmTrial
+from ricl.verify.scenarios.trial_model import TrialModel
 
 
 def main() -> dict:
-    trial = ArmTrial(ch3.setup(config.merge(ch3.SCHEMA, {"weights": {"R": 100.0}})))   # 4 s per run
+    trial = ArmTrial(arm_trial.setup(config.merge(ch3.SCHEMA, {"weights": {"R": 100.0}})))   # 4 s per run
     out = {}
     for learner in ("algorithm1", "quadratic-model", "bayesian", "identified-model"):
         make = ricl.make("reference-adaptation", learner=learner, theta0=[0.2, 0.3], trials=15, radius=0.2)

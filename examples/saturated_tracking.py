@@ -8,14 +8,14 @@ import casadi as ca
 import numpy as np
 
 import ricl
-from ricl.verify import ch4
+from ricl.ocp.unicycle import sine_reference
 
 
 def main(dt: float = 0.01, duration: float = 60.0) -> tuple[float, float]:
     law = ricl.make("saturated-kinematic", L1=10.0, L2=20.0, L3=20.0, chi=0.02, v_max=0.35, omega_max=0.3)
     tau = ca.SX.sym("t")
     c = 0.1
-    reference = ca.Function("reference", [tau], list(ch4.reference(tau, c, 0.0)))   # (4.46) by differentiation
+    reference = ca.Function("reference", [tau], list(sine_reference(tau, c, 0.0)))   # (4.46) by differentiation
     pose, worst = np.array([-0.5, 0.5, np.pi / 3]), 0.0
     for k in range(int(round(duration / dt))):
         t = k * dt

@@ -72,6 +72,24 @@ def humans_list(humans, field: str = "humans") -> list[Human]:
     return list(humans)
 
 
+def humans_from_tables(tables, field: str = "humans") -> list[Human]:
+    """Humans from a list of tables {center, velocity, Q, radius, enter_radius} (a scenario's or a
+    gain file's ``humans``), each refused by its path ``humans.i.key``."""
+    if not isinstance(tables, list):
+        raise InputError(field, "must be a list of tables {center, velocity, Q, radius, enter_radius}")
+    out = []
+    for i, h in enumerate(tables):
+        if not isinstance(h, dict):
+            raise InputError(f"{field}.{i}", "must be a table")
+        unknown = set(h) - {"center", "velocity", "Q", "radius", "enter_radius"}
+        if unknown:
+            raise InputError(f"{field}.{i}.{sorted(unknown)[0]}", "unknown key; allowed: center, velocity, Q, radius, "
+                             "enter_radius")
+        out.append(Human.make(h["center"], h.get("velocity", (0.0, 0.0)), h.get("Q", 1.0), h.get("radius", 1.2),
+                              h.get("enter_radius"), field=f"{field}.{i}"))
+    return out
+
+
 def interaction_force(humans: list[Human], xi, t, alpha):
     """f_i = -grad_xi sum_h U_h (the repulsive reading of (4.16))."""
     if not humans:

@@ -4,7 +4,7 @@ Kinematics (4.1)-(4.4): p' = H(p) z with p = [x, y, theta], z = [v, omega].
 Dynamics (4.5)-(4.8): M p'' + C p' + G + F = B u + J^T lambda with J p' = 0, J = [sin, -cos, 0].
 Reduced model (4.9): M_1 z' + C_1 z + G_1 + F_1 = tau = B_1 u with M_1 = H^T M H,
 C_1 = H^T (M H' + C H), G_1 = H^T G, F_1 = H^T F, B_1 = H^T B -- all by differentiation.
-Kanayama error (4.21) and its dynamics (4.22)-(4.23).
+Kanayama error (4.21) and its dynamics (4.22)-(4.23); the reference pose of a path (4.18)-(4.20).
 
 The default robot is the one of section 5.5 (M = diag(m0, m0, I0), C = G = F = 0,
 B = [[cos, cos], [sin, sin], [l/2, -l/2]] / r); viscous friction and a slope are optional,
@@ -39,6 +39,24 @@ class RobotParameters:
             object.__setattr__(self, name, validate.positive(f"robot.{name}", getattr(self, name)))
         for name in ("friction_v", "friction_omega"):
             object.__setattr__(self, name, validate.positive(f"robot.{name}", getattr(self, name), allow_zero=True))
+
+
+def path_reference(xi, t):
+    """(4.18)-(4.20): the pose p_r = [xi, theta_r] and velocities z_r = [v_r, omega_r] that make the
+    unicycle follow the planar path ``xi(t)`` (a CasADi expression of the symbol ``t``), by
+    differentiation: v_r = |xi'|, theta_r = atan2(y', x'), omega_r = (x' y'' - y' x'') / v_r^2."""
+    d1 = ca.jacobian(xi, t)
+    d2 = ca.jacobian(d1, t)
+    v_r = ca.norm_2(d1)
+    th_r = ca.atan2(d1[1], d1[0])
+    w_r = (d1[0] * d2[1] - d1[1] * d2[0]) / (v_r**2)
+    return ca.vertcat(xi, th_r), ca.vertcat(v_r, w_r)
+
+
+def sine_reference(t, speed: float, phase: float = 0.0):
+    """The sine path of (4.46) and (5.6), x_r = c t, y_r = sin(c t + phase), as p_r, z_r of
+    :func:`path_reference`."""
+    return path_reference(ca.vertcat(speed * t, ca.sin(speed * t + phase)), t)
 
 
 @dataclass

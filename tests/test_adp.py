@@ -6,6 +6,7 @@ import pytest
 from ricl.controllers import adp
 from ricl.ocp.errors import InputError
 from ricl.ocp.riccati import kleinman, solve_care
+from ricl.verify import adp_world
 
 CASES = {
     "mds-n1": dict(kind="mass-damping-stiffness", M=0.7, C=0.3, G=2.0, U=-0.8, Q1=0.5, Q2=3.0, R=0.4),
@@ -25,8 +26,8 @@ CASES = {
 
 def run(pr, **kw):
     st = adp.AdpSettings(**kw)
-    data = adp.collect(pr, st)
-    K0 = adp.initial_gain(pr, st)
+    data = adp_world.collect(pr, st)
+    K0 = adp_world.initial_gain(pr, st)
     return data, adp.learn(data, pr.Q, pr.R, K0, st), K0
 
 
@@ -77,7 +78,7 @@ def test_rank_test_is_noise_aware(problem_factory):
     # with noise and no exploration numpy's rank test passes; the noise floor must not
     pr = problem_factory()
     st = adp.AdpSettings(noise_std=1e-3, exploration_scale=0.0, explore_time=10.0, interval=0.5)
-    data = adp.collect(pr, st)
+    data = adp_world.collect(pr, st)
     iu = np.triu_indices(pr.p)
     D = np.hstack([data.Ixx[:, iu[0] * pr.p + iu[1]], data.Ixu])
     assert np.linalg.matrix_rank(D) == adp.unknowns(pr.p, pr.q)
@@ -98,8 +99,8 @@ def test_repeated_reference_eigenvalues_refused(problem_factory):
 
 
 def test_default_exploration_time_grows_with_unknowns(problem_factory):
-    assert adp.explore_time(problem_factory(), adp.AdpSettings()) == 2.0
-    assert adp.explore_time(problem_factory(**CASES["mds-n2"]), adp.AdpSettings()) == pytest.approx(6.6)
+    assert adp_world.explore_time(problem_factory(), adp.AdpSettings()) == 2.0
+    assert adp_world.explore_time(problem_factory(**CASES["mds-n2"]), adp.AdpSettings()) == pytest.approx(6.6)
 
 
 @pytest.mark.parametrize("kind", ["mass-damping-stiffness", "damping-stiffness"])
@@ -180,7 +181,7 @@ def test_ill_conditioned_data_are_recorded_again_at_a_finer_step(problem_factory
     # cond(Theta) ~ 1e8 amplifies the RK4 error of the integrals: at the automatic dt the gain is
     # off by 4.5e-6; adapt() re-records at dt/4 (RK4 error / 256) and reaches ~1e-8
     pr = problem_factory(M=0.0126, C=0.0787, G=43.44, U=-0.2689, Q1=0.1212, Q2=5.2125, R=34.01)
-    data, res, loop = adp.adapt(pr, adp.AdpSettings())
+    data, res, loop = adp_world.adapt(pr, adp.AdpSettings())
     K_star = solve_care(pr.A, pr.B, pr.Q, pr.R).K
     assert res.diagnostics.get("dt_refined") is True
     assert np.linalg.norm(res.K - K_star) / np.linalg.norm(K_star) <= 1e-6

@@ -6,14 +6,16 @@ import numpy as np
 import pytest
 
 from ricl.controllers import reference_adaptation as ra
+from ricl.controllers.reference_adaptation.bayesian import _star_step as star_step
 from ricl.ocp.errors import InputError
-from ricl.verify import ch3, config
-from ricl.verify.ch3_loop import ArmTrial
+from ricl.verify import config
+from ricl.verify.scenarios import arm_trial, ch3
+from ricl.verify.scenarios.arm_trial import ArmTrial
 
 
 @pytest.fixture(scope="module")
 def trial():
-    return ArmTrial(ch3.setup(config.merge(ch3.SCHEMA, {})))
+    return ArmTrial(arm_trial.setup(config.merge(ch3.SCHEMA, {})))
 
 
 def test_theorem1_identity_converges_at_fourth_order(trial):
@@ -94,16 +96,16 @@ def test_star_step_is_the_separable_newton_step():
         return np.array([f(np.zeros(2))] + [f(s * r * e) for e in np.eye(2) for s in (1.0, -1.0)])
     # separable quadratic, minimum [0.13, -0.07] inside the +-r box: the parabola is the function, so the
     # step is exact up to round-off (V ~ 1, differences over r^2 = 0.04: ~1e-14)
-    np.testing.assert_allclose(ra._star_step(star(lambda th: 1 + 3 * (th[0] - 0.13) ** 2 + (th[1] + 0.07) ** 2), r),
+    np.testing.assert_allclose(star_step(star(lambda th: 1 + 3 * (th[0] - 0.13) ** 2 + (th[1] + 0.07) ** 2), r),
                                [0.13, -0.07], atol=1e-12)
     # minimum beyond r on axis 0: clipped; concave on axis 1 (maximum at -0.05, so V(+r) < V(-r)):
     # r toward the lower run
-    step = ra._star_step(star(lambda th: 1 + (th[0] - 0.5) ** 2 - (th[1] + 0.05) ** 2), r)
+    step = star_step(star(lambda th: 1 + (th[0] - 0.5) ** 2 - (th[1] + 0.05) ** 2), r)
     np.testing.assert_allclose(step, [0.2, 0.2])
     # a failed run on axis 0 leaves that component at 0; axis 1's parabola is exact (round-off as above)
     V = star(lambda th: 1 + (th[0] - 0.1) ** 2 + (th[1] - 0.1) ** 2)
     V[2] = np.nan
-    np.testing.assert_allclose(ra._star_step(V, r), [0.0, 0.1], atol=1e-12)
+    np.testing.assert_allclose(star_step(V, r), [0.0, 0.1], atol=1e-12)
 
 
 def test_bayesian_never_repeats_a_star_run():
@@ -111,7 +113,7 @@ def test_bayesian_never_repeats_a_star_run():
     # star's second run
     def cost(th):
         return np.nan if th[1] < -0.1 else 2.0 + (th[0] - 0.5) ** 2 + th[1] ** 2
-    assert np.allclose(ra._star_step(np.array([cost(t) for t in ([0, 0], [.2, 0], [-.2, 0], [0, .2], [0, -.2])]),
+    assert np.allclose(star_step(np.array([cost(t) for t in ([0, 0], [.2, 0], [-.2, 0], [0, .2], [0, -.2])]),
                                      0.2), [0.2, 0.0])
     res = ra.bayesian(cost, [0.0, 0.0], 8, radius=0.2)
     U = np.array(res.thetas)
@@ -120,7 +122,7 @@ def test_bayesian_never_repeats_a_star_run():
 
 def test_bayesian_runs_the_star_step_sixth():
     res = ra.bayesian(bowl, [0.0, 0.0], 8, radius=0.2)
-    np.testing.assert_allclose(res.thetas[5], ra._star_step(np.array(res.V[:5]), 0.2))
+    np.testing.assert_allclose(res.thetas[5], star_step(np.array(res.V[:5]), 0.2))
     assert np.linalg.norm(res.thetas[5]) > 0
 
 
@@ -157,8 +159,9 @@ def test_failed_runs_rank_last():
 
 
 def test_chapter2_with_arm_inner_loop():
-    from ricl.verify import ch2_arm, scenarios
+    from ricl.verify import scenarios
     from ricl.verify.claims import evaluate
+    from ricl.verify.scenarios import ch2_arm
 
     sc = scenarios.get("ch2-mds-arm")
     r = ch2_arm.run(sc.resolve())
@@ -170,7 +173,7 @@ def test_chapter2_with_arm_inner_loop():
 
 def test_jit_leaves_no_files_in_the_working_directory(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    setup = ch3.setup(config.merge(ch3.SCHEMA, {"dt": 2e-3}))  # a new structure: compiles now
+    setup = arm_trial.setup(config.merge(ch3.SCHEMA, {"dt": 2e-3}))  # a new structure: compiles now
     ArmTrial(setup).cost([0.2, 0.3])
     assert list(tmp_path.iterdir()) == []
 
@@ -179,7 +182,7 @@ def test_lemma1_check_names_the_iterates_of_the_largest_rise():
     """V over theta^0 (start), theta^1 (probe), theta^2, ...: the rise 0.4153 -> 1.044 is from j = 1 to 2."""
     from types import SimpleNamespace
 
-    from ricl.verify import ch3
+    from ricl.verify.scenarios import ch3
 
     V = [0.4262, 0.4153, 1.0439, 0.4830, 0.4429]
     run = SimpleNamespace(primary=SimpleNamespace(result=SimpleNamespace(V=V, accepted=list(range(5)))))

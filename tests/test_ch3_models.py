@@ -8,7 +8,7 @@ from ricl.controllers.impedance import factorise, gains
 from ricl.ocp.arm import TABLE_3_1, TABLE_3_2, ArmParameters, TwoLinkArm
 from ricl.ocp.errors import InputError
 from ricl.ocp.trajectory import bezier, minimum_jerk, quadratic_reference, task_trajectory
-from ricl.verify.arm_properties import evaluate
+from ricl.verify.properties.arm import evaluate
 
 ARMS = {"table-3.1": TABLE_3_1, "table-3.2": TABLE_3_2,
         "gravity": ArmParameters(1.0, 2.0, 0.3, 0.5, 0.01, 0.03, lc1=0.1, lc2=0.2, g=9.81)}

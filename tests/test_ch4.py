@@ -5,8 +5,10 @@ import pytest
 
 from ricl.controllers.kinematic import rho_condition
 from ricl.ocp.unicycle import RobotParameters, Unicycle
-from ricl.verify import ch4, config, unicycle_properties
+from ricl.verify import config
 from ricl.verify.claims import evaluate
+from ricl.verify.properties import unicycle as unicycle_properties
+from ricl.verify.scenarios import ch4, mobile
 
 
 def test_reduced_model_of_section_5_5():
@@ -71,7 +73,7 @@ def test_keepout_field_is_repulsive_and_blocks_the_reference():
     xi = ca.SX.sym("xi", 2)
     f = ca.Function("f", [xi], [interaction_force([h], xi, 0.0, 1.0)])
     assert float(f([1.5, 0.0])[0]) > 0  # pushes away from the human (the repulsive reading of (4.16))
-    from ricl.verify import ch4_social
+    from ricl.verify.scenarios import ch4_social
 
     cfg = config.merge(ch4_social.SCHEMA, {"horizon": 40.0, "social": {"alpha": 1.0}})
     r = ch4_social.run(cfg)
@@ -82,9 +84,8 @@ def test_keepout_field_is_repulsive_and_blocks_the_reference():
 
 def test_humans_input_is_validated():
     from ricl.ocp.errors import InputError
-    from ricl.verify import ch4_social
 
     with pytest.raises(InputError, match="humans.0.radius"):
-        ch4_social.humans_of({"humans": [{"center": [0, 0], "radius": -1.0}]})
+        mobile.humans_of({"humans": [{"center": [0, 0], "radius": -1.0}]})
     with pytest.raises(InputError, match="humans.0.size"):
-        ch4_social.humans_of({"humans": [{"center": [0, 0], "size": 1.0}]})
+        mobile.humans_of({"humans": [{"center": [0, 0], "size": 1.0}]})

@@ -2,8 +2,9 @@
 
 import numpy as np
 
-from ricl.verify import ch5_dynamic, config
+from ricl.verify import config
 from ricl.verify.claims import evaluate
+from ricl.verify.scenarios import ch5_dynamic
 
 
 def test_ch5_sim_keeps_position_and_velocity_constraints():

@@ -7,8 +7,9 @@ import pytest
 from ricl.controllers import kinematic
 from ricl.ocp.errors import InputError
 from ricl.ocp.unicycle import H_matrix, kanayama_terms
-from ricl.verify import ch5_kinematic, config, scenarios
+from ricl.verify import config, scenarios
 from ricl.verify.claims import evaluate
+from ricl.verify.scenarios import ch5_kinematic
 
 
 def test_sine_saturation_is_continuous_and_bounded():

@@ -100,10 +100,10 @@ def test_kanayama_step_is_the_closed_form(rng):
 
 
 def _reference(speed):
-    from ricl.verify import ch4
+    from ricl.ocp.unicycle import sine_reference
 
     t = ca.SX.sym("t")
-    return ca.Function("ref", [t], list(ch4.reference(t, speed, 0.0)))
+    return ca.Function("ref", [t], list(sine_reference(t, speed, 0.0)))
 
 
 def _unicycle_rk4(pose, z, dt):
@@ -159,11 +159,11 @@ def test_adaptive_impedance_in_a_loop_reproduces_the_chapter3_trial():
     # free space (K_E = 0), the thesis's reference x_r(theta) of (3.45): the controller in a
     # user loop (command held over each step) and the compiled chapter-3 trial agree to O(dt)
     from ricl.ocp.trajectory import quadratic_reference
-    from ricl.verify import ch3
-    from ricl.verify.ch3_loop import ArmTrial
+    from ricl.verify.scenarios import arm_trial, ch3
+    from ricl.verify.scenarios.arm_trial import ArmTrial
 
     cfg = {**ch3.SCHEMA, "field": {**ch3.SCHEMA["field"], "stiffness": 0.0}}
-    trial = ArmTrial(ch3.setup(cfg))
+    trial = ArmTrial(arm_trial.setup(cfg))
     theta = np.array([0.3, 0.25])
     end = trial.run(theta).signals["x"][2000]
     st = trial.setup

@@ -8,12 +8,13 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ricl.controllers.identified_model import identified_model
+from ricl.controllers.reference_adaptation import identified_model
 from ricl.ocp.arm import ArmParameters, TwoLinkArm
 from ricl.ocp.force_field import RadialField, Wall
-from ricl.verify import ch3, config
-from ricl.verify.ch3_loop import ArmTrial
-from ricl.verify.ch3_model import TrialModel
+from ricl.verify import config
+from ricl.verify.scenarios import arm_trial, ch3
+from ricl.verify.scenarios.arm_trial import ArmTrial
+from ricl.verify.scenarios.trial_model import TrialModel
 
 
 def forces(env, X):
@@ -53,7 +54,7 @@ def test_wall_is_identified_from_its_forces(rng):
 
 @pytest.fixture(scope="module")
 def trial():
-    return ArmTrial(ch3.setup(config.merge(ch3.SCHEMA, {})))
+    return ArmTrial(arm_trial.setup(config.merge(ch3.SCHEMA, {})))
 
 
 def joint_models_agree(arm, psi, q, qd) -> float:
@@ -89,7 +90,7 @@ def test_arm_is_identified_from_joint_records():
     ({"field": {"center": [-0.03, 0.18]}}, 1e-6),   # starts inside the field: 3.7e-9 (one untrimmed fit: 2.3)
 ])
 def test_arm_is_identified_from_a_trial(over, tol):
-    trial = ArmTrial(ch3.setup(config.merge(ch3.SCHEMA, over)))
+    trial = ArmTrial(arm_trial.setup(config.merge(ch3.SCHEMA, over)))
     m = trial.measure([0.2, 0.3])
     psi = trial.setup.arm.identify([m.q], [m.qd], [m.tau], [m.f], trial.setup.dt)
     assert joint_models_agree(trial.setup.arm, psi, m.q[::40], m.qd[::40]) < tol
@@ -122,7 +123,7 @@ def test_learner_finds_the_optimum_that_cost_only_learners_miss():
     COBYQA 16.6 % after 15 runs.  The identified-model learner ends where BFGS on the simulated V (the
     ground truth's local step) gains less than 0.01 % more (measured: 2.2e-8)."""
     cfg = config.merge(ch3.SCHEMA, {"weights": {"Q": 1.0, "R": 100.0}})
-    trial = ArmTrial(ch3.setup(cfg))
+    trial = ArmTrial(arm_trial.setup(cfg))
     res = identified_model(trial.measure, TrialModel(trial), cfg["theta0"], 15, radius=0.2)
     assert len(res.V) <= 15
     # BFGS on the simulated V from the learner's result (the ground truth's local step) gains nothing

@@ -5,7 +5,7 @@ import pytest
 from scipy.integrate import quad
 from scipy.stats import norm
 
-from ricl.controllers import kriging
+from ricl.controllers.reference_adaptation import kriging
 
 
 @pytest.fixture

@@ -10,8 +10,9 @@ from ricl.controllers.safety_filter import SafetyFilter
 from ricl.controllers.unicycle_cbf import UnicycleSafetyFilter
 from ricl.ocp.errors import InputError
 from ricl.ocp.proxemics import Human
-from ricl.verify import cbf, config
+from ricl.verify import config
 from ricl.verify.claims import evaluate
+from ricl.verify.scenarios import cbf
 
 
 def single_integrator(a, c, u_lim=10.0, gamma=2.0):
@@ -198,7 +199,7 @@ def test_arm_filter_changes_the_acceleration_only_across_the_limit(rng):
 
 
 def test_arm_scenario_keeps_the_workspace_limit_the_reference_crosses():
-    from ricl.verify import cbf_arm
+    from ricl.verify.scenarios import cbf_arm
 
     sc = config_scenario("cbf-arm")
     r = sc.run(sc.resolve([]))

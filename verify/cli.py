@@ -16,7 +16,7 @@ from ricl.ocp.errors import InputError, NumericalError
 
 
 def _print(args, payload: dict, text: str) -> None:
-    from .jsonout import dumps
+    from ricl.verify.jsonout import dumps
 
     print(dumps(payload) if args.json else text)
 
@@ -29,7 +29,7 @@ def _fmt(a) -> str:
 
 # -- lqr / adp -----------------------------------------------------------------------------
 def _problem_cfg(args):
-    from . import config, interaction_input
+    from ricl.verify import config, interaction_input
 
     cfg = config.resolve(interaction_input.SCHEMA, args.file, args.set)
     return cfg, interaction_input.problem(cfg)
@@ -59,16 +59,14 @@ def cmd_lqr(args) -> int:
 def cmd_adp(args) -> int:
     import numpy as np
 
-    from ricl.controllers import adp
     from ricl.ocp.riccati import solve_care
-
-    from . import interaction_input
+    from ricl.verify import adp_world, interaction_input
 
     t0 = time.perf_counter()
     cfg, pr = _problem_cfg(args)
     settings = interaction_input.adp_settings(cfg)
     sol = solve_care(pr.A, pr.B, pr.Q, pr.R)
-    data, res, _ = adp.adapt(pr, settings)
+    data, res, _ = adp_world.adapt(pr, settings)
     nK = np.linalg.norm(sol.K)
     its = [{"k": it.k, "K": it.K, "P": it.P, "error": float(np.linalg.norm(it.K - sol.K) / nK)}
            for it in res.iterations]
@@ -76,7 +74,7 @@ def cmd_adp(args) -> int:
     out = {"K": res.K, "K_lqr": sol.K, "error": err, "converged": res.converged, "warnings": res.warnings,
            "iterations": its, "impedance": pr.impedance(res.K).as_dict(),
            "impedance_lqr": pr.impedance(sol.K).as_dict(), "rank": res.rank, "diagnostics": res.diagnostics,
-           "dt": data.dt, "explore_time": adp.explore_time(pr, settings), "seed": settings.seed,
+           "dt": data.dt, "explore_time": adp_world.explore_time(pr, settings), "seed": settings.seed,
            "noise_std": settings.noise_std, "wall_time_s": time.perf_counter() - t0}
     lines = [f"{'k':>3} {'||K_k - K*||/||K*||':>22}"] + [f"{i['k']:>3} {i['error']:>22.3e}" for i in its]
     text = "\n".join(lines) + (f"\nK (learned) =\n{_fmt(res.K)}\nK* (LQR) =\n{_fmt(sol.K)}\n"
@@ -94,7 +92,7 @@ def _chapter(c) -> str:
 
 
 def cmd_scenarios(args) -> int:
-    from . import scenarios
+    from ricl.verify import scenarios
 
     if args.name:
         sc = scenarios.get(args.name)
@@ -108,7 +106,7 @@ def cmd_scenarios(args) -> int:
 
 
 def cmd_check(args) -> int:
-    from . import config, gain_check
+    from ricl.verify import config, gain_check
 
     doc = config.load(args.file)
     for assignment in args.set:
@@ -129,10 +127,10 @@ def cmd_check(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from . import sweep
+    from ricl.verify import sweep
 
     spec = sweep.SweepSpec(args.name, sweep.parse_vary(args.vary), args.samples, args.seed, list(args.set))
-    from . import scenarios
+    from ricl.verify import scenarios
 
     scenarios.get(args.name).resolve(spec.sets)   # bad base overrides fail before any work
     if args.out:
@@ -203,7 +201,7 @@ def _output_folder(path: str) -> None:
 
 
 def cmd_simulate(args) -> int:
-    from . import scenarios
+    from ricl.verify import scenarios
 
     sc = scenarios.get(args.name)
     cfg = sc.resolve(args.set)
@@ -220,7 +218,7 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_verify(args) -> int:
-    from . import scenarios
+    from ricl.verify import scenarios
 
     sc = scenarios.get(args.name)
     result = sc.run(sc.resolve(args.set))
@@ -232,7 +230,7 @@ def cmd_verify(args) -> int:
 
 
 def cmd_report(args) -> int:
-    from . import report, scenarios
+    from ricl.verify import report, scenarios
 
     if args.only is None:
         names = list(scenarios.SCENARIOS)

@@ -19,8 +19,7 @@ from ricl.controllers import kinematic
 from ricl.controllers.reference_adaptation import ALL_LEARNERS
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
-
-from . import config
+from ricl.verify import config
 
 
 @dataclass
@@ -97,9 +96,9 @@ def _kinematic(g: dict, state: dict, blf: bool) -> tuple[list, dict]:
 
 
 def _humans(g: dict) -> list:
-    from .ch4_social import humans_of
+    from ricl.ocp.proxemics import humans_from_tables
 
-    return humans_of({"humans": g.get("humans") or []})
+    return humans_from_tables(g.get("humans") or [])
 
 
 def _blf_precondition(g: dict, state: dict) -> list:
@@ -179,7 +178,7 @@ def _reference(g: dict, state: dict) -> tuple[list, dict]:
 
 
 def _adp(g: dict, state: dict, tables: dict) -> tuple[list, dict]:
-    from . import config, interaction_input
+    from ricl.verify import config, interaction_input
 
     missing = [k for k in ("environment", "reference", "weights") if k not in tables]
     if missing:
@@ -215,7 +214,7 @@ def _adp_range(tables: dict, K0: np.ndarray, points: int = 5) -> Condition:
     (the vertices included; stability over a box is not decided by its vertices alone)."""
     import itertools
 
-    from . import config, interaction_input
+    from ricl.verify import config, interaction_input
 
     rng = tables["environment_range"]
     bad = sorted(set(rng) - {"M", "C", "G"})
@@ -348,57 +347,3 @@ def check(doc: dict) -> dict:
         raise InputError("gains", f"values that do not fit together: {exc}") from None
     return {"controller": name, "holds": all(c.holds for c in conds),
             "conditions": [c.as_dict() for c in conds], **extra}
-
-
-def _pick(d: dict, keys) -> dict:
-    return {k: d[k] for k in keys if k in d}
-
-
-def scenario_checks(module: str, cfg: dict) -> list[dict]:
-    """The ``ricl check`` inputs of a scenario's controllers, from its resolved parameters."""
-    mod = module.rsplit(".", 1)[-1]
-    docs = []
-    if mod in ("ch2", "ch2_arm"):
-        a = cfg["adp"]
-        docs.append({"controller": "impedance-adaptation", "gains": {k: a[k] for k in ("K0", "explore_time", "interval")
-                                                                     if a.get(k) is not None},
-                     **{k: cfg[k] for k in ("environment", "reference", "weights")}})
-        if mod == "ch2_arm":
-            docs.append({"controller": "slotine-li", "gains": _pick(cfg["inner"], ("Lambda_q", "K_D", "Gamma"))})
-    elif mod == "ch3":
-        docs.append({"controller": "adaptive-impedance", "gains": _pick(cfg["impedance"], ("M_D", "C_D", "G_D", "K",
-                                                                                           "Gamma_psi"))})
-        docs.append({"controller": "reference-adaptation", "gains": {"learner": cfg["learner"]}})
-    elif mod in ("ch4", "ch4_social"):
-        g = {**_pick(cfg["gains"], ("L1", "L2", "L3", "chi")), "v_max": cfg["v_max"], "omega_max": cfg["omega_max"]}
-        docs.append({"controller": "saturated-kinematic", "gains": g} if cfg["controller"] == "saturated"
-                    else {"controller": "kanayama", "gains": dict(cfg["kanayama"])})
-        if cfg.get("inner") == "dynamic":
-            docs.append({"controller": "robust-dynamic", "gains": _pick(cfg["gains"], ("K", "b", "a0", "decay"))})
-    elif mod == "ch5_kinematic":
-        g = {**_pick(cfg["gains"], ("L1", "L2", "L3", "chi")), "v_max": cfg["v_max"], "omega_max": cfg["omega_max"],
-             "humans": cfg["humans"]}
-        docs.append({"controller": "blf-kinematic", "gains": g, "state": {"initial_pose": cfg["initial_pose"]}}
-                    if cfg["controller"] == "blf" else {"controller": "kanayama", "gains": dict(cfg["kanayama"])})
-    elif mod == "ch5_dynamic":
-        k = [cfg["beta"] * v for v in cfg["k_a"]]
-        g = {**_pick(cfg["gains"], ("L1", "L2", "L3", "chi")), "v_max": k[0], "omega_max": k[1],
-             "humans": cfg["humans"]}
-        docs.append({"controller": "blf-kinematic", "gains": g, "state": {"initial_pose": cfg["initial_pose"]}})
-        nn = cfg["neural"]
-        docs.append({"controller": "neural-dynamic", "gains": {"k_a": cfg["k_a"], **_pick(nn, (
-            "L_ez", "c", "Gamma", "Lambda", "gamma", "beta", "s_M", "s_P", "mu", "floor", "nodes", "low", "high"))},
-            "state": {"z0": [0.0, 0.0]}})
-    elif mod == "cbf":
-        f = cfg["filter"]
-        if f["enabled"]:
-            docs.append({"controller": "cbf-unicycle", "gains": {"humans": cfg["humans"], "v_max": cfg["v_max"],
-                                                                 "omega_max": cfg["omega_max"],
-                                                                 "lookahead": f["lookahead"], "gamma": f["gamma"]},
-                         "state": {"initial_pose": cfg["initial_pose"]}})
-    elif mod == "cbf_arm":
-        docs.append({"controller": "adaptive-impedance", "gains": _pick(cfg["impedance"], ("M_D", "C_D", "G_D", "K",
-                                                                                           "Gamma_psi"))})
-        if cfg["filter"]["enabled"]:
-            docs.append({"controller": "cbf-arm", "gains": _pick(cfg["filter"], ("alpha1", "alpha2", "tau_max"))})
-    return docs

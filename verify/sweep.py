@@ -118,7 +118,7 @@ class SweepSpec:
         of that parameter's kind (every choice value; the centre of a uniform, normal or grid): checked
         by resolving the scenario before any sample runs, so a misspelt key is refused, not recorded as
         every sample's error.  Whether a value is admissible for the run stays a per-sample result."""
-        from . import scenarios
+        from ricl.verify import scenarios
 
         sc = scenarios.get(self.name)
         for key, d in self.dists().items():
@@ -144,7 +144,7 @@ def _set_lines(spec: SweepSpec, params: dict) -> list[str]:
 
 def evaluate(spec_dict: dict, params: dict) -> dict:
     """Run the scenario at ``params`` and evaluate its claims: {claims: {id: [verdict, margin]}, error}."""
-    from . import scenarios
+    from ricl.verify import scenarios
 
     spec = SweepSpec(**spec_dict)
     t0 = time.perf_counter()
@@ -315,7 +315,7 @@ def falsify(spec: SweepSpec, claim: str, *, workers: int = 1, scheduler: str | N
     (precondition failed) or the run is refused counts as margin +1e6."""
     from scipy.optimize import differential_evolution
 
-    from . import scenarios
+    from ricl.verify import scenarios
 
     ids = [c.id for c in scenarios.get(spec.name)._mod().CLAIMS]
     if claim not in ids:
@@ -371,19 +371,6 @@ def falsify(spec: SweepSpec, claim: str, *, workers: int = 1, scheduler: str | N
 def _margin_task(spec_dict: dict, claim: str, i: int, params: dict) -> tuple[int, float]:
     verdict, margin = evaluate(spec_dict, params)["claims"].get(claim, [None, None])
     return i, (float(margin) if verdict in ("holds", "violated") and margin is not None else 1e6)
-
-
-#: the robustness section of ``ricl report --sweep``: what each scenario module varies by default
-#: (scenarios whose run takes seconds, or whose module is not listed, get no section)
-DEFAULT_VARY = {
-    "ricl.verify.ch2": {"environment.C": "uniform(0.5, 2.0)", "environment.G": "uniform(0.5, 2.0)"},
-    "ricl.verify.ch4": {"initial_pose.0": "uniform(-0.7, -0.3)", "initial_pose.1": "uniform(0.3, 0.7)",
-                   "initial_pose.2": "uniform(0.5, 1.5)"},
-    "ricl.verify.ch5_kinematic": {"initial_pose.0": "uniform(-0.2, 0.2)", "initial_pose.2": "uniform(-0.5, 0.5)",
-                             "humans.0.center.1": "uniform(-0.6, 0.0)"},
-    "ricl.verify.cbf": {"initial_pose.2": "uniform(-0.5, 1.5)", "humans.0.center.0": "uniform(2.5, 3.5)"},
-    "ricl.verify.cbf_arm": {"theta.0": "uniform(0.2, 0.4)", "workspace.0.offset": "uniform(0.05, 0.12)"},
-}
 
 
 def parse_vary(items: Iterable[str]) -> dict:

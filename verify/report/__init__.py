@@ -16,8 +16,8 @@ import subprocess
 import time
 from pathlib import Path
 
-from . import gain_check
-from .jsonout import dumps, plain
+from ricl.verify import gain_check
+from ricl.verify.jsonout import dumps, plain
 
 
 def _versions() -> dict:
@@ -79,10 +79,10 @@ def thesis_summary(claims: list[dict]) -> list[dict]:
 
 
 def _robustness(sc, samples: int) -> dict | None:
-    """``ricl sweep`` of the scenario's default varied keys (sweep.DEFAULT_VARY), or None."""
-    from . import sweep
+    """``ricl sweep`` of the scenario's default varied keys (its ``SWEEP_VARY``), or None."""
+    from ricl.verify import sweep
 
-    vary = sweep.DEFAULT_VARY.get(sc.module)
+    vary = sc.sweep_vary()
     if not vary:
         return None
     return sweep.run(sweep.SweepSpec(sc.name, dict(vary), samples, seed=0))
@@ -107,7 +107,7 @@ def _scenario(name: str, out: Path, sweep_samples: int) -> dict:
     """Run one scenario, verify it, write its folder (figures, JSON, README.md); its index entry."""
     import matplotlib.pyplot as plt
 
-    from . import scenarios
+    from ricl.verify import scenarios
 
     sc = scenarios.get(name)
     t0 = time.perf_counter()
@@ -115,7 +115,7 @@ def _scenario(name: str, out: Path, sweep_samples: int) -> dict:
     result = sc.run(cfg)
     summary = sc.summary(result)
     verdicts = [dict(v.as_dict(), scenario=name) for v in sc.claims(result)]
-    checks = [gain_check.check(doc) for doc in gain_check.scenario_checks(sc.module, cfg)]
+    checks = [gain_check.check(doc) for doc in sc.gain_documents(cfg)]
     robust = _robustness(sc, sweep_samples) if sweep_samples > 0 else None
     folder = out / name
     folder.mkdir(exist_ok=True)
@@ -198,7 +198,7 @@ def write(names: list[str], out: str | Path, progress=None, sweep_samples: int =
     (out / "index.md").write_text("\n".join(md))
     index = {"path": str(out / "index.md"), "totals": totals, "thesis_claims": summary_rows, "scenarios": entries,
              "reproducibility": repro}
-    from .report_html import page
+    from ricl.verify.report.html import page
 
     (out / "index.html").write_text(page(index, out))
     (out / "report.json").write_text(dumps(index))

@@ -20,9 +20,8 @@ from ricl.ocp.errors import InputError
 from ricl.ocp.interaction import InteractionProblem
 from ricl.ocp.riccati import CareSolution, kleinman, solve_care
 from ricl.ocp.simulate import Trace
-
-from . import interaction_input
-from .claims import Check, Claim
+from ricl.verify import adp_world, interaction_input
+from ricl.verify.claims import Check, Claim
 
 SCHEMA = {**interaction_input.SCHEMA, "horizon": 20.0}
 
@@ -63,13 +62,13 @@ def run(cfg: dict) -> Ch2Run:
     pr = interaction_input.problem(cfg)
     settings = interaction_input.adp_settings(cfg)
     horizon = validate.positive("horizon", cfg["horizon"])
-    t_explore = adp.explore_time(pr, settings)
+    t_explore = adp_world.explore_time(pr, settings)
     if horizon <= t_explore:
         raise InputError("horizon", f"must be > the exploration time {t_explore:g} s, got {cfg['horizon']}")
     lqr = solve_care(pr.A, pr.B, pr.Q, pr.R)
-    K0 = adp.initial_gain(pr, settings)
-    validate.steps("horizon", horizon, adp.resolve_dt(pr, K0, settings))   # a run that fits, before any runs
-    data, result, loop = adp.adapt(pr, settings)
+    K0 = adp_world.initial_gain(pr, settings)
+    validate.steps("horizon", horizon, adp_world.resolve_dt(pr, K0, settings))   # a run that fits, before any runs
+    data, result, loop = adp_world.adapt(pr, settings)
     dt = loop.sim.dt
     n_total = settings.steps(round(horizon / dt) * dt, "horizon", dt)
     n_explore = data.trace.t.size - 1
@@ -221,6 +220,18 @@ def _warns(r: Ch2Run) -> Check:
                  f"given: {'; '.join(r.result.warnings)[:300]}", {"error": err, "warnings": len(r.result.warnings)})
 
 
+def gain_documents(cfg: dict) -> list[dict]:
+    """The ``ricl check`` document of the learner: K0 stabilising and the excitation (2.11)."""
+    a = cfg["adp"]
+    return [{"controller": "impedance-adaptation",
+             "gains": {k: a[k] for k in ("K0", "explore_time", "interval") if a.get(k) is not None},
+             **{k: cfg[k] for k in ("environment", "reference", "weights")}}]
+
+
+#: what ``ricl report --sweep`` varies by default
+SWEEP_VARY = {"environment.C": "uniform(0.5, 2.0)", "environment.G": "uniform(0.5, 2.0)"}
+
+
 CLAIMS = [
     Claim("ch2.riccati", "(2.22)", "the LQR ground truth solves the Riccati equation",
           "residual and Kleinman cross-check <= 1e-10", _riccati),
@@ -242,7 +253,7 @@ CLAIMS = [
 
 def __getattr__(name):  # figures pull in matplotlib: import them only when asked for
     if name == "FIGURES":
-        from .ch2_figures import FIGURES
+        from ricl.verify.figures.ch2 import FIGURES
 
         return FIGURES
     raise AttributeError(name)

@@ -10,8 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ricl.ocp.arm import TwoLinkArm
-
-from .claims import Check, Claim
+from ricl.verify.claims import Check, Claim
 
 SAMPLES = 2000
 

@@ -17,10 +17,9 @@ import numpy as np
 
 from ricl.ocp import validate
 from ricl.ocp.trial_optimum import minimise
-
-from . import ch3
-from .ch3_loop import ArmTrial
-from .claims import Check, Claim
+from ricl.verify.claims import Check, Claim
+from ricl.verify.scenarios import arm_trial, ch3
+from ricl.verify.scenarios.arm_trial import ArmTrial
 
 #: ch3's parameters less the learners', those the sweep sets itself (K_E, Q, R), and those that would
 #: leave section 3.4's setting (the field environment and the quadratic reference (3.45)/(3.46))
@@ -87,7 +86,7 @@ def run(cfg: dict) -> TrendsRun:
     for K_E, Q, R in sorted(combos):
         c = {**copy.deepcopy(cfg), **copy.deepcopy(_FIXED)}
         c["field"]["stiffness"], c["weights"] = K_E, {"Q": Q, "R": R}
-        trial = ArmTrial(ch3.setup(c))
+        trial = ArmTrial(arm_trial.setup(c))
         opt = minimise(trial.cost, trial.cost_and_gradient, lower, upper, grid=grid, starts=2)
         tr = trial.run(opt.theta)
         variants.append(Variant(f"K_E={K_E:g}, Q={Q:g}, R={R:g}", K_E, Q, R, opt.theta, opt.V,
@@ -146,6 +145,11 @@ def _coincide(r: TrendsRun) -> Check:
                  {"max_reference_deviation": d_r, "max_actual_deviation": d_x})
 
 
+def gain_documents(cfg: dict) -> list[dict]:
+    """The adaptive impedance controller's document (the trends use no learner)."""
+    return [arm_trial.impedance_gain_document(cfg)]
+
+
 CLAIMS = [
     Claim("ch3.trend-stiffness", "3.4.2", "the equilibrium paths move toward the field boundary as K_E grows",
           "strict decrease", _stiffness_trend, _at_least_two("stiffness_values", positive=True)),
@@ -160,7 +164,7 @@ CLAIMS = [
 
 def __getattr__(name):
     if name == "FIGURES":
-        from .ch3_figures import TREND_FIGURES
+        from ricl.verify.figures.ch3 import TREND_FIGURES
 
         return TREND_FIGURES
     raise AttributeError(name)

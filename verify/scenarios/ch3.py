@@ -17,44 +17,30 @@ from dataclasses import dataclass
 import numpy as np
 
 from ricl.controllers import reference_adaptation as ra
-from ricl.controllers.identified_model import identified_model
-from ricl.controllers.impedance import gains
 from ricl.ocp import validate
-from ricl.ocp.arm import NAMED, TwoLinkArm
 from ricl.ocp.errors import InputError, NumericalError
-from ricl.ocp.force_field import RadialField, Wall
 from ricl.ocp.simulate import Trace
-from ricl.ocp.trajectory import PARAMETRISATIONS
 from ricl.ocp.trial_optimum import Optimum, minimise
+from ricl.verify.claims import Check, Claim
+from ricl.verify.properties import arm as arm_properties
+from ricl.verify.scenarios import arm_trial
+from ricl.verify.scenarios.arm_trial import SINGULAR, TRIAL_SCHEMA, ArmTrial, TrialSetup, setup
+from ricl.verify.scenarios.trial_model import TrialModel
 
-from . import arm_properties, config
-from .ch3_loop import ArmTrial, TrialSetup
-from .ch3_model import TrialModel
-from .claims import Check, Claim
-
-ARMS = NAMED
 LEARNERS = ra.ALL_LEARNERS
 
 SCHEMA = {
-    "arm": "table-3.1",
-    "q0": [float(np.pi / 3), float(-2 * np.pi / 3)],
-    "environment": "field",
-    "field": {"center": [-0.1, 0.25], "radius": 0.27, "stiffness": 110.0},
-    "wall": {"position": 0.015, "stiffness": 1000.0},
-    "parametrisation": "quadratic",
-    "weights": {"Q": 1.0, "R": 1.0},
-    "task": {"start": [0.0, 0.0], "end": [0.0, 0.5], "duration": 4.0},
-    "impedance": {"M_D": 0.1, "C_D": 0.7, "G_D": 1.0, "K": 5.0, "Gamma_psi": 0.1},
-    "psi_hat0_scale": 0.5,
+    **{k: v for k, v in TRIAL_SCHEMA.items() if k not in ("dt", "seed")},
     "theta0": [0.2, 0.3],
     "trials": 10,
     "learner": "algorithm1",
     "learner_radius": None,
     "compare": ["quadratic-model", "cobyqa", "bayesian", "identified-model"],
     "ground_truth": {"lower": [-0.3, -0.2], "upper": [0.6, 0.8], "grid": 7},
-    "dt": 1e-3,
-    "seed": 0,
+    "dt": TRIAL_SCHEMA["dt"],
+    "seed": TRIAL_SCHEMA["seed"],
 }
+
 
 
 @dataclass
@@ -82,42 +68,6 @@ class Ch3Run:
         return gap(self.primary.result.V_final, self.optimum.V)
 
 
-def setup(cfg: dict) -> TrialSetup:
-    """The :class:`TrialSetup` of a resolved configuration (see SCHEMA)."""
-    if cfg["arm"] not in ARMS:
-        raise InputError("arm", f"must be one of {', '.join(ARMS)}; got {cfg['arm']!r}")
-    arm = TwoLinkArm(ARMS[cfg["arm"]])
-    for table, env in (("field", "wall"), ("wall", "field")):   # the other environment's keys would be ignored
-        if cfg["environment"] == env and cfg.get(table, SCHEMA[table]) != SCHEMA[table]:
-            raise InputError(table, f"sets the {table} environment, but environment = {env!r} here "
-                             f"(set environment = {table!r} to use it)")
-    if cfg["environment"] == "field":
-        f = cfg["field"]
-        env = RadialField(f["center"], f["radius"], f["stiffness"])
-    elif cfg["environment"] == "wall":
-        w = cfg["wall"]
-        env = Wall(w["position"], w["stiffness"])   # (checked by Wall, by these names)
-    else:
-        raise InputError("environment", f"must be 'field' (3.49) or 'wall' (3.5); got {cfg['environment']!r}")
-    if cfg["parametrisation"] not in PARAMETRISATIONS:
-        raise InputError("parametrisation", f"must be one of {', '.join(PARAMETRISATIONS)}; "
-                         f"got {cfg['parametrisation']!r}")
-    imp = cfg["impedance"]
-    with config.within("impedance", imp):
-        g = gains(imp["M_D"], imp["C_D"], imp["G_D"], imp["K"], imp["Gamma_psi"])
-    task = cfg["task"]
-    Q = validate.positive_semidefinite("weights.Q", validate.square("weights.Q", cfg["weights"]["Q"], 2))
-    R = validate.positive_definite("weights.R", validate.square("weights.R", cfg["weights"]["R"], 2))
-    q0 = validate.vector("q0", cfg["q0"], 2)
-    sv = np.linalg.svd(np.asarray(arm.jacobian(q0)), compute_uv=False)[-1]
-    if sv < SINGULAR * (arm.params.l1 + arm.params.l2):
-        raise InputError("q0", f"{q0.tolist()} is (nearly) singular: sigma_min(J) = {sv:.3g} m, needs >= "
-                         f"{SINGULAR * (arm.params.l1 + arm.params.l2):.3g} m (bend the elbow: |sin q2| > 0)")
-    scale = validate.positive("psi_hat0_scale", cfg["psi_hat0_scale"], allow_zero=True)
-    return TrialSetup(arm, env, g, q0, validate.vector("task.start", task["start"], 2),
-                      validate.vector("task.end", task["end"], 2),
-                      _duration(task["duration"], cfg["dt"]), Q, R, cfg["parametrisation"],
-                      scale * arm.psi, validate.positive("dt", cfg["dt"]))
 
 
 def _radius(cfg: dict, setup: TrialSetup) -> float:
@@ -166,9 +116,9 @@ def _learn(name: str, trial: ArmTrial, cfg: dict, radius: float | None, seed: in
     theta0 = validate.vector("theta0", cfg["theta0"], trial.setup.n_theta)
     trials = validate.integer("trials", cfg["trials"], 2)
     if name == "algorithm1":
-        res = ra.algorithm1(trial.cost, theta0, _algorithm1_runs(trials, theta0.size))
+        res = ra.learn(name, trial.cost, theta0, _algorithm1_runs(trials, theta0.size))
     elif name == "identified-model":
-        res = identified_model(trial.measure, TrialModel(trial), theta0, max(trials, 15), radius=radius)
+        res = ra.learn(name, trial.measure, theta0, max(trials, 15), model=TrialModel(trial), radius=radius)
     else:
         seeded = {"seed": seed} if name == "bayesian" else {}
         res = ra.learn(name, trial.cost, theta0, max(trials, 15), radius=radius, **seeded)
@@ -214,11 +164,6 @@ def run(cfg: dict) -> Ch3Run:
                   time.perf_counter() - t0)
 
 
-def _duration(duration, dt) -> float:
-    """task.duration, checked to span at least one and at most validate.MAX_STEPS steps of dt."""
-    d = validate.positive("task.duration", duration)
-    validate.steps("task.duration", d, validate.positive("dt", dt))
-    return d
 
 
 def box(gt: dict, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -304,7 +249,6 @@ def trace(r: Ch3Run) -> Trace:
 
 
 # -- claims ------------------------------------------------------------------------------------
-SINGULAR = 0.05  # sigma_min(J) / (l1 + l2) below this: J is treated as (near-)singular
 
 
 def _regular(tr: Trace, r: Ch3Run) -> bool:
@@ -432,6 +376,12 @@ def _ran(name: str):
     return pre
 
 
+def gain_documents(cfg: dict) -> list[dict]:
+    """The adaptive impedance controller's document and the learner's (Algorithm 1's step rule)."""
+    return [arm_trial.impedance_gain_document(cfg),
+            {"controller": "reference-adaptation", "gains": {"learner": cfg["learner"]}}]
+
+
 CLAIMS = [
     *arm_properties.CLAIMS,
     Claim("ch3.theorem1-W", "(3.36), (3.42)", "W is non-increasing along every trial", "1e-9 W(0)",
@@ -452,7 +402,7 @@ CLAIMS = [
 
 def __getattr__(name):
     if name == "FIGURES":
-        from .ch3_figures import FIGURES
+        from ricl.verify.figures.ch3 import FIGURES
 
         return FIGURES
     raise AttributeError(name)

@@ -19,10 +19,9 @@ from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.ocp.unicycle import H_matrix, kanayama_error, kanayama_terms
-
-from . import ch4, config
-from .ch4_social import humans_of
-from .claims import Check, Claim
+from ricl.verify import config
+from ricl.verify.claims import Check, Claim
+from ricl.verify.scenarios import mobile
 
 SCHEMA = {
     "dt": 1e-3, "horizon": 30.0, "seed": 0, "initial_pose": [0.0, 0.0, 0.0],
@@ -44,7 +43,8 @@ class Ch5Run:
     wall_time_s: float
 
 
-def _functions(cfg, humans):
+def loop_functions(cfg, humans):
+    """The closed loop (5.9)-(5.17) (or Kanayama's [77]) on s = [p, eta] and its signals, as CasADi Functions."""
     gk = cfg["gains"]
     with config.within("gains", gk):
         kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
@@ -54,7 +54,7 @@ def _functions(cfg, humans):
     s = ca.SX.sym("s", 6)
     w, par = ca.SX.sym("w", 1), ca.SX.sym("par", 1)
     p, eta = s[0:3], s[3:6]
-    p_r, z_r = ch4.configured_reference(cfg, t)
+    p_r, z_r = mobile.configured_reference(cfg, t)
     e = kanayama_error(p_r, p)
     xi, xi_r = p[0:2], p_r[0:2]
     gs = [h.g(xi, t) for h in humans]
@@ -82,37 +82,17 @@ def _functions(cfg, humans):
     return ca.Function("ch5k_loop", [t, s, w, par], [rhs], names, ["sdot"]), sig, kg
 
 
-def check_preconditions(cfg: dict, humans, pose: np.ndarray, horizon: float, dt: float) -> None:
-    """Theorem 4's preconditions, refused before any run: g(xi(0)) > 0 for every zone, and
-    Assumption 1, the reference outside every zone at every step of the horizon (moving zones
-    included)."""
-    for i, h in enumerate(humans):
-        g0 = float(h.g(ca.DM(pose[:2]), 0.0))
-        if g0 <= 0:
-            raise InputError("initial_pose", f"starts inside human {i}'s zone (g(xi(0)) = {g0:.3g} <= 0): Theorem 4 "
-                             "needs g(xi(0)) > 0")
-    if not humans:
-        return
-    t = ca.SX.sym("t")
-    p_r, _ = ch4.configured_reference(cfg, t)
-    g = ca.Function("g_reference", [t], [ca.vertcat(*[h.g(p_r[0:2], t) for h in humans])])
-    times = dt * np.arange(int(round(horizon / dt)) + 1)
-    G = np.asarray(g.map(times.size)(times[None, :])).reshape(len(humans), -1)
-    i, k = np.unravel_index(np.argmin(G), G.shape)
-    if G[i, k] <= 0:
-        raise InputError(f"humans.{i}", f"the reference enters this zone at t = {times[k]:.3f} s (g = {G[i, k]:.3g}): "
-                         "Theorem 4 needs Assumption 1, the reference outside every zone; move or shrink the zone")
 
 
 def run(cfg: dict) -> Ch5Run:
     t0 = time.perf_counter()
-    humans = humans_of(cfg)
-    ode, sig, kg = _functions(cfg, humans)
+    humans = mobile.humans_of(cfg)
+    ode, sig, kg = loop_functions(cfg, humans)
     dt = validate.positive("dt", cfg["dt"])
     n = validate.steps("horizon", cfg["horizon"], dt)
     pose = validate.vector("initial_pose", cfg["initial_pose"], 3)
     if cfg["controller"] == "blf":
-        check_preconditions(cfg, humans, pose, n * dt, dt)
+        mobile.check_preconditions(cfg, humans, pose, n * dt, dt)
     sim = Simulator(ode, dt, ["x", "y", "theta", "eta1", "eta2", "eta3"], jit=True)
     tr = sim.run(np.concatenate([pose, np.zeros(3)]), n).require_finite(dt)
     tr.signals.update(evaluate_signals(sig, tr))
@@ -122,23 +102,10 @@ def run(cfg: dict) -> Ch5Run:
     return Ch5Run(cfg, humans, tr, rho, time.perf_counter() - t0)
 
 
-def mobile_summary(cfg: dict, tr: Trace) -> dict:
-    """DESIGN.md's mobile-robot summary fields of a kinematic (perfect inner loop) run."""
-    err = np.linalg.norm(tr.signals["p_r"][:, :2] - tr.x[:, :2], axis=1)
-    zc = tr.signals["z_c"]
-    k = np.array([cfg["v_max"], cfg["omega_max"]])
-    mr, mb, g = tr.signals["margin_robot"], tr.signals["margin_reference"], tr.signals["g"]
-    return {"min_zone_margin_robot": float(mr.min()) if mr.size else None,
-            "min_zone_margin_reference": float(mb.min()) if mb.size else None,
-            "min_zone_margin_robot_per_human": mr.min(axis=0).tolist() if mr.size else [],
-            "max_abs_v_c": float(np.abs(zc[:, 0]).max()), "max_abs_omega_c": float(np.abs(zc[:, 1]).max()),
-            "max_abs_v": float(np.abs(zc[:, 0]).max()), "max_abs_omega": float(np.abs(zc[:, 1]).max()),
-            "final_tracking_error": float(err[-1]), "rms_tracking_error": float(np.sqrt(np.mean(err**2))),
-            "min_barrier_g": float(g.min()) if g.size else None, "max_velocity_ratio": float(np.max(np.abs(zc) / k))}
 
 
 def summary(r: Ch5Run) -> dict:
-    return {**mobile_summary(r.cfg, r.trace), "rho": r.rho["rho"],
+    return {**mobile.mobile_summary(r.cfg, r.trace), "rho": r.rho["rho"],
             "max_residual_5_17": float(r.trace.signals["residual_5_17"].max()),
             "dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s}
 
@@ -184,39 +151,35 @@ def _bound(r: Ch5Run) -> Check:
                  f"{r.trace.signals['residual_5_17'].max():.3g}", {"worst_excess": float(excess[k])})
 
 
-def _limits(r: Ch5Run) -> Check:
-    return ch4._limits(r)
-
-
 def _has_humans(r: Ch5Run) -> str | None:
     return None if r.humans else "no zone"
 
 
-def _robot_keepout(r: Ch5Run) -> Check:
-    m = r.trace.signals["margin_robot"]
-    k = np.unravel_index(int(np.argmin(m)), m.shape)
-    rows = (m < 0).any(axis=1)
-    when = (f"; inside from t = {r.trace.t[np.argmax(rows)]:.3f} s for {rows.sum() * r.cfg['dt']:.3g} s, "
-            f"{-m.min():.3f} m deep" if rows.any() else "")
-    who = r.cfg.get("controller") or f"{r.cfg.get('nominal', 'kanayama')} + CBF filter"
-    return Check(float(m[k]), f"{who}: min robot margin to human {k[1]}'s zone = {m[k]:.4f} m at "
-                 f"t = {r.trace.t[k[0]]:.3f} s{when}", {"min_margin": float(m[k])})
+def gain_documents(cfg: dict) -> list[dict]:
+    """The barrier-Lyapunov kinematic law's document (zones and initial pose included), or Kanayama's."""
+    return [mobile.kinematic_gain_document(cfg, cfg["v_max"], cfg["omega_max"], blf=True)]
+
+
+#: what ``ricl report --sweep`` varies by default
+SWEEP_VARY = {"initial_pose.0": "uniform(-0.2, 0.2)", "initial_pose.2": "uniform(-0.5, 0.5)",
+              "humans.0.center.1": "uniform(-0.6, 0.0)"}
 
 
 CLAIMS = [
-    *ch4.GAIN_CLAIMS,
+    *mobile.GAIN_CLAIMS,
     Claim("ch5.theorem4-barrier", "(5.9), (5.23)-(5.26), Theorem 4", "the robot never reaches a zone: g(xi(t)) > 0",
           "exact", _barrier, _is_blf),
     Claim("ch5.theorem4-bound", "(5.20), (5.22)", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound, _decays),
-    Claim("ch5.velocity-limits", "(5.6), (5.8)", "|v_c| <= k_1 and |omega_c| <= k_2 at every step", "exact", _limits),
+    Claim("ch5.velocity-limits", "(5.6), (5.8)", "|v_c| <= k_1 and |omega_c| <= k_2 at every step",
+          "exact", mobile.velocity_limits),
     Claim("ricl.robot-keepout", "(5.9)", "whatever the controller, the robot stays out of every zone (reported)",
-          "exact (margin >= 0)", _robot_keepout, _has_humans),
+          "exact (margin >= 0)", mobile.robot_keepout, _has_humans),
 ]
 
 
 def __getattr__(name):
     if name == "FIGURES":
-        from .ch5_figures import KINEMATIC_FIGURES
+        from ricl.verify.figures.ch5 import KINEMATIC_FIGURES
 
         return KINEMATIC_FIGURES
     raise AttributeError(name)

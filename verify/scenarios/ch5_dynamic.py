@@ -21,11 +21,9 @@ from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error, kanayama_terms
-
-from . import ch4, config
-from .ch4_social import humans_of
-from .ch5_kinematic import check_preconditions
-from .claims import Check, Claim
+from ricl.verify import config
+from ricl.verify.claims import Check, Claim
+from ricl.verify.scenarios import mobile
 
 SCHEMA = {
     "dt": 1e-3, "horizon": 100.0, "seed": 0, "every": 100, "initial_pose": [-0.2, 1.0, float(np.pi / 3)],
@@ -72,7 +70,7 @@ def _functions(cfg, humans):
     W_M = ca.reshape(s[8:8 + 4 * n], n, 4).T
     W_P = ca.reshape(s[8 + 4 * n:8 + 6 * n], n, 2).T
     z_f = s[8 + 6 * n:]
-    p_r, z_r = ch4.configured_reference(cfg, t)
+    p_r, z_r = mobile.configured_reference(cfg, t)
     e = kanayama_error(p_r, p)
     xi = p[0:2]
     F_e, G_e = kanayama_terms(e, z_r)
@@ -106,13 +104,13 @@ def _functions(cfg, humans):
 
 def run(cfg: dict) -> Ch5DynRun:
     t0 = time.perf_counter()
-    humans = humans_of(cfg)
+    humans = mobile.humans_of(cfg)
     ode, sig, mon, n = _functions(cfg, humans)
     dt = validate.positive("dt", cfg["dt"])
     every = validate.integer("every", cfg["every"], 1)
     steps = validate.steps("horizon", cfg["horizon"], dt, every)
     pose = validate.vector("initial_pose", cfg["initial_pose"], 3)
-    check_preconditions(cfg, humans, pose, steps * dt, dt)
+    mobile.check_preconditions(cfg, humans, pose, steps * dt, dt)
     rng = np.random.default_rng(validate.integer("seed", cfg["seed"], 0))
     W0 = validate.positive("neural.init_scale", cfg["neural"]["init_scale"], allow_zero=True) * rng.random(6 * n)
     sim = Simulator(ode, dt, jit=True, chunk=every)
@@ -179,6 +177,16 @@ def _weights(r: Ch5DynRun) -> Check:
                                                                                  "max_W_P": float(wp.max())})
 
 
+def gain_documents(cfg: dict) -> list[dict]:
+    """The kinematic law's document with the commanded limits beta k_a (5.27), and the neural law's."""
+    k = [cfg["beta"] * v for v in cfg["k_a"]]
+    nn = cfg["neural"]
+    keys = ("L_ez", "c", "Gamma", "Lambda", "gamma", "beta", "s_M", "s_P", "mu", "floor", "nodes", "low", "high")
+    return [mobile.kinematic_gain_document({**cfg, "controller": "blf"}, k[0], k[1], blf=True),
+            {"controller": "neural-dynamic", "gains": {"k_a": cfg["k_a"], **{x: nn[x] for x in keys if x in nn}},
+             "state": {"z0": [0.0, 0.0]}}]
+
+
 CLAIMS = [
     Claim("ch5.theorem4-barrier-dynamic", "(5.9), Theorem 4", "the robot stays out of the zone with the real "
           "inner loop", "exact (every step)", _barrier, lambda r: None if r.humans else "no zone"),
@@ -191,7 +199,7 @@ CLAIMS = [
 
 def __getattr__(name):
     if name == "FIGURES":
-        from .ch5_figures import DYNAMIC_FIGURES
+        from ricl.verify.figures.ch5 import DYNAMIC_FIGURES
 
         return DYNAMIC_FIGURES
     raise AttributeError(name)

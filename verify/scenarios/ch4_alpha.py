@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import ch4_social
-from .claims import Check, Claim
+from ricl.verify.claims import Check, Claim
+from ricl.verify.scenarios import ch4_social
 
 SCHEMA = ch4_social.SCHEMA
 
@@ -50,13 +50,17 @@ def _trend(r: AlphaRun) -> Check:
                  {"alpha": a, "deviation": d})
 
 
+#: every run of the sweep uses chapter 4's social scenario's controllers
+gain_documents = ch4_social.gain_documents
+
+
 CLAIMS = [Claim("ch4.alpha-trend", "4.4, Fig. 4.11", "the reference deviates more from the desired path as alpha grows",
                 "strict increase", _trend)]
 
 
 def __getattr__(name):
     if name == "FIGURES":
-        from .ch4_figures import alpha_paths
+        from ricl.verify.figures.ch4 import alpha_paths
 
         return {"paths": alpha_paths}
     raise AttributeError(name)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .plotting import axes, finish
+from ricl.verify.figures.plotting import axes, finish
 
 
 def _position_cols(r):

@@ -22,11 +22,10 @@ import numpy as np
 
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
-from ricl.ocp.proxemics import Human, interaction_force
+from ricl.ocp.proxemics import interaction_force
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
-
-from . import ch4
-from .claims import Check, Claim
+from ricl.verify.claims import Check, Claim
+from ricl.verify.scenarios import ch4, mobile
 
 SCHEMA = {**ch4.SCHEMA,
           "initial_pose": None,
@@ -45,20 +44,6 @@ class SocialRun:
     wall_time_s: float
 
 
-def humans_of(cfg) -> list[Human]:
-    if not isinstance(cfg["humans"], list):
-        raise InputError("humans", "must be a list of tables {center, velocity, Q, radius, enter_radius}")
-    out = []
-    for i, h in enumerate(cfg["humans"]):
-        if not isinstance(h, dict):
-            raise InputError(f"humans.{i}", "must be a table")
-        unknown = set(h) - {"center", "velocity", "Q", "radius", "enter_radius"}
-        if unknown:
-            raise InputError(f"humans.{i}.{sorted(unknown)[0]}", "unknown key; allowed: center, velocity, Q, radius, "
-                             "enter_radius")
-        out.append(Human.make(h["center"], h.get("velocity", (0.0, 0.0)), h.get("Q", 1.0), h.get("radius", 1.2),
-                              h.get("enter_radius"), field=f"humans.{i}"))
-    return out
 
 
 def desired(cfg, humans, t):
@@ -122,7 +107,7 @@ def _functions(cfg, humans):
 
 def run(cfg: dict) -> SocialRun:
     t0 = time.perf_counter()
-    humans = humans_of(cfg)
+    humans = mobile.humans_of(cfg)
     ode, sig = _functions(cfg, humans)
     dt = validate.positive("dt", cfg["dt"])
     n = validate.steps("horizon", cfg["horizon"], dt)
@@ -206,17 +191,18 @@ def _approach(r: SocialRun) -> Check:
                  {"final_distance": final, "min_distance": float(d.min())})
 
 
-def _limits(r: SocialRun) -> Check:
-    return ch4._limits(r)
+#: the robot's controllers are chapter 4's tracking ones
+gain_documents = ch4.gain_documents
 
 
 CLAIMS = [
-    *ch4.GAIN_CLAIMS,
+    *mobile.GAIN_CLAIMS,
     Claim("ch4.reference-keepout", "(4.14), (4.17)", "the social reference xi_r never enters the zone its field keeps "
           "it out of", "exact (margin >= 0)", _keepout("margin_reference", "reference"), _has_field),
     Claim("ch4.robot-keepout", "Theorems 2-3", "the robot never enters the zone (reported, not assumed)",
           "exact (margin >= 0)", _keepout("margin_robot", "robot"), _has_field),
-    Claim("ch4.velocity-limits", "(4.24), (4.26)", "|v_c| <= k_1 and |omega_c| <= k_2 at every step", "exact", _limits),
+    Claim("ch4.velocity-limits", "(4.24), (4.26)", "|v_c| <= k_1 and |omega_c| <= k_2 at every step",
+          "exact", mobile.velocity_limits),
     Claim("ch4.follow-approach", "(4.15), 4.4 case 2", "following, the reference settles on the boundary of the zone "
           "it enters", "5 cm", _approach, _enters),
 ]
@@ -224,7 +210,7 @@ CLAIMS = [
 
 def __getattr__(name):
     if name == "FIGURES":
-        from .ch4_figures import SOCIAL_FIGURES
+        from ricl.verify.figures.ch4 import SOCIAL_FIGURES
 
         return SOCIAL_FIGURES
     raise AttributeError(name)

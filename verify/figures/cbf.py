@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .ch5_figures import paths as zone_paths
-from .plotting import axes, finish, limits, plt
+from ricl.verify.figures.ch5 import paths as zone_paths
+from ricl.verify.figures.plotting import axes, finish, limits, plt
 
 
 def paths(r):

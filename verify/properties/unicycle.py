@@ -6,8 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ricl.ocp.unicycle import Unicycle
-
-from .claims import Check, Claim
+from ricl.verify.claims import Check, Claim
 
 SAMPLES = 2000
 

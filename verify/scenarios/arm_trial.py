@@ -16,10 +16,14 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ricl.controllers.impedance import ImpedanceGains, law
-from ricl.ocp.arm import TwoLinkArm
+from ricl.controllers.impedance import ImpedanceGains, gains, law
+from ricl.ocp import validate
+from ricl.ocp.arm import NAMED, TwoLinkArm
+from ricl.ocp.errors import InputError
+from ricl.ocp.force_field import RadialField, Wall
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
-from ricl.ocp.trajectory import reference_path, task_path
+from ricl.ocp.trajectory import PARAMETRISATIONS, reference_path, task_path
+from ricl.verify import config
 
 
 @dataclass
@@ -211,3 +215,75 @@ class ArmTrial:
         X = self._c["sens"].run(x0, self.n_steps, p=self.parameters(theta)).x[-1]
         S_end = X[self.N_STATE:].reshape(nth, self.N_STATE).T
         return float(X[11]), S_end[11].copy()
+
+
+#: the parameters of one trial (arm, environment, reference parametrisation, weights of (3.9),
+#: task, impedance gains of (3.25)-(3.35)), shared by the chapter-3 scenarios and the arm's filter
+TRIAL_SCHEMA = {
+    "arm": "table-3.1",
+    "q0": [float(np.pi / 3), float(-2 * np.pi / 3)],
+    "environment": "field",
+    "field": {"center": [-0.1, 0.25], "radius": 0.27, "stiffness": 110.0},
+    "wall": {"position": 0.015, "stiffness": 1000.0},
+    "parametrisation": "quadratic",
+    "weights": {"Q": 1.0, "R": 1.0},
+    "task": {"start": [0.0, 0.0], "end": [0.0, 0.5], "duration": 4.0},
+    "impedance": {"M_D": 0.1, "C_D": 0.7, "G_D": 1.0, "K": 5.0, "Gamma_psi": 0.1},
+    "psi_hat0_scale": 0.5,
+    "dt": 1e-3,
+    "seed": 0,
+}
+
+
+def setup(cfg: dict) -> TrialSetup:
+    """The :class:`TrialSetup` of a resolved configuration (the keys of :data:`TRIAL_SCHEMA`)."""
+    if cfg["arm"] not in NAMED:
+        raise InputError("arm", f"must be one of {', '.join(NAMED)}; got {cfg['arm']!r}")
+    arm = TwoLinkArm(NAMED[cfg["arm"]])
+    for table, env in (("field", "wall"), ("wall", "field")):   # the other environment's keys would be ignored
+        if cfg["environment"] == env and cfg.get(table, TRIAL_SCHEMA[table]) != TRIAL_SCHEMA[table]:
+            raise InputError(table, f"sets the {table} environment, but environment = {env!r} here "
+                             f"(set environment = {table!r} to use it)")
+    if cfg["environment"] == "field":
+        f = cfg["field"]
+        env = RadialField(f["center"], f["radius"], f["stiffness"])
+    elif cfg["environment"] == "wall":
+        w = cfg["wall"]
+        env = Wall(w["position"], w["stiffness"])   # (checked by Wall, by these names)
+    else:
+        raise InputError("environment", f"must be 'field' (3.49) or 'wall' (3.5); got {cfg['environment']!r}")
+    if cfg["parametrisation"] not in PARAMETRISATIONS:
+        raise InputError("parametrisation", f"must be one of {', '.join(PARAMETRISATIONS)}; "
+                         f"got {cfg['parametrisation']!r}")
+    imp = cfg["impedance"]
+    with config.within("impedance", imp):
+        g = gains(imp["M_D"], imp["C_D"], imp["G_D"], imp["K"], imp["Gamma_psi"])
+    task = cfg["task"]
+    Q = validate.positive_semidefinite("weights.Q", validate.square("weights.Q", cfg["weights"]["Q"], 2))
+    R = validate.positive_definite("weights.R", validate.square("weights.R", cfg["weights"]["R"], 2))
+    q0 = validate.vector("q0", cfg["q0"], 2)
+    sv = np.linalg.svd(np.asarray(arm.jacobian(q0)), compute_uv=False)[-1]
+    if sv < SINGULAR * (arm.params.l1 + arm.params.l2):
+        raise InputError("q0", f"{q0.tolist()} is (nearly) singular: sigma_min(J) = {sv:.3g} m, needs >= "
+                         f"{SINGULAR * (arm.params.l1 + arm.params.l2):.3g} m (bend the elbow: |sin q2| > 0)")
+    scale = validate.positive("psi_hat0_scale", cfg["psi_hat0_scale"], allow_zero=True)
+    return TrialSetup(arm, env, g, q0, validate.vector("task.start", task["start"], 2),
+                      validate.vector("task.end", task["end"], 2),
+                      _duration(task["duration"], cfg["dt"]), Q, R, cfg["parametrisation"],
+                      scale * arm.psi, validate.positive("dt", cfg["dt"]))
+
+
+def _duration(duration, dt) -> float:
+    """task.duration, checked to span at least one and at most validate.MAX_STEPS steps of dt."""
+    d = validate.positive("task.duration", duration)
+    validate.steps("task.duration", d, validate.positive("dt", dt))
+    return d
+
+
+SINGULAR = 0.05  # sigma_min(J) / (l1 + l2) below this: J is treated as (near-)singular
+
+
+def impedance_gain_document(cfg: dict) -> dict:
+    """The ``ricl check`` document of the trial's adaptive impedance controller (3.25)-(3.35)."""
+    return {"controller": "adaptive-impedance",
+            "gains": {k: cfg["impedance"][k] for k in ("M_D", "C_D", "G_D", "K", "Gamma_psi") if k in cfg["impedance"]}}

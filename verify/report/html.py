@@ -8,7 +8,7 @@ import html
 import json
 from pathlib import Path
 
-from .jsonout import plain
+from ricl.verify.jsonout import plain
 
 STYLE = """body{font-family:system-ui,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}
 table{border-collapse:collapse;margin:0.5em 0 1.5em;font-size:0.85em}td,th{border:1px solid #ccc;padding:3px 6px;

@@ -22,14 +22,12 @@ from ricl.controllers import adp
 from ricl.controllers.exploration import exploration
 from ricl.controllers.slotine_li import SlotineLiGains, law
 from ricl.ocp import validate
-from ricl.ocp.arm import TwoLinkArm
+from ricl.ocp.arm import NAMED, TwoLinkArm
 from ricl.ocp.errors import InputError, NumericalError
 from ricl.ocp.riccati import solve_care
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
-
-from . import ch2
-from .ch3 import ARMS
-from .claims import Check, Claim
+from ricl.verify.claims import Check, Claim
+from ricl.verify.scenarios import ch2
 
 SCHEMA = {**ch2.SCHEMA, "arm": "chapter-2", "q0": [float(-np.pi / 3), float(2 * np.pi / 3)],
           "inner": {"Lambda_q": 20.0, "K_D": 2.0, "Gamma": 0.05, "psi_hat0_scale": 0.5},
@@ -108,9 +106,9 @@ def run(cfg: dict) -> ArmAdpRun:
     t0 = time.perf_counter()
     ideal = ch2.run({k: v for k, v in cfg.items() if k in ch2.SCHEMA})
     pr, settings = ideal.problem, ideal.settings
-    if cfg["arm"] not in ARMS:
-        raise InputError("arm", f"must be one of {', '.join(ARMS)}; got {cfg['arm']!r}")
-    arm = TwoLinkArm(ARMS[cfg["arm"]])
+    if cfg["arm"] not in NAMED:
+        raise InputError("arm", f"must be one of {', '.join(NAMED)}; got {cfg['arm']!r}")
+    arm = TwoLinkArm(NAMED[cfg["arm"]])
     inner = cfg["inner"]
     g = SlotineLiGains.make(inner["Lambda_q"], inner["K_D"], inner["Gamma"])
     q0 = validate.vector("q0", cfg["q0"], 2)
@@ -211,6 +209,12 @@ def _almost_optimal(r: ArmAdpRun) -> Check:
                  "tolerance 5 %)", {"cost_arm": ca_, "cost_ideal": ci, "relative_difference": rel})
 
 
+def gain_documents(cfg: dict) -> list[dict]:
+    """The learner's document (as :func:`ch2.gain_documents`) and the inner Slotine-Li loop's (2.3.1)."""
+    inner = {k: cfg["inner"][k] for k in ("Lambda_q", "K_D", "Gamma") if k in cfg["inner"]}
+    return [*ch2.gain_documents(cfg), {"controller": "slotine-li", "gains": inner}]
+
+
 CLAIMS = [
     Claim("ch2.arm-inner-lyapunov", "[86], (2.3)", "the Slotine-Li Lyapunov function is non-increasing",
           "1e-9 W(0)", _inner_lyapunov),
@@ -223,7 +227,7 @@ CLAIMS = [
 
 def __getattr__(name):
     if name == "FIGURES":
-        from .ch2_figures import ARM_FIGURES
+        from ricl.verify.figures.ch2 import ARM_FIGURES
 
         return ARM_FIGURES
     raise AttributeError(name)

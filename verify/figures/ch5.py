@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.patches import Ellipse
 
-from .ch4_figures import tracking_error, velocities
-from .plotting import axes, finish
+from ricl.verify.figures.ch4 import tracking_error, velocities
+from ricl.verify.figures.plotting import axes, finish
 
 
 def paths(r, label: str | None = None):

@@ -23,10 +23,9 @@ from ricl.ocp.errors import InputError
 from ricl.ocp.native import NativeFunction
 from ricl.ocp.simulate import Trace, evaluate_signals, rk4_step
 from ricl.ocp.unicycle import H_matrix, kanayama_error
-
-from . import ch4, ch4_social, ch5_kinematic, config
-from .ch4_social import humans_of
-from .claims import Check, Claim
+from ricl.verify import config
+from ricl.verify.claims import Check, Claim
+from ricl.verify.scenarios import ch4_social, ch5_kinematic, mobile
 
 STATUS = ("inactive", "solved", "relaxed", "failed")
 
@@ -91,7 +90,7 @@ def _loop_functions(cfg, humans):
     reference (4.17)-(4.20) of the desired path x = c t, y = sin(c t).  The pose comes first."""
     ref = cfg["reference"]
     t, z, par = ca.SX.sym("t"), ca.SX.sym("z", 2), ca.SX.sym("p", 1)
-    p_r, z_r = ch4.configured_reference(cfg, t)
+    p_r, z_r = mobile.configured_reference(cfg, t)
     if cfg["nominal"] == "kanayama":
         names = ["x", "y", "theta"]
         s = ca.SX.sym("s", 3)
@@ -101,7 +100,7 @@ def _loop_functions(cfg, humans):
     elif cfg["nominal"] == "blf":
         names = ["x", "y", "theta", "eta1", "eta2", "eta3"]
         s = ca.SX.sym("s", 6)
-        ode5, sig5, _ = ch5_kinematic._functions(_blf_config(cfg), humans)
+        ode5, sig5, _ = ch5_kinematic.loop_functions(_blf_config(cfg), humans)
         z_nom = sig5.call({"t": t, "s": s, "w": 0, "p": 0})["z_c"]
         rhs = ca.vertcat(ca.mtimes(H_matrix(s[2]), z), ode5(t, s, 0, 0)[3:6])
     elif cfg["nominal"] == "social":
@@ -126,7 +125,7 @@ def _loop_functions(cfg, humans):
 
 def run(cfg: dict) -> CbfRun:
     t0 = time.perf_counter()
-    humans = humans_of(cfg)
+    humans = mobile.humans_of(cfg)
     fc = cfg["filter"]
     if not isinstance(fc["enabled"], bool):
         raise InputError("filter.enabled", f"must be true or false; got {fc['enabled']!r}")
@@ -195,7 +194,7 @@ def smoothness(t: np.ndarray, z: np.ndarray) -> dict:
 
 
 def _side_summary(cfg, tr: Trace) -> dict:
-    return {**ch5_kinematic.mobile_summary(cfg, tr), **smoothness(tr.t, tr.signals["z_c"])}
+    return {**mobile.mobile_summary(cfg, tr), **smoothness(tr.t, tr.signals["z_c"])}
 
 
 def record_filter(tr: Trace, results: list, h_end: np.ndarray) -> None:
@@ -252,7 +251,7 @@ def _filtered(r: CbfRun) -> str | None:
 
 
 def _keepout(r: CbfRun) -> Check:
-    return ch5_kinematic._robot_keepout(r)
+    return mobile.robot_keepout(r)
 
 
 def _invariance(r: CbfRun) -> Check:
@@ -295,8 +294,19 @@ def inactive_check(r) -> Check:
                  f"{dev:.2g} (tolerance 1e-9)", {"steps": int(ok.sum()), "max_deviation": dev})
 
 
-def _limits(r: CbfRun) -> Check:
-    return ch4._limits(r)
+def gain_documents(cfg: dict) -> list[dict]:
+    """The filter's document when it is enabled (the nominal law is Kanayama's, no condition)."""
+    f = cfg["filter"]
+    if not f["enabled"]:
+        return []
+    return [{"controller": "cbf-unicycle",
+             "gains": {"humans": cfg["humans"], "v_max": cfg["v_max"], "omega_max": cfg["omega_max"],
+                       "lookahead": f["lookahead"], "gamma": f["gamma"]},
+             "state": {"initial_pose": cfg["initial_pose"]}}]
+
+
+#: what ``ricl report --sweep`` varies by default
+SWEEP_VARY = {"initial_pose.2": "uniform(-0.5, 1.5)", "humans.0.center.0": "uniform(2.5, 3.5)"}
 
 
 CLAIMS = [
@@ -309,13 +319,13 @@ CLAIMS = [
     Claim("cbf.inactive", "ricl CBF filter", "u = u_nom whenever u_nom already satisfies the constraints", "1e-9",
           inactive_check, has_filter),
     Claim("cbf.velocity-limits", "(4.46)", "|v_c| <= v_max and |omega_c| <= omega_max at every step", "exact",
-          _limits, has_filter),
+          mobile.velocity_limits, has_filter),
 ]
 
 
 def __getattr__(name):
     if name == "FIGURES":
-        from .cbf_figures import FIGURES
+        from ricl.verify.figures.cbf import FIGURES
 
         return FIGURES
     raise AttributeError(name)

@@ -1,7 +1,9 @@
 """The built-in scenarios: name -> chapter, description, parameters, and the module that runs it.
 
-A scenario module provides ``SCHEMA`` (defaults), ``run(cfg)``, ``summary(run)``,
-``trace(run)``, ``CLAIMS`` and ``FIGURES`` (``name -> run -> Figure``).  Modules are imported only when used.
+A scenario module provides ``SCHEMA`` (defaults), ``run(cfg)``, ``summary(run)``, ``trace(run)``,
+``CLAIMS``, ``FIGURES`` (``name -> run -> Figure``), ``gain_documents(cfg)`` (the ``ricl check``
+documents of its controllers) and, optionally, ``SWEEP_VARY`` (the keys ``ricl report --sweep``
+varies).  Modules are imported only when used.
 """
 
 from __future__ import annotations
@@ -11,8 +13,7 @@ import importlib
 from dataclasses import dataclass, field
 
 from ricl.ocp.errors import InputError
-
-from . import config
+from ricl.verify import config
 
 
 @dataclass(frozen=True)
@@ -20,11 +21,11 @@ class Scenario:
     name: str
     chapter: int | str  # the thesis chapter, or "cbf" for the safety filters (no chapter of the thesis)
     description: str
-    module: str
+    module: str   # the module of this package that runs it (``ricl.verify.scenarios.<module>``)
     overrides: dict = field(default_factory=dict)
 
     def _mod(self):
-        return importlib.import_module(self.module)
+        return importlib.import_module(f"{__name__}.{self.module}")
 
     def parameters(self) -> dict:
         """Every key ``--set`` accepts, with this scenario's defaults."""
@@ -43,7 +44,7 @@ class Scenario:
         return self._mod().summary(result)
 
     def claims(self, result):
-        from .claims import evaluate
+        from ricl.verify.claims import evaluate
 
         return evaluate(self._mod().CLAIMS, result)
 
@@ -53,6 +54,14 @@ class Scenario:
 
     def figures(self) -> dict:
         return self._mod().FIGURES
+
+    def gain_documents(self, cfg: dict) -> list[dict]:
+        """The ``ricl check`` documents of the scenario's controllers, from its resolved parameters."""
+        return self._mod().gain_documents(cfg)
+
+    def sweep_vary(self) -> dict | None:
+        """What ``ricl report --sweep`` varies by default (None: the scenario gets no robustness section)."""
+        return getattr(self._mod(), "SWEEP_VARY", None)
 
 
 # cbf-crowd: ricl.verify.cbf.crowd(10, seed=4), written out so that every human is a --set path
@@ -77,106 +86,106 @@ _PLAUSIBLE = {"reference": {"U": -0.5, "V": 1.0, "z0": 0.2}}
 
 SCENARIOS = {s.name: s for s in [
     Scenario("ch2-mds", 2, "2.3.2 case 1: mass-damping-stiffness environment fitted to the thesis's "
-             "printed gains (M=C=0.01, G=1, U=-18), Q1=Q2=R=1", "ricl.verify.ch2",
+             "printed gains (M=C=0.01, G=1, U=-18), Q1=Q2=R=1", "ch2",
              {**_THESIS_MDS, "weights": {"Q1": 1.0, "Q2": 1.0, "R": 1.0}}),
-    Scenario("ch2-mds-q10", 2, "2.3.2 case 2: as ch2-mds with Q1=10", "ricl.verify.ch2",
+    Scenario("ch2-mds-q10", 2, "2.3.2 case 2: as ch2-mds with Q1=10", "ch2",
              {**_THESIS_MDS, "weights": {"Q1": 10.0, "Q2": 1.0, "R": 1.0}}),
     Scenario("ch2-ds", 2, "2.3.3: damping-stiffness environment fitted to the thesis (C=0.001, G=1, "
-             "U=-18), Q2=R=1", "ricl.verify.ch2", {**_THESIS_DS, "weights": {"Q2": 1.0, "R": 1.0}}),
+             "U=-18), Q2=R=1", "ch2", {**_THESIS_DS, "weights": {"Q2": 1.0, "R": 1.0}}),
     Scenario("ch2-mds-plausible", 2, "physically plausible mass-damping-stiffness environment "
-             "(M=C=G=1, U=-0.5), Q1=Q2=R=1", "ricl.verify.ch2",
+             "(M=C=G=1, U=-0.5), Q1=Q2=R=1", "ch2",
              {"environment": {"kind": "mass-damping-stiffness", "M": 1.0, "C": 1.0, "G": 1.0}, **_PLAUSIBLE}),
     Scenario("ch2-ds-plausible", 2, "physically plausible damping-stiffness environment (C=G=1, "
-             "U=-0.5), Q2=R=1", "ricl.verify.ch2",
+             "U=-0.5), Q2=R=1", "ch2",
              {"environment": {"kind": "damping-stiffness", "M": None, "C": 1.0, "G": 1.0}, **_PLAUSIBLE}),
     Scenario("ch2-mds-2d", 2, "two-dimensional coupled mass-damping-stiffness environment (n=2) "
-             "tracking a decaying circle, 8 s of exploration in 0.1 s intervals", "ricl.verify.ch2",
+             "tracking a decaying circle, 8 s of exploration in 0.1 s intervals", "ch2",
              {"environment": {"kind": "mass-damping-stiffness", "M": [[1.0, 0.1], [0.1, 0.8]],
                               "C": [[1.0, 0.2], [0.2, 0.5]], "G": [[2.0, -0.5], [-0.5, 1.0]]},
               "reference": {"U": [[-0.3, 2.0], [-2.0, -0.3]], "V": [[1.0, 0.0], [0.0, 1.0]], "z0": [0.2, 0.0]},
               "adp": {"explore_time": 8.0}}),
     Scenario("ch2-mds-noise", 2, "ch2-mds-plausible with measurement noise std 1e-3 on x, x', f and "
-             "10 s of data in 0.5 s intervals: the method's fragile side", "ricl.verify.ch2",
+             "10 s of data in 0.5 s intervals: the method's fragile side", "ch2",
              {"environment": {"kind": "mass-damping-stiffness", "M": 1.0, "C": 1.0, "G": 1.0}, **_PLAUSIBLE,
               "adp": {"noise_std": 1e-3, "explore_time": 10.0, "interval": 0.5}, "horizon": 30.0}),
     Scenario("ch2-mds-noise-window", 2, "ch2-mds-noise with the window-averaged estimator (ricl's "
-             "improvement over plain least squares)", "ricl.verify.ch2",
+             "improvement over plain least squares)", "ch2",
              {"environment": {"kind": "mass-damping-stiffness", "M": 1.0, "C": 1.0, "G": 1.0}, **_PLAUSIBLE,
               "adp": {"noise_std": 1e-3, "explore_time": 10.0, "interval": 0.5, "estimator": "window"},
               "horizon": 30.0}),
     Scenario("ch2-mds-arm", 2, "ch2-mds with the real inner loop of 2.3.1: the 2-link arm (m = 2 kg, l = 0.2 m) "
-             "under Slotine-Li adaptive control tracks the impedance model's virtual trajectory", "ricl.verify.ch2_arm",
+             "under Slotine-Li adaptive control tracks the impedance model's virtual trajectory", "ch2_arm",
              {**_THESIS_MDS, "weights": {"Q1": 1.0, "Q2": 1.0, "R": 1.0}}),
     Scenario("ch3-ke110", 3, "3.4.2: 2-link arm (Table 3.1), radial force field K_E = 110 N/m, Q = R = 1, "
              "quadratic Bezier reference; Algorithm 1, the quadratic-model, COBYQA and Bayesian learners (measured "
              "costs only) and the identified-model learner (also the measured forces and joint signals) against the "
              "optimum theta*",
-             "ricl.verify.ch3",
+             "ch3",
              {"field": {"stiffness": 110.0}}),
-    Scenario("ch3-ke300", 3, "3.4.2: as ch3-ke110 with a strong field, K_E = 300 N/m", "ricl.verify.ch3",
+    Scenario("ch3-ke300", 3, "3.4.2: as ch3-ke110 with a strong field, K_E = 300 N/m", "ch3",
              {"field": {"stiffness": 300.0}}),
-    Scenario("ch3-ke10", 3, "3.4.2: as ch3-ke110 with a weak field, K_E = 10 N/m", "ricl.verify.ch3",
+    Scenario("ch3-ke10", 3, "3.4.2: as ch3-ke110 with a weak field, K_E = 10 N/m", "ch3",
              {"field": {"stiffness": 10.0}}),
-    Scenario("ch3-q100", 3, "3.4.3: K_E = 110 N/m, Q = 100 I, R = 1", "ricl.verify.ch3",
+    Scenario("ch3-q100", 3, "3.4.3: K_E = 110 N/m, Q = 100 I, R = 1", "ch3",
              {"weights": {"Q": 100.0, "R": 1.0}}),
-    Scenario("ch3-r100", 3, "3.4.3: K_E = 110 N/m, Q = 1, R = 100 I", "ricl.verify.ch3",
+    Scenario("ch3-r100", 3, "3.4.3: K_E = 110 N/m, Q = 1, R = 100 I", "ch3",
              {"weights": {"Q": 1.0, "R": 100.0}}),
     Scenario("ch3-experiment", 3, "3.5 analogue: Table 3.2 arm pushing into a deformable surface (wall at "
              "0.565 m, 1000 N/m) along x, minimum-jerk reference (3.50) over 50 s, impedance stiffness 3000 N/m, "
-             "Q = 2000, R = 0.001, 16 trials", "ricl.verify.ch3",
+             "Q = 2000, R = 0.001, 16 trials", "ch3",
              {"arm": "table-3.2", "q0": [0.63, -1.26], "environment": "wall",
               "wall": {"position": 0.015, "stiffness": 1000.0}, "parametrisation": "minimum-jerk",
               "weights": {"Q": 2000.0, "R": 0.001}, "task": {"start": [0.0, 0.0], "end": [0.05, 0.0], "duration": 50.0},
               "impedance": {"M_D": 1.0, "C_D": 120.0, "G_D": 3000.0, "K": 5.0, "Gamma_psi": 0.1},
               "theta0": [1.0], "trials": 16, "ground_truth": {"lower": [0.0], "upper": [1.5], "grid": 7}}),
     Scenario("ch3-trends", 3, "3.4.2-3.4.3 as measurable statements: the optimum theta* for K_E = 0, 10, 110, "
-             "300 N/m, Q = 1, 100 and R = 1, 100", "ricl.verify.ch3_trends"),
+             "300 N/m, Q = 1, 100 and R = 1, 100", "ch3_trends"),
     Scenario("ch4-tracking", 4, "4.4 first experiment (4.46): unicycle of 5.5, |v_c| <= 0.35, |omega_c| <= 0.3, "
              "saturated kinematic control (4.26)-(4.30) + adaptive robust dynamic control (4.39)-(4.40)",
-             "ricl.verify.ch4"),
+             "ch4"),
     Scenario("ch4-tracking-kanayama", 4, "the same task with Kanayama's kinematic law [77] and a perfect "
-             "inner loop: the unconstrained baseline", "ricl.verify.ch4",
+             "inner loop: the unconstrained baseline", "ch4",
              {"controller": "kanayama", "inner": "perfect"}),
     Scenario("ch4-tracking-saturated-kanayama", 4, "ch4-tracking with Kanayama's law as the nominal z_0 inside the "
-             "soft saturation and auxiliary system (ricl's alternative to the least-squares (4.30))", "ricl.verify.ch4",
+             "soft saturation and auxiliary system (ricl's alternative to the least-squares (4.30))", "ch4",
              {"nominal": "kanayama"}),
     *[Scenario(f"ch4-keepout-a{tag}", 4, f"4.4 case 1: keep out of the personal zone (1.2 m) of a static human at "
-               f"[3.0, sin 3.0] on the desired path, alpha = {a}, m = 0.5, delta = 0.01", "ricl.verify.ch4_social",
+               f"[3.0, sin 3.0] on the desired path, alpha = {a}, m = 0.5, delta = 0.01", "ch4_social",
                {"social": {"alpha": a}}) for tag, a in (("0", 0.0), ("05", 0.5), ("1", 1.0), ("2", 2.0))],
     Scenario("ch4-keepout-alpha", 4, "4.4 case 1 for alpha = 0, 0.5, 1, 2: the deviation from the desired path "
-             "grows with alpha", "ricl.verify.ch4_alpha"),
+             "grows with alpha", "ch4_alpha"),
     Scenario("ch4-follow", 4, "4.4 case 2: follow a human walking at 0.1 m/s into the personal zone (1.2 m) while "
-             "staying out of the intimate zone (0.45 m), field (4.15)", "ricl.verify.ch4_social",
+             "staying out of the intimate zone (0.45 m), field (4.15)", "ch4_social",
              {"desired": {"kind": "human", "speed": 0.1}, "social": {"alpha": 2.0},
               "humans": [{"center": [1.0, 0.5], "velocity": [0.1, 0.0], "Q": 1.0, "radius": 0.45,
                           "enter_radius": 1.2}],
               "initial_pose": [-0.5, 0.0, 0.0]}),
     Scenario("ch5-kobuki", 5, "5.6 in simulation: barrier-Lyapunov kinematic control (5.9)-(5.17), |v|, |omega| <= "
              "0.4, keep-out zone R = 0.4 m around [1.0, -0.3], x_r = 0.2 t, y_r = sin(x_r), perfect inner loop",
-             "ricl.verify.ch5_kinematic"),
+             "ch5_kinematic"),
     Scenario("ch5-kobuki-unconstrained", 5, "the same task with Kanayama's law [77] and no constraint (Figs. "
-             "5.8-5.9)", "ricl.verify.ch5_kinematic", {"controller": "kanayama"}),
+             "5.8-5.9)", "ch5_kinematic", {"controller": "kanayama"}),
     Scenario("ch5-kobuki-cut", 5, "ch5-kobuki from [0, -0.6, 0] with a 0.25 m zone at [0.26, -0.31], on the path "
-             "Kanayama's law takes but 0.39 m clear of the reference (Assumption 1)", "ricl.verify.ch5_kinematic",
+             "Kanayama's law takes but 0.39 m clear of the reference (Assumption 1)", "ch5_kinematic",
              {"initial_pose": [0.0, -0.6, 0.0],
               "humans": [{"center": [0.26, -0.31], "velocity": [0.0, 0.0], "Q": 1.0, "radius": 0.25,
                           "enter_radius": None}]}),
     Scenario("ch5-kobuki-cut-unconstrained", 5, "ch5-kobuki-cut with Kanayama's law [77]: it drives through the "
-             "zone (the violation of Figs. 5.8-5.9)", "ricl.verify.ch5_kinematic",
+             "zone (the violation of Figs. 5.8-5.9)", "ch5_kinematic",
              {"controller": "kanayama", "initial_pose": [0.0, -0.6, 0.0],
               "humans": [{"center": [0.26, -0.31], "velocity": [0.0, 0.0], "Q": 1.0, "radius": 0.25,
                           "enter_radius": None}]}),
     Scenario("ch5-sim", 5, "5.5: barrier-Lyapunov kinematic control + adaptive neural dynamic control (250 RBF nodes "
              "per element) with actual-velocity limits |v| <= 0.15, |omega| <= 0.25, keep-out zone R = 0.4 m at "
-             "[1.8, 0.9], x_r = 0.03 t, y_r = cos(x_r)", "ricl.verify.ch5_dynamic"),
+             "[1.8, 0.9], x_r = 0.03 t, y_r = cos(x_r)", "ch5_dynamic"),
     Scenario("cbf-keepout", "cbf", "ch4 keep-out task (personal zone 1.2 m of a static human at [3.0, sin 3.0] on the "
              "desired path x = 0.1 t, y = sin x): Kanayama's law [77] guarded by the OSQP CBF filter (look-ahead "
-             "0.1 m, gamma = 1/s) and the box |v| <= 0.35, |omega| <= 0.3", "ricl.verify.cbf"),
+             "0.1 m, gamma = 1/s) and the box |v| <= 0.35, |omega| <= 0.3", "cbf"),
     Scenario("cbf-crowd", "cbf", "the same task through 10 humans walking at 0.05 m/s in seeded directions, keeping "
-             "out of each intimate zone (0.45 m)", "ricl.verify.cbf", {"humans": _CROWD}),
+             "out of each intimate zone (0.45 m)", "cbf", {"humans": _CROWD}),
     Scenario("cbf-vs-blf", "cbf", "ch5-kobuki-cut (0.25 m zone at [0.26, -0.31], |v|, |omega| <= 0.4, x_r = 0.2 t, "
              "y_r = sin x_r): chapter 5's barrier-Lyapunov controller vs Kanayama + CBF filter (look-ahead 0.05 m: "
-             "the robot starts 0.14 m from the zone)", "ricl.verify.cbf",
+             "the robot starts 0.14 m from the zone)", "cbf",
              {"initial_pose": [0.0, -0.6, 0.0], "v_max": 0.4, "omega_max": 0.4, "horizon": 30.0,
               "reference": {"speed": 0.2, "phase": 0.0}, "compare_blf": True,
               "filter": {"enabled": True, "lookahead": 0.05, "gamma": 1.0, "reverse": True},
@@ -184,7 +193,7 @@ SCENARIOS = {s.name: s for s in [
                           "enter_radius": None}]}),
     Scenario("cbf-arm", "cbf", "chapter-3 arm (Table 3.1, K_E = 110 N/m, theta = [0.3, 0.25]) whose reference "
              "crosses a workspace limit x1 <= 0.1 m: adaptive impedance control (3.34) guarded by a second-order "
-             "CBF filter on the joint torques (|tau| <= 50 N m)", "ricl.verify.cbf_arm"),
+             "CBF filter on the joint torques (|tau| <= 50 N m)", "cbf_arm"),
 ]}
 
 

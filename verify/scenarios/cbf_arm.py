@@ -23,13 +23,13 @@ from ricl.ocp.errors import InputError
 from ricl.ocp.native import NativeFunction
 from ricl.ocp.simulate import Trace, rk4_step
 from ricl.ocp.trajectory import quadratic_reference
-
-from . import cbf, ch3, config
-from .claims import Check, Claim
+from ricl.verify import config
+from ricl.verify.claims import Check, Claim
+from ricl.verify.scenarios import arm_trial, cbf
 
 SCHEMA = {
-    **{k: copy.deepcopy(ch3.SCHEMA[k]) for k in ("arm", "q0", "field", "task", "impedance", "psi_hat0_scale", "dt",
-                                                 "seed")},
+    **{k: copy.deepcopy(arm_trial.TRIAL_SCHEMA[k]) for k in ("arm", "q0", "field", "task", "impedance",
+                                                             "psi_hat0_scale", "dt", "seed")},
     "theta": [0.3, 0.25],
     "workspace": [{"normal": [1.0, 0.0], "offset": 0.1}],
     "filter": {"enabled": True, "alpha1": 10.0, "alpha2": 10.0, "tau_max": 50.0},
@@ -46,9 +46,9 @@ class ArmCbfRun:
 
 
 def _setup(cfg):
-    full = {**copy.deepcopy(ch3.SCHEMA), **{k: cfg[k] for k in cfg if k in ch3.SCHEMA}, "environment": "field",
-            "parametrisation": "quadratic"}
-    return ch3.setup(full)
+    full = {**copy.deepcopy(arm_trial.TRIAL_SCHEMA), **{k: cfg[k] for k in cfg if k in arm_trial.TRIAL_SCHEMA},
+            "environment": "field", "parametrisation": "quadratic"}
+    return arm_trial.setup(full)
 
 
 def _planes(cfg):
@@ -178,6 +178,19 @@ def _torques(r: ArmCbfRun) -> Check:
         np.abs(tau).max())})
 
 
+def gain_documents(cfg: dict) -> list[dict]:
+    """The adaptive impedance controller's document and, when enabled, the filter's."""
+    docs = [arm_trial.impedance_gain_document(cfg)]
+    f = cfg["filter"]
+    if f["enabled"]:
+        docs.append({"controller": "cbf-arm", "gains": {k: f[k] for k in ("alpha1", "alpha2", "tau_max") if k in f}})
+    return docs
+
+
+#: what ``ricl report --sweep`` varies by default
+SWEEP_VARY = {"theta.0": "uniform(0.2, 0.4)", "workspace.0.offset": "uniform(0.05, 0.12)"}
+
+
 CLAIMS = [
     Claim("cbf-arm.workspace", "ricl CBF filter (second order)", "the end effector never crosses a workspace limit",
           "ZOH: a violation must shrink >= 25 % at dt/2", _workspace, cbf.has_filter),
@@ -192,7 +205,7 @@ CLAIMS = [
 
 def __getattr__(name):
     if name == "FIGURES":
-        from .cbf_figures import ARM_FIGURES
+        from ricl.verify.figures.cbf import ARM_FIGURES
 
         return ARM_FIGURES
     raise AttributeError(name)

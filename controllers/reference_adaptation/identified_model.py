@@ -6,8 +6,8 @@ law (3.34) uses it), its joint angles, velocities and torques.  This learner use
 reads the environment or the arm:
 
 1. the records of every trial so far identify the environment's numbers and the arm's dynamic
-   parameters (``model.identify``, e.g. :class:`ricl.verify.ch3_model.TrialModel`, whose fitted
-   M, C, G agree with the arm's to ~1e-8 on noise-free records);
+   parameters (``model.identify``; for the 2-link arm, the trial model of ``ricl.verify.scenarios``
+   fits the joint equation (3.2) by least squares);
 2. the model, the same closed loop in the identified environment with the identified arm
    (``model.costs``), predicts V(theta); the next trial is its minimum (a 9^m grid, then
    Nelder-Mead, or Brent's method for a scalar theta, from the two best grid points) over the
@@ -30,7 +30,8 @@ import numpy as np
 
 from ricl.ocp import validate
 
-from .reference_adaptation import BAYESIAN_MAX_TRIALS, LearningResult, _budget, _finite, cobyqa
+from .cobyqa import cobyqa
+from .result import BAYESIAN_MAX_TRIALS, LearningResult, budget, finite
 
 #: predicted-to-actual decrease ratio below which a model step counts as a failure (trust-region rule)
 ACCEPT = 0.25
@@ -59,7 +60,7 @@ def identified_model(measure: Callable, model, theta0, trials: int, *, radius: f
     from scipy.optimize import minimize, minimize_scalar
 
     theta0 = validate.vector("theta0", theta0)
-    trials = _budget(trials, BAYESIAN_MAX_TRIALS)
+    trials = budget(trials, BAYESIAN_MAX_TRIALS)
     radius = validate.positive("radius", radius)
     half = validate.positive("half_width", 4.0 * radius if half_width is None else half_width)
     polish = validate.positive("polish_radius", 0.1 * radius if polish_radius is None else polish_radius)
@@ -71,7 +72,7 @@ def identified_model(measure: Callable, model, theta0, trials: int, *, radius: f
         rec = measure(theta)
         records.append(rec)
         i = res.record(theta, rec.V)
-        if not res.accepted or _finite(res.V[i]) < _finite(res.V[res.accepted[-1]]):
+        if not res.accepted or finite(res.V[i]) < finite(res.V[res.accepted[-1]]):
             res.accepted.append(i)
         return i
 

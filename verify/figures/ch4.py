@@ -5,7 +5,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .plotting import axes, finish, limits
+from ricl.verify.figures.plotting import axes, finish, limits
 
 
 def trajectory(r):

@@ -19,9 +19,10 @@ from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error
-
-from . import config, unicycle_properties
-from .claims import Check, Claim
+from ricl.verify import config
+from ricl.verify.claims import Check, Claim
+from ricl.verify.properties import unicycle as unicycle_properties
+from ricl.verify.scenarios import mobile
 
 SCHEMA = {
     "dt": 1e-3, "horizon": 60.0, "seed": 0, "initial_pose": [-0.5, 0.5, float(np.pi / 3)],
@@ -43,22 +44,6 @@ class Ch4Run:
     wall_time_s: float
 
 
-def reference(t, speed: float, phase: float):
-    """(4.46) p_r, z_r from xi_r(t) = [c t, sin(c t + phase)] by differentiation (4.18)-(4.20)."""
-    xi = ca.vertcat(speed * t, ca.sin(speed * t + phase))
-    d1 = ca.jacobian(xi, t)
-    d2 = ca.jacobian(d1, t)
-    v_r = ca.norm_2(d1)
-    th_r = ca.atan2(d1[1], d1[0])
-    w_r = (d1[0] * d2[1] - d1[1] * d2[0]) / (v_r**2)
-    return ca.vertcat(xi, th_r), ca.vertcat(v_r, w_r)
-
-
-def configured_reference(cfg: dict, t):
-    """(4.46) from the ``reference`` table {speed > 0, phase}: p_r, z_r at (symbolic) time t."""
-    ref = cfg["reference"]
-    return reference(t, validate.positive("reference.speed", ref["speed"]),
-                     validate.number("reference.phase", ref["phase"]))
 
 
 def robot_terms(cfg, t, s_robot, p_r, z_r, ref_state=None, ref_state_dot=None):
@@ -118,7 +103,7 @@ def _functions(cfg):
     t = ca.SX.sym("t")
     s = ca.SX.sym("s", 12)
     w, par = ca.SX.sym("w", 1), ca.SX.sym("par", 1)
-    p_r, z_r = configured_reference(cfg, t)
+    p_r, z_r = mobile.configured_reference(cfg, t)
     rhs, out, kg = robot_terms(cfg, t, s, p_r, z_r)
     names = ["t", "s", "w", "p"]
     sig = ca.Function("ch4_signals", [t, s, w, par], list(out.values()), names, list(out))
@@ -173,25 +158,6 @@ def trace(r: Ch4Run) -> Trace:
     return r.trace
 
 
-def _gain_condition(factor: float, label: str):
-    def check(r) -> Check:
-        g = r.cfg["gains"]
-        L = [validate.square(k, g[k], 3) for k in ("L1", "L2", "L3")]
-        c = kinematic.rho_condition(*L, factor=factor)
-        if not c["holds"]:
-            return Check(c["rho"], f"{label}: no sigma > 0 makes both minima positive (best rho {c['rho']:.4g})", c)
-        lo, hi = c["sigma_interval"]
-        return Check(c["rho"], f"{label}: holds for sigma in ({lo:.4g}, {hi:.4g}); best sigma {c['sigma_best']:.4g} "
-                     f"gives rho = {c['rho']:.4g}", c)
-    return check
-
-
-def _limits(r: Ch4Run) -> Check:
-    zc = r.trace.signals["z_c"]
-    mv, mw = float(np.abs(zc[:, 0]).max()), float(np.abs(zc[:, 1]).max())
-    kv, kw = r.cfg["v_max"], r.cfg["omega_max"]
-    return Check(min(kv - mv, kw - mw), f"max |v_c| = {mv:.4f} m/s (limit {kv}), max |omega_c| = {mw:.4f} rad/s "
-                 f"(limit {kw}) over {zc.shape[0]} steps", {"max_abs_v_c": mv, "max_abs_omega_c": mw})
 
 
 def _is_saturated(r: Ch4Run) -> str | None:
@@ -240,17 +206,25 @@ def _theorem3(r: Ch4Run) -> Check:
                  f"[{psi.min():.3g}, {psi.max():.3g}]", {"ratio": q, "psi_hat_max": float(psi.max())})
 
 
-GAIN_CLAIMS = [
-    Claim("ch4.gains-4.34", "(4.34)", "the gains satisfy (4.34) as printed for some sigma", "rho > 0",
-          _gain_condition(1.0, "(4.34) as printed")),
-    Claim("ch4.gains-4.33", "(4.33)", "the gains satisfy the conditions (4.33) implies (factor 0.5)", "rho > 0",
-          _gain_condition(0.5, "(4.33)")),
-]
+def gain_documents(cfg: dict) -> list[dict]:
+    """The kinematic law's document and, with the dynamic inner loop, the robust law's (4.39)-(4.40)."""
+    docs = [mobile.kinematic_gain_document(cfg, cfg["v_max"], cfg["omega_max"])]
+    if cfg.get("inner") == "dynamic":
+        docs.append({"controller": "robust-dynamic",
+                     "gains": {k: cfg["gains"][k] for k in ("K", "b", "a0", "decay") if k in cfg["gains"]}})
+    return docs
+
+
+#: what ``ricl report --sweep`` varies by default
+SWEEP_VARY = {"initial_pose.0": "uniform(-0.7, -0.3)", "initial_pose.1": "uniform(0.3, 0.7)",
+              "initial_pose.2": "uniform(0.5, 1.5)"}
+
 
 CLAIMS = [
     *unicycle_properties.CLAIMS,
-    *GAIN_CLAIMS,
-    Claim("ch4.velocity-limits", "(4.24), (4.26)", "|v_c| <= k_1 and |omega_c| <= k_2 at every step", "exact", _limits),
+    *mobile.GAIN_CLAIMS,
+    Claim("ch4.velocity-limits", "(4.24), (4.26)", "|v_c| <= k_1 and |omega_c| <= k_2 at every step",
+          "exact", mobile.velocity_limits),
     Claim("ch4.theorem2-bound", "(4.33), Theorem 2", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound, _is_saturated),
     Claim("ch4.theorem2-convergence", "Theorem 2", "the tracking error e converges to 0", "1 % of its peak",
           _convergence),
@@ -261,7 +235,7 @@ CLAIMS = [
 
 def __getattr__(name):
     if name == "FIGURES":
-        from .ch4_figures import FIGURES
+        from ricl.verify.figures.ch4 import FIGURES
 
         return FIGURES
     raise AttributeError(name)

@@ -1,0 +1,109 @@
+"""The house rules: every scenario with gains declares its gain checks, no scenario module borrows a
+private name of another, and the package's modules import one another without a circle."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+from ricl.verify import scenarios
+from ricl.verify.gain_check import check
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGES = ("ocp", "controllers", "verify")
+#: the tables whose values are a controller's gains
+GAIN_TABLES = ("gains", "impedance", "adp", "neural", "filter", "kanayama")
+
+
+@pytest.mark.parametrize("name", scenarios.names())
+def test_a_scenario_with_gains_declares_their_check(name):
+    sc = scenarios.get(name)
+    cfg = sc.resolve()
+    docs = sc.gain_documents(cfg)
+    if any(isinstance(cfg.get(t), dict) for t in GAIN_TABLES):
+        assert docs, f"{name} has gains ({[t for t in GAIN_TABLES if t in cfg]}) and no gain check"
+    for doc in docs:
+        assert check(doc)["conditions"], doc
+
+
+def _modules() -> dict[str, ast.Module]:
+    """Every module of the package by its import name (``ricl.verify.scenarios.ch4``)."""
+    out = {}
+    for pkg in PACKAGES:
+        for path in (ROOT / pkg).rglob("*.py"):
+            parts = path.relative_to(ROOT).with_suffix("").parts
+            name = ".".join(("ricl", *parts[:-1])) if parts[-1] == "__init__" else ".".join(("ricl", *parts))
+            out[name] = ast.parse(path.read_text(), str(path))
+    return out
+
+
+MODULES = _modules()
+PACKAGE_NAMES = {m for m in MODULES if any(k.startswith(m + ".") for k in MODULES)}
+
+
+def _resolve(module: str, node: ast.ImportFrom) -> str:
+    if node.level == 0:
+        return node.module or ""
+    package = module if module in PACKAGE_NAMES else module.rsplit(".", 1)[0]
+    base = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
+    return f"{base}.{node.module}" if node.module else base
+
+
+def _imports(module: str, tree: ast.Module, top_level_only: bool):
+    """(imported module, names) of ``tree``'s imports (module level only, when asked)."""
+    nodes = tree.body if top_level_only else list(ast.walk(tree))
+    for node in nodes:
+        if isinstance(node, ast.ImportFrom):
+            target = _resolve(module, node)
+            for alias in node.names:
+                sub = f"{target}.{alias.name}"
+                yield (sub, None) if sub in MODULES else (target, alias.name)
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                yield alias.name, None
+
+
+@pytest.mark.parametrize("module", sorted(m for m in MODULES if m.startswith("ricl.verify.scenarios.")))
+def test_no_scenario_module_imports_a_private_name(module):
+    tree = MODULES[module]
+    private = [f"{target}.{name}" for target, name in _imports(module, tree, top_level_only=False)
+               if target.startswith("ricl.") and name and name.startswith("_")]
+    aliases = {a.asname or a.name: f"{_resolve(module, n)}.{a.name}" for n in ast.walk(tree)
+               if isinstance(n, ast.ImportFrom) for a in n.names}
+    private += [f"{aliases[n.value.id]}.{n.attr}" for n in ast.walk(tree)
+                if isinstance(n, ast.Attribute) and isinstance(n.value, ast.Name) and n.value.id in aliases
+                and aliases[n.value.id] in MODULES and n.attr.startswith("_") and not n.attr.startswith("__")]
+    assert not private, private
+
+
+def test_no_import_circle():
+    graph = {m: {t for t, _ in _imports(m, tree, top_level_only=False) if t in MODULES and t != m}
+             for m, tree in MODULES.items()}
+    state: dict[str, int] = {}
+    cycle: list[str] = []
+
+    def visit(m: str, path: list[str]) -> bool:
+        state[m] = 1
+        for t in graph[m]:
+            if state.get(t) == 1:
+                cycle.extend([*path, m, t])
+                return True
+            if state.get(t) is None and visit(t, [*path, m]):
+                return True
+        state[m] = 2
+        return False
+
+    for m in graph:
+        if state.get(m) is None and visit(m, []):
+            break
+    assert not cycle, " -> ".join(cycle)
+
+
+def test_direction_of_dependence():
+    """ocp imports neither controllers nor verify; controllers never imports verify (DESIGN.md)."""
+    bad = [(m, t) for m, tree in MODULES.items() for t, _ in _imports(m, tree, top_level_only=False)
+           if (m.startswith("ricl.ocp") and t.startswith(("ricl.controllers", "ricl.verify")))
+           or (m.startswith("ricl.controllers") and t.startswith("ricl.verify"))]
+    assert not bad, bad

@@ -1,0 +1,166 @@
+r"""The simulated world that feeds the ADP learner of :mod:`ricl.controllers.adp` (Step 1 of 2.2).
+
+The world knows the environment (A, B of the interaction problem (2.18)/(2.26)); the learner does
+not.  :class:`Loop` is the interaction loop f = -K xi + scale nu(t) compiled once (the environment,
+the noisy measurements the robot integrates (2.13), the running cost); :func:`collect` runs Step 1
+and hands the learner only what a robot measures; :func:`adapt` is Steps 1-3, the Python form of
+``ricl adp``.  The world also picks the RK4 step from the loop's fastest mode (:func:`resolve_dt`),
+which needs the Riccati solution of the true A, B: a harness's choice, never the learner's.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ricl.controllers.adp import (
+    AdpData,
+    AdpResult,
+    AdpSettings,
+    data_from_samples,
+    learn,
+    measurement_integrands,
+    unknowns,
+)
+from ricl.controllers.exploration import exploration
+from ricl.ocp import validate
+from ricl.ocp.errors import InputError
+from ricl.ocp.interaction import InteractionProblem
+from ricl.ocp.simulate import Simulator, Trace
+
+
+def explore_time(problem: InteractionProblem, settings: AdpSettings) -> float:
+    """Length of Step 1: ``settings.explore_time`` or the automatic default (see AdpSettings)."""
+    if settings.explore_time is not None:
+        return settings.explore_time
+    need = unknowns(problem.p, problem.q)
+    return round(max(2.0, 2 * need * settings.interval), 12)
+
+
+def resolve_dt(problem: InteractionProblem, K0: np.ndarray, settings: AdpSettings) -> float:
+    """The world's RK4 step: ``settings.dt`` or an automatic one resolving the fastest mode."""
+    if settings.dt is not None:
+        return settings.dt
+    from ricl.ocp.riccati import solve_care
+
+    K_star = solve_care(problem.A, problem.B, problem.Q, problem.R, crosscheck=()).K
+    fastest = max(np.abs(np.linalg.eigvals(problem.A - problem.B @ K)).max() for K in (K0, K_star))
+    dt_max = min(1e-3, 0.05 / max(fastest, 1e-12))
+    return settings.interval / np.ceil(settings.interval / dt_max - 1e-9)
+
+
+def initial_gain(problem: InteractionProblem, settings: AdpSettings) -> np.ndarray:
+    """K0 of ``settings`` (validated), or the default unit damping/stiffness about x_d."""
+    if settings.K0 is None:
+        return problem.default_K0()
+    return validate.matrix("adp.K0", settings.K0, (problem.q, problem.p))
+
+
+def state_size(p: int, q: int) -> int:
+    """Size of the loop state of :func:`loop_functions`."""
+    return p + p * p + p * q + q + 1
+
+
+def loop_functions(problem: InteractionProblem) -> tuple[ca.Function, ca.Function]:
+    """ODE and named signals of the exploration/learned loop, from one set of expressions.
+
+    ODE ``(t, s, w, p) -> sdot``.  State s = [xi, cum int xi_m (x) xi_m, cum int xi_m (x) f_m,
+    cum int f_m^2, cum cost]; held input w: measurement noise [n_e, n_f]; parameter p:
+    [vec(K), exploration scale].  f = -K xi + scale nu(t) acts on the environment; xi_m, f_m are
+    the noisy measurements the learner integrates.  Signals: the applied force f and x_d.
+    """
+    p, q = problem.p, problem.q
+    ne = problem.environment.state_size
+    t = ca.SX.sym("t")
+    s = ca.SX.sym("s", state_size(p, q))
+    w = ca.SX.sym("w", ne + q)
+    par = ca.SX.sym("par", p * q + 1)
+    xi = s[:p]
+    K = ca.reshape(par[:p * q], q, p)
+    f = -ca.mtimes(K, xi) + exploration(t, q, par[-1])
+    xi_m = xi + ca.vertcat(w[:ne], ca.SX.zeros(p - ne))
+    f_m = f + w[ne:]
+    rhs = ca.vertcat(problem.ode(xi, f), measurement_integrands(xi_m, f_m), problem.running_cost(xi, f))
+    xd = ca.mtimes(ca.DM(problem.reference.V), s[ne:p])
+    names = ["t", "s", "w", "p"]
+    return (ca.Function("adp_loop", [t, s, w, par], [rhs], names, ["sdot"]),
+            ca.Function("adp_signals", [t, s, w, par], [f, xd], names, ["f", "x_d"]))
+
+
+class Loop:
+    """The interaction loop of one problem, compiled once and reused for every phase."""
+
+    def __init__(self, problem: InteractionProblem, dt: float = 1e-3):
+        self.problem = problem
+        p, q = problem.p, problem.q
+        names = problem.state_names + [f"Ixx{i}" for i in range(p * p)] + \
+            [f"Ixu{i}" for i in range(p * q)] + [f"Iff{i}" for i in range(q)] + ["cost"]
+        ode, self.signals = loop_functions(problem)
+        self.sim = Simulator(ode, dt, names)
+
+    def run(self, K, duration_steps: int, *, xi0=None, t0: float = 0.0, scale: float = 0.0,
+            noise: np.ndarray | None = None) -> Trace:
+        """Simulate f = -K xi + scale nu for ``duration_steps`` steps from ``xi0``."""
+        from ricl.ocp.simulate import evaluate_signals
+
+        pr = self.problem
+        s0 = np.zeros(self.sim.nx)
+        s0[:pr.p] = pr.xi0 if xi0 is None else xi0
+        par = np.concatenate([np.asarray(K, float).ravel(order="F"), [scale]])
+        trace = self.sim.run(s0, duration_steps, t0=t0, u=noise, p=par)
+        trace.signals.update(evaluate_signals(self.signals, trace, par))
+        return trace
+
+
+def collect(problem: InteractionProblem, settings: AdpSettings, loop: Loop | None = None) -> AdpData:
+    """Step 1: run f = -K0 xi + nu for ``explore_time`` and measure (2.13).
+
+    Refuses a K0 that does not stabilise the environment (the learner cannot tell; the
+    simulated world can, and Remark 5 requires it).
+    """
+    K0 = initial_gain(problem, settings)
+    eig = problem.closed_loop_env_eigenvalues(K0)
+    if eig.real.max() >= 0:
+        which = "the default K0 (unit damping and stiffness about x_d)" if settings.K0 is None else "K0"
+        raise InputError(
+            "adp.K0", f"{which} does not stabilise the environment: closed-loop eigenvalue(s) "
+            f"{np.round(eig[eig.real >= 0], 4).tolist()} have Re >= 0 (policy iteration from it "
+            "converges to a wrong, non-stabilising Riccati solution); set adp.K0 to a stabilising gain",
+        )
+    T = explore_time(problem, settings)
+    ratio = T / settings.interval
+    if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
+        raise InputError("adp.explore_time", f"must be a multiple of adp.interval = {settings.interval:g} s, got {T:g}")
+    dt = loop.sim.dt if loop is not None else resolve_dt(problem, K0, settings)
+    loop = loop or Loop(problem, dt)
+    per = settings.steps(settings.interval, "interval", dt)
+    n_steps = per * int(round(ratio))
+    p, q = problem.p, problem.q
+    ne = problem.environment.state_size
+    rng = np.random.default_rng(settings.seed)
+    noise = settings.noise_std * rng.standard_normal((n_steps + 1, ne + q))
+    trace = loop.run(K0, n_steps, scale=settings.exploration_scale, noise=noise[:-1])
+    xi_m = trace.x[:, :p].copy()
+    xi_m[:, :ne] += noise[:, :ne]
+    return data_from_samples(xi_m, trace.x[:, p:p + p * p + p * q + q], per, q, settings, dt, trace)
+
+
+def adapt(problem: InteractionProblem, settings: AdpSettings) -> tuple[AdpData, AdpResult, Loop]:
+    """Steps 1-3 on the simulated world: :func:`collect` then :func:`learn`.
+
+    With the automatic dt, an ill-conditioned policy evaluation (cond(Theta) > 1e6) amplifies
+    the RK4 error of the recorded integrals; the world then records again at dt/4 (RK4 error
+    /256) and the learner starts over (docs/deviations.md has the case that needs it).
+    """
+    K0 = initial_gain(problem, settings)
+    dt = resolve_dt(problem, K0, settings)
+    loop = Loop(problem, dt)
+    data = collect(problem, settings, loop)
+    result = learn(data, problem.Q, problem.R, K0, settings)
+    if settings.dt is None and result.diagnostics["cond"] > 1e6:
+        loop = Loop(problem, dt / 4)
+        data = collect(problem, settings, loop)
+        result = learn(data, problem.Q, problem.R, K0, settings)
+        result.diagnostics["dt_refined"] = True
+    return data, result, loop
+

@@ -1,0 +1,122 @@
+"""What the mobile-robot scenarios of chapters 4 and 5 and the safety filters share: the reference
+path (4.46)/(5.6), the humans' zones, the velocity-limit and keep-out checks, the summary fields of
+DESIGN.md, Theorem 4's preconditions, the kinematic gain claims (4.33)/(4.34), and the ``ricl check``
+documents of the kinematic law.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ricl.controllers import kinematic
+from ricl.ocp import validate
+from ricl.ocp.errors import InputError
+from ricl.ocp.proxemics import Human, humans_from_tables
+from ricl.ocp.simulate import Trace
+from ricl.ocp.unicycle import sine_reference
+from ricl.verify.claims import Check, Claim
+
+
+def configured_reference(cfg: dict, t):
+    """(4.46)/(5.6) from the ``reference`` table {speed > 0, phase}: p_r, z_r at (symbolic) time t."""
+    ref = cfg["reference"]
+    return sine_reference(t, validate.positive("reference.speed", ref["speed"]),
+                     validate.number("reference.phase", ref["phase"]))
+
+
+def gain_condition(factor: float, label: str):
+    def check(r) -> Check:
+        g = r.cfg["gains"]
+        L = [validate.square(k, g[k], 3) for k in ("L1", "L2", "L3")]
+        c = kinematic.rho_condition(*L, factor=factor)
+        if not c["holds"]:
+            return Check(c["rho"], f"{label}: no sigma > 0 makes both minima positive (best rho {c['rho']:.4g})", c)
+        lo, hi = c["sigma_interval"]
+        return Check(c["rho"], f"{label}: holds for sigma in ({lo:.4g}, {hi:.4g}); best sigma {c['sigma_best']:.4g} "
+                     f"gives rho = {c['rho']:.4g}", c)
+    return check
+
+
+def velocity_limits(r) -> Check:
+    """|v_c| <= k_1 and |omega_c| <= k_2 along the run (the commands of (4.24)/(4.26), (5.6)/(5.8))."""
+    zc = r.trace.signals["z_c"]
+    mv, mw = float(np.abs(zc[:, 0]).max()), float(np.abs(zc[:, 1]).max())
+    kv, kw = r.cfg["v_max"], r.cfg["omega_max"]
+    return Check(min(kv - mv, kw - mw), f"max |v_c| = {mv:.4f} m/s (limit {kv}), max |omega_c| = {mw:.4f} rad/s "
+                 f"(limit {kw}) over {zc.shape[0]} steps", {"max_abs_v_c": mv, "max_abs_omega_c": mw})
+
+
+GAIN_CLAIMS = [
+    Claim("ch4.gains-4.34", "(4.34)", "the gains satisfy (4.34) as printed for some sigma", "rho > 0",
+          gain_condition(1.0, "(4.34) as printed")),
+    Claim("ch4.gains-4.33", "(4.33)", "the gains satisfy the conditions (4.33) implies (factor 0.5)", "rho > 0",
+          gain_condition(0.5, "(4.33)")),
+]
+
+
+def humans_of(cfg: dict) -> list[Human]:
+    """The humans of a scenario's ``humans`` table list."""
+    return humans_from_tables(cfg["humans"])
+
+
+def check_preconditions(cfg: dict, humans, pose: np.ndarray, horizon: float, dt: float) -> None:
+    """Theorem 4's preconditions, refused before any run: g(xi(0)) > 0 for every zone, and
+    Assumption 1, the reference outside every zone at every step of the horizon (moving zones
+    included)."""
+    for i, h in enumerate(humans):
+        g0 = float(h.g(ca.DM(pose[:2]), 0.0))
+        if g0 <= 0:
+            raise InputError("initial_pose", f"starts inside human {i}'s zone (g(xi(0)) = {g0:.3g} <= 0): Theorem 4 "
+                             "needs g(xi(0)) > 0")
+    if not humans:
+        return
+    t = ca.SX.sym("t")
+    p_r, _ = configured_reference(cfg, t)
+    g = ca.Function("g_reference", [t], [ca.vertcat(*[h.g(p_r[0:2], t) for h in humans])])
+    times = dt * np.arange(int(round(horizon / dt)) + 1)
+    G = np.asarray(g.map(times.size)(times[None, :])).reshape(len(humans), -1)
+    i, k = np.unravel_index(np.argmin(G), G.shape)
+    if G[i, k] <= 0:
+        raise InputError(f"humans.{i}", f"the reference enters this zone at t = {times[k]:.3f} s (g = {G[i, k]:.3g}): "
+                         "Theorem 4 needs Assumption 1, the reference outside every zone; move or shrink the zone")
+
+
+def mobile_summary(cfg: dict, tr: Trace) -> dict:
+    """DESIGN.md's mobile-robot summary fields of a kinematic (perfect inner loop) run."""
+    err = np.linalg.norm(tr.signals["p_r"][:, :2] - tr.x[:, :2], axis=1)
+    zc = tr.signals["z_c"]
+    k = np.array([cfg["v_max"], cfg["omega_max"]])
+    mr, mb, g = tr.signals["margin_robot"], tr.signals["margin_reference"], tr.signals["g"]
+    return {"min_zone_margin_robot": float(mr.min()) if mr.size else None,
+            "min_zone_margin_reference": float(mb.min()) if mb.size else None,
+            "min_zone_margin_robot_per_human": mr.min(axis=0).tolist() if mr.size else [],
+            "max_abs_v_c": float(np.abs(zc[:, 0]).max()), "max_abs_omega_c": float(np.abs(zc[:, 1]).max()),
+            "max_abs_v": float(np.abs(zc[:, 0]).max()), "max_abs_omega": float(np.abs(zc[:, 1]).max()),
+            "final_tracking_error": float(err[-1]), "rms_tracking_error": float(np.sqrt(np.mean(err**2))),
+            "min_barrier_g": float(g.min()) if g.size else None, "max_velocity_ratio": float(np.max(np.abs(zc) / k))}
+
+
+def robot_keepout(r) -> Check:
+    """The robot's least margin to any zone along the run, whatever the controller (g of (5.9))."""
+    m = r.trace.signals["margin_robot"]
+    k = np.unravel_index(int(np.argmin(m)), m.shape)
+    rows = (m < 0).any(axis=1)
+    when = (f"; inside from t = {r.trace.t[np.argmax(rows)]:.3f} s for {rows.sum() * r.cfg['dt']:.3g} s, "
+            f"{-m.min():.3f} m deep" if rows.any() else "")
+    who = r.cfg.get("controller") or f"{r.cfg.get('nominal', 'kanayama')} + CBF filter"
+    return Check(float(m[k]), f"{who}: min robot margin to human {k[1]}'s zone = {m[k]:.4f} m at "
+                 f"t = {r.trace.t[k[0]]:.3f} s{when}", {"min_margin": float(m[k])})
+
+
+def kinematic_gain_document(cfg: dict, v_max: float, omega_max: float, blf: bool = False) -> dict:
+    """The ``ricl check`` document of the scenario's kinematic law: (4.24)-(4.30) (or, with ``blf``,
+    (5.12)-(5.17) with the zones and the initial pose), or Kanayama's [77] when ``controller`` names it."""
+    if cfg["controller"] == "kanayama":
+        return {"controller": "kanayama", "gains": dict(cfg["kanayama"])}
+    g = {k: cfg["gains"][k] for k in ("L1", "L2", "L3", "chi")}
+    if not blf:
+        return {"controller": "saturated-kinematic", "gains": {**g, "v_max": v_max, "omega_max": omega_max}}
+    return {"controller": "blf-kinematic", "gains": {**g, "v_max": v_max, "omega_max": omega_max,
+                                                     "humans": cfg["humans"]},
+            "state": {"initial_pose": cfg["initial_pose"]}}
