@@ -61,7 +61,7 @@ def random_fields(seed: int, n: int) -> dict:
 
 
 def round_numbers() -> list[tuple[str, list[str]]]:
-    """Variants a user would try, as (scenario, --set strings): 26 checked in session 6, 16 in session 7."""
+    """Variants a user would try, as (scenario, --set strings)."""
     ke110 = [["field.center=[0.0, 0.3]"], ["field.center=[-0.2, 0.2]"], ["field.center=[-0.05, 0.2]"],
              ["field.center=[-0.1, 0.3]"], ["field.center=[0.0, 0.25]"], ["field.radius=0.2"], ["field.radius=0.25"],
              ["field.radius=0.3"], ["field.stiffness=50"], ["field.stiffness=200"], ["field.stiffness=500"],

@@ -24,6 +24,7 @@ import numpy as np
 
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
+from ricl.ocp.simulate import rk4
 
 
 @dataclass(frozen=True)
@@ -110,6 +111,13 @@ def law(g: ImpedanceGains, regressor: ca.Function, q, qd, x, xd, x_r, f, x_l, ps
     return xl_dot, psi_dot, u, z, x_v
 
 
+def lyapunov(z, M_R, psi_tilde, Gamma_psi):
+    """The Lyapunov function of Theorem 1, (3.36): W = z' M_R(q) z / 2 + psi_tilde' Gamma_psi psi_tilde / 2,
+    with the Cartesian inertia M_R of (3.4), the impedance error z of (3.33) and the parameter error
+    psi_tilde = psi_hat - psi."""
+    return 0.5 * ca.mtimes([z.T, M_R, z]) + 0.5 * ca.mtimes([psi_tilde.T, ca.DM(Gamma_psi), psi_tilde])
+
+
 class ArmControllerStep:
     """One compiled call [t, dt, inputs, state] -> [tau, state after one RK4 step, inputs held]."""
 
@@ -119,11 +127,9 @@ class ArmControllerStep:
         t, dt = ca.SX.sym("t"), ca.SX.sym("dt")
         w = ca.SX.sym("w", state0.size)
         tau, k1 = law(inputs, w)
-        k2 = law(inputs, w + dt / 2 * k1)[1]
-        k3 = law(inputs, w + dt / 2 * k2)[1]
-        k4 = law(inputs, w + dt * k3)[1]
+        w_next = rk4(lambda _, ww: law(inputs, ww)[1], t, w, dt, k1)
         self._fn = NativeFunction(ca.Function(name, [ca.vertcat(t, dt, *inputs, w)], [ca.densify(
-            ca.vertcat(tau, w + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)))]))
+            ca.vertcat(tau, w_next))]))
         self.state = state0.astype(float).copy()
 
     def _call(self, t, dt, *inputs) -> np.ndarray:

@@ -3,7 +3,11 @@ r"""Kinematic tracking controllers for the unicycle (section 4.3.2).
 * :func:`kanayama`: Kanayama et al. [77], v = v_r cos e_th + k_x e_x,
   omega = omega_r + v_r (k_y e_y + k_th sin e_th) (the unconstrained baseline).
 * :func:`saturated`: the control-velocity-constrained law of (4.24)-(4.30): soft saturation
-  (4.26) z_c = 2k/pi arctan(z_0), auxiliary system (4.27) and z_0 from (4.30).
+  (4.26) z_c = 2k/pi arctan(z_0), auxiliary system (4.27) and z_0 from (4.30), with the Lyapunov
+  candidate V1 of (4.28) (:func:`lyapunov`);
+* :func:`barrier_lyapunov`: chapter 5's law (5.12)-(5.17), the same structure with the barrier terms
+  h (5.13) and n (5.15) of the keep-out zones g_k (5.9) and the sine saturation (5.8), with the
+  barrier-Lyapunov candidate V1 of (5.11) (:func:`barrier_lyapunov_candidate`).
 
 (4.30) asks G_e z_0' = -L_2 e - L_3 eta - F_e with G_e 3x2: three equations in two unknowns.
 ricl uses the least-squares solution z_0' = G_e^+ (-L_2 e - L_3 eta - F_e) and reports the
@@ -20,7 +24,7 @@ import casadi as ca
 import numpy as np
 
 from ricl.ocp import validate
-from ricl.ocp.unicycle import kanayama_terms
+from ricl.ocp.unicycle import H_matrix, kanayama_terms
 
 KANAYAMA_GAINS = (10.0, 64.0, 16.0)  # k_x [1/s], k_y [1/m^2], k_th [1/m]: Kanayama et al. 1990
 
@@ -63,6 +67,10 @@ def soft_saturation(z0, k, unit_slope: bool = True):
 def saturated(g: SaturatedGains, e, eta, z_r, unit_slope: bool = True, nominal=None, h=None, n=None,
               saturation=None):
     """(4.26)-(4.30): returns (z_c, eta', z_0, residual of (4.30)).
+
+    The auxiliary system (4.27) cancels the saturation's effect Delta z = z_c - z_0 in V1' of (4.29),
+    and z_0 of (4.30) makes the rest -e'L_2 e - e'L_3 eta; the residual r of the least-squares (4.30)
+    is what (4.29) keeps of it, e'r.
 
     ``nominal``: None for the least-squares z_0 of (4.30); or a nominal law's z_0 (e.g.
     :func:`kanayama`) to saturate instead -- the residual of (4.30) is then reported for it.
@@ -132,7 +140,8 @@ def sine_saturation(z0, limit):
 
 
 def barrier_terms(e, G_e, F_e, constraints, S):
-    """h and n of (5.13) and (5.15) for a sum of barriers, V1 = (1/2 + sum_k 1/(2 g_k)) e'e + eta'eta/2.
+    """h and n of (5.13) and (5.15) for a sum of barriers, V1 = (1/2 + sum_k 1/(2 g_k)) e'e + eta'eta/2:
+    the terms of V1' = eta'eta' + e'(h z + n) in (5.14), one barrier's derivative per zone.
 
     ``constraints``: list of (g_k, dg_k/dxi (1x2), dg_k/dxi_p xi_p' (scalar)) expressions.
     """
@@ -140,3 +149,28 @@ def barrier_terms(e, G_e, F_e, constraints, S):
     h = (1 + inv) * G_e - sum(ca.mtimes(e, ca.mtimes(dg, S)) / (2 * gk**2) for gk, dg, _ in constraints)
     n = -sum(e * dgp / (2 * gk**2) for gk, _, dgp in constraints) + (1 + inv) * F_e
     return h, n
+
+
+def lyapunov(e, eta):
+    """The Lyapunov candidate of Theorem 2, (4.28): V1 = e'e/2 + eta'eta/2."""
+    return 0.5 * ca.dot(e, e) + 0.5 * ca.dot(eta, eta)
+
+
+def barrier_lyapunov_candidate(e, eta, gs):
+    """The barrier-Lyapunov candidate of Theorem 4, (5.11): V1 = (1/2 + sum_k 1/(2 g_k)) e'e
+    + eta'eta/2 for the barriers ``gs`` = [g_k(xi, t)] of (5.9), one term per zone (no zone: (4.28))."""
+    return (0.5 + sum(0.5 / g for g in gs)) * ca.dot(e, e) + 0.5 * ca.dot(eta, eta)
+
+
+def barrier_lyapunov(g: SaturatedGains, t, p, e, eta, z_r, gs):
+    """(5.12)-(5.17): the barrier-Lyapunov kinematic law for the pose ``p`` (symbolic), the Kanayama
+    error ``e`` (4.21), the auxiliary state ``eta`` and the barriers ``gs`` = [g_k(xi, t)] of (5.9),
+    expressions of the position xi = p[0:2] and the time t.  The terms h (5.13) and n (5.15) come
+    from the barriers by differentiation; returns (z_c, eta', z_0, residual of (5.17)) as
+    :func:`saturated` does, with the sine saturation (5.8).  With (5.12), V1' of (5.14) becomes the bound
+    (5.16), which z_0 of (5.17) makes -eta'L_1 eta - e'L_2 e - e'L_3 eta."""
+    xi = p[0:2]
+    F_e, G_e = kanayama_terms(e, z_r)
+    S = ca.mtimes(ca.horzcat(ca.DM.eye(2), ca.DM.zeros(2, 1)), H_matrix(p[2]))   # xi' = S z
+    h, n = barrier_terms(e, G_e, F_e, [(gk, ca.jacobian(gk, xi), ca.jacobian(gk, t)) for gk in gs], S)
+    return saturated(g, e, eta, z_r, h=h, n=n, saturation=lambda z0: sine_saturation(z0, g.k))

@@ -27,6 +27,7 @@ import casadi as ca
 import numpy as np
 
 from ricl.ocp import validate
+from ricl.ocp.simulate import rk4
 
 from . import asymmetric_blf
 from .rbf import RBFLayer, gl_product
@@ -145,11 +146,8 @@ class NeuralDynamicController:
         arg = ca.MX.sym("arg", 2 + 3 + 6 + 6 * n)
         dt, pm, zm, zcm, zcdm, W = (arg[1], arg[2:5], arg[5:7], arg[7:9], arg[9:11], arg[11:])
         tau_m, k1 = F(pm, zm, zcm, zcdm, W)
-        k2 = F(pm, zm, zcm, zcdm, W + dt / 2 * k1)[1]
-        k3 = F(pm, zm, zcm, zcdm, W + dt / 2 * k2)[1]
-        k4 = F(pm, zm, zcm, zcdm, W + dt * k3)[1]
-        self._fn = NativeFunction(ca.Function("neural_step", [arg], [ca.vertcat(
-            tau_m, W + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4))]), flags=("-O1",))
+        W_next = rk4(lambda _, ww: F(pm, zm, zcm, zcdm, ww)[1], arg[0], W, dt, k1)
+        self._fn = NativeFunction(ca.Function("neural_step", [arg], [ca.vertcat(tau_m, W_next)]), flags=("-O1",))
         rng = np.random.default_rng(validate.integer("seed", seed, 0))
         self.W = validate.positive("init_scale", init_scale, allow_zero=True) * rng.random(6 * n)
 

@@ -17,6 +17,7 @@ import numpy as np
 
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
+from ricl.ocp.simulate import rk4
 
 
 @dataclass(frozen=True)
@@ -101,12 +102,9 @@ class RobustDynamicController:
             return law(self.gains, tt, z - z_c, phi, ps)
 
         tau, k1 = f(t, psi)
-        k2 = f(t + dt / 2, psi + dt / 2 * k1)[1]
-        k3 = f(t + dt / 2, psi + dt / 2 * k2)[1]
-        k4 = f(t + dt, psi + dt * k3)[1]
+        psi_next = rk4(lambda tt, ps: f(tt, ps)[1], t, psi, dt, k1)
         arg = ca.vertcat(t, dt, pose, z, z_c, zc_dot, psi)
-        self._fn = NativeFunction(ca.Function("robust_step", [arg], [ca.densify(
-            ca.vertcat(tau, psi + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)))]))
+        self._fn = NativeFunction(ca.Function("robust_step", [arg], [ca.densify(ca.vertcat(tau, psi_next))]))
         self.psi_hat = np.zeros(4) if psi_hat0 is None else validate.vector("psi_hat0", psi_hat0, 4)
 
     def step(self, t: float, pose, z, z_c, zc_dot, dt: float = 1e-3) -> np.ndarray:

@@ -22,7 +22,8 @@ from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.native import NativeFunction
 from ricl.ocp.proxemics import Human, humans_list
-from ricl.ocp.unicycle import H_matrix, kanayama_error, kanayama_terms
+from ricl.ocp.simulate import rk4
+from ricl.ocp.unicycle import kanayama_error
 
 from . import kinematic
 
@@ -47,11 +48,7 @@ class _KinematicController:
         e = kanayama_error(p_r, p)
         z_c, eta_dot_fn = law(t, p, e, z_r)
         if self.n_eta:
-            k1 = eta_dot_fn(eta)
-            k2 = eta_dot_fn(eta + dt / 2 * k1)
-            k3 = eta_dot_fn(eta + dt / 2 * k2)
-            k4 = eta_dot_fn(eta + dt * k3)
-            eta_next = eta + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            eta_next = rk4(lambda _, ee: eta_dot_fn(ee), t, eta, dt)
             z_c = z_c(eta)
         else:
             eta_next = ca.SX.zeros(0)
@@ -131,24 +128,23 @@ class BarrierLyapunovController(_KinematicController):
                                                 _scalar_or_matrix("L3", L3), chi, v_max, omega_max)
 
         def law(t, p, e, z_r):
-            xi = p[0:2]
-            F_e, G_e = kanayama_terms(e, z_r)
-            S = ca.mtimes(ca.horzcat(ca.DM.eye(2), ca.DM.zeros(2, 1)), H_matrix(p[2]))
-            gs = [h.g(xi, t) for h in self.humans]
-            h, n = kinematic.barrier_terms(e, G_e, F_e, [(g, ca.jacobian(g, xi), ca.jacobian(g, t)) for g in gs], S)
+            gs = [h.g(p[0:2], t) for h in self.humans]
 
             def full(eta):
-                return kinematic.saturated(self.kg, e, eta, z_r, h=h, n=n,
-                                           saturation=lambda z: kinematic.sine_saturation(z, self.kg.k))
+                return kinematic.barrier_lyapunov(self.kg, t, p, e, eta, z_r, gs)
             return (lambda eta: full(eta)[0], lambda eta: full(eta)[1])
 
         self._compile("blf_step", law)
+        if self.humans:
+            arg = ca.SX.sym("arg", 3)   # [t, xi]
+            self._barriers = NativeFunction(ca.Function("blf_barriers", [arg], [ca.densify(ca.vertcat(
+                *[h.g(arg[1:3], arg[0]) for h in self.humans]))]))
 
     def barrier(self, pose, t: float = 0.0) -> np.ndarray:
-        """g of (5.9) for each human at the robot's position (> 0 outside every zone)."""
+        """g of (5.9) for each human at the robot's position (> 0 outside every zone): the zones' own
+        :meth:`~ricl.ocp.proxemics.Human.g`, compiled once."""
         xi = validate.vector("pose", pose, 3)[:2]
-        d = [xi - h.center - h.velocity * t for h in self.humans]
-        return np.array([di @ h.Q @ di - h.radius**2 for di, h in zip(d, self.humans, strict=True)])
+        return self._barriers(np.concatenate([[float(t)], xi])) if self.humans else np.zeros(0)
 
     def step(self, t: float, pose, p_r, z_r, dt: float = 1e-3) -> np.ndarray:
         t, dt = validate.clock(t, dt)

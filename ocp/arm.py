@@ -68,38 +68,50 @@ ARM_2_3_1 = ArmParameters(m1=2.0, m2=2.0, l1=0.2, l2=0.2, I1=0.027, I2=0.027, lc
 @dataclass
 class TwoLinkArm:
     """Symbolic two-link arm; every Function takes Psi as an input so that the plant uses the
-    true parameters and a controller its estimate."""
+    true parameters and a controller its estimate.  The Functions, built once from one set of
+    expressions (:func:`_build`), with their named inputs and outputs:"""
 
     params: ArmParameters
-    fn: dict = field(init=False, repr=False)
+    #: q -> x: forward kinematics [m] (the end effector)
+    fk: ca.Function = field(init=False, repr=False)
+    #: q -> J: the Jacobian dx/dq of (3.3)-(3.4)
+    jacobian: ca.Function = field(init=False, repr=False)
+    #: (q, q') -> J'
+    jacobian_dot: ca.Function = field(init=False, repr=False)
+    #: (q, q', Psi) -> M, C, G of the joint equation (3.2)
+    joint_model: ca.Function = field(init=False, repr=False)
+    #: (q, q', Psi) -> M_R, C_R, G_R of (3.4) and M_R'
+    cartesian_model: ca.Function = field(init=False, repr=False)
+    #: (a, b, q', q) -> Y of (3.5): M_R a + C_R b + G_R = Y Psi
+    regressor: ca.Function = field(init=False, repr=False)
+    #: (a, b, q', q) -> Y_joint: M a + C b + G = Y_joint Psi, (3.2) in joint space
+    joint_regressor: ca.Function = field(init=False, repr=False)
+    #: (q, q', tau, f, Psi) -> q'': (3.2) solved for q'' with the contact force f
+    forward_dynamics: ca.Function = field(init=False, repr=False)
+    #: (q, q', Psi) -> kinetic + potential energy [J]
+    energy: ca.Function = field(init=False, repr=False)
 
     def __post_init__(self):
-        self.fn = _build(self.params)
+        for name, fn in _build(self.params).items():
+            setattr(self, name, fn)
 
     @property
     def psi(self) -> np.ndarray:
         return self.params.psi
 
-    def __getattr__(self, name):
-        fn = self.__dict__.get("fn", {})
-        if name in fn:
-            return fn[name]
-        raise AttributeError(name)
-
     def identify(self, q, qd, tau, f, dt: float) -> np.ndarray | None:
         """Psi from runs sampled every ``dt`` [s]: lists (one array (N+1, 2) per run) of q, q', the
         joint torque tau and the contact force f.  Least squares on the joint equation (3.2),
         Y_joint(q'', q', q', q) Psi = tau + J^T f, with q'' the five-point central difference of q'
-        (error O(dt^4): in contact the arm's third derivative reaches ~1e3 rad/s^3, and the
-        three-point difference put errors of 1e-4 into Psi).  Samples whose stencil spans a change of
-        contact (f = 0 or not) are left out, since the force, and with it q'', has a kink there.
-        Only combinations of Psi enter (3.2) (with g = 0, h1 not at all; J1 and m2 only as
-        J1 + m2 l1^2), so the minimum-norm solution is returned: it differs from the true Psi only
-        where M, C and G do not.  Then the samples whose residual exceeds TRIM times the median are
-        left out and Psi refitted, until the kept set stops changing: in a violent transient (a run
-        that starts inside a stiff field: q'' ~ 7e3 rad/s^2 in its first 10 ms) no difference quotient
-        at dt is the derivative, and those few samples alone turned a fitted inertia negative.  None
-        when no run has a usable sample."""
+        (error O(dt^4), since in contact the arm's higher derivatives are large).  Samples whose
+        stencil spans a change of contact (f = 0 or not) are left out, since the force, and with it
+        q'', has a kink there.  Only combinations of Psi enter (3.2) (with g = 0, h1 not at all; J1
+        and m2 only as J1 + m2 l1^2), so the minimum-norm solution is returned: it differs from the
+        true Psi only where M, C and G do not.  Then the samples whose residual exceeds TRIM times
+        the median are left out and Psi refitted, until the kept set stops changing: in a violent
+        transient (a run that starts inside a stiff field) no difference quotient at dt is the
+        derivative, and those few samples could turn a fitted inertia negative.  None when no run
+        has a usable sample."""
         return self.fit([self.regression_rows(*run, dt) for run in zip(q, qd, tau, f, strict=True)])
 
     def regression_rows(self, q, qd, tau, f, dt: float) -> tuple[np.ndarray, np.ndarray]:

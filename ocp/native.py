@@ -40,7 +40,7 @@ class NativeFunction:
         self.native = False
         if compile:
             try:
-                # -O2 for small functions; -O1 compiles large ones several times faster at ~10 % speed
+                # -O2 for small functions, -O1 for large ones (benchmarks/ has the trade-off)
                 big = f.is_a("SXFunction") and f.n_instructions() > 5000
                 self._load(compile_library(f, flags=flags or (("-O1",) if big else ("-O2",))))
                 self.native = True

@@ -47,7 +47,7 @@ class Human:
         return ca.DM(self.center) + ca.DM(self.velocity) * t
 
     def g(self, xi, t):
-        """(xi - xi_p)' Q (xi - xi_p) - R^2: > 0 outside the zone kept out of."""
+        """The barrier of (5.9), (xi - xi_p)' Q (xi - xi_p) - R^2: > 0 outside the zone kept out of."""
         d = xi - self.position(t)
         return ca.mtimes([d.T, ca.DM(self.Q), d]) - self.radius**2
 

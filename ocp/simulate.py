@@ -94,15 +94,28 @@ class Trace:
 INLINE_LIMIT = 5000
 
 
+def rk4(f, t, x, dt, k1=None):
+    """One classical Runge-Kutta step of x' = f(t, x) over ``dt``, on symbols or numbers.
+
+    ``k1``, when given, is f(t, x) already evaluated (a control law that returns its output and its
+    state derivative together evaluates it once).  The one RK4 of ricl: the simulator's step and every
+    controller's discrete ``step`` are built on it.
+    """
+    k1 = f(t, x) if k1 is None else k1
+    k2 = f(t + dt / 2, x + dt / 2 * k1)
+    k3 = f(t + dt / 2, x + dt / 2 * k2)
+    k4 = f(t + dt, x + dt * k3)
+    return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
 def rk4_step(ode: ca.Function, dt: float, jit: bool = False) -> ca.Function:
     """The classical RK4 step ``(x, t, u, p) -> x_next`` of ``ode(t, x, u, p)``.
 
-    A small SX ``ode`` is inlined into the step (SX: ~5x faster steps in CasADi's interpreter); a
-    large one (> INLINE_LIMIT instructions, e.g. the 1500-weight neural loop of chapter 5) is
-    called four times from an MX step, so its C code appears once (4x less to compile).
-    ``jit`` compiles the step to C with the system compiler (gcc -O1: as fast as -O2 here and
-    compiles faster; about 10x faster than the interpreter for the arm loops of chapter 3) into
-    a shared library cached by content in the temporary directory (:mod:`ricl.ocp.native`), so that a
+    A small SX ``ode`` is inlined into the step (SX runs faster in CasADi's interpreter); a large
+    one (> INLINE_LIMIT instructions, e.g. the 1500-weight neural loop of chapter 5) is called four
+    times from an MX step, so its C code appears once.  ``jit`` compiles the step to C with the
+    system compiler (gcc -O1) into a shared library cached by content in the temporary directory
+    (:mod:`ricl.ocp.native`), so that a
     model compiled once is loaded, not recompiled, by later runs and processes; without a usable
     compiler the interpreted step is returned.
     """
@@ -112,12 +125,8 @@ def rk4_step(ode: ca.Function, dt: float, jit: bool = False) -> ca.Function:
     t = sym("t")
     u = sym("u", ode.size1_in(2))
     p = sym("p", ode.size1_in(3))
-    k1 = ode(t, x, u, p)
-    k2 = ode(t + dt / 2, x + dt / 2 * k1, u, p)
-    k3 = ode(t + dt / 2, x + dt / 2 * k2, u, p)
-    k4 = ode(t + dt, x + dt * k3, u, p)
-    step = ca.Function("rk4", [x, t, u, p], [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)], ["x", "t", "u", "p"],
-                       ["x_next"])
+    x_next = rk4(lambda tt, xx: ode(tt, xx, u, p), t, x, dt)
+    step = ca.Function("rk4", [x, t, u, p], [x_next], ["x", "t", "u", "p"], ["x_next"])
     if jit:
         from .native import compile_library
 
@@ -159,9 +168,8 @@ class Simulator:
         return self._maps[n]
 
     def _final(self, n: int, runs: int = 1) -> ca.Function:
-        """``n`` chained steps returning only the last state, for ``runs`` parameter columns: a
-        run's whole (nx, n) output would cost more to hand back to Python than the steps (5.7 ms
-        against 3.8 ms for an arm trial)."""
+        """``n`` chained steps returning only the last state, for ``runs`` parameter columns: no
+        (nx, n) trajectory is handed back to Python when only the end matters."""
         if (n, runs) not in self._finals:
             if runs == 1:
                 x, t = ca.MX.sym("x", self.nx), ca.MX.sym("t", 1, n)

@@ -61,20 +61,23 @@ def sine_reference(t, speed: float, phase: float = 0.0):
 
 @dataclass
 class Unicycle:
-    """Symbolic robot; Functions: ``H``, ``kinematics``, ``model`` (M, C, G, F, B, J),
-    ``reduced`` (M_1, C_1, G_1, F_1, B_1, M_1'), ``kanayama`` (e, e' = F_e + G_e z)."""
+    """Symbolic robot; the Functions, built once from one set of expressions (:func:`_build`):"""
 
     params: RobotParameters = field(default_factory=RobotParameters)
-    fn: dict = field(init=False, repr=False)
+    #: p -> H(p) of (4.3)
+    H: ca.Function = field(init=False, repr=False)
+    #: (p, z) -> p' = H z, (4.1)-(4.4)
+    kinematics: ca.Function = field(init=False, repr=False)
+    #: (p, p') -> M, C, G, F, B, J of (4.5)-(4.8)
+    model: ca.Function = field(init=False, repr=False)
+    #: (p, z) -> M_1, C_1, G_1, F_1, B_1 of the reduced model (4.9), and M_1'
+    reduced: ca.Function = field(init=False, repr=False)
+    #: (p_r, p, z_r, z) -> e (4.21), e' by differentiation, and F_e + G_e z of (4.22)-(4.23)
+    kanayama: ca.Function = field(init=False, repr=False)
 
     def __post_init__(self):
-        self.fn = _build(self.params)
-
-    def __getattr__(self, name):
-        fn = self.__dict__.get("fn", {})
-        if name in fn:
-            return fn[name]
-        raise AttributeError(name)
+        for name, fn in _build(self.params).items():
+            setattr(self, name, fn)
 
 
 def H_matrix(theta):

@@ -73,7 +73,7 @@ def test_reference_adaptation_learners_other_than_algorithm1(tmp_path, capsys):
     assert capsys.readouterr().out.startswith("reference-adaptation: no condition to check")   # not "every ... holds"
     out = check({"controller": "reference-adaptation", "gains": {"learner": "identified-model"}})
     assert out["conditions"] == [] and "no closed-form condition applies to the identified-model" in out["note"]
-    with pytest.raises(InputError) as e:     # an unknown learner was accepted, with no condition to fail
+    with pytest.raises(InputError) as e:     # an unknown learner has no condition to fail: refused
         check({"controller": "reference-adaptation", "gains": {"learner": "foo"}})
     assert e.value.field == "gains.learner"
 
@@ -168,5 +168,5 @@ def test_a_non_finite_K0_is_named():
     with pytest.raises(InputError) as e:
         check(doc)
     assert e.value.field == "gains.K0" and "finite" in e.value.message
-    doc["gains"]["K0"] = [-1.0, -1.0, 1.0]   # a flat row for the single input, as before
+    doc["gains"]["K0"] = [-1.0, -1.0, 1.0]   # a flat row for the single input
     assert check(doc)["conditions"][0]["id"] == "K0-stabilising"

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ricl.controllers.impedance import ImpedanceGains, gains, law
+from ricl.controllers.impedance import ImpedanceGains, gains, law, lyapunov
 from ricl.ocp import validate
 from ricl.ocp.arm import NAMED, TwoLinkArm
 from ricl.ocp.errors import InputError
@@ -154,8 +154,7 @@ class ArmTrial:
         zKz = ca.mtimes([z.T, ca.DM(st.gains.K), z])
         rhs = ca.vertcat(qd, qdd, xl_dot, psi_dot, dV, zKz)
         MR = arm.cartesian_model(q, qd, psi)[0]
-        pt = psi_hat - psi
-        W = 0.5 * ca.mtimes([z.T, MR, z]) + 0.5 * ca.mtimes([pt.T, ca.DM(st.gains.Gamma_psi), pt])
+        W = lyapunov(z, MR, psi_hat - psi, st.gains.Gamma_psi)
         args, names = [t, s, w, par], ["t", "s", "w", "p"]
         sv_min = ca.sqrt(ca.fmin(*ca.vertsplit(ca.eig_symbolic(ca.mtimes(J.T, J)))))
         return (ca.Function("arm_trial", args, [rhs], names, ["sdot"]),
@@ -189,10 +188,9 @@ class ArmTrial:
     def cost_and_gradient(self, theta, h: float = 1e-6) -> tuple[float, np.ndarray]:
         """V(theta) and dV/dtheta by central differences of the simulated V, step ``h``.
 
-        V is deterministic to round-off (~1e-16 relative).  Measured against
-        :meth:`sensitivity_gradient`: h = 1e-6 agrees to <= 1e-6 relative, also where the path
-        grazes the kink of (3.49) at r = r0 (h = 1e-5 is off by 1.5e-4 there, h = 1e-7 by round-off).
-        2 n_theta + 1 trials and no extra compilation, against ~2 s to compile the sensitivities.
+        V is deterministic to round-off, so h balances truncation against round-off; the tests hold
+        it against :meth:`sensitivity_gradient`, also where the path grazes the kink of (3.49) at
+        r = r0.  It costs 2 n_theta + 1 trials and no compilation of the sensitivities.
         """
         theta = np.atleast_1d(np.asarray(theta, float))
         E = np.eye(theta.size) * h

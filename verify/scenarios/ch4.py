@@ -94,7 +94,7 @@ def robot_terms(cfg, t, s_robot, p_r, z_r, ref_state=None, ref_state_dot=None):
         M1, C1, G1, F1, _, _ = robot.reduced(p, z)
         z_dot = ca.solve(M1, tau - ca.mtimes(C1, z) - G1 - F1)
     rhs = ca.vertcat(ca.mtimes(H, z_act), z_dot, eta_dot, psi_dot)
-    out = {"e": e, "z_c": z_c, "z": z_act, "z_0": z0, "V1": 0.5 * ca.dot(e, e) + 0.5 * ca.dot(eta, eta),
+    out = {"e": e, "z_c": z_c, "z": z_act, "z_0": z0, "V1": kinematic.lyapunov(e, eta),
            "residual_4_30": ca.norm_2(resid), "p_r": p_r, "e_z": z_act - z_c, "tau": tau}
     return rhs, out, kg
 

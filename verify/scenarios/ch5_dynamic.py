@@ -20,7 +20,7 @@ from ricl.controllers import kinematic, neural_dynamic
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
-from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error, kanayama_terms
+from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error
 from ricl.verify import config
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import mobile
@@ -73,13 +73,9 @@ def _functions(cfg, humans):
     p_r, z_r = mobile.configured_reference(cfg, t)
     e = kanayama_error(p_r, p)
     xi = p[0:2]
-    F_e, G_e = kanayama_terms(e, z_r)
     H = H_matrix(p[2])
-    S = ca.mtimes(ca.horzcat(ca.DM.eye(2), ca.DM.zeros(2, 1)), H)
     gs = [h.g(xi, t) for h in humans]
-    h_, n_ = kinematic.barrier_terms(e, G_e, F_e, [(g, ca.jacobian(g, xi), ca.jacobian(g, t)) for g in gs], S)
-    z_c, eta_dot, _, resid = kinematic.saturated(kg, e, eta, z_r, h=h_, n=n_,
-                                                 saturation=lambda x: kinematic.sine_saturation(x, kg.k))
+    z_c, eta_dot, _, resid = kinematic.barrier_lyapunov(kg, t, p, e, eta, z_r, gs)
     p_dot = ca.mtimes(H, z)
     omega_f = validate.positive("command_filter", cfg["command_filter"], allow_zero=True)
     if omega_f > 0:

@@ -18,7 +18,7 @@ from ricl.controllers import kinematic
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
-from ricl.ocp.unicycle import H_matrix, kanayama_error, kanayama_terms
+from ricl.ocp.unicycle import H_matrix, kanayama_error
 from ricl.verify import config
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import mobile
@@ -59,18 +59,13 @@ def loop_functions(cfg, humans):
     xi, xi_r = p[0:2], p_r[0:2]
     gs = [h.g(xi, t) for h in humans]
     if cfg["controller"] == "blf":
-        F_e, G_e = kanayama_terms(e, z_r)
-        S = ca.mtimes(ca.horzcat(ca.DM.eye(2), ca.DM.zeros(2, 1)), H_matrix(p[2]))
-        cons = [(g, ca.jacobian(g, xi), ca.jacobian(g, t)) for g in gs]  # dg/dxi_p xi_p' = dg/dt
-        h, n = kinematic.barrier_terms(e, G_e, F_e, cons, S)
-        z_c, eta_dot, z0, resid = kinematic.saturated(
-            kg, e, eta, z_r, h=h, n=n, saturation=lambda z: kinematic.sine_saturation(z, kg.k))
-        V1 = (0.5 + sum(0.5 / g for g in gs)) * ca.dot(e, e) + 0.5 * ca.dot(eta, eta)
+        z_c, eta_dot, _, resid = kinematic.barrier_lyapunov(kg, t, p, e, eta, z_r, gs)
+        V1 = kinematic.barrier_lyapunov_candidate(e, eta, gs)
     else:
         kn = cfg["kanayama"]
         z_c = kinematic.kanayama(e, z_r, (kn["k_x"], kn["k_y"], kn["k_theta"]))
         eta_dot, resid = ca.SX.zeros(3), ca.SX.zeros(3)
-        V1 = 0.5 * ca.dot(e, e)
+        V1 = kinematic.lyapunov(e, eta)   # (4.28); Kanayama's law leaves eta = 0
     rhs = ca.vertcat(ca.mtimes(H_matrix(p[2]), z_c), eta_dot)
     out = {"e": e, "z_c": z_c, "z": z_c, "V1": V1, "residual_5_17": ca.norm_2(resid), "p_r": p_r,
            "g": ca.vertcat(*gs) if gs else ca.SX.zeros(0),

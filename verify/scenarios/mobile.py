@@ -62,7 +62,7 @@ def humans_of(cfg: dict) -> list[Human]:
 
 def check_preconditions(cfg: dict, humans, pose: np.ndarray, horizon: float, dt: float) -> None:
     """Theorem 4's preconditions, refused before any run: g(xi(0)) > 0 for every zone, and
-    Assumption 1, the reference outside every zone at every step of the horizon (moving zones
+    Assumption 1, (5.10), the reference outside every zone at every step of the horizon (moving zones
     included)."""
     for i, h in enumerate(humans):
         g0 = float(h.g(ca.DM(pose[:2]), 0.0))
