@@ -4,7 +4,7 @@ Mass-damping-stiffness (2.4):  M_E x'' + C_E x' + G_E x = -f
 Damping-stiffness (2.5):       C_E x' + G_E x = -f
 
 ``f`` is the interaction force of (2.3); as printed, the environment is driven by ``-f``
-(see docs/deviations.md, "sign convention").
+(see docs/deviations.md, "the sign of f").
 """
 
 from __future__ import annotations

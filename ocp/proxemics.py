@@ -64,6 +64,16 @@ class Human:
         return alpha * g + alpha * (self.enter_radius**2 - self.radius**2) ** 2 / g  # (4.15)
 
 
+def zone_function(humans: list[Human], kind: str = "g") -> ca.Function:
+    """``(xi, t) -> [one value per human]``: each zone's barrier g of (5.9) (``kind="g"``) or its
+    :meth:`Human.margin` (``kind="margin"``), from the zones' own expressions; ``.map(N)`` evaluates a
+    whole trace at once."""
+    xi, t = ca.SX.sym("xi", 2), ca.SX.sym("t")
+    value = {"g": Human.g, "margin": Human.margin}[kind]
+    out = ca.vertcat(*[value(h, xi, t) for h in humans]) if humans else ca.SX.zeros(0)
+    return ca.Function(f"zone_{kind}", [xi, t], [out], ["xi", "t"], [kind])
+
+
 def humans_list(humans, field: str = "humans") -> list[Human]:
     """``humans`` as a list, refused by ``field`` unless every entry is a :class:`Human`."""
     if not isinstance(humans, list | tuple) or not all(isinstance(h, Human) for h in humans):

@@ -4,8 +4,8 @@ environment.
 V and its exact gradient (forward sensitivities of the same RK4 discretisation) come from the
 caller; the minimum is found by a grid over a box (to pick the basins) followed by BFGS from
 the best grid points and any extra starting points, and certified by the gradient norm there.  (A CasADi/IPOPT NLP
-over the same RK4 chain reaches the same point but costs ~20 s per start because reverse-mode
-derivatives of 4000 chained steps are ~10x a simulation; see docs/deviations.md.)
+over the same RK4 chain reaches the same point, at the price of reverse-mode derivatives through
+every chained step; see docs/deviations.md, "The ground truth θ*".)
 """
 
 from __future__ import annotations

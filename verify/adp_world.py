@@ -150,7 +150,7 @@ def adapt(problem: InteractionProblem, settings: AdpSettings) -> tuple[AdpData, 
 
     With the automatic dt, an ill-conditioned policy evaluation (cond(Theta) > 1e6) amplifies
     the RK4 error of the recorded integrals; the world then records again at dt/4 (RK4 error
-    /256) and the learner starts over (docs/deviations.md has the case that needs it).
+    /256) and the learner starts over (docs/deviations.md, "The simulated world's time step").
     """
     K0 = initial_gain(problem, settings)
     dt = resolve_dt(problem, K0, settings)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+import casadi as ca
 import numpy as np
 
 from ricl import controllers
@@ -108,8 +109,7 @@ def _blf_precondition(g: dict, state: dict) -> list:
     xi = np.asarray(state["initial_pose"], float)[:2]
     out = []
     for i, h in enumerate(humans):
-        d = xi - h.center
-        gi = float(d @ h.Q @ d - h.radius**2)
+        gi = float(h.g(ca.DM(xi), 0.0))
         out.append(_cond(f"precondition-g0-human{i}", "(5.9), Theorem 4", gi,
                          f"g(xi(0)) = {gi:.4g} for human {i} (needs > 0: the robot starts outside the zone)"))
     return out

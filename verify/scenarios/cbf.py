@@ -21,6 +21,7 @@ from ricl.controllers.unicycle_cbf import UnicycleSafetyFilter
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.native import NativeFunction
+from ricl.ocp.proxemics import zone_function
 from ricl.ocp.simulate import Trace, evaluate_signals, rk4_step
 from ricl.ocp.unicycle import H_matrix, kanayama_error
 from ricl.verify import config
@@ -174,15 +175,11 @@ def run(cfg: dict) -> CbfRun:
 
 
 def _margins(humans, xi: np.ndarray, t: np.ndarray, g: bool = False) -> np.ndarray:
-    """(N, humans) distance to each zone's boundary [m] (Human.margin), or g of (5.9)."""
+    """(N, humans) distance to each zone's boundary [m] (Human.margin), or g of (5.9), along a trace."""
     if not humans:
         return np.zeros((t.size, 0))
-    out = np.empty((t.size, len(humans)))
-    for i, h in enumerate(humans):
-        d = xi - (h.center[None, :] + t[:, None] * h.velocity[None, :])
-        q = np.einsum("ni,ij,nj->n", d, h.Q, d)
-        out[:, i] = q - h.radius**2 if g or not np.allclose(h.Q, np.eye(2)) else np.sqrt(q) - h.radius
-    return out
+    values = zone_function(humans, "g" if g else "margin").map(t.size)(xi.T, t[None, :])
+    return np.asarray(values).reshape(len(humans), t.size).T
 
 
 def smoothness(t: np.ndarray, z: np.ndarray) -> dict:
