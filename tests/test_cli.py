@@ -347,3 +347,12 @@ def test_degenerate_inputs_get_a_verdict_not_an_exception(name, sets, claim, ver
     assert main(argv) in (0, 1)
     out = json.loads(capsys.readouterr().out)
     assert next(c for c in out["claims"] if c["id"] == claim)["verdict"] == verdict
+
+
+def test_scenarios_describe_gives_unit_and_description(capsys):
+    assert main(["scenarios", "ch4-tracking", "--json", "--describe"]) == 0
+    fields = json.loads(capsys.readouterr().out)
+    assert fields["v_max"] == {"default": 0.35, "unit": "m/s", "description": fields["v_max"]["description"]}
+    assert "(4.24)" in fields["v_max"]["description"]
+    assert main(["scenarios", "ch4-tracking"]) == 0
+    assert "[m/s]" in capsys.readouterr().out

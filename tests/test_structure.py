@@ -10,6 +10,7 @@ import pytest
 
 from ricl.verify import scenarios
 from ricl.verify.gain_check import check
+from ricl.verify.schema import Field, describe, leaves
 
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGES = ("ocp", "controllers", "verify")
@@ -107,3 +108,18 @@ def test_direction_of_dependence():
            if (m.startswith("ricl.ocp") and t.startswith(("ricl.controllers", "ricl.verify")))
            or (m.startswith("ricl.controllers") and t.startswith("ricl.verify"))]
     assert not bad, bad
+
+
+@pytest.mark.parametrize("name", scenarios.names())
+def test_every_parameter_has_a_unit_and_a_description(name):
+    fields = scenarios.get(name).describe()   # refuses a parameter without a description, or the reverse
+    assert set(fields) == set(leaves(scenarios.get(name).parameters()))
+    assert all(f["description"].strip() and "\n" not in f["description"] for f in fields.values())
+    assert all(f["unit"] is None or f["unit"].strip() for f in fields.values())
+
+
+def test_describe_refuses_an_undescribed_parameter():
+    with pytest.raises(KeyError, match="without a description: \\['gains.L9'\\]"):
+        describe({"gains": {"L9": 1.0}}, {})
+    with pytest.raises(KeyError, match="without a parameter: \\['dt'\\]"):
+        describe({}, {"dt": Field("s", "step")})

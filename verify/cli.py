@@ -96,8 +96,12 @@ def cmd_scenarios(args) -> int:
 
     if args.name:
         sc = scenarios.get(args.name)
-        params = sc.parameters()
-        _print(args, params, f"{sc.name} (chapter {sc.chapter}): {sc.description}\n" + _flat_text(params))
+        fields = sc.describe()
+        width = max(len(k) for k in fields)
+        text = "\n".join(f"  {k:<{width}} = {f['default']}" + (f" [{f['unit']}]" if f["unit"] else "")
+                         + f"  {f['description']}" for k, f in fields.items())
+        _print(args, fields if args.describe else sc.parameters(),
+               f"{sc.name} (chapter {sc.chapter}): {sc.description}\n{text}")
         return 0
     rows = [{"name": s.name, "chapter": s.chapter, "description": s.description}
             for s in scenarios.SCENARIOS.values()]
@@ -278,8 +282,10 @@ def parser() -> argparse.ArgumentParser:
     add("adp", cmd_adp, "impedance adaptation on a simulated environment: K per iteration, error to LQR", file=True)
     add("check", cmd_check, "closed-form gain conditions of a controller: pass/fail, margins, best sigma and rho",
         file=True)
-    add("scenarios", cmd_scenarios, "list the built-in scenarios, or one scenario's parameters",
-        name_arg="optional", sets=False)
+    scn = add("scenarios", cmd_scenarios, "list the built-in scenarios, or one scenario's parameters",
+              name_arg="optional", sets=False)
+    scn.add_argument("--describe", action="store_true", help="with NAME and --json: every parameter as "
+                     "{default, unit, description}, by its dotted key")
     sim = add("simulate", cmd_simulate, "run a scenario and print summary metrics", name_arg="required")
     sim.add_argument("--out", metavar="FILE", help="write the trace (.npz or .csv)")
     add("verify", cmd_verify, "run a scenario and evaluate its claims", name_arg="required")

@@ -14,6 +14,7 @@ from ricl.ocp.environment import KINDS, Environment
 from ricl.ocp.errors import InputError
 from ricl.ocp.interaction import InteractionProblem, Weights
 from ricl.ocp.reference import Exosystem
+from ricl.verify.schema import Field
 
 SCHEMA = {
     "environment": {"kind": KINDS[0], "M": None, "C": 1.0, "G": 1.0, "x0": None, "xdot0": None},
@@ -22,6 +23,35 @@ SCHEMA = {
     "adp": {"K0": None, "explore_time": None, "interval": 0.1, "exploration_scale": 1.0,
             "noise_std": 0.0, "tol": 1e-10, "max_iter": 20, "seed": 0, "dt": None,
             "estimator": "lstsq", "window": None},
+}
+
+
+#: what each key means (:mod:`ricl.verify.schema`)
+FIELDS = {
+    "environment.kind": Field(None, "'mass-damping-stiffness' (2.4) or 'damping-stiffness' (2.5)"),
+    "environment.M": Field("kg", "mass M_E of (2.4) (a scalar is that multiple of I_n; none for (2.5))"),
+    "environment.C": Field("N s/m", "damping C_E of (2.4)/(2.5)"),
+    "environment.G": Field("N/m", "stiffness G_E of (2.4)/(2.5)"),
+    "environment.x0": Field("m", "initial position x(0) (default V z0, on the reference)"),
+    "environment.xdot0": Field("m/s", "initial velocity x'(0) (default 0; none for (2.5))"),
+    "reference.U": Field("1/s", "exosystem matrix U of (2.17), z' = U z; must be Hurwitz"),
+    "reference.V": Field("m", "output matrix V of (2.17), x_d = V z"),
+    "reference.z0": Field("1", "exosystem initial state z(0)"),
+    "weights.Q1": Field("1", "weight of x' in the cost (2.15) (none for (2.25))"),
+    "weights.Q2": Field("1", "weight of x - x_d in the cost (2.15)/(2.25)"),
+    "weights.R": Field("1", "weight of the force f in the cost (2.15)/(2.25)"),
+    "adp.K0": Field(None, "initial stabilising gain, f = -K0 xi, N s/m on x' and N/m on x, z (default: unit damping "
+                    "and stiffness about x_d)"),
+    "adp.explore_time": Field("s", "length of Step 1, the exploration (default 2 s, or what (2.11) needs)"),
+    "adp.interval": Field("s", "length of one data interval of (2.13)"),
+    "adp.exploration_scale": Field("1", "multiplies the exploration signal nu of 2.3.1 (0: none)"),
+    "adp.noise_std": Field(None, "std of Gaussian measurement noise on x [m], x' [m/s] and f [N], per sample"),
+    "adp.tol": Field("1", "stop rule ||P_k - P_k-1||_F < tol of Step 3"),
+    "adp.max_iter": Field("1", "most policy iterations (2.12)-(2.14)"),
+    "adp.seed": Field(None, "seed of the measurement noise"),
+    "adp.dt": Field("s", "RK4 step and sensor period of the world (default: from the loop's fastest mode)"),
+    "adp.estimator": Field(None, "'lstsq' (point samples, as printed) or 'window' (ricl's averaged ends)"),
+    "adp.window": Field("s", "averaging length of the 'window' estimator (default interval / 2)"),
 }
 
 

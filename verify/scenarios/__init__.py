@@ -1,7 +1,8 @@
 """The built-in scenarios: name -> chapter, description, parameters, and the module that runs it.
 
 A scenario module provides ``SCHEMA`` (defaults), ``run(cfg)``, ``summary(run)``, ``trace(run)``,
-``CLAIMS``, ``FIGURES`` (``name -> run -> Figure``), ``gain_documents(cfg)`` (the ``ricl check``
+``CLAIMS``, ``FIGURES`` (``name -> run -> Figure``), ``FIELDS`` (what each parameter means, with its
+unit: :mod:`ricl.verify.schema`), ``gain_documents(cfg)`` (the ``ricl check``
 documents of its controllers) and, optionally, ``SWEEP_VARY`` (the keys ``ricl report --sweep``
 varies).  Modules are imported only when used.
 """
@@ -13,7 +14,7 @@ import importlib
 from dataclasses import dataclass, field
 
 from ricl.ocp.errors import InputError
-from ricl.verify import config
+from ricl.verify import config, schema
 
 
 @dataclass(frozen=True)
@@ -30,6 +31,10 @@ class Scenario:
     def parameters(self) -> dict:
         """Every key ``--set`` accepts, with this scenario's defaults."""
         return config.merge(self._mod().SCHEMA, self.overrides)
+
+    def describe(self) -> dict[str, dict]:
+        """Every key ``--set`` accepts, dotted, with its default, unit and one-line description."""
+        return schema.describe(self.parameters(), self._mod().FIELDS)
 
     def resolve(self, sets: list[str] | None = None) -> dict:
         cfg = copy.deepcopy(self.parameters())

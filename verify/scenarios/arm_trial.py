@@ -24,6 +24,7 @@ from ricl.ocp.force_field import RadialField, Wall
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.ocp.trajectory import PARAMETRISATIONS, reference_path, task_path
 from ricl.verify import config
+from ricl.verify.schema import RUN, Field
 
 
 @dataclass
@@ -230,6 +231,32 @@ TRIAL_SCHEMA = {
     "psi_hat0_scale": 0.5,
     "dt": 1e-3,
     "seed": 0,
+}
+
+#: what each key of the trial means (:mod:`ricl.verify.schema`)
+TRIAL_FIELDS = {
+    "dt": RUN["dt"], "seed": RUN["seed"],
+    "arm": Field(None, "the arm's parameter set: 'table-3.1', 'table-3.2' or 'chapter-2'"),
+    "q0": Field("rad", "initial joint angles [q1, q2]; positions are relative to the end effector there"),
+    "environment": Field(None, "'field' (the radial force field (3.49)) or 'wall' (a one-sided spring, 3.5)"),
+    "field.center": Field("m", "centre of the force field (3.49), relative to the start"),
+    "field.radius": Field("m", "radius r_0 of the force field (3.49)"),
+    "field.stiffness": Field("N/m", "stiffness K_E of the force field (3.49)"),
+    "wall.position": Field("m", "the wall's position along the task's axis, relative to the start"),
+    "wall.stiffness": Field("N/m", "the wall's stiffness"),
+    "parametrisation": Field(None, "the reference x_r(theta): 'quadratic' (Bezier, (3.45)-(3.46)) or "
+                                   "'minimum-jerk' (3.50)"),
+    "weights.Q": Field("1", "weight of the tracking error in the cost (3.9) (a scalar is that multiple of I)"),
+    "weights.R": Field("1", "weight of the interaction force in the cost (3.9)"),
+    "task.start": Field("m", "the task's start point, relative to the start"),
+    "task.end": Field("m", "the task's end point"),
+    "task.duration": Field("s", "the task's duration (one trial)"),
+    "impedance.M_D": Field("kg", "target inertia M_D of the impedance model (3.25)"),
+    "impedance.C_D": Field("N s/m", "target damping C_D of (3.25)"),
+    "impedance.G_D": Field("N/m", "target stiffness G_D of (3.25)"),
+    "impedance.K": Field("N s/m", "feedback gain K of (3.34)"),
+    "impedance.Gamma_psi": Field("1", "adaptation gain of Psi_hat in (3.35)"),
+    "psi_hat0_scale": Field("1", "Psi_hat(0) = psi_hat0_scale Psi at every trial"),
 }
 
 

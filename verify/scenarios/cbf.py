@@ -27,6 +27,7 @@ from ricl.ocp.unicycle import H_matrix, kanayama_error
 from ricl.verify import config
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import ch4_social, ch5_kinematic, mobile
+from ricl.verify.schema import RUN, Field, pick
 
 STATUS = ("inactive", "solved", "relaxed", "failed")
 
@@ -42,6 +43,18 @@ SCHEMA = {
     "filter": {"enabled": True, "lookahead": 0.1, "gamma": 1.0, "reverse": True},
     "compare_blf": False,
     "gains": dict(ch5_kinematic.SCHEMA["gains"]),
+}
+
+#: what each key means (:mod:`ricl.verify.schema`)
+FIELDS = {
+    **pick({**RUN, **mobile.FIELDS, **ch4_social.FIELDS}, SCHEMA),
+    "nominal": Field(None, "the nominal law the filter guards: 'kanayama' ([77]), 'blf' ((5.12)-(5.17)) or 'social' "
+                            "(Kanayama's law on the (4.17) reference)"),
+    "filter.enabled": Field(None, "run the CBF safety filter (false: the nominal law alone)"),
+    "filter.lookahead": Field("m", "look-ahead distance of the point the barrier is placed on"),
+    "filter.gamma": Field("1/s", "class-K rate gamma of the barrier condition h' >= -gamma h"),
+    "filter.reverse": Field(None, "allow v < 0 (down to -v_max)"),
+    "compare_blf": Field(None, "also run chapter 5's barrier-Lyapunov controller on the same task"),
 }
 
 

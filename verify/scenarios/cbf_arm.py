@@ -26,6 +26,7 @@ from ricl.ocp.trajectory import quadratic_reference
 from ricl.verify import config
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import arm_trial, cbf
+from ricl.verify.schema import Field, pick
 
 SCHEMA = {
     **{k: copy.deepcopy(arm_trial.TRIAL_SCHEMA[k]) for k in ("arm", "q0", "field", "task", "impedance",
@@ -33,6 +34,17 @@ SCHEMA = {
     "theta": [0.3, 0.25],
     "workspace": [{"normal": [1.0, 0.0], "offset": 0.1}],
     "filter": {"enabled": True, "alpha1": 10.0, "alpha2": 10.0, "tau_max": 50.0},
+}
+
+#: what each key means (:mod:`ricl.verify.schema`)
+FIELDS = {
+    **pick(arm_trial.TRIAL_FIELDS, SCHEMA),
+    "theta": Field("m", "the reference parameter theta of the quadratic Bezier reference (3.45)"),
+    "workspace": Field(None, "the Cartesian limits: tables {normal, offset [m]}, n' x <= offset"),
+    "filter.enabled": Field(None, "run the second-order CBF filter on the joint torques"),
+    "filter.alpha1": Field("1/s", "first class-K rate of the second-order barrier"),
+    "filter.alpha2": Field("1/s", "second class-K rate of the second-order barrier"),
+    "filter.tau_max": Field("N m", "joint torque limit |tau_i| <= tau_max"),
 }
 
 

@@ -22,8 +22,12 @@ from ricl.ocp.riccati import CareSolution, kleinman, solve_care
 from ricl.ocp.simulate import Trace
 from ricl.verify import adp_world, interaction_input
 from ricl.verify.claims import Check, Claim
+from ricl.verify.schema import RUN
 
 SCHEMA = {**interaction_input.SCHEMA, "horizon": 20.0}
+
+#: what each key means (:mod:`ricl.verify.schema`)
+FIELDS = {**interaction_input.FIELDS, "horizon": RUN["horizon"]}
 
 
 @dataclass

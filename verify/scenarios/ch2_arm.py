@@ -28,10 +28,23 @@ from ricl.ocp.riccati import solve_care
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import ch2
+from ricl.verify.schema import Field
 
 SCHEMA = {**ch2.SCHEMA, "arm": "chapter-2", "q0": [float(-np.pi / 3), float(2 * np.pi / 3)],
           "inner": {"Lambda_q": 20.0, "K_D": 2.0, "Gamma": 0.05, "psi_hat0_scale": 0.5},
           "force_filter": 0.005}
+
+#: what each key means (:mod:`ricl.verify.schema`)
+FIELDS = {
+    **ch2.FIELDS,
+    "arm": Field(None, "the arm's parameter set: 'chapter-2' (2.3.1), 'table-3.1' or 'table-3.2'"),
+    "q0": Field("rad", "initial joint angles [q1, q2]"),
+    "inner.Lambda_q": Field("1/s", "Lambda of the Slotine-Li inner loop (2.3.1; not stated, ricl's)"),
+    "inner.K_D": Field("N m s", "K_D of the Slotine-Li inner loop (not stated, ricl's)"),
+    "inner.Gamma": Field("1", "adaptation gain of the Slotine-Li inner loop (not stated, ricl's)"),
+    "inner.psi_hat0_scale": Field("1", "Psi_hat(0) = psi_hat0_scale Psi"),
+    "force_filter": Field("s", "time constant of the second-order filter on the measured force"),
+}
 
 
 @dataclass

@@ -26,6 +26,7 @@ from ricl.verify.properties import arm as arm_properties
 from ricl.verify.scenarios import arm_trial
 from ricl.verify.scenarios.arm_trial import SINGULAR, TRIAL_SCHEMA, ArmTrial, TrialSetup, setup
 from ricl.verify.scenarios.trial_model import TrialModel
+from ricl.verify.schema import Field
 
 LEARNERS = ra.ALL_LEARNERS
 
@@ -39,6 +40,21 @@ SCHEMA = {
     "ground_truth": {"lower": [-0.3, -0.2], "upper": [0.6, 0.8], "grid": 7},
     "dt": TRIAL_SCHEMA["dt"],
     "seed": TRIAL_SCHEMA["seed"],
+}
+
+#: what each key means (:mod:`ricl.verify.schema`)
+FIELDS = {
+    **arm_trial.TRIAL_FIELDS,
+    "theta0": Field(None, "the first trial's reference parameter theta: the control point [m] of (3.45), or the "
+                          "scale [1] of (3.50)"),
+    "trials": Field("1", "closed-loop runs of the learners (Algorithm 1: iterates)"),
+    "learner": Field(None, "the primary learner: 'algorithm1' (the thesis's) or one of ricl's"),
+    "learner_radius": Field(None, "the model-based learners' initial trust radius, in theta's units (default 40 % of "
+                                  "the task's span)"),
+    "compare": Field(None, "the other learners run against theta*"),
+    "ground_truth.lower": Field(None, "lower corner of the box that seeds the search for theta*, in theta's units"),
+    "ground_truth.upper": Field(None, "upper corner of that box"),
+    "ground_truth.grid": Field("1", "grid points per axis of that box"),
 }
 
 

@@ -20,6 +20,7 @@ from ricl.ocp.trial_optimum import minimise
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import arm_trial, ch3
 from ricl.verify.scenarios.arm_trial import ArmTrial
+from ricl.verify.schema import Field, pick
 
 #: ch3's parameters less the learners', those the sweep sets itself (K_E, Q, R), and those that would
 #: leave section 3.4's setting (the field environment and the quadratic reference (3.45)/(3.46))
@@ -28,6 +29,14 @@ _FIXED = {"environment": "field", "parametrisation": "quadratic", "wall": ch3.SC
 SCHEMA = {**{k: v for k, v in ch3.SCHEMA.items() if k not in (*_LEARNING, *_FIXED, "weights")},
           "field": {k: v for k, v in ch3.SCHEMA["field"].items() if k != "stiffness"},
           "stiffness_values": [0.0, 10.0, 110.0, 300.0], "Q_values": [1.0, 100.0], "R_values": [1.0, 100.0]}
+
+#: what each key means (:mod:`ricl.verify.schema`)
+FIELDS = {
+    **pick(ch3.FIELDS, SCHEMA),
+    "stiffness_values": Field("N/m", "the field stiffnesses K_E of the stiffness trend (3.4.2)"),
+    "Q_values": Field("1", "the weights Q of the weight trend (3.4.3)"),
+    "R_values": Field("1", "the weights R of the weight trend (3.4.3)"),
+}
 
 
 @dataclass

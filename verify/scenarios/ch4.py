@@ -23,6 +23,7 @@ from ricl.verify import config
 from ricl.verify.claims import Check, Claim
 from ricl.verify.properties import unicycle as unicycle_properties
 from ricl.verify.scenarios import mobile
+from ricl.verify.schema import RUN, Field
 
 SCHEMA = {
     "dt": 1e-3, "horizon": 60.0, "seed": 0, "initial_pose": [-0.5, 0.5, float(np.pi / 3)],
@@ -32,6 +33,20 @@ SCHEMA = {
     "gains": {"L1": 10.0, "L2": 20.0, "L3": 20.0, "chi": 0.02, "K": 15.0, "b": 0.01, "a0": 1.0, "decay": 0.01},
     "kanayama": {"k_x": 10.0, "k_y": 64.0, "k_theta": 16.0},
     "robot": {"m0": 2.0, "I0": 0.5, "l": 0.09, "r": 0.02, "friction_v": 0.0, "friction_omega": 0.0},
+}
+
+#: what each key means (:mod:`ricl.verify.schema`)
+FIELDS = {
+    **RUN, **{k: f for k, f in mobile.FIELDS.items() if k != "humans"},
+    "controller": Field(None, "the kinematic law: 'saturated' ((4.24)-(4.30)) or 'kanayama' ([77], no limits)"),
+    "inner": Field(None, "'dynamic' (the robust adaptive law (4.39)-(4.40) on the model (4.9)) or 'perfect' (z = z_c)"),
+    "saturation": Field(None, "'unit-slope' (ricl's reading of (4.26)) or 'as-printed'"),
+    "nominal": Field(None, "z_0: 'least-squares' (4.30) or 'kanayama' (ricl's alternative inside the saturation)"),
+    "gains.K": Field(None, "K of the robust law (4.39), torque per velocity error: N s on v, N m s on omega (a scalar "
+                           "is that multiple of I)"),
+    "gains.b": Field("1", "b_j of the adaptation law (4.40), one per regressor norm"),
+    "gains.a0": Field("1", "a_j(0) = sigma_j(0) of (4.39)-(4.40)"),
+    "gains.decay": Field("1/s", "rate of a_j(t) = sigma_j(t) = a0 e^(-decay t)"),
 }
 
 

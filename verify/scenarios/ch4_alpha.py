@@ -12,6 +12,9 @@ from ricl.verify.scenarios import ch4_social
 
 SCHEMA = ch4_social.SCHEMA
 
+#: what each key means: those of the social scenario it sweeps
+FIELDS = ch4_social.FIELDS
+
 
 @dataclass
 class AlphaRun:

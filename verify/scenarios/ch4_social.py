@@ -26,6 +26,7 @@ from ricl.ocp.proxemics import interaction_force
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import ch4, mobile
+from ricl.verify.schema import Field
 
 SCHEMA = {**ch4.SCHEMA,
           "initial_pose": None,
@@ -34,6 +35,19 @@ SCHEMA = {**ch4.SCHEMA,
           "humans": [{"center": [3.0, float(np.sin(3.0))], "velocity": [0.0, 0.0], "Q": 1.0, "radius": 1.2,
                       "enter_radius": None}],
           "alpha_values": [0.0, 0.5, 1.0, 2.0]}
+
+#: what each key means (:mod:`ricl.verify.schema`)
+FIELDS = {
+    **ch4.FIELDS, "humans": mobile.FIELDS["humans"],
+    "initial_pose": Field(None, "the robot's initial pose [x m, y m, theta rad] (null: at xi_d(0), heading along it)"),
+    "social.m": Field("kg", "m of the target social force model (4.17)"),
+    "social.delta": Field("s", "relaxation time delta of (4.17)"),
+    "social.alpha": Field(None, "alpha of the proxemics fields, N m^3 in (4.14), N/m in (4.15) (0: no field)"),
+    "social.v_min": Field("m/s", "regularises omega_r of (4.19) as the reference stops (ricl's)"),
+    "desired.kind": Field(None, "xi_d: 'sine' ((4.46)) or 'human' (follow humans.0)"),
+    "desired.speed": Field("m/s", "c of the desired sine path (4.46)"),
+    "alpha_values": Field(None, "the alphas of the alpha sweep (4.4 case 1), as social.alpha"),
+}
 
 
 @dataclass

@@ -24,6 +24,7 @@ from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_erro
 from ricl.verify import config
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import mobile
+from ricl.verify.schema import RUN, Field, pick
 
 SCHEMA = {
     "dt": 1e-3, "horizon": 100.0, "seed": 0, "every": 100, "initial_pose": [-0.2, 1.0, float(np.pi / 3)],
@@ -35,6 +36,29 @@ SCHEMA = {
                "s_M": 0.01, "s_P": 0.01, "mu": 1e-4, "floor": 0.3, "nodes": 250, "low": -10.0, "high": 10.0,
                "init_scale": 0.01},
     "robot": {"m0": 2.0, "I0": 0.5, "l": 0.09, "r": 0.02, "friction_v": 0.0, "friction_omega": 0.0},
+}
+
+#: what each key means (:mod:`ricl.verify.schema`)
+FIELDS = {
+    **RUN, **pick(mobile.FIELDS, SCHEMA),
+    "every": Field("1", "steps per recorded sample (every step is checked against the barriers)"),
+    "k_a": Field(None, "actual-velocity limits k_a of (5.28), [m/s, rad/s]"),
+    "beta": Field("1", "command limits beta k_a of (5.8)/(5.27), 0 < beta < 1 (not stated; ricl's 0.8)"),
+    "command_filter": Field("1/s", "omega_f of the command filter z_f' = omega_f (z_c - z_f) (ricl's; 0: none)"),
+    "neural.L_ez": Field("1/s", "L_ez of the velocity-error law (5.47)"),
+    "neural.c": Field("1/s", "c of (5.43) (the thesis's lambda = 2.7)"),
+    "neural.Gamma": Field("1", "adaptation gain of the M-network weights (5.52)"),
+    "neural.Lambda": Field("1", "adaptation gain of the P-network weights (5.52)"),
+    "neural.gamma": Field("1", "leakage gamma of the M-network weights (5.52)"),
+    "neural.beta": Field("1", "leakage beta of the P-network weights (5.52)"),
+    "neural.s_M": Field("1", "robust gain s_M of (5.49)"),
+    "neural.s_P": Field("1", "robust gain s_P of (5.49)"),
+    "neural.mu": Field("1", "Tikhonov regularisation of the solve for tau when neural.floor = 0 (ricl's)"),
+    "neural.floor": Field("1", "least eigenvalue of the estimate of M_1^-1 in (5.40) (ricl's guard; 0: Tikhonov)"),
+    "neural.nodes": Field("1", "RBF nodes per network element"),
+    "neural.low": Field("1", "lower corner of the RBF centres' box"),
+    "neural.high": Field("1", "upper corner of the RBF centres' box"),
+    "neural.init_scale": Field("1", "initial weights uniform on [0, init_scale] (seeded)"),
 }
 
 

@@ -22,6 +22,7 @@ from ricl.ocp.unicycle import H_matrix, kanayama_error
 from ricl.verify import config
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import mobile
+from ricl.verify.schema import RUN, Field
 
 SCHEMA = {
     "dt": 1e-3, "horizon": 30.0, "seed": 0, "initial_pose": [0.0, 0.0, 0.0],
@@ -31,6 +32,12 @@ SCHEMA = {
     "controller": "blf",
     "gains": {"L1": 114.0, "L2": 3.3, "L3": 0.4, "chi": 0.001},
     "kanayama": {"k_x": 10.0, "k_y": 64.0, "k_theta": 16.0},
+}
+
+#: what each key means (:mod:`ricl.verify.schema`)
+FIELDS = {
+    **RUN, **{k: f for k, f in mobile.FIELDS.items() if not k.startswith("robot.")},
+    "controller": Field(None, "the kinematic law: 'blf' ((5.12)-(5.17)) or 'kanayama' ([77], no constraint)"),
 }
 
 
