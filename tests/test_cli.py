@@ -356,3 +356,28 @@ def test_scenarios_describe_gives_unit_and_description(capsys):
     assert "(4.24)" in fields["v_max"]["description"]
     assert main(["scenarios", "ch4-tracking"]) == 0
     assert "[m/s]" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("name, assignment, field", [
+    ("ch4-tracking", "controller=foo", "controller"),
+    ("ch4-tracking", "saturation=steep", "saturation"),
+    ("ch4-follow", "desired.kind=bar", "desired.kind"),
+    ("ch4-keepout-a1", "social.delta=0", "social.delta"),
+    ("ch5-kobuki", "reference.speed=0", "reference.speed"),
+    ("ch5-sim", "beta=1.5", "beta"),
+    ("ch5-sim", "k_a=[0.1, -0.2]", "k_a"),
+    ("cbf-keepout", "filter.enabled=1", "filter.enabled"),
+    ("cbf-keepout", "nominal=pid", "nominal"),
+    ("cbf-crowd", "humans.3.radius=-1", "humans.3.radius"),
+])
+def test_a_bad_parameter_is_refused_at_the_boundary(name, assignment, field, capsys, monkeypatch):
+    """Every field's check runs when the parameters are resolved, before any model is built or run."""
+    from ricl.verify import scenarios as sc
+
+    def no_run(cfg):
+        raise AssertionError("the run started with a bad parameter")
+
+    monkeypatch.setattr(sc.get(name)._mod(), "run", no_run)
+    assert main(["simulate", name, "--set", assignment]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"ricl: error: {field}:") and err.count("\n") == 1, err

@@ -1,25 +1,107 @@
-"""What each parameter of a scenario means: a one-line description and a unit for every key
-``--set`` accepts.
+"""What each parameter of a scenario means and what it must be: a one-line description, a unit
+and a check for every key ``--set`` accepts.
 
 A scenario module's ``SCHEMA`` holds the defaults (nested tables); its ``FIELDS`` maps every leaf's
 dotted key (``gains.L1``, ``humans``) to a :class:`Field`. :func:`describe` joins the two, refusing a
 leaf without a field or a field without a leaf, so that the descriptions cannot drift from the
-parameters. ``ricl scenarios NAME --describe`` prints the result.
+parameters (``ricl scenarios NAME --describe`` prints the result). :func:`parse` runs every field's
+check once, at the boundary, and returns the parameters as a :class:`Config`.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+
+from ricl.ocp import validate
+from ricl.ocp.errors import InputError
+
+#: a field's check: (dotted key, value) -> None, raising InputError naming the key
+Check = Callable[[str, object], None]
 
 
 @dataclass(frozen=True)
 class Field:
     """``unit``: SI unit of a number (``"1"``: dimensionless), or None for a choice, a flag, a table, or
     a matrix of mixed units (which ``doc`` then states).
-    ``doc``: one line, with the thesis's equation where the parameter enters one."""
+    ``doc``: one line, with the thesis's equation where the parameter enters one.
+    ``check``: what the value must be (None: checked where it is used, e.g. by a gains factory)."""
 
     unit: str | None
     doc: str
+    check: Check | None = None
+
+
+def positive(key: str, value) -> None:
+    validate.positive(key, value)
+
+
+def nonnegative(key: str, value) -> None:
+    validate.positive(key, value, allow_zero=True)
+
+
+def number(key: str, value) -> None:
+    validate.number(key, value)
+
+
+def integer(minimum: int) -> Check:
+    """An integer >= ``minimum``."""
+    def check(key: str, value) -> None:
+        validate.integer(key, value, minimum)
+    return check
+
+
+def vector(size: int | None = None) -> Check:
+    """A finite vector (of ``size`` entries)."""
+    def check(key: str, value) -> None:
+        validate.vector(key, value, size)
+    return check
+
+
+def flag(key: str, value) -> None:
+    if not isinstance(value, bool):
+        raise InputError(key, f"must be true or false; got {value!r}")
+
+
+def choice(*allowed: str, what: str = "") -> Check:
+    """One of ``allowed``; ``what`` says what they mean."""
+    def check(key: str, value) -> None:
+        if value not in allowed:
+            raise InputError(key, f"must be {' or '.join(repr(a) for a in allowed)}{what}; got {value!r}")
+    return check
+
+
+def optional(inner: Check) -> Check:
+    """None, or what ``inner`` accepts."""
+    return lambda key, value: None if value is None else inner(key, value)
+
+
+class Config(dict):
+    """A scenario's parameters after :func:`parse`: nested tables read by key (``cfg["gains"]["L1"]``)
+    or by attribute (``cfg.gains.L1``)."""
+
+    def __getattr__(self, name: str):
+        try:
+            return self[name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+
+def _config(value):
+    return Config({k: _config(v) for k, v in value.items()}) if isinstance(value, dict) else value
+
+
+def parse(cfg: dict, fields: dict[str, Field]) -> Config:
+    """Run every field's check on the resolved parameters ``cfg`` (the boundary: each key is checked
+    here once, by its dotted name) and return them as a :class:`Config`."""
+    for key, f in fields.items():
+        if f.check is None:
+            continue
+        node = cfg
+        for part in key.split("."):
+            node = node[part]
+        f.check(key, node)
+    return _config(cfg)
 
 
 def leaves(schema: dict, prefix: str = "") -> dict:
@@ -51,7 +133,7 @@ def pick(fields: dict[str, Field], schema: dict) -> dict[str, Field]:
 
 #: the run's time base, shared by every scenario
 RUN = {
-    "dt": Field("s", "integration step of the fixed-step RK4 (and the controllers' sample period)"),
-    "horizon": Field("s", "length of the simulated run"),
-    "seed": Field(None, "seed of every random draw of the run (noise, initial weights)"),
+    "dt": Field("s", "integration step of the fixed-step RK4 (and the controllers' sample period)", positive),
+    "horizon": Field("s", "length of the simulated run", positive),
+    "seed": Field(None, "seed of every random draw of the run (noise, initial weights)", integer(0)),
 }

@@ -36,11 +36,13 @@ class Scenario:
         """Every key ``--set`` accepts, dotted, with its default, unit and one-line description."""
         return schema.describe(self.parameters(), self._mod().FIELDS)
 
-    def resolve(self, sets: list[str] | None = None) -> dict:
+    def resolve(self, sets: list[str] | None = None) -> schema.Config:
+        """The defaults with ``--set`` overrides applied, merged onto the schema (unknown keys refused)
+        and parsed: every field's check runs here, before any work."""
         cfg = copy.deepcopy(self.parameters())
         for s in sets or []:
             config.apply_set(cfg, s)
-        return config.merge(self._mod().SCHEMA, cfg)
+        return schema.parse(config.merge(self._mod().SCHEMA, cfg), self._mod().FIELDS)
 
     def run(self, cfg: dict):
         return self._mod().run(cfg)

@@ -24,12 +24,15 @@ from ricl.ocp.native import NativeFunction
 from ricl.ocp.proxemics import zone_function
 from ricl.ocp.simulate import Trace, evaluate_signals, rk4_step
 from ricl.ocp.unicycle import H_matrix, kanayama_error
-from ricl.verify import config
+from ricl.verify import config, schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import ch4_social, ch5_kinematic, mobile
-from ricl.verify.schema import RUN, Field, pick
+from ricl.verify.schema import RUN, Field, choice, flag, pick
 
 STATUS = ("inactive", "solved", "relaxed", "failed")
+
+#: the nominal laws the filter can guard
+NOMINALS = ("kanayama", "blf", "social")
 
 SCHEMA = {
     "dt": 1e-3, "horizon": 60.0, "seed": 0, "initial_pose": [0.0, 0.0, float(np.pi / 4)],
@@ -49,8 +52,8 @@ SCHEMA = {
 FIELDS = {
     **pick({**RUN, **mobile.FIELDS, **ch4_social.FIELDS}, SCHEMA),
     "nominal": Field(None, "the nominal law the filter guards: 'kanayama' ([77]), 'blf' ((5.12)-(5.17)) or 'social' "
-                            "(Kanayama's law on the (4.17) reference)"),
-    "filter.enabled": Field(None, "run the CBF safety filter (false: the nominal law alone)"),
+                           "(Kanayama's law on the (4.17) reference)", choice(*NOMINALS)),
+    "filter.enabled": Field(None, "run the CBF safety filter (false: the nominal law alone)", flag),
     "filter.lookahead": Field("m", "look-ahead distance of the point the barrier is placed on"),
     "filter.gamma": Field("1/s", "class-K rate gamma of the barrier condition h' >= -gamma h"),
     "filter.reverse": Field(None, "allow v < 0 (down to -v_max)"),
@@ -80,7 +83,6 @@ class CbfRun:
     wall_time_s: float
 
 
-NOMINALS = ("kanayama", "blf", "social")
 
 
 def _social_config(cfg: dict) -> dict:
@@ -117,7 +119,7 @@ def _loop_functions(cfg, humans):
         ode5, sig5, _ = ch5_kinematic.loop_functions(_blf_config(cfg), humans)
         z_nom = sig5.call({"t": t, "s": s, "w": 0, "p": 0})["z_c"]
         rhs = ca.vertcat(ca.mtimes(H_matrix(s[2]), z), ode5(t, s, 0, 0)[3:6])
-    elif cfg["nominal"] == "social":
+    else:   # "social"
         if validate.number("reference.phase", ref["phase"]) != 0.0:
             raise InputError("reference.phase", "the social nominal uses the desired path of (4.46), phase 0")
         names = ["x", "y", "theta", "x_r", "y_r", "xd_r", "yd_r", "theta_r"]
@@ -126,11 +128,9 @@ def _loop_functions(cfg, humans):
         kn = cfg["kanayama"]
         z_nom = kinematic.kanayama(kanayama_error(p_r, s[0:3]), z_r, (kn["k_x"], kn["k_y"], kn["k_theta"]))
         rhs = ca.vertcat(ca.mtimes(H_matrix(s[2]), z), ref_dot)
-    else:
-        raise InputError("nominal", f"must be one of {', '.join(NOMINALS)}; got {cfg['nominal']!r}")
     nominal = NativeFunction(ca.Function(f"cbf_nominal_{cfg['nominal']}", [ca.vertcat(t, s)], [ca.densify(z_nom)]))
     ode = ca.Function("unicycle", [t, s, z, par], [rhs], ["t", "x", "u", "p"], ["xdot"])
-    rk4 = rk4_step(ode, validate.positive("dt", cfg["dt"]))
+    rk4 = rk4_step(ode, float(cfg["dt"]))
     step = NativeFunction(ca.Function(f"cbf_rk4_{cfg['nominal']}", [ca.vertcat(s, t, z)], [rk4(s, t, z, 0)]))
     sig = ca.Function("cbf_signals", [t, s, z, par], [p_r, kanayama_error(p_r, s[0:3])], ["t", "x", "u", "p"],
                       ["p_r", "e"])
@@ -139,13 +139,12 @@ def _loop_functions(cfg, humans):
 
 def run(cfg: dict) -> CbfRun:
     t0 = time.perf_counter()
+    cfg = schema.parse(cfg, FIELDS)
     humans = mobile.humans_of(cfg)
-    fc = cfg["filter"]
-    if not isinstance(fc["enabled"], bool):
-        raise InputError("filter.enabled", f"must be true or false; got {fc['enabled']!r}")
-    dt = validate.positive("dt", cfg["dt"])
-    n = validate.steps("horizon", cfg["horizon"], dt)
-    pose0 = validate.vector("initial_pose", cfg["initial_pose"], 3)
+    fc = cfg.filter
+    dt = float(cfg.dt)
+    n = validate.steps("horizon", cfg.horizon, dt)
+    pose0 = np.asarray(cfg.initial_pose, float)
     nominal, step, sig, names = _loop_functions(cfg, humans)
     filt = None
     if fc["enabled"]:

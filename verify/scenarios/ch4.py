@@ -16,14 +16,13 @@ import numpy as np
 
 from ricl.controllers import kinematic, robust_dynamic
 from ricl.ocp import validate
-from ricl.ocp.errors import InputError
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error
-from ricl.verify import config
+from ricl.verify import config, schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.properties import unicycle as unicycle_properties
 from ricl.verify.scenarios import mobile
-from ricl.verify.schema import RUN, Field
+from ricl.verify.schema import RUN, Field, choice
 
 SCHEMA = {
     "dt": 1e-3, "horizon": 60.0, "seed": 0, "initial_pose": [-0.5, 0.5, float(np.pi / 3)],
@@ -38,10 +37,14 @@ SCHEMA = {
 #: what each key means (:mod:`ricl.verify.schema`)
 FIELDS = {
     **RUN, **{k: f for k, f in mobile.FIELDS.items() if k != "humans"},
-    "controller": Field(None, "the kinematic law: 'saturated' ((4.24)-(4.30)) or 'kanayama' ([77], no limits)"),
-    "inner": Field(None, "'dynamic' (the robust adaptive law (4.39)-(4.40) on the model (4.9)) or 'perfect' (z = z_c)"),
-    "saturation": Field(None, "'unit-slope' (ricl's reading of (4.26)) or 'as-printed'"),
-    "nominal": Field(None, "z_0: 'least-squares' (4.30) or 'kanayama' (ricl's alternative inside the saturation)"),
+    "controller": Field(None, "the kinematic law: 'saturated' ((4.24)-(4.30)) or 'kanayama' ([77], no limits)",
+                        choice("saturated", "kanayama")),
+    "inner": Field(None, "'dynamic' (the robust adaptive law (4.39)-(4.40) on the model (4.9)) or 'perfect' (z = z_c)",
+                   choice("dynamic", "perfect")),
+    "saturation": Field(None, "'unit-slope' (ricl's reading of (4.26)) or 'as-printed'",
+                        choice("unit-slope", "as-printed")),
+    "nominal": Field(None, "z_0: 'least-squares' (4.30) or 'kanayama' (ricl's alternative inside the saturation)",
+                     choice("least-squares", "kanayama", what=" ((4.30) or Kanayama's law inside the saturation)")),
     "gains.K": Field(None, "K of the robust law (4.39), torque per velocity error: N s on v, N m s on omega (a scalar "
                            "is that multiple of I)"),
     "gains.b": Field("1", "b_j of the adaptation law (4.40), one per regressor norm"),
@@ -73,18 +76,10 @@ def robot_terms(cfg, t, s_robot, p_r, z_r, ref_state=None, ref_state_dot=None):
     with config.within("gains", gk):
         kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
         dg = robust_dynamic.RobustGains.make(gk["K"], gk["b"], gk["a0"], gk["decay"])
-    if cfg["controller"] not in ("saturated", "kanayama"):
-        raise InputError("controller", f"must be 'saturated' or 'kanayama'; got {cfg['controller']!r}")
-    if cfg["inner"] not in ("dynamic", "perfect"):
-        raise InputError("inner", f"must be 'dynamic' or 'perfect'; got {cfg['inner']!r}")
     p, z, eta, psi_hat = s_robot[0:3], s_robot[3:5], s_robot[5:8], s_robot[8:12]
     e = kanayama_error(p_r, p)
     kn = cfg["kanayama"]
     if cfg["controller"] == "saturated":
-        if cfg["saturation"] not in ("unit-slope", "as-printed"):
-            raise InputError("saturation", f"must be 'unit-slope' or 'as-printed'; got {cfg['saturation']!r}")
-        if cfg["nominal"] not in ("least-squares", "kanayama"):
-            raise InputError("nominal", f"must be 'least-squares' ((4.30)) or 'kanayama'; got {cfg['nominal']!r}")
         nominal = None if cfg["nominal"] == "least-squares" else kinematic.kanayama(
             e, z_r, (kn["k_x"], kn["k_y"], kn["k_theta"]))
         z_c, eta_dot, z0, resid = kinematic.saturated(kg, e, eta, z_r, cfg["saturation"] == "unit-slope", nominal)
@@ -143,10 +138,11 @@ def _compiled(cfg: dict, dt: float):
 
 def run(cfg: dict) -> Ch4Run:
     t0 = time.perf_counter()
-    dt = validate.positive("dt", cfg["dt"])
+    cfg = schema.parse(cfg, FIELDS)
+    dt = float(cfg.dt)
     sim, sig, kg = _compiled(cfg, dt)
-    n = validate.steps("horizon", cfg["horizon"], dt)
-    pose = validate.vector("initial_pose", cfg["initial_pose"], 3)
+    n = validate.steps("horizon", cfg.horizon, dt)
+    pose = np.asarray(cfg.initial_pose, float)
     tr = sim.run(np.concatenate([pose, np.zeros(9)]), n).require_finite(dt)
     tr.signals.update(evaluate_signals(sig, tr))
     rho = kinematic.rho_condition(kg.L1, kg.L2, kg.L3)

@@ -24,9 +24,10 @@ from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.proxemics import interaction_force
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
+from ricl.verify import schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import ch4, mobile
-from ricl.verify.schema import Field
+from ricl.verify.schema import Field, choice, nonnegative, optional, positive, vector
 
 SCHEMA = {**ch4.SCHEMA,
           "initial_pose": None,
@@ -39,13 +40,16 @@ SCHEMA = {**ch4.SCHEMA,
 #: what each key means (:mod:`ricl.verify.schema`)
 FIELDS = {
     **ch4.FIELDS, "humans": mobile.FIELDS["humans"],
-    "initial_pose": Field(None, "the robot's initial pose [x m, y m, theta rad] (null: at xi_d(0), heading along it)"),
-    "social.m": Field("kg", "m of the target social force model (4.17)"),
-    "social.delta": Field("s", "relaxation time delta of (4.17)"),
-    "social.alpha": Field(None, "alpha of the proxemics fields, N m^3 in (4.14), N/m in (4.15) (0: no field)"),
-    "social.v_min": Field("m/s", "regularises omega_r of (4.19) as the reference stops (ricl's)"),
-    "desired.kind": Field(None, "xi_d: 'sine' ((4.46)) or 'human' (follow humans.0)"),
-    "desired.speed": Field("m/s", "c of the desired sine path (4.46)"),
+    "initial_pose": Field(None, "the robot's initial pose [x m, y m, theta rad] (null: at xi_d(0), heading along it)",
+                          optional(vector(3))),
+    "social.m": Field("kg", "m of the target social force model (4.17)", positive),
+    "social.delta": Field("s", "relaxation time delta of (4.17)", positive),
+    "social.alpha": Field(None, "alpha of the proxemics fields, N m^3 in (4.14), N/m in (4.15) (0: no field)",
+                          nonnegative),
+    "social.v_min": Field("m/s", "regularises omega_r of (4.19) as the reference stops (ricl's)", positive),
+    "desired.kind": Field(None, "xi_d: 'sine' ((4.46)) or 'human' (follow humans.0)",
+                          choice("sine", "human", what=" ((4.46), or follow humans.0)")),
+    "desired.speed": Field("m/s", "c of the desired sine path (4.46)", positive),
     "alpha_values": Field(None, "the alphas of the alpha sweep (4.4 case 1), as social.alpha"),
 }
 
@@ -63,22 +67,18 @@ class SocialRun:
 def desired(cfg, humans, t):
     d = cfg["desired"]
     if d["kind"] == "sine":
-        c = validate.positive("desired.speed", d["speed"])
+        c = float(d["speed"])
         return ca.vertcat(c * t, ca.sin(c * t))
-    if d["kind"] == "human":
-        if not humans:
-            raise InputError("desired.kind", "'human' needs at least one human to follow")
-        return humans[0].position(t)
-    raise InputError("desired.kind", f"must be 'sine' (4.46) or 'human' (follow humans.0); got {d['kind']!r}")
+    if not humans:
+        raise InputError("desired.kind", "'human' needs at least one human to follow")
+    return humans[0].position(t)
 
 
 def social_reference(cfg, humans, t, ref_state):
     """The target social force model (4.17) and pose reference (4.18)-(4.20) on the reference state
     [xi_r (2), xi_r' (2), theta_r]: returns p_r, z_r, the state's derivative, xi_d, xi_d', f_i."""
     soc = cfg["social"]
-    m, delta = validate.positive("social.m", soc["m"]), validate.positive("social.delta", soc["delta"])
-    alpha = validate.positive("social.alpha", soc["alpha"], allow_zero=True)
-    vmin = validate.positive("social.v_min", soc["v_min"])
+    m, delta, alpha, vmin = (float(soc[k]) for k in ("m", "delta", "alpha", "v_min"))
     xr, xr_d, th_r = ref_state[0:2], ref_state[2:4], ref_state[4]
     xd = desired(cfg, humans, t)
     xd_d = ca.jacobian(xd, t)
@@ -121,15 +121,16 @@ def _functions(cfg, humans):
 
 def run(cfg: dict) -> SocialRun:
     t0 = time.perf_counter()
+    cfg = schema.parse(cfg, FIELDS)
     humans = mobile.humans_of(cfg)
     ode, sig = _functions(cfg, humans)
-    dt = validate.positive("dt", cfg["dt"])
-    n = validate.steps("horizon", cfg["horizon"], dt)
-    if cfg["initial_pose"] is None:
+    dt = float(cfg.dt)
+    n = validate.steps("horizon", cfg.horizon, dt)
+    if cfg.initial_pose is None:
         ref0 = initial_reference(cfg, humans)
         pose = ref0[[0, 1, 4]]
     else:  # the reference starts where the robot does, moving with the desired velocity
-        pose = validate.vector("initial_pose", cfg["initial_pose"], 3)
+        pose = np.asarray(cfg.initial_pose, float)
         ref0 = initial_reference(cfg, humans, pose)
     sim = Simulator(ode, dt, ["x_r", "y_r", "xd_r", "yd_r", "theta_r", "x", "y", "theta", "v", "omega",
                               "eta1", "eta2", "eta3", "psi1", "psi2", "psi3", "psi4"], jit=True)

@@ -21,10 +21,10 @@ from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error
-from ricl.verify import config
+from ricl.verify import config, schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import mobile
-from ricl.verify.schema import RUN, Field, pick
+from ricl.verify.schema import RUN, Field, integer, nonnegative, pick
 
 SCHEMA = {
     "dt": 1e-3, "horizon": 100.0, "seed": 0, "every": 100, "initial_pose": [-0.2, 1.0, float(np.pi / 3)],
@@ -38,13 +38,26 @@ SCHEMA = {
     "robot": {"m0": 2.0, "I0": 0.5, "l": 0.09, "r": 0.02, "friction_v": 0.0, "friction_omega": 0.0},
 }
 
+def _limits(key: str, value) -> None:
+    """k_a: two actual-velocity limits, both > 0."""
+    if np.any(validate.vector(key, value, 2) <= 0):
+        raise InputError(key, f"both actual-velocity limits must be > 0, got {list(value)}")
+
+
+def _beta(key: str, value) -> None:
+    """beta in (0, 1), so that |z_c| <= beta k_a stays inside the barrier (5.29)."""
+    if validate.positive(key, value) >= 1:
+        raise InputError(key, f"must be < 1 so that |z_c| <= beta k_a stays inside the barrier (5.29), got {value}")
+
+
 #: what each key means (:mod:`ricl.verify.schema`)
 FIELDS = {
     **RUN, **pick(mobile.FIELDS, SCHEMA),
-    "every": Field("1", "steps per recorded sample (every step is checked against the barriers)"),
-    "k_a": Field(None, "actual-velocity limits k_a of (5.28), [m/s, rad/s]"),
-    "beta": Field("1", "command limits beta k_a of (5.8)/(5.27), 0 < beta < 1 (not stated; ricl's 0.8)"),
-    "command_filter": Field("1/s", "omega_f of the command filter z_f' = omega_f (z_c - z_f) (ricl's; 0: none)"),
+    "every": Field("1", "steps per recorded sample (every step is checked against the barriers)", integer(1)),
+    "k_a": Field(None, "actual-velocity limits k_a of (5.28), [m/s, rad/s]", _limits),
+    "beta": Field("1", "command limits beta k_a of (5.8)/(5.27), 0 < beta < 1 (not stated; ricl's 0.8)", _beta),
+    "command_filter": Field("1/s", "omega_f of the command filter z_f' = omega_f (z_c - z_f) (ricl's; 0: none)",
+                            nonnegative),
     "neural.L_ez": Field("1/s", "L_ez of the velocity-error law (5.47)"),
     "neural.c": Field("1/s", "c of (5.43) (the thesis's lambda = 2.7)"),
     "neural.Gamma": Field("1", "adaptation gain of the M-network weights (5.52)"),
@@ -58,7 +71,7 @@ FIELDS = {
     "neural.nodes": Field("1", "RBF nodes per network element"),
     "neural.low": Field("1", "lower corner of the RBF centres' box"),
     "neural.high": Field("1", "upper corner of the RBF centres' box"),
-    "neural.init_scale": Field("1", "initial weights uniform on [0, init_scale] (seeded)"),
+    "neural.init_scale": Field("1", "initial weights uniform on [0, init_scale] (seeded)", nonnegative),
 }
 
 
@@ -72,15 +85,10 @@ class Ch5DynRun:
 
 def _functions(cfg, humans):
     gk, nn = cfg["gains"], cfg["neural"]
-    k_a = validate.vector("k_a", cfg["k_a"], 2)
-    if np.any(k_a <= 0):
-        raise InputError("k_a", f"both actual-velocity limits must be > 0, got {k_a.tolist()}")
-    beta = validate.positive("beta", cfg["beta"])
-    if beta >= 1:
-        raise InputError("beta", f"must be < 1 so that |z_c| <= beta k_a stays inside the barrier (5.29), got {beta}")
+    k_a, beta = np.asarray(cfg["k_a"], float), float(cfg["beta"])
     with config.within("gains", gk):
         kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], beta * k_a[0], beta * k_a[1])
-    seed = validate.integer("seed", cfg["seed"], 0)
+    seed = int(cfg["seed"])
     with config.within("neural", nn):
         ng = neural_dynamic.NeuralGains.make(nn["L_ez"], nn["c"], nn["Gamma"], nn["Lambda"], nn["gamma"], nn["beta"],
                                              nn["s_M"], nn["s_P"], nn["mu"], nn["nodes"], nn["low"], nn["high"],
@@ -101,7 +109,7 @@ def _functions(cfg, humans):
     gs = [h.g(xi, t) for h in humans]
     z_c, eta_dot, _, resid = kinematic.barrier_lyapunov(kg, t, p, e, eta, z_r, gs)
     p_dot = ca.mtimes(H, z)
-    omega_f = validate.positive("command_filter", cfg["command_filter"], allow_zero=True)
+    omega_f = float(cfg["command_filter"])
     if omega_f > 0:
         z_cmd, zcmd_dot = z_f, omega_f * (z_c - z_f)
     else:
@@ -124,15 +132,15 @@ def _functions(cfg, humans):
 
 def run(cfg: dict) -> Ch5DynRun:
     t0 = time.perf_counter()
+    cfg = schema.parse(cfg, FIELDS)
     humans = mobile.humans_of(cfg)
     ode, sig, mon, n = _functions(cfg, humans)
-    dt = validate.positive("dt", cfg["dt"])
-    every = validate.integer("every", cfg["every"], 1)
-    steps = validate.steps("horizon", cfg["horizon"], dt, every)
-    pose = validate.vector("initial_pose", cfg["initial_pose"], 3)
+    dt, every = float(cfg.dt), int(cfg.every)
+    steps = validate.steps("horizon", cfg.horizon, dt, every)
+    pose = np.asarray(cfg.initial_pose, float)
     mobile.check_preconditions(cfg, humans, pose, steps * dt, dt)
-    rng = np.random.default_rng(validate.integer("seed", cfg["seed"], 0))
-    W0 = validate.positive("neural.init_scale", cfg["neural"]["init_scale"], allow_zero=True) * rng.random(6 * n)
+    rng = np.random.default_rng(int(cfg.seed))
+    W0 = float(cfg.neural.init_scale) * rng.random(6 * n)
     sim = Simulator(ode, dt, jit=True, chunk=every)
     tr = sim.run(np.concatenate([pose, np.zeros(5), W0, np.zeros(2)]), steps, every=every, monitor=mon)
     tr.require_finite(dt)

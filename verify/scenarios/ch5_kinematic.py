@@ -16,13 +16,12 @@ import numpy as np
 
 from ricl.controllers import kinematic
 from ricl.ocp import validate
-from ricl.ocp.errors import InputError
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.ocp.unicycle import H_matrix, kanayama_error
-from ricl.verify import config
+from ricl.verify import config, schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import mobile
-from ricl.verify.schema import RUN, Field
+from ricl.verify.schema import RUN, Field, choice
 
 SCHEMA = {
     "dt": 1e-3, "horizon": 30.0, "seed": 0, "initial_pose": [0.0, 0.0, 0.0],
@@ -37,7 +36,8 @@ SCHEMA = {
 #: what each key means (:mod:`ricl.verify.schema`)
 FIELDS = {
     **RUN, **{k: f for k, f in mobile.FIELDS.items() if not k.startswith("robot.")},
-    "controller": Field(None, "the kinematic law: 'blf' ((5.12)-(5.17)) or 'kanayama' ([77], no constraint)"),
+    "controller": Field(None, "the kinematic law: 'blf' ((5.12)-(5.17)) or 'kanayama' ([77], no constraint)",
+                        choice("blf", "kanayama", what=" ((5.12)-(5.17) or [77])")),
 }
 
 
@@ -55,8 +55,6 @@ def loop_functions(cfg, humans):
     gk = cfg["gains"]
     with config.within("gains", gk):
         kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
-    if cfg["controller"] not in ("blf", "kanayama"):
-        raise InputError("controller", f"must be 'blf' ((5.12)-(5.17)) or 'kanayama' ([77]); got {cfg['controller']!r}")
     t = ca.SX.sym("t")
     s = ca.SX.sym("s", 6)
     w, par = ca.SX.sym("w", 1), ca.SX.sym("par", 1)
@@ -88,11 +86,12 @@ def loop_functions(cfg, humans):
 
 def run(cfg: dict) -> Ch5Run:
     t0 = time.perf_counter()
+    cfg = schema.parse(cfg, FIELDS)
     humans = mobile.humans_of(cfg)
     ode, sig, kg = loop_functions(cfg, humans)
-    dt = validate.positive("dt", cfg["dt"])
-    n = validate.steps("horizon", cfg["horizon"], dt)
-    pose = validate.vector("initial_pose", cfg["initial_pose"], 3)
+    dt = float(cfg.dt)
+    n = validate.steps("horizon", cfg.horizon, dt)
+    pose = np.asarray(cfg.initial_pose, float)
     if cfg["controller"] == "blf":
         mobile.check_preconditions(cfg, humans, pose, n * dt, dt)
     sim = Simulator(ode, dt, ["x", "y", "theta", "eta1", "eta2", "eta3"], jit=True)

@@ -16,39 +16,41 @@ from ricl.ocp.proxemics import Human, humans_from_tables
 from ricl.ocp.simulate import Trace
 from ricl.ocp.unicycle import sine_reference
 from ricl.verify.claims import Check, Claim
-from ricl.verify.schema import Field
+from ricl.verify.schema import Field, nonnegative, number, positive, vector
 
 #: what the mobile-robot parameters mean (:mod:`ricl.verify.schema`)
 FIELDS = {
-    "initial_pose": Field(None, "the robot's initial pose [x m, y m, theta rad]"),
-    "v_max": Field("m/s", "command limit k_1 on |v_c|, (4.24)/(5.6)"),
-    "omega_max": Field("rad/s", "command limit k_2 on |omega_c|, (4.24)/(5.6)"),
-    "reference.speed": Field("m/s", "c of the sine path x_r = c t, y_r = sin(c t + phase), (4.46)/(5.6)"),
-    "reference.phase": Field("rad", "phase of the sine path (4.46)/(5.6)"),
+    "initial_pose": Field(None, "the robot's initial pose [x m, y m, theta rad]", vector(3)),
+    "v_max": Field("m/s", "command limit k_1 on |v_c|, (4.24)/(5.6)", positive),
+    "omega_max": Field("rad/s", "command limit k_2 on |omega_c|, (4.24)/(5.6)", positive),
+    "reference.speed": Field("m/s", "c of the sine path x_r = c t, y_r = sin(c t + phase), (4.46)/(5.6)", positive),
+    "reference.phase": Field("rad", "phase of the sine path (4.46)/(5.6)", number),
     "humans": Field(None, "the humans: tables {center [m], velocity [m/s], Q (shape of the zone, (5.9)), radius [m] "
-                          "(the zone kept out of), enter_radius [m] (the zone entered, field (4.15)) or null}"),
+                          "(the zone kept out of), enter_radius [m] (the zone entered, field (4.15)) or null}",
+                    lambda key, value: humans_from_tables(value, key) and None),
     "controller": Field(None, "the kinematic law: the chapter's own, or 'kanayama' ([77], no limits)"),
     "gains.L1": Field("1/s", "L_1 of the auxiliary system (4.27)/(5.12) (a scalar is that multiple of I)"),
     "gains.L2": Field("1/s", "L_2 of (4.30)/(5.17), the decay of e"),
     "gains.L3": Field("1/s", "L_3 of (4.30)/(5.17), the coupling to eta"),
     "gains.chi": Field("1", "dead zone chi of the auxiliary system (4.27)/(5.12)"),
-    "kanayama.k_x": Field("1/s", "k_x of Kanayama's law [77]"),
-    "kanayama.k_y": Field("1/m^2", "k_y of Kanayama's law [77]"),
-    "kanayama.k_theta": Field("1/m", "k_theta of Kanayama's law [77]"),
-    "robot.m0": Field("kg", "the robot's mass m_0 (5.5)"),
-    "robot.I0": Field("kg m^2", "the robot's yaw inertia I_0 (5.5)"),
-    "robot.l": Field("m", "wheel separation l (5.5)"),
-    "robot.r": Field("m", "wheel radius r (5.5)"),
-    "robot.friction_v": Field("N s/m", "viscous friction on v (not in the thesis; 0 as in 5.5)"),
-    "robot.friction_omega": Field("N m s", "viscous friction on omega (not in the thesis; 0 as in 5.5)"),
+    "kanayama.k_x": Field("1/s", "k_x of Kanayama's law [77]", positive),
+    "kanayama.k_y": Field("1/m^2", "k_y of Kanayama's law [77]", positive),
+    "kanayama.k_theta": Field("1/m", "k_theta of Kanayama's law [77]", positive),
+    "robot.m0": Field("kg", "the robot's mass m_0 (5.5)", positive),
+    "robot.I0": Field("kg m^2", "the robot's yaw inertia I_0 (5.5)", positive),
+    "robot.l": Field("m", "wheel separation l (5.5)", positive),
+    "robot.r": Field("m", "wheel radius r (5.5)", positive),
+    "robot.friction_v": Field("N s/m", "viscous friction on v (not in the thesis; 0 as in 5.5)", nonnegative),
+    "robot.friction_omega": Field("N m s", "viscous friction on omega (not in the thesis; 0 as in 5.5)",
+                                  nonnegative),
 }
 
 
 def configured_reference(cfg: dict, t):
-    """(4.46)/(5.6) from the ``reference`` table {speed > 0, phase}: p_r, z_r at (symbolic) time t."""
+    """(4.46)/(5.6) from the ``reference`` table {speed, phase} (checked by :data:`FIELDS`): p_r, z_r at
+    (symbolic) time t."""
     ref = cfg["reference"]
-    return sine_reference(t, validate.positive("reference.speed", ref["speed"]),
-                     validate.number("reference.phase", ref["phase"]))
+    return sine_reference(t, float(ref["speed"]), float(ref["phase"]))
 
 
 def gain_condition(factor: float, label: str):
