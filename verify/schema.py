@@ -10,6 +10,7 @@ check once, at the boundary, and returns the parameters as a :class:`Config`.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -65,9 +66,12 @@ def flag(key: str, value) -> None:
 
 def choice(*allowed: str, what: str = "") -> Check:
     """One of ``allowed``; ``what`` says what they mean."""
+    names = ", ".join(repr(a) for a in allowed)
+    expected = f"one of {names}" if len(allowed) > 2 else " or ".join(repr(a) for a in allowed)
+
     def check(key: str, value) -> None:
-        if value not in allowed:
-            raise InputError(key, f"must be {' or '.join(repr(a) for a in allowed)}{what}; got {value!r}")
+        if isinstance(value, list | dict) or value not in allowed:
+            raise InputError(key, f"must be {expected}{what}; got {value!r}")
     return check
 
 
@@ -78,7 +82,8 @@ def optional(inner: Check) -> Check:
 
 class Config(dict):
     """A scenario's parameters after :func:`parse`: nested tables read by key (``cfg["gains"]["L1"]``)
-    or by attribute (``cfg.gains.L1``)."""
+    or by attribute (``cfg.gains.L1``), read-only; a (deep) copy is a plain document again, to be
+    changed and parsed anew."""
 
     def __getattr__(self, name: str):
         try:
@@ -86,14 +91,32 @@ class Config(dict):
         except KeyError:
             raise AttributeError(name) from None
 
+    def _read_only(self, *args, **kwargs):
+        raise TypeError("a parsed Config is read-only: change a copy (copy.deepcopy) and parse it again")
+
+    __setitem__ = __delitem__ = update = setdefault = pop = popitem = clear = _read_only
+
+    def __deepcopy__(self, memo) -> dict:
+        return copy.deepcopy(plain(self), memo)
+
+    def __reduce__(self):   # pickled (to report workers) as the parsed document it is
+        return _config, (plain(self),)
+
+
+def plain(value):
+    """``value`` with every Config turned back into a dict."""
+    return {k: plain(v) for k, v in value.items()} if isinstance(value, dict) else value
+
 
 def _config(value):
     return Config({k: _config(v) for k, v in value.items()}) if isinstance(value, dict) else value
 
 
 def parse(cfg: dict, fields: dict[str, Field]) -> Config:
-    """Run every field's check on the resolved parameters ``cfg`` (the boundary: each key is checked
-    here once, by its dotted name) and return them as a :class:`Config`."""
+    """Run every field's check on the resolved parameters ``cfg`` and return them as a
+    :class:`Config`; a Config is returned as it is (its keys were checked at its boundary)."""
+    if isinstance(cfg, Config):
+        return cfg
     for key, f in fields.items():
         if f.check is None:
             continue

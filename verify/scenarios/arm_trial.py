@@ -23,8 +23,8 @@ from ricl.ocp.errors import InputError
 from ricl.ocp.force_field import RadialField, Wall
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.ocp.trajectory import PARAMETRISATIONS, reference_path, task_path
-from ricl.verify import config
-from ricl.verify.schema import RUN, Field
+from ricl.verify import config, schema
+from ricl.verify.schema import RUN, Field, choice, nonnegative, positive, vector
 
 
 @dataclass
@@ -236,34 +236,35 @@ TRIAL_SCHEMA = {
 #: what each key of the trial means (:mod:`ricl.verify.schema`)
 TRIAL_FIELDS = {
     "dt": RUN["dt"], "seed": RUN["seed"],
-    "arm": Field(None, "the arm's parameter set: 'table-3.1', 'table-3.2' or 'chapter-2'"),
-    "q0": Field("rad", "initial joint angles [q1, q2]; positions are relative to the end effector there"),
-    "environment": Field(None, "'field' (the radial force field (3.49)) or 'wall' (a one-sided spring, 3.5)"),
+    "arm": Field(None, "the arm's parameter set: 'table-3.1', 'table-3.2' or 'chapter-2'", choice(*NAMED)),
+    "q0": Field("rad", "initial joint angles [q1, q2]; positions are relative to the end effector there", vector(2)),
+    "environment": Field(None, "'field' (the radial force field (3.49)) or 'wall' (a one-sided spring, 3.5)",
+                         choice("field", "wall", what=" ((3.49), or the wall of 3.5)")),
     "field.center": Field("m", "centre of the force field (3.49), relative to the start"),
     "field.radius": Field("m", "radius r_0 of the force field (3.49)"),
     "field.stiffness": Field("N/m", "stiffness K_E of the force field (3.49)"),
     "wall.position": Field("m", "the wall's position along the task's axis, relative to the start"),
     "wall.stiffness": Field("N/m", "the wall's stiffness"),
     "parametrisation": Field(None, "the reference x_r(theta): 'quadratic' (Bezier, (3.45)-(3.46)) or "
-                                   "'minimum-jerk' (3.50)"),
+                                   "'minimum-jerk' (3.50)", choice(*PARAMETRISATIONS)),
     "weights.Q": Field("1", "weight of the tracking error in the cost (3.9) (a scalar is that multiple of I)"),
     "weights.R": Field("1", "weight of the interaction force in the cost (3.9)"),
-    "task.start": Field("m", "the task's start point, relative to the start"),
-    "task.end": Field("m", "the task's end point"),
-    "task.duration": Field("s", "the task's duration (one trial)"),
+    "task.start": Field("m", "the task's start point, relative to the start", vector(2)),
+    "task.end": Field("m", "the task's end point", vector(2)),
+    "task.duration": Field("s", "the task's duration (one trial)", positive),
     "impedance.M_D": Field("kg", "target inertia M_D of the impedance model (3.25)"),
     "impedance.C_D": Field("N s/m", "target damping C_D of (3.25)"),
     "impedance.G_D": Field("N/m", "target stiffness G_D of (3.25)"),
     "impedance.K": Field("N s/m", "feedback gain K of (3.34)"),
     "impedance.Gamma_psi": Field("1", "adaptation gain of Psi_hat in (3.35)"),
-    "psi_hat0_scale": Field("1", "Psi_hat(0) = psi_hat0_scale Psi at every trial"),
+    "psi_hat0_scale": Field("1", "Psi_hat(0) = psi_hat0_scale Psi at every trial", nonnegative),
 }
 
 
 def setup(cfg: dict) -> TrialSetup:
-    """The :class:`TrialSetup` of a resolved configuration (the keys of :data:`TRIAL_SCHEMA`)."""
-    if cfg["arm"] not in NAMED:
-        raise InputError("arm", f"must be one of {', '.join(NAMED)}; got {cfg['arm']!r}")
+    """The :class:`TrialSetup` of a resolved configuration (the keys of :data:`TRIAL_SCHEMA`, parsed by
+    :data:`TRIAL_FIELDS` unless they already are)."""
+    cfg = schema.parse(cfg, TRIAL_FIELDS)
     arm = TwoLinkArm(NAMED[cfg["arm"]])
     for table, env in (("field", "wall"), ("wall", "field")):   # the other environment's keys would be ignored
         if cfg["environment"] == env and cfg.get(table, TRIAL_SCHEMA[table]) != TRIAL_SCHEMA[table]:
@@ -272,37 +273,24 @@ def setup(cfg: dict) -> TrialSetup:
     if cfg["environment"] == "field":
         f = cfg["field"]
         env = RadialField(f["center"], f["radius"], f["stiffness"])
-    elif cfg["environment"] == "wall":
+    else:
         w = cfg["wall"]
         env = Wall(w["position"], w["stiffness"])   # (checked by Wall, by these names)
-    else:
-        raise InputError("environment", f"must be 'field' (3.49) or 'wall' (3.5); got {cfg['environment']!r}")
-    if cfg["parametrisation"] not in PARAMETRISATIONS:
-        raise InputError("parametrisation", f"must be one of {', '.join(PARAMETRISATIONS)}; "
-                         f"got {cfg['parametrisation']!r}")
     imp = cfg["impedance"]
     with config.within("impedance", imp):
         g = gains(imp["M_D"], imp["C_D"], imp["G_D"], imp["K"], imp["Gamma_psi"])
     task = cfg["task"]
     Q = validate.positive_semidefinite("weights.Q", validate.square("weights.Q", cfg["weights"]["Q"], 2))
     R = validate.positive_definite("weights.R", validate.square("weights.R", cfg["weights"]["R"], 2))
-    q0 = validate.vector("q0", cfg["q0"], 2)
+    q0 = np.asarray(cfg["q0"], float)
     sv = np.linalg.svd(np.asarray(arm.jacobian(q0)), compute_uv=False)[-1]
     if sv < SINGULAR * (arm.params.l1 + arm.params.l2):
         raise InputError("q0", f"{q0.tolist()} is (nearly) singular: sigma_min(J) = {sv:.3g} m, needs >= "
                          f"{SINGULAR * (arm.params.l1 + arm.params.l2):.3g} m (bend the elbow: |sin q2| > 0)")
-    scale = validate.positive("psi_hat0_scale", cfg["psi_hat0_scale"], allow_zero=True)
-    return TrialSetup(arm, env, g, q0, validate.vector("task.start", task["start"], 2),
-                      validate.vector("task.end", task["end"], 2),
-                      _duration(task["duration"], cfg["dt"]), Q, R, cfg["parametrisation"],
-                      scale * arm.psi, validate.positive("dt", cfg["dt"]))
-
-
-def _duration(duration, dt) -> float:
-    """task.duration, checked to span at least one and at most validate.MAX_STEPS steps of dt."""
-    d = validate.positive("task.duration", duration)
-    validate.steps("task.duration", d, validate.positive("dt", dt))
-    return d
+    dt, duration = float(cfg["dt"]), float(task["duration"])
+    validate.steps("task.duration", duration, dt)   # at least one and at most validate.MAX_STEPS steps
+    return TrialSetup(arm, env, g, q0, np.asarray(task["start"], float), np.asarray(task["end"], float), duration, Q,
+                      R, cfg["parametrisation"], float(cfg["psi_hat0_scale"]) * arm.psi, dt)
 
 
 SINGULAR = 0.05  # sigma_min(J) / (l1 + l2) below this: J is treated as (near-)singular

@@ -23,10 +23,10 @@ from ricl.ocp.errors import InputError
 from ricl.ocp.native import NativeFunction
 from ricl.ocp.simulate import Trace, rk4_step
 from ricl.ocp.trajectory import quadratic_reference
-from ricl.verify import config
+from ricl.verify import config, schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import arm_trial, cbf
-from ricl.verify.schema import Field, pick
+from ricl.verify.schema import Field, flag, pick, vector
 
 SCHEMA = {
     **{k: copy.deepcopy(arm_trial.TRIAL_SCHEMA[k]) for k in ("arm", "q0", "field", "task", "impedance",
@@ -39,9 +39,9 @@ SCHEMA = {
 #: what each key means (:mod:`ricl.verify.schema`)
 FIELDS = {
     **pick(arm_trial.TRIAL_FIELDS, SCHEMA),
-    "theta": Field("m", "the reference parameter theta of the quadratic Bezier reference (3.45)"),
+    "theta": Field("m", "the reference parameter theta of the quadratic Bezier reference (3.45)", vector(2)),
     "workspace": Field(None, "the Cartesian limits: tables {normal, offset [m]}, n' x <= offset"),
-    "filter.enabled": Field(None, "run the second-order CBF filter on the joint torques"),
+    "filter.enabled": Field(None, "run the second-order CBF filter on the joint torques", flag),
     "filter.alpha1": Field("1/s", "first class-K rate of the second-order barrier"),
     "filter.alpha2": Field("1/s", "second class-K rate of the second-order barrier"),
     "filter.tau_max": Field("N m", "joint torque limit |tau_i| <= tau_max"),
@@ -99,11 +99,10 @@ def _functions(st, theta, x_home):
 def run(cfg: dict, *, half_dt: bool = True) -> ArmCbfRun:
     """The filtered closed loop; with ``half_dt`` also its min h at dt/2 (for the ZOH claim)."""
     t0 = time.perf_counter()
+    cfg = schema.parse(cfg, FIELDS)
     st = _setup(cfg)
     fc = cfg["filter"]
-    if not isinstance(fc["enabled"], bool):
-        raise InputError("filter.enabled", f"must be true or false; got {fc['enabled']!r}")
-    theta = validate.vector("theta", cfg["theta"], 2)
+    theta = np.asarray(cfg["theta"], float)
     x_home = np.asarray(st.arm.fk(st.q0)).ravel()
     with config.within("filter", fc):
         filt = ArmWorkspaceFilter(st.arm, _planes(cfg), x_home=x_home, alpha1=fc["alpha1"], alpha2=fc["alpha2"],

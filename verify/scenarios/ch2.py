@@ -20,7 +20,7 @@ from ricl.ocp.errors import InputError
 from ricl.ocp.interaction import InteractionProblem
 from ricl.ocp.riccati import CareSolution, kleinman, solve_care
 from ricl.ocp.simulate import Trace
-from ricl.verify import adp_world, interaction_input
+from ricl.verify import adp_world, interaction_input, schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.schema import RUN
 
@@ -63,9 +63,10 @@ def rel_error(K, K_star) -> float:
 def run(cfg: dict) -> Ch2Run:
     """Run the three phases of section 2.3.1 on the configuration ``cfg`` (see SCHEMA)."""
     t_start = time.perf_counter()
-    pr = interaction_input.problem(cfg)
+    cfg = schema.parse(cfg, FIELDS)
+    pr = interaction_input.problem(cfg)   # the environment, reference and weights as typed objects
     settings = interaction_input.adp_settings(cfg)
-    horizon = validate.positive("horizon", cfg["horizon"])
+    horizon = float(cfg["horizon"])
     t_explore = adp_world.explore_time(pr, settings)
     if horizon <= t_explore:
         raise InputError("horizon", f"must be > the exploration time {t_explore:g} s, got {cfg['horizon']}")

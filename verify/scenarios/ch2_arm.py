@@ -21,14 +21,14 @@ import numpy as np
 from ricl.controllers import adp
 from ricl.controllers.exploration import exploration
 from ricl.controllers.slotine_li import SlotineLiGains, law
-from ricl.ocp import validate
 from ricl.ocp.arm import NAMED, TwoLinkArm
 from ricl.ocp.errors import InputError, NumericalError
 from ricl.ocp.riccati import solve_care
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
+from ricl.verify import schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import ch2
-from ricl.verify.schema import Field
+from ricl.verify.schema import Field, choice, nonnegative, positive, vector
 
 SCHEMA = {**ch2.SCHEMA, "arm": "chapter-2", "q0": [float(-np.pi / 3), float(2 * np.pi / 3)],
           "inner": {"Lambda_q": 20.0, "K_D": 2.0, "Gamma": 0.05, "psi_hat0_scale": 0.5},
@@ -37,13 +37,13 @@ SCHEMA = {**ch2.SCHEMA, "arm": "chapter-2", "q0": [float(-np.pi / 3), float(2 * 
 #: what each key means (:mod:`ricl.verify.schema`)
 FIELDS = {
     **ch2.FIELDS,
-    "arm": Field(None, "the arm's parameter set: 'chapter-2' (2.3.1), 'table-3.1' or 'table-3.2'"),
-    "q0": Field("rad", "initial joint angles [q1, q2]"),
+    "arm": Field(None, "the arm's parameter set: 'chapter-2' (2.3.1), 'table-3.1' or 'table-3.2'", choice(*NAMED)),
+    "q0": Field("rad", "initial joint angles [q1, q2]", vector(2)),
     "inner.Lambda_q": Field("1/s", "Lambda of the Slotine-Li inner loop (2.3.1; not stated, ricl's)"),
     "inner.K_D": Field("N m s", "K_D of the Slotine-Li inner loop (not stated, ricl's)"),
     "inner.Gamma": Field("1", "adaptation gain of the Slotine-Li inner loop (not stated, ricl's)"),
-    "inner.psi_hat0_scale": Field("1", "Psi_hat(0) = psi_hat0_scale Psi"),
-    "force_filter": Field("s", "time constant of the second-order filter on the measured force"),
+    "inner.psi_hat0_scale": Field("1", "Psi_hat(0) = psi_hat0_scale Psi", nonnegative),
+    "force_filter": Field("s", "time constant of the second-order filter on the measured force", positive),
 }
 
 
@@ -117,15 +117,14 @@ def _functions(pr, arm: TwoLinkArm, g: SlotineLiGains, q0, tau_f: float):
 
 def run(cfg: dict) -> ArmAdpRun:
     t0 = time.perf_counter()
+    cfg = schema.parse(cfg, FIELDS)
     ideal = ch2.run({k: v for k, v in cfg.items() if k in ch2.SCHEMA})
     pr, settings = ideal.problem, ideal.settings
-    if cfg["arm"] not in NAMED:
-        raise InputError("arm", f"must be one of {', '.join(NAMED)}; got {cfg['arm']!r}")
     arm = TwoLinkArm(NAMED[cfg["arm"]])
     inner = cfg["inner"]
     g = SlotineLiGains.make(inner["Lambda_q"], inner["K_D"], inner["Gamma"])
-    q0 = validate.vector("q0", cfg["q0"], 2)
-    tau_f = validate.positive("force_filter", cfg["force_filter"])
+    q0 = np.asarray(cfg["q0"], float)
+    tau_f = float(cfg["force_filter"])
     ode, sig, n_int = _functions(pr, arm, g, q0, tau_f)
     dt = min(ideal.dt, 0.2 * tau_f)
     sim = Simulator(ode, dt, jit=True)
@@ -133,7 +132,7 @@ def run(cfg: dict) -> ArmAdpRun:
     K0 = ideal.K0
     # initial state: at rest, q_d = q, x_0 = x(0), filtered force = the static contact force
     f_static = -float(np.ravel(pr.environment.G)[0]) * float(pr.x0[0])
-    psi0 = validate.positive("inner.psi_hat0_scale", inner["psi_hat0_scale"], allow_zero=True) * arm.psi
+    psi0 = float(inner["psi_hat0_scale"]) * arm.psi
     s0 = np.concatenate([q0, np.zeros(2), pr.reference.z0, [pr.x0[0], f_static, 0.0], q0, psi0,
                          np.zeros(n_int + 1)])
     per = settings.steps(settings.interval, "interval", dt)

@@ -21,12 +21,13 @@ from ricl.ocp import validate
 from ricl.ocp.errors import InputError, NumericalError
 from ricl.ocp.simulate import Trace
 from ricl.ocp.trial_optimum import Optimum, minimise
+from ricl.verify import schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.properties import arm as arm_properties
 from ricl.verify.scenarios import arm_trial
 from ricl.verify.scenarios.arm_trial import SINGULAR, TRIAL_SCHEMA, ArmTrial, TrialSetup, setup
 from ricl.verify.scenarios.trial_model import TrialModel
-from ricl.verify.schema import Field
+from ricl.verify.schema import Field, choice, integer, optional, positive
 
 LEARNERS = ra.ALL_LEARNERS
 
@@ -42,19 +43,26 @@ SCHEMA = {
     "seed": TRIAL_SCHEMA["seed"],
 }
 
+def _learners(key: str, value) -> None:
+    """compare: a learner's name, or a list of them."""
+    for name in value if isinstance(value, list) else [value]:
+        if name not in LEARNERS:
+            raise InputError(key, f"entries must be among {', '.join(LEARNERS)}; got {name!r}")
+
+
 #: what each key means (:mod:`ricl.verify.schema`)
 FIELDS = {
     **arm_trial.TRIAL_FIELDS,
     "theta0": Field(None, "the first trial's reference parameter theta: the control point [m] of (3.45), or the "
                           "scale [1] of (3.50)"),
-    "trials": Field("1", "closed-loop runs of the learners (Algorithm 1: iterates)"),
-    "learner": Field(None, "the primary learner: 'algorithm1' (the thesis's) or one of ricl's"),
+    "trials": Field("1", "closed-loop runs of the learners (Algorithm 1: iterates)", integer(2)),
+    "learner": Field(None, "the primary learner: 'algorithm1' (the thesis's) or one of ricl's", choice(*LEARNERS)),
     "learner_radius": Field(None, "the model-based learners' initial trust radius, in theta's units (default 40 % of "
-                                  "the task's span)"),
-    "compare": Field(None, "the other learners run against theta*"),
+                                  "the task's span)", optional(positive)),
+    "compare": Field(None, "the other learners run against theta*", _learners),
     "ground_truth.lower": Field(None, "lower corner of the box that seeds the search for theta*, in theta's units"),
     "ground_truth.upper": Field(None, "upper corner of that box"),
-    "ground_truth.grid": Field("1", "grid points per axis of that box"),
+    "ground_truth.grid": Field("1", "grid points per axis of that box", integer(2)),
 }
 
 
@@ -90,7 +98,7 @@ def _radius(cfg: dict, setup: TrialSetup) -> float:
     """The model-based learners' initial trust radius: ``learner_radius``, else 40 % of the task's span
     for a Bezier control point in metres (0.2 m for 3.4.1), 0.2 for the dimensionless minimum-jerk scale."""
     if cfg["learner_radius"] is not None:
-        return validate.positive("learner_radius", cfg["learner_radius"])
+        return float(cfg["learner_radius"])
     if setup.parametrisation != "quadratic":
         return 0.2
     span = float(np.linalg.norm(setup.x_end - setup.x_start))
@@ -109,7 +117,7 @@ def _trials_fit(trials, names: set, m: int) -> int:
     """``trials`` (Algorithm 1's iterates; the others' runs, at least 15), checked before any run
     against the learners' budgets: Algorithm 1's 2 + (trials - 2) 2^m runs and the Bayesian
     and identified-model learners' runs within their limits (:data:`ra.MAX_TRIALS`, :data:`ra.BAYESIAN_MAX_TRIALS`)."""
-    trials = validate.integer("trials", trials, 2)
+    trials = int(trials)
     limits = {}   # learner -> (most trials, why)
     if "algorithm1" in names:   # the largest with _algorithm1_runs <= MAX_TRIALS
         limits["algorithm1"] = ((ra.MAX_TRIALS - 2) // 2**m + 2, f"Algorithm 1 runs 2^m = {2**m} trials an iterate, "
@@ -129,8 +137,8 @@ def _trials_fit(trials, names: set, m: int) -> int:
 def _learn(name: str, trial: ArmTrial, cfg: dict, radius: float | None, seed: int) -> LearnerRun:
     """Algorithm 1 gets 2^m runs per iterate; the model-based learners max(trials, 15) runs in all."""
     t0 = time.perf_counter()
-    theta0 = validate.vector("theta0", cfg["theta0"], trial.setup.n_theta)
-    trials = validate.integer("trials", cfg["trials"], 2)
+    theta0 = np.asarray(cfg["theta0"], float).ravel()   # sized by run()
+    trials = int(cfg["trials"])
     if name == "algorithm1":
         res = ra.learn(name, trial.cost, theta0, _algorithm1_runs(trials, theta0.size))
     elif name == "identified-model":
@@ -143,12 +151,8 @@ def _learn(name: str, trial: ArmTrial, cfg: dict, radius: float | None, seed: in
 
 def run(cfg: dict) -> Ch3Run:
     t0 = time.perf_counter()
-    if cfg["learner"] not in LEARNERS:
-        raise InputError("learner", f"must be one of {', '.join(LEARNERS)}; got {cfg['learner']!r}")
+    cfg = schema.parse(cfg, FIELDS)
     compare = cfg["compare"] if isinstance(cfg["compare"], list) else [cfg["compare"]]
-    for n in compare:
-        if n not in LEARNERS:
-            raise InputError("compare", f"entries must be among {', '.join(LEARNERS)}; got {n!r}")
     trial = ArmTrial(setup(cfg))
     m = trial.setup.n_theta
     try:   # the sizes first: they follow the parametrisation, which a user may just have changed
@@ -157,14 +161,14 @@ def run(cfg: dict) -> Ch3Run:
     except InputError as exc:
         raise InputError(exc.field, f"{exc.message} (theta has {m} component{'s' * (m > 1)} with the "
                          f"{trial.setup.parametrisation} parametrisation)") from None
-    grid = validate.integer("ground_truth.grid", cfg["ground_truth"]["grid"], 2)
+    grid = int(cfg["ground_truth"]["grid"])
     if grid**m > ra.MAX_TRIALS:
         raise InputError("ground_truth.grid", f"{grid} points per axis of the {m}-component theta are {grid**m:.3g} "
                          f"closed-loop runs before BFGS; at most {ra.MAX_TRIALS}")
     _trials_fit(cfg["trials"], {cfg["learner"], *compare}, m)
     models = {cfg["learner"], *compare} - {"algorithm1"}
     radius = _radius(cfg, trial.setup) if models else None   # (Algorithm 1 has no trust radius)
-    seed = validate.integer("seed", cfg["seed"], 0)
+    seed = int(cfg["seed"])
     primary = _learn(cfg["learner"], trial, cfg, radius, seed)
     others = [_learn(n, trial, cfg, radius, seed) for n in compare if n != cfg["learner"]]
     finals = [lr.result.theta for lr in [primary, *others] if np.isfinite(lr.result.V_final)]

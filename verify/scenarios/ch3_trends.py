@@ -17,6 +17,7 @@ import numpy as np
 
 from ricl.ocp import validate
 from ricl.ocp.trial_optimum import minimise
+from ricl.verify import schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import arm_trial, ch3
 from ricl.verify.scenarios.arm_trial import ArmTrial
@@ -84,13 +85,14 @@ def _values(cfg: dict, key: str, allow_zero: bool) -> list[float]:
 
 def run(cfg: dict) -> TrendsRun:
     t0 = time.perf_counter()
+    cfg = schema.parse(cfg, FIELDS)
     ks, qs, rs = (_values(cfg, key, zero) for key, zero in (("stiffness_values", True), ("Q_values", True),
                                                             ("R_values", False)))
     cfg = {**cfg, "stiffness_values": ks, "Q_values": qs, "R_values": rs}   # (the claims read these lists)
     combos = {(k, 1.0, 1.0) for k in ks} | {(110.0, q, 1.0) for q in qs} | {(110.0, 1.0, r) for r in rs}
     gt = cfg["ground_truth"]
     lower, upper = ch3.box(gt, 2)
-    grid = validate.integer("ground_truth.grid", gt["grid"], 2)
+    grid = int(gt["grid"])
     variants = []
     for K_E, Q, R in sorted(combos):
         c = {**copy.deepcopy(cfg), **copy.deepcopy(_FIXED)}
