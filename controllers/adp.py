@@ -94,8 +94,6 @@ class AdpSettings:
         return int(round(k))
 
 
-
-
 @dataclass
 class AdpData:
     """What the robot measured in Step 1 (2.13), one row per interval.
@@ -150,8 +148,6 @@ class AdpResult:
     rank: dict
     diagnostics: dict = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
-
-
 
 
 # -- Step 1: the measurements ---------------------------------------------------------------
@@ -421,7 +417,5 @@ def _diagnose(result: AdpResult, data: AdpData, Q, R, K0, settings: AdpSettings)
         w.append(f"policy evaluation ill-conditioned: cond(Theta) = {d['cond']:.3g} (a reference "
                  "generator U that is very slow, very fast or has close real eigenvalues, or weak "
                  "excitation); errors in the data are amplified up to that factor")
-
-
 
 

@@ -57,7 +57,6 @@ def algorithm1(trial: Callable, theta0, trials: int, *, probe: float = 0.05, eta
     return res
 
 
-
 def rate(eta) -> float:
     """Algorithm 1's rate scale eta, in (0, 2) so that |1 - g sigma| = |1 - eta| < 1 ((3.21)-(3.22))."""
     eta = validate.number("eta", eta)

@@ -43,7 +43,6 @@ class LearningResult:
         return i
 
 
-
 #: the most closed-loop runs one learning may take (each is a whole trial; the thesis uses 10-16)
 MAX_TRIALS = 10_000
 
@@ -52,14 +51,12 @@ MAX_TRIALS = 10_000
 BAYESIAN_MAX_TRIALS = 200
 
 
-
 def budget(trials, most: int = MAX_TRIALS) -> int:
     """The trials budget, an integer in [2, most]."""
     trials = validate.integer("trials", trials, 2)
     if trials > most:
         raise InputError("trials", f"expected at most {most} closed-loop runs for this learner, got {trials}")
     return trials
-
 
 
 def finite(v: float) -> float:

@@ -83,8 +83,6 @@ class CbfRun:
     wall_time_s: float
 
 
-
-
 def _social_config(cfg: dict) -> dict:
     """The chapter-4 social force configuration of the same task."""
     return {"social": cfg["social"], "desired": {"kind": "sine", "speed": cfg["reference"]["speed"]}}

@@ -66,7 +66,6 @@ FIELDS = {
 }
 
 
-
 @dataclass
 class LearnerRun:
     name: str
@@ -90,8 +89,6 @@ class Ch3Run:
     @property
     def gap(self) -> float:
         return gap(self.primary.result.V_final, self.optimum.V)
-
-
 
 
 def _radius(cfg: dict, setup: TrialSetup) -> float:
@@ -182,8 +179,6 @@ def run(cfg: dict) -> Ch3Run:
     props = arm_properties.evaluate(trial.setup.arm)
     return Ch3Run(cfg, trial, primary, others, opt, traces, _run_tagged(trial, opt.theta), props,
                   time.perf_counter() - t0)
-
-
 
 
 def box(gt: dict, n: int) -> tuple[np.ndarray, np.ndarray]:

@@ -62,8 +62,6 @@ class Ch4Run:
     wall_time_s: float
 
 
-
-
 def robot_terms(cfg, t, s_robot, p_r, z_r, ref_state=None, ref_state_dot=None):
     """Kinematic + dynamic control of the robot tracking the reference pose p_r, z_r.
 
@@ -167,8 +165,6 @@ def summary(r: Ch4Run) -> dict:
 
 def trace(r: Ch4Run) -> Trace:
     return r.trace
-
-
 
 
 def _is_saturated(r: Ch4Run) -> str | None:

@@ -62,8 +62,6 @@ class SocialRun:
     wall_time_s: float
 
 
-
-
 def desired(cfg, humans, t):
     d = cfg["desired"]
     if d["kind"] == "sine":

@@ -82,8 +82,6 @@ def loop_functions(cfg, humans):
     return ca.Function("ch5k_loop", [t, s, w, par], [rhs], names, ["sdot"]), sig, kg
 
 
-
-
 def run(cfg: dict) -> Ch5Run:
     t0 = time.perf_counter()
     cfg = schema.parse(cfg, FIELDS)
@@ -101,8 +99,6 @@ def run(cfg: dict) -> Ch5Run:
         tr.signals[key] = np.asarray(tr.signals[key]).reshape(tr.t.size, -1)
     rho = kinematic.rho_condition(kg.L1, kg.L2, kg.L3)
     return Ch5Run(cfg, humans, tr, rho, time.perf_counter() - t0)
-
-
 
 
 def summary(r: Ch5Run) -> dict:
