@@ -67,7 +67,9 @@ def factorise(K_C: np.ndarray, K_G: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     _, S = np.linalg.eigh(K_C + np.pi * K_G)
     kc, kg = np.diag(S.T @ K_C @ S), np.diag(S.T @ K_G @ S)
     disc = kc**2 - 4 * kg
-    bad = np.where((disc < -1e-12) | (kc <= 0) | (kg <= 0))[0]
+    with np.errstate(all="ignore"):   # k_c^2 >= 4 k_g judged as k_c / sqrt(k_g) >= 2: free of the scale
+        ratio = np.where(kg > 0, kc / np.sqrt(np.abs(kg)), np.inf)
+    bad = np.where((ratio < 2 * (1 - 1e-12)) | (kc <= 0) | (kg <= 0))[0]
     if bad.size:
         i = int(bad[0])
         raise InputError("gains", f"Lambda + Gamma = K_C, Lambda Gamma = K_G has no positive definite solution: "

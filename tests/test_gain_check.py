@@ -27,7 +27,9 @@ def test_chapter4_gains_fail_the_printed_condition_and_pass_the_proofs():
     # rho(sigma) = min(2 (L1 - 0.5 L3^2/sigma), 2 (L2 - 0.5 sigma)) is maximal where the two meet
     s = out["sigma_best"]
     assert 2 * (10 - 200 / s) == pytest.approx(2 * (20 - 0.5 * s), rel=1e-9) == pytest.approx(out["rho"], rel=1e-9)
-    assert not out["holds"] and "note" in out
+    # the printed (4.34) is a finding about the thesis, not a failure of the gains: the proof needs (4.33)
+    assert c["gains-4.34"]["kind"] == "finding" and c["gains-4.33"]["kind"] == "required"
+    assert out["holds"] and "typo" in out["note"]
 
 
 def test_scalar_kinematic_condition_matches_its_closed_form():
@@ -130,25 +132,29 @@ def test_bad_input_names_the_field(doc, field):
 
 def test_cli_exit_codes_and_json(tmp_path):
     f = tmp_path / "sat.toml"
-    f.write_text('controller = "saturated-kinematic"\n[gains]\nL1 = 10\nL2 = 20\nL3 = 20\n')
+    # L3 = 30 fails the proof's (4.33) too (0.25 L3^2 = 225 > L1 L2 = 200): exit 1
+    f.write_text('controller = "saturated-kinematic"\n[gains]\nL1 = 10\nL2 = 20\nL3 = 30\n')
     r = subprocess.run([sys.executable, "-m", "ricl", "check", str(f), "--json"], capture_output=True, text=True)
     assert r.returncode == 1 and json.loads(r.stdout)["controller"] == "saturated-kinematic"
+    r = subprocess.run([sys.executable, "-m", "ricl", "check", str(f), "--set", "gains.L3=20"],
+                       capture_output=True, text=True)   # (4.33) holds, the printed (4.34) does not: a finding
+    assert r.returncode == 0 and "every condition the proofs need holds (1 finding" in r.stdout
     r = subprocess.run([sys.executable, "-m", "ricl", "check", str(f), "--set", "gains.L3=10"],
                        capture_output=True, text=True)
-    assert r.returncode == 0 and "every condition holds" in r.stdout
+    assert r.returncode == 0 and "finding" not in r.stdout
     r = subprocess.run([sys.executable, "-m", "ricl", "check", str(f), "--set", "gains.L4=1"],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "gains.L4" in r.stderr and "Traceback" not in r.stderr
 
 
-GAIN_FILES = {"ch3-adaptive-impedance": True, "ch3-reference-adaptation": True, "ch4-saturated-kinematic": False,
+GAIN_FILES = {"ch3-adaptive-impedance": True, "ch3-reference-adaptation": True, "ch4-saturated-kinematic": True,
               "ch4-robust-dynamic": True, "ch5-blf-kinematic": True, "ch5-neural-dynamic": True,
               "broken-impedance": False}
 
 
 @pytest.mark.parametrize("name", sorted(GAIN_FILES))
 def test_shipped_gain_files(name):
-    # the thesis's gains of chapters 3-5: all hold except (4.34) as printed; the broken file fails (3.26)
+    # the thesis's gains of chapters 3-5 all hold ((4.34) as printed is a finding); the broken file fails (3.26)
     from pathlib import Path
 
     from ricl.verify import config
@@ -170,3 +176,60 @@ def test_a_non_finite_K0_is_named():
     assert e.value.field == "gains.K0" and "finite" in e.value.message
     doc["gains"]["K0"] = [-1.0, -1.0, 1.0]   # a flat row for the single input
     assert check(doc)["conditions"][0]["id"] == "K0-stabilising"
+
+
+# -- strict conditions fail at equality; non-strict ones hold there (one test per kind of condition) ----------
+ADAPTIVE = {"M_D": 0.1, "C_D": 0.7, "G_D": 1.0, "K": 5.0, "Gamma_psi": 0.1}
+NEURAL = {"k_a": [0.15, 0.25]}
+
+
+@pytest.mark.parametrize("controller, gains, state, condition, holds", [
+    # scalar > 0: zero and negative zero fail
+    ("saturated-kinematic", {**THESIS_4_46, "chi": 0.0}, {}, "chi-positive", False),
+    ("saturated-kinematic", {**THESIS_4_46, "chi": -0.0}, {}, "chi-positive", False),
+    ("saturated-kinematic", {**THESIS_4_46, "chi": 1e-300}, {}, "chi-positive", True),
+    ("neural-dynamic", {**NEURAL, "Gamma": 0.0}, {}, "Gamma-positive", False),
+    ("neural-dynamic", {**NEURAL, "Gamma": 0.0}, {}, "rho2-positive", False),
+    # positive definite: a zero eigenvalue fails, also relative to the matrix's scale
+    ("adaptive-impedance", {**ADAPTIVE, "K": 0.0}, {}, "K-positive-definite", False),
+    ("adaptive-impedance", {**ADAPTIVE, "K": [[1e6, 0.0], [0.0, 1e-7]]}, {}, "K-positive-definite", False),
+    ("adaptive-impedance", {**ADAPTIVE, "K": [[1e6, 0.0], [0.0, 1e-3]]}, {}, "K-positive-definite", True),
+    ("adaptive-impedance", {**ADAPTIVE, "Gamma_psi": 0.0}, {}, "Gamma_psi-positive-definite", False),
+    # k_c^2 >= 4 k_g: a critically damped target holds, a slightly under-damped one fails, at any scale
+    ("adaptive-impedance", {**ADAPTIVE, "M_D": 1.0, "C_D": 2.0, "G_D": 1.0}, {}, "factorisation", True),
+    ("adaptive-impedance", {**ADAPTIVE, "M_D": 1.0, "C_D": 1.999, "G_D": 1.0}, {}, "factorisation", False),
+    ("adaptive-impedance", {**ADAPTIVE, "M_D": 1e300}, {}, "factorisation", False),
+    # |1 - eta| < 1: eta = 2 and eta = 0 fail
+    ("reference-adaptation", {"eta": 2.0}, {}, "rate-algorithm1", False),
+    ("reference-adaptation", {"eta": 0.0}, {}, "rate-algorithm1", False),
+    # |z_i(0)| < k_a,i: at the limit it fails
+    ("neural-dynamic", NEURAL, {"z0": [0.15, 0.0]}, "precondition-z0", False),
+    # g(xi(0)) > 0: on the zone's boundary it fails
+    ("blf-kinematic", {"humans": [{"center": [1.0, 0.0], "radius": 1.0}]}, {"initial_pose": [0.0, 0.0, 0.0]},
+     "precondition-g0-human0", False),
+])
+def test_condition_boundary(controller, gains, state, condition, holds):
+    out = check({"controller": controller, "gains": gains, "state": state})
+    c = _by_id(out)[condition]
+    assert c["holds"] is holds, c
+    if not holds:
+        assert out["holds"] is False
+
+
+def test_rank_intervals_hold_at_equality():
+    """(2.11) needs as many intervals as unknowns: exactly that many is enough (non-strict)."""
+    doc = {"controller": "impedance-adaptation", "gains": {"explore_time": 0.5, "interval": 0.1},
+           "environment": {"kind": "damping-stiffness", "C": 1.0, "G": 1.0},
+           "reference": {"U": -0.5, "V": 1.0, "z0": 0.2}, "weights": {"Q2": 1.0, "R": 1.0}}
+    c = _by_id(check(doc))["rank-intervals"]
+    assert c["margin"] == 0 and c["holds"]          # p = 2, q = 1: 3 + 2 = 5 unknowns, 5 intervals
+    doc["gains"]["explore_time"] = 0.4
+    assert not _by_id(check(doc))["rank-intervals"]["holds"]
+
+
+def test_overflowing_gains_are_refused_by_name():
+    with pytest.raises(InputError, match="gains.M_D"):
+        check({"controller": "adaptive-impedance", "gains": {**ADAPTIVE, "M_D": 1e308}})
+    with pytest.raises(InputError, match="gains.K"):
+        huge = [[1.7e308, 1.7e308], [1.7e308, 1.7e308]]
+        check({"controller": "adaptive-impedance", "gains": {**ADAPTIVE, "K": huge}})

@@ -117,12 +117,14 @@ def cmd_check(args) -> int:
         config.apply_set(doc, assignment)
     out = gain_check.check(doc)
     width = max(len(c["id"]) for c in out["conditions"]) if out["conditions"] else 10
-    headline = "every condition holds" if out["holds"] else "a condition FAILS"
+    findings = [c for c in out["conditions"] if c["kind"] == "finding" and not c["holds"]]
+    headline = ("every condition the proofs need holds" if out["holds"] else "a condition FAILS") + (
+        f" ({len(findings)} finding{'s' * (len(findings) > 1)} about the thesis's printed form)" if findings else "")
     lines = [f"{out['controller']}: " + (headline if out["conditions"] else "no condition to check")]
     for c in out["conditions"]:
         margin = "-" if c["margin"] is None else f"{c['margin']:.4g}"
-        verdict = "pass" if c["holds"] else "FAIL"
-        lines.append(f"  {verdict}  {c['id']:<{width}}  {c['equations']:<22} margin {margin:>10}  {c['detail']}")
+        verdict = "pass" if c["holds"] else ("finding" if c["kind"] == "finding" else "FAIL")
+        lines.append(f"  {verdict:<7}  {c['id']:<{width}}  {c['equations']:<22} margin {margin:>10}  {c['detail']}")
     for key in ("sigma_interval", "sigma_best", "rho", "note"):
         if out.get(key) is not None:
             lines.append(f"  {key} = {out[key]}")

@@ -5,7 +5,12 @@ Input (TOML/JSON): ``controller`` (a name from ``ricl.controllers.available()``)
 with that controller's parameter names (a scalar stands for kI wherever the thesis writes kI),
 and, where a condition needs them, ``[state]`` (``initial_pose``, ``z0``) and the
 ``[environment]``, ``[reference]``, ``[weights]`` tables of ``ricl adp`` (impedance adaptation).
-Each condition: ``{id, equations, holds, margin, detail}`` (margin >= 0 when it holds).
+Each condition: ``{id, equations, holds, margin, detail, kind}``. A strict inequality (x > 0, a
+positive definite matrix) holds only when its margin is > 0, so it fails at equality; a non-strict
+one (x >= 0) when the margin is >= 0. Positive definiteness is judged relative to the matrix's scale,
+and numbers that overflow or underflow double precision are refused by name. ``kind`` is
+``required`` (a condition the proof needs: any failure fails the check) or ``finding`` (the thesis's
+printed form of a condition where it differs from what its proof needs: reported, never failing).
 """
 
 from __future__ import annotations
@@ -22,6 +27,10 @@ from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 from ricl.verify import config
 
+#: a matrix is positive definite when lambda_min > PD_RTOL * max |lambda|
+PD_RTOL = 1e-12
+KINDS = ("required", "finding")
+
 
 @dataclass
 class Condition:
@@ -30,6 +39,7 @@ class Condition:
     holds: bool
     margin: float | None
     detail: str
+    kind: str = "required"
 
     def as_dict(self) -> dict:
         d = asdict(self)
@@ -37,12 +47,17 @@ class Condition:
         return d
 
 
-def _cond(id_, eq, margin, detail) -> Condition:
-    return Condition(id_, eq, bool(margin >= 0), float(margin), detail)
+def _cond(id_, eq, margin, detail, *, strict: bool = True, kind: str = "required") -> Condition:
+    """A condition with ``margin`` > 0 (``strict``) or >= 0 to hold; a non-finite margin fails."""
+    m = float(margin)
+    holds = bool(np.isfinite(m) and (m > 0 if strict else m >= 0))
+    return Condition(id_, eq, holds, m, detail, kind)
 
 
 def _matrix(name, value, n):
     a = validate.numbers(f"gains.{name}", value)
+    if not np.all(np.isfinite(a)):
+        raise InputError(f"gains.{name}", f"entries must be finite; got {a.tolist()}")
     if a.ndim == 0:
         return float(a) * np.eye(n)
     if a.shape != (n, n):
@@ -50,9 +65,13 @@ def _matrix(name, value, n):
     return a
 
 
-def _min_eig(name, value, n) -> float:
-    a = _matrix(name, value, n)
-    return float(np.linalg.eigvalsh(0.5 * (a + a.T)).min())
+def _pd_margin(name, a) -> float:
+    """lambda_min of the symmetric part, less PD_RTOL times the largest |lambda|: > 0 exactly when the
+    matrix is positive definite relative to its own scale."""
+    lam = np.linalg.eigvalsh(0.5 * a + 0.5 * a.T)   # (halves first: a + a' may overflow)
+    if not np.all(np.isfinite(lam)):
+        raise InputError(f"gains.{name}", "its eigenvalues overflow double precision; scale the gains down")
+    return float(lam.min() - PD_RTOL * np.abs(lam).max())
 
 
 def _positive(id_, eq, name, value, what="> 0") -> Condition:
@@ -61,8 +80,10 @@ def _positive(id_, eq, name, value, what="> 0") -> Condition:
 
 
 def _pd(id_, eq, name, value, n) -> Condition:
-    m = _min_eig(name, value, n)
-    return _cond(id_, eq, m, f"lambda_min({name}) = {m:.4g} (needs > 0)")
+    a = _matrix(name, value, n)
+    m = _pd_margin(name, a)
+    lam_min = float(np.linalg.eigvalsh(0.5 * a + 0.5 * a.T).min())
+    return _cond(id_, eq, m, f"lambda_min({name}) = {lam_min:.4g} (needs > 0, relative to the matrix's scale)")
 
 
 # -- kinematic controllers (4.33)/(4.34), (5.20)/(5.21) ------------------------------------------
@@ -83,14 +104,15 @@ def _kinematic(g: dict, state: dict, blf: bool) -> tuple[list, dict]:
             detail = (f"{label}: no sigma > 0 makes both L1 - {factor:g} sigma^-1 L3'L3 and L2 - {factor:g} sigma I "
                       f"positive definite (best rho = {r['rho']:.4g}); raise L1 or L2 or lower L3 (scalar gains: "
                       f"needs {factor:g}^2 L3^2 < L1 L2)")
-        conds.append(_cond(f"gains-{eq.strip('()')}", eq, r["rho"] if r["holds"] else min(r["rho"], -1e-300), detail))
+        conds.append(_cond(f"gains-{eq.strip('()')}", eq, r["rho"] if r["holds"] else min(r["rho"], -1e-300), detail,
+                           kind="finding" if factor == 1.0 else "required"))
         extra[{1.0: "printed", 0.5: "proof"}[factor]] = r
     proof = extra["proof"]
     out = {"sigma_interval": proof["sigma_interval"], "sigma_best": proof["sigma_best"], "rho": proof["rho"],
            "printed": {k: extra["printed"][k] for k in ("holds", "sigma_interval", "sigma_best", "rho")}}
     if extra["proof"]["holds"] and not extra["printed"]["holds"]:
-        out["note"] = (f"the gains fail {eq_print} as printed but satisfy {eq_proof}, which is what the proof of "
-                       f"V1' <= -rho V1 uses (docs/deviations.md)")
+        out["note"] = (f"the gains fail {eq_print} as printed (a typo of the thesis, reported as a finding) but "
+                       f"satisfy {eq_proof}, which is what the proof of V1' <= -rho V1 uses (docs/deviations.md)")
     if blf:
         conds += _blf_precondition(g, state)
     return conds, out
@@ -122,19 +144,27 @@ def _impedance(g: dict, state: dict) -> tuple[list, dict]:
     M, C, G = (_matrix(k, g[k], 2) for k in ("M_D", "C_D", "G_D"))
     conds = [_pd("M_D-positive-definite", "(3.25)", "M_D", M, 2), _pd("K-positive-definite", "(3.34)", "K", g["K"], 2),
              _pd("Gamma_psi-positive-definite", "(3.35)", "Gamma_psi", g["Gamma_psi"], 5)]
-    K_C, K_G = np.linalg.solve(M, C), np.linalg.solve(M, G)
+    if not conds[0].holds:
+        return conds, {}
+    with np.errstate(all="ignore"):
+        K_C, K_G = np.linalg.solve(M, C), np.linalg.solve(M, G)
+    for label, K in (("K_C = M_D^-1 C_D", K_C), ("K_G = M_D^-1 G_D", K_G)):
+        if not np.all(np.isfinite(K)) or np.any((K != 0) & (np.abs(K) < np.finfo(float).tiny)):
+            raise InputError("gains.M_D", f"{label} over- or underflows double precision (M_D, C_D, G_D differ in "
+                             "scale by more than a double holds); give them in compatible units")
     # scalar-like test of the discriminant along each eigen-direction of K_C (K_C, K_G commuting)
     disc = float(np.min(np.linalg.eigvals(K_C @ K_C - 4 * K_G).real))
     try:
         Lam, Gam = factorise(K_C, K_G)
-        conds.append(_cond("factorisation", "(3.26)", max(disc, 0.0),
-                           f"Lambda + Gamma = K_C, Lambda Gamma = K_G with Lambda = {np.diag(Lam).round(6).tolist()}, "
-                           f"Gamma = {np.diag(Gam).round(6).tolist()} (both positive definite)"))
+        pd = min(_pd_margin("M_D", Lam), _pd_margin("M_D", Gam))
+        conds.append(_cond("factorisation", "(3.26)", max(disc, 0.0) if pd > 0 else min(pd, -1e-300),
+                           f"Lambda + Gamma = K_C, Lambda Gamma = K_G with Lambda = {np.diag(Lam).tolist()}, "
+                           f"Gamma = {np.diag(Gam).tolist()} (needs both positive definite)", strict=False))
         extra = {"Lambda": Lam.tolist(), "Gamma": Gam.tolist()}
     except InputError as e:
         conds.append(_cond("factorisation", "(3.26)", min(disc, -1e-300),
                            f"no positive definite Lambda, Gamma: {str(e).split(': ', 1)[1]} (scalar target: needs "
-                           "C_D^2 >= 4 M_D G_D, an over- or critically damped impedance)"))
+                           "C_D^2 >= 4 M_D G_D, an over- or critically damped impedance)", strict=False))
         extra = {}
     return conds, extra
 
@@ -202,7 +232,7 @@ def _adp(g: dict, state: dict, tables: dict) -> tuple[list, dict]:
     need = p * (p + 1) // 2 + p * q
     explore, interval = float(g.get("explore_time", 2.0)), float(g.get("interval", 0.1))
     have = int(np.floor(explore / interval + 1e-9))
-    conds.append(_cond("rank-intervals", "(2.11)", have - need,
+    conds.append(_cond("rank-intervals", "(2.11)", have - need, strict=False, detail=
                        f"{have} intervals planned (explore_time / interval) for {need} unknowns (p(p+1)/2 + pq with "
                        f"p = {p}, q = {q}); the recorded data's rank is tested again by `ricl adp`"))
     return conds, {"closed_loop_eigenvalues": [[float(v.real), float(v.imag)] for v in lam]}
@@ -281,7 +311,7 @@ def _cbf_unicycle(g: dict, state: dict) -> tuple[list, dict]:
         h = f.qp.constraints(np.asarray(state["initial_pose"], float), 0.0, f.parameters(0.0))[0]
         conds += [_cond(f"precondition-h0-human{i}", "CBF forward invariance", float(hi),
                         f"h(x(0)) = {hi:.4g} m for human {i} (needs >= 0: the look-ahead point outside the inflated "
-                        "zone)") for i, hi in enumerate(h)]
+                        "zone)", strict=False) for i, hi in enumerate(h)]
     return conds, {}
 
 
@@ -345,5 +375,5 @@ def check(doc: dict) -> dict:
         raise
     except (TypeError, ValueError) as exc:   # gains of the right kinds whose shapes do not fit together
         raise InputError("gains", f"values that do not fit together: {exc}") from None
-    return {"controller": name, "holds": all(c.holds for c in conds),
+    return {"controller": name, "holds": all(c.holds for c in conds if c.kind == "required"),
             "conditions": [c.as_dict() for c in conds], **extra}
