@@ -65,5 +65,5 @@ def test_without_zones_the_margins_are_null_and_theorem4_is_not_asserted():
     s = ch5_dynamic.summary(r)
     assert s["min_zone_margin_robot"] is None and s["min_barrier_g"] is None and s["max_velocity_ratio"] < 1
     v = {x.id: x for x in evaluate(ch5_dynamic.CLAIMS, r)}
-    assert v["ch5.theorem4-barrier-dynamic"].verdict == "precondition-failed"
+    assert "ch5.theorem4-barrier-dynamic" not in v   # no zone: the barrier theorem says nothing, it is not listed
     assert v["ch5.theorem5-velocity"].verdict == "holds"

@@ -145,7 +145,7 @@ def test_keepout_claims_hold_on_the_approach_to_the_zone():
 def test_unfiltered_kanayama_enters_the_zone():
     r, v = _verdicts("cbf-keepout", horizon=30.0, **{"filter.enabled": "false"})
     assert cbf.summary(r)["min_zone_margin_robot"] < 0
-    assert v["cbf.keepout"].verdict == "precondition-failed"
+    assert "cbf.keepout" not in v   # no filter: its claims do not apply and are not listed
 
 
 def test_start_inside_a_zone_fails_the_precondition_and_reports_relaxed_steps():

@@ -123,3 +123,36 @@ def test_describe_refuses_an_undescribed_parameter():
         describe({"gains": {"L9": 1.0}}, {})
     with pytest.raises(KeyError, match="without a parameter: \\['dt'\\]"):
         describe({}, {"dt": Field("s", "step")})
+
+
+def _all_claims():
+    from ricl.verify.claims import Claim
+
+    out = {}
+    for name in scenarios.names():
+        for c in scenarios.get(name)._mod().CLAIMS:
+            assert isinstance(c, Claim)
+            out[c.id] = c
+    return out
+
+
+@pytest.mark.parametrize("cid", sorted(_all_claims()))
+def test_every_claim_says_what_kind_of_result_it_is(cid):
+    from ricl.verify.claims import KINDS
+
+    kind = _all_claims()[cid].kind
+    assert callable(kind) or kind in KINDS, kind
+
+
+def test_a_finding_counts_once_and_a_baseline_violation_is_no_failure():
+    from ricl.verify.claims import counts, failing
+
+    v = [{"id": "ch4.gains-4.34", "kind": "finding", "verdict": "violated"},
+         {"id": "ch4.gains-4.34", "kind": "finding", "verdict": "violated"},
+         {"id": "ch4.velocity-limits", "kind": "baseline", "verdict": "violated"},
+         {"id": "ch4.theorem2-bound", "kind": "thesis", "verdict": "violated"},
+         {"id": "ch4.theorem3", "kind": "thesis", "verdict": "holds"}]
+    c = counts(v)
+    assert c["finding"]["violated"] == 1 and c["baseline"]["violated"] == 1
+    assert c["thesis"] == {"holds": 1, "violated": 1, "precondition-failed": 0}
+    assert [failing(x) for x in v] == [False, False, False, True, False]

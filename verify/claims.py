@@ -3,6 +3,17 @@
 A :class:`Claim` names a lemma/theorem/property of the thesis, its equations, the
 precondition under which it is asserted and a check that returns a *margin*: non-negative
 when the asserted inequality holds (within the stated tolerance), negative when it does not.
+
+Each claim says what kind of result it is (:data:`KINDS`):
+
+- ``thesis``: a statement the thesis makes (a property, lemma, theorem, a stated trend);
+- ``finding``: a defect of the thesis's text (a typo, an infeasible bound);
+- ``ricl``: a target of ricl's own (a learner within 1 % of V*, a filter keeping a zone);
+- ``baseline``: a comparison run whose "violation" is the expected result (an unconstrained law);
+- ``consistency``: an identity of ricl's own model (catches bugs; no evidence about the thesis).
+
+A claim whose ``applies`` says it cannot apply to a run (a theorem about a law the run does not use)
+is not evaluated there at all; a precondition that fails on a run it applies to is reported.
 """
 
 from __future__ import annotations
@@ -13,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 VERDICTS = ("holds", "violated", "precondition-failed")
+KINDS = ("thesis", "finding", "ricl", "baseline", "consistency")
 
 
 @dataclass
@@ -25,9 +37,10 @@ class Verdict:
     margin: float | None
     detail: str
     numbers: dict = field(default_factory=dict)
+    kind: str = "thesis"
 
     def as_dict(self) -> dict:
-        return {"id": self.id, "equations": self.equations, "verdict": self.verdict,
+        return {"id": self.id, "equations": self.equations, "kind": self.kind, "verdict": self.verdict,
                 "margin": _finite(self.margin), "detail": self.detail,
                 "numbers": {k: _finite(v) for k, v in self.numbers.items()}}
 
@@ -57,6 +70,9 @@ class Claim:
     statement : what is asserted, in words.  tolerance : the stated tolerance, in words.
     precondition : ``ctx -> str | None``; a string says why the precondition fails.
     check : ``ctx -> Check``.
+    kind : one of :data:`KINDS`, or ``ctx -> kind`` where the run decides (a thesis statement
+        evaluated on an unconstrained baseline is a ``baseline``).
+    applies : ``ctx -> bool``; False: the claim says nothing about this run, which does not list it.
     """
 
     id: str
@@ -65,17 +81,47 @@ class Claim:
     tolerance: str
     check: Callable[[object], Check]
     precondition: Callable[[object], str | None] | None = None
+    kind: str | Callable[[object], str] = "thesis"
+    applies: Callable[[object], bool] | None = None
+
+    def kind_of(self, ctx) -> str:
+        kind = self.kind(ctx) if callable(self.kind) else self.kind
+        if kind not in KINDS:
+            raise ValueError(f"claim {self.id}: kind {kind!r} is not one of {', '.join(KINDS)}")
+        return kind
 
     def evaluate(self, ctx) -> Verdict:
+        kind = self.kind_of(ctx)
         if self.precondition is not None:
             why = self.precondition(ctx)
             if why:
-                return Verdict(self.id, self.equations, "precondition-failed", None, why)
+                return Verdict(self.id, self.equations, "precondition-failed", None, why, kind=kind)
         c = self.check(ctx)
         verdict = "holds" if c.margin >= 0 else "violated"
-        return Verdict(self.id, self.equations, verdict, float(c.margin), c.detail, dict(c.numbers))
+        return Verdict(self.id, self.equations, verdict, float(c.margin), c.detail, dict(c.numbers), kind)
 
 
 def evaluate(claims: list[Claim], ctx) -> list[Verdict]:
-    """Evaluate every claim on ``ctx``."""
-    return [c.evaluate(ctx) for c in claims]
+    """Evaluate every claim that applies to ``ctx``."""
+    return [c.evaluate(ctx) for c in claims if c.applies is None or c.applies(ctx)]
+
+
+def counts(verdicts: list[dict]) -> dict[str, dict[str, int]]:
+    """{kind: {verdict: number}} over verdict dicts; a finding counts once per claim id (where it
+    applies), whatever the number of runs that show it."""
+    out = {k: dict.fromkeys(VERDICTS, 0) for k in KINDS}
+    seen = set()
+    for v in verdicts:
+        if v["kind"] == "finding":
+            if v["id"] in seen:
+                continue
+            seen.add(v["id"])
+        out[v["kind"]][v["verdict"]] += 1
+    return out
+
+
+def failing(verdict: dict) -> bool:
+    """A verdict that is a failure of what it checks: a violated thesis statement, ricl target or
+    consistency identity (a baseline's violation is its expected result, a finding is a defect of
+    the text)."""
+    return verdict["verdict"] == "violated" and verdict["kind"] in ("thesis", "ricl", "consistency")

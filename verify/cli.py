@@ -225,18 +225,20 @@ def cmd_simulate(args) -> int:
 
 def cmd_verify(args) -> int:
     from ricl.verify import scenarios
+    from ricl.verify.claims import failing
 
     sc = scenarios.get(args.name)
     result = sc.run(sc.resolve(args.set))
     verdicts = sc.claims(result)
     out = {"scenario": sc.name, "claims": [v.as_dict() for v in verdicts]}
-    text = "\n".join(f"{v.verdict:<20} {v.id:<18} {v.equations:<16} {v.detail}" for v in verdicts)
+    text = "\n".join(f"{v.verdict:<20} {v.kind:<12} {v.id:<18} {v.equations:<16} {v.detail}" for v in verdicts)
     _print(args, out, text)
-    return 1 if any(v.verdict == "violated" for v in verdicts) else 0
+    return 1 if any(failing(v.as_dict()) for v in verdicts) else 0
 
 
 def cmd_report(args) -> int:
     from ricl.verify import report, scenarios
+    from ricl.verify.claims import failing
 
     if args.only is None:
         names = list(scenarios.SCENARIOS)
@@ -254,9 +256,13 @@ def cmd_report(args) -> int:
     _output_folder(args.out)
     index = report.write(names, args.out, progress=None if args.json else sys.stderr, sweep_samples=args.sweep,
                          workers=args.workers)
-    text = f"report written to {index['path']}: " + ", ".join(f"{k} {v}" for k, v in index["totals"].items())
+    by_kind = index["totals_by_kind"]
+    text = (f"report written to {index['path']}: the thesis's statements " + ", ".join(
+        f"{v} {k}" for k, v in index["totals"].items()) + "; " + ", ".join(
+        f"{kind} {c['holds']} holds, {c['violated']} violated" for kind, c in by_kind.items() if kind != "thesis"))
     _print(args, index, text)
-    return 1 if args.strict and index["totals"].get("violated", 0) else 0
+    failed = any(failing(v) for e in index["scenarios"] for v in e["claims"])
+    return 1 if args.strict and failed else 0
 
 
 # -- entry point ---------------------------------------------------------------------------

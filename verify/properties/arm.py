@@ -70,7 +70,8 @@ def _p3(ctx) -> Check:
 
 
 CLAIMS = [
-    Claim("ch3.property1", "Property 1", "M_R is symmetric positive definite", "1e-9", _p1),
-    Claim("ch3.property2", "Property 2, (3.4)", "2C_R - M_R' is skew-symmetric", "1e-9", _p2),
-    Claim("ch3.property3", "Property 3, (3.5)", "M_R a + C_R b + G_R = Y(a, b, q', q) Psi", "1e-9", _p3),
+    Claim("ch3.property1", "Property 1", "M_R is symmetric positive definite", "1e-9", _p1, kind="consistency"),
+    Claim("ch3.property2", "Property 2, (3.4)", "2C_R - M_R' is skew-symmetric", "1e-9", _p2, kind="consistency"),
+    Claim("ch3.property3", "Property 3, (3.5)", "M_R a + C_R b + G_R = Y(a, b, q', q) Psi", "1e-9", _p3,
+          kind="consistency"),
 ]

@@ -63,8 +63,11 @@ def _k(ctx) -> Check:
 
 
 CLAIMS = [
-    Claim("ch4.property4", "Property 4", "M, C, G + F are bounded (psi_1..psi_4 exist)", "on the sampled box", _p4),
-    Claim("ch4.property5", "Property 5, (4.9)", "M_1 = H'MH is symmetric positive definite", "1e-12", _p5),
-    Claim("ch4.property6", "Property 6, (4.9)", "dM_1/dt - 2 C_1 is skew-symmetric", "1e-12", _p6),
-    Claim("ch4.kanayama-dynamics", "(4.21)-(4.22)", "the derivative of the Kanayama error is (4.22)", "1e-12", _k),
+    Claim("ch4.property4", "Property 4", "M, C, G + F are bounded (psi_1..psi_4 exist)", "on the sampled box", _p4,
+          kind="consistency"),
+    Claim("ch4.property5", "Property 5, (4.9)", "M_1 = H'MH is symmetric positive definite", "1e-12", _p5,
+          kind="consistency"),
+    Claim("ch4.property6", "Property 6, (4.9)", "dM_1/dt - 2 C_1 is skew-symmetric", "1e-12", _p6, kind="consistency"),
+    Claim("ch4.kanayama-dynamics", "(4.21)-(4.22)", "the derivative of the Kanayama error is (4.22)", "1e-12", _k,
+          kind="consistency"),
 ]

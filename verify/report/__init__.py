@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 from ricl.verify import gain_check
+from ricl.verify.claims import counts
 from ricl.verify.jsonout import dumps, plain
 
 
@@ -44,13 +45,14 @@ def _git_revision() -> str:
 
 
 def _md_table(verdicts: list[dict], scenario: str | None = None) -> list[str]:
-    head = "| " + ("scenario | " if scenario is None else "") + "claim | equations | verdict | margin | detail |"
+    head = "| " + ("scenario | " if scenario is None else "") + "claim | kind | equations | verdict | margin | detail |"
     cols = head.count("|") - 1
     lines = [head, "|" + "---|" * cols]
     for v in verdicts:
         margin = "-" if v["margin"] is None else f"{v['margin']:.3g}"
         row = ([v["scenario"]] if scenario is None else []) + [
-            f"`{v['id']}`", v["equations"], f"**{v['verdict']}**", margin, v["detail"].replace("|", "\\|")]
+            f"`{v['id']}`", v["kind"], v["equations"], f"**{v['verdict']}**", margin,
+            v["detail"].replace("|", "\\|")]
         lines.append("| " + " | ".join(row) + " |")
     return lines
 
@@ -66,12 +68,27 @@ def _gain_table(checks: list[dict]) -> list[str]:
     return lines
 
 
+def headline(n_scenarios: int, claims: list[dict], by_kind: dict) -> list[str]:
+    """The front page's count: the thesis's statements by verdict, then each other kind on its own line."""
+    t = by_kind["thesis"]
+    findings = sorted({v["id"] for v in claims if v["kind"] == "finding" and v["verdict"] == "violated"})
+    lines = [f"{n_scenarios} scenarios, {len(claims)} claim evaluations. **The thesis's statements: "
+             + ", ".join(f"{n} {k}" for k, n in t.items()) + ".**", ""]
+    f, r, b, c = (by_kind[k] for k in ("finding", "ricl", "baseline", "consistency"))
+    lines += [f"- findings about the thesis's text (each counted once): {f['violated']} of "
+              f"{sum(f.values())}" + (f" ({', '.join(f'`{i}`' for i in findings)})" if findings else ""),
+              f"- ricl's own targets: {r['holds']} of {sum(r.values())} hold",
+              f"- baselines (their violation is the expected result): shown {b['violated']} of {sum(b.values())}",
+              f"- consistency checks of ricl's own model: {c['holds']} of {sum(c.values())} hold"]
+    return lines
+
+
 def thesis_summary(claims: list[dict]) -> list[dict]:
     """One row per claim id: its equations and how many scenarios gave each verdict."""
     rows: dict[str, dict] = {}
     for v in claims:
-        r = rows.setdefault(v["id"], {"id": v["id"], "equations": v["equations"], "holds": 0, "violated": 0,
-                                      "precondition-failed": 0, "scenarios_violated": []})
+        r = rows.setdefault(v["id"], {"id": v["id"], "equations": v["equations"], "kind": v["kind"], "holds": 0,
+                                      "violated": 0, "precondition-failed": 0, "scenarios_violated": []})
         r[v["verdict"]] += 1
         if v["verdict"] == "violated":
             r["scenarios_violated"].append(v["scenario"])
@@ -176,14 +193,13 @@ def write(names: list[str], out: str | Path, progress=None, sweep_samples: int =
                 finished(fut.result())
     entries = [done[name] for name in names]
     all_claims = [v for e in entries for v in e["claims"]]
-    totals = {k: sum(v["verdict"] == k for v in all_claims) for k in ("holds", "violated", "precondition-failed")}
+    by_kind = counts(all_claims)
+    totals = by_kind["thesis"]
     repro = {"versions": _versions(), "git_revision": _git_revision(),
              "wall_time_s": time.perf_counter() - t_start,
              "scenarios": {e["name"]: {"seed": e["summary"].get("seed"), "dt": e["summary"].get("dt")}
                            for e in entries}}
-    md = ["# ricl verification report", "",
-          f"{len(entries)} scenarios, {len(all_claims)} claim evaluations: "
-          + ", ".join(f"{v} {k}" for k, v in totals.items()) + ".", "",
+    md = ["# ricl verification report", "", *headline(len(entries), all_claims, by_kind), "",
           "Violated and precondition-failed claims are explained in `docs/deviations.md` of the ricl "
           "repository.", "", "## The thesis's claims", "", "| claim | equations | holds | violated | "
           "precondition failed | violated in |", "|---|---|---|---|---|---|"]
@@ -196,8 +212,8 @@ def write(names: list[str], out: str | Path, progress=None, sweep_samples: int =
                   f"({e['wall_time_s']:.1f} s)")
     md += ["", "## Reproducibility", "", "```json", json.dumps(plain(repro), indent=2), "```", ""]
     (out / "index.md").write_text("\n".join(md))
-    index = {"path": str(out / "index.md"), "totals": totals, "thesis_claims": summary_rows, "scenarios": entries,
-             "reproducibility": repro}
+    index = {"path": str(out / "index.md"), "totals": totals, "totals_by_kind": by_kind,
+             "thesis_claims": summary_rows, "scenarios": entries, "reproducibility": repro}
     from ricl.verify.report.html import page
 
     (out / "index.html").write_text(page(index, out))

@@ -204,13 +204,13 @@ SWEEP_VARY = {"theta.0": "uniform(0.2, 0.4)", "workspace.0.offset": "uniform(0.0
 
 CLAIMS = [
     Claim("cbf-arm.workspace", "ricl CBF filter (second order)", "the end effector never crosses a workspace limit",
-          "ZOH: a violation must shrink >= 25 % at dt/2", _workspace, cbf.has_filter),
+          "ZOH: a violation must shrink >= 25 % at dt/2", _workspace, kind="ricl", applies=cbf.has_filter),
     Claim("cbf-arm.commands", "ricl CBF filter", "every returned torque satisfies the CBF rows and the box",
-          "1e-6; relaxed or failed steps violate", cbf.commands_check, cbf.has_filter),
+          "1e-6; relaxed or failed steps violate", cbf.commands_check, kind="ricl", applies=cbf.has_filter),
     Claim("cbf-arm.inactive", "ricl CBF filter", "tau = tau_nom whenever tau_nom already satisfies the constraints",
-          "1e-9", cbf.inactive_check, cbf.has_filter),
+          "1e-9", cbf.inactive_check, kind="ricl", applies=cbf.has_filter),
     Claim("cbf-arm.torque-limits", "ricl CBF filter", "|tau_i| <= tau_max at every step", "exact", _torques,
-          cbf.has_filter),
+          kind="ricl", applies=cbf.has_filter),
 ]
 
 

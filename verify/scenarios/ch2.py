@@ -239,7 +239,7 @@ SWEEP_VARY = {"environment.C": "uniform(0.5, 2.0)", "environment.G": "uniform(0.
 
 CLAIMS = [
     Claim("ch2.riccati", "(2.22)", "the LQR ground truth solves the Riccati equation",
-          "residual and Kleinman cross-check <= 1e-10", _riccati),
+          "residual and Kleinman cross-check <= 1e-10", _riccati, kind="consistency"),
     Claim("ch2.rank", "(2.11)", "the exploration data meet the rank condition", "noise-aware floor", _rank),
     Claim("ch2.stabilising", "(2.9), Remark 5", "every iterate K_k stabilises the environment",
           "max Re(lambda) < 0", _stabilising, _exact_data),
@@ -252,7 +252,7 @@ CLAIMS = [
     Claim("ch2.optimal-cost", "(2.10), (2.22)", "xi0' P xi0 equals the cost integral of the simulated LQR loop",
           "relative 1e-6", _optimal_cost, _tail_small),
     Claim("ricl.adp-warns", "-", "a learned gain off by more than 0.1 % carries a warning backed by a number",
-          "error <= 1e-3 or a warning", _warns),
+          "error <= 1e-3 or a warning", _warns, kind="ricl"),
 ]
 
 

@@ -231,7 +231,7 @@ CLAIMS = [
     Claim("ch2.arm-inner-lyapunov", "[86], (2.3)", "the Slotine-Li Lyapunov function is non-increasing",
           "1e-9 W(0)", _inner_lyapunov),
     Claim("ricl.arm-learning-exact", "(2.12)-(2.14)", "ADP learns K* from the arm's measurements despite the "
-          "inner loop's tracking error", "1e-4", _learning),
+          "inner loop's tracking error", "1e-4", _learning, kind="ricl"),
     Claim("ch2.arm-almost-optimal", "2.3.2", "the arm realises the learned impedance almost exactly: the run's cost "
           "is within 5 % of the ideal inner loop's", "5 %", _almost_optimal),
 ]

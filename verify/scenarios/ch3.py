@@ -347,8 +347,9 @@ def _bounded(r: Ch3Run) -> Check:
                  "Psi_hat bounded; equality at t = 0 where z(0) = 0)", {"ratio": worst})
 
 
-def _is_algorithm1(r: Ch3Run) -> str | None:
-    return None if r.primary.name == "algorithm1" else f"learner is {r.primary.name}, not Algorithm 1"
+def _is_algorithm1(r: Ch3Run) -> bool:
+    """Lemma 1 is about Algorithm 1's iterates: it applies when Algorithm 1 is the primary learner."""
+    return r.primary.name == "algorithm1"
 
 
 def _V_monotone(r: Ch3Run) -> Check:
@@ -382,13 +383,14 @@ def _fragile(opt: Optimum) -> str:
 
 
 def _ran(name: str):
-    def pre(r: Ch3Run) -> str | None:
-        if name not in [x.name for x in [r.primary, *r.others]]:
-            return f"{name} was not run"
-        if r.optimum.V == 0:
-            return "V* = 0 (no weighted tracking error and no force at theta*): a gap relative to V* is undefined"
-        return None
-    return pre
+    """A learner's gap applies where the learner ran."""
+    return lambda r: name in [x.name for x in [r.primary, *r.others]]
+
+
+def _gap_defined(r: Ch3Run) -> str | None:
+    if r.optimum.V == 0:
+        return "V* = 0 (no weighted tracking error and no force at theta*): a gap relative to V* is undefined"
+    return None
 
 
 def gain_documents(cfg: dict) -> list[dict]:
@@ -407,11 +409,11 @@ CLAIMS = [
     Claim("ch3.theorem1-bounded", "(3.36)", "Psi_hat stays bounded: 1/2 Psi~'Gamma Psi~ <= W(0)", "exact",
           _bounded, _nonsingular),
     Claim("ch3.lemma1", "(3.14), (3.20)", "V(theta^j) is non-increasing over Algorithm 1's iterates", "exact",
-          _V_monotone, _is_algorithm1),
+          _V_monotone, applies=_is_algorithm1),
     Claim("ch3.gap", "(3.11), Algorithm 1", "Algorithm 1's final V is within 1 % of V(theta*)", "1 %",
-          _gap_of("algorithm1"), _ran("algorithm1")),
+          _gap_of("algorithm1"), _gap_defined, applies=_ran("algorithm1")),
     *[Claim(f"ricl.gap-{n}", "(3.11)", f"{n}'s final V is within 1 % of V(theta*) in 15 runs", "1 %",
-            _gap_of(n), _ran(n)) for n in LEARNERS[1:]],
+            _gap_of(n), _gap_defined, kind="ricl", applies=_ran(n)) for n in LEARNERS[1:]],
 ]
 
 

@@ -167,12 +167,14 @@ def trace(r: Ch4Run) -> Trace:
     return r.trace
 
 
-def _is_saturated(r: Ch4Run) -> str | None:
-    if r.cfg["controller"] != "saturated":
-        return "the kinematic law is Kanayama's, not (4.26)-(4.30)"
-    if r.cfg["nominal"] != "least-squares":
-        return "the nominal z_0 is Kanayama's law, not (4.30): Theorem 2's derivation does not apply"
-    return None
+def _is_saturated(r: Ch4Run) -> bool:
+    """Theorem 2's bound is derived for (4.26)-(4.30) with the least-squares z_0 of (4.30)."""
+    return r.cfg["controller"] == "saturated" and r.cfg["nominal"] == "least-squares"
+
+
+def _theorem2_kind(r: Ch4Run) -> str:
+    """Convergence under the thesis's law is its statement; under Kanayama's nominal it is ricl's target."""
+    return "thesis" if r.cfg["nominal"] == "least-squares" else "ricl"
 
 
 def _bound(r: Ch4Run) -> Check:
@@ -202,8 +204,9 @@ def _convergence(r: Ch4Run) -> Check:
     return Check(0.01 - q, f"max |e| over the last 10 % of the run / max |e| = {q:.3g} (tolerance 0.01)", {"ratio": q})
 
 
-def _is_dynamic(r: Ch4Run) -> str | None:
-    return None if r.cfg["inner"] == "dynamic" else "perfect inner loop: z = z_c by assumption"
+def _is_dynamic(r: Ch4Run) -> bool:
+    """Theorem 3 is about the dynamic inner loop (a perfect one has z = z_c by assumption)."""
+    return r.cfg["inner"] == "dynamic"
 
 
 def _theorem3(r: Ch4Run) -> Check:
@@ -229,14 +232,15 @@ SWEEP_VARY = {"initial_pose.0": "uniform(-0.7, -0.3)", "initial_pose.1": "unifor
 
 CLAIMS = [
     *unicycle_properties.CLAIMS,
-    *mobile.GAIN_CLAIMS,
+    *mobile.gain_claims(4),
     Claim("ch4.velocity-limits", "(4.24), (4.26)", "|v_c| <= k_1 and |omega_c| <= k_2 at every step",
-          "exact", mobile.velocity_limits),
-    Claim("ch4.theorem2-bound", "(4.33), Theorem 2", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound, _is_saturated),
+          "exact", mobile.velocity_limits, kind=mobile.unconstrained_baseline("thesis")),
+    Claim("ch4.theorem2-bound", "(4.33), Theorem 2", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound,
+          applies=_is_saturated),
     Claim("ch4.theorem2-convergence", "Theorem 2", "the tracking error e converges to 0", "1 % of its peak",
-          _convergence),
+          _convergence, kind=_theorem2_kind, applies=lambda r: r.cfg["controller"] == "saturated"),
     Claim("ch4.theorem3", "(4.39)-(4.40), Theorem 3", "e_z converges to 0 with psi_hat bounded", "1 % of its peak",
-          _theorem3, _is_dynamic),
+          _theorem3, applies=_is_dynamic),
 ]
 
 

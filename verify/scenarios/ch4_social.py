@@ -165,9 +165,12 @@ def trace(r: SocialRun) -> Trace:
     return r.trace
 
 
-def _has_field(r: SocialRun) -> str | None:
-    if not r.humans or r.cfg["social"]["alpha"] == 0:
-        return "alpha = 0 or no humans: there is no field to keep the reference out"
+def _has_field(r: SocialRun) -> bool:
+    """The keep-out claims apply where a field acts: humans and alpha > 0."""
+    return bool(r.humans) and r.cfg["social"]["alpha"] != 0
+
+
+def _starts_outside(r: SocialRun) -> str | None:
     m0 = r.trace.signals["margin_reference"][0]
     if np.any(m0 <= 0):
         return f"the reference starts inside a zone (margin {m0.min():.3g} m)"
@@ -188,10 +191,9 @@ def _keepout(key: str, who: str):
     return check
 
 
-def _enters(r: SocialRun) -> str | None:
-    if not r.humans or r.humans[0].enter_radius is None:
-        return "no human with a zone to enter (field (4.15))"
-    return None
+def _enters(r: SocialRun) -> bool:
+    """Following applies where the first human has a zone to enter (field (4.15))."""
+    return bool(r.humans) and r.humans[0].enter_radius is not None
 
 
 def _approach(r: SocialRun) -> Check:
@@ -209,15 +211,16 @@ gain_documents = ch4.gain_documents
 
 
 CLAIMS = [
-    *mobile.GAIN_CLAIMS,
+    *mobile.gain_claims(4),
     Claim("ch4.reference-keepout", "(4.14), (4.17)", "the social reference xi_r never enters the zone its field keeps "
-          "it out of", "exact (margin >= 0)", _keepout("margin_reference", "reference"), _has_field),
+          "it out of", "exact (margin >= 0)", _keepout("margin_reference", "reference"), _starts_outside,
+          applies=_has_field),
     Claim("ch4.robot-keepout", "Theorems 2-3", "the robot never enters the zone (reported, not assumed)",
-          "exact (margin >= 0)", _keepout("margin_robot", "robot"), _has_field),
+          "exact (margin >= 0)", _keepout("margin_robot", "robot"), _starts_outside, applies=_has_field),
     Claim("ch4.velocity-limits", "(4.24), (4.26)", "|v_c| <= k_1 and |omega_c| <= k_2 at every step",
-          "exact", mobile.velocity_limits),
+          "exact", mobile.velocity_limits, kind=mobile.unconstrained_baseline("thesis")),
     Claim("ch4.follow-approach", "(4.15), 4.4 case 2", "following, the reference settles on the boundary of the zone "
-          "it enters", "5 cm", _approach, _enters),
+          "it enters", "5 cm", _approach, applies=_enters),
 ]
 
 

@@ -111,9 +111,12 @@ def trace(r: Ch5Run) -> Trace:
     return r.trace
 
 
-def _is_blf(r: Ch5Run) -> str | None:
-    if r.cfg["controller"] != "blf":
-        return "Kanayama's law imposes no constraint: Theorem 4 is not asserted (see the summary's margins)"
+def _is_blf(r: Ch5Run) -> bool:
+    """Theorem 4 is about the barrier-Lyapunov law (Kanayama's imposes no constraint)."""
+    return r.cfg["controller"] == "blf"
+
+
+def _assumption1(r: Ch5Run) -> str | None:
     gr = r.trace.signals["g_reference"]
     if gr.size and gr.min() <= 0:
         return f"Assumption 1 fails: the reference enters a zone (min g(xi_r) = {gr.min():.3g})"
@@ -131,7 +134,7 @@ def _barrier(r: Ch5Run) -> Check:
 
 def _decays(r: Ch5Run) -> str | None:
     """Theorem 4's exponential bound needs the gain condition (5.20) to give a rate rho > 0."""
-    why = _is_blf(r)
+    why = _assumption1(r)
     if why is None and not r.rho["rho"] > 0:
         why = (f"the gains meet no sigma of (5.20): the best rate is rho = {r.rho['rho']:.4g} <= 0, so (5.22) "
                "bounds nothing")
@@ -148,8 +151,8 @@ def _bound(r: Ch5Run) -> Check:
                  f"{r.trace.signals['residual_5_17'].max():.3g}", {"worst_excess": float(excess[k])})
 
 
-def _has_humans(r: Ch5Run) -> str | None:
-    return None if r.humans else "no zone"
+def _has_humans(r: Ch5Run) -> bool:
+    return bool(r.humans)
 
 
 def gain_documents(cfg: dict) -> list[dict]:
@@ -163,14 +166,15 @@ SWEEP_VARY = {"initial_pose.0": "uniform(-0.2, 0.2)", "initial_pose.2": "uniform
 
 
 CLAIMS = [
-    *mobile.GAIN_CLAIMS,
+    *mobile.gain_claims(5),
     Claim("ch5.theorem4-barrier", "(5.9), (5.23)-(5.26), Theorem 4", "the robot never reaches a zone: g(xi(t)) > 0",
-          "exact", _barrier, _is_blf),
-    Claim("ch5.theorem4-bound", "(5.20), (5.22)", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound, _decays),
+          "exact", _barrier, _assumption1, applies=_is_blf),
+    Claim("ch5.theorem4-bound", "(5.20), (5.22)", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound, _decays,
+          applies=_is_blf),
     Claim("ch5.velocity-limits", "(5.6), (5.8)", "|v_c| <= k_1 and |omega_c| <= k_2 at every step",
-          "exact", mobile.velocity_limits),
+          "exact", mobile.velocity_limits, kind=mobile.unconstrained_baseline("thesis")),
     Claim("ricl.robot-keepout", "(5.9)", "whatever the controller, the robot stays out of every zone (reported)",
-          "exact (margin >= 0)", mobile.robot_keepout, _has_humans),
+          "exact (margin >= 0)", mobile.robot_keepout, kind=mobile.unconstrained_baseline("ricl"), applies=_has_humans),
 ]
 
 

@@ -75,12 +75,25 @@ def velocity_limits(r) -> Check:
                  f"(limit {kw}) over {zc.shape[0]} steps", {"max_abs_v_c": mv, "max_abs_omega_c": mw})
 
 
-GAIN_CLAIMS = [
-    Claim("ch4.gains-4.34", "(4.34)", "the gains satisfy (4.34) as printed for some sigma", "rho > 0",
-          gain_condition(1.0, "(4.34) as printed")),
-    Claim("ch4.gains-4.33", "(4.33)", "the gains satisfy the conditions (4.33) implies (factor 0.5)", "rho > 0",
-          gain_condition(0.5, "(4.33)")),
-]
+def gain_claims(chapter: int) -> list[Claim]:
+    """The kinematic gain conditions of ``chapter``: the printed form ((4.34) or (5.21)), a finding where
+    it differs from what the proof needs, and the proof's ((4.33) or (5.20)), which Theorems 2 and 4 use.
+    They apply where the chapter's own law runs on the gains (not on a Kanayama twin)."""
+    printed, proof = ("(4.34)", "(4.33)") if chapter == 4 else ("(5.21)", "(5.20)")
+    law = "saturated" if chapter == 4 else "blf"
+    applies = lambda r: r.cfg["controller"] == law   # noqa: E731
+    return [
+        Claim(f"ch{chapter}.gains-{printed.strip('()')}", printed, f"the gains satisfy {printed} as printed for some "
+              "sigma", "rho > 0", gain_condition(1.0, f"{printed} as printed"), kind="finding", applies=applies),
+        Claim(f"ch{chapter}.gains-{proof.strip('()')}", proof, f"the gains satisfy the conditions {proof} implies "
+              "(factor 0.5)", "rho > 0", gain_condition(0.5, proof), applies=applies),
+    ]
+
+
+def unconstrained_baseline(kind: str):
+    """The kind of a claim that is ``kind`` on the chapter's law and a baseline on Kanayama's
+    unconstrained law [77], whose violation is the expected result."""
+    return lambda r: "baseline" if r.cfg.get("controller") == "kanayama" else kind
 
 
 def humans_of(cfg: dict) -> list[Human]:
