@@ -218,7 +218,7 @@ def test_verify_json(capsys):
     assert main(["verify", "ch2-ds-plausible", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     ids = {c["id"] for c in out["claims"]}
-    assert {"ch2.convergence", "ch2.rank", "ch2.monotone", "ch2.optimal-cost"} <= ids
+    assert {"ch2.convergence", "ch2.monotone", "ch2.optimal-cost"} <= ids
     for c in out["claims"]:
         assert set(c) >= {"id", "equations", "verdict", "margin", "detail"}
         assert c["verdict"] in ("holds", "violated", "precondition-failed")

@@ -73,6 +73,7 @@ class Claim:
     kind : one of :data:`KINDS`, or ``ctx -> kind`` where the run decides (a thesis statement
         evaluated on an unconstrained baseline is a ``baseline``).
     applies : ``ctx -> bool``; False: the claim says nothing about this run, which does not list it.
+    strict : the asserted inequality is strict (x > 0, a strict increase): it fails at margin 0.
     """
 
     id: str
@@ -83,6 +84,7 @@ class Claim:
     precondition: Callable[[object], str | None] | None = None
     kind: str | Callable[[object], str] = "thesis"
     applies: Callable[[object], bool] | None = None
+    strict: bool = False
 
     def kind_of(self, ctx) -> str:
         kind = self.kind(ctx) if callable(self.kind) else self.kind
@@ -97,7 +99,7 @@ class Claim:
             if why:
                 return Verdict(self.id, self.equations, "precondition-failed", None, why, kind=kind)
         c = self.check(ctx)
-        verdict = "holds" if c.margin >= 0 else "violated"
+        verdict = "holds" if (c.margin > 0 if self.strict else c.margin >= 0) else "violated"
         return Verdict(self.id, self.equations, verdict, float(c.margin), c.detail, dict(c.numbers), kind)
 
 

@@ -271,12 +271,24 @@ def _invariance(r: CbfRun) -> Check:
                  f"ZOH tolerance dt max|h''|/(2 gamma) = {tol:.2g} m", {"min_h": float(h[k]), "tolerance": tol})
 
 
+def _rows(r) -> tuple[np.ndarray, np.ndarray]:
+    """The CBF rows A u >= b at every recorded step, recomputed from the filter's own expressions (one
+    mapped CasADi call on the recorded states and parameters), independently of what it reported."""
+    tr, qp = r.trace, r.filt.qp
+    N = tr.u.shape[0]
+    out = qp.rows_function.map(N)(np.hstack([tr.x[:N, :qp.n], tr.t[:N, None], tr.signals["filter_p"]]).T).full().T
+    k, m = qp.k, qp.m
+    return out[:, k:k + k * m].reshape(N, m, k).transpose(0, 2, 1), out[:, k + k * m:k + k * m + k]
+
+
 def commands_check(r) -> Check:
-    """Every returned command inside the box and on the safe side of every CBF row (1e-6)."""
-    s, qp = r.trace.signals, r.filt.qp
+    """Every returned command inside the box and on the safe side of every CBF row (1e-6), the rows
+    recomputed at the returned commands."""
+    s, qp, u = r.trace.signals, r.filt.qp, r.trace.u
+    A, b = _rows(r)
     bad = int(np.sum(s["filter_status"] >= STATUS.index("relaxed")))
-    viol = float(s["filter_violation"].max(initial=0.0))
-    box = float(max((r.trace.u - qp.u_max).max(), (qp.u_min - r.trace.u).max(), 0.0))
+    viol = float(max((b - np.einsum("nkm,nm->nk", A, u)).max(initial=0.0), 0.0))
+    box = float(max((u - qp.u_max).max(), (qp.u_min - u).max(), 0.0))
     margin = 1e-6 - max(viol, box) if bad == 0 else -float(np.nanmax(s["filter_slack"]))
     return Check(margin, f"max violation of the CBF rows {viol:.2g}, of the box {box:.2g} (tolerance 1e-6); "
                  f"{bad} steps relaxed or failed (max slack {np.nanmax(s['filter_slack'], initial=0.0):.3g})",
@@ -284,20 +296,15 @@ def commands_check(r) -> Check:
 
 
 def inactive_check(r) -> Check:
-    """Recompute the constraints at every step (one mapped CasADi call on the recorded states and
-    parameters) and compare u with u_nom wherever u_nom already satisfies them."""
+    """u = u_nom wherever u_nom already satisfies the recomputed rows and the box."""
     tr, qp = r.trace, r.filt.qp
-    N = tr.u.shape[0]
-    out = qp.rows_function.map(N)(np.hstack([tr.x[:N, :qp.n], tr.t[:N, None], tr.signals["filter_p"]]).T).full().T
-    k, m = qp.k, qp.m
-    A = out[:, k:k + k * m].reshape(N, m, k).transpose(0, 2, 1)
-    b = out[:, k + k * m:k + k * m + k]
+    A, b = _rows(r)
     un = tr.signals["u_nom"]
     ok = np.all(np.einsum("nkm,nm->nk", A, un) >= b, axis=1) & np.all(un >= qp.u_min, axis=1) & \
         np.all(un <= qp.u_max, axis=1)
     dev = float(np.abs(tr.u[ok] - un[ok]).max(initial=0.0))
-    return Check(1e-9 - dev, f"{int(ok.sum())} of {N} steps had a safe nominal command; max |u - u_nom| there = "
-                 f"{dev:.2g} (tolerance 1e-9)", {"steps": int(ok.sum()), "max_deviation": dev})
+    return Check(1e-9 - dev, f"{int(ok.sum())} of {tr.u.shape[0]} steps had a safe nominal command; max |u - u_nom| "
+                 f"there = {dev:.2g} (tolerance 1e-9)", {"steps": int(ok.sum()), "max_deviation": dev})
 
 
 def gain_documents(cfg: dict) -> list[dict]:

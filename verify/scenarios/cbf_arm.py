@@ -183,9 +183,9 @@ def _workspace(r: ArmCbfRun) -> Check:
 
 
 def _torques(r: ArmCbfRun) -> Check:
-    tau, lim = r.trace.signals["tau"], r.filt.qp.u_max
+    tau, lim = r.trace.signals["tau"], float(r.cfg["filter"]["tau_max"])   # the limit the user set
     m = float((lim - np.abs(tau)).min())
-    return Check(m, f"max |tau| = {np.abs(tau).max():.4g} N m (limit {lim.min():.4g})", {"max_abs_tau": float(
+    return Check(m, f"max |tau| = {np.abs(tau).max():.4g} N m (limit {lim:.4g})", {"max_abs_tau": float(
         np.abs(tau).max())})
 
 

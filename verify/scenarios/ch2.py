@@ -141,13 +141,6 @@ def _riccati(r: Ch2Run) -> Check:
                  {"residual": r.lqr.residual, **{f"crosscheck_{k}": v for k, v in r.lqr.crosscheck.items()}})
 
 
-def _rank(r: Ch2Run) -> Check:
-    k = r.result.rank
-    return Check(k["rank"] - k["required"], f"rank {k['rank']} of required {k['required']} from "
-                 f"{k['intervals']} intervals; smallest normalised singular value {k['sigma_min']:.3g}, "
-                 f"noise floor {k['floor']:.3g}", dict(k))
-
-
 def _stabilising(r: Ch2Run) -> Check:
     Ks = [it.K for it in r.result.iterations] + [r.result.K]
     worst = [float(r.problem.closed_loop_env_eigenvalues(K).real.max()) for K in Ks]
@@ -157,17 +150,19 @@ def _stabilising(r: Ch2Run) -> Check:
 
 
 def _monotone(r: Ch2Run) -> Check:
-    """P_k-1 - P_k >= 0, to 1e-9 ||P*|| plus twice the measured distance of the ADP iterates
-    from the exact (Kleinman) ones: below that the data cannot resolve the ordering."""
+    """P_k-1 - P_k >= 0, to 1e-9 ||P*|| plus twice the measured distance of the ADP iterates from
+    the exact (Kleinman) ones, below which the data cannot resolve the ordering, at most 1e-6 ||P*||
+    (so that iterates far from Kleinman's cannot widen the tolerance to anything)."""
     Ps = [it.P for it in r.result.iterations]
     gap = max(np.linalg.norm(P - Pk) for P, Pk in zip(Ps, r.kleinman_P, strict=False))
-    tol = 1e-9 * np.linalg.norm(r.lqr.P) + 2 * gap
+    scale = np.linalg.norm(r.lqr.P)
+    tol = 1e-9 * scale + min(2 * gap, 1e-6 * scale)
     if len(Ps) < 2:
         return Check(0.0, "single iteration: nothing to compare", {})
     d = [float(np.linalg.eigvalsh(Ps[k - 1] - Ps[k]).min()) for k in range(1, len(Ps))]
     k = int(np.argmin(d)) + 1
     return Check(min(d) + tol, f"min over k of lambda_min(P_k-1 - P_k) = {min(d):.3g} at k = {k} "
-                 f"(tolerance {tol:.2g} = 1e-9 ||P*|| + 2 max_k ||P_k - P_k(Kleinman)||)",
+                 f"(tolerance {tol:.2g} = 1e-9 ||P*|| + min(2 max_k ||P_k - P_k(Kleinman)||, 1e-6 ||P*||))",
                  {"min_decrease": min(d), "worst_k": k, "tolerance": tol})
 
 
@@ -240,11 +235,10 @@ SWEEP_VARY = {"environment.C": "uniform(0.5, 2.0)", "environment.G": "uniform(0.
 CLAIMS = [
     Claim("ch2.riccati", "(2.22)", "the LQR ground truth solves the Riccati equation",
           "residual and Kleinman cross-check <= 1e-10", _riccati, kind="consistency"),
-    Claim("ch2.rank", "(2.11)", "the exploration data meet the rank condition", "noise-aware floor", _rank),
     Claim("ch2.stabilising", "(2.9), Remark 5", "every iterate K_k stabilises the environment",
-          "max Re(lambda) < 0", _stabilising, _exact_data),
+          "max Re(lambda) < 0", _stabilising, _exact_data, strict=True),
     Claim("ch2.monotone", "(2.12)-(2.14)", "P_k is non-increasing (Kleinman's monotonicity)",
-          "1e-9 ||P*|| + twice the ADP-Kleinman distance", _monotone, _exact_data),
+          "1e-9 ||P*|| + twice the ADP-Kleinman distance, at most 1e-6 ||P*||", _monotone, _exact_data),
     Claim("ch2.convergence", "(2.12)-(2.14), (2.20)", "K_k converges to the LQR gain K* of (2.21)",
           "relative error <= 1e-6 within 10 iterations", _convergence, _exact_data),
     Claim("ch2.kleinman", "(2.12)-(2.14)", "ADP iterates equal model-based Kleinman iterates from the same K0",

@@ -352,12 +352,19 @@ def _is_algorithm1(r: Ch3Run) -> bool:
     return r.primary.name == "algorithm1"
 
 
+def _three_iterates(r: Ch3Run) -> str | None:
+    """Lemma 1 compares iterates from theta^1 on (theta^1 is a probe): it needs three."""
+    V = [r.primary.result.V[i] for i in r.primary.result.accepted]
+    if len(V) < 3:
+        notes = "; ".join(r.primary.result.notes[-1:])
+        return f"fewer than three iterates (V = {[float(f'{v:.4g}') for v in V]}): nothing to compare" + (
+            f" ({notes})" if notes else "")
+    return None
+
+
 def _V_monotone(r: Ch3Run) -> Check:
     V = [r.primary.result.V[i] for i in r.primary.result.accepted]
     inc = [V[j + 1] - V[j] for j in range(1, len(V) - 1)]  # from theta^1 on: theta^1 is a probe
-    if not inc:
-        return Check(0.0, f"fewer than three iterates (V = {[float(f'{v:.4g}') for v in V]}): nothing to compare",
-                     {"max_increase": -np.inf, "V": V})
     j = int(np.argmax(inc)) + 1   # inc[k] = V(theta^(k+2)) - V(theta^(k+1))
     return Check(-inc[j - 1], f"max_j V(theta^j+1) - V(theta^j) = {inc[j - 1]:.4g} at j = {j} (V(theta^{j}) = "
                  f"{V[j]:.4g}, V(theta^{j + 1}) = {V[j + 1]:.4g}); over the {len(V)} iterates V went from {V[0]:.4g} "
@@ -409,7 +416,7 @@ CLAIMS = [
     Claim("ch3.theorem1-bounded", "(3.36)", "Psi_hat stays bounded: 1/2 Psi~'Gamma Psi~ <= W(0)", "exact",
           _bounded, _nonsingular),
     Claim("ch3.lemma1", "(3.14), (3.20)", "V(theta^j) is non-increasing over Algorithm 1's iterates", "exact",
-          _V_monotone, applies=_is_algorithm1),
+          _V_monotone, _three_iterates, applies=_is_algorithm1),
     Claim("ch3.gap", "(3.11), Algorithm 1", "Algorithm 1's final V is within 1 % of V(theta*)", "1 %",
           _gap_of("algorithm1"), _gap_defined, applies=_ran("algorithm1")),
     *[Claim(f"ricl.gap-{n}", "(3.11)", f"{n}'s final V is within 1 % of V(theta*) in 15 runs", "1 %",

@@ -163,11 +163,13 @@ def gain_documents(cfg: dict) -> list[dict]:
 
 CLAIMS = [
     Claim("ch3.trend-stiffness", "3.4.2", "the equilibrium paths move toward the field boundary as K_E grows",
-          "strict decrease", _stiffness_trend, _at_least_two("stiffness_values", positive=True)),
+          "strict decrease", _stiffness_trend, _at_least_two("stiffness_values", positive=True), strict=True),
     Claim("ch3.trend-Q", "3.4.3", "the equilibrium actual path moves toward the task path as Q grows",
-          "strict decrease", _weight_trend("Q", "tracking", "smaller tracking error"), _at_least_two("Q_values")),
+          "strict decrease", _weight_trend("Q", "tracking", "smaller tracking error"), _at_least_two("Q_values"),
+          strict=True),
     Claim("ch3.trend-R", "3.4.3", "the equilibrium paths move toward the field boundary as R grows",
-          "strict decrease", _weight_trend("R", "penetration_actual", "less penetration"), _at_least_two("R_values")),
+          "strict decrease", _weight_trend("R", "penetration_actual", "less penetration"), _at_least_two("R_values"),
+          strict=True),
     Claim("ch3.no-field", "3.4.2", "with K_E = 0 the equilibrium reference and actual paths coincide with the task",
           "1 mm", _coincide, _no_field),
 ]

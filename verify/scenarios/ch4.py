@@ -183,8 +183,7 @@ def _bound(r: Ch4Run) -> Check:
     rho = r.rho["rho"]
     if not r.rho["holds"]:
         return Check(-1.0, f"(4.33) admits no sigma with rho > 0 (best {rho:.3g}): no bound to check", {"rho": rho})
-    bound = V1[0] * np.exp(-rho * tr.t)
-    excess = (V1 - bound) / V1[0]
+    bound, excess = mobile.decay_excess(V1, tr.t, rho)
     k = int(np.argmax(excess))
     res = float(tr.signals["residual_4_30"].max())
     detail = (f"V1(t) <= V1(0) e^(-rho t) with rho = {rho:.4g} (sigma = {r.rho['sigma_best']:.4g}, (4.33)): "

@@ -58,7 +58,7 @@ gain_documents = ch4_social.gain_documents
 
 
 CLAIMS = [Claim("ch4.alpha-trend", "4.4, Fig. 4.11", "the reference deviates more from the desired path as alpha grows",
-                "strict increase", _trend)]
+                "strict increase", _trend, strict=True)]
 
 
 def __getattr__(name):

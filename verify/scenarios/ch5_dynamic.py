@@ -217,8 +217,9 @@ def gain_documents(cfg: dict) -> list[dict]:
 
 CLAIMS = [
     Claim("ch5.theorem4-barrier-dynamic", "(5.9), Theorem 4", "the robot stays out of the zone with the real "
-          "inner loop", "exact (every step)", _barrier, applies=lambda r: bool(r.humans)),
-    Claim("ch5.theorem5-velocity", "(5.28), Theorem 5", "|z_i| < k_a,i at every step", "exact (every step)", _velocity),
+          "inner loop", "exact (every step)", _barrier, applies=lambda r: bool(r.humans), strict=True),
+    Claim("ch5.theorem5-velocity", "(5.28), Theorem 5", "|z_i| < k_a,i at every step", "exact (every step)", _velocity,
+          strict=True),
     Claim("ch5.command-limits", "(5.6), (5.8)", "|z_c,i| <= beta k_a,i at every step", "exact (every step)", _command),
     Claim("ch5.theorem5-weights", "(5.51)-(5.57)", "the network weights stay bounded", "factor 2 over the second half",
           _weights),

@@ -144,7 +144,7 @@ def _decays(r: Ch5Run) -> str | None:
 def _bound(r: Ch5Run) -> Check:
     V1, t = r.trace.signals["V1"], r.trace.t
     rho = r.rho["rho"]
-    excess = (V1 - V1[0] * np.exp(-rho * t)) / V1[0]
+    _, excess = mobile.decay_excess(V1, t, rho)
     k = int(np.argmax(excess))
     return Check(-float(excess[k]), f"V1(t) <= V1(0) e^(-rho t), rho = {rho:.4g} ((5.20)): worst excess "
                  f"{excess[k]:.3g} V1(0) at t = {t[k]:.3f} s; max |residual of (5.17)| = "
@@ -168,7 +168,7 @@ SWEEP_VARY = {"initial_pose.0": "uniform(-0.2, 0.2)", "initial_pose.2": "uniform
 CLAIMS = [
     *mobile.gain_claims(5),
     Claim("ch5.theorem4-barrier", "(5.9), (5.23)-(5.26), Theorem 4", "the robot never reaches a zone: g(xi(t)) > 0",
-          "exact", _barrier, _assumption1, applies=_is_blf),
+          "exact", _barrier, _assumption1, applies=_is_blf, strict=True),
     Claim("ch5.theorem4-bound", "(5.20), (5.22)", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound, _decays,
           applies=_is_blf),
     Claim("ch5.velocity-limits", "(5.6), (5.8)", "|v_c| <= k_1 and |omega_c| <= k_2 at every step",

@@ -84,9 +84,10 @@ def gain_claims(chapter: int) -> list[Claim]:
     applies = lambda r: r.cfg["controller"] == law   # noqa: E731
     return [
         Claim(f"ch{chapter}.gains-{printed.strip('()')}", printed, f"the gains satisfy {printed} as printed for some "
-              "sigma", "rho > 0", gain_condition(1.0, f"{printed} as printed"), kind="finding", applies=applies),
+              "sigma", "rho > 0", gain_condition(1.0, f"{printed} as printed"), kind="finding", applies=applies,
+              strict=True),
         Claim(f"ch{chapter}.gains-{proof.strip('()')}", proof, f"the gains satisfy the conditions {proof} implies "
-              "(factor 0.5)", "rho > 0", gain_condition(0.5, proof), applies=applies),
+              "(factor 0.5)", "rho > 0", gain_condition(0.5, proof), applies=applies, strict=True),
     ]
 
 
@@ -94,6 +95,14 @@ def unconstrained_baseline(kind: str):
     """The kind of a claim that is ``kind`` on the chapter's law and a baseline on Kanayama's
     unconstrained law [77], whose violation is the expected result."""
     return lambda r: "baseline" if r.cfg.get("controller") == "kanayama" else kind
+
+
+def decay_excess(V1: np.ndarray, t: np.ndarray, rho: float) -> tuple[np.ndarray, np.ndarray]:
+    """The exponential bound V1(0) e^(-rho t) of Theorems 2 and 4 ((4.33), (5.22)) along a run, and V1's
+    excess over it relative to V1(0) (to the smallest normal number when V1(0) = 0, where the bound
+    asks V1 to stay 0)."""
+    bound = V1[0] * np.exp(-rho * t)
+    return bound, (V1 - bound) / (V1[0] if V1[0] > 0 else np.finfo(float).tiny)
 
 
 def humans_of(cfg: dict) -> list[Human]:

@@ -1,0 +1,336 @@
+"""Every claim can fail: for each claim id, a named fault that the claim exists to catch, injected into a
+short run, turns its verdict to `violated` (a claim no fault can fail is no check)."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass
+from types import SimpleNamespace
+
+import casadi as ca
+import numpy as np
+import pytest
+import scipy.linalg
+
+from ricl.controllers import adp, arm_cbf, impedance, kinematic, slotine_li, unicycle_cbf
+from ricl.controllers import reference_adaptation as ra
+from ricl.controllers.safety_filter import SafetyFilter
+from ricl.ocp import proxemics, unicycle
+from ricl.ocp.arm import TABLE_3_1, TwoLinkArm
+from ricl.ocp.unicycle import Unicycle
+from ricl.verify import adp_world, scenarios
+from ricl.verify.properties import arm as arm_properties
+from ricl.verify.properties import unicycle as unicycle_properties
+from ricl.verify.scenarios import arm_trial, ch2, ch2_arm, ch4, ch4_social
+
+
+@dataclass(frozen=True)
+class Fault:
+    """``what`` the fault is; the ``scenario`` it is injected into, with ``sets`` (the short run the claim
+    holds on) and the fault: a ``patch(monkeypatch)`` that plants it and/or ``fault_sets``."""
+
+    what: str
+    scenario: str
+    sets: tuple = ()
+    patch: Callable | None = None
+    fault_sets: tuple = ()
+
+
+def _care_off(mp):   # P of the Riccati solver 3e-9 off: inside solve_care's refusal, outside the claim's 1e-10
+    solve = scipy.linalg.solve_continuous_are
+    mp.setattr(scipy.linalg, "solve_continuous_are", lambda *a, **k: solve(*a, **k) * (1 + 3e-9))
+
+
+def _lqr_gain_off(mp):   # the "optimal" loop simulated with a gain 1 % off the Riccati solution's
+    solve = ch2.solve_care
+    mp.setattr(ch2, "solve_care", lambda *a, **k: dataclasses.replace(s := solve(*a, **k), K=1.01 * s.K))
+
+
+def _learner_weights(mp):   # the learner is handed 2 R instead of R
+    learn = adp_world.learn
+    mp.setattr(adp_world, "learn", lambda data, Q, R, K0, st: learn(data, Q, 2 * R, K0, st))
+
+
+def _corrupt_iterate(mp):   # the first iterate's K flipped and scaled, its P tripled
+    learn = adp_world.learn
+
+    def corrupted(*args):
+        res = learn(*args)
+        it = res.iterations[1]
+        it.K, it.P = -5 * it.K, 3 * it.P
+        return res
+    mp.setattr(adp_world, "learn", corrupted)
+
+
+def _silent_learner(mp):   # the learner's diagnostics run, but their warnings are dropped
+    diagnose = adp._diagnose
+
+    def silent(result, *args, **kwargs):
+        diagnose(result, *args, **kwargs)
+        result.warnings.clear()
+    mp.setattr(adp, "_diagnose", silent)
+
+
+def _half_adaptation(mp):   # the Slotine-Li adaptation law at half its rate: W of [86] no longer decreases
+    law = slotine_li.law
+
+    def half(*args):
+        tau, psi_dot, s = law(*args)
+        return tau, 0.5 * psi_dot, s
+    mp.setattr(ch2_arm, "law", half)
+
+
+def _no_saturation(mp):   # the soft saturation (4.26) removed from the kinematic law
+    mp.setattr(ch4, "_COMPILED", {})
+    mp.setattr(kinematic, "soft_saturation", lambda z0, k, unit_slope=True: z0)
+
+
+def _no_sine_saturation(mp):   # the saturation (5.8) removed
+    mp.setattr(kinematic, "sine_saturation", lambda z0, limit: z0)
+
+
+def _no_barrier(mp):   # the barrier terms h, n of (5.13)/(5.15) replaced by G_e, F_e of (4.22)
+    mp.setattr(kinematic, "barrier_terms", lambda e, G_e, F_e, constraints, S: (G_e, F_e))
+
+
+def _wrong_error_dynamics(mp):   # F_e of (4.22) with the wrong sign in the model's identity
+    terms = unicycle.kanayama_terms
+    mp.setattr(unicycle, "kanayama_terms", lambda e, z_r: (-terms(e, z_r)[0], terms(e, z_r)[1]))
+
+
+def _attracting_field(mp):   # the social force as (4.16) prints it, +grad U: it pulls into the zone
+    force = proxemics.interaction_force
+    mp.setattr(ch4_social, "interaction_force", lambda humans, xi, t, alpha: -force(humans, xi, t, alpha))
+
+
+def _alpha_ignored(mp):   # the field's strength alpha ignored (always 1)
+    force = proxemics.interaction_force
+    mp.setattr(ch4_social, "interaction_force", lambda humans, xi, t, alpha: force(humans, xi, t, 1.0))
+
+
+def _pass_through(mp):   # a filter that returns the nominal command whatever the constraints say
+    solve = SafetyFilter.filter
+    mp.setattr(SafetyFilter, "filter", lambda self, x, u_nom, t=0.0, p=None: dataclasses.replace(
+        solve(self, x, u_nom, t, p), u=np.asarray(u_nom, float).copy()))
+
+
+def _meddling(mp):   # a filter that changes a command that was already safe
+    solve = SafetyFilter.filter
+
+    def meddle(self, x, u_nom, t=0.0, p=None):
+        r = solve(self, x, u_nom, t, p)
+        return dataclasses.replace(r, u=0.9 * r.u) if r.status == "inactive" else r
+    mp.setattr(SafetyFilter, "filter", meddle)
+
+
+def _wide_box(mp):   # the unicycle filter built with ten times the velocity limits
+    init = unicycle_cbf.UnicycleSafetyFilter.__init__
+    mp.setattr(unicycle_cbf.UnicycleSafetyFilter, "__init__", lambda self, humans, v_max=0.35, omega_max=0.3, **kw:
+               init(self, humans, v_max=10 * v_max, omega_max=10 * omega_max, **kw))
+
+
+def _wide_torque_box(mp):   # the arm filter built with 100 times the torque limit
+    init = arm_cbf.ArmWorkspaceFilter.__init__
+    mp.setattr(arm_cbf.ArmWorkspaceFilter, "__init__", lambda self, *a, tau_max=50.0, **kw:
+               init(self, *a, tau_max=100 * tau_max, **kw))
+
+
+def _impedance_law(transform):
+    """Plant a fault in the adaptive impedance law (3.25)-(3.35) of the arm trial (recompiled)."""
+    def patch(mp):
+        law = impedance.law
+        mp.setattr(arm_trial, "law", lambda g, *args: transform(law, g, *args))
+        mp.setattr(arm_trial, "_COMPILED", {})
+    return patch
+
+
+def _scaled_adaptation(factor):
+    def transform(law, g, *args):
+        xl_dot, psi_dot, u, z, x_v = law(g, *args)
+        return xl_dot, factor * psi_dot, u, z, x_v
+    return _impedance_law(transform)
+
+
+def _gain_K(factor):
+    return _impedance_law(lambda law, g, *args: law(dataclasses.replace(g, K=factor * g.K), *args))
+
+
+def _one_run_learners(mp):   # every learner but Algorithm 1 stops after its first run
+    learn = ra.learn
+
+    def stop(name, trial, theta0, trials, **kw):
+        res = learn(name, trial, theta0, trials if name == "algorithm1" else 2, **kw)
+        return res if name == "algorithm1" else ra.LearningResult(res.thetas[:1], res.V[:1], [0], [])
+    mp.setattr(ra, "learn", stop)
+
+
+SHORT_CH2 = ("horizon=4",)
+SHORT_CH3 = ("compare=[]", "trials=3", "ground_truth.grid=2")
+SHORT_CH4 = ("horizon=3",)
+KEEPOUT = ("horizon=40",)
+CUT = ("horizon=10",)
+
+FAULTS = {
+    "ch2.riccati": Fault("the Riccati solution 3e-9 off", "ch2-mds-plausible", SHORT_CH2, _care_off),
+    "ch2.optimal-cost": Fault("the LQR loop run with a gain 1 % off", "ch2-mds-plausible", ("horizon=8",),
+                              _lqr_gain_off),
+    "ch2.stabilising": Fault("an iterate K_k flipped", "ch2-mds-plausible", SHORT_CH2, _corrupt_iterate),
+    "ch2.monotone": Fault("an iterate P_k tripled", "ch2-mds-plausible", SHORT_CH2, _corrupt_iterate),
+    "ch2.convergence": Fault("one policy iteration only", "ch2-mds-plausible", SHORT_CH2,
+                             fault_sets=("adp.max_iter=1",)),
+    "ch2.kleinman": Fault("the learner given 2 R", "ch2-mds-plausible", SHORT_CH2, _learner_weights),
+    "ricl.adp-warns": Fault("a noisy result's warnings dropped", "ch2-mds-noise", ("horizon=12",), _silent_learner),
+    "ch2.arm-inner-lyapunov": Fault("the Slotine-Li adaptation at half rate", "ch2-mds-arm", (), _half_adaptation),
+    "ch2.arm-almost-optimal": Fault("an inner loop too weak to track", "ch2-mds-arm", (),
+                                    fault_sets=("inner.Lambda_q=1.0", "inner.K_D=0.05")),
+    "ricl.arm-learning-exact": Fault("an inner loop too weak to track", "ch2-mds-arm", (),
+                                     fault_sets=("inner.Lambda_q=1.0", "inner.K_D=0.05")),
+    "ch3.theorem1-W": Fault("the adaptation law (3.35) at half its rate", "ch3-ke10", SHORT_CH3,
+                            _scaled_adaptation(0.5)),
+    "ch3.theorem1-identity": Fault("the law's K twice the K of W's identity", "ch3-ke10", SHORT_CH3, _gain_K(2.0)),
+    "ch3.theorem1-L2": Fault("the law's K a hundredth of the K of (3.44)", "ch3-ke10", SHORT_CH3, _gain_K(0.01)),
+    "ch3.theorem1-bounded": Fault("the adaptation law (3.35) with its sign flipped (a tenth of its rate)",
+                                  "ch3-ke10", SHORT_CH3, _scaled_adaptation(-0.1)),
+    **{f"ricl.gap-{n}": Fault("the learner stops after its first run", "ch3-ke110", ("ground_truth.grid=2",),
+                              _one_run_learners) for n in ra.LEARNERS[1:] + ("identified-model",)},
+    "ch4.velocity-limits": Fault("the soft saturation (4.26) removed", "ch4-tracking", SHORT_CH4, _no_saturation),
+    "ch4.gains-4.34": Fault("gains that meet (4.33) only (the thesis's L3 = 20)", "ch4-tracking",
+                            (*SHORT_CH4, "gains.L3=10"), fault_sets=("gains.L3=20",)),
+    "ch4.gains-4.33": Fault("L3 = 30: 0.25 L3^2 > L1 L2", "ch4-tracking", SHORT_CH4, fault_sets=("gains.L3=30",)),
+    "ch4.theorem3": Fault("a robust gain K too small to drive e_z to 0", "ch4-tracking", ("horizon=10",),
+                          fault_sets=("gains.K=0.001",)),
+    "ch4.property4": Fault("viscous friction: |F| grows with speed", "ch4-tracking", SHORT_CH4,
+                           fault_sets=("robot.friction_v=1.0",)),
+    "ch4.kanayama-dynamics": Fault("F_e of (4.22) with its sign flipped", "ch4-tracking", SHORT_CH4,
+                                   _wrong_error_dynamics),
+    "ch4.reference-keepout": Fault("the social force attracting, as (4.16) prints it", "ch4-keepout-a1", KEEPOUT,
+                                   _attracting_field),
+    "ch4.robot-keepout": Fault("the social force attracting, as (4.16) prints it", "ch4-keepout-a1", KEEPOUT,
+                               _attracting_field),
+    "ch4.follow-approach": Fault("a field too weak to pull the reference in", "ch4-follow", ("horizon=30",),
+                                 fault_sets=("social.alpha=0.01",)),
+    "ch4.alpha-trend": Fault("the field's alpha ignored", "ch4-keepout-alpha", KEEPOUT, _alpha_ignored),
+    "ch5.gains-5.21": Fault("gains that meet (5.20) only (L3 = 20)", "ch5-kobuki", ("horizon=5",),
+                            fault_sets=("gains.L3=20",)),
+    "ch5.gains-5.20": Fault("L3 = 40: 0.25 L3^2 > L1 L2", "ch5-kobuki", ("horizon=5",), fault_sets=("gains.L3=40",)),
+    "ch5.theorem4-barrier": Fault("the barrier terms (5.13)/(5.15) dropped", "ch5-kobuki-cut", CUT, _no_barrier),
+    "ricl.robot-keepout": Fault("the barrier terms (5.13)/(5.15) dropped", "ch5-kobuki-cut", CUT, _no_barrier),
+    "ch5.velocity-limits": Fault("the saturation (5.8) removed", "ch5-kobuki-cut", CUT, _no_sine_saturation),
+    "cbf.keepout": Fault("a filter that passes the nominal through", "cbf-keepout", KEEPOUT, _pass_through),
+    "cbf.forward-invariance": Fault("a filter that passes the nominal through", "cbf-keepout", KEEPOUT,
+                                    _pass_through),
+    "cbf.commands": Fault("a filter that passes the nominal through", "cbf-keepout", KEEPOUT, _pass_through),
+    "cbf.inactive": Fault("a filter that changes a safe command", "cbf-keepout", KEEPOUT, _meddling),
+    "cbf.velocity-limits": Fault("the filter's box ten times the limits", "cbf-keepout", ("horizon=20",), _wide_box),
+    "cbf-arm.workspace": Fault("a filter that passes the nominal through", "cbf-arm", (), _pass_through),
+    "cbf-arm.commands": Fault("a filter that passes the nominal through", "cbf-arm", (), _pass_through),
+    "cbf-arm.inactive": Fault("a filter that changes a safe command", "cbf-arm", (), _meddling),
+    "cbf-arm.torque-limits": Fault("the filter's torque box 100 times the limit", "cbf-arm", (), _wide_torque_box),
+}
+
+
+def _verdicts(scenario: str, sets) -> dict:
+    sc = scenarios.get(scenario)
+    return {v.id: v for v in sc.claims(sc.run(sc.resolve(list(sets))))}
+
+
+@pytest.mark.parametrize("cid", sorted(FAULTS))
+def test_the_fault_turns_the_claim_violated(cid, monkeypatch):
+    fault = FAULTS[cid]
+    if fault.patch is not None:
+        fault.patch(monkeypatch)
+    verdicts = _verdicts(fault.scenario, (*fault.sets, *fault.fault_sets))
+    assert cid in verdicts, f"{cid} does not apply to {fault.scenario}"
+    v = verdicts[cid]
+    assert v.verdict == "violated", f"{fault.what}: {v.verdict} ({v.detail})"
+
+
+CONTROLS = sorted({(f.scenario, f.sets) for f in FAULTS.values()})
+
+
+@pytest.mark.parametrize("scenario, sets", CONTROLS, ids=[f"{s}{''.join(x)}" for s, x in CONTROLS])
+def test_without_the_faults_the_claims_hold(scenario, sets):
+    """The same short runs without the faults: each claim holds there, so the fault, not the short run,
+    is what fails it."""
+    verdicts = _verdicts(scenario, sets)
+    claims = [c for c, f in FAULTS.items() if (f.scenario, f.sets) == (scenario, sets)]
+    assert {c: verdicts[c].verdict for c in claims} == dict.fromkeys(claims, "holds")
+
+
+# -- the consistency claims: identities of ricl's symbolic models, faulted in the model itself ---------------------
+def _wrap(fn: ca.Function, transform) -> ca.Function:
+    """``fn`` with its outputs passed through ``transform`` (same names, inputs and outputs)."""
+    ins = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
+    outs = fn(*ins)
+    outs = outs if isinstance(outs, tuple) else (outs,)
+    return ca.Function(fn.name(), ins, list(transform(*outs)), fn.name_in(), fn.name_out())
+
+
+def _skew(M):
+    return M + 1e-3 * ca.norm_fro(M) * ca.DM([[0.0, 1.0], [-1.0, 0.0]])
+
+
+def _arm(attr: str, transform) -> TwoLinkArm:
+    arm = TwoLinkArm(TABLE_3_1)
+    setattr(arm, attr, _wrap(getattr(arm, attr), transform))
+    return arm
+
+
+def _robot(transform) -> Unicycle:
+    robot = Unicycle()
+    robot.reduced = _wrap(robot.reduced, transform)
+    return robot
+
+
+MODEL_FAULTS = {
+    "ch3.property1": ("M_R made asymmetric", arm_properties, lambda: arm_properties.evaluate(
+        _arm("cartesian_model", lambda M, C, G, Md: (_skew(M), C, G, Md)))),
+    "ch3.property2": ("C_R scaled by 1.5", arm_properties, lambda: arm_properties.evaluate(
+        _arm("cartesian_model", lambda M, C, G, Md: (M, 1.5 * C, G, Md)))),
+    "ch3.property3": ("the regressor Y 1 % off", arm_properties, lambda: arm_properties.evaluate(
+        _arm("regressor", lambda Y: (1.01 * Y,)))),
+    "ch4.property5": ("M_1 made asymmetric", unicycle_properties, lambda: unicycle_properties.evaluate(
+        _robot(lambda M, C, G, F, B, Md: (_skew(M), C, G, F, B, Md)))),
+    "ch4.property6": ("C_1 scaled by 1.5", unicycle_properties, lambda: unicycle_properties.evaluate(
+        _robot(lambda M, C, G, F, B, Md: (M, 1.5 * C, G, F, B, Md)))),
+}
+
+
+@pytest.mark.parametrize("cid", sorted(MODEL_FAULTS))
+def test_a_model_fault_turns_the_consistency_claim_violated(cid):
+    what, module, properties = MODEL_FAULTS[cid]
+    claim = {c.id: c for c in module.CLAIMS}[cid]
+    assert claim.kind == "consistency"
+    v = claim.evaluate(SimpleNamespace(properties=properties()))
+    assert v.verdict == "violated", f"{what}: {v.verdict} ({v.detail})"
+    healthy = (arm_properties.evaluate(TwoLinkArm(TABLE_3_1)) if module is arm_properties
+               else unicycle_properties.evaluate(Unicycle()))
+    assert claim.evaluate(SimpleNamespace(properties=healthy)).verdict == "holds"
+
+
+#: claims that still have no fault, each with the reason: the list may only shrink
+WITHOUT_A_FAULT = {
+    "ch3.lemma1": "no run in the suite has Algorithm 1 non-increasing over three iterates (its (3.18) drives V "
+                  "toward 0): a fault needs a run where the lemma holds",
+    "ch3.gap": "holds only on ch3-experiment, whose 50 s trials are too long for the test suite",
+    "ch3.trend-stiffness": "violated on the thesis's setting; ch3-trends computes theta* for seven variants",
+    "ch3.trend-Q": "ch3-trends computes theta* for seven variants: too long for the test suite",
+    "ch3.trend-R": "ch3-trends computes theta* for seven variants: too long for the test suite",
+    "ch3.no-field": "violated on the thesis's setting (issue 20: a path reading is to come)",
+    "ch4.theorem2-bound": "no run of the least-squares (4.30) meets the bound (issue 20: infeasible as stated)",
+    "ch4.theorem2-convergence": "no run of the least-squares (4.30) converges (e_y is not corrected)",
+    "ch5.theorem4-bound": "no run of the least-squares (5.17) meets the bound",
+    "ch5.theorem4-barrier-dynamic": "ch5-sim compiles a 250-node network for minutes of the suite",
+    "ch5.theorem5-velocity": "ch5-sim compiles a 250-node network for minutes of the suite",
+    "ch5.command-limits": "ch5-sim compiles a 250-node network for minutes of the suite",
+    "ch5.theorem5-weights": "ch5-sim compiles a 250-node network for minutes of the suite",
+    "ch5.theorem5-bounds": "ch5-sim compiles a 250-node network for minutes of the suite",
+}
+
+
+def test_every_claim_has_a_fault_or_a_stated_reason():
+    claims = {c.id for name in scenarios.names() for c in scenarios.get(name)._mod().CLAIMS}
+    covered = set(FAULTS) | set(MODEL_FAULTS)
+    assert not covered & set(WITHOUT_A_FAULT), covered & set(WITHOUT_A_FAULT)
+    assert claims - covered == set(WITHOUT_A_FAULT), sorted(claims - covered - set(WITHOUT_A_FAULT))
