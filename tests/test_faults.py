@@ -4,6 +4,8 @@ short run, turns its verdict to `violated` (a claim no fault can fail is no chec
 from __future__ import annotations
 
 import dataclasses
+import itertools
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from types import SimpleNamespace
@@ -156,6 +158,12 @@ def _gain_K(factor):
     return _impedance_law(lambda law, g, *args: law(dataclasses.replace(g, K=factor * g.K), *args))
 
 
+def _one_sign_trial(mp):   # Algorithm 1's 2^m sign trials of steps 3 and 5 replaced by the first sign alone
+    module = sys.modules["ricl.controllers.reference_adaptation.algorithm1"]
+    product = itertools.product
+    mp.setattr(module.itertools, "product", lambda *a, **k: [next(product(*a, **k))])
+
+
 def _one_run_learners(mp):   # every learner but Algorithm 1 stops after its first run
     learn = ra.learn
 
@@ -192,6 +200,10 @@ FAULTS = {
     "ch3.theorem1-L2": Fault("the law's K a hundredth of the K of (3.44)", "ch3-ke10", SHORT_CH3, _gain_K(0.01)),
     "ch3.theorem1-bounded": Fault("the adaptation law (3.35) with its sign flipped (a tenth of its rate)",
                                   "ch3-ke10", SHORT_CH3, _scaled_adaptation(-0.1)),
+    "ch3.lemma1": Fault("the 2^m sign trials replaced by one", "ch3-r100", ("compare=[]", "ground_truth.grid=2"),
+                        _one_sign_trial),
+    "ch3.gap": Fault("Algorithm 1 stopped after one iteration", "ch3-experiment", ("compare=[]", "ground_truth.grid=3"),
+                     fault_sets=("trials=3",)),
     **{f"ricl.gap-{n}": Fault("the learner stops after its first run", "ch3-ke110", ("ground_truth.grid=2",),
                               _one_run_learners) for n in ra.LEARNERS[1:] + ("identified-model",)},
     "ch4.velocity-limits": Fault("the soft saturation (4.26) removed", "ch4-tracking", SHORT_CH4, _no_saturation),
@@ -311,9 +323,6 @@ def test_a_model_fault_turns_the_consistency_claim_violated(cid):
 
 #: claims that still have no fault, each with the reason: the list may only shrink
 WITHOUT_A_FAULT = {
-    "ch3.lemma1": "no run in the suite has Algorithm 1 non-increasing over three iterates (its (3.18) drives V "
-                  "toward 0): a fault needs a run where the lemma holds",
-    "ch3.gap": "holds only on ch3-experiment, whose 50 s trials are too long for the test suite",
     "ch3.trend-stiffness": "violated on the thesis's setting; ch3-trends computes theta* for seven variants",
     "ch3.trend-Q": "ch3-trends computes theta* for seven variants: too long for the test suite",
     "ch3.trend-R": "ch3-trends computes theta* for seven variants: too long for the test suite",
