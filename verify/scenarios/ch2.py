@@ -211,13 +211,19 @@ def _optimal_cost(r: Ch2Run) -> Check:
 
 
 def _warns(r: Ch2Run) -> Check:
+    """On noisy data: a learned gain off by more than 0.1 % carries a warning, and the warning's own
+    number, the leave-one-interval-out spread of K, is not more than ten times below the actual error."""
     err = rel_error(r.result.K, r.lqr.K)
-    flagged = bool(r.result.warnings)
+    n = len(r.result.warnings)
     if err <= 1e-3:
-        return Check(1e-3 - err, f"error {err:.2g} <= 1e-3: no warning needed ({len(r.result.warnings)} given)",
-                     {"error": err, "warnings": len(r.result.warnings)})
-    return Check(1.0 if flagged else -err, f"error {err:.3g} > 1e-3 and {len(r.result.warnings)} warning(s) "
-                 f"given: {'; '.join(r.result.warnings)[:300]}", {"error": err, "warnings": len(r.result.warnings)})
+        return Check(1e-3 - err, f"error {err:.2g} <= 1e-3: no warning needed ({n} given)",
+                     {"error": err, "warnings": n})
+    spread = r.result.diagnostics.get("jackknife")
+    backed = 0.0 if spread is None else spread / err
+    margin = min(1.0, backed - 0.1) if n else -err
+    return Check(margin, f"error {err:.3g} > 1e-3, {n} warning(s) given; their estimate, the leave-one-interval-out "
+                 f"spread, is {'none' if spread is None else f'{spread:.3g}'} ({backed:.3g} times the error; needs "
+                 f">= 0.1): {'; '.join(r.result.warnings)[:300]}", {"error": err, "warnings": n, "spread": spread})
 
 
 def gain_documents(cfg: dict) -> list[dict]:
@@ -246,7 +252,8 @@ CLAIMS = [
     Claim("ch2.optimal-cost", "(2.10), (2.22)", "xi0' P xi0 equals the cost integral of the simulated LQR loop",
           "relative 1e-6", _optimal_cost, _tail_small),
     Claim("ricl.adp-warns", "-", "a learned gain off by more than 0.1 % carries a warning backed by a number",
-          "error <= 1e-3 or a warning", _warns, kind="ricl"),
+          "error <= 1e-3 or a warning whose spread is >= 0.1 x the error", _warns, kind="ricl",
+          applies=lambda r: r.settings.noise_std > 0),
 ]
 
 
