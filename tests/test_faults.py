@@ -202,7 +202,7 @@ FAULTS = {
                                   "ch3-ke10", SHORT_CH3, _scaled_adaptation(-0.1)),
     "ch3.lemma1": Fault("the 2^m sign trials replaced by one", "ch3-r100", ("compare=[]", "ground_truth.grid=2"),
                         _one_sign_trial),
-    "ch3.gap": Fault("Algorithm 1 stopped after one iteration", "ch3-experiment", ("compare=[]", "ground_truth.grid=3"),
+    "ch3.gap": Fault("Algorithm 1 stopped after one iteration", "ch3-ke110", ("compare=[]", "ground_truth.grid=2"),
                      fault_sets=("trials=3",)),
     **{f"ricl.gap-{n}": Fault("the learner stops after its first run", "ch3-ke110", ("ground_truth.grid=2",),
                               _one_run_learners) for n in ra.LEARNERS[1:] + ("identified-model",)},

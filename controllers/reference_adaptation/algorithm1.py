@@ -14,16 +14,22 @@ from ricl.ocp.errors import InputError
 
 from .result import LearningResult, budget, finite
 
+#: the sigma reset of 3.5.2, which gives no numbers (ricl's choice; docs/deviations.md has the sensitivity):
+#: reset when |V^j - V^j-1| < RESET_THRESHOLD V^j, to sigma_k = s_k RESET_STEP / V(theta^0), a step of about
+#: RESET_STEP V(theta^j) / V(theta^0) in theta's units
+RESET_THRESHOLD = 0.1
+RESET_STEP = 0.01
+
 
 def algorithm1(trial: Callable, theta0, trials: int, *, probe: float = 0.05, eta: float = 1.0,
-               reset_threshold: float = 1e-6, sigma_reset: float = 0.01) -> LearningResult:
+               reset_threshold: float = RESET_THRESHOLD, reset_step: float = RESET_STEP) -> LearningResult:
     """Algorithm 1 of section 3.2.3 with a budget of ``trials`` closed-loop runs.
 
     Step 1 runs theta^0 and theta^1 = theta^0 + probe (every component, so (3.23) is defined).
     Steps 2-5: |g_k| from (3.24); for each of the 2^m sign vectors s, sigma_k = eta s_k / (m |g_k|)
     (|1 - g sigma| = |1 - eta| < 1 when the signs are right, (3.21)-(3.22)); every candidate
     theta^j - sigma V(theta^j) is run and the one with the smallest V is accepted.  When
-    |V^{j-1} - V^{j-2}| < reset_threshold V^{j-1}, sigma_k = s_k sigma_reset (3.5.2).
+    |V^{j-1} - V^{j-2}| < reset_threshold V^{j-1}, sigma_k = s_k reset_step / V(theta^0) (3.5.2).
     """
     theta = validate.vector("theta0", theta0)
     trials = budget(trials)
@@ -43,7 +49,8 @@ def algorithm1(trial: Callable, theta0, trials: int, *, probe: float = 0.05, eta
         cands = []
         for s in signs:
             s = np.array(s)
-            sigma = s * sigma_reset if reset else eta * s / (m * np.maximum(g, 1e-300))
+            scale = max(abs(res.V[0]), np.finfo(float).tiny)
+            sigma = s * reset_step / scale if reset else eta * s / (m * np.maximum(g, 1e-300))
             cand = th - sigma * res.V[b]
             cands.append(res.record(cand, trial(cand)))
         if reset:

@@ -84,6 +84,7 @@ class Ch3Run:
     traces: dict          # accepted trial index -> Trace (first and last three)
     optimum_trace: Trace
     properties: dict
+    reset_sensitivity: list   # Algorithm 1 under the sigma resets of RESET_GRID (empty when it is not the learner)
     wall_time_s: float
 
     @property
@@ -177,7 +178,8 @@ def run(cfg: dict) -> Ch3Run:
     keep = sorted(set(acc[:3]) | set(acc[-3:]))
     traces = {i: _run_tagged(trial, primary.result.thetas[i]) for i in keep}
     props = arm_properties.evaluate(trial.setup.arm)
-    return Ch3Run(cfg, trial, primary, others, opt, traces, _run_tagged(trial, opt.theta), props,
+    sens = _reset_sensitivity(trial, cfg, opt.V) if cfg["learner"] == "algorithm1" else []
+    return Ch3Run(cfg, trial, primary, others, opt, traces, _run_tagged(trial, opt.theta), props, sens,
                   time.perf_counter() - t0)
 
 
@@ -228,6 +230,25 @@ def _run_tagged(trial: ArmTrial, theta) -> Trace:
     return tr
 
 
+#: the sigma-reset settings (threshold, step) of the sensitivity table in Algorithm 1's summary
+RESET_GRID = ((1e-6, 0.01), (0.1, 0.01), (0.1, 0.02), (0.3, 0.01))
+
+
+def _reset_sensitivity(trial: ArmTrial, cfg, V_star: float) -> list[dict]:
+    """Algorithm 1 rerun for each sigma reset of RESET_GRID (3.5.2 gives no numbers): its resets, the largest
+    increase of V over the iterates from theta^1 on (Lemma 1 asks <= 0) and its final gap to V*."""
+    theta0 = np.asarray(cfg["theta0"], float).ravel()
+    runs = _algorithm1_runs(int(cfg["trials"]), theta0.size)
+    rows = []
+    for threshold, step in RESET_GRID:
+        res = ra.algorithm1(trial.cost, theta0, runs, reset_threshold=threshold, reset_step=step)
+        V = [res.V[i] for i in res.accepted]
+        inc = [V[j + 1] - V[j] for j in range(1, len(V) - 1)]
+        rows.append({"threshold": threshold, "step": step, "resets": sum("sigma reset" in n for n in res.notes),
+                     "max_increase": max(inc) if inc else None, "gap": gap(res.V_final, V_star)})
+    return rows
+
+
 def _learner_summary(lr: LearnerRun, V_star: float) -> dict:
     r = lr.result
     return {"theta": r.theta.tolist(), "V_final": r.V_final, "gap": gap(r.V_final, V_star),
@@ -253,6 +274,7 @@ def summary(r: Ch3Run) -> dict:
         "theta_star_spread": r.optimum.spread,
         "learners": {lr.name: _learner_summary(lr, r.optimum.V) for lr in [r.primary, *r.others]},
         "best_learner": min([r.primary, *r.others], key=lambda lr: gap(lr.result.V_final, r.optimum.V)).name,
+        "algorithm1_reset_sensitivity": r.reset_sensitivity,
         "notes": list(res.notes), "dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s,
     }
     return out
