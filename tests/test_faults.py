@@ -178,6 +178,8 @@ SHORT_CH3 = ("compare=[]", "trials=3", "ground_truth.grid=2")
 SHORT_CH4 = ("horizon=3",)
 KEEPOUT = ("horizon=40",)
 CUT = ("horizon=10",)
+SIM = ("neural.nodes=20", "horizon=20", "every=10")              # ch5-sim with 20 nodes per element for 20 s
+SIM_ZONE = (*SIM, "humans.0.center=[0.0, 1.25]", "humans.0.radius=0.15")   # a zone beside the start
 
 FAULTS = {
     "ch2.riccati": Fault("the Riccati solution 3e-9 off", "ch2-mds-plausible", SHORT_CH2, _care_off),
@@ -229,6 +231,10 @@ FAULTS = {
     "ch5.theorem4-barrier": Fault("the barrier terms (5.13)/(5.15) dropped", "ch5-kobuki-cut", CUT, _no_barrier),
     "ricl.robot-keepout": Fault("the barrier terms (5.13)/(5.15) dropped", "ch5-kobuki-cut", CUT, _no_barrier),
     "ch5.velocity-limits": Fault("the saturation (5.8) removed", "ch5-kobuki-cut", CUT, _no_sine_saturation),
+    "ch5.command-limits": Fault("the saturation (5.8) removed", "ch5-sim", SIM, _no_sine_saturation),
+    "ch5.theorem5-velocity": Fault("the saturation (5.8) removed: z_c beyond k_a", "ch5-sim", SIM,
+                                   _no_sine_saturation),
+    "ch5.theorem4-barrier-dynamic": Fault("the barrier terms (5.13)/(5.15) dropped", "ch5-sim", SIM_ZONE, _no_barrier),
     "cbf.keepout": Fault("a filter that passes the nominal through", "cbf-keepout", KEEPOUT, _pass_through),
     "cbf.forward-invariance": Fault("a filter that passes the nominal through", "cbf-keepout", KEEPOUT,
                                     _pass_through),
@@ -330,11 +336,8 @@ WITHOUT_A_FAULT = {
     "ch4.theorem2-bound": "no run of the least-squares (4.30) meets the bound (issue 20: infeasible as stated)",
     "ch4.theorem2-convergence": "no run of the least-squares (4.30) converges (e_y is not corrected)",
     "ch5.theorem4-bound": "no run of the least-squares (5.17) meets the bound",
-    "ch5.theorem4-barrier-dynamic": "ch5-sim compiles a 250-node network for minutes of the suite",
-    "ch5.theorem5-velocity": "ch5-sim compiles a 250-node network for minutes of the suite",
-    "ch5.command-limits": "ch5-sim compiles a 250-node network for minutes of the suite",
-    "ch5.theorem5-weights": "ch5-sim compiles a 250-node network for minutes of the suite",
-    "ch5.theorem5-bounds": "ch5-sim compiles a 250-node network for minutes of the suite",
+    "ch5.theorem5-weights": "no fault found yet that unbounds the weights within a short run",
+    "ch5.theorem5-bounds": "the bounds D_i equal k_a with these gains (deviations.md): the claim is the barrier again",
 }
 
 
