@@ -164,6 +164,15 @@ def _one_sign_trial(mp):   # Algorithm 1's 2^m sign trials of steps 3 and 5 repl
     mp.setattr(module.itertools, "product", lambda *a, **k: [next(product(*a, **k))])
 
 
+def _trial_setting(**overrides):
+    """A trial that ignores what the trends vary: every variant run with ``overrides`` (weights or field)."""
+    def patch(mp):
+        setup = arm_trial.setup
+        mp.setattr(arm_trial, "setup", lambda cfg: setup({**cfg, **{
+            k: (v if k != "field" else {**cfg["field"], **v}) for k, v in overrides.items()}}))
+    return patch
+
+
 def _one_run_learners(mp):   # every learner but Algorithm 1 stops after its first run
     learn = ra.learn
 
@@ -175,6 +184,7 @@ def _one_run_learners(mp):   # every learner but Algorithm 1 stops after its fir
 
 SHORT_CH2 = ("horizon=4",)
 SHORT_CH3 = ("compare=[]", "trials=3", "ground_truth.grid=2")
+TRENDS = ("ground_truth.grid=3", "stiffness_values=[10.0, 110.0]")   # K_E = 10 and 110, where the trend holds
 SHORT_CH4 = ("horizon=3",)
 KEEPOUT = ("horizon=40",)
 CUT = ("horizon=10",)
@@ -208,10 +218,19 @@ FAULTS = {
                      fault_sets=("trials=3",)),
     **{f"ricl.gap-{n}": Fault("the learner stops after its first run", "ch3-ke110", ("ground_truth.grid=2",),
                               _one_run_learners) for n in ra.LEARNERS[1:] + ("identified-model",)},
+    "ch3.trend-stiffness": Fault("the field's stiffness ignored (always 110 N/m)", "ch3-trends", TRENDS,
+                                 _trial_setting(field={"stiffness": 110.0})),
+    "ch3.trend-Q": Fault("the weights of (3.9) ignored (always Q = R = 1)", "ch3-trends", TRENDS,
+                         _trial_setting(weights={"Q": 1.0, "R": 1.0})),
+    "ch3.trend-R": Fault("the weights of (3.9) ignored (always Q = R = 1)", "ch3-trends", TRENDS,
+                         _trial_setting(weights={"Q": 1.0, "R": 1.0})),
     "ch4.velocity-limits": Fault("the soft saturation (4.26) removed", "ch4-tracking", SHORT_CH4, _no_saturation),
     "ch4.gains-4.34": Fault("gains that meet (4.33) only (the thesis's L3 = 20)", "ch4-tracking",
                             (*SHORT_CH4, "gains.L3=10"), fault_sets=("gains.L3=20",)),
     "ch4.gains-4.33": Fault("L3 = 30: 0.25 L3^2 > L1 L2", "ch4-tracking", SHORT_CH4, fault_sets=("gains.L3=30",)),
+    "ch4.theorem2-convergence": Fault("Kanayama's gains k_y, k_theta too small to correct e_y",
+                                      "ch4-tracking-saturated-kanayama", ("horizon=20",),
+                                      fault_sets=("kanayama.k_y=0.01", "kanayama.k_theta=0.01")),
     "ch4.theorem3": Fault("a robust gain K too small to drive e_z to 0", "ch4-tracking", ("horizon=10",),
                           fault_sets=("gains.K=0.001",)),
     "ch4.property4": Fault("viscous friction: |F| grows with speed", "ch4-tracking", SHORT_CH4,
@@ -329,12 +348,8 @@ def test_a_model_fault_turns_the_consistency_claim_violated(cid):
 
 #: claims that still have no fault, each with the reason: the list may only shrink
 WITHOUT_A_FAULT = {
-    "ch3.trend-stiffness": "violated on the thesis's setting; ch3-trends computes theta* for seven variants",
-    "ch3.trend-Q": "ch3-trends computes theta* for seven variants: too long for the test suite",
-    "ch3.trend-R": "ch3-trends computes theta* for seven variants: too long for the test suite",
     "ch3.no-field": "violated on the thesis's setting (issue 20: a path reading is to come)",
     "ch4.theorem2-bound": "no run of the least-squares (4.30) meets the bound (issue 20: infeasible as stated)",
-    "ch4.theorem2-convergence": "no run of the least-squares (4.30) converges (e_y is not corrected)",
     "ch5.theorem4-bound": "no run of the least-squares (5.17) meets the bound",
     "ch5.theorem5-weights": "no fault found yet that unbounds the weights within a short run",
     "ch5.theorem5-bounds": "the bounds D_i equal k_a with these gains (deviations.md): the claim is the barrier again",
