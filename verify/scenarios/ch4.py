@@ -25,7 +25,7 @@ from ricl.verify.scenarios import mobile
 from ricl.verify.schema import RUN, Field, choice
 
 SCHEMA = {
-    "dt": 1e-3, "horizon": 60.0, "seed": 0, "initial_pose": [-0.5, 0.5, float(np.pi / 3)],
+    "dt": 1e-3, "horizon": 60.0, "seed": 0, "initial_pose": [-0.5, 0.5, float(np.pi / 3)], "eta0": [0.0, 0.0, 0.0],
     "v_max": 0.35, "omega_max": 0.3,
     "reference": {"speed": 0.1, "phase": 0.0},
     "controller": "saturated", "inner": "dynamic", "saturation": "unit-slope", "nominal": "least-squares",
@@ -102,7 +102,7 @@ def robot_terms(cfg, t, s_robot, p_r, z_r, ref_state=None, ref_state_dot=None):
         M1, C1, G1, F1, _, _ = robot.reduced(p, z)
         z_dot = ca.solve(M1, tau - ca.mtimes(C1, z) - G1 - F1)
     rhs = ca.vertcat(ca.mtimes(H, z_act), z_dot, eta_dot, psi_dot)
-    out = {"e": e, "z_c": z_c, "z": z_act, "z_0": z0, "V1": kinematic.lyapunov(e, eta),
+    out = {"e": e, "z_c": z_c, "z": z_act, "z_0": z0, "eta": eta, "V1": kinematic.lyapunov(e, eta),
            "residual_4_30": ca.norm_2(resid), "p_r": p_r, "e_z": z_act - z_c, "tau": tau}
     return rhs, out, kg
 
@@ -125,7 +125,8 @@ def _compiled(cfg: dict, dt: float):
     """The loop's Simulator and signals, built and compiled once per structure in a process."""
     import json
 
-    key = json.dumps({k: v for k, v in cfg.items() if k not in ("horizon", "seed", "initial_pose")}, sort_keys=True)
+    key = json.dumps({k: v for k, v in cfg.items() if k not in ("horizon", "seed", "initial_pose", "eta0")},
+                     sort_keys=True)
     if key not in _COMPILED:
         ode, sig, kg = _functions(cfg)
         sim = Simulator(ode, dt, ["x", "y", "theta", "v", "omega", "eta1", "eta2", "eta3",
@@ -141,7 +142,7 @@ def run(cfg: dict) -> Ch4Run:
     sim, sig, kg = _compiled(cfg, dt)
     n = validate.steps("horizon", cfg.horizon, dt)
     pose = np.asarray(cfg.initial_pose, float)
-    tr = sim.run(np.concatenate([pose, np.zeros(9)]), n).require_finite(dt)
+    tr = sim.run(np.concatenate([pose, np.zeros(2), np.asarray(cfg.eta0, float), np.zeros(4)]), n).require_finite(dt)
     tr.signals.update(evaluate_signals(sig, tr))
     rho = kinematic.rho_condition(kg.L1, kg.L2, kg.L3)
     props = unicycle_properties.evaluate(Unicycle(RobotParameters(**cfg["robot"])))
@@ -232,6 +233,7 @@ SWEEP_VARY = {"initial_pose.0": "uniform(-0.7, -0.3)", "initial_pose.1": "unifor
 CLAIMS = [
     *unicycle_properties.CLAIMS,
     *mobile.gain_claims(4),
+    mobile.auxiliary_claim(4),
     Claim("ch4.velocity-limits", "(4.24), (4.26)", "|v_c| <= k_1 and |omega_c| <= k_2 at every step",
           "exact", mobile.velocity_limits, kind=mobile.unconstrained_baseline("thesis")),
     Claim("ch4.theorem2-bound", "(4.33), Theorem 2", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound,

@@ -132,7 +132,8 @@ def run(cfg: dict) -> SocialRun:
         ref0 = initial_reference(cfg, humans, pose)
     sim = Simulator(ode, dt, ["x_r", "y_r", "xd_r", "yd_r", "theta_r", "x", "y", "theta", "v", "omega",
                               "eta1", "eta2", "eta3", "psi1", "psi2", "psi3", "psi4"], jit=True)
-    tr = sim.run(np.concatenate([ref0, pose, np.zeros(9)]), n).require_finite(dt)
+    tr = sim.run(np.concatenate([ref0, pose, np.zeros(2), np.asarray(cfg.eta0, float), np.zeros(4)]),
+                 n).require_finite(dt)
     if not np.all(np.isfinite(tr.x)):
         raise InputError("social", "the social force model diverged (a reference started inside a zone, or "
                          "dt is too coarse for m delta)")
@@ -212,6 +213,7 @@ gain_documents = ch4.gain_documents
 
 CLAIMS = [
     *mobile.gain_claims(4),
+    mobile.auxiliary_claim(4),
     Claim("ch4.reference-keepout", "(4.14), (4.17)", "the social reference xi_r never enters the zone its field keeps "
           "it out of", "exact (margin >= 0)", _keepout("margin_reference", "reference"), _starts_outside,
           applies=_has_field),

@@ -24,7 +24,7 @@ from ricl.verify.scenarios import mobile
 from ricl.verify.schema import RUN, Field, choice
 
 SCHEMA = {
-    "dt": 1e-3, "horizon": 30.0, "seed": 0, "initial_pose": [0.0, 0.0, 0.0],
+    "dt": 1e-3, "horizon": 30.0, "seed": 0, "initial_pose": [0.0, 0.0, 0.0], "eta0": [0.0, 0.0, 0.0],
     "v_max": 0.40, "omega_max": 0.40,
     "reference": {"speed": 0.2, "phase": 0.0},
     "humans": [{"center": [1.0, -0.3], "velocity": [0.0, 0.0], "Q": 1.0, "radius": 0.40, "enter_radius": None}],
@@ -64,15 +64,16 @@ def loop_functions(cfg, humans):
     xi, xi_r = p[0:2], p_r[0:2]
     gs = [h.g(xi, t) for h in humans]
     if cfg["controller"] == "blf":
-        z_c, eta_dot, _, resid = kinematic.barrier_lyapunov(kg, t, p, e, eta, z_r, gs)
+        z_c, eta_dot, z0, resid = kinematic.barrier_lyapunov(kg, t, p, e, eta, z_r, gs)
         V1 = kinematic.barrier_lyapunov_candidate(e, eta, gs)
     else:
         kn = cfg["kanayama"]
         z_c = kinematic.kanayama(e, z_r, (kn["k_x"], kn["k_y"], kn["k_theta"]))
-        eta_dot, resid = ca.SX.zeros(3), ca.SX.zeros(3)
+        eta_dot, resid, z0 = ca.SX.zeros(3), ca.SX.zeros(3), z_c
         V1 = kinematic.lyapunov(e, eta)   # (4.28); Kanayama's law leaves eta = 0
     rhs = ca.vertcat(ca.mtimes(H_matrix(p[2]), z_c), eta_dot)
-    out = {"e": e, "z_c": z_c, "z": z_c, "V1": V1, "residual_5_17": ca.norm_2(resid), "p_r": p_r,
+    out = {"e": e, "z_c": z_c, "z": z_c, "z_0": z0, "eta": eta, "V1": V1, "residual_5_17": ca.norm_2(resid),
+           "p_r": p_r,
            "g": ca.vertcat(*gs) if gs else ca.SX.zeros(0),
            "g_reference": ca.vertcat(*[h.g(xi_r, t) for h in humans]) if humans else ca.SX.zeros(0),
            "margin_robot": ca.vertcat(*[h.margin(xi, t) for h in humans]) if humans else ca.SX.zeros(0),
@@ -93,7 +94,7 @@ def run(cfg: dict) -> Ch5Run:
     if cfg["controller"] == "blf":
         mobile.check_preconditions(cfg, humans, pose, n * dt, dt)
     sim = Simulator(ode, dt, ["x", "y", "theta", "eta1", "eta2", "eta3"], jit=True)
-    tr = sim.run(np.concatenate([pose, np.zeros(3)]), n).require_finite(dt)
+    tr = sim.run(np.concatenate([pose, np.asarray(cfg.eta0, float)]), n).require_finite(dt)
     tr.signals.update(evaluate_signals(sig, tr))
     for key in ("g", "g_reference", "margin_robot", "margin_reference"):
         tr.signals[key] = np.asarray(tr.signals[key]).reshape(tr.t.size, -1)
@@ -167,6 +168,7 @@ SWEEP_VARY = {"initial_pose.0": "uniform(-0.2, 0.2)", "initial_pose.2": "uniform
 
 CLAIMS = [
     *mobile.gain_claims(5),
+    mobile.auxiliary_claim(5),
     Claim("ch5.theorem4-barrier", "(5.9), (5.23)-(5.26), Theorem 4", "the robot never reaches a zone: g(xi(t)) > 0",
           "exact", _barrier, _assumption1, applies=_is_blf, strict=True),
     Claim("ch5.theorem4-bound", "(5.20), (5.22)", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound, _decays,

@@ -29,6 +29,7 @@ FIELDS = {
                           "(the zone kept out of), enter_radius [m] (the zone entered, field (4.15)) or null}",
                     lambda key, value: humans_from_tables(value, key) and None),
     "controller": Field(None, "the kinematic law: the chapter's own, or 'kanayama' ([77], no limits)"),
+    "eta0": Field("1", "initial state eta(0) of the auxiliary system (4.27)/(5.12) (0 in the thesis)", vector(3)),
     "gains.L1": Field("1/s", "L_1 of the auxiliary system (4.27)/(5.12) (a scalar is that multiple of I)"),
     "gains.L2": Field("1/s", "L_2 of (4.30)/(5.17), the decay of e"),
     "gains.L3": Field("1/s", "L_3 of (4.30)/(5.17), the coupling to eta"),
@@ -89,6 +90,31 @@ def gain_claims(chapter: int) -> list[Claim]:
         Claim(f"ch{chapter}.gains-{proof.strip('()')}", proof, f"the gains satisfy the conditions {proof} implies "
               "(factor 0.5)", "rho > 0", gain_condition(0.5, proof), applies=applies, strict=True),
     ]
+
+
+def auxiliary_active(r) -> Check:
+    """max |eta| along the run, with the saturation's effect max |z_c - z_0| that the auxiliary system of
+    (4.27)/(5.12) exists to compensate."""
+    eta, dz = r.trace.signals["eta"], r.trace.signals["z_c"] - r.trace.signals["z_0"]
+    m_eta, m_dz = float(np.abs(eta).max()), float(np.abs(dz).max())
+    chi, eta0 = float(r.cfg["gains"]["chi"]), [float(x) for x in r.cfg["eta0"]]
+    return Check(m_eta, f"max |eta| = {m_eta:.3g} while the saturation changes the command by up to "
+                 f"{m_dz:.3g}; eta(0) = {eta0}, chi = {chi:g}: eta' = 0 while ||eta|| < chi, so from "
+                 "||eta(0)|| < chi the auxiliary system never switches on", {"max_abs_eta": m_eta, "max_abs_dz": m_dz})
+
+
+def _saturation_acts(r) -> str | None:
+    dz = r.trace.signals["z_c"] - r.trace.signals["z_0"]
+    return None if np.abs(dz).max() > 0 else "the saturation never changes the command: nothing to compensate"
+
+
+def auxiliary_claim(chapter: int) -> Claim:
+    """The auxiliary system (4.27)/(5.12) is meant to compensate the saturation: with the thesis's eta(0) = 0
+    and ||eta|| < chi it stays 0 (a finding about the text), where the chapter's law runs."""
+    law, eq = ("saturated", "(4.27)") if chapter == 4 else ("blf", "(5.12)")
+    return Claim(f"ch{chapter}.auxiliary-active", eq, f"the auxiliary system {eq} switches on where the saturation "
+                 "acts", "max |eta| > 0", auxiliary_active, _saturation_acts, kind="finding",
+                 applies=lambda r: r.cfg["controller"] == law, strict=True)
 
 
 def unconstrained_baseline(kind: str):
