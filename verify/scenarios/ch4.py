@@ -168,6 +168,11 @@ def trace(r: Ch4Run) -> Trace:
     return r.trace
 
 
+def _V1_without_eta(e, p, t, humans):
+    """V1 of (4.28) with eta = 0 (the auxiliary system stays 0 from the thesis's eta(0) = 0)."""
+    return kinematic.lyapunov(e, ca.MX.zeros(3))
+
+
 def _is_saturated(r: Ch4Run) -> bool:
     """Theorem 2's bound is derived for (4.26)-(4.30) with the least-squares z_0 of (4.30)."""
     return r.cfg["controller"] == "saturated" and r.cfg["nominal"] == "least-squares"
@@ -238,6 +243,11 @@ CLAIMS = [
           "exact", mobile.velocity_limits, kind=mobile.unconstrained_baseline("thesis")),
     Claim("ch4.theorem2-bound", "(4.33), Theorem 2", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound,
           applies=_is_saturated),
+    Claim("ch4.theorem2-attainable", "(4.33), Theorem 2", "some command within the limits |v| <= k_1, "
+          "|omega| <= k_2 meets V1(t) <= V1(0) exp(-rho t)", "least reachable V1 <= bound at t = 0.2, 0.5, 1 s",
+          mobile.attainable(_V1_without_eta, "Theorem 2"),
+          lambda r: None if r.rho["holds"] else "(4.33) admits no sigma with rho > 0: no bound",
+          kind="finding", applies=_is_saturated),
     Claim("ch4.theorem2-convergence", "Theorem 2", "the tracking error e converges to 0", "1 % of its peak",
           _convergence, kind=_theorem2_kind, applies=lambda r: r.cfg["controller"] == "saturated"),
     Claim("ch4.theorem3", "(4.39)-(4.40), Theorem 3", "e_z converges to 0 with psi_hat bounded", "1 % of its peak",

@@ -152,6 +152,11 @@ def _bound(r: Ch5Run) -> Check:
                  f"{r.trace.signals['residual_5_17'].max():.3g}", {"worst_excess": float(excess[k])})
 
 
+def _V1_without_eta(e, p, t, humans):
+    """V1 of (5.11) with eta = 0 (the auxiliary system stays 0 from the thesis's eta(0) = 0)."""
+    return kinematic.barrier_lyapunov_candidate(e, ca.MX.zeros(3), [h.g(p[0:2], t) for h in humans])
+
+
 def _has_humans(r: Ch5Run) -> bool:
     return bool(r.humans)
 
@@ -172,6 +177,10 @@ CLAIMS = [
     Claim("ch5.theorem4-barrier", "(5.9), (5.23)-(5.26), Theorem 4", "the robot never reaches a zone: g(xi(t)) > 0",
           "exact", _barrier, _assumption1, applies=_is_blf, strict=True),
     Claim("ch5.theorem4-bound", "(5.20), (5.22)", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound, _decays,
+          applies=_is_blf),
+    Claim("ch5.theorem4-attainable", "(5.20), (5.22)", "some command within the limits meets V1(t) <= V1(0) "
+          "exp(-rho t)", "least reachable V1 <= bound at t = 0.2, 0.5, 1 s",
+          mobile.attainable(_V1_without_eta, "Theorem 4"), _decays, kind="finding",
           applies=_is_blf),
     Claim("ch5.velocity-limits", "(5.6), (5.8)", "|v_c| <= k_1 and |omega_c| <= k_2 at every step",
           "exact", mobile.velocity_limits, kind=mobile.unconstrained_baseline("thesis")),

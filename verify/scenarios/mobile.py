@@ -13,8 +13,8 @@ from ricl.controllers import kinematic
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.proxemics import Human, humans_from_tables
-from ricl.ocp.simulate import Trace
-from ricl.ocp.unicycle import sine_reference
+from ricl.ocp.simulate import Trace, rk4
+from ricl.ocp.unicycle import H_matrix, kanayama_error, sine_reference
 from ricl.verify.claims import Check, Claim
 from ricl.verify.schema import Field, nonnegative, number, positive, vector
 
@@ -129,6 +129,65 @@ def decay_excess(V1: np.ndarray, t: np.ndarray, rho: float) -> tuple[np.ndarray,
     asks V1 to stay 0)."""
     bound = V1[0] * np.exp(-rho * t)
     return bound, (V1 - bound) / (V1[0] if V1[0] > 0 else np.finfo(float).tiny)
+
+
+#: the times t* at which the least V1 any admissible command reaches is compared with the bound
+ATTAINABLE_TIMES = (0.2, 0.5, 1.0)
+
+
+_REACHABLE: dict = {}
+
+
+def reachable_V1(cfg: dict, pose0, times, candidate, humans=(), intervals: int = 15) -> np.ndarray:
+    """For each t* of ``times``: the least V1(t*) = candidate(e, p, t*, humans) (with eta = 0, where the
+    thesis's auxiliary system stays) that any command with |v| <= v_max, |omega| <= omega_max, piecewise
+    constant on ``intervals`` steps, reaches from ``pose0`` on the path (4.46)/(5.6): an NLP (IPOPT) over
+    the RK4 kinematics (4.1), built once per path, limits, zones and candidate. A lower bound on what
+    Theorems 2 and 4 ask of their laws."""
+    ref = cfg["reference"]
+    key = (float(ref["speed"]), float(ref["phase"]), float(cfg["v_max"]), float(cfg["omega_max"]), candidate,
+           tuple((tuple(h.center), tuple(h.velocity), h.Q.tobytes(), h.radius) for h in humans), intervals)
+    if key not in _REACHABLE:
+        t = ca.SX.sym("t")
+        p_r = ca.Function("p_r", [t], [configured_reference(cfg, t)[0]])
+        opti = ca.Opti()
+        Z, ts, p0 = opti.variable(2, intervals), opti.parameter(), opti.parameter(3)
+        p, h = p0, ts / intervals
+        for k in range(intervals):
+            p = rk4(lambda _, q, k=k: ca.mtimes(H_matrix(q[2]), Z[:, k]), 0, p, h)
+        V1 = candidate(kanayama_error(p_r(ts), p), p, ts, humans)
+        opti.minimize(V1)
+        opti.subject_to(opti.bounded(-cfg["v_max"], Z[0, :], cfg["v_max"]))
+        opti.subject_to(opti.bounded(-cfg["omega_max"], Z[1, :], cfg["omega_max"]))
+        opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "sb": "yes"})
+        _REACHABLE[key] = (opti, ts, p0, V1)
+    opti, ts, p0, V1 = _REACHABLE[key]
+    opti.set_value(p0, np.asarray(pose0, float))
+    out = []
+    for tk in times:
+        opti.set_value(ts, tk)
+        out.append(float(opti.solve().value(V1)))
+    return np.array(out)
+
+
+def attainable(candidate, proof: str):
+    """The finding that decides whether a Theorem's bound V1(t) <= V1(0) e^(-rho t) can be met at all: the
+    bound against the least V1 any admissible command reaches (:func:`reachable_V1`), at ATTAINABLE_TIMES.
+    ``candidate(e, p, t, humans)`` is the Theorem's V1 with eta = 0 (a module-level function: it keys the
+    NLP's cache)."""
+    def check(r) -> Check:
+        times = np.array(ATTAINABLE_TIMES)
+        V0, rho = float(r.trace.signals["V1"][0]), r.rho["rho"]
+        least = reachable_V1(r.cfg, r.trace.x[0, :3], times, candidate, getattr(r, "humans", ()))
+        bound = V0 * np.exp(-rho * times)
+        k = int(np.argmin(bound - least))
+        return Check(float((bound[k] - least[k]) / max(V0, np.finfo(float).tiny)),
+                     f"at t = {times[k]:g} s no command within the limits (piecewise constant on 15 steps) gets V1 "
+                     f"below {least[k]:.3g}, and {proof}'s "
+                     f"bound is {bound[k]:.3g} (V1(0) = {V0:.3g}, rho = {rho:.4g})"
+                     + (": infeasible as stated" if least[k] > bound[k] else ""),
+                     {"t": times.tolist(), "least_V1": least.tolist(), "bound": bound.tolist()})
+    return check
 
 
 def humans_of(cfg: dict) -> list[Human]:
