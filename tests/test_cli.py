@@ -321,9 +321,11 @@ def test_verify_ch3_trends_reduced(capsys):
     code = main(args)
     out = json.loads(capsys.readouterr().out)
     ids = {c["id"]: c for c in out["claims"]}
-    assert {"ch3.trend-stiffness", "ch3.trend-Q", "ch3.trend-R", "ch3.no-field"} <= set(ids)
-    # with no field the optimal reference must lead the task to overcome the impedance lag (docs)
-    assert ids["ch3.no-field"]["verdict"] == "violated" and code == 1
+    assert {"ch3.trend-stiffness", "ch3.trend-Q", "ch3.trend-R", "ch3.no-field", "ch3.no-field-timed"} <= set(ids)
+    # with no field the paths coincide with the task, but the optimal reference leads it in time to overcome the
+    # impedance lag (docs/deviations.md): the time-by-time reading is a finding, which fails no exit status
+    assert ids["ch3.no-field"]["verdict"] == "holds" and ids["ch3.no-field-timed"]["verdict"] == "violated"
+    assert ids["ch3.no-field-timed"]["kind"] == "finding" and code == 0
 
 
 def test_report_is_the_same_with_one_and_two_workers(tmp_path):

@@ -220,6 +220,11 @@ FAULTS = {
                               _one_run_learners) for n in ra.LEARNERS[1:] + ("identified-model",)},
     "ch3.trend-stiffness": Fault("the field's stiffness ignored (always 110 N/m)", "ch3-trends", TRENDS,
                                  _trial_setting(field={"stiffness": 110.0})),
+    "ch3.trend-stiffness-deepest": Fault("the field's stiffness ignored (always 110 N/m)", "ch3-trends", TRENDS,
+                                         _trial_setting(field={"stiffness": 110.0})),
+    "ch3.no-field": Fault("a field where there is none (always 110 N/m)", "ch3-trends",
+                          ("ground_truth.grid=3", "stiffness_values=[0.0, 10.0]"),
+                          _trial_setting(field={"stiffness": 110.0})),
     "ch3.trend-Q": Fault("the weights of (3.9) ignored (always Q = R = 1)", "ch3-trends", TRENDS,
                          _trial_setting(weights={"Q": 1.0, "R": 1.0})),
     "ch3.trend-R": Fault("the weights of (3.9) ignored (always Q = R = 1)", "ch3-trends", TRENDS,
@@ -358,7 +363,7 @@ def test_a_model_fault_turns_the_consistency_claim_violated(cid):
 
 #: claims that still have no fault, each with the reason: the list may only shrink
 WITHOUT_A_FAULT = {
-    "ch3.no-field": "violated on the thesis's setting (issue 20: a path reading is to come)",
+    "ch3.no-field-timed": "holds only for an impedance that tracks x_r exactly: a 4000 N/m target still lags 2.5 mm",
     "ch4.theorem2-bound": "no run of the least-squares (4.30) meets the bound (issue 20: infeasible as stated)",
     "ch5.theorem4-bound": "no run of the least-squares (5.17) meets the bound",
     "ch5.theorem5-weights": "no fault found yet that unbounds the weights within a short run",
