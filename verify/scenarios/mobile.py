@@ -136,6 +136,8 @@ ATTAINABLE_TIMES = (0.2, 0.5, 1.0)
 
 
 _REACHABLE: dict = {}
+#: the most NLPs of :func:`reachable_V1` kept built in a process
+REACHABLE_CACHE = 16
 
 
 def reachable_V1(cfg: dict, pose0, times, candidate, humans=(), intervals: int = 15) -> np.ndarray:
@@ -160,6 +162,8 @@ def reachable_V1(cfg: dict, pose0, times, candidate, humans=(), intervals: int =
         opti.subject_to(opti.bounded(-cfg["v_max"], Z[0, :], cfg["v_max"]))
         opti.subject_to(opti.bounded(-cfg["omega_max"], Z[1, :], cfg["omega_max"]))
         opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "sb": "yes"})
+        if len(_REACHABLE) >= REACHABLE_CACHE:   # a sweep over zones builds one per sample: keep the newest
+            del _REACHABLE[next(iter(_REACHABLE))]
         _REACHABLE[key] = (opti, ts, p0, V1)
     opti, ts, p0, V1 = _REACHABLE[key]
     opti.set_value(p0, np.asarray(pose0, float))
