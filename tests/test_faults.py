@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from ricl.controllers import adp, arm_cbf, impedance, kinematic, slotine_li, unicycle_cbf
+from ricl.controllers import adp, arm_cbf, impedance, kinematic, neural_dynamic, slotine_li, unicycle_cbf
 from ricl.controllers import reference_adaptation as ra
 from ricl.controllers.safety_filter import SafetyFilter
 from ricl.ocp import proxemics, unicycle
@@ -94,6 +94,21 @@ def _no_sine_saturation(mp):   # the saturation (5.8) removed
 
 def _no_barrier(mp):   # the barrier terms h, n of (5.13)/(5.15) replaced by G_e, F_e of (4.22)
     mp.setattr(kinematic, "barrier_terms", lambda e, G_e, F_e, constraints, S: (G_e, F_e))
+
+
+def _weak_decay(mp):   # the law's L_2 in (4.30)/(5.17) a tenth of the L_2 that sets rho
+    mp.setattr(ch4, "_COMPILED", {})
+    law = kinematic.saturated
+    mp.setattr(kinematic, "saturated", lambda g, *a, **k: law(dataclasses.replace(g, L2=g.L2 / 10), *a, **k))
+
+
+def _reversed_weight_law(mp):   # (5.52) with its sign flipped at a hundredth of its rate: |z| stays inside k_a
+    law = neural_dynamic.law
+
+    def reversed_law(*args):
+        tau, WM_dot, WP_dot, B1, V2 = law(*args)
+        return tau, -0.01 * WM_dot, -0.01 * WP_dot, B1, V2
+    mp.setattr(neural_dynamic, "law", reversed_law)
 
 
 def _wrong_error_dynamics(mp):   # F_e of (4.22) with the wrong sign in the model's identity
@@ -185,9 +200,14 @@ def _one_run_learners(mp):   # every learner but Algorithm 1 stops after its fir
 SHORT_CH2 = ("horizon=4",)
 SHORT_CH3 = ("compare=[]", "trials=3", "ground_truth.grid=2")
 TRENDS = ("ground_truth.grid=3", "stiffness_values=[10.0, 110.0]")   # K_E = 10 and 110, where the trend holds
+# a stiff, critically damped impedance target on a slow task: x tracks x_t time by time within 1 mm
+STIFF_SLOW = ("ground_truth.grid=2", "stiffness_values=[0.0]", "Q_values=[1.0]", "R_values=[1.0]",
+              "impedance.G_D=4000", "impedance.C_D=40", "task.duration=12")
 SHORT_CH4 = ("horizon=3",)
 KEEPOUT = ("horizon=40",)
 CUT = ("horizon=10",)
+# a longitudinal error on an almost-still reference: (4.30)/(5.17) solvable exactly, as their proofs assume
+EXACT = ("reference.speed=0.0001", "initial_pose=[-0.014142, -0.014142, 0.785398]")
 SIM = ("neural.nodes=20", "horizon=20", "every=10")              # ch5-sim with 20 nodes per element for 20 s
 SIM_ZONE = (*SIM, "humans.0.center=[0.0, 1.25]", "humans.0.radius=0.15")   # a zone beside the start
 
@@ -225,6 +245,8 @@ FAULTS = {
     "ch3.no-field": Fault("a field where there is none (always 110 N/m)", "ch3-trends",
                           ("ground_truth.grid=3", "stiffness_values=[0.0, 10.0]"),
                           _trial_setting(field={"stiffness": 110.0})),
+    "ch3.no-field-timed": Fault("a field where there is none (always 110 N/m)", "ch3-trends", STIFF_SLOW,
+                                _trial_setting(field={"stiffness": 110.0})),
     "ch3.trend-Q": Fault("the weights of (3.9) ignored (always Q = R = 1)", "ch3-trends", TRENDS,
                          _trial_setting(weights={"Q": 1.0, "R": 1.0})),
     "ch3.trend-R": Fault("the weights of (3.9) ignored (always Q = R = 1)", "ch3-trends", TRENDS,
@@ -246,6 +268,10 @@ FAULTS = {
     "ch5.theorem4-attainable": Fault("the thesis's limits |v|, |omega| <= 0.4", "ch5-kobuki",
                                      ("horizon=2", "v_max=20", "omega_max=20"),
                                      fault_sets=("v_max=0.4", "omega_max=0.4")),
+    "ch4.theorem2-bound": Fault("the law's L2 a tenth of the L2 behind rho", "ch4-tracking",
+                                ("horizon=1", "inner=perfect", *EXACT), _weak_decay),
+    "ch5.theorem4-bound": Fault("the law's L2 a tenth of the L2 behind rho", "ch5-kobuki",
+                                ("horizon=1", "humans=[]", *EXACT), _weak_decay),
     "ch4.theorem3": Fault("a robust gain K too small to drive e_z to 0", "ch4-tracking", ("horizon=10",),
                           fault_sets=("gains.K=0.001",)),
     "ch4.property4": Fault("viscous friction: |F| grows with speed", "ch4-tracking", SHORT_CH4,
@@ -268,6 +294,8 @@ FAULTS = {
     "ch5.command-limits": Fault("the saturation (5.8) removed", "ch5-sim", SIM, _no_sine_saturation),
     "ch5.theorem5-velocity": Fault("the saturation (5.8) removed: z_c beyond k_a", "ch5-sim", SIM,
                                    _no_sine_saturation),
+    "ch5.theorem5-V3": Fault("the weight law (5.52) reversed, at a hundredth of its rate", "ch5-sim", SIM,
+                             _reversed_weight_law),
     "ch5.theorem4-barrier-dynamic": Fault("the barrier terms (5.13)/(5.15) dropped", "ch5-sim", SIM_ZONE, _no_barrier),
     "cbf.keepout": Fault("a filter that passes the nominal through", "cbf-keepout", KEEPOUT, _pass_through),
     "cbf.forward-invariance": Fault("a filter that passes the nominal through", "cbf-keepout", KEEPOUT,
@@ -362,17 +390,9 @@ def test_a_model_fault_turns_the_consistency_claim_violated(cid):
 
 
 #: claims that still have no fault, each with the reason: the list may only shrink
-WITHOUT_A_FAULT = {
-    "ch3.no-field-timed": "holds only for an impedance that tracks x_r exactly: a 4000 N/m target still lags 2.5 mm",
-    "ch4.theorem2-bound": "no run of the least-squares (4.30) meets the bound (issue 20: infeasible as stated)",
-    "ch5.theorem4-bound": "no run of the least-squares (5.17) meets the bound",
-    "ch5.theorem5-weights": "no fault found yet that unbounds the weights within a short run",
-    "ch5.theorem5-bounds": "the bounds D_i equal k_a with these gains (deviations.md): the claim is the barrier again",
-}
-
-
-def test_every_claim_has_a_fault_or_a_stated_reason():
+def test_every_claim_has_a_fault():
+    """A registered claim without a fault here fails this test; a fault for a claim that no longer exists too."""
     claims = {c.id for name in scenarios.names() for c in scenarios.get(name)._mod().CLAIMS}
     covered = set(FAULTS) | set(MODEL_FAULTS)
-    assert not covered & set(WITHOUT_A_FAULT), covered & set(WITHOUT_A_FAULT)
-    assert claims - covered == set(WITHOUT_A_FAULT), sorted(claims - covered - set(WITHOUT_A_FAULT))
+    assert claims - covered == set(), sorted(claims - covered)
+    assert covered - claims == set(), sorted(covered - claims)

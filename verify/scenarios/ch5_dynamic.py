@@ -196,15 +196,6 @@ def _command(r: Ch5DynRun) -> Check:
                  {"ratio": worst})
 
 
-def _weights(r: Ch5DynRun) -> Check:
-    wm, wp = r.trace.signals["norm_W_M"], r.trace.signals["norm_W_P"]
-    tail = r.trace.t >= 0.5 * r.trace.t[-1]
-    growth = max(wm[tail].max() / max(wm[tail].min(), 1e-300), wp[tail].max() / max(wp[tail].min(), 1e-300))
-    return Check(2.0 - growth, f"|W_M| <= {wm.max():.4g}, |W_P| <= {wp.max():.4g}; over the second half of the run the "
-                 f"norms vary by a factor {growth:.3g} (bounded: tolerance 2)", {"max_W_M": float(wm.max()),
-                                                                                 "max_W_P": float(wp.max())})
-
-
 def gain_documents(cfg: dict) -> list[dict]:
     """The kinematic law's document with the commanded limits beta k_a (5.27), and the neural law's."""
     k = [cfg["beta"] * v for v in cfg["k_a"]]
@@ -221,8 +212,6 @@ CLAIMS = [
     Claim("ch5.theorem5-velocity", "(5.28), Theorem 5", "|z_i| < k_a,i at every step", "exact (every step)", _velocity,
           strict=True),
     Claim("ch5.command-limits", "(5.6), (5.8)", "|z_c,i| <= beta k_a,i at every step", "exact (every step)", _command),
-    Claim("ch5.theorem5-weights", "(5.51)-(5.57)", "the network weights stay bounded", "factor 2 over the second half",
-          _weights),
 ]
 
 
@@ -257,30 +246,38 @@ def optimal_weights(r: Ch5DynRun):
     return WM, WP, float(np.abs(PhiM @ WM.T - Minv).max()), float(np.abs(PhiP @ WP.T - P).max())
 
 
-def _D_bounds(r: Ch5DynRun) -> Check:
-    """(5.61) with the square root its proof derives ((5.61) prints k (1 - e^{-2c}) without it)."""
-    nn = r.cfg["neural"]
+def _V3_bound(r: Ch5DynRun) -> Check:
+    """(5.63): V3(t) <= (V3(0) - varsigma2/rho2) e^{-rho2 t} + varsigma2/rho2 on every kept sample, V3 of
+    (5.51) with W* fitted on the visited states.  It bounds e_z, W~_M and W~_P (Theorem 5 (i)) and gives
+    the bounds D_i of (5.61) in the root form its proof derives, (5.65); V3 is infinite where e_z has
+    left the barrier."""
+    nn, tr = r.cfg["neural"], r.trace
     n = int(nn["nodes"])
     WM, WP, errM, errP = optimal_weights(r)
-    W0 = r.trace.x[0, 8:8 + 6 * n]
-    W0M, W0P = W0[:4 * n].reshape(4, n), W0[4 * n:].reshape(2, n)
-    V2_0 = float(r.trace.signals["V2"][0])
-    V3_0 = V2_0 + 0.5 * np.sum((W0P - WP) ** 2) / nn["Lambda"] + 0.5 * np.sum((W0M - WM) ** 2) / nn["Gamma"]
+    W = tr.x[:, 8:8 + 6 * n]
+    dM = W[:, :4 * n].reshape(-1, 4, n) - WM
+    dP = W[:, 4 * n:].reshape(-1, 2, n) - WP
+    V2 = np.asarray(tr.signals["V2"], float).ravel()
+    V3 = V2 + 0.5 * np.sum(dP**2, axis=(1, 2)) / nn["Lambda"] + 0.5 * np.sum(dM**2, axis=(1, 2)) / nn["Gamma"]
+    V3 = np.where(np.isfinite(V3), V3, np.inf)
     L = np.broadcast_to(np.asarray(nn["L_ez"], float), (2,))
-    rho2 = min(2 * L.min(), nn["beta"] * nn["Lambda"], nn["gamma"] * nn["Gamma"])              # (5.58)
-    sig2 = 0.5 * nn["gamma"] * np.sum(WM**2) + 0.5 * nn["beta"] * np.sum(WP**2)                 # (5.59)
-    frac = np.sqrt(1 - np.exp(-2 * (V3_0 + sig2 / rho2)))
-    k_a = np.asarray(r.cfg["k_a"])
-    zc, z = r.trace.signals["z_c"], r.trace.signals["z"]
-    ez = z - zc
-    upper, lower = (k_a - zc) * frac, (k_a + zc) * frac
-    margin = float(min((upper - ez).min(), (ez + lower).min()))
-    return Check(margin, f"V3(0) = {V3_0:.4g} (W* fitted on the visited states: worst fit errors {errM:.2g} "
-                 f"for M_1^-1, {errP:.2g} for P), rho2 = {rho2:.3g}, sigma2 = {sig2:.3g}: the bounds are "
-                 f"{frac:.6f} of k_1, k_2, so they add little to the barrier itself; worst margin of e_z to them "
-                 f"{margin:.4g} (on the kept samples)", {"V3_0": V3_0, "rho2": rho2, "varsigma2": sig2,
-                                                        "fraction": float(frac)})
+    rho2 = min(2 * L.min(), nn["beta"] * nn["Lambda"], nn["gamma"] * nn["Gamma"])             # (5.58)
+    sig2 = 0.5 * nn["gamma"] * np.sum(WM**2) + 0.5 * nn["beta"] * np.sum(WP**2)                # (5.59)
+    bound = (V3[0] - sig2 / rho2) * np.exp(-rho2 * tr.t) + sig2 / rho2                       # (5.63)
+    gap = (bound - V3)[1:]          # equality at t = 0 by construction
+    k = int(np.argmin(gap)) + 1
+    gap = np.concatenate([[np.inf], gap])
+    frac = float(np.sqrt(-np.expm1(-2 * (V3[0] + sig2 / rho2))))                              # (5.65)
+    worst = max(V3[0], sig2 / rho2)
+    return Check(float(gap[k]), f"V3 of (5.51) against (5.63): worst margin {gap[k]:.4g} at t = {tr.t[k]:.2f} s "
+                 f"(V3 = {V3[k]:.6g}, bound {bound[k]:.6g}); V3(0) = {V3[0]:.4g}, rho2 = {rho2:.3g}, varsigma2 = "
+                 f"{sig2:.3g} (W* fitted on the visited states: worst fit errors {errM:.2g} for M_1^-1, {errP:.2g} "
+                 f"for P); so |W~_M| <= {np.sqrt(2 * nn['Gamma'] * worst):.3g}, |W~_P| <= "
+                 f"{np.sqrt(2 * nn['Lambda'] * worst):.3g} and the bounds D_i of (5.61) are {frac:.6f} of k_1, k_2",
+                 {"V3_0": float(V3[0]), "rho2": rho2, "varsigma2": float(sig2), "fraction": frac,
+                  "max_W_M": float(tr.signals["norm_W_M"].max()), "max_W_P": float(tr.signals["norm_W_P"].max())})
 
 
-CLAIMS.append(Claim("ch5.theorem5-bounds", "(5.58)-(5.61), Theorem 5 (ii)", "e_z stays within the bounds D_i",
-                    "exact (kept samples)", _D_bounds))
+CLAIMS.append(Claim("ch5.theorem5-V3", "(5.51)-(5.65), Theorem 5 (i)-(ii)", "V3 stays below the bound (5.63), so "
+                    "e_z and the weight errors stay bounded and e_z within D_i of (5.61)", "exact (kept samples)",
+                    _V3_bound))

@@ -126,9 +126,11 @@ def unconstrained_baseline(kind: str):
 def decay_excess(V1: np.ndarray, t: np.ndarray, rho: float) -> tuple[np.ndarray, np.ndarray]:
     """The exponential bound V1(0) e^(-rho t) of Theorems 2 and 4 ((4.33), (5.22)) along a run, and V1's
     excess over it relative to V1(0) (to the smallest normal number when V1(0) = 0, where the bound
-    asks V1 to stay 0)."""
+    asks V1 to stay 0), for t > 0: at t = 0 the bound holds with equality by construction (-inf there)."""
     bound = V1[0] * np.exp(-rho * t)
-    return bound, (V1 - bound) / (V1[0] if V1[0] > 0 else np.finfo(float).tiny)
+    excess = (V1 - bound) / (V1[0] if V1[0] > 0 else np.finfo(float).tiny)
+    excess[0] = -np.inf
+    return bound, excess
 
 
 #: the times t* at which the least V1 any admissible command reaches is compared with the bound
