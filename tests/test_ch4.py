@@ -75,10 +75,10 @@ def test_keepout_field_is_repulsive_and_blocks_the_reference():
     assert float(f([1.5, 0.0])[0]) > 0  # pushes away from the human (the repulsive reading of (4.16))
     from ricl.verify.scenarios import ch4_social
 
-    cfg = config.merge(ch4_social.SCHEMA, {"horizon": 40.0, "social": {"alpha": 1.0}})
+    cfg = config.merge(ch4_social.SCHEMA, {"horizon": 40.0, "social": {"alpha": 1.0}, "compare": []})
     r = ch4_social.run(cfg)
     assert r.trace.signals["margin_reference"].min() > 0
-    cfg0 = config.merge(ch4_social.SCHEMA, {"horizon": 40.0, "social": {"alpha": 0.0}})
+    cfg0 = config.merge(ch4_social.SCHEMA, {"horizon": 40.0, "social": {"alpha": 0.0}, "compare": []})
     assert ch4_social.run(cfg0).trace.signals["margin_reference"].min() < 0  # without the field it cuts through
 
 

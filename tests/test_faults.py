@@ -24,7 +24,7 @@ from ricl.ocp.unicycle import Unicycle
 from ricl.verify import adp_world, scenarios
 from ricl.verify.properties import arm as arm_properties
 from ricl.verify.properties import unicycle as unicycle_properties
-from ricl.verify.scenarios import arm_trial, ch2, ch2_arm, ch4, ch4_social
+from ricl.verify.scenarios import arm_trial, ch2, ch2_arm, ch4, ch4_social, social
 
 
 @dataclass(frozen=True)
@@ -118,12 +118,12 @@ def _wrong_error_dynamics(mp):   # F_e of (4.22) with the wrong sign in the mode
 
 def _attracting_field(mp):   # the social force as (4.16) prints it, +grad U: it pulls into the zone
     force = proxemics.interaction_force
-    mp.setattr(ch4_social, "interaction_force", lambda humans, xi, t, alpha: -force(humans, xi, t, alpha))
+    mp.setattr(social, "interaction_force", lambda humans, xi, t, alpha: -force(humans, xi, t, alpha))
 
 
 def _alpha_ignored(mp):   # the field's strength alpha ignored (always 1)
     force = proxemics.interaction_force
-    mp.setattr(ch4_social, "interaction_force", lambda humans, xi, t, alpha: force(humans, xi, t, 1.0))
+    mp.setattr(social, "interaction_force", lambda humans, xi, t, alpha: force(humans, xi, t, 1.0))
 
 
 def _pass_through(mp):   # a filter that returns the nominal command whatever the constraints say
@@ -139,6 +139,25 @@ def _meddling(mp):   # a filter that changes a command that was already safe
         r = solve(self, x, u_nom, t, p)
         return dataclasses.replace(r, u=0.9 * r.u) if r.status == "inactive" else r
     mp.setattr(SafetyFilter, "filter", meddle)
+
+
+def _alternative_without_field(mp):   # ricl's alternative law run on the task without the social field
+    run = ch4_social.run
+
+    def fieldless(cfg):
+        if cfg["nominal"] == "kanayama":
+            cfg = {**cfg, "social": {**cfg["social"], "alpha": 0.0}}
+        return run(cfg)
+    mp.setattr(ch4_social, "run", fieldless)
+
+
+def _box_only(mp):   # the unicycle filter keeps its command box and ignores the zones
+    solve = unicycle_cbf.UnicycleSafetyFilter.filter
+
+    def box(self, pose, z_nom, t=0.0):
+        k = np.array([self.v_max, self.omega_max])
+        return dataclasses.replace(solve(self, pose, z_nom, t), u=np.clip(np.asarray(z_nom, float), -k, k))
+    mp.setattr(unicycle_cbf.UnicycleSafetyFilter, "filter", box)
 
 
 def _wide_box(mp):   # the unicycle filter built with ten times the velocity limits
@@ -205,6 +224,9 @@ STIFF_SLOW = ("ground_truth.grid=2", "stiffness_values=[0.0]", "Q_values=[1.0]",
               "impedance.G_D=4000", "impedance.C_D=40", "task.duration=12")
 SHORT_CH4 = ("horizon=3",)
 KEEPOUT = ("horizon=40",)
+# |omega| <= 0.1 from a pose heading away: the thesis's (4.30) enters the zone 1.03 m deep, the guard stays out
+ALONE = (*KEEPOUT, "compare=[]")   # the thesis's law without ricl's alternatives beside it
+TIGHT_TURN = ("horizon=40", "omega_max=0.1", "initial_pose=[0.0, -0.5, 1.5]", "compare=cbf-guard")
 CUT = ("horizon=10",)
 # a longitudinal error on an almost-still reference: (4.30)/(5.17) solvable exactly, as their proofs assume
 EXACT = ("reference.speed=0.0001", "initial_pose=[-0.014142, -0.014142, 0.785398]")
@@ -278,10 +300,14 @@ FAULTS = {
                            fault_sets=("robot.friction_v=1.0",)),
     "ch4.kanayama-dynamics": Fault("F_e of (4.22) with its sign flipped", "ch4-tracking", SHORT_CH4,
                                    _wrong_error_dynamics),
-    "ch4.reference-keepout": Fault("the social force attracting, as (4.16) prints it", "ch4-keepout-a1", KEEPOUT,
+    "ch4.reference-keepout": Fault("the social force attracting, as (4.16) prints it", "ch4-keepout-a1", ALONE,
                                    _attracting_field),
-    "ch4.robot-keepout": Fault("the social force attracting, as (4.16) prints it", "ch4-keepout-a1", KEEPOUT,
+    "ch4.robot-keepout": Fault("the social force attracting, as (4.16) prints it", "ch4-keepout-a1", ALONE,
                                _attracting_field),
+    "ricl.social-saturated-keepout": Fault("the alternative run without the social field", "ch4-keepout-a1",
+                                           (*KEEPOUT, "compare=kanayama-saturated"), _alternative_without_field),
+    "ricl.social-guard-keepout": Fault("a guard that keeps the command box and ignores the zones", "ch4-keepout-a1",
+                                       TIGHT_TURN, _box_only),
     "ch4.follow-approach": Fault("a field too weak to pull the reference in", "ch4-follow", ("horizon=30",),
                                  fault_sets=("social.alpha=0.01",)),
     "ch4.alpha-trend": Fault("the field's alpha ignored", "ch4-keepout-alpha", KEEPOUT, _alpha_ignored),

@@ -75,6 +75,15 @@ def choice(*allowed: str, what: str = "") -> Check:
     return check
 
 
+def names_among(*allowed: str) -> Check:
+    """A name among ``allowed``, or a list of them (possibly empty)."""
+    def check(key: str, value) -> None:
+        for name in value if isinstance(value, list) else [value]:
+            if not isinstance(name, str) or name not in allowed:
+                raise InputError(key, f"entries must be among {', '.join(allowed)}; got {name!r}")
+    return check
+
+
 def optional(inner: Check) -> Check:
     """None, or what ``inner`` accepts."""
     return lambda key, value: None if value is None else inner(key, value)

@@ -80,7 +80,22 @@ def social_margins(r):
     return finish(fig, ax, "t [s]", "margin [m]")
 
 
-SOCIAL_FIGURES = {"paths": social_paths, "margins": social_margins, "velocities": velocities}
+def social_laws(r):
+    """The robot's path under the thesis's law (4.30) and under each of ricl's laws run beside it
+    (``compare``), around the zones at t = 0: which law to deploy."""
+    fig, ax = axes((6.4, 4.4))
+    tr = r.trace
+    ax.plot(tr.x[:, 0], tr.x[:, 1], "k--", lw=0.8, label="social reference xi_r")
+    ax.plot(tr.x[:, 5], tr.x[:, 6], label="thesis: least-squares (4.30)")
+    for name, x in r.alternatives.items():
+        xy = x.trace.x[:, 5:7] if name == "kanayama-saturated" else x.trace.x[:, 0:2]
+        ax.plot(xy[:, 0], xy[:, 1], label=f"ricl: {name}")
+    for h in r.humans:
+        ax.add_patch(plt.Circle(h.center, h.radius, fill=False, color="tab:red", ls="--"))
+    return finish(fig, ax, "x [m]", "y [m]", equal=True)
+
+
+SOCIAL_FIGURES = {"paths": social_paths, "margins": social_margins, "velocities": velocities, "laws": social_laws}
 
 
 def alpha_paths(r):

@@ -26,7 +26,7 @@ from ricl.ocp.simulate import Trace, evaluate_signals, rk4_step
 from ricl.ocp.unicycle import H_matrix, kanayama_error
 from ricl.verify import config, schema
 from ricl.verify.claims import Check, Claim
-from ricl.verify.scenarios import ch4_social, ch5_kinematic, mobile
+from ricl.verify.scenarios import ch5_kinematic, mobile, social
 from ricl.verify.schema import RUN, Field, choice, flag, pick
 
 STATUS = ("inactive", "solved", "relaxed", "failed")
@@ -41,7 +41,7 @@ SCHEMA = {
     "humans": [{"center": [3.0, float(np.sin(3.0))], "velocity": [0.0, 0.0], "Q": 1.0, "radius": 1.2,
                 "enter_radius": None}],
     "nominal": "kanayama",
-    "social": dict(ch4_social.SCHEMA["social"]),
+    "social": dict(social.SCHEMA["social"]), "desired": {"kind": "sine"},
     "kanayama": {"k_x": 10.0, "k_y": 64.0, "k_theta": 16.0},
     "filter": {"enabled": True, "lookahead": 0.1, "gamma": 1.0, "reverse": True},
     "compare_blf": False,
@@ -50,9 +50,11 @@ SCHEMA = {
 
 #: what each key means (:mod:`ricl.verify.schema`)
 FIELDS = {
-    **pick({**RUN, **mobile.FIELDS, **ch4_social.FIELDS}, SCHEMA),
+    **pick({**RUN, **mobile.FIELDS, **ch5_kinematic.FIELDS, **social.FIELDS}, SCHEMA),
     "nominal": Field(None, "the nominal law the filter guards: 'kanayama' ([77]), 'blf' ((5.12)-(5.17)) or 'social' "
                            "(Kanayama's law on the (4.17) reference)", choice(*NOMINALS)),
+    "desired.kind": Field(None, "for nominal = 'social': xi_d of (4.17) is the sine path of reference ('sine') or "
+                                "follows humans.0 ('human')", choice("sine", "human")),
     "filter.enabled": Field(None, "run the CBF safety filter (false: the nominal law alone)", flag),
     "filter.lookahead": Field("m", "look-ahead distance of the point the barrier is placed on"),
     "filter.gamma": Field("1/s", "class-K rate gamma of the barrier condition h' >= -gamma h"),
@@ -84,8 +86,9 @@ class CbfRun:
 
 
 def _social_config(cfg: dict) -> dict:
-    """The chapter-4 social force configuration of the same task."""
-    return {"social": cfg["social"], "desired": {"kind": "sine", "speed": cfg["reference"]["speed"]}}
+    """The chapter-4 social force configuration of the same task: the sine path of ``reference`` or
+    following humans.0."""
+    return {"social": cfg["social"], "desired": {"kind": cfg["desired"]["kind"], "speed": cfg["reference"]["speed"]}}
 
 
 def _blf_config(cfg: dict) -> dict:
@@ -101,7 +104,8 @@ def _loop_functions(cfg, humans):
     state names.  s = pose for Kanayama's law [77]; s = [pose, eta] for the chapter-5 BLF law
     (5.12)-(5.17), whose auxiliary state eta keeps its own dynamics whatever the filter does;
     s = [pose, xi_r, xi_r', theta_r] for Kanayama's law tracking the chapter-4 social force
-    reference (4.17)-(4.20) of the desired path x = c t, y = sin(c t).  The pose comes first."""
+    reference (4.17)-(4.20) of the desired path x = c t, y = sin(c t) (or of humans.0, ``desired.kind``).
+    The pose comes first."""
     ref = cfg["reference"]
     t, z, par = ca.SX.sym("t"), ca.SX.sym("z", 2), ca.SX.sym("p", 1)
     p_r, z_r = mobile.configured_reference(cfg, t)
@@ -118,11 +122,11 @@ def _loop_functions(cfg, humans):
         z_nom = sig5.call({"t": t, "s": s, "w": 0, "p": 0})["z_c"]
         rhs = ca.vertcat(ca.mtimes(H_matrix(s[2]), z), ode5(t, s, 0, 0)[3:6])
     else:   # "social"
-        if validate.number("reference.phase", ref["phase"]) != 0.0:
+        if cfg["desired"]["kind"] == "sine" and validate.number("reference.phase", ref["phase"]) != 0.0:
             raise InputError("reference.phase", "the social nominal uses the desired path of (4.46), phase 0")
         names = ["x", "y", "theta", "x_r", "y_r", "xd_r", "yd_r", "theta_r"]
         s = ca.SX.sym("s", 8)
-        p_r, z_r, ref_dot, *_ = ch4_social.social_reference(_social_config(cfg), humans, t, s[3:8])
+        p_r, z_r, ref_dot, *_ = social.social_reference(_social_config(cfg), humans, t, s[3:8])
         kn = cfg["kanayama"]
         z_nom = kinematic.kanayama(kanayama_error(p_r, s[0:3]), z_r, (kn["k_x"], kn["k_y"], kn["k_theta"]))
         rhs = ca.vertcat(ca.mtimes(H_matrix(s[2]), z), ref_dot)
@@ -155,7 +159,7 @@ def run(cfg: dict) -> CbfRun:
     X, U, Z = np.empty((n + 1, len(names))), np.empty((n, 2)), np.empty((n, 2))
     X[0] = np.concatenate([pose0, np.zeros(len(names) - 3)])
     if cfg["nominal"] == "social":  # the reference starts at the robot, with the desired velocity
-        X[0, 3:] = ch4_social.initial_reference(_social_config(cfg), humans, pose0)
+        X[0, 3:] = social.initial_reference(_social_config(cfg), humans, pose0)
     results = []
     for k in range(n):
         Z[k] = nominal(np.concatenate(((T[k],), X[k])))

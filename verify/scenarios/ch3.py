@@ -27,7 +27,7 @@ from ricl.verify.properties import arm as arm_properties
 from ricl.verify.scenarios import arm_trial
 from ricl.verify.scenarios.arm_trial import SINGULAR, TRIAL_SCHEMA, ArmTrial, TrialSetup, setup
 from ricl.verify.scenarios.trial_model import TrialModel
-from ricl.verify.schema import Field, choice, integer, optional, positive
+from ricl.verify.schema import Field, choice, integer, names_among, optional, positive
 
 LEARNERS = ra.ALL_LEARNERS
 
@@ -43,13 +43,6 @@ SCHEMA = {
     "seed": TRIAL_SCHEMA["seed"],
 }
 
-def _learners(key: str, value) -> None:
-    """compare: a learner's name, or a list of them."""
-    for name in value if isinstance(value, list) else [value]:
-        if name not in LEARNERS:
-            raise InputError(key, f"entries must be among {', '.join(LEARNERS)}; got {name!r}")
-
-
 #: what each key means (:mod:`ricl.verify.schema`)
 FIELDS = {
     **arm_trial.TRIAL_FIELDS,
@@ -59,7 +52,7 @@ FIELDS = {
     "learner": Field(None, "the primary learner: 'algorithm1' (the thesis's) or one of ricl's", choice(*LEARNERS)),
     "learner_radius": Field(None, "the model-based learners' initial trust radius, in theta's units (default 40 % of "
                                   "the task's span)", optional(positive)),
-    "compare": Field(None, "the other learners run against theta*", _learners),
+    "compare": Field(None, "the other learners run against theta* (a name or a list)", names_among(*LEARNERS)),
     "ground_truth.lower": Field(None, "lower corner of the box that seeds the search for theta*, in theta's units"),
     "ground_truth.upper": Field(None, "upper corner of that box"),
     "ground_truth.grid": Field("1", "grid points per axis of that box", integer(2)),

@@ -1,56 +1,47 @@
-"""Chapter 4, social part (4.2-4.4): the target social force model (4.17) generates the
-reference xi_r from the desired trajectory xi_d and the proxemics field of the humans; the
-robot tracks it with the controllers of ``ricl.verify.ch4``.
-
-Reference model (4.17): m xi_r'' = f_i(xi_r, t) - (xi_r' - xi_d') / delta, with the field
-evaluated at the reference xi_r (the model the robot is made to obey; the robot's own position
-enters only through the tracking controller).  Pose (4.18)-(4.20): v_r = |xi_r'|,
-omega_r = (x' y'' - y' x'') / (v_r^2 + v_min^2) (regularised as v_r -> 0), theta_r' = omega_r
-integrated as a state, so theta_r is defined when the reference stops.  xi_r(0) is the robot's
-initial position when ``initial_pose`` is given (else xi_d(0)), xi_r'(0) = xi_d'(0).
-State s = [xi_r (2), xi_r' (2), theta_r, robot (12)].
+"""Chapter 4, social part (4.2-4.4): the target social force model (4.17) of
+:mod:`ricl.verify.scenarios.social` generates the reference xi_r from the desired trajectory xi_d
+and the proxemics field of the humans; the robot tracks it with the controllers of
+``ricl.verify.scenarios.ch4``.  xi_r(0) is the robot's initial position when ``initial_pose`` is
+given (else xi_d(0)), xi_r'(0) = xi_d'(0).  State s = [xi_r (2), xi_r' (2), theta_r, robot (12)].
 """
 
 from __future__ import annotations
 
 import copy
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
-from ricl.ocp.proxemics import interaction_force
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.verify import schema
 from ricl.verify.claims import Check, Claim
-from ricl.verify.scenarios import ch4, mobile
-from ricl.verify.schema import Field, choice, nonnegative, optional, positive, vector
+from ricl.verify.scenarios import cbf, ch4, mobile, social
+from ricl.verify.schema import Field, names_among, optional, vector
+
+#: ricl's laws, run beside the thesis's least-squares (4.30) on the same task when ``compare`` names them
+ALTERNATIVES = ("kanayama-saturated", "cbf-guard")
 
 SCHEMA = {**ch4.SCHEMA,
-          "initial_pose": None,
-          "social": {"m": 0.5, "delta": 0.01, "alpha": 1.0, "v_min": 1e-3},
-          "desired": {"kind": "sine", "speed": 0.1},
+          "initial_pose": None, **copy.deepcopy(social.SCHEMA),
           "humans": [{"center": [3.0, float(np.sin(3.0))], "velocity": [0.0, 0.0], "Q": 1.0, "radius": 1.2,
                       "enter_radius": None}],
-          "alpha_values": [0.0, 0.5, 1.0, 2.0]}
+          "alpha_values": [0.0, 0.5, 1.0, 2.0], "compare": list(ALTERNATIVES)}
 
 #: what each key means (:mod:`ricl.verify.schema`)
 FIELDS = {
     **ch4.FIELDS, "humans": mobile.FIELDS["humans"],
     "initial_pose": Field(None, "the robot's initial pose [x m, y m, theta rad] (null: at xi_d(0), heading along it)",
                           optional(vector(3))),
-    "social.m": Field("kg", "m of the target social force model (4.17)", positive),
-    "social.delta": Field("s", "relaxation time delta of (4.17)", positive),
-    "social.alpha": Field(None, "alpha of the proxemics fields, N m^3 in (4.14), N/m in (4.15) (0: no field)",
-                          nonnegative),
-    "social.v_min": Field("m/s", "regularises omega_r of (4.19) as the reference stops (ricl's)", positive),
-    "desired.kind": Field(None, "xi_d: 'sine' ((4.46)) or 'human' (follow humans.0)",
-                          choice("sine", "human", what=" ((4.46), or follow humans.0)")),
-    "desired.speed": Field("m/s", "c of the desired sine path (4.46)", positive),
+    **social.FIELDS,
     "alpha_values": Field(None, "the alphas of the alpha sweep (4.4 case 1), as social.alpha"),
+    "compare": Field(None, "ricl's laws run beside the thesis's (4.30) on the same task: 'kanayama-saturated' "
+                           "(Kanayama's law [77] as z_0 inside (4.26)-(4.27), the same inner loop), 'cbf-guard' "
+                           "(Kanayama's law on the same reference (4.17) guarded by the CBF filter of cbf-keepout, "
+                           "commands = velocities)", names_among(*ALTERNATIVES)),
 }
 
 
@@ -60,42 +51,8 @@ class SocialRun:
     humans: list
     trace: Trace
     wall_time_s: float
-
-
-def desired(cfg, humans, t):
-    d = cfg["desired"]
-    if d["kind"] == "sine":
-        c = float(d["speed"])
-        return ca.vertcat(c * t, ca.sin(c * t))
-    if not humans:
-        raise InputError("desired.kind", "'human' needs at least one human to follow")
-    return humans[0].position(t)
-
-
-def social_reference(cfg, humans, t, ref_state):
-    """The target social force model (4.17) and pose reference (4.18)-(4.20) on the reference state
-    [xi_r (2), xi_r' (2), theta_r]: returns p_r, z_r, the state's derivative, xi_d, xi_d', f_i."""
-    soc = cfg["social"]
-    m, delta, alpha, vmin = (float(soc[k]) for k in ("m", "delta", "alpha", "v_min"))
-    xr, xr_d, th_r = ref_state[0:2], ref_state[2:4], ref_state[4]
-    xd = desired(cfg, humans, t)
-    xd_d = ca.jacobian(xd, t)
-    f_i = interaction_force(humans, xr, t, alpha)
-    xr_dd = (f_i - (xr_d - xd_d) / delta) / m                                       # (4.17)
-    v_r = ca.norm_2(xr_d)
-    w_r = (xr_d[0] * xr_dd[1] - xr_d[1] * xr_dd[0]) / (v_r**2 + vmin**2)
-    return ca.vertcat(xr, th_r), ca.vertcat(v_r, w_r), ca.vertcat(xr_d, xr_dd, w_r), xd, xd_d, f_i
-
-
-def initial_reference(cfg, humans, pose=None) -> np.ndarray:
-    """[xi_r(0), xi_r'(0), theta_r(0)]: at the robot's position when ``pose`` is given (else at
-    xi_d(0)), moving with the desired velocity."""
-    t = ca.SX.sym("t")
-    xd = desired(cfg, humans, t)
-    x0, v0 = (np.asarray(v).ravel() for v in ca.Function("xd0", [t], [xd, ca.jacobian(xd, t)])(0.0))
-    if pose is not None:
-        x0 = np.asarray(pose, float)[:2].copy()
-    return np.concatenate([x0, v0, [np.arctan2(v0[1], v0[0])]])
+    #: ricl's laws on the same task, by name (``compare``): SocialRun or cbf.CbfRun
+    alternatives: dict = field(default_factory=dict)
 
 
 def _functions(cfg, humans):
@@ -104,7 +61,7 @@ def _functions(cfg, humans):
     w, par = ca.SX.sym("w", 1), ca.SX.sym("par", 1)
     xr = s[0:2]
     ref_state = s[0:5]
-    p_r, z_r, ref_dot, xd, xd_d, f_i = social_reference(cfg, humans, t, ref_state)
+    p_r, z_r, ref_dot, xd, xd_d, f_i = social.social_reference(cfg, humans, t, ref_state)
     rhs_robot, out, _ = ch4.robot_terms(cfg, t, s[5:17], p_r, z_r, ref_state, ref_dot)
     rhs = ca.vertcat(ref_dot, rhs_robot)
     robot_xy = s[5:7]
@@ -125,11 +82,11 @@ def run(cfg: dict) -> SocialRun:
     dt = float(cfg.dt)
     n = validate.steps("horizon", cfg.horizon, dt)
     if cfg.initial_pose is None:
-        ref0 = initial_reference(cfg, humans)
+        ref0 = social.initial_reference(cfg, humans)
         pose = ref0[[0, 1, 4]]
     else:  # the reference starts where the robot does, moving with the desired velocity
         pose = np.asarray(cfg.initial_pose, float)
-        ref0 = initial_reference(cfg, humans, pose)
+        ref0 = social.initial_reference(cfg, humans, pose)
     sim = Simulator(ode, dt, ["x_r", "y_r", "xd_r", "yd_r", "theta_r", "x", "y", "theta", "v", "omega",
                               "eta1", "eta2", "eta3", "psi1", "psi2", "psi3", "psi4"], jit=True)
     tr = sim.run(np.concatenate([ref0, pose, np.zeros(2), np.asarray(cfg.eta0, float), np.zeros(4)]),
@@ -140,7 +97,25 @@ def run(cfg: dict) -> SocialRun:
     tr.signals.update(evaluate_signals(sig, tr))
     for key in ("margin_reference", "margin_robot"):
         tr.signals[key] = np.asarray(tr.signals[key]).reshape(tr.t.size, -1)
-    return SocialRun(cfg, humans, tr, time.perf_counter() - t0)
+    alternatives = {name: _alternative(name, schema.plain(cfg), pose) for name in _compared(cfg)}
+    return SocialRun(cfg, humans, tr, time.perf_counter() - t0, alternatives)
+
+
+def _compared(cfg) -> list[str]:
+    """The alternatives of ``compare``, none when the run is itself one of ricl's laws."""
+    names = cfg["compare"] if isinstance(cfg["compare"], list) else [cfg["compare"]]
+    return [] if cfg["nominal"] != "least-squares" else list(dict.fromkeys(names))
+
+
+def _alternative(name: str, cfg: dict, pose: np.ndarray):
+    """ricl's law ``name`` on the task of ``cfg``, from the same pose."""
+    if name == "kanayama-saturated":
+        return run({**copy.deepcopy(cfg), "nominal": "kanayama", "compare": []})
+    d = cfg["desired"]
+    return cbf.run({**copy.deepcopy(cbf.SCHEMA), **{k: copy.deepcopy(cfg[k]) for k in (
+        "dt", "horizon", "seed", "v_max", "omega_max", "humans", "social", "kanayama")},
+        "initial_pose": pose.tolist(), "nominal": "social", "desired": {"kind": d["kind"]},
+        "reference": {"speed": d["speed"], "phase": 0.0}})
 
 
 def summary(r: SocialRun) -> dict:
@@ -159,7 +134,23 @@ def summary(r: SocialRun) -> dict:
             "final_tracking_error": float(err[-1]), "rms_tracking_error": float(np.sqrt(np.mean(err**2))),
             "max_deviation_from_desired": float(dev.max()), "min_barrier_g": None,
             "max_velocity_ratio": float(np.max(np.abs(z) / k)),
-            "dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s}
+            "dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s,
+            "compare": {name: _side(x) for name, x in r.alternatives.items()}}
+
+
+def _side(x) -> dict:
+    """What a user compares between laws on the same task."""
+    tr = x.trace
+    mr, mb = tr.signals["margin_robot"], tr.signals["margin_reference"]
+    ref = tr.x[:, 0:2] if isinstance(x, SocialRun) else tr.signals["p_r"][:, 0:2]
+    robot = tr.x[:, 5:7] if isinstance(x, SocialRun) else tr.x[:, 0:2]
+    err = np.linalg.norm(ref - robot, axis=1)
+    zc = tr.signals["z_c"]
+    return {"min_zone_margin_robot": float(mr.min()) if mr.size else None,
+            "min_zone_margin_reference": float(mb.min()) if mb.size else None,
+            "rms_tracking_error": float(np.sqrt(np.mean(err**2))),
+            "max_abs_v_c": float(np.abs(zc[:, 0]).max()), "max_abs_omega_c": float(np.abs(zc[:, 1]).max()),
+            "wall_time_s": x.wall_time_s}
 
 
 def trace(r: SocialRun) -> Trace:
@@ -207,6 +198,12 @@ def _approach(r: SocialRun) -> Check:
                  {"final_distance": final, "min_distance": float(d.min())})
 
 
+#: what ``ricl report --sweep`` varies by default: the start (on the desired path, beside it, heading away,
+#: ahead) and the command limits, where the thesis's law and ricl's part ways
+SWEEP_VARY = {"initial_pose": "choice([0.0, 0.0, 0.785], [0.0, 1.0, 0.0], [0.0, -0.5, 1.5], [1.0, 0.0, 0.0])",
+              "v_max": "uniform(0.2, 0.35)", "omega_max": "uniform(0.1, 0.3)"}
+
+
 #: the robot's controllers are chapter 4's tracking ones
 gain_documents = ch4.gain_documents
 
@@ -221,6 +218,14 @@ CLAIMS = [
           "exact (margin >= 0)", _keepout("margin_robot", "robot"), _starts_outside, applies=_has_field),
     Claim("ch4.velocity-limits", "(4.24), (4.26)", "|v_c| <= k_1 and |omega_c| <= k_2 at every step",
           "exact", mobile.velocity_limits, kind=mobile.unconstrained_baseline("thesis")),
+    Claim("ricl.social-saturated-keepout", "(4.17), (4.26)-(4.27)", "Kanayama's law as z_0 inside the saturation, "
+          "on the same social reference, keeps the robot out of every zone", "exact (margin >= 0)",
+          lambda r: mobile.robot_keepout(r.alternatives["kanayama-saturated"]), kind="ricl",
+          applies=lambda r: _has_field(r) and "kanayama-saturated" in r.alternatives),
+    Claim("ricl.social-guard-keepout", "(4.17), CBF filter", "Kanayama's law on the same social reference, guarded "
+          "by the CBF filter, keeps the robot out of every zone", "exact (margin >= 0)",
+          lambda r: mobile.robot_keepout(r.alternatives["cbf-guard"]), kind="ricl",
+          applies=lambda r: bool(r.humans) and "cbf-guard" in r.alternatives),
     Claim("ch4.follow-approach", "(4.15), 4.4 case 2", "following, the reference settles on the boundary of the zone "
           "it enters", "5 cm", _approach, applies=_enters),
 ]
@@ -242,5 +247,6 @@ def alpha_sweep(cfg: dict) -> list:
     for a in alphas:
         c = copy.deepcopy(cfg)
         c["social"]["alpha"] = a
+        c["compare"] = []
         runs.append(run(c))
     return runs
