@@ -174,6 +174,8 @@ def data_from_samples(xi_m: np.ndarray, cumulative: np.ndarray, per: int, q: int
     idx = np.arange(0, n_steps + 1, per)
     if settings.estimator == "window":
         width = settings.steps(settings.window or settings.interval / 2, "window", dt)
+        if width < 1:
+            raise InputError("adp.window", f"must be at least one step dt = {dt:g} s, got {settings.window}")
         samples = _moving_average(samples, width + 1)
         idx = np.minimum(idx, samples.shape[0] - 1)
     rows = np.diff(samples[idx], axis=0)

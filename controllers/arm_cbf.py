@@ -53,10 +53,8 @@ class ArmWorkspaceFilter:
         for j, pl in enumerate(planes):
             if not isinstance(pl, list | tuple) or len(pl) != 2:
                 raise InputError(f"planes.{j}", "must be a pair (normal [2], offset)")
-            n = validate.vector(f"planes.{j}.normal", pl[0], 2)
-            if np.linalg.norm(n) < 1e-12:
-                raise InputError(f"planes.{j}.normal", "must be non-zero")
-            self.planes.append((n / np.linalg.norm(n), validate.number(f"planes.{j}.offset", pl[1])))
+            n = validate.direction(f"planes.{j}.normal", pl[0], 2)
+            self.planes.append((n, validate.number(f"planes.{j}.offset", pl[1])))
         a1, a2 = validate.positive("alpha1", alpha1), validate.positive("alpha2", alpha2)
         tmax = validate.vector("tau_max", tau_max, 2, broadcast=True)
         if np.any(tmax <= 0):

@@ -16,6 +16,9 @@ The slack ``s`` is bounded to 0 (a hard QP); only when OSQP reports that QP infe
 ``s_max`` lifted to +inf and the QP solved again, so that the command is the one of least
 violation and the step is flagged ``"relaxed"`` with its slack.  When the nominal command
 already satisfies every constraint it is returned unchanged, without a solve (``"inactive"``).
+When OSQP fails (its iteration limit, an inaccurate solution), the filter never passes the
+nominal command on: it returns a command the constraints certify, such as braking
+(``"fallback"``), or, if none is found, the candidate of least violation (``"failed"``).
 
 OSQP is set up once with a fixed sparsity pattern and updated in place (q, the values of A, l,
 u) with warm start and solution polishing; each returned command's worst constraint violation
@@ -40,13 +43,19 @@ OSQP_SETTINGS = {"verbose": False, "polishing": True, "warm_starting": True, "ep
                  "eps_prim_inf": 1e-6, "max_iter": 4000, "polish_refine_iter": 3}
 
 
+#: the outcomes of a filter call (:class:`FilterResult` ``status``), in the order of their codes
+STATUS = ("inactive", "solved", "fallback", "relaxed", "failed")
+
+
 @dataclass(frozen=True)
 class FilterResult:
     """One call of the filter.
 
     u : returned command (m,).  status : ``"inactive"`` (u = u_nom, no solve), ``"solved"``,
-    ``"relaxed"`` (the hard QP was infeasible; slack used), ``"failed"`` (OSQP failed even with
-    slack; u is the nominal command clipped to the box).  slack : max_i s_i (0 unless relaxed).
+    ``"relaxed"`` (the hard QP was infeasible; slack used), ``"fallback"`` (OSQP failed; u is a
+    command in the box that every constraint certifies, A u >= b, e.g. braking), ``"failed"`` (OSQP
+    failed and no such command was found; u is the candidate of least violation, reported in
+    ``violation``).  slack : max_i s_i (0 unless relaxed; nan when OSQP failed).
     violation : max over the constraints of the returned command's violation (>= 0).
     h : barrier values (k,).  time_us : wall time of the whole call.  iterations : OSQP's.
     """
@@ -177,12 +186,39 @@ class SafetyFilter:
             status_val, it2, z = self._relaxed_qp().solve(A, b, q, Wv)
             status, iters = "relaxed", iters + it2
         if status_val != self._solved or not np.isfinite(z).all():
-            u, status, slack = np.clip(u_nom, self.u_min, self.u_max), "failed", np.nan
+            u, status = self._fallback(A, b, u_nom, W, z)
+            slack = np.nan
         else:
             u = np.clip(z[:self.m], self.u_min, self.u_max)   # the box exactly; polishing leaves ~1e-12
             slack = max(float(z[self.m:].max()), 0.0) if status == "relaxed" else 0.0
         violation = max(float((b - A @ u).max()), 0.0)
         return FilterResult(u, status, slack, violation, h, (time.perf_counter() - t0) * 1e6, int(iters))
+
+
+    def _fallback(self, A, b, u_nom, W, z) -> tuple[np.ndarray, str]:
+        """When OSQP fails: of a few commands in the box -- braking (the point of the box nearest 0), its
+        corners, the clipped nominal, OSQP's last iterate, and u_nom projected (in W's metric) onto
+        each constraint alone -- the one closest to u_nom among those every row certifies, A u >= b
+        ("fallback"); if none is certified, the one of least violation ("failed")."""
+        m = self.m
+        lo, hi = self.u_min, self.u_max
+        cands = [np.clip(np.zeros(m), lo, hi), np.clip(u_nom, lo, hi)]
+        if m <= 4:
+            cands += [np.where(np.array(bits), hi, lo) for bits in np.ndindex(*(2,) * m)]
+        if z is not None and np.isfinite(z[:m]).all():
+            cands.append(np.clip(z[:m], lo, hi))
+        Wi_a = np.linalg.solve(W, A.T)                                    # W^-1 a_i, column per row
+        need = np.maximum(b - A @ u_nom, 0.0) / np.maximum(np.einsum("ij,ji->i", A, Wi_a), 1e-300)
+        cands += list(np.clip(u_nom[None, :] + (need[:, None] * Wi_a.T), lo, hi)[need > 0])
+        C = np.array(cands)
+        worst = np.max(b[None, :] - C @ A.T, axis=1) if A.size else np.zeros(len(C))
+        tol = 1e-9 * (1.0 + float(np.abs(b).max(initial=0.0)))
+        safe = worst <= tol
+        if safe.any():
+            d = C - u_nom
+            cost = np.where(safe, np.einsum("ij,jk,ik->i", d, W, d), np.inf)
+            return C[int(np.argmin(cost))].copy(), "fallback"
+        return C[int(np.argmin(worst))].copy(), "failed"
 
 
 def osqp_status(name: str) -> int:

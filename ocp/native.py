@@ -4,8 +4,13 @@ Calling a ``casadi.Function`` from Python costs ~15-25 us of argument conversion
 function computes; for per-step calls in a control loop (a safety filter's Lie derivatives)
 that is most of the time.  :class:`NativeFunction` generates the function's C code once
 (CasADi's code generator), compiles it with the system's C compiler into a shared library kept
-in the temporary directory (reused by content hash), and calls it on preallocated numpy buffers
-(~1-2 us).  Without a usable compiler it falls back to the CasADi call, with the same results.
+in a per-user cache (:func:`cache_folder`, reused by content hash), and calls it on preallocated
+numpy buffers (~1-2 us).  Without a usable compiler it falls back to the CasADi call, with the
+same results.
+
+A library is loaded only from a folder owned by this user and closed to writes by anyone else,
+and only if its SHA-256 equals the one recorded when ricl built it; a library that differs is
+rebuilt, never loaded.
 """
 
 from __future__ import annotations
@@ -14,12 +19,16 @@ import ctypes
 import hashlib
 import os
 import shutil
+import stat
 import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
+
+from .errors import InputError
 
 _PTR = ctypes.POINTER(ctypes.c_double)
 
@@ -73,14 +82,62 @@ class NativeFunction:
         return self._out.copy()
 
 
+def cache_folder() -> Path:
+    """The per-user folder of compiled libraries: ``$RICL_CACHE_DIR`` if set, else ``ricl/native`` in
+    the platform's user cache directory ($XDG_CACHE_HOME or ~/.cache; ~/Library/Caches on macOS;
+    %LOCALAPPDATA% on Windows).  Created with mode 0700; refused (:class:`InputError` on
+    ``RICL_CACHE_DIR``) unless this user owns it and nobody else can write to it."""
+    env = os.environ.get("RICL_CACHE_DIR")
+    if env:
+        folder = Path(env)
+    elif sys.platform == "darwin":
+        folder = Path.home() / "Library" / "Caches" / "ricl" / "native"
+    elif os.name == "nt":
+        folder = Path(os.environ.get("LOCALAPPDATA") or Path.home() / "AppData" / "Local") / "ricl" / "native"
+    else:
+        folder = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "ricl" / "native"
+    folder.mkdir(mode=0o700, parents=True, exist_ok=True)
+    why = _not_private(folder)
+    if why:
+        raise InputError("RICL_CACHE_DIR", f"ricl loads no compiled code from {folder}: {why}; make it private "
+                         f"(chmod 700 '{folder}', owned by you) or set RICL_CACHE_DIR to a private folder")
+    return folder
+
+
+def _not_private(path: Path) -> str | None:
+    """Why ``path`` is not this user's alone (None: it is): another owner, or writable by group or others."""
+    if os.name == "nt":   # no POSIX owner and mode bits; the user's profile folder is private by default
+        return None
+    st = path.stat()
+    if st.st_uid != os.getuid():
+        return f"it belongs to user id {st.st_uid}, not to you ({os.getuid()})"
+    if st.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
+        return f"group or others may write to it (mode {stat.S_IMODE(st.st_mode):o})"
+    return None
+
+
+def _digest_file(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _verified(lib: Path) -> bool:
+    """``lib`` exists, is this user's alone and has the SHA-256 recorded when ricl built it."""
+    record = lib.with_name(lib.name + ".sha256")
+    try:
+        return (_not_private(lib) is None and _not_private(record) is None
+                and record.read_text().strip() == _digest_file(lib))
+    except (OSError, UnicodeDecodeError):
+        return False
+
+
 def compile_library(f: ca.Function, flags=("-O2",)) -> Path:
-    """Generate ``f``'s C code and compile it into a shared library, cached in the temporary
-    directory by the content of the code and the flags (a second call only hashes)."""
+    """Generate ``f``'s C code and compile it into a shared library, cached in :func:`cache_folder`
+    by the content of the code and the flags (a second call hashes the code and the library).  A
+    cached library whose SHA-256 differs from the one recorded at build time is rebuilt."""
     cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
     if cc is None:
         raise FileNotFoundError("no C compiler")
-    folder = Path(tempfile.gettempdir()) / "ricl_native"
-    folder.mkdir(exist_ok=True)
+    folder = cache_folder()
     with tempfile.TemporaryDirectory(dir=folder) as work:
         cwd = os.getcwd()
         os.chdir(work)   # CasADi writes the C file into the working directory
@@ -91,9 +148,15 @@ def compile_library(f: ca.Function, flags=("-O2",)) -> Path:
         src = Path(work) / f"{f.name()}.c"
         digest = hashlib.sha256(src.read_bytes() + " ".join(flags).encode()).hexdigest()[:16]
         lib = folder / f"{f.name()}_{digest}.so"
-        if not lib.exists():
+        if not _verified(lib):
             tmp = Path(work) / lib.name
             subprocess.run([cc, *flags, "-shared", "-fPIC", "-o", str(tmp), str(src)], check=True,
                            capture_output=True)
-            os.replace(tmp, lib)   # atomic: concurrent builders never load a half-written library
+            record = Path(work) / (lib.name + ".sha256")
+            record.write_text(_digest_file(tmp) + "\n")
+            # atomic, record first: a concurrent reader sees an old pair, a new pair, or a mismatch it rebuilds
+            os.replace(record, lib.with_name(lib.name + ".sha256"))
+            os.replace(tmp, lib)
+            if not _verified(lib):   # another builder replaced it in between: ours is as good, so retry once
+                raise RuntimeError(f"{lib}: the library changed while it was built")
     return lib

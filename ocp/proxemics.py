@@ -95,6 +95,8 @@ def humans_from_tables(tables, field: str = "humans") -> list[Human]:
         if unknown:
             raise InputError(f"{field}.{i}.{sorted(unknown)[0]}", "unknown key; allowed: center, velocity, Q, radius, "
                              "enter_radius")
+        if "center" not in h:
+            raise InputError(f"{field}.{i}.center", "missing: each human needs a center [x, y] in m")
         out.append(Human.make(h["center"], h.get("velocity", (0.0, 0.0)), h.get("Q", 1.0), h.get("radius", 1.2),
                               h.get("enter_radius"), field=f"{field}.{i}"))
     return out

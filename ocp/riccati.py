@@ -9,6 +9,7 @@ a third opinion.  The residual is reported relative to ``max(||Q||, ||A^T P||)``
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -84,7 +85,13 @@ def kleinman(A, B, Q, R, K0, *, tol: float = 1e-12, max_iter: int = 50):
         if worst >= 0:   # impossible in exact arithmetic (each K_k stabilises): the Lyapunov solves lost it
             raise NumericalError(f"Kleinman iterate K_{k} is not stabilising (max Re = {worst:.3g}): the Lyapunov "
                                  "equations of this problem are too ill-conditioned for the iteration")
-        P = solve_continuous_lyapunov(Ak.T, -(Q + K.T @ R @ K))
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)   # LAPACK perturbed the problem to solve it
+            try:
+                P = solve_continuous_lyapunov(Ak.T, -(Q + K.T @ R @ K))
+            except RuntimeWarning:
+                raise NumericalError(f"the Lyapunov equation of K_{k} is singular to working precision: two "
+                                     "eigenvalues of A - B K_k sum to ~0 (a stiff, barely damped loop)") from None
         P = 0.5 * (P + P.T)
         K = np.linalg.solve(R, B.T @ P)
         Ps.append(P)

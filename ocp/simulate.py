@@ -11,7 +11,10 @@ Python policy every step and returns the same :class:`Trace`.
 
 from __future__ import annotations
 
+import contextlib
+import os
 import subprocess
+import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -78,15 +81,27 @@ class Trace:
         than samples, e.g. the nominal command or the filter status of each step) sits on the row of
         its interval's start time, and its last row is empty (NaN)."""
         path = Path(path)
-        cols = self.columns()
-        if path.suffix == ".npz":
-            np.savez_compressed(path, **cols)
-        elif path.suffix == ".csv":
-            names, n = list(cols), self.t.size
-            data = np.column_stack([np.concatenate([cols[k], np.full(n - cols[k].size, np.nan)]) for k in names])
-            np.savetxt(path, data, delimiter=",", header=",".join(names), comments="")
-        else:
+        if path.suffix not in (".npz", ".csv"):
             raise InputError("--out", f"file suffix must be .npz or .csv, got {path.suffix!r}")
+        cols = self.columns()
+        # written whole to a temporary file beside ``path``, then renamed over it: never half a file
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                if path.suffix == ".npz":
+                    np.savez_compressed(fh, **cols)
+                else:
+                    names, n = list(cols), self.t.size
+                    data = np.column_stack([np.concatenate([cols[k], np.full(n - cols[k].size, np.nan)])
+                                            for k in names])
+                    np.savetxt(fh, data, delimiter=",", header=",".join(names), comments="")
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(tmp, path)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+            raise
         return path
 
 

@@ -49,6 +49,17 @@ def vector(field: str, value, size: int | None = None, *, broadcast: bool = Fals
     return a
 
 
+def direction(field: str, value, size: int) -> np.ndarray:
+    """A unit vector along the finite, non-zero ``value`` (scaled by its largest entry first, so that
+    neither 1e300 nor 1e-300 entries over- or underflow the norm)."""
+    v = vector(field, value, size)
+    big = float(np.abs(v).max())
+    if not big > 0:
+        raise InputError(field, f"must be a non-zero {size}-vector (a direction), got {value!r}")
+    u = v / big
+    return u / np.linalg.norm(u)
+
+
 def square(field: str, value, n: int | None = None) -> np.ndarray:
     """A finite square ``n x n`` matrix (a scalar stands for that multiple of I_n)."""
     a = matrix(field, value)
@@ -134,10 +145,11 @@ MAX_STEPS = 10**8
 def steps(field: str, duration, dt: float, multiple: int = 1) -> int:
     """Number of steps dt in ``duration`` (rounded to a multiple of ``multiple``), at least one."""
     d = positive(field, duration)
-    n = int(round(d / dt / multiple)) * multiple
-    if n > MAX_STEPS:
-        raise InputError(field, f"{duration!r} s is {n:.3g} steps of dt = {dt:g} s; one run takes at most "
-                         f"{MAX_STEPS:.0e} (hours of computing and gigabytes of trace)")
+    ratio = d / dt / multiple
+    if not ratio * multiple <= MAX_STEPS:   # also inf, when dt underflows the ratio
+        raise InputError(field, f"{duration!r} s is {ratio * multiple:.3g} steps of dt = {dt:g} s; one run takes at "
+                         f"most {MAX_STEPS:.0e} (hours of computing and gigabytes of trace)")
+    n = int(round(ratio)) * multiple
     if n < 1:
         what = "one time step" if multiple == 1 else f"one recording interval ({multiple} steps)"
         raise InputError(field, f"must be at least {what} of dt = {dt:g} s; got {duration!r}")

@@ -160,6 +160,13 @@ def _box_only(mp):   # the unicycle filter keeps its command box and ignores the
     mp.setattr(unicycle_cbf.UnicycleSafetyFilter, "filter", box)
 
 
+def _failing_solver(mp):   # OSQP at its iteration limit on every solve, with a useless iterate
+    from ricl.controllers import safety_filter
+
+    mp.setattr(safety_filter._FixedPatternQP, "solve",
+               lambda self, A, b, q_u, W=None: (-2, 4000, np.full(self.q.size, np.nan)))
+
+
 def _wide_box(mp):   # the unicycle filter built with ten times the velocity limits
     init = unicycle_cbf.UnicycleSafetyFilter.__init__
     mp.setattr(unicycle_cbf.UnicycleSafetyFilter, "__init__", lambda self, humans, v_max=0.35, omega_max=0.3, **kw:
@@ -327,6 +334,8 @@ FAULTS = {
     "cbf.forward-invariance": Fault("a filter that passes the nominal through", "cbf-keepout", KEEPOUT,
                                     _pass_through),
     "cbf.commands": Fault("a filter that passes the nominal through", "cbf-keepout", KEEPOUT, _pass_through),
+    "cbf.solver": Fault("OSQP failing on every solve", "cbf-keepout", KEEPOUT, _failing_solver),
+    "cbf-arm.solver": Fault("OSQP failing on every solve", "cbf-arm", (), _failing_solver),
     "cbf.inactive": Fault("a filter that changes a safe command", "cbf-keepout", KEEPOUT, _meddling),
     "cbf.velocity-limits": Fault("the filter's box ten times the limits", "cbf-keepout", ("horizon=20",), _wide_box),
     "cbf-arm.workspace": Fault("a filter that passes the nominal through", "cbf-arm", (), _pass_through),
@@ -337,8 +346,10 @@ FAULTS = {
 
 
 def _verdicts(scenario: str, sets) -> dict:
+    """The claims of ``scenario`` run with ``sets``; a fault's setting replaces the control run's of its key."""
+    by_key = {s.split("=", 1)[0]: s for s in sets}
     sc = scenarios.get(scenario)
-    return {v.id: v for v in sc.claims(sc.run(sc.resolve(list(sets))))}
+    return {v.id: v for v in sc.claims(sc.run(sc.resolve(list(by_key.values()))))}
 
 
 @pytest.mark.parametrize("cid", sorted(FAULTS))

@@ -187,7 +187,7 @@ NEURAL = {"k_a": [0.15, 0.25]}
     # scalar > 0: zero and negative zero fail
     ("saturated-kinematic", {**THESIS_4_46, "chi": 0.0}, {}, "chi-positive", False),
     ("saturated-kinematic", {**THESIS_4_46, "chi": -0.0}, {}, "chi-positive", False),
-    ("saturated-kinematic", {**THESIS_4_46, "chi": 1e-300}, {}, "chi-positive", True),
+    ("saturated-kinematic", {**THESIS_4_46, "chi": 1e-15}, {}, "chi-positive", True),   # the least admitted
     ("neural-dynamic", {**NEURAL, "Gamma": 0.0}, {}, "Gamma-positive", False),
     ("neural-dynamic", {**NEURAL, "Gamma": 0.0}, {}, "rho2-positive", False),
     # positive definite: a zero eigenvalue fails, also relative to the matrix's scale
@@ -198,7 +198,7 @@ NEURAL = {"k_a": [0.15, 0.25]}
     # k_c^2 >= 4 k_g: a critically damped target holds, a slightly under-damped one fails, at any scale
     ("adaptive-impedance", {**ADAPTIVE, "M_D": 1.0, "C_D": 2.0, "G_D": 1.0}, {}, "factorisation", True),
     ("adaptive-impedance", {**ADAPTIVE, "M_D": 1.0, "C_D": 1.999, "G_D": 1.0}, {}, "factorisation", False),
-    ("adaptive-impedance", {**ADAPTIVE, "M_D": 1e300}, {}, "factorisation", False),
+    ("adaptive-impedance", {**ADAPTIVE, "M_D": 1e12}, {}, "factorisation", False),   # the largest admitted
     # |1 - eta| < 1: eta = 2 and eta = 0 fail
     ("reference-adaptation", {"eta": 2.0}, {}, "rate-algorithm1", False),
     ("reference-adaptation", {"eta": 0.0}, {}, "rate-algorithm1", False),
@@ -214,6 +214,13 @@ def test_condition_boundary(controller, gains, state, condition, holds):
     assert c["holds"] is holds, c
     if not holds:
         assert out["holds"] is False
+
+
+@pytest.mark.parametrize("key, value", [("M_D", 1e300), ("chi", 1e-300)])
+def test_numbers_that_would_overflow_are_refused_at_the_boundary(key, value):
+    controller, gains = ("adaptive-impedance", ADAPTIVE) if key == "M_D" else ("saturated-kinematic", THESIS_4_46)
+    with pytest.raises(InputError, match=f"gains.{key}: numbers must be 0 or between"):
+        check({"controller": controller, "gains": {**gains, key: value}})
 
 
 def test_rank_intervals_hold_at_equality():

@@ -10,7 +10,7 @@ from ricl.controllers.safety_filter import SafetyFilter
 from ricl.controllers.unicycle_cbf import UnicycleSafetyFilter
 from ricl.ocp.errors import InputError
 from ricl.ocp.proxemics import Human
-from ricl.verify import config
+from ricl.verify import config, scenarios
 from ricl.verify.claims import evaluate
 from ricl.verify.scenarios import cbf
 
@@ -228,3 +228,24 @@ def test_the_social_force_reference_can_be_the_nominal():
     s = cbf.summary(r)
     assert v["cbf.keepout"].verdict == "holds" and s["min_zone_margin_reference"] > 0
     assert r.trace.state_names[:3] == ["x", "y", "theta"]
+
+
+@pytest.mark.parametrize("name, sets, keep", [("cbf-keepout", ["horizon=40"], "cbf.keepout"),
+                                              ("cbf-arm", [], "cbf-arm.workspace")])
+def test_a_failing_solver_falls_back_to_certified_commands(name, sets, keep, monkeypatch):
+    """OSQP forced to fail on every solve: the filter never passes the nominal command on; each
+    returned command satisfies the recomputed CBF rows (cbf.commands) and the constraint holds."""
+    from ricl.controllers import safety_filter
+
+    monkeypatch.setattr(safety_filter._FixedPatternQP, "solve",
+                        lambda self, A, b, q_u, W=None: (-2, 4000, np.full(self.q.size, np.nan)))
+    sc = scenarios.get(name)
+    r = sc.run(sc.resolve(sets))
+    s = sc.summary(r)
+    assert s["filter_fallback_steps"] > 0 and s["filter_fallback_steps"] + s["filter_failed_steps"] == \
+        s["filter_active_steps"] - s["filter_relaxed_steps"]
+    v = {x.id: x for x in sc.claims(r)}
+    assert v[keep].verdict == "holds", v[keep].detail
+    commands = "cbf.commands" if name == "cbf-keepout" else "cbf-arm.commands"
+    if s["filter_failed_steps"] == 0:
+        assert v[commands].verdict == "holds", v[commands].detail

@@ -127,7 +127,7 @@ def test_a_varied_key_that_names_no_parameter_is_refused_before_any_sample(vary,
                                           (["--maxiter", "0"], "--maxiter")])
 def test_sweep_flags_out_of_range_are_refused(flags, field, capsys):
     assert main(["sweep", "ch2-ds", "--samples", "1", *flags]) == 2
-    assert capsys.readouterr().err.startswith(f"ricl: error: {field}: must be >= ")
+    assert capsys.readouterr().err.startswith(f"ricl: error: {field}: must be between ")
 
 
 def test_report_sweep_adds_a_robustness_section(tmp_path):

@@ -46,7 +46,12 @@ def resolve_dt(problem: InteractionProblem, K0: np.ndarray, settings: AdpSetting
     K_star = solve_care(problem.A, problem.B, problem.Q, problem.R, crosscheck=()).K
     fastest = max(np.abs(np.linalg.eigvals(problem.A - problem.B @ K)).max() for K in (K0, K_star))
     dt_max = min(1e-3, 0.05 / max(fastest, 1e-12))
-    return settings.interval / np.ceil(settings.interval / dt_max - 1e-9)
+    per = settings.interval / dt_max
+    if not per <= validate.MAX_STEPS:
+        raise InputError("adp.dt", f"the automatic step resolving the fastest closed-loop mode (|lambda| = "
+                         f"{fastest:.3g} 1/s) would be {dt_max:.3g} s, {per:.3g} steps per interval: the environment "
+                         "is too stiff for a simulated exploration; set adp.dt or soften the environment")
+    return settings.interval / np.ceil(per - 1e-9)
 
 
 def initial_gain(problem: InteractionProblem, settings: AdpSettings) -> np.ndarray:
@@ -135,6 +140,10 @@ def collect(problem: InteractionProblem, settings: AdpSettings, loop: Loop | Non
     loop = loop or Loop(problem, dt)
     per = settings.steps(settings.interval, "interval", dt)
     n_steps = per * int(round(ratio))
+    if n_steps > validate.MAX_STEPS:
+        how = "adp.dt" if settings.dt is not None else "the automatic dt (resolving the fastest closed-loop mode)"
+        raise InputError("adp.explore_time", f"{T:g} s is {n_steps:.3g} steps of {how} = {dt:.3g} s; one run takes "
+                         f"at most {validate.MAX_STEPS:.0e}")
     p, q = problem.p, problem.q
     ne = problem.environment.state_size
     rng = np.random.default_rng(settings.seed)

@@ -46,8 +46,9 @@ class Verdict:
 
 
 def _finite(v):
+    """A plain Python value; a non-finite float stays one (JSON output spells it "nan", "inf", "-inf")."""
     if isinstance(v, (float, np.floating)):
-        return float(v) if np.isfinite(v) else None
+        return float(v)
     if isinstance(v, np.ndarray):
         return v.tolist()
     return v

@@ -8,6 +8,7 @@ Heavy modules are imported inside the sub-command that needs them.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import sys
 import time
@@ -141,12 +142,19 @@ def cmd_sweep(args) -> int:
     scenarios.get(args.name).resolve(spec.sets)   # bad base overrides fail before any work
     if args.out:
         _output_file(args.out)
-    for flag, value, least in (("--workers", args.workers, 1), ("--seed", args.seed, 0),
-                               ("--maxiter", args.maxiter, 1)):
-        if value < least:
-            raise InputError(flag, f"must be >= {least}, got {value}")
+    for flag, value, least, most in (("--workers", args.workers, 1, 512), ("--seed", args.seed, 0, 2**63 - 1),
+                                     ("--maxiter", args.maxiter, 1, 10_000), ("--samples", args.samples, 1,
+                                                                              sweep.MAX_SAMPLES)):
+        if not least <= value <= most:
+            raise InputError(flag, f"must be between {least} and {most}; got {value}")
+    if args.scheduler and not sweep.check_scheduler(args.scheduler):
+        print(f"ricl: note: {args.scheduler} is not this machine: Dask runs the pickled code the scheduler sends, "
+              "so use only a scheduler you control, over TLS (tls://)", file=sys.stderr)
     progress = None if args.json else sys.stderr
     if args.falsify:
+        if not spec.vary:
+            raise InputError("--vary", "--falsify searches the box of the varied keys: give each as --vary "
+                             "KEY=uniform(a,b)")
         out = sweep.falsify(spec, args.falsify, workers=args.workers, scheduler=args.scheduler,
                             maxiter=args.maxiter, progress=progress)
         text = (f"{out['claim']} on {out['scenario']}: " + ("COUNTEREXAMPLE" if out["counterexample"] else
@@ -155,9 +163,10 @@ def cmd_sweep(args) -> int:
                 + ", ".join(f"{k} {v[0]}" for k, v in out["claims_there"].items()))
         _print(args, out, text)
         return 1 if out["counterexample"] else 0
-    if args.samples < 1:
-        raise InputError("--samples", f"must be >= 1; got {args.samples}")
     out = sweep.run(spec, workers=args.workers, scheduler=args.scheduler, out=args.out, progress=progress)
+    if out["samples"] and len(out["errors"]) == out["samples"]:
+        raise InputError("--vary", f"no sample was evaluated: all {out['samples']} were refused or failed, e.g. "
+                         f"{out['errors'][0]['error']}")
     lines = [f"{out['scenario']}: {out['samples']} samples (seed {out['seed']}, {out['path']}, {out['workers']} "
              f"workers, {out['wall_time_s']:.1f} s" + (f", {out['resumed']} from {args.out}" if out["resumed"] else "")
              + ")"] + [f"  note: {n}" for n in out["notes"]]
@@ -197,6 +206,8 @@ def _output_file(path: str) -> None:
 
 def _output_folder(path: str) -> None:
     """``--out DIR``, checked before anything runs: a folder, or a name one can be made under."""
+    if not str(path).strip():
+        raise InputError("--out", "must name a folder (got an empty name)")
     if os.path.exists(path) and not os.path.isdir(path):
         raise InputError("--out", f"{path} exists and is not a folder")
     ancestor = os.path.abspath(path)
@@ -215,6 +226,8 @@ def cmd_simulate(args) -> int:
         raise InputError("--out", f"file suffix must be .npz or .csv, got {args.out!r}")
     if args.out:
         _output_file(args.out)
+        if os.path.exists(args.out) and not args.force:
+            raise InputError("--out", f"{args.out} exists; add --force to replace it")
     result = sc.run(cfg)
     summary = sc.summary(result)
     if args.out:
@@ -295,7 +308,8 @@ def parser() -> argparse.ArgumentParser:
     scn.add_argument("--describe", action="store_true", help="with NAME and --json: every parameter as "
                      "{default, unit, description}, by its dotted key")
     sim = add("simulate", cmd_simulate, "run a scenario and print summary metrics", name_arg="required")
-    sim.add_argument("--out", metavar="FILE", help="write the trace (.npz or .csv)")
+    sim.add_argument("--out", metavar="FILE", help="write the trace (.npz or .csv; written whole, then renamed)")
+    sim.add_argument("--force", action="store_true", help="replace an existing --out file")
     add("verify", cmd_verify, "run a scenario and evaluate its claims", name_arg="required")
     sw = add("sweep", cmd_sweep, "sample a scenario's parameters, run its claims, aggregate per claim; or search "
              "for a counterexample", name_arg="required")
@@ -321,10 +335,38 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+@contextlib.contextmanager
+def _c_output_to_stderr(enabled: bool):
+    """While a ``--json`` command runs, what C libraries print on file descriptor 1 (OSQP's polishing
+    notes, IPOPT's banner) goes to stderr, so that stdout carries the JSON alone; Python's own
+    stdout is kept.  Only where stdout is the process's descriptor 1 (not under a test's capture)."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):
+        fd = None
+    if not enabled or fd != 1:
+        yield
+        return
+    sys.stdout.flush()
+    saved = os.dup(1)
+    os.dup2(2, 1)
+    py_stdout = sys.stdout
+    sys.stdout = os.fdopen(os.dup(saved), "w", encoding=py_stdout.encoding)
+    try:
+        yield
+    finally:
+        sys.stdout.flush()
+        sys.stdout.close()
+        sys.stdout = py_stdout
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
-        return args.func(args)
+        with _c_output_to_stderr(getattr(args, "json", False)):
+            return args.func(args)
     except InputError as exc:
         print(f"ricl: error: {exc}", file=sys.stderr)
         return 2
@@ -340,6 +382,21 @@ def main(argv: list[str] | None = None) -> int:
     except MemoryError as exc:
         print(f"ricl: error: not enough memory ({exc}); shorten the run or coarsen it", file=sys.stderr)
         return 2
+    except (ArithmeticError, _linalg_error()) as exc:   # extreme values the field checks let through
+        given = ", ".join(s.split("=", 1)[0] for s in getattr(args, "set", None) or []) or "the input"
+        print(f"ricl: error: {given}: the computation failed with these values ({type(exc).__name__}: "
+              f"{str(exc).splitlines()[0] if str(exc) else 'no detail'}); a number may be too large or too small "
+              "for this run", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt as exc:
+        print(f"ricl: interrupted; {exc.args[0] if exc.args else 'what had finished is kept'}", file=sys.stderr)
+        return 130
+
+
+def _linalg_error() -> type:
+    import numpy as np
+
+    return np.linalg.LinAlgError
 
 
 if __name__ == "__main__":

@@ -20,9 +20,19 @@ from ricl.ocp.errors import InputError
 def load(path: str | Path) -> dict:
     """Read a TOML (``.toml``) or JSON (``.json``) file into a dict."""
     path = Path(path)
-    if not path.is_file():
+    if path.is_dir():
+        raise InputError("FILE", f"{path} is a folder; give a TOML or JSON file")
+    if not path.exists():
         raise InputError("FILE", f"no such file: {path}")
-    text = path.read_text()
+    try:   # a regular file, or a pipe / process substitution (read once)
+        data = path.read_bytes()
+    except OSError as exc:
+        raise InputError("FILE", f"cannot read {path}: {exc.strerror or exc}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError("FILE", f"{path} is not UTF-8 text (byte {exc.start}: {data[exc.start:exc.start + 1]!r}); "
+                         "save it as UTF-8") from None
     try:
         if path.suffix == ".json":
             data = json.loads(text)
@@ -70,9 +80,22 @@ def apply_set(data: dict, assignment: str) -> None:
         node[last] = parse_value(text)
 
 
+def apply_sets(data: dict, sets: list[str]) -> None:
+    """Apply ``--set`` assignments in order; a key given twice is refused (the first would be lost)."""
+    seen: dict[str, str] = {}
+    for s in sets:
+        key = s.split("=", 1)[0].strip()
+        if key in seen:
+            raise InputError("--set", f"{key} is set twice ({seen[key]!r}, then {s!r}); give it once")
+        seen[key] = s
+        apply_set(data, s)
+
+
 def _index(node: list, part: str, path: str) -> int:
     try:
         i = int(part)
+        if i < 0 or part.strip() != str(i):   # no counting from the end, no "+1" or " 1"
+            raise ValueError(part)
         node[i]
         return i
     except (ValueError, IndexError):
@@ -99,17 +122,51 @@ def _numeric(value) -> bool:
     return isinstance(value, int | float)
 
 
-def _finite(value) -> bool:
-    return all(_finite(v) for v in value) if isinstance(value, list | tuple) else math.isfinite(value)
+#: the magnitudes an input number may have (SI units): beyond them a run's arithmetic over- or
+#: underflows (1e308 squared is inf) long before any physical meaning is reached; an integer
+#: parameter (a seed, a count) may reach the int64 range
+MAX_NUMBER, MIN_NUMBER, MAX_INTEGER = 1e12, 1e-15, 2**63 - 1
+
+
+def _leaves(value):
+    if isinstance(value, list | tuple):
+        for v in value:
+            yield from _leaves(v)
+    else:
+        yield value
+
+
+def _shown(v) -> str:
+    text = repr(v)
+    return text if len(text) <= 24 else f"a {len(str(abs(v)))}-digit integer"
+
+
+def check_numbers(path: str, value, integer: bool = False) -> None:
+    """Every number in ``value`` (a number or a nested list) finite and within the input range:
+    0 or MIN_NUMBER <= |x| <= MAX_NUMBER (an ``integer`` parameter: |x| <= MAX_INTEGER)."""
+    for v in _leaves(value):
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            continue
+        if isinstance(v, int) and integer:
+            if abs(v) > MAX_INTEGER:
+                raise InputError(path, f"must be at most {MAX_INTEGER} in magnitude; got {_shown(v)}")
+            continue
+        if isinstance(v, float) and not math.isfinite(v):
+            raise InputError(path, f"must be finite, got {value!r}")
+        if abs(v) > MAX_NUMBER or (v != 0 and abs(v) < MIN_NUMBER):
+            raise InputError(path, f"numbers must be 0 or between {MIN_NUMBER:g} and {MAX_NUMBER:g} in magnitude "
+                             f"(SI units); got {_shown(v)}")
 
 
 def conform(path: str, default, value):
     """``value`` if it is of the kind ``default`` is: finite numbers, a number or a (nested) list,
     where the default is numeric (a scalar may stand for kI, a list for a scalar in a problem of
     higher dimension); a string; a boolean; a list of tables, each key that the default's first
-    table has checked the same way; anything where the default is None.  Else an InputError
-    naming it."""
+    table has checked the same way; anything where the default is None or a table.  Numbers
+    anywhere are checked by :func:`check_numbers`.  Else an InputError naming it."""
     if default is None or isinstance(default, dict):
+        if _numeric(value):
+            check_numbers(path, value)
         return value
     if isinstance(default, bool):
         ok, what = isinstance(value, bool), "true or false"
@@ -122,12 +179,12 @@ def conform(path: str, default, value):
                 conform(f"{path}.{i}.{key}", default[0][key], table[key])
     elif _numeric(default):
         ok, what = _numeric(value), "a number or a (nested) list of numbers"
-        if ok and not _finite(value):
-            raise InputError(path, f"must be finite, got {value!r}")
+        if ok:
+            check_numbers(path, value, integer=isinstance(default, int))
     else:
         return value
     if not ok:
-        raise InputError(path, f"expected {what}, got {value!r}")
+        raise InputError(path, f"expected {what}, got {_shown(value) if isinstance(value, int) else repr(value)}")
     return value
 
 
@@ -168,6 +225,5 @@ def resolve(schema: dict, file: str | Path | None = None, sets: list[str] | None
     """File (optional) merged onto the schema's defaults, then ``--set`` overrides, all checked."""
     data = load(file) if file is not None else {}
     data = merge(schema, data)
-    for s in sets or []:
-        apply_set(data, s)
+    apply_sets(data, sets or [])
     return merge(schema, data)

@@ -288,7 +288,7 @@ def _neural(g: dict, state: dict) -> tuple[list, dict]:
     conds.append(_cond("rho2-positive", "(5.58)", rho2, f"rho_2 = min(2 L_ez, beta Lambda, gamma Gamma) = {rho2:.4g}"))
     extra = {"rho2": rho2}
     if "W_star_bound" in g:
-        B = float(g["W_star_bound"])
+        B = validate.positive("gains.W_star_bound", g["W_star_bound"], allow_zero=True)
         vs2 = 4 * g["gamma"] / 2 * B**2 + 2 * g["beta"] / 2 * B**2
         extra.update({"varsigma2": vs2, "varsigma2_over_rho2": vs2 / rho2 if rho2 > 0 else None})
     if "z0" in state:

@@ -1,4 +1,6 @@
-"""JSON encoding of results: numpy arrays as lists, complex as [re, im], non-finite as null."""
+"""JSON encoding of results: numpy arrays as lists, complex as [re, im], and the non-finite numbers
+as the strings "nan", "inf" and "-inf" (JSON has no such numbers), so that a reader can tell them from
+null, which means "not applicable"."""
 
 from __future__ import annotations
 
@@ -6,6 +8,9 @@ import json
 import math
 
 import numpy as np
+
+#: how nan, inf and -inf are written
+NON_FINITE = ("nan", "inf", "-inf")
 
 
 def plain(obj):
@@ -23,7 +28,7 @@ def plain(obj):
     if isinstance(obj, (np.integer, int)):
         return int(obj)
     if isinstance(obj, (np.floating, float)):
-        return float(obj) if math.isfinite(obj) else None
+        return float(obj) if math.isfinite(obj) else NON_FINITE[0 if math.isnan(obj) else 1 if obj > 0 else 2]
     return obj
 
 

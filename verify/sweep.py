@@ -9,11 +9,12 @@ aggregates per claim: how often it holds, the worst margin, and the worst sample
 Sample i draws from its own generator, seeded by (seed, i): the samples, and so the aggregate, do
 not depend on how the work is split.  Grid keys are enumerated jointly (mixed radix of i).
 
-Execution: batches of samples are tasks on Dask (``dask.distributed``: an in-process
-``LocalCluster`` of ``workers`` processes by default, or the scheduler at ``scheduler``), or run
-in this process when ``workers`` is 1 or Dask is missing; both paths consume the same stream of
-finished batches.  Each finished sample is appended to a JSON-lines file at once, so an
-interrupted sweep resumes from that file, loses no finished sample and repeats none.
+Execution: each sample is a task on Dask (``dask.distributed``: an in-process ``LocalCluster`` of
+``workers`` processes by default, or the scheduler at ``scheduler``), or runs in this process when
+``workers`` is 1 or Dask is missing; both paths consume the same stream of finished samples.  Each
+finished sample is appended to a JSON-lines file and flushed at once, so an interrupted sweep
+resumes from that file, loses no finished sample and repeats none (a record cut mid-line by the
+interruption is dropped and its sample run again).
 
 Falsification (``falsify=CLAIM``) searches the box of the uniform keys with scipy's differential
 evolution for the sample that minimises that claim's margin, stops at the first negative margin
@@ -26,6 +27,7 @@ import json
 import math
 import os
 import re
+import shlex
 import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import asdict, dataclass, field
@@ -34,6 +36,11 @@ from pathlib import Path
 import numpy as np
 
 from ricl.ocp.errors import InputError
+from ricl.verify.config import MAX_NUMBER
+from ricl.verify.jsonout import plain
+
+#: the most samples one sweep (or one grid) may ask for: past it the index list alone fills memory
+MAX_SAMPLES = 1_000_000
 
 _DIST = re.compile(r"^\s*(uniform|normal|choice|grid)\s*\((.*)\)\s*$", re.S)
 
@@ -58,14 +65,18 @@ class Dist:
             raise InputError(f"--vary {key}", f"arguments of {kind}(...) must be numbers or JSON values; "
                              f"got {m.group(2)!r}") from None
         need = {"uniform": 2, "normal": 2, "grid": 3}
-        if kind in need and (len(args) != need[kind] or not all(isinstance(a, (int, float)) for a in args)):
+        if kind in need and (len(args) != need[kind] or not all(isinstance(a, (int, float)) and not isinstance(a, bool)
+                                                                 for a in args)):
             raise InputError(f"--vary {key}", f"{kind} takes {need[kind]} numbers; got {args}")
+        if kind in need and not all(math.isfinite(a) and abs(a) <= MAX_NUMBER for a in args):
+            raise InputError(f"--vary {key}", f"{kind}(...) takes finite numbers of magnitude <= {MAX_NUMBER:g}; "
+                             f"got {args}")
         if kind == "uniform" and not args[0] < args[1]:
             raise InputError(f"--vary {key}", f"uniform(a, b) needs a < b; got {args}")
         if kind == "normal" and args[1] <= 0:
             raise InputError(f"--vary {key}", f"normal(m, s) needs s > 0; got {args}")
-        if kind == "grid" and (int(args[2]) != args[2] or args[2] < 1):
-            raise InputError(f"--vary {key}", f"grid(a, b, n) needs an integer n >= 1; got {args}")
+        if kind == "grid" and (int(args[2]) != args[2] or not 1 <= args[2] <= MAX_SAMPLES):
+            raise InputError(f"--vary {key}", f"grid(a, b, n) needs an integer 1 <= n <= {MAX_SAMPLES}; got {args}")
         if kind == "choice" and not args:
             raise InputError(f"--vary {key}", "choice(...) needs at least one value")
         return Dist(kind, args)
@@ -135,7 +146,7 @@ class SweepSpec:
     def command(self, params: dict) -> str:
         """The ``ricl verify`` line that reproduces a sample."""
         sets = list(self.sets) + [f"{k}={json.dumps(v)}" for k, v in params.items()]
-        return "ricl verify " + self.name + "".join(f" --set '{s}'" for s in sets)
+        return shlex.join(["ricl", "verify", self.name, *[a for s in sets for a in ("--set", s)]])
 
 
 def _set_lines(spec: SweepSpec, params: dict) -> list[str]:
@@ -185,10 +196,14 @@ class _Dask:
         from distributed import Client, LocalCluster
 
         if scheduler:
+            check_scheduler(scheduler)
             try:
                 self.cluster, self.client = None, Client(scheduler, timeout=10)
-            except OSError as exc:
-                raise InputError("--scheduler", f"cannot connect to {scheduler}: {exc}") from None
+            except MemoryError:   # the reply announced an absurd message length: not a Dask scheduler
+                raise InputError("--scheduler", f"{scheduler} answers, but not as a Dask scheduler") from None
+            except (OSError, ValueError, TypeError) as exc:   # refused, unreachable, malformed
+                raise InputError("--scheduler", f"cannot connect to {scheduler}: {type(exc).__name__}: "
+                                 f"{str(exc).splitlines()[0] if str(exc) else 'no detail'}") from None
         else:
             self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                         dashboard_address=None, silence_logs=40)
@@ -208,6 +223,18 @@ class _Dask:
             self.cluster.close()
 
 
+_ADDRESS = re.compile(r"^(tcp|tls|inproc|ucx|ws|wss)://([^\s/:]+|\[[0-9a-fA-F:]+\]):(\d{1,5})/?$")
+
+
+def check_scheduler(address: str) -> bool:
+    """``address`` must read PROTOCOL://HOST:PORT; returns whether HOST is this machine (loopback)."""
+    m = _ADDRESS.match(address.strip())
+    if not m or not 0 < int(m.group(3)) < 65536:
+        raise InputError("--scheduler", f"expected PROTOCOL://HOST:PORT, e.g. tcp://127.0.0.1:8786 or "
+                         f"tls://scheduler.example:8786; got {address!r}")
+    return m.group(2) in ("localhost", "127.0.0.1", "[::1]") or m.group(2).startswith("127.")
+
+
 def executor(workers: int = 1, scheduler: str | None = None, notes: list | None = None):
     """Dask when asked for (workers > 1 or a scheduler) and installed; else the serial path."""
     if workers > 1 or scheduler:
@@ -220,22 +247,52 @@ def executor(workers: int = 1, scheduler: str | None = None, notes: list | None 
 
 
 def _read(path: Path, spec: SweepSpec) -> dict[int, dict]:
-    """Finished samples of an earlier run of the same sweep (first record per index wins)."""
+    """Finished samples of an earlier run of the same sweep (first record per index wins).
+
+    The file must be a sweep file of this sweep: a header line ``{"sweep": ...}`` then one record per
+    line.  A last line cut mid-record (an interrupted write) is removed, so that its sample runs again
+    and the next record starts on a line of its own; anything else that is not a record is refused."""
     done: dict[int, dict] = {}
-    if not path.exists():
+    if not path.exists() or path.stat().st_size == 0:
         return done
-    lines = path.read_text().splitlines()
-    if lines:
+    if not path.is_file():
+        raise InputError("--out", f"{path} is not a file")
+    raw = path.read_bytes()
+
+    def refuse(what: str):
+        raise InputError("--out", f"{path} is not a ricl sweep file ({what}); give a new file, or the file of "
+                         "an earlier run of this sweep to resume it")
+    keep = raw.rfind(b"\n") + 1
+    cut = raw[keep:]
+    if cut:   # the last line was cut mid-write: ours only if it begins as a header or a record begins
+        start = b'{"sweep"' if keep == 0 else b'{"index"'
+        if not (cut.startswith(start) or start.startswith(cut)):
+            refuse(f"its last line is neither complete nor a cut ricl record: {cut[:40]!r}")
+    lines = raw[:keep].decode("utf-8", errors="replace").splitlines()
+    if not lines:   # only a cut header: nothing finished yet
+        os.truncate(path, 0)
+        return done
+    try:
         head = json.loads(lines[0])
-        mine = {k: v for k, v in asdict(spec).items() if k != "samples"}
-        if head.get("sweep") != mine:
-            raise InputError("--out", f"{path} holds another sweep ({head.get('sweep')}); use another file")
-    for line in lines[1:]:
+    except json.JSONDecodeError:
+        refuse(f"line 1 is not JSON: {lines[0][:40]!r}")
+    if not isinstance(head, dict) or not isinstance(head.get("sweep"), dict):
+        refuse("line 1 is not a sweep header")
+    mine = {k: v for k, v in asdict(spec).items() if k != "samples"}
+    if head["sweep"] != mine:
+        raise InputError("--out", f"{path} holds another sweep ({head['sweep']}); use another file")
+    for n, line in enumerate(lines[1:], start=2):
         try:
             rec = json.loads(line)
         except json.JSONDecodeError:
-            continue                      # a line cut by an interruption: that sample is run again
-        done.setdefault(int(rec["index"]), rec)
+            refuse(f"line {n} is not JSON")
+        index = rec.get("index") if isinstance(rec, dict) else None
+        if isinstance(index, bool) or not isinstance(index, int) or index < 0 or not isinstance(rec.get("claims"),
+                                                                                                dict):
+            refuse(f"line {n} is not a sample record")
+        done.setdefault(index, rec)
+    if cut:   # drop the cut line, so that its sample runs again and the next record starts a line
+        os.truncate(path, keep)
     return done
 
 
@@ -249,10 +306,10 @@ def run(spec: SweepSpec, *, workers: int = 1, scheduler: str | None = None, out:
     todo = [i for i in range(spec.samples) if i not in done]
     ex = executor(workers, scheduler, notes)
     t0 = time.perf_counter()
+    fh = None
     try:
-        size = batch or max(1, min(25, math.ceil(len(todo) / (4 * ex.workers)))) if todo else 1
+        size = batch or 1   # one sample per task: each finished sample is written and flushed at once
         batches = [todo[k:k + size] for k in range(0, len(todo), size)]
-        fh = None
         if path:
             new = not path.exists() or path.stat().st_size == 0
             fh = path.open("a")
@@ -263,23 +320,30 @@ def run(spec: SweepSpec, *, workers: int = 1, scheduler: str | None = None, out:
             for r in recs:
                 done[r["index"]] = r
                 if fh:
-                    fh.write(json.dumps(r) + "\n")
+                    fh.write(json.dumps(plain(r)) + "\n")
             if fh:
                 fh.flush()
                 os.fsync(fh.fileno())
             n_done += len(recs)
             if progress:
                 print(f"\r{n_done}/{spec.samples} samples", end="", file=progress, flush=True)
-        if progress and batches:
-            print(file=progress)
+    finally:
+        if progress and todo:
+            print(file=progress)   # end the progress line, also when interrupted
         if fh:
             fh.close()
-    finally:
         ex.close()
     agg = aggregate(spec, [done[i] for i in sorted(done) if i < spec.samples])
     agg.update({"workers": ex.workers, "path": "dask" if isinstance(ex, _Dask) else "serial",
                 "resumed": spec.samples - len(todo), "wall_time_s": time.perf_counter() - t0, "notes": notes})
     return agg
+
+
+def _number(margin) -> float | None:
+    """A margin as recorded (a float, None, or "inf"/"-inf" once written to JSON); nan as None."""
+    if isinstance(margin, str):
+        margin = float(margin)
+    return None if margin is None or math.isnan(margin) else float(margin)
 
 
 def aggregate(spec: SweepSpec, records: list[dict], worst: int = 3) -> dict:
@@ -290,6 +354,7 @@ def aggregate(spec: SweepSpec, records: list[dict], worst: int = 3) -> dict:
         for cid, (verdict, margin) in r["claims"].items():
             c = claims.setdefault(cid, {"holds": 0, "violated": 0, "precondition-failed": 0, "cases": []})
             c[verdict] += 1
+            margin = _number(margin)
             if margin is not None:
                 c["cases"].append((margin, r["index"], r["params"]))
     out = {}
@@ -370,7 +435,8 @@ def falsify(spec: SweepSpec, claim: str, *, workers: int = 1, scheduler: str | N
 
 def _margin_task(spec_dict: dict, claim: str, i: int, params: dict) -> tuple[int, float]:
     verdict, margin = evaluate(spec_dict, params)["claims"].get(claim, [None, None])
-    return i, (float(margin) if verdict in ("holds", "violated") and margin is not None else 1e6)
+    m = _number(margin)
+    return i, (m if verdict in ("holds", "violated") and m is not None else 1e6)
 
 
 def parse_vary(items: Iterable[str]) -> dict:
@@ -381,6 +447,9 @@ def parse_vary(items: Iterable[str]) -> dict:
             raise InputError("--vary", f"expected KEY=DIST, e.g. initial_pose.0=uniform(-0.5,0.5); got {item!r}")
         k, v = item.split("=", 1)
         Dist.parse(k.strip(), v)
+        if k.strip() in out:
+            raise InputError(f"--vary {k.strip()}", f"is varied twice ({out[k.strip()]!r}, then {v.strip()!r}); "
+                             "give it once")
         out[k.strip()] = v.strip()
     return out
 

@@ -58,7 +58,9 @@ def solve_times(r):
     fig, ax = axes()
     s = r.trace.signals
     t = r.trace.t[:-1]
-    for code, name in enumerate(("inactive", "solved", "relaxed", "failed")):
+    from ricl.controllers.safety_filter import STATUS
+
+    for code, name in enumerate(STATUS):
         sel = s["filter_status"] == code
         if sel.any():
             ax.semilogy(t[sel], s["filter_time_us"][sel], ".", ms=1, label=f"{name} ({int(sel.sum())} steps)")

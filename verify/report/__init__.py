@@ -6,16 +6,25 @@ Layout of the output folder::
     index.html     the same report as one self-contained page (figures embedded)
     report.json    everything below, machine-readable
     <scenario>/    summary.json, claims.json, gains.json, one PNG per figure, README.md
+    .ricl-report   the list of files ricl wrote (so that a later report may replace them, and only them)
+
+The report is written into a temporary folder beside ``out`` and moved into place when complete, so
+a report is either whole or absent; ``out`` must be new, empty, or a ricl report whose files are all
+listed in its ``.ricl-report`` (a folder holding anything else is refused, nothing in it is touched).
 """
 
 from __future__ import annotations
 
 import json
+import os
 import platform
+import shutil
 import subprocess
+import tempfile
 import time
 from pathlib import Path
 
+from ricl.ocp.errors import InputError
 from ricl.verify import gain_check
 from ricl.verify.claims import counts
 from ricl.verify.jsonout import dumps, plain
@@ -167,11 +176,64 @@ def write(names: list[str], out: str | Path, progress=None, sweep_samples: int =
     ``sweep_samples`` > 0 adds a robustness section (:func:`_robustness`) per scenario.
     ``workers`` processes run the scenarios side by side (default: 2 where the machine has two
     cores or more, 1 with a sweep, which brings its own workers); the report does not depend on it."""
-    import os
+    final = Path(out)
+    check_destination(final)
+    final.parent.mkdir(parents=True, exist_ok=True)
+    out = Path(tempfile.mkdtemp(prefix=f".{final.name}.", suffix=".partial", dir=final.parent))
+    try:
+        index = _write(names, out, final, progress, sweep_samples, workers)
+        (out / MANIFEST).write_text(json.dumps({"ricl-report": 1, "files": sorted(
+            str(p.relative_to(out)) for p in out.rglob("*") if p.is_file() and p.name != MANIFEST)}, indent=1))
+        _install(out, final)
+    except KeyboardInterrupt:
+        kept = sorted(p.name for p in out.iterdir() if p.is_dir())
+        raise KeyboardInterrupt(f"the report was not written; the {len(kept)} finished scenario folders are in "
+                                f"{out}") from None
+    except BaseException:
+        shutil.rmtree(out, ignore_errors=True)
+        raise
+    return index
+
+
+#: the file listing what ricl wrote in a report folder
+MANIFEST = ".ricl-report"
+
+
+def check_destination(out: Path) -> None:
+    """Refuse an ``out`` that is a file, or a non-empty folder holding anything but a ricl report's files."""
+    if out.exists() and not out.is_dir():
+        raise InputError("--out", f"{out} exists and is not a folder")
+    if not out.is_dir() or not any(out.iterdir()):
+        return
+    present = {str(p.relative_to(out)) for p in out.rglob("*") if p.is_file() and p.name != MANIFEST}
+    try:
+        listed = set(json.loads((out / MANIFEST).read_text())["files"])
+    except (OSError, ValueError, KeyError, TypeError):
+        raise InputError("--out", f"{out} is not empty and not a ricl report (no {MANIFEST}); give a new or empty "
+                         "folder") from None
+    extra = sorted(present - listed)
+    if extra:
+        raise InputError("--out", f"{out} holds files ricl did not write (e.g. {extra[0]}); move them, or give "
+                         "another folder")
+
+
+def _install(new: Path, final: Path) -> None:
+    """Move the complete report ``new`` to ``final``, replacing an earlier report there."""
+    if final.exists() and any(final.iterdir()):
+        old = Path(tempfile.mkdtemp(prefix=f".{final.name}.", suffix=".old", dir=final.parent))
+        os.rmdir(old)
+        os.rename(final, old)
+        os.rename(new, final)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        if final.exists():
+            os.rmdir(final)
+        os.rename(new, final)
+
+
+def _write(names: list[str], out: Path, final: Path, progress, sweep_samples: int, workers: int | None) -> dict:
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
     if workers is None:
         workers = 1 if sweep_samples > 0 else min(2, os.cpu_count() or 1)
@@ -212,7 +274,7 @@ def write(names: list[str], out: str | Path, progress=None, sweep_samples: int =
                   f"({e['wall_time_s']:.1f} s)")
     md += ["", "## Reproducibility", "", "```json", json.dumps(plain(repro), indent=2), "```", ""]
     (out / "index.md").write_text("\n".join(md))
-    index = {"path": str(out / "index.md"), "totals": totals, "totals_by_kind": by_kind,
+    index = {"path": str(final / "index.md"), "totals": totals, "totals_by_kind": by_kind,
              "thesis_claims": summary_rows, "scenarios": entries, "reproducibility": repro}
     from ricl.verify.report.html import page
 

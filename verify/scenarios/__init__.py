@@ -40,8 +40,7 @@ class Scenario:
         """The defaults with ``--set`` overrides applied, merged onto the schema (unknown keys refused)
         and parsed: every field's check runs here, before any work."""
         cfg = copy.deepcopy(self.parameters())
-        for s in sets or []:
-            config.apply_set(cfg, s)
+        config.apply_sets(cfg, list(sets or []))
         return schema.parse(config.merge(self._mod().SCHEMA, cfg), self._mod().FIELDS)
 
     def run(self, cfg: dict):

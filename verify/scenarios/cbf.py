@@ -17,6 +17,7 @@ import casadi as ca
 import numpy as np
 
 from ricl.controllers import kinematic
+from ricl.controllers.safety_filter import STATUS
 from ricl.controllers.unicycle_cbf import UnicycleSafetyFilter
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
@@ -28,8 +29,6 @@ from ricl.verify import config, schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import ch5_kinematic, mobile, social
 from ricl.verify.schema import RUN, Field, choice, flag, pick
-
-STATUS = ("inactive", "solved", "relaxed", "failed")
 
 #: the nominal laws the filter can guard
 NOMINALS = ("kanayama", "blf", "social")
@@ -222,6 +221,7 @@ def filter_summary(tr: Trace) -> dict:
     s = tr.signals
     st = s["filter_status"]
     return {"filter_active_steps": int(np.sum(st != 0)),
+            "filter_fallback_steps": int(np.sum(st == STATUS.index("fallback"))),
             "filter_relaxed_steps": int(np.sum(st == STATUS.index("relaxed"))),
             "filter_failed_steps": int(np.sum(st == STATUS.index("failed"))),
             "filter_infeasible_steps": int(np.sum(st >= STATUS.index("relaxed"))),
@@ -299,6 +299,17 @@ def commands_check(r) -> Check:
                  {"max_violation": viol, "max_box_violation": box, "infeasible_steps": bad})
 
 
+def solver_check(r) -> Check:
+    """OSQP solved the filter's QP at every active step: no step fell back to a certified command or
+    failed (-count of those steps)."""
+    st = r.trace.signals["filter_status"]
+    fell = int(np.sum(st == STATUS.index("fallback")) + np.sum(st == STATUS.index("failed")))
+    active = int(np.sum(st != 0))
+    return Check(-float(fell), f"{fell} of {active} active steps fell back (OSQP failed: "
+                 f"{int(np.sum(st == STATUS.index('fallback')))} to a certified command, "
+                 f"{int(np.sum(st == STATUS.index('failed')))} to none)", {"fallback_steps": fell})
+
+
 def inactive_check(r) -> Check:
     """u = u_nom wherever u_nom already satisfies the recomputed rows and the box."""
     tr, qp = r.trace, r.filt.qp
@@ -333,6 +344,8 @@ CLAIMS = [
           "ZOH: dt max|h''|/(2 gamma)", _invariance, _filtered, kind="ricl", applies=has_filter),
     Claim("cbf.commands", "ricl CBF filter", "every returned command satisfies the CBF rows and the box",
           "1e-6; relaxed or failed steps violate", commands_check, kind="ricl", applies=has_filter),
+    Claim("cbf.solver", "ricl CBF filter", "OSQP solves the filter's QP at every active step", "no fallback",
+          solver_check, kind="ricl", applies=has_filter),
     Claim("cbf.inactive", "ricl CBF filter", "u = u_nom whenever u_nom already satisfies the constraints", "1e-9",
           inactive_check, kind="ricl", applies=has_filter),
     Claim("cbf.velocity-limits", "(4.46)", "|v_c| <= v_max and |omega_c| <= omega_max at every step", "exact",

@@ -71,9 +71,7 @@ def _planes(cfg):
     for j, w in enumerate(ws):
         if not isinstance(w, dict) or set(w) != {"normal", "offset"}:
             raise InputError(f"workspace.{j}", "must be a table with exactly the keys normal and offset")
-        normal = validate.vector(f"workspace.{j}.normal", w["normal"], 2)
-        if not np.linalg.norm(normal) > 0:
-            raise InputError(f"workspace.{j}.normal", f"must be a non-zero 2-vector, got {w['normal']!r}")
+        normal = validate.direction(f"workspace.{j}.normal", w["normal"], 2)
         out.append((normal.tolist(), validate.number(f"workspace.{j}.offset", w["offset"])))
     return out
 
@@ -154,7 +152,7 @@ def summary(r: ArmCbfRun) -> dict:
 def _reference_margin(r: ArmCbfRun) -> np.ndarray:
     x_r = r.trace.signals["x_r"]
     return np.column_stack([d - x_r @ n for n, d in r.filt.planes] if r.filt is not None else
-                           [float(w["offset"]) - x_r @ np.asarray(w["normal"], float) / np.linalg.norm(w["normal"])
+                           [float(w["offset"]) - x_r @ validate.direction("workspace.normal", w["normal"], 2)
                             for w in r.cfg["workspace"]])
 
 
@@ -207,6 +205,8 @@ CLAIMS = [
           "ZOH: a violation must shrink >= 25 % at dt/2", _workspace, kind="ricl", applies=cbf.has_filter),
     Claim("cbf-arm.commands", "ricl CBF filter", "every returned torque satisfies the CBF rows and the box",
           "1e-6; relaxed or failed steps violate", cbf.commands_check, kind="ricl", applies=cbf.has_filter),
+    Claim("cbf-arm.solver", "ricl CBF filter", "OSQP solves the filter's QP at every active step", "no fallback",
+          cbf.solver_check, kind="ricl", applies=cbf.has_filter),
     Claim("cbf-arm.inactive", "ricl CBF filter", "tau = tau_nom whenever tau_nom already satisfies the constraints",
           "1e-9", cbf.inactive_check, kind="ricl", applies=cbf.has_filter),
     Claim("cbf-arm.torque-limits", "ricl CBF filter", "|tau_i| <= tau_max at every step", "exact", _torques,

@@ -242,7 +242,7 @@ CLAIMS = [
     Claim("ch4.velocity-limits", "(4.24), (4.26)", "|v_c| <= k_1 and |omega_c| <= k_2 at every step",
           "exact", mobile.velocity_limits, kind=mobile.unconstrained_baseline("thesis")),
     Claim("ch4.theorem2-bound", "(4.33), Theorem 2", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound,
-          applies=_is_saturated),
+          mobile.off_reference, applies=_is_saturated),
     Claim("ch4.theorem2-attainable", "(4.33), Theorem 2", "some command within the limits |v| <= k_1, "
           "|omega| <= k_2 meets V1(t) <= V1(0) exp(-rho t)", "least reachable V1 <= bound at t = 0.2, 0.5, 1 s",
           mobile.attainable(_V1_without_eta, "Theorem 2"),

@@ -247,7 +247,8 @@ def optimal_weights(r: Ch5DynRun):
 
 
 def _V3_bound(r: Ch5DynRun) -> Check:
-    """(5.63): V3(t) <= (V3(0) - varsigma2/rho2) e^{-rho2 t} + varsigma2/rho2 on every kept sample, V3 of
+    """(5.63), the integral of (5.57) V3' <= -rho2 V3 + varsigma2: V3(t) <= (V3(0) - varsigma2/rho2) e^{-rho2 t}
+    + varsigma2/rho2 on every kept sample, V3 of
     (5.51) with W* fitted on the visited states.  It bounds e_z, W~_M and W~_P (Theorem 5 (i)) and gives
     the bounds D_i of (5.61) in the root form its proof derives, (5.65); V3 is infinite where e_z has
     left the barrier."""

@@ -135,7 +135,7 @@ def _barrier(r: Ch5Run) -> Check:
 
 def _decays(r: Ch5Run) -> str | None:
     """Theorem 4's exponential bound needs the gain condition (5.20) to give a rate rho > 0."""
-    why = _assumption1(r)
+    why = _assumption1(r) or mobile.off_reference(r)
     if why is None and not r.rho["rho"] > 0:
         why = (f"the gains meet no sigma of (5.20): the best rate is rho = {r.rho['rho']:.4g} <= 0, so (5.22) "
                "bounds nothing")

@@ -123,12 +123,19 @@ def unconstrained_baseline(kind: str):
     return lambda r: "baseline" if r.cfg.get("controller") == "kanayama" else kind
 
 
+def off_reference(r) -> str | None:
+    """The exponential bounds need V1(0) > 0: from V1(0) = 0 they ask V1 to stay exactly 0, which round-off
+    decides, not the law."""
+    V0 = float(r.trace.signals["V1"][0])
+    return None if V0 > 0 else f"V1(0) = {V0:g}: the run starts on its reference, so the bound only asks V1 = 0"
+
+
 def decay_excess(V1: np.ndarray, t: np.ndarray, rho: float) -> tuple[np.ndarray, np.ndarray]:
     """The exponential bound V1(0) e^(-rho t) of Theorems 2 and 4 ((4.33), (5.22)) along a run, and V1's
-    excess over it relative to V1(0) (to the smallest normal number when V1(0) = 0, where the bound
-    asks V1 to stay 0), for t > 0: at t = 0 the bound holds with equality by construction (-inf there)."""
+    excess over it relative to V1(0) > 0 (:func:`off_reference`), for t > 0: at t = 0 the bound holds
+    with equality by construction (-inf there)."""
     bound = V1[0] * np.exp(-rho * t)
-    excess = (V1 - bound) / (V1[0] if V1[0] > 0 else np.finfo(float).tiny)
+    excess = (V1 - bound) / V1[0]
     excess[0] = -np.inf
     return bound, excess
 

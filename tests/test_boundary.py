@@ -1,0 +1,234 @@
+"""The boundary (issue 21): bad input exits 2 with one line naming the user's key; an interrupted sweep
+keeps every finished sample; a report or a trace never overwrites a file ricl did not write; no
+number passes silently."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import numpy as np
+import pytest
+
+from ricl.verify import sweep
+from ricl.verify.cli import main
+
+PROGRESS = re.compile(r"^(\r?\d+/\d+ samples)+$|^\[\d+/\d+\] ")
+
+
+def _refused(argv, key, capsys) -> str:
+    """Exit 2 and one message line naming ``key`` (besides progress lines), no traceback."""
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    lines = [x for x in err.strip().splitlines() if not PROGRESS.match(x)]
+    assert len(lines) == 1 and lines[0].startswith(f"ricl: error: {key}"), err
+    return lines[0]
+
+
+BIG = "9" * 400
+
+
+@pytest.mark.parametrize("name, setting, key", [
+    ("ch4-tracking", f"horizon={BIG}", "horizon"),                     # a 400-digit integer
+    ("ch4-tracking", "horizon=1e308", "horizon"),                      # steps overflow
+    ("ch4-tracking", "dt=5e-324", "dt"),
+    ("ch4-tracking", "horizon=1e11", "horizon"),                       # past the step limit
+    ("ch3-ke110", "task.duration=1e308", "task.duration"),
+    ("ch4-tracking", "gains.L1=1e308", "gains.L1"),                    # LinAlgError before
+    ("cbf-keepout", "humans.0.radius=1e308", "humans.0.radius"),       # radius**2 overflowed
+    ("cbf-keepout", "humans=[{}]", "humans.0.center"),                 # KeyError before
+    ("ch4-tracking", "gains=5", "gains"),
+    ("ch4-tracking", f"seed={BIG}", "seed"),
+    ("ch5-kobuki", "seed=1e300", "seed"),
+    ("cbf-keepout", "seed=-1", "seed"),
+    ("ch4-tracking", "seed=1.5", "seed"),
+    ("ch4-tracking", "initial_pose.-1=0.5", "initial_pose.-1"),      # no counting from the end
+    ("cbf-arm", "workspace.0.normal=[1e308, 0.0]", "workspace.0.normal"),
+    ("cbf-arm", "workspace.0.normal=[0.0, 0.0]", "workspace.0.normal"),
+])
+def test_extreme_scenario_values_are_refused_by_key(name, setting, key, capsys):
+    _refused(["simulate", name, "--set", setting], key, capsys)
+
+
+def test_a_key_set_twice_is_refused(capsys):
+    _refused(["simulate", "ch4-tracking", "--set", "v_max=0.3", "--set", "v_max=0.2"], "--set", capsys)
+
+
+@pytest.fixture
+def mds(tmp_path):
+    from test_cli import MDS
+
+    p = tmp_path / "mds.toml"
+    p.write_text(MDS)
+    return p
+
+
+@pytest.mark.parametrize("setting, key", [("adp.explore_time=1e308", "adp.explore_time"),
+                                          ("adp.explore_time=2e5", "adp.explore_time"),   # 2e8 steps
+                                          ("reference.z0=1e200", "reference.z0"),
+                                          ("adp.window=1e-300", "adp.window"),
+                                          ("adp.K0=[[1e308, 0, 0]]", "adp.K0"),
+                                          ("adp.dt=1e308", "adp.dt")])
+def test_extreme_adp_values_are_refused_by_key(mds, setting, key, capsys):
+    _refused(["adp", str(mds), "--set", setting], key, capsys)
+
+
+@pytest.mark.parametrize("setting, key", [("gains.W_star_bound=1e308", "gains.W_star_bound"),
+                                          ("gains.W_star_bound=-1", "gains.W_star_bound")])
+def test_extreme_gain_values_are_refused_by_key(setting, key, capsys):
+    _refused(["check", "examples/gains/ch5-neural-dynamic.toml", "--set", setting], key, capsys)
+
+
+def test_files_that_are_not_toml_text_are_refused(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_bytes(b'controller = "blf"\n[gains]\nL1 = 1\xff\n')
+    assert "not UTF-8" in _refused(["check", str(bad)], "FILE", capsys)
+    assert "is a folder" in _refused(["check", str(tmp_path)], "FILE", capsys)
+
+
+@pytest.mark.parametrize("content", ["hello\n", "[1,2]\n", "\n{}\n", 'hello', '{"sweep": {}}\n{"claims": {}}\n'])
+def test_sweep_out_refuses_a_file_that_is_not_a_sweep_file(content, tmp_path, capsys):
+    f = tmp_path / "s.jsonl"
+    f.write_text(content)
+    _refused(["sweep", "ch4-tracking", "--set", "horizon=0.05", "--vary", "initial_pose.0=uniform(0,1)",
+              "--samples", "1", "--out", str(f)], "--out", capsys)
+    assert f.read_text() == content                                       # untouched
+
+
+@pytest.mark.parametrize("argv, key", [
+    (["--vary", "initial_pose.0=uniform(-1e308,1e308)"], "--vary initial_pose.0"),
+    (["--vary", "initial_pose.0=grid(0,1,Infinity)"], "--vary initial_pose.0"),
+    (["--vary", "initial_pose.0=normal(0,NaN)"], "--vary initial_pose.0"),
+    (["--vary", "initial_pose.0=uniform(0,1)", "--vary", "initial_pose.0=uniform(0,2)"], "--vary initial_pose.0"),
+    (["--falsify", "ch4.theorem3"], "--vary"),
+    (["--vary", "initial_pose.0=uniform(0,1)", "--samples", "1000000000"], "--samples"),
+    (["--vary", "initial_pose.0=uniform(0,1)", "--scheduler", "nonsense"], "--scheduler"),
+    (["--vary", "gains.L1=choice(-1)"], "--vary"),                      # no sample evaluated
+])
+def test_bad_sweep_requests_are_refused(argv, key, capsys):
+    samples = [] if "--samples" in argv else ["--samples", "2"]
+    _refused(["sweep", "ch4-tracking", "--set", "horizon=0.05", *samples, *argv], key, capsys)
+
+
+def test_a_sample_record_is_kept_the_moment_it_finishes(tmp_path, monkeypatch, capsys):
+    """An interruption after three samples keeps their three records; the resumed sweep runs the rest."""
+    evaluate = sweep.evaluate
+    calls = {"n": 0}
+
+    def interrupted(spec, params):
+        calls["n"] += 1
+        if calls["n"] == 4:
+            raise KeyboardInterrupt
+        return evaluate(spec, params)
+    monkeypatch.setattr(sweep, "evaluate", interrupted)
+    f = tmp_path / "s.jsonl"
+    argv = ["sweep", "ch4-tracking", "--set", "horizon=0.05", "--vary", "initial_pose.0=uniform(0,1)",
+            "--samples", "6", "--out", str(f)]
+    assert main(argv) == 130
+    assert capsys.readouterr().err.strip().splitlines()[-1].startswith("ricl: interrupted")
+    assert [json.loads(x).get("index") for x in f.read_text().splitlines()[1:]] == [0, 1, 2]
+    monkeypatch.setattr(sweep, "evaluate", evaluate)
+    main([*argv, "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert out["resumed"] == 3 and out["samples"] == 6
+
+
+def test_a_record_cut_mid_line_is_dropped_and_run_again(tmp_path, capsys):
+    f = tmp_path / "s.jsonl"
+    argv = ["sweep", "ch4-tracking", "--set", "horizon=0.05", "--vary", "initial_pose.0=uniform(0,1)",
+            "--samples", "2", "--out", str(f), "--json"]
+    main(argv)
+    full = json.loads(capsys.readouterr().out)
+    lines = f.read_text().splitlines(keepends=True)
+    f.write_text("".join(lines[:2]) + lines[2][:25])                      # the second record cut mid-line
+    main(argv)
+    again = json.loads(capsys.readouterr().out)
+    assert again["resumed"] == 1 and again["claims"] == full["claims"]
+    assert all(json.loads(x) for x in f.read_text().splitlines())        # every line whole
+
+
+def test_a_report_never_overwrites_what_ricl_did_not_write(tmp_path, capsys):
+    user = tmp_path / "mine"
+    user.mkdir()
+    (user / "index.md").write_text("my notes")
+    _refused(["report", "--only", "ch4-tracking", "--out", str(user)], "--out", capsys)
+    assert (user / "index.md").read_text() == "my notes"
+    _refused(["report", "--only", "ch4-tracking", "--out", ""], "--out", capsys)
+    rep = tmp_path / "rep"
+    assert main(["report", "--only", "ch4-tracking", "--out", str(rep)]) == 0
+    capsys.readouterr()
+    (rep / "ch4-tracking" / "notes.txt").write_text("mine too")
+    _refused(["report", "--only", "ch4-tracking", "--out", str(rep)], "--out", capsys)
+    assert (rep / "ch4-tracking" / "notes.txt").read_text() == "mine too"
+
+
+def test_an_interrupted_report_leaves_the_earlier_one_whole(tmp_path, monkeypatch, capsys):
+    from ricl.verify import report
+
+    rep = tmp_path / "rep"
+    assert main(["report", "--only", "ch4-tracking", "--out", str(rep)]) == 0
+    before = {p.name: p.stat().st_mtime_ns for p in rep.iterdir()}
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(report, "_scenario", interrupted)
+    assert main(["report", "--only", "ch4-tracking", "--out", str(rep)]) == 130
+    assert {p.name: p.stat().st_mtime_ns for p in rep.iterdir()} == before
+    assert "report was not written" in capsys.readouterr().err
+
+
+def test_simulate_out_replaces_a_file_only_when_told(tmp_path, capsys):
+    f = tmp_path / "trace.npz"
+    f.write_bytes(b"precious")
+    _refused(["simulate", "ch4-tracking", "--set", "horizon=0.05", "--out", str(f)], "--out", capsys)
+    assert f.read_bytes() == b"precious"
+    assert main(["simulate", "ch4-tracking", "--set", "horizon=0.05", "--out", str(f), "--force"]) == 0
+    assert np.load(f)["t"].size == 51
+    assert [p.name for p in tmp_path.iterdir()] == ["trace.npz"]          # no temporary file left
+
+
+def test_json_tells_non_finite_numbers_from_not_applicable():
+    from ricl.verify.jsonout import plain
+
+    assert plain({"a": float("nan"), "b": np.inf, "c": -np.inf, "d": None}) == \
+        {"a": "nan", "b": "inf", "c": "-inf", "d": None}
+
+
+def test_the_reproduce_line_is_shell_quoted():
+    import shlex
+
+    spec = sweep.SweepSpec("ch4-tracking", {}, 1, sets=["initial_pose.0=\"0'; echo INJECTED; echo '\""])
+    line = spec.command({})
+    assert shlex.split(line)[-1] == spec.sets[0]
+
+
+def test_a_run_that_starts_on_its_reference_does_not_judge_the_bound(capsys):
+    """V1(0) = 0: the exponential bound asks V1 to stay exactly 0; the claim says so (precondition)."""
+    from ricl.verify import scenarios
+
+    sc = scenarios.get("ch5-kobuki")
+    r = sc.run(sc.resolve(["horizon=0.5", "humans=[]", "initial_pose=[0.0, 0.0, 0.7853981633974483]"]))
+    v = {x.id: x for x in sc.claims(r)}["ch5.theorem4-bound"]
+    assert v.verdict == "precondition-failed" and "V1(0) = 0" in v.detail
+
+
+def test_direction_survives_extreme_entries():
+    from ricl.ocp import validate
+
+    np.testing.assert_allclose(validate.direction("n", [1e300, 1e300], 2), [2**-0.5, 2**-0.5], rtol=1e-15)
+    np.testing.assert_allclose(validate.direction("n", [3e-300, -4e-300], 2), [0.6, -0.8], rtol=1e-15)
+
+
+def test_c_level_prints_do_not_reach_json_stdout():
+    """What a C library writes to descriptor 1 during a --json command (OSQP's polishing note) goes to
+    stderr; stdout holds the JSON alone."""
+    import subprocess
+    import sys
+
+    script = ("import os, sys\nfrom ricl.verify import cli\nscen = cli.cmd_scenarios\n"
+              "def noisy(args):\n    os.write(1, b'Polishing not needed\\n')\n    return scen(args)\n"
+              "cli.cmd_scenarios = noisy\nsys.exit(cli.main(['scenarios', '--json']))\n")
+    p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stderr
+    assert isinstance(json.loads(p.stdout), list)
+    assert "Polishing not needed" in p.stderr

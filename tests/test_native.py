@@ -1,0 +1,76 @@
+"""The compiled-code cache (ocp/native.py): a per-user private folder, and no library is loaded
+unless its SHA-256 is the one ricl recorded when it built it."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from ricl.ocp import native
+from ricl.ocp.errors import InputError
+
+pytestmark = pytest.mark.skipif(os.name == "nt" or not (shutil.which("gcc") or shutil.which("cc")),
+                                reason="POSIX modes and a C compiler")
+
+
+def _probe(name="cache_probe"):
+    x = ca.SX.sym("x", 2)
+    return ca.Function(name, [x], [ca.densify(ca.vertcat(x[0] * x[1], ca.sin(x[0])))])
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    folder = tmp_path / "cache"
+    monkeypatch.setenv("RICL_CACHE_DIR", str(folder))
+    return folder
+
+
+def test_the_cache_is_created_private(cache):
+    f = native.NativeFunction(_probe())
+    assert f.native
+    assert oct(cache.stat().st_mode & 0o777) == oct(0o700)
+    np.testing.assert_allclose(f(np.array([0.5, 2.0])), [1.0, np.sin(0.5)], rtol=1e-15)
+
+
+def test_a_folder_others_can_write_to_is_refused(cache):
+    cache.mkdir(mode=0o700)
+    os.chmod(cache, 0o777)
+    with pytest.raises(InputError, match="RICL_CACHE_DIR: .*group or others may write.*chmod 700"):
+        native.NativeFunction(_probe())
+
+
+def test_a_folder_of_another_user_is_refused(cache, monkeypatch):
+    cache.mkdir(mode=0o700)
+    monkeypatch.setattr(os, "getuid", lambda: os.stat(cache).st_uid + 1)
+    with pytest.raises(InputError, match="RICL_CACHE_DIR: .*belongs to user id"):
+        native.NativeFunction(_probe())
+
+
+def test_a_replaced_library_is_rebuilt_not_loaded(cache, tmp_path):
+    lib = native.compile_library(_probe("cache_probe_swap"))
+    record = lib.with_name(lib.name + ".sha256").read_text().strip()
+    # a library whose constructor leaves a mark, put where the cached one was
+    marker = tmp_path / "constructor-ran"
+    src = tmp_path / "evil.c"
+    src.write_text('#include <stdio.h>\n__attribute__((constructor)) static void mark(void) '
+                   f'{{ FILE *f = fopen("{marker}", "w"); if (f) fclose(f); }}\n')
+    subprocess.run([shutil.which("gcc") or shutil.which("cc"), "-shared", "-fPIC", "-o", str(lib), str(src)],
+                   check=True)
+    assert native._digest_file(lib) != record
+    f = native.NativeFunction(_probe("cache_probe_swap"))
+    assert f.native and not marker.exists()
+    assert native._verified(lib)                      # rebuilt, and its new record matches
+    np.testing.assert_allclose(f(np.array([1.0, 3.0])), [3.0, np.sin(1.0)], rtol=1e-15)
+
+
+def test_a_library_without_its_record_is_rebuilt(cache):
+    lib = native.compile_library(_probe("cache_probe_record"))
+    lib.with_name(lib.name + ".sha256").unlink()
+    before = lib.stat().st_ino
+    assert native.compile_library(_probe("cache_probe_record")) == lib
+    assert lib.stat().st_ino != before and native._verified(lib)
