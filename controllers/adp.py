@@ -404,7 +404,7 @@ def _diagnose(result: AdpResult, data: AdpData, Q, R, K0, settings: AdpSettings)
     if d["jackknife"] is None and l <= need:
         w.append(f"no redundancy: {l} intervals for {need} unknowns, so noise cannot be detected; "
                  "collect more intervals")
-    elif d["jackknife"] > 1e-3:
+    elif d["jackknife"] is not None and d["jackknife"] > 1e-3:
         w.append(f"gain uncertain: leave-one-interval-out re-fits spread by {100 * d['jackknife']:.3g} % "
                  "of ||K|| (measurement noise or inner-loop error); collect longer data")
     n_unc = sum(it.uncertain for it in result.iterations)

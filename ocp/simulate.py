@@ -226,6 +226,7 @@ class Simulator:
         x0 = validate.vector("x0", x0, self.nx)
         n_steps = validate.integer("n_steps", n_steps, 1)
         every = validate.integer("every", every, 1)
+        validate.trace_size("horizon", n_steps // every + 1, self.nx + self.nu)
         if every > 1:
             return self._run_decimated(x0, n_steps, t0, u, p, every, monitor)
         u, p = self._inputs(n_steps, u, p)
@@ -292,6 +293,7 @@ class Simulator:
         """Python-loop path: ``u_k = policy(t_k, x_k)`` is computed every step, then held."""
         x0 = validate.vector("x0", x0, self.nx)
         n_steps = validate.integer("n_steps", n_steps, 1)
+        validate.trace_size("horizon", n_steps + 1, self.nx + self.nu)
         _, p = self._inputs(n_steps, None, p)
         t = t0 + self.dt * np.arange(n_steps + 1)
         X = np.empty((n_steps + 1, self.nx))

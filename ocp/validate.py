@@ -156,6 +156,20 @@ def steps(field: str, duration, dt: float, multiple: int = 1) -> int:
     return n
 
 
+#: the most memory one run's recorded trace may take (its signals come on top)
+MAX_TRACE_BYTES = 2 * 2**30
+
+
+def trace_size(field: str, samples: int, width: int, note: str = "") -> None:
+    """Refuse a run that would record ``samples`` rows of ``width`` numbers beyond MAX_TRACE_BYTES, before it
+    starts (``field``: the key that sets its length)."""
+    size = float(samples) * float(width) * 8.0
+    if size > MAX_TRACE_BYTES:
+        raise InputError(field, f"the run would record {samples:.3g} samples of {width} numbers ({size / 2**30:.3g} "
+                         f"GiB; at most {MAX_TRACE_BYTES / 2**30:g}){note}: shorten it, coarsen dt, or record "
+                         "fewer samples")
+
+
 def integer(field: str, value, minimum: int = 0) -> int:
     """An integer >= ``minimum``."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):

@@ -45,6 +45,9 @@ BIG = "9" * 400
     ("ch4-tracking", "initial_pose.-1=0.5", "initial_pose.-1"),      # no counting from the end
     ("cbf-arm", "workspace.0.normal=[1e308, 0.0]", "workspace.0.normal"),
     ("cbf-arm", "workspace.0.normal=[0.0, 0.0]", "workspace.0.normal"),
+    ("ch5-sim", "neural.nodes=100000000", "neural.nodes"),            # a network that never builds
+    ("ch3-ke110", "trials=100000", "trials"),
+    ("ch3-trends", "stiffness_values=[" + ", ".join(["1.0"] * 30) + "]", "stiffness_values"),
 ])
 def test_extreme_scenario_values_are_refused_by_key(name, setting, key, capsys):
     _refused(["simulate", name, "--set", setting], key, capsys)
@@ -68,7 +71,9 @@ def mds(tmp_path):
                                           ("reference.z0=1e200", "reference.z0"),
                                           ("adp.window=1e-300", "adp.window"),
                                           ("adp.K0=[[1e308, 0, 0]]", "adp.K0"),
-                                          ("adp.dt=1e308", "adp.dt")])
+                                          ("adp.dt=1e308", "adp.dt"),
+                                          # an automatic dt of 2.5e-8 s: 4e7 samples, 6.9 GiB of trace
+                                          ("environment.M=1e-6", "adp.explore_time")])
 def test_extreme_adp_values_are_refused_by_key(mds, setting, key, capsys):
     _refused(["adp", str(mds), "--set", setting], key, capsys)
 

@@ -146,6 +146,9 @@ def collect(problem: InteractionProblem, settings: AdpSettings, loop: Loop | Non
                          f"at most {validate.MAX_STEPS:.0e}")
     p, q = problem.p, problem.q
     ne = problem.environment.state_size
+    how = "adp.dt" if settings.dt is not None else "the automatic step resolving the fastest closed-loop mode"
+    validate.trace_size("adp.explore_time", n_steps + 1, state_size(p, q) + 2 * (ne + q),
+                        f" at dt = {dt:.3g} s ({how})")
     rng = np.random.default_rng(settings.seed)
     noise = settings.noise_std * rng.standard_normal((n_steps + 1, ne + q))
     trace = loop.run(K0, n_steps, scale=settings.exploration_scale, noise=noise[:-1])

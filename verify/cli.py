@@ -264,8 +264,8 @@ def cmd_report(args) -> int:
         scenarios.get(n)
     if args.workers is not None and args.workers < 1:
         raise InputError("--workers", f"must be >= 1, got {args.workers}")
-    if args.sweep < 0:
-        raise InputError("--sweep", f"must be >= 0 samples, got {args.sweep}")
+    if not 0 <= args.sweep <= 10_000:
+        raise InputError("--sweep", f"must be between 0 and 10000 samples per scenario, got {args.sweep}")
     _output_folder(args.out)
     index = report.write(names, args.out, progress=None if args.json else sys.stderr, sweep_samples=args.sweep,
                          workers=args.workers)

@@ -45,10 +45,12 @@ def number(key: str, value) -> None:
     validate.number(key, value)
 
 
-def integer(minimum: int) -> Check:
-    """An integer >= ``minimum``."""
+def integer(minimum: int, maximum: int | None = None) -> Check:
+    """An integer >= ``minimum`` (and <= ``maximum``, a resource limit checked before any work)."""
     def check(key: str, value) -> None:
-        validate.integer(key, value, minimum)
+        v = validate.integer(key, value, minimum)
+        if maximum is not None and v > maximum:
+            raise InputError(key, f"must be at most {maximum} (a limit on the run's size); got {v}")
     return check
 
 
@@ -56,6 +58,15 @@ def vector(size: int | None = None) -> Check:
     """A finite vector (of ``size`` entries)."""
     def check(key: str, value) -> None:
         validate.vector(key, value, size)
+    return check
+
+
+def values(most: int) -> Check:
+    """A list of at most ``most`` finite numbers (each is a run of its own: a limit on the run's size)."""
+    def check(key: str, value) -> None:
+        v = validate.vector(key, value)
+        if v.size > most:
+            raise InputError(key, f"at most {most} values (each is a run of its own); got {v.size}")
     return check
 
 

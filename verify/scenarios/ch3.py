@@ -48,14 +48,14 @@ FIELDS = {
     **arm_trial.TRIAL_FIELDS,
     "theta0": Field(None, "the first trial's reference parameter theta: the control point [m] of (3.45), or the "
                           "scale [1] of (3.50)"),
-    "trials": Field("1", "closed-loop runs of the learners (Algorithm 1: iterates)", integer(2)),
+    "trials": Field("1", "closed-loop runs of the learners (Algorithm 1: iterates), at most 1000", integer(2, 1000)),
     "learner": Field(None, "the primary learner: 'algorithm1' (the thesis's) or one of ricl's", choice(*LEARNERS)),
     "learner_radius": Field(None, "the model-based learners' initial trust radius, in theta's units (default 40 % of "
                                   "the task's span)", optional(positive)),
     "compare": Field(None, "the other learners run against theta* (a name or a list)", names_among(*LEARNERS)),
     "ground_truth.lower": Field(None, "lower corner of the box that seeds the search for theta*, in theta's units"),
     "ground_truth.upper": Field(None, "upper corner of that box"),
-    "ground_truth.grid": Field("1", "grid points per axis of that box", integer(2)),
+    "ground_truth.grid": Field("1", "grid points per axis of that box, at most 50", integer(2, 50)),
 }
 
 

@@ -24,7 +24,7 @@ from ricl.verify import schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import arm_trial, ch3
 from ricl.verify.scenarios.arm_trial import ArmTrial
-from ricl.verify.schema import Field, pick
+from ricl.verify.schema import Field, pick, values
 
 #: ch3's parameters less the learners', those the sweep sets itself (K_E, Q, R), and those that would
 #: leave section 3.4's setting (the field environment and the quadratic reference (3.45)/(3.46))
@@ -37,9 +37,10 @@ SCHEMA = {**{k: v for k, v in ch3.SCHEMA.items() if k not in (*_LEARNING, *_FIXE
 #: what each key means (:mod:`ricl.verify.schema`)
 FIELDS = {
     **pick(ch3.FIELDS, SCHEMA),
-    "stiffness_values": Field("N/m", "the field stiffnesses K_E of the stiffness trend (3.4.2)"),
-    "Q_values": Field("1", "the weights Q of the weight trend (3.4.3)"),
-    "R_values": Field("1", "the weights R of the weight trend (3.4.3)"),
+    "stiffness_values": Field("N/m", "the field stiffnesses K_E of the stiffness trend (3.4.2), at most 20",
+                              values(20)),
+    "Q_values": Field("1", "the weights Q of the weight trend (3.4.3), at most 20", values(20)),
+    "R_values": Field("1", "the weights R of the weight trend (3.4.3), at most 20", values(20)),
 }
 
 

@@ -20,7 +20,7 @@ from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.verify import schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import cbf, ch4, mobile, social
-from ricl.verify.schema import Field, names_among, optional, vector
+from ricl.verify.schema import Field, names_among, optional, values, vector
 
 #: ricl's laws, run beside the thesis's least-squares (4.30) on the same task when ``compare`` names them
 ALTERNATIVES = ("kanayama-saturated", "cbf-guard")
@@ -37,7 +37,8 @@ FIELDS = {
     "initial_pose": Field(None, "the robot's initial pose [x m, y m, theta rad] (null: at xi_d(0), heading along it)",
                           optional(vector(3))),
     **social.FIELDS,
-    "alpha_values": Field(None, "the alphas of the alpha sweep (4.4 case 1), as social.alpha"),
+    "alpha_values": Field(None, "the alphas of the alpha sweep (4.4 case 1), as social.alpha, at most 20",
+                          values(20)),
     "compare": Field(None, "ricl's laws run beside the thesis's (4.30) on the same task: 'kanayama-saturated' "
                            "(Kanayama's law [77] as z_0 inside (4.26)-(4.27), the same inner loop), 'cbf-guard' "
                            "(Kanayama's law on the same reference (4.17) guarded by the CBF filter of cbf-keepout, "

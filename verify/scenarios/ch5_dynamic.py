@@ -68,7 +68,7 @@ FIELDS = {
     "neural.s_P": Field("1", "robust gain s_P of (5.49)"),
     "neural.mu": Field("1", "Tikhonov regularisation of the solve for tau when neural.floor = 0 (ricl's)"),
     "neural.floor": Field("1", "least eigenvalue of the estimate of M_1^-1 in (5.40) (ricl's guard; 0: Tikhonov)"),
-    "neural.nodes": Field("1", "RBF nodes per network element"),
+    "neural.nodes": Field("1", "RBF nodes per network element, at most 2000", integer(1, 2000)),
     "neural.low": Field("1", "lower corner of the RBF centres' box"),
     "neural.high": Field("1", "upper corner of the RBF centres' box"),
     "neural.init_scale": Field("1", "initial weights uniform on [0, init_scale] (seeded)", nonnegative),
