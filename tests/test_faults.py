@@ -237,6 +237,8 @@ TIGHT_TURN = ("horizon=40", "omega_max=0.1", "initial_pose=[0.0, -0.5, 1.5]", "c
 CUT = ("horizon=10",)
 # a longitudinal error on an almost-still reference: (4.30)/(5.17) solvable exactly, as their proofs assume
 EXACT = ("reference.speed=0.0001", "initial_pose=[-0.014142, -0.014142, 0.785398]")
+# Theorem 2's region where (4.30) is exact and the saturation is the identity to 1e-10: e_x alone
+EXACT_REGION = ("region.e=[0.05, 0.0, 0.0]", "region.eta=0.0", "reference.speed=0.0001", "v_max=20", "omega_max=20")
 SIM = ("neural.nodes=20", "horizon=20", "every=10")              # ch5-sim with 20 nodes per element for 20 s
 SIM_ZONE = (*SIM, "humans.0.center=[0.0, 1.25]", "humans.0.radius=0.15")   # a zone beside the start
 
@@ -299,6 +301,8 @@ FAULTS = {
                                      fault_sets=("v_max=0.4", "omega_max=0.4")),
     "ch4.theorem2-bound": Fault("the law's L2 a tenth of the L2 behind rho", "ch4-tracking",
                                 ("horizon=1", "inner=perfect", *EXACT), _weak_decay),
+    "ch4.theorem2-region": Fault("the law's L2 a tenth of the L2 behind rho", "ch4-tracking",
+                                 ("horizon=0.1", *EXACT_REGION), _weak_decay),
     "ch5.theorem4-bound": Fault("the law's L2 a tenth of the L2 behind rho", "ch5-kobuki",
                                 ("horizon=1", "humans=[]", *EXACT), _weak_decay),
     "ch4.theorem3": Fault("a robust gain K too small to drive e_z to 0", "ch4-tracking", ("horizon=10",),

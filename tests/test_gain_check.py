@@ -240,3 +240,26 @@ def test_overflowing_gains_are_refused_by_name():
     with pytest.raises(InputError, match="gains.K"):
         huge = [[1.7e308, 1.7e308], [1.7e308, 1.7e308]]
         check({"controller": "adaptive-impedance", "gains": {**ADAPTIVE, "K": huge}})
+
+
+def test_theorem2_region_check_finds_the_violation_next_to_the_origin():
+    """(4.33) over the default region with the thesis's (4.46) gains: V1' > 0 at a state next to e = 0,
+    the saturation's Delta z uncancelled inside the dead zone (docs/deviations.md)."""
+    out = check({"controller": "saturated-kinematic", "gains": THESIS_4_46, "region": {}})
+    c = _by_id(out)["region-4.33"]
+    assert not c["holds"] and not out["holds"]
+    state = out["region"]["state"]
+    assert out["region"]["worst"] > out["rho"]                     # V1' > 0, not merely slower than -rho
+    assert max(abs(state[k]) for k in ("e_x", "e_y", "e_theta")) < 1e-2
+
+
+def test_theorem2_region_check_holds_where_the_proof_assumptions_hold():
+    region = {"e": [0.05, 0.0, 0.0], "eta": 0.0, "v_r": [1e-4, 1e-4], "omega_r": [0.0, 0.0]}
+    out = check({"controller": "saturated-kinematic", "gains": {**THESIS_4_46, "v_max": 20.0, "omega_max": 20.0},
+                 "region": region})
+    assert _by_id(out)["region-4.33"]["holds"], _by_id(out)["region-4.33"]
+
+
+def test_a_region_table_for_another_controller_is_refused():
+    with pytest.raises(InputError, match="region: region checks exist for saturated-kinematic"):
+        check({"controller": "blf-kinematic", "gains": {}, "region": {}})

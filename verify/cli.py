@@ -114,8 +114,9 @@ def cmd_check(args) -> int:
     from ricl.verify import config, gain_check
 
     doc = config.load(args.file)
-    for assignment in args.set:
-        config.apply_set(doc, assignment)
+    if args.region and "region" not in doc:
+        doc["region"] = {}
+    config.apply_sets(doc, list(args.set))
     out = gain_check.check(doc)
     width = max(len(c["id"]) for c in out["conditions"]) if out["conditions"] else 10
     findings = [c for c in out["conditions"] if c["kind"] == "finding" and not c["holds"]]
@@ -301,8 +302,10 @@ def parser() -> argparse.ArgumentParser:
     lqr = add("lqr", cmd_lqr, "interaction LQR ground truth: P, K, impedance, residual, eigenvalues", file=True)
     lqr.add_argument("--control", action="store_true", help="also cross-check with python-control (slower)")
     add("adp", cmd_adp, "impedance adaptation on a simulated environment: K per iteration, error to LQR", file=True)
-    add("check", cmd_check, "closed-form gain conditions of a controller: pass/fail, margins, best sigma and rho",
-        file=True)
+    chk = add("check", cmd_check, "closed-form gain conditions of a controller: pass/fail, margins, best sigma and "
+              "rho", file=True)
+    chk.add_argument("--region", action="store_true", help="also search the proof's inequality over a region "
+                     "(saturated-kinematic: Theorem 2; a [region] table sets it)")
     scn = add("scenarios", cmd_scenarios, "list the built-in scenarios, or one scenario's parameters",
               name_arg="optional", sets=False)
     scn.add_argument("--describe", action="store_true", help="with NAME and --json: every parameter as "

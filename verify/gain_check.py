@@ -11,6 +11,12 @@ one (x >= 0) when the margin is >= 0. Positive definiteness is judged relative t
 and numbers that overflow or underflow double precision are refused by name. ``kind`` is
 ``required`` (a condition the proof needs: any failure fails the check) or ``finding`` (the thesis's
 printed form of a condition where it differs from what its proof needs: reported, never failing).
+
+A ``[region]`` table (or ``ricl check --region``) adds, for ``saturated-kinematic``, the search of
+Theorem 2's inequality (4.33) over a region of errors, auxiliary states and reference velocities
+(:func:`ricl.verify.region.theorem2`): ``e`` (half-widths of e_x [m], e_y [m], e_theta [rad]),
+``eta`` (half-width of each eta_i), ``v_r`` and ``omega_r`` ([low, high]), ``samples`` (a power of
+two), ``searches``, ``seed``.  A required condition; its worst state is the counterexample.
 """
 
 from __future__ import annotations
@@ -116,6 +122,46 @@ def _kinematic(g: dict, state: dict, blf: bool) -> tuple[list, dict]:
     if blf:
         conds += _blf_precondition(g, state)
     return conds, out
+
+
+#: Theorem 2's default region: the error box of ch4-tracking's check, and the sine reference of (4.46)
+REGION = {"e": [1.0, 1.0, float(np.pi)], "eta": 0.5, "v_r": [0.1, 0.1 * float(np.sqrt(2))], "omega_r": [-0.1, 0.1],
+          "samples": 4096, "searches": 8, "seed": 0}
+
+
+def _theorem2_region(g: dict, table, extra: dict) -> Condition:
+    """(4.33) over ``table``'s region (defaults :data:`REGION`); the worst state lands in ``extra``."""
+    from ricl.verify import region
+
+    if not isinstance(table, dict):
+        raise InputError("region", "must be a table")
+    reg = config.merge(REGION, table, "region.")
+    ew = validate.vector("region.e", reg["e"], 3)
+    if np.any(ew < 0):
+        raise InputError("region.e", f"half-widths must be >= 0, got {reg['e']}")
+    eta = validate.positive("region.eta", reg["eta"], allow_zero=True)
+    bounds = {}
+    for k in ("v_r", "omega_r"):
+        b = validate.vector(f"region.{k}", reg[k], 2)
+        if b[0] > b[1]:
+            raise InputError(f"region.{k}", f"must be [low, high] with low <= high, got {reg[k]}")
+        bounds[k] = b
+    samples = validate.integer("region.samples", reg["samples"], 2)
+    if samples > 2**20 or samples & (samples - 1):
+        raise InputError("region.samples", f"must be a power of two between 2 and 2^20, got {samples}")
+    searches = validate.integer("region.searches", reg["searches"], 0)
+    if searches > 64:
+        raise InputError("region.searches", f"must be at most 64, got {searches}")
+    rho = extra.get("rho")
+    if rho is None or not rho > 0:
+        return _cond("region-4.33", "(4.28)-(4.33)", -1.0, "(4.33) admits no sigma with rho > 0: no inequality "
+                     "to search", strict=False)
+    kg = kinematic.SaturatedGains.make(g["L1"], g["L2"], g["L3"], g["chi"], g["v_max"], g["omega_max"])
+    c = region.theorem2(kg, rho, ew, eta, bounds["v_r"], bounds["omega_r"], samples=samples, searches=searches,
+                        seed=validate.integer("region.seed", reg["seed"], 0))
+    extra["region"] = {"worst": c.numbers["worst"],
+                       "state": {k[3:]: v for k, v in c.numbers.items() if k.startswith("at_")}}
+    return _cond("region-4.33", "(4.28)-(4.33)", c.margin, c.detail, strict=False)
 
 
 def _humans(g: dict) -> list:
@@ -346,10 +392,12 @@ def check(doc: dict) -> dict:
     if name not in controllers.available():
         raise InputError("controller", f"unknown controller {name!r}; available: {', '.join(controllers.available())}")
     unknown_tables = set(doc) - {"controller", "gains", "state", "environment", "environment_range", "reference",
-                                 "weights"}
+                                 "weights", "region"}
     if unknown_tables:
         raise InputError(sorted(unknown_tables)[0], "unknown table; allowed: gains, state, environment, "
-                         "environment_range, reference, weights")
+                         "environment_range, reference, weights, region")
+    if "region" in doc and name != "saturated-kinematic":
+        raise InputError("region", f"region checks exist for saturated-kinematic (Theorem 2), not for {name}")
     defaults = controllers.factory.parameters(name)
     given = doc.get("gains", {})
     unknown = sorted(set(given) - set(defaults) - set(EXTRA_GAINS.get(name, ())))
@@ -375,5 +423,7 @@ def check(doc: dict) -> dict:
         raise
     except (TypeError, ValueError) as exc:   # gains of the right kinds whose shapes do not fit together
         raise InputError("gains", f"values that do not fit together: {exc}") from None
+    if "region" in doc:
+        conds.append(_theorem2_region(gains, doc["region"], extra))
     return {"controller": name, "holds": all(c.holds for c in conds if c.kind == "required"),
             "conditions": [c.as_dict() for c in conds], **extra}

@@ -16,13 +16,14 @@ import numpy as np
 
 from ricl.controllers import kinematic, robust_dynamic
 from ricl.ocp import validate
+from ricl.ocp.errors import InputError
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error
 from ricl.verify import config, schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.properties import unicycle as unicycle_properties
 from ricl.verify.scenarios import mobile
-from ricl.verify.schema import RUN, Field, choice
+from ricl.verify.schema import RUN, Field, choice, integer, nonnegative
 
 SCHEMA = {
     "dt": 1e-3, "horizon": 60.0, "seed": 0, "initial_pose": [-0.5, 0.5, float(np.pi / 3)], "eta0": [0.0, 0.0, 0.0],
@@ -32,7 +33,15 @@ SCHEMA = {
     "gains": {"L1": 10.0, "L2": 20.0, "L3": 20.0, "chi": 0.02, "K": 15.0, "b": 0.01, "a0": 1.0, "decay": 0.01},
     "kanayama": {"k_x": 10.0, "k_y": 64.0, "k_theta": 16.0},
     "robot": {"m0": 2.0, "I0": 0.5, "l": 0.09, "r": 0.02, "friction_v": 0.0, "friction_omega": 0.0},
+    "region": {"e": [1.0, 1.0, float(np.pi)], "eta": 0.5, "samples": 4096, "searches": 8},
 }
+
+def _half_widths(n: int):
+    def check(key: str, value) -> None:
+        if np.any(validate.vector(key, value, n) < 0):
+            raise InputError(key, f"half-widths must be >= 0, got {value!r}")
+    return check
+
 
 #: what each key means (:mod:`ricl.verify.schema`)
 FIELDS = {
@@ -50,6 +59,12 @@ FIELDS = {
     "gains.b": Field("1", "b_j of the adaptation law (4.40), one per regressor norm"),
     "gains.a0": Field("1", "a_j(0) = sigma_j(0) of (4.39)-(4.40)"),
     "gains.decay": Field("1/s", "rate of a_j(t) = sigma_j(t) = a0 e^(-decay t)"),
+    "region.e": Field(None, "Theorem 2's region check: |e_x| <= e[0] m, |e_y| <= e[1] m, |e_theta| <= e[2] rad",
+                      _half_widths(3)),
+    "region.eta": Field("1", "Theorem 2's region check: |eta_i| <= eta", nonnegative),
+    "region.samples": Field("1", "Sobol samples of the region check (a power of two, at most 2^20)",
+                            integer(2, 2**20)),
+    "region.searches": Field("1", "IPOPT searches from the worst samples (at most 64)", integer(0, 64)),
 }
 
 
@@ -183,6 +198,21 @@ def _theorem2_kind(r: Ch4Run) -> str:
     return "thesis" if r.cfg["nominal"] == "least-squares" else "ricl"
 
 
+def _region(r: Ch4Run) -> Check:
+    """(4.33) over Theorem 2's region (:func:`ricl.verify.region.theorem2`): the error box of ``region``,
+    |eta_i| <= region.eta and every reference velocity of the sine path (4.46), v_r in [c, c sqrt 2],
+    |omega_r| <= c."""
+    from ricl.verify import region
+
+    cfg = r.cfg
+    gk = cfg["gains"]
+    kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
+    c = float(cfg["reference"]["speed"])
+    return region.theorem2(kg, r.rho["rho"], cfg["region"]["e"], cfg["region"]["eta"], (c, c * np.sqrt(2)), (-c, c),
+                           samples=int(cfg["region"]["samples"]), searches=int(cfg["region"]["searches"]),
+                           seed=int(cfg["seed"]), unit_slope=cfg["saturation"] == "unit-slope")
+
+
 def _bound(r: Ch4Run) -> Check:
     tr = r.trace
     V1 = tr.signals["V1"]
@@ -243,6 +273,10 @@ CLAIMS = [
           "exact", mobile.velocity_limits, kind=mobile.unconstrained_baseline("thesis")),
     Claim("ch4.theorem2-bound", "(4.33), Theorem 2", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound,
           mobile.off_reference, applies=_is_saturated),
+    Claim("ch4.theorem2-region", "(4.28)-(4.33), Theorem 2", "V1' <= -rho V1 at every state of the region "
+          "(not only along the run)", "1e-9 rho on (V1' + rho V1) / V1 (sampled region + local search)", _region,
+          lambda r: None if r.rho["holds"] else "(4.33) admits no sigma with rho > 0: no inequality to check",
+          applies=_is_saturated),
     Claim("ch4.theorem2-attainable", "(4.33), Theorem 2", "some command within the limits |v| <= k_1, "
           "|omega| <= k_2 meets V1(t) <= V1(0) exp(-rho t)", "least reachable V1 <= bound at t = 0.2, 0.5, 1 s",
           mobile.attainable(_V1_without_eta, "Theorem 2"),

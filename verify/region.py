@@ -1,0 +1,123 @@
+"""Region checks: a proof's key inequality g(z) <= 0 searched over a box of states (issue 22).
+
+A claim along a trace sees the thin curve one run visits; the theorem speaks of every state of a
+region.  :func:`search` looks for the worst state of ``g`` over the box ``lower <= z <= upper``:
+scrambled Sobol samples (``scipy.stats.qmc``), then IPOPT (through CasADi, exact derivatives)
+maximising g from the worst samples.  It is a falsifier, not a proof: "holds" means that no
+violation was found in ``samples`` samples and ``searches`` local searches, and the result says so.
+
+``g`` is a CasADi expression of the symbols ``z`` built from ricl's own closed-loop vector field
+(V' by differentiation along it, never a retyped proof step).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ricl.controllers import kinematic
+from ricl.ocp.errors import InputError
+from ricl.ocp.unicycle import kanayama_terms
+from ricl.verify.claims import Check
+
+#: IPOPT quiet: no banner, no iteration log
+_IPOPT = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.max_iter": 200}
+
+
+@dataclass(frozen=True)
+class RegionResult:
+    """The worst g found over the box: ``worst`` = max g (g <= 0 holds), at ``state`` (name -> value)."""
+
+    worst: float
+    state: dict
+    samples: int
+    searches: int
+    lower: dict
+    upper: dict
+
+    @property
+    def margin(self) -> float:
+        return -self.worst
+
+    def region_text(self) -> str:
+        parts = [f"{k} = {self.lower[k]:.4g}" if self.lower[k] == self.upper[k] else
+                 f"{k} in [{self.lower[k]:.4g}, {self.upper[k]:.4g}]" for k in self.lower]
+        return ", ".join(parts)
+
+    def searched_text(self) -> str:
+        return f"{self.samples} Sobol samples and {self.searches} IPOPT searches (a falsifier, not a proof)"
+
+
+def search(g: ca.SX, z: ca.SX, names: list[str], lower, upper, *, samples: int = 4096, searches: int = 8,
+           seed: int = 0) -> RegionResult:
+    """The maximum of the scalar ``g(z)`` over ``lower <= z <= upper`` (degenerate axes allowed)."""
+    from scipy.stats import qmc
+
+    lo, hi = np.asarray(lower, float), np.asarray(upper, float)
+    d = z.numel()
+    if lo.shape != (d,) or hi.shape != (d,) or len(names) != d or np.any(lo > hi):
+        raise InputError("region", f"needs {d} lower <= upper bounds, one per name {names}")
+    if samples < 2 or samples & (samples - 1):
+        raise InputError("region.samples", f"must be a power of two >= 2 (Sobol), got {samples}")
+    f = ca.Function("region_g", [z], [g])
+    U = qmc.Sobol(d, scramble=True, seed=seed).random(samples)
+    Z = lo + U * (hi - lo)
+    vals = np.asarray(f.map(samples)(Z.T)).ravel()
+    vals = np.where(np.isfinite(vals), vals, np.inf)       # a state where g is undefined counts as violated
+    best_k = int(np.argmax(vals))
+    worst, where = float(vals[best_k]), Z[best_k]
+    free = hi > lo
+    starts = Z[np.argsort(-vals)[:searches]]
+    done = 0
+    if free.any() and np.isfinite(worst):
+        solver = ca.nlpsol("region_max", "ipopt", {"x": z, "f": -g}, _IPOPT)
+        for z0 in starts:
+            res = solver(x0=z0, lbx=lo, ubx=hi)
+            done += 1
+            x = np.asarray(res["x"]).ravel()
+            val = float(f(x))
+            if np.isfinite(val) and val > worst:
+                worst, where = val, x
+    return RegionResult(worst, dict(zip(names, map(float, where), strict=True)), samples, done,
+                        dict(zip(names, map(float, lo), strict=True)), dict(zip(names, map(float, hi), strict=True)))
+
+
+# -- Theorem 2 ---------------------------------------------------------------------------------
+#: the names of Theorem 2's region variables, in the order of :func:`theorem2_inequality`'s z
+THEOREM2_STATE = ["e_x", "e_y", "e_theta", "eta_1", "eta_2", "eta_3", "v_r", "omega_r"]
+
+
+def theorem2_inequality(kg: kinematic.SaturatedGains, rho: float, unit_slope: bool = True, eps: float = 0.0):
+    """(4.33) at the state z = [e (3), eta (3), v_r, omega_r], as the decay shortfall
+    h = (V1' + rho V1) / (V1 + eps) <= 0: V1 of (4.28) differentiated along the closed loop of (4.22)
+    (perfect inner loop, z = z_c) with the saturated law (4.26)-(4.30) and the auxiliary system
+    (4.27); h is V1'/V1 + rho where V1 >> eps.  Returns (h, z)."""
+    z = ca.SX.sym("z", 8)
+    e, eta, z_r = z[0:3], z[3:6], z[6:8]
+    z_c, eta_dot, _, _ = kinematic.saturated(kg, e, eta, z_r, unit_slope)
+    F_e, G_e = kanayama_terms(e, z_r)
+    x, x_dot = ca.vertcat(e, eta), ca.vertcat(F_e + ca.mtimes(G_e, z_c), eta_dot)
+    V1 = kinematic.lyapunov(e, eta)
+    return (ca.jtimes(V1, x, x_dot) + rho * V1) / (V1 + eps), z
+
+
+def theorem2(kg: kinematic.SaturatedGains, rho: float, e_half, eta_half: float, v_r, omega_r, *,
+             samples: int = 4096, searches: int = 8, seed: int = 0, unit_slope: bool = True) -> Check:
+    """Theorem 2's inequality (4.33) over |e_i| <= e_half_i, |eta_i| <= eta_half, v_r and omega_r in
+    their intervals; holds when (V1' + rho V1)/V1 <= 1e-9 rho everywhere searched (V1 floored at 1e-9 of
+    its value at the box's corner)."""
+    ew, hw = np.asarray(e_half, float), float(eta_half)
+    eps = 1e-9 * 0.5 * (float(ew @ ew) + 3 * hw**2)
+    h, z = theorem2_inequality(kg, rho, unit_slope, eps)
+    lo = np.concatenate([-ew, np.full(3, -hw), [v_r[0], omega_r[0]]])
+    hi = np.concatenate([ew, np.full(3, hw), [v_r[1], omega_r[1]]])
+    res = search(h, z, THEOREM2_STATE, lo, hi, samples=samples, searches=searches, seed=seed)
+    tol = 1e-9 * rho
+    where = ", ".join(f"{k} = {v:.4g}" for k, v in res.state.items())
+    detail = (f"max of (V1' + rho V1) / V1 (rho = {rho:.4g}; tolerance {tol:.2g}) over {res.region_text()}: "
+              f"{res.worst:.4g}, i.e. V1' = {res.worst - rho:.4g} V1 against -rho V1, at {where}; "
+              f"{res.searched_text()}")
+    return Check(tol - res.worst, detail, {"worst": res.worst, "rho": rho,
+                                            **{f"at_{k}": v for k, v in res.state.items()}})
