@@ -51,8 +51,9 @@ class RegionResult:
 
 
 def search(g: ca.SX, z: ca.SX, names: list[str], lower, upper, *, samples: int = 4096, searches: int = 8,
-           seed: int = 0) -> RegionResult:
-    """The maximum of the scalar ``g(z)`` over ``lower <= z <= upper`` (degenerate axes allowed)."""
+           seed: int = 0, inside: ca.SX | None = None) -> RegionResult:
+    """The maximum of the scalar ``g(z)`` over ``lower <= z <= upper`` (degenerate axes allowed) and, given
+    ``inside`` (a vector expression of z), where every entry of ``inside`` is > 0 (e.g. outside every zone)."""
     from scipy.stats import qmc
 
     lo, hi = np.asarray(lower, float), np.asarray(upper, float)
@@ -64,7 +65,12 @@ def search(g: ca.SX, z: ca.SX, names: list[str], lower, upper, *, samples: int =
     f = ca.Function("region_g", [z], [g])
     U = qmc.Sobol(d, scramble=True, seed=seed).random(samples)
     Z = lo + U * (hi - lo)
-    vals = np.asarray(f.map(samples)(Z.T)).ravel()
+    if inside is not None:
+        keep = np.all(np.asarray(ca.Function("region_in", [z], [inside]).map(samples)(Z.T)) > 0, axis=0)
+        if not keep.any():
+            raise InputError("region", "no sample of the box lies in the region (every one inside a zone)")
+        Z = Z[keep]
+    vals = np.asarray(f.map(Z.shape[0])(Z.T)).ravel()
     vals = np.where(np.isfinite(vals), vals, np.inf)       # a state where g is undefined counts as violated
     best_k = int(np.argmax(vals))
     worst, where = float(vals[best_k]), Z[best_k]
@@ -72,15 +78,19 @@ def search(g: ca.SX, z: ca.SX, names: list[str], lower, upper, *, samples: int =
     starts = Z[np.argsort(-vals)[:searches]]
     done = 0
     if free.any() and np.isfinite(worst):
-        solver = ca.nlpsol("region_max", "ipopt", {"x": z, "f": -g}, _IPOPT)
+        nlp = {"x": z, "f": -g} if inside is None else {"x": z, "f": -g, "g": inside}
+        solver = ca.nlpsol("region_max", "ipopt", nlp, _IPOPT)
+        ok_in = ca.Function("region_in", [z], [inside]) if inside is not None else None
         for z0 in starts:
-            res = solver(x0=z0, lbx=lo, ubx=hi)
+            res = solver(x0=z0, lbx=lo, ubx=hi, **({} if inside is None else {"lbg": 1e-9, "ubg": np.inf}))
             done += 1
-            x = np.asarray(res["x"]).ravel()
+            x = np.clip(np.asarray(res["x"]).ravel(), lo, hi)
             val = float(f(x))
+            if ok_in is not None and not np.all(np.asarray(ok_in(x)) > 0):
+                continue                                    # the search left the region: not a state of it
             if np.isfinite(val) and val > worst:
                 worst, where = val, x
-    return RegionResult(worst, dict(zip(names, map(float, where), strict=True)), samples, done,
+    return RegionResult(worst, dict(zip(names, map(float, where), strict=True)), Z.shape[0], done,
                         dict(zip(names, map(float, lo), strict=True)), dict(zip(names, map(float, hi), strict=True)))
 
 
@@ -119,5 +129,50 @@ def theorem2(kg: kinematic.SaturatedGains, rho: float, e_half, eta_half: float, 
     detail = (f"max of (V1' + rho V1) / V1 (rho = {rho:.4g}; tolerance {tol:.2g}) over {res.region_text()}: "
               f"{res.worst:.4g}, i.e. V1' = {res.worst - rho:.4g} V1 against -rho V1, at {where}; "
               f"{res.searched_text()}")
+    return Check(tol - res.worst, detail, {"worst": res.worst, "rho": rho,
+                                            **{f"at_{k}": v for k, v in res.state.items()}})
+
+
+# -- Theorem 4 ---------------------------------------------------------------------------------
+#: the names of Theorem 4's region variables, in the order of :func:`theorem4_inequality`'s z
+THEOREM4_STATE = ["e_x", "e_y", "e_theta", "eta_1", "eta_2", "eta_3", "x", "y", "theta", "v_r", "omega_r"]
+
+
+def theorem4_inequality(kg: kinematic.SaturatedGains, rho: float, humans, eps: float = 0.0):
+    """(5.20)/(5.22) at z = [e (3), eta (3), p (3), v_r, omega_r] (static zones, t = 0): the decay
+    shortfall h = (V1' + rho V1)/(V1 + eps) <= 0 of the barrier Lyapunov function (5.11), differentiated
+    along e' = F_e + G_e z_c (4.22), p' = H(theta) z_c and eta' of (5.12) with the law (5.12)-(5.17)
+    (perfect inner loop).  Returns (h, z, g): g the barriers g_k(xi) of (5.9), > 0 in the region."""
+    from ricl.ocp.unicycle import H_matrix
+
+    z = ca.SX.sym("z", 11)
+    e, eta, p, z_r = z[0:3], z[3:6], z[6:9], z[9:11]
+    t = ca.SX.sym("t")          # the law differentiates the barriers in t; evaluated at t = 0 below
+    gs = [h.g(p[0:2], t) for h in humans]
+    z_c, eta_dot, _, _ = kinematic.barrier_lyapunov(kg, t, p, e, eta, z_r, gs)
+    F_e, G_e = kanayama_terms(e, z_r)
+    x = ca.vertcat(e, eta, p)
+    x_dot = ca.vertcat(F_e + ca.mtimes(G_e, z_c), eta_dot, ca.mtimes(H_matrix(p[2]), z_c))
+    V1 = kinematic.barrier_lyapunov_candidate(e, eta, gs)
+    h = (ca.jtimes(V1, x, x_dot) + ca.jacobian(V1, t) + rho * V1) / (V1 + eps)
+    at0 = [ca.substitute(a, t, 0) for a in (h, ca.vertcat(*gs))] if gs else [ca.substitute(h, t, 0), None]
+    return at0[0], z, at0[1]
+
+
+def theorem4(kg: kinematic.SaturatedGains, rho: float, humans, e_half, eta_half: float, x_box, y_box, v_r,
+             omega_r, *, samples: int = 4096, searches: int = 8, seed: int = 0) -> Check:
+    """Theorem 4's inequality over |e_i| <= e_half_i, |eta_i| <= eta_half, the position box outside
+    every zone, any heading, v_r and omega_r in their intervals (tolerance as :func:`theorem2`)."""
+    ew, hw = np.asarray(e_half, float), float(eta_half)
+    eps = 1e-9 * 0.5 * (float(ew @ ew) + 3 * hw**2)
+    h, z, gs = theorem4_inequality(kg, rho, humans, eps)
+    lo = np.concatenate([-ew, np.full(3, -hw), [x_box[0], y_box[0], -np.pi, v_r[0], omega_r[0]]])
+    hi = np.concatenate([ew, np.full(3, hw), [x_box[1], y_box[1], np.pi, v_r[1], omega_r[1]]])
+    res = search(h, z, THEOREM4_STATE, lo, hi, samples=samples, searches=searches, seed=seed, inside=gs)
+    tol = 1e-9 * rho
+    where = ", ".join(f"{k} = {v:.4g}" for k, v in res.state.items())
+    detail = (f"max of (V1' + rho V1) / V1 (rho = {rho:.4g}; tolerance {tol:.2g}; V1 of (5.11)) over "
+              f"{res.region_text()}, outside every zone: {res.worst:.4g}, i.e. V1' = {res.worst - rho:.4g} V1 "
+              f"against -rho V1, at {where}; {res.searched_text()}")
     return Check(tol - res.worst, detail, {"worst": res.worst, "rho": rho,
                                             **{f"at_{k}": v for k, v in res.state.items()}})

@@ -16,7 +16,6 @@ import numpy as np
 
 from ricl.controllers import kinematic, robust_dynamic
 from ricl.ocp import validate
-from ricl.ocp.errors import InputError
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error
 from ricl.verify import config, schema
@@ -36,13 +35,6 @@ SCHEMA = {
     "region": {"e": [1.0, 1.0, float(np.pi)], "eta": 0.5, "samples": 4096, "searches": 8},
 }
 
-def _half_widths(n: int):
-    def check(key: str, value) -> None:
-        if np.any(validate.vector(key, value, n) < 0):
-            raise InputError(key, f"half-widths must be >= 0, got {value!r}")
-    return check
-
-
 #: what each key means (:mod:`ricl.verify.schema`)
 FIELDS = {
     **RUN, **{k: f for k, f in mobile.FIELDS.items() if k != "humans"},
@@ -60,7 +52,7 @@ FIELDS = {
     "gains.a0": Field("1", "a_j(0) = sigma_j(0) of (4.39)-(4.40)"),
     "gains.decay": Field("1/s", "rate of a_j(t) = sigma_j(t) = a0 e^(-decay t)"),
     "region.e": Field(None, "Theorem 2's region check: |e_x| <= e[0] m, |e_y| <= e[1] m, |e_theta| <= e[2] rad",
-                      _half_widths(3)),
+                      mobile.half_widths(3)),
     "region.eta": Field("1", "Theorem 2's region check: |eta_i| <= eta", nonnegative),
     "region.samples": Field("1", "Sobol samples of the region check (a power of two, at most 2^20)",
                             integer(2, 2**20)),

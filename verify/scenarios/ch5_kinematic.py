@@ -21,7 +21,7 @@ from ricl.ocp.unicycle import H_matrix, kanayama_error
 from ricl.verify import config, schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import mobile
-from ricl.verify.schema import RUN, Field, choice
+from ricl.verify.schema import RUN, Field, choice, integer, nonnegative, optional
 
 SCHEMA = {
     "dt": 1e-3, "horizon": 30.0, "seed": 0, "initial_pose": [0.0, 0.0, 0.0], "eta0": [0.0, 0.0, 0.0],
@@ -31,6 +31,8 @@ SCHEMA = {
     "controller": "blf",
     "gains": {"L1": 114.0, "L2": 3.3, "L3": 0.4, "chi": 0.001},
     "kanayama": {"k_x": 10.0, "k_y": 64.0, "k_theta": 16.0},
+    "region": {"e": [1.0, 1.0, float(np.pi)], "eta": 0.5, "x": [-0.5, 3.0], "y": [-1.5, 1.5], "v_r": None,
+               "omega_r": None, "samples": 4096, "searches": 8},
 }
 
 #: what each key means (:mod:`ricl.verify.schema`)
@@ -38,6 +40,19 @@ FIELDS = {
     **RUN, **{k: f for k, f in mobile.FIELDS.items() if not k.startswith("robot.")},
     "controller": Field(None, "the kinematic law: 'blf' ((5.12)-(5.17)) or 'kanayama' ([77], no constraint)",
                         choice("blf", "kanayama", what=" ((5.12)-(5.17) or [77])")),
+    "region.e": Field(None, "Theorem 4's region check: |e_x| <= e[0] m, |e_y| <= e[1] m, |e_theta| <= e[2] rad",
+                      mobile.half_widths(3)),
+    "region.eta": Field("1", "Theorem 4's region check: |eta_i| <= eta", nonnegative),
+    "region.x": Field("m", "Theorem 4's region check: the robot's x in [low, high] (outside every zone)",
+                      mobile.interval),
+    "region.y": Field("m", "Theorem 4's region check: the robot's y in [low, high]", mobile.interval),
+    "region.v_r": Field("m/s", "Theorem 4's region check: v_r in [low, high] (null: the reference's, [c, c sqrt 2])",
+                        optional(mobile.interval)),
+    "region.omega_r": Field("rad/s", "Theorem 4's region check: omega_r in [low, high] (null: the reference's, "
+                            "[-c, c])", optional(mobile.interval)),
+    "region.samples": Field("1", "Sobol samples of the region check (a power of two, at most 2^20)",
+                            integer(2, 2**20)),
+    "region.searches": Field("1", "IPOPT searches from the worst samples (at most 64)", integer(0, 64)),
 }
 
 
@@ -157,6 +172,27 @@ def _V1_without_eta(e, p, t, humans):
     return kinematic.barrier_lyapunov_candidate(e, ca.MX.zeros(3), [h.g(p[0:2], t) for h in humans])
 
 
+def _region(r: Ch5Run) -> Check:
+    """(5.20)/(5.22) over Theorem 4's region (:func:`ricl.verify.region.theorem4`)."""
+    from ricl.verify import region
+
+    cfg, reg = r.cfg, r.cfg["region"]
+    gk = cfg["gains"]
+    kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
+    c = float(cfg["reference"]["speed"])
+    v_r = (c, c * np.sqrt(2)) if reg["v_r"] is None else reg["v_r"]
+    omega_r = (-c, c) if reg["omega_r"] is None else reg["omega_r"]
+    return region.theorem4(kg, r.rho["rho"], r.humans, reg["e"], reg["eta"], reg["x"], reg["y"], v_r, omega_r,
+                           samples=int(reg["samples"]), searches=int(reg["searches"]), seed=int(cfg["seed"]))
+
+
+def _static(r: Ch5Run) -> str | None:
+    why = None if r.rho["rho"] > 0 else "(5.20) admits no sigma with rho > 0: no inequality to check"
+    if why is None and any(np.any(h.velocity) for h in r.humans):
+        why = "the region check takes the zones at rest (t = 0); a human here moves"
+    return why
+
+
 def _has_humans(r: Ch5Run) -> bool:
     return bool(r.humans)
 
@@ -176,6 +212,9 @@ CLAIMS = [
     mobile.auxiliary_claim(5),
     Claim("ch5.theorem4-barrier", "(5.9), (5.23)-(5.26), Theorem 4", "the robot never reaches a zone: g(xi(t)) > 0",
           "exact", _barrier, _assumption1, applies=_is_blf, strict=True),
+    Claim("ch5.theorem4-region", "(5.11)-(5.22), Theorem 4", "V1' <= -rho V1 at every state of the region "
+          "outside the zones (not only along the run)", "1e-9 rho on (V1' + rho V1) / V1 (sampled region + local "
+          "search)", _region, _static, applies=_is_blf),
     Claim("ch5.theorem4-bound", "(5.20), (5.22)", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound, _decays,
           applies=_is_blf),
     Claim("ch5.theorem4-attainable", "(5.20), (5.22)", "some command within the limits meets V1(t) <= V1(0) "
