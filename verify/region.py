@@ -119,15 +119,24 @@ def theorem2(kg: kinematic.SaturatedGains, rho: float, e_half, eta_half: float, 
     their intervals; holds when (V1' + rho V1)/V1 <= 1e-9 rho everywhere searched (V1 floored at 1e-9 of
     its value at the box's corner)."""
     ew, hw = np.asarray(e_half, float), float(eta_half)
-    eps = 1e-9 * 0.5 * (float(ew @ ew) + 3 * hw**2)
-    h, z = theorem2_inequality(kg, rho, unit_slope, eps)
+    h, z = theorem2_inequality(kg, rho, unit_slope, _floor(ew, hw))
     lo = np.concatenate([-ew, np.full(3, -hw), [v_r[0], omega_r[0]]])
     hi = np.concatenate([ew, np.full(3, hw), [v_r[1], omega_r[1]]])
     res = search(h, z, THEOREM2_STATE, lo, hi, samples=samples, searches=searches, seed=seed)
+    return _decay_check(res, rho, "")
+
+
+def _floor(ew: np.ndarray, hw: float) -> float:
+    """The floor on V1 in the decay shortfall: 1e-9 of V1 at the box's corner."""
+    return 1e-9 * 0.5 * (float(ew @ ew) + 3 * hw**2)
+
+
+def _decay_check(res: RegionResult, rho: float, where_too: str) -> Check:
+    """The claim's Check of a decay shortfall search: holds when max (V1' + rho V1)/V1 <= 1e-9 rho."""
     tol = 1e-9 * rho
     where = ", ".join(f"{k} = {v:.4g}" for k, v in res.state.items())
-    detail = (f"max of (V1' + rho V1) / V1 (rho = {rho:.4g}; tolerance {tol:.2g}) over {res.region_text()}: "
-              f"{res.worst:.4g}, i.e. V1' = {res.worst - rho:.4g} V1 against -rho V1, at {where}; "
+    detail = (f"max of (V1' + rho V1) / V1 (rho = {rho:.4g}; tolerance {tol:.2g}) over {res.region_text()}"
+              f"{where_too}: {res.worst:.4g}, i.e. V1' = {res.worst - rho:.4g} V1 against -rho V1, at {where}; "
               f"{res.searched_text()}")
     return Check(tol - res.worst, detail, {"worst": res.worst, "rho": rho,
                                             **{f"at_{k}": v for k, v in res.state.items()}})
@@ -164,15 +173,8 @@ def theorem4(kg: kinematic.SaturatedGains, rho: float, humans, e_half, eta_half:
     """Theorem 4's inequality over |e_i| <= e_half_i, |eta_i| <= eta_half, the position box outside
     every zone, any heading, v_r and omega_r in their intervals (tolerance as :func:`theorem2`)."""
     ew, hw = np.asarray(e_half, float), float(eta_half)
-    eps = 1e-9 * 0.5 * (float(ew @ ew) + 3 * hw**2)
-    h, z, gs = theorem4_inequality(kg, rho, humans, eps)
+    h, z, gs = theorem4_inequality(kg, rho, humans, _floor(ew, hw))
     lo = np.concatenate([-ew, np.full(3, -hw), [x_box[0], y_box[0], -np.pi, v_r[0], omega_r[0]]])
     hi = np.concatenate([ew, np.full(3, hw), [x_box[1], y_box[1], np.pi, v_r[1], omega_r[1]]])
     res = search(h, z, THEOREM4_STATE, lo, hi, samples=samples, searches=searches, seed=seed, inside=gs)
-    tol = 1e-9 * rho
-    where = ", ".join(f"{k} = {v:.4g}" for k, v in res.state.items())
-    detail = (f"max of (V1' + rho V1) / V1 (rho = {rho:.4g}; tolerance {tol:.2g}; V1 of (5.11)) over "
-              f"{res.region_text()}, outside every zone: {res.worst:.4g}, i.e. V1' = {res.worst - rho:.4g} V1 "
-              f"against -rho V1, at {where}; {res.searched_text()}")
-    return Check(tol - res.worst, detail, {"worst": res.worst, "rho": rho,
-                                            **{f"at_{k}": v for k, v in res.state.items()}})
+    return _decay_check(res, rho, ", outside every zone (V1 of (5.11))")
