@@ -47,8 +47,43 @@ def parameters(r):
     return finish(fig, ax, "t [s]")
 
 
+def theorem2_region(r, n: int = 161):
+    """The sign of (4.33) over the slice e_x-e_y of Theorem 2's region (e_theta = 0, eta = 0, the
+    reference's v_r and omega_r at t = 0): where V1' > -rho V1 the proof's inequality fails; the run's
+    (e_x, e_y) drawn on it."""
+    import casadi as ca
+
+    from ricl.controllers import kinematic
+    from ricl.ocp.unicycle import sine_reference
+    from ricl.verify import region
+
+    cfg = r.cfg
+    fig, ax = axes((6.0, 5.0))
+    if cfg["controller"] != "saturated" or cfg["nominal"] != "least-squares" or not r.rho["holds"]:
+        ax.text(0.5, 0.5, "Theorem 2 is about the least-squares law (4.30) with rho > 0:\nno region to draw here",
+                ha="center", va="center", transform=ax.transAxes)
+        return finish(fig, ax, "e_x [m]", "e_y [m]", legend=False)
+    gk = cfg["gains"]
+    kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
+    h, z = region.theorem2_inequality(kg, r.rho["rho"], cfg["saturation"] == "unit-slope", 1e-12)
+    t = ca.SX.sym("t")
+    ref = sine_reference(t, float(cfg["reference"]["speed"]), float(cfg["reference"]["phase"]))[1]
+    zr = np.asarray(ca.Function("z_r", [t], [ref])(0.0)).ravel()
+    ew = np.asarray(cfg["region"]["e"], float)
+    ex, ey = np.meshgrid(np.linspace(-ew[0], ew[0], n), np.linspace(-ew[1], ew[1], n))
+    Z = np.zeros((8, n * n))
+    Z[0], Z[1], Z[6], Z[7] = ex.ravel(), ey.ravel(), zr[0], zr[1]
+    H = np.asarray(ca.Function("h", [z], [h]).map(n * n)(Z)).reshape(n, n)
+    ax.contourf(ex, ey, np.sign(H), levels=[-1.5, 0, 1.5], colors=["#d8ecd8", "#f4c7c3"])
+    ax.contour(ex, ey, H, levels=[0], colors="k", linewidths=0.8)
+    e = r.trace.signals["e"]
+    ax.plot(e[:, 0], e[:, 1], label="run (e_x, e_y)")
+    ax.plot([], [], "s", color="#f4c7c3", label="V1' > -rho V1 (e_theta = 0, eta = 0)")
+    return finish(fig, ax, "e_x [m]", "e_y [m]", equal=True)
+
+
 FIGURES = {"trajectory": trajectory, "tracking_error": tracking_error, "velocities": velocities,
-           "parameters": parameters}
+           "parameters": parameters, "theorem2_region": theorem2_region}
 
 
 def social_paths(r):
