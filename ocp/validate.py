@@ -157,7 +157,7 @@ def steps(field: str, duration, dt: float, multiple: int = 1) -> int:
 
 
 #: the most memory one run's recorded trace may take (its signals come on top)
-MAX_TRACE_BYTES = 2 * 2**30
+MAX_TRACE_BYTES = 2**28
 
 
 def trace_size(field: str, samples: int, width: int, note: str = "") -> None:
@@ -166,7 +166,7 @@ def trace_size(field: str, samples: int, width: int, note: str = "") -> None:
     size = float(samples) * float(width) * 8.0
     if size > MAX_TRACE_BYTES:
         raise InputError(field, f"the run would record {samples:.3g} samples of {width} numbers ({size / 2**30:.3g} "
-                         f"GiB; at most {MAX_TRACE_BYTES / 2**30:g}){note}: shorten it, coarsen dt, or record "
+                         f"GiB; at most {MAX_TRACE_BYTES / 2**30:g} GiB){note}: shorten it, coarsen dt, or record "
                          "fewer samples")
 
 
