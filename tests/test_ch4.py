@@ -89,3 +89,21 @@ def test_humans_input_is_validated():
         mobile.humans_of({"humans": [{"center": [0, 0], "radius": -1.0}]})
     with pytest.raises(InputError, match="humans.0.size"):
         mobile.humans_of({"humans": [{"center": [0, 0], "size": 1.0}]})
+
+
+def test_theorem2_region_counterexample_breaks_the_bound_when_simulated():
+    """The region check's worst state, turned into a start (initial_pose, eta0) with a perfect inner loop:
+    V1 grows from there, so the trace claim ch4.theorem2-bound is violated too (it holds nowhere near)."""
+    import shlex
+
+    from ricl.verify import scenarios
+
+    sc = scenarios.get("ch4-tracking")
+    v = {x.id: x for x in sc.claims(sc.run(sc.resolve(["horizon=0.05", "inner=perfect"])))}["ch4.theorem2-region"]
+    assert v.verdict == "violated" and "ricl verify ch4-tracking" in v.detail
+    sets = [a for a in shlex.split(v.detail.split("t = 0): ")[1]) if "=" in a]
+    r = sc.run(sc.resolve(["horizon=0.05", *sets]))
+    V1 = r.trace.signals["V1"]
+    assert V1[-1] > V1[0]                                        # V1 grows: V1' > 0 > -rho V1
+    bound = {x.id: x for x in sc.claims(r)}["ch4.theorem2-bound"]
+    assert bound.verdict == "violated", bound.detail

@@ -8,6 +8,7 @@ State s = [p (3), z (2), eta (3), psi_hat (4)] (z and psi_hat unused with a perf
 
 from __future__ import annotations
 
+import shlex
 import time
 from dataclasses import dataclass
 
@@ -200,9 +201,29 @@ def _region(r: Ch4Run) -> Check:
     gk = cfg["gains"]
     kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
     c = float(cfg["reference"]["speed"])
-    return region.theorem2(kg, r.rho["rho"], cfg["region"]["e"], cfg["region"]["eta"], (c, c * np.sqrt(2)), (-c, c),
-                           samples=int(cfg["region"]["samples"]), searches=int(cfg["region"]["searches"]),
-                           seed=int(cfg["seed"]), unit_slope=cfg["saturation"] == "unit-slope")
+    check = region.theorem2(kg, r.rho["rho"], cfg["region"]["e"], cfg["region"]["eta"], (c, c * np.sqrt(2)), (-c, c),
+                            samples=int(cfg["region"]["samples"]), searches=int(cfg["region"]["searches"]),
+                            seed=int(cfg["seed"]), unit_slope=cfg["saturation"] == "unit-slope")
+    if check.margin >= 0:
+        return check
+    pose, eta0 = counterexample_start(cfg, check.numbers)
+    line = shlex.join(["ricl", "verify", "ch4-tracking", "--set", "inner=perfect", "--set",
+                       f"initial_pose={pose}", "--set", f"eta0={eta0}"])
+    return Check(check.margin, f"{check.detail}; a run from there (with the reference's own velocity at t = 0): "
+                 f"{line}", {**check.numbers, "initial_pose": pose, "eta0": eta0})
+
+
+def counterexample_start(cfg: dict, numbers: dict) -> tuple[list, list]:
+    """The initial pose and eta(0) that put the Kanayama error (4.21) at t = 0 on the region check's worst
+    state: theta = theta_r(0) - e_theta, xi = xi_r(0) - R(theta)' [e_x, e_y]."""
+    t = ca.SX.sym("t")
+    p_r = mobile.configured_reference(cfg, t)[0]
+    pr0 = np.asarray(ca.Function("p_r0", [t], [p_r])(0.0)).ravel()
+    e = np.array([numbers["at_e_x"], numbers["at_e_y"], numbers["at_e_theta"]])
+    th = pr0[2] - e[2]
+    R = np.array([[np.cos(th), np.sin(th)], [-np.sin(th), np.cos(th)]])
+    xy = pr0[:2] - R.T @ e[:2]
+    return [float(xy[0]), float(xy[1]), float(th)], [float(numbers[f"at_eta_{i}"]) for i in (1, 2, 3)]
 
 
 def _bound(r: Ch4Run) -> Check:
