@@ -220,6 +220,7 @@ def test_a_run_that_starts_on_its_reference_does_not_judge_the_bound(capsys):
 def test_direction_survives_extreme_entries():
     from ricl.ocp import validate
 
+    # closed forms; scaling and one sqrt cost a few ulps (2.2e-16 each), 1e-15 admits round-off only
     np.testing.assert_allclose(validate.direction("n", [1e300, 1e300], 2), [2**-0.5, 2**-0.5], rtol=1e-15)
     np.testing.assert_allclose(validate.direction("n", [3e-300, -4e-300], 2), [0.6, -0.8], rtol=1e-15)
 

@@ -34,6 +34,7 @@ def test_the_cache_is_created_private(cache):
     f = native.NativeFunction(_probe())
     assert f.native
     assert oct(cache.stat().st_mode & 0o777) == oct(0o700)
+    # closed forms; the C library's sin and numpy's may differ in the last ulp (1.1e-16), 1e-15 admits that only
     np.testing.assert_allclose(f(np.array([0.5, 2.0])), [1.0, np.sin(0.5)], rtol=1e-15)
 
 

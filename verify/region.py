@@ -63,10 +63,11 @@ def search(g: ca.SX, z: ca.SX, names: list[str], lower, upper, *, samples: int =
     if samples < 2 or samples & (samples - 1):
         raise InputError("region.samples", f"must be a power of two >= 2 (Sobol), got {samples}")
     f = ca.Function("region_g", [z], [g])
+    ok_in = ca.Function("region_in", [z], [inside]) if inside is not None else None
     U = qmc.Sobol(d, scramble=True, seed=seed).random(samples)
     Z = lo + U * (hi - lo)
-    if inside is not None:
-        keep = np.all(np.asarray(ca.Function("region_in", [z], [inside]).map(samples)(Z.T)) > 0, axis=0)
+    if ok_in is not None:
+        keep = np.all(np.asarray(ok_in.map(samples)(Z.T)) > 0, axis=0)
         if not keep.any():
             raise InputError("region", "no sample of the box lies in the region (every one inside a zone)")
         Z = Z[keep]
@@ -80,7 +81,6 @@ def search(g: ca.SX, z: ca.SX, names: list[str], lower, upper, *, samples: int =
     if free.any() and np.isfinite(worst):
         nlp = {"x": z, "f": -g} if inside is None else {"x": z, "f": -g, "g": inside}
         solver = ca.nlpsol("region_max", "ipopt", nlp, _IPOPT)
-        ok_in = ca.Function("region_in", [z], [inside]) if inside is not None else None
         for z0 in starts:
             res = solver(x0=z0, lbx=lo, ubx=hi, **({} if inside is None else {"lbg": 1e-9, "ubg": np.inf}))
             done += 1
@@ -103,14 +103,14 @@ def theorem2_inequality(kg: kinematic.SaturatedGains, rho: float, unit_slope: bo
     """(4.33) at the state z = [e (3), eta (3), v_r, omega_r], as the decay shortfall
     h = (V1' + rho V1) / (V1 + eps) <= 0: V1 of (4.28) differentiated along the closed loop of (4.22)
     (perfect inner loop, z = z_c) with the saturated law (4.26)-(4.30) and the auxiliary system
-    (4.27); h is V1'/V1 + rho where V1 >> eps.  Returns (h, z)."""
+    (4.27); h is V1'/V1 + rho where V1 >> eps.  Returns (h, z, V1)."""
     z = ca.SX.sym("z", 8)
     e, eta, z_r = z[0:3], z[3:6], z[6:8]
     z_c, eta_dot, _, _ = kinematic.saturated(kg, e, eta, z_r, unit_slope)
     F_e, G_e = kanayama_terms(e, z_r)
     x, x_dot = ca.vertcat(e, eta), ca.vertcat(F_e + ca.mtimes(G_e, z_c), eta_dot)
     V1 = kinematic.lyapunov(e, eta)
-    return (ca.jtimes(V1, x, x_dot) + rho * V1) / (V1 + eps), z
+    return (ca.jtimes(V1, x, x_dot) + rho * V1) / (V1 + eps), z, V1
 
 
 def theorem2(kg: kinematic.SaturatedGains, rho: float, e_half, eta_half: float, v_r, omega_r, *,
@@ -119,11 +119,12 @@ def theorem2(kg: kinematic.SaturatedGains, rho: float, e_half, eta_half: float, 
     their intervals; holds when (V1' + rho V1)/V1 <= 1e-9 rho everywhere searched (V1 floored at 1e-9 of
     its value at the box's corner)."""
     ew, hw = np.asarray(e_half, float), float(eta_half)
-    h, z = theorem2_inequality(kg, rho, unit_slope, _floor(ew, hw))
+    eps = _floor(ew, hw)
+    h, z, V1 = theorem2_inequality(kg, rho, unit_slope, eps)
     lo = np.concatenate([-ew, np.full(3, -hw), [v_r[0], omega_r[0]]])
     hi = np.concatenate([ew, np.full(3, hw), [v_r[1], omega_r[1]]])
     res = search(h, z, THEOREM2_STATE, lo, hi, samples=samples, searches=searches, seed=seed)
-    return _decay_check(res, rho, "")
+    return _decay_check(res, rho, "", ca.Function("V1", [z], [V1]), eps)
 
 
 def _floor(ew: np.ndarray, hw: float) -> float:
@@ -131,14 +132,17 @@ def _floor(ew: np.ndarray, hw: float) -> float:
     return 1e-9 * 0.5 * (float(ew @ ew) + 3 * hw**2)
 
 
-def _decay_check(res: RegionResult, rho: float, where_too: str) -> Check:
-    """The claim's Check of a decay shortfall search: holds when max (V1' + rho V1)/V1 <= 1e-9 rho."""
+def _decay_check(res: RegionResult, rho: float, where_too: str, V1: ca.Function, eps: float) -> Check:
+    """The claim's Check of a decay shortfall search: holds when max (V1' + rho V1)/(V1 + eps) <= 1e-9 rho.
+    The detail gives V1'/V1 itself at the worst state (unfloored)."""
     tol = 1e-9 * rho
     where = ", ".join(f"{k} = {v:.4g}" for k, v in res.state.items())
-    detail = (f"max of (V1' + rho V1) / V1 (rho = {rho:.4g}; tolerance {tol:.2g}) over {res.region_text()}"
-              f"{where_too}: {res.worst:.4g}, i.e. V1' = {res.worst - rho:.4g} V1 against -rho V1, at {where}; "
-              f"{res.searched_text()}")
-    return Check(tol - res.worst, detail, {"worst": res.worst, "rho": rho,
+    v1 = float(V1(list(res.state.values())))
+    rate = res.worst * (v1 + eps) / v1 - rho if v1 > 0 else float("nan")
+    detail = (f"max of (V1' + rho V1) / (V1 + {eps:.2g}) (rho = {rho:.4g}; tolerance {tol:.2g}) over "
+              f"{res.region_text()}{where_too}: {res.worst:.4g}, at {where}, where V1 = {v1:.3g} and "
+              f"V1' = {rate:.4g} V1 against -rho V1; {res.searched_text()}")
+    return Check(tol - res.worst, detail, {"worst": res.worst, "rho": rho, "rate": rate,
                                             **{f"at_{k}": v for k, v in res.state.items()}})
 
 
@@ -151,7 +155,7 @@ def theorem4_inequality(kg: kinematic.SaturatedGains, rho: float, humans, eps: f
     """(5.20)/(5.22) at z = [e (3), eta (3), p (3), v_r, omega_r] (static zones, t = 0): the decay
     shortfall h = (V1' + rho V1)/(V1 + eps) <= 0 of the barrier Lyapunov function (5.11), differentiated
     along e' = F_e + G_e z_c (4.22), p' = H(theta) z_c and eta' of (5.12) with the law (5.12)-(5.17)
-    (perfect inner loop).  Returns (h, z, g): g the barriers g_k(xi) of (5.9), > 0 in the region."""
+    (perfect inner loop).  Returns (h, z, g, V1): g the barriers g_k(xi) of (5.9), > 0 in the region."""
     from ricl.ocp.unicycle import H_matrix
 
     z = ca.SX.sym("z", 11)
@@ -164,8 +168,8 @@ def theorem4_inequality(kg: kinematic.SaturatedGains, rho: float, humans, eps: f
     x_dot = ca.vertcat(F_e + ca.mtimes(G_e, z_c), eta_dot, ca.mtimes(H_matrix(p[2]), z_c))
     V1 = kinematic.barrier_lyapunov_candidate(e, eta, gs)
     h = (ca.jtimes(V1, x, x_dot) + ca.jacobian(V1, t) + rho * V1) / (V1 + eps)
-    at0 = [ca.substitute(a, t, 0) for a in (h, ca.vertcat(*gs))] if gs else [ca.substitute(h, t, 0), None]
-    return at0[0], z, at0[1]
+    h0, V10 = (ca.substitute(a, t, 0) for a in (h, V1))
+    return h0, z, ca.substitute(ca.vertcat(*gs), t, 0) if gs else None, V10
 
 
 def theorem4(kg: kinematic.SaturatedGains, rho: float, humans, e_half, eta_half: float, x_box, y_box, v_r,
@@ -173,8 +177,9 @@ def theorem4(kg: kinematic.SaturatedGains, rho: float, humans, e_half, eta_half:
     """Theorem 4's inequality over |e_i| <= e_half_i, |eta_i| <= eta_half, the position box outside
     every zone, any heading, v_r and omega_r in their intervals (tolerance as :func:`theorem2`)."""
     ew, hw = np.asarray(e_half, float), float(eta_half)
-    h, z, gs = theorem4_inequality(kg, rho, humans, _floor(ew, hw))
+    eps = _floor(ew, hw)
+    h, z, gs, V1 = theorem4_inequality(kg, rho, humans, eps)
     lo = np.concatenate([-ew, np.full(3, -hw), [x_box[0], y_box[0], -np.pi, v_r[0], omega_r[0]]])
     hi = np.concatenate([ew, np.full(3, hw), [x_box[1], y_box[1], np.pi, v_r[1], omega_r[1]]])
     res = search(h, z, THEOREM4_STATE, lo, hi, samples=samples, searches=searches, seed=seed, inside=gs)
-    return _decay_check(res, rho, ", outside every zone (V1 of (5.11))")
+    return _decay_check(res, rho, ", outside every zone (V1 of (5.11))", ca.Function("V1", [z], [V1]), eps)

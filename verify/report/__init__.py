@@ -205,12 +205,12 @@ def check_destination(out: Path) -> None:
         raise InputError("--out", f"{out} exists and is not a folder")
     if not out.is_dir() or not any(out.iterdir()):
         return
-    present = {str(p.relative_to(out)) for p in out.rglob("*") if p.is_file() and p.name != MANIFEST}
-    try:
+    try:   # the manifest first: a folder that is no report is refused without walking it
         listed = set(json.loads((out / MANIFEST).read_text())["files"])
     except (OSError, ValueError, KeyError, TypeError):
         raise InputError("--out", f"{out} is not empty and not a ricl report (no {MANIFEST}); give a new or empty "
                          "folder") from None
+    present = {str(p.relative_to(out)) for p in out.rglob("*") if p.is_file() and p.name != MANIFEST}
     extra = sorted(present - listed)
     if extra:
         raise InputError("--out", f"{out} holds files ricl did not write (e.g. {extra[0]}); move them, or give "
