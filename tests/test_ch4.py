@@ -102,8 +102,37 @@ def test_theorem2_region_counterexample_breaks_the_bound_when_simulated():
     v = {x.id: x for x in sc.claims(sc.run(sc.resolve(["horizon=0.05", "inner=perfect"])))}["ch4.theorem2-region"]
     assert v.verdict == "violated" and "ricl verify ch4-tracking" in v.detail
     sets = [a for a in shlex.split(v.detail.split("t = 0): ")[1]) if "=" in a]
-    r = sc.run(sc.resolve(["horizon=0.05", *sets]))
+    assert "horizon=0.05" in sets                                # the line carries the run's settings
+    r = sc.run(sc.resolve(sets))
     V1 = r.trace.signals["V1"]
     assert V1[-1] > V1[0]                                        # V1 grows: V1' > 0 > -rho V1
     bound = {x.id: x for x in sc.claims(r)}["ch4.theorem2-bound"]
     assert bound.verdict == "violated", bound.detail
+
+
+#: Theorem 2 on the e_x axis (e_y = e_theta = eta = 0, the reference nearly at rest), where (4.30) is exact,
+#: from a start 1 cm behind the reference, as in tests/test_faults.py's EXACT_REGION but over |e_x| <= 0.5 m
+LINE = ("horizon=1", "inner=perfect", "reference.speed=0.0001", "region.e=[0.5, 0.0, 0.0]", "region.eta=0.0",
+        "initial_pose=[-0.007071067811865476, -0.0070710678118654745, 0.7853981633974483]")
+
+
+@pytest.mark.parametrize("v_max, region_holds", [(20.0, True), (0.35, False)])
+def test_a_velocity_limit_fails_theorem2_off_the_nominal_run(v_max, region_holds):
+    """The done-when case of issue 22: the gains (L1, L2, L3) pass (4.33) and the nominal run from 1 cm
+    meets V1 <= V1(0) e^(-rho t) with either velocity limit; with |v_c| <= 0.35 m/s the law saturates
+    beyond e_x ~ 1.75 cm, so the region check fails, and the run from its counterexample breaks the bound."""
+    import shlex
+
+    from ricl.verify import scenarios
+
+    sc = scenarios.get("ch4-tracking")
+    v = {x.id: x for x in sc.claims(sc.run(sc.resolve([*LINE, f"v_max={v_max}", "omega_max=20"])))}
+    assert v["ch4.gains-4.33"].verdict == "holds" and v["ch4.theorem2-bound"].verdict == "holds"
+    assert (v["ch4.theorem2-region"].verdict == "holds") is region_holds, v["ch4.theorem2-region"].detail
+    if not region_holds:
+        line = shlex.split(v["ch4.theorem2-region"].detail.split("t = 0): ")[1])
+        assert line[:3] == ["ricl", "verify", "ch4-tracking"]
+        sets = line[4::2]
+        assert "omega_max=20" in sets and "reference.speed=0.0001" in sets   # the run's own settings
+        bound = {x.id: x for x in sc.claims(sc.run(sc.resolve(sets)))}["ch4.theorem2-bound"]
+        assert bound.verdict == "violated", bound.detail

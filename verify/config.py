@@ -227,3 +227,29 @@ def resolve(schema: dict, file: str | Path | None = None, sets: list[str] | None
     data = merge(schema, data)
     apply_sets(data, sets or [])
     return merge(schema, data)
+
+
+def differences(base: dict, cfg: dict, skip: tuple[str, ...] = (), prefix: str = "") -> list[str]:
+    """The ``--set`` assignments (``dotted.key=JSON``) that turn ``base`` into ``cfg``: one per leaf
+    (a value, a list, or a list of tables) that differs; keys under a prefix in ``skip`` left out."""
+    out = []
+    for key, value in cfg.items():
+        path = f"{prefix}{key}"
+        if any(path == s or path.startswith(s + ".") for s in skip):
+            continue
+        old = base.get(key) if isinstance(base, dict) else None
+        if isinstance(value, dict) and isinstance(old, dict):
+            out += differences(old, value, skip, path + ".")
+        elif value != old:
+            out.append(f"{path}={set_text(value)}")
+    return out
+
+
+def set_text(value) -> str:
+    """``value`` as a ``--set`` value :func:`parse_value` reads back: a plain word bare, else JSON."""
+    import re
+
+    if isinstance(value, str) and re.fullmatch(r"[A-Za-z][A-Za-z0-9_\-]*", value) and value not in (
+            "true", "false", "inf", "nan"):
+        return value
+    return json.dumps(value)

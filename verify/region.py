@@ -42,7 +42,7 @@ class RegionResult:
         return -self.worst
 
     def region_text(self) -> str:
-        parts = [f"{k} = {self.lower[k]:.4g}" if self.lower[k] == self.upper[k] else
+        parts = [f"{k} = {self.lower[k] + 0.0:.4g}" if self.lower[k] == self.upper[k] else
                  f"{k} in [{self.lower[k]:.4g}, {self.upper[k]:.4g}]" for k in self.lower]
         return ", ".join(parts)
 
@@ -92,6 +92,19 @@ def search(g: ca.SX, z: ca.SX, names: list[str], lower, upper, *, samples: int =
                 worst, where = val, x
     return RegionResult(worst, dict(zip(names, map(float, where), strict=True)), Z.shape[0], done,
                         dict(zip(names, map(float, lo), strict=True)), dict(zip(names, map(float, hi), strict=True)))
+
+
+def verify_line(scenario: str, cfg: dict, start: dict) -> str:
+    """The ``ricl verify`` line that runs ``scenario`` as ``cfg`` does (every key that differs from the
+    scenario's defaults, the region table left out) from the start ``start`` (key -> value)."""
+    import shlex
+
+    from ricl.verify import config, scenarios
+
+    base = scenarios.get(scenario).parameters()
+    sets = config.differences(base, dict(cfg), skip=("region", *start))
+    sets += [f"{k}={config.set_text(v)}" for k, v in start.items()]
+    return shlex.join(["ricl", "verify", scenario, *[a for s in sets for a in ("--set", s)]])
 
 
 # -- Theorem 2 ---------------------------------------------------------------------------------

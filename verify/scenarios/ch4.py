@@ -8,7 +8,6 @@ State s = [p (3), z (2), eta (3), psi_hat (4)] (z and psi_hat unused with a perf
 
 from __future__ import annotations
 
-import shlex
 import time
 from dataclasses import dataclass
 
@@ -207,8 +206,7 @@ def _region(r: Ch4Run) -> Check:
     if check.margin >= 0:
         return check
     pose, eta0 = counterexample_start(cfg, check.numbers)
-    line = shlex.join(["ricl", "verify", "ch4-tracking", "--set", "inner=perfect", "--set",
-                       f"initial_pose={pose}", "--set", f"eta0={eta0}"])
+    line = region.verify_line("ch4-tracking", cfg, {"inner": "perfect", "initial_pose": pose, "eta0": eta0})
     return Check(check.margin, f"{check.detail}; a run from there (with the reference's own velocity at t = 0): "
                  f"{line}", {**check.numbers, "initial_pose": pose, "eta0": eta0})
 
