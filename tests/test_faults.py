@@ -259,6 +259,8 @@ FAULTS = {
                                      fault_sets=("inner.Lambda_q=1.0", "inner.K_D=0.05")),
     "ch3.theorem1-W": Fault("the adaptation law (3.35) at half its rate", "ch3-ke10", SHORT_CH3,
                             _scaled_adaptation(0.5)),
+    "ch3.theorem1-region": Fault("the adaptation law (3.35) at half its rate", "ch3-ke10", SHORT_CH3,
+                                 _scaled_adaptation(0.5)),
     "ch3.theorem1-identity": Fault("the law's K twice the K of W's identity", "ch3-ke10", SHORT_CH3, _gain_K(2.0)),
     "ch3.theorem1-L2": Fault("the law's K a hundredth of the K of (3.44)", "ch3-ke10", SHORT_CH3, _gain_K(0.01)),
     "ch3.theorem1-bounded": Fault("the adaptation law (3.35) with its sign flipped (a tenth of its rate)",

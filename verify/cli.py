@@ -305,7 +305,7 @@ def parser() -> argparse.ArgumentParser:
     chk = add("check", cmd_check, "closed-form gain conditions of a controller: pass/fail, margins, best sigma and "
               "rho", file=True)
     chk.add_argument("--region", action="store_true", help="also search the proof's inequality over a region "
-                     "(saturated-kinematic: Theorem 2; a [region] table sets it)")
+                     "(Theorems 1-5 by controller; a [region] table sets it)")
     scn = add("scenarios", cmd_scenarios, "list the built-in scenarios, or one scenario's parameters",
               name_arg="optional", sets=False)
     scn.add_argument("--describe", action="store_true", help="with NAME and --json: every parameter as "

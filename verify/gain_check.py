@@ -31,7 +31,8 @@ from ricl.controllers import kinematic
 from ricl.controllers.reference_adaptation import ALL_LEARNERS
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
-from ricl.verify import config
+from ricl.verify import config, region
+from ricl.verify.schema import Field, integer, interval
 
 #: a matrix is positive definite when lambda_min > PD_RTOL * max |lambda|
 PD_RTOL = 1e-12
@@ -124,44 +125,51 @@ def _kinematic(g: dict, state: dict, blf: bool) -> tuple[list, dict]:
     return conds, out
 
 
+_SEED = {"region.seed": Field(None, "seed of the region check's Sobol samples", integer(0))}
 #: Theorem 2's default region: the error box of ch4-tracking's check, and the sine reference of (4.46)
-REGION = {"e": [1.0, 1.0, float(np.pi)], "eta": 0.5, "v_r": [0.1, 0.1 * float(np.sqrt(2))], "omega_r": [-0.1, 0.1],
-          "samples": 4096, "searches": 8, "seed": 0}
+THEOREM2 = ({**region.THEOREM2, "v_r": [0.1, 0.1 * float(np.sqrt(2))], "omega_r": [-0.1, 0.1], "seed": 0},
+            {**region.THEOREM2_FIELDS, **_SEED,
+             "region.v_r": Field("m/s", "Theorem 2's region check: v_r in [low, high]", interval),
+             "region.omega_r": Field("rad/s", "Theorem 2's region check: omega_r in [low, high]", interval)})
+#: Theorem 1's default region: any q1, the elbow-up side, no environment force (it cancels in W' = -z'Kz)
+THEOREM1 = ({**region.THEOREM1, "seed": 0}, {**region.THEOREM1_FIELDS, **_SEED})
 
 
-def _theorem2_region(g: dict, table, extra: dict) -> Condition:
-    """(4.33) over ``table``'s region (defaults :data:`REGION`); the worst state lands in ``extra``."""
-    from ricl.verify import region
-
-    if not isinstance(table, dict):
-        raise InputError("region", "must be a table")
-    reg = config.merge(REGION, table, "region.")
-    ew = validate.vector("region.e", reg["e"], 3)
-    if np.any(ew < 0):
-        raise InputError("region.e", f"half-widths must be >= 0, got {reg['e']}")
-    eta = validate.positive("region.eta", reg["eta"], allow_zero=True)
-    bounds = {}
-    for k in ("v_r", "omega_r"):
-        b = validate.vector(f"region.{k}", reg[k], 2)
-        if b[0] > b[1]:
-            raise InputError(f"region.{k}", f"must be [low, high] with low <= high, got {reg[k]}")
-        bounds[k] = b
-    samples = validate.integer("region.samples", reg["samples"], 2)
-    if samples > 2**20 or samples & (samples - 1):
-        raise InputError("region.samples", f"must be a power of two between 2 and 2^20, got {samples}")
-    searches = validate.integer("region.searches", reg["searches"], 0)
-    if searches > 64:
-        raise InputError("region.searches", f"must be at most 64, got {searches}")
+def _theorem2_region(g: dict, reg: dict, extra: dict) -> Condition:
+    """(4.33) over the region ``reg``; the worst state lands in ``extra``."""
     rho = extra.get("rho")
     if rho is None or not rho > 0:
         return _cond("region-4.33", "(4.28)-(4.33)", -1.0, "(4.33) admits no sigma with rho > 0: no inequality "
                      "to search", strict=False)
     kg = kinematic.SaturatedGains.make(g["L1"], g["L2"], g["L3"], g["chi"], g["v_max"], g["omega_max"])
-    c = region.theorem2(kg, rho, ew, eta, bounds["v_r"], bounds["omega_r"], samples=samples, searches=searches,
-                        seed=validate.integer("region.seed", reg["seed"], 0))
+    c = region.theorem2(kg, rho, reg["e"], reg["eta"], reg["v_r"], reg["omega_r"], samples=int(reg["samples"]),
+                        searches=int(reg["searches"]), seed=int(reg["seed"]))
+    return _region_condition("region-4.33", "(4.28)-(4.33)", c, extra)
+
+
+def _theorem1_region(g: dict, reg: dict, extra: dict) -> Condition:
+    """W' <= 0 of Theorem 1 over the region ``reg`` (no environment force)."""
+    from ricl.controllers.impedance import gains as impedance_gains
+    from ricl.ocp.arm import resolve
+    from ricl.verify.scenarios.arm_trial import theorem1_terms
+
+    arm = resolve(g["arm"])
+    ig = impedance_gains(*(_matrix(k, g[k], 2) for k in ("M_D", "C_D", "G_D", "K")), _matrix("Gamma_psi",
+                         g["Gamma_psi"], 5))
+    lo, hi = region.theorem1_box(reg, None, arm.psi)
+    c = region.theorem1(theorem1_terms(arm, ig, lambda x: ca.DM.zeros(2), np.zeros(2)), lo, hi,
+                        samples=int(reg["samples"]), searches=int(reg["searches"]), seed=int(reg["seed"]))
+    return _region_condition("region-3.42", "(3.36)-(3.42)", c, extra)
+
+
+def _region_condition(id_: str, eq: str, c, extra: dict) -> Condition:
     extra["region"] = {"worst": c.numbers["worst"],
                        "state": {k[3:]: v for k, v in c.numbers.items() if k.startswith("at_")}}
-    return _cond("region-4.33", "(4.28)-(4.33)", c.margin, c.detail, strict=False)
+    return _cond(id_, eq, c.margin, c.detail, strict=False)
+
+
+#: the region checks of ``[region]`` / ``--region``: controller -> (defaults, fields, check)
+REGIONS = {"saturated-kinematic": (*THEOREM2, _theorem2_region), "adaptive-impedance": (*THEOREM1, _theorem1_region)}
 
 
 def _humans(g: dict) -> list:
@@ -396,8 +404,9 @@ def check(doc: dict) -> dict:
     if unknown_tables:
         raise InputError(sorted(unknown_tables)[0], "unknown table; allowed: gains, state, environment, "
                          "environment_range, reference, weights, region")
-    if "region" in doc and name != "saturated-kinematic":
-        raise InputError("region", f"region checks exist for saturated-kinematic (Theorem 2), not for {name}")
+    if "region" in doc and name not in REGIONS:
+        raise InputError("region", f"region checks exist for {', '.join(REGIONS)}, not for {name}")
+    reg = region.parse_table(doc["region"], *REGIONS[name][:2]) if "region" in doc else None
     defaults = controllers.factory.parameters(name)
     given = doc.get("gains", {})
     unknown = sorted(set(given) - set(defaults) - set(EXTRA_GAINS.get(name, ())))
@@ -423,7 +432,7 @@ def check(doc: dict) -> dict:
         raise
     except (TypeError, ValueError) as exc:   # gains of the right kinds whose shapes do not fit together
         raise InputError("gains", f"values that do not fit together: {exc}") from None
-    if "region" in doc:
-        conds.append(_theorem2_region(gains, doc["region"], extra))
+    if reg is not None:
+        conds.append(REGIONS[name][2](gains, reg, extra))
     return {"controller": name, "holds": all(c.holds for c in conds if c.kind == "required"),
             "conditions": [c.as_dict() for c in conds], **extra}

@@ -21,6 +21,7 @@ from ricl.controllers import kinematic
 from ricl.ocp.errors import InputError
 from ricl.ocp.unicycle import kanayama_terms
 from ricl.verify.claims import Check
+from ricl.verify.schema import Field, half_widths, integer, interval, nonnegative, optional
 
 #: IPOPT quiet: no banner, no iteration log
 _IPOPT = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.max_iter": 200}
@@ -94,6 +95,58 @@ def search(g: ca.SX, z: ca.SX, names: list[str], lower, upper, *, samples: int =
                         dict(zip(names, map(float, lo), strict=True)), dict(zip(names, map(float, hi), strict=True)))
 
 
+# -- the regions' parameters (the ``region`` table of a scenario or of ``ricl check``) -------------
+def _power_of_two(key: str, value) -> None:
+    integer(2, 2**20)(key, value)
+    if int(value) & (int(value) - 1):
+        raise InputError(key, f"must be a power of two between 2 and 2^20 (Sobol), got {value!r}")
+
+
+def _fields(theorem: str, items: dict) -> dict:
+    """``region.<key>`` fields of ``theorem``'s region check, with the search's own two."""
+    out = {f"region.{k}": Field(u, f"{theorem}'s region check: {d}", c) for k, (u, d, c) in items.items()}
+    out["region.samples"] = Field("1", f"{theorem}'s region check: Sobol samples (a power of two, at most 2^20)",
+                                  _power_of_two)
+    out["region.searches"] = Field("1", f"{theorem}'s region check: IPOPT searches from the worst samples "
+                                   "(at most 64)", integer(0, 64))
+    return out
+
+
+SEARCH = {"samples": 4096, "searches": 8}
+_E = ("m, m, rad", "|e_x| <= e[0], |e_y| <= e[1], |e_theta| <= e[2] (half-widths)", half_widths(3))
+_ETA = ("1", "|eta_i| <= eta", nonnegative)
+_VR = ("m/s", "v_r in [low, high] (null: the reference's, [c, c sqrt 2])", optional(interval))
+_WR = ("rad/s", "omega_r in [low, high] (null: the reference's, [-c, c])", optional(interval))
+#: Theorem 1 (ch3): joints, joint rates, filter state x_l, weight error Psi~ = Psi_hat - Psi, reference x_r
+THEOREM1 = {"q1": None, "q2": None, "qd": 2.0, "x_l": 0.5, "x_r": 0.5, "psi": 1.0, **SEARCH}
+THEOREM1_FIELDS = _fields("Theorem 1", {
+    "q1": ("rad", "q1 in [low, high] (null: q0[0] -/+ 1 rad, or any angle in `ricl check`)", optional(interval)),
+    "q2": ("rad", "q2 in [low, high] (null: the elbow side of q0, 0.2 rad clear of the singular q2 = 0, pi)",
+           optional(interval)),
+    "qd": ("rad/s", "|q'_i| <= qd", nonnegative),
+    "x_l": ("m", "|x_l,i| <= x_l (the filtered reference of (3.26))", nonnegative),
+    "x_r": ("m", "|x_r,i| <= x_r (the reference, relative to the start)", nonnegative),
+    "psi": ("1", "|Psi_hat_i - Psi_i| <= psi |Psi_i| (the bounded weight-error box)", nonnegative)})
+#: Theorem 2 (ch4): the Kanayama error, the auxiliary state; the reference's velocities from the scenario
+THEOREM2 = {"e": [1.0, 1.0, float(np.pi)], "eta": 0.5, **SEARCH}
+THEOREM2_FIELDS = _fields("Theorem 2", {"e": _E, "eta": _ETA})
+#: Theorem 4 (ch5): as Theorem 2, with the robot's position box outside every zone, any heading
+THEOREM4 = {"e": [1.0, 1.0, float(np.pi)], "eta": 0.5, "x": [-0.5, 3.0], "y": [-1.5, 1.5], "v_r": None,
+            "omega_r": None, **SEARCH}
+THEOREM4_FIELDS = _fields("Theorem 4", {
+    "e": _E, "eta": _ETA, "x": ("m", "the robot's x in [low, high] (outside every zone)", interval),
+    "y": ("m", "the robot's y in [low, high]", interval), "v_r": _VR, "omega_r": _WR})
+
+
+def parse_table(table, defaults: dict, fields: dict) -> dict:
+    """A ``[region]`` table of ``ricl check`` merged onto ``defaults`` and checked by ``fields``."""
+    from ricl.verify import config, schema
+
+    if not isinstance(table, dict):
+        raise InputError("region", "must be a table")
+    return schema.parse({"region": config.merge(defaults, table, "region.")}, fields)["region"]
+
+
 def verify_line(scenario: str, cfg: dict, start: dict) -> str:
     """The ``ricl verify`` line that runs ``scenario`` as ``cfg`` does (every key that differs from the
     scenario's defaults, the region table left out) from the start ``start`` (key -> value)."""
@@ -105,6 +158,44 @@ def verify_line(scenario: str, cfg: dict, start: dict) -> str:
     sets = config.differences(base, dict(cfg), skip=("region", *start))
     sets += [f"{k}={config.set_text(v)}" for k, v in start.items()]
     return shlex.join(["ricl", "verify", scenario, *[a for s in sets for a in ("--set", s)]])
+
+
+# -- Theorem 1 ---------------------------------------------------------------------------------
+def theorem1_box(reg: dict, q0, psi) -> tuple[np.ndarray, np.ndarray]:
+    """The box of :data:`THEOREM1` around the start ``q0`` (None: any q1, the elbow-up side) for the true
+    weights ``psi``, in the order of :func:`ricl.verify.scenarios.arm_trial.theorem1_terms`'s z."""
+    side = 1.0 if q0 is None or q0[1] >= 0 else -1.0
+    q1 = reg["q1"] or ([-np.pi, np.pi] if q0 is None else [q0[0] - 1.0, q0[0] + 1.0])
+    q2 = reg["q2"] or sorted([side * 0.2, side * (np.pi - 0.2)])
+    half = np.concatenate([[reg["qd"]] * 2, [reg["x_l"]] * 2, reg["psi"] * np.abs(psi), [reg["x_r"]] * 2])
+    return np.concatenate([[q1[0], q2[0]], -half]), np.concatenate([[q1[1], q2[1]], half])
+
+
+def theorem1(terms, lower, upper, *, samples: int = 4096, searches: int = 8, seed: int = 0) -> Check:
+    """Theorem 1's inequality W' <= 0 ((3.36), (3.42)) over the box ``lower <= z <= upper`` of
+    :meth:`ricl.verify.scenarios.arm_trial.ArmTrial.theorem1_terms` (``terms`` = its return value).
+
+    Searched as h = W' / (W + eps) (eps = 1e-12 W at the box's corner); holds when max h <= 1e-9 r, r the
+    fastest decay z'Kz / W found on the samples (W' = -z'Kz makes h <= 0; round-off is ~1e-16 r).  The
+    detail gives the identity (3.42) too: max |W' + z'Kz| / (W + eps) over the samples."""
+    from ricl.verify.scenarios.arm_trial import THEOREM1_STATE
+
+    W_dot, z, W, zKz = terms
+    names = list(THEOREM1_STATE)
+    lo, hi = np.asarray(lower, float), np.asarray(upper, float)
+    corner = np.where(np.abs(lo) > np.abs(hi), lo, hi)
+    eps = 1e-12 * max(float(ca.Function("W", [z], [W])(corner)), 1e-300)
+    res = search(W_dot / (W + eps), z, names, lo, hi, samples=samples, searches=searches, seed=seed)
+    rates = search(zKz / (W + eps), z, names, lo, hi, samples=samples, searches=0, seed=seed)
+    ident = search(ca.fabs(W_dot + zKz) / (W + eps), z, names, lo, hi, samples=samples, searches=0, seed=seed)
+    r = rates.worst
+    tol = 1e-9 * r
+    where = ", ".join(f"{k} = {v:.4g}" for k, v in res.state.items())
+    detail = (f"max of W' / (W + {eps:.2g}) over {res.region_text()}: {res.worst:.4g} 1/s at {where} (tolerance "
+              f"{tol:.2g}: 1e-9 of the fastest decay z'Kz / W = {r:.4g} 1/s found); (3.42) W' = -z'Kz to "
+              f"{ident.worst:.2g} 1/s on the samples; {res.searched_text()}")
+    return Check(tol - res.worst, detail, {"worst": res.worst, "identity": ident.worst, "fastest_decay": r,
+                                            **{f"at_{k}": v for k, v in res.state.items()}})
 
 
 # -- Theorem 2 ---------------------------------------------------------------------------------

@@ -100,6 +100,21 @@ def optional(inner: Check) -> Check:
     return lambda key, value: None if value is None else inner(key, value)
 
 
+def half_widths(n: int):
+    """A check: ``n`` half-widths >= 0 (a region's box about 0)."""
+    def check(key: str, value) -> None:
+        if (validate.vector(key, value, n) < 0).any():
+            raise InputError(key, f"half-widths must be >= 0, got {value!r}")
+    return check
+
+
+def interval(key: str, value) -> None:
+    """[low, high] with low <= high."""
+    v = validate.vector(key, value, 2)
+    if v[0] > v[1]:
+        raise InputError(key, f"must be [low, high] with low <= high, got {value!r}")
+
+
 class Config(dict):
     """A scenario's parameters after :func:`parse`: nested tables read by key (``cfg["gains"]["L1"]``)
     or by attribute (``cfg.gains.L1``), read-only; a (deep) copy is a plain document again, to be

@@ -86,6 +86,28 @@ def _structure_key(st: TrialSetup) -> tuple:
             tuple(st.q0), tuple(st.x_start), tuple(st.x_end), st.duration, st.parametrisation, st.dt)
 
 
+#: the names of Theorem 1's region variables, in the order of :func:`theorem1_terms`'s z
+THEOREM1_STATE = ("q1", "q2", "qd1", "qd2", "xl1", "xl2", *[f"psi_tilde{i}" for i in range(5)], "xr1", "xr2")
+
+
+def theorem1_terms(arm: TwoLinkArm, gains: ImpedanceGains, force, x_home):
+    """W' of Theorem 1 at z = [q (2), q' (2), x_l (2), Psi_hat - Psi (5), x_r (2)]: W of (3.36)
+    differentiated along the trial's own vector field (the arm (3.3) under (3.26), (3.34)-(3.35), in the
+    force ``force(x)`` at x = fk(q) - x_home), x_r held (W does not depend on it).
+    Returns (W', z, W, z'Kz)."""
+    z = ca.SX.sym("z", 13)
+    q, qd, x_l, psi_tilde, x_r = z[0:2], z[2:4], z[4:6], z[6:11], z[11:13]
+    psi = ca.DM(arm.psi)
+    J = arm.jacobian(q)
+    x = arm.fk(q) - ca.DM(x_home)
+    f = force(x)
+    xl_dot, psi_dot, u, e, _ = law(gains, arm.regressor, q, qd, x, ca.mtimes(J, qd), x_r, f, x_l, psi + psi_tilde)
+    qdd = arm.forward_dynamics(q, qd, ca.mtimes(J.T, u), f, psi)
+    W = lyapunov(e, arm.cartesian_model(q, qd, psi)[0], psi_tilde, gains.Gamma_psi)
+    W_dot = ca.jtimes(W, z[0:11], ca.vertcat(qd, qdd, xl_dot, psi_dot))
+    return W_dot, z, W, ca.mtimes([e.T, ca.DM(gains.K), e])
+
+
 class ArmTrial:
     """Compiled closed loop of one :class:`TrialSetup`; ``run(theta)`` is one trial.
 
@@ -162,6 +184,10 @@ class ArmTrial:
                 ca.Function("arm_signals", args, [x, x_r, x_t, f, z, W, u, tau, sv_min], names,
                             ["x", "x_r", "x_t", "f", "z", "W", "u", "tau", "sigma_min_J"]),
                 ca.Function("arm_measured", args, [x, f, q, qd, tau], names, ["x", "f", "q", "qd", "tau"]))
+
+    def theorem1_terms(self):
+        """:func:`theorem1_terms` of this trial's arm, gains and environment."""
+        return theorem1_terms(self.setup.arm, self.setup.gains, self.setup.environment.force, self.x_home)
 
     def run(self, theta, *, signals: bool = True) -> Trace:
         """One trial with parameter ``theta``; the trace's last V is V(theta) of (3.9)."""

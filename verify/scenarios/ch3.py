@@ -21,7 +21,7 @@ from ricl.ocp import validate
 from ricl.ocp.errors import InputError, NumericalError
 from ricl.ocp.simulate import Trace
 from ricl.ocp.trial_optimum import Optimum, minimise
-from ricl.verify import schema
+from ricl.verify import region, schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.properties import arm as arm_properties
 from ricl.verify.scenarios import arm_trial
@@ -39,6 +39,7 @@ SCHEMA = {
     "learner_radius": None,
     "compare": ["quadratic-model", "cobyqa", "bayesian", "identified-model"],
     "ground_truth": {"lower": [-0.3, -0.2], "upper": [0.6, 0.8], "grid": 7},
+    "region": dict(region.THEOREM1),
     "dt": TRIAL_SCHEMA["dt"],
     "seed": TRIAL_SCHEMA["seed"],
 }
@@ -56,6 +57,7 @@ FIELDS = {
     "ground_truth.lower": Field(None, "lower corner of the box that seeds the search for theta*, in theta's units"),
     "ground_truth.upper": Field(None, "upper corner of that box"),
     "ground_truth.grid": Field("1", "grid points per axis of that box, at most 50", integer(2, 50)),
+    **region.THEOREM1_FIELDS,
 }
 
 
@@ -362,6 +364,15 @@ def _bounded(r: Ch3Run) -> Check:
                  "Psi_hat bounded; equality at t = 0 where z(0) = 0)", {"ratio": worst})
 
 
+def _region(r: Ch3Run) -> Check:
+    """W' <= 0 over Theorem 1's region (:func:`ricl.verify.region.theorem1`), in this scenario's arm, gains and
+    environment, the box of ``region`` about the start q0."""
+    st, reg = r.trial.setup, r.cfg["region"]
+    lo, hi = region.theorem1_box(reg, st.q0, st.arm.psi)
+    return region.theorem1(r.trial.theorem1_terms(), lo, hi, samples=int(reg["samples"]),
+                           searches=int(reg["searches"]), seed=int(r.cfg["seed"]))
+
+
 def _is_algorithm1(r: Ch3Run) -> bool:
     """Lemma 1 is about Algorithm 1's iterates: it applies when Algorithm 1 is the primary learner."""
     return r.primary.name == "algorithm1"
@@ -430,6 +441,8 @@ CLAIMS = [
     Claim("ch3.theorem1-L2", "(3.44)", "lambda_min(K) int |z|^2 <= W(0) (z in L2)", "exact", _L2, _nonsingular),
     Claim("ch3.theorem1-bounded", "(3.36)", "Psi_hat stays bounded: 1/2 Psi~'Gamma Psi~ <= W(0)", "exact",
           _bounded, _nonsingular),
+    Claim("ch3.theorem1-region", "(3.36)-(3.42), Theorem 1", "W' <= 0 at every state of the region (not only "
+          "along the trials)", "1e-9 of the fastest decay z'Kz / W (sampled region + local search)", _region),
     Claim("ch3.lemma1", "(3.14), (3.20)", "V(theta^j) is non-increasing over Algorithm 1's iterates", "exact",
           _V_monotone, _three_iterates, applies=_is_algorithm1),
     Claim("ch3.gap", "(3.11), Algorithm 1", "Algorithm 1's final V is within 1 % of V(theta*)", "1 %",

@@ -18,11 +18,11 @@ from ricl.controllers import kinematic, robust_dynamic
 from ricl.ocp import validate
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error
-from ricl.verify import config, schema
+from ricl.verify import config, region, schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.properties import unicycle as unicycle_properties
 from ricl.verify.scenarios import mobile
-from ricl.verify.schema import RUN, Field, choice, integer, nonnegative
+from ricl.verify.schema import RUN, Field, choice
 
 SCHEMA = {
     "dt": 1e-3, "horizon": 60.0, "seed": 0, "initial_pose": [-0.5, 0.5, float(np.pi / 3)], "eta0": [0.0, 0.0, 0.0],
@@ -32,7 +32,7 @@ SCHEMA = {
     "gains": {"L1": 10.0, "L2": 20.0, "L3": 20.0, "chi": 0.02, "K": 15.0, "b": 0.01, "a0": 1.0, "decay": 0.01},
     "kanayama": {"k_x": 10.0, "k_y": 64.0, "k_theta": 16.0},
     "robot": {"m0": 2.0, "I0": 0.5, "l": 0.09, "r": 0.02, "friction_v": 0.0, "friction_omega": 0.0},
-    "region": {"e": [1.0, 1.0, float(np.pi)], "eta": 0.5, "samples": 4096, "searches": 8},
+    "region": dict(region.THEOREM2),
 }
 
 #: what each key means (:mod:`ricl.verify.schema`)
@@ -51,12 +51,7 @@ FIELDS = {
     "gains.b": Field("1", "b_j of the adaptation law (4.40), one per regressor norm"),
     "gains.a0": Field("1", "a_j(0) = sigma_j(0) of (4.39)-(4.40)"),
     "gains.decay": Field("1/s", "rate of a_j(t) = sigma_j(t) = a0 e^(-decay t)"),
-    "region.e": Field(None, "Theorem 2's region check: |e_x| <= e[0] m, |e_y| <= e[1] m, |e_theta| <= e[2] rad",
-                      mobile.half_widths(3)),
-    "region.eta": Field("1", "Theorem 2's region check: |eta_i| <= eta", nonnegative),
-    "region.samples": Field("1", "Sobol samples of the region check (a power of two, at most 2^20)",
-                            integer(2, 2**20)),
-    "region.searches": Field("1", "IPOPT searches from the worst samples (at most 64)", integer(0, 64)),
+    **region.THEOREM2_FIELDS,
 }
 
 
@@ -194,7 +189,6 @@ def _region(r: Ch4Run) -> Check:
     """(4.33) over Theorem 2's region (:func:`ricl.verify.region.theorem2`): the error box of ``region``,
     |eta_i| <= region.eta and every reference velocity of the sine path (4.46), v_r in [c, c sqrt 2],
     |omega_r| <= c."""
-    from ricl.verify import region
 
     cfg = r.cfg
     gk = cfg["gains"]

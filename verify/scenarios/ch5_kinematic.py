@@ -18,10 +18,10 @@ from ricl.controllers import kinematic
 from ricl.ocp import validate
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.ocp.unicycle import H_matrix, kanayama_error
-from ricl.verify import config, schema
+from ricl.verify import config, region, schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import mobile
-from ricl.verify.schema import RUN, Field, choice, integer, nonnegative, optional
+from ricl.verify.schema import RUN, Field, choice
 
 SCHEMA = {
     "dt": 1e-3, "horizon": 30.0, "seed": 0, "initial_pose": [0.0, 0.0, 0.0], "eta0": [0.0, 0.0, 0.0],
@@ -31,8 +31,7 @@ SCHEMA = {
     "controller": "blf",
     "gains": {"L1": 114.0, "L2": 3.3, "L3": 0.4, "chi": 0.001},
     "kanayama": {"k_x": 10.0, "k_y": 64.0, "k_theta": 16.0},
-    "region": {"e": [1.0, 1.0, float(np.pi)], "eta": 0.5, "x": [-0.5, 3.0], "y": [-1.5, 1.5], "v_r": None,
-               "omega_r": None, "samples": 4096, "searches": 8},
+    "region": dict(region.THEOREM4),
 }
 
 #: what each key means (:mod:`ricl.verify.schema`)
@@ -40,19 +39,7 @@ FIELDS = {
     **RUN, **{k: f for k, f in mobile.FIELDS.items() if not k.startswith("robot.")},
     "controller": Field(None, "the kinematic law: 'blf' ((5.12)-(5.17)) or 'kanayama' ([77], no constraint)",
                         choice("blf", "kanayama", what=" ((5.12)-(5.17) or [77])")),
-    "region.e": Field(None, "Theorem 4's region check: |e_x| <= e[0] m, |e_y| <= e[1] m, |e_theta| <= e[2] rad",
-                      mobile.half_widths(3)),
-    "region.eta": Field("1", "Theorem 4's region check: |eta_i| <= eta", nonnegative),
-    "region.x": Field("m", "Theorem 4's region check: the robot's x in [low, high] (outside every zone)",
-                      mobile.interval),
-    "region.y": Field("m", "Theorem 4's region check: the robot's y in [low, high]", mobile.interval),
-    "region.v_r": Field("m/s", "Theorem 4's region check: v_r in [low, high] (null: the reference's, [c, c sqrt 2])",
-                        optional(mobile.interval)),
-    "region.omega_r": Field("rad/s", "Theorem 4's region check: omega_r in [low, high] (null: the reference's, "
-                            "[-c, c])", optional(mobile.interval)),
-    "region.samples": Field("1", "Sobol samples of the region check (a power of two, at most 2^20)",
-                            integer(2, 2**20)),
-    "region.searches": Field("1", "IPOPT searches from the worst samples (at most 64)", integer(0, 64)),
+    **region.THEOREM4_FIELDS,
 }
 
 
@@ -174,7 +161,6 @@ def _V1_without_eta(e, p, t, humans):
 
 def _region(r: Ch5Run) -> Check:
     """(5.20)/(5.22) over Theorem 4's region (:func:`ricl.verify.region.theorem4`)."""
-    from ricl.verify import region
 
     cfg, reg = r.cfg, r.cfg["region"]
     gk = cfg["gains"]

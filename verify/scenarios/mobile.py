@@ -123,21 +123,6 @@ def unconstrained_baseline(kind: str):
     return lambda r: "baseline" if r.cfg.get("controller") == "kanayama" else kind
 
 
-def half_widths(n: int):
-    """A check: ``n`` half-widths >= 0 (a region's box about 0)."""
-    def check(key: str, value) -> None:
-        if np.any(validate.vector(key, value, n) < 0):
-            raise InputError(key, f"half-widths must be >= 0, got {value!r}")
-    return check
-
-
-def interval(key: str, value) -> None:
-    """[low, high] with low <= high."""
-    v = validate.vector(key, value, 2)
-    if v[0] > v[1]:
-        raise InputError(key, f"must be [low, high] with low <= high, got {value!r}")
-
-
 def off_reference(r) -> str | None:
     """The exponential bounds need V1(0) > 0: from V1(0) = 0 they ask V1 to stay exactly 0, which round-off
     decides, not the law."""
