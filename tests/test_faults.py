@@ -15,7 +15,15 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from ricl.controllers import adp, arm_cbf, impedance, kinematic, neural_dynamic, slotine_li, unicycle_cbf
+from ricl.controllers import (
+    adp,
+    arm_cbf,
+    impedance,
+    kinematic,
+    neural_dynamic,
+    slotine_li,
+    unicycle_cbf,
+)
 from ricl.controllers import reference_adaptation as ra
 from ricl.controllers.safety_filter import SafetyFilter
 from ricl.ocp import proxemics, unicycle
@@ -109,6 +117,12 @@ def _reversed_weight_law(mp):   # (5.52) with its sign flipped at a hundredth of
         tau, WM_dot, WP_dot, B1, V2 = law(*args)
         return tau, -0.01 * WM_dot, -0.01 * WP_dot, B1, V2
     mp.setattr(neural_dynamic, "law", reversed_law)
+
+
+def _psi1_too_small(mp):   # Property 4's psi_1 a tenth of sup |M|: a "bound" that does not bound
+    evaluate = unicycle_properties.evaluate
+    mp.setattr(unicycle_properties, "evaluate", lambda *a, **k: {**evaluate(*a, **k),
+                                                                 "psi1": evaluate(*a, **k)["psi1"] / 10})
 
 
 def _wrong_error_dynamics(mp):   # F_e of (4.22) with the wrong sign in the model's identity
@@ -311,6 +325,8 @@ FAULTS = {
                                   "region.omega_r=[0.0, 0.0]"), _weak_decay),
     "ch5.theorem4-bound": Fault("the law's L2 a tenth of the L2 behind rho", "ch5-kobuki",
                                 ("horizon=1", "humans=[]", *EXACT), _weak_decay),
+    "ch4.theorem3-region": Fault("Property 4's psi_1 a tenth of sup |M|", "ch4-tracking",
+                                 ("horizon=0.1", "region.psi_hat=0.0", "region.z=[0.3, 0.3]"), _psi1_too_small),
     "ch4.theorem3": Fault("a robust gain K too small to drive e_z to 0", "ch4-tracking", ("horizon=10",),
                           fault_sets=("gains.K=0.001",)),
     "ch4.property4": Fault("viscous friction: |F| grows with speed", "ch4-tracking", SHORT_CH4,

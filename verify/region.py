@@ -44,7 +44,7 @@ class RegionResult:
 
     def region_text(self) -> str:
         parts = [f"{k} = {self.lower[k] + 0.0:.4g}" if self.lower[k] == self.upper[k] else
-                 f"{k} in [{self.lower[k]:.4g}, {self.upper[k]:.4g}]" for k in self.lower]
+                 f"{k} in [{self.lower[k] + 0.0:.4g}, {self.upper[k] + 0.0:.4g}]" for k in self.lower]
         return ", ".join(parts)
 
     def searched_text(self) -> str:
@@ -130,6 +130,13 @@ THEOREM1_FIELDS = _fields("Theorem 1", {
 #: Theorem 2 (ch4): the Kanayama error, the auxiliary state; the reference's velocities from the scenario
 THEOREM2 = {"e": [1.0, 1.0, float(np.pi)], "eta": 0.5, **SEARCH}
 THEOREM2_FIELDS = _fields("Theorem 2", {"e": _E, "eta": _ETA})
+#: Theorem 3 (ch4, dynamic inner loop): velocities |v| <= z[0], |omega| <= z[1] (Property 4's box), estimates
+#: 0 <= psi_hat_j <= psi_hat, t in [0, horizon], the reference's velocities and accelerations along its path
+THEOREM3 = {"z": [1.0, 1.0], "psi_hat": 1.0}
+THEOREM3_ITEMS = {"z": ("m/s, rad/s", "Theorem 3: |v| <= z[0], |omega| <= z[1] (within Property 4's box)",
+                        half_widths(2)),
+                  "psi_hat": ("1", "Theorem 3: 0 <= psi_hat_j <= psi_hat (the law (4.40) keeps psi_hat >= 0)",
+                              nonnegative)}
 #: Theorem 4 (ch5): as Theorem 2, with the robot's position box outside every zone, any heading
 THEOREM4 = {"e": [1.0, 1.0, float(np.pi)], "eta": 0.5, "x": [-0.5, 3.0], "y": [-1.5, 1.5], "v_r": None,
             "omega_r": None, **SEARCH}
@@ -248,6 +255,21 @@ def _decay_check(res: RegionResult, rho: float, where_too: str, V1: ca.Function,
               f"V1' = {rate:.4g} V1 against -rho V1; {res.searched_text()}")
     return Check(tol - res.worst, detail, {"worst": res.worst, "rho": rho, "rate": rate,
                                             **{f"at_{k}": v for k, v in res.state.items()}})
+
+
+# -- Theorem 3 ---------------------------------------------------------------------------------
+def theorem3(terms, names, lower, upper, *, samples: int = 4096, searches: int = 8, seed: int = 0) -> Check:
+    """(4.42) over the box: ``terms`` = (g, z, scale) of :func:`ricl.verify.scenarios.ch4.theorem3_terms`, with
+    g = V2' + e_z'K e_z - eps(t) <= 0; searched as g / scale (scale = e_z'K e_z + eps > 0), holds when
+    its max is <= 1e-9."""
+    g, z, scale = terms
+    res = search(g / scale, z, names, lower, upper, samples=samples, searches=searches, seed=seed)
+    at = ca.Function("terms", [z], [g, scale])(list(res.state.values()))
+    where = ", ".join(f"{k} = {v:.4g}" for k, v in res.state.items())
+    detail = (f"max of (V2' + e_z'K e_z - eps) / (e_z'K e_z + eps) (tolerance 1e-9) over {res.region_text()}: "
+              f"{res.worst:.4g}, at {where}, where V2' + e_z'K e_z - eps = {float(at[0]):.4g} W against "
+              f"e_z'K e_z + eps = {float(at[1]):.4g} W; {res.searched_text()}")
+    return Check(1e-9 - res.worst, detail, {"worst": res.worst, **{f"at_{k}": v for k, v in res.state.items()}})
 
 
 # -- Theorem 4 ---------------------------------------------------------------------------------

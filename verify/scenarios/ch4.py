@@ -32,7 +32,7 @@ SCHEMA = {
     "gains": {"L1": 10.0, "L2": 20.0, "L3": 20.0, "chi": 0.02, "K": 15.0, "b": 0.01, "a0": 1.0, "decay": 0.01},
     "kanayama": {"k_x": 10.0, "k_y": 64.0, "k_theta": 16.0},
     "robot": {"m0": 2.0, "I0": 0.5, "l": 0.09, "r": 0.02, "friction_v": 0.0, "friction_omega": 0.0},
-    "region": dict(region.THEOREM2),
+    "region": {**region.THEOREM2, **region.THEOREM3},
 }
 
 #: what each key means (:mod:`ricl.verify.schema`)
@@ -52,6 +52,7 @@ FIELDS = {
     "gains.a0": Field("1", "a_j(0) = sigma_j(0) of (4.39)-(4.40)"),
     "gains.decay": Field("1/s", "rate of a_j(t) = sigma_j(t) = a0 e^(-decay t)"),
     **region.THEOREM2_FIELDS,
+    **{f"region.{k}": Field(u, f"{d}", c) for k, (u, d, c) in region.THEOREM3_ITEMS.items()},
 }
 
 
@@ -107,6 +108,40 @@ def robot_terms(cfg, t, s_robot, p_r, z_r, ref_state=None, ref_state_dot=None):
     out = {"e": e, "z_c": z_c, "z": z_act, "z_0": z0, "eta": eta, "V1": kinematic.lyapunov(e, eta),
            "residual_4_30": ca.norm_2(resid), "p_r": p_r, "e_z": z_act - z_c, "tau": tau}
     return rhs, out, kg
+
+
+#: the names of Theorem 3's region variables, in the order of :func:`theorem3_terms`'s z
+THEOREM3_STATE = ["t", "theta", "e_x", "e_y", "e_theta", "eta_1", "eta_2", "eta_3", "v", "omega",
+                  *[f"psi_hat_{j}" for j in range(1, 5)], "v_r", "omega_r", "a_v", "a_omega"]
+
+
+def theorem3_terms(cfg, psi):
+    """The decay of (4.42) at z = [t, theta, e (3), eta (3), z = [v, omega], psi_hat (4), z_r (2), z_r' (2)]:
+    V2 of (4.35) differentiated along this loop's own vector field (:func:`robot_terms`, the dynamic inner
+    loop (4.9) under (4.39)-(4.40), the reference moving with z_r and accelerating with z_r'), with the
+    true bounds ``psi`` of Property 4.  Returns (V2' + e_z'K e_z - eps(t), z, e_z'K e_z + eps(t)): (4.42)
+    says the first is <= 0, eps = sum sigma_j psi_j + 1/4 sum (a_j / b_j) psi_j^2."""
+    robot = Unicycle(RobotParameters(**cfg["robot"]))
+    gk = cfg["gains"]
+    dg = robust_dynamic.RobustGains.make(gk["K"], gk["b"], gk["a0"], gk["decay"])
+    t, s, P_r, Z_r, A_r = (ca.SX.sym(n, k) for n, k in (("t", 1), ("s", 12), ("P_r", 3), ("Z_r", 2), ("A_r", 2)))
+    ref_dot = ca.vertcat(ca.mtimes(H_matrix(P_r[2]), Z_r), A_r)
+    rhs, out, _ = robot_terms({**cfg, "inner": "dynamic"}, t, s, P_r, Z_r, ca.vertcat(P_r, Z_r), ref_dot)
+    e_z, psi = out["e_z"], ca.DM(psi)
+    M1 = robot.reduced(s[0:3], s[3:5])[0]
+    V2 = 0.5 * ca.mtimes([e_z.T, M1, e_z]) + 0.5 * ca.sum1((s[8:12] - psi) ** 2 / ca.DM(dg.b))
+    V2_dot = ca.jtimes(V2, ca.vertcat(t, s, P_r, Z_r), ca.vertcat(1, rhs, ref_dot))
+    a = dg.a0 * ca.exp(-dg.decay * t)                                 # a_j = sigma_j (4.4)
+    eps = a * ca.sum1(psi) + 0.25 * a * ca.sum1(psi**2 / ca.DM(dg.b))
+    zKz = ca.mtimes([e_z.T, ca.DM(dg.K), e_z])
+    z = ca.SX.sym("z", 18)
+    th, e = z[1], z[2:5]
+    R = ca.vertcat(ca.horzcat(ca.cos(th), -ca.sin(th)), ca.horzcat(ca.sin(th), ca.cos(th)))
+    old = [t, s, P_r, Z_r, A_r]      # the robot at the origin with heading theta, the reference where e puts it
+    new = [z[0], ca.vertcat(0, 0, th, z[8:10], z[5:8], z[10:14]), ca.vertcat(ca.mtimes(R, e[0:2]), th + e[2]),
+           z[14:16], z[16:18]]
+    g, scale = ca.substitute([V2_dot + zKz - eps, zKz + eps], old, new)
+    return g, z, scale
 
 
 def _functions(cfg):
@@ -234,6 +269,22 @@ def _bound(r: Ch4Run) -> Check:
                  {"worst_excess": float(excess[k]), "t": float(tr.t[k]), "rho": rho})
 
 
+def _region3(r: Ch4Run) -> Check:
+    """(4.42) over Theorem 3's region (:func:`ricl.verify.region.theorem3`): the errors of ``region.e``,
+    ``region.eta``, the velocities ``region.z``, the estimates ``region.psi_hat``, t in [0, horizon], any
+    heading, the reference's velocities and accelerations along its path; psi of Property 4 (sampled)."""
+    cfg, reg = r.cfg, r.cfg["region"]
+    p = r.properties
+    rr = mobile.reference_ranges(cfg, float(cfg["horizon"]))
+    ew, hw, zw = np.asarray(reg["e"], float), float(reg["eta"]), np.asarray(reg["z"], float)
+    lo = np.r_[0.0, -np.pi, -ew, [-hw] * 3, -zw, [0.0] * 4, [rr[k][0] for k in ("v_r", "omega_r", "a_v", "a_omega")]]
+    hi = np.r_[float(cfg["horizon"]), np.pi, ew, [hw] * 3, zw, [float(reg["psi_hat"])] * 4,
+               [rr[k][1] for k in ("v_r", "omega_r", "a_v", "a_omega")]]
+    psi = [p["psi1"], p["psi_C"], p["psi_C"], p["psi4"]]
+    return region.theorem3(theorem3_terms(cfg, psi), THEOREM3_STATE, lo, hi, samples=int(reg["samples"]),
+                           searches=int(reg["searches"]), seed=int(cfg["seed"]))
+
+
 def _tail_ratio(x: np.ndarray, t: np.ndarray) -> float:
     nrm = np.linalg.norm(x, axis=1) if x.ndim > 1 else np.abs(x)
     return float(nrm[t >= 0.9 * t[-1]].max() / max(nrm.max(), 1e-300))
@@ -291,6 +342,9 @@ CLAIMS = [
           _convergence, kind=_theorem2_kind, applies=lambda r: r.cfg["controller"] == "saturated"),
     Claim("ch4.theorem3", "(4.39)-(4.40), Theorem 3", "e_z converges to 0 with psi_hat bounded", "1 % of its peak",
           _theorem3, applies=_is_dynamic),
+    Claim("ch4.theorem3-region", "(4.35)-(4.42), Theorem 3", "V2' <= -e_z'K e_z + eps(t) at every state of the region "
+          "(not only along the run)", "1e-9 of e_z'K e_z + eps (sampled region + local search)", _region3,
+          applies=_is_dynamic),
 ]
 
 

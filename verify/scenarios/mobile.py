@@ -54,6 +54,16 @@ def configured_reference(cfg: dict, t):
     return sine_reference(t, float(ref["speed"]), float(ref["phase"]))
 
 
+def reference_ranges(cfg: dict, horizon: float, n: int = 4001) -> dict:
+    """[low, high] of v_r, omega_r and their time derivatives a_v, a_omega along the configured reference
+    over [0, horizon] (``n`` samples; the derivatives by differentiation of z_r in t)."""
+    t = ca.SX.sym("t")
+    z_r = configured_reference(cfg, t)[1]
+    f = ca.Function("z_r", [t], [ca.vertcat(z_r, ca.jacobian(z_r, t))])
+    Z = np.asarray(f.map(n)(np.linspace(0.0, horizon, n)))
+    return {k: [float(Z[i].min()), float(Z[i].max())] for i, k in enumerate(("v_r", "omega_r", "a_v", "a_omega"))}
+
+
 def gain_condition(factor: float, label: str):
     def check(r) -> Check:
         g = r.cfg["gains"]
