@@ -254,6 +254,8 @@ EXACT = ("reference.speed=0.0001", "initial_pose=[-0.014142, -0.014142, 0.785398
 # Theorem 2's region where (4.30) is exact and the saturation is the identity to 1e-10: e_x alone
 EXACT_REGION = ("region.e=[0.05, 0.0, 0.0]", "region.eta=0.0", "reference.speed=0.0001", "v_max=20", "omega_max=20")
 SIM = ("neural.nodes=20", "horizon=20", "every=10")              # ch5-sim with 20 nodes per element for 20 s
+#: (5.40) solved exactly (no floor, Tikhonov 1e-12) and without the robust terms of (5.49): the proof's algebra
+SIM_EXACT_INVERSE = (*SIM, "neural.floor=0.0", "neural.mu=1e-12", "neural.s_M=0.0", "neural.s_P=0.0")
 SIM_ZONE = (*SIM, "humans.0.center=[0.0, 1.25]", "humans.0.radius=0.15")   # a zone beside the start
 
 FAULTS = {
@@ -353,6 +355,8 @@ FAULTS = {
     "ch5.command-limits": Fault("the saturation (5.8) removed", "ch5-sim", SIM, _no_sine_saturation),
     "ch5.theorem5-velocity": Fault("the saturation (5.8) removed: z_c beyond k_a", "ch5-sim", SIM,
                                    _no_sine_saturation),
+    "ch5.theorem5-region": Fault("the weight law (5.52) reversed, at a hundredth of its rate", "ch5-sim",
+                                 (*SIM_EXACT_INVERSE, "horizon=0.1"), _reversed_weight_law),
     "ch5.theorem5-V3": Fault("the weight law (5.52) reversed, at a hundredth of its rate", "ch5-sim", SIM,
                              _reversed_weight_law),
     "ch5.theorem4-barrier-dynamic": Fault("the barrier terms (5.13)/(5.15) dropped", "ch5-sim", SIM_ZONE, _no_barrier),

@@ -20,6 +20,7 @@ import numpy as np
 from ricl.controllers import kinematic
 from ricl.ocp.errors import InputError
 from ricl.ocp.unicycle import kanayama_terms
+from ricl.ocp.validate import number as validate_number
 from ricl.verify.claims import Check
 from ricl.verify.schema import Field, half_widths, integer, interval, nonnegative, optional
 
@@ -102,6 +103,11 @@ def _power_of_two(key: str, value) -> None:
         raise InputError(key, f"must be a power of two between 2 and 2^20 (Sobol), got {value!r}")
 
 
+def _inside(key: str, value) -> None:
+    if not 0 < float(validate_number(key, value)) < 1:
+        raise InputError(key, f"must be between 0 and 1 (exclusive: the barrier is at 1), got {value!r}")
+
+
 def _fields(theorem: str, items: dict) -> dict:
     """``region.<key>`` fields of ``theorem``'s region check, with the search's own two."""
     out = {f"region.{k}": Field(u, f"{theorem}'s region check: {d}", c) for k, (u, d, c) in items.items()}
@@ -143,6 +149,33 @@ THEOREM4 = {"e": [1.0, 1.0, float(np.pi)], "eta": 0.5, "x": [-0.5, 3.0], "y": [-
 THEOREM4_FIELDS = _fields("Theorem 4", {
     "e": _E, "eta": _ETA, "x": ("m", "the robot's x in [low, high] (outside every zone)", interval),
     "y": ("m", "the robot's y in [low, high]", interval), "v_r": _VR, "omega_r": _WR})
+
+
+#: Theorem 5 (ch5-sim): the robot's position box, any heading, |z_i| <= z k_a,i (inside the barrier (5.29)),
+#: |z_c,i| <= beta k_a,i, |z_c,i'| <= zc_dot_i, and the weight error W_hat - W* on a slice of ``directions``
+#: orthonormal directions (the first along the run's W_hat(0) - W*) of radius ``weights`` |W_hat(0) - W*|
+THEOREM5 = {"x": [-0.5, 3.5], "y": [-1.5, 1.5], "z": 0.99, "zc_dot": [0.1, 0.1], "directions": 4, "weights": 1.0,
+            **SEARCH}
+THEOREM5_FIELDS = _fields("Theorem 5", {
+    "x": ("m", "the robot's x in [low, high]", interval), "y": ("m", "the robot's y in [low, high]", interval),
+    "z": ("1", "|z_i| <= z k_a,i, inside the barrier (5.29) (0 < z < 1)", lambda key, value: _inside(key, value)),
+    "zc_dot": ("m/s^2, rad/s^2", "|z_c,i'| <= zc_dot[i]", half_widths(2)),
+    "directions": ("1", "weight-error directions of the slice (at most 16)", integer(1, 16)),
+    "weights": ("1", "radius of the weight-error slice, in units of the run's |W_hat(0) - W*|", nonnegative)})
+
+
+def largest(check_at, steps: int = 5) -> tuple[float, Check | None]:
+    """The largest scale s in [0, 1] of a region at which ``check_at(s)`` (a Check) finds no violation, by
+    bisection over ``steps`` halvings (a falsifier's answer: at most this large); with the Check there."""
+    lo, hi, best = 0.0, 1.0, None
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        c = check_at(mid)
+        if c.margin >= 0:
+            lo, best = mid, c
+        else:
+            hi = mid
+    return lo, best
 
 
 def parse_table(table, defaults: dict, fields: dict) -> dict:
@@ -270,6 +303,33 @@ def theorem3(terms, names, lower, upper, *, samples: int = 4096, searches: int =
               f"{res.worst:.4g}, at {where}, where V2' + e_z'K e_z - eps = {float(at[0]):.4g} W against "
               f"e_z'K e_z + eps = {float(at[1]):.4g} W; {res.searched_text()}")
     return Check(1e-9 - res.worst, detail, {"worst": res.worst, **{f"at_{k}": v for k, v in res.state.items()}})
+
+
+# -- Theorem 5 ---------------------------------------------------------------------------------
+def theorem5(terms_at, names, lower, upper, radius: float, *, samples: int = 4096, searches: int = 8,
+             seed: int = 0, steps: int = 5) -> Check:
+    """(5.57) over the box (the weight-error coordinates alpha last, in [-1/sqrt K, 1/sqrt K]): ``terms_at(r)``
+    gives (g, z, scale) of :func:`ricl.verify.scenarios.ch5_dynamic.theorem5_terms` for a weight-error slice of
+    radius r, with g = V3' + rho2 V3 - varsigma2 <= 0; searched as g / scale, holds when its max is <= 1e-9.
+    Where it fails, the largest radius (a fraction of ``radius``, by bisection) with no violation found."""
+    def at(frac: float, n_search: int) -> tuple[RegionResult, ca.Function]:
+        g, z, scale = terms_at(frac * radius)
+        return search(g / scale, z, names, lower, upper, samples=samples, searches=n_search, seed=seed), (g, z, scale)
+
+    res, (g, z, scale) = at(1.0, searches)
+    vals = ca.Function("terms", [z], [g, scale])(list(res.state.values()))
+    where = ", ".join(f"{k} = {v:.4g}" for k, v in res.state.items())
+    detail = (f"max of (V3' + rho2 V3 - varsigma2) / (rho2 V3 + varsigma2) (tolerance 1e-9) over {res.region_text()} "
+              f"(alpha: the weight error W_hat - W* = {radius:.4g} sum alpha_k d_k): {res.worst:.4g}, at {where}, "
+              f"where V3' + rho2 V3 - varsigma2 = {float(vals[0]):.4g} against rho2 V3 + varsigma2 = "
+              f"{float(vals[1]):.4g}; {res.searched_text()}")
+    numbers = {"worst": res.worst, "radius": radius, **{f"at_{k}": v for k, v in res.state.items()}}
+    if res.worst > 1e-9:
+        frac, _ = largest(lambda f: Check(1e-9 - at(f, min(searches, 2))[0].worst, ""), steps)
+        detail += (f"; no violation found up to a weight-error radius of {frac:.3g} of it ({frac * radius:.3g}; "
+                   f"{steps} bisection steps)")
+        numbers["largest_fraction"] = frac
+    return Check(1e-9 - res.worst, detail, numbers)
 
 
 # -- Theorem 4 ---------------------------------------------------------------------------------

@@ -21,7 +21,7 @@ from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error
-from ricl.verify import config, schema
+from ricl.verify import config, region, schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import mobile
 from ricl.verify.schema import RUN, Field, integer, nonnegative, pick
@@ -35,6 +35,7 @@ SCHEMA = {
     "neural": {"L_ez": 11.0, "c": 2.7, "Gamma": 0.02, "Lambda": 0.02, "gamma": 0.1, "beta": 0.1,
                "s_M": 0.01, "s_P": 0.01, "mu": 1e-4, "floor": 0.3, "nodes": 250, "low": -10.0, "high": 10.0,
                "init_scale": 0.01},
+    "region": dict(region.THEOREM5),
     "robot": {"m0": 2.0, "I0": 0.5, "l": 0.09, "r": 0.02, "friction_v": 0.0, "friction_omega": 0.0},
 }
 
@@ -72,6 +73,7 @@ FIELDS = {
     "neural.low": Field("1", "lower corner of the RBF centres' box"),
     "neural.high": Field("1", "upper corner of the RBF centres' box"),
     "neural.init_scale": Field("1", "initial weights uniform on [0, init_scale] (seeded)", nonnegative),
+    **region.THEOREM5_FIELDS,
 }
 
 
@@ -223,16 +225,18 @@ def __getattr__(name):
     raise AttributeError(name)
 
 
-def optimal_weights(r: Ch5DynRun):
-    """W* of (5.3) on the visited states: least-squares fits of M_1^{-1}(p) and P(p, z) (5.37) with the
-    same RBF layers, on the trace's samples; returns (W*_M (4, n), W*_P (2, n), worst fit errors)."""
-    from ricl.controllers.neural_dynamic import NeuralGains
+def _gains(cfg) -> neural_dynamic.NeuralGains:
+    nn = cfg["neural"]
+    return neural_dynamic.NeuralGains.make(nn["L_ez"], nn["c"], nn["Gamma"], nn["Lambda"], nn["gamma"], nn["beta"],
+                                           nn["s_M"], nn["s_P"], nn["mu"], nn["nodes"], nn["low"], nn["high"],
+                                           cfg["seed"], nn["floor"])
 
-    nn = r.cfg["neural"]
-    g = NeuralGains.make(nn["L_ez"], nn["c"], nn["Gamma"], nn["Lambda"], nn["gamma"], nn["beta"], nn["s_M"],
-                         nn["s_P"], nn["mu"], nn["nodes"], nn["low"], nn["high"], r.cfg["seed"], nn["floor"])
-    robot = Unicycle(RobotParameters(**r.cfg["robot"]))
-    p, z = r.trace.x[:, 0:3], r.trace.x[:, 3:5]
+
+def fitted_weights(cfg, p: np.ndarray, z: np.ndarray):
+    """W* of (5.38): least-squares fits of M_1^{-1}(p) and P(p, z) (5.37) with the controller's RBF layers on
+    the states ``p`` (N, 3), ``z`` (N, 2); returns (W*_M (4, n), W*_P (2, n), worst fit errors)."""
+    g = _gains(cfg)
+    robot = Unicycle(RobotParameters(**cfg["robot"]))
     N = p.shape[0]
     M1, C1, G1, F1, _, _ = (np.asarray(v) for v in robot.reduced.map(N)(p.T, z.T))
     M1, C1 = (a.reshape(2, N, 2).transpose(1, 0, 2) for a in (M1, C1))
@@ -246,6 +250,49 @@ def optimal_weights(r: Ch5DynRun):
     return WM, WP, float(np.abs(PhiM @ WM.T - Minv).max()), float(np.abs(PhiP @ WP.T - P).max())
 
 
+def optimal_weights(r: Ch5DynRun):
+    """W* of (5.38) fitted on the visited states (:func:`fitted_weights` on the trace's samples)."""
+    return fitted_weights(r.cfg, r.trace.x[:, 0:3], r.trace.x[:, 3:5])
+
+
+def rho2_varsigma2(nn: dict, WM: np.ndarray, WP: np.ndarray) -> tuple[float, float]:
+    """rho_2 of (5.58) and varsigma_2 of (5.59) for the scalar gains of ``nn`` and the weights W*."""
+    L = np.broadcast_to(np.asarray(nn["L_ez"], float), (2,))
+    rho2 = min(2 * L.min(), nn["beta"] * nn["Lambda"], nn["gamma"] * nn["Gamma"])
+    return float(rho2), float(0.5 * nn["gamma"] * np.sum(WM**2) + 0.5 * nn["beta"] * np.sum(WP**2))
+
+
+#: the names of Theorem 5's region variables before the weight-error coordinates alpha_k
+THEOREM5_STATE = ["x", "y", "theta", "v", "omega", "v_c", "omega_c", "a_v", "a_omega"]
+
+
+def theorem5_terms(cfg, WM: np.ndarray, WP: np.ndarray, D: np.ndarray):
+    """(5.57) at z = [p (3), z (2), z_c (2), z_c' (2), alpha (K)]: V3 of (5.51) differentiated along the
+    neural loop's own vector field (the robot (4.9) under (5.40), (5.47), the weights under (5.52), z_c moving
+    with z_c'), with the weights W_hat = W* + D alpha (``D``: 6n x K, in the state's order vec(W_M'), vec(W_P')).
+    Returns (V3' + rho2 V3 - varsigma2, z, rho2 V3 + varsigma2): (5.57) says the first is <= 0."""
+    g, nn = _gains(cfg), cfg["neural"]
+    n, K = g.layer_M.n, D.shape[1]
+    k_a = np.asarray(cfg["k_a"], float)
+    robot = Unicycle(RobotParameters(**cfg["robot"]))
+    z = ca.SX.sym("z", 9 + K)
+    p, v, z_c, zc_dot, alpha = z[0:3], z[3:5], z[5:7], z[7:9], z[9:]
+    W = ca.SX.sym("W", 6 * n)
+    W_M, W_P = ca.reshape(W[:4 * n], n, 4).T, ca.reshape(W[4 * n:], n, 2).T
+    tau, WM_dot, WP_dot, _, V2 = neural_dynamic.law(g, k_a, p, v, z_c, zc_dot, W_M, W_P)
+    M1, C1, G1, F1, _, _ = robot.reduced(p, v)
+    v_dot = ca.solve(M1, tau - ca.mtimes(C1, v) - G1 - F1)
+    W_star = np.concatenate([WM.T.ravel(order="F"), WP.T.ravel(order="F")])
+    dW = W - ca.DM(W_star)
+    V3 = V2 + 0.5 * ca.sumsqr(dW[4 * n:]) / nn["Lambda"] + 0.5 * ca.sumsqr(dW[:4 * n]) / nn["Gamma"]
+    x, x_dot = ca.vertcat(p, v, z_c, W), ca.vertcat(ca.mtimes(H_matrix(p[2]), v), v_dot, zc_dot,
+                                                  ca.vec(WM_dot.T), ca.vec(WP_dot.T))
+    rho2, sig2 = rho2_varsigma2(nn, WM, WP)
+    h, scale = ca.substitute([ca.jtimes(V3, x, x_dot) + rho2 * V3 - sig2, rho2 * V3 + sig2], [W],
+                             [ca.DM(W_star) + ca.mtimes(ca.DM(D), alpha)])
+    return h, z, scale
+
+
 def _V3_bound(r: Ch5DynRun) -> Check:
     """(5.63), the integral of (5.57) V3' <= -rho2 V3 + varsigma2: V3(t) <= (V3(0) - varsigma2/rho2) e^{-rho2 t}
     + varsigma2/rho2 on every kept sample, V3 of
@@ -255,15 +302,13 @@ def _V3_bound(r: Ch5DynRun) -> Check:
     nn, tr = r.cfg["neural"], r.trace
     n = int(nn["nodes"])
     WM, WP, errM, errP = optimal_weights(r)
+    rho2, sig2 = rho2_varsigma2(nn, WM, WP)
     W = tr.x[:, 8:8 + 6 * n]
     dM = W[:, :4 * n].reshape(-1, 4, n) - WM
     dP = W[:, 4 * n:].reshape(-1, 2, n) - WP
     V2 = np.asarray(tr.signals["V2"], float).ravel()
     V3 = V2 + 0.5 * np.sum(dP**2, axis=(1, 2)) / nn["Lambda"] + 0.5 * np.sum(dM**2, axis=(1, 2)) / nn["Gamma"]
     V3 = np.where(np.isfinite(V3), V3, np.inf)
-    L = np.broadcast_to(np.asarray(nn["L_ez"], float), (2,))
-    rho2 = min(2 * L.min(), nn["beta"] * nn["Lambda"], nn["gamma"] * nn["Gamma"])             # (5.58)
-    sig2 = 0.5 * nn["gamma"] * np.sum(WM**2) + 0.5 * nn["beta"] * np.sum(WP**2)                # (5.59)
     bound = (V3[0] - sig2 / rho2) * np.exp(-rho2 * tr.t) + sig2 / rho2                       # (5.63)
     gap = (bound - V3)[1:]          # equality at t = 0 by construction
     k = int(np.argmin(gap)) + 1
@@ -279,6 +324,36 @@ def _V3_bound(r: Ch5DynRun) -> Check:
                   "max_W_M": float(tr.signals["norm_W_M"].max()), "max_W_P": float(tr.signals["norm_W_P"].max())})
 
 
+def _region(r: Ch5DynRun) -> Check:
+    """(5.57) over Theorem 5's region (:func:`ricl.verify.region.theorem5`): W* fitted on the region's
+    position-velocity samples, the weight error on a seeded slice of ``region.directions`` directions, the
+    first along this run's W_hat(0) - W*."""
+    from scipy.stats import qmc
+
+    cfg, reg = r.cfg, r.cfg["region"]
+    n, K = int(cfg["neural"]["nodes"]), int(reg["directions"])
+    k_a, beta = np.asarray(cfg["k_a"], float), float(cfg["beta"])
+    zw, aw = float(reg["z"]) * k_a, np.asarray(reg["zc_dot"], float)
+    lo = np.r_[reg["x"][0], reg["y"][0], -np.pi, -zw, -beta * k_a, -aw, [-1 / np.sqrt(K)] * K]
+    hi = np.r_[reg["x"][1], reg["y"][1], np.pi, zw, beta * k_a, aw, [1 / np.sqrt(K)] * K]
+    X = lo[:5] + qmc.Sobol(5, scramble=True, seed=int(cfg["seed"])).random(int(reg["samples"])) * (hi[:5] - lo[:5])
+    WM, WP, errM, errP = fitted_weights(cfg, X[:, :3], X[:, 3:5])
+    d0 = r.trace.x[0, 8:8 + 6 * n] - np.concatenate([WM.ravel(), WP.ravel()])
+    rng = np.random.default_rng(int(cfg["seed"]))
+    D = np.linalg.qr(np.column_stack([d0, rng.standard_normal((6 * n, K - 1))]))[0]
+    D[:, 0] *= np.sign(D[:, 0] @ d0)
+    radius = float(reg["weights"]) * float(np.linalg.norm(d0))
+    c = region.theorem5(lambda rad: theorem5_terms(cfg, WM, WP, D * rad), THEOREM5_STATE +
+                        [f"alpha_{k + 1}" for k in range(K)], lo, hi, radius, samples=int(reg["samples"]),
+                        searches=int(reg["searches"]), seed=int(cfg["seed"]))
+    return Check(c.margin, f"{c.detail}; W* fitted on the region's samples (worst fit errors {errM:.2g} for "
+                 f"M_1^-1, {errP:.2g} for P, against s_M = {cfg['neural']['s_M']:g}, s_P = {cfg['neural']['s_P']:g})",
+                 {**c.numbers, "fit_M": errM, "fit_P": errP})
+
+
+CLAIMS.append(Claim("ch5.theorem5-region", "(5.51)-(5.57), Theorem 5", "V3' <= -rho2 V3 + varsigma2 at every state "
+                    "of the region (not only along the run)", "1e-9 of rho2 V3 + varsigma2 (sampled region + local "
+                    "search)", _region))
 CLAIMS.append(Claim("ch5.theorem5-V3", "(5.51)-(5.65), Theorem 5 (i)-(ii)", "V3 stays below the bound (5.63), so "
                     "e_z and the weight errors stay bounded and e_z within D_i of (5.61)", "exact (kept samples)",
                     _V3_bound))
