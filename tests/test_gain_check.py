@@ -260,6 +260,43 @@ def test_theorem2_region_check_holds_where_the_proof_assumptions_hold():
     assert _by_id(out)["region-4.33"]["holds"], _by_id(out)["region-4.33"]
 
 
-def test_a_region_table_for_another_controller_is_refused():
-    with pytest.raises(InputError, match="region: region checks exist for saturated-kinematic"):
-        check({"controller": "blf-kinematic", "gains": {}, "region": {}})
+def test_a_region_table_for_a_controller_without_one_is_refused():
+    with pytest.raises(InputError, match="region: region checks exist for .*, not for kanayama"):
+        check({"controller": "kanayama", "gains": {}, "region": {}})
+
+
+#: short region checks (256 samples, 2 searches), one per controller; the neural law with 20 nodes
+FAST = {"samples": 256, "searches": 2}
+
+
+@pytest.mark.parametrize("controller, gains, region, condition, holds", [
+    ("adaptive-impedance", {}, FAST, "region-3.42", True),
+    ("robust-dynamic", {}, FAST, "region-4.42", False),
+    ("robust-dynamic", {}, {**FAST, "psi_hat": 0.0, "z": [0.3, 0.3]}, "region-4.42", True),
+    ("blf-kinematic", {}, {**FAST, "e": [0.05, 0.0, 0.0], "eta": 0.0, "x": [0.0, 0.0], "y": [0.0, 0.0],
+                           "v_r": [0.0, 0.0], "omega_r": [0.0, 0.0]}, "region-5.20", True),
+    ("blf-kinematic", {}, FAST, "region-5.20", False),
+    ("neural-dynamic", {"nodes": 20}, FAST, "region-5.57", False),
+    ("neural-dynamic", {"nodes": 20, "floor": 0.0, "mu": 1e-12, "s_M": 0.0, "s_P": 0.0}, FAST, "region-5.57", True),
+])
+def test_region_checks_of_each_controller(controller, gains, region, condition, holds):
+    """Each controller's region check runs on its loop and decides the check's status: the thesis's own
+    gains fail Theorem 3 ((4.40)'s ||e_z||), Theorem 4 (next to e = 0) and Theorem 5 (ricl's guards on
+    (5.40)); each holds where the proof's algebra is exact."""
+    out = check({"controller": controller, "gains": gains, "region": region})
+    c = _by_id(out)[condition]
+    assert c["holds"] is holds and out["holds"] is (holds and all(
+        x["holds"] for x in out["conditions"] if x["kind"] == "required" and x["id"] != condition)), c["detail"]
+    assert set(out["region"]["state"]) and "a falsifier, not a proof" in c["detail"]
+
+
+@pytest.mark.parametrize("controller, region, field", [
+    ("robust-dynamic", {"z": [-1.0, 1.0]}, "region.z"),
+    ("neural-dynamic", {"z": 1.0}, "region.z"),
+    ("blf-kinematic", {"x": [1.0, 0.0]}, "region.x"),
+    ("adaptive-impedance", {"samples": 100}, "region.samples"),
+    ("neural-dynamic", {"colour": 1}, "region.colour"),
+])
+def test_a_bad_region_key_is_named(controller, region, field):
+    with pytest.raises(InputError, match=field.replace(".", r"\.")):
+        check({"controller": controller, "gains": {}, "region": region})

@@ -12,11 +12,14 @@ and numbers that overflow or underflow double precision are refused by name. ``k
 ``required`` (a condition the proof needs: any failure fails the check) or ``finding`` (the thesis's
 printed form of a condition where it differs from what its proof needs: reported, never failing).
 
-A ``[region]`` table (or ``ricl check --region``) adds, for ``saturated-kinematic``, the search of
-Theorem 2's inequality (4.33) over a region of errors, auxiliary states and reference velocities
-(:func:`ricl.verify.region.theorem2`): ``e`` (half-widths of e_x [m], e_y [m], e_theta [rad]),
-``eta`` (half-width of each eta_i), ``v_r`` and ``omega_r`` ([low, high]), ``samples`` (a power of
-two), ``searches``, ``seed``.  A required condition; its worst state is the counterexample.
+A ``[region]`` table (or ``ricl check --region``) adds the search of the proof's key inequality over a
+region (:mod:`ricl.verify.region`), a required condition whose worst state is the counterexample:
+``saturated-kinematic`` Theorem 2's (4.33) over errors, auxiliary states and reference velocities (``e``,
+``eta``, ``v_r``, ``omega_r``); ``adaptive-impedance`` Theorem 1's W' <= 0 over joints, rates, x_l, the
+weight-error box and x_r (``q1``, ``q2``, ``qd``, ``x_l``, ``x_r``, ``psi``), without an environment force;
+``blf-kinematic`` Theorem 4's (5.20), ``robust-dynamic`` Theorem 3's (4.42) and ``neural-dynamic`` Theorem
+5's (5.57) on the loops of ch5-kobuki, ch4-tracking and ch5-sim with the given gains (the keys of those
+scenarios' ``region`` tables).  Every one takes ``samples`` (a power of two) and ``searches``.
 """
 
 from __future__ import annotations
@@ -168,8 +171,67 @@ def _region_condition(id_: str, eq: str, c, extra: dict) -> Condition:
     return _cond(id_, eq, c.margin, c.detail, strict=False)
 
 
-#: the region checks of ``[region]`` / ``--region``: controller -> (defaults, fields, check)
-REGIONS = {"saturated-kinematic": (*THEOREM2, _theorem2_region), "adaptive-impedance": (*THEOREM1, _theorem1_region)}
+def _scenario_region(scenario: str, module: str, check: str, eq: str, sets):
+    """A region check run on a scenario's own loop: ``scenario``'s parameters with the gains set by
+    ``sets(gains)`` (dotted key -> value) and the ``[region]`` table's keys as ``region.<key>``; the check is
+    ``module.check(cfg)``."""
+    def run(g: dict, reg: dict, extra: dict) -> Condition:
+        import importlib
+
+        from ricl.verify import scenarios
+
+        assignments = [f"{k}={config.set_text(v)}" for k, v in {**sets(g), **{f"region.{k}": v for k, v in
+                                                                            reg.items()}}.items()]
+        try:
+            cfg = scenarios.get(scenario).resolve(assignments)
+        except InputError as exc:
+            field = exc.field if exc.field.startswith("region.") else f"gains ({exc.field} of {scenario})"
+            raise InputError(field, exc.message) from None
+        c = getattr(importlib.import_module(f"ricl.verify.scenarios.{module}"), check)(cfg)
+        return _region_condition(f"region-{eq}", f"({eq}), on {scenario}'s loop", c, extra)
+    return run
+
+
+def _blf_sets(g: dict) -> dict:
+    humans = _humans(g)
+    if any(np.any(h.velocity) for h in humans):
+        raise InputError("gains.humans", "the region check takes the zones at rest: give every human velocity [0, 0]")
+    return {**{f"gains.{k}": g[k] for k in ("L1", "L2", "L3", "chi")}, "v_max": g["v_max"],
+            "omega_max": g["omega_max"], "humans": g.get("humans") or []}
+
+
+_NEURAL = ("L_ez", "c", "Gamma", "Lambda", "gamma", "beta", "s_M", "s_P", "mu", "floor", "nodes", "low", "high",
+           "init_scale")
+
+
+def _defaults(scenario: str) -> tuple[dict, dict]:
+    """The ``region`` table's defaults and fields of ``scenario`` (for a check on its loop)."""
+    from ricl.verify import scenarios
+
+    sc = scenarios.get(scenario)
+    fields = {k: f for k, f in sc._mod().FIELDS.items() if k.startswith("region.")}
+    return dict(sc.parameters()["region"]), fields
+
+
+def _robust_sets(g: dict) -> dict:
+    return {f"gains.{k}": g[k] for k in ("K", "b", "a0", "decay")}
+
+
+def _neural_sets(g: dict) -> dict:
+    return {"k_a": list(g["k_a"]), "seed": g["seed"], **{f"neural.{k}": g[k] for k in _NEURAL}}
+
+
+#: the region checks of ``[region]`` / ``--region``: controller -> (defaults, fields, check), or (scenario, check)
+#: where the law is checked on a scenario's loop (its robot, reference and kinematic law, the region's defaults)
+REGIONS = {
+    "saturated-kinematic": (*THEOREM2, _theorem2_region),
+    "adaptive-impedance": (*THEOREM1, _theorem1_region),
+    "blf-kinematic": ("ch5-kobuki", _scenario_region("ch5-kobuki", "ch5_kinematic", "region_check", "5.20",
+                                                     _blf_sets)),
+    "robust-dynamic": ("ch4-tracking", _scenario_region("ch4-tracking", "ch4", "theorem3_check", "4.42",
+                                                        _robust_sets)),
+    "neural-dynamic": ("ch5-sim", _scenario_region("ch5-sim", "ch5_dynamic", "region_check", "5.57", _neural_sets)),
+}
 
 
 def _humans(g: dict) -> list:
@@ -406,7 +468,11 @@ def check(doc: dict) -> dict:
                          "environment_range, reference, weights, region")
     if "region" in doc and name not in REGIONS:
         raise InputError("region", f"region checks exist for {', '.join(REGIONS)}, not for {name}")
-    reg = region.parse_table(doc["region"], *REGIONS[name][:2]) if "region" in doc else None
+    reg = None
+    if "region" in doc:
+        spec = REGIONS[name]
+        defaults, fields = _defaults(spec[0]) if isinstance(spec[0], str) else spec[:2]
+        reg = region.parse_table(doc["region"], defaults, fields)
     defaults = controllers.factory.parameters(name)
     given = doc.get("gains", {})
     unknown = sorted(set(given) - set(defaults) - set(EXTRA_GAINS.get(name, ())))
@@ -433,6 +499,6 @@ def check(doc: dict) -> dict:
     except (TypeError, ValueError) as exc:   # gains of the right kinds whose shapes do not fit together
         raise InputError("gains", f"values that do not fit together: {exc}") from None
     if reg is not None:
-        conds.append(REGIONS[name][2](gains, reg, extra))
+        conds.append(REGIONS[name][-1](gains, reg, extra))
     return {"controller": name, "holds": all(c.holds for c in conds if c.kind == "required"),
             "conditions": [c.as_dict() for c in conds], **extra}

@@ -269,12 +269,13 @@ def _bound(r: Ch4Run) -> Check:
                  {"worst_excess": float(excess[k]), "t": float(tr.t[k]), "rho": rho})
 
 
-def _region3(r: Ch4Run) -> Check:
+def theorem3_check(cfg) -> Check:
     """(4.42) over Theorem 3's region (:func:`ricl.verify.region.theorem3`): the errors of ``region.e``,
     ``region.eta``, the velocities ``region.z``, the estimates ``region.psi_hat``, t in [0, horizon], any
     heading, the reference's velocities and accelerations along its path; psi of Property 4 (sampled)."""
-    cfg, reg = r.cfg, r.cfg["region"]
-    p = r.properties
+    cfg = schema.parse(cfg, FIELDS)
+    reg = cfg["region"]
+    p = unicycle_properties.evaluate(Unicycle(RobotParameters(**cfg["robot"])))
     rr = mobile.reference_ranges(cfg, float(cfg["horizon"]))
     ew, hw, zw = np.asarray(reg["e"], float), float(reg["eta"]), np.asarray(reg["z"], float)
     lo = np.r_[0.0, -np.pi, -ew, [-hw] * 3, -zw, [0.0] * 4, [rr[k][0] for k in ("v_r", "omega_r", "a_v", "a_omega")]]
@@ -343,8 +344,8 @@ CLAIMS = [
     Claim("ch4.theorem3", "(4.39)-(4.40), Theorem 3", "e_z converges to 0 with psi_hat bounded", "1 % of its peak",
           _theorem3, applies=_is_dynamic),
     Claim("ch4.theorem3-region", "(4.35)-(4.42), Theorem 3", "V2' <= -e_z'K e_z + eps(t) at every state of the region "
-          "(not only along the run)", "1e-9 of e_z'K e_z + eps (sampled region + local search)", _region3,
-          applies=_is_dynamic),
+          "(not only along the run)", "1e-9 of e_z'K e_z + eps (sampled region + local search)",
+          lambda r: theorem3_check(r.cfg), applies=_is_dynamic),
 ]
 
 

@@ -132,6 +132,11 @@ def _functions(cfg, humans):
     return ca.Function("ch5d_loop", [t, s, w, par], [rhs], names, ["sdot"]), sig, mon, n
 
 
+def initial_weights(cfg, n: int) -> np.ndarray:
+    """W_hat(0) = [vec(W_M'), vec(W_P')] (6 n), uniform on [0, init_scale], drawn from the run's seed."""
+    return float(cfg["neural"]["init_scale"]) * np.random.default_rng(int(cfg["seed"])).random(6 * n)
+
+
 def run(cfg: dict) -> Ch5DynRun:
     t0 = time.perf_counter()
     cfg = schema.parse(cfg, FIELDS)
@@ -141,8 +146,7 @@ def run(cfg: dict) -> Ch5DynRun:
     steps = validate.steps("horizon", cfg.horizon, dt, every)
     pose = np.asarray(cfg.initial_pose, float)
     mobile.check_preconditions(cfg, humans, pose, steps * dt, dt)
-    rng = np.random.default_rng(int(cfg.seed))
-    W0 = float(cfg.neural.init_scale) * rng.random(6 * n)
+    W0 = initial_weights(cfg, n)
     sim = Simulator(ode, dt, jit=True, chunk=every)
     tr = sim.run(np.concatenate([pose, np.zeros(5), W0, np.zeros(2)]), steps, every=every, monitor=mon)
     tr.require_finite(dt)
@@ -324,13 +328,14 @@ def _V3_bound(r: Ch5DynRun) -> Check:
                   "max_W_M": float(tr.signals["norm_W_M"].max()), "max_W_P": float(tr.signals["norm_W_P"].max())})
 
 
-def _region(r: Ch5DynRun) -> Check:
+def region_check(cfg) -> Check:
     """(5.57) over Theorem 5's region (:func:`ricl.verify.region.theorem5`): W* fitted on the region's
     position-velocity samples, the weight error on a seeded slice of ``region.directions`` directions, the
-    first along this run's W_hat(0) - W*."""
+    first along the run's W_hat(0) - W* (:func:`initial_weights`)."""
     from scipy.stats import qmc
 
-    cfg, reg = r.cfg, r.cfg["region"]
+    cfg = schema.parse(cfg, FIELDS)
+    reg = cfg["region"]
     n, K = int(cfg["neural"]["nodes"]), int(reg["directions"])
     k_a, beta = np.asarray(cfg["k_a"], float), float(cfg["beta"])
     zw, aw = float(reg["z"]) * k_a, np.asarray(reg["zc_dot"], float)
@@ -338,7 +343,7 @@ def _region(r: Ch5DynRun) -> Check:
     hi = np.r_[reg["x"][1], reg["y"][1], np.pi, zw, beta * k_a, aw, [1 / np.sqrt(K)] * K]
     X = lo[:5] + qmc.Sobol(5, scramble=True, seed=int(cfg["seed"])).random(int(reg["samples"])) * (hi[:5] - lo[:5])
     WM, WP, errM, errP = fitted_weights(cfg, X[:, :3], X[:, 3:5])
-    d0 = r.trace.x[0, 8:8 + 6 * n] - np.concatenate([WM.ravel(), WP.ravel()])
+    d0 = initial_weights(cfg, n) - np.concatenate([WM.ravel(), WP.ravel()])
     rng = np.random.default_rng(int(cfg["seed"]))
     D = np.linalg.qr(np.column_stack([d0, rng.standard_normal((6 * n, K - 1))]))[0]
     D[:, 0] *= np.sign(D[:, 0] @ d0)
@@ -353,7 +358,7 @@ def _region(r: Ch5DynRun) -> Check:
 
 CLAIMS.append(Claim("ch5.theorem5-region", "(5.51)-(5.57), Theorem 5", "V3' <= -rho2 V3 + varsigma2 at every state "
                     "of the region (not only along the run)", "1e-9 of rho2 V3 + varsigma2 (sampled region + local "
-                    "search)", _region))
+                    "search)", lambda r: region_check(r.cfg)))
 CLAIMS.append(Claim("ch5.theorem5-V3", "(5.51)-(5.65), Theorem 5 (i)-(ii)", "V3 stays below the bound (5.63), so "
                     "e_z and the weight errors stay bounded and e_z within D_i of (5.61)", "exact (kept samples)",
                     _V3_bound))

@@ -159,16 +159,17 @@ def _V1_without_eta(e, p, t, humans):
     return kinematic.barrier_lyapunov_candidate(e, ca.MX.zeros(3), [h.g(p[0:2], t) for h in humans])
 
 
-def _region(r: Ch5Run) -> Check:
-    """(5.20)/(5.22) over Theorem 4's region (:func:`ricl.verify.region.theorem4`)."""
-
-    cfg, reg = r.cfg, r.cfg["region"]
+def region_check(cfg) -> Check:
+    """(5.20)/(5.22) over Theorem 4's region (:func:`ricl.verify.region.theorem4`), the zones at rest."""
+    cfg = schema.parse(cfg, FIELDS)
+    reg = cfg["region"]
     gk = cfg["gains"]
     kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
     c = float(cfg["reference"]["speed"])
     v_r = (c, c * np.sqrt(2)) if reg["v_r"] is None else reg["v_r"]
     omega_r = (-c, c) if reg["omega_r"] is None else reg["omega_r"]
-    return region.theorem4(kg, r.rho["rho"], r.humans, reg["e"], reg["eta"], reg["x"], reg["y"], v_r, omega_r,
+    rho = kinematic.rho_condition(kg.L1, kg.L2, kg.L3)["rho"]
+    return region.theorem4(kg, rho, mobile.humans_of(cfg), reg["e"], reg["eta"], reg["x"], reg["y"], v_r, omega_r,
                            samples=int(reg["samples"]), searches=int(reg["searches"]), seed=int(cfg["seed"]))
 
 
@@ -200,7 +201,7 @@ CLAIMS = [
           "exact", _barrier, _assumption1, applies=_is_blf, strict=True),
     Claim("ch5.theorem4-region", "(5.11)-(5.22), Theorem 4", "V1' <= -rho V1 at every state of the region "
           "outside the zones (not only along the run)", "1e-9 rho on (V1' + rho V1) / V1 (sampled region + local "
-          "search)", _region, _static, applies=_is_blf),
+          "search)", lambda r: region_check(r.cfg), _static, applies=_is_blf),
     Claim("ch5.theorem4-bound", "(5.20), (5.22)", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound, _decays,
           applies=_is_blf),
     Claim("ch5.theorem4-attainable", "(5.20), (5.22)", "some command within the limits meets V1(t) <= V1(0) "
