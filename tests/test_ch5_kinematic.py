@@ -80,3 +80,20 @@ def test_a_failed_precondition_is_refused_before_the_run(scenario, sets, field):
         sc.run(sc.resolve(sets))
     assert exc.value.field == field
     assert main(["simulate", scenario, *[a for s in sets for a in ("--set", s)]]) == 2
+
+
+def test_theorem4_region_counterexample_breaks_the_bound_when_simulated():
+    """Theorem 4's worst state (robot and reference outside the zone), turned into a start with the zone moved
+    rigidly with the robot: the run from there violates V1(t) <= V1(0) e^(-rho t)."""
+    import shlex
+
+    from ricl.verify import scenarios
+
+    sc = scenarios.get("ch5-kobuki")
+    v = {x.id: x for x in sc.claims(sc.run(sc.resolve(["horizon=0.05"])))}["ch5.theorem4-region"]
+    assert v.verdict == "violated" and "ricl verify ch5-kobuki" in v.detail, v.detail
+    line = shlex.split(v.detail.split("with the robot): ")[1])
+    sets = line[4::2]
+    assert "horizon=0.05" in sets and any(s.startswith("humans=") for s in sets)
+    bound = {x.id: x for x in sc.claims(sc.run(sc.resolve(sets)))}["ch5.theorem4-bound"]
+    assert bound.verdict == "violated", bound.detail

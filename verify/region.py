@@ -341,7 +341,8 @@ def theorem4_inequality(kg: kinematic.SaturatedGains, rho: float, humans, eps: f
     """(5.20)/(5.22) at z = [e (3), eta (3), p (3), v_r, omega_r] (static zones, t = 0): the decay
     shortfall h = (V1' + rho V1)/(V1 + eps) <= 0 of the barrier Lyapunov function (5.11), differentiated
     along e' = F_e + G_e z_c (4.22), p' = H(theta) z_c and eta' of (5.12) with the law (5.12)-(5.17)
-    (perfect inner loop).  Returns (h, z, g, V1): g the barriers g_k(xi) of (5.9), > 0 in the region."""
+    (perfect inner loop).  Returns (h, z, g, V1): g the barriers g_k of (5.9) at the robot and at the
+    reference xi_r = xi + R(theta)' [e_x, e_y] (Assumption 1), all > 0 in the region."""
     from ricl.ocp.unicycle import H_matrix
 
     z = ca.SX.sym("z", 11)
@@ -355,7 +356,10 @@ def theorem4_inequality(kg: kinematic.SaturatedGains, rho: float, humans, eps: f
     V1 = kinematic.barrier_lyapunov_candidate(e, eta, gs)
     h = (ca.jtimes(V1, x, x_dot) + ca.jacobian(V1, t) + rho * V1) / (V1 + eps)
     h0, V10 = (ca.substitute(a, t, 0) for a in (h, V1))
-    return h0, z, ca.substitute(ca.vertcat(*gs), t, 0) if gs else None, V10
+    c, s_ = ca.cos(p[2]), ca.sin(p[2])
+    xi_r = p[0:2] + ca.vertcat(c * e[0] - s_ * e[1], s_ * e[0] + c * e[1])
+    inside = ca.vertcat(*gs, *[h.g(xi_r, t) for h in humans])
+    return h0, z, ca.substitute(inside, t, 0) if gs else None, V10
 
 
 def theorem4(kg: kinematic.SaturatedGains, rho: float, humans, e_half, eta_half: float, x_box, y_box, v_r,
@@ -368,4 +372,5 @@ def theorem4(kg: kinematic.SaturatedGains, rho: float, humans, e_half, eta_half:
     lo = np.concatenate([-ew, np.full(3, -hw), [x_box[0], y_box[0], -np.pi, v_r[0], omega_r[0]]])
     hi = np.concatenate([ew, np.full(3, hw), [x_box[1], y_box[1], np.pi, v_r[1], omega_r[1]]])
     res = search(h, z, THEOREM4_STATE, lo, hi, samples=samples, searches=searches, seed=seed, inside=gs)
-    return _decay_check(res, rho, ", outside every zone (V1 of (5.11))", ca.Function("V1", [z], [V1]), eps)
+    return _decay_check(res, rho, ", the robot and the reference outside every zone (V1 of (5.11), Assumption 1)",
+                        ca.Function("V1", [z], [V1]), eps)

@@ -16,6 +16,7 @@ import numpy as np
 
 from ricl.controllers import kinematic
 from ricl.ocp import validate
+from ricl.ocp.errors import InputError
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.ocp.unicycle import H_matrix, kanayama_error
 from ricl.verify import config, region, schema
@@ -169,8 +170,41 @@ def region_check(cfg) -> Check:
     v_r = (c, c * np.sqrt(2)) if reg["v_r"] is None else reg["v_r"]
     omega_r = (-c, c) if reg["omega_r"] is None else reg["omega_r"]
     rho = kinematic.rho_condition(kg.L1, kg.L2, kg.L3)["rho"]
-    return region.theorem4(kg, rho, mobile.humans_of(cfg), reg["e"], reg["eta"], reg["x"], reg["y"], v_r, omega_r,
+    check = region.theorem4(kg, rho, mobile.humans_of(cfg), reg["e"], reg["eta"], reg["x"], reg["y"], v_r, omega_r,
                            samples=int(reg["samples"]), searches=int(reg["searches"]), seed=int(cfg["seed"]))
+    if check.margin >= 0:
+        return check
+    return Check(check.margin, f"{check.detail}; {_counterexample_line(cfg, check.numbers)}", check.numbers)
+
+
+def _counterexample_line(cfg, numbers: dict) -> str:
+    """A ``ricl verify`` line from the worst state: the robot where the Kanayama error (4.21) to the
+    reference at t = 0 is the worst e, and every zone moved rigidly with it (translated and turned by the
+    heading difference, Q turned too), so that the barriers g_k and their gradients in the robot's frame are
+    the worst state's; or why no run of the scenario starts there (a precondition it refuses)."""
+    t = ca.SX.sym("t")
+    pr0 = np.asarray(ca.Function("p_r0", [t], [mobile.configured_reference(cfg, t)[0]])(0.0)).ravel()
+    e = np.array([numbers[f"at_e_{k}"] for k in ("x", "y", "theta")])
+    th = pr0[2] - e[2]
+    rot = lambda a: np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])  # noqa: E731
+    xy = pr0[:2] - rot(th) @ e[:2]
+    turn = rot(th - numbers["at_theta"])
+    worst_xy = np.array([numbers["at_x"], numbers["at_y"]])
+    humans = []
+    for h in cfg["humans"]:
+        Q = h["Q"] if np.ndim(h["Q"]) == 0 else (turn @ np.asarray(h["Q"], float) @ turn.T).tolist()
+        centre = xy + turn @ (np.asarray(h["center"], float) - worst_xy)
+        humans.append({**h, "center": [float(c) for c in centre], "Q": Q})
+    start = {"initial_pose": [float(xy[0]), float(xy[1]), float(th)],
+             "eta0": [float(numbers[f"at_eta_{i}"]) for i in (1, 2, 3)], "humans": humans}
+    try:
+        trial = schema.parse(config.merge(SCHEMA, {**schema.plain(cfg), **start}), FIELDS)
+        mobile.check_preconditions(trial, mobile.humans_of(trial), np.asarray(trial["initial_pose"], float),
+                                   float(trial["horizon"]), float(trial["dt"]))
+    except InputError as exc:
+        return f"no run of the scenario starts there ({exc.field}: {exc.message})"
+    return ("a run from there (the reference's own velocity at t = 0, the zones moved with the robot): "
+            + region.verify_line("ch5-kobuki", cfg, start))
 
 
 def _static(r: Ch5Run) -> str | None:
