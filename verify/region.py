@@ -258,17 +258,35 @@ def theorem2_inequality(kg: kinematic.SaturatedGains, rho: float, unit_slope: bo
 
 
 def theorem2(kg: kinematic.SaturatedGains, rho: float, e_half, eta_half: float, v_r, omega_r, *,
-             samples: int = 4096, searches: int = 8, seed: int = 0, unit_slope: bool = True) -> Check:
+             samples: int = 4096, searches: int = 8, seed: int = 0, unit_slope: bool = True,
+             shrink: bool = True) -> Check:
     """Theorem 2's inequality (4.33) over |e_i| <= e_half_i, |eta_i| <= eta_half, v_r and omega_r in
     their intervals; holds when (V1' + rho V1)/V1 <= 1e-9 rho everywhere searched (V1 floored at 1e-9 of
-    its value at the box's corner)."""
+    its value at the box's corner).  Where it fails (and ``shrink``), the largest scale of the error box
+    (e and eta together) with no violation found (:func:`shrunk`)."""
     ew, hw = np.asarray(e_half, float), float(eta_half)
     eps = _floor(ew, hw)
     h, z, V1 = theorem2_inequality(kg, rho, unit_slope, eps)
     lo = np.concatenate([-ew, np.full(3, -hw), [v_r[0], omega_r[0]]])
     hi = np.concatenate([ew, np.full(3, hw), [v_r[1], omega_r[1]]])
     res = search(h, z, THEOREM2_STATE, lo, hi, samples=samples, searches=searches, seed=seed)
-    return _decay_check(res, rho, "", ca.Function("V1", [z], [V1]), eps)
+    check = _decay_check(res, rho, "", ca.Function("V1", [z], [V1]), eps)
+    if not shrink:
+        return check
+    return shrunk(check, lambda f: theorem2(kg, rho, f * ew, f * hw, v_r, omega_r, samples=samples,
+                                            searches=min(searches, 2), seed=seed, unit_slope=unit_slope,
+                                            shrink=False), "the error box (e and eta)")
+
+
+def shrunk(check: Check, at, what: str, steps: int = 5) -> Check:
+    """``check`` with, where it fails, the largest fraction of ``what`` at which ``at(fraction)`` finds no
+    violation (:func:`largest`, ``steps`` bisections) in its detail and numbers (``largest_fraction``)."""
+    if check.margin >= 0:
+        return check
+    frac, _ = largest(at, steps)
+    text = (f"no violation found on {frac:.3g} of {what}" if frac > 0 else
+            f"a violation on every fraction of {what} down to 1/{2 ** steps}")
+    return Check(check.margin, f"{check.detail}; {text}", {**check.numbers, "largest_fraction": frac})
 
 
 def _floor(ew: np.ndarray, hw: float) -> float:
@@ -324,12 +342,8 @@ def theorem5(terms_at, names, lower, upper, radius: float, *, samples: int = 409
               f"where V3' + rho2 V3 - varsigma2 = {float(vals[0]):.4g} against rho2 V3 + varsigma2 = "
               f"{float(vals[1]):.4g}; {res.searched_text()}")
     numbers = {"worst": res.worst, "radius": radius, **{f"at_{k}": v for k, v in res.state.items()}}
-    if res.worst > 1e-9:
-        frac, _ = largest(lambda f: Check(1e-9 - at(f, min(searches, 2))[0].worst, ""), steps)
-        detail += (f"; no violation found up to a weight-error radius of {frac:.3g} of it ({frac * radius:.3g}; "
-                   f"{steps} bisection steps)")
-        numbers["largest_fraction"] = frac
-    return Check(1e-9 - res.worst, detail, numbers)
+    return shrunk(Check(1e-9 - res.worst, detail, numbers), lambda f: Check(1e-9 - at(f, min(searches, 2))[0].worst,
+                  ""), f"the weight-error radius {radius:.4g}", steps)
 
 
 # -- Theorem 4 ---------------------------------------------------------------------------------
@@ -363,14 +377,20 @@ def theorem4_inequality(kg: kinematic.SaturatedGains, rho: float, humans, eps: f
 
 
 def theorem4(kg: kinematic.SaturatedGains, rho: float, humans, e_half, eta_half: float, x_box, y_box, v_r,
-             omega_r, *, samples: int = 4096, searches: int = 8, seed: int = 0) -> Check:
+             omega_r, *, samples: int = 4096, searches: int = 8, seed: int = 0, shrink: bool = True) -> Check:
     """Theorem 4's inequality over |e_i| <= e_half_i, |eta_i| <= eta_half, the position box outside
-    every zone, any heading, v_r and omega_r in their intervals (tolerance as :func:`theorem2`)."""
+    every zone, any heading, v_r and omega_r in their intervals (tolerance and ``shrink`` as
+    :func:`theorem2`)."""
     ew, hw = np.asarray(e_half, float), float(eta_half)
     eps = _floor(ew, hw)
     h, z, gs, V1 = theorem4_inequality(kg, rho, humans, eps)
     lo = np.concatenate([-ew, np.full(3, -hw), [x_box[0], y_box[0], -np.pi, v_r[0], omega_r[0]]])
     hi = np.concatenate([ew, np.full(3, hw), [x_box[1], y_box[1], np.pi, v_r[1], omega_r[1]]])
     res = search(h, z, THEOREM4_STATE, lo, hi, samples=samples, searches=searches, seed=seed, inside=gs)
-    return _decay_check(res, rho, ", the robot and the reference outside every zone (V1 of (5.11), Assumption 1)",
-                        ca.Function("V1", [z], [V1]), eps)
+    check = _decay_check(res, rho, ", the robot and the reference outside every zone (V1 of (5.11), Assumption 1)",
+                         ca.Function("V1", [z], [V1]), eps)
+    if not shrink:
+        return check
+    return shrunk(check, lambda f: theorem4(kg, rho, humans, f * ew, f * hw, x_box, y_box, v_r, omega_r,
+                                            samples=samples, searches=min(searches, 2), seed=seed, shrink=False),
+                  "the error box (e and eta)")
