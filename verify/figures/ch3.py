@@ -117,7 +117,34 @@ def cost(r):
     return fig
 
 
-FIGURES = {"actual": actual, "reference": reference, "force": force, "cost": cost}
+def theorem1_region(r, n: int = 81):
+    """W'/W of Theorem 1 ((3.36), (3.42)) over the joint-rate slice q'_1-q'_2 of its region, at the start q0,
+    x_l = 0, x_r = 0 and the trials' initial weight error Psi_hat(0) - Psi: negative everywhere where W decays
+    (W' = -z'Kz), red where W' > 0; the first trial's (q'_1, q'_2) drawn on it (its q moves off the slice)."""
+    from ricl.verify.figures.plotting import slice_values
+
+    st, reg = r.trial.setup, r.cfg["region"]
+    W_dot, z, W, _ = r.trial.theorem1_terms()
+    base = np.zeros(13)
+    base[0:2], base[6:11] = st.q0, r.trial.s0[6:11] - st.arm.psi
+    q = np.linspace(-reg["qd"], reg["qd"], n)
+    X, Y, H = slice_values(W_dot / (W + 1e-12), z, base, 2, 3, q, q)
+    fig, ax = plt.subplots(figsize=(6.0, 4.8))
+    cs = ax.contourf(X, Y, H, levels=20, cmap="Greens_r")
+    fig.colorbar(cs, ax=ax, label="W' / W [1/s]")
+    if np.any(H > 0):
+        ax.contourf(X, Y, H, levels=[0, np.inf], colors=["#f4c7c3"])
+    tr = r.traces[min(r.traces)]
+    ax.plot(tr.x[:, 2], tr.x[:, 3], color="k", lw=1.0, label="first trial (q'_1, q'_2)")
+    ax.set_xlabel("q'_1 [rad/s]")
+    ax.set_ylabel("q'_2 [rad/s]")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+FIGURES = {"actual": actual, "reference": reference, "force": force, "cost": cost,
+           "theorem1_region": theorem1_region}
 
 
 def trend_paths(r):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ricl.verify.figures.plotting import axes, finish, limits
+from ricl.verify.figures.plotting import axes, finish, limits, region_slice
 
 
 def trajectory(r):
@@ -70,15 +70,10 @@ def theorem2_region(r, n: int = 161):
     ref = sine_reference(t, float(cfg["reference"]["speed"]), float(cfg["reference"]["phase"]))[1]
     zr = np.asarray(ca.Function("z_r", [t], [ref])(0.0)).ravel()
     ew = np.asarray(cfg["region"]["e"], float)
-    ex, ey = np.meshgrid(np.linspace(-ew[0], ew[0], n), np.linspace(-ew[1], ew[1], n))
-    Z = np.zeros((8, n * n))
-    Z[0], Z[1], Z[6], Z[7] = ex.ravel(), ey.ravel(), zr[0], zr[1]
-    H = np.asarray(ca.Function("h", [z], [h]).map(n * n)(Z)).reshape(n, n)
-    ax.contourf(ex, ey, np.sign(H), levels=[-1.5, 0, 1.5], colors=["#d8ecd8", "#f4c7c3"])
-    ax.contour(ex, ey, H, levels=[0], colors="k", linewidths=0.8)
+    region_slice(ax, h, z, [0, 0, 0, 0, 0, 0, zr[0], zr[1]], 0, 1, np.linspace(-ew[0], ew[0], n),
+                 np.linspace(-ew[1], ew[1], n), "V1' > -rho V1 (e_theta = 0, eta = 0)")
     e = r.trace.signals["e"]
     ax.plot(e[:, 0], e[:, 1], label="run (e_x, e_y)")
-    ax.plot([], [], "s", color="#f4c7c3", label="V1' > -rho V1 (e_theta = 0, eta = 0)")
     return finish(fig, ax, "e_x [m]", "e_y [m]", equal=True)
 
 

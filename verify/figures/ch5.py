@@ -6,7 +6,7 @@ import numpy as np
 from matplotlib.patches import Ellipse
 
 from ricl.verify.figures.ch4 import tracking_error, velocities
-from ricl.verify.figures.plotting import axes, finish
+from ricl.verify.figures.plotting import axes, finish, region_slice
 
 
 def paths(r, label: str | None = None):
@@ -23,7 +23,47 @@ def paths(r, label: str | None = None):
     return finish(fig, ax, "x [m]", "y [m]", equal=True)
 
 
-KINEMATIC_FIGURES = {"paths": paths, "velocities": velocities}
+def _zones(ax, humans):
+    for h in humans:
+        w, v = np.linalg.eigh(h.Q)
+        ang = np.degrees(np.arctan2(v[1, 0], v[0, 0]))
+        ax.add_patch(Ellipse(h.center, 2 * h.radius / np.sqrt(w[0]), 2 * h.radius / np.sqrt(w[1]), angle=ang,
+                             fill=False, color="c"))
+
+
+def theorem4_region(r, n: int = 121):
+    """The sign of (5.20) over the robot's x-y slice of Theorem 4's region, at the run's own Kanayama error,
+    eta and heading at t = 0 and the reference's z_r(0) (the zones at rest): red where V1' > -rho V1 (or the
+    robot or the reference lies in a zone); the run's path drawn on it."""
+    import casadi as ca
+
+    from ricl.controllers import kinematic
+    from ricl.verify import region
+    from ricl.verify.scenarios import mobile
+
+    cfg, tr = r.cfg, r.trace
+    fig, ax = axes((6.4, 4.4))
+    if cfg["controller"] != "blf" or not r.rho["rho"] > 0 or any(np.any(h.velocity) for h in r.humans):
+        ax.text(0.5, 0.5, "Theorem 4's region check needs the barrier-Lyapunov law with rho > 0\nand zones at rest",
+                ha="center", va="center", transform=ax.transAxes)
+        return finish(fig, ax, "x [m]", "y [m]", legend=False)
+    gk = cfg["gains"]
+    kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
+    h, z, gs, _ = region.theorem4_inequality(kg, r.rho["rho"], r.humans, 1e-12)
+    if gs is not None:   # outside the region (a zone): drawn as failing
+        h = ca.if_else(ca.mmin(gs) > 0, h, 1.0)
+    t = ca.SX.sym("t")
+    zr = np.asarray(ca.Function("z_r", [t], [mobile.configured_reference(cfg, t)[1]])(0.0)).ravel()
+    base = np.r_[tr.signals["e"][0], tr.signals["eta"][0], 0.0, 0.0, tr.x[0, 2], zr]
+    reg = cfg["region"]
+    region_slice(ax, h, z, base, 6, 7, np.linspace(*reg["x"], n), np.linspace(*reg["y"], n),
+                 "V1' > -rho V1, or in a zone (e, eta, theta of t = 0)")
+    _zones(ax, r.humans)
+    ax.plot(tr.x[:, 0], tr.x[:, 1], label="run")
+    return finish(fig, ax, "x [m]", "y [m]", equal=True)
+
+
+KINEMATIC_FIGURES = {"paths": paths, "velocities": velocities, "theorem4_region": theorem4_region}
 
 
 def weights(r):
@@ -44,5 +84,24 @@ def dynamic_paths(r):
     return paths(r)
 
 
+def theorem5_region(r, n: int = 101):
+    """The sign of (5.57) over the v-omega slice of Theorem 5's region (inside the barrier |z_i| < k_a,i) at
+    the initial pose, z_c = 0, z_c' = 0 and the weight error W_hat(0) - W* of the run (alpha_1 = 1): red where
+    V3' > -rho2 V3 + varsigma2; the run's (v, omega) drawn on it."""
+    from ricl.verify.scenarios.ch5_dynamic import theorem5_setup, theorem5_terms
+
+    cfg, tr = r.cfg, r.trace
+    st = theorem5_setup(cfg)
+    h, z, _ = theorem5_terms(cfg, st["W_M"], st["W_P"], st["D"] * st["radius"])
+    base = np.zeros(z.numel())
+    base[0:3], base[9] = tr.x[0, 0:3], 1.0
+    k = float(cfg["region"]["z"]) * np.asarray(cfg["k_a"], float)
+    fig, ax = axes((6.0, 4.6))
+    region_slice(ax, h, z, base, 3, 4, np.linspace(-k[0], k[0], n), np.linspace(-k[1], k[1], n),
+                 "V3' > -rho2 V3 + varsigma2 (W~ = W~(0), z_c = 0)")
+    ax.plot(tr.x[:, 3], tr.x[:, 4], label="run (v, omega)")
+    return finish(fig, ax, "v [m/s]", "omega [rad/s]")
+
+
 DYNAMIC_FIGURES = {"paths": dynamic_paths, "tracking": tracking_error, "weights": weights,
-                   "velocities": actual_velocities}
+                   "velocities": actual_velocities, "theorem5_region": theorem5_region}

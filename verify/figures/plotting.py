@@ -34,3 +34,29 @@ def limits(ax, limits_and_styles):
     for k, ls in limits_and_styles:
         ax.axhline(k, color="tab:green", ls=ls, lw=0.8)
         ax.axhline(-k, color="tab:green", ls=ls, lw=0.8)
+
+
+def slice_values(h, z, base, i: int, j: int, xs, ys):
+    """``h(z)`` (a CasADi expression) over the slice where z_i, z_j run over ``xs``, ``ys`` and the other
+    coordinates are ``base``: (X, Y, H), H of shape (len(ys), len(xs)), non-finite values as +inf."""
+    import casadi as ca
+    import numpy as np
+
+    X, Y = np.meshgrid(xs, ys)
+    Z = np.repeat(np.asarray(base, float)[:, None], X.size, axis=1)
+    Z[i], Z[j] = X.ravel(), Y.ravel()
+    H = np.asarray(ca.Function("h", [z], [h]).map(X.size)(Z)).reshape(X.shape)
+    return X, Y, np.where(np.isfinite(H), H, np.inf)
+
+
+def region_slice(ax, h, z, base, i: int, j: int, xs, ys, label: str):
+    """The sign of the region inequality ``h(z)`` (> 0: violated) over a slice (:func:`slice_values`): red
+    where it fails, the zero level drawn, ``label`` naming the red region in the legend.  Returns H."""
+    import numpy as np
+
+    X, Y, H = slice_values(h, z, base, i, j, xs, ys)
+    ax.contourf(X, Y, np.sign(H), levels=[-1.5, 0, 1.5], colors=["#d8ecd8", "#f4c7c3"])
+    if np.any(H > 0) and np.any(H <= 0):
+        ax.contour(X, Y, np.where(np.isfinite(H), H, 1e300), levels=[0], colors="k", linewidths=0.8)
+    ax.plot([], [], "s", color="#f4c7c3", label=label)
+    return H

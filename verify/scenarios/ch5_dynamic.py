@@ -328,13 +328,12 @@ def _V3_bound(r: Ch5DynRun) -> Check:
                   "max_W_M": float(tr.signals["norm_W_M"].max()), "max_W_P": float(tr.signals["norm_W_P"].max())})
 
 
-def region_check(cfg) -> Check:
-    """(5.57) over Theorem 5's region (:func:`ricl.verify.region.theorem5`): W* fitted on the region's
-    position-velocity samples, the weight error on a seeded slice of ``region.directions`` directions, the
-    first along the run's W_hat(0) - W* (:func:`initial_weights`)."""
+def theorem5_setup(cfg) -> dict:
+    """Theorem 5's region of ``cfg["region"]``: the box (lower, upper; alpha last), W* fitted on the box's
+    position-velocity samples (W_M, W_P and the worst fit errors), the slice's orthonormal directions D (6n x K;
+    the first along W_hat(0) - W*, :func:`initial_weights`) and its radius."""
     from scipy.stats import qmc
 
-    cfg = schema.parse(cfg, FIELDS)
     reg = cfg["region"]
     n, K = int(cfg["neural"]["nodes"]), int(reg["directions"])
     k_a, beta = np.asarray(cfg["k_a"], float), float(cfg["beta"])
@@ -347,13 +346,21 @@ def region_check(cfg) -> Check:
     rng = np.random.default_rng(int(cfg["seed"]))
     D = np.linalg.qr(np.column_stack([d0, rng.standard_normal((6 * n, K - 1))]))[0]
     D[:, 0] *= np.sign(D[:, 0] @ d0)
-    radius = float(reg["weights"]) * float(np.linalg.norm(d0))
-    c = region.theorem5(lambda rad: theorem5_terms(cfg, WM, WP, D * rad), THEOREM5_STATE +
-                        [f"alpha_{k + 1}" for k in range(K)], lo, hi, radius, samples=int(reg["samples"]),
+    return {"lower": lo, "upper": hi, "W_M": WM, "W_P": WP, "fit_M": errM, "fit_P": errP, "D": D,
+            "radius": float(reg["weights"]) * float(np.linalg.norm(d0)),
+            "names": THEOREM5_STATE + [f"alpha_{k + 1}" for k in range(K)]}
+
+
+def region_check(cfg) -> Check:
+    """(5.57) over Theorem 5's region (:func:`ricl.verify.region.theorem5`, :func:`theorem5_setup`)."""
+    cfg = schema.parse(cfg, FIELDS)
+    reg, st = cfg["region"], theorem5_setup(cfg)
+    c = region.theorem5(lambda rad: theorem5_terms(cfg, st["W_M"], st["W_P"], st["D"] * rad), st["names"],
+                        st["lower"], st["upper"], st["radius"], samples=int(reg["samples"]),
                         searches=int(reg["searches"]), seed=int(cfg["seed"]))
-    return Check(c.margin, f"{c.detail}; W* fitted on the region's samples (worst fit errors {errM:.2g} for "
-                 f"M_1^-1, {errP:.2g} for P, against s_M = {cfg['neural']['s_M']:g}, s_P = {cfg['neural']['s_P']:g})",
-                 {**c.numbers, "fit_M": errM, "fit_P": errP})
+    return Check(c.margin, f"{c.detail}; W* fitted on the region's samples (worst fit errors {st['fit_M']:.2g} for "
+                 f"M_1^-1, {st['fit_P']:.2g} for P, against s_M = {cfg['neural']['s_M']:g}, s_P = "
+                 f"{cfg['neural']['s_P']:g})", {**c.numbers, "fit_M": st["fit_M"], "fit_P": st["fit_P"]})
 
 
 CLAIMS.append(Claim("ch5.theorem5-region", "(5.51)-(5.57), Theorem 5", "V3' <= -rho2 V3 + varsigma2 at every state "
