@@ -1,0 +1,102 @@
+"""Theorem 5's region check on the neural loop of ``ch5-sim`` (:mod:`ricl.verify.scenarios.ch5_dynamic`):
+the ideal weights W* of (5.3) fitted by least squares, rho_2 and varsigma_2 of (5.58)-(5.59), and V3 of (5.51)
+differentiated along the loop's own vector field (used by the claim and by its figure)."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ricl.controllers import neural_dynamic
+from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle
+
+
+def gains(cfg) -> neural_dynamic.NeuralGains:
+    nn = cfg["neural"]
+    return neural_dynamic.NeuralGains.make(nn["L_ez"], nn["c"], nn["Gamma"], nn["Lambda"], nn["gamma"], nn["beta"],
+                                           nn["s_M"], nn["s_P"], nn["mu"], nn["nodes"], nn["low"], nn["high"],
+                                           cfg["seed"], nn["floor"])
+
+
+def initial_weights(cfg, n: int) -> np.ndarray:
+    """W_hat(0) = [vec(W_M'), vec(W_P')] (6 n), uniform on [0, init_scale], drawn from the run's seed."""
+    return float(cfg["neural"]["init_scale"]) * np.random.default_rng(int(cfg["seed"])).random(6 * n)
+
+
+def fitted_weights(cfg, p: np.ndarray, z: np.ndarray):
+    """W* of (5.3) for (5.38): least-squares fits of M_1^{-1}(p) and P(p, z) (5.37) with the controller's RBF layers on
+    the states ``p`` (N, 3), ``z`` (N, 2); returns (W*_M (4, n), W*_P (2, n), worst fit errors)."""
+    g = gains(cfg)
+    robot = Unicycle(RobotParameters(**cfg["robot"]))
+    N = p.shape[0]
+    M1, C1, G1, F1, _, _ = (np.asarray(v) for v in robot.reduced.map(N)(p.T, z.T))
+    M1, C1 = (a.reshape(2, N, 2).transpose(1, 0, 2) for a in (M1, C1))
+    Mi = np.linalg.inv(M1)
+    Minv = Mi.reshape(N, 4)
+    P = -np.einsum("nij,nj->ni", Mi, np.einsum("nij,nj->ni", C1, z) + G1.T + F1.T)
+    PhiM = g.layer_M.phi(p)
+    PhiP = g.layer_P.phi(np.hstack([p, z]))
+    WM = np.linalg.lstsq(PhiM, Minv, rcond=None)[0].T
+    WP = np.linalg.lstsq(PhiP, P, rcond=None)[0].T
+    return WM, WP, float(np.abs(PhiM @ WM.T - Minv).max()), float(np.abs(PhiP @ WP.T - P).max())
+
+
+def rho2_varsigma2(nn: dict, WM: np.ndarray, WP: np.ndarray) -> tuple[float, float]:
+    """rho_2 of (5.58) and varsigma_2 of (5.59) for the scalar gains of ``nn`` and the weights W*."""
+    L = np.broadcast_to(np.asarray(nn["L_ez"], float), (2,))
+    rho2 = min(2 * L.min(), nn["beta"] * nn["Lambda"], nn["gamma"] * nn["Gamma"])
+    return float(rho2), float(0.5 * nn["gamma"] * np.sum(WM**2) + 0.5 * nn["beta"] * np.sum(WP**2))
+
+
+#: the names of Theorem 5's region variables before the weight-error coordinates alpha_k
+THEOREM5_STATE = ["x", "y", "theta", "v", "omega", "v_c", "omega_c", "a_v", "a_omega"]
+
+
+def theorem5_terms(cfg, WM: np.ndarray, WP: np.ndarray, D: np.ndarray):
+    """(5.57) at z = [p (3), z (2), z_c (2), z_c' (2), alpha (K)]: V3 of (5.51) differentiated along the
+    neural loop's own vector field (the robot (4.9) under (5.40), (5.47), the weights under (5.52), z_c moving
+    with z_c'), with the weights W_hat = W* + D alpha (``D``: 6n x K, in the state's order vec(W_M'), vec(W_P')).
+    Returns (V3' + rho2 V3 - varsigma2, z, rho2 V3 + varsigma2): (5.57) says the first is <= 0."""
+    g, nn = gains(cfg), cfg["neural"]
+    n, K = g.layer_M.n, D.shape[1]
+    k_a = np.asarray(cfg["k_a"], float)
+    robot = Unicycle(RobotParameters(**cfg["robot"]))
+    z = ca.SX.sym("z", 9 + K)
+    p, v, z_c, zc_dot, alpha = z[0:3], z[3:5], z[5:7], z[7:9], z[9:]
+    W = ca.SX.sym("W", 6 * n)
+    W_M, W_P = ca.reshape(W[:4 * n], n, 4).T, ca.reshape(W[4 * n:], n, 2).T
+    tau, WM_dot, WP_dot, _, V2 = neural_dynamic.law(g, k_a, p, v, z_c, zc_dot, W_M, W_P)
+    M1, C1, G1, F1, _, _ = robot.reduced(p, v)
+    v_dot = ca.solve(M1, tau - ca.mtimes(C1, v) - G1 - F1)
+    W_star = np.concatenate([WM.T.ravel(order="F"), WP.T.ravel(order="F")])
+    dW = W - ca.DM(W_star)
+    V3 = V2 + 0.5 * ca.sumsqr(dW[4 * n:]) / nn["Lambda"] + 0.5 * ca.sumsqr(dW[:4 * n]) / nn["Gamma"]
+    x, x_dot = ca.vertcat(p, v, z_c, W), ca.vertcat(ca.mtimes(H_matrix(p[2]), v), v_dot, zc_dot,
+                                                  ca.vec(WM_dot.T), ca.vec(WP_dot.T))
+    rho2, sig2 = rho2_varsigma2(nn, WM, WP)
+    h, scale = ca.substitute([ca.jtimes(V3, x, x_dot) + rho2 * V3 - sig2, rho2 * V3 + sig2], [W],
+                             [ca.DM(W_star) + ca.mtimes(ca.DM(D), alpha)])
+    return h, z, scale
+
+
+def theorem5_setup(cfg) -> dict:
+    """Theorem 5's region of ``cfg["region"]``: the box (lower, upper; alpha last), W* fitted on the box's
+    position-velocity samples (W_M, W_P and the worst fit errors), the slice's orthonormal directions D (6n x K;
+    the first along W_hat(0) - W*, :func:`initial_weights`) and its radius."""
+    from scipy.stats import qmc
+
+    reg = cfg["region"]
+    n, K = int(cfg["neural"]["nodes"]), int(reg["directions"])
+    k_a, beta = np.asarray(cfg["k_a"], float), float(cfg["beta"])
+    zw, aw = float(reg["z"]) * k_a, np.asarray(reg["zc_dot"], float)
+    lo = np.r_[reg["x"][0], reg["y"][0], -np.pi, -zw, -beta * k_a, -aw, [-1 / np.sqrt(K)] * K]
+    hi = np.r_[reg["x"][1], reg["y"][1], np.pi, zw, beta * k_a, aw, [1 / np.sqrt(K)] * K]
+    X = lo[:5] + qmc.Sobol(5, scramble=True, seed=int(cfg["seed"])).random(int(reg["samples"])) * (hi[:5] - lo[:5])
+    WM, WP, errM, errP = fitted_weights(cfg, X[:, :3], X[:, 3:5])
+    d0 = initial_weights(cfg, n) - np.concatenate([WM.ravel(), WP.ravel()])
+    rng = np.random.default_rng(int(cfg["seed"]))
+    D = np.linalg.qr(np.column_stack([d0, rng.standard_normal((6 * n, K - 1))]))[0]
+    D[:, 0] *= np.sign(D[:, 0] @ d0)
+    return {"lower": lo, "upper": hi, "W_M": WM, "W_P": WP, "fit_M": errM, "fit_P": errP, "D": D,
+            "radius": float(reg["weights"]) * float(np.linalg.norm(d0)),
+            "names": THEOREM5_STATE + [f"alpha_{k + 1}" for k in range(K)]}
