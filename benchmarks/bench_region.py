@@ -45,7 +45,7 @@ def main() -> dict:
     sc = scenarios.get("ch3-ke110")
     r = sc.run(sc.resolve(["compare=[]", "trials=2", "ground_truth.grid=2"]))
     lo, hi = region.theorem1_box(r.cfg["region"], r.trial.setup.q0, r.trial.setup.arm.psi)
-    W_dot, z, W, _ = r.trial.theorem1_terms()
+    W_dot, z, W, _, _ = r.trial.theorem1_terms()
     out["theorem1_check_s"] = _median(lambda: region.theorem1(r.trial.theorem1_terms(), lo, hi))
     out["theorem1_samples_per_s"] = _rate(W_dot / (W + 1e-12), z, lo, hi)
     # Theorem 2 (ch4-tracking) and Theorem 3 (its dynamic loop)
@@ -71,7 +71,7 @@ def main() -> dict:
     st = neural_region.theorem5_setup(cfgd)
     g, z, scale = neural_region.theorem5_terms(cfgd, st["W_M"], st["W_P"], st["D"] * st["radius"])
     out["theorem5_samples_per_s"] = _rate(g / scale, z, st["lower"], st["upper"])
-    print(json.dumps({k: round(v, 3) if k.endswith("_s") else round(v) for k, v in out.items()}, indent=2))
+    print(json.dumps({k: round(v) if k.endswith("per_s") else round(v, 3) for k, v in out.items()}, indent=2))
     return out
 
 

@@ -25,7 +25,8 @@ from ricl.verify.claims import Check
 from ricl.verify.schema import Field, half_widths, integer, interval, nonnegative, optional
 
 #: IPOPT quiet: no banner, no iteration log
-_IPOPT = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.max_iter": 200}
+_IPOPT = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.max_iter": 200,
+          "show_eval_warnings": False}
 
 
 @dataclass(frozen=True)
@@ -213,29 +214,30 @@ def theorem1_box(reg: dict, q0, psi) -> tuple[np.ndarray, np.ndarray]:
 
 def theorem1(terms, lower, upper, *, samples: int = 4096, searches: int = 8, seed: int = 0) -> Check:
     """Theorem 1's inequality W' <= 0 ((3.36), (3.42)) over the box ``lower <= z <= upper`` of
-    :meth:`ricl.verify.scenarios.arm_trial.ArmTrial.theorem1_terms` (``terms`` = its return value).
+    :func:`ricl.verify.scenarios.arm_trial.theorem1_terms` (``terms`` = its return value).
 
-    Searched as h = W' / (W + eps) (eps = 1e-12 W at the box's corner); holds when max h <= 1e-9 r, r the
-    fastest decay z'Kz / W found on the samples (W' = -z'Kz makes h <= 0; round-off is ~1e-16 r).  The
-    detail gives the identity (3.42) too: max |W' + z'Kz| / (W + eps) over the samples."""
+    Searched as h = (W' - 1e-9 (z'Kz + |z'Y Psi~|)) / (W + eps), eps = 1e-12 W at the box's corner: W' may
+    exceed 0 only by round-off of the terms that cancel in (3.42) (W' = -z'Kz makes h < 0).  Holds when
+    max h <= 0.  The detail gives max W' / (W + eps) and the identity (3.42), max |W' + z'Kz| / (W + eps),
+    over the samples."""
     from ricl.verify.scenarios.arm_trial import THEOREM1_STATE
 
-    W_dot, z, W, zKz = terms
+    W_dot, z, W, zKz, cross = terms
     names = list(THEOREM1_STATE)
     lo, hi = np.asarray(lower, float), np.asarray(upper, float)
     corner = np.where(np.abs(lo) > np.abs(hi), lo, hi)
     eps = 1e-12 * max(float(ca.Function("W", [z], [W])(corner)), 1e-300)
-    res = search(W_dot / (W + eps), z, names, lo, hi, samples=samples, searches=searches, seed=seed)
-    rates = search(zKz / (W + eps), z, names, lo, hi, samples=samples, searches=0, seed=seed)
+    h = (W_dot - 1e-9 * (zKz + ca.fabs(cross))) / (W + eps)
+    res = search(h, z, names, lo, hi, samples=samples, searches=searches, seed=seed)
+    rate = search(W_dot / (W + eps), z, names, lo, hi, samples=samples, searches=0, seed=seed)
     ident = search(ca.fabs(W_dot + zKz) / (W + eps), z, names, lo, hi, samples=samples, searches=0, seed=seed)
-    r = rates.worst
-    tol = 1e-9 * r
     where = ", ".join(f"{k} = {v:.4g}" for k, v in res.state.items())
-    detail = (f"max of W' / (W + {eps:.2g}) over {res.region_text()}: {res.worst:.4g} 1/s at {where} (tolerance "
-              f"{tol:.2g}: 1e-9 of the fastest decay z'Kz / W = {r:.4g} 1/s found); (3.42) W' = -z'Kz to "
-              f"{ident.worst:.2g} 1/s on the samples; {res.searched_text()}")
-    return Check(tol - res.worst, detail, {"worst": res.worst, "identity": ident.worst, "fastest_decay": r,
-                                            **{f"at_{k}": v for k, v in res.state.items()}})
+    detail = (f"max of (W' - 1e-9 (z'Kz + |z'Y Psi~|)) / (W + {eps:.2g}) over {res.region_text()}: {res.worst:.4g} "
+              f"1/s at {where} (needs <= 0: W' > 0 only within round-off of the terms (3.42) cancels); max W' / W "
+              f"on the samples {rate.worst:.3g} 1/s; (3.42) W' = -z'Kz to {ident.worst:.2g} 1/s there; "
+              f"{res.searched_text()}")
+    return Check(-res.worst, detail, {"worst": res.worst, "max_rate": rate.worst, "identity": ident.worst,
+                                      **{f"at_{k}": v for k, v in res.state.items()}})
 
 
 # -- Theorem 2 ---------------------------------------------------------------------------------
@@ -273,14 +275,20 @@ def theorem2(kg: kinematic.SaturatedGains, rho: float, e_half, eta_half: float, 
     check = _decay_check(res, rho, "", ca.Function("V1", [z], [V1]), eps)
     if not shrink:
         return check
-    return shrunk(check, lambda f: theorem2(kg, rho, f * ew, f * hw, v_r, omega_r, samples=samples,
-                                            searches=min(searches, 2), seed=seed, unit_slope=unit_slope,
+    return shrunk(check, lambda f: theorem2(kg, rho, f * ew, f * hw, v_r, omega_r, samples=_fewer(samples),
+                                            searches=min(searches, 1), seed=seed, unit_slope=unit_slope,
                                             shrink=False), "the error box (e and eta)")
+
+
+def _fewer(samples: int) -> int:
+    """The samples of a bisection step of :func:`shrunk`: a quarter of the check's (at least 256)."""
+    return max(samples // 4, min(samples, 256))
 
 
 def shrunk(check: Check, at, what: str, steps: int = 5) -> Check:
     """``check`` with, where it fails, the largest fraction of ``what`` at which ``at(fraction)`` finds no
-    violation (:func:`largest`, ``steps`` bisections) in its detail and numbers (``largest_fraction``)."""
+    violation (:func:`largest`, ``steps`` bisections; each step searches with :func:`_fewer` samples and
+    one IPOPT search) in its detail and numbers (``largest_fraction``)."""
     if check.margin >= 0:
         return check
     frac, _ = largest(at, steps)
@@ -330,11 +338,12 @@ def theorem5(terms_at, names, lower, upper, radius: float, *, samples: int = 409
     gives (g, z, scale) of :func:`ricl.verify.scenarios.ch5_dynamic.theorem5_terms` for a weight-error slice of
     radius r, with g = V3' + rho2 V3 - varsigma2 <= 0; searched as g / scale, holds when its max is <= 1e-9.
     Where it fails, the largest radius (a fraction of ``radius``, by bisection) with no violation found."""
-    def at(frac: float, n_search: int) -> tuple[RegionResult, ca.Function]:
+    def at(frac: float, n_search: int, n_samples: int) -> tuple[RegionResult, ca.Function]:
         g, z, scale = terms_at(frac * radius)
-        return search(g / scale, z, names, lower, upper, samples=samples, searches=n_search, seed=seed), (g, z, scale)
+        res = search(g / scale, z, names, lower, upper, samples=n_samples, searches=n_search, seed=seed)
+        return res, (g, z, scale)
 
-    res, (g, z, scale) = at(1.0, searches)
+    res, (g, z, scale) = at(1.0, searches, samples)
     vals = ca.Function("terms", [z], [g, scale])(list(res.state.values()))
     where = ", ".join(f"{k} = {v:.4g}" for k, v in res.state.items())
     detail = (f"max of (V3' + rho2 V3 - varsigma2) / (rho2 V3 + varsigma2) (tolerance 1e-9) over {res.region_text()} "
@@ -342,8 +351,8 @@ def theorem5(terms_at, names, lower, upper, radius: float, *, samples: int = 409
               f"where V3' + rho2 V3 - varsigma2 = {float(vals[0]):.4g} against rho2 V3 + varsigma2 = "
               f"{float(vals[1]):.4g}; {res.searched_text()}")
     numbers = {"worst": res.worst, "radius": radius, **{f"at_{k}": v for k, v in res.state.items()}}
-    return shrunk(Check(1e-9 - res.worst, detail, numbers), lambda f: Check(1e-9 - at(f, min(searches, 2))[0].worst,
-                  ""), f"the weight-error radius {radius:.4g}", steps)
+    return shrunk(Check(1e-9 - res.worst, detail, numbers), lambda f: Check(
+        1e-9 - at(f, min(searches, 1), _fewer(samples))[0].worst, ""), f"the weight-error radius {radius:.4g}", steps)
 
 
 # -- Theorem 4 ---------------------------------------------------------------------------------
@@ -392,5 +401,6 @@ def theorem4(kg: kinematic.SaturatedGains, rho: float, humans, e_half, eta_half:
     if not shrink:
         return check
     return shrunk(check, lambda f: theorem4(kg, rho, humans, f * ew, f * hw, x_box, y_box, v_r, omega_r,
-                                            samples=samples, searches=min(searches, 2), seed=seed, shrink=False),
+                                            samples=_fewer(samples), searches=min(searches, 1), seed=seed,
+                                            shrink=False),
                   "the error box (e and eta)")

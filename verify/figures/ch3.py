@@ -124,7 +124,7 @@ def theorem1_region(r, n: int = 81):
     from ricl.verify.figures.plotting import slice_values
 
     st, reg = r.trial.setup, r.cfg["region"]
-    W_dot, z, W, _ = r.trial.theorem1_terms()
+    W_dot, z, W, _, _ = r.trial.theorem1_terms()
     base = np.zeros(13)
     base[0:2], base[6:11] = st.q0, r.trial.s0[6:11] - st.arm.psi
     q = np.linspace(-reg["qd"], reg["qd"], n)

@@ -94,18 +94,21 @@ def theorem1_terms(arm: TwoLinkArm, gains: ImpedanceGains, force, x_home):
     """W' of Theorem 1 at z = [q (2), q' (2), x_l (2), Psi_hat - Psi (5), x_r (2)]: W of (3.36)
     differentiated along the trial's own vector field (the arm (3.3) under (3.26), (3.34)-(3.35), in the
     force ``force(x)`` at x = fk(q) - x_home), x_r held (W does not depend on it).
-    Returns (W', z, W, z'Kz)."""
+    Returns (W', z, W, z'Kz, z'Y Psi~): the last, the term (3.34)-(3.35) cancel in (3.42), sets the scale of
+    W''s round-off."""
     z = ca.SX.sym("z", 13)
     q, qd, x_l, psi_tilde, x_r = z[0:2], z[2:4], z[4:6], z[6:11], z[11:13]
     psi = ca.DM(arm.psi)
     J = arm.jacobian(q)
     x = arm.fk(q) - ca.DM(x_home)
     f = force(x)
-    xl_dot, psi_dot, u, e, _ = law(gains, arm.regressor, q, qd, x, ca.mtimes(J, qd), x_r, f, x_l, psi + psi_tilde)
+    xd = ca.mtimes(J, qd)
+    xl_dot, psi_dot, u, e, x_v = law(gains, arm.regressor, q, qd, x, xd, x_r, f, x_l, psi + psi_tilde)
+    Y = arm.regressor(-ca.mtimes(ca.DM(gains.Gamma), xd) + xl_dot, x_v, qd, q)
     qdd = arm.forward_dynamics(q, qd, ca.mtimes(J.T, u), f, psi)
     W = lyapunov(e, arm.cartesian_model(q, qd, psi)[0], psi_tilde, gains.Gamma_psi)
     W_dot = ca.jtimes(W, z[0:11], ca.vertcat(qd, qdd, xl_dot, psi_dot))
-    return W_dot, z, W, ca.mtimes([e.T, ca.DM(gains.K), e])
+    return W_dot, z, W, ca.mtimes([e.T, ca.DM(gains.K), e]), ca.mtimes([e.T, Y, psi_tilde])
 
 
 class ArmTrial:
