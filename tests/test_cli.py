@@ -383,3 +383,18 @@ def test_a_bad_parameter_is_refused_at_the_boundary(name, assignment, field, cap
     assert main(["simulate", name, "--set", assignment]) == 2
     err = capsys.readouterr().err
     assert err.startswith(f"ricl: error: {field}:") and err.count("\n") == 1, err
+
+
+@pytest.mark.parametrize("controller, extra, code", [
+    ("adaptive-impedance", "", 0),
+    ("robust-dynamic", "", 1),
+])
+def test_check_region_sets_the_exit_status(tmp_path, controller, extra, code):
+    """`ricl check --region`: the region condition is required, so a failing one exits 1; --json carries
+    the worst state by name, and stdout holds nothing but the JSON (IPOPT prints nothing)."""
+    f = tmp_path / "gains.toml"
+    f.write_text(f'controller = "{controller}"\n[region]\nsamples = 256\nsearches = 1\n{extra}')
+    r = ricl("check", str(f), "--region", "--json")
+    assert r.returncode == code, r.stderr
+    out = json.loads(r.stdout)
+    assert out["region"]["state"] and any(c["id"].startswith("region-") for c in out["conditions"])
