@@ -17,8 +17,13 @@ from ricl.verify.cli import main
 VARY = {"initial_pose.0": "uniform(-0.3, 0.3)", "humans.0.center.1": "uniform(-0.5, -0.1)"}
 
 
+#: the region checks at 256 samples and one search: the sweeps' mechanics are the subject here, not the
+#: region checks (tests/test_faults.py and docs/regions.md cover those at their defaults)
+QUICK_REGION = ("region.samples=256", "region.searches=1")
+
+
 def small(samples=6, seed=3):
-    return sweep.SweepSpec("ch5-kobuki", dict(VARY), samples, seed, ["horizon=3"])
+    return sweep.SweepSpec("ch5-kobuki", dict(VARY), samples, seed, ["horizon=3", *QUICK_REGION])
 
 
 @pytest.mark.parametrize("text, ok", [("uniform(0, 1)", True), ("normal(0, 0.1)", True), ("choice(0.3, [1, 2])", True),
@@ -62,9 +67,10 @@ def test_worst_case_command_reproduces_its_margin(capsys):
 
 def test_resume_after_a_kill_loses_and_repeats_nothing(tmp_path):
     out = tmp_path / "sweep.jsonl"
-    cmd = [sys.executable, "-m", "ricl", "sweep", "ch5-kobuki", "--samples", "16", "--seed", "3",
-           "--set", "horizon=3", "--out", str(out), "--json"] + sum((["--vary", f"{k}={v}"] for k, v in VARY.items()),
-                                                                   [])
+    sets = [a for q in ("horizon=3", *QUICK_REGION) for a in ("--set", q)]
+    varies = [a for k, v in VARY.items() for a in ("--vary", f"{k}={v}")]
+    cmd = [sys.executable, "-m", "ricl", "sweep", "ch5-kobuki", "--samples", "16", "--seed", "3", *sets,
+           "--out", str(out), "--json", *varies]
     p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     t0 = time.time()
     while time.time() - t0 < 60 and (not out.exists() or len(out.read_text().splitlines()) < 5):
@@ -73,7 +79,7 @@ def test_resume_after_a_kill_loses_and_repeats_nothing(tmp_path):
     p.wait()
     before = [json.loads(x)["index"] for x in out.read_text().splitlines()[1:] if x.strip().endswith("}")]
     assert 4 <= len(before) < 16
-    spec = sweep.SweepSpec("ch5-kobuki", dict(VARY), 16, 3, ["horizon=3"])
+    spec = sweep.SweepSpec("ch5-kobuki", dict(VARY), 16, 3, ["horizon=3", *QUICK_REGION])
     resumed = sweep.run(spec, out=out)
     idx = [json.loads(x)["index"] for x in out.read_text().splitlines()[1:] if x.strip()]
     assert sorted(idx) == list(range(16))                      # every sample once
@@ -93,7 +99,7 @@ def test_falsification_finds_the_chapter4_gains_that_fail_4_34():
     # (4.34) as printed needs L3^2 < L1 L2 (scalar gains); the search finds a violating set and
     # reports whether Theorem 2's bound fails on the trajectory there too
     spec = sweep.SweepSpec("ch4-tracking", {"gains.L1": "uniform(1, 40)", "gains.L2": "uniform(1, 40)",
-                                            "gains.L3": "uniform(1, 40)"}, 1, 0, ["horizon=1"])
+                                            "gains.L3": "uniform(1, 40)"}, 1, 0, ["horizon=1", *QUICK_REGION])
     out = sweep.falsify(spec, "ch4.gains-4.34", maxiter=2, popsize=4)
     p = out["params"]
     assert out["counterexample"] and p["gains.L3"] ** 2 >= p["gains.L1"] * p["gains.L2"]
