@@ -126,6 +126,15 @@ class InteractionProblem:
         return self.n
 
     @property
+    def noisy_states(self) -> int:
+        """The leading states a sensor measures with noise: the environment's (z is the robot's own)."""
+        return self.environment.state_size
+
+    def outputs(self, xi, f) -> dict:
+        """Signals of a run besides the force: the desired position x_d = V z (2.17)."""
+        return {"x_d": ca.mtimes(ca.DM(self.reference.V), xi[self.environment.state_size:])}
+
+    @property
     def state_names(self) -> list[str]:
         n, m = self.n, self.m
         names = [f"x{i}" for i in range(n)] + [f"z{j}" for j in range(m)]

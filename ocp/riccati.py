@@ -36,6 +36,11 @@ class CareSolution:
     eigenvalues: np.ndarray
     crosscheck: dict = field(default_factory=dict)
 
+    def __iter__(self):
+        """``K, S, E = solve_care(...)`` as ``control.lqr`` returns them: gain, Riccati solution, closed-loop
+        eigenvalues."""
+        return iter((self.K, self.P, self.eigenvalues))
+
 
 def check_problem(A, B, Q, R) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Shared validation: finite, conforming shapes, Q symmetric PSD, R symmetric PD."""
@@ -108,8 +113,13 @@ def riccati_residual(A, B, Q, R, P) -> float:
     return float(np.linalg.norm(res) / scale)
 
 
-def solve_care(A, B, Q, R, *, crosscheck: tuple[str, ...] = ("kleinman",)) -> CareSolution:
+def solve_care(*args, crosscheck: tuple[str, ...] = ("kleinman",)) -> CareSolution:
     """Solve (2.22) for the stabilising P; refuse problems without one.
+
+    Called as ``solve_care(A, B, Q, R)`` (numpy arrays) or, as ``control.lqr`` is,
+    ``solve_care(sys, Q, R)`` with a python-control ``StateSpace`` or ``TransferFunction`` (converted;
+    Q, R scalars stand for that multiple of I).  The result unpacks as ``K, S, E`` (gain, P, closed-loop
+    eigenvalues) and carries the residual and the cross-checks.
 
     Raises :class:`InputError` for bad shapes/weights, a non-stabilisable (A, B) or a
     non-detectable (Q, A); :class:`NumericalError` if the solvers disagree or the residual
@@ -117,6 +127,7 @@ def solve_care(A, B, Q, R, *, crosscheck: tuple[str, ...] = ("kleinman",)) -> Ca
     """
     from scipy.linalg import solve_continuous_are
 
+    A, B, Q, R = _arguments(args)
     A, B, Q, R = check_problem(A, B, Q, R)
     bad = uncontrollable_unstable_modes(A, B)
     if bad:
@@ -153,6 +164,21 @@ def solve_care(A, B, Q, R, *, crosscheck: tuple[str, ...] = ("kleinman",)) -> Ca
     if worst > 1e-8:
         raise NumericalError(f"CARE solution not trustworthy: residual/cross-check difference {worst:.3g}")
     return sol
+
+
+def _arguments(args: tuple) -> tuple:
+    """(A, B, Q, R) of ``solve_care``'s two call forms."""
+    from .lti import is_control_system, matrices, weight
+
+    if args and is_control_system(args[0]):
+        if len(args) != 3:
+            raise InputError("sys", f"solve_care(sys, Q, R) takes a system and two weights; got {len(args)} arguments")
+        A, B, _, _ = matrices(args[0])
+        return A, B, weight("Q", args[1], A.shape[0]), weight("R", args[2], B.shape[1])
+    if len(args) != 4:
+        raise InputError("A", f"solve_care(A, B, Q, R) takes four matrices (or a python-control system and Q, R); "
+                         f"got {len(args)} arguments")
+    return args
 
 
 def _independent_stabilising_gain(A, B, Q, R) -> np.ndarray:

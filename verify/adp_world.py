@@ -26,10 +26,14 @@ from ricl.controllers.exploration import exploration
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.interaction import InteractionProblem
+from ricl.ocp.lti import LinearPlant
 from ricl.ocp.simulate import Simulator, Trace
 
+#: what the world simulates: an interaction problem of chapter 2 or a user's LTI plant (the same interface)
+Problem = InteractionProblem | LinearPlant
 
-def explore_time(problem: InteractionProblem, settings: AdpSettings) -> float:
+
+def explore_time(problem: Problem, settings: AdpSettings) -> float:
     """Length of Step 1: ``settings.explore_time`` or the automatic default (see AdpSettings)."""
     if settings.explore_time is not None:
         return settings.explore_time
@@ -37,7 +41,7 @@ def explore_time(problem: InteractionProblem, settings: AdpSettings) -> float:
     return round(max(2.0, 2 * need * settings.interval), 12)
 
 
-def resolve_dt(problem: InteractionProblem, K0: np.ndarray, settings: AdpSettings) -> float:
+def resolve_dt(problem: Problem, K0: np.ndarray, settings: AdpSettings) -> float:
     """The world's RK4 step: ``settings.dt`` or an automatic one resolving the fastest mode."""
     if settings.dt is not None:
         return settings.dt
@@ -54,7 +58,7 @@ def resolve_dt(problem: InteractionProblem, K0: np.ndarray, settings: AdpSetting
     return settings.interval / np.ceil(per - 1e-9)
 
 
-def initial_gain(problem: InteractionProblem, settings: AdpSettings) -> np.ndarray:
+def initial_gain(problem: Problem, settings: AdpSettings) -> np.ndarray:
     """K0 of ``settings`` (validated), or the default unit damping/stiffness about x_d."""
     if settings.K0 is None:
         return problem.default_K0()
@@ -66,7 +70,7 @@ def state_size(p: int, q: int) -> int:
     return p + p * p + p * q + q + 1
 
 
-def loop_functions(problem: InteractionProblem) -> tuple[ca.Function, ca.Function]:
+def loop_functions(problem: Problem) -> tuple[ca.Function, ca.Function]:
     """ODE and named signals of the exploration/learned loop, from one set of expressions.
 
     ODE ``(t, s, w, p) -> sdot``.  State s = [xi, cum int xi_m (x) xi_m, cum int xi_m (x) f_m,
@@ -75,7 +79,7 @@ def loop_functions(problem: InteractionProblem) -> tuple[ca.Function, ca.Functio
     the noisy measurements the learner integrates.  Signals: the applied force f and x_d.
     """
     p, q = problem.p, problem.q
-    ne = problem.environment.state_size
+    ne = problem.noisy_states
     t = ca.SX.sym("t")
     s = ca.SX.sym("s", state_size(p, q))
     w = ca.SX.sym("w", ne + q)
@@ -86,16 +90,16 @@ def loop_functions(problem: InteractionProblem) -> tuple[ca.Function, ca.Functio
     xi_m = xi + ca.vertcat(w[:ne], ca.SX.zeros(p - ne))
     f_m = f + w[ne:]
     rhs = ca.vertcat(problem.ode(xi, f), measurement_integrands(xi_m, f_m), problem.running_cost(xi, f))
-    xd = ca.mtimes(ca.DM(problem.reference.V), s[ne:p])
+    extra = problem.outputs(xi, f)
     names = ["t", "s", "w", "p"]
     return (ca.Function("adp_loop", [t, s, w, par], [rhs], names, ["sdot"]),
-            ca.Function("adp_signals", [t, s, w, par], [f, xd], names, ["f", "x_d"]))
+            ca.Function("adp_signals", [t, s, w, par], [f, *extra.values()], names, ["f", *extra]))
 
 
 class Loop:
     """The interaction loop of one problem, compiled once and reused for every phase."""
 
-    def __init__(self, problem: InteractionProblem, dt: float = 1e-3):
+    def __init__(self, problem: Problem, dt: float = 1e-3):
         self.problem = problem
         p, q = problem.p, problem.q
         names = problem.state_names + [f"Ixx{i}" for i in range(p * p)] + \
@@ -117,7 +121,7 @@ class Loop:
         return trace
 
 
-def collect(problem: InteractionProblem, settings: AdpSettings, loop: Loop | None = None) -> AdpData:
+def collect(problem: Problem, settings: AdpSettings, loop: Loop | None = None) -> AdpData:
     """Step 1: run f = -K0 xi + nu for ``explore_time`` and measure (2.13).
 
     Refuses a K0 that does not stabilise the environment (the learner cannot tell; the
@@ -127,8 +131,9 @@ def collect(problem: InteractionProblem, settings: AdpSettings, loop: Loop | Non
     eig = problem.closed_loop_env_eigenvalues(K0)
     if eig.real.max() >= 0:
         which = "the default K0 (unit damping and stiffness about x_d)" if settings.K0 is None else "K0"
+        what = "plant" if isinstance(problem, LinearPlant) else "environment"
         raise InputError(
-            "adp.K0", f"{which} does not stabilise the environment: closed-loop eigenvalue(s) "
+            "adp.K0", f"{which} does not stabilise the {what}: closed-loop eigenvalue(s) "
             f"{np.round(eig[eig.real >= 0], 4).tolist()} have Re >= 0 (policy iteration from it "
             "converges to a wrong, non-stabilising Riccati solution); set adp.K0 to a stabilising gain",
         )
@@ -145,7 +150,7 @@ def collect(problem: InteractionProblem, settings: AdpSettings, loop: Loop | Non
         raise InputError("adp.explore_time", f"{T:g} s is {n_steps:.3g} steps of {how} = {dt:.3g} s; one run takes "
                          f"at most {validate.MAX_STEPS:.0e}")
     p, q = problem.p, problem.q
-    ne = problem.environment.state_size
+    ne = problem.noisy_states
     how = "adp.dt" if settings.dt is not None else "the automatic step resolving the fastest closed-loop mode"
     validate.trace_size("adp.explore_time", n_steps + 1, state_size(p, q) + 2 * (ne + q),
                         f" at dt = {dt:.3g} s ({how})")
@@ -157,7 +162,7 @@ def collect(problem: InteractionProblem, settings: AdpSettings, loop: Loop | Non
     return data_from_samples(xi_m, trace.x[:, p:p + p * p + p * q + q], per, q, settings, dt, trace)
 
 
-def adapt(problem: InteractionProblem, settings: AdpSettings) -> tuple[AdpData, AdpResult, Loop]:
+def adapt(problem: Problem, settings: AdpSettings) -> tuple[AdpData, AdpResult, Loop]:
     """Steps 1-3 on the simulated world: :func:`collect` then :func:`learn`.
 
     With the automatic dt, an ill-conditioned policy evaluation (cond(Theta) > 1e6) amplifies

@@ -30,10 +30,9 @@ def _fmt(a) -> str:
 
 # -- lqr / adp -----------------------------------------------------------------------------
 def _problem_cfg(args):
-    from ricl.verify import config, interaction_input
+    from ricl.verify import interaction_input
 
-    cfg = config.resolve(interaction_input.SCHEMA, args.file, args.set)
-    return cfg, interaction_input.problem(cfg)
+    return interaction_input.resolve(args.file, args.set)
 
 
 def cmd_lqr(args) -> int:
@@ -41,20 +40,28 @@ def cmd_lqr(args) -> int:
 
     cfg, pr = _problem_cfg(args)
     sol = solve_care(pr.A, pr.B, pr.Q, pr.R, crosscheck=("kleinman",) + (("control",) if args.control else ()))
+    if "system" in cfg:   # a user's LTI plant: no impedance to report
+        out = {"K": sol.K, "P": sol.P, "residual": sol.residual, "eigenvalues": list(sol.eigenvalues),
+               "crosscheck": sol.crosscheck, "state": pr.state_names, "A": pr.A, "B": pr.B, "Q": pr.Q, "R": pr.R}
+        _print(args, out, f"state x = [{', '.join(pr.state_names)}], u = -K x\n" + _lqr_text(sol))
+        return 0
     imp = pr.impedance(sol.K)
     damping = _fmt(imp.damping) if imp.damping is not None else "-"
     ff = _fmt(imp.feedforward) if imp.feedforward is not None else _fmt(imp.feedforward_z) + " (on z)"
     out = {"K": sol.K, "P": sol.P, "residual": sol.residual, "eigenvalues": list(sol.eigenvalues),
            "impedance": imp.as_dict(), "crosscheck": sol.crosscheck, "state": pr.state_names,
            "A": pr.A, "B": pr.B, "Q": pr.Q, "R": pr.R}
-    text = (f"state xi = [{', '.join(pr.state_names)}], f = -K xi\nK =\n{_fmt(sol.K)}\nP =\n{_fmt(sol.P)}\n"
-            f"Riccati residual (relative) = {sol.residual:.3e}; cross-checks: "
-            + ", ".join(f"{k} {v:.2e}" for k, v in sol.crosscheck.items())
-            + f"\nclosed-loop eigenvalues: {_fmt(sol.eigenvalues)}\n"
-            f"impedance (force on the environment): damping {damping}, stiffness {_fmt(imp.stiffness)}, "
+    text = (f"state xi = [{', '.join(pr.state_names)}], f = -K xi\n" + _lqr_text(sol) +
+            f"\nimpedance (force on the environment): damping {damping}, stiffness {_fmt(imp.stiffness)}, "
             f"feed-forward {ff}")
     _print(args, out, text)
     return 0
+
+
+def _lqr_text(sol) -> str:
+    return (f"K =\n{_fmt(sol.K)}\nP =\n{_fmt(sol.P)}\nRiccati residual (relative) = {sol.residual:.3e}; cross-checks: "
+            + ", ".join(f"{k} {v:.2e}" for k, v in sol.crosscheck.items())
+            + f"\nclosed-loop eigenvalues: {_fmt(sol.eigenvalues)}")
 
 
 def cmd_adp(args) -> int:
@@ -73,8 +80,9 @@ def cmd_adp(args) -> int:
            for it in res.iterations]
     err = float(np.linalg.norm(res.K - sol.K) / nK)
     out = {"K": res.K, "K_lqr": sol.K, "error": err, "converged": res.converged, "warnings": res.warnings,
-           "iterations": its, "impedance": pr.impedance(res.K).as_dict(),
-           "impedance_lqr": pr.impedance(sol.K).as_dict(), "rank": res.rank, "diagnostics": res.diagnostics,
+           "iterations": its, **({} if "system" in cfg else {"impedance": pr.impedance(res.K).as_dict(),
+                                                           "impedance_lqr": pr.impedance(sol.K).as_dict()}),
+           "rank": res.rank, "diagnostics": res.diagnostics,
            "dt": data.dt, "explore_time": adp_world.explore_time(pr, settings), "seed": settings.seed,
            "noise_std": settings.noise_std, "wall_time_s": time.perf_counter() - t0}
     lines = [f"{'k':>3} {'||K_k - K*||/||K*||':>22}"] + [f"{i['k']:>3} {i['error']:>22.3e}" for i in its]

@@ -326,23 +326,38 @@ def _reference(g: dict, state: dict) -> tuple[list, dict]:
 def _adp(g: dict, state: dict, tables: dict) -> tuple[list, dict]:
     from ricl.verify import config, interaction_input
 
-    missing = [k for k in ("environment", "reference", "weights") if k not in tables]
-    if missing:
-        raise InputError(missing[0], "impedance adaptation is checked on a nominal environment: give the "
-                         "[environment], [reference] and [weights] tables of `ricl adp`")
-    prob = interaction_input.problem(config.merge(interaction_input.SCHEMA, {k: tables[k] for k in (
-        "environment", "reference", "weights")}))
+    lti = "system" in tables
+    if lti:   # a user's LTI plant (`ricl adp`'s [system] and [weights] tables)
+        clash = sorted({"environment", "reference", "environment_range"} & set(tables))
+        if clash:
+            raise InputError(clash[0], "a [system] (your LTI plant) replaces [environment] and [reference]")
+        prob = interaction_input.system(config.merge({k: interaction_input.SYSTEM_SCHEMA[k] for k in (
+            "system", "weights")}, {k: tables[k] for k in ("system", "weights") if k in tables}))
+    else:
+        missing = [k for k in ("environment", "reference", "weights") if k not in tables]
+        if missing:
+            raise InputError(missing[0], "impedance adaptation is checked on a nominal environment: give the "
+                             "[environment], [reference] and [weights] tables of `ricl adp` (or a [system])")
+        prob = interaction_input.problem(config.merge(interaction_input.SCHEMA, {k: tables[k] for k in (
+            "environment", "reference", "weights")}))
     A, B = np.asarray(prob.A), np.asarray(prob.B)
     p, q = A.shape[0], B.shape[1]
-    K0 = np.atleast_2d(validate.numbers("gains.K0", g["K0"])) if g.get("K0") is not None else prob.default_K0()
+    if g.get("K0") is not None:
+        K0 = np.atleast_2d(validate.numbers("gains.K0", g["K0"]))
+    else:
+        with config.within("gains", ("K0",)):
+            try:
+                K0 = prob.default_K0()
+            except InputError as exc:   # the LTI plant's: A not Hurwitz
+                raise InputError("gains.K0", exc.message) from None
     if not np.isfinite(K0).all():
         raise InputError("gains.K0", f"entries must be finite; got {K0.tolist()}")
     if K0.shape != (q, p):
         raise InputError("gains.K0", f"must be {q}x{p} (inputs x states, f = -K0 xi); got {K0.shape}")
     lam = np.linalg.eigvals(A - B @ K0)
     conds = [_cond("K0-stabilising", "(2.8), Algorithm step 1", -float(lam.real.max()),
-                   f"max Re eig(A - B K0) = {lam.real.max():.4g} on the nominal environment (needs < 0; "
-                   f"{'given K0' if g.get('K0') is not None else 'default K0: unit damping and stiffness'})")]
+                   f"max Re eig(A - B K0) = {lam.real.max():.4g} on the nominal {'plant' if lti else 'environment'} "
+                   f"(needs < 0; {'given K0' if g.get('K0') is not None else _default_K0_text(lti)})")]
     if "environment_range" in tables:
         conds.append(_adp_range(tables, K0))
     need = p * (p + 1) // 2 + p * q
@@ -352,6 +367,10 @@ def _adp(g: dict, state: dict, tables: dict) -> tuple[list, dict]:
                        f"{have} intervals planned (explore_time / interval) for {need} unknowns (p(p+1)/2 + pq with "
                        f"p = {p}, q = {q}); the recorded data's rank is tested again by `ricl adp`"))
     return conds, {"closed_loop_eigenvalues": [[float(v.real), float(v.imag)] for v in lam]}
+
+
+def _default_K0_text(lti: bool) -> str:
+    return "default K0 = 0, A being Hurwitz" if lti else "default K0: unit damping and stiffness"
 
 
 def _adp_range(tables: dict, K0: np.ndarray, points: int = 5) -> Condition:
@@ -462,10 +481,12 @@ def check(doc: dict) -> dict:
     if name not in controllers.available():
         raise InputError("controller", f"unknown controller {name!r}; available: {', '.join(controllers.available())}")
     unknown_tables = set(doc) - {"controller", "gains", "state", "environment", "environment_range", "reference",
-                                 "weights", "region"}
+                                 "weights", "region", "system"}
     if unknown_tables:
         raise InputError(sorted(unknown_tables)[0], "unknown table; allowed: gains, state, environment, "
-                         "environment_range, reference, weights, region")
+                         "environment_range, reference, weights, region, system")
+    if "system" in doc and name != "impedance-adaptation":
+        raise InputError("system", f"an LTI plant is checked for impedance-adaptation (the ADP learner), not {name}")
     if "region" in doc and name not in REGIONS:
         raise InputError("region", f"region checks exist for {', '.join(REGIONS)}, not for {name}")
     reg = None

@@ -1,7 +1,9 @@
 """The input tables of ``ricl lqr`` / ``ricl adp`` and the chapter-2 scenarios.
 
-``[environment]`` kind, M, C, G (nested lists; a scalar is that multiple of I_n), x0, xdot0;
-``[reference]`` U, V, z0; ``[weights]`` Q1, Q2, R; ``[adp]`` the fields of
+An interaction problem of chapter 2: ``[environment]`` kind, M, C, G (nested lists; a scalar is that
+multiple of I_n), x0, xdot0; ``[reference]`` U, V, z0; ``[weights]`` Q1, Q2, R.  Or a user's own LTI
+plant (:class:`ricl.ocp.lti.LinearPlant`): ``[system]`` A, B, optional C, D, x0, with ``[weights]`` Q,
+R (a scalar is that multiple of I).  Either way ``[adp]`` has the fields of
 :class:`ricl.controllers.adp.AdpSettings`.
 """
 
@@ -13,6 +15,7 @@ from ricl.ocp import validate
 from ricl.ocp.environment import KINDS, Environment
 from ricl.ocp.errors import InputError
 from ricl.ocp.interaction import InteractionProblem, Weights
+from ricl.ocp.lti import LinearPlant
 from ricl.ocp.reference import Exosystem
 from ricl.verify.schema import Field
 
@@ -55,6 +58,53 @@ FIELDS = {
 }
 
 
+#: a user's LTI plant: the [system] and [weights] tables (the [adp] table as above)
+SYSTEM_SCHEMA = {"system": {"A": None, "B": None, "C": None, "D": None, "x0": None},
+                 "weights": {"Q": 1.0, "R": 1.0}, "adp": SCHEMA["adp"]}
+SYSTEM_FIELDS = {
+    "system.A": Field(None, "state matrix A of x' = A x + B u (nested lists, p x p)"),
+    "system.B": Field(None, "input matrix B (p x q)"),
+    "system.C": Field(None, "output matrix C of y = C x + D u (optional; r x p)"),
+    "system.D": Field(None, "feed-through D (optional, needs C; r x q)"),
+    "system.x0": Field(None, "initial state of the simulated exploration (default 0)"),
+    "weights.Q": Field(None, "state weight Q of the cost int x'Qx + u'Ru (p x p PSD; a scalar: that multiple of I)"),
+    "weights.R": Field(None, "input weight R (q x q PD; a scalar: that multiple of I)"),
+    **{k: f for k, f in FIELDS.items() if k.startswith("adp.")},
+}
+#: the most states a [system] may have (the CARE and the learner's least squares grow as p^3 and p^6)
+MAX_STATES = 50
+
+
+def resolve(file, sets) -> tuple[dict, InteractionProblem | LinearPlant]:
+    """The input of ``ricl lqr`` / ``ricl adp``: the file and ``--set`` overrides resolved against the
+    interaction schema, or against :data:`SYSTEM_SCHEMA` when they give a ``[system]`` table."""
+    from ricl.verify import config
+
+    doc = config.load(file) if file is not None else {}
+    lti = "system" in doc or any(s.strip().startswith("system.") for s in sets or [])
+    if lti:
+        clash = sorted({"environment", "reference"} & set(doc))
+        if clash:
+            raise InputError(clash[0], "a [system] (your LTI plant) replaces [environment] and [reference]; give one "
+                             "or the other")
+    cfg = config.resolve(SYSTEM_SCHEMA if lti else SCHEMA, file, sets)
+    return cfg, problem(cfg)
+
+
+def system(cfg: dict) -> LinearPlant:
+    """The :class:`LinearPlant` of resolved ``[system]`` and ``[weights]`` tables."""
+    sy, w = cfg["system"], cfg["weights"]
+    for key in ("A", "B"):
+        if sy[key] is None:
+            raise InputError(f"system.{key}", "missing: give the matrix as nested lists, e.g. A = [[0, 1], [-2, -3]]")
+    A = validate.numbers("system.A", sy["A"])
+    if A.ndim == 2 and A.shape[0] > MAX_STATES:
+        raise InputError("system.A", f"at most {MAX_STATES} states (a limit on the run's size); got {A.shape[0]}")
+    num = {k: None if v is None else validate.numbers(f"system.{k}", v) for k, v in sy.items()}
+    return LinearPlant(num["A"], num["B"], validate.numbers("weights.Q", w["Q"]), validate.numbers("weights.R", w["R"]),
+                       num["C"], num["D"], num["x0"])
+
+
 def _dim(value) -> int:
     a = np.atleast_2d(np.asarray(value, dtype=object))
     return a.shape[0]
@@ -67,8 +117,11 @@ def _expand(value, n: int, m: int | None = None):
     return value
 
 
-def problem(cfg: dict) -> InteractionProblem:
-    """Build the interaction problem of (2.16)-(2.19) or (2.25)-(2.27) from resolved tables."""
+def problem(cfg: dict) -> InteractionProblem | LinearPlant:
+    """Build the interaction problem of (2.16)-(2.19) or (2.25)-(2.27) from resolved tables (or, given a
+    ``[system]`` table, the user's :class:`LinearPlant`)."""
+    if "system" in cfg:
+        return system(cfg)
     def numeric(table):   # every entry a float array (None: absent), except the environment's kind
         return {k: v if k == "kind" or v is None else validate.numbers(f"{table}.{k}", v)
                 for k, v in cfg[table].items()}
