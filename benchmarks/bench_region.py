@@ -9,22 +9,16 @@ evaluated by one ``Function.map`` over 2^14 states).
 from __future__ import annotations
 
 import json
-import statistics
-import time
 
 import casadi as ca
 import numpy as np
+from bench_ch3 import median_time  # the sibling script's timer (benchmarks run from this folder)
 
 from ricl.verify import scenarios
 
 
 def _median(fn, repeats: int = 3) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+    return median_time(fn, repeats)
 
 
 def _rate(h, z, lower, upper, n: int = 2**14) -> float:

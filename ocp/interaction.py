@@ -55,8 +55,23 @@ class Impedance:
         }
 
 
+class BuiltProblem:
+    """The CasADi Functions a problem builds once into ``_built``: its dynamics ``ode`` ``(xi, f) -> xi'``
+    ((2.19)/(2.27), or A x + B u) and its ``running_cost`` ``(xi, f) -> l`` ((2.15)/(2.25), or x'Qx + u'Ru)."""
+
+    _built: dict
+
+    @property
+    def ode(self) -> ca.Function:
+        return self._built["ode"]
+
+    @property
+    def running_cost(self) -> ca.Function:
+        return self._built["cost"]
+
+
 @dataclass(frozen=True)
-class InteractionProblem:
+class InteractionProblem(BuiltProblem):
     """Environment + exosystem + weights, with A, B, Q, R derived symbolically.
 
     Parameters
@@ -172,16 +187,6 @@ class InteractionProblem:
         if np.abs(N).max() > 0:  # (2.15) has no cross term; a nonzero one means a modelling bug
             raise AssertionError("unexpected cross term in the interaction cost")
         return {"ode": ode, "cost": running_cost, "A": A, "B": B, "Q": 0.5 * (Q + Q.T), "R": 0.5 * (R + R.T)}
-
-    @property
-    def ode(self) -> ca.Function:
-        """CasADi Function ``(xi, f) -> xidot`` of (2.19)/(2.27)."""
-        return self._built["ode"]
-
-    @property
-    def running_cost(self) -> ca.Function:
-        """CasADi Function ``(xi, f) -> l``, the integrand of (2.15)/(2.25)."""
-        return self._built["cost"]
 
     @property
     def A(self) -> np.ndarray:

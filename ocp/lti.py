@@ -21,6 +21,7 @@ import numpy as np
 
 from . import validate
 from .errors import InputError
+from .interaction import BuiltProblem
 
 
 def is_control_system(obj) -> bool:
@@ -52,7 +53,7 @@ def weight(name: str, value, n: int) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class LinearPlant:
+class LinearPlant(BuiltProblem):
     """x' = A x + B u (y = C x + D u) with the cost weights Q (PSD, p x p) and R (PD, q x q).
 
     Parameters
@@ -122,16 +123,6 @@ class LinearPlant:
     @property
     def xi0(self) -> np.ndarray:
         return self.x0
-
-    @property
-    def ode(self) -> ca.Function:
-        """CasADi Function ``(x, u) -> x'``."""
-        return self._built["ode"]
-
-    @property
-    def running_cost(self) -> ca.Function:
-        """CasADi Function ``(x, u) -> x'Qx + u'Ru``."""
-        return self._built["cost"]
 
     def outputs(self, xi, u) -> dict:
         """Signals of a run besides the input: the output y = C x + D u when C is given."""
