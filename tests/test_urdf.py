@@ -1,0 +1,87 @@
+"""A serial arm from a URDF (ocp/urdf.py), against ricl's own 2-link model and an engine ricl did not write.
+
+The Table 3.1 URDF must reproduce ocp/arm.py's M, C, G, J and x to 1e-12; the 7-joint arm's M and bias
+C q' + G must agree with MuJoCo's (``mj_fullM``, ``qfrc_bias``, its own URDF importer) to 1e-10 relative,
+at random states; Properties 1-3 must hold on it."""
+
+import numpy as np
+import pytest
+
+from ricl.ocp.arm import TABLE_3_1, TwoLinkArm
+from ricl.ocp.errors import InputError
+from ricl.ocp.urdf import SerialArm, shipped
+
+STATES = [np.random.default_rng(k).uniform(-2.5, 2.5, 14) for k in range(10)]
+
+
+@pytest.fixture(scope="module")
+def seven():
+    return SerialArm(shipped("ricl_7dof"))
+
+
+@pytest.fixture(scope="module")
+def mujoco_seven():
+    mujoco = pytest.importorskip("mujoco")
+    m = mujoco.MjModel.from_xml_path(str(shipped("ricl_7dof")))
+    return mujoco, m, mujoco.MjData(m)
+
+
+@pytest.mark.parametrize("k", range(len(STATES)))
+def test_the_table_3_1_urdf_reproduces_ricls_2_link_model(k):
+    ua, arm = SerialArm(shipped("table_3_1"), g=(0.0, 0.0, 0.0)), TwoLinkArm(TABLE_3_1)
+    q, qd = STATES[k][:2], STATES[k][2:4]
+    for mine, theirs in zip(ua.joint_model(q, qd, ua.psi), arm.joint_model(q, qd, arm.psi), strict=True):
+        assert np.abs(np.array(mine) - np.array(theirs)).max() < 1e-12
+    assert np.abs(np.array(ua.jacobian(q))[:2] - np.array(arm.jacobian(q))).max() < 1e-12
+    assert np.abs(np.array(ua.fk(q)).ravel()[:2] - np.array(arm.fk(q)).ravel()).max() < 1e-12
+
+
+@pytest.mark.parametrize("k", range(len(STATES)))
+def test_the_7_joint_arm_agrees_with_mujoco(seven, mujoco_seven, k):
+    mujoco, m, d = mujoco_seven
+    q, qd = STATES[k][:7], STATES[k][7:]
+    d.qpos[:], d.qvel[:] = q, qd
+    d.qfrc_applied[:] = tau = np.linspace(-5.0, 5.0, 7)
+    mujoco.mj_forward(m, d)
+    M_mj = np.zeros((7, 7))
+    mujoco.mj_fullM(m, d, M_mj)
+    M, C, G = (np.array(v) for v in seven.joint_model(q, qd, seven.psi))
+    bias = C @ qd + G.ravel()
+    assert np.abs(M - M_mj).max() < 1e-10 * np.abs(M_mj).max()
+    assert np.abs(bias - d.qfrc_bias).max() < 1e-10 * np.abs(d.qfrc_bias).max()
+    qdd = np.array(seven.forward_dynamics(q, qd, tau, np.zeros(3), seven.psi)).ravel()
+    assert np.abs(qdd - d.qacc).max() < 1e-9 * np.abs(d.qacc).max()
+
+
+@pytest.mark.parametrize("k", range(len(STATES)))
+def test_properties_1_to_3_on_the_7_joint_arm(seven, k):
+    q, qd = STATES[k][:7], STATES[k][7:]
+    a, b = np.cos(STATES[k][:7]), np.sin(STATES[k][7:])
+    M, C, G = (np.array(v) for v in seven.joint_model(q, qd, seven.psi))
+    assert np.abs(M - M.T).max() < 1e-14 * np.abs(M).max() and np.linalg.eigvalsh(M).min() > 0     # Property 1
+    S = np.array(seven.mass_derivative(q, qd, seven.psi)) - 2 * C
+    assert np.abs(S + S.T).max() < 1e-12 * max(np.abs(C).max(), 1.0)                               # Property 2
+    Y = np.array(seven.regressor(a, b, qd, q))
+    assert Y.shape == (7, seven.psi.size)
+    assert np.abs(Y @ seven.psi - (M @ a + C @ b + G.ravel())).max() < 1e-12 * np.abs(M @ a).max()  # Property 3
+
+
+@pytest.mark.parametrize("text, field", [
+    ("<robot", "arm.urdf"),
+    ("<arm/>", "arm.urdf"),
+    ('<robot><link name="a"/><link name="b"/><joint name="j" type="floating"><parent link="a"/>'
+     '<child link="b"/></joint></robot>', "joint 'j'"),
+    ('<robot><link name="a"/><link name="b"><inertial><mass value="-1"/><inertia ixx="1" ixy="0" ixz="0" '
+     'iyy="1" iyz="0" izz="1"/></inertial></link><joint name="j" type="revolute"><parent link="a"/>'
+     '<child link="b"/></joint></robot>', "link 'b' inertial"),
+    ('<robot><link name="a"/><link name="b"/><joint name="j" type="revolute"><parent link="a"/>'
+     '<child link="b"/><axis xyz="0 0 x"/></joint></robot>', "axis"),
+])
+def test_a_bad_urdf_is_refused_by_name(text, field):
+    with pytest.raises(InputError, match=field):
+        SerialArm(text)
+
+
+def test_a_tip_off_the_chain_is_refused():
+    with pytest.raises(InputError, match="arm.tip"):
+        SerialArm(shipped("ricl_7dof"), tip="nowhere")
