@@ -55,6 +55,12 @@ def test_every_source_file_is_installed_under_ricl(installed, folder):
     assert not missing, missing
 
 
+def test_the_shipped_arm_descriptions_are_installed(installed):
+    have = set(installed)
+    missing = [p.name for p in (ROOT / "ocp" / "robots").glob("*.urdf") if f"ricl/ocp/robots/{p.name}" not in have]
+    assert not missing and (ROOT / "ocp" / "robots" / "ricl_7dof.urdf").exists(), missing
+
+
 def test_import_ricl_loads_nothing_heavy():
     code = ("import sys, ricl; heavy = [m for m in ('casadi', 'control', 'matplotlib', 'scipy') if m in sys.modules];"
             " print(','.join(heavy))")
