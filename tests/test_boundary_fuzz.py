@@ -110,3 +110,19 @@ def test_lqr_and_adp_never_show_a_traceback(command, data, tmp_path_factory, cap
     value = data.draw(VALUES, label="value")
     code = main([command, str(path), "--set", f"{key}={value}"])
     _assert_one_line(code, capsys.readouterr().err)
+
+
+@pytest.mark.parametrize("command", ["lqr", "adp"])
+@FUZZ
+@given(data=st.data())
+def test_lqr_and_adp_of_a_system_never_show_a_traceback(command, data, tmp_path_factory, capsys):
+    from test_lti import MOTOR_TOML
+
+    path = tmp_path_factory.mktemp("fuzz") / "plant.toml"
+    path.write_text(MOTOR_TOML + "[adp]\nexplore_time = 1.0\n")
+    keys = ["system.A", "system.B", "system.C", "system.D", "system.x0", "system.A.0", "weights.Q", "weights.R",
+            "adp.K0", "adp.interval", "adp.noise_std", "environment.G", "reference.U", "unknown"]
+    key = data.draw(st.sampled_from(keys), label="key")
+    value = data.draw(VALUES, label="value")
+    code = main([command, str(path), "--set", f"{key}={value}"])
+    _assert_one_line(code, capsys.readouterr().err)

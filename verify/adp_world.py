@@ -55,7 +55,7 @@ def resolve_dt(problem: Problem, K0: np.ndarray, settings: AdpSettings) -> float
         raise InputError("adp.dt", f"the automatic step resolving the fastest closed-loop mode (|lambda| = "
                          f"{fastest:.3g} 1/s) would be {dt_max:.3g} s, {per:.3g} steps per interval: the environment "
                          "is too stiff for a simulated exploration; set adp.dt or soften the environment")
-    return settings.interval / np.ceil(per - 1e-9)
+    return settings.interval / max(np.ceil(per - 1e-9), 1.0)   # at least one step per interval
 
 
 def initial_gain(problem: Problem, settings: AdpSettings) -> np.ndarray:
