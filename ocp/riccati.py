@@ -162,7 +162,11 @@ def solve_care(*args, crosscheck: tuple[str, ...] = ("kleinman",)) -> CareSoluti
         sol.crosscheck["control"] = float(np.linalg.norm(np.asarray(Pc) - P) / scale)
     worst = max([sol.residual, *sol.crosscheck.values()])
     if worst > 1e-8:
-        raise NumericalError(f"CARE solution not trustworthy: residual/cross-check difference {worst:.3g}")
+        lam = np.abs(np.linalg.eigvals(A))
+        span = float(lam.max() / max(lam[lam > 0].min(), 1e-300)) if np.any(lam > 0) else float("nan")
+        raise NumericalError(f"CARE solution not trustworthy: residual/cross-check difference {worst:.3g} (tolerance "
+                             f"1e-8); the problem is badly scaled: |eig(A)| spans a factor {span:.3g} and cond(P) = "
+                             f"{np.linalg.cond(P):.3g}; rescale its states or inputs (e.g. other units)")
     return sol
 
 

@@ -49,8 +49,9 @@ def parameters(r):
 
 def theorem2_region(r, n: int = 161):
     """The sign of (4.33) over the slice e_x-e_y of Theorem 2's region (e_theta = 0, eta = 0, the
-    reference's v_r and omega_r at t = 0): where V1' > -rho V1 the proof's inequality fails; the run's
-    (e_x, e_y) drawn on it."""
+    reference's v_r and omega_r at t = 0; Theorem 2 assumes a perfect inner loop, z = z_c): where
+    V1' > -rho V1 the proof's inequality fails.  The run's (e_x, e_y) is drawn on it, with the run's own
+    inner loop (the dynamic one on ch4-tracking) and its own e_theta and eta off the slice."""
     import casadi as ca
 
     from ricl.controllers import kinematic
