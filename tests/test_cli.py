@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -398,3 +399,16 @@ def test_check_region_sets_the_exit_status(tmp_path, controller, extra, code):
     assert r.returncode == code, r.stderr
     out = json.loads(r.stdout)
     assert out["region"]["state"] and any(c["id"].startswith("region-") for c in out["conditions"])
+
+
+@pytest.mark.parametrize("path", sorted(str(p) for p in Path("examples/gains").glob("*.toml")))
+def test_every_gain_file_with_region_gives_a_verdict_or_one_line(path, capsys):
+    """`ricl check FILE --region` on every shipped gain file: exit 0 or 1 with a region row, or 2 with one line
+    (a controller without a region check); never a traceback.  A gain file's humans give only some keys."""
+    code = main(["check", path, "--region", "--set", "region.samples=256", "--set", "region.searches=1"])
+    out, err = capsys.readouterr()
+    assert "Traceback" not in err and code in (0, 1, 2), err
+    if code == 2:
+        assert len(err.strip().splitlines()) == 1 and err.startswith("ricl: error: "), err
+    else:
+        assert "region-" in out

@@ -191,10 +191,12 @@ def _counterexample_line(cfg, numbers: dict) -> str:
     turn = rot(th - numbers["at_theta"])
     worst_xy = np.array([numbers["at_x"], numbers["at_y"]])
     humans = []
-    for h in cfg["humans"]:
-        Q = h["Q"] if np.ndim(h["Q"]) == 0 else (turn @ np.asarray(h["Q"], float) @ turn.T).tolist()
-        centre = xy + turn @ (np.asarray(h["center"], float) - worst_xy)
-        humans.append({**h, "center": [float(c) for c in centre], "Q": Q})
+    for h in mobile.humans_of(cfg):    # parsed: every key with its default (a gain file may give only some)
+        Q = turn @ h.Q @ turn.T
+        humans.append({"center": [float(c) for c in xy + turn @ (h.center - worst_xy)],
+                       "velocity": [float(v) for v in h.velocity],
+                       "Q": float(Q[0, 0]) if np.allclose(Q, Q[0, 0] * np.eye(2)) else Q.tolist(),
+                       "radius": h.radius, "enter_radius": h.enter_radius})
     start = {"initial_pose": [float(xy[0]), float(xy[1]), float(th)],
              "eta0": [float(numbers[f"at_eta_{i}"]) for i in (1, 2, 3)], "humans": humans}
     try:
