@@ -296,6 +296,8 @@ def test_region_checks_of_each_controller(controller, gains, region, condition, 
     ("blf-kinematic", {"x": [1.0, 0.0]}, "region.x"),
     ("adaptive-impedance", {"samples": 100}, "region.samples"),
     ("neural-dynamic", {"colour": 1}, "region.colour"),
+    ("saturated-kinematic", {"eta": 1e12}, "region.eta"),          # so wide that the states near 0 go unsampled
+    ("adaptive-impedance", {"qd": 1000.0}, "region.qd"),
 ])
 def test_a_bad_region_key_is_named(controller, region, field):
     with pytest.raises(InputError, match=field.replace(".", r"\.")):

@@ -22,7 +22,7 @@ from ricl.ocp.errors import InputError
 from ricl.ocp.unicycle import kanayama_terms
 from ricl.ocp.validate import number as validate_number
 from ricl.verify.claims import Check
-from ricl.verify.schema import Field, half_widths, integer, interval, nonnegative, optional
+from ricl.verify.schema import Field, half_widths, integer, interval, optional
 
 #: IPOPT quiet: no banner, no iteration log
 _IPOPT = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.max_iter": 200,
@@ -120,8 +120,12 @@ def _fields(theorem: str, items: dict) -> dict:
 
 
 SEARCH = {"samples": 4096, "searches": 8}
-_E = ("m, m, rad", "|e_x| <= e[0], |e_y| <= e[1], |e_theta| <= e[2] (half-widths)", half_widths(3))
-_ETA = ("1", "|eta_i| <= eta", nonnegative)
+#: the widest half-width a region check takes, in the key's own unit: a box sampled uniformly beyond it
+#: leaves the states near 0 (where Theorems 2 and 4 fail) unsampled, and its V1 floor hides them
+WIDEST = 100.0
+_E = ("m, m, rad", "|e_x| <= e[0], |e_y| <= e[1], |e_theta| <= e[2] (half-widths, at most 100)",
+      half_widths(3, WIDEST))
+_ETA = ("1", "|eta_i| <= eta (at most 100)", half_widths(1, WIDEST))
 _VR = ("m/s", "v_r in [low, high] (null: the reference's, [c, c sqrt 2])", optional(interval))
 _WR = ("rad/s", "omega_r in [low, high] (null: the reference's, [-c, c])", optional(interval))
 #: Theorem 1 (ch3): joints, joint rates, filter state x_l, weight error Psi~ = Psi_hat - Psi, reference x_r
@@ -130,10 +134,11 @@ THEOREM1_FIELDS = _fields("Theorem 1", {
     "q1": ("rad", "q1 in [low, high] (null: q0[0] -/+ 1 rad, or any angle in `ricl check`)", optional(interval)),
     "q2": ("rad", "q2 in [low, high] (null: the elbow side of q0, 0.2 rad clear of the singular q2 = 0, pi)",
            optional(interval)),
-    "qd": ("rad/s", "|q'_i| <= qd", nonnegative),
-    "x_l": ("m", "|x_l,i| <= x_l (the filtered reference of (3.26))", nonnegative),
-    "x_r": ("m", "|x_r,i| <= x_r (the reference, relative to the start)", nonnegative),
-    "psi": ("1", "|Psi_hat_i - Psi_i| <= psi |Psi_i| (the bounded weight-error box)", nonnegative)})
+    "qd": ("rad/s", "|q'_i| <= qd (at most 100)", half_widths(1, WIDEST)),
+    "x_l": ("m", "|x_l,i| <= x_l (the filtered reference of (3.26); at most 100)", half_widths(1, WIDEST)),
+    "x_r": ("m", "|x_r,i| <= x_r (the reference, relative to the start; at most 100)", half_widths(1, WIDEST)),
+    "psi": ("1", "|Psi_hat_i - Psi_i| <= psi |Psi_i| (the bounded weight-error box; at most 100)",
+            half_widths(1, WIDEST))})
 #: Theorem 2 (ch4): the Kanayama error, the auxiliary state; the reference's velocities from the scenario
 THEOREM2 = {"e": [1.0, 1.0, float(np.pi)], "eta": 0.5, **SEARCH}
 THEOREM2_FIELDS = _fields("Theorem 2", {"e": _E, "eta": _ETA})
@@ -141,9 +146,9 @@ THEOREM2_FIELDS = _fields("Theorem 2", {"e": _E, "eta": _ETA})
 #: 0 <= psi_hat_j <= psi_hat, t in [0, horizon], the reference's velocities and accelerations along its path
 THEOREM3 = {"z": [1.0, 1.0], "psi_hat": 1.0}
 THEOREM3_ITEMS = {"z": ("m/s, rad/s", "Theorem 3: |v| <= z[0], |omega| <= z[1] (within Property 4's box)",
-                        half_widths(2)),
-                  "psi_hat": ("1", "Theorem 3: 0 <= psi_hat_j <= psi_hat (the law (4.40) keeps psi_hat >= 0)",
-                              nonnegative)}
+                        half_widths(2, WIDEST)),
+                  "psi_hat": ("1", "Theorem 3: 0 <= psi_hat_j <= psi_hat (the law (4.40) keeps psi_hat >= 0; at most "
+                              "100)", half_widths(1, WIDEST))}
 #: Theorem 4 (ch5): as Theorem 2, with the robot's position box outside every zone, any heading
 THEOREM4 = {"e": [1.0, 1.0, float(np.pi)], "eta": 0.5, "x": [-0.5, 3.0], "y": [-1.5, 1.5], "v_r": None,
             "omega_r": None, **SEARCH}
@@ -160,9 +165,10 @@ THEOREM5 = {"x": [-0.5, 3.5], "y": [-1.5, 1.5], "z": 0.99, "zc_dot": [0.1, 0.1],
 THEOREM5_FIELDS = _fields("Theorem 5", {
     "x": ("m", "the robot's x in [low, high]", interval), "y": ("m", "the robot's y in [low, high]", interval),
     "z": ("1", "|z_i| <= z k_a,i, inside the barrier (5.29) (0 < z < 1)", lambda key, value: _inside(key, value)),
-    "zc_dot": ("m/s^2, rad/s^2", "|z_c,i'| <= zc_dot[i]", half_widths(2)),
+    "zc_dot": ("m/s^2, rad/s^2", "|z_c,i'| <= zc_dot[i] (at most 100)", half_widths(2, WIDEST)),
     "directions": ("1", "weight-error directions of the slice (at most 16)", integer(1, 16)),
-    "weights": ("1", "radius of the weight-error slice, in units of the run's |W_hat(0) - W*|", nonnegative)})
+    "weights": ("1", "radius of the weight-error slice, in units of the run's |W_hat(0) - W*| (at most 100)",
+                half_widths(1, WIDEST))})
 
 
 def largest(check_at, steps: int = 5) -> tuple[float, Check | None]:

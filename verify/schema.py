@@ -14,6 +14,8 @@ import copy
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
+
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 
@@ -100,11 +102,15 @@ def optional(inner: Check) -> Check:
     return lambda key, value: None if value is None else inner(key, value)
 
 
-def half_widths(n: int):
-    """A check: ``n`` half-widths >= 0 (a region's box about 0)."""
+def half_widths(n: int, most: float | None = None):
+    """A check: ``n`` half-widths >= 0 (a region's box about 0), each at most ``most``."""
     def check(key: str, value) -> None:
-        if (validate.vector(key, value, n) < 0).any():
+        v = validate.vector(key, value, n) if n > 1 else np.atleast_1d(validate.number(key, value))
+        if (v < 0).any():
             raise InputError(key, f"half-widths must be >= 0, got {value!r}")
+        if most is not None and (v > most).any():
+            raise InputError(key, f"at most {most:g} (a region check samples the box uniformly: a wider one "
+                             f"leaves the states near 0 unsampled), got {value!r}")
     return check
 
 
