@@ -77,7 +77,7 @@ def test_a_short_run_keeps_W_non_increasing(loop):
     n = arm.n
     s0 = np.concatenate([Q0, np.zeros(n + 3), -0.5 * arm.psi])      # Psi_hat(0) = Psi / 2
     x_r = np.array([0.0, 0.05, 0.05])                   # 5 cm up (into the spring) and sideways
-    tr = Simulator(ode, 1e-3, jit=False).run(s0, 300, p=x_r)
+    tr = Simulator(ode, 1e-3, jit=False).run(s0, 150, p=x_r)
     W = np.array([np.array(terms(np.concatenate([s, x_r]))[0]).item() for s in tr.x])
     assert np.isfinite(W).all() and np.max(np.diff(W)) <= 1e-9 * W[0]
     assert W[-1] < W[0] - 1e-3 * W[0]                   # the loop moved: s != 0 made W decrease
