@@ -95,33 +95,30 @@ def test_check_never_shows_a_traceback(data, capsys):
     _assert_one_line(code, capsys.readouterr().err)
 
 
+from test_cli import MDS  # noqa: E402  (the tests' own input files)
+from test_lti import MOTOR_TOML  # noqa: E402
+
+#: the inputs of ``ricl lqr`` / ``ricl adp``: an interaction problem of chapter 2 and a user's LTI plant, each
+#: with the keys the fuzz sets (every key of its tables, list elements, a key of the other kind, an unknown one)
+LQR_INPUTS = {
+    "interaction": (MDS, ["environment.kind", "environment.M", "environment.C", "environment.G", "reference.U",
+                            "reference.V", "reference.z0", "weights.Q1", "weights.Q2", "weights.R", "adp.K0",
+                            "adp.exploration_scale", "adp.noise_std", "adp.tol", "adp.seed", "adp.dt", "adp.window",
+                            "system.A", "unknown"]),
+    "system": (MOTOR_TOML, ["system.A", "system.B", "system.C", "system.D", "system.x0", "system.A.0", "weights.Q",
+                              "weights.R", "adp.K0", "adp.interval", "adp.noise_std", "environment.G", "reference.U",
+                              "unknown"]),
+}
+
+
+@pytest.mark.parametrize("kind", LQR_INPUTS)
 @pytest.mark.parametrize("command", ["lqr", "adp"])
 @FUZZ
 @given(data=st.data())
-def test_lqr_and_adp_never_show_a_traceback(command, data, tmp_path_factory, capsys):
-    from test_cli import MDS
-
-    path = tmp_path_factory.mktemp("fuzz") / "mds.toml"
-    path.write_text(MDS + "[adp]\nexplore_time = 1.0\n")
-    keys = ["environment.kind", "environment.M", "environment.C", "environment.G", "reference.U", "reference.V",
-            "reference.z0", "weights.Q1", "weights.Q2", "weights.R", "adp.K0", "adp.exploration_scale",
-            "adp.noise_std", "adp.tol", "adp.seed", "adp.dt", "adp.window", "system.A", "unknown"]
-    key = data.draw(st.sampled_from(keys), label="key")
-    value = data.draw(VALUES, label="value")
-    code = main([command, str(path), "--set", f"{key}={value}"])
-    _assert_one_line(code, capsys.readouterr().err)
-
-
-@pytest.mark.parametrize("command", ["lqr", "adp"])
-@FUZZ
-@given(data=st.data())
-def test_lqr_and_adp_of_a_system_never_show_a_traceback(command, data, tmp_path_factory, capsys):
-    from test_lti import MOTOR_TOML
-
-    path = tmp_path_factory.mktemp("fuzz") / "plant.toml"
-    path.write_text(MOTOR_TOML + "[adp]\nexplore_time = 1.0\n")
-    keys = ["system.A", "system.B", "system.C", "system.D", "system.x0", "system.A.0", "weights.Q", "weights.R",
-            "adp.K0", "adp.interval", "adp.noise_std", "environment.G", "reference.U", "unknown"]
+def test_lqr_and_adp_never_show_a_traceback(command, kind, data, tmp_path_factory, capsys):
+    text, keys = LQR_INPUTS[kind]
+    path = tmp_path_factory.mktemp("fuzz") / "input.toml"
+    path.write_text(text + "[adp]\nexplore_time = 1.0\n")
     key = data.draw(st.sampled_from(keys), label="key")
     value = data.draw(VALUES, label="value")
     code = main([command, str(path), "--set", f"{key}={value}"])

@@ -209,7 +209,7 @@ def _defaults(scenario: str) -> tuple[dict, dict]:
     from ricl.verify import scenarios
 
     sc = scenarios.get(scenario)
-    fields = {k: f for k, f in sc._mod().FIELDS.items() if k.startswith("region.")}
+    fields = {k: f for k, f in sc.fields().items() if k.startswith("region.")}
     return dict(sc.parameters()["region"]), fields
 
 

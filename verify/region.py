@@ -39,6 +39,7 @@ class RegionResult:
     searches: int
     lower: dict
     upper: dict
+    sampled: tuple = ()     # the max over the samples of each entry of ``search``'s ``also``
 
     @property
     def margin(self) -> float:
@@ -54,9 +55,10 @@ class RegionResult:
 
 
 def search(g: ca.SX, z: ca.SX, names: list[str], lower, upper, *, samples: int = 4096, searches: int = 8,
-           seed: int = 0, inside: ca.SX | None = None) -> RegionResult:
+           seed: int = 0, inside: ca.SX | None = None, also: ca.SX | None = None) -> RegionResult:
     """The maximum of the scalar ``g(z)`` over ``lower <= z <= upper`` (degenerate axes allowed) and, given
-    ``inside`` (a vector expression of z), where every entry of ``inside`` is > 0 (e.g. outside every zone)."""
+    ``inside`` (a vector expression of z), where every entry of ``inside`` is > 0 (e.g. outside every zone).
+    ``also`` (a vector expression of z): the max of each entry over the same samples, in ``sampled``."""
     from scipy.stats import qmc
 
     lo, hi = np.asarray(lower, float), np.asarray(upper, float)
@@ -76,6 +78,8 @@ def search(g: ca.SX, z: ca.SX, names: list[str], lower, upper, *, samples: int =
         Z = Z[keep]
     vals = np.asarray(f.map(Z.shape[0])(Z.T)).ravel()
     vals = np.where(np.isfinite(vals), vals, np.inf)       # a state where g is undefined counts as violated
+    sampled = () if also is None else tuple(
+        float(m) for m in np.max(np.asarray(ca.Function("also", [z], [also]).map(Z.shape[0])(Z.T)), axis=1))
     best_k = int(np.argmax(vals))
     worst, where = float(vals[best_k]), Z[best_k]
     free = hi > lo
@@ -94,7 +98,8 @@ def search(g: ca.SX, z: ca.SX, names: list[str], lower, upper, *, samples: int =
             if np.isfinite(val) and val > worst:
                 worst, where = val, x
     return RegionResult(worst, dict(zip(names, map(float, where), strict=True)), Z.shape[0], done,
-                        dict(zip(names, map(float, lo), strict=True)), dict(zip(names, map(float, hi), strict=True)))
+                        dict(zip(names, map(float, lo), strict=True)), dict(zip(names, map(float, hi), strict=True)),
+                        sampled)
 
 
 # -- the regions' parameters (the ``region`` table of a scenario or of ``ricl check``) -------------
@@ -234,15 +239,15 @@ def theorem1(terms, lower, upper, *, samples: int = 4096, searches: int = 8, see
     corner = np.where(np.abs(lo) > np.abs(hi), lo, hi)
     eps = 1e-12 * max(float(ca.Function("W", [z], [W])(corner)), 1e-300)
     h = (W_dot - 1e-9 * (zKz + ca.fabs(cross))) / (W + eps)
-    res = search(h, z, names, lo, hi, samples=samples, searches=searches, seed=seed)
-    rate = search(W_dot / (W + eps), z, names, lo, hi, samples=samples, searches=0, seed=seed)
-    ident = search(ca.fabs(W_dot + zKz) / (W + eps), z, names, lo, hi, samples=samples, searches=0, seed=seed)
+    res = search(h, z, names, lo, hi, samples=samples, searches=searches, seed=seed,
+                 also=ca.vertcat(W_dot / (W + eps), ca.fabs(W_dot + zKz) / (W + eps)))
+    rate, ident = res.sampled
     where = ", ".join(f"{k} = {v:.4g}" for k, v in res.state.items())
     detail = (f"max of (W' - 1e-9 (z'Kz + |z'Y Psi~|)) / (W + {eps:.2g}) over {res.region_text()}: {res.worst:.4g} "
               f"1/s at {where} (needs <= 0: W' > 0 only within round-off of the terms (3.42) cancels); max W' / W "
-              f"on the samples {rate.worst:.3g} 1/s; (3.42) W' = -z'Kz to {ident.worst:.2g} 1/s there; "
+              f"on the samples {rate:.3g} 1/s; (3.42) W' = -z'Kz to {ident:.2g} 1/s there; "
               f"{res.searched_text()}")
-    return Check(-res.worst, detail, {"worst": res.worst, "max_rate": rate.worst, "identity": ident.worst,
+    return Check(-res.worst, detail, {"worst": res.worst, "max_rate": rate, "identity": ident,
                                       **{f"at_{k}": v for k, v in res.state.items()}})
 
 
@@ -338,18 +343,23 @@ def theorem3(terms, names, lower, upper, *, samples: int = 4096, searches: int =
 
 
 # -- Theorem 5 ---------------------------------------------------------------------------------
-def theorem5(terms_at, names, lower, upper, radius: float, *, samples: int = 4096, searches: int = 8,
+def theorem5(terms, names, lower, upper, radius: float, directions: int, *, samples: int = 4096, searches: int = 8,
              seed: int = 0, steps: int = 5) -> Check:
-    """(5.57) over the box (the weight-error coordinates alpha last, in [-1/sqrt K, 1/sqrt K]): ``terms_at(r)``
-    gives (g, z, scale) of :func:`ricl.verify.scenarios.ch5_dynamic.theorem5_terms` for a weight-error slice of
-    radius r, with g = V3' + rho2 V3 - varsigma2 <= 0; searched as g / scale, holds when its max is <= 1e-9.
-    Where it fails, the largest radius (a fraction of ``radius``, by bisection) with no violation found."""
-    def at(frac: float, n_search: int, n_samples: int) -> tuple[RegionResult, ca.Function]:
-        g, z, scale = terms_at(frac * radius)
-        res = search(g / scale, z, names, lower, upper, samples=n_samples, searches=n_search, seed=seed)
-        return res, (g, z, scale)
+    """(5.57) over the box, the last ``directions`` coordinates the weight-error coordinates alpha in
+    [-1/sqrt K, 1/sqrt K]: ``terms`` = (g, z, scale) of
+    :func:`ricl.verify.scenarios.neural_region.theorem5_terms` for the slice W_hat - W* = radius sum alpha_k d_k,
+    with g = V3' + rho2 V3 - varsigma2 <= 0; searched as g / scale, holds when its max is <= 1e-9.  Where it
+    fails, the largest radius (a fraction of ``radius``, by bisection) with no violation found: the alpha box
+    scaled by that fraction, the same expressions."""
+    g, z, scale = terms
+    lo, hi = np.asarray(lower, float), np.asarray(upper, float)
 
-    res, (g, z, scale) = at(1.0, searches, samples)
+    def at(frac: float, n_search: int, n_samples: int) -> RegionResult:
+        k = len(lo) - directions
+        box = [np.concatenate([b[:k], frac * b[k:]]) for b in (lo, hi)]
+        return search(g / scale, z, names, *box, samples=n_samples, searches=n_search, seed=seed)
+
+    res = at(1.0, searches, samples)
     vals = ca.Function("terms", [z], [g, scale])(list(res.state.values()))
     where = ", ".join(f"{k} = {v:.4g}" for k, v in res.state.items())
     detail = (f"max of (V3' + rho2 V3 - varsigma2) / (rho2 V3 + varsigma2) (tolerance 1e-9) over {res.region_text()} "
@@ -358,7 +368,7 @@ def theorem5(terms_at, names, lower, upper, radius: float, *, samples: int = 409
               f"{float(vals[1]):.4g}; {res.searched_text()}")
     numbers = {"worst": res.worst, "radius": radius, **{f"at_{k}": v for k, v in res.state.items()}}
     return shrunk(Check(1e-9 - res.worst, detail, numbers), lambda f: Check(
-        1e-9 - at(f, min(searches, 1), _fewer(samples))[0].worst, ""), f"the weight-error radius {radius:.4g}", steps)
+        1e-9 - at(f, min(searches, 1), _fewer(samples)).worst, ""), f"the weight-error radius {radius:.4g}", steps)
 
 
 # -- Theorem 4 ---------------------------------------------------------------------------------

@@ -32,6 +32,10 @@ class Scenario:
         """Every key ``--set`` accepts, with this scenario's defaults."""
         return config.merge(self._mod().SCHEMA, self.overrides)
 
+    def fields(self) -> dict:
+        """What each dotted key means (:class:`ricl.verify.schema.Field`, with its check)."""
+        return self._mod().FIELDS
+
     def describe(self) -> dict[str, dict]:
         """Every key ``--set`` accepts, dotted, with its default, unit and one-line description."""
         return schema.describe(self.parameters(), self._mod().FIELDS)

@@ -271,8 +271,8 @@ def region_check(cfg) -> Check:
     """(5.57) over Theorem 5's region (:func:`ricl.verify.region.theorem5`, :func:`theorem5_setup`)."""
     cfg = schema.parse(cfg, FIELDS)
     reg, st = cfg["region"], theorem5_setup(cfg)
-    c = region.theorem5(lambda rad: theorem5_terms(cfg, st["W_M"], st["W_P"], st["D"] * rad), st["names"],
-                        st["lower"], st["upper"], st["radius"], samples=int(reg["samples"]),
+    c = region.theorem5(theorem5_terms(cfg, st["W_M"], st["W_P"], st["D"] * st["radius"]), st["names"],
+                        st["lower"], st["upper"], st["radius"], int(reg["directions"]), samples=int(reg["samples"]),
                         searches=int(reg["searches"]), seed=int(cfg["seed"]))
     return Check(c.margin, f"{c.detail}; W* fitted on the region's samples (worst fit errors {st['fit_M']:.2g} for "
                  f"M_1^-1, {st['fit_P']:.2g} for P, against s_M = {cfg['neural']['s_M']:g}, s_P = "
