@@ -2,16 +2,15 @@ r"""A serial arm from a URDF, written once as CasADi expressions (issue 23).
 
 The chain from ``base`` to ``tip`` (revolute, continuous, prismatic and fixed joints) is read with the
 standard library's XML parser; only ``<joint>`` origins, axes and types and ``<link>`` inertials are used
-(no meshes).  As :mod:`ricl.ocp.arm` does for the 2-link arm, the Lagrangian is written per link with the
-ten parameters that enter it linearly, Psi_i = [m, m c (3), I_o (xx, xy, xz, yy, yz, zz)] (c the centre of
-mass and I_o the inertia about the link frame's origin, both in the link frame), so that
+(no meshes).  Each link carries the ten parameters that enter its dynamics linearly,
+Psi_i = [m, m c (3), I_o (xx, xy, xz, yy, yz, zz)] (c the centre of mass and I_o the inertia about the link
+frame's origin, both in the link frame).  One recursive Newton-Euler pass (:func:`newton_euler`) gives
 
-.. math:: M(q) = \partial^2 T / \partial\dot q^2,\quad C_{ij} = \sum_k \Gamma_{ijk}\dot q_k
-          \text{ (Christoffel)},\quad G = \partial V / \partial q,\quad
-          Y = \partial (M a + C b + G) / \partial \Psi
+.. math:: \tau(q, \dot q, a, b, \Psi) = M(q) a + C(q, \dot q) b + G(q) = Y(a, b, \dot q, q) \Psi
 
-follow by differentiation (Properties 1-3: M symmetric positive definite, M' - 2C skew, M a + C b + G
-= Y Psi).  The tip's position x(q) and its Jacobian J = dx/dq come from the same kinematics.
+with C the Christoffel factorisation; M, C, G and Y follow from it by differentiation in a, b and Psi
+(Properties 1-3: M symmetric positive definite, M' - 2C skew, linearity in Psi).  The tip's position x(q)
+and its Jacobian J = dx/dq come from the same joint transforms.
 """
 
 from __future__ import annotations
@@ -165,7 +164,7 @@ class SerialArm:
 
     Attributes: ``n`` joints, ``joint_names``, ``psi`` (10 per link of the chain, true values from the URDF),
     and CasADi Functions ``fk(q) -> x`` (tip position, 3), ``jacobian(q) -> J`` (3 x n),
-    ``joint_model(q, qd, psi) -> (M, C, G)``, ``mass_derivative(q, qd, psi) -> M'`` (along q' by
+    ``inverse_dynamics(q, qd, a, b, psi) -> M a + C b + G``, ``joint_model(q, qd, psi) -> (M, C, G)``, ``mass_derivative(q, qd, psi) -> M'`` (along q' by
     differentiation), ``regressor(a, b, qd, q) -> Y`` (n x 10 L) with M a + C b + G = Y psi,
     ``forward_dynamics(q, qd, tau, f, psi) -> q''`` (f a force at the tip).
     """
@@ -192,45 +191,93 @@ class SerialArm:
 
     def _build(self, path, links, bodies, g) -> None:
         n = self.n
-        q, qd = ca.SX.sym("q", n), ca.SX.sym("qd", n)
+        q, qd, a, b = (ca.SX.sym(s, n) for s in ("q", "qd", "a", "b"))
         psi = ca.SX.sym("psi", 10 * len(bodies))
+        tau = newton_euler(path, [links.get(j.child) is not None for j in path], q, qd, a, b, psi, g)
+        M, C = ca.jacobian(tau, a), ca.jacobian(tau, b)
+        G = ca.substitute(tau, ca.vertcat(a, b), ca.SX.zeros(2 * n))
         R, o, k = ca.SX.eye(3), ca.SX.zeros(3), 0
-        T, V, frames = 0, 0, {}
-        for j in path:
+        for j in path:                                       # the tip's position, in the base frame
             R, o = ca.mtimes(R, ca.DM(j.origin[:3, :3])), o + ca.mtimes(R, ca.DM(j.origin[:3, 3]))
             if j.kind in ("revolute", "continuous"):
                 R, k = ca.mtimes(R, _axis_angle(j.axis, q[k])), k + 1
             elif j.kind == "prismatic":
                 o, k = o + ca.mtimes(R, ca.DM(j.axis)) * q[k], k + 1
-            frames[j.child] = (R, o)
-        for b, name in enumerate(bodies):
-            Rb, ob = frames[name]
-            m, h, P = psi[10 * b], psi[10 * b + 1:10 * b + 4], psi[10 * b + 4:10 * b + 10]
-            Io = ca.vertcat(ca.horzcat(P[0], P[1], P[2]), ca.horzcat(P[1], P[3], P[4]), ca.horzcat(P[2], P[4], P[5]))
-            v = ca.jtimes(ob, q, qd)
-            W = ca.mtimes(ca.reshape(ca.jtimes(ca.vec(Rb), q, qd), 3, 3), Rb.T)   # R' R^T = [omega]x
-            w = ca.vertcat(W[2, 1], W[0, 2], W[1, 0])
-            wb = ca.mtimes(Rb.T, w)
-            T += 0.5 * m * ca.dot(v, v) + ca.dot(v, ca.cross(w, ca.mtimes(Rb, h))) + 0.5 * ca.mtimes([wb.T, Io, wb])
-            V -= ca.dot(ca.DM(g), m * ob + ca.mtimes(Rb, h))
-        M = ca.hessian(T, qd)[0]
-        dM = [ca.jacobian(M[:, i], q) for i in range(n)]            # dM[i][r, s] = d M[r, i] / d q_s
-        C = ca.SX.zeros(n, n)
-        for i in range(n):
-            for jj in range(n):
-                C[i, jj] = sum(0.5 * (dM[jj][i, s] + dM[s][i, jj] - dM[jj][s, i]) * qd[s] for s in range(n))
-        G = ca.gradient(V, q)
-        x = frames[path[-1].child][1]
-        J = ca.jacobian(x, q)
-        a, b_ = ca.SX.sym("a", n), ca.SX.sym("b", n)
-        Y = ca.jacobian(ca.mtimes(M, a) + ca.mtimes(C, b_) + G, psi)
-        tau, f = ca.SX.sym("tau", n), ca.SX.sym("f", 3)
-        qdd = ca.solve(M, tau + ca.mtimes(J.T, f) - ca.mtimes(C, qd) - G)
+        J = ca.jacobian(o, q)
+        u, f = ca.SX.sym("tau", n), ca.SX.sym("f", 3)
+        h = ca.substitute(tau, ca.vertcat(a, b), ca.vertcat(ca.SX.zeros(n), qd))     # C q' + G
+        qdd = ca.solve(M, u + ca.mtimes(J.T, f) - h)
         F = ca.Function
-        self.fk = F("fk", [q], [x], ["q"], ["x"])
+        self.fk = F("fk", [q], [o], ["q"], ["x"])
         self.jacobian = F("J", [q], [J], ["q"], ["J"])
+        self.inverse_dynamics = F("inverse_dynamics", [q, qd, a, b, psi], [tau],
+                                  ["q", "qd", "a", "b", "psi"], ["tau"])
         self.joint_model = F("joint_model", [q, qd, psi], [M, C, G], ["q", "qd", "psi"], ["M", "C", "G"])
         self.mass_derivative = F("M_dot", [q, qd, psi], [ca.reshape(ca.jtimes(ca.vec(M), q, qd), n, n)],
                                  ["q", "qd", "psi"], ["M_dot"])
-        self.regressor = F("Y", [a, b_, qd, q], [Y], ["a", "b", "qd", "q"], ["Y"])
-        self.forward_dynamics = F("qdd", [q, qd, tau, f, psi], [qdd], ["q", "qd", "tau", "f", "psi"], ["qdd"])
+        self.regressor = F("Y", [a, b, qd, q], [ca.jacobian(tau, psi)], ["a", "b", "qd", "q"], ["Y"])
+        self.forward_dynamics = F("qdd", [q, qd, u, f, psi], [qdd], ["q", "qd", "tau", "f", "psi"], ["qdd"])
+
+
+def _cross(v, w):
+    """Spatial motion cross product v x w, v = [omega; v_o] (angular first, Featherstone's order)."""
+    return ca.vertcat(ca.cross(v[:3], w[:3]), ca.cross(v[:3], w[3:]) + ca.cross(v[3:], w[:3]))
+
+
+def _cross_force(v, f):
+    """Spatial force cross product v x* f, f = [n; f]."""
+    return ca.vertcat(ca.cross(v[:3], f[:3]) + ca.cross(v[3:], f[3:]), ca.cross(v[:3], f[3:]))
+
+
+def _inertia_times(p, w):
+    """I w for the body inertia of the parameters p = [m, m c, I_o] (10) about the link frame's origin."""
+    m, h, P = p[0], p[1:4], p[4:10]
+    Io = ca.vertcat(ca.horzcat(P[0], P[1], P[2]), ca.horzcat(P[1], P[3], P[4]), ca.horzcat(P[2], P[4], P[5]))
+    return ca.vertcat(ca.mtimes(Io, w[:3]) + ca.cross(h, w[3:]), m * w[3:] - ca.cross(h, w[:3]))
+
+
+def newton_euler(path, has_body, q, qd, a, b, psi, g) -> ca.SX:
+    r"""tau = M(q) a + C(q, q') b + G(q) by a recursive Newton-Euler pass in link coordinates.
+
+    Outward, with X the motion transform from a link's parent to it and S its joint's axis (6):
+    v_i = X v_p + S q'_k, w_i = X w_p + S b_k, alpha_i = X alpha_p + S a_k + v_i x S b_k (alpha_0 = -g),
+    so that w_i = J_i b and alpha_i = J_i a + J'_i b - X_i g.  Each body's force is
+    f_i = I_i alpha_i + B_i(v_i) w_i with B(v) w = (v x* I w + w x* I v - I (v x w)) / 2, the body-level
+    factorisation whose sum C = sum_i J_i' (I_i J'_i + B_i J_i) is the Christoffel C of the Lagrangian
+    (Echeandia and Wensing 2021); then B v = v x* I v gives C q' the Coriolis and centrifugal torques,
+    and M' - 2C is skew (Property 2).  Inward: tau_k = S' f_i and the parent receives X' f_i.
+    tau is linear in psi (10 per body, Property 3)."""
+    zero = ca.SX.zeros(6)
+    v, w, alpha = zero, zero, ca.vertcat(ca.SX.zeros(3), -ca.DM(g))
+    frames, k, body = [], 0, 0
+    for j, inertial in zip(path, has_body, strict=True):
+        R, p, S = ca.DM(j.origin[:3, :3]), ca.DM(j.origin[:3, 3]), None
+        if j.kind in ("revolute", "continuous"):
+            R, S = ca.mtimes(R, _axis_angle(j.axis, q[k])), ca.vertcat(ca.DM(j.axis), ca.DM.zeros(3))
+        elif j.kind == "prismatic":
+            p, S = p + ca.mtimes(R, ca.DM(j.axis)) * q[k], ca.vertcat(ca.DM.zeros(3), ca.DM(j.axis))
+
+        def X(m, R=R, p=p):                              # parent's motion vector -> this link's frame
+            return ca.vertcat(ca.mtimes(R.T, m[:3]), ca.mtimes(R.T, m[3:] + ca.cross(m[:3], p)))
+
+        v, w, alpha = X(v), X(w), X(alpha)
+        if S is not None:
+            v, w = v + S * qd[k], w + S * b[k]
+            alpha = alpha + S * a[k] + _cross(v, S) * b[k]
+        f = zero
+        if inertial:
+            P = psi[10 * body:10 * body + 10]
+            Iv, Iw = _inertia_times(P, v), _inertia_times(P, w)
+            f = (_inertia_times(P, alpha)
+                 + 0.5 * (_cross_force(v, Iw) + _cross_force(w, Iv) - _inertia_times(P, _cross(v, w))))
+            body += 1
+        frames.append((R, p, S, k, f))
+        k += S is not None
+    tau, f_child = [None] * q.numel(), zero
+    for R, p, S, k, f in reversed(frames):
+        f = f + f_child
+        if S is not None:
+            tau[k] = ca.dot(S, f)
+        n_, f_ = ca.mtimes(R, f[:3]), ca.mtimes(R, f[3:])
+        f_child = ca.vertcat(n_ + ca.cross(p, f_), f_)       # this link's force in its parent's frame
+    return ca.vertcat(*tau) if tau else ca.SX.zeros(0)

@@ -4,6 +4,7 @@ The Table 3.1 URDF must reproduce ocp/arm.py's M, C, G, J and x to 1e-12; the 7-
 C q' + G must agree with MuJoCo's (``mj_fullM``, ``qfrc_bias``, its own URDF importer) to 1e-10 relative,
 at random states; Properties 1-3 must hold on it."""
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -64,6 +65,17 @@ def test_properties_1_to_3_on_the_7_joint_arm(seven, k):
     Y = np.array(seven.regressor(a, b, qd, q))
     assert Y.shape == (7, seven.psi.size)
     assert np.abs(Y @ seven.psi - (M @ a + C @ b + G.ravel())).max() < 1e-12 * np.abs(M @ a).max()  # Property 3
+
+
+@pytest.mark.parametrize("k", range(3))
+def test_the_7_joint_arms_C_is_the_christoffel_one(seven, k):
+    """C_ij = sum_s (dM_ij/dq_s + dM_is/dq_j - dM_js/dq_i) q'_s / 2, from M's own derivatives."""
+    q_, qd = ca.SX.sym("q", 7), STATES[k][7:]
+    dM = ca.Function("dM", [q_], [ca.jacobian(ca.vec(seven.joint_model(q_, qd, seven.psi)[0]), q_)])
+    D = np.array(dM(STATES[k][:7])).reshape(7, 7, 7, order="F")        # D[i, j, s] = d M_ij / d q_s
+    christoffel = 0.5 * np.einsum("ijs,s->ij", D + D.transpose(0, 2, 1) - D.transpose(2, 1, 0), qd)
+    C = np.array(seven.joint_model(STATES[k][:7], qd, seven.psi)[1])
+    assert np.abs(C - christoffel).max() < 1e-12 * np.abs(C).max()
 
 
 @pytest.mark.parametrize("text, field", [
