@@ -11,6 +11,7 @@ from ricl.ocp.errors import InputError
 _REGISTRY: dict[str, tuple[str, str]] = {
     "impedance-adaptation": ("ricl.controllers.impedance_adapter", "ImpedanceAdapter"),         # chapter 2
     "adaptive-impedance": ("ricl.controllers.impedance", "AdaptiveImpedanceController"),        # chapter 3
+    "redundant-impedance": ("ricl.controllers.redundant_impedance", "RedundantImpedanceController"),  # ch3, URDF
     "slotine-li": ("ricl.controllers.slotine_li", "SlotineLiController"),                        # 2.3.1
     "reference-adaptation": ("ricl.controllers.reference_adaptation", "ReferenceAdaptation"),   # chapter 3
     "kanayama": ("ricl.controllers.tracking", "KanayamaController"),                             # [77]

@@ -133,11 +133,12 @@ class ArmControllerStep:
         self._fn = NativeFunction(ca.Function(name, [ca.vertcat(t, dt, *inputs, w)], [ca.densify(
             ca.vertcat(tau, w_next))]))
         self.state = state0.astype(float).copy()
+        self._n_tau = tau.numel()
 
     def _call(self, t, dt, *inputs) -> np.ndarray:
         out = self._fn(np.concatenate([validate.clock(t, dt), *inputs, self.state]))
-        self.state = out[2:]
-        return out[:2]
+        self.state = out[self._n_tau:]
+        return out[:self._n_tau]
 
 
 class AdaptiveImpedanceController(ArmControllerStep):

@@ -23,8 +23,9 @@ import casadi as ca
 import numpy as np
 
 from ricl.ocp import validate
+from ricl.ocp.errors import InputError
 
-from .impedance import ImpedanceGains, factorise
+from .impedance import ArmControllerStep, ImpedanceGains, factorise
 
 
 def gains(M_D, C_D, G_D, K_q, Gamma_psi, n: int, n_psi: int, m: int = 3) -> tuple[ImpedanceGains, np.ndarray]:
@@ -42,9 +43,18 @@ def gains(M_D, C_D, G_D, K_q, Gamma_psi, n: int, n_psi: int, m: int = 3) -> tupl
     return ImpedanceGains(M, C, G, Kq, Gp, Lam, Gam), Kq
 
 
+def require_task(arm, field: str) -> None:
+    """This law needs J J' (3 x 3) invertible: at least 3 moving joints for the 3-D position task."""
+    if arm.n < 3:
+        raise InputError(field, f"the chain has {arm.n} moving joint(s) ({', '.join(arm.joint_names)}); the 3-D "
+                                f"position task of this law needs at least 3 (a planar 2-link arm: the "
+                                f"'adaptive-impedance' controller and the ch3-* scenarios)")
+
+
 def law(g: ImpedanceGains, arm, q, qd, x, x_r, f, x_l, psi_hat, k_0: float, q_0):
     """Symbolic law of this module: returns (x_l', Psi_hat', tau, s, z, q'_v) for the arm ``arm``
-    (:class:`ricl.ocp.urdf.SerialArm`: ``jacobian``, ``regressor``)."""
+    (:class:`ricl.ocp.urdf.SerialArm`: ``jacobian``, ``inverse_dynamics``).  Y_j Psi_hat is one Newton-Euler
+    pass at Psi_hat and Y_j' s its reverse-mode derivative in Psi (Y is never formed)."""
     D = ca.DM
     J = arm.jacobian(q)
     xd = ca.mtimes(J, qd)
@@ -59,12 +69,68 @@ def law(g: ImpedanceGains, arm, q, qd, x, x_r, f, x_l, psi_hat, k_0: float, q_0)
     qv_dot = ca.jtimes(qv, q, qd) + ca.jtimes(qv, X, xv_dot)
     qv, qv_dot = (ca.substitute(e, X, x_v) for e in (qv, qv_dot))
     s = qd - qv
-    Y = arm.regressor(qv_dot, qv, qd, q)
-    tau = -ca.mtimes(J.T, f) - ca.mtimes(D(g.K), s) + ca.mtimes(Y, psi_hat)
-    psi_dot = -ca.solve(D(g.Gamma_psi), ca.mtimes(Y.T, s))
+    P = ca.SX.sym("psi", psi_hat.numel())
+    Y_psi = arm.inverse_dynamics(q, qd, qv_dot, qv, P)
+    Yt_s = ca.substitute(ca.jtimes(Y_psi, P, s, True), P, psi_hat)
+    tau = -ca.mtimes(J.T, f) - ca.mtimes(D(g.K), s) + ca.substitute(Y_psi, P, psi_hat)
+    psi_dot = -ca.solve(D(g.Gamma_psi), Yt_s)
     return xl_dot, psi_dot, tau, s, xd - x_v, qv
 
 
 def lyapunov(s, M, psi_tilde, Gamma_psi):
     """W = s'M(q)s / 2 + Psi~' Gamma_psi Psi~ / 2, this law's analogue of (3.36)."""
     return 0.5 * ca.mtimes([s.T, M, s]) + 0.5 * ca.mtimes([psi_tilde.T, ca.DM(Gamma_psi), psi_tilde])
+
+
+class RedundantImpedanceController(ArmControllerStep):
+    """This module's law for any serial arm of a URDF, for a user's loop.
+
+    ``step(t, q, qd, f, x_r, dt)`` returns the joint torques tau (n) for the measured joint state (q, q'),
+    the interaction force f [N] at the tip and the reference x_r [m] (both 3-D, relative to ``x_home``), and
+    advances x_l and Psi_hat by dt (one RK4 step, compiled).
+
+    Parameters: ``arm`` (a :class:`ricl.ocp.urdf.SerialArm`, a URDF path, or a name ricl ships,
+    default "ricl_7dof"), ``base``/``tip`` link names (default the URDF's root and only leaf), target
+    impedance M_D [kg], C_D [N s/m], G_D [N/m] (3 x 3; scalars mean kI), K_q [N m s/rad] (joint feedback),
+    Gamma_psi (adaptation gain), ``posture`` k_0 [1/s], ``q0`` (the posture, default zeros), psi_hat0_scale
+    (Psi_hat(0) = scale Psi, the URDF's parameters), x_home [m] (origin of x and x_r; default the tip at q0).
+    """
+
+    def __init__(self, arm="ricl_7dof", base=None, tip=None, M_D=0.5, C_D=8.0, G_D=20.0, K_q=0.5, Gamma_psi=0.5,
+                 posture=2.0, q0=None, psi_hat0_scale: float = 0.5, x_home=None):
+        from pathlib import Path
+
+        from ricl.ocp.urdf import SHIPPED, SerialArm, shipped
+
+        if not isinstance(arm, SerialArm):
+            path = shipped(arm) if arm in SHIPPED else Path(arm)
+            if not path.is_file():
+                raise InputError("arm", f"must be a SerialArm, a URDF file or one of {', '.join(SHIPPED)}; "
+                                                 f"got {arm!r}")
+            arm = SerialArm(path, base=base, tip=tip)
+        self.arm, n, npsi = arm, arm.n, arm.psi.size
+        require_task(arm, "arm")
+        self.gains, _ = gains(M_D, C_D, G_D, K_q, Gamma_psi, n, npsi)
+        q0 = np.zeros(n) if q0 is None else validate.vector("q0", q0, n)
+        k0 = validate.positive("posture", posture, allow_zero=True)
+        home = np.asarray(arm.fk(q0), float).ravel() if x_home is None else validate.vector("x_home", x_home, 3)
+        q, qd = ca.SX.sym("q", n), ca.SX.sym("qd", n)
+        f, x_r = ca.SX.sym("f", 3), ca.SX.sym("x_r", 3)
+        x = arm.fk(q) - ca.DM(home)
+
+        def control(inputs, w):
+            xl_dot, psi_dot, tau, *_ = law(self.gains, arm, q, qd, x, x_r, f, w[0:3], w[3:], k0, q0)
+            return tau, ca.vertcat(xl_dot, psi_dot)
+
+        s0 = np.concatenate([np.zeros(3), validate.positive("psi_hat0_scale", psi_hat0_scale, allow_zero=True)
+                             * arm.psi])
+        self._compile("redundant_impedance_step", [q, qd, f, x_r], s0, control)
+
+    @property
+    def psi_hat(self) -> np.ndarray:
+        return self.state[3:]
+
+    def step(self, t: float, q, qd, f, x_r, dt: float = 1e-3) -> np.ndarray:
+        n = self.arm.n
+        return self._call(t, dt, validate.vector("q", q, n), validate.vector("qd", qd, n),
+                          validate.vector("f", f, 3), validate.vector("x_r", x_r, 3))

@@ -191,9 +191,42 @@ class SafetyFilter:
         else:
             u = np.clip(z[:self.m], self.u_min, self.u_max)   # the box exactly; polishing leaves ~1e-12
             slack = max(float(z[self.m:].max()), 0.0) if status == "relaxed" else 0.0
+            if status == "solved" and (b - A @ u).max() > 1e-9 * (1.0 + np.abs(b).max()):
+                u = self._face(A, b, u_nom, W, u)
         violation = max(float((b - A @ u).max()), 0.0)
         return FilterResult(u, status, slack, violation, h, (time.perf_counter() - t0) * 1e6, int(iters))
 
+
+    def _face(self, A, b, u_nom, W, u) -> np.ndarray:
+        """OSQP's solution made exact where its polishing failed (it leaves the ADMM iterate, ~1e-5 off
+        the rows when W is ill-conditioned, e.g. a redundant arm's metric): starting from the constraints
+        within 1e-5 of binding at u (rows, and the box as rows u >= u_min, -u >= -u_max), the projection of
+        u_nom in W's metric onto their face (one KKT solve), dropping the constraint of the most negative
+        multiplier or adding the most violated one, at most 2 (k + m) times.  Returned only when it
+        satisfies every constraint (to 1e-9) with non-negative multipliers, i.e. it is the QP's solution;
+        else OSQP's command is returned as it was."""
+        m = self.m
+        E_all = np.vstack([A, np.eye(m), -np.eye(m)])
+        e_all = np.concatenate([b, self.u_min, -self.u_max])
+        scale = 1.0 + float(np.abs(e_all).max())
+        tol = 1e-9 * scale
+        active = list(np.flatnonzero(E_all @ u - e_all <= 1e-5 * scale))
+        for _ in range(2 * E_all.shape[0]):
+            E = E_all[active]
+            K = np.block([[2 * W, -E.T], [E, np.zeros((len(active),) * 2)]])
+            try:
+                sol = np.linalg.solve(K, np.concatenate([2 * W @ u_nom, e_all[active]]))
+            except np.linalg.LinAlgError:
+                return u
+            v, lam = sol[:m], sol[m:]
+            slack = E_all @ v - e_all
+            if lam.size and lam.min() < -tol:
+                active.pop(int(np.argmin(lam)))
+            elif slack.min() < -tol:
+                active.append(int(np.argmin(slack)))
+            else:
+                return np.clip(v, self.u_min, self.u_max)
+        return u
 
     def _fallback(self, A, b, u_nom, W, z) -> tuple[np.ndarray, str]:
         """When OSQP fails: of a few commands in the box -- braking (the point of the box nearest 0), its

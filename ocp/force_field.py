@@ -19,31 +19,35 @@ from .errors import InputError
 @dataclass(frozen=True)
 class RadialField:
     """(3.49): f = K_E (r0 - r) n inside the disc r <= r0, 0 outside; n points from the centre
-    ``center`` [m] to the interaction point, ``stiffness`` K_E [N/m], ``radius`` r0 [m]."""
+    ``center`` [m] to the interaction point, ``stiffness`` K_E [N/m], ``radius`` r0 [m].  The centre has
+    2 entries (the thesis's plane) or 3 (a ball, for a spatial arm)."""
 
     center: np.ndarray
     radius: float
     stiffness: float
 
     def __post_init__(self):
-        object.__setattr__(self, "center", validate.vector("field.center", self.center, 2))
+        c = validate.vector("field.center", self.center)
+        if c.size not in (2, 3):
+            raise InputError("field.center", f"expected 2 entries (planar) or 3 (spatial), got {c.size}")
+        object.__setattr__(self, "center", c)
         object.__setattr__(self, "radius", validate.positive("field.radius", self.radius))
         object.__setattr__(self, "stiffness", validate.positive("field.stiffness", self.stiffness, allow_zero=True))
 
     def parameters(self) -> np.ndarray:
-        """[center (2), radius, stiffness]: the numbers :meth:`force` may take symbolically."""
+        """[center (2 or 3), radius, stiffness]: the numbers :meth:`force` may take symbolically."""
         return np.array([*self.center, self.radius, self.stiffness])
 
     def force(self, x, p=None):
         """Interaction force on the robot at position x; ``p`` overrides :meth:`parameters`
         (e.g. with CasADi symbols, so that one compiled loop serves many fields)."""
-        p = self.parameters() if p is None else p
-        d = x - ca.vertcat(p[0], p[1])
+        p, m = self.parameters() if p is None else p, self.center.size
+        d = x - ca.vertcat(*[p[i] for i in range(m)])
         r = ca.sqrt(ca.dot(d, d) + 1e-12)  # n is undefined at the centre itself
-        return p[3] * ca.fmax(0.0, p[2] - r) * d / r
+        return p[m + 1] * ca.fmax(0.0, p[m] - r) * d / r
 
     def function(self) -> ca.Function:
-        x = ca.SX.sym("x", 2)
+        x = ca.SX.sym("x", self.center.size)
         return ca.Function("field", [x], [self.force(x)], ["x"], ["f"])
 
     @classmethod
@@ -62,7 +66,7 @@ class RadialField:
             return None
         mag = np.linalg.norm(F, axis=1)
         n = F / mag[:, None]
-        P = (mag**2)[:, None, None] * (np.eye(2)[None] - n[:, :, None] * n[:, None, :])   # across each force line
+        P = (mag**2)[:, None, None] * (np.eye(X.shape[1])[None] - n[:, :, None] * n[:, None, :])   # across a line
         A = P.sum(axis=0)
         if np.linalg.cond(A) > 1e8:
             return None

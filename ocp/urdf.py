@@ -164,7 +164,8 @@ class SerialArm:
 
     Attributes: ``n`` joints, ``joint_names``, ``psi`` (10 per link of the chain, true values from the URDF),
     and CasADi Functions ``fk(q) -> x`` (tip position, 3), ``jacobian(q) -> J`` (3 x n),
-    ``inverse_dynamics(q, qd, a, b, psi) -> M a + C b + G``, ``joint_model(q, qd, psi) -> (M, C, G)``, ``mass_derivative(q, qd, psi) -> M'`` (along q' by
+    ``inverse_dynamics(q, qd, a, b, psi) -> M a + C b + G``,
+    ``joint_model(q, qd, psi) -> (M, C, G)``, ``mass_derivative(q, qd, psi) -> M'`` (along q' by
     differentiation), ``regressor(a, b, qd, q) -> Y`` (n x 10 L) with M a + C b + G = Y psi,
     ``forward_dynamics(q, qd, tau, f, psi) -> q''`` (f a force at the tip).
     """

@@ -21,6 +21,7 @@ from ricl.controllers import (
     impedance,
     kinematic,
     neural_dynamic,
+    redundant_impedance,
     slotine_li,
     unicycle_cbf,
 )
@@ -32,7 +33,7 @@ from ricl.ocp.unicycle import Unicycle
 from ricl.verify import adp_world, scenarios
 from ricl.verify.properties import arm as arm_properties
 from ricl.verify.properties import unicycle as unicycle_properties
-from ricl.verify.scenarios import arm_trial, ch2, ch2_arm, ch4, ch4_social, social
+from ricl.verify.scenarios import arm_trial, ch2, ch2_arm, ch4, ch4_social, social, urdf_arm
 
 
 @dataclass(frozen=True)
@@ -213,6 +214,30 @@ def _gain_K(factor):
     return _impedance_law(lambda law, g, *args: law(dataclasses.replace(g, K=factor * g.K), *args))
 
 
+def _urdf_law(transform):
+    """Plant a fault in the joint-space law of the URDF arm (controllers/redundant_impedance.py, recompiled)."""
+    def patch(mp):
+        law = redundant_impedance.law
+        mp.setattr(redundant_impedance, "law", lambda g, *args: transform(law, g, *args))
+        mp.setattr(urdf_arm, "_COMPILED", {})
+    return patch
+
+
+def _urdf_adaptation(factor):
+    def transform(law, g, *args):
+        xl_dot, psi_dot, *rest = law(g, *args)
+        return (xl_dot, factor * psi_dot, *rest)
+    return _urdf_law(transform)
+
+
+def _without_feedforward(law, g, arm, q, qd, x, x_r, f, x_l, psi_hat, *rest):
+    return law(g, arm, q, qd, x, x_r, f, x_l, 0 * psi_hat, *rest)
+
+
+def _urdf_gain(factor):
+    return _urdf_law(lambda law, g, *args: law(dataclasses.replace(g, K=factor * g.K), *args))
+
+
 def _one_sign_trial(mp):   # Algorithm 1's 2^m sign trials of steps 3 and 5 replaced by the first sign alone
     module = sys.modules["ricl.controllers.reference_adaptation.algorithm1"]
     product = itertools.product
@@ -244,6 +269,9 @@ TRENDS = ("ground_truth.grid=3", "stiffness_values=[10.0, 110.0]")   # K_E = 10 
 STIFF_SLOW = ("ground_truth.grid=2", "stiffness_values=[0.0]", "Q_values=[1.0]", "R_values=[1.0]",
               "impedance.G_D=4000", "impedance.C_D=40", "task.duration=12")
 SHORT_CH4 = ("horizon=3",)
+SHORT_7DOF = ("horizon=0.3", "task.duration=1")
+BRIEF_7DOF = ("horizon=0.1", "task.duration=1")   # the flipped adaptation diverges after 0.2 s
+FILTER_7DOF = ("horizon=2", "task.duration=2", "filter.tau_max=45")   # the torque box binds near the peak
 KEEPOUT = ("horizon=40",)
 # |omega| <= 0.1 from a pose heading away: the thesis's (4.30) enters the zone 1.03 m deep, the guard stays out
 ALONE = (*KEEPOUT, "compare=[]")   # the thesis's law without ricl's alternatives beside it
@@ -281,6 +309,22 @@ FAULTS = {
     "ch3.theorem1-L2": Fault("the law's K a hundredth of the K of (3.44)", "ch3-ke10", SHORT_CH3, _gain_K(0.01)),
     "ch3.theorem1-bounded": Fault("the adaptation law (3.35) with its sign flipped (a tenth of its rate)",
                                   "ch3-ke10", SHORT_CH3, _scaled_adaptation(-0.1)),
+    "ch3-urdf.theorem1-W": Fault("the adaptation law at half its rate", "ch3-7dof", SHORT_7DOF,
+                                 _urdf_adaptation(0.5)),
+    "ch3-urdf.theorem1-identity": Fault("the law's K_q twice the K_q of W's identity", "ch3-7dof", SHORT_7DOF,
+                                        _urdf_gain(2.0)),
+    "ch3-urdf.theorem1-L2": Fault("the law's feedforward Y Psi_hat dropped", "ch3-7dof", SHORT_7DOF,
+                                  _urdf_law(_without_feedforward)),
+    "ch3-urdf.theorem1-bounded": Fault("the adaptation law with its sign flipped (3/1000 of its rate)", "ch3-7dof",
+                                       BRIEF_7DOF, _urdf_adaptation(-0.003)),
+    "cbf-arm-urdf.workspace": Fault("a filter that passes the nominal through", "cbf-arm-7dof", FILTER_7DOF,
+                                    _pass_through),
+    "cbf-arm-urdf.commands": Fault("a filter that passes the nominal through", "cbf-arm-7dof", FILTER_7DOF,
+                                   _pass_through),
+    "cbf-arm-urdf.solver": Fault("OSQP failing on every solve", "cbf-arm-7dof", FILTER_7DOF, _failing_solver),
+    "cbf-arm-urdf.inactive": Fault("a filter that changes a safe command", "cbf-arm-7dof", FILTER_7DOF, _meddling),
+    "cbf-arm-urdf.torque-limits": Fault("the filter's torque box 100 times the limit", "cbf-arm-7dof", FILTER_7DOF,
+                                        _wide_torque_box),
     "ch3.lemma1": Fault("the 2^m sign trials replaced by one", "ch3-r100", ("compare=[]", "ground_truth.grid=2"),
                         _one_sign_trial),
     "ch3.gap": Fault("Algorithm 1 stopped after one iteration", "ch3-ke110", ("compare=[]", "ground_truth.grid=2"),

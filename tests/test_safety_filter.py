@@ -39,6 +39,46 @@ def test_qp_equals_the_closed_form_projection_onto_the_half_space(seed):
         assert r.active == (not np.allclose(expected, u_nom, atol=0))
 
 
+def _brute_force_qp(A, b, W, u_nom, lo, hi):
+    """min (u - u_nom)'W(u - u_nom) s.t. A u >= b, lo <= u <= hi, by enumerating every active set."""
+    import itertools
+
+    m = u_nom.size
+    E_all = np.vstack([A, np.eye(m), -np.eye(m)])
+    e_all = np.concatenate([b, lo, -hi])
+    best, cost = None, np.inf
+    for r in range(m + 1):
+        for act in itertools.combinations(range(E_all.shape[0]), r):
+            E, e = E_all[list(act)], e_all[list(act)]
+            K = np.block([[2 * W, -E.T], [E, np.zeros((r, r))]])
+            try:
+                v = np.linalg.solve(K, np.concatenate([2 * W @ u_nom, e]))[:m]
+            except np.linalg.LinAlgError:
+                continue
+            c = (v - u_nom) @ W @ (v - u_nom)
+            if (E_all @ v - e_all).min() >= -1e-12 and c < cost:
+                best, cost = v, c
+    return best
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_face_refinement_returns_the_qps_solution(seed):
+    # OSQP's iterate 1e-6 off the solution (its polishing failed): the KKT solve on the active face is exact
+    rng = np.random.default_rng(seed)
+    x, u = ca.SX.sym("x", 3), ca.SX.sym("u", 3)
+    f = SafetyFilter(x, u, ca.DM.zeros(3), ca.DM.eye(3), ca.vertcat(x[0], x[1]), u_min=[-1.0] * 3, u_max=[1.0] * 3)
+    L = rng.normal(size=(3, 3))
+    W = L @ L.T + 1e-3 * np.eye(3)
+    A, u_in, u_nom = rng.normal(size=(2, 3)), rng.uniform(-0.5, 0.5, 3), rng.normal(size=3) * 2
+    b = A @ u_in - rng.uniform(0.0, 0.1, 2)                      # u_in is feasible: so is the QP
+    exact = _brute_force_qp(A, b, W, u_nom, f.u_min, f.u_max)
+    near = np.clip(exact + rng.normal(size=3) * 1e-6, f.u_min, f.u_max)
+    np.testing.assert_allclose(f._face(A, b, u_nom, W, near), exact, atol=1e-12)
+    far = exact + 0.1                                   # not the solution's face: returned unchanged
+    assert np.array_equal(f._face(A, b, u_nom, W, far), far) or \
+        np.abs(f._face(A, b, u_nom, W, far) - exact).max() < 1e-12
+
+
 def test_inactive_returns_the_nominal_command_bit_for_bit():
     f = single_integrator([1.0, 0.0], 0.0)
     u_nom = np.array([0.123456789, -0.3])

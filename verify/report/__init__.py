@@ -148,6 +148,8 @@ def _scenario(name: str, out: Path, sweep_samples: int) -> dict:
     figs = []
     for fig_name, fn in sc.figures().items():
         fig = fn(result)
+        if fig is None:            # a figure of a part this run does not have (e.g. a filter that is off)
+            continue
         path = folder / f"{fig_name}.png"
         fig.savefig(path, dpi=110)
         plt.close(fig)

@@ -293,7 +293,9 @@ def commands_check(r) -> Check:
     bad = int(np.sum(s["filter_status"] >= STATUS.index("relaxed")))
     viol = float(max((b - np.einsum("nkm,nm->nk", A, u)).max(initial=0.0), 0.0))
     box = float(max((u - qp.u_max).max(), (qp.u_min - u).max(), 0.0))
-    margin = 1e-6 - max(viol, box) if bad == 0 else -float(np.nanmax(s["filter_slack"]))
+    # a relaxed or failed step violates, by its slack or its rows' violation (at least the tolerance)
+    margin = 1e-6 - max(viol, box) if bad == 0 else -max(float(np.nanmax(s["filter_slack"], initial=0.0)), viol,
+                                                          box, 1e-6)
     return Check(margin, f"max violation of the CBF rows {viol:.2g}, of the box {box:.2g} (tolerance 1e-6); "
                  f"{bad} steps relaxed or failed (max slack {np.nanmax(s['filter_slack'], initial=0.0):.3g})",
                  {"max_violation": viol, "max_box_violation": box, "infeasible_steps": bad})

@@ -161,13 +161,18 @@ def trace(r: ArmCbfRun) -> Trace:
 
 
 def _workspace(r: ArmCbfRun) -> Check:
+    return workspace_check(r, _reference_margin(r))
+
+
+def workspace_check(r, reference_margin: np.ndarray) -> Check:
     """min_t h(q(t)) >= 0 up to the sampling of the held torque: a violation v(dt) = max(-min h, 0)
     is accepted as a zero-order-hold artefact only if it shrinks when dt is halved,
-    v(dt/2) <= 0.75 v(dt) (it converges to 0 at first order or better)."""
+    v(dt/2) <= 0.75 v(dt) (it converges to 0 at first order or better).  ``reference_margin``: the
+    reference's (N+1, planes) margins, to say how far it goes beyond the limits."""
     h, t, dt = r.trace.signals["h_workspace"], r.trace.t, r.cfg["dt"]
     k = np.unravel_index(int(np.argmin(h)), h.shape)
     v, v2 = max(-float(h[k]), 0.0), max(-r.min_h_half_dt, 0.0) if r.min_h_half_dt is not None else None
-    ref = float(max(-_reference_margin(r).min(), 0.0))
+    ref = float(max(-reference_margin.min(), 0.0))
     if v <= 1e-12:
         margin = float(h[k])
     elif v2 is None:

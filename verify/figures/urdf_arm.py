@@ -1,0 +1,58 @@
+"""Figures of the URDF-arm scenarios (ch3-7dof, cbf-arm-7dof): the end effector's path in two projections
+with the field's ball and the workspace box, Theorem 1's W, the joint torques."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ricl.verify.figures.cbf import solve_times
+from ricl.verify.figures.plotting import finish, plt
+
+
+def path(r):
+    """Reference x_r and end effector x in the x1-x2 and x2-x3 planes, with the field's ball (3.49) (its
+    section through the centre) and, with the filter, the workspace box."""
+    fig, axs = plt.subplots(1, 2, figsize=(9.0, 4.2))
+    s = r.trace.signals
+    c, r0 = np.asarray(r.cfg["field"]["center"], float), float(r.cfg["field"]["radius"])
+    lo, hi = (np.asarray(r.cfg["workspace"][k], float) for k in ("lower", "upper"))
+    phi = np.linspace(0, 2 * np.pi, 200)
+    for ax, (i, j) in zip(axs, ((0, 1), (1, 2)), strict=True):
+        ax.plot(s["x_r"][:, i], s["x_r"][:, j], "k--", label="reference x_r (3.45)")
+        ax.plot(s["x"][:, i], s["x"][:, j], label="end effector x")
+        ax.plot(c[i] + r0 * np.cos(phi), c[j] + r0 * np.sin(phi), color="tab:orange", lw=0.8,
+                label="force field (3.49), section")
+        if r.filt is not None:
+            ax.plot([lo[i], hi[i], hi[i], lo[i], lo[i]], [lo[j], lo[j], hi[j], hi[j], lo[j]], color="tab:red",
+                    label="workspace box")
+        finish(fig, ax, f"x{i + 1} [m]", f"x{j + 1} [m]", equal=True, legend=ax is axs[0])
+    return fig
+
+
+def lyapunov(r):
+    """W of Theorem 1's joint-space reading, its parameter part, and W(0) - int s'K_q s."""
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    s, t = r.trace.signals, r.trace.t
+    ax.plot(t, s["W"], label="W = s'Ms/2 + Psi~'Gamma Psi~/2")
+    ax.plot(t, s["psi_energy"], ":", label="Psi~'Gamma Psi~/2")
+    if r.filt is None:
+        ax.plot(t, s["W"][0] - r.trace.x[:, -1], "k--", lw=0.8, label="W(0) - int s'K_q s")
+    return finish(fig, ax, "t [s]", "W [J]")
+
+
+def torques(r):
+    """Joint torques (nominal and, with the filter, returned)."""
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    s, t = r.trace.signals, r.trace.t
+    for i in range(r.arm.n):
+        line, = ax.plot(t, s["tau"][:, i], lw=0.8, label=f"tau_{i + 1}")
+        if r.filt is not None:
+            ax.plot(t[:-1], s["u_nom"][:, i], color=line.get_color(), lw=0.5, alpha=0.4)
+    return finish(fig, ax, "t [s]", "[N m]")
+
+
+def _filtered(fn):
+    return lambda r: fn(r) if r.filt is not None else None
+
+
+FIGURES = {"path": path, "lyapunov": lyapunov, "torques": torques, "solve_times": _filtered(solve_times)}

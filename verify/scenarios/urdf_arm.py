@@ -1,0 +1,342 @@
+r"""Chapter 3 on a URDF arm (issue 23): the joint-space reading of the adaptive Cartesian impedance law
+(3.25)-(3.35) (:mod:`ricl.controllers.redundant_impedance`) drives any serial arm of a URDF (default the
+shipped 7-joint arm) along the quadratic Bezier reference (3.45) through the radial force field (3.49), in
+3-D; the arm's null space is held by the posture term -k_0 (q - q_0).  Optionally the joint torques pass
+through the second-order CBF filter (:class:`ricl.controllers.arm_cbf.ArmWorkspaceFilter`) that keeps the
+end effector inside a workspace box.
+
+Without the filter the law runs in continuous time, as Theorem 1 assumes: the state
+s = [q, q', x_l (3), Psi_hat (10 per link), int_0^t s'K_q s] is integrated by RK4.  With the filter the
+torque is computed and filtered once per step and held over it (zero-order hold), as in ``cbf-arm``.
+Positions are relative to the end effector's position at q_0 (3.4.1: x(t0) = 0).
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from ricl.controllers import redundant_impedance as ri
+from ricl.controllers.arm_cbf import ArmWorkspaceFilter
+from ricl.ocp.errors import InputError
+from ricl.ocp.force_field import RadialField
+from ricl.ocp.native import NativeFunction
+from ricl.ocp.simulate import Simulator, Trace, evaluate_signals, rk4_step
+from ricl.ocp.trajectory import quadratic_reference
+from ricl.ocp.urdf import SHIPPED, SerialArm, shipped
+from ricl.verify import config, schema
+from ricl.verify.claims import Check, Claim
+from ricl.verify.scenarios import cbf, cbf_arm
+from ricl.verify.schema import RUN, Field, flag, nonnegative, positive, vector
+
+SCHEMA = {
+    "arm": {"urdf": "ricl_7dof", "base": "", "tip": ""},
+    "q0": [0.0, 0.6, 0.0, -1.2, 0.0, 0.8, 0.0],
+    "field": {"center": [-0.05, 0.15, 0.0], "radius": 0.16, "stiffness": 110.0},
+    "theta": [0.0, 0.15, 0.1],
+    "task": {"end": [0.0, 0.3, 0.0], "duration": 4.0},
+    "impedance": {"M_D": 0.5, "C_D": 8.0, "G_D": 20.0, "K_q": 0.5, "Gamma_psi": 0.5, "posture": 2.0},
+    "psi_hat0_scale": 0.5,
+    "horizon": 4.0,
+    "dt": 1e-3,
+    "seed": 0,
+    "workspace": {"lower": [-0.1, -0.1, -0.1], "upper": [0.1, 0.35, 0.03]},
+    "filter": {"enabled": False, "alpha1": 10.0, "alpha2": 10.0, "tau_max": 80.0},
+}
+
+
+def _text(key: str, value) -> None:
+    if not isinstance(value, str):
+        raise InputError(key, f"must be a string; got {value!r}")
+
+
+def _urdf(key: str, value) -> None:
+    _text(key, value)
+    if value not in SHIPPED and not Path(value).is_file():
+        raise InputError(key, f"must name a URDF file or one ricl ships ({', '.join(SHIPPED)}); got {value!r}")
+
+
+#: what each key means (:mod:`ricl.verify.schema`)
+FIELDS = {
+    "dt": RUN["dt"], "seed": RUN["seed"], "horizon": RUN["horizon"],
+    "arm.urdf": Field(None, f"the arm: a URDF file's path, or one ricl ships ({', '.join(SHIPPED)})", _urdf),
+    "arm.base": Field(None, "the chain's base link ('': the URDF's root)", _text),
+    "arm.tip": Field(None, "the chain's tip link, whose origin is the end effector ('': the URDF's only leaf)",
+                     _text),
+    "q0": Field("rad", "initial joint angles (one per moving joint); also the posture the null space is held to",
+                vector()),
+    "field.center": Field("m", "centre of the radial force field (3.49), a ball in 3-D, relative to the start",
+                          vector(3)),
+    "field.radius": Field("m", "radius r_0 of the force field (3.49)", positive),
+    "field.stiffness": Field("N/m", "stiffness K_E of the force field (3.49)", nonnegative),
+    "theta": Field("m", "the middle control point theta of the quadratic Bezier reference (3.45)", vector(3)),
+    "task.end": Field("m", "the reference's end point x_f of (3.45), relative to the start", vector(3)),
+    "task.duration": Field("s", "the time the reference takes from start to end (then it holds x_f)", positive),
+    "impedance.M_D": Field("kg", "target inertia M_D of (3.25) (a scalar is that multiple of I)"),
+    "impedance.C_D": Field("N s/m", "target damping C_D of (3.25)"),
+    "impedance.G_D": Field("N/m", "target stiffness G_D of (3.25)"),
+    "impedance.K_q": Field("N m s/rad", "joint feedback K_q of the joint-space law (on s = q' - q'_v)"),
+    "impedance.Gamma_psi": Field("1", "adaptation gain Gamma_psi of (3.35)"),
+    "impedance.posture": Field("1/s", "null-space posture gain k_0 of q'_v = J+ x_v - (I - J+J) k_0 (q - q_0)",
+                               nonnegative),
+    "psi_hat0_scale": Field("1", "Psi_hat(0) = scale * Psi (the URDF's parameters)", nonnegative),
+    "workspace.lower": Field("m", "the workspace box's lower corner, relative to the start", vector(3)),
+    "workspace.upper": Field("m", "the workspace box's upper corner, relative to the start", vector(3)),
+    "filter.enabled": Field(None, "run the second-order CBF filter on the joint torques", flag),
+    "filter.alpha1": Field("1/s", "first class-K rate of the second-order barrier", positive),
+    "filter.alpha2": Field("1/s", "second class-K rate of the second-order barrier", positive),
+    "filter.tau_max": Field("N m", "joint torque limit |tau_i| <= tau_max", positive),
+}
+
+_ARMS: dict = {}
+_COMPILED: dict = {}
+
+
+def arm_of(cfg) -> SerialArm:
+    """The SerialArm of ``cfg.arm`` (cached per file, its modification time, base and tip)."""
+    a = cfg["arm"]
+    path = shipped(a["urdf"]) if a["urdf"] in SHIPPED else Path(a["urdf"]).resolve()
+    key = (str(path), path.stat().st_mtime_ns, a["base"], a["tip"])
+    if key not in _ARMS:
+        _ARMS[key] = SerialArm(path, base=a["base"] or None, tip=a["tip"] or None)
+    return _ARMS[key]
+
+
+@dataclass
+class UrdfArmRun:
+    cfg: dict
+    arm: SerialArm
+    trace: Trace
+    filt: ArmWorkspaceFilter | None
+    wall_time_s: float
+    Kq: np.ndarray
+    Gamma_psi: np.ndarray
+    min_h_half_dt: float | None = None   # min_t h of the same run at dt/2 (the workspace claim's tolerance)
+
+
+def _planes(cfg) -> list:
+    lo, hi = (np.asarray(cfg["workspace"][k], float) for k in ("lower", "upper"))
+    if not np.all(lo < hi):
+        raise InputError("workspace", f"needs lower < upper in every coordinate; got {lo.tolist()}, {hi.tolist()}")
+    eye = np.eye(3)
+    return [(e.tolist(), float(u)) for e, u in zip(eye, hi, strict=True)] + \
+           [((-e).tolist(), float(-v)) for e, v in zip(eye, lo, strict=True)]
+
+
+def _loop(cfg, arm: SerialArm):
+    """The closed loop's Functions: ode(t, s, tau_filter, p) with p = [use the held torque?] and the
+    signals; x_home, gains."""
+    imp, n, npsi = cfg["impedance"], arm.n, arm.psi.size
+    with config.within("impedance", imp):
+        g, Kq = ri.gains(imp["M_D"], imp["C_D"], imp["G_D"], imp["K_q"], imp["Gamma_psi"], n, npsi)
+    q0 = np.asarray(cfg["q0"], float)
+    x_home = np.asarray(arm.fk(q0), float).ravel()
+    fe = cfg["field"]
+    field = RadialField(fe["center"], fe["radius"], fe["stiffness"])
+    task = cfg["task"]
+    t, u, p = ca.SX.sym("t"), ca.SX.sym("tau", n), ca.SX.sym("held")
+    s = ca.SX.sym("s", 2 * n + 3 + npsi + 1)
+    q, qd, x_l, psi_hat = s[:n], s[n:2 * n], s[2 * n:2 * n + 3], s[2 * n + 3:2 * n + 3 + npsi]
+    x = arm.fk(q) - ca.DM(x_home)
+    f = field.force(x)
+    x_r = quadratic_reference(np.asarray(cfg["theta"], float), np.zeros(3), np.asarray(task["end"], float),
+                              ca.fmin(t / task["duration"], 1.0))
+    xl_dot, psi_dot, tau_nom, sv, z, _ = ri.law(g, arm, q, qd, x, x_r, f, x_l, psi_hat, imp["posture"], q0)
+    tau = p * u + (1 - p) * tau_nom                          # p = 1: the filter's held torque
+    psi = ca.DM(arm.psi)
+    qdd = arm.forward_dynamics(q, qd, tau, f, psi)
+    sKs = ca.mtimes([sv.T, ca.DM(Kq), sv])
+    ode = ca.Function("urdf_arm", [t, s, u, p], [ca.vertcat(qd, qdd, xl_dot, psi_dot, sKs)])
+    M = arm.joint_model(q, qd, psi)[0]
+    pt = psi_hat - psi
+    W = ri.lyapunov(sv, M, pt, g.Gamma_psi)
+    signals = ca.Function("urdf_arm_signals", [t, s, u, p],
+                          [W, sKs, ca.sumsqr(sv), 0.5 * ca.mtimes([pt.T, ca.DM(g.Gamma_psi), pt]), x, x_r, f,
+                           tau, tau_nom, z, ca.norm_2(q - ca.DM(q0))],
+                          ["t", "s", "u", "p"], ["W", "sKs", "s2", "psi_energy", "x", "x_r", "f", "tau", "tau_nom",
+                                                 "z", "posture_error"])
+    return ode, signals, x_home, Kq, g
+
+
+def _functions(cfg, arm):
+    key = (id(arm), json.dumps(schema.plain({k: cfg[k] for k in ("q0", "field", "theta", "task", "impedance")}),
+                               sort_keys=True))
+    if key not in _COMPILED:
+        _COMPILED[key] = _loop(cfg, arm)
+    return _COMPILED[key]
+
+
+def run(cfg: dict, *, half_dt: bool = True) -> UrdfArmRun:
+    """The closed loop (continuous without the filter, torques held per step with it); with the filter and
+    ``half_dt`` also the min h of the same run at dt/2 (for the workspace claim)."""
+    t0 = time.perf_counter()
+    cfg = schema.parse(cfg, FIELDS)
+    arm = arm_of(cfg)
+    ri.require_task(arm, "arm.urdf")
+    if len(cfg["q0"]) != arm.n:
+        raise InputError("q0", f"the arm has {arm.n} moving joints ({', '.join(arm.joint_names)}); got "
+                               f"{len(cfg['q0'])} angles")
+    ode, signals, x_home, Kq, g = _functions(cfg, arm)
+    dt, n = cfg["dt"], int(round(cfg["horizon"] / cfg["dt"]))
+    s0 = np.concatenate([cfg["q0"], np.zeros(arm.n + 3), cfg["psi_hat0_scale"] * arm.psi, [0.0]])
+    names = [*(f"q{i + 1}" for i in range(arm.n)), *(f"qd{i + 1}" for i in range(arm.n)), "xl1", "xl2", "xl3",
+             *(f"psi_hat{i}" for i in range(arm.psi.size)), "int_sKs"]
+    fc, filt, half = cfg["filter"], None, None
+    if not fc["enabled"]:
+        tr = Simulator(ode, dt, names).run(s0, n, p=[0.0]).require_finite(dt)
+    else:
+        with config.within("filter", fc):
+            filt = ArmWorkspaceFilter(arm, _planes(cfg), x_home=x_home, alpha1=fc["alpha1"], alpha2=fc["alpha2"],
+                                      tau_max=fc["tau_max"])
+        tr = _filtered(cfg, arm, ode, signals, filt, s0, n, names)
+        if half_dt:
+            half = float(run({**copy.deepcopy(cfg), "dt": dt / 2}, half_dt=False).trace.signals["h_workspace"].min())
+    p = [1.0 if fc["enabled"] else 0.0]
+    tr.signals.update(evaluate_signals(signals, tr, p))
+    if filt is not None:
+        tr.signals["h_workspace"] = np.array(filt.position_barrier.map(tr.t.size)(tr.x[:, :arm.n].T)).T
+    return UrdfArmRun(cfg, arm, tr, filt, time.perf_counter() - t0, Kq, g.Gamma_psi, half)
+
+
+def _filtered(cfg, arm, ode, signals, filt, s0, n, names) -> Trace:
+    """The zero-order-hold loop: tau_nom from the state, filtered, held over one RK4 step."""
+    dt, k_n = cfg["dt"], arm.n
+    t, s = ca.SX.sym("t"), ca.SX.sym("s", s0.size)
+    sig = signals(t, s, ca.SX.zeros(k_n), 0.0)
+    outs = dict(zip(signals.name_out(), sig, strict=True))
+    ctrl = NativeFunction(ca.Function("urdf_arm_ctrl", [ca.vertcat(t, s)], [ca.densify(ca.vertcat(
+        outs["tau_nom"], outs["f"]))]))
+    u = ca.SX.sym("u", k_n)
+    step = NativeFunction(ca.Function("urdf_arm_rk4", [ca.vertcat(s, t, u)], [rk4_step(ode, dt)(s, t, u, 1.0)]))
+    T = dt * np.arange(n + 1)
+    S, U, Z, P, results = (np.empty((n + 1, s0.size)), np.empty((n, k_n)), np.empty((n, k_n)), np.empty((n, 3)),
+                           [])
+    S[0] = s0
+    for k in range(n):
+        out = ctrl(np.concatenate(((T[k],), S[k])))
+        Z[k], P[k] = out[:k_n], out[k_n:]
+        r = filt.filter(S[k, :k_n], S[k, k_n:2 * k_n], Z[k], P[k])
+        results.append(r)
+        U[k] = r.u
+        S[k + 1] = step(np.concatenate((S[k], (T[k],), U[k])))
+    tr = Trace(T, S, U, names).require_finite(dt)
+    tr.signals["u_nom"], tr.signals["filter_p"] = Z, P
+    f_end = ctrl(np.concatenate(((T[-1],), S[-1])))[k_n:]
+    cbf.record_filter(tr, results, filt.qp.constraints(S[-1, :2 * k_n], T[-1], f_end)[0])
+    return tr
+
+
+def summary(r: UrdfArmRun) -> dict:
+    s = r.trace.signals
+    e = np.linalg.norm(s["x"] - s["x_r"], axis=1)
+    out = {"joints": r.arm.n, "max_abs_force": float(np.linalg.norm(s["f"], axis=1).max()),
+           "rms_reference_error": float(np.sqrt(np.mean(e**2))), "final_reference_error": float(e[-1]),
+           "max_abs_tau": float(np.abs(s["tau"]).max()), "W_0": float(s["W"][0]), "W_final": float(s["W"][-1]),
+           "max_posture_error": float(s["posture_error"].max())}
+    if r.filt is not None:
+        out["min_workspace_margin"] = float(s["h_workspace"].min())
+        out.update(cbf.filter_summary(r.trace))
+    out.update({"dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s})
+    return out
+
+
+def trace(r: UrdfArmRun) -> Trace:
+    return r.trace
+
+
+def _continuous(r: UrdfArmRun) -> bool:
+    """Theorem 1 speaks of the law itself: its claims apply to the unfiltered, continuous loop."""
+    return r.filt is None
+
+
+def _W_monotone(r: UrdfArmRun) -> Check:
+    W = r.trace.signals["W"]
+    rise = np.diff(W)
+    k = int(np.argmax(rise))
+    return Check(float(1e-9 * W[0] - rise[k]), f"largest step rise of W {rise[k]:.3g} at t = {r.trace.t[k]:.3f} s "
+                 f"(W(0) = {W[0]:.4g}, W(end) = {W[-1]:.4g})", {"max_rise": float(rise[k]), "W_0": float(W[0])})
+
+
+def _W_identity(r: UrdfArmRun) -> Check:
+    """W(t) - W(0) + int_0^t s'K_q s = 0, the integral carried in the RK4 state (so both sides have the
+    integrator's order)."""
+    W, integral = r.trace.signals["W"], r.trace.x[:, -1]
+    gap = np.abs(W - W[0] + integral)
+    k = int(np.argmax(gap))
+    return Check(float(1e-8 * W[0] - gap[k]), f"max |W(t) - W(0) + int s'K_q s| = {gap[k]:.3g} at t = "
+                 f"{r.trace.t[k]:.3f} s (W(0) = {W[0]:.4g})", {"gap": float(gap[k])})
+
+
+def _L2(r: UrdfArmRun) -> Check:
+    """lambda_min(K_q) int |s|^2 <= W(0), the joint-space (3.44): s in L2, hence z = J s in L2."""
+    s2, W0 = r.trace.signals["s2"], float(r.trace.signals["W"][0])
+    lhs = float(np.linalg.eigvalsh(r.Kq).min() * np.trapezoid(s2, r.trace.t))
+    return Check(W0 - lhs, f"lambda_min(K_q) int |s|^2 = {lhs:.4g} <= W(0) = {W0:.4g}", {"lhs": lhs, "W_0": W0})
+
+
+def _bounded(r: UrdfArmRun) -> Check:
+    e, W0 = r.trace.signals["psi_energy"], float(r.trace.signals["W"][0])
+    k = int(np.argmax(e))
+    return Check(W0 - float(e[k]), f"max 1/2 Psi~'Gamma Psi~ = {e[k]:.4g} at t = {r.trace.t[k]:.3f} s, W(0) = "
+                 f"{W0:.4g}", {"max": float(e[k]), "W_0": W0})
+
+
+def _torques(r: UrdfArmRun) -> Check:
+    tau, lim = r.trace.u, float(r.cfg["filter"]["tau_max"])
+    return Check(float((lim - np.abs(tau)).min()), f"max |tau| = {np.abs(tau).max():.4g} N m (limit {lim:.4g})",
+                 {"max_abs_tau": float(np.abs(tau).max())})
+
+
+def gain_documents(cfg: dict) -> list[dict]:
+    """The filter's ``ricl check`` document when it runs (the joint-space law has no closed-form gain
+    condition beyond positive definite gains, which :func:`ricl.controllers.redundant_impedance.gains` checks)."""
+    f = cfg["filter"]
+    return [{"controller": "cbf-arm", "gains": {k: f[k] for k in ("alpha1", "alpha2", "tau_max")}}] if \
+        f["enabled"] else []
+
+
+def _reference_margin(r: UrdfArmRun) -> np.ndarray:
+    x_r = r.trace.signals["x_r"]
+    return np.column_stack([d - x_r @ np.asarray(nrm) for nrm, d in _planes(r.cfg)])
+
+
+def _workspace(r: UrdfArmRun) -> Check:
+    return cbf_arm.workspace_check(r, _reference_margin(r))
+
+
+_LAW = "(3.25)-(3.35), joint-space reading"
+CLAIMS = [
+    Claim("ch3-urdf.theorem1-W", f"(3.36), (3.42); {_LAW}", "W = s'M s/2 + Psi~'Gamma Psi~/2 is non-increasing",
+          "1e-9 W(0) per step", _W_monotone, kind="ricl", applies=_continuous),
+    Claim("ch3-urdf.theorem1-identity", f"(3.42)-(3.43); {_LAW}", "W(t) - W(0) = -int_0^t s'K_q s", "1e-8 W(0)",
+          _W_identity, kind="ricl", applies=_continuous),
+    Claim("ch3-urdf.theorem1-L2", f"(3.44); {_LAW}", "lambda_min(K_q) int |s|^2 <= W(0) (s, and z = J s, in L2)",
+          "exact (trapezoid)", _L2, kind="ricl", applies=_continuous),
+    Claim("ch3-urdf.theorem1-bounded", f"(3.36); {_LAW}", "Psi_hat stays bounded: 1/2 Psi~'Gamma Psi~ <= W(0)",
+          "exact", _bounded, kind="ricl", applies=_continuous),
+    Claim("cbf-arm-urdf.workspace", "ricl CBF filter (second order)", "the end effector never leaves the "
+          "workspace box", "ZOH: a violation must shrink >= 25 % at dt/2", _workspace, kind="ricl",
+          applies=cbf.has_filter),
+    Claim("cbf-arm-urdf.commands", "ricl CBF filter", "every returned torque satisfies the CBF rows and the box",
+          "1e-6; relaxed or failed steps violate", cbf.commands_check, kind="ricl", applies=cbf.has_filter),
+    Claim("cbf-arm-urdf.solver", "ricl CBF filter", "OSQP solves the filter's QP at every active step",
+          "no fallback", cbf.solver_check, kind="ricl", applies=cbf.has_filter),
+    Claim("cbf-arm-urdf.inactive", "ricl CBF filter", "tau = tau_nom whenever tau_nom already satisfies the "
+          "constraints", "1e-9", cbf.inactive_check, kind="ricl", applies=cbf.has_filter),
+    Claim("cbf-arm-urdf.torque-limits", "ricl CBF filter", "|tau_i| <= tau_max at every step", "exact", _torques,
+          kind="ricl", applies=cbf.has_filter),
+]
+
+
+def __getattr__(name):
+    if name == "FIGURES":
+        from ricl.verify.figures.urdf_arm import FIGURES
+
+        return FIGURES
+    raise AttributeError(name)
