@@ -3,7 +3,7 @@
      about 1.3 m tall), written for ricl's tests: inertial data only, no meshes, made-up but physical numbers
      (positive masses, inertia tensors that satisfy the triangle inequalities, some rotated inertial frames and
      off-diagonal terms so that every part of the URDF convention is exercised).  Licence: the ricl
-     project's (see the repository). -->
+     project's (MIT, see pyproject.toml). -->
 <robot name="ricl_7dof">
   <link name="base"/>
   <link name="link1">

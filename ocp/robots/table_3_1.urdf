@@ -2,7 +2,7 @@
 <!-- The planar 2-link arm of the thesis's Table 3.1 (m1 = 2 kg, m2 = 0.85 kg, l1 = l2 = 0.4 m,
      I1 = I2 = 0.02 kg m^2 about each centre of mass, which lies mid-link), moving in the x-y plane
      (joint axes along z).  Inertial data only, no meshes.  Written for ricl from the thesis's
-     printed numbers; licence: the ricl project's (see the repository).  The inertias about the
+     printed numbers; licence: the ricl project's (MIT, see pyproject.toml).  The inertias about the
      links' own x and y axes do not enter the planar motion; they are set to the same values so that
      the inertia tensors are physical. -->
 <robot name="table_3_1">

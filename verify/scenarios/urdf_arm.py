@@ -189,7 +189,7 @@ def run(cfg: dict, *, half_dt: bool = True) -> UrdfArmRun:
              *(f"psi_hat{i}" for i in range(arm.psi.size)), "int_sKs"]
     fc, filt, half = cfg["filter"], None, None
     if not fc["enabled"]:
-        tr = Simulator(ode, dt, names).run(s0, n, p=[0.0]).require_finite(dt)
+        tr = Simulator(ode, dt, names, jit=True).run(s0, n, p=[0.0]).require_finite(dt)
     else:
         with config.within("filter", fc):
             filt = ArmWorkspaceFilter(arm, _planes(cfg), x_home=x_home, alpha1=fc["alpha1"], alpha2=fc["alpha2"],
