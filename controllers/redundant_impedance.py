@@ -32,13 +32,11 @@ def gains(M_D, C_D, G_D, K_q, Gamma_psi, n: int, n_psi: int, m: int = 3) -> tupl
     """The target impedance (m x m; a scalar is that multiple of I), its factors (3.26), the joint feedback
     K_q (n x n SPD) and the adaptation gain Gamma_psi (n_psi x n_psi SPD); returns (ImpedanceGains with K the
     joint feedback, K_q)."""
-    def mat(name, value, k):
-        a = validate.numbers(name, value)
-        return float(a) * np.eye(k) if a.ndim == 0 else validate.square(name, a, k)
+    def spd(name, value, k):
+        return validate.positive_definite(name, validate.square(name, value, k))
 
-    M, C, G = (validate.positive_definite(k, mat(k, v, m)) for k, v in (("M_D", M_D), ("C_D", C_D), ("G_D", G_D)))
-    Kq = validate.positive_definite("K_q", mat("K_q", K_q, n))
-    Gp = validate.positive_definite("Gamma_psi", mat("Gamma_psi", Gamma_psi, n_psi))
+    M, C, G = (spd(k, v, m) for k, v in (("M_D", M_D), ("C_D", C_D), ("G_D", G_D)))
+    Kq, Gp = spd("K_q", K_q, n), spd("Gamma_psi", Gamma_psi, n_psi)
     Lam, Gam = factorise(np.linalg.solve(M, C), np.linalg.solve(M, G))
     return ImpedanceGains(M, C, G, Kq, Gp, Lam, Gam), Kq
 
@@ -102,9 +100,12 @@ class RedundantImpedanceController(ArmControllerStep):
 
         from ricl.ocp.urdf import SHIPPED, SerialArm, shipped
 
+        for key, v in (("base", base), ("tip", tip)):
+            if v is not None and not isinstance(v, str):
+                raise InputError(key, f"must be a link name (a string) or None; got {v!r}")
         if not isinstance(arm, SerialArm):
-            path = shipped(arm) if arm in SHIPPED else Path(arm)
-            if not path.is_file():
+            path = (shipped(arm) if arm in SHIPPED else Path(arm)) if isinstance(arm, str) else None
+            if path is None or not path.is_file():
                 raise InputError("arm", f"must be a SerialArm, a URDF file or one of {', '.join(SHIPPED)}; "
                                                  f"got {arm!r}")
             arm = SerialArm(path, base=base, tip=tip)

@@ -51,13 +51,20 @@ STEP_INPUTS = {"impedance-adaptation": {"xi": 3, "f": 1},
                "blf-kinematic": {"pose": 3, "p_r": 3, "z_r": 2},
                "robust-dynamic": {"pose": 3, "z": 2, "z_c": 2, "zc_dot": 2},
                "neural-dynamic": {"pose": 3, "z": 2, "z_c": 2, "zc_dot": 2},
-               "cbf-unicycle": {"pose": 3, "z_nom": 2}, "cbf-arm": {"q": 2, "qd": 2, "tau_nom": 2, "f": 2}}
+               "cbf-unicycle": {"pose": 3, "z_nom": 2}, "cbf-arm": {"q": 2, "qd": 2, "tau_nom": 2, "f": 2},
+               "redundant-impedance": {"q": 7, "qd": 7, "f": 3, "x_r": 3}}
+#: a regular posture of each arm (the 7-joint arm's elbow and wrist bent)
+GOOD_Q = {2: np.array([0.3, 1.2]), 7: np.array([0.0, 0.6, 0.0, -1.2, 0.0, 0.8, 0.0])}
+
+
+def _good(sizes: dict) -> dict:
+    return {a: (GOOD_Q[k] if a == "q" else np.full(k, 0.1)) for a, k in sizes.items()}
 
 
 @pytest.mark.parametrize("name,arg", [(n, a) for n, args in STEP_INPUTS.items() for a in args])
 def test_step_refuses_a_wrong_length_or_nan_input_by_name(name, arg):
     sizes = STEP_INPUTS[name]
-    good = {a: (np.array([0.3, 1.2]) if a == "q" else np.full(k, 0.1)) for a, k in sizes.items()}
+    good = _good(sizes)
     controllers.make(name, **NEEDS.get(name, {})).step(0.0, **good)
     for bad in (np.full(sizes[arg] + 1, 0.1), np.full(sizes[arg], np.nan), "abc"):
         with pytest.raises(InputError) as e:
@@ -70,7 +77,7 @@ def test_step_refuses_a_bad_clock_by_name(name):
     """t must be a finite number; dt, where step() integrates over it, finite and > 0."""
     import inspect
 
-    good = {a: (np.array([0.3, 1.2]) if a == "q" else np.full(k, 0.1)) for a, k in STEP_INPUTS[name].items()}
+    good = _good(STEP_INPUTS[name])
     c = controllers.make(name, **NEEDS.get(name, {}))
     uses_dt = "dt" in inspect.signature(c.step).parameters and name != "impedance-adaptation"   # (its dt is unused)
     for kwargs, field in [({"t": float("nan")}, "t"), ({"t": "abc"}, "t")] + \

@@ -77,3 +77,15 @@ def test_bad_arm_settings_exit_2_naming_the_key(setting, field, capsys):
     assert main(["simulate", "ch3-7dof", "--set", setting, "--set", "horizon=0.01", *extra, "--json"]) == 2
     err = capsys.readouterr()
     assert err.out == "" and err.err.startswith(f"ricl: error: {field}"), err.err
+
+
+def test_the_gain_check_fails_a_chain_too_short_for_the_task_and_an_underdamped_target():
+    from ricl.verify.gain_check import check
+
+    ok = check({"controller": "redundant-impedance", "gains": {"q0": [0.0, 0.6, 0.0, -1.2, 0.0, 0.8, 0.0]}})
+    assert ok["holds"] and {c["id"] for c in ok["conditions"]} >= {"task-rank", "factorisation"}
+    short = check({"controller": "redundant-impedance", "gains": {"tip": "link2", "q0": [0.0, 0.6]}})
+    assert not short["holds"] and [c["id"] for c in short["conditions"] if not c["holds"]] == ["task-rank"]
+    soft = check({"controller": "redundant-impedance", "gains": {"C_D": 1.0, "q0": [0.0, 0.6, 0.0, -1.2, 0.0, 0.8,
+                                                                                    0.0]}})
+    assert [c["id"] for c in soft["conditions"] if not c["holds"]] == ["factorisation"]

@@ -11,6 +11,8 @@ one (x >= 0) when the margin is >= 0. Positive definiteness is judged relative t
 and numbers that overflow or underflow double precision are refused by name. ``kind`` is
 ``required`` (a condition the proof needs: any failure fails the check) or ``finding`` (the thesis's
 printed form of a condition where it differs from what its proof needs: reported, never failing).
+``redundant-impedance`` (a URDF arm: ``arm``, ``base``, ``tip``, ``q0``) adds that the tip's Jacobian at q0
+has full row rank 3, which the joint-space law's J+ needs.
 
 A ``[region]`` table (or ``ricl check --region``) adds the search of the proof's key inequality over a
 region (:mod:`ricl.verify.region`), a required condition whose worst state is the counterexample:
@@ -254,12 +256,12 @@ def _blf_precondition(g: dict, state: dict) -> list:
 
 
 # -- the others --------------------------------------------------------------------------------
-def _impedance(g: dict, state: dict) -> tuple[list, dict]:
+def _impedance_target(g: dict, m: int) -> tuple[list, dict]:
+    """M_D positive definite (3.25) and the factorisation (3.26) of the m x m target impedance."""
     from ricl.controllers.impedance import factorise
 
-    M, C, G = (_matrix(k, g[k], 2) for k in ("M_D", "C_D", "G_D"))
-    conds = [_pd("M_D-positive-definite", "(3.25)", "M_D", M, 2), _pd("K-positive-definite", "(3.34)", "K", g["K"], 2),
-             _pd("Gamma_psi-positive-definite", "(3.35)", "Gamma_psi", g["Gamma_psi"], 5)]
+    M, C, G = (_matrix(k, g[k], m) for k in ("M_D", "C_D", "G_D"))
+    conds = [_pd("M_D-positive-definite", "(3.25)", "M_D", M, m)]
     if not conds[0].holds:
         return conds, {}
     with np.errstate(all="ignore"):
@@ -282,6 +284,36 @@ def _impedance(g: dict, state: dict) -> tuple[list, dict]:
                            f"no positive definite Lambda, Gamma: {str(e).split(': ', 1)[1]} (scalar target: needs "
                            "C_D^2 >= 4 M_D G_D, an over- or critically damped impedance)", strict=False))
         extra = {}
+    return conds, extra
+
+
+def _impedance(g: dict, state: dict) -> tuple[list, dict]:
+    conds, extra = _impedance_target(g, 2)
+    gains = [_pd("K-positive-definite", "(3.34)", "K", g["K"], 2),
+             _pd("Gamma_psi-positive-definite", "(3.35)", "Gamma_psi", g["Gamma_psi"], 5)]
+    return conds[:1] + gains + conds[1:], extra
+
+
+def _redundant(g: dict, state: dict) -> tuple[list, dict]:
+    """The joint-space reading of (3.25)-(3.35) on a URDF arm: the 3 x 3 target, K_q and Gamma_psi positive
+    definite, and J(q0) of full row rank (J+ = J'(JJ')^-1 exists at the posture q0)."""
+    from pathlib import Path
+
+    from ricl.ocp.urdf import SHIPPED, SerialArm, shipped
+
+    arm_name = g["arm"]
+    if not isinstance(arm_name, str) or not (arm_name in SHIPPED or Path(arm_name).is_file()):
+        raise InputError("gains.arm", f"must name a URDF file or one ricl ships ({', '.join(SHIPPED)}); got "
+                                      f"{arm_name!r}")
+    arm = SerialArm(shipped(arm_name) if arm_name in SHIPPED else arm_name, base=g["base"], tip=g["tip"])
+    q0 = np.zeros(arm.n) if g["q0"] is None else validate.vector("gains.q0", g["q0"], arm.n)
+    conds, extra = _impedance_target(g, 3)
+    conds[1:1] = [_pd("K_q-positive-definite", "joint-space (3.34)", "K_q", g["K_q"], arm.n),
+                  _pd("Gamma_psi-positive-definite", "(3.35)", "Gamma_psi", g["Gamma_psi"], arm.psi.size)]
+    sv = np.linalg.svd(np.asarray(arm.jacobian(q0), float), compute_uv=False)
+    conds.append(_cond("task-rank", "J+ = J'(JJ')^-1", float(sv[-1] - 1e-9 * max(sv[0], 1.0)) if sv.size >= 3
+                       else -1.0, f"the tip's Jacobian at q0 ({arm.n} joints) has singular values "
+                       f"{np.round(sv, 6).tolist()} (needs 3 above 1e-9 of the largest)"))
     return conds, extra
 
 
@@ -460,6 +492,7 @@ CHECKS = {
     "saturated-kinematic": lambda g, s: _kinematic(g, s, blf=False),
     "blf-kinematic": lambda g, s: _kinematic(g, s, blf=True),
     "adaptive-impedance": _impedance,
+    "redundant-impedance": _redundant,
     "reference-adaptation": _reference,
     "robust-dynamic": _robust,
     "neural-dynamic": _neural,

@@ -294,11 +294,15 @@ def _torques(r: UrdfArmRun) -> Check:
 
 
 def gain_documents(cfg: dict) -> list[dict]:
-    """The filter's ``ricl check`` document when it runs (the joint-space law has no closed-form gain
-    condition beyond positive definite gains, which :func:`ricl.controllers.redundant_impedance.gains` checks)."""
+    """The joint-space impedance law's ``ricl check`` document and, when enabled, the filter's."""
+    imp, a = cfg["impedance"], cfg["arm"]
+    law = {"arm": a["urdf"], "base": a["base"] or None, "tip": a["tip"] or None, "q0": list(cfg["q0"]),
+           **{k: imp[k] for k in ("M_D", "C_D", "G_D", "K_q", "Gamma_psi", "posture")}}
+    docs = [{"controller": "redundant-impedance", "gains": law}]
     f = cfg["filter"]
-    return [{"controller": "cbf-arm", "gains": {k: f[k] for k in ("alpha1", "alpha2", "tau_max")}}] if \
-        f["enabled"] else []
+    if f["enabled"]:
+        docs.append({"controller": "cbf-arm", "gains": {k: f[k] for k in ("alpha1", "alpha2", "tau_max")}})
+    return docs
 
 
 def _reference_margin(r: UrdfArmRun) -> np.ndarray:
