@@ -3,9 +3,10 @@
 Target (issue 23): the 7-joint closed loop of ch3-7dof (plant + joint-space adaptive impedance law,
 compiled as today's arm) runs faster than real time.  Reported: the size of each model (CasADi
 instructions), the time to build it from the URDF, the RK4 steps per second of the continuous closed loop
-(interpreted and compiled with ``jit``) against the 2-link ch3 trial loop of the same dt, the real-time factor
-of the whole ch3-7dof scenario run (claims' signals included) and of cbf-arm-7dof (the filter every step, the
-torque held, and its dt/2 re-run for the workspace claim included), and the filter's median call time.
+(interpreted and compiled with ``jit``) against the 2-link ch3 trial loop of the same dt, the real-time
+factor of the ch3-7dof run (claims' signals included; its learner's trials timed apart) and of cbf-arm-7dof
+(the filter every step, the torque held, and its dt/2 re-run for the workspace claim included), and the
+filter's median call time.
 """
 
 from __future__ import annotations
@@ -55,10 +56,14 @@ def main() -> dict:
             out[f"build_s_{name}_{'jit' if jit else 'vm'}"] = build
     for name in ("ch3-7dof", "cbf-arm-7dof"):
         s = scenarios.get(name)
-        c = s.resolve()
+        c = s.resolve(["trials=0"])                       # the run alone, without the learner's trials
         s.run(c)                                          # warm: compiled code cached
         wall = median_time(lambda s=s, c=c: s.run(c), 3)
         out[f"real_time_factor_{name}"] = c["horizon"] / wall
+    s = scenarios.get("ch3-7dof")
+    c = s.resolve()
+    out["ch3-7dof_with_learning_s"] = median_time(lambda: s.run(c), 3)
+    out["ch3-7dof_trials"] = len(s.run(c).learning.V)
     r = scenarios.get("cbf-arm-7dof").run(scenarios.get("cbf-arm-7dof").resolve())
     out["filter_median_us"] = float(np.median(r.trace.signals["filter_time_us"]))
     return out

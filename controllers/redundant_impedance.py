@@ -96,19 +96,9 @@ class RedundantImpedanceController(ArmControllerStep):
 
     def __init__(self, arm="ricl_7dof", base=None, tip=None, M_D=0.5, C_D=8.0, G_D=20.0, K_q=0.5, Gamma_psi=0.5,
                  posture=2.0, q0=None, psi_hat0_scale: float = 0.5, x_home=None):
-        from pathlib import Path
+        from ricl.ocp.urdf import load
 
-        from ricl.ocp.urdf import SHIPPED, SerialArm, shipped
-
-        for key, v in (("base", base), ("tip", tip)):
-            if v is not None and not isinstance(v, str):
-                raise InputError(key, f"must be a link name (a string) or None; got {v!r}")
-        if not isinstance(arm, SerialArm):
-            path = (shipped(arm) if arm in SHIPPED else Path(arm)) if isinstance(arm, str) else None
-            if path is None or not path.is_file():
-                raise InputError("arm", f"must be a SerialArm, a URDF file or one of {', '.join(SHIPPED)}; "
-                                                 f"got {arm!r}")
-            arm = SerialArm(path, base=base, tip=tip)
+        arm = load(arm, base, tip)
         self.arm, n, npsi = arm, arm.n, arm.psi.size
         require_task(arm, "arm")
         self.gains, _ = gains(M_D, C_D, G_D, K_q, Gamma_psi, n, npsi)

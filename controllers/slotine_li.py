@@ -17,6 +17,7 @@ import casadi as ca
 import numpy as np
 
 from ricl.ocp import validate
+from ricl.ocp.errors import InputError
 
 
 @dataclass(frozen=True)
@@ -28,9 +29,9 @@ class SlotineLiGains:
     Gamma: np.ndarray
 
     @staticmethod
-    def make(Lambda_q, K_D, Gamma, n_psi: int = 5) -> SlotineLiGains:
-        return SlotineLiGains(validate.positive_definite("Lambda_q", validate.square("Lambda_q", Lambda_q, 2)),
-                              validate.positive_definite("K_D", validate.square("K_D", K_D, 2)),
+    def make(Lambda_q, K_D, Gamma, n_psi: int = 5, n: int = 2) -> SlotineLiGains:
+        return SlotineLiGains(validate.positive_definite("Lambda_q", validate.square("Lambda_q", Lambda_q, n)),
+                              validate.positive_definite("K_D", validate.square("K_D", K_D, n)),
                               validate.positive_definite("Gamma", validate.square("Gamma", Gamma, n_psi)))
 
 
@@ -47,22 +48,31 @@ def law(g: SlotineLiGains, joint_regressor: ca.Function, q, qd, q_d, qd_d, qdd_d
 
 
 class SlotineLiController:
-    """Slotine-Li adaptive joint-space position control of a 2-link arm, for a user's loop.
+    """Slotine-Li adaptive joint-space position control of an arm, for a user's loop.
 
     ``step(t, q, qd, q_d, qd_d, qdd_d, dt)`` returns tau for the desired joint trajectory and
-    advances Psi_hat by one RK4 step over dt.  Parameters: ``arm`` (as
-    :class:`ricl.controllers.impedance.AdaptiveImpedanceController`), Lambda_q [1/s], K_D [N m s/rad],
-    Gamma (scalars mean kI; ch2-mds-arm: 20, 2, 0.05), psi_hat0_scale (Psi_hat(0) = scale Psi).
+    advances Psi_hat by one RK4 step over dt.  Parameters: ``arm`` (a 2-link arm as
+    :class:`ricl.controllers.impedance.AdaptiveImpedanceController` takes, or a URDF arm:
+    :class:`ricl.ocp.urdf.SerialArm`, a URDF path or a name ricl ships, with ``base``/``tip``),
+    Lambda_q [1/s], K_D [N m s/rad], Gamma (scalars mean kI; ch2-mds-arm: 20, 2, 0.05),
+    psi_hat0_scale (Psi_hat(0) = scale Psi).
     """
 
-    def __init__(self, arm="chapter-2", Lambda_q=20.0, K_D=2.0, Gamma=0.05, psi_hat0_scale: float = 0.5):
-        from ricl.ocp.arm import resolve
+    def __init__(self, arm="chapter-2", Lambda_q=20.0, K_D=2.0, Gamma=0.05, psi_hat0_scale: float = 0.5,
+                 base=None, tip=None):
+        from ricl.ocp.arm import NAMED, TwoLinkArm, resolve
+        from ricl.ocp.urdf import load
 
         from .impedance import ArmControllerStep
 
-        self.arm = resolve(arm)
-        self.gains = SlotineLiGains.make(Lambda_q, K_D, Gamma)
-        q, qd, q_d, qd_d, qdd_d = (ca.SX.sym(n, 2) for n in ("q", "qd", "q_d", "qd_d", "qdd_d"))
+        planar = isinstance(arm, TwoLinkArm) or (isinstance(arm, str) and arm in NAMED)
+        for key, v in (("base", base), ("tip", tip)):
+            if planar and v is not None:
+                raise InputError(key, f"names a link of a URDF arm; the 2-link arm {arm!r} has none (got {v!r})")
+        self.arm = resolve(arm) if planar else load(arm, base, tip)
+        n = self._n = 2 if planar else self.arm.n
+        self.gains = SlotineLiGains.make(Lambda_q, K_D, Gamma, self.arm.psi.size, n)
+        q, qd, q_d, qd_d, qdd_d = (ca.SX.sym(k, n) for k in ("q", "qd", "q_d", "qd_d", "qdd_d"))
 
         def control(inputs, w):
             tau, psi_dot, _ = law(self.gains, self.arm.joint_regressor, q, qd, q_d, qd_d, qdd_d, w)
@@ -78,5 +88,5 @@ class SlotineLiController:
         return self._impl.state
 
     def step(self, t: float, q, qd, q_d, qd_d, qdd_d, dt: float = 1e-3) -> np.ndarray:
-        return self._impl._call(t, dt, *(validate.vector(n, v, 2) for n, v in (
+        return self._impl._call(t, dt, *(validate.vector(n, v, self._n) for n, v in (
             ("q", q), ("qd", qd), ("q_d", q_d), ("qd_d", qd_d), ("qdd_d", qdd_d))))

@@ -37,6 +37,19 @@ def shipped(name: str) -> Path:
     return Path(__file__).resolve().parent / "robots" / f"{name}.urdf"
 
 
+def load(arm, base: str | None = None, tip: str | None = None, field: str = "arm") -> SerialArm:
+    """A :class:`SerialArm` given one, the name of a URDF ricl ships (:data:`SHIPPED`) or a URDF file's path."""
+    if isinstance(arm, SerialArm):
+        return arm
+    for key, v in (("base", base), ("tip", tip)):
+        if v is not None and not isinstance(v, str):
+            raise InputError(f"{field}.{key}" if field != "arm" else key, f"must be a link name or None; got {v!r}")
+    path = (shipped(arm) if arm in SHIPPED else Path(arm)) if isinstance(arm, str | Path) else None
+    if path is None or not path.is_file():
+        raise InputError(field, f"must be a URDF file or one ricl ships ({', '.join(SHIPPED)}); got {arm!r}")
+    return SerialArm(path, base=base, tip=tip)
+
+
 @dataclass(frozen=True)
 class Joint:
     name: str
@@ -217,6 +230,7 @@ class SerialArm:
         self.mass_derivative = F("M_dot", [q, qd, psi], [ca.reshape(ca.jtimes(ca.vec(M), q, qd), n, n)],
                                  ["q", "qd", "psi"], ["M_dot"])
         self.regressor = F("Y", [a, b, qd, q], [ca.jacobian(tau, psi)], ["a", "b", "qd", "q"], ["Y"])
+        self.joint_regressor = self.regressor          # the name ocp/arm.py's 2-link arm gives it
         self.forward_dynamics = F("qdd", [q, qd, u, f, psi], [qdd], ["q", "qd", "tau", "f", "psi"], ["qdd"])
 
 

@@ -244,6 +244,12 @@ def _one_sign_trial(mp):   # Algorithm 1's 2^m sign trials of steps 3 and 5 repl
     mp.setattr(module.itertools, "product", lambda *a, **k: [next(product(*a, **k))])
 
 
+def _theta_ignored(mp):   # the learner's theta never reaches the reference: every trial runs theta^0
+    learn = ra.learn
+    mp.setattr(ra, "learn", lambda name, trial, theta0, trials, **kw: learn(name, lambda th: trial(theta0), theta0,
+                                                                           trials, **kw))
+
+
 def _trial_setting(**overrides):
     """A trial that ignores what the trends vary: every variant run with ``overrides`` (weights or field)."""
     def patch(mp):
@@ -269,8 +275,9 @@ TRENDS = ("ground_truth.grid=3", "stiffness_values=[10.0, 110.0]")   # K_E = 10 
 STIFF_SLOW = ("ground_truth.grid=2", "stiffness_values=[0.0]", "Q_values=[1.0]", "R_values=[1.0]",
               "impedance.G_D=4000", "impedance.C_D=40", "task.duration=12")
 SHORT_CH4 = ("horizon=3",)
-SHORT_7DOF = ("horizon=0.3", "task.duration=1")
-BRIEF_7DOF = ("horizon=0.1", "task.duration=1")   # the flipped adaptation diverges after 0.2 s
+SHORT_7DOF = ("horizon=0.3", "task.duration=1", "trials=0")
+BRIEF_7DOF = ("horizon=0.1", "task.duration=1", "trials=0")   # the flipped adaptation diverges after 0.2 s
+LEARN_7DOF = ("horizon=1", "task.duration=1", "trials=3")     # Algorithm 1: theta^0, the probe, one step (10 runs)
 FILTER_7DOF = ("horizon=2", "task.duration=2", "filter.tau_max=45")   # the torque box binds near the peak
 KEEPOUT = ("horizon=40",)
 # |omega| <= 0.1 from a pose heading away: the thesis's (4.30) enters the zone 1.03 m deep, the guard stays out
@@ -317,6 +324,9 @@ FAULTS = {
                                   _urdf_law(_without_feedforward)),
     "ch3-urdf.theorem1-bounded": Fault("the adaptation law with its sign flipped (3/1000 of its rate)", "ch3-7dof",
                                        BRIEF_7DOF, _urdf_adaptation(-0.003)),
+    "ch3-urdf.lemma1": Fault("the 2^m sign trials replaced by one", "ch3-7dof", LEARN_7DOF, _one_sign_trial),
+    "ch3-urdf.learning": Fault("trials that run theta^0 whatever theta the learner asks for", "ch3-7dof", LEARN_7DOF,
+                               _theta_ignored),
     "cbf-arm-urdf.workspace": Fault("a filter that passes the nominal through", "cbf-arm-7dof", FILTER_7DOF,
                                     _pass_through),
     "cbf-arm-urdf.commands": Fault("a filter that passes the nominal through", "cbf-arm-7dof", FILTER_7DOF,

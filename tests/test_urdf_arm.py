@@ -14,7 +14,7 @@ from ricl.ocp.urdf import shipped
 from ricl.verify import scenarios
 from ricl.verify.cli import main
 
-SHORT = ["horizon=0.4", "task.duration=0.4"]
+SHORT = ["horizon=0.4", "task.duration=0.4", "trials=0"]
 
 
 @pytest.fixture(scope="module")
@@ -89,3 +89,51 @@ def test_the_gain_check_fails_a_chain_too_short_for_the_task_and_an_underdamped_
     soft = check({"controller": "redundant-impedance", "gains": {"C_D": 1.0, "q0": [0.0, 0.6, 0.0, -1.2, 0.0, 0.8,
                                                                                     0.0]}})
     assert [c["id"] for c in soft["conditions"] if not c["holds"]] == ["factorisation"]
+
+
+def test_a_model_based_learner_lowers_the_cost_on_the_urdf_arm(capsys):
+    sets = ["learner=cobyqa", "trials=2", "horizon=0.5", "task.duration=0.5"]
+    assert main(["simulate", "ch3-7dof", *sum((["--set", s] for s in sets), []), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["learner"] == "cobyqa" and out["trial_runs"] == 15 and out["V"][-1] < out["V"][0]
+    assert abs(out["V_run"] - out["V"][-1]) <= 1e-12 * out["V"][0]     # the run shown is the learned theta's
+
+
+@pytest.mark.parametrize("sets", [["trials=1"], ["trials=2", "filter.enabled=true"]])
+def test_learning_settings_that_cannot_run_exit_2_naming_trials(sets, capsys):
+    assert main(["simulate", "ch3-7dof", *sum((["--set", s] for s in sets), []), "--set", "horizon=0.01",
+                 "--json"]) == 2
+    assert capsys.readouterr().err.startswith("ricl: error: trials")
+
+
+def test_slotine_li_tracks_a_joint_trajectory_on_the_7_joint_arm():
+    """2.3.1's inner loop on the URDF arm, in a user's loop: the controller's step() and the plant's
+    forward dynamics (RK4 with the torque held, 1 ms); the tracking error falls from 0.1 rad.  K_D is 50 diag(M(q0))
+    [N m s/rad]: one rate (50/s) for joints whose inertias span 1.8e-3 to 2.5 kg m^2."""
+    from ricl.ocp.urdf import SerialArm
+
+    q_home = np.array([0.0, 0.6, 0.0, -1.2, 0.0, 0.8, 0.0])
+    seven = SerialArm(shipped("ricl_7dof"))
+    K_D = 50 * np.diag(np.diag(np.asarray(seven.joint_model(q_home, np.zeros(7), seven.psi)[0])))
+    c = make("slotine-li", arm=seven, Lambda_q=10.0, K_D=K_D, Gamma=5.0)
+    arm = c.arm
+    q, qd, dt = q_home + 0.1, np.zeros(7), 1e-3
+
+    def acc(q, qd, tau):
+        return np.asarray(arm.forward_dynamics(q, qd, tau, np.zeros(3), arm.psi), float).ravel()
+
+    errors = []
+    for k in range(400):
+        t = k * dt
+        q_d = q_home + 0.05 * np.sin(2 * t)
+        qd_d, qdd_d = 0.1 * np.cos(2 * t) * np.ones(7), -0.2 * np.sin(2 * t) * np.ones(7)
+        tau = c.step(t, q, qd, q_d, qd_d, qdd_d, dt)
+        k1 = (qd, acc(q, qd, tau))
+        k2 = (qd + dt / 2 * k1[1], acc(q + dt / 2 * k1[0], qd + dt / 2 * k1[1], tau))
+        k3 = (qd + dt / 2 * k2[1], acc(q + dt / 2 * k2[0], qd + dt / 2 * k2[1], tau))
+        k4 = (qd + dt * k3[1], acc(q + dt * k3[0], qd + dt * k3[1], tau))
+        q = q + dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+        qd = qd + dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+        errors.append(np.abs(q - q_d).max())
+    assert np.isfinite(errors).all() and errors[-1] < 0.2 * errors[0], errors[::50]   # 0.1 -> 0.013 rad here
+    assert c.psi_hat.shape == (seven.psi.size,)

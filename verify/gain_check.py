@@ -297,15 +297,9 @@ def _impedance(g: dict, state: dict) -> tuple[list, dict]:
 def _redundant(g: dict, state: dict) -> tuple[list, dict]:
     """The joint-space reading of (3.25)-(3.35) on a URDF arm: the 3 x 3 target, K_q and Gamma_psi positive
     definite, and J(q0) of full row rank (J+ = J'(JJ')^-1 exists at the posture q0)."""
-    from pathlib import Path
+    from ricl.ocp.urdf import load
 
-    from ricl.ocp.urdf import SHIPPED, SerialArm, shipped
-
-    arm_name = g["arm"]
-    if not isinstance(arm_name, str) or not (arm_name in SHIPPED or Path(arm_name).is_file()):
-        raise InputError("gains.arm", f"must name a URDF file or one ricl ships ({', '.join(SHIPPED)}); got "
-                                      f"{arm_name!r}")
-    arm = SerialArm(shipped(arm_name) if arm_name in SHIPPED else arm_name, base=g["base"], tip=g["tip"])
+    arm = load(g["arm"], g["base"], g["tip"], field="gains.arm")
     q0 = np.zeros(arm.n) if g["q0"] is None else validate.vector("gains.q0", g["q0"], arm.n)
     conds, extra = _impedance_target(g, 3)
     conds[1:1] = [_pd("K_q-positive-definite", "joint-space (3.34)", "K_q", g["K_q"], arm.n),

@@ -36,7 +36,8 @@ def lyapunov(r):
     ax.plot(t, s["W"], label="W = s'Ms/2 + Psi~'Gamma Psi~/2")
     ax.plot(t, s["psi_energy"], ":", label="Psi~'Gamma Psi~/2")
     if r.filt is None:
-        ax.plot(t, s["W"][0] - r.trace.x[:, -1], "k--", lw=0.8, label="W(0) - int s'K_q s")
+        ax.plot(t, s["W"][0] - r.trace.x[:, r.trace.state_names.index("int_sKs")], "k--", lw=0.8,
+                label="W(0) - int s'K_q s")
     return finish(fig, ax, "t [s]", "W [J]")
 
 
@@ -51,8 +52,20 @@ def torques(r):
     return finish(fig, ax, "t [s]", "[N m]")
 
 
+def learning(r):
+    """The cost V (3.9) of every trial the learner ran, its iterates marked (the field unknown to it)."""
+    if r.learning is None:
+        return None
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    lr = r.learning
+    ax.plot(range(len(lr.V)), lr.V, ".", color="0.6", label="every trial")
+    ax.plot(lr.accepted, [lr.V[i] for i in lr.accepted], "o-", label=f"iterates ({r.cfg['learner']})")
+    return finish(fig, ax, "trial", "V (3.9) [m^2 s + N^2 s, weighted]")
+
+
 def _filtered(fn):
     return lambda r: fn(r) if r.filt is not None else None
 
 
-FIGURES = {"path": path, "lyapunov": lyapunov, "torques": torques, "solve_times": _filtered(solve_times)}
+FIGURES = {"path": path, "lyapunov": lyapunov, "torques": torques, "learning": learning,
+           "solve_times": _filtered(solve_times)}

@@ -150,7 +150,8 @@ SCENARIOS = {s.name: s for s in [
               "theta0": [1.0], "trials": 16, "ground_truth": {"lower": [0.0], "upper": [1.5], "grid": 7}}),
     Scenario("ch3-7dof", 3, "chapter 3 on a URDF arm (default ricl's 7-joint arm; arm.urdf, arm.base, arm.tip for "
              "yours): the joint-space reading of the adaptive impedance law (3.25)-(3.35) with a null-space posture "
-             "term, Bezier reference (3.45) through a 3-D radial field (3.49), K_E = 110 N/m", "urdf_arm"),
+             "term, Bezier reference (3.45) through a 3-D radial field (3.49), K_E = 110 N/m; Algorithm 1 learns "
+             "theta over 4 iterates (18 trials) first", "urdf_arm"),
     Scenario("ch3-trends", 3, "3.4.2-3.4.3 as measurable statements: the optimum theta* for K_E = 0, 10, 110, "
              "300 N/m, Q = 1, 100 and R = 1, 100", "ch3_trends"),
     Scenario("ch4-tracking", 4, "4.4 first experiment (4.46): unicycle of 5.5, |v_c| <= 0.35, |omega_c| <= 0.3, "
@@ -210,7 +211,7 @@ SCENARIOS = {s.name: s for s in [
     Scenario("cbf-arm-7dof", "cbf", "ch3-7dof with the second-order CBF filter on the joint torques (|tau| <= 80 N m) "
              "keeping the end effector inside a workspace box (x_3 <= 3 cm above the start, "
              "0.1 m or more on the other sides) that the reference's bulge leaves by 2 cm", "urdf_arm",
-             {"filter": {"enabled": True}}),
+             {"filter": {"enabled": True}, "trials": 0}),
 ]}
 
 

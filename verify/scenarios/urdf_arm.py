@@ -1,13 +1,17 @@
 r"""Chapter 3 on a URDF arm (issue 23): the joint-space reading of the adaptive Cartesian impedance law
 (3.25)-(3.35) (:mod:`ricl.controllers.redundant_impedance`) drives any serial arm of a URDF (default the
 shipped 7-joint arm) along the quadratic Bezier reference (3.45) through the radial force field (3.49), in
-3-D; the arm's null space is held by the posture term -k_0 (q - q_0).  Optionally the joint torques pass
-through the second-order CBF filter (:class:`ricl.controllers.arm_cbf.ArmWorkspaceFilter`) that keeps the
-end effector inside a workspace box.
+3-D; the arm's null space is held by the posture term -k_0 (q - q_0).  With ``trials`` > 0 a reference
+adaptation learner of 3.2 (Algorithm 1 by default) first learns theta from the trials' costs V(theta) of
+(3.9), the field unknown to it, and the run shown is the one at the learned theta.  Optionally the joint
+torques pass through the second-order CBF filter (:class:`ricl.controllers.arm_cbf.ArmWorkspaceFilter`)
+that keeps the end effector inside a workspace box.
 
 Without the filter the law runs in continuous time, as Theorem 1 assumes: the state
-s = [q, q', x_l (3), Psi_hat (10 per link), int_0^t s'K_q s] is integrated by RK4.  With the filter the
-torque is computed and filtered once per step and held over it (zero-order hold), as in ``cbf-arm``.
+s = [q, q', x_l (3), Psi_hat (10 per link), int_0^t s'K_q s, V] is integrated by RK4, with V the cost (3.9)
+against the task trajectory (3.46); theta is a run-time parameter, so one compiled loop serves every trial.
+With the filter the torque is computed and filtered once per step and held over it (zero-order hold), as in
+``cbf-arm``.
 Positions are relative to the end effector's position at q_0 (3.4.1: x(t0) = 0).
 """
 
@@ -23,23 +27,28 @@ import casadi as ca
 import numpy as np
 
 from ricl.controllers import redundant_impedance as ri
+from ricl.controllers import reference_adaptation as ra
 from ricl.controllers.arm_cbf import ArmWorkspaceFilter
+from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.force_field import RadialField
 from ricl.ocp.native import NativeFunction
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals, rk4_step
-from ricl.ocp.trajectory import quadratic_reference
-from ricl.ocp.urdf import SHIPPED, SerialArm, shipped
+from ricl.ocp.trajectory import quadratic_reference, task_trajectory
+from ricl.ocp.urdf import SHIPPED, SerialArm, load, shipped
 from ricl.verify import config, schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import cbf, cbf_arm
-from ricl.verify.schema import RUN, Field, flag, nonnegative, positive, vector
+from ricl.verify.schema import RUN, Field, choice, flag, integer, nonnegative, positive, vector
 
 SCHEMA = {
     "arm": {"urdf": "ricl_7dof", "base": "", "tip": ""},
     "q0": [0.0, 0.6, 0.0, -1.2, 0.0, 0.8, 0.0],
     "field": {"center": [-0.05, 0.15, 0.0], "radius": 0.16, "stiffness": 110.0},
     "theta": [0.0, 0.15, 0.1],
+    "weights": {"Q": 1.0, "R": 1.0},
+    "trials": 4,
+    "learner": "algorithm1",
     "task": {"end": [0.0, 0.3, 0.0], "duration": 4.0},
     "impedance": {"M_D": 0.5, "C_D": 8.0, "G_D": 20.0, "K_q": 0.5, "Gamma_psi": 0.5, "posture": 2.0},
     "psi_hat0_scale": 0.5,
@@ -75,7 +84,14 @@ FIELDS = {
                           vector(3)),
     "field.radius": Field("m", "radius r_0 of the force field (3.49)", positive),
     "field.stiffness": Field("N/m", "stiffness K_E of the force field (3.49)", nonnegative),
-    "theta": Field("m", "the middle control point theta of the quadratic Bezier reference (3.45)", vector(3)),
+    "theta": Field("m", "the middle control point theta of the quadratic Bezier reference (3.45); with trials > 0 "
+                        "the learner's theta^0", vector(3)),
+    "weights.Q": Field("1/m^2", "weight of the tracking error in the cost (3.9) (a scalar is that multiple of I)"),
+    "weights.R": Field("1/N^2", "weight of the interaction force in the cost (3.9)"),
+    "trials": Field("1", "reference adaptation before the run: Algorithm 1's iterates (2 + (trials - 2) 2^3 runs) "
+                         "or the other learners' runs; 0: none, the run at theta", integer(0, 30)),
+    "learner": Field(None, "the reference adaptation learner: 'algorithm1' (the thesis's) or one of ricl's",
+                     choice(*ra.LEARNERS)),
     "task.end": Field("m", "the reference's end point x_f of (3.45), relative to the start", vector(3)),
     "task.duration": Field("s", "the time the reference takes from start to end (then it holds x_f)", positive),
     "impedance.M_D": Field("kg", "target inertia M_D of (3.25) (a scalar is that multiple of I)"),
@@ -104,7 +120,8 @@ def arm_of(cfg) -> SerialArm:
     path = shipped(a["urdf"]) if a["urdf"] in SHIPPED else Path(a["urdf"]).resolve()
     key = (str(path), path.stat().st_mtime_ns, a["base"], a["tip"])
     if key not in _ARMS:
-        _ARMS[key] = SerialArm(path, base=a["base"] or None, tip=a["tip"] or None)
+        with config.within("arm", a):
+            _ARMS[key] = load(path, a["base"] or None, a["tip"] or None, field="arm.urdf")
     return _ARMS[key]
 
 
@@ -118,6 +135,7 @@ class UrdfArmRun:
     Kq: np.ndarray
     Gamma_psi: np.ndarray
     min_h_half_dt: float | None = None   # min_t h of the same run at dt/2 (the workspace claim's tolerance)
+    learning: ra.LearningResult | None = None   # the reference adaptation before the run (trials > 0)
 
 
 def _planes(cfg) -> list:
@@ -130,8 +148,8 @@ def _planes(cfg) -> list:
 
 
 def _loop(cfg, arm: SerialArm):
-    """The closed loop's Functions: ode(t, s, tau_filter, p) with p = [use the held torque?] and the
-    signals; x_home, gains."""
+    """The closed loop's Functions: ode(t, s, tau_filter, p) with p = [use the held torque?, theta (3)] and
+    the signals; x_home, gains."""
     imp, n, npsi = cfg["impedance"], arm.n, arm.psi.size
     with config.within("impedance", imp):
         g, Kq = ri.gains(imp["M_D"], imp["C_D"], imp["G_D"], imp["K_q"], imp["Gamma_psi"], n, npsi)
@@ -140,19 +158,24 @@ def _loop(cfg, arm: SerialArm):
     fe = cfg["field"]
     field = RadialField(fe["center"], fe["radius"], fe["stiffness"])
     task = cfg["task"]
-    t, u, p = ca.SX.sym("t"), ca.SX.sym("tau", n), ca.SX.sym("held")
-    s = ca.SX.sym("s", 2 * n + 3 + npsi + 1)
+    t, u, p = ca.SX.sym("t"), ca.SX.sym("tau", n), ca.SX.sym("p", 4)
+    s = ca.SX.sym("s", 2 * n + 3 + npsi + 2)
     q, qd, x_l, psi_hat = s[:n], s[n:2 * n], s[2 * n:2 * n + 3], s[2 * n + 3:2 * n + 3 + npsi]
     x = arm.fk(q) - ca.DM(x_home)
     f = field.force(x)
-    x_r = quadratic_reference(np.asarray(cfg["theta"], float), np.zeros(3), np.asarray(task["end"], float),
-                              ca.fmin(t / task["duration"], 1.0))
+    sn, x_f = ca.fmin(t / task["duration"], 1.0), np.asarray(task["end"], float)
+    x_r = quadratic_reference(p[1:4], np.zeros(3), x_f, sn)
+    x_t = task_trajectory(np.zeros(3), x_f, sn)
+    with config.within("weights", cfg["weights"]):
+        Q, R = (validate.positive_semidefinite(k, validate.square(k, cfg["weights"][k], 3)) for k in ("Q", "R"))
     xl_dot, psi_dot, tau_nom, sv, z, _ = ri.law(g, arm, q, qd, x, x_r, f, x_l, psi_hat, imp["posture"], q0)
-    tau = p * u + (1 - p) * tau_nom                          # p = 1: the filter's held torque
+    tau = p[0] * u + (1 - p[0]) * tau_nom                    # p_0 = 1: the filter's held torque
     psi = ca.DM(arm.psi)
     qdd = arm.forward_dynamics(q, qd, tau, f, psi)
     sKs = ca.mtimes([sv.T, ca.DM(Kq), sv])
-    ode = ca.Function("urdf_arm", [t, s, u, p], [ca.vertcat(qd, qdd, xl_dot, psi_dot, sKs)])
+    e = x - x_t
+    dV = ca.mtimes([e.T, ca.DM(Q), e]) + ca.mtimes([f.T, ca.DM(R), f])                      # (3.9)
+    ode = ca.Function("urdf_arm", [t, s, u, p], [ca.vertcat(qd, qdd, xl_dot, psi_dot, sKs, dV)])
     M = arm.joint_model(q, qd, psi)[0]
     pt = psi_hat - psi
     W = ri.lyapunov(sv, M, pt, g.Gamma_psi)
@@ -165,7 +188,7 @@ def _loop(cfg, arm: SerialArm):
 
 
 def _functions(cfg, arm):
-    key = (id(arm), json.dumps(schema.plain({k: cfg[k] for k in ("q0", "field", "theta", "task", "impedance")}),
+    key = (id(arm), json.dumps(schema.plain({k: cfg[k] for k in ("q0", "field", "task", "impedance", "weights")}),
                                sort_keys=True))
     if key not in _COMPILED:
         _COMPILED[key] = _loop(cfg, arm)
@@ -184,36 +207,59 @@ def run(cfg: dict, *, half_dt: bool = True) -> UrdfArmRun:
                                f"{len(cfg['q0'])} angles")
     ode, signals, x_home, Kq, g = _functions(cfg, arm)
     dt, n = cfg["dt"], int(round(cfg["horizon"] / cfg["dt"]))
-    s0 = np.concatenate([cfg["q0"], np.zeros(arm.n + 3), cfg["psi_hat0_scale"] * arm.psi, [0.0]])
+    s0 = np.concatenate([cfg["q0"], np.zeros(arm.n + 3), cfg["psi_hat0_scale"] * arm.psi, [0.0, 0.0]])
     names = [*(f"q{i + 1}" for i in range(arm.n)), *(f"qd{i + 1}" for i in range(arm.n)), "xl1", "xl2", "xl3",
-             *(f"psi_hat{i}" for i in range(arm.psi.size)), "int_sKs"]
-    fc, filt, half = cfg["filter"], None, None
+             *(f"psi_hat{i}" for i in range(arm.psi.size)), "int_sKs", "V"]
+    fc, filt, half, learning = cfg["filter"], None, None, None
+    theta = np.asarray(cfg["theta"], float)
     if not fc["enabled"]:
-        tr = Simulator(ode, dt, names, jit=True).run(s0, n, p=[0.0]).require_finite(dt)
+        sim = Simulator(ode, dt, names, jit=True)
+        if cfg["trials"] > 0:
+            learning = _learn(cfg, sim, s0, n, theta)
+            theta = learning.theta
+        tr = sim.run(s0, n, p=[0.0, *theta]).require_finite(dt)
     else:
         with config.within("filter", fc):
             filt = ArmWorkspaceFilter(arm, _planes(cfg), x_home=x_home, alpha1=fc["alpha1"], alpha2=fc["alpha2"],
                                       tau_max=fc["tau_max"])
-        tr = _filtered(cfg, arm, ode, signals, filt, s0, n, names)
+        if cfg["trials"] > 0:
+            raise InputError("trials", "reference adaptation runs the law unfiltered; set trials=0 with "
+                                       "filter.enabled = true")
+        tr = _filtered(cfg, arm, ode, signals, filt, s0, n, names, theta)
         if half_dt:
             half = float(run({**copy.deepcopy(cfg), "dt": dt / 2}, half_dt=False).trace.signals["h_workspace"].min())
-    p = [1.0 if fc["enabled"] else 0.0]
+    p = [1.0 if fc["enabled"] else 0.0, *theta]
     tr.signals.update(evaluate_signals(signals, tr, p))
     if filt is not None:
         tr.signals["h_workspace"] = np.array(filt.position_barrier.map(tr.t.size)(tr.x[:, :arm.n].T)).T
-    return UrdfArmRun(cfg, arm, tr, filt, time.perf_counter() - t0, Kq, g.Gamma_psi, half)
+    return UrdfArmRun(cfg, arm, tr, filt, time.perf_counter() - t0, Kq, g.Gamma_psi, half, learning)
 
 
-def _filtered(cfg, arm, ode, signals, filt, s0, n, names) -> Trace:
+def _learn(cfg, sim: Simulator, s0, n: int, theta0) -> ra.LearningResult:
+    """The learner over trials theta -> V(theta) of (3.9) (the final state's V: the field is not read)."""
+    def cost(theta) -> float:
+        return float(sim.final_state(s0, n, p=[0.0, *theta])[-1])
+
+    name, trials = cfg["learner"], int(cfg["trials"])
+    if name == "algorithm1":
+        if trials < 2:
+            raise InputError("trials", "Algorithm 1 needs at least 2 iterates (theta^0 and the probe theta^1)")
+        return ra.learn(name, cost, theta0, 2 + (trials - 2) * 2**theta0.size)
+    return ra.learn(name, cost, theta0, max(trials, 15), **({"seed": cfg["seed"]} if name == "bayesian" else {}))
+
+
+def _filtered(cfg, arm, ode, signals, filt, s0, n, names, theta) -> Trace:
     """The zero-order-hold loop: tau_nom from the state, filtered, held over one RK4 step."""
     dt, k_n = cfg["dt"], arm.n
     t, s = ca.SX.sym("t"), ca.SX.sym("s", s0.size)
-    sig = signals(t, s, ca.SX.zeros(k_n), 0.0)
+    pv = ca.DM([0.0, *theta])
+    sig = signals(t, s, ca.SX.zeros(k_n), pv)
     outs = dict(zip(signals.name_out(), sig, strict=True))
     ctrl = NativeFunction(ca.Function("urdf_arm_ctrl", [ca.vertcat(t, s)], [ca.densify(ca.vertcat(
         outs["tau_nom"], outs["f"]))]))
     u = ca.SX.sym("u", k_n)
-    step = NativeFunction(ca.Function("urdf_arm_rk4", [ca.vertcat(s, t, u)], [rk4_step(ode, dt)(s, t, u, 1.0)]))
+    step = NativeFunction(ca.Function("urdf_arm_rk4", [ca.vertcat(s, t, u)], [rk4_step(ode, dt)(
+        s, t, u, ca.DM([1.0, *theta]))]))
     T = dt * np.arange(n + 1)
     S, U, Z, P, results = (np.empty((n + 1, s0.size)), np.empty((n, k_n)), np.empty((n, k_n)), np.empty((n, 3)),
                            [])
@@ -238,7 +284,12 @@ def summary(r: UrdfArmRun) -> dict:
     out = {"joints": r.arm.n, "max_abs_force": float(np.linalg.norm(s["f"], axis=1).max()),
            "rms_reference_error": float(np.sqrt(np.mean(e**2))), "final_reference_error": float(e[-1]),
            "max_abs_tau": float(np.abs(s["tau"]).max()), "W_0": float(s["W"][0]), "W_final": float(s["W"][-1]),
-           "max_posture_error": float(s["posture_error"].max())}
+           "max_posture_error": float(s["posture_error"].max()),
+           "V_run": float(r.trace.x[-1, r.trace.state_names.index("V")])}
+    if r.learning is not None:
+        lr = r.learning
+        out.update({"learner": r.cfg["learner"], "theta": lr.theta.tolist(), "V": [lr.V[i] for i in lr.accepted],
+                    "trial_runs": len(lr.V)})
     if r.filt is not None:
         out["min_workspace_margin"] = float(s["h_workspace"].min())
         out.update(cbf.filter_summary(r.trace))
@@ -266,7 +317,7 @@ def _W_monotone(r: UrdfArmRun) -> Check:
 def _W_identity(r: UrdfArmRun) -> Check:
     """W(t) - W(0) + int_0^t s'K_q s = 0, the integral carried in the RK4 state (so both sides have the
     integrator's order)."""
-    W, integral = r.trace.signals["W"], r.trace.x[:, -1]
+    W, integral = r.trace.signals["W"], r.trace.x[:, r.trace.state_names.index("int_sKs")]
     gap = np.abs(W - W[0] + integral)
     k = int(np.argmax(gap))
     return Check(float(1e-8 * W[0] - gap[k]), f"max |W(t) - W(0) + int s'K_q s| = {gap[k]:.3g} at t = "
@@ -315,6 +366,37 @@ def _workspace(r: UrdfArmRun) -> Check:
 
 
 _LAW = "(3.25)-(3.35), joint-space reading"
+
+
+def _learned(r: UrdfArmRun) -> bool:
+    return r.learning is not None
+
+
+def _by_algorithm1(r: UrdfArmRun) -> bool:
+    return r.learning is not None and r.cfg["learner"] == "algorithm1"
+
+
+def _three_iterates(r: UrdfArmRun) -> str | None:
+    """Lemma 1 compares iterates from theta^1 on (theta^1 is a probe): it needs three."""
+    n = len(r.learning.accepted)
+    return None if n >= 3 else f"{n} iterates: nothing to compare (Lemma 1 starts at theta^1, a probe)"
+
+
+def _V_monotone(r: UrdfArmRun) -> Check:
+    V = [r.learning.V[i] for i in r.learning.accepted]
+    inc = [V[j + 1] - V[j] for j in range(1, len(V) - 1)]
+    j = int(np.argmax(inc)) + 1
+    return Check(-inc[j - 1], f"max_j V(theta^j+1) - V(theta^j) = {inc[j - 1]:.4g} at j = {j}; over the {len(V)} "
+                 f"iterates V went from {V[0]:.4g} to {V[-1]:.4g}", {"max_increase": inc[j - 1], "V": V})
+
+
+def _improves(r: UrdfArmRun) -> Check:
+    lr = r.learning
+    V0, Vf = lr.V[0], lr.V_final
+    return Check(V0 - Vf, f"V(theta^0) = {V0:.5g} -> V = {Vf:.5g} at theta = {np.round(lr.theta, 4).tolist()} after "
+                 f"{len(lr.V)} runs ({r.cfg['learner']})", {"V0": V0, "V_final": Vf})
+
+
 CLAIMS = [
     Claim("ch3-urdf.theorem1-W", f"(3.36), (3.42); {_LAW}", "W = s'M s/2 + Psi~'Gamma Psi~/2 is non-increasing",
           "1e-9 W(0) per step", _W_monotone, kind="ricl", applies=_continuous),
@@ -324,6 +406,10 @@ CLAIMS = [
           "exact (trapezoid)", _L2, kind="ricl", applies=_continuous),
     Claim("ch3-urdf.theorem1-bounded", f"(3.36); {_LAW}", "Psi_hat stays bounded: 1/2 Psi~'Gamma Psi~ <= W(0)",
           "exact", _bounded, kind="ricl", applies=_continuous),
+    Claim("ch3-urdf.lemma1", "(3.14), (3.20), Lemma 1", "V(theta^j) is non-increasing over Algorithm 1's iterates "
+          "on the URDF arm", "exact", _V_monotone, _three_iterates, kind="ricl", applies=_by_algorithm1),
+    Claim("ch3-urdf.learning", "(3.9), 3.2", "the learner lowers the cost: V(theta) < V(theta^0), the field "
+          "unknown to it", "strict", _improves, kind="ricl", applies=_learned, strict=True),
     Claim("cbf-arm-urdf.workspace", "ricl CBF filter (second order)", "the end effector never leaves the "
           "workspace box", "ZOH: a violation must shrink >= 25 % at dt/2", _workspace, kind="ricl",
           applies=cbf.has_filter),
