@@ -24,7 +24,7 @@ def path(r):
                 label="force field (3.49), section")
         if r.filt is not None:
             ax.plot([lo[i], hi[i], hi[i], lo[i], lo[i]], [lo[j], lo[j], hi[j], hi[j], lo[j]], color="tab:red",
-                    label="workspace box")
+                    lw=2.5, alpha=0.5, zorder=1, label="workspace box")
         finish(fig, ax, f"x{i + 1} [m]", f"x{j + 1} [m]", equal=True, legend=ax is axs[0])
     return fig
 
