@@ -23,7 +23,7 @@ def paths(r, label: str | None = None):
     return finish(fig, ax, "x [m]", "y [m]", equal=True)
 
 
-def _zones(ax, humans):
+def zones(ax, humans):
     for h in humans:
         w, v = np.linalg.eigh(h.Q)
         ang = np.degrees(np.arctan2(v[1, 0], v[0, 0]))
@@ -58,7 +58,7 @@ def theorem4_region(r, n: int = 121):
     reg = cfg["region"]
     region_slice(ax, h, z, base, 6, 7, np.linspace(*reg["x"], n), np.linspace(*reg["y"], n),
                  "V1' > -rho V1, or in a zone (e, eta, theta of t = 0)")
-    _zones(ax, r.humans)
+    zones(ax, r.humans)
     ax.plot(tr.x[:, 0], tr.x[:, 1], label="run")
     return finish(fig, ax, "x [m]", "y [m]", equal=True)
 

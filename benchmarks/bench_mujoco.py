@@ -1,0 +1,54 @@
+"""MuJoCo experiment speed figures (medians of 3): run ``python benchmarks/bench_mujoco.py``.
+
+Target (issue 24): each MuJoCo experiment scenario runs faster than real time.  For each: the real-time
+factor of the whole scenario run (the MuJoCo loop, the same controller on ricl's model for the comparison,
+and the claims' signals), of the MuJoCo loop alone, and where the loop's time goes: MuJoCo's physics
+(``mj_step``, its sensors read), the controller's ``step`` (compiled), and the Python glue around them.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+
+import casadi as ca
+from bench_ch3 import median_time  # the sibling script's timer (benchmarks run from this folder)
+
+from ricl.ocp import mujoco_plants
+from ricl.verify import scenarios
+from ricl.verify.scenarios import mj_ch5, mobile
+
+
+def _kobuki() -> dict:
+    sc = scenarios.get("mj-ch5-kobuki")
+    cfg = sc.resolve()
+    sc.run(cfg)                                           # warm: compiled code cached
+    horizon = float(cfg["horizon"])
+    out = {"real_time_factor_scenario": horizon / median_time(lambda: sc.run(cfg), 3)}
+    humans = mobile.humans_of(cfg)
+    t = ca.SX.sym("t")
+    reference = ca.Function("reference", [t], [ca.vertcat(*mobile.configured_reference(cfg, t))])
+    n, dt = int(round(horizon / cfg["dt"])), float(cfg["dt"])
+    parts = []
+
+    def loop():
+        base = mujoco_plants.DifferentialDrive(cfg["initial_pose"], dict(cfg["kobuki"]))
+        t0 = time.perf_counter()
+        _, _, (plant, ctrl) = mj_ch5.drive(base, mj_ch5.controller_of(cfg, humans), reference, n, dt)
+        parts.append((time.perf_counter() - t0, plant, ctrl))
+
+    loop()
+    wall = median_time(loop, 3)
+    total, plant, ctrl = sorted(parts)[len(parts) // 2]
+    out.update({"real_time_factor_mujoco_loop": horizon / wall, "physics_and_sensors_s": plant,
+                "controller_s": ctrl, "glue_s": total - plant - ctrl, "loop_s": total, "control_steps": n,
+                "us_per_step": 1e6 * total / n})
+    return out
+
+
+def main() -> dict:
+    return {"mj-ch5-kobuki": _kobuki()}
+
+
+if __name__ == "__main__":
+    print(json.dumps(main(), indent=2))

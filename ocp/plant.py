@@ -1,0 +1,64 @@
+r"""The plant a controller's loop talks to (DESIGN.md, "Plants"): measurements in, commands out, at the
+controller's rate, the plant integrating at its own.
+
+A :class:`Plant` has a clock ``time`` [s], ``measure() -> {name: array}`` and ``apply(command, duration)``,
+which holds ``command`` for ``duration`` seconds and advances the plant.  Two kinds implement it: ricl's own
+models, compiled (:class:`CompiledPlant`: fixed-step RK4 of a CasADi ODE with the command held), and
+MuJoCo models (:mod:`ricl.ocp.mujoco_plants`), which ricl did not derive.  :func:`unicycle_kinematics` is the
+unicycle of chapters 4-5 with the perfect inner loop the thesis assumes for the Kobuki (5.6): z = z_c.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import casadi as ca
+import numpy as np
+
+from . import validate
+from .simulate import rk4_step
+from .unicycle import H_matrix
+
+
+class Plant(Protocol):
+    time: float
+
+    def measure(self) -> dict[str, np.ndarray]:
+        """What the robot's sensors report now, by name."""
+
+    def apply(self, command: np.ndarray, duration: float) -> None:
+        """Hold ``command`` for ``duration`` seconds (the controller's period) and advance the plant."""
+
+
+class CompiledPlant:
+    """x' = ode(t, x, u, p) integrated by RK4 steps of ``dt`` with u held; ``outputs(x, u)`` (a CasADi
+    Function with named outputs) gives the measurements."""
+
+    def __init__(self, ode: ca.Function, x0, outputs: ca.Function, dt: float = 1e-3, p=None):
+        self.x = validate.vector("x0", x0, ode.size1_in(1)).copy()
+        self.dt = validate.positive("dt", dt)
+        self._step = rk4_step(ode, self.dt, jit=True)
+        self._outputs, self._p = outputs, np.zeros(ode.size1_in(3)) if p is None else np.asarray(p, float)
+        self._u = np.zeros(ode.size1_in(2))
+        self.time = 0.0
+
+    def measure(self) -> dict[str, np.ndarray]:
+        vals = self._outputs(self.x, self._u)
+        vals = vals if isinstance(vals, (list, tuple)) else [vals]
+        return {n: np.asarray(v, float).ravel() for n, v in zip(self._outputs.name_out(), vals, strict=True)}
+
+    def apply(self, command, duration: float) -> None:
+        self._u = validate.vector("command", command, self._u.size)
+        n = validate.steps("duration", duration, self.dt)
+        for _ in range(n):
+            self.x = np.asarray(self._step(self.x, self.time, self._u, self._p), float).ravel()
+            self.time += self.dt
+
+
+def unicycle_kinematics(pose0, dt: float = 1e-3) -> CompiledPlant:
+    """p' = H(theta) z with the actual velocities z = z_c, the command (the thesis's perfect inner loop of
+    5.6); measures ``pose`` [x, y, theta] and ``z`` [v, omega]."""
+    t, p, u = ca.SX.sym("t"), ca.SX.sym("p", 3), ca.SX.sym("z", 2)
+    ode = ca.Function("unicycle_kinematics", [t, p, u, ca.SX.sym("par", 1)], [ca.mtimes(H_matrix(p[2]), u)])
+    outputs = ca.Function("unicycle_outputs", [p, u], [p, u], ["p", "u"], ["pose", "z"])
+    return CompiledPlant(ode, validate.vector("initial_pose", pose0, 3), outputs, dt)

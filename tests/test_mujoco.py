@@ -1,0 +1,82 @@
+"""The MuJoCo plants (ocp/mujoco_plants.py) and the MuJoCo experiment scenarios: the base follows velocity
+commands as a differential drive does (its sensors read in the right frames), the factory's controller drives
+MuJoCo and ricl's model through the same loop, ch5-kobuki's claims evaluate on the MuJoCo trace, and without
+MuJoCo the scenario is refused in one line."""
+
+import json
+
+import numpy as np
+import pytest
+
+from ricl.ocp import mujoco_plants
+from ricl.ocp.errors import InputError
+from ricl.verify import scenarios
+from ricl.verify.cli import main
+from ricl.verify.scenarios import mj_ch5
+
+pytest.importorskip("mujoco")
+
+
+def test_the_base_follows_a_velocity_command_on_its_heading():
+    base = mujoco_plants.DifferentialDrive([1.0, -0.5, 0.7])
+    for _ in range(1000):
+        base.apply([0.2, 0.0], 1e-3)
+    m = base.measure()
+    assert abs(m["z"][0] - 0.2) < 2e-3 and abs(m["z"][1]) < 1e-6           # servo lag and rolling: < 1 %
+    heading = np.arctan2(m["pose"][1] + 0.5, m["pose"][0] - 1.0)
+    # it moved along its heading, to what MuJoCo's soft contacts give off the axes (0.9 mrad here; 0 at theta = 0)
+    assert abs(heading - 0.7) < 5e-3 and abs(m["pose"][2] - 0.7) < 5e-3
+    assert 0.15 < np.hypot(m["pose"][0] - 1.0, m["pose"][1] + 0.5) < 0.2     # 1 s at 0.2 m/s, less the lag
+    assert np.abs(m["slip"]).max() < 1e-3
+
+
+def test_the_heading_is_continuous_through_a_turn():
+    base = mujoco_plants.DifferentialDrive([0.0, 0.0, 3.0])
+    thetas = []
+    for _ in range(800):
+        base.apply([0.0, 1.0], 1e-3)
+        thetas.append(base.measure()["pose"][2])
+    assert np.all(np.diff(thetas) > -1e-9) and thetas[-1] > np.pi            # past pi without a jump to -pi
+
+
+@pytest.mark.parametrize("params, field", [({"mass": -1.0}, "kobuki.mass"), ({"tyres": 1.0}, "kobuki.tyres"),
+                                           ({"wheel_base": 0.5}, "kobuki.wheel_base")])
+def test_bad_base_parameters_are_refused_by_name(params, field):
+    with pytest.raises(InputError, match=field):
+        mujoco_plants.DifferentialDrive([0.0, 0.0, 0.0], params)
+
+
+@pytest.fixture(scope="module")
+def kobuki_run():
+    sc = scenarios.get("mj-ch5-kobuki")
+    return sc, sc.run(sc.resolve(["horizon=3"]))
+
+
+def test_the_factorys_controller_drives_both_plants_and_the_claims_run(kobuki_run):
+    sc, r = kobuki_run
+    verdicts = {v.id: v.verdict for v in sc.claims(r)}
+    assert {"ch5.theorem4-barrier", "ch5.velocity-limits", "ricl.robot-keepout"} <= set(verdicts)
+    assert verdicts["ch5.theorem4-barrier"] == "holds" and verdicts["ch5.velocity-limits"] == "holds"
+    s = sc.summary(r)
+    g = s["gap"]
+    assert 0 < g["rms_position_gap"] < 0.05 and g["max_wheel_slip"] > 0          # close, but not the same plant
+    assert np.abs(mj_ch5.inner_loop_error(r.model)).max() == 0                  # ricl's model: z = z_c exactly
+    assert np.abs(mj_ch5.inner_loop_error(r.trace)).max() > 1e-3                # MuJoCo's servos lag
+    np.testing.assert_allclose(r.trace.signals["z_c"][:-1], r.trace.u, atol=1e-12)   # the loop's law, re-evaluated
+
+
+def test_without_mujoco_the_scenario_is_refused_in_one_line(monkeypatch, capsys):
+    monkeypatch.setattr(mujoco_plants, "available", lambda: False)
+    assert main(["simulate", "mj-ch5-kobuki", "--json"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("ricl: error: mujoco: ") and "ricl[mujoco]" in err and err.count("\n") == 1
+
+
+def test_a_timestep_that_does_not_divide_dt_is_refused(capsys):
+    assert main(["simulate", "mj-ch5-kobuki", "--set", "kobuki.timestep=0.0003", "--json"]) == 2
+    assert capsys.readouterr().err.startswith("ricl: error: kobuki.timestep")
+
+
+def test_the_scenario_lists_the_mujoco_parameters(capsys):
+    assert main(["scenarios", "mj-ch5-kobuki", "--json"]) == 0
+    assert "kobuki" in json.loads(capsys.readouterr().out)
