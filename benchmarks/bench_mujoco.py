@@ -46,8 +46,27 @@ def _kobuki() -> dict:
     return out
 
 
+def _lumibot() -> dict:
+    sc = scenarios.get("mj-ch4-lumibot")
+    cfg = sc.resolve()
+    sc.run(cfg)
+    horizon = float(cfg["horizon"])
+    runs = []
+
+    def once():
+        runs.append(sc.run(cfg))
+
+    wall = median_time(once, 3)
+    r = sorted(runs, key=lambda x: x.wall_time_s)[len(runs) // 2]
+    n = r.trace.u.shape[0]
+    return {"real_time_factor_scenario": horizon / wall, "physics_and_sensors_s": r.physics_s,
+            "controller_s": r.controller_s, "real_time_factor_mujoco_loop": horizon / (r.physics_s + r.controller_s),
+            "control_steps": n, "us_per_step_physics": 1e6 * r.physics_s / n,
+            "us_per_step_controller": 1e6 * r.controller_s / n}
+
+
 def main() -> dict:
-    return {"mj-ch5-kobuki": _kobuki()}
+    return {"mj-ch5-kobuki": _kobuki(), "mj-ch4-lumibot": _lumibot()}
 
 
 if __name__ == "__main__":

@@ -1,13 +1,23 @@
 r"""Plants that ricl did not derive: MuJoCo models (the optional ``mujoco`` package, ``pip install
 'ricl[mujoco]'``) behind the :class:`ricl.ocp.plant.Plant` interface.
 
-:class:`DifferentialDrive` is a Kobuki-like base (5.6): a cylindrical chassis on two driven wheels and two
-frictionless casters, on a floor with Coulomb friction; each wheel has a velocity servo (torque
-kv (omega_cmd - omega), clipped to the motor's torque limit), so the velocity command z_c = [v, omega]
-is followed with lag, saturation and possibly slip, not exactly as the thesis assumes.  The numbers
-(:data:`KOBUKI`) are the Kobuki's published size and mass; the servo gain and torque limit are ricl's
-choice from physical sense (docs/deviations.md).  Sensors: the chassis pose (``framepos``, ``framequat``),
-its forward and angular velocity (``velocimeter``, ``gyro`` in the chassis frame) and the wheel speeds.
+:class:`DifferentialDrive` is a two-wheeled base: a cylindrical chassis on two driven wheels and two
+frictionless casters, on a floor with Coulomb friction, among humans that are moving bodies it does not touch
+(mocap cylinders).  Its wheels are driven one of two ways:
+
+* ``actuation="velocity"`` (the Kobuki of 5.6, :data:`KOBUKI`): each wheel has a velocity servo (torque
+  kv (omega_cmd - omega), clipped to the motor's torque limit), so the command z_c = [v, omega] is followed
+  with lag, saturation and possibly slip, not exactly as the thesis assumes;
+* ``actuation="torque"`` (the base of chapter 4, :data:`LUMIBOT`): the command is the generalised force
+  tau = B_1 u = [force, moment] of the reduced model (4.9), split into the wheel torques
+  u = [r/2 tau_v + r/l tau_omega, r/2 tau_v - r/l tau_omega] (right, left) and clipped to the torque limit,
+  each motor's torque bounded by its torque-speed line, [-tau_s (1 + w / w_0), tau_s (1 - w / w_0)] at wheel
+  speed w (stall torque tau_s, no-load speed w_0), re-evaluated at every MuJoCo step.
+
+The sizes and masses are the Kobuki's published ones and the chapter's robot (m0, I0, l, r); servo gains,
+torque limits and friction are ricl's choice from physical sense (docs/deviations.md).  Sensors: the chassis
+pose (``framepos``, ``framequat``), its forward and angular velocity (``velocimeter``, ``gyro`` in the chassis
+frame) and the wheel speeds.
 """
 
 from __future__ import annotations
@@ -27,6 +37,15 @@ CASTER = 'condim="1" priority="1" solref="0.05 1" mass="0.01"'
 #: ~ m r^2 / (2 kv) = 20 ms) and torque limit [N m]; floor friction; MuJoCo's time step [s]
 KOBUKI = {"chassis_radius": 0.176, "chassis_height": 0.09, "wheel_radius": 0.035, "wheel_base": 0.23,
           "mass": 2.35, "wheel_mass": 0.1, "kv": 0.075, "torque_limit": 0.5, "friction": 0.8, "timestep": 5e-4}
+#: the chapter-4 base: the robot of 5.5 that ch4-tracking uses (m0 = 2 kg, I0 = 0.5 kg m^2 about z, wheels
+#: r = 0.02 m and l = 0.09 m apart; its yaw inertia set explicitly, whatever the chassis's size), small
+#: gear motors: stall torque [N m] and no-load speed [rad/s] (a current-controlled DC motor at its supply's
+#: limit: the torque it can give forward falls linearly to 0 at the no-load speed, so a slipping wheel cannot
+#: spin up without bound), the same floor
+LUMIBOT = {"chassis_radius": 0.07, "chassis_height": 0.05, "wheel_radius": 0.02, "wheel_base": 0.09, "mass": 2.0,
+           "yaw_inertia": 0.5, "wheel_mass": 0.02, "torque_limit": 0.5, "no_load_speed": 35.0, "friction": 0.8,
+           "timestep": 5e-4}
+ACTUATIONS = {"velocity": KOBUKI, "torque": LUMIBOT}
 
 
 def available() -> bool:
@@ -40,35 +59,59 @@ def require() -> None:
         raise InputError("mujoco", "this scenario runs on MuJoCo: install it with pip install 'ricl[mujoco]'")
 
 
-def kobuki_xml(params: dict, pose0) -> str:
-    """The MJCF text of the differential-drive base at ``pose0`` = [x, y, theta] (floor at z = 0)."""
-    unknown = sorted(set(params) - set(KOBUKI))
+def base_xml(params: dict, pose0, actuation: str = "velocity", humans=()) -> str:
+    """The MJCF text of the base at ``pose0`` = [x, y, theta] (floor at z = 0), with one mocap cylinder of each
+    radius in ``humans`` (a zone's size, 1.7 m tall, colliding with nothing)."""
+    if actuation not in ACTUATIONS:
+        raise InputError("actuation", f"must be 'velocity' or 'torque'; got {actuation!r}")
+    defaults = ACTUATIONS[actuation]
+    unknown = sorted(set(params) - set(defaults))
+    table = "kobuki" if actuation == "velocity" else "lumibot"
     if unknown:
-        raise InputError(f"kobuki.{unknown[0]}", f"unknown parameter; allowed: {', '.join(KOBUKI)}")
-    p = {**KOBUKI, **params}
+        raise InputError(f"{table}.{unknown[0]}", f"unknown parameter; allowed: {', '.join(defaults)}")
+    p = {**defaults, **params}
     for k, v in p.items():
-        validate.positive(f"kobuki.{k}", v)
+        validate.positive(f"{table}.{k}", v)
     R, h, r, b = p["chassis_radius"], p["chassis_height"], p["wheel_radius"], p["wheel_base"]
     if b / 2 + 0.01 > R:
-        raise InputError("kobuki.wheel_base", f"the wheels ({b} m apart) must fit under the chassis (radius {R} m)")
+        raise InputError(f"{table}.wheel_base", f"the wheels ({b} m apart) must fit under the chassis (radius {R} m)")
     m_body = p["mass"] - 2 * p["wheel_mass"]
     if m_body <= 0:
-        raise InputError("kobuki.mass", f"must exceed the two wheels' mass ({2 * p['wheel_mass']} kg)")
+        raise InputError(f"{table}.mass", f"must exceed the two wheels' mass ({2 * p['wheel_mass']} kg)")
     x, y, th = validate.vector("initial_pose", pose0, 3)
     c = 0.6 * r                                           # caster radius: their bottoms on the floor
     zc = 0.01 + h / 2 - r                                 # chassis centre above the axle (1 cm ground clearance)
-    # a wheel's contact is a sphere of its radius (one point under the axle, as a tyre's patch), its inertia a disc's
+    inertial = ""
+    if "yaw_inertia" in p:    # the chassis's own inertia: the total about z less the wheels' (spheres r, at b/2)
+        Izz = p["yaw_inertia"] - 2 * p["wheel_mass"] * (b**2 / 4 + 0.4 * r**2)
+        if Izz <= 0:
+            raise InputError(f"{table}.yaw_inertia", f"must exceed the wheels' share ({p['yaw_inertia'] - Izz:.3g})")
+        inertial = f'<inertial pos="0 0 {zc}" mass="{m_body}" diaginertia="{0.55 * Izz} {0.55 * Izz} {Izz}"/>'
+    chassis_mass = "" if inertial else f'mass="{m_body}"'
+    # a wheel's contact is a sphere of its radius (one point under the axle, as a tyre's patch)
     wheel = ('<body name="wheel_{s}" pos="0 {y} 0"><joint name="{s}" type="hinge" axis="0 1 0"/>'
              '<geom type="sphere" size="{r}" mass="{m}"/></body>')
-    return f"""<mujoco model="kobuki">
+    lim = p["torque_limit"]
+    if actuation == "velocity":
+        act = "".join(f'<velocity name="{s}" joint="{s}" kv="{p["kv"]}" forcelimited="true" '
+                      f'forcerange="{-lim} {lim}"/>' for s in ("left", "right"))
+    else:
+        act = "".join(f'<motor name="{s}" joint="{s}" gear="1" ctrllimited="true" ctrlrange="{-lim} {lim}"/>'
+                      for s in ("left", "right"))
+    people = "".join(f'<body name="human{i}" mocap="true" pos="0 0 0.85"><geom type="cylinder" '
+                     f'size="{rad} 0.85" contype="0" conaffinity="0" mass="70" rgba="0.2 0.7 0.8 0.4"/></body>'
+                     for i, rad in enumerate(humans))
+    return f"""<mujoco model="{table}">
   <compiler angle="radian"/>
   <option timestep="{p['timestep']}" integrator="implicitfast"/>
   <default><geom friction="{p['friction']} 0.005 0.0001" condim="3"/></default>
   <worldbody>
     <geom name="floor" type="plane" size="50 50 0.1"/>
+    {people}
     <body name="base" pos="{x} {y} {r}" euler="0 0 {th}">
       <freejoint/>
-      <geom name="chassis" type="cylinder" size="{R} {h / 2}" pos="0 0 {zc}" mass="{m_body}" contype="0"
+      {inertial}
+      <geom name="chassis" type="cylinder" size="{R} {h / 2}" pos="0 0 {zc}" {chassis_mass} contype="0"
             conaffinity="0"/>
       <site name="imu"/>
       {wheel.format(s="left", y=b / 2, r=r, m=p['wheel_mass'])}
@@ -77,12 +120,7 @@ def kobuki_xml(params: dict, pose0) -> str:
       <geom type="sphere" size="{c}" pos="{-(R - c - 0.02)} 0 {c - r}" {CASTER}/>
     </body>
   </worldbody>
-  <actuator>
-    <velocity name="left" joint="left" kv="{p['kv']}" forcelimited="true"
-              forcerange="{-p['torque_limit']} {p['torque_limit']}"/>
-    <velocity name="right" joint="right" kv="{p['kv']}" forcelimited="true"
-              forcerange="{-p['torque_limit']} {p['torque_limit']}"/>
-  </actuator>
+  <actuator>{act}</actuator>
   <sensor>
     <framepos name="position" objtype="site" objname="imu"/>
     <framequat name="orientation" objtype="site" objname="imu"/>
@@ -95,23 +133,27 @@ def kobuki_xml(params: dict, pose0) -> str:
 
 
 class DifferentialDrive:
-    """The MuJoCo Kobuki-like base as a :class:`ricl.ocp.plant.Plant`: ``apply([v_c, omega_c], T)`` sets the
-    wheel-speed targets (v_c -+ omega_c b/2) / r and steps MuJoCo for T; ``measure()`` gives ``pose``
+    """The MuJoCo base as a :class:`ricl.ocp.plant.Plant`.  ``apply(command, T)`` steps MuJoCo for T with
+    the command held: [v_c, omega_c] sets the wheel-speed targets (v_c -+ omega_c b/2) / r (velocity
+    actuation), [tau_v, tau_omega] the wheel torques (torque actuation); ``move_humans(xy)`` places the humans'
+    bodies.  ``measure()`` gives ``pose``
     [x, y, theta] (theta continuous: unwrapped), ``z`` [v, omega] (the chassis's actual velocities),
     ``wheels`` [omega_left, omega_right] and ``slip`` (the wheels' rim speed minus the ground speed under each
     wheel, [m/s])."""
 
-    def __init__(self, pose0, params: dict | None = None):
+    def __init__(self, pose0, params: dict | None = None, actuation: str = "velocity", humans=()):
         require()
         import mujoco
 
         self._mj = mujoco
-        self.params = {**KOBUKI, **(params or {})}
-        self.model = mujoco.MjModel.from_xml_string(kobuki_xml(self.params, pose0))
+        xml = base_xml(params or {}, pose0, actuation, humans)
+        self.params, self.actuation = {**ACTUATIONS[actuation], **(params or {})}, actuation
+        self.model = mujoco.MjModel.from_xml_string(xml)
         self.data = mujoco.MjData(self.model)
         mujoco.mj_forward(self.model, self.data)
         self._adr = {self.model.sensor(i).name: (int(self.model.sensor_adr[i]), int(self.model.sensor_dim[i]))
                      for i in range(self.model.nsensor)}
+        self._wheel_dofs = [int(self.model.jnt_dofadr[self.model.joint(s).id]) for s in ("left", "right")]
         self._theta = float(validate.vector("initial_pose", pose0, 3)[2])
         self.time = 0.0
 
@@ -130,10 +172,25 @@ class DifferentialDrive:
         return {"pose": np.array([*self._sensor("position")[:2], self._theta]), "z": np.array([v, omega]),
                 "wheels": wheels, "slip": wheels * r - ground}
 
+    def move_humans(self, xy) -> None:
+        """The humans' bodies at the positions ``xy`` (k, 2) [m]."""
+        xy = np.asarray(xy, float).reshape(-1, 2)
+        self.data.mocap_pos[:len(xy), :2] = xy
+
     def apply(self, command, duration: float) -> None:
-        v, omega = validate.vector("command", command, 2)
+        a, b_ = validate.vector("command", command, 2)
         r, b = self.params["wheel_radius"], self.params["wheel_base"]
-        self.data.ctrl[:] = [(v - omega * b / 2) / r, (v + omega * b / 2) / r]
+        if self.actuation == "velocity":       # [left, right] wheel-speed targets
+            self.data.ctrl[:] = [(a - b_ * b / 2) / r, (a + b_ * b / 2) / r]
+        else:                                  # [left, right] torques from tau = [force, moment]
+            u = np.array([r / 2 * a - r / b * b_, r / 2 * a + r / b * b_])
         n = validate.steps("duration", duration, self.model.opt.timestep)
-        self._mj.mj_step(self.model, self.data, n)
+        if self.actuation == "velocity":
+            self._mj.mj_step(self.model, self.data, n)
+        else:
+            ts, w0 = self.params["torque_limit"], self.params["no_load_speed"]
+            for _ in range(n):                 # the motors' torque-speed lines at the wheels' present speeds
+                w = self.data.qvel[self._wheel_dofs]
+                self.data.ctrl[:] = np.clip(u, -ts * (1 + w / w0), ts * (1 - w / w0))
+                self._mj.mj_step(self.model, self.data)
         self.time += n * self.model.opt.timestep

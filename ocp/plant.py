@@ -5,7 +5,8 @@ A :class:`Plant` has a clock ``time`` [s], ``measure() -> {name: array}`` and ``
 which holds ``command`` for ``duration`` seconds and advances the plant.  Two kinds implement it: ricl's own
 models, compiled (:class:`CompiledPlant`: fixed-step RK4 of a CasADi ODE with the command held), and
 MuJoCo models (:mod:`ricl.ocp.mujoco_plants`), which ricl did not derive.  :func:`unicycle_kinematics` is the
-unicycle of chapters 4-5 with the perfect inner loop the thesis assumes for the Kobuki (5.6): z = z_c.
+unicycle of chapters 4-5 with the perfect inner loop the thesis assumes for the Kobuki (5.6): z = z_c;
+:func:`unicycle_dynamics` the reduced model (4.9) driven by the generalised force tau.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import numpy as np
 
 from . import validate
 from .simulate import rk4_step
-from .unicycle import H_matrix
+from .unicycle import H_matrix, RobotParameters, Unicycle
 
 
 class Plant(Protocol):
@@ -62,3 +63,16 @@ def unicycle_kinematics(pose0, dt: float = 1e-3) -> CompiledPlant:
     ode = ca.Function("unicycle_kinematics", [t, p, u, ca.SX.sym("par", 1)], [ca.mtimes(H_matrix(p[2]), u)])
     outputs = ca.Function("unicycle_outputs", [p, u], [p, u], ["p", "u"], ["pose", "z"])
     return CompiledPlant(ode, validate.vector("initial_pose", pose0, 3), outputs, dt)
+
+
+def unicycle_dynamics(params: RobotParameters, pose0, dt: float = 1e-3) -> CompiledPlant:
+    """p' = H z, M_1 z' + C_1 z + G_1 + F_1 = tau (4.9) from rest at ``pose0``, tau = [force, moment] held;
+    measures ``pose`` and ``z``."""
+    robot = Unicycle(params)
+    t, s, tau = ca.SX.sym("t"), ca.SX.sym("s", 5), ca.SX.sym("tau", 2)
+    p, z = s[0:3], s[3:5]
+    M1, C1, G1, F1, _, _ = robot.reduced(p, z)
+    rhs = ca.vertcat(ca.mtimes(H_matrix(p[2]), z), ca.solve(M1, tau - ca.mtimes(C1, z) - G1 - F1))
+    ode = ca.Function("unicycle_dynamics", [t, s, tau, ca.SX.sym("par", 1)], [rhs])
+    outputs = ca.Function("unicycle_dynamic_outputs", [s, tau], [p, z], ["s", "tau"], ["pose", "z"])
+    return CompiledPlant(ode, np.concatenate([validate.vector("initial_pose", pose0, 3), np.zeros(2)]), outputs, dt)

@@ -12,7 +12,7 @@ from ricl.ocp import mujoco_plants
 from ricl.ocp.errors import InputError
 from ricl.verify import scenarios
 from ricl.verify.cli import main
-from ricl.verify.scenarios import mj_ch5
+from ricl.verify.scenarios import mj_ch4, mj_ch5
 
 pytest.importorskip("mujoco")
 
@@ -80,3 +80,47 @@ def test_a_timestep_that_does_not_divide_dt_is_refused(capsys):
 def test_the_scenario_lists_the_mujoco_parameters(capsys):
     assert main(["scenarios", "mj-ch5-kobuki", "--json"]) == 0
     assert "kobuki" in json.loads(capsys.readouterr().out)
+
+
+def test_the_torque_driven_base_has_the_chapters_mass_and_inertia():
+    """tau = [1 N, 0] accelerates the 2 kg base at 0.5 m/s^2 and tau = [0, 0.1 N m] turns I0 = 0.5 kg m^2 at
+    0.2 rad/s^2, to the wheels' own inertia (the wheel torques 0.01 and 0.022 N m stay below traction)."""
+    base = mujoco_plants.DifferentialDrive([0.0, 0.0, 0.0], actuation="torque")
+    for _ in range(500):
+        base.apply([1.0, 0.0], 1e-3)
+    assert abs(base.measure()["z"][0] - 0.25) < 0.25 * 0.01
+    spin = mujoco_plants.DifferentialDrive([0.0, 0.0, 0.0], actuation="torque")
+    for _ in range(1000):
+        spin.apply([0.0, 0.1], 1e-3)
+    assert abs(spin.measure()["z"][1] - 0.2) < 0.2 * 0.01
+
+
+def test_the_motors_torque_speed_line_bounds_the_speed():
+    """Full torque forward on a floor that does not slip: the rim speed approaches the no-load speed, never
+    beyond (35 rad/s x 0.02 m = 0.7 m/s)."""
+    base = mujoco_plants.DifferentialDrive([0.0, 0.0, 0.0], {"friction": 5.0}, actuation="torque")
+    speeds = []
+    for _ in range(3000):
+        base.apply([100.0, 0.0], 1e-3)
+        speeds.append(base.measure()["z"][0])
+    assert 0.6 < max(speeds) <= 0.7
+
+
+def test_the_humans_are_bodies_the_base_does_not_touch():
+    base = mujoco_plants.DifferentialDrive([0.0, 0.0, 0.0], actuation="torque", humans=[0.45, 1.2])
+    base.move_humans([[0.1, 0.0], [3.0, 0.5]])        # one right over the robot: no contact, no push
+    for _ in range(200):
+        base.apply([0.0, 0.0], 1e-3)
+    np.testing.assert_allclose(base.data.mocap_pos[:, :2], [[0.1, 0.0], [3.0, 0.5]])
+    assert np.abs(base.measure()["pose"][:2]).max() < 1e-6
+
+
+def test_mj_ch4_runs_the_keepout_claims_on_the_mujoco_pose():
+    sc = scenarios.get("mj-ch4-lumibot")
+    r = sc.run(sc.resolve(["horizon=2"]))
+    verdicts = {v.id: v for v in sc.claims(r)}
+    assert {"ch4.robot-keepout", "ch4.reference-keepout", "ch4.velocity-limits"} <= set(verdicts)
+    assert all(verdicts[c].verdict == "holds" for c in ("ch4.robot-keepout", "ch4.velocity-limits"))
+    g = sc.summary(r)["gap"]
+    assert g["rms_position_gap"] > 0 and "max_wheel_slip" in g and g["torque_limit"] == 0.5
+    assert type(mj_ch4.controllers_of(r.cfg)[1]).__name__ == "RobustDynamicController"     # the factory's

@@ -56,7 +56,7 @@ class SocialRun:
     alternatives: dict = field(default_factory=dict)
 
 
-def _functions(cfg, humans):
+def loop_functions(cfg, humans):
     t = ca.SX.sym("t")
     s = ca.SX.sym("s", 17)
     w, par = ca.SX.sym("w", 1), ca.SX.sym("par", 1)
@@ -79,7 +79,7 @@ def run(cfg: dict) -> SocialRun:
     t0 = time.perf_counter()
     cfg = schema.parse(cfg, FIELDS)
     humans = mobile.humans_of(cfg)
-    ode, sig = _functions(cfg, humans)
+    ode, sig = loop_functions(cfg, humans)
     dt = float(cfg.dt)
     n = validate.steps("horizon", cfg.horizon, dt)
     if cfg.initial_pose is None:

@@ -25,7 +25,7 @@ from ricl.ocp.errors import InputError
 from ricl.ocp.plant import unicycle_kinematics
 from ricl.ocp.simulate import Trace, evaluate_signals
 from ricl.verify import schema
-from ricl.verify.scenarios import ch5_kinematic, mobile
+from ricl.verify.scenarios import ch5_kinematic, mobile, plant_gap
 from ricl.verify.schema import Field, positive
 
 SCHEMA = {**copy.deepcopy(ch5_kinematic.SCHEMA), "kobuki": dict(mujoco_plants.KOBUKI)}
@@ -60,6 +60,10 @@ class MjCh5Run:
     model: Trace
     physics_s: float
     controller_s: float
+
+    def inner_loop_error(self, tr: Trace) -> np.ndarray:
+        """z - z_c per control period on the run ``tr`` (:func:`inner_loop_error`)."""
+        return inner_loop_error(tr)
 
 
 def controller_of(cfg, humans):
@@ -145,25 +149,9 @@ def inner_loop_error(tr: Trace) -> np.ndarray:
 
 
 def gap(r: MjCh5Run) -> dict:
-    """How far the MuJoCo run is from the same controller on ricl's model: position [m] and heading [rad]
-    differences over time, the inner loop's velocity error z - z_c, the wheels' slip, and both runs' least
-    zone margins and V1."""
-    a, b = r.trace, r.model
-    d = np.linalg.norm(a.x[:, :2] - b.x[:, :2], axis=1)
-    dth = np.abs(a.x[:, 2] - b.x[:, 2])
-    ez = np.abs(inner_loop_error(a))
-    out = {"rms_position_gap": float(np.sqrt(np.mean(d**2))), "max_position_gap": float(d.max()),
-           "final_position_gap": float(d[-1]), "max_heading_gap": float(dth.max()),
-           "max_inner_loop_error_v": float(ez[:, 0].max()), "max_inner_loop_error_omega": float(ez[:, 1].max()),
-           "rms_inner_loop_error_v": float(np.sqrt(np.mean(ez[:, 0] ** 2))),
-           "rms_inner_loop_error_omega": float(np.sqrt(np.mean(ez[:, 1] ** 2))),
-           "max_V1_mujoco": float(a.signals["V1"].max()), "max_V1_model": float(b.signals["V1"].max())}
-    if "slip" in a.signals:
-        out["max_wheel_slip"] = float(np.abs(a.signals["slip"]).max())
-    for name, tr in (("mujoco", a), ("model", b)):
-        m = tr.signals["margin_robot"]
-        out[f"min_zone_margin_{name}"] = float(m.min()) if m.size else None
-    return out
+    """:func:`ricl.verify.scenarios.plant_gap.gap` of the two runs, and their largest V1."""
+    return {**plant_gap.gap(r.trace, r.model, inner_loop_error(r.trace), inner_loop_error(r.model)),
+            "max_V1_mujoco": float(r.trace.signals["V1"].max()), "max_V1_model": float(r.model.signals["V1"].max())}
 
 
 def summary(r: MjCh5Run) -> dict:
