@@ -3,7 +3,8 @@
 Target (issue 24): each MuJoCo experiment scenario runs faster than real time.  For each: the real-time
 factor of the whole scenario run (the MuJoCo loop, the same controller on ricl's model for the comparison,
 and the claims' signals), of the MuJoCo loop alone, and where the loop's time goes: MuJoCo's physics
-(``mj_step``, its sensors read), the controller's ``step`` (compiled), and the Python glue around them.
+(``mj_step``, its sensors read), the controller's ``step`` (compiled), and the Python glue around them.  For
+mj-ch3-experiment, simulated trial time (all trials on MuJoCo) per wall second, and one MuJoCo trial alone.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from bench_ch3 import median_time  # the sibling script's timer (benchmarks run 
 
 from ricl.ocp import mujoco_plants
 from ricl.verify import scenarios
-from ricl.verify.scenarios import mj_ch5, mobile
+from ricl.verify.scenarios import arm_trial, mj_ch3, mj_ch5, mobile
 
 
 def _kobuki() -> dict:
@@ -65,8 +66,21 @@ def _lumibot() -> dict:
             "us_per_step_controller": 1e6 * r.controller_s / n}
 
 
+def _arm() -> dict:
+    sc = scenarios.get("mj-ch3-experiment")
+    cfg = sc.resolve()
+    r = sc.run(cfg)
+    simulated = len(r.learning.V) * float(cfg["task"]["duration"])
+    wall = median_time(lambda: sc.run(cfg), 3)
+    trial = mj_ch3.MujocoTrial(cfg, arm_trial.setup({k: cfg[k] for k in arm_trial.TRIAL_SCHEMA}))
+    one = median_time(lambda: trial(r.learning.theta), 3)
+    return {"real_time_factor_scenario": simulated / wall, "real_time_factor_one_mujoco_trial":
+            float(cfg["task"]["duration"]) / one, "mujoco_trials": len(r.learning.V),
+            "us_per_step_mujoco_trial": 1e6 * one / trial.n}
+
+
 def main() -> dict:
-    return {"mj-ch5-kobuki": _kobuki(), "mj-ch4-lumibot": _lumibot()}
+    return {"mj-ch3-experiment": _arm(), "mj-ch5-kobuki": _kobuki(), "mj-ch4-lumibot": _lumibot()}
 
 
 if __name__ == "__main__":

@@ -194,3 +194,99 @@ class DifferentialDrive:
                 self.data.ctrl[:] = np.clip(u, -ts * (1 + w / w0), ts * (1 - w / w0))
                 self._mj.mj_step(self.model, self.data)
         self.time += n * self.model.opt.timestep
+
+
+#: the tip's contact sphere [m] (the plate's face sits this far beyond the wall, so that the tip's centre meets it
+#: at the wall's position)
+TIP = 0.005
+#: the chapter-3 experiment's bench (3.5): joint motors' torque limit [N m]; the deformable surface as a plate
+#: on a spring along x (stiffness from the scenario), its mass [kg] and damping ratio; the tip's force sensor
+#: noise (standard deviation per axis [N], an ATI mini40's order); MuJoCo's time step [s]
+BENCH = {"torque_limit": 5.0, "plate_mass": 0.05, "damping_ratio": 1.0, "force_noise": 0.02, "timestep": 5e-4}
+
+
+def arm_xml(arm, wall_x: float, stiffness: float, bench: dict) -> str:
+    """The MJCF text of a planar 2-link arm (:class:`ricl.ocp.arm.ArmParameters`, joints about z, the
+    horizontal plane) whose tip, a small sphere on a force sensor, meets a plate at x = ``wall_x`` [m] that
+    a spring of ``stiffness`` [N/m] holds (the deformable surface of 3.5)."""
+    unknown = sorted(set(bench) - set(BENCH))
+    if unknown:
+        raise InputError(f"mujoco.{unknown[0]}", f"unknown parameter; allowed: {', '.join(BENCH)}")
+    b = {**BENCH, **bench}
+    for k, v in b.items():
+        validate.positive(f"mujoco.{k}", v, allow_zero=k == "force_noise")
+    validate.positive("wall.stiffness", stiffness)
+    p = arm
+    c = 2 * b["damping_ratio"] * np.sqrt(stiffness * b["plate_mass"])
+
+    def link(name, length, m, lc, inertia, inner):
+        return (f'<body name="{name}"><joint name="{name}" type="hinge" axis="0 0 1"/>'
+                f'<inertial pos="{lc} 0 0" mass="{m}" diaginertia="{inertia / 2} {inertia / 2} {inertia}"/>'
+                f'<geom type="capsule" fromto="0 0 0 {length} 0 0" size="0.01" contype="0" conaffinity="0"/>'
+                f'<body pos="{length} 0 0">{inner}</body></body>')
+    tip = (f'<body name="tip"><site name="tip"/><geom name="tip" type="sphere" size="{TIP}" mass="1e-4" '
+           'solref="0.002 1"/></body>')
+    chain = link("link1", p.l1, p.m1, p.lc1, p.I1, link("link2", p.l2, p.m2, p.lc2, p.I2, tip))
+    return f"""<mujoco model="arm">
+  <compiler angle="radian"/>
+  <option timestep="{b['timestep']}" gravity="0 0 0" integrator="implicitfast"/>
+  <worldbody>
+    {chain}
+    <body name="plate" pos="{wall_x + TIP + 0.005} 0 0">
+      <joint name="surface" type="slide" axis="1 0 0" stiffness="{stiffness}" damping="{c}"/>
+      <geom name="plate" type="box" size="0.005 0.3 0.05" mass="{b['plate_mass']}" solref="0.002 1"/>
+    </body>
+  </worldbody>
+  <actuator>
+    <motor name="shoulder" joint="link1" ctrllimited="true" ctrlrange="{-b['torque_limit']} {b['torque_limit']}"/>
+    <motor name="elbow" joint="link2" ctrllimited="true" ctrlrange="{-b['torque_limit']} {b['torque_limit']}"/>
+  </actuator>
+  <sensor>
+    <jointpos name="q1" joint="link1"/><jointpos name="q2" joint="link2"/>
+    <jointvel name="qd1" joint="link1"/><jointvel name="qd2" joint="link2"/>
+    <force name="force" site="tip"/>
+    <framepos name="tip" objtype="site" objname="tip"/>
+    <framequat name="tip_frame" objtype="site" objname="tip"/>
+  </sensor>
+</mujoco>"""
+
+
+class PlanarArm:
+    """The MuJoCo bench as a :class:`ricl.ocp.plant.Plant`: ``apply(tau, T)`` holds the joint torques (clipped
+    to the motors' limit) for T; ``measure()`` gives ``q``, ``qd``, ``f`` (the surface's force on the tip, in
+    the base frame, with the sensor's Gaussian noise from ``seed``), ``x`` (the tip's position, base frame)
+    and ``f_true`` (without the noise)."""
+
+    def __init__(self, arm, q0, wall_x: float, stiffness: float, bench: dict | None = None, seed: int = 0):
+        require()
+        import mujoco
+
+        self._mj = mujoco
+        self.bench = {**BENCH, **(bench or {})}
+        self.model = mujoco.MjModel.from_xml_string(arm_xml(arm, wall_x, stiffness, bench or {}))
+        self.data = mujoco.MjData(self.model)
+        self.data.qpos[:2] = validate.vector("q0", q0, 2)
+        mujoco.mj_forward(self.model, self.data)
+        self._adr = {self.model.sensor(i).name: (int(self.model.sensor_adr[i]), int(self.model.sensor_dim[i]))
+                     for i in range(self.model.nsensor)}
+        self._rng = np.random.default_rng(seed)
+        self.time = 0.0
+
+    def _sensor(self, name: str) -> np.ndarray:
+        a, d = self._adr[name]
+        return self.data.sensordata[a:a + d].copy()
+
+    def measure(self) -> dict[str, np.ndarray]:
+        w, x, y, z = self._sensor("tip_frame")
+        R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z)], [2 * (x * y + w * z), 1 - 2 * (x * x + z * z)]])
+        f = -(R @ self._sensor("force")[:2])            # the sensor reads the tip's pull on its parent
+        noisy = f + self._rng.normal(0.0, self.bench["force_noise"], 2) if self.bench["force_noise"] else f
+        return {"q": np.concatenate([self._sensor("q1"), self._sensor("q2")]),
+                "qd": np.concatenate([self._sensor("qd1"), self._sensor("qd2")]), "f": noisy, "f_true": f,
+                "x": self._sensor("tip")[:2]}
+
+    def apply(self, command, duration: float) -> None:
+        self.data.ctrl[:] = validate.vector("command", command, 2)
+        n = validate.steps("duration", duration, self.model.opt.timestep)
+        self._mj.mj_step(self.model, self.data, n)
+        self.time += n * self.model.opt.timestep

@@ -214,6 +214,12 @@ def _gain_K(factor):
     return _impedance_law(lambda law, g, *args: law(dataclasses.replace(g, K=factor * g.K), *args))
 
 
+def _last_sign_trial(mp):   # Algorithm 1's 2^m sign trials replaced by the last sign alone
+    module = sys.modules["ricl.controllers.reference_adaptation.algorithm1"]
+    product = itertools.product
+    mp.setattr(module.itertools, "product", lambda *a, **k: [list(product(*a, **k))[-1]])
+
+
 def _urdf_law(transform):
     """Plant a fault in the joint-space law of the URDF arm (controllers/redundant_impedance.py, recompiled)."""
     def patch(mp):
@@ -277,6 +283,7 @@ STIFF_SLOW = ("ground_truth.grid=2", "stiffness_values=[0.0]", "Q_values=[1.0]",
 SHORT_CH4 = ("horizon=3",)
 SHORT_7DOF = ("horizon=0.3", "task.duration=1", "trials=0")
 BRIEF_7DOF = ("horizon=0.1", "task.duration=1", "trials=0")   # the flipped adaptation diverges after 0.2 s
+MJ_CH3 = ("task.duration=5", "trials=3")                       # theta^0, the probe, one step: 4 MuJoCo trials
 LEARN_7DOF = ("horizon=1", "task.duration=1", "trials=3")     # Algorithm 1: theta^0, the probe, one step (10 runs)
 FILTER_7DOF = ("horizon=2", "task.duration=2", "filter.tau_max=45")   # the torque box binds near the peak
 KEEPOUT = ("horizon=40",)
@@ -327,6 +334,8 @@ FAULTS = {
     "ch3-urdf.lemma1": Fault("the 2^m sign trials replaced by one", "ch3-7dof", LEARN_7DOF, _one_sign_trial),
     "ch3-urdf.learning": Fault("trials that run theta^0 whatever theta the learner asks for", "ch3-7dof", LEARN_7DOF,
                                _theta_ignored),
+    "mj-ch3.lemma1": Fault("the 2^m sign trials replaced by the last one", "mj-ch3-experiment", MJ_CH3,
+                           _last_sign_trial),
     "cbf-arm-urdf.workspace": Fault("a filter that passes the nominal through", "cbf-arm-7dof", FILTER_7DOF,
                                     _pass_through),
     "cbf-arm-urdf.commands": Fault("a filter that passes the nominal through", "cbf-arm-7dof", FILTER_7DOF,

@@ -124,3 +124,36 @@ def test_mj_ch4_runs_the_keepout_claims_on_the_mujoco_pose():
     g = sc.summary(r)["gap"]
     assert g["rms_position_gap"] > 0 and "max_wheel_slip" in g and g["torque_limit"] == 0.5
     assert type(mj_ch4.controllers_of(r.cfg)[1]).__name__ == "RobustDynamicController"     # the factory's
+
+
+def test_the_arm_bench_is_the_table_3_2_arm_and_its_sensor_reads_the_surfaces_push():
+    """The tip starts where ricl's model puts it; pushing +x with 5 N through J'F, the tip stops 5 mm into the
+    1000 N/m surface and the sensor reads the surface's force on the tip, -5 N along x."""
+    import mujoco
+
+    from ricl.ocp.arm import TABLE_3_2, TwoLinkArm
+
+    arm, q0 = TwoLinkArm(TABLE_3_2), np.array([0.63, -1.26])
+    x0 = np.asarray(arm.fk(q0), float).ravel()
+    bench = mujoco_plants.PlanarArm(TABLE_3_2, q0, x0[0] + 0.015, 1000.0, {"force_noise": 0.0})
+    np.testing.assert_allclose(bench.measure()["x"], x0, atol=1e-12)
+    M = np.zeros((3, 3))
+    mujoco.mj_fullM(bench.model, bench.data, M)
+    M_ricl = np.asarray(arm.joint_model(q0, np.zeros(2), arm.psi)[0])
+    assert np.abs(M[:2, :2] - M_ricl).max() < 1e-3 * np.abs(M_ricl).max()     # the sensor's 0.1 g at the tip
+    for _ in range(3000):
+        m = bench.measure()
+        bench.apply(np.asarray(arm.jacobian(m["q"])).T @ [5.0, 0.0] - 2.0 * m["qd"], 1e-3)
+    m = bench.measure()
+    assert abs(m["x"][0] - x0[0] - 0.020) < 2e-4 and abs(m["f"][0] + 5.0) < 1e-3 and abs(m["f"][1]) < 1e-3
+
+
+def test_mj_ch3_learns_theta_as_ricls_model_does():
+    sc = scenarios.get("mj-ch3-experiment")
+    r = sc.run(sc.resolve(["task.duration=5", "trials=3"]))
+    assert {v.id: v.verdict for v in sc.claims(r)} == {"mj-ch3.lemma1": "holds"}
+    s = sc.summary(r)
+    g = s["gap"]
+    assert g["rms_position_gap"] < 1e-3 and g["rms_force_gap"] < 0.5                # same task, another plant
+    assert abs(g["V_at_theta_mujoco"] / g["V_model_at_theta_mujoco"] - 1) < 0.05
+    assert s["runs"] == 4 and abs(s["theta"][0] - s["theta_model"][0]) < 1e-3

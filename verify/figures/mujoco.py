@@ -37,3 +37,32 @@ def plant_gap(r):
 
 
 PLANT_FIGURES = {"model_vs_mujoco": model_vs_mujoco, "plant_gap": plant_gap}
+
+
+def arm_motion(r):
+    """The tip's x_1 and the surface's force at the learned theta, on MuJoCo (measured, with the sensor's noise,
+    and true) and on ricl's model."""
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 5.0), sharex=True)
+    a, b = r.final, r.model_final
+    a1.plot(a["t"], a["x_r"][:, 0], "k--", label="reference x_r,1")
+    a1.plot(b["t"], b["x"][:, 0], label="ricl's model")
+    a1.plot(a["t"], a["x"][:, 0], ":", lw=2, label="MuJoCo")
+    a1.axhline(r.cfg["wall"]["position"], color="0.5", lw=0.8, label="surface at rest")
+    a1.set_ylabel("x_1 [m]")
+    a1.legend(fontsize=7)
+    a2.plot(a["t"], a["f"][:, 0], color="0.7", lw=0.5, label="MuJoCo, measured (noise)")
+    a2.plot(a["t"], a["f_true"][:, 0], ":", lw=2, label="MuJoCo, true")
+    a2.plot(b["t"], b["f"][:, 0], label="ricl's model")
+    return finish(fig, a2, "t [s]", "f_1 [N]")
+
+
+def arm_learning(r):
+    """Algorithm 1's cost V (3.9) per trial on MuJoCo and on ricl's model, iterates marked."""
+    fig, ax = axes()
+    for lr, name in ((r.learning, "MuJoCo"), (r.model_learning, "ricl's model")):
+        line, = ax.plot(range(len(lr.V)), lr.V, ".", label=f"{name}: every trial")
+        ax.plot(lr.accepted, [lr.V[i] for i in lr.accepted], "o-", color=line.get_color(), label=f"{name}: iterates")
+    return finish(fig, ax, "trial", "V (3.9)")
+
+
+ARM_FIGURES = {"arm_motion": arm_motion, "arm_learning": arm_learning}

@@ -152,6 +152,10 @@ SCENARIOS = {s.name: s for s in [
              "yours): the joint-space reading of the adaptive impedance law (3.25)-(3.35) with a null-space posture "
              "term, Bezier reference (3.45) through a 3-D radial field (3.49), K_E = 110 N/m; Algorithm 1 learns "
              "theta over 4 iterates (18 trials) first", "urdf_arm"),
+    Scenario("mj-ch3-experiment", 3, "ch3-experiment on MuJoCo (needs pip install 'ricl[mujoco]'): the Table 3.2 "
+             "arm with 5 N m joint motors and a tip force sensor (noise 0.02 N) pressing a plate on a 1000 N/m "
+             "spring; the factory's adaptive impedance controller inside, Algorithm 1 over 4 iterates outside, "
+             "against the same on ricl's model", "mj_ch3"),
     Scenario("ch3-trends", 3, "3.4.2-3.4.3 as measurable statements: the optimum theta* for K_E = 0, 10, 110, "
              "300 N/m, Q = 1, 100 and R = 1, 100", "ch3_trends"),
     Scenario("ch4-tracking", 4, "4.4 first experiment (4.46): unicycle of 5.5, |v_c| <= 0.35, |omega_c| <= 0.3, "

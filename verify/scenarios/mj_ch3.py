@@ -1,0 +1,180 @@
+"""mj-ch3-experiment: the experiment of 3.5 on a plant ricl did not write.  The Table 3.2 arm is a MuJoCo model
+(:class:`ricl.ocp.mujoco_plants.PlanarArm`: joint motors with a torque limit, a tip force sensor with Gaussian
+noise) pressing a deformable surface (a plate on a 1000 N/m spring at 1.5 cm).  Inside each trial the factory's
+adaptive impedance controller (``adaptive-impedance``, (3.25)-(3.35)) runs at 1 kHz on the measured joints and
+the noisy force; outside, Algorithm 1 learns the minimum-jerk parameter theta (3.50) from the trials' costs
+(3.9), computed from the measured tip position and force.  Algorithm 1 also runs, with the same budget, on
+ricl's own model of the same task (ch3-experiment's trial), and the summary compares theta, V and the forces.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ricl import controllers
+from ricl.controllers import reference_adaptation as ra
+from ricl.ocp import mujoco_plants, validate
+from ricl.ocp.errors import InputError
+from ricl.ocp.trajectory import reference_path, task_path
+from ricl.verify import schema
+from ricl.verify.claims import Check, Claim
+from ricl.verify.scenarios import arm_trial
+from ricl.verify.schema import Field, integer, nonnegative, positive, vector
+
+#: ch3-experiment's trial (3.5 analogue), Algorithm 1's budget, and the MuJoCo bench
+SCHEMA = {**copy.deepcopy(arm_trial.TRIAL_SCHEMA),
+          "arm": "table-3.2", "q0": [0.63, -1.26], "environment": "wall",
+          "wall": {"position": 0.015, "stiffness": 1000.0}, "parametrisation": "minimum-jerk",
+          "weights": {"Q": 2000.0, "R": 0.001}, "task": {"start": [0.0, 0.0], "end": [0.05, 0.0], "duration": 50.0},
+          "impedance": {"M_D": 1.0, "C_D": 120.0, "G_D": 3000.0, "K": 5.0, "Gamma_psi": 0.1},
+          "theta0": [1.0], "trials": 4, "mujoco": dict(mujoco_plants.BENCH)}
+
+#: what each key means (:mod:`ricl.verify.schema`)
+FIELDS = {
+    **arm_trial.TRIAL_FIELDS,
+    "theta0": Field("1", "Algorithm 1's theta^0 of (3.50)", vector(1)),
+    "trials": Field("1", "Algorithm 1's iterates (2 + 2 (trials - 2) runs on each plant)", integer(2, 12)),
+    "mujoco.torque_limit": Field("N m", "MuJoCo bench: each joint motor's torque limit", positive),
+    "mujoco.plate_mass": Field("kg", "MuJoCo bench: the deformable surface's moving mass", positive),
+    "mujoco.damping_ratio": Field("1", "MuJoCo bench: the surface spring's damping ratio", positive),
+    "mujoco.force_noise": Field("N", "MuJoCo bench: the force sensor's noise, standard deviation per axis",
+                                nonnegative),
+    "mujoco.timestep": Field("s", "MuJoCo's time step (the controller's dt must be a multiple of it)", positive),
+}
+
+
+@dataclass
+class MjCh3Run:
+    cfg: dict
+    learning: ra.LearningResult          # Algorithm 1 on MuJoCo
+    model_learning: ra.LearningResult    # Algorithm 1 on ricl's model of the same trial
+    final: dict                          # the MuJoCo trial at the learned theta: t, x, f, f_true, tau, V
+    model_final: dict                    # ricl's model at the same theta
+    wall_time_s: float
+
+
+class MujocoTrial:
+    """One trial on the MuJoCo bench: theta -> the measured cost V of (3.9) (and, with ``record``, the samples).
+    A fresh bench and controller each trial, as the robot is reset between trials."""
+
+    def __init__(self, cfg, st: arm_trial.TrialSetup):
+        self.cfg, self.st = cfg, st
+        self.x_home = np.asarray(st.arm.fk(st.q0), float).ravel()
+        self.n = validate.steps("task.duration", st.duration, st.dt)
+        t, th = ca.SX.sym("t"), ca.SX.sym("theta", st.n_theta)
+        s = ca.fmin(t / st.duration, 1.0)
+        paths = ca.Function("paths", [t, th], [reference_path(st.parametrisation, th, st.x_start, st.x_end, s),
+                                                task_path(st.parametrisation, st.x_start, st.x_end, s)])
+        self._paths, self.T = paths.map(self.n + 1), st.dt * np.arange(self.n + 1)
+        self.runs = 0
+
+    def __call__(self, theta, record: bool = False):
+        st, cfg, imp = self.st, self.cfg, self.cfg["impedance"]
+        X_r, X_t = (np.asarray(v, float).T for v in self._paths(self.T[None, :], np.atleast_1d(theta)))
+        plant = mujoco_plants.PlanarArm(st.arm.params, st.q0, self.x_home[0] + st.environment.position,
+                                        st.environment.stiffness, dict(cfg["mujoco"]), seed=cfg["seed"] + self.runs)
+        ctrl = controllers.make("adaptive-impedance", arm=cfg["arm"], M_D=imp["M_D"], C_D=imp["C_D"],
+                                G_D=imp["G_D"], K=imp["K"], Gamma_psi=imp["Gamma_psi"],
+                                psi_hat0_scale=cfg["psi_hat0_scale"], x_home=self.x_home)
+        self.runs += 1
+        n, dt = self.n, st.dt
+        x, f, ft, tau = np.empty((n + 1, 2)), np.empty((n + 1, 2)), np.empty((n + 1, 2)), np.zeros((n + 1, 2))
+        for k in range(n + 1):
+            m = plant.measure()
+            x[k], f[k], ft[k] = m["x"] - self.x_home, m["f"], m["f_true"]
+            if k < n:
+                tau[k] = ctrl.step(self.T[k], m["q"], m["qd"], m["f"], X_r[k], dt)
+                plant.apply(tau[k], dt)
+        e = x - X_t
+        dV = np.einsum("ki,ij,kj->k", e, st.Q, e) + np.einsum("ki,ij,kj->k", f, st.R, f)
+        V = float(dt * (dV.sum() - 0.5 * (dV[0] + dV[-1])))          # (3.9) by the trapezoid rule
+        if not record:
+            return V
+        return {"t": self.T, "x": x, "f": f, "f_true": ft, "tau": tau, "x_r": X_r, "V": V}
+
+
+def run(cfg: dict) -> MjCh3Run:
+    t0 = time.perf_counter()
+    cfg = schema.parse(cfg, FIELDS)
+    mujoco_plants.require()
+    if cfg["environment"] != "wall" or cfg["parametrisation"] != "minimum-jerk":
+        raise InputError("environment", "the MuJoCo bench is the wall of 3.5 with the minimum-jerk reference (3.50)")
+    ts = float(cfg["mujoco"]["timestep"])
+    if not np.isclose(cfg["dt"] / ts, round(cfg["dt"] / ts), rtol=0, atol=1e-9):
+        raise InputError("mujoco.timestep", f"must divide the controller's dt = {cfg['dt']:g} s; got {ts:g}")
+    full = {k: copy.deepcopy(cfg[k]) for k in arm_trial.TRIAL_SCHEMA}
+    st = arm_trial.setup(full)
+    theta0 = np.asarray(cfg["theta0"], float)
+    runs = 2 + (int(cfg["trials"]) - 2) * 2 ** theta0.size
+    trial = MujocoTrial(cfg, st)
+    learning = ra.learn("algorithm1", trial, theta0, runs)
+    model = arm_trial.ArmTrial(st)
+    model_learning = ra.learn("algorithm1", model.cost, theta0, runs)
+    final = trial(learning.theta, record=True)
+    mt = model.run(learning.theta)
+    model_final = {"t": mt.t, "x": mt.signals["x"], "f": mt.signals["f"], "V": float(mt.x[-1, 11])}
+    return MjCh3Run(cfg, learning, model_learning, final, model_final, time.perf_counter() - t0)
+
+
+def summary(r: MjCh3Run) -> dict:
+    a, b = r.final, r.model_final
+    dx = np.linalg.norm(a["x"] - b["x"], axis=1)
+    df = np.linalg.norm(a["f_true"] - b["f"], axis=1)
+    V = [r.learning.V[i] for i in r.learning.accepted]
+    Vm = [r.model_learning.V[i] for i in r.model_learning.accepted]
+    return {"theta": r.learning.theta.tolist(), "V": V, "theta_model": r.model_learning.theta.tolist(),
+            "V_model": Vm, "runs": len(r.learning.V),
+            "gap": {"V_at_theta_mujoco": a["V"], "V_model_at_theta_mujoco": b["V"],
+                    "rms_position_gap": float(np.sqrt(np.mean(dx**2))), "max_position_gap": float(dx.max()),
+                    "rms_force_gap": float(np.sqrt(np.mean(df**2))), "max_force_mujoco": float(
+                        np.abs(a["f_true"][:, 0]).max()), "max_force_model": float(np.abs(b["f"][:, 0]).max()),
+                    "max_abs_tau": float(np.abs(a["tau"]).max()),
+                    "torque_limit": float(r.cfg["mujoco"]["torque_limit"])},
+            "dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s,
+            "real_time_factor": len(r.learning.V) * float(r.cfg["task"]["duration"]) / r.wall_time_s}
+
+
+def trace(r: MjCh3Run):
+    from ricl.ocp.simulate import Trace
+
+    a = r.final
+    tr = Trace(a["t"], np.hstack([a["x"], a["f"]]), a["tau"][:-1], ["x1", "x2", "f1", "f2"])
+    tr.signals.update({"x_r": a["x_r"], "f_true": a["f_true"]})
+    return tr
+
+
+def gain_documents(cfg: dict) -> list[dict]:
+    return [arm_trial.impedance_gain_document(cfg)]
+
+
+def _three_iterates(r: MjCh3Run) -> str | None:
+    n = len(r.learning.accepted)
+    return None if n >= 3 else f"{n} iterates: nothing to compare (Lemma 1 starts at theta^1, a probe)"
+
+
+def _V_monotone(r: MjCh3Run) -> Check:
+    V = [r.learning.V[i] for i in r.learning.accepted]
+    inc = [V[j + 1] - V[j] for j in range(1, len(V) - 1)]
+    j = int(np.argmax(inc)) + 1
+    return Check(-inc[j - 1], f"on MuJoCo, max_j V(theta^j+1) - V(theta^j) = {inc[j - 1]:.4g} at j = {j}; over the "
+                 f"{len(V)} iterates V went from {V[0]:.4g} to {V[-1]:.4g} (measured: noisy force, actual tip)",
+                 {"max_increase": inc[j - 1], "V": V})
+
+
+CLAIMS = [
+    Claim("mj-ch3.lemma1", "(3.14), (3.20), Lemma 1", "on the MuJoCo bench, V(theta^j) is non-increasing over "
+          "Algorithm 1's iterates", "exact", _V_monotone, _three_iterates),
+]
+
+
+def __getattr__(name):
+    if name == "FIGURES":
+        from ricl.verify.figures.mujoco import ARM_FIGURES
+
+        return ARM_FIGURES
+    raise AttributeError(name)
