@@ -6,7 +6,8 @@ which holds ``command`` for ``duration`` seconds and advances the plant.  Two ki
 models, compiled (:class:`CompiledPlant`: fixed-step RK4 of a CasADi ODE with the command held), and
 MuJoCo models (:mod:`ricl.ocp.mujoco_plants`), which ricl did not derive.  :func:`unicycle_kinematics` is the
 unicycle of chapters 4-5 with the perfect inner loop the thesis assumes for the Kobuki (5.6): z = z_c;
-:func:`unicycle_dynamics` the reduced model (4.9) driven by the generalised force tau.
+:func:`unicycle_dynamics` the reduced model (4.9) driven by the generalised force tau; :func:`planar_arm` the
+2-link arm (3.1) in contact with a chapter-3 environment, driven by joint torques.
 """
 
 from __future__ import annotations
@@ -76,3 +77,18 @@ def unicycle_dynamics(params: RobotParameters, pose0, dt: float = 1e-3) -> Compi
     ode = ca.Function("unicycle_dynamics", [t, s, tau, ca.SX.sym("par", 1)], [rhs])
     outputs = ca.Function("unicycle_dynamic_outputs", [s, tau], [p, z], ["s", "tau"], ["pose", "z"])
     return CompiledPlant(ode, np.concatenate([validate.vector("initial_pose", pose0, 3), np.zeros(2)]), outputs, dt)
+
+
+def planar_arm(arm, q0, environment, x_home, dt: float = 1e-3) -> CompiledPlant:
+    """The 2-link arm (3.1) (:class:`ricl.ocp.arm.TwoLinkArm`, its true Psi) from rest at ``q0`` in contact with
+    ``environment`` (:mod:`ricl.ocp.force_field`, positions relative to ``x_home``), the joint torques held;
+    measures ``q``, ``qd``, ``f`` (exact: ``f_true`` too) and the tip's ``x`` (base frame)."""
+    t, s, tau = ca.SX.sym("t"), ca.SX.sym("s", 4), ca.SX.sym("tau", 2)
+    q, qd = s[0:2], s[2:4]
+    x = arm.fk(q)
+    f = environment.force(x - ca.DM(np.asarray(x_home, float)))
+    ode = ca.Function("planar_arm", [t, s, tau, ca.SX.sym("par", 1)],
+                      [ca.vertcat(qd, arm.forward_dynamics(q, qd, tau, f, ca.DM(arm.psi)))])
+    outputs = ca.Function("planar_arm_outputs", [s, tau], [q, qd, f, f, x], ["s", "tau"],
+                          ["q", "qd", "f", "f_true", "x"])
+    return CompiledPlant(ode, np.concatenate([validate.vector("q0", q0, 2), np.zeros(2)]), outputs, dt)

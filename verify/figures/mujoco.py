@@ -52,7 +52,7 @@ def arm_motion(r):
     a1.legend(fontsize=7)
     a2.plot(a["t"], a["f"][:, 0], color="0.7", lw=0.5, label="MuJoCo, measured (noise)")
     a2.plot(a["t"], a["f_true"][:, 0], ":", lw=2, label="MuJoCo, true")
-    a2.plot(b["t"], b["f"][:, 0], label="ricl's model")
+    a2.plot(b["t"], b["f_true"][:, 0], label="ricl's model")
     return finish(fig, a2, "t [s]", "f_1 [N]")
 
 

@@ -4,7 +4,9 @@ noise) pressing a deformable surface (a plate on a 1000 N/m spring at 1.5 cm).  
 adaptive impedance controller (``adaptive-impedance``, (3.25)-(3.35)) runs at 1 kHz on the measured joints and
 the noisy force; outside, Algorithm 1 learns the minimum-jerk parameter theta (3.50) from the trials' costs
 (3.9), computed from the measured tip position and force.  Algorithm 1 also runs, with the same budget, on
-ricl's own model of the same task (ch3-experiment's trial), and the summary compares theta, V and the forces.
+ricl's own model of the same task (ch3-experiment's compiled trial), and at the learned theta the same factory
+controller drives ricl's arm model through the same loop (:func:`ricl.ocp.plant.planar_arm`); the summary
+compares theta, V, the tip and the forces.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from ricl import controllers
 from ricl.controllers import reference_adaptation as ra
 from ricl.ocp import mujoco_plants, validate
 from ricl.ocp.errors import InputError
+from ricl.ocp.plant import planar_arm
 from ricl.ocp.trajectory import reference_path, task_path
 from ricl.verify import schema
 from ricl.verify.claims import Check, Claim
@@ -59,11 +62,12 @@ class MjCh3Run:
 
 
 class MujocoTrial:
-    """One trial on the MuJoCo bench: theta -> the measured cost V of (3.9) (and, with ``record``, the samples).
-    A fresh bench and controller each trial, as the robot is reset between trials."""
+    """One trial on a plant: theta -> the measured cost V of (3.9) (and, with ``record``, the samples).  A fresh
+    plant and factory controller each trial, as the robot is reset between trials.  The plant is the MuJoCo
+    bench, or with ``model`` ricl's own arm (:func:`ricl.ocp.plant.planar_arm`) in the same loop."""
 
-    def __init__(self, cfg, st: arm_trial.TrialSetup):
-        self.cfg, self.st = cfg, st
+    def __init__(self, cfg, st: arm_trial.TrialSetup, model: bool = False):
+        self.cfg, self.st, self.model = cfg, st, model
         self.x_home = np.asarray(st.arm.fk(st.q0), float).ravel()
         self.n = validate.steps("task.duration", st.duration, st.dt)
         t, th = ca.SX.sym("t"), ca.SX.sym("theta", st.n_theta)
@@ -76,8 +80,11 @@ class MujocoTrial:
     def __call__(self, theta, record: bool = False):
         st, cfg, imp = self.st, self.cfg, self.cfg["impedance"]
         X_r, X_t = (np.asarray(v, float).T for v in self._paths(self.T[None, :], np.atleast_1d(theta)))
-        plant = mujoco_plants.PlanarArm(st.arm.params, st.q0, self.x_home[0] + st.environment.position,
-                                        st.environment.stiffness, dict(cfg["mujoco"]), seed=cfg["seed"] + self.runs)
+        if self.model:
+            plant = planar_arm(st.arm, st.q0, st.environment, self.x_home, st.dt)
+        else:
+            plant = mujoco_plants.PlanarArm(st.arm.params, st.q0, self.x_home[0] + st.environment.position,
+                                            st.environment.stiffness, dict(cfg["mujoco"]), seed=cfg["seed"] + self.runs)
         ctrl = controllers.make("adaptive-impedance", arm=cfg["arm"], M_D=imp["M_D"], C_D=imp["C_D"],
                                 G_D=imp["G_D"], K=imp["K"], Gamma_psi=imp["Gamma_psi"],
                                 psi_hat0_scale=cfg["psi_hat0_scale"], x_home=self.x_home)
@@ -116,15 +123,14 @@ def run(cfg: dict) -> MjCh3Run:
     model = arm_trial.ArmTrial(st)
     model_learning = ra.learn("algorithm1", model.cost, theta0, runs)
     final = trial(learning.theta, record=True)
-    mt = model.run(learning.theta)
-    model_final = {"t": mt.t, "x": mt.signals["x"], "f": mt.signals["f"], "V": float(mt.x[-1, 11])}
+    model_final = MujocoTrial(cfg, st, model=True)(learning.theta, record=True)
     return MjCh3Run(cfg, learning, model_learning, final, model_final, time.perf_counter() - t0)
 
 
 def summary(r: MjCh3Run) -> dict:
     a, b = r.final, r.model_final
     dx = np.linalg.norm(a["x"] - b["x"], axis=1)
-    df = np.linalg.norm(a["f_true"] - b["f"], axis=1)
+    df = np.linalg.norm(a["f_true"] - b["f_true"], axis=1)
     V = [r.learning.V[i] for i in r.learning.accepted]
     Vm = [r.model_learning.V[i] for i in r.model_learning.accepted]
     return {"theta": r.learning.theta.tolist(), "V": V, "theta_model": r.model_learning.theta.tolist(),
