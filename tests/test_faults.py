@@ -334,6 +334,8 @@ FAULTS = {
     "ch3-urdf.lemma1": Fault("the 2^m sign trials replaced by one", "ch3-7dof", LEARN_7DOF, _one_sign_trial),
     "ch3-urdf.learning": Fault("trials that run theta^0 whatever theta the learner asks for", "ch3-7dof", LEARN_7DOF,
                                _theta_ignored),
+    "mj-ch3.identified-model": Fault("trials that run theta^0 whatever theta the learner asks for",
+                                     "mj-ch3-experiment", MJ_CH3, _theta_ignored),
     "mj-ch3.lemma1": Fault("the 2^m sign trials replaced by the last one", "mj-ch3-experiment", MJ_CH3,
                            _last_sign_trial),
     "cbf-arm-urdf.workspace": Fault("a filter that passes the nominal through", "cbf-arm-7dof", FILTER_7DOF,

@@ -151,9 +151,11 @@ def test_the_arm_bench_is_the_table_3_2_arm_and_its_sensor_reads_the_surfaces_pu
 def test_mj_ch3_learns_theta_as_ricls_model_does():
     sc = scenarios.get("mj-ch3-experiment")
     r = sc.run(sc.resolve(["task.duration=5", "trials=3"]))
-    assert {v.id: v.verdict for v in sc.claims(r)} == {"mj-ch3.lemma1": "holds"}
+    assert {v.id: v.verdict for v in sc.claims(r)} == {"mj-ch3.lemma1": "holds", "mj-ch3.identified-model": "holds"}
     s = sc.summary(r)
     g = s["gap"]
     assert g["rms_position_gap"] < 1e-3 and g["rms_force_gap"] < 0.5                # same task, another plant
     assert abs(g["V_at_theta_mujoco"] / g["V_model_at_theta_mujoco"] - 1) < 0.05
     assert s["runs"] == 4 and abs(s["theta"][0] - s["theta_model"][0]) < 1e-3
+    im = s["learners"]["identified-model"]                  # ricl's learner, through the sensor's noise
+    assert im["runs"] == 15 and abs(im["theta"][0] - im["theta_model"][0]) < 0.01

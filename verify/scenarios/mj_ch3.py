@@ -27,7 +27,9 @@ from ricl.ocp.trajectory import reference_path, task_path
 from ricl.verify import schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import arm_trial
-from ricl.verify.schema import Field, integer, nonnegative, positive, vector
+from ricl.verify.scenarios.arm_trial import Measurement
+from ricl.verify.scenarios.trial_model import TrialModel
+from ricl.verify.schema import Field, integer, names_among, nonnegative, positive, vector
 
 #: ch3-experiment's trial (3.5 analogue), Algorithm 1's budget, and the MuJoCo bench
 SCHEMA = {**copy.deepcopy(arm_trial.TRIAL_SCHEMA),
@@ -35,13 +37,15 @@ SCHEMA = {**copy.deepcopy(arm_trial.TRIAL_SCHEMA),
           "wall": {"position": 0.015, "stiffness": 1000.0}, "parametrisation": "minimum-jerk",
           "weights": {"Q": 2000.0, "R": 0.001}, "task": {"start": [0.0, 0.0], "end": [0.05, 0.0], "duration": 50.0},
           "impedance": {"M_D": 1.0, "C_D": 120.0, "G_D": 3000.0, "K": 5.0, "Gamma_psi": 0.1},
-          "theta0": [1.0], "trials": 4, "mujoco": dict(mujoco_plants.BENCH)}
+          "theta0": [1.0], "trials": 4, "compare": ["identified-model"], "mujoco": dict(mujoco_plants.BENCH)}
 
 #: what each key means (:mod:`ricl.verify.schema`)
 FIELDS = {
     **arm_trial.TRIAL_FIELDS,
     "theta0": Field("1", "Algorithm 1's theta^0 of (3.50)", vector(1)),
     "trials": Field("1", "Algorithm 1's iterates (2 + 2 (trials - 2) runs on each plant)", integer(2, 12)),
+    "compare": Field(None, "ricl's learners run besides Algorithm 1, on both plants (max(trials, 15) runs each)",
+                     names_among(*ra.LEARNERS[1:], "identified-model")),
     "mujoco.torque_limit": Field("N m", "MuJoCo bench: each joint motor's torque limit", positive),
     "mujoco.plate_mass": Field("kg", "MuJoCo bench: the deformable surface's moving mass", positive),
     "mujoco.damping_ratio": Field("1", "MuJoCo bench: the surface spring's damping ratio", positive),
@@ -59,11 +63,14 @@ class MjCh3Run:
     final: dict                          # the MuJoCo trial at the learned theta: t, x, f, f_true, tau, V
     model_final: dict                    # ricl's model at the same theta
     wall_time_s: float
+    others: dict                         # name -> (LearningResult on MuJoCo, on ricl's model) of ``compare``
 
 
 class MujocoTrial:
     """One trial on a plant: theta -> the measured cost V of (3.9) (and, with ``record``, the samples).  A fresh
-    plant and factory controller each trial, as the robot is reset between trials.  The plant is the MuJoCo
+    plant and factory controller each trial, as the robot is reset between trials.  The force sensor's noise is
+    the same sequence (``seed``) in every trial, so that V differs between trials by theta, not by the draw
+    (common random numbers: a learner cannot gain by a lucky draw).  The plant is the MuJoCo
     bench, or with ``model`` ricl's own arm (:func:`ricl.ocp.plant.planar_arm`) in the same loop."""
 
     def __init__(self, cfg, st: arm_trial.TrialSetup, model: bool = False):
@@ -75,7 +82,6 @@ class MujocoTrial:
         paths = ca.Function("paths", [t, th], [reference_path(st.parametrisation, th, st.x_start, st.x_end, s),
                                                 task_path(st.parametrisation, st.x_start, st.x_end, s)])
         self._paths, self.T = paths.map(self.n + 1), st.dt * np.arange(self.n + 1)
-        self.runs = 0
 
     def __call__(self, theta, record: bool = False):
         st, cfg, imp = self.st, self.cfg, self.cfg["impedance"]
@@ -84,16 +90,15 @@ class MujocoTrial:
             plant = planar_arm(st.arm, st.q0, st.environment, self.x_home, st.dt)
         else:
             plant = mujoco_plants.PlanarArm(st.arm.params, st.q0, self.x_home[0] + st.environment.position,
-                                            st.environment.stiffness, dict(cfg["mujoco"]), seed=cfg["seed"] + self.runs)
+                                            st.environment.stiffness, dict(cfg["mujoco"]), seed=cfg["seed"])
         ctrl = controllers.make("adaptive-impedance", arm=cfg["arm"], M_D=imp["M_D"], C_D=imp["C_D"],
                                 G_D=imp["G_D"], K=imp["K"], Gamma_psi=imp["Gamma_psi"],
                                 psi_hat0_scale=cfg["psi_hat0_scale"], x_home=self.x_home)
-        self.runs += 1
         n, dt = self.n, st.dt
-        x, f, ft, tau = np.empty((n + 1, 2)), np.empty((n + 1, 2)), np.empty((n + 1, 2)), np.zeros((n + 1, 2))
+        x, f, ft, tau, q, qd = (np.zeros((n + 1, 2)) for _ in range(6))
         for k in range(n + 1):
             m = plant.measure()
-            x[k], f[k], ft[k] = m["x"] - self.x_home, m["f"], m["f_true"]
+            x[k], f[k], ft[k], q[k], qd[k] = m["x"] - self.x_home, m["f"], m["f_true"], m["q"], m["qd"]
             if k < n:
                 tau[k] = ctrl.step(self.T[k], m["q"], m["qd"], m["f"], X_r[k], dt)
                 plant.apply(tau[k], dt)
@@ -102,7 +107,13 @@ class MujocoTrial:
         V = float(dt * (dV.sum() - 0.5 * (dV[0] + dV[-1])))          # (3.9) by the trapezoid rule
         if not record:
             return V
-        return {"t": self.T, "x": x, "f": f, "f_true": ft, "tau": tau, "x_r": X_r, "V": V}
+        return {"t": self.T, "x": x, "f": f, "f_true": ft, "tau": tau, "x_r": X_r, "V": V, "q": q, "qd": qd}
+
+    def measure(self, theta) -> Measurement:
+        """The trial as the robot records it (the identified-model learner's input): V and the samples of x,
+        the measured f, q, q' and tau."""
+        rec = self(theta, record=True)
+        return Measurement(rec["V"], lambda: {k: rec[k] for k in ("x", "f", "q", "qd", "tau")})
 
 
 def run(cfg: dict) -> MjCh3Run:
@@ -122,9 +133,19 @@ def run(cfg: dict) -> MjCh3Run:
     learning = ra.learn("algorithm1", trial, theta0, runs)
     model = arm_trial.ArmTrial(st)
     model_learning = ra.learn("algorithm1", model.cost, theta0, runs)
+    others = {}
+    for name in cfg["compare"] if isinstance(cfg["compare"], list) else [cfg["compare"]]:
+        budget = max(int(cfg["trials"]), 15)
+        if name == "identified-model":      # the minimum-jerk scale's trust radius, as ch3-experiment's
+            others[name] = (ra.learn(name, trial.measure, theta0, budget, model=TrialModel(model), radius=0.2),
+                            ra.learn(name, model.measure, theta0, budget, model=TrialModel(model), radius=0.2))
+        else:
+            seeded = {"seed": cfg["seed"]} if name == "bayesian" else {}
+            others[name] = (ra.learn(name, trial, theta0, budget, radius=0.2, **seeded),
+                            ra.learn(name, model.cost, theta0, budget, radius=0.2, **seeded))
     final = trial(learning.theta, record=True)
     model_final = MujocoTrial(cfg, st, model=True)(learning.theta, record=True)
-    return MjCh3Run(cfg, learning, model_learning, final, model_final, time.perf_counter() - t0)
+    return MjCh3Run(cfg, learning, model_learning, final, model_final, time.perf_counter() - t0, others)
 
 
 def summary(r: MjCh3Run) -> dict:
@@ -135,6 +156,9 @@ def summary(r: MjCh3Run) -> dict:
     Vm = [r.model_learning.V[i] for i in r.model_learning.accepted]
     return {"theta": r.learning.theta.tolist(), "V": V, "theta_model": r.model_learning.theta.tolist(),
             "V_model": Vm, "runs": len(r.learning.V),
+            "learners": {name: {"theta": a_.theta.tolist(), "V_final": a_.V_final, "V_0": a_.V[0], "runs": len(a_.V),
+                                "theta_model": b_.theta.tolist(), "V_final_model": b_.V_final}
+                         for name, (a_, b_) in r.others.items()},
             "gap": {"V_at_theta_mujoco": a["V"], "V_model_at_theta_mujoco": b["V"],
                     "rms_position_gap": float(np.sqrt(np.mean(dx**2))), "max_position_gap": float(dx.max()),
                     "rms_force_gap": float(np.sqrt(np.mean(df**2))), "max_force_mujoco": float(
@@ -142,7 +166,8 @@ def summary(r: MjCh3Run) -> dict:
                     "max_abs_tau": float(np.abs(a["tau"]).max()),
                     "torque_limit": float(r.cfg["mujoco"]["torque_limit"])},
             "dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s,
-            "real_time_factor": len(r.learning.V) * float(r.cfg["task"]["duration"]) / r.wall_time_s}
+            "real_time_factor": (len(r.learning.V) + sum(len(a_.V) for a_, _ in r.others.values()))
+            * float(r.cfg["task"]["duration"]) / r.wall_time_s}
 
 
 def trace(r: MjCh3Run):
@@ -172,7 +197,20 @@ def _V_monotone(r: MjCh3Run) -> Check:
                  {"max_increase": inc[j - 1], "V": V})
 
 
+def _learned(name: str):
+    def check(r: MjCh3Run) -> Check:
+        lr = r.others[name][0]
+        return Check(lr.V[0] - lr.V_final, f"on MuJoCo, {name}: V(theta^0) = {lr.V[0]:.5g} -> {lr.V_final:.5g} at "
+                     f"theta = {np.round(lr.theta, 5).tolist()} after {len(lr.V)} runs (ricl's model: "
+                     f"{r.others[name][1].V_final:.5g} at {np.round(r.others[name][1].theta, 5).tolist()})",
+                     {"V0": lr.V[0], "V_final": lr.V_final})
+    return check
+
+
 CLAIMS = [
+    Claim("mj-ch3.identified-model", "(3.9), 3.2", "on the MuJoCo bench, ricl's identified-model learner lowers the "
+          "measured cost below V(theta^0)", "strict", _learned("identified-model"), kind="ricl",
+          applies=lambda r: "identified-model" in r.others, strict=True),
     Claim("mj-ch3.lemma1", "(3.14), (3.20), Lemma 1", "on the MuJoCo bench, V(theta^j) is non-increasing over "
           "Algorithm 1's iterates", "exact", _V_monotone, _three_iterates),
 ]
