@@ -20,6 +20,7 @@ import numpy as np
 
 from ricl import controllers
 from ricl.controllers import reference_adaptation as ra
+from ricl.controllers.impedance import lyapunov
 from ricl.ocp import mujoco_plants, validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.plant import planar_arm
@@ -82,6 +83,12 @@ class MujocoTrial:
         paths = ca.Function("paths", [t, th], [reference_path(st.parametrisation, th, st.x_start, st.x_end, s),
                                                 task_path(st.parametrisation, st.x_start, st.x_end, s)])
         self._paths, self.T = paths.map(self.n + 1), st.dt * np.arange(self.n + 1)
+        q, qd, w = ca.SX.sym("q", 2), ca.SX.sym("qd", 2), ca.SX.sym("w", 7)
+        arm, g = st.arm, st.gains                 # W of (3.36) with ricl's model at the measured state
+        x = arm.fk(q) - ca.DM(self.x_home)
+        z = ca.mtimes(arm.jacobian(q), qd) + ca.mtimes(ca.DM(g.Gamma), x) - w[0:2]          # (3.33)
+        W = lyapunov(z, arm.cartesian_model(q, qd, ca.DM(arm.psi))[0], w[2:7] - ca.DM(arm.psi), g.Gamma_psi)
+        self._W = ca.Function("W", [q, qd, w], [W])
 
     def __call__(self, theta, record: bool = False):
         st, cfg, imp = self.st, self.cfg, self.cfg["impedance"]
@@ -96,9 +103,11 @@ class MujocoTrial:
                                 psi_hat0_scale=cfg["psi_hat0_scale"], x_home=self.x_home)
         n, dt = self.n, st.dt
         x, f, ft, tau, q, qd = (np.zeros((n + 1, 2)) for _ in range(6))
+        w = np.zeros((n + 1, ctrl.state.size))                       # the controller's [x_l, Psi_hat]
         for k in range(n + 1):
             m = plant.measure()
             x[k], f[k], ft[k], q[k], qd[k] = m["x"] - self.x_home, m["f"], m["f_true"], m["q"], m["qd"]
+            w[k] = ctrl.state
             if k < n:
                 tau[k] = ctrl.step(self.T[k], m["q"], m["qd"], m["f"], X_r[k], dt)
                 plant.apply(tau[k], dt)
@@ -107,7 +116,8 @@ class MujocoTrial:
         V = float(dt * (dV.sum() - 0.5 * (dV[0] + dV[-1])))          # (3.9) by the trapezoid rule
         if not record:
             return V
-        return {"t": self.T, "x": x, "f": f, "f_true": ft, "tau": tau, "x_r": X_r, "V": V, "q": q, "qd": qd}
+        return {"t": self.T, "x": x, "f": f, "f_true": ft, "tau": tau, "x_r": X_r, "V": V, "q": q, "qd": qd,
+                "W": self._W.map(n + 1)(q.T, qd.T, w.T).full().ravel()}
 
     def measure(self, theta) -> Measurement:
         """The trial as the robot records it (the identified-model learner's input): V and the samples of x,
@@ -164,10 +174,18 @@ def summary(r: MjCh3Run) -> dict:
                     "rms_force_gap": float(np.sqrt(np.mean(df**2))), "max_force_mujoco": float(
                         np.abs(a["f_true"][:, 0]).max()), "max_force_model": float(np.abs(b["f"][:, 0]).max()),
                     "max_abs_tau": float(np.abs(a["tau"]).max()),
+                    "theorem1_W": {name: _W_record(rec["W"]) for name, rec in (("mujoco", a), ("model", b))},
                     "torque_limit": float(r.cfg["mujoco"]["torque_limit"])},
             "dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s,
             "real_time_factor": (len(r.learning.V) + sum(len(a_.V) for a_, _ in r.others.values()))
             * float(r.cfg["task"]["duration"]) / r.wall_time_s}
+
+
+def _W_record(W: np.ndarray) -> dict:
+    """Theorem 1's W along a trial: its ends, the largest rise over one step and how many steps rise."""
+    d = np.diff(W)
+    return {"W_0": float(W[0]), "W_end": float(W[-1]), "max_step_rise": float(d.max()),
+            "rising_steps": int(np.sum(d > 1e-12 * W[0]))}
 
 
 def trace(r: MjCh3Run):
