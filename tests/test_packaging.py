@@ -93,3 +93,26 @@ def test_python_dash_m_ricl_is_the_command():
     r = subprocess.run([sys.executable, "-m", "ricl", "scenarios", "--json"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert [s["name"] for s in json.loads(r.stdout)] == ricl.scenarios()
+
+
+def test_the_wheel_carries_py_typed_and_the_licence(installed):
+    have = set(installed)
+    assert "ricl/py.typed" in have
+    assert any(f.endswith(".dist-info/licenses/LICENSE") or f.endswith(".dist-info/LICENSE") for f in have), \
+        [f for f in have if "dist-info" in f]
+    assert (ROOT / "CHANGELOG.md").read_text().count(ricl.__version__) >= 1
+
+
+def test_ricl_version_prints_the_packages_version():
+    r = subprocess.run([sys.executable, "-m", "ricl", "--version"], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.strip() == f"ricl {ricl.__version__}", (r.stdout, r.stderr)
+    assert ricl.__version__ == metadata.version("ricl")
+
+
+def test_importing_the_figures_keeps_a_notebooks_backend():
+    """A notebook's backend (``%matplotlib inline``) survives importing ricl's figure code: only the
+    ``ricl`` command selects Agg."""
+    code = ("import matplotlib; matplotlib.use('svg'); import ricl.verify.figures.plotting, "
+            "ricl.verify.figures.ch5, ricl.verify.report; print(matplotlib.get_backend())")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.strip() == "svg", (r.stdout, r.stderr)

@@ -12,6 +12,7 @@ import contextlib
 import os
 import sys
 import time
+from pathlib import Path
 
 from ricl.ocp.errors import InputError, NumericalError
 
@@ -276,12 +277,14 @@ def cmd_report(args) -> int:
     if not 0 <= args.sweep <= 10_000:
         raise InputError("--sweep", f"must be between 0 and 10000 samples per scenario, got {args.sweep}")
     _output_folder(args.out)
-    index = report.write(names, args.out, progress=None if args.json else sys.stderr, sweep_samples=args.sweep,
+    index = report.write(names, args.out, progress=sys.stderr, sweep_samples=args.sweep,   # stdout: only JSON
                          workers=args.workers)
     by_kind = index["totals_by_kind"]
+    html = Path(index["path"]).with_name("index.html")
     text = (f"report written to {index['path']}: the thesis's statements " + ", ".join(
         f"{v} {k}" for k, v in index["totals"].items()) + "; " + ", ".join(
-        f"{kind} {c['holds']} holds, {c['violated']} violated" for kind, c in by_kind.items() if kind != "thesis"))
+        f"{kind} {c['holds']} holds, {c['violated']} violated" for kind, c in by_kind.items() if kind != "thesis")
+        + f"\nopen {html} (the page to read; index.md is for diffs)")
     _print(args, index, text)
     failed = any(failing(v) for e in index["scenarios"] for v in e["claims"])
     return 1 if args.strict and failed else 0
@@ -289,8 +292,11 @@ def cmd_report(args) -> int:
 
 # -- entry point ---------------------------------------------------------------------------
 def parser() -> argparse.ArgumentParser:
+    from ricl import __version__
+
     p = argparse.ArgumentParser(prog="ricl", description="Optimal and adaptive control of robots "
                                 "interacting with environments: ground truth, simulation, verification.")
+    p.add_argument("--version", action="version", version=f"ricl {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
     def add(name, fn, help_, file=False, name_arg=None, sets=True):
@@ -374,6 +380,7 @@ def _c_output_to_stderr(enabled: bool):
 
 
 def main(argv: list[str] | None = None) -> int:
+    os.environ["MPLBACKEND"] = "Agg"   # the command only writes figures (its report workers inherit this)
     args = parser().parse_args(argv)
     try:
         with _c_output_to_stderr(getattr(args, "json", False)):

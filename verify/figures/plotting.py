@@ -1,11 +1,9 @@
-"""Shared figure helpers (matplotlib, Agg backend): one place for the boilerplate."""
+"""Shared figure helpers (matplotlib): one place for the boilerplate.  The backend is the caller's: a notebook
+keeps its own (``%matplotlib inline``); the ``ricl`` command selects Agg (:func:`ricl.verify.cli.main`)."""
 
 from __future__ import annotations
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
 
 def axes(size=(6.4, 3.6)):

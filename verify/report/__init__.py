@@ -31,15 +31,25 @@ from ricl.verify.jsonout import dumps, plain
 
 
 def _versions() -> dict:
+    import importlib.metadata as md
+
     import casadi
     import matplotlib
     import numpy
     import osqp
     import scipy
 
-    return {"python": platform.python_version(), "numpy": numpy.__version__, "scipy": scipy.__version__,
-            "casadi": casadi.__version__, "osqp": getattr(osqp, "__version__", "?"),
-            "matplotlib": matplotlib.__version__}
+    from ricl import __version__
+
+    def installed(name: str) -> str:
+        try:
+            return md.version(name)
+        except md.PackageNotFoundError:
+            return "not installed"
+
+    return {"ricl": __version__, "python": platform.python_version(), "numpy": numpy.__version__,
+            "scipy": scipy.__version__, "casadi": casadi.__version__, "osqp": getattr(osqp, "__version__", "?"),
+            "control": installed("control"), "mujoco": installed("mujoco"), "matplotlib": matplotlib.__version__}
 
 
 def _git_revision() -> str:
