@@ -18,6 +18,7 @@ nor matplotlib):
   document a gain file holds;
 - :func:`scenario`, :func:`scenarios`: a built-in scenario by name (``resolve``, ``run``,
   ``summary``, ``claims``: ``ricl simulate`` / ``ricl verify``), and the list of their names;
+- :func:`plot`: a scenario figure of a run, as a matplotlib Figure on the caller's backend;
 - :class:`InputError`, :class:`NumericalError`: bad input (a ``ValueError`` naming the field) and
   numerical failure.
 """
@@ -39,19 +40,21 @@ _ENTRY_POINTS = {
     "check": ("ricl.verify.gain_check", "check"),
     "scenario": ("ricl.verify.scenarios", "get"),
     "scenarios": ("ricl.verify.scenarios", "names"),
+    "plot": ("ricl.verify.figures.plotting", "plot"),
     "InputError": ("ricl.ocp.errors", "InputError"),
     "NumericalError": ("ricl.ocp.errors", "NumericalError"),
 }
 _SUBPACKAGES = ("ocp", "controllers", "verify")
 
 __all__ = ["__version__", "make", "available", "parameters", "lqr", "adapt", "check", "scenario", "scenarios",
-           "InputError", "NumericalError"]
+           "plot", "InputError", "NumericalError"]
 
 if TYPE_CHECKING:   # for IDEs and type checkers; at run time the names resolve lazily
     from ricl.controllers.factory import available, make, parameters
     from ricl.ocp.errors import InputError, NumericalError
     from ricl.ocp.riccati import solve_care as lqr
     from ricl.verify.adp_world import adapt
+    from ricl.verify.figures.plotting import plot
     from ricl.verify.gain_check import check
     from ricl.verify.scenarios import get as scenario
     from ricl.verify.scenarios import names as scenarios

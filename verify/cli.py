@@ -214,17 +214,17 @@ def _output_file(path: str) -> None:
         raise InputError("--out", f"{path} is not writable")
 
 
-def _output_folder(path: str) -> None:
-    """``--out DIR``, checked before anything runs: a folder, or a name one can be made under."""
+def _output_folder(path: str, option: str = "--out") -> None:
+    """``--out DIR`` (or ``option``), checked before anything runs: a folder, or a name one can be made under."""
     if not str(path).strip():
-        raise InputError("--out", "must name a folder (got an empty name)")
+        raise InputError(option, "must name a folder (got an empty name)")
     if os.path.exists(path) and not os.path.isdir(path):
-        raise InputError("--out", f"{path} exists and is not a folder")
+        raise InputError(option, f"{path} exists and is not a folder")
     ancestor = os.path.abspath(path)
     while not os.path.exists(ancestor):
         ancestor = os.path.dirname(ancestor)
     if not os.path.isdir(ancestor) or not os.access(ancestor, os.W_OK):
-        raise InputError("--out", f"cannot write under {ancestor}")
+        raise InputError(option, f"cannot write under {ancestor}")
 
 
 def cmd_simulate(args) -> int:
@@ -238,10 +238,26 @@ def cmd_simulate(args) -> int:
         _output_file(args.out)
         if os.path.exists(args.out) and not args.force:
             raise InputError("--out", f"{args.out} exists; add --force to replace it")
+    if args.plot:
+        _output_folder(args.plot, "--plot")
+        taken = [f"{n}.png" for n in sc.figures() if os.path.exists(os.path.join(args.plot, f"{n}.png"))]
+        if taken and not args.force:
+            raise InputError("--plot", f"{args.plot} already has {', '.join(taken)}; add --force to replace them")
     result = sc.run(cfg)
     summary = sc.summary(result)
     if args.out:
         summary["trace"] = str(sc.trace(result).save(args.out))
+    if args.plot:
+        from ricl.verify.figures.plotting import save
+
+        os.makedirs(args.plot, exist_ok=True)
+        drawn = []
+        for name, fn in sc.figures().items():
+            fig = fn(result)
+            if fig is not None:      # a figure of a part this run does not have is skipped
+                save(fig, os.path.join(args.plot, f"{name}.png"))
+                drawn.append(f"{name}.png")
+        summary["figures"] = drawn
     _print(args, summary, _flat_text(summary))
     return 0
 
@@ -326,7 +342,8 @@ def parser() -> argparse.ArgumentParser:
                      "{default, unit, description}, by its dotted key")
     sim = add("simulate", cmd_simulate, "run a scenario and print summary metrics", name_arg="required")
     sim.add_argument("--out", metavar="FILE", help="write the trace (.npz or .csv; written whole, then renamed)")
-    sim.add_argument("--force", action="store_true", help="replace an existing --out file")
+    sim.add_argument("--plot", metavar="DIR", help="write the scenario's figures there (NAME.png each)")
+    sim.add_argument("--force", action="store_true", help="replace an existing --out file or --plot figures")
     add("verify", cmd_verify, "run a scenario and evaluate its claims", name_arg="required")
     sw = add("sweep", cmd_sweep, "sample a scenario's parameters, run its claims, aggregate per claim; or search "
              "for a counterexample", name_arg="required")

@@ -58,3 +58,36 @@ def region_slice(ax, h, z, base, i: int, j: int, xs, ys, label: str):
         ax.contour(X, Y, np.where(np.isfinite(H), H, 1e300), levels=[0], colors="k", linewidths=0.8)
     ax.plot([], [], "s", color="#f4c7c3", label=label)
     return H
+
+
+def plot(result, name: str, scenario: str | None = None):
+    """Figure ``name`` of a scenario's run ``result`` (``ricl.scenario(NAME).run(...)``) as a matplotlib Figure,
+    drawn on the caller's backend (a notebook shows it inline).  ``scenario`` names the scenario when the result
+    does not carry it."""
+    from ricl.ocp.errors import InputError
+    from ricl.verify import scenarios
+
+    name_of = scenario or getattr(result, "scenario_name", None)
+    if name_of is None:
+        raise InputError("scenario", "name the scenario the result comes from, e.g. ricl.plot(result, 'paths', "
+                                     "scenario='ch5-kobuki')")
+    return scenarios.get(name_of).figure(result, name)
+
+
+def save(fig, path, dpi: int = 110) -> None:
+    """Write ``fig`` to ``path`` (its suffix: png, svg, pdf) through a temporary file renamed over it, so that
+    a reader never sees half a file; the figure is closed."""
+    import os
+    import tempfile
+    from pathlib import Path
+
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=dpi)
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.unlink(tmp)

@@ -48,7 +48,14 @@ class Scenario:
         return schema.parse(config.merge(self._mod().SCHEMA, cfg), self._mod().FIELDS)
 
     def run(self, cfg: dict):
-        return self._mod().run(cfg)
+        """The run of ``cfg`` (:meth:`resolve`'s); the result is tagged with this scenario's name, so that
+        :func:`ricl.plot` finds its figures."""
+        result = self._mod().run(cfg)
+        try:
+            result.scenario_name = self.name
+        except AttributeError:   # a result that takes no attributes: ricl.plot then needs scenario=
+            pass
+        return result
 
     def summary(self, result) -> dict:
         return self._mod().summary(result)
@@ -64,6 +71,18 @@ class Scenario:
 
     def figures(self) -> dict:
         return self._mod().FIGURES
+
+    def figure(self, result, name: str):
+        """The figure ``name`` (one of :meth:`figures`) of a run of this scenario, as a matplotlib Figure drawn
+        on the caller's backend."""
+        figures = self.figures()
+        if name not in figures:
+            raise InputError("figure", f"{self.name} draws {', '.join(figures)}; got {name!r}")
+        fig = figures[name](result)
+        if fig is None:
+            raise InputError("figure", f"{name!r} is not drawn for this run of {self.name} (a part it does not have, "
+                                       "e.g. a filter that is off)")
+        return fig
 
     def gain_documents(self, cfg: dict) -> list[dict]:
         """The ``ricl check`` documents of the scenario's controllers, from its resolved parameters."""
