@@ -4,6 +4,7 @@ import json
 import subprocess
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -412,3 +413,26 @@ def test_every_gain_file_with_region_gives_a_verdict_or_one_line(path, capsys):
         assert len(err.strip().splitlines()) == 1 and err.startswith("ricl: error: "), err
     else:
         assert "region-" in out
+
+
+def test_verify_text_aligns_its_columns(capsys):
+    """ch5-kobuki's ids run to 23 characters: the equations and details still start in one column each."""
+    sets = ["--set", "horizon=2"]
+    main(["verify", "ch5-kobuki", *sets, "--json"])
+    claims = json.loads(capsys.readouterr().out)["claims"]
+    main(["verify", "ch5-kobuki", *sets])
+    rows = capsys.readouterr().out.strip().splitlines()
+    assert len(rows) == len(claims) > 3
+    assert len({r.index(f"  {c['equations']}  ") for r, c in zip(rows, claims, strict=True)}) == 1, rows
+    assert len({r.index(f"  {c['detail'][:20]}") for r, c in zip(rows, claims, strict=True)}) == 1, rows
+
+
+def test_property4_of_a_robot_without_coriolis_terms_reads_C_0_and_margin_plus_0():
+    import math
+
+    from ricl.ocp.unicycle import Unicycle
+    from ricl.verify.properties import unicycle as props
+
+    claim = {c.id: c for c in props.CLAIMS}["ch4.property4"]
+    v = claim.evaluate(SimpleNamespace(properties=props.evaluate(Unicycle())))
+    assert v.verdict == "holds" and "C = 0" in v.detail and math.copysign(1.0, v.margin) == 1.0

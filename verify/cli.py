@@ -177,9 +177,11 @@ def cmd_sweep(args) -> int:
     if out["samples"] and len(out["errors"]) == out["samples"]:
         raise InputError("--vary", f"no sample was evaluated: all {out['samples']} were refused or failed, e.g. "
                          f"{out['errors'][0]['error']}")
-    lines = [f"{out['scenario']}: {out['samples']} samples (seed {out['seed']}, {out['path']}, {out['workers']} "
-             f"workers, {out['wall_time_s']:.1f} s" + (f", {out['resumed']} from {args.out}" if out["resumed"] else "")
-             + ")"] + [f"  note: {n}" for n in out["notes"]]
+    how = "serial" if out["path"] == "serial" else f"{out['path']}, {out['workers']} worker" + (
+        "s" if out["workers"] != 1 else "")
+    lines = [f"{out['scenario']}: {out['samples']} samples (seed {out['seed']}, {how}, {out['wall_time_s']:.1f} s"
+             + (f", {out['resumed']} from {args.out}" if out["resumed"] else "") + ")"]
+    lines += [f"  note: {n}" for n in out["notes"]]
     for cid, c in out["claims"].items():
         frac = "-" if c["fraction_holds"] is None else f"{100 * c['fraction_holds']:.1f} %"
         worst = "" if c["worst_margin"] is None else f", worst margin {c['worst_margin']:.4g}"
@@ -270,7 +272,10 @@ def cmd_verify(args) -> int:
     result = sc.run(sc.resolve(args.set))
     verdicts = sc.claims(result)
     out = {"scenario": sc.name, "claims": [v.as_dict() for v in verdicts]}
-    text = "\n".join(f"{v.verdict:<20} {v.kind:<12} {v.id:<18} {v.equations:<16} {v.detail}" for v in verdicts)
+    cols = ("verdict", "kind", "id", "equations")
+    widths = [max((len(getattr(v, k)) for v in verdicts), default=0) for k in cols]
+    text = "\n".join("  ".join(f"{getattr(v, k):<{w}}" for k, w in zip(cols, widths, strict=True)) + f"  {v.detail}"
+                      for v in verdicts)
     _print(args, out, text)
     return 1 if any(failing(v.as_dict()) for v in verdicts) else 0
 

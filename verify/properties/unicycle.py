@@ -40,8 +40,9 @@ def _p4(ctx) -> Check:
     growth = e["GF_growth"] if e["GF_growth"] > 1e-12 else 0.0
     note = (f"; but |G| + |F| grows with speed at {growth:.3g} per m/s (viscous friction): no psi4 bounds it for "
             "all p', as Property 4 states (it holds on the bounded velocities the limits enforce)") if growth else ""
-    return Check(-growth, f"{e['samples']} states with |v|, |omega| <= 1: |M| <= {e['psi1']:.4g}, "
-                 f"|C| <= {e['psi_C']:.3g} (1 + |p'|), |G| + |F| <= {e['psi4']:.4g}{note}", e)
+    c_bound = "C = 0" if e["psi_C"] == 0 else f"|C| <= {e['psi_C']:.3g} (1 + |p'|)"
+    return Check(0.0 - growth, f"{e['samples']} states with |v|, |omega| <= 1: |M| <= {e['psi1']:.4g}, "
+                 f"{c_bound}, |G| + |F| <= {e['psi4']:.4g}{note}", e)      # 0.0 - 0.0: a margin of +0, not -0
 
 
 def _p5(ctx) -> Check:
