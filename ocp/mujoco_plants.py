@@ -132,7 +132,32 @@ def base_xml(params: dict, pose0, actuation: str = "velocity", humans=()) -> str
 </mujoco>"""
 
 
-class DifferentialDrive:
+class _MujocoPlant:
+    """What both MuJoCo plants share: the model from MJCF text, its sensors by name, the clock."""
+
+    def _load(self, xml: str, qpos=None) -> None:
+        require()
+        import mujoco
+
+        self._mj = mujoco
+        self.model = mujoco.MjModel.from_xml_string(xml)
+        self.data = mujoco.MjData(self.model)
+        if qpos is not None:
+            self.data.qpos[:len(qpos)] = qpos
+        mujoco.mj_forward(self.model, self.data)
+        self._adr = {self.model.sensor(i).name: (int(self.model.sensor_adr[i]), int(self.model.sensor_dim[i]))
+                     for i in range(self.model.nsensor)}
+        self.time = 0.0
+
+    def _sensor(self, name: str) -> np.ndarray:
+        a, d = self._adr[name]
+        return self.data.sensordata[a:a + d].copy()
+
+    def _steps(self, duration: float) -> int:
+        return validate.steps("duration", duration, self.model.opt.timestep)
+
+
+class DifferentialDrive(_MujocoPlant):
     """The MuJoCo base as a :class:`ricl.ocp.plant.Plant`.  ``apply(command, T)`` steps MuJoCo for T with
     the command held: [v_c, omega_c] sets the wheel-speed targets (v_c -+ omega_c b/2) / r (velocity
     actuation), [tau_v, tau_omega] the wheel torques (torque actuation); ``move_humans(xy)`` places the humans'
@@ -142,24 +167,11 @@ class DifferentialDrive:
     wheel, [m/s])."""
 
     def __init__(self, pose0, params: dict | None = None, actuation: str = "velocity", humans=()):
-        require()
-        import mujoco
-
-        self._mj = mujoco
         xml = base_xml(params or {}, pose0, actuation, humans)
         self.params, self.actuation = {**ACTUATIONS[actuation], **(params or {})}, actuation
-        self.model = mujoco.MjModel.from_xml_string(xml)
-        self.data = mujoco.MjData(self.model)
-        mujoco.mj_forward(self.model, self.data)
-        self._adr = {self.model.sensor(i).name: (int(self.model.sensor_adr[i]), int(self.model.sensor_dim[i]))
-                     for i in range(self.model.nsensor)}
+        self._load(xml)
         self._wheel_dofs = [int(self.model.jnt_dofadr[self.model.joint(s).id]) for s in ("left", "right")]
         self._theta = float(validate.vector("initial_pose", pose0, 3)[2])
-        self.time = 0.0
-
-    def _sensor(self, name: str) -> np.ndarray:
-        a, d = self._adr[name]
-        return self.data.sensordata[a:a + d].copy()
 
     def measure(self) -> dict[str, np.ndarray]:
         w, x, y, z = self._sensor("orientation")
@@ -184,7 +196,7 @@ class DifferentialDrive:
             self.data.ctrl[:] = [(a - b_ * b / 2) / r, (a + b_ * b / 2) / r]
         else:                                  # [left, right] torques from tau = [force, moment]
             u = np.array([r / 2 * a - r / b * b_, r / 2 * a + r / b * b_])
-        n = validate.steps("duration", duration, self.model.opt.timestep)
+        n = self._steps(duration)
         if self.actuation == "velocity":
             self._mj.mj_step(self.model, self.data, n)
         else:
@@ -251,30 +263,16 @@ def arm_xml(arm, wall_x: float, stiffness: float, bench: dict) -> str:
 </mujoco>"""
 
 
-class PlanarArm:
+class PlanarArm(_MujocoPlant):
     """The MuJoCo bench as a :class:`ricl.ocp.plant.Plant`: ``apply(tau, T)`` holds the joint torques (clipped
     to the motors' limit) for T; ``measure()`` gives ``q``, ``qd``, ``f`` (the surface's force on the tip, in
     the base frame, with the sensor's Gaussian noise from ``seed``), ``x`` (the tip's position, base frame)
     and ``f_true`` (without the noise)."""
 
     def __init__(self, arm, q0, wall_x: float, stiffness: float, bench: dict | None = None, seed: int = 0):
-        require()
-        import mujoco
-
-        self._mj = mujoco
         self.bench = {**BENCH, **(bench or {})}
-        self.model = mujoco.MjModel.from_xml_string(arm_xml(arm, wall_x, stiffness, bench or {}))
-        self.data = mujoco.MjData(self.model)
-        self.data.qpos[:2] = validate.vector("q0", q0, 2)
-        mujoco.mj_forward(self.model, self.data)
-        self._adr = {self.model.sensor(i).name: (int(self.model.sensor_adr[i]), int(self.model.sensor_dim[i]))
-                     for i in range(self.model.nsensor)}
+        self._load(arm_xml(arm, wall_x, stiffness, bench or {}), validate.vector("q0", q0, 2))
         self._rng = np.random.default_rng(seed)
-        self.time = 0.0
-
-    def _sensor(self, name: str) -> np.ndarray:
-        a, d = self._adr[name]
-        return self.data.sensordata[a:a + d].copy()
 
     def measure(self) -> dict[str, np.ndarray]:
         w, x, y, z = self._sensor("tip_frame")
@@ -287,6 +285,6 @@ class PlanarArm:
 
     def apply(self, command, duration: float) -> None:
         self.data.ctrl[:] = validate.vector("command", command, 2)
-        n = validate.steps("duration", duration, self.model.opt.timestep)
+        n = self._steps(duration)
         self._mj.mj_step(self.model, self.data, n)
         self.time += n * self.model.opt.timestep

@@ -214,12 +214,6 @@ def _gain_K(factor):
     return _impedance_law(lambda law, g, *args: law(dataclasses.replace(g, K=factor * g.K), *args))
 
 
-def _last_sign_trial(mp):   # Algorithm 1's 2^m sign trials replaced by the last sign alone
-    module = sys.modules["ricl.controllers.reference_adaptation.algorithm1"]
-    product = itertools.product
-    mp.setattr(module.itertools, "product", lambda *a, **k: [list(product(*a, **k))[-1]])
-
-
 def _urdf_law(transform):
     """Plant a fault in the joint-space law of the URDF arm (controllers/redundant_impedance.py, recompiled)."""
     def patch(mp):
@@ -244,10 +238,17 @@ def _urdf_gain(factor):
     return _urdf_law(lambda law, g, *args: law(dataclasses.replace(g, K=factor * g.K), *args))
 
 
-def _one_sign_trial(mp):   # Algorithm 1's 2^m sign trials of steps 3 and 5 replaced by the first sign alone
-    module = sys.modules["ricl.controllers.reference_adaptation.algorithm1"]
-    product = itertools.product
-    mp.setattr(module.itertools, "product", lambda *a, **k: [next(product(*a, **k))])
+def _sign_trials(pick):
+    """Algorithm 1's 2^m sign trials of steps 3 and 5 replaced by the one sign ``pick`` chooses."""
+    def patch(mp):
+        module = sys.modules["ricl.controllers.reference_adaptation.algorithm1"]
+        product = itertools.product
+        mp.setattr(module.itertools, "product", lambda *a, **k: [pick(list(product(*a, **k)))])
+    return patch
+
+
+_one_sign_trial = _sign_trials(lambda signs: signs[0])
+_last_sign_trial = _sign_trials(lambda signs: signs[-1])
 
 
 def _theta_ignored(mp):   # the learner's theta never reaches the reference: every trial runs theta^0

@@ -24,6 +24,7 @@ from ricl.ocp.force_field import RadialField, Wall
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.ocp.trajectory import PARAMETRISATIONS, reference_path, task_path
 from ricl.verify import config, schema
+from ricl.verify.claims import Check
 from ricl.verify.schema import RUN, Field, choice, nonnegative, positive, vector
 
 
@@ -329,3 +330,20 @@ def impedance_gain_document(cfg: dict) -> dict:
     """The ``ricl check`` document of the trial's adaptive impedance controller (3.25)-(3.35)."""
     return {"controller": "adaptive-impedance",
             "gains": {k: cfg["impedance"][k] for k in ("M_D", "C_D", "G_D", "K", "Gamma_psi") if k in cfg["impedance"]}}
+
+
+def three_iterates(lr) -> str | None:
+    """Lemma 1's precondition on a learning result: it compares iterates from theta^1 on (theta^1 is a
+    probe), so it needs three."""
+    n = len(lr.accepted)
+    return None if n >= 3 else f"{n} iterates: nothing to compare (Lemma 1 starts at theta^1, a probe)"
+
+
+def lemma1_check(lr, where: str = "") -> Check:
+    """Lemma 1 on a learning result: V(theta^j) non-increasing over the iterates from theta^1 on; ``where``
+    prefixes the detail (e.g. the plant)."""
+    V = [lr.V[i] for i in lr.accepted]
+    inc = [V[j + 1] - V[j] for j in range(1, len(V) - 1)]
+    j = int(np.argmax(inc)) + 1
+    return Check(-inc[j - 1], f"{where}max_j V(theta^j+1) - V(theta^j) = {inc[j - 1]:.4g} at j = {j}; over the "
+                 f"{len(V)} iterates V went from {V[0]:.4g} to {V[-1]:.4g}", {"max_increase": inc[j - 1], "V": V})

@@ -186,10 +186,13 @@ def workspace_check(r, reference_margin: np.ndarray) -> Check:
 
 
 def _torques(r: ArmCbfRun) -> Check:
-    tau, lim = r.trace.signals["tau"], float(r.cfg["filter"]["tau_max"])   # the limit the user set
-    m = float((lim - np.abs(tau)).min())
-    return Check(m, f"max |tau| = {np.abs(tau).max():.4g} N m (limit {lim:.4g})", {"max_abs_tau": float(
-        np.abs(tau).max())})
+    return torque_limits_check(r.trace.signals["tau"], float(r.cfg["filter"]["tau_max"]))   # the limit the user set
+
+
+def torque_limits_check(tau: np.ndarray, lim: float) -> Check:
+    """|tau_i| <= lim at every step (the returned torques (steps, joints))."""
+    return Check(float((lim - np.abs(tau)).min()), f"max |tau| = {np.abs(tau).max():.4g} N m (limit {lim:.4g})",
+                 {"max_abs_tau": float(np.abs(tau).max())})
 
 
 def gain_documents(cfg: dict) -> list[dict]:

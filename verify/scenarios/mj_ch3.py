@@ -202,17 +202,11 @@ def gain_documents(cfg: dict) -> list[dict]:
 
 
 def _three_iterates(r: MjCh3Run) -> str | None:
-    n = len(r.learning.accepted)
-    return None if n >= 3 else f"{n} iterates: nothing to compare (Lemma 1 starts at theta^1, a probe)"
+    return arm_trial.three_iterates(r.learning)
 
 
 def _V_monotone(r: MjCh3Run) -> Check:
-    V = [r.learning.V[i] for i in r.learning.accepted]
-    inc = [V[j + 1] - V[j] for j in range(1, len(V) - 1)]
-    j = int(np.argmax(inc)) + 1
-    return Check(-inc[j - 1], f"on MuJoCo, max_j V(theta^j+1) - V(theta^j) = {inc[j - 1]:.4g} at j = {j}; over the "
-                 f"{len(V)} iterates V went from {V[0]:.4g} to {V[-1]:.4g} (measured: noisy force, actual tip)",
-                 {"max_increase": inc[j - 1], "V": V})
+    return arm_trial.lemma1_check(r.learning, "on MuJoCo (measured: noisy force, actual tip), ")
 
 
 def _learned(name: str):

@@ -23,7 +23,7 @@ from ricl import controllers
 from ricl.ocp import mujoco_plants, validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.plant import unicycle_dynamics
-from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
+from ricl.ocp.simulate import Simulator, Trace
 from ricl.ocp.unicycle import RobotParameters
 from ricl.verify import schema
 from ricl.verify.scenarios import ch4_social, mobile, plant_gap, social
@@ -119,12 +119,8 @@ def drive(plant, kin, dyn, reference: np.ndarray, targets: np.ndarray, humans, d
 
 
 def _signals(tr: Trace, sig: ca.Function, measured: dict) -> Trace:
-    tr.signals.update(evaluate_signals(sig, Trace(tr.t, tr.x, np.zeros((tr.u.shape[0], 1)), tr.state_names)))
-    for key in ("margin_reference", "margin_robot"):
-        tr.signals[key] = np.asarray(tr.signals[key]).reshape(tr.t.size, -1)
+    tr = plant_gap.with_signals(tr, sig, measured, ("margin_reference", "margin_robot"))
     tr.signals["tau_applied"] = np.vstack([tr.u, tr.u[-1:]])
-    if "slip" in measured:
-        tr.signals["slip"] = measured["slip"]
     return tr
 
 
@@ -193,8 +189,7 @@ def trace(r: MjCh4Run) -> Trace:
     return r.trace
 
 
-def gain_documents(cfg: dict) -> list[dict]:
-    return ch4_social.gain_documents(cfg)
+gain_documents = ch4_social.gain_documents
 
 
 #: ch4-keepout's claims, evaluated on the MuJoCo run

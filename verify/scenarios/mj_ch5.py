@@ -23,7 +23,7 @@ from ricl.controllers import kinematic
 from ricl.ocp import mujoco_plants, validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.plant import unicycle_kinematics
-from ricl.ocp.simulate import Trace, evaluate_signals
+from ricl.ocp.simulate import Trace
 from ricl.verify import schema
 from ricl.verify.scenarios import ch5_kinematic, mobile, plant_gap
 from ricl.verify.schema import Field, positive
@@ -107,12 +107,8 @@ def drive(plant, ctrl, reference: ca.Function, n: int, dt: float) -> tuple[Trace
 
 
 def _signals(tr: Trace, sig: ca.Function, measured: dict) -> Trace:
-    tr.signals.update(evaluate_signals(sig, Trace(tr.t, tr.x, np.zeros((tr.u.shape[0], 1)), tr.state_names)))
-    for key in ("g", "g_reference", "margin_robot", "margin_reference"):
-        tr.signals[key] = np.asarray(tr.signals[key]).reshape(tr.t.size, -1)
+    tr = plant_gap.with_signals(tr, sig, measured, ("g", "g_reference", "margin_robot", "margin_reference"))
     tr.signals["z"] = measured["z"]                                            # the actual velocities
-    if "slip" in measured:
-        tr.signals["slip"] = measured["slip"]
     return tr
 
 
@@ -169,8 +165,7 @@ def trace(r: MjCh5Run) -> Trace:
     return r.trace
 
 
-def gain_documents(cfg: dict) -> list[dict]:
-    return ch5_kinematic.gain_documents(cfg)
+gain_documents = ch5_kinematic.gain_documents
 
 
 #: ch5-kobuki's claims, evaluated on the MuJoCo run

@@ -4,14 +4,27 @@ the wheels' slip, and both runs' least zone margins."""
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 
-from ricl.ocp.simulate import Trace
+from ricl.ocp.simulate import Trace, evaluate_signals
 
 
 def pose(tr: Trace) -> np.ndarray:
     """The robot's [x, y, theta] per sample, wherever the trace keeps them."""
     return tr.x[:, [tr.state_names.index(k) for k in ("x", "y", "theta")]]
+
+
+def with_signals(tr: Trace, sig: ca.Function, measured: dict, rows: tuple) -> Trace:
+    """``tr`` with the original scenario's signals ``sig(t, s, w, p)`` evaluated on its recorded states (the loop's
+    law and the claims' quantities, from the measured poses), the ``rows`` keys as (samples, k) arrays, and the
+    plant's ``slip`` where it reports one."""
+    tr.signals.update(evaluate_signals(sig, Trace(tr.t, tr.x, np.zeros((tr.u.shape[0], 1)), tr.state_names)))
+    for key in rows:
+        tr.signals[key] = np.asarray(tr.signals[key]).reshape(tr.t.size, -1)
+    if "slip" in measured:
+        tr.signals["slip"] = measured["slip"]
+    return tr
 
 
 def gap(mujoco: Trace, model: Trace, inner_mujoco: np.ndarray, inner_model: np.ndarray) -> dict:

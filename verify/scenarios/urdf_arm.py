@@ -38,7 +38,7 @@ from ricl.ocp.trajectory import quadratic_reference, task_trajectory
 from ricl.ocp.urdf import SHIPPED, SerialArm, load, shipped
 from ricl.verify import config, schema
 from ricl.verify.claims import Check, Claim
-from ricl.verify.scenarios import cbf, cbf_arm
+from ricl.verify.scenarios import arm_trial, cbf, cbf_arm
 from ricl.verify.schema import RUN, Field, choice, flag, integer, nonnegative, positive, vector
 
 SCHEMA = {
@@ -339,9 +339,7 @@ def _bounded(r: UrdfArmRun) -> Check:
 
 
 def _torques(r: UrdfArmRun) -> Check:
-    tau, lim = r.trace.u, float(r.cfg["filter"]["tau_max"])
-    return Check(float((lim - np.abs(tau)).min()), f"max |tau| = {np.abs(tau).max():.4g} N m (limit {lim:.4g})",
-                 {"max_abs_tau": float(np.abs(tau).max())})
+    return cbf_arm.torque_limits_check(r.trace.u, float(r.cfg["filter"]["tau_max"]))
 
 
 def gain_documents(cfg: dict) -> list[dict]:
@@ -377,17 +375,11 @@ def _by_algorithm1(r: UrdfArmRun) -> bool:
 
 
 def _three_iterates(r: UrdfArmRun) -> str | None:
-    """Lemma 1 compares iterates from theta^1 on (theta^1 is a probe): it needs three."""
-    n = len(r.learning.accepted)
-    return None if n >= 3 else f"{n} iterates: nothing to compare (Lemma 1 starts at theta^1, a probe)"
+    return arm_trial.three_iterates(r.learning)
 
 
 def _V_monotone(r: UrdfArmRun) -> Check:
-    V = [r.learning.V[i] for i in r.learning.accepted]
-    inc = [V[j + 1] - V[j] for j in range(1, len(V) - 1)]
-    j = int(np.argmax(inc)) + 1
-    return Check(-inc[j - 1], f"max_j V(theta^j+1) - V(theta^j) = {inc[j - 1]:.4g} at j = {j}; over the {len(V)} "
-                 f"iterates V went from {V[0]:.4g} to {V[-1]:.4g}", {"max_increase": inc[j - 1], "V": V})
+    return arm_trial.lemma1_check(r.learning)
 
 
 def _improves(r: UrdfArmRun) -> Check:
