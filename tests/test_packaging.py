@@ -95,9 +95,10 @@ def test_python_dash_m_ricl_is_the_command():
     assert [s["name"] for s in json.loads(r.stdout)] == ricl.scenarios()
 
 
-def test_the_wheel_carries_py_typed_and_the_licence(installed):
+def test_the_wheel_carries_py_typed_the_licence_and_the_docs_a_report_links(installed):
     have = set(installed)
     assert "ricl/py.typed" in have
+    assert {"ricl/docs/deviations.md", "ricl/docs/learners.md"} <= have   # ricl.verify.report.deviations
     assert any(f.endswith(".dist-info/licenses/LICENSE") or f.endswith(".dist-info/LICENSE") for f in have), \
         [f for f in have if "dist-info" in f]
     assert (ROOT / "CHANGELOG.md").read_text().count(ricl.__version__) >= 1

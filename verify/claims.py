@@ -38,10 +38,11 @@ class Verdict:
     detail: str
     numbers: dict = field(default_factory=dict)
     kind: str = "thesis"
+    statement: str = ""   # what the claim asserts, in words (its :attr:`Claim.statement`)
 
     def as_dict(self) -> dict:
-        return {"id": self.id, "equations": self.equations, "kind": self.kind, "verdict": self.verdict,
-                "margin": _finite(self.margin), "detail": self.detail,
+        return {"id": self.id, "equations": self.equations, "kind": self.kind, "statement": self.statement,
+                "verdict": self.verdict, "margin": _finite(self.margin), "detail": self.detail,
                 "numbers": {k: _finite(v) for k, v in self.numbers.items()}}
 
 
@@ -98,10 +99,12 @@ class Claim:
         if self.precondition is not None:
             why = self.precondition(ctx)
             if why:
-                return Verdict(self.id, self.equations, "precondition-failed", None, why, kind=kind)
+                return Verdict(self.id, self.equations, "precondition-failed", None, why, kind=kind,
+                               statement=self.statement)
         c = self.check(ctx)
         verdict = "holds" if (c.margin > 0 if self.strict else c.margin >= 0) else "violated"
-        return Verdict(self.id, self.equations, verdict, float(c.margin), c.detail, dict(c.numbers), kind)
+        return Verdict(self.id, self.equations, verdict, float(c.margin), c.detail, dict(c.numbers), kind,
+                       self.statement)
 
 
 def evaluate(claims: list[Claim], ctx) -> list[Verdict]:

@@ -5,24 +5,25 @@ from __future__ import annotations
 import numpy as np
 
 from ricl.verify.figures.ch5 import paths as zone_paths
-from ricl.verify.figures.plotting import axes, finish, limits, plt
+from ricl.verify.figures.plotting import axes, caption, finish, limits, plt
 
 
+@caption("Reference and robot paths with the zones (walking humans at stamped times)",
+         "The filtered robot should never enter a zone; compare zones and robot at the same time stamp.")
 def paths(r):
-    """Reference, robot (and the BLF robot of cbf-vs-blf) with the zones at t = 0 and the humans' walks."""
+    """Reference, robot (and the BLF robot of cbf-vs-blf) with the zones where the humans are: a walking
+    crowd as its walks and time-stamped snapshots (:func:`ricl.verify.figures.ch5.paths`)."""
     fig = zone_paths(r, f"{r.cfg['nominal']} + CBF filter" if r.filt is not None else f"{r.cfg['nominal']}, unfiltered")
     ax = fig.axes[0]
-    t = r.trace.t
-    for h in r.humans:
-        if np.any(h.velocity):
-            c = h.center[None, :] + t[[0, -1], None] * h.velocity[None, :]
-            ax.plot(c[:, 0], c[:, 1], "c:", lw=0.8)
     if r.blf is not None:
         ax.plot(r.blf.trace.x[:, 0], r.blf.trace.x[:, 1], label="robot (blf, chapter 5)")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
+    fig.tight_layout()
     return fig
 
 
+@caption("Distance to the nearest zone and the filter's barrier",
+         "Both should stay at or above zero (black line) at every step.")
 def margins(r):
     """Distance of the robot to the nearest zone boundary (negative inside), and the filter's
     look-ahead barrier h."""
@@ -37,6 +38,8 @@ def margins(r):
     return finish(fig, ax, "t [s]", "min over humans [m]")
 
 
+@caption("Filtered and nominal commands against the velocity box",
+         "The filtered command should stay inside the green limits and equal the nominal one when that is safe.")
 def commands(r):
     """Filtered and nominal commands against the box (and the BLF commands of cbf-vs-blf)."""
     fig, (a1, a2) = plt.subplots(2, 1, sharex=True, figsize=(6.4, 5.0))
@@ -47,12 +50,14 @@ def commands(r):
         ax.plot(tr.t, tr.signals["z_c"][:, i], label="filtered")
         if r.blf is not None:
             ax.plot(r.blf.trace.t, r.blf.trace.signals["z_c"][:, i], "--", label="blf")
-        limits(ax, ((k, "-"),))
+        limits(ax, ((k, "-", f"box +-{k:g}"),))
         ax.set_ylabel(name)
     a1.legend(fontsize=7)
     return finish(fig, a2, "t [s]", legend=False)
 
 
+@caption("Wall time of every filter call, by solver outcome",
+         "Inactive calls are the fast floor; any 'infeasible' or 'failed' step is listed in the legend.")
 def solve_times(r):
     """Wall time of every filter call, by outcome."""
     fig, ax = axes()
@@ -70,6 +75,8 @@ def solve_times(r):
 FIGURES = {"paths": paths, "margins": margins, "commands": commands, "solve_times": solve_times}
 
 
+@caption("End effector, reference and workspace limits",
+         "The filtered end effector should stay on the allowed side of the red limits the reference crosses.")
 def arm_path(r):
     """End effector, reference and the workspace limits (cbf-arm)."""
     fig, ax = axes((5.0, 5.0))
@@ -78,18 +85,19 @@ def arm_path(r):
     ax.plot(s["x"][:, 0], s["x"][:, 1], label="end effector (filtered)")
     lo, hi = np.minimum(s["x_r"].min(axis=0), s["x"].min(axis=0)), np.maximum(s["x_r"].max(axis=0), s["x"].max(axis=0))
     span = np.linspace(lo - 0.05, hi + 0.05, 2)
-    for w in r.cfg["workspace"]:
+    for k, w in enumerate(r.cfg["workspace"]):
         n, d = np.asarray(w["normal"], float), float(w["offset"])
         n = n / np.linalg.norm(n)
         if abs(n[0]) >= abs(n[1]):
             ys = span[:, 1]
-            ax.plot((d - n[1] * ys) / n[0], ys, color="tab:red", label="workspace limit")
+            ax.plot((d - n[1] * ys) / n[0], ys, color="tab:red", label="workspace limit n'x = d" if k == 0 else None)
         else:
             xs = span[:, 0]
-            ax.plot(xs, (d - n[0] * xs) / n[1], color="tab:red", label="workspace limit")
+            ax.plot(xs, (d - n[0] * xs) / n[1], color="tab:red", label="workspace limit n'x = d" if k == 0 else None)
     return finish(fig, ax, "x1 [m]", "x2 [m]", equal=True)
 
 
+@caption("Nominal and filtered joint torques", "The filter should change the torques only near the limit.")
 def arm_torques(r):
     """Nominal and filtered joint torques."""
     fig, ax = axes()
@@ -97,9 +105,11 @@ def arm_torques(r):
     for i in range(2):
         ax.plot(t[:-1], s["tau_nom"][:, i], color="0.6", lw=0.8, label=f"tau_{i + 1} nominal")
         ax.plot(t, s["tau"][:, i], label=f"tau_{i + 1} filtered")
-    return finish(fig, ax, "t [s]", "[N m]")
+    return finish(fig, ax, "t [s]", "joint torque [N m]")
 
 
+@caption("Distance to the workspace limits and the second-order barrier psi",
+         "Both should stay at or above zero (black line).")
 def arm_margin(r):
     """Distance to the workspace limits and the filter's barrier psi = h' + alpha1 h."""
     fig, ax = axes()
@@ -108,7 +118,7 @@ def arm_margin(r):
     if "h_filter" in s:
         ax.plot(t, s["h_filter"].min(axis=1), ":", label="psi = h' + alpha1 h [m/s]")
     ax.axhline(0.0, color="k", lw=0.8)
-    return finish(fig, ax, "t [s]")
+    return finish(fig, ax, "t [s]", "h [m], psi [m/s]")
 
 
 ARM_FIGURES = {"path": arm_path, "torques": arm_torques, "margin": arm_margin, "solve_times": solve_times}

@@ -3,11 +3,10 @@ iterates, and cost/parameters per trial.  One function per figure, each returns 
 
 from __future__ import annotations
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from ricl.verify.figures.plotting import caption
 
 
 def _styled(r):
@@ -26,7 +25,8 @@ def _styled(r):
 def _field(ax, r):
     env = r.trial.setup.environment
     if hasattr(env, "center"):
-        ax.add_patch(plt.Circle(env.center, env.radius, fill=False, ls="--", color="tab:green"))
+        ax.add_patch(plt.Circle(env.center, env.radius, fill=False, ls="--", color="tab:green",
+                                label="force field boundary (3.49)"))
         ax.plot(*env.center, "+", color="tab:green")
 
 
@@ -64,7 +64,7 @@ def _positions_in_time(r, signal: str, title: str):
     ax.plot(ot.t, ot.signals[signal][:, 0], color="tab:purple", ls=":", label="at theta*")
     env = r.trial.setup.environment
     if hasattr(env, "position"):
-        ax.axhline(env.position, color="tab:green", ls="--", label="surface")
+        ax.axhline(env.position, color="tab:green", ls="--", label="surface at rest")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("x [m] (relative to the start)")
     ax.set_title(title)
@@ -73,16 +73,25 @@ def _positions_in_time(r, signal: str, title: str):
     return fig
 
 
+_ITERATES = "blue squares: the first three iterates, red circles: the last three (thicker: later)"
+
+
+@caption("Actual trajectories of the first and last three iterates",
+         f"The iterates should close in on the path at theta* ({_ITERATES}).", "Figs. 3.2(a), 3.5(a)-3.8(a)")
 def actual(r):
     """Actual trajectories of the first and last three iterates (Figs. 3.2a, 3.5a-3.8a)."""
     return _paths(r, "x", "actual trajectory")
 
 
+@caption("Reference trajectories x_r(theta) of the first and last three iterates",
+         f"The references should converge to the one at theta* ({_ITERATES}).", "Figs. 3.2(b), 3.5(b)-3.8(b)")
 def reference(r):
     """Reference trajectories x_r(theta) (Figs. 3.2b, 3.5b-3.8b)."""
     return _paths(r, "x_r", "reference trajectory")
 
 
+@caption("Interaction force of the first and last three iterates",
+         f"The force should settle as the iterates converge ({_ITERATES}).", "Figs. 3.3, 3.11")
 def force(r):
     """Interaction force |f| of the first and last three iterates (Fig. 3.3)."""
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
@@ -97,6 +106,8 @@ def force(r):
     return fig
 
 
+@caption("Cost V and parameters theta per run",
+         "Algorithm 1's V should fall toward V(theta*) (dashed) and theta toward theta* (dotted).", "Figs. 3.4, 3.12")
 def cost(r):
     """V per trial for each learner against V(theta*), and theta per trial (Fig. 3.4)."""
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 5.4), sharex=True)
@@ -104,19 +115,21 @@ def cost(r):
         V = np.array(lr.result.V, float)
         a1.semilogy(np.arange(1, V.size + 1), np.where(np.isfinite(V), V, np.nan), ".-", label=f"{lr.name} (every run)")
     a1.axhline(r.optimum.V, color="k", ls="--", label="V(theta*)")
-    a1.set_ylabel("V")
+    a1.set_ylabel("V (3.9) [Q m^2 s + R N^2 s]")
     a1.legend(fontsize=7)
     th = np.array(r.primary.result.thetas)
     for k in range(th.shape[1]):
         a2.plot(np.arange(1, th.shape[0] + 1), th[:, k], ".-", label=f"theta_{k} ({r.primary.name})")
-        a2.axhline(r.optimum.theta[k], color="0.5", ls=":")
+        a2.axhline(r.optimum.theta[k], color="0.5", ls=":", label="theta* (NLP)" if k == 0 else None)
     a2.set_xlabel("run")
-    a2.set_ylabel("theta")
+    a2.set_ylabel("theta [-]" if r.trial.setup.parametrisation == "minimum-jerk" else "theta [m]")
     a2.legend(fontsize=7)
     fig.tight_layout()
     return fig
 
 
+@caption("Theorem 1's W'/W over a joint-rate slice of its region",
+         "Green: W decays (W' = -z'Kz <= 0); red would mark a point where Theorem 1's inequality fails.")
 def theorem1_region(r, n: int = 81):
     """W'/W of Theorem 1 ((3.36), (3.42)) over the joint-rate slice q'_1-q'_2 of its region, at the start q0,
     x_l = 0, x_r = 0 and the trials' initial weight error Psi_hat(0) - Psi: negative everywhere where W decays
@@ -147,17 +160,23 @@ FIGURES = {"actual": actual, "reference": reference, "force": force, "cost": cos
            "theorem1_region": theorem1_region}
 
 
+@caption("Equilibrium paths at theta* for every field and weight",
+         "Stronger fields and larger R push the paths out of the field; larger Q pulls them onto the task.",
+         "Figs. 3.2, 3.5-3.8")
 def trend_paths(r):
     """Equilibrium reference (dashed) and actual (solid) paths at theta* for every variant."""
     fig, ax = plt.subplots(figsize=(5.6, 5.6))
     f = r.cfg["field"]
-    ax.add_patch(plt.Circle(f["center"], f["radius"], fill=False, ls="--", color="tab:green"))
+    ax.add_patch(plt.Circle(f["center"], f["radius"], fill=False, ls="--", color="tab:green",
+                            label="force field boundary (3.49)"))
     colors = plt.cm.viridis(np.linspace(0, 0.9, len(r.variants)))
     for v, c in zip(r.variants, colors, strict=True):
         ax.plot(*v.trace.signals["x"].T, color=c, label=v.label)
         ax.plot(*v.trace.signals["x_r"].T, color=c, ls="--")
     xt = r.variants[0].trace.signals["x_t"]
     ax.plot(*xt.T, "k:", label="task x_t")
+    ax.plot([], [], color="0.4", label="solid: actual x")
+    ax.plot([], [], color="0.4", ls="--", label="dashed: reference x_r")
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")

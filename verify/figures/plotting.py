@@ -3,7 +3,35 @@ keeps its own (``%matplotlib inline``); the ``ricl`` command selects Agg (:func:
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import matplotlib.pyplot as plt
+
+
+@dataclass(frozen=True)
+class Caption:
+    """What a figure function draws: ``title`` (a few words), ``look`` (one sentence: what to look for) and
+    ``thesis`` (the thesis figures of its kind, e.g. "Figs. 2.3, 2.7, 2.10"; None: a figure of ricl's own).
+    A scenario that reproduces one thesis figure names it (:attr:`ricl.verify.scenarios.Scenario.thesis_figures`)."""
+
+    title: str
+    look: str
+    thesis: str | None = None
+
+
+def caption(title: str, look: str, thesis: str | None = None):
+    """Decorator: attach a :class:`Caption` to a figure function (``fn.caption``)."""
+    def mark(fn):
+        fn.caption = Caption(title, look, thesis)
+        return fn
+    return mark
+
+
+def titled(fig, title: str):
+    """``fig`` with ``title`` above its axes (the layout redone so that nothing overlaps)."""
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    return fig
 
 
 def axes(size=(6.4, 3.6)):
@@ -11,7 +39,7 @@ def axes(size=(6.4, 3.6)):
     return plt.subplots(figsize=size)
 
 
-def finish(fig, ax, xlabel: str, ylabel: str | None = None, *, legend: bool = True, equal: bool = False,
+def finish(fig, ax, xlabel: str, ylabel: str | None = None, *, legend: bool | str = True, equal: bool = False,
            title: str | None = None):
     """Labels, optional equal aspect / legend / title, tight layout; returns the figure."""
     ax.set_xlabel(xlabel)
@@ -21,16 +49,19 @@ def finish(fig, ax, xlabel: str, ylabel: str | None = None, *, legend: bool = Tr
         ax.set_aspect("equal")
     if title:
         ax.set_title(title)
-    if legend:
+    if legend == "outside":   # beside the axes: a path figure's legend would hide part of the path
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
+    elif legend:
         ax.legend(fontsize=7)
     fig.tight_layout()
     return fig
 
 
 def limits(ax, limits_and_styles):
-    """Horizontal +-k lines for velocity limits."""
-    for k, ls in limits_and_styles:
-        ax.axhline(k, color="tab:green", ls=ls, lw=0.8)
+    """Horizontal +-k lines for limits: ``(k, linestyle)`` or ``(k, linestyle, legend label)``; the first line
+    of each pair carries the label."""
+    for k, ls, *label in limits_and_styles:
+        ax.axhline(k, color="tab:green", ls=ls, lw=0.8, label=label[0] if label else None)
         ax.axhline(-k, color="tab:green", ls=ls, lw=0.8)
 
 
@@ -74,9 +105,14 @@ def plot(result, name: str, scenario: str | None = None):
     return scenarios.get(name_of).figure(result, name)
 
 
-def save(fig, path, dpi: int = 110) -> None:
+#: resolution of saved figures: twice the pixels of matplotlib's default screen figure
+DPI = 200
+
+
+def save(fig, path, dpi: int = DPI) -> None:
     """Write ``fig`` to ``path`` (its suffix: png, svg, pdf) through a temporary file renamed over it, so that
-    a reader never sees half a file; the figure is closed."""
+    a reader never sees half a file; the figure is closed.  A PNG is stored with a 256-colour palette (line
+    plots use few colours; this keeps a figure at twice the resolution no heavier than one at the default)."""
     import os
     import tempfile
     from pathlib import Path
@@ -86,8 +122,49 @@ def save(fig, path, dpi: int = 110) -> None:
     os.close(fd)
     try:
         fig.savefig(tmp, dpi=dpi)
+        if path.suffix.lower() == ".png":
+            _palette(tmp)
         os.replace(tmp, path)
     finally:
         plt.close(fig)
         if os.path.exists(tmp):
             os.unlink(tmp)
+
+
+def _palette(path) -> None:
+    """Re-store the PNG at ``path`` with an adaptive 256-colour palette (Pillow, matplotlib's own dependency)."""
+    from PIL import Image
+
+    with Image.open(path) as im:
+        pal = im.convert("RGB").quantize(colors=256, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
+    pal.save(path)
+
+
+def zone_snapshots(ax, t, centers, draw, robot=None, label: str | None = "zone kept out of", n: int = 3,
+                   walks: bool = True):
+    """Zones drawn where they are: ``centers`` (N, H, 2) the humans' positions at the times ``t`` (N,),
+    ``draw(center, **style)`` a patch for one zone.  A static crowd is drawn once; a walking one as each
+    human's path (dotted) with its zone at ``n`` times, darker later, each stamped "t = .. s", and the robot's
+    position ``robot`` (N, 2) at the same times marked, so that a zone and the robot are compared at one time.
+    ``label`` None: nothing of this call enters the legend (a second human of the same crowd); ``walks``
+    False: the paths are not drawn (a second zone of the same humans)."""
+    import numpy as np
+
+    centers = np.asarray(centers, float).reshape(len(t), -1, 2)
+    moving = np.ptp(centers, axis=0).max() > 1e-9 if len(t) > 1 else False
+    ks = np.linspace(0, len(t) - 1, n).round().astype(int) if moving else [0]
+    for j, k in enumerate(ks):
+        alpha = 0.35 + 0.65 * j / max(len(ks) - 1, 1)
+        for h in range(centers.shape[1]):
+            first = label is not None and (j, h) == (len(ks) - 1, 0)
+            ax.add_patch(draw(centers[k, h], alpha=alpha, label=label if first else None))
+            if moving:
+                ax.annotate(f"{t[k]:.0f} s", centers[k, h], fontsize=6, ha="center", va="center")
+        if moving and robot is not None:
+            ax.plot(*robot[k], "o", ms=4, color="k", alpha=alpha, zorder=4,
+                    label="robot at the stamped times" if label is not None and j == len(ks) - 1 else None)
+            ax.annotate(f"{t[k]:.0f} s", robot[k], fontsize=6, xytext=(3, 3), textcoords="offset points")
+    if moving and walks:
+        for h in range(centers.shape[1]):
+            ax.plot(centers[:, h, 0], centers[:, h, 1], ":", color="0.4", lw=0.8,
+                    label="humans' walks (zones stamped with the time)" if label is not None and h == 0 else None)

@@ -6,9 +6,11 @@ from __future__ import annotations
 import numpy as np
 
 from ricl.verify.figures.cbf import solve_times
-from ricl.verify.figures.plotting import finish, plt
+from ricl.verify.figures.plotting import caption, finish, plt
 
 
+@caption("Reference and end effector in two projections, with the field and the workspace box",
+         "The end effector should follow the reference, bent by the field, and (filtered) stay inside the box.")
 def path(r):
     """Reference x_r and end effector x in the x1-x2 and x2-x3 planes, with the field's ball (3.49) (its
     section through the centre) and, with the filter, the workspace box."""
@@ -29,6 +31,8 @@ def path(r):
     return fig
 
 
+@caption("Theorem 1's W along the run (joint-space reading)",
+         "W should not increase, and should equal W(0) - int s'K_q s (dashed) where the filter is off.")
 def lyapunov(r):
     """W of Theorem 1's joint-space reading, its parameter part, and W(0) - int s'K_q s."""
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
@@ -41,6 +45,7 @@ def lyapunov(r):
     return finish(fig, ax, "t [s]", "W [J]")
 
 
+@caption("Joint torques", "With the filter, faint lines are the nominal torques it changed.")
 def torques(r):
     """Joint torques (nominal and, with the filter, returned)."""
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
@@ -49,9 +54,10 @@ def torques(r):
         line, = ax.plot(t, s["tau"][:, i], lw=0.8, label=f"tau_{i + 1}")
         if r.filt is not None:
             ax.plot(t[:-1], s["u_nom"][:, i], color=line.get_color(), lw=0.5, alpha=0.4)
-    return finish(fig, ax, "t [s]", "[N m]")
+    return finish(fig, ax, "t [s]", "joint torque [N m]")
 
 
+@caption("The learner's cost V per trial", "V should fall over the iterates (the field unknown to the learner).")
 def learning(r):
     """The cost V (3.9) of every trial the learner ran, its iterates marked (the field unknown to it)."""
     if r.learning is None:
@@ -64,7 +70,11 @@ def learning(r):
 
 
 def _filtered(fn):
-    return lambda r: fn(r) if r.filt is not None else None
+    def drawn(r):
+        return fn(r) if r.filt is not None else None
+
+    drawn.caption = fn.caption
+    return drawn
 
 
 FIGURES = {"path": path, "lyapunov": lyapunov, "torques": torques, "learning": learning,

@@ -2,8 +2,11 @@
 
 Layout of the output folder::
 
-    index.md       front page: every thesis claim with its verdicts, every claim evaluation
-    index.html     the same report as one self-contained page (figures embedded)
+    index.md       front page: every thesis claim in words with its verdicts, the thesis's printed numbers
+                   beside ricl's, every claim evaluation
+    index.html     the same report as one self-contained page (figures embedded): the page a person reads
+    deviations.md  docs/deviations.md and learners.md as shipped with ricl, and each as a page (.html) that
+    learners.md    the front page's "explained in" links point into
     report.json    everything below, machine-readable
     <scenario>/    summary.json, claims.json, gains.json, one PNG per figure, README.md
     .ricl-report   the list of files ricl wrote (so that a later report may replace them, and only them)
@@ -25,7 +28,7 @@ import time
 from pathlib import Path
 
 from ricl.ocp.errors import InputError
-from ricl.verify import gain_check
+from ricl.verify import gain_check, printed
 from ricl.verify.claims import counts
 from ricl.verify.jsonout import dumps, plain
 
@@ -76,6 +79,15 @@ def _md_table(verdicts: list[dict], scenario: str | None = None) -> list[str]:
     return lines
 
 
+def _printed_table(rows: list[dict], scenario: str | None = None) -> list[str]:
+    head = "| " + ("scenario | " if scenario is None else "") + "quantity | thesis (section) | ricl |"
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for r in rows:
+        lines.append("| " + (f"{r['scenario']} | " if scenario is None else "") +
+                     f"{r['quantity']} | {r['thesis']} ({r['where']}) | {r['ricl']} |")
+    return lines
+
+
 def _gain_table(checks: list[dict]) -> list[str]:
     lines = ["| controller | condition | equations | pass | margin | detail |", "|---|---|---|---|---|---|"]
     for ch in checks:
@@ -103,11 +115,16 @@ def headline(n_scenarios: int, claims: list[dict], by_kind: dict) -> list[str]:
 
 
 def thesis_summary(claims: list[dict]) -> list[dict]:
-    """One row per claim id: its equations and how many scenarios gave each verdict."""
+    """One row per claim id: its statement, equations, how many scenarios gave each verdict, and the entries of
+    deviations.md that explain it (``explained``: [(entry, href in the report)])."""
+    from ricl.verify.report import deviations
+
+    doc = deviations.text()
     rows: dict[str, dict] = {}
     for v in claims:
-        r = rows.setdefault(v["id"], {"id": v["id"], "equations": v["equations"], "kind": v["kind"], "holds": 0,
-                                      "violated": 0, "precondition-failed": 0, "scenarios_violated": []})
+        r = rows.setdefault(v["id"], {"id": v["id"], "statement": v.get("statement", ""), "equations": v["equations"],
+                                      "kind": v["kind"], "holds": 0, "violated": 0, "precondition-failed": 0,
+                                      "scenarios_violated": [], "explained": deviations.links(v["id"], doc)})
         r[v["verdict"]] += 1
         if v["verdict"] == "violated":
             r["scenarios_violated"].append(v["scenario"])
@@ -139,11 +156,14 @@ def _robust_table(agg: dict) -> list[str]:
     return lines
 
 
+def _caption_md(c: dict) -> str:
+    return f"*{c['title']}* ({c['thesis']}). {c['look']}"
+
+
 def _scenario(name: str, out: Path, sweep_samples: int) -> dict:
     """Run one scenario, verify it, write its folder (figures, JSON, README.md); its index entry."""
-    import matplotlib.pyplot as plt
-
     from ricl.verify import scenarios
+    from ricl.verify.figures.plotting import save
 
     sc = scenarios.get(name)
     t0 = time.perf_counter()
@@ -153,17 +173,17 @@ def _scenario(name: str, out: Path, sweep_samples: int) -> dict:
     verdicts = [dict(v.as_dict(), scenario=name) for v in sc.claims(result)]
     checks = [gain_check.check(doc) for doc in sc.gain_documents(cfg)]
     robust = _robustness(sc, sweep_samples) if sweep_samples > 0 else None
+    numbers = printed.rows(name, result, summary)
     folder = out / name
     folder.mkdir(exist_ok=True)
-    figs = []
-    for fig_name, fn in sc.figures().items():
-        fig = fn(result)
+    figs, captions = [], []
+    for fig_name in sc.figures():
+        fig = sc.draw(result, fig_name)
         if fig is None:            # a figure of a part this run does not have (e.g. a filter that is off)
             continue
-        path = folder / f"{fig_name}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        figs.append(path.name)
+        save(fig, folder / f"{fig_name}.png")
+        figs.append(f"{fig_name}.png")
+        captions.append(sc.caption(fig_name))
     wall = time.perf_counter() - t0
     (folder / "summary.json").write_text(dumps(summary))
     (folder / "claims.json").write_text(dumps(verdicts))
@@ -172,14 +192,17 @@ def _scenario(name: str, out: Path, sweep_samples: int) -> dict:
     md = [f"# {name}", "", sc.description, "", "## Claims", "", *_md_table(verdicts, name), "",
           "## Gain check (`ricl check` of this scenario's gains)", "",
           *(_gain_table(checks) if checks else ["(no closed-form gain conditions for this scenario)"]), "",
+          *(["## The thesis's printed numbers beside ricl's", "", *_printed_table(numbers, name), ""] if numbers else []),
           "## Summary", "", "```json", dumps(summary), "```", "", "## Figures", ""]
-    md += [f"![{f}]({f})" for f in figs]
+    md += [line for f, c in zip(figs, captions, strict=True) for line in (f"![{f}]({f})", "", _caption_md(c), "")]
     if robust is not None:
         md += ["", "## Robustness (`ricl report --sweep`)", "", *_robust_table(robust)]
     md += ["", "## Parameters", "", "```json", dumps(cfg), "```", ""]
     (folder / "README.md").write_text("\n".join(md))
     return plain({"name": name, "chapter": sc.chapter, "description": sc.description, "claims": verdicts,
-                  "summary": summary, "figures": [f"{name}/{f}" for f in figs], "parameters": cfg,
+                  "summary": summary, "printed": numbers, "figures": [f"{name}/{f}" for f in figs],
+                  "captions": captions,
+                  "parameters": cfg,
                   "gain_checks": checks, "robustness": robust, "wall_time_s": wall})
 
 
@@ -274,12 +297,18 @@ def _write(names: list[str], out: Path, final: Path, progress, sweep_samples: in
              "scenarios": {e["name"]: {"seed": e["summary"].get("seed"), "dt": e["summary"].get("dt")}
                            for e in entries}}
     md = ["# ricl verification report", "", *headline(len(entries), all_claims, by_kind), "",
-          "Violated and precondition-failed claims are explained in `docs/deviations.md` of the ricl "
-          "repository.", "", "## The thesis's claims", "", "| claim | equations | holds | violated | "
-          "precondition failed | violated in |", "|---|---|---|---|---|---|"]
+          "Violated and precondition-failed claims are explained in [deviations.md](deviations.md) (a copy of "
+          "ricl's `docs/deviations.md`, also as deviations.html).", "", "## The thesis's claims", "",
+          "| claim | what it asserts | equations | holds | violated | precondition failed | violated in | "
+          "explained in |", "|---|---|---|---|---|---|---|---|"]
     summary_rows = thesis_summary(all_claims)
-    md += [f"| `{r['id']}` | {r['equations']} | {r['holds']} | {r['violated']} | {r['precondition-failed']} | "
-           f"{', '.join(r['scenarios_violated']) or '-'} |" for r in summary_rows]
+    md += [f"| `{r['id']}` | {r['statement']} | {r['equations']} | {r['holds']} | {r['violated']} | "
+           f"{r['precondition-failed']} | {', '.join(r['scenarios_violated']) or '-'} | "
+           f"{'; '.join(n for n, _ in r['explained']) or '-'} |" for r in summary_rows]
+    numbers = [dict(row, scenario=e["name"]) for e in entries for row in e["printed"]]
+    if numbers:
+        md += ["", "## The thesis's printed numbers beside ricl's", "", "For comparison only: no claim tests "
+               "against them.", "", *_printed_table(numbers)]
     md += ["", "## Every claim evaluation", "", *_md_table(all_claims), "", "## Scenarios", ""]
     for e in entries:
         md.append(f"- [{e['name']}]({e['name']}/README.md) (chapter {e['chapter']}): {e['description']} "
@@ -288,8 +317,12 @@ def _write(names: list[str], out: Path, final: Path, progress, sweep_samples: in
     (out / "index.md").write_text("\n".join(md))
     index = {"path": str(final / "index.md"), "totals": totals, "totals_by_kind": by_kind,
              "thesis_claims": summary_rows, "scenarios": entries, "reproducibility": repro}
-    from ricl.verify.report.html import page
+    from ricl.verify.report import deviations
+    from ricl.verify.report.html import STYLE, page
 
+    for doc in deviations.PAGES:   # the documents the report links to, as shipped with the package
+        (out / f"{doc}.md").write_text(deviations.text(f"{doc}.md"), encoding="utf-8")
+        (out / f"{doc}.html").write_text(deviations.page(doc, STYLE), encoding="utf-8")
     (out / "index.html").write_text(page(index, out))
     (out / "report.json").write_text(dumps(index))
     return index

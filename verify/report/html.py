@@ -14,7 +14,9 @@ STYLE = """body{font-family:system-ui,sans-serif;max-width:1200px;margin:2em aut
 table{border-collapse:collapse;margin:0.5em 0 1.5em;font-size:0.85em}td,th{border:1px solid #ccc;padding:3px 6px;
 vertical-align:top}th{background:#f3f3f3}.holds,.pass{color:#176d17;font-weight:600}.violated,.FAIL{color:#b00020;
 font-weight:600}.precondition-failed{color:#8a6d00;font-weight:600}img{max-width:48%;margin:0.3em}
-pre{background:#f7f7f7;padding:0.5em;overflow:auto;font-size:0.8em}nav a{margin-right:0.8em}"""
+pre{background:#f7f7f7;padding:0.5em;overflow:auto;font-size:0.8em}nav a{margin-right:0.8em}
+figure{display:inline-block;width:48%;margin:0.3em;vertical-align:top}figure img{max-width:100%;margin:0}
+figcaption{font-size:0.8em;color:#444}.stmt{color:#555;font-size:0.95em}"""
 
 
 def _e(x) -> str:
@@ -32,9 +34,23 @@ def _margin(m) -> str:
 
 
 def _claims(verdicts: list[dict]) -> str:
-    return _table(["claim", "equations", "verdict", "margin", "detail"],
-                  [[f"<code>{_e(v['id'])}</code>", _e(v["equations"]), f"<span class='{v['verdict']}'>"
-                    f"{_e(v['verdict'])}</span>", _margin(v["margin"]), _e(v["detail"])] for v in verdicts])
+    return _table(["claim", "what it asserts", "equations", "verdict", "margin", "detail"],
+                  [[f"<code>{_e(v['id'])}</code>", f"<span class='stmt'>{_e(v.get('statement', ''))}</span>",
+                    _e(v["equations"]), f"<span class='{v['verdict']}'>{_e(v['verdict'])}</span>",
+                    _margin(v["margin"]), _e(v["detail"])] for v in verdicts])
+
+
+def _explained(links: list) -> str:
+    return "; ".join(f"<a href='{_e(h)}'>{_e(n)}</a>" if h else _e(n) for n, h in links) or "-"
+
+
+def _printed(rows: list[dict], with_scenario: bool) -> str:
+    if not rows:
+        return ""
+    head = (["scenario"] if with_scenario else []) + ["quantity", "thesis (section)", "ricl"]
+    return _table(head, [([f"<a href='#{_e(r['scenario'])}'>{_e(r['scenario'])}</a>"] if with_scenario else [])
+                         + [_e(r["quantity"]), f"{_e(r['thesis'])} ({_e(r['where'])})", _e(r["ricl"])]
+                         for r in rows])
 
 
 def _gains(checks: list[dict]) -> str:
@@ -57,32 +73,47 @@ def _robust(agg: dict | None) -> str:
                      rows))
 
 
-def _img(path: Path) -> str:
+def _img(path: Path, caption: dict | None = None) -> str:
     data = base64.b64encode(path.read_bytes()).decode()
-    return f"<img alt='{_e(path.stem)}' src='data:image/png;base64,{data}'>"
+    img = f"<img alt='{_e(path.stem)}' src='data:image/png;base64,{data}'>"
+    if not caption:
+        return img
+    return (f"<figure>{img}<figcaption><b>{_e(caption['title'])}</b> ({_e(caption['thesis'])}). "
+            f"{_e(caption['look'])}</figcaption></figure>")
 
 
 def page(index: dict, folder: Path) -> str:
     """The HTML text of the report in ``folder`` (whose PNGs it embeds)."""
     t = index["totals"]
+    numbers = [dict(row, scenario=e["name"]) for e in index["scenarios"] for row in e.get("printed", [])]
     parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>ricl verification report</title>"
              f"<style>{STYLE}</style></head><body><h1>ricl verification report</h1>",
-             f"<p>{len(index['scenarios'])} scenarios; claim evaluations: "
+             f"<p>{len(index['scenarios'])} scenarios. The thesis's statements: "
              + ", ".join(f"<span class='{k}'>{v} {_e(k)}</span>" for k, v in t.items())
-             + ". Violated and precondition-failed claims are explained in <code>docs/deviations.md</code>.</p>",
+             + ". Each violated or precondition-failed claim links to the entry of "
+             "<a href='deviations.html'>the deviations from the thesis</a> that explains it.</p>",
              "<nav>" + "".join(f"<a href='#{_e(e['name'])}'>{_e(e['name'])}</a>" for e in index["scenarios"])
              + "</nav>", "<h2>The thesis's claims</h2>",
-             _table(["claim", "equations", "holds", "violated", "precondition failed", "violated in"],
-                    [[f"<code>{_e(r['id'])}</code>", _e(r["equations"]), str(r["holds"]),
+             _table(["claim", "what it asserts", "equations", "holds", "violated", "precondition failed",
+                     "violated in", "explained in"],
+                    [[f"<code>{_e(r['id'])}</code>", f"<span class='stmt'>{_e(r.get('statement', ''))}</span>",
+                      _e(r["equations"]), str(r["holds"]),
                       f"<span class='{'violated' if r['violated'] else ''}'>{r['violated']}</span>",
-                      str(r["precondition-failed"]), _e(", ".join(r["scenarios_violated"]) or "-")]
+                      str(r["precondition-failed"]), _e(", ".join(r["scenarios_violated"]) or "-"),
+                      _explained(r.get("explained", []))]
                      for r in index["thesis_claims"]])]
+    if numbers:
+        parts += ["<h2>The thesis's printed numbers beside ricl's</h2><p>For comparison only: no claim tests "
+                  "against them.</p>", _printed(numbers, True)]
     for e in index["scenarios"]:
         parts += [f"<h2 id='{_e(e['name'])}'>{_e(e['name'])}</h2><p>{_e(e['description'])} "
                   f"({e['wall_time_s']:.1f} s)</p>", "<h3>Claims</h3>", _claims(e["claims"]),
                   "<h3>Gain check</h3>", _gains(e.get("gain_checks", [])), _robust(e.get("robustness")),
+                  *(["<h3>The thesis's printed numbers</h3>", _printed(e["printed"], False)] if e.get("printed")
+                    else []),
                   "<h3>Figures</h3>",
-                  "".join(_img(folder / f) for f in e["figures"]),
+                  "".join(_img(folder / f, c) for f, c in zip(e["figures"], e.get("captions") or [None] * len(
+                      e["figures"]), strict=True)),
                   "<details><summary>Summary and parameters (JSON)</summary><pre>"
                   + _e(json.dumps(plain({"summary": e["summary"], "parameters": e["parameters"]}), indent=1))
                   + "</pre></details>"]

@@ -72,13 +72,32 @@ class Scenario:
     def figures(self) -> dict:
         return self._mod().FIGURES
 
+    def caption(self, name: str) -> dict:
+        """Figure ``name``'s caption: ``title``, ``look`` (what to look for) and ``thesis`` (the thesis figure it
+        reproduces, the kind of thesis figure it is for a scenario of ricl's own, or "ricl, no thesis figure")."""
+        from ricl.verify.figures.plotting import Caption
+
+        c = getattr(self.figures()[name], "caption", None) or Caption(name.replace("_", " "), "")
+        mine = THESIS_FIGURES.get(self.name, {}).get(name)
+        thesis = (mine if mine else f"ricl's scenario; the thesis draws this for its own cases in {c.thesis}"
+                  if c.thesis else "ricl, no thesis figure")
+        return {"title": c.title, "look": c.look, "thesis": thesis}
+
+    def draw(self, result, name: str):
+        """Figure ``name`` of ``result`` with its title, or None where the run has no such part (a filter that is
+        off)."""
+        from ricl.verify.figures.plotting import titled
+
+        fig = self.figures()[name](result)
+        return None if fig is None else titled(fig, f"{self.name}: {self.caption(name)['title']}")
+
     def figure(self, result, name: str):
         """The figure ``name`` (one of :meth:`figures`) of a run of this scenario, as a matplotlib Figure drawn
-        on the caller's backend."""
+        on the caller's backend, titled (its caption: :meth:`caption`)."""
         figures = self.figures()
         if name not in figures:
             raise InputError("figure", f"{self.name} draws {', '.join(figures)}; got {name!r}")
-        fig = figures[name](result)
+        fig = self.draw(result, name)
         if fig is None:
             raise InputError("figure", f"{name!r} is not drawn for this run of {self.name} (a part it does not have, "
                                        "e.g. a filter that is off)")
@@ -92,6 +111,33 @@ class Scenario:
         """What ``ricl report --sweep`` varies by default (None: the scenario gets no robustness section)."""
         return getattr(self._mod(), "SWEEP_VARY", None)
 
+
+#: the thesis figure each figure of a thesis scenario reproduces (scenario -> figure name -> thesis figure)
+THESIS_FIGURES = {
+    "ch2-mds": {"position": "Fig. 2.3", "force": "Fig. 2.4", "gain_error": "Fig. 2.5"},
+    "ch2-mds-q10": {"position": "Fig. 2.7", "force": "Fig. 2.8", "gain_error": "Fig. 2.9"},
+    "ch2-ds": {"position": "Fig. 2.10", "force": "Fig. 2.11", "gain_error": "Fig. 2.12"},
+    "ch2-mds-arm": {"position": "Fig. 2.3 (with the arm inside)", "tracking": "Fig. 2.6"},
+    "ch3-ke110": {"actual": "Fig. 3.2(a)", "reference": "Fig. 3.2(b)", "force": "Fig. 3.3", "cost": "Fig. 3.4"},
+    "ch3-ke300": {"actual": "Fig. 3.5(a)", "reference": "Fig. 3.5(b)"},
+    "ch3-ke10": {"actual": "Fig. 3.6(a)", "reference": "Fig. 3.6(b)"},
+    "ch3-q100": {"actual": "Fig. 3.7(a)", "reference": "Fig. 3.7(b)"},
+    "ch3-r100": {"actual": "Fig. 3.8(a)", "reference": "Fig. 3.8(b)"},
+    "ch3-experiment": {"actual": "Fig. 3.10(a) (the experiment, simulated)", "reference": "Fig. 3.10(b)",
+                       "force": "Fig. 3.11", "cost": "Fig. 3.12"},
+    "ch3-trends": {"paths": "Figs. 3.2, 3.5-3.8 (their equilibrium iterates, side by side)"},
+    "ch4-tracking": {"trajectory": "Fig. 4.7", "tracking_error": "Fig. 4.8", "velocities": "Fig. 4.9",
+                     "parameters": "Fig. 4.10"},
+    **{f"ch4-keepout-a{t}": {"paths": f"Fig. 4.11 (alpha = {a})"} for t, a in
+       (("0", "0"), ("05", "0.5"), ("1", "1"), ("2", "2"))},
+    "ch4-keepout-alpha": {"paths": "Fig. 4.11"},
+    "ch4-follow": {"paths": "Fig. 4.12"},
+    "mj-ch4-lumibot": {"paths": "Fig. 4.11 (alpha = 1), on MuJoCo"},
+    "ch5-sim": {"paths": "Fig. 5.1", "tracking": "Fig. 5.2", "weights": "Fig. 5.3", "velocities": "Fig. 5.4"},
+    "ch5-kobuki": {"paths": "Fig. 5.6", "velocities": "Fig. 5.7"},
+    "ch5-kobuki-unconstrained": {"paths": "Fig. 5.8", "velocities": "Fig. 5.9"},
+    "mj-ch5-kobuki": {"paths": "Fig. 5.6, on MuJoCo", "velocities": "Fig. 5.7, on MuJoCo"},
+}
 
 # cbf-crowd: ricl.verify.cbf.crowd(10, seed=4), written out so that every human is a --set path
 _CROWD = [{"center": list(c), "velocity": list(v), "Q": 1.0, "radius": 0.45, "enter_radius": None} for c, v in (
