@@ -74,16 +74,19 @@ class Trace:
                 cols.update({f"{name}{j}": val[:, j] for j in range(val.shape[1])})
         return cols
 
-    def save(self, path: str | Path) -> Path:
+    def save(self, path: str | Path, every: int = 1, digits: int = 9) -> Path:
         """Write the trace as ``.npz`` (each column at its own length) or ``.csv`` (chosen by the suffix).
 
         In the CSV, one row per sample time: a per-step or per-interval signal (one value fewer
         than samples, e.g. the nominal command or the filter status of each step) sits on the row of
-        its interval's start time, and its last row is empty (NaN)."""
+        its interval's start time, and its last row is empty (NaN).  ``every`` > 1 keeps every
+        ``every``-th sample (and the last); the CSV's numbers carry ``digits`` significant digits."""
         path = Path(path)
         if path.suffix not in (".npz", ".csv"):
             raise InputError("--out", f"file suffix must be .npz or .csv, got {path.suffix!r}")
-        cols = self.columns()
+        every = validate.integer("--every", every, minimum=1)
+        keep = np.unique(np.r_[np.arange(0, self.t.size, every), self.t.size - 1])
+        cols = {k: v[keep[keep < v.size]] for k, v in self.columns().items()}
         # written whole to a temporary file beside ``path``, then renamed over it: never half a file
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
         try:
@@ -91,10 +94,10 @@ class Trace:
                 if path.suffix == ".npz":
                     np.savez_compressed(fh, **cols)
                 else:
-                    names, n = list(cols), self.t.size
+                    names, n = list(cols), keep.size
                     data = np.column_stack([np.concatenate([cols[k], np.full(n - cols[k].size, np.nan)])
                                             for k in names])
-                    np.savetxt(fh, data, delimiter=",", header=",".join(names), comments="")
+                    np.savetxt(fh, data, delimiter=",", header=",".join(names), comments="", fmt=f"%.{digits}g")
                 fh.flush()
                 os.fsync(fh.fileno())
             os.replace(tmp, path)

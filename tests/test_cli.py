@@ -421,10 +421,25 @@ def test_verify_text_aligns_its_columns(capsys):
     main(["verify", "ch5-kobuki", *sets, "--json"])
     claims = json.loads(capsys.readouterr().out)["claims"]
     main(["verify", "ch5-kobuki", *sets])
-    rows = capsys.readouterr().out.strip().splitlines()
+    lines = capsys.readouterr().out.rstrip().splitlines()
+    rows = [r for r in lines if not r.startswith(" ")]            # a long detail wraps onto indented lines
     assert len(rows) == len(claims) > 3
     assert len({r.index(f"  {c['equations']}  ") for r, c in zip(rows, claims, strict=True)}) == 1, rows
-    assert len({r.index(f"  {c['detail'][:20]}") for r, c in zip(rows, claims, strict=True)}) == 1, rows
+    starts = {r.index(f"  {c['detail'][:12]}") + 2 for r, c in zip(rows, claims, strict=True)}
+    assert len(starts) == 1, rows
+    start = starts.pop()
+    assert all(len(w) - len(w.lstrip()) == start for w in lines if w.startswith(" "))   # continuations too
+
+
+def test_check_text_wraps_details_under_their_column(capsys):
+    """A long detail (the factorisation's) wraps under the detail column, never into the margin column."""
+    main(["check", "examples/gains/broken-impedance.toml"])
+    lines = capsys.readouterr().out.rstrip().splitlines()[1:]
+    starts = {r.index("margin ") for r in lines if r.lstrip().startswith(("pass", "FAIL"))}
+    assert len(starts) == 1
+    detail_at = max(r.index("margin ") + len(r[r.index("margin "):].split("  ")[0]) for r in lines
+                    if "margin " in r)
+    assert all(w[:detail_at].strip() == "" for w in lines if not w.lstrip().startswith(("pass", "FAIL")))
 
 
 def test_property4_of_a_robot_without_coriolis_terms_reads_C_0_and_margin_plus_0():
@@ -436,3 +451,16 @@ def test_property4_of_a_robot_without_coriolis_terms_reads_C_0_and_margin_plus_0
     claim = {c.id: c for c in props.CLAIMS}["ch4.property4"]
     v = claim.evaluate(SimpleNamespace(properties=props.evaluate(Unicycle())))
     assert v.verdict == "holds" and "C = 0" in v.detail and math.copysign(1.0, v.margin) == 1.0
+
+
+def test_aligned_columns_fit_their_widest_cell_and_wrap_the_last():
+    from ricl.verify.cli import aligned
+
+    rows = [["pass", "a", "(2.8), Algorithm step 1", "margin 0.5", "short"],
+            ["FAIL", "longer-id", "(2.12)-(2.14), (2.20)", "margin -31", "word " * 30]]
+    lines = aligned(rows, indent=2, width=80)
+    first = [ln for ln in lines if ln.lstrip().startswith(("pass", "FAIL"))]
+    assert len({ln.index("margin") for ln in first}) == 1          # no equation runs into the margin column
+    detail = first[0].index("short")
+    assert first[1].index("word") == detail and len(lines) > 2
+    assert all(ln[:detail].strip() == "" for ln in lines[2:])

@@ -119,6 +119,25 @@ def cmd_scenarios(args) -> int:
     return 0
 
 
+def aligned(rows: list[list[str]], indent: int = 0, width: int | None = None) -> list[str]:
+    """Text lines of ``rows`` in columns: every column but the last padded to its widest cell, the last (the
+    detail) wrapped to the terminal's ``width`` under its own start, so that no column runs into the next."""
+    import shutil
+    import textwrap
+
+    if not rows:
+        return []
+    width = width or max(shutil.get_terminal_size((120, 24)).columns, 80)
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]) - 1)]
+    lines = []
+    for r in rows:
+        head = " " * indent + "  ".join(f"{c:<{w}}" for c, w in zip(r, widths, strict=False)) + "  "
+        room = max(width - len(head), 40)
+        wrapped = textwrap.wrap(r[-1], room) or [""]
+        lines += [head + wrapped[0], *(" " * len(head) + w for w in wrapped[1:])]
+    return lines
+
+
 def cmd_check(args) -> int:
     from ricl.verify import config, gain_check
 
@@ -127,15 +146,14 @@ def cmd_check(args) -> int:
         doc["region"] = {}
     config.apply_sets(doc, list(args.set))
     out = gain_check.check(doc)
-    width = max(len(c["id"]) for c in out["conditions"]) if out["conditions"] else 10
     findings = [c for c in out["conditions"] if c["kind"] == "finding" and not c["holds"]]
     headline = ("every condition the proofs need holds" if out["holds"] else "a condition FAILS") + (
         f" ({len(findings)} finding{'s' * (len(findings) > 1)} about the thesis's printed form)" if findings else "")
     lines = [f"{out['controller']}: " + (headline if out["conditions"] else "no condition to check")]
-    for c in out["conditions"]:
-        margin = "-" if c["margin"] is None else f"{c['margin']:.4g}"
-        verdict = "pass" if c["holds"] else ("finding" if c["kind"] == "finding" else "FAIL")
-        lines.append(f"  {verdict:<7}  {c['id']:<{width}}  {c['equations']:<22} margin {margin:>10}  {c['detail']}")
+    rows = [["pass" if c["holds"] else ("finding" if c["kind"] == "finding" else "FAIL"), c["id"], c["equations"],
+             "margin " + ("-" if c["margin"] is None else f"{c['margin']:.4g}"), c["detail"]]
+            for c in out["conditions"]]
+    lines += aligned(rows, indent=2)
     for key in ("sigma_interval", "sigma_best", "rho", "note"):
         if out.get(key) is not None:
             lines.append(f"  {key} = {out[key]}")
@@ -236,10 +254,13 @@ def cmd_simulate(args) -> int:
     cfg = sc.resolve(args.set)
     if args.out and not str(args.out).endswith((".npz", ".csv")):
         raise InputError("--out", f"file suffix must be .npz or .csv, got {args.out!r}")
+    if args.every < 1:
+        raise InputError("--every", f"expected an integer >= 1 (keep every N-th sample), got {args.every}")
     if args.out:
         _output_file(args.out)
-        if os.path.exists(args.out) and not args.force:
-            raise InputError("--out", f"{args.out} exists; add --force to replace it")
+        for path in (args.out, args.out + ".columns.json"):
+            if os.path.exists(path) and not args.force:
+                raise InputError("--out", f"{path} exists; add --force to replace it")
     if args.plot:
         _output_folder(args.plot, "--plot")
         taken = [f"{n}.png" for n in sc.figures() if os.path.exists(os.path.join(args.plot, f"{n}.png"))]
@@ -247,21 +268,49 @@ def cmd_simulate(args) -> int:
             raise InputError("--plot", f"{args.plot} already has {', '.join(taken)}; add --force to replace them")
     result = sc.run(cfg)
     summary = sc.summary(result)
+    if args.out or args.columns:
+        from ricl.verify.columns import columns
+
+        trace = sc.trace(result)
+        described = columns(trace.columns(), sc.module)
     if args.out:
-        summary["trace"] = str(sc.trace(result).save(args.out))
+        summary["trace"] = str(trace.save(args.out, every=args.every))
+        summary["columns_file"] = _write_json(args.out + ".columns.json", described)
     if args.plot:
         from ricl.verify.figures.plotting import save
 
         os.makedirs(args.plot, exist_ok=True)
         drawn = []
-        for name, fn in sc.figures().items():
-            fig = fn(result)
+        for name in sc.figures():
+            fig = sc.draw(result, name)
             if fig is not None:      # a figure of a part this run does not have is skipped
                 save(fig, os.path.join(args.plot, f"{name}.png"))
                 drawn.append(f"{name}.png")
         summary["figures"] = drawn
+    if args.columns:
+        width = max(len(c["name"]) for c in described)
+        _print(args, {"columns": described}, "\n".join(
+            f"{c['name']:<{width}}  [{c['unit']}]  {c['description']}" for c in described))
+        return 0
     _print(args, summary, _flat_text(summary))
     return 0
+
+
+def _write_json(path: str, data) -> str:
+    """``data`` as JSON at ``path``, written whole to a temporary file and renamed (never half a file)."""
+    import tempfile
+
+    from ricl.verify.jsonout import dumps
+
+    fd, tmp = tempfile.mkstemp(prefix=f".{os.path.basename(path)}.", dir=os.path.dirname(os.path.abspath(path)))
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(dumps(data))
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path
 
 
 def cmd_verify(args) -> int:
@@ -272,10 +321,7 @@ def cmd_verify(args) -> int:
     result = sc.run(sc.resolve(args.set))
     verdicts = sc.claims(result)
     out = {"scenario": sc.name, "claims": [v.as_dict() for v in verdicts]}
-    cols = ("verdict", "kind", "id", "equations")
-    widths = [max((len(getattr(v, k)) for v in verdicts), default=0) for k in cols]
-    text = "\n".join("  ".join(f"{getattr(v, k):<{w}}" for k, w in zip(cols, widths, strict=True)) + f"  {v.detail}"
-                      for v in verdicts)
+    text = "\n".join(aligned([[v.verdict, v.kind, v.id, v.equations, v.detail] for v in verdicts]))
     _print(args, out, text)
     return 1 if any(failing(v.as_dict()) for v in verdicts) else 0
 
@@ -346,7 +392,12 @@ def parser() -> argparse.ArgumentParser:
     scn.add_argument("--describe", action="store_true", help="with NAME and --json: every parameter as "
                      "{default, unit, description}, by its dotted key")
     sim = add("simulate", cmd_simulate, "run a scenario and print summary metrics", name_arg="required")
-    sim.add_argument("--out", metavar="FILE", help="write the trace (.npz or .csv; written whole, then renamed)")
+    sim.add_argument("--out", metavar="FILE", help="write the trace (.npz or .csv; written whole, then renamed), "
+                     "and FILE.columns.json: each column's description and unit")
+    sim.add_argument("--every", type=int, default=1, metavar="N", help="with --out: keep every N-th sample "
+                     "(and the last; default 1: all)")
+    sim.add_argument("--columns", action="store_true", help="print each column of the trace with its unit and "
+                     "description (instead of the summary)")
     sim.add_argument("--plot", metavar="DIR", help="write the scenario's figures there (NAME.png each)")
     sim.add_argument("--force", action="store_true", help="replace an existing --out file or --plot figures")
     add("verify", cmd_verify, "run a scenario and evaluate its claims", name_arg="required")
