@@ -9,7 +9,11 @@ from __future__ import annotations
 import copy
 import json
 import math
-import tomllib
+
+try:
+    import tomllib
+except ModuleNotFoundError:   # Python 3.10 (e.g. ROS 2 Humble): the same parser, as the tomli package
+    import tomli as tomllib
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
