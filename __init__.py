@@ -40,7 +40,7 @@ _ENTRY_POINTS = {
     "check": ("ricl.verify.gain_check", "check"),
     "scenario": ("ricl.verify.scenarios", "get"),
     "scenarios": ("ricl.verify.scenarios", "names"),
-    "plot": ("ricl.verify.figures.plotting", "plot"),
+    "plot": ("ricl.verify.scenarios", "plot"),
     "InputError": ("ricl.ocp.errors", "InputError"),
     "NumericalError": ("ricl.ocp.errors", "NumericalError"),
 }
@@ -54,10 +54,10 @@ if TYPE_CHECKING:   # for IDEs and type checkers; at run time the names resolve 
     from ricl.ocp.errors import InputError, NumericalError
     from ricl.ocp.riccati import solve_care as lqr
     from ricl.verify.adp_world import adapt
-    from ricl.verify.figures.plotting import plot
     from ricl.verify.gain_check import check
     from ricl.verify.scenarios import get as scenario
     from ricl.verify.scenarios import names as scenarios
+    from ricl.verify.scenarios import plot
 
 
 def __getattr__(name: str):

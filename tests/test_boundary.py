@@ -189,7 +189,8 @@ def test_simulate_out_replaces_a_file_only_when_told(tmp_path, capsys):
     assert f.read_bytes() == b"precious"
     assert main(["simulate", "ch4-tracking", "--set", "horizon=0.05", "--out", str(f), "--force"]) == 0
     assert np.load(f)["t"].size == 51
-    assert [p.name for p in tmp_path.iterdir()] == ["trace.npz"]          # no temporary file left
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["trace.npz", "trace.npz.columns.json"]   # no temporary
+    # file left: the trace and the description of its columns
 
 
 def test_json_tells_non_finite_numbers_from_not_applicable():

@@ -74,7 +74,9 @@ def test_csv_holds_per_step_signals_on_their_interval_start_rows(tmp_path):
     data = np.genfromtxt(tr.save(tmp_path / "trace.csv"), delimiter=",", names=True)
     assert data.shape == (11,)
     np.testing.assert_array_equal(data["status"][:10], np.arange(10.0))
-    assert np.isnan(data["status"][10]) and np.isnan(data["command1"][10]) and data["vel"][10] == tr.state("vel")[10]
+    assert np.isnan(data["status"][10]) and np.isnan(data["command1"][10])
+    # the CSV carries 9 significant digits: a relative rounding of at most 5e-9 (the .npz keeps every bit)
+    assert data["vel"][10] == pytest.approx(tr.state("vel")[10], rel=5e-9, abs=0)
 
 
 def test_decimated_run_equals_every_kth_sample():

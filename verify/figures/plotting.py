@@ -91,20 +91,6 @@ def region_slice(ax, h, z, base, i: int, j: int, xs, ys, label: str):
     return H
 
 
-def plot(result, name: str, scenario: str | None = None):
-    """Figure ``name`` of a scenario's run ``result`` (``ricl.scenario(NAME).run(...)``) as a matplotlib Figure,
-    drawn on the caller's backend (a notebook shows it inline).  ``scenario`` names the scenario when the result
-    does not carry it."""
-    from ricl.ocp.errors import InputError
-    from ricl.verify import scenarios
-
-    name_of = scenario or getattr(result, "scenario_name", None)
-    if name_of is None:
-        raise InputError("scenario", "name the scenario the result comes from, e.g. ricl.plot(result, 'paths', "
-                                     "scenario='ch5-kobuki')")
-    return scenarios.get(name_of).figure(result, name)
-
-
 #: resolution of saved figures: twice the pixels of matplotlib's default screen figure
 DPI = 200
 

@@ -139,6 +139,17 @@ THESIS_FIGURES = {
     "mj-ch5-kobuki": {"paths": "Fig. 5.6, on MuJoCo", "velocities": "Fig. 5.7, on MuJoCo"},
 }
 
+def plot(result, name: str, scenario: str | None = None):
+    """Figure ``name`` of a scenario's run ``result`` (``ricl.scenario(NAME).run(...)``) as a matplotlib Figure,
+    titled, drawn on the caller's backend (a notebook shows it inline).  ``scenario`` names the scenario when the
+    result does not carry it."""
+    name_of = scenario or getattr(result, "scenario_name", None)
+    if name_of is None:
+        raise InputError("scenario", "name the scenario the result comes from, e.g. ricl.plot(result, 'paths', "
+                                     "scenario='ch5-kobuki')")
+    return get(name_of).figure(result, name)
+
+
 # cbf-crowd: ricl.verify.cbf.crowd(10, seed=4), written out so that every human is a --set path
 _CROWD = [{"center": list(c), "velocity": list(v), "Q": 1.0, "radius": 0.45, "enter_radius": None} for c, v in (
     ((1.177, 1.406), (0.014, 0.048)),
