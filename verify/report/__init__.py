@@ -192,7 +192,8 @@ def _scenario(name: str, out: Path, sweep_samples: int) -> dict:
     md = [f"# {name}", "", sc.description, "", "## Claims", "", *_md_table(verdicts, name), "",
           "## Gain check (`ricl check` of this scenario's gains)", "",
           *(_gain_table(checks) if checks else ["(no closed-form gain conditions for this scenario)"]), "",
-          *(["## The thesis's printed numbers beside ricl's", "", *_printed_table(numbers, name), ""] if numbers else []),
+          *(["## The thesis's printed numbers beside ricl's", "", *_printed_table(numbers, name), ""]
+            if numbers else []),
           "## Summary", "", "```json", dumps(summary), "```", "", "## Figures", ""]
     md += [line for f, c in zip(figs, captions, strict=True) for line in (f"![{f}]({f})", "", _caption_md(c), "")]
     if robust is not None:
