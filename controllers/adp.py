@@ -355,16 +355,45 @@ def learn(data: AdpData, Q, R, K0, settings: AdpSettings | None = None) -> AdpRe
     last = its[-1]
     result = AdpResult(last.K_next, last.P, reason != "max_iter", its, rank)
     result.diagnostics["stop_reason"] = reason
-    _diagnose(result, data, Q, R, K0, settings)
+    _diagnose(result, data, Q, R, settings)
     return result
 
 
-def _diagnose(result: AdpResult, data: AdpData, Q, R, K0, settings: AdpSettings) -> None:
+def jackknife(data: AdpData, Q, R, K) -> tuple[np.ndarray, int, int]:
+    """Leave-one-interval-out gains of the last policy step (2.12) at K, in closed form.
+
+    For each interval i the least-squares solution of (2.12) without row i is the full one
+    corrected by the deleted row's residual r_i and leverage h_i (Theta = Q_T R_T, QR):
+    x_(i) = x + R_T^-1 Q_T,i^T r_i / (1 - h_i), with h_i = ||Q_T,i||^2.  Policy iteration is
+    Newton's method on (2.22), so re-iterating on the reduced data from K moves K_(i) only to second
+    order in its distance from K: the one step stands for the re-fit.  Returns the (l - failed, q p)
+    array of K_(i) (column-major, as ``K.ravel("F")``), the number ``failed`` of intervals whose
+    removal gives a P_(i) that policy iteration would refuse (lambda_min(P_(i)) below -3 standard
+    errors of the full fit's, or <= 0 without redundancy, as in :func:`_iterate`) and the number
+    ``skipped`` of intervals that alone determine a direction of (2.12) (h_i = 1 to 1e-9: without
+    them the step is undetermined, and no re-fit exists to compare).
+    """
+    ev = _Evaluator(data, Q, R)
+    Theta, Xi = ev.theta_xi(K)
+    QT, RT = np.linalg.qr(Theta)
+    x = np.linalg.solve(RT, QT.T @ Xi)
+    r = Theta @ x - Xi
+    h = np.sum(QT * QT, axis=1)
+    ok = h < 1.0 - 1e-9
+    X = x[:, None] + np.linalg.solve(RT, (QT[ok] * (r[ok] / (1.0 - h[ok]))[:, None]).T)   # (c, l - skipped)
+    c = ev.p * (ev.p + 1) // 2
+    _, std = _min_eig_std(Theta, r, _unpack_P(x[:c], ev.p), ev.p)
+    lam = np.array([np.linalg.eigvalsh(_unpack_P(X[:c, j], ev.p))[0] for j in range(X.shape[1])])
+    pd = lam > -3.0 * std if std > 0 else lam > 0
+    return X[c:, pd].T, int(np.sum(~pd)), int(np.sum(~ok))
+
+
+def _diagnose(result: AdpResult, data: AdpData, Q, R, settings: AdpSettings) -> None:
     """Numbers a user can trust the result by, and warnings when they say not to.
 
     residual : relative least-squares residual of the last (2.12) (noise-free data are
     consistent to ~1e-9);  cond : condition number of Theta;  jackknife : relative std of K
-    over leave-one-interval-out re-fits (needs l > unknowns).
+    over leave-one-interval-out re-fits (needs l > unknowns, see :func:`jackknife`).
     """
     p, q = Q.shape[0], R.shape[0]
     last = result.iterations[-1]
@@ -372,24 +401,15 @@ def _diagnose(result: AdpResult, data: AdpData, Q, R, K0, settings: AdpSettings)
     d["residual"], d["cond"] = last.residual, last.cond
     need, l = unknowns(p, q), data.l
     if l > need:
-        Ks, failed = [], 0
-        for i in range(l):
-            rows = np.delete(np.arange(l), i)
-            try:
-                its, _ = _iterate(_Evaluator(data, Q, R, rows), K0, settings.tol, settings.max_iter,
-                                  settings.P0_scale * np.eye(p))
-                Ks.append(its[-1].K_next.ravel())
-            except InputError:
-                failed += 1
+        Ks, failed, d["jackknife_skipped"] = jackknife(data, Q, R, last.K)
         d["jackknife_failed"] = failed
         if len(Ks) > 1:
-            Ks = np.array(Ks)
             spread = np.sqrt((len(Ks) - 1) / len(Ks) * np.sum((Ks - Ks.mean(0)) ** 2, axis=0))
             d["jackknife"] = float(np.linalg.norm(spread) / max(np.linalg.norm(result.K), 1e-300))
         else:
             d["jackknife"] = None
     else:
-        d["jackknife"], d["jackknife_failed"] = None, 0
+        d["jackknife"], d["jackknife_failed"], d["jackknife_skipped"] = None, 0, 0
     w = result.warnings
     if not result.converged:
         its = result.iterations

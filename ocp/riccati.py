@@ -2,9 +2,12 @@ r"""Continuous-time algebraic Riccati equation: the LQR ground truth of (2.21)-(
 
 .. math:: P A + A^T P - P B R^{-1} B^T P + Q = 0,\qquad K = R^{-1} B^T P
 
-scipy's ``solve_continuous_are`` gives P; a Kleinman (model-based policy) iteration from an
-independent stabilising gain cross-checks it, and python-control's ``care`` can be asked for as
-a third opinion.  The residual is reported relative to ``max(||Q||, ||A^T P||)``.
+SLICOT's Schur method (``slycot.sb02md``) gives P when slycot is installed, scipy's
+``solve_continuous_are`` otherwise.  Three certificates follow, each computed without the CARE
+solver: the residual of (2.22) relative to ``max(||Q||, ||A^T P||)``; A - B K Hurwitz (which makes P
+the stabilising solution, the unique one); and one Kleinman (Newton) step from K, the Lyapunov
+solution of the closed loop (2.12 with the model), whose distance from P estimates P's forward
+error.  python-control's ``care`` can be asked for as a further opinion.
 """
 
 from __future__ import annotations
@@ -27,7 +30,8 @@ class CareSolution:
     P : (p, p) stabilising solution.  K : (q, p) gain, u = -K xi.
     residual : relative Frobenius residual of (2.22).
     eigenvalues : eigenvalues of A - B K.
-    crosscheck : {method: relative difference of P from scipy's}.
+    crosscheck : {method: relative difference of P from the solver's}.
+    solver : "slycot" or "scipy", the one that gave P.
     """
 
     P: np.ndarray
@@ -35,6 +39,7 @@ class CareSolution:
     residual: float
     eigenvalues: np.ndarray
     crosscheck: dict = field(default_factory=dict)
+    solver: str = "scipy"
 
     def __iter__(self):
         """``K, S, E = solve_care(...)`` as ``control.lqr`` returns them: gain, Riccati solution, closed-loop
@@ -53,22 +58,25 @@ def check_problem(A, B, Q, R) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.nd
     return A, B, Q, R
 
 
-def uncontrollable_unstable_modes(A, B, tol: float = 1e-8) -> list[complex]:
-    """PBH test: eigenvalues with Re >= 0 where rank [A - lam I, B] < p (not stabilisable)."""
+def uncontrollable_unstable_modes(A, B, tol: float = 1e-8, modes=None) -> list[complex]:
+    """PBH test: eigenvalues with Re >= 0 where rank [A - lam I, B] < p (not stabilisable).
+
+    ``modes``: the eigenvalues of A when the caller has them already.  A real A has the rank of
+    [A - lam I, B] at conj(lam) too, so each complex pair is tested once and reported in full."""
     p = A.shape[0]
     out = []
-    for mu in np.linalg.eigvals(A):
-        if mu.real < -tol:
+    for mu in np.linalg.eigvals(A) if modes is None else modes:
+        if mu.real < -tol or mu.imag < 0:
             continue
         s = np.linalg.svd(np.hstack([A - mu * np.eye(p), B]), compute_uv=False)
         if s[p - 1] <= tol * max(1.0, s[0]):
-            out.append(complex(mu))
+            out += [complex(mu)] + ([complex(np.conj(mu))] if mu.imag > 0 else [])
     return out
 
 
-def unobservable_unstable_modes(A, Q, tol: float = 1e-8) -> list[complex]:
+def unobservable_unstable_modes(A, Q, tol: float = 1e-8, modes=None) -> list[complex]:
     """PBH test on (Q, A): eigenvalues with Re >= 0 not seen by the cost (not detectable)."""
-    return uncontrollable_unstable_modes(A.T, Q, tol)
+    return uncontrollable_unstable_modes(A.T, Q, tol, modes)
 
 
 def kleinman(A, B, Q, R, K0, *, tol: float = 1e-12, max_iter: int = 50):
@@ -122,51 +130,61 @@ def solve_care(*args, crosscheck: tuple[str, ...] = ("kleinman",)) -> CareSoluti
     eigenvalues) and carries the residual and the cross-checks.
 
     Raises :class:`InputError` for bad shapes/weights, a non-stabilisable (A, B) or a
-    non-detectable (Q, A); :class:`NumericalError` if the solvers disagree or the residual
-    exceeds 1e-8.  ``crosscheck`` may contain ``"kleinman"`` and ``"control"``.
+    non-detectable (Q, A); :class:`NumericalError` if A - B K is not Hurwitz, if a cross-check
+    differs or the residual exceeds 1e-8.  ``crosscheck`` may contain ``"kleinman"`` (one Newton
+    step from K) and ``"control"``.
     """
-    from scipy.linalg import solve_continuous_are
-
     A, B, Q, R = _arguments(args)
     A, B, Q, R = check_problem(A, B, Q, R)
-    bad = uncontrollable_unstable_modes(A, B)
+    modes = np.linalg.eigvals(A)
+    bad = uncontrollable_unstable_modes(A, B, modes=modes)
     if bad:
         raise InputError(
             "A, B", f"not stabilisable: mode(s) {np.round(bad, 6).tolist()} with Re >= 0 are not "
             "affected by the input (in ricl's interaction problems: a reference generator U that is "
             "not Hurwitz)",
         )
-    bad = unobservable_unstable_modes(A, Q)
+    bad = unobservable_unstable_modes(A, Q, modes=modes)
     if bad:
         raise InputError(
             "Q", f"(Q, A) not detectable: mode(s) {np.round(bad, 6).tolist()} with Re >= 0 have no cost; "
             "add weight on them",
         )
-    try:
-        P = solve_continuous_are(A, B, Q, R)
-    except (np.linalg.LinAlgError, ValueError) as exc:
-        raise NumericalError(f"CARE solver failed: {exc}") from None
+    solvers = ("slycot", "scipy") if _slycot() is not None else ("scipy",)
+    for solver in solvers:   # SLICOT is faster but does not balance: a badly scaled problem falls to scipy
+        sol = _certified(A, B, Q, R, _care(solver, A, B, Q, R), solver, crosscheck)
+        worst = max([sol.residual, *sol.crosscheck.values()])
+        if worst <= 1e-8:
+            return sol
+    if not np.all(sol.eigenvalues.real < 0):
+        raise NumericalError(f"CARE solver ({solver}) returned a P whose loop A - B K is not Hurwitz (max Re "
+                             f"{sol.eigenvalues.real.max():.3g}): not the stabilising solution")
+    lam = np.abs(np.linalg.eigvals(A))
+    span = float(lam.max() / max(lam[lam > 0].min(), 1e-300)) if np.any(lam > 0) else float("nan")
+    raise NumericalError(f"CARE solution not trustworthy: residual/cross-check difference {worst:.3g} (tolerance "
+                         f"1e-8); the problem is badly scaled: |eig(A)| spans a factor {span:.3g} and cond(P) = "
+                         f"{np.linalg.cond(sol.P):.3g}; rescale its states or inputs (e.g. other units)")
+
+
+def _certified(A, B, Q, R, P, solver: str, crosscheck: tuple[str, ...]) -> CareSolution:
+    """P with its certificates: residual, closed-loop eigenvalues (inf residual unless Hurwitz), cross-checks."""
     P = 0.5 * (P + P.T)
     K = np.linalg.solve(R, B.T @ P)
-    eig = np.linalg.eigvals(A - B @ K)
-    sol = CareSolution(P, K, riccati_residual(A, B, Q, R, P), eig)
+    Ak = A - B @ K
+    eig = np.linalg.eigvals(Ak)
+    sol = CareSolution(P, K, riccati_residual(A, B, Q, R, P), eig, solver=solver)
+    if not np.all(eig.real < 0):
+        sol.residual = float("inf")   # a solution of (2.22), but not the stabilising one
+        return sol
     scale = max(np.linalg.norm(P), 1e-300)
     if "kleinman" in crosscheck:
-        K0 = _independent_stabilising_gain(A, B, Q, R)
-        Ps, _ = kleinman(A, B, Q, R, K0)
-        sol.crosscheck["kleinman"] = float(np.linalg.norm(Ps[-1] - P) / scale)
+        P1 = _lyapunov(Ak, -(Q + K.T @ R @ K))
+        sol.crosscheck["kleinman"] = float(np.linalg.norm(0.5 * (P1 + P1.T) - P) / scale)
     if "control" in crosscheck:
         import control
 
         Pc, _, _ = control.care(A, B, Q, R)
         sol.crosscheck["control"] = float(np.linalg.norm(np.asarray(Pc) - P) / scale)
-    worst = max([sol.residual, *sol.crosscheck.values()])
-    if worst > 1e-8:
-        lam = np.abs(np.linalg.eigvals(A))
-        span = float(lam.max() / max(lam[lam > 0].min(), 1e-300)) if np.any(lam > 0) else float("nan")
-        raise NumericalError(f"CARE solution not trustworthy: residual/cross-check difference {worst:.3g} (tolerance "
-                             f"1e-8); the problem is badly scaled: |eig(A)| spans a factor {span:.3g} and cond(P) = "
-                             f"{np.linalg.cond(P):.3g}; rescale its states or inputs (e.g. other units)")
     return sol
 
 
@@ -185,17 +203,34 @@ def _arguments(args: tuple) -> tuple:
     return args
 
 
-def _independent_stabilising_gain(A, B, Q, R) -> np.ndarray:
-    """A stabilising gain that does not come from the Riccati solution being checked.
+def _slycot():
+    """The slycot module, or None when it is not installed."""
+    try:
+        import slycot
+    except ImportError:
+        return None
+    return slycot
 
-    The LQR gain of a different problem, (A, B, 10 (1 + ||Q||) I, R), whose stabilising solution
-    exists whenever (A, B) is stabilisable.  Even when A is Hurwitz and zero would do, this gain
-    damps the loop, which keeps Kleinman's Lyapunov equations well conditioned: for a stiff,
-    lightly damped environment (M = 0.01, C = 0.01, G = 1e6) K0 = 0 leaves modes at -0.5 +- 1e4 j,
-    and the iterate K_1 already fails to stabilise; from this gain the iteration agrees with the
-    CARE to 1.6e-12.
-    """
-    from scipy.linalg import solve_continuous_are
 
-    W = solve_continuous_are(A, B, 10.0 * (1.0 + np.linalg.norm(Q)) * np.eye(A.shape[0]), R)
-    return np.linalg.solve(R, B.T @ W)
+def _care(solver: str, A, B, Q, R) -> np.ndarray:
+    """P of (2.22) from SLICOT's SB02MD (``solver="slycot"``) or scipy's balanced Schur method."""
+    try:
+        if solver == "slycot":
+            G = B @ np.linalg.solve(R, B.T)
+            return _slycot().sb02md(A.shape[0], A.copy(), 0.5 * (G + G.T), Q.copy(), "C")[0]
+        from scipy.linalg import solve_continuous_are
+
+        return solve_continuous_are(A, B, Q, R)
+    except Exception as exc:   # slycot raises its own SlycotArithmeticError; scipy LinAlgError/ValueError
+        raise NumericalError(f"CARE solver failed: {exc}") from None
+
+
+def _lyapunov(Ak, C) -> np.ndarray:
+    """X with Ak^T X + X Ak = C (Bartels-Stewart: SLICOT SB03MD, else scipy)."""
+    slycot = _slycot()
+    if slycot is not None:
+        _, _, X, scale, *_ = slycot.sb03md57(Ak.copy(), C=C.copy(), dico="C", job="X", trana="N")
+        return X / scale
+    from scipy.linalg import solve_continuous_lyapunov
+
+    return solve_continuous_lyapunov(Ak.T, C)

@@ -185,3 +185,27 @@ def test_ill_conditioned_data_are_recorded_again_at_a_finer_step(problem_factory
     K_star = solve_care(pr.A, pr.B, pr.Q, pr.R).K
     assert res.diagnostics.get("dt_refined") is True
     assert np.linalg.norm(res.K - K_star) / np.linalg.norm(K_star) <= 1e-6
+
+
+@pytest.mark.parametrize("kind", ["mass-damping-stiffness", "damping-stiffness"])
+def test_closed_form_jackknife_matches_the_re_fits(problem_factory, kind):
+    """The one-step leave-one-interval-out gains against full policy iterations on each reduced data set
+    (the brute-force jackknife): the reported spread agrees to 1 %, each gain to 2 % of the largest
+    deviation (the one step misses the re-fit's second-order term, largest for the high-leverage
+    intervals of the mass-damping-stiffness loop: 1.2 % at seed 3)."""
+    pr = problem_factory(kind=kind)
+    data, res, K0 = run(pr, noise_std=1e-3, explore_time=10.0, interval=0.5, seed=3)
+    st = adp.AdpSettings()
+    Ks, failed, skipped = adp.jackknife(data, pr.Q, pr.R, res.iterations[-1].K)
+    brute = []
+    for i in range(data.l):
+        ev = adp._Evaluator(data, pr.Q, pr.R, np.delete(np.arange(data.l), i))
+        its, _ = adp._iterate(ev, K0, st.tol, st.max_iter, st.P0_scale * np.eye(pr.Q.shape[0]))
+        brute.append(its[-1].K_next.ravel(order="F"))
+    brute = np.array(brute)
+    assert failed == skipped == 0 and Ks.shape == brute.shape
+    largest = np.linalg.norm(brute - brute.mean(0), axis=1).max()
+    assert largest > 0 and np.abs(Ks - brute).max() <= 0.02 * largest
+    assert res.diagnostics["jackknife"] == pytest.approx(
+        np.linalg.norm(np.sqrt((data.l - 1) / data.l * np.sum((brute - brute.mean(0)) ** 2, axis=0)))
+        / np.linalg.norm(res.K), rel=0.01)

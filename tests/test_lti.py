@@ -40,7 +40,9 @@ def _rel(a, b) -> float:
                                         (control.tf([1.0], [1.0, 3.0, 2.0]), np.eye(2), 1.0)])
 def test_lqr_of_a_control_system_matches_control_lqr(sys_, Q, R):
     """A TransferFunction is converted by control.ss (control.lqr itself takes state space only)."""
-    K_ref, S_ref, E_ref = control.lqr(control.ss(sys_), Q, R)
+    ss = control.ss(sys_)
+    K_ref, S_ref, _ = control.lqr(ss, Q, R)
+    E_ref = np.linalg.eigvals(ss.A - ss.B @ K_ref)   # control's own E is single precision when slycot gives it
     sol = ricl.lqr(sys_, Q, R)
     K, S, E = sol                                           # unpacks as control.lqr's result
     assert _rel(K, K_ref) < 1e-9 and _rel(S, S_ref) < 1e-9

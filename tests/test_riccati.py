@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from ricl.ocp.errors import InputError
+from ricl.ocp.errors import InputError, NumericalError
 from ricl.ocp.riccati import kleinman, solve_care
 
 
@@ -78,3 +78,47 @@ def test_a_kleinman_iterate_that_loses_stability_is_a_numerical_failure(monkeypa
     monkeypatch.setattr(scipy.linalg, "solve_continuous_lyapunov", lambda a, q: -1e3 * np.eye(2))
     with pytest.raises(NumericalError, match="K_1"):
         kleinman(A, B, np.eye(2), np.eye(1), [[1.0, 1.0]], max_iter=3)
+
+
+@pytest.mark.parametrize("solver", ["slycot", "scipy"])
+def test_each_solver_gives_the_certified_solution(monkeypatch, solver):
+    """Without slycot the scipy path alone runs; with it, SB02MD does; both agree with the closed form."""
+    from ricl.ocp import riccati
+
+    if solver == "slycot":
+        pytest.importorskip("slycot")
+    else:
+        monkeypatch.setattr(riccati, "_slycot", lambda: None)
+    A = np.array([[0.0, 1.0], [0.0, 0.0]])
+    B = np.array([[0.0], [1.0]])
+    sol = solve_care(A, B, np.eye(2), np.eye(1))
+    P = np.array([[np.sqrt(3.0), 1.0], [1.0, np.sqrt(3.0)]])       # closed form of the double integrator
+    assert sol.solver == solver
+    assert np.linalg.norm(sol.P - P) < 1e-12 and sol.crosscheck["kleinman"] < 1e-13
+
+
+@pytest.mark.parametrize("error", [1e-4, 1e-6, 1e-8])
+def test_the_newton_step_measures_the_forward_error(monkeypatch, error):
+    """A solver's P off by a relative ``error``: the Kleinman step from its K lands within error^2 of the
+    exact P (Newton), so the cross-check reads the error itself; above 1e-8 the solution is refused."""
+    from ricl.ocp import riccati
+
+    monkeypatch.setattr(riccati, "_slycot", lambda: None)
+    A, B, Q, R = np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]), np.eye(2), np.eye(1)
+    P = riccati._care("scipy", A, B, Q, R) * (1 + error)
+    sol = riccati._certified(A, B, Q, R, P, "scipy", ("kleinman",))
+    assert sol.crosscheck["kleinman"] == pytest.approx(error, rel=0.01)
+    monkeypatch.setattr(riccati, "_care", lambda *a: P)
+    if error > 1e-8:
+        with pytest.raises(NumericalError, match="cross-check"):
+            solve_care(A, B, Q, R)
+
+
+def test_a_non_stabilising_solution_is_refused(monkeypatch):
+    """Scalar A = 1, B = Q = R = 1: P = 1 - sqrt(2) solves (2.22) but leaves A - B K = sqrt(2) > 0."""
+    from ricl.ocp import riccati
+
+    monkeypatch.setattr(riccati, "_slycot", lambda: None)
+    monkeypatch.setattr(riccati, "_care", lambda *a: np.array([[1.0 - np.sqrt(2.0)]]))
+    with pytest.raises(NumericalError, match="not Hurwitz"):
+        solve_care(np.eye(1), np.eye(1), np.eye(1), np.eye(1))

@@ -43,14 +43,15 @@ def cmd_lqr(args) -> int:
     sol = solve_care(pr.A, pr.B, pr.Q, pr.R, crosscheck=("kleinman",) + (("control",) if args.control else ()))
     if "system" in cfg:   # a user's LTI plant: no impedance to report
         out = {"K": sol.K, "P": sol.P, "residual": sol.residual, "eigenvalues": list(sol.eigenvalues),
-               "crosscheck": sol.crosscheck, "state": pr.state_names, "A": pr.A, "B": pr.B, "Q": pr.Q, "R": pr.R}
+               "crosscheck": sol.crosscheck, "solver": sol.solver, "state": pr.state_names,
+               "A": pr.A, "B": pr.B, "Q": pr.Q, "R": pr.R}
         _print(args, out, f"state x = [{', '.join(pr.state_names)}], u = -K x\n" + _lqr_text(sol))
         return 0
     imp = pr.impedance(sol.K)
     damping = _fmt(imp.damping) if imp.damping is not None else "-"
     ff = _fmt(imp.feedforward) if imp.feedforward is not None else _fmt(imp.feedforward_z) + " (on z)"
     out = {"K": sol.K, "P": sol.P, "residual": sol.residual, "eigenvalues": list(sol.eigenvalues),
-           "impedance": imp.as_dict(), "crosscheck": sol.crosscheck, "state": pr.state_names,
+           "impedance": imp.as_dict(), "crosscheck": sol.crosscheck, "solver": sol.solver, "state": pr.state_names,
            "A": pr.A, "B": pr.B, "Q": pr.Q, "R": pr.R}
     text = (f"state xi = [{', '.join(pr.state_names)}], f = -K xi\n" + _lqr_text(sol) +
             f"\nimpedance (force on the environment): damping {damping}, stiffness {_fmt(imp.stiffness)}, "
@@ -60,7 +61,8 @@ def cmd_lqr(args) -> int:
 
 
 def _lqr_text(sol) -> str:
-    return (f"K =\n{_fmt(sol.K)}\nP =\n{_fmt(sol.P)}\nRiccati residual (relative) = {sol.residual:.3e}; cross-checks: "
+    return (f"K =\n{_fmt(sol.K)}\nP =\n{_fmt(sol.P)}\nRiccati residual (relative) = {sol.residual:.3e} ({sol.solver}); "
+            "cross-checks: "
             + ", ".join(f"{k} {v:.2e}" for k, v in sol.crosscheck.items())
             + f"\nclosed-loop eigenvalues: {_fmt(sol.eigenvalues)}")
 
