@@ -18,6 +18,7 @@ z_c' in (4.38)-(4.39), the torque depend on z' (an algebraic loop).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import casadi as ca
@@ -92,41 +93,59 @@ def saturated(g: SaturatedGains, e, eta, z_r, unit_slope: bool = True, nominal=N
     return z_c, eta_dot, z0, residual
 
 
-def rho_condition(L1, L2, L3, factor: float = 0.5, samples: int = 4001) -> dict:
-    """Decay rate rho of (4.33) over sigma > 0 with the factor 0.5 of (4.33) (``factor=1``:
-    the conditions (4.34) as printed): sigma interval where both minima are positive, the best
-    sigma and rho = min(2 lambda_min(L1 - f sigma^-1 L3'L3), 2 lambda_min(L2 - f sigma)).
-    Closed-form intervals; rho maximised on a log grid refined by bisection."""
-    L1, L2, L3 = (np.asarray(a, float) for a in (L1, L2, L3))
+SIGMA_RANGE = (1e-6, 1e6)   # the sigma searched by rho_condition
+
+
+def rho_condition(L1, L2, L3, factor: float = 0.5) -> dict:
+    """Decay rate rho of (4.33) over sigma in SIGMA_RANGE with the factor 0.5 of (4.33) (``factor=1``:
+    the conditions (4.34) as printed): the sigma interval where both terms are positive, the best
+    sigma and rho = max over sigma of min(2 g1(sigma), 2 g2(sigma)), with
+    g1 = lambda_min(L1 - f sigma^-1 L3'L3) and g2 = lambda_min(L2) - f sigma (symmetric parts).
+
+    Closed form: g1 never decreases in sigma (L3'L3 >= 0) and g2 falls linearly, so the minimum is
+    largest where they cross (found by bisection on log sigma, or at an end of the range); g2 > 0 for
+    sigma < lambda_min(L2)/f and g1 > 0 for sigma > f mu, mu the largest eigenvalue of the pencil
+    (L3'L3, L1) (never, unless L1 > 0).  Memoised per gain set: scenarios and checks ask it repeatedly.
+    """
+    key = tuple(np.ascontiguousarray(a, float).reshape(3, 3).tobytes() for a in (L1, L2, L3))
+    out = dict(_rho_condition(key, float(factor)))
+    if out["sigma_interval"] is not None:
+        out["sigma_interval"] = list(out["sigma_interval"])
+    return out
+
+
+@functools.lru_cache(maxsize=256)
+def _rho_condition(key: tuple[bytes, bytes, bytes], factor: float) -> tuple:
+    L1, L2, L3 = (np.frombuffer(b).reshape(3, 3) for b in key)
+    L1, L2 = 0.5 * (L1 + L1.T), 0.5 * (L2 + L2.T)
     S = L3.T @ L3
+    l2 = float(np.linalg.eigvalsh(L2)[0])
 
-    def terms(s):
-        return (np.linalg.eigvalsh(L1 - factor / s * S).min(), np.linalg.eigvalsh(L2 - factor * s * np.eye(3)).min())
+    def g1(s):
+        return float(np.linalg.eigvalsh(L1 - factor / s * S)[0])
 
-    grid = np.logspace(-6, 6, samples)
-    vals = np.array([min(2 * a, 2 * b) for a, b in map(terms, grid)])
-    ok = vals > 0
-    if not ok.any():
-        return {"holds": False, "sigma_interval": None, "sigma_best": None, "rho": float(vals.max())}
-    i = int(np.argmax(vals))
-    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-    for _ in range(200):  # golden-section refinement of the concave-ish maximum
-        a, b = lo + 0.382 * (hi - lo), lo + 0.618 * (hi - lo)
-        fa, fb = (min(2 * x, 2 * y) for x, y in (terms(a), terms(b)))
-        lo, hi = (a, hi) if fa < fb else (lo, b)
-    s_best = 0.5 * (lo + hi)
-    idx = np.where(ok)[0]
-
-    def edge(a, b):  # bisect the sign change of rho between grid points a (one side) and b
-        good_b = min(terms(b)) > 0
-        for _ in range(100):
-            mid = np.sqrt(a * b)
-            a, b = (mid, b) if (min(terms(mid)) > 0) != good_b else (a, mid)
-        return b
-    left = edge(grid[idx[0] - 1], grid[idx[0]]) if idx[0] > 0 else grid[0]
-    right = edge(grid[idx[-1] + 1], grid[idx[-1]]) if idx[-1] < grid.size - 1 else grid[-1]
-    return {"holds": True, "sigma_interval": [float(left), float(right)],
-            "sigma_best": float(s_best), "rho": float(min(2 * v for v in terms(s_best)))}
+    lo, hi = SIGMA_RANGE
+    if g1(lo) >= l2 - factor * lo:     # g1 >= g2 throughout: the minimum is g2, largest at the low end
+        s_best = lo
+    elif g1(hi) <= l2 - factor * hi:   # g1 <= g2 throughout: the minimum is g1, largest at the high end
+        s_best = hi
+    else:
+        a, b = np.log(lo), np.log(hi)
+        for _ in range(80):            # g1 - g2 increases strictly: one sign change
+            m = 0.5 * (a + b)
+            a, b = (m, b) if g1(np.exp(m)) < l2 - factor * np.exp(m) else (a, m)
+        s_best = float(np.exp(0.5 * (a + b)))
+    rho = 2.0 * min(g1(s_best), l2 - factor * s_best)
+    try:
+        C = np.linalg.cholesky(L1)
+        Ci = np.linalg.inv(C)
+        left = factor * float(np.linalg.eigvalsh(Ci @ S @ Ci.T)[-1])
+    except np.linalg.LinAlgError:      # L1 not positive definite: g1 <= lambda_min(L1) <= 0
+        left = np.inf
+    left, right = max(left, lo), min(l2 / factor, hi)
+    if not left < right:
+        return (("holds", False), ("sigma_interval", None), ("sigma_best", None), ("rho", rho))
+    return (("holds", True), ("sigma_interval", (left, right)), ("sigma_best", s_best), ("rho", rho))
 
 
 def sine_saturation(z0, limit):

@@ -43,6 +43,32 @@ def test_rho_of_the_thesis_gains_closed_form():
     assert not rho_condition(10 * I, 20 * I, 20 * I, factor=1.0)["holds"]
 
 
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("factor", [0.5, 1.0])
+def test_rho_condition_is_the_maximum_over_a_dense_grid(seed, factor):
+    """Random SPD L1, L2 and any L3: no sigma of a 20,001-point log grid beats the closed form's rho, the
+    best sigma attains it, and the interval's ends are where the first positive grid point begins."""
+    rng = np.random.default_rng(seed)
+    A1, A2 = rng.standard_normal((2, 3, 3))
+    L1, L2 = A1 @ A1.T + rng.uniform(0.1, 5) * np.eye(3), A2 @ A2.T * 10 + rng.uniform(0.1, 5) * np.eye(3)
+    L3 = rng.standard_normal((3, 3)) * rng.uniform(0.1, 3)
+    S = L3.T @ L3
+
+    def rho(s):
+        return 2 * min(np.linalg.eigvalsh(L1 - factor / s * S)[0], np.linalg.eigvalsh(L2)[0] - factor * s)
+
+    grid = np.logspace(-6, 6, 20001)
+    vals = np.array([rho(s) for s in grid])
+    r = rho_condition(L1, L2, L3, factor)
+    assert r["rho"] >= vals.max() - 1e-12 * max(1.0, abs(vals.max()))
+    assert r["holds"] == bool((vals > 0).any())
+    if r["holds"]:
+        assert rho(r["sigma_best"]) == pytest.approx(r["rho"], rel=1e-12)
+        lo, hi = r["sigma_interval"]
+        inside = grid[vals > 0]
+        assert lo <= inside[0] and hi >= inside[-1] and rho(lo * 0.999) <= 0 < rho(lo * 1.001)
+
+
 @pytest.mark.parametrize("nominal", ["least-squares", "kanayama"])
 def test_velocity_limits_hold(nominal):
     cfg = config.merge(ch4.SCHEMA, {"horizon": 20.0, "nominal": nominal})
