@@ -130,10 +130,11 @@ def _verified(lib: Path) -> bool:
         return False
 
 
-def compile_library(f: ca.Function, flags=("-O2",)) -> Path:
+def compile_library(f: ca.Function, flags=("-O2",), also: tuple[ca.Function, ...] = ()) -> Path:
     """Generate ``f``'s C code and compile it into a shared library, cached in :func:`cache_folder`
     by the content of the code and the flags (a second call hashes the code and the library).  A
-    cached library whose SHA-256 differs from the one recorded at build time is rebuilt."""
+    cached library whose SHA-256 differs from the one recorded at build time is rebuilt.  The
+    functions ``also`` go into the same library (one compiler run; load each by its name)."""
     cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
     if cc is None:
         raise FileNotFoundError("no C compiler")
@@ -142,7 +143,13 @@ def compile_library(f: ca.Function, flags=("-O2",)) -> Path:
         cwd = os.getcwd()
         os.chdir(work)   # CasADi writes the C file into the working directory
         try:
-            f.generate(f"{f.name()}.c")
+            if also:
+                cg = ca.CodeGenerator(f"{f.name()}.c")
+                for g in (f, *also):
+                    cg.add(g)
+                cg.generate()
+            else:
+                f.generate(f"{f.name()}.c")
         finally:
             os.chdir(cwd)
         src = Path(work) / f"{f.name()}.c"

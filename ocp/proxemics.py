@@ -44,7 +44,9 @@ class Human:
                      Qm, r, None if enter_radius is None else float(enter_radius))
 
     def position(self, t):
-        return ca.DM(self.center) + ca.DM(self.velocity) * t
+        if isinstance(self.center, np.ndarray):
+            return ca.DM(self.center) + ca.DM(self.velocity) * t
+        return self.center + self.velocity * t    # symbolic (see :func:`parametric`)
 
     def g(self, xi, t):
         """The barrier of (5.9), (xi - xi_p)' Q (xi - xi_p) - R^2: > 0 outside the zone kept out of."""
@@ -62,6 +64,17 @@ class Human:
         if self.enter_radius is None:
             return alpha / g                                                     # (4.14)
         return alpha * g + alpha * (self.enter_radius**2 - self.radius**2) ** 2 / g  # (4.15)
+
+
+def parametric(humans: list[Human]) -> tuple[list[Human], ca.SX, np.ndarray]:
+    """The ``humans`` with centre, velocity and radius read from one symbol (5 entries per human, at least
+    one): that symbol and its value.  A loop built from them compiles once for every zone of the same
+    number and shape (Q, enter_radius stay numbers), as a sweep over the zones' positions needs."""
+    par = ca.SX.sym("humans", max(5 * len(humans), 1))
+    sym = [Human(par[5 * i:5 * i + 2], par[5 * i + 2:5 * i + 4], h.Q, par[5 * i + 4], h.enter_radius)
+           for i, h in enumerate(humans)]
+    value = np.concatenate([np.r_[h.center, h.velocity, h.radius] for h in humans]) if humans else np.zeros(1)
+    return sym, par, value
 
 
 def zone_function(humans: list[Human], kind: str = "g") -> ca.Function:

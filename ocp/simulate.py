@@ -112,6 +112,35 @@ class Trace:
 INLINE_LIMIT = 5000
 
 
+class BufferedCall:
+    """``f`` evaluated straight into numpy arrays through CasADi's ``FunctionBuffer``: no DM is built
+    or converted, which for long chains costs more than the steps themselves.
+
+    A CasADi (k, n) input or output is the numpy (n, k) C-contiguous float64 array of its columns
+    as rows (the same memory, column-major); every input and output of ``f`` must be dense.
+    """
+
+    def __init__(self, f: ca.Function):
+        if not all(f.sparsity_out(i).is_dense() for i in range(f.n_out())):
+            raise ValueError(f"{f.name()}: sparse outputs cannot be written into dense arrays")
+        self.f = f
+        self.sizes_in = [f.nnz_in(i) for i in range(f.n_in())]
+        self.sizes_out = [f.nnz_out(i) for i in range(f.n_out())]
+        self._buf, self._eval = f.buffer()
+
+    def __call__(self, args: list[np.ndarray], outs: list[np.ndarray]) -> None:
+        keep = [np.ascontiguousarray(a, float) for a in args]   # alive until the evaluation returns
+        for i, (a, n) in enumerate(zip(keep, self.sizes_in, strict=True)):
+            if a.size != n:
+                raise ValueError(f"{self.f.name()}: input {i} has {a.size} numbers, needs {n}")
+            self._buf.set_arg(i, memoryview(a))
+        for i, (o, n) in enumerate(zip(outs, self.sizes_out, strict=True)):
+            if o.size != n or o.dtype != np.float64 or not o.flags.c_contiguous:
+                raise ValueError(f"{self.f.name()}: output {i} must be {n} contiguous float64 numbers")
+            self._buf.set_res(i, memoryview(o))
+        self._eval()
+
+
 def rk4(f, t, x, dt, k1=None):
     """One classical Runge-Kutta step of x' = f(t, x) over ``dt``, on symbols or numbers.
 
@@ -126,8 +155,12 @@ def rk4(f, t, x, dt, k1=None):
     return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
-def rk4_step(ode: ca.Function, dt: float, jit: bool = False) -> ca.Function:
+def rk4_step(ode: ca.Function, dt: float, jit: bool = False, signals: ca.Function | None = None) -> ca.Function:
     """The classical RK4 step ``(x, t, u, p) -> x_next`` of ``ode(t, x, u, p)``.
+
+    ``signals(t, x, u, p)``: named outputs evaluated at the step's start, returned (dense) after
+    x_next, so that they are computed in the same (compiled) code as the step and share its
+    subexpressions (the first stage is ``ode`` at the same point).
 
     A small SX ``ode`` is inlined into the step (SX runs faster in CasADi's interpreter); a large
     one (> INLINE_LIMIT instructions, e.g. the 1500-weight neural loop of chapter 5) is called four
@@ -144,15 +177,27 @@ def rk4_step(ode: ca.Function, dt: float, jit: bool = False) -> ca.Function:
     u = sym("u", ode.size1_in(2))
     p = sym("p", ode.size1_in(3))
     x_next = rk4(lambda tt, xx: ode(tt, xx, u, p), t, x, dt)
-    step = ca.Function("rk4", [x, t, u, p], [x_next], ["x", "t", "u", "p"], ["x_next"])
+    outs, names = [x_next], ["x_next"]
+    if signals is not None:
+        outs += [ca.densify(o) for o in signals.call([t, x, u, p])]
+        names += list(signals.name_out())
+    name = "rk4" if signals is None else "rk4_signals"
+    step = ca.Function(name, [x, t, u, p], outs, ["x", "t", "u", "p"], names)
     if jit:
-        from .native import compile_library
-
-        try:
-            return ca.external("rk4", str(compile_library(step, flags=("-O1",))))
-        except (OSError, RuntimeError, FileNotFoundError, subprocess.CalledProcessError):
-            pass  # no usable C compiler: the interpreter
+        return compiled(step)[0]
     return step
+
+
+def compiled(f: ca.Function, *also: ca.Function) -> list[ca.Function]:
+    """``f`` and ``also`` compiled to C in one library (gcc -O1, :mod:`ricl.ocp.native`'s cache) and loaded;
+    the functions themselves when no usable C compiler is found."""
+    from .native import compile_library
+
+    try:
+        lib = str(compile_library(f, flags=("-O1",), also=also))
+    except (OSError, RuntimeError, FileNotFoundError, subprocess.CalledProcessError):
+        return [f, *also]   # no usable C compiler: the interpreter
+    return [ca.external(g.name(), lib) for g in (f, *also)]
 
 
 class Simulator:
@@ -166,24 +211,57 @@ class Simulator:
     state_names : names of the state components (default x0, x1, ...).
     chunk : steps per ``mapaccum`` call; longer runs are chained.
     jit : compile the RK4 step to C (see :func:`rk4_step`).
+    signals : optional ``(t, x, u, p) -> named outputs``; :meth:`run` then returns them in
+        ``Trace.signals`` at every sample (as :func:`evaluate_signals` would), computed inside the
+        chained step.
     """
 
     def __init__(self, ode: ca.Function, dt: float = 1e-3, state_names: list[str] | None = None,
-                 chunk: int = 5000, jit: bool = False):
+                 chunk: int = 5000, jit: bool = False, signals: ca.Function | None = None):
         self.ode = ode
         self.dt = validate.positive("dt", dt)
         self.nx, self.nu, self.np_ = ode.size1_in(1), ode.size1_in(2), ode.size1_in(3)
         self.state_names = state_names or [f"x{i}" for i in range(self.nx)]
         self.chunk = chunk
-        self.step = rk4_step(ode, self.dt, jit)
+        self.signals = signals
+        self._signal_step = rk4_step(ode, self.dt, False, signals)
+        self._chunk_chain = None   # the chain of exactly ``chunk`` steps, compiled with its loop when jit
+        if jit:   # one library: the step and the chain of chunk steps (its loop in C, not in CasADi's VM)
+            chain = self._signal_step.mapaccum(f"{self._signal_step.name()}_chain", chunk)
+            self._signal_step, self._chunk_chain = compiled(self._signal_step, chain)
+        if signals is None:
+            self.step = self._signal_step
+        else:   # the plain step is the first output of the step with signals
+            x, t = ca.MX.sym("x", self.nx), ca.MX.sym("t")
+            u, p = ca.MX.sym("u", self.nu), ca.MX.sym("p", self.np_)
+            self.step = ca.Function("rk4", [x, t, u, p], [self._signal_step(x, t, u, p)[0]],
+                                    ["x", "t", "u", "p"], ["x_next"])
         self._maps: dict[int, ca.Function] = {}
         self._finals: dict[tuple[int, int], ca.Function] = {}
         self._monitored_maps: dict[tuple, tuple] = {}
+        self._buffers: dict[int, BufferedCall | None] = {}
 
     def _map(self, n: int) -> ca.Function:
         if n not in self._maps:
             self._maps[n] = self.step.mapaccum("rk4_chain", n)
         return self._maps[n]
+
+    def _buffered(self, n: int) -> BufferedCall | None:
+        """The chain of ``n`` steps (p shared) writing into numpy arrays (None if its output is not dense),
+        with the signals at each step's start after the states when the simulator has signals."""
+        if n not in self._buffers:
+            x, t = ca.MX.sym("x", self.nx), ca.MX.sym("t", 1, n)
+            u, p = ca.MX.sym("u", self.nu, n), ca.MX.sym("p", self.np_)
+            if n == self.chunk and self._chunk_chain is not None:
+                f = self._chunk_chain
+            else:
+                f = self._map(n) if self.signals is None else self._signal_step.mapaccum("rk4_signal_chain", n)
+            chain = ca.Function("rk4_chain_p", [x, t, u, p], f.call([x, t, u, ca.repmat(p, 1, n)]))
+            try:
+                self._buffers[n] = BufferedCall(chain)
+            except ValueError:
+                self._buffers[n] = None
+        return self._buffers[n]
 
     def _final(self, n: int, runs: int = 1) -> ca.Function:
         """``n`` chained steps returning only the last state, for ``runs`` parameter columns: no
@@ -231,18 +309,37 @@ class Simulator:
         every = validate.integer("every", every, 1)
         validate.trace_size("horizon", n_steps // every + 1, self.nx + self.nu)
         if every > 1:
-            return self._run_decimated(x0, n_steps, t0, u, p, every, monitor)
+            tr = self._run_decimated(x0, n_steps, t0, u, p, every, monitor)
+            if self.signals is not None:
+                tr.signals.update(evaluate_signals(self.signals, tr, p))
+            return tr
         u, p = self._inputs(n_steps, u, p)
         t = t0 + self.dt * np.arange(n_steps + 1)
         X = np.empty((n_steps + 1, self.nx))
         X[0] = x0
+        sig = self.signals
+        S = [] if sig is None else [np.empty((n_steps + 1, sig.numel_out(i))) for i in range(sig.n_out())]
         k = 0
         while k < n_steps:
             n = min(self.chunk, n_steps - k)
-            out = self._map(n)(X[k], t[k:k + n][None, :], u[k:k + n].T, p)
-            X[k + 1:k + n + 1] = np.asarray(out).T
+            chain = self._buffered(n)
+            if chain is not None:
+                chain([X[k], t[k:k + n], u[k:k + n], p], [X[k + 1:k + n + 1], *[s[k:k + n] for s in S]])
+            else:
+                out = self._map(n)(X[k], t[k:k + n][None, :], u[k:k + n].T, p)
+                X[k + 1:k + n + 1] = np.asarray(out).T
             k += n
-        return Trace(t, X, u, list(self.state_names))
+        tr = Trace(t, X, u, list(self.state_names))
+        if sig is not None:
+            if chain is None:   # sparse signal outputs: evaluated after the run
+                tr.signals.update(evaluate_signals(sig, tr, p))
+                return tr
+            last = sig.call([t[-1], X[-1], u[-1], p])   # the final sample holds the last input, as evaluate_signals
+            for s, v in zip(S, last, strict=True):
+                s[-1] = np.asarray(ca.densify(v)).ravel(order="F")
+            tr.signals.update({name: s[:, 0] if s.shape[1] == 1 else s
+                               for name, s in zip(sig.name_out(), S, strict=True)})
+        return tr
 
     def _run_decimated(self, x0, n_steps, t0, u, p, every, monitor=None) -> Trace:
         if n_steps % every:
@@ -317,10 +414,28 @@ def evaluate_signals(fn: ca.Function, trace: Trace, p=None) -> dict[str, np.ndar
     N = trace.t.size
     u = np.vstack([trace.u, trace.u[-1:]]) if trace.u.size else np.zeros((N, fn.size1_in(2)))
     p = np.zeros(fn.size1_in(3)) if p is None else np.asarray(p, float)
-    outs = fn.map(N)(trace.t[None, :], trace.x.T, u.T, p)
-    outs = outs if isinstance(outs, (list, tuple)) else [outs]
-    result = {}
-    for name, val in zip(fn.name_out(), outs, strict=True):
-        arr = np.asarray(val).T
-        result[name] = arr[:, 0] if arr.shape[1] == 1 else arr
-    return result
+    outs = [np.empty((N, fn.size1_out(i) * fn.size2_out(i))) for i in range(fn.n_out())]
+    k = 0
+    while k < N:
+        n = min(SIGNAL_CHUNK, N - k)
+        _signal_map(fn, n)([trace.t[k:k + n], trace.x[k:k + n], u[k:k + n], p], [o[k:k + n] for o in outs])
+        k += n
+    return {name: arr[:, 0] if arr.shape[1] == 1 else arr for name, arr in zip(fn.name_out(), outs, strict=True)}
+
+
+SIGNAL_CHUNK = 1000   # samples per call of a signal function's map
+_SIGNAL_MAPS: dict[tuple[int, int], tuple] = {}
+
+
+def _signal_map(fn: ca.Function, n: int) -> BufferedCall:
+    """``fn`` mapped over ``n`` samples (p shared), dense outputs, evaluated into numpy arrays; kept per
+    function (the function itself is held so that its id is not reused) for the last 64 functions."""
+    key = (id(fn), n)
+    if key not in _SIGNAL_MAPS:
+        sym = ca.SX.sym if fn.is_a("SXFunction") else ca.MX.sym   # SX stays SX: no MX call per sample
+        ins = [sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
+        dense = ca.Function(f"{fn.name()}_dense", ins, [ca.densify(o) for o in fn.call(ins)])
+        if len(_SIGNAL_MAPS) >= 128:
+            _SIGNAL_MAPS.pop(next(iter(_SIGNAL_MAPS)))
+        _SIGNAL_MAPS[key] = (BufferedCall(dense.map(f"{fn.name()}_map", "serial", n, [3], [])), fn)
+    return _SIGNAL_MAPS[key][0]

@@ -121,12 +121,14 @@ def _reversed_weight_law(mp):   # (5.52) with its sign flipped at a hundredth of
 
 
 def _psi1_too_small(mp):   # Property 4's psi_1 a tenth of sup |M|: a "bound" that does not bound
+    mp.setattr(ch4, "_COMPILED", {})
     evaluate = unicycle_properties.evaluate
     mp.setattr(unicycle_properties, "evaluate", lambda *a, **k: {**evaluate(*a, **k),
                                                                  "psi1": evaluate(*a, **k)["psi1"] / 10})
 
 
 def _wrong_error_dynamics(mp):   # F_e of (4.22) with the wrong sign in the model's identity
+    mp.setattr(ch4, "_COMPILED", {})
     terms = unicycle.kanayama_terms
     mp.setattr(unicycle, "kanayama_terms", lambda e, z_r: (-terms(e, z_r)[0], terms(e, z_r)[1]))
 

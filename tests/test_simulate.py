@@ -121,3 +121,23 @@ def test_cli_does_not_evaluate_claims_on_a_diverged_run(capsys):
     assert main(["verify", "ch4-tracking", "--set", "gains.K=1e7", "--set", "horizon=0.1", "--json"]) == 1
     err = capsys.readouterr()
     assert err.out == "" and "ricl: numerical failure: the closed loop diverged" in err.err
+
+
+@pytest.mark.parametrize("jit", [False, True])
+def test_signals_in_the_chain_equal_signals_evaluated_after(jit):
+    """Signals computed inside the chained (compiled) step, matrix-valued and sparse ones included, against
+    :func:`evaluate_signals` on the same trace; chunks of 37 and 50 steps leave a partial last chunk."""
+    t, x, u, p = ca.SX.sym("t"), ca.SX.sym("x", 2), ca.SX.sym("u", 1), ca.SX.sym("p", 1)
+    sig = ca.Function("sig", [t, x, u, p], [ca.sin(t) * x, ca.mtimes(x, x.T), ca.vertcat(x[0] * p, 0), u * t],
+                      ["t", "x", "u", "p"], ["sx", "outer", "sparse", "ut"])
+    rng = np.random.default_rng(0)
+    U = rng.standard_normal((100, 1))
+    for chunk in (37, 50):
+        sim = Simulator(linear_ode(), 0.01, chunk=chunk, jit=jit, signals=sig)
+        tr = sim.run([1.0, -0.5], 100, u=U, p=[0.3])
+        plain = Simulator(linear_ode(), 0.01, chunk=chunk).run([1.0, -0.5], 100, u=U, p=[0.3])
+        assert np.abs(tr.x - plain.x).max() <= 1e-14
+        after = evaluate_signals(sig, plain, [0.3])
+        for name in sig.name_out():
+            assert tr.signals[name].shape == after[name].shape
+            assert np.abs(tr.signals[name] - after[name]).max() <= 1e-14, name

@@ -16,7 +16,7 @@ import numpy as np
 
 from ricl.controllers import kinematic, robust_dynamic
 from ricl.ocp import validate
-from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
+from ricl.ocp.simulate import Simulator, Trace
 from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error
 from ricl.verify import config, region, schema
 from ricl.verify.claims import Check, Claim
@@ -159,7 +159,8 @@ _COMPILED: dict = {}
 
 
 def _compiled(cfg: dict, dt: float):
-    """The loop's Simulator and signals, built and compiled once per structure in a process."""
+    """The loop's Simulator (signals inside its chain), its kinematic gains and the robot's properties
+    (:mod:`ricl.verify.properties.unicycle`), built once per structure in a process."""
     import json
 
     key = json.dumps({k: v for k, v in cfg.items() if k not in ("horizon", "seed", "initial_pose", "eta0")},
@@ -167,8 +168,9 @@ def _compiled(cfg: dict, dt: float):
     if key not in _COMPILED:
         ode, sig, kg = _functions(cfg)
         sim = Simulator(ode, dt, ["x", "y", "theta", "v", "omega", "eta1", "eta2", "eta3",
-                                  "psi1", "psi2", "psi3", "psi4"], jit=True)
-        _COMPILED[key] = (sim, sig, kg)
+                                  "psi1", "psi2", "psi3", "psi4"], jit=True, signals=sig)
+        props = unicycle_properties.evaluate(Unicycle(RobotParameters(**cfg["robot"])))
+        _COMPILED[key] = (sim, kg, props)
     return _COMPILED[key]
 
 
@@ -176,13 +178,11 @@ def run(cfg: dict) -> Ch4Run:
     t0 = time.perf_counter()
     cfg = schema.parse(cfg, FIELDS)
     dt = float(cfg.dt)
-    sim, sig, kg = _compiled(cfg, dt)
+    sim, kg, props = _compiled(cfg, dt)
     n = validate.steps("horizon", cfg.horizon, dt)
     pose = np.asarray(cfg.initial_pose, float)
     tr = sim.run(np.concatenate([pose, np.zeros(2), np.asarray(cfg.eta0, float), np.zeros(4)]), n).require_finite(dt)
-    tr.signals.update(evaluate_signals(sig, tr))
     rho = kinematic.rho_condition(kg.L1, kg.L2, kg.L3)
-    props = unicycle_properties.evaluate(Unicycle(RobotParameters(**cfg["robot"])))
     return Ch4Run(cfg, tr, rho, props, time.perf_counter() - t0)
 
 

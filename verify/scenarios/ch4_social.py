@@ -16,7 +16,7 @@ import numpy as np
 
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
-from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
+from ricl.ocp.simulate import Simulator, Trace
 from ricl.verify import schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.scenarios import cbf, ch4, mobile, social
@@ -89,13 +89,12 @@ def run(cfg: dict) -> SocialRun:
         pose = np.asarray(cfg.initial_pose, float)
         ref0 = social.initial_reference(cfg, humans, pose)
     sim = Simulator(ode, dt, ["x_r", "y_r", "xd_r", "yd_r", "theta_r", "x", "y", "theta", "v", "omega",
-                              "eta1", "eta2", "eta3", "psi1", "psi2", "psi3", "psi4"], jit=True)
+                              "eta1", "eta2", "eta3", "psi1", "psi2", "psi3", "psi4"], jit=True, signals=sig)
     tr = sim.run(np.concatenate([ref0, pose, np.zeros(2), np.asarray(cfg.eta0, float), np.zeros(4)]),
                  n).require_finite(dt)
     if not np.all(np.isfinite(tr.x)):
         raise InputError("social", "the social force model diverged (a reference started inside a zone, or "
                          "dt is too coarse for m delta)")
-    tr.signals.update(evaluate_signals(sig, tr))
     for key in ("margin_reference", "margin_robot"):
         tr.signals[key] = np.asarray(tr.signals[key]).reshape(tr.t.size, -1)
     alternatives = {name: _alternative(name, schema.plain(cfg), pose) for name in _compared(cfg)}

@@ -15,9 +15,9 @@ import casadi as ca
 import numpy as np
 
 from ricl.controllers import kinematic
-from ricl.ocp import validate
+from ricl.ocp import proxemics, validate
 from ricl.ocp.errors import InputError
-from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
+from ricl.ocp.simulate import Simulator, Trace
 from ricl.ocp.unicycle import H_matrix, kanayama_error
 from ricl.verify import config, region, schema
 from ricl.verify.claims import Check, Claim
@@ -53,14 +53,19 @@ class Ch5Run:
     wall_time_s: float
 
 
-def loop_functions(cfg, humans):
-    """The closed loop (5.9)-(5.17) (or Kanayama's [77]) on s = [p, eta] and its signals, as CasADi Functions."""
+def loop_functions(cfg, humans, parametric: bool = False):
+    """The closed loop (5.9)-(5.17) (or Kanayama's [77]) on s = [p, eta] and its signals, as CasADi Functions.
+
+    ``parametric``: the zones' centres, velocities and radii are the input ``p`` (:func:`proxemics.parametric`;
+    the value to pass is returned fourth), so that one compiled loop serves every zone placement."""
     gk = cfg["gains"]
     with config.within("gains", gk):
         kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
     t = ca.SX.sym("t")
     s = ca.SX.sym("s", 6)
-    w, par = ca.SX.sym("w", 1), ca.SX.sym("par", 1)
+    w, par, value = ca.SX.sym("w", 1), ca.SX.sym("par", 1), np.zeros(1)
+    if parametric:
+        humans, par, value = proxemics.parametric(humans)
     p, eta = s[0:3], s[3:6]
     p_r, z_r = mobile.configured_reference(cfg, t)
     e = kanayama_error(p_r, p)
@@ -83,22 +88,22 @@ def loop_functions(cfg, humans):
            "margin_reference": ca.vertcat(*[h.margin(xi_r, t) for h in humans]) if humans else ca.SX.zeros(0)}
     names = ["t", "s", "w", "p"]
     sig = ca.Function("ch5k_signals", [t, s, w, par], list(out.values()), names, list(out))
-    return ca.Function("ch5k_loop", [t, s, w, par], [rhs], names, ["sdot"]), sig, kg
+    ode = ca.Function("ch5k_loop", [t, s, w, par], [rhs], names, ["sdot"])
+    return (ode, sig, kg, value) if parametric else (ode, sig, kg)
 
 
 def run(cfg: dict) -> Ch5Run:
     t0 = time.perf_counter()
     cfg = schema.parse(cfg, FIELDS)
     humans = mobile.humans_of(cfg)
-    ode, sig, kg = loop_functions(cfg, humans)
+    ode, sig, kg, par = loop_functions(cfg, humans, parametric=True)
     dt = float(cfg.dt)
     n = validate.steps("horizon", cfg.horizon, dt)
     pose = np.asarray(cfg.initial_pose, float)
     if cfg["controller"] == "blf":
         mobile.check_preconditions(cfg, humans, pose, n * dt, dt)
-    sim = Simulator(ode, dt, ["x", "y", "theta", "eta1", "eta2", "eta3"], jit=True)
-    tr = sim.run(np.concatenate([pose, np.asarray(cfg.eta0, float)]), n).require_finite(dt)
-    tr.signals.update(evaluate_signals(sig, tr))
+    sim = Simulator(ode, dt, ["x", "y", "theta", "eta1", "eta2", "eta3"], jit=True, signals=sig)
+    tr = sim.run(np.concatenate([pose, np.asarray(cfg.eta0, float)]), n, p=par).require_finite(dt)
     for key in ("g", "g_reference", "margin_robot", "margin_reference"):
         tr.signals[key] = np.asarray(tr.signals[key]).reshape(tr.t.size, -1)
     rho = kinematic.rho_condition(kg.L1, kg.L2, kg.L3)
