@@ -1,5 +1,10 @@
 """Safety-filter speed figures (medians over >= 1000 calls): ``python benchmarks/bench_cbf.py``.
 
+Issue 26, item 3 (rows in ``results/filter.json``): ``filter()`` on the active calls against OSQP's
+compiled update + solve of the same QP (the solver path) and against the closed-form projection (the
+floor); the inactive calls against the rows and the check alone; and the build of a 1000-human
+filter (its rows mapped over the crowd) against a 10-human one.
+
 Targets (issue 6): one call, everything included (Lie derivatives, QP update, solve), with 1 zone
 + velocity box <= 100 us and with 10 zones <= 200 us; the same filter on CVXPY (the peer
 baseline, needs ``pip install cvxpy``) measured beside it, ricl >= 20x faster.  Also shown: a
@@ -19,9 +24,11 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # tiny dense algebra is stea
 
 import json
 import statistics
+import tempfile
 import time
 
 import numpy as np
+import timing
 
 from ricl.controllers.unicycle_cbf import UnicycleSafetyFilter
 from ricl.verify import scenarios
@@ -50,7 +57,7 @@ def _time_filter(f: UnicycleSafetyFilter, X, T, Z) -> list[float]:
 def _bare_osqp(f: UnicycleSafetyFilter, X, T, Z) -> list[float]:
     """update + solve only, with A, b computed beforehand."""
     rows = [f.qp.constraints(x, t, f.parameters(t)) for x, t in zip(X, T, strict=True)]
-    qp, W = f.qp._hard, f.qp.W
+    qp, W = f.qp._qp(f.qp.k), f.qp.W
     out = []
     for (_, A, b), z in zip(rows, Z, strict=True):
         q = -2 * W @ z
@@ -99,6 +106,66 @@ def _cvxpy(f: UnicycleSafetyFilter, X, T, Z) -> list[float] | None:
     return out
 
 
+def _inactive_floor(f: UnicycleSafetyFilter, X, T, Z) -> list[float]:
+    """The rows and the inactive test alone (A z >= b and the box), per call."""
+    qp, out = f.qp, []
+    for x, t, z in zip(X, T, Z, strict=True):
+        t0 = time.perf_counter()
+        _, A, b = qp.constraints(x, t, f.parameters(t))
+        bool((A @ z >= b).all() and (z >= qp.u_min).all() and (z <= qp.u_max).all())
+        out.append((time.perf_counter() - t0) * 1e6)
+    return out
+
+
+def _crowd_build(n: int) -> float:
+    """Seconds to build an n-human filter with an empty compiled-code cache."""
+    from ricl.ocp.proxemics import Human
+
+    rng = np.random.default_rng(0)
+    humans = [Human.make(rng.uniform(-20, 20, 2), rng.uniform(-0.05, 0.05, 2), 1.0, 0.5) for _ in range(n)]
+    old = os.environ.get("RICL_CACHE_DIR")
+    with tempfile.TemporaryDirectory() as tmp:
+        os.environ["RICL_CACHE_DIR"] = tmp
+        try:
+            t0 = time.perf_counter()
+            UnicycleSafetyFilter(humans)
+            return time.perf_counter() - t0
+        finally:
+            os.environ.pop("RICL_CACHE_DIR") if old is None else os.environ.__setitem__("RICL_CACHE_DIR", old)
+
+
+def filter_rows() -> list[dict]:
+    """Issue 26 item 3's comparisons, from the replayed closed loops."""
+    out = []
+    for name, horizon in (("cbf-keepout", 40.0), ("cbf-crowd", 60.0)):
+        r, X, T, Z, active = _replay(name, horizon)
+        f = UnicycleSafetyFilter(r.humans, v_max=r.cfg["v_max"], omega_max=r.cfg["omega_max"],
+                                 lookahead=r.cfg["filter"]["lookahead"], gamma=r.cfg["filter"]["gamma"])
+        ia, ii = np.flatnonzero(active)[:CALLS], np.flatnonzero(~active)[:CALLS]
+        what = f"{name} ({len(r.humans)} zones)"
+        ricl, bare, floor = [], [], []
+        for _ in range(3):   # the sequences alternate, so that load falls on all alike
+            ricl += _time_filter(f, X[ia], T[ia], Z[ia])
+            bare += _bare_osqp(f, X[ia], T[ia], Z[ia])
+            if len(r.humans) == 1:
+                floor += _closed_form(f, X[ia], T[ia], Z[ia])
+        out.append(timing.row("3", f"filter() active, {what}", [s * 1e-6 for s in ricl], [s * 1e-6 for s in bare],
+                              "OSQP update + solve", unit="µs", scale=1e6, goal="<= 1.5"))
+        if floor:
+            out.append(timing.row("3", f"filter() active, {what}", [s * 1e-6 for s in ricl],
+                                  [s * 1e-6 for s in floor], "closed-form projection", unit="µs", scale=1e6))
+        ricl, floor = [], []
+        for _ in range(3):
+            ricl += _time_filter(f, X[ii], T[ii], Z[ii])
+            floor += _inactive_floor(f, X[ii], T[ii], Z[ii])
+        out.append(timing.row("3", f"filter() inactive, {what}", [s * 1e-6 for s in ricl], [s * 1e-6 for s in floor],
+                              "rows + inactive test", unit="µs", scale=1e6))
+    big, small = [_crowd_build(1000)], [_crowd_build(10)]
+    out.append(timing.row("3", "build, 1000 humans (empty cache)", big, small, "10 humans", unit="s", scale=1.0,
+                          goal="code size constant in the crowd"))
+    return out
+
+
 def _case(name: str, horizon: float) -> dict:
     r, X, T, Z, active = _replay(name, horizon)
     f = UnicycleSafetyFilter(r.humans, v_max=r.cfg["v_max"], omega_max=r.cfg["omega_max"],
@@ -121,6 +188,7 @@ def _case(name: str, horizon: float) -> dict:
 def main() -> dict:
     result = {"one_zone": _case("cbf-keepout", 40.0), "ten_zones": _case("cbf-crowd", 60.0)}
     print(json.dumps(result, indent=2))
+    timing.emit("filter", filter_rows())
     return result
 
 

@@ -27,7 +27,7 @@ from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.simulate import Trace
 
-ESTIMATORS = ("lstsq", "window")
+ESTIMATORS = ("lstsq", "window", "overlap")
 
 
 @dataclass(frozen=True)
@@ -52,7 +52,12 @@ class AdpSettings:
         xibar(t_b)'P_hat - xibar(t_a)'P_hat = int_{t_a}^{t_b} (...) dt, which therefore stays
         exact while the endpoint measurement noise -- the dominant error of (2.12) under noise --
         is averaged over window/dt samples.  The last interval is shortened by ``window``.
-    window : averaging length [s] of "window" (default interval / 2).
+        "overlap" (ricl's): as "window", with rows over spans of 2 intervals that start every half
+        interval, so that each row's identity spans a larger change of xibar (the averaged endpoint
+        noise weighs less against it) while the record still gives as many rows per second; the
+        rows share samples, so the jackknife's spread (which assumes independent rows) is a lower
+        bound there (benchmarks/bench_adp_noise.py measures bias and spread over seeds).
+    window : averaging length [s] of "window" and "overlap" (default interval / 2).
     """
 
     K0: np.ndarray | None = None
@@ -172,16 +177,22 @@ def data_from_samples(xi_m: np.ndarray, cumulative: np.ndarray, per: int, q: int
     # every sample: [xibar_m, cumulative I_xi, I_u, int f^2] -- differences of these give (2.13)
     samples = np.hstack([(xi_m[:, :, None] * xi_m[:, None, :])[:, iu[0], iu[1]], cumulative])
     idx = np.arange(0, n_steps + 1, per)
-    if settings.estimator == "window":
+    span = per
+    if settings.estimator in ("window", "overlap"):
         width = settings.steps(settings.window or settings.interval / 2, "window", dt)
         if width < 1:
             raise InputError("adp.window", f"must be at least one step dt = {dt:g} s, got {settings.window}")
         samples = _moving_average(samples, width + 1)
         idx = np.minimum(idx, samples.shape[0] - 1)
-    rows = np.diff(samples[idx], axis=0)
+    if settings.estimator == "overlap":   # spans of 2 intervals every half interval
+        span = 2 * per
+        idx = np.arange(0, samples.shape[0] - span, max(per // 2, 1))
+        rows = samples[idx + span] - samples[idx]
+    else:
+        rows = np.diff(samples[idx], axis=0)
     c = p * (p + 1) // 2
     return AdpData(rows[:, :c], rows[:, c:c + p * p], rows[:, c + p * p:c + p * p + p * q],
-                   rows[:, c + p * p + p * q:], settings.noise_std, dt, settings.interval, trace)
+                   rows[:, c + p * p + p * q:], settings.noise_std, dt, span * dt, trace)
 
 
 def _moving_average(a: np.ndarray, width: int) -> np.ndarray:

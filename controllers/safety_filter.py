@@ -16,7 +16,10 @@ The slack ``s`` is bounded to 0 (a hard QP); only when OSQP reports that QP infe
 ``s_max`` lifted to +inf and the QP solved again, so that the command is the one of least
 violation and the step is flagged ``"relaxed"`` with its slack.  When the nominal command
 already satisfies every constraint it is returned unchanged, without a solve (``"inactive"``).
-When OSQP fails (its iteration limit, an inaccurate solution), the filter never passes the
+When the nominal command lies in the box and breaks exactly one constraint, its projection onto
+that constraint's half-space in W's metric is computed in closed form; if it keeps the box and
+every other constraint, it is the QP's solution (the KKT conditions with that one constraint
+active) and no QP is solved.  When OSQP fails (its iteration limit, an inaccurate solution), the filter never passes the
 nominal command on: it returns a command the constraints certify, such as braking
 (``"fallback"``), or, if none is found, the candidate of least violation (``"failed"``).
 
@@ -90,18 +93,28 @@ class SafetyFilter:
     slack_weight : rho_s = c_s of the relaxed QP (large: violation is a last resort).
     native : compile the Lie derivatives to C and call them through ctypes
         (:class:`ricl.ocp.native.NativeFunction`; falls back to CasADi's own call without a compiler).
+    zones : number of copies of a one-row barrier ``h`` (scalar) whose parameters ``p`` (and ``p_dot``)
+        are one zone's: the filter then has ``zones`` rows and takes the zones' parameters stacked
+        (zones x p.numel()); the rows are one zone's rows mapped over the crowd (``Function.map``), so
+        their code does not grow with the number of zones.  Needs a constant W.
+
+    Rows that every command of the box satisfies (the zone cannot be reached within one step of the
+    barrier's rate) are left out of the QP, which is solved over the others only.
     """
 
     def __init__(self, x, u, f, g, h, *, t=None, p=None, p_dot=None, gamma=1.0, u_min, u_max, W=None,
-                 slack_weight: float = 1e6, native: bool = True):
-        self.n, self.m, self.k = x.numel(), u.numel(), h.numel()
+                 slack_weight: float = 1e6, native: bool = True, zones: int | None = None):
+        zones = None if zones is None else validate.integer("zones", zones, 1)
+        if zones is not None and (h.numel() != 1 or isinstance(W, (ca.SX, ca.MX))):
+            raise InputError("zones", "replicates a scalar barrier h with a constant W")
+        self.n, self.m, self.k = x.numel(), u.numel(), h.numel() * (zones or 1)
         if g.shape != (self.n, self.m):
             raise InputError("g", f"must be {self.n} x {self.m} (states x commands); got {g.shape}")
         self.u_min = validate.vector("u_min", u_min, self.m)
         self.u_max = validate.vector("u_max", u_max, self.m)
         if np.any(self.u_min >= self.u_max):
             raise InputError("u_min", f"must be below u_max elementwise; got {self.u_min} and {self.u_max}")
-        gam = np.broadcast_to(np.asarray(gamma, float), (self.k,)).copy()
+        gam = np.broadcast_to(np.asarray(gamma, float), (h.numel(),)).copy()
         if not np.all(np.isfinite(gam)) or np.any(gam <= 0):
             raise InputError("gamma", f"class-K gains must be positive and finite; got {gamma}")
         self.W_varies = isinstance(W, (ca.SX, ca.MX))
@@ -127,8 +140,13 @@ class SafetyFilter:
         # one packed input and output: each CasADi call from Python costs its conversions once
         rows = [h, ca.vec(A), b] + ([ca.vec(W_expr)] if self.W_varies else [])
         self.rows_function = ca.Function("cbf_rows", [arg], [ca.densify(ca.vertcat(*rows))], ["x_t_p"], ["h_A_b_W"])
+        if zones is not None:
+            self.n_p = self.n_p * zones
+            self.rows_function = _mapped_rows(self.rows_function, self.n + 1, zones)
         self._rows = NativeFunction(self.rows_function, compile=native)
         self._setup_qp(slack_weight)
+        self._W_inv = None if self.W_varies else np.linalg.inv(self.W)
+        self.projection = True   # the closed-form step for one broken constraint (False: OSQP every time)
         self._solved = osqp_status("OSQP_SOLVED")
         self._infeasible = (osqp_status("OSQP_PRIMAL_INFEASIBLE"), osqp_status("OSQP_PRIMAL_INFEASIBLE_INACCURATE"))
 
@@ -139,22 +157,26 @@ class SafetyFilter:
         slack weight out of the hard QP's conditioning)."""
         import osqp
 
-        m, k = self.m, self.k
         self._osqp = osqp
-        self._hard = _FixedPatternQP(osqp, 2 * self.W, np.ones((k, m)), None,
+        self._slack_weight = slack_weight
+        self._qps: dict[tuple[int, bool], _FixedPatternQP] = {}
+        self._hard = self._qp(self.k)
+
+    def _qp(self, k: int, relaxed: bool = False) -> _FixedPatternQP:
+        """The QP over ``k`` rows (hard, or relaxed with a slack per row), set up on first use and kept:
+        the rows left after the unreachable ones are dropped change in number from call to call."""
+        if (k, relaxed) not in self._qps:
+            m, w = self.m, self._slack_weight
+            if relaxed:
+                qp = _FixedPatternQP(self._osqp, 2 * self.W, np.ones((k, m)), k,
+                                     np.concatenate([np.zeros(k), self.u_min, np.zeros(k)]),
+                                     np.concatenate([np.full(k, np.inf), self.u_max, np.full(k, np.inf)]), q_slack=w)
+            else:
+                qp = _FixedPatternQP(self._osqp, 2 * self.W, np.ones((k, m)), None,
                                      np.concatenate([np.zeros(k), self.u_min]),
                                      np.concatenate([np.full(k, np.inf), self.u_max]))
-        self._slack_weight = slack_weight
-        self._relaxed: _FixedPatternQP | None = None
-
-    def _relaxed_qp(self) -> _FixedPatternQP:
-        if self._relaxed is None:
-            m, k, w = self.m, self.k, self._slack_weight
-            self._relaxed = _FixedPatternQP(self._osqp, 2 * self.W, np.ones((k, m)), k,
-                                            np.concatenate([np.zeros(k), self.u_min, np.zeros(k)]),
-                                            np.concatenate([np.full(k, np.inf), self.u_max, np.full(k, np.inf)]),
-                                            q_slack=w)
-        return self._relaxed
+            self._qps[(k, relaxed)] = qp
+        return self._qps[(k, relaxed)]
 
     def constraints(self, x, t: float = 0.0, p=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """h (k,), A (k x m), b (k,) at (x, t, p): the command is safe when A u >= b."""
@@ -175,15 +197,25 @@ class SafetyFilter:
             raise InputError("x", "the barrier or its Lie derivatives are not finite here (e.g. at a zone's centre)")
         h, A, b = self._split(out)
         k2 = self.k * (self.m + 2)
-        if (A @ u_nom >= b).all() and (u_nom >= self.u_min).all() and (u_nom <= self.u_max).all():
+        gap = A @ u_nom - b
+        in_box = bool((u_nom >= self.u_min).all() and (u_nom <= self.u_max).all())
+        if in_box and gap.min() >= 0:
             return FilterResult(u_nom.copy(), "inactive", 0.0, 0.0, h, (time.perf_counter() - t0) * 1e6, 0)
         W = out[k2:].reshape((self.m, self.m)) if self.W_varies else self.W
+        if in_box and self.projection:
+            u = self._projection(A, b, gap, u_nom, W)
+            if u is not None:
+                violation = max(float((b - A @ u).max()), 0.0)
+                return FilterResult(u, "solved", 0.0, violation, h, (time.perf_counter() - t0) * 1e6, 0)
         q = -2 * W @ u_nom
         Wv = W if self.W_varies else None
-        status_val, iters, z = self._hard.solve(A, b, q, Wv)
+        # rows no command of the box breaks cannot bind: the QP is solved over the others
+        reach = np.flatnonzero(np.minimum(A * self.u_min, A * self.u_max).sum(axis=1) < b)
+        Ar, br = (A, b) if reach.size == self.k else (A[reach], b[reach])
+        status_val, iters, z = self._qp(reach.size).solve(Ar, br, q, Wv)
         status = "solved"
         if status_val in self._infeasible:
-            status_val, it2, z = self._relaxed_qp().solve(A, b, q, Wv)
+            status_val, it2, z = self._qp(reach.size, relaxed=True).solve(Ar, br, q, Wv)
             status, iters = "relaxed", iters + it2
         if status_val != self._solved or not np.isfinite(z).all():
             u, status = self._fallback(A, b, u_nom, W, z)
@@ -196,6 +228,21 @@ class SafetyFilter:
         violation = max(float((b - A @ u).max()), 0.0)
         return FilterResult(u, status, slack, violation, h, (time.perf_counter() - t0) * 1e6, int(iters))
 
+
+    def _projection(self, A, b, gap, u_nom, W) -> np.ndarray | None:
+        """u_nom projected in W's metric onto the half-space of its one broken row i, u = u_nom + lam W^-1 a_i with
+        lam = (b_i - a_i u_nom) / (a_i W^-1 a_i): the QP's solution if it keeps the box and the other rows (to
+        1e-12 relative), else None (none or several rows broken, or the projection leaves the feasible set)."""
+        broken = np.flatnonzero(gap < 0)
+        if broken.size != 1:
+            return None
+        i = int(broken[0])
+        Wi_a = self._W_inv @ A[i] if self._W_inv is not None else np.linalg.solve(W, A[i])
+        u = u_nom + (-gap[i] / float(A[i] @ Wi_a)) * Wi_a
+        tol = 1e-12 * (1.0 + float(np.abs(b).max()))
+        if (u < self.u_min).any() or (u > self.u_max).any() or (A @ u - b).min() < -tol:
+            return None
+        return u
 
     def _face(self, A, b, u_nom, W, u) -> np.ndarray:
         """OSQP's solution made exact where its polishing failed (it leaves the ADMM iterate, ~1e-5 off
@@ -254,6 +301,16 @@ class SafetyFilter:
         return C[int(np.argmin(worst))].copy(), "failed"
 
 
+def _mapped_rows(one: ca.Function, shared: int, zones: int) -> ca.Function:
+    """The packed rows [h; vec(A); b] of ``zones`` zones from one zone's packed rows ``one`` (input
+    [x; t; p_i], ``shared`` = len([x; t])): ``one`` mapped over the zones' stacked parameters."""
+    n_p = one.size1_in(0) - shared
+    arg = ca.MX.sym("x_t_p", shared + zones * n_p)
+    P = ca.reshape(arg[shared:], n_p, zones)
+    cols = one.map("cbf_rows_zones", "serial", zones, [], []).call([ca.vertcat(ca.repmat(arg[:shared], 1, zones), P)])
+    return ca.Function("cbf_rows", [arg], [ca.vec(cols[0].T)], ["x_t_p"], ["h_A_b"])
+
+
 def osqp_status(name: str) -> int:
     import osqp
 
@@ -288,7 +345,8 @@ class _FixedPatternQP:
         self.Ax = pattern.data.astype(float)
         rows, cols = pattern.indices, np.repeat(np.arange(pattern.shape[1]), np.diff(pattern.indptr))
         # positions of A's entries in the CSC data, column-major over the k x m block
-        self.A_pos = np.array([np.flatnonzero((rows == i) & (cols == j))[0] for j in range(m) for i in range(k)])
+        self.A_pos = np.array([np.flatnonzero((rows == i) & (cols == j))[0] for j in range(m) for i in range(k)],
+                              dtype=int)
         self.q = np.concatenate([np.zeros(m), np.full(n_slack or 0, q_slack)])
         self.l = np.asarray(l, float).copy()
         self.solver = osqp.OSQP()

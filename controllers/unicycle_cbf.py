@@ -72,17 +72,13 @@ class UnicycleSafetyFilter:
         self.omega_max = validate.positive("omega_max", omega_max)
         self.lookahead = validate.positive("lookahead", lookahead)
         pose, z = ca.SX.sym("pose", 3), ca.SX.sym("z", 2)
-        par = ca.SX.sym("humans", HUMAN_PARAMS * self.n_humans)
-        pl = lookahead_point(pose, self.lookahead)
-        hs, rates = [], []
-        for i in range(self.n_humans):
-            q = par[HUMAN_PARAMS * i:HUMAN_PARAMS * (i + 1)]
-            hs.append(zone_barrier(pl, q[0:2], q[4], q[5], q[6], q[7], self.lookahead))
-            rates.append(ca.vertcat(q[2:4], ca.DM.zeros(HUMAN_PARAMS - 2)))   # c' = velocity; the rest is constant
+        q = ca.SX.sym("human", HUMAN_PARAMS)   # one zone's; the filter maps its row over the crowd
+        h = zone_barrier(lookahead_point(pose, self.lookahead), q[0:2], q[4], q[5], q[6], q[7], self.lookahead)
+        rate = ca.vertcat(q[2:4], ca.DM.zeros(HUMAN_PARAMS - 2))   # c' = velocity; the rest is constant
         g = ca.vertcat(ca.horzcat(ca.cos(pose[2]), 0), ca.horzcat(ca.sin(pose[2]), 0), ca.horzcat(0, 1))
         W = np.diag([1.0, self.lookahead**2]) if W is None else W
         v_min = -self.v_max if reverse else 0.0
-        self.qp = SafetyFilter(pose, z, ca.DM.zeros(3), g, ca.vertcat(*hs), p=par, p_dot=ca.vertcat(*rates),
+        self.qp = SafetyFilter(pose, z, ca.DM.zeros(3), g, h, p=q, p_dot=rate, zones=self.n_humans,
                                gamma=validate.positive("gamma", gamma), u_min=[v_min, -self.omega_max],
                                u_max=[self.v_max, self.omega_max], W=W)
         if humans is not None:

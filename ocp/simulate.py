@@ -380,6 +380,8 @@ class Simulator:
         u, _ = self._inputs(n_steps, u, None)
         k_runs = P.shape[0]
         X = np.tile(np.asarray(validate.vector("x0", x0, self.nx), float)[:, None], (1, k_runs))
+        if k_runs == 1 and self._chunk_chain is not None and n_steps >= self.chunk:
+            return self._final_by_chain(X[:, 0], n_steps, t0, u, P[0])[None, :]
         k = 0
         while k < n_steps:
             n = min(self.chunk, n_steps - k)
@@ -387,6 +389,21 @@ class Simulator:
             X = np.asarray(self._final(n, k_runs)(X, t[None, :], u[k:k + n].T, P.T)).reshape(self.nx, k_runs)
             k += n
         return X.T
+
+    def _final_by_chain(self, x, n_steps: int, t0: float, u: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """The last state through the compiled chunk-long chain, its trajectory written into scratch arrays."""
+        sig = self.signals
+        X = np.empty((self.chunk + 1, self.nx))
+        S = [] if sig is None else [np.empty((self.chunk, sig.numel_out(i))) for i in range(sig.n_out())]
+        X[0] = x
+        k = 0
+        while k < n_steps:
+            n = min(self.chunk, n_steps - k)
+            t = t0 + self.dt * (k + np.arange(n))
+            self._buffered(n)([X[0], t, u[k:k + n], p], [X[1:n + 1], *[s[:n] for s in S]])
+            X[0] = X[n]
+            k += n
+        return X[0].copy()
 
     def run_loop(self, x0, n_steps: int, policy: Callable[[float, np.ndarray], np.ndarray], *,
                  t0: float = 0.0, p=None) -> Trace:

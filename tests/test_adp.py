@@ -170,6 +170,23 @@ def test_window_estimator_beats_plain_least_squares(problem_factory, kind):
     assert med["window"] < med["lstsq"] / 3
 
 
+def test_overlapping_rows_beat_the_window_estimator(problem_factory):
+    """Rows over two intervals every half interval (averaged ends): lower median error than "window" on the same
+    noisy records (7 seeds; 20 seeds in benchmarks/bench_adp_noise.py), exact without noise."""
+    pr = problem_factory(kind="mass-damping-stiffness")
+    K_star = solve_care(pr.A, pr.B, pr.Q, pr.R).K
+    med = {}
+    for est in ("window", "overlap"):
+        errs = []
+        for seed in range(7):
+            _, res, _ = run(pr, noise_std=1e-3, explore_time=10.0, interval=0.5, seed=seed, estimator=est)
+            errs.append(np.linalg.norm(res.K - K_star) / np.linalg.norm(K_star))
+        med[est] = np.median(errs)
+    assert med["overlap"] < med["window"] / 2
+    _, res, _ = run(pr, estimator="overlap")
+    assert np.linalg.norm(res.K - K_star) / np.linalg.norm(K_star) <= 1e-6 and res.warnings == []
+
+
 def test_window_estimator_exact_without_noise(problem_factory):
     pr = problem_factory()
     _, res, _ = run(pr, estimator="window")

@@ -13,7 +13,6 @@ from types import SimpleNamespace
 import casadi as ca
 import numpy as np
 import pytest
-import scipy.linalg
 
 from ricl.controllers import (
     adp,
@@ -49,8 +48,10 @@ class Fault:
 
 
 def _care_off(mp):   # P of the Riccati solver 3e-9 off: inside solve_care's refusal, outside the claim's 1e-10
-    solve = scipy.linalg.solve_continuous_are
-    mp.setattr(scipy.linalg, "solve_continuous_are", lambda *a, **k: solve(*a, **k) * (1 + 3e-9))
+    from ricl.ocp import riccati
+
+    solve = riccati._care   # whichever solver gives P (slycot or scipy)
+    mp.setattr(riccati, "_care", lambda *a, **k: solve(*a, **k) * (1 + 3e-9))
 
 
 def _lqr_gain_off(mp):   # the "optimal" loop simulated with a gain 1 % off the Riccati solution's
@@ -454,6 +455,9 @@ def _verdicts(scenario: str, sets) -> dict:
 def test_the_fault_turns_the_claim_violated(cid, monkeypatch):
     fault = FAULTS[cid]
     if fault.patch is not None:
+        for module in list(sys.modules.values()):   # loops compiled before the fault was planted are not reused
+            if getattr(module, "__name__", "").startswith("ricl.verify.scenarios.") and hasattr(module, "_COMPILED"):
+                monkeypatch.setattr(module, "_COMPILED", {})
         fault.patch(monkeypatch)
     verdicts = _verdicts(fault.scenario, (*fault.sets, *fault.fault_sets))
     assert cid in verdicts, f"{cid} does not apply to {fault.scenario}"

@@ -39,6 +39,31 @@ def test_qp_equals_the_closed_form_projection_onto_the_half_space(seed):
         assert r.active == (not np.allclose(expected, u_nom, atol=0))
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_the_one_row_projection_is_the_qps_solution(seed):
+    """Three half-planes, a non-diagonal W and a box that binds: wherever the closed-form step is taken
+    (one broken row, its projection feasible: no OSQP iteration) it equals OSQP's polished solution and
+    the brute-force QP; elsewhere OSQP runs.  Both paths are exercised."""
+    rng = np.random.default_rng(seed)
+    x, u = ca.SX.sym("x", 2), ca.SX.sym("u", 2)
+    a = rng.normal(size=(3, 2))
+    W = np.array([[2.0, 0.6], [0.6, 1.0]])
+    kw = dict(gamma=2.0, u_min=[-1.5, -1.0], u_max=[1.5, 1.0], W=W)
+    fast = SafetyFilter(x, u, ca.DM.zeros(2), ca.DM.eye(2), ca.mtimes(ca.DM(a), x) + 0.3, **kw)
+    osqp_only = SafetyFilter(x, u, ca.DM.zeros(2), ca.DM.eye(2), ca.mtimes(ca.DM(a), x) + 0.3, **kw)
+    osqp_only.projection = False
+    paths = set()
+    for _ in range(300):
+        xs, u_nom = rng.normal(size=2) * 0.5, rng.uniform(-1.0, 1.0, 2)
+        r, ref = fast.filter(xs, u_nom), osqp_only.filter(xs, u_nom)
+        if r.status == "solved":
+            paths.add("projection" if r.iterations == 0 else "osqp")
+            _, A, b = fast.constraints(xs)
+            np.testing.assert_allclose(r.u, ref.u, atol=1e-9)
+            np.testing.assert_allclose(r.u, _brute_force_qp(A, b, W, u_nom, fast.u_min, fast.u_max), atol=1e-9)
+    assert paths == {"projection", "osqp"}
+
+
 def _brute_force_qp(A, b, W, u_nom, lo, hi):
     """min (u - u_nom)'W(u - u_nom) s.t. A u >= b, lo <= u <= hi, by enumerating every active set."""
     import itertools
@@ -279,6 +304,7 @@ def test_a_failing_solver_falls_back_to_certified_commands(name, sets, keep, mon
 
     monkeypatch.setattr(safety_filter._FixedPatternQP, "solve",
                         lambda self, A, b, q_u, W=None: (-2, 4000, np.full(self.q.size, np.nan)))
+    monkeypatch.setattr(safety_filter.SafetyFilter, "_projection", lambda self, *a: None)   # every step to OSQP
     sc = scenarios.get(name)
     r = sc.run(sc.resolve(sets))
     s = sc.summary(r)

@@ -53,8 +53,9 @@ FIELDS = {
     "adp.max_iter": Field("1", "most policy iterations (2.12)-(2.14)"),
     "adp.seed": Field(None, "seed of the measurement noise"),
     "adp.dt": Field("s", "RK4 step and sensor period of the world (default: from the loop's fastest mode)"),
-    "adp.estimator": Field(None, "'lstsq' (point samples, as printed) or 'window' (ricl's averaged ends)"),
-    "adp.window": Field("s", "averaging length of the 'window' estimator (default interval / 2)"),
+    "adp.estimator": Field(None, "'lstsq' (point samples, as printed), 'window' (ricl's averaged ends) or 'overlap' "
+                                 "(ricl's: averaged ends, rows over 2 intervals every half interval)"),
+    "adp.window": Field("s", "averaging length of the 'window' and 'overlap' estimators (default interval / 2)"),
 }
 
 

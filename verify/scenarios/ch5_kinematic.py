@@ -92,17 +92,36 @@ def loop_functions(cfg, humans, parametric: bool = False):
     return (ode, sig, kg, value) if parametric else (ode, sig, kg)
 
 
+_COMPILED: dict = {}
+
+
+def _compiled(cfg: dict, humans) -> tuple:
+    """The loop's Simulator (signals in its chain) and kinematic gains, built once per structure in a process:
+    the zones' centres, velocities and radii are its parameter, so a sweep over them reuses it."""
+    import json
+
+    shape = [{"Q": np.asarray(h.Q).tolist(), "enter_radius": h.enter_radius} for h in humans]
+    key = json.dumps({**{k: v for k, v in cfg.items() if k not in ("horizon", "seed", "initial_pose", "eta0",
+                                                                    "humans")}, "humans": shape},
+                     sort_keys=True, default=str)
+    if key not in _COMPILED:
+        ode, sig, kg, _ = loop_functions(cfg, humans, parametric=True)
+        sim = Simulator(ode, float(cfg["dt"]), ["x", "y", "theta", "eta1", "eta2", "eta3"], jit=True, signals=sig)
+        _COMPILED[key] = (sim, kg)
+    return _COMPILED[key]
+
+
 def run(cfg: dict) -> Ch5Run:
     t0 = time.perf_counter()
     cfg = schema.parse(cfg, FIELDS)
     humans = mobile.humans_of(cfg)
-    ode, sig, kg, par = loop_functions(cfg, humans, parametric=True)
+    sim, kg = _compiled(cfg, humans)
+    par = proxemics.parametric(humans)[2]
     dt = float(cfg.dt)
     n = validate.steps("horizon", cfg.horizon, dt)
     pose = np.asarray(cfg.initial_pose, float)
     if cfg["controller"] == "blf":
         mobile.check_preconditions(cfg, humans, pose, n * dt, dt)
-    sim = Simulator(ode, dt, ["x", "y", "theta", "eta1", "eta2", "eta3"], jit=True, signals=sig)
     tr = sim.run(np.concatenate([pose, np.asarray(cfg.eta0, float)]), n, p=par).require_finite(dt)
     for key in ("g", "g_reference", "margin_robot", "margin_reference"):
         tr.signals[key] = np.asarray(tr.signals[key]).reshape(tr.t.size, -1)

@@ -6,11 +6,13 @@ documents of the kinematic law.
 
 from __future__ import annotations
 
+import functools
+
 import casadi as ca
 import numpy as np
 
 from ricl.controllers import kinematic
-from ricl.ocp import validate
+from ricl.ocp import proxemics, validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.proxemics import Human, humans_from_tables
 from ricl.ocp.simulate import Trace, rk4
@@ -229,15 +231,30 @@ def check_preconditions(cfg: dict, humans, pose: np.ndarray, horizon: float, dt:
                              "needs g(xi(0)) > 0")
     if not humans:
         return
-    t = ca.SX.sym("t")
-    p_r, _ = configured_reference(cfg, t)
-    g = ca.Function("g_reference", [t], [ca.vertcat(*[h.g(p_r[0:2], t) for h in humans])])
     times = dt * np.arange(int(round(horizon / dt)) + 1)
-    G = np.asarray(g.map(times.size)(times[None, :])).reshape(len(humans), -1)
+    G = _reference_barriers(cfg, humans, times.size)(times[None, :], proxemics.parametric(humans)[2])
+    G = np.asarray(G).reshape(len(humans), -1)
     i, k = np.unravel_index(np.argmin(G), G.shape)
     if G[i, k] <= 0:
         raise InputError(f"humans.{i}", f"the reference enters this zone at t = {times[k]:.3f} s (g = {G[i, k]:.3g}): "
                          "Theorem 4 needs Assumption 1, the reference outside every zone; move or shrink the zone")
+
+
+@functools.lru_cache(maxsize=64)
+def _reference_barrier_map(reference: tuple[float, float], Qs: tuple, n: int) -> ca.Function:
+    t = ca.SX.sym("t")
+    p_r, _ = sine_reference(t, *reference)
+    humans, par, _ = proxemics.parametric([Human(np.zeros(2), np.zeros(2), np.array(Q), 1.0) for Q in Qs])
+    return ca.Function("g_reference", [t, par], [ca.vertcat(*[h.g(p_r[0:2], t) for h in humans])]).map(
+        "g_reference_map", "serial", n, [1], [])
+
+
+def _reference_barriers(cfg: dict, humans, n: int) -> ca.Function:
+    """``(times (1, n), zone parameters) -> g of every zone along the reference (len(humans), n)``, built once per
+    reference, zone shapes and n (the zones' positions are its parameter)."""
+    ref = cfg["reference"]
+    Qs = tuple(tuple(map(tuple, np.asarray(h.Q, float))) for h in humans)
+    return _reference_barrier_map((float(ref["speed"]), float(ref["phase"])), Qs, n)
 
 
 def mobile_summary(cfg: dict, tr: Trace) -> dict:
