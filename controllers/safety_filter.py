@@ -146,6 +146,7 @@ class SafetyFilter:
         self._rows = NativeFunction(self.rows_function, compile=native)
         self._setup_qp(slack_weight)
         self._W_inv = None if self.W_varies else np.linalg.inv(self.W)
+        self._W_diagonal = not self.W_varies and not np.any(self.W - np.diag(np.diag(self.W)))
         self.projection = True   # the closed-form step for one broken constraint (False: OSQP every time)
         self._solved = osqp_status("OSQP_SOLVED")
         self._infeasible = (osqp_status("OSQP_PRIMAL_INFEASIBLE"), osqp_status("OSQP_PRIMAL_INFEASIBLE_INACCURATE"))
@@ -202,7 +203,7 @@ class SafetyFilter:
         if in_box and gap.min() >= 0:
             return FilterResult(u_nom.copy(), "inactive", 0.0, 0.0, h, (time.perf_counter() - t0) * 1e6, 0)
         W = out[k2:].reshape((self.m, self.m)) if self.W_varies else self.W
-        if in_box and self.projection:
+        if self.projection:
             u = self._projection(A, b, gap, u_nom, W)
             if u is not None:
                 violation = max(float((b - A @ u).max()), 0.0)
@@ -230,19 +231,79 @@ class SafetyFilter:
 
 
     def _projection(self, A, b, gap, u_nom, W) -> np.ndarray | None:
-        """u_nom projected in W's metric onto the half-space of its one broken row i, u = u_nom + lam W^-1 a_i with
-        lam = (b_i - a_i u_nom) / (a_i W^-1 a_i): the QP's solution if it keeps the box and the other rows (to
-        1e-12 relative), else None (none or several rows broken, or the projection leaves the feasible set)."""
+        """The QP's solution in closed form when u_nom breaks exactly one row i, or none (only the box) with a diagonal
+        W: the clip (None otherwise, or when the guess
+        below is not the solution).  u_nom projected in W's metric onto row i's half-space, u = u_nom + lam W^-1 a_i
+        with lam = (b_i - a_i u_nom) / (a_i W^-1 a_i); if u leaves the box, the box faces it crosses join row i as
+        equalities (one KKT solve).  Returned only when it keeps the box and every row (to 1e-12 relative) with
+        non-negative multipliers: the KKT conditions of the QP, whose solution it then is."""
         broken = np.flatnonzero(gap < 0)
+        if broken.size == 0 and self._W_diagonal:   # the box alone: in a diagonal metric its projection is the clip
+            u = np.clip(u_nom, self.u_min, self.u_max)
+            tol = 1e-12 * (1.0 + float(np.abs(b).max(initial=0.0)))
+            return u if (A @ u - b).min(initial=0.0) >= -tol else None
         if broken.size != 1:
             return None
         i = int(broken[0])
-        Wi_a = self._W_inv @ A[i] if self._W_inv is not None else np.linalg.solve(W, A[i])
-        u = u_nom + (-gap[i] / float(A[i] @ Wi_a)) * Wi_a
+        if self.m == 2 and self._W_diagonal:
+            u = self._projection_2d(A[i], float(b[i]), float(-gap[i]), u_nom)
+            if u is None:
+                return None
+            tol = 1e-12 * (1.0 + float(np.abs(b).max()))
+            return u if (A @ u - b).min() >= -tol else None
+        a = A[i]
+        Wi_a = self._W_inv @ a if self._W_inv is not None else np.linalg.solve(W, a)
+        u = u_nom + (-gap[i] / float(a @ Wi_a)) * Wi_a
+        lo, hi = u < self.u_min, u > self.u_max
+        if lo.any() or hi.any():   # row i and the crossed faces active: [2W, -E'; E, 0] [u; mu] = [2W u_nom; e]
+            faces = np.flatnonzero(lo | hi)
+            m, r = self.m, faces.size + 1
+            E = np.zeros((r, m))
+            E[0] = a
+            sign = np.where(lo[faces], 1.0, -1.0)   # u_j >= u_min,j  or  -u_j >= -u_max,j
+            E[np.arange(1, r), faces] = sign
+            e = np.concatenate([[b[i]], np.where(lo[faces], self.u_min[faces], -self.u_max[faces])])
+            K = np.zeros((m + r, m + r))
+            K[:m, :m], K[:m, m:], K[m:, :m] = 2 * W, -E.T, E
+            try:
+                sol = np.linalg.solve(K, np.concatenate([2 * W @ u_nom, e]))
+            except np.linalg.LinAlgError:
+                return None
+            u = sol[:m]
+            if sol[m:].min() < 0:
+                return None
+            u = np.clip(u, self.u_min, self.u_max)   # the active faces exactly
         tol = 1e-12 * (1.0 + float(np.abs(b).max()))
         if (u < self.u_min).any() or (u > self.u_max).any() or (A @ u - b).min() < -tol:
             return None
         return u
+
+    def _projection_2d(self, a, b_i: float, need: float, u_nom) -> np.ndarray | None:
+        """:meth:`_projection` for two commands and a diagonal W, in scalar arithmetic: the projection onto
+        a'u >= b_i; if it leaves the box, row i with the face of coordinate j it crosses (u_j at its bound, the
+        other coordinate from a'u = b_i), accepted when both KKT multipliers are >= 0.  The other rows are
+        checked by the caller."""
+        (a0, a1), (w0, w1) = (float(a[0]), float(a[1])), (float(self.W[0, 0]), float(self.W[1, 1]))
+        (n0, n1), (l0, l1), (h0, h1) = map(float, u_nom), map(float, self.u_min), map(float, self.u_max)
+        lam = need / (a0 * a0 / w0 + a1 * a1 / w1)
+        u0, u1 = n0 + lam * a0 / w0, n1 + lam * a1 / w1
+        if l0 <= u0 <= h0 and l1 <= u1 <= h1:
+            return np.array([u0, u1])
+        lo, hi, un, w = (l0, l1), (h0, h1), (n0, n1), (w0, w1)
+        for j, uj in ((0, u0), (1, u1)):
+            if lo[j] <= uj <= hi[j]:
+                continue
+            o = 1 - j
+            aj, ao = (a0, a1) if j == 0 else (a1, a0)
+            if ao == 0.0:
+                continue
+            bound, s = (lo[j], 1.0) if uj < lo[j] else (hi[j], -1.0)
+            uo = (b_i - aj * bound) / ao
+            lam_row = 2.0 * w[o] * (uo - un[o]) / ao
+            mu = s * (2.0 * w[j] * (bound - un[j]) - lam_row * aj)
+            if lam_row >= 0.0 and mu >= 0.0 and lo[o] <= uo <= hi[o]:
+                return np.array([bound, uo] if j == 0 else [uo, bound])
+        return None
 
     def _face(self, A, b, u_nom, W, u) -> np.ndarray:
         """OSQP's solution made exact where its polishing failed (it leaves the ADMM iterate, ~1e-5 off

@@ -39,22 +39,24 @@ def test_qp_equals_the_closed_form_projection_onto_the_half_space(seed):
         assert r.active == (not np.allclose(expected, u_nom, atol=0))
 
 
+@pytest.mark.parametrize("W", [[[2.0, 0.6], [0.6, 1.0]], [[1.0, 0.0], [0.0, 0.01]]], ids=["coupled", "diagonal"])
 @pytest.mark.parametrize("seed", range(3))
-def test_the_one_row_projection_is_the_qps_solution(seed):
-    """Three half-planes, a non-diagonal W and a box that binds: wherever the closed-form step is taken
-    (one broken row, its projection feasible: no OSQP iteration) it equals OSQP's polished solution and
-    the brute-force QP; elsewhere OSQP runs.  Both paths are exercised."""
+def test_the_one_row_projection_is_the_qps_solution(seed, W):
+    """Three half-planes, a coupled or a diagonal W (the unicycle's; its box-only case is a clip), a box that
+    binds: wherever the closed-form step is taken (one broken row, the box faces its projection crosses: no
+    OSQP iteration) it equals OSQP's polished solution and the brute-force QP; elsewhere OSQP runs.  Both
+    paths are exercised."""
     rng = np.random.default_rng(seed)
     x, u = ca.SX.sym("x", 2), ca.SX.sym("u", 2)
     a = rng.normal(size=(3, 2))
-    W = np.array([[2.0, 0.6], [0.6, 1.0]])
+    W = np.array(W)
     kw = dict(gamma=2.0, u_min=[-1.5, -1.0], u_max=[1.5, 1.0], W=W)
     fast = SafetyFilter(x, u, ca.DM.zeros(2), ca.DM.eye(2), ca.mtimes(ca.DM(a), x) + 0.3, **kw)
     osqp_only = SafetyFilter(x, u, ca.DM.zeros(2), ca.DM.eye(2), ca.mtimes(ca.DM(a), x) + 0.3, **kw)
     osqp_only.projection = False
     paths = set()
     for _ in range(300):
-        xs, u_nom = rng.normal(size=2) * 0.5, rng.uniform(-1.0, 1.0, 2)
+        xs, u_nom = rng.normal(size=2) * 0.5, rng.uniform(-2.0, 2.0, 2)   # in and out of the box
         r, ref = fast.filter(xs, u_nom), osqp_only.filter(xs, u_nom)
         if r.status == "solved":
             paths.add("projection" if r.iterations == 0 else "osqp")
