@@ -1,37 +1,61 @@
 """Chapter-5 speed figures: ``python benchmarks/bench_ch5.py``.
 
-Target (issue 5): ch5-sim over its full horizon (100 s) at dt = 1 ms with 250-node networks
-< 10 s wall.  Measured as whole ``ricl simulate ch5-sim`` processes: "cold" with an empty
-compiled-model cache (a fresh TMPDIR: the RK4 step is generated and compiled, ~3 s), "warm" with
-the cache that run left (medians of 3).
+ch5-sim over its full horizon (100 s at dt = 1 ms, 250-node networks: 100,000 RK4 steps of an ODE of
+~19,000 instructions).  Issue 26, item 2 (rows in ``results/ch5.json``):
+- the scenario's ``run`` in-process, warm (its compiled library cached), against the floor: the same
+  100,000 steps through the simulator's compiled chain alone (``final_state``), both interleaved;
+- whole ``ricl simulate ch5-sim`` processes: "cold" with an empty compiled-code cache (a fresh
+  RICL_CACHE_DIR: the step, its chain and the monitored chain are generated and compiled), "warm"
+  with the cache that run left, against the in-process run.  Goal: 100 s in <= 2 s warm.
 """
 
 from __future__ import annotations
 
-import json
 import os
-import statistics
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import subprocess
 import sys
 import tempfile
 import time
 
+import numpy as np
+import timing
+
+from ricl.verify import scenarios, schema
+from ricl.verify.scenarios import ch5_dynamic, mobile
+
 
 def _process(env) -> float:
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "verify.cli", "simulate", "ch5-sim", "--json"], check=True,
+    subprocess.run([sys.executable, "-m", "ricl.verify.cli", "simulate", "ch5-sim", "--json"], check=True,
                    capture_output=True, env=env)
     return time.perf_counter() - t0
 
 
 def main() -> dict:
+    sc = scenarios.get("ch5-sim")
+    cfg = sc.resolve([])
+    sc.run(cfg)   # the compiled library into this user's cache
+    c = schema.parse(cfg, ch5_dynamic.FIELDS)
+    ode, _, mon, n = ch5_dynamic._functions(c, mobile.humans_of(c))
+    from ricl.ocp.simulate import Simulator
+
+    sim = Simulator(ode, float(c.dt), jit=True, chunk=int(c["every"]), monitor=mon)
+    x0 = np.concatenate([c.initial_pose, np.zeros(5), ch5_dynamic.initial_weights(c, n), np.zeros(2)])
+    steps = int(round(c.horizon / c.dt))
+    s = timing.interleaved({"run": lambda: sc.run(cfg), "floor": lambda: sim.final_state(x0, steps)}, 3)
     with tempfile.TemporaryDirectory() as tmp:
-        env = {**os.environ, "TMPDIR": tmp}
-        cold = _process(env)
-        warm = statistics.median(_process(env) for _ in range(3))
-    result = {"ch5_sim_100s_cold_process_s": cold, "ch5_sim_100s_warm_process_s": warm}
-    print(json.dumps(result, indent=2))
-    return result
+        cold = [_process({**os.environ, "RICL_CACHE_DIR": tmp})]
+        warm = [_process({**os.environ, "RICL_CACHE_DIR": tmp}) for _ in range(3)]
+    rows = [timing.row("2", "ch5-sim 100 s, run in-process (warm)", s["run"], s["floor"],
+                       "compiled chain alone (final_state)", unit="s", scale=1.0, goal="<= 2 s"),
+            timing.row("2", "ch5-sim 100 s, ricl simulate process (warm)", warm, s["run"], "in-process run",
+                       unit="s", scale=1.0, goal="<= 2 s"),
+            timing.row("2", "ch5-sim 100 s, ricl simulate process (cold cache)", cold, warm, "warm process",
+                       unit="s", scale=1.0)]
+    return timing.emit("ch5", rows)
 
 
 if __name__ == "__main__":

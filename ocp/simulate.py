@@ -214,10 +214,13 @@ class Simulator:
     signals : optional ``(t, x, u, p) -> named outputs``; :meth:`run` then returns them in
         ``Trace.signals`` at every sample (as :func:`evaluate_signals` would), computed inside the
         chained step.
+    monitor : optional ``(t, x, u, p) -> m``, compiled with the step into the chain of ``chunk``
+        steps that :meth:`run` uses for ``every=chunk, monitor=monitor`` (see :meth:`run`).
     """
 
     def __init__(self, ode: ca.Function, dt: float = 1e-3, state_names: list[str] | None = None,
-                 chunk: int = 5000, jit: bool = False, signals: ca.Function | None = None):
+                 chunk: int = 5000, jit: bool = False, signals: ca.Function | None = None,
+                 monitor: ca.Function | None = None):
         self.ode = ode
         self.dt = validate.positive("dt", dt)
         self.nx, self.nu, self.np_ = ode.size1_in(1), ode.size1_in(2), ode.size1_in(3)
@@ -226,9 +229,16 @@ class Simulator:
         self.signals = signals
         self._signal_step = rk4_step(ode, self.dt, False, signals)
         self._chunk_chain = None   # the chain of exactly ``chunk`` steps, compiled with its loop when jit
+        self.monitor, self._monitored_chain = monitor, None
         if jit:   # one library: the step and the chain of chunk steps (its loop in C, not in CasADi's VM)
             chain = self._signal_step.mapaccum(f"{self._signal_step.name()}_chain", chunk)
-            self._signal_step, self._chunk_chain = compiled(self._signal_step, chain)
+            if monitor is None:
+                self._signal_step, self._chunk_chain = compiled(self._signal_step, chain)
+            else:
+                watched = self._monitored_step(self._signal_step, monitor).mapaccum("rk4_monitored_chain", chunk)
+                self._signal_step, self._chunk_chain, mon = compiled(self._signal_step, chain, watched)
+                with contextlib.suppress(ValueError):   # a sparse monitor: the interpreted chain
+                    self._monitored_chain = BufferedCall(self._shared_p(mon, chunk))
         if signals is None:
             self.step = self._signal_step
         else:   # the plain step is the first output of the step with signals
@@ -240,6 +250,20 @@ class Simulator:
         self._finals: dict[tuple[int, int], ca.Function] = {}
         self._monitored_maps: dict[tuple, tuple] = {}
         self._buffers: dict[int, BufferedCall | None] = {}
+
+    def _monitored_step(self, step: ca.Function, monitor: ca.Function) -> ca.Function:
+        """One step that also returns ``monitor`` at the new state."""
+        x, t = ca.MX.sym("x", self.nx), ca.MX.sym("t")
+        u, p = ca.MX.sym("u", self.nu), ca.MX.sym("p", self.np_)
+        x_next = step(x, t, u, p)
+        x_next = x_next[0] if isinstance(x_next, (list, tuple)) else x_next
+        return ca.Function("rk4_monitored", [x, t, u, p], [x_next, monitor(t + self.dt, x_next, u, p)])
+
+    def _shared_p(self, chain: ca.Function, n: int) -> ca.Function:
+        """``chain`` of ``n`` steps taking one p (repeated inside) instead of one per step."""
+        x, t = ca.MX.sym("x", self.nx), ca.MX.sym("t", 1, n)
+        u, p = ca.MX.sym("u", self.nu, n), ca.MX.sym("p", self.np_)
+        return ca.Function(f"{chain.name()}_p", [x, t, u, p], chain.call([x, t, u, ca.repmat(p, 1, n)]))
 
     def _map(self, n: int) -> ca.Function:
         if n not in self._maps:
@@ -281,10 +305,7 @@ class Simulator:
         monitor inside the chain: no second call on the chunk's states)."""
         key = (id(monitor), n)
         if key not in self._monitored_maps:
-            x, t = ca.MX.sym("x", self.nx), ca.MX.sym("t")
-            u, p = ca.MX.sym("u", self.nu), ca.MX.sym("p", self.np_)
-            x_next = self.step(x, t, u, p)
-            f = ca.Function("rk4_monitored", [x, t, u, p], [x_next, monitor(t + self.dt, x_next, u, p)])
+            f = self._monitored_step(self.step, monitor)
             self._monitored_maps[key] = (f.mapaccum("rk4_monitored_chain", n), monitor)  # monitor kept: id stays valid
         return self._monitored_maps[key][0]
 
@@ -350,8 +371,20 @@ class Simulator:
         X = np.empty((n_out + 1, self.nx))
         X[0] = x0
         x = np.asarray(x0, float)
-        chain = self._map(every) if monitor is None else self._monitored(monitor, every)
         lo, hi = [], []
+        if monitor is not None and monitor is self.monitor and every == self.chunk and self._monitored_chain:
+            Xs, M = np.empty((every, self.nx)), np.empty((every, monitor.numel_out(0)))   # the compiled chain
+            for j in range(n_out):
+                k = j * every
+                self._monitored_chain([x, t[k:k + every], u[k:k + every], p], [Xs, M])
+                lo.append(M.min(axis=0))
+                hi.append(M.max(axis=0))
+                X[j + 1] = Xs[-1]
+                x = X[j + 1]
+            tr = Trace(t[::every], X, u[::every], list(self.state_names))
+            tr.signals["monitor_min"], tr.signals["monitor_max"] = np.array(lo), np.array(hi)
+            return tr
+        chain = self._map(every) if monitor is None else self._monitored(monitor, every)
         for j in range(n_out):
             k = j * every
             uk = u[k:k + every].T

@@ -149,7 +149,7 @@ def run(cfg: dict) -> Ch5DynRun:
     pose = np.asarray(cfg.initial_pose, float)
     mobile.check_preconditions(cfg, humans, pose, steps * dt, dt)
     W0 = initial_weights(cfg, n)
-    sim = Simulator(ode, dt, jit=True, chunk=every)
+    sim = Simulator(ode, dt, jit=True, chunk=every, monitor=mon)
     tr = sim.run(np.concatenate([pose, np.zeros(5), W0, np.zeros(2)]), steps, every=every, monitor=mon)
     tr.require_finite(dt)
     tr.signals.update(evaluate_signals(sig, tr))
