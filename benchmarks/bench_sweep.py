@@ -12,6 +12,8 @@ import json
 import sys
 import time
 
+import timing
+
 from ricl.verify import sweep
 
 VARY = {"initial_pose.0": "uniform(-0.3, 0.3)", "initial_pose.1": "uniform(-0.3, 0.3)",
@@ -38,6 +40,12 @@ def main(samples: int = 1000) -> dict:
            "speedup_2_vs_serial": wall["serial"] / wall["dask-2"], "same_aggregate": same,
            "fraction_holds": {k: v["fraction_holds"] for k, v in res["dask-2"]["claims"].items()}}
     print(json.dumps(out, indent=2))
+    timing.emit("sweep", [timing.row("6", f"ch5-kobuki sweep, {samples} samples, 2 Dask workers", [wall["dask-2"]],
+                                     [wall["serial"]], "serial, in-process", unit="s", scale=1.0,
+                                     goal="speed-up (1 / ratio) >= 1.8"),
+                          timing.row("6", f"ch5-kobuki sweep, {samples} samples, 2 Dask workers", [wall["dask-2"]],
+                                     [wall["dask-1"]], "1 Dask worker", unit="s", scale=1.0)],
+                {"same_aggregate": same})
     return out
 
 

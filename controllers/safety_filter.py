@@ -16,12 +16,14 @@ The slack ``s`` is bounded to 0 (a hard QP); only when OSQP reports that QP infe
 ``s_max`` lifted to +inf and the QP solved again, so that the command is the one of least
 violation and the step is flagged ``"relaxed"`` with its slack.  When the nominal command
 already satisfies every constraint it is returned unchanged, without a solve (``"inactive"``).
-When the nominal command lies in the box and breaks exactly one constraint, its projection onto
-that constraint's half-space in W's metric is computed in closed form; if it keeps the box and
-every other constraint, it is the QP's solution (the KKT conditions with that one constraint
-active) and no QP is solved.  When OSQP fails (its iteration limit, an inaccurate solution), the filter never passes the
-nominal command on: it returns a command the constraints certify, such as braking
-(``"fallback"``), or, if none is found, the candidate of least violation (``"failed"``).
+When W is constant and the nominal command breaks exactly one constraint, its projection onto
+that constraint's half-space in W's metric (joined by the box faces it crosses) is computed in
+closed form; if it keeps the box and every other constraint with non-negative multipliers, it is
+the QP's solution (its KKT conditions) and no QP is solved.  Rows that every command of the box
+satisfies cannot bind and are left out of the QP.  When OSQP fails (its iteration limit, an
+inaccurate solution), the filter never passes the nominal command on: it returns a command the
+constraints certify, such as braking (``"fallback"``), or, if none is found, the candidate of
+least violation (``"failed"``).
 
 OSQP is set up once with a fixed sparsity pattern and updated in place (q, the values of A, l,
 u) with warm start and solution polishing; each returned command's worst constraint violation
@@ -147,7 +149,9 @@ class SafetyFilter:
         self._setup_qp(slack_weight)
         self._W_inv = None if self.W_varies else np.linalg.inv(self.W)
         self._W_diagonal = not self.W_varies and not np.any(self.W - np.diag(np.diag(self.W)))
-        self.projection = True   # the closed-form step for one broken constraint (False: OSQP every time)
+        # the closed-form step for one broken row (False: OSQP every time); not with a state-dependent W, whose
+        # ill-conditioned metric (a redundant arm's) needs OSQP's warm start kept continuous from step to step
+        self.projection = True
         self._solved = osqp_status("OSQP_SOLVED")
         self._infeasible = (osqp_status("OSQP_PRIMAL_INFEASIBLE"), osqp_status("OSQP_PRIMAL_INFEASIBLE_INACCURATE"))
 
@@ -203,7 +207,7 @@ class SafetyFilter:
         if in_box and gap.min() >= 0:
             return FilterResult(u_nom.copy(), "inactive", 0.0, 0.0, h, (time.perf_counter() - t0) * 1e6, 0)
         W = out[k2:].reshape((self.m, self.m)) if self.W_varies else self.W
-        if self.projection:
+        if self.projection and not self.W_varies:
             u = self._projection(A, b, gap, u_nom, W)
             if u is not None:
                 violation = max(float((b - A @ u).max()), 0.0)

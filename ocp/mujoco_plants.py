@@ -154,7 +154,11 @@ class _MujocoPlant:
         return self.data.sensordata[a:a + d].copy()
 
     def _steps(self, duration: float) -> int:
-        return validate.steps("duration", duration, self.model.opt.timestep)
+        """Physics steps in ``duration``, checked once per distinct duration (a loop repeats the same one)."""
+        if duration != getattr(self, "_last_duration", None):
+            self._last_steps = validate.steps("duration", duration, self.model.opt.timestep)
+            self._last_duration = duration
+        return self._last_steps
 
 
 class DifferentialDrive(_MujocoPlant):
@@ -273,15 +277,26 @@ class PlanarArm(_MujocoPlant):
         self.bench = {**BENCH, **(bench or {})}
         self._load(arm_xml(arm, wall_x, stiffness, bench or {}), validate.vector("q0", q0, 2))
         self._rng = np.random.default_rng(seed)
+        self._noise, self._next = np.zeros((0, 2)), 0   # the sensor noise, drawn in blocks (the same sequence)
+        at = {k: self._adr[k][0] for k in ("q1", "q2", "qd1", "qd2", "force", "tip", "tip_frame")}
+        self._q = [at["q1"], at["q2"]]
+        self._qd = [at["qd1"], at["qd2"]]
+        self._f, self._x = slice(at["force"], at["force"] + 2), slice(at["tip"], at["tip"] + 2)
+        self._frame = at["tip_frame"]
+
+    def _force_noise(self) -> np.ndarray:
+        if self._next == len(self._noise):
+            self._noise, self._next = self._rng.normal(0.0, self.bench["force_noise"], (4096, 2)), 0
+        self._next += 1
+        return self._noise[self._next - 1]
 
     def measure(self) -> dict[str, np.ndarray]:
-        w, x, y, z = self._sensor("tip_frame")
+        s = self.data.sensordata
+        w, x, y, z = s[self._frame:self._frame + 4]
         R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z)], [2 * (x * y + w * z), 1 - 2 * (x * x + z * z)]])
-        f = -(R @ self._sensor("force")[:2])            # the sensor reads the tip's pull on its parent
-        noisy = f + self._rng.normal(0.0, self.bench["force_noise"], 2) if self.bench["force_noise"] else f
-        return {"q": np.concatenate([self._sensor("q1"), self._sensor("q2")]),
-                "qd": np.concatenate([self._sensor("qd1"), self._sensor("qd2")]), "f": noisy, "f_true": f,
-                "x": self._sensor("tip")[:2]}
+        f = -(R @ s[self._f])            # the sensor reads the tip's pull on its parent
+        noisy = f + self._force_noise() if self.bench["force_noise"] else f
+        return {"q": s[self._q], "qd": s[self._qd], "f": noisy, "f_true": f, "x": s[self._x].copy()}
 
     def apply(self, command, duration: float) -> None:
         self.data.ctrl[:] = validate.vector("command", command, 2)
