@@ -149,6 +149,7 @@ class SafetyFilter:
         self._setup_qp(slack_weight)
         self._W_inv = None if self.W_varies else np.linalg.inv(self.W)
         self._W_diagonal = not self.W_varies and not np.any(self.W - np.diag(np.diag(self.W)))
+        self._box = (self.u_min.tolist(), self.u_max.tolist())
         # the closed-form step for one broken row (False: OSQP every time); not with a state-dependent W, whose
         # ill-conditioned metric (a redundant arm's) needs OSQP's warm start kept continuous from step to step
         self.projection = True
@@ -197,21 +198,26 @@ class SafetyFilter:
         u_nom = np.asarray(u_nom, float)
         if u_nom.shape != (self.m,) or not np.isfinite(u_nom).all():
             raise InputError("u_nom", f"must be {self.m} finite numbers; got {u_nom}")
+        return self._filter(x, u_nom, t, p, t0)
+
+    def _filter(self, x, u_nom: np.ndarray, t: float, p, t0: float) -> FilterResult:
+        """:meth:`filter` for a ``u_nom`` already checked (m finite float64 numbers); ``t0``: the call's start."""
         out = self._rows(np.concatenate([x, (t,), () if p is None else p]))
         if not np.isfinite(out).all():
             raise InputError("x", "the barrier or its Lie derivatives are not finite here (e.g. at a zone's centre)")
         h, A, b = self._split(out)
         k2 = self.k * (self.m + 2)
         gap = A @ u_nom - b
-        in_box = bool((u_nom >= self.u_min).all() and (u_nom <= self.u_max).all())
+        in_box = all(lo <= v <= hi for lo, v, hi in zip(self._box[0], u_nom.tolist(), self._box[1], strict=True))
         if in_box and gap.min() >= 0:
             return FilterResult(u_nom.copy(), "inactive", 0.0, 0.0, h, (time.perf_counter() - t0) * 1e6, 0)
         W = out[k2:].reshape((self.m, self.m)) if self.W_varies else self.W
         if self.projection and not self.W_varies:
             u = self._projection(A, b, gap, u_nom, W)
-            if u is not None:
-                violation = max(float((b - A @ u).max()), 0.0)
-                return FilterResult(u, "solved", 0.0, violation, h, (time.perf_counter() - t0) * 1e6, 0)
+            if u is not None:   # in the box, KKT for its active set: the solution if it keeps every row
+                worst = float((b - A @ u).max())
+                if worst <= 1e-12 * (1.0 + float(np.abs(b).max())):
+                    return FilterResult(u, "solved", 0.0, max(worst, 0.0), h, (time.perf_counter() - t0) * 1e6, 0)
         q = -2 * W @ u_nom
         Wv = W if self.W_varies else None
         # rows no command of the box breaks cannot bind: the QP is solved over the others
@@ -239,22 +245,17 @@ class SafetyFilter:
         W: the clip (None otherwise, or when the guess
         below is not the solution).  u_nom projected in W's metric onto row i's half-space, u = u_nom + lam W^-1 a_i
         with lam = (b_i - a_i u_nom) / (a_i W^-1 a_i); if u leaves the box, the box faces it crosses join row i as
-        equalities (one KKT solve).  Returned only when it keeps the box and every row (to 1e-12 relative) with
-        non-negative multipliers: the KKT conditions of the QP, whose solution it then is."""
+        equalities (one KKT solve).  Returned only when it keeps the box with non-negative multipliers; the caller
+        keeps it only if it also keeps every row (to 1e-12 relative): then the KKT conditions of the QP hold, and it
+        is the QP's solution."""
         broken = np.flatnonzero(gap < 0)
         if broken.size == 0 and self._W_diagonal:   # the box alone: in a diagonal metric its projection is the clip
-            u = np.clip(u_nom, self.u_min, self.u_max)
-            tol = 1e-12 * (1.0 + float(np.abs(b).max(initial=0.0)))
-            return u if (A @ u - b).min(initial=0.0) >= -tol else None
+            return np.clip(u_nom, self.u_min, self.u_max)
         if broken.size != 1:
             return None
         i = int(broken[0])
         if self.m == 2 and self._W_diagonal:
-            u = self._projection_2d(A[i], float(b[i]), float(-gap[i]), u_nom)
-            if u is None:
-                return None
-            tol = 1e-12 * (1.0 + float(np.abs(b).max()))
-            return u if (A @ u - b).min() >= -tol else None
+            return self._projection_2d(A[i], float(b[i]), float(-gap[i]), u_nom)
         a = A[i]
         Wi_a = self._W_inv @ a if self._W_inv is not None else np.linalg.solve(W, a)
         u = u_nom + (-gap[i] / float(a @ Wi_a)) * Wi_a
@@ -274,19 +275,17 @@ class SafetyFilter:
             except np.linalg.LinAlgError:
                 return None
             u = sol[:m]
-            if sol[m:].min() < 0:
+            slack = 1e-12 * (1.0 + np.abs(self.u_min) + np.abs(self.u_max))   # the other faces must hold
+            if sol[m:].min() < 0 or (u < self.u_min - slack).any() or (u > self.u_max + slack).any():
                 return None
             u = np.clip(u, self.u_min, self.u_max)   # the active faces exactly
-        tol = 1e-12 * (1.0 + float(np.abs(b).max()))
-        if (u < self.u_min).any() or (u > self.u_max).any() or (A @ u - b).min() < -tol:
-            return None
         return u
 
     def _projection_2d(self, a, b_i: float, need: float, u_nom) -> np.ndarray | None:
         """:meth:`_projection` for two commands and a diagonal W, in scalar arithmetic: the projection onto
         a'u >= b_i; if it leaves the box, row i with the face of coordinate j it crosses (u_j at its bound, the
-        other coordinate from a'u = b_i), accepted when both KKT multipliers are >= 0.  The other rows are
-        checked by the caller."""
+        other coordinate from a'u = b_i), accepted when both KKT multipliers are >= 0 and the other coordinate
+        keeps its bounds.  The rows are checked by the caller."""
         (a0, a1), (w0, w1) = (float(a[0]), float(a[1])), (float(self.W[0, 0]), float(self.W[1, 1]))
         (n0, n1), (l0, l1), (h0, h1) = map(float, u_nom), map(float, self.u_min), map(float, self.u_max)
         lam = need / (a0 * a0 / w0 + a1 * a1 / w1)

@@ -17,6 +17,8 @@ passed at run time, so that dh/dt = dh/dc c' enters the constraint.
 
 from __future__ import annotations
 
+import time
+
 import casadi as ca
 import numpy as np
 
@@ -102,9 +104,10 @@ class UnicycleSafetyFilter:
 
     def filter(self, pose, z_nom, t: float = 0.0) -> FilterResult:
         """The safe command closest to ``z_nom`` = [v, omega] for the robot at ``pose`` [x, y, th]."""
+        t0 = time.perf_counter()
         t = validate.number("t", t)
-        return self.qp.filter(validate.vector("pose", pose, 3), validate.vector("z_nom", z_nom, 2), t,
-                              self.parameters(t))
+        return self.qp._filter(validate.vector("pose", pose, 3), validate.vector("z_nom", z_nom, 2), t,
+                               self.parameters(t), t0)
 
     def step(self, t: float, pose, z_nom) -> np.ndarray:
         """Discrete use in a robot loop: the filtered command only."""
