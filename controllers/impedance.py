@@ -148,10 +148,16 @@ class AdaptiveImpedanceController(ArmControllerStep):
     joint state (q, q'), interaction force f [N] and reference x_r [m] (relative to ``x_home``),
     and advances the filtered reference x_l and the estimate Psi_hat (3.35) by dt.
 
-    Parameters: ``arm`` ("table-3.1" default, "table-3.2", "chapter-2" or a TwoLinkArm), target
-    impedance M_D [kg], C_D [N s/m], G_D [N/m] (3.4.1: 0.1, 0.7, 1; scalars mean kI), K (5),
-    Gamma_psi (0.1), psi_hat0_scale (Psi_hat(0) = scale Psi, 0.5), x_home [m] (origin of x and
-    x_r; default [0, 0], absolute).
+    Parameters
+    ----------
+    arm : "table-3.1" (default), "table-3.2", "chapter-2" or a :class:`ricl.ocp.arm.TwoLinkArm`.
+    M_D : target inertia of (3.25) [kg], 2 x 2 or a scalar (that multiple of I); 3.4.1: 0.1.
+    C_D : target damping of (3.25) [N s/m], 2 x 2 or a scalar; 3.4.1: 0.7.
+    G_D : target stiffness of (3.25) [N/m], 2 x 2 or a scalar; 3.4.1: 1.
+    K : feedback gain of (3.34) [N s/m], 2 x 2 or a scalar; default 5.
+    Gamma_psi : adaptation gain of Psi_hat in (3.35) [dimensionless], a scalar or 5 x 5; default 0.1.
+    psi_hat0_scale : Psi_hat(0) = psi_hat0_scale Psi [dimensionless]; default 0.5.
+    x_home : origin of x and x_r [m] (2,); default [0, 0] (absolute).
     """
 
     def __init__(self, arm="table-3.1", M_D=0.1, C_D=0.7, G_D=1.0, K=5.0, Gamma_psi=0.1,

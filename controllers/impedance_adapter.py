@@ -27,9 +27,12 @@ class ImpedanceAdapter:
     Q : (p, p) PSD state weight of (2.18) (``InteractionProblem.Q``).
     R : (q, q) PD force weight.
     K0 : (q, p) stabilising initial gain, f = -K0 xi.
-    explore_time : length of Step 1 [s] (2 s in 2.3.1).  interval : data interval [s].
-    exploration_scale : multiplies nu of 2.3.1.  noise_std : the sensor's noise std (for the
-    rank test).  tol, max_iter, P0_scale : Steps 2-3 (see :class:`ricl.controllers.adp.AdpSettings`).
+    explore_time : length of Step 1 [s] (2 s in 2.3.1).
+    interval : data interval [s].
+    exploration_scale : multiplies nu of 2.3.1 [dimensionless].
+    noise_std : the sensor's noise std, in the measured signals' units (for the rank test).
+    tol, max_iter, P0_scale : Steps 2-3: stop rule on ||P_k - P_k-1|| [P's units], iteration cap [-],
+        P_-1 = P0_scale I (see :class:`ricl.controllers.adp.AdpSettings`).
     """
 
     def __init__(self, Q, R, K0, explore_time: float = 2.0, interval: float = 0.1,

@@ -117,13 +117,27 @@ class NeuralDynamicController:
     example do) rather than a differentiated kinematic law, whose derivative grows without bound
     where (5.17)'s least squares nears rank loss (docs/deviations.md).
 
-    Parameters (5.5): k_a = [0.15, 0.25] (actual-velocity limits [m/s, rad/s]); L_ez = 11;
-    c = 2.7 (ricl's reading of the thesis's unused lambda, (5.43)); Gamma = Lambda = 0.02;
-    gamma = beta = 0.1 (leakages); s_M = s_P = 0.01 (robust terms (5.49)); mu = 1e-4 (Tikhonov
-    fallback of (5.40) when floor = 0); floor = 0.3 (lower bound kept on the symmetric part of the
-    estimate of M_1^{-1}, below 1/lambda_max(M_1) = 0.5 for the robot of 5.5); nodes = 250 per
-    element with centres in [low, high] = [-10, 10]; seed of the centres and of the initial
-    weights U(0, init_scale).
+    The defaults are those of 5.5.
+
+    Parameters
+    ----------
+    k_a : actual-velocity limits of (5.28), [v, omega] in [m/s, rad/s]; default [0.15, 0.25].
+    L_ez : gain of the velocity-error law (5.47) [1/s], a scalar or 2 x 2; default 11.
+    c : c of (5.43) [1/s] (ricl's reading of the thesis's unused lambda = 2.7); default 2.7.
+    Gamma : adaptation gain of the M-network weights (5.52) [dimensionless]; default 0.02.
+    Lambda : adaptation gain of the P-network weights (5.52) [dimensionless]; default 0.02.
+    gamma : leakage of the M-network weights (5.52) [dimensionless]; default 0.1.
+    beta : leakage of the P-network weights (5.52) [dimensionless]; default 0.1.
+    s_M : robust gain of (5.49) on the M-network [dimensionless]; default 0.01.
+    s_P : robust gain of (5.49) on the P-network [dimensionless]; default 0.01.
+    mu : Tikhonov regularisation of the solve for tau when floor = 0 [dimensionless]; default 1e-4.
+    nodes : RBF nodes per network element [-]; default 250.
+    low, high : corners of the box of the RBF centres [the networks' input units: m, rad, m/s, rad/s];
+        default -10, 10.
+    seed : seed of the centres and of the initial weights [-].
+    init_scale : initial weights uniform on [0, init_scale] [dimensionless]; default 0.01.
+    floor : lower bound kept on the symmetric part of the estimate of M_1^-1 [dimensionless], below
+        1/lambda_max(M_1) = 0.5 for the robot of 5.5; default 0.3.
     """
 
     def __init__(self, k_a=(0.15, 0.25), L_ez=11.0, c: float = 2.7, Gamma: float = 0.02, Lambda: float = 0.02,

@@ -87,11 +87,19 @@ class RedundantImpedanceController(ArmControllerStep):
     the interaction force f [N] at the tip and the reference x_r [m] (both 3-D, relative to ``x_home``), and
     advances x_l and Psi_hat by dt (one RK4 step, compiled).
 
-    Parameters: ``arm`` (a :class:`ricl.ocp.urdf.SerialArm`, a URDF path, or a name ricl ships,
-    default "ricl_7dof"), ``base``/``tip`` link names (default the URDF's root and only leaf), target
-    impedance M_D [kg], C_D [N s/m], G_D [N/m] (3 x 3; scalars mean kI), K_q [N m s/rad] (joint feedback),
-    Gamma_psi (adaptation gain), ``posture`` k_0 [1/s], ``q0`` (the posture, default zeros), psi_hat0_scale
-    (Psi_hat(0) = scale Psi, the URDF's parameters), x_home [m] (origin of x and x_r; default the tip at q0).
+    Parameters
+    ----------
+    arm : a :class:`ricl.ocp.urdf.SerialArm`, a URDF path, or a name ricl ships; default "ricl_7dof".
+    base, tip : link names of the chain [-]; default the URDF's root and its only leaf.
+    M_D : target inertia [kg], 3 x 3 or a scalar (that multiple of I).
+    C_D : target damping [N s/m], 3 x 3 or a scalar.
+    G_D : target stiffness [N/m], 3 x 3 or a scalar.
+    K_q : joint-space feedback [N m s/rad], n x n or a scalar.
+    Gamma_psi : adaptation gain of Psi_hat [dimensionless], a scalar or a matrix of the regressor's size.
+    posture : k_0 of the null-space posture term [1/s].
+    q0 : the posture [rad] (n,); default zeros.
+    psi_hat0_scale : Psi_hat(0) = psi_hat0_scale Psi (the URDF's parameters) [dimensionless].
+    x_home : origin of x and x_r [m] (3,); default the tip at q0.
     """
 
     def __init__(self, arm="ricl_7dof", base=None, tip=None, M_D=0.5, C_D=8.0, G_D=20.0, K_q=0.5, Gamma_psi=0.5,

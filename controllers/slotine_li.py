@@ -51,11 +51,17 @@ class SlotineLiController:
     """Slotine-Li adaptive joint-space position control of an arm, for a user's loop.
 
     ``step(t, q, qd, q_d, qd_d, qdd_d, dt)`` returns tau for the desired joint trajectory and
-    advances Psi_hat by one RK4 step over dt.  Parameters: ``arm`` (a 2-link arm as
-    :class:`ricl.controllers.impedance.AdaptiveImpedanceController` takes, or a URDF arm:
-    :class:`ricl.ocp.urdf.SerialArm`, a URDF path or a name ricl ships, with ``base``/``tip``),
-    Lambda_q [1/s], K_D [N m s/rad], Gamma (scalars mean kI; ch2-mds-arm: 20, 2, 0.05),
-    psi_hat0_scale (Psi_hat(0) = scale Psi).
+    advances Psi_hat by one RK4 step over dt.
+
+    Parameters
+    ----------
+    arm : a 2-link arm as :class:`ricl.controllers.impedance.AdaptiveImpedanceController` takes, or a URDF
+        arm (:class:`ricl.ocp.urdf.SerialArm`, a URDF path or a name ricl ships); default "chapter-2".
+    Lambda_q : the sliding variable's gain, s = qd_e + Lambda_q q_e [1/s], n x n or a scalar; ch2-mds-arm: 20.
+    K_D : feedback gain on s [N m s/rad], n x n or a scalar; ch2-mds-arm: 2.
+    Gamma : adaptation gain of Psi_hat [dimensionless], a scalar or a matrix; ch2-mds-arm: 0.05.
+    psi_hat0_scale : Psi_hat(0) = psi_hat0_scale Psi [dimensionless]; default 0.5.
+    base, tip : link names of a URDF arm's chain [-]; default its root and only leaf.
     """
 
     def __init__(self, arm="chapter-2", Lambda_q=20.0, K_D=2.0, Gamma=0.05, psi_hat0_scale: float = 0.5,

@@ -72,7 +72,11 @@ class _KinematicController:
 class KanayamaController(_KinematicController):
     """Kanayama's law [77]: v = v_r cos e_th + k_x e_x, omega = omega_r + v_r (k_y e_y + k_theta sin e_th).
 
-    Parameters: k_x [1/s], k_y [1/m^2], k_theta [1/m] (defaults 10, 64, 16).
+    Parameters
+    ----------
+    k_x : gain on the longitudinal error e_x [1/s]; default 10.
+    k_y : gain on the lateral error e_y [1/m^2]; default 64.
+    k_theta : gain on the heading error sin e_th [1/m]; default 16.
     """
 
     def __init__(self, k_x: float = 10.0, k_y: float = 64.0, k_theta: float = 16.0):
@@ -87,7 +91,7 @@ class SaturatedController(_KinematicController):
     ----------
     L1, L2, L3 : gains (scalar k for kI, or 3x3 SPD); (4.46): 10, 20, 20.
     chi : dead zone of the auxiliary system (4.27) (> 0); (4.46): 0.02.
-    v_max [m/s], omega_max [rad/s] : command limits k; (4.46): 0.35, 0.3.
+    v_max, omega_max : command limits k [m/s, rad/s]; (4.46): 0.35, 0.3.
     saturation : "unit-slope" (ricl's reading of (4.26)) or "as-printed".
     """
 
@@ -116,7 +120,7 @@ class BarrierLyapunovController(_KinematicController):
     humans : list of :class:`ricl.ocp.proxemics.Human` (centre at t = 0, velocity, Q, radius); the
         barrier g of (5.9) of each enters (5.13)/(5.15).
     L1, L2, L3, chi : as :class:`SaturatedController`; (5.6): 114, 3.3, 0.4, 0.001.
-    v_max [m/s], omega_max [rad/s] : command limits; (5.6): 0.4, 0.4.
+    v_max, omega_max : command limits [m/s, rad/s]; (5.6): 0.4, 0.4.
     """
 
     n_eta = 3

@@ -53,7 +53,7 @@ class UnicycleSafetyFilter:
     humans : the zones (:class:`ricl.ocp.proxemics.Human`: centre at t = 0, velocity, Q, radius); may
         be given later with :meth:`set_humans`.
     n_humans : number of zones (default len(humans); fixed, the QP's sparsity is built once).
-    v_max [m/s], omega_max [rad/s] : command limits ((4.46): 0.35, 0.3).
+    v_max, omega_max : command limits [m/s, rad/s] ((4.46): 0.35, 0.3).
     lookahead : l [m] of the look-ahead point (> 0; see the module docstring).
     gamma : class-K gain [1/s] of alpha(h) = gamma h.
     W : weight of the command change, 2x2 SPD (default diag(1, l^2): the look-ahead point's

@@ -199,3 +199,23 @@ def test_parameters_lists_defaults_and_refuses_unknown_names():
     assert controllers.factory.parameters("kanayama") == {"k_x": 10.0, "k_y": 64.0, "k_theta": 16.0}
     with pytest.raises(InputError):
         controllers.factory.parameters("pid")
+
+
+@pytest.mark.parametrize("name", __import__("ricl").controllers.available())
+def test_every_factory_class_documents_its_parameters(name):
+    """numpydoc: a Parameters section in which every constructor parameter has its own entry ("name : ..." or
+    "a, b : ..." at the start of a line)."""
+    import importlib
+    import inspect
+    import re
+
+    from ricl.controllers import factory
+
+    module, cls = factory._REGISTRY[name]
+    C = getattr(importlib.import_module(module), cls)
+    doc = inspect.getdoc(C) or ""
+    assert re.search(r"^Parameters\n-{10}", doc, flags=re.M), f"{cls}: no numpydoc Parameters section"
+    section = doc.split("Parameters\n----------", 1)[1]
+    entries = {n.strip() for line in re.findall(r"^(\w[\w, ]*?) :", section, flags=re.M) for n in line.split(",")}
+    params = [p for p in inspect.signature(C.__init__).parameters if p not in ("self", "kwargs")]
+    assert not set(params) - entries, f"{cls}: no entry for {sorted(set(params) - entries)}"

@@ -74,12 +74,17 @@ class ReferenceAdaptation:
     the model identifies from), and ``run`` also takes ``model=`` (see
     :func:`.identified_model.identified_model`).
 
-    Parameters: ``learner`` (one of ALL_LEARNERS; "algorithm1" is the thesis's), ``theta0`` (the
-    initial trajectory parameter), ``trials`` (closed-loop runs), and the learner's options:
-    ``eta`` (Algorithm 1's rate scale, 0 < eta < 2), ``probe`` (its first step), ``radius`` (the
-    model-based learners' initial trust radius, in theta's units; the Bayesian learner searches
-    theta0 +- 4 radius, the identified-model learner's first step too), ``seed`` (the Bayesian
-    learner's candidate sets).
+    Parameters
+    ----------
+    learner : one of ALL_LEARNERS; "algorithm1" (default) is the thesis's.
+    theta0 : the initial trajectory parameter, in theta's units ([m] for the Bezier reference (3.45),
+        dimensionless for the minimum-jerk one (3.50)).
+    trials : closed-loop runs at most [-].
+    eta : Algorithm 1's rate scale, 0 < eta < 2 [dimensionless].
+    probe : Algorithm 1's first step, in theta's units.
+    radius : the model-based learners' initial trust radius, in theta's units (the Bayesian learner
+        searches theta0 +- 4 radius; the identified-model learner's first step too).
+    seed : seed of the Bayesian learner's candidate sets [-].
     """
 
     def __init__(self, learner: str = "algorithm1", theta0=(0.2, 0.3), trials: int = 10, eta: float = 1.0,
