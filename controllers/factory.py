@@ -30,8 +30,17 @@ def available() -> list[str]:
 
 
 def parameters(name: str) -> dict:
-    """The parameters ``make(name, ...)`` accepts, with their defaults (None: required or unset);
-    units and the thesis's values are in the class docstring (``help(make(name))``)."""
+    """The parameters ``make(name, ...)`` accepts, with their defaults.
+
+    Parameters
+    ----------
+    name : a controller's name, one of :func:`available`.
+
+    Returns
+    -------
+    dict : parameter name -> default (None: required or unset); units and the thesis's values are in the
+        class docstring (``help(make(name))``).
+    """
     cls = _class(name)
     return {p.name: (None if p.default is inspect.Parameter.empty else p.default)
             for p in inspect.signature(cls).parameters.values()}
@@ -45,8 +54,19 @@ def _class(name: str):
 
 
 def make(name: str, **params):
-    """Build the controller ``name`` with keyword parameters; unknown or missing required parameters
-    are refused by name."""
+    """Build the controller ``name``.
+
+    Parameters
+    ----------
+    name : one of :func:`available` (e.g. "adaptive-impedance", "cbf-unicycle").
+    **params : the controller's constructor parameters by name (:func:`parameters` lists them with their
+        defaults; the class docstring gives their units); unknown or missing required ones are refused
+        by name (:class:`ricl.InputError`).
+
+    Returns
+    -------
+    The controller object, with ``step(...)`` for a robot loop (see its class).
+    """
     cls = _class(name)
     signature = inspect.signature(cls).parameters
     allowed = [p for p in signature if p != "self"]

@@ -8,7 +8,12 @@ raises :class:`NumericalError`.  The ``ricl`` command turns the first into exit 
 
 
 class InputError(ValueError):
-    """Input a user can fix; the message names the field and what is allowed."""
+    """Input a user can fix; the message names the field and what is allowed.
+
+    Parameters
+    ----------
+    field : the dotted name of the offending input (e.g. "humans.0.center", "adp.K0").
+    message : what is wrong and what is allowed."""
 
     def __init__(self, field: str, message: str):
         self.field, self.message = field, message

@@ -126,8 +126,21 @@ def solve_care(*args, crosscheck: tuple[str, ...] = ("kleinman",)) -> CareSoluti
 
     Called as ``solve_care(A, B, Q, R)`` (numpy arrays) or, as ``control.lqr`` is,
     ``solve_care(sys, Q, R)`` with a python-control ``StateSpace`` or ``TransferFunction`` (converted;
-    Q, R scalars stand for that multiple of I).  The result unpacks as ``K, S, E`` (gain, P, closed-loop
-    eigenvalues) and carries the residual and the cross-checks.
+    Q, R scalars stand for that multiple of I).
+
+    Parameters
+    ----------
+    A : (p, p) state matrix [1/s].
+    B : (p, q) input matrix [state units per input unit per s].
+    Q : (p, p) symmetric PSD state weight of the cost int x'Qx + u'Ru dt [cost per state unit^2].
+    R : (q, q) symmetric PD input weight [cost per input unit^2].
+    crosscheck : certificates beyond the residual: ``"kleinman"`` (one Newton step from K, the default)
+        and ``"control"`` (python-control's CARE).
+
+    Returns
+    -------
+    :class:`CareSolution` : P, K (u = -K x), the residual, the eigenvalues of A - B K, the cross-checks and
+        the solver; it unpacks as ``K, S, E`` (gain, P, closed-loop eigenvalues) as ``control.lqr``'s does.
 
     Raises :class:`InputError` for bad shapes/weights, a non-stabilisable (A, B) or a
     non-detectable (Q, A); :class:`NumericalError` if A - B K is not Hurwitz, if a cross-check

@@ -165,6 +165,17 @@ def collect(problem: Problem, settings: AdpSettings, loop: Loop | None = None) -
 def adapt(problem: Problem, settings: AdpSettings) -> tuple[AdpData, AdpResult, Loop]:
     """Steps 1-3 on the simulated world: :func:`collect` then :func:`learn`.
 
+    Parameters
+    ----------
+    problem : the interaction problem (:func:`ricl.verify.interaction_input.problem`) or an LTI plant
+        (:class:`ricl.ocp.lti.LinearPlant`), whose model the learner does not read.
+    settings : :class:`ricl.controllers.adp.AdpSettings` (times in s, noise in the signals' units).
+
+    Returns
+    -------
+    (data, result, loop) : the measured data of (2.13), the :class:`ricl.controllers.adp.AdpResult`
+        (K, P, iterations, warnings) and the simulated loop.
+
     With the automatic dt, an ill-conditioned policy evaluation (cond(Theta) > 1e6) amplifies
     the RK4 error of the recorded integrals; the world then records again at dt/4 (RK4 error
     /256) and the learner starts over (docs/deviations.md, "The simulated world's time step").

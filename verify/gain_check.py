@@ -501,7 +501,19 @@ EXTRA_GAINS = {"reference-adaptation": ("sigma", "gradient_lower", "gradient_upp
 
 
 def check(doc: dict) -> dict:
-    """Evaluate every condition of ``doc`` (see the module docstring); raises InputError on bad input."""
+    """Evaluate every gain condition of a controller.
+
+    Parameters
+    ----------
+    doc : the document a gain file holds: ``controller`` (a name of :func:`ricl.controllers.available`)
+        and ``gains`` (its parameters, in the units its class docstring states); see the module docstring.
+
+    Returns
+    -------
+    dict : ``controller``, ``conditions`` (list of {id, equations, holds, margin, detail, kind}) and, for
+        the kinematic laws, ``sigma_interval``, ``sigma_best``, ``rho`` [1/s].  Bad input raises
+        :class:`ricl.InputError`.
+    """
     if not isinstance(doc, dict) or "controller" not in doc:
         raise InputError("controller", f"missing: name one of {', '.join(controllers.available())}")
     name = doc["controller"]

@@ -140,9 +140,18 @@ THESIS_FIGURES = {
 }
 
 def plot(result, name: str, scenario: str | None = None):
-    """Figure ``name`` of a scenario's run ``result`` (``ricl.scenario(NAME).run(...)``) as a matplotlib Figure,
-    titled, drawn on the caller's backend (a notebook shows it inline).  ``scenario`` names the scenario when the
-    result does not carry it."""
+    """A figure of a scenario's run, titled, drawn on the caller's backend (a notebook shows it inline).
+
+    Parameters
+    ----------
+    result : a run, ``ricl.scenario(NAME).run(...)``.
+    name : the figure's name, one the scenario draws (``Scenario.figure`` lists them, e.g. "paths").
+    scenario : the scenario's name when ``result`` does not carry it.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     name_of = scenario or getattr(result, "scenario_name", None)
     if name_of is None:
         raise InputError("scenario", "name the scenario the result comes from, e.g. ricl.plot(result, 'paths', "
@@ -305,6 +314,17 @@ SCENARIOS = {s.name: s for s in [
 
 
 def get(name: str) -> Scenario:
+    """A built-in scenario.
+
+    Parameters
+    ----------
+    name : one of :func:`names` (``ricl scenarios`` lists them).
+
+    Returns
+    -------
+    :class:`Scenario` : ``resolve(sets)`` its parameters with ``--set``-style overrides, ``run(cfg)``,
+        ``summary(result)``, ``claims(result)``, ``draw(result, figure)``.
+    """
     if name not in SCENARIOS:
         raise InputError("NAME", f"unknown scenario {name!r}; available: {', '.join(SCENARIOS)}")
     return SCENARIOS[name]
