@@ -168,7 +168,16 @@ class DifferentialDrive(_MujocoPlant):
     bodies.  ``measure()`` gives ``pose``
     [x, y, theta] (theta continuous: unwrapped), ``z`` [v, omega] (the chassis's actual velocities),
     ``wheels`` [omega_left, omega_right] and ``slip`` (the wheels' rim speed minus the ground speed under each
-    wheel, [m/s])."""
+    wheel, [m/s]).
+
+    Parameters
+    ----------
+    pose0 : initial pose [x, y, theta] in [m, m, rad].
+    params : the base's description, overriding the actuation's defaults (``ricl scenarios mj-ch5-kobuki``
+        lists the keys with their units: radii and heights in m, masses in kg, torque limits in N m).
+    actuation : "velocity" (wheel-speed servos) or "torque".
+    humans : radii [m] of the humans' bodies (cylinders), placed by ``move_humans``.
+    """
 
     def __init__(self, pose0, params: dict | None = None, actuation: str = "velocity", humans=()):
         xml = base_xml(params or {}, pose0, actuation, humans)
@@ -271,7 +280,18 @@ class PlanarArm(_MujocoPlant):
     """The MuJoCo bench as a :class:`ricl.ocp.plant.Plant`: ``apply(tau, T)`` holds the joint torques (clipped
     to the motors' limit) for T; ``measure()`` gives ``q``, ``qd``, ``f`` (the surface's force on the tip, in
     the base frame, with the sensor's Gaussian noise from ``seed``), ``x`` (the tip's position, base frame)
-    and ``f_true`` (without the noise)."""
+    and ``f_true`` (without the noise).
+
+    Parameters
+    ----------
+    arm : the arm's parameter set (:class:`ricl.ocp.arm.ArmParameters`: masses in kg, lengths in m).
+    q0 : initial joint angles [rad] (2,).
+    wall_x : the plate's rest position along x [m], base frame.
+    stiffness : the plate's spring [N/m].
+    bench : the bench's options over BENCH (torque_limit [N m], plate_mass [kg], damping_ratio [1],
+        force_noise [N], timestep [s]).
+    seed : seed of the force sensor's noise [-].
+    """
 
     def __init__(self, arm, q0, wall_x: float, stiffness: float, bench: dict | None = None, seed: int = 0):
         self.bench = {**BENCH, **(bench or {})}

@@ -34,7 +34,16 @@ class Plant(Protocol):
 
 class CompiledPlant:
     """x' = ode(t, x, u, p) integrated by RK4 steps of ``dt`` with u held; ``outputs(x, u)`` (a CasADi
-    Function with named outputs) gives the measurements."""
+    Function with named outputs) gives the measurements.
+
+    Parameters
+    ----------
+    ode : CasADi Function (t [s], x, u, p) -> x' (the state's units per s).
+    x0 : initial state (nx,).
+    outputs : CasADi Function (x, u) -> named measurements (their names are :meth:`measure`'s keys).
+    dt : RK4 step [s]; :meth:`apply` durations must be multiples of it.
+    p : constant parameters (np,) of ``ode``; default zeros.
+    """
 
     def __init__(self, ode: ca.Function, x0, outputs: ca.Function, dt: float = 1e-3, p=None):
         self.x = validate.vector("x0", x0, ode.size1_in(1)).copy()
@@ -59,7 +68,13 @@ class CompiledPlant:
 
 def unicycle_kinematics(pose0, dt: float = 1e-3) -> CompiledPlant:
     """p' = H(theta) z with the actual velocities z = z_c, the command (the thesis's perfect inner loop of
-    5.6); measures ``pose`` [x, y, theta] and ``z`` [v, omega]."""
+    5.6); measures ``pose`` [x, y, theta] and ``z`` [v, omega].
+
+    Parameters
+    ----------
+    pose0 : initial pose [x, y, theta] in [m, m, rad].
+    dt : RK4 step [s].
+    """
     t, p, u = ca.SX.sym("t"), ca.SX.sym("p", 3), ca.SX.sym("z", 2)
     ode = ca.Function("unicycle_kinematics", [t, p, u, ca.SX.sym("par", 1)], [ca.mtimes(H_matrix(p[2]), u)])
     outputs = ca.Function("unicycle_outputs", [p, u], [p, u], ["p", "u"], ["pose", "z"])
@@ -68,7 +83,14 @@ def unicycle_kinematics(pose0, dt: float = 1e-3) -> CompiledPlant:
 
 def unicycle_dynamics(params: RobotParameters, pose0, dt: float = 1e-3) -> CompiledPlant:
     """p' = H z, M_1 z' + C_1 z + G_1 + F_1 = tau (4.9) from rest at ``pose0``, tau = [force, moment] held;
-    measures ``pose`` and ``z``."""
+    measures ``pose`` and ``z``.
+
+    Parameters
+    ----------
+    params : :class:`ricl.ocp.unicycle.RobotParameters` (masses in kg, lengths in m, frictions).
+    pose0 : initial pose [x, y, theta] in [m, m, rad].
+    dt : RK4 step [s].
+    """
     robot = Unicycle(params)
     t, s, tau = ca.SX.sym("t"), ca.SX.sym("s", 5), ca.SX.sym("tau", 2)
     p, z = s[0:3], s[3:5]
@@ -82,7 +104,16 @@ def unicycle_dynamics(params: RobotParameters, pose0, dt: float = 1e-3) -> Compi
 def planar_arm(arm, q0, environment, x_home, dt: float = 1e-3) -> CompiledPlant:
     """The 2-link arm (3.1) (:class:`ricl.ocp.arm.TwoLinkArm`, its true Psi) from rest at ``q0`` in contact with
     ``environment`` (:mod:`ricl.ocp.force_field`, positions relative to ``x_home``), the joint torques held;
-    measures ``q``, ``qd``, ``f`` (exact: ``f_true`` too) and the tip's ``x`` (base frame)."""
+    measures ``q``, ``qd``, ``f`` (exact: ``f_true`` too) and the tip's ``x`` (base frame).
+
+    Parameters
+    ----------
+    arm : :class:`ricl.ocp.arm.TwoLinkArm` (its true parameters Psi are simulated).
+    q0 : initial joint angles [rad] (2,).
+    environment : a force field of :mod:`ricl.ocp.force_field` (``RadialField``, ``Wall``), in N on the tip.
+    x_home : origin of the environment's positions [m] (2,), base frame.
+    dt : RK4 step [s].
+    """
     t, s, tau = ca.SX.sym("t"), ca.SX.sym("s", 4), ca.SX.sym("tau", 2)
     q, qd = s[0:2], s[2:4]
     x = arm.fk(q)
