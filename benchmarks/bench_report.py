@@ -37,6 +37,7 @@ def main(argv: list[str]) -> dict:
         wall = time.perf_counter() - t0
         times = {m.group(1): float(m.group(2)) for m in map(LINE.match, p.stderr.splitlines() + p.stdout.splitlines())
                  if m}
+        html = (Path(tmp) / "index.html").stat().st_size if (Path(tmp) / "index.html").exists() else None
         same = None
         if argv:
             old, new = verdicts(Path(argv[0])), verdicts(Path(tmp))
@@ -47,8 +48,9 @@ def main(argv: list[str]) -> dict:
     floor = max(sum(times.values()) / workers, max(times.values(), default=0.0))
     rows = [timing.row("6", f"ricl report, {len(times)} scenarios, {workers} workers", [wall], [floor],
                        "scenario times / workers", unit="s", scale=1.0, goal="<= 60 s")]
+    print(f"index.html: {html} bytes")
     return timing.emit("report", rows, {"same_verdicts_as": argv[0] if argv else None, "same_verdicts": same,
-                                        "scenario_times_s": times})
+                                        "index_html_bytes": html, "scenario_times_s": times})
 
 
 if __name__ == "__main__":
