@@ -413,8 +413,8 @@ class Simulator:
         u, _ = self._inputs(n_steps, u, None)
         k_runs = P.shape[0]
         X = np.tile(np.asarray(validate.vector("x0", x0, self.nx), float)[:, None], (1, k_runs))
-        if k_runs == 1 and self._chunk_chain is not None and n_steps >= self.chunk:
-            return self._final_by_chain(X[:, 0], n_steps, t0, u, P[0])[None, :]
+        if self._chunk_chain is not None and n_steps >= self.chunk:   # the compiled loop, run after run
+            return np.array([self._final_by_chain(X[:, 0], n_steps, t0, u, p) for p in P])
         k = 0
         while k < n_steps:
             n = min(self.chunk, n_steps - k)

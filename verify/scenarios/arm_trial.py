@@ -132,9 +132,9 @@ class ArmTrial:
         if key not in _COMPILED:
             ode, signals, measured = self._functions()
             names = ["q1", "q2", "qd1", "qd2", "xl1", "xl2", *[f"psi_hat{i}" for i in range(5)], "V", "Zint"]
-            _COMPILED[key] = {"sim": Simulator(ode, setup.dt, names, jit=True), "signals": signals,
-                              "ode": ode, "sens": None,
-                              "measured": measured}
+            # chains of up to 10,000 steps compiled with their loop: a trial is one or a few calls
+            sim = Simulator(ode, setup.dt, names, jit=True, chunk=min(self.n_steps, 10000))
+            _COMPILED[key] = {"sim": sim, "signals": signals, "ode": ode, "sens": None, "measured": measured}
         self._c = _COMPILED[key]
         self.sim, self.signals, self._ode = self._c["sim"], self._c["signals"], self._c["ode"]
         self._QR = np.concatenate([np.ravel(setup.Q, order="F"), np.ravel(setup.R, order="F")])
