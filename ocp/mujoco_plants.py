@@ -312,9 +312,12 @@ class PlanarArm(_MujocoPlant):
 
     def measure(self) -> dict[str, np.ndarray]:
         s = self.data.sensordata
-        w, x, y, z = s[self._frame:self._frame + 4]
-        R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z)], [2 * (x * y + w * z), 1 - 2 * (x * x + z * z)]])
-        f = -(R @ s[self._f])            # the sensor reads the tip's pull on its parent
+        w, x, y, z = s[self._frame:self._frame + 4].tolist()
+        fx, fy = s[self._f].tolist()
+        # f = -R f_sensor with R the tip frame's rotation (its upper 2 x 2): the sensor reads the tip's pull on
+        # its parent
+        f = np.array([-((1 - 2 * (y * y + z * z)) * fx + 2 * (x * y - w * z) * fy),
+                      -(2 * (x * y + w * z) * fx + (1 - 2 * (x * x + z * z)) * fy)])
         noisy = f + self._force_noise() if self.bench["force_noise"] else f
         return {"q": s[self._q], "qd": s[self._qd], "f": noisy, "f_true": f, "x": s[self._x].copy()}
 

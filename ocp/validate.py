@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .errors import InputError
@@ -36,8 +38,9 @@ def vector(field: str, value, size: int | None = None, *, broadcast: bool = Fals
     """Return ``value`` as a finite 1-D float array of length ``size`` (if given); with
     ``broadcast`` a single number stands for ``size`` equal entries."""
     if (type(value) is np.ndarray and value.ndim == 1 and value.dtype == np.float64
-            and (size is None or value.size == size) and np.isfinite(value).all()):
-        return value.copy()   # the common case in a robot loop's step(), in about a microsecond
+            and (size is None or value.size == size)
+            and (all(map(math.isfinite, value.tolist())) if value.size <= 8 else np.isfinite(value).all())):
+        return value.copy()   # the common case in a robot loop's step(): a short float vector, checked in Python
     a = matrix(field, value)
     if broadcast and size is not None and a.size == 1:
         a = np.full((size, 1), a.item())
