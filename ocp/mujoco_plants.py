@@ -23,6 +23,7 @@ frame) and the wheel speeds.
 from __future__ import annotations
 
 import importlib.util
+import math
 
 import numpy as np
 
@@ -185,17 +186,20 @@ class DifferentialDrive(_MujocoPlant):
         self._load(xml)
         self._wheel_dofs = [int(self.model.jnt_dofadr[self.model.joint(s).id]) for s in ("left", "right")]
         self._theta = float(validate.vector("initial_pose", pose0, 3)[2])
+        self._at = {k: self._adr[k][0] for k in ("orientation", "velocity", "rate", "wheel_left", "wheel_right",
+                                                 "position")}
 
     def measure(self) -> dict[str, np.ndarray]:
-        w, x, y, z = self._sensor("orientation")
-        yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-        self._theta += (yaw - self._theta + np.pi) % (2 * np.pi) - np.pi       # unwrapped near the last heading
-        v, omega = float(self._sensor("velocity")[0]), float(self._sensor("rate")[2])
-        wheels = np.concatenate([self._sensor("wheel_left"), self._sensor("wheel_right")])
+        s, at = self.data.sensordata, self._at   # one read, scalar arithmetic: this runs every step
+        w, x, y, z = s[at["orientation"]:at["orientation"] + 4].tolist()
+        yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        self._theta += (yaw - self._theta + math.pi) % (2 * math.pi) - math.pi       # unwrapped near the last heading
+        v, omega = float(s[at["velocity"]]), float(s[at["rate"] + 2])
+        wl, wr = float(s[at["wheel_left"]]), float(s[at["wheel_right"]])
         r, b = self.params["wheel_radius"], self.params["wheel_base"]
-        ground = np.array([v - omega * b / 2, v + omega * b / 2])
-        return {"pose": np.array([*self._sensor("position")[:2], self._theta]), "z": np.array([v, omega]),
-                "wheels": wheels, "slip": wheels * r - ground}
+        return {"pose": np.array([float(s[at["position"]]), float(s[at["position"] + 1]), self._theta]),
+                "z": np.array([v, omega]), "wheels": np.array([wl, wr]),
+                "slip": np.array([wl * r - (v - omega * b / 2), wr * r - (v + omega * b / 2)])}
 
     def move_humans(self, xy) -> None:
         """The humans' bodies at the positions ``xy`` (k, 2) [m]."""
