@@ -67,8 +67,7 @@ def search(g: ca.SX, z: ca.SX, names: list[str], lower, upper, *, samples: int =
         raise InputError("region", f"needs {d} lower <= upper bounds, one per name {names}")
     if samples < 2 or samples & (samples - 1):
         raise InputError("region.samples", f"must be a power of two >= 2 (Sobol), got {samples}")
-    f = ca.Function("region_g", [z], [g])
-    ok_in = ca.Function("region_in", [z], [inside]) if inside is not None else None
+    f, ok_in, solver = _prepared(g, z, inside)
     U = qmc.Sobol(d, scramble=True, seed=seed).random(samples)
     Z = lo + U * (hi - lo)
     if ok_in is not None:
@@ -86,8 +85,6 @@ def search(g: ca.SX, z: ca.SX, names: list[str], lower, upper, *, samples: int =
     starts = Z[np.argsort(-vals)[:searches]]
     done = 0
     if free.any() and np.isfinite(worst):
-        nlp = {"x": z, "f": -g} if inside is None else {"x": z, "f": -g, "g": inside}
-        solver = ca.nlpsol("region_max", "ipopt", nlp, _IPOPT)
         for z0 in starts:
             res = solver(x0=z0, lbx=lo, ubx=hi, **({} if inside is None else {"lbg": 1e-9, "ubg": np.inf}))
             done += 1
@@ -100,6 +97,24 @@ def search(g: ca.SX, z: ca.SX, names: list[str], lower, upper, *, samples: int =
     return RegionResult(worst, dict(zip(names, map(float, where), strict=True)), Z.shape[0], done,
                         dict(zip(names, map(float, lo), strict=True)), dict(zip(names, map(float, hi), strict=True)),
                         sampled)
+
+
+_PREPARED: dict = {}
+
+
+def _prepared(g: ca.SX, z: ca.SX, inside: ca.SX | None) -> tuple:
+    """g and ``inside`` as Functions of z and IPOPT's maximiser of g (over bounds given per solve), built once per
+    expression: a region shrunk by bisection searches the same g over smaller boxes (the last 32 kept, with
+    the expressions themselves, so that their ids stay theirs)."""
+    key = (id(g), id(z), id(inside))
+    if key not in _PREPARED:
+        nlp = {"x": z, "f": -g} if inside is None else {"x": z, "f": -g, "g": inside}
+        _PREPARED[key] = (ca.Function("region_g", [z], [g]),
+                          ca.Function("region_in", [z], [inside]) if inside is not None else None,
+                          ca.nlpsol("region_max", "ipopt", nlp, _IPOPT), (g, z, inside))
+        if len(_PREPARED) > 32:
+            _PREPARED.pop(next(iter(_PREPARED)))
+    return _PREPARED[key][:3]
 
 
 # -- the regions' parameters (the ``region`` table of a scenario or of ``ricl check``) -------------
@@ -353,11 +368,12 @@ def theorem5(terms, names, lower, upper, radius: float, directions: int, *, samp
     scaled by that fraction, the same expressions."""
     g, z, scale = terms
     lo, hi = np.asarray(lower, float), np.asarray(upper, float)
+    ratio = g / scale   # one expression for every box of the bisection (its solver is built once)
 
     def at(frac: float, n_search: int, n_samples: int) -> RegionResult:
         k = len(lo) - directions
         box = [np.concatenate([b[:k], frac * b[k:]]) for b in (lo, hi)]
-        return search(g / scale, z, names, *box, samples=n_samples, searches=n_search, seed=seed)
+        return search(ratio, z, names, *box, samples=n_samples, searches=n_search, seed=seed)
 
     res = at(1.0, searches, samples)
     vals = ca.Function("terms", [z], [g, scale])(list(res.state.values()))
