@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 
 from . import validate
-from .simulate import rk4_step
+from .simulate import BufferedCall, rk4_step
 from .unicycle import H_matrix, RobotParameters, Unicycle
 
 
@@ -48,21 +48,33 @@ class CompiledPlant:
     def __init__(self, ode: ca.Function, x0, outputs: ca.Function, dt: float = 1e-3, p=None):
         self.x = validate.vector("x0", x0, ode.size1_in(1)).copy()
         self.dt = validate.positive("dt", dt)
-        self._step = rk4_step(ode, self.dt, jit=True)
-        self._outputs, self._p = outputs, np.zeros(ode.size1_in(3)) if p is None else np.asarray(p, float)
-        self._u = np.zeros(ode.size1_in(2))
+        self._p = np.zeros(ode.size1_in(3)) if p is None else np.ascontiguousarray(p, float).ravel()
+        self._u, self._t, self._x_next = np.zeros(ode.size1_in(2)), np.zeros(1), np.empty_like(self.x)
         self.time = 0.0
+        # the step and the outputs evaluated in place on these arrays (no CasADi conversion per step)
+        self._calls = (BufferedCall(rk4_step(ode, self.dt, jit=True)), None)   # kept: their buffers hold the arrays
+        self._advance = self._calls[0].bind([self.x, self._t, self._u, self._p], [self._x_next])
+        sym = ca.SX.sym if outputs.is_a("SXFunction") else ca.MX.sym
+        ins = [sym(outputs.name_in(i), outputs.sparsity_in(i)) for i in range(outputs.n_in())]
+        dense = ca.Function("outputs", ins, [ca.densify(o) for o in outputs.call(ins)])
+        self._names = list(outputs.name_out())
+        self._values = [np.empty(dense.numel_out(i)) for i in range(dense.n_out())]
+        self._calls = (self._calls[0], BufferedCall(dense))
+        self._read = self._calls[1].bind([self.x, self._u], self._values)
+        self._steps_of: dict[float, int] = {}
 
     def measure(self) -> dict[str, np.ndarray]:
-        vals = self._outputs(self.x, self._u)
-        vals = vals if isinstance(vals, (list, tuple)) else [vals]
-        return {n: np.asarray(v, float).ravel() for n, v in zip(self._outputs.name_out(), vals, strict=True)}
+        self._read()
+        return {n: v.copy() for n, v in zip(self._names, self._values, strict=True)}
 
     def apply(self, command, duration: float) -> None:
-        self._u = validate.vector("command", command, self._u.size)
-        n = validate.steps("duration", duration, self.dt)
-        for _ in range(n):
-            self.x = np.asarray(self._step(self.x, self.time, self._u, self._p), float).ravel()
+        self._u[:] = validate.vector("command", command, self._u.size)
+        if duration not in self._steps_of:
+            self._steps_of[duration] = validate.steps("duration", duration, self.dt)
+        for _ in range(self._steps_of[duration]):
+            self._t[0] = self.time
+            self._advance()
+            self.x[:] = self._x_next
             self.time += self.dt
 
 

@@ -128,6 +128,21 @@ class BufferedCall:
         self.sizes_out = [f.nnz_out(i) for i in range(f.n_out())]
         self._buf, self._eval = f.buffer()
 
+    def bind(self, args: list[np.ndarray], outs: list[np.ndarray]) -> Callable[[], None]:
+        """Attach persistent arrays (float64, C-contiguous, the right sizes) once; the returned callable
+        evaluates ``f`` on their current contents into ``outs`` (a loop that updates the arrays in place
+        then pays no per-call checks).  The callable is valid while this object lives: keep it."""
+        for i, (a, n) in enumerate(zip(args, self.sizes_in, strict=True)):
+            if a.size != n or a.dtype != np.float64 or not a.flags.c_contiguous:
+                raise ValueError(f"{self.f.name()}: input {i} must be {n} contiguous float64 numbers")
+            self._buf.set_arg(i, memoryview(a))
+        for i, (o, n) in enumerate(zip(outs, self.sizes_out, strict=True)):
+            if o.size != n or o.dtype != np.float64 or not o.flags.c_contiguous:
+                raise ValueError(f"{self.f.name()}: output {i} must be {n} contiguous float64 numbers")
+            self._buf.set_res(i, memoryview(o))
+        self._bound = (args, outs)   # kept alive with the buffer
+        return self._eval
+
     def __call__(self, args: list[np.ndarray], outs: list[np.ndarray]) -> None:
         keep = [np.ascontiguousarray(a, float) for a in args]   # alive until the evaluation returns
         for i, (a, n) in enumerate(zip(keep, self.sizes_in, strict=True)):
