@@ -145,18 +145,18 @@ def _alpha_ignored(mp):   # the field's strength alpha ignored (always 1)
 
 
 def _pass_through(mp):   # a filter that returns the nominal command whatever the constraints say
-    solve = SafetyFilter.filter
-    mp.setattr(SafetyFilter, "filter", lambda self, x, u_nom, t=0.0, p=None: dataclasses.replace(
-        solve(self, x, u_nom, t, p), u=np.asarray(u_nom, float).copy()))
+    solve = SafetyFilter._filter   # every filter call goes through it (the unicycle filter's too)
+    mp.setattr(SafetyFilter, "_filter", lambda self, x, u_nom, t, p, t0: dataclasses.replace(
+        solve(self, x, u_nom, t, p, t0), u=np.asarray(u_nom, float).copy()))
 
 
 def _meddling(mp):   # a filter that changes a command that was already safe
-    solve = SafetyFilter.filter
+    solve = SafetyFilter._filter   # every filter call goes through it (the unicycle filter's too)
 
-    def meddle(self, x, u_nom, t=0.0, p=None):
-        r = solve(self, x, u_nom, t, p)
+    def meddle(self, x, u_nom, t, p, t0):
+        r = solve(self, x, u_nom, t, p, t0)
         return dataclasses.replace(r, u=0.9 * r.u) if r.status == "inactive" else r
-    mp.setattr(SafetyFilter, "filter", meddle)
+    mp.setattr(SafetyFilter, "_filter", meddle)
 
 
 def _alternative_without_field(mp):   # ricl's alternative law run on the task without the social field
