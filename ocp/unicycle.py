@@ -44,7 +44,17 @@ class RobotParameters:
 def path_reference(xi, t):
     """(4.18)-(4.20): the pose p_r = [xi, theta_r] and velocities z_r = [v_r, omega_r] that make the
     unicycle follow the planar path ``xi(t)`` (a CasADi expression of the symbol ``t``), by
-    differentiation: v_r = |xi'|, theta_r = atan2(y', x'), omega_r = (x' y'' - y' x'') / v_r^2."""
+    differentiation: v_r = |xi'|, theta_r = atan2(y', x'), omega_r = (x' y'' - y' x'') / v_r^2.
+
+    Parameters
+    ----------
+    xi : CasADi (2,) expression of ``t``: the path's position [m].
+    t : the CasADi time symbol [s].
+
+    Returns
+    -------
+    (p_r, z_r) : the pose [x, y, theta] in [m, m, rad] and the velocities [v, omega] in [m/s, rad/s].
+    """
     d1 = ca.jacobian(xi, t)
     d2 = ca.jacobian(d1, t)
     v_r = ca.norm_2(d1)
@@ -55,7 +65,14 @@ def path_reference(xi, t):
 
 def sine_reference(t, speed: float, phase: float = 0.0):
     """The sine path of (4.46) and (5.6), x_r = c t, y_r = sin(c t + phase), as p_r, z_r of
-    :func:`path_reference`."""
+    :func:`path_reference`.
+
+    Parameters
+    ----------
+    t : the CasADi time symbol [s].
+    speed : c [m/s] (the path's speed along x).
+    phase : the sine's phase [rad].
+    """
     return path_reference(ca.vertcat(speed * t, ca.sin(speed * t + phase)), t)
 
 
@@ -81,12 +98,22 @@ class Unicycle:
 
 
 def H_matrix(theta):
-    """(4.3)."""
+    """(4.3): p' = H(theta) z for the pose p = [x, y, theta] and z = [v, omega].
+
+    Parameters
+    ----------
+    theta : the heading [rad] (CasADi scalar).
+    """
     return ca.vertcat(ca.horzcat(ca.cos(theta), 0), ca.horzcat(ca.sin(theta), 0), ca.horzcat(0, 1))
 
 
 def kanayama_error(p_r, p):
-    """(4.21): e = R(theta) (p_r - p)."""
+    """(4.21): e = R(theta) (p_r - p), the reference's pose in the robot's frame.
+
+    Parameters
+    ----------
+    p_r, p : the reference's and the robot's poses [x, y, theta] in [m, m, rad] (CasADi (3,)).
+    """
     th = p[2]
     Rm = ca.vertcat(ca.horzcat(ca.cos(th), ca.sin(th), 0), ca.horzcat(-ca.sin(th), ca.cos(th), 0),
                     ca.horzcat(0, 0, 1))
@@ -94,7 +121,13 @@ def kanayama_error(p_r, p):
 
 
 def kanayama_terms(e, z_r):
-    """F_e, G_e of (4.22)-(4.23)."""
+    """F_e, G_e of (4.22)-(4.23): e' = F_e + G_e z.
+
+    Parameters
+    ----------
+    e : the Kanayama error (4.21) [m, m, rad].
+    z_r : the reference's velocities [v_r, omega_r] in [m/s, rad/s].
+    """
     F_e = ca.vertcat(z_r[0] * ca.cos(e[2]), z_r[0] * ca.sin(e[2]), z_r[1])
     G_e = ca.vertcat(ca.horzcat(-1, e[1]), ca.horzcat(0, -e[0]), ca.horzcat(0, -1))
     return F_e, G_e
