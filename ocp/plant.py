@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 
 from . import validate
-from .simulate import BufferedCall, rk4_step
+from .simulate import BufferedCall, densified, rk4_step
 from .unicycle import H_matrix, RobotParameters, Unicycle
 
 
@@ -52,15 +52,12 @@ class CompiledPlant:
         self._u, self._t, self._x_next = np.zeros(ode.size1_in(2)), np.zeros(1), np.empty_like(self.x)
         self.time = 0.0
         # the step and the outputs evaluated in place on these arrays (no CasADi conversion per step)
-        self._calls = (BufferedCall(rk4_step(ode, self.dt, jit=True)), None)   # kept: their buffers hold the arrays
-        self._advance = self._calls[0].bind([self.x, self._t, self._u, self._p], [self._x_next])
-        sym = ca.SX.sym if outputs.is_a("SXFunction") else ca.MX.sym
-        ins = [sym(outputs.name_in(i), outputs.sparsity_in(i)) for i in range(outputs.n_in())]
-        dense = ca.Function("outputs", ins, [ca.densify(o) for o in outputs.call(ins)])
+        step, read = BufferedCall(rk4_step(ode, self.dt, jit=True)), BufferedCall(densified(outputs))
+        self._calls = (step, read)   # kept: their buffers hold the arrays
         self._names = list(outputs.name_out())
-        self._values = [np.empty(dense.numel_out(i)) for i in range(dense.n_out())]
-        self._calls = (self._calls[0], BufferedCall(dense))
-        self._read = self._calls[1].bind([self.x, self._u], self._values)
+        self._values = [np.empty(read.f.numel_out(i)) for i in range(read.f.n_out())]
+        self._advance = step.bind([self.x, self._t, self._u, self._p], [self._x_next])
+        self._read = read.bind([self.x, self._u], self._values)
         self._steps_of: dict[float, int] = {}
 
     def measure(self) -> dict[str, np.ndarray]:

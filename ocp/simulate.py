@@ -132,28 +132,23 @@ class BufferedCall:
         """Attach persistent arrays (float64, C-contiguous, the right sizes) once; the returned callable
         evaluates ``f`` on their current contents into ``outs`` (a loop that updates the arrays in place
         then pays no per-call checks).  The callable is valid while this object lives: keep it."""
-        for i, (a, n) in enumerate(zip(args, self.sizes_in, strict=True)):
-            if a.size != n or a.dtype != np.float64 or not a.flags.c_contiguous:
-                raise ValueError(f"{self.f.name()}: input {i} must be {n} contiguous float64 numbers")
-            self._buf.set_arg(i, memoryview(a))
-        for i, (o, n) in enumerate(zip(outs, self.sizes_out, strict=True)):
-            if o.size != n or o.dtype != np.float64 or not o.flags.c_contiguous:
-                raise ValueError(f"{self.f.name()}: output {i} must be {n} contiguous float64 numbers")
-            self._buf.set_res(i, memoryview(o))
+        self._attach(args, outs)
         self._bound = (args, outs)   # kept alive with the buffer
         return self._eval
 
     def __call__(self, args: list[np.ndarray], outs: list[np.ndarray]) -> None:
-        keep = [np.ascontiguousarray(a, float) for a in args]   # alive until the evaluation returns
-        for i, (a, n) in enumerate(zip(keep, self.sizes_in, strict=True)):
-            if a.size != n:
-                raise ValueError(f"{self.f.name()}: input {i} has {a.size} numbers, needs {n}")
-            self._buf.set_arg(i, memoryview(a))
-        for i, (o, n) in enumerate(zip(outs, self.sizes_out, strict=True)):
-            if o.size != n or o.dtype != np.float64 or not o.flags.c_contiguous:
-                raise ValueError(f"{self.f.name()}: output {i} must be {n} contiguous float64 numbers")
-            self._buf.set_res(i, memoryview(o))
+        self._attach([np.ascontiguousarray(a, float) for a in args], outs)   # alive until the evaluation returns
         self._eval()
+
+    def _attach(self, args: list[np.ndarray], outs: list[np.ndarray]) -> None:
+        """Point the buffer at ``args`` and ``outs``, each checked: its size, float64, C-contiguous."""
+        for kind, arrays, sizes, attach in (("input", args, self.sizes_in, self._buf.set_arg),
+                                            ("output", outs, self.sizes_out, self._buf.set_res)):
+            for i, (a, n) in enumerate(zip(arrays, sizes, strict=True)):
+                if a.size != n or a.dtype != np.float64 or not a.flags.c_contiguous:
+                    raise ValueError(f"{self.f.name()}: {kind} {i} must be {n} contiguous float64 numbers, got "
+                                     f"{a.size}")
+                attach(i, memoryview(a))
 
 
 def rk4(f, t, x, dt, k1=None):
@@ -492,14 +487,21 @@ SIGNAL_CHUNK = 1000   # samples per call of a signal function's map
 _SIGNAL_MAPS: dict[tuple[int, int], tuple] = {}
 
 
+def densified(fn: ca.Function) -> ca.Function:
+    """``fn`` with every output dense (structural zeros stored), as :class:`BufferedCall` needs; an SX function
+    stays SX (no MX call per evaluation)."""
+    sym = ca.SX.sym if fn.is_a("SXFunction") else ca.MX.sym
+    ins = [sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
+    return ca.Function(f"{fn.name()}_dense", ins, [ca.densify(o) for o in fn.call(ins)], fn.name_in(),
+                       fn.name_out())
+
+
 def _signal_map(fn: ca.Function, n: int) -> BufferedCall:
     """``fn`` mapped over ``n`` samples (p shared), dense outputs, evaluated into numpy arrays; kept per
     function (the function itself is held so that its id is not reused) for the last 64 functions."""
     key = (id(fn), n)
     if key not in _SIGNAL_MAPS:
-        sym = ca.SX.sym if fn.is_a("SXFunction") else ca.MX.sym   # SX stays SX: no MX call per sample
-        ins = [sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
-        dense = ca.Function(f"{fn.name()}_dense", ins, [ca.densify(o) for o in fn.call(ins)])
+        dense = densified(fn)
         if len(_SIGNAL_MAPS) >= 128:
             _SIGNAL_MAPS.pop(next(iter(_SIGNAL_MAPS)))
         _SIGNAL_MAPS[key] = (BufferedCall(dense.map(f"{fn.name()}_map", "serial", n, [3], [])), fn)

@@ -24,6 +24,13 @@ CASES = {
 }
 
 
+def median_error(pr, seeds=range(7), **kw) -> float:
+    """Median of ||K - K*|| / ||K*|| over noisy records (noise 1e-3, 10 s in 0.5 s intervals) with settings ``kw``."""
+    K_star = solve_care(pr.A, pr.B, pr.Q, pr.R).K
+    return float(np.median([np.linalg.norm(run(pr, noise_std=1e-3, explore_time=10.0, interval=0.5, seed=seed,
+                                               **kw)[1].K - K_star) / np.linalg.norm(K_star) for seed in seeds]))
+
+
 def run(pr, **kw):
     st = adp.AdpSettings(**kw)
     data = adp_world.collect(pr, st)
@@ -159,30 +166,15 @@ def test_window_estimator_beats_plain_least_squares(problem_factory, kind):
     # endpoint noise in delta_xi dominates (2.12) under noise; window-averaged ends keep the
     # identity exact and average it out: measured ~10x lower median error over 20 seeds
     pr = problem_factory(kind=kind)
-    K_star = solve_care(pr.A, pr.B, pr.Q, pr.R).K
-    med = {}
-    for est in ("lstsq", "window"):
-        errs = []
-        for seed in range(7):
-            _, res, _ = run(pr, noise_std=1e-3, explore_time=10.0, interval=0.5, seed=seed, estimator=est)
-            errs.append(np.linalg.norm(res.K - K_star) / np.linalg.norm(K_star))
-        med[est] = np.median(errs)
-    assert med["window"] < med["lstsq"] / 3
+    assert median_error(pr, estimator="window") < median_error(pr, estimator="lstsq") / 3
 
 
 def test_overlapping_rows_beat_the_window_estimator(problem_factory):
     """Rows over two intervals every half interval (averaged ends): lower median error than "window" on the same
     noisy records (7 seeds; 20 seeds in benchmarks/bench_adp_noise.py), exact without noise."""
     pr = problem_factory(kind="mass-damping-stiffness")
+    assert median_error(pr, estimator="overlap") < median_error(pr, estimator="window") / 2
     K_star = solve_care(pr.A, pr.B, pr.Q, pr.R).K
-    med = {}
-    for est in ("window", "overlap"):
-        errs = []
-        for seed in range(7):
-            _, res, _ = run(pr, noise_std=1e-3, explore_time=10.0, interval=0.5, seed=seed, estimator=est)
-            errs.append(np.linalg.norm(res.K - K_star) / np.linalg.norm(K_star))
-        med[est] = np.median(errs)
-    assert med["overlap"] < med["window"] / 2
     _, res, _ = run(pr, estimator="overlap")
     assert np.linalg.norm(res.K - K_star) / np.linalg.norm(K_star) <= 1e-6 and res.warnings == []
 

@@ -61,6 +61,8 @@ def test_the_one_row_projection_is_the_qps_solution(seed, W):
         if r.status == "solved":
             paths.add("projection" if r.iterations == 0 else "osqp")
             _, A, b = fast.constraints(xs)
+            # the closed form and the brute-force KKT solves are exact to round-off, OSQP's polished solution to
+            # ~1e-12 (OSQP_SETTINGS): 1e-9 is the bound of the other QP tests of this file
             np.testing.assert_allclose(r.u, ref.u, atol=1e-9)
             np.testing.assert_allclose(r.u, _brute_force_qp(A, b, W, u_nom, fast.u_min, fast.u_max), atol=1e-9)
     assert paths == {"projection", "osqp"}
