@@ -34,19 +34,34 @@ ESTIMATORS = ("lstsq", "window", "overlap")
 class AdpSettings:
     """Settings of Steps 1-3 (defaults from section 2.3.1).
 
-    K0 : (q, p) initial stabilising gain, f = -K0 xi; default: unit damping and stiffness
+    Parameters
+    ----------
+    K0 : (q, p) array_like, optional
+        Initial stabilising gain, f = -K0 xi [N per unit of xi]; default: unit damping and stiffness
         about x_d (the thesis's f0 translated to (2.4)/(2.5) as printed, docs/deviations.md).
-    explore_time : length of Step 1 [s]; ``None``: 2 s (section 2.3.1), or 2 (p(p+1)/2 + pq)
-        intervals when (2.11) needs more (n > 1).  interval : length of one data interval [s].
-    exploration_scale : multiplies nu of 2.3.1 (0 = no exploration).
-    noise_std : std of Gaussian measurement noise on x, x' and f (sampled every dt).
-    tol : stop rule ||P_k - P_{k-1}||_F < tol.  max_iter : iteration cap.
-    P0_scale : P_{-1} = P0_scale I for the first stop test (P0 = 10 I in 2.3.1).
-    seed : seed of the noise generator.
-    dt : RK4 step and sensor sample period [s]; ``None`` picks min(1 ms, 0.05 / |lambda|_max)
+    explore_time : float, optional
+        Length of Step 1 [s]; ``None``: 2 s (section 2.3.1), or 2 (p(p+1)/2 + pq) intervals when
+        (2.11) needs more (n > 1).
+    interval : float, optional
+        Length of one data interval [s].
+    exploration_scale : float, optional
+        Multiplies nu of 2.3.1 (dimensionless; 0 = no exploration).
+    noise_std : float, optional
+        Standard deviation of Gaussian measurement noise on x [m], x' [m/s] and f [N], sampled every dt.
+    tol : float, optional
+        Stop rule ||P_k - P_{k-1}||_F < tol.
+    max_iter : int, optional
+        Iteration cap.
+    P0_scale : float, optional
+        P_{-1} = P0_scale I for the first stop test (P0 = 10 I in 2.3.1).
+    seed : int, optional
+        Seed of the noise generator.
+    dt : float, optional
+        RK4 step and sensor sample period [s]; ``None`` picks min(1 ms, 0.05 / |lambda|_max)
         of the loop under K0 and under the LQR gain, rounded to divide ``interval``
         (a stiff environment needs it: C_E = 0.001 gives a 2000 1/s pole).
-    estimator : how the data of (2.13) are formed: "lstsq" (point samples at the interval
+    estimator : {"lstsq", "window", "overlap"}, optional
+        How the data of (2.13) are formed: "lstsq" (point samples at the interval
         ends, as printed) or "window": every interval end is replaced by the average over the
         ``window`` seconds that follow it, on both sides of the identity
         xibar(t_b)'P_hat - xibar(t_a)'P_hat = int_{t_a}^{t_b} (...) dt, which therefore stays
@@ -57,7 +72,8 @@ class AdpSettings:
         noise weighs less against it) while the record still gives as many rows per second; the
         rows share samples, so the jackknife's spread (which assumes independent rows) is a lower
         bound there (benchmarks/bench_adp_noise.py measures bias and spread over seeds).
-    window : averaging length [s] of "window" and "overlap" (default interval / 2).
+    window : float, optional
+        Averaging length [s] of "window" and "overlap" (default interval / 2).
     """
 
     K0: np.ndarray | None = None
@@ -103,9 +119,24 @@ class AdpSettings:
 class AdpData:
     """What the robot measured in Step 1 (2.13), one row per interval.
 
-    dxi : (l, p(p+1)/2) delta_xi.  Ixx : (l, p^2) I_xi.  Ixu : (l, p q) I_u.
-    Iff : (l, q) int f_m,j^2 dt (the force's energy, for the noise floor of the rank test).
-    noise_std, dt : the sensor's noise level and sample period (for the rank test's floor).
+    Attributes
+    ----------
+    dxi : (l, p(p+1)/2) ndarray
+        delta_xi of (2.13) (squared units of xi).
+    Ixx : (l, p^2) ndarray
+        I_xi of (2.13) (squared units of xi times s).
+    Ixu : (l, p q) ndarray
+        I_u of (2.13) (units of xi times N s).
+    Iff : (l, q) ndarray
+        int f_m,j^2 dt [N^2 s] (the force's energy, for the noise floor of the rank test).
+    noise_std : float
+        The sensor's noise level (as :class:`AdpSettings` states it).
+    dt : float
+        Sample period [s].
+    interval : float
+        Length of one data interval [s].
+    trace : Trace, optional
+        The exploration run the data came from, when recorded.
     """
 
     dxi: np.ndarray
@@ -124,7 +155,27 @@ class AdpData:
 
 @dataclass
 class AdpIteration:
-    """One policy-iteration step: P_k evaluates K_k; K_{k+1} is the improved gain."""
+    """One policy-iteration step: P_k evaluates K_k; K_{k+1} is the improved gain.
+
+    Attributes
+    ----------
+    k : int
+        Iteration index.
+    K : (q, p) ndarray
+        The gain K_k evaluated.
+    P : (p, p) ndarray
+        P_k of (2.12).
+    K_next : (q, p) ndarray
+        The improved gain K_{k+1}.
+    cond : float
+        Condition number of Theta_k, the least-squares matrix of (2.12).
+    residual : float
+        Relative residual of that least-squares fit.
+    uncertain : bool, optional
+        lambda_min(P_k) within 3 standard errors of 0.
+    dP : float, optional
+        ||P_k - P_{k-1}||_F.
+    """
 
     k: int
     K: np.ndarray
@@ -140,10 +191,24 @@ class AdpIteration:
 class AdpResult:
     """Outcome of :func:`learn`.
 
-    K : final gain.  P : final P_k.  converged : stop rule met within max_iter, either
-    ||P_k - P_k-1|| < tol (``diagnostics["stop_reason"] == "tolerance"``) or the change stopped
-    decreasing below 1e-6 ||P_k||, the accuracy floor of the data (``"stagnation"``).
-    iterations : every step.  rank : (2.11) test.  diagnostics : numbers behind ``warnings``.
+    Attributes
+    ----------
+    K : (q, p) ndarray
+        Final gain.
+    P : (p, p) ndarray
+        Final P_k.
+    converged : bool
+        Stop rule met within max_iter, either ||P_k - P_k-1|| < tol
+        (``diagnostics["stop_reason"] == "tolerance"``) or the change stopped decreasing below
+        1e-6 ||P_k||, the accuracy floor of the data (``"stagnation"``).
+    iterations : list of AdpIteration
+        Every step.
+    rank : dict
+        The (2.11) test.
+    diagnostics : dict
+        The numbers behind ``warnings``.
+    warnings : list of str
+        Empty when the result is trustworthy.
     """
 
     K: np.ndarray
@@ -163,6 +228,13 @@ def measurement_integrands(xi_m, f_m):
 
     Any loop that integrates these as extra ODE states can hand its trace to
     :func:`data_from_samples`.
+
+    Parameters
+    ----------
+    xi_m : (p,) array_like or casadi.SX
+        Measured xi.
+    f_m : (q,) array_like or casadi.SX
+        Measured force [N].
     """
     return ca.vertcat(ca.kron(xi_m, xi_m), ca.kron(xi_m, f_m), f_m * f_m)
 
@@ -170,7 +242,25 @@ def measurement_integrands(xi_m, f_m):
 def data_from_samples(xi_m: np.ndarray, cumulative: np.ndarray, per: int, q: int, settings: AdpSettings,
                       dt: float, trace: Trace | None = None) -> AdpData:
     """(2.13) from sampled measurements: xi_m (N+1, p) and the cumulative integrals of
-    :func:`measurement_integrands` (N+1, p^2 + pq + q); one row per ``per`` samples."""
+    :func:`measurement_integrands` (N+1, p^2 + pq + q); one row per ``per`` samples.
+
+    Parameters
+    ----------
+    xi_m : (N+1, p) ndarray
+        Measured xi at every sample (units of xi).
+    cumulative : (N+1, p^2 + p q + q) ndarray
+        Running integrals of :func:`measurement_integrands` from the first sample.
+    per : int
+        Samples per interval.
+    q : int
+        Number of force components.
+    settings : AdpSettings
+        Its ``estimator`` and ``window`` shape the rows.
+    dt : float
+        Sample period [s].
+    trace : Trace, optional
+        The run, kept with the data.
+    """
     p = xi_m.shape[1]
     n_steps = xi_m.shape[0] - 1
     iu = np.triu_indices(p)
@@ -203,7 +293,15 @@ def _moving_average(a: np.ndarray, width: int) -> np.ndarray:
 
 # -- Step 2: the learner --------------------------------------------------------------------
 def unknowns(p: int, q: int) -> int:
-    """p(p+1)/2 + pq, the rank required by (2.11)."""
+    """p(p+1)/2 + pq, the rank required by (2.11).
+
+    Parameters
+    ----------
+    p : int
+        Dimension of xi.
+    q : int
+        Dimension of f.
+    """
     return p * (p + 1) // 2 + p * q
 
 
@@ -214,6 +312,15 @@ def rank_condition(data: AdpData, p: int, q: int) -> dict:
     3x an estimate of ||E||_F, the Frobenius norm of what measurement noise adds to the
     (normalised) matrix (Weyl: singular values move by at most ||E||_2).  Without noise the
     floor is the integration-accuracy one, 1e-9 sigma_max.
+
+    Parameters
+    ----------
+    data : AdpData
+        Measurements of Step 1.
+    p : int
+        Dimension of xi.
+    q : int
+        Dimension of f.
     """
     iu = np.triu_indices(p)
     cols_xx = iu[0] * p + iu[1]
@@ -340,8 +447,16 @@ def learn(data: AdpData, Q, R, K0, settings: AdpSettings | None = None) -> AdpRe
 
     Parameters
     ----------
-    data : measurements of Step 1.  Q : (p, p) PSD, R : (q, q) PD weights of (2.10).
-    K0 : the gain used in Step 1 (the first policy evaluated).
+    data : AdpData
+        Measurements of Step 1.
+    Q : (p, p) array_like
+        State weight of (2.10), symmetric PSD.
+    R : (q, q) array_like
+        Force weight of (2.10), symmetric PD.
+    K0 : (q, p) array_like
+        The gain used in Step 1 (the first policy evaluated) [N per unit of xi].
+    settings : AdpSettings, optional
+        Stop rule and estimator (default :class:`AdpSettings`).
     """
     settings = settings or AdpSettings()
     R = validate.positive_definite("weights.R", validate.square("weights.R", R))
@@ -383,6 +498,15 @@ def jackknife(data: AdpData, Q, R, K) -> tuple[np.ndarray, int, int]:
     errors of the full fit's, or <= 0 without redundancy, as in :func:`_iterate`) and the number
     ``skipped`` of intervals that alone determine a direction of (2.12) (h_i = 1 to 1e-9: without
     them the step is undetermined, and no re-fit exists to compare).
+
+    Parameters
+    ----------
+    data : AdpData
+        Measurements of Step 1.
+    Q, R : ndarray
+        The weights of (2.10), as :func:`learn` takes them.
+    K : (q, p) ndarray
+        The final gain [N per unit of xi].
     """
     ev = _Evaluator(data, Q, R)
     Theta, Xi = ev.theta_xi(K)

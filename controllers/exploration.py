@@ -11,13 +11,29 @@ import numpy as np
 
 
 def frequencies(n: int) -> np.ndarray:
-    """(n, 10) angular frequencies [rad/s] of each channel."""
+    """(n, 10) angular frequencies [rad/s] of each channel.
+
+    Parameters
+    ----------
+    n : int
+        Number of force channels, >= 1.
+    """
     w = np.arange(1, 11, dtype=float)
     return np.array([w + j / n for j in range(n)])
 
 
 def exploration(t, n: int, scale=1.0):
-    """nu(t) for an n-dimensional force, times ``scale`` (CasADi or numpy ``t``)."""
+    """nu(t) for an n-dimensional force, times ``scale`` (CasADi or numpy ``t``).
+
+    Parameters
+    ----------
+    t : float, ndarray or casadi.SX
+        Time [s].
+    n : int
+        Number of force channels.
+    scale : float, optional
+        Amplitude factor (1 = the thesis's nu, in N).
+    """
     W = frequencies(n)
     amp = 0.4 / np.arange(1, 11, dtype=float)
     if isinstance(t, (ca.SX, ca.MX)):

@@ -30,7 +30,23 @@ from ricl.ocp.simulate import rk4
 @dataclass(frozen=True)
 class ImpedanceGains:
     """Target impedance M_D, C_D, G_D [kg, N s/m, N/m], its factors Lambda, Gamma (3.26), the
-    feedback K (3.34) and the adaptation gain Gamma_psi (3.35)."""
+    feedback K (3.34) and the adaptation gain Gamma_psi (3.35).
+
+    Parameters
+    ----------
+    M_D : (n, n) ndarray
+        Target inertia [kg], SPD.
+    C_D : (n, n) ndarray
+        Target damping [N s/m], SPD.
+    G_D : (n, n) ndarray
+        Target stiffness [N/m], SPD.
+    K : (n, n) ndarray
+        Feedback gain of (3.34) [N s/m], SPD.
+    Gamma_psi : (n_psi, n_psi) ndarray
+        Adaptation gain of (3.35), SPD.
+    Lambda, Gamma : (n, n) ndarray
+        Factors of (3.26) [1/s].
+    """
 
     M_D: np.ndarray
     C_D: np.ndarray
@@ -59,6 +75,13 @@ def factorise(K_C: np.ndarray, K_G: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     Solved mode by mode when K_C, K_G are symmetric and commute (a common orthonormal eigenbasis):
     lambda, gamma are the roots of s^2 - k_c s + k_g, Lambda takes the smaller.  Refuses, naming
     the mode, when k_c^2 < 4 k_g (complex roots: an under-damped target impedance) or a root <= 0.
+
+    Parameters
+    ----------
+    K_C : (n, n) ndarray
+        M_D^-1 C_D [1/s].
+    K_G : (n, n) ndarray
+        M_D^-1 G_D [1/s^2].
     """
     K_C = validate.symmetric("K_C = M_D^-1 C_D", K_C)
     K_G = validate.symmetric("K_G = M_D^-1 G_D", K_G)
@@ -82,7 +105,21 @@ def factorise(K_C: np.ndarray, K_G: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 
 def gains(M_D, C_D, G_D, K, Gamma_psi, Lambda=None, Gamma=None, n_psi: int = 5) -> ImpedanceGains:
     """Validated :class:`ImpedanceGains`; Lambda, Gamma from :func:`factorise` unless given
-    (given ones are checked against (3.26))."""
+    (given ones are checked against (3.26)).
+
+    Parameters
+    ----------
+    M_D, C_D, G_D : float or (n, n) array_like
+        Target inertia [kg], damping [N s/m] and stiffness [N/m] (a scalar is that multiple of I).
+    K : float or (n, n) array_like
+        Feedback gain of (3.34) [N s/m].
+    Gamma_psi : float or (n_psi, n_psi) array_like
+        Adaptation gain of (3.35).
+    Lambda, Gamma : (n, n) array_like, optional
+        Factors of (3.26) [1/s]; default from :func:`factorise`.
+    n_psi : int, optional
+        Number of arm parameters.
+    """
     M_D = validate.positive_definite("M_D", validate.square("M_D", M_D, 2))
     C_D = validate.positive_definite("C_D", validate.square("C_D", C_D, 2))
     G_D = validate.positive_definite("G_D", validate.square("G_D", G_D, 2))
@@ -101,7 +138,27 @@ def gains(M_D, C_D, G_D, K, Gamma_psi, Lambda=None, Gamma=None, n_psi: int = 5) 
 
 
 def law(g: ImpedanceGains, regressor: ca.Function, q, qd, x, xd, x_r, f, x_l, psi_hat):
-    """Symbolic (3.26), (3.32)-(3.35): returns (x_l', Psi_hat', u, z, x_v)."""
+    """Symbolic (3.26), (3.32)-(3.35): returns (x_l', Psi_hat', u, z, x_v).
+
+    Parameters
+    ----------
+    g : ImpedanceGains
+        The gains.
+    regressor : casadi.Function
+        The arm's Cartesian regressor Y of (3.31).
+    q, qd : casadi.SX
+        Joint positions [rad] and velocities [rad/s].
+    x, xd : casadi.SX
+        End-effector position [m] and velocity [m/s].
+    x_r : casadi.SX
+        Reference position [m] (and its derivatives, as the loop supplies them).
+    f : casadi.SX
+        Measured interaction force [N].
+    x_l : casadi.SX
+        State of the target-impedance filter (3.26) [m].
+    psi_hat : casadi.SX
+        Parameter estimate Psi_hat.
+    """
     D = ca.DM
     xl_dot = ca.mtimes(D(g.K_G), x_r) + ca.mtimes(D(g.K_F), f) - ca.mtimes(D(g.Lambda), x_l)
     x_v = -ca.mtimes(D(g.Gamma), x) + x_l
@@ -116,7 +173,19 @@ def law(g: ImpedanceGains, regressor: ca.Function, q, qd, x, xd, x_r, f, x_l, ps
 def lyapunov(z, M_R, psi_tilde, Gamma_psi):
     """The Lyapunov function of Theorem 1, (3.36): W = z' M_R(q) z / 2 + psi_tilde' Gamma_psi psi_tilde / 2,
     with the Cartesian inertia M_R of (3.4), the impedance error z of (3.33) and the parameter error
-    psi_tilde = psi_hat - psi."""
+    psi_tilde = psi_hat - psi.
+
+    Parameters
+    ----------
+    z : casadi.SX
+        Impedance error of (3.33) [m/s].
+    M_R : casadi.SX
+        Cartesian inertia of (3.4) [kg].
+    psi_tilde : casadi.SX
+        Parameter error psi_hat - psi.
+    Gamma_psi : ndarray
+        Adaptation gain of (3.35).
+    """
     return 0.5 * ca.mtimes([z.T, M_R, z]) + 0.5 * ca.mtimes([psi_tilde.T, ca.DM(Gamma_psi), psi_tilde])
 
 

@@ -31,14 +31,34 @@ KANAYAMA_GAINS = (10.0, 64.0, 16.0)  # k_x [1/s], k_y [1/m^2], k_th [1/m]: Kanay
 
 
 def kanayama(e, z_r, gains=KANAYAMA_GAINS):
-    """Kanayama's tracking law [77] (no velocity limits); ``gains`` = (k_x, k_y, k_theta) > 0."""
+    """Kanayama's tracking law [77] (no velocity limits); ``gains`` = (k_x, k_y, k_theta) > 0.
+
+    Parameters
+    ----------
+    e : (3,) casadi.SX
+        Tracking error (4.21) in the robot frame [m, m, rad].
+    z_r : (2,) casadi.SX
+        Reference velocities [v_r [m/s], omega_r [rad/s]].
+    gains : tuple of float, optional
+        (k_x [1/s], k_y [1/m^2], k_theta [1/m]).
+    """
     kx, ky, kth = (validate.positive(f"kanayama.{n}", k) for n, k in zip(("k_x", "k_y", "k_theta"), gains, strict=True))
     return ca.vertcat(z_r[0] * ca.cos(e[2]) + kx * e[0], z_r[1] + z_r[0] * (ky * e[1] + kth * ca.sin(e[2])))
 
 
 @dataclass(frozen=True)
 class SaturatedGains:
-    """L1, L2, L3 (3x3 SPD), chi > 0 (dead zone of (4.27)), limits k = [v_max, omega_max]."""
+    """L1, L2, L3 (3x3 SPD), chi > 0 (dead zone of (4.27)), limits k = [v_max, omega_max].
+
+    Parameters
+    ----------
+    L1, L2, L3 : (3, 3) ndarray
+        Gains of (4.27)-(4.30), L1 and L2 SPD [1/s].
+    chi : float
+        Dead zone of (4.27), > 0.
+    k : (2,) ndarray
+        Limits [v_max [m/s], omega_max [rad/s]].
+    """
 
     L1: np.ndarray
     L2: np.ndarray
@@ -60,6 +80,15 @@ def soft_saturation(z0, k, unit_slope: bool = True):
     As printed its slope at 0 is 2k/pi (0.22 for k = 0.35), so z_c != z_0 even far from the
     limits; ``unit_slope`` (default) uses 2 k / pi arctan(pi z0 / (2 k)), which has slope 1 at 0,
     the same limits and smoothness (docs/deviations.md).
+
+    Parameters
+    ----------
+    z0 : casadi.SX
+        Unsaturated command (m/s or rad/s).
+    k : casadi.SX or float
+        The limit, same units.
+    unit_slope : bool, optional
+        Rescale (4.26) to slope 1 at 0.
     """
     k = ca.DM(k)
     return 2 * k / np.pi * ca.atan(np.pi * z0 / (2 * k) if unit_slope else z0)
@@ -77,6 +106,27 @@ def saturated(g: SaturatedGains, e, eta, z_r, unit_slope: bool = True, nominal=N
     :func:`kanayama`) to saturate instead -- the residual of (4.30) is then reported for it.
     ``h``, ``n``: the barrier-Lyapunov replacements of G_e and F_e ((5.13), (5.15)), which turn
     (4.27)/(4.30) into (5.12)/(5.17).  ``saturation``: a callable z_0 -> z_c replacing (4.26).
+
+    Parameters
+    ----------
+    g : SaturatedGains
+        The gains.
+    e : (3,) casadi.SX
+        Tracking error (4.21) [m, m, rad].
+    eta : (3,) casadi.SX
+        State of the auxiliary system (4.27).
+    z_r : (2,) casadi.SX
+        Reference velocities [m/s, rad/s].
+    unit_slope : bool, optional
+        Rescale (4.26) to slope 1 at 0.
+    nominal : (2,) casadi.SX, optional
+        A nominal law's z_0 [m/s, rad/s] to saturate instead of (4.30)'s.
+    h : casadi.SX, optional
+        Replacement of G_e ((5.13)).
+    n : casadi.SX, optional
+        Replacement of F_e ((5.15)).
+    saturation : callable, optional
+        z_0 -> z_c replacing (4.26).
     """
     F_e, G_e = kanayama_terms(e, z_r)
     if h is not None:
@@ -106,6 +156,13 @@ def rho_condition(L1, L2, L3, factor: float = 0.5) -> dict:
     largest where they cross (found by bisection on log sigma, or at an end of the range); g2 > 0 for
     sigma < lambda_min(L2)/f and g1 > 0 for sigma > f mu, mu the largest eigenvalue of the pencil
     (L3'L3, L1) (never, unless L1 > 0).  Memoised per gain set: scenarios and checks ask it repeatedly.
+
+    Parameters
+    ----------
+    L1, L2, L3 : (3, 3) array_like
+        Gains of (4.27)-(4.30) [1/s].
+    factor : float, optional
+        The factor f of (4.33) (0.5) or (4.34) as printed (1).
     """
     key = tuple(np.ascontiguousarray(a, float).reshape(3, 3).tobytes() for a in (L1, L2, L3))
     out = dict(_rho_condition(key, float(factor)))
@@ -152,7 +209,15 @@ def sine_saturation(z0, limit):
     """(5.8), continuous reading: limit sin(pi z0 / (2 limit)) for |z0| <= limit, +-limit beyond.
 
     As printed the outer branch is limit sin(z0), which jumps at |z0| = limit (limit sin(limit)
-    instead of limit); the reading here is C^1 (both one-sided slopes vanish at the joint)."""
+    instead of limit); the reading here is C^1 (both one-sided slopes vanish at the joint).
+
+    Parameters
+    ----------
+    z0 : casadi.SX
+        Unsaturated command (m/s or rad/s).
+    limit : casadi.SX or float
+        The limit, same units.
+    """
     lim = ca.DM(limit)
     inner = lim * ca.sin(np.pi * z0 / (2 * lim))
     return ca.if_else(ca.fabs(z0) <= lim, inner, lim * ca.sign(z0))
@@ -163,6 +228,19 @@ def barrier_terms(e, G_e, F_e, constraints, S):
     the terms of V1' = eta'eta' + e'(h z + n) in (5.14), one barrier's derivative per zone.
 
     ``constraints``: list of (g_k, dg_k/dxi (1x2), dg_k/dxi_p xi_p' (scalar)) expressions.
+
+    Parameters
+    ----------
+    e : (3,) casadi.SX
+        Tracking error (4.21) [m, m, rad].
+    G_e : casadi.SX
+        G_e of (4.22).
+    F_e : casadi.SX
+        F_e of (4.22).
+    constraints : list of tuple
+        (g_k, dg_k/dxi (1x2) [1/m], dg_k/dxi_p xi_p' [1/s]) per zone.
+    S : casadi.SX
+        The map from z to xi' [m/s per unit of z].
     """
     inv = sum(1 / gk for gk, _, _ in constraints)
     h = (1 + inv) * G_e - sum(ca.mtimes(e, ca.mtimes(dg, S)) / (2 * gk**2) for gk, dg, _ in constraints)
@@ -171,13 +249,31 @@ def barrier_terms(e, G_e, F_e, constraints, S):
 
 
 def lyapunov(e, eta):
-    """The Lyapunov candidate of Theorem 2, (4.28): V1 = e'e/2 + eta'eta/2."""
+    """The Lyapunov candidate of Theorem 2, (4.28): V1 = e'e/2 + eta'eta/2.
+
+    Parameters
+    ----------
+    e : (3,) casadi.SX
+        Tracking error (4.21) [m, m, rad].
+    eta : (3,) casadi.SX
+        State of the auxiliary system (4.27).
+    """
     return 0.5 * ca.dot(e, e) + 0.5 * ca.dot(eta, eta)
 
 
 def barrier_lyapunov_candidate(e, eta, gs):
     """The barrier-Lyapunov candidate of Theorem 4, (5.11): V1 = (1/2 + sum_k 1/(2 g_k)) e'e
-    + eta'eta/2 for the barriers ``gs`` = [g_k(xi, t)] of (5.9), one term per zone (no zone: (4.28))."""
+    + eta'eta/2 for the barriers ``gs`` = [g_k(xi, t)] of (5.9), one term per zone (no zone: (4.28)).
+
+    Parameters
+    ----------
+    e : (3,) casadi.SX
+        Tracking error (4.21) [m, m, rad].
+    eta : (3,) casadi.SX
+        State of the auxiliary system (5.12).
+    gs : list of casadi.SX
+        Barriers g_k(xi, t) of (5.9), dimensionless.
+    """
     return (0.5 + sum(0.5 / g for g in gs)) * ca.dot(e, e) + 0.5 * ca.dot(eta, eta)
 
 
@@ -187,7 +283,25 @@ def barrier_lyapunov(g: SaturatedGains, t, p, e, eta, z_r, gs):
     expressions of the position xi = p[0:2] and the time t.  The terms h (5.13) and n (5.15) come
     from the barriers by differentiation; returns (z_c, eta', z_0, residual of (5.17)) as
     :func:`saturated` does, with the sine saturation (5.8).  With (5.12), V1' of (5.14) becomes the bound
-    (5.16), which z_0 of (5.17) makes -eta'L_1 eta - e'L_2 e - e'L_3 eta."""
+    (5.16), which z_0 of (5.17) makes -eta'L_1 eta - e'L_2 e - e'L_3 eta.
+
+    Parameters
+    ----------
+    g : SaturatedGains
+        The gains.
+    t : casadi.SX
+        Time [s].
+    p : (3,) casadi.SX
+        Pose [x [m], y [m], theta [rad]].
+    e : (3,) casadi.SX
+        Tracking error (4.21) [m, m, rad].
+    eta : (3,) casadi.SX
+        State of the auxiliary system (5.12).
+    z_r : (2,) casadi.SX
+        Reference velocities [m/s, rad/s].
+    gs : list of casadi.SX
+        Barriers g_k(xi, t) of (5.9), dimensionless.
+    """
     xi = p[0:2]
     F_e, G_e = kanayama_terms(e, z_r)
     S = ca.mtimes(ca.horzcat(ca.DM.eye(2), ca.DM.zeros(2, 1)), H_matrix(p[2]))   # xi' = S z

@@ -37,7 +37,31 @@ from .robust_dynamic import dynamic_inputs
 @dataclass(frozen=True)
 class NeuralGains:
     """L_ez (2,), c > 0 of (5.43), Gamma (M weights) and Lambda (P weights) as scalar gains, their
-    leakages gamma, beta, robust gains s_M, s_P of (5.49), Tikhonov mu, RBF layers."""
+    leakages gamma, beta, robust gains s_M, s_P of (5.49), Tikhonov mu, RBF layers.
+
+    Parameters
+    ----------
+    L_ez : (2,) ndarray
+        Velocity-error gain of (5.43) [1/s].
+    c : float
+        The constant c > 0 of (5.43) [1/s].
+    Gamma : float
+        Adaptation gain of the M weights (5.51).
+    Lambda : float
+        Adaptation gain of the P weights (5.52).
+    gamma, beta : float
+        Leakages of (5.51), (5.52) [1/s].
+    s_M, s_P : float
+        Robust gains of (5.49).
+    mu : float
+        Tikhonov regularisation of the solve for tau.
+    layer_M : RBFLayer
+        Basis of the M network (inputs: the pose).
+    layer_P : RBFLayer
+        Basis of the P network (inputs: pose and velocities).
+    floor : float, optional
+        Eigenvalue floor of :func:`pd_guard`; 0 uses the Tikhonov solve.
+    """
 
     L_ez: np.ndarray
     c: float
@@ -65,7 +89,15 @@ class NeuralGains:
 def pd_guard(A, floor: float):
     """A 2x2 with the eigenvalues of its symmetric part raised to at least ``floor`` and its skew
     part kept: x'Ax >= floor |x|^2, so the result is invertible with |inverse| <= 1/floor, and A
-    is returned unchanged when its symmetric part is already >= floor I."""
+    is returned unchanged when its symmetric part is already >= floor I.
+
+    Parameters
+    ----------
+    A : (2, 2) casadi.SX
+        The matrix.
+    floor : float
+        Smallest eigenvalue of the symmetric part kept, > 0.
+    """
     S, K = 0.5 * (A + A.T), 0.5 * (A - A.T)
     a, b, c = S[0, 0], S[0, 1], S[1, 1]
     m, r = 0.5 * (a + c), ca.sqrt(0.25 * (a - c) ** 2 + b**2)
@@ -76,7 +108,27 @@ def pd_guard(A, floor: float):
 
 
 def law(g: NeuralGains, k_a, p, z, z_c, zc_dot, W_M, W_P):
-    """Returns (tau, W_M', W_P', B_1, V_2) for the 4 x n M-weights and 2 x n P-weights."""
+    """Returns (tau, W_M', W_P', B_1, V_2) for the 4 x n M-weights and 2 x n P-weights.
+
+    Parameters
+    ----------
+    g : NeuralGains
+        The gains.
+    k_a : (2,) array_like
+        Velocity limits [v_max [m/s], omega_max [rad/s]].
+    p : (3,) casadi.SX
+        Pose [m, m, rad].
+    z : (2,) casadi.SX
+        Velocities [v [m/s], omega [rad/s]].
+    z_c : (2,) casadi.SX
+        Kinematic command [m/s, rad/s].
+    zc_dot : (2,) casadi.SX
+        Its derivative [m/s^2, rad/s^2].
+    W_M : (4, n) casadi.SX
+        Weights of the M network.
+    W_P : (2, n) casadi.SX
+        Weights of the P network.
+    """
     e_z = z - z_c
     k1, k2 = asymmetric_blf.bounds(k_a, z_c)
     k1d, k2d = -zc_dot, zc_dot

@@ -22,7 +22,15 @@ from ricl.ocp.errors import InputError
 
 @dataclass(frozen=True)
 class RBFLayer:
-    """Centres ``centers`` (n_w, n_kappa) and widths ``widths`` (n_w,) of the Gaussians (5.2)."""
+    """Centres ``centers`` (n_w, n_kappa) and widths ``widths`` (n_w,) of the Gaussians (5.2).
+
+    Parameters
+    ----------
+    centers : (n_w, n_kappa) ndarray
+        Centres of the Gaussians, in the input's units.
+    widths : (n_w,) ndarray
+        Their widths, same units.
+    """
 
     centers: np.ndarray
     widths: np.ndarray
@@ -80,6 +88,15 @@ def gl_product(W, Phi, shape: tuple[int, int]):
 
     ``W`` and ``Phi`` are (n1 n2, n_w) stacks of the per-element weight and basis vectors in
     row-major element order; the result is the (n1, n2) matrix (CasADi or numpy).
+
+    Parameters
+    ----------
+    W : (n1 n2, n_w) array_like or casadi.SX
+        Weight vectors, one row per matrix element.
+    Phi : (n1 n2, n_w) array_like or casadi.SX
+        Basis vectors, one row per element.
+    shape : tuple of int
+        (n1, n2).
     """
     n1, n2 = shape
     if isinstance(W, (ca.SX, ca.MX)) or isinstance(Phi, (ca.SX, ca.MX)):

@@ -31,7 +31,23 @@ from .impedance import ArmControllerStep, ImpedanceGains, factorise
 def gains(M_D, C_D, G_D, K_q, Gamma_psi, n: int, n_psi: int, m: int = 3) -> tuple[ImpedanceGains, np.ndarray]:
     """The target impedance (m x m; a scalar is that multiple of I), its factors (3.26), the joint feedback
     K_q (n x n SPD) and the adaptation gain Gamma_psi (n_psi x n_psi SPD); returns (ImpedanceGains with K the
-    joint feedback, K_q)."""
+    joint feedback, K_q).
+
+    Parameters
+    ----------
+    M_D, C_D, G_D : float or (m, m) array_like
+        Target inertia [kg], damping [N s/m] and stiffness [N/m] (a scalar is that multiple of I).
+    K_q : float or (n, n) array_like
+        Joint feedback [N m s/rad], SPD.
+    Gamma_psi : float or (n_psi, n_psi) array_like
+        Adaptation gain, SPD.
+    n : int
+        Number of joints.
+    n_psi : int
+        Number of inertial parameters.
+    m : int, optional
+        Task dimension.
+    """
     def spd(name, value, k):
         return validate.positive_definite(name, validate.square(name, value, k))
 
@@ -42,7 +58,15 @@ def gains(M_D, C_D, G_D, K_q, Gamma_psi, n: int, n_psi: int, m: int = 3) -> tupl
 
 
 def require_task(arm, field: str) -> None:
-    """This law needs J J' (3 x 3) invertible: at least 3 moving joints for the 3-D position task."""
+    """This law needs J J' (3 x 3) invertible: at least 3 moving joints for the 3-D position task.
+
+    Parameters
+    ----------
+    arm : SerialArm
+        The arm.
+    field : str
+        The field name quoted in an error.
+    """
     if arm.n < 3:
         raise InputError(field, f"the chain has {arm.n} moving joint(s) ({', '.join(arm.joint_names)}); the 3-D "
                                 f"position task of this law needs at least 3 (a planar 2-link arm: the "
@@ -52,7 +76,31 @@ def require_task(arm, field: str) -> None:
 def law(g: ImpedanceGains, arm, q, qd, x, x_r, f, x_l, psi_hat, k_0: float, q_0):
     """Symbolic law of this module: returns (x_l', Psi_hat', tau, s, z, q'_v) for the arm ``arm``
     (:class:`ricl.ocp.urdf.SerialArm`: ``jacobian``, ``inverse_dynamics``).  Y_j Psi_hat is one Newton-Euler
-    pass at Psi_hat and Y_j' s its reverse-mode derivative in Psi (Y is never formed)."""
+    pass at Psi_hat and Y_j' s its reverse-mode derivative in Psi (Y is never formed).
+
+    Parameters
+    ----------
+    g : ImpedanceGains
+        The gains, with K the joint feedback.
+    arm : SerialArm
+        The arm.
+    q, qd : casadi.SX
+        Joint positions [rad] and velocities [rad/s].
+    x : casadi.SX
+        Tip position [m].
+    x_r : casadi.SX
+        Reference position [m] (with its derivatives, as the loop supplies them).
+    f : casadi.SX
+        Measured interaction force [N].
+    x_l : casadi.SX
+        State of the target-impedance filter (3.26) [m].
+    psi_hat : casadi.SX
+        Parameter estimate.
+    k_0 : float
+        Gain of the null-space posture term [1/s].
+    q_0 : array_like
+        Posture the null space is drawn to [rad].
+    """
     D = ca.DM
     J = arm.jacobian(q)
     xd = ca.mtimes(J, qd)
@@ -76,7 +124,19 @@ def law(g: ImpedanceGains, arm, q, qd, x, x_r, f, x_l, psi_hat, k_0: float, q_0)
 
 
 def lyapunov(s, M, psi_tilde, Gamma_psi):
-    """W = s'M(q)s / 2 + Psi~' Gamma_psi Psi~ / 2, this law's analogue of (3.36)."""
+    """W = s'M(q)s / 2 + Psi~' Gamma_psi Psi~ / 2, this law's analogue of (3.36).
+
+    Parameters
+    ----------
+    s : casadi.SX
+        Joint-velocity error q' - q'_v [rad/s].
+    M : casadi.SX
+        Joint inertia [kg m^2].
+    psi_tilde : casadi.SX
+        Parameter error.
+    Gamma_psi : ndarray
+        Adaptation gain.
+    """
     return 0.5 * ca.mtimes([s.T, M, s]) + 0.5 * ca.mtimes([psi_tilde.T, ca.DM(Gamma_psi), psi_tilde])
 
 

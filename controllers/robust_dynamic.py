@@ -22,7 +22,19 @@ from ricl.ocp.simulate import rk4
 
 @dataclass(frozen=True)
 class RobustGains:
-    """K (2x2 SPD), b_j > 0 (4 values), and a_j(t) = sigma_j(t) = a0 e^{-decay t}."""
+    """K (2x2 SPD), b_j > 0 (4 values), and a_j(t) = sigma_j(t) = a0 e^{-decay t}.
+
+    Parameters
+    ----------
+    K : (2, 2) ndarray
+        Velocity-error gain of (4.39), SPD [1/s].
+    b : (4,) ndarray
+        Gains b_j > 0 of (4.40).
+    a0 : float
+        a_j(0) = sigma_j(0), > 0.
+    decay : float
+        Their decay rate [1/s], > 0.
+    """
 
     K: np.ndarray
     b: np.ndarray
@@ -39,14 +51,34 @@ class RobustGains:
 
 
 def spectral_norm(A):
-    """Largest singular value of a CasADi matrix with 2 columns (closed form for A^T A, 2x2)."""
+    """Largest singular value of a CasADi matrix with 2 columns (closed form for A^T A, 2x2).
+
+    Parameters
+    ----------
+    A : casadi.SX
+        A matrix with 2 columns.
+    """
     S = ca.mtimes(A.T, A)
     a, b, c = S[0, 0], S[0, 1], S[1, 1]
     return ca.sqrt(0.5 * (a + c) + ca.sqrt(0.25 * (a - c) ** 2 + b**2))
 
 
 def regressor_norms(H, H_dot, p_dot, z_c, zc_dot):
-    """phi_1..phi_4 of (4.38)."""
+    """phi_1..phi_4 of (4.38).
+
+    Parameters
+    ----------
+    H : (3, 2) casadi.SX
+        The kinematic map p' = H z of the pose (:func:`ricl.ocp.unicycle.H_matrix`).
+    H_dot : (3, 2) casadi.SX
+        Its time derivative [1/s].
+    p_dot : (3,) casadi.SX
+        Pose rate [m/s, m/s, rad/s].
+    z_c : (2,) casadi.SX
+        Kinematic command [m/s, rad/s].
+    zc_dot : (2,) casadi.SX
+        Its derivative [m/s^2, rad/s^2].
+    """
     nH, nHd = spectral_norm(H), spectral_norm(H_dot)
     nzc = ca.norm_2(z_c)
     return ca.vertcat(nH * nH * ca.norm_2(zc_dot) + nH * nHd * nzc, nH * nH * nzc,
@@ -54,7 +86,21 @@ def regressor_norms(H, H_dot, p_dot, z_c, zc_dot):
 
 
 def law(g: RobustGains, t, e_z, phi, psi_hat):
-    """(4.39)-(4.40): returns (tau, psi_hat')."""
+    """(4.39)-(4.40): returns (tau, psi_hat').
+
+    Parameters
+    ----------
+    g : RobustGains
+        The gains.
+    t : casadi.SX
+        Time [s].
+    e_z : (2,) casadi.SX
+        Velocity error z - z_c [m/s, rad/s].
+    phi : (4,) casadi.SX
+        phi_1..phi_4 of (4.38).
+    psi_hat : (4,) casadi.SX
+        Estimates of (4.40).
+    """
     s = g.a0 * ca.exp(-g.decay * t)  # a_j = sigma_j
     nez = ca.norm_2(e_z)
     den = phi * nez + s
@@ -66,7 +112,19 @@ def law(g: RobustGains, t, e_z, phi, psi_hat):
 
 def dynamic_inputs(pose, z, z_c, zc_dot) -> tuple:
     """A dynamic unicycle controller's step() inputs, checked: pose [x, y, theta], velocities
-    z = [v, omega], the kinematic command z_c and its derivative (each a finite vector)."""
+    z = [v, omega], the kinematic command z_c and its derivative (each a finite vector).
+
+    Parameters
+    ----------
+    pose : array_like, shape (3,)
+        [x [m], y [m], theta [rad]].
+    z : array_like, shape (2,)
+        [v [m/s], omega [rad/s]].
+    z_c : array_like, shape (2,)
+        Kinematic command [m/s, rad/s].
+    zc_dot : array_like, shape (2,)
+        Its derivative [m/s^2, rad/s^2].
+    """
     return (validate.vector("pose", pose, 3), validate.vector("z", z, 2), validate.vector("z_c", z_c, 2),
             validate.vector("zc_dot", zc_dot, 2))
 

@@ -56,13 +56,25 @@ STATUS = ("inactive", "solved", "fallback", "relaxed", "failed")
 class FilterResult:
     """One call of the filter.
 
-    u : returned command (m,).  status : ``"inactive"`` (u = u_nom, no solve), ``"solved"``,
-    ``"relaxed"`` (the hard QP was infeasible; slack used), ``"fallback"`` (OSQP failed; u is a
-    command in the box that every constraint certifies, A u >= b, e.g. braking), ``"failed"`` (OSQP
-    failed and no such command was found; u is the candidate of least violation, reported in
-    ``violation``).  slack : max_i s_i (0 unless relaxed; nan when OSQP failed).
-    violation : max over the constraints of the returned command's violation (>= 0).
-    h : barrier values (k,).  time_us : wall time of the whole call.  iterations : OSQP's.
+    Attributes
+    ----------
+    u : (m,) ndarray
+        The returned command, in the nominal command's units.
+    status : {"inactive", "solved", "relaxed", "fallback", "failed"}
+        ``"inactive"`` (u = u_nom, no solve), ``"solved"``, ``"relaxed"`` (the hard QP was infeasible;
+        slack used), ``"fallback"`` (OSQP failed; u is a command in the box that every constraint
+        certifies, A u >= b, e.g. braking), ``"failed"`` (OSQP failed and no such command was found;
+        u is the candidate of least violation, reported in ``violation``).
+    slack : float
+        max_i s_i, in the barrier's units (0 unless relaxed; nan when OSQP failed).
+    violation : float
+        Max over the constraints of the returned command's violation (>= 0, the barrier's units).
+    h : (k,) ndarray
+        Barrier values.
+    time_us : float
+        Wall time of the whole call [us].
+    iterations : int
+        OSQP's iterations (0 without a solve).
     """
 
     u: np.ndarray
@@ -376,6 +388,13 @@ def _mapped_rows(one: ca.Function, shared: int, zones: int) -> ca.Function:
 
 
 def osqp_status(name: str) -> int:
+    """OSQP's integer code of the status ``name``.
+
+    Parameters
+    ----------
+    name : str
+        A member of ``osqp.SolverStatus`` (e.g. ``"OSQP_SOLVED"``).
+    """
     import osqp
 
     return int(getattr(osqp.SolverStatus, name))

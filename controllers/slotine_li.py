@@ -22,7 +22,17 @@ from ricl.ocp.errors import InputError
 
 @dataclass(frozen=True)
 class SlotineLiGains:
-    """Lambda_q [1/s] (position error -> reference velocity), K_D [N m s/rad], Gamma (adaptation)."""
+    """Lambda_q [1/s] (position error -> reference velocity), K_D [N m s/rad], Gamma (adaptation).
+
+    Parameters
+    ----------
+    Lambda_q : (n, n) ndarray
+        Position-error gain [1/s].
+    K_D : (n, n) ndarray
+        Damping on s [N m s/rad].
+    Gamma : (n_psi, n_psi) ndarray
+        Adaptation gain.
+    """
 
     Lambda_q: np.ndarray
     K_D: np.ndarray
@@ -36,7 +46,21 @@ class SlotineLiGains:
 
 
 def law(g: SlotineLiGains, joint_regressor: ca.Function, q, qd, q_d, qd_d, qdd_d, psi_hat):
-    """Symbolic Slotine-Li law: returns (tau, psi_hat', s)."""
+    """Symbolic Slotine-Li law: returns (tau, psi_hat', s).
+
+    Parameters
+    ----------
+    g : SlotineLiGains
+        The gains.
+    joint_regressor : casadi.Function
+        Y_j with M a + C b + G = Y_j Psi.
+    q, qd : casadi.SX
+        Joint positions [rad] and velocities [rad/s].
+    q_d, qd_d, qdd_d : casadi.SX
+        Desired joint position [rad], velocity [rad/s] and acceleration [rad/s^2].
+    psi_hat : casadi.SX
+        Parameter estimate.
+    """
     L = ca.DM(g.Lambda_q)
     qd_r = qd_d - ca.mtimes(L, q - q_d)
     qdd_r = qdd_d - ca.mtimes(L, qd - qd_d)

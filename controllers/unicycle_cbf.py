@@ -33,12 +33,34 @@ HUMAN_PARAMS = 8
 
 
 def lookahead_point(pose, lookahead: float):
-    """xi_l = xi + l [cos th, sin th]."""
+    """xi_l = xi + l [cos th, sin th].
+
+    Parameters
+    ----------
+    pose : (3,) casadi.SX
+        [x [m], y [m], theta [rad]].
+    lookahead : float
+        Distance l ahead of the axle [m], > 0.
+    """
     return pose[0:2] + lookahead * ca.vertcat(ca.cos(pose[2]), ca.sin(pose[2]))
 
 
 def zone_barrier(point, c, q11, q12, q22, R, inflation):
-    """|point - c|_Q - R - inflation sqrt(lambda_max(Q)) for Q = [[q11, q12], [q12, q22]]."""
+    """|point - c|_Q - R - inflation sqrt(lambda_max(Q)) for Q = [[q11, q12], [q12, q22]].
+
+    Parameters
+    ----------
+    point : (2,) casadi.SX
+        The guarded point [m].
+    c : (2,) casadi.SX
+        Zone centre [m].
+    q11, q12, q22 : casadi.SX
+        Entries of the zone's shape Q (dimensionless).
+    R : casadi.SX
+        Zone radius [m].
+    inflation : float
+        Extra margin [m], scaled by sqrt(lambda_max(Q)) into the Q-norm.
+    """
     d = point - c
     qd = q11 * d[0] ** 2 + 2 * q12 * d[0] * d[1] + q22 * d[1] ** 2
     lam_max = 0.5 * (q11 + q22) + ca.sqrt(0.25 * (q11 - q22) ** 2 + q12**2)

@@ -33,7 +33,21 @@ TRIM_PASSES = 10
 @dataclass(frozen=True)
 class ArmParameters:
     """Link masses [kg], lengths [m], inertias about the centre of mass [kg m^2], centre-of-mass
-    distances from the joint [m] (default l/2) and gravity [m/s^2] along -y (default 0)."""
+    distances from the joint [m] (default l/2) and gravity [m/s^2] along -y (default 0).
+
+    Parameters
+    ----------
+    m1, m2 : float
+        Masses of links 1 and 2 [kg], > 0.
+    l1, l2 : float
+        Lengths of links 1 and 2 [m], > 0.
+    I1, I2 : float
+        Inertias of links 1 and 2 about their centres of mass [kg m^2], > 0.
+    lc1, lc2 : float, optional
+        Distances from each joint to its link's centre of mass [m]; default half the link's length.
+    g : float, optional
+        Gravitational acceleration along -y [m/s^2]; default 0 (the horizontal plane).
+    """
 
     m1: float
     m2: float
@@ -69,7 +83,13 @@ ARM_2_3_1 = ArmParameters(m1=2.0, m2=2.0, l1=0.2, l2=0.2, I1=0.027, I2=0.027, lc
 class TwoLinkArm:
     """Symbolic two-link arm; every Function takes Psi as an input so that the plant uses the
     true parameters and a controller its estimate.  The Functions, built once from one set of
-    expressions (:func:`_build`), with their named inputs and outputs:"""
+    expressions (:func:`_build`), with their named inputs and outputs, are its attributes below.
+
+    Parameters
+    ----------
+    params : ArmParameters
+        The true link parameters [kg, m, kg m^2, m/s^2]; they give the true Psi that the plant uses.
+    """
 
     params: ArmParameters
     #: q -> x: forward kinematics [m] (the end effector)
@@ -213,7 +233,13 @@ NAMED = {"table-3.1": TABLE_3_1, "table-3.2": TABLE_3_2, "chapter-2": ARM_2_3_1}
 
 
 def resolve(arm) -> TwoLinkArm:
-    """A :class:`TwoLinkArm` given one, or the named parameter set (``NAMED``)."""
+    """A :class:`TwoLinkArm` given one, or the named parameter set (``NAMED``).
+
+    Parameters
+    ----------
+    arm : TwoLinkArm or str
+        An arm, returned as it is, or the name of one of the parameter sets in ``NAMED``.
+    """
     if isinstance(arm, TwoLinkArm):
         return arm
     if not isinstance(arm, str) or arm not in NAMED:

@@ -20,7 +20,17 @@ from .errors import InputError
 class RadialField:
     """(3.49): f = K_E (r0 - r) n inside the disc r <= r0, 0 outside; n points from the centre
     ``center`` [m] to the interaction point, ``stiffness`` K_E [N/m], ``radius`` r0 [m].  The centre has
-    2 entries (the thesis's plane) or 3 (a ball, for a spatial arm)."""
+    2 entries (the thesis's plane) or 3 (a ball, for a spatial arm).
+
+    Parameters
+    ----------
+    center : array_like, shape (2,) or (3,)
+        Centre of the field's disc (or ball) [m].
+    radius : float
+        Radius r0 of the region in contact [m], > 0.
+    stiffness : float
+        Stiffness K_E of the environment [N/m], >= 0.
+    """
 
     center: np.ndarray
     radius: float
@@ -81,7 +91,17 @@ class RadialField:
 @dataclass(frozen=True)
 class Wall:
     """A deformable surface along x (3.5 analogue): f = -stiffness (x - position) for x > position
-    (pushes back toward smaller x), 0 before contact; acts on coordinate ``axis``."""
+    (pushes back toward smaller x), 0 before contact; acts on coordinate ``axis``.
+
+    Parameters
+    ----------
+    position : float
+        Position of the undeformed surface along ``axis`` [m].
+    stiffness : float
+        Stiffness of the surface [N/m], >= 0.
+    axis : int, optional
+        Index of the coordinate the wall acts on (0 = x, the default).
+    """
 
     position: float
     stiffness: float

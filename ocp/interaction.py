@@ -22,7 +22,18 @@ from .reference import Exosystem
 
 @dataclass(frozen=True)
 class Weights:
-    """Weights of (2.15)/(2.25): Q1 on x' (mass-damping-stiffness only), Q2 on x - x_d, R on f."""
+    """Weights of (2.15)/(2.25): Q1 on x' (mass-damping-stiffness only), Q2 on x - x_d, R on f.
+
+    Parameters
+    ----------
+    Q2 : (n, n) array_like
+        Weight on the tracking error x - x_d [1/m^2 in cost units], symmetric PSD.
+    R : (n, n) array_like
+        Weight on the interaction force f [1/N^2 in cost units], symmetric PD.
+    Q1 : (n, n) array_like, optional
+        Weight on the velocity x' [s^2/m^2 in cost units], symmetric PSD; mass-damping-stiffness
+        environments only (``None`` for damping-stiffness ones).
+    """
 
     Q2: np.ndarray
     R: np.ndarray
@@ -36,6 +47,17 @@ class Impedance:
     -f = -damping x' - stiffness (x) + feedforward x_d   (damping = 0 for (2.5)),
     with the feed-forward also given on the exosystem state, ``feedforward_z`` z = feedforward x_d.
     ``feedforward`` is ``None`` when x_d does not determine z (V without full column rank).
+
+    Parameters
+    ----------
+    damping : (n, n) ndarray or None
+        Damping of the robot's impedance [N s/m]; ``None`` for a damping-stiffness environment (2.5).
+    stiffness : (n, n) ndarray
+        Stiffness of the robot's impedance [N/m].
+    feedforward_z : (n, m) ndarray
+        Feed-forward gain on the exosystem state z [N per unit of z].
+    feedforward : (n, n) ndarray or None
+        Feed-forward gain on the desired position x_d [N/m]; ``None`` when x_d does not determine z.
     """
 
     damping: np.ndarray | None

@@ -25,7 +25,13 @@ from .interaction import BuiltProblem
 
 
 def is_control_system(obj) -> bool:
-    """Whether ``obj`` is a python-control system (checked by its module; python-control not imported)."""
+    """Whether ``obj`` is a python-control system (checked by its module; python-control not imported).
+
+    Parameters
+    ----------
+    obj : object
+        Any object; only its class's module is inspected.
+    """
     return type(obj).__module__.split(".")[0] == "control"
 
 
@@ -33,7 +39,13 @@ def matrices(sys) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """A, B, C, D of a python-control ``StateSpace`` or ``TransferFunction`` (converted by ``control.ss``).
 
     Refuses a discrete-time system (dt other than 0 or None): the Riccati equation here is (2.22), the
-    continuous one."""
+    continuous one.
+
+    Parameters
+    ----------
+    sys : control.StateSpace or control.TransferFunction
+        A continuous-time python-control system (its units are the user's).
+    """
     import control
 
     if not isinstance(sys, control.StateSpace):
@@ -47,7 +59,17 @@ def matrices(sys) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
 
 
 def weight(name: str, value, n: int) -> np.ndarray:
-    """A weight matrix n x n; a scalar stands for that multiple of I."""
+    """A weight matrix n x n; a scalar stands for that multiple of I.
+
+    Parameters
+    ----------
+    name : str
+        The field name quoted in an error (e.g. ``"weights.Q"``).
+    value : float or array_like
+        A scalar (that multiple of I) or an (n, n) symmetric matrix.
+    n : int
+        The matrix size.
+    """
     a = validate.numbers(name, value)
     return float(a) * np.eye(n) if a.ndim == 0 else validate.square(name, a, n)
 
@@ -58,9 +80,20 @@ class LinearPlant(BuiltProblem):
 
     Parameters
     ----------
-    A : (p, p).  B : (p, q).  Q, R : weights (a scalar is that multiple of I).
-    C : (r, p), D : (r, q), optional: the output y, recorded as a signal.
-    x0 : (p,) initial state of a simulated run (default 0: the exploration signal excites the plant).
+    A : (p, p) array_like
+        State matrix [1/s].
+    B : (p, q) array_like
+        Input matrix [state units per second per input unit].
+    Q : float or (p, p) array_like
+        State weight, symmetric PSD (a scalar is that multiple of I).
+    R : float or (q, q) array_like
+        Input weight, symmetric PD (a scalar is that multiple of I).
+    C : (r, p) array_like, optional
+        Output matrix: the output y = C x + D u is recorded as a signal.
+    D : (r, q) array_like, optional
+        Feed-through matrix (default 0).
+    x0 : (p,) array_like, optional
+        Initial state of a simulated run (default 0: the exploration signal excites the plant).
     """
 
     A: np.ndarray

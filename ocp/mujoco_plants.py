@@ -62,7 +62,22 @@ def require() -> None:
 
 def base_xml(params: dict, pose0, actuation: str = "velocity", humans=()) -> str:
     """The MJCF text of the base at ``pose0`` = [x, y, theta] (floor at z = 0), with one mocap cylinder of each
-    radius in ``humans`` (a zone's size, 1.7 m tall, colliding with nothing)."""
+    radius in ``humans`` (a zone's size, 1.7 m tall, colliding with nothing).
+
+    Parameters
+    ----------
+    params : dict
+        Overrides of the base's defaults (``KOBUKI`` or ``LUMIBOT`` by ``actuation``): ``chassis_radius``,
+        ``chassis_height``, ``wheel_radius``, ``wheel_base`` [m], ``mass``, ``wheel_mass`` [kg],
+        ``yaw_inertia`` [kg m^2], ``torque_limit`` [N m], ``kv`` [N m s/rad], ``no_load_speed`` [rad/s],
+        ``friction`` (dimensionless) and ``timestep`` [s].
+    pose0 : array_like, shape (3,)
+        Initial pose [x [m], y [m], theta [rad]].
+    actuation : {"velocity", "torque"}, optional
+        Whether the wheels take velocity commands or torques.
+    humans : sequence of float, optional
+        Radius of each human's zone [m], one mocap cylinder each.
+    """
     if actuation not in ACTUATIONS:
         raise InputError("actuation", f"must be 'velocity' or 'torque'; got {actuation!r}")
     defaults = ACTUATIONS[actuation]
@@ -237,7 +252,20 @@ BENCH = {"torque_limit": 5.0, "plate_mass": 0.05, "damping_ratio": 1.0, "force_n
 def arm_xml(arm, wall_x: float, stiffness: float, bench: dict) -> str:
     """The MJCF text of a planar 2-link arm (:class:`ricl.ocp.arm.ArmParameters`, joints about z, the
     horizontal plane) whose tip, a small sphere on a force sensor, meets a plate at x = ``wall_x`` [m] that
-    a spring of ``stiffness`` [N/m] holds (the deformable surface of 3.5)."""
+    a spring of ``stiffness`` [N/m] holds (the deformable surface of 3.5).
+
+    Parameters
+    ----------
+    arm : ArmParameters
+        The link parameters [kg, m, kg m^2].
+    wall_x : float
+        Position of the plate along x [m].
+    stiffness : float
+        Stiffness of the spring behind the plate [N/m], > 0.
+    bench : dict
+        Overrides of ``BENCH``: ``torque_limit`` [N m], ``plate_mass`` [kg], ``damping_ratio`` of the plate's
+        spring (dimensionless), ``force_noise`` [N] and ``timestep`` [s].
+    """
     unknown = sorted(set(bench) - set(BENCH))
     if unknown:
         raise InputError(f"mujoco.{unknown[0]}", f"unknown parameter; allowed: {', '.join(BENCH)}")

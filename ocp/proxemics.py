@@ -24,7 +24,21 @@ ZONES = {"intimate": (0.0, 0.45), "personal": (0.45, 1.2), "social": (1.2, 3.6),
 @dataclass(frozen=True)
 class Human:
     """A human at ``center`` [m] moving with ``velocity`` [m/s]; ``radius`` is the zone kept
-    out of (R_z^r); ``enter_radius`` (R_z^a > radius) selects the field (4.15)."""
+    out of (R_z^r); ``enter_radius`` (R_z^a > radius) selects the field (4.15).
+
+    Parameters
+    ----------
+    center : array_like, shape (2,)
+        Position of the human at t = 0 [m].
+    velocity : array_like, shape (2,)
+        Constant walking velocity [m/s].
+    Q : (2, 2) array_like
+        Shape of the zone (symmetric PD, dimensionless; I for a circle).
+    radius : float
+        Radius R_z^r of the zone kept out of [m], > 0.
+    enter_radius : float, optional
+        Radius R_z^a > ``radius`` at which the field (4.15) starts [m]; default: no enter radius.
+    """
 
     center: np.ndarray
     velocity: np.ndarray
@@ -69,7 +83,13 @@ class Human:
 def parametric(humans: list[Human]) -> tuple[list[Human], ca.SX, np.ndarray]:
     """The ``humans`` with centre, velocity and radius read from one symbol (5 entries per human, at least
     one): that symbol and its value.  A loop built from them compiles once for every zone of the same
-    number and shape (Q, enter_radius stay numbers), as a sweep over the zones' positions needs."""
+    number and shape (Q, enter_radius stay numbers), as a sweep over the zones' positions needs.
+
+    Parameters
+    ----------
+    humans : list of Human
+        At least one human; their centres [m], velocities [m/s] and radii [m] become symbols.
+    """
     par = ca.SX.sym("humans", max(5 * len(humans), 1))
     sym = [Human(par[5 * i:5 * i + 2], par[5 * i + 2:5 * i + 4], h.Q, par[5 * i + 4], h.enter_radius)
            for i, h in enumerate(humans)]
@@ -80,7 +100,15 @@ def parametric(humans: list[Human]) -> tuple[list[Human], ca.SX, np.ndarray]:
 def zone_function(humans: list[Human], kind: str = "g") -> ca.Function:
     """``(xi, t) -> [one value per human]``: each zone's barrier g of (5.9) (``kind="g"``) or its
     :meth:`Human.margin` (``kind="margin"``), from the zones' own expressions; ``.map(N)`` evaluates a
-    whole trace at once."""
+    whole trace at once.
+
+    Parameters
+    ----------
+    humans : list of Human
+        The zones.
+    kind : {"g", "margin"}, optional
+        The barrier g of (5.9) (dimensionless) or the distance to the zone's boundary [m].
+    """
     xi, t = ca.SX.sym("xi", 2), ca.SX.sym("t")
     value = {"g": Human.g, "margin": Human.margin}[kind]
     out = ca.vertcat(*[value(h, xi, t) for h in humans]) if humans else ca.SX.zeros(0)
@@ -88,7 +116,15 @@ def zone_function(humans: list[Human], kind: str = "g") -> ca.Function:
 
 
 def humans_list(humans, field: str = "humans") -> list[Human]:
-    """``humans`` as a list, refused by ``field`` unless every entry is a :class:`Human`."""
+    """``humans`` as a list, refused by ``field`` unless every entry is a :class:`Human`.
+
+    Parameters
+    ----------
+    humans : Human or sequence of Human
+        The humans.
+    field : str, optional
+        The field name quoted in an error.
+    """
     if not isinstance(humans, list | tuple) or not all(isinstance(h, Human) for h in humans):
         raise InputError(field, f"must be a list of ricl.ocp.proxemics.Human (centre, velocity, Q, radius; see "
                          f"Human.make); got {humans!r}")
@@ -97,7 +133,16 @@ def humans_list(humans, field: str = "humans") -> list[Human]:
 
 def humans_from_tables(tables, field: str = "humans") -> list[Human]:
     """Humans from a list of tables {center, velocity, Q, radius, enter_radius} (a scenario's or a
-    gain file's ``humans``), each refused by its path ``humans.i.key``."""
+    gain file's ``humans``), each refused by its path ``humans.i.key``.
+
+    Parameters
+    ----------
+    tables : sequence of dict
+        One table per human: ``center`` [m], ``velocity`` [m/s], ``Q``, ``radius`` [m] and optionally
+        ``enter_radius`` [m].
+    field : str, optional
+        The field name that prefixes each error's path.
+    """
     if not isinstance(tables, list):
         raise InputError(field, "must be a list of tables {center, velocity, Q, radius, enter_radius}")
     out = []
@@ -116,7 +161,19 @@ def humans_from_tables(tables, field: str = "humans") -> list[Human]:
 
 
 def interaction_force(humans: list[Human], xi, t, alpha):
-    """f_i = -grad_xi sum_h U_h (the repulsive reading of (4.16))."""
+    """f_i = -grad_xi sum_h U_h (the repulsive reading of (4.16)).
+
+    Parameters
+    ----------
+    humans : list of Human
+        The humans whose potentials (4.15) add up.
+    xi : casadi.SX, shape (2,)
+        Position of the robot [m].
+    t : casadi.SX
+        Time [s].
+    alpha : casadi.SX or float
+        Strength of the potential [N m], the alpha of (4.15).
+    """
     if not humans:
         return ca.SX.zeros(2)
     U = sum(h.potential(xi, t, alpha) for h in humans)

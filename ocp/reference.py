@@ -64,7 +64,15 @@ class Exosystem:
 
 
 def decaying(x0, rate: float) -> Exosystem:
-    """x_d(t) = x0 e^{-rate t} in every direction (m = n, U = -rate I, V = I)."""
+    """x_d(t) = x0 e^{-rate t} in every direction (m = n, U = -rate I, V = I).
+
+    Parameters
+    ----------
+    x0 : array_like, shape (n,)
+        Initial desired position [m].
+    rate : float
+        Decay rate [1/s], > 0.
+    """
     x0 = validate.vector("reference.z0", x0)
     rate = validate.positive("reference.rate", rate)
     n = x0.size
@@ -72,7 +80,17 @@ def decaying(x0, rate: float) -> Exosystem:
 
 
 def damped_sinusoid(amplitude: float, omega: float, decay: float) -> Exosystem:
-    """Scalar x_d(t) = amplitude e^{-decay t} cos(omega t) (m = 2, n = 1)."""
+    """Scalar x_d(t) = amplitude e^{-decay t} cos(omega t) (m = 2, n = 1).
+
+    Parameters
+    ----------
+    amplitude : float
+        Initial amplitude [m].
+    omega : float
+        Angular frequency [rad/s].
+    decay : float
+        Decay rate [1/s], >= 0.
+    """
     omega = validate.positive("reference.omega", omega)
     decay = validate.positive("reference.decay", decay)
     U = np.array([[-decay, omega], [-omega, -decay]])

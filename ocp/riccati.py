@@ -27,11 +27,18 @@ class CareSolution:
 
     Attributes
     ----------
-    P : (p, p) stabilising solution.  K : (q, p) gain, u = -K xi.
-    residual : relative Frobenius residual of (2.22).
-    eigenvalues : eigenvalues of A - B K.
-    crosscheck : {method: relative difference of P from the solver's}.
-    solver : "slycot" or "scipy", the one that gave P.
+    P : (p, p) ndarray
+        The stabilising solution of (2.22) (cost units per squared state unit).
+    K : (q, p) ndarray
+        The gain R^-1 B' P, u = -K xi.
+    residual : float
+        Relative Frobenius residual of (2.22) (dimensionless).
+    eigenvalues : (p,) ndarray
+        Eigenvalues of A - B K [1/s].
+    crosscheck : dict
+        {method: relative difference of its P from the solver's} (dimensionless).
+    solver : {"slycot", "scipy"}
+        The solver that gave P.
     """
 
     P: np.ndarray
@@ -48,7 +55,19 @@ class CareSolution:
 
 
 def check_problem(A, B, Q, R) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Shared validation: finite, conforming shapes, Q symmetric PSD, R symmetric PD."""
+    """Shared validation: finite, conforming shapes, Q symmetric PSD, R symmetric PD.
+
+    Parameters
+    ----------
+    A : (p, p) array_like
+        State matrix.
+    B : (p, q) array_like
+        Input matrix.
+    Q : (p, p) array_like
+        State weight, symmetric PSD.
+    R : (q, q) array_like
+        Input weight, symmetric PD.
+    """
     A = validate.square("A", A)
     p = A.shape[0]
     B = validate.matrix("B", B, (p, None))
@@ -62,7 +81,19 @@ def uncontrollable_unstable_modes(A, B, tol: float = 1e-8, modes=None) -> list[c
     """PBH test: eigenvalues with Re >= 0 where rank [A - lam I, B] < p (not stabilisable).
 
     ``modes``: the eigenvalues of A when the caller has them already.  A real A has the rank of
-    [A - lam I, B] at conj(lam) too, so each complex pair is tested once and reported in full."""
+    [A - lam I, B] at conj(lam) too, so each complex pair is tested once and reported in full.
+
+    Parameters
+    ----------
+    A : (p, p) ndarray
+        State matrix.
+    B : (p, q) ndarray
+        Input matrix.
+    tol : float, optional
+        Relative singular-value threshold of the rank test.
+    modes : (p,) ndarray, optional
+        The eigenvalues of A [1/s], when already computed.
+    """
     p = A.shape[0]
     out = []
     for mu in np.linalg.eigvals(A) if modes is None else modes:
@@ -75,7 +106,19 @@ def uncontrollable_unstable_modes(A, B, tol: float = 1e-8, modes=None) -> list[c
 
 
 def unobservable_unstable_modes(A, Q, tol: float = 1e-8, modes=None) -> list[complex]:
-    """PBH test on (Q, A): eigenvalues with Re >= 0 not seen by the cost (not detectable)."""
+    """PBH test on (Q, A): eigenvalues with Re >= 0 not seen by the cost (not detectable).
+
+    Parameters
+    ----------
+    A : (p, p) ndarray
+        State matrix.
+    Q : (p, p) ndarray
+        State weight (the cost's "output" matrix).
+    tol : float, optional
+        Relative singular-value threshold of the rank test.
+    modes : (p,) ndarray, optional
+        The eigenvalues of A [1/s], when already computed.
+    """
     return uncontrollable_unstable_modes(A.T, Q, tol, modes)
 
 
@@ -84,6 +127,17 @@ def kleinman(A, B, Q, R, K0, *, tol: float = 1e-12, max_iter: int = 50):
 
     Returns the lists ``P_k`` (P_k solves the Lyapunov equation of K_k) and ``K_k``
     (K_0 = K0, K_{k+1} = R^{-1} B^T P_k).  Used as the independent reference for ADP.
+
+    Parameters
+    ----------
+    A, B, Q, R : ndarray
+        The problem of (2.22), as for :func:`solve_care`.
+    K0 : (q, p) ndarray
+        A stabilising initial gain (A - B K0 Hurwitz).
+    tol : float, optional
+        Stop when the relative change of P_k is below ``tol``.
+    max_iter : int, optional
+        Most iterations.
     """
     from scipy.linalg import solve_continuous_lyapunov
 
@@ -115,7 +169,15 @@ def kleinman(A, B, Q, R, K0, *, tol: float = 1e-12, max_iter: int = 50):
 
 
 def riccati_residual(A, B, Q, R, P) -> float:
-    """Relative Frobenius residual of (2.22)."""
+    """Relative Frobenius residual of (2.22).
+
+    Parameters
+    ----------
+    A, B, Q, R : ndarray
+        The problem of (2.22).
+    P : (p, p) ndarray
+        A candidate solution.
+    """
     res = P @ A + A.T @ P - P @ B @ np.linalg.solve(R, B.T @ P) + Q
     scale = max(np.linalg.norm(Q), np.linalg.norm(A.T @ P), 1e-300)
     return float(np.linalg.norm(res) / scale)

@@ -32,8 +32,16 @@ class Trace:
 
     Attributes
     ----------
-    t : (N+1,) time [s].  x : (N+1, nx) stacked state.  u : (N, nu) held input per step.
-    state_names : names of the columns of ``x``.  signals : named (N+1, k) or (N+1,) arrays.
+    t : (N+1,) ndarray
+        Time [s].
+    x : (N+1, nx) ndarray
+        The stacked state, in the model's units (``state_names``).
+    u : (N, nu) ndarray
+        The input held over each step.
+    state_names : list of str
+        Names of the columns of ``x``.
+    signals : dict of str to ndarray
+        Named (N+1, k) or (N+1,) arrays evaluated along the run.
     """
 
     t: np.ndarray
@@ -118,6 +126,11 @@ class BufferedCall:
 
     A CasADi (k, n) input or output is the numpy (n, k) C-contiguous float64 array of its columns
     as rows (the same memory, column-major); every input and output of ``f`` must be dense.
+
+    Parameters
+    ----------
+    f : casadi.Function
+        A function with dense inputs and outputs.
     """
 
     def __init__(self, f: ca.Function):
@@ -157,6 +170,19 @@ def rk4(f, t, x, dt, k1=None):
     ``k1``, when given, is f(t, x) already evaluated (a control law that returns its output and its
     state derivative together evaluates it once).  The one RK4 of ricl: the simulator's step and every
     controller's discrete ``step`` are built on it.
+
+    Parameters
+    ----------
+    f : callable
+        The right-hand side f(t, x) (symbols or numbers).
+    t : float or casadi.SX
+        Time at the start of the step [s].
+    x : array_like or casadi.SX
+        State at the start of the step.
+    dt : float
+        Step [s], > 0.
+    k1 : array_like or casadi.SX, optional
+        f(t, x), when already evaluated.
     """
     k1 = f(t, x) if k1 is None else k1
     k2 = f(t + dt / 2, x + dt / 2 * k1)
@@ -179,6 +205,17 @@ def rk4_step(ode: ca.Function, dt: float, jit: bool = False, signals: ca.Functio
     (:mod:`ricl.ocp.native`), so that a
     model compiled once is loaded, not recompiled, by later runs and processes; without a usable
     compiler the interpreted step is returned.
+
+    Parameters
+    ----------
+    ode : casadi.Function
+        ``(t, x, u, p) -> x'`` with t [s].
+    dt : float
+        Step [s], > 0.
+    jit : bool, optional
+        Compile the step to C.
+    signals : casadi.Function, optional
+        ``(t, x, u, p) -> named outputs`` evaluated at the step's start.
     """
     inline = ode.is_a("SXFunction") and ode.n_instructions() <= INLINE_LIMIT
     sym = ca.SX.sym if inline else ca.MX.sym
@@ -200,7 +237,15 @@ def rk4_step(ode: ca.Function, dt: float, jit: bool = False, signals: ca.Functio
 
 def compiled(f: ca.Function, *also: ca.Function) -> list[ca.Function]:
     """``f`` and ``also`` compiled to C in one library (gcc -O1, :mod:`ricl.ocp.native`'s cache) and loaded;
-    the functions themselves when no usable C compiler is found."""
+    the functions themselves when no usable C compiler is found.
+
+    Parameters
+    ----------
+    f : casadi.Function
+        The first function of the library.
+    *also : casadi.Function
+        Further functions compiled into the same library.
+    """
     from .native import compile_library
 
     try:
@@ -470,6 +515,15 @@ def evaluate_signals(fn: ca.Function, trace: Trace, p=None) -> dict[str, np.ndar
     """Evaluate ``fn(t, x, u, p)`` (named outputs) at every sample of ``trace`` in one call.
 
     The held input of the last step is repeated for the final sample.
+
+    Parameters
+    ----------
+    fn : casadi.Function
+        ``(t, x, u, p) -> named outputs``.
+    trace : Trace
+        The run to evaluate on.
+    p : array_like, optional
+        The parameter input (default: empty).
     """
     N = trace.t.size
     u = np.vstack([trace.u, trace.u[-1:]]) if trace.u.size else np.zeros((N, fn.size1_in(2)))
@@ -489,7 +543,13 @@ _SIGNAL_MAPS: dict[tuple[int, int], tuple] = {}
 
 def densified(fn: ca.Function) -> ca.Function:
     """``fn`` with every output dense (structural zeros stored), as :class:`BufferedCall` needs; an SX function
-    stays SX (no MX call per evaluation)."""
+    stays SX (no MX call per evaluation).
+
+    Parameters
+    ----------
+    fn : casadi.Function
+        Any function.
+    """
     sym = ca.SX.sym if fn.is_a("SXFunction") else ca.MX.sym
     ins = [sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
     return ca.Function(f"{fn.name()}_dense", ins, [ca.densify(o) for o in fn.call(ins)], fn.name_in(),

@@ -20,13 +20,33 @@ from .errors import NumericalError
 
 @dataclass
 class Optimum:
+    """The minimum :func:`minimise` found.
+
+    Attributes
+    ----------
+    theta : (m,) ndarray
+        The minimiser theta*, theta's units.
+    V : float
+        V(theta*) of (3.9).
+    gradient_norm : float
+        |dV/dtheta| at theta* (V per unit of theta).
+    starts : int
+        Local searches run.
+    evaluations : int
+        Closed-loop runs spent.
+    spread : float, optional
+        max |V(theta + h d) - V| / V over the stencil directions d (:func:`spread`, dimensionless).
+    spread_step : float, optional
+        That h, in theta's units.
+    """
+
     theta: np.ndarray
     V: float
     gradient_norm: float
     starts: int
     evaluations: int
-    spread: float = 0.0   # max |V(theta + h d) - V| / V over the stencil directions d (:func:`spread`)
-    spread_step: float = 0.0   # that h, in theta's units
+    spread: float = 0.0
+    spread_step: float = 0.0
 
 
 #: the step of :func:`spread`, as a fraction of the box diagonal (1.3e-5 m for chapter 3's box)
@@ -34,7 +54,13 @@ SPREAD_STEP = 1e-5
 
 
 def stencil(m: int) -> np.ndarray:
-    """Unit directions +-e_i and +-(e_i +- e_j)/sqrt(2), i < j (2 m^2 rows; the 8 compass points for m = 2)."""
+    """Unit directions +-e_i and +-(e_i +- e_j)/sqrt(2), i < j (2 m^2 rows; the 8 compass points for m = 2).
+
+    Parameters
+    ----------
+    m : int
+        Dimension of theta, >= 1.
+    """
     E = np.eye(m)
     rows = [s * E[i] for i in range(m) for s in (1.0, -1.0)]
     rows += [s * (E[i] + t * E[j]) / np.sqrt(2.0) for i in range(m) for j in range(i + 1, m)
@@ -47,7 +73,19 @@ def spread(value: Callable[[np.ndarray], float], x, v: float, h: float) -> float
     absolute where v = 0).
 
     Near a smooth minimum it is ~ h^2, near a kink ~ h; a value comparable to a gap tolerance
-    means V* is fragile: a point that close to theta* already costs that much more (or less)."""
+    means V* is fragile: a point that close to theta* already costs that much more (or less).
+
+    Parameters
+    ----------
+    value : callable
+        theta -> V (3.9) of one closed-loop run.
+    x : (m,) ndarray
+        The point, theta's units.
+    v : float
+        V at ``x``.
+    h : float
+        Step along each direction, theta's units.
+    """
     vals = np.array([value(x + h * d) for d in stencil(np.size(x))])
     return float(np.max(np.where(np.isfinite(vals), np.abs(vals - v), np.inf)) / (abs(v) or 1.0))
 
@@ -59,7 +97,25 @@ def minimise(value: Callable[[np.ndarray], float], value_and_grad: Callable, low
     from ``extra_starts`` (e.g. the learners' results, so that theta* is never worse than them).
     For a scalar theta, Brent's method (bracketed from each start, no gradients) replaces BFGS:
     about 3x fewer closed-loop runs; the gradient norm is then evaluated once at its minimum.
-    :func:`spread` at SPREAD_STEP box diagonals (2 m^2 more runs) says how fragile V* is."""
+    :func:`spread` at SPREAD_STEP box diagonals (2 m^2 more runs) says how fragile V* is.
+
+    Parameters
+    ----------
+    value : callable
+        theta -> V (3.9).
+    value_and_grad : callable
+        theta -> (V, dV/dtheta).
+    lower, upper : (m,) array_like
+        The box that seeds the search, theta's units.
+    grid : int, optional
+        Grid points per axis.
+    starts : int, optional
+        Number of best grid points started from.
+    gtol : float, optional
+        BFGS's gradient tolerance.
+    extra_starts : sequence of (m,) array_like, optional
+        Further starting points.
+    """
     from scipy.optimize import minimize, minimize_scalar
 
     lower, upper = np.atleast_1d(np.asarray(lower, float)), np.atleast_1d(np.asarray(upper, float))

@@ -24,7 +24,25 @@ from . import validate
 @dataclass(frozen=True)
 class RobotParameters:
     """Mass m0 [kg], yaw inertia I0 [kg m^2], wheel separation l [m], wheel radius r [m],
-    viscous friction [N s/m, N m s] on (v, omega), and a slope [rad] along +x (gravity term)."""
+    viscous friction [N s/m, N m s] on (v, omega), and a slope [rad] along +x (gravity term).
+
+    Parameters
+    ----------
+    m0 : float, optional
+        Mass [kg], > 0.
+    I0 : float, optional
+        Yaw inertia [kg m^2], > 0.
+    l : float, optional
+        Wheel separation [m], > 0.
+    r : float, optional
+        Wheel radius [m], > 0.
+    friction_v : float, optional
+        Viscous friction on v [N s/m], >= 0.
+    friction_omega : float, optional
+        Viscous friction on omega [N m s], >= 0.
+    slope : float, optional
+        Inclination of the floor along +x [rad].
+    """
 
     m0: float = 2.0
     I0: float = 0.5
@@ -78,7 +96,13 @@ def sine_reference(t, speed: float, phase: float = 0.0):
 
 @dataclass
 class Unicycle:
-    """Symbolic robot; the Functions, built once from one set of expressions (:func:`_build`):"""
+    """Symbolic robot; the Functions, built once from one set of expressions (:func:`_build`), are its attributes below.
+
+    Parameters
+    ----------
+    params : RobotParameters, optional
+        The true parameters [kg, kg m^2, m, N s/m, N m s, rad].
+    """
 
     params: RobotParameters = field(default_factory=RobotParameters)
     #: p -> H(p) of (4.3)

@@ -31,14 +31,30 @@ SHIPPED = ("table_3_1", "ricl_7dof")
 
 
 def shipped(name: str) -> Path:
-    """The path of a URDF ricl ships (:data:`SHIPPED`)."""
+    """The path of a URDF ricl ships (:data:`SHIPPED`).
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`SHIPPED`.
+    """
     if name not in SHIPPED:
         raise InputError("arm.urdf", f"ricl ships {', '.join(SHIPPED)}; got {name!r}")
     return Path(__file__).resolve().parent / "robots" / f"{name}.urdf"
 
 
 def load(arm, base: str | None = None, tip: str | None = None, field: str = "arm") -> SerialArm:
-    """A :class:`SerialArm` given one, the name of a URDF ricl ships (:data:`SHIPPED`) or a URDF file's path."""
+    """A :class:`SerialArm` given one, the name of a URDF ricl ships (:data:`SHIPPED`) or a URDF file's path.
+
+    Parameters
+    ----------
+    arm : SerialArm, str or Path
+        An arm (returned as it is), the name of a shipped URDF or a URDF file's path.
+    base, tip : str, optional
+        Links that bound the chain (default: the root and the last link).
+    field : str, optional
+        The field name quoted in an error.
+    """
     if isinstance(arm, SerialArm):
         return arm
     for key, v in (("base", base), ("tip", tip)):
@@ -52,6 +68,22 @@ def load(arm, base: str | None = None, tip: str | None = None, field: str = "arm
 
 @dataclass(frozen=True)
 class Joint:
+    """One joint of a URDF, as :func:`parse` reads it.
+
+    Parameters
+    ----------
+    name : str
+        The joint's name in the URDF.
+    kind : str
+        ``"revolute"``, ``"continuous"``, ``"prismatic"`` or ``"fixed"``.
+    parent, child : str
+        The links it joins.
+    origin : (4, 4) ndarray
+        Homogeneous transform from the parent's frame to the joint's [m].
+    axis : (3,) ndarray
+        Unit axis in the joint's frame.
+    """
+
     name: str
     kind: str
     parent: str
@@ -62,7 +94,17 @@ class Joint:
 
 @dataclass(frozen=True)
 class Inertial:
-    """A link's mass [kg], centre of mass [m] and inertia about it [kg m^2], in the link's frame."""
+    """A link's mass [kg], centre of mass [m] and inertia about it [kg m^2], in the link's frame.
+
+    Parameters
+    ----------
+    mass : float
+        Mass [kg].
+    com : (3,) ndarray
+        Centre of mass in the link's frame [m].
+    inertia : (3, 3) ndarray
+        Inertia about the centre of mass [kg m^2].
+    """
 
     mass: float
     com: np.ndarray
@@ -106,7 +148,13 @@ def _origin(el, where: str) -> np.ndarray:
 
 
 def parse(source: str | Path) -> tuple[dict[str, Inertial | None], list[Joint]]:
-    """Links (name -> inertial, None for a link without one) and joints of a URDF file or text."""
+    """Links (name -> inertial, None for a link without one) and joints of a URDF file or text.
+
+    Parameters
+    ----------
+    source : str or Path
+        A URDF file's path or its XML text.
+    """
     text = Path(source).read_text() if not str(source).lstrip().startswith("<") else str(source)
     try:
         root = ET.fromstring(text)
@@ -154,7 +202,15 @@ def parse(source: str | Path) -> tuple[dict[str, Inertial | None], list[Joint]]:
 
 
 def chain(joints: list[Joint], base: str, tip: str) -> list[Joint]:
-    """The joints from ``base`` to ``tip``, in order (each joint's child is the next one's parent)."""
+    """The joints from ``base`` to ``tip``, in order (each joint's child is the next one's parent).
+
+    Parameters
+    ----------
+    joints : list of Joint
+        Every joint of the URDF.
+    base, tip : str
+        The links at the ends of the chain.
+    """
     by_child = {j.child: j for j in joints}
     out, link = [], tip
     while link != base:
@@ -181,6 +237,15 @@ class SerialArm:
     ``joint_model(q, qd, psi) -> (M, C, G)``, ``mass_derivative(q, qd, psi) -> M'`` (along q' by
     differentiation), ``regressor(a, b, qd, q) -> Y`` (n x 10 L) with M a + C b + G = Y psi,
     ``forward_dynamics(q, qd, tau, f, psi) -> q''`` (f a force at the tip).
+
+    Parameters
+    ----------
+    urdf : str or Path
+        A URDF file's path or its XML text.
+    base, tip : str, optional
+        The links that bound the chain.
+    g : array_like, shape (3,), optional
+        Gravity in the base frame [m/s^2].
     """
 
     def __init__(self, urdf: str | Path, base: str | None = None, tip: str | None = None,
@@ -261,7 +326,23 @@ def newton_euler(path, has_body, q, qd, a, b, psi, g) -> ca.SX:
     factorisation whose sum C = sum_i J_i' (I_i J'_i + B_i J_i) is the Christoffel C of the Lagrangian
     (Echeandia and Wensing 2021); then B v = v x* I v gives C q' the Coriolis and centrifugal torques,
     and M' - 2C is skew (Property 2).  Inward: tau_k = S' f_i and the parent receives X' f_i.
-    tau is linear in psi (10 per body, Property 3)."""
+    tau is linear in psi (10 per body, Property 3).
+
+    Parameters
+    ----------
+    path : list of Joint
+        The chain's joints, base to tip (:func:`chain`).
+    has_body : list of bool
+        Whether each joint's child link carries inertia.
+    q, qd : casadi.SX, shape (n,)
+        Joint positions [rad or m] and velocities [rad/s or m/s].
+    a, b : casadi.SX, shape (n,)
+        The vectors multiplied by M and by C.
+    psi : casadi.SX, shape (10 n,)
+        Inertial parameters, 10 per link [kg, kg m, kg m^2].
+    g : casadi.SX or array_like, shape (3,)
+        Gravity in the base frame [m/s^2].
+    """
     zero = ca.SX.zeros(6)
     v, w, alpha = zero, zero, ca.vertcat(ca.SX.zeros(3), -ca.DM(g))
     frames, k, body = [], 0, 0

@@ -13,6 +13,15 @@ def matrix(field: str, value, shape: tuple[int | None, int | None] | None = None
     """Return ``value`` as a finite 2-D float array; scalars become 1x1.
 
     ``shape`` entries that are ``None`` are free.  Raises :class:`InputError` naming ``field``.
+
+    Parameters
+    ----------
+    field : str
+        The field name quoted in an error.
+    value : array_like
+        A number or nested list of numbers.
+    shape : tuple of (int or None), optional
+        Required shape; ``None`` entries are free.
     """
     try:
         a = np.array(value, dtype=float)
@@ -36,7 +45,19 @@ def matrix(field: str, value, shape: tuple[int | None, int | None] | None = None
 
 def vector(field: str, value, size: int | None = None, *, broadcast: bool = False) -> np.ndarray:
     """Return ``value`` as a finite 1-D float array of length ``size`` (if given); with
-    ``broadcast`` a single number stands for ``size`` equal entries."""
+    ``broadcast`` a single number stands for ``size`` equal entries.
+
+    Parameters
+    ----------
+    field : str
+        The field name quoted in an error.
+    value : array_like
+        A number or list of numbers.
+    size : int, optional
+        Required length.
+    broadcast : bool, optional
+        Let a single number stand for ``size`` equal entries.
+    """
     if (type(value) is np.ndarray and value.ndim == 1 and value.dtype == np.float64
             and (size is None or value.size == size)
             and (all(map(math.isfinite, value.tolist())) if value.size <= 8 else np.isfinite(value).all())):
@@ -54,7 +75,17 @@ def vector(field: str, value, size: int | None = None, *, broadcast: bool = Fals
 
 def direction(field: str, value, size: int) -> np.ndarray:
     """A unit vector along the finite, non-zero ``value`` (scaled by its largest entry first, so that
-    neither 1e300 nor 1e-300 entries over- or underflow the norm)."""
+    neither 1e300 nor 1e-300 entries over- or underflow the norm).
+
+    Parameters
+    ----------
+    field : str
+        The field name quoted in an error.
+    value : array_like
+        A non-zero vector.
+    size : int
+        Required length.
+    """
     v = vector(field, value, size)
     big = float(np.abs(v).max())
     if not big > 0:
@@ -64,7 +95,17 @@ def direction(field: str, value, size: int) -> np.ndarray:
 
 
 def square(field: str, value, n: int | None = None) -> np.ndarray:
-    """A finite square ``n x n`` matrix (a scalar stands for that multiple of I_n)."""
+    """A finite square ``n x n`` matrix (a scalar stands for that multiple of I_n).
+
+    Parameters
+    ----------
+    field : str
+        The field name quoted in an error.
+    value : float or array_like
+        A square matrix, or a scalar (that multiple of I_n).
+    n : int, optional
+        Required size.
+    """
     a = matrix(field, value)
     if a.shape == (1, 1) and n is not None and n > 1:
         a = a[0, 0] * np.eye(n)
@@ -76,7 +117,17 @@ def square(field: str, value, n: int | None = None) -> np.ndarray:
 
 
 def symmetric(field: str, a: np.ndarray, rtol: float = 1e-10) -> np.ndarray:
-    """Check symmetry to ``rtol`` relative to the largest entry; return the symmetric part."""
+    """Check symmetry to ``rtol`` relative to the largest entry; return the symmetric part.
+
+    Parameters
+    ----------
+    field : str
+        The field name quoted in an error.
+    a : (n, n) ndarray
+        The matrix.
+    rtol : float, optional
+        Tolerance relative to the largest entry.
+    """
     scale = max(1.0, float(np.max(np.abs(a))))
     asym = float(np.max(np.abs(a - a.T)))
     if asym > rtol * scale:
@@ -85,7 +136,15 @@ def symmetric(field: str, a: np.ndarray, rtol: float = 1e-10) -> np.ndarray:
 
 
 def positive_semidefinite(field: str, a: np.ndarray) -> np.ndarray:
-    """Symmetric with all eigenvalues >= -1e-12 * scale."""
+    """Symmetric with all eigenvalues >= -1e-12 * scale.
+
+    Parameters
+    ----------
+    field : str
+        The field name quoted in an error.
+    a : (n, n) ndarray
+        The matrix.
+    """
     a = symmetric(field, a)
     lam = np.linalg.eigvalsh(a)
     if lam.min() < -1e-12 * max(1.0, abs(lam).max()):
@@ -94,7 +153,15 @@ def positive_semidefinite(field: str, a: np.ndarray) -> np.ndarray:
 
 
 def positive_definite(field: str, a: np.ndarray) -> np.ndarray:
-    """Symmetric with all eigenvalues > 0."""
+    """Symmetric with all eigenvalues > 0.
+
+    Parameters
+    ----------
+    field : str
+        The field name quoted in an error.
+    a : (n, n) ndarray
+        The matrix.
+    """
     a = symmetric(field, a)
     lam = np.linalg.eigvalsh(a)
     if lam.min() <= 1e-12 * max(1.0, abs(lam).max()):
@@ -103,7 +170,15 @@ def positive_definite(field: str, a: np.ndarray) -> np.ndarray:
 
 
 def numbers(field: str, value) -> np.ndarray:
-    """``value`` (a number or nested list of numbers, any shape, not empty) as a float array."""
+    """``value`` (a number or nested list of numbers, any shape, not empty) as a float array.
+
+    Parameters
+    ----------
+    field : str
+        The field name quoted in an error.
+    value : array_like
+        A number or nested list of numbers.
+    """
     try:
         a = np.asarray(value, dtype=float) if not isinstance(value, bool | str) else np.empty(0)
     except (TypeError, ValueError):
@@ -114,7 +189,15 @@ def numbers(field: str, value) -> np.ndarray:
 
 
 def number(field: str, value) -> float:
-    """A finite scalar of any sign."""
+    """A finite scalar of any sign.
+
+    Parameters
+    ----------
+    field : str
+        The field name quoted in an error.
+    value : float
+        The number.
+    """
     try:
         v = float(value) if not isinstance(value, bool | str) else None
     except (TypeError, ValueError):
@@ -125,7 +208,17 @@ def number(field: str, value) -> float:
 
 
 def positive(field: str, value, *, allow_zero: bool = False) -> float:
-    """A finite positive (or non-negative) scalar."""
+    """A finite positive (or non-negative) scalar.
+
+    Parameters
+    ----------
+    field : str
+        The field name quoted in an error.
+    value : float
+        The number.
+    allow_zero : bool, optional
+        Accept 0.
+    """
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -137,7 +230,15 @@ def positive(field: str, value, *, allow_zero: bool = False) -> float:
 
 
 def clock(t, dt) -> tuple[float, float]:
-    """A controller step's time ``t`` [s] (finite) and step ``dt`` [s] (finite, > 0)."""
+    """A controller step's time ``t`` [s] (finite) and step ``dt`` [s] (finite, > 0).
+
+    Parameters
+    ----------
+    t : float
+        Time [s].
+    dt : float
+        Step [s].
+    """
     return number("t", t), positive("dt", dt)
 
 
@@ -146,7 +247,19 @@ MAX_STEPS = 10**8
 
 
 def steps(field: str, duration, dt: float, multiple: int = 1) -> int:
-    """Number of steps dt in ``duration`` (rounded to a multiple of ``multiple``), at least one."""
+    """Number of steps dt in ``duration`` (rounded to a multiple of ``multiple``), at least one.
+
+    Parameters
+    ----------
+    field : str
+        The field name quoted in an error.
+    duration : float
+        Length of the run [s], > 0.
+    dt : float
+        Step [s], > 0.
+    multiple : int, optional
+        The step count is rounded to a multiple of this.
+    """
     d = positive(field, duration)
     ratio = d / dt / multiple
     if not ratio * multiple <= MAX_STEPS:   # also inf, when dt underflows the ratio
@@ -165,7 +278,19 @@ MAX_TRACE_BYTES = 2**28
 
 def trace_size(field: str, samples: int, width: int, note: str = "") -> None:
     """Refuse a run that would record ``samples`` rows of ``width`` numbers beyond MAX_TRACE_BYTES, before it
-    starts (``field``: the key that sets its length)."""
+    starts (``field``: the key that sets its length).
+
+    Parameters
+    ----------
+    field : str
+        The key that sets the run's length, quoted in an error.
+    samples : int
+        Rows the run would record.
+    width : int
+        Numbers per row.
+    note : str, optional
+        Advice appended to the error (e.g. a coarser option).
+    """
     size = float(samples) * float(width) * 8.0
     if size > MAX_TRACE_BYTES:
         raise InputError(field, f"the run would record {samples:.3g} samples of {width} numbers ({size / 2**30:.3g} "
@@ -174,7 +299,17 @@ def trace_size(field: str, samples: int, width: int, note: str = "") -> None:
 
 
 def integer(field: str, value, minimum: int = 0) -> int:
-    """An integer >= ``minimum``."""
+    """An integer >= ``minimum``.
+
+    Parameters
+    ----------
+    field : str
+        The field name quoted in an error.
+    value : int
+        The number (a float with an integer value is accepted).
+    minimum : int, optional
+        Smallest value allowed.
+    """
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         if not (isinstance(value, float) and value.is_integer()):
             raise InputError(field, f"expected an integer >= {minimum}, got {value!r}")

@@ -21,3 +21,22 @@ def problem_factory():
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+def _numpydoc_entries(doc: str, section: str = "Parameters") -> set[str] | None:
+    """The names a numpydoc ``section`` documents ("name : type" or "a, b : type" at a line's start), or None
+    when the docstring has no such section."""
+    import re
+
+    if not re.search(rf"^{section}\n-{{{len(section)}}}$", doc, flags=re.M):
+        return None
+    body = re.split(rf"^{section}\n-+$", doc, maxsplit=1, flags=re.M)[1]
+    body = re.split(r"^\w[\w ]*\n-{4,}$", body, maxsplit=1, flags=re.M)[0]      # up to the next section
+    return {n.strip().lstrip("*") for line in re.findall(r"^(\**\w[\w, *]*?) :", body, flags=re.M)
+            for n in line.split(",")}
+
+
+@pytest.fixture
+def numpydoc_entries():
+    """``numpydoc_entries(doc, section="Parameters")``: the names the section documents (None without one)."""
+    return _numpydoc_entries

@@ -202,20 +202,17 @@ def test_parameters_lists_defaults_and_refuses_unknown_names():
 
 
 @pytest.mark.parametrize("name", __import__("ricl").controllers.available())
-def test_every_factory_class_documents_its_parameters(name):
+def test_every_factory_class_documents_its_parameters(name, numpydoc_entries):
     """numpydoc: a Parameters section in which every constructor parameter has its own entry ("name : ..." or
     "a, b : ..." at the start of a line)."""
     import importlib
     import inspect
-    import re
 
     from ricl.controllers import factory
 
     module, cls = factory._REGISTRY[name]
     C = getattr(importlib.import_module(module), cls)
-    doc = inspect.getdoc(C) or ""
-    assert re.search(r"^Parameters\n-{10}", doc, flags=re.M), f"{cls}: no numpydoc Parameters section"
-    section = doc.split("Parameters\n----------", 1)[1]
-    entries = {n.strip() for line in re.findall(r"^(\w[\w, ]*?) :", section, flags=re.M) for n in line.split(",")}
+    entries = numpydoc_entries(inspect.getdoc(C) or "")
+    assert entries is not None, f"{cls}: no numpydoc Parameters section"
     params = [p for p in inspect.signature(C.__init__).parameters if p not in ("self", "kwargs")]
     assert not set(params) - entries, f"{cls}: no entry for {sorted(set(params) - entries)}"

@@ -121,17 +121,14 @@ def test_importing_the_figures_keeps_a_notebooks_backend():
 
 @pytest.mark.parametrize("name", [n for n in ricl.__all__ if n not in ("__version__", "available", "scenarios",
                                                                        "NumericalError")])
-def test_every_entry_point_documents_its_parameters(name):
+def test_every_entry_point_documents_its_parameters(name, numpydoc_entries):
     """numpydoc: ``ricl.NAME`` has a Parameters section with an entry per named parameter (``*args`` forms
     excepted: ``ricl.lqr`` documents A, B, Q, R)."""
     import inspect
-    import re
 
     obj = getattr(ricl, name)
-    doc = inspect.getdoc(obj) or ""
-    assert re.search(r"^Parameters\n-{10}", doc, flags=re.M), f"ricl.{name}: no numpydoc Parameters section"
-    section = doc.split("Parameters\n----------", 1)[1].split("\nReturns\n", 1)[0]
-    entries = {n.strip() for line in re.findall(r"^\**(\w[\w, ]*?) :", section, flags=re.M) for n in line.split(",")}
+    entries = numpydoc_entries(inspect.getdoc(obj) or "")
+    assert entries is not None, f"ricl.{name}: no numpydoc Parameters section"
     params = [p.name for p in inspect.signature(obj).parameters.values()
               if p.kind is not inspect.Parameter.VAR_POSITIONAL and p.name != "self"]
     assert not set(params) - entries, f"ricl.{name}: no entry for {sorted(set(params) - entries)}"

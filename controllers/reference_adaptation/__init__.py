@@ -51,6 +51,21 @@ def learn(name: str, trial: Callable, theta0, trials: int, *, model=None, **opti
 
     ``model`` is the identified-model learner's (``identify(records)`` and ``costs(thetas, fitted)``, see
     :func:`.identified_model.identified_model`); the cost-only learners take none.
+
+    Parameters
+    ----------
+    name : str
+        One of ``ALL_LEARNERS``.
+    trial : callable
+        theta -> V (3.9) (the identified-model learner: theta -> a trial's record).
+    theta0 : (m,) array_like
+        The first trial, theta's units.
+    trials : int
+        Most closed-loop runs.
+    model : object, optional
+        The identified-model learner's model; the others take none.
+    **options
+        The chosen learner's own keyword arguments.
     """
     if name not in ALL_LEARNERS:
         raise InputError("learner", f"must be one of {', '.join(ALL_LEARNERS)}; got {name!r}")

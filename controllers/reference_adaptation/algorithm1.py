@@ -30,6 +30,23 @@ def algorithm1(trial: Callable, theta0, trials: int, *, probe: float = 0.05, eta
     (|1 - g sigma| = |1 - eta| < 1 when the signs are right, (3.21)-(3.22)); every candidate
     theta^j - sigma V(theta^j) is run and the one with the smallest V is accepted.  When
     |V^{j-1} - V^{j-2}| < reset_threshold V^{j-1}, sigma_k = s_k reset_step / V(theta^0) (3.5.2).
+
+    Parameters
+    ----------
+    trial : callable
+        theta -> V (3.9) of one closed-loop run.
+    theta0 : (m,) array_like
+        The first trial, theta's units.
+    trials : int
+        Most closed-loop runs.
+    probe : float, optional
+        Step from theta^0 to theta^1 in every component, theta's units.
+    eta : float, optional
+        Rate scale in (0, 2).
+    reset_threshold : float, optional
+        Relative change of V below which sigma is reset.
+    reset_step : float, optional
+        The reset step, theta's units times V(theta^0).
     """
     theta = validate.vector("theta0", theta0)
     trials = budget(trials)
@@ -65,7 +82,13 @@ def algorithm1(trial: Callable, theta0, trials: int, *, probe: float = 0.05, eta
 
 
 def rate(eta) -> float:
-    """Algorithm 1's rate scale eta, in (0, 2) so that |1 - g sigma| = |1 - eta| < 1 ((3.21)-(3.22))."""
+    """Algorithm 1's rate scale eta, in (0, 2) so that |1 - g sigma| = |1 - eta| < 1 ((3.21)-(3.22)).
+
+    Parameters
+    ----------
+    eta : float
+        The rate scale.
+    """
     eta = validate.number("eta", eta)
     if not 0 < eta < 2:
         raise InputError("eta", f"must be in (0, 2) so that |1 - g sigma| < 1, got {eta}")

@@ -41,6 +41,25 @@ def bayesian(trial: Callable, theta0, trials: int, *, radius: float = 0.1, half_
     the minimum of the model's mean instead.  Both are found on 1280 seeded candidates (a scrambled
     Sobol set over the box and a cloud around the best run), the best five refined by L-BFGS-B
     within the box.
+
+    Parameters
+    ----------
+    trial : callable
+        theta -> V (3.9) of one closed-loop run.
+    theta0 : (m,) array_like
+        The first trial, theta's units.
+    trials : int
+        Most closed-loop runs.
+    radius : float, optional
+        Step of the first probes, theta's units.
+    half_width : float, optional
+        Half-width of the search box, theta's units (default 4 radius).
+    polish : int, optional
+        Last runs spent at the model's minimum.
+    seed : int, optional
+        Seed of the candidate set.
+    reach : float, optional
+        The first expected-improvement run stays within this many half-widths of the best run.
     """
     from scipy.optimize import minimize
     from scipy.stats import qmc

@@ -17,6 +17,17 @@ def cobyqa(trial: Callable, theta0, trials: int, *, radius: float = 0.1) -> Lear
 
     ``radius`` is the initial trust-region radius in theta's units; ``trials`` caps the runs.
     Every run is recorded; accepted iterates are the running best.
+
+    Parameters
+    ----------
+    trial : callable
+        theta -> V (3.9) of one closed-loop run.
+    theta0 : (m,) array_like
+        The first trial, theta's units.
+    trials : int
+        Most closed-loop runs.
+    radius : float, optional
+        Initial trust-region radius, theta's units.
     """
     from scipy.optimize import minimize
 

@@ -50,12 +50,24 @@ def identified_model(measure: Callable, model, theta0, trials: int, *, radius: f
 
     Parameters
     ----------
-    measure : theta -> a trial's record, with its cost ``V`` (3.9) and whatever ``model.identify`` reads.
-    model : has ``identify(records) -> fitted`` (None: the runs identify nothing, and learning stops
-        with a note) and ``costs(thetas, fitted) -> V`` for rows ``thetas`` (non-finite where a run would fail).
-    theta0 : the first trial.  radius : the scale of theta [its units]; the first step searches
-        theta0 +- half_width (default 4 radius), the polish starts with ``polish_radius`` (default 0.1 radius).
-    grid : points per axis of the region the model is searched over at each step.
+    measure : callable
+        theta -> a trial's record, with its cost ``V`` (3.9) and whatever ``model.identify`` reads.
+    model : object
+        Has ``identify(records) -> fitted`` (None: the runs identify nothing, and learning stops
+        with a note) and ``costs(thetas, fitted) -> V`` for rows ``thetas`` (non-finite where a run
+        would fail).
+    theta0 : (m,) array_like
+        The first trial, theta's units.
+    trials : int
+        Most closed-loop runs.
+    radius : float, optional
+        The scale of theta [its units].
+    half_width : float, optional
+        The first step searches theta0 +- half_width [theta's units] (default 4 radius).
+    polish_radius : float, optional
+        The polish's first trust radius [theta's units] (default 0.1 radius).
+    grid : int, optional
+        Points per axis of the region the model is searched over at each step.
     """
     from scipy.optimize import minimize, minimize_scalar
 

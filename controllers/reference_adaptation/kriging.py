@@ -22,13 +22,33 @@ LOG_ELL_BOUNDS = (-3.0, 3.0)
 
 
 def matern52(A: np.ndarray, B: np.ndarray, ell: np.ndarray) -> np.ndarray:
-    """Kernel matrix k(A_i, B_j) for A (n, m), B (p, m), length scales ell (m,)."""
+    """Kernel matrix k(A_i, B_j) for A (n, m), B (p, m), length scales ell (m,).
+
+    Parameters
+    ----------
+    A : (n, m) ndarray
+        First points.
+    B : (p, m) ndarray
+        Second points.
+    ell : (m,) ndarray
+        Length scales, the points' units.
+    """
     s = np.sqrt(5.0 * (((A[:, None, :] - B[None, :, :]) / ell) ** 2).sum(-1))
     return (1.0 + s + s * s / 3.0) * np.exp(-s)
 
 
 class Kriging:
-    """GP posterior of y at inputs U (n, m); ``predict(X) -> (mean, std)`` for X (p, m)."""
+    """GP posterior of y at inputs U (n, m); ``predict(X) -> (mean, std)`` for X (p, m).
+
+    Parameters
+    ----------
+    U : (n, m) ndarray
+        Inputs.
+    y : (n,) ndarray
+        Observations.
+    mean : float
+        Prior mean.
+    """
 
     def __init__(self, U: np.ndarray, y: np.ndarray, mean: float):
         self.U, self.y, self.mean = np.asarray(U, float), np.asarray(y, float), float(mean)
@@ -66,6 +86,16 @@ class Kriging:
 
 
 def expected_improvement(mu: np.ndarray, sd: np.ndarray, best: float) -> np.ndarray:
-    """E[max(best - y, 0)] for y ~ N(mu, sd^2) (Jones, Schonlau and Welch 1998)."""
+    """E[max(best - y, 0)] for y ~ N(mu, sd^2) (Jones, Schonlau and Welch 1998).
+
+    Parameters
+    ----------
+    mu : ndarray
+        Posterior means.
+    sd : ndarray
+        Posterior standard deviations, >= 0.
+    best : float
+        Best value so far.
+    """
     z = (best - mu) / sd
     return sd * (z * ndtr(z) + np.exp(-0.5 * z * z) / np.sqrt(2.0 * np.pi))

@@ -51,6 +51,19 @@ def quadratic_model(trial: Callable, theta0, trials: int, *, radius: float = 0.1
     actual to predicted decrease > 0.75 at the boundary) and halves when it predicts badly
     (< 0.25).  Failed runs (non-finite V) shrink Delta and are excluded from the fit.  The learner
     stops early, with a note, once Delta < 1e-9 radius.
+
+    Parameters
+    ----------
+    trial : callable
+        theta -> V (3.9) of one closed-loop run.
+    theta0 : (m,) array_like
+        The first trial, theta's units.
+    trials : int
+        Most closed-loop runs.
+    radius : float, optional
+        Sampling step and initial trust radius, theta's units.
+    local : float, optional
+        The fit uses the ceil(local n_coef) runs nearest the best point.
     """
     theta = validate.vector("theta0", theta0)
     trials = budget(trials)

@@ -14,7 +14,19 @@ from ricl.ocp.errors import InputError
 
 @dataclass
 class LearningResult:
-    """Every trial (theta, V) in the order run; ``accepted`` indexes the iterates theta^j."""
+    """Every trial (theta, V) in the order run; ``accepted`` indexes the iterates theta^j.
+
+    Attributes
+    ----------
+    thetas : list of ndarray
+        Every trial's theta, in the order run.
+    V : list of float
+        Every trial's cost (3.9).
+    accepted : list of int
+        Indices of the iterates theta^j.
+    notes : list of str
+        Why the learner stopped early, if it did.
+    """
 
     thetas: list = field(default_factory=list)
     V: list = field(default_factory=list)
@@ -52,7 +64,15 @@ BAYESIAN_MAX_TRIALS = 200
 
 
 def budget(trials, most: int = MAX_TRIALS) -> int:
-    """The trials budget, an integer in [2, most]."""
+    """The trials budget, an integer in [2, most].
+
+    Parameters
+    ----------
+    trials : int
+        The requested number of runs.
+    most : int, optional
+        Largest allowed.
+    """
     trials = validate.integer("trials", trials, 2)
     if trials > most:
         raise InputError("trials", f"expected at most {most} closed-loop runs for this learner, got {trials}")
@@ -60,6 +80,12 @@ def budget(trials, most: int = MAX_TRIALS) -> int:
 
 
 def finite(v: float) -> float:
-    """Failed trials (non-finite V) rank last."""
+    """Failed trials (non-finite V) rank last.
+
+    Parameters
+    ----------
+    v : float
+        A cost.
+    """
     return v if np.isfinite(v) else np.inf
 
