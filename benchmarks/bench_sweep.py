@@ -8,6 +8,10 @@ comparison is of the same code path; the serial in-process path is timed too).
 
 from __future__ import annotations
 
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")   # as in Dask's workers: the serial path on equal terms
+
 import json
 import sys
 import time

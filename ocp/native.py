@@ -37,6 +37,15 @@ class NativeFunction:
     """``y = f(x)`` for a Function ``f`` with one input and one output, both dense column vectors.
 
     ``native`` tells whether the compiled path is in use.  The returned array is a fresh copy.
+
+    Parameters
+    ----------
+    f : casadi.Function
+        One dense column-vector input, one dense column-vector output.
+    compile : bool, optional
+        Compile ``f`` to C (default); ``False`` evaluates it in CasADi's virtual machine.
+    flags : tuple of str, optional
+        Compiler flags (default ``("-O2",)``).
     """
 
     def __init__(self, f: ca.Function, *, compile: bool = True, flags: tuple | None = None):
@@ -134,7 +143,17 @@ def compile_library(f: ca.Function, flags=("-O2",), also: tuple[ca.Function, ...
     """Generate ``f``'s C code and compile it into a shared library, cached in :func:`cache_folder`
     by the content of the code and the flags (a second call hashes the code and the library).  A
     cached library whose SHA-256 differs from the one recorded at build time is rebuilt.  The
-    functions ``also`` go into the same library (one compiler run; load each by its name)."""
+    functions ``also`` go into the same library (one compiler run; load each by its name).
+
+    Parameters
+    ----------
+    f : casadi.Function
+        The library's main function (its name is the library's symbol).
+    flags : tuple of str, optional
+        Compiler flags.
+    also : tuple of casadi.Function, optional
+        Further functions compiled into the same library.
+    """
     cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
     if cc is None:
         raise FileNotFoundError("no C compiler")

@@ -12,9 +12,7 @@ Python policy every step and returns the same :class:`Trace`.
 from __future__ import annotations
 
 import contextlib
-import os
 import subprocess
-import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,6 +22,7 @@ import numpy as np
 
 from . import validate
 from .errors import InputError, NumericalError
+from .files import replaced
 
 
 @dataclass
@@ -95,24 +94,14 @@ class Trace:
         every = validate.integer("--every", every, minimum=1)
         keep = np.unique(np.r_[np.arange(0, self.t.size, every), self.t.size - 1])
         cols = {k: v[keep[keep < v.size]] for k, v in self.columns().items()}
-        # written whole to a temporary file beside ``path``, then renamed over it: never half a file
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                if path.suffix == ".npz":
-                    np.savez_compressed(fh, **cols)
-                else:
-                    names, n = list(cols), keep.size
-                    data = np.column_stack([np.concatenate([cols[k], np.full(n - cols[k].size, np.nan)])
-                                            for k in names])
-                    np.savetxt(fh, data, delimiter=",", header=",".join(names), comments="", fmt=f"%.{digits}g")
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp)
-            raise
+        with replaced(path, "wb") as fh:   # never half a file (:mod:`ricl.ocp.files`)
+            if path.suffix == ".npz":
+                np.savez_compressed(fh, **cols)
+            else:
+                names, n = list(cols), keep.size
+                data = np.column_stack([np.concatenate([cols[k], np.full(n - cols[k].size, np.nan)])
+                                        for k in names])
+                np.savetxt(fh, data, delimiter=",", header=",".join(names), comments="", fmt=f"%.{digits}g")
         return path
 
 

@@ -55,6 +55,31 @@ def test_serial_and_a_two_worker_local_cluster_give_the_same_aggregate():
     assert serial["claims"]["ch5.theorem4-barrier"]["holds"] == 6
 
 
+def test_local_workers_keep_glibcs_dynamic_mmap_threshold():
+    """Dask's nanny would set MALLOC_TRIM_THRESHOLD_ in a local worker, which fixes glibc's mmap threshold and
+    slowed every sample there; ricl's LocalCluster leaves it out and keeps the one-thread BLAS."""
+    import dask
+    import distributed  # noqa: F401
+
+    assert "MALLOC_TRIM_THRESHOLD_" in dask.config.get("distributed.nanny.pre-spawn-environ")   # Dask's default
+    env = sweep.worker_environ()
+    assert "MALLOC_TRIM_THRESHOLD_" not in env and env.get("OPENBLAS_NUM_THREADS") in (1, "1")
+    ex = sweep._Dask(1, None)
+    try:
+        got = ex.client.run(lambda: os.environ.get("MALLOC_TRIM_THRESHOLD_"))
+    finally:
+        ex.close()
+    assert list(got.values()) == [None]
+
+
+def test_json_output_keeps_progress_on_stderr(capsys):
+    sets = [a for q in ("horizon=1", *QUICK_REGION) for a in ("--set", q)]
+    main(["sweep", "ch5-kobuki", "--samples", "2", "--json", *sets, "--vary", "initial_pose.0=uniform(-0.3, 0.3)"])
+    cap = capsys.readouterr()
+    assert json.loads(cap.out)["samples"] == 2
+    assert "2/2 samples" in cap.err
+
+
 def test_worst_case_command_reproduces_its_margin(capsys):
     agg = sweep.run(small(samples=3))
     w = agg["claims"]["ch5.theorem4-bound"]["worst"][0]

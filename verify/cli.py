@@ -180,7 +180,7 @@ def cmd_sweep(args) -> int:
     if args.scheduler and not sweep.check_scheduler(args.scheduler):
         print(f"ricl: note: {args.scheduler} is not this machine: Dask runs the pickled code the scheduler sends, "
               "so use only a scheduler you control, over TLS (tls://)", file=sys.stderr)
-    progress = None if args.json else sys.stderr
+    progress = sys.stderr   # progress on stderr, also under --json (stdout holds only the JSON)
     if args.falsify:
         if not spec.vary:
             raise InputError("--vary", "--falsify searches the box of the varied keys: give each as --vary "
@@ -300,18 +300,11 @@ def cmd_simulate(args) -> int:
 
 def _write_json(path: str, data) -> str:
     """``data`` as JSON at ``path``, written whole to a temporary file and renamed (never half a file)."""
-    import tempfile
-
+    from ricl.ocp.files import replaced
     from ricl.verify.jsonout import dumps
 
-    fd, tmp = tempfile.mkstemp(prefix=f".{os.path.basename(path)}.", dir=os.path.dirname(os.path.abspath(path)))
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(dumps(data))
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    with replaced(os.path.abspath(path)) as fh:
+        fh.write(dumps(data))
     return path
 
 

@@ -193,6 +193,7 @@ class _Dask:
     """The executor of the Dask path: tasks on a cluster, results as they finish."""
 
     def __init__(self, workers: int, scheduler: str | None):
+        import dask
         from distributed import Client, LocalCluster
 
         if scheduler:
@@ -205,8 +206,9 @@ class _Dask:
                 raise InputError("--scheduler", f"cannot connect to {scheduler}: {type(exc).__name__}: "
                                  f"{str(exc).splitlines()[0] if str(exc) else 'no detail'}") from None
         else:
-            self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                        dashboard_address=None, silence_logs=40)
+            with dask.config.set({"distributed.nanny.pre-spawn-environ": worker_environ()}):
+                self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                            dashboard_address=None, silence_logs=40)
             self.client = Client(self.cluster)
         self.workers = max(len(self.client.scheduler_info().get("workers", {})), 1)
 
@@ -221,6 +223,20 @@ class _Dask:
         self.client.close()
         if self.cluster is not None:
             self.cluster.close()
+
+
+def worker_environ() -> dict:
+    """The environment Dask's nanny sets before it starts a local worker, without MALLOC_TRIM_THRESHOLD_.
+
+    Dask sets that variable (65536) so that workers hand freed memory back to the system; setting it also
+    turns off glibc's dynamic mmap threshold, so every array over 128 KiB is mapped and unmapped afresh, and a
+    scenario allocates such arrays at every chunk of its run (benchmarks/bench_sweep.py compares a worker's
+    samples with the serial path's).  The single-thread BLAS settings stay."""
+    import dask
+    import distributed  # noqa: F401  (its import loads the nanny's defaults into dask.config)
+
+    env = dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {}
+    return {k: v for k, v in env.items() if k != "MALLOC_TRIM_THRESHOLD_"}
 
 
 _ADDRESS = re.compile(r"^(tcp|tls|inproc|ucx|ws|wss)://([^\s/:]+|\[[0-9a-fA-F:]+\]):(\d{1,5})/?$")

@@ -99,22 +99,18 @@ def save(fig, path, dpi: int = DPI) -> None:
     """Write ``fig`` to ``path`` (its suffix: png, svg, pdf) through a temporary file renamed over it, so that
     a reader never sees half a file; the figure is closed.  A PNG is stored with a 256-colour palette (line
     plots use few colours; this keeps a figure at twice the resolution no heavier than one at the default)."""
-    import os
-    import tempfile
     from pathlib import Path
 
+    from ricl.ocp.files import staged
+
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=dpi)
-        if path.suffix.lower() == ".png":
-            _palette(tmp)
-        os.replace(tmp, path)
+        with staged(path) as tmp:
+            fig.savefig(tmp, dpi=dpi)
+            if path.suffix.lower() == ".png":
+                _palette(tmp)
     finally:
         plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def _palette(path) -> None:
