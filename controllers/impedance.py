@@ -151,11 +151,11 @@ def law(g: ImpedanceGains, regressor: ca.Function, q, qd, x, xd, x_r, f, x_l, ps
     x, xd : casadi.SX
         End-effector position [m] and velocity [m/s].
     x_r : casadi.SX
-        Reference position [m] (and its derivatives, as the loop supplies them).
+        Reference position X_r of (3.26) [m].
     f : casadi.SX
         Measured interaction force [N].
     x_l : casadi.SX
-        State of the target-impedance filter (3.26) [m].
+        State of the target-impedance filter (3.26) [m/s] (x_v = -Gamma x + x_l is a velocity, (3.32)).
     psi_hat : casadi.SX
         Parameter estimate Psi_hat.
     """

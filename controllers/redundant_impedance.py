@@ -89,11 +89,11 @@ def law(g: ImpedanceGains, arm, q, qd, x, x_r, f, x_l, psi_hat, k_0: float, q_0)
     x : casadi.SX
         Tip position [m].
     x_r : casadi.SX
-        Reference position [m] (with its derivatives, as the loop supplies them).
+        Reference position X_r of (3.26) [m].
     f : casadi.SX
         Measured interaction force [N].
     x_l : casadi.SX
-        State of the target-impedance filter (3.26) [m].
+        State of the target-impedance filter (3.26) [m/s] (x_v = -Gamma x + x_l is a velocity, (3.32)).
     psi_hat : casadi.SX
         Parameter estimate.
     k_0 : float

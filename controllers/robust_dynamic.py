@@ -27,7 +27,7 @@ class RobustGains:
     Parameters
     ----------
     K : (2, 2) ndarray
-        Velocity-error gain of (4.39), SPD [1/s].
+        Velocity-error gain of (4.39), SPD [N s/m on v, N m s/rad on omega].
     b : (4,) ndarray
         Gains b_j > 0 of (4.40).
     a0 : float

@@ -34,7 +34,7 @@ TABLE: dict[str, list[tuple[str, str, str]]] = {
     "arm": [
         (r"q\d+", "joint angle q_i", "rad"),
         (r"qd\d+", "joint rate q'_i", "rad/s"),
-        (r"xl\d+", "state x_l of the target impedance model's filter (3.7)", "m"),
+        (r"xl\d+", "state x_l of the target impedance model's filter (3.26)", "m/s"),
         (r"psi_hat\d+", "estimate of the arm's dynamic parameters Psi (3.33)-(3.35)", "SI of its regressor column"),
         (r"V", "running cost integral of (3.9) up to t", "Q m^2 s + R N^2 s"),
         (r"Zint", "integral of the tracking part of (3.9)", "m^2 s"),
