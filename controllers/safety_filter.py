@@ -32,6 +32,7 @@ is measured and reported (``violation``).
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -162,6 +163,10 @@ class SafetyFilter:
         self._W_inv = None if self.W_varies else np.linalg.inv(self.W)
         self._W_diagonal = not self.W_varies and not np.any(self.W - np.diag(np.diag(self.W)))
         self._box = (self.u_min.tolist(), self.u_max.tolist())
+        # one row, two commands, a constant diagonal W (a unicycle with one zone): the inactive test and the
+        # closed-form step in scalar arithmetic (:meth:`_scalar_step`)
+        self._scalar = self.k == 1 and self.m == 2 and self._W_diagonal
+        self._w = tuple(np.diag(self.W).tolist()) if self._W_diagonal else None
         # the closed-form step for one broken row (False: OSQP every time); not with a state-dependent W, whose
         # ill-conditioned metric (a redundant arm's) needs OSQP's warm start kept continuous from step to step
         self.projection = True
@@ -215,7 +220,11 @@ class SafetyFilter:
     def _filter(self, x, u_nom: np.ndarray, t: float, p, t0: float) -> FilterResult:
         """:meth:`filter` for a ``u_nom`` already checked (m finite float64 numbers); ``t0``: the call's start."""
         out = self._rows(np.concatenate([x, (t,), () if p is None else p]))
-        if not np.isfinite(out).all():
+        if self._scalar:
+            done = self._scalar_step(out, u_nom, t0)
+            if done is not None:
+                return done
+        elif not np.isfinite(out).all():
             raise InputError("x", "the barrier or its Lie derivatives are not finite here (e.g. at a zone's centre)")
         h, A, b = self._split(out)
         k2 = self.k * (self.m + 2)
@@ -252,6 +261,32 @@ class SafetyFilter:
         return FilterResult(u, status, slack, violation, h, (time.perf_counter() - t0) * 1e6, int(iters))
 
 
+    def _scalar_step(self, out: np.ndarray, u_nom: np.ndarray, t0: float) -> FilterResult | None:
+        """:meth:`_filter`'s inactive test and closed-form step for one row h, a = [a0, a1], b of a two-command
+        filter with a constant diagonal W, in scalar arithmetic (the same tests as the array path); None when
+        the QP must be solved."""
+        h, a0, a1, b = out.tolist()
+        if not (math.isfinite(h) and math.isfinite(a0) and math.isfinite(a1) and math.isfinite(b)):
+            raise InputError("x", "the barrier or its Lie derivatives are not finite here (e.g. at a zone's centre)")
+        n0, n1 = u_nom.tolist()
+        (l0, l1), (h0, h1) = self._box
+        need = b - a0 * n0 - a1 * n1
+        in_box = l0 <= n0 <= h0 and l1 <= n1 <= h1
+        if in_box and need <= 0:
+            return FilterResult(u_nom.copy(), "inactive", 0.0, 0.0, out[:1], (time.perf_counter() - t0) * 1e6, 0)
+        if not self.projection:
+            return None
+        if need <= 0:   # the box alone: in a diagonal metric its projection is the clip
+            u = [min(max(n0, l0), h0), min(max(n1, l1), h1)]
+        else:
+            u = self._projection_2d(a0, a1, b, need, n0, n1)
+            if u is None:
+                return None
+        worst = b - a0 * u[0] - a1 * u[1]
+        if worst > 1e-12 * (1.0 + abs(b)):
+            return None
+        return FilterResult(np.array(u), "solved", 0.0, max(worst, 0.0), out[:1], (time.perf_counter() - t0) * 1e6, 0)
+
     def _projection(self, A, b, gap, u_nom, W) -> np.ndarray | None:
         """The QP's solution in closed form when u_nom breaks exactly one row i, or none (only the box) with a diagonal
         W: the clip (None otherwise, or when the guess
@@ -267,7 +302,8 @@ class SafetyFilter:
             return None
         i = int(broken[0])
         if self.m == 2 and self._W_diagonal:
-            return self._projection_2d(A[i], float(b[i]), float(-gap[i]), u_nom)
+            u = self._projection_2d(float(A[i, 0]), float(A[i, 1]), float(b[i]), float(-gap[i]), *u_nom.tolist())
+            return None if u is None else np.array(u)
         a = A[i]
         Wi_a = self._W_inv @ a if self._W_inv is not None else np.linalg.solve(W, a)
         u = u_nom + (-gap[i] / float(a @ Wi_a)) * Wi_a
@@ -293,17 +329,16 @@ class SafetyFilter:
             u = np.clip(u, self.u_min, self.u_max)   # the active faces exactly
         return u
 
-    def _projection_2d(self, a, b_i: float, need: float, u_nom) -> np.ndarray | None:
-        """:meth:`_projection` for two commands and a diagonal W, in scalar arithmetic: the projection onto
-        a'u >= b_i; if it leaves the box, row i with the face of coordinate j it crosses (u_j at its bound, the
-        other coordinate from a'u = b_i), accepted when both KKT multipliers are >= 0 and the other coordinate
-        keeps its bounds.  The rows are checked by the caller."""
-        (a0, a1), (w0, w1) = (float(a[0]), float(a[1])), (float(self.W[0, 0]), float(self.W[1, 1]))
-        (n0, n1), (l0, l1), (h0, h1) = map(float, u_nom), map(float, self.u_min), map(float, self.u_max)
+    def _projection_2d(self, a0: float, a1: float, b_i: float, need: float, n0: float, n1: float) -> list | None:
+        """:meth:`_projection` for two commands and a diagonal W, in scalar arithmetic: u_nom = [n0, n1] projected
+        onto a'u >= b_i (``need`` = b_i - a'u_nom > 0); if it leaves the box, row i with the face of coordinate j
+        it crosses (u_j at its bound, the other coordinate from a'u = b_i), accepted when both KKT multipliers are
+        >= 0 and the other coordinate keeps its bounds.  The rows are checked by the caller."""
+        (w0, w1), (l0, l1), (h0, h1) = self._w, *self._box
         lam = need / (a0 * a0 / w0 + a1 * a1 / w1)
         u0, u1 = n0 + lam * a0 / w0, n1 + lam * a1 / w1
         if l0 <= u0 <= h0 and l1 <= u1 <= h1:
-            return np.array([u0, u1])
+            return [u0, u1]
         lo, hi, un, w = (l0, l1), (h0, h1), (n0, n1), (w0, w1)
         for j, uj in ((0, u0), (1, u1)):
             if lo[j] <= uj <= hi[j]:
@@ -317,7 +352,7 @@ class SafetyFilter:
             lam_row = 2.0 * w[o] * (uo - un[o]) / ao
             mu = s * (2.0 * w[j] * (bound - un[j]) - lam_row * aj)
             if lam_row >= 0.0 and mu >= 0.0 and lo[o] <= uo <= hi[o]:
-                return np.array([bound, uo] if j == 0 else [uo, bound])
+                return [bound, uo] if j == 0 else [uo, bound]
         return None
 
     def _face(self, A, b, u_nom, W, u) -> np.ndarray:

@@ -309,6 +309,7 @@ def test_a_failing_solver_falls_back_to_certified_commands(name, sets, keep, mon
     monkeypatch.setattr(safety_filter._FixedPatternQP, "solve",
                         lambda self, A, b, q_u, W=None: (-2, 4000, np.full(self.q.size, np.nan)))
     monkeypatch.setattr(safety_filter.SafetyFilter, "_projection", lambda self, *a: None)   # every step to OSQP
+    monkeypatch.setattr(safety_filter.SafetyFilter, "_scalar_step", lambda self, *a: None)  # (one-row filters too)
     sc = scenarios.get(name)
     r = sc.run(sc.resolve(sets))
     s = sc.summary(r)
@@ -319,3 +320,39 @@ def test_a_failing_solver_falls_back_to_certified_commands(name, sets, keep, mon
     commands = "cbf.commands" if name == "cbf-keepout" else "cbf-arm.commands"
     if s["filter_failed_steps"] == 0:
         assert v[commands].verdict == "holds", v[commands].detail
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_scalar_one_row_path_equals_the_array_path(seed):
+    """A one-row, two-command filter with a diagonal W runs its inactive test and closed-form step in scalar
+    arithmetic; the array path (the one every other filter takes) gives the same status and command."""
+    rng = np.random.default_rng(seed)
+    x, u = ca.SX.sym("x", 2), ca.SX.sym("u", 2)
+    a = rng.normal(size=2)
+    kw = dict(gamma=2.0, u_min=[-1.5, -1.0], u_max=[1.5, 1.0], W=np.diag([1.0, 0.3]))
+    fast = SafetyFilter(x, u, ca.DM.zeros(2), ca.DM.eye(2), ca.dot(ca.DM(a), x) + 0.3, **kw)
+    array = SafetyFilter(x, u, ca.DM.zeros(2), ca.DM.eye(2), ca.dot(ca.DM(a), x) + 0.3, **kw)
+    array._scalar = False
+    assert fast._scalar
+    seen = set()
+    for _ in range(300):
+        xs, u_nom = rng.normal(size=2) * 0.5, rng.uniform(-2.0, 2.0, 2)
+        r, ref = fast.filter(xs, u_nom), array.filter(xs, u_nom)
+        seen.add((r.status, r.iterations == 0))
+        assert r.status == ref.status and r.iterations == ref.iterations
+        np.testing.assert_allclose(r.u, ref.u, rtol=0, atol=1e-15)   # the same arithmetic, in another order
+        assert r.violation == pytest.approx(ref.violation, abs=1e-15) and np.array_equal(r.h, ref.h)
+    assert {("inactive", True), ("solved", True)} <= seen
+
+
+@pytest.mark.parametrize("rows", [1, 2])
+def test_rows_that_are_not_finite_are_refused(rows):
+    """At x_0 = 0 the barrier log(x_0) and its Lie derivative are not finite: refused, naming the state, on the
+    scalar path (one row) and the array path (two rows)."""
+    x, u = ca.SX.sym("x", 2), ca.SX.sym("u", 2)
+    h = ca.log(x[0]) if rows == 1 else ca.vertcat(ca.log(x[0]), x[1] + 5.0)
+    f = SafetyFilter(x, u, ca.DM.zeros(2), ca.DM.eye(2), h, gamma=1.0, u_min=[-1.0] * 2, u_max=[1.0] * 2)
+    assert f._scalar == (rows == 1)
+    with pytest.raises(InputError) as e:
+        f.filter(np.array([0.0, 1.0]), np.array([0.1, 0.1]))
+    assert e.value.field == "x"
