@@ -55,12 +55,12 @@ class RBFLayer:
         grid does in several dimensions), common width (default: twice the mean spacing per axis,
         2 (high - low) / n_nodes^(1/n_inputs); with the spacing itself the Gaussians overlap too
         little and a least-squares fit of sin x cos(y/2) misses by 0.1 instead of 4e-4))."""
-        from scipy.stats import qmc
+        from ricl.ocp.sequences import scrambled
 
         low, high = validate.number("low", low), validate.number("high", high)
         if high <= low:
             raise InputError("high", f"must be > low = {low:g}, got {high:g}")
-        u = qmc.Halton(d=n_inputs, scramble=True, seed=seed).random(n_nodes)
+        u = scrambled("halton", n_inputs, n_nodes, seed)
         centers = low + (high - low) * u
         w = width if width is not None else 2.0 * (high - low) / n_nodes ** (1.0 / n_inputs)
         return RBFLayer(centers, np.full(n_nodes, float(w)))

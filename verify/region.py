@@ -59,7 +59,7 @@ def search(g: ca.SX, z: ca.SX, names: list[str], lower, upper, *, samples: int =
     """The maximum of the scalar ``g(z)`` over ``lower <= z <= upper`` (degenerate axes allowed) and, given
     ``inside`` (a vector expression of z), where every entry of ``inside`` is > 0 (e.g. outside every zone).
     ``also`` (a vector expression of z): the max of each entry over the same samples, in ``sampled``."""
-    from scipy.stats import qmc
+    from ricl.ocp.sequences import scrambled
 
     lo, hi = np.asarray(lower, float), np.asarray(upper, float)
     d = z.numel()
@@ -68,7 +68,7 @@ def search(g: ca.SX, z: ca.SX, names: list[str], lower, upper, *, samples: int =
     if samples < 2 or samples & (samples - 1):
         raise InputError("region.samples", f"must be a power of two >= 2 (Sobol), got {samples}")
     f, ok_in, solver = _prepared(g, z, inside)
-    U = qmc.Sobol(d, scramble=True, seed=seed).random(samples)
+    U = scrambled("sobol", d, samples, seed)
     Z = lo + U * (hi - lo)
     if ok_in is not None:
         keep = np.all(np.asarray(ok_in.map(samples)(Z.T)) > 0, axis=0)

@@ -83,7 +83,7 @@ def theorem5_setup(cfg) -> dict:
     """Theorem 5's region of ``cfg["region"]``: the box (lower, upper; alpha last), W* fitted on the box's
     position-velocity samples (W_M, W_P and the worst fit errors), the slice's orthonormal directions D (6n x K;
     the first along W_hat(0) - W*, :func:`initial_weights`) and its radius."""
-    from scipy.stats import qmc
+    from ricl.ocp.sequences import scrambled
 
     reg = cfg["region"]
     n, K = int(cfg["neural"]["nodes"]), int(reg["directions"])
@@ -91,7 +91,7 @@ def theorem5_setup(cfg) -> dict:
     zw, aw = float(reg["z"]) * k_a, np.asarray(reg["zc_dot"], float)
     lo = np.r_[reg["x"][0], reg["y"][0], -np.pi, -zw, -beta * k_a, -aw, [-1 / np.sqrt(K)] * K]
     hi = np.r_[reg["x"][1], reg["y"][1], np.pi, zw, beta * k_a, aw, [1 / np.sqrt(K)] * K]
-    X = lo[:5] + qmc.Sobol(5, scramble=True, seed=int(cfg["seed"])).random(int(reg["samples"])) * (hi[:5] - lo[:5])
+    X = lo[:5] + scrambled("sobol", 5, int(reg["samples"]), int(cfg["seed"])) * (hi[:5] - lo[:5])
     WM, WP, errM, errP = fitted_weights(cfg, X[:, :3], X[:, 3:5])
     d0 = initial_weights(cfg, n) - np.concatenate([WM.ravel(), WP.ravel()])
     rng = np.random.default_rng(int(cfg["seed"]))
