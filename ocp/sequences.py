@@ -2,8 +2,8 @@
 
 A point set is a function of (kind, dimension, count, seed) and scipy's version alone, so it is computed once
 and stored as ``.npy`` in the folder of ricl's compiled code (:func:`ricl.ocp.native.cache_folder`).  A later
-process loads it without importing ``scipy.stats``, whose import costs more than a short scenario's run
-(benchmarks/bench_sweep.py counts a worker's first sample).  A stored file that does not hold an (n, d) array
+process loads it without importing ``scipy.stats``, whose import is a large part of a short scenario's
+time in a new process (a sweep's worker, a ``ricl verify`` call).  A stored file that does not hold an (n, d) array
 of finite numbers in [0, 1) is computed and written again.
 """
 
