@@ -97,8 +97,10 @@ DPI = 200
 
 def save(fig, path, dpi: int = DPI) -> None:
     """Write ``fig`` to ``path`` (its suffix: png, svg, pdf) through a temporary file renamed over it, so that
-    a reader never sees half a file; the figure is closed.  A PNG is stored with a 256-colour palette (line
-    plots use few colours; this keeps a figure at twice the resolution no heavier than one at the default)."""
+    a reader never sees half a file; the figure is closed.  A PNG is drawn at ``dpi`` with its long lines
+    reduced to the samples that draw its pixels (:func:`reduce_lines`) and stored with a 256-colour palette
+    (line plots use few colours; this keeps a figure at twice the resolution no heavier than one at the
+    default)."""
     from pathlib import Path
 
     from ricl.ocp.files import staged
@@ -106,21 +108,85 @@ def save(fig, path, dpi: int = DPI) -> None:
     path = Path(path)
     try:
         with staged(path) as tmp:
-            fig.savefig(tmp, dpi=dpi)
             if path.suffix.lower() == ".png":
-                _palette(tmp)
+                reduce_lines(fig, dpi)
+                _palette_png(fig, tmp, dpi)
+            else:
+                fig.savefig(tmp, dpi=dpi)
     finally:
         plt.close(fig)
 
 
-def _palette(path) -> None:
-    """Re-store the PNG at ``path`` with an adaptive 256-colour palette (Pillow, matplotlib's own dependency), its
-    compression searched (``optimize``: about 9 % smaller files for the report's figures)."""
+def column_extremes(column, y):
+    """Indices, ascending, of the first, last, lowest and highest sample of each run of equal ``column``
+    (non-decreasing): the samples whose polyline covers, in every column, the same span of ``y`` and enters
+    and leaves it at the same points as the polyline through all samples (min-max "M4" aggregation).
+
+    Parameters
+    ----------
+    column : (n,) ndarray
+        Each sample's column, non-decreasing (e.g. its pixel column, an integer-valued float).
+    y : (n,) ndarray
+        Each sample's value, finite.
+    """
+    import numpy as np
+
+    column, y = np.asarray(column), np.asarray(y)
+    starts = np.flatnonzero(np.r_[True, column[1:] != column[:-1]])
+    ends = np.r_[starts[1:], column.size] - 1
+    group = np.repeat(np.arange(starts.size), ends - starts + 1)
+    by_value = np.lexsort((y, group))           # each run's indices, lowest y first
+    return np.unique(np.concatenate([starts, ends, by_value[starts], by_value[ends]]))
+
+
+#: a line is reduced when it has more than this many samples per half-pixel column of its axes at the saved
+#: resolution (at most 4 remain per half column)
+PER_COLUMN = 4
+
+
+def reduce_lines(fig, dpi: float) -> None:
+    """Replace the data of each long plain line of ``fig`` (no markers, default draw style, finite, x
+    non-decreasing: a time series) by :func:`column_extremes` over half-pixel columns at ``dpi``, so that its
+    drawing, and the legend's ``loc="best"`` search (which counts every vertex), walks a few thousand
+    vertices, not every sample.  Each axes' limits are fixed from the full data first.  Other lines are kept."""
+    import numpy as np
+
+    scale = 2.0 * dpi / fig.dpi                 # half-pixel columns at ``dpi``
+    for ax in fig.axes:
+        ax.get_xlim(), ax.get_ylim()            # autoscaled now, from all samples
+        for line in ax.get_lines():
+            xy = line.get_xydata()
+            plain = line.get_marker() in (None, "None", "", " ") and line.get_drawstyle() == "default"
+            if (not plain or xy.shape[0] <= PER_COLUMN * scale * ax.bbox.width or not np.isfinite(xy).all()
+                    or np.any(np.diff(xy[:, 0]) < 0)):
+                continue
+            column = np.floor(line.get_transform().transform(xy)[:, 0] * scale)
+            keep = column_extremes(column, xy[:, 1])
+            line.set_data(xy[keep, 0], xy[keep, 1])
+
+
+def _palette_png(fig, path, dpi: float) -> None:
+    """``fig`` drawn at ``dpi`` (matplotlib's raw RGBA output) and stored at ``path`` as a PNG with an adaptive
+    256-colour palette (Pillow, matplotlib's own dependency), its compression searched (``optimize``: about
+    9 % smaller files for the report's figures)."""
+    import io
+
     from PIL import Image
 
-    with Image.open(path) as im:
-        pal = im.convert("RGB").quantize(colors=256, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
-    pal.save(path, optimize=True)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="rgba", dpi=dpi)
+    old = fig.dpi
+    try:
+        fig.dpi = dpi
+        size = fig.canvas.get_width_height(physical=True)
+    finally:
+        fig.dpi = old
+    raw = buf.getvalue()
+    if len(raw) != 4 * size[0] * size[1]:
+        raise RuntimeError(f"matplotlib drew {len(raw)} bytes of RGBA for a {size[0]} x {size[1]} canvas")
+    image = Image.frombuffer("RGBA", size, raw, "raw", "RGBA", 0, 1).convert("RGB")
+    image.quantize(colors=256, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE).save(
+        path, format="PNG", optimize=True)
 
 
 def zone_snapshots(ax, t, centers, draw, robot=None, label: str | None = "zone kept out of", n: int = 3,
