@@ -204,8 +204,10 @@ class ArmControllerStep:
         self.state = state0.astype(float).copy()
         self._n_tau = tau.numel()
 
-    def _call(self, t, dt, *inputs) -> np.ndarray:
-        out = self._fn(np.concatenate([validate.clock(t, dt), *inputs, self.state]))
+    def _call(self, t, dt, *fields) -> np.ndarray:
+        """tau for the named inputs ``(field, value, size)`` (:func:`ricl.ocp.validate.step_arguments`); the
+        state advances by dt."""
+        out = self._fn(validate.step_arguments(t, dt, fields, self.state))
         self.state = out[self._n_tau:]
         return out[:self._n_tau]
 
@@ -254,5 +256,4 @@ class AdaptiveImpedanceController(ArmControllerStep):
         return self.state[2:7]
 
     def step(self, t: float, q, qd, f, x_r, dt: float = 1e-3) -> np.ndarray:
-        return self._call(t, dt, *(validate.vector(n, v, 2) for n, v in (("q", q), ("qd", qd), ("f", f),
-                                                                         ("x_r", x_r))))
+        return self._call(t, dt, ("q", q, 2), ("qd", qd, 2), ("f", f, 2), ("x_r", x_r, 2))

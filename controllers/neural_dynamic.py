@@ -220,10 +220,11 @@ class NeuralDynamicController:
     def step(self, t: float, pose, z, z_c, zc_dot, dt: float = 1e-3) -> np.ndarray:
         from ricl.ocp.errors import InputError
 
-        pose, z, z_c, zc_dot = dynamic_inputs(pose, z, z_c, zc_dot)
+        arg = validate.step_arguments(t, dt, dynamic_inputs(pose, z, z_c, zc_dot), self.W)
+        z = arg[5:7]
         if np.any(np.abs(z) >= self.k_a):
             raise InputError("z", f"|z| = {np.abs(z).tolist()} is outside the velocity barrier k_a = "
                              f"{self.k_a.tolist()} (Theorem 5 needs |z_i| < k_a,i)")
-        out = self._fn(np.concatenate([validate.clock(t, dt), pose, z, z_c, zc_dot, self.W]))
+        out = self._fn(arg)
         self.W = out[2:]
         return out[:2]

@@ -191,5 +191,4 @@ class RedundantImpedanceController(ArmControllerStep):
 
     def step(self, t: float, q, qd, f, x_r, dt: float = 1e-3) -> np.ndarray:
         n = self.arm.n
-        return self._call(t, dt, validate.vector("q", q, n), validate.vector("qd", qd, n),
-                          validate.vector("f", f, 3), validate.vector("x_r", x_r, 3))
+        return self._call(t, dt, ("q", q, n), ("qd", qd, n), ("f", f, 3), ("x_r", x_r, 3))

@@ -111,8 +111,9 @@ def law(g: RobustGains, t, e_z, phi, psi_hat):
 
 
 def dynamic_inputs(pose, z, z_c, zc_dot) -> tuple:
-    """A dynamic unicycle controller's step() inputs, checked: pose [x, y, theta], velocities
-    z = [v, omega], the kinematic command z_c and its derivative (each a finite vector).
+    """A dynamic unicycle controller's step() inputs, named with their sizes for
+    :func:`ricl.ocp.validate.step_arguments`: pose [x, y, theta], velocities z = [v, omega], the kinematic
+    command z_c and its derivative (each to be a finite vector).
 
     Parameters
     ----------
@@ -125,8 +126,7 @@ def dynamic_inputs(pose, z, z_c, zc_dot) -> tuple:
     zc_dot : array_like, shape (2,)
         Its derivative [m/s^2, rad/s^2].
     """
-    return (validate.vector("pose", pose, 3), validate.vector("z", z, 2), validate.vector("z_c", z_c, 2),
-            validate.vector("zc_dot", zc_dot, 2))
+    return ("pose", pose, 3), ("z", z, 2), ("z_c", z_c, 2), ("zc_dot", zc_dot, 2)
 
 
 class RobustDynamicController:
@@ -166,7 +166,6 @@ class RobustDynamicController:
         self.psi_hat = np.zeros(4) if psi_hat0 is None else validate.vector("psi_hat0", psi_hat0, 4)
 
     def step(self, t: float, pose, z, z_c, zc_dot, dt: float = 1e-3) -> np.ndarray:
-        pose, z, z_c, zc_dot = dynamic_inputs(pose, z, z_c, zc_dot)
-        out = self._fn(np.concatenate([validate.clock(t, dt), pose, z, z_c, zc_dot, self.psi_hat]))
+        out = self._fn(validate.step_arguments(t, dt, dynamic_inputs(pose, z, z_c, zc_dot), self.psi_hat))
         self.psi_hat = out[2:]
         return out[:2]

@@ -118,5 +118,5 @@ class SlotineLiController:
         return self._impl.state
 
     def step(self, t: float, q, qd, q_d, qd_d, qdd_d, dt: float = 1e-3) -> np.ndarray:
-        return self._impl._call(t, dt, *(validate.vector(n, v, self._n) for n, v in (
+        return self._impl._call(t, dt, *((name, v, self._n) for name, v in (
             ("q", q), ("qd", qd), ("q_d", q_d), ("qd_d", qd_d), ("qdd_d", qdd_d))))

@@ -58,9 +58,8 @@ class _KinematicController:
 
     def step(self, t: float, pose, p_r, z_r, dt: float = 1e-3) -> np.ndarray:
         """z_c = [v, omega] for the robot at ``pose`` tracking ``p_r``, ``z_r``; advances eta by dt."""
-        arg = np.concatenate([validate.clock(t, dt), validate.vector("pose", pose, 3), validate.vector("p_r", p_r, 3),
-                              validate.vector("z_r", z_r, 2), self.eta])
-        out = self._fn(arg)
+        out = self._fn(validate.step_arguments(t, dt, (("pose", pose, 3), ("p_r", p_r, 3), ("z_r", z_r, 2)),
+                                               self.eta))
         self.eta = out[2:]
         return out[:2]
 

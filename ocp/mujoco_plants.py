@@ -227,15 +227,17 @@ class DifferentialDrive(_MujocoPlant):
         if self.actuation == "velocity":       # [left, right] wheel-speed targets
             self.data.ctrl[:] = [(a - b_ * b / 2) / r, (a + b_ * b / 2) / r]
         else:                                  # [left, right] torques from tau = [force, moment]
-            u = np.array([r / 2 * a - r / b * b_, r / 2 * a + r / b * b_])
+            u = (r / 2 * a - r / b * b_, r / 2 * a + r / b * b_)
         n = self._steps(duration)
         if self.actuation == "velocity":
             self._mj.mj_step(self.model, self.data, n)
         else:
             ts, w0 = self.params["torque_limit"], self.params["no_load_speed"]
+            qvel, ctrl = self.data.qvel, self.data.ctrl
             for _ in range(n):                 # the motors' torque-speed lines at the wheels' present speeds
-                w = self.data.qvel[self._wheel_dofs]
-                self.data.ctrl[:] = np.clip(u, -ts * (1 + w / w0), ts * (1 - w / w0))
+                for i, dof in enumerate(self._wheel_dofs):
+                    w = float(qvel[dof])
+                    ctrl[i] = min(max(u[i], -ts * (1 + w / w0)), ts * (1 - w / w0))
                 self._mj.mj_step(self.model, self.data)
         self.time += n * self.model.opt.timestep
 
@@ -343,15 +345,17 @@ class PlanarArm(_MujocoPlant):
         return self._noise[self._next - 1]
 
     def measure(self) -> dict[str, np.ndarray]:
-        s = self.data.sensordata
-        w, x, y, z = s[self._frame:self._frame + 4].tolist()
-        fx, fy = s[self._f].tolist()
+        s = self.data.sensordata.tolist()      # one read, scalar arithmetic: this runs every step
+        w, x, y, z = s[self._frame:self._frame + 4]
+        fx, fy = s[self._f]
         # f = -R f_sensor with R the tip frame's rotation (its upper 2 x 2): the sensor reads the tip's pull on
         # its parent
         f = np.array([-((1 - 2 * (y * y + z * z)) * fx + 2 * (x * y - w * z) * fy),
                       -(2 * (x * y + w * z) * fx + (1 - 2 * (x * x + z * z)) * fy)])
         noisy = f + self._force_noise() if self.bench["force_noise"] else f
-        return {"q": s[self._q], "qd": s[self._qd], "f": noisy, "f_true": f, "x": s[self._x].copy()}
+        (q1, q2), (qd1, qd2) = self._q, self._qd
+        return {"q": np.array((s[q1], s[q2])), "qd": np.array((s[qd1], s[qd2])), "f": noisy, "f_true": f,
+                "x": np.array(s[self._x])}
 
     def apply(self, command, duration: float) -> None:
         self.data.ctrl[:] = validate.vector("command", command, 2)

@@ -242,6 +242,31 @@ def clock(t, dt) -> tuple[float, float]:
     return number("t", t), positive("dt", dt)
 
 
+def step_arguments(t, dt, fields, state) -> np.ndarray:
+    """A compiled controller step's argument [t, dt, v_1, ..., v_k, state]: the clock checked as :func:`clock`,
+    each named input ``(field, value, size)`` as :func:`vector` (finite, ``size`` entries), the error naming
+    the first bad one.  Inputs that are already float arrays of their sizes (a robot loop's case) are checked
+    together, in one pass over the stacked numbers.
+
+    Parameters
+    ----------
+    t : float
+        Time [s].
+    dt : float
+        Step [s], > 0.
+    fields : sequence of (str, array_like, int)
+        Each input's field name, value and size.
+    state : (n,) ndarray
+        The controller's own state, appended unchecked.
+    """
+    if (isinstance(t, float) and isinstance(dt, float) and dt > 0
+            and all(type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (n,) for _, v, n in fields)):
+        arg = np.concatenate([(t, dt), *(v for _, v, _ in fields), state])
+        if all(map(math.isfinite, arg[:arg.size - state.size].tolist())):
+            return arg
+    return np.concatenate([clock(t, dt), *(vector(f, v, n) for f, v, n in fields), state])
+
+
 #: the most fixed steps one simulated run may take (1e8 steps of a 12-state loop is 10 GB of trace)
 MAX_STEPS = 10**8
 

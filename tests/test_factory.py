@@ -73,6 +73,22 @@ def test_step_refuses_a_wrong_length_or_nan_input_by_name(name, arg):
 
 
 @pytest.mark.parametrize("name", list(STEP_INPUTS))
+def test_step_takes_lists_and_float_arrays_alike(name):
+    """Float arrays of the right sizes are checked in one pass (validate.step_arguments); lists, one by one: the
+    same commands and states over a few steps, and an infinite entry of an array is refused by name."""
+    good = _good(STEP_INPUTS[name])
+    a, b = (controllers.make(name, **NEEDS.get(name, {})) for _ in range(2))
+    for k in range(3):
+        out_a = a.step(1e-3 * k, **good)
+        out_b = b.step(1e-3 * k, **{n: v.tolist() for n, v in good.items()})
+        assert np.array_equal(out_a, out_b)
+    arg = list(good)[-1]
+    with pytest.raises(InputError) as e:
+        a.step(0.003, **{**good, arg: np.r_[good[arg][:-1], np.inf]})
+    assert e.value.field == arg
+
+
+@pytest.mark.parametrize("name", list(STEP_INPUTS))
 def test_step_refuses_a_bad_clock_by_name(name):
     """t must be a finite number; dt, where step() integrates over it, finite and > 0."""
     import inspect

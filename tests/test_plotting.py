@@ -108,6 +108,19 @@ def test_a_reduced_line_draws_the_envelope_of_all_its_samples(signal):
         plt.close(fig)
 
 
+def test_a_reduced_line_keeps_its_markers_where_they_were():
+    fig, ax = plt.subplots()
+    t, y = _series()
+    ax.plot(t, y, marker="o", markevery=400)
+    ax.plot(t, y, marker="s", markevery=(7, 999))
+    plotting.reduce_lines(fig, 200)
+    for line, marked in zip(ax.lines, (np.arange(0, t.size, 400), np.arange(7, t.size, 999)), strict=True):
+        kept = line.get_xydata()
+        assert kept.shape[0] < 0.1 * t.size
+        assert np.array_equal(kept[line.get_markevery()], np.c_[t, y][marked])
+    plt.close(fig)
+
+
 def test_lines_with_markers_or_paths_that_turn_back_are_kept_whole():
     fig, ax = plt.subplots()
     t, y = _series()

@@ -144,11 +144,27 @@ def column_extremes(column, y):
 PER_COLUMN = 4
 
 
+def _marked(line, n: int):
+    """The indices of the samples that carry ``line``'s markers: none without markers; None where they are
+    not given by index (every sample, or ``markevery`` as a fraction of the axes)."""
+    import numpy as np
+
+    if line.get_marker() in (None, "None", "", " "):
+        return np.zeros(0, int)
+    every = line.get_markevery()
+    if isinstance(every, (int, np.integer)) and not isinstance(every, bool):
+        return np.arange(0, n, every)
+    if isinstance(every, tuple) and all(isinstance(k, (int, np.integer)) for k in every):
+        return np.arange(every[0], n, every[1])
+    return None
+
+
 def reduce_lines(fig, dpi: float) -> None:
-    """Replace the data of each long plain line of ``fig`` (no markers, default draw style, finite, x
-    non-decreasing: a time series) by :func:`column_extremes` over half-pixel columns at ``dpi``, so that its
-    drawing, and the legend's ``loc="best"`` search (which counts every vertex), walks a few thousand
-    vertices, not every sample.  Each axes' limits are fixed from the full data first.  Other lines are kept."""
+    """Replace the data of each long line of ``fig`` with x non-decreasing (a time series; finite, default
+    draw style) by :func:`column_extremes` over half-pixel columns at ``dpi``, with the samples that carry
+    markers (``markevery`` by index) kept and still marked, so that its drawing, and the legend's
+    ``loc="best"`` search (which counts every vertex), walks a few thousand vertices, not every sample.  Each
+    axes' limits are fixed from the full data first.  Other lines are kept."""
     import numpy as np
 
     scale = 2.0 * dpi / fig.dpi                 # half-pixel columns at ``dpi``
@@ -156,13 +172,15 @@ def reduce_lines(fig, dpi: float) -> None:
         ax.get_xlim(), ax.get_ylim()            # autoscaled now, from all samples
         for line in ax.get_lines():
             xy = line.get_xydata()
-            plain = line.get_marker() in (None, "None", "", " ") and line.get_drawstyle() == "default"
-            if (not plain or xy.shape[0] <= PER_COLUMN * scale * ax.bbox.width or not np.isfinite(xy).all()
-                    or np.any(np.diff(xy[:, 0]) < 0)):
+            marked = _marked(line, xy.shape[0])
+            if (marked is None or line.get_drawstyle() != "default" or xy.shape[0] <= PER_COLUMN * scale
+                    * ax.bbox.width or not np.isfinite(xy).all() or np.any(np.diff(xy[:, 0]) < 0)):
                 continue
             column = np.floor(line.get_transform().transform(xy)[:, 0] * scale)
-            keep = column_extremes(column, xy[:, 1])
+            keep = np.union1d(column_extremes(column, xy[:, 1]), marked)
             line.set_data(xy[keep, 0], xy[keep, 1])
+            if marked.size:
+                line.set_markevery(np.searchsorted(keep, marked).tolist())
 
 
 def _palette_png(fig, path, dpi: float) -> None:
