@@ -121,6 +121,24 @@ def test_a_reduced_line_keeps_its_markers_where_they_were():
     plt.close(fig)
 
 
+def test_a_figure_for_a_caller_keeps_every_sample_and_one_to_store_is_reduced_before_its_layout():
+    t, y = _series()
+
+    def draw():
+        fig, ax = plotting.axes()
+        ax.plot(t, y, label="y")
+        return plotting.finish(fig, ax, "t [s]")
+
+    for_caller = draw()
+    with plotting.drawn_to_store():
+        to_store = draw()
+    assert for_caller.axes[0].lines[0].get_xdata().size == t.size
+    assert to_store.axes[0].lines[0].get_xdata().size < 0.05 * t.size
+    assert for_caller.axes[0].get_ylim() == to_store.axes[0].get_ylim()
+    for fig in (for_caller, to_store):
+        plt.close(fig)
+
+
 def test_lines_with_markers_or_paths_that_turn_back_are_kept_whole():
     fig, ax = plt.subplots()
     t, y = _series()

@@ -3,6 +3,8 @@ keeps its own (``%matplotlib inline``); the ``ricl`` command selects Agg (:func:
 
 from __future__ import annotations
 
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass
 
 import matplotlib.pyplot as plt
@@ -30,6 +32,38 @@ def caption(title: str, look: str, thesis: str | None = None):
 def titled(fig, title: str):
     """``fig`` with ``title`` above its axes (the layout redone so that nothing overlaps)."""
     fig.suptitle(title, fontsize=9)
+    return layout(fig)
+
+
+#: the resolution [dpi] at which the figures now drawn are to be stored (:func:`drawn_to_store`); None: for a caller
+_STORED_AT: ContextVar = ContextVar("ricl_figures_stored_at", default=None)
+
+
+@contextmanager
+def drawn_to_store(dpi: float | None = None):
+    """Figures laid out inside (:func:`layout`) are to be stored by :func:`save` at ``dpi`` (default
+    :data:`DPI`): their long lines are reduced (:func:`reduce_lines`) before the layout draws them, at the
+    layout's first geometry, not only when saved.  Figures drawn outside, for a caller who may zoom in, keep every
+    sample until they are saved.
+
+    Parameters
+    ----------
+    dpi : float, optional
+        The resolution the figures will be saved at [dots per inch].
+    """
+    token = _STORED_AT.set(DPI if dpi is None else dpi)
+    try:
+        yield
+    finally:
+        _STORED_AT.reset(token)
+
+
+def layout(fig):
+    """``fig`` laid out (``tight_layout``), its long lines reduced first where it is drawn to be stored
+    (:func:`drawn_to_store`): the layout draws the figure, legends' ``loc="best"`` search included."""
+    dpi = _STORED_AT.get()
+    if dpi is not None:
+        reduce_lines(fig, dpi)
     fig.tight_layout()
     return fig
 
@@ -53,8 +87,7 @@ def finish(fig, ax, xlabel: str, ylabel: str | None = None, *, legend: bool | st
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     elif legend:
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    return fig
+    return layout(fig)
 
 
 def limits(ax, limits_and_styles):
