@@ -278,11 +278,21 @@ def _invariance(r: CbfRun) -> Check:
 def _rows(r) -> tuple[np.ndarray, np.ndarray]:
     """The CBF rows A u >= b at every recorded step, recomputed from the filter's own expressions (one
     mapped CasADi call on the recorded states and parameters), independently of what it reported."""
-    tr, qp = r.trace, r.filt.qp
-    N = tr.u.shape[0]
-    out = qp.rows_function.map(N)(np.hstack([tr.x[:N, :qp.n], tr.t[:N, None], tr.signals["filter_p"]]).T).full().T
-    k, m = qp.k, qp.m
-    return out[:, k:k + k * m].reshape(N, m, k).transpose(0, 2, 1), out[:, k + k * m:k + k * m + k]
+    held = _RECOMPUTED.get(id(r))
+    if held is None or held[0] is not r:
+        tr, qp = r.trace, r.filt.qp
+        N = tr.u.shape[0]
+        out = qp.rows_function.map(N)(np.hstack([tr.x[:N, :qp.n], tr.t[:N, None], tr.signals["filter_p"]]).T
+                                      ).full().T
+        k, m = qp.k, qp.m
+        held = (r, (out[:, k:k + k * m].reshape(N, m, k).transpose(0, 2, 1), out[:, k + k * m:k + k * m + k]))
+        _RECOMPUTED.clear()
+        _RECOMPUTED[id(r)] = held
+    return held[1]
+
+
+#: the last run's recomputed rows (:func:`_rows`), held with the run itself: its claims read them in turn
+_RECOMPUTED: dict = {}
 
 
 def commands_check(r) -> Check:
