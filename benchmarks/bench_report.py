@@ -1,10 +1,12 @@
-"""Issue 26, item 6: the whole ``ricl report`` (``python benchmarks/bench_report.py [OLD_REPORT_DIR]``).
+"""Issue 26, item 6: the whole ``ricl report``
+(``python benchmarks/bench_report.py [OLD_REPORT_DIR] [REPEATS]``).
 
-One ``ricl report`` process on all built-in scenarios (``--workers`` default: 2 on 2 cores), its compiled
-code cached by an earlier run.  The floor is the schedule's lower bound from the same run: the
-scenarios' own times (the ``[i/N] name: X s`` progress lines) summed and divided by the workers, or the
-longest scenario if that is longer.  Given an earlier report folder, the verdicts of both are compared
-claim by claim (same verdict for every claim of every scenario).  Goal: <= 60 s on 2 cores.
+``REPEATS`` (default 1) ``ricl report`` processes in turn on all built-in scenarios (``--workers``
+default: 2 on 2 cores), their compiled code cached by an earlier run.  The floor is the schedule's lower
+bound from the same run: the scenarios' own times (the ``[i/N] name: X s`` progress lines) summed and
+divided by the workers, or the longest scenario if that is longer; the stored scenario times are each
+scenario's median over the runs.  Given an earlier report folder, the verdicts of every run are compared
+with it claim by claim (same verdict for every claim of every scenario).  Goal: <= 60 s on 2 cores.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -28,8 +31,9 @@ def verdicts(folder: Path) -> dict:
     return {(s["name"], c["id"]): c["verdict"] for s in doc["scenarios"] for c in s["claims"]}
 
 
-def main(argv: list[str]) -> dict:
-    workers = min(os.cpu_count() or 1, 2)
+def once(workers: int, old: Path | None) -> tuple[float, dict, int | None, bool | None]:
+    """One report run: its wall time [s], the scenarios' times [s], index.html's size and whether every
+    verdict equals ``old``'s (None without ``old``)."""
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         p = subprocess.run([sys.executable, "-m", "ricl.verify.cli", "report", "--out", tmp, "--workers",
@@ -39,17 +43,29 @@ def main(argv: list[str]) -> dict:
                  if m}
         html = (Path(tmp) / "index.html").stat().st_size if (Path(tmp) / "index.html").exists() else None
         same = None
-        if argv:
-            old, new = verdicts(Path(argv[0])), verdicts(Path(tmp))
-            same = old == new
-            for key in sorted(set(old) | set(new)):
-                if old.get(key) != new.get(key):
-                    print(f"verdict differs: {key}: {old.get(key)} -> {new.get(key)}")
-    floor = max(sum(times.values()) / workers, max(times.values(), default=0.0))
-    rows = [timing.row("6", f"ricl report, {len(times)} scenarios, {workers} workers", [wall], [floor],
+        if old is not None:
+            before, after = verdicts(old), verdicts(Path(tmp))
+            same = before == after
+            for key in sorted(set(before) | set(after)):
+                if before.get(key) != after.get(key):
+                    print(f"verdict differs: {key}: {before.get(key)} -> {after.get(key)}")
+    return wall, times, html, same
+
+
+def main(argv: list[str]) -> dict:
+    workers = min(os.cpu_count() or 1, 2)
+    old = next((Path(a) for a in argv if not a.isdigit()), None)
+    repeats = next((int(a) for a in argv if a.isdigit()), 1)
+    runs = [once(workers, old) for _ in range(repeats)]
+    walls = [r[0] for r in runs]
+    floors = [max(sum(t.values()) / workers, max(t.values(), default=0.0)) for _, t, _, _ in runs]
+    times = {name: statistics.median(t[name] for _, t, _, _ in runs if name in t) for name in runs[0][1]}
+    html = runs[-1][2]
+    same = None if old is None else all(r[3] for r in runs)
+    rows = [timing.row("6", f"ricl report, {len(times)} scenarios, {workers} workers", walls, floors,
                        "scenario times / workers", unit="s", scale=1.0, goal="<= 60 s")]
     print(f"index.html: {html} bytes")
-    return timing.emit("report", rows, {"same_verdicts_as": argv[0] if argv else None, "same_verdicts": same,
+    return timing.emit("report", rows, {"same_verdicts_as": str(old) if old else None, "same_verdicts": same,
                                         "index_html_bytes": html, "scenario_times_s": times})
 
 

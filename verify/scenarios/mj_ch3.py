@@ -91,6 +91,15 @@ class MujocoTrial:
         self._W = ca.Function("W", [q, qd, w], [W])
 
     def __call__(self, theta, record: bool = False):
+        """V of (3.9) at ``theta``; with ``record``, the samples of the trial too, and Theorem 1's W along it."""
+        rec = self._samples(theta)
+        if not record:
+            return rec["V"]
+        rec["W"] = self._W.map(self.n + 1)(rec["q"].T, rec["qd"].T, rec.pop("w").T).full().ravel()
+        return rec
+
+    def _samples(self, theta) -> dict:
+        """One trial: V and the samples (t, x, f, f_true, tau, x_r, q, qd and the controller's state w)."""
         st, cfg, imp = self.st, self.cfg, self.cfg["impedance"]
         X_r, X_t = (np.asarray(v, float).T for v in self._paths(self.T[None, :], np.atleast_1d(theta)))
         if self.model:
@@ -114,15 +123,12 @@ class MujocoTrial:
         e = x - X_t
         dV = np.einsum("ki,ij,kj->k", e, st.Q, e) + np.einsum("ki,ij,kj->k", f, st.R, f)
         V = float(dt * (dV.sum() - 0.5 * (dV[0] + dV[-1])))          # (3.9) by the trapezoid rule
-        if not record:
-            return V
-        return {"t": self.T, "x": x, "f": f, "f_true": ft, "tau": tau, "x_r": X_r, "V": V, "q": q, "qd": qd,
-                "W": self._W.map(n + 1)(q.T, qd.T, w.T).full().ravel()}
+        return {"t": self.T, "x": x, "f": f, "f_true": ft, "tau": tau, "x_r": X_r, "V": V, "q": q, "qd": qd, "w": w}
 
     def measure(self, theta) -> Measurement:
         """The trial as the robot records it (the identified-model learner's input): V and the samples of x,
         the measured f, q, q' and tau."""
-        rec = self(theta, record=True)
+        rec = self._samples(theta)
         return Measurement(rec["V"], lambda: {k: rec[k] for k in ("x", "f", "q", "qd", "tau")})
 
 
