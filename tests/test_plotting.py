@@ -56,8 +56,19 @@ def test_simulate_plot_writes_the_figures_and_keeps_them_without_force(tmp_path,
 def _rgba(fig, dpi=100) -> np.ndarray:
     buf = io.BytesIO()
     fig.savefig(buf, format="rgba", dpi=dpi)
-    w, h = fig.canvas.get_width_height(physical=True)
+    w, h = (round(v * dpi) for v in fig.get_size_inches())
     return np.frombuffer(buf.getvalue(), np.uint8).reshape(h, w, 4).astype(int)
+
+
+def _column_spans(line, dpi: float, xy=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The pixel columns at ``dpi`` that ``line``'s samples (or ``xy``) fall in, and the lowest and highest
+    display y [px] of the samples in each."""
+    fig = line.figure
+    line.axes.get_xlim(), line.axes.get_ylim()          # autoscaled now
+    d = line.get_transform().transform(line.get_xydata() if xy is None else xy) * (dpi / fig.dpi)
+    column = np.floor(d[:, 0])
+    starts = np.flatnonzero(np.r_[True, column[1:] != column[:-1]])
+    return column[starts], np.minimum.reduceat(d[:, 1], starts), np.maximum.reduceat(d[:, 1], starts)
 
 
 def _series(n=100_001):
@@ -79,30 +90,48 @@ def test_column_extremes_keep_each_columns_ends_and_extremes(pairs):
         assert y[kept].min() == y[run].min() and y[kept].max() == y[run].max()
 
 
-def _ink(fig) -> np.ndarray:
-    """The pixels of the (blue) line: red channel below half."""
-    return _rgba(fig)[..., 0] < 128
+def _ink(fig, dpi=100) -> np.ndarray:
+    """The pixels of the (tab:blue) line, at least half covered: red channel below half, blue above (black text
+    and spines excluded)."""
+    rgba = _rgba(fig, dpi)
+    return (rgba[..., 0] < 128) & (rgba[..., 2] > 150)
 
 
-@pytest.mark.parametrize("signal", ["wave", "wiggle", "random walk"])
-def test_a_reduced_line_draws_the_envelope_of_all_its_samples(signal):
+SIGNALS = ["wave", "wiggle", "random walk"]
+
+
+def _signal(name: str):
     t, y = _series()
-    y = {"wave": np.sin(3 * t), "wiggle": y,
-         "random walk": np.cumsum(np.random.default_rng(0).normal(size=t.size))}[signal]
+    return t, {"wave": np.sin(3 * t), "wiggle": y,
+               "random walk": np.cumsum(np.random.default_rng(0).normal(size=t.size))}[name]
+
+
+@pytest.mark.parametrize("dpi", [100, 200])
+@pytest.mark.parametrize("signal", SIGNALS)
+def test_a_reduced_line_spans_in_every_pixel_column_what_all_its_samples_span(signal, dpi):
+    t, y = _signal(signal)
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    line, = ax.plot(t, y)
+    full = _column_spans(line, dpi)
+    plotting.reduce_lines(fig, dpi)
+    assert line.get_xdata().size <= 2 * plotting.PER_COLUMN * ax.bbox.width * dpi / fig.dpi + 2
+    for a, b in zip(full, _column_spans(line, dpi), strict=True):
+        assert np.array_equal(a, b)
+    plt.close(fig)
+
+
+@pytest.mark.parametrize("signal", SIGNALS)
+def test_a_reduced_line_inks_nearly_the_pixels_of_all_its_samples(signal):
+    t, y = _signal(signal)
     figs = [plt.subplots(figsize=(6.4, 3.6))[0] for _ in range(2)]
     for fig in figs:
         fig.axes[0].plot(t, y)
     plotting.reduce_lines(figs[1], 100)
-    assert figs[1].axes[0].lines[0].get_xdata().size < 0.05 * t.size
     assert figs[0].axes[0].get_ylim() == figs[1].axes[0].get_ylim()
     full, reduced = _ink(figs[0]), _ink(figs[1])
-    rows = np.arange(full.shape[0])[:, None]
-    # each column's highest and lowest inked row: the same
-    top = [np.where(ink, rows, full.shape[0]).min(axis=0) for ink in (full, reduced)]
-    bottom = [np.where(ink, rows, -1).max(axis=0) for ink in (full, reduced)]
-    assert np.array_equal(*top) and np.array_equal(*bottom)
-    # inside the envelope, the fewer and longer segments cross a few edge pixels' half-coverage differently
-    # (measured: 1.1 %, 1.4 % and 5.9 % of the line's pixels)
+    # the same span in every column; the antialiased edges differ where many overlapping segments of the full
+    # line add up their partial coverage at a column's border (measured: 2.2 %, 1.4 % and 7.2 % of the line's
+    # pixels; the random walk's edge columns by up to 17 px)
     assert (full != reduced).sum() < 0.1 * full.sum()
     for fig in figs:
         plt.close(fig)
@@ -121,22 +150,21 @@ def test_a_reduced_line_keeps_its_markers_where_they_were():
     plt.close(fig)
 
 
-def test_a_figure_for_a_caller_keeps_every_sample_and_one_to_store_is_reduced_before_its_layout():
-    t, y = _series()
-
-    def draw():
-        fig, ax = plotting.axes()
-        ax.plot(t, y, label="y")
-        return plotting.finish(fig, ax, "t [s]")
-
-    for_caller = draw()
-    with plotting.drawn_to_store():
-        to_store = draw()
-    assert for_caller.axes[0].lines[0].get_xdata().size == t.size
-    assert to_store.axes[0].lines[0].get_xdata().size < 0.05 * t.size
-    assert for_caller.axes[0].get_ylim() == to_store.axes[0].get_ylim()
-    for fig in (for_caller, to_store):
-        plt.close(fig)
+def test_a_laid_out_figure_keeps_every_sample_and_is_reduced_at_its_final_geometry_when_saved(tmp_path, monkeypatch):
+    t, y = _signal("random walk")
+    fig, ax = plotting.axes()
+    line, = ax.plot(t, y, marker="o", markevery=500)
+    plotting.titled(plotting.finish(fig, ax, "t [s]", legend=False), "a title")   # two layouts, each reduced
+    assert line.get_xdata().size == t.size and line.get_markevery() == 500
+    full = _column_spans(line, plotting.DPI)
+    saved = []
+    monkeypatch.setattr(plotting, "_palette_png", lambda f, path, dpi: saved.append(
+        (line.get_xdata().size, line.get_markevery(), _column_spans(line, dpi))))
+    plotting.save(fig, tmp_path / "fig.png")
+    size, every, spans = saved[0]
+    assert size < 0.1 * t.size and every == np.searchsorted(line.get_xdata(), t[::500]).tolist()
+    for a, b in zip(full, spans, strict=True):
+        assert np.array_equal(a, b)
 
 
 def test_lines_with_markers_or_paths_that_turn_back_are_kept_whole():

@@ -279,13 +279,12 @@ def cmd_simulate(args) -> int:
         summary["trace"] = str(trace.save(args.out, every=args.every))
         summary["columns_file"] = _write_json(args.out + ".columns.json", described)
     if args.plot:
-        from ricl.verify.figures.plotting import drawn_to_store, save
+        from ricl.verify.figures.plotting import save
 
         os.makedirs(args.plot, exist_ok=True)
         drawn = []
         for name in sc.figures():
-            with drawn_to_store():
-                fig = sc.draw(result, name)
+            fig = sc.draw(result, name)
             if fig is not None:      # a figure of a part this run does not have is skipped
                 save(fig, os.path.join(args.plot, f"{name}.png"))
                 drawn.append(f"{name}.png")

@@ -3,8 +3,6 @@ keeps its own (``%matplotlib inline``); the ``ricl`` command selects Agg (:func:
 
 from __future__ import annotations
 
-from contextlib import contextmanager
-from contextvars import ContextVar
 from dataclasses import dataclass
 
 import matplotlib.pyplot as plt
@@ -35,36 +33,18 @@ def titled(fig, title: str):
     return layout(fig)
 
 
-#: the resolution [dpi] at which the figures now drawn are to be stored (:func:`drawn_to_store`); None: for a caller
-_STORED_AT: ContextVar = ContextVar("ricl_figures_stored_at", default=None)
-
-
-@contextmanager
-def drawn_to_store(dpi: float | None = None):
-    """Figures laid out inside (:func:`layout`) are to be stored by :func:`save` at ``dpi`` (default
-    :data:`DPI`): their long lines are reduced (:func:`reduce_lines`) before the layout draws them, at the
-    layout's first geometry, not only when saved.  Figures drawn outside, for a caller who may zoom in, keep every
-    sample until they are saved.
-
-    Parameters
-    ----------
-    dpi : float, optional
-        The resolution the figures will be saved at [dots per inch].
-    """
-    token = _STORED_AT.set(DPI if dpi is None else dpi)
-    try:
-        yield
-    finally:
-        _STORED_AT.reset(token)
-
-
 def layout(fig):
-    """``fig`` laid out (``tight_layout``), its long lines reduced first where it is drawn to be stored
-    (:func:`drawn_to_store`): the layout draws the figure, legends' ``loc="best"`` search included."""
-    dpi = _STORED_AT.get()
-    if dpi is not None:
-        reduce_lines(fig, dpi)
-    fig.tight_layout()
+    """``fig`` laid out (``tight_layout``).  The layout draws the figure, legends' ``loc="best"`` search
+    included, so its long lines are reduced (:func:`reduce_lines`) for that draw and then given back every
+    sample: the figure keeps all its data (a caller may zoom in), and :func:`save` reduces at the final
+    geometry."""
+    whole = reduce_lines(fig, fig.dpi)
+    try:
+        fig.tight_layout()
+    finally:
+        for line, x, y, every in whole:
+            line.set_data(x, y)
+            line.set_markevery(every)
     return fig
 
 
@@ -192,15 +172,17 @@ def _marked(line, n: int):
     return None
 
 
-def reduce_lines(fig, dpi: float) -> None:
+def reduce_lines(fig, dpi: float) -> list:
     """Replace the data of each long line of ``fig`` with x non-decreasing (a time series; finite, default
     draw style) by :func:`column_extremes` over half-pixel columns at ``dpi``, with the samples that carry
     markers (``markevery`` by index) kept and still marked, so that its drawing, and the legend's
     ``loc="best"`` search (which counts every vertex), walks a few thousand vertices, not every sample.  Each
-    axes' limits are fixed from the full data first.  Other lines are kept."""
+    axes' limits are fixed from the full data first.  Other lines are kept.  Returns, for each reduced line,
+    (line, x, y, markevery) as they were."""
     import numpy as np
 
     scale = 2.0 * dpi / fig.dpi                 # half-pixel columns at ``dpi``
+    whole = []
     for ax in fig.axes:
         ax.get_xlim(), ax.get_ylim()            # autoscaled now, from all samples
         for line in ax.get_lines():
@@ -211,9 +193,11 @@ def reduce_lines(fig, dpi: float) -> None:
                 continue
             column = np.floor(line.get_transform().transform(xy)[:, 0] * scale)
             keep = np.union1d(column_extremes(column, xy[:, 1]), marked)
+            whole.append((line, line.get_xdata(orig=True), line.get_ydata(orig=True), line.get_markevery()))
             line.set_data(xy[keep, 0], xy[keep, 1])
             if marked.size:
                 line.set_markevery(np.searchsorted(keep, marked).tolist())
+    return whole
 
 
 def _palette_png(fig, path, dpi: float) -> None:

@@ -163,7 +163,7 @@ def _caption_md(c: dict) -> str:
 def _scenario(name: str, out: Path, sweep_samples: int) -> dict:
     """Run one scenario, verify it, write its folder (figures, JSON, README.md); its index entry."""
     from ricl.verify import scenarios
-    from ricl.verify.figures.plotting import drawn_to_store, save
+    from ricl.verify.figures.plotting import save
 
     sc = scenarios.get(name)
     t0 = time.perf_counter()
@@ -178,8 +178,7 @@ def _scenario(name: str, out: Path, sweep_samples: int) -> dict:
     folder.mkdir(exist_ok=True)
     figs, captions = [], []
     for fig_name in sc.figures():
-        with drawn_to_store():
-            fig = sc.draw(result, fig_name)
+        fig = sc.draw(result, fig_name)
         if fig is None:            # a figure of a part this run does not have (e.g. a filter that is off)
             continue
         save(fig, folder / f"{fig_name}.png")
