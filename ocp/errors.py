@@ -23,5 +23,26 @@ class InputError(ValueError):
         return type(self), (self.field, self.message)
 
 
+class MissingDependency(InputError):
+    """A package that one computation needs is not installed; everything else still runs.
+
+    Parameters
+    ----------
+    package : the import name of the missing package (e.g. "mujoco").
+    needed_for : what needs it (e.g. "this scenario runs on MuJoCo").
+    install : the pip requirement that brings it (e.g. "mujoco>=3.1"); the message gives the command for an
+        installed ricl and for a clone of its repository (``extra``: the extra of ricl's that names it)."""
+
+    def __init__(self, package: str, needed_for: str, install: str, extra: str | None = None):
+        self.package, self.needed_for, self.install, self.extra = package, needed_for, install, extra
+        clone = f"pip install '.[{extra}]'" if extra else "pip install ."
+        self.commands = [f"pip install '{install}'", clone]
+        super().__init__(package, f"{needed_for}, and {package} is not installed: {self.commands[0]} in ricl's "
+                                  f"environment (from a clone of ricl's repository: {clone})")
+
+    def __reduce__(self):
+        return type(self), (self.package, self.needed_for, self.install, self.extra)
+
+
 class NumericalError(RuntimeError):
     """A well-posed computation failed numerically (e.g. a solver did not converge)."""

@@ -1,5 +1,5 @@
-r"""Plants that ricl did not derive: MuJoCo models (the optional ``mujoco`` package, ``pip install
-'ricl[mujoco]'``) behind the :class:`ricl.ocp.plant.Plant` interface.
+r"""Plants that ricl did not derive: MuJoCo models (the ``mujoco`` package, a dependency of ricl's)
+behind the :class:`ricl.ocp.plant.Plant` interface.
 
 :class:`DifferentialDrive` is a two-wheeled base: a cylindrical chassis on two driven wheels and two
 frictionless casters, on a floor with Coulomb friction, among humans that are moving bodies it does not touch
@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from . import validate
-from .errors import InputError
+from .errors import InputError, MissingDependency
 
 #: a caster's contact: frictionless (its own condim and priority over the floor's) and soft (a 50 ms spring), so
 #: that the casters level the chassis while the wheels carry its weight
@@ -50,14 +50,18 @@ ACTUATIONS = {"velocity": KOBUKI, "torque": LUMIBOT}
 
 
 def available() -> bool:
-    """Whether the ``mujoco`` package is installed."""
-    return importlib.util.find_spec("mujoco") is not None
+    """Whether the ``mujoco`` package is installed (a dependency of ricl's; absent only from an environment
+    that installed ricl without its dependencies, or removed it)."""
+    try:
+        return importlib.util.find_spec("mujoco") is not None
+    except ValueError:   # sys.modules["mujoco"] is None: imports of it are blocked
+        return False
 
 
 def require() -> None:
-    """Refuse, in one line naming the extra, when MuJoCo is not installed."""
+    """Refuse, in one line naming the command that installs it, when MuJoCo is not installed."""
     if not available():
-        raise InputError("mujoco", "this scenario runs on MuJoCo: install it with pip install 'ricl[mujoco]'")
+        raise MissingDependency("mujoco", "this scenario runs on MuJoCo", "mujoco>=3.1")
 
 
 def base_xml(params: dict, pose0, actuation: str = "velocity", humans=()) -> str:

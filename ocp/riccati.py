@@ -53,6 +53,13 @@ class CareSolution:
         eigenvalues."""
         return iter((self.K, self.P, self.eigenvalues))
 
+    def __len__(self) -> int:
+        return 3
+
+    def __getitem__(self, i):
+        """``result[0]`` is K, ``[1]`` S (= P), ``[2]`` E, as in ``control.lqr``'s tuple (slices too)."""
+        return (self.K, self.P, self.eigenvalues)[i]
+
 
 def check_problem(A, B, Q, R) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Shared validation: finite, conforming shapes, Q symmetric PSD, R symmetric PD.

@@ -75,10 +75,12 @@ class Trace:
         cols.update({n: self.x[:, i] for i, n in enumerate(self.state_names)})
         for name, val in self.signals.items():
             val = np.asarray(val)
-            if val.ndim == 1:
-                cols[name] = val
-            else:
-                cols.update({f"{name}{j}": val[:, j] for j in range(val.shape[1])})
+            named = {name: val} if val.ndim == 1 else {f"{name}{j}": val[:, j] for j in range(val.shape[1])}
+            clash = sorted(set(named) & set(cols))
+            if clash:   # a model's naming bug: a column must never silently replace another
+                raise ValueError(f"signal {name!r} writes the column {clash[0]!r}, which a state or an earlier "
+                                 "signal already has; rename one of them")
+            cols.update(named)
         return cols
 
     def save(self, path: str | Path, every: int = 1, digits: int = 9) -> Path:

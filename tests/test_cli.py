@@ -29,8 +29,8 @@ R = 1.0
 """
 
 
-def ricl(*args):
-    return subprocess.run([sys.executable, "-m", "ricl", *args], capture_output=True, text=True)
+def ricl(*args, umask: int = -1):
+    return subprocess.run([sys.executable, "-m", "ricl", *args], capture_output=True, text=True, umask=umask)
 
 
 @pytest.fixture
@@ -246,7 +246,7 @@ def test_simulate_writes_trace(tmp_path, capsys):
 
 
 def test_report_writes_markdown_png_json(tmp_path):
-    r = ricl("report", "--only", "ch2-ds-plausible, ch2-ds-plausible", "--out", str(tmp_path / "rep"))
+    r = ricl("report", "--only", "ch2-ds-plausible, ch2-ds-plausible", "--out", str(tmp_path / "rep"), umask=0o022)
     assert r.returncode == 0, r.stderr
     assert "[1/1] ch2-ds-plausible" in r.stderr and "[1/2]" not in r.stderr   # a name given twice runs once
     rep = tmp_path / "rep"
@@ -262,6 +262,21 @@ def test_report_writes_markdown_png_json(tmp_path):
     page = (rep / "index.html").read_text()
     assert page.count("src='data:image/png;base64,") == len(pngs) and "src='http" not in page
     assert [r["id"] for r in data["thesis_claims"]][:1] == ["ch2.riccati"]
+    # what a reader gets is readable by others: the folder under umask 022 (the subprocess's), PNGs with their dpi
+    assert rep.stat().st_mode & 0o777 == 0o755
+    from PIL import Image
+
+    with Image.open(rep / "ch2-ds-plausible" / "force.png") as png:
+        assert png.info["dpi"] == pytest.approx((200, 200), abs=0.01)
+    # the page shows the front page's per-kind totals, and the claims table a kind column
+    from ricl.verify.report import headline
+    from ricl.verify.report.html import _inline
+
+    claims = [v for e in data["scenarios"] for v in e["claims"]]
+    for line in headline(1, claims, data["totals_by_kind"]):
+        if line:
+            assert line in index and _inline(line) in page
+    assert "<th>kind</th>" in page and "| claim | kind |" in index
 
 
 def test_simulate_ch3_summary_fields(capsys):

@@ -69,7 +69,27 @@ def test_without_mujoco_the_scenario_is_refused_in_one_line(monkeypatch, capsys)
     monkeypatch.setattr(mujoco_plants, "available", lambda: False)
     assert main(["simulate", "mj-ch5-kobuki", "--json"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("ricl: error: mujoco: ") and "ricl[mujoco]" in err and err.count("\n") == 1
+    assert err.startswith("ricl: error: mujoco: ") and "pip install 'mujoco>=3.1'" in err and err.count("\n") == 1
+
+
+def test_without_mujoco_the_report_runs_the_rest_and_says_how_to_run_the_others(monkeypatch, tmp_path, capsys):
+    """A missing package never throws finished work away: the report is written, exit 0, and names each scenario
+    it could not run with the command that enables it (installed ricl, and a clone); --strict exits 1 for it."""
+    monkeypatch.setattr(mujoco_plants, "available", lambda: False)
+    out = tmp_path / "report"
+    assert main(["report", "--only", "ch2-ds-plausible,mj-ch5-kobuki", "--out", str(out), "--workers", "1"]) == 0
+    err = capsys.readouterr().err
+    assert "[1/2] ch2-ds-plausible:" in err and "[2/2] mj-ch5-kobuki: not run: mujoco:" in err
+    index = json.loads((out / "report.json").read_text())
+    assert [e["name"] for e in index["scenarios"]] == ["ch2-ds-plausible"]
+    (skipped,) = index["not_run"]
+    assert skipped["name"] == "mj-ch5-kobuki" and skipped["commands"] == ["pip install 'mujoco>=3.1'", "pip install ."]
+    md, html = (out / "index.md").read_text(), (out / "index.html").read_text()
+    assert "could not run" in md and "`mj-ch5-kobuki`: mujoco: " in md and "pip install 'mujoco>=3.1'" in md
+    assert "could not run" in html and "<code>mj-ch5-kobuki</code>: mujoco: " in html and "mujoco&gt;=3.1" in html
+    assert not (out / "mj-ch5-kobuki").exists() and (out / "ch2-ds-plausible" / "claims.json").exists()
+    assert main(["report", "--only", "ch2-ds-plausible,mj-ch5-kobuki", "--out", str(out), "--workers", "1",
+                 "--strict"]) == 1
 
 
 def test_a_timestep_that_does_not_divide_dt_is_refused(capsys):

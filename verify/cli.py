@@ -347,8 +347,11 @@ def cmd_report(args) -> int:
         f"{v} {k}" for k, v in index["totals"].items()) + "; " + ", ".join(
         f"{kind} {c['holds']} holds, {c['violated']} violated" for kind, c in by_kind.items() if kind != "thesis")
         + f"\nopen {html} (the page to read; index.md is for diffs)")
+    if index["not_run"]:
+        text += f"\n{len(index['not_run'])} scenarios could not run: " + "; ".join(
+            f"{r['name']} ({r['commands'][0]})" for r in index["not_run"])
     _print(args, index, text)
-    failed = any(failing(v) for e in index["scenarios"] for v in e["claims"])
+    failed = any(failing(v) for e in index["scenarios"] for v in e["claims"]) or bool(index["not_run"])
     return 1 if args.strict and failed else 0
 
 

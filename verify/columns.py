@@ -65,7 +65,10 @@ TABLE: dict[str, list[tuple[str, str, str]]] = {
         (r"x_r|y_r", "social reference position xi_r (4.17)", "m"),
         (r"xd_r|yd_r", "social reference velocity xi_r' (4.17)", "m/s"),
         (r"theta_r", "heading of the social reference", "rad"),
-        (r"eta\d", "auxiliary system state eta (4.27)/(5.12), in the units of e", "-"),
+        (r"eta_x|eta_y|eta_theta", "auxiliary system state eta (4.27)/(5.12), the simulation's state, one per "
+         "component of e", "m, m, rad"),
+        (r"eta\d", "auxiliary system state eta (4.27)/(5.12) as the controller's signal (the same values as "
+         "eta_x, eta_y, eta_theta)", "m, m, rad"),
         (r"psi\d", "adaptive robot parameter estimate psi_hat_j (4.39)", "SI of its regressor column"),
         (r"e\d", "Kanayama tracking error [e_x, e_y, e_theta] in the robot frame (4.21)", "m, m, rad"),
         (r"z_c\d", "command velocity z_c = [v_c, omega_c] (4.26)/(5.17)", "m/s, rad/s"),

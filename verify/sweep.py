@@ -258,7 +258,8 @@ def executor(workers: int = 1, scheduler: str | None = None, notes: list | None 
             return _Dask(workers, scheduler)
         except ImportError:
             if notes is not None:
-                notes.append("dask.distributed is not installed (pip install 'ricl[dist]'): running serially")
+                notes.append("dask.distributed is not installed (pip install 'dask[distributed]>=2024.1'; from a "
+                             "clone of ricl: pip install '.[dist]'): running serially")
     return _Serial()
 
 

@@ -203,7 +203,7 @@ def reduce_lines(fig, dpi: float) -> list:
 def _palette_png(fig, path, dpi: float) -> None:
     """``fig`` drawn at ``dpi`` (matplotlib's raw RGBA output) and stored at ``path`` as a PNG with an adaptive
     256-colour palette (Pillow, matplotlib's own dependency), its compression searched (``optimize``: about
-    9 % smaller files for the report's figures)."""
+    9 % smaller files for the report's figures), its resolution recorded (pHYs) as ``dpi``."""
     import io
 
     from PIL import Image
@@ -221,7 +221,7 @@ def _palette_png(fig, path, dpi: float) -> None:
         raise RuntimeError(f"matplotlib drew {len(raw)} bytes of RGBA for a {size[0]} x {size[1]} canvas")
     image = Image.frombuffer("RGBA", size, raw, "raw", "RGBA", 0, 1).convert("RGB")
     image.quantize(colors=256, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE).save(
-        path, format="PNG", optimize=True)
+        path, format="PNG", optimize=True, dpi=(dpi, dpi))   # the pHYs chunk: a viewer's print size
 
 
 def zone_snapshots(ax, t, centers, draw, robot=None, label: str | None = "zone kept out of", n: int = 3,

@@ -114,6 +114,14 @@ def headline(n_scenarios: int, claims: list[dict], by_kind: dict) -> list[str]:
     return lines
 
 
+def not_run_lines(not_run: list[dict]) -> list[str]:
+    """The front page's list of the scenarios that could not run, each with its reason and the command that
+    enables it (a missing package: :class:`ricl.ocp.errors.MissingDependency`)."""
+    lines = [f"**{len(not_run)} scenario{'s' if len(not_run) != 1 else ''} could not run** (their claims are not "
+             "in the counts above):", ""]
+    return lines + [f"- `{r['name']}`: {r['reason']}" for r in not_run]
+
+
 def thesis_summary(claims: list[dict]) -> list[dict]:
     """One row per claim id: its statement, equations, how many scenarios gave each verdict, and the entries of
     deviations.md that explain it (``explained``: [(entry, href in the report)])."""
@@ -207,6 +215,18 @@ def _scenario(name: str, out: Path, sweep_samples: int) -> dict:
                   "gain_checks": checks, "robustness": robust, "wall_time_s": wall})
 
 
+def _attempt(name: str, out: Path, sweep_samples: int) -> dict:
+    """:func:`_scenario`'s entry, or ``{"name", "not_run": {"reason", "commands"}}`` when a package it needs is
+    not installed: the other scenarios' work is kept and the report still written."""
+    from ricl.ocp.errors import MissingDependency
+
+    try:
+        return _scenario(name, out, sweep_samples)
+    except MissingDependency as e:
+        shutil.rmtree(out / name, ignore_errors=True)
+        return {"name": name, "not_run": {"package": e.package, "reason": str(e), "commands": e.commands}}
+
+
 def write(names: list[str], out: str | Path, progress=None, sweep_samples: int = 0, workers: int | None = None) -> dict:
     """Run ``names`` and write the report to ``out``; returns the index (also report.json).
     ``sweep_samples`` > 0 adds a robustness section (:func:`_robustness`) per scenario.
@@ -253,8 +273,16 @@ def check_destination(out: Path) -> None:
                          "another folder")
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def _install(new: Path, final: Path) -> None:
-    """Move the complete report ``new`` to ``final``, replacing an earlier report there."""
+    """Move the complete report ``new`` to ``final``, replacing an earlier report there; it gets the permissions
+    of a new folder under the user's umask (the temporary folder was private while incomplete)."""
+    os.chmod(new, 0o777 & ~_umask())
     if final.exists() and any(final.iterdir()):
         old = Path(tempfile.mkdtemp(prefix=f".{final.name}.", suffix=".old", dir=final.parent))
         os.rmdir(old)
@@ -278,18 +306,22 @@ def _write(names: list[str], out: Path, final: Path, progress, sweep_samples: in
     def finished(entry: dict) -> None:
         done[entry["name"]] = entry
         if progress:
-            bad = sum(v["verdict"] == "violated" for v in entry["claims"])
-            print(f"[{len(done)}/{len(names)}] {entry['name']}: {entry['wall_time_s']:.1f} s, "
-                  f"{len(entry['claims'])} claims, {bad} violated", file=progress, flush=True)
+            if "not_run" in entry:
+                what = f"not run: {entry['not_run']['reason']}"
+            else:
+                bad = sum(v["verdict"] == "violated" for v in entry["claims"])
+                what = f"{entry['wall_time_s']:.1f} s, {len(entry['claims'])} claims, {bad} violated"
+            print(f"[{len(done)}/{len(names)}] {entry['name']}: {what}", file=progress, flush=True)
 
     if workers <= 1 or len(names) <= 1:
         for name in names:
-            finished(_scenario(name, out, sweep_samples))
+            finished(_attempt(name, out, sweep_samples))
     else:
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            for fut in as_completed([pool.submit(_scenario, name, out, sweep_samples) for name in names]):
+            for fut in as_completed([pool.submit(_attempt, name, out, sweep_samples) for name in names]):
                 finished(fut.result())
-    entries = [done[name] for name in names]
+    entries = [done[name] for name in names if "not_run" not in done[name]]
+    not_run = [{"name": name, **done[name]["not_run"]} for name in names if "not_run" in done[name]]
     all_claims = [v for e in entries for v in e["claims"]]
     by_kind = counts(all_claims)
     totals = by_kind["thesis"]
@@ -298,12 +330,13 @@ def _write(names: list[str], out: Path, final: Path, progress, sweep_samples: in
              "scenarios": {e["name"]: {"seed": e["summary"].get("seed"), "dt": e["summary"].get("dt")}
                            for e in entries}}
     md = ["# ricl verification report", "", *headline(len(entries), all_claims, by_kind), "",
+          *(not_run_lines(not_run) + [""] if not_run else []),
           "Violated and precondition-failed claims are explained in [deviations.md](deviations.md) (a copy of "
           "ricl's `docs/deviations.md`, also as deviations.html).", "", "## The thesis's claims", "",
-          "| claim | what it asserts | equations | holds | violated | precondition failed | violated in | "
-          "explained in |", "|---|---|---|---|---|---|---|---|"]
+          "| claim | kind | what it asserts | equations | holds | violated | precondition failed | violated in | "
+          "explained in |", "|---|---|---|---|---|---|---|---|---|"]
     summary_rows = thesis_summary(all_claims)
-    md += [f"| `{r['id']}` | {r['statement']} | {r['equations']} | {r['holds']} | {r['violated']} | "
+    md += [f"| `{r['id']}` | {r['kind']} | {r['statement']} | {r['equations']} | {r['holds']} | {r['violated']} | "
            f"{r['precondition-failed']} | {', '.join(r['scenarios_violated']) or '-'} | "
            f"{'; '.join(n for n, _ in r['explained']) or '-'} |" for r in summary_rows]
     numbers = [dict(row, scenario=e["name"]) for e in entries for row in e["printed"]]
@@ -316,7 +349,7 @@ def _write(names: list[str], out: Path, final: Path, progress, sweep_samples: in
                   f"({e['wall_time_s']:.1f} s)")
     md += ["", "## Reproducibility", "", "```json", json.dumps(plain(repro), indent=2), "```", ""]
     (out / "index.md").write_text("\n".join(md))
-    index = {"path": str(final / "index.md"), "totals": totals, "totals_by_kind": by_kind,
+    index = {"path": str(final / "index.md"), "totals": totals, "totals_by_kind": by_kind, "not_run": not_run,
              "thesis_claims": summary_rows, "scenarios": entries, "reproducibility": repro}
     from ricl.verify.report import deviations
     from ricl.verify.report.html import STYLE, page

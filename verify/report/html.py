@@ -6,6 +6,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+import re
 from pathlib import Path
 
 from ricl.verify.jsonout import plain
@@ -82,21 +83,48 @@ def _img(path: Path, caption: dict | None = None) -> str:
             f"{_e(caption['look'])}</figcaption></figure>")
 
 
+def _inline(md: str) -> str:
+    """One line of the front page's Markdown (``code``, **bold**, a leading "- ") as HTML."""
+    text = _e(md[2:] if md.startswith("- ") else md)
+    text = re.sub(r"`([^`]*)`", r"<code>\1</code>", text)
+    return re.sub(r"\*\*(.*?)\*\*", r"<b>\1</b>", text)
+
+
+def _front(lines: list[str]) -> str:
+    """Markdown lines (paragraphs and "- " items) as HTML paragraphs and lists."""
+    out, items = [], []
+    for line in [*lines, ""]:
+        if line.startswith("- "):
+            items.append(f"<li>{_inline(line)}</li>")
+            continue
+        if items:
+            out.append("<ul>" + "".join(items) + "</ul>")
+            items = []
+        if line:
+            out.append(f"<p>{_inline(line)}</p>")
+    return "".join(out)
+
+
 def page(index: dict, folder: Path) -> str:
     """The HTML text of the report in ``folder`` (whose PNGs it embeds)."""
-    t = index["totals"]
+    from ricl.verify.report import headline, not_run_lines
+
+    claims = [v for e in index["scenarios"] for v in e["claims"]]
+    front = headline(len(index["scenarios"]), claims, index["totals_by_kind"])
+    if index.get("not_run"):
+        front += not_run_lines(index["not_run"])
     numbers = [dict(row, scenario=e["name"]) for e in index["scenarios"] for row in e.get("printed", [])]
     parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>ricl verification report</title>"
              f"<style>{STYLE}</style></head><body><h1>ricl verification report</h1>",
-             f"<p>{len(index['scenarios'])} scenarios. The thesis's statements: "
-             + ", ".join(f"<span class='{k}'>{v} {_e(k)}</span>" for k, v in t.items())
-             + ". Each violated or precondition-failed claim links to the entry of "
+             _front(front),
+             "<p>Each violated or precondition-failed claim links to the entry of "
              "<a href='deviations.html'>the deviations from the thesis</a> that explains it.</p>",
              "<nav>" + "".join(f"<a href='#{_e(e['name'])}'>{_e(e['name'])}</a>" for e in index["scenarios"])
              + "</nav>", "<h2>The thesis's claims</h2>",
-             _table(["claim", "what it asserts", "equations", "holds", "violated", "precondition failed",
+             _table(["claim", "kind", "what it asserts", "equations", "holds", "violated", "precondition failed",
                      "violated in", "explained in"],
-                    [[f"<code>{_e(r['id'])}</code>", f"<span class='stmt'>{_e(r.get('statement', ''))}</span>",
+                    [[f"<code>{_e(r['id'])}</code>", _e(r["kind"]),
+                      f"<span class='stmt'>{_e(r.get('statement', ''))}</span>",
                       _e(r["equations"]), str(r["holds"]),
                       f"<span class='{'violated' if r['violated'] else ''}'>{r['violated']}</span>",
                       str(r["precondition-failed"]), _e(", ".join(r["scenarios_violated"]) or "-"),

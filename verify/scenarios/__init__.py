@@ -47,9 +47,18 @@ class Scenario:
         config.apply_sets(cfg, list(sets or []))
         return schema.parse(config.merge(self._mod().SCHEMA, cfg), self._mod().FIELDS)
 
-    def run(self, cfg: dict):
-        """The run of ``cfg`` (:meth:`resolve`'s); the result is tagged with this scenario's name, so that
-        :func:`ricl.plot` finds its figures."""
+    def run(self, cfg: dict | None = None):
+        """The run of ``cfg``: :meth:`resolve`'s Config, or a plain (nested) dict of overrides of this scenario's
+        defaults (``{"dt": 0.002, "gains": {"L1": 2.0}}``; an unknown key or a bad value is refused by name), or
+        None for the defaults.  The result is tagged with this scenario's name, so that :func:`ricl.plot` finds
+        its figures."""
+        if cfg is None:
+            cfg = self.resolve()
+        elif not isinstance(cfg, schema.Config):
+            if not isinstance(cfg, dict):
+                raise InputError("cfg", f"must be a dict of parameters (see ricl.scenario({self.name!r})"
+                                        f".parameters()) or None for the defaults, got {type(cfg).__name__}")
+            cfg = schema.parse(config.merge(self.parameters(), cfg), self._mod().FIELDS)
         result = self._mod().run(cfg)
         try:
             result.scenario_name = self.name

@@ -115,7 +115,7 @@ def _loop_functions(cfg, humans):
         z_nom = kinematic.kanayama(kanayama_error(p_r, s), z_r, (kn["k_x"], kn["k_y"], kn["k_theta"]))
         rhs = ca.mtimes(H_matrix(s[2]), z)
     elif cfg["nominal"] == "blf":
-        names = ["x", "y", "theta", "eta1", "eta2", "eta3"]
+        names = ["x", "y", "theta", *mobile.ETA_STATES]
         s = ca.SX.sym("s", 6)
         ode5, sig5, _ = ch5_kinematic.loop_functions(_blf_config(cfg), humans)
         z_nom = sig5.call({"t": t, "s": s, "w": 0, "p": 0})["z_c"]

@@ -167,7 +167,7 @@ def _compiled(cfg: dict, dt: float):
                      sort_keys=True)
     if key not in _COMPILED:
         ode, sig, kg = _functions(cfg)
-        sim = Simulator(ode, dt, ["x", "y", "theta", "v", "omega", "eta1", "eta2", "eta3",
+        sim = Simulator(ode, dt, ["x", "y", "theta", "v", "omega", *mobile.ETA_STATES,
                                   "psi1", "psi2", "psi3", "psi4"], jit=True, signals=sig)
         props = unicycle_properties.evaluate(Unicycle(RobotParameters(**cfg["robot"])))
         _COMPILED[key] = (sim, kg, props)

@@ -89,7 +89,7 @@ def run(cfg: dict) -> SocialRun:
         pose = np.asarray(cfg.initial_pose, float)
         ref0 = social.initial_reference(cfg, humans, pose)
     sim = Simulator(ode, dt, ["x_r", "y_r", "xd_r", "yd_r", "theta_r", "x", "y", "theta", "v", "omega",
-                              "eta1", "eta2", "eta3", "psi1", "psi2", "psi3", "psi4"], jit=True, signals=sig)
+                              *mobile.ETA_STATES, "psi1", "psi2", "psi3", "psi4"], jit=True, signals=sig)
     tr = sim.run(np.concatenate([ref0, pose, np.zeros(2), np.asarray(cfg.eta0, float), np.zeros(4)]),
                  n).require_finite(dt)
     if not np.all(np.isfinite(tr.x)):

@@ -106,7 +106,7 @@ def _compiled(cfg: dict, humans) -> tuple:
                      sort_keys=True, default=str)
     if key not in _COMPILED:
         ode, sig, kg, _ = loop_functions(cfg, humans, parametric=True)
-        sim = Simulator(ode, float(cfg["dt"]), ["x", "y", "theta", "eta1", "eta2", "eta3"], jit=True, signals=sig)
+        sim = Simulator(ode, float(cfg["dt"]), ["x", "y", "theta", *mobile.ETA_STATES], jit=True, signals=sig)
         _COMPILED[key] = (sim, kg)
     return _COMPILED[key]
 

@@ -113,7 +113,7 @@ def drive(plant, kin, dyn, reference: np.ndarray, targets: np.ndarray, humans, d
         t_ctrl += t2 - t1
         plant.apply(U[k], dt)
         t_plant += time.perf_counter() - t2
-    names = ["x_r", "y_r", "xd_r", "yd_r", "theta_r", "x", "y", "theta", "v", "omega", "eta1", "eta2", "eta3",
+    names = ["x_r", "y_r", "xd_r", "yd_r", "theta_r", "x", "y", "theta", "v", "omega", *mobile.ETA_STATES,
              "psi1", "psi2", "psi3", "psi4"]
     return Trace(T, X, U, names), {k: np.array(v) for k, v in measured.items()}, [t_plant, t_ctrl]
 

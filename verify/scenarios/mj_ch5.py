@@ -102,7 +102,7 @@ def drive(plant, ctrl, reference: ca.Function, n: int, dt: float) -> tuple[Trace
         plant.apply(U[k], dt)
         t_plant += time.perf_counter() - t2 + t1 - t0
         t_ctrl += t2 - t1
-    tr = Trace(T, X, U, ["x", "y", "theta", "eta1", "eta2", "eta3"])
+    tr = Trace(T, X, U, ["x", "y", "theta", *mobile.ETA_STATES])
     return tr, {k: np.array(v) for k, v in measured.items()}, [t_plant, t_ctrl]
 
 

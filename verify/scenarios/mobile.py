@@ -21,6 +21,10 @@ from ricl.verify.claims import Check, Claim
 from ricl.verify.schema import Field, nonnegative, number, positive, vector
 
 #: what the mobile-robot parameters mean (:mod:`ricl.verify.schema`)
+#: the simulation's names of the auxiliary state eta (4.27)/(5.12), one per component of e = [e_x, e_y, e_theta]
+#: (the controller's signal ``eta`` is the same vector, written as the columns eta0..eta2)
+ETA_STATES = ["eta_x", "eta_y", "eta_theta"]
+
 FIELDS = {
     "initial_pose": Field(None, "the robot's initial pose [x m, y m, theta rad]", vector(3)),
     "v_max": Field("m/s", "command limit k_1 on |v_c|, (4.24)/(5.6)", positive),
