@@ -9,7 +9,6 @@ import pytest
 from ricl.verify import columns, scenarios
 from ricl.verify.cli import main
 
-
 #: settings that keep every scenario's run short (the family's, else a 0.2 s horizon)
 BRIEF = {"ch2": ["horizon=1.5", "adp.explore_time=1.0"], "ch2-mds-2d": [],
          "ch2-mds-noise": [], "ch2-mds-noise-window": [], "ch5-sim": ["horizon=0.2", "neural.nodes=20"],
