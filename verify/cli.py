@@ -163,6 +163,19 @@ def cmd_check(args) -> int:
     return 0 if out["holds"] else 1
 
 
+def cmd_examples(args) -> int:
+    from ricl.verify import examples
+
+    if args.name:
+        sys.stdout.write(examples.text(args.name))
+        return 0
+    rows = [{"name": n, "controller": c, "what": w} for n in examples.names() for c, w in [examples.summary(n)]]
+    lines = aligned([[r["name"], r["controller"], r["what"]] for r in rows])
+    _print(args, rows, "\n".join([*lines, "", "print one with: ricl examples NAME > gains.toml; then: ricl check "
+                                           "gains.toml"]))
+    return 0
+
+
 def cmd_sweep(args) -> int:
     from ricl.verify import sweep
 
@@ -385,6 +398,8 @@ def parser() -> argparse.ArgumentParser:
               "rho", file=True)
     chk.add_argument("--region", action="store_true", help="also search the proof's inequality over a region "
                      "(Theorems 1-5 by controller; a [region] table sets it)")
+    ex = add("examples", cmd_examples, "list the gain files ricl ships, or print one (for ricl check)", sets=False)
+    ex.add_argument("name", metavar="NAME", nargs="?", help="a shipped gain file (see `ricl examples`)")
     scn = add("scenarios", cmd_scenarios, "list the built-in scenarios, or one scenario's parameters",
               name_arg="optional", sets=False)
     scn.add_argument("--describe", action="store_true", help="with NAME and --json: every parameter as "

@@ -38,6 +38,7 @@ import numpy as np
 from ricl.ocp.errors import InputError
 from ricl.verify.config import MAX_NUMBER
 from ricl.verify.jsonout import plain
+from ricl.verify.progress import Progress
 
 #: the most samples one sweep (or one grid) may ask for: past it the index list alone fills memory
 MAX_SAMPLES = 1_000_000
@@ -332,7 +333,7 @@ def run(spec: SweepSpec, *, workers: int = 1, scheduler: str | None = None, out:
             fh = path.open("a")
             if new:
                 fh.write(json.dumps({"sweep": {k: v for k, v in asdict(spec).items() if k != "samples"}}) + "\n")
-        n_done = len(done)
+        pace = Progress(spec.samples, "samples", progress if todo else None, done=len(done))
         for recs in ex.map_unordered(evaluate_batch, [(asdict(spec), b) for b in batches]):
             for r in recs:
                 done[r["index"]] = r
@@ -341,12 +342,8 @@ def run(spec: SweepSpec, *, workers: int = 1, scheduler: str | None = None, out:
             if fh:
                 fh.flush()
                 os.fsync(fh.fileno())
-            n_done += len(recs)
-            if progress:
-                print(f"\r{n_done}/{spec.samples} samples", end="", file=progress, flush=True)
+            pace.update(len(recs))
     finally:
-        if progress and todo:
-            print(file=progress)   # end the progress line, also when interrupted
         if fh:
             fh.close()
         ex.close()
@@ -411,6 +408,8 @@ def falsify(spec: SweepSpec, claim: str, *, workers: int = 1, scheduler: str | N
     bounds = [tuple(dists[k].args) for k in keys]
     ex = executor(workers, scheduler)
     evals = {"n": 0}
+    # differential evolution evaluates popsize * len(keys) points per generation, maxiter + 1 generations at most
+    pace = Progress(popsize * len(keys) * (maxiter + 1), "evaluations", progress, bound=True)
 
     def margins(X) -> list[float]:
         X = np.atleast_2d(X)
@@ -419,9 +418,7 @@ def falsify(spec: SweepSpec, claim: str, *, workers: int = 1, scheduler: str | N
                                                     for i, x in enumerate(X)]))
         recs.sort(key=lambda r: r[0])
         evals["n"] += len(recs)
-        if progress:
-            print(f"\r{evals['n']} evaluations, best margin so far {min(r[1] for r in recs):.4g}", end="",
-                  file=progress, flush=True)
+        pace.update(len(recs), note=f"best margin so far {min(best['margin'], *(r[1] for r in recs)):.4g}")
         return [r[1] for r in recs]
 
     best = {"margin": np.inf, "x": None}
@@ -440,8 +437,6 @@ def falsify(spec: SweepSpec, claim: str, *, workers: int = 1, scheduler: str | N
                                callback=lambda *a, **k: best["margin"] < 0, tol=0.0)
     finally:
         ex.close()
-    if progress:
-        print(file=progress)
     params = dict(zip(keys, map(float, best["x"]), strict=True))
     at = evaluate(asdict(spec), params)
     return {"scenario": spec.name, "claim": claim, "counterexample": bool(best["margin"] < 0),

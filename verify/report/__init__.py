@@ -31,6 +31,7 @@ from ricl.ocp.errors import InputError
 from ricl.verify import gain_check, printed
 from ricl.verify.claims import counts
 from ricl.verify.jsonout import dumps, plain
+from ricl.verify.progress import Progress
 
 
 def _versions() -> dict:
@@ -302,16 +303,18 @@ def _write(names: list[str], out: Path, final: Path, progress, sweep_samples: in
     if workers is None:
         workers = 1 if sweep_samples > 0 else min(2, os.cpu_count() or 1)
     done: dict[str, dict] = {}
+    pace = Progress(len(names), "scenarios", None)
 
     def finished(entry: dict) -> None:
         done[entry["name"]] = entry
+        pace.update()
         if progress:
             if "not_run" in entry:
                 what = f"not run: {entry['not_run']['reason']}"
             else:
                 bad = sum(v["verdict"] == "violated" for v in entry["claims"])
                 what = f"{entry['wall_time_s']:.1f} s, {len(entry['claims'])} claims, {bad} violated"
-            print(f"[{len(done)}/{len(names)}] {entry['name']}: {what}", file=progress, flush=True)
+            print(f"[{len(done)}/{len(names)}] {entry['name']}: {what} ({pace.pace()})", file=progress, flush=True)
 
     if workers <= 1 or len(names) <= 1:
         for name in names:

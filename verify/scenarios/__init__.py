@@ -154,7 +154,8 @@ def plot(result, name: str, scenario: str | None = None):
     Parameters
     ----------
     result : a run, ``ricl.scenario(NAME).run(...)``.
-    name : the figure's name, one the scenario draws (``Scenario.figure`` lists them, e.g. "paths").
+    name : the figure's name, one the scenario draws (``ricl.scenario(NAME).figures()`` lists them, e.g.
+        "paths" for the mobile-robot scenarios).
     scenario : the scenario's name when ``result`` does not carry it.
 
     Returns
