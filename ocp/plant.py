@@ -1,4 +1,4 @@
-r"""The plant a controller's loop talks to (DESIGN.md, "Plants"): measurements in, commands out, at the
+r"""The plant a controller's loop talks to (docs/design.md, "Plants"): measurements in, commands out, at the
 controller's rate, the plant integrating at its own.
 
 A :class:`Plant` has a clock ``time`` [s], ``measure() -> {name: array}`` and ``apply(command, duration)``,

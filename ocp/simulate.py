@@ -1,5 +1,5 @@
-"""Fixed-step RK4 simulation of plant (+) controller states (DESIGN.md, "Controllers are
-continuous-time systems").
+"""Fixed-step RK4 simulation of plant (+) controller states (docs/design.md, "Controllers
+are continuous-time systems").
 
 The system is one CasADi Function ``ode(t, x, u, p) -> xdot`` over the stacked plant and
 controller state ``x``; ``u`` is held constant over each step (zero-order hold: measurement
@@ -253,7 +253,7 @@ class Simulator:
     ----------
     ode : CasADi Function with inputs (t [1], x [nx], u [nu], p [np]) and output xdot [nx];
         use size-1 dummies for unused u or p.
-    dt : step [s] (default 1 ms, DESIGN.md).
+    dt : step [s] (default 1 ms).
     state_names : names of the state components (default x0, x1, ...).
     chunk : steps per ``mapaccum`` call; longer runs are chained.
     jit : compile the RK4 step to C (see :func:`rk4_step`).

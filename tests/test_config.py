@@ -36,3 +36,20 @@ def test_set_refuses(assignment, field):
     with pytest.raises(InputError) as exc:
         config.resolve(SCHEMA, sets=[assignment])
     assert exc.value.field == field
+
+
+def test_a_scenario_runs_its_defaults_or_a_dict_of_overrides_checked_by_name():
+    """``run()`` is the defaults; a plain dict overrides them (nested tables as dicts); a bad key or value is refused
+    naming the field, before any work; anything else is refused as ``cfg``."""
+    import ricl
+
+    sc = ricl.scenario("ch5-kobuki")
+    short = sc.run({"horizon": 0.5})
+    assert short.scenario_name == "ch5-kobuki" and sc.summary(short)["final_tracking_error"] >= 0
+    with pytest.raises(InputError, match=r"^horizon: "):
+        sc.run({"horizon": "long"})
+    with pytest.raises(InputError, match=r"^gains\.L9: unknown key"):
+        sc.run({"gains": {"L9": 1.0}})
+    with pytest.raises(InputError, match=r"^cfg: must be a dict"):
+        sc.run([("horizon", 1.0)])
+    assert ricl.scenario("ch2-ds-plausible").run() is not None

@@ -132,3 +132,32 @@ def test_every_entry_point_documents_its_parameters(name, numpydoc_entries):
     params = [p.name for p in inspect.signature(obj).parameters.values()
               if p.kind is not inspect.Parameter.VAR_POSITIONAL and p.name != "self"]
     assert not set(params) - entries, f"ricl.{name}: no entry for {sorted(set(params) - entries)}"
+
+
+def test_the_wheel_carries_the_gain_files_and_ricl_examples_prints_one(installed, tmp_path):
+    """``ricl examples NAME > g.toml && ricl check g.toml`` works from an installed wheel: the gain files are
+    package data."""
+    have = set(installed)
+    shipped = sorted(p.name for p in (ROOT / "examples" / "gains").glob("*.toml"))
+    assert shipped and all(f"ricl/examples/gains/{n}" in have for n in shipped)
+    r = subprocess.run([sys.executable, "-m", "ricl", "examples", "--json"], capture_output=True, text=True)
+    assert r.returncode == 0 and [e["name"] for e in json.loads(r.stdout)] == shipped, r.stderr
+    r = subprocess.run([sys.executable, "-m", "ricl", "examples", "ch4-saturated-kinematic"], capture_output=True,
+                       text=True)
+    assert r.stdout == (ROOT / "examples" / "gains" / "ch4-saturated-kinematic.toml").read_text()
+    (tmp_path / "g.toml").write_text(r.stdout)
+    r = subprocess.run([sys.executable, "-m", "ricl", "check", str(tmp_path / "g.toml")], capture_output=True,
+                       text=True)
+    assert r.returncode == 0 and r.stdout.startswith("saturated-kinematic: "), r.stderr
+
+
+def test_an_unknown_example_is_refused_by_name():
+    r = subprocess.run([sys.executable, "-m", "ricl", "examples", "nope"], capture_output=True, text=True)
+    assert r.returncode == 2 and r.stderr.startswith("ricl: error: NAME: no shipped gain file 'nope'; ricl ships ")
+    assert "Traceback" not in r.stderr
+
+
+def test_mujoco_installs_with_ricl():
+    """The thesis's experiments are part of the report a plain ``pip install .`` runs."""
+    requires = metadata.requires("ricl") or []
+    assert any(r.startswith("mujoco") and "extra ==" not in r for r in requires), requires

@@ -122,3 +122,14 @@ def test_a_non_stabilising_solution_is_refused(monkeypatch):
     monkeypatch.setattr(riccati, "_care", lambda *a: np.array([[1.0 - np.sqrt(2.0)]]))
     with pytest.raises(NumericalError, match="not Hurwitz"):
         solve_care(np.eye(1), np.eye(1), np.eye(1), np.eye(1))
+
+
+def test_the_result_indexes_as_control_lqrs_tuple():
+    """``ricl.lqr(...)[0]`` is K, as ``control.lqr(...)[0]`` is; [1] S, [2] E, and slices."""
+    import ricl
+
+    A, B = np.array([[0.0, 1.0], [-2.0, -0.5]]), np.array([[0.0], [1.0]])
+    r = ricl.lqr(A, B, np.eye(2), np.eye(1))
+    K, S, E = r
+    assert len(r) == 3 and r[0] is K and r[1] is S and r[2] is E and r[-1] is E
+    assert all(a is b for a, b in zip(r[:2], (K, S), strict=True))

@@ -1,4 +1,4 @@
-"""Claims and verdicts (DESIGN.md, "Claims are data").
+"""Claims and verdicts (docs/design.md, "Claims are data").
 
 A :class:`Claim` names a lemma/theorem/property of the thesis, its equations, the
 precondition under which it is asserted and a check that returns a *margin*: non-negative

@@ -1,4 +1,4 @@
-"""The ``ricl`` command (DESIGN.md, "The ricl command").
+"""The ``ricl`` command (docs/design.md, "The ricl command").
 
 Exit codes: 0 success, 1 a check it ran failed (a violated claim, ADP not converged,
 a numerical failure), 2 bad input (one line on stderr naming the field; never a traceback).

@@ -1,6 +1,6 @@
 """The numbers the thesis prints about its own results, beside ricl's for the same scenario.
 
-These are for comparison only (DESIGN.md: "numbers quoted from the thesis are reference points"): no claim
+These are for comparison only (docs/design.md, "Claims are data"): no claim
 tests against them, and a difference is information, explained in ``docs/deviations.md`` (e.g. "2.3.1: the
 printed learned models and the arm inner loop").  Each :class:`Printed` row quotes the thesis (with its
 section) and computes ricl's value from the scenario's run and summary.

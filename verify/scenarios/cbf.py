@@ -217,7 +217,7 @@ def record_filter(tr: Trace, results: list, h_end: np.ndarray) -> None:
 
 
 def filter_summary(tr: Trace) -> dict:
-    """The filter fields of DESIGN.md's summary, and the relaxed/failed split."""
+    """The filter fields of the summary (README, "JSON fields"), and the relaxed/failed split."""
     s = tr.signals
     st = s["filter_status"]
     return {"filter_active_steps": int(np.sum(st != 0)),

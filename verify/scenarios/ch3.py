@@ -260,7 +260,7 @@ def gap(V: float, V_star: float) -> float:
 
 
 def summary(r: Ch3Run) -> dict:
-    """Summary of ``ricl simulate`` (DESIGN.md chapter-3 fields, and every learner's result)."""
+    """Summary of ``ricl simulate`` (the chapter-3 fields of README, "JSON fields", and every learner's result)."""
     res = r.primary.result
     out = {
         "learner": r.primary.name, "theta": res.theta.tolist(), "V": [res.V[i] for i in res.accepted],

@@ -1,6 +1,6 @@
 """What the mobile-robot scenarios of chapters 4 and 5 and the safety filters share: the reference
-path (4.46)/(5.6), the humans' zones, the velocity-limit and keep-out checks, the summary fields of
-DESIGN.md, Theorem 4's preconditions, the kinematic gain claims (4.33)/(4.34), and the ``ricl check``
+path (4.46)/(5.6), the humans' zones, the velocity-limit and keep-out checks, the summary fields
+(README, "JSON fields"), Theorem 4's preconditions, the kinematic gain claims (4.33)/(4.34), and the ``ricl check``
 documents of the kinematic law.
 """
 
@@ -262,7 +262,7 @@ def _reference_barriers(cfg: dict, humans, n: int) -> ca.Function:
 
 
 def mobile_summary(cfg: dict, tr: Trace) -> dict:
-    """DESIGN.md's mobile-robot summary fields of a kinematic (perfect inner loop) run."""
+    """The mobile-robot summary fields (README, "JSON fields") of a kinematic (perfect inner loop) run."""
     err = np.linalg.norm(tr.signals["p_r"][:, :2] - tr.x[:, :2], axis=1)
     zc = tr.signals["z_c"]
     k = np.array([cfg["v_max"], cfg["omega_max"]])
