@@ -103,7 +103,8 @@ def test_no_import_circle():
 
 
 def test_direction_of_dependence():
-    """ocp imports neither controllers nor verify; controllers never imports verify (docs/design.md, "Packages and the direction of imports")."""
+    """ocp imports neither controllers nor verify; controllers never imports verify (docs/design.md, "Packages and
+    the direction of imports")."""
     bad = [(m, t) for m, tree in MODULES.items() for t, _ in _imports(m, tree, top_level_only=False)
            if (m.startswith("ricl.ocp") and t.startswith(("ricl.controllers", "ricl.verify")))
            or (m.startswith("ricl.controllers") and t.startswith("ricl.verify"))]
