@@ -91,7 +91,7 @@ def spread(value: Callable[[np.ndarray], float], x, v: float, h: float) -> float
 
 
 def minimise(value: Callable[[np.ndarray], float], value_and_grad: Callable, lower, upper, *,
-             grid: int = 7, starts: int = 3, gtol: float = 1e-8, extra_starts=()) -> Optimum:
+             grid: int = 7, starts: int = 3, gtol: float = 1e-8, extra_starts=(), progress=None) -> Optimum:
     """Minimum of V: ``grid`` points per axis over the box [lower, upper] pick the basins, then
     BFGS (unconstrained: the box only seeds the search) from the ``starts`` best grid points and
     from ``extra_starts`` (e.g. the learners' results, so that theta* is never worse than them).
@@ -115,13 +115,19 @@ def minimise(value: Callable[[np.ndarray], float], value_and_grad: Callable, low
         BFGS's gradient tolerance.
     extra_starts : sequence of (m,) array_like, optional
         Further starting points.
+    progress : callable, optional
+        Called as ``progress(1)`` after each grid run (the grid has ``grid ** m`` of them).
     """
     from scipy.optimize import minimize, minimize_scalar
 
     lower, upper = np.atleast_1d(np.asarray(lower, float)), np.atleast_1d(np.asarray(upper, float))
     axes = [np.linspace(lo, hi, grid) for lo, hi in zip(lower, upper, strict=True)]
     pts = np.array(np.meshgrid(*axes, indexing="ij")).reshape(len(axes), -1).T
-    vals = np.array([value(p) for p in pts])
+    vals = np.empty(len(pts))
+    for k, p in enumerate(pts):
+        vals[k] = value(p)
+        if progress:
+            progress(1)
     vals[~np.isfinite(vals)] = np.inf
     order = np.argsort(vals)[:starts]
     if not np.isfinite(vals[order[0]]):

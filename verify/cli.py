@@ -469,7 +469,11 @@ def main(argv: list[str] | None = None) -> int:
     os.environ["MPLBACKEND"] = "Agg"   # the command only writes figures (its report workers inherit this)
     args = parser().parse_args(argv)
     try:
-        with _c_output_to_stderr(getattr(args, "json", False)):
+        from ricl.verify import progress
+
+        # a single run's long parts (chapter 3's ground truth) report on stderr; a report's or a sweep's runs do not
+        with _c_output_to_stderr(getattr(args, "json", False)), progress.reporting(
+                sys.stderr if args.command in ("simulate", "verify") else None):
             return args.func(args)
     except InputError as exc:
         print(f"ricl: error: {exc}", file=sys.stderr)

@@ -1,11 +1,31 @@
 """Progress of long work on stderr: one line per update, with the rate and an estimate of the time left.
 
-Each update is a whole line (no carriage returns), so a log redirected to a file stays readable; updates
-come at most every ``every`` seconds, and the last one always."""
+Each update is a whole line (no carriage returns), so a log redirected to a file stays readable; a line is
+written once ``every`` seconds have passed since the last one (or the start), and at the last item."""
 
 from __future__ import annotations
 
+import contextlib
 import time
+
+_stream = None
+
+
+def stream():
+    """Where long work inside a command reports (the command's stderr), or None (in a report's workers, in a
+    user's program): set by :func:`reporting`."""
+    return _stream
+
+
+@contextlib.contextmanager
+def reporting(to):
+    """Long work started inside this block writes its progress lines to ``to``."""
+    global _stream
+    old, _stream = _stream, to
+    try:
+        yield
+    finally:
+        _stream = old
 
 
 def duration(seconds: float) -> str:
@@ -42,7 +62,6 @@ class Progress:
         self.total, self.unit, self.stream, self.every, self.bound = total, unit, stream, every, bound
         self.done = self.start_done = done
         self.t0 = self.last = time.perf_counter()
-        self.printed = False
 
     def line(self, note: str = "") -> str:
         """The current line: "k/N unit, rate, time so far, about T left[; note]"."""
@@ -70,6 +89,6 @@ class Progress:
         now = time.perf_counter()
         if self.stream is None:
             return
-        if force or self.done >= self.total or now - self.last >= self.every or not self.printed:
+        if force or self.done >= self.total or now - self.last >= self.every:
             print(self.line(note), file=self.stream, flush=True)
-            self.last, self.printed = now, True
+            self.last = now

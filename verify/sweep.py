@@ -154,8 +154,9 @@ def _set_lines(spec: SweepSpec, params: dict) -> list[str]:
     return list(spec.sets) + [f"{k}={json.dumps(v)}" for k, v in params.items()]
 
 
-def evaluate(spec_dict: dict, params: dict) -> dict:
-    """Run the scenario at ``params`` and evaluate its claims: {claims: {id: [verdict, margin]}, error}."""
+def evaluate(spec_dict: dict, params: dict, only: str | None = None) -> dict:
+    """Run the scenario at ``params`` and evaluate its claims (``only``: that one):
+    {claims: {id: [verdict, margin]}, error}."""
     from ricl.verify import scenarios
 
     spec = SweepSpec(**spec_dict)
@@ -163,7 +164,7 @@ def evaluate(spec_dict: dict, params: dict) -> dict:
     sc = scenarios.get(spec.name)
     try:
         result = sc.run(sc.resolve(_set_lines(spec, params)))
-        claims = {v.id: [v.verdict, v.margin] for v in sc.claims(result)}
+        claims = {v.id: [v.verdict, v.margin] for v in sc.claims(result, only)}
         error = None
     except (InputError, ValueError, ArithmeticError, RuntimeError) as exc:   # refused or failed: recorded
         claims, error = {}, f"{type(exc).__name__}: {exc}"
@@ -446,7 +447,7 @@ def falsify(spec: SweepSpec, claim: str, *, workers: int = 1, scheduler: str | N
 
 
 def _margin_task(spec_dict: dict, claim: str, i: int, params: dict) -> tuple[int, float]:
-    verdict, margin = evaluate(spec_dict, params)["claims"].get(claim, [None, None])
+    verdict, margin = evaluate(spec_dict, params, only=claim)["claims"].get(claim, [None, None])
     m = _number(margin)
     return i, (m if verdict in ("holds", "violated") and m is not None else 1e6)
 

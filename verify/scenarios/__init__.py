@@ -69,10 +69,11 @@ class Scenario:
     def summary(self, result) -> dict:
         return self._mod().summary(result)
 
-    def claims(self, result):
+    def claims(self, result, only: str | None = None):
+        """The verdicts of the claims that apply to ``result`` (``only``: of that claim id alone)."""
         from ricl.verify.claims import evaluate
 
-        return evaluate(self._mod().CLAIMS, result)
+        return evaluate([c for c in self._mod().CLAIMS if only is None or c.id == only], result)
 
     def trace(self, result):
         """The run as one :class:`ricl.ocp.simulate.Trace` (for ``ricl simulate --out``)."""

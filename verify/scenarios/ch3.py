@@ -21,8 +21,9 @@ from ricl.ocp import validate
 from ricl.ocp.errors import InputError, NumericalError
 from ricl.ocp.simulate import Trace
 from ricl.ocp.trial_optimum import Optimum, minimise
-from ricl.verify import region, schema
+from ricl.verify import progress, region, schema
 from ricl.verify.claims import Check, Claim
+from ricl.verify.progress import Progress
 from ricl.verify.properties import arm as arm_properties
 from ricl.verify.scenarios import arm_trial
 from ricl.verify.scenarios.arm_trial import SINGULAR, TRIAL_SCHEMA, ArmTrial, TrialSetup, setup
@@ -166,7 +167,9 @@ def run(cfg: dict) -> Ch3Run:
     others = [_learn(n, trial, cfg, radius, seed) for n in compare if n != cfg["learner"]]
     finals = [lr.result.theta for lr in [primary, *others] if np.isfinite(lr.result.V_final)]
     try:
-        opt = minimise(trial.cost, trial.cost_and_gradient, lower, upper, grid=grid, extra_starts=finals)
+        pace = Progress(grid**m, "ground-truth grid runs", progress.stream(), every=5.0)
+        opt = minimise(trial.cost, trial.cost_and_gradient, lower, upper, grid=grid, extra_starts=finals,
+                       progress=pace.update)
     except NumericalError as exc:
         raise NumericalError(f"{exc}; {_divergence(trial, primary.result.thetas[0])}") from None
     acc = primary.result.accepted

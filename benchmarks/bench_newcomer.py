@@ -1,0 +1,78 @@
+"""A newcomer's first hour, timed: ``python benchmarks/bench_newcomer.py``.
+
+On a fresh clone of the committed HEAD, in a temporary folder, as the README's two set-up lines run them:
+
+1. ``python3 -m venv .venv && .venv/bin/pip install .`` (the venv alone timed too), then ``ricl report`` with
+   an empty compiled-code cache (a machine that never ran ricl) and once more with the cache it left;
+2. a fresh venv with ``pip install '.[dev]'``, then ``python -m pytest -q``;
+3. the README's falsification example (``ricl sweep ch4-tracking --falsify ...``) against one run of the same
+   scenario and claims (``ricl verify``).
+
+Each is one sample (the whole run takes 15-30 minutes on 2 cores). The rows are stored in
+``results/newcomer.json``; ``performance_table.py`` puts them in the README's table and the README's set-up
+paragraph quotes them from there.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import timing
+
+ROOT = Path(__file__).resolve().parents[1]
+FALSIFY = ["sweep", "ch4-tracking", "--falsify", "ch4.gains-4.34", "--set", "horizon=5", "--vary",
+           "gains.L1=uniform(1,40)", "--vary", "gains.L2=uniform(1,40)", "--vary", "gains.L3=uniform(1,40)"]
+
+
+def _timed(cmd: str | list[str], cwd: Path, env: dict) -> float:
+    t0 = time.perf_counter()
+    r = subprocess.run(cmd, cwd=cwd, env=env, shell=isinstance(cmd, str), stdout=subprocess.DEVNULL,
+                       stderr=subprocess.PIPE, text=True)
+    took = time.perf_counter() - t0
+    if r.returncode not in (0, 1):   # a falsification that finds its counterexample exits 1
+        raise SystemExit(f"{cmd} exited {r.returncode}:\n{r.stderr[-2000:]}")
+    print(f"  {took:8.1f} s  {cmd if isinstance(cmd, str) else ' '.join(cmd)}", flush=True)
+    return took
+
+
+def main() -> dict:
+    with tempfile.TemporaryDirectory(prefix="ricl-newcomer-") as tmp:
+        clone, cache = Path(tmp) / "ricl", Path(tmp) / "cache"
+        subprocess.run(["git", "clone", "--quiet", str(ROOT), str(clone)], check=True)
+        cache.mkdir(mode=0o700)
+        env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+        env["RICL_CACHE_DIR"] = str(cache)
+        venv = _timed("python3 -m venv .venv", clone, env)
+        shutil.rmtree(clone / ".venv")
+        install = _timed("python3 -m venv .venv && .venv/bin/pip install -q .", clone, env)
+        cold = _timed(".venv/bin/ricl report", clone, env)
+        warm = _timed(".venv/bin/ricl report --out report-again", clone, env)
+        shutil.rmtree(clone / ".venv")
+        dev = _timed("python3 -m venv .venv && .venv/bin/pip install -q '.[dev]'", clone, env)
+        tests = _timed(".venv/bin/python -m pytest -q -p no:cacheprovider", clone, env)
+        ricl = str(clone / ".venv" / "bin" / "ricl")
+        falsify = _timed([ricl, *FALSIFY], clone, env)
+        one = _timed([ricl, "verify", "ch4-tracking", "--set", "horizon=5"], clone, env)
+    rows = [
+        timing.row("36", "README line 1, fresh machine: venv, pip install ., ricl report (empty compile cache)",
+                   [install + cold], [warm], "ricl report again (cache warm)", unit="s", scale=1.0,
+                   goal="stated in the README"),
+        timing.row("36", "README line 1: venv + pip install .", [install], [venv], "python3 -m venv alone",
+                   unit="s", scale=1.0),
+        timing.row("36", "README line 2: venv + pip install '.[dev]' + the tests", [dev + tests], [tests],
+                   "the tests alone", unit="s", scale=1.0, goal="tests <= 10 min on an idle 2-core machine"),
+        timing.row("36", "README's falsification example (ch4-tracking, ch4.gains-4.34)", [falsify], [one],
+                   "one ricl verify of the scenario", unit="s", scale=1.0, goal="stated in the README"),
+    ]
+    return timing.emit("newcomer", rows)
+
+
+if __name__ == "__main__":
+    main()
+    sys.exit(0)
