@@ -30,14 +30,17 @@ FALSIFY = ["sweep", "ch4-tracking", "--falsify", "ch4.gains-4.34", "--set", "hor
            "gains.L1=uniform(1,40)", "--vary", "gains.L2=uniform(1,40)", "--vary", "gains.L3=uniform(1,40)"]
 
 
-def _timed(cmd: str | list[str], cwd: Path, env: dict) -> float:
+def _timed(cmd: str | list[str], cwd: Path, env: dict, tail: int = 0) -> float:
+    """Wall seconds of ``cmd``; ``tail`` > 0 prints the last lines of its output (the tests' durations)."""
     t0 = time.perf_counter()
-    r = subprocess.run(cmd, cwd=cwd, env=env, shell=isinstance(cmd, str), stdout=subprocess.DEVNULL,
+    r = subprocess.run(cmd, cwd=cwd, env=env, shell=isinstance(cmd, str), stdout=subprocess.PIPE,
                        stderr=subprocess.PIPE, text=True)
     took = time.perf_counter() - t0
     if r.returncode not in (0, 1):   # a falsification that finds its counterexample exits 1
         raise SystemExit(f"{cmd} exited {r.returncode}:\n{r.stderr[-2000:]}")
     print(f"  {took:8.1f} s  {cmd if isinstance(cmd, str) else ' '.join(cmd)}", flush=True)
+    if tail:
+        print("\n".join(r.stdout.splitlines()[-tail:]), flush=True)
     return took
 
 
@@ -55,7 +58,7 @@ def main() -> dict:
         warm = _timed(".venv/bin/ricl report --out report-again", clone, env)
         shutil.rmtree(clone / ".venv")
         dev = _timed("python3 -m venv .venv && .venv/bin/pip install -q '.[dev]'", clone, env)
-        tests = _timed(".venv/bin/python -m pytest -q -p no:cacheprovider", clone, env)
+        tests = _timed(".venv/bin/python -m pytest -q -p no:cacheprovider --durations=30", clone, env, tail=40)
         ricl = str(clone / ".venv" / "bin" / "ricl")
         falsify = _timed([ricl, *FALSIFY], clone, env)
         one = _timed([ricl, "verify", "ch4-tracking", "--set", "horizon=5"], clone, env)

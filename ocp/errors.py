@@ -31,7 +31,9 @@ class MissingDependency(InputError):
     package : the import name of the missing package (e.g. "mujoco").
     needed_for : what needs it (e.g. "this scenario runs on MuJoCo").
     install : the pip requirement that brings it (e.g. "mujoco>=3.1"); the message gives the command for an
-        installed ricl and for a clone of its repository (``extra``: the extra of ricl's that names it)."""
+        installed ricl and for a clone of its repository.
+    extra : the extra of ricl's that brings it from a clone (``pip install '.[extra]'``), or None where it is
+        a dependency of ricl's (then ``pip install .``)."""
 
     def __init__(self, package: str, needed_for: str, install: str, extra: str | None = None):
         self.package, self.needed_for, self.install, self.extra = package, needed_for, install, extra

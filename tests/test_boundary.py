@@ -13,7 +13,7 @@ import pytest
 from ricl.verify import sweep
 from ricl.verify.cli import main
 
-PROGRESS = re.compile(r"^(\r?\d+/\d+ samples)+$|^\[\d+/\d+\] ")
+PROGRESS = re.compile(r"^\d+/\d+ samples(, .*)?$|^\d+ of at most \d+ evaluations|^\[\d+/\d+\] ")
 
 
 def _refused(argv, key, capsys) -> str:

@@ -1,7 +1,8 @@
 """Progress of long work on stderr: one line per update, with the rate and an estimate of the time left.
 
 Each update is a whole line (no carriage returns), so a log redirected to a file stays readable; a line is
-written once ``every`` seconds have passed since the last one (or the start), and at the last item."""
+written once ``every`` seconds have passed since the last one (or the start), and at the last item unless the
+whole work took less than ``every`` seconds."""
 
 from __future__ import annotations
 
@@ -62,6 +63,7 @@ class Progress:
         self.total, self.unit, self.stream, self.every, self.bound = total, unit, stream, every, bound
         self.done = self.start_done = done
         self.t0 = self.last = time.perf_counter()
+        self.printed = False
 
     def line(self, note: str = "") -> str:
         """The current line: "k/N unit, rate, time so far, about T left[; note]"."""
@@ -89,6 +91,7 @@ class Progress:
         now = time.perf_counter()
         if self.stream is None:
             return
-        if force or self.done >= self.total or now - self.last >= self.every:
+        quick = not self.printed and now - self.t0 < self.every   # work this short needs no progress line
+        if force or now - self.last >= self.every or (self.done >= self.total and not quick):
             print(self.line(note), file=self.stream, flush=True)
-            self.last = now
+            self.last, self.printed = now, True

@@ -32,6 +32,7 @@ from ricl.verify import gain_check, printed
 from ricl.verify.claims import counts
 from ricl.verify.jsonout import dumps, plain
 from ricl.verify.progress import Progress
+from ricl.verify.report.front import headline, not_run_lines
 
 
 def _versions() -> dict:
@@ -98,29 +99,6 @@ def _gain_table(checks: list[dict]) -> list[str]:
             detail = c["detail"].replace("|", "\\|")
             lines.append(f"| {ch['controller']} | `{c['id']}` | {c['equations']} | {verdict} | {margin} | {detail} |")
     return lines
-
-
-def headline(n_scenarios: int, claims: list[dict], by_kind: dict) -> list[str]:
-    """The front page's count: the thesis's statements by verdict, then each other kind on its own line."""
-    t = by_kind["thesis"]
-    findings = sorted({v["id"] for v in claims if v["kind"] == "finding" and v["verdict"] == "violated"})
-    lines = [f"{n_scenarios} scenarios, {len(claims)} claim evaluations. **The thesis's statements: "
-             + ", ".join(f"{n} {k}" for k, n in t.items()) + ".**", ""]
-    f, r, b, c = (by_kind[k] for k in ("finding", "ricl", "baseline", "consistency"))
-    lines += [f"- findings about the thesis's text (each counted once): {f['violated']} of "
-              f"{sum(f.values())}" + (f" ({', '.join(f'`{i}`' for i in findings)})" if findings else ""),
-              f"- ricl's own targets: {r['holds']} of {sum(r.values())} hold",
-              f"- baselines (their violation is the expected result): shown {b['violated']} of {sum(b.values())}",
-              f"- consistency checks of ricl's own model: {c['holds']} of {sum(c.values())} hold"]
-    return lines
-
-
-def not_run_lines(not_run: list[dict]) -> list[str]:
-    """The front page's list of the scenarios that could not run, each with its reason and the command that
-    enables it (a missing package: :class:`ricl.ocp.errors.MissingDependency`)."""
-    lines = [f"**{len(not_run)} scenario{'s' if len(not_run) != 1 else ''} could not run** (their claims are not "
-             "in the counts above):", ""]
-    return lines + [f"- `{r['name']}`: {r['reason']}" for r in not_run]
 
 
 def thesis_summary(claims: list[dict]) -> list[dict]:

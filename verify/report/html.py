@@ -10,6 +10,7 @@ import re
 from pathlib import Path
 
 from ricl.verify.jsonout import plain
+from ricl.verify.report.front import headline, not_run_lines
 
 STYLE = """body{font-family:system-ui,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}
 table{border-collapse:collapse;margin:0.5em 0 1.5em;font-size:0.85em}td,th{border:1px solid #ccc;padding:3px 6px;
@@ -107,8 +108,6 @@ def _front(lines: list[str]) -> str:
 
 def page(index: dict, folder: Path) -> str:
     """The HTML text of the report in ``folder`` (whose PNGs it embeds)."""
-    from ricl.verify.report import headline, not_run_lines
-
     claims = [v for e in index["scenarios"] for v in e["claims"]]
     front = headline(len(index["scenarios"]), claims, index["totals_by_kind"])
     if index.get("not_run"):
