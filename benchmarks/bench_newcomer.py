@@ -33,8 +33,7 @@ FALSIFY = ["sweep", "ch4-tracking", "--falsify", "ch4.gains-4.34", "--set", "hor
 def _timed(cmd: str | list[str], cwd: Path, env: dict, tail: int = 0) -> float:
     """Wall seconds of ``cmd``; ``tail`` > 0 prints the last lines of its output (the tests' durations)."""
     t0 = time.perf_counter()
-    r = subprocess.run(cmd, cwd=cwd, env=env, shell=isinstance(cmd, str), stdout=subprocess.PIPE,
-                       stderr=subprocess.PIPE, text=True)
+    r = subprocess.run(cmd, cwd=cwd, env=env, shell=isinstance(cmd, str), capture_output=True, text=True)
     took = time.perf_counter() - t0
     if r.returncode not in (0, 1):   # a falsification that finds its counterexample exits 1
         raise SystemExit(f"{cmd} exited {r.returncode}:\n{r.stderr[-2000:]}")

@@ -100,3 +100,64 @@ def test_every_design_citation_names_a_section_of_docs_design_md():
         cited += [(path.name, c) for c in re.findall(r'docs/design\.md, "([^"]+)"', text.replace("\n", " "))]
     assert not stale
     assert cited and not [(f, c) for f, c in cited if re.sub(r"\s+", " ", c) not in sections]
+
+
+def _blocks() -> list[tuple[str, str]]:
+    """The README's fenced blocks as (info string, body), fences paired in order."""
+    out, info, body = [], None, []
+    for line in README.splitlines():
+        if line.startswith("```"):
+            if info is None:
+                info, body = line[3:].strip(), []
+            else:
+                out.append((info, "\n".join(body)))
+                info = None
+        elif info is not None:
+            body.append(line)
+    return out
+
+
+def _commands() -> list[str]:
+    """Every ``ricl ...`` command of the README's plain and ``sh`` blocks, continuation lines joined, comments
+    dropped."""
+    cmds = []
+    for info, body in _blocks():
+        if info not in ("", "sh"):
+            continue
+        for cmd in re.sub(r"\\\n\s*", "", body).splitlines():
+            cmd = re.sub(r"\s+#.*$", "", cmd).strip()
+            if cmd.startswith("ricl "):
+                cmds.append(cmd)
+    return cmds
+
+
+#: commands the README shows that the tests do not run as written, and what runs them instead
+NOT_RUN_HERE = {
+    "my_arm.urdf": "a user's own URDF (placeholders); tests/test_urdf_arm.py runs this form on a URDF file with base "
+                   "and tip",
+    "--samples 1000": "minutes; benchmarks/bench_sweep.py (1000 samples by default) sweeps ch5-kobuki on 2 workers",
+    "--falsify": "minutes; benchmarks/bench_newcomer.py runs this command and times it",
+}
+
+
+def test_every_readme_command_runs_as_written_in_order(tmp_path):
+    """The README's shell commands, pasted in order into one folder holding its ``# NAME.toml`` files, exit 0
+    (or 1 where the README says a check fails); the few that take minutes or a user's own file are named in
+    NOT_RUN_HERE with what runs them."""
+    import os
+    import subprocess
+    import sys
+
+    for body in re.findall(r"```toml\n(.*?)```", README, flags=re.S):
+        named = re.fullmatch(r"# (\S+\.toml)", body.splitlines()[0])
+        if named:
+            (tmp_path / named.group(1)).write_text(body)
+    cmds = _commands()
+    skipped = [c for c in cmds if any(k in c for k in NOT_RUN_HERE)]
+    assert len(skipped) == len(NOT_RUN_HERE), skipped
+    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
+    for cmd in cmds:
+        if cmd in skipped:
+            continue
+        r = subprocess.run(["bash", "-c", cmd], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, f"$ {cmd}\n{r.stderr[-2000:]}"

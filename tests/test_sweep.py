@@ -72,12 +72,17 @@ def test_local_workers_keep_glibcs_dynamic_mmap_threshold():
     assert list(got.values()) == [None]
 
 
-def test_json_output_keeps_progress_on_stderr(capsys):
+def test_json_output_keeps_progress_on_stderr(capsys, monkeypatch):
+    import functools
+
+    from ricl.verify.progress import Progress
+
+    monkeypatch.setattr(sweep, "Progress", functools.partial(Progress, every=0))   # a line per sample, however quick
     sets = [a for q in ("horizon=1", *QUICK_REGION) for a in ("--set", q)]
     main(["sweep", "ch5-kobuki", "--samples", "2", "--json", *sets, "--vary", "initial_pose.0=uniform(-0.3, 0.3)"])
     cap = capsys.readouterr()
     assert json.loads(cap.out)["samples"] == 2
-    assert "2/2 samples" in cap.err
+    assert "1/2 samples, " in cap.err and "2/2 samples, " in cap.err and "\r" not in cap.err
 
 
 def test_worst_case_command_reproduces_its_margin(capsys):
