@@ -2,9 +2,9 @@
 
 On a fresh clone of the committed HEAD, in a temporary folder, as the README's two set-up lines run them:
 
-1. ``python3 -m venv .venv && .venv/bin/pip install .`` (the venv alone timed too), then ``ricl report`` with
-   an empty compiled-code cache (a machine that never ran ricl) and once more with the cache it left;
-2. a fresh venv with ``pip install '.[dev]'``, then ``python -m pytest -q``;
+1. line 1's venv and ``pip install .`` (the venv alone timed too), then its ``ricl report`` with an empty
+   compiled-code cache (a machine that never ran ricl) and once more with the cache it left;
+2. line 2 in a fresh venv: its ``pip install '.[dev]'``, then its test command;
 3. the README's falsification example (``ricl sweep ch4-tracking --falsify ...``) against one run of the same
    scenario and claims (``ricl verify``).
 
@@ -16,6 +16,7 @@ paragraph quotes them from there.
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -43,6 +44,14 @@ def _timed(cmd: str | list[str], cwd: Path, env: dict, tail: int = 0) -> float:
     return took
 
 
+def _readme_line(k: int) -> tuple[str, str]:
+    """The README's set-up line ``k`` (1 or 2) as its venv-and-install part and its last command."""
+    text = (ROOT / "README.md").read_text()
+    line = re.match(r"# ricl\n\n```\n(.*?)```", text, flags=re.S).group(1).splitlines()[k - 1]
+    *install, last = line.split(" && ")
+    return " && ".join(install), last
+
+
 def main() -> dict:
     with tempfile.TemporaryDirectory(prefix="ricl-newcomer-") as tmp:
         clone, cache = Path(tmp) / "ricl", Path(tmp) / "cache"
@@ -52,12 +61,14 @@ def main() -> dict:
         env["RICL_CACHE_DIR"] = str(cache)
         venv = _timed("python3 -m venv .venv", clone, env)
         shutil.rmtree(clone / ".venv")
-        install = _timed("python3 -m venv .venv && .venv/bin/pip install -q .", clone, env)
-        cold = _timed(".venv/bin/ricl report", clone, env)
+        venv_install, report = _readme_line(1)
+        install = _timed(venv_install, clone, env)
+        cold = _timed(report, clone, env)
         warm = _timed(".venv/bin/ricl report --out report-again", clone, env)
         shutil.rmtree(clone / ".venv")
-        dev = _timed("python3 -m venv .venv && .venv/bin/pip install -q '.[dev]'", clone, env)
-        tests = _timed(".venv/bin/python -m pytest -q -p no:cacheprovider --durations=30", clone, env, tail=40)
+        venv_install, run_tests = _readme_line(2)
+        dev = _timed(venv_install, clone, env)
+        tests = _timed(f"{run_tests} -p no:cacheprovider --durations=30", clone, env, tail=40)
         ricl = str(clone / ".venv" / "bin" / "ricl")
         falsify = _timed([ricl, *FALSIFY], clone, env)
         one = _timed([ricl, "verify", "ch4-tracking", "--set", "horizon=5"], clone, env)
