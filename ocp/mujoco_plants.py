@@ -22,7 +22,6 @@ frame) and the wheel speeds.
 
 from __future__ import annotations
 
-import importlib.util
 import math
 
 import numpy as np
@@ -50,12 +49,15 @@ ACTUATIONS = {"velocity": KOBUKI, "torque": LUMIBOT}
 
 
 def available() -> bool:
-    """Whether the ``mujoco`` package is installed (a dependency of ricl's; absent only from an environment
-    that installed ricl without its dependencies, or removed it)."""
+    """Whether the ``mujoco`` package is installed and usable (a dependency of ricl's; absent only from an
+    environment that installed ricl without its dependencies, or removed it).  It is imported to tell: after
+    ``pip uninstall mujoco`` its companion distributions (mujoco-core, ...) leave a bare ``mujoco`` folder,
+    which imports as an empty namespace."""
     try:
-        return importlib.util.find_spec("mujoco") is not None
-    except ValueError:   # sys.modules["mujoco"] is None: imports of it are blocked
+        import mujoco
+    except ImportError:
         return False
+    return hasattr(mujoco, "MjModel")
 
 
 def require() -> None:

@@ -4,6 +4,7 @@ MuJoCo and ricl's model through the same loop, ch5-kobuki's claims evaluate on t
 MuJoCo the scenario is refused in one line."""
 
 import json
+import sys
 
 import numpy as np
 import pytest
@@ -70,6 +71,18 @@ def test_without_mujoco_the_scenario_is_refused_in_one_line(monkeypatch, capsys)
     assert main(["simulate", "mj-ch5-kobuki", "--json"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("ricl: error: mujoco: ") and "pip install 'mujoco>=3.1'" in err and err.count("\n") == 1
+
+
+def test_a_removed_mujoco_is_not_available(monkeypatch):
+    """``pip uninstall mujoco`` leaves a bare ``mujoco`` folder that imports as an empty namespace (seen with
+    mujoco 4.2's companion distributions): that is no MuJoCo, nor is a blocked import."""
+    import types
+
+    assert mujoco_plants.available()
+    monkeypatch.setitem(sys.modules, "mujoco", types.ModuleType("mujoco"))
+    assert not mujoco_plants.available()
+    monkeypatch.setitem(sys.modules, "mujoco", None)
+    assert not mujoco_plants.available()
 
 
 def test_without_mujoco_the_report_runs_the_rest_and_says_how_to_run_the_others(monkeypatch, tmp_path, capsys):
