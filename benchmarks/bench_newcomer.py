@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import os
 import re
+import shlex
 import shutil
 import subprocess
 import sys
@@ -27,8 +28,6 @@ from pathlib import Path
 import timing
 
 ROOT = Path(__file__).resolve().parents[1]
-FALSIFY = ["sweep", "ch4-tracking", "--falsify", "ch4.gains-4.34", "--set", "horizon=5", "--vary",
-           "gains.L1=uniform(1,40)", "--vary", "gains.L2=uniform(1,40)", "--vary", "gains.L3=uniform(1,40)"]
 
 
 def _timed(cmd: str | list[str], cwd: Path, env: dict, tail: int = 0) -> float:
@@ -52,6 +51,13 @@ def _readme_line(k: int) -> tuple[str, str]:
     return " && ".join(install), last
 
 
+def _readme_falsification() -> list[str]:
+    """The arguments of the README's ``ricl sweep ... --falsify`` command, as a shell would split them."""
+    text = re.sub(r"\\\n\s*", "", (ROOT / "README.md").read_text())
+    line = next(x for x in text.splitlines() if x.startswith("ricl sweep") and "--falsify" in x)
+    return shlex.split(line)[1:]
+
+
 def main() -> dict:
     with tempfile.TemporaryDirectory(prefix="ricl-newcomer-") as tmp:
         clone, cache = Path(tmp) / "ricl", Path(tmp) / "cache"
@@ -70,7 +76,7 @@ def main() -> dict:
         dev = _timed(venv_install, clone, env)
         tests = _timed(f"{run_tests} -p no:cacheprovider --durations=30", clone, env, tail=40)
         ricl = str(clone / ".venv" / "bin" / "ricl")
-        falsify = _timed([ricl, *FALSIFY], clone, env)
+        falsify = _timed([ricl, *_readme_falsification()], clone, env)
         one = _timed([ricl, "verify", "ch4-tracking", "--set", "horizon=5"], clone, env)
     rows = [
         timing.row("36", "README line 1, fresh machine: venv, pip install ., ricl report (empty compile cache)",

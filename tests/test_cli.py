@@ -269,7 +269,7 @@ def test_report_writes_markdown_png_json(tmp_path):
     with Image.open(rep / "ch2-ds-plausible" / "force.png") as png:
         assert png.info["dpi"] == pytest.approx((200, 200), abs=0.01)
     # the page shows the front page's per-kind totals, and the claims table a kind column
-    from ricl.verify.report import headline
+    from ricl.verify.report.front import headline
     from ricl.verify.report.html import _inline
 
     claims = [v for e in data["scenarios"] for v in e["claims"]]

@@ -84,14 +84,13 @@ class Progress:
         when = "done" if self.done >= self.total else f"{'at most ' if self.bound else 'about '}{duration(left)} left"
         return f"{speed}, {duration(elapsed)} so far, {when}"
 
-    def update(self, n: int = 1, note: str = "", force: bool = False) -> None:
-        """``n`` more items finished; writes a line if ``every`` seconds have passed, at the last item, or
-        ``force``."""
+    def update(self, n: int = 1, note: str = "") -> None:
+        """``n`` more items finished; writes a line if ``every`` seconds have passed, or at the last item."""
         self.done += n
         now = time.perf_counter()
         if self.stream is None:
             return
         quick = not self.printed and now - self.t0 < self.every   # work this short needs no progress line
-        if force or now - self.last >= self.every or (self.done >= self.total and not quick):
+        if now - self.last >= self.every or (self.done >= self.total and not quick):
             print(self.line(note), file=self.stream, flush=True)
             self.last, self.printed = now, True

@@ -27,12 +27,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from ricl.ocp.errors import InputError
+from ricl.ocp.errors import InputError, MissingDependency
 from ricl.verify import gain_check, printed
 from ricl.verify.claims import counts
 from ricl.verify.jsonout import dumps, plain
 from ricl.verify.progress import Progress
-from ricl.verify.report.front import headline, not_run_lines
+from ricl.verify.report import front
 
 
 def _versions() -> dict:
@@ -197,8 +197,6 @@ def _scenario(name: str, out: Path, sweep_samples: int) -> dict:
 def _attempt(name: str, out: Path, sweep_samples: int) -> dict:
     """:func:`_scenario`'s entry, or ``{"name", "not_run": {"reason", "commands"}}`` when a package it needs is
     not installed: the other scenarios' work is kept and the report still written."""
-    from ricl.ocp.errors import MissingDependency
-
     try:
         return _scenario(name, out, sweep_samples)
     except MissingDependency as e:
@@ -310,8 +308,7 @@ def _write(names: list[str], out: Path, final: Path, progress, sweep_samples: in
              "wall_time_s": time.perf_counter() - t_start,
              "scenarios": {e["name"]: {"seed": e["summary"].get("seed"), "dt": e["summary"].get("dt")}
                            for e in entries}}
-    md = ["# ricl verification report", "", *headline(len(entries), all_claims, by_kind), "",
-          *(not_run_lines(not_run) + [""] if not_run else []),
+    md = ["# ricl verification report", "", *front.lines(len(entries), all_claims, by_kind, not_run), "",
           "Violated and precondition-failed claims are explained in [deviations.md](deviations.md) (a copy of "
           "ricl's `docs/deviations.md`, also as deviations.html).", "", "## The thesis's claims", "",
           "| claim | kind | what it asserts | equations | holds | violated | precondition failed | violated in | "

@@ -26,3 +26,8 @@ def not_run_lines(not_run: list[dict]) -> list[str]:
     lines = [f"**{len(not_run)} scenario{'s' if len(not_run) != 1 else ''} could not run** (their claims are not "
              "in the counts above):", ""]
     return lines + [f"- `{r['name']}`: {r['reason']}" for r in not_run]
+
+
+def lines(n_scenarios: int, claims: list[dict], by_kind: dict, not_run: list[dict]) -> list[str]:
+    """Every line of the front page's summary: :func:`headline`, then :func:`not_run_lines` where any."""
+    return headline(n_scenarios, claims, by_kind) + (["", *not_run_lines(not_run)] if not_run else [])

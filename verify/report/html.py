@@ -10,7 +10,7 @@ import re
 from pathlib import Path
 
 from ricl.verify.jsonout import plain
-from ricl.verify.report.front import headline, not_run_lines
+from ricl.verify.report.front import lines as front_lines
 
 STYLE = """body{font-family:system-ui,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}
 table{border-collapse:collapse;margin:0.5em 0 1.5em;font-size:0.85em}td,th{border:1px solid #ccc;padding:3px 6px;
@@ -109,9 +109,7 @@ def _front(lines: list[str]) -> str:
 def page(index: dict, folder: Path) -> str:
     """The HTML text of the report in ``folder`` (whose PNGs it embeds)."""
     claims = [v for e in index["scenarios"] for v in e["claims"]]
-    front = headline(len(index["scenarios"]), claims, index["totals_by_kind"])
-    if index.get("not_run"):
-        front += not_run_lines(index["not_run"])
+    front = front_lines(len(index["scenarios"]), claims, index["totals_by_kind"], index.get("not_run", []))
     numbers = [dict(row, scenario=e["name"]) for e in index["scenarios"] for row in e.get("printed", [])]
     parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>ricl verification report</title>"
              f"<style>{STYLE}</style></head><body><h1>ricl verification report</h1>",
