@@ -85,7 +85,11 @@ def regressor_norms(H, H_dot, p_dot, z_c, zc_dot):
                       nH * ca.norm_2(p_dot) * nH * nzc, nH)
 
 
-def law(g: RobustGains, t, e_z, phi, psi_hat):
+#: the power of ||e_z|| in (4.40)'s adaptation term: 1 as printed, 2 as the cancellation in (4.41) needs
+ADAPTATION = {"printed": 1, "proof": 2}
+
+
+def law(g: RobustGains, t, e_z, phi, psi_hat, adaptation: str = "printed"):
     """(4.39)-(4.40): returns (tau, psi_hat').
 
     Parameters
@@ -100,13 +104,16 @@ def law(g: RobustGains, t, e_z, phi, psi_hat):
         phi_1..phi_4 of (4.38).
     psi_hat : (4,) casadi.SX
         Estimates of (4.40).
+    adaptation : {"printed", "proof"}
+        ``b_j phi_j^2 ||e_z||^p / (phi_j ||e_z|| + sigma_j)`` in (4.40) with p = 1 as printed, p = 2 as (4.41)
+        needs (docs/deviations.md, "(4.40)"); the controller runs the printed form.
     """
     s = g.a0 * ca.exp(-g.decay * t)  # a_j = sigma_j
     nez = ca.norm_2(e_z)
     den = phi * nez + s
     gain = ca.sum1(psi_hat * phi**2 / den)
     tau = -ca.mtimes(ca.DM(g.K), e_z) - gain * e_z
-    psi_dot = -s * psi_hat + ca.DM(g.b) * phi**2 * nez / den
+    psi_dot = -s * psi_hat + ca.DM(g.b) * phi**2 * nez ** ADAPTATION[adaptation] / den
     return tau, psi_dot
 
 

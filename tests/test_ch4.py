@@ -164,28 +164,13 @@ def test_a_velocity_limit_fails_theorem2_off_the_nominal_run(v_max, region_holds
         assert bound.verdict == "violated", bound.detail
 
 
-def _squared_adaptation(mp):
-    """(4.40) with ||e_z||^2 where it prints ||e_z||: the form (4.41) needs to cancel the robust term of (4.39)."""
-    import casadi as ca
-
-    from ricl.controllers import robust_dynamic
-
-    law = robust_dynamic.law
-
-    def squared(g, t, e_z, phi, psi_hat):
-        tau, psi_dot = law(g, t, e_z, phi, psi_hat)
-        s = g.a0 * ca.exp(-g.decay * t)
-        return tau, psi_dot + ca.DM(g.b) * phi**2 * ca.norm_2(e_z) * (ca.norm_2(e_z) - 1) / (phi * ca.norm_2(e_z) + s)
-    mp.setattr(robust_dynamic, "law", squared)
-
-
-@pytest.mark.parametrize("squared", [False, True])
-def test_theorem3_region_needs_the_squared_norm_in_4_40(monkeypatch, squared):
-    """(4.42) over Theorem 3's default region fails with (4.40) as printed and holds with ||e_z||^2."""
+def test_theorem3_region_needs_the_squared_norm_in_4_40():
+    """(4.42) over Theorem 3's default region fails with (4.40) as printed (the finding) and holds with ||e_z||^2,
+    the form (4.41) needs (the thesis's statement)."""
     from ricl.verify import scenarios
 
-    if squared:
-        _squared_adaptation(monkeypatch)
     sc = scenarios.get("ch4-tracking")
-    v = {x.id: x for x in sc.claims(sc.run(sc.resolve(["horizon=0.1"])))}["ch4.theorem3-region"]
-    assert (v.verdict == "holds") is squared, v.detail
+    v = {x.id: x for x in sc.claims(sc.run(sc.resolve(["horizon=0.1"])))}
+    assert v["ch4.theorem3-region"].verdict == "holds", v["ch4.theorem3-region"].detail
+    assert v["ch4.theorem3-region-printed"].verdict == "violated", v["ch4.theorem3-region-printed"].detail
+    assert v["ch4.theorem3-region-printed"].kind == "finding"

@@ -134,7 +134,9 @@ def test_falsification_finds_the_chapter4_gains_that_fail_4_34():
     p = out["params"]
     assert out["counterexample"] and p["gains.L3"] ** 2 >= p["gains.L1"] * p["gains.L2"]
     assert out["claims_there"]["ch4.gains-4.34"][0] == "violated"
-    assert out["claims_there"]["ch4.theorem2-bound"][0] in ("holds", "violated")
+    bound = out["claims_there"]["ch4.theorem2-bound"][0]   # Theorem 2 asserts nothing where (4.33) fails too
+    assert bound == "precondition-failed" if out["claims_there"]["ch4.gains-4.33"][0] == "violated" else \
+        bound in ("holds", "violated")
 
 
 def test_cli_refuses_bad_vary_and_unknown_claim(capsys):

@@ -13,7 +13,9 @@ Each claim says what kind of result it is (:data:`KINDS`):
 - ``consistency``: an identity of ricl's own model (catches bugs; no evidence about the thesis).
 
 A claim whose ``applies`` says it cannot apply to a run (a theorem about a law the run does not use)
-is not evaluated there at all; a precondition that fails on a run it applies to is reported.
+is not evaluated there at all; a precondition that fails on a run it applies to is reported.  A claim that
+``judges`` a part of the run (``filter.enabled``) fails, rather than vanish, where a run turns off what the
+scenario has on by default: disabling what a claim judges shows nothing the claim asserts.
 """
 
 from __future__ import annotations
@@ -76,6 +78,9 @@ class Claim:
         evaluated on an unconstrained baseline is a ``baseline``).
     applies : ``ctx -> bool``; False: the claim says nothing about this run, which does not list it.
     strict : the asserted inequality is strict (x > 0, a strict increase): it fails at margin 0.
+    judges : the dotted boolean key of the run's ``cfg`` that turns on the part the claim judges (the safety
+        filter's ``filter.enabled``); with it off the claim applies only where the scenario has it off too
+        (:func:`evaluate`).
     """
 
     id: str
@@ -87,6 +92,7 @@ class Claim:
     kind: str | Callable[[object], str] = "thesis"
     applies: Callable[[object], bool] | None = None
     strict: bool = False
+    judges: str | None = None
 
     def kind_of(self, ctx) -> str:
         kind = self.kind(ctx) if callable(self.kind) else self.kind
@@ -107,9 +113,28 @@ class Claim:
                        self.statement)
 
 
-def evaluate(claims: list[Claim], ctx) -> list[Verdict]:
-    """Evaluate every claim that applies to ``ctx``."""
-    return [c.evaluate(ctx) for c in claims if c.applies is None or c.applies(ctx)]
+def _switch(cfg, key: str):
+    for part in key.split("."):
+        cfg = cfg[part]
+    return cfg
+
+
+def evaluate(claims: list[Claim], ctx, defaults: dict | None = None) -> list[Verdict]:
+    """Evaluate every claim that applies to ``ctx``.  A claim that :attr:`Claim.judges` a part the run
+    (``ctx.cfg``) turns off is violated where ``defaults`` (the scenario's parameters) have that part on, and
+    not listed where they have it off as well."""
+    out = []
+    for c in claims:
+        if c.judges is not None and not (value := _switch(ctx.cfg, c.judges)):
+            if defaults is not None and _switch(defaults, c.judges):
+                shown = str(value).lower() if isinstance(value, bool) else value
+                out.append(Verdict(c.id, c.equations, "violated", float("-inf"), f"{c.judges} = {shown} turns off "
+                                   "the part this claim judges: the run shows nothing the claim asserts",
+                                   kind=c.kind_of(ctx), statement=c.statement))
+            continue
+        if c.applies is None or c.applies(ctx):
+            out.append(c.evaluate(ctx))
+    return out
 
 
 def counts(verdicts: list[dict]) -> dict[str, dict[str, int]]:

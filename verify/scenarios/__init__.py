@@ -73,7 +73,7 @@ class Scenario:
         """The verdicts of the claims that apply to ``result`` (``only``: of that claim id alone)."""
         from ricl.verify.claims import evaluate
 
-        return evaluate([c for c in self._mod().CLAIMS if only is None or c.id == only], result)
+        return evaluate([c for c in self._mod().CLAIMS if only is None or c.id == only], result, self.parameters())
 
     def trace(self, result):
         """The run as one :class:`ricl.ocp.simulate.Trace` (for ``ricl simulate --out``)."""

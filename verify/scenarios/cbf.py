@@ -247,11 +247,6 @@ def trace(r: CbfRun) -> Trace:
 
 
 # -- claims ------------------------------------------------------------------------------------
-def has_filter(r) -> bool:
-    """The filter's claims apply where it runs (filter.enabled = true)."""
-    return r.filt is not None
-
-
 def _filtered(r: CbfRun) -> str | None:
     h0 = r.trace.signals["h_filter"][0]
     if np.any(h0 < 0):
@@ -351,17 +346,17 @@ SWEEP_VARY = {"initial_pose.2": "uniform(-0.5, 1.5)", "humans.0.center.0": "unif
 
 CLAIMS = [
     Claim("cbf.keepout", "ricl CBF filter", "the robot never enters a zone: min_t (|xi - c|_Q - R) >= 0", "exact",
-          _keepout, _filtered, kind="ricl", applies=has_filter),
+          _keepout, _filtered, kind="ricl", judges="filter.enabled"),
     Claim("cbf.forward-invariance", "ricl CBF filter", "h(x(0)) >= 0 => h(x(t)) >= 0 for all t (look-ahead barrier)",
-          "ZOH: dt max|h''|/(2 gamma)", _invariance, _filtered, kind="ricl", applies=has_filter),
+          "ZOH: dt max|h''|/(2 gamma)", _invariance, _filtered, kind="ricl", judges="filter.enabled"),
     Claim("cbf.commands", "ricl CBF filter", "every returned command satisfies the CBF rows and the box",
-          "1e-6; relaxed or failed steps violate", commands_check, kind="ricl", applies=has_filter),
+          "1e-6; relaxed or failed steps violate", commands_check, kind="ricl", judges="filter.enabled"),
     Claim("cbf.solver", "ricl CBF filter", "OSQP solves the filter's QP at every active step", "no fallback",
-          solver_check, kind="ricl", applies=has_filter),
+          solver_check, kind="ricl", judges="filter.enabled"),
     Claim("cbf.inactive", "ricl CBF filter", "u = u_nom whenever u_nom already satisfies the constraints", "1e-9",
-          inactive_check, kind="ricl", applies=has_filter),
+          inactive_check, kind="ricl", judges="filter.enabled"),
     Claim("cbf.velocity-limits", "(4.46)", "|v_c| <= v_max and |omega_c| <= omega_max at every step", "exact",
-          mobile.velocity_limits, kind="ricl", applies=has_filter),
+          mobile.velocity_limits, kind="ricl", judges="filter.enabled"),
 ]
 
 

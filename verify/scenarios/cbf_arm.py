@@ -210,15 +210,15 @@ SWEEP_VARY = {"theta.0": "uniform(0.2, 0.4)", "workspace.0.offset": "uniform(0.0
 
 CLAIMS = [
     Claim("cbf-arm.workspace", "ricl CBF filter (second order)", "the end effector never crosses a workspace limit",
-          "ZOH: a violation must shrink >= 25 % at dt/2", _workspace, kind="ricl", applies=cbf.has_filter),
+          "ZOH: a violation must shrink >= 25 % at dt/2", _workspace, kind="ricl", judges="filter.enabled"),
     Claim("cbf-arm.commands", "ricl CBF filter", "every returned torque satisfies the CBF rows and the box",
-          "1e-6; relaxed or failed steps violate", cbf.commands_check, kind="ricl", applies=cbf.has_filter),
+          "1e-6; relaxed or failed steps violate", cbf.commands_check, kind="ricl", judges="filter.enabled"),
     Claim("cbf-arm.solver", "ricl CBF filter", "OSQP solves the filter's QP at every active step", "no fallback",
-          cbf.solver_check, kind="ricl", applies=cbf.has_filter),
+          cbf.solver_check, kind="ricl", judges="filter.enabled"),
     Claim("cbf-arm.inactive", "ricl CBF filter", "tau = tau_nom whenever tau_nom already satisfies the constraints",
-          "1e-9", cbf.inactive_check, kind="ricl", applies=cbf.has_filter),
+          "1e-9", cbf.inactive_check, kind="ricl", judges="filter.enabled"),
     Claim("cbf-arm.torque-limits", "ricl CBF filter", "|tau_i| <= tau_max at every step", "exact", _torques,
-          kind="ricl", applies=cbf.has_filter),
+          kind="ricl", judges="filter.enabled"),
 ]
 
 

@@ -65,12 +65,13 @@ class Ch4Run:
     wall_time_s: float
 
 
-def robot_terms(cfg, t, s_robot, p_r, z_r, ref_state=None, ref_state_dot=None):
+def robot_terms(cfg, t, s_robot, p_r, z_r, ref_state=None, ref_state_dot=None, adaptation: str = "printed"):
     """Kinematic + dynamic control of the robot tracking the reference pose p_r, z_r.
 
     ``s_robot`` = [p (3), z (2), eta (3), psi_hat (4)]; ``ref_state``/``ref_state_dot``: states
     the reference depends on (e.g. the social force model's) and their derivatives, so that z_c'
-    is the full time derivative.  Returns (rhs of s_robot, named outputs, kinematic gains).
+    is the full time derivative; ``adaptation``: the form of (4.40) (:data:`robust_dynamic.ADAPTATION`).
+    Returns (rhs of s_robot, named outputs, kinematic gains).
     """
     robot = Unicycle(RobotParameters(**cfg["robot"]))
     gk = cfg["gains"]
@@ -101,7 +102,7 @@ def robot_terms(cfg, t, s_robot, p_r, z_r, ref_state=None, ref_state_dot=None):
         zc_dot = ca.jtimes(z_c, ca.vertcat(*wrt), ca.vertcat(*along))
         H_dot = ca.reshape(ca.jtimes(ca.vec(H), p, p_dot), 3, 2)
         phi = robust_dynamic.regressor_norms(H, H_dot, p_dot, z_c, zc_dot)
-        tau, psi_dot = robust_dynamic.law(dg, t, z - z_c, phi, psi_hat)
+        tau, psi_dot = robust_dynamic.law(dg, t, z - z_c, phi, psi_hat, adaptation)
         M1, C1, G1, F1, _, _ = robot.reduced(p, z)
         z_dot = ca.solve(M1, tau - ca.mtimes(C1, z) - G1 - F1)
     rhs = ca.vertcat(ca.mtimes(H, z_act), z_dot, eta_dot, psi_dot)
@@ -115,18 +116,19 @@ THEOREM3_STATE = ["t", "theta", "e_x", "e_y", "e_theta", "eta_1", "eta_2", "eta_
                   *[f"psi_hat_{j}" for j in range(1, 5)], "v_r", "omega_r", "a_v", "a_omega"]
 
 
-def theorem3_terms(cfg, psi):
+def theorem3_terms(cfg, psi, adaptation: str = "printed"):
     """The decay of (4.42) at z = [t, theta, e (3), eta (3), z = [v, omega], psi_hat (4), z_r (2), z_r' (2)]:
     V2 of (4.35) differentiated along this loop's own vector field (:func:`robot_terms`, the dynamic inner
     loop (4.9) under (4.39)-(4.40), the reference moving with z_r and accelerating with z_r'), with the
     true bounds ``psi`` of Property 4.  Returns (V2' + e_z'K e_z - eps(t), z, e_z'K e_z + eps(t)): (4.42)
-    says the first is <= 0, eps = sum sigma_j psi_j + 1/4 sum (a_j / b_j) psi_j^2."""
+    says the first is <= 0, eps = sum sigma_j psi_j + 1/4 sum (a_j / b_j) psi_j^2.  ``adaptation``: (4.40) as
+    printed or in the form the proof's (4.41) needs (:data:`robust_dynamic.ADAPTATION`)."""
     robot = Unicycle(RobotParameters(**cfg["robot"]))
     gk = cfg["gains"]
     dg = robust_dynamic.RobustGains.make(gk["K"], gk["b"], gk["a0"], gk["decay"])
     t, s, P_r, Z_r, A_r = (ca.SX.sym(n, k) for n, k in (("t", 1), ("s", 12), ("P_r", 3), ("Z_r", 2), ("A_r", 2)))
     ref_dot = ca.vertcat(ca.mtimes(H_matrix(P_r[2]), Z_r), A_r)
-    rhs, out, _ = robot_terms({**cfg, "inner": "dynamic"}, t, s, P_r, Z_r, ca.vertcat(P_r, Z_r), ref_dot)
+    rhs, out, _ = robot_terms({**cfg, "inner": "dynamic"}, t, s, P_r, Z_r, ca.vertcat(P_r, Z_r), ref_dot, adaptation)
     e_z, psi = out["e_z"], ca.DM(psi)
     M1 = robot.reduced(s[0:3], s[3:5])[0]
     V2 = 0.5 * ca.mtimes([e_z.T, M1, e_z]) + 0.5 * ca.sum1((s[8:12] - psi) ** 2 / ca.DM(dg.b))
@@ -257,8 +259,6 @@ def _bound(r: Ch4Run) -> Check:
     tr = r.trace
     V1 = tr.signals["V1"]
     rho = r.rho["rho"]
-    if not r.rho["holds"]:
-        return Check(-1.0, f"(4.33) admits no sigma with rho > 0 (best {rho:.3g}): no bound to check", {"rho": rho})
     bound, excess = mobile.decay_excess(V1, tr.t, rho)
     k = int(np.argmax(excess))
     res = float(tr.signals["residual_4_30"].max())
@@ -269,10 +269,11 @@ def _bound(r: Ch4Run) -> Check:
                  {"worst_excess": float(excess[k]), "t": float(tr.t[k]), "rho": rho})
 
 
-def theorem3_check(cfg) -> Check:
+def theorem3_check(cfg, adaptation: str = "printed") -> Check:
     """(4.42) over Theorem 3's region (:func:`ricl.verify.region.theorem3`): the errors of ``region.e``,
     ``region.eta``, the velocities ``region.z``, the estimates ``region.psi_hat``, t in [0, horizon], any
-    heading, the reference's velocities and accelerations along its path; psi of Property 4 (sampled)."""
+    heading, the reference's velocities and accelerations along its path; psi of Property 4 (sampled);
+    (4.40) in the form ``adaptation``."""
     cfg = schema.parse(cfg, FIELDS)
     reg = cfg["region"]
     p = unicycle_properties.evaluate(Unicycle(RobotParameters(**cfg["robot"])))
@@ -282,7 +283,7 @@ def theorem3_check(cfg) -> Check:
     hi = np.r_[float(cfg["horizon"]), np.pi, ew, [hw] * 3, zw, [float(reg["psi_hat"])] * 4,
                [rr[k][1] for k in ("v_r", "omega_r", "a_v", "a_omega")]]
     psi = [p["psi1"], p["psi_C"], p["psi_C"], p["psi4"]]
-    return region.theorem3(theorem3_terms(cfg, psi), THEOREM3_STATE, lo, hi, samples=int(reg["samples"]),
+    return region.theorem3(theorem3_terms(cfg, psi, adaptation), THEOREM3_STATE, lo, hi, samples=int(reg["samples"]),
                            searches=int(reg["searches"]), seed=int(cfg["seed"]))
 
 
@@ -299,6 +300,16 @@ def _convergence(r: Ch4Run) -> Check:
 def _is_dynamic(r: Ch4Run) -> bool:
     """Theorem 3 is about the dynamic inner loop (a perfect one has z = z_c by assumption)."""
     return r.cfg["inner"] == "dynamic"
+
+
+def _decaying(r: Ch4Run) -> str | None:
+    """Theorem 3's premise (4.40): a_j = sigma_j = a0 exp(-decay t) with a0 > 0 and decay > 0, whose integral is
+    finite (what ricl check asks of the same gains)."""
+    g = r.cfg["gains"]
+    if not (float(g["a0"]) > 0 and float(g["decay"]) > 0):
+        return (f"Theorem 3 assumes a_j = sigma_j = a0 exp(-decay t) with a0 > 0 and decay > 0 (a finite integral); "
+                f"here a0 = {g['a0']}, decay = {g['decay']}")
+    return None
 
 
 def _theorem3(r: Ch4Run) -> Check:
@@ -329,23 +340,26 @@ CLAIMS = [
     Claim("ch4.velocity-limits", "(4.24), (4.26)", "|v_c| <= k_1 and |omega_c| <= k_2 at every step",
           "exact", mobile.velocity_limits, kind=mobile.unconstrained_baseline("thesis")),
     Claim("ch4.theorem2-bound", "(4.33), Theorem 2", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound,
-          mobile.off_reference, applies=_is_saturated),
+          lambda r: mobile.off_reference(r) or mobile.positive_rate(r, "(4.33)"), applies=_is_saturated),
     Claim("ch4.theorem2-region", "(4.28)-(4.33), Theorem 2", "V1' <= -rho V1 at every state of the region "
           "(not only along the run)", "1e-9 rho on (V1' + rho V1) / V1 (sampled region + local search)", _region,
-          lambda r: None if r.rho["holds"] else "(4.33) admits no sigma with rho > 0: no inequality to check",
-          applies=_is_saturated),
+          lambda r: mobile.positive_rate(r, "(4.33)"), applies=_is_saturated),
     Claim("ch4.theorem2-attainable", "(4.33), Theorem 2", "some command within the limits |v| <= k_1, "
           "|omega| <= k_2 meets V1(t) <= V1(0) exp(-rho t)", "least reachable V1 <= bound at t = 0.2, 0.5, 1 s",
           mobile.attainable(_V1_without_eta, "Theorem 2"),
-          lambda r: None if r.rho["holds"] else "(4.33) admits no sigma with rho > 0: no bound",
-          kind="finding", applies=_is_saturated),
+          lambda r: mobile.positive_rate(r, "(4.33)"), kind="finding", applies=_is_saturated),
     Claim("ch4.theorem2-convergence", "Theorem 2", "the tracking error e converges to 0", "1 % of its peak",
-          _convergence, kind=_theorem2_kind, applies=lambda r: r.cfg["controller"] == "saturated"),
+          _convergence, lambda r: mobile.positive_rate(r, "(4.33)") if _theorem2_kind(r) == "thesis" else None,
+          kind=_theorem2_kind, applies=lambda r: r.cfg["controller"] == "saturated"),
     Claim("ch4.theorem3", "(4.39)-(4.40), Theorem 3", "e_z converges to 0 with psi_hat bounded", "1 % of its peak",
-          _theorem3, applies=_is_dynamic),
-    Claim("ch4.theorem3-region", "(4.35)-(4.42), Theorem 3", "V2' <= -e_z'K e_z + eps(t) at every state of the region "
-          "(not only along the run)", "1e-9 of e_z'K e_z + eps (sampled region + local search)",
-          lambda r: theorem3_check(r.cfg), applies=_is_dynamic),
+          _theorem3, _decaying, applies=_is_dynamic),
+    Claim("ch4.theorem3-region", "(4.35)-(4.42), Theorem 3", "with (4.40) in the form (4.41) needs (||e_z||^2), "
+          "V2' <= -e_z'K e_z + eps(t) at every state of the region (not only along the run)",
+          "1e-9 of e_z'K e_z + eps (sampled region + local search)", lambda r: theorem3_check(r.cfg, "proof"),
+          _decaying, applies=_is_dynamic),
+    Claim("ch4.theorem3-region-printed", "(4.40)-(4.42)", "with (4.40) as printed (||e_z||), V2' <= -e_z'K e_z + "
+          "eps(t) at every state of the region", "1e-9 of e_z'K e_z + eps (sampled region + local search)",
+          lambda r: theorem3_check(r.cfg, "printed"), _decaying, kind="finding", applies=_is_dynamic),
 ]
 
 

@@ -1,4 +1,5 @@
-"""4.4 case 1 over alpha: the reference's deviation from the desired path grows with alpha."""
+"""4.4 case 1 over alpha, Fig. 4.11: "the robot trajectory deviates more from the desired trajectory if a larger
+alpha is selected", read on the robot (the sentence's object) and, beside it, on the social reference."""
 
 from __future__ import annotations
 
@@ -28,13 +29,19 @@ def run(cfg: dict) -> AlphaRun:
     return AlphaRun(cfg, ch4_social.alpha_sweep(cfg), time.perf_counter() - t0)
 
 
-def _deviation(r) -> float:
-    return float(np.linalg.norm(r.trace.x[:, 0:2] - r.trace.signals["xi_d"], axis=1).max())
+#: the position columns of each body in the social loop's state (reference xi_r first, then the robot)
+BODIES = {"robot": slice(5, 7), "reference": slice(0, 2)}
+
+
+def _deviation(r, who: str = "robot") -> float:
+    """max_t |p(t) - xi_d(t)| of the robot's (or the reference's) position p."""
+    return float(np.linalg.norm(r.trace.x[:, BODIES[who]] - r.trace.signals["xi_d"], axis=1).max())
 
 
 def summary(r: AlphaRun) -> dict:
     return {"alpha": [x.cfg["social"]["alpha"] for x in r.runs],
-            "max_deviation_from_desired": [_deviation(x) for x in r.runs],
+            "max_deviation_from_desired_robot": [_deviation(x) for x in r.runs],
+            "max_deviation_from_desired_reference": [_deviation(x, "reference") for x in r.runs],
             "runs": [ch4_social.summary(x) for x in r.runs], "dt": r.cfg["dt"], "seed": r.cfg["seed"],
             "wall_time_s": r.wall_time_s}
 
@@ -43,22 +50,30 @@ def trace(r: AlphaRun):
     return r.runs[-1].trace
 
 
-def _trend(r: AlphaRun) -> Check:
-    a = [x.cfg["social"]["alpha"] for x in r.runs]
-    d = [_deviation(x) for x in r.runs]
-    order = np.argsort(a)
-    steps = np.diff(np.array(d)[order])
-    return Check(float(steps.min()) if steps.size else 0.0, f"alpha = {np.array(a)[order].tolist()}: max deviation of "
-                 f"xi_r from xi_d = {np.round(np.array(d)[order], 4).tolist()} m (must increase with alpha)",
-                 {"alpha": a, "deviation": d})
+def _trend(who: str):
+    """The deviation of ``who`` (a key of :data:`BODIES`) from the desired path must grow with alpha."""
+    name = {"robot": "the robot", "reference": "the reference xi_r"}[who]
+
+    def check(r: AlphaRun) -> Check:
+        a = [x.cfg["social"]["alpha"] for x in r.runs]
+        d = [_deviation(x, who) for x in r.runs]
+        order = np.argsort(a)
+        steps = np.diff(np.array(d)[order])
+        return Check(float(steps.min()) if steps.size else 0.0, f"alpha = {np.array(a)[order].tolist()}: max "
+                     f"deviation of {name} from xi_d = {np.round(np.array(d)[order], 4).tolist()} m (must increase "
+                     "with alpha)", {"alpha": a, "deviation": d})
+    return check
 
 
 #: every run of the sweep uses chapter 4's social scenario's controllers
 gain_documents = ch4_social.gain_documents
 
 
-CLAIMS = [Claim("ch4.alpha-trend", "4.4, Fig. 4.11", "the reference deviates more from the desired path as alpha grows",
-                "strict increase", _trend, strict=True)]
+CLAIMS = [Claim("ch4.alpha-trend", "4.4, Fig. 4.11", "the robot deviates more from the desired path as alpha grows",
+                "strict increase", _trend("robot"), strict=True),
+          Claim("ch4.alpha-trend-reference", "4.4, Fig. 4.11", "read on the social reference instead of the robot: "
+                "xi_r deviates more from the desired path as alpha grows", "strict increase", _trend("reference"),
+                strict=True)]
 
 
 def __getattr__(name):

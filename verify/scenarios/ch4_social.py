@@ -178,9 +178,28 @@ def _keepout(key: str, who: str):
         rows = inside.any(axis=1)
         when = (f"; inside from t = {r.trace.t[np.argmax(rows)]:.3f} s for {rows.sum() * r.cfg['dt']:.3g} s"
                 if rows.any() else "")
-        return Check(worst, f"min over t of the {who}'s margin to human {k[1]}'s zone = {worst:.4f} m at t = "
-                     f"{r.trace.t[k[0]]:.3f} s{when}", {"min_margin": worst, "t": float(r.trace.t[k[0]])})
+        numbers = {"min_margin": worst, "t": float(r.trace.t[k[0]])}
+        detail = f"min over t of the {who}'s margin to human {k[1]}'s zone = {worst:.4f} m at t = {r.trace.t[k[0]]:.3f} s"
+        if who == "robot":
+            numbers.update(_tracked(r))
+            if worst >= 0 and not numbers["credited"]:
+                when += (f"; the robot was {numbers['lost_by']:.3g} m farther from its reference than the reference "
+                         f"from the zone (t = {numbers['lost_at']:.3f} s): it stayed out, but not by tracking the "
+                         "reference, so this hold is no evidence for Theorems 2-3")
+        return Check(worst, detail + when, numbers)
     return check
+
+
+def _tracked(r: SocialRun) -> dict:
+    """Whether the robot's keep-out follows from tracking (Theorems 2-3): at every t the robot is closer to its
+    reference xi_r than xi_r is to the nearest zone (|xi - xi_r| < min_k margin_k(xi_r), the zones' Q = I), so the
+    reference's keep-out (4.17) carries over.  ``credited``, and where not, by how much and when it fails."""
+    tr = r.trace
+    err = np.linalg.norm(tr.x[:, 5:7] - tr.x[:, 0:2], axis=1)
+    gap = err - tr.signals["margin_reference"].min(axis=1)
+    k = int(np.argmax(gap))
+    return {"credited": bool(gap[k] < 0), "lost_by": float(gap[k]), "lost_at": float(tr.t[k]),
+            "max_tracking_error": float(err.max())}
 
 
 def _enters(r: SocialRun) -> bool:
@@ -213,9 +232,10 @@ CLAIMS = [
     mobile.auxiliary_claim(4),
     Claim("ch4.reference-keepout", "(4.14), (4.17)", "the social reference xi_r never enters the zone its field keeps "
           "it out of", "exact (margin >= 0)", _keepout("margin_reference", "reference"), _starts_outside,
-          applies=_has_field),
+          applies=_has_field, judges="social.alpha"),
     Claim("ch4.robot-keepout", "Theorems 2-3", "the robot never enters the zone (reported, not assumed)",
-          "exact (margin >= 0)", _keepout("margin_robot", "robot"), _starts_outside, applies=_has_field),
+          "exact (margin >= 0)", _keepout("margin_robot", "robot"), _starts_outside, applies=_has_field,
+          judges="social.alpha"),
     Claim("ch4.velocity-limits", "(4.24), (4.26)", "|v_c| <= k_1 and |omega_c| <= k_2 at every step",
           "exact", mobile.velocity_limits, kind=mobile.unconstrained_baseline("thesis")),
     Claim("ricl.social-saturated-keepout", "(4.17), (4.26)-(4.27)", "Kanayama's law as z_0 inside the saturation, "

@@ -162,11 +162,7 @@ def _barrier(r: Ch5Run) -> Check:
 
 def _decays(r: Ch5Run) -> str | None:
     """Theorem 4's exponential bound needs the gain condition (5.20) to give a rate rho > 0."""
-    why = _assumption1(r) or mobile.off_reference(r)
-    if why is None and not r.rho["rho"] > 0:
-        why = (f"the gains meet no sigma of (5.20): the best rate is rho = {r.rho['rho']:.4g} <= 0, so (5.22) "
-               "bounds nothing")
-    return why
+    return _assumption1(r) or mobile.off_reference(r) or mobile.positive_rate(r, "(5.20)")
 
 
 def _bound(r: Ch5Run) -> Check:
@@ -234,7 +230,7 @@ def _counterexample_line(cfg, numbers: dict) -> str:
 
 
 def _static(r: Ch5Run) -> str | None:
-    why = None if r.rho["rho"] > 0 else "(5.20) admits no sigma with rho > 0: no inequality to check"
+    why = mobile.positive_rate(r, "(5.20)")
     if why is None and any(np.any(h.velocity) for h in r.humans):
         why = "the region check takes the zones at rest (t = 0); a human here moves"
     return why

@@ -146,6 +146,14 @@ def off_reference(r) -> str | None:
     return None if V0 > 0 else f"V1(0) = {V0:g}: the run starts on its reference, so the bound only asks V1 = 0"
 
 
+def positive_rate(r, proof: str) -> str | None:
+    """Theorems 2 and 4 assume gains that meet ``proof`` ((4.33) or (5.20)) for some sigma, i.e. a rate rho > 0;
+    ``r.rho`` is :func:`ricl.controllers.kinematic.rho_condition` of the run's gains."""
+    rho = r.rho["rho"]
+    return None if rho > 0 else (f"the gains meet {proof} for no sigma: the best rate is rho = {rho:.4g} <= 0, so "
+                                 "the theorem asserts nothing")
+
+
 def decay_excess(V1: np.ndarray, t: np.ndarray, rho: float) -> tuple[np.ndarray, np.ndarray]:
     """The exponential bound V1(0) e^(-rho t) of Theorems 2 and 4 ((4.33), (5.22)) along a run, and V1's
     excess over it relative to V1(0) > 0 (:func:`off_reference`), for t > 0: at t = 0 the bound holds

@@ -404,15 +404,15 @@ CLAIMS = [
           "unknown to it", "strict", _improves, kind="ricl", applies=_learned, strict=True),
     Claim("cbf-arm-urdf.workspace", "ricl CBF filter (second order)", "the end effector never leaves the "
           "workspace box", "ZOH: a violation must shrink >= 25 % at dt/2", _workspace, kind="ricl",
-          applies=cbf.has_filter),
+          judges="filter.enabled"),
     Claim("cbf-arm-urdf.commands", "ricl CBF filter", "every returned torque satisfies the CBF rows and the box",
-          "1e-6; relaxed or failed steps violate", cbf.commands_check, kind="ricl", applies=cbf.has_filter),
+          "1e-6; relaxed or failed steps violate", cbf.commands_check, kind="ricl", judges="filter.enabled"),
     Claim("cbf-arm-urdf.solver", "ricl CBF filter", "OSQP solves the filter's QP at every active step",
-          "no fallback", cbf.solver_check, kind="ricl", applies=cbf.has_filter),
+          "no fallback", cbf.solver_check, kind="ricl", judges="filter.enabled"),
     Claim("cbf-arm-urdf.inactive", "ricl CBF filter", "tau = tau_nom whenever tau_nom already satisfies the "
-          "constraints", "1e-9", cbf.inactive_check, kind="ricl", applies=cbf.has_filter),
+          "constraints", "1e-9", cbf.inactive_check, kind="ricl", judges="filter.enabled"),
     Claim("cbf-arm-urdf.torque-limits", "ricl CBF filter", "|tau_i| <= tau_max at every step", "exact", _torques,
-          kind="ricl", applies=cbf.has_filter),
+          kind="ricl", judges="filter.enabled"),
 ]
 
 
