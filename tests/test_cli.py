@@ -9,7 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from ricl.verify import scenarios
+from ricl.verify import ledger, scenarios
 from ricl.verify.cli import main
 
 MDS = """
@@ -256,6 +256,12 @@ def test_report_writes_markdown_png_json(tmp_path):
     assert pngs == ["force.png", "gain_error.png", "position.png"]
     data = json.loads((rep / "report.json").read_text())
     assert data["totals"]["violated"] == 0 and len(data["scenarios"]) == 1
+    # the ledger: each statement once, with a verdict and what it rests on; the headline counts statements
+    ids = [s["id"] for s in data["statements"]]
+    assert len(ids) == len(set(ids)) and "ch2.convergence" in ids
+    assert all(s["verdict"] in ledger.VERDICTS and s["evidence"] in ledger.EVIDENCE for s in data["statements"])
+    assert data["statement_counts"]["total"] == len(ids)
+    assert f"each counted once: {len(ids)};" in index and "| `ch2.convergence` |" in index
     # the gain check of the scenario's gains, and one self-contained page with every figure inside
     assert data["scenarios"][0]["gain_checks"][0]["controller"] == "impedance-adaptation"
     assert "Gain check" in (rep / "ch2-ds-plausible" / "README.md").read_text()
@@ -272,8 +278,7 @@ def test_report_writes_markdown_png_json(tmp_path):
     from ricl.verify.report.front import headline
     from ricl.verify.report.html import _inline
 
-    claims = [v for e in data["scenarios"] for v in e["claims"]]
-    for line in headline(1, claims, data["totals_by_kind"]):
+    for line in headline(data):
         if line:
             assert line in index and _inline(line) in page
     assert "<th>kind</th>" in page and "| claim | kind |" in index

@@ -1,5 +1,6 @@
 """Every claim can fail: for each claim id, a named fault that the claim exists to catch, injected into a
-short run, turns its verdict to `violated` (a claim no fault can fail is no check)."""
+short run, turns its verdict to `violated` (a claim no fault can fail is no check).  Where a legitimate change
+(a setting) fails a claim, the ledger names it and tests/test_ledger.py runs it."""
 
 from __future__ import annotations
 
@@ -29,7 +30,7 @@ from ricl.controllers.safety_filter import SafetyFilter
 from ricl.ocp import proxemics, unicycle
 from ricl.ocp.arm import TABLE_3_1, TwoLinkArm
 from ricl.ocp.unicycle import Unicycle
-from ricl.verify import adp_world, scenarios
+from ricl.verify import adp_world, ledger, scenarios
 from ricl.verify.properties import arm as arm_properties
 from ricl.verify.properties import unicycle as unicycle_properties
 from ricl.verify.scenarios import arm_trial, ch2, ch2_arm, ch4, ch4_social, social, urdf_arm
@@ -315,8 +316,6 @@ FAULTS = {
     "ch2.kleinman": Fault("the learner given 2 R", "ch2-mds-plausible", SHORT_CH2, _learner_weights),
     "ricl.adp-warns": Fault("a noisy result's warnings dropped", "ch2-mds-noise", ("horizon=12",), _silent_learner),
     "ch2.arm-inner-lyapunov": Fault("the Slotine-Li adaptation at half rate", "ch2-mds-arm", (), _half_adaptation),
-    "ch2.arm-almost-optimal": Fault("an inner loop too weak to track", "ch2-mds-arm", (),
-                                    fault_sets=("inner.Lambda_q=1.0", "inner.K_D=0.05")),
     "ricl.arm-learning-exact": Fault("an inner loop too weak to track", "ch2-mds-arm", (),
                                      fault_sets=("inner.Lambda_q=1.0", "inner.K_D=0.05")),
     "ch3.theorem1-W": Fault("the adaptation law (3.35) at half its rate", "ch3-ke10", SHORT_CH3,
@@ -352,8 +351,6 @@ FAULTS = {
                                         _wide_torque_box),
     "ch3.lemma1": Fault("the 2^m sign trials replaced by one", "ch3-r100", ("compare=[]", "ground_truth.grid=2"),
                         _one_sign_trial),
-    "ch3.gap": Fault("Algorithm 1 stopped after one iteration", "ch3-ke110", ("compare=[]", "ground_truth.grid=2"),
-                     fault_sets=("trials=3",)),
     **{f"ricl.gap-{n}": Fault("the learner stops after its first run", "ch3-ke110", ("ground_truth.grid=2",),
                               _one_run_learners) for n in ra.LEARNERS[1:] + ("identified-model",)},
     "ch3.trend-stiffness": Fault("the field's stiffness ignored (always 110 N/m)", "ch3-trends", TRENDS,
@@ -401,8 +398,6 @@ FAULTS = {
     "ch4.theorem3-region-printed": Fault("Property 4's psi_1 a tenth of sup |M|", "ch4-tracking",
                                          ("horizon=0.1", "region.psi_hat=0.0", "region.z=[0.3, 0.3]"),
                                          _psi1_too_small),
-    "ch4.theorem3": Fault("a robust gain K too small to drive e_z to 0", "ch4-tracking", ("horizon=10",),
-                          fault_sets=("gains.K=0.001",)),
     "ch4.property4": Fault("viscous friction: |F| grows with speed", "ch4-tracking", SHORT_CH4,
                            fault_sets=("robot.friction_v=1.0",)),
     "ch4.kanayama-dynamics": Fault("F_e of (4.22) with its sign flipped", "ch4-tracking", SHORT_CH4,
@@ -415,8 +410,6 @@ FAULTS = {
                                            (*KEEPOUT, "compare=kanayama-saturated"), _alternative_without_field),
     "ricl.social-guard-keepout": Fault("a guard that keeps the command box and ignores the zones", "ch4-keepout-a1",
                                        TIGHT_TURN, _box_only),
-    "ch4.follow-approach": Fault("a field too weak to pull the reference in", "ch4-follow", ("horizon=30",),
-                                 fault_sets=("social.alpha=0.01",)),
     "ch4.alpha-trend": Fault("the field's alpha ignored", "ch4-keepout-alpha", KEEPOUT, _alpha_ignored),
     "ch4.alpha-trend-reference": Fault("the field's alpha ignored", "ch4-keepout-alpha", KEEPOUT, _alpha_ignored),
     "ch5.gains-5.21": Fault("gains that meet (5.20) only (L3 = 20)", "ch5-kobuki", ("horizon=5",),
@@ -536,6 +529,6 @@ def test_a_model_fault_turns_the_consistency_claim_violated(cid):
 def test_every_claim_has_a_fault():
     """A registered claim without a fault here fails this test; a fault for a claim that no longer exists too."""
     claims = {c.id for name in scenarios.names() for c in scenarios.get(name)._mod().CLAIMS}
-    covered = set(FAULTS) | set(MODEL_FAULTS)
+    covered = set(FAULTS) | set(MODEL_FAULTS) | {c.claim for st in ledger.STATEMENTS for c in st.change}
     assert claims - covered == set(), sorted(claims - covered)
     assert covered - claims == set(), sorted(covered - claims)

@@ -354,12 +354,12 @@ def cmd_report(args) -> int:
     _output_folder(args.out)
     index = report.write(names, args.out, progress=sys.stderr, sweep_samples=args.sweep,   # stdout: only JSON
                          workers=args.workers)
-    by_kind = index["totals_by_kind"]
+    c = index["statement_counts"]
     html = Path(index["path"]).with_name("index.html")
-    text = (f"report written to {index['path']}: the thesis's statements " + ", ".join(
-        f"{v} {k}" for k, v in index["totals"].items()) + "; " + ", ".join(
-        f"{kind} {c['holds']} holds, {c['violated']} violated" for kind, c in by_kind.items() if kind != "thesis")
-        + f"\nopen {html} (the page to read; index.md is for diffs)")
+    text = (f"report written to {index['path']}: the thesis's statements, each counted once, {c['total']}: evidence "
+            "about the thesis " + ", ".join(f"{n} {k}" for k, n in c["about_the_thesis"].items() if n)
+            + "; checks of ricl's code " + ", ".join(f"{n} {k}" for k, n in c["not_evidence"].items() if n)
+            + f"\nopen {html} (the page to read; index.md is for diffs)")
     if index["not_run"]:
         text += f"\n{len(index['not_run'])} scenarios could not run: " + "; ".join(
             f"{r['name']} ({r['commands'][0]})" for r in index["not_run"])

@@ -28,7 +28,7 @@ import time
 from pathlib import Path
 
 from ricl.ocp.errors import InputError, MissingDependency
-from ricl.verify import gain_check, printed
+from ricl.verify import gain_check, ledger, printed
 from ricl.verify.claims import counts
 from ricl.verify.jsonout import dumps, plain
 from ricl.verify.progress import Progress
@@ -308,9 +308,21 @@ def _write(names: list[str], out: Path, final: Path, progress, sweep_samples: in
              "wall_time_s": time.perf_counter() - t_start,
              "scenarios": {e["name"]: {"seed": e["summary"].get("seed"), "dt": e["summary"].get("dt")}
                            for e in entries}}
-    md = ["# ricl verification report", "", *front.lines(len(entries), all_claims, by_kind, not_run), "",
+    statements, causes = ledger.build(entries)
+    index = {"path": str(final / "index.md"), "statements": statements, "statement_counts": ledger.counts(statements),
+             "root_causes": causes, "totals": totals, "totals_by_kind": by_kind, "not_run": not_run}
+    md = ["# ricl verification report", "", *front.lines({**index, "scenarios": entries}), "",
           "Violated and precondition-failed claims are explained in [deviations.md](deviations.md) (a copy of "
-          "ricl's `docs/deviations.md`, also as deviations.html).", "", "## The thesis's claims", "",
+          "ricl's `docs/deviations.md`, also as deviations.html).", "", "## The thesis's statements", "",
+          "Each statement once, whatever the number of runs and claims that evaluate it (`report.json`: "
+          "`statements`, `root_causes`).", "", "| " + " | ".join(front.STATEMENT_HEAD) + " |",
+          "|" + "---|" * len(front.STATEMENT_HEAD),
+          *("| " + " | ".join(c.replace("|", "\\|") for c in row) + " |" for row in front.statement_rows(statements)),
+          "", "## Root causes: the defects of the thesis's text", "",
+          "| defect | equations | what the text says | what it breaks | statements it explains | findings that show it |",
+          "|---|---|---|---|---|---|",
+          *(f"| `{d['id']}` | {d['equations']} | {d['text']} | {d['breaks']} | {', '.join(d['explains']) or '-'} | "
+            f"{', '.join(d['findings']) or '-'} |" for d in causes), "", "## The claims evaluated", "",
           "| claim | kind | what it asserts | equations | holds | violated | precondition failed | violated in | "
           "explained in |", "|---|---|---|---|---|---|---|---|---|"]
     summary_rows = thesis_summary(all_claims)
@@ -327,8 +339,7 @@ def _write(names: list[str], out: Path, final: Path, progress, sweep_samples: in
                   f"({e['wall_time_s']:.1f} s)")
     md += ["", "## Reproducibility", "", "```json", json.dumps(plain(repro), indent=2), "```", ""]
     (out / "index.md").write_text("\n".join(md))
-    index = {"path": str(final / "index.md"), "totals": totals, "totals_by_kind": by_kind, "not_run": not_run,
-             "thesis_claims": summary_rows, "scenarios": entries, "reproducibility": repro}
+    index.update({"thesis_claims": summary_rows, "scenarios": entries, "reproducibility": repro})
     from ricl.verify.report import deviations
     from ricl.verify.report.html import STYLE, page
 

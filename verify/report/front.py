@@ -1,22 +1,50 @@
-"""The report's front page in words: the count of the thesis's statements by verdict, each other kind of claim
-on its own line, and the scenarios that could not run.  ``index.md`` prints these lines and ``index.html``
-renders the same ones."""
+"""The report's front page in words: the thesis's statements counted once each (:mod:`ricl.verify.ledger`), split
+by what their verdicts rest on, the defects of the text they follow from, each other kind of claim evaluation on
+its own line, and the scenarios that could not run.  ``index.md`` prints these lines and ``index.html`` renders
+the same ones."""
 
 from __future__ import annotations
 
+from ricl.verify import ledger
 
-def headline(n_scenarios: int, claims: list[dict], by_kind: dict) -> list[str]:
-    """The front page's count: the thesis's statements by verdict, then each other kind on its own line."""
-    t = by_kind["thesis"]
-    findings = sorted({v["id"] for v in claims if v["kind"] == "finding" and v["verdict"] == "violated"})
-    lines = [f"{n_scenarios} scenarios, {len(claims)} claim evaluations. **The thesis's statements: "
-             + ", ".join(f"{n} {k}" for k, n in t.items()) + ".**", ""]
-    f, r, b, c = (by_kind[k] for k in ("finding", "ricl", "baseline", "consistency"))
-    lines += [f"- findings about the thesis's text (each counted once): {f['violated']} of "
-              f"{sum(f.values())}" + (f" ({', '.join(f'`{i}`' for i in findings)})" if findings else ""),
-              f"- ricl's own targets: {r['holds']} of {sum(r.values())} hold",
-              f"- baselines (their violation is the expected result): shown {b['violated']} of {sum(b.values())}",
-              f"- consistency checks of ricl's own model: {c['holds']} of {sum(c.values())} hold"]
+
+def _count(c: dict) -> str:
+    return ", ".join(f"{n} {k}" for k, n in c.items() if n) or "none"
+
+
+def headline(index: dict) -> list[str]:
+    """The front page's count: statements by evidence and verdict, their root causes, then the evaluations."""
+    statements, causes, by_kind = index["statements"], index["root_causes"], index["totals_by_kind"]
+    n_eval = sum(len(e["claims"]) for e in index["scenarios"])
+    c = ledger.counts(statements)
+    lines = [f"{len(index['scenarios'])} scenarios, {n_eval} claim evaluations. **The thesis's statements, each "
+             f"counted once: {c['total']}; evidence about the thesis: {_count(c['about_the_thesis'])}.**", "",
+             "- evidence about the thesis: a check that a named legitimate change makes fail, or a region searched "
+             "for a violation (a falsifier, not a proof)",
+             f"- checks of ricl's code rather than of the thesis (fault-only, arithmetic, by construction, "
+             f"identities): {_count(c['not_evidence'])}"]
+    shown = [d for d in causes if d["explains"]]
+    if shown:
+        bad = [s for s in statements if s["verdict"] in ("violated", "conditional")]
+        alone = [s["id"] for s in bad if not s["root_cause"]]
+        lines.append(f"- {sum(len(d['explains']) for d in shown)} of the {len(bad)} violated or conditional "
+                     f"statements follow from {len(shown)} defects of the thesis's text, each counted once: "
+                     + "; ".join(f"`{d['id']}` {d['equations']} ({', '.join(d['explains'])})" for d in shown)
+                     + (f"; with no root cause: {', '.join(alone)}" if alone else ""))
+    cond = [s for s in statements if s["verdict"] == "conditional"]
+    if cond:
+        lines.append("- conditional (the verdict flips within the range of a constant ricl chose): " + "; ".join(
+            f"{s['id']} on {', '.join(d['constant'] for d in s['depends_on'])}" for s in cond))
+    only = [d for d in causes if not d["explains"] and d["shown"]]
+    if only:
+        lines.append("- defects of the text shown by findings only: " + "; ".join(
+            f"`{d['id']}` {d['equations']}" for d in only))
+    t, r, b, k = (by_kind[x] for x in ("thesis", "ricl", "baseline", "consistency"))
+    f = by_kind["finding"]
+    lines += ["", f"Claim evaluations (one statement, many runs): the thesis's {_count(t)}; findings {f['violated']} of "
+              f"{sum(f.values())} shown (each finding counted once); ricl's own targets {r['holds']} of "
+              f"{sum(r.values())} hold; baselines (their violation is the expected result) {b['violated']} of "
+              f"{sum(b.values())} shown; consistency checks of ricl's own model {k['holds']} of {sum(k.values())} hold."]
     return lines
 
 
@@ -28,6 +56,33 @@ def not_run_lines(not_run: list[dict]) -> list[str]:
     return lines + [f"- `{r['name']}`: {r['reason']}" for r in not_run]
 
 
-def lines(n_scenarios: int, claims: list[dict], by_kind: dict, not_run: list[dict]) -> list[str]:
+def lines(index: dict) -> list[str]:
     """Every line of the front page's summary: :func:`headline`, then :func:`not_run_lines` where any."""
-    return headline(n_scenarios, claims, by_kind) + (["", *not_run_lines(not_run)] if not_run else [])
+    not_run = index.get("not_run", [])
+    return headline(index) + (["", *not_run_lines(not_run)] if not_run else [])
+
+
+def statement_rows(statements: list[dict]) -> list[list[str]]:
+    """The ledger as table rows (Markdown cells): statement, where, verdict, evidence, root cause, the scenarios
+    with each one's verdict, what it depends on."""
+    rows = []
+    for s in statements:
+        runs = {}
+        for e in s["evaluations"]:
+            mark = e["verdict"] + (" (not credited)" if e.get("credited") is False else "")
+            runs.setdefault(e["scenario"], []).append(f"{e['claim']} {mark}" if e["role"] == "decides"
+                                                       else f"{e['claim']} {mark} (beside)")
+        dep = "; ".join(f"{d['constant']}: " + ", ".join(f"{_value(v['value'])} {v['verdict']}" for v in d["values"])
+                        for d in s["depends_on"]) or "-"
+        rows.append([f"`{s['id']}`", s["where"], s["statement"], f"**{s['verdict']}**", s["evidence"],
+                     f"`{s['root_cause']}`" if s["root_cause"] else "-",
+                     "; ".join(f"{n}: {', '.join(v)}" for n, v in runs.items()), dep])
+    return rows
+
+
+def _value(v) -> str:
+    return "(" + ", ".join(f"{x:g}" for x in v.values()) + ")" if isinstance(v, dict) else f"{v:g}"
+
+
+STATEMENT_HEAD = ["statement", "where", "what the thesis says", "verdict", "evidence", "root cause",
+                  "evaluated on", "depends on ricl's"]

@@ -10,6 +10,7 @@ import re
 from pathlib import Path
 
 from ricl.verify.jsonout import plain
+from ricl.verify.report.front import STATEMENT_HEAD, statement_rows
 from ricl.verify.report.front import lines as front_lines
 
 STYLE = """body{font-family:system-ui,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}
@@ -108,8 +109,7 @@ def _front(lines: list[str]) -> str:
 
 def page(index: dict, folder: Path) -> str:
     """The HTML text of the report in ``folder`` (whose PNGs it embeds)."""
-    claims = [v for e in index["scenarios"] for v in e["claims"]]
-    front = front_lines(len(index["scenarios"]), claims, index["totals_by_kind"], index.get("not_run", []))
+    front = front_lines(index)
     numbers = [dict(row, scenario=e["name"]) for e in index["scenarios"] for row in e.get("printed", [])]
     parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>ricl verification report</title>"
              f"<style>{STYLE}</style></head><body><h1>ricl verification report</h1>",
@@ -117,7 +117,16 @@ def page(index: dict, folder: Path) -> str:
              "<p>Each violated or precondition-failed claim links to the entry of "
              "<a href='deviations.html'>the deviations from the thesis</a> that explains it.</p>",
              "<nav>" + "".join(f"<a href='#{_e(e['name'])}'>{_e(e['name'])}</a>" for e in index["scenarios"])
-             + "</nav>", "<h2>The thesis's claims</h2>",
+             + "</nav>", "<h2>The thesis's statements</h2>",
+             "<p>Each statement once, whatever the number of runs and claims that evaluate it.</p>",
+             _table(STATEMENT_HEAD, [[_inline(c) for c in row] for row in statement_rows(index["statements"])]),
+             "<h2>Root causes: the defects of the thesis's text</h2>",
+             _table(["defect", "equations", "what the text says", "what it breaks", "statements it explains",
+                     "findings that show it"],
+                    [[f"<code>{_e(d['id'])}</code>", _e(d["equations"]), _e(d["text"]), _e(d["breaks"]),
+                      _e(", ".join(d["explains"]) or "-"), _e(", ".join(d["findings"]) or "-")]
+                     for d in index["root_causes"]]),
+             "<h2>The claims evaluated</h2>",
              _table(["claim", "kind", "what it asserts", "equations", "holds", "violated", "precondition failed",
                      "violated in", "explained in"],
                     [[f"<code>{_e(r['id'])}</code>", _e(r["kind"]),
