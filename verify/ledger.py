@@ -23,7 +23,7 @@ Findings (claims of kind ``finding``) belong to the defects they show; they are 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 EVIDENCE = ("certified", "tested", "searched", "fault-only", "arithmetic", "by-construction", "identity")
 #: the evidence that is about the thesis (a check that can fail for a reason other than a code fault)
@@ -218,7 +218,8 @@ STATEMENTS = [
                                                    "ch4.theorem2-convergence": "tested"},
               root_cause="4.30-least-squares"),
     Statement("ch4.theorem3", "(4.35)-(4.42), Theorem 3", "under (4.39)-(4.40), e_z converges to 0 with psi_hat "
-              "bounded, since V2' <= -e_z'K e_z + eps(t)", {"ch4.theorem3": "tested", "ch4.theorem3-region": "searched"},
+              "bounded, since V2' <= -e_z'K e_z + eps(t)",
+              {"ch4.theorem3": "tested", "ch4.theorem3-region": "searched"},
               change=(Change("ch4.theorem3", "a robust gain K too small to drive e_z to 0", "ch4-tracking",
                              ("horizon=10",), ("gains.K=0.001",)),),
               note="evaluated with ||e_z||^2 in (4.40), the form the proof needs; as printed it fails (finding of "

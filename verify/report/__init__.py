@@ -319,7 +319,8 @@ def _write(names: list[str], out: Path, final: Path, progress, sweep_samples: in
           "|" + "---|" * len(front.STATEMENT_HEAD),
           *("| " + " | ".join(c.replace("|", "\\|") for c in row) + " |" for row in front.statement_rows(statements)),
           "", "## Root causes: the defects of the thesis's text", "",
-          "| defect | equations | what the text says | what it breaks | statements it explains | findings that show it |",
+          "| defect | equations | what the text says | what it breaks | statements it explains | findings that show "
+          "it |",
           "|---|---|---|---|---|---|",
           *(f"| `{d['id']}` | {d['equations']} | {d['text']} | {d['breaks']} | {', '.join(d['explains']) or '-'} | "
             f"{', '.join(d['findings']) or '-'} |" for d in causes), "", "## The claims evaluated", "",

@@ -41,10 +41,11 @@ def headline(index: dict) -> list[str]:
             f"`{d['id']}` {d['equations']}" for d in only))
     t, r, b, k = (by_kind[x] for x in ("thesis", "ricl", "baseline", "consistency"))
     f = by_kind["finding"]
-    lines += ["", f"Claim evaluations (one statement, many runs): the thesis's {_count(t)}; findings {f['violated']} of "
-              f"{sum(f.values())} shown (each finding counted once); ricl's own targets {r['holds']} of "
-              f"{sum(r.values())} hold; baselines (their violation is the expected result) {b['violated']} of "
-              f"{sum(b.values())} shown; consistency checks of ricl's own model {k['holds']} of {sum(k.values())} hold."]
+    lines += ["", f"Claim evaluations (one statement, many runs): the thesis's {_count(t)}; findings "
+              f"{f['violated']} of {sum(f.values())} shown (each finding counted once); ricl's own targets "
+              f"{r['holds']} of {sum(r.values())} hold; baselines (their violation is the expected result) "
+              f"{b['violated']} of {sum(b.values())} shown; consistency checks of ricl's own model {k['holds']} of "
+              f"{sum(k.values())} hold."]
     return lines
 
 

@@ -179,7 +179,8 @@ def _keepout(key: str, who: str):
         when = (f"; inside from t = {r.trace.t[np.argmax(rows)]:.3f} s for {rows.sum() * r.cfg['dt']:.3g} s"
                 if rows.any() else "")
         numbers = {"min_margin": worst, "t": float(r.trace.t[k[0]])}
-        detail = f"min over t of the {who}'s margin to human {k[1]}'s zone = {worst:.4f} m at t = {r.trace.t[k[0]]:.3f} s"
+        detail = (f"min over t of the {who}'s margin to human {k[1]}'s zone = {worst:.4f} m at t = "
+                  f"{r.trace.t[k[0]]:.3f} s")
         if who == "robot":
             numbers.update(_tracked(r))
             if worst >= 0 and not numbers["credited"]:
