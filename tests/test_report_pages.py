@@ -2,8 +2,10 @@
 words, the deviations that explain violated claims are pages of the report, and the thesis's printed numbers
 stand beside ricl's."""
 
+import os
 import re
 import struct
+from pathlib import Path
 
 import pytest
 
@@ -126,3 +128,47 @@ def test_figures_are_twice_the_pixels_in_a_palette(rep):
 def test_a_missing_part_reads_not_available():
     rows = printed.rows("ch3-experiment", object(), {"V": [3.0, 2.0]})
     assert rows[0]["ricl"].startswith("iterate 2 of 2") and rows[1]["ricl"].startswith("not available")
+
+
+# -- the figures docs/deviations.md quotes from a report ------------------------------------------------------------
+def _index() -> dict:
+    return {"statement_counts": {"total": 30}, "root_causes": [{"id": "d1", "explains": ["a", "b"]}],
+            "scenarios": [{"name": "s1", "claims": [{"id": "x.y", "numbers": {"gap": 0.0164}}],
+                           "summary": {"v": [1.0, -0.246], "n": 12323}}]}
+
+
+def test_quoted_figures_are_filled_from_the_report_and_a_stale_one_is_caught():
+    doc = ("total <!-- run:@:statement_counts.total -->29<!-- /run -->, gap <!-- run:s1:claims[x.y].numbers.gap %.2g "
+           "-->1.6<!-- /run --> %, <!-- run:s1:summary.v.1 neg.3g -->0.246<!-- /run --> m, <!-- run:s1:summary.n , "
+           "-->12,323<!-- /run --> steps, <!-- run:@:root_causes[d1].explains len -->2<!-- /run -->, "
+           "<!-- run:s2:summary.v -->1<!-- /run -->")
+    filled, changed, missing = deviations.fill(doc, _index())
+    assert changed == [("@:statement_counts.total", "29", "30")] and missing == ["s2:summary.v"]
+    assert "-->30<!--" in filled and deviations.unmarked(filled).startswith("total 30, gap 1.6 %, 0.246 m, 12,323")
+    assert deviations.fill(filled, _index())[1] == []
+
+
+def test_the_shipped_deviations_quote_a_report_by_valid_sources():
+    """Every marked figure's source parses, and the shipped text renders without its markers."""
+    doc = deviations.text()
+    marks = deviations.MARK.findall(doc)
+    assert len(marks) >= 50
+    for src, spec, _ in marks:
+        assert re.fullmatch(r"(@|[a-z0-9-]+):[\w.\[\]-]+", src), src
+        assert spec in ("", "sum", "len", ",") or re.fullmatch(r"(neg)?%?\.\d[gf]", spec), (src, spec)
+    assert "<!--" not in deviations.page("deviations", STYLE)
+
+
+REPORT = Path(os.environ.get("RICL_REPORT", Path(__file__).resolve().parents[1] / "report" / "report.json"))
+
+
+@pytest.mark.skipif(not REPORT.is_file(), reason=f"no report at {REPORT} (the README's first line writes it; "
+                                                 "RICL_REPORT names another)")
+def test_docs_deviations_quotes_the_report_it_cites():
+    """docs/deviations.md's figures equal those of the report the README's first line wrote (in CI: this
+    commit's): a figure that differs or that the report lacks fails; the update command regenerates them."""
+    from ricl.verify.report.deviations import main
+
+    root = Path(__file__).resolve().parents[1]
+    assert main(["check", str(root / "docs" / "deviations.md"), str(REPORT)]) == 0, (
+        "regenerate: python -m ricl.verify.report.deviations update docs/deviations.md report/report.json")

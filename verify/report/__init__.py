@@ -272,6 +272,21 @@ def _install(new: Path, final: Path) -> None:
         os.rename(new, final)
 
 
+def _quoted(index: dict, entries: list[dict]) -> dict[str, str]:
+    """The documents the report carries (deviations.md, learners.md) with the figures they quote from a report
+    set from this run (:func:`ricl.verify.report.deviations.fill`); ``index["quoted"]`` records, per document,
+    how many it quotes, those that differ from the shipped text and those this run does not hold."""
+    from ricl.verify.report import deviations
+
+    docs, index["quoted"] = {}, {}
+    for doc in deviations.PAGES:
+        shipped = deviations.text(f"{doc}.md")
+        docs[doc], changed, missing = deviations.fill(shipped, {**index, "scenarios": entries})
+        index["quoted"][f"{doc}.md"] = {"figures": len(deviations.MARK.findall(shipped)), "not_in_report": missing,
+                                        "differ": [{"source": a, "shipped": b, "this_run": c} for a, b, c in changed]}
+    return docs
+
+
 def _write(names: list[str], out: Path, final: Path, progress, sweep_samples: int, workers: int | None) -> dict:
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
@@ -311,6 +326,7 @@ def _write(names: list[str], out: Path, final: Path, progress, sweep_samples: in
     statements, causes = ledger.build(entries)
     index = {"path": str(final / "index.md"), "statements": statements, "statement_counts": ledger.counts(statements),
              "root_causes": causes, "totals": totals, "totals_by_kind": by_kind, "not_run": not_run}
+    docs = _quoted(index, entries)
     md = ["# ricl verification report", "", *front.lines({**index, "scenarios": entries}), "",
           "Violated and precondition-failed claims are explained in [deviations.md](deviations.md) (a copy of "
           "ricl's `docs/deviations.md`, also as deviations.html).", "", "## The thesis's statements", "",
@@ -344,9 +360,9 @@ def _write(names: list[str], out: Path, final: Path, progress, sweep_samples: in
     from ricl.verify.report import deviations
     from ricl.verify.report.html import STYLE, page
 
-    for doc in deviations.PAGES:   # the documents the report links to, as shipped with the package
-        (out / f"{doc}.md").write_text(deviations.text(f"{doc}.md"), encoding="utf-8")
-        (out / f"{doc}.html").write_text(deviations.page(doc, STYLE), encoding="utf-8")
+    for doc, filled in docs.items():   # the documents the report links to, their figures from this run
+        (out / f"{doc}.md").write_text(filled, encoding="utf-8")
+        (out / f"{doc}.html").write_text(deviations.page(doc, STYLE, filled), encoding="utf-8")
     (out / "index.html").write_text(page(index, out))
     (out / "report.json").write_text(dumps(index))
     return index

@@ -5,6 +5,16 @@ and the index that links a claim id to its entry.
 The index is the table of the document's first section: its first column lists claim ids (in backticks),
 its last the entries that explain them, each the start of an entry's heading (``###``), several separated
 by "; ", or a reference to another document (``learners.md: ...``).
+
+A figure the document quotes from a report is marked with where it comes from,
+``<!-- run:SOURCE SPEC -->VALUE<!-- /run -->`` (invisible where Markdown is rendered): SOURCE is
+``scenario:path`` into that scenario's entry of ``report.json`` (``mj-ch4-lumibot:summary.gap.max_wheel_slip``,
+``ch3-ke300:claims[ch3.gap].numbers.gap``; a list of records is indexed by ``[id]``, any list by position) or
+``@:path`` into the report's top level (``@:statement_counts.total``; ``@:n_scenarios``, ``@:n_evaluations``);
+SPEC is a format spec (``.3g``, ``,.0f``), ``%`` in front of it for a percentage, ``neg`` for the negated
+value, ``sum`` for the sum of a dict's numbers, ``len`` for a list's length.  :func:`fill` writes a report's values into the document (the report's copy shows its own
+run) and ``python -m ricl.verify.report.deviations update|check docs/deviations.md report/report.json``
+regenerates or checks the shipped one.
 """
 
 from __future__ import annotations
@@ -27,6 +37,78 @@ class Entry:
 def text(name: str = "deviations.md") -> str:
     """The shipped document ``docs/<name>``."""
     return (resources.files("ricl") / "docs" / name).read_text(encoding="utf-8")
+
+
+#: a figure quoted from a report (module docstring)
+MARK = re.compile(r"<!-- run:(?P<src>\S+?)(?: (?P<spec>\S+))? -->(?P<val>.*?)<!-- /run -->", re.S)
+_TOKEN = re.compile(r"\[([^\]]+)\]|([^.\[]+)")
+
+
+def _lookup(index: dict, src: str):
+    """The value SOURCE names in ``index`` (report.json); KeyError where the report has no such value."""
+    where, _, path = src.partition(":")
+    if where == "@":
+        node = {**index, "n_scenarios": len(index["scenarios"]),
+                "n_evaluations": sum(len(e["claims"]) for e in index["scenarios"])}
+    else:
+        node = next((e for e in index["scenarios"] if e["name"] == where), None)
+        if node is None:
+            raise KeyError(f"scenario {where} is not in this report")
+    for bracket, plain in _TOKEN.findall(path):
+        key = bracket or plain
+        if isinstance(node, list):
+            if bracket and node and isinstance(node[0], dict):
+                hits = [x for x in node if x.get("id", x.get("name")) == key]
+                if not hits:
+                    raise KeyError(f"{src}: no record {key}")
+                node = hits[0]
+            else:
+                node = node[int(key)]
+        elif isinstance(node, dict):
+            if key not in node:
+                raise KeyError(f"{src}: no {key}")
+            node = node[key]
+        else:
+            raise KeyError(f"{src}: {key} of a {type(node).__name__}")
+    return node
+
+
+def _format(value, spec: str | None) -> str:
+    spec = spec or ""
+    if spec == "sum":
+        return str(sum(value.values()))
+    if spec == "len":
+        return str(len(value))
+    if spec.startswith("neg"):
+        value, spec = -value, spec[3:]
+    if spec.startswith("%"):
+        value, spec = 100 * value, spec[1:]
+    if isinstance(value, str) or not spec:
+        return str(value)
+    return format(value, spec)
+
+
+def fill(doc: str, index: dict) -> tuple[str, list[tuple[str, str, str]], list[str]]:
+    """``doc`` with every marked figure set from ``index`` (report.json); the figures that changed, as
+    (source, quoted, now), and the sources this report does not hold (left as quoted)."""
+    changed, missing = [], []
+
+    def one(m: re.Match) -> str:
+        try:
+            now = _format(_lookup(index, m["src"].strip()), m["spec"])
+        except (KeyError, IndexError, ValueError, TypeError):
+            missing.append(m["src"].strip())
+            return m[0]
+        if now != m["val"]:
+            changed.append((m["src"].strip(), m["val"], now))
+        return m[0].replace(f"-->{m['val']}<!--", f"-->{now}<!--", 1)
+
+    return MARK.sub(one, doc), changed, missing
+
+
+def unmarked(doc: str) -> str:
+    """``doc`` with the markers of quoted figures removed (their values kept): what a page shows."""
+    return MARK.sub(lambda m: m["val"], doc)
 
 
 def _anchor(title: str) -> str:
@@ -134,10 +216,11 @@ def _body_html(md: str) -> str:
     return re.sub(r"((?:<tr>.*</tr>\n?)+)", r"<table>\1</table>", joined)
 
 
-def page(name: str, style: str) -> str:
-    """``<name>.html`` (a key of :data:`PAGES`): the document's introduction, every ``##`` section and ``###``
-    entry under its own anchor; for deviations, the claim index on top, linked to the entries."""
-    doc = text(f"{name}.md")
+def page(name: str, style: str, doc: str | None = None) -> str:
+    """``<name>.html`` (a key of :data:`PAGES`; ``doc``: its text, by default as shipped): the document's
+    introduction, every ``##`` section and ``###`` entry under its own anchor; for deviations, the claim index
+    on top, linked to the entries."""
+    doc = unmarked(text(f"{name}.md") if doc is None else doc)
     found = entries(doc)
     head = doc.split("\n## ", 1)[0].split("\n", 1)[1]
     parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>ricl: {html.escape(PAGES[name])}</title>"
@@ -155,3 +238,42 @@ def page(name: str, style: str) -> str:
         tag = "h2" if level == "##" else "h3"
         parts.append(f"<{tag} id='{a}'>{_inline(title.strip())}</{tag}>{_body_html(body)}")
     return "\n".join(parts + ["</body></html>"])
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``update DOC REPORT``: write REPORT's figures into DOC (a temporary file, then renamed); ``check DOC
+    REPORT``: exit 1, listing them, where DOC quotes a figure that differs from REPORT's or that REPORT lacks."""
+    import argparse
+    import json
+    import os
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    ap = argparse.ArgumentParser(prog="python -m ricl.verify.report.deviations")
+    ap.add_argument("action", choices=["update", "check"])
+    ap.add_argument("doc", type=Path)
+    ap.add_argument("report", type=Path, help="a report.json of ricl report")
+    args = ap.parse_args(argv)
+    doc = args.doc.read_text(encoding="utf-8")
+    new, changed, missing = fill(doc, json.loads(args.report.read_text(encoding="utf-8")))
+    for src, old, now in changed:
+        print(f"{args.doc}: {src}: {old} -> {now}" if args.action == "update" else
+              f"{args.doc}: {src} quotes {old}, the report has {now}", file=sys.stderr)
+    for src in missing:
+        print(f"{args.doc}: {src}: not in {args.report}", file=sys.stderr)
+    if args.action == "check":
+        print(f"{len(MARK.findall(doc))} figures quoted, {len(changed)} differ, {len(missing)} not in the report",
+              file=sys.stderr)
+        return 1 if changed or missing else 0
+    if changed:
+        fd, tmp = tempfile.mkstemp(dir=args.doc.parent, prefix=f".{args.doc.name}.")
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(new)
+        os.chmod(tmp, args.doc.stat().st_mode & 0o777)
+        os.replace(tmp, args.doc)
+    return 1 if missing else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -57,10 +57,24 @@ def not_run_lines(not_run: list[dict]) -> list[str]:
     return lines + [f"- `{r['name']}`: {r['reason']}" for r in not_run]
 
 
+def quoted_lines(quoted: dict) -> list[str]:
+    """Where a document the report carries quotes a figure this run gives otherwise: how many, and which."""
+    out = []
+    for doc, q in quoted.items():
+        if q["differ"]:
+            out.append(f"- docs/{doc} quotes {q['figures']} figures from a report; {len(q['differ'])} differ in this "
+                       f"run (the copy in this report shows this run's): " + "; ".join(
+                           f"{d['source']} {d['shipped']} -> {d['this_run']}" for d in q["differ"][:5])
+                       + ("; ..." if len(q["differ"]) > 5 else ""))
+    return out
+
+
 def lines(index: dict) -> list[str]:
-    """Every line of the front page's summary: :func:`headline`, then :func:`not_run_lines` where any."""
+    """Every line of the front page's summary: :func:`headline`, the documents' quoted figures this run changes,
+    then :func:`not_run_lines` where any."""
     not_run = index.get("not_run", [])
-    return headline(index) + (["", *not_run_lines(not_run)] if not_run else [])
+    quoted = quoted_lines(index.get("quoted", {}))
+    return headline(index) + (["", *quoted] if quoted else []) + (["", *not_run_lines(not_run)] if not_run else [])
 
 
 def statement_rows(statements: list[dict]) -> list[list[str]]:
