@@ -367,9 +367,10 @@ class Simulator:
         ``every`` > 1 keeps only every ``every``-th sample (and the held inputs at those steps),
         for long runs of large states: the steps are chained in chunks whose final states are
         kept, so memory scales with n_steps / every.  ``n_steps`` must then be a multiple of it.
-        ``monitor`` ``(t, x, u, p) -> m`` is then evaluated at *every* step of each chunk and its
-        per-chunk minimum and maximum land in ``signals["monitor_min"]``/``["monitor_max"]``
-        (row j covers the steps that end at sample j), so constraints are checked at every step.
+        ``monitor`` ``(t, x, u, p) -> m`` is evaluated at *every* step and its per-chunk minimum and
+        maximum land in ``signals["monitor_min"]``/``["monitor_max"]`` (row j covers the steps that end
+        at sample j + 1; with ``every = 1`` both are the monitor at sample j + 1), so constraints are
+        checked at every step.
         """
         x0 = validate.vector("x0", x0, self.nx)
         n_steps = validate.integer("n_steps", n_steps, 1)
@@ -397,6 +398,9 @@ class Simulator:
                 X[k + 1:k + n + 1] = np.asarray(out).T
             k += n
         tr = Trace(t, X, u, list(self.state_names))
+        if monitor is not None:   # every step is a sample: the monitor at the state after each step, as in a chunk
+            m = np.asarray(monitor.map(n_steps)(t[None, 1:], X[1:].T, u.T, p)).T
+            tr.signals["monitor_min"], tr.signals["monitor_max"] = m, m.copy()
         if sig is not None:
             if chain is None:   # sparse signal outputs: evaluated after the run
                 tr.signals.update(evaluate_signals(sig, tr, p))

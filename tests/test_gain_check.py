@@ -138,7 +138,8 @@ def test_cli_exit_codes_and_json(tmp_path):
     assert r.returncode == 1 and json.loads(r.stdout)["controller"] == "saturated-kinematic"
     r = subprocess.run([sys.executable, "-m", "ricl", "check", str(f), "--set", "gains.L3=20"],
                        capture_output=True, text=True)   # (4.33) holds, the printed (4.34) does not: a finding
-    assert r.returncode == 0 and "every condition the proofs need holds (1 finding" in r.stdout
+    assert r.returncode == 0 and "every condition checked holds (1 finding" in r.stdout
+    assert "not checked: Theorem 2's inequality over a region" in r.stdout   # what the plain check leaves out
     r = subprocess.run([sys.executable, "-m", "ricl", "check", str(f), "--set", "gains.L3=10"],
                        capture_output=True, text=True)
     assert r.returncode == 0 and "finding" not in r.stdout

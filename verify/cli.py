@@ -149,16 +149,23 @@ def cmd_check(args) -> int:
     config.apply_sets(doc, list(args.set))
     out = gain_check.check(doc)
     findings = [c for c in out["conditions"] if c["kind"] == "finding" and not c["holds"]]
-    headline = ("every condition the proofs need holds" if out["holds"] else "a condition FAILS") + (
-        f" ({len(findings)} finding{'s' * (len(findings) > 1)} about the thesis's printed form)" if findings else "")
+    if not out["holds"]:
+        headline = "a condition FAILS"
+    elif out["not_checked"]:
+        headline = "every condition checked holds"
+    else:
+        headline = "every condition the proofs need holds"
+    headline += (f" ({len(findings)} finding{'s' * (len(findings) > 1)} about the thesis's printed form)"
+                 if findings else "")
     lines = [f"{out['controller']}: " + (headline if out["conditions"] else "no condition to check")]
-    rows = [["pass" if c["holds"] else ("finding" if c["kind"] == "finding" else "FAIL"), c["id"], c["equations"],
+    rows = [[gain_check.label(c), c["id"], c["equations"],
              "margin " + ("-" if c["margin"] is None else f"{c['margin']:.4g}"), c["detail"]]
             for c in out["conditions"]]
     lines += aligned(rows, indent=2)
     for key in ("sigma_interval", "sigma_best", "rho", "note"):
         if out.get(key) is not None:
             lines.append(f"  {key} = {out[key]}")
+    lines += [f"  not checked: {what}" for what in out["not_checked"]]
     _print(args, out, "\n".join(lines))
     return 0 if out["holds"] else 1
 

@@ -236,6 +236,11 @@ REGIONS = {
 }
 
 
+#: the theorem whose inequality each region check evaluates (what a plain ``ricl check`` leaves unchecked)
+REGION_THEOREMS = {"saturated-kinematic": "Theorem 2", "adaptive-impedance": "Theorem 1",
+                   "blf-kinematic": "Theorem 4", "robust-dynamic": "Theorem 3", "neural-dynamic": "Theorem 5"}
+
+
 def _humans(g: dict) -> list:
     from ricl.ocp.proxemics import humans_from_tables
 
@@ -500,6 +505,12 @@ EXTRA_GAINS = {"reference-adaptation": ("sigma", "gradient_lower", "gradient_upp
                "neural-dynamic": ("W_star_bound",)}
 
 
+def label(condition: dict) -> str:
+    """How a condition of :func:`check` reads: ``pass``, ``finding`` (the thesis's printed form fails where its
+    proof's holds: reported only) or ``FAIL``."""
+    return "pass" if condition["holds"] else ("finding" if condition["kind"] == "finding" else "FAIL")
+
+
 def check(doc: dict) -> dict:
     """Evaluate every gain condition of a controller.
 
@@ -510,8 +521,9 @@ def check(doc: dict) -> dict:
 
     Returns
     -------
-    dict : ``controller``, ``conditions`` (list of {id, equations, holds, margin, detail, kind}) and, for
-        the kinematic laws, ``sigma_interval``, ``sigma_best``, ``rho`` [1/s].  Bad input raises
+    dict : ``controller``, ``conditions`` (list of {id, equations, holds, margin, detail, kind}),
+        ``not_checked`` (what the proofs also need that this check did not evaluate: the region inequality
+        without a ``region`` table) and, for the kinematic laws, ``sigma_interval``, ``sigma_best``, ``rho`` [1/s].  Bad input raises
         :class:`ricl.InputError`.
     """
     if not isinstance(doc, dict) or "controller" not in doc:
@@ -560,5 +572,7 @@ def check(doc: dict) -> dict:
         raise InputError("gains", f"values that do not fit together: {exc}") from None
     if reg is not None:
         conds.append(REGIONS[name][-1](gains, reg, extra))
+    not_checked = [] if reg is not None or name not in REGIONS else [
+        f"{REGION_THEOREMS[name]}'s inequality over a region of states (ricl check --region, or a [region] table)"]
     return {"controller": name, "holds": all(c.holds for c in conds if c.kind == "required"),
-            "conditions": [c.as_dict() for c in conds], **extra}
+            "conditions": [c.as_dict() for c in conds], "not_checked": not_checked, **extra}

@@ -95,7 +95,7 @@ def _gain_table(checks: list[dict]) -> list[str]:
     for ch in checks:
         for c in ch["conditions"]:
             margin = "-" if c["margin"] is None else f"{c['margin']:.3g}"
-            verdict = "pass" if c["holds"] else "**FAIL**"
+            verdict = {"FAIL": "**FAIL**"}.get(gain_check.label(c), gain_check.label(c))
             detail = c["detail"].replace("|", "\\|")
             lines.append(f"| {ch['controller']} | `{c['id']}` | {c['equations']} | {verdict} | {margin} | {detail} |")
     return lines

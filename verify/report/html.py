@@ -9,6 +9,7 @@ import json
 import re
 from pathlib import Path
 
+from ricl.verify.gain_check import label
 from ricl.verify.jsonout import plain
 from ricl.verify.report.front import STATEMENT_HEAD, statement_rows
 from ricl.verify.report.front import lines as front_lines
@@ -58,7 +59,7 @@ def _printed(rows: list[dict], with_scenario: bool) -> str:
 
 def _gains(checks: list[dict]) -> str:
     rows = [[_e(ch["controller"]), f"<code>{_e(c['id'])}</code>", _e(c["equations"]),
-             f"<span class='{'pass' if c['holds'] else 'FAIL'}'>{'pass' if c['holds'] else 'FAIL'}</span>",
+             f"<span class='{label(c)}'>{label(c)}</span>",
              _margin(c["margin"]), _e(c["detail"])] for ch in checks for c in ch["conditions"]]
     return _table(["controller", "condition", "equations", "", "margin", "detail"], rows) if rows else \
         "<p>No closed-form gain conditions for this scenario.</p>"

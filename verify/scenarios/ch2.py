@@ -100,6 +100,7 @@ def summary(r: Ch2Run) -> dict:
         "impedance": pr.impedance(r.result.K).as_dict(), "impedance_lqr": pr.impedance(r.lqr.K).as_dict(),
         "cost_optimal": J_star, "cost_lqr_simulated": float(r.optimal.state("cost")[-1]),
         "cost_adaptive_run": float(r.explore.state("cost")[-1] + r.learned.state("cost")[-1]),
+        "rest_position_per_x_d": _rest_gain(pr, r.result.K),
         "final_tracking_error": float(np.linalg.norm(e[-1])),
         "rms_tracking_error": float(np.sqrt(np.mean(np.sum(e**2, axis=1)))),
         "max_abs_force": float(np.max(np.abs(np.concatenate([r.explore.signals["f"].ravel(),
@@ -107,6 +108,16 @@ def summary(r: Ch2Run) -> dict:
         "dt": r.dt, "seed": r.settings.seed, "noise_std": r.settings.noise_std,
         "wall_time_s": r.wall_time_s,
     }
+
+
+def _rest_gain(pr, K) -> list | None:
+    """x per unit x_d at rest under the impedance of ``K`` (x' = x'' = 0, x_d held): (2.4)/(2.5) with
+    -f = -C_d x' - G_d x + F x_d give (G_E + G_d) x = F x_d; None where F on x_d does not exist."""
+    imp = pr.impedance(K)
+    if imp.feedforward is None:
+        return None
+    return np.linalg.solve(np.asarray(pr.environment.G, float).reshape(pr.n, pr.n) + imp.stiffness,
+                           imp.feedforward).tolist()
 
 
 def trace(r: Ch2Run) -> Trace:
