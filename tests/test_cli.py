@@ -454,7 +454,9 @@ def test_verify_text_aligns_its_columns(capsys):
 def test_check_text_wraps_details_under_their_column(capsys):
     """A long detail (the factorisation's) wraps under the detail column, never into the margin column."""
     main(["check", "examples/gains/broken-impedance.toml"])
-    lines = capsys.readouterr().out.rstrip().splitlines()[1:]
+    out = capsys.readouterr().out.rstrip().splitlines()
+    assert out[-1].startswith("  not checked: Theorem 1's inequality")   # a trailer, not a wrapped detail
+    lines = out[1:-1]
     starts = {r.index("margin ") for r in lines if r.lstrip().startswith(("pass", "FAIL"))}
     assert len(starts) == 1
     detail_at = max(r.index("margin ") + len(r[r.index("margin "):].split("  ")[0]) for r in lines

@@ -423,6 +423,8 @@ FAULTS = {
                                    _no_sine_saturation),
     "ch5.theorem5-region": Fault("the weight law (5.52) reversed, at a hundredth of its rate", "ch5-sim",
                                  (*SIM_EXACT_INVERSE, "horizon=0.1"), _reversed_weight_law),
+    "ch5.theorem5-region-exact": Fault("the weight law (5.52) reversed, at a hundredth of its rate", "ch5-sim",
+                                 (*SIM_EXACT_INVERSE, "horizon=0.1"), _reversed_weight_law),
     "ch5.theorem5-V3": Fault("the weight law (5.52) reversed, at a hundredth of its rate", "ch5-sim", SIM,
                              _reversed_weight_law),
     "ch5.theorem4-barrier-dynamic": Fault("the barrier terms (5.13)/(5.15) dropped", "ch5-sim", SIM_ZONE, _no_barrier),

@@ -127,3 +127,16 @@ def test_the_legitimate_change_fails_the_tested_claim(change):
     assert verdict(change.sets).verdict == "holds", verdict(change.sets).detail
     after = verdict((*change.sets, *change.change))
     assert after.verdict == "violated", after.detail
+
+
+def test_theorem5_is_conditional_on_ricls_inverse_of_5_40():
+    e = _entry("ch5-sim", [{"id": "ch5.theorem5-region", "verdict": "violated"},
+                           {"id": "ch5.theorem5-region-exact", "verdict": "holds"},
+                           {"id": "ch5.theorem5-V3", "verdict": "holds"}])
+    e["parameters"] = {"neural": {"floor": 0.3, "mu": 1e-4}}
+    st = {s["id"]: s for s in ledger.build([e])[0]}["ch5.theorem5"]
+    assert st["verdict"] == "conditional" and st["verdict_as_run"] == "violated"
+    assert [v["verdict"] for v in st["depends_on"][0]["values"]] == ["violated", "holds"]
+    assert st["depends_on"][0]["chosen"] == {"floor": 0.3, "mu": 1e-4}
+    e["claims"][1]["verdict"] = "violated"   # fails with the exact solve too: violated, whatever ricl chose
+    assert {s["id"]: s for s in ledger.build([e])[0]}["ch5.theorem5"]["verdict"] == "violated"

@@ -523,7 +523,8 @@ def check(doc: dict) -> dict:
     -------
     dict : ``controller``, ``conditions`` (list of {id, equations, holds, margin, detail, kind}),
         ``not_checked`` (what the proofs also need that this check did not evaluate: the region inequality
-        without a ``region`` table) and, for the kinematic laws, ``sigma_interval``, ``sigma_best``, ``rho`` [1/s].  Bad input raises
+        without a ``region`` table) and, for the kinematic laws, ``sigma_interval``, ``sigma_best``, ``rho``
+        [1/s].  Bad input raises
         :class:`ricl.InputError`.
     """
     if not isinstance(doc, dict) or "controller" not in doc:

@@ -146,6 +146,32 @@ def _gap_tolerance(entries: dict) -> list:
              "chosen": 0.01, "values": values}]
 
 
+def _theorem5_inverse(entries: dict) -> list:
+    """ricl's guard on the inverse of (5.40) (floor, Tikhonov mu): (5.57) over the region as run, and with (5.40)
+    solved exactly (``ch5.theorem5-region-exact``)."""
+    from ricl.verify.scenarios.ch5_dynamic import EXACT_INVERSE
+
+    rows = {"ch5.theorem5-region": "ricl's guard", "ch5.theorem5-region-exact": "exact solve"}
+    values = {}
+    for n, e in entries.items():
+        for v in e["claims"]:
+            if v["id"] in rows and v["verdict"] != "precondition-failed":
+                d = values.setdefault(v["id"], {"value": rows[v["id"]], "violated_on": [], "holds_on": []})
+                d["violated_on" if v["verdict"] == "violated" else "holds_on"].append(n)
+                if v["id"] == "ch5.theorem5-region":
+                    d["value"] = {k: e["parameters"]["neural"][k] for k in EXACT_INVERSE}
+                else:
+                    d["value"] = dict(EXACT_INVERSE)
+    if len(values) < 2:
+        return []
+    for d in values.values():
+        d["verdict"] = "violated" if d["violated_on"] else "holds"
+    return [{"constant": "ricl's guard on the inverse of (5.40) (neural.floor, neural.mu)",
+             "where": "ricl's (docs/deviations.md, \"(5.40): the estimate of M_1^-1 can be singular\")",
+             "chosen": values["ch5.theorem5-region"]["value"],
+             "values": [values["ch5.theorem5-region"], values["ch5.theorem5-region-exact"]]}]
+
+
 def _both(*fns) -> Callable[[dict], list]:
     return lambda entries: [d for f in fns for d in f(entries)]
 
@@ -256,9 +282,9 @@ STATEMENTS = [
               "bounded, since V3' <= -rho2 V3 + varsigma2", {"ch5.theorem5-velocity": "fault-only",
                                                              "ch5.theorem5-V3": "fault-only",
                                                              "ch5.theorem5-region": "searched"},
-              root_cause="5.40-inverse",
-              note="the inequality over a region also depends on ricl's guard on the inverse of (5.40) and its "
-                   "Tikhonov solve (not varied by the report; docs/deviations.md, \"(5.57) over a region\")"),
+              beside=("ch5.theorem5-region-exact",), root_cause="5.40-inverse", depends=_theorem5_inverse,
+              note="the inequality over a region fails with ricl's guard on the inverse of (5.40) and holds with "
+                   "(5.40) solved exactly (docs/deviations.md, \"(5.57) over a region\")"),
 ]
 
 

@@ -12,9 +12,9 @@ A figure the document quotes from a report is marked with where it comes from,
 ``ch3-ke300:claims[ch3.gap].numbers.gap``; a list of records is indexed by ``[id]``, any list by position) or
 ``@:path`` into the report's top level (``@:statement_counts.total``; ``@:n_scenarios``, ``@:n_evaluations``);
 SPEC is a format spec (``.3g``, ``,.0f``), ``%`` in front of it for a percentage, ``neg`` for the negated
-value, ``sum`` for the sum of a dict's numbers, ``len`` for a list's length.  :func:`fill` writes a report's values into the document (the report's copy shows its own
-run) and ``python -m ricl.verify.report.deviations update|check docs/deviations.md report/report.json``
-regenerates or checks the shipped one.
+value, ``sum`` for the sum of a dict's numbers, ``len`` for a list's length.  :func:`fill` writes a report's
+values into the document (the report's copy shows its own run) and ``python -m ricl.verify.report.deviations
+update|check docs/deviations.md report/report.json`` regenerates or checks the shipped one.
 """
 
 from __future__ import annotations

@@ -282,6 +282,19 @@ def region_check(cfg) -> Check:
 CLAIMS.append(Claim("ch5.theorem5-region", "(5.51)-(5.57), Theorem 5", "V3' <= -rho2 V3 + varsigma2 at every state "
                     "of the region (not only along the run)", "1e-9 of rho2 V3 + varsigma2 (sampled region + local "
                     "search)", lambda r: region_check(r.cfg)))
+#: (5.40) solved exactly: no floor on the estimate of M_1^-1, a vanishing Tikhonov term (ricl's guard removed)
+EXACT_INVERSE = {"floor": 0.0, "mu": 1e-12}
+
+
+def _exact_inverse(cfg) -> dict:
+    plain = schema.plain(cfg)
+    return {**plain, "neural": {**plain["neural"], **EXACT_INVERSE}}
+
+
+CLAIMS.append(Claim("ch5.theorem5-region-exact", "(5.40), (5.51)-(5.57), Theorem 5", "with (5.40) solved exactly "
+                    "(ricl's guard on the inverse removed), V3' <= -rho2 V3 + varsigma2 at every state of the region",
+                    "1e-9 of rho2 V3 + varsigma2 (sampled region + local search)",
+                    lambda r: region_check(_exact_inverse(r.cfg))))
 CLAIMS.append(Claim("ch5.theorem5-V3", "(5.51)-(5.65), Theorem 5 (i)-(ii)", "V3 stays below the bound (5.63), so "
                     "e_z and the weight errors stay bounded and e_z within D_i of (5.61)", "exact (kept samples)",
                     _V3_bound))
