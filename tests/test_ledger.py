@@ -140,3 +140,31 @@ def test_theorem5_is_conditional_on_ricls_inverse_of_5_40():
     assert st["depends_on"][0]["chosen"] == {"floor": 0.3, "mu": 1e-4}
     e["claims"][1]["verdict"] = "violated"   # fails with the exact solve too: violated, whatever ricl chose
     assert {s["id"]: s for s in ledger.build([e])[0]}["ch5.theorem5"]["verdict"] == "violated"
+
+
+# -- the readings the ledger rests on: each on the object the thesis's sentence is about ---------------------------
+def _run(name: str, sets: list[str], only: str | None = None) -> dict:
+    sc = scenarios.get(name)
+    return {v.id: v for v in sc.claims(sc.run(sc.resolve(sets)), only=only)}
+
+
+def test_the_alpha_trend_is_read_on_the_robot_and_fails_there():
+    v = _run("ch4-keepout-alpha", [])
+    assert v["ch4.alpha-trend"].verdict == "violated", v["ch4.alpha-trend"].detail
+    assert "the robot" in v["ch4.alpha-trend"].detail
+    assert v["ch4.alpha-trend-reference"].verdict == "holds"   # the reference's reading, beside it
+
+
+def test_disabling_the_filter_fails_its_claims_instead_of_dropping_them():
+    v = _run("cbf-keepout", ["filter.enabled=false"])
+    assert {c: x.verdict for c, x in v.items()} == dict.fromkeys(
+        ["cbf.keepout", "cbf.forward-invariance", "cbf.commands", "cbf.solver", "cbf.inactive", "cbf.velocity-limits"],
+        "violated")
+    assert "filter.enabled = false" in v["cbf.keepout"].detail
+    assert not any(c.startswith("cbf-arm-urdf") for c in _run("ch3-7dof", ["trials=0", "horizon=0.5"]))
+
+
+def test_a_broken_premise_of_theorem3_is_a_failed_precondition():
+    v = _run("ch4-tracking", ["horizon=2", "gains.decay=0"])
+    assert v["ch4.theorem3"].verdict == "precondition-failed" and "decay = 0" in v["ch4.theorem3"].detail
+    assert v["ch4.theorem3-region"].verdict == "precondition-failed"
