@@ -157,3 +157,14 @@ def test_a_finding_counts_once_and_a_baseline_violation_is_no_failure():
     assert c["finding"]["violated"] == 1 and c["baseline"]["violated"] == 1
     assert c["thesis"] == {"holds": 1, "violated": 1, "precondition-failed": 0}
     assert [failing(x) for x in v] == [False, False, False, True, False]
+
+
+def test_no_scenario_module_has_a_module_level_getattr():
+    """Scenario modules name their figures as data ("module:TABLE"); nothing is looked up through __getattr__."""
+    import ast
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "verify" / "scenarios"
+    for path in root.glob("*.py"):
+        tree = ast.parse(path.read_text())
+        assert not [n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == "__getattr__"], path.name

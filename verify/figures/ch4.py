@@ -170,3 +170,7 @@ def alpha_paths(r):
             label="desired xi_d")
     social_zones(ax, first)
     return finish(fig, ax, "x [m]", "y [m]", equal=True, legend="outside")
+
+
+#: the alpha sweep of 4.4 (ch4-keepout-alpha)
+ALPHA_FIGURES = {"paths": alpha_paths}

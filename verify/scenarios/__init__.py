@@ -1,7 +1,7 @@
 """The built-in scenarios: name -> chapter, description, parameters, and the module that runs it.
 
 A scenario module provides ``SCHEMA`` (defaults), ``run(cfg)``, ``summary(run)``, ``trace(run)``,
-``CLAIMS``, ``FIGURES`` (``name -> run -> Figure``), ``FIELDS`` (what each parameter means, with its
+``CLAIMS``, ``FIGURES`` (the "module:TABLE"s of :mod:`ricl.verify.figures` that draw its runs), ``FIELDS`` (what each parameter means, with its
 unit: :mod:`ricl.verify.schema`), ``gain_documents(cfg)`` (the ``ricl check``
 documents of its controllers) and, optionally, ``SWEEP_VARY`` (the keys ``ricl report --sweep``
 varies).  Modules are imported only when used.
@@ -80,7 +80,13 @@ class Scenario:
         return self._mod().trace(result)
 
     def figures(self) -> dict:
-        return self._mod().FIGURES
+        """{name: run -> Figure} of the scenario's module's ``FIGURES`` ("module:TABLE" of
+        :mod:`ricl.verify.figures`, imported here: matplotlib only when a figure is asked for)."""
+        out = {}
+        for ref in self._mod().FIGURES:
+            module, _, table = ref.partition(":")
+            out.update(getattr(importlib.import_module(f"ricl.verify.figures.{module}"), table))
+        return out
 
     def caption(self, name: str) -> dict:
         """Figure ``name``'s caption: ``title``, ``look`` (what to look for) and ``thesis`` (the thesis figure it

@@ -268,9 +268,5 @@ CLAIMS = [
 ]
 
 
-def __getattr__(name):  # figures pull in matplotlib: import them only when asked for
-    if name == "FIGURES":
-        from ricl.verify.figures.ch2 import FIGURES
-
-        return FIGURES
-    raise AttributeError(name)
+#: the figures of this scenario's runs: "module:TABLE" of ricl.verify.figures (imported when drawn)
+FIGURES = ("ch2:FIGURES",)

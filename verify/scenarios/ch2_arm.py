@@ -237,9 +237,5 @@ CLAIMS = [
 ]
 
 
-def __getattr__(name):
-    if name == "FIGURES":
-        from ricl.verify.figures.ch2 import ARM_FIGURES
-
-        return ARM_FIGURES
-    raise AttributeError(name)
+#: the figures of this scenario's runs: "module:TABLE" of ricl.verify.figures (imported when drawn)
+FIGURES = ("ch2:ARM_FIGURES",)

@@ -455,9 +455,5 @@ CLAIMS = [
 ]
 
 
-def __getattr__(name):
-    if name == "FIGURES":
-        from ricl.verify.figures.ch3 import FIGURES
-
-        return FIGURES
-    raise AttributeError(name)
+#: the figures of this scenario's runs: "module:TABLE" of ricl.verify.figures (imported when drawn)
+FIGURES = ("ch3:FIGURES",)

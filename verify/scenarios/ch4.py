@@ -363,9 +363,5 @@ CLAIMS = [
 ]
 
 
-def __getattr__(name):
-    if name == "FIGURES":
-        from ricl.verify.figures.ch4 import FIGURES
-
-        return FIGURES
-    raise AttributeError(name)
+#: the figures of this scenario's runs: "module:TABLE" of ricl.verify.figures (imported when drawn)
+FIGURES = ("ch4:FIGURES",)

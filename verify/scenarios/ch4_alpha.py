@@ -76,9 +76,5 @@ CLAIMS = [Claim("ch4.alpha-trend", "4.4, Fig. 4.11", "the robot deviates more fr
                 strict=True)]
 
 
-def __getattr__(name):
-    if name == "FIGURES":
-        from ricl.verify.figures.ch4 import alpha_paths
-
-        return {"paths": alpha_paths}
-    raise AttributeError(name)
+#: the figures of this scenario's runs: "module:TABLE" of ricl.verify.figures (imported when drawn)
+FIGURES = ("ch4:ALPHA_FIGURES",)

@@ -252,12 +252,8 @@ CLAIMS = [
 ]
 
 
-def __getattr__(name):
-    if name == "FIGURES":
-        from ricl.verify.figures.ch4 import SOCIAL_FIGURES
-
-        return SOCIAL_FIGURES
-    raise AttributeError(name)
+#: the figures of this scenario's runs: "module:TABLE" of ricl.verify.figures (imported when drawn)
+FIGURES = ("ch4:SOCIAL_FIGURES",)
 
 
 def alpha_sweep(cfg: dict) -> list:

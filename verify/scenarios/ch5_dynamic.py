@@ -223,12 +223,8 @@ CLAIMS = [
 ]
 
 
-def __getattr__(name):
-    if name == "FIGURES":
-        from ricl.verify.figures.ch5 import DYNAMIC_FIGURES
-
-        return DYNAMIC_FIGURES
-    raise AttributeError(name)
+#: the figures of this scenario's runs: "module:TABLE" of ricl.verify.figures (imported when drawn)
+FIGURES = ("ch5:DYNAMIC_FIGURES",)
 
 
 def optimal_weights(r: Ch5DynRun):

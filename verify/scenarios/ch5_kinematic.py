@@ -271,9 +271,5 @@ CLAIMS = [
 ]
 
 
-def __getattr__(name):
-    if name == "FIGURES":
-        from ricl.verify.figures.ch5 import KINEMATIC_FIGURES
-
-        return KINEMATIC_FIGURES
-    raise AttributeError(name)
+#: the figures of this scenario's runs: "module:TABLE" of ricl.verify.figures (imported when drawn)
+FIGURES = ("ch5:KINEMATIC_FIGURES",)

@@ -196,11 +196,6 @@ gain_documents = ch4_social.gain_documents
 CLAIMS = ch4_social.CLAIMS
 
 
-def __getattr__(name):
-    if name == "FIGURES":
-        from ricl.verify.figures.ch4 import SOCIAL_FIGURES
-        from ricl.verify.figures.mujoco import PLANT_FIGURES
-
-        return {**SOCIAL_FIGURES, **PLANT_FIGURES}
-    raise AttributeError(name)
+#: the figures of this scenario's runs: "module:TABLE" of ricl.verify.figures (imported when drawn)
+FIGURES = ("ch4:SOCIAL_FIGURES", "mujoco:PLANT_FIGURES")
 

@@ -172,10 +172,5 @@ gain_documents = ch5_kinematic.gain_documents
 CLAIMS = ch5_kinematic.CLAIMS
 
 
-def __getattr__(name):
-    if name == "FIGURES":
-        from ricl.verify.figures.ch5 import KINEMATIC_FIGURES
-        from ricl.verify.figures.mujoco import PLANT_FIGURES
-
-        return {**KINEMATIC_FIGURES, **PLANT_FIGURES}
-    raise AttributeError(name)
+#: the figures of this scenario's runs: "module:TABLE" of ricl.verify.figures (imported when drawn)
+FIGURES = ("ch5:KINEMATIC_FIGURES", "mujoco:PLANT_FIGURES")
