@@ -1,0 +1,107 @@
+"""The verdicts concern the objects users import: each mobile-robot controller of ``ricl.make``, driven through a
+plant of :mod:`ricl.ocp.plant` in a user's loop (measure, ``step``, hold the command for dt), follows the
+scenario's own closed loop.
+
+The two loops differ by the scheme, not by the law: the user's loop holds each command over its period (zero-order
+hold) and differentiates z_c by a backward difference, where the scenario integrates the continuous loop; both
+are first-order errors in dt, whose constant grows with how fast the command moves (Kanayama's unbounded law on
+ch4-tracking-kanayama reaches 6.8 rad/s: 0.4 m apart at 1 ms, 0.06 m at 0.125 ms).  So the test asks for no
+number picked to pass: the gap must halve (to within 0.4-0.6) at each of two halvings of dt, which two
+implementations of the same law do and two different laws, or one loop started elsewhere, do not (their gap
+tends to a constant: ratio 1).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from ricl import controllers
+from ricl.ocp.plant import unicycle_dynamics, unicycle_kinematics
+from ricl.ocp.unicycle import RobotParameters
+from ricl.verify import scenarios
+from ricl.verify.scenarios import mj_ch4, mj_ch5, mobile, social
+
+
+def _first_order(gap, dts=(1e-3, 5e-4, 2.5e-4)) -> None:
+    """The gap halves with dt: each ratio g(dt/2) / g(dt) within 0.4-0.6."""
+    g = [gap(dt) for dt in dts]
+    ratios = [b / a for a, b in zip(g, g[1:])]
+    assert all(0.4 < r < 0.6 for r in ratios), (g, ratios)
+
+
+def _kinematic(name: str, sets: list[str], make, horizon: float):
+    """The gap in pose between ``name``'s run and ``make(cfg)`` on the perfect inner loop z = z_c (5.6)."""
+    def gap(dt: float) -> float:
+        sc = scenarios.get(name)
+        cfg = sc.resolve([*sets, f"horizon={horizon}", f"dt={dt}"])
+        own = sc.run(cfg).trace.x[:, :3]
+        t = ca.SX.sym("t")
+        p_r, z_r = mobile.configured_reference(cfg, t)
+        pose = np.asarray(cfg["initial_pose"], float)
+        tr, _, _ = mj_ch5.drive(unicycle_kinematics(pose, dt), make(cfg), ca.Function("ref", [t], [ca.vertcat(
+            p_r, z_r)]), int(round(horizon / dt)), dt)
+        return float(np.abs(tr.x[:, :3] - own).max())
+    return gap
+
+
+KINEMATIC = {
+    "kanayama": ("ch4-tracking-kanayama", ["inner=perfect"], lambda cfg: mj_ch4.controllers_of(cfg)[0]),
+    "saturated-kinematic": ("ch4-tracking", ["inner=perfect"], lambda cfg: mj_ch4.controllers_of(cfg)[0]),
+    "blf-kinematic": ("ch5-kobuki", [], lambda cfg: mj_ch5.controller_of(cfg, mobile.humans_of(cfg))),
+}
+
+
+@pytest.mark.parametrize("controller", sorted(KINEMATIC))
+def test_a_kinematic_controller_object_follows_its_scenario(controller):
+    name, sets, make = KINEMATIC[controller]
+    _first_order(_kinematic(name, sets, make, 5.0))
+
+
+def test_the_chapter4_controller_objects_on_the_dynamic_robot_follow_the_social_scenario():
+    """saturated-kinematic and robust-dynamic (z_c' by backward difference) on (4.9) against ch4-keepout-a1."""
+    def gap(dt: float) -> float:
+        sc = scenarios.get("ch4-keepout-a1")
+        cfg = sc.resolve(["horizon=10", f"dt={dt}", "compare=[]"])
+        own = sc.run(cfg).trace.x
+        humans = mobile.humans_of(cfg)
+        pose = social.initial_reference(cfg, humans)[[0, 1, 4]]
+        reference, targets = mj_ch4._reference(cfg, humans, pose, int(round(10 / dt)), dt)
+        tr, _, _ = mj_ch4.drive(unicycle_dynamics(RobotParameters(**cfg["robot"]), pose, dt),
+                                *mj_ch4.controllers_of(cfg), reference, targets, humans, dt)
+        return float(np.abs(tr.x[:, 5:17] - own[:, 5:17]).max())   # pose, z, eta, psi_hat
+    _first_order(gap)
+
+
+def test_the_neural_controller_object_follows_ch5_sim():
+    """blf-kinematic (limits beta k_a) -> the command filter z_f' = omega_f (z_c - z_f) -> neural-dynamic, on
+    (4.9), against ch5-sim's continuous loop (its state [p, z, eta, W_M, W_P, z_f])."""
+    horizon = 1.0
+
+    def gap(dt: float) -> float:
+        sc = scenarios.get("ch5-sim")
+        cfg = sc.resolve([f"horizon={horizon}", f"dt={dt}", "every=1", "neural.nodes=20"])
+        own = sc.run(cfg).trace.x
+        g, nn, k_a, beta = cfg["gains"], cfg["neural"], np.asarray(cfg["k_a"], float), float(cfg["beta"])
+        kin = controllers.make("blf-kinematic", humans=mobile.humans_of(cfg), L1=g["L1"], L2=g["L2"], L3=g["L3"],
+                               chi=g["chi"], v_max=beta * k_a[0], omega_max=beta * k_a[1])
+        dyn = controllers.make("neural-dynamic", k_a=k_a, seed=cfg["seed"], **{k: nn[k] for k in (
+            "L_ez", "c", "Gamma", "Lambda", "gamma", "beta", "s_M", "s_P", "mu", "floor", "nodes", "low", "high",
+            "init_scale")})
+        pose = np.asarray(cfg["initial_pose"], float)
+        plant = unicycle_dynamics(RobotParameters(**cfg["robot"]), pose, dt)
+        t = ca.SX.sym("t")
+        ref = ca.Function("ref", [t], [ca.vertcat(*mobile.configured_reference(cfg, t))])
+        w_f, z_f, worst = float(cfg["command_filter"]), np.zeros(2), 0.0
+        for k in range(int(round(horizon / dt))):
+            m = plant.measure()
+            worst = max(worst, float(np.abs(m["pose"] - own[k, :3]).max()), float(np.abs(m["z"] - own[k, 3:5]).max()))
+            r = np.asarray(ref(k * dt)).ravel()
+            z_c = kin.step(k * dt, m["pose"], r[:3], r[3:], dt)
+            zf_dot = w_f * (z_c - z_f)
+            tau = dyn.step(k * dt, m["pose"], m["z"], z_f, zf_dot, dt)
+            z_f = z_f + dt * zf_dot
+            plant.apply(tau, dt)
+        return worst
+    _first_order(gap)
