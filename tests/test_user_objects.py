@@ -105,3 +105,33 @@ def test_the_neural_controller_object_follows_ch5_sim():
             plant.apply(tau, dt)
         return worst
     _first_order(gap)
+
+
+def test_the_adaptive_impedance_object_on_the_arm_follows_the_chapter3_trial():
+    """adaptive-impedance (3.25)-(3.35) on the 2-link arm (3.1) in the 110 N/m field of ch3-ke110 (plant.planar_arm,
+    the measured force fed back) against one trial of the scenario's compiled loop, along x_r(theta) of (3.45)."""
+    from ricl.ocp.plant import planar_arm
+    from ricl.ocp.trajectory import quadratic_reference
+    from ricl.verify.scenarios import arm_trial
+
+    theta = np.array([0.3, 0.25])
+
+    def gap(dt: float) -> float:
+        cfg = scenarios.get("ch3-ke110").resolve([f"dt={dt}"])
+        st = arm_trial.setup(cfg)
+        own = arm_trial.ArmTrial(st).run(theta).signals["x"]
+        home = np.asarray(st.arm.fk(st.q0)).ravel()
+        imp = cfg["impedance"]
+        c = controllers.make("adaptive-impedance", arm=st.arm, x_home=home, psi_hat0_scale=cfg["psi_hat0_scale"],
+                             **{k: imp[k] for k in ("M_D", "C_D", "G_D", "K", "Gamma_psi")})
+        s = ca.SX.sym("s")
+        x_r = ca.Function("x_r", [s], [quadratic_reference(theta, st.x_start, st.x_end, s)])
+        plant = planar_arm(st.arm, st.q0, st.environment, home, dt)
+        worst = 0.0
+        for k in range(own.shape[0] - 1):
+            m = plant.measure()
+            worst = max(worst, float(np.abs(m["x"] - home - own[k]).max()))
+            ref = np.asarray(x_r(min(k * dt / st.duration, 1.0))).ravel()
+            plant.apply(c.step(k * dt, m["q"], m["qd"], m["f"], ref, dt), dt)
+        return worst
+    _first_order(gap)
