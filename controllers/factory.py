@@ -1,4 +1,5 @@
-"""One factory for every controller: ``make(name, **params)`` and ``available()``."""
+"""One factory for every controller: ``make(name, **params)`` and ``available()``, over the rows of
+:data:`ricl.controllers.specs.SPECS` (a controller's module is imported only when it is made)."""
 
 from __future__ import annotations
 
@@ -7,26 +8,13 @@ import inspect
 
 from ricl.ocp.errors import InputError
 
-# name -> (module, class); modules are imported only when the controller is made
-_REGISTRY: dict[str, tuple[str, str]] = {
-    "impedance-adaptation": ("ricl.controllers.impedance_adapter", "ImpedanceAdapter"),         # chapter 2
-    "adaptive-impedance": ("ricl.controllers.impedance", "AdaptiveImpedanceController"),        # chapter 3
-    "redundant-impedance": ("ricl.controllers.redundant_impedance", "RedundantImpedanceController"),  # ch3, URDF
-    "slotine-li": ("ricl.controllers.slotine_li", "SlotineLiController"),                        # 2.3.1
-    "reference-adaptation": ("ricl.controllers.reference_adaptation", "ReferenceAdaptation"),   # chapter 3
-    "kanayama": ("ricl.controllers.tracking", "KanayamaController"),                             # [77]
-    "saturated-kinematic": ("ricl.controllers.tracking", "SaturatedController"),                 # chapter 4
-    "robust-dynamic": ("ricl.controllers.robust_dynamic", "RobustDynamicController"),            # chapter 4
-    "blf-kinematic": ("ricl.controllers.tracking", "BarrierLyapunovController"),                 # chapter 5
-    "neural-dynamic": ("ricl.controllers.neural_dynamic", "NeuralDynamicController"),            # chapter 5
-    "cbf-unicycle": ("ricl.controllers.unicycle_cbf", "UnicycleSafetyFilter"),                   # safety filter
-    "cbf-arm": ("ricl.controllers.arm_cbf", "ArmWorkspaceFilter"),                               # safety filter
-}
+from .specs import SPECS
+
 
 
 def available() -> list[str]:
     """Names ``make`` accepts."""
-    return sorted(_REGISTRY)
+    return sorted(SPECS)
 
 
 def parameters(name: str) -> dict:
@@ -47,10 +35,10 @@ def parameters(name: str) -> dict:
 
 
 def _class(name: str):
-    if name not in _REGISTRY:
+    if name not in SPECS:
         raise InputError("controller", f"unknown controller {name!r}; available: {', '.join(available())}")
-    module, cls_name = _REGISTRY[name]
-    return getattr(importlib.import_module(module), cls_name)
+    spec = SPECS[name]
+    return getattr(importlib.import_module(spec.module), spec.cls)
 
 
 def make(name: str, **params):

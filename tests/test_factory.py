@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from ricl import controllers
+from ricl.controllers.specs import SPECS
 from ricl.ocp.errors import InputError
 from ricl.ocp.proxemics import Human
 
@@ -43,16 +44,8 @@ def test_every_parameter_refuses_nan_text_and_a_3x2_matrix_by_name(name, param):
         assert param in e.value.field or param in e.value.message, (bad, str(e.value))
 
 
-#: step()'s measured inputs after t, with their lengths (README table); q's 1.2 rad elbow keeps the arm regular
-STEP_INPUTS = {"impedance-adaptation": {"xi": 3, "f": 1},
-               "adaptive-impedance": {"q": 2, "qd": 2, "f": 2, "x_r": 2},
-               "slotine-li": {"q": 2, "qd": 2, "q_d": 2, "qd_d": 2, "qdd_d": 2},
-               "kanayama": {"pose": 3, "p_r": 3, "z_r": 2}, "saturated-kinematic": {"pose": 3, "p_r": 3, "z_r": 2},
-               "blf-kinematic": {"pose": 3, "p_r": 3, "z_r": 2},
-               "robust-dynamic": {"pose": 3, "z": 2, "z_c": 2, "zc_dot": 2},
-               "neural-dynamic": {"pose": 3, "z": 2, "z_c": 2, "zc_dot": 2},
-               "cbf-unicycle": {"pose": 3, "z_nom": 2}, "cbf-arm": {"q": 2, "qd": 2, "tau_nom": 2, "f": 2},
-               "redundant-impedance": {"q": 7, "qd": 7, "f": 3, "x_r": 3}}
+#: step()'s measured inputs after t, with their lengths, from each controller's spec (the README table's too)
+STEP_INPUTS = {n: {i.name: i.size for i in s.inputs} for n, s in SPECS.items() if s.inputs}
 #: a regular posture of each arm (the 7-joint arm's elbow and wrist bent)
 GOOD_Q = {2: np.array([0.3, 1.2]), 7: np.array([0.0, 0.6, 0.0, -1.2, 0.0, 0.8, 0.0])}
 
@@ -226,9 +219,40 @@ def test_every_factory_class_documents_its_parameters(name, numpydoc_entries):
 
     from ricl.controllers import factory
 
-    module, cls = factory._REGISTRY[name]
+    module, cls = factory.SPECS[name].module, factory.SPECS[name].cls
     C = getattr(importlib.import_module(module), cls)
     entries = numpydoc_entries(inspect.getdoc(C) or "")
     assert entries is not None, f"{cls}: no numpydoc Parameters section"
     params = [p for p in inspect.signature(C.__init__).parameters if p not in ("self", "kwargs")]
     assert not set(params) - entries, f"{cls}: no entry for {sorted(set(params) - entries)}"
+
+
+def test_every_controller_has_a_spec_with_step_inputs_and_scenarios_that_judge_it():
+    """A controller is its law module and one row of controllers/specs.py: the row names its class, its step's
+    inputs (or none, for the trial-based learner), the scenarios whose claims judge it (each claim of which has a
+    fault: tests/test_faults.py) and, where ricl check --region searches one, its theorem."""
+    import inspect
+
+    from ricl.verify import gain_check, scenarios
+
+    assert controllers.available() == sorted(SPECS)
+    for name, spec in SPECS.items():
+        c = controllers.make(name, **NEEDS.get(name, {}))
+        step = getattr(c, "step", None)
+        if spec.inputs:
+            params = list(inspect.signature(step).parameters)
+            assert params[1:1 + len(spec.inputs)] == [i.name for i in spec.inputs], (name, params)
+            assert ("dt" in params) == spec.dt or name == "kanayama" or name == "impedance-adaptation", name
+        else:
+            assert hasattr(c, "run"), name
+        assert spec.scenarios and set(spec.scenarios) <= set(scenarios.names()), name
+    assert {n for n, s in SPECS.items() if s.region} == set(gain_check.REGIONS)
+
+
+def test_the_readme_table_of_controllers_is_the_specs():
+    from pathlib import Path
+
+    from ricl.controllers.specs import readme_table
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    assert "\n".join(readme_table()) in readme

@@ -34,6 +34,7 @@ import numpy as np
 from ricl import controllers
 from ricl.controllers import kinematic
 from ricl.controllers.reference_adaptation import ALL_LEARNERS
+from ricl.controllers.specs import SPECS
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 from ricl.verify import config, region
@@ -234,11 +235,6 @@ REGIONS = {
                                                         _robust_sets)),
     "neural-dynamic": ("ch5-sim", _scenario_region("ch5-sim", "ch5_dynamic", "region_check", "5.57", _neural_sets)),
 }
-
-
-#: the theorem whose inequality each region check evaluates (what a plain ``ricl check`` leaves unchecked)
-REGION_THEOREMS = {"saturated-kinematic": "Theorem 2", "adaptive-impedance": "Theorem 1",
-                   "blf-kinematic": "Theorem 4", "robust-dynamic": "Theorem 3", "neural-dynamic": "Theorem 5"}
 
 
 def _humans(g: dict) -> list:
@@ -574,6 +570,6 @@ def check(doc: dict) -> dict:
     if reg is not None:
         conds.append(REGIONS[name][-1](gains, reg, extra))
     not_checked = [] if reg is not None or name not in REGIONS else [
-        f"{REGION_THEOREMS[name]}'s inequality over a region of states (ricl check --region, or a [region] table)"]
+        f"{SPECS[name].region}'s inequality over a region of states (ricl check --region, or a [region] table)"]
     return {"controller": name, "holds": all(c.holds for c in conds if c.kind == "required"),
             "conditions": [c.as_dict() for c in conds], "not_checked": not_checked, **extra}
