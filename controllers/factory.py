@@ -11,7 +11,6 @@ from ricl.ocp.errors import InputError
 from .specs import SPECS
 
 
-
 def available() -> list[str]:
     """Names ``make`` accepts."""
     return sorted(SPECS)

@@ -24,7 +24,8 @@ import numpy as np
 
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
-from ricl.ocp.simulate import rk4
+
+from .discrete import DiscreteLaw
 
 
 @dataclass(frozen=True)
@@ -189,30 +190,7 @@ def lyapunov(z, M_R, psi_tilde, Gamma_psi):
     return 0.5 * ca.mtimes([z.T, M_R, z]) + 0.5 * ca.mtimes([psi_tilde.T, ca.DM(Gamma_psi), psi_tilde])
 
 
-class ArmControllerStep:
-    """One compiled call [t, dt, inputs, state] -> [tau, state after one RK4 step, inputs held]."""
-
-    def _compile(self, name: str, inputs: list, state0: np.ndarray, law) -> None:
-        from ricl.ocp.native import NativeFunction
-
-        t, dt = ca.SX.sym("t"), ca.SX.sym("dt")
-        w = ca.SX.sym("w", state0.size)
-        tau, k1 = law(inputs, w)
-        w_next = rk4(lambda _, ww: law(inputs, ww)[1], t, w, dt, k1)
-        self._fn = NativeFunction(ca.Function(name, [ca.vertcat(t, dt, *inputs, w)], [ca.densify(
-            ca.vertcat(tau, w_next))]))
-        self.state = state0.astype(float).copy()
-        self._n_tau = tau.numel()
-
-    def _call(self, t, dt, *fields) -> np.ndarray:
-        """tau for the named inputs ``(field, value, size)`` (:func:`ricl.ocp.validate.step_arguments`); the
-        state advances by dt."""
-        out = self._fn(validate.step_arguments(t, dt, fields, self.state))
-        self.state = out[self._n_tau:]
-        return out[:self._n_tau]
-
-
-class AdaptiveImpedanceController(ArmControllerStep):
+class AdaptiveImpedanceController(DiscreteLaw):
     """The adaptive Cartesian impedance controller (3.25)-(3.35) of a 2-link arm, for a user's loop.
 
     ``step(t, q, qd, f, x_r, dt)`` returns the joint torques tau = J' u (3.34) for the measured
@@ -242,7 +220,7 @@ class AdaptiveImpedanceController(ArmControllerStep):
         J = self.arm.jacobian(q)
         x = self.arm.fk(q) - ca.DM(home)
 
-        def control(inputs, w):
+        def control(t, w):
             xl_dot, psi_dot, u, _, _ = law(self.gains, self.arm.regressor, q, qd, x, ca.mtimes(J, qd), x_r, f,
                                            w[0:2], w[2:7])
             return ca.mtimes(J.T, u), ca.vertcat(xl_dot, psi_dot)

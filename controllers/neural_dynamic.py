@@ -27,9 +27,9 @@ import casadi as ca
 import numpy as np
 
 from ricl.ocp import validate
-from ricl.ocp.simulate import rk4
 
 from . import asymmetric_blf
+from .discrete import DiscreteLaw
 from .rbf import RBFLayer, gl_product
 from .robust_dynamic import dynamic_inputs
 
@@ -158,7 +158,7 @@ def law(g: NeuralGains, k_a, p, z, z_c, zc_dot, W_M, W_P):
     return tau, W_M_dot, W_P_dot, B1, asymmetric_blf.value(e_z, k1, k2)
 
 
-class NeuralDynamicController:
+class NeuralDynamicController(DiscreteLaw):
     """The asymmetric-BLF adaptive neural dynamic controller (5.29)-(5.52) for a user's loop.
 
     ``step(t, pose, z, z_c, zc_dot, dt)`` returns tau (2,) from (5.40) and advances the network
@@ -196,35 +196,33 @@ class NeuralDynamicController:
                  gamma: float = 0.1, beta: float = 0.1, s_M: float = 0.01, s_P: float = 0.01, mu: float = 1e-4,
                  nodes: int = 250, low: float = -10.0, high: float = 10.0, seed: int = 0, init_scale: float = 0.01,
                  floor: float = 0.3):
-        from ricl.ocp.native import NativeFunction
-
         self.k_a = validate.vector("k_a", k_a, 2)
         self.gains = NeuralGains.make(L_ez, c, Gamma, Lambda, gamma, beta, s_M, s_P, mu, nodes, low, high,
                                       validate.integer("seed", seed, 0), floor)
         n = self.gains.layer_M.n
         pose, z, z_c, zc_dot = (ca.SX.sym(nm, 2 if nm != "pose" else 3) for nm in ("pose", "z", "z_c", "zc_dot"))
-        w = ca.SX.sym("W", 6 * n)
-        tau, WM_dot, WP_dot, _, _ = law(self.gains, self.k_a, pose, z, z_c, zc_dot, ca.reshape(w[:4 * n], n, 4).T,
-                                        ca.reshape(w[4 * n:], n, 2).T)
-        # the law once as SX, called four times by an MX RK4 step: its C code appears once
-        F = ca.Function("neural_law", [pose, z, z_c, zc_dot, w],
-                        [tau, ca.vertcat(ca.vec(WM_dot.T), ca.vec(WP_dot.T))])
-        arg = ca.MX.sym("arg", 2 + 3 + 6 + 6 * n)
-        dt, pm, zm, zcm, zcdm, W = (arg[1], arg[2:5], arg[5:7], arg[7:9], arg[9:11], arg[11:])
-        tau_m, k1 = F(pm, zm, zcm, zcdm, W)
-        W_next = rk4(lambda _, ww: F(pm, zm, zcm, zcdm, ww)[1], arg[0], W, dt, k1)
-        self._fn = NativeFunction(ca.Function("neural_step", [arg], [ca.vertcat(tau_m, W_next)]), flags=("-O1",))
+
+        def rates(t, w):
+            tau, WM_dot, WP_dot, _, _ = law(self.gains, self.k_a, pose, z, z_c, zc_dot,
+                                            ca.reshape(w[:4 * n], n, 4).T, ca.reshape(w[4 * n:], n, 2).T)
+            return tau, ca.vertcat(ca.vec(WM_dot.T), ca.vec(WP_dot.T))
+
         rng = np.random.default_rng(validate.integer("seed", seed, 0))
-        self.W = validate.positive("init_scale", init_scale, allow_zero=True) * rng.random(6 * n)
+        W0 = validate.positive("init_scale", init_scale, allow_zero=True) * rng.random(6 * n)
+        # the law once as SX, called four times by an MX RK4 step: its C code appears once
+        self._compile("neural_step", [pose, z, z_c, zc_dot], W0, rates, shared=True, flags=("-O1",))
+
+    @property
+    def W(self) -> np.ndarray:
+        """The weights [vec(W_M'), vec(W_P')] (6 n,) of (5.52); :meth:`reset` puts back their seeded start."""
+        return self.state
 
     def step(self, t: float, pose, z, z_c, zc_dot, dt: float = 1e-3) -> np.ndarray:
         from ricl.ocp.errors import InputError
 
-        arg = validate.step_arguments(t, dt, dynamic_inputs(pose, z, z_c, zc_dot), self.W)
+        arg = validate.step_arguments(t, dt, dynamic_inputs(pose, z, z_c, zc_dot), self.state)
         z = arg[5:7]
         if np.any(np.abs(z) >= self.k_a):
             raise InputError("z", f"|z| = {np.abs(z).tolist()} is outside the velocity barrier k_a = "
                              f"{self.k_a.tolist()} (Theorem 5 needs |z_i| < k_a,i)")
-        out = self._fn(arg)
-        self.W = out[2:]
-        return out[:2]
+        return self._advance(arg)

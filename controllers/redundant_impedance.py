@@ -25,7 +25,8 @@ import numpy as np
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 
-from .impedance import ArmControllerStep, ImpedanceGains, factorise
+from .discrete import DiscreteLaw
+from .impedance import ImpedanceGains, factorise
 
 
 def gains(M_D, C_D, G_D, K_q, Gamma_psi, n: int, n_psi: int, m: int = 3) -> tuple[ImpedanceGains, np.ndarray]:
@@ -140,7 +141,7 @@ def lyapunov(s, M, psi_tilde, Gamma_psi):
     return 0.5 * ca.mtimes([s.T, M, s]) + 0.5 * ca.mtimes([psi_tilde.T, ca.DM(Gamma_psi), psi_tilde])
 
 
-class RedundantImpedanceController(ArmControllerStep):
+class RedundantImpedanceController(DiscreteLaw):
     """This module's law for any serial arm of a URDF, for a user's loop.
 
     ``step(t, q, qd, f, x_r, dt)`` returns the joint torques tau (n) for the measured joint state (q, q'),
@@ -177,7 +178,7 @@ class RedundantImpedanceController(ArmControllerStep):
         f, x_r = ca.SX.sym("f", 3), ca.SX.sym("x_r", 3)
         x = arm.fk(q) - ca.DM(home)
 
-        def control(inputs, w):
+        def control(t, w):
             xl_dot, psi_dot, tau, *_ = law(self.gains, arm, q, qd, x, x_r, f, w[0:3], w[3:], k0, q0)
             return tau, ca.vertcat(xl_dot, psi_dot)
 

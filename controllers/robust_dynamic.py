@@ -17,7 +17,8 @@ import numpy as np
 
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
-from ricl.ocp.simulate import rk4
+
+from .discrete import DiscreteLaw
 
 
 @dataclass(frozen=True)
@@ -136,7 +137,7 @@ def dynamic_inputs(pose, z, z_c, zc_dot) -> tuple:
     return ("pose", pose, 3), ("z", z, 2), ("z_c", z_c, 2), ("zc_dot", zc_dot, 2)
 
 
-class RobustDynamicController:
+class RobustDynamicController(DiscreteLaw):
     """The adaptive robust dynamic controller (4.39)-(4.40) for a user's loop.
 
     ``step(t, pose, z, z_c, zc_dot, dt)`` returns the wheel-side torque tau (2,) that makes the
@@ -152,27 +153,21 @@ class RobustDynamicController:
     """
 
     def __init__(self, K=15.0, b=0.01, a0: float = 1.0, decay: float = 0.01, psi_hat0=None):
-        from ricl.ocp.native import NativeFunction
         from ricl.ocp.unicycle import H_matrix
 
         self.gains = RobustGains.make(K, b, a0, decay)
-        t, dt = ca.SX.sym("t"), ca.SX.sym("dt")
-        pose, z, z_c, zc_dot, psi = (ca.SX.sym(n, k) for n, k in (("pose", 3), ("z", 2), ("z_c", 2), ("zc_dot", 2),
-                                                                  ("psi", 4)))
+        pose, z, z_c, zc_dot = (ca.SX.sym(n, k) for n, k in (("pose", 3), ("z", 2), ("z_c", 2), ("zc_dot", 2)))
         H = H_matrix(pose[2])
         H_dot = ca.jacobian(ca.vec(H), pose[2]).reshape((3, 2)) * z[1]
         phi = regressor_norms(H, H_dot, ca.mtimes(H, z), z_c, zc_dot)
+        self._compile("robust_step", [pose, z, z_c, zc_dot],
+                      np.zeros(4) if psi_hat0 is None else validate.vector("psi_hat0", psi_hat0, 4),
+                      lambda t, psi: law(self.gains, t, z - z_c, phi, psi))
 
-        def f(tt, ps):
-            return law(self.gains, tt, z - z_c, phi, ps)
-
-        tau, k1 = f(t, psi)
-        psi_next = rk4(lambda tt, ps: f(tt, ps)[1], t, psi, dt, k1)
-        arg = ca.vertcat(t, dt, pose, z, z_c, zc_dot, psi)
-        self._fn = NativeFunction(ca.Function("robust_step", [arg], [ca.densify(ca.vertcat(tau, psi_next))]))
-        self.psi_hat = np.zeros(4) if psi_hat0 is None else validate.vector("psi_hat0", psi_hat0, 4)
+    @property
+    def psi_hat(self) -> np.ndarray:
+        """The estimates psi_hat (4,) of (4.40); :meth:`reset` puts back psi_hat0."""
+        return self.state
 
     def step(self, t: float, pose, z, z_c, zc_dot, dt: float = 1e-3) -> np.ndarray:
-        out = self._fn(validate.step_arguments(t, dt, dynamic_inputs(pose, z, z_c, zc_dot), self.psi_hat))
-        self.psi_hat = out[2:]
-        return out[:2]
+        return self._call(t, dt, *dynamic_inputs(pose, z, z_c, zc_dot))

@@ -19,6 +19,8 @@ import numpy as np
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 
+from .discrete import DiscreteLaw
+
 
 @dataclass(frozen=True)
 class SlotineLiGains:
@@ -71,7 +73,7 @@ def law(g: SlotineLiGains, joint_regressor: ca.Function, q, qd, q_d, qd_d, qdd_d
     return tau, psi_dot, s
 
 
-class SlotineLiController:
+class SlotineLiController(DiscreteLaw):
     """Slotine-Li adaptive joint-space position control of an arm, for a user's loop.
 
     ``step(t, q, qd, q_d, qd_d, qdd_d, dt)`` returns tau for the desired joint trajectory and
@@ -93,7 +95,6 @@ class SlotineLiController:
         from ricl.ocp.arm import NAMED, TwoLinkArm, resolve
         from ricl.ocp.urdf import load
 
-        from .impedance import ArmControllerStep
 
         planar = isinstance(arm, TwoLinkArm) or (isinstance(arm, str) and arm in NAMED)
         for key, v in (("base", base), ("tip", tip)):
@@ -104,19 +105,17 @@ class SlotineLiController:
         self.gains = SlotineLiGains.make(Lambda_q, K_D, Gamma, self.arm.psi.size, n)
         q, qd, q_d, qd_d, qdd_d = (ca.SX.sym(k, n) for k in ("q", "qd", "q_d", "qd_d", "qdd_d"))
 
-        def control(inputs, w):
+        def control(t, w):
             tau, psi_dot, _ = law(self.gains, self.arm.joint_regressor, q, qd, q_d, qd_d, qdd_d, w)
             return tau, psi_dot
 
-        self._impl = ArmControllerStep()
-        self._impl._compile("slotine_li_step", [q, qd, q_d, qd_d, qdd_d],
-                            validate.positive("psi_hat0_scale", psi_hat0_scale, allow_zero=True) * self.arm.psi,
-                            control)
+        self._compile("slotine_li_step", [q, qd, q_d, qd_d, qdd_d],
+                      validate.positive("psi_hat0_scale", psi_hat0_scale, allow_zero=True) * self.arm.psi, control)
 
     @property
     def psi_hat(self) -> np.ndarray:
-        return self._impl.state
+        return self.state
 
     def step(self, t: float, q, qd, q_d, qd_d, qdd_d, dt: float = 1e-3) -> np.ndarray:
-        return self._impl._call(t, dt, *((name, v, self._n) for name, v in (
+        return self._call(t, dt, *((name, v, self._n) for name, v in (
             ("q", q), ("qd", qd), ("q_d", q_d), ("qd_d", qd_d), ("qdd_d", qdd_d))))

@@ -10,7 +10,7 @@ z_r = [v_r, omega_r] at every call of ``step`` and returns the velocity command 
   number of (static or walking) humans and the continuous soft saturation (5.8).
 
 The symbolic laws are those of :mod:`ricl.controllers.kinematic`; ``step`` holds its inputs over dt
-and integrates eta with one RK4 step, all in one compiled call (:mod:`ricl.ocp.native`).
+and integrates eta with one RK4 step, all in one compiled call (:mod:`ricl.controllers.discrete`).
 """
 
 from __future__ import annotations
@@ -22,10 +22,10 @@ from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.native import NativeFunction
 from ricl.ocp.proxemics import Human, humans_list
-from ricl.ocp.simulate import rk4
 from ricl.ocp.unicycle import kanayama_error
 
 from . import kinematic
+from .discrete import DiscreteLaw
 
 
 def _scalar_or_matrix(name: str, value, n: int = 3) -> np.ndarray:
@@ -36,36 +36,34 @@ def _scalar_or_matrix(name: str, value, n: int = 3) -> np.ndarray:
     return validate.square(name, a, n)
 
 
-class _KinematicController:
-    """Shared call machinery: one compiled function [t, dt, p, p_r, z_r, eta] -> [z_c, eta_next]."""
+class _KinematicController(DiscreteLaw):
+    """A kinematic law as a step (:class:`ricl.controllers.discrete.DiscreteLaw`): [t, dt, p, p_r, z_r, eta] ->
+    [z_c, eta after dt]; its state is the auxiliary system's eta (none for Kanayama's law)."""
 
     n_eta = 0
 
-    def _compile(self, name: str, law) -> None:
-        t, dt = ca.SX.sym("t"), ca.SX.sym("dt")
+    def _compile_law(self, name: str, law) -> None:
+        """``law(t, p, e, z_r) -> (z_c, eta')``, each a function of eta (z_c alone where there is no eta)."""
         p, p_r, z_r = ca.SX.sym("p", 3), ca.SX.sym("p_r", 3), ca.SX.sym("z_r", 2)
-        eta = ca.SX.sym("eta", self.n_eta) if self.n_eta else ca.SX.zeros(0)
-        e = kanayama_error(p_r, p)
-        z_c, eta_dot_fn = law(t, p, e, z_r)
-        if self.n_eta:
-            eta_next = rk4(lambda _, ee: eta_dot_fn(ee), t, eta, dt)
-            z_c = z_c(eta)
-        else:
-            eta_next = ca.SX.zeros(0)
-        arg = ca.vertcat(t, dt, p, p_r, z_r, eta)
-        self._fn = NativeFunction(ca.Function(name, [arg], [ca.densify(ca.vertcat(z_c, eta_next))]))
-        self.eta = np.zeros(self.n_eta)
+
+        def full(t, eta):
+            z_c, eta_dot = law(t, p, kanayama_error(p_r, p), z_r)
+            return (z_c(eta), eta_dot(eta)) if self.n_eta else (z_c, ca.SX.zeros(0))
+
+        self._compile(name, [p, p_r, z_r], np.zeros(self.n_eta), full)
+
+    @property
+    def eta(self) -> np.ndarray:
+        """The auxiliary system's state eta (3,) of (4.27)/(5.12); :meth:`reset` sets it to 0."""
+        return self.state
+
+    @eta.setter
+    def eta(self, value) -> None:
+        self.state = validate.vector("eta", value, self.n_eta).copy()
 
     def step(self, t: float, pose, p_r, z_r, dt: float = 1e-3) -> np.ndarray:
         """z_c = [v, omega] for the robot at ``pose`` tracking ``p_r``, ``z_r``; advances eta by dt."""
-        out = self._fn(validate.step_arguments(t, dt, (("pose", pose, 3), ("p_r", p_r, 3), ("z_r", z_r, 2)),
-                                               self.eta))
-        self.eta = out[2:]
-        return out[:2]
-
-    def reset(self) -> None:
-        """eta = 0 (the auxiliary system's initial state)."""
-        self.eta = np.zeros(self.n_eta)
+        return self._call(t, dt, ("pose", pose, 3), ("p_r", p_r, 3), ("z_r", z_r, 2))
 
 
 class KanayamaController(_KinematicController):
@@ -80,7 +78,7 @@ class KanayamaController(_KinematicController):
 
     def __init__(self, k_x: float = 10.0, k_y: float = 64.0, k_theta: float = 16.0):
         self.gains = tuple(validate.positive(n, v) for n, v in (("k_x", k_x), ("k_y", k_y), ("k_theta", k_theta)))
-        self._compile("kanayama_step", lambda t, p, e, z_r: (kinematic.kanayama(e, z_r, self.gains), None))
+        self._compile_law("kanayama_step", lambda t, p, e, z_r: (kinematic.kanayama(e, z_r, self.gains), None))
 
 
 class SaturatedController(_KinematicController):
@@ -108,7 +106,7 @@ class SaturatedController(_KinematicController):
             return (lambda eta: kinematic.saturated(self.kg, e, eta, z_r, unit)[0],
                     lambda eta: kinematic.saturated(self.kg, e, eta, z_r, unit)[1])
 
-        self._compile("saturated_step", law)
+        self._compile_law("saturated_step", law)
 
 
 class BarrierLyapunovController(_KinematicController):
@@ -137,7 +135,7 @@ class BarrierLyapunovController(_KinematicController):
                 return kinematic.barrier_lyapunov(self.kg, t, p, e, eta, z_r, gs)
             return (lambda eta: full(eta)[0], lambda eta: full(eta)[1])
 
-        self._compile("blf_step", law)
+        self._compile_law("blf_step", law)
         if self.humans:
             arg = ca.SX.sym("arg", 3)   # [t, xi]
             self._barriers = NativeFunction(ca.Function("blf_barriers", [arg], [ca.densify(ca.vertcat(

@@ -256,3 +256,20 @@ def test_the_readme_table_of_controllers_is_the_specs():
 
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     assert "\n".join(readme_table()) in readme
+
+
+@pytest.mark.parametrize("name", [n for n, s in SPECS.items() if s.inputs and s.dt and n != "impedance-adaptation"])
+def test_every_stateful_controller_steps_through_one_wrapper_and_resets(name):
+    """The controllers that integrate a state step through ricl.controllers.discrete.DiscreteLaw: ``state`` is
+    what a step advances, ``reset()`` puts back the first one, and the same inputs then give the same command."""
+    from ricl.controllers.discrete import DiscreteLaw
+
+    c = controllers.make(name, **NEEDS.get(name, {}))
+    assert isinstance(c, DiscreteLaw)
+    good = _good(STEP_INPUTS[name])
+    start = c.state.copy()
+    first = c.step(0.0, **good)
+    for k in range(1, 4):
+        c.step(1e-3 * k, **good)
+    c.reset()
+    assert np.array_equal(c.state, start) and np.array_equal(c.step(0.0, **good), first)

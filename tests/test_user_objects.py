@@ -27,7 +27,7 @@ from ricl.verify.scenarios import mj_ch4, mj_ch5, mobile, social
 def _first_order(gap, dts=(1e-3, 5e-4, 2.5e-4)) -> None:
     """The gap halves with dt: each ratio g(dt/2) / g(dt) within 0.4-0.6."""
     g = [gap(dt) for dt in dts]
-    ratios = [b / a for a, b in zip(g, g[1:])]
+    ratios = [b / a for a, b in zip(g[:-1], g[1:], strict=True)]
     assert all(0.4 < r < 0.6 for r in ratios), (g, ratios)
 
 

@@ -1,10 +1,10 @@
 """The built-in scenarios: name -> chapter, description, parameters, and the module that runs it.
 
-A scenario module provides ``SCHEMA`` (defaults), ``run(cfg)``, ``summary(run)``, ``trace(run)``,
-``CLAIMS``, ``FIGURES`` (the "module:TABLE"s of :mod:`ricl.verify.figures` that draw its runs), ``FIELDS`` (what each parameter means, with its
-unit: :mod:`ricl.verify.schema`), ``gain_documents(cfg)`` (the ``ricl check``
-documents of its controllers) and, optionally, ``SWEEP_VARY`` (the keys ``ricl report --sweep``
-varies).  Modules are imported only when used.
+A scenario module provides ``SCHEMA`` (defaults), ``run(cfg)``, ``summary(run)``, ``trace(run)``, ``CLAIMS``,
+``FIGURES`` (the "module:TABLE"s of :mod:`ricl.verify.figures` that draw its runs), ``FIELDS`` (what each
+parameter means, with its unit: :mod:`ricl.verify.schema`), ``gain_documents(cfg)`` (the ``ricl check``
+documents of its controllers) and, optionally, ``SWEEP_VARY`` (the keys ``ricl report --sweep`` varies).
+Modules are imported only when used.
 """
 
 from __future__ import annotations

@@ -1,0 +1,71 @@
+"""One wrapper that makes any continuous-time law a ``step`` for a robot loop (docs/design.md, "Controllers are
+continuous-time systems").
+
+A controller's law is u = h(t, inputs, w), w' = f(t, inputs, w): its output and the derivative of its own state
+w (an auxiliary system, an estimate, weights).  :class:`DiscreteLaw` compiles one call
+[t, dt, inputs, w] -> [u, w after one RK4 step over dt with the inputs held] (:mod:`ricl.ocp.native`), checks the
+inputs by name in one pass (:func:`ricl.ocp.validate.step_arguments`), keeps ``state`` and puts it back with
+:meth:`reset`.  Every controller of :mod:`ricl.controllers` with a state steps through it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import casadi as ca
+import numpy as np
+
+from ricl.ocp import validate
+from ricl.ocp.simulate import rk4
+
+
+class DiscreteLaw:
+    """The compiled step of a law (module docstring); subclasses call :meth:`_compile` once, then :meth:`_call`."""
+
+    def _compile(self, name: str, inputs: list, state0: np.ndarray, law: Callable, *, shared: bool = False,
+                 flags: tuple = ()) -> None:
+        """``law(t, w) -> (u, w')`` in CasADi SX over the symbols ``inputs`` (held over the step) and the state
+        ``w``; ``state0`` its initial value.  ``shared``: the law is one SX Function called by an MX RK4 step,
+        so that its C code appears once (a large law: the neural controller's 250-node networks)."""
+        from ricl.ocp.native import NativeFunction
+
+        t, dt = ca.SX.sym("t"), ca.SX.sym("dt")
+        state0 = np.asarray(state0, float).ravel()
+        w = ca.SX.sym("w", state0.size) if state0.size else ca.SX.zeros(0)
+        u, w_dot = law(t, w)
+        n_in = [int(x.numel()) for x in inputs]
+        if shared:
+            F = ca.Function(f"{name}_law", [t, *inputs, w], [u, w_dot])
+            arg = ca.MX.sym("arg", 2 + sum(n_in) + state0.size)
+            cut = np.cumsum([2, *n_in]).tolist()
+            tm, dtm, wm = arg[0], arg[1], arg[cut[-1]:]
+            ins = [arg[a:b] for a, b in zip(cut[:-1], cut[1:], strict=True)]
+            u_m, k1 = F(tm, *ins, wm)
+            w_next = rk4(lambda tt, ww: F(tt, *ins, ww)[1], tm, wm, dtm, k1) if state0.size else ca.MX(0, 1)
+            fn = ca.Function(name, [arg], [ca.vertcat(u_m, w_next)])
+        else:
+            if state0.size:   # the rate as a function of the symbols t, w: a law may differentiate in t (a zone moves)
+                rate = ca.Function(f"{name}_rate", [t, w, *inputs], [w_dot])
+                w_next = rk4(lambda tt, ww: rate(tt, ww, *inputs), t, w, dt, w_dot)
+            else:
+                w_next = ca.SX.zeros(0)
+            fn = ca.Function(name, [ca.vertcat(t, dt, *inputs, w)], [ca.densify(ca.vertcat(u, w_next))])
+        self._fn = NativeFunction(fn, flags=flags) if flags else NativeFunction(fn)
+        self._state0 = state0.copy()
+        self.state = state0.copy()
+        self._n_u = int(u.numel())
+
+    def _call(self, t, dt, *fields) -> np.ndarray:
+        """u for the named inputs ``(field, value, size)`` (:func:`ricl.ocp.validate.step_arguments`); the state
+        advances by dt."""
+        return self._advance(validate.step_arguments(t, dt, fields, self.state))
+
+    def _advance(self, arg: np.ndarray) -> np.ndarray:
+        """u for an argument already checked ([t, dt, inputs, state]); the state advances by dt."""
+        out = self._fn(arg)
+        self.state = out[self._n_u:]
+        return out[:self._n_u]
+
+    def reset(self) -> None:
+        """The state back to its initial value (a new run)."""
+        self.state = self._state0.copy()
