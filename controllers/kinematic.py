@@ -67,6 +67,11 @@ class SaturatedGains:
     k: np.ndarray
 
     @staticmethod
+    def from_table(g: dict, v_max, omega_max) -> SaturatedGains:
+        """From a table of gains {L1, L2, L3, chi} (a scenario's ``gains``, a gain file's) and the limits."""
+        return SaturatedGains.make(g["L1"], g["L2"], g["L3"], g["chi"], v_max, omega_max)
+
+    @staticmethod
     def make(L1, L2, L3, chi, v_max, omega_max) -> SaturatedGains:
         pd = validate.positive_definite
         return SaturatedGains(pd("L1", validate.square("L1", L1, 3)), pd("L2", validate.square("L2", L2, 3)),

@@ -158,6 +158,21 @@ def law(g: NeuralGains, k_a, p, z, z_c, zc_dot, W_M, W_P):
     return tau, W_M_dot, W_P_dot, B1, asymmetric_blf.value(e_z, k1, k2)
 
 
+def lyapunov(V2, sq_M, sq_P, Gamma, Lambda):
+    """V3 of (5.51): V2 of (5.33) + 1/2 |W_P~|^2 / Lambda + 1/2 |W_M~|^2 / Gamma.
+
+    Parameters
+    ----------
+    V2 : float, ndarray or casadi.SX
+        The barrier Lyapunov function (5.33) of the velocity errors (per sample, or an expression).
+    sq_M, sq_P : float, ndarray or casadi.SX
+        Squared Frobenius norms of the weight errors W_hat_M - W_M* and W_hat_P - W_P*.
+    Gamma, Lambda : float
+        The adaptation gains of (5.52) for W_M and W_P.
+    """
+    return V2 + 0.5 * sq_P / Lambda + 0.5 * sq_M / Gamma
+
+
 class NeuralDynamicController(DiscreteLaw):
     """The asymmetric-BLF adaptive neural dynamic controller (5.29)-(5.52) for a user's loop.
 

@@ -118,6 +118,23 @@ def law(g: RobustGains, t, e_z, phi, psi_hat, adaptation: str = "printed"):
     return tau, psi_dot
 
 
+def lyapunov(M1, e_z, psi_tilde, b):
+    """V2 of (4.35): 1/2 e_z' M_1 e_z + 1/2 sum_j psi~_j^2 / b_j.
+
+    Parameters
+    ----------
+    M1 : (2, 2) casadi.SX
+        Inertia M_1 of the reduced model (4.9) [kg, kg m^2].
+    e_z : (2,) casadi.SX
+        Velocity error z - z_c [m/s, rad/s].
+    psi_tilde : (4,) casadi.SX
+        psi_hat - psi, the estimates' errors of (4.40).
+    b : (4,) array_like
+        The adaptation gains b_j > 0 of (4.40).
+    """
+    return 0.5 * ca.mtimes([e_z.T, M1, e_z]) + 0.5 * ca.sum1(psi_tilde ** 2 / ca.DM(b))
+
+
 def dynamic_inputs(pose, z, z_c, zc_dot) -> tuple:
     """A dynamic unicycle controller's step() inputs, named with their sizes for
     :func:`ricl.ocp.validate.step_arguments`: pose [x, y, theta], velocities z = [v, omega], the kinematic

@@ -14,8 +14,19 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class Input:
-    """One measured input of ``step`` after t: its keyword, length (of the default controller), unit and the
-    symbol the README writes."""
+    """One measured input of ``step`` after t.
+
+    Parameters
+    ----------
+    name : str
+        Its keyword in ``step``.
+    size : int
+        Its length, for the controller made with its defaults.
+    unit : str
+        Its units (SI).
+    symbol : str
+        How the README writes it (default: ``name``).
+    """
 
     name: str
     size: int
@@ -25,10 +36,27 @@ class Input:
 
 @dataclass(frozen=True)
 class Spec:
-    """A controller: ``module``/``cls`` of its class, the thesis's ``section``, its ``step`` ``inputs`` (empty:
-    the controller runs trials, not a loop) and what ``step`` ``returns``, whether ``step`` takes ``dt`` (it
-    integrates a state over it), the ``region`` theorem of ``ricl check --region`` and the ``scenarios`` that
-    judge it."""
+    """A controller's row.
+
+    Parameters
+    ----------
+    name : str
+        The name ``ricl.make`` takes.
+    module, cls : str
+        Where its class is.
+    section : str
+        The thesis's section or equations it implements.
+    inputs : tuple of Input
+        ``step``'s measured inputs after t (empty: the controller runs trials, not a loop).
+    returns : str
+        What ``step`` returns.
+    dt : bool
+        Whether ``step`` takes dt (it integrates a state over it).
+    region : str or None
+        The theorem whose inequality ``ricl check --region`` searches for it.
+    scenarios : tuple of str
+        The scenarios whose claims judge it.
+    """
 
     name: str
     module: str

@@ -103,8 +103,7 @@ def unicycle_dynamics(params: RobotParameters, pose0, dt: float = 1e-3) -> Compi
     robot = Unicycle(params)
     t, s, tau = ca.SX.sym("t"), ca.SX.sym("s", 5), ca.SX.sym("tau", 2)
     p, z = s[0:3], s[3:5]
-    M1, C1, G1, F1, _, _ = robot.reduced(p, z)
-    rhs = ca.vertcat(ca.mtimes(H_matrix(p[2]), z), ca.solve(M1, tau - ca.mtimes(C1, z) - G1 - F1))
+    rhs = ca.vertcat(ca.mtimes(H_matrix(p[2]), z), robot.acceleration(p, z, tau))
     ode = ca.Function("unicycle_dynamics", [t, s, tau, ca.SX.sym("par", 1)], [rhs])
     outputs = ca.Function("unicycle_dynamic_outputs", [s, tau], [p, z], ["s", "tau"], ["pose", "z"])
     return CompiledPlant(ode, np.concatenate([validate.vector("initial_pose", pose0, 3), np.zeros(2)]), outputs, dt)

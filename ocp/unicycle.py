@@ -120,6 +120,12 @@ class Unicycle:
         for name, fn in _build(self.params).items():
             setattr(self, name, fn)
 
+    def acceleration(self, p, z, tau):
+        """z' of the reduced model (4.9), M_1 z' + C_1 z + G_1 + F_1 = tau, at the pose p and velocities z under the
+        generalised force tau = [force N, moment N m] (CasADi expressions)."""
+        M1, C1, G1, F1, _, _ = self.reduced(p, z)
+        return ca.solve(M1, tau - ca.mtimes(C1, z) - G1 - F1)
+
 
 def H_matrix(theta):
     """(4.3): p' = H(theta) z for the pose p = [x, y, theta] and z = [v, omega].

@@ -147,7 +147,7 @@ def _theorem2_region(g: dict, reg: dict, extra: dict) -> Condition:
     if rho is None or not rho > 0:
         return _cond("region-4.33", "(4.28)-(4.33)", -1.0, "(4.33) admits no sigma with rho > 0: no inequality "
                      "to search", strict=False)
-    kg = kinematic.SaturatedGains.make(g["L1"], g["L2"], g["L3"], g["chi"], g["v_max"], g["omega_max"])
+    kg = kinematic.SaturatedGains.from_table(g, g["v_max"], g["omega_max"])
     c = region.theorem2(kg, rho, reg["e"], reg["eta"], reg["v_r"], reg["omega_r"], samples=int(reg["samples"]),
                         searches=int(reg["searches"]), seed=int(reg["seed"]))
     return _region_condition("region-4.33", "(4.28)-(4.33)", c, extra)

@@ -79,7 +79,7 @@ def theorem2_region(r, n: int = 161):
                 ha="center", va="center", transform=ax.transAxes)
         return finish(fig, ax, "e_x [m]", "e_y [m]", legend=False)
     gk = cfg["gains"]
-    kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
+    kg = kinematic.SaturatedGains.from_table(gk, cfg["v_max"], cfg["omega_max"])
     h, z, _ = region.theorem2_inequality(kg, r.rho["rho"], cfg["saturation"] == "unit-slope", 1e-12)
     t = ca.SX.sym("t")
     ref = sine_reference(t, float(cfg["reference"]["speed"]), float(cfg["reference"]["phase"]))[1]

@@ -58,7 +58,7 @@ def theorem4_region(r, n: int = 121):
                 ha="center", va="center", transform=ax.transAxes)
         return finish(fig, ax, "x [m]", "y [m]", legend=False)
     gk = cfg["gains"]
-    kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
+    kg = kinematic.SaturatedGains.from_table(gk, cfg["v_max"], cfg["omega_max"])
     h, z, gs, _ = region.theorem4_inequality(kg, r.rho["rho"], r.humans, 1e-12)
     if gs is not None:   # outside the region (a zone): drawn as failing
         h = ca.if_else(ca.mmin(gs) > 0, h, 1.0)

@@ -76,7 +76,7 @@ def robot_terms(cfg, t, s_robot, p_r, z_r, ref_state=None, ref_state_dot=None, a
     robot = Unicycle(RobotParameters(**cfg["robot"]))
     gk = cfg["gains"]
     with config.within("gains", gk):
-        kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
+        kg = kinematic.SaturatedGains.from_table(gk, cfg["v_max"], cfg["omega_max"])
         dg = robust_dynamic.RobustGains.make(gk["K"], gk["b"], gk["a0"], gk["decay"])
     p, z, eta, psi_hat = s_robot[0:3], s_robot[3:5], s_robot[5:8], s_robot[8:12]
     e = kanayama_error(p_r, p)
@@ -103,8 +103,7 @@ def robot_terms(cfg, t, s_robot, p_r, z_r, ref_state=None, ref_state_dot=None, a
         H_dot = ca.reshape(ca.jtimes(ca.vec(H), p, p_dot), 3, 2)
         phi = robust_dynamic.regressor_norms(H, H_dot, p_dot, z_c, zc_dot)
         tau, psi_dot = robust_dynamic.law(dg, t, z - z_c, phi, psi_hat, adaptation)
-        M1, C1, G1, F1, _, _ = robot.reduced(p, z)
-        z_dot = ca.solve(M1, tau - ca.mtimes(C1, z) - G1 - F1)
+        z_dot = robot.acceleration(p, z, tau)
     rhs = ca.vertcat(ca.mtimes(H, z_act), z_dot, eta_dot, psi_dot)
     out = {"e": e, "z_c": z_c, "z": z_act, "z_0": z0, "eta": eta, "V1": kinematic.lyapunov(e, eta),
            "residual_4_30": ca.norm_2(resid), "p_r": p_r, "e_z": z_act - z_c, "tau": tau}
@@ -131,7 +130,7 @@ def theorem3_terms(cfg, psi, adaptation: str = "printed"):
     rhs, out, _ = robot_terms({**cfg, "inner": "dynamic"}, t, s, P_r, Z_r, ca.vertcat(P_r, Z_r), ref_dot, adaptation)
     e_z, psi = out["e_z"], ca.DM(psi)
     M1 = robot.reduced(s[0:3], s[3:5])[0]
-    V2 = 0.5 * ca.mtimes([e_z.T, M1, e_z]) + 0.5 * ca.sum1((s[8:12] - psi) ** 2 / ca.DM(dg.b))
+    V2 = robust_dynamic.lyapunov(M1, e_z, s[8:12] - psi, dg.b)
     V2_dot = ca.jtimes(V2, ca.vertcat(t, s, P_r, Z_r), ca.vertcat(1, rhs, ref_dot))
     a = dg.a0 * ca.exp(-dg.decay * t)                                 # a_j = sigma_j (4.4)
     eps = a * ca.sum1(psi) + 0.25 * a * ca.sum1(psi**2 / ca.DM(dg.b))
@@ -229,7 +228,7 @@ def _region(r: Ch4Run) -> Check:
 
     cfg = r.cfg
     gk = cfg["gains"]
-    kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
+    kg = kinematic.SaturatedGains.from_table(gk, cfg["v_max"], cfg["omega_max"])
     c = float(cfg["reference"]["speed"])
     check = region.theorem2(kg, r.rho["rho"], cfg["region"]["e"], cfg["region"]["eta"], (c, c * np.sqrt(2)), (-c, c),
                             samples=int(cfg["region"]["samples"]), searches=int(cfg["region"]["searches"]),

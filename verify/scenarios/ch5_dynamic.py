@@ -27,6 +27,7 @@ from ricl.verify.scenarios import mobile
 from ricl.verify.scenarios.neural_region import (
     fitted_weights,
     initial_weights,
+    neural_gains,
     rho2_varsigma2,
     theorem5_setup,
     theorem5_terms,
@@ -96,12 +97,9 @@ def _functions(cfg, humans):
     gk, nn = cfg["gains"], cfg["neural"]
     k_a, beta = np.asarray(cfg["k_a"], float), float(cfg["beta"])
     with config.within("gains", gk):
-        kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], beta * k_a[0], beta * k_a[1])
-    seed = int(cfg["seed"])
+        kg = kinematic.SaturatedGains.from_table(gk, beta * k_a[0], beta * k_a[1])
     with config.within("neural", nn):
-        ng = neural_dynamic.NeuralGains.make(nn["L_ez"], nn["c"], nn["Gamma"], nn["Lambda"], nn["gamma"], nn["beta"],
-                                             nn["s_M"], nn["s_P"], nn["mu"], nn["nodes"], nn["low"], nn["high"],
-                                             seed, nn["floor"])
+        ng = neural_gains(cfg)
     n = ng.layer_M.n
     robot = Unicycle(RobotParameters(**cfg["robot"]))
     t = ca.SX.sym("t")
@@ -124,8 +122,7 @@ def _functions(cfg, humans):
     else:
         z_cmd, zcmd_dot = z_c, ca.jtimes(z_c, ca.vertcat(t, p, eta), ca.vertcat(1, p_dot, eta_dot))
     tau, WM_dot, WP_dot, B1, V2 = neural_dynamic.law(ng, k_a, p, z, z_cmd, zcmd_dot, W_M, W_P)
-    M1, C1, G1, F1, _, _ = robot.reduced(p, z)
-    z_dot = ca.solve(M1, tau - ca.mtimes(C1, z) - G1 - F1)
+    z_dot = robot.acceleration(p, z, tau)
     rhs = ca.vertcat(p_dot, z_dot, eta_dot, ca.vec(WM_dot.T), ca.vec(WP_dot.T), zcmd_dot if omega_f > 0 else 0 * z_f)
     out = {"e": e, "z_c": z_c, "z_cmd": z_cmd, "z": z, "p_r": p_r, "tau": tau, "V2": V2,
            "g": ca.vertcat(*gs), "margin_robot": ca.vertcat(*[h.margin(xi, t) for h in humans]),
@@ -246,7 +243,7 @@ def _V3_bound(r: Ch5DynRun) -> Check:
     dM = W[:, :4 * n].reshape(-1, 4, n) - WM
     dP = W[:, 4 * n:].reshape(-1, 2, n) - WP
     V2 = np.asarray(tr.signals["V2"], float).ravel()
-    V3 = V2 + 0.5 * np.sum(dP**2, axis=(1, 2)) / nn["Lambda"] + 0.5 * np.sum(dM**2, axis=(1, 2)) / nn["Gamma"]
+    V3 = neural_dynamic.lyapunov(V2, np.sum(dM**2, axis=(1, 2)), np.sum(dP**2, axis=(1, 2)), nn["Gamma"], nn["Lambda"])
     V3 = np.where(np.isfinite(V3), V3, np.inf)
     bound = (V3[0] - sig2 / rho2) * np.exp(-rho2 * tr.t) + sig2 / rho2                       # (5.63)
     gap = (bound - V3)[1:]          # equality at t = 0 by construction

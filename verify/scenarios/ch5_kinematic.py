@@ -60,7 +60,7 @@ def loop_functions(cfg, humans, parametric: bool = False):
     the value to pass is returned fourth), so that one compiled loop serves every zone placement."""
     gk = cfg["gains"]
     with config.within("gains", gk):
-        kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
+        kg = kinematic.SaturatedGains.from_table(gk, cfg["v_max"], cfg["omega_max"])
     t = ca.SX.sym("t")
     s = ca.SX.sym("s", 6)
     w, par, value = ca.SX.sym("w", 1), ca.SX.sym("par", 1), np.zeros(1)
@@ -185,7 +185,7 @@ def region_check(cfg) -> Check:
     cfg = schema.parse(cfg, FIELDS)
     reg = cfg["region"]
     gk = cfg["gains"]
-    kg = kinematic.SaturatedGains.make(gk["L1"], gk["L2"], gk["L3"], gk["chi"], cfg["v_max"], cfg["omega_max"])
+    kg = kinematic.SaturatedGains.from_table(gk, cfg["v_max"], cfg["omega_max"])
     c = float(cfg["reference"]["speed"])
     v_r = (c, c * np.sqrt(2)) if reg["v_r"] is None else reg["v_r"]
     omega_r = (-c, c) if reg["omega_r"] is None else reg["omega_r"]

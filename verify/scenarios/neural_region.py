@@ -11,7 +11,8 @@ from ricl.controllers import neural_dynamic
 from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle
 
 
-def gains(cfg) -> neural_dynamic.NeuralGains:
+def neural_gains(cfg) -> neural_dynamic.NeuralGains:
+    """The neural controller's gains of a ch5-sim configuration (its ``neural`` table and ``seed``)."""
     nn = cfg["neural"]
     return neural_dynamic.NeuralGains.make(nn["L_ez"], nn["c"], nn["Gamma"], nn["Lambda"], nn["gamma"], nn["beta"],
                                            nn["s_M"], nn["s_P"], nn["mu"], nn["nodes"], nn["low"], nn["high"],
@@ -26,7 +27,7 @@ def initial_weights(cfg, n: int) -> np.ndarray:
 def fitted_weights(cfg, p: np.ndarray, z: np.ndarray):
     """W* of (5.3) for (5.38): least-squares fits of M_1^{-1}(p) and P(p, z) (5.37) with the controller's RBF layers on
     the states ``p`` (N, 3), ``z`` (N, 2); returns (W*_M (4, n), W*_P (2, n), worst fit errors)."""
-    g = gains(cfg)
+    g = neural_gains(cfg)
     robot = Unicycle(RobotParameters(**cfg["robot"]))
     N = p.shape[0]
     M1, C1, G1, F1, _, _ = (np.asarray(v) for v in robot.reduced.map(N)(p.T, z.T))
@@ -57,7 +58,7 @@ def theorem5_terms(cfg, WM: np.ndarray, WP: np.ndarray, D: np.ndarray):
     neural loop's own vector field (the robot (4.9) under (5.40), (5.47), the weights under (5.52), z_c moving
     with z_c'), with the weights W_hat = W* + D alpha (``D``: 6n x K, in the state's order vec(W_M'), vec(W_P')).
     Returns (V3' + rho2 V3 - varsigma2, z, rho2 V3 + varsigma2): (5.57) says the first is <= 0."""
-    g, nn = gains(cfg), cfg["neural"]
+    g, nn = neural_gains(cfg), cfg["neural"]
     n, K = g.layer_M.n, D.shape[1]
     k_a = np.asarray(cfg["k_a"], float)
     robot = Unicycle(RobotParameters(**cfg["robot"]))
@@ -66,11 +67,10 @@ def theorem5_terms(cfg, WM: np.ndarray, WP: np.ndarray, D: np.ndarray):
     W = ca.SX.sym("W", 6 * n)
     W_M, W_P = ca.reshape(W[:4 * n], n, 4).T, ca.reshape(W[4 * n:], n, 2).T
     tau, WM_dot, WP_dot, _, V2 = neural_dynamic.law(g, k_a, p, v, z_c, zc_dot, W_M, W_P)
-    M1, C1, G1, F1, _, _ = robot.reduced(p, v)
-    v_dot = ca.solve(M1, tau - ca.mtimes(C1, v) - G1 - F1)
+    v_dot = robot.acceleration(p, v, tau)
     W_star = np.concatenate([WM.T.ravel(order="F"), WP.T.ravel(order="F")])
     dW = W - ca.DM(W_star)
-    V3 = V2 + 0.5 * ca.sumsqr(dW[4 * n:]) / nn["Lambda"] + 0.5 * ca.sumsqr(dW[:4 * n]) / nn["Gamma"]
+    V3 = neural_dynamic.lyapunov(V2, ca.sumsqr(dW[:4 * n]), ca.sumsqr(dW[4 * n:]), nn["Gamma"], nn["Lambda"])
     x, x_dot = ca.vertcat(p, v, z_c, W), ca.vertcat(ca.mtimes(H_matrix(p[2]), v), v_dot, zc_dot,
                                                   ca.vec(WM_dot.T), ca.vec(WP_dot.T))
     rho2, sig2 = rho2_varsigma2(nn, WM, WP)
