@@ -18,9 +18,10 @@ from ricl.controllers import reference_adaptation as ra
 from ricl.controllers.reference_adaptation import identified_model
 from ricl.ocp.trial_optimum import minimise
 from ricl.verify import config
-from ricl.verify.scenarios import arm_trial, ch3
-from ricl.verify.scenarios.arm_trial import ArmTrial
-from ricl.verify.scenarios.trial_model import TrialModel
+from ricl.verify.parts import arm_trial
+from ricl.verify.parts.arm_trial import ArmTrial
+from ricl.verify.parts.trial_model import TrialModel
+from ricl.verify.scenarios import ch3
 
 
 def median_time(fn, repeats: int) -> float:

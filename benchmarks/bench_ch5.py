@@ -24,7 +24,8 @@ import numpy as np
 import timing
 
 from ricl.verify import scenarios, schema
-from ricl.verify.scenarios import ch5_dynamic, mobile
+from ricl.verify.parts import mobile
+from ricl.verify.scenarios import ch5_dynamic
 
 
 def _process(env) -> float:

@@ -17,7 +17,8 @@ from bench_ch3 import median_time  # the sibling script's timer (benchmarks run 
 
 from ricl.ocp import mujoco_plants
 from ricl.verify import scenarios
-from ricl.verify.scenarios import arm_trial, mj_ch3, mj_ch5, mobile
+from ricl.verify.parts import arm_trial, mobile
+from ricl.verify.scenarios import mj_ch3, mj_ch5
 
 
 def _kobuki() -> dict:

@@ -32,7 +32,8 @@ def _rate(h, z, lower, upper, n: int = 2**14) -> float:
 def main() -> dict:
     from ricl.controllers import kinematic
     from ricl.verify import region
-    from ricl.verify.scenarios import ch4, ch5_dynamic, ch5_kinematic, neural_region
+    from ricl.verify.parts import neural_region
+    from ricl.verify.scenarios import ch4, ch5_dynamic, ch5_kinematic
 
     out = {}
     # Theorem 1 (ch3-ke110): the check of the claim on its trial

@@ -19,7 +19,8 @@ import timing
 
 from ricl.ocp.simulate import Simulator
 from ricl.verify import scenarios, schema
-from ricl.verify.scenarios import ch4, ch5_kinematic, mobile
+from ricl.verify.parts import mobile
+from ricl.verify.scenarios import ch4, ch5_kinematic
 
 REPEATS = 15
 

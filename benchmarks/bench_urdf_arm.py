@@ -21,7 +21,8 @@ from bench_ch3 import median_time  # the sibling script's timer (benchmarks run 
 from ricl.ocp.simulate import Simulator
 from ricl.ocp.urdf import SerialArm, shipped
 from ricl.verify import scenarios
-from ricl.verify.scenarios import arm_trial, urdf_arm
+from ricl.verify.parts import arm_trial
+from ricl.verify.scenarios import urdf_arm
 
 STEPS = 2000
 

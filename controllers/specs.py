@@ -93,7 +93,7 @@ SPECS = {s.name: s for s in [
     Spec("reference-adaptation", "ricl.controllers.reference_adaptation", "ReferenceAdaptation",
          "Algorithm 1, (3.18); `learner=` quadratic-model, cobyqa, bayesian, identified-model",
          returns="`run(trial)`: θ ↦ V(θ) → learning result (identified-model: θ ↦ the run's record, and "
-                 "`run(trial, model=)`, e.g. `ricl.verify.ch3_model.TrialModel`)", dt=False,
+                 "`run(trial, model=)`, e.g. `ricl.verify.parts.trial_model.TrialModel`)", dt=False,
          scenarios=("ch3-ke110", "mj-ch3-experiment")),
     Spec("kanayama", "ricl.controllers.tracking", "KanayamaController", "[77]", (_POSE, _P_R, _Z_R), "z_c", dt=False,
          scenarios=("ch4-tracking-kanayama",)),

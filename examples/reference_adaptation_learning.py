@@ -10,9 +10,10 @@ arm's dynamic parameters from them and learns on the identified closed loop.  Al
 
 import ricl
 from ricl.verify import config
-from ricl.verify.scenarios import arm_trial, ch3
-from ricl.verify.scenarios.arm_trial import ArmTrial
-from ricl.verify.scenarios.trial_model import TrialModel
+from ricl.verify.parts import arm_trial
+from ricl.verify.parts.arm_trial import ArmTrial
+from ricl.verify.parts.trial_model import TrialModel
+from ricl.verify.scenarios import ch3
 
 
 def main() -> dict:

@@ -9,8 +9,9 @@ from ricl.controllers import reference_adaptation as ra
 from ricl.controllers.reference_adaptation.bayesian import _star_step as star_step
 from ricl.ocp.errors import InputError
 from ricl.verify import config
-from ricl.verify.scenarios import arm_trial, ch3
-from ricl.verify.scenarios.arm_trial import ArmTrial
+from ricl.verify.parts import arm_trial
+from ricl.verify.parts.arm_trial import ArmTrial
+from ricl.verify.scenarios import ch3
 
 
 @pytest.fixture(scope="module")

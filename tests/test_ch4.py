@@ -7,8 +7,9 @@ from ricl.controllers.kinematic import rho_condition
 from ricl.ocp.unicycle import RobotParameters, Unicycle
 from ricl.verify import config
 from ricl.verify.claims import evaluate
+from ricl.verify.parts import mobile
 from ricl.verify.properties import unicycle as unicycle_properties
-from ricl.verify.scenarios import ch4, mobile
+from ricl.verify.scenarios import ch4
 
 
 def test_reduced_model_of_section_5_5():

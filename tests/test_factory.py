@@ -175,8 +175,9 @@ def test_adaptive_impedance_in_a_loop_reproduces_the_chapter3_trial():
     # free space (K_E = 0), the thesis's reference x_r(theta) of (3.45): the controller in a
     # user loop (command held over each step) and the compiled chapter-3 trial agree to O(dt)
     from ricl.ocp.trajectory import quadratic_reference
-    from ricl.verify.scenarios import arm_trial, ch3
-    from ricl.verify.scenarios.arm_trial import ArmTrial
+    from ricl.verify.parts import arm_trial
+    from ricl.verify.parts.arm_trial import ArmTrial
+    from ricl.verify.scenarios import ch3
 
     cfg = {**ch3.SCHEMA, "field": {**ch3.SCHEMA["field"], "stiffness": 0.0}}
     trial = ArmTrial(arm_trial.setup(cfg))

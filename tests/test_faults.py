@@ -31,9 +31,10 @@ from ricl.ocp import proxemics, unicycle
 from ricl.ocp.arm import TABLE_3_1, TwoLinkArm
 from ricl.ocp.unicycle import Unicycle
 from ricl.verify import adp_world, ledger, scenarios
+from ricl.verify.parts import arm_trial, social
 from ricl.verify.properties import arm as arm_properties
 from ricl.verify.properties import unicycle as unicycle_properties
-from ricl.verify.scenarios import arm_trial, ch2, ch2_arm, ch4, ch4_social, social, urdf_arm
+from ricl.verify.scenarios import ch2, ch2_arm, ch4, ch4_social, urdf_arm
 
 
 @dataclass(frozen=True)

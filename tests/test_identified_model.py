@@ -12,9 +12,10 @@ from ricl.controllers.reference_adaptation import identified_model
 from ricl.ocp.arm import ArmParameters, TwoLinkArm
 from ricl.ocp.force_field import RadialField, Wall
 from ricl.verify import config
-from ricl.verify.scenarios import arm_trial, ch3
-from ricl.verify.scenarios.arm_trial import ArmTrial
-from ricl.verify.scenarios.trial_model import TrialModel
+from ricl.verify.parts import arm_trial
+from ricl.verify.parts.arm_trial import ArmTrial
+from ricl.verify.parts.trial_model import TrialModel
+from ricl.verify.scenarios import ch3
 
 
 def forces(env, X):

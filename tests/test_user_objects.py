@@ -21,7 +21,8 @@ from ricl import controllers
 from ricl.ocp.plant import unicycle_dynamics, unicycle_kinematics
 from ricl.ocp.unicycle import RobotParameters
 from ricl.verify import scenarios
-from ricl.verify.scenarios import mj_ch4, mj_ch5, mobile, social
+from ricl.verify.parts import mobile, social
+from ricl.verify.scenarios import mj_ch4, mj_ch5
 
 
 def _first_order(gap, dts=(1e-3, 5e-4, 2.5e-4)) -> None:
@@ -112,7 +113,7 @@ def test_the_adaptive_impedance_object_on_the_arm_follows_the_chapter3_trial():
     the measured force fed back) against one trial of the scenario's compiled loop, along x_r(theta) of (3.45)."""
     from ricl.ocp.plant import planar_arm
     from ricl.ocp.trajectory import quadratic_reference
-    from ricl.verify.scenarios import arm_trial
+    from ricl.verify.parts import arm_trial
 
     theta = np.array([0.3, 0.25])
 

@@ -157,7 +157,7 @@ def _theorem1_region(g: dict, reg: dict, extra: dict) -> Condition:
     """W' <= 0 of Theorem 1 over the region ``reg`` (no environment force)."""
     from ricl.controllers.impedance import gains as impedance_gains
     from ricl.ocp.arm import resolve
-    from ricl.verify.scenarios.arm_trial import theorem1_terms
+    from ricl.verify.parts.arm_trial import theorem1_terms
 
     arm = resolve(g["arm"])
     ig = impedance_gains(*(_matrix(k, g[k], 2) for k in ("M_D", "C_D", "G_D", "K")), _matrix("Gamma_psi",

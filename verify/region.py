@@ -230,7 +230,7 @@ def verify_line(scenario: str, cfg: dict, start: dict) -> str:
 # -- Theorem 1 ---------------------------------------------------------------------------------
 def theorem1_box(reg: dict, q0, psi) -> tuple[np.ndarray, np.ndarray]:
     """The box of :data:`THEOREM1` around the start ``q0`` (None: any q1, the elbow-up side) for the true
-    weights ``psi``, in the order of :func:`ricl.verify.scenarios.arm_trial.theorem1_terms`'s z."""
+    weights ``psi``, in the order of :func:`ricl.verify.parts.arm_trial.theorem1_terms`'s z."""
     side = 1.0 if q0 is None or q0[1] >= 0 else -1.0
     q1 = reg["q1"] or ([-np.pi, np.pi] if q0 is None else [q0[0] - 1.0, q0[0] + 1.0])
     q2 = reg["q2"] or sorted([side * 0.2, side * (np.pi - 0.2)])
@@ -240,13 +240,13 @@ def theorem1_box(reg: dict, q0, psi) -> tuple[np.ndarray, np.ndarray]:
 
 def theorem1(terms, lower, upper, *, samples: int = 4096, searches: int = 8, seed: int = 0) -> Check:
     """Theorem 1's inequality W' <= 0 ((3.36), (3.42)) over the box ``lower <= z <= upper`` of
-    :func:`ricl.verify.scenarios.arm_trial.theorem1_terms` (``terms`` = its return value).
+    :func:`ricl.verify.parts.arm_trial.theorem1_terms` (``terms`` = its return value).
 
     Searched as h = (W' - 1e-9 (z'Kz + |z'Y Psi~|)) / (W + eps), eps = 1e-12 W at the box's corner: W' may
     exceed 0 only by round-off of the terms that cancel in (3.42) (W' = -z'Kz makes h < 0).  Holds when
     max h <= 0.  The detail gives max W' / (W + eps) and the identity (3.42), max |W' + z'Kz| / (W + eps),
     over the samples."""
-    from ricl.verify.scenarios.arm_trial import THEOREM1_STATE
+    from ricl.verify.parts.arm_trial import THEOREM1_STATE
 
     W_dot, z, W, zKz, cross = terms
     names = list(THEOREM1_STATE)
@@ -362,7 +362,7 @@ def theorem5(terms, names, lower, upper, radius: float, directions: int, *, samp
              seed: int = 0, steps: int = 5) -> Check:
     """(5.57) over the box, the last ``directions`` coordinates the weight-error coordinates alpha in
     [-1/sqrt K, 1/sqrt K]: ``terms`` = (g, z, scale) of
-    :func:`ricl.verify.scenarios.neural_region.theorem5_terms` for the slice W_hat - W* = radius sum alpha_k d_k,
+    :func:`ricl.verify.parts.neural_region.theorem5_terms` for the slice W_hat - W* = radius sum alpha_k d_k,
     with g = V3' + rho2 V3 - varsigma2 <= 0; searched as g / scale, holds when its max is <= 1e-9.  Where it
     fails, the largest radius (a fraction of ``radius``, by bisection) with no violation found: the alpha box
     scaled by that fraction, the same expressions."""

@@ -49,7 +49,7 @@ def theorem4_region(r, n: int = 121):
 
     from ricl.controllers import kinematic
     from ricl.verify import region
-    from ricl.verify.scenarios import mobile
+    from ricl.verify.parts import mobile
 
     cfg, tr = r.cfg, r.trace
     fig, ax = axes((6.4, 4.4))
@@ -105,7 +105,7 @@ def theorem5_region(r, n: int = 101):
     """The sign of (5.57) over the v-omega slice of Theorem 5's region (inside the barrier |z_i| < k_a,i) at
     the initial pose, z_c = 0, z_c' = 0 and the weight error W_hat(0) - W* of the run (alpha_1 = 1): red where
     V3' > -rho2 V3 + varsigma2; the run's (v, omega) drawn on it."""
-    from ricl.verify.scenarios.neural_region import theorem5_setup, theorem5_terms
+    from ricl.verify.parts.neural_region import theorem5_setup, theorem5_terms
 
     cfg, tr = r.cfg, r.trace
     st = theorem5_setup(cfg)

@@ -7,7 +7,7 @@ import numpy as np
 
 from ricl.verify.figures.ch5 import zones
 from ricl.verify.figures.plotting import axes, caption, finish, plt
-from ricl.verify.scenarios.plant_gap import pose
+from ricl.verify.parts.plant_gap import pose
 
 
 @caption("The robot on ricl's model and on MuJoCo",

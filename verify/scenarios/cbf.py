@@ -27,7 +27,8 @@ from ricl.ocp.simulate import Trace, evaluate_signals, rk4_step
 from ricl.ocp.unicycle import H_matrix, kanayama_error
 from ricl.verify import config, schema
 from ricl.verify.claims import Check, Claim
-from ricl.verify.scenarios import ch5_kinematic, mobile, social
+from ricl.verify.parts import mobile, social
+from ricl.verify.scenarios import ch5_kinematic
 from ricl.verify.schema import RUN, Field, choice, flag, pick
 
 #: the nominal laws the filter can guard

@@ -25,7 +25,8 @@ from ricl.ocp.simulate import Trace, rk4_step
 from ricl.ocp.trajectory import quadratic_reference
 from ricl.verify import config, schema
 from ricl.verify.claims import Check, Claim
-from ricl.verify.scenarios import arm_trial, cbf
+from ricl.verify.parts import arm_trial
+from ricl.verify.scenarios import cbf
 from ricl.verify.schema import Field, flag, pick, vector
 
 SCHEMA = {

@@ -23,11 +23,11 @@ from ricl.ocp.simulate import Trace
 from ricl.ocp.trial_optimum import Optimum, minimise
 from ricl.verify import progress, region, schema
 from ricl.verify.claims import Check, Claim
+from ricl.verify.parts import arm_trial
+from ricl.verify.parts.arm_trial import SINGULAR, TRIAL_SCHEMA, ArmTrial, TrialSetup, setup
+from ricl.verify.parts.trial_model import TrialModel
 from ricl.verify.progress import Progress
 from ricl.verify.properties import arm as arm_properties
-from ricl.verify.scenarios import arm_trial
-from ricl.verify.scenarios.arm_trial import SINGULAR, TRIAL_SCHEMA, ArmTrial, TrialSetup, setup
-from ricl.verify.scenarios.trial_model import TrialModel
 from ricl.verify.schema import Field, choice, integer, names_among, optional, positive
 
 LEARNERS = ra.ALL_LEARNERS

@@ -22,8 +22,9 @@ from ricl.ocp import validate
 from ricl.ocp.trial_optimum import minimise
 from ricl.verify import schema
 from ricl.verify.claims import Check, Claim
-from ricl.verify.scenarios import arm_trial, ch3
-from ricl.verify.scenarios.arm_trial import ArmTrial
+from ricl.verify.parts import arm_trial
+from ricl.verify.parts.arm_trial import ArmTrial
+from ricl.verify.scenarios import ch3
 from ricl.verify.schema import Field, pick, values
 
 #: ch3's parameters less the learners', those the sweep sets itself (K_E, Q, R), and those that would

@@ -20,8 +20,8 @@ from ricl.ocp.simulate import Simulator, Trace
 from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error
 from ricl.verify import config, region, schema
 from ricl.verify.claims import Check, Claim
+from ricl.verify.parts import mobile
 from ricl.verify.properties import unicycle as unicycle_properties
-from ricl.verify.scenarios import mobile
 from ricl.verify.schema import RUN, Field, choice
 
 SCHEMA = {

@@ -1,5 +1,5 @@
 """Chapter 4, social part (4.2-4.4): the target social force model (4.17) of
-:mod:`ricl.verify.scenarios.social` generates the reference xi_r from the desired trajectory xi_d
+:mod:`ricl.verify.parts.social` generates the reference xi_r from the desired trajectory xi_d
 and the proxemics field of the humans; the robot tracks it with the controllers of
 ``ricl.verify.scenarios.ch4``.  xi_r(0) is the robot's initial position when ``initial_pose`` is
 given (else xi_d(0)), xi_r'(0) = xi_d'(0).  State s = [xi_r (2), xi_r' (2), theta_r, robot (12)].
@@ -19,7 +19,8 @@ from ricl.ocp.errors import InputError
 from ricl.ocp.simulate import Simulator, Trace
 from ricl.verify import schema
 from ricl.verify.claims import Check, Claim
-from ricl.verify.scenarios import cbf, ch4, mobile, social
+from ricl.verify.parts import mobile, social
+from ricl.verify.scenarios import cbf, ch4
 from ricl.verify.schema import Field, names_among, optional, values, vector
 
 #: ricl's laws, run beside the thesis's least-squares (4.30) on the same task when ``compare`` names them

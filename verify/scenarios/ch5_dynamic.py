@@ -23,8 +23,8 @@ from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error
 from ricl.verify import config, region, schema
 from ricl.verify.claims import Check, Claim
-from ricl.verify.scenarios import mobile
-from ricl.verify.scenarios.neural_region import (
+from ricl.verify.parts import mobile
+from ricl.verify.parts.neural_region import (
     fitted_weights,
     initial_weights,
     neural_gains,

@@ -21,7 +21,7 @@ from ricl.ocp.simulate import Simulator, Trace
 from ricl.ocp.unicycle import H_matrix, kanayama_error
 from ricl.verify import config, region, schema
 from ricl.verify.claims import Check, Claim
-from ricl.verify.scenarios import mobile
+from ricl.verify.parts import mobile
 from ricl.verify.schema import RUN, Field, choice
 
 SCHEMA = {

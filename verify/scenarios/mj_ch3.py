@@ -27,9 +27,9 @@ from ricl.ocp.plant import planar_arm
 from ricl.ocp.trajectory import reference_path, task_path
 from ricl.verify import schema
 from ricl.verify.claims import Check, Claim
-from ricl.verify.scenarios import arm_trial
-from ricl.verify.scenarios.arm_trial import Measurement
-from ricl.verify.scenarios.trial_model import TrialModel
+from ricl.verify.parts import arm_trial
+from ricl.verify.parts.arm_trial import Measurement
+from ricl.verify.parts.trial_model import TrialModel
 from ricl.verify.schema import Field, integer, names_among, nonnegative, positive, vector
 
 #: ch3-experiment's trial (3.5 analogue), Algorithm 1's budget, and the MuJoCo bench

@@ -26,7 +26,8 @@ from ricl.ocp.plant import unicycle_dynamics
 from ricl.ocp.simulate import Simulator, Trace
 from ricl.ocp.unicycle import RobotParameters
 from ricl.verify import schema
-from ricl.verify.scenarios import ch4_social, mobile, plant_gap, social
+from ricl.verify.parts import mobile, plant_gap, social
+from ricl.verify.scenarios import ch4_social
 from ricl.verify.schema import Field, positive
 
 #: the MuJoCo-only numbers of the base (the robot's m0, I0, l, r come from the ``robot`` table)
@@ -168,7 +169,7 @@ def run(cfg: dict) -> MjCh4Run:
 
 
 def gap(r: MjCh4Run) -> dict:
-    """:func:`ricl.verify.scenarios.plant_gap.gap` of the two runs, and the largest wheel torque applied."""
+    """:func:`ricl.verify.parts.plant_gap.gap` of the two runs, and the largest wheel torque applied."""
     lim = float(r.cfg["lumibot"]["torque_limit"])
     rr, ll = r.cfg["robot"]["r"], r.cfg["robot"]["l"]
     u = r.trace.u

@@ -25,7 +25,8 @@ from ricl.ocp.errors import InputError
 from ricl.ocp.plant import unicycle_kinematics
 from ricl.ocp.simulate import Trace
 from ricl.verify import schema
-from ricl.verify.scenarios import ch5_kinematic, mobile, plant_gap
+from ricl.verify.parts import mobile, plant_gap
+from ricl.verify.scenarios import ch5_kinematic
 from ricl.verify.schema import Field, positive
 
 SCHEMA = {**copy.deepcopy(ch5_kinematic.SCHEMA), "kobuki": dict(mujoco_plants.KOBUKI)}
@@ -145,7 +146,7 @@ def inner_loop_error(tr: Trace) -> np.ndarray:
 
 
 def gap(r: MjCh5Run) -> dict:
-    """:func:`ricl.verify.scenarios.plant_gap.gap` of the two runs, and their largest V1."""
+    """:func:`ricl.verify.parts.plant_gap.gap` of the two runs, and their largest V1."""
     return {**plant_gap.gap(r.trace, r.model, inner_loop_error(r.trace), inner_loop_error(r.model)),
             "max_V1_mujoco": float(r.trace.signals["V1"].max()), "max_V1_model": float(r.model.signals["V1"].max())}
 

@@ -38,7 +38,8 @@ from ricl.ocp.trajectory import quadratic_reference, task_trajectory
 from ricl.ocp.urdf import SHIPPED, SerialArm, load, shipped
 from ricl.verify import config, schema
 from ricl.verify.claims import Check, Claim
-from ricl.verify.scenarios import arm_trial, cbf, cbf_arm
+from ricl.verify.parts import arm_trial
+from ricl.verify.scenarios import cbf, cbf_arm
 from ricl.verify.schema import RUN, Field, choice, flag, integer, nonnegative, positive, vector
 
 SCHEMA = {

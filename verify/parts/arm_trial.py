@@ -5,7 +5,7 @@ and the Lyapunov function W of (3.36) as outputs.
 Cartesian positions are relative to the initial end-effector position (3.4.1: x(t0) = [0, 0]).
 State s = [q (2), q' (2), x_l (2), Psi_hat (5), V, int z'Kz]; parameters theta, the environment's
 numbers, Q, R and the arm's Psi.  One CasADi Function, compiled once per structure, serves every
-trial, the ground truth and the identified-model learner's model (:mod:`ricl.verify.ch3_model`).
+trial, the ground truth and the identified-model learner's model (:mod:`ricl.verify.parts.trial_model`).
 """
 
 from __future__ import annotations
@@ -141,7 +141,7 @@ class ArmTrial:
 
     def parameters(self, theta, env_numbers=None, psi=None) -> np.ndarray:
         """The run-time parameter vector [theta, environment numbers, vec Q, vec R, Psi]: the setup's
-        environment numbers and arm Psi, or those given (a model's, :mod:`ricl.verify.ch3_model`)."""
+        environment numbers and arm Psi, or those given (a model's, :mod:`ricl.verify.parts.trial_model`)."""
         env = self.setup.environment.parameters() if env_numbers is None else env_numbers
         psi = self.setup.arm.psi if psi is None else psi
         return np.concatenate([np.atleast_1d(np.asarray(theta, float)), env, self._QR, psi])

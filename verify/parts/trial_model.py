@@ -25,7 +25,7 @@ import numpy as np
 
 from ricl.ocp.errors import InputError
 from ricl.ocp.force_field import RadialField, Wall
-from ricl.verify.scenarios.arm_trial import ArmTrial
+from ricl.verify.parts.arm_trial import ArmTrial
 
 
 @dataclass(frozen=True)
