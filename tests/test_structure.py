@@ -168,3 +168,35 @@ def test_no_scenario_module_has_a_module_level_getattr():
     for path in root.glob("*.py"):
         tree = ast.parse(path.read_text())
         assert not [n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == "__getattr__"], path.name
+
+
+def _scenario_imports(path) -> set[str]:
+    """The ricl.verify.scenarios.* modules a file imports (statically)."""
+    import ast
+
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.module:
+            if node.module.startswith("ricl.verify.scenarios."):
+                out.add(node.module.rsplit(".", 1)[1])
+            elif node.module == "ricl.verify.scenarios":
+                out |= {a.name for a in node.names}
+    return out
+
+
+#: scenario modules that still import a sibling (a family not yet joined, docs/design.md): the list may only shrink
+SIBLINGS = {"cbf": {"ch5_kinematic"}, "ch2_arm": {"ch2"}, "ch3_trends": {"ch3"}, "ch4_alpha": {"ch4_social"},
+            "ch4_social": {"cbf", "ch4"}, "mj_ch4": {"ch4_social"}, "mj_ch5": {"ch5_kinematic"}}
+
+
+def test_figures_and_parts_import_no_scenario_and_scenarios_only_the_listed_siblings():
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "verify"
+    for folder in ("figures", "parts"):
+        for path in (root / folder).glob("*.py"):
+            assert not _scenario_imports(path), (path.name, _scenario_imports(path))
+    for path in (root / "scenarios").glob("*.py"):
+        if path.name == "__init__.py":
+            continue
+        assert _scenario_imports(path) == SIBLINGS.get(path.stem, set()), (path.stem, _scenario_imports(path))

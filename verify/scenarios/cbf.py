@@ -17,7 +17,6 @@ import casadi as ca
 import numpy as np
 
 from ricl.controllers import kinematic
-from ricl.controllers.safety_filter import STATUS
 from ricl.controllers.unicycle_cbf import UnicycleSafetyFilter
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
@@ -27,7 +26,7 @@ from ricl.ocp.simulate import Trace, evaluate_signals, rk4_step
 from ricl.ocp.unicycle import H_matrix, kanayama_error
 from ricl.verify import config, schema
 from ricl.verify.claims import Check, Claim
-from ricl.verify.parts import mobile, social
+from ricl.verify.parts import filter_checks, mobile, social
 from ricl.verify.scenarios import ch5_kinematic
 from ricl.verify.schema import RUN, Field, choice, flag, pick
 
@@ -178,7 +177,7 @@ def run(cfg: dict) -> CbfRun:
     if filt is not None:
         P = filt._p0[None, :] + T[:n, None] * filt._rate[None, :]
         tr.signals["filter_p"] = P
-        record_filter(tr, results, filt.qp.constraints(X[-1, :3], T[-1], filt.parameters(T[-1]))[0])
+        filter_checks.record_filter(tr, results, filt.qp.constraints(X[-1, :3], T[-1], filt.parameters(T[-1]))[0])
     tr.signals["margin_robot"] = _margins(humans, tr.x[:, :2], tr.t)
     tr.signals["margin_reference"] = _margins(humans, tr.signals["p_r"][:, :2], tr.t)
     tr.signals["g"] = _margins(humans, tr.x[:, :2], tr.t, g=True)
@@ -208,35 +207,10 @@ def _side_summary(cfg, tr: Trace) -> dict:
     return {**mobile.mobile_summary(cfg, tr), **smoothness(tr.t, tr.signals["z_c"])}
 
 
-def record_filter(tr: Trace, results: list, h_end: np.ndarray) -> None:
-    """Per-step filter outcomes into the trace's signals (status code, slack, violation, time,
-    barrier values h with the final state's appended)."""
-    tr.signals["filter_status"] = np.array([STATUS.index(r.status) for r in results])
-    for key in ("slack", "violation", "time_us"):
-        tr.signals[f"filter_{key}"] = np.array([getattr(r, key) for r in results], float)
-    tr.signals["h_filter"] = np.vstack([r.h for r in results] + [h_end])
-
-
-def filter_summary(tr: Trace) -> dict:
-    """The filter fields of the summary (README, "JSON fields"), and the relaxed/failed split."""
-    s = tr.signals
-    st = s["filter_status"]
-    return {"filter_active_steps": int(np.sum(st != 0)),
-            "filter_fallback_steps": int(np.sum(st == STATUS.index("fallback"))),
-            "filter_relaxed_steps": int(np.sum(st == STATUS.index("relaxed"))),
-            "filter_failed_steps": int(np.sum(st == STATUS.index("failed"))),
-            "filter_infeasible_steps": int(np.sum(st >= STATUS.index("relaxed"))),
-            "max_slack": float(np.nanmax(s["filter_slack"], initial=0.0)),
-            "max_constraint_violation": float(np.max(s["filter_violation"], initial=0.0)),
-            "filter_median_us": float(np.median(s["filter_time_us"])),
-            "filter_median_active_us": float(np.median(s["filter_time_us"][st != 0])) if np.any(st != 0) else None,
-            "min_barrier_h_filter": float(s["h_filter"].min())}
-
-
 def summary(r: CbfRun) -> dict:
     out = _side_summary(r.cfg, r.trace)
     if r.filt is not None:
-        out.update(filter_summary(r.trace))
+        out.update(filter_checks.filter_summary(r.trace))
     if r.blf is not None:
         out["blf"] = _side_summary(r.cfg, r.blf.trace)
     out.update({"dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s})
@@ -271,65 +245,6 @@ def _invariance(r: CbfRun) -> Check:
                  f"ZOH tolerance dt max|h''|/(2 gamma) = {tol:.2g} m", {"min_h": float(h[k]), "tolerance": tol})
 
 
-def _rows(r) -> tuple[np.ndarray, np.ndarray]:
-    """The CBF rows A u >= b at every recorded step, recomputed from the filter's own expressions (one
-    mapped CasADi call on the recorded states and parameters), independently of what it reported."""
-    held = _RECOMPUTED.get(id(r))
-    if held is None or held[0] is not r:
-        tr, qp = r.trace, r.filt.qp
-        N = tr.u.shape[0]
-        out = qp.rows_function.map(N)(np.hstack([tr.x[:N, :qp.n], tr.t[:N, None], tr.signals["filter_p"]]).T
-                                      ).full().T
-        k, m = qp.k, qp.m
-        held = (r, (out[:, k:k + k * m].reshape(N, m, k).transpose(0, 2, 1), out[:, k + k * m:k + k * m + k]))
-        _RECOMPUTED.clear()
-        _RECOMPUTED[id(r)] = held
-    return held[1]
-
-
-#: the last run's recomputed rows (:func:`_rows`), held with the run itself: its claims read them in turn
-_RECOMPUTED: dict = {}
-
-
-def commands_check(r) -> Check:
-    """Every returned command inside the box and on the safe side of every CBF row (1e-6), the rows
-    recomputed at the returned commands."""
-    s, qp, u = r.trace.signals, r.filt.qp, r.trace.u
-    A, b = _rows(r)
-    bad = int(np.sum(s["filter_status"] >= STATUS.index("relaxed")))
-    viol = float(max((b - np.einsum("nkm,nm->nk", A, u)).max(initial=0.0), 0.0))
-    box = float(max((u - qp.u_max).max(), (qp.u_min - u).max(), 0.0))
-    # a relaxed or failed step violates, by its slack or its rows' violation (at least the tolerance)
-    margin = 1e-6 - max(viol, box) if bad == 0 else -max(float(np.nanmax(s["filter_slack"], initial=0.0)), viol,
-                                                          box, 1e-6)
-    return Check(margin, f"max violation of the CBF rows {viol:.2g}, of the box {box:.2g} (tolerance 1e-6); "
-                 f"{bad} steps relaxed or failed (max slack {np.nanmax(s['filter_slack'], initial=0.0):.3g})",
-                 {"max_violation": viol, "max_box_violation": box, "infeasible_steps": bad})
-
-
-def solver_check(r) -> Check:
-    """OSQP solved the filter's QP at every active step: no step fell back to a certified command or
-    failed (-count of those steps)."""
-    st = r.trace.signals["filter_status"]
-    fell = int(np.sum(st == STATUS.index("fallback")) + np.sum(st == STATUS.index("failed")))
-    active = int(np.sum(st != 0))
-    return Check(-float(fell), f"{fell} of {active} active steps fell back (OSQP failed: "
-                 f"{int(np.sum(st == STATUS.index('fallback')))} to a certified command, "
-                 f"{int(np.sum(st == STATUS.index('failed')))} to none)", {"fallback_steps": fell})
-
-
-def inactive_check(r) -> Check:
-    """u = u_nom wherever u_nom already satisfies the recomputed rows and the box."""
-    tr, qp = r.trace, r.filt.qp
-    A, b = _rows(r)
-    un = tr.signals["u_nom"]
-    ok = np.all(np.einsum("nkm,nm->nk", A, un) >= b, axis=1) & np.all(un >= qp.u_min, axis=1) & \
-        np.all(un <= qp.u_max, axis=1)
-    dev = float(np.abs(tr.u[ok] - un[ok]).max(initial=0.0))
-    return Check(1e-9 - dev, f"{int(ok.sum())} of {tr.u.shape[0]} steps had a safe nominal command; max |u - u_nom| "
-                 f"there = {dev:.2g} (tolerance 1e-9)", {"steps": int(ok.sum()), "max_deviation": dev})
-
-
 def gain_documents(cfg: dict) -> list[dict]:
     """The filter's document when it is enabled (the nominal law is Kanayama's, no condition)."""
     f = cfg["filter"]
@@ -351,11 +266,11 @@ CLAIMS = [
     Claim("cbf.forward-invariance", "ricl CBF filter", "h(x(0)) >= 0 => h(x(t)) >= 0 for all t (look-ahead barrier)",
           "ZOH: dt max|h''|/(2 gamma)", _invariance, _filtered, kind="ricl", judges="filter.enabled"),
     Claim("cbf.commands", "ricl CBF filter", "every returned command satisfies the CBF rows and the box",
-          "1e-6; relaxed or failed steps violate", commands_check, kind="ricl", judges="filter.enabled"),
+          "1e-6; relaxed or failed steps violate", filter_checks.commands_check, kind="ricl", judges="filter.enabled"),
     Claim("cbf.solver", "ricl CBF filter", "OSQP solves the filter's QP at every active step", "no fallback",
-          solver_check, kind="ricl", judges="filter.enabled"),
+          filter_checks.solver_check, kind="ricl", judges="filter.enabled"),
     Claim("cbf.inactive", "ricl CBF filter", "u = u_nom whenever u_nom already satisfies the constraints", "1e-9",
-          inactive_check, kind="ricl", judges="filter.enabled"),
+          filter_checks.inactive_check, kind="ricl", judges="filter.enabled"),
     Claim("cbf.velocity-limits", "(4.46)", "|v_c| <= v_max and |omega_c| <= omega_max at every step", "exact",
           mobile.velocity_limits, kind="ricl", judges="filter.enabled"),
 ]

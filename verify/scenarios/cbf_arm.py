@@ -25,8 +25,7 @@ from ricl.ocp.simulate import Trace, rk4_step
 from ricl.ocp.trajectory import quadratic_reference
 from ricl.verify import config, schema
 from ricl.verify.claims import Check, Claim
-from ricl.verify.parts import arm_trial
-from ricl.verify.scenarios import cbf
+from ricl.verify.parts import arm_trial, filter_checks
 from ricl.verify.schema import Field, flag, pick, vector
 
 SCHEMA = {
@@ -131,7 +130,7 @@ def run(cfg: dict, *, half_dt: bool = True) -> ArmCbfRun:
                        "h_workspace": np.array(filt.position_barrier.map(n + 1)(S[:, 0:2].T)).T})
     half = None
     if fc["enabled"]:
-        cbf.record_filter(tr, results, filt.qp.constraints(S[-1, 0:4], T[-1], P[-1])[0])
+        filter_checks.record_filter(tr, results, filt.qp.constraints(S[-1, 0:4], T[-1], P[-1])[0])
         if half_dt:
             half = float(run({**cfg, "dt": st.dt / 2}, half_dt=False).trace.signals["h_workspace"].min())
     return ArmCbfRun(cfg, tr, filt if fc["enabled"] else None, time.perf_counter() - t0, half)
@@ -145,7 +144,7 @@ def summary(r: ArmCbfRun) -> dict:
            "max_abs_tau": float(np.abs(s["tau"]).max()), "rms_reference_error": float(np.sqrt(np.mean(e**2))),
            "max_abs_force": float(np.linalg.norm(s["f"], axis=1).max())}
     if r.filt is not None:
-        out.update(cbf.filter_summary(r.trace))
+        out.update(filter_checks.filter_summary(r.trace))
     out.update({"dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s})
     return out
 
@@ -162,38 +161,12 @@ def trace(r: ArmCbfRun) -> Trace:
 
 
 def _workspace(r: ArmCbfRun) -> Check:
-    return workspace_check(r, _reference_margin(r))
-
-
-def workspace_check(r, reference_margin: np.ndarray) -> Check:
-    """min_t h(q(t)) >= 0 up to the sampling of the held torque: a violation v(dt) = max(-min h, 0)
-    is accepted as a zero-order-hold artefact only if it shrinks when dt is halved,
-    v(dt/2) <= 0.75 v(dt) (it converges to 0 at first order or better).  ``reference_margin``: the
-    reference's (N+1, planes) margins, to say how far it goes beyond the limits."""
-    h, t, dt = r.trace.signals["h_workspace"], r.trace.t, r.cfg["dt"]
-    k = np.unravel_index(int(np.argmin(h)), h.shape)
-    v, v2 = max(-float(h[k]), 0.0), max(-r.min_h_half_dt, 0.0) if r.min_h_half_dt is not None else None
-    ref = float(max(-reference_margin.min(), 0.0))
-    if v <= 1e-12:
-        margin = float(h[k])
-    elif v2 is None:
-        margin = -v
-    else:
-        margin = 0.75 * v - v2
-    return Check(margin, f"min_t (d - n'x) = {h[k]:.3g} m (plane {k[1]}, t = {t[k[0]]:.3f} s) at dt = {dt:g}, "
-                 f"{r.min_h_half_dt if r.min_h_half_dt is not None else float('nan'):.3g} m at dt/2 (a violation "
-                 f"must shrink by >= 25 %); the reference goes {ref:.3f} m beyond the limit",
-                 {"min_h": float(h[k]), "min_h_half_dt": r.min_h_half_dt, "reference_beyond": ref})
+    return filter_checks.workspace_check(r, _reference_margin(r))
 
 
 def _torques(r: ArmCbfRun) -> Check:
-    return torque_limits_check(r.trace.signals["tau"], float(r.cfg["filter"]["tau_max"]))   # the limit the user set
-
-
-def torque_limits_check(tau: np.ndarray, lim: float) -> Check:
-    """|tau_i| <= lim at every step (the returned torques (steps, joints))."""
-    return Check(float((lim - np.abs(tau)).min()), f"max |tau| = {np.abs(tau).max():.4g} N m (limit {lim:.4g})",
-                 {"max_abs_tau": float(np.abs(tau).max())})
+    # the limit the user set
+    return filter_checks.torque_limits_check(r.trace.signals["tau"], float(r.cfg["filter"]["tau_max"]))
 
 
 def gain_documents(cfg: dict) -> list[dict]:
@@ -213,11 +186,11 @@ CLAIMS = [
     Claim("cbf-arm.workspace", "ricl CBF filter (second order)", "the end effector never crosses a workspace limit",
           "ZOH: a violation must shrink >= 25 % at dt/2", _workspace, kind="ricl", judges="filter.enabled"),
     Claim("cbf-arm.commands", "ricl CBF filter", "every returned torque satisfies the CBF rows and the box",
-          "1e-6; relaxed or failed steps violate", cbf.commands_check, kind="ricl", judges="filter.enabled"),
+          "1e-6; relaxed or failed steps violate", filter_checks.commands_check, kind="ricl", judges="filter.enabled"),
     Claim("cbf-arm.solver", "ricl CBF filter", "OSQP solves the filter's QP at every active step", "no fallback",
-          cbf.solver_check, kind="ricl", judges="filter.enabled"),
+          filter_checks.solver_check, kind="ricl", judges="filter.enabled"),
     Claim("cbf-arm.inactive", "ricl CBF filter", "tau = tau_nom whenever tau_nom already satisfies the constraints",
-          "1e-9", cbf.inactive_check, kind="ricl", judges="filter.enabled"),
+          "1e-9", filter_checks.inactive_check, kind="ricl", judges="filter.enabled"),
     Claim("cbf-arm.torque-limits", "ricl CBF filter", "|tau_i| <= tau_max at every step", "exact", _torques,
           kind="ricl", judges="filter.enabled"),
 ]

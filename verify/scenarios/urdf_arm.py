@@ -38,8 +38,7 @@ from ricl.ocp.trajectory import quadratic_reference, task_trajectory
 from ricl.ocp.urdf import SHIPPED, SerialArm, load, shipped
 from ricl.verify import config, schema
 from ricl.verify.claims import Check, Claim
-from ricl.verify.parts import arm_trial
-from ricl.verify.scenarios import cbf, cbf_arm
+from ricl.verify.parts import arm_trial, filter_checks
 from ricl.verify.schema import RUN, Field, choice, flag, integer, nonnegative, positive, vector
 
 SCHEMA = {
@@ -275,7 +274,7 @@ def _filtered(cfg, arm, ode, signals, filt, s0, n, names, theta) -> Trace:
     tr = Trace(T, S, U, names).require_finite(dt)
     tr.signals["u_nom"], tr.signals["filter_p"] = Z, P
     f_end = ctrl(np.concatenate(((T[-1],), S[-1])))[k_n:]
-    cbf.record_filter(tr, results, filt.qp.constraints(S[-1, :2 * k_n], T[-1], f_end)[0])
+    filter_checks.record_filter(tr, results, filt.qp.constraints(S[-1, :2 * k_n], T[-1], f_end)[0])
     return tr
 
 
@@ -293,7 +292,7 @@ def summary(r: UrdfArmRun) -> dict:
                     "trial_runs": len(lr.V)})
     if r.filt is not None:
         out["min_workspace_margin"] = float(s["h_workspace"].min())
-        out.update(cbf.filter_summary(r.trace))
+        out.update(filter_checks.filter_summary(r.trace))
     out.update({"dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s})
     return out
 
@@ -340,7 +339,7 @@ def _bounded(r: UrdfArmRun) -> Check:
 
 
 def _torques(r: UrdfArmRun) -> Check:
-    return cbf_arm.torque_limits_check(r.trace.u, float(r.cfg["filter"]["tau_max"]))
+    return filter_checks.torque_limits_check(r.trace.u, float(r.cfg["filter"]["tau_max"]))
 
 
 def gain_documents(cfg: dict) -> list[dict]:
@@ -361,7 +360,7 @@ def _reference_margin(r: UrdfArmRun) -> np.ndarray:
 
 
 def _workspace(r: UrdfArmRun) -> Check:
-    return cbf_arm.workspace_check(r, _reference_margin(r))
+    return filter_checks.workspace_check(r, _reference_margin(r))
 
 
 _LAW = "(3.25)-(3.35), joint-space reading"
@@ -407,11 +406,11 @@ CLAIMS = [
           "workspace box", "ZOH: a violation must shrink >= 25 % at dt/2", _workspace, kind="ricl",
           judges="filter.enabled"),
     Claim("cbf-arm-urdf.commands", "ricl CBF filter", "every returned torque satisfies the CBF rows and the box",
-          "1e-6; relaxed or failed steps violate", cbf.commands_check, kind="ricl", judges="filter.enabled"),
+          "1e-6; relaxed or failed steps violate", filter_checks.commands_check, kind="ricl", judges="filter.enabled"),
     Claim("cbf-arm-urdf.solver", "ricl CBF filter", "OSQP solves the filter's QP at every active step",
-          "no fallback", cbf.solver_check, kind="ricl", judges="filter.enabled"),
+          "no fallback", filter_checks.solver_check, kind="ricl", judges="filter.enabled"),
     Claim("cbf-arm-urdf.inactive", "ricl CBF filter", "tau = tau_nom whenever tau_nom already satisfies the "
-          "constraints", "1e-9", cbf.inactive_check, kind="ricl", judges="filter.enabled"),
+          "constraints", "1e-9", filter_checks.inactive_check, kind="ricl", judges="filter.enabled"),
     Claim("cbf-arm-urdf.torque-limits", "ricl CBF filter", "|tau_i| <= tau_max at every step", "exact", _torques,
           kind="ricl", judges="filter.enabled"),
 ]

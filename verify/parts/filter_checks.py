@@ -1,0 +1,123 @@
+"""The safety filters' checks, shared by the scenarios that run a filter (cbf-keepout, cbf-crowd, cbf-vs-blf on
+the unicycle; cbf-arm and cbf-arm-7dof on the arms): each step's outcome recorded into the trace, the summary's
+filter fields, and the claims' checks on a run ``r`` with ``r.trace`` (its signals ``filter_status``,
+``filter_slack``, ``filter_p``, ``h_filter``, ``u_nom``), ``r.filt`` (its ``qp``) and ``r.cfg``."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ricl.controllers.safety_filter import STATUS
+from ricl.ocp.simulate import Trace
+from ricl.verify.claims import Check
+
+
+def record_filter(tr: Trace, results: list, h_end: np.ndarray) -> None:
+    """Per-step filter outcomes into the trace's signals (status code, slack, violation, time,
+    barrier values h with the final state's appended)."""
+    tr.signals["filter_status"] = np.array([STATUS.index(r.status) for r in results])
+    for key in ("slack", "violation", "time_us"):
+        tr.signals[f"filter_{key}"] = np.array([getattr(r, key) for r in results], float)
+    tr.signals["h_filter"] = np.vstack([r.h for r in results] + [h_end])
+
+
+def filter_summary(tr: Trace) -> dict:
+    """The filter fields of the summary (README, "JSON fields"), and the relaxed/failed split."""
+    s = tr.signals
+    st = s["filter_status"]
+    return {"filter_active_steps": int(np.sum(st != 0)),
+            "filter_fallback_steps": int(np.sum(st == STATUS.index("fallback"))),
+            "filter_relaxed_steps": int(np.sum(st == STATUS.index("relaxed"))),
+            "filter_failed_steps": int(np.sum(st == STATUS.index("failed"))),
+            "filter_infeasible_steps": int(np.sum(st >= STATUS.index("relaxed"))),
+            "max_slack": float(np.nanmax(s["filter_slack"], initial=0.0)),
+            "max_constraint_violation": float(np.max(s["filter_violation"], initial=0.0)),
+            "filter_median_us": float(np.median(s["filter_time_us"])),
+            "filter_median_active_us": float(np.median(s["filter_time_us"][st != 0])) if np.any(st != 0) else None,
+            "min_barrier_h_filter": float(s["h_filter"].min())}
+
+
+def recomputed_rows(r) -> tuple[np.ndarray, np.ndarray]:
+    """The CBF rows A u >= b at every recorded step, recomputed from the filter's own expressions (one
+    mapped CasADi call on the recorded states and parameters), independently of what it reported."""
+    held = _RECOMPUTED.get(id(r))
+    if held is None or held[0] is not r:
+        tr, qp = r.trace, r.filt.qp
+        N = tr.u.shape[0]
+        out = qp.rows_function.map(N)(np.hstack([tr.x[:N, :qp.n], tr.t[:N, None], tr.signals["filter_p"]]).T
+                                      ).full().T
+        k, m = qp.k, qp.m
+        held = (r, (out[:, k:k + k * m].reshape(N, m, k).transpose(0, 2, 1), out[:, k + k * m:k + k * m + k]))
+        _RECOMPUTED.clear()
+        _RECOMPUTED[id(r)] = held
+    return held[1]
+
+
+#: the last run's recomputed rows (:func:`recomputed_rows`), held with the run itself: its claims read them in turn
+_RECOMPUTED: dict = {}
+
+
+def commands_check(r) -> Check:
+    """Every returned command inside the box and on the safe side of every CBF row (1e-6), the rows
+    recomputed at the returned commands."""
+    s, qp, u = r.trace.signals, r.filt.qp, r.trace.u
+    A, b = recomputed_rows(r)
+    bad = int(np.sum(s["filter_status"] >= STATUS.index("relaxed")))
+    viol = float(max((b - np.einsum("nkm,nm->nk", A, u)).max(initial=0.0), 0.0))
+    box = float(max((u - qp.u_max).max(), (qp.u_min - u).max(), 0.0))
+    # a relaxed or failed step violates, by its slack or its rows' violation (at least the tolerance)
+    margin = 1e-6 - max(viol, box) if bad == 0 else -max(float(np.nanmax(s["filter_slack"], initial=0.0)), viol,
+                                                          box, 1e-6)
+    return Check(margin, f"max violation of the CBF rows {viol:.2g}, of the box {box:.2g} (tolerance 1e-6); "
+                 f"{bad} steps relaxed or failed (max slack {np.nanmax(s['filter_slack'], initial=0.0):.3g})",
+                 {"max_violation": viol, "max_box_violation": box, "infeasible_steps": bad})
+
+
+def solver_check(r) -> Check:
+    """OSQP solved the filter's QP at every active step: no step fell back to a certified command or
+    failed (-count of those steps)."""
+    st = r.trace.signals["filter_status"]
+    fell = int(np.sum(st == STATUS.index("fallback")) + np.sum(st == STATUS.index("failed")))
+    active = int(np.sum(st != 0))
+    return Check(-float(fell), f"{fell} of {active} active steps fell back (OSQP failed: "
+                 f"{int(np.sum(st == STATUS.index('fallback')))} to a certified command, "
+                 f"{int(np.sum(st == STATUS.index('failed')))} to none)", {"fallback_steps": fell})
+
+
+def inactive_check(r) -> Check:
+    """u = u_nom wherever u_nom already satisfies the recomputed rows and the box."""
+    tr, qp = r.trace, r.filt.qp
+    A, b = recomputed_rows(r)
+    un = tr.signals["u_nom"]
+    ok = np.all(np.einsum("nkm,nm->nk", A, un) >= b, axis=1) & np.all(un >= qp.u_min, axis=1) & \
+        np.all(un <= qp.u_max, axis=1)
+    dev = float(np.abs(tr.u[ok] - un[ok]).max(initial=0.0))
+    return Check(1e-9 - dev, f"{int(ok.sum())} of {tr.u.shape[0]} steps had a safe nominal command; max |u - u_nom| "
+                 f"there = {dev:.2g} (tolerance 1e-9)", {"steps": int(ok.sum()), "max_deviation": dev})
+
+
+def workspace_check(r, reference_margin: np.ndarray) -> Check:
+    """min_t h(q(t)) >= 0 up to the sampling of the held torque: a violation v(dt) = max(-min h, 0)
+    is accepted as a zero-order-hold artefact only if it shrinks when dt is halved,
+    v(dt/2) <= 0.75 v(dt) (it converges to 0 at first order or better).  ``reference_margin``: the
+    reference's (N+1, planes) margins, to say how far it goes beyond the limits."""
+    h, t, dt = r.trace.signals["h_workspace"], r.trace.t, r.cfg["dt"]
+    k = np.unravel_index(int(np.argmin(h)), h.shape)
+    v, v2 = max(-float(h[k]), 0.0), max(-r.min_h_half_dt, 0.0) if r.min_h_half_dt is not None else None
+    ref = float(max(-reference_margin.min(), 0.0))
+    if v <= 1e-12:
+        margin = float(h[k])
+    elif v2 is None:
+        margin = -v
+    else:
+        margin = 0.75 * v - v2
+    return Check(margin, f"min_t (d - n'x) = {h[k]:.3g} m (plane {k[1]}, t = {t[k[0]]:.3f} s) at dt = {dt:g}, "
+                 f"{r.min_h_half_dt if r.min_h_half_dt is not None else float('nan'):.3g} m at dt/2 (a violation "
+                 f"must shrink by >= 25 %); the reference goes {ref:.3f} m beyond the limit",
+                 {"min_h": float(h[k]), "min_h_half_dt": r.min_h_half_dt, "reference_beyond": ref})
+
+
+def torque_limits_check(tau: np.ndarray, lim: float) -> Check:
+    """|tau_i| <= lim at every step (the returned torques (steps, joints))."""
+    return Check(float((lim - np.abs(tau)).min()), f"max |tau| = {np.abs(tau).max():.4g} N m (limit {lim:.4g})",
+                 {"max_abs_tau": float(np.abs(tau).max())})
