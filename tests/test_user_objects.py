@@ -22,6 +22,7 @@ from ricl.ocp.plant import unicycle_dynamics, unicycle_kinematics
 from ricl.ocp.unicycle import RobotParameters
 from ricl.verify import scenarios
 from ricl.verify.parts import mobile, social
+from ricl.verify.parts.velocity_loop import drive
 from ricl.verify.scenarios import mj_ch4, mj_ch5
 
 
@@ -41,7 +42,7 @@ def _kinematic(name: str, sets: list[str], make, horizon: float):
         t = ca.SX.sym("t")
         p_r, z_r = mobile.configured_reference(cfg, t)
         pose = np.asarray(cfg["initial_pose"], float)
-        tr, _, _ = mj_ch5.drive(unicycle_kinematics(pose, dt), make(cfg), ca.Function("ref", [t], [ca.vertcat(
+        tr, _, _ = drive(unicycle_kinematics(pose, dt), make(cfg), ca.Function("ref", [t], [ca.vertcat(
             p_r, z_r)]), int(round(horizon / dt)), dt)
         return float(np.abs(tr.x[:, :3] - own).max())
     return gap

@@ -81,6 +81,9 @@ class Claim:
     judges : the dotted boolean key of the run's ``cfg`` that turns on the part the claim judges (the safety
         filter's ``filter.enabled``); with it off the claim applies only where the scenario has it off too
         (:func:`evaluate`).
+    law : the claim is about the thesis's law itself (its gains, its Lyapunov function, its theorem): on a run
+        driven by a user's controller (``ctx.controller``, :meth:`ricl.verify.scenarios.Scenario.run`) its
+        precondition fails, saying so.
     """
 
     id: str
@@ -93,6 +96,7 @@ class Claim:
     applies: Callable[[object], bool] | None = None
     strict: bool = False
     judges: str | None = None
+    law: bool = False
 
     def kind_of(self, ctx) -> str:
         kind = self.kind(ctx) if callable(self.kind) else self.kind
@@ -102,6 +106,10 @@ class Claim:
 
     def evaluate(self, ctx) -> Verdict:
         kind = self.kind_of(ctx)
+        user = getattr(ctx, "controller", None)
+        if self.law and user:
+            return Verdict(self.id, self.equations, "precondition-failed", None, f"about the thesis's law; this run "
+                           f"is driven by {user}", kind=kind, statement=self.statement)
         if self.precondition is not None:
             why = self.precondition(ctx)
             if why:

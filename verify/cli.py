@@ -333,12 +333,50 @@ def cmd_verify(args) -> int:
     from ricl.verify.claims import failing
 
     sc = scenarios.get(args.name)
-    result = sc.run(sc.resolve(args.set))
+    cfg = sc.resolve(args.set)
+    controller = None if args.controller is None else _user_controller(args.controller, cfg)
+    try:
+        result = sc.run(cfg, controller=controller)
+    except InputError:
+        raise
+    except Exception as exc:
+        if controller is None:
+            raise
+        raise InputError("--controller", f"{args.controller} raised {type(exc).__name__}: {exc}") from None
     verdicts = sc.claims(result)
     out = {"scenario": sc.name, "claims": [v.as_dict() for v in verdicts]}
+    if controller is not None:
+        out["controller"] = args.controller
     text = "\n".join(aligned([[v.verdict, v.kind, v.id, v.equations, v.detail] for v in verdicts]))
     _print(args, out, text)
     return 1 if any(failing(v.as_dict()) for v in verdicts) else 0
+
+
+def _user_controller(ref: str, cfg):
+    """The controller ``module:factory`` names: ``factory(parameters)`` with the scenario's resolved parameters (a
+    plain dict), or ``factory()`` where it takes none; the module is looked up from the current folder first."""
+    import importlib
+    import inspect
+    import os
+
+    from ricl.verify import schema
+
+    module, sep, name = ref.partition(":")
+    if not sep or not module or not name:
+        raise InputError("--controller", f"must be MODULE:FACTORY (e.g. my_controller:make), got {ref!r}")
+    if os.getcwd() not in sys.path:
+        sys.path.insert(0, os.getcwd())
+    try:
+        factory = getattr(importlib.import_module(module), name)
+    except ImportError as exc:
+        raise InputError("--controller", f"cannot import {module!r}: {exc}") from None
+    except AttributeError:
+        raise InputError("--controller", f"module {module!r} has no {name!r}") from None
+    if not callable(factory):
+        raise InputError("--controller", f"{ref} is not callable")
+    takes = [p for p in inspect.signature(factory).parameters.values()
+             if p.default is inspect.Parameter.empty and p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
+    return factory(schema.plain(cfg)) if takes else factory()
 
 
 def cmd_report(args) -> int:
@@ -420,7 +458,10 @@ def parser() -> argparse.ArgumentParser:
                      "description (instead of the summary)")
     sim.add_argument("--plot", metavar="DIR", help="write the scenario's figures there (NAME.png each)")
     sim.add_argument("--force", action="store_true", help="replace an existing --out file or --plot figures")
-    add("verify", cmd_verify, "run a scenario and evaluate its claims", name_arg="required")
+    ver = add("verify", cmd_verify, "run a scenario and evaluate its claims", name_arg="required")
+    ver.add_argument("--controller", metavar="MODULE:FACTORY", help="run your controller in the scenario instead of "
+                     "its law: FACTORY(parameters) or FACTORY() returns an object with step(t, pose, p_r, z_r, dt) "
+                     "(the chapter-5 kinematic scenarios); the claims about the thesis's law say they do not apply")
     sw = add("sweep", cmd_sweep, "sample a scenario's parameters, run its claims, aggregate per claim; or search "
              "for a counterexample", name_arg="required")
     sw.add_argument("--samples", type=int, default=100, help="number of samples (default 100)")

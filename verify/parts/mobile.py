@@ -102,9 +102,9 @@ def gain_claims(chapter: int) -> list[Claim]:
     return [
         Claim(f"ch{chapter}.gains-{printed.strip('()')}", printed, f"the gains satisfy {printed} as printed for some "
               "sigma", "rho > 0", gain_condition(1.0, f"{printed} as printed"), kind="finding", applies=applies,
-              strict=True),
+              law=True, strict=True),
         Claim(f"ch{chapter}.gains-{proof.strip('()')}", proof, f"the gains satisfy the conditions {proof} implies "
-              "(factor 0.5)", "rho > 0", gain_condition(0.5, proof), applies=applies, strict=True),
+              "(factor 0.5)", "rho > 0", gain_condition(0.5, proof), applies=applies, strict=True, law=True),
     ]
 
 
@@ -130,13 +130,14 @@ def auxiliary_claim(chapter: int) -> Claim:
     law, eq = ("saturated", "(4.27)") if chapter == 4 else ("blf", "(5.12)")
     return Claim(f"ch{chapter}.auxiliary-active", eq, f"the auxiliary system {eq} switches on where the saturation "
                  "acts", "max |eta| > 0", auxiliary_active, _saturation_acts, kind="finding",
-                 applies=lambda r: r.cfg["controller"] == law, strict=True)
+                 applies=lambda r: r.cfg["controller"] == law, strict=True, law=True)
 
 
 def unconstrained_baseline(kind: str):
-    """The kind of a claim that is ``kind`` on the chapter's law and a baseline on Kanayama's
-    unconstrained law [77], whose violation is the expected result."""
-    return lambda r: "baseline" if r.cfg.get("controller") == "kanayama" else kind
+    """The kind of a claim that is ``kind`` on the chapter's law, a baseline on Kanayama's unconstrained law [77],
+    whose violation is the expected result, and ricl's target on a user's controller (the same limits)."""
+    return lambda r: "ricl" if getattr(r, "controller", None) else (
+        "baseline" if r.cfg.get("controller") == "kanayama" else kind)
 
 
 def off_reference(r) -> str | None:
@@ -291,7 +292,8 @@ def robot_keepout(r) -> Check:
     rows = (m < 0).any(axis=1)
     when = (f"; inside from t = {r.trace.t[np.argmax(rows)]:.3f} s for {rows.sum() * r.cfg['dt']:.3g} s, "
             f"{-m.min():.3f} m deep" if rows.any() else "")
-    who = r.cfg.get("controller") or f"{r.cfg.get('nominal', 'kanayama')} + CBF filter"
+    who = (getattr(r, "controller", None) or r.cfg.get("controller")
+           or f"{r.cfg.get('nominal', 'kanayama')} + CBF filter")
     return Check(float(m[k]), f"{who}: min robot margin to human {k[1]}'s zone = {m[k]:.4f} m at "
                  f"t = {r.trace.t[k[0]]:.3f} s{when}", {"min_margin": float(m[k])})
 

@@ -47,11 +47,13 @@ class Scenario:
         config.apply_sets(cfg, list(sets or []))
         return schema.parse(config.merge(self._mod().SCHEMA, cfg), self._mod().FIELDS)
 
-    def run(self, cfg: dict | None = None):
+    def run(self, cfg: dict | None = None, controller=None):
         """The run of ``cfg``: :meth:`resolve`'s Config, or a plain (nested) dict of overrides of this scenario's
         defaults (``{"dt": 0.002, "gains": {"L1": 2.0}}``; an unknown key or a bad value is refused by name), or
-        None for the defaults.  The result is tagged with this scenario's name, so that :func:`ricl.plot` finds
-        its figures."""
+        None for the defaults.  ``controller``: a user's controller object in place of the scenario's own law (the
+        scenarios of :meth:`takes_controller`; the claims about the thesis's law then fail their precondition,
+        saying so).  The result is tagged with this scenario's name, so that :func:`ricl.plot` finds its
+        figures."""
         if cfg is None:
             cfg = self.resolve()
         elif not isinstance(cfg, schema.Config):
@@ -59,12 +61,24 @@ class Scenario:
                 raise InputError("cfg", f"must be a dict of parameters (see ricl.scenario({self.name!r})"
                                         f".parameters()) or None for the defaults, got {type(cfg).__name__}")
             cfg = schema.parse(config.merge(self.parameters(), cfg), self._mod().FIELDS)
-        result = self._mod().run(cfg)
+        if controller is None:
+            result = self._mod().run(cfg)
+        elif not self.takes_controller():
+            raise InputError("controller", f"{self.name} runs its own law; a user's controller runs in "
+                                           f"{', '.join(n for n in SCENARIOS if SCENARIOS[n].takes_controller())}")
+        else:
+            result = self._mod().run(cfg, controller=controller)
         try:
             result.scenario_name = self.name
         except AttributeError:   # a result that takes no attributes: ricl.plot then needs scenario=
             pass
         return result
+
+    def takes_controller(self) -> bool:
+        """Whether a user's controller can run in this scenario (its module's ``run`` takes ``controller``)."""
+        import inspect
+
+        return "controller" in inspect.signature(self._mod().run).parameters
 
     def summary(self, result) -> dict:
         return self._mod().summary(result)

@@ -51,6 +51,7 @@ class Ch5Run:
     trace: Trace
     rho: dict
     wall_time_s: float
+    controller: str | None = None   # the user's controller that drove the run (None: the scenario's own law)
 
 
 def loop_functions(cfg, humans, parametric: bool = False):
@@ -111,7 +112,12 @@ def _compiled(cfg: dict, humans) -> tuple:
     return _COMPILED[key]
 
 
-def run(cfg: dict) -> Ch5Run:
+def run(cfg: dict, controller=None) -> Ch5Run:
+    """The closed loop of ``cfg``; with ``controller`` (any object with ``step(t, pose, p_r, z_r, dt) -> z_c``, as
+    the factory's kinematic controllers have) that controller drives ricl's model of 5.6 (the perfect inner loop,
+    :func:`ricl.ocp.plant.unicycle_kinematics`) from the same start along the same reference, at dt."""
+    if controller is not None:
+        return _run_user(cfg, controller)
     t0 = time.perf_counter()
     cfg = schema.parse(cfg, FIELDS)
     humans = mobile.humans_of(cfg)
@@ -127,6 +133,32 @@ def run(cfg: dict) -> Ch5Run:
         tr.signals[key] = np.asarray(tr.signals[key]).reshape(tr.t.size, -1)
     rho = kinematic.rho_condition(kg.L1, kg.L2, kg.L3)
     return Ch5Run(cfg, humans, tr, rho, time.perf_counter() - t0)
+
+
+def _run_user(cfg: dict, controller) -> Ch5Run:
+    """A user's controller in the scenario (:func:`run`): the trace in the scenario's format (the zones' barriers
+    and margins along the measured poses, z_c the user's commands), the thesis's law's claims precondition-failed."""
+    from ricl.ocp.plant import unicycle_kinematics
+    from ricl.verify.parts.velocity_loop import drive, signals_on
+
+    if not callable(getattr(controller, "step", None)):
+        raise InputError("controller", f"needs step(t, pose, p_r, z_r, dt) -> [v, omega]; got a "
+                                       f"{type(controller).__name__} without step")
+    t0 = time.perf_counter()
+    cfg = schema.parse(cfg, FIELDS)
+    humans = mobile.humans_of(cfg)
+    _, sig, kg = loop_functions(cfg, humans)
+    dt = float(cfg.dt)
+    n = validate.steps("horizon", cfg.horizon, dt)
+    pose = np.asarray(cfg.initial_pose, float)
+    t = ca.SX.sym("t")
+    reference = ca.Function("reference", [t], [ca.vertcat(*mobile.configured_reference(cfg, t))])
+    tr, measured, _ = drive(unicycle_kinematics(pose, dt), controller, reference, n, dt)
+    tr = signals_on(tr.require_finite(dt), sig, measured)
+    tr.signals["z_c"] = np.vstack([tr.u, tr.u[-1:]])                          # the user's commands
+    name = getattr(controller, "name", None) or type(controller).__name__
+    return Ch5Run(cfg, humans, tr, kinematic.rho_condition(kg.L1, kg.L2, kg.L3), time.perf_counter() - t0,
+                  f"the user's controller {name}")
 
 
 def summary(r: Ch5Run) -> dict:
@@ -254,16 +286,16 @@ CLAIMS = [
     *mobile.gain_claims(5),
     mobile.auxiliary_claim(5),
     Claim("ch5.theorem4-barrier", "(5.9), (5.23)-(5.26), Theorem 4", "the robot never reaches a zone: g(xi(t)) > 0",
-          "exact", _barrier, _assumption1, applies=_is_blf, strict=True),
+          "exact", _barrier, _assumption1, applies=_is_blf, strict=True, law=True),
     Claim("ch5.theorem4-region", "(5.11)-(5.22), Theorem 4", "V1' <= -rho V1 at every state of the region "
           "outside the zones (not only along the run)", "1e-9 rho on (V1' + rho V1) / V1 (sampled region + local "
-          "search)", lambda r: region_check(r.cfg), _static, applies=_is_blf),
+          "search)", lambda r: region_check(r.cfg), _static, applies=_is_blf, law=True),
     Claim("ch5.theorem4-bound", "(5.20), (5.22)", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound, _decays,
-          applies=_is_blf),
+          applies=_is_blf, law=True),
     Claim("ch5.theorem4-attainable", "(5.20), (5.22)", "some command within the limits meets V1(t) <= V1(0) "
           "exp(-rho t)", "least reachable V1 <= bound at t = 0.2, 0.5, 1 s",
           mobile.attainable(_V1_without_eta, "Theorem 4"), _decays, kind="finding",
-          applies=_is_blf),
+          applies=_is_blf, law=True),
     Claim("ch5.velocity-limits", "(5.6), (5.8)", "|v_c| <= k_1 and |omega_c| <= k_2 at every step",
           "exact", mobile.velocity_limits, kind=mobile.unconstrained_baseline("thesis")),
     Claim("ricl.robot-keepout", "(5.9)", "whatever the controller, the robot stays out of every zone (reported)",

@@ -26,6 +26,7 @@ from ricl.ocp.plant import unicycle_kinematics
 from ricl.ocp.simulate import Trace
 from ricl.verify import schema
 from ricl.verify.parts import mobile, plant_gap
+from ricl.verify.parts.velocity_loop import drive, signals_on
 from ricl.verify.scenarios import ch5_kinematic
 from ricl.verify.schema import Field, positive
 
@@ -77,42 +78,6 @@ def controller_of(cfg, humans):
                             v_max=cfg["v_max"], omega_max=cfg["omega_max"])
 
 
-def drive(plant, ctrl, reference: ca.Function, n: int, dt: float) -> tuple[Trace, dict, list]:
-    """The loop of a velocity-commanded base: at each of ``n`` periods dt, measure the pose, ask the controller
-    for z_c (given p_r, z_r of ``reference(t)``), hold it on the plant for dt.  Returns the trace (state
-    [pose, eta] at each sample, u = z_c), the measured velocities z (and ``slip`` where the plant reports it)
-    per sample, and the time [s] spent in [plant, controller]."""
-    T = dt * np.arange(n + 1)
-    X, U = np.empty((n + 1, 6)), np.empty((n, 2))
-    measured: dict[str, list] = {}
-    t_plant = t_ctrl = 0.0
-    R = np.asarray(reference.map(n + 1)(T[None, :]), float).T                 # [p_r (3), z_r (2)] per sample
-    for k in range(n + 1):
-        t0 = time.perf_counter()
-        m = plant.measure()
-        for key, v in m.items():
-            measured.setdefault(key, []).append(v)
-        X[k, :3] = m["pose"]
-        X[k, 3:] = ctrl.eta if getattr(ctrl, "n_eta", 0) else 0.0
-        t1 = time.perf_counter()
-        if k == n:
-            t_plant += t1 - t0
-            break
-        U[k] = ctrl.step(T[k], m["pose"], R[k, :3], R[k, 3:], dt)
-        t2 = time.perf_counter()
-        plant.apply(U[k], dt)
-        t_plant += time.perf_counter() - t2 + t1 - t0
-        t_ctrl += t2 - t1
-    tr = Trace(T, X, U, ["x", "y", "theta", *mobile.ETA_STATES])
-    return tr, {k: np.array(v) for k, v in measured.items()}, [t_plant, t_ctrl]
-
-
-def _signals(tr: Trace, sig: ca.Function, measured: dict) -> Trace:
-    tr = plant_gap.with_signals(tr, sig, measured, ("g", "g_reference", "margin_robot", "margin_reference"))
-    tr.signals["z"] = measured["z"]                                            # the actual velocities
-    return tr
-
-
 def run(cfg: dict) -> MjCh5Run:
     t0 = time.perf_counter()
     cfg = schema.parse(cfg, FIELDS)
@@ -132,9 +97,9 @@ def run(cfg: dict) -> MjCh5Run:
     reference = ca.Function("reference", [t], [ca.vertcat(p_r, z_r)])
     mj = mujoco_plants.DifferentialDrive(pose, dict(cfg["kobuki"]))
     tr, measured, (physics, control) = drive(mj, controller_of(cfg, humans), reference, n, dt)
-    tr = _signals(tr.require_finite(dt), sig, measured)
+    tr = signals_on(tr.require_finite(dt), sig, measured)
     model, m_measured, _ = drive(unicycle_kinematics(pose, dt), controller_of(cfg, humans), reference, n, dt)
-    model = _signals(model.require_finite(dt), sig, m_measured)
+    model = signals_on(model.require_finite(dt), sig, m_measured)
     rho = kinematic.rho_condition(kg.L1, kg.L2, kg.L3)
     return MjCh5Run(cfg, humans, tr, rho, time.perf_counter() - t0, model, physics, control)
 

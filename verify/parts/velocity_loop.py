@@ -1,0 +1,53 @@
+"""The loop of a velocity-commanded unicycle in a user's code (5.6: the Kobuki takes velocity commands): measure the
+pose, ask a kinematic controller for z_c, hold it on the plant for one period.  ``mj-ch5-kobuki`` drives the
+factory's controller through it on MuJoCo and on ricl's model; ``ch5-kobuki`` drives a user's controller through it
+(``ricl verify ch5-kobuki --controller module:factory``).  The trace it gives is in ch5-kobuki's format, so that
+the family's claims and figures read it unchanged."""
+
+from __future__ import annotations
+
+import time
+
+import casadi as ca
+import numpy as np
+
+from ricl.ocp.simulate import Trace
+from ricl.verify.parts import mobile, plant_gap
+
+
+def drive(plant, ctrl, reference: ca.Function, n: int, dt: float) -> tuple[Trace, dict, list]:
+    """At each of ``n`` periods dt, measure the pose, ask ``ctrl.step(t, pose, p_r, z_r, dt)`` for z_c (p_r, z_r of
+    ``reference(t)``), hold it on ``plant`` (:class:`ricl.ocp.plant.Plant`) for dt.  Returns the trace (state
+    [pose, eta] at each sample, eta the controller's where it has one, u = z_c), the measurements per sample (the
+    velocities z, and ``slip`` where the plant reports it), and the time [s] spent in [plant, controller]."""
+    T = dt * np.arange(n + 1)
+    X, U = np.empty((n + 1, 6)), np.empty((n, 2))
+    measured: dict[str, list] = {}
+    t_plant = t_ctrl = 0.0
+    R = np.asarray(reference.map(n + 1)(T[None, :]), float).T                 # [p_r (3), z_r (2)] per sample
+    for k in range(n + 1):
+        t0 = time.perf_counter()
+        m = plant.measure()
+        for key, v in m.items():
+            measured.setdefault(key, []).append(v)
+        X[k, :3] = m["pose"]
+        X[k, 3:] = ctrl.eta if getattr(ctrl, "n_eta", 0) else 0.0
+        t1 = time.perf_counter()
+        if k == n:
+            t_plant += t1 - t0
+            break
+        U[k] = ctrl.step(T[k], m["pose"], R[k, :3], R[k, 3:], dt)
+        t2 = time.perf_counter()
+        plant.apply(U[k], dt)
+        t_plant += time.perf_counter() - t2 + t1 - t0
+        t_ctrl += t2 - t1
+    tr = Trace(T, X, U, ["x", "y", "theta", *mobile.ETA_STATES])
+    return tr, {k: np.array(v) for k, v in measured.items()}, [t_plant, t_ctrl]
+
+
+def signals_on(tr: Trace, sig: ca.Function, measured: dict) -> Trace:
+    """``tr`` with the family's signals ``sig`` evaluated on its recorded states (the zones' barriers and margins as
+    (samples, humans) arrays) and z the measured velocities."""
+    tr = plant_gap.with_signals(tr, sig, measured, ("g", "g_reference", "margin_robot", "margin_reference"))
+    tr.signals["z"] = measured["z"]                                            # the actual velocities
+    return tr
