@@ -13,7 +13,7 @@ from ricl.ocp import mujoco_plants
 from ricl.ocp.errors import InputError
 from ricl.verify import scenarios
 from ricl.verify.cli import main
-from ricl.verify.scenarios import mj_ch4, mj_ch5
+from ricl.verify.scenarios import ch5_kinematic, mj_ch4
 
 pytest.importorskip("mujoco")
 
@@ -61,8 +61,8 @@ def test_the_factorys_controller_drives_both_plants_and_the_claims_run(kobuki_ru
     s = sc.summary(r)
     g = s["gap"]
     assert 0 < g["rms_position_gap"] < 0.05 and g["max_wheel_slip"] > 0          # close, but not the same plant
-    assert np.abs(mj_ch5.inner_loop_error(r.model)).max() == 0                  # ricl's model: z = z_c exactly
-    assert np.abs(mj_ch5.inner_loop_error(r.trace)).max() > 1e-3                # MuJoCo's servos lag
+    assert np.abs(ch5_kinematic.inner_loop_error(r.model)).max() == 0                  # ricl's model: z = z_c exactly
+    assert np.abs(ch5_kinematic.inner_loop_error(r.trace)).max() > 1e-3                # MuJoCo's servos lag
     np.testing.assert_allclose(r.trace.signals["z_c"][:-1], r.trace.u, atol=1e-12)   # the loop's law, re-evaluated
 
 

@@ -23,7 +23,7 @@ from ricl.ocp.unicycle import RobotParameters
 from ricl.verify import scenarios
 from ricl.verify.parts import mobile, social
 from ricl.verify.parts.velocity_loop import drive
-from ricl.verify.scenarios import mj_ch4, mj_ch5
+from ricl.verify.scenarios import ch5_kinematic, mj_ch4
 
 
 def _first_order(gap, dts=(1e-3, 5e-4, 2.5e-4)) -> None:
@@ -51,7 +51,7 @@ def _kinematic(name: str, sets: list[str], make, horizon: float):
 KINEMATIC = {
     "kanayama": ("ch4-tracking-kanayama", ["inner=perfect"], lambda cfg: mj_ch4.controllers_of(cfg)[0]),
     "saturated-kinematic": ("ch4-tracking", ["inner=perfect"], lambda cfg: mj_ch4.controllers_of(cfg)[0]),
-    "blf-kinematic": ("ch5-kobuki", [], lambda cfg: mj_ch5.controller_of(cfg, mobile.humans_of(cfg))),
+    "blf-kinematic": ("ch5-kobuki", [], lambda cfg: ch5_kinematic.controller_of(cfg, mobile.humans_of(cfg))),
 }
 
 

@@ -13,7 +13,10 @@ from ricl.verify.parts.plant_gap import pose
 @caption("The robot on ricl's model and on MuJoCo",
          "Where the two paths part, the plant (wheels, motors, contact) matters; the zones should hold on both.")
 def model_vs_mujoco(r):
-    """Reference, the robot on ricl's model and on MuJoCo, with the zones (the humans' at t = 0)."""
+    """Reference, the robot on ricl's model and on MuJoCo, with the zones (the humans' at t = 0); None for a run
+    on one plant."""
+    if getattr(r, "model", None) is None:
+        return None
     fig, ax = axes((6.4, 4.0))
     a, b = pose(r.trace), pose(r.model)
     ax.plot(r.trace.signals["p_r"][:, 0], r.trace.signals["p_r"][:, 1], "k--", label="reference")
@@ -27,7 +30,9 @@ def model_vs_mujoco(r):
          "The distance between the runs, and how well each inner loop tracks the commanded velocities.")
 def plant_gap(r):
     """Top: the distance between the two runs' positions.  Bottom: the inner loop's velocity errors
-    v - v_c and omega - omega_c on MuJoCo (solid) and on ricl's model (dotted)."""
+    v - v_c and omega - omega_c on MuJoCo (solid) and on ricl's model (dotted); None for a run on one plant."""
+    if getattr(r, "model", None) is None:
+        return None
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 5.0), sharex=True)
     t = r.trace.t
     a1.plot(t, np.linalg.norm(pose(r.trace)[:, :2] - pose(r.model)[:, :2], axis=1), label="|xi_MuJoCo - xi_model|")

@@ -314,10 +314,10 @@ SCENARIOS = {s.name: s for s in [
              {"controller": "kanayama", "initial_pose": [0.0, -0.6, 0.0],
               "humans": [{"center": [0.26, -0.31], "velocity": [0.0, 0.0], "Q": 1.0, "radius": 0.25,
                           "enter_radius": None}]}),
-    Scenario("mj-ch5-kobuki", 5, "ch5-kobuki on MuJoCo (needs pip install 'ricl[mujoco]'): the factory's "
+    Scenario("mj-ch5-kobuki", 5, "ch5-kobuki on MuJoCo (plant = 'mujoco'): the factory's "
              "barrier-Lyapunov controller drives a Kobuki-like differential-drive base (2.35 kg, wheel-velocity "
              "servos with a 0.5 N m torque limit, floor friction 0.8) through velocity commands; the same claims, "
-             "and the gap to ricl's model with its perfect inner loop", "mj_ch5"),
+             "and the gap to ricl's model with its perfect inner loop", "ch5_kinematic", {"plant": "mujoco"}),
     Scenario("ch5-sim", 5, "5.5: barrier-Lyapunov kinematic control + adaptive neural dynamic control (250 RBF nodes "
              "per element) with actual-velocity limits |v| <= 0.15, |omega| <= 0.25, keep-out zone R = 0.4 m at "
              "[1.8, 0.9], x_r = 0.03 t, y_r = cos(x_r)", "ch5_dynamic"),

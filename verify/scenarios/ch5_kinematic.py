@@ -14,15 +14,16 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ricl import controllers
 from ricl.controllers import kinematic
-from ricl.ocp import proxemics, validate
+from ricl.ocp import mujoco_plants, proxemics, validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.simulate import Simulator, Trace
 from ricl.ocp.unicycle import H_matrix, kanayama_error
 from ricl.verify import config, region, schema
 from ricl.verify.claims import Check, Claim
-from ricl.verify.parts import mobile
-from ricl.verify.schema import RUN, Field, choice
+from ricl.verify.parts import mobile, plant_gap
+from ricl.verify.schema import RUN, Field, choice, positive
 
 SCHEMA = {
     "dt": 1e-3, "horizon": 30.0, "seed": 0, "initial_pose": [0.0, 0.0, 0.0], "eta0": [0.0, 0.0, 0.0],
@@ -33,6 +34,8 @@ SCHEMA = {
     "gains": {"L1": 114.0, "L2": 3.3, "L3": 0.4, "chi": 0.001},
     "kanayama": {"k_x": 10.0, "k_y": 64.0, "k_theta": 16.0},
     "region": dict(region.THEOREM4),
+    "plant": "model",
+    "kobuki": dict(mujoco_plants.KOBUKI),
 }
 
 #: what each key means (:mod:`ricl.verify.schema`)
@@ -41,6 +44,20 @@ FIELDS = {
     "controller": Field(None, "the kinematic law: 'blf' ((5.12)-(5.17)) or 'kanayama' ([77], no constraint)",
                         choice("blf", "kanayama", what=" ((5.12)-(5.17) or [77])")),
     **region.THEOREM4_FIELDS,
+    "plant": Field(None, "'model': ricl's model of 5.6 (the perfect inner loop z = z_c); 'mujoco': the factory's "
+                   "controller on a MuJoCo differential-drive base and, beside it, on the model",
+                   choice("model", "mujoco", what=" (ricl's model of 5.6, or MuJoCo's base)")),
+    "kobuki.chassis_radius": Field("m", "MuJoCo base: chassis radius (the Kobuki's 0.176)", positive),
+    "kobuki.chassis_height": Field("m", "MuJoCo base: chassis height", positive),
+    "kobuki.wheel_radius": Field("m", "MuJoCo base: wheel radius (the Kobuki's 0.035)", positive),
+    "kobuki.wheel_base": Field("m", "MuJoCo base: wheel separation (the Kobuki's 0.23)", positive),
+    "kobuki.mass": Field("kg", "MuJoCo base: total mass (the Kobuki's 2.35)", positive),
+    "kobuki.wheel_mass": Field("kg", "MuJoCo base: each wheel's mass", positive),
+    "kobuki.kv": Field("N m s/rad", "MuJoCo base: wheel velocity-servo gain (torque = kv (omega_cmd - omega))",
+                       positive),
+    "kobuki.torque_limit": Field("N m", "MuJoCo base: each wheel motor's torque limit", positive),
+    "kobuki.friction": Field("1", "MuJoCo base: wheel-floor Coulomb friction coefficient", positive),
+    "kobuki.timestep": Field("s", "MuJoCo's time step (the controller's dt must be a multiple of it)", positive),
 }
 
 
@@ -52,6 +69,20 @@ class Ch5Run:
     rho: dict
     wall_time_s: float
     controller: str | None = None   # the user's controller that drove the run (None: the scenario's own law)
+
+
+@dataclass
+class Ch5MujocoRun(Ch5Run):
+    """The run on MuJoCo (``plant = 'mujoco'``): the trace is the MuJoCo base's, ``model`` the same factory
+    controller's run on ricl's model, and the time [s] spent in the physics and in the controller."""
+
+    model: Trace | None = None
+    physics_s: float = 0.0
+    controller_s: float = 0.0
+
+    def inner_loop_error(self, tr: Trace) -> np.ndarray:
+        """z - z_c per control period on the run ``tr`` (:func:`inner_loop_error`)."""
+        return inner_loop_error(tr)
 
 
 def loop_functions(cfg, humans, parametric: bool = False):
@@ -116,10 +147,16 @@ def run(cfg: dict, controller=None) -> Ch5Run:
     """The closed loop of ``cfg``; with ``controller`` (any object with ``step(t, pose, p_r, z_r, dt) -> z_c``, as
     the factory's kinematic controllers have) that controller drives ricl's model of 5.6 (the perfect inner loop,
     :func:`ricl.ocp.plant.unicycle_kinematics`) from the same start along the same reference, at dt."""
-    if controller is not None:
-        return _run_user(cfg, controller)
-    t0 = time.perf_counter()
     cfg = schema.parse(cfg, FIELDS)
+    if controller is not None:
+        if cfg["plant"] != "model":
+            raise InputError("controller", "a user's controller runs on plant = 'model' (ricl's model of 5.6)")
+        return _run_user(cfg, controller)
+    if cfg["plant"] == "mujoco":
+        return _run_mujoco(cfg)
+    if dict(cfg["kobuki"]) != SCHEMA["kobuki"]:
+        raise InputError("kobuki", "sets the MuJoCo base, but plant = 'model' here (set plant = 'mujoco' to use it)")
+    t0 = time.perf_counter()
     humans = mobile.humans_of(cfg)
     sim, kg = _compiled(cfg, humans)
     par = proxemics.parametric(humans)[2]
@@ -161,7 +198,75 @@ def _run_user(cfg: dict, controller) -> Ch5Run:
                   f"the user's controller {name}")
 
 
+def controller_of(cfg, humans):
+    """A fresh factory controller of the configured law (its eta starts at 0)."""
+    if cfg["controller"] == "kanayama":
+        k = cfg["kanayama"]
+        return controllers.make("kanayama", k_x=k["k_x"], k_y=k["k_y"], k_theta=k["k_theta"])
+    g = cfg["gains"]
+    return controllers.make("blf-kinematic", humans=humans, L1=g["L1"], L2=g["L2"], L3=g["L3"], chi=g["chi"],
+                            v_max=cfg["v_max"], omega_max=cfg["omega_max"])
+
+
+def _run_mujoco(cfg) -> Ch5MujocoRun:
+    """5.6 on a plant ricl did not write: the factory's controller drives a MuJoCo differential-drive base
+    (:class:`ricl.ocp.mujoco_plants.DifferentialDrive`: wheel-velocity servos with a torque limit, wheel-floor
+    friction, casters) through velocity commands at the controller's rate, as the Kobuki is driven, and ricl's
+    model of 5.6 through the same loop (:mod:`ricl.verify.parts.velocity_loop`).  Both traces are in the family's
+    format, so its claims and figures run on the MuJoCo trace unchanged."""
+    from ricl.ocp.plant import unicycle_kinematics
+    from ricl.verify.parts.velocity_loop import drive, signals_on
+
+    t0 = time.perf_counter()
+    mujoco_plants.require()
+    humans = mobile.humans_of(cfg)
+    _, sig, kg = loop_functions(cfg, humans)
+    dt = float(cfg["dt"])
+    n = validate.steps("horizon", cfg["horizon"], dt)
+    pose = np.asarray(cfg["initial_pose"], float)
+    if cfg["controller"] == "blf":
+        mobile.check_preconditions(cfg, humans, pose, n * dt, dt)
+    if not np.isclose(dt / cfg["kobuki"]["timestep"], round(dt / cfg["kobuki"]["timestep"]), rtol=0, atol=1e-9):
+        raise InputError("kobuki.timestep", f"must divide the controller's dt = {dt:g} s; got "
+                                            f"{cfg['kobuki']['timestep']:g}")
+    t = ca.SX.sym("t")
+    p_r, z_r = mobile.configured_reference(cfg, t)
+    reference = ca.Function("reference", [t], [ca.vertcat(p_r, z_r)])
+    mj = mujoco_plants.DifferentialDrive(pose, dict(cfg["kobuki"]))
+    tr, measured, (physics, control) = drive(mj, controller_of(cfg, humans), reference, n, dt)
+    tr = signals_on(tr.require_finite(dt), sig, measured)
+    model, m_measured, _ = drive(unicycle_kinematics(pose, dt), controller_of(cfg, humans), reference, n, dt)
+    model = signals_on(model.require_finite(dt), sig, m_measured)
+    rho = kinematic.rho_condition(kg.L1, kg.L2, kg.L3)
+    return Ch5MujocoRun(cfg, humans, tr, rho, time.perf_counter() - t0, None, model, physics, control)
+
+
+def inner_loop_error(tr: Trace) -> np.ndarray:
+    """z - z_c per control period: the velocity measured at the end of period k against the command held over
+    it (0 for the perfect inner loop)."""
+    return tr.signals["z"][1:] - tr.u
+
+
+def gap(r: Ch5MujocoRun) -> dict:
+    """:func:`ricl.verify.parts.plant_gap.gap` of the two runs, and their largest V1."""
+    return {**plant_gap.gap(r.trace, r.model, inner_loop_error(r.trace), inner_loop_error(r.model)),
+            "max_V1_mujoco": float(r.trace.signals["V1"].max()), "max_V1_model": float(r.model.signals["V1"].max())}
+
+
+def _mujoco_summary(r: Ch5MujocoRun) -> dict:
+    s = mobile.mobile_summary(r.cfg, r.trace)
+    z, k = r.trace.signals["z"], np.array([r.cfg["v_max"], r.cfg["omega_max"]])
+    s.update({"max_abs_v": float(np.abs(z[:, 0]).max()), "max_abs_omega": float(np.abs(z[:, 1]).max()),
+              "max_velocity_ratio": float(np.max(np.abs(z) / k))})      # the actual velocities, not the commands
+    horizon = float(r.trace.t[-1])
+    return {**s, "rho": r.rho["rho"], "gap": gap(r), "physics_s": r.physics_s, "controller_s": r.controller_s,
+            "real_time_factor": horizon / r.wall_time_s, "dt": r.cfg["dt"], "seed": r.cfg["seed"],
+            "wall_time_s": r.wall_time_s}
+
+
 def summary(r: Ch5Run) -> dict:
+    if isinstance(r, Ch5MujocoRun):
+        return _mujoco_summary(r)
     return {**mobile.mobile_summary(r.cfg, r.trace), "rho": r.rho["rho"],
             "max_residual_5_17": float(r.trace.signals["residual_5_17"].max()),
             "dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s}
@@ -304,4 +409,4 @@ CLAIMS = [
 
 
 #: the figures of this scenario's runs: "module:TABLE" of ricl.verify.figures (imported when drawn)
-FIGURES = ("ch5:KINEMATIC_FIGURES",)
+FIGURES = ("ch5:KINEMATIC_FIGURES", "mujoco:PLANT_FIGURES")
