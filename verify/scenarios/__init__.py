@@ -286,11 +286,11 @@ SCENARIOS = {s.name: s for s in [
     *[Scenario(f"ch4-keepout-a{tag}", 4, f"4.4 case 1: keep out of the personal zone (1.2 m) of a static human at "
                f"[3.0, sin 3.0] on the desired path, alpha = {a}, m = 0.5, delta = 0.01", "ch4_social",
                {"social": {"alpha": a}}) for tag, a in (("0", 0.0), ("05", 0.5), ("1", 1.0), ("2", 2.0))],
-    Scenario("mj-ch4-lumibot", 4, "ch4-keepout-a1 on MuJoCo (needs pip install 'ricl[mujoco]'): the social reference "
+    Scenario("mj-ch4-lumibot", 4, "ch4-keepout-a1 on MuJoCo (plant = 'mujoco'): the social reference "
              "(4.17) around a static human, the factory's saturated kinematic and robust dynamic controllers driving "
              "the wheel motors (0.5 N m) of a two-wheeled base with the chapter's m0 = 2 kg, I0 = 0.5 kg m^2 on a "
              "floor of friction 0.8; the human a moving body; the same claims, and the gap to ricl's model (4.9)",
-             "mj_ch4", {"social": {"alpha": 1.0}}),
+             "ch4_social", {"social": {"alpha": 1.0}, "plant": "mujoco", "compare": []}),
     Scenario("ch4-keepout-alpha", 4, "4.4 case 1 for alpha = 0, 0.5, 1, 2: the deviation from the desired path "
              "grows with alpha", "ch4_alpha"),
     Scenario("ch4-follow", 4, "4.4 case 2: follow a human walking at 0.1 m/s into the personal zone (1.2 m) while "

@@ -14,23 +14,29 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ricl.ocp import validate
+from ricl import controllers
+from ricl.ocp import mujoco_plants, validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.simulate import Simulator, Trace
 from ricl.verify import schema
 from ricl.verify.claims import Check, Claim
-from ricl.verify.parts import mobile, social
+from ricl.verify.parts import mobile, plant_gap, social
 from ricl.verify.scenarios import cbf, ch4
-from ricl.verify.schema import Field, names_among, optional, values, vector
+from ricl.verify.schema import Field, choice, names_among, optional, positive, values, vector
 
 #: ricl's laws, run beside the thesis's least-squares (4.30) on the same task when ``compare`` names them
 ALTERNATIVES = ("kanayama-saturated", "cbf-guard")
+
+#: the MuJoCo-only numbers of the base (the robot's m0, I0, l, r come from the ``robot`` table)
+LUMIBOT_EXTRA = {k: v for k, v in mujoco_plants.LUMIBOT.items()
+                 if k not in ("mass", "yaw_inertia", "wheel_base", "wheel_radius")}
 
 SCHEMA = {**ch4.SCHEMA,
           "initial_pose": None, **copy.deepcopy(social.SCHEMA),
           "humans": [{"center": [3.0, float(np.sin(3.0))], "velocity": [0.0, 0.0], "Q": 1.0, "radius": 1.2,
                       "enter_radius": None}],
-          "alpha_values": [0.0, 0.5, 1.0, 2.0], "compare": list(ALTERNATIVES)}
+          "alpha_values": [0.0, 0.5, 1.0, 2.0], "compare": list(ALTERNATIVES), "plant": "model",
+          "lumibot": dict(LUMIBOT_EXTRA)}
 
 #: what each key means (:mod:`ricl.verify.schema`)
 FIELDS = {
@@ -44,6 +50,18 @@ FIELDS = {
                            "(Kanayama's law [77] as z_0 inside (4.26)-(4.27), the same inner loop), 'cbf-guard' "
                            "(Kanayama's law on the same reference (4.17) guarded by the CBF filter of cbf-keepout, "
                            "commands = velocities)", names_among(*ALTERNATIVES)),
+    "plant": Field(None, "'model': ricl's reduced model (4.9); 'mujoco': the factory's controllers on a MuJoCo "
+                   "two-wheeled base among the humans as bodies and, beside it, on the model",
+                   choice("model", "mujoco", what=" (ricl's model (4.9), or MuJoCo's base)")),
+    "lumibot.chassis_radius": Field("m", "MuJoCo base: chassis radius", positive),
+    "lumibot.chassis_height": Field("m", "MuJoCo base: chassis height", positive),
+    "lumibot.wheel_mass": Field("kg", "MuJoCo base: each wheel's mass (part of robot.m0)", positive),
+    "lumibot.torque_limit": Field("N m", "MuJoCo base: each wheel motor's stall torque (the command's limit)",
+                                  positive),
+    "lumibot.no_load_speed": Field("rad/s", "MuJoCo base: each wheel motor's no-load speed (its torque falls "
+                                            "linearly to 0 there)", positive),
+    "lumibot.friction": Field("1", "MuJoCo base: wheel-floor Coulomb friction coefficient", positive),
+    "lumibot.timestep": Field("s", "MuJoCo's time step (the controller's dt must be a multiple of it)", positive),
 }
 
 
@@ -55,6 +73,20 @@ class SocialRun:
     wall_time_s: float
     #: ricl's laws on the same task, by name (``compare``): SocialRun or cbf.CbfRun
     alternatives: dict = field(default_factory=dict)
+
+
+@dataclass
+class SocialMujocoRun(SocialRun):
+    """The run on MuJoCo (``plant = 'mujoco'``): the trace is the MuJoCo base's, ``model`` the same factory
+    controllers' run on ricl's model (4.9), and the time [s] spent in the physics and in the controllers."""
+
+    model: Trace | None = None
+    physics_s: float = 0.0
+    controller_s: float = 0.0
+
+    def inner_loop_error(self, tr: Trace) -> np.ndarray:
+        """e_z = z - z_c at every sample of the run ``tr``, the dynamic law's tracking error."""
+        return tr.signals["e_z"]
 
 
 def loop_functions(cfg, humans):
@@ -79,6 +111,11 @@ def loop_functions(cfg, humans):
 def run(cfg: dict) -> SocialRun:
     t0 = time.perf_counter()
     cfg = schema.parse(cfg, FIELDS)
+    if cfg["plant"] == "mujoco":
+        return _run_mujoco(cfg)
+    if dict(cfg["lumibot"]) != SCHEMA["lumibot"]:
+        raise InputError("lumibot", "sets the MuJoCo base, but plant = 'model' here (set plant = 'mujoco' to use "
+                                    "it)")
     humans = mobile.humans_of(cfg)
     ode, sig = loop_functions(cfg, humans)
     dt = float(cfg.dt)
@@ -119,7 +156,101 @@ def _alternative(name: str, cfg: dict, pose: np.ndarray):
         "reference": {"speed": d["speed"], "phase": 0.0}})
 
 
+def controllers_of(cfg):
+    """Fresh factory controllers: the kinematic law (saturated, or Kanayama's) and the robust dynamic law."""
+    g = cfg["gains"]
+    if cfg["controller"] == "kanayama":
+        k = cfg["kanayama"]
+        kin = controllers.make("kanayama", k_x=k["k_x"], k_y=k["k_y"], k_theta=k["k_theta"])
+    else:
+        kin = controllers.make("saturated-kinematic", L1=g["L1"], L2=g["L2"], L3=g["L3"], chi=g["chi"],
+                               v_max=cfg["v_max"], omega_max=cfg["omega_max"], saturation=cfg["saturation"])
+    return kin, controllers.make("robust-dynamic", K=g["K"], b=g["b"], a0=g["a0"], decay=g["decay"])
+
+
+def _plant_signals(tr: Trace, sig: ca.Function, measured: dict) -> Trace:
+    tr = plant_gap.with_signals(tr, sig, measured, ("margin_reference", "margin_robot"))
+    tr.signals["tau_applied"] = np.vstack([tr.u, tr.u[-1:]])
+    return tr
+
+
+def social_targets(cfg, humans, pose, n: int, dt: float):
+    """The social reference (4.17)-(4.20) alone (it does not depend on the robot): its state and [p_r, z_r]
+    at every sample."""
+    t, rs = ca.SX.sym("t"), ca.SX.sym("r", 5)
+    p_r, z_r, ref_dot, *_ = social.social_reference(cfg, humans, t, rs)
+    ode = ca.Function("social_reference", [t, rs, ca.SX.sym("w", 1), ca.SX.sym("p", 1)], [ref_dot])
+    ref0 = social.initial_reference(cfg, humans, None if cfg["initial_pose"] is None else pose)
+    R = Simulator(ode, dt, jit=True).run(ref0, n).require_finite(dt)
+    out = ca.Function("targets", [t, rs], [ca.vertcat(p_r, z_r)])
+    return R.x, np.asarray(out.map(n + 1)(R.t[None, :], R.x.T), float).T
+
+
+def _run_mujoco(cfg) -> SocialMujocoRun:
+    """4.4-4.5 on a plant ricl did not write: the social reference (4.17) planned by ricl (as on the robot's
+    computer), the factory's ``saturated-kinematic`` and ``robust-dynamic`` turning it into tau (z_c' the backward
+    difference of the commands, 0 at the first step), the wheel motors of a MuJoCo two-wheeled base
+    (:class:`ricl.ocp.mujoco_plants.DifferentialDrive`, torque actuation) among the humans as moving bodies; and
+    the same controllers on ricl's reduced model (4.9) through the same loop (:mod:`ricl.verify.parts.torque_loop`)."""
+    from ricl.ocp.plant import unicycle_dynamics
+    from ricl.ocp.unicycle import RobotParameters
+    from ricl.verify.parts.torque_loop import drive
+
+    t0 = time.perf_counter()
+    mujoco_plants.require()
+    if cfg["compare"]:
+        raise InputError("compare", "ricl's laws run beside the thesis's on ricl's model; give compare = [] with "
+                                    "plant = 'mujoco'")
+    if cfg["nominal"] != "least-squares":
+        raise InputError("nominal", "the factory's saturated-kinematic controller runs (4.30) ('least-squares')")
+    if cfg["inner"] != "dynamic":
+        raise InputError("inner", "the MuJoCo base is torque-driven: the dynamic inner loop runs ('dynamic')")
+    humans = mobile.humans_of(cfg)
+    _, sig = loop_functions(cfg, humans)
+    dt = float(cfg["dt"])
+    n = validate.steps("horizon", cfg["horizon"], dt)
+    ts = float(cfg["lumibot"]["timestep"])
+    if not np.isclose(dt / ts, round(dt / ts), rtol=0, atol=1e-9):
+        raise InputError("lumibot.timestep", f"must divide the controller's dt = {dt:g} s; got {ts:g}")
+    ref0 = social.initial_reference(cfg, humans)
+    pose = ref0[[0, 1, 4]] if cfg["initial_pose"] is None else np.asarray(cfg["initial_pose"], float)
+    reference, targets = social_targets(cfg, humans, pose, n, dt)
+    rb = cfg["robot"]
+    params = {**dict(cfg["lumibot"]), "mass": rb["m0"], "yaw_inertia": rb["I0"], "wheel_base": rb["l"],
+              "wheel_radius": rb["r"]}
+    with_radius = [h.radius for h in humans]
+    mj = mujoco_plants.DifferentialDrive(pose, params, actuation="torque", humans=with_radius)
+    tr, measured, (physics, control) = drive(mj, *controllers_of(cfg), reference, targets, humans, dt)
+    tr = _plant_signals(tr.require_finite(dt), sig, measured)
+    model, m_measured, _ = drive(unicycle_dynamics(RobotParameters(**rb), pose, dt), *controllers_of(cfg),
+                                 reference, targets, humans, dt)
+    model = _plant_signals(model.require_finite(dt), sig, m_measured)
+    return SocialMujocoRun(cfg, humans, tr, time.perf_counter() - t0, {}, model, physics, control)
+
+
+def gap(r: SocialMujocoRun) -> dict:
+    """:func:`ricl.verify.parts.plant_gap.gap` of the two runs, and the largest wheel torque applied."""
+    lim = float(r.cfg["lumibot"]["torque_limit"])
+    rr, ll = r.cfg["robot"]["r"], r.cfg["robot"]["l"]
+    u = r.trace.u
+    wheels = np.column_stack([rr / 2 * u[:, 0] - rr / ll * u[:, 1], rr / 2 * u[:, 0] + rr / ll * u[:, 1]])
+    return {**plant_gap.gap(r.trace, r.model, r.inner_loop_error(r.trace), r.inner_loop_error(r.model)),
+            "max_wheel_torque_asked": float(np.abs(wheels).max()),
+            "saturated_steps": int(np.sum(np.abs(wheels).max(axis=1) > lim)), "torque_limit": lim}
+
+
+def _mujoco_summary(r: SocialMujocoRun) -> dict:
+    s = _summary(r)
+    horizon = float(r.trace.t[-1])
+    return {**{k: v for k, v in s.items() if k != "compare"}, "gap": gap(r), "physics_s": r.physics_s,
+            "controller_s": r.controller_s, "real_time_factor": horizon / r.wall_time_s}
+
+
 def summary(r: SocialRun) -> dict:
+    return _mujoco_summary(r) if isinstance(r, SocialMujocoRun) else _summary(r)
+
+
+def _summary(r: SocialRun) -> dict:
     tr = r.trace
     err = np.linalg.norm(tr.x[:, 0:2] - tr.x[:, 5:7], axis=1)
     z, zc = tr.signals["z"], tr.signals["z_c"]
@@ -254,7 +385,7 @@ CLAIMS = [
 
 
 #: the figures of this scenario's runs: "module:TABLE" of ricl.verify.figures (imported when drawn)
-FIGURES = ("ch4:SOCIAL_FIGURES",)
+FIGURES = ("ch4:SOCIAL_FIGURES", "mujoco:PLANT_FIGURES")
 
 
 def alpha_sweep(cfg: dict) -> list:

@@ -1,0 +1,52 @@
+"""The loop of a torque-driven unicycle in a user's code (4.9): measure the pose and velocities, a kinematic law
+gives z_c, the dynamic law gives the generalised force tau from z_c and its backward difference, held on the plant
+for one period.  ``mj-ch4-lumibot`` drives the factory's ``saturated-kinematic`` and ``robust-dynamic`` through it
+on MuJoCo and on ricl's reduced model; the trace it gives is in the social scenarios' state layout, so that their
+claims and figures read it unchanged."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ricl.ocp.simulate import Trace
+from ricl.verify.parts import mobile
+
+
+def drive(plant, kin, dyn, reference: np.ndarray, targets: np.ndarray, humans, dt: float):
+    """The loop of a torque-driven base: at each period, the humans' bodies moved, the pose and velocities
+    measured, z_c from the kinematic law, tau from the dynamic law (z_c' by backward difference), held on the
+    plant for dt.  ``reference``: the social reference state per sample (n+1, 5); ``targets``: [p_r, z_r] per
+    sample (n+1, 5).  Returns the trace in ch4-keepout's state layout, u = tau, the measurements, and the time
+    [s] in [plant, controllers]."""
+    n = reference.shape[0] - 1
+    T = dt * np.arange(n + 1)
+    X, U = np.empty((n + 1, 17)), np.empty((n, 2))
+    measured: dict[str, list] = {}
+    t_plant = t_ctrl = 0.0
+    zc_prev = None
+    for k in range(n + 1):
+        t0 = time.perf_counter()
+        if humans and hasattr(plant, "move_humans"):
+            plant.move_humans([h.center + h.velocity * T[k] for h in humans])
+        m = plant.measure()
+        for key, v in m.items():
+            measured.setdefault(key, []).append(v)
+        X[k] = np.concatenate([reference[k], m["pose"], m["z"], getattr(kin, "eta", np.zeros(3)) if
+                               getattr(kin, "n_eta", 0) else np.zeros(3), dyn.psi_hat])
+        t1 = time.perf_counter()
+        t_plant += t1 - t0
+        if k == n:
+            break
+        z_c = kin.step(T[k], m["pose"], targets[k, :3], targets[k, 3:], dt)
+        zc_dot = np.zeros(2) if zc_prev is None else (z_c - zc_prev) / dt
+        zc_prev = z_c
+        U[k] = dyn.step(T[k], m["pose"], m["z"], z_c, zc_dot, dt)
+        t2 = time.perf_counter()
+        t_ctrl += t2 - t1
+        plant.apply(U[k], dt)
+        t_plant += time.perf_counter() - t2
+    names = ["x_r", "y_r", "xd_r", "yd_r", "theta_r", "x", "y", "theta", "v", "omega", *mobile.ETA_STATES,
+             "psi1", "psi2", "psi3", "psi4"]
+    return Trace(T, X, U, names), {k: np.array(v) for k, v in measured.items()}, [t_plant, t_ctrl]
