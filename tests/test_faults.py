@@ -31,10 +31,10 @@ from ricl.ocp import proxemics, unicycle
 from ricl.ocp.arm import TABLE_3_1, TwoLinkArm
 from ricl.ocp.unicycle import Unicycle
 from ricl.verify import adp_world, ledger, scenarios
-from ricl.verify.parts import arm_trial, social
+from ricl.verify.parts import arm_trial, compiled, social
 from ricl.verify.properties import arm as arm_properties
 from ricl.verify.properties import unicycle as unicycle_properties
-from ricl.verify.scenarios import ch2, ch2_arm, ch4, ch4_social, urdf_arm
+from ricl.verify.scenarios import ch2, ch2_arm, ch4_social
 
 
 @dataclass(frozen=True)
@@ -96,7 +96,7 @@ def _half_adaptation(mp):   # the Slotine-Li adaptation law at half its rate: W 
 
 
 def _no_saturation(mp):   # the soft saturation (4.26) removed from the kinematic law
-    mp.setattr(ch4, "_COMPILED", {})
+    mp.setattr(compiled, "_LOOPS", {})
     mp.setattr(kinematic, "soft_saturation", lambda z0, k, unit_slope=True: z0)
 
 
@@ -109,7 +109,7 @@ def _no_barrier(mp):   # the barrier terms h, n of (5.13)/(5.15) replaced by G_e
 
 
 def _weak_decay(mp):   # the law's L_2 in (4.30)/(5.17) a tenth of the L_2 that sets rho
-    mp.setattr(ch4, "_COMPILED", {})
+    mp.setattr(compiled, "_LOOPS", {})
     law = kinematic.saturated
     mp.setattr(kinematic, "saturated", lambda g, *a, **k: law(dataclasses.replace(g, L2=g.L2 / 10), *a, **k))
 
@@ -124,14 +124,14 @@ def _reversed_weight_law(mp):   # (5.52) with its sign flipped at a hundredth of
 
 
 def _psi1_too_small(mp):   # Property 4's psi_1 a tenth of sup |M|: a "bound" that does not bound
-    mp.setattr(ch4, "_COMPILED", {})
+    mp.setattr(compiled, "_LOOPS", {})
     evaluate = unicycle_properties.evaluate
     mp.setattr(unicycle_properties, "evaluate", lambda *a, **k: {**evaluate(*a, **k),
                                                                  "psi1": evaluate(*a, **k)["psi1"] / 10})
 
 
 def _wrong_error_dynamics(mp):   # F_e of (4.22) with the wrong sign in the model's identity
-    mp.setattr(ch4, "_COMPILED", {})
+    mp.setattr(compiled, "_LOOPS", {})
     terms = unicycle.kanayama_terms
     mp.setattr(unicycle, "kanayama_terms", lambda e, z_r: (-terms(e, z_r)[0], terms(e, z_r)[1]))
 
@@ -204,7 +204,7 @@ def _impedance_law(transform):
     def patch(mp):
         law = impedance.law
         mp.setattr(arm_trial, "law", lambda g, *args: transform(law, g, *args))
-        mp.setattr(arm_trial, "_COMPILED", {})
+        mp.setattr(compiled, "_LOOPS", {})
     return patch
 
 
@@ -224,7 +224,7 @@ def _urdf_law(transform):
     def patch(mp):
         law = redundant_impedance.law
         mp.setattr(redundant_impedance, "law", lambda g, *args: transform(law, g, *args))
-        mp.setattr(urdf_arm, "_COMPILED", {})
+        mp.setattr(compiled, "_LOOPS", {})
     return patch
 
 
@@ -455,9 +455,7 @@ def _verdicts(scenario: str, sets) -> dict:
 def test_the_fault_turns_the_claim_violated(cid, monkeypatch):
     fault = FAULTS[cid]
     if fault.patch is not None:
-        for module in list(sys.modules.values()):   # loops compiled before the fault was planted are not reused
-            if getattr(module, "__name__", "").startswith("ricl.verify.scenarios.") and hasattr(module, "_COMPILED"):
-                monkeypatch.setattr(module, "_COMPILED", {})
+        monkeypatch.setattr(compiled, "_LOOPS", {})   # loops compiled before the fault was planted are not reused
         fault.patch(monkeypatch)
     verdicts = _verdicts(fault.scenario, (*fault.sets, *fault.fault_sets))
     assert cid in verdicts, f"{cid} does not apply to {fault.scenario}"

@@ -25,6 +25,7 @@ from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.ocp.trajectory import PARAMETRISATIONS, reference_path, task_path
 from ricl.verify import config, schema
 from ricl.verify.claims import Check
+from ricl.verify.parts import compiled
 from ricl.verify.schema import RUN, Field, choice, nonnegative, positive, vector
 
 
@@ -72,9 +73,6 @@ class Measurement:
     q = property(lambda self: self._get("q"))
     qd = property(lambda self: self._get("qd"))
     tau = property(lambda self: self._get("tau"))
-
-
-_COMPILED: dict = {}
 
 
 def _structure_key(st: TrialSetup) -> tuple:
@@ -129,13 +127,14 @@ class ArmTrial:
         psi0 = setup.arm.psi * 0.5 if setup.psi_hat0 is None else np.asarray(setup.psi_hat0, float)
         self.s0 = np.concatenate([setup.q0, np.zeros(4), psi0, np.zeros(2)])
         key = _structure_key(setup)
-        if key not in _COMPILED:
+
+        def build():
             ode, signals, measured = self._functions()
             names = ["q1", "q2", "qd1", "qd2", "xl1", "xl2", *[f"psi_hat{i}" for i in range(5)], "V", "Zint"]
             # chains of up to 10,000 steps compiled with their loop: a trial is one or a few calls
             sim = Simulator(ode, setup.dt, names, jit=True, chunk=min(self.n_steps, 10000))
-            _COMPILED[key] = {"sim": sim, "signals": signals, "ode": ode, "sens": None, "measured": measured}
-        self._c = _COMPILED[key]
+            return {"sim": sim, "signals": signals, "ode": ode, "sens": None, "measured": measured}
+        self._c = compiled.loop("arm_trial", key, build)
         self.sim, self.signals, self._ode = self._c["sim"], self._c["signals"], self._c["ode"]
         self._QR = np.concatenate([np.ravel(setup.Q, order="F"), np.ravel(setup.R, order="F")])
 

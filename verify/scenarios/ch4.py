@@ -20,7 +20,7 @@ from ricl.ocp.simulate import Simulator, Trace
 from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error
 from ricl.verify import config, region, schema
 from ricl.verify.claims import Check, Claim
-from ricl.verify.parts import mobile
+from ricl.verify.parts import compiled, mobile
 from ricl.verify.properties import unicycle as unicycle_properties
 from ricl.verify.schema import RUN, Field, choice
 
@@ -156,9 +156,6 @@ def _functions(cfg):
     return ca.Function("ch4_loop", [t, s, w, par], [rhs], names, ["sdot"]), sig, kg
 
 
-_COMPILED: dict = {}
-
-
 def _compiled(cfg: dict, dt: float):
     """The loop's Simulator (signals inside its chain), its kinematic gains and the robot's properties
     (:mod:`ricl.verify.properties.unicycle`), built once per structure in a process."""
@@ -166,13 +163,13 @@ def _compiled(cfg: dict, dt: float):
 
     key = json.dumps({k: v for k, v in cfg.items() if k not in ("horizon", "seed", "initial_pose", "eta0")},
                      sort_keys=True)
-    if key not in _COMPILED:
+
+    def build():
         ode, sig, kg = _functions(cfg)
         sim = Simulator(ode, dt, ["x", "y", "theta", "v", "omega", *mobile.ETA_STATES,
                                   "psi1", "psi2", "psi3", "psi4"], jit=True, signals=sig)
-        props = unicycle_properties.evaluate(Unicycle(RobotParameters(**cfg["robot"])))
-        _COMPILED[key] = (sim, kg, props)
-    return _COMPILED[key]
+        return sim, kg, unicycle_properties.evaluate(Unicycle(RobotParameters(**cfg["robot"])))
+    return compiled.loop("ch4", key, build)
 
 
 def run(cfg: dict) -> Ch4Run:

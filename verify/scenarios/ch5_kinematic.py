@@ -22,7 +22,7 @@ from ricl.ocp.simulate import Simulator, Trace
 from ricl.ocp.unicycle import H_matrix, kanayama_error
 from ricl.verify import config, region, schema
 from ricl.verify.claims import Check, Claim
-from ricl.verify.parts import mobile, plant_gap
+from ricl.verify.parts import compiled, mobile, plant_gap
 from ricl.verify.schema import RUN, Field, choice, positive
 
 SCHEMA = {
@@ -124,9 +124,6 @@ def loop_functions(cfg, humans, parametric: bool = False):
     return (ode, sig, kg, value) if parametric else (ode, sig, kg)
 
 
-_COMPILED: dict = {}
-
-
 def _compiled(cfg: dict, humans) -> tuple:
     """The loop's Simulator (signals in its chain) and kinematic gains, built once per structure in a process:
     the zones' centres, velocities and radii are its parameter, so a sweep over them reuses it."""
@@ -136,11 +133,11 @@ def _compiled(cfg: dict, humans) -> tuple:
     key = json.dumps({**{k: v for k, v in cfg.items() if k not in ("horizon", "seed", "initial_pose", "eta0",
                                                                     "humans")}, "humans": shape},
                      sort_keys=True, default=str)
-    if key not in _COMPILED:
+
+    def build():
         ode, sig, kg, _ = loop_functions(cfg, humans, parametric=True)
-        sim = Simulator(ode, float(cfg["dt"]), ["x", "y", "theta", *mobile.ETA_STATES], jit=True, signals=sig)
-        _COMPILED[key] = (sim, kg)
-    return _COMPILED[key]
+        return Simulator(ode, float(cfg["dt"]), ["x", "y", "theta", *mobile.ETA_STATES], jit=True, signals=sig), kg
+    return compiled.loop("ch5_kinematic", key, build)
 
 
 def run(cfg: dict, controller=None) -> Ch5Run:

@@ -38,7 +38,7 @@ from ricl.ocp.trajectory import quadratic_reference, task_trajectory
 from ricl.ocp.urdf import SHIPPED, SerialArm, load, shipped
 from ricl.verify import config, schema
 from ricl.verify.claims import Check, Claim
-from ricl.verify.parts import arm_trial, filter_checks
+from ricl.verify.parts import arm_trial, compiled, filter_checks
 from ricl.verify.schema import RUN, Field, choice, flag, integer, nonnegative, positive, vector
 
 SCHEMA = {
@@ -111,7 +111,6 @@ FIELDS = {
 }
 
 _ARMS: dict = {}
-_COMPILED: dict = {}
 
 
 def arm_of(cfg) -> SerialArm:
@@ -190,9 +189,7 @@ def _loop(cfg, arm: SerialArm):
 def _functions(cfg, arm):
     key = (id(arm), json.dumps(schema.plain({k: cfg[k] for k in ("q0", "field", "task", "impedance", "weights")}),
                                sort_keys=True))
-    if key not in _COMPILED:
-        _COMPILED[key] = _loop(cfg, arm)
-    return _COMPILED[key]
+    return compiled.loop("urdf_arm", key, lambda: _loop(cfg, arm))
 
 
 def run(cfg: dict, *, half_dt: bool = True) -> UrdfArmRun:
