@@ -5,7 +5,8 @@ A controller's law is u = h(t, inputs, w), w' = f(t, inputs, w): its output and 
 w (an auxiliary system, an estimate, weights).  :class:`DiscreteLaw` compiles one call
 [t, dt, inputs, w] -> [u, w after one RK4 step over dt with the inputs held] (:mod:`ricl.ocp.native`), checks the
 inputs by name in one pass (:func:`ricl.ocp.validate.step_arguments`), keeps ``state`` and puts it back with
-:meth:`reset`.  Every controller of :mod:`ricl.controllers` with a state steps through it.
+:meth:`reset`.  Every controller of :mod:`ricl.controllers` that integrates a state between samples steps
+through it.
 """
 
 from __future__ import annotations

@@ -102,8 +102,8 @@ def test_monitor_sees_every_step():
     np.testing.assert_allclose(dec.signals["monitor_min"].ravel(), blocks.min(axis=1), atol=1e-14)
     np.testing.assert_allclose(dec.signals["monitor_max"].ravel(), blocks.max(axis=1), atol=1e-14)
     one = sim.run([1.0, 0.0], 600, every=1, monitor=mon)   # every step a sample: the monitor at each (not dropped)
-    np.testing.assert_allclose(one.signals["monitor_min"].ravel(), full.x[1:, 0], atol=1e-14)
-    np.testing.assert_allclose(one.signals["monitor_max"].ravel(), full.x[1:, 0], atol=1e-14)
+    assert np.array_equal(one.signals["monitor_min"].ravel(), full.x[1:, 0])   # the monitor reads the state itself
+    assert np.array_equal(one.signals["monitor_max"].ravel(), full.x[1:, 0])
 
 
 def test_a_diverged_run_is_a_numerical_failure_that_says_when():

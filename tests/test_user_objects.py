@@ -7,8 +7,8 @@ hold) and differentiates z_c by a backward difference, where the scenario integr
 are first-order errors in dt, whose constant grows with how fast the command moves (Kanayama's unbounded law on
 ch4-tracking-kanayama reaches 6.8 rad/s: 0.4 m apart at 1 ms, 0.06 m at 0.125 ms).  So the test asks for no
 number picked to pass: the gap must halve (to within 0.4-0.6) at each of two halvings of dt, which two
-implementations of the same law do and two different laws, or one loop started elsewhere, do not (their gap
-tends to a constant: ratio 1).
+implementations of the same law do and two different laws do not (their gap tends to a constant: blf-kinematic
+with L2 1 % off gave ratios 0.97 and 0.99).
 """
 
 from __future__ import annotations

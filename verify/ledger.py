@@ -106,6 +106,14 @@ def _reset_rows(entries: dict) -> dict:
             if e.get("summary", {}).get("algorithm1_reset_sensitivity")}
 
 
+def _tally(value, results: dict) -> dict:
+    """A dependency's row: at ``value``, the scenarios where the statement holds and where it is violated
+    (``results`` {scenario: True holds / False violated}), violated where any is."""
+    violated = sorted(n for n, ok in results.items() if not ok)
+    return {"value": value, "violated_on": violated, "holds_on": sorted(n for n, ok in results.items() if ok),
+            "verdict": "violated" if violated else "holds"}
+
+
 def _over_reset(judge) -> Callable[[dict], list]:
     """Algorithm 1's sigma reset (3.5.2 gives no numbers): the verdict of ``judge(row)`` (True holds, None not
     judged) over every (threshold, step) the run evaluated, violated where any scenario violates."""
@@ -115,21 +123,17 @@ def _over_reset(judge) -> Callable[[dict], list]:
         rows = _reset_rows(entries)
         if not rows:
             return []
-        values = {}
+        results: dict = {}
         for name, sens in rows.items():
             for row in sens:
-                key = (row["threshold"], row["step"])
-                v = values.setdefault(key, {"value": {"threshold": key[0], "step": key[1]}, "violated_on": [],
-                                            "holds_on": []})
                 ok = judge(row)
+                at = results.setdefault((row["threshold"], row["step"]), {})
                 if ok is not None:
-                    v["holds_on" if ok else "violated_on"].append(name)
-        for v in values.values():
-            v["verdict"] = "violated" if v["violated_on"] else "holds"
+                    at[name] = ok
         return [{"constant": "Algorithm 1's sigma reset (relative threshold, step x V(theta^0))",
                  "where": "3.5.2 (no numbers given)", "chosen": {"threshold": RESET_THRESHOLD,
                                                                  "step": RESET_STEP},
-                 "values": list(values.values())}]
+                 "values": [_tally({"threshold": th, "step": st}, r) for (th, st), r in results.items()]}]
     return depends
 
 
@@ -139,9 +143,7 @@ def _gap_tolerance(entries: dict) -> list:
             if v["id"] == "ch3.gap" and v["verdict"] != "precondition-failed"}
     if not gaps:
         return []
-    values = [{"value": tol, "verdict": "violated" if any(g > tol for g in gaps.values()) else "holds",
-               "violated_on": sorted(n for n, g in gaps.items() if g > tol),
-               "holds_on": sorted(n for n, g in gaps.items() if g <= tol)} for tol in (0.005, 0.01, 0.02, 0.05)]
+    values = [_tally(tol, {n: g <= tol for n, g in gaps.items()}) for tol in (0.005, 0.01, 0.02, 0.05)]
     return [{"constant": "the tolerance on (V - V*) / V*", "where": "ricl's (the thesis shows figures)",
              "chosen": 0.01, "values": values}]
 
@@ -151,25 +153,20 @@ def _theorem5_inverse(entries: dict) -> list:
     solved exactly (``ch5.theorem5-region-exact``)."""
     from ricl.verify.scenarios.ch5_dynamic import EXACT_INVERSE
 
-    rows = {"ch5.theorem5-region": "ricl's guard", "ch5.theorem5-region-exact": "exact solve"}
-    values = {}
+    guard, exact, chosen = {}, {}, None
     for n, e in entries.items():
         for v in e["claims"]:
-            if v["id"] in rows and v["verdict"] != "precondition-failed":
-                d = values.setdefault(v["id"], {"value": rows[v["id"]], "violated_on": [], "holds_on": []})
-                d["violated_on" if v["verdict"] == "violated" else "holds_on"].append(n)
-                if v["id"] == "ch5.theorem5-region":
-                    d["value"] = {k: e["parameters"]["neural"][k] for k in EXACT_INVERSE}
-                else:
-                    d["value"] = dict(EXACT_INVERSE)
-    if len(values) < 2:
+            if v["verdict"] == "precondition-failed":
+                continue
+            if v["id"] == "ch5.theorem5-region":
+                guard[n], chosen = v["verdict"] == "holds", {k: e["parameters"]["neural"][k] for k in EXACT_INVERSE}
+            elif v["id"] == "ch5.theorem5-region-exact":
+                exact[n] = v["verdict"] == "holds"
+    if not (guard and exact):
         return []
-    for d in values.values():
-        d["verdict"] = "violated" if d["violated_on"] else "holds"
     return [{"constant": "ricl's guard on the inverse of (5.40) (neural.floor, neural.mu)",
              "where": "ricl's (docs/deviations.md, \"(5.40): the estimate of M_1^-1 can be singular\")",
-             "chosen": values["ch5.theorem5-region"]["value"],
-             "values": [values["ch5.theorem5-region"], values["ch5.theorem5-region-exact"]]}]
+             "chosen": chosen, "values": [_tally(chosen, guard), _tally(dict(EXACT_INVERSE), exact)]}]
 
 
 def _both(*fns) -> Callable[[dict], list]:

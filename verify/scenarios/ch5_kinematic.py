@@ -179,7 +179,6 @@ def _run_user(cfg: dict, controller) -> Ch5Run:
         raise InputError("controller", f"needs step(t, pose, p_r, z_r, dt) -> [v, omega]; got a "
                                        f"{type(controller).__name__} without step")
     t0 = time.perf_counter()
-    cfg = schema.parse(cfg, FIELDS)
     humans = mobile.humans_of(cfg)
     _, sig, kg = loop_functions(cfg, humans)
     dt = float(cfg.dt)
