@@ -31,10 +31,10 @@ from ricl.ocp import proxemics, unicycle
 from ricl.ocp.arm import TABLE_3_1, TwoLinkArm
 from ricl.ocp.unicycle import Unicycle
 from ricl.verify import adp_world, ledger, scenarios
-from ricl.verify.parts import arm_trial, compiled, social
+from ricl.verify.parts import adp_phases, arm_trial, compiled, social
 from ricl.verify.properties import arm as arm_properties
 from ricl.verify.properties import unicycle as unicycle_properties
-from ricl.verify.scenarios import ch2, ch2_arm, ch4_social
+from ricl.verify.scenarios import ch2_arm, ch4_social
 
 
 @dataclass(frozen=True)
@@ -57,8 +57,8 @@ def _care_off(mp):   # P of the Riccati solver 3e-9 off: inside solve_care's ref
 
 
 def _lqr_gain_off(mp):   # the "optimal" loop simulated with a gain 1 % off the Riccati solution's
-    solve = ch2.solve_care
-    mp.setattr(ch2, "solve_care", lambda *a, **k: dataclasses.replace(s := solve(*a, **k), K=1.01 * s.K))
+    solve = adp_phases.solve_care
+    mp.setattr(adp_phases, "solve_care", lambda *a, **k: dataclasses.replace(s := solve(*a, **k), K=1.01 * s.K))
 
 
 def _learner_weights(mp):   # the learner is handed 2 R instead of R

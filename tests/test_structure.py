@@ -185,8 +185,7 @@ def _scenario_imports(path) -> set[str]:
 
 
 #: scenario modules that still import a sibling (a family not yet joined, docs/design.md): the list may only shrink
-SIBLINGS = {"cbf": {"ch5_kinematic"}, "ch2_arm": {"ch2"}, "ch3_trends": {"ch3"}, "ch4_alpha": {"ch4_social"},
-            "ch4_social": {"cbf", "ch4"}}
+SIBLINGS = {"cbf": {"ch5_kinematic"}, "ch4_alpha": {"ch4_social"}, "ch4_social": {"cbf", "ch4"}}
 
 
 def test_figures_and_parts_import_no_scenario_and_scenarios_only_the_listed_siblings():

@@ -26,7 +26,7 @@ from ricl.ocp.trajectory import PARAMETRISATIONS, reference_path, task_path
 from ricl.verify import config, schema
 from ricl.verify.claims import Check
 from ricl.verify.parts import compiled
-from ricl.verify.schema import RUN, Field, choice, nonnegative, positive, vector
+from ricl.verify.schema import RUN, Field, choice, integer, nonnegative, positive, vector
 
 
 @dataclass
@@ -320,6 +320,28 @@ def setup(cfg: dict) -> TrialSetup:
     validate.steps("task.duration", duration, dt)   # at least one and at most validate.MAX_STEPS steps
     return TrialSetup(arm, env, g, q0, np.asarray(task["start"], float), np.asarray(task["end"], float), duration, Q,
                       R, cfg["parametrisation"], float(cfg["psi_hat0_scale"]) * arm.psi, dt)
+
+
+#: the box that seeds the search for the known-environment optimum theta* (:mod:`ricl.ocp.trial_optimum`)
+GROUND_TRUTH_SCHEMA = {"lower": [-0.3, -0.2], "upper": [0.6, 0.8], "grid": 7}
+
+#: what each key of ``ground_truth`` means
+GROUND_TRUTH_FIELDS = {
+    "ground_truth.lower": Field(None, "lower corner of the box that seeds the search for theta*, in theta's units"),
+    "ground_truth.upper": Field(None, "upper corner of that box"),
+    "ground_truth.grid": Field("1", "grid points per axis of that box, at most 50", integer(2, 50)),
+}
+
+
+def ground_truth_box(gt: dict, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ground truth's seeding box (``ground_truth.lower``, ``ground_truth.upper``, each of ``n`` entries),
+    checked before any trial runs."""
+    lower = validate.vector("ground_truth.lower", gt["lower"], n)
+    upper = validate.vector("ground_truth.upper", gt["upper"], n)
+    if np.any(lower >= upper):
+        raise InputError("ground_truth.upper", f"must exceed ground_truth.lower in every component; got lower "
+                         f"{lower.tolist()}, upper {upper.tolist()}")
+    return lower, upper
 
 
 SINGULAR = 0.05  # sigma_min(J) / (l1 + l2) below this: J is treated as (near-)singular

@@ -27,7 +27,7 @@ from ricl.ocp.riccati import solve_care
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.verify import schema
 from ricl.verify.claims import Check, Claim
-from ricl.verify.scenarios import ch2
+from ricl.verify.parts import adp_phases as ch2
 from ricl.verify.schema import Field, choice, nonnegative, positive, vector
 
 SCHEMA = {**ch2.SCHEMA, "arm": "chapter-2", "q0": [float(-np.pi / 3), float(2 * np.pi / 3)],

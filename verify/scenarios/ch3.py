@@ -39,7 +39,7 @@ SCHEMA = {
     "learner": "algorithm1",
     "learner_radius": None,
     "compare": ["quadratic-model", "cobyqa", "bayesian", "identified-model"],
-    "ground_truth": {"lower": [-0.3, -0.2], "upper": [0.6, 0.8], "grid": 7},
+    "ground_truth": dict(arm_trial.GROUND_TRUTH_SCHEMA),
     "region": dict(region.THEOREM1),
     "dt": TRIAL_SCHEMA["dt"],
     "seed": TRIAL_SCHEMA["seed"],
@@ -55,9 +55,7 @@ FIELDS = {
     "learner_radius": Field(None, "the model-based learners' initial trust radius, in theta's units (default 40 % of "
                                   "the task's span)", optional(positive)),
     "compare": Field(None, "the other learners run against theta* (a name or a list)", names_among(*LEARNERS)),
-    "ground_truth.lower": Field(None, "lower corner of the box that seeds the search for theta*, in theta's units"),
-    "ground_truth.upper": Field(None, "upper corner of that box"),
-    "ground_truth.grid": Field("1", "grid points per axis of that box, at most 50", integer(2, 50)),
+    **arm_trial.GROUND_TRUTH_FIELDS,
     **region.THEOREM1_FIELDS,
 }
 
@@ -151,7 +149,7 @@ def run(cfg: dict) -> Ch3Run:
     m = trial.setup.n_theta
     try:   # the sizes first: they follow the parametrisation, which a user may just have changed
         validate.vector("theta0", cfg["theta0"], m)
-        lower, upper = box(cfg["ground_truth"], m)
+        lower, upper = arm_trial.ground_truth_box(cfg["ground_truth"], m)
     except InputError as exc:
         raise InputError(exc.field, f"{exc.message} (theta has {m} component{'s' * (m > 1)} with the "
                          f"{trial.setup.parametrisation} parametrisation)") from None
@@ -179,16 +177,6 @@ def run(cfg: dict) -> Ch3Run:
     sens = _reset_sensitivity(trial, cfg, opt.V) if cfg["learner"] == "algorithm1" else []
     return Ch3Run(cfg, trial, primary, others, opt, traces, _run_tagged(trial, opt.theta), props, sens,
                   time.perf_counter() - t0)
-
-
-def box(gt: dict, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """The ground truth's seeding box, checked before any trial runs."""
-    lower = validate.vector("ground_truth.lower", gt["lower"], n)
-    upper = validate.vector("ground_truth.upper", gt["upper"], n)
-    if np.any(lower >= upper):
-        raise InputError("ground_truth.upper", f"must exceed ground_truth.lower in every component; got lower "
-                         f"{lower.tolist()}, upper {upper.tolist()}")
-    return lower, upper
 
 
 def _blowup(trial: ArmTrial, theta) -> tuple[Trace, int | None, float]:

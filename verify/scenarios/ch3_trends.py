@@ -20,24 +20,25 @@ import numpy as np
 
 from ricl.ocp import validate
 from ricl.ocp.trial_optimum import minimise
-from ricl.verify import schema
+from ricl.verify import region, schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.parts import arm_trial
 from ricl.verify.parts.arm_trial import ArmTrial
-from ricl.verify.scenarios import ch3
 from ricl.verify.schema import Field, pick, values
 
-#: ch3's parameters less the learners', those the sweep sets itself (K_E, Q, R), and those that would
-#: leave section 3.4's setting (the field environment and the quadratic reference (3.45)/(3.46))
-_LEARNING = ("trials", "learner", "compare", "theta0", "learner_radius")
-_FIXED = {"environment": "field", "parametrisation": "quadratic", "wall": ch3.SCHEMA["wall"]}
-SCHEMA = {**{k: v for k, v in ch3.SCHEMA.items() if k not in (*_LEARNING, *_FIXED, "weights")},
-          "field": {k: v for k, v in ch3.SCHEMA["field"].items() if k != "stiffness"},
+#: the trial's parameters less those the sweep sets itself (K_E, Q, R) and those that would leave section 3.4's
+#: setting (the field environment and the quadratic reference (3.45)/(3.46)), with the ground truth's box and
+#: Theorem 1's region
+_FIXED = {"environment": "field", "parametrisation": "quadratic", "wall": arm_trial.TRIAL_SCHEMA["wall"]}
+SCHEMA = {**{k: v for k, v in arm_trial.TRIAL_SCHEMA.items() if k not in (*_FIXED, "weights", "dt", "seed")},
+          "field": {k: v for k, v in arm_trial.TRIAL_SCHEMA["field"].items() if k != "stiffness"},
+          "ground_truth": dict(arm_trial.GROUND_TRUTH_SCHEMA), "region": dict(region.THEOREM1),
+          "dt": arm_trial.TRIAL_SCHEMA["dt"], "seed": arm_trial.TRIAL_SCHEMA["seed"],
           "stiffness_values": [0.0, 10.0, 110.0, 300.0], "Q_values": [1.0, 100.0], "R_values": [1.0, 100.0]}
 
 #: what each key means (:mod:`ricl.verify.schema`)
 FIELDS = {
-    **pick(ch3.FIELDS, SCHEMA),
+    **pick({**arm_trial.TRIAL_FIELDS, **arm_trial.GROUND_TRUTH_FIELDS, **region.THEOREM1_FIELDS}, SCHEMA),
     "stiffness_values": Field("N/m", "the field stiffnesses K_E of the stiffness trend (3.4.2), at most 20",
                               values(20)),
     "Q_values": Field("1", "the weights Q of the weight trend (3.4.3), at most 20", values(20)),
@@ -105,7 +106,7 @@ def run(cfg: dict) -> TrendsRun:
     cfg = {**cfg, "stiffness_values": ks, "Q_values": qs, "R_values": rs}   # (the claims read these lists)
     combos = {(k, 1.0, 1.0) for k in ks} | {(110.0, q, 1.0) for q in qs} | {(110.0, 1.0, r) for r in rs}
     gt = cfg["ground_truth"]
-    lower, upper = ch3.box(gt, 2)
+    lower, upper = arm_trial.ground_truth_box(gt, 2)
     grid = int(gt["grid"])
     variants = []
     for K_E, Q, R in sorted(combos):
