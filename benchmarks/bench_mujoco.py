@@ -17,9 +17,9 @@ from bench_ch3 import median_time  # the sibling script's timer (benchmarks run 
 
 from ricl.ocp import mujoco_plants
 from ricl.verify import scenarios
-from ricl.verify.parts import arm_trial, mobile
+from ricl.verify.parts import arm_trial, barrier_loop, mobile
 from ricl.verify.parts.velocity_loop import drive
-from ricl.verify.scenarios import ch5_kinematic, mj_ch3
+from ricl.verify.scenarios import mj_ch3
 
 
 def _kobuki() -> dict:
@@ -37,7 +37,7 @@ def _kobuki() -> dict:
     def loop():
         base = mujoco_plants.DifferentialDrive(cfg["initial_pose"], dict(cfg["kobuki"]))
         t0 = time.perf_counter()
-        _, _, (plant, ctrl) = drive(base, ch5_kinematic.controller_of(cfg, humans), reference, n, dt)
+        _, _, (plant, ctrl) = drive(base, barrier_loop.controller_of(cfg, humans), reference, n, dt)
         parts.append((time.perf_counter() - t0, plant, ctrl))
 
     loop()

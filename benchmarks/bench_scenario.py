@@ -19,8 +19,8 @@ import timing
 
 from ricl.ocp.simulate import Simulator
 from ricl.verify import scenarios, schema
-from ricl.verify.parts import mobile
-from ricl.verify.scenarios import ch4, ch5_kinematic
+from ricl.verify.parts import barrier_loop, mobile
+from ricl.verify.scenarios import ch4
 
 REPEATS = 15
 
@@ -50,8 +50,8 @@ def ch5_rows() -> list[dict]:
     def sample():   # a fresh zone position each call, as in a sweep
         return sc.run(sc.resolve([f"humans.0.center.0={next(centers):.6f}"]))
 
-    c = schema.parse(sc.resolve([]), ch5_kinematic.FIELDS)
-    ode, sig, _, par = ch5_kinematic.loop_functions(c, mobile.humans_of(c), parametric=True)
+    c = schema.parse(sc.resolve([]), barrier_loop.FIELDS)
+    ode, sig, _, par = barrier_loop.loop_functions(c, mobile.humans_of(c), parametric=True)
     dt, n = float(c.dt), int(round(c.horizon / c.dt))
     with_signals = Simulator(ode, dt, jit=True, signals=sig)
     x0 = np.concatenate([c.initial_pose, c.eta0])

@@ -31,10 +31,10 @@ from ricl.ocp import proxemics, unicycle
 from ricl.ocp.arm import TABLE_3_1, TwoLinkArm
 from ricl.ocp.unicycle import Unicycle
 from ricl.verify import adp_world, ledger, scenarios
-from ricl.verify.parts import adp_phases, arm_trial, compiled, social
+from ricl.verify.parts import adp_phases, arm_trial, compiled, social, social_loop
 from ricl.verify.properties import arm as arm_properties
 from ricl.verify.properties import unicycle as unicycle_properties
-from ricl.verify.scenarios import ch2_arm, ch4_social
+from ricl.verify.scenarios import ch2_arm
 
 
 @dataclass(frozen=True)
@@ -162,13 +162,13 @@ def _meddling(mp):   # a filter that changes a command that was already safe
 
 
 def _alternative_without_field(mp):   # ricl's alternative law run on the task without the social field
-    run = ch4_social.run
+    run = social_loop.run
 
     def fieldless(cfg):
         if cfg["nominal"] == "kanayama":
             cfg = {**cfg, "social": {**cfg["social"], "alpha": 0.0}}
         return run(cfg)
-    mp.setattr(ch4_social, "run", fieldless)
+    mp.setattr(social_loop, "run", fieldless)
 
 
 def _box_only(mp):   # the unicycle filter keeps its command box and ignores the zones

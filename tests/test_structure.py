@@ -171,7 +171,8 @@ def test_no_scenario_module_has_a_module_level_getattr():
 
 
 def _scenario_imports(path) -> set[str]:
-    """The ricl.verify.scenarios.* modules a file imports (statically)."""
+    """What of ``ricl.verify.scenarios`` a file imports: its modules (statically, or by a string handed to
+    importlib), or the registry itself (``"registry"``)."""
     import ast
 
     out = set()
@@ -180,22 +181,37 @@ def _scenario_imports(path) -> set[str]:
             if node.module.startswith("ricl.verify.scenarios."):
                 out.add(node.module.rsplit(".", 1)[1])
             elif node.module == "ricl.verify.scenarios":
-                out |= {a.name for a in node.names}
+                out.add("registry")
+            elif node.module == "ricl.verify" and any(a.name == "scenarios" for a in node.names):
+                out.add("registry")
+        elif (isinstance(node, ast.Call) and "import_module" in ast.unparse(node.func)
+              and "ricl.verify.scenarios" in ast.unparse(node.args[0])):
+            out.add(ast.unparse(node.args[0]))
     return out
 
 
-#: scenario modules that still import a sibling (a family not yet joined, docs/design.md): the list may only shrink
-SIBLINGS = {"cbf": {"ch5_kinematic"}, "ch4_alpha": {"ch4_social"}, "ch4_social": {"cbf", "ch4"}}
-
-
-def test_figures_and_parts_import_no_scenario_and_scenarios_only_the_listed_siblings():
+def test_figures_parts_and_checks_import_no_scenario_and_scenarios_no_sibling():
+    """A scenario module says what is measured and claimed of a run; what runs is a part (verify/parts).  No
+    figure, part, region check, gain check or ledger imports a scenario module or the registry, and no scenario
+    module imports another."""
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1] / "verify"
-    for folder in ("figures", "parts"):
-        for path in (root / folder).glob("*.py"):
-            assert not _scenario_imports(path), (path.name, _scenario_imports(path))
-    for path in (root / "scenarios").glob("*.py"):
-        if path.name == "__init__.py":
-            continue
-        assert _scenario_imports(path) == SIBLINGS.get(path.stem, set()), (path.stem, _scenario_imports(path))
+    readers = [*(root / "figures").glob("*.py"), *(root / "parts").glob("*.py"), root / "region.py",
+               root / "gain_check.py", root / "ledger.py"]
+    found = {p.name: _scenario_imports(p) for p in readers}
+    found.update({p.name: _scenario_imports(p) - {"registry"} for p in (root / "scenarios").glob("*.py")
+                  if p.name != "__init__.py"})
+    assert not {k: v for k, v in found.items() if v}, found
+
+
+@pytest.mark.parametrize("part", sorted(__import__("ricl.verify.gain_check", fromlist=["LOOPS"]).LOOPS))
+def test_a_region_checks_loop_has_its_scenarios_parameters(part):
+    """``ricl check --region`` runs a law on a part's loop with the part's defaults, and a counterexample's ricl
+    verify line is written against them: they must be the scenario's (a registry override would part them)."""
+    import importlib
+
+    from ricl.verify.gain_check import LOOPS
+
+    mod = importlib.import_module(f"ricl.verify.parts.{part}")
+    assert scenarios.get(LOOPS[part]).parameters() == mod.SCHEMA

@@ -21,10 +21,9 @@ from ricl import controllers
 from ricl.ocp.plant import unicycle_dynamics, unicycle_kinematics
 from ricl.ocp.unicycle import RobotParameters
 from ricl.verify import scenarios
-from ricl.verify.parts import mobile, social
+from ricl.verify.parts import barrier_loop, mobile, social, social_loop
 from ricl.verify.parts.torque_loop import drive as torque_drive
 from ricl.verify.parts.velocity_loop import drive
-from ricl.verify.scenarios import ch4_social, ch5_kinematic
 
 
 def _first_order(gap, dts=(1e-3, 5e-4, 2.5e-4)) -> None:
@@ -50,9 +49,9 @@ def _kinematic(name: str, sets: list[str], make, horizon: float):
 
 
 KINEMATIC = {
-    "kanayama": ("ch4-tracking-kanayama", ["inner=perfect"], lambda cfg: ch4_social.controllers_of(cfg)[0]),
-    "saturated-kinematic": ("ch4-tracking", ["inner=perfect"], lambda cfg: ch4_social.controllers_of(cfg)[0]),
-    "blf-kinematic": ("ch5-kobuki", [], lambda cfg: ch5_kinematic.controller_of(cfg, mobile.humans_of(cfg))),
+    "kanayama": ("ch4-tracking-kanayama", ["inner=perfect"], lambda cfg: social_loop.controllers_of(cfg)[0]),
+    "saturated-kinematic": ("ch4-tracking", ["inner=perfect"], lambda cfg: social_loop.controllers_of(cfg)[0]),
+    "blf-kinematic": ("ch5-kobuki", [], lambda cfg: barrier_loop.controller_of(cfg, mobile.humans_of(cfg))),
 }
 
 
@@ -70,9 +69,9 @@ def test_the_chapter4_controller_objects_on_the_dynamic_robot_follow_the_social_
         own = sc.run(cfg).trace.x
         humans = mobile.humans_of(cfg)
         pose = social.initial_reference(cfg, humans)[[0, 1, 4]]
-        reference, targets = ch4_social.social_targets(cfg, humans, pose, int(round(10 / dt)), dt)
+        reference, targets = social_loop.social_targets(cfg, humans, pose, int(round(10 / dt)), dt)
         tr, _, _ = torque_drive(unicycle_dynamics(RobotParameters(**cfg["robot"]), pose, dt),
-                                *ch4_social.controllers_of(cfg), reference, targets, humans, dt)
+                                *social_loop.controllers_of(cfg), reference, targets, humans, dt)
         return float(np.abs(tr.x[:, 5:17] - own[:, 5:17]).max())   # pose, z, eta, psi_hat
     _first_order(gap)
 

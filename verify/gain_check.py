@@ -26,6 +26,7 @@ scenarios' ``region`` tables).  Every one takes ``samples`` (a power of two) and
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import asdict, dataclass
 
 import casadi as ca
@@ -37,7 +38,7 @@ from ricl.controllers.reference_adaptation import ALL_LEARNERS
 from ricl.controllers.specs import SPECS
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
-from ricl.verify import config, region
+from ricl.verify import config, region, schema
 from ricl.verify.schema import Field, integer, interval
 
 #: a matrix is positive definite when lambda_min > PD_RTOL * max |lambda|
@@ -174,24 +175,26 @@ def _region_condition(id_: str, eq: str, c, extra: dict) -> Condition:
     return _cond(id_, eq, c.margin, c.detail, strict=False)
 
 
-def _scenario_region(scenario: str, module: str, check: str, eq: str, sets):
-    """A region check run on a scenario's own loop: ``scenario``'s parameters with the gains set by
-    ``sets(gains)`` (dotted key -> value) and the ``[region]`` table's keys as ``region.<key>``; the check is
-    ``module.check(cfg)``."""
+#: the parts whose loops the region checks run on, and the scenario whose parameters each part's are
+LOOPS = {"barrier_loop": "ch5-kobuki", "tracking": "ch4-tracking", "neural_region": "ch5-sim"}
+
+
+def _loop_region(part: str, eq: str, sets):
+    """A region check run on an experiment's own loop: the parameters of ``ricl.verify.parts.<part>`` (those of
+    the scenario ``LOOPS[part]``) with the gains set by ``sets(gains)`` (dotted key -> value) and the ``[region]``
+    table's keys as ``region.<key>``; the check is the part's ``region_check(cfg)``."""
+    loop = LOOPS[part]
+
     def run(g: dict, reg: dict, extra: dict) -> Condition:
-        import importlib
-
-        from ricl.verify import scenarios
-
+        mod = importlib.import_module(f"ricl.verify.parts.{part}")
         assignments = [f"{k}={config.set_text(v)}" for k, v in {**sets(g), **{f"region.{k}": v for k, v in
                                                                             reg.items()}}.items()]
         try:
-            cfg = scenarios.get(scenario).resolve(assignments)
+            cfg = schema.resolve(mod.SCHEMA, mod.FIELDS, assignments)
         except InputError as exc:
-            field = exc.field if exc.field.startswith("region.") else f"gains ({exc.field} of {scenario})"
+            field = exc.field if exc.field.startswith("region.") else f"gains ({exc.field} of {loop})"
             raise InputError(field, exc.message) from None
-        c = getattr(importlib.import_module(f"ricl.verify.scenarios.{module}"), check)(cfg)
-        return _region_condition(f"region-{eq}", f"({eq}), on {scenario}'s loop", c, extra)
+        return _region_condition(f"region-{eq}", f"({eq}), on {loop}'s loop", mod.region_check(cfg), extra)
     return run
 
 
@@ -207,13 +210,10 @@ _NEURAL = ("L_ez", "c", "Gamma", "Lambda", "gamma", "beta", "s_M", "s_P", "mu", 
            "init_scale")
 
 
-def _defaults(scenario: str) -> tuple[dict, dict]:
-    """The ``region`` table's defaults and fields of ``scenario`` (for a check on its loop)."""
-    from ricl.verify import scenarios
-
-    sc = scenarios.get(scenario)
-    fields = {k: f for k, f in sc.fields().items() if k.startswith("region.")}
-    return dict(sc.parameters()["region"]), fields
+def _defaults(part: str) -> tuple[dict, dict]:
+    """The ``region`` table's defaults and fields of ``ricl.verify.parts.<part>`` (for a check on its loop)."""
+    mod = importlib.import_module(f"ricl.verify.parts.{part}")
+    return dict(mod.SCHEMA["region"]), {k: f for k, f in mod.FIELDS.items() if k.startswith("region.")}
 
 
 def _robust_sets(g: dict) -> dict:
@@ -224,16 +224,14 @@ def _neural_sets(g: dict) -> dict:
     return {"k_a": list(g["k_a"]), "seed": g["seed"], **{f"neural.{k}": g[k] for k in _NEURAL}}
 
 
-#: the region checks of ``[region]`` / ``--region``: controller -> (defaults, fields, check), or (scenario, check)
-#: where the law is checked on a scenario's loop (its robot, reference and kinematic law, the region's defaults)
+#: the region checks of ``[region]`` / ``--region``: controller -> (defaults, fields, check), or (part, check)
+#: where the law is checked on an experiment's loop (its robot, reference and kinematic law, the region's defaults)
 REGIONS = {
     "saturated-kinematic": (*THEOREM2, _theorem2_region),
     "adaptive-impedance": (*THEOREM1, _theorem1_region),
-    "blf-kinematic": ("ch5-kobuki", _scenario_region("ch5-kobuki", "ch5_kinematic", "region_check", "5.20",
-                                                     _blf_sets)),
-    "robust-dynamic": ("ch4-tracking", _scenario_region("ch4-tracking", "ch4", "theorem3_check", "4.42",
-                                                        _robust_sets)),
-    "neural-dynamic": ("ch5-sim", _scenario_region("ch5-sim", "ch5_dynamic", "region_check", "5.57", _neural_sets)),
+    "blf-kinematic": ("barrier_loop", _loop_region("barrier_loop", "5.20", _blf_sets)),
+    "robust-dynamic": ("tracking", _loop_region("tracking", "4.42", _robust_sets)),
+    "neural-dynamic": ("neural_region", _loop_region("neural_region", "5.57", _neural_sets)),
 }
 
 

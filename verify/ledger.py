@@ -151,7 +151,7 @@ def _gap_tolerance(entries: dict) -> list:
 def _theorem5_inverse(entries: dict) -> list:
     """ricl's guard on the inverse of (5.40) (floor, Tikhonov mu): (5.57) over the region as run, and with (5.40)
     solved exactly (``ch5.theorem5-region-exact``)."""
-    from ricl.verify.scenarios.ch5_dynamic import EXACT_INVERSE
+    from ricl.verify.parts.neural_region import EXACT_INVERSE
 
     guard, exact, chosen = {}, {}, None
     for n, e in entries.items():

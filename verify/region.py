@@ -214,14 +214,13 @@ def parse_table(table, defaults: dict, fields: dict) -> dict:
     return schema.parse({"region": config.merge(defaults, table, "region.")}, fields)["region"]
 
 
-def verify_line(scenario: str, cfg: dict, start: dict) -> str:
-    """The ``ricl verify`` line that runs ``scenario`` as ``cfg`` does (every key that differs from the
+def verify_line(scenario: str, base: dict, cfg: dict, start: dict) -> str:
+    """The ``ricl verify`` line that runs ``scenario`` as ``cfg`` does (every key that differs from ``base``, the
     scenario's defaults, the region table left out) from the start ``start`` (key -> value)."""
     import shlex
 
-    from ricl.verify import config, scenarios
+    from ricl.verify import config
 
-    base = scenarios.get(scenario).parameters()
     sets = config.differences(base, dict(cfg), skip=("region", *start))
     sets += [f"{k}={config.set_text(v)}" for k, v in start.items()]
     return shlex.join(["ricl", "verify", scenario, *[a for s in sets for a in ("--set", s)]])

@@ -168,6 +168,16 @@ def parse(cfg: dict, fields: dict[str, Field]) -> Config:
     return _config(cfg)
 
 
+def resolve(defaults: dict, fields: dict[str, Field], sets=(), base: dict | None = None) -> Config:
+    """``base`` (``defaults`` when None) with the ``--set`` assignments ``sets`` applied, merged onto ``defaults``
+    (an unknown key refused by name) and parsed by ``fields``: every check runs here, before any work."""
+    from ricl.verify import config
+
+    cfg = copy.deepcopy(defaults if base is None else base)
+    config.apply_sets(cfg, list(sets or []))
+    return parse(config.merge(defaults, cfg), fields)
+
+
 def leaves(schema: dict, prefix: str = "") -> dict:
     """{dotted key: default} for every leaf of ``schema`` (a list of tables, such as ``humans``, is a leaf)."""
     out = {}

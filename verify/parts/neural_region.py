@@ -1,6 +1,7 @@
-"""Theorem 5's region check on the neural loop of ``ch5-sim`` (:mod:`ricl.verify.scenarios.ch5_dynamic`):
-the ideal weights W* of (5.3) fitted by least squares, rho_2 and varsigma_2 of (5.58)-(5.59), and V3 of (5.51)
-differentiated along the loop's own vector field (used by the claim and by its figure)."""
+"""The neural loop of ``ch5-sim`` (:mod:`ricl.verify.scenarios.ch5_dynamic`): its parameters and Theorem 5's
+region check, with the ideal weights W* of (5.3) fitted by least squares, rho_2 and varsigma_2 of (5.58)-(5.59),
+and V3 of (5.51) differentiated along the loop's own vector field (used by the claims, by ``ricl check --region``
+and by the figure)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,13 @@ import casadi as ca
 import numpy as np
 
 from ricl.controllers import neural_dynamic
+from ricl.ocp import validate
+from ricl.ocp.errors import InputError
 from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle
+from ricl.verify import region, schema
+from ricl.verify.claims import Check
+from ricl.verify.parts import mobile
+from ricl.verify.schema import RUN, Field, integer, nonnegative, pick
 
 
 def neural_gains(cfg) -> neural_dynamic.NeuralGains:
@@ -100,3 +107,70 @@ def theorem5_setup(cfg) -> dict:
     return {"lower": lo, "upper": hi, "W_M": WM, "W_P": WP, "fit_M": errM, "fit_P": errP, "D": D,
             "radius": float(reg["weights"]) * float(np.linalg.norm(d0)),
             "names": THEOREM5_STATE + [f"alpha_{k + 1}" for k in range(K)]}
+
+
+SCHEMA = {
+    "dt": 1e-3, "horizon": 100.0, "seed": 0, "every": 100, "initial_pose": [-0.2, 1.0, float(np.pi / 3)],
+    "k_a": [0.15, 0.25], "beta": 0.8, "command_filter": 50.0,
+    "reference": {"speed": 0.03, "phase": float(np.pi / 2)},
+    "humans": [{"center": [1.8, 0.9], "velocity": [0.0, 0.0], "Q": 1.0, "radius": 0.40, "enter_radius": None}],
+    "gains": {"L1": 114.0, "L2": 3.3, "L3": 0.4, "chi": 0.001},
+    "neural": {"L_ez": 11.0, "c": 2.7, "Gamma": 0.02, "Lambda": 0.02, "gamma": 0.1, "beta": 0.1,
+               "s_M": 0.01, "s_P": 0.01, "mu": 1e-4, "floor": 0.3, "nodes": 250, "low": -10.0, "high": 10.0,
+               "init_scale": 0.01},
+    "region": dict(region.THEOREM5),
+    "robot": {"m0": 2.0, "I0": 0.5, "l": 0.09, "r": 0.02, "friction_v": 0.0, "friction_omega": 0.0},
+}
+
+def _limits(key: str, value) -> None:
+    """k_a: two actual-velocity limits, both > 0."""
+    if np.any(validate.vector(key, value, 2) <= 0):
+        raise InputError(key, f"both actual-velocity limits must be > 0, got {list(value)}")
+
+
+def _beta(key: str, value) -> None:
+    """beta in (0, 1), so that |z_c| <= beta k_a stays inside the barrier (5.29)."""
+    if validate.positive(key, value) >= 1:
+        raise InputError(key, f"must be < 1 so that |z_c| <= beta k_a stays inside the barrier (5.29), got {value}")
+
+
+#: what each key means (:mod:`ricl.verify.schema`)
+FIELDS = {
+    **RUN, **pick(mobile.FIELDS, SCHEMA),
+    "every": Field("1", "steps per recorded sample (every step is checked against the barriers)", integer(1)),
+    "k_a": Field(None, "actual-velocity limits k_a of (5.28), [m/s, rad/s]", _limits),
+    "beta": Field("1", "command limits beta k_a of (5.8)/(5.27), 0 < beta < 1 (not stated; ricl's 0.8)", _beta),
+    "command_filter": Field("1/s", "omega_f of the command filter z_f' = omega_f (z_c - z_f) (ricl's; 0: none)",
+                            nonnegative),
+    "neural.L_ez": Field("1/s", "L_ez of the velocity-error law (5.47)"),
+    "neural.c": Field("1/s", "c of (5.43) (the thesis's lambda = 2.7)"),
+    "neural.Gamma": Field("1", "adaptation gain of the M-network weights (5.52)"),
+    "neural.Lambda": Field("1", "adaptation gain of the P-network weights (5.52)"),
+    "neural.gamma": Field("1", "leakage gamma of the M-network weights (5.52)"),
+    "neural.beta": Field("1", "leakage beta of the P-network weights (5.52)"),
+    "neural.s_M": Field("1", "robust gain s_M of (5.49)"),
+    "neural.s_P": Field("1", "robust gain s_P of (5.49)"),
+    "neural.mu": Field("1", "Tikhonov regularisation of the solve for tau when neural.floor = 0 (ricl's)"),
+    "neural.floor": Field("1", "least eigenvalue of the estimate of M_1^-1 in (5.40) (ricl's guard; 0: Tikhonov)"),
+    "neural.nodes": Field("1", "RBF nodes per network element, at most 2000", integer(1, 2000)),
+    "neural.low": Field("1", "lower corner of the RBF centres' box"),
+    "neural.high": Field("1", "upper corner of the RBF centres' box"),
+    "neural.init_scale": Field("1", "initial weights uniform on [0, init_scale] (seeded)", nonnegative),
+    **region.THEOREM5_FIELDS,
+}
+
+
+def region_check(cfg) -> Check:
+    """(5.57) over Theorem 5's region (:func:`ricl.verify.region.theorem5`, :func:`theorem5_setup`)."""
+    cfg = schema.parse(cfg, FIELDS)
+    reg, st = cfg["region"], theorem5_setup(cfg)
+    c = region.theorem5(theorem5_terms(cfg, st["W_M"], st["W_P"], st["D"] * st["radius"]), st["names"],
+                        st["lower"], st["upper"], st["radius"], int(reg["directions"]), samples=int(reg["samples"]),
+                        searches=int(reg["searches"]), seed=int(cfg["seed"]))
+    return Check(c.margin, f"{c.detail}; W* fitted on the region's samples (worst fit errors {st['fit_M']:.2g} for "
+                 f"M_1^-1, {st['fit_P']:.2g} for P, against s_M = {cfg['neural']['s_M']:g}, s_P = "
+                 f"{cfg['neural']['s_P']:g})", {**c.numbers, "fit_M": st["fit_M"], "fit_P": st["fit_P"]})
+
+
+#: (5.40) solved exactly: no floor on the estimate of M_1^-1, a vanishing Tikhonov term (ricl's guard removed)
+EXACT_INVERSE = {"floor": 0.0, "mu": 1e-12}

@@ -9,7 +9,6 @@ Modules are imported only when used.
 
 from __future__ import annotations
 
-import copy
 import importlib
 from dataclasses import dataclass, field
 
@@ -43,9 +42,7 @@ class Scenario:
     def resolve(self, sets: list[str] | None = None) -> schema.Config:
         """The defaults with ``--set`` overrides applied, merged onto the schema (unknown keys refused)
         and parsed: every field's check runs here, before any work."""
-        cfg = copy.deepcopy(self.parameters())
-        config.apply_sets(cfg, list(sets or []))
-        return schema.parse(config.merge(self._mod().SCHEMA, cfg), self._mod().FIELDS)
+        return schema.resolve(self._mod().SCHEMA, self._mod().FIELDS, sets, self.parameters())
 
     def run(self, cfg: dict | None = None, controller=None):
         """The run of ``cfg``: :meth:`resolve`'s Config, or a plain (nested) dict of overrides of this scenario's

@@ -27,16 +27,16 @@ from ricl.ocp.riccati import solve_care
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.verify import schema
 from ricl.verify.claims import Check, Claim
-from ricl.verify.parts import adp_phases as ch2
+from ricl.verify.parts import adp_phases
 from ricl.verify.schema import Field, choice, nonnegative, positive, vector
 
-SCHEMA = {**ch2.SCHEMA, "arm": "chapter-2", "q0": [float(-np.pi / 3), float(2 * np.pi / 3)],
+SCHEMA = {**adp_phases.SCHEMA, "arm": "chapter-2", "q0": [float(-np.pi / 3), float(2 * np.pi / 3)],
           "inner": {"Lambda_q": 20.0, "K_D": 2.0, "Gamma": 0.05, "psi_hat0_scale": 0.5},
           "force_filter": 0.005}
 
 #: what each key means (:mod:`ricl.verify.schema`)
 FIELDS = {
-    **ch2.FIELDS,
+    **adp_phases.FIELDS,
     "arm": Field(None, "the arm's parameter set: 'chapter-2' (2.3.1), 'table-3.1' or 'table-3.2'", choice(*NAMED)),
     "q0": Field("rad", "initial joint angles [q1, q2]", vector(2)),
     "inner.Lambda_q": Field("1/s", "Lambda of the Slotine-Li inner loop (2.3.1; not stated, ricl's)"),
@@ -50,7 +50,7 @@ FIELDS = {
 @dataclass
 class ArmAdpRun:
     cfg: dict
-    ideal: ch2.Ch2Run
+    ideal: adp_phases.Ch2Run
     explore: Trace
     learned: Trace
     result: adp.AdpResult
@@ -59,7 +59,7 @@ class ArmAdpRun:
 
     @property
     def error(self) -> float:
-        return ch2.rel_error(self.result.K, self.K_star)
+        return adp_phases.rel_error(self.result.K, self.K_star)
 
 
 def _functions(pr, arm: TwoLinkArm, g: SlotineLiGains, q0, tau_f: float):
@@ -118,7 +118,7 @@ def _functions(pr, arm: TwoLinkArm, g: SlotineLiGains, q0, tau_f: float):
 def run(cfg: dict) -> ArmAdpRun:
     t0 = time.perf_counter()
     cfg = schema.parse(cfg, FIELDS)
-    ideal = ch2.run({k: v for k, v in cfg.items() if k in ch2.SCHEMA})
+    ideal = adp_phases.run({k: v for k, v in cfg.items() if k in adp_phases.SCHEMA})
     pr, settings = ideal.problem, ideal.settings
     arm = TwoLinkArm(NAMED[cfg["arm"]])
     inner = cfg["inner"]
@@ -158,7 +158,7 @@ def run(cfg: dict) -> ArmAdpRun:
 def summary(r: ArmAdpRun) -> dict:
     je = r.explore.signals["joint_error"]
     return {"K": r.result.K.tolist(), "K_lqr": r.K_star.tolist(), "error": r.error,
-            "error_ideal_inner_loop": ch2.rel_error(r.ideal.result.K, r.K_star),
+            "error_ideal_inner_loop": adp_phases.rel_error(r.ideal.result.K, r.K_star),
             "converged": r.result.converged, "warnings": list(r.result.warnings),
             "iterations": len(r.result.iterations),
             "impedance": r.ideal.problem.impedance(r.result.K).as_dict(),
@@ -205,7 +205,7 @@ def _inner_lyapunov(r: ArmAdpRun) -> Check:
 
 
 def _learning(r: ArmAdpRun) -> Check:
-    e_ideal = ch2.rel_error(r.ideal.result.K, r.K_star)
+    e_ideal = adp_phases.rel_error(r.ideal.result.K, r.K_star)
     je = r.explore.signals["joint_error"]
     return Check(1e-4 - r.error, f"||K - K*|| / ||K*|| = {r.error:.3g} with the arm inner loop (ideal inner loop: "
                  f"{e_ideal:.2g}) although the joint tracking error reaches {je.max():.2e} rad during exploration "
@@ -222,9 +222,9 @@ def _almost_optimal(r: ArmAdpRun) -> Check:
 
 
 def gain_documents(cfg: dict) -> list[dict]:
-    """The learner's document (as :func:`ch2.gain_documents`) and the inner Slotine-Li loop's (2.3.1)."""
+    """The learner's document (as :func:`adp_phases.gain_documents`) and the inner Slotine-Li loop's (2.3.1)."""
     inner = {k: cfg["inner"][k] for k in ("Lambda_q", "K_D", "Gamma") if k in cfg["inner"]}
-    return [*ch2.gain_documents(cfg), {"controller": "slotine-li", "gains": inner}]
+    return [*adp_phases.gain_documents(cfg), {"controller": "slotine-li", "gains": inner}]
 
 
 CLAIMS = [

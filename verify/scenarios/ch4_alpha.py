@@ -9,12 +9,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ricl.verify.claims import Check, Claim
-from ricl.verify.scenarios import ch4_social
+from ricl.verify.parts import social_loop
 
-SCHEMA = ch4_social.SCHEMA
+SCHEMA = social_loop.SCHEMA
 
 #: what each key means: those of the social scenario it sweeps
-FIELDS = ch4_social.FIELDS
+FIELDS = social_loop.FIELDS
 
 
 @dataclass
@@ -26,7 +26,7 @@ class AlphaRun:
 
 def run(cfg: dict) -> AlphaRun:
     t0 = time.perf_counter()
-    return AlphaRun(cfg, ch4_social.alpha_sweep(cfg), time.perf_counter() - t0)
+    return AlphaRun(cfg, social_loop.alpha_sweep(cfg), time.perf_counter() - t0)
 
 
 #: the position columns of each body in the social loop's state (reference xi_r first, then the robot)
@@ -42,7 +42,7 @@ def summary(r: AlphaRun) -> dict:
     return {"alpha": [x.cfg["social"]["alpha"] for x in r.runs],
             "max_deviation_from_desired_robot": [_deviation(x) for x in r.runs],
             "max_deviation_from_desired_reference": [_deviation(x, "reference") for x in r.runs],
-            "runs": [ch4_social.summary(x) for x in r.runs], "dt": r.cfg["dt"], "seed": r.cfg["seed"],
+            "runs": [social_loop.summary(x) for x in r.runs], "dt": r.cfg["dt"], "seed": r.cfg["seed"],
             "wall_time_s": r.wall_time_s}
 
 
@@ -66,7 +66,7 @@ def _trend(who: str):
 
 
 #: every run of the sweep uses chapter 4's social scenario's controllers
-gain_documents = ch4_social.gain_documents
+gain_documents = social_loop.gain_documents
 
 
 CLAIMS = [Claim("ch4.alpha-trend", "4.4, Fig. 4.11", "the robot deviates more from the desired path as alpha grows",

@@ -1,246 +1,32 @@
 """Chapter 5, kinematic part (5.2-5.3, experiment of 5.6 in simulation): the barrier-Lyapunov
 kinematic controller with ellipsoidal keep-out zones (5.9)-(5.17) and velocity limits (5.6)/(5.8),
 with a perfect inner loop z = z_c (the Kobuki only takes velocity commands, 5.6); or Kanayama's
-law [77] without any constraint, to show the violation of Figs. 5.8-5.9.
-
-State s = [p (3), eta (3)].  Reference (5.6): x_r = c t, y_r = sin(x_r).
+law [77] without any constraint, to show the violation of Figs. 5.8-5.9.  The loop, its runs (on the
+model, on MuJoCo, or with a user's controller) and Theorem 4's region check are the family's part
+(:mod:`ricl.verify.parts.barrier_loop`); this module says what is measured and claimed of them.
 """
 
 from __future__ import annotations
 
-import time
-from dataclasses import dataclass
-
 import casadi as ca
 import numpy as np
 
-from ricl import controllers
 from ricl.controllers import kinematic
-from ricl.ocp import mujoco_plants, proxemics, validate
-from ricl.ocp.errors import InputError
-from ricl.ocp.simulate import Simulator, Trace
-from ricl.ocp.unicycle import H_matrix, kanayama_error
-from ricl.verify import config, region, schema
+from ricl.ocp.simulate import Trace
 from ricl.verify.claims import Check, Claim
-from ricl.verify.parts import compiled, mobile, plant_gap
-from ricl.verify.schema import RUN, Field, choice, positive
+from ricl.verify.parts import mobile, plant_gap
 
-SCHEMA = {
-    "dt": 1e-3, "horizon": 30.0, "seed": 0, "initial_pose": [0.0, 0.0, 0.0], "eta0": [0.0, 0.0, 0.0],
-    "v_max": 0.40, "omega_max": 0.40,
-    "reference": {"speed": 0.2, "phase": 0.0},
-    "humans": [{"center": [1.0, -0.3], "velocity": [0.0, 0.0], "Q": 1.0, "radius": 0.40, "enter_radius": None}],
-    "controller": "blf",
-    "gains": {"L1": 114.0, "L2": 3.3, "L3": 0.4, "chi": 0.001},
-    "kanayama": {"k_x": 10.0, "k_y": 64.0, "k_theta": 16.0},
-    "region": dict(region.THEOREM4),
-    "plant": "model",
-    "kobuki": dict(mujoco_plants.KOBUKI),
-}
-
-#: what each key means (:mod:`ricl.verify.schema`)
-FIELDS = {
-    **RUN, **{k: f for k, f in mobile.FIELDS.items() if not k.startswith("robot.")},
-    "controller": Field(None, "the kinematic law: 'blf' ((5.12)-(5.17)) or 'kanayama' ([77], no constraint)",
-                        choice("blf", "kanayama", what=" ((5.12)-(5.17) or [77])")),
-    **region.THEOREM4_FIELDS,
-    "plant": Field(None, "'model': ricl's model of 5.6 (the perfect inner loop z = z_c); 'mujoco': the factory's "
-                   "controller on a MuJoCo differential-drive base and, beside it, on the model",
-                   choice("model", "mujoco", what=" (ricl's model of 5.6, or MuJoCo's base)")),
-    "kobuki.chassis_radius": Field("m", "MuJoCo base: chassis radius (the Kobuki's 0.176)", positive),
-    "kobuki.chassis_height": Field("m", "MuJoCo base: chassis height", positive),
-    "kobuki.wheel_radius": Field("m", "MuJoCo base: wheel radius (the Kobuki's 0.035)", positive),
-    "kobuki.wheel_base": Field("m", "MuJoCo base: wheel separation (the Kobuki's 0.23)", positive),
-    "kobuki.mass": Field("kg", "MuJoCo base: total mass (the Kobuki's 2.35)", positive),
-    "kobuki.wheel_mass": Field("kg", "MuJoCo base: each wheel's mass", positive),
-    "kobuki.kv": Field("N m s/rad", "MuJoCo base: wheel velocity-servo gain (torque = kv (omega_cmd - omega))",
-                       positive),
-    "kobuki.torque_limit": Field("N m", "MuJoCo base: each wheel motor's torque limit", positive),
-    "kobuki.friction": Field("1", "MuJoCo base: wheel-floor Coulomb friction coefficient", positive),
-    "kobuki.timestep": Field("s", "MuJoCo's time step (the controller's dt must be a multiple of it)", positive),
-}
-
-
-@dataclass
-class Ch5Run:
-    cfg: dict
-    humans: list
-    trace: Trace
-    rho: dict
-    wall_time_s: float
-    controller: str | None = None   # the user's controller that drove the run (None: the scenario's own law)
-
-
-@dataclass
-class Ch5MujocoRun(Ch5Run):
-    """The run on MuJoCo (``plant = 'mujoco'``): the trace is the MuJoCo base's, ``model`` the same factory
-    controller's run on ricl's model, and the time [s] spent in the physics and in the controller."""
-
-    model: Trace | None = None
-    physics_s: float = 0.0
-    controller_s: float = 0.0
-
-    def inner_loop_error(self, tr: Trace) -> np.ndarray:
-        """z - z_c per control period on the run ``tr`` (:func:`inner_loop_error`)."""
-        return inner_loop_error(tr)
-
-
-def loop_functions(cfg, humans, parametric: bool = False):
-    """The closed loop (5.9)-(5.17) (or Kanayama's [77]) on s = [p, eta] and its signals, as CasADi Functions.
-
-    ``parametric``: the zones' centres, velocities and radii are the input ``p`` (:func:`proxemics.parametric`;
-    the value to pass is returned fourth), so that one compiled loop serves every zone placement."""
-    gk = cfg["gains"]
-    with config.within("gains", gk):
-        kg = kinematic.SaturatedGains.from_table(gk, cfg["v_max"], cfg["omega_max"])
-    t = ca.SX.sym("t")
-    s = ca.SX.sym("s", 6)
-    w, par, value = ca.SX.sym("w", 1), ca.SX.sym("par", 1), np.zeros(1)
-    if parametric:
-        humans, par, value = proxemics.parametric(humans)
-    p, eta = s[0:3], s[3:6]
-    p_r, z_r = mobile.configured_reference(cfg, t)
-    e = kanayama_error(p_r, p)
-    xi, xi_r = p[0:2], p_r[0:2]
-    gs = [h.g(xi, t) for h in humans]
-    if cfg["controller"] == "blf":
-        z_c, eta_dot, z0, resid = kinematic.barrier_lyapunov(kg, t, p, e, eta, z_r, gs)
-        V1 = kinematic.barrier_lyapunov_candidate(e, eta, gs)
-    else:
-        kn = cfg["kanayama"]
-        z_c = kinematic.kanayama(e, z_r, (kn["k_x"], kn["k_y"], kn["k_theta"]))
-        eta_dot, resid, z0 = ca.SX.zeros(3), ca.SX.zeros(3), z_c
-        V1 = kinematic.lyapunov(e, eta)   # (4.28); Kanayama's law leaves eta = 0
-    rhs = ca.vertcat(ca.mtimes(H_matrix(p[2]), z_c), eta_dot)
-    out = {"e": e, "z_c": z_c, "z": z_c, "z_0": z0, "eta": eta, "V1": V1, "residual_5_17": ca.norm_2(resid),
-           "p_r": p_r,
-           "g": ca.vertcat(*gs) if gs else ca.SX.zeros(0),
-           "g_reference": ca.vertcat(*[h.g(xi_r, t) for h in humans]) if humans else ca.SX.zeros(0),
-           "margin_robot": ca.vertcat(*[h.margin(xi, t) for h in humans]) if humans else ca.SX.zeros(0),
-           "margin_reference": ca.vertcat(*[h.margin(xi_r, t) for h in humans]) if humans else ca.SX.zeros(0)}
-    names = ["t", "s", "w", "p"]
-    sig = ca.Function("ch5k_signals", [t, s, w, par], list(out.values()), names, list(out))
-    ode = ca.Function("ch5k_loop", [t, s, w, par], [rhs], names, ["sdot"])
-    return (ode, sig, kg, value) if parametric else (ode, sig, kg)
-
-
-def _compiled(cfg: dict, humans) -> tuple:
-    """The loop's Simulator (signals in its chain) and kinematic gains, built once per structure in a process:
-    the zones' centres, velocities and radii are its parameter, so a sweep over them reuses it."""
-    import json
-
-    shape = [{"Q": np.asarray(h.Q).tolist(), "enter_radius": h.enter_radius} for h in humans]
-    key = json.dumps({**{k: v for k, v in cfg.items() if k not in ("horizon", "seed", "initial_pose", "eta0",
-                                                                    "humans")}, "humans": shape},
-                     sort_keys=True, default=str)
-
-    def build():
-        ode, sig, kg, _ = loop_functions(cfg, humans, parametric=True)
-        return Simulator(ode, float(cfg["dt"]), ["x", "y", "theta", *mobile.ETA_STATES], jit=True, signals=sig), kg
-    return compiled.loop("ch5_kinematic", key, build)
-
-
-def run(cfg: dict, controller=None) -> Ch5Run:
-    """The closed loop of ``cfg``; with ``controller`` (any object with ``step(t, pose, p_r, z_r, dt) -> z_c``, as
-    the factory's kinematic controllers have) that controller drives ricl's model of 5.6 (the perfect inner loop,
-    :func:`ricl.ocp.plant.unicycle_kinematics`) from the same start along the same reference, at dt."""
-    cfg = schema.parse(cfg, FIELDS)
-    if controller is not None:
-        if cfg["plant"] != "model":
-            raise InputError("controller", "a user's controller runs on plant = 'model' (ricl's model of 5.6)")
-        return _run_user(cfg, controller)
-    if cfg["plant"] == "mujoco":
-        return _run_mujoco(cfg)
-    if dict(cfg["kobuki"]) != SCHEMA["kobuki"]:
-        raise InputError("kobuki", "sets the MuJoCo base, but plant = 'model' here (set plant = 'mujoco' to use it)")
-    t0 = time.perf_counter()
-    humans = mobile.humans_of(cfg)
-    sim, kg = _compiled(cfg, humans)
-    par = proxemics.parametric(humans)[2]
-    dt = float(cfg.dt)
-    n = validate.steps("horizon", cfg.horizon, dt)
-    pose = np.asarray(cfg.initial_pose, float)
-    if cfg["controller"] == "blf":
-        mobile.check_preconditions(cfg, humans, pose, n * dt, dt)
-    tr = sim.run(np.concatenate([pose, np.asarray(cfg.eta0, float)]), n, p=par).require_finite(dt)
-    for key in ("g", "g_reference", "margin_robot", "margin_reference"):
-        tr.signals[key] = np.asarray(tr.signals[key]).reshape(tr.t.size, -1)
-    rho = kinematic.rho_condition(kg.L1, kg.L2, kg.L3)
-    return Ch5Run(cfg, humans, tr, rho, time.perf_counter() - t0)
-
-
-def _run_user(cfg: dict, controller) -> Ch5Run:
-    """A user's controller in the scenario (:func:`run`): the trace in the scenario's format (the zones' barriers
-    and margins along the measured poses, z_c the user's commands), the thesis's law's claims precondition-failed."""
-    from ricl.ocp.plant import unicycle_kinematics
-    from ricl.verify.parts.velocity_loop import drive, signals_on
-
-    if not callable(getattr(controller, "step", None)):
-        raise InputError("controller", f"needs step(t, pose, p_r, z_r, dt) -> [v, omega]; got a "
-                                       f"{type(controller).__name__} without step")
-    t0 = time.perf_counter()
-    humans = mobile.humans_of(cfg)
-    _, sig, kg = loop_functions(cfg, humans)
-    dt = float(cfg.dt)
-    n = validate.steps("horizon", cfg.horizon, dt)
-    pose = np.asarray(cfg.initial_pose, float)
-    t = ca.SX.sym("t")
-    reference = ca.Function("reference", [t], [ca.vertcat(*mobile.configured_reference(cfg, t))])
-    tr, measured, _ = drive(unicycle_kinematics(pose, dt), controller, reference, n, dt)
-    tr = signals_on(tr.require_finite(dt), sig, measured)
-    tr.signals["z_c"] = np.vstack([tr.u, tr.u[-1:]])                          # the user's commands
-    name = getattr(controller, "name", None) or type(controller).__name__
-    return Ch5Run(cfg, humans, tr, kinematic.rho_condition(kg.L1, kg.L2, kg.L3), time.perf_counter() - t0,
-                  f"the user's controller {name}")
-
-
-def controller_of(cfg, humans):
-    """A fresh factory controller of the configured law (its eta starts at 0)."""
-    if cfg["controller"] == "kanayama":
-        k = cfg["kanayama"]
-        return controllers.make("kanayama", k_x=k["k_x"], k_y=k["k_y"], k_theta=k["k_theta"])
-    g = cfg["gains"]
-    return controllers.make("blf-kinematic", humans=humans, L1=g["L1"], L2=g["L2"], L3=g["L3"], chi=g["chi"],
-                            v_max=cfg["v_max"], omega_max=cfg["omega_max"])
-
-
-def _run_mujoco(cfg) -> Ch5MujocoRun:
-    """5.6 on a plant ricl did not write: the factory's controller drives a MuJoCo differential-drive base
-    (:class:`ricl.ocp.mujoco_plants.DifferentialDrive`: wheel-velocity servos with a torque limit, wheel-floor
-    friction, casters) through velocity commands at the controller's rate, as the Kobuki is driven, and ricl's
-    model of 5.6 through the same loop (:mod:`ricl.verify.parts.velocity_loop`).  Both traces are in the family's
-    format, so its claims and figures run on the MuJoCo trace unchanged."""
-    from ricl.ocp.plant import unicycle_kinematics
-    from ricl.verify.parts.velocity_loop import drive, signals_on
-
-    t0 = time.perf_counter()
-    mujoco_plants.require()
-    humans = mobile.humans_of(cfg)
-    _, sig, kg = loop_functions(cfg, humans)
-    dt = float(cfg["dt"])
-    n = validate.steps("horizon", cfg["horizon"], dt)
-    pose = np.asarray(cfg["initial_pose"], float)
-    if cfg["controller"] == "blf":
-        mobile.check_preconditions(cfg, humans, pose, n * dt, dt)
-    if not np.isclose(dt / cfg["kobuki"]["timestep"], round(dt / cfg["kobuki"]["timestep"]), rtol=0, atol=1e-9):
-        raise InputError("kobuki.timestep", f"must divide the controller's dt = {dt:g} s; got "
-                                            f"{cfg['kobuki']['timestep']:g}")
-    t = ca.SX.sym("t")
-    p_r, z_r = mobile.configured_reference(cfg, t)
-    reference = ca.Function("reference", [t], [ca.vertcat(p_r, z_r)])
-    mj = mujoco_plants.DifferentialDrive(pose, dict(cfg["kobuki"]))
-    tr, measured, (physics, control) = drive(mj, controller_of(cfg, humans), reference, n, dt)
-    tr = signals_on(tr.require_finite(dt), sig, measured)
-    model, m_measured, _ = drive(unicycle_kinematics(pose, dt), controller_of(cfg, humans), reference, n, dt)
-    model = signals_on(model.require_finite(dt), sig, m_measured)
-    rho = kinematic.rho_condition(kg.L1, kg.L2, kg.L3)
-    return Ch5MujocoRun(cfg, humans, tr, rho, time.perf_counter() - t0, None, model, physics, control)
-
-
-def inner_loop_error(tr: Trace) -> np.ndarray:
-    """z - z_c per control period: the velocity measured at the end of period k against the command held over
-    it (0 for the perfect inner loop)."""
-    return tr.signals["z"][1:] - tr.u
+# the family's part runs it; the scenario protocol reads FIELDS, SCHEMA, run and gain_documents here
+from ricl.verify.parts.barrier_loop import (  # noqa: F401
+    FIELDS,
+    SCHEMA,
+    Ch5MujocoRun,
+    Ch5Run,
+    gain_documents,
+    inner_loop_error,
+    region_check,
+    run,
+)
 
 
 def gap(r: Ch5MujocoRun) -> dict:
@@ -313,55 +99,6 @@ def _V1_without_eta(e, p, t, humans):
     return kinematic.barrier_lyapunov_candidate(e, ca.MX.zeros(3), [h.g(p[0:2], t) for h in humans])
 
 
-def region_check(cfg) -> Check:
-    """(5.20)/(5.22) over Theorem 4's region (:func:`ricl.verify.region.theorem4`), the zones at rest."""
-    cfg = schema.parse(cfg, FIELDS)
-    reg = cfg["region"]
-    gk = cfg["gains"]
-    kg = kinematic.SaturatedGains.from_table(gk, cfg["v_max"], cfg["omega_max"])
-    c = float(cfg["reference"]["speed"])
-    v_r = (c, c * np.sqrt(2)) if reg["v_r"] is None else reg["v_r"]
-    omega_r = (-c, c) if reg["omega_r"] is None else reg["omega_r"]
-    rho = kinematic.rho_condition(kg.L1, kg.L2, kg.L3)["rho"]
-    check = region.theorem4(kg, rho, mobile.humans_of(cfg), reg["e"], reg["eta"], reg["x"], reg["y"], v_r, omega_r,
-                           samples=int(reg["samples"]), searches=int(reg["searches"]), seed=int(cfg["seed"]))
-    if check.margin >= 0:
-        return check
-    return Check(check.margin, f"{check.detail}; {_counterexample_line(cfg, check.numbers)}", check.numbers)
-
-
-def _counterexample_line(cfg, numbers: dict) -> str:
-    """A ``ricl verify`` line from the worst state: the robot where the Kanayama error (4.21) to the
-    reference at t = 0 is the worst e, and every zone moved rigidly with it (translated and turned by the
-    heading difference, Q turned too), so that the barriers g_k and their gradients in the robot's frame are
-    the worst state's; or why no run of the scenario starts there (a precondition it refuses)."""
-    t = ca.SX.sym("t")
-    pr0 = np.asarray(ca.Function("p_r0", [t], [mobile.configured_reference(cfg, t)[0]])(0.0)).ravel()
-    e = np.array([numbers[f"at_e_{k}"] for k in ("x", "y", "theta")])
-    th = pr0[2] - e[2]
-    rot = lambda a: np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])  # noqa: E731
-    xy = pr0[:2] - rot(th) @ e[:2]
-    turn = rot(th - numbers["at_theta"])
-    worst_xy = np.array([numbers["at_x"], numbers["at_y"]])
-    humans = []
-    for h in mobile.humans_of(cfg):    # parsed: every key with its default (a gain file may give only some)
-        Q = turn @ h.Q @ turn.T
-        humans.append({"center": [float(c) for c in xy + turn @ (h.center - worst_xy)],
-                       "velocity": [float(v) for v in h.velocity],
-                       "Q": float(Q[0, 0]) if np.allclose(Q, Q[0, 0] * np.eye(2)) else Q.tolist(),
-                       "radius": h.radius, "enter_radius": h.enter_radius})
-    start = {"initial_pose": [float(xy[0]), float(xy[1]), float(th)],
-             "eta0": [float(numbers[f"at_eta_{i}"]) for i in (1, 2, 3)], "humans": humans}
-    try:
-        trial = schema.parse(config.merge(SCHEMA, {**schema.plain(cfg), **start}), FIELDS)
-        mobile.check_preconditions(trial, mobile.humans_of(trial), np.asarray(trial["initial_pose"], float),
-                                   float(trial["horizon"]), float(trial["dt"]))
-    except InputError as exc:
-        return f"no run of the scenario starts there ({exc.field}: {exc.message})"
-    return ("a run from there (the reference's own velocity at t = 0, the zones moved with the robot): "
-            + region.verify_line("ch5-kobuki", cfg, start))
-
-
 def _static(r: Ch5Run) -> str | None:
     why = mobile.positive_rate(r, "(5.20)")
     if why is None and any(np.any(h.velocity) for h in r.humans):
@@ -371,11 +108,6 @@ def _static(r: Ch5Run) -> str | None:
 
 def _has_humans(r: Ch5Run) -> bool:
     return bool(r.humans)
-
-
-def gain_documents(cfg: dict) -> list[dict]:
-    """The barrier-Lyapunov kinematic law's document (zones and initial pose included), or Kanayama's."""
-    return [mobile.kinematic_gain_document(cfg, cfg["v_max"], cfg["omega_max"], blf=True)]
 
 
 #: what ``ricl report --sweep`` varies by default

@@ -1,0 +1,163 @@
+"""The mobile robot's tracking loop of chapter 4 (4.4, first experiment): the unicycle of 5.5 under the saturated
+kinematic controller (4.24)-(4.30) (or Kanayama's [77]) and the adaptive robust dynamic controller (4.35)-(4.40):
+its parameters, its vector field (:func:`robot_terms`, which the social loop of 4.2.3 drives too), Theorem 3's
+region terms and check, and its ``ricl check`` documents.  The experiments are
+:mod:`ricl.verify.scenarios.ch4` and :mod:`ricl.verify.scenarios.ch4_social`.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ricl.controllers import kinematic, robust_dynamic
+from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error
+from ricl.verify import config, region, schema
+from ricl.verify.claims import Check
+from ricl.verify.parts import mobile
+from ricl.verify.properties import unicycle as unicycle_properties
+from ricl.verify.schema import RUN, Field, choice
+
+SCHEMA = {
+    "dt": 1e-3, "horizon": 60.0, "seed": 0, "initial_pose": [-0.5, 0.5, float(np.pi / 3)], "eta0": [0.0, 0.0, 0.0],
+    "v_max": 0.35, "omega_max": 0.3,
+    "reference": {"speed": 0.1, "phase": 0.0},
+    "controller": "saturated", "inner": "dynamic", "saturation": "unit-slope", "nominal": "least-squares",
+    "gains": {"L1": 10.0, "L2": 20.0, "L3": 20.0, "chi": 0.02, "K": 15.0, "b": 0.01, "a0": 1.0, "decay": 0.01},
+    "kanayama": {"k_x": 10.0, "k_y": 64.0, "k_theta": 16.0},
+    "robot": {"m0": 2.0, "I0": 0.5, "l": 0.09, "r": 0.02, "friction_v": 0.0, "friction_omega": 0.0},
+    "region": {**region.THEOREM2, **region.THEOREM3},
+}
+
+#: what each key means (:mod:`ricl.verify.schema`)
+FIELDS = {
+    **RUN, **{k: f for k, f in mobile.FIELDS.items() if k != "humans"},
+    "controller": Field(None, "the kinematic law: 'saturated' ((4.24)-(4.30)) or 'kanayama' ([77], no limits)",
+                        choice("saturated", "kanayama")),
+    "inner": Field(None, "'dynamic' (the robust adaptive law (4.39)-(4.40) on the model (4.9)) or 'perfect' (z = z_c)",
+                   choice("dynamic", "perfect")),
+    "saturation": Field(None, "'unit-slope' (ricl's reading of (4.26)) or 'as-printed'",
+                        choice("unit-slope", "as-printed")),
+    "nominal": Field(None, "z_0: 'least-squares' (4.30) or 'kanayama' (ricl's alternative inside the saturation)",
+                     choice("least-squares", "kanayama", what=" ((4.30) or Kanayama's law inside the saturation)")),
+    "gains.K": Field(None, "K of the robust law (4.39), torque per velocity error: N s on v, N m s on omega (a scalar "
+                           "is that multiple of I)"),
+    "gains.b": Field("1", "b_j of the adaptation law (4.40), one per regressor norm"),
+    "gains.a0": Field("1", "a_j(0) = sigma_j(0) of (4.39)-(4.40)"),
+    "gains.decay": Field("1/s", "rate of a_j(t) = sigma_j(t) = a0 e^(-decay t)"),
+    **region.THEOREM2_FIELDS,
+    **{f"region.{k}": Field(u, f"{d}", c) for k, (u, d, c) in region.THEOREM3_ITEMS.items()},
+}
+
+
+def robot_terms(cfg, t, s_robot, p_r, z_r, ref_state=None, ref_state_dot=None, adaptation: str = "printed"):
+    """Kinematic + dynamic control of the robot tracking the reference pose p_r, z_r.
+
+    ``s_robot`` = [p (3), z (2), eta (3), psi_hat (4)]; ``ref_state``/``ref_state_dot``: states
+    the reference depends on (e.g. the social force model's) and their derivatives, so that z_c'
+    is the full time derivative; ``adaptation``: the form of (4.40) (:data:`robust_dynamic.ADAPTATION`).
+    Returns (rhs of s_robot, named outputs, kinematic gains).
+    """
+    robot = Unicycle(RobotParameters(**cfg["robot"]))
+    gk = cfg["gains"]
+    with config.within("gains", gk):
+        kg = kinematic.SaturatedGains.from_table(gk, cfg["v_max"], cfg["omega_max"])
+        dg = robust_dynamic.RobustGains.make(gk["K"], gk["b"], gk["a0"], gk["decay"])
+    p, z, eta, psi_hat = s_robot[0:3], s_robot[3:5], s_robot[5:8], s_robot[8:12]
+    e = kanayama_error(p_r, p)
+    kn = cfg["kanayama"]
+    if cfg["controller"] == "saturated":
+        nominal = None if cfg["nominal"] == "least-squares" else kinematic.kanayama(
+            e, z_r, (kn["k_x"], kn["k_y"], kn["k_theta"]))
+        z_c, eta_dot, z0, resid = kinematic.saturated(kg, e, eta, z_r, cfg["saturation"] == "unit-slope", nominal)
+    else:
+        z_c = kinematic.kanayama(e, z_r, (kn["k_x"], kn["k_y"], kn["k_theta"]))
+        eta_dot, z0, resid = ca.SX.zeros(3), z_c, ca.SX.zeros(3)
+    H = H_matrix(p[2])
+    if cfg["inner"] == "perfect":
+        z_act = z_c
+        z_dot, psi_dot, tau = ca.SX.zeros(2), ca.SX.zeros(4), ca.SX.zeros(2)
+    else:
+        z_act = z
+        p_dot = ca.mtimes(H, z)
+        wrt, along = [t, p, eta], [ca.SX(1), p_dot, eta_dot]
+        if ref_state is not None:
+            wrt.append(ref_state)
+            along.append(ref_state_dot)
+        zc_dot = ca.jtimes(z_c, ca.vertcat(*wrt), ca.vertcat(*along))
+        H_dot = ca.reshape(ca.jtimes(ca.vec(H), p, p_dot), 3, 2)
+        phi = robust_dynamic.regressor_norms(H, H_dot, p_dot, z_c, zc_dot)
+        tau, psi_dot = robust_dynamic.law(dg, t, z - z_c, phi, psi_hat, adaptation)
+        z_dot = robot.acceleration(p, z, tau)
+    rhs = ca.vertcat(ca.mtimes(H, z_act), z_dot, eta_dot, psi_dot)
+    out = {"e": e, "z_c": z_c, "z": z_act, "z_0": z0, "eta": eta, "V1": kinematic.lyapunov(e, eta),
+           "residual_4_30": ca.norm_2(resid), "p_r": p_r, "e_z": z_act - z_c, "tau": tau}
+    return rhs, out, kg
+
+
+#: the names of Theorem 3's region variables, in the order of :func:`theorem3_terms`'s z
+THEOREM3_STATE = ["t", "theta", "e_x", "e_y", "e_theta", "eta_1", "eta_2", "eta_3", "v", "omega",
+                  *[f"psi_hat_{j}" for j in range(1, 5)], "v_r", "omega_r", "a_v", "a_omega"]
+
+
+def theorem3_terms(cfg, psi, adaptation: str = "printed"):
+    """The decay of (4.42) at z = [t, theta, e (3), eta (3), z = [v, omega], psi_hat (4), z_r (2), z_r' (2)]:
+    V2 of (4.35) differentiated along this loop's own vector field (:func:`robot_terms`, the dynamic inner
+    loop (4.9) under (4.39)-(4.40), the reference moving with z_r and accelerating with z_r'), with the
+    true bounds ``psi`` of Property 4.  Returns (V2' + e_z'K e_z - eps(t), z, e_z'K e_z + eps(t)): (4.42)
+    says the first is <= 0, eps = sum sigma_j psi_j + 1/4 sum (a_j / b_j) psi_j^2.  ``adaptation``: (4.40) as
+    printed or in the form the proof's (4.41) needs (:data:`robust_dynamic.ADAPTATION`)."""
+    robot = Unicycle(RobotParameters(**cfg["robot"]))
+    gk = cfg["gains"]
+    dg = robust_dynamic.RobustGains.make(gk["K"], gk["b"], gk["a0"], gk["decay"])
+    t, s, P_r, Z_r, A_r = (ca.SX.sym(n, k) for n, k in (("t", 1), ("s", 12), ("P_r", 3), ("Z_r", 2), ("A_r", 2)))
+    ref_dot = ca.vertcat(ca.mtimes(H_matrix(P_r[2]), Z_r), A_r)
+    rhs, out, _ = robot_terms({**cfg, "inner": "dynamic"}, t, s, P_r, Z_r, ca.vertcat(P_r, Z_r), ref_dot, adaptation)
+    e_z, psi = out["e_z"], ca.DM(psi)
+    M1 = robot.reduced(s[0:3], s[3:5])[0]
+    V2 = robust_dynamic.lyapunov(M1, e_z, s[8:12] - psi, dg.b)
+    V2_dot = ca.jtimes(V2, ca.vertcat(t, s, P_r, Z_r), ca.vertcat(1, rhs, ref_dot))
+    a = dg.a0 * ca.exp(-dg.decay * t)                                 # a_j = sigma_j (4.4)
+    eps = a * ca.sum1(psi) + 0.25 * a * ca.sum1(psi**2 / ca.DM(dg.b))
+    zKz = ca.mtimes([e_z.T, ca.DM(dg.K), e_z])
+    z = ca.SX.sym("z", 18)
+    th, e = z[1], z[2:5]
+    R = ca.vertcat(ca.horzcat(ca.cos(th), -ca.sin(th)), ca.horzcat(ca.sin(th), ca.cos(th)))
+    old = [t, s, P_r, Z_r, A_r]      # the robot at the origin with heading theta, the reference where e puts it
+    new = [z[0], ca.vertcat(0, 0, th, z[8:10], z[5:8], z[10:14]), ca.vertcat(ca.mtimes(R, e[0:2]), th + e[2]),
+           z[14:16], z[16:18]]
+    g, scale = ca.substitute([V2_dot + zKz - eps, zKz + eps], old, new)
+    return g, z, scale
+
+
+def theorem3_check(cfg, adaptation: str = "printed") -> Check:
+    """(4.42) over Theorem 3's region (:func:`ricl.verify.region.theorem3`): the errors of ``region.e``,
+    ``region.eta``, the velocities ``region.z``, the estimates ``region.psi_hat``, t in [0, horizon], any
+    heading, the reference's velocities and accelerations along its path; psi of Property 4 (sampled);
+    (4.40) in the form ``adaptation``."""
+    cfg = schema.parse(cfg, FIELDS)
+    reg = cfg["region"]
+    p = unicycle_properties.evaluate(Unicycle(RobotParameters(**cfg["robot"])))
+    rr = mobile.reference_ranges(cfg, float(cfg["horizon"]))
+    ew, hw, zw = np.asarray(reg["e"], float), float(reg["eta"]), np.asarray(reg["z"], float)
+    lo = np.r_[0.0, -np.pi, -ew, [-hw] * 3, -zw, [0.0] * 4, [rr[k][0] for k in ("v_r", "omega_r", "a_v", "a_omega")]]
+    hi = np.r_[float(cfg["horizon"]), np.pi, ew, [hw] * 3, zw, [float(reg["psi_hat"])] * 4,
+               [rr[k][1] for k in ("v_r", "omega_r", "a_v", "a_omega")]]
+    psi = [p["psi1"], p["psi_C"], p["psi_C"], p["psi4"]]
+    return region.theorem3(theorem3_terms(cfg, psi, adaptation), THEOREM3_STATE, lo, hi, samples=int(reg["samples"]),
+                           searches=int(reg["searches"]), seed=int(cfg["seed"]))
+
+
+def gain_documents(cfg: dict) -> list[dict]:
+    """The kinematic law's document and, with the dynamic inner loop, the robust law's (4.39)-(4.40)."""
+    docs = [mobile.kinematic_gain_document(cfg, cfg["v_max"], cfg["omega_max"])]
+    if cfg.get("inner") == "dynamic":
+        docs.append({"controller": "robust-dynamic",
+                     "gains": {k: cfg["gains"][k] for k in ("K", "b", "a0", "decay") if k in cfg["gains"]}})
+    return docs
+
+
+def region_check(cfg) -> Check:
+    """The region check of ``ricl check --region`` for ``robust-dynamic``: (4.42) with (4.40) as printed, the form
+    the factory's controller integrates."""
+    return theorem3_check(cfg, "printed")
