@@ -28,7 +28,7 @@ from ricl.ocp.proxemics import Human, humans_list
 
 from .safety_filter import FilterResult, SafetyFilter
 
-#: run-time parameters per human: centre (2), velocity (2), Q (q11, q12, q22), radius R
+#: run-time parameters per human: centre xi_p(t) (2), its velocity xi_p'(t) (2), Q (q11, q12, q22), radius R
 HUMAN_PARAMS = 8
 
 
@@ -72,7 +72,7 @@ class UnicycleSafetyFilter:
 
     Parameters
     ----------
-    humans : the zones (:class:`ricl.ocp.proxemics.Human`: centre at t = 0, velocity, Q, radius); may
+    humans : the zones (:class:`ricl.ocp.proxemics.Human`: motion, Q, radius); may
         be given later with :meth:`set_humans`.
     n_humans : number of zones (default len(humans); fixed, the QP's sparsity is built once).
     v_max, omega_max : command limits [m/s, rad/s] ((4.46): 0.35, 0.3).
@@ -91,7 +91,7 @@ class UnicycleSafetyFilter:
         if n_humans is None:
             n_humans = 1 if humans is None else len(humans)
         self.n_humans = validate.integer("n_humans", n_humans, 1)
-        self._p0 = self._rate = None
+        self._rows0 = self._rows_rate = self._motions = None
         self.v_max = validate.positive("v_max", v_max)
         self.omega_max = validate.positive("omega_max", omega_max)
         self.lookahead = validate.positive("lookahead", lookahead)
@@ -109,20 +109,42 @@ class UnicycleSafetyFilter:
             self.set_humans(humans)
 
     def set_humans(self, humans: list[Human]) -> None:
-        """Store the humans (centres at t = 0 and constant velocities) that :meth:`filter` uses;
-        call again whenever a tracker updates them."""
+        """Store the humans (their motions, shapes and radii) that :meth:`filter` uses; call again whenever a
+        tracker updates them."""
         humans = humans_list(humans)
         if len(humans) != self.n_humans:
             raise InputError("humans", f"this filter was built for {self.n_humans} humans; got {len(humans)}")
-        self._p0 = np.concatenate([np.r_[h.center, h.velocity, h.Q[0, 0], h.Q[0, 1], h.Q[1, 1], h.radius]
-                                   for h in humans])
-        self._rate = np.concatenate([np.r_[h.velocity, np.zeros(HUMAN_PARAMS - 2)] for h in humans])
+        # rows = rows0 + t rows_rate for the affine motions (ricl.ocp.motion.Motion.affine: the thesis's constant
+        # velocity); any other law is evaluated by its own Motion.states at each call
+        self._rows0, self._rows_rate = np.zeros((self.n_humans, HUMAN_PARAMS)), np.zeros((self.n_humans, HUMAN_PARAMS))
+        self._rows0[:, 4:] = [[h.Q[0, 0], h.Q[0, 1], h.Q[1, 1], h.radius] for h in humans]
+        by_law: dict[type, list[int]] = {}
+        for i, h in enumerate(humans):
+            ab = h.motion.affine()
+            if ab is None:
+                by_law.setdefault(type(h.motion), []).append(i)
+            else:
+                self._rows0[i, 0:2], self._rows0[i, 2:4] = ab[0], ab[1]
+                self._rows_rate[i, 0:2] = ab[1]
+        self._motions = [(np.array(idx), law.states([humans[i].motion for i in idx])) for law, idx in by_law.items()]
+        self._rows0, self._rows_rate = self._rows0.ravel(), self._rows_rate.ravel()
 
-    def parameters(self, t: float) -> np.ndarray:
-        """The run-time parameter vector at time ``t`` (centres moved to c + v t)."""
-        if self._p0 is None:
+    def parameters(self, t) -> np.ndarray:
+        """The run-time parameter vector at time ``t`` (a float; an array of N times gives N rows): per human its
+        centre xi_p(t) and velocity xi_p'(t) by its motion law, then Q (q11, q12, q22) and R."""
+        if self._motions is None:
             raise InputError("humans", "no humans given: pass them to the constructor or to set_humans")
-        return self._p0 + t * self._rate
+        if not self._motions and isinstance(t, float | int):
+            return self._rows0 + t * self._rows_rate
+        times = np.asarray(t, float)
+        flat = self._rows0 + times[..., None] * self._rows_rate
+        if self._motions:
+            rows = flat.reshape(*times.shape, self.n_humans, HUMAN_PARAMS)
+            for idx, states in self._motions:
+                P, V = states(times)
+                rows[..., idx, 0:2] = P
+                rows[..., idx, 2:4] = V
+        return flat
 
     def filter(self, pose, z_nom, t: float = 0.0) -> FilterResult:
         """The safe command closest to ``z_nom`` = [v, omega] for the robot at ``pose`` [x, y, th]."""

@@ -22,7 +22,7 @@ def main(dt: float = 0.01, duration: float = 20.0) -> float:
         z_nom = np.array([speed, 2.0 * np.arctan2(np.sin(heading), np.cos(heading))])
         v, w = filt.step(t, pose, z_nom)                                  # the filtered command
         pose = pose + dt * np.array([v * np.cos(pose[2]), v * np.sin(pose[2]), w])
-        closest = min(closest, np.linalg.norm(pose[:2] - (human.center + human.velocity * (t + dt))) - human.radius)
+        closest = min(closest, np.linalg.norm(pose[:2] - human.position(t + dt)) - human.radius)
     print(f"final position {pose[:2].round(3)}, closest approach to the zone {closest:.3f} m (>= 0: never inside)")
     return closest
 

@@ -4,7 +4,8 @@ g(xi) = (xi - xi_p)' Q (xi - xi_p) - R^2 measures the distance to a zone of radi
 human at xi_p (Q shapes it).  Keep-out field (4.14): U = alpha / g.  Enter-but-keep-out field
 (4.15): U = alpha g_r + alpha (R_a^2 - R_r^2)^2 / g_r.  The interaction force is taken as
 f_i = -grad U (repulsive); (4.16) as printed, f_i = +grad U, would pull the robot into the zone
-(docs/deviations.md).  Humans move with constant velocity, xi_p(t) = center + velocity t.
+(docs/deviations.md).  A human's centre xi_p(t) follows its motion law (:mod:`ricl.ocp.motion`; the thesis's
+humans walk at constant velocity, xi_p(t) = center + velocity t).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import numpy as np
 
 from . import validate
 from .errors import InputError
+from .motion import ConstantVelocity, Motion
 
 #: the four zones of 4.2.1 as (inner, outer) radii [m] around the human
 ZONES = {"intimate": (0.0, 0.45), "personal": (0.45, 1.2), "social": (1.2, 3.6), "public": (3.6, float("inf"))}
@@ -23,15 +25,13 @@ ZONES = {"intimate": (0.0, 0.45), "personal": (0.45, 1.2), "social": (1.2, 3.6),
 
 @dataclass(frozen=True)
 class Human:
-    """A human at ``center`` [m] moving with ``velocity`` [m/s]; ``radius`` is the zone kept
-    out of (R_z^r); ``enter_radius`` (R_z^a > radius) selects the field (4.15).
+    """A human whose zone centre moves by ``motion``; ``radius`` is the zone kept out of (R_z^r); ``enter_radius``
+    (R_z^a > radius) selects the field (4.15).
 
     Parameters
     ----------
-    center : array_like, shape (2,)
-        Position of the human at t = 0 [m].
-    velocity : array_like, shape (2,)
-        Constant walking velocity [m/s].
+    motion : ricl.ocp.motion.Motion
+        The centre's motion law xi_p(t) [m] (:class:`ricl.ocp.motion.ConstantVelocity` for the thesis's humans).
     Q : (2, 2) array_like
         Shape of the zone (symmetric PD, dimensionless; I for a circle).
     radius : float
@@ -40,37 +40,63 @@ class Human:
         Radius R_z^a > ``radius`` at which the field (4.15) starts [m]; default: no enter radius.
     """
 
-    center: np.ndarray
-    velocity: np.ndarray
+    motion: Motion
     Q: np.ndarray
     radius: float
     enter_radius: float | None = None
 
     @staticmethod
-    def make(center, velocity=(0.0, 0.0), Q=1.0, radius=ZONES["personal"][1], enter_radius=None,
-             field: str = "humans.0") -> Human:
+    def make(center=None, velocity=(0.0, 0.0), Q=1.0, radius=ZONES["personal"][1], enter_radius=None,
+             field: str = "humans.0", motion: Motion | None = None) -> Human:
+        """A checked human: at ``center`` [m] walking with ``velocity`` [m/s] (constant), or moving by ``motion``."""
+        if motion is None:
+            motion = ConstantVelocity.make(center, velocity, field)
+        elif center is not None or np.any(np.asarray(velocity, float) != 0):
+            raise InputError(f"{field}.motion", "give either center (and velocity) or a motion, not both")
+        elif not isinstance(motion, Motion):
+            raise InputError(f"{field}.motion", f"must be a ricl.ocp.motion.Motion; got {type(motion).__name__}")
         Qm = validate.positive_definite(f"{field}.Q", validate.square(f"{field}.Q", Q, 2))
         r = validate.positive(f"{field}.radius", radius)
         if enter_radius is not None and validate.positive(f"{field}.enter_radius", enter_radius) <= r:
             raise InputError(f"{field}.enter_radius", f"must exceed radius = {r} (the zone entered surrounds the one "
                              "kept out of)")
-        return Human(validate.vector(f"{field}.center", center, 2), validate.vector(f"{field}.velocity", velocity, 2),
-                     Qm, r, None if enter_radius is None else float(enter_radius))
+        return Human(motion, Qm, r, None if enter_radius is None else float(enter_radius))
 
     def position(self, t):
-        if isinstance(self.center, np.ndarray):
-            return ca.DM(self.center) + ca.DM(self.velocity) * t
-        return self.center + self.velocity * t    # symbolic (see :func:`parametric`)
+        """xi_p(t) [m] by the human's motion: a (2,) array for a number t ((N, 2) for N times), a CasADi vector for
+        a symbol."""
+        return self.motion.position(t)
+
+    def _casadi_position(self, t):
+        """xi_p(t) as a CasADi vector, so that the barriers are CasADi expressions whatever xi and t are."""
+        p = self.motion.position(t)
+        return ca.DM(p) if isinstance(p, np.ndarray) else p
+
+    @property
+    def center(self) -> np.ndarray:
+        """The centre at t = 0 [m] of a human walking at constant velocity."""
+        return self._constant().center
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """The walking velocity [m/s] of a human walking at constant velocity."""
+        return self._constant().velocity
+
+    def _constant(self) -> ConstantVelocity:
+        if not isinstance(self.motion, ConstantVelocity):
+            raise AttributeError(f"this human moves by {type(self.motion).__name__}, not at constant velocity: "
+                                 "read its position(t) and motion.rate(t)")
+        return self.motion
 
     def g(self, xi, t):
         """The barrier of (5.9), (xi - xi_p)' Q (xi - xi_p) - R^2: > 0 outside the zone kept out of."""
-        d = xi - self.position(t)
+        d = xi - self._casadi_position(t)
         return ca.mtimes([d.T, ca.DM(self.Q), d]) - self.radius**2
 
     def margin(self, xi, t):
         """Distance to the zone boundary [m] (negative inside) for Q = I, else g."""
         if np.allclose(self.Q, np.eye(2)):
-            return ca.norm_2(xi - self.position(t)) - self.radius
+            return ca.norm_2(xi - self._casadi_position(t)) - self.radius
         return self.g(xi, t)
 
     def potential(self, xi, t, alpha):
@@ -81,19 +107,22 @@ class Human:
 
 
 def parametric(humans: list[Human]) -> tuple[list[Human], ca.SX, np.ndarray]:
-    """The ``humans`` with centre, velocity and radius read from one symbol (5 entries per human, at least
-    one): that symbol and its value.  A loop built from them compiles once for every zone of the same
-    number and shape (Q, enter_radius stay numbers), as a sweep over the zones' positions needs.
+    """The ``humans`` with their motions' parameters (:meth:`ricl.ocp.motion.Motion.parameters`) and radii read
+    from one symbol (at least one entry): that symbol and its value.  A loop built from them compiles once for every
+    zone of the same number, motion law and shape (Q, enter_radius stay numbers), as a sweep over the zones'
+    positions needs.
 
     Parameters
     ----------
     humans : list of Human
-        At least one human; their centres [m], velocities [m/s] and radii [m] become symbols.
+        At least one human; their motions' parameters and radii [m] become symbols.
     """
-    par = ca.SX.sym("humans", max(5 * len(humans), 1))
-    sym = [Human(par[5 * i:5 * i + 2], par[5 * i + 2:5 * i + 4], h.Q, par[5 * i + 4], h.enter_radius)
-           for i, h in enumerate(humans)]
-    value = np.concatenate([np.r_[h.center, h.velocity, h.radius] for h in humans]) if humans else np.zeros(1)
+    sizes = [h.motion.size + 1 for h in humans]
+    par = ca.SX.sym("humans", max(sum(sizes), 1))
+    offsets = np.cumsum([0, *sizes])
+    sym = [Human(h.motion.symbolic(par[o:o + k - 1]), h.Q, par[o + k - 1], h.enter_radius)
+           for h, o, k in zip(humans, offsets, sizes, strict=False)]
+    value = np.concatenate([np.r_[h.motion.parameters(), h.radius] for h in humans]) if humans else np.zeros(1)
     return sym, par, value
 
 
@@ -126,7 +155,7 @@ def humans_list(humans, field: str = "humans") -> list[Human]:
         The field name quoted in an error.
     """
     if not isinstance(humans, list | tuple) or not all(isinstance(h, Human) for h in humans):
-        raise InputError(field, f"must be a list of ricl.ocp.proxemics.Human (centre, velocity, Q, radius; see "
+        raise InputError(field, f"must be a list of ricl.ocp.proxemics.Human (motion, Q, radius; see "
                          f"Human.make); got {humans!r}")
     return list(humans)
 

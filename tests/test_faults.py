@@ -22,6 +22,7 @@ from ricl.controllers import (
     kinematic,
     neural_dynamic,
     redundant_impedance,
+    robust_dynamic,
     slotine_li,
     unicycle_cbf,
 )
@@ -47,6 +48,8 @@ class Fault:
     sets: tuple = ()
     patch: Callable | None = None
     fault_sets: tuple = ()
+    #: the controller (a name of ricl.make) whose law the patch changes, where it changes one
+    law: str = ""
 
 
 def _care_off(mp):   # P of the Riccati solver 3e-9 off: inside solve_care's refusal, outside the claim's 1e-10
@@ -128,6 +131,19 @@ def _psi1_too_small(mp):   # Property 4's psi_1 a tenth of sup |M|: a "bound" th
     evaluate = unicycle_properties.evaluate
     mp.setattr(unicycle_properties, "evaluate", lambda *a, **k: {**evaluate(*a, **k),
                                                                  "psi1": evaluate(*a, **k)["psi1"] / 10})
+
+
+def _uncorrected_kanayama(mp):   # Kanayama's law [77] without its corrections: omega = omega_r, e_y never corrected
+    mp.setattr(compiled, "_LOOPS", {})
+    law = kinematic.kanayama
+    mp.setattr(kinematic, "kanayama", lambda e, z_r, gains=kinematic.KANAYAMA_GAINS: ca.vertcat(
+        law(e, z_r, gains)[0], z_r[1]))
+
+
+def _torque_dropped(mp):   # the robust law (4.39) returning tau = 0 (its adaptation (4.40) still running)
+    mp.setattr(compiled, "_LOOPS", {})
+    law = robust_dynamic.law
+    mp.setattr(robust_dynamic, "law", lambda g, *a, **k: (0 * law(g, *a, **k)[0], law(g, *a, **k)[1]))
 
 
 def _wrong_error_dynamics(mp):   # F_e of (4.22) with the wrong sign in the model's identity
@@ -314,13 +330,15 @@ FAULTS = {
     "ch2.monotone": Fault("an iterate P_k tripled", "ch2-mds-plausible", SHORT_CH2, _corrupt_iterate),
     "ch2.convergence": Fault("one policy iteration only", "ch2-mds-plausible", SHORT_CH2,
                              fault_sets=("adp.max_iter=1",)),
-    "ch2.kleinman": Fault("the learner given 2 R", "ch2-mds-plausible", SHORT_CH2, _learner_weights),
+    "ch2.kleinman": Fault("the learner given 2 R", "ch2-mds-plausible", SHORT_CH2, _learner_weights,
+                           law="impedance-adaptation"),
     "ricl.adp-warns": Fault("a noisy result's warnings dropped", "ch2-mds-noise", ("horizon=12",), _silent_learner),
-    "ch2.arm-inner-lyapunov": Fault("the Slotine-Li adaptation at half rate", "ch2-mds-arm", (), _half_adaptation),
+    "ch2.arm-inner-lyapunov": Fault("the Slotine-Li adaptation at half rate", "ch2-mds-arm", (), _half_adaptation,
+                                     law="slotine-li"),
     "ricl.arm-learning-exact": Fault("an inner loop too weak to track", "ch2-mds-arm", (),
                                      fault_sets=("inner.Lambda_q=1.0", "inner.K_D=0.05")),
     "ch3.theorem1-W": Fault("the adaptation law (3.35) at half its rate", "ch3-ke10", SHORT_CH3,
-                            _scaled_adaptation(0.5)),
+                            _scaled_adaptation(0.5), law="adaptive-impedance"),
     "ch3.theorem1-region": Fault("the adaptation law (3.35) at half its rate", "ch3-ke10", SHORT_CH3,
                                  _scaled_adaptation(0.5)),
     "ch3.theorem1-identity": Fault("the law's K twice the K of W's identity", "ch3-ke10", SHORT_CH3, _gain_K(2.0)),
@@ -328,7 +346,7 @@ FAULTS = {
     "ch3.theorem1-bounded": Fault("the adaptation law (3.35) with its sign flipped (a tenth of its rate)",
                                   "ch3-ke10", SHORT_CH3, _scaled_adaptation(-0.1)),
     "ch3-urdf.theorem1-W": Fault("the adaptation law at half its rate", "ch3-7dof", SHORT_7DOF,
-                                 _urdf_adaptation(0.5)),
+                                 _urdf_adaptation(0.5), law="redundant-impedance"),
     "ch3-urdf.theorem1-identity": Fault("the law's K_q twice the K_q of W's identity", "ch3-7dof", SHORT_7DOF,
                                         _urdf_gain(2.0)),
     "ch3-urdf.theorem1-L2": Fault("the law's feedforward Y Psi_hat dropped", "ch3-7dof", SHORT_7DOF,
@@ -351,7 +369,7 @@ FAULTS = {
     "cbf-arm-urdf.torque-limits": Fault("the filter's torque box 100 times the limit", "cbf-arm-7dof", FILTER_7DOF,
                                         _wide_torque_box),
     "ch3.lemma1": Fault("the 2^m sign trials replaced by one", "ch3-r100", ("compare=[]", "ground_truth.grid=2"),
-                        _one_sign_trial),
+                        _one_sign_trial, law="reference-adaptation"),
     **{f"ricl.gap-{n}": Fault("the learner stops after its first run", "ch3-ke110", ("ground_truth.grid=2",),
                               _one_run_learners) for n in ra.LEARNERS[1:] + ("identified-model",)},
     "ch3.trend-stiffness": Fault("the field's stiffness ignored (always 110 N/m)", "ch3-trends", TRENDS,
@@ -367,13 +385,16 @@ FAULTS = {
                          _trial_setting(weights={"Q": 1.0, "R": 1.0})),
     "ch3.trend-R": Fault("the weights of (3.9) ignored (always Q = R = 1)", "ch3-trends", TRENDS,
                          _trial_setting(weights={"Q": 1.0, "R": 1.0})),
-    "ch4.velocity-limits": Fault("the soft saturation (4.26) removed", "ch4-tracking", SHORT_CH4, _no_saturation),
+    "ch4.velocity-limits": Fault("the soft saturation (4.26) removed", "ch4-tracking", SHORT_CH4, _no_saturation,
+                                 law="saturated-kinematic"),
     "ch4.gains-4.34": Fault("gains that meet (4.33) only (the thesis's L3 = 20)", "ch4-tracking",
                             (*SHORT_CH4, "gains.L3=10"), fault_sets=("gains.L3=20",)),
     "ch4.gains-4.33": Fault("L3 = 30: 0.25 L3^2 > L1 L2", "ch4-tracking", SHORT_CH4, fault_sets=("gains.L3=30",)),
-    "ch4.theorem2-convergence": Fault("Kanayama's gains k_y, k_theta too small to correct e_y",
-                                      "ch4-tracking-saturated-kanayama", ("horizon=20",),
-                                      fault_sets=("kanayama.k_y=0.01", "kanayama.k_theta=0.01")),
+    "ch4.theorem2-convergence": Fault("Kanayama's law without the corrections of e_y and e_theta",
+                                      "ch4-tracking-saturated-kanayama", ("horizon=20",), _uncorrected_kanayama,
+                                      law="kanayama"),
+    "ch4.theorem3": Fault("the robust law (4.39) returning no torque", "ch4-tracking", ("horizon=10",),
+                          _torque_dropped, law="robust-dynamic"),
     "ch4.auxiliary-active": Fault("the thesis's eta(0) = 0 (inside the dead zone chi)", "ch4-tracking",
                                   (*SHORT_CH4, "eta0=[0.1, 0.0, 0.0]"), fault_sets=("eta0=[0.0, 0.0, 0.0]",)),
     "ch5.auxiliary-active": Fault("the thesis's eta(0) = 0 (inside the dead zone chi)", "ch5-kobuki",
@@ -416,7 +437,8 @@ FAULTS = {
     "ch5.gains-5.21": Fault("gains that meet (5.20) only (L3 = 20)", "ch5-kobuki", ("horizon=5",),
                             fault_sets=("gains.L3=20",)),
     "ch5.gains-5.20": Fault("L3 = 40: 0.25 L3^2 > L1 L2", "ch5-kobuki", ("horizon=5",), fault_sets=("gains.L3=40",)),
-    "ch5.theorem4-barrier": Fault("the barrier terms (5.13)/(5.15) dropped", "ch5-kobuki-cut", CUT, _no_barrier),
+    "ch5.theorem4-barrier": Fault("the barrier terms (5.13)/(5.15) dropped", "ch5-kobuki-cut", CUT, _no_barrier,
+                                  law="blf-kinematic"),
     "ricl.robot-keepout": Fault("the barrier terms (5.13)/(5.15) dropped", "ch5-kobuki-cut", CUT, _no_barrier),
     "ch5.velocity-limits": Fault("the saturation (5.8) removed", "ch5-kobuki-cut", CUT, _no_sine_saturation),
     "ch5.command-limits": Fault("the saturation (5.8) removed", "ch5-sim", SIM, _no_sine_saturation),
@@ -427,9 +449,10 @@ FAULTS = {
     "ch5.theorem5-region-exact": Fault("the weight law (5.52) reversed, at a hundredth of its rate", "ch5-sim",
                                  (*SIM_EXACT_INVERSE, "horizon=0.1"), _reversed_weight_law),
     "ch5.theorem5-V3": Fault("the weight law (5.52) reversed, at a hundredth of its rate", "ch5-sim", SIM,
-                             _reversed_weight_law),
+                             _reversed_weight_law, law="neural-dynamic"),
     "ch5.theorem4-barrier-dynamic": Fault("the barrier terms (5.13)/(5.15) dropped", "ch5-sim", SIM_ZONE, _no_barrier),
-    "cbf.keepout": Fault("a filter that passes the nominal through", "cbf-keepout", KEEPOUT, _pass_through),
+    "cbf.keepout": Fault("a filter that passes the nominal through", "cbf-keepout", KEEPOUT, _pass_through,
+                         law="cbf-unicycle"),
     "cbf.forward-invariance": Fault("a filter that passes the nominal through", "cbf-keepout", KEEPOUT,
                                     _pass_through),
     "cbf.commands": Fault("a filter that passes the nominal through", "cbf-keepout", KEEPOUT, _pass_through),
@@ -437,7 +460,8 @@ FAULTS = {
     "cbf-arm.solver": Fault("OSQP failing on every solve", "cbf-arm", (), _failing_solver),
     "cbf.inactive": Fault("a filter that changes a safe command", "cbf-keepout", KEEPOUT, _meddling),
     "cbf.velocity-limits": Fault("the filter's box ten times the limits", "cbf-keepout", ("horizon=20",), _wide_box),
-    "cbf-arm.workspace": Fault("a filter that passes the nominal through", "cbf-arm", (), _pass_through),
+    "cbf-arm.workspace": Fault("a filter that passes the nominal through", "cbf-arm", (), _pass_through,
+                               law="cbf-arm"),
     "cbf-arm.commands": Fault("a filter that passes the nominal through", "cbf-arm", (), _pass_through),
     "cbf-arm.inactive": Fault("a filter that changes a safe command", "cbf-arm", (), _meddling),
     "cbf-arm.torque-limits": Fault("the filter's torque box 100 times the limit", "cbf-arm", (), _wide_torque_box),
@@ -524,6 +548,17 @@ def test_a_model_fault_turns_the_consistency_claim_violated(cid):
     healthy = (arm_properties.evaluate(TwoLinkArm(TABLE_3_1)) if module is arm_properties
                else unicycle_properties.evaluate(Unicycle()))
     assert claim.evaluate(SimpleNamespace(properties=healthy)).verdict == "holds"
+
+
+def test_every_controller_has_a_fault_in_its_law():
+    """Every controller of ricl.make (its spec) has a fault planted in the law its object and its scenarios share,
+    and some claim turns violated under it (:func:`test_the_fault_turns_the_claim_violated`)."""
+    from ricl.controllers.specs import SPECS
+
+    laws = {f.law for f in FAULTS.values() if f.law}
+    assert laws - set(SPECS) == set(), sorted(laws - set(SPECS))
+    assert set(SPECS) - laws == set(), f"controllers without a fault in their law: {sorted(set(SPECS) - laws)}"
+    assert all(f.patch is not None for f in FAULTS.values() if f.law), "a law's fault changes its code, not a setting"
 
 
 #: claims that still have no fault, each with the reason: the list may only shrink

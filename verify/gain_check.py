@@ -200,7 +200,7 @@ def _loop_region(part: str, eq: str, sets):
 
 def _blf_sets(g: dict) -> dict:
     humans = _humans(g)
-    if any(np.any(h.velocity) for h in humans):
+    if not all(h.motion.at_rest() for h in humans):
         raise InputError("gains.humans", "the region check takes the zones at rest: give every human velocity [0, 0]")
     return {**{f"gains.{k}": g[k] for k in ("L1", "L2", "L3", "chi")}, "v_max": g["v_max"],
             "omega_max": g["omega_max"], "humans": g.get("humans") or []}

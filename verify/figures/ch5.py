@@ -34,7 +34,7 @@ def zones(ax, humans, t=None, robot=None, fill: bool = False):
             style = dict(color="c", alpha=0.3 * alpha) if fill else dict(fill=False, color="c", alpha=alpha)
             return Ellipse(c, a, b, angle=ang, label=label, **style)
 
-        centers = h.center[None, :] + t[:, None] * np.asarray(getattr(h, "velocity", np.zeros(2)))[None, :]
+        centers = h.motion.position(t)
         zone_snapshots(ax, t, centers[:, None, :], draw, robot if i == 0 else None,
                        "keep-out zone g = 0 (5.9)" if i == 0 else None)
 
@@ -53,7 +53,7 @@ def theorem4_region(r, n: int = 121):
 
     cfg, tr = r.cfg, r.trace
     fig, ax = axes((6.4, 4.4))
-    if cfg["controller"] != "blf" or not r.rho["rho"] > 0 or any(np.any(h.velocity) for h in r.humans):
+    if cfg["controller"] != "blf" or not r.rho["rho"] > 0 or not all(h.motion.at_rest() for h in r.humans):
         ax.text(0.5, 0.5, "Theorem 4's region check needs the barrier-Lyapunov law with rho > 0\nand zones at rest",
                 ha="center", va="center", transform=ax.transAxes)
         return finish(fig, ax, "x [m]", "y [m]", legend=False)

@@ -128,10 +128,11 @@ def loop_functions(cfg, humans, parametric: bool = False):
 
 def _compiled(cfg: dict, humans) -> tuple:
     """The loop's Simulator (signals in its chain) and kinematic gains, built once per structure in a process:
-    the zones' centres, velocities and radii are its parameter, so a sweep over them reuses it."""
+    the zones' motions' parameters and radii are its parameter, so a sweep over them reuses it."""
     import json
 
-    shape = [{"Q": np.asarray(h.Q).tolist(), "enter_radius": h.enter_radius} for h in humans]
+    shape = [{"motion": type(h.motion).__name__, "Q": np.asarray(h.Q).tolist(), "enter_radius": h.enter_radius}
+             for h in humans]
     key = json.dumps({**{k: v for k, v in cfg.items() if k not in ("horizon", "seed", "initial_pose", "eta0",
                                                                     "humans")}, "humans": shape},
                      sort_keys=True, default=str)
@@ -278,8 +279,8 @@ def _counterexample_line(cfg, numbers: dict) -> str:
     humans = []
     for h in mobile.humans_of(cfg):    # parsed: every key with its default (a gain file may give only some)
         Q = turn @ h.Q @ turn.T
-        humans.append({"center": [float(c) for c in xy + turn @ (h.center - worst_xy)],
-                       "velocity": [float(v) for v in h.velocity],
+        humans.append({"center": [float(c) for c in xy + turn @ (h.motion.position(0.0) - worst_xy)],
+                       "velocity": [float(v) for v in h.motion.rate(0.0)],
                        "Q": float(Q[0, 0]) if np.allclose(Q, Q[0, 0] * np.eye(2)) else Q.tolist(),
                        "radius": h.radius, "enter_radius": h.enter_radius})
     start = {"initial_pose": [float(xy[0]), float(xy[1]), float(th)],

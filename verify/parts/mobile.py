@@ -182,7 +182,8 @@ def reachable_V1(cfg: dict, pose0, times, candidate, humans=(), intervals: int =
     Theorems 2 and 4 ask of their laws."""
     ref = cfg["reference"]
     key = (float(ref["speed"]), float(ref["phase"]), float(cfg["v_max"]), float(cfg["omega_max"]), candidate,
-           tuple((tuple(h.center), tuple(h.velocity), h.Q.tobytes(), h.radius) for h in humans), intervals)
+           tuple((type(h.motion).__name__, tuple(h.motion.parameters()), h.Q.tobytes(), h.radius) for h in humans),
+           intervals)
     if key not in _REACHABLE:
         t = ca.SX.sym("t")
         p_r = ca.Function("p_r", [t], [configured_reference(cfg, t)[0]])
@@ -257,7 +258,7 @@ def check_preconditions(cfg: dict, humans, pose: np.ndarray, horizon: float, dt:
 def _reference_barrier_map(reference: tuple[float, float], Qs: tuple, n: int) -> ca.Function:
     t = ca.SX.sym("t")
     p_r, _ = sine_reference(t, *reference)
-    humans, par, _ = proxemics.parametric([Human(np.zeros(2), np.zeros(2), np.array(Q), 1.0) for Q in Qs])
+    humans, par, _ = proxemics.parametric([Human.make((0.0, 0.0), Q=np.array(Q), radius=1.0) for Q in Qs])
     return ca.Function("g_reference", [t, par], [ca.vertcat(*[h.g(p_r[0:2], t) for h in humans])]).map(
         "g_reference_map", "serial", n, [1], [])
 

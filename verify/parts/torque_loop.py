@@ -29,7 +29,7 @@ def drive(plant, kin, dyn, reference: np.ndarray, targets: np.ndarray, humans, d
     for k in range(n + 1):
         t0 = time.perf_counter()
         if humans and hasattr(plant, "move_humans"):
-            plant.move_humans([h.center + h.velocity * T[k] for h in humans])
+            plant.move_humans([h.motion.position(T[k]) for h in humans])
         m = plant.measure()
         for key, v in m.items():
             measured.setdefault(key, []).append(v)

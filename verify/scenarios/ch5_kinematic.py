@@ -101,7 +101,7 @@ def _V1_without_eta(e, p, t, humans):
 
 def _static(r: Ch5Run) -> str | None:
     why = mobile.positive_rate(r, "(5.20)")
-    if why is None and any(np.any(h.velocity) for h in r.humans):
+    if why is None and not all(h.motion.at_rest() for h in r.humans):
         why = "the region check takes the zones at rest (t = 0); a human here moves"
     return why
 
