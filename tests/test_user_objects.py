@@ -137,3 +137,22 @@ def test_the_adaptive_impedance_object_on_the_arm_follows_the_chapter3_trial():
             plant.apply(c.step(k * dt, m["q"], m["qd"], m["f"], ref, dt), dt)
         return worst
     _first_order(gap)
+
+
+@pytest.mark.parametrize("learner", ["algorithm1", "quadratic-model"])
+def test_the_reference_adaptation_object_learns_what_the_chapter3_scenario_learns(learner):
+    """reference-adaptation (Algorithm 1, or one of ricl's learners) made by ricl.make with the scenario's theta0,
+    budget and trust radius, run on the scenario's own trial (theta -> V of one closed-loop run of the arm), asks
+    for the same thetas and gets the same costs as ch3-ke110's learner: the same law, so equal to the last bit."""
+    from ricl.verify.parts import arm_trial
+
+    sc = scenarios.get("ch3-ke110")
+    cfg = sc.resolve([f"learner={learner}", "compare=[]", "ground_truth.grid=2", "trials=4", "learner_radius=0.2"])
+    own = sc.run(cfg).primary
+    trial = arm_trial.ArmTrial(arm_trial.setup(cfg))
+    obj = controllers.make("reference-adaptation", learner=learner, theta0=cfg["theta0"], trials=own.runs,
+                           radius=0.2)
+    mine = obj.run(trial.cost)
+    assert len(mine.thetas) == len(own.result.thetas) > 2
+    np.testing.assert_array_equal(np.array(mine.thetas), np.array(own.result.thetas))
+    np.testing.assert_array_equal(mine.V, own.result.V)
