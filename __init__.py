@@ -16,6 +16,8 @@ nor matplotlib):
   of 2.2 (``ricl adp``);
 - :func:`check`: the closed-form gain conditions of a controller (``ricl check``), from the same
   document a gain file holds;
+- :func:`certify`: a proof that g(x) < 0 over a box (minus a ball), by interval branch and bound, as a
+  certificate that ``ricl certify --recheck`` checks independently;
 - :func:`scenario`, :func:`scenarios`: a built-in scenario by name (``resolve``, ``run``,
   ``summary``, ``claims``: ``ricl simulate`` / ``ricl verify``), and the list of their names;
 - :func:`plot`: a scenario figure of a run, as a matplotlib Figure on the caller's backend;
@@ -38,6 +40,7 @@ _ENTRY_POINTS = {
     "lqr": ("ricl.ocp.riccati", "solve_care"),
     "adapt": ("ricl.verify.adp_world", "adapt"),
     "check": ("ricl.verify.gain_check", "check"),
+    "certify": ("ricl.verify.certify", "certify"),
     "scenario": ("ricl.verify.scenarios", "get"),
     "scenarios": ("ricl.verify.scenarios", "names"),
     "plot": ("ricl.verify.scenarios", "plot"),
@@ -46,7 +49,8 @@ _ENTRY_POINTS = {
 }
 _SUBPACKAGES = ("ocp", "controllers", "verify")
 
-__all__ = ["__version__", "make", "available", "parameters", "lqr", "adapt", "check", "scenario", "scenarios",
+__all__ = ["__version__", "make", "available", "parameters", "lqr", "adapt", "check", "certify", "scenario",
+           "scenarios",
            "plot", "InputError", "NumericalError"]
 
 if TYPE_CHECKING:   # for IDEs and type checkers; at run time the names resolve lazily
@@ -54,6 +58,7 @@ if TYPE_CHECKING:   # for IDEs and type checkers; at run time the names resolve 
     from ricl.ocp.errors import InputError, NumericalError
     from ricl.ocp.riccati import solve_care as lqr
     from ricl.verify.adp_world import adapt
+    from ricl.verify.certify import certify
     from ricl.verify.gain_check import check
     from ricl.verify.scenarios import get as scenario
     from ricl.verify.scenarios import names as scenarios

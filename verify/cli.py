@@ -144,8 +144,10 @@ def cmd_check(args) -> int:
     from ricl.verify import config, gain_check
 
     doc = config.load(args.file)
-    if args.region and "region" not in doc:
+    if (args.region or args.certify) and "region" not in doc:
         doc["region"] = {}
+    if args.certify and "certify" not in doc:
+        doc["certify"] = {}
     config.apply_sets(doc, list(args.set))
     out = gain_check.check(doc)
     findings = [c for c in out["conditions"] if c["kind"] == "finding" and not c["holds"]]
@@ -166,8 +168,37 @@ def cmd_check(args) -> int:
         if out.get(key) is not None:
             lines.append(f"  {key} = {out[key]}")
     lines += [f"  not checked: {what}" for what in out["not_checked"]]
+    certificates = out.pop("certificates", [])
+    for i, c in enumerate(certificates):
+        lines.append(f"  {c['status'].upper()}: {c['detail']}")
+        cert = c.pop("certificate", None)
+        if cert is not None and args.certificates:
+            Path(args.certificates).mkdir(parents=True, exist_ok=True)
+            path = Path(args.certificates) / f"{out['controller']}-{i + 1}.json"
+            cert.save(path)
+            c["file"] = str(path)
+            lines.append(f"    certificate: {path} (recheck: ricl certify --recheck {path})")
+    out["certificates"] = certificates
     _print(args, out, "\n".join(lines))
     return 0 if out["holds"] else 1
+
+
+def cmd_certify(args) -> int:
+    """``ricl certify --recheck FILE``: exit 0 valid, 1 invalid (the first bad box named), 2 unreadable."""
+    from ricl.verify import certify
+
+    if not args.recheck:
+        raise InputError("--recheck", "give the certificate to recheck: ricl certify --recheck FILE (certificates "
+                                      "are written by ricl.certify(...).save(FILE) and ricl check --certify --out)")
+    try:
+        verdict = certify.recheck_file(args.recheck)
+    except certify.Unreadable as exc:
+        print(f"ricl: error: {args.recheck}: unreadable certificate: {exc}", file=sys.stderr)
+        return 2
+    out = {"file": str(args.recheck), "valid": verdict.valid, "reason": verdict.reason, "box": verdict.box,
+           "boxes": verdict.boxes}
+    _print(args, out, f"{args.recheck}: {'valid' if verdict.valid else 'INVALID'}: {verdict.reason}")
+    return 0 if verdict.valid else 1
 
 
 def cmd_examples(args) -> int:
@@ -443,6 +474,13 @@ def parser() -> argparse.ArgumentParser:
               "rho", file=True)
     chk.add_argument("--region", action="store_true", help="also search the proof's inequality over a region "
                      "(Theorems 1-5 by controller; a [region] table sets it)")
+    chk.add_argument("--certify", action="store_true", help="also try to prove the region inequality by interval "
+                     "branch and bound: certified, counterexample or undecided (a [certify] table sets time_limit "
+                     "and radius; implies --region)")
+    chk.add_argument("--certificates", metavar="DIR", help="with --certify: write each certificate there")
+    cert = add("certify", cmd_certify, "recheck a certificate with an evaluator independent of its search (arb "
+               "ball arithmetic): its boxes cover the region and each bound holds", sets=False)
+    cert.add_argument("--recheck", metavar="FILE", help="the certificate (JSON) to recheck")
     ex = add("examples", cmd_examples, "list the gain files ricl ships, or print one (for ricl check)", sets=False)
     ex.add_argument("name", metavar="NAME", nargs="?", help="a shipped gain file (see `ricl examples`)")
     scn = add("scenarios", cmd_scenarios, "list the built-in scenarios, or one scenario's parameters",

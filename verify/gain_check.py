@@ -151,6 +151,9 @@ def _theorem2_region(g: dict, reg: dict, extra: dict) -> Condition:
     kg = kinematic.SaturatedGains.from_table(g, g["v_max"], g["omega_max"])
     c = region.theorem2(kg, rho, reg["e"], reg["eta"], reg["v_r"], reg["omega_r"], samples=int(reg["samples"]),
                         searches=int(reg["searches"]), seed=int(reg["seed"]))
+    if "certify" in extra:
+        extra["certificates"] = [region.certify_theorem2(kg, rho, reg["e"], reg["eta"], reg["v_r"], reg["omega_r"],
+                                                         options=extra["certify"])]
     return _region_condition("region-4.33", "(4.28)-(4.33)", c, extra)
 
 
@@ -164,8 +167,11 @@ def _theorem1_region(g: dict, reg: dict, extra: dict) -> Condition:
     ig = impedance_gains(*(_matrix(k, g[k], 2) for k in ("M_D", "C_D", "G_D", "K")), _matrix("Gamma_psi",
                          g["Gamma_psi"], 5))
     lo, hi = region.theorem1_box(reg, None, arm.psi)
-    c = region.theorem1(theorem1_terms(arm, ig, lambda x: ca.DM.zeros(2), np.zeros(2)), lo, hi,
-                        samples=int(reg["samples"]), searches=int(reg["searches"]), seed=int(reg["seed"]))
+    terms = theorem1_terms(arm, ig, lambda x: ca.DM.zeros(2), np.zeros(2))
+    c = region.theorem1(terms, lo, hi, samples=int(reg["samples"]), searches=int(reg["searches"]),
+                        seed=int(reg["seed"]))
+    if "certify" in extra:
+        extra["certificates"] = region.certify_theorem1(terms, lo, hi, options=extra["certify"])
     return _region_condition("region-3.42", "(3.36)-(3.42)", c, extra)
 
 
@@ -204,6 +210,15 @@ def _blf_sets(g: dict) -> dict:
         raise InputError("gains.humans", "the region check takes the zones at rest: give every human velocity [0, 0]")
     return {**{f"gains.{k}": g[k] for k in ("L1", "L2", "L3", "chi")}, "v_max": g["v_max"],
             "omega_max": g["omega_max"], "humans": g.get("humans") or []}
+
+
+#: the ``[certify]`` table's keys (defaults: :data:`ricl.verify.region.CERTIFY`)
+CERTIFY_FIELDS = {
+    "certify.time_limit": Field("s", "the most seconds the branch and bound spends on each inequality",
+                                lambda key, v: validate.positive(key, v)),
+    "certify.radius": Field("1", "the ball left out around the equilibrium, as a fraction of the region's smallest "
+                                 "half-width there", lambda key, v: validate.positive(key, v)),
+}
 
 
 _NEURAL = ("L_ez", "c", "Gamma", "Lambda", "gamma", "beta", "s_M", "s_P", "mu", "floor", "nodes", "low", "high",
@@ -527,10 +542,10 @@ def check(doc: dict) -> dict:
     if name not in controllers.available():
         raise InputError("controller", f"unknown controller {name!r}; available: {', '.join(controllers.available())}")
     unknown_tables = set(doc) - {"controller", "gains", "state", "environment", "environment_range", "reference",
-                                 "weights", "region", "system"}
+                                 "weights", "region", "system", "certify"}
     if unknown_tables:
         raise InputError(sorted(unknown_tables)[0], "unknown table; allowed: gains, state, environment, "
-                         "environment_range, reference, weights, region, system")
+                         "environment_range, reference, weights, region, system, certify")
     if "system" in doc and name != "impedance-adaptation":
         raise InputError("system", f"an LTI plant is checked for impedance-adaptation (the ADP learner), not {name}")
     if "region" in doc and name not in REGIONS:
@@ -565,8 +580,20 @@ def check(doc: dict) -> dict:
         raise
     except (TypeError, ValueError) as exc:   # gains of the right kinds whose shapes do not fit together
         raise InputError("gains", f"values that do not fit together: {exc}") from None
+    if "certify" in doc:
+        if reg is None:
+            raise InputError("certify", "certifies the region inequality: give a [region] table too (or ricl check "
+                                        "--certify, which implies --region)")
+        extra["certify"] = region.parse_table(doc["certify"], region.CERTIFY, CERTIFY_FIELDS, "certify")
     if reg is not None:
         conds.append(REGIONS[name][-1](gains, reg, extra))
+    if "certify" in extra:
+        extra.pop("certify")
+        extra.setdefault("certificates", [{
+            "inequality": f"{SPECS[name].region}'s inequality", "status": "not attempted",
+            "detail": f"{SPECS[name].region}'s inequality is checked on an experiment's loop over a region that is "
+                      "not a box alone (zones kept out of, or the neural weights' slice): not certified; the "
+                      "search above is a falsifier"}])
     not_checked = [] if reg is not None or name not in REGIONS else [
         f"{SPECS[name].region}'s inequality over a region of states (ricl check --region, or a [region] table)"]
     return {"controller": name, "holds": all(c.holds for c in conds if c.kind == "required"),

@@ -205,13 +205,14 @@ def largest(check_at, steps: int = 5) -> tuple[float, Check | None]:
     return lo, best
 
 
-def parse_table(table, defaults: dict, fields: dict) -> dict:
-    """A ``[region]`` table of ``ricl check`` merged onto ``defaults`` and checked by ``fields``."""
+def parse_table(table, defaults: dict, fields: dict, name: str = "region") -> dict:
+    """A ``[region]`` (or ``[certify]``, ``name``) table of ``ricl check`` merged onto ``defaults`` and checked by
+    ``fields``."""
     from ricl.verify import config, schema
 
     if not isinstance(table, dict):
-        raise InputError("region", "must be a table")
-    return schema.parse({"region": config.merge(defaults, table, "region.")}, fields)["region"]
+        raise InputError(name, "must be a table")
+    return dict(schema.parse({name: config.merge(defaults, table, f"{name}.")}, fields)[name])
 
 
 def verify_line(scenario: str, base: dict, cfg: dict, start: dict) -> str:
@@ -224,6 +225,68 @@ def verify_line(scenario: str, base: dict, cfg: dict, start: dict) -> str:
     sets = config.differences(base, dict(cfg), skip=("region", *start))
     sets += [f"{k}={config.set_text(v)}" for k, v in start.items()]
     return shlex.join(["ricl", "verify", scenario, *[a for s in sets for a in ("--set", s)]])
+
+
+# -- certificates ------------------------------------------------------------------------------
+#: what ``[certify]`` (``ricl check --certify``) takes: the search's time per inequality [s], and the radius of the
+#: ball left out around the equilibrium, as a fraction of the region's smallest half-width over the coordinates
+#: that vanish there
+CERTIFY = {"time_limit": 60.0, "radius": 0.01}
+
+
+def certified(g: ca.SX, z: ca.SX, names: list[str], lower, upper, *, equilibrium=None, what: str,
+              options: dict | None = None) -> dict:
+    """:func:`ricl.verify.certify.certify` of ``g(z) <= 0`` over the box, the ball around ``equilibrium`` (a value
+    per coordinate, None where the equilibrium set is free along it) left out with the radius of ``options``: the
+    result as the gain check reports it (status, region, ball, seconds, detail) and the certificate itself."""
+    from ricl.verify.certify import certify
+
+    opts = {**CERTIFY, **(options or {})}
+    lo, hi = np.asarray(lower, float), np.asarray(upper, float)
+    exclude, radius = None, None
+    if equilibrium is not None:
+        used = [i for i, c in enumerate(equilibrium) if c is not None]
+        radius = float(opts["radius"]) * float(min(0.5 * (hi[i] - lo[i]) for i in used))
+        exclude = (list(equilibrium), radius)
+    c = certify(ca.Function("g", [z], [g]), lo, hi, exclude=exclude, strict=False,
+                time_limit=float(opts["time_limit"]))
+    ball = ("" if exclude is None else f"; left out: the ball of radius {radius:.3g} around "
+            + ", ".join(f"{n} = {v:g}" for n, v in zip(names, equilibrium, strict=True) if v is not None))
+    return {"inequality": what, "status": c.status, "seconds": c.seconds, "boxes": len(c.boxes),
+            "region": {n: [float(a), float(b)] for n, a, b in zip(names, lo, hi, strict=True)},
+            "exclude": None if exclude is None else {"center": {n: v for n, v in zip(names, equilibrium, strict=True)
+                                                                if v is not None}, "radius": radius},
+            "counterexample": None if c.counterexample is None else dict(zip(names, c.counterexample.tolist(),
+                                                                                strict=True)),
+            "fraction": c.fraction, "detail": f"{what}: {c.summary()}{ball}", "certificate": c}
+
+
+def certify_theorem2(kg: kinematic.SaturatedGains, rho: float, e_half, eta_half: float, v_r, omega_r, *,
+                     unit_slope: bool = True, options: dict | None = None) -> dict:
+    """Theorem 2's (4.33), V1' + rho V1 <= 0, certified over the box of :func:`theorem2`, the equilibrium set
+    e = eta = 0 (any reference velocity) left out."""
+    ew, hw = np.asarray(e_half, float), float(eta_half)
+    g, z, _ = theorem2_decay(kg, rho, unit_slope)
+    lo = np.concatenate([-ew, np.full(3, -hw), [v_r[0], omega_r[0]]])
+    hi = np.concatenate([ew, np.full(3, hw), [v_r[1], omega_r[1]]])
+    return certified(g, z, THEOREM2_STATE, lo, hi, equilibrium=[0.0] * 6 + [None, None],
+                     what=f"(4.33) V1' + rho V1 <= 0 with rho = {rho:.4g}", options=options)
+
+
+def certify_theorem1(terms, lower, upper, *, tolerance: float = 1e-9, options: dict | None = None) -> list[dict]:
+    """Theorem 1's W' = -z'Kz (3.42) rests on an exact cancellation of the adaptation terms, which interval
+    bounds cannot see (the terms cancel on the whole box, not at a point); so what is certified is the identity to
+    a named tolerance, |W' + z'Kz| <= ``tolerance`` W(corner) on the box, as two inequalities (W' <= -z'Kz then
+    follows from it and K > 0, which the gain check proves in closed form)."""
+    from ricl.verify.parts.arm_trial import THEOREM1_STATE
+
+    W_dot, z, W, zKz, _ = terms
+    lo, hi = np.asarray(lower, float), np.asarray(upper, float)
+    corner = np.where(np.abs(lo) > np.abs(hi), lo, hi)
+    tol = tolerance * float(ca.Function("W", [z], [W])(corner))
+    what = f"(3.42) |W' + z'Kz| <= {tol:.3g} (a {tolerance:g} of W at the box's corner)"
+    return [certified(sign * (W_dot + zKz) - tol, z, list(THEOREM1_STATE), lo, hi,
+                      what=f"{what}, {'upper' if sign > 0 else 'lower'} side", options=options) for sign in (1, -1)]
 
 
 # -- Theorem 1 ---------------------------------------------------------------------------------
@@ -275,13 +338,20 @@ def theorem2_inequality(kg: kinematic.SaturatedGains, rho: float, unit_slope: bo
     h = (V1' + rho V1) / (V1 + eps) <= 0: V1 of (4.28) differentiated along the closed loop of (4.22)
     (perfect inner loop, z = z_c) with the saturated law (4.26)-(4.30) and the auxiliary system
     (4.27); h is V1'/V1 + rho where V1 >> eps.  Returns (h, z, V1)."""
+    decay, z, V1 = theorem2_decay(kg, rho, unit_slope)
+    return decay / (V1 + eps), z, V1
+
+
+def theorem2_decay(kg: kinematic.SaturatedGains, rho: float, unit_slope: bool = True):
+    """(4.33) as V1' + rho V1 <= 0 at z = [e (3), eta (3), v_r, omega_r] (see :func:`theorem2_inequality`).
+    Returns (V1' + rho V1, z, V1)."""
     z = ca.SX.sym("z", 8)
     e, eta, z_r = z[0:3], z[3:6], z[6:8]
     z_c, eta_dot, _, _ = kinematic.saturated(kg, e, eta, z_r, unit_slope)
     F_e, G_e = kanayama_terms(e, z_r)
     x, x_dot = ca.vertcat(e, eta), ca.vertcat(F_e + ca.mtimes(G_e, z_c), eta_dot)
     V1 = kinematic.lyapunov(e, eta)
-    return (ca.jtimes(V1, x, x_dot) + rho * V1) / (V1 + eps), z, V1
+    return ca.jtimes(V1, x, x_dot) + rho * V1, z, V1
 
 
 def theorem2(kg: kinematic.SaturatedGains, rho: float, e_half, eta_half: float, v_r, omega_r, *,

@@ -1,0 +1,205 @@
+"""ricl.certify: interval branch and bound that proves g < 0 over a box minus a ball, a certificate file, and its
+recheck by an evaluator (arb) that shares no code with the search.  Systems of known truth are certified, refuted
+with a verified counterexample, or left undecided, and never certified when false; a tampered certificate fails the
+recheck."""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import ricl
+from ricl.ocp.errors import InputError
+from ricl.verify.certify import Unreadable, certify, check_document, read, recheck_file
+from ricl.verify.certify.intervals import MeanValue
+from ricl.verify.cli import main
+
+X = ca.SX.sym("x", 2)
+
+
+def _g(expr, x=X) -> ca.Function:
+    return ca.Function("g", [x], [expr])
+
+
+#: V' of a stable nonlinear system, negative outside the origin on the box: -|x|^2 + a cubic that |x| <= 1 dominates
+STABLE = _g(-(X[0] ** 2 + X[1] ** 2) + 0.5 * X[0] ** 3 + 0.1 * X[0] * X[1] ** 2)
+
+
+def test_a_true_inequality_is_certified_and_its_certificate_rechecks(tmp_path):
+    c = certify(STABLE, [-1, -1], [1, 1], exclude=([0, 0], 0.05))
+    assert c.status == "certified", c.summary()
+    path = tmp_path / "stable.json"
+    c.save(path)
+    assert recheck_file(path).valid
+    assert main(["certify", "--recheck", str(path)]) == 0
+    doc = json.loads(path.read_text())
+    assert doc["region"] == {"lower": [-1.0, -1.0], "upper": [1.0, 1.0]} and doc["exclude"]["radius"] == 0.05
+    assert doc["arithmetic"]["recheck"].startswith("float intervals whose endpoints are computed with arb")
+    assert ricl.certify is certify
+
+
+@pytest.mark.parametrize("center", [(0.3141, -0.2718), (0.9, 0.9), (-0.0071, 0.5)])
+def test_a_violation_on_a_disk_of_radius_1e_3_is_never_certified(center):
+    """g = -1 + 1.5 exp(-|x - p|^2 / r^2), r = 1e-3: g > 0 only on a disk of radius about 0.64e-3 around p."""
+    p = ca.DM(center)
+    g = _g(-1 + 1.5 * ca.exp(-ca.sumsqr(X - p) / 1e-6))
+    c = certify(g, [-1, -1], [1, 1], time_limit=20)
+    assert c.status in ("counterexample", "undecided"), c.summary()
+    if c.status == "counterexample":
+        assert np.linalg.norm(c.counterexample - np.asarray(center)) < 1e-3
+        assert c.value[0] > 0      # verified with arb, not only by the float evaluation
+
+
+def test_an_inequality_that_fails_is_refuted_with_a_verified_state():
+    g = _g(X[0] ** 2 - X[1] - 0.5)       # > 0 at (1, 0)
+    c = certify(g, [-1, -1], [1, 1])
+    assert c.status == "counterexample"
+    assert float(g(c.counterexample)) >= 0 and c.value[0] >= 0
+
+
+def test_a_bound_touching_zero_is_not_certified_strictly():
+    """x^2 - 1 < 0 fails only at the corners x = +-1 (where it is 0): never certified as strict."""
+    g = _g(X[0] ** 2 - 1 + 0 * X[1])
+    assert certify(g, [-1, -1], [1, 1], time_limit=5, max_boxes=20_000).status != "certified"
+
+
+def test_an_equilibrium_set_is_left_out_as_a_cylinder():
+    """g = -x_0^2 vanishes on the whole line x_0 = 0: a centre entry None leaves x_1 out of the ball's distance."""
+    g = _g(-X[0] ** 2 + 0 * X[1])
+    assert certify(g, [-1, -1], [1, 1], exclude=([0.0, 0.0], 0.05), time_limit=5).status != "certified"
+    c = certify(g, [-1, -1], [1, 1], exclude=([0.0, None], 0.05))
+    assert c.status == "certified", c.summary()
+    assert check_document(c.document()).valid
+
+
+@pytest.fixture(scope="module")
+def certificate():
+    return certify(STABLE, [-1, -1], [1, 1], exclude=([0, 0], 0.05)).document()
+
+
+def _tampered(doc, how):
+    d = copy.deepcopy(doc)
+    how(d)
+    return d
+
+
+TAMPERING = {
+    "region enlarged beyond the boxes": lambda d: d["region"].update(upper=[1.1, 1.0]),
+    "a box deleted": lambda d: d["boxes"].pop(7),
+    "the ball shrunk below the boxes' hole": lambda d: d["exclude"].update(radius=0.01),
+    "a box where g > 0 added with a false bound": lambda d: d["boxes"].append(
+        {"lower": [-0.01, -0.01], "upper": [0.0, 0.0], "bound": -1.0, "form": "natural"}),
+    "a bound lowered below what g reaches": lambda d: d["boxes"][3].update(bound=-10.0),
+    "a bound that proves nothing": lambda d: d["boxes"][0].update(bound=0.5),
+    "a mean-value box relabelled natural": lambda d: [b.update(form="natural") for b in d["boxes"]
+                                                      if b["form"] == "mean-value"] and None,
+    "g replaced by a function that is positive": lambda d: d["function"].update(
+        serialized=_g(X[0] ** 2 + X[1] ** 2 + 1).serialize()),
+}
+
+
+@pytest.mark.parametrize("how", sorted(TAMPERING))
+def test_a_tampered_certificate_fails_the_recheck(certificate, how, tmp_path):
+    doc = _tampered(certificate, TAMPERING[how])
+    if how == "a mean-value box relabelled natural" and doc == certificate:
+        pytest.skip("no box of this certificate used the mean-value form")
+    verdict = check_document(doc)
+    if how == "a mean-value box relabelled natural" and verdict.valid:
+        pytest.skip("the natural form happens to prove these boxes too")
+    assert not verdict.valid, how
+    path = tmp_path / "t.json"
+    path.write_text(json.dumps(doc))
+    assert main(["certify", "--recheck", str(path)]) == 1
+
+
+def test_an_unreadable_certificate_exits_2(tmp_path, capsys):
+    for text in ("{", "{}", json.dumps({"format": "ricl-certificate"}), "[1, 2]"):
+        path = tmp_path / "u.json"
+        path.write_text(text)
+        with pytest.raises(Unreadable):
+            read(path) if text != json.dumps({"format": "ricl-certificate"}) else check_document(read(path))
+        assert main(["certify", "--recheck", str(path)]) == 2
+    assert main(["certify", "--recheck", str(tmp_path / "missing.json")]) == 2
+    assert "Traceback" not in capsys.readouterr().err
+
+
+def test_an_unsound_search_bound_does_not_survive_the_recheck(monkeypatch):
+    """A search whose exp is bounded too tightly (a planted fault in the float evaluator) proves a false
+    inequality; the arb recheck rejects its boxes, so the result is not certified."""
+    from ricl.verify.certify import intervals
+
+    exact = intervals.OPS[ca.OP_EXP]
+    monkeypatch.setitem(intervals.OPS, ca.OP_EXP, (1, lambda a: tuple(v - 0.2 for v in exact[1](a))))
+    g = _g(ca.exp(X[0]) - 1.1 + 0 * X[1])        # > 0 for x_0 > log 1.1 = 0.095
+    c = certify(g, [0.0, 0.0], [0.15, 1.0], time_limit=5)
+    assert c.status != "certified", c.summary()
+
+
+def test_an_unsupported_operation_is_refused_by_name():
+    with pytest.raises(InputError, match="'erf'"):
+        certify(_g(ca.erf(X[0]) + X[1]), [0, 0], [1, 1])
+    with pytest.raises(InputError, match="one output"):
+        certify(ca.Function("g", [X], [X[0], X[1]]), [0, 0], [1, 1])
+    with pytest.raises(InputError, match="upper"):
+        certify(STABLE, [1, 1], [0, 0])
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_search_enclosures_hold_every_sampled_value(seed):
+    """Both forms' bounds contain g at random points of random boxes, for every operation the laws use."""
+    rng = np.random.default_rng(seed)
+    exprs = [X[0] * X[1] - ca.sin(X[0]) ** 2 + ca.exp(X[1]) / (2 + X[0] ** 2),
+             ca.atan2(X[1], X[0] + 3) + ca.fabs(X[0] - X[1]) * ca.tanh(X[1]) + ca.atan(3 * X[1]),
+             ca.fmin(X[0], X[1]) - ca.fmax(ca.cos(3 * X[0]), X[1] ** 3) + ca.if_else(X[0] < X[1], X[0] ** 2, -X[1]),
+             ca.sqrt(X[0] ** 2 + X[1] ** 2) + ca.tan(0.3 * X[0]) + (1 + X[0] ** 2) ** -2 + ca.log(3 + X[1])
+             + ca.sign(X[0]) * (4 + X[1]) ** 0.5]
+    for e in exprs:
+        f = _g(e)
+        lo = rng.uniform(-2, 1, (500, 2))
+        hi = lo + rng.uniform(0, 1, (500, 2)) ** 3
+        L, H, _ = MeanValue(f).bounds(lo, hi)
+        pts = lo[:, None, :] + (hi - lo)[:, None, :] * rng.uniform(0, 1, (500, 40, 2))
+        v = np.asarray(f.map(500 * 40)(pts.reshape(-1, 2).T)).reshape(500, 40)
+        assert np.all(v <= H[:, None]) and np.all(v >= L[:, None])
+
+
+def test_ricl_check_certify_refutes_the_thesis_chapter4_gains(capsys, tmp_path):
+    """The saturated-kinematic gains of 4.4: (4.33) over the default region fails at a state the recheck confirms."""
+    rc = main(["check", "examples/gains/ch4-saturated-kinematic.toml", "--certify", "--certificates", str(tmp_path),
+               "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 1
+    (c,) = out["certificates"]
+    assert c["status"] == "counterexample" and c["exclude"]["radius"] > 0
+    assert main(["certify", "--recheck", c["file"]]) == 0
+
+
+def test_ricl_check_certify_says_undecided_for_theorem1_identity_in_its_time(capsys):
+    rc = main(["check", "examples/gains/ch3-adaptive-impedance.toml", "--certify", "--set", "certify.time_limit=1",
+               "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0
+    assert [c["status"] for c in out["certificates"]] == ["undecided", "undecided"]
+    assert "|W' + z'Kz| <=" in out["certificates"][0]["inequality"]
+
+
+def test_the_recheck_enclosures_hold_every_sampled_value():
+    """The second evaluator (arb endpoints) on the same operations: its bounds contain g at random points too."""
+    from ricl.verify.certify.recheck import Graph
+
+    rng = np.random.default_rng(7)
+    e = (ca.sqrt(X[0] ** 2 + X[1] ** 2) + ca.tan(0.3 * X[0]) + (1 + X[0] ** 2) ** -2 + ca.log(3 + X[1])
+         + ca.sign(X[0]) * (4 + X[1]) ** 0.5 + ca.atan2(X[1], X[0] + 3) - ca.sin(X[0]) * ca.cos(2 * X[1])
+         + ca.fmax(ca.exp(X[1]), ca.tanh(X[0])) + ca.if_else(X[0] < X[1], X[0] ** 3, -X[1]))
+    f = _g(e)
+    graph = Graph(f)
+    for _ in range(40):
+        lo = rng.uniform(-2, 1, 2)
+        hi = lo + rng.uniform(0, 1, 2) ** 3
+        (b,) = graph(lo.tolist(), hi.tolist())
+        v = np.asarray(f.map(50)((lo[:, None] + (hi - lo)[:, None] * rng.uniform(0, 1, (2, 50))))).ravel()
+        assert np.all(v <= b[1]) and np.all(v >= b[0]), (lo, hi, b, v.min(), v.max())
