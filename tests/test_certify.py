@@ -201,5 +201,57 @@ def test_the_recheck_enclosures_hold_every_sampled_value():
         lo = rng.uniform(-2, 1, 2)
         hi = lo + rng.uniform(0, 1, 2) ** 3
         (b,) = graph(lo.tolist(), hi.tolist())
-        v = np.asarray(f.map(50)((lo[:, None] + (hi - lo)[:, None] * rng.uniform(0, 1, (2, 50))))).ravel()
+        v = np.asarray(f.map(50)(lo[:, None] + (hi - lo)[:, None] * rng.uniform(0, 1, (2, 50)))).ravel()
         assert np.all(v <= b[1]) and np.all(v >= b[0]), (lo, hi, b, v.min(), v.max())
+
+
+def _filter(velocity):
+    from ricl.controllers.unicycle_cbf import UnicycleSafetyFilter
+    from ricl.ocp.proxemics import Human
+
+    return UnicycleSafetyFilter([Human.make([3.0, 0.5], velocity, radius=1.2)], lookahead=0.1, gamma=1.0)
+
+
+def test_the_filter_needs_no_relaxation_near_a_static_zone_and_must_relax_before_a_fast_one():
+    """A static zone: u = 0 always meets h' + gamma h >= 0 with h >= 0, so the band is certified.  A zone walking
+    at 0.05 m/s against a look-ahead point that turns at most l omega_max = 0.03 m/s sideways: at the boundary,
+    heading along it, no command keeps up; the counterexample's pose makes the real filter relax."""
+    from ricl.verify.certify.feasibility import best_command_margin, certify_band
+
+    assert certify_band(_filter([0.0, 0.0]), (0.1, 0.3), time_limit=20).status == "certified"
+    fast = _filter([-0.05, 0.0])
+    c = certify_band(fast, (0.0, 0.5), time_limit=20)
+    assert c.status == "counterexample" and c.value[0] > 0
+    pose = np.asarray(best_command_margin(fast, 0)[3](c.counterexample)).ravel()
+    r = fast.filter(pose, [0.3, 0.0], 0.0)
+    assert r.status == "relaxed" and r.slack > 0, (r.status, r.slack)
+
+
+def test_ricl_check_certify_on_a_cbf_filter_names_the_pose_where_it_must_relax(tmp_path, capsys):
+    path = tmp_path / "cbf.toml"
+    path.write_text('controller = "cbf-unicycle"\n[gains]\nhumans = [{center = [3.0, 0.5], velocity = [-0.05, 0.0], '
+                    'radius = 1.2}]\n')
+    assert main(["check", str(path), "--certify", "--json"]) == 0     # the gain conditions hold
+    (c,) = json.loads(capsys.readouterr().out)["certificates"]
+    assert c["status"] == "counterexample" and "the QP must relax" in c["detail"]
+
+
+def test_ricl_check_certify_proves_the_falsifiers_counterexample_of_theorem3(capsys):
+    """(4.40) as printed fails (4.42) where the falsifier's search ends: the certifier tries that state first and
+    proves the sign in arb arithmetic."""
+    rc = main(["check", "examples/gains/ch4-robust-dynamic.toml", "--certify", "--set", "certify.time_limit=5",
+               "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 1
+    (c,) = out["certificates"]
+    assert c["status"] == "counterexample" and set(c["counterexample"]) >= {"t", "theta", "e_x", "v", "omega"}
+
+
+def test_a_candidate_counterexample_counts_only_where_it_is_proved():
+    g = STABLE
+    inside_ball, negative = [0.0, 0.01], [0.5, 0.5]
+    c = certify(g, [-1, -1], [1, 1], exclude=([0, 0], 0.05), candidates=[inside_ball, negative, [3.0, 0.0]])
+    assert c.status == "certified"
+    bad = _g(X[0] ** 2 - X[1] - 0.5)
+    c = certify(bad, [-1, -1], [1, 1], candidates=[[0.9, -0.2]])
+    assert c.status == "counterexample" and c.counterexample.tolist() == [0.9, -0.2] and c.bounded == 0

@@ -144,7 +144,7 @@ def cmd_check(args) -> int:
     from ricl.verify import config, gain_check
 
     doc = config.load(args.file)
-    if (args.region or args.certify) and "region" not in doc:
+    if (args.region or (args.certify and doc.get("controller") in gain_check.REGIONS)) and "region" not in doc:
         doc["region"] = {}
     if args.certify and "certify" not in doc:
         doc["certify"] = {}

@@ -153,7 +153,7 @@ def _theorem2_region(g: dict, reg: dict, extra: dict) -> Condition:
                         searches=int(reg["searches"]), seed=int(reg["seed"]))
     if "certify" in extra:
         extra["certificates"] = [region.certify_theorem2(kg, rho, reg["e"], reg["eta"], reg["v_r"], reg["omega_r"],
-                                                         options=extra["certify"])]
+                                                         options=extra["certify"], worst=_worst(c))]
     return _region_condition("region-4.33", "(4.28)-(4.33)", c, extra)
 
 
@@ -173,6 +173,11 @@ def _theorem1_region(g: dict, reg: dict, extra: dict) -> Condition:
     if "certify" in extra:
         extra["certificates"] = region.certify_theorem1(terms, lo, hi, options=extra["certify"])
     return _region_condition("region-3.42", "(3.36)-(3.42)", c, extra)
+
+
+def _worst(c) -> dict:
+    """The falsifier's worst state by name (its ``at_*`` numbers): the first candidate counterexample to certify."""
+    return {k[3:]: v for k, v in c.numbers.items() if k.startswith("at_")}
 
 
 def _region_condition(id_: str, eq: str, c, extra: dict) -> Condition:
@@ -200,7 +205,10 @@ def _loop_region(part: str, eq: str, sets):
         except InputError as exc:
             field = exc.field if exc.field.startswith("region.") else f"gains ({exc.field} of {loop})"
             raise InputError(field, exc.message) from None
-        return _region_condition(f"region-{eq}", f"({eq}), on {loop}'s loop", mod.region_check(cfg), extra)
+        c = mod.region_check(cfg)
+        if "certify" in extra and hasattr(mod, "certify_check"):
+            extra["certificates"] = [mod.certify_check(cfg, extra["certify"], worst=_worst(c))]
+        return _region_condition(f"region-{eq}", f"({eq}), on {loop}'s loop", c, extra)
     return run
 
 
@@ -212,12 +220,20 @@ def _blf_sets(g: dict) -> dict:
             "omega_max": g["omega_max"], "humans": g.get("humans") or []}
 
 
+#: why ``--certify`` does not attempt a region inequality
+NOT_CERTIFIED = {"blf-kinematic": "its region is the box outside the zones kept out of, not a box minus one ball",
+                 "neural-dynamic": "its slice carries the 1500 weights of the RBF networks, beyond an interval "
+                                   "branch and bound"}
+
 #: the ``[certify]`` table's keys (defaults: :data:`ricl.verify.region.CERTIFY`)
 CERTIFY_FIELDS = {
     "certify.time_limit": Field("s", "the most seconds the branch and bound spends on each inequality",
                                 lambda key, v: validate.positive(key, v)),
     "certify.radius": Field("1", "the ball left out around the equilibrium, as a fraction of the region's smallest "
                                  "half-width there", lambda key, v: validate.positive(key, v)),
+    "certify.band": Field("m", "cbf-unicycle: the band [h_lo, h_hi] of the look-ahead point's barrier over which "
+                               "the QP's feasibility without slack is certified", lambda key, v: validate.vector(
+                                   key, v, 2)),
 }
 
 
@@ -490,6 +506,37 @@ def _cbf_unicycle(g: dict, state: dict) -> tuple[list, dict]:
     return conds, {}
 
 
+def _cbf_feasibility(g: dict, opts: dict) -> list[dict]:
+    """Per zone: the QP needs no relaxation over the band of ``opts`` (:mod:`ricl.verify.certify.feasibility`),
+    certified, refuted at a state, or undecided; several zones' joint feasibility is only sampled."""
+    from ricl.controllers.unicycle_cbf import UnicycleSafetyFilter
+    from ricl.verify.certify.feasibility import BAND_STATE, best_command_margin, certify_band
+
+    humans = _humans(g)
+    if not humans:
+        return []
+    f = UnicycleSafetyFilter(humans, v_max=g["v_max"], omega_max=g["omega_max"], lookahead=g["lookahead"],
+                             gamma=g["gamma"])
+    out = []
+    for i in range(len(humans)):
+        c = certify_band(f, opts["band"], human=i, time_limit=float(opts["time_limit"]))
+        what = (f"human {i}: the best command in the box meets h' + gamma h >= 0 (no slack) wherever h in "
+                f"[{opts['band'][0]:g}, {opts['band'][1]:g}] m, any heading and bearing")
+        at = ""
+        if c.counterexample is not None:
+            pose = np.asarray(best_command_margin(f, i)[3](c.counterexample)).ravel()
+            at = f"; the robot there: pose {np.round(pose, 4).tolist()} (the QP must relax)"
+        out.append({"inequality": what, "status": c.status, "seconds": c.seconds, "boxes": len(c.boxes),
+                    "region": {n: [float(a), float(b)] for n, a, b in zip(BAND_STATE, c.lower, c.upper, strict=True)},
+                    "exclude": None, "fraction": c.fraction,
+                    "counterexample": None if c.counterexample is None else dict(zip(
+                        BAND_STATE, c.counterexample.tolist(), strict=True)),
+                    "detail": f"{what}: {c.summary()}{at}" + ("; with several zones, one command for all rows is "
+                                                              "only sampled (cbf.solver)" if len(humans) > 1 else ""),
+                    "certificate": c})
+    return out
+
+
 def _positives_only(names):
     def check(g, state):
         return [_positive(f"{k}-positive", "", k, g[k]) for k in names if g.get(k) is not None], {}
@@ -581,19 +628,20 @@ def check(doc: dict) -> dict:
     except (TypeError, ValueError) as exc:   # gains of the right kinds whose shapes do not fit together
         raise InputError("gains", f"values that do not fit together: {exc}") from None
     if "certify" in doc:
-        if reg is None:
+        if reg is None and name != "cbf-unicycle":
             raise InputError("certify", "certifies the region inequality: give a [region] table too (or ricl check "
                                         "--certify, which implies --region)")
         extra["certify"] = region.parse_table(doc["certify"], region.CERTIFY, CERTIFY_FIELDS, "certify")
+        if name == "cbf-unicycle":
+            extra["certificates"] = _cbf_feasibility(gains, extra["certify"])
     if reg is not None:
         conds.append(REGIONS[name][-1](gains, reg, extra))
     if "certify" in extra:
         extra.pop("certify")
         extra.setdefault("certificates", [{
             "inequality": f"{SPECS[name].region}'s inequality", "status": "not attempted",
-            "detail": f"{SPECS[name].region}'s inequality is checked on an experiment's loop over a region that is "
-                      "not a box alone (zones kept out of, or the neural weights' slice): not certified; the "
-                      "search above is a falsifier"}])
+            "detail": f"{SPECS[name].region}'s inequality: not attempted ({NOT_CERTIFIED.get(name, '')}); the search "
+                      "above is a falsifier"}])
     not_checked = [] if reg is not None or name not in REGIONS else [
         f"{SPECS[name].region}'s inequality over a region of states (ricl check --region, or a [region] table)"]
     return {"controller": name, "holds": all(c.holds for c in conds if c.kind == "required"),

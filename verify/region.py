@@ -228,17 +228,19 @@ def verify_line(scenario: str, base: dict, cfg: dict, start: dict) -> str:
 
 
 # -- certificates ------------------------------------------------------------------------------
-#: what ``[certify]`` (``ricl check --certify``) takes: the search's time per inequality [s], and the radius of the
+#: what ``[certify]`` (``ricl check --certify``) takes: the search's time per inequality [s], the radius of the
 #: ball left out around the equilibrium, as a fraction of the region's smallest half-width over the coordinates
-#: that vanish there
-CERTIFY = {"time_limit": 60.0, "radius": 0.01}
+#: that vanish there, and (the CBF filter) the band of the barrier h [m] over which the QP's feasibility is
+#: certified
+CERTIFY = {"time_limit": 40.0, "radius": 0.01, "band": [0.0, 0.5]}
 
 
 def certified(g: ca.SX, z: ca.SX, names: list[str], lower, upper, *, equilibrium=None, what: str,
-              options: dict | None = None) -> dict:
+              options: dict | None = None, worst: dict | None = None) -> dict:
     """:func:`ricl.verify.certify.certify` of ``g(z) <= 0`` over the box, the ball around ``equilibrium`` (a value
-    per coordinate, None where the equilibrium set is free along it) left out with the radius of ``options``: the
-    result as the gain check reports it (status, region, ball, seconds, detail) and the certificate itself."""
+    per coordinate, None where the equilibrium set is free along it) left out with the radius of ``options``, the
+    falsifier's ``worst`` state (by name) tried first as a counterexample: the result as the gain check reports it
+    (status, region, ball, seconds, detail) and the certificate itself."""
     from ricl.verify.certify import certify
 
     opts = {**CERTIFY, **(options or {})}
@@ -248,8 +250,9 @@ def certified(g: ca.SX, z: ca.SX, names: list[str], lower, upper, *, equilibrium
         used = [i for i, c in enumerate(equilibrium) if c is not None]
         radius = float(opts["radius"]) * float(min(0.5 * (hi[i] - lo[i]) for i in used))
         exclude = (list(equilibrium), radius)
+    candidates = None if not worst or set(worst) != set(names) else [[worst[n] for n in names]]
     c = certify(ca.Function("g", [z], [g]), lo, hi, exclude=exclude, strict=False,
-                time_limit=float(opts["time_limit"]))
+                time_limit=float(opts["time_limit"]), candidates=candidates)
     ball = ("" if exclude is None else f"; left out: the ball of radius {radius:.3g} around "
             + ", ".join(f"{n} = {v:g}" for n, v in zip(names, equilibrium, strict=True) if v is not None))
     return {"inequality": what, "status": c.status, "seconds": c.seconds, "boxes": len(c.boxes),
@@ -262,7 +265,7 @@ def certified(g: ca.SX, z: ca.SX, names: list[str], lower, upper, *, equilibrium
 
 
 def certify_theorem2(kg: kinematic.SaturatedGains, rho: float, e_half, eta_half: float, v_r, omega_r, *,
-                     unit_slope: bool = True, options: dict | None = None) -> dict:
+                     unit_slope: bool = True, options: dict | None = None, worst: dict | None = None) -> dict:
     """Theorem 2's (4.33), V1' + rho V1 <= 0, certified over the box of :func:`theorem2`, the equilibrium set
     e = eta = 0 (any reference velocity) left out."""
     ew, hw = np.asarray(e_half, float), float(eta_half)
@@ -270,7 +273,7 @@ def certify_theorem2(kg: kinematic.SaturatedGains, rho: float, e_half, eta_half:
     lo = np.concatenate([-ew, np.full(3, -hw), [v_r[0], omega_r[0]]])
     hi = np.concatenate([ew, np.full(3, hw), [v_r[1], omega_r[1]]])
     return certified(g, z, THEOREM2_STATE, lo, hi, equilibrium=[0.0] * 6 + [None, None],
-                     what=f"(4.33) V1' + rho V1 <= 0 with rho = {rho:.4g}", options=options)
+                     what=f"(4.33) V1' + rho V1 <= 0 with rho = {rho:.4g}", options=options, worst=worst)
 
 
 def certify_theorem1(terms, lower, upper, *, tolerance: float = 1e-9, options: dict | None = None) -> list[dict]:

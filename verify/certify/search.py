@@ -92,7 +92,8 @@ class Certificate:
         if self.status == "counterexample":
             return (f"counterexample: g = [{self.value[0]:.6g}, {self.value[1]:.6g}] at x = "
                     f"{np.round(self.counterexample, 6).tolist()} ({self.seconds:.2f} s)")
-        return (f"undecided: {100 * self.fraction:.3g} % of the region{ball} certified after {self.bounded} boxes "
+        share = f"{100 * self.fraction:.3g}" if self.fraction < 0.999 else f"{min(100 * self.fraction, 99.9999):.6g}"
+        return (f"undecided: {share} % of the region{ball} certified after {self.bounded} boxes "
                 f"({self.seconds:.2f} s); largest undecided box {self._largest()}")
 
     def _largest(self) -> str:
@@ -133,7 +134,7 @@ def _distance2(lo, hi, ball, far: bool):
 
 
 def certify(g, lower, upper, *, exclude=None, strict: bool = True, max_boxes: int = 200_000,
-            time_limit: float = 60.0, min_width: float = 1e-9, batch: int = 2048) -> Certificate:
+            time_limit: float = 60.0, min_width: float = 1e-9, batch: int = 2048, candidates=None) -> Certificate:
     """Prove g(x) < 0 (``strict``; else g(x) <= 0) for every x in the box [``lower``, ``upper``] outside the closed
     ball ``exclude`` = (center, radius), by branch and bound with interval arithmetic over g's expression graph.
 
@@ -156,6 +157,9 @@ def certify(g, lower, upper, *, exclude=None, strict: bool = True, max_boxes: in
         A box is not split below this fraction of the region's width in every dimension.
     batch : int, optional
         Boxes bounded per round.
+    candidates : array_like, optional
+        States to try first as counterexamples (a falsifier's worst states), each verified in arb arithmetic
+        before it is returned; those outside the region or inside the ball are ignored.
     """
     g = scalar_sx(g)
     n = g.numel_in(0)
@@ -169,6 +173,14 @@ def certify(g, lower, upper, *, exclude=None, strict: bool = True, max_boxes: in
     time_limit = validate.positive("time_limit", time_limit)
     bound = MeanValue(g)
     t0 = time.perf_counter()
+    for x0 in np.atleast_2d(np.asarray([] if candidates is None else candidates, float)).reshape(-1, n):
+        inside = bool(np.all((lo0 <= x0) & (x0 <= hi0)))
+        if ball is not None and inside:
+            inside = float(_distance2(x0[None], x0[None], ball, far=False)[0]) > ball[1] ** 2
+        v = recheck_module.point_value(g, x0) if inside else None
+        if v is not None and (v[0] >= 0 if strict else v[0] > 0):
+            return Certificate("counterexample", g, lo0, hi0, ball, strict, [], x0.copy(), v,
+                               seconds=time.perf_counter() - t0, bounded=0)
     scale = np.where(hi0 > lo0, hi0 - lo0, 1.0)
     volume = float(np.prod(scale))
     queue_lo, queue_hi = lo0[None].copy(), hi0[None].copy()

@@ -130,11 +130,8 @@ def theorem3_terms(cfg, psi, adaptation: str = "printed"):
     return g, z, scale
 
 
-def theorem3_check(cfg, adaptation: str = "printed") -> Check:
-    """(4.42) over Theorem 3's region (:func:`ricl.verify.region.theorem3`): the errors of ``region.e``,
-    ``region.eta``, the velocities ``region.z``, the estimates ``region.psi_hat``, t in [0, horizon], any
-    heading, the reference's velocities and accelerations along its path; psi of Property 4 (sampled);
-    (4.40) in the form ``adaptation``."""
+def _theorem3_problem(cfg, adaptation: str):
+    """Theorem 3's terms (:func:`theorem3_terms`) and its region's box (:func:`theorem3_check`)."""
     cfg = schema.parse(cfg, FIELDS)
     reg = cfg["region"]
     p = unicycle_properties.evaluate(Unicycle(RobotParameters(**cfg["robot"])))
@@ -144,8 +141,27 @@ def theorem3_check(cfg, adaptation: str = "printed") -> Check:
     hi = np.r_[float(cfg["horizon"]), np.pi, ew, [hw] * 3, zw, [float(reg["psi_hat"])] * 4,
                [rr[k][1] for k in ("v_r", "omega_r", "a_v", "a_omega")]]
     psi = [p["psi1"], p["psi_C"], p["psi_C"], p["psi4"]]
-    return region.theorem3(theorem3_terms(cfg, psi, adaptation), THEOREM3_STATE, lo, hi, samples=int(reg["samples"]),
-                           searches=int(reg["searches"]), seed=int(cfg["seed"]))
+    return cfg, theorem3_terms(cfg, psi, adaptation), lo, hi
+
+
+def theorem3_check(cfg, adaptation: str = "printed") -> Check:
+    """(4.42) over Theorem 3's region (:func:`ricl.verify.region.theorem3`): the errors of ``region.e``,
+    ``region.eta``, the velocities ``region.z``, the estimates ``region.psi_hat``, t in [0, horizon], any
+    heading, the reference's velocities and accelerations along its path; psi of Property 4 (sampled);
+    (4.40) in the form ``adaptation``."""
+    cfg, terms, lo, hi = _theorem3_problem(cfg, adaptation)
+    reg = cfg["region"]
+    return region.theorem3(terms, THEOREM3_STATE, lo, hi, samples=int(reg["samples"]), searches=int(reg["searches"]),
+                           seed=int(cfg["seed"]))
+
+
+def certify_check(cfg, options: dict | None = None, worst: dict | None = None) -> dict:
+    """:func:`ricl.verify.region.certified` of (4.42), V2' + e_z'K e_z - eps(t) <= 0, over the box of
+    :func:`theorem3_check` with (4.40) as the factory's controller integrates it (printed); eps(t) > 0 keeps g < 0
+    at e_z = 0, so no ball is left out."""
+    _, (g, z, _), lo, hi = _theorem3_problem(cfg, "printed")
+    return region.certified(g, z, THEOREM3_STATE, lo, hi, what="(4.42) V2' + e_z'K e_z - eps(t) <= 0, (4.40) as "
+                            "printed", options=options, worst=worst)
 
 
 def gain_documents(cfg: dict) -> list[dict]:
