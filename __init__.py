@@ -16,6 +16,7 @@ nor matplotlib):
   of 2.2 (``ricl adp``);
 - :func:`check`: the closed-form gain conditions of a controller (``ricl check``), from the same
   document a gain file holds;
+- :func:`tune`: the nearest gains that pass every condition of :func:`check` (``ricl tune``);
 - :func:`certify`: a proof that g(x) < 0 over a box (minus a ball), by interval branch and bound, as a
   certificate that ``ricl certify --recheck`` checks independently;
 - :func:`scenario`, :func:`scenarios`: a built-in scenario by name (``resolve``, ``run``,
@@ -41,6 +42,7 @@ _ENTRY_POINTS = {
     "adapt": ("ricl.verify.adp_world", "adapt"),
     "check": ("ricl.verify.gain_check", "check"),
     "certify": ("ricl.verify.certify", "certify"),
+    "tune": ("ricl.verify.tune", "tune"),
     "scenario": ("ricl.verify.scenarios", "get"),
     "scenarios": ("ricl.verify.scenarios", "names"),
     "plot": ("ricl.verify.scenarios", "plot"),
@@ -49,9 +51,8 @@ _ENTRY_POINTS = {
 }
 _SUBPACKAGES = ("ocp", "controllers", "verify")
 
-__all__ = ["__version__", "make", "available", "parameters", "lqr", "adapt", "check", "certify", "scenario",
-           "scenarios",
-           "plot", "InputError", "NumericalError"]
+__all__ = ["__version__", "make", "available", "parameters", "lqr", "adapt", "check", "certify", "tune",
+           "scenario", "scenarios", "plot", "InputError", "NumericalError"]
 
 if TYPE_CHECKING:   # for IDEs and type checkers; at run time the names resolve lazily
     from ricl.controllers.factory import available, make, parameters
@@ -63,6 +64,7 @@ if TYPE_CHECKING:   # for IDEs and type checkers; at run time the names resolve 
     from ricl.verify.scenarios import get as scenario
     from ricl.verify.scenarios import names as scenarios
     from ricl.verify.scenarios import plot
+    from ricl.verify.tune import tune
 
 
 def __getattr__(name: str):

@@ -63,11 +63,21 @@ def main() -> dict:
                         "the grid (a sample, no proof)", unit="s", scale=1.0))
         extra[f"{name}_boxes_per_s"] = result.bounded / float(np.median(t["certify"]))
     shipped = Path(__file__).resolve().parents[1] / "examples" / "gains"
-    for gains in ("ch4-saturated-kinematic", "ch3-adaptive-impedance"):
+    for gains in ("ch4-saturated-kinematic", "ch3-adaptive-impedance", "ch4-robust-dynamic"):
         t0 = time.perf_counter()
         rc = ricl(["check", str(shipped / f"{gains}.toml"), "--certify", "--json"])
         extra[f"{gains}_seconds"] = time.perf_counter() - t0
         extra[f"{gains}_exit"] = rc
+    from ricl.controllers.unicycle_cbf import UnicycleSafetyFilter
+    from ricl.ocp.proxemics import Human
+    from ricl.verify.certify.feasibility import certify_band
+
+    for label, velocity in (("static", (0.0, 0.0)), ("approaching", (-0.05, 0.0))):
+        filt = UnicycleSafetyFilter([Human.make([3.0, 0.5], velocity, radius=1.2)])
+        t0 = time.perf_counter()
+        c = certify_band(filt, (0.0, 0.5))
+        extra[f"cbf_{label}_band_0_0.5"] = {"status": c.status, "seconds": time.perf_counter() - t0,
+                                            "boxes": len(c.boxes)}
     return emit("certify", rows, extra)
 
 

@@ -183,6 +183,32 @@ def cmd_check(args) -> int:
     return 0 if out["holds"] else 1
 
 
+def cmd_tune(args) -> int:
+    """``ricl tune FILE [--out NEW]``: the nearest gains that pass ``ricl check``; exit 0 when they pass, 1 when no
+    gains near these do."""
+    from ricl.verify import config, gain_check, tune
+
+    doc = config.load(args.file)
+    config.apply_sets(doc, list(args.set))
+    tuned = tune.tune(doc, keep=args.keep)
+    lines = [f"{doc.get('controller')}: {tuned.message}"]
+    lines += [f"  {k}: {old} -> {new}" for k, old, new in tuned.changes]
+    after = {c["id"]: c for c in tuned.after["conditions"] if c["kind"] == "required"}
+    before = {c["id"]: c for c in tuned.before["conditions"] if c["kind"] == "required"}
+    rows = [[gain_check.label(after[i]), i, "margin " + ("-" if before[i]["margin"] is None else
+                                                          f"{before[i]['margin']:.4g}") + " -> " +
+             ("-" if after[i]["margin"] is None else f"{after[i]['margin']:.4g}")] for i in after if i in before]
+    lines += aligned(rows, indent=2)
+    if args.out and tuned.changes:
+        tune.write(args.file, args.out, tuned, force=args.force)
+        lines.append(f"  written: {args.out} (check it: ricl check {args.out})")
+    out = {"controller": doc.get("controller"), "passes": tuned.passes, "message": tuned.message,
+           "changes": [{"gain": k, "from": old, "to": new} for k, old, new in tuned.changes],
+           "conditions": tuned.after["conditions"], "out": args.out if args.out and tuned.changes else None}
+    _print(args, out, "\n".join(lines))
+    return 0 if tuned.passes else 1
+
+
 def cmd_certify(args) -> int:
     """``ricl certify --recheck FILE``: exit 0 valid, 1 invalid (the first bad box named), 2 unreadable."""
     from ricl.verify import certify
@@ -478,6 +504,13 @@ def parser() -> argparse.ArgumentParser:
                      "branch and bound: certified, counterexample or undecided (a [certify] table sets time_limit "
                      "and radius; implies --region)")
     chk.add_argument("--certificates", metavar="DIR", help="with --certify: write each certificate there")
+    tun = add("tune", cmd_tune, "the nearest gains (in relative change per gain) that pass every condition ricl "
+              "check evaluates", file=True)
+    tun.add_argument("--out", metavar="NEW", help="write the tuned file there (the input's comments and other tables "
+                     "kept; written whole, then renamed)")
+    tun.add_argument("--keep", action="append", default=[], metavar="NAME", help="a gain not to change (repeatable; "
+                     "limits and zones are never changed)")
+    tun.add_argument("--force", action="store_true", help="replace an existing --out file")
     cert = add("certify", cmd_certify, "recheck a certificate with an evaluator independent of its search (arb "
                "ball arithmetic): its boxes cover the region and each bound holds", sets=False)
     cert.add_argument("--recheck", metavar="FILE", help="the certificate (JSON) to recheck")

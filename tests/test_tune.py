@@ -1,0 +1,85 @@
+"""ricl tune: from a gain file that fails ricl check to the nearest gains that pass it, the file written back with
+its comments and other tables, the limits, zones and kept gains untouched."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+import ricl
+from ricl.verify import config
+from ricl.verify.cli import main
+from ricl.verify.gain_check import check
+
+SHIPPED = sorted((Path(__file__).resolve().parents[1] / "examples" / "gains").glob("*.toml"))
+
+#: failing files of the four controllers whose conditions are the gains' (comments and a [state] table among them)
+FAILING = {
+    "saturated": '# too much cross-coupling\ncontroller = "saturated-kinematic"\n[gains]\nL1 = 10.0\nL2 = 20.0\n'
+                 'L3 = 40.0  # L3 too large for (4.33)\nchi = 0.02\nv_max = 0.35\nomega_max = 0.3\n',
+    "blf": 'controller = "blf-kinematic"\n[gains]\nL1 = 114.0\nL2 = 3.3\nL3 = 40.0\nchi = 0.001\nv_max = 0.4\n'
+           'omega_max = 0.4\nhumans = [{center = [1.0, -0.3], radius = 0.4}]\n[state]\n'
+           'initial_pose = [0.0, 0.0, 0.0]  # the robot starts here\n',
+    "impedance": 'controller = "adaptive-impedance"\n[gains]\nM_D = 0.1\nC_D = 0.3  # under-damped\nG_D = 1.0\n'
+                 'K = 5.0\nGamma_psi = 0.1\n',
+    "robust": 'controller = "robust-dynamic"\n[gains]\nK = 15.0\nb = 0.01\na0 = 1.0\ndecay = -0.01  # growing\n',
+}
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])
+def test_every_shipped_gain_file_tunes_to_one_that_passes(path):
+    doc = config.load(path)
+    tuned = ricl.tune(doc)
+    assert tuned.passes == all(c["holds"] for c in check(tuned.doc)["conditions"] if c["kind"] == "required")
+    if check(doc)["holds"]:
+        assert tuned.passes and tuned.changes == []
+    else:
+        assert tuned.passes, tuned.message
+
+
+@pytest.mark.parametrize("name", sorted(FAILING))
+def test_a_failing_file_is_tuned_to_a_file_that_passes_ricl_check(name, tmp_path, capsys):
+    src = tmp_path / f"{name}.toml"
+    src.write_text(FAILING[name])
+    assert main(["check", str(src)]) == 1
+    out = tmp_path / f"{name}-tuned.toml"
+    assert main(["tune", str(src), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "->" in printed and "written" in printed
+    assert main(["check", str(out)]) == 0
+    before, after = config.load(src), config.load(out)
+    for k in ("v_max", "omega_max", "humans"):   # the task's limits and zones are not the tuner's to change
+        assert before["gains"].get(k) == after["gains"].get(k)
+    assert before.get("state") == after.get("state")
+    text = out.read_text()
+    assert [line.split("#", 1)[1] for line in text.splitlines() if "#" in line] == \
+        [line.split("#", 1)[1] for line in FAILING[name].splitlines() if "#" in line]   # every comment kept
+
+
+def test_a_kept_gain_stays_and_the_others_move(tmp_path, capsys):
+    src = tmp_path / "imp.toml"
+    src.write_text(FAILING["impedance"])
+    assert main(["tune", str(src), "--keep", "C_D", "--keep", "M_D", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert {c["gain"] for c in out["changes"]} == {"G_D"}
+    assert main(["tune", str(src), "--keep", "Z"]) == 2
+
+
+def test_what_no_gain_can_fix_is_said_in_one_line(tmp_path, capsys):
+    """A start inside the zone (a precondition of Theorem 4 on the state, not the gains): exit 1, the reason."""
+    src = tmp_path / "inside.toml"
+    src.write_text(FAILING["blf"].replace("initial_pose = [0.0, 0.0, 0.0]", "initial_pose = [1.0, -0.3, 0.0]"))
+    assert main(["tune", str(src)]) == 1
+    assert "precondition-g0-human0" in capsys.readouterr().out.splitlines()[0]
+
+
+def test_an_existing_output_is_not_replaced_without_force(tmp_path):
+    src, out = tmp_path / "r.toml", tmp_path / "mine.toml"
+    src.write_text(FAILING["robust"])
+    out.write_text("# the user's own file\n")
+    assert main(["tune", str(src), "--out", str(out)]) == 2
+    assert out.read_text() == "# the user's own file\n"
+    assert main(["tune", str(src), "--out", str(out), "--force"]) == 0
+    assert config.load(out)["gains"]["decay"] > 0

@@ -1,0 +1,213 @@
+"""From a gain file that fails ``ricl check`` to the nearest gains that pass it (``ricl tune``, :func:`tune`).
+
+The conditions are the gain check's own (:func:`ricl.verify.gain_check.check`): every ``required`` condition it
+evaluates for the controller, each with its margin (> 0, or >= 0, where it holds).  Nothing is typed again here.
+The unknowns are the gains the file gives, less the limits and zones of the task (:data:`FIXED`) and those the user
+keeps (``keep``): a scalar gain is changed itself, a matrix gain by one factor on the whole matrix.  "Nearest" is in
+relative change per gain, sum_k ((x_k - x0_k) / s_k)^2 with s_k = |x0_k| (the default's magnitude where x0_k = 0),
+so no gain's unit decides.  Each failing margin must reach a hundredth of its own violation's size above zero
+(``target``), each passing margin must stay above that much of its own size: a file that passes by 1e-12 would not
+be what a control engineer asks for.
+
+The margins are piecewise smooth in the gains (a least eigenvalue, a product bound, the sigma interval of
+(4.33)/(5.20)), so the search is COBYLA (scipy, derivative-free, constraints by linear models) on the check's
+margins, started from the given gains; its result is then checked by ``check`` itself, and where it does not pass,
+the step it took is lengthened until it does (or the result says it could not).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ricl.ocp.errors import InputError
+from ricl.verify import gain_check
+
+#: gains that describe the task and the plant (limits, zones, the arm, the networks' structure), never tuned
+FIXED = frozenset({"v_max", "omega_max", "humans", "k_a", "beta", "arm", "x_home", "psi_hat0", "psi_hat0_scale",
+                   "seed", "nodes", "low", "high", "floor", "mu", "learner", "theta0", "trials", "lookahead",
+                   "n_humans", "reverse", "W"})
+
+
+@dataclass
+class Tuned:
+    """What :func:`tune` did: ``doc`` the tuned document, ``changes`` [(gain, old, new)], ``before`` and ``after``
+    the gain check's results, ``passes`` whether ``after`` holds, ``message`` one line saying so or why not."""
+
+    doc: dict
+    changes: list = field(default_factory=list)
+    before: dict = field(default_factory=dict)
+    after: dict = field(default_factory=dict)
+    passes: bool = False
+    message: str = ""
+
+
+def _required(out: dict) -> list[dict]:
+    return [c for c in out["conditions"] if c["kind"] == "required"]
+
+
+def _unknowns(doc: dict, keep) -> list[str]:
+    gains = doc.get("gains", {})
+    names = []
+    for k, v in gains.items():
+        if k in FIXED or k in keep:
+            continue
+        a = np.asarray(v, dtype=object)
+        if a.size and all(isinstance(x, int | float) and not isinstance(x, bool) for x in a.ravel()):
+            names.append(k)
+    return names
+
+
+def _apply(doc: dict, names: list[str], x0: list, scales: np.ndarray, y: np.ndarray) -> dict:
+    """The document with gain k = x0_k + s_k y_k (a scalar) or x0_k (1 + y_k) (a matrix, as a whole)."""
+    out = copy.deepcopy(doc)
+    for k, v0, s, yk in zip(names, x0, scales, y, strict=True):
+        if isinstance(v0, list):
+            out["gains"][k] = (np.asarray(v0, float) * (1.0 + yk)).tolist()
+        else:
+            out["gains"][k] = float(v0 + s * yk)
+    return out
+
+
+def _margins(doc: dict, ids: list[str]) -> np.ndarray:
+    """The required conditions' margins (a large negative number where the gains are refused outright)."""
+    try:
+        out = gain_check.check(doc)
+    except InputError:
+        return np.full(len(ids), -1e6)
+    by_id = {c["id"]: c["margin"] for c in _required(out)}
+    return np.array([by_id.get(i, -1e6) if by_id.get(i) is not None else -1e6 for i in ids], float)
+
+
+def tune(doc: dict, keep=(), target: float = 0.01) -> Tuned:
+    """The nearest gains to ``doc``'s that pass every required condition of ``ricl check`` (see the module
+    docstring).
+
+    Parameters
+    ----------
+    doc : dict
+        A gain document (what a gain file holds: ``controller``, ``gains``, ``state``, ...).
+    keep : iterable of str, optional
+        Gains not to change (besides :data:`FIXED`).
+    target : float, optional
+        The margin asked of each condition, as a fraction of its own size (a failing one's violation, a passing
+        one's margin).
+    """
+    from scipy.optimize import minimize
+
+    keep = set(keep)
+    given = doc.get("gains", {})
+    unknown = sorted(keep - set(given))
+    if unknown:
+        raise InputError("--keep", f"{unknown[0]} is not a gain of this file; its gains: {', '.join(given)}")
+    before = gain_check.check(doc)
+    required = _required(before)
+    if all(c["holds"] for c in required):
+        return Tuned(copy.deepcopy(doc), [], before, before, True, "every condition already holds: nothing to change")
+    names = _unknowns(doc, keep)
+    if not names:
+        return Tuned(copy.deepcopy(doc), [], before, before, False,
+                     "no gain is free to change (every gain is a limit, a zone or kept)")
+    defaults = gain_check.controllers.factory.parameters(doc["controller"])
+    x0 = [given[k] for k in names]
+    scales = np.array([1.0 if isinstance(v, list) else
+                       (abs(v) if v != 0 else abs(float(defaults.get(k) or 1.0)) or 1.0) for k, v in zip(names, x0,
+                                                                                                    strict=True)])
+    # a failing condition no gain moves (a start inside a zone, a limit) is not the tuner's: it is said, and the
+    # gains are tuned for the others
+    base = _margins(doc, [c["id"] for c in required])
+    moved = np.zeros(len(required), bool)
+    for i in range(len(names)):
+        for f in (0.7, 1.3):
+            y = np.zeros(len(names))
+            y[i] = f - 1.0
+            moved |= np.abs(_margins(_apply(doc, names, x0, scales, y), [c["id"] for c in required]) - base) > 1e-12
+    stuck = [c for c, m in zip(required, moved, strict=True) if not m and not c["holds"]]
+    required = [c for c, m in zip(required, moved, strict=True) if m or c["holds"]]
+    ids = [c["id"] for c in required]
+    m0 = np.array([c["margin"] if c["margin"] is not None else -1.0 for c in required], float)
+    tau = np.where(m0 < 0, target * np.abs(m0), np.minimum(target * np.abs(m0), np.abs(m0)))
+    tau = np.maximum(tau, 1e-9)
+
+    def constraints(y):
+        return _margins(_apply(doc, names, x0, scales, y), ids) - tau
+
+    res = minimize(lambda y: float(y @ y), np.zeros(len(names)), method="COBYLA",
+                   constraints=[{"type": "ineq", "fun": constraints}], options={"maxiter": 2000, "rhobeg": 0.5})
+    y = np.asarray(res.x, float)
+    new = _apply(doc, names, x0, scales, y)
+    for stretch in (1.0, 1.05, 1.2, 1.5, 2.0, 3.0):   # a step that falls just short is lengthened until it passes
+        trial = _apply(doc, names, x0, scales, stretch * y)
+        if np.all(constraints(stretch * y) >= -1e-12 * (1 + np.abs(tau))):
+            new, y = trial, stretch * y
+            break
+    new = _rounded(doc, new, names, lambda d: np.all(_margins(d, ids) > 0))
+    if not np.all(_margins(new, ids) > 0):   # nothing passes: the closest point reached, shown to 6 digits
+        new = copy.deepcopy(new)
+        for k in names:
+            new["gains"][k] = _round(new["gains"][k], 6)
+    after = gain_check.check(new)
+    passes = all(c["holds"] for c in _required(after))
+    changes = [(k, given[k], new["gains"][k]) for k in names if new["gains"][k] != given[k]]
+    if stuck:
+        tuned_rest = all(c["holds"] for c in _required(after) if c["id"] in ids)
+        message = (f"{', '.join(c['id'] for c in stuck)} fail(s) and no gain changes it: {stuck[0]['detail']}; the "
+                   f"start, a limit or a zone decides it. " + ("The other conditions hold with the gains below"
+                                                               if tuned_rest else "The others still fail too"))
+    elif passes:
+        worst = max(abs(v) for v in y) if len(y) else 0.0
+        message = (f"{len(changes)} gain(s) changed, the largest by {100 * worst:.3g} %: every required condition "
+                   "now holds")
+    else:
+        failing = [c["id"] for c in _required(after) if not c["holds"]]
+        message = (f"no gains near these pass: {', '.join(failing)} still fail(s) at the closest point reached "
+                   f"(COBYLA: {res.message})")
+    return Tuned(new, changes, before, after, passes, message)
+
+
+def _round(v, digits: int):
+    if isinstance(v, list):
+        return [_round(x, digits) for x in v]
+    return float(f"{v:.{digits}g}") if v != 0 and math.isfinite(v) else v
+
+
+def _rounded(doc: dict, new: dict, names: list[str], passes) -> dict:
+    """``new`` with each changed gain rounded to the fewest significant digits (3 to 12) that still pass."""
+    for digits in (3, 4, 5, 6, 8, 10, 12):
+        trial = copy.deepcopy(new)
+        for k in names:
+            if trial["gains"][k] != doc["gains"][k]:
+                trial["gains"][k] = _round(trial["gains"][k], digits)
+        if passes(trial):
+            return trial
+    return new
+
+
+def write(path_in, path_out, tuned: Tuned, force: bool = False) -> None:
+    """The input file with its tuned gains (comments, order and the other tables kept), written to ``path_out``
+    whole (a temporary file renamed over it); an existing ``path_out`` only with ``force``."""
+    from pathlib import Path
+
+    import tomlkit
+
+    from ricl.ocp.files import replaced
+
+    path_in, path_out = Path(path_in), Path(path_out)
+    if path_out.exists() and not force:
+        raise InputError("--out", f"{path_out} exists; give another path or --force to replace it")
+    if path_out.resolve() == path_in.resolve() and not force:
+        raise InputError("--out", "would replace the input file; give another path (or --force)")
+    if path_in.suffix == ".json":
+        import json
+
+        text = json.dumps(tuned.doc, indent=1) + "\n"
+    else:
+        toml = tomlkit.parse(path_in.read_text(encoding="utf-8"))
+        for k, _, v in tuned.changes:
+            toml["gains"][k] = v
+        text = tomlkit.dumps(toml)
+    with replaced(path_out) as fh:
+        fh.write(text)
