@@ -83,3 +83,23 @@ def test_an_existing_output_is_not_replaced_without_force(tmp_path):
     assert out.read_text() == "# the user's own file\n"
     assert main(["tune", str(src), "--out", str(out), "--force"]) == 0
     assert config.load(out)["gains"]["decay"] > 0
+
+
+def test_maximise_rho_raises_the_decay_rate_within_the_change_allowed(capsys):
+    doc = config.load(SHIPPED[[p.stem for p in SHIPPED].index("ch4-saturated-kinematic")])
+    for within in (0.1, 0.5):
+        tuned = ricl.tune(doc, maximise="rho", within=within)
+        assert tuned.passes and tuned.after["rho"] > tuned.before["rho"]
+        for k, old, new in tuned.changes:
+            assert abs(new - old) <= within * abs(old) * (1 + 1e-9), (k, old, new)
+    assert main(["tune", str(SHIPPED[0]), "--maximise", "rho", "--within", "ten"]) == 2
+
+
+def test_maximise_margin_raises_the_smallest_relative_margin():
+    doc = config.load(SHIPPED[[p.stem for p in SHIPPED].index("ch3-adaptive-impedance")])
+    tuned = ricl.tune(doc, maximise="margin", within=0.5)
+    rel = {c["id"]: c["margin"] for c in tuned.before["conditions"] if c["kind"] == "required"}
+    after = {c["id"]: c["margin"] for c in tuned.after["conditions"] if c["kind"] == "required"}
+    assert tuned.passes and min(after[i] / abs(rel[i]) for i in rel) > 1.2
+    with pytest.raises(ricl.InputError, match="rho is the decay rate"):
+        ricl.tune(doc, maximise="rho")

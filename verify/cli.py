@@ -190,7 +190,14 @@ def cmd_tune(args) -> int:
 
     doc = config.load(args.file)
     config.apply_sets(doc, list(args.set))
-    tuned = tune.tune(doc, keep=args.keep)
+    within = None
+    if args.within is not None:
+        text = args.within.strip()
+        try:
+            within = float(text[:-1]) / 100 if text.endswith("%") else float(text)
+        except ValueError:
+            raise InputError("--within", f"a relative change such as 50% or 0.5; got {args.within!r}") from None
+    tuned = tune.tune(doc, keep=args.keep, maximise=args.maximise, within=within)
     lines = [f"{doc.get('controller')}: {tuned.message}"]
     lines += [f"  {k}: {old} -> {new}" for k, old, new in tuned.changes]
     after = {c["id"]: c for c in tuned.after["conditions"] if c["kind"] == "required"}
@@ -511,6 +518,10 @@ def parser() -> argparse.ArgumentParser:
     tun.add_argument("--keep", action="append", default=[], metavar="NAME", help="a gain not to change (repeatable; "
                      "limits and zones are never changed)")
     tun.add_argument("--force", action="store_true", help="replace an existing --out file")
+    tun.add_argument("--maximise", choices=("rho", "margin"), help="instead of the nearest passing gains, those that "
+                     "make rho (the decay rate of (4.33)/(5.20)) or the smallest relative margin largest")
+    tun.add_argument("--within", metavar="CHANGE", help="with --maximise: the largest change of any gain, e.g. 50%% "
+                     "(default) or 0.2")
     cert = add("certify", cmd_certify, "recheck a certificate with an evaluator independent of its search (arb "
                "ball arithmetic): its boxes cover the region and each bound holds", sets=False)
     cert.add_argument("--recheck", metavar="FILE", help="the certificate (JSON) to recheck")

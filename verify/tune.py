@@ -82,9 +82,15 @@ def _margins(doc: dict, ids: list[str]) -> np.ndarray:
     return np.array([by_id.get(i, -1e6) if by_id.get(i) is not None else -1e6 for i in ids], float)
 
 
-def tune(doc: dict, keep=(), target: float = 0.01) -> Tuned:
+#: what ``maximise`` may ask for: the decay rate of (4.33)/(5.20), or the smallest margin (each relative to its own
+#: size at the given gains)
+MAXIMISE = ("rho", "margin")
+
+
+def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, within: float | None = None) -> Tuned:
     """The nearest gains to ``doc``'s that pass every required condition of ``ricl check`` (see the module
-    docstring).
+    docstring); or, with ``maximise``, the gains within ``within`` of the given ones (relative change per gain)
+    that pass and make ``maximise`` largest.
 
     Parameters
     ----------
@@ -95,6 +101,11 @@ def tune(doc: dict, keep=(), target: float = 0.01) -> Tuned:
     target : float, optional
         The margin asked of each condition, as a fraction of its own size (a failing one's violation, a passing
         one's margin).
+    maximise : {"rho", "margin"}, optional
+        "rho": the decay rate rho of (4.33)/(5.20) (the kinematic laws); "margin": the smallest of the required
+        margins, each divided by its size at the given gains.
+    within : float, optional
+        With ``maximise``: the largest relative change of any gain (default 0.5, i.e. 50 %).
     """
     from scipy.optimize import minimize
 
@@ -103,44 +114,86 @@ def tune(doc: dict, keep=(), target: float = 0.01) -> Tuned:
     unknown = sorted(keep - set(given))
     if unknown:
         raise InputError("--keep", f"{unknown[0]} is not a gain of this file; its gains: {', '.join(given)}")
+    if maximise is not None and maximise not in MAXIMISE:
+        raise InputError("--maximise", f"must be one of {', '.join(MAXIMISE)}; got {maximise!r}")
+    if within is not None and not (isinstance(within, int | float) and 0 < within < 100):
+        raise InputError("--within", f"must be a relative change in (0, 100) (0.5 is 50 %); got {within!r}")
     before = gain_check.check(doc)
+    if maximise == "rho" and before.get("rho") is None:
+        raise InputError("--maximise", f"rho is the decay rate of (4.33)/(5.20): the kinematic laws have it, "
+                                       f"{doc['controller']} does not (--maximise margin works for every controller)")
     required = _required(before)
-    if all(c["holds"] for c in required):
+    if maximise is None and all(c["holds"] for c in required):
         return Tuned(copy.deepcopy(doc), [], before, before, True, "every condition already holds: nothing to change")
     names = _unknowns(doc, keep)
     if not names:
-        return Tuned(copy.deepcopy(doc), [], before, before, False,
+        return Tuned(copy.deepcopy(doc), [], before, before, all(c["holds"] for c in required),
                      "no gain is free to change (every gain is a limit, a zone or kept)")
     defaults = gain_check.controllers.factory.parameters(doc["controller"])
     x0 = [given[k] for k in names]
     scales = np.array([1.0 if isinstance(v, list) else
                        (abs(v) if v != 0 else abs(float(defaults.get(k) or 1.0)) or 1.0) for k, v in zip(names, x0,
                                                                                                     strict=True)])
+    all_ids = [c["id"] for c in required]
+    memo: dict = {}
+
+    def evaluate(y) -> tuple[np.ndarray, dict | None]:
+        key = tuple(np.round(np.asarray(y, float), 15))
+        if key not in memo:
+            d = _apply(doc, names, x0, scales, np.asarray(y, float))
+            try:
+                out = gain_check.check(d)
+            except InputError:
+                out = None
+            by_id = {} if out is None else {c["id"]: c["margin"] for c in _required(out)}
+            memo[key] = (np.array([-1e6 if by_id.get(i) is None else by_id[i] for i in all_ids], float), out)
+        return memo[key]
+
     # a failing condition no gain moves (a start inside a zone, a limit) is not the tuner's: it is said, and the
     # gains are tuned for the others
-    base = _margins(doc, [c["id"] for c in required])
+    base = evaluate(np.zeros(len(names)))[0]
     moved = np.zeros(len(required), bool)
     for i in range(len(names)):
         for f in (0.7, 1.3):
             y = np.zeros(len(names))
             y[i] = f - 1.0
-            moved |= np.abs(_margins(_apply(doc, names, x0, scales, y), [c["id"] for c in required]) - base) > 1e-12
+            moved |= np.abs(evaluate(y)[0] - base) > 1e-12
     stuck = [c for c, m in zip(required, moved, strict=True) if not m and not c["holds"]]
-    required = [c for c, m in zip(required, moved, strict=True) if m or c["holds"]]
+    keep_rows = np.array([bool(m or c["holds"]) for c, m in zip(required, moved, strict=True)])
+    required = [c for c, k in zip(required, keep_rows, strict=True) if k]
     ids = [c["id"] for c in required]
     m0 = np.array([c["margin"] if c["margin"] is not None else -1.0 for c in required], float)
     tau = np.where(m0 < 0, target * np.abs(m0), np.minimum(target * np.abs(m0), np.abs(m0)))
     tau = np.maximum(tau, 1e-9)
+    size = np.maximum(np.abs(m0), 1e-9)
 
     def constraints(y):
-        return _margins(_apply(doc, names, x0, scales, y), ids) - tau
+        return evaluate(y)[0][keep_rows] - tau
 
-    res = minimize(lambda y: float(y @ y), np.zeros(len(names)), method="COBYLA",
-                   constraints=[{"type": "ineq", "fun": constraints}], options={"maxiter": 2000, "rhobeg": 0.5})
-    y = np.asarray(res.x, float)
+    n = len(names)
+    cons = [{"type": "ineq", "fun": lambda v: constraints(v[:n])}]
+    start = np.zeros(n)
+    if maximise is None:
+        objective = lambda v: float(np.asarray(v) @ np.asarray(v))  # noqa: E731
+    else:
+        bound = 0.5 if within is None else float(within)
+        cons.append({"type": "ineq", "fun": lambda v: bound - np.abs(np.asarray(v[:n]))})
+        if maximise == "rho":
+            def objective(v):
+                out = evaluate(v)[1]
+                return -float(out["rho"]) if out is not None and out.get("rho") is not None else 1e6
+        else:   # max min_j m_j / size_j as max s subject to m_j / size_j >= s (s the last unknown)
+            start = np.r_[start, float(np.min(base[keep_rows] / size))]
+            objective = lambda v: -float(v[n])  # noqa: E731
+            cons.append({"type": "ineq", "fun": lambda v: evaluate(v[:n])[0][keep_rows] / size - v[n]})
+    res = minimize(objective, start, method="COBYLA", constraints=cons,
+                   options={"maxiter": 2000, "rhobeg": 0.25 if maximise else 0.5})
+    y = np.asarray(res.x, float)[:n]
+    if maximise is not None:
+        y = np.clip(y, -bound, bound)
     new = _apply(doc, names, x0, scales, y)
-    for stretch in (1.0, 1.05, 1.2, 1.5, 2.0, 3.0):   # a step that falls just short is lengthened until it passes
-        trial = _apply(doc, names, x0, scales, stretch * y)
+    for stretch in (1.0, 1.05, 1.2, 1.5, 2.0, 3.0) if maximise is None else (1.0,):   # a step that falls just
+        trial = _apply(doc, names, x0, scales, stretch * y)                          # short is lengthened
         if np.all(constraints(stretch * y) >= -1e-12 * (1 + np.abs(tau))):
             new, y = trial, stretch * y
             break
@@ -152,13 +205,20 @@ def tune(doc: dict, keep=(), target: float = 0.01) -> Tuned:
     after = gain_check.check(new)
     passes = all(c["holds"] for c in _required(after))
     changes = [(k, given[k], new["gains"][k]) for k in names if new["gains"][k] != given[k]]
+    worst = max(abs(v) for v in y) if len(y) else 0.0
     if stuck:
         tuned_rest = all(c["holds"] for c in _required(after) if c["id"] in ids)
         message = (f"{', '.join(c['id'] for c in stuck)} fail(s) and no gain changes it: {stuck[0]['detail']}; the "
                    f"start, a limit or a zone decides it. " + ("The other conditions hold with the gains below"
                                                                if tuned_rest else "The others still fail too"))
+    elif passes and maximise == "rho":
+        message = (f"rho raised from {before['rho']:.4g} to {after['rho']:.4g} 1/s, each gain within "
+                   f"{100 * bound:.3g} % of the given one (the largest change {100 * worst:.3g} %)")
+    elif passes and maximise == "margin":
+        m_after = np.array([{c['id']: c['margin'] for c in _required(after)}[i] for i in ids], float)
+        message = (f"the smallest margin relative to its size at the given gains: {np.min(m0 / size):.3g} -> "
+                   f"{np.min(m_after / size):.3g}, each gain within {100 * bound:.3g} %")
     elif passes:
-        worst = max(abs(v) for v in y) if len(y) else 0.0
         message = (f"{len(changes)} gain(s) changed, the largest by {100 * worst:.3g} %: every required condition "
                    "now holds")
     else:
