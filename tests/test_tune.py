@@ -103,3 +103,13 @@ def test_maximise_margin_raises_the_smallest_relative_margin():
     assert tuned.passes and min(after[i] / abs(rel[i]) for i in rel) > 1.2
     with pytest.raises(ricl.InputError, match="rho is the decay rate"):
         ricl.tune(doc, maximise="rho")
+
+
+def test_tune_region_on_the_thesis_chapter4_gains_ends_with_one_clear_line(capsys):
+    """(4.33) fails near e = 0 for the least-squares law under |v| <= 0.35 m/s: the search over gains says so, with
+    the closest result and where it fails, in one line, and changes nothing."""
+    path = SHIPPED[[p.stem for p in SHIPPED].index("ch4-saturated-kinematic")]
+    assert main(["tune", str(path), "--region", "--within", "20%"]) == 1
+    first = capsys.readouterr().out.splitlines()[0]
+    assert "no gains within 20 % of these made region-4.33 hold" in first and "of e = 0" in first
+    assert "not a proof" in first

@@ -197,7 +197,10 @@ def cmd_tune(args) -> int:
             within = float(text[:-1]) / 100 if text.endswith("%") else float(text)
         except ValueError:
             raise InputError("--within", f"a relative change such as 50% or 0.5; got {args.within!r}") from None
-    tuned = tune.tune(doc, keep=args.keep, maximise=args.maximise, within=within)
+    if args.region:
+        tuned = tune.tune_region(doc, keep=args.keep, within=within)
+    else:
+        tuned = tune.tune(doc, keep=args.keep, maximise=args.maximise, within=within)
     lines = [f"{doc.get('controller')}: {tuned.message}"]
     lines += [f"  {k}: {old} -> {new}" for k, old, new in tuned.changes]
     after = {c["id"]: c for c in tuned.after["conditions"] if c["kind"] == "required"}
@@ -520,8 +523,10 @@ def parser() -> argparse.ArgumentParser:
     tun.add_argument("--force", action="store_true", help="replace an existing --out file")
     tun.add_argument("--maximise", choices=("rho", "margin"), help="instead of the nearest passing gains, those that "
                      "make rho (the decay rate of (4.33)/(5.20)) or the smallest relative margin largest")
-    tun.add_argument("--within", metavar="CHANGE", help="with --maximise: the largest change of any gain, e.g. 50%% "
-                     "(default) or 0.2")
+    tun.add_argument("--within", metavar="CHANGE", help="with --maximise or --region: the largest change of any gain, "
+                     "e.g. 50%% (default) or 0.2")
+    tun.add_argument("--region", action="store_true", help="the gains within --within that make the region "
+                     "inequality (ricl check --region) hold over the largest fraction of its error box")
     cert = add("certify", cmd_certify, "recheck a certificate with an evaluator independent of its search (arb "
                "ball arithmetic): its boxes cover the region and each bound holds", sets=False)
     cert.add_argument("--recheck", metavar="FILE", help="the certificate (JSON) to recheck")

@@ -182,7 +182,8 @@ def _worst(c) -> dict:
 
 def _region_condition(id_: str, eq: str, c, extra: dict) -> Condition:
     extra["region"] = {"worst": c.numbers["worst"],
-                       "state": {k[3:]: v for k, v in c.numbers.items() if k.startswith("at_")}}
+                       "state": {k[3:]: v for k, v in c.numbers.items() if k.startswith("at_")},
+                       "largest_fraction": 1.0 if c.margin >= 0 else c.numbers.get("largest_fraction")}
     return _cond(id_, eq, c.margin, c.detail, strict=False)
 
 

@@ -228,6 +228,87 @@ def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, 
     return Tuned(new, changes, before, after, passes, message)
 
 
+def tune_region(doc: dict, keep=(), within: float | None = None, time_limit: float = 240.0) -> Tuned:
+    """The gains within ``within`` (default 50 %) of the given ones that pass the pointwise conditions and make the
+    region inequality (``ricl check --region``: Theorems 1-5 by controller) hold over the largest fraction of the
+    region's error box, found by COBYLA on the falsifier's result (each evaluation a region search with a quarter of
+    the samples and one local search, then the final gains checked with the document's own settings), within
+    ``time_limit`` seconds.  Where no gains tried make it hold, the message says so with the closest result and the
+    falsifier's worst state there: a search over gains, not a proof that none exist."""
+    import time
+
+    from scipy.optimize import minimize
+
+    if doc.get("controller") not in gain_check.REGIONS:
+        raise InputError("--region", f"region inequalities exist for {', '.join(gain_check.REGIONS)}, not for "
+                                     f"{doc.get('controller')}")
+    full = {**copy.deepcopy(doc), "region": dict(doc.get("region") or {})}
+    quick = copy.deepcopy(full)
+    quick["region"].setdefault("samples", 1024)
+    quick["region"].setdefault("searches", 1)
+    bound = 0.5 if within is None else float(within)
+    given, keep = doc.get("gains", {}), set(keep)
+    names = _unknowns(doc, keep)
+    defaults = gain_check.controllers.factory.parameters(doc["controller"])
+    x0 = [given[k] for k in names]
+    scales = np.array([1.0 if isinstance(v, list) else (abs(v) if v != 0 else abs(float(defaults.get(k) or 1.0)))
+                       for k, v in zip(names, x0, strict=True)])
+    before = gain_check.check(full)
+    pointwise = [c["id"] for c in _required(before) if not c["id"].startswith("region-")]
+    t0, tried, best = time.perf_counter(), [], None
+
+    class _Stop(Exception):
+        pass
+
+    def score(y):
+        if time.perf_counter() - t0 > time_limit:
+            raise _Stop
+        d = _apply(quick, names, x0, scales, np.asarray(y, float))
+        try:
+            out = gain_check.check(d)
+        except InputError:
+            return -1.0, -1e6, None
+        reg = [c for c in _required(out) if c["id"].startswith("region-")][0]
+        fraction = out.get("region", {}).get("largest_fraction") or 0.0
+        point = min([c["margin"] for c in _required(out) if c["id"] in pointwise] or [1.0])
+        tried.append((fraction, reg["margin"], point, np.asarray(y, float).copy()))
+        return fraction, reg["margin"], point
+
+    def objective(y):
+        f, m, p = score(y)
+        return -(f + 1e-3 * np.tanh(m)) + (0.0 if p > 0 else 10.0 - min(p, 0.0))
+
+    try:
+        minimize(objective, np.zeros(len(names)), method="COBYLA", options={"maxiter": 60, "rhobeg": bound / 2},
+                 constraints=[{"type": "ineq", "fun": lambda v: bound - np.abs(np.asarray(v))}])
+    except _Stop:
+        pass
+    feasible = [t for t in tried if t[2] > 0] or tried
+    best = max(feasible, key=lambda t: (t[0], t[1]))
+    if best[0] > 0 or best[1] >= 0:
+        new = _rounded(doc, _apply(full, names, x0, scales, np.clip(best[3], -bound, bound)), names, lambda d: True)
+    else:   # no fraction of the box held anywhere: the given gains are as close as any
+        new = full
+    after = gain_check.check(new)
+    reg_after = [c for c in _required(after) if c["id"].startswith("region-")][0]
+    passes = all(c["holds"] for c in _required(after))
+    changes = [(k, given[k], new["gains"][k]) for k in names if new["gains"][k] != given[k]]
+    seconds = time.perf_counter() - t0
+    if passes:
+        message = (f"{reg_after['id']} holds over the whole region with the gains below ({len(tried)} gain sets "
+                   f"searched in {seconds:.0f} s)")
+    else:
+        state = after.get("region", {}).get("state", {})
+        where = ", ".join(f"{k} = {v:.3g}" for k, v in list(state.items())[:6]) or "none (no decay rate to search)"
+        frac = max(t[0] for t in tried) if tried else 0.0
+        near = max((abs(v) for k, v in state.items() if k.startswith(("e_", "eta_"))), default=None)
+        message = (f"no gains within {100 * bound:.3g} % of these made {reg_after['id']} hold over the region "
+                   f"({len(tried)} gain sets searched in {seconds:.0f} s: a search over gains, not a proof that none "
+                   f"exist); the largest fraction of the error box without a violation found: {frac:.3g}"
+                   + (f"; it fails within {near:.2g} of e = 0, at {where}" if near is not None else f"; at {where}"))
+    return Tuned(new, changes, before, after, passes, message)
+
+
 def _round(v, digits: int):
     if isinstance(v, list):
         return [_round(x, digits) for x in v]
