@@ -113,3 +113,19 @@ def test_tune_region_on_the_thesis_chapter4_gains_ends_with_one_clear_line(capsy
     first = capsys.readouterr().out.splitlines()[0]
     assert "no gains within 20 % of these made region-4.33 hold" in first and "of e = 0" in first
     assert "not a proof" in first
+
+
+def test_the_report_shows_what_the_thesis_gains_would_have_needed(tmp_path):
+    """ch4-tracking's gains fail (4.34) as printed (a finding): the report gives the nearest gains that pass it too,
+    and those gains do pass every condition and finding of ricl check."""
+    assert main(["report", "--only", "ch4-tracking", "--out", str(tmp_path / "r")]) == 0
+    index = json.loads((tmp_path / "r" / "report.json").read_text())
+    (entry,) = index["scenarios"]
+    (sat,) = [ch for ch in entry["gain_checks"] if ch["controller"] == "saturated-kinematic"]
+    near = sat["nearest_passing"]
+    assert near["passes"] and {c["gain"] for c in near["changes"]} <= {"L1", "L2", "L3", "chi"}
+    gains = {**{k: v for k, v in config.load(SHIPPED[[p.stem for p in SHIPPED].index("ch4-saturated-kinematic")])
+                ["gains"].items()}, **{c["gain"]: c["to"] for c in near["changes"]}}
+    out = check({"controller": "saturated-kinematic", "gains": gains})
+    assert all(c["holds"] for c in out["conditions"] if c["kind"] in ("required", "finding"))
+    assert "Nearest gains of saturated-kinematic" in (tmp_path / "r" / "ch4-tracking" / "README.md").read_text()

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ricl.controllers import factory
 from ricl.ocp.errors import InputError
 from ricl.verify import gain_check
 
@@ -78,7 +79,7 @@ def _margins(doc: dict, ids: list[str]) -> np.ndarray:
         out = gain_check.check(doc)
     except InputError:
         return np.full(len(ids), -1e6)
-    by_id = {c["id"]: c["margin"] for c in _required(out)}
+    by_id = {c["id"]: c["margin"] for c in out["conditions"]}
     return np.array([by_id.get(i, -1e6) if by_id.get(i) is not None else -1e6 for i in ids], float)
 
 
@@ -87,7 +88,8 @@ def _margins(doc: dict, ids: list[str]) -> np.ndarray:
 MAXIMISE = ("rho", "margin")
 
 
-def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, within: float | None = None) -> Tuned:
+def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, within: float | None = None,
+         findings: bool = False) -> Tuned:
     """The nearest gains to ``doc``'s that pass every required condition of ``ricl check`` (see the module
     docstring); or, with ``maximise``, the gains within ``within`` of the given ones (relative change per gain)
     that pass and make ``maximise`` largest.
@@ -106,7 +108,14 @@ def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, 
         margins, each divided by its size at the given gains.
     within : float, optional
         With ``maximise``: the largest relative change of any gain (default 0.5, i.e. 50 %).
+    findings : bool, optional
+        Also pass the conditions the check reports as findings about the thesis's printed form ((4.34) as printed):
+        what the thesis's gains would have needed to meet its own text.
     """
+
+    def _required(out: dict) -> list[dict]:
+        return [c for c in out["conditions"] if c["kind"] == "required" or (findings and c["kind"] == "finding")]
+
     from scipy.optimize import minimize
 
     keep = set(keep)
@@ -129,7 +138,7 @@ def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, 
     if not names:
         return Tuned(copy.deepcopy(doc), [], before, before, all(c["holds"] for c in required),
                      "no gain is free to change (every gain is a limit, a zone or kept)")
-    defaults = gain_check.controllers.factory.parameters(doc["controller"])
+    defaults = factory.parameters(doc["controller"])
     x0 = [given[k] for k in names]
     scales = np.array([1.0 if isinstance(v, list) else
                        (abs(v) if v != 0 else abs(float(defaults.get(k) or 1.0)) or 1.0) for k, v in zip(names, x0,
@@ -145,7 +154,7 @@ def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, 
                 out = gain_check.check(d)
             except InputError:
                 out = None
-            by_id = {} if out is None else {c["id"]: c["margin"] for c in _required(out)}
+            by_id = {} if out is None else {c["id"]: c["margin"] for c in out["conditions"]}
             memo[key] = (np.array([-1e6 if by_id.get(i) is None else by_id[i] for i in all_ids], float), out)
         return memo[key]
 
@@ -220,12 +229,36 @@ def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, 
                    f"{np.min(m_after / size):.3g}, each gain within {100 * bound:.3g} %")
     elif passes:
         message = (f"{len(changes)} gain(s) changed, the largest by {100 * worst:.3g} %: every required condition "
-                   "now holds")
+                   f"now holds{' (and every finding about the printed form)' if findings else ''}")
     else:
         failing = [c["id"] for c in _required(after) if not c["holds"]]
         message = (f"no gains near these pass: {', '.join(failing)} still fail(s) at the closest point reached "
                    f"(COBYLA: {res.message})")
     return Tuned(new, changes, before, after, passes, message)
+
+
+_NEAREST: dict = {}
+
+
+def nearest_passing(doc: dict) -> dict:
+    """What the report shows beside a gain check that fails a condition (required, or a finding about the printed
+    form): the nearest gains that pass every one (:func:`tune` with ``findings``), as {passes, message, changes};
+    computed once per document in a process."""
+    import json
+
+    key = json.dumps(doc, sort_keys=True, default=str)
+    if key not in _NEAREST:
+        t = tune(doc, findings=True)
+        _NEAREST[key] = {"passes": t.passes, "message": t.message,
+                         "changes": [{"gain": k, "from": old, "to": new} for k, old, new in t.changes]}
+    return copy.deepcopy(_NEAREST[key])
+
+
+def nearest_line(controller: str, nearest: dict) -> str:
+    """One line for a report: :func:`nearest_passing`'s gains, from -> to, or why none pass."""
+    moves = ", ".join(f"{c['gain']} {c['from']} → {c['to']}" for c in nearest["changes"])
+    return (f"Nearest gains of {controller} that pass every condition, the findings too (ricl tune): "
+            f"{moves or 'none changed'} ({nearest['message']}).")
 
 
 def tune_region(doc: dict, keep=(), within: float | None = None, time_limit: float = 240.0) -> Tuned:
@@ -249,13 +282,13 @@ def tune_region(doc: dict, keep=(), within: float | None = None, time_limit: flo
     bound = 0.5 if within is None else float(within)
     given, keep = doc.get("gains", {}), set(keep)
     names = _unknowns(doc, keep)
-    defaults = gain_check.controllers.factory.parameters(doc["controller"])
+    defaults = factory.parameters(doc["controller"])
     x0 = [given[k] for k in names]
     scales = np.array([1.0 if isinstance(v, list) else (abs(v) if v != 0 else abs(float(defaults.get(k) or 1.0)))
                        for k, v in zip(names, x0, strict=True)])
     before = gain_check.check(full)
     pointwise = [c["id"] for c in _required(before) if not c["id"].startswith("region-")]
-    t0, tried, best = time.perf_counter(), [], None
+    t0, tried = time.perf_counter(), []
 
     class _Stop(Exception):
         pass

@@ -28,7 +28,7 @@ import time
 from pathlib import Path
 
 from ricl.ocp.errors import InputError, MissingDependency
-from ricl.verify import gain_check, ledger, printed
+from ricl.verify import gain_check, ledger, printed, tune
 from ricl.verify.claims import counts
 from ricl.verify.jsonout import dumps, plain
 from ricl.verify.progress import Progress
@@ -98,7 +98,11 @@ def _gain_table(checks: list[dict]) -> list[str]:
             verdict = {"FAIL": "**FAIL**"}.get(gain_check.label(c), gain_check.label(c))
             detail = c["detail"].replace("|", "\\|")
             lines.append(f"| {ch['controller']} | `{c['id']}` | {c['equations']} | {verdict} | {margin} | {detail} |")
+    for ch in checks:
+        if "nearest_passing" in ch:
+            lines += ["", tune.nearest_line(ch["controller"], ch["nearest_passing"])]
     return lines
+
 
 
 def thesis_summary(claims: list[dict]) -> list[dict]:
@@ -158,7 +162,12 @@ def _scenario(name: str, out: Path, sweep_samples: int) -> dict:
     result = sc.run(cfg)
     summary = sc.summary(result)
     verdicts = [dict(v.as_dict(), scenario=name) for v in sc.claims(result)]
-    checks = [gain_check.check(doc) for doc in sc.gain_documents(cfg)]
+    checks = []
+    for doc in sc.gain_documents(cfg):
+        ch = gain_check.check(doc)
+        if any(not c["holds"] for c in ch["conditions"] if c["kind"] in ("required", "finding")):
+            ch["nearest_passing"] = tune.nearest_passing(doc)   # what the gains would have needed (ricl tune)
+        checks.append(ch)
     robust = _robustness(sc, sweep_samples) if sweep_samples > 0 else None
     numbers = printed.rows(name, result, summary)
     folder = out / name

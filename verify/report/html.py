@@ -61,8 +61,13 @@ def _gains(checks: list[dict]) -> str:
     rows = [[_e(ch["controller"]), f"<code>{_e(c['id'])}</code>", _e(c["equations"]),
              f"<span class='{label(c)}'>{label(c)}</span>",
              _margin(c["margin"]), _e(c["detail"])] for ch in checks for c in ch["conditions"]]
-    return _table(["controller", "condition", "equations", "", "margin", "detail"], rows) if rows else \
-        "<p>No closed-form gain conditions for this scenario.</p>"
+    if not rows:
+        return "<p>No closed-form gain conditions for this scenario.</p>"
+    from ricl.verify.tune import nearest_line
+
+    return _table(["controller", "condition", "equations", "", "margin", "detail"], rows) + "".join(
+        f"<p>{_e(nearest_line(ch['controller'], ch['nearest_passing']))}</p>"
+        for ch in checks if "nearest_passing" in ch)
 
 
 def _robust(agg: dict | None) -> str:
