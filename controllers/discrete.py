@@ -7,17 +7,36 @@ w (an auxiliary system, an estimate, weights).  :class:`DiscreteLaw` compiles on
 inputs by name in one pass (:func:`ricl.ocp.validate.step_arguments`), keeps ``state`` and puts it back with
 :meth:`reset`.  Every controller of :mod:`ricl.controllers` that integrates a state between samples steps
 through it.
+
+A state cannot be poisoned by one step: an input beyond its physical range (the spec's ``limit``, per input in its
+units; ``input_limits`` changes it for one controller) is refused by name before anything runs, and a step whose
+command or new state is not finite raises :class:`ricl.NumericalError` with the state as it was.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import casadi as ca
 import numpy as np
 
+from ricl.controllers.specs import input_limits
 from ricl.ocp import validate
+from ricl.ocp.errors import NumericalError
 from ricl.ocp.simulate import rk4
+
+
+class _Limits(dict):
+    """The inputs' physical ranges, by name; setting one tells the controller to rebuild its stacked bound."""
+
+    def __init__(self, values: dict, changed: Callable):
+        super().__init__(values)
+        self._changed = changed
+
+    def __setitem__(self, key, value) -> None:
+        super().__setitem__(key, validate.positive(f"input_limits.{key}", value))
+        self._changed()
 
 
 class DiscreteLaw:
@@ -55,15 +74,32 @@ class DiscreteLaw:
         self._state0 = state0.copy()
         self.state = state0.copy()
         self._n_u = int(u.numel())
+        #: the physical range of each input of ``step`` (|entry| at most this, in the input's units): a value beyond
+        #: it is refused without touching the state; set an entry for a robot whose range is wider
+        self.input_limits = _Limits(input_limits(type(self).__name__), self._forget_bound)
+        self._bound = None
+
+    def _forget_bound(self) -> None:
+        self._bound = None
+
+    def _bounds(self, fields) -> list:
+        """The physical range of every input entry, stacked as ``fields`` are (built once; again after a change)."""
+        if self._bound is None:
+            self._bound = [float(self.input_limits.get(f, math.inf)) for f, _, n in fields for _ in range(n)]
+        return self._bound
 
     def _call(self, t, dt, *fields) -> np.ndarray:
-        """u for the named inputs ``(field, value, size)`` (:func:`ricl.ocp.validate.step_arguments`); the state
-        advances by dt."""
-        return self._advance(validate.step_arguments(t, dt, fields, self.state))
+        """u for the named inputs ``(field, value, size)`` (:func:`ricl.ocp.validate.step_arguments`, each within
+        its physical range); the state advances by dt."""
+        return self._advance(validate.step_arguments(t, dt, fields, self.state, self._bounds(fields)))
 
     def _advance(self, arg: np.ndarray) -> np.ndarray:
-        """u for an argument already checked ([t, dt, inputs, state]); the state advances by dt."""
+        """u for an argument already checked ([t, dt, inputs, state]); the state advances by dt, unless the command
+        or the new state is not finite (then NumericalError, the state as it was)."""
         out = self._fn(arg)
+        if not math.isfinite(sum(out.tolist())):
+            raise NumericalError(f"{type(self).__name__}.step gave a non-finite command or state at t = {arg[0]:g} s "
+                                 "with these inputs; the controller's state is kept as it was before the step")
         self.state = out[self._n_u:]
         return out[:self._n_u]
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ricl.controllers.specs import input_limits
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 
@@ -52,6 +53,8 @@ class ImpedanceAdapter:
         self._prev = None
         self._acc = None
         self._dt = []
+        #: the physical range of each measured input (|entry| at most this, in its units; ricl.controllers.specs)
+        self.input_limits = input_limits(type(self).__name__)
 
     @property
     def learning(self) -> bool:
@@ -73,6 +76,12 @@ class ImpedanceAdapter:
         t = validate.number("t", t)
         xi = validate.vector("xi", xi, self.p)
         f = validate.vector("f", f, self.q)
+        for name, v in (("xi", xi), ("f", f)):   # a glitch is refused before it enters the learner's integrals
+            lim = self.input_limits.get(name, np.inf)
+            if np.any(np.abs(v) > lim):
+                raise InputError(name, f"{v.tolist()} is beyond its physical range |{name}| <= {lim:g} (in its units; "
+                                       "a sensor glitch?); the learner's data are untouched (a wider range: "
+                                       f"adapter.input_limits[{name!r}] = ...)")
         if not self.learning:
             return -self.K @ xi
         if self._t0 is None:

@@ -235,7 +235,8 @@ class NeuralDynamicController(DiscreteLaw):
     def step(self, t: float, pose, z, z_c, zc_dot, dt: float = 1e-3) -> np.ndarray:
         from ricl.ocp.errors import InputError
 
-        arg = validate.step_arguments(t, dt, dynamic_inputs(pose, z, z_c, zc_dot), self.state)
+        fields = dynamic_inputs(pose, z, z_c, zc_dot)
+        arg = validate.step_arguments(t, dt, fields, self.state, self._bounds(fields))
         z = arg[5:7]
         if np.any(np.abs(z) >= self.k_a):
             raise InputError("z", f"|z| = {np.abs(z).tolist()} is outside the velocity barrier k_a = "

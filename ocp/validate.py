@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import operator
 
 import numpy as np
 
@@ -242,11 +243,12 @@ def clock(t, dt) -> tuple[float, float]:
     return number("t", t), positive("dt", dt)
 
 
-def step_arguments(t, dt, fields, state) -> np.ndarray:
+def step_arguments(t, dt, fields, state, bound: list | None = None) -> np.ndarray:
     """A compiled controller step's argument [t, dt, v_1, ..., v_k, state]: the clock checked as :func:`clock`,
-    each named input ``(field, value, size)`` as :func:`vector` (finite, ``size`` entries), the error naming
-    the first bad one.  Inputs that are already float arrays of their sizes (a robot loop's case) are checked
-    together, in one pass over the stacked numbers.
+    each named input ``(field, value, size)`` as :func:`vector` (finite, ``size`` entries) and, given ``bound``
+    (one physical range per input entry, stacked), within it; the error names the first bad input.  Inputs that
+    are already float arrays of their sizes (a robot loop's case) are checked together, in one pass over the
+    stacked numbers.
 
     Parameters
     ----------
@@ -258,13 +260,27 @@ def step_arguments(t, dt, fields, state) -> np.ndarray:
         Each input's field name, value and size.
     state : (n,) ndarray
         The controller's own state, appended unchecked.
+    bound : list of float, optional
+        |entry| at most this, per input entry (a NaN or inf fails it too).
     """
-    if (isinstance(t, float) and isinstance(dt, float) and dt > 0
+    if (isinstance(t, float) and isinstance(dt, float) and dt > 0 and math.isfinite(t) and math.isfinite(dt)
             and all(type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (n,) for _, v, n in fields)):
         arg = np.concatenate([(t, dt), *(v for _, v, _ in fields), state])
-        if all(map(math.isfinite, arg[:arg.size - state.size].tolist())):
+        inputs = arg[2:arg.size - state.size].tolist()
+        if (all(map(math.isfinite, inputs)) if bound is None
+                else all(map(operator.le, map(abs, inputs), bound))):
             return arg
-    return np.concatenate([clock(t, dt), *(vector(f, v, n) for f, v, n in fields), state])
+    arg = np.concatenate([clock(t, dt), *(vector(f, v, n) for f, v, n in fields), state])
+    if bound is not None:
+        at = 2
+        for f, _, n in fields:
+            v = arg[at:at + n]
+            if any(abs(x) > b for x, b in zip(v.tolist(), bound[at - 2:at - 2 + n], strict=True)):
+                raise InputError(f, f"{v.tolist()} is beyond its physical range |{f}| <= {bound[at - 2]:g} (in its "
+                                    "units; a sensor glitch?); the controller's state is untouched (a robot that "
+                                    f"really goes further: the controller's input_limits[{f!r}])")
+            at += n
+    return arg
 
 
 #: the most fixed steps one simulated run may take (1e8 steps of a 12-state loop is 10 GB of trace)
