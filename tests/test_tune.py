@@ -109,10 +109,11 @@ def test_tune_region_on_the_thesis_chapter4_gains_ends_with_one_clear_line(capsy
     """(4.33) fails near e = 0 for the least-squares law under |v| <= 0.35 m/s: the search over gains says so, with
     the closest result and where it fails, in one line, and changes nothing."""
     path = SHIPPED[[p.stem for p in SHIPPED].index("ch4-saturated-kinematic")]
-    assert main(["tune", str(path), "--region", "--within", "20%"]) == 1
+    assert main(["tune", str(path), "--region", "--within", "20%", "--certify"]) == 1
     first = capsys.readouterr().out.splitlines()[0]
     assert "no gains within 20 % of these made region-4.33 hold" in first and "of e = 0" in first
-    assert "not a proof" in first
+    assert "not a proof" in first and "certify: counterexample" in first
+    assert main(["tune", str(path), "--certify"]) == 2
 
 
 def test_the_report_shows_what_the_thesis_gains_would_have_needed(tmp_path):
@@ -129,3 +130,18 @@ def test_the_report_shows_what_the_thesis_gains_would_have_needed(tmp_path):
     out = check({"controller": "saturated-kinematic", "gains": gains})
     assert all(c["holds"] for c in out["conditions"] if c["kind"] in ("required", "finding"))
     assert "Nearest gains of saturated-kinematic" in (tmp_path / "r" / "ch4-tracking" / "README.md").read_text()
+
+
+def test_convex_conditions_are_said_so_and_solved_to_their_nearest_point():
+    """C_D^2 >= 4 M_D G_D is linear in the logarithms, 2 log C_D - log M_D - log G_D >= log 4: the nearest point in
+    log-gains moves them along (-1, 2, -1), which the tuner reaches; a negative decay is no logarithm: said local."""
+    import math
+
+    doc = {"controller": "adaptive-impedance",
+           "gains": {"M_D": 0.1, "C_D": 0.3, "G_D": 1.0, "K": 5.0, "Gamma_psi": 0.1}}
+    tuned = ricl.tune(doc, keep=("K", "Gamma_psi"))
+    assert tuned.passes and "convex in the gains' logarithms" in tuned.message
+    y = {k: math.log(new / old) for k, old, new in tuned.changes}
+    assert y["C_D"] / -y["M_D"] == pytest.approx(2.0, rel=0.05) and y["G_D"] == pytest.approx(y["M_D"], rel=0.05)
+    robust = ricl.tune({"controller": "robust-dynamic", "gains": {"K": 15.0, "b": 0.01, "a0": 1.0, "decay": -0.01}})
+    assert robust.passes and "a local result" in robust.message

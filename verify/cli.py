@@ -197,8 +197,10 @@ def cmd_tune(args) -> int:
             within = float(text[:-1]) / 100 if text.endswith("%") else float(text)
         except ValueError:
             raise InputError("--within", f"a relative change such as 50% or 0.5; got {args.within!r}") from None
+    if args.certify and not args.region:
+        raise InputError("--certify", "certifies the region inequality the tuned gains reach: give --region too")
     if args.region:
-        tuned = tune.tune_region(doc, keep=args.keep, within=within)
+        tuned = tune.tune_region(doc, keep=args.keep, within=within, certify=args.certify)
     else:
         tuned = tune.tune(doc, keep=args.keep, maximise=args.maximise, within=within)
     lines = [f"{doc.get('controller')}: {tuned.message}"]
@@ -527,6 +529,8 @@ def parser() -> argparse.ArgumentParser:
                      "e.g. 50%% (default) or 0.2")
     tun.add_argument("--region", action="store_true", help="the gains within --within that make the region "
                      "inequality (ricl check --region) hold over the largest fraction of its error box")
+    tun.add_argument("--certify", action="store_true", help="with --region: also put the tuned gains' inequality to "
+                     "ricl check --certify (certified, counterexample or undecided)")
     cert = add("certify", cmd_certify, "recheck a certificate with an evaluator independent of its search (arb "
                "ball arithmetic): its boxes cover the region and each bound holds", sets=False)
     cert.add_argument("--recheck", metavar="FILE", help="the certificate (JSON) to recheck")

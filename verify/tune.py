@@ -62,15 +62,31 @@ def _unknowns(doc: dict, keep) -> list[str]:
     return names
 
 
-def _apply(doc: dict, names: list[str], x0: list, scales: np.ndarray, y: np.ndarray) -> dict:
-    """The document with gain k = x0_k + s_k y_k (a scalar) or x0_k (1 + y_k) (a matrix, as a whole)."""
+def _apply(doc: dict, names: list[str], x0: list, scales: np.ndarray, y: np.ndarray, log: bool = False) -> dict:
+    """The document with gain k = x0_k + s_k y_k (a scalar) or x0_k (1 + y_k) (a matrix, as a whole); with ``log``,
+    x0_k exp(y_k) for both (positive gains moved in their logarithms)."""
     out = copy.deepcopy(doc)
     for k, v0, s, yk in zip(names, x0, scales, y, strict=True):
+        factor = math.exp(min(yk, 700.0)) if log else None
         if isinstance(v0, list):
-            out["gains"][k] = (np.asarray(v0, float) * (1.0 + yk)).tolist()
+            out["gains"][k] = (np.asarray(v0, float) * (factor if log else 1.0 + yk)).tolist()
         else:
-            out["gains"][k] = float(v0 + s * yk)
+            out["gains"][k] = float(v0 * factor if log else v0 + s * yk)
     return out
+
+
+#: the conditions that are convex in the logarithms of the gains, each with why: there the nearest point in
+#: log-gains is a convex program, which the local solver finds as the global one
+CONVEX = {"-positive-definite": "a least eigenvalue of a gain scaled as a whole, linear in its logarithm",
+          "-positive": "a positive gain", "gains-4.33": "a product bound of (4.33), linear in log L1, L2, L3",
+          "gains-4.34": "a product bound of (4.34)", "gains-5.20": "a product bound of (5.20)",
+          "gains-5.21": "a product bound of (5.21)", "factorisation": "C_D^2 >= 4 M_D G_D per mode (3.26), linear in "
+                                                                      "the logarithms"}
+
+
+def _convex(cid: str) -> str | None:
+    return next((why for key, why in CONVEX.items() if cid == key or (key.startswith("-") and cid.endswith(key))),
+                None)
 
 
 def _margins(doc: dict, ids: list[str]) -> np.ndarray:
@@ -145,11 +161,12 @@ def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, 
                                                                                                     strict=True)])
     all_ids = [c["id"] for c in required]
     memo: dict = {}
+    log = False   # decided below, once it is known which conditions the gains move
 
     def evaluate(y) -> tuple[np.ndarray, dict | None]:
         key = tuple(np.round(np.asarray(y, float), 15))
         if key not in memo:
-            d = _apply(doc, names, x0, scales, np.asarray(y, float))
+            d = _apply(doc, names, x0, scales, np.asarray(y, float), log)
             try:
                 out = gain_check.check(d)
             except InputError:
@@ -165,8 +182,11 @@ def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, 
     for i in range(len(names)):
         for f in (0.7, 1.3):
             y = np.zeros(len(names))
-            y[i] = f - 1.0
+            y[i] = math.log(f) if log else f - 1.0
             moved |= np.abs(evaluate(y)[0] - base) > 1e-12
+    positive = all(isinstance(v, list) or v > 0 for v in x0)
+    log = maximise is None and positive and all(_convex(c["id"]) for c, m in zip(required, moved, strict=True) if m)
+    memo.clear()
     stuck = [c for c, m in zip(required, moved, strict=True) if not m and not c["holds"]]
     keep_rows = np.array([bool(m or c["holds"]) for c, m in zip(required, moved, strict=True)])
     required = [c for c, k in zip(required, keep_rows, strict=True) if k]
@@ -200,9 +220,9 @@ def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, 
     y = np.asarray(res.x, float)[:n]
     if maximise is not None:
         y = np.clip(y, -bound, bound)
-    new = _apply(doc, names, x0, scales, y)
+    new = _apply(doc, names, x0, scales, y, log)
     for stretch in (1.0, 1.05, 1.2, 1.5, 2.0, 3.0) if maximise is None else (1.0,):   # a step that falls just
-        trial = _apply(doc, names, x0, scales, stretch * y)                          # short is lengthened
+        trial = _apply(doc, names, x0, scales, stretch * y, log)                     # short is lengthened
         if np.all(constraints(stretch * y) >= -1e-12 * (1 + np.abs(tau))):
             new, y = trial, stretch * y
             break
@@ -214,7 +234,12 @@ def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, 
     after = gain_check.check(new)
     passes = all(c["holds"] for c in _required(after))
     changes = [(k, given[k], new["gains"][k]) for k in names if new["gains"][k] != given[k]]
-    worst = max(abs(v) for v in y) if len(y) else 0.0
+    worst = max(abs(math.expm1(v) if log else v) for v in y) if len(y) else 0.0
+    how = ("; the conditions the gains move are convex in the gains' logarithms (" + "; ".join(sorted(
+           {_convex(c["id"]) for c in required if _convex(c["id"])})) + "), so this is the nearest point in "
+           "log-gains, not only a local one") if log else \
+        ("; solved as a nonlinear program (COBYLA on the check's margins): a local result" if maximise is None
+         else "")
     if stuck:
         tuned_rest = all(c["holds"] for c in _required(after) if c["id"] in ids)
         message = (f"{', '.join(c['id'] for c in stuck)} fail(s) and no gain changes it: {stuck[0]['detail']}; the "
@@ -229,7 +254,7 @@ def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, 
                    f"{np.min(m_after / size):.3g}, each gain within {100 * bound:.3g} %")
     elif passes:
         message = (f"{len(changes)} gain(s) changed, the largest by {100 * worst:.3g} %: every required condition "
-                   f"now holds{' (and every finding about the printed form)' if findings else ''}")
+                   f"now holds{' (and every finding about the printed form)' if findings else ''}{how}")
     else:
         failing = [c["id"] for c in _required(after) if not c["holds"]]
         message = (f"no gains near these pass: {', '.join(failing)} still fail(s) at the closest point reached "
@@ -261,13 +286,16 @@ def nearest_line(controller: str, nearest: dict) -> str:
             f"{moves or 'none changed'} ({nearest['message']}).")
 
 
-def tune_region(doc: dict, keep=(), within: float | None = None, time_limit: float = 240.0) -> Tuned:
+def tune_region(doc: dict, keep=(), within: float | None = None, time_limit: float = 240.0,
+                certify: bool = False) -> Tuned:
     """The gains within ``within`` (default 50 %) of the given ones that pass the pointwise conditions and make the
     region inequality (``ricl check --region``: Theorems 1-5 by controller) hold over the largest fraction of the
     region's error box, found by COBYLA on the falsifier's result (each evaluation a region search with a quarter of
     the samples and one local search, then the final gains checked with the document's own settings), within
     ``time_limit`` seconds.  Where no gains tried make it hold, the message says so with the closest result and the
-    falsifier's worst state there: a search over gains, not a proof that none exist."""
+    falsifier's worst state there: a search over gains, not a proof that none exist.  With ``certify``, the final
+    gains' inequality is also put to :func:`ricl.verify.certify.certify` (``ricl check --certify``) and its answer
+    (certified, counterexample or undecided) joins the message."""
     import time
 
     from scipy.optimize import minimize
@@ -316,12 +344,16 @@ def tune_region(doc: dict, keep=(), within: float | None = None, time_limit: flo
                  constraints=[{"type": "ineq", "fun": lambda v: bound - np.abs(np.asarray(v))}])
     except _Stop:
         pass
-    feasible = [t for t in tried if t[2] > 0] or tried
-    best = max(feasible, key=lambda t: (t[0], t[1]))
-    if best[0] > 0 or best[1] >= 0:
-        new = _rounded(doc, _apply(full, names, x0, scales, np.clip(best[3], -bound, bound)), names, lambda d: True)
-    else:   # no fraction of the box held anywhere: the given gains are as close as any
-        new = full
+    # the quick searches rank the gain sets; the best few are searched again with the document's own settings
+    feasible = sorted([t for t in tried if t[2] > 0] or tried, key=lambda t: (t[0], t[1]), reverse=True)
+    best_full, new = (-1.0, -math.inf), full
+    for t in feasible[:3]:
+        cand = _rounded(doc, _apply(full, names, x0, scales, np.clip(t[3], -bound, bound)), names, lambda d: True)
+        out = gain_check.check(cand)
+        reg = [c for c in _required(out) if c["id"].startswith("region-")][0]
+        score_full = (out.get("region", {}).get("largest_fraction") or 0.0, reg["margin"])
+        if score_full > best_full and (score_full[0] > 0 or score_full[1] >= 0):
+            best_full, new = score_full, cand
     after = gain_check.check(new)
     reg_after = [c for c in _required(after) if c["id"].startswith("region-")][0]
     passes = all(c["holds"] for c in _required(after))
@@ -333,12 +365,16 @@ def tune_region(doc: dict, keep=(), within: float | None = None, time_limit: flo
     else:
         state = after.get("region", {}).get("state", {})
         where = ", ".join(f"{k} = {v:.3g}" for k, v in list(state.items())[:6]) or "none (no decay rate to search)"
-        frac = max(t[0] for t in tried) if tried else 0.0
+        frac = max(best_full[0], 0.0)
         near = max((abs(v) for k, v in state.items() if k.startswith(("e_", "eta_"))), default=None)
         message = (f"no gains within {100 * bound:.3g} % of these made {reg_after['id']} hold over the region "
                    f"({len(tried)} gain sets searched in {seconds:.0f} s: a search over gains, not a proof that none "
                    f"exist); the largest fraction of the error box without a violation found: {frac:.3g}"
                    + (f"; it fails within {near:.2g} of e = 0, at {where}" if near is not None else f"; at {where}"))
+    if certify:
+        proved = gain_check.check({**new, "certify": dict(doc.get("certify") or {})}).get("certificates", [])
+        message += "; certify: " + "; ".join(f"{c['status']} ({c['inequality']})" for c in proved)
+        after["certificates"] = [{k: v for k, v in c.items() if k != "certificate"} for c in proved]
     return Tuned(new, changes, before, after, passes, message)
 
 
