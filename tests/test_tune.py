@@ -134,7 +134,8 @@ def test_the_report_shows_what_the_thesis_gains_would_have_needed(tmp_path):
 
 def test_convex_conditions_are_said_so_and_solved_to_their_nearest_point():
     """C_D^2 >= 4 M_D G_D is linear in the logarithms, 2 log C_D - log M_D - log G_D >= log 4: the nearest point in
-    log-gains moves them along (-1, 2, -1), which the tuner reaches; a negative decay is no logarithm: said local."""
+    log-gains moves them along (-1, 2, -1) (up to the margin asked above 0, and the rounding to 3 digits), which the
+    tuner reaches, just past the boundary; a negative decay is no logarithm: said local."""
     import math
 
     doc = {"controller": "adaptive-impedance",
@@ -142,6 +143,8 @@ def test_convex_conditions_are_said_so_and_solved_to_their_nearest_point():
     tuned = ricl.tune(doc, keep=("K", "Gamma_psi"))
     assert tuned.passes and "convex in the gains' logarithms" in tuned.message
     y = {k: math.log(new / old) for k, old, new in tuned.changes}
-    assert y["C_D"] / -y["M_D"] == pytest.approx(2.0, rel=0.05) and y["G_D"] == pytest.approx(y["M_D"], rel=0.05)
+    assert y["C_D"] / -y["M_D"] == pytest.approx(2.0, rel=0.15) and y["G_D"] == pytest.approx(y["M_D"], rel=0.15)
+    (fact,) = [c for c in tuned.after["conditions"] if c["id"] == "factorisation"]
+    assert 0 < fact["margin"] < 0.05 * 31.0      # on the boundary's near side (the margin was -31), not beyond
     robust = ricl.tune({"controller": "robust-dynamic", "gains": {"K": 15.0, "b": 0.01, "a0": 1.0, "decay": -0.01}})
     assert robust.passes and "a local result" in robust.message

@@ -62,16 +62,47 @@ def _unknowns(doc: dict, keep) -> list[str]:
     return names
 
 
-def _apply(doc: dict, names: list[str], x0: list, scales: np.ndarray, y: np.ndarray, log: bool = False) -> dict:
-    """The document with gain k = x0_k + s_k y_k (a scalar) or x0_k (1 + y_k) (a matrix, as a whole); with ``log``,
-    x0_k exp(y_k) for both (positive gains moved in their logarithms)."""
+def _slots(doc: dict, keep, defaults: dict) -> tuple[list, list, np.ndarray, list]:
+    """The unknowns: a scalar gain itself, each entry of a vector gain, each diagonal entry of a diagonal matrix
+    gain, a full matrix gain by one factor.  Returns (slots (gain, kind, index), their given values, their scales
+    (|value|, else the default's magnitude, else 1), the gains' names)."""
+    names = _unknowns(doc, keep)
+    slots, x0, scales = [], [], []
+    for k in names:
+        v = doc["gains"][k]
+        a = np.asarray(v, float)
+        d = defaults.get(k)
+        typical = abs(float(np.asarray(d, float).ravel()[0])) if d is not None and np.size(d) else 1.0
+        entries = ([("scalar", None, float(a))] if a.ndim == 0 else [("entry", i, float(x)) for i, x in enumerate(a)]
+                   if a.ndim == 1 else [("diag", i, float(a[i, i])) for i in range(a.shape[0])]
+                   if a.ndim == 2 and a.shape[0] == a.shape[1] and not np.any(a - np.diag(np.diag(a)))
+                   else [("matrix", None, v)])
+        for kind, i, value in entries:
+            slots.append((k, kind, i))
+            x0.append(value)
+            scales.append(1.0 if kind == "matrix" else (abs(value) if value != 0 else (typical or 1.0)))
+    return slots, x0, np.array(scales), names
+
+
+def _apply(doc: dict, slots: list, x0: list, scales: np.ndarray, y: np.ndarray, log: bool = False) -> dict:
+    """The document with each unknown moved: a value to x0 + s y (``log``: x0 exp(y)), a whole matrix to
+    x0 (1 + y) (``log``: x0 exp(y))."""
     out = copy.deepcopy(doc)
-    for k, v0, s, yk in zip(names, x0, scales, y, strict=True):
+    for (k, kind, i), v0, s, yk in zip(slots, x0, scales, y, strict=True):
         factor = math.exp(min(yk, 700.0)) if log else None
-        if isinstance(v0, list):
+        if kind == "matrix":
             out["gains"][k] = (np.asarray(v0, float) * (factor if log else 1.0 + yk)).tolist()
+            continue
+        value = float(v0 * factor if log else v0 + s * yk)
+        if kind == "scalar":
+            out["gains"][k] = value
         else:
-            out["gains"][k] = float(v0 * factor if log else v0 + s * yk)
+            g = np.array(out["gains"][k], float)
+            if kind == "entry":
+                g[i] = value
+            else:
+                g[i, i] = value
+            out["gains"][k] = g.tolist()
     return out
 
 
@@ -105,7 +136,7 @@ MAXIMISE = ("rho", "margin")
 
 
 def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, within: float | None = None,
-         findings: bool = False) -> Tuned:
+         findings: bool = False, _linear: bool = False) -> Tuned:
     """The nearest gains to ``doc``'s that pass every required condition of ``ricl check`` (see the module
     docstring); or, with ``maximise``, the gains within ``within`` of the given ones (relative change per gain)
     that pass and make ``maximise`` largest.
@@ -150,15 +181,10 @@ def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, 
     required = _required(before)
     if maximise is None and all(c["holds"] for c in required):
         return Tuned(copy.deepcopy(doc), [], before, before, True, "every condition already holds: nothing to change")
-    names = _unknowns(doc, keep)
-    if not names:
+    slots, x0, scales, names = _slots(doc, keep, factory.parameters(doc["controller"]))
+    if not slots:
         return Tuned(copy.deepcopy(doc), [], before, before, all(c["holds"] for c in required),
                      "no gain is free to change (every gain is a limit, a zone or kept)")
-    defaults = factory.parameters(doc["controller"])
-    x0 = [given[k] for k in names]
-    scales = np.array([1.0 if isinstance(v, list) else
-                       (abs(v) if v != 0 else abs(float(defaults.get(k) or 1.0)) or 1.0) for k, v in zip(names, x0,
-                                                                                                    strict=True)])
     all_ids = [c["id"] for c in required]
     memo: dict = {}
     log = False   # decided below, once it is known which conditions the gains move
@@ -166,7 +192,7 @@ def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, 
     def evaluate(y) -> tuple[np.ndarray, dict | None]:
         key = tuple(np.round(np.asarray(y, float), 15))
         if key not in memo:
-            d = _apply(doc, names, x0, scales, np.asarray(y, float), log)
+            d = _apply(doc, slots, x0, scales, np.asarray(y, float), log)
             try:
                 out = gain_check.check(d)
             except InputError:
@@ -177,29 +203,37 @@ def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, 
 
     # a failing condition no gain moves (a start inside a zone, a limit) is not the tuner's: it is said, and the
     # gains are tuned for the others
-    base = evaluate(np.zeros(len(names)))[0]
+    base = evaluate(np.zeros(len(slots)))[0]
     moved = np.zeros(len(required), bool)
-    for i in range(len(names)):
+    for i in range(len(slots)):
         for f in (0.7, 1.3):
-            y = np.zeros(len(names))
+            y = np.zeros(len(slots))
             y[i] = math.log(f) if log else f - 1.0
             moved |= np.abs(evaluate(y)[0] - base) > 1e-12
     positive = all(isinstance(v, list) or v > 0 for v in x0)
-    log = maximise is None and positive and all(_convex(c["id"]) for c, m in zip(required, moved, strict=True) if m)
+    log = (maximise is None and positive and not _linear
+           and all(_convex(c["id"]) for c, m in zip(required, moved, strict=True) if m))
     memo.clear()
     stuck = [c for c, m in zip(required, moved, strict=True) if not m and not c["holds"]]
     keep_rows = np.array([bool(m or c["holds"]) for c, m in zip(required, moved, strict=True)])
     required = [c for c, k in zip(required, keep_rows, strict=True) if k]
     ids = [c["id"] for c in required]
     m0 = np.array([c["margin"] if c["margin"] is not None else -1.0 for c in required], float)
-    tau = np.where(m0 < 0, target * np.abs(m0), np.minimum(target * np.abs(m0), np.abs(m0)))
+    # the size of a failing margin: its violation, or (where the violation is 0 or tiny, a gain of 0) the margin
+    # at the controller's default gains, the check's own number for what a working gain gives
+    defaults = factory.parameters(doc["controller"])
+    ref = _margins({**doc, "gains": {**given, **{k: defaults[k] for k in names if defaults.get(k) is not None}}}, ids)
+    ref = np.where(np.isfinite(ref) & (ref > 0), ref, 0.0)
+    tau = np.where(m0 < 0, target * np.maximum(np.abs(m0), ref),
+                   np.minimum(target * np.abs(m0), np.abs(m0)))
+    tau = np.where(m0 == 0, target * ref, tau)
     tau = np.maximum(tau, 1e-9)
     size = np.maximum(np.abs(m0), 1e-9)
 
     def constraints(y):
         return evaluate(y)[0][keep_rows] - tau
 
-    n = len(names)
+    n = len(slots)
     cons = [{"type": "ineq", "fun": lambda v: constraints(v[:n])}]
     start = np.zeros(n)
     if maximise is None:
@@ -217,12 +251,31 @@ def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, 
             cons.append({"type": "ineq", "fun": lambda v: evaluate(v[:n])[0][keep_rows] / size - v[n]})
     res = minimize(objective, start, method="COBYLA", constraints=cons,
                    options={"maxiter": 2000, "rhobeg": 0.25 if maximise else 0.5})
+    for rhobeg in (1.0, 0.1):   # COBYLA's linear models can stall far from the feasible set: restart from its point
+        if maximise is not None or np.all(constraints(res.x[:n]) >= 0):
+            break
+        res = minimize(objective, res.x, method="COBYLA", constraints=cons, options={"maxiter": 4000,
+                                                                                      "rhobeg": rhobeg})
+    if maximise is None and not np.all(constraints(res.x[:n]) >= 0):
+        # still short: first any gains that pass (the largest worst margin, each relative to its size, capped at
+        # its target), then the nearest from there
+        scale_c = np.maximum(tau, 1e-12)
+        worst = lambda v: float(np.min(constraints(v[:n]) / scale_c))  # noqa: E731
+        feas = minimize(lambda v: -v[n], np.r_[res.x[:n], worst(res.x)], method="COBYLA",
+                        constraints=[{"type": "ineq", "fun": lambda v: constraints(v[:n]) / scale_c - v[n]},
+                                     {"type": "ineq", "fun": lambda v: 1.0 - v[n]}],
+                        options={"maxiter": 4000, "rhobeg": 0.5})
+        if np.all(constraints(feas.x[:n]) >= 0):
+            res = minimize(objective, feas.x[:n], method="COBYLA", constraints=cons,
+                           options={"maxiter": 4000, "rhobeg": 0.1})
+            if not np.all(constraints(res.x[:n]) >= 0):
+                res.x = feas.x[:n]
     y = np.asarray(res.x, float)[:n]
     if maximise is not None:
         y = np.clip(y, -bound, bound)
-    new = _apply(doc, names, x0, scales, y, log)
+    new = _apply(doc, slots, x0, scales, y, log)
     for stretch in (1.0, 1.05, 1.2, 1.5, 2.0, 3.0) if maximise is None else (1.0,):   # a step that falls just
-        trial = _apply(doc, names, x0, scales, stretch * y, log)                     # short is lengthened
+        trial = _apply(doc, slots, x0, scales, stretch * y, log)                     # short is lengthened
         if np.all(constraints(stretch * y) >= -1e-12 * (1 + np.abs(tau))):
             new, y = trial, stretch * y
             break
@@ -256,9 +309,14 @@ def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, 
         message = (f"{len(changes)} gain(s) changed, the largest by {100 * worst:.3g} %: every required condition "
                    f"now holds{' (and every finding about the printed form)' if findings else ''}{how}")
     else:
+        if log:   # the solver stalled in log-gains (a convex set, but not a concave margin): try plain changes
+            again = tune(doc, keep, target, maximise, within, findings, _linear=True)
+            if again.passes:
+                return again
         failing = [c["id"] for c in _required(after) if not c["holds"]]
-        message = (f"no gains near these pass: {', '.join(failing)} still fail(s) at the closest point reached "
-                   f"(COBYLA: {res.message})")
+        message = (f"no gains found that pass: {', '.join(failing)} still fail(s) wherever the search went (COBYLA, "
+                   f"a local search from the given gains: {res.message}); the gains are left as they were")
+        new, changes, after = copy.deepcopy(doc), [], before
     return Tuned(new, changes, before, after, passes, message)
 
 
@@ -309,11 +367,7 @@ def tune_region(doc: dict, keep=(), within: float | None = None, time_limit: flo
     quick["region"].setdefault("searches", 1)
     bound = 0.5 if within is None else float(within)
     given, keep = doc.get("gains", {}), set(keep)
-    names = _unknowns(doc, keep)
-    defaults = factory.parameters(doc["controller"])
-    x0 = [given[k] for k in names]
-    scales = np.array([1.0 if isinstance(v, list) else (abs(v) if v != 0 else abs(float(defaults.get(k) or 1.0)))
-                       for k, v in zip(names, x0, strict=True)])
+    slots, x0, scales, names = _slots(doc, keep, factory.parameters(doc["controller"]))
     before = gain_check.check(full)
     pointwise = [c["id"] for c in _required(before) if not c["id"].startswith("region-")]
     t0, tried = time.perf_counter(), []
@@ -324,7 +378,7 @@ def tune_region(doc: dict, keep=(), within: float | None = None, time_limit: flo
     def score(y):
         if time.perf_counter() - t0 > time_limit:
             raise _Stop
-        d = _apply(quick, names, x0, scales, np.asarray(y, float))
+        d = _apply(quick, slots, x0, scales, np.asarray(y, float))
         try:
             out = gain_check.check(d)
         except InputError:
@@ -340,7 +394,7 @@ def tune_region(doc: dict, keep=(), within: float | None = None, time_limit: flo
         return -(f + 1e-3 * np.tanh(m)) + (0.0 if p > 0 else 10.0 - min(p, 0.0))
 
     try:
-        minimize(objective, np.zeros(len(names)), method="COBYLA", options={"maxiter": 60, "rhobeg": bound / 2},
+        minimize(objective, np.zeros(len(slots)), method="COBYLA", options={"maxiter": 60, "rhobeg": bound / 2},
                  constraints=[{"type": "ineq", "fun": lambda v: bound - np.abs(np.asarray(v))}])
     except _Stop:
         pass
@@ -348,7 +402,7 @@ def tune_region(doc: dict, keep=(), within: float | None = None, time_limit: flo
     feasible = sorted([t for t in tried if t[2] > 0] or tried, key=lambda t: (t[0], t[1]), reverse=True)
     best_full, new = (-1.0, -math.inf), full
     for t in feasible[:3]:
-        cand = _rounded(doc, _apply(full, names, x0, scales, np.clip(t[3], -bound, bound)), names, lambda d: True)
+        cand = _rounded(doc, _apply(full, slots, x0, scales, np.clip(t[3], -bound, bound)), names, lambda d: True)
         out = gain_check.check(cand)
         reg = [c for c in _required(out) if c["id"].startswith("region-")][0]
         score_full = (out.get("region", {}).get("largest_fraction") or 0.0, reg["margin"])
