@@ -159,18 +159,12 @@ def compile_library(f: ca.Function, flags=("-O2",), also: tuple[ca.Function, ...
         raise FileNotFoundError("no C compiler")
     folder = cache_folder()
     with tempfile.TemporaryDirectory(dir=folder) as work:
-        cwd = os.getcwd()
-        os.chdir(work)   # CasADi writes the C file into the working directory
-        try:
-            if also:
-                cg = ca.CodeGenerator(f"{f.name()}.c")
-                for g in (f, *also):
-                    cg.add(g)
-                cg.generate()
-            else:
-                f.generate(f"{f.name()}.c")
-        finally:
-            os.chdir(cwd)
+        # the C file goes to the build folder by the generator's prefix: the process's working directory, which
+        # other threads may be using, is never changed
+        cg = ca.CodeGenerator(f"{f.name()}.c")
+        for g in (f, *also):
+            cg.add(g)
+        cg.generate(str(Path(work)) + os.sep)
         src = Path(work) / f"{f.name()}.c"
         digest = hashlib.sha256(src.read_bytes() + " ".join(flags).encode()).hexdigest()[:16]
         lib = folder / f"{f.name()}_{digest}.so"

@@ -75,3 +75,21 @@ def test_a_library_without_its_record_is_rebuilt(cache):
     before = lib.stat().st_ino
     assert native.compile_library(_probe("cache_probe_record")) == lib
     assert lib.stat().st_ino != before and native._verified(lib)
+
+
+def test_compiling_never_changes_the_working_directory(cache, monkeypatch):
+    """Another thread of the user's process, writing files by relative paths while ricl compiles, must not see the
+    working directory move into ricl's build folder (and its files deleted with it): the directory is recorded at
+    the moment CasADi writes the C file, and after."""
+    seen = []
+    for cls, method in ((ca.CodeGenerator, "generate"), (ca.Function, "generate")):
+        original = getattr(cls, method)
+
+        def recording(self, *args, _original=original, **kwargs):
+            seen.append(os.getcwd())
+            return _original(self, *args, **kwargs)
+        monkeypatch.setattr(cls, method, recording)
+    start = os.getcwd()
+    x = ca.SX.sym("x", 3)
+    assert native.NativeFunction(ca.Function("cwd_probe", [x], [ca.sin(x)])).native
+    assert seen and set(seen) == {start} and os.getcwd() == start
