@@ -486,3 +486,23 @@ def test_aligned_columns_fit_their_widest_cell_and_wrap_the_last():
     detail = first[0].index("short")
     assert first[1].index("word") == detail and len(lines) > 2
     assert all(ln[:detail].strip() == "" for ln in lines[2:])
+
+
+def test_workers_are_bounded_by_the_machine_and_by_the_work(capsys, monkeypatch, tmp_path):
+    """--workers 30 on this machine runs at most one process per core (and a report no more than its scenarios),
+    saying so; nothing is refused."""
+    import os
+
+    from ricl.verify import cli, report
+
+    assert cli._machine_workers(30) == min(30, os.cpu_count() or 1)
+    assert "--workers 30 on a machine with" in capsys.readouterr().err or (os.cpu_count() or 1) >= 30
+    asked = {}
+
+    def write(names, out, **kw):   # what the command would hand the report, then stop
+        asked.update(kw, names=names)
+        raise SystemExit(0)
+    monkeypatch.setattr(report, "write", write)
+    with pytest.raises(SystemExit):
+        cli.main(["report", "--only", "ch2-mds", "--workers", "30", "--out", str(tmp_path / "r")])
+    assert asked["workers"] == 1

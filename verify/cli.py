@@ -266,6 +266,8 @@ def cmd_sweep(args) -> int:
                                                                               sweep.MAX_SAMPLES)):
         if not least <= value <= most:
             raise InputError(flag, f"must be between {least} and {most}; got {value}")
+    if not args.scheduler:
+        args.workers = _machine_workers(args.workers)
     if args.scheduler and not sweep.check_scheduler(args.scheduler):
         print(f"ricl: note: {args.scheduler} is not this machine: Dask runs the pickled code the scheduler sends, "
               "so use only a scheduler you control, over TLS (tls://)", file=sys.stderr)
@@ -448,6 +450,15 @@ def _user_controller(ref: str, cfg):
     return factory(schema.plain(cfg)) if takes else factory()
 
 
+def _machine_workers(n: int) -> int:
+    """``--workers n`` bounded by the machine's cores (a note on stderr when it is lowered)."""
+    cores = os.cpu_count() or 1
+    if n > cores:
+        print(f"ricl: note: --workers {n} on a machine with {cores} cores: running {cores} worker processes",
+              file=sys.stderr)
+    return min(n, cores)
+
+
 def cmd_report(args) -> int:
     from ricl.verify import report, scenarios
     from ricl.verify.claims import failing
@@ -463,11 +474,12 @@ def cmd_report(args) -> int:
         scenarios.get(n)
     if args.workers is not None and args.workers < 1:
         raise InputError("--workers", f"must be >= 1, got {args.workers}")
+    workers = None if args.workers is None else min(_machine_workers(args.workers), len(names))
     if not 0 <= args.sweep <= 10_000:
         raise InputError("--sweep", f"must be between 0 and 10000 samples per scenario, got {args.sweep}")
     _output_folder(args.out)
     index = report.write(names, args.out, progress=sys.stderr, sweep_samples=args.sweep,   # stdout: only JSON
-                         workers=args.workers)
+                         workers=workers)
     c = index["statement_counts"]
     html = Path(index["path"]).with_name("index.html")
     text = (f"report written to {index['path']}: the thesis's statements, each counted once, {c['total']}: evidence "
