@@ -136,7 +136,7 @@ MAXIMISE = ("rho", "margin")
 
 
 def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, within: float | None = None,
-         findings: bool = False, _linear: bool = False) -> Tuned:
+         findings: bool = False) -> Tuned:
     """The nearest gains to ``doc``'s that pass every required condition of ``ricl check`` (see the module
     docstring); or, with ``maximise``, the gains within ``within`` of the given ones (relative change per gain)
     that pass and make ``maximise`` largest.
@@ -159,6 +159,13 @@ def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, 
         Also pass the conditions the check reports as findings about the thesis's printed form ((4.34) as printed):
         what the thesis's gains would have needed to meet its own text.
     """
+    return _tune(doc, keep, target, maximise, within, findings, linear=False)
+
+
+def _tune(doc: dict, keep, target: float, maximise: str | None, within: float | None, findings: bool,
+          linear: bool) -> Tuned:
+    """:func:`tune`; ``linear``: move the gains by plain changes even where the conditions are convex in their
+    logarithms (the fallback when the search in log-gains stalls)."""
 
     def _required(out: dict) -> list[dict]:
         return [c for c in out["conditions"] if c["kind"] == "required" or (findings and c["kind"] == "finding")]
@@ -211,7 +218,7 @@ def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, 
             y[i] = math.log(f) if log else f - 1.0
             moved |= np.abs(evaluate(y)[0] - base) > 1e-12
     positive = all(isinstance(v, list) or v > 0 for v in x0)
-    log = (maximise is None and positive and not _linear
+    log = (maximise is None and positive and not linear
            and all(_convex(c["id"]) for c, m in zip(required, moved, strict=True) if m))
     memo.clear()
     stuck = [c for c, m in zip(required, moved, strict=True) if not m and not c["holds"]]
@@ -310,7 +317,7 @@ def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, 
                    f"now holds{' (and every finding about the printed form)' if findings else ''}{how}")
     else:
         if log:   # the solver stalled in log-gains (a convex set, but not a concave margin): try plain changes
-            again = tune(doc, keep, target, maximise, within, findings, _linear=True)
+            again = _tune(doc, keep, target, maximise, within, findings, linear=True)
             if again.passes:
                 return again
         failing = [c["id"] for c in _required(after) if not c["holds"]]
