@@ -239,3 +239,41 @@ def test_c_level_prints_do_not_reach_json_stdout():
     assert p.returncode == 0, p.stderr
     assert isinstance(json.loads(p.stdout), list)
     assert "Polishing not needed" in p.stderr
+
+
+@pytest.mark.parametrize("text, field", [
+    ('controller = "robust-dynamic"\ngains = 5\n', "gains"),
+    ('controller = "robust-dynamic"\ngains = ""\n', "gains"),
+    ('controller = "blf-kinematic"\nstate = [1, 2]\n', "state"),
+    ("x = " + "1" * 5000 + "\n", "FILE"),
+    ("x = " + "[" * 2000 + "]" * 2000 + "\n", "FILE"),
+])
+def test_a_check_file_that_no_parser_should_see_is_refused_by_name(tmp_path, capsys, text, field):
+    """A table that is a value, an integer of more than 4300 digits, nesting beyond the parser's depth: exit 2,
+    one line naming the field, no traceback."""
+    from ricl.verify.cli import main
+
+    path = tmp_path / "f.toml"
+    path.write_text(text)
+    assert main(["check", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert f"ricl: error: {field}:" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("value", ["1" * 5000, "[" * 2000 + "]" * 2000])
+def test_a_set_value_no_parser_should_see_is_refused_by_its_key(capsys, value):
+    from ricl.verify.cli import main
+
+    assert main(["simulate", "ch2-mds", "--set", f"horizon={value}"]) == 2
+    assert "ricl: error: horizon:" in capsys.readouterr().err
+
+
+def test_an_endless_input_file_is_refused_before_it_is_read_whole(tmp_path, capsys):
+    from ricl.verify import config
+    from ricl.verify.cli import main
+
+    big = tmp_path / "big.toml"
+    with open(big, "wb") as fh:
+        fh.truncate(config.MAX_FILE + 10)
+    assert main(["check", str(big)]) == 2
+    assert "larger than 16 MB" in capsys.readouterr().err

@@ -20,28 +20,45 @@ from pathlib import Path
 
 from ricl.ocp.errors import InputError
 
+#: the largest input file ricl reads [bytes]: a gain file or a scenario's parameters are a few kB; more is refused
+#: before it is read whole (a 50 MB array, /dev/zero)
+MAX_FILE = 16 * 2**20
+
+
+def _decode(text: str, kind: str, field: str):
+    """``text`` parsed as TOML or JSON (``kind``); a too-long integer or too-deep nesting refused by ``field``, as
+    a malformed file is by the caller."""
+    try:
+        return tomllib.loads(text) if kind == "toml" else json.loads(text)
+    except (tomllib.TOMLDecodeError, json.JSONDecodeError):
+        raise
+    except RecursionError:
+        raise InputError(field, "is nested too deeply (more than about 1000 levels of lists or tables)") from None
+    except ValueError as exc:   # Python's limit on integer digits (sys.get_int_max_str_digits)
+        raise InputError(field, f"holds a number ricl cannot read: {exc}".split("; use sys.")[0]) from None
+
 
 def load(path: str | Path) -> dict:
-    """Read a TOML (``.toml``) or JSON (``.json``) file into a dict."""
+    """Read a TOML (``.toml``) or JSON (``.json``) file into a dict (at most :data:`MAX_FILE` bytes)."""
     path = Path(path)
     if path.is_dir():
         raise InputError("FILE", f"{path} is a folder; give a TOML or JSON file")
     if not path.exists():
         raise InputError("FILE", f"no such file: {path}")
-    try:   # a regular file, or a pipe / process substitution (read once)
-        data = path.read_bytes()
+    try:   # a regular file, or a pipe / process substitution (read once, at most MAX_FILE + 1 bytes)
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_FILE + 1)
     except OSError as exc:
         raise InputError("FILE", f"cannot read {path}: {exc.strerror or exc}") from None
+    if len(data) > MAX_FILE:
+        raise InputError("FILE", f"{path} is larger than {MAX_FILE // 2**20} MB; ricl's input files are a few kB")
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise InputError("FILE", f"{path} is not UTF-8 text (byte {exc.start}: {data[exc.start:exc.start + 1]!r}); "
                          "save it as UTF-8") from None
     try:
-        if path.suffix == ".json":
-            data = json.loads(text)
-        else:
-            data = tomllib.loads(text)
+        data = _decode(text, "json" if path.suffix == ".json" else "toml", "FILE")
     except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:
         raise InputError("FILE", f"{path} is not valid {'JSON' if path.suffix == '.json' else 'TOML'}: {exc}") from None
     if not isinstance(data, dict):
@@ -49,15 +66,16 @@ def load(path: str | Path) -> dict:
     return data
 
 
-def parse_value(text: str):
+def parse_value(text: str, field: str = "--set"):
     """A ``--set`` value: any TOML value (``1e-3``, ``[1.0, -0.3]``, ``{center = [1, 0]}``), else
-    JSON (``[{"center": [1, 0]}]``), else a bare string; a list or table that is neither is refused."""
+    JSON (``[{"center": [1, 0]}]``), else a bare string; a list or table that is neither is refused, and so are a
+    too-long integer and too-deep nesting (by ``field``, the key)."""
     try:
-        return tomllib.loads(f"v = {text}")["v"]
+        return _decode(f"v = {text}", "toml", field)["v"]
     except tomllib.TOMLDecodeError:
         pass
     try:
-        return json.loads(text)
+        return _decode(text, "json", field)
     except json.JSONDecodeError:
         if text.lstrip()[:1] in "[{" and text.strip():
             raise InputError("--set", f"value {text!r} is neither a TOML nor a JSON list/table") from None
@@ -79,9 +97,9 @@ def apply_set(data: dict, assignment: str) -> None:
     if not isinstance(node, dict | list):
         raise InputError(".".join(parts[:-1]), f"is a value, not a table: {key!r} cannot be set")
     if isinstance(node, list):
-        node[_index(node, last, key)] = parse_value(text)
+        node[_index(node, last, key)] = parse_value(text, key.strip())
     else:
-        node[last] = parse_value(text)
+        node[last] = parse_value(text, key.strip())
 
 
 def apply_sets(data: dict, sets: list[str]) -> None:

@@ -594,6 +594,10 @@ def check(doc: dict) -> dict:
     if unknown_tables:
         raise InputError(sorted(unknown_tables)[0], "unknown table; allowed: gains, state, environment, "
                          "environment_range, reference, weights, region, system, certify")
+    for table in ("gains", "state", "environment", "environment_range", "reference", "weights", "system"):
+        if table in doc and not isinstance(doc[table], dict):
+            raise InputError(table, f"must be a table ([{table}] in a file), got {type(doc[table]).__name__} "
+                                    f"{doc[table]!r:.40}")
     if "system" in doc and name != "impedance-adaptation":
         raise InputError("system", f"an LTI plant is checked for impedance-adaptation (the ADP learner), not {name}")
     if "region" in doc and name not in REGIONS:
