@@ -10,6 +10,39 @@ import numpy as np
 from .errors import InputError
 
 
+def _bools(value) -> bool:
+    """Whether a (nested) list or tuple holds a bool anywhere."""
+    if isinstance(value, bool | np.bool_):
+        return True
+    return isinstance(value, list | tuple) and any(_bools(v) for v in value)
+
+
+def real(field: str, value) -> None:
+    """Refuse by ``field`` what a float conversion would take silently: a bool (True is not 1.0 here), complex
+    numbers (their imaginary part would be dropped), a masked array (its mask would be ignored) and text.
+
+    Parameters
+    ----------
+    field : str
+        The field name quoted in an error.
+    value : object
+        The value about to be read as numbers.
+    """
+    if _bools(value) or (isinstance(value, np.ndarray) and value.dtype.kind == "b"):
+        raise InputError(field, f"expected numbers, got a boolean ({value!r:.60}); write 1.0 or 0.0 if a number "
+                                "is meant")
+    if np.ma.isMaskedArray(value):
+        raise InputError(field, "a masked array: its mask would be ignored; give the values themselves "
+                                "(np.ma.filled, or drop the masked entries)")
+    if isinstance(value, complex | np.complexfloating) or (isinstance(value, np.ndarray) and value.dtype.kind == "c"):
+        raise InputError(field, "complex values: ricl works with real numbers (the imaginary part would be dropped)")
+    if isinstance(value, np.ndarray) and value.dtype.kind in "USO" and value.dtype.kind != "O":
+        raise InputError(field, f"text, not numbers ({value!r:.60})")
+    if isinstance(value, list | tuple) and any(isinstance(v, complex) for v in np.ravel(np.asarray(value,
+                                                                                                   dtype=object))):
+        raise InputError(field, "complex values: ricl works with real numbers (the imaginary part would be dropped)")
+
+
 def matrix(field: str, value, shape: tuple[int | None, int | None] | None = None) -> np.ndarray:
     """Return ``value`` as a finite 2-D float array; scalars become 1x1.
 
@@ -24,6 +57,7 @@ def matrix(field: str, value, shape: tuple[int | None, int | None] | None = None
     shape : tuple of (int or None), optional
         Required shape; ``None`` entries are free.
     """
+    real(field, value)
     try:
         a = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -180,6 +214,7 @@ def numbers(field: str, value) -> np.ndarray:
     value : array_like
         A number or nested list of numbers.
     """
+    real(field, value)
     try:
         a = np.asarray(value, dtype=float) if not isinstance(value, bool | str) else np.empty(0)
     except (TypeError, ValueError):
@@ -199,6 +234,8 @@ def number(field: str, value) -> float:
     value : float
         The number.
     """
+    if not isinstance(value, bool | str):
+        real(field, value)
     try:
         v = float(value) if not isinstance(value, bool | str) else None
     except (TypeError, ValueError):
@@ -220,6 +257,7 @@ def positive(field: str, value, *, allow_zero: bool = False) -> float:
     allow_zero : bool, optional
         Accept 0.
     """
+    real(field, value)
     try:
         v = float(value)
     except (TypeError, ValueError):

@@ -277,3 +277,28 @@ def test_an_endless_input_file_is_refused_before_it_is_read_whole(tmp_path, caps
         fh.truncate(config.MAX_FILE + 10)
     assert main(["check", str(big)]) == 2
     assert "larger than 16 MB" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("bad, words", [
+    (np.array([0.1, 0.2, 0.3 + 1j]), "complex"),
+    (np.ma.masked_array([0.1, 0.2, 0.3], [0, 1, 0]), "masked"),
+    (np.array(["a", "b", "c"]), "text"),
+    ([True, 0.2, 0.3], "boolean"),
+    (np.array([True, False, True]), "boolean"),
+])
+def test_no_silent_cast_of_complex_masked_text_or_boolean_values(bad, words):
+    """What a float conversion takes silently (the imaginary part dropped, the mask ignored, True read as 1.0) is
+    refused by name: in a step, in a factory parameter and in the LQR ground truth."""
+    import ricl
+    from ricl import InputError
+
+    c = ricl.make("saturated-kinematic")
+    with pytest.raises(InputError, match=words) as e:
+        c.step(0.0, bad, [0.0, 0.0, 0.2], [0.1, 0.0], 1e-3)
+    assert e.value.field == "pose"
+    with pytest.raises(InputError, match="boolean"):
+        ricl.make("robust-dynamic", K=True)
+    A = np.array([[0.0, 1.0], [-1.0, -1.0]])
+    with pytest.raises(InputError, match="complex") as e:
+        ricl.lqr(A + 1j * np.eye(2), np.array([[0.0], [1.0]]), np.eye(2), np.eye(1))
+    assert e.value.field == "A"
