@@ -155,7 +155,15 @@ def parse(source: str | Path) -> tuple[dict[str, Inertial | None], list[Joint]]:
     source : str or Path
         A URDF file's path or its XML text.
     """
-    text = Path(source).read_text() if not str(source).lstrip().startswith("<") else str(source)
+    if str(source).lstrip().startswith("<"):
+        text = str(source)
+    else:
+        try:
+            text = Path(source).read_text(encoding="utf-8")
+        except UnicodeDecodeError as exc:
+            raise InputError("arm.urdf", f"{source} is not UTF-8 text (byte {exc.start}); save it as UTF-8") from None
+        except OSError as exc:
+            raise InputError("arm.urdf", f"cannot read {source}: {exc.strerror or exc}") from None
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
@@ -165,6 +173,8 @@ def parse(source: str | Path) -> tuple[dict[str, Inertial | None], list[Joint]]:
     links: dict[str, Inertial | None] = {}
     for el in root.findall("link"):
         name = el.get("name")
+        if name in links:
+            raise InputError(f"arm.urdf link {name!r}", "is defined twice (link names must be unique)")
         inert = el.find("inertial")
         if inert is None:
             links[name] = None
@@ -180,8 +190,15 @@ def parse(source: str | Path) -> tuple[dict[str, Inertial | None], list[Joint]]:
                                   for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"))
         Ic = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
         R = T[:3, :3]
-        if mass < 0 or np.linalg.eigvalsh(Ic).min() < -1e-12 * max(1.0, np.abs(Ic).max()):
-            raise InputError(where, f"needs mass >= 0 and a positive semidefinite inertia; got m = {mass}")
+        moments = np.linalg.eigvalsh(Ic)
+        tol = 1e-12 * max(1.0, np.abs(Ic).max())
+        if not mass > 0 or moments.min() <= tol:
+            raise InputError(where, f"needs mass > 0 and a positive definite inertia (a link without mass has no "
+                                    f"<inertial>); got m = {mass}, principal moments {moments.tolist()}")
+        a, b, c = moments
+        if a + b < c - tol:   # principal moments of a physical body: each at most the sum of the other two
+            raise InputError(where, f"principal moments {moments.tolist()} break the triangle inequality "
+                                    f"(I1 + I2 >= I3): no physical body has them")
         links[name] = Inertial(mass, T[:3, 3], R @ Ic @ R.T)
     joints = []
     for el in root.findall("joint"):
@@ -198,7 +215,33 @@ def parse(source: str | Path) -> tuple[dict[str, Inertial | None], list[Joint]]:
             raise InputError(f"{where} axis", "must be nonzero")
         joints.append(Joint(name, kind, parent.get("link"), child.get("link"), _origin(el.find("origin"),
                             f"{where} origin"), axis / max(np.linalg.norm(axis), 1e-300)))
+    _tree(joints)
     return links, joints
+
+
+def _tree(joints: list[Joint]) -> None:
+    """Refuse joints that are not a tree: a name twice, a joint from a link to itself, a link with two parents, a
+    cycle (each refused by the joint or link at fault, before any walk along the chain could loop)."""
+    names, parent_of = set(), {}
+    for j in joints:
+        where = f"arm.urdf joint {j.name!r}"
+        if j.name in names:
+            raise InputError(where, "is defined twice (joint names must be unique)")
+        names.add(j.name)
+        if j.parent == j.child:
+            raise InputError(where, f"joins link {j.child!r} to itself")
+        if j.child in parent_of:
+            raise InputError(where, f"gives link {j.child!r} a second parent (joint {parent_of[j.child].name!r} is "
+                                    "its first): a URDF is a tree")
+        parent_of[j.child] = j
+    for start in parent_of:
+        seen, link = {start}, start
+        while link in parent_of:
+            link = parent_of[link].parent
+            if link in seen:
+                raise InputError(f"arm.urdf joint {parent_of[start].name!r}", f"closes a cycle through link {link!r}: "
+                                 "a URDF is a tree")
+            seen.add(link)
 
 
 def chain(joints: list[Joint], base: str, tip: str) -> list[Joint]:

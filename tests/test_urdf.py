@@ -97,3 +97,51 @@ def test_a_bad_urdf_is_refused_by_name(text, field):
 def test_a_tip_off_the_chain_is_refused():
     with pytest.raises(InputError, match="arm.tip"):
         SerialArm(shipped("ricl_7dof"), tip="nowhere")
+
+
+def _urdf(links: str, joints: str) -> str:
+    return f'<robot name="r">{links}{joints}</robot>'
+
+
+_INERTIAL = ('<inertial><mass value="{m}"/><inertia ixx="{a}" iyy="{b}" izz="{c}" ixy="0" ixz="0" iyz="0"/>'
+             '</inertial>')
+
+
+def _link(name, m=1.0, a=0.1, b=0.1, c=0.1):
+    return f'<link name="{name}">{_INERTIAL.format(m=m, a=a, b=b, c=c)}</link>'
+
+
+def _joint(name, parent, child):
+    return (f'<joint name="{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/>'
+            '<axis xyz="0 0 1"/></joint>')
+
+
+@pytest.mark.parametrize("text, field, words", [
+    (_urdf(_link("a") + _link("b"), _joint("j1", "a", "b") + _joint("j2", "b", "a")), "arm.urdf joint", "cycle"),
+    (_urdf(_link("a"), _joint("j1", "a", "a")), "arm.urdf joint 'j1'", "itself"),
+    (_urdf(_link("a") + _link("a"), ""), "arm.urdf link 'a'", "defined twice"),
+    (_urdf(_link("a") + _link("b") + _link("c"), _joint("j1", "a", "c") + _joint("j2", "b", "c")),
+     "arm.urdf joint 'j2'", "second parent"),
+    (_urdf(_link("a") + _link("b"), _joint("j1", "a", "b") + _joint("j1", "a", "b")), "arm.urdf joint 'j1'",
+     "defined twice"),
+    (_urdf(_link("a", m=0.0), ""), "arm.urdf link 'a' inertial", "mass > 0"),
+    (_urdf(_link("a", a=0.1, b=0.1, c=0.5), ""), "arm.urdf link 'a' inertial", "triangle inequality"),
+])
+def test_a_urdf_that_is_not_a_physical_tree_is_refused_at_once(text, field, words):
+    """Cycles, self-loops, duplicate names, a link with two parents, a massless or unphysical inertial: refused by
+    the element at fault, before any walk along the chain (a cycle looped forever with growing memory)."""
+    from ricl.ocp.urdf import parse
+
+    with pytest.raises(InputError, match=words) as e:
+        parse(text)
+    assert e.value.field.startswith(field), e.value.field
+
+
+def test_a_urdf_file_that_is_not_utf8_is_refused_by_name(tmp_path):
+    from ricl.ocp.urdf import parse
+
+    path = tmp_path / "bad.urdf"
+    path.write_bytes(b"\xff\xfe<robot/>")
+    with pytest.raises(InputError, match="not UTF-8") as e:
+        parse(path)
+    assert e.value.field == "arm.urdf"
