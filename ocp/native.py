@@ -23,6 +23,7 @@ import stat
 import subprocess
 import sys
 import tempfile
+import warnings
 from pathlib import Path
 
 import casadi as ca
@@ -62,6 +63,9 @@ class NativeFunction:
                 big = f.is_a("SXFunction") and f.n_instructions() > 5000
                 self._load(compile_library(f, flags=flags or (("-O1",) if big else ("-O2",))))
                 self.native = True
+            except CacheUnusable as exc:   # the folder the user gave: said once, then CasADi's virtual machine
+                _say_once(str(exc))
+                self.native = False
             except (OSError, subprocess.CalledProcessError, RuntimeError, FileNotFoundError):
                 self.native = False
 
@@ -91,6 +95,19 @@ class NativeFunction:
         return self._out.copy()
 
 
+class CacheUnusable(OSError):
+    """The compiled-code cache folder cannot be created or written (the code then runs, slower, without it)."""
+
+
+_SAID: set = set()
+
+
+def _say_once(message: str) -> None:
+    if message not in _SAID:
+        _SAID.add(message)
+        warnings.warn(message, RuntimeWarning, stacklevel=3)
+
+
 def cache_folder() -> Path:
     """The per-user folder of compiled libraries: ``$RICL_CACHE_DIR`` if set, else ``ricl/native`` in
     the platform's user cache directory ($XDG_CACHE_HOME or ~/.cache; ~/Library/Caches on macOS;
@@ -105,7 +122,15 @@ def cache_folder() -> Path:
         folder = Path(os.environ.get("LOCALAPPDATA") or Path.home() / "AppData" / "Local") / "ricl" / "native"
     else:
         folder = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "ricl" / "native"
-    folder.mkdir(mode=0o700, parents=True, exist_ok=True)
+    try:
+        folder.mkdir(mode=0o700, parents=True, exist_ok=True)
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise PermissionError(f"no permission to write to {folder}")
+    except OSError as exc:
+        where = "RICL_CACHE_DIR" if env else "the user cache folder"
+        raise CacheUnusable(f"ricl: cannot use {where} {folder} for compiled code ({exc.strerror or exc}); controllers "
+                            "and loops run in CasADi's virtual machine instead, slower (set RICL_CACHE_DIR to a "
+                            "private folder you can write to)") from None
     why = _not_private(folder)
     if why:
         raise InputError("RICL_CACHE_DIR", f"ricl loads no compiled code from {folder}: {why}; make it private "

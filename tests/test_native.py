@@ -93,3 +93,18 @@ def test_compiling_never_changes_the_working_directory(cache, monkeypatch):
     x = ca.SX.sym("x", 3)
     assert native.NativeFunction(ca.Function("cwd_probe", [x], [ca.sin(x)])).native
     assert seen and set(seen) == {start} and os.getcwd() == start
+
+
+def test_an_unusable_cache_folder_is_said_once_and_the_code_still_runs(tmp_path, monkeypatch):
+    """RICL_CACHE_DIR naming a file (or a folder this user cannot write): one warning naming it, and the function
+    evaluates in CasADi's virtual machine with the same result."""
+    blocked = tmp_path / "a-file"
+    blocked.write_text("")
+    monkeypatch.setenv("RICL_CACHE_DIR", str(blocked))
+    monkeypatch.setattr(native, "_SAID", set())
+    with pytest.warns(RuntimeWarning, match="cannot use RICL_CACHE_DIR .*a-file") as record:
+        f = native.NativeFunction(_probe("unusable_probe"))
+        g = native.NativeFunction(_probe("unusable_probe_2"))
+    assert len([w for w in record if "cannot use" in str(w.message)]) == 1
+    assert not f.native and not g.native
+    np.testing.assert_allclose(f([2.0, 3.0]), [6.0, np.sin(2.0)])
