@@ -77,11 +77,7 @@ class ImpedanceAdapter:
         xi = validate.vector("xi", xi, self.p)
         f = validate.vector("f", f, self.q)
         for name, v in (("xi", xi), ("f", f)):   # a glitch is refused before it enters the learner's integrals
-            lim = self.input_limits.get(name, np.inf)
-            if np.any(np.abs(v) > lim):
-                raise InputError(name, f"{v.tolist()} is beyond its physical range |{name}| <= {lim:g} (in its units; "
-                                       "a sensor glitch?); the learner's data are untouched (a wider range: "
-                                       f"adapter.input_limits[{name!r}] = ...)")
+            validate.in_range(name, v, self.input_limits.get(name, np.inf))
         if not self.learning:
             return -self.K @ xi
         if self._t0 is None:

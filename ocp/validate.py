@@ -312,13 +312,29 @@ def step_arguments(t, dt, fields, state, bound: list | None = None) -> np.ndarra
     if bound is not None:
         at = 2
         for f, _, n in fields:
-            v = arg[at:at + n]
-            if any(abs(x) > b for x, b in zip(v.tolist(), bound[at - 2:at - 2 + n], strict=True)):
-                raise InputError(f, f"{v.tolist()} is beyond its physical range |{f}| <= {bound[at - 2]:g} (in its "
-                                    "units; a sensor glitch?); the controller's state is untouched (a robot that "
-                                    f"really goes further: the controller's input_limits[{f!r}])")
+            in_range(f, arg[at:at + n], bound[at - 2])
             at += n
     return arg
+
+
+def in_range(field: str, v: np.ndarray, limit: float) -> np.ndarray:
+    """``v`` when every entry's magnitude is at most ``limit`` (its physical range), else refused by ``field``
+    as a glitch that left the controller's state untouched.
+
+    Parameters
+    ----------
+    field : str
+        The input's name, quoted in the error.
+    v : ndarray
+        The input's finite values.
+    limit : float
+        Its physical range, in its units.
+    """
+    if np.any(np.abs(v) > limit):
+        raise InputError(field, f"{v.tolist()} is beyond its physical range |{field}| <= {limit:g} (in its units; a "
+                                "sensor glitch?); the controller's state is untouched (a robot that really goes "
+                                f"further: the controller's input_limits[{field!r}])")
+    return v
 
 
 #: the most fixed steps one simulated run may take (1e8 steps of a 12-state loop is 10 GB of trace)

@@ -105,12 +105,8 @@ TAMPERING = {
 @pytest.mark.parametrize("how", sorted(TAMPERING))
 def test_a_tampered_certificate_fails_the_recheck(certificate, how, tmp_path):
     doc = _tampered(certificate, TAMPERING[how])
-    if how == "a mean-value box relabelled natural" and doc == certificate:
-        pytest.skip("no box of this certificate used the mean-value form")
-    verdict = check_document(doc)
-    if how == "a mean-value box relabelled natural" and verdict.valid:
-        pytest.skip("the natural form happens to prove these boxes too")
-    assert not verdict.valid, how
+    assert doc != certificate, how   # (the certificate has mean-value boxes to relabel)
+    assert not check_document(doc).valid, how
     path = tmp_path / "t.json"
     path.write_text(json.dumps(doc))
     assert main(["certify", "--recheck", str(path)]) == 1

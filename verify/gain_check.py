@@ -527,14 +527,9 @@ def _cbf_feasibility(g: dict, opts: dict) -> list[dict]:
         if c.counterexample is not None:
             pose = np.asarray(best_command_margin(f, i)[3](c.counterexample)).ravel()
             at = f"; the robot there: pose {np.round(pose, 4).tolist()} (the QP must relax)"
-        out.append({"inequality": what, "status": c.status, "seconds": c.seconds, "boxes": len(c.boxes),
-                    "region": {n: [float(a), float(b)] for n, a, b in zip(BAND_STATE, c.lower, c.upper, strict=True)},
-                    "exclude": None, "fraction": c.fraction,
-                    "counterexample": None if c.counterexample is None else dict(zip(
-                        BAND_STATE, c.counterexample.tolist(), strict=True)),
-                    "detail": f"{what}: {c.summary()}{at}" + ("; with several zones, one command for all rows is "
-                                                              "only sampled (cbf.solver)" if len(humans) > 1 else ""),
-                    "certificate": c})
+        several = "; with several zones, one command for all rows is only sampled (cbf.solver)" if len(humans) > 1 \
+            else ""
+        out.append(region.certificate_entry(c, BAND_STATE, what, at + several))
     return out
 
 

@@ -255,13 +255,20 @@ def certified(g: ca.SX, z: ca.SX, names: list[str], lower, upper, *, equilibrium
                 time_limit=float(opts["time_limit"]), candidates=candidates)
     ball = ("" if exclude is None else f"; left out: the ball of radius {radius:.3g} around "
             + ", ".join(f"{n} = {v:g}" for n, v in zip(names, equilibrium, strict=True) if v is not None))
+    center = None if exclude is None else {n: v for n, v in zip(names, equilibrium, strict=True) if v is not None}
+    return certificate_entry(c, names, what, ball, None if exclude is None else {"center": center, "radius": radius})
+
+
+def certificate_entry(c, names: list[str], what: str, note: str = "", exclude: dict | None = None) -> dict:
+    """What ``ricl check --certify`` reports of the :class:`ricl.verify.certify.Certificate` ``c`` of ``what`` over
+    the coordinates ``names``: status, seconds, boxes, region, the ball left out, the counterexample by name, the
+    fraction certified, one line of detail (``note`` appended) and the certificate itself."""
     return {"inequality": what, "status": c.status, "seconds": c.seconds, "boxes": len(c.boxes),
-            "region": {n: [float(a), float(b)] for n, a, b in zip(names, lo, hi, strict=True)},
-            "exclude": None if exclude is None else {"center": {n: v for n, v in zip(names, equilibrium, strict=True)
-                                                                if v is not None}, "radius": radius},
+            "region": {n: [float(a), float(b)] for n, a, b in zip(names, c.lower, c.upper, strict=True)},
+            "exclude": exclude,
             "counterexample": None if c.counterexample is None else dict(zip(names, c.counterexample.tolist(),
                                                                                 strict=True)),
-            "fraction": c.fraction, "detail": f"{what}: {c.summary()}{ball}", "certificate": c}
+            "fraction": c.fraction, "detail": f"{what}: {c.summary()}{note}", "certificate": c}
 
 
 def certify_theorem2(kg: kinematic.SaturatedGains, rho: float, e_half, eta_half: float, v_r, omega_r, *,

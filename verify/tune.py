@@ -46,8 +46,10 @@ class Tuned:
     message: str = ""
 
 
-def _required(out: dict) -> list[dict]:
-    return [c for c in out["conditions"] if c["kind"] == "required"]
+def _required(out: dict, findings: bool = False) -> list[dict]:
+    """The conditions a tuned file must pass: the required ones, and with ``findings`` those about the printed
+    form too."""
+    return [c for c in out["conditions"] if c["kind"] == "required" or (findings and c["kind"] == "finding")]
 
 
 def _unknowns(doc: dict, keep) -> list[str]:
@@ -120,14 +122,19 @@ def _convex(cid: str) -> str | None:
                 None)
 
 
-def _margins(doc: dict, ids: list[str]) -> np.ndarray:
-    """The required conditions' margins (a large negative number where the gains are refused outright)."""
+def _checked(doc: dict, ids: list[str]) -> tuple[np.ndarray, dict | None]:
+    """The check's result of ``doc`` and the margins of the conditions ``ids`` (-1e6 where one is missing, or all
+    where the gains are refused outright: the result is then None)."""
     try:
         out = gain_check.check(doc)
     except InputError:
-        return np.full(len(ids), -1e6)
+        return np.full(len(ids), -1e6), None
     by_id = {c["id"]: c["margin"] for c in out["conditions"]}
-    return np.array([by_id.get(i, -1e6) if by_id.get(i) is not None else -1e6 for i in ids], float)
+    return np.array([-1e6 if by_id.get(i) is None else by_id[i] for i in ids], float), out
+
+
+def _margins(doc: dict, ids: list[str]) -> np.ndarray:
+    return _checked(doc, ids)[0]
 
 
 #: what ``maximise`` may ask for: the decay rate of (4.33)/(5.20), or the smallest margin (each relative to its own
@@ -167,9 +174,6 @@ def _tune(doc: dict, keep, target: float, maximise: str | None, within: float | 
     """:func:`tune`; ``linear``: move the gains by plain changes even where the conditions are convex in their
     logarithms (the fallback when the search in log-gains stalls)."""
 
-    def _required(out: dict) -> list[dict]:
-        return [c for c in out["conditions"] if c["kind"] == "required" or (findings and c["kind"] == "finding")]
-
     from scipy.optimize import minimize
 
     keep = set(keep)
@@ -185,7 +189,7 @@ def _tune(doc: dict, keep, target: float, maximise: str | None, within: float | 
     if maximise == "rho" and before.get("rho") is None:
         raise InputError("--maximise", f"rho is the decay rate of (4.33)/(5.20): the kinematic laws have it, "
                                        f"{doc['controller']} does not (--maximise margin works for every controller)")
-    required = _required(before)
+    required = _required(before, findings)
     if maximise is None and all(c["holds"] for c in required):
         return Tuned(copy.deepcopy(doc), [], before, before, True, "every condition already holds: nothing to change")
     slots, x0, scales, names = _slots(doc, keep, factory.parameters(doc["controller"]))
@@ -199,13 +203,7 @@ def _tune(doc: dict, keep, target: float, maximise: str | None, within: float | 
     def evaluate(y) -> tuple[np.ndarray, dict | None]:
         key = tuple(np.round(np.asarray(y, float), 15))
         if key not in memo:
-            d = _apply(doc, slots, x0, scales, np.asarray(y, float), log)
-            try:
-                out = gain_check.check(d)
-            except InputError:
-                out = None
-            by_id = {} if out is None else {c["id"]: c["margin"] for c in out["conditions"]}
-            memo[key] = (np.array([-1e6 if by_id.get(i) is None else by_id[i] for i in all_ids], float), out)
+            memo[key] = _checked(_apply(doc, slots, x0, scales, np.asarray(y, float), log), all_ids)
         return memo[key]
 
     # a failing condition no gain moves (a start inside a zone, a limit) is not the tuner's: it is said, and the
@@ -292,7 +290,7 @@ def _tune(doc: dict, keep, target: float, maximise: str | None, within: float | 
         for k in names:
             new["gains"][k] = _round(new["gains"][k], 6)
     after = gain_check.check(new)
-    passes = all(c["holds"] for c in _required(after))
+    passes = all(c["holds"] for c in _required(after, findings))
     changes = [(k, given[k], new["gains"][k]) for k in names if new["gains"][k] != given[k]]
     worst = max(abs(math.expm1(v) if log else v) for v in y) if len(y) else 0.0
     how = ("; the conditions the gains move are convex in the gains' logarithms (" + "; ".join(sorted(
@@ -301,7 +299,7 @@ def _tune(doc: dict, keep, target: float, maximise: str | None, within: float | 
         ("; solved as a nonlinear program (COBYLA on the check's margins): a local result" if maximise is None
          else "")
     if stuck:
-        tuned_rest = all(c["holds"] for c in _required(after) if c["id"] in ids)
+        tuned_rest = all(c["holds"] for c in _required(after, findings) if c["id"] in ids)
         message = (f"{', '.join(c['id'] for c in stuck)} fail(s) and no gain changes it: {stuck[0]['detail']}; the "
                    f"start, a limit or a zone decides it. " + ("The other conditions hold with the gains below"
                                                                if tuned_rest else "The others still fail too"))
@@ -309,7 +307,7 @@ def _tune(doc: dict, keep, target: float, maximise: str | None, within: float | 
         message = (f"rho raised from {before['rho']:.4g} to {after['rho']:.4g} 1/s, each gain within "
                    f"{100 * bound:.3g} % of the given one (the largest change {100 * worst:.3g} %)")
     elif passes and maximise == "margin":
-        m_after = np.array([{c['id']: c['margin'] for c in _required(after)}[i] for i in ids], float)
+        m_after = np.array([{c['id']: c['margin'] for c in _required(after, findings)}[i] for i in ids], float)
         message = (f"the smallest margin relative to its size at the given gains: {np.min(m0 / size):.3g} -> "
                    f"{np.min(m_after / size):.3g}, each gain within {100 * bound:.3g} %")
     elif passes:
@@ -320,7 +318,7 @@ def _tune(doc: dict, keep, target: float, maximise: str | None, within: float | 
             again = _tune(doc, keep, target, maximise, within, findings, linear=True)
             if again.passes:
                 return again
-        failing = [c["id"] for c in _required(after) if not c["holds"]]
+        failing = [c["id"] for c in _required(after, findings) if not c["holds"]]
         message = (f"no gains found that pass: {', '.join(failing)} still fail(s) wherever the search went (COBYLA, "
                    f"a local search from the given gains: {res.message}); the gains are left as they were")
         new, changes, after = copy.deepcopy(doc), [], before
