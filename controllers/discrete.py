@@ -38,6 +38,14 @@ class _Limits(dict):
         super().__setitem__(key, validate.positive(f"input_limits.{key}", value))
         self._changed()
 
+    def update(self, *args, **kwargs) -> None:
+        for key, value in dict(*args, **kwargs).items():
+            self[key] = value
+
+    def __delitem__(self, key) -> None:   # no range for that input any more
+        super().__delitem__(key)
+        self._changed()
+
 
 class DiscreteLaw:
     """The compiled step of a law (module docstring); subclasses call :meth:`_compile` once, then :meth:`_call`."""

@@ -45,6 +45,9 @@ def test_the_range_is_the_specs_and_can_be_widened_for_one_controller():
         c.step(0.0, **args)
     c.input_limits["z"] = 1e3
     assert np.all(np.isfinite(c.step(0.0, **args)))
+    c.input_limits.update(z=150.0)           # a change by update() is seen too
+    with pytest.raises(InputError, match="beyond its physical range"):
+        c.step(0.0, **args)
     assert controllers.make("robust-dynamic").input_limits["z"] == SPECS["robust-dynamic"].inputs[1].limit
 
 
