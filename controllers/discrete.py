@@ -24,6 +24,7 @@ import numpy as np
 from ricl.controllers.specs import input_limits
 from ricl.ocp import validate
 from ricl.ocp.errors import NumericalError
+from ricl.ocp.loop import Law
 from ricl.ocp.simulate import rk4
 
 
@@ -52,15 +53,16 @@ class DiscreteLaw:
 
     def _compile(self, name: str, inputs: list, state0: np.ndarray, law: Callable, *, shared: bool = False,
                  flags: tuple = ()) -> None:
-        """``law(t, w) -> (u, w')`` in CasADi SX over the symbols ``inputs`` (held over the step) and the state
-        ``w``; ``state0`` its initial value.  ``shared``: the law is one SX Function called by an MX RK4 step,
+        """``law(t, w) -> (u, w')`` or ``(u, w', signals)`` in CasADi SX over the symbols ``inputs`` (held over the
+        step, each named as ``step`` names it) and the state ``w``; ``state0`` its initial value.  The law is kept as
+        :attr:`law`.  ``shared``: the law is one SX Function called by an MX RK4 step,
         so that its C code appears once (a large law: the neural controller's 250-node networks)."""
-        from ricl.ocp.native import NativeFunction
-
         t, dt = ca.SX.sym("t"), ca.SX.sym("dt")
         state0 = np.asarray(state0, float).ravel()
         w = ca.SX.sym("w", state0.size) if state0.size else ca.SX.zeros(0)
-        u, w_dot = law(t, w)
+        u, w_dot, *signals = law(t, w)
+        #: the continuous-time law this object steps, for a closed loop (:class:`ricl.ocp.loop.Loop`)
+        self.law = Law(name, t, inputs, w, u, w_dot, state0, signals[0] if signals else None)
         n_in = [int(x.numel()) for x in inputs]
         if shared:
             F = ca.Function(f"{name}_law", [t, *inputs, w], [u, w_dot])
@@ -78,7 +80,8 @@ class DiscreteLaw:
             else:
                 w_next = ca.SX.zeros(0)
             fn = ca.Function(name, [ca.vertcat(t, dt, *inputs, w)], [ca.densify(ca.vertcat(u, w_next))])
-        self._fn = NativeFunction(fn, flags=flags) if flags else NativeFunction(fn)
+        self._step_function, self._flags = fn, flags
+        self._native = None   # compiled at the first step: a loop that only reads ``law`` compiles nothing
         self._state0 = state0.copy()
         self.state = state0.copy()
         self._n_u = int(u.numel())
@@ -86,6 +89,15 @@ class DiscreteLaw:
         #: it is refused without touching the state; set an entry for a robot whose range is wider
         self.input_limits = _Limits(input_limits(type(self).__name__), self._forget_bound)
         self._bound = None
+
+    @property
+    def _fn(self):
+        """The compiled step (:class:`ricl.ocp.native.NativeFunction`), built on first use."""
+        if self._native is None:
+            from ricl.ocp.native import NativeFunction
+
+            self._native = NativeFunction(self._step_function, flags=self._flags or None)
+        return self._native
 
     def _forget_bound(self) -> None:
         self._bound = None

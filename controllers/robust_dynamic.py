@@ -167,11 +167,16 @@ class RobustDynamicController(DiscreteLaw):
     b : b_j > 0 (scalar for all four); (4.46): 0.01.
     a0, decay : a_j(t) = sigma_j(t) = a0 exp(-decay t) [1/s]; (4.46): 1, 0.01.
     psi_hat0 : initial psi_hat (4,), default 0.
+    adaptation : (4.40) "printed" (default) or in the form the proof's (4.41) needs, "proof" (:data:`ADAPTATION`,
+        docs/deviations.md, "(4.40)").
     """
 
-    def __init__(self, K=15.0, b=0.01, a0: float = 1.0, decay: float = 0.01, psi_hat0=None):
+    def __init__(self, K=15.0, b=0.01, a0: float = 1.0, decay: float = 0.01, psi_hat0=None,
+                 adaptation: str = "printed"):
         from ricl.ocp.unicycle import H_matrix
 
+        if not isinstance(adaptation, str) or adaptation not in ADAPTATION:
+            raise InputError("adaptation", f"must be one of {sorted(ADAPTATION)}; got {adaptation!r}")
         self.gains = RobustGains.make(K, b, a0, decay)
         pose, z, z_c, zc_dot = (ca.SX.sym(n, k) for n, k in (("pose", 3), ("z", 2), ("z_c", 2), ("zc_dot", 2)))
         H = H_matrix(pose[2])
@@ -179,7 +184,7 @@ class RobustDynamicController(DiscreteLaw):
         phi = regressor_norms(H, H_dot, ca.mtimes(H, z), z_c, zc_dot)
         self._compile("robust_step", [pose, z, z_c, zc_dot],
                       np.zeros(4) if psi_hat0 is None else validate.vector("psi_hat0", psi_hat0, 4),
-                      lambda t, psi: law(self.gains, t, z - z_c, phi, psi))
+                      lambda t, psi: (*law(self.gains, t, z - z_c, phi, psi, adaptation), {"e_z": z - z_c}))
 
     @property
     def psi_hat(self) -> np.ndarray:

@@ -43,14 +43,17 @@ class _KinematicController(DiscreteLaw):
     n_eta = 0
 
     def _compile_law(self, name: str, law) -> None:
-        """``law(t, p, e, z_r) -> (z_c, eta')``, each a function of eta (z_c alone where there is no eta)."""
-        p, p_r, z_r = ca.SX.sym("p", 3), ca.SX.sym("p_r", 3), ca.SX.sym("z_r", 2)
+        """``law(t, pose, e, z_r, eta) -> (z_c, eta', signals)``, e the Kanayama error (4.21) of pose to p_r; the
+        signals every kinematic law reports are added (e, and V1 of (4.28) unless the law gives its own)."""
+        pose, p_r, z_r = ca.SX.sym("pose", 3), ca.SX.sym("p_r", 3), ca.SX.sym("z_r", 2)
+        e = kanayama_error(p_r, pose)
 
         def full(t, eta):
-            z_c, eta_dot = law(t, p, kanayama_error(p_r, p), z_r)
-            return (z_c(eta), eta_dot(eta)) if self.n_eta else (z_c, ca.SX.zeros(0))
+            z_c, eta_dot, signals = law(t, pose, e, z_r, eta)
+            return z_c, eta_dot, {"e": e, "V1": kinematic.lyapunov(e, eta) if self.n_eta else 0.5 * ca.dot(e, e),
+                                  **signals}
 
-        self._compile(name, [p, p_r, z_r], np.zeros(self.n_eta), full)
+        self._compile(name, [pose, p_r, z_r], np.zeros(self.n_eta), full)
 
     @property
     def eta(self) -> np.ndarray:
@@ -78,7 +81,12 @@ class KanayamaController(_KinematicController):
 
     def __init__(self, k_x: float = 10.0, k_y: float = 64.0, k_theta: float = 16.0):
         self.gains = tuple(validate.positive(n, v) for n, v in (("k_x", k_x), ("k_y", k_y), ("k_theta", k_theta)))
-        self._compile_law("kanayama_step", lambda t, p, e, z_r: (kinematic.kanayama(e, z_r, self.gains), None))
+
+        def law(t, pose, e, z_r, eta):
+            z_c = kinematic.kanayama(e, z_r, self.gains)
+            return z_c, ca.SX.zeros(0), {"z_0": z_c}
+
+        self._compile_law("kanayama_step", law)
 
 
 class SaturatedController(_KinematicController):
@@ -90,21 +98,31 @@ class SaturatedController(_KinematicController):
     chi : dead zone of the auxiliary system (4.27) (> 0); (4.46): 0.02.
     v_max, omega_max : command limits k [m/s, rad/s]; (4.46): 0.35, 0.3.
     saturation : "unit-slope" (ricl's reading of (4.26)) or "as-printed".
+    nominal : z_0 inside the saturation: "least-squares" (4.30), or "kanayama" (Kanayama's law [77], ricl's
+        alternative; (4.30)'s residual is then reported for it).
+    kanayama : that law's gains (k_x [1/s], k_y [1/m^2], k_theta [1/m]) with ``nominal = "kanayama"``; default
+        (10, 64, 16).
     """
 
     n_eta = 3
 
     def __init__(self, L1=10.0, L2=20.0, L3=20.0, chi: float = 0.02, v_max: float = 0.35, omega_max: float = 0.3,
-                 saturation: str = "unit-slope"):
-        if saturation not in ("unit-slope", "as-printed"):
+                 saturation: str = "unit-slope", nominal: str = "least-squares", kanayama=kinematic.KANAYAMA_GAINS):
+        if not isinstance(saturation, str) or saturation not in ("unit-slope", "as-printed"):
             raise InputError("saturation", f"must be 'unit-slope' or 'as-printed'; got {saturation!r}")
+        if not isinstance(nominal, str) or nominal not in ("least-squares", "kanayama"):
+            raise InputError("nominal", f"must be 'least-squares' or 'kanayama'; got {nominal!r}")
         self.kg = kinematic.SaturatedGains.make(_scalar_or_matrix("L1", L1), _scalar_or_matrix("L2", L2),
                                                 _scalar_or_matrix("L3", L3), chi, v_max, omega_max)
         unit = saturation == "unit-slope"
+        k_nominal = tuple(validate.positive(f"kanayama[{i}]", k) for i, k in
+                          enumerate(validate.vector("kanayama", kanayama, 3)))
+        k_nominal = k_nominal if nominal == "kanayama" else None
 
-        def law(t, p, e, z_r):
-            return (lambda eta: kinematic.saturated(self.kg, e, eta, z_r, unit)[0],
-                    lambda eta: kinematic.saturated(self.kg, e, eta, z_r, unit)[1])
+        def law(t, pose, e, z_r, eta):
+            z0 = None if k_nominal is None else kinematic.kanayama(e, z_r, k_nominal)
+            z_c, eta_dot, z0, resid = kinematic.saturated(self.kg, e, eta, z_r, unit, z0)
+            return z_c, eta_dot, {"z_0": z0, "residual_4_30": ca.norm_2(resid)}
 
         self._compile_law("saturated_step", law)
 
@@ -128,12 +146,11 @@ class BarrierLyapunovController(_KinematicController):
         self.kg = kinematic.SaturatedGains.make(_scalar_or_matrix("L1", L1), _scalar_or_matrix("L2", L2),
                                                 _scalar_or_matrix("L3", L3), chi, v_max, omega_max)
 
-        def law(t, p, e, z_r):
-            gs = [h.g(p[0:2], t) for h in self.humans]
-
-            def full(eta):
-                return kinematic.barrier_lyapunov(self.kg, t, p, e, eta, z_r, gs)
-            return (lambda eta: full(eta)[0], lambda eta: full(eta)[1])
+        def law(t, pose, e, z_r, eta):
+            gs = [h.g(pose[0:2], t) for h in self.humans]
+            z_c, eta_dot, z0, resid = kinematic.barrier_lyapunov(self.kg, t, pose, e, eta, z_r, gs)
+            return z_c, eta_dot, {"z_0": z0, "residual_5_17": ca.norm_2(resid),
+                                  "V1": kinematic.barrier_lyapunov_candidate(e, eta, gs)}
 
         self._compile_law("blf_step", law)
         if self.humans:

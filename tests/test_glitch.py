@@ -57,7 +57,7 @@ def test_a_step_that_would_not_be_finite_keeps_the_state(monkeypatch):
     c.step(0.0, **good)
     before = c.state.copy()
     fn = c._fn
-    monkeypatch.setattr(c, "_fn", lambda arg: fn(arg) * np.nan)
+    monkeypatch.setattr(c, "_native", lambda arg: fn(arg) * np.nan)
     with pytest.raises(NumericalError, match="state is kept"):
         c.step(1e-3, **good)
     np.testing.assert_array_equal(c.state, before)

@@ -13,7 +13,7 @@ from ricl.ocp import mujoco_plants
 from ricl.ocp.errors import InputError
 from ricl.verify import scenarios
 from ricl.verify.cli import main
-from ricl.verify.parts import social_loop
+from ricl.verify.parts import tracking
 from ricl.verify.scenarios import ch5_kinematic
 
 pytest.importorskip("mujoco")
@@ -157,7 +157,7 @@ def test_mj_ch4_runs_the_keepout_claims_on_the_mujoco_pose():
     assert all(verdicts[c].verdict == "holds" for c in ("ch4.robot-keepout", "ch4.velocity-limits"))
     g = sc.summary(r)["gap"]
     assert g["rms_position_gap"] > 0 and "max_wheel_slip" in g and g["torque_limit"] == 0.5
-    assert type(social_loop.controllers_of(r.cfg)[1]).__name__ == "RobustDynamicController"     # the factory's
+    assert type(tracking.controllers_of(r.cfg)[1]).__name__ == "RobustDynamicController"     # the factory's
 
 
 def test_the_arm_bench_is_the_table_3_2_arm_and_its_sensor_reads_the_surfaces_push():

@@ -21,7 +21,7 @@ from ricl import controllers
 from ricl.ocp.plant import unicycle_dynamics, unicycle_kinematics
 from ricl.ocp.unicycle import RobotParameters
 from ricl.verify import scenarios
-from ricl.verify.parts import barrier_loop, mobile, social, social_loop
+from ricl.verify.parts import barrier_loop, mobile, social, social_loop, tracking
 from ricl.verify.parts.torque_loop import drive as torque_drive
 from ricl.verify.parts.velocity_loop import drive
 
@@ -49,8 +49,8 @@ def _kinematic(name: str, sets: list[str], make, horizon: float):
 
 
 KINEMATIC = {
-    "kanayama": ("ch4-tracking-kanayama", ["inner=perfect"], lambda cfg: social_loop.controllers_of(cfg)[0]),
-    "saturated-kinematic": ("ch4-tracking", ["inner=perfect"], lambda cfg: social_loop.controllers_of(cfg)[0]),
+    "kanayama": ("ch4-tracking-kanayama", ["inner=perfect"], lambda cfg: tracking.controllers_of(cfg)[0]),
+    "saturated-kinematic": ("ch4-tracking", ["inner=perfect"], lambda cfg: tracking.controllers_of(cfg)[0]),
     "blf-kinematic": ("ch5-kobuki", [], lambda cfg: barrier_loop.controller_of(cfg, mobile.humans_of(cfg))),
 }
 
@@ -71,7 +71,7 @@ def test_the_chapter4_controller_objects_on_the_dynamic_robot_follow_the_social_
         pose = social.initial_reference(cfg, humans)[[0, 1, 4]]
         reference, targets = social_loop.social_targets(cfg, humans, pose, int(round(10 / dt)), dt)
         tr, _, _ = torque_drive(unicycle_dynamics(RobotParameters(**cfg["robot"]), pose, dt),
-                                *social_loop.controllers_of(cfg), reference, targets, humans, dt)
+                                *tracking.controllers_of(cfg), reference, targets, humans, dt)
         return float(np.abs(tr.x[:, 5:17] - own[:, 5:17]).max())   # pose, z, eta, psi_hat
     _first_order(gap)
 

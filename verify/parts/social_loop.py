@@ -17,9 +17,9 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ricl import controllers
 from ricl.ocp import mujoco_plants, validate
 from ricl.ocp.errors import InputError
+from ricl.ocp.loop import Loop
 from ricl.ocp.simulate import Simulator, Trace
 from ricl.verify import schema
 from ricl.verify.parts import filter_loop, mobile, plant_gap, social, tracking
@@ -91,22 +91,19 @@ class SocialMujocoRun(SocialRun):
 
 
 def loop_functions(cfg, humans):
-    t = ca.SX.sym("t")
-    s = ca.SX.sym("s", 17)
-    w, par = ca.SX.sym("w", 1), ca.SX.sym("par", 1)
-    xr = s[0:2]
-    ref_state = s[0:5]
+    """The social loop: the reference of the social force model (4.2.3) as a block ``ref`` [x_r, y_r, xd_r, yd_r,
+    theta_r], the robot tracking it (:func:`ricl.verify.parts.tracking.robot_loop`); (ode, signals, state names)."""
+    loop = Loop()
+    ref_state = loop.state("ref", ["x_r", "y_r", "xd_r", "yd_r", "theta_r"])
+    t, xr = loop.t, ref_state[0:2]
     p_r, z_r, ref_dot, xd, xd_d, f_i = social.social_reference(cfg, humans, t, ref_state)
-    rhs_robot, out, _ = tracking.robot_terms(cfg, t, s[5:17], p_r, z_r, ref_state, ref_dot)
-    rhs = ca.vertcat(ref_dot, rhs_robot)
-    robot_xy = s[5:7]
-    out.update({"xi_d": xd, "f_i": f_i,
-                "margin_reference": ca.vertcat(*[h.margin(xr, t) for h in humans]) if humans else ca.SX.zeros(0),
-                "margin_robot": ca.vertcat(*[h.margin(robot_xy, t) for h in humans]) if humans else ca.SX.zeros(0),
-                "human": ca.vertcat(*[h.position(t) for h in humans]) if humans else ca.SX.zeros(0)})
-    names = ["t", "s", "w", "p"]
-    sig = ca.Function("social_signals", [t, s, w, par], list(out.values()), names, list(out))
-    return ca.Function("social_loop", [t, s, w, par], [rhs], names, ["sdot"]), sig
+    loop.rate("ref", ref_dot)
+    robot_xy = tracking.robot_loop(cfg, loop, p_r, z_r)["p"][0:2]
+    loop.signal(xi_d=xd, f_i=f_i,
+                margin_reference=ca.vertcat(*[h.margin(xr, t) for h in humans]) if humans else ca.SX.zeros(0),
+                margin_robot=ca.vertcat(*[h.margin(robot_xy, t) for h in humans]) if humans else ca.SX.zeros(0),
+                human=ca.vertcat(*[h.position(t) for h in humans]) if humans else ca.SX.zeros(0))
+    return *loop.functions("social"), loop.state_names
 
 
 def run(cfg: dict) -> SocialRun:
@@ -118,7 +115,7 @@ def run(cfg: dict) -> SocialRun:
         raise InputError("lumibot", "sets the MuJoCo base, but plant = 'model' here (set plant = 'mujoco' to use "
                                     "it)")
     humans = mobile.humans_of(cfg)
-    ode, sig = loop_functions(cfg, humans)
+    ode, sig, names = loop_functions(cfg, humans)
     dt = float(cfg.dt)
     n = validate.steps("horizon", cfg.horizon, dt)
     if cfg.initial_pose is None:
@@ -127,8 +124,7 @@ def run(cfg: dict) -> SocialRun:
     else:  # the reference starts where the robot does, moving with the desired velocity
         pose = np.asarray(cfg.initial_pose, float)
         ref0 = social.initial_reference(cfg, humans, pose)
-    sim = Simulator(ode, dt, ["x_r", "y_r", "xd_r", "yd_r", "theta_r", "x", "y", "theta", "v", "omega",
-                              *mobile.ETA_STATES, "psi1", "psi2", "psi3", "psi4"], jit=True, signals=sig)
+    sim = Simulator(ode, dt, names, jit=True, signals=sig)
     tr = sim.run(np.concatenate([ref0, pose, np.zeros(2), np.asarray(cfg.eta0, float), np.zeros(4)]),
                  n).require_finite(dt)
     if not np.all(np.isfinite(tr.x)):
@@ -155,18 +151,6 @@ def _alternative(name: str, cfg: dict, pose: np.ndarray):
         "dt", "horizon", "seed", "v_max", "omega_max", "humans", "social", "kanayama")},
         "initial_pose": pose.tolist(), "nominal": "social", "desired": {"kind": d["kind"]},
         "reference": {"speed": d["speed"], "phase": 0.0}})
-
-
-def controllers_of(cfg):
-    """Fresh factory controllers: the kinematic law (saturated, or Kanayama's) and the robust dynamic law."""
-    g = cfg["gains"]
-    if cfg["controller"] == "kanayama":
-        k = cfg["kanayama"]
-        kin = controllers.make("kanayama", k_x=k["k_x"], k_y=k["k_y"], k_theta=k["k_theta"])
-    else:
-        kin = controllers.make("saturated-kinematic", L1=g["L1"], L2=g["L2"], L3=g["L3"], chi=g["chi"],
-                               v_max=cfg["v_max"], omega_max=cfg["omega_max"], saturation=cfg["saturation"])
-    return kin, controllers.make("robust-dynamic", K=g["K"], b=g["b"], a0=g["a0"], decay=g["decay"])
 
 
 def _plant_signals(tr: Trace, sig: ca.Function, measured: dict) -> Trace:
@@ -207,7 +191,7 @@ def _run_mujoco(cfg) -> SocialMujocoRun:
     if cfg["inner"] != "dynamic":
         raise InputError("inner", "the MuJoCo base is torque-driven: the dynamic inner loop runs ('dynamic')")
     humans = mobile.humans_of(cfg)
-    _, sig = loop_functions(cfg, humans)
+    _, sig, _ = loop_functions(cfg, humans)
     dt = float(cfg["dt"])
     n = validate.steps("horizon", cfg["horizon"], dt)
     ts = float(cfg["lumibot"]["timestep"])
@@ -221,9 +205,9 @@ def _run_mujoco(cfg) -> SocialMujocoRun:
               "wheel_radius": rb["r"]}
     with_radius = [h.radius for h in humans]
     mj = mujoco_plants.DifferentialDrive(pose, params, actuation="torque", humans=with_radius)
-    tr, measured, (physics, control) = drive(mj, *controllers_of(cfg), reference, targets, humans, dt)
+    tr, measured, (physics, control) = drive(mj, *tracking.controllers_of(cfg), reference, targets, humans, dt)
     tr = _plant_signals(tr.require_finite(dt), sig, measured)
-    model, m_measured, _ = drive(unicycle_dynamics(RobotParameters(**rb), pose, dt), *controllers_of(cfg),
+    model, m_measured, _ = drive(unicycle_dynamics(RobotParameters(**rb), pose, dt), *tracking.controllers_of(cfg),
                                  reference, targets, humans, dt)
     model = _plant_signals(model.require_finite(dt), sig, m_measured)
     return SocialMujocoRun(cfg, humans, tr, time.perf_counter() - t0, {}, model, physics, control)

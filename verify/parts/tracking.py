@@ -1,6 +1,6 @@
 """The mobile robot's tracking loop of chapter 4 (4.4, first experiment): the unicycle of 5.5 under the saturated
 kinematic controller (4.24)-(4.30) (or Kanayama's [77]) and the adaptive robust dynamic controller (4.35)-(4.40):
-its parameters, its vector field (:func:`robot_terms`, which the social loop of 4.2.3 drives too), Theorem 3's
+its parameters, its vector field (:func:`robot_loop`, which the social loop of 4.2.3 drives too), Theorem 3's
 region terms and check, and its ``ricl check`` documents.  The experiments are
 :mod:`ricl.verify.scenarios.ch4` and :mod:`ricl.verify.scenarios.ch4_social`.
 """
@@ -10,8 +10,10 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ricl import controllers
 from ricl.controllers import kinematic, robust_dynamic
-from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error
+from ricl.ocp.loop import Loop
+from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle
 from ricl.verify import config, region, schema
 from ricl.verify.claims import Check
 from ricl.verify.parts import mobile
@@ -50,49 +52,54 @@ FIELDS = {
 }
 
 
-def robot_terms(cfg, t, s_robot, p_r, z_r, ref_state=None, ref_state_dot=None, adaptation: str = "printed"):
-    """Kinematic + dynamic control of the robot tracking the reference pose p_r, z_r.
+def controllers_of(cfg, adaptation: str = "printed"):
+    """The factory's controllers of ``cfg``: the kinematic law (saturated, or Kanayama's) and the robust dynamic law
+    (4.39)-(4.40) with (4.40) in the form ``adaptation``; fresh, their states at 0."""
+    g, k = cfg["gains"], cfg["kanayama"]
+    with config.within("gains", g):
+        if cfg["controller"] == "kanayama":
+            kin = controllers.make("kanayama", k_x=k["k_x"], k_y=k["k_y"], k_theta=k["k_theta"])
+        else:
+            kin = controllers.make("saturated-kinematic", L1=g["L1"], L2=g["L2"], L3=g["L3"], chi=g["chi"],
+                                   v_max=cfg["v_max"], omega_max=cfg["omega_max"], saturation=cfg["saturation"],
+                                   nominal=cfg["nominal"], kanayama=(k["k_x"], k["k_y"], k["k_theta"]))
+        dyn = controllers.make("robust-dynamic", K=g["K"], b=g["b"], a0=g["a0"], decay=g["decay"],
+                               adaptation=adaptation)
+    return kin, dyn
 
-    ``s_robot`` = [p (3), z (2), eta (3), psi_hat (4)]; ``ref_state``/``ref_state_dot``: states
-    the reference depends on (e.g. the social force model's) and their derivatives, so that z_c'
-    is the full time derivative; ``adaptation``: the form of (4.40) (:data:`robust_dynamic.ADAPTATION`).
-    Returns (rhs of s_robot, named outputs, kinematic gains).
-    """
-    robot = Unicycle(RobotParameters(**cfg["robot"]))
-    gk = cfg["gains"]
-    with config.within("gains", gk):
-        kg = kinematic.SaturatedGains.from_table(gk, cfg["v_max"], cfg["omega_max"])
-        dg = robust_dynamic.RobustGains.make(gk["K"], gk["b"], gk["a0"], gk["decay"])
-    p, z, eta, psi_hat = s_robot[0:3], s_robot[3:5], s_robot[5:8], s_robot[8:12]
-    e = kanayama_error(p_r, p)
-    kn = cfg["kanayama"]
-    if cfg["controller"] == "saturated":
-        nominal = None if cfg["nominal"] == "least-squares" else kinematic.kanayama(
-            e, z_r, (kn["k_x"], kn["k_y"], kn["k_theta"]))
-        z_c, eta_dot, z0, resid = kinematic.saturated(kg, e, eta, z_r, cfg["saturation"] == "unit-slope", nominal)
-    else:
-        z_c = kinematic.kanayama(e, z_r, (kn["k_x"], kn["k_y"], kn["k_theta"]))
-        eta_dot, z0, resid = ca.SX.zeros(3), z_c, ca.SX.zeros(3)
-    H = H_matrix(p[2])
+
+def robot_loop(cfg, loop: Loop, p_r, z_r, adaptation: str = "printed") -> dict:
+    """The robot tracking p_r, z_r (expressions of the loop) in ``loop``: the blocks p (3), z (2), eta (3) and
+    psi_hat (4), in that order, driven by the factory's controllers (:func:`controllers_of`) as the user's loop
+    drives them, z_c' taken along the loop (:meth:`ricl.ocp.loop.Loop.derivative`, through any reference state
+    p_r depends on).  With ``inner = "perfect"`` z = z_c and z, psi_hat stay as they start.  Records the signals
+    and returns the blocks by name."""
+    kin, dyn = controllers_of(cfg, adaptation)
+    p = loop.state("p", ["x", "y", "theta"])
+    z = loop.state("z", ["v", "omega"])
+    if kin.law.state.numel():
+        z_c, out = loop.law("eta", kin.law, mobile.ETA_STATES, pose=p, p_r=p_r, z_r=z_r)
+        eta = loop.state_of("eta")
+    else:   # Kanayama's law has no eta: the block stays where it starts
+        eta = loop.state("eta", mobile.ETA_STATES, rate=ca.SX.zeros(3))
+        z_c, _, out = kin.law(loop.t, ca.SX.zeros(0), pose=p, p_r=p_r, z_r=z_r)
+        out = {**out, "residual_4_30": ca.SX(0)}
     if cfg["inner"] == "perfect":
-        z_act = z_c
-        z_dot, psi_dot, tau = ca.SX.zeros(2), ca.SX.zeros(4), ca.SX.zeros(2)
+        loop.rate("p", ca.mtimes(H_matrix(p[2]), z_c))
+        loop.rate("z", ca.SX.zeros(2))
+        loop.state("psi", ["psi1", "psi2", "psi3", "psi4"], rate=ca.SX.zeros(4))
+        z_act, tau = z_c, ca.SX.zeros(2)
     else:
+        loop.rate("p", ca.mtimes(H_matrix(p[2]), z))
+        tau, dyn_out = loop.law("psi", dyn.law, ["psi1", "psi2", "psi3", "psi4"], pose=p, z=z, z_c=z_c,
+                                zc_dot=loop.derivative(z_c))
+        loop.rate("z", Unicycle(RobotParameters(**cfg["robot"])).acceleration(p, z, tau))
         z_act = z
-        p_dot = ca.mtimes(H, z)
-        wrt, along = [t, p, eta], [ca.SX(1), p_dot, eta_dot]
-        if ref_state is not None:
-            wrt.append(ref_state)
-            along.append(ref_state_dot)
-        zc_dot = ca.jtimes(z_c, ca.vertcat(*wrt), ca.vertcat(*along))
-        H_dot = ca.reshape(ca.jtimes(ca.vec(H), p, p_dot), 3, 2)
-        phi = robust_dynamic.regressor_norms(H, H_dot, p_dot, z_c, zc_dot)
-        tau, psi_dot = robust_dynamic.law(dg, t, z - z_c, phi, psi_hat, adaptation)
-        z_dot = robot.acceleration(p, z, tau)
-    rhs = ca.vertcat(ca.mtimes(H, z_act), z_dot, eta_dot, psi_dot)
-    out = {"e": e, "z_c": z_c, "z": z_act, "z_0": z0, "eta": eta, "V1": kinematic.lyapunov(e, eta),
-           "residual_4_30": ca.norm_2(resid), "p_r": p_r, "e_z": z_act - z_c, "tau": tau}
-    return rhs, out, kg
+    loop.signal(e=out["e"], z_c=z_c, z=z_act, z_0=out["z_0"], eta=eta, V1=kinematic.lyapunov(out["e"], eta),
+                residual_4_30=out["residual_4_30"], p_r=p_r, e_z=z_act - z_c, tau=tau)
+    with config.within("gains", cfg["gains"]):   # the kinematic gains (4.33) judges, whichever law runs
+        kg = kinematic.SaturatedGains.from_table(cfg["gains"], cfg["v_max"], cfg["omega_max"])
+    return {"p": p, "z": z, "eta": eta, "psi": loop.state_of("psi"), "gains": kg, "dynamic": dyn}
 
 
 #: the names of Theorem 3's region variables, in the order of :func:`theorem3_terms`'s z
@@ -102,29 +109,31 @@ THEOREM3_STATE = ["t", "theta", "e_x", "e_y", "e_theta", "eta_1", "eta_2", "eta_
 
 def theorem3_terms(cfg, psi, adaptation: str = "printed"):
     """The decay of (4.42) at z = [t, theta, e (3), eta (3), z = [v, omega], psi_hat (4), z_r (2), z_r' (2)]:
-    V2 of (4.35) differentiated along this loop's own vector field (:func:`robot_terms`, the dynamic inner
+    V2 of (4.35) differentiated along this loop's own vector field (:func:`robot_loop`, the dynamic inner
     loop (4.9) under (4.39)-(4.40), the reference moving with z_r and accelerating with z_r'), with the
     true bounds ``psi`` of Property 4.  Returns (V2' + e_z'K e_z - eps(t), z, e_z'K e_z + eps(t)): (4.42)
     says the first is <= 0, eps = sum sigma_j psi_j + 1/4 sum (a_j / b_j) psi_j^2.  ``adaptation``: (4.40) as
     printed or in the form the proof's (4.41) needs (:data:`robust_dynamic.ADAPTATION`)."""
     robot = Unicycle(RobotParameters(**cfg["robot"]))
-    gk = cfg["gains"]
-    dg = robust_dynamic.RobustGains.make(gk["K"], gk["b"], gk["a0"], gk["decay"])
-    t, s, P_r, Z_r, A_r = (ca.SX.sym(n, k) for n, k in (("t", 1), ("s", 12), ("P_r", 3), ("Z_r", 2), ("A_r", 2)))
-    ref_dot = ca.vertcat(ca.mtimes(H_matrix(P_r[2]), Z_r), A_r)
-    rhs, out, _ = robot_terms({**cfg, "inner": "dynamic"}, t, s, P_r, Z_r, ca.vertcat(P_r, Z_r), ref_dot, adaptation)
-    e_z, psi = out["e_z"], ca.DM(psi)
-    M1 = robot.reduced(s[0:3], s[3:5])[0]
-    V2 = robust_dynamic.lyapunov(M1, e_z, s[8:12] - psi, dg.b)
-    V2_dot = ca.jtimes(V2, ca.vertcat(t, s, P_r, Z_r), ca.vertcat(1, rhs, ref_dot))
+    loop = Loop()
+    t, A_r = loop.t, ca.SX.sym("A_r", 2)
+    P_r, Z_r = loop.state("P_r", ["x_r", "y_r", "theta_r"]), loop.state("Z_r", ["v_r", "omega_r"], rate=A_r)
+    loop.rate("P_r", ca.mtimes(H_matrix(P_r[2]), Z_r))
+    b = robot_loop({**cfg, "inner": "dynamic"}, loop, P_r, Z_r, adaptation)
+    dg = b["dynamic"].gains
+    e_z, psi = loop.signals["e_z"], ca.DM(psi)
+    M1 = robot.reduced(b["p"], b["z"])[0]
+    V2 = robust_dynamic.lyapunov(M1, e_z, b["psi"] - psi, dg.b)
+    V2_dot = loop.derivative(V2)
     a = dg.a0 * ca.exp(-dg.decay * t)                                 # a_j = sigma_j (4.4)
     eps = a * ca.sum1(psi) + 0.25 * a * ca.sum1(psi**2 / ca.DM(dg.b))
     zKz = ca.mtimes([e_z.T, ca.DM(dg.K), e_z])
     z = ca.SX.sym("z", 18)
     th, e = z[1], z[2:5]
     R = ca.vertcat(ca.horzcat(ca.cos(th), -ca.sin(th)), ca.horzcat(ca.sin(th), ca.cos(th)))
-    old = [t, s, P_r, Z_r, A_r]      # the robot at the origin with heading theta, the reference where e puts it
-    new = [z[0], ca.vertcat(0, 0, th, z[8:10], z[5:8], z[10:14]), ca.vertcat(ca.mtimes(R, e[0:2]), th + e[2]),
+    # the robot at the origin with heading theta, the reference where e puts it
+    old = [t, b["p"], b["z"], b["eta"], b["psi"], P_r, Z_r, A_r]
+    new = [z[0], ca.vertcat(0, 0, th), z[8:10], z[5:8], z[10:14], ca.vertcat(ca.mtimes(R, e[0:2]), th + e[2]),
            z[14:16], z[16:18]]
     g, scale = ca.substitute([V2_dot + zKz - eps, zKz + eps], old, new)
     return g, z, scale

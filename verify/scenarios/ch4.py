@@ -17,6 +17,7 @@ import numpy as np
 
 from ricl.controllers import kinematic
 from ricl.ocp import validate
+from ricl.ocp.loop import Loop
 from ricl.ocp.simulate import Simulator, Trace
 from ricl.ocp.unicycle import RobotParameters, Unicycle
 from ricl.verify import region, schema
@@ -24,7 +25,7 @@ from ricl.verify.claims import Check, Claim
 from ricl.verify.parts import compiled, mobile
 
 # the family's part builds the loop; the scenario protocol reads FIELDS, SCHEMA and gain_documents here
-from ricl.verify.parts.tracking import FIELDS, SCHEMA, gain_documents, robot_terms, theorem3_check  # noqa: F401
+from ricl.verify.parts.tracking import FIELDS, SCHEMA, gain_documents, robot_loop, theorem3_check  # noqa: F401
 from ricl.verify.properties import unicycle as unicycle_properties
 
 
@@ -38,14 +39,10 @@ class Ch4Run:
 
 
 def _functions(cfg):
-    t = ca.SX.sym("t")
-    s = ca.SX.sym("s", 12)
-    w, par = ca.SX.sym("w", 1), ca.SX.sym("par", 1)
-    p_r, z_r = mobile.configured_reference(cfg, t)
-    rhs, out, kg = robot_terms(cfg, t, s, p_r, z_r)
-    names = ["t", "s", "w", "p"]
-    sig = ca.Function("ch4_signals", [t, s, w, par], list(out.values()), names, list(out))
-    return ca.Function("ch4_loop", [t, s, w, par], [rhs], names, ["sdot"]), sig, kg
+    loop = Loop()
+    p_r, z_r = mobile.configured_reference(cfg, loop.t)
+    kg = robot_loop(cfg, loop, p_r, z_r)["gains"]
+    return *loop.functions("ch4"), kg, loop.state_names
 
 
 def _compiled(cfg: dict, dt: float):
@@ -57,9 +54,8 @@ def _compiled(cfg: dict, dt: float):
                      sort_keys=True)
 
     def build():
-        ode, sig, kg = _functions(cfg)
-        sim = Simulator(ode, dt, ["x", "y", "theta", "v", "omega", *mobile.ETA_STATES,
-                                  "psi1", "psi2", "psi3", "psi4"], jit=True, signals=sig)
+        ode, sig, kg, names = _functions(cfg)
+        sim = Simulator(ode, dt, names, jit=True, signals=sig)
         return sim, kg, unicycle_properties.evaluate(Unicycle(RobotParameters(**cfg["robot"])))
     return compiled.loop("ch4", key, build)
 
