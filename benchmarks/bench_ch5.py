@@ -40,11 +40,11 @@ def main() -> dict:
     cfg = sc.resolve([])
     sc.run(cfg)   # the compiled library into this user's cache
     c = schema.parse(cfg, ch5_dynamic.FIELDS)
-    ode, _, mon, n = ch5_dynamic._functions(c, mobile.humans_of(c))
+    ode, _, mon, _, loop = ch5_dynamic._functions(c, mobile.humans_of(c))
     from ricl.ocp.simulate import Simulator
 
     sim = Simulator(ode, float(c.dt), jit=True, chunk=int(c["every"]), monitor=mon)
-    x0 = np.concatenate([c.initial_pose, np.zeros(5), ch5_dynamic.initial_weights(c, n), np.zeros(2)])
+    x0 = loop.initial(p=c.initial_pose, z=np.zeros(2), eta=np.zeros(3), z_f=np.zeros(2))
     steps = int(round(c.horizon / c.dt))
     s = timing.interleaved({"run": lambda: sc.run(cfg), "floor": lambda: sim.final_state(x0, steps)}, 3)
     with tempfile.TemporaryDirectory() as tmp:

@@ -218,9 +218,9 @@ class NeuralDynamicController(DiscreteLaw):
         pose, z, z_c, zc_dot = (ca.SX.sym(nm, 2 if nm != "pose" else 3) for nm in ("pose", "z", "z_c", "zc_dot"))
 
         def rates(t, w):
-            tau, WM_dot, WP_dot, _, _ = law(self.gains, self.k_a, pose, z, z_c, zc_dot,
-                                            ca.reshape(w[:4 * n], n, 4).T, ca.reshape(w[4 * n:], n, 2).T)
-            return tau, ca.vertcat(ca.vec(WM_dot.T), ca.vec(WP_dot.T))
+            tau, WM_dot, WP_dot, _, V2 = law(self.gains, self.k_a, pose, z, z_c, zc_dot,
+                                             ca.reshape(w[:4 * n], n, 4).T, ca.reshape(w[4 * n:], n, 2).T)
+            return tau, ca.vertcat(ca.vec(WM_dot.T), ca.vec(WP_dot.T)), {"V2": V2}
 
         rng = np.random.default_rng(validate.integer("seed", seed, 0))
         W0 = validate.positive("init_scale", init_scale, allow_zero=True) * rng.random(6 * n)

@@ -110,9 +110,15 @@ class Loop:
 
     def law(self, block: str, law: Law, names: list[str] | None = None, **inputs):
         """Wire ``law``'s inputs to ``inputs`` (expressions of the loop) and make its state the block ``block``
-        (components ``names``; default block_0, block_1, ...), its rate the law's; returns (u, signals)."""
+        (components ``names``; default block_0, block_1, ...), its rate the law's; returns (u, signals).  A block
+        declared before (by :meth:`state`, without a rate, so that it is stacked where it was declared) is used."""
         n = int(law.state.numel())
-        w = self.state(block, names or [f"{block}_{i}" for i in range(n)])
+        if block in self._blocks and block not in self._rates:
+            w = self._blocks[block][0]
+            if w.numel() != n:
+                raise ValueError(f"block {block!r} has {w.numel()} components, the law's state {n}")
+        else:
+            w = self.state(block, names or [f"{block}_{i}" for i in range(n)])
         self._initial[block] = law.state0
         u, rate, sig = law(self.t, w, **inputs)
         self.rate(block, rate)
@@ -164,12 +170,13 @@ class Loop:
             raise InputError("initial", f"the loop has no blocks {sorted(values)}; it has {list(self._blocks)}")
         return np.concatenate(out) if out else np.zeros(0)
 
+    def function(self, name: str, **outputs) -> ca.Function:
+        """``name``: (t, s, w, p) -> the named expressions of the loop, as :class:`ricl.ocp.simulate.Simulator` calls
+        its ODE, signals and monitor; w and p are size-1 placeholders the loop does not read."""
+        args = [self.t, self.vector(), ca.SX.sym("w", 1), ca.SX.sym("par", 1)]
+        return ca.Function(name, args, list(outputs.values()), ["t", "s", "w", "p"], list(outputs))
+
     def functions(self, name: str) -> tuple[ca.Function, ca.Function]:
-        """(ode (t, s, w, p) -> sdot, signals (t, s, w, p) -> named signals) for
-        :class:`ricl.ocp.simulate.Simulator`; w and p are size-1 placeholders the loop does not read."""
-        s, w, p = self.vector(), ca.SX.sym("w", 1), ca.SX.sym("par", 1)
-        names = ["t", "s", "w", "p"]
-        ode = ca.Function(f"{name}_loop", [self.t, s, w, p], [self.sdot()], names, ["sdot"])
-        sig = ca.Function(f"{name}_signals", [self.t, s, w, p], list(self.signals.values()), names,
-                          list(self.signals))
-        return ode, sig
+        """(ode -> sdot, signals -> the recorded signals) of :meth:`function`, named ``name``_loop and
+        ``name``_signals."""
+        return self.function(f"{name}_loop", sdot=self.sdot()), self.function(f"{name}_signals", **self.signals)

@@ -16,10 +16,12 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ricl.controllers import kinematic, neural_dynamic
+from ricl import controllers
+from ricl.controllers import neural_dynamic
 from ricl.ocp import validate
+from ricl.ocp.loop import Loop
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
-from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle, kanayama_error
+from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle
 from ricl.verify import config, schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.parts import mobile
@@ -28,8 +30,6 @@ from ricl.verify.parts.neural_region import (  # noqa: F401 (the scenario protoc
     FIELDS,
     SCHEMA,
     fitted_weights,
-    initial_weights,
-    neural_gains,
     region_check,
     rho2_varsigma2,
     theorem5_setup,
@@ -45,61 +45,73 @@ class Ch5DynRun:
     wall_time_s: float
 
 
-def _functions(cfg, humans):
-    gk, nn = cfg["gains"], cfg["neural"]
+def controllers_of(cfg, humans):
+    """The factory's controllers of a ch5-sim configuration: the barrier-Lyapunov kinematic law (5.9)-(5.17) with
+    limits beta k_a and the neural dynamic law (5.29)-(5.52), its weights drawn from the run's seed."""
+    g, nn = cfg["gains"], cfg["neural"]
     k_a, beta = np.asarray(cfg["k_a"], float), float(cfg["beta"])
-    with config.within("gains", gk):
-        kg = kinematic.SaturatedGains.from_table(gk, beta * k_a[0], beta * k_a[1])
+    with config.within("gains", g):
+        kin = controllers.make("blf-kinematic", humans=humans, L1=g["L1"], L2=g["L2"], L3=g["L3"], chi=g["chi"],
+                               v_max=beta * k_a[0], omega_max=beta * k_a[1])
     with config.within("neural", nn):
-        ng = neural_gains(cfg)
-    n = ng.layer_M.n
+        dyn = controllers.make("neural-dynamic", k_a=k_a, seed=cfg["seed"], **{k: nn[k] for k in (
+            "L_ez", "c", "Gamma", "Lambda", "gamma", "beta", "s_M", "s_P", "mu", "nodes", "low", "high",
+            "init_scale", "floor")})
+    return kin, dyn
+
+
+def _functions(cfg, humans):
+    """The loop: blocks p, z, eta, the weights W and the command filter's z_f, driven by :func:`controllers_of`'s
+    laws; (ode, signals, monitor, nodes, loop)."""
+    k_a, beta = np.asarray(cfg["k_a"], float), float(cfg["beta"])
+    kin, dyn = controllers_of(cfg, humans)
+    n = dyn.gains.layer_M.n
     robot = Unicycle(RobotParameters(**cfg["robot"]))
-    t = ca.SX.sym("t")
-    s = ca.SX.sym("s", 10 + 6 * n)
-    w, par = ca.SX.sym("w", 1), ca.SX.sym("par", 1)
-    p, z, eta = s[0:3], s[3:5], s[5:8]
-    W_M = ca.reshape(s[8:8 + 4 * n], n, 4).T
-    W_P = ca.reshape(s[8 + 4 * n:8 + 6 * n], n, 2).T
-    z_f = s[8 + 6 * n:]
+    loop = Loop()
+    t = loop.t
+    p, z = loop.state("p", ["x", "y", "theta"]), loop.state("z", ["v", "omega"])
     p_r, z_r = mobile.configured_reference(cfg, t)
-    e = kanayama_error(p_r, p)
     xi = p[0:2]
-    H = H_matrix(p[2])
     gs = [h.g(xi, t) for h in humans]
-    z_c, eta_dot, _, resid = kinematic.barrier_lyapunov(kg, t, p, e, eta, z_r, gs)
-    p_dot = ca.mtimes(H, z)
+    z_c, kinematic_out = loop.law("eta", kin.law, mobile.ETA_STATES, pose=p, p_r=p_r, z_r=z_r)
+    loop.rate("p", ca.mtimes(H_matrix(p[2]), z))
+    W = loop.state("W", [f"W_{m}{i}_{j}" for m, rows in (("M", 4), ("P", 2)) for i in range(rows) for j in range(n)])
+    z_f = loop.state("z_f", ["v_f", "omega_f"])
     omega_f = float(cfg["command_filter"])
-    if omega_f > 0:
+    if omega_f > 0:   # the first-order command filter: z_f' = omega_f (z_c - z_f) is the command and its rate
         z_cmd, zcmd_dot = z_f, omega_f * (z_c - z_f)
-    else:
-        z_cmd, zcmd_dot = z_c, ca.jtimes(z_c, ca.vertcat(t, p, eta), ca.vertcat(1, p_dot, eta_dot))
-    tau, WM_dot, WP_dot, B1, V2 = neural_dynamic.law(ng, k_a, p, z, z_cmd, zcmd_dot, W_M, W_P)
-    z_dot = robot.acceleration(p, z, tau)
-    rhs = ca.vertcat(p_dot, z_dot, eta_dot, ca.vec(WM_dot.T), ca.vec(WP_dot.T), zcmd_dot if omega_f > 0 else 0 * z_f)
-    out = {"e": e, "z_c": z_c, "z_cmd": z_cmd, "z": z, "p_r": p_r, "tau": tau, "V2": V2,
-           "g": ca.vertcat(*gs), "margin_robot": ca.vertcat(*[h.margin(xi, t) for h in humans]),
-           "margin_reference": ca.vertcat(*[h.margin(p_r[0:2], t) for h in humans]),
-           "norm_W_M": ca.norm_fro(W_M), "norm_W_P": ca.norm_fro(W_P), "residual_5_17": ca.norm_2(resid)}
-    names = ["t", "s", "w", "p"]
-    sig = ca.Function("ch5d_signals", [t, s, w, par], list(out.values()), names, list(out))
+        loop.rate("z_f", zcmd_dot)
+    else:             # z_c itself, differentiated along the loop
+        z_cmd, zcmd_dot = z_c, loop.derivative(z_c)
+        loop.rate("z_f", 0 * z_f)
+    tau, neural_out = loop.law("W", dyn.law, pose=p, z=z, z_c=z_cmd, zc_dot=zcmd_dot)
+    loop.rate("z", robot.acceleration(p, z, tau))
+    V2 = neural_out["V2"]
+    loop.signal(e=kinematic_out["e"], z_c=z_c, z_cmd=z_cmd, z=z, p_r=p_r, tau=tau, V2=V2, g=ca.vertcat(*gs),
+                margin_robot=ca.vertcat(*[h.margin(xi, t) for h in humans]),
+                margin_reference=ca.vertcat(*[h.margin(p_r[0:2], t) for h in humans]),
+                norm_W_M=ca.norm_fro(ca.reshape(W[:4 * n], n, 4).T),
+                norm_W_P=ca.norm_fro(ca.reshape(W[4 * n:], n, 2).T),
+                residual_5_17=kinematic_out["residual_5_17"])
+    ode, sig = loop.functions("ch5d")
     # checked at every step: |z_i| / k_a,i, |z_c,i| / (beta k_a,i), g_k, V2
-    mon = ca.Function("ch5d_monitor", [t, s, w, par],
-                      [ca.vertcat(ca.fabs(z) / ca.DM(k_a), ca.fabs(z_c) / ca.DM(beta * k_a), *gs, V2)], names, ["m"])
-    return ca.Function("ch5d_loop", [t, s, w, par], [rhs], names, ["sdot"]), sig, mon, n
+    mon = loop.function("ch5d_monitor", m=ca.vertcat(ca.fabs(z) / ca.DM(k_a), ca.fabs(z_c) / ca.DM(beta * k_a), *gs,
+                                                     V2))
+    return ode, sig, mon, n, loop
 
 
 def run(cfg: dict) -> Ch5DynRun:
     t0 = time.perf_counter()
     cfg = schema.parse(cfg, FIELDS)
     humans = mobile.humans_of(cfg)
-    ode, sig, mon, n = _functions(cfg, humans)
+    ode, sig, mon, n, loop = _functions(cfg, humans)
     dt, every = float(cfg.dt), int(cfg.every)
     steps = validate.steps("horizon", cfg.horizon, dt, every)
     pose = np.asarray(cfg.initial_pose, float)
     mobile.check_preconditions(cfg, humans, pose, steps * dt, dt)
-    W0 = initial_weights(cfg, n)
-    sim = Simulator(ode, dt, jit=True, chunk=every, monitor=mon)
-    tr = sim.run(np.concatenate([pose, np.zeros(5), W0, np.zeros(2)]), steps, every=every, monitor=mon)
+    sim = Simulator(ode, dt, loop.state_names, jit=True, chunk=every, monitor=mon)
+    x0 = loop.initial(p=pose, z=np.zeros(2), eta=np.zeros(3), z_f=np.zeros(2))   # W(0): the controller's
+    tr = sim.run(x0, steps, every=every, monitor=mon)
     tr.require_finite(dt)
     tr.signals.update(evaluate_signals(sig, tr))
     for key in ("g", "margin_robot", "margin_reference"):
