@@ -141,7 +141,9 @@ class BufferedCall:
         return self._eval
 
     def __call__(self, args: list[np.ndarray], outs: list[np.ndarray]) -> None:
-        self._attach([np.ascontiguousarray(a, float) for a in args], outs)   # alive until the evaluation returns
+        # the contiguous copies held by this name until the evaluation returns: the buffer keeps only pointers
+        held = [np.ascontiguousarray(a, float) for a in args]
+        self._attach(held, outs)
         self._eval()
 
     def _attach(self, args: list[np.ndarray], outs: list[np.ndarray]) -> None:

@@ -6,7 +6,7 @@ import pytest
 from scipy.linalg import expm
 
 from ricl.ocp.errors import InputError
-from ricl.ocp.simulate import Simulator, evaluate_signals
+from ricl.ocp.simulate import BufferedCall, Simulator, evaluate_signals
 
 A = np.array([[0.0, 1.0], [-4.0, -0.4]])
 
@@ -144,3 +144,24 @@ def test_signals_in_the_chain_equal_signals_evaluated_after(jit):
         for name in sig.name_out():
             assert tr.signals[name].shape == after[name].shape
             assert np.abs(tr.signals[name] - after[name]).max() <= 1e-14, name
+
+
+def test_a_buffered_call_holds_the_contiguous_copies_of_strided_inputs_while_it_runs():
+    """A trace kept every k steps holds strided views of t and u, which the call copies to contiguous memory; the
+    copies must live until the evaluation has read them (they were once freed first, and a decimated trace's
+    signals read t as garbage).  The evaluation here first allocates arrays of the copies' size, which take freed
+    memory back."""
+    t = ca.SX.sym("t")
+    call = BufferedCall(ca.Function("triple", [t], [3.0 * t]).map(50))
+    samples = np.arange(100.0)[::2]
+    assert not samples.flags.c_contiguous
+    run = call._eval
+
+    def crowded():
+        _ = [np.full(50, -1.0) for _ in range(20)]
+        run()
+
+    call._eval = crowded
+    out = np.empty(50)
+    call([samples], [out])
+    np.testing.assert_array_equal(out, 3.0 * samples)
