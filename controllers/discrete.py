@@ -52,17 +52,20 @@ class DiscreteLaw:
     """The compiled step of a law (module docstring); subclasses call :meth:`_compile` once, then :meth:`_call`."""
 
     def _compile(self, name: str, inputs: list, state0: np.ndarray, law: Callable, *, shared: bool = False,
-                 flags: tuple = ()) -> None:
+                 flags: tuple = (), parameters: tuple | None = None) -> None:
         """``law(t, w) -> (u, w')`` or ``(u, w', signals)`` in CasADi SX over the symbols ``inputs`` (held over the
         step, each named as ``step`` names it) and the state ``w``; ``state0`` its initial value.  The law is kept as
         :attr:`law`.  ``shared``: the law is one SX Function called by an MX RK4 step,
-        so that its C code appears once (a large law: the neural controller's 250-node networks)."""
+        so that its C code appears once (a large law: the neural controller's 250-node networks).  ``parameters``:
+        a symbol the law reads and its value (:class:`ricl.ocp.loop.Law`), the value substituted in the step."""
         t, dt = ca.SX.sym("t"), ca.SX.sym("dt")
         state0 = np.asarray(state0, float).ravel()
         w = ca.SX.sym("w", state0.size) if state0.size else ca.SX.zeros(0)
         u, w_dot, *signals = law(t, w)
         #: the continuous-time law this object steps, for a closed loop (:class:`ricl.ocp.loop.Loop`)
-        self.law = Law(name, t, inputs, w, u, w_dot, state0, signals[0] if signals else None)
+        self.law = Law(name, t, inputs, w, u, w_dot, state0, signals[0] if signals else None, parameters)
+        if parameters:   # the step reads their values
+            u, w_dot = ca.substitute([u, w_dot], [parameters[0]], [ca.DM(self.law.parameter_values)])
         n_in = [int(x.numel()) for x in inputs]
         if shared:
             F = ca.Function(f"{name}_law", [t, *inputs, w], [u, w_dot])

@@ -18,7 +18,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ricl.ocp import validate
+from ricl.ocp import proxemics, validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.native import NativeFunction
 from ricl.ocp.proxemics import Human, humans_list
@@ -42,9 +42,10 @@ class _KinematicController(DiscreteLaw):
 
     n_eta = 0
 
-    def _compile_law(self, name: str, law) -> None:
+    def _compile_law(self, name: str, law, parameters: tuple | None = None) -> None:
         """``law(t, pose, e, z_r, eta) -> (z_c, eta', signals)``, e the Kanayama error (4.21) of pose to p_r; the
-        signals every kinematic law reports are added (e, and V1 of (4.28) unless the law gives its own)."""
+        signals every kinematic law reports are added (e, and V1 of (4.28) unless the law gives its own);
+        ``parameters`` as :class:`ricl.ocp.loop.Law` takes them."""
         pose, p_r, z_r = ca.SX.sym("pose", 3), ca.SX.sym("p_r", 3), ca.SX.sym("z_r", 2)
         e = kanayama_error(p_r, pose)
 
@@ -53,7 +54,7 @@ class _KinematicController(DiscreteLaw):
             return z_c, eta_dot, {"e": e, "V1": kinematic.lyapunov(e, eta) if self.n_eta else 0.5 * ca.dot(e, e),
                                   **signals}
 
-        self._compile(name, [pose, p_r, z_r], np.zeros(self.n_eta), full)
+        self._compile(name, [pose, p_r, z_r], np.zeros(self.n_eta), full, parameters=parameters)
 
     @property
     def eta(self) -> np.ndarray:
@@ -146,13 +147,17 @@ class BarrierLyapunovController(_KinematicController):
         self.kg = kinematic.SaturatedGains.make(_scalar_or_matrix("L1", L1), _scalar_or_matrix("L2", L2),
                                                 _scalar_or_matrix("L3", L3), chi, v_max, omega_max)
 
+        # the zones' motions and radii a symbol of the law (its value substituted in the step), so that a loop can
+        # put the law in one compiled loop for every placement of the zones
+        zones, par, value = proxemics.parametric(self.humans) if self.humans else ([], None, None)
+
         def law(t, pose, e, z_r, eta):
-            gs = [h.g(pose[0:2], t) for h in self.humans]
+            gs = [h.g(pose[0:2], t) for h in zones]
             z_c, eta_dot, z0, resid = kinematic.barrier_lyapunov(self.kg, t, pose, e, eta, z_r, gs)
             return z_c, eta_dot, {"z_0": z0, "residual_5_17": ca.norm_2(resid),
                                   "V1": kinematic.barrier_lyapunov_candidate(e, eta, gs)}
 
-        self._compile_law("blf_step", law)
+        self._compile_law("blf_step", law, (par, value) if self.humans else None)
         if self.humans:
             arg = ca.SX.sym("arg", 3)   # [t, xi]
             self._barriers = NativeFunction(ca.Function("blf_barriers", [arg], [ca.densify(ca.vertcat(

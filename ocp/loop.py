@@ -41,11 +41,18 @@ class Law:
         w(0).
     signals : dict of casadi.SX, optional
         Other named expressions of (t, inputs, w) a loop may record.
+    parameters : (casadi.SX, array_like), optional
+        A symbol the expressions also read and its value (e.g. the zones' motions and radii,
+        :func:`ricl.ocp.proxemics.parametric`): the factory's step uses the value; a loop may pass its own
+        expression, so that one compiled loop serves every value.
     """
 
-    def __init__(self, name: str, t, inputs: list, state, output, rate, state0, signals: dict | None = None):
+    def __init__(self, name: str, t, inputs: list, state, output, rate, state0, signals: dict | None = None,
+                 parameters: tuple | None = None):
         self.name, self.t, self.inputs, self.state = name, t, list(inputs), state
         self.output, self.rate, self.signals = output, rate, dict(signals or {})
+        self.parameters, self.parameter_values = parameters if parameters else (ca.SX.zeros(0), np.zeros(0))
+        self.parameter_values = np.asarray(self.parameter_values, float).ravel()
         self.state0 = np.asarray(state0, float).ravel().copy()
         if self.state0.size != state.numel() or rate.numel() != state.numel():
             raise ValueError(f"{name}: state0 ({self.state0.size}), state ({state.numel()}) and rate "
@@ -57,16 +64,18 @@ class Law:
         # a vector symbol ``q`` of n > 1 entries names them q_0 ... q_{n-1}
         return [x.name() if x.numel() == 1 else x[0].name().rsplit("_", 1)[0] for x in self.inputs]
 
-    def __call__(self, t, w, **inputs) -> tuple:
-        """(u, w', signals) at the expressions ``t``, ``w`` and ``inputs`` (by name, every input given)."""
+    def __call__(self, t, w, parameters=None, **inputs) -> tuple:
+        """(u, w', signals) at the expressions ``t``, ``w`` and ``inputs`` (by name, every input given);
+        ``parameters``: an expression for :attr:`parameters` (default: their values)."""
         missing = [n for n in self.input_names if n not in inputs]
         unknown = [n for n in inputs if n not in self.input_names]
         if missing or unknown:
             raise InputError("inputs", f"{self.name} takes {self.input_names}; missing {missing}, unknown {unknown}")
         if self._function is None:
-            self._function = ca.Function(self.name, [self.t, *self.inputs, self.state],
+            self._function = ca.Function(self.name, [self.t, *self.inputs, self.state, self.parameters],
                                          [self.output, self.rate, *self.signals.values()])
-        out = self._function(t, *(inputs[n] for n in self.input_names), w)
+        par = self.parameter_values if parameters is None else parameters
+        out = self._function(t, *(inputs[n] for n in self.input_names), w, par)
         out = out if isinstance(out, (list, tuple)) else [out]
         return out[0], out[1], dict(zip(self.signals, out[2:], strict=True))
 
@@ -77,8 +86,11 @@ class Loop:
     Blocks are stacked in the order they are declared; :attr:`state_names` names every component.
     """
 
-    def __init__(self):
+    def __init__(self, parameters=None):
+        """``parameters``: a symbol the loop's expressions read, the input p of :meth:`function` (a size-1
+        placeholder without)."""
         self.t = ca.SX.sym("t")
+        self.parameters = ca.SX.sym("par", 1) if parameters is None else parameters
         self._blocks: dict[str, tuple[ca.SX, list[str]]] = {}
         self._rates: dict[str, ca.SX] = {}
         self._initial: dict[str, np.ndarray] = {}
@@ -108,9 +120,10 @@ class Loop:
             raise ValueError(f"block {block!r} has {x.numel()} components, its rate {rate.numel()}")
         self._rates[block] = rate
 
-    def law(self, block: str, law: Law, names: list[str] | None = None, **inputs):
+    def law(self, block: str, law: Law, names: list[str] | None = None, parameters=None, **inputs):
         """Wire ``law``'s inputs to ``inputs`` (expressions of the loop) and make its state the block ``block``
-        (components ``names``; default block_0, block_1, ...), its rate the law's; returns (u, signals).  A block
+        (components ``names``; default block_0, block_1, ...), its rate the law's; returns (u, signals);
+        ``parameters``: an expression for the law's :attr:`Law.parameters` (default their values).  A block
         declared before (by :meth:`state`, without a rate, so that it is stacked where it was declared) is used."""
         n = int(law.state.numel())
         if block in self._blocks and block not in self._rates:
@@ -120,7 +133,7 @@ class Loop:
         else:
             w = self.state(block, names or [f"{block}_{i}" for i in range(n)])
         self._initial[block] = law.state0
-        u, rate, sig = law(self.t, w, **inputs)
+        u, rate, sig = law(self.t, w, parameters, **inputs)
         self.rate(block, rate)
         return u, sig
 
@@ -172,8 +185,8 @@ class Loop:
 
     def function(self, name: str, **outputs) -> ca.Function:
         """``name``: (t, s, w, p) -> the named expressions of the loop, as :class:`ricl.ocp.simulate.Simulator` calls
-        its ODE, signals and monitor; w and p are size-1 placeholders the loop does not read."""
-        args = [self.t, self.vector(), ca.SX.sym("w", 1), ca.SX.sym("par", 1)]
+        its ODE, signals and monitor; p is :attr:`parameters`, w a size-1 placeholder the loop does not read."""
+        args = [self.t, self.vector(), ca.SX.sym("w", 1), self.parameters]
         return ca.Function(name, args, list(outputs.values()), ["t", "s", "w", "p"], list(outputs))
 
     def functions(self, name: str) -> tuple[ca.Function, ca.Function]:

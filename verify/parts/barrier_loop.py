@@ -20,8 +20,9 @@ from ricl import controllers
 from ricl.controllers import kinematic
 from ricl.ocp import mujoco_plants, proxemics, validate
 from ricl.ocp.errors import InputError
+from ricl.ocp.loop import Loop
 from ricl.ocp.simulate import Simulator, Trace
-from ricl.ocp.unicycle import H_matrix, kanayama_error
+from ricl.ocp.unicycle import H_matrix
 from ricl.verify import config, region, schema
 from ricl.verify.claims import Check
 from ricl.verify.parts import compiled, mobile
@@ -88,41 +89,40 @@ class Ch5MujocoRun(Ch5Run):
 
 
 def loop_functions(cfg, humans, parametric: bool = False):
-    """The closed loop (5.9)-(5.17) (or Kanayama's [77]) on s = [p, eta] and its signals, as CasADi Functions.
+    """The closed loop (5.9)-(5.17) (or Kanayama's [77]) on s = [p, eta] and its signals, as CasADi Functions: the
+    factory's controller of ``cfg`` (:func:`controller_of`) driving the perfect inner loop of 5.6, p' = H(theta) z_c.
 
     ``parametric``: the zones' centres, velocities and radii are the input ``p`` (:func:`proxemics.parametric`;
     the value to pass is returned fourth), so that one compiled loop serves every zone placement."""
     gk = cfg["gains"]
     with config.within("gains", gk):
         kg = kinematic.SaturatedGains.from_table(gk, cfg["v_max"], cfg["omega_max"])
-    t = ca.SX.sym("t")
-    s = ca.SX.sym("s", 6)
-    w, par, value = ca.SX.sym("w", 1), ca.SX.sym("par", 1), np.zeros(1)
+    kin = controller_of(cfg, humans)
+    par, value = None, np.zeros(1)
     if parametric:
         humans, par, value = proxemics.parametric(humans)
-    p, eta = s[0:3], s[3:6]
+    loop = Loop(par)
+    t = loop.t
+    p = loop.state("p", ["x", "y", "theta"])
     p_r, z_r = mobile.configured_reference(cfg, t)
-    e = kanayama_error(p_r, p)
     xi, xi_r = p[0:2], p_r[0:2]
     gs = [h.g(xi, t) for h in humans]
-    if cfg["controller"] == "blf":
-        z_c, eta_dot, z0, resid = kinematic.barrier_lyapunov(kg, t, p, e, eta, z_r, gs)
-        V1 = kinematic.barrier_lyapunov_candidate(e, eta, gs)
-    else:
-        kn = cfg["kanayama"]
-        z_c = kinematic.kanayama(e, z_r, (kn["k_x"], kn["k_y"], kn["k_theta"]))
-        eta_dot, resid, z0 = ca.SX.zeros(3), ca.SX.zeros(3), z_c
-        V1 = kinematic.lyapunov(e, eta)   # (4.28); Kanayama's law leaves eta = 0
-    rhs = ca.vertcat(ca.mtimes(H_matrix(p[2]), z_c), eta_dot)
-    out = {"e": e, "z_c": z_c, "z": z_c, "z_0": z0, "eta": eta, "V1": V1, "residual_5_17": ca.norm_2(resid),
-           "p_r": p_r,
-           "g": ca.vertcat(*gs) if gs else ca.SX.zeros(0),
-           "g_reference": ca.vertcat(*[h.g(xi_r, t) for h in humans]) if humans else ca.SX.zeros(0),
-           "margin_robot": ca.vertcat(*[h.margin(xi, t) for h in humans]) if humans else ca.SX.zeros(0),
-           "margin_reference": ca.vertcat(*[h.margin(xi_r, t) for h in humans]) if humans else ca.SX.zeros(0)}
-    names = ["t", "s", "w", "p"]
-    sig = ca.Function("ch5k_signals", [t, s, w, par], list(out.values()), names, list(out))
-    ode = ca.Function("ch5k_loop", [t, s, w, par], [rhs], names, ["sdot"])
+    if kin.law.state.numel():   # the law's zones read the loop's parameter: proxemics.parametric of the same humans
+        z_c, out = loop.law("eta", kin.law, mobile.ETA_STATES, parameters=par if humans else None, pose=p,
+                            p_r=p_r, z_r=z_r)
+        eta = loop.state_of("eta")
+    else:   # Kanayama's law has no eta: the block stays where it starts, V1 of (4.28)
+        eta = loop.state("eta", mobile.ETA_STATES, rate=ca.SX.zeros(3))
+        z_c, _, out = kin.law(t, ca.SX.zeros(0), pose=p, p_r=p_r, z_r=z_r)
+        out = {**out, "V1": kinematic.lyapunov(out["e"], eta), "residual_5_17": ca.SX(0)}
+    loop.rate("p", ca.mtimes(H_matrix(p[2]), z_c))
+    none = ca.SX.zeros(0)
+    loop.signal(e=out["e"], z_c=z_c, z=z_c, z_0=out["z_0"], eta=eta, V1=out["V1"], residual_5_17=out["residual_5_17"],
+                p_r=p_r, g=ca.vertcat(*gs) if gs else none,
+                g_reference=ca.vertcat(*[h.g(xi_r, t) for h in humans]) if humans else none,
+                margin_robot=ca.vertcat(*[h.margin(xi, t) for h in humans]) if humans else none,
+                margin_reference=ca.vertcat(*[h.margin(xi_r, t) for h in humans]) if humans else none)
+    ode, sig = loop.functions("ch5k")
     return (ode, sig, kg, value) if parametric else (ode, sig, kg)
 
 
