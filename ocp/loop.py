@@ -84,11 +84,14 @@ class Loop:
     """Named state blocks stacked into one ODE (module docstring).
 
     Blocks are stacked in the order they are declared; :attr:`state_names` names every component.
+
+    Parameters
+    ----------
+    parameters : casadi.SX, optional
+        A symbol the loop's expressions read, the input p of :meth:`function` (a size-1 placeholder without).
     """
 
     def __init__(self, parameters=None):
-        """``parameters``: a symbol the loop's expressions read, the input p of :meth:`function` (a size-1
-        placeholder without)."""
         self.t = ca.SX.sym("t")
         self.parameters = ca.SX.sym("par", 1) if parameters is None else parameters
         self._blocks: dict[str, tuple[ca.SX, list[str]]] = {}

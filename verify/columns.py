@@ -97,8 +97,10 @@ TABLE: dict[str, list[tuple[str, str, str]]] = {
          "SI"),
         (r"monitor_max\d+", "per-step maximum of the monitored quantities (ricl.verify.scenarios.ch5_dynamic)",
          "SI"),
-        (r"x\d+", "stacked closed-loop state: pose, velocities, eta, RBF weights "
-         "(ricl.verify.scenarios.ch5_dynamic)", "SI"),
+        (r"W_M\d_\d+", "RBF weight estimate W_M (5.52): output i of the M network, node j", "SI of M_1^-1"),
+        (r"W_P\d_\d+", "RBF weight estimate W_P (5.52): output i of the P network, node j", "m/s^2, rad/s^2"),
+        (r"v_f|omega_f", "state z_f of the command filter z_f' = omega_f (z_c - z_f) (ch5-sim)", "m/s, rad/s"),
+        (r"x\d+", "a closed-loop state without a name", "SI"),
     ],
     "common": [
         (r"t", "time", "s"),
