@@ -21,7 +21,7 @@ def main() -> dict:
     t0 = time.perf_counter()
     ch4.run(cfg)
     first = time.perf_counter() - t0  # includes building and compiling the loop
-    ode, _, _ = ch4._functions(cfg)
+    ode, *_ = ch4._functions(cfg)
     sim = Simulator(ode, cfg["dt"], jit=True)
     x0 = np.concatenate([cfg["initial_pose"], np.zeros(9)])
     sim.final_state(x0, 60000)

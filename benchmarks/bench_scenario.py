@@ -29,7 +29,7 @@ def ch4_rows() -> list[dict]:
     sc = scenarios.get("ch4-tracking-kanayama")
     cfg = sc.resolve([])
     c = schema.parse(cfg, ch4.FIELDS)
-    ode, sig, _ = ch4._functions(c)
+    ode, sig, *_ = ch4._functions(c)
     dt, n = float(c.dt), int(round(c.horizon / c.dt))
     with_signals = Simulator(ode, dt, jit=True, signals=sig)
     bare = Simulator(ode, dt, jit=True)
