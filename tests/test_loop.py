@@ -40,15 +40,20 @@ def test_a_law_in_a_loop_with_its_inputs_held_advances_as_the_object_steps(name)
     c = controllers.make(name)
     rng = np.random.default_rng(3)
     values = {i.name: 0.3 * rng.standard_normal(i.size) for i in SPECS[name].inputs}
+    c.state = c.state + 0.05 * rng.standard_normal(c.state.size)   # eta outside the dead zone: its law acts
+    w0 = c.state.copy()
     dt = 1e-3
     loop = Loop()
     u, _ = loop.law("w", c.law, **{k: ca.DM(v) for k, v in values.items()})
     loop.signal(command=u)
     ode, sig = loop.functions("held")
-    tr = Simulator(ode, dt, loop.state_names, signals=sig).run(loop.initial(), 1)
+    tr = Simulator(ode, dt, loop.state_names, signals=sig).run(loop.initial(w=w0), 1)
     command = c.step(0.0, **values, dt=dt)
-    np.testing.assert_allclose(tr.signals["command"][0], command, rtol=0, atol=1e-12)   # one rounding apart at most
-    np.testing.assert_allclose(tr.x[-1], c.state, rtol=0, atol=1e-12)
+    # the same operations, compiled to C against CasADi's virtual machine: equal here; a compiler that fuses
+    # a*b + c changes each of a step's few hundred operations by at most one rounding, far inside 1e-13 relative
+    np.testing.assert_allclose(tr.signals["command"][0], command, rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(tr.x[-1], c.state, rtol=1e-13, atol=1e-15)
+    assert np.abs(c.state - w0).max() > 1e-9                       # the state moved: its rate is compared too
 
 
 def test_a_law_refuses_missing_and_unknown_inputs_by_name():

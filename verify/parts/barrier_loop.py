@@ -107,14 +107,8 @@ def loop_functions(cfg, humans, parametric: bool = False):
     p_r, z_r = mobile.configured_reference(cfg, t)
     xi, xi_r = p[0:2], p_r[0:2]
     gs = [h.g(xi, t) for h in humans]
-    if kin.law.state.numel():   # the law's zones read the loop's parameter: proxemics.parametric of the same humans
-        z_c, out = loop.law("eta", kin.law, mobile.ETA_STATES, parameters=par if humans else None, pose=p,
-                            p_r=p_r, z_r=z_r)
-        eta = loop.state_of("eta")
-    else:   # Kanayama's law has no eta: the block stays where it starts, V1 of (4.28)
-        eta = loop.state("eta", mobile.ETA_STATES, rate=ca.SX.zeros(3))
-        z_c, _, out = kin.law(t, ca.SX.zeros(0), pose=p, p_r=p_r, z_r=z_r)
-        out = {**out, "V1": kinematic.lyapunov(out["e"], eta), "residual_5_17": ca.SX(0)}
+    # the law's zones read the loop's parameter: proxemics.parametric of the same humans
+    z_c, out, eta = mobile.kinematic_block(loop, kin, p, p_r, z_r, "residual_5_17", par if humans else None)
     loop.rate("p", ca.mtimes(H_matrix(p[2]), z_c))
     none = ca.SX.zeros(0)
     loop.signal(e=out["e"], z_c=z_c, z=z_c, z_0=out["z_0"], eta=eta, V1=out["V1"], residual_5_17=out["residual_5_17"],

@@ -14,6 +14,7 @@ import numpy as np
 from ricl.controllers import kinematic
 from ricl.ocp import proxemics, validate
 from ricl.ocp.errors import InputError
+from ricl.ocp.loop import Loop
 from ricl.ocp.proxemics import Human, humans_from_tables
 from ricl.ocp.simulate import Trace, rk4
 from ricl.ocp.unicycle import H_matrix, kanayama_error, sine_reference
@@ -58,6 +59,19 @@ def configured_reference(cfg: dict, t):
     (symbolic) time t."""
     ref = cfg["reference"]
     return sine_reference(t, float(ref["speed"]), float(ref["phase"]))
+
+
+def kinematic_block(loop: Loop, kin, pose, p_r, z_r, residual: str, parameters=None) -> tuple:
+    """The kinematic controller ``kin`` (a factory object) in ``loop``: its law on the robot's ``pose`` tracking
+    ``p_r``, ``z_r``, its eta the block ``eta`` (:data:`ETA_STATES`).  A law without eta (Kanayama's) leaves the
+    block where it starts, with V1 of (4.28) and the residual signal ``residual`` 0.  ``parameters``: the law's
+    (:class:`ricl.ocp.loop.Law`).  Returns (z_c, the law's signals, eta)."""
+    if kin.law.state.numel():
+        z_c, out = loop.law("eta", kin.law, ETA_STATES, parameters=parameters, pose=pose, p_r=p_r, z_r=z_r)
+        return z_c, out, loop.state_of("eta")
+    eta = loop.state("eta", ETA_STATES, rate=ca.SX.zeros(3))
+    z_c, _, out = kin.law(loop.t, ca.SX.zeros(0), pose=pose, p_r=p_r, z_r=z_r)
+    return z_c, {**out, "V1": kinematic.lyapunov(out["e"], eta), residual: ca.SX(0)}, eta
 
 
 def reference_ranges(cfg: dict, horizon: float, n: int = 4001) -> dict:

@@ -77,13 +77,7 @@ def robot_loop(cfg, loop: Loop, p_r, z_r, adaptation: str = "printed") -> dict:
     kin, dyn = controllers_of(cfg, adaptation)
     p = loop.state("p", ["x", "y", "theta"])
     z = loop.state("z", ["v", "omega"])
-    if kin.law.state.numel():
-        z_c, out = loop.law("eta", kin.law, mobile.ETA_STATES, pose=p, p_r=p_r, z_r=z_r)
-        eta = loop.state_of("eta")
-    else:   # Kanayama's law has no eta: the block stays where it starts
-        eta = loop.state("eta", mobile.ETA_STATES, rate=ca.SX.zeros(3))
-        z_c, _, out = kin.law(loop.t, ca.SX.zeros(0), pose=p, p_r=p_r, z_r=z_r)
-        out = {**out, "residual_4_30": ca.SX(0)}
+    z_c, out, eta = mobile.kinematic_block(loop, kin, p, p_r, z_r, "residual_4_30")
     if cfg["inner"] == "perfect":
         loop.rate("p", ca.mtimes(H_matrix(p[2]), z_c))
         loop.rate("z", ca.SX.zeros(2))
@@ -91,11 +85,11 @@ def robot_loop(cfg, loop: Loop, p_r, z_r, adaptation: str = "printed") -> dict:
         z_act, tau = z_c, ca.SX.zeros(2)
     else:
         loop.rate("p", ca.mtimes(H_matrix(p[2]), z))
-        tau, dyn_out = loop.law("psi", dyn.law, ["psi1", "psi2", "psi3", "psi4"], pose=p, z=z, z_c=z_c,
+        tau, _ = loop.law("psi", dyn.law, ["psi1", "psi2", "psi3", "psi4"], pose=p, z=z, z_c=z_c,
                                 zc_dot=loop.derivative(z_c))
         loop.rate("z", Unicycle(RobotParameters(**cfg["robot"])).acceleration(p, z, tau))
         z_act = z
-    loop.signal(e=out["e"], z_c=z_c, z=z_act, z_0=out["z_0"], eta=eta, V1=kinematic.lyapunov(out["e"], eta),
+    loop.signal(e=out["e"], z_c=z_c, z=z_act, z_0=out["z_0"], eta=eta, V1=out["V1"],
                 residual_4_30=out["residual_4_30"], p_r=p_r, e_z=z_act - z_c, tau=tau)
     with config.within("gains", cfg["gains"]):   # the kinematic gains (4.33) judges, whichever law runs
         kg = kinematic.SaturatedGains.from_table(cfg["gains"], cfg["v_max"], cfg["omega_max"])
