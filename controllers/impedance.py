@@ -195,7 +195,8 @@ class AdaptiveImpedanceController(DiscreteLaw):
 
     ``step(t, q, qd, f, x_r, dt)`` returns the joint torques tau = J' u (3.34) for the measured
     joint state (q, q'), interaction force f [N] and reference x_r [m] (relative to ``x_home``),
-    and advances the filtered reference x_l and the estimate Psi_hat (3.35) by dt.
+    and advances the filtered reference x_l and the estimate Psi_hat (3.35) by dt.  Its :attr:`law` (state
+    [x_l, Psi_hat]) records the Cartesian command ``u`` (3.34), the impedance error ``z`` (3.33) and ``x_v`` (3.32).
 
     Parameters
     ----------
@@ -213,21 +214,31 @@ class AdaptiveImpedanceController(DiscreteLaw):
                  psi_hat0_scale: float = 0.5, x_home=(0.0, 0.0)):
         from ricl.ocp.arm import resolve
 
-        self.arm = resolve(arm)
-        self.gains = gains(M_D, C_D, G_D, K, Gamma_psi)
-        home = validate.vector("x_home", x_home, 2)
+        arm = resolve(arm)
+        self._build(arm, gains(M_D, C_D, G_D, K, Gamma_psi),
+                    validate.positive("psi_hat0_scale", psi_hat0_scale, allow_zero=True) * arm.psi,
+                    validate.vector("x_home", x_home, 2))
+
+    @classmethod
+    def of(cls, arm, gains: ImpedanceGains, psi_hat0, x_home) -> AdaptiveImpedanceController:
+        """The controller of validated ``gains`` (:func:`gains`) on the :class:`ricl.ocp.arm.TwoLinkArm` ``arm``,
+        Psi_hat(0) = ``psi_hat0``, positions relative to ``x_home`` [m] (a scenario's trial setup)."""
+        self = cls.__new__(cls)
+        self._build(arm, gains, validate.vector("psi_hat0", psi_hat0, arm.psi.size), validate.vector("x_home",
+                                                                                                       x_home, 2))
+        return self
+
+    def _build(self, arm, g: ImpedanceGains, psi_hat0, home) -> None:
+        self.arm, self.gains = arm, g
         q, qd, f, x_r = (ca.SX.sym(n, 2) for n in ("q", "qd", "f", "x_r"))
-        J = self.arm.jacobian(q)
-        x = self.arm.fk(q) - ca.DM(home)
+        J = arm.jacobian(q)
+        x = arm.fk(q) - ca.DM(home)
 
         def control(t, w):
-            xl_dot, psi_dot, u, _, _ = law(self.gains, self.arm.regressor, q, qd, x, ca.mtimes(J, qd), x_r, f,
-                                           w[0:2], w[2:7])
-            return ca.mtimes(J.T, u), ca.vertcat(xl_dot, psi_dot)
+            xl_dot, psi_dot, u, z, x_v = law(g, arm.regressor, q, qd, x, ca.mtimes(J, qd), x_r, f, w[0:2], w[2:7])
+            return ca.mtimes(J.T, u), ca.vertcat(xl_dot, psi_dot), {"u": u, "z": z, "x_v": x_v}
 
-        s0 = np.concatenate([np.zeros(2), validate.positive("psi_hat0_scale", psi_hat0_scale, allow_zero=True)
-                             * self.arm.psi])
-        self._compile("impedance_step", [q, qd, f, x_r], s0, control)
+        self._compile("impedance_step", [q, qd, f, x_r], np.concatenate([np.zeros(2), psi_hat0]), control)
 
     @property
     def psi_hat(self) -> np.ndarray:

@@ -12,7 +12,8 @@ reference velocity with a null-space posture term:
     \dot{\hat\Psi} = -\Gamma_\Psi^{-1} Y_j^T s,
 
 with J^+ = J^T (J J^T)^{-1} and Y_j Psi = M a + C b + G (Property 3 in joint space).  Then
-W = s'M s / 2 + Psi~' Gamma_Psi Psi~ / 2 has W' = -s'K_q s (Property 2), the analogue of (3.42), and
+W = s'M s / 2 + Psi~' Gamma_Psi Psi~ / 2 (the Slotine-Li function, :func:`ricl.controllers.slotine_li.lyapunov`)
+has W' = -s'K_q s (Property 2), the analogue of (3.42), and
 J s = x' - x_v = z, the impedance error of (3.33): s -> 0 gives z -> 0, Theorem 1's conclusion.  q''_v is
 the derivative of q'_v by differentiation (along q' and x_v' = -Gamma x' + x_l').
 """
@@ -124,29 +125,13 @@ def law(g: ImpedanceGains, arm, q, qd, x, x_r, f, x_l, psi_hat, k_0: float, q_0)
     return xl_dot, psi_dot, tau, s, xd - x_v, qv
 
 
-def lyapunov(s, M, psi_tilde, Gamma_psi):
-    """W = s'M(q)s / 2 + Psi~' Gamma_psi Psi~ / 2, this law's analogue of (3.36).
-
-    Parameters
-    ----------
-    s : casadi.SX
-        Joint-velocity error q' - q'_v [rad/s].
-    M : casadi.SX
-        Joint inertia [kg m^2].
-    psi_tilde : casadi.SX
-        Parameter error.
-    Gamma_psi : ndarray
-        Adaptation gain.
-    """
-    return 0.5 * ca.mtimes([s.T, M, s]) + 0.5 * ca.mtimes([psi_tilde.T, ca.DM(Gamma_psi), psi_tilde])
-
-
 class RedundantImpedanceController(DiscreteLaw):
     """This module's law for any serial arm of a URDF, for a user's loop.
 
     ``step(t, q, qd, f, x_r, dt)`` returns the joint torques tau (n) for the measured joint state (q, q'),
     the interaction force f [N] at the tip and the reference x_r [m] (both 3-D, relative to ``x_home``), and
-    advances x_l and Psi_hat by dt (one RK4 step, compiled).
+    advances x_l and Psi_hat by dt (one RK4 step, compiled).  Its :attr:`law` (state [x_l, Psi_hat]) records the
+    joint-velocity error ``s`` and the impedance error ``z`` (3.33).
 
     Parameters
     ----------
@@ -179,8 +164,8 @@ class RedundantImpedanceController(DiscreteLaw):
         x = arm.fk(q) - ca.DM(home)
 
         def control(t, w):
-            xl_dot, psi_dot, tau, *_ = law(self.gains, arm, q, qd, x, x_r, f, w[0:3], w[3:], k0, q0)
-            return tau, ca.vertcat(xl_dot, psi_dot)
+            xl_dot, psi_dot, tau, s, z, _ = law(self.gains, arm, q, qd, x, x_r, f, w[0:3], w[3:], k0, q0)
+            return tau, ca.vertcat(xl_dot, psi_dot), {"s": s, "z": z}
 
         s0 = np.concatenate([np.zeros(3), validate.positive("psi_hat0_scale", psi_hat0_scale, allow_zero=True)
                              * arm.psi])

@@ -73,11 +73,32 @@ def law(g: SlotineLiGains, joint_regressor: ca.Function, q, qd, q_d, qd_d, qdd_d
     return tau, psi_dot, s
 
 
+def lyapunov(s, M, psi_tilde, Gamma):
+    """W = s'M(q)s / 2 + Psi~' Gamma Psi~ / 2 ([86]), with Psi~ = Psi_hat - Psi: W' = -s'K_D s along the law.
+
+    Parameters
+    ----------
+    s : casadi.SX
+        Joint-velocity error q' - q'_r [rad/s].
+    M : casadi.SX
+        Joint inertia at the arm's true parameters [kg m^2].
+    psi_tilde : casadi.SX
+        Parameter error Psi_hat - Psi.
+    Gamma : ndarray
+        Adaptation gain.
+    """
+    return 0.5 * ca.mtimes([s.T, M, s]) + 0.5 * ca.mtimes([psi_tilde.T, ca.DM(Gamma), psi_tilde])
+
+
 class SlotineLiController(DiscreteLaw):
     """Slotine-Li adaptive joint-space position control of an arm, for a user's loop.
 
     ``step(t, q, qd, q_d, qd_d, qdd_d, dt)`` returns tau for the desired joint trajectory and
-    advances Psi_hat by one RK4 step over dt.
+    advances Psi_hat by one RK4 step over dt.  Its :attr:`law` records the sliding variable ``s``.
+
+    The sampled loop is stable only for a short enough period: on the chapter-2 arm with the defaults (fast
+    adaptation, Gamma^-1 = 20), holding q_d 0.1 rad from the start, a step of 0.5 ms settles and 0.6 ms or 1 ms
+    diverges within 20 ms; Gamma = 1 settles at 1 ms.  ch2-mds-arm integrates the loop continuously.
 
     Parameters
     ----------
@@ -106,8 +127,8 @@ class SlotineLiController(DiscreteLaw):
         q, qd, q_d, qd_d, qdd_d = (ca.SX.sym(k, n) for k in ("q", "qd", "q_d", "qd_d", "qdd_d"))
 
         def control(t, w):
-            tau, psi_dot, _ = law(self.gains, self.arm.joint_regressor, q, qd, q_d, qd_d, qdd_d, w)
-            return tau, psi_dot
+            tau, psi_dot, s = law(self.gains, self.arm.joint_regressor, q, qd, q_d, qd_d, qdd_d, w)
+            return tau, psi_dot, {"s": s}
 
         self._compile("slotine_li_step", [q, qd, q_d, qd_d, qdd_d],
                       validate.positive("psi_hat0_scale", psi_hat0_scale, allow_zero=True) * self.arm.psi, control)

@@ -89,11 +89,15 @@ class Loop:
     ----------
     parameters : casadi.SX, optional
         A symbol the loop's expressions read, the input p of :meth:`function` (a size-1 placeholder without).
+    held : casadi.SX, optional
+        A symbol for the input the simulator holds over each step (a filtered torque), the input w of
+        :meth:`function` (a size-1 placeholder without).
     """
 
-    def __init__(self, parameters=None):
+    def __init__(self, parameters=None, held=None):
         self.t = ca.SX.sym("t")
         self.parameters = ca.SX.sym("par", 1) if parameters is None else parameters
+        self.held = ca.SX.sym("w", 1) if held is None else held
         self._blocks: dict[str, tuple[ca.SX, list[str]]] = {}
         self._rates: dict[str, ca.SX] = {}
         self._initial: dict[str, np.ndarray] = {}
@@ -188,8 +192,8 @@ class Loop:
 
     def function(self, name: str, **outputs) -> ca.Function:
         """``name``: (t, s, w, p) -> the named expressions of the loop, as :class:`ricl.ocp.simulate.Simulator` calls
-        its ODE, signals and monitor; p is :attr:`parameters`, w a size-1 placeholder the loop does not read."""
-        args = [self.t, self.vector(), ca.SX.sym("w", 1), self.parameters]
+        its ODE, signals and monitor; p is :attr:`parameters`, w :attr:`held`."""
+        args = [self.t, self.vector(), self.held, self.parameters]
         return ca.Function(name, args, list(outputs.values()), ["t", "s", "w", "p"], list(outputs))
 
     def functions(self, name: str) -> tuple[ca.Function, ca.Function]:

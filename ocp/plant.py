@@ -4,10 +4,11 @@ controller's rate, the plant integrating at its own.
 A :class:`Plant` has a clock ``time`` [s], ``measure() -> {name: array}`` and ``apply(command, duration)``,
 which holds ``command`` for ``duration`` seconds and advances the plant.  Two kinds implement it: ricl's own
 models, compiled (:class:`CompiledPlant`: fixed-step RK4 of a CasADi ODE with the command held), and
-MuJoCo models (:mod:`ricl.ocp.mujoco_plants`), which ricl did not derive.  :func:`unicycle_kinematics` is the
-unicycle of chapters 4-5 with the perfect inner loop the thesis assumes for the Kobuki (5.6): z = z_c;
-:func:`unicycle_dynamics` the reduced model (4.9) driven by the generalised force tau; :func:`planar_arm` the
-2-link arm (3.1) in contact with a chapter-3 environment, driven by joint torques.
+MuJoCo models (:mod:`ricl.ocp.mujoco_plants`), which ricl did not derive.  :func:`linear` is x' = A x + B u
+(chapter 2's interaction system (2.5)); :func:`unicycle_kinematics` is the unicycle of chapters 4-5 with the
+perfect inner loop the thesis assumes for the Kobuki (5.6): z = z_c; :func:`unicycle_dynamics` the reduced model
+(4.9) driven by the generalised force tau; :func:`serial_arm` the 2-link arm (3.1) or a URDF arm in contact with
+a chapter-3 environment, driven by joint torques.
 """
 
 from __future__ import annotations
@@ -75,6 +76,24 @@ class CompiledPlant:
             self.time += self.dt
 
 
+def linear(A, B, x0, dt: float = 1e-3) -> CompiledPlant:
+    """x' = A x + B u with u held; measures ``x`` (the whole state: chapter 2's interaction system (2.5), whose
+    state xi = [x'; x; z] a robot measures).
+
+    Parameters
+    ----------
+    A : (n, n) array_like, in 1/s.
+    B : (n, m) array_like, the state's units per s per unit of u.
+    x0 : initial state (n,).
+    dt : RK4 step [s].
+    """
+    A = validate.square("A", A)
+    B = validate.matrix("B", B, (A.shape[0], None))
+    t, x, u = ca.SX.sym("t"), ca.SX.sym("x", A.shape[0]), ca.SX.sym("u", B.shape[1])
+    ode = ca.Function("linear", [t, x, u, ca.SX.sym("par", 1)], [ca.mtimes(ca.DM(A), x) + ca.mtimes(ca.DM(B), u)])
+    return CompiledPlant(ode, x0, ca.Function("linear_outputs", [x, u], [x], ["s", "u"], ["x"]), dt)
+
+
 def unicycle_kinematics(pose0, dt: float = 1e-3) -> CompiledPlant:
     """p' = H(theta) z with the actual velocities z = z_c, the command (the thesis's perfect inner loop of
     5.6); measures ``pose`` [x, y, theta] and ``z`` [v, omega].
@@ -109,25 +128,31 @@ def unicycle_dynamics(params: RobotParameters, pose0, dt: float = 1e-3) -> Compi
     return CompiledPlant(ode, np.concatenate([validate.vector("initial_pose", pose0, 3), np.zeros(2)]), outputs, dt)
 
 
-def planar_arm(arm, q0, environment, x_home, dt: float = 1e-3) -> CompiledPlant:
-    """The 2-link arm (3.1) (:class:`ricl.ocp.arm.TwoLinkArm`, its true Psi) from rest at ``q0`` in contact with
-    ``environment`` (:mod:`ricl.ocp.force_field`, positions relative to ``x_home``), the joint torques held;
-    measures ``q``, ``qd``, ``f`` (exact: ``f_true`` too) and the tip's ``x`` (base frame).
+def serial_arm(arm, q0, environment, x_home, dt: float = 1e-3) -> CompiledPlant:
+    """An arm from rest at ``q0`` in contact with ``environment`` (a force field of :mod:`ricl.ocp.force_field`,
+    positions relative to ``x_home``), the joint torques held: the 2-link arm (3.1) (:class:`ricl.ocp.arm.TwoLinkArm`)
+    or a URDF chain (:class:`ricl.ocp.urdf.SerialArm`), its true Psi simulated; measures ``q``, ``qd``, ``f``
+    (exact: ``f_true`` too) and the tip's ``x`` (base frame).
 
     Parameters
     ----------
-    arm : :class:`ricl.ocp.arm.TwoLinkArm` (its true parameters Psi are simulated).
-    q0 : initial joint angles [rad] (2,).
-    environment : a force field of :mod:`ricl.ocp.force_field` (``RadialField``, ``Wall``), in N on the tip.
-    x_home : origin of the environment's positions [m] (2,), base frame.
+    arm : :class:`ricl.ocp.arm.TwoLinkArm` or :class:`ricl.ocp.urdf.SerialArm` (its true parameters Psi are
+        simulated).
+    q0 : initial joint angles [rad], one per joint.
+    environment : a force field of :mod:`ricl.ocp.force_field` (``RadialField``, ``Wall``), in N on the tip; ``None``
+        for free space.
+    x_home : origin of the environment's positions [m], base frame (the tip's dimension).
     dt : RK4 step [s].
     """
-    t, s, tau = ca.SX.sym("t"), ca.SX.sym("s", 4), ca.SX.sym("tau", 2)
-    q, qd = s[0:2], s[2:4]
+    n = int(getattr(arm, "n", 2))
+    q0 = validate.vector("q0", q0, n)
+    home = ca.DM(validate.vector("x_home", x_home, np.asarray(arm.fk(q0), float).size))
+    t, s, tau = ca.SX.sym("t"), ca.SX.sym("s", 2 * n), ca.SX.sym("tau", n)
+    q, qd = s[:n], s[n:]
     x = arm.fk(q)
-    f = environment.force(x - ca.DM(np.asarray(x_home, float)))
-    ode = ca.Function("planar_arm", [t, s, tau, ca.SX.sym("par", 1)],
+    f = ca.SX.zeros(home.numel()) if environment is None else environment.force(x - home)
+    ode = ca.Function("serial_arm", [t, s, tau, ca.SX.sym("par", 1)],
                       [ca.vertcat(qd, arm.forward_dynamics(q, qd, tau, f, ca.DM(arm.psi)))])
-    outputs = ca.Function("planar_arm_outputs", [s, tau], [q, qd, f, f, x], ["s", "tau"],
+    outputs = ca.Function("serial_arm_outputs", [s, tau], [q, qd, f, f, x], ["s", "tau"],
                           ["q", "qd", "f", "f_true", "x"])
-    return CompiledPlant(ode, np.concatenate([validate.vector("q0", q0, 2), np.zeros(2)]), outputs, dt)
+    return CompiledPlant(ode, np.concatenate([q0, np.zeros(n)]), outputs, dt)

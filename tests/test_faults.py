@@ -35,7 +35,6 @@ from ricl.verify import adp_world, ledger, scenarios
 from ricl.verify.parts import adp_phases, arm_trial, compiled, social, social_loop
 from ricl.verify.properties import arm as arm_properties
 from ricl.verify.properties import unicycle as unicycle_properties
-from ricl.verify.scenarios import ch2_arm
 
 
 @dataclass(frozen=True)
@@ -95,7 +94,7 @@ def _half_adaptation(mp):   # the Slotine-Li adaptation law at half its rate: W 
     def half(*args):
         tau, psi_dot, s = law(*args)
         return tau, 0.5 * psi_dot, s
-    mp.setattr(ch2_arm, "law", half)
+    mp.setattr(slotine_li, "law", half)   # the factory's Slotine-Li controller, whose law ch2-mds-arm runs
 
 
 def _no_saturation(mp):   # the soft saturation (4.26) removed from the kinematic law
@@ -216,10 +215,11 @@ def _wide_torque_box(mp):   # the arm filter built with 100 times the torque lim
 
 
 def _impedance_law(transform):
-    """Plant a fault in the adaptive impedance law (3.25)-(3.35) of the arm trial (recompiled)."""
+    """Plant a fault in the adaptive impedance law (3.25)-(3.35) of the factory's controller, which the arm trial
+    runs (recompiled)."""
     def patch(mp):
         law = impedance.law
-        mp.setattr(arm_trial, "law", lambda g, *args: transform(law, g, *args))
+        mp.setattr(impedance, "law", lambda g, *args: transform(law, g, *args))
         mp.setattr(compiled, "_LOOPS", {})
     return patch
 

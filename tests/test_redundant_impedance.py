@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from ricl.controllers import redundant_impedance as ri
+from ricl.controllers.slotine_li import lyapunov
 from ricl.ocp.simulate import Simulator
 from ricl.ocp.urdf import SerialArm, shipped
 
@@ -24,18 +25,22 @@ def _loop(rate: float = 1.0):
     x_r held."""
     arm = SerialArm(shipped("ricl_7dof"))
     n, npsi = arm.n, arm.psi.size
-    g, Kq = ri.gains(0.5, 8.0, 20.0, 0.5, 0.5, n, npsi)   # K_q / lambda_min(M) ~ 300 1/s: RK4 at 1 ms is stable
     x_home = np.array(arm.fk(Q0)).ravel()
+    # K_q / lambda_min(M) ~ 300 1/s: RK4 at 1 ms is stable
+    c = ri.RedundantImpedanceController(arm, M_D=0.5, C_D=8.0, G_D=20.0, K_q=0.5, Gamma_psi=0.5, posture=2.0, q0=Q0,
+                                        x_home=x_home)
+    g, Kq = c.gains, c.gains.K
     z = ca.SX.sym("z", 2 * n + 3 + npsi + 3)
     q, qd, x_l, pt, x_r = z[:n], z[n:2 * n], z[2 * n:2 * n + 3], z[2 * n + 3:2 * n + 3 + npsi], z[-3:]
     x = arm.fk(q) - ca.DM(x_home)
     f = -200.0 * ca.fmax(x[2] - 0.02, 0) * ca.DM([0, 0, 1])               # a spring above x_3 = 2 cm
     psi = ca.DM(arm.psi)
-    xl_dot, psi_dot, tau, s, e, _ = ri.law(g, arm, q, qd, x, x_r, f, x_l, psi + pt, 2.0, Q0)
+    tau, w_dot, sig = c.law(0, ca.vertcat(x_l, psi + pt), q=q, qd=qd, f=f, x_r=x_r)   # the factory object's law
+    xl_dot, psi_dot, s, e = w_dot[:3], w_dot[3:], sig["s"], sig["z"]
     psi_dot = rate * psi_dot                                                  # rate != 1: a planted fault
     qdd = arm.forward_dynamics(q, qd, tau, f, psi)
     M = arm.joint_model(q, qd, psi)[0]
-    W = ri.lyapunov(s, M, pt, g.Gamma_psi)
+    W = lyapunov(s, M, pt, g.Gamma_psi)
     W_dot = ca.jtimes(W, z[:-3], ca.vertcat(qd, qdd, xl_dot, psi_dot))
     scale = ca.norm_2(s) * ca.norm_2(tau) + ca.sumsqr(s) * ca.norm_fro(M)   # the size of the cancelled terms
     terms = ca.Function("terms", [z], [W, W_dot, ca.mtimes([s.T, ca.DM(Kq), s]), scale,

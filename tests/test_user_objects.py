@@ -1,6 +1,6 @@
-"""The verdicts concern the objects users import: each mobile-robot controller of ``ricl.make``, driven through a
-plant of :mod:`ricl.ocp.plant` in a user's loop (measure, ``step``, hold the command for dt), follows the
-scenario's own closed loop.
+"""The verdicts concern the objects users import: each controller of ``ricl.make`` (the last test holds the list
+to the specs), driven through a plant of :mod:`ricl.ocp.plant` in a user's loop (measure, ``step``,
+hold the command for dt), follows the scenario's own closed loop.
 
 The two loops differ by the scheme, not by the law: the user's loop holds each command over its period (zero-order
 hold) and differentiates z_c by a backward difference, where the scenario integrates the continuous loop; both
@@ -8,7 +8,8 @@ are first-order errors in dt, whose constant grows with how fast the command mov
 ch4-tracking-kanayama reaches 6.8 rad/s: 0.4 m apart at 1 ms, 0.06 m at 0.125 ms).  So the test asks for no
 number picked to pass: the gap must halve (to within 0.4-0.6) at each of two halvings of dt, which two
 implementations of the same law do and two different laws do not (their gap tends to a constant: blf-kinematic
-with L2 1 % off gave ratios 0.97 and 0.99).
+with L2 1 % off gave ratios 0.97 and 0.99).  The learner of chapter 2 is second order (its integrals are exact for
+the held force): its gap must quarter.
 """
 
 from __future__ import annotations
@@ -26,11 +27,11 @@ from ricl.verify.parts.torque_loop import drive as torque_drive
 from ricl.verify.parts.velocity_loop import drive
 
 
-def _first_order(gap, dts=(1e-3, 5e-4, 2.5e-4)) -> None:
-    """The gap halves with dt: each ratio g(dt/2) / g(dt) within 0.4-0.6."""
+def _first_order(gap, dts=(1e-3, 5e-4, 2.5e-4), order: int = 1) -> None:
+    """The gap halves with dt (``order`` 2: quarters): each ratio g(dt/2) / g(dt) within 0.8-1.2 of 2^-order."""
     g = [gap(dt) for dt in dts]
     ratios = [b / a for a, b in zip(g[:-1], g[1:], strict=True)]
-    assert all(0.4 < r < 0.6 for r in ratios), (g, ratios)
+    assert all(0.8 < r * 2**order < 1.2 for r in ratios), (g, ratios)
 
 
 def _kinematic(name: str, sets: list[str], make, horizon: float):
@@ -110,9 +111,9 @@ def test_the_neural_controller_object_follows_ch5_sim():
 
 
 def test_the_adaptive_impedance_object_on_the_arm_follows_the_chapter3_trial():
-    """adaptive-impedance (3.25)-(3.35) on the 2-link arm (3.1) in the 110 N/m field of ch3-ke110 (plant.planar_arm,
+    """adaptive-impedance (3.25)-(3.35) on the 2-link arm (3.1) in the 110 N/m field of ch3-ke110 (plant.serial_arm,
     the measured force fed back) against one trial of the scenario's compiled loop, along x_r(theta) of (3.45)."""
-    from ricl.ocp.plant import planar_arm
+    from ricl.ocp.plant import serial_arm
     from ricl.ocp.trajectory import quadratic_reference
     from ricl.verify.parts import arm_trial
 
@@ -128,7 +129,7 @@ def test_the_adaptive_impedance_object_on_the_arm_follows_the_chapter3_trial():
                              **{k: imp[k] for k in ("M_D", "C_D", "G_D", "K", "Gamma_psi")})
         s = ca.SX.sym("s")
         x_r = ca.Function("x_r", [s], [quadratic_reference(theta, st.x_start, st.x_end, s)])
-        plant = planar_arm(st.arm, st.q0, st.environment, home, dt)
+        plant = serial_arm(st.arm, st.q0, st.environment, home, dt)
         worst = 0.0
         for k in range(own.shape[0] - 1):
             m = plant.measure()
@@ -137,6 +138,30 @@ def test_the_adaptive_impedance_object_on_the_arm_follows_the_chapter3_trial():
             plant.apply(c.step(k * dt, m["q"], m["qd"], m["f"], ref, dt), dt)
         return worst
     _first_order(gap)
+
+
+def test_the_impedance_adaptation_object_learns_what_ch2_mds_learns():
+    """impedance-adaptation (Steps 1-3 of 2.3.1) in a user's loop on the interaction system (2.5) (plant.linear of
+    the scenario's A, B from its xi(0)), the prescribed force held over each period, learns the gain ch2-mds learns
+    from its continuous run.  The object's interval integrals (2.13) are trapezoidal in xi with the force held,
+    exact to O(dt^2), and the scenario's are integrated with the loop (its K within 4e-7 of K* at 1 ms), so the
+    gap in K quarters with dt (measured 2.5e-4, 6.2e-5, 1.6e-5 from 1 ms; Q 1 % off in the object: 6.1e-3 at each)."""
+    from ricl.ocp.plant import linear
+
+    sc = scenarios.get("ch2-mds")
+
+    def gap(dt: float) -> float:
+        r = sc.run(sc.resolve([f"adp.dt={dt}"]))
+        pr, st = r.problem, r.settings
+        obj = controllers.make("impedance-adaptation", Q=pr.Q, R=pr.R, K0=r.K0, explore_time=r.explore_time,
+                               interval=st.interval, exploration_scale=st.exploration_scale)
+        plant, f, k = linear(pr.A, pr.B, pr.xi0, dt), np.zeros(pr.q), 0
+        while obj.learning:
+            f = obj.step(k * dt, plant.measure()["x"], f)
+            plant.apply(f, dt)
+            k += 1
+        return float(np.linalg.norm(obj.K - r.result.K))
+    _first_order(gap, order=2)
 
 
 @pytest.mark.parametrize("learner", ["algorithm1", "quadratic-model"])
@@ -156,3 +181,90 @@ def test_the_reference_adaptation_object_learns_what_the_chapter3_scenario_learn
     assert len(mine.thetas) == len(own.result.thetas) > 2
     np.testing.assert_array_equal(np.array(mine.thetas), np.array(own.result.thetas))
     np.testing.assert_array_equal(mine.V, own.result.V)
+
+
+def test_the_slotine_li_object_on_the_arm_follows_ch2_mds_arm():
+    """slotine-li (2.3.1) on the chapter-2 arm (plant.serial_arm) against the exploration phase of ch2-mds-arm, fed
+    the scenario's desired joint trajectory q_d, q_d', q_d'' (the outer impedance loop's, sampled as a user's loop
+    receives it).  The scenario compensates the measured contact force (tau = tau_0 + J'f), so its arm moves as in
+    free space under the law's tau_0: the user's arm is the free arm.  The sampled loop needs dt <= 0.5 ms with these
+    gains (SlotineLiController's docstring), and the gap is first order below ~0.1 ms (ratios 0.36, 0.43 from
+    0.25 ms; 0.43, 0.47 from 0.125 ms), so the halvings start there.  Gamma 10 % off in the object: 0.97, 1.03."""
+    from ricl.ocp.plant import serial_arm
+
+    sc = scenarios.get("ch2-mds-arm")
+
+    def gap(dt: float) -> float:
+        cfg = sc.resolve([f"adp.dt={dt}", "horizon=3"])
+        tr = sc.run(cfg).explore
+        sig, inner = tr.signals, cfg["inner"]
+        c = controllers.make("slotine-li", arm=cfg["arm"], **inner)
+        plant = serial_arm(c.arm, cfg["q0"], None, np.zeros(2), dt)
+        worst = 0.0
+        for k in range(tr.t.size - 1):
+            m = plant.measure()
+            worst = max(worst, float(np.abs(m["q"] - tr.x[k, :2]).max()))
+            plant.apply(c.step(tr.t[k], m["q"], m["qd"], sig["q_d"][k], sig["qd_d"][k], sig["qdd_d"][k], dt), dt)
+        return worst
+    _first_order(gap, (1.25e-4, 6.25e-5, 3.125e-5))
+
+
+def test_the_redundant_impedance_object_on_the_urdf_arm_follows_ch3_7dof():
+    """redundant-impedance on the shipped 7-joint arm in ch3-7dof's radial field (plant.serial_arm, the measured
+    force fed back) against the scenario's continuous loop at its theta, along x_r(theta) of (3.45) in 3-D (ratios
+    0.49, 0.50; Gamma_psi 10 % off in the object: 0.97, 0.99)."""
+    from ricl.ocp.force_field import RadialField
+    from ricl.ocp.plant import serial_arm
+    from ricl.ocp.trajectory import quadratic_reference
+    from ricl.verify.scenarios import urdf_arm
+
+    sc = scenarios.get("ch3-7dof")
+
+    def gap(dt: float) -> float:
+        cfg = sc.resolve([f"dt={dt}", "trials=0", "horizon=1.0"])
+        own = sc.run(cfg).trace.signals["x"]
+        arm, imp, fe = urdf_arm.arm_of(cfg), cfg["impedance"], cfg["field"]
+        home = np.asarray(arm.fk(np.asarray(cfg["q0"], float))).ravel()
+        c = controllers.make("redundant-impedance", arm=arm, q0=cfg["q0"], x_home=home,
+                             psi_hat0_scale=cfg["psi_hat0_scale"], **imp)
+        s = ca.SX.sym("s")
+        x_f = np.asarray(cfg["task"]["end"], float)
+        x_r = ca.Function("x_r", [s], [quadratic_reference(np.asarray(cfg["theta"], float), np.zeros(3), x_f, s)])
+        plant = serial_arm(arm, cfg["q0"], RadialField(fe["center"], fe["radius"], fe["stiffness"]), home, dt)
+        worst = 0.0
+        for k in range(own.shape[0] - 1):
+            m = plant.measure()
+            worst = max(worst, float(np.abs(m["x"] - home - own[k]).max()))
+            ref = np.asarray(x_r(min(k * dt / cfg["task"]["duration"], 1.0))).ravel()
+            plant.apply(c.step(k * dt, m["q"], m["qd"], m["f"], ref, dt), dt)
+        return worst
+    _first_order(gap)
+
+
+#: the test of this module that holds each spec's object to its scenario; the safety filters are the objects their
+#: scenarios call (cbf-keepout's loop and cbf-arm construct ``UnicycleSafetyFilter`` and ``ArmWorkspaceFilter``)
+COVERED = {
+    "kanayama": test_a_kinematic_controller_object_follows_its_scenario,
+    "saturated-kinematic": test_a_kinematic_controller_object_follows_its_scenario,
+    "blf-kinematic": test_a_kinematic_controller_object_follows_its_scenario,
+    "robust-dynamic": test_the_chapter4_controller_objects_on_the_dynamic_robot_follow_the_social_scenario,
+    "neural-dynamic": test_the_neural_controller_object_follows_ch5_sim,
+    "adaptive-impedance": test_the_adaptive_impedance_object_on_the_arm_follows_the_chapter3_trial,
+    "slotine-li": test_the_slotine_li_object_on_the_arm_follows_ch2_mds_arm,
+    "redundant-impedance": test_the_redundant_impedance_object_on_the_urdf_arm_follows_ch3_7dof,
+    "impedance-adaptation": test_the_impedance_adaptation_object_learns_what_ch2_mds_learns,
+    "reference-adaptation": test_the_reference_adaptation_object_learns_what_the_chapter3_scenario_learns,
+    "cbf-unicycle": None,
+    "cbf-arm": None,
+}
+
+
+def test_every_controller_of_the_factory_is_held_to_its_scenario():
+    from ricl.controllers.specs import SPECS
+
+    assert sorted(COVERED) == sorted(SPECS), "a controller without a test here: add one, or say why it needs none"
+    import importlib
+
+    for name, module in (("cbf-unicycle", "ricl.verify.parts.filter_loop"),
+                         ("cbf-arm", "ricl.verify.scenarios.cbf_arm")):
+        assert SPECS[name].cls in vars(importlib.import_module(module)), name   # the filter's class runs there

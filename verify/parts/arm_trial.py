@@ -16,11 +16,12 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ricl.controllers.impedance import ImpedanceGains, gains, law, lyapunov
+from ricl.controllers.impedance import AdaptiveImpedanceController, ImpedanceGains, gains, lyapunov
 from ricl.ocp import validate
 from ricl.ocp.arm import NAMED, TwoLinkArm
 from ricl.ocp.errors import InputError
 from ricl.ocp.force_field import RadialField, Wall
+from ricl.ocp.loop import Loop
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.ocp.trajectory import PARAMETRISATIONS, reference_path, task_path
 from ricl.verify import config, schema
@@ -91,22 +92,24 @@ THEOREM1_STATE = ("q1", "q2", "qd1", "qd2", "xl1", "xl2", *[f"psi_tilde{i}" for 
 
 def theorem1_terms(arm: TwoLinkArm, gains: ImpedanceGains, force, x_home):
     """W' of Theorem 1 at z = [q (2), q' (2), x_l (2), Psi_hat - Psi (5), x_r (2)]: W of (3.36)
-    differentiated along the trial's own vector field (the arm (3.3) under (3.26), (3.34)-(3.35), in the
+    differentiated along the trial's own vector field (the arm (3.3) under the factory's adaptive-impedance law
+    (3.26), (3.34)-(3.35), in the
     force ``force(x)`` at x = fk(q) - x_home), x_r held (W does not depend on it).
     Returns (W', z, W, z'Kz, z'Y Psi~): the last, the term (3.34)-(3.35) cancel in (3.42), sets the scale of
     W''s round-off."""
     z = ca.SX.sym("z", 13)
     q, qd, x_l, psi_tilde, x_r = z[0:2], z[2:4], z[4:6], z[6:11], z[11:13]
     psi = ca.DM(arm.psi)
-    J = arm.jacobian(q)
     x = arm.fk(q) - ca.DM(x_home)
     f = force(x)
-    xd = ca.mtimes(J, qd)
-    xl_dot, psi_dot, u, e, x_v = law(gains, arm.regressor, q, qd, x, xd, x_r, f, x_l, psi + psi_tilde)
-    Y = arm.regressor(-ca.mtimes(ca.DM(gains.Gamma), xd) + xl_dot, x_v, qd, q)
-    qdd = arm.forward_dynamics(q, qd, ca.mtimes(J.T, u), f, psi)
+    law = AdaptiveImpedanceController.of(arm, gains, arm.psi, x_home).law   # the factory's law (time-invariant)
+    tau, rate, sig = law(0, ca.vertcat(x_l, psi + psi_tilde), q=q, qd=qd, f=f, x_r=x_r)
+    xl_dot, e = rate[0:2], sig["z"]
+    xd = ca.mtimes(arm.jacobian(q), qd)
+    Y = arm.regressor(-ca.mtimes(ca.DM(gains.Gamma), xd) + xl_dot, sig["x_v"], qd, q)
+    qdd = arm.forward_dynamics(q, qd, tau, f, psi)
     W = lyapunov(e, arm.cartesian_model(q, qd, psi)[0], psi_tilde, gains.Gamma_psi)
-    W_dot = ca.jtimes(W, z[0:11], ca.vertcat(qd, qdd, xl_dot, psi_dot))
+    W_dot = ca.jtimes(W, z[0:11], ca.vertcat(qd, qdd, rate))
     return W_dot, z, W, ca.mtimes([e.T, ca.DM(gains.K), e]), ca.mtimes([e.T, Y, psi_tilde])
 
 
@@ -124,8 +127,8 @@ class ArmTrial:
         self.setup = setup
         self.x_home = np.asarray(setup.arm.fk(setup.q0)).ravel()
         self.n_steps = int(round(setup.duration / setup.dt))
-        psi0 = setup.arm.psi * 0.5 if setup.psi_hat0 is None else np.asarray(setup.psi_hat0, float)
-        self.s0 = np.concatenate([setup.q0, np.zeros(4), psi0, np.zeros(2)])
+        self.psi_hat0 = setup.arm.psi * 0.5 if setup.psi_hat0 is None else np.asarray(setup.psi_hat0, float)
+        self.s0 = np.concatenate([setup.q0, np.zeros(4), self.psi_hat0, np.zeros(2)])
         key = _structure_key(setup)
 
         def build():
@@ -153,40 +156,47 @@ class ArmTrial:
         st = self.setup
         return task_path(st.parametrisation, st.x_start, st.x_end, s)
 
+    def controller(self, x_home=None) -> AdaptiveImpedanceController:
+        """The factory's adaptive impedance controller of this setup (its gains, Psi_hat(0), positions relative
+        to ``x_home``, default the start)."""
+        return AdaptiveImpedanceController.of(self.setup.arm, self.setup.gains, self.psi_hat0,
+                                              self.x_home if x_home is None else x_home)
+
     def _functions(self):
+        """The loop: the arm (3.3) at q, q' in the environment, the controller's law (its state [x_l, Psi_hat])
+        tracking x_r(theta), the cost V of (3.9) and int z'Kz."""
         st, arm = self.setup, self.setup.arm
-        t = ca.SX.sym("t")
-        s = ca.SX.sym("s", self.N_STATE)
-        w = ca.SX.sym("w", 1)
         n_env = st.environment.parameters().size
-        par = ca.SX.sym("p", st.n_theta + n_env + 13)
+        loop = Loop(ca.SX.sym("p", st.n_theta + n_env + 13))
+        t, par = loop.t, loop.parameters
         theta, p_env = par[:st.n_theta], par[st.n_theta:st.n_theta + n_env]
         Q = ca.reshape(par[st.n_theta + n_env:st.n_theta + n_env + 4], 2, 2)
         R = ca.reshape(par[st.n_theta + n_env + 4:st.n_theta + n_env + 8], 2, 2)
         psi = par[st.n_theta + n_env + 8:]
-        q, qd, x_l, psi_hat = s[0:2], s[2:4], s[4:6], s[6:11]
+        q, qd = loop.state("q", ["q1", "q2"]), loop.state("qd", ["qd1", "qd2"])
+        w = loop.state("impedance", ["xl1", "xl2", *[f"psi_hat{i}" for i in range(5)]])
+        loop.state("V", ["V"])
+        loop.state("Zint", ["Zint"])
         J = arm.jacobian(q)
         x = arm.fk(q) - ca.DM(self.x_home)
-        xd = ca.mtimes(J, qd)
         sn = ca.fmin(t / st.duration, 1.0)
         x_r = self.reference(theta, sn)
         x_t = self.task(sn)
         f = st.environment.force(x, p_env)
-        xl_dot, psi_dot, u, z, _ = law(st.gains, arm.regressor, q, qd, x, xd, x_r, f, x_l, psi_hat)
-        tau = ca.mtimes(J.T, u)
+        tau, sig = loop.law("impedance", self.controller().law, q=q, qd=qd, f=f, x_r=x_r)
+        z = sig["z"]
         qdd = arm.forward_dynamics(q, qd, tau, f, psi)
         e = x - x_t
-        dV = ca.mtimes([e.T, Q, e]) + ca.mtimes([f.T, R, f])
-        zKz = ca.mtimes([z.T, ca.DM(st.gains.K), z])
-        rhs = ca.vertcat(qd, qdd, xl_dot, psi_dot, dV, zKz)
+        loop.rate("q", qd)
+        loop.rate("qd", qdd)
+        loop.rate("V", ca.mtimes([e.T, Q, e]) + ca.mtimes([f.T, R, f]))
+        loop.rate("Zint", ca.mtimes([z.T, ca.DM(st.gains.K), z]))
         MR = arm.cartesian_model(q, qd, psi)[0]
-        W = lyapunov(z, MR, psi_hat - psi, st.gains.Gamma_psi)
-        args, names = [t, s, w, par], ["t", "s", "w", "p"]
+        W = lyapunov(z, MR, w[2:7] - psi, st.gains.Gamma_psi)
         sv_min = ca.sqrt(ca.fmin(*ca.vertsplit(ca.eig_symbolic(ca.mtimes(J.T, J)))))
-        return (ca.Function("arm_trial", args, [rhs], names, ["sdot"]),
-                ca.Function("arm_signals", args, [x, x_r, x_t, f, z, W, u, tau, sv_min], names,
-                            ["x", "x_r", "x_t", "f", "z", "W", "u", "tau", "sigma_min_J"]),
-                ca.Function("arm_measured", args, [x, f, q, qd, tau], names, ["x", "f", "q", "qd", "tau"]))
+        loop.signal(x=x, x_r=x_r, x_t=x_t, f=f, z=z, W=W, u=sig["u"], tau=tau, sigma_min_J=sv_min)
+        ode, signals = loop.functions("arm")
+        return ode, signals, loop.function("arm_measured", x=x, f=f, q=q, qd=qd, tau=tau)
 
     def theorem1_terms(self):
         """:func:`theorem1_terms` of this trial's arm, gains and environment."""

@@ -17,9 +17,10 @@ import casadi as ca
 import numpy as np
 
 from ricl.controllers.arm_cbf import ArmWorkspaceFilter
-from ricl.controllers.impedance import law
+from ricl.controllers.impedance import AdaptiveImpedanceController
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
+from ricl.ocp.loop import Loop
 from ricl.ocp.native import NativeFunction
 from ricl.ocp.simulate import Trace, rk4_step
 from ricl.ocp.trajectory import quadratic_reference
@@ -76,21 +77,25 @@ def _planes(cfg):
     return out
 
 
-def _functions(st, theta, x_home):
+def _functions(st: arm_trial.TrialSetup, theta, x_home):
+    """The controller's command (the factory's adaptive-impedance law at the state) and one RK4 step of the arm
+    with the law's state, the filtered torque held."""
     arm, dt = st.arm, st.dt
-    t, s, tau = ca.SX.sym("t"), ca.SX.sym("s", 11), ca.SX.sym("tau", 2)
-    q, qd, x_l, psi_hat = s[0:2], s[2:4], s[4:6], s[6:11]
-    J = arm.jacobian(q)
+    loop = Loop(held=ca.SX.sym("tau", 2))
+    q, qd = loop.state("q", ["q1", "q2"]), loop.state("qd", ["qd1", "qd2"])
     x = arm.fk(q) - ca.DM(x_home)
-    xd = ca.mtimes(J, qd)
-    x_r = quadratic_reference(np.asarray(theta, float), st.x_start, st.x_end, ca.fmin(t / st.duration, 1.0))
+    x_r = quadratic_reference(np.asarray(theta, float), st.x_start, st.x_end, ca.fmin(loop.t / st.duration, 1.0))
     f = st.environment.force(x, ca.DM(st.environment.parameters()))
-    xl_dot, psi_dot, u, _, _ = law(st.gains, arm.regressor, q, qd, x, xd, x_r, f, x_l, psi_hat)
-    ctrl = NativeFunction(ca.Function("cbf_arm_ctrl", [ca.vertcat(t, s)],
-                                      [ca.densify(ca.vertcat(ca.mtimes(J.T, u), f, x, x_r))]))
-    qdd = arm.forward_dynamics(q, qd, tau, f, ca.DM(arm.psi))
-    ode = ca.Function("arm_held", [t, s, tau, ca.SX.sym("p", 1)], [ca.vertcat(qd, qdd, xl_dot, psi_dot)])
-    step = NativeFunction(ca.Function("cbf_arm_rk4", [ca.vertcat(s, t, tau)], [rk4_step(ode, dt)(s, t, tau, 0)]))
+    law = AdaptiveImpedanceController.of(arm, st.gains, st.psi_hat0, x_home).law
+    tau_nom, _ = loop.law("impedance", law, q=q, qd=qd, f=f, x_r=x_r)
+    loop.rate("q", qd)
+    loop.rate("qd", arm.forward_dynamics(q, qd, loop.held, f, ca.DM(arm.psi)))
+    ctrl = NativeFunction(ca.Function("cbf_arm_ctrl", [ca.vertcat(loop.t, loop.vector())],
+                                      [ca.densify(ca.vertcat(tau_nom, f, x, x_r))]))
+    ode = loop.function("arm_held", sdot=loop.sdot())
+    s, tau = loop.vector(), loop.held
+    step = NativeFunction(ca.Function("cbf_arm_rk4", [ca.vertcat(s, loop.t, tau)],
+                                      [rk4_step(ode, dt)(s, loop.t, tau, 0)]))
     return ctrl, step
 
 

@@ -20,12 +20,13 @@ import numpy as np
 
 from ricl.controllers import adp
 from ricl.controllers.exploration import exploration
-from ricl.controllers.slotine_li import SlotineLiGains, law
+from ricl.controllers.slotine_li import SlotineLiController, lyapunov
 from ricl.ocp.arm import NAMED, TwoLinkArm
 from ricl.ocp.errors import InputError, NumericalError
+from ricl.ocp.loop import Loop
 from ricl.ocp.riccati import solve_care
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
-from ricl.verify import schema
+from ricl.verify import config, schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.parts import adp_phases
 from ricl.verify.schema import Field, choice, nonnegative, positive, vector
@@ -62,7 +63,10 @@ class ArmAdpRun:
         return adp_phases.rel_error(self.result.K, self.K_star)
 
 
-def _functions(pr, arm: TwoLinkArm, g: SlotineLiGains, q0, tau_f: float):
+def _functions(pr, arm: TwoLinkArm, c: SlotineLiController, q0, tau_f: float):
+    """The loop: the arm at q, q' with the environment at its tip, the reference's state z, the outer loop's x_0
+    and filtered force, the desired joints q_d and the factory's Slotine-Li law ``c`` (its estimate Psi_hat), then
+    the learner's integrals and the cost."""
     n, m, p, q = pr.n, pr.m, pr.p, pr.q
     if not pr.mass or n != 1:
         raise InputError("environment", "the arm inner loop supports a 1-D mass-damping-stiffness environment")
@@ -71,13 +75,15 @@ def _functions(pr, arm: TwoLinkArm, g: SlotineLiGains, q0, tau_f: float):
     x_home = np.asarray(arm.fk(q0)).ravel()
     x_off = float(pr.x0[0])
     n_int = p * p + p * q + q
-    t = ca.SX.sym("t")
-    s = ca.SX.sym("s", 4 + m + 3 + 2 + 5 + n_int + 1)
-    w = ca.SX.sym("w", 1)
-    par = ca.SX.sym("par", p * q + 1)
-    qq, qd, z = s[0:2], s[2:4], s[4:4 + m]
-    x0, ff, ffd = s[4 + m], s[5 + m], s[6 + m]
-    q_d, psi_hat = s[7 + m:9 + m], s[9 + m:14 + m]
+    loop = Loop(ca.SX.sym("par", p * q + 1))
+    t, par = loop.t, loop.parameters
+    qq, qd = loop.state("q", ["q1", "q2"]), loop.state("qd", ["qd1", "qd2"])
+    z = loop.state("z", [f"z{i}" for i in range(m)])
+    x0, ff, ffd = loop.state("x_0", ["x_0"]), loop.state("f_f", ["f_f"]), loop.state("f_f_dot", ["f_f_dot"])
+    q_d = loop.state("q_d", ["q_d1", "q_d2"])
+    loop.state("psi_hat", [f"psi_hat{i}" for i in range(arm.psi.size)])
+    loop.state("integrals", [f"int{i}" for i in range(n_int)])
+    loop.state("cost", ["cost"])
     K = ca.reshape(par[:p * q], q, p)
     kv, kx, kz = K[0, 0], K[0, 1], K[0, 2:]
     J = arm.jacobian(qq)
@@ -97,22 +103,22 @@ def _functions(pr, arm: TwoLinkArm, g: SlotineLiGains, q0, tau_f: float):
     # contact force from the environment attached at the end effector (2.4), measured exactly;
     # with J^T f compensated, M q'' = tau0 - C q' - G and f follows from x''
     qdd_d = ca.solve(Jd_des, ca.vertcat(x0_ddot, 0) - ca.mtimes(arm.jacobian_dot(q_d, qd_d), qd_d))
-    tau0, psi_dot, s_err = law(g, arm.joint_regressor, qq, qd, q_d, qd_d, qdd_d, psi_hat)
+    tau0, inner = loop.law("psi_hat", c.law, q=qq, qd=qd, q_d=q_d, qd_d=qd_d, qdd_d=qdd_d)
     qdd = ca.solve(M, tau0 - ca.mtimes(C, qd) - G)
     xdd = ca.mtimes(jx.T, qdd) + ca.mtimes(Jdot, qd)[0]
     f = -(ME * xdd + CE * xd + GE * x)
     wf = 1.0 / tau_f
     xi = ca.vertcat(xd, x, z)
-    integr = adp.measurement_integrands(xi, ca.vertcat(f))
-    cost = pr.running_cost(xi, f)
-    rhs = ca.vertcat(qd, qdd, zd, x0_dot, ffd, wf**2 * (f - ff) - 2 * wf * ffd, qd_d, psi_dot, integr, cost)
-    W = 0.5 * ca.mtimes([s_err.T, M, s_err]) + 0.5 * ca.mtimes(
-        [(psi_hat - ca.DM(arm.psi)).T, ca.DM(g.Gamma), psi_hat - ca.DM(arm.psi)])
-    names = ["t", "s", "w", "p"]
-    sig = ca.Function("arm_adp_signals", [t, s, w, par], [xi, f, x0, ca.mtimes(ca.DM(pr.reference.V), z),
-                                                          ca.norm_2(qq - q_d), W],
-                      names, ["xi", "f", "x_0", "x_d", "joint_error", "W"])
-    return ca.Function("arm_adp", [t, s, w, par], [rhs], names, ["sdot"]), sig, n_int
+    for block, rate in (("q", qd), ("qd", qdd), ("z", zd), ("x_0", x0_dot), ("f_f", ffd),
+                        ("f_f_dot", wf**2 * (f - ff) - 2 * wf * ffd), ("q_d", qd_d),
+                        ("integrals", adp.measurement_integrands(xi, ca.vertcat(f))),
+                        ("cost", pr.running_cost(xi, f))):
+        loop.rate(block, rate)
+    W = lyapunov(inner["s"], M, loop.state_of("psi_hat") - ca.DM(arm.psi), c.gains.Gamma)
+    loop.signal(xi=xi, f=f, x_0=x0, x_d=ca.mtimes(ca.DM(pr.reference.V), z), joint_error=ca.norm_2(qq - q_d), W=W,
+                q_d=q_d, qd_d=qd_d, qdd_d=qdd_d)
+    ode, sig = loop.functions("arm_adp")
+    return ode, sig, n_int
 
 
 def run(cfg: dict) -> ArmAdpRun:
@@ -122,18 +128,18 @@ def run(cfg: dict) -> ArmAdpRun:
     pr, settings = ideal.problem, ideal.settings
     arm = TwoLinkArm(NAMED[cfg["arm"]])
     inner = cfg["inner"]
-    g = SlotineLiGains.make(inner["Lambda_q"], inner["K_D"], inner["Gamma"])
+    with config.within("inner", inner):
+        c = SlotineLiController(arm, inner["Lambda_q"], inner["K_D"], inner["Gamma"], inner["psi_hat0_scale"])
     q0 = np.asarray(cfg["q0"], float)
     tau_f = float(cfg["force_filter"])
-    ode, sig, n_int = _functions(pr, arm, g, q0, tau_f)
+    ode, sig, n_int = _functions(pr, arm, c, q0, tau_f)
     dt = min(ideal.dt, 0.2 * tau_f)
     sim = Simulator(ode, dt, jit=True)
     q, m = pr.q, pr.m
     K0 = ideal.K0
     # initial state: at rest, q_d = q, x_0 = x(0), filtered force = the static contact force
     f_static = -float(np.ravel(pr.environment.G)[0]) * float(pr.x0[0])
-    psi0 = float(inner["psi_hat0_scale"]) * arm.psi
-    s0 = np.concatenate([q0, np.zeros(2), pr.reference.z0, [pr.x0[0], f_static, 0.0], q0, psi0,
+    s0 = np.concatenate([q0, np.zeros(2), pr.reference.z0, [pr.x0[0], f_static, 0.0], q0, c.law.state0,
                          np.zeros(n_int + 1)])
     per = settings.steps(settings.interval, "interval", dt)
     n_explore = per * int(round(ideal.explore_time / settings.interval))

@@ -5,7 +5,7 @@ adaptive impedance controller (``adaptive-impedance``, (3.25)-(3.35)) runs at 1 
 the noisy force; outside, Algorithm 1 learns the minimum-jerk parameter theta (3.50) from the trials' costs
 (3.9), computed from the measured tip position and force.  Algorithm 1 also runs, with the same budget, on
 ricl's own model of the same task (ch3-experiment's compiled trial), and at the learned theta the same factory
-controller drives ricl's arm model through the same loop (:func:`ricl.ocp.plant.planar_arm`); the summary
+controller drives ricl's arm model through the same loop (:func:`ricl.ocp.plant.serial_arm`); the summary
 compares theta, V, the tip and the forces.
 """
 
@@ -23,7 +23,7 @@ from ricl.controllers import reference_adaptation as ra
 from ricl.controllers.impedance import lyapunov
 from ricl.ocp import mujoco_plants, validate
 from ricl.ocp.errors import InputError
-from ricl.ocp.plant import planar_arm
+from ricl.ocp.plant import serial_arm
 from ricl.ocp.trajectory import reference_path, task_path
 from ricl.verify import schema
 from ricl.verify.claims import Check, Claim
@@ -72,7 +72,7 @@ class MujocoTrial:
     plant and factory controller each trial, as the robot is reset between trials.  The force sensor's noise is
     the same sequence (``seed``) in every trial, so that V differs between trials by theta, not by the draw
     (common random numbers: a learner cannot gain by a lucky draw).  The plant is the MuJoCo
-    bench, or with ``model`` ricl's own arm (:func:`ricl.ocp.plant.planar_arm`) in the same loop."""
+    bench, or with ``model`` ricl's own arm (:func:`ricl.ocp.plant.serial_arm`) in the same loop."""
 
     def __init__(self, cfg, st: arm_trial.TrialSetup, model: bool = False):
         self.cfg, self.st, self.model = cfg, st, model
@@ -103,7 +103,7 @@ class MujocoTrial:
         st, cfg, imp = self.st, self.cfg, self.cfg["impedance"]
         X_r, X_t = (np.asarray(v, float).T for v in self._paths(self.T[None, :], np.atleast_1d(theta)))
         if self.model:
-            plant = planar_arm(st.arm, st.q0, st.environment, self.x_home, st.dt)
+            plant = serial_arm(st.arm, st.q0, st.environment, self.x_home, st.dt)
         else:
             plant = mujoco_plants.PlanarArm(st.arm.params, st.q0, self.x_home[0] + st.environment.position,
                                             st.environment.stiffness, dict(cfg["mujoco"]), seed=cfg["seed"])

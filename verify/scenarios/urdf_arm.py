@@ -29,9 +29,11 @@ import numpy as np
 from ricl.controllers import redundant_impedance as ri
 from ricl.controllers import reference_adaptation as ra
 from ricl.controllers.arm_cbf import ArmWorkspaceFilter
+from ricl.controllers.slotine_li import lyapunov
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.force_field import RadialField
+from ricl.ocp.loop import Loop
 from ricl.ocp.native import NativeFunction
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals, rk4_step
 from ricl.ocp.trajectory import quadratic_reference, task_trajectory
@@ -148,18 +150,25 @@ def _planes(cfg) -> list:
 
 def _loop(cfg, arm: SerialArm):
     """The closed loop's Functions: ode(t, s, tau_filter, p) with p = [use the held torque?, theta (3)] and
-    the signals; x_home, gains."""
+    the signals; x_home, gains.  The law is the factory's redundant-impedance controller's."""
     imp, n, npsi = cfg["impedance"], arm.n, arm.psi.size
-    with config.within("impedance", imp):
-        g, Kq = ri.gains(imp["M_D"], imp["C_D"], imp["G_D"], imp["K_q"], imp["Gamma_psi"], n, npsi)
     q0 = np.asarray(cfg["q0"], float)
     x_home = np.asarray(arm.fk(q0), float).ravel()
+    with config.within("impedance", imp):
+        c = ri.RedundantImpedanceController(arm, M_D=imp["M_D"], C_D=imp["C_D"], G_D=imp["G_D"], K_q=imp["K_q"],
+                                            Gamma_psi=imp["Gamma_psi"], posture=imp["posture"], q0=q0,
+                                            x_home=x_home)
+    g = c.gains
     fe = cfg["field"]
     field = RadialField(fe["center"], fe["radius"], fe["stiffness"])
     task = cfg["task"]
-    t, u, p = ca.SX.sym("t"), ca.SX.sym("tau", n), ca.SX.sym("p", 4)
-    s = ca.SX.sym("s", 2 * n + 3 + npsi + 2)
-    q, qd, x_l, psi_hat = s[:n], s[n:2 * n], s[2 * n:2 * n + 3], s[2 * n + 3:2 * n + 3 + npsi]
+    loop = Loop(ca.SX.sym("p", 4), ca.SX.sym("tau", n))
+    t, u, p = loop.t, loop.held, loop.parameters
+    q = loop.state("q", [f"q{i + 1}" for i in range(n)])
+    qd = loop.state("qd", [f"qd{i + 1}" for i in range(n)])
+    w = loop.state("impedance", ["xl1", "xl2", "xl3", *(f"psi_hat{i}" for i in range(npsi))])
+    loop.state("int_sKs", ["int_sKs"])
+    loop.state("V", ["V"])
     x = arm.fk(q) - ca.DM(x_home)
     f = field.force(x)
     sn, x_f = ca.fmin(t / task["duration"], 1.0), np.asarray(task["end"], float)
@@ -167,23 +176,23 @@ def _loop(cfg, arm: SerialArm):
     x_t = task_trajectory(np.zeros(3), x_f, sn)
     with config.within("weights", cfg["weights"]):
         Q, R = (validate.positive_semidefinite(k, validate.square(k, cfg["weights"][k], 3)) for k in ("Q", "R"))
-    xl_dot, psi_dot, tau_nom, sv, z, _ = ri.law(g, arm, q, qd, x, x_r, f, x_l, psi_hat, imp["posture"], q0)
+    tau_nom, sig = loop.law("impedance", c.law, q=q, qd=qd, f=f, x_r=x_r)
+    sv = sig["s"]
     tau = p[0] * u + (1 - p[0]) * tau_nom                    # p_0 = 1: the filter's held torque
     psi = ca.DM(arm.psi)
-    qdd = arm.forward_dynamics(q, qd, tau, f, psi)
-    sKs = ca.mtimes([sv.T, ca.DM(Kq), sv])
+    sKs = ca.mtimes([sv.T, ca.DM(g.K), sv])
     e = x - x_t
-    dV = ca.mtimes([e.T, ca.DM(Q), e]) + ca.mtimes([f.T, ca.DM(R), f])                      # (3.9)
-    ode = ca.Function("urdf_arm", [t, s, u, p], [ca.vertcat(qd, qdd, xl_dot, psi_dot, sKs, dV)])
+    loop.rate("q", qd)
+    loop.rate("qd", arm.forward_dynamics(q, qd, tau, f, psi))
+    loop.rate("int_sKs", sKs)
+    loop.rate("V", ca.mtimes([e.T, ca.DM(Q), e]) + ca.mtimes([f.T, ca.DM(R), f]))       # (3.9)
     M = arm.joint_model(q, qd, psi)[0]
-    pt = psi_hat - psi
-    W = ri.lyapunov(sv, M, pt, g.Gamma_psi)
-    signals = ca.Function("urdf_arm_signals", [t, s, u, p],
-                          [W, sKs, ca.sumsqr(sv), 0.5 * ca.mtimes([pt.T, ca.DM(g.Gamma_psi), pt]), x, x_r, f,
-                           tau, tau_nom, z, ca.norm_2(q - ca.DM(q0))],
-                          ["t", "s", "u", "p"], ["W", "sKs", "s2", "psi_energy", "x", "x_r", "f", "tau", "tau_nom",
-                                                 "z", "posture_error"])
-    return ode, signals, x_home, Kq, g
+    pt = w[3:] - psi
+    W = lyapunov(sv, M, pt, g.Gamma_psi)
+    loop.signal(W=W, sKs=sKs, s2=ca.sumsqr(sv), psi_energy=0.5 * ca.mtimes([pt.T, ca.DM(g.Gamma_psi), pt]), x=x,
+                x_r=x_r, f=f, tau=tau, tau_nom=tau_nom, z=sig["z"], posture_error=ca.norm_2(q - ca.DM(q0)))
+    ode, signals = loop.functions("urdf_arm")
+    return ode, signals, x_home, g.K, g
 
 
 def _functions(cfg, arm):
