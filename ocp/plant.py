@@ -48,6 +48,7 @@ class CompiledPlant:
 
     def __init__(self, ode: ca.Function, x0, outputs: ca.Function, dt: float = 1e-3, p=None):
         self.x = validate.vector("x0", x0, ode.size1_in(1)).copy()
+        self._x0 = self.x.copy()
         self.dt = validate.positive("dt", dt)
         self._p = np.zeros(ode.size1_in(3)) if p is None else np.ascontiguousarray(p, float).ravel()
         self._u, self._t, self._x_next = np.zeros(ode.size1_in(2)), np.zeros(1), np.empty_like(self.x)
@@ -60,6 +61,11 @@ class CompiledPlant:
         self._advance = step.bind([self.x, self._t, self._u, self._p], [self._x_next])
         self._read = read.bind([self.x, self._u], self._values)
         self._steps_of: dict[float, int] = {}
+
+    def reset(self) -> None:
+        """Back to x0 at time 0 (a new trial)."""
+        self.x[:] = self._x0
+        self.time = 0.0
 
     def measure(self) -> dict[str, np.ndarray]:
         self._read()

@@ -53,3 +53,19 @@ def test_a_scenario_runs_its_defaults_or_a_dict_of_overrides_checked_by_name():
     with pytest.raises(InputError, match=r"^cfg: must be a dict"):
         sc.run([("horizon", 1.0)])
     assert ricl.scenario("ch2-ds-plausible").run() is not None
+
+
+@pytest.mark.parametrize("name, sets, field, message", [
+    ("ch5-kobuki", ["kobuki.mass=3.0"], "kobuki", "plant = 'model' here (set plant = 'mujoco'"),
+    ("ch4-keepout-a1", ["lumibot.friction=0.5"], "lumibot", "plant = 'model' here (set plant = 'mujoco'"),
+    ("ch3-ke110", ["wall.stiffness=500.0"], "wall", "environment = 'field' here (set environment = 'wall'"),
+])
+def test_a_table_the_run_does_not_read_is_refused_by_name(name, sets, field, message):
+    """A table set away from its defaults where the run ignores it (the MuJoCo base on ricl's model, the other
+    environment) is refused, naming it and the switch that would use it, before anything runs."""
+    from ricl.verify import scenarios
+
+    sc = scenarios.get(name)
+    with pytest.raises(InputError) as err:
+        sc.run(sc.resolve(sets))
+    assert err.value.field == field and message in err.value.message

@@ -423,7 +423,7 @@ def _decay_check(res: RegionResult, rho: float, where_too: str, V1: ca.Function,
 
 # -- Theorem 3 ---------------------------------------------------------------------------------
 def theorem3(terms, names, lower, upper, *, samples: int = 4096, searches: int = 8, seed: int = 0) -> Check:
-    """(4.42) over the box: ``terms`` = (g, z, scale) of :func:`ricl.verify.scenarios.ch4.theorem3_terms`, with
+    """(4.42) over the box: ``terms`` = (g, z, scale) of :func:`ricl.verify.parts.tracking.theorem3_terms`, with
     g = V2' + e_z'K e_z - eps(t) <= 0; searched as g / scale (scale = e_z'K e_z + eps > 0), holds when
     its max is <= 1e-9."""
     g, z, scale = terms

@@ -35,6 +35,13 @@ class Field:
     check: Check | None = None
 
 
+def unused(cfg, table: str, defaults: dict, what: str, key: str, needed: str) -> None:
+    """Refuse the table ``table`` set away from its ``defaults`` where the run does not read it (``cfg[key]`` is not
+    ``needed``): its values would be ignored without a word.  ``what`` names what the table sets."""
+    if cfg[key] != needed and plain(cfg.get(table, defaults)) != plain(defaults):
+        raise InputError(table, f"sets the {what}, but {key} = {cfg[key]!r} here (set {key} = {needed!r} to use it)")
+
+
 def positive(key: str, value) -> None:
     validate.positive(key, value)
 

@@ -68,9 +68,9 @@ def theorem2_region(r, n: int = 161):
     inner loop (the dynamic one on ch4-tracking) and its own e_theta and eta off the slice."""
     import casadi as ca
 
-    from ricl.controllers import kinematic
     from ricl.ocp.unicycle import sine_reference
     from ricl.verify import region
+    from ricl.verify.parts import mobile
 
     cfg = r.cfg
     fig, ax = axes((6.0, 5.0))
@@ -78,8 +78,7 @@ def theorem2_region(r, n: int = 161):
         ax.text(0.5, 0.5, "Theorem 2 is about the least-squares law (4.30) with rho > 0:\nno region to draw here",
                 ha="center", va="center", transform=ax.transAxes)
         return finish(fig, ax, "e_x [m]", "e_y [m]", legend=False)
-    gk = cfg["gains"]
-    kg = kinematic.SaturatedGains.from_table(gk, cfg["v_max"], cfg["omega_max"])
+    kg = mobile.kinematic_gains(cfg)
     h, z, _ = region.theorem2_inequality(kg, r.rho["rho"], cfg["saturation"] == "unit-slope", 1e-12)
     t = ca.SX.sym("t")
     ref = sine_reference(t, float(cfg["reference"]["speed"]), float(cfg["reference"]["phase"]))[1]

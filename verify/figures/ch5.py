@@ -47,7 +47,6 @@ def theorem4_region(r, n: int = 121):
     robot or the reference lies in a zone); the run's path drawn on it."""
     import casadi as ca
 
-    from ricl.controllers import kinematic
     from ricl.verify import region
     from ricl.verify.parts import mobile
 
@@ -57,8 +56,7 @@ def theorem4_region(r, n: int = 121):
         ax.text(0.5, 0.5, "Theorem 4's region check needs the barrier-Lyapunov law with rho > 0\nand zones at rest",
                 ha="center", va="center", transform=ax.transAxes)
         return finish(fig, ax, "x [m]", "y [m]", legend=False)
-    gk = cfg["gains"]
-    kg = kinematic.SaturatedGains.from_table(gk, cfg["v_max"], cfg["omega_max"])
+    kg = mobile.kinematic_gains(cfg)
     h, z, gs, _ = region.theorem4_inequality(kg, r.rho["rho"], r.humans, 1e-12)
     if gs is not None:   # outside the region (a zone): drawn as failing
         h = ca.if_else(ca.mmin(gs) > 0, h, 1.0)

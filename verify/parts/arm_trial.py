@@ -148,6 +148,16 @@ class ArmTrial:
         psi = self.setup.arm.psi if psi is None else psi
         return np.concatenate([np.atleast_1d(np.asarray(theta, float)), env, self._QR, psi])
 
+    @staticmethod
+    def paths(setup: TrialSetup) -> ca.Function:
+        """(t, theta) -> (x_r(theta), x_t) at the samples of one trial (t a row of n+1 times): the reference
+        and the task of the setup's parametrisation, as the robot's computer samples them."""
+        t, th = ca.SX.sym("t"), ca.SX.sym("theta", setup.n_theta)
+        s = ca.fmin(t / setup.duration, 1.0)
+        paths = ca.Function("paths", [t, th], [reference_path(setup.parametrisation, th, setup.x_start, setup.x_end, s),
+                                                task_path(setup.parametrisation, setup.x_start, setup.x_end, s)])
+        return paths.map(int(round(setup.duration / setup.dt)) + 1)
+
     def reference(self, theta, s):
         st = self.setup
         return reference_path(st.parametrisation, theta, st.x_start, st.x_end, s)
@@ -305,10 +315,8 @@ def setup(cfg: dict) -> TrialSetup:
     :data:`TRIAL_FIELDS` unless they already are)."""
     cfg = schema.parse(cfg, TRIAL_FIELDS)
     arm = TwoLinkArm(NAMED[cfg["arm"]])
-    for table, env in (("field", "wall"), ("wall", "field")):   # the other environment's keys would be ignored
-        if cfg["environment"] == env and cfg.get(table, TRIAL_SCHEMA[table]) != TRIAL_SCHEMA[table]:
-            raise InputError(table, f"sets the {table} environment, but environment = {env!r} here "
-                             f"(set environment = {table!r} to use it)")
+    for table in ("field", "wall"):
+        schema.unused(cfg, table, TRIAL_SCHEMA[table], f"{table} environment", "environment", table)
     if cfg["environment"] == "field":
         f = cfg["field"]
         env = RadialField(f["center"], f["radius"], f["stiffness"])

@@ -94,9 +94,7 @@ def loop_functions(cfg, humans, parametric: bool = False):
 
     ``parametric``: the zones' centres, velocities and radii are the input ``p`` (:func:`proxemics.parametric`;
     the value to pass is returned fourth), so that one compiled loop serves every zone placement."""
-    gk = cfg["gains"]
-    with config.within("gains", gk):
-        kg = kinematic.SaturatedGains.from_table(gk, cfg["v_max"], cfg["omega_max"])
+    kg = mobile.kinematic_gains(cfg)
     kin = controller_of(cfg, humans)
     par, value = None, np.zeros(1)
     if parametric:
@@ -142,14 +140,11 @@ def run(cfg: dict, controller=None) -> Ch5Run:
     the factory's kinematic controllers have) that controller drives ricl's model of 5.6 (the perfect inner loop,
     :func:`ricl.ocp.plant.unicycle_kinematics`) from the same start along the same reference, at dt."""
     cfg = schema.parse(cfg, FIELDS)
-    if controller is not None:
-        if cfg["plant"] != "model":
-            raise InputError("controller", "a user's controller runs on plant = 'model' (ricl's model of 5.6)")
-        return _run_user(cfg, controller)
+    schema.unused(cfg, "kobuki", SCHEMA["kobuki"], "MuJoCo base", "plant", "mujoco")
     if cfg["plant"] == "mujoco":
-        return _run_mujoco(cfg)
-    if dict(cfg["kobuki"]) != SCHEMA["kobuki"]:
-        raise InputError("kobuki", "sets the MuJoCo base, but plant = 'model' here (set plant = 'mujoco' to use it)")
+        return _run_mujoco(cfg, controller)
+    if controller is not None:
+        return _run_user(cfg, controller)
     t0 = time.perf_counter()
     humans = mobile.humans_of(cfg)
     sim, kg = _compiled(cfg, humans)
@@ -172,9 +167,7 @@ def _run_user(cfg: dict, controller) -> Ch5Run:
     from ricl.ocp.plant import unicycle_kinematics
     from ricl.verify.parts.velocity_loop import drive, signals_on
 
-    if not callable(getattr(controller, "step", None)):
-        raise InputError("controller", f"needs step(t, pose, p_r, z_r, dt) -> [v, omega]; got a "
-                                       f"{type(controller).__name__} without step")
+    who = mobile.user_controller(controller)
     t0 = time.perf_counter()
     humans = mobile.humans_of(cfg)
     _, sig, kg = loop_functions(cfg, humans)
@@ -184,11 +177,9 @@ def _run_user(cfg: dict, controller) -> Ch5Run:
     t = ca.SX.sym("t")
     reference = ca.Function("reference", [t], [ca.vertcat(*mobile.configured_reference(cfg, t))])
     tr, measured, _ = drive(unicycle_kinematics(pose, dt), controller, reference, n, dt)
-    tr = signals_on(tr.require_finite(dt), sig, measured)
-    tr.signals["z_c"] = np.vstack([tr.u, tr.u[-1:]])                          # the user's commands
-    name = getattr(controller, "name", None) or type(controller).__name__
+    tr = _user_commands(signals_on(tr.require_finite(dt), sig, measured), controller)
     return Ch5Run(cfg, humans, tr, kinematic.rho_condition(kg.L1, kg.L2, kg.L3), time.perf_counter() - t0,
-                  f"the user's controller {name}")
+                  who)
 
 
 def controller_of(cfg, humans):
@@ -201,12 +192,12 @@ def controller_of(cfg, humans):
                             v_max=cfg["v_max"], omega_max=cfg["omega_max"])
 
 
-def _run_mujoco(cfg) -> Ch5MujocoRun:
-    """5.6 on a plant ricl did not write: the factory's controller drives a MuJoCo differential-drive base
-    (:class:`ricl.ocp.mujoco_plants.DifferentialDrive`: wheel-velocity servos with a torque limit, wheel-floor
-    friction, casters) through velocity commands at the controller's rate, as the Kobuki is driven, and ricl's
-    model of 5.6 through the same loop (:mod:`ricl.verify.parts.velocity_loop`).  Both traces are in the family's
-    format, so its claims and figures run on the MuJoCo trace unchanged."""
+def _run_mujoco(cfg, controller=None) -> Ch5MujocoRun:
+    """5.6 on a plant ricl did not write: the factory's controller (or a user's, reset between the runs) drives a
+    MuJoCo differential-drive base (:class:`ricl.ocp.mujoco_plants.DifferentialDrive`: wheel-velocity servos with a
+    torque limit, wheel-floor friction, casters) through velocity commands at the controller's rate, as the Kobuki
+    is driven, and ricl's model of 5.6 through the same loop (:mod:`ricl.verify.parts.velocity_loop`).  Both traces
+    are in the family's format, so its claims and figures run on the MuJoCo trace unchanged."""
     from ricl.ocp.plant import unicycle_kinematics
     from ricl.verify.parts.velocity_loop import drive, signals_on
 
@@ -217,7 +208,7 @@ def _run_mujoco(cfg) -> Ch5MujocoRun:
     dt = float(cfg["dt"])
     n = validate.steps("horizon", cfg["horizon"], dt)
     pose = np.asarray(cfg["initial_pose"], float)
-    if cfg["controller"] == "blf":
+    if cfg["controller"] == "blf" and controller is None:   # the law's premises
         mobile.check_preconditions(cfg, humans, pose, n * dt, dt)
     if not np.isclose(dt / cfg["kobuki"]["timestep"], round(dt / cfg["kobuki"]["timestep"]), rtol=0, atol=1e-9):
         raise InputError("kobuki.timestep", f"must divide the controller's dt = {dt:g} s; got "
@@ -225,13 +216,27 @@ def _run_mujoco(cfg) -> Ch5MujocoRun:
     t = ca.SX.sym("t")
     p_r, z_r = mobile.configured_reference(cfg, t)
     reference = ca.Function("reference", [t], [ca.vertcat(p_r, z_r)])
+    who = None if controller is None else mobile.user_controller(controller)
+    if controller is not None:
+        mobile.twice(controller)
+        controller.reset()
     mj = mujoco_plants.DifferentialDrive(pose, dict(cfg["kobuki"]))
-    tr, measured, (physics, control) = drive(mj, controller_of(cfg, humans), reference, n, dt)
-    tr = signals_on(tr.require_finite(dt), sig, measured)
-    model, m_measured, _ = drive(unicycle_kinematics(pose, dt), controller_of(cfg, humans), reference, n, dt)
-    model = signals_on(model.require_finite(dt), sig, m_measured)
+    tr, measured, (physics, control) = drive(mj, controller or controller_of(cfg, humans), reference, n, dt)
+    tr = _user_commands(signals_on(tr.require_finite(dt), sig, measured), controller)
+    if controller is not None:
+        controller.reset()
+    model, m_measured, _ = drive(unicycle_kinematics(pose, dt), controller or controller_of(cfg, humans), reference,
+                                 n, dt)
+    model = _user_commands(signals_on(model.require_finite(dt), sig, m_measured), controller)
     rho = kinematic.rho_condition(kg.L1, kg.L2, kg.L3)
-    return Ch5MujocoRun(cfg, humans, tr, rho, time.perf_counter() - t0, None, model, physics, control)
+    return Ch5MujocoRun(cfg, humans, tr, rho, time.perf_counter() - t0, who, model, physics, control)
+
+
+def _user_commands(tr: Trace, controller) -> Trace:
+    """With a user's controller, z_c the commands it gave (not the law's at the recorded states)."""
+    if controller is not None:
+        tr.signals["z_c"] = np.vstack([tr.u, tr.u[-1:]])
+    return tr
 
 
 def inner_loop_error(tr: Trace) -> np.ndarray:
@@ -244,8 +249,7 @@ def region_check(cfg) -> Check:
     """(5.20)/(5.22) over Theorem 4's region (:func:`ricl.verify.region.theorem4`), the zones at rest."""
     cfg = schema.parse(cfg, FIELDS)
     reg = cfg["region"]
-    gk = cfg["gains"]
-    kg = kinematic.SaturatedGains.from_table(gk, cfg["v_max"], cfg["omega_max"])
+    kg = mobile.kinematic_gains(cfg)
     c = float(cfg["reference"]["speed"])
     v_r = (c, c * np.sqrt(2)) if reg["v_r"] is None else reg["v_r"]
     omega_r = (-c, c) if reg["omega_r"] is None else reg["omega_r"]

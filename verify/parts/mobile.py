@@ -18,6 +18,7 @@ from ricl.ocp.loop import Loop
 from ricl.ocp.proxemics import Human, humans_from_tables
 from ricl.ocp.simulate import Trace, rk4
 from ricl.ocp.unicycle import H_matrix, kanayama_error, sine_reference
+from ricl.verify import config
 from ricl.verify.claims import Check, Claim
 from ricl.verify.schema import Field, nonnegative, number, positive, vector
 
@@ -52,6 +53,30 @@ FIELDS = {
     "robot.friction_omega": Field("N m s", "viscous friction on omega (not in the thesis; 0 as in 5.5)",
                                   nonnegative),
 }
+
+
+def kinematic_gains(cfg: dict) -> kinematic.SaturatedGains:
+    """The saturated kinematic gains (4.24)-(4.30) of a mobile scenario's ``gains`` table and its limits ``v_max``,
+    ``omega_max``; a bad entry of the table is named ``gains.<key>``."""
+    with config.within("gains", cfg["gains"]):
+        return kinematic.SaturatedGains.from_table(cfg["gains"], cfg["v_max"], cfg["omega_max"])
+
+
+def user_controller(controller) -> str:
+    """What a run driven by the user's kinematic ``controller`` says drove it; refuses an object without
+    ``step(t, pose, p_r, z_r, dt) -> [v, omega]``."""
+    if not callable(getattr(controller, "step", None)):
+        raise InputError("controller", f"needs step(t, pose, p_r, z_r, dt) -> [v, omega]; got a "
+                                       f"{type(controller).__name__} without step")
+    return f"the user's controller {getattr(controller, 'name', None) or type(controller).__name__}"
+
+
+def twice(controller) -> None:
+    """Refuse a user's controller that cannot run a second time from its start (a MuJoCo scenario runs it on
+    MuJoCo and then on ricl's model): it needs ``reset()``."""
+    if not callable(getattr(controller, "reset", None)):
+        raise InputError("controller", "runs on MuJoCo and then on ricl's model, so it needs reset() (back to its "
+                                       f"initial state); a {type(controller).__name__} has none")
 
 
 def configured_reference(cfg: dict, t):

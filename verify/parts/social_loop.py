@@ -74,6 +74,7 @@ class SocialRun:
     wall_time_s: float
     #: ricl's laws on the same task, by name (``compare``): SocialRun or filter_loop.CbfRun
     alternatives: dict = field(default_factory=dict)
+    controller: str | None = None   # the user's controller that drove the run (None: the scenario's own law)
 
 
 @dataclass
@@ -106,14 +107,16 @@ def loop_functions(cfg, humans):
     return *loop.functions("social"), loop.state_names
 
 
-def run(cfg: dict) -> SocialRun:
+def run(cfg: dict, controller=None) -> SocialRun:
+    """The social loop of ``cfg``; ``controller``: a user's kinematic controller (``step(t, pose, p_r, z_r, dt) ->
+    z_c``) in place of the scenario's kinematic law (:func:`_run_user`)."""
     t0 = time.perf_counter()
     cfg = schema.parse(cfg, FIELDS)
+    schema.unused(cfg, "lumibot", SCHEMA["lumibot"], "MuJoCo base", "plant", "mujoco")
     if cfg["plant"] == "mujoco":
-        return _run_mujoco(cfg)
-    if dict(cfg["lumibot"]) != SCHEMA["lumibot"]:
-        raise InputError("lumibot", "sets the MuJoCo base, but plant = 'model' here (set plant = 'mujoco' to use "
-                                    "it)")
+        return _run_mujoco(cfg, controller)
+    if controller is not None:
+        return _run_user(cfg, controller)
     humans = mobile.humans_of(cfg)
     ode, sig, names = loop_functions(cfg, humans)
     dt = float(cfg.dt)
@@ -153,10 +156,44 @@ def _alternative(name: str, cfg: dict, pose: np.ndarray):
         "reference": {"speed": d["speed"], "phase": 0.0}})
 
 
-def _plant_signals(tr: Trace, sig: ca.Function, measured: dict) -> Trace:
+def _plant_signals(tr: Trace, sig: ca.Function, measured: dict, user: bool = False) -> Trace:
+    """The family's signals on a trace of :func:`ricl.verify.parts.torque_loop.drive`; with ``user`` z_c (and
+    e_z = z - z_c) the commands the user's controller gave, not the scenario's law's at the recorded states."""
+    applied = tr.signals.pop("z_c")
     tr = plant_gap.with_signals(tr, sig, measured, ("margin_reference", "margin_robot"))
     tr.signals["tau_applied"] = np.vstack([tr.u, tr.u[-1:]])
+    if user:
+        tr.signals["z_c"], tr.signals["e_z"] = applied, tr.signals["z"] - applied
     return tr
+
+
+def _run_user(cfg, controller) -> SocialRun:
+    """A user's kinematic controller in the scenario (:func:`run`): the social reference planned as in the run, the
+    user's z_c turned into tau by the scenario's robust dynamic law (the factory's, ``inner = 'dynamic'``) on ricl's
+    reduced model (4.9), or held on the perfect inner loop (``inner = 'perfect'``), through the loop of
+    :mod:`ricl.verify.parts.torque_loop`; the trace in the family's format, the thesis's law's claims
+    precondition-failed."""
+    from ricl.ocp.plant import unicycle_dynamics, unicycle_kinematics
+    from ricl.ocp.unicycle import RobotParameters
+    from ricl.verify.parts.torque_loop import drive
+
+    who = mobile.user_controller(controller)
+    t0 = time.perf_counter()
+    humans = mobile.humans_of(cfg)
+    _, sig, _ = loop_functions(cfg, humans)
+    dt = float(cfg["dt"])
+    n = validate.steps("horizon", cfg["horizon"], dt)
+    ref0 = social.initial_reference(cfg, humans)
+    pose = ref0[[0, 1, 4]] if cfg["initial_pose"] is None else np.asarray(cfg["initial_pose"], float)
+    reference, targets = social_targets(cfg, humans, pose, n, dt)
+    if cfg["inner"] == "dynamic":
+        plant, dyn = unicycle_dynamics(RobotParameters(**cfg["robot"]), pose, dt), tracking.controllers_of(cfg)[1]
+    else:
+        plant, dyn = unicycle_kinematics(pose, dt), None
+    tr, measured, _ = drive(plant, controller, dyn, reference, targets, humans, dt)
+    tr = _plant_signals(tr.require_finite(dt), sig, measured, user=True)
+    alternatives = {name: _alternative(name, schema.plain(cfg), pose) for name in _compared(cfg)}
+    return SocialRun(cfg, humans, tr, time.perf_counter() - t0, alternatives, who)
 
 
 def social_targets(cfg, humans, pose, n: int, dt: float):
@@ -171,12 +208,13 @@ def social_targets(cfg, humans, pose, n: int, dt: float):
     return R.x, np.asarray(out.map(n + 1)(R.t[None, :], R.x.T), float).T
 
 
-def _run_mujoco(cfg) -> SocialMujocoRun:
+def _run_mujoco(cfg, controller=None) -> SocialMujocoRun:
     """4.4-4.5 on a plant ricl did not write: the social reference (4.17) planned by ricl (as on the robot's
-    computer), the factory's ``saturated-kinematic`` and ``robust-dynamic`` turning it into tau (z_c' the backward
-    difference of the commands, 0 at the first step), the wheel motors of a MuJoCo two-wheeled base
-    (:class:`ricl.ocp.mujoco_plants.DifferentialDrive`, torque actuation) among the humans as moving bodies; and
-    the same controllers on ricl's reduced model (4.9) through the same loop (:mod:`ricl.verify.parts.torque_loop`)."""
+    computer), the factory's ``saturated-kinematic`` (or a user's kinematic controller, reset between the runs) and
+    ``robust-dynamic`` turning it into tau (z_c' the backward difference of the commands, 0 at the first step), the
+    wheel motors of a MuJoCo two-wheeled base (:class:`ricl.ocp.mujoco_plants.DifferentialDrive`, torque actuation)
+    among the humans as moving bodies; and the same controllers on ricl's reduced model (4.9) through the same loop
+    (:mod:`ricl.verify.parts.torque_loop`)."""
     from ricl.ocp.plant import unicycle_dynamics
     from ricl.ocp.unicycle import RobotParameters
     from ricl.verify.parts.torque_loop import drive
@@ -186,8 +224,11 @@ def _run_mujoco(cfg) -> SocialMujocoRun:
     if cfg["compare"]:
         raise InputError("compare", "ricl's laws run beside the thesis's on ricl's model; give compare = [] with "
                                     "plant = 'mujoco'")
-    if cfg["nominal"] != "least-squares":
+    if cfg["nominal"] != "least-squares" and controller is None:
         raise InputError("nominal", "the factory's saturated-kinematic controller runs (4.30) ('least-squares')")
+    who = None if controller is None else mobile.user_controller(controller)
+    if controller is not None:
+        mobile.twice(controller)
     if cfg["inner"] != "dynamic":
         raise InputError("inner", "the MuJoCo base is torque-driven: the dynamic inner loop runs ('dynamic')")
     humans = mobile.humans_of(cfg)
@@ -205,12 +246,20 @@ def _run_mujoco(cfg) -> SocialMujocoRun:
               "wheel_radius": rb["r"]}
     with_radius = [h.radius for h in humans]
     mj = mujoco_plants.DifferentialDrive(pose, params, actuation="torque", humans=with_radius)
-    tr, measured, (physics, control) = drive(mj, *tracking.controllers_of(cfg), reference, targets, humans, dt)
-    tr = _plant_signals(tr.require_finite(dt), sig, measured)
-    model, m_measured, _ = drive(unicycle_dynamics(RobotParameters(**rb), pose, dt), *tracking.controllers_of(cfg),
-                                 reference, targets, humans, dt)
-    model = _plant_signals(model.require_finite(dt), sig, m_measured)
-    return SocialMujocoRun(cfg, humans, tr, time.perf_counter() - t0, {}, model, physics, control)
+    user = controller is not None
+
+    def controllers():   # fresh for each plant
+        kin, dyn = tracking.controllers_of(cfg)
+        if user:
+            controller.reset()
+        return (controller if user else kin), dyn
+
+    tr, measured, (physics, control) = drive(mj, *controllers(), reference, targets, humans, dt)
+    tr = _plant_signals(tr.require_finite(dt), sig, measured, user)
+    model, m_measured, _ = drive(unicycle_dynamics(RobotParameters(**rb), pose, dt), *controllers(), reference,
+                                 targets, humans, dt)
+    model = _plant_signals(model.require_finite(dt), sig, m_measured, user)
+    return SocialMujocoRun(cfg, humans, tr, time.perf_counter() - t0, {}, who, model, physics, control)
 
 
 def gap(r: SocialMujocoRun) -> dict:

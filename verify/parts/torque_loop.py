@@ -17,12 +17,16 @@ from ricl.verify.parts import mobile
 def drive(plant, kin, dyn, reference: np.ndarray, targets: np.ndarray, humans, dt: float):
     """The loop of a torque-driven base: at each period, the humans' bodies moved, the pose and velocities
     measured, z_c from the kinematic law, tau from the dynamic law (z_c' by backward difference), held on the
-    plant for dt.  ``reference``: the social reference state per sample (n+1, 5); ``targets``: [p_r, z_r] per
-    sample (n+1, 5).  Returns the trace in ch4-keepout's state layout, u = tau, the measurements, and the time
-    [s] in [plant, controllers]."""
-    n = reference.shape[0] - 1
+    plant for dt; with ``dyn`` None the plant takes z_c itself (the perfect inner loop of
+    :func:`ricl.ocp.plant.unicycle_kinematics`).  ``reference``: the social reference state per sample (n+1, 5), or
+    None (a reference without state: ch4-tracking's); ``targets``: [p_r, z_r] per sample (n+1, 5).  Returns the
+    trace in ch4-keepout's state layout (ch4-tracking's without ``reference``), u = the command
+    applied (tau, or z_c), its signal ``z_c`` the kinematic law's commands (the last held), the measurements, and
+    the time [s] in [plant, controllers]."""
+    n = targets.shape[0] - 1
     T = dt * np.arange(n + 1)
-    X, U = np.empty((n + 1, 17)), np.empty((n, 2))
+    ref = np.zeros((n + 1, 0)) if reference is None else reference
+    X, U, Zc = np.empty((n + 1, ref.shape[1] + 12)), np.empty((n, 2)), np.empty((n, 2))
     measured: dict[str, list] = {}
     t_plant = t_ctrl = 0.0
     zc_prev = None
@@ -33,20 +37,25 @@ def drive(plant, kin, dyn, reference: np.ndarray, targets: np.ndarray, humans, d
         m = plant.measure()
         for key, v in m.items():
             measured.setdefault(key, []).append(v)
-        X[k] = np.concatenate([reference[k], m["pose"], m["z"], getattr(kin, "eta", np.zeros(3)) if
-                               getattr(kin, "n_eta", 0) else np.zeros(3), dyn.psi_hat])
+        X[k] = np.concatenate([ref[k], m["pose"], m["z"], getattr(kin, "eta", np.zeros(3)) if
+                               getattr(kin, "n_eta", 0) else np.zeros(3), np.zeros(4) if dyn is None else dyn.psi_hat])
         t1 = time.perf_counter()
         t_plant += t1 - t0
         if k == n:
             break
-        z_c = kin.step(T[k], m["pose"], targets[k, :3], targets[k, 3:], dt)
-        zc_dot = np.zeros(2) if zc_prev is None else (z_c - zc_prev) / dt
-        zc_prev = z_c
-        U[k] = dyn.step(T[k], m["pose"], m["z"], z_c, zc_dot, dt)
+        z_c = Zc[k] = kin.step(T[k], m["pose"], targets[k, :3], targets[k, 3:], dt)
+        if dyn is None:
+            U[k] = z_c
+        else:
+            zc_dot = np.zeros(2) if zc_prev is None else (z_c - zc_prev) / dt
+            zc_prev = z_c
+            U[k] = dyn.step(T[k], m["pose"], m["z"], z_c, zc_dot, dt)
         t2 = time.perf_counter()
         t_ctrl += t2 - t1
         plant.apply(U[k], dt)
         t_plant += time.perf_counter() - t2
-    names = ["x_r", "y_r", "xd_r", "yd_r", "theta_r", "x", "y", "theta", "v", "omega", *mobile.ETA_STATES,
-             "psi1", "psi2", "psi3", "psi4"]
-    return Trace(T, X, U, names), {k: np.array(v) for k, v in measured.items()}, [t_plant, t_ctrl]
+    names = [*(["x_r", "y_r", "xd_r", "yd_r", "theta_r"] if reference is not None else []), "x", "y", "theta", "v",
+             "omega", *mobile.ETA_STATES, "psi1", "psi2", "psi3", "psi4"]
+    tr = Trace(T, X, U, names)
+    tr.signals["z_c"] = np.vstack([Zc, Zc[-1:]])
+    return tr, {k: np.array(v) for k, v in measured.items()}, [t_plant, t_ctrl]

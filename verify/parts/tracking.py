@@ -11,7 +11,7 @@ import casadi as ca
 import numpy as np
 
 from ricl import controllers
-from ricl.controllers import kinematic, robust_dynamic
+from ricl.controllers import robust_dynamic
 from ricl.ocp.loop import Loop
 from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle
 from ricl.verify import config, region, schema
@@ -91,8 +91,7 @@ def robot_loop(cfg, loop: Loop, p_r, z_r, adaptation: str = "printed") -> dict:
         z_act = z
     loop.signal(e=out["e"], z_c=z_c, z=z_act, z_0=out["z_0"], eta=eta, V1=out["V1"],
                 residual_4_30=out["residual_4_30"], p_r=p_r, e_z=z_act - z_c, tau=tau)
-    with config.within("gains", cfg["gains"]):   # the kinematic gains (4.33) judges, whichever law runs
-        kg = kinematic.SaturatedGains.from_table(cfg["gains"], cfg["v_max"], cfg["omega_max"])
+    kg = mobile.kinematic_gains(cfg)   # the kinematic gains (4.33) judges, whichever law runs
     return {"p": p, "z": z, "eta": eta, "psi": loop.state_of("psi"), "gains": kg, "dynamic": dyn}
 
 

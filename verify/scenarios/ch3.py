@@ -80,6 +80,8 @@ class Ch3Run:
     properties: dict
     reset_sensitivity: list   # Algorithm 1 under the sigma resets of RESET_GRID (empty when it is not the learner)
     wall_time_s: float
+    controller: str | None = None   # the user's controller that ran the trials (None: the scenario's own law)
+    skipped: dict = dataclasses.field(default_factory=dict)   # learner -> why it did not run
 
     @property
     def gap(self) -> float:
@@ -141,11 +143,30 @@ def _learn(name: str, trial: ArmTrial, cfg: dict, radius: float | None, seed: in
     return LearnerRun(name, res, len(res.V), time.perf_counter() - t0)
 
 
-def run(cfg: dict) -> Ch3Run:
+#: why a learner does not run on a user's controller's trials
+_MODELS_THE_LAW = ("models the trial's closed loop with the thesis's controller (3.25)-(3.35), not the user's")
+
+
+def run(cfg: dict, controller=None) -> Ch3Run:
+    """The learners over the trials of ``cfg`` against theta*; ``controller``: a user's arm controller
+    (``step(t, q, qd, f, x_r, dt) -> tau`` and ``reset()``) runs every trial in place of the scenario's law, on
+    ricl's arm model (:class:`ricl.verify.parts.plant_trial.PlantTrial`), theta* its own optimum."""
     t0 = time.perf_counter()
     cfg = schema.parse(cfg, FIELDS)
     compare = cfg["compare"] if isinstance(cfg["compare"], list) else [cfg["compare"]]
-    trial = ArmTrial(setup(cfg))
+    skipped, who = {}, None
+    if controller is None:
+        trial = ArmTrial(setup(cfg))
+    else:
+        from ricl.verify.parts.plant_trial import PlantTrial
+
+        who = _arm_controller(controller)
+        if cfg["learner"] == "identified-model":
+            raise InputError("learner", f"identified-model {_MODELS_THE_LAW}; choose another with a user's controller")
+        if "identified-model" in compare:
+            skipped["identified-model"] = _MODELS_THE_LAW
+            compare = [n for n in compare if n != "identified-model"]
+        trial = PlantTrial(setup(cfg), controller)
     m = trial.setup.n_theta
     try:   # the sizes first: they follow the parametrisation, which a user may just have changed
         validate.vector("theta0", cfg["theta0"], m)
@@ -169,6 +190,8 @@ def run(cfg: dict) -> Ch3Run:
         opt = minimise(trial.cost, trial.cost_and_gradient, lower, upper, grid=grid, extra_starts=finals,
                        progress=pace.update)
     except NumericalError as exc:
+        if controller is not None:
+            raise
         raise NumericalError(f"{exc}; {_divergence(trial, primary.result.thetas[0])}") from None
     acc = primary.result.accepted
     keep = sorted(set(acc[:3]) | set(acc[-3:]))
@@ -176,7 +199,16 @@ def run(cfg: dict) -> Ch3Run:
     props = arm_properties.evaluate(trial.setup.arm)
     sens = _reset_sensitivity(trial, cfg, opt.V) if cfg["learner"] == "algorithm1" else []
     return Ch3Run(cfg, trial, primary, others, opt, traces, _run_tagged(trial, opt.theta), props, sens,
-                  time.perf_counter() - t0)
+                  time.perf_counter() - t0, who, skipped)
+
+
+def _arm_controller(controller) -> str:
+    """What a run of a user's arm ``controller`` says ran it; refuses an object without ``step`` and ``reset``."""
+    for method, why in (("step", "step(t, q, qd, f, x_r, dt) -> tau"), ("reset", "reset() (every trial starts "
+                                                                                   "afresh)")):
+        if not callable(getattr(controller, method, None)):
+            raise InputError("controller", f"needs {why}; a {type(controller).__name__} has no {method}")
+    return f"the user's controller {getattr(controller, 'name', None) or type(controller).__name__}"
 
 
 def _blowup(trial: ArmTrial, theta) -> tuple[Trace, int | None, float]:
@@ -263,6 +295,8 @@ def summary(r: Ch3Run) -> dict:
         "algorithm1_reset_sensitivity": r.reset_sensitivity,
         "notes": list(res.notes), "dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s,
     }
+    if r.skipped:
+        out["learners_not_run"] = dict(r.skipped)
     return out
 
 
@@ -426,14 +460,16 @@ def gain_documents(cfg: dict) -> list[dict]:
 CLAIMS = [
     *arm_properties.CLAIMS,
     Claim("ch3.theorem1-W", "(3.36), (3.42)", "W is non-increasing along every trial", "1e-9 W(0)",
-          _W_monotone, _nonsingular),
+          _W_monotone, _nonsingular, law=True),
     Claim("ch3.theorem1-identity", "(3.42)-(3.43)", "W(t) - W(0) = -int_0^t z'Kz", "1e-8 W(0) or RK4 convergence",
-          _W_identity, _nonsingular),
-    Claim("ch3.theorem1-L2", "(3.44)", "lambda_min(K) int |z|^2 <= W(0) (z in L2)", "exact", _L2, _nonsingular),
+          _W_identity, _nonsingular, law=True),
+    Claim("ch3.theorem1-L2", "(3.44)", "lambda_min(K) int |z|^2 <= W(0) (z in L2)", "exact", _L2, _nonsingular,
+          law=True),
     Claim("ch3.theorem1-bounded", "(3.36)", "Psi_hat stays bounded: 1/2 Psi~'Gamma Psi~ <= W(0)", "exact",
-          _bounded, _nonsingular),
+          _bounded, _nonsingular, law=True),
     Claim("ch3.theorem1-region", "(3.36)-(3.42), Theorem 1", "W' <= 0 at every state of the region (not only "
-          "along the trials)", "1e-9 of the fastest decay z'Kz / W (sampled region + local search)", _region),
+          "along the trials)", "1e-9 of the fastest decay z'Kz / W (sampled region + local search)", _region,
+          law=True),
     Claim("ch3.lemma1", "(3.14), (3.20)", "V(theta^j) is non-increasing over Algorithm 1's iterates", "exact",
           _V_monotone, _three_iterates, applies=_is_algorithm1),
     Claim("ch3.gap", "(3.11), Algorithm 1", "Algorithm 1's final V is within 1 % of V(theta*)", "1 %",

@@ -36,6 +36,7 @@ class Ch4Run:
     rho: dict
     properties: dict
     wall_time_s: float
+    controller: str | None = None   # the user's controller that drove the run (None: the scenario's own law)
 
 
 def _functions(cfg):
@@ -60,9 +61,13 @@ def _compiled(cfg: dict, dt: float):
     return compiled.loop("ch4", key, build)
 
 
-def run(cfg: dict) -> Ch4Run:
+def run(cfg: dict, controller=None) -> Ch4Run:
+    """The closed loop of ``cfg``; ``controller``: a user's kinematic controller (``step(t, pose, p_r, z_r, dt) ->
+    z_c``) in place of the scenario's kinematic law (:func:`_run_user`)."""
     t0 = time.perf_counter()
     cfg = schema.parse(cfg, FIELDS)
+    if controller is not None:
+        return _run_user(cfg, controller)
     dt = float(cfg.dt)
     sim, kg, props = _compiled(cfg, dt)
     n = validate.steps("horizon", cfg.horizon, dt)
@@ -70,6 +75,38 @@ def run(cfg: dict) -> Ch4Run:
     tr = sim.run(np.concatenate([pose, np.zeros(2), np.asarray(cfg.eta0, float), np.zeros(4)]), n).require_finite(dt)
     rho = kinematic.rho_condition(kg.L1, kg.L2, kg.L3)
     return Ch4Run(cfg, tr, rho, props, time.perf_counter() - t0)
+
+
+def _run_user(cfg, controller) -> Ch4Run:
+    """A user's kinematic controller on the scenario's robot and sine reference: its z_c turned into tau by the
+    scenario's robust dynamic law (the factory's) on ricl's reduced model (4.9) (``inner = 'dynamic'``), or held on
+    the perfect inner loop, through :mod:`ricl.verify.parts.torque_loop`; the trace in the scenario's format (the
+    law's signals evaluated on the user's states, z_c the user's commands), the thesis's law's claims
+    precondition-failed."""
+    from ricl.ocp.plant import unicycle_dynamics, unicycle_kinematics
+    from ricl.verify.parts import plant_gap, tracking
+    from ricl.verify.parts.torque_loop import drive
+
+    who = mobile.user_controller(controller)
+    t0 = time.perf_counter()
+    _, sig, kg, names = _functions(cfg)
+    dt = float(cfg.dt)
+    n = validate.steps("horizon", cfg.horizon, dt)
+    pose = np.asarray(cfg.initial_pose, float)
+    t = ca.SX.sym("t")
+    targets = np.asarray(ca.Function("targets", [t], [ca.vertcat(*mobile.configured_reference(cfg, t))]).map(
+        n + 1)(dt * np.arange(n + 1)[None, :]), float).T
+    if cfg["inner"] == "dynamic":
+        plant, dyn = unicycle_dynamics(RobotParameters(**cfg["robot"]), pose, dt), tracking.controllers_of(cfg)[1]
+    else:
+        plant, dyn = unicycle_kinematics(pose, dt), None
+    tr, measured, _ = drive(plant, controller, dyn, None, targets, (), dt)
+    applied = tr.signals.pop("z_c")
+    tr = plant_gap.with_signals(Trace(tr.t, tr.x, tr.u, names), sig, measured, ())
+    tr.signals["z_c"], tr.signals["e_z"] = applied, tr.signals["z"] - applied
+    return Ch4Run(cfg, tr.require_finite(dt), kinematic.rho_condition(kg.L1, kg.L2, kg.L3),
+                  unicycle_properties.evaluate(Unicycle(RobotParameters(**cfg["robot"]))), time.perf_counter() - t0,
+                  who)
 
 
 def summary(r: Ch4Run) -> dict:
@@ -102,8 +139,9 @@ def _is_saturated(r: Ch4Run) -> bool:
 
 
 def _theorem2_kind(r: Ch4Run) -> str:
-    """Convergence under the thesis's law is its statement; under Kanayama's nominal it is ricl's target."""
-    return "thesis" if r.cfg["nominal"] == "least-squares" else "ricl"
+    """Convergence under the thesis's law is its statement; under Kanayama's nominal or a user's controller it is
+    ricl's target."""
+    return "thesis" if r.cfg["nominal"] == "least-squares" and not r.controller else "ricl"
 
 
 def _region(r: Ch4Run) -> Check:
@@ -112,8 +150,7 @@ def _region(r: Ch4Run) -> Check:
     |omega_r| <= c."""
 
     cfg = r.cfg
-    gk = cfg["gains"]
-    kg = kinematic.SaturatedGains.from_table(gk, cfg["v_max"], cfg["omega_max"])
+    kg = mobile.kinematic_gains(cfg)
     c = float(cfg["reference"]["speed"])
     check = region.theorem2(kg, r.rho["rho"], cfg["region"]["e"], cfg["region"]["eta"], (c, c * np.sqrt(2)), (-c, c),
                             samples=int(cfg["region"]["samples"]), searches=int(cfg["region"]["searches"]),
@@ -197,14 +234,14 @@ CLAIMS = [
     Claim("ch4.velocity-limits", "(4.24), (4.26)", "|v_c| <= k_1 and |omega_c| <= k_2 at every step",
           "exact", mobile.velocity_limits, kind=mobile.unconstrained_baseline("thesis")),
     Claim("ch4.theorem2-bound", "(4.33), Theorem 2", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound,
-          lambda r: mobile.off_reference(r) or mobile.positive_rate(r, "(4.33)"), applies=_is_saturated),
+          lambda r: mobile.off_reference(r) or mobile.positive_rate(r, "(4.33)"), applies=_is_saturated, law=True),
     Claim("ch4.theorem2-region", "(4.28)-(4.33), Theorem 2", "V1' <= -rho V1 at every state of the region "
           "(not only along the run)", "1e-9 rho on (V1' + rho V1) / V1 (sampled region + local search)", _region,
-          lambda r: mobile.positive_rate(r, "(4.33)"), applies=_is_saturated),
+          lambda r: mobile.positive_rate(r, "(4.33)"), applies=_is_saturated, law=True),
     Claim("ch4.theorem2-attainable", "(4.33), Theorem 2", "some command within the limits |v| <= k_1, "
           "|omega| <= k_2 meets V1(t) <= V1(0) exp(-rho t)", "least reachable V1 <= bound at t = 0.2, 0.5, 1 s",
           mobile.attainable(_V1_without_eta, "Theorem 2"),
-          lambda r: mobile.positive_rate(r, "(4.33)"), kind="finding", applies=_is_saturated),
+          lambda r: mobile.positive_rate(r, "(4.33)"), kind="finding", applies=_is_saturated, law=True),
     Claim("ch4.theorem2-convergence", "Theorem 2", "the tracking error e converges to 0", "1 % of its peak",
           _convergence, lambda r: mobile.positive_rate(r, "(4.33)") if _theorem2_kind(r) == "thesis" else None,
           kind=_theorem2_kind, applies=lambda r: r.cfg["controller"] == "saturated"),

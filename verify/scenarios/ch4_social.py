@@ -43,8 +43,9 @@ def _keepout(key: str, who: str):
         when = (f"; inside from t = {r.trace.t[np.argmax(rows)]:.3f} s for {rows.sum() * r.cfg['dt']:.3g} s"
                 if rows.any() else "")
         numbers = {"min_margin": worst, "t": float(r.trace.t[k[0]]), "inside_s": float(rows.sum() * r.cfg["dt"])}
+        driven = f" (driven by {r.controller})" if r.controller else ""
         detail = (f"min over t of the {who}'s margin to human {k[1]}'s zone = {worst:.4f} m at t = "
-                  f"{r.trace.t[k[0]]:.3f} s")
+                  f"{r.trace.t[k[0]]:.3f} s{driven}")
         if who == "robot":
             numbers.update(_tracked(r))
             if worst >= 0 and not numbers["credited"]:

@@ -24,7 +24,6 @@ from ricl.controllers.impedance import lyapunov
 from ricl.ocp import mujoco_plants, validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.plant import serial_arm
-from ricl.ocp.trajectory import reference_path, task_path
 from ricl.verify import schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.parts import arm_trial
@@ -78,11 +77,7 @@ class MujocoTrial:
         self.cfg, self.st, self.model = cfg, st, model
         self.x_home = np.asarray(st.arm.fk(st.q0), float).ravel()
         self.n = validate.steps("task.duration", st.duration, st.dt)
-        t, th = ca.SX.sym("t"), ca.SX.sym("theta", st.n_theta)
-        s = ca.fmin(t / st.duration, 1.0)
-        paths = ca.Function("paths", [t, th], [reference_path(st.parametrisation, th, st.x_start, st.x_end, s),
-                                                task_path(st.parametrisation, st.x_start, st.x_end, s)])
-        self._paths, self.T = paths.map(self.n + 1), st.dt * np.arange(self.n + 1)
+        self._paths, self.T = arm_trial.ArmTrial.paths(st), st.dt * np.arange(self.n + 1)
         q, qd, w = ca.SX.sym("q", 2), ca.SX.sym("qd", 2), ca.SX.sym("w", 7)
         arm, g = st.arm, st.gains                 # W of (3.36) with ricl's model at the measured state
         x = arm.fk(q) - ca.DM(self.x_home)
