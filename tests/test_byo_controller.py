@@ -198,3 +198,52 @@ def test_a_users_arm_controller_runs_the_chapter3_trials():
     assert all(v[k].verdict == "precondition-failed" and "thesis's law" in v[k].detail
                for k in v if k.startswith("ch3.theorem1"))
     assert v["ch3.lemma1"].verdict == {c.id: c for c in sc.claims(own)}["ch3.lemma1"].verdict
+
+
+def test_a_users_arm_controller_runs_on_the_mujoco_bench():
+    """mj-ch3-experiment with a user's arm controller: Algorithm 1 over its trials on MuJoCo and on ricl's model
+    (PlantTrial), identified-model left out and said so; the factory's own law as the user's controller gives the
+    scenario's MuJoCo learning exactly (the same object class, reset where the scenario makes a fresh one)."""
+    pytest.importorskip("mujoco")
+    from ricl.verify.parts import arm_trial
+
+    sc = scenarios.get("mj-ch3-experiment")
+    cfg = sc.resolve(["trials=3", "compare=['identified-model']", "task.duration=2.0"])
+    st = arm_trial.setup({k: cfg[k] for k in arm_trial.TRIAL_SCHEMA})
+    own, mine = sc.run(cfg), sc.run(cfg, controller=arm_trial.ArmTrial(st).controller())
+    np.testing.assert_array_equal(mine.learning.V, own.learning.V)
+    assert "identified-model" in mine.skipped and mine.controller
+    assert {v.id: v.verdict for v in sc.claims(mine)}["mj-ch3.lemma1"] == \
+        {v.id: v.verdict for v in sc.claims(own)}["mj-ch3.lemma1"]
+
+
+class Push:
+    """A dynamic controller that pushes forward with a constant force, whatever the command."""
+
+    name = "push"
+
+    def step(self, t, pose, z, z_c, zc_dot, dt=1e-3):
+        return np.array([5.0, 0.0])
+
+
+def test_a_users_dynamic_controller_runs_in_ch5_sim():
+    """ch5-sim with a user's dynamic controller (step(t, pose, z, z_c, zc_dot, dt) -> tau) fed by the scenario's
+    barrier-Lyapunov kinematic law: the velocity limits of Theorem 5 become ricl's target for it, the neural law's
+    claims fail their precondition.  The factory's own neural law as the user's controller (z_c' by backward
+    difference against the scenario's exact one, command_filter = 0) keeps the verdicts, the velocity margin within
+    0.01 (measured 3.5e-3 over 10 s); a constant push breaks the limit."""
+    from ricl.verify.scenarios import ch5_dynamic
+
+    sc = scenarios.get("ch5-sim")
+    cfg = sc.resolve(["horizon=5", "command_filter=0.0"])
+
+    def verdicts(controller=None):
+        return {v.id: v for v in sc.claims(sc.run(cfg, controller=controller))}
+
+    own, mine, push = verdicts(), verdicts(ch5_dynamic.controllers_of(cfg, [])[1]), verdicts(Push())
+    vel = "ch5.theorem5-velocity"
+    assert own[vel].kind == "thesis" and mine[vel].kind == push[vel].kind == "ricl"
+    assert mine[vel].verdict == own[vel].verdict == "holds" and abs(mine[vel].margin - own[vel].margin) < 0.01
+    assert push[vel].verdict == "violated"
+    for claim in ("ch5.theorem5-region", "ch5.theorem5-V3"):
+        assert mine[claim].verdict == "precondition-failed" and "thesis's law" in mine[claim].detail

@@ -20,6 +20,18 @@ from ricl.ocp.plant import serial_arm
 from ricl.ocp.simulate import Trace
 from ricl.verify.parts.arm_trial import ArmTrial, TrialSetup
 
+#: why the identified-model learner does not run on a user's controller's trials
+MODELS_THE_LAW = "models the trial's closed loop with the thesis's controller (3.25)-(3.35), not the user's"
+
+
+def arm_controller(controller) -> str:
+    """What a run of a user's arm ``controller`` says ran it; refuses an object without ``step`` and ``reset``."""
+    for method, why in (("step", "step(t, q, qd, f, x_r, dt) -> tau"),
+                        ("reset", "reset() (every trial starts afresh)")):
+        if not callable(getattr(controller, method, None)):
+            raise InputError("controller", f"needs {why}; a {type(controller).__name__} has no {method}")
+    return f"the user's controller {getattr(controller, 'name', None) or type(controller).__name__}"
+
 
 class PlantTrial:
     """The trial of ``setup`` with ``controller`` (reset before each trial) on ricl's arm model

@@ -17,7 +17,8 @@ from ricl.verify.parts import mobile
 def drive(plant, kin, dyn, reference: np.ndarray, targets: np.ndarray, humans, dt: float):
     """The loop of a torque-driven base: at each period, the humans' bodies moved, the pose and velocities
     measured, z_c from the kinematic law, tau from the dynamic law (z_c' by backward difference), held on the
-    plant for dt; with ``dyn`` None the plant takes z_c itself (the perfect inner loop of
+    plant for dt (the trace's psi the dynamic law's estimate where it has robust-dynamic's, zeros otherwise); with
+    ``dyn`` None the plant takes z_c itself (the perfect inner loop of
     :func:`ricl.ocp.plant.unicycle_kinematics`).  ``reference``: the social reference state per sample (n+1, 5), or
     None (a reference without state: ch4-tracking's); ``targets``: [p_r, z_r] per sample (n+1, 5).  Returns the
     trace in ch4-keepout's state layout (ch4-tracking's without ``reference``), u = the command
@@ -38,7 +39,7 @@ def drive(plant, kin, dyn, reference: np.ndarray, targets: np.ndarray, humans, d
         for key, v in m.items():
             measured.setdefault(key, []).append(v)
         X[k] = np.concatenate([ref[k], m["pose"], m["z"], getattr(kin, "eta", np.zeros(3)) if
-                               getattr(kin, "n_eta", 0) else np.zeros(3), np.zeros(4) if dyn is None else dyn.psi_hat])
+                               getattr(kin, "n_eta", 0) else np.zeros(3), getattr(dyn, "psi_hat", np.zeros(4))])
         t1 = time.perf_counter()
         t_plant += t1 - t0
         if k == n:

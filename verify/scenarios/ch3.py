@@ -143,10 +143,6 @@ def _learn(name: str, trial: ArmTrial, cfg: dict, radius: float | None, seed: in
     return LearnerRun(name, res, len(res.V), time.perf_counter() - t0)
 
 
-#: why a learner does not run on a user's controller's trials
-_MODELS_THE_LAW = ("models the trial's closed loop with the thesis's controller (3.25)-(3.35), not the user's")
-
-
 def run(cfg: dict, controller=None) -> Ch3Run:
     """The learners over the trials of ``cfg`` against theta*; ``controller``: a user's arm controller
     (``step(t, q, qd, f, x_r, dt) -> tau`` and ``reset()``) runs every trial in place of the scenario's law, on
@@ -158,13 +154,13 @@ def run(cfg: dict, controller=None) -> Ch3Run:
     if controller is None:
         trial = ArmTrial(setup(cfg))
     else:
-        from ricl.verify.parts.plant_trial import PlantTrial
+        from ricl.verify.parts.plant_trial import MODELS_THE_LAW, PlantTrial, arm_controller
 
-        who = _arm_controller(controller)
+        who = arm_controller(controller)
         if cfg["learner"] == "identified-model":
-            raise InputError("learner", f"identified-model {_MODELS_THE_LAW}; choose another with a user's controller")
+            raise InputError("learner", f"identified-model {MODELS_THE_LAW}; choose another with a user's controller")
         if "identified-model" in compare:
-            skipped["identified-model"] = _MODELS_THE_LAW
+            skipped["identified-model"] = MODELS_THE_LAW
             compare = [n for n in compare if n != "identified-model"]
         trial = PlantTrial(setup(cfg), controller)
     m = trial.setup.n_theta
@@ -201,14 +197,6 @@ def run(cfg: dict, controller=None) -> Ch3Run:
     return Ch3Run(cfg, trial, primary, others, opt, traces, _run_tagged(trial, opt.theta), props, sens,
                   time.perf_counter() - t0, who, skipped)
 
-
-def _arm_controller(controller) -> str:
-    """What a run of a user's arm ``controller`` says ran it; refuses an object without ``step`` and ``reset``."""
-    for method, why in (("step", "step(t, q, qd, f, x_r, dt) -> tau"), ("reset", "reset() (every trial starts "
-                                                                                   "afresh)")):
-        if not callable(getattr(controller, method, None)):
-            raise InputError("controller", f"needs {why}; a {type(controller).__name__} has no {method}")
-    return f"the user's controller {getattr(controller, 'name', None) or type(controller).__name__}"
 
 
 def _blowup(trial: ArmTrial, theta) -> tuple[Trace, int | None, float]:

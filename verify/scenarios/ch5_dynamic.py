@@ -19,6 +19,7 @@ import numpy as np
 from ricl import controllers
 from ricl.controllers import neural_dynamic
 from ricl.ocp import validate
+from ricl.ocp.errors import InputError
 from ricl.ocp.loop import Loop
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.ocp.unicycle import H_matrix, RobotParameters, Unicycle
@@ -43,6 +44,7 @@ class Ch5DynRun:
     humans: list
     trace: Trace
     wall_time_s: float
+    controller: str | None = None   # the user's dynamic controller that drove the run (None: the scenario's own law)
 
 
 def controllers_of(cfg, humans):
@@ -100,10 +102,14 @@ def _functions(cfg, humans):
     return ode, sig, mon, n, loop
 
 
-def run(cfg: dict) -> Ch5DynRun:
+def run(cfg: dict, controller=None) -> Ch5DynRun:
+    """The closed loop of ``cfg``; ``controller``: a user's dynamic controller (``step(t, pose, z, z_c, zc_dot, dt)
+    -> tau``) in place of the neural law (:func:`_run_user`)."""
     t0 = time.perf_counter()
     cfg = schema.parse(cfg, FIELDS)
     humans = mobile.humans_of(cfg)
+    if controller is not None:
+        return _run_user(cfg, humans, controller)
     ode, sig, mon, n, loop = _functions(cfg, humans)
     dt, every = float(cfg.dt), int(cfg.every)
     steps = validate.steps("horizon", cfg.horizon, dt, every)
@@ -117,6 +123,44 @@ def run(cfg: dict) -> Ch5DynRun:
     for key in ("g", "margin_robot", "margin_reference"):
         tr.signals[key] = np.asarray(tr.signals[key]).reshape(tr.t.size, -1)
     return Ch5DynRun(cfg, humans, tr, time.perf_counter() - t0)
+
+
+def _run_user(cfg, humans, controller) -> Ch5DynRun:
+    """A user's dynamic controller on the robot of 5.5 (ricl's model (4.9)), fed by the scenario's
+    barrier-Lyapunov kinematic law (the factory's), z_c' its backward difference, through
+    :mod:`ricl.verify.parts.torque_loop`.  The trace in the scenario's layout, the weights' blocks zero (the
+    neural law's, which does not run) and the per-step monitor from every step; the neural law's claims
+    precondition-failed."""
+    from ricl.ocp.plant import unicycle_dynamics
+    from ricl.verify.parts.torque_loop import drive
+
+    if not callable(getattr(controller, "step", None)):
+        raise InputError("controller", f"needs step(t, pose, z, z_c, zc_dot, dt) -> tau; got a "
+                                       f"{type(controller).__name__} without step")
+    who = f"the user's controller {getattr(controller, 'name', None) or type(controller).__name__}"
+    t0 = time.perf_counter()
+    _, sig, mon, n, loop = _functions(cfg, humans)
+    dt, every = float(cfg.dt), int(cfg.every)
+    steps = validate.steps("horizon", cfg.horizon, dt, every)
+    pose = np.asarray(cfg.initial_pose, float)
+    t = ca.SX.sym("t")
+    targets = np.asarray(ca.Function("targets", [t], [ca.vertcat(*mobile.configured_reference(cfg, t))]).map(
+        steps + 1)(dt * np.arange(steps + 1)[None, :]), float).T
+    kin = controllers_of(cfg, humans)[0]
+    run_ = drive(unicycle_dynamics(RobotParameters(**cfg["robot"]), pose, dt), kin, controller, None, targets,
+                 humans, dt)[0].require_finite(dt)
+    X = np.zeros((run_.t.size, len(loop.state_names)))
+    X[:, :8] = run_.x[:, :8]                                       # p, z, eta; the weights and z_f stay 0
+    full = Trace(run_.t, X, run_.u, loop.state_names)
+    m = np.asarray(mon.map(steps)(full.t[None, 1:], X[1:].T, 0, 0), float).T   # the monitor after each step
+    tr = Trace(full.t[::every], X[::every], run_.u[::every][:steps // every], loop.state_names)
+    tr.signals.update(evaluate_signals(sig, Trace(tr.t, tr.x, np.zeros((tr.t.size - 1, 1)), tr.state_names)))
+    tr.signals["z_c"] = run_.signals["z_c"][::every]
+    chunks = m.reshape(steps // every, every, -1)
+    tr.signals["monitor_max"], tr.signals["monitor_min"] = chunks.max(axis=1), chunks.min(axis=1)
+    for key in ("g", "margin_robot", "margin_reference"):
+        tr.signals[key] = np.asarray(tr.signals[key]).reshape(tr.t.size, -1)
+    return Ch5DynRun(cfg, humans, tr, time.perf_counter() - t0, who)
 
 
 def summary(r: Ch5DynRun) -> dict:
@@ -179,7 +223,7 @@ CLAIMS = [
     Claim("ch5.theorem4-barrier-dynamic", "(5.9), Theorem 4", "the robot stays out of the zone with the real "
           "inner loop", "exact (every step)", _barrier, applies=lambda r: bool(r.humans), strict=True),
     Claim("ch5.theorem5-velocity", "(5.28), Theorem 5", "|z_i| < k_a,i at every step", "exact (every step)", _velocity,
-          strict=True),
+          strict=True, kind=lambda r: "ricl" if r.controller else "thesis"),
     Claim("ch5.command-limits", "(5.6), (5.8)", "|z_c,i| <= beta k_a,i at every step", "exact (every step)", _command),
 ]
 
@@ -226,7 +270,7 @@ def _V3_bound(r: Ch5DynRun) -> Check:
 
 CLAIMS.append(Claim("ch5.theorem5-region", "(5.51)-(5.57), Theorem 5", "V3' <= -rho2 V3 + varsigma2 at every state "
                     "of the region (not only along the run)", "1e-9 of rho2 V3 + varsigma2 (sampled region + local "
-                    "search)", lambda r: region_check(r.cfg)))
+                    "search)", lambda r: region_check(r.cfg), law=True))
 def _exact_inverse(cfg) -> dict:
     plain = schema.plain(cfg)
     return {**plain, "neural": {**plain["neural"], **EXACT_INVERSE}}
@@ -235,7 +279,7 @@ def _exact_inverse(cfg) -> dict:
 CLAIMS.append(Claim("ch5.theorem5-region-exact", "(5.40), (5.51)-(5.57), Theorem 5", "with (5.40) solved exactly "
                     "(ricl's guard on the inverse removed), V3' <= -rho2 V3 + varsigma2 at every state of the region",
                     "1e-9 of rho2 V3 + varsigma2 (sampled region + local search)",
-                    lambda r: region_check(_exact_inverse(r.cfg))))
+                    lambda r: region_check(_exact_inverse(r.cfg)), law=True))
 CLAIMS.append(Claim("ch5.theorem5-V3", "(5.51)-(5.65), Theorem 5 (i)-(ii)", "V3 stays below the bound (5.63), so "
                     "e_z and the weight errors stay bounded and e_z within D_i of (5.61)", "exact (kept samples)",
-                    _V3_bound))
+                    _V3_bound, law=True))

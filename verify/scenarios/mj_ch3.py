@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import copy
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -64,6 +64,8 @@ class MjCh3Run:
     model_final: dict                    # ricl's model at the same theta
     wall_time_s: float
     others: dict                         # name -> (LearningResult on MuJoCo, on ricl's model) of ``compare``
+    controller: str | None = None        # the user's controller that ran the trials (None: the factory's)
+    skipped: dict = field(default_factory=dict)   # learner -> why it did not run
 
 
 class MujocoTrial:
@@ -71,10 +73,12 @@ class MujocoTrial:
     plant and factory controller each trial, as the robot is reset between trials.  The force sensor's noise is
     the same sequence (``seed``) in every trial, so that V differs between trials by theta, not by the draw
     (common random numbers: a learner cannot gain by a lucky draw).  The plant is the MuJoCo
-    bench, or with ``model`` ricl's own arm (:func:`ricl.ocp.plant.serial_arm`) in the same loop."""
+    bench, or with ``model`` ricl's own arm (:func:`ricl.ocp.plant.serial_arm`) in the same loop.  ``controller``: a
+    user's arm controller in place of the factory's, reset before each trial (Theorem 1's W is then not recorded:
+    it is the thesis's law's)."""
 
-    def __init__(self, cfg, st: arm_trial.TrialSetup, model: bool = False):
-        self.cfg, self.st, self.model = cfg, st, model
+    def __init__(self, cfg, st: arm_trial.TrialSetup, model: bool = False, controller=None):
+        self.cfg, self.st, self.model, self.controller = cfg, st, model, controller
         self.x_home = np.asarray(st.arm.fk(st.q0), float).ravel()
         self.n = validate.steps("task.duration", st.duration, st.dt)
         self._paths, self.T = arm_trial.ArmTrial.paths(st), st.dt * np.arange(self.n + 1)
@@ -90,7 +94,9 @@ class MujocoTrial:
         rec = self._samples(theta)
         if not record:
             return rec["V"]
-        rec["W"] = self._W.map(self.n + 1)(rec["q"].T, rec["qd"].T, rec.pop("w").T).full().ravel()
+        w = rec.pop("w")
+        if self.controller is None:
+            rec["W"] = self._W.map(self.n + 1)(rec["q"].T, rec["qd"].T, w.T).full().ravel()
         return rec
 
     def _samples(self, theta) -> dict:
@@ -102,16 +108,20 @@ class MujocoTrial:
         else:
             plant = mujoco_plants.PlanarArm(st.arm.params, st.q0, self.x_home[0] + st.environment.position,
                                             st.environment.stiffness, dict(cfg["mujoco"]), seed=cfg["seed"])
-        ctrl = controllers.make("adaptive-impedance", arm=cfg["arm"], M_D=imp["M_D"], C_D=imp["C_D"],
-                                G_D=imp["G_D"], K=imp["K"], Gamma_psi=imp["Gamma_psi"],
-                                psi_hat0_scale=cfg["psi_hat0_scale"], x_home=self.x_home)
+        if self.controller is None:
+            ctrl = controllers.make("adaptive-impedance", arm=cfg["arm"], M_D=imp["M_D"], C_D=imp["C_D"],
+                                    G_D=imp["G_D"], K=imp["K"], Gamma_psi=imp["Gamma_psi"],
+                                    psi_hat0_scale=cfg["psi_hat0_scale"], x_home=self.x_home)
+        else:
+            ctrl = self.controller
+            ctrl.reset()
         n, dt = self.n, st.dt
         x, f, ft, tau, q, qd = (np.zeros((n + 1, 2)) for _ in range(6))
-        w = np.zeros((n + 1, ctrl.state.size))                       # the controller's [x_l, Psi_hat]
+        w = np.zeros((n + 1, np.size(getattr(ctrl, "state", 0))))    # the controller's [x_l, Psi_hat]
         for k in range(n + 1):
             m = plant.measure()
             x[k], f[k], ft[k], q[k], qd[k] = m["x"] - self.x_home, m["f"], m["f_true"], m["q"], m["qd"]
-            w[k] = ctrl.state
+            w[k] = getattr(ctrl, "state", 0)
             if k < n:
                 tau[k] = ctrl.step(self.T[k], m["q"], m["qd"], m["f"], X_r[k], dt)
                 plant.apply(tau[k], dt)
@@ -127,7 +137,9 @@ class MujocoTrial:
         return Measurement(rec["V"], lambda: {k: rec[k] for k in ("x", "f", "q", "qd", "tau")})
 
 
-def run(cfg: dict) -> MjCh3Run:
+def run(cfg: dict, controller=None) -> MjCh3Run:
+    """Algorithm 1 (and ``compare``) on MuJoCo and on ricl's model; ``controller``: a user's arm controller
+    (``step(t, q, qd, f, x_r, dt) -> tau``, ``reset()``) runs every trial on both in place of the factory's."""
     t0 = time.perf_counter()
     cfg = schema.parse(cfg, FIELDS)
     mujoco_plants.require()
@@ -140,12 +152,21 @@ def run(cfg: dict) -> MjCh3Run:
     st = arm_trial.setup(full)
     theta0 = np.asarray(cfg["theta0"], float)
     runs = 2 + (int(cfg["trials"]) - 2) * 2 ** theta0.size
-    trial = MujocoTrial(cfg, st)
+    compare = cfg["compare"] if isinstance(cfg["compare"], list) else [cfg["compare"]]
+    who, skipped = None, {}
+    if controller is not None:
+        from ricl.verify.parts.plant_trial import MODELS_THE_LAW, PlantTrial, arm_controller
+
+        who = arm_controller(controller)
+        if "identified-model" in compare:
+            skipped["identified-model"] = MODELS_THE_LAW
+            compare = [n for n in compare if n != "identified-model"]
+    trial = MujocoTrial(cfg, st, controller=controller)
     learning = ra.learn("algorithm1", trial, theta0, runs)
-    model = arm_trial.ArmTrial(st)
+    model = arm_trial.ArmTrial(st) if controller is None else PlantTrial(st, controller)
     model_learning = ra.learn("algorithm1", model.cost, theta0, runs)
     others = {}
-    for name in cfg["compare"] if isinstance(cfg["compare"], list) else [cfg["compare"]]:
+    for name in compare:
         budget = max(int(cfg["trials"]), 15)
         if name == "identified-model":      # the minimum-jerk scale's trust radius, as ch3-experiment's
             others[name] = (ra.learn(name, trial.measure, theta0, budget, model=TrialModel(model), radius=0.2),
@@ -155,8 +176,9 @@ def run(cfg: dict) -> MjCh3Run:
             others[name] = (ra.learn(name, trial, theta0, budget, radius=0.2, **seeded),
                             ra.learn(name, model.cost, theta0, budget, radius=0.2, **seeded))
     final = trial(learning.theta, record=True)
-    model_final = MujocoTrial(cfg, st, model=True)(learning.theta, record=True)
-    return MjCh3Run(cfg, learning, model_learning, final, model_final, time.perf_counter() - t0, others)
+    model_final = MujocoTrial(cfg, st, model=True, controller=controller)(learning.theta, record=True)
+    return MjCh3Run(cfg, learning, model_learning, final, model_final, time.perf_counter() - t0, others, who,
+                    skipped)
 
 
 def summary(r: MjCh3Run) -> dict:
@@ -175,7 +197,8 @@ def summary(r: MjCh3Run) -> dict:
                     "rms_force_gap": float(np.sqrt(np.mean(df**2))), "max_force_mujoco": float(
                         np.abs(a["f_true"][:, 0]).max()), "max_force_model": float(np.abs(b["f"][:, 0]).max()),
                     "max_abs_tau": float(np.abs(a["tau"]).max()),
-                    "theorem1_W": {name: _W_record(rec["W"]) for name, rec in (("mujoco", a), ("model", b))},
+                    "theorem1_W": {name: _W_record(rec["W"]) for name, rec in (("mujoco", a), ("model", b))
+                                   if "W" in rec},
                     "torque_limit": float(r.cfg["mujoco"]["torque_limit"])},
             "dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s,
             "real_time_factor": (len(r.learning.V) + sum(len(a_.V) for a_, _ in r.others.values()))
