@@ -251,3 +251,40 @@ def test_a_candidate_counterexample_counts_only_where_it_is_proved():
     bad = _g(X[0] ** 2 - X[1] - 0.5)
     c = certify(bad, [-1, -1], [1, 1], candidates=[[0.9, -0.2]])
     assert c.status == "counterexample" and c.counterexample.tolist() == [0.9, -0.2] and c.bounded == 0
+
+
+def test_a_region_outside_a_zone_is_certified_as_a_minimum_with_the_zones_barrier():
+    """Theorem 4's reformulation: min(f, g_zone - delta) <= 0 on the whole box is f <= 0 wherever the zone's barrier
+    exceeds delta.  f > 0 only inside the zone (radius 0.3) is certified; f > 0 out to 0.35, beyond the shell, is
+    refuted at a state outside the zone."""
+    zone = (X[0] - 0.5) ** 2 + (X[1] - 0.5) ** 2 - 0.3**2
+    delta = 0.01 * 0.3**2
+    for leak, status in ((0.3, "certified"), (0.35, "counterexample")):
+        f = leak**2 - (X[0] - 0.5) ** 2 - (X[1] - 0.5) ** 2
+        c = certify(_g(ca.fmin(f, zone - delta)), [-1, -1], [1, 1], strict=False, time_limit=20)
+        assert c.status == status, (leak, c.summary())
+        if status == "counterexample":
+            x = c.counterexample
+            assert float(ca.Function("z", [X], [zone])(x)) > delta and float(ca.Function("f", [X], [f])(x)) > 0
+
+
+def test_ricl_check_certify_refutes_theorem4_outside_the_zone(capsys, tmp_path):
+    """The barrier-Lyapunov gains of 5.6: (5.20) over Theorem 4's region outside the zone fails at a state with the
+    robot and the reference outside the zone's shell, proved in arb; the certificate rechecks."""
+    from ricl.controllers import kinematic
+    from ricl.ocp.proxemics import humans_from_tables
+    from ricl.verify import config, region
+
+    rc = main(["check", "examples/gains/ch5-blf-kinematic.toml", "--certify", "--certificates", str(tmp_path),
+               "--set", "certify.time_limit=10", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 1
+    (c,) = out["certificates"]
+    assert c["status"] == "counterexample" and "barrier g_k exceeds" in c["inequality"]
+    assert main(["certify", "--recheck", c["file"]]) == 0
+    g = config.load("examples/gains/ch5-blf-kinematic.toml")["gains"]   # the file's own gains and zone, anew
+    kg = kinematic.SaturatedGains.from_table(g, g["v_max"], g["omega_max"])
+    rho = kinematic.rho_condition(kg.L1, kg.L2, kg.L3)["rho"]
+    decay, z, inside, _ = region.theorem4_inequality(kg, rho, humans_from_tables(g["humans"]), None)
+    x = [c["counterexample"][n] for n in region.THEOREM4_STATE]
+    assert float(ca.Function("d", [z], [decay])(x)) > 0 and np.all(np.asarray(ca.Function("i", [z], [inside])(x)) > 0)

@@ -222,8 +222,7 @@ def _blf_sets(g: dict) -> dict:
 
 
 #: why ``--certify`` does not attempt a region inequality
-NOT_CERTIFIED = {"blf-kinematic": "its region is the box outside the zones kept out of, not a box minus one ball",
-                 "neural-dynamic": "its slice carries the 1500 weights of the RBF networks, beyond an interval "
+NOT_CERTIFIED = {"neural-dynamic": "its slice carries the 1500 weights of the RBF networks, beyond an interval "
                                    "branch and bound"}
 
 #: the ``[certify]`` table's keys (defaults: :data:`ricl.verify.region.CERTIFY`)

@@ -283,6 +283,26 @@ def certify_theorem2(kg: kinematic.SaturatedGains, rho: float, e_half, eta_half:
                      what=f"(4.33) V1' + rho V1 <= 0 with rho = {rho:.4g}", options=options, worst=worst)
 
 
+def certify_theorem4(kg: kinematic.SaturatedGains, rho: float, humans, e_half, eta_half: float, x_box, y_box, v_r,
+                     omega_r, *, options: dict | None = None, worst: dict | None = None) -> dict:
+    """Theorem 4's (5.20)/(5.22), V1' + rho V1 <= 0, certified over the box of :func:`theorem4` outside the zones:
+    what is certified is min(V1' + rho V1, g_k - delta_k) <= 0 over the whole box, so that wherever every barrier g_k
+    of (5.9) (at the robot and at the reference) exceeds delta_k = ``radius`` R_k^2 the inequality holds; a
+    counterexample has every g_k > delta_k.  The shell 0 < g_k <= delta_k is left out (V1 has 1/g_k: no interval
+    bound holds up to the boundary), and so is the equilibrium set e = eta = 0 (any pose and reference velocity)."""
+    ew, hw = np.asarray(e_half, float), float(eta_half)
+    decay, z, inside, _ = theorem4_inequality(kg, rho, humans, None)
+    frac = float({**CERTIFY, **(options or {})}["radius"])
+    deltas = [frac * h.radius**2 for h in humans] * 2          # the robot's barriers, then the reference's
+    g = decay if inside is None else ca.fmin(decay, ca.mmin(inside - ca.DM(deltas)))
+    lo = np.concatenate([-ew, np.full(3, -hw), [x_box[0], y_box[0], -np.pi, v_r[0], omega_r[0]]])
+    hi = np.concatenate([ew, np.full(3, hw), [x_box[1], y_box[1], np.pi, v_r[1], omega_r[1]]])
+    shell = (f" where every zone's barrier g_k exceeds {frac:g} R_k^2 at the robot and at the reference"
+             if humans else "")
+    return certified(g, z, THEOREM4_STATE, lo, hi, equilibrium=[0.0] * 6 + [None] * 5,
+                     what=f"(5.20) V1' + rho V1 <= 0 with rho = {rho:.4g}{shell}", options=options, worst=worst)
+
+
 def certify_theorem1(terms, lower, upper, *, tolerance: float = 1e-9, options: dict | None = None) -> list[dict]:
     """Theorem 1's W' = -z'Kz (3.42) rests on an exact cancellation of the adaptation terms, which interval
     bounds cannot see (the terms cancel on the whole box, not at a point); so what is certified is the identity to
@@ -471,12 +491,12 @@ def theorem5(terms, names, lower, upper, radius: float, directions: int, *, samp
 THEOREM4_STATE = ["e_x", "e_y", "e_theta", "eta_1", "eta_2", "eta_3", "x", "y", "theta", "v_r", "omega_r"]
 
 
-def theorem4_inequality(kg: kinematic.SaturatedGains, rho: float, humans, eps: float = 0.0):
+def theorem4_inequality(kg: kinematic.SaturatedGains, rho: float, humans, eps: float | None = 0.0):
     """(5.20)/(5.22) at z = [e (3), eta (3), p (3), v_r, omega_r] (static zones, t = 0): the decay
-    shortfall h = (V1' + rho V1)/(V1 + eps) <= 0 of the barrier Lyapunov function (5.11), differentiated
-    along e' = F_e + G_e z_c (4.22), p' = H(theta) z_c and eta' of (5.12) with the law (5.12)-(5.17)
-    (perfect inner loop).  Returns (h, z, g, V1): g the barriers g_k of (5.9) at the robot and at the
-    reference xi_r = xi + R(theta)' [e_x, e_y] (Assumption 1), all > 0 in the region."""
+    shortfall h = (V1' + rho V1)/(V1 + eps) <= 0 of the barrier Lyapunov function (5.11) (``eps`` None:
+    V1' + rho V1 itself), differentiated along e' = F_e + G_e z_c (4.22), p' = H(theta) z_c and eta' of (5.12)
+    with the law (5.12)-(5.17) (perfect inner loop).  Returns (h, z, g, V1): g the barriers g_k of (5.9) at the
+    robot and at the reference xi_r = xi + R(theta)' [e_x, e_y] (Assumption 1), all > 0 in the region."""
     from ricl.ocp.unicycle import H_matrix
 
     z = ca.SX.sym("z", 11)
@@ -488,7 +508,8 @@ def theorem4_inequality(kg: kinematic.SaturatedGains, rho: float, humans, eps: f
     x = ca.vertcat(e, eta, p)
     x_dot = ca.vertcat(F_e + ca.mtimes(G_e, z_c), eta_dot, ca.mtimes(H_matrix(p[2]), z_c))
     V1 = kinematic.barrier_lyapunov_candidate(e, eta, gs)
-    h = (ca.jtimes(V1, x, x_dot) + ca.jacobian(V1, t) + rho * V1) / (V1 + eps)
+    decay = ca.jtimes(V1, x, x_dot) + ca.jacobian(V1, t) + rho * V1
+    h = decay if eps is None else decay / (V1 + eps)
     h0, V10 = (ca.substitute(a, t, 0) for a in (h, V1))
     c, s_ = ca.cos(p[2]), ca.sin(p[2])
     xi_r = p[0:2] + ca.vertcat(c * e[0] - s_ * e[1], s_ * e[0] + c * e[1])

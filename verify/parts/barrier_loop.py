@@ -245,17 +245,29 @@ def inner_loop_error(tr: Trace) -> np.ndarray:
     return tr.signals["z"][1:] - tr.u
 
 
-def region_check(cfg) -> Check:
-    """(5.20)/(5.22) over Theorem 4's region (:func:`ricl.verify.region.theorem4`), the zones at rest."""
-    cfg = schema.parse(cfg, FIELDS)
+def _theorem4_problem(cfg):
+    """Theorem 4's region of ``cfg``: (gains, rho, humans, e, eta, x, y, v_r, omega_r) as region.theorem4 takes
+    them, v_r in [c, c sqrt 2] and |omega_r| <= c of the sine path unless given."""
     reg = cfg["region"]
     kg = mobile.kinematic_gains(cfg)
     c = float(cfg["reference"]["speed"])
     v_r = (c, c * np.sqrt(2)) if reg["v_r"] is None else reg["v_r"]
     omega_r = (-c, c) if reg["omega_r"] is None else reg["omega_r"]
     rho = kinematic.rho_condition(kg.L1, kg.L2, kg.L3)["rho"]
-    check = region.theorem4(kg, rho, mobile.humans_of(cfg), reg["e"], reg["eta"], reg["x"], reg["y"], v_r, omega_r,
-                           samples=int(reg["samples"]), searches=int(reg["searches"]), seed=int(cfg["seed"]))
+    return kg, rho, mobile.humans_of(cfg), reg["e"], reg["eta"], reg["x"], reg["y"], v_r, omega_r
+
+
+def certify_check(cfg, options: dict | None = None, worst: dict | None = None) -> dict:
+    """:func:`ricl.verify.region.certify_theorem4` over the region of :func:`region_check`."""
+    return region.certify_theorem4(*_theorem4_problem(schema.parse(cfg, FIELDS)), options=options, worst=worst)
+
+
+def region_check(cfg) -> Check:
+    """(5.20)/(5.22) over Theorem 4's region (:func:`ricl.verify.region.theorem4`), the zones at rest."""
+    cfg = schema.parse(cfg, FIELDS)
+    reg = cfg["region"]
+    check = region.theorem4(*_theorem4_problem(cfg), samples=int(reg["samples"]), searches=int(reg["searches"]),
+                            seed=int(cfg["seed"]))
     if check.margin >= 0:
         return check
     return Check(check.margin, f"{check.detail}; {_counterexample_line(cfg, check.numbers)}", check.numbers)
