@@ -66,6 +66,10 @@ class NativeFunction:
             except CacheUnusable as exc:   # the folder the user gave: said once, then CasADi's virtual machine
                 _say_once(str(exc))
                 self.native = False
+            except AttributeError as exc:   # a cached library without this function's symbols
+                _say_once(f"ricl: the compiled library for {f.name()} lacks its symbols ({exc}); it runs in CasADi's "
+                          f"virtual machine instead, slower (clear the folder {cache_folder()} to rebuild it)")
+                self.native = False
             except (OSError, subprocess.CalledProcessError, RuntimeError, FileNotFoundError):
                 self.native = False
 

@@ -152,6 +152,44 @@ def test_a_record_cut_mid_line_is_dropped_and_run_again(tmp_path, capsys):
     assert all(json.loads(x) for x in f.read_text().splitlines())        # every line whole
 
 
+_CORRUPT = {
+    "a claim not [verdict, margin]": lambda r: {**r, "claims": {**r["claims"], "x": 5}},
+    "a claim cut short": lambda r: {**r, "claims": {**r["claims"], "x": ["holds"]}},
+    "an unknown verdict": lambda r: {**r, "claims": {**r["claims"], "x": ["maybe", 1.0]}},
+    "a margin in words": lambda r: {**r, "claims": {**r["claims"], "x": ["holds", "big"]}},
+    "params not a table": lambda r: {**r, "params": 5},
+    "no params": lambda r: {k: v for k, v in r.items() if k != "params"},
+    "params edited": lambda r: {**r, "params": {k: 0.123 for k in r["params"]}},
+    "an error that is not text": lambda r: {**r, "error": 5},
+    "a negative index": lambda r: {**r, "index": -1},
+}
+
+
+_SWEEP = ["sweep", "ch4-tracking", "--set", "horizon=0.05", "--vary", "initial_pose.0=uniform(0,1)", "--samples", "2"]
+
+
+@pytest.fixture(scope="module")
+def finished_sweep(tmp_path_factory) -> str:
+    """The file of a finished two-sample sweep."""
+    f = tmp_path_factory.mktemp("sweep") / "s.jsonl"
+    assert main([*_SWEEP, "--out", str(f), "--json"]) in (0, 1)
+    return f.read_text()
+
+
+@pytest.mark.parametrize("how", sorted(_CORRUPT))
+def test_a_corrupted_sample_record_is_refused_on_resume(how, finished_sweep, tmp_path, capsys):
+    """A record edited or damaged between runs is refused by its line, with the file as it was: resuming from it
+    would aggregate numbers this sweep never computed (each raised a traceback before)."""
+    f = tmp_path / "s.jsonl"
+    argv = [*_SWEEP, "--out", str(f)]
+    lines = finished_sweep.splitlines()
+    lines[1] = json.dumps(_CORRUPT[how](json.loads(lines[1])))
+    f.write_text("\n".join(lines) + "\n")
+    before = f.read_text()
+    assert "line 2" in _refused(argv, "--out", capsys)
+    assert f.read_text() == before
+
+
 def test_a_report_never_overwrites_what_ricl_did_not_write(tmp_path, capsys):
     user = tmp_path / "mine"
     user.mkdir()

@@ -66,6 +66,15 @@ def test_lqr_json_file_input(tmp_path, capsys):
     assert out["impedance"]["damping"] is None
 
 
+def test_lqr_refuses_an_invalid_table_it_does_not_read(tmp_path, capsys):
+    """A problem file is one problem: ricl lqr does not run the learner, but a broken [adp] table is refused by
+    name, not ignored (exit 0 before)."""
+    p = tmp_path / "p.toml"
+    p.write_text('[adp]\nexplore_time = "abc"\n')
+    assert main(["lqr", str(p)]) == 2
+    assert capsys.readouterr().err.startswith("ricl: error: adp.explore_time")
+
+
 @pytest.mark.parametrize("sets,field", [
     (["adp.K0=[[1.0, 1.0, -1.0]]", "environment.C=0.5", "environment.G=0.5"], "adp.K0"),
     (["adp.exploration_scale=0.0", "adp.noise_std=1e-3", "adp.explore_time=10.0", "adp.interval=0.5"], "adp"),

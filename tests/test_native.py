@@ -108,3 +108,19 @@ def test_an_unusable_cache_folder_is_said_once_and_the_code_still_runs(tmp_path,
     assert len([w for w in record if "cannot use" in str(w.message)]) == 1
     assert not f.native and not g.native
     np.testing.assert_allclose(f([2.0, 3.0]), [6.0, np.sin(2.0)])
+
+
+def test_a_cached_library_without_its_symbols_is_said_and_the_code_still_runs(cache, tmp_path):
+    """A library in the cache with a matching record but not the function's symbols (written by the user, or by
+    another build under the same name) is said once, and the function runs in CasADi's virtual machine (a
+    traceback before)."""
+    lib = native.compile_library(_probe("cache_probe_empty"))
+    src = tmp_path / "empty.c"
+    src.write_text("int nothing_here(void) { return 0; }\n")
+    subprocess.run([shutil.which("gcc") or shutil.which("cc"), "-shared", "-fPIC", "-o", str(lib), str(src)],
+                   check=True)
+    lib.with_name(lib.name + ".sha256").write_text(native._digest_file(lib) + "\n")
+    with pytest.warns(RuntimeWarning, match="lacks its symbols"):
+        f = native.NativeFunction(_probe("cache_probe_empty"))
+    assert not f.native
+    np.testing.assert_allclose(f(np.array([1.0, 3.0])), [3.0, np.sin(1.0)], rtol=1e-15)

@@ -89,7 +89,9 @@ def resolve(file, sets) -> tuple[dict, InteractionProblem | LinearPlant]:
             raise InputError(clash[0], "a [system] (your LTI plant) replaces [environment] and [reference]; give one "
                              "or the other")
     cfg = config.resolve(SYSTEM_SCHEMA if lti else SCHEMA, file, sets)
-    return cfg, problem(cfg)
+    pr = problem(cfg)
+    adp_settings(cfg)   # checked whichever command reads it: ricl lqr does not, but the file is one problem
+    return cfg, pr
 
 
 def system(cfg: dict) -> LinearPlant:

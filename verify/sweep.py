@@ -305,14 +305,45 @@ def _read(path: Path, spec: SweepSpec) -> dict[int, dict]:
             rec = json.loads(line)
         except json.JSONDecodeError:
             refuse(f"line {n} is not JSON")
-        index = rec.get("index") if isinstance(rec, dict) else None
-        if isinstance(index, bool) or not isinstance(index, int) or index < 0 or not isinstance(rec.get("claims"),
-                                                                                                dict):
-            refuse(f"line {n} is not a sample record")
-        done.setdefault(index, rec)
+        why = _record_problem(rec, spec)
+        if why:
+            refuse(f"line {n} is not a sample record of this sweep: {why}")
+        done.setdefault(rec["index"], rec)
     if cut:   # drop the cut line, so that its sample runs again and the next record starts a line
         os.truncate(path, keep)
     return done
+
+
+_VERDICTS = ("holds", "violated", "precondition-failed")
+
+
+def _record_problem(rec, spec: SweepSpec) -> str | None:
+    """What is wrong with a sample record read back (None: nothing): its index, its params (those the sweep's seed
+    gives that index, so a record edited or from another sampler is caught), each claim's [verdict, margin], its
+    error."""
+    if not isinstance(rec, dict):
+        return "not a table"
+    index = rec.get("index")
+    if isinstance(index, bool) or not isinstance(index, int) or index < 0:
+        return f"index {index!r} is not a sample number"
+    params = rec.get("params")
+    if not isinstance(params, dict):
+        return "no params table"
+    if index < spec.samples and json.loads(json.dumps(plain(spec.params(index)))) != params:
+        return f"its params are not sample {index}'s of this sweep's seed"
+    claims = rec.get("claims")
+    if not isinstance(claims, dict):
+        return "no claims table"
+    for cid, v in claims.items():
+        if not (isinstance(v, list) and len(v) == 2 and v[0] in _VERDICTS):
+            return f"claim {cid!r} is not [verdict, margin]"
+        try:
+            _number(v[1])
+        except (TypeError, ValueError):
+            return f"claim {cid!r} has the margin {v[1]!r}"
+    if not (rec.get("error") is None or isinstance(rec.get("error"), str)):
+        return "its error is not text"
+    return None
 
 
 def run(spec: SweepSpec, *, workers: int = 1, scheduler: str | None = None, out: str | Path | None = None,
@@ -334,7 +365,7 @@ def run(spec: SweepSpec, *, workers: int = 1, scheduler: str | None = None, out:
             fh = path.open("a")
             if new:
                 fh.write(json.dumps({"sweep": {k: v for k, v in asdict(spec).items() if k != "samples"}}) + "\n")
-        pace = Progress(spec.samples, "samples", progress if todo else None, done=len(done))
+        pace = Progress(spec.samples, "samples", progress if todo else None, done=spec.samples - len(todo))
         for recs in ex.map_unordered(evaluate_batch, [(asdict(spec), b) for b in batches]):
             for r in recs:
                 done[r["index"]] = r
