@@ -205,6 +205,67 @@ def test_a_report_never_overwrites_what_ricl_did_not_write(tmp_path, capsys):
     assert (rep / "ch4-tracking" / "notes.txt").read_text() == "mine too"
 
 
+@pytest.fixture(scope="module")
+def small_report(tmp_path_factory):
+    """A finished report of one scenario, copied for each test that edits it."""
+    rep = tmp_path_factory.mktemp("report") / "rep"
+    assert main(["report", "--only", "ch4-tracking", "--out", str(rep), "--workers", "1"]) == 0
+    return rep
+
+
+def _not_regular(rep, how):
+    import os
+
+    if how == "an empty folder":
+        (rep / "mine").mkdir()
+    elif how == "a tree of folders":
+        (rep / "mine" / "a" / "b").mkdir(parents=True)
+    elif how == "a link to a folder":
+        (rep.parent / "elsewhere").mkdir()
+        (rep / "mine").symlink_to(rep.parent / "elsewhere", target_is_directory=True)
+    else:
+        os.mkfifo(rep / "mine")
+
+
+@pytest.mark.parametrize("how", ["an empty folder", "a tree of folders", "a link to a folder", "a pipe"])
+def test_a_report_folder_with_an_entry_ricl_did_not_write_is_refused(how, small_report, tmp_path, capsys):
+    """An entry that is not a file ricl listed (deleted without asking before) is refused at the start, left as it
+    was."""
+    import os
+    import shutil
+
+    rep = tmp_path / "rep"
+    shutil.copytree(small_report, rep)
+    _not_regular(rep, how)
+    assert "mine" in _refused(["report", "--only", "ch4-tracking", "--out", str(rep)], "--out", capsys)
+    assert os.path.lexists(rep / "mine")
+
+
+def test_a_file_put_into_the_report_folder_while_it_runs_is_kept(small_report, tmp_path, monkeypatch, capsys):
+    """The folder is checked at the start and replaced at the end: what the user puts there meanwhile moves into
+    the new report, or, where the new report has that name, stays in <out>.kept-1, and the run says so."""
+    import shutil
+
+    from ricl.verify import report
+
+    rep = tmp_path / "rep"
+    shutil.copytree(small_report, rep)
+    write = report._write
+
+    def meanwhile(*args, **kwargs):
+        (rep / "notes.txt").write_text("mine")                       # a new name
+        (rep / "index.md").unlink()
+        (rep / "index.md").write_text("my index")                   # a name the new report writes too
+        return write(*args, **kwargs)
+    monkeypatch.setattr(report, "_write", meanwhile)
+    assert main(["report", "--only", "ch4-tracking", "--out", str(rep), "--workers", "1", "--json"]) == 0
+    kept = json.loads(capsys.readouterr().out)["kept"]
+    assert (rep / "notes.txt").read_text() == "mine"
+    assert (tmp_path / "rep.kept-1" / "index.md").read_text() == "my index"
+    assert (rep / "index.md").read_text() != "my index" and len(kept) == 2
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".rep.")]   # no hidden leftovers
+
+
 def test_an_interrupted_report_leaves_the_earlier_one_whole(tmp_path, monkeypatch, capsys):
     from ricl.verify import report
 

@@ -486,6 +486,8 @@ def cmd_report(args) -> int:
             "about the thesis " + ", ".join(f"{n} {k}" for k, n in c["about_the_thesis"].items() if n)
             + "; checks of ricl's code " + ", ".join(f"{n} {k}" for k, n in c["not_evidence"].items() if n)
             + f"\nopen {html} (the page to read; index.md is for diffs)")
+    if index.get("kept"):
+        text += "\nnot written by ricl, so kept: " + "; ".join(index["kept"])
     if index["not_run"]:
         text += f"\n{len(index['not_run'])} scenarios could not run: " + "; ".join(
             f"{r['name']} ({r['commands'][0]})" for r in index["not_run"])

@@ -224,9 +224,10 @@ def write(names: list[str], out: str | Path, progress=None, sweep_samples: int =
     out = Path(tempfile.mkdtemp(prefix=f".{final.name}.", suffix=".partial", dir=final.parent))
     try:
         index = _write(names, out, final, progress, sweep_samples, workers)
-        (out / MANIFEST).write_text(json.dumps({"ricl-report": 1, "files": sorted(
-            str(p.relative_to(out)) for p in out.rglob("*") if p.is_file() and p.name != MANIFEST)}, indent=1))
-        _install(out, final)
+        (out / MANIFEST).write_text(json.dumps({"ricl-report": 2, "files": {
+            str(p.relative_to(out)): _digest(p) for p in sorted(out.rglob("*")) if p.is_file() and p.name != MANIFEST}},
+            indent=1))
+        index["kept"] = _install(out, final)
     except KeyboardInterrupt:
         kept = sorted(p.name for p in out.iterdir() if p.is_dir())
         raise KeyboardInterrupt(f"the report was not written; the {len(kept)} finished scenario folders are in "
@@ -242,21 +243,66 @@ MANIFEST = ".ricl-report"
 
 
 def check_destination(out: Path) -> None:
-    """Refuse an ``out`` that is a file, or a non-empty folder holding anything but a ricl report's files."""
+    """Refuse an ``out`` that is a file, or a non-empty folder holding anything but a ricl report's files (a file,
+    folder, link or pipe its manifest does not account for)."""
     if out.exists() and not out.is_dir():
         raise InputError("--out", f"{out} exists and is not a folder")
     if not out.is_dir() or not any(out.iterdir()):
         return
-    try:   # the manifest first: a folder that is no report is refused without walking it
-        listed = set(json.loads((out / MANIFEST).read_text())["files"])
-    except (OSError, ValueError, KeyError, TypeError):
+    listed = _listed(out)
+    if listed is None:   # the manifest first: a folder that is no report is refused without walking it
         raise InputError("--out", f"{out} is not empty and not a ricl report (no {MANIFEST}); give a new or empty "
-                         "folder") from None
-    present = {str(p.relative_to(out)) for p in out.rglob("*") if p.is_file() and p.name != MANIFEST}
-    extra = sorted(present - listed)
+                         "folder")
+    extra = foreign(out, listed)
     if extra:
-        raise InputError("--out", f"{out} holds files ricl did not write (e.g. {extra[0]}); move them, or give "
+        raise InputError("--out", f"{out} holds entries ricl did not write (e.g. {extra[0]}); move them, or give "
                          "another folder")
+
+
+def _digest(path: Path) -> str:
+    import hashlib
+
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _listed(folder: Path) -> dict | None:
+    """{file: its SHA-256 as ricl wrote it} of the manifest of the report in ``folder`` (None: no readable manifest;
+    a manifest of before the digests: each None)."""
+    try:
+        files = json.loads((folder / MANIFEST).read_text())["files"]
+        if isinstance(files, dict):
+            return {str(f): str(d) for f, d in files.items()}
+        return dict.fromkeys((str(f) for f in files), None)
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return None
+
+
+def _ours(path: Path, digest: str | None) -> bool:
+    """``path`` is a regular file as ricl wrote it (its digest unchanged, where the manifest has one)."""
+    return path.is_file() and not path.is_symlink() and (digest is None or _digest(path) == digest)
+
+
+def foreign(folder: Path, listed: dict) -> list[str]:
+    """The entries of ``folder`` that ricl did not write, by relative path: a file the manifest ``listed`` does not
+    name or whose content changed since, anything not a regular file (a link, a pipe), a folder that holds none of
+    the listed files (not walked into: it is the user's whole)."""
+    needed = {str(Path(f).parent) for f in listed}
+    needed |= {str(p) for f in needed for p in Path(f).parents}
+    out = []
+    for root, dirs, files in os.walk(folder):   # links to folders are not followed: they are listed as entries
+        rel = Path(root).relative_to(folder)
+        for d in list(dirs):
+            r = str(rel / d)
+            if (Path(root) / d).is_symlink() or r not in needed:
+                out.append(r)
+                dirs.remove(d)
+        for f in files:
+            r, p = str(rel / f), Path(root) / f
+            if r == MANIFEST and rel == Path("."):
+                continue
+            if r not in listed or not _ours(p, listed[r]):
+                out.append(r)
+    return sorted(out)
 
 
 def _umask() -> int:
@@ -265,20 +311,50 @@ def _umask() -> int:
     return mask
 
 
-def _install(new: Path, final: Path) -> None:
+def _install(new: Path, final: Path) -> list[str]:
     """Move the complete report ``new`` to ``final``, replacing an earlier report there; it gets the permissions
-    of a new folder under the user's umask (the temporary folder was private while incomplete)."""
+    of a new folder under the user's umask (the temporary folder was private while incomplete).  Of the earlier
+    report only what its manifest lists is removed: an entry put there while this one ran (or one the start's
+    check let pass) moves into the new folder, or, where the new report has that name, stays in a folder
+    ``<out>.kept-N`` beside it.  Returns what was kept and where."""
     os.chmod(new, 0o777 & ~_umask())
-    if final.exists() and any(final.iterdir()):
-        old = Path(tempfile.mkdtemp(prefix=f".{final.name}.", suffix=".old", dir=final.parent))
-        os.rmdir(old)
-        os.rename(final, old)
-        os.rename(new, final)
-        shutil.rmtree(old, ignore_errors=True)
-    else:
+    if not (final.exists() and any(final.iterdir())):
         if final.exists():
             os.rmdir(final)
         os.rename(new, final)
+        return []
+    old = Path(tempfile.mkdtemp(prefix=f".{final.name}.", suffix=".old", dir=final.parent))
+    os.rmdir(old)
+    os.rename(final, old)
+    os.rename(new, final)
+    listed = _listed(old) or {}
+    kept = foreign(old, listed)
+    for f in sorted(set(listed) - set(kept)):      # ricl's own files, then its emptied folders
+        if _ours(old / f, None):
+            (old / f).unlink()
+    (old / MANIFEST).unlink(missing_ok=True)
+    said, clash = [], False
+    for r in kept:
+        src, dst = old / r, final / r
+        if os.path.lexists(dst) or not dst.parent.is_dir():
+            clash = True
+            continue
+        os.rename(src, dst)
+        said.append(f"{r} (kept in {final})")
+    ours = {p for f in listed for p in Path(f).parents if str(p) != "."}
+    for d in sorted(ours, key=lambda p: -len(p.parts)):   # ricl's folders, deepest first, where now empty
+        if (old / d).is_dir() and not (old / d).is_symlink() and not any((old / d).iterdir()):
+            (old / d).rmdir()
+    if clash or any(old.iterdir()):
+        n = 1
+        while os.path.lexists(final.with_name(f"{final.name}.kept-{n}")):
+            n += 1
+        to = final.with_name(f"{final.name}.kept-{n}")
+        os.rename(old, to)
+        said += [f"{r} (kept in {to}: the new report has that name)" for r in kept if os.path.lexists(to / r)]
+    else:
+        old.rmdir()
+    return said
 
 
 def _quoted(index: dict, entries: list[dict]) -> dict[str, str]:
