@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import re
+import sys
 
 import numpy as np
 import pytest
@@ -401,3 +402,52 @@ def test_no_silent_cast_of_complex_masked_text_or_boolean_values(bad, words):
     with pytest.raises(InputError, match="complex") as e:
         ricl.lqr(A + 1j * np.eye(2), np.array([[0.0], [1.0]]), np.eye(2), np.eye(1))
     assert e.value.field == "A"
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+@pytest.mark.parametrize("sig", ["SIGKILL", "SIGTERM"])
+def test_report_workers_end_with_their_parent(sig, tmp_path):
+    """ricl report --workers 2 killed (SIGKILL or SIGTERM): its workers end too, within seconds, so nothing goes on
+    into the abandoned folder and nobody holds the parent's stdout open (they lived on for 15 minutes before)."""
+    import signal
+    import subprocess
+    import time
+
+    psutil = pytest.importorskip("psutil")
+    p = subprocess.Popen([sys.executable, "-m", "ricl", "report", "--only", "ch4-tracking,ch5-kobuki,ch4-follow",
+                          "--workers", "2", "--out", str(tmp_path / "rep")], stdout=subprocess.PIPE,
+                         stderr=subprocess.DEVNULL)
+    parent = psutil.Process(p.pid)
+    deadline = time.monotonic() + 60
+    while len(parent.children()) < 2 and time.monotonic() < deadline and p.poll() is None:
+        time.sleep(0.1)
+    workers = parent.children(recursive=True)
+    assert len(workers) >= 2, "the pool's workers did not start"
+    time.sleep(0.5)   # inside their scenarios
+    p.send_signal(getattr(signal, sig))
+    p.communicate(timeout=15)                    # the pipe reaches its end: no process holds it any more
+    gone, alive = psutil.wait_procs(workers, timeout=10)
+    assert not alive, [w.pid for w in alive]
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX process groups")
+def test_ctrl_c_of_a_dask_sweep_is_one_line(tmp_path):
+    """A terminal's Ctrl-C reaches the whole process group: the sweep's Dask workers ignore it and ricl alone answers,
+    exit 130 with one line and the finished samples kept (each worker printed a traceback before)."""
+    import os
+    import signal
+    import subprocess
+    import time
+
+    pytest.importorskip("distributed")
+    out = tmp_path / "s.jsonl"
+    p = subprocess.Popen([sys.executable, "-m", "ricl", "sweep", "ch4-tracking", "--samples", "40", "--vary",
+                          "initial_pose.0=uniform(-0.7,-0.3)", "--set", "horizon=5", "--workers", "2", "--out",
+                          str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True, text=True)
+    deadline = time.monotonic() + 90
+    while time.monotonic() < deadline and p.poll() is None and (not out.exists() or out.read_text().count("\n") < 3):
+        time.sleep(0.2)
+    os.killpg(p.pid, signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    lines = [x for x in err.strip().splitlines() if not PROGRESS.match(x)]
+    assert p.returncode == 130 and lines == ["ricl: interrupted; what had finished is kept"], err[-2000:]

@@ -28,6 +28,8 @@ import math
 import os
 import re
 import shlex
+import signal
+import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import asdict, dataclass, field
@@ -208,9 +210,18 @@ class _Dask:
                 raise InputError("--scheduler", f"cannot connect to {scheduler}: {type(exc).__name__}: "
                                  f"{str(exc).splitlines()[0] if str(exc) else 'no detail'}") from None
         else:
-            with dask.config.set({"distributed.nanny.pre-spawn-environ": worker_environ()}):
-                self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                            dashboard_address=None, silence_logs=40)
+            # the workers start with Ctrl-C ignored (inherited, and then Python installs no KeyboardInterrupt
+            # handler of its own): a terminal's SIGINT reaches the whole process group, and only this process
+            # answers it, closing the cluster, with one line instead of a traceback from every worker
+            before = signal.signal(signal.SIGINT, signal.SIG_IGN) if threading.current_thread() is \
+                threading.main_thread() else None
+            try:
+                with dask.config.set({"distributed.nanny.pre-spawn-environ": worker_environ()}):
+                    self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                                dashboard_address=None, silence_logs=50)
+            finally:
+                if before is not None:
+                    signal.signal(signal.SIGINT, before)
             self.client = Client(self.cluster)
         self.workers = max(len(self.client.scheduler_info().get("workers", {})), 1)
 

@@ -396,7 +396,9 @@ def _write(names: list[str], out: Path, final: Path, progress, sweep_samples: in
         for name in names:
             finished(_attempt(name, out, sweep_samples))
     else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        from ricl.verify.workers import die_with_parent
+
+        with ProcessPoolExecutor(max_workers=workers, initializer=die_with_parent, initargs=(os.getpid(),)) as pool:
             for fut in as_completed([pool.submit(_attempt, name, out, sweep_samples) for name in names]):
                 finished(fut.result())
     entries = [done[name] for name in names if "not_run" not in done[name]]
