@@ -163,6 +163,9 @@ _CORRUPT = {
     "params edited": lambda r: {**r, "params": {k: 0.123 for k in r["params"]}},
     "an error that is not text": lambda r: {**r, "error": 5},
     "a negative index": lambda r: {**r, "index": -1},
+    "a verdict edited": lambda r: {**r, "claims": {k: ["violated" if v[0] == "holds" else "holds", v[1]]
+                                                   for k, v in r["claims"].items()}},
+    "no digest": lambda r: {k: v for k, v in r.items() if k != "digest"},
 }
 
 
@@ -189,6 +192,20 @@ def test_a_corrupted_sample_record_is_refused_on_resume(how, finished_sweep, tmp
     before = f.read_text()
     assert "line 2" in _refused(argv, "--out", capsys)
     assert f.read_text() == before
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="flock")
+def test_a_sweep_file_another_sweep_is_writing_is_refused(finished_sweep, tmp_path, capsys):
+    """Two sweeps on one file would interleave their records: the second is refused while the first holds the
+    lock, and the file is left as it was."""
+    import fcntl
+
+    f = tmp_path / "s.jsonl"
+    f.write_text(finished_sweep)
+    with f.open("a") as held:
+        fcntl.flock(held.fileno(), fcntl.LOCK_EX)
+        assert "another ricl sweep" in _refused([*_SWEEP, "--out", str(f)], "--out", capsys)
+    assert f.read_text() == finished_sweep
 
 
 def test_a_report_never_overwrites_what_ricl_did_not_write(tmp_path, capsys):

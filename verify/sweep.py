@@ -354,7 +354,38 @@ def _record_problem(rec, spec: SweepSpec) -> str | None:
             return f"claim {cid!r} has the margin {v[1]!r}"
     if not (rec.get("error") is None or isinstance(rec.get("error"), str)):
         return "its error is not text"
+    if rec.get("digest") != _digest(rec):
+        return "its digest does not match its index, params, verdicts and error (edited, or not written by ricl)"
     return None
+
+
+def _digest(rec: dict) -> str:
+    """SHA-256 of what a record says: its index, params, claims and error, as canonical JSON."""
+    import hashlib
+
+    said = {k: rec.get(k) for k in ("index", "params", "claims", "error")}
+    return hashlib.sha256(json.dumps(plain(said), sort_keys=True).encode()).hexdigest()
+
+
+def _locked(fh, path: Path) -> None:
+    """Hold an exclusive lock on the open output ``fh`` while this sweep writes it: a second sweep on the same file is
+    refused (two writers would interleave their records)."""
+    try:
+        import fcntl
+    except ImportError:   # Windows: msvcrt locks a byte range
+        import msvcrt
+
+        try:
+            msvcrt.locking(fh.fileno(), msvcrt.LK_NBLCK, 1)
+        except OSError:
+            raise InputError("--out", f"{path} is being written by another ricl sweep; wait for it, or give "
+                             "another file") from None
+        return
+    try:
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        raise InputError("--out", f"{path} is being written by another ricl sweep; wait for it, or give another "
+                         "file") from None
 
 
 def run(spec: SweepSpec, *, workers: int = 1, scheduler: str | None = None, out: str | Path | None = None,
@@ -363,17 +394,32 @@ def run(spec: SweepSpec, *, workers: int = 1, scheduler: str | None = None, out:
     spec.check_keys()                     # validate before starting anything
     notes: list[str] = []
     path = Path(out) if out else None
-    done = _read(path, spec) if path else {}
-    todo = [i for i in range(spec.samples) if i not in done]
-    ex = executor(workers, scheduler, notes)
-    t0 = time.perf_counter()
     fh = None
+    if path:   # locked before it is read: another sweep writing it is refused, not interleaved
+        if path.exists() and not path.is_file():
+            raise InputError("--out", f"{path} is not a file")
+        fh = path.open("a")
+        try:
+            _locked(fh, path)
+            done = _read(path, spec)
+        except BaseException:
+            fh.close()
+            raise
+    else:
+        done = {}
+    todo = [i for i in range(spec.samples) if i not in done]
+    try:
+        ex = executor(workers, scheduler, notes)
+    except BaseException:
+        if fh:
+            fh.close()
+        raise
+    t0 = time.perf_counter()
     try:
         size = batch or 1   # one sample per task: each finished sample is written and flushed at once
         batches = [todo[k:k + size] for k in range(0, len(todo), size)]
-        if path:
-            new = not path.exists() or path.stat().st_size == 0
-            fh = path.open("a")
+        if fh:
+            new = path.stat().st_size == 0
             if new:
                 fh.write(json.dumps({"sweep": {k: v for k, v in asdict(spec).items() if k != "samples"}}) + "\n")
         pace = Progress(spec.samples, "samples", progress if todo else None, done=spec.samples - len(todo))
@@ -381,7 +427,8 @@ def run(spec: SweepSpec, *, workers: int = 1, scheduler: str | None = None, out:
             for r in recs:
                 done[r["index"]] = r
                 if fh:
-                    fh.write(json.dumps(plain(r)) + "\n")
+                    r = plain(r)
+                    fh.write(json.dumps({**r, "digest": _digest(r)}) + "\n")
             if fh:
                 fh.flush()
                 os.fsync(fh.fileno())
