@@ -75,6 +75,31 @@ def require_task(arm, field: str) -> None:
                                 f"'adaptive-impedance' controller and the ch3-* scenarios)")
 
 
+def task_singular_values(arm, q0) -> np.ndarray:
+    """The singular values of the tip's Jacobian at ``q0`` (3 x n), largest first: J+ = J'(JJ')^-1 of this law needs
+    three above 1e-9 of the largest (:func:`task_rank_margin`).
+
+    Parameters
+    ----------
+    arm : SerialArm
+        The arm.
+    q0 : array_like
+        The posture [rad].
+    """
+    return np.linalg.svd(np.asarray(arm.jacobian(np.asarray(q0, float)), float), compute_uv=False)
+
+
+def task_rank_margin(sv: np.ndarray) -> float:
+    """> 0 where the singular values ``sv`` of :func:`task_singular_values` give the task rank 3.
+
+    Parameters
+    ----------
+    sv : ndarray
+        The singular values, largest first.
+    """
+    return float(sv[2] - 1e-9 * max(sv[0], 1.0)) if sv.size >= 3 else -1.0
+
+
 def law(g: ImpedanceGains, arm, q, qd, x, x_r, f, x_l, psi_hat, k_0: float, q_0):
     """Symbolic law of this module: returns (x_l', Psi_hat', tau, s, z, q'_v) for the arm ``arm``
     (:class:`ricl.ocp.urdf.SerialArm`: ``jacobian``, ``inverse_dynamics``).  Y_j Psi_hat is one Newton-Euler

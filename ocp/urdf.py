@@ -275,6 +275,7 @@ class SerialArm:
     gravity ``g`` [m/s^2] in the base frame (default 9.81 along -z).
 
     Attributes: ``n`` joints, ``joint_names``, ``psi`` (10 per link of the chain, true values from the URDF),
+    ``reach`` ((centre, radius) [m] of a ball the tip never leaves, None with a prismatic joint),
     and CasADi Functions ``fk(q) -> x`` (tip position, 3), ``jacobian(q) -> J`` (3 x n),
     ``inverse_dynamics(q, qd, a, b, psi) -> M a + C b + G``,
     ``joint_model(q, qd, psi) -> (M, C, G)``, ``mass_derivative(q, qd, psi) -> M'`` (along q' by
@@ -326,6 +327,7 @@ class SerialArm:
             elif j.kind == "prismatic":
                 o, k = o + ca.mtimes(R, ca.DM(j.axis)) * q[k], k + 1
         J = ca.jacobian(o, q)
+        self.reach = _reach(path)
         u, f = ca.SX.sym("tau", n), ca.SX.sym("f", 3)
         h = ca.substitute(tau, ca.vertcat(a, b), ca.vertcat(ca.SX.zeros(n), qd))     # C q' + G
         qdd = ca.solve(M, u + ca.mtimes(J.T, f) - h)
@@ -340,6 +342,24 @@ class SerialArm:
         self.regressor = F("Y", [a, b, qd, q], [ca.jacobian(tau, psi)], ["a", "b", "qd", "q"], ["Y"])
         self.joint_regressor = self.regressor          # the name ocp/arm.py's 2-link arm gives it
         self.forward_dynamics = F("qdd", [q, qd, u, f, psi], [qdd], ["q", "qd", "tau", "f", "psi"], ["qdd"])
+
+
+def _reach(path) -> tuple[np.ndarray, float] | None:
+    """(centre, radius) of a ball the tip never leaves, in the base frame: the first moving joint's origin (fixed
+    by the fixed joints before it) and the sum of the link offsets after it, plus the tip's; None where a prismatic
+    joint makes the reach depend on its travel."""
+    if any(j.kind == "prismatic" for j in path):
+        return None
+    R, o, first = np.eye(3), np.zeros(3), None
+    radius = 0.0
+    for j in path:
+        if first is None:
+            o, R = o + R @ j.origin[:3, 3], R @ j.origin[:3, :3]
+            if j.kind in MOVING:
+                first = o.copy()
+        else:
+            radius += float(np.linalg.norm(j.origin[:3, 3]))
+    return (first if first is not None else o), radius
 
 
 def _cross(v, w):

@@ -137,3 +137,33 @@ def test_slotine_li_tracks_a_joint_trajectory_on_the_7_joint_arm():
         errors.append(np.abs(q - q_d).max())
     assert np.isfinite(errors).all() and errors[-1] < 0.2 * errors[0], errors[::50]   # 0.1 -> 0.013 rad here
     assert c.psi_hat.shape == (seven.psi.size,)
+
+
+@pytest.mark.parametrize("setting, field", [("task.end=[0.0, 2.0, 0.0]", "task.end"),
+                                            ("theta=[0.0, 3.0, 0.1]", "theta")])
+def test_an_unreachable_task_is_refused_before_the_run(setting, field, capsys):
+    """A task end or reference beyond the ball the tip can reach (the sum of the links after the first joint) is
+    refused as a precondition, naming the key (the run used to diverge and advise a smaller dt)."""
+    assert main(["verify", "ch3-7dof", "--set", setting, "--set", "trials=0"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"ricl: error: {field}") and "beyond its reach" in err
+
+
+def test_the_reach_bounds_every_sampled_tip_position():
+    from ricl.ocp.urdf import load
+
+    arm = load("ricl_7dof")
+    center, radius = arm.reach
+    q = np.random.default_rng(0).uniform(-np.pi, np.pi, (7, 2000))
+    x = np.asarray(arm.fk.map(2000)(q), float)
+    assert np.linalg.norm(x - center[:, None], axis=0).max() <= radius
+
+
+def test_a_singular_posture_is_refused_before_the_run(monkeypatch, capsys):
+    """q0 where J has rank < 3 (the law's J+ does not exist) is refused by name before anything runs; planted here
+    by the rank function's answer, the condition being ricl check's task-rank."""
+    from ricl.controllers import redundant_impedance as ri
+
+    monkeypatch.setattr(ri, "task_singular_values", lambda arm, q0: np.array([1.0, 0.5, 0.0]))
+    assert main(["verify", "ch3-7dof", "--set", "trials=0"]) == 2
+    assert capsys.readouterr().err.startswith("ricl: error: q0: the tip's Jacobian there has singular values")

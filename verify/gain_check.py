@@ -334,9 +334,11 @@ def _redundant(g: dict, state: dict) -> tuple[list, dict]:
     conds, extra = _impedance_target(g, 3)
     conds[1:1] = [_pd("K_q-positive-definite", "joint-space (3.34)", "K_q", g["K_q"], arm.n),
                   _pd("Gamma_psi-positive-definite", "(3.35)", "Gamma_psi", g["Gamma_psi"], arm.psi.size)]
-    sv = np.linalg.svd(np.asarray(arm.jacobian(q0), float), compute_uv=False)
-    conds.append(_cond("task-rank", "J+ = J'(JJ')^-1", float(sv[-1] - 1e-9 * max(sv[0], 1.0)) if sv.size >= 3
-                       else -1.0, f"the tip's Jacobian at q0 ({arm.n} joints) has singular values "
+    from ricl.controllers.redundant_impedance import task_rank_margin, task_singular_values
+
+    sv = task_singular_values(arm, q0)
+    conds.append(_cond("task-rank", "J+ = J'(JJ')^-1", task_rank_margin(sv), f"the tip's Jacobian at q0 ({arm.n} "
+                       "joints) has singular values "
                        f"{np.round(sv, 6).tolist()} (needs 3 above 1e-9 of the largest)"))
     return conds, extra
 

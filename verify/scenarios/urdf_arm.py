@@ -211,6 +211,7 @@ def run(cfg: dict, *, half_dt: bool = True) -> UrdfArmRun:
     if len(cfg["q0"]) != arm.n:
         raise InputError("q0", f"the arm has {arm.n} moving joints ({', '.join(arm.joint_names)}); got "
                                f"{len(cfg['q0'])} angles")
+    _reachable(cfg, arm)
     ode, signals, x_home, Kq, g = _functions(cfg, arm)
     dt, n = cfg["dt"], int(round(cfg["horizon"] / cfg["dt"]))
     s0 = np.concatenate([cfg["q0"], np.zeros(arm.n + 3), cfg["psi_hat0_scale"] * arm.psi, [0.0, 0.0]])
@@ -239,6 +240,35 @@ def run(cfg: dict, *, half_dt: bool = True) -> UrdfArmRun:
     if filt is not None:
         tr.signals["h_workspace"] = np.array(filt.position_barrier.map(tr.t.size)(tr.x[:, :arm.n].T)).T
     return UrdfArmRun(cfg, arm, tr, filt, time.perf_counter() - t0, Kq, g.Gamma_psi, half, learning)
+
+
+def _reachable(cfg, arm: SerialArm) -> None:
+    """The run's preconditions on the task, before it runs: J(q0) of rank 3 (the law's J+), and the reference
+    (3.45) at theta and the task's end within the ball the tip can reach (:attr:`ricl.ocp.urdf.SerialArm.reach`)."""
+    q0 = np.asarray(cfg["q0"], float)
+    sv = ri.task_singular_values(arm, q0)
+    if ri.task_rank_margin(sv) <= 0:
+        raise InputError("q0", f"the tip's Jacobian there has singular values {np.round(sv, 6).tolist()}: rank < 3, "
+                               "so the joint-space law's J+ = J'(JJ')^-1 does not exist (move q0 off the singularity)")
+    if arm.reach is None:
+        return
+    center, radius = arm.reach
+    home = np.asarray(arm.fk(q0), float).ravel()
+    x_f = np.asarray(cfg["task"]["end"], float)
+    path = _reference_points(cfg, x_f)
+    for key, points in (("task.end", [x_f]), ("theta", path)):
+        d = np.linalg.norm(home + np.asarray(points) - center, axis=1)
+        if d.max() > radius:
+            k = int(np.argmax(d))
+            raise InputError(key, f"puts the tip at {np.round(home + np.asarray(points)[k], 4).tolist()} m, "
+                                  f"{d[k]:.3g} m from the arm's first joint, beyond its reach {radius:.3g} m")
+
+
+def _reference_points(cfg, x_f) -> np.ndarray:
+    """101 points of the reference (3.45) at ``theta``, relative to the start."""
+    s = ca.SX.sym("s")
+    f = ca.Function("x_r", [s], [quadratic_reference(np.asarray(cfg["theta"], float), np.zeros(3), x_f, s)])
+    return np.asarray(f.map(101)(np.linspace(0.0, 1.0, 101)[None, :]), float).T
 
 
 def _learn(cfg, sim: Simulator, s0, n: int, theta0) -> ra.LearningResult:
