@@ -160,6 +160,10 @@ def humans_list(humans, field: str = "humans") -> list[Human]:
     return list(humans)
 
 
+#: the most humans a configuration may list (cbf-crowd runs 1000)
+MAX_HUMANS = 2000
+
+
 def humans_from_tables(tables, field: str = "humans") -> list[Human]:
     """Humans from a list of tables {center, velocity, Q, radius, enter_radius} (a scenario's or a
     gain file's ``humans``), each refused by its path ``humans.i.key``.
@@ -174,6 +178,9 @@ def humans_from_tables(tables, field: str = "humans") -> list[Human]:
     """
     if not isinstance(tables, list):
         raise InputError(field, "must be a list of tables {center, velocity, Q, radius, enter_radius}")
+    if len(tables) > MAX_HUMANS:
+        raise InputError(field, f"at most {MAX_HUMANS} humans (a limit on the run's size: each is a zone of every "
+                                f"filter step and a barrier of the laws); got {len(tables)}")
     out = []
     for i, h in enumerate(tables):
         if not isinstance(h, dict):

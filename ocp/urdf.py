@@ -270,6 +270,10 @@ def _axis_angle(axis: np.ndarray, angle) -> ca.SX:
     return ca.DM.eye(3) + ca.sin(angle) * K + (1 - ca.cos(angle)) * ca.mtimes(K, K)
 
 
+#: the most moving joints of a chain (20 compile in about 14 s on 2 cores, 50 in over 90 s)
+MAX_JOINTS = 25
+
+
 class SerialArm:
     """The arm of a URDF between ``base`` (default: the root link) and ``tip`` (default: the last link),
     gravity ``g`` [m/s^2] in the base frame (default 9.81 along -z).
@@ -307,6 +311,10 @@ class SerialArm:
             raise InputError("arm.tip", f"name the tip link (the URDF has leaves {leaves})")
         path = chain(joints, base, tip)
         moving = [j for j in path if j.kind in MOVING]
+        if len(moving) > MAX_JOINTS:
+            raise InputError("arm", f"the chain from {base} to {tip} has {len(moving)} moving joints; at most "
+                                    f"{MAX_JOINTS} (a limit on the symbolic model's size: its compile time grows "
+                                    "about as the cube of the joints)")
         self.n, self.joint_names = len(moving), [j.name for j in moving]
         bodies = [j.child for j in path if links.get(j.child) is not None]
         self.psi = np.concatenate([links[b].parameters() for b in bodies]) if bodies else np.zeros(0)

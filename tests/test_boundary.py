@@ -468,3 +468,23 @@ def test_ctrl_c_of_a_dask_sweep_is_one_line(tmp_path):
     _, err = p.communicate(timeout=60)
     lines = [x for x in err.strip().splitlines() if not PROGRESS.match(x)]
     assert p.returncode == 130 and lines == ["ricl: interrupted; what had finished is kept"], err[-2000:]
+
+
+def test_sizes_past_their_limit_are_refused_first_naming_the_limit(tmp_path, capsys):
+    """A B of 5,000 columns, 5,000 humans and a 50-joint arm were attempted for minutes: each is refused at once,
+    the limit in the message, the field named with its table."""
+    big_b = tmp_path / "b.json"
+    big_b.write_text(json.dumps({"system": {"A": [[-1.0]], "B": [[1.0] * 5000]}, "weights": {"Q": 1.0, "R": 1.0}}))
+    assert "at most 50 inputs" in _refused(["lqr", str(big_b)], "system.B", capsys)
+    crowd = tmp_path / "crowd.json"
+    crowd.write_text(json.dumps({"controller": "blf-kinematic",
+                                 "gains": {"humans": [{"center": [float(i), 5.0]} for i in range(5000)]}}))
+    assert "at most 2000 humans" in _refused(["check", str(crowd)], "gains.humans", capsys)
+    links = "".join(f'<link name="l{i}"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" '
+                    'ixy="0" ixz="0" iyz="0"/></inertial></link>' for i in range(51))
+    joints = "".join(f'<joint name="j{i}" type="revolute"><parent link="l{i}"/><child link="l{i + 1}"/>'
+                     '<origin xyz="0 0 0.1"/><axis xyz="0 1 0"/></joint>' for i in range(50))
+    urdf = tmp_path / "long.urdf"
+    urdf.write_text(f'<robot name="long">{links}{joints}</robot>')
+    assert "at most 25" in _refused(["verify", "ch3-7dof", "--set", f"arm.urdf={urdf}", "--set", "trials=0"],
+                                    "arm", capsys)

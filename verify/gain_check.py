@@ -269,7 +269,7 @@ REGIONS = {
 def _humans(g: dict) -> list:
     from ricl.ocp.proxemics import humans_from_tables
 
-    return humans_from_tables(g.get("humans") or [])
+    return humans_from_tables(g.get("humans") or [], "gains.humans")
 
 
 def _blf_precondition(g: dict, state: dict) -> list:

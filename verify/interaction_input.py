@@ -104,6 +104,9 @@ def system(cfg: dict) -> LinearPlant:
     if A.ndim == 2 and A.shape[0] > MAX_STATES:
         raise InputError("system.A", f"at most {MAX_STATES} states (a limit on the run's size); got {A.shape[0]}")
     num = {k: None if v is None else validate.numbers(f"system.{k}", v) for k, v in sy.items()}
+    if num["B"].ndim == 2 and num["B"].shape[1] > MAX_STATES:
+        raise InputError("system.B", f"at most {MAX_STATES} inputs (columns; a limit on the run's size); got "
+                                     f"{num['B'].shape[1]}")
     return LinearPlant(num["A"], num["B"], validate.numbers("weights.Q", w["Q"]), validate.numbers("weights.R", w["R"]),
                        num["C"], num["D"], num["x0"])
 
