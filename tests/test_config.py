@@ -28,7 +28,7 @@ def test_set_takes_a_matrix_for_a_scalar_and_a_scalar_for_a_list():
 
 @pytest.mark.parametrize("assignment,field", [
     ("a.x=1", "a.x"), ("zz=1", "zz"), ("humans.3.center=[0,0]", "humans.3"), ("novalue", "--set"),
-    ("humans=[{center: [1, 0]}]", "--set"), ("dt=nan", "dt"), ("a.b=inf", "a.b"),
+    ("humans=[{center: [1, 0]}]", "humans"), ("horizon=[1, 2", "horizon"), ("dt=nan", "dt"), ("a.b=inf", "a.b"),
     ("humans.0.center=abc", "humans.0.center"), ("humans.0.center=[0, nan]", "humans.0.center"),
     ('humans=[{center = [0, 0]}, {center = "x"}]', "humans.1.center"),
 ])

@@ -78,7 +78,7 @@ def parse_value(text: str, field: str = "--set"):
         return _decode(text, "json", field)
     except json.JSONDecodeError:
         if text.lstrip()[:1] in "[{" and text.strip():
-            raise InputError("--set", f"value {text!r} is neither a TOML nor a JSON list/table") from None
+            raise InputError(field, f"value {text!r} is neither a TOML nor a JSON list/table") from None
         return text
 
 
