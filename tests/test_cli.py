@@ -515,3 +515,28 @@ def test_workers_are_bounded_by_the_machine_and_by_the_work(capsys, monkeypatch,
     with pytest.raises(SystemExit):
         cli.main(["report", "--only", "ch2-mds", "--workers", "30", "--out", str(tmp_path / "r")])
     assert asked["workers"] == 1
+
+
+def test_one_plant_file_serves_lqr_adp_and_check(tmp_path, capsys):
+    """ricl check read [gains] K0 where ricl adp reads [adp] K0, and each refused the other's file: now one file of
+    either form serves all three, the learner's parameters in one place (a key given in both is refused)."""
+    plant = tmp_path / "plant.toml"
+    plant.write_text('[environment]\nkind = "mass-damping-stiffness"\nM = 1.0\nC = 2.0\nG = 1.0\n[weights]\nQ2 = 1.0\n'
+                     '[adp]\nexplore_time = 2.0\ninterval = 0.1\n[environment_range]\nC = [0.5, 2.0]\n')
+    assert main(["lqr", str(plant)]) == 0
+    assert main(["adp", str(plant), "--json"]) == 0
+    capsys.readouterr()
+    assert main(["check", str(plant), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["controller"] == "impedance-adaptation"
+    assert {c["id"] for c in out["conditions"]} >= {"K0-stabilising", "K0-stabilising-range", "rank-intervals"}
+    as_check = tmp_path / "check.toml"
+    as_check.write_text('controller = "impedance-adaptation"\n[gains]\nexplore_time = 2.0\n[environment]\n'
+                        'kind = "mass-damping-stiffness"\nM = 1.0\nC = 2.0\nG = 1.0\n')
+    assert main(["lqr", str(as_check)]) == 0 and main(["check", str(as_check)]) == 0
+    capsys.readouterr()
+    both = tmp_path / "both.toml"
+    both.write_text(as_check.read_text() + "[adp]\nexplore_time = 3.0\n")
+    for cmd in ("lqr", "check"):
+        assert main([cmd, str(both)]) == 2
+        assert capsys.readouterr().err.startswith("ricl: error: gains.explore_time: given in [gains] and in [adp]")

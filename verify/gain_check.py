@@ -392,12 +392,12 @@ def _adp(g: dict, state: dict, tables: dict) -> tuple[list, dict]:
         prob = interaction_input.system(config.merge({k: interaction_input.SYSTEM_SCHEMA[k] for k in (
             "system", "weights")}, {k: tables[k] for k in ("system", "weights") if k in tables}))
     else:
-        missing = [k for k in ("environment", "reference", "weights") if k not in tables]
-        if missing:
-            raise InputError(missing[0], "impedance adaptation is checked on a nominal environment: give the "
-                             "[environment], [reference] and [weights] tables of `ricl adp` (or a [system])")
+        if "environment" not in tables:
+            raise InputError("environment", "impedance adaptation is checked on a nominal environment: give the "
+                             "[environment] table of `ricl adp` (its [reference] and [weights] as `ricl adp` takes "
+                             "them, defaults where absent), or a [system]")
         prob = interaction_input.problem(config.merge(interaction_input.SCHEMA, {k: tables[k] for k in (
-            "environment", "reference", "weights")}))
+            "environment", "reference", "weights") if k in tables}))
     A, B = np.asarray(prob.A), np.asarray(prob.B)
     p, q = A.shape[0], B.shape[1]
     if g.get("K0") is not None:
@@ -431,6 +431,28 @@ def _default_K0_text(lti: bool) -> str:
     return "default K0 = 0, A being Hurwitz" if lti else "default K0: unit damping and stiffness"
 
 
+def _adp_table(doc: dict) -> dict:
+    """A plant file's ``[adp]`` table (``ricl adp``'s) in a check of ``impedance-adaptation``: checked whole, its
+    learner parameters (:data:`ricl.verify.interaction_input.ADP_GAINS`) taken as ``[gains]`` (a key in both
+    refused)."""
+    from ricl.verify import config, interaction_input
+
+    if doc["controller"] != "impedance-adaptation":
+        raise InputError("adp", f"is the ADP learner's table; this file checks {doc['controller']!r}")
+    adp = doc["adp"]
+    if not isinstance(adp, dict):
+        raise InputError("adp", "must be a table")
+    interaction_input.adp_settings({"adp": config.merge(interaction_input.SCHEMA["adp"], adp, "adp.")})
+    gains = dict(doc.get("gains", {})) if isinstance(doc.get("gains", {}), dict) else doc.get("gains")
+    if isinstance(gains, dict):
+        for k in interaction_input.ADP_GAINS:
+            if adp.get(k) is not None:
+                if k in gains:
+                    raise InputError(f"gains.{k}", "given in [gains] and in [adp]: give it once")
+                gains[k] = adp[k]
+    return {**{k: v for k, v in doc.items() if k != "adp"}, "gains": gains}
+
+
 def _adp_range(tables: dict, K0: np.ndarray, points: int = 5) -> Condition:
     """K0 stabilising over an interval of environments: ``[environment_range]`` gives factors
     [lo, hi] on M, C and/or G (M in [lo M, hi M], ...), checked on a grid of ``points`` per factor
@@ -439,16 +461,8 @@ def _adp_range(tables: dict, K0: np.ndarray, points: int = 5) -> Condition:
 
     from ricl.verify import config, interaction_input
 
-    rng = tables["environment_range"]
-    bad = sorted(set(rng) - {"M", "C", "G"})
-    if bad:
-        raise InputError(f"environment_range.{bad[0]}", "allowed keys: M, C, G (factors [lo, hi] on the nominal)")
-    axes = {}
-    for k, v in rng.items():
-        lo, hi = (float(x) for x in v) if isinstance(v, (list, tuple)) and len(v) == 2 else (None, None)
-        if lo is None or not 0 < lo <= hi:
-            raise InputError(f"environment_range.{k}", f"must be [lo, hi] with 0 < lo <= hi; got {v!r}")
-        axes[k] = np.linspace(lo, hi, points)
+    axes = {k: np.linspace(lo, hi, points) for k, (lo, hi) in
+            interaction_input.environment_range(tables["environment_range"]).items()}
     worst, where = -np.inf, None
     for combo in itertools.product(*axes.values()):
         env = dict(tables["environment"])
@@ -456,7 +470,7 @@ def _adp_range(tables: dict, K0: np.ndarray, points: int = 5) -> Condition:
             if env.get(k) is not None:
                 env[k] = (np.asarray(env[k], float) * f).tolist()
         prob = interaction_input.problem(config.merge(interaction_input.SCHEMA, {
-            "environment": env, "reference": tables["reference"], "weights": tables["weights"]}))
+            "environment": env, **{k: tables[k] for k in ("reference", "weights") if k in tables}}))
         m = float(np.linalg.eigvals(np.asarray(prob.A) - np.asarray(prob.B) @ K0).real.max())
         if m > worst:
             worst, where = m, dict(zip(axes, map(float, combo), strict=True))
@@ -580,8 +594,12 @@ def check(doc: dict) -> dict:
         [1/s].  Bad input raises
         :class:`ricl.InputError`.
     """
+    if isinstance(doc, dict) and "controller" not in doc and {"environment", "system", "adp"} & set(doc):
+        doc = {**doc, "controller": "impedance-adaptation"}   # a plant file of ricl lqr / ricl adp
     if not isinstance(doc, dict) or "controller" not in doc:
         raise InputError("controller", f"missing: name one of {', '.join(controllers.available())}")
+    if "adp" in doc:
+        doc = _adp_table(doc)
     name = doc["controller"]
     if name not in controllers.available():
         raise InputError("controller", f"unknown controller {name!r}; available: {', '.join(controllers.available())}")

@@ -76,19 +76,77 @@ SYSTEM_FIELDS = {
 MAX_STATES = 50
 
 
+#: the ``[adp]`` keys that are also the ``impedance-adaptation`` learner's parameters (a check file's ``[gains]``)
+ADP_GAINS = ("K0", "explore_time", "interval", "exploration_scale", "noise_std", "tol", "max_iter")
+
+#: the tables only ``ricl check`` reads, checked and then left alone by ``ricl lqr`` / ``ricl adp``
+CHECK_TABLES = ("environment_range",)
+
+
+def plant_document(doc: dict, field: str = "controller") -> dict:
+    """One plant file for ``ricl lqr``, ``ricl adp`` and ``ricl check``: a ``ricl check`` document of the
+    ``impedance-adaptation`` learner (``controller``, its ``[gains]``) read as the problem file, the gains that are
+    ``[adp]`` keys moved there (a key given in both refused), the check-only tables checked and dropped."""
+    doc = dict(doc)
+    if "controller" in doc:
+        if doc["controller"] != "impedance-adaptation":
+            raise InputError(field, f"ricl lqr and ricl adp read an interaction problem: a check file of "
+                                    f"{doc['controller']!r} is not one (only 'impedance-adaptation' is)")
+        del doc["controller"]
+        gains = doc.pop("gains", {})
+        if not isinstance(gains, dict):
+            raise InputError("gains", "must be a table")
+        adp = doc.get("adp", {})
+        if not isinstance(adp, dict):
+            raise InputError("adp", "must be a table")
+        for k in gains:
+            if k not in ADP_GAINS:
+                raise InputError(f"gains.{k}", f"not a learner parameter a plant file carries; allowed: "
+                                               f"{', '.join(ADP_GAINS)}")
+            if k in adp:
+                raise InputError(f"gains.{k}", "given in [gains] and in [adp]: give it once")
+        doc["adp"] = {**adp, **gains}
+    for table in CHECK_TABLES:
+        if table in doc:
+            environment_range(doc[table])
+            del doc[table]
+    return doc
+
+
+def environment_range(rng) -> dict:
+    """``[environment_range]`` checked: factors [lo, hi], 0 < lo <= hi, on M, C and/or G; {key: (lo, hi)}."""
+    if not isinstance(rng, dict):
+        raise InputError("environment_range", "must be a table of factors [lo, hi] on M, C, G")
+    bad = sorted(set(rng) - {"M", "C", "G"})
+    if bad:
+        raise InputError(f"environment_range.{bad[0]}", "allowed keys: M, C, G (factors [lo, hi] on the nominal)")
+    out = {}
+    for k, v in rng.items():
+        validate.real(f"environment_range.{k}", v)
+        lo, hi = (float(x) for x in v) if isinstance(v, (list, tuple)) and len(v) == 2 else (None, None)
+        if lo is None or not 0 < lo <= hi:
+            raise InputError(f"environment_range.{k}", f"must be [lo, hi] with 0 < lo <= hi; got {v!r}")
+        out[k] = (lo, hi)
+    return out
+
+
 def resolve(file, sets) -> tuple[dict, InteractionProblem | LinearPlant]:
-    """The input of ``ricl lqr`` / ``ricl adp``: the file and ``--set`` overrides resolved against the
-    interaction schema, or against :data:`SYSTEM_SCHEMA` when they give a ``[system]`` table."""
+    """The input of ``ricl lqr`` / ``ricl adp``: the file (a plant file, or a ``ricl check`` file of the
+    learner: :func:`plant_document`) and ``--set`` overrides resolved against the interaction schema, or against
+    :data:`SYSTEM_SCHEMA` when they give a ``[system]`` table."""
     from ricl.verify import config
 
-    doc = config.load(file) if file is not None else {}
+    doc = plant_document(config.load(file)) if file is not None else {}
     lti = "system" in doc or any(s.strip().startswith("system.") for s in sets or [])
     if lti:
         clash = sorted({"environment", "reference"} & set(doc))
         if clash:
             raise InputError(clash[0], "a [system] (your LTI plant) replaces [environment] and [reference]; give one "
                              "or the other")
-    cfg = config.resolve(SYSTEM_SCHEMA if lti else SCHEMA, file, sets)
+    schema = SYSTEM_SCHEMA if lti else SCHEMA
+    cfg = config.merge(schema, doc)
+    config.apply_sets(cfg, sets or [])
+    cfg = config.merge(schema, cfg)
     pr = problem(cfg)
     adp_settings(cfg)   # checked whichever command reads it: ricl lqr does not, but the file is one problem
     return cfg, pr
