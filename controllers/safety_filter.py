@@ -71,7 +71,7 @@ class FilterResult:
     violation : float
         Max over the constraints of the returned command's violation (>= 0, the barrier's units).
     h : (k,) ndarray
-        Barrier values.
+        Barrier values at the call's state (any < 0: the state is already outside the safe set, :attr:`inside`).
     time_us : float
         Wall time of the whole call [us].
     iterations : int
@@ -85,6 +85,13 @@ class FilterResult:
     h: np.ndarray
     time_us: float
     iterations: int
+
+    @property
+    def inside(self) -> bool:
+        """The state is outside the safe set (some barrier h < 0, an earlier relaxed step let it in): the status
+        says how the QP went, and a "solved" or "inactive" one only that the command asks the barrier to recover
+        at the rate h' >= -gamma h, not that the robot is out."""
+        return bool(np.any(np.asarray(self.h) < 0))
 
     @property
     def active(self) -> bool:

@@ -356,3 +356,39 @@ def test_rows_that_are_not_finite_are_refused(rows):
     with pytest.raises(InputError) as e:
         f.filter(np.array([0.0, 1.0]), np.array([0.1, 0.1]))
     assert e.value.field == "x"
+
+
+def test_the_invariance_tolerance_comes_from_the_model_not_from_the_trace():
+    """A relaxed step that lets the look-ahead point 5 cm into a zone leaves a kink in h, whose second difference
+    widened the old tolerance dt max|h''| / (2 gamma) to hide the entry (cbf-crowd held at h = -0.090 m with a
+    0.18 m tolerance).  The model's bound on |h''| over a step does not move with the trace: the entry is violated."""
+    import copy
+
+    from ricl.verify import scenarios
+    from ricl.verify.scenarios import cbf
+
+    sc = scenarios.get("cbf-keepout")
+    r = sc.run(sc.resolve(["horizon=5"]))
+    clean = cbf._invariance(r)
+    assert clean.margin >= 0
+    kinked = copy.copy(r)
+    kinked.trace = copy.copy(r.trace)
+    h = r.trace.signals["h_filter"].copy()
+    h[len(h) // 2] = -0.05                                       # one step 5 cm inside, then out again
+    kinked.trace.signals = {**r.trace.signals, "h_filter": h}
+    old_tol = r.cfg["dt"] * np.abs(np.diff(h, 2, axis=0)).max() / r.cfg["dt"] ** 2 / (2 * r.cfg["filter"]["gamma"])
+    assert old_tol > 0.05                                        # the trace-based tolerance would have hidden it
+    c = cbf._invariance(kinked)
+    assert c.margin < 0 and c.numbers["tolerance"] < 1e-3, c.detail
+
+
+def test_a_call_inside_a_zone_says_so_whatever_its_status():
+    """After a relaxed step has let the robot in, the next calls may well be "solved" or "inactive" (the command
+    asks h to recover): FilterResult.inside and the summary's filter_steps_inside tell the truth."""
+    from ricl.controllers.unicycle_cbf import UnicycleSafetyFilter
+    from ricl.ocp.proxemics import Human
+
+    f = UnicycleSafetyFilter([Human.make([1.0, 0.0], [0.0, 0.0], radius=0.5)], lookahead=0.1, gamma=1.0)
+    inside = f.filter([0.8, 0.0, np.pi], [0.3, 0.0], 0.0)      # at 0.2 m from the centre, heading out
+    assert inside.inside and inside.status in ("solved", "inactive", "relaxed")
+    assert not f.filter([-2.0, 0.0, 0.0], [0.0, 0.0], 0.0).inside

@@ -22,7 +22,8 @@ def record_filter(tr: Trace, results: list, h_end: np.ndarray) -> None:
 
 
 def filter_summary(tr: Trace) -> dict:
-    """The filter fields of the summary (README, "JSON fields"), and the relaxed/failed split."""
+    """The filter fields of the summary (README, "JSON fields"), the relaxed/failed split, and the steps called with
+    the state outside the safe set (whatever their status said)."""
     s = tr.signals
     st = s["filter_status"]
     return {"filter_active_steps": int(np.sum(st != 0)),
@@ -34,7 +35,8 @@ def filter_summary(tr: Trace) -> dict:
             "max_constraint_violation": float(np.max(s["filter_violation"], initial=0.0)),
             "filter_median_us": float(np.median(s["filter_time_us"])),
             "filter_median_active_us": float(np.median(s["filter_time_us"][st != 0])) if np.any(st != 0) else None,
-            "min_barrier_h_filter": float(s["h_filter"].min())}
+            "min_barrier_h_filter": float(s["h_filter"].min()),
+            "filter_steps_inside": int(np.sum(s["h_filter"][:-1].min(axis=1) < 0))}
 
 
 def recomputed_rows(r) -> tuple[np.ndarray, np.ndarray]:

@@ -59,15 +59,36 @@ def _keepout(r: CbfRun) -> Check:
     return mobile.robot_keepout(r)
 
 
+def step_curvature_bound(r: CbfRun) -> np.ndarray:
+    """Per human, a bound on |h''| over any step of the run, from the model, not from the trace: with the command
+    held (|v| <= v_max, |omega| <= omega_max) the look-ahead point moves at |xi_l'| <= s = sqrt(v_max^2 + l^2
+    omega_max^2) and accelerates at |xi_l''| <= omega_max s, the zone's centre at its constant velocity c' (the
+    motion protocol's one law today: c'' = 0, its rate read at the run's ends); for
+    h = |d|_Q - R - l sqrt(lambda_max) with d = xi_l - c, |h''| <= lambda_max |d'|^2 / |d|_Q + sqrt(lambda_max)
+    |xi_l''|, with |d|_Q at least its least value along the run."""
+    l, vm, wm = r.cfg["filter"]["lookahead"], r.cfg["v_max"], r.cfg["omega_max"]
+    s = float(np.hypot(vm, l * wm))
+    h_min = r.trace.signals["h_filter"].min(axis=0)
+    out = []
+    for k, hum in enumerate(r.humans):
+        lam = float(np.linalg.eigvalsh(np.asarray(hum.Q, float)).max())
+        rho = max(hum.radius + l * np.sqrt(lam) + min(float(h_min[k]), 0.0), 1e-9)   # |d|_Q = h + R + l sqrt(lam)
+        speed = s + max(float(np.linalg.norm(hum.motion.rate(t))) for t in (r.trace.t[0], r.trace.t[-1]))
+        out.append(lam * speed**2 / rho + np.sqrt(lam) * wm * s)
+    return np.asarray(out)
+
+
 def _invariance(r: CbfRun) -> Check:
-    """h(x_k) >= -tol: between samples the held command lets h drop below the continuous-time
-    bound by at most dt max|h''| / (2 gamma) (h_{k+1} >= (1 - gamma dt) h_k - dt^2 max|h''| / 2)."""
+    """h(x_k) >= -tol: between samples the held command lets h drop below the continuous-time bound by at most
+    dt B / (2 gamma) (h_{k+1} >= (1 - gamma dt) h_k - dt^2 B / 2), B >= |h''| over a step from the model
+    (:func:`step_curvature_bound`), so that a kink in the trace (a relaxed step into a zone) cannot widen it."""
     h, dt, gam = r.trace.signals["h_filter"], r.cfg["dt"], r.cfg["filter"]["gamma"]
-    hdd = np.abs(np.diff(h, 2, axis=0)).max() / dt**2 if h.shape[0] > 2 else 0.0
-    tol = dt * hdd / (2 * gam)
+    bound = step_curvature_bound(r)
     k = np.unravel_index(int(np.argmin(h)), h.shape)
+    tol = float(dt * bound[k[1]] / (2 * gam))
     return Check(float(h[k] + tol), f"min_t h(x(t)) = {h[k]:.3g} m (human {k[1]}, t = {r.trace.t[k[0]]:.3f} s), "
-                 f"ZOH tolerance dt max|h''|/(2 gamma) = {tol:.2g} m", {"min_h": float(h[k]), "tolerance": tol})
+                 f"ZOH tolerance dt B/(2 gamma) = {tol:.2g} m with B = {bound[k[1]]:.3g} m/s^2 >= |h''| over a step "
+                 "(the model's bound)", {"min_h": float(h[k]), "tolerance": tol, "curvature_bound": float(bound[k[1]])})
 
 
 #: what ``ricl report --sweep`` varies by default
@@ -78,7 +99,8 @@ CLAIMS = [
     Claim("cbf.keepout", "ricl CBF filter", "the robot never enters a zone: min_t (|xi - c|_Q - R) >= 0", "exact",
           _keepout, _filtered, kind="ricl", judges="filter.enabled"),
     Claim("cbf.forward-invariance", "ricl CBF filter", "h(x(0)) >= 0 => h(x(t)) >= 0 for all t (look-ahead barrier)",
-          "ZOH: dt max|h''|/(2 gamma)", _invariance, _filtered, kind="ricl", judges="filter.enabled"),
+          "ZOH: dt B/(2 gamma), B >= |h''| over a step from the model", _invariance, _filtered, kind="ricl",
+          judges="filter.enabled"),
     Claim("cbf.commands", "ricl CBF filter", "every returned command satisfies the CBF rows and the box",
           "1e-6; relaxed or failed steps violate", filter_checks.commands_check, kind="ricl", judges="filter.enabled"),
     Claim("cbf.solver", "ricl CBF filter", "OSQP solves the filter's QP at every active step", "no fallback",
