@@ -488,3 +488,17 @@ def test_sizes_past_their_limit_are_refused_first_naming_the_limit(tmp_path, cap
     urdf.write_text(f'<robot name="long">{links}{joints}</robot>')
     assert "at most 25" in _refused(["verify", "ch3-7dof", "--set", f"arm.urdf={urdf}", "--set", "trials=0"],
                                     "arm", capsys)
+
+
+def test_a_full_disk_is_said_with_the_path(tmp_path, monkeypatch, capsys):
+    """An OSError that carries no file name (a write on a full disk) names the output folder, exit 2, one line."""
+    import errno
+
+    from ricl.verify import report
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+    monkeypatch.setattr(report, "write", full)
+    out = tmp_path / "rep"
+    assert main(["report", "--only", "ch4-tracking", "--out", str(out)]) == 2
+    assert capsys.readouterr().err.strip() == f"ricl: error: --out: {out}: No space left on device"

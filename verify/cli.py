@@ -638,7 +638,9 @@ def main(argv: list[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
     except OSError as exc:   # what the checks above could not foresee: permissions, a full disk, a lost network
-        print(f"ricl: error: {exc}", file=sys.stderr)
+        out = getattr(args, "out", None)
+        where = (f"{exc.filename}: " if exc.filename else f"--out: {out}: " if out else "")
+        print(f"ricl: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
     except MemoryError as exc:
         print(f"ricl: error: not enough memory ({exc}); shorten the run or coarsen it", file=sys.stderr)
