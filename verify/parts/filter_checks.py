@@ -1,7 +1,8 @@
 """The safety filters' checks, shared by the scenarios that run a filter (cbf-keepout, cbf-crowd, cbf-vs-blf on
 the unicycle; cbf-arm and cbf-arm-7dof on the arms): each step's outcome recorded into the trace, the summary's
 filter fields, and the claims' checks on a run ``r`` with ``r.trace`` (its signals ``filter_status``,
-``filter_slack``, ``filter_p``, ``h_filter``, ``u_nom``), ``r.filt`` (its ``qp``) and ``r.cfg``."""
+``filter_slack``, ``h_filter``, ``u_nom``, and ``filter_p`` where the loop keeps it), ``r.filt`` (its ``qp``, its
+``parameters(t)``) and ``r.cfg``."""
 
 from __future__ import annotations
 
@@ -39,23 +40,37 @@ def filter_summary(tr: Trace) -> dict:
             "filter_steps_inside": int(np.sum(s["h_filter"][:-1].min(axis=1) < 0))}
 
 
-def recomputed_rows(r) -> tuple[np.ndarray, np.ndarray]:
-    """The CBF rows A u >= b at every recorded step, recomputed from the filter's own expressions (one
-    mapped CasADi call on the recorded states and parameters), independently of what it reported."""
+#: steps per chunk of the recomputed rows: memory bounded by the chunk, whatever the run's length and zones
+CHUNK = 500
+
+
+def row_checks(r) -> tuple[np.ndarray, np.ndarray]:
+    """Per recorded step, recomputed from the filter's own expressions (mapped CasADi calls on the recorded states
+    and parameters, a chunk of steps at a time), independently of what it reported: the returned command's worst
+    violation of the CBF rows A u >= b, max_i (b - A u)_i, and whether the nominal command met every row.  The
+    parameters are the trace's ``filter_p`` where it keeps them, else the filter's own of each step's time (the
+    zones' motions: a crowd's would be 8 numbers per human per step)."""
     held = _RECOMPUTED.get(id(r))
     if held is None or held[0] is not r:
         tr, qp = r.trace, r.filt.qp
-        N = tr.u.shape[0]
-        out = qp.rows_function.map(N)(np.hstack([tr.x[:N, :qp.n], tr.t[:N, None], tr.signals["filter_p"]]).T
-                                      ).full().T
-        k, m = qp.k, qp.m
-        held = (r, (out[:, k:k + k * m].reshape(N, m, k).transpose(0, 2, 1), out[:, k + k * m:k + k * m + k]))
+        N, k, m = tr.u.shape[0], qp.k, qp.m
+        viol, nominal_ok = np.empty(N), np.empty(N, bool)
+        un = tr.signals["u_nom"]
+        for a in range(0, N, CHUNK):
+            e = min(a + CHUNK, N)
+            p = tr.signals["filter_p"][a:e] if "filter_p" in tr.signals else r.filt.parameters(tr.t[a:e])
+            out = qp.rows_function.map(e - a)(np.hstack([tr.x[a:e, :qp.n], tr.t[a:e, None], p]).T).full().T
+            A = out[:, k:k + k * m].reshape(e - a, m, k).transpose(0, 2, 1)
+            b = out[:, k + k * m:k + k * m + k]
+            viol[a:e] = (b - np.einsum("nkm,nm->nk", A, tr.u[a:e])).max(axis=1, initial=-np.inf)
+            nominal_ok[a:e] = np.all(np.einsum("nkm,nm->nk", A, un[a:e]) >= b, axis=1)
+        held = (r, (viol, nominal_ok))
         _RECOMPUTED.clear()
         _RECOMPUTED[id(r)] = held
     return held[1]
 
 
-#: the last run's recomputed rows (:func:`recomputed_rows`), held with the run itself: its claims read them in turn
+#: the last run's recomputed row checks (:func:`row_checks`), held with the run itself: its claims read them in turn
 _RECOMPUTED: dict = {}
 
 
@@ -63,9 +78,9 @@ def commands_check(r) -> Check:
     """Every returned command inside the box and on the safe side of every CBF row (1e-6), the rows
     recomputed at the returned commands."""
     s, qp, u = r.trace.signals, r.filt.qp, r.trace.u
-    A, b = recomputed_rows(r)
+    per_step, _ = row_checks(r)
     bad = int(np.sum(s["filter_status"] >= STATUS.index("relaxed")))
-    viol = float(max((b - np.einsum("nkm,nm->nk", A, u)).max(initial=0.0), 0.0))
+    viol = float(max(per_step.max(initial=0.0), 0.0))
     box = float(max((u - qp.u_max).max(), (qp.u_min - u).max(), 0.0))
     # a relaxed or failed step violates, by its slack or its rows' violation (at least the tolerance)
     margin = 1e-6 - max(viol, box) if bad == 0 else -max(float(np.nanmax(s["filter_slack"], initial=0.0)), viol,
@@ -89,10 +104,9 @@ def solver_check(r) -> Check:
 def inactive_check(r) -> Check:
     """u = u_nom wherever u_nom already satisfies the recomputed rows and the box."""
     tr, qp = r.trace, r.filt.qp
-    A, b = recomputed_rows(r)
+    _, nominal_ok = row_checks(r)
     un = tr.signals["u_nom"]
-    ok = np.all(np.einsum("nkm,nm->nk", A, un) >= b, axis=1) & np.all(un >= qp.u_min, axis=1) & \
-        np.all(un <= qp.u_max, axis=1)
+    ok = nominal_ok & np.all(un >= qp.u_min, axis=1) & np.all(un <= qp.u_max, axis=1)
     dev = float(np.abs(tr.u[ok] - un[ok]).max(initial=0.0))
     return Check(1e-9 - dev, f"{int(ok.sum())} of {tr.u.shape[0]} steps had a safe nominal command; max |u - u_nom| "
                  f"there = {dev:.2g} (tolerance 1e-9)", {"steps": int(ok.sum()), "max_deviation": dev})

@@ -172,7 +172,6 @@ def run(cfg: dict) -> CbfRun:
     tr.signals["z"] = tr.signals["z_c"]
     tr.signals["u_nom"] = Z
     if filt is not None:
-        tr.signals["filter_p"] = filt.parameters(T[:n])
         filter_checks.record_filter(tr, results, filt.qp.constraints(X[-1, :3], T[-1], filt.parameters(T[-1]))[0])
     tr.signals["margin_robot"] = _margins(humans, tr.x[:, :2], tr.t)
     tr.signals["margin_reference"] = _margins(humans, tr.signals["p_r"][:, :2], tr.t)
