@@ -218,7 +218,8 @@ class _Dask:
             try:
                 with dask.config.set({"distributed.nanny.pre-spawn-environ": worker_environ()}):
                     self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                                dashboard_address=None, silence_logs=50)
+                                                dashboard_address=None, silence_logs=50,
+                                                preload=["ricl.verify.workers"])
             finally:
                 if before is not None:
                     signal.signal(signal.SIGINT, before)

@@ -1,4 +1,5 @@
-"""The worker processes ricl starts (``ricl report --workers``): they end with the process that started them.
+"""The worker processes ricl starts (``ricl report --workers``): they end with the process that started them; a
+Dask sweep's workers write nothing to the terminal (:func:`dask_setup`).
 
 A worker left behind by a parent killed with SIGTERM or SIGKILL would finish into an abandoned temporary folder and
 hold the parent's stdout and stderr open, so that a caller waiting for their end (a CI step, ``$(...)``) hangs.
@@ -37,3 +38,15 @@ def die_with_parent(parent: int) -> None:
                 os._exit(1)
             time.sleep(1.0)
     threading.Thread(target=watch, name="ricl-parent-watch", daemon=True).start()
+
+
+def dask_setup(service) -> None:
+    """Dask's preload hook (``LocalCluster(preload=...)``), run in each worker process of a local sweep: its stderr
+    to the null device.  What a worker has to say reaches ricl through the task's result or
+    exception; what it writes on its own while Ctrl-C closes the cluster (glibc's "FATAL: exception not rethrown"
+    from a task thread still inside compiled code as the process ends) would only break the one line ricl prints."""
+    if type(service).__name__ != "Worker":
+        return   # a LocalCluster's scheduler and nannies run in ricl's own process, whose stderr stays
+    null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, 2)
+    os.close(null)
