@@ -270,7 +270,7 @@ def _axis_angle(axis: np.ndarray, angle) -> ca.SX:
     return ca.DM.eye(3) + ca.sin(angle) * K + (1 - ca.cos(angle)) * ca.mtimes(K, K)
 
 
-#: the most moving joints of a chain (20 compile in about 14 s on 2 cores, 50 in over 90 s)
+#: the most moving joints of a chain: the symbolic model's compile time grows about as the cube of the joints
 MAX_JOINTS = 25
 
 

@@ -166,11 +166,10 @@ class ArmTrial:
         st = self.setup
         return task_path(st.parametrisation, st.x_start, st.x_end, s)
 
-    def controller(self, x_home=None) -> AdaptiveImpedanceController:
+    def controller(self) -> AdaptiveImpedanceController:
         """The factory's adaptive impedance controller of this setup (its gains, Psi_hat(0), positions relative
-        to ``x_home``, default the start)."""
-        return AdaptiveImpedanceController.of(self.setup.arm, self.setup.gains, self.psi_hat0,
-                                              self.x_home if x_home is None else x_home)
+        to the start)."""
+        return AdaptiveImpedanceController.of(self.setup.arm, self.setup.gains, self.psi_hat0, self.x_home)
 
     def _functions(self):
         """The loop: the arm (3.3) at q, q' in the environment, the controller's law (its state [x_l, Psi_hat])

@@ -82,7 +82,8 @@ class PlantTrial:
         e = x - X_t
         dV = np.einsum("ki,ij,kj->k", e, st.Q, e) + np.einsum("ki,ij,kj->k", f, st.R, f)
         V = float(dt * (dV.sum() - 0.5 * (dV[0] + dV[-1])))          # (3.9) by the trapezoid rule
-        return {"V": V, "x": x, "x_r": X_r, "x_t": X_t, "f": f, "tau": tau, "q": q, "qd": qd, "diverged": None}
+        return {"V": V, "dV": dV, "x": x, "x_r": X_r, "x_t": X_t, "f": f, "tau": tau, "q": q, "qd": qd,
+                "diverged": None}
 
     @staticmethod
     def _diverged(x, X_r, X_t, f, tau, q, qd, k: int, why: str) -> dict:
@@ -90,8 +91,8 @@ class PlantTrial:
         non-finite V there too): V = NaN, as theirs, the samples NaN from there, and why."""
         for a in (x, f, tau, q, qd):
             a[k:] = np.nan
-        return {"V": np.nan, "x": x, "x_r": X_r, "x_t": X_t, "f": f, "tau": tau, "q": q, "qd": qd,
-                "diverged": f"step {k}: {why}"}
+        return {"V": np.nan, "dV": np.full(x.shape[0], np.nan), "x": x, "x_r": X_r, "x_t": X_t, "f": f, "tau": tau,
+                "q": q, "qd": qd, "diverged": f"step {k}: {why}"}
 
     def cost(self, theta) -> float:
         """V(theta) of (3.9), measured from one trial."""
@@ -113,8 +114,7 @@ class PlantTrial:
         signals x, x_r, x_t, f, tau and sigma_min_J (the trial's own law's signals, z and W, are the scenario's
         law's: a user's controller has none)."""
         s = self._samples(theta)
-        e = s["x"] - s["x_t"]
-        dV = np.einsum("ki,ij,kj->k", e, self.setup.Q, e) + np.einsum("ki,ij,kj->k", s["f"], self.setup.R, s["f"])
+        dV = s["dV"]
         V = np.concatenate([[0.0], np.cumsum(0.5 * self.setup.dt * (dV[1:] + dV[:-1]))])
         tr = Trace(self.T, np.column_stack([s["q"], s["qd"], V]), s["tau"][:-1], ["q1", "q2", "qd1", "qd2", "V"])
         if signals:
