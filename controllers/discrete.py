@@ -21,6 +21,7 @@ from collections.abc import Callable
 import casadi as ca
 import numpy as np
 
+from ricl.controllers import projection
 from ricl.controllers.specs import input_limits
 from ricl.ocp import validate
 from ricl.ocp.errors import NumericalError
@@ -52,16 +53,20 @@ class DiscreteLaw:
     """The compiled step of a law (module docstring); subclasses call :meth:`_compile` once, then :meth:`_call`."""
 
     def _compile(self, name: str, inputs: list, state0: np.ndarray, law: Callable, *, shared: bool = False,
-                 flags: tuple = (), parameters: tuple | None = None) -> None:
+                 flags: tuple = (), parameters: tuple | None = None, bounds: tuple | None = None) -> None:
         """``law(t, w) -> (u, w')`` or ``(u, w', signals)`` in CasADi SX over the symbols ``inputs`` (held over the
         step, each named as ``step`` names it) and the state ``w``; ``state0`` its initial value.  The law is kept as
         :attr:`law`.  ``shared``: the law is one SX Function called by an MX RK4 step,
         so that its C code appears once (a large law: the neural controller's 250-node networks).  ``parameters``:
-        a symbol the law reads and its value (:class:`ricl.ocp.loop.Law`), the value substituted in the step."""
+        a symbol the law reads and its value (:class:`ricl.ocp.loop.Law`), the value substituted in the step.
+        ``bounds``: (lower, upper) of the state, -inf/inf where free: the law's rate is projected onto that box and
+        each step's new state clipped to it (:mod:`ricl.controllers.projection`)."""
         t, dt = ca.SX.sym("t"), ca.SX.sym("dt")
         state0 = np.asarray(state0, float).ravel()
         w = ca.SX.sym("w", state0.size) if state0.size else ca.SX.zeros(0)
         u, w_dot, *signals = law(t, w)
+        if bounds is not None:
+            w_dot = projection.rate(w, w_dot, *bounds)
         #: the continuous-time law this object steps, for a closed loop (:class:`ricl.ocp.loop.Loop`)
         self.law = Law(name, t, inputs, w, u, w_dot, state0, signals[0] if signals else None, parameters)
         if parameters:   # the step reads their values
@@ -75,6 +80,8 @@ class DiscreteLaw:
             ins = [arg[a:b] for a, b in zip(cut[:-1], cut[1:], strict=True)]
             u_m, k1 = F(tm, *ins, wm)
             w_next = rk4(lambda tt, ww: F(tt, *ins, ww)[1], tm, wm, dtm, k1) if state0.size else ca.MX(0, 1)
+            if bounds is not None:
+                w_next = projection.clip(w_next, *bounds)
             fn = ca.Function(name, [arg], [ca.vertcat(u_m, w_next)])
         else:
             if state0.size:   # the rate as a function of the symbols t, w: a law may differentiate in t (a zone moves)
@@ -82,6 +89,8 @@ class DiscreteLaw:
                 w_next = rk4(lambda tt, ww: rate(tt, ww, *inputs), t, w, dt, w_dot)
             else:
                 w_next = ca.SX.zeros(0)
+            if bounds is not None:
+                w_next = projection.clip(w_next, *bounds)
             fn = ca.Function(name, [ca.vertcat(t, dt, *inputs, w)], [ca.densify(ca.vertcat(u, w_next))])
         self._step_function, self._flags = fn, flags
         self._native = None   # compiled at the first step: a loop that only reads ``law`` compiles nothing
@@ -129,3 +138,30 @@ class DiscreteLaw:
     def reset(self) -> None:
         """The state back to its initial value (a new run)."""
         self.state = self._state0.copy()
+
+
+def estimate_bounds(key: str, bounds, gamma: np.ndarray, state0: np.ndarray, at: slice, gamma_key: str):
+    """``_compile``'s ``bounds`` for a state whose entries ``at`` are an estimate boxed by the user's ``bounds``, the
+    rest free; None for None.
+
+    Parameters
+    ----------
+    key : str
+        The keyword the user gave the box as (quoted in an error).
+    bounds : [lower, upper] or None
+        :func:`ricl.controllers.projection.box`'s bounds.
+    gamma : ndarray
+        The estimate's adaptation gain (the metric of its Lyapunov term).
+    state0 : ndarray
+        The law's initial state.
+    at : slice
+        Where the estimate sits in the state.
+    gamma_key : str
+        The gain's name (quoted in an error).
+    """
+    est = projection.box(key, bounds, state0[at].size, gamma, state0[at], gamma_key)
+    if est is None:
+        return None
+    lo, hi = np.full(state0.size, -np.inf), np.full(state0.size, np.inf)
+    lo[at], hi[at] = est
+    return lo, hi

@@ -25,7 +25,7 @@ import numpy as np
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 
-from .discrete import DiscreteLaw
+from .discrete import DiscreteLaw, estimate_bounds
 
 
 @dataclass(frozen=True)
@@ -208,16 +208,20 @@ class AdaptiveImpedanceController(DiscreteLaw):
     Gamma_psi : adaptation gain of Psi_hat in (3.35) [dimensionless], a scalar or 5 x 5; default 0.1.
     psi_hat0_scale : Psi_hat(0) = psi_hat0_scale Psi [dimensionless]; default 0.5.
     x_home : origin of x and x_r [m] (2,); default [0, 0] (absolute).
+    psi_bounds : [lower, upper] of Psi_hat (each a number or one per entry, -inf/inf for a free side), or None
+        (default: the thesis's law, unprojected); the rate is projected onto that box and each step clipped to it
+        (:mod:`ricl.controllers.projection`: the Lyapunov inequality stands if the true Psi lies inside; needs a
+        diagonal Gamma_psi).
     """
 
     def __init__(self, arm="table-3.1", M_D=0.1, C_D=0.7, G_D=1.0, K=5.0, Gamma_psi=0.1,
-                 psi_hat0_scale: float = 0.5, x_home=(0.0, 0.0)):
+                 psi_hat0_scale: float = 0.5, x_home=(0.0, 0.0), psi_bounds=None):
         from ricl.ocp.arm import resolve
 
         arm = resolve(arm)
         self._build(arm, gains(M_D, C_D, G_D, K, Gamma_psi),
                     validate.positive("psi_hat0_scale", psi_hat0_scale, allow_zero=True) * arm.psi,
-                    validate.vector("x_home", x_home, 2))
+                    validate.vector("x_home", x_home, 2), psi_bounds)
 
     @classmethod
     def of(cls, arm, gains: ImpedanceGains, psi_hat0, x_home) -> AdaptiveImpedanceController:
@@ -228,7 +232,7 @@ class AdaptiveImpedanceController(DiscreteLaw):
                                                                                                        x_home, 2))
         return self
 
-    def _build(self, arm, g: ImpedanceGains, psi_hat0, home) -> None:
+    def _build(self, arm, g: ImpedanceGains, psi_hat0, home, psi_bounds=None) -> None:
         self.arm, self.gains = arm, g
         q, qd, f, x_r = (ca.SX.sym(n, 2) for n in ("q", "qd", "f", "x_r"))
         J = arm.jacobian(q)
@@ -238,7 +242,9 @@ class AdaptiveImpedanceController(DiscreteLaw):
             xl_dot, psi_dot, u, z, x_v = law(g, arm.regressor, q, qd, x, ca.mtimes(J, qd), x_r, f, w[0:2], w[2:7])
             return ca.mtimes(J.T, u), ca.vertcat(xl_dot, psi_dot), {"u": u, "z": z, "x_v": x_v}
 
-        self._compile("impedance_step", [q, qd, f, x_r], np.concatenate([np.zeros(2), psi_hat0]), control)
+        w0 = np.concatenate([np.zeros(2), psi_hat0])
+        self._compile("impedance_step", [q, qd, f, x_r], w0, control,
+                      bounds=estimate_bounds("psi_bounds", psi_bounds, g.Gamma_psi, w0, slice(2, None), "Gamma_psi"))
 
     @property
     def psi_hat(self) -> np.ndarray:

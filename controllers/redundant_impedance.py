@@ -26,7 +26,7 @@ import numpy as np
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 
-from .discrete import DiscreteLaw
+from .discrete import DiscreteLaw, estimate_bounds
 from .impedance import ImpedanceGains, factorise
 
 
@@ -171,10 +171,14 @@ class RedundantImpedanceController(DiscreteLaw):
     q0 : the posture [rad] (n,); default zeros.
     psi_hat0_scale : Psi_hat(0) = psi_hat0_scale Psi (the URDF's parameters) [dimensionless].
     x_home : origin of x and x_r [m] (3,); default the tip at q0.
+    psi_bounds : [lower, upper] of Psi_hat (each a number or one per entry, -inf/inf for a free side), or None
+        (default: the thesis's law, unprojected); the rate is projected onto that box and each step clipped to it
+        (:mod:`ricl.controllers.projection`: the Lyapunov inequality stands if the true Psi lies inside; needs a
+        diagonal Gamma_psi).
     """
 
     def __init__(self, arm="ricl_7dof", base=None, tip=None, M_D=0.5, C_D=8.0, G_D=20.0, K_q=0.5, Gamma_psi=0.5,
-                 posture=2.0, q0=None, psi_hat0_scale: float = 0.5, x_home=None):
+                 posture=2.0, q0=None, psi_hat0_scale: float = 0.5, x_home=None, psi_bounds=None):
         from ricl.ocp.urdf import load
 
         arm = load(arm, base, tip)
@@ -194,7 +198,8 @@ class RedundantImpedanceController(DiscreteLaw):
 
         s0 = np.concatenate([np.zeros(3), validate.positive("psi_hat0_scale", psi_hat0_scale, allow_zero=True)
                              * arm.psi])
-        self._compile("redundant_impedance_step", [q, qd, f, x_r], s0, control)
+        self._compile("redundant_impedance_step", [q, qd, f, x_r], s0, control, bounds=estimate_bounds(
+            "psi_bounds", psi_bounds, self.gains.Gamma_psi, s0, slice(3, None), "Gamma_psi"))
 
     @property
     def psi_hat(self) -> np.ndarray:

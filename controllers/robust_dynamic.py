@@ -18,7 +18,7 @@ import numpy as np
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 
-from .discrete import DiscreteLaw
+from .discrete import DiscreteLaw, estimate_bounds
 
 
 @dataclass(frozen=True)
@@ -169,10 +169,14 @@ class RobustDynamicController(DiscreteLaw):
     psi_hat0 : initial psi_hat (4,), default 0.
     adaptation : (4.40) "printed" (default) or in the form the proof's (4.41) needs, "proof" (:data:`ADAPTATION`,
         docs/deviations.md, "(4.40)").
+    psi_bounds : [lower, upper] of psi_hat (each a number or 4 values, -inf/inf for a free side), or None (default:
+        (4.40) as the thesis states it, whose leakage a_j(t) decays to 0, so psi_hat is not bounded for ever); the
+        rate is projected onto that box and each step clipped to it (:mod:`ricl.controllers.projection`; the
+        metric of V2's estimate term is diag(1/b_j), so the Lyapunov inequality stands if the true psi lies inside).
     """
 
     def __init__(self, K=15.0, b=0.01, a0: float = 1.0, decay: float = 0.01, psi_hat0=None,
-                 adaptation: str = "printed"):
+                 adaptation: str = "printed", psi_bounds=None):
         from ricl.ocp.unicycle import H_matrix
 
         if not isinstance(adaptation, str) or adaptation not in ADAPTATION:
@@ -182,9 +186,11 @@ class RobustDynamicController(DiscreteLaw):
         H = H_matrix(pose[2])
         H_dot = ca.jacobian(ca.vec(H), pose[2]).reshape((3, 2)) * z[1]
         phi = regressor_norms(H, H_dot, ca.mtimes(H, z), z_c, zc_dot)
-        self._compile("robust_step", [pose, z, z_c, zc_dot],
-                      np.zeros(4) if psi_hat0 is None else validate.vector("psi_hat0", psi_hat0, 4),
-                      lambda t, psi: (*law(self.gains, t, z - z_c, phi, psi, adaptation), {"e_z": z - z_c}))
+        psi0 = np.zeros(4) if psi_hat0 is None else validate.vector("psi_hat0", psi_hat0, 4)
+        self._compile("robust_step", [pose, z, z_c, zc_dot], psi0,
+                      lambda t, psi: (*law(self.gains, t, z - z_c, phi, psi, adaptation), {"e_z": z - z_c}),
+                      bounds=estimate_bounds("psi_bounds", psi_bounds, np.diag(1.0 / self.gains.b), psi0,
+                                             slice(None), "diag(1/b)"))
 
     @property
     def psi_hat(self) -> np.ndarray:

@@ -19,7 +19,7 @@ import numpy as np
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 
-from .discrete import DiscreteLaw
+from .discrete import DiscreteLaw, estimate_bounds
 
 
 @dataclass(frozen=True)
@@ -109,10 +109,14 @@ class SlotineLiController(DiscreteLaw):
     Gamma : adaptation gain of Psi_hat [dimensionless], a scalar or a matrix; ch2-mds-arm: 0.05.
     psi_hat0_scale : Psi_hat(0) = psi_hat0_scale Psi [dimensionless]; default 0.5.
     base, tip : link names of a URDF arm's chain [-]; default its root and only leaf.
+    psi_bounds : [lower, upper] of Psi_hat (each a number or one per entry, -inf/inf for a free side), or None
+        (default: the thesis's law, unprojected); the rate is projected onto that box and each step clipped to it
+        (:mod:`ricl.controllers.projection`: the Lyapunov inequality stands if the true Psi lies inside; needs a
+        diagonal Gamma).
     """
 
     def __init__(self, arm="chapter-2", Lambda_q=20.0, K_D=2.0, Gamma=0.05, psi_hat0_scale: float = 0.5,
-                 base=None, tip=None):
+                 base=None, tip=None, psi_bounds=None):
         from ricl.ocp.arm import NAMED, TwoLinkArm, resolve
         from ricl.ocp.urdf import load
 
@@ -130,8 +134,9 @@ class SlotineLiController(DiscreteLaw):
             tau, psi_dot, s = law(self.gains, self.arm.joint_regressor, q, qd, q_d, qd_d, qdd_d, w)
             return tau, psi_dot, {"s": s}
 
-        self._compile("slotine_li_step", [q, qd, q_d, qd_d, qdd_d],
-                      validate.positive("psi_hat0_scale", psi_hat0_scale, allow_zero=True) * self.arm.psi, control)
+        psi0 = validate.positive("psi_hat0_scale", psi_hat0_scale, allow_zero=True) * self.arm.psi
+        self._compile("slotine_li_step", [q, qd, q_d, qd_d, qdd_d], psi0, control,
+                      bounds=estimate_bounds("psi_bounds", psi_bounds, self.gains.Gamma, psi0, slice(None), "Gamma"))
 
     @property
     def psi_hat(self) -> np.ndarray:

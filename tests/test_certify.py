@@ -288,3 +288,84 @@ def test_ricl_check_certify_refutes_theorem4_outside_the_zone(capsys, tmp_path):
     decay, z, inside, _ = region.theorem4_inequality(kg, rho, humans_from_tables(g["humans"]), None)
     x = [c["counterexample"][n] for n in region.THEOREM4_STATE]
     assert float(ca.Function("d", [z], [decay])(x)) > 0 and np.all(np.asarray(ca.Function("i", [z], [inside])(x)) > 0)
+
+
+def test_ricl_check_certify_refutes_theorem5_on_its_slice(capsys, tmp_path):
+    """The neural gains of 5.7: (5.57) on its weight-error slice fails at the falsifier's worst state, its sign
+    proved in arb; the counterexample file rechecks, and the state is inside the slice's box."""
+    rc = main(["check", "examples/gains/ch5-neural-dynamic.toml", "--certify", "--certificates", str(tmp_path),
+               "--set", "certify.time_limit=10", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 1
+    (c,) = out["certificates"]
+    assert c["status"] == "counterexample" and "(5.57)" in c["inequality"], c["detail"]
+    assert main(["certify", "--recheck", c["file"]]) == 0
+    x = c["counterexample"]
+    assert all(lo <= x[n] <= hi for n, (lo, hi) in c["region"].items())
+    K = sum(n.startswith("alpha_") for n in x)
+    assert K >= 1 and all(abs(x[f"alpha_{k + 1}"]) <= 1 / np.sqrt(K) for k in range(K))
+
+
+def _claim(certify_hook):
+    """A region claim whose falsifier finds nothing (margin 1) and whose certifier gives ``certify_hook``'s entry."""
+    from ricl.verify.claims import Check, Claim
+
+    return Claim("t.region", "(0)", "g <= 0 over the box", "exact", lambda r: Check(1.0, "no violation found"),
+                 certify=certify_hook)
+
+
+def _entry(g, status_box):
+    from ricl.verify import region
+
+    c = certify(g, *status_box, strict=False, time_limit=10)
+    return region.certificate_entry(c, ["x1", "x2"], "g <= 0")
+
+
+def test_a_certified_counterexample_turns_a_falsifiers_hold_into_a_violation():
+    """The falsifier misses a violation on a disk of radius 0.05 off its samples; the certifier proves one, and the
+    claim says violated with -g at the counterexample; with no certify options the hook is not called."""
+    bump = _g(0.05**2 - (X[0] - 0.3) ** 2 - (X[1] + 0.2) ** 2)
+    claim = _claim(lambda r, options, worst: [_entry(bump, ([-1, -1], [1, 1]))])
+    assert claim.evaluate(None).verdict == "holds" and not claim.evaluate(None).certificates
+    v = claim.evaluate(None, certify={"time_limit": 10})
+    assert v.verdict == "violated" and v.margin < 0 and "counterexample" in v.detail
+    x = v.certificates[0]["counterexample"]
+    assert (x["x1"] - 0.3) ** 2 + (x["x2"] + 0.2) ** 2 < 0.05**2
+    held = _claim(lambda r, options, worst: [_entry(STABLE, ([0.1, 0.1], [1, 1]))]).evaluate(None, certify={})
+    assert held.verdict == "holds" and held.as_dict()["certificates"][0]["status"] == "certified"
+    assert "certificate" not in held.as_dict()["certificates"][0]   # the object stays out of the JSON
+
+
+def test_the_ledger_counts_an_evaluation_as_certified_only_where_the_certifier_settled_it():
+    from ricl.verify import ledger
+
+    def entries(verdict, status):
+        v = {"id": "ch4.theorem3-region", "kind": "thesis", "verdict": verdict, "margin": 0.0, "numbers": {},
+             "certificates": [{"status": s} for s in status]}
+        return [{"name": "ch4-tracking", "claims": [v], "parameters": {}}]
+
+    def evidence(verdict, status):
+        (st,) = [s for s in ledger.build(entries(verdict, status))[0] if s["id"] == "ch4.theorem3"]
+        return st["evidence"]
+
+    assert evidence("holds", ["certified"]) == "certified"
+    assert evidence("holds", ["undecided"]) == "searched"
+    assert evidence("holds", ["certified", "undecided"]) == "searched"
+    assert evidence("violated", ["counterexample"]) == "certified"
+    assert evidence("holds", []) == "searched"
+
+
+def test_ricl_report_certify_writes_rechecked_certificates_beside_the_scenario(tmp_path):
+    """ch5-kobuki's Theorem 4 region claim under ``ricl report --certify``: a proved counterexample, its file beside
+    the scenario rechecked, the statement's evidence certified; without --certify nothing is certified."""
+    out = tmp_path / "r"
+    assert main(["report", "--only", "ch5-kobuki", "--out", str(out), "--certify", "5", "--workers", "1"]) == 0
+    index = json.loads((out / "report.json").read_text())
+    (v,) = [v for v in index["scenarios"][0]["claims"] if v["id"] == "ch5.theorem4-region"]
+    (c,) = v["certificates"]
+    assert v["verdict"] == "violated" and c["status"] == "counterexample"
+    assert main(["certify", "--recheck", str(out / c["file"])]) == 0
+    (st,) = [s for s in index["statements"] if s["id"] == "ch5.theorem4"]
+    assert st["evidence"] == "certified"
+    assert "certified: 1 statement;" in (out / "index.md").read_text()
+    assert main(["report", "--certify", "0"]) == 2

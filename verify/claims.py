@@ -41,11 +41,17 @@ class Verdict:
     numbers: dict = field(default_factory=dict)
     kind: str = "thesis"
     statement: str = ""   # what the claim asserts, in words (its :attr:`Claim.statement`)
+    #: with ``certify`` (:meth:`Claim.evaluate`): the certifier's entries (:func:`ricl.verify.region.certified`),
+    #: each with its :class:`ricl.verify.certify.Certificate` under "certificate"
+    certificates: list = field(default_factory=list)
 
     def as_dict(self) -> dict:
-        return {"id": self.id, "equations": self.equations, "kind": self.kind, "statement": self.statement,
-                "verdict": self.verdict, "margin": _finite(self.margin), "detail": self.detail,
-                "numbers": {k: _finite(v) for k, v in self.numbers.items()}}
+        out = {"id": self.id, "equations": self.equations, "kind": self.kind, "statement": self.statement,
+               "verdict": self.verdict, "margin": _finite(self.margin), "detail": self.detail,
+               "numbers": {k: _finite(v) for k, v in self.numbers.items()}}
+        if self.certificates:
+            out["certificates"] = [{k: v for k, v in c.items() if k != "certificate"} for c in self.certificates]
+        return out
 
 
 def _finite(v):
@@ -84,6 +90,9 @@ class Claim:
     law : the claim is about the thesis's law itself (its gains, its Lyapunov function, its theorem): on a run
         driven by a user's controller (``ctx.controller``, :meth:`ricl.verify.scenarios.Scenario.run`) its
         precondition fails, saying so.
+    certify : ``(ctx, options, worst) -> [entry]``: the inequality a region claim searches, put to the certifier
+        (:func:`ricl.verify.region.certified`; ``worst`` the falsifier's worst state by name) when the run asks
+        for it (``ricl report --certify``); a counterexample it proves turns a "holds" into "violated".
     """
 
     id: str
@@ -97,6 +106,7 @@ class Claim:
     strict: bool = False
     judges: str | None = None
     law: bool = False
+    certify: Callable[[object, dict, dict], list] | None = None
 
     def kind_of(self, ctx) -> str:
         kind = self.kind(ctx) if callable(self.kind) else self.kind
@@ -104,7 +114,9 @@ class Claim:
             raise ValueError(f"claim {self.id}: kind {kind!r} is not one of {', '.join(KINDS)}")
         return kind
 
-    def evaluate(self, ctx) -> Verdict:
+    def evaluate(self, ctx, certify: dict | None = None) -> Verdict:
+        """The verdict on ``ctx``; with ``certify`` (the certifier's options, :data:`ricl.verify.region.CERTIFY`)
+        and a :attr:`certify` hook, the region inequality is also put to the certifier."""
         kind = self.kind_of(ctx)
         user = getattr(ctx, "controller", None)
         if self.law and user:
@@ -117,8 +129,16 @@ class Claim:
                                statement=self.statement)
         c = self.check(ctx)
         verdict = "holds" if (c.margin > 0 if self.strict else c.margin >= 0) else "violated"
-        return Verdict(self.id, self.equations, verdict, float(c.margin), c.detail, dict(c.numbers), kind,
-                       self.statement)
+        margin, detail, entries = float(c.margin), c.detail, []
+        if certify is not None and self.certify is not None:
+            entries = self.certify(ctx, certify, {k[3:]: v for k, v in c.numbers.items() if k.startswith("at_")})
+            detail += "; certify: " + "; ".join(e["detail"] for e in entries)
+            refuted = [e["certificate"] for e in entries if e["status"] == "counterexample"]
+            if refuted and verdict == "holds":   # the falsifier missed what the certifier proves
+                verdict, margin = "violated", -float(refuted[0].value[0])
+                detail += " (the margin is then -g at the counterexample, the lower end of its arb enclosure)"
+        return Verdict(self.id, self.equations, verdict, margin, detail, dict(c.numbers), kind, self.statement,
+                       entries)
 
 
 def _switch(cfg, key: str):
@@ -127,10 +147,10 @@ def _switch(cfg, key: str):
     return cfg
 
 
-def evaluate(claims: list[Claim], ctx, defaults: dict | None = None) -> list[Verdict]:
-    """Evaluate every claim that applies to ``ctx``.  A claim that :attr:`Claim.judges` a part the run
-    (``ctx.cfg``) turns off is violated where ``defaults`` (the scenario's parameters) have that part on, and
-    not listed where they have it off as well."""
+def evaluate(claims: list[Claim], ctx, defaults: dict | None = None, certify: dict | None = None) -> list[Verdict]:
+    """Evaluate every claim that applies to ``ctx`` (``certify``: :meth:`Claim.evaluate`).  A claim that
+    :attr:`Claim.judges` a part the run (``ctx.cfg``) turns off is violated where ``defaults`` (the scenario's
+    parameters) have that part on, and not listed where they have it off as well."""
     out = []
     for c in claims:
         if c.judges is not None and not (value := _switch(ctx.cfg, c.judges)):
@@ -141,7 +161,7 @@ def evaluate(claims: list[Claim], ctx, defaults: dict | None = None) -> list[Ver
                                    kind=c.kind_of(ctx), statement=c.statement))
             continue
         if c.applies is None or c.applies(ctx):
-            out.append(c.evaluate(ctx))
+            out.append(c.evaluate(ctx, certify))
     return out
 
 

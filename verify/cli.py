@@ -172,7 +172,7 @@ def cmd_check(args) -> int:
     for i, c in enumerate(certificates):
         lines.append(f"  {c['status'].upper()}: {c['detail']}")
         cert = c.pop("certificate", None)
-        if cert is not None and args.certificates:
+        if cert is not None and cert.settled and args.certificates:
             Path(args.certificates).mkdir(parents=True, exist_ok=True)
             path = Path(args.certificates) / f"{out['controller']}-{i + 1}.json"
             cert.save(path)
@@ -450,6 +450,14 @@ def _user_controller(ref: str, cfg):
     return factory(schema.plain(cfg)) if takes else factory()
 
 
+def _seconds(text: str):
+    """``--certify``'s value: a number of seconds, or the word "default" (the option given alone)."""
+    return text if text == "default" else float(text)
+
+
+_seconds.__name__ = "seconds"   # argparse names the type in its error: "invalid seconds value"
+
+
 def _machine_workers(n: int) -> int:
     """``--workers n`` bounded by the machine's cores (a note on stderr when it is lowered)."""
     cores = os.cpu_count() or 1
@@ -477,9 +485,18 @@ def cmd_report(args) -> int:
     workers = None if args.workers is None else min(_machine_workers(args.workers), len(names))
     if not 0 <= args.sweep <= 10_000:
         raise InputError("--sweep", f"must be between 0 and 10000 samples per scenario, got {args.sweep}")
+    certify = None
+    if args.certify is not None:
+        from ricl.verify.region import CERTIFY
+
+        seconds = CERTIFY["time_limit"] if args.certify == "default" else args.certify
+        if not 0 < seconds <= 86_400:
+            raise InputError("--certify", f"the certifier's seconds per inequality: > 0 and at most 86400, got "
+                                          f"{seconds:g}")
+        certify = {**CERTIFY, "time_limit": seconds}
     _output_folder(args.out)
     index = report.write(names, args.out, progress=sys.stderr, sweep_samples=args.sweep,   # stdout: only JSON
-                         workers=workers)
+                         workers=workers, certify=certify)
     c = index["statement_counts"]
     html = Path(index["path"]).with_name("index.html")
     text = (f"report written to {index['path']}: the thesis's statements, each counted once, {c['total']}: evidence "
@@ -586,6 +603,10 @@ def parser() -> argparse.ArgumentParser:
                      help="add a robustness section: N samples (default 20) of each scenario's default varied keys")
     rep.add_argument("--workers", type=int, default=None, metavar="N",
                      help="processes running scenarios side by side (default: 2 on a machine with 2+ cores)")
+    rep.add_argument("--certify", type=_seconds, default=None, metavar="SECONDS", nargs="?",
+                     const="default", help="also put each region claim's inequality to the certifier (interval "
+                     "branch and bound, rechecked in arb), at most SECONDS each (default: ricl check's [certify] "
+                     "time_limit); each certificate is written beside its scenario")
     rep.add_argument("--strict", action="store_true",
                      help="exit 1 when any claim is violated (default: 0 once the report is written)")
     return p

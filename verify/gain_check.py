@@ -207,7 +207,7 @@ def _loop_region(part: str, eq: str, sets):
             field = exc.field if exc.field.startswith("region.") else f"gains ({exc.field} of {loop})"
             raise InputError(field, exc.message) from None
         c = mod.region_check(cfg)
-        if "certify" in extra and hasattr(mod, "certify_check"):
+        if "certify" in extra:
             extra["certificates"] = [mod.certify_check(cfg, extra["certify"], worst=_worst(c))]
         return _region_condition(f"region-{eq}", f"({eq}), on {loop}'s loop", c, extra)
     return run
@@ -220,10 +220,6 @@ def _blf_sets(g: dict) -> dict:
     return {**{f"gains.{k}": g[k] for k in ("L1", "L2", "L3", "chi")}, "v_max": g["v_max"],
             "omega_max": g["omega_max"], "humans": g.get("humans") or []}
 
-
-#: why ``--certify`` does not attempt a region inequality
-NOT_CERTIFIED = {"neural-dynamic": "its slice carries the 1500 weights of the RBF networks, beyond an interval "
-                                   "branch and bound"}
 
 #: the ``[certify]`` table's keys (defaults: :data:`ricl.verify.region.CERTIFY`)
 CERTIFY_FIELDS = {
@@ -659,8 +655,8 @@ def check(doc: dict) -> dict:
         extra.pop("certify")
         extra.setdefault("certificates", [{
             "inequality": f"{SPECS[name].region}'s inequality", "status": "not attempted",
-            "detail": f"{SPECS[name].region}'s inequality: not attempted ({NOT_CERTIFIED.get(name, '')}); the search "
-                      "above is a falsifier"}])
+            "detail": f"{SPECS[name].region}'s inequality: not attempted (the region check above found no "
+                      "inequality to search)"}])
     not_checked = [] if reg is not None or name not in REGIONS else [
         f"{SPECS[name].region}'s inequality over a region of states (ricl check --region, or a [region] table)"]
     return {"controller": name, "holds": all(c.holds for c in conds if c.kind == "required"),

@@ -6,7 +6,9 @@ scenarios, and some statements of the thesis through several claims (Theorem 2: 
 its inequality over a region, its convergence).  Counting evaluations counts the same statement many
 times, and counts identities as if they were evidence.  Here each :class:`Statement` names
 
-- the claims that decide it, each with its :data:`EVIDENCE`: ``tested`` (a legitimate change, named in
+- the claims that decide it, each with its :data:`EVIDENCE`: ``certified`` (a region claim whose inequality the
+  certifier proved over the region, or whose violation it proved with a counterexample whose sign arb arithmetic
+  confirms: ``ricl report --certify``; the claim's own evidence otherwise), ``tested`` (a legitimate change, named in
   :attr:`Statement.change` and run by the tests, makes it fail), ``searched`` (a falsifier over a region:
   no violation found in its samples and searches), ``fault-only`` (only a planted code fault fails it:
   evidence about ricl's code more than about the thesis), ``arithmetic`` (a closed-form evaluation of the
@@ -312,9 +314,19 @@ def _verdict(evals: list[dict]) -> str | None:
     return "holds" if "holds" in verdicts else "precondition-failed"
 
 
+def _certified(v: dict) -> bool:
+    """Whether the certifier settled the claim evaluation ``v``: every inequality certified where it holds, a
+    proved counterexample where it is violated."""
+    status = {c["status"] for c in v.get("certificates", ())}
+    return (v["verdict"] == "holds" and status == {"certified"}) or (v["verdict"] == "violated"
+                                                                     and "counterexample" in status)
+
+
 def _evidence(st: Statement, evals: list[dict]) -> str:
-    """The strongest evidence among the claims that gave a verdict (or, with none, among all of them)."""
-    given = [st.claims[e["claim"]] for e in evals if e["verdict"] != "precondition-failed"] or list(st.claims.values())
+    """The strongest evidence among the claims that gave a verdict (or, with none, among all of them); a claim
+    evaluation the certifier settled (:func:`_certified`) counts as ``certified``."""
+    given = [("certified" if e.get("certified") else st.claims[e["claim"]]) for e in evals
+             if e["verdict"] != "precondition-failed"] or list(st.claims.values())
     return min(given, key=EVIDENCE.index)
 
 
@@ -335,6 +347,8 @@ def build(entries: list[dict]) -> tuple[list[dict], list[dict]]:
                        "verdict": v["verdict"], "margin": v["margin"]}
                 if v["numbers"].get("credited") is False and v["verdict"] == "holds":
                     row["credited"] = False
+                if _certified(v):
+                    row["certified"] = True
                 evals[st.id].append(row)
             elif v["kind"] == "finding" and v["id"] in shows:
                 found[shows[v["id"]].id].append({"scenario": e["name"], "claim": v["id"], "verdict": v["verdict"],

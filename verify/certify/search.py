@@ -53,6 +53,12 @@ class Certificate:
     seconds: float = 0.0
     bounded: int = 0
 
+    @property
+    def settled(self) -> bool:
+        """Whether there is a file to recheck: the inequality certified, or a counterexample proved (an undecided
+        search's boxes do not cover the region)."""
+        return self.status in ("certified", "counterexample")
+
     def document(self) -> dict:
         """The certificate as the JSON document ``ricl certify --recheck`` reads."""
         import ricl

@@ -172,5 +172,19 @@ def region_check(cfg) -> Check:
                  f"{cfg['neural']['s_P']:g})", {**c.numbers, "fit_M": st["fit_M"], "fit_P": st["fit_P"]})
 
 
+def certify_check(cfg, options: dict | None = None, worst: dict | None = None) -> dict:
+    """:func:`ricl.verify.region.certified` of (5.57), V3' + rho2 V3 - varsigma2 <= 0, over the box of
+    :func:`region_check` (alpha in [-1/sqrt K, 1/sqrt K]: the slice's cube, inside its ball); varsigma2 > 0 keeps
+    g < 0 at the equilibrium, so no ball is left out.  The 1500 weights enter through the RBF features, so an
+    interval bound is loose and the search is expected to stay undecided unless the falsifier's worst state is a
+    counterexample."""
+    cfg = schema.parse(cfg, FIELDS)
+    st = theorem5_setup(cfg)
+    g, z, _ = theorem5_terms(cfg, st["W_M"], st["W_P"], st["D"] * st["radius"])
+    return region.certified(g, z, st["names"], st["lower"], st["upper"], options=options, worst=worst,
+                            what=f"(5.57) V3' + rho2 V3 - varsigma2 <= 0 on the slice of weight-error radius "
+                                 f"{st['radius']:.4g}")
+
+
 #: (5.40) solved exactly: no floor on the estimate of M_1^-1, a vanishing Tikhonov term (ricl's guard removed)
 EXACT_INVERSE = {"floor": 0.0, "mu": 1e-12}

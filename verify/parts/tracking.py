@@ -157,13 +157,14 @@ def theorem3_check(cfg, adaptation: str = "printed") -> Check:
                            seed=int(cfg["seed"]))
 
 
-def certify_check(cfg, options: dict | None = None, worst: dict | None = None) -> dict:
+def certify_check(cfg, options: dict | None = None, worst: dict | None = None, adaptation: str = "printed") -> dict:
     """:func:`ricl.verify.region.certified` of (4.42), V2' + e_z'K e_z - eps(t) <= 0, over the box of
-    :func:`theorem3_check` with (4.40) as the factory's controller integrates it (printed); eps(t) > 0 keeps g < 0
-    at e_z = 0, so no ball is left out."""
-    _, (g, z, _), lo, hi = _theorem3_problem(cfg, "printed")
-    return region.certified(g, z, THEOREM3_STATE, lo, hi, what="(4.42) V2' + e_z'K e_z - eps(t) <= 0, (4.40) as "
-                            "printed", options=options, worst=worst)
+    :func:`theorem3_check` with (4.40) in the form ``adaptation`` (default: as the factory's controller integrates
+    it, printed); eps(t) > 0 keeps g < 0 at e_z = 0, so no ball is left out."""
+    _, (g, z, _), lo, hi = _theorem3_problem(cfg, adaptation)
+    form = "as printed" if adaptation == "printed" else f"in the form {adaptation!r}"
+    return region.certified(g, z, THEOREM3_STATE, lo, hi, what=f"(4.42) V2' + e_z'K e_z - eps(t) <= 0, (4.40) {form}",
+                            options=options, worst=worst)
 
 
 def gain_documents(cfg: dict) -> list[dict]:

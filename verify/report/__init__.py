@@ -74,9 +74,12 @@ def _md_table(verdicts: list[dict], scenario: str | None = None) -> list[str]:
     lines = [head, "|" + "---|" * cols]
     for v in verdicts:
         margin = "-" if v["margin"] is None else f"{v['margin']:.3g}"
+        files = [c["file"] if scenario is None else c["file"].split("/", 1)[1]
+                 for c in v.get("certificates", ()) if "file" in c]
+        links = (" " + " and ".join(f"[certificate]({f})" for f in files)) if files else ""
         row = ([v["scenario"]] if scenario is None else []) + [
             f"`{v['id']}`", v["kind"], v["equations"], f"**{v['verdict']}**", margin,
-            v["detail"].replace("|", "\\|")]
+            v["detail"].replace("|", "\\|") + links]
         lines.append("| " + " | ".join(row) + " |")
     return lines
 
@@ -151,8 +154,10 @@ def _caption_md(c: dict) -> str:
     return f"*{c['title']}* ({c['thesis']}). {c['look']}"
 
 
-def _scenario(name: str, out: Path, sweep_samples: int) -> dict:
-    """Run one scenario, verify it, write its folder (figures, JSON, README.md); its index entry."""
+def _scenario(name: str, out: Path, sweep_samples: int, certify: dict | None = None) -> dict:
+    """Run one scenario, verify it, write its folder (figures, JSON, README.md); its index entry.  With
+    ``certify`` (the certifier's options) the region claims' inequalities are also put to the certifier and each
+    certificate is written beside the scenario (``<claim id>-<k>.certificate.json``)."""
     from ricl.verify import scenarios
     from ricl.verify.figures.plotting import save
 
@@ -161,7 +166,16 @@ def _scenario(name: str, out: Path, sweep_samples: int) -> dict:
     cfg = sc.resolve()
     result = sc.run(cfg)
     summary = sc.summary(result)
-    verdicts = [dict(v.as_dict(), scenario=name) for v in sc.claims(result)]
+    folder = out / name
+    folder.mkdir(exist_ok=True)
+    evaluated = sc.claims(result, certify=certify)
+    for v in evaluated:
+        for k, entry in enumerate(v.certificates):
+            cert, path = entry.pop("certificate"), folder / f"{v.id}-{k + 1}.certificate.json"
+            if cert.settled:
+                cert.save(path)
+                entry["file"] = f"{name}/{path.name}"
+    verdicts = [dict(v.as_dict(), scenario=name) for v in evaluated]
     checks = []
     for doc in sc.gain_documents(cfg):
         ch = gain_check.check(doc)
@@ -170,8 +184,6 @@ def _scenario(name: str, out: Path, sweep_samples: int) -> dict:
         checks.append(ch)
     robust = _robustness(sc, sweep_samples) if sweep_samples > 0 else None
     numbers = printed.rows(name, result, summary)
-    folder = out / name
-    folder.mkdir(exist_ok=True)
     figs, captions = [], []
     for fig_name in sc.figures():
         fig = sc.draw(result, fig_name)
@@ -203,19 +215,22 @@ def _scenario(name: str, out: Path, sweep_samples: int) -> dict:
                   "gain_checks": checks, "robustness": robust, "wall_time_s": wall})
 
 
-def _attempt(name: str, out: Path, sweep_samples: int) -> dict:
+def _attempt(name: str, out: Path, sweep_samples: int, certify: dict | None = None) -> dict:
     """:func:`_scenario`'s entry, or ``{"name", "not_run": {"reason", "commands"}}`` when a package it needs is
     not installed: the other scenarios' work is kept and the report still written."""
     try:
-        return _scenario(name, out, sweep_samples)
+        return _scenario(name, out, sweep_samples, certify)
     except MissingDependency as e:
         shutil.rmtree(out / name, ignore_errors=True)
         return {"name": name, "not_run": {"package": e.package, "reason": str(e), "commands": e.commands}}
 
 
-def write(names: list[str], out: str | Path, progress=None, sweep_samples: int = 0, workers: int | None = None) -> dict:
+def write(names: list[str], out: str | Path, progress=None, sweep_samples: int = 0, workers: int | None = None,
+          certify: dict | None = None) -> dict:
     """Run ``names`` and write the report to ``out``; returns the index (also report.json).
-    ``sweep_samples`` > 0 adds a robustness section (:func:`_robustness`) per scenario.
+    ``sweep_samples`` > 0 adds a robustness section (:func:`_robustness`) per scenario; ``certify`` (the
+    certifier's options, :data:`ricl.verify.region.CERTIFY`) puts each region claim's inequality to the
+    certifier (:func:`_scenario`).
     ``workers`` processes run the scenarios side by side (default: 2 where the machine has two
     cores or more, 1 with a sweep, which brings its own workers); the report does not depend on it."""
     final = Path(out)
@@ -223,7 +238,7 @@ def write(names: list[str], out: str | Path, progress=None, sweep_samples: int =
     final.parent.mkdir(parents=True, exist_ok=True)
     out = Path(tempfile.mkdtemp(prefix=f".{final.name}.", suffix=".partial", dir=final.parent))
     try:
-        index = _write(names, out, final, progress, sweep_samples, workers)
+        index = _write(names, out, final, progress, sweep_samples, workers, certify)
         (out / MANIFEST).write_text(json.dumps({"ricl-report": 2, "files": {
             str(p.relative_to(out)): _digest(p) for p in sorted(out.rglob("*")) if p.is_file() and p.name != MANIFEST}},
             indent=1))
@@ -372,7 +387,8 @@ def _quoted(index: dict, entries: list[dict]) -> dict[str, str]:
     return docs
 
 
-def _write(names: list[str], out: Path, final: Path, progress, sweep_samples: int, workers: int | None) -> dict:
+def _write(names: list[str], out: Path, final: Path, progress, sweep_samples: int, workers: int | None,
+           certify: dict | None) -> dict:
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     t_start = time.perf_counter()
@@ -394,12 +410,12 @@ def _write(names: list[str], out: Path, final: Path, progress, sweep_samples: in
 
     if workers <= 1 or len(names) <= 1:
         for name in names:
-            finished(_attempt(name, out, sweep_samples))
+            finished(_attempt(name, out, sweep_samples, certify))
     else:
         from ricl.verify.workers import die_with_parent
 
         with ProcessPoolExecutor(max_workers=workers, initializer=die_with_parent, initargs=(os.getpid(),)) as pool:
-            for fut in as_completed([pool.submit(_attempt, name, out, sweep_samples) for name in names]):
+            for fut in as_completed([pool.submit(_attempt, name, out, sweep_samples, certify) for name in names]):
                 finished(fut.result())
     entries = [done[name] for name in names if "not_run" not in done[name]]
     not_run = [{"name": name, **done[name]["not_run"]} for name in names if "not_run" in done[name]]

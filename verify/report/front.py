@@ -12,6 +12,19 @@ def _count(c: dict) -> str:
     return ", ".join(f"{n} {k}" for k, n in c.items() if n) or "none"
 
 
+def _certified_line(index: dict) -> str:
+    """How many statements rest on a certificate, and how many region inequalities the certifier settled."""
+    tried = [c for e in index["scenarios"] for v in e["claims"] for c in v.get("certificates", ())]
+    if not tried:
+        return ("- certified: none tried (`ricl report --certify` puts each region claim's inequality to the "
+                "certifier)")
+    n = sum(s["evidence"] == "certified" for s in index["statements"])
+    status = {k: sum(c["status"] == k for c in tried) for k in ("certified", "counterexample", "undecided")}
+    return (f"- certified: {n} statement{'s' * (n != 1)}; the certifier's answers over {len(tried)} region "
+            "inequalities: " + ", ".join(f"{v} {k}" for k, v in status.items())
+            + " (each certificate beside its scenario)")
+
+
 def headline(index: dict) -> list[str]:
     """The front page's count: statements by evidence and verdict, their root causes, then the evaluations."""
     statements, causes, by_kind = index["statements"], index["root_causes"], index["totals_by_kind"]
@@ -19,8 +32,10 @@ def headline(index: dict) -> list[str]:
     c = ledger.counts(statements)
     lines = [f"{len(index['scenarios'])} scenarios, {n_eval} claim evaluations. **The thesis's statements, each "
              f"counted once: {c['total']}; evidence about the thesis: {_count(c['about_the_thesis'])}.**", "",
-             "- evidence about the thesis: a check that a named legitimate change makes fail, or a region searched "
-             "for a violation (a falsifier, not a proof)",
+             "- evidence about the thesis: a check that a named legitimate change makes fail, a region searched "
+             "for a violation (a falsifier, not a proof), or an inequality the certifier settled over its region "
+             "(proved, or refuted at a state whose sign arb arithmetic confirms)",
+             _certified_line(index),
              f"- checks of ricl's code rather than of the thesis (fault-only, arithmetic, by construction, "
              f"identities): {_count(c['not_evidence'])}"]
     shown = [d for d in causes if d["explains"]]

@@ -80,11 +80,13 @@ class Scenario:
     def summary(self, result) -> dict:
         return self._mod().summary(result)
 
-    def claims(self, result, only: str | None = None):
-        """The verdicts of the claims that apply to ``result`` (``only``: of that claim id alone)."""
+    def claims(self, result, only: str | None = None, certify: dict | None = None):
+        """The verdicts of the claims that apply to ``result`` (``only``: of that claim id alone; ``certify``: the
+        certifier's options, for the region claims, :meth:`ricl.verify.claims.Claim.evaluate`)."""
         from ricl.verify.claims import evaluate
 
-        return evaluate([c for c in self._mod().CLAIMS if only is None or c.id == only], result, self.parameters())
+        return evaluate([c for c in self._mod().CLAIMS if only is None or c.id == only], result, self.parameters(),
+                        certify)
 
     def trace(self, result):
         """The run as one :class:`ricl.ocp.simulate.Trace` (for ``ricl simulate --out``)."""

@@ -386,6 +386,14 @@ def _region(r: Ch3Run) -> Check:
                            searches=int(reg["searches"]), seed=int(r.cfg["seed"]))
 
 
+def _certify_region(r: Ch3Run, options: dict, worst: dict) -> list[dict]:
+    """Theorem 1's identity over the box of :func:`_region` put to the certifier
+    (:func:`ricl.verify.region.certify_theorem1`: two inequalities)."""
+    st = r.trial.setup
+    return region.certify_theorem1(r.trial.theorem1_terms(), *region.theorem1_box(r.cfg["region"], st.q0, st.arm.psi),
+                                   options=options)
+
+
 def _is_algorithm1(r: Ch3Run) -> bool:
     """Lemma 1 is about Algorithm 1's iterates: it applies when Algorithm 1 is the primary learner."""
     return r.primary.name == "algorithm1"
@@ -457,7 +465,7 @@ CLAIMS = [
           _bounded, _nonsingular, law=True),
     Claim("ch3.theorem1-region", "(3.36)-(3.42), Theorem 1", "W' <= 0 at every state of the region (not only "
           "along the trials)", "1e-9 of the fastest decay z'Kz / W (sampled region + local search)", _region,
-          law=True),
+          law=True, certify=_certify_region),
     Claim("ch3.lemma1", "(3.14), (3.20)", "V(theta^j) is non-increasing over Algorithm 1's iterates", "exact",
           _V_monotone, _three_iterates, applies=_is_algorithm1),
     Claim("ch3.gap", "(3.11), Algorithm 1", "Algorithm 1's final V is within 1 % of V(theta*)", "1 %",

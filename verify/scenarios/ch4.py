@@ -25,7 +25,14 @@ from ricl.verify.claims import Check, Claim
 from ricl.verify.parts import compiled, mobile
 
 # the family's part builds the loop; the scenario protocol reads FIELDS, SCHEMA and gain_documents here
-from ricl.verify.parts.tracking import FIELDS, SCHEMA, gain_documents, robot_loop, theorem3_check  # noqa: F401
+from ricl.verify.parts.tracking import (  # noqa: F401 (the scenario protocol reads FIELDS, SCHEMA here)
+    FIELDS,
+    SCHEMA,
+    certify_check,
+    gain_documents,
+    robot_loop,
+    theorem3_check,
+)
 from ricl.verify.properties import unicycle as unicycle_properties
 
 
@@ -163,6 +170,14 @@ def _region(r: Ch4Run) -> Check:
                  f"{line}", {**check.numbers, "initial_pose": pose, "eta0": eta0})
 
 
+def _certify_region(r: Ch4Run, options: dict, worst: dict) -> list[dict]:
+    """(4.33) over the box of :func:`_region` put to the certifier (:func:`ricl.verify.region.certify_theorem2`)."""
+    cfg, c = r.cfg, float(r.cfg["reference"]["speed"])
+    return [region.certify_theorem2(mobile.kinematic_gains(cfg), r.rho["rho"], cfg["region"]["e"], cfg["region"]["eta"],
+                                    (c, c * np.sqrt(2)), (-c, c), unit_slope=cfg["saturation"] == "unit-slope",
+                                    options=options, worst=worst)]
+
+
 def counterexample_start(cfg: dict, numbers: dict) -> tuple[list, list]:
     """The initial pose and eta(0) that put the Kanayama error (4.21) at t = 0 on the region check's worst
     state: theta = theta_r(0) - e_theta, xi = xi_r(0) - R(theta)' [e_x, e_y]."""
@@ -237,7 +252,7 @@ CLAIMS = [
           lambda r: mobile.off_reference(r) or mobile.positive_rate(r, "(4.33)"), applies=_is_saturated, law=True),
     Claim("ch4.theorem2-region", "(4.28)-(4.33), Theorem 2", "V1' <= -rho V1 at every state of the region "
           "(not only along the run)", "1e-9 rho on (V1' + rho V1) / V1 (sampled region + local search)", _region,
-          lambda r: mobile.positive_rate(r, "(4.33)"), applies=_is_saturated, law=True),
+          lambda r: mobile.positive_rate(r, "(4.33)"), applies=_is_saturated, law=True, certify=_certify_region),
     Claim("ch4.theorem2-attainable", "(4.33), Theorem 2", "some command within the limits |v| <= k_1, "
           "|omega| <= k_2 meets V1(t) <= V1(0) exp(-rho t)", "least reachable V1 <= bound at t = 0.2, 0.5, 1 s",
           mobile.attainable(_V1_without_eta, "Theorem 2"),
@@ -250,10 +265,12 @@ CLAIMS = [
     Claim("ch4.theorem3-region", "(4.35)-(4.42), Theorem 3", "with (4.40) in the form (4.41) needs (||e_z||^2), "
           "V2' <= -e_z'K e_z + eps(t) at every state of the region (not only along the run)",
           "1e-9 of e_z'K e_z + eps (sampled region + local search)", lambda r: theorem3_check(r.cfg, "proof"),
-          _decaying, applies=_is_dynamic),
+          _decaying, applies=_is_dynamic, certify=lambda r, options, worst: [certify_check(r.cfg, options, worst,
+                                                                                          "proof")]),
     Claim("ch4.theorem3-region-printed", "(4.40)-(4.42)", "with (4.40) as printed (||e_z||), V2' <= -e_z'K e_z + "
           "eps(t) at every state of the region", "1e-9 of e_z'K e_z + eps (sampled region + local search)",
-          lambda r: theorem3_check(r.cfg, "printed"), _decaying, kind="finding", applies=_is_dynamic),
+          lambda r: theorem3_check(r.cfg, "printed"), _decaying, kind="finding", applies=_is_dynamic,
+          certify=lambda r, options, worst: [certify_check(r.cfg, options, worst)]),
 ]
 
 

@@ -30,6 +30,7 @@ from ricl.verify.parts.neural_region import (  # noqa: F401 (the scenario protoc
     EXACT_INVERSE,
     FIELDS,
     SCHEMA,
+    certify_check,
     fitted_weights,
     region_check,
     rho2_varsigma2,
@@ -270,7 +271,8 @@ def _V3_bound(r: Ch5DynRun) -> Check:
 
 CLAIMS.append(Claim("ch5.theorem5-region", "(5.51)-(5.57), Theorem 5", "V3' <= -rho2 V3 + varsigma2 at every state "
                     "of the region (not only along the run)", "1e-9 of rho2 V3 + varsigma2 (sampled region + local "
-                    "search)", lambda r: region_check(r.cfg), law=True))
+                    "search)", lambda r: region_check(r.cfg), law=True,
+                    certify=lambda r, options, worst: [certify_check(r.cfg, options, worst)]))
 def _exact_inverse(cfg) -> dict:
     plain = schema.plain(cfg)
     return {**plain, "neural": {**plain["neural"], **EXACT_INVERSE}}
@@ -279,7 +281,8 @@ def _exact_inverse(cfg) -> dict:
 CLAIMS.append(Claim("ch5.theorem5-region-exact", "(5.40), (5.51)-(5.57), Theorem 5", "with (5.40) solved exactly "
                     "(ricl's guard on the inverse removed), V3' <= -rho2 V3 + varsigma2 at every state of the region",
                     "1e-9 of rho2 V3 + varsigma2 (sampled region + local search)",
-                    lambda r: region_check(_exact_inverse(r.cfg)), law=True))
+                    lambda r: region_check(_exact_inverse(r.cfg)), law=True,
+                    certify=lambda r, options, worst: [certify_check(_exact_inverse(r.cfg), options, worst)]))
 CLAIMS.append(Claim("ch5.theorem5-V3", "(5.51)-(5.65), Theorem 5 (i)-(ii)", "V3 stays below the bound (5.63), so "
                     "e_z and the weight errors stay bounded and e_z within D_i of (5.61)", "exact (kept samples)",
                     _V3_bound, law=True))

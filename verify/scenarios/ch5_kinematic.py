@@ -22,6 +22,7 @@ from ricl.verify.parts.barrier_loop import (  # noqa: F401
     SCHEMA,
     Ch5MujocoRun,
     Ch5Run,
+    certify_check,
     gain_documents,
     inner_loop_error,
     region_check,
@@ -122,7 +123,8 @@ CLAIMS = [
           "exact", _barrier, _assumption1, applies=_is_blf, strict=True, law=True),
     Claim("ch5.theorem4-region", "(5.11)-(5.22), Theorem 4", "V1' <= -rho V1 at every state of the region "
           "outside the zones (not only along the run)", "1e-9 rho on (V1' + rho V1) / V1 (sampled region + local "
-          "search)", lambda r: region_check(r.cfg), _static, applies=_is_blf, law=True),
+          "search)", lambda r: region_check(r.cfg), _static, applies=_is_blf, law=True,
+          certify=lambda r, options, worst: [certify_check(r.cfg, options, worst)]),
     Claim("ch5.theorem4-bound", "(5.20), (5.22)", "V1(t) <= V1(0) exp(-rho t)", "exact", _bound, _decays,
           applies=_is_blf, law=True),
     Claim("ch5.theorem4-attainable", "(5.20), (5.22)", "some command within the limits meets V1(t) <= V1(0) "
