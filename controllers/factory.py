@@ -6,6 +6,7 @@ from __future__ import annotations
 import importlib
 import inspect
 
+from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 
 from .specs import SPECS
@@ -34,8 +35,7 @@ def parameters(name: str) -> dict:
 
 
 def _class(name: str):
-    if name not in SPECS:
-        raise InputError("controller", f"unknown controller {name!r}; available: {', '.join(available())}")
+    validate.one_of("controller", name, available(), "unknown controller; available:")
     spec = SPECS[name]
     return getattr(importlib.import_module(spec.module), spec.cls)
 
@@ -63,4 +63,6 @@ def make(name: str, **params):
     missing = [p for p in allowed if signature[p].default is inspect.Parameter.empty and p not in params]
     if missing:
         raise InputError(f"{name}.{missing[0]}", f"required (no default); required here: {', '.join(missing)}")
+    for key, value in params.items():   # before a message prints it or a conversion overflows on it
+        validate.nesting(key, value)
     return cls(**params)

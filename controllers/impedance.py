@@ -87,7 +87,8 @@ def factorise(K_C: np.ndarray, K_G: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     K_C = validate.symmetric("K_C = M_D^-1 C_D", K_C)
     K_G = validate.symmetric("K_G = M_D^-1 G_D", K_G)
     if np.abs(K_C @ K_G - K_G @ K_C).max() > 1e-9 * max(1.0, np.abs(K_C).max() * np.abs(K_G).max()):
-        raise InputError("gains", "K_C and K_G do not commute: no symmetric factorisation Lambda, Gamma of (3.26)")
+        raise InputError("M_D, C_D, G_D", "K_C = M_D^-1 C_D and K_G = M_D^-1 G_D do not commute: no symmetric "
+                                          "factorisation Lambda, Gamma of (3.26)")
     _, S = np.linalg.eigh(K_C + np.pi * K_G)
     kc, kg = np.diag(S.T @ K_C @ S), np.diag(S.T @ K_G @ S)
     disc = kc**2 - 4 * kg
@@ -96,8 +97,8 @@ def factorise(K_C: np.ndarray, K_G: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     bad = np.where((ratio < 2 * (1 - 1e-12)) | (kc <= 0) | (kg <= 0))[0]
     if bad.size:
         i = int(bad[0])
-        raise InputError("gains", f"Lambda + Gamma = K_C, Lambda Gamma = K_G has no positive definite solution: "
-                         f"mode {i} has k_c = {kc[i]:.4g}, k_g = {kg[i]:.4g}, needs k_c^2 >= 4 k_g > 0 "
+        raise InputError("M_D, C_D, G_D", f"Lambda + Gamma = K_C, Lambda Gamma = K_G has no positive definite "
+                         f"solution: mode {i} has k_c = {kc[i]:.4g}, k_g = {kg[i]:.4g}, needs k_c^2 >= 4 k_g > 0 "
                          "(raise C_D or lower G_D)")
     root = np.sqrt(np.maximum(disc, 0.0))
     lam, gam = (kc - root) / 2, (kc + root) / 2

@@ -84,8 +84,7 @@ def base_xml(params: dict, pose0, actuation: str = "velocity", humans=()) -> str
     humans : sequence of float, optional
         Radius of each human's zone [m], one mocap cylinder each.
     """
-    if actuation not in ACTUATIONS:
-        raise InputError("actuation", f"must be 'velocity' or 'torque'; got {actuation!r}")
+    validate.one_of("actuation", actuation, ACTUATIONS)
     defaults = ACTUATIONS[actuation]
     unknown = sorted(set(params) - set(defaults))
     table = "kobuki" if actuation == "velocity" else "lumibot"

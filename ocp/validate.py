@@ -9,12 +9,85 @@ import numpy as np
 
 from .errors import InputError
 
+#: the largest magnitude of a number ricl reads: beyond it a law's products overflow float64 (~1.8e308), and a
+#: command or a factorisation would come out inf or NaN instead of an error naming the field
+MAGNITUDE = 1e100
+#: the deepest nesting of lists ricl reads (numpy's limit on an array's dimensions)
+DEPTH = 32
 
-def _bools(value) -> bool:
-    """Whether a (nested) list or tuple holds a bool anywhere."""
-    if isinstance(value, bool | np.bool_):
-        return True
-    return isinstance(value, list | tuple) and any(_bools(v) for v in value)
+
+def _huge(v) -> bool:
+    """An integer beyond :data:`MAGNITUDE` (judged by its bits: printing or converting a 5000-digit one fails)."""
+    return isinstance(v, int | np.integer) and not isinstance(v, bool) and int(v).bit_length() > 333
+
+
+def _leaves(field: str, value) -> set[str]:
+    """The kinds a float conversion would take silently ("bool", "complex", "masked") anywhere in a value and its
+    (nested) lists, tuples, dicts and arrays, walked without recursion; nesting deeper than :data:`DEPTH` and
+    integers beyond :data:`MAGNITUDE` are refused by ``field``."""
+    kinds: set[str] = set()
+    stack = [([value], 0)]
+    while stack:
+        items, depth = stack.pop()
+        if depth > DEPTH:
+            raise InputError(field, f"nested more than {DEPTH} levels deep; a number, a vector, a matrix or a "
+                                    "table of them is expected")
+        for v in items:
+            if isinstance(v, list | tuple):
+                stack.append((v, depth + 1))
+            elif isinstance(v, dict):
+                stack.append((list(v.values()), depth + 1))
+            elif np.ma.isMaskedArray(v):
+                kinds.add("masked")
+            elif isinstance(v, np.ndarray):
+                if v.dtype.kind == "O":
+                    stack.append((v.ravel().tolist(), depth + 1))
+                elif v.dtype.kind in "bc":
+                    kinds.add("bool" if v.dtype.kind == "b" else "complex")
+            elif _huge(v):
+                raise InputError(field, f"an integer of about {int(int(v).bit_length() * 0.30103)} digits; at most "
+                                        f"{MAGNITUDE:g} in magnitude")
+            elif isinstance(v, bool | np.bool_):
+                kinds.add("bool")
+            elif isinstance(v, complex | np.complexfloating):
+                kinds.add("complex")
+    return kinds
+
+
+def one_of(field: str, value, allowed, what: str = "") -> str:
+    """``value`` if it is one of the names ``allowed`` (a text compared as such, not an array compared entry by
+    entry or a list that cannot be hashed), else refused by ``field``.
+
+    Parameters
+    ----------
+    field : str
+        The field name quoted in an error.
+    value : object
+        The name given.
+    allowed : iterable of str
+        The names allowed.
+    what : str, optional
+        What the names are, for the message (default: "one of").
+    """
+    names = list(allowed)
+    if not isinstance(value, str) or value not in names:
+        shown = repr(value) if isinstance(value, str | int | float | type(None)) else f"a {type(value).__name__}"
+        raise InputError(field, f"{what or 'must be one of'} {', '.join(names)}; got {shown:.80}")
+    return value
+
+
+def nesting(field: str, value) -> None:
+    """Refuse by ``field``, before anything reads or prints ``value``, nesting deeper than :data:`DEPTH` and
+    integers beyond :data:`MAGNITUDE` (where a repr or a float conversion would fail).
+
+    Parameters
+    ----------
+    field : str
+        The field name quoted in an error.
+    value : object
+        A parameter as a caller gave it.
+    """
+    _leaves(field, value)
 
 
 def real(field: str, value) -> None:
@@ -28,22 +101,21 @@ def real(field: str, value) -> None:
     value : object
         The value about to be read as numbers.
     """
-    if _bools(value) or (isinstance(value, np.ndarray) and value.dtype.kind == "b"):
+    kinds = _leaves(field, value)
+    if "bool" in kinds:
         raise InputError(field, f"expected numbers, got a boolean ({value!r:.60}); write 1.0 or 0.0 if a number "
                                 "is meant")
-    if np.ma.isMaskedArray(value):
+    if "masked" in kinds:
         raise InputError(field, "a masked array: its mask would be ignored; give the values themselves "
                                 "(np.ma.filled, or drop the masked entries)")
-    if isinstance(value, complex | np.complexfloating) or (isinstance(value, np.ndarray) and value.dtype.kind == "c"):
+    if "complex" in kinds:
         raise InputError(field, "complex values: ricl works with real numbers (the imaginary part would be dropped)")
     if isinstance(value, np.ndarray) and value.dtype.kind in "USO" and value.dtype.kind != "O":
         raise InputError(field, f"text, not numbers ({value!r:.60})")
-    if isinstance(value, list | tuple) and any(isinstance(v, complex) for v in np.ravel(np.asarray(value,
-                                                                                                   dtype=object))):
-        raise InputError(field, "complex values: ricl works with real numbers (the imaginary part would be dropped)")
 
 
-def matrix(field: str, value, shape: tuple[int | None, int | None] | None = None) -> np.ndarray:
+def matrix(field: str, value, shape: tuple[int | None, int | None] | None = None, *,
+           magnitude: float = MAGNITUDE) -> np.ndarray:
     """Return ``value`` as a finite 2-D float array; scalars become 1x1.
 
     ``shape`` entries that are ``None`` are free.  Raises :class:`InputError` naming ``field``.
@@ -56,11 +128,13 @@ def matrix(field: str, value, shape: tuple[int | None, int | None] | None = None
         A number or nested list of numbers.
     shape : tuple of (int or None), optional
         Required shape; ``None`` entries are free.
+    magnitude : float, optional
+        The largest |entry| allowed (default :data:`MAGNITUDE`; a direction, scaled before use, takes any).
     """
     real(field, value)
     try:
         a = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise InputError(field, f"expected a number or nested list of numbers ({exc})") from None
     if a.ndim == 0:
         a = a.reshape(1, 1)
@@ -70,6 +144,9 @@ def matrix(field: str, value, shape: tuple[int | None, int | None] | None = None
         raise InputError(field, f"expected a matrix (nested list), got {a.ndim} dimensions")
     if not np.all(np.isfinite(a)):
         raise InputError(field, "contains NaN or infinite entries; all entries must be finite")
+    if a.size and float(np.abs(a).max()) > magnitude:
+        raise InputError(field, f"an entry of magnitude {float(np.abs(a).max()):.3g}; at most {magnitude:g} (beyond, "
+                                "the law's arithmetic overflows)")
     if shape is not None:
         rows, cols = shape
         if (rows is not None and a.shape[0] != rows) or (cols is not None and a.shape[1] != cols):
@@ -78,7 +155,8 @@ def matrix(field: str, value, shape: tuple[int | None, int | None] | None = None
     return a
 
 
-def vector(field: str, value, size: int | None = None, *, broadcast: bool = False) -> np.ndarray:
+def vector(field: str, value, size: int | None = None, *, broadcast: bool = False,
+           magnitude: float = MAGNITUDE) -> np.ndarray:
     """Return ``value`` as a finite 1-D float array of length ``size`` (if given); with
     ``broadcast`` a single number stands for ``size`` equal entries.
 
@@ -92,12 +170,14 @@ def vector(field: str, value, size: int | None = None, *, broadcast: bool = Fals
         Required length.
     broadcast : bool, optional
         Let a single number stand for ``size`` equal entries.
+    magnitude : float, optional
+        The largest |entry| allowed (:func:`matrix`).
     """
     if (type(value) is np.ndarray and value.ndim == 1 and value.dtype == np.float64
             and (size is None or value.size == size)
             and (all(map(math.isfinite, value.tolist())) if value.size <= 8 else np.isfinite(value).all())):
         return value.copy()   # the common case in a robot loop's step(): a short float vector, checked in Python
-    a = matrix(field, value)
+    a = matrix(field, value, magnitude=magnitude)
     if broadcast and size is not None and a.size == 1:
         a = np.full((size, 1), a.item())
     if min(a.shape) != 1:
@@ -121,7 +201,7 @@ def direction(field: str, value, size: int) -> np.ndarray:
     size : int
         Required length.
     """
-    v = vector(field, value, size)
+    v = vector(field, value, size, magnitude=math.inf)
     big = float(np.abs(v).max())
     if not big > 0:
         raise InputError(field, f"must be a non-zero {size}-vector (a direction), got {value!r}")
@@ -165,6 +245,8 @@ def symmetric(field: str, a: np.ndarray, rtol: float = 1e-10) -> np.ndarray:
     """
     scale = max(1.0, float(np.max(np.abs(a))))
     asym = float(np.max(np.abs(a - a.T)))
+    if not np.isfinite(scale) or not np.isfinite(asym):
+        raise InputError(field, "has entries that are not finite (an overflow of the values given)")
     if asym > rtol * scale:
         raise InputError(field, f"must be symmetric; max |A - A^T| = {asym:.3g}")
     return 0.5 * (a + a.T)
@@ -217,7 +299,7 @@ def numbers(field: str, value) -> np.ndarray:
     real(field, value)
     try:
         a = np.asarray(value, dtype=float) if not isinstance(value, bool | str) else np.empty(0)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         a = np.empty(0)
     if a.size == 0:
         raise InputError(field, f"expected a number or nested list of numbers, got {value!r}")
@@ -238,10 +320,13 @@ def number(field: str, value) -> float:
         real(field, value)
     try:
         v = float(value) if not isinstance(value, bool | str) else None
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         v = None
     if v is None or not np.isfinite(v):
         raise InputError(field, f"expected a finite number, got {value!r}")
+    if abs(v) > MAGNITUDE:
+        raise InputError(field, f"magnitude {abs(v):.3g}; at most {MAGNITUDE:g} (beyond, the law's arithmetic "
+                                "overflows)")
     return v
 
 
@@ -260,11 +345,13 @@ def positive(field: str, value, *, allow_zero: bool = False) -> float:
     real(field, value)
     try:
         v = float(value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise InputError(field, f"expected a number, got {value!r}") from None
     if not np.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
         allowed = ">= 0" if allow_zero else "> 0"
         raise InputError(field, f"must be finite and {allowed}, got {value!r}")
+    if v > MAGNITUDE:
+        raise InputError(field, f"magnitude {v:.3g}; at most {MAGNITUDE:g} (beyond, the law's arithmetic overflows)")
     return v
 
 
@@ -405,10 +492,13 @@ def integer(field: str, value, minimum: int = 0) -> int:
     minimum : int, optional
         Smallest value allowed.
     """
+    nesting(field, value)
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         if not (isinstance(value, float) and value.is_integer()):
-            raise InputError(field, f"expected an integer >= {minimum}, got {value!r}")
+            raise InputError(field, f"expected an integer >= {minimum}, got {value!r:.80}")
     v = int(value)
+    if abs(v) > 2**63 - 1:
+        raise InputError(field, "beyond 2**63 - 1 in magnitude; a count or a seed is expected")
     if v < minimum:
         raise InputError(field, f"expected an integer >= {minimum}, got {v}")
     return v

@@ -104,7 +104,8 @@ def test_bad_input_exits_2_with_one_line(mds_file, sets, field):
     ("ch3-ke110", "impedance.K=-1", "impedance.K"),
     ("ch3-ke110", "learner_radius=0", "learner_radius"),
     ("ch3-ke110", "task.end=[0.0, 0.0]", "learner_radius"),   # its default, 40 % of the task's span, would be 0
-    ("ch3-ke110", "impedance.M_D=[[0.1, 0], [0, 0.2]]", "impedance"),   # C_D^2 < 4 M_D G_D: no Lambda, Gamma
+    # C_D^2 < 4 M_D G_D: no Lambda, Gamma; the three keys named
+    ("ch3-ke110", "impedance.M_D=[[0.1, 0], [0, 0.2]]", "impedance.M_D, impedance.C_D, impedance.G_D"),
     ("ch3-ke110", "ground_truth.lower=[0.1]", "ground_truth.lower"),
     ("ch3-ke110", "ground_truth.lower=[0.7, 0.0]", "ground_truth.upper"),
     ("ch3-ke110", "parametrisation=minimum-jerk", "theta0"),   # a scalar theta: theta0 [0.2, 0.3] is named

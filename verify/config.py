@@ -215,12 +215,15 @@ def within(table: str, keys) -> Iterator[None]:
     """Name a nested key by its path: an InputError raised inside for a key of ``table`` (e.g.
     ``L1`` from a gains factory) is re-raised as ``table.L1``, and one for ``gains`` (the factories'
     name for their parameters as a whole, e.g. values that do not fit together) as ``table``;
-    other fields pass unchanged."""
+    other fields pass unchanged.  A field naming several keys (``M_D, C_D, G_D``) names each by its path."""
     try:
         yield
     except InputError as exc:
         if exc.field in keys:
             raise InputError(f"{table}.{exc.field}", exc.message) from None
+        several = [k.strip() for k in exc.field.split(",")]
+        if len(several) > 1 and all(k in keys for k in several):
+            raise InputError(", ".join(f"{table}.{k}" for k in several), exc.message) from None
         if exc.field == "gains":
             raise InputError(table, exc.message) from None
         raise

@@ -67,8 +67,7 @@ def learn(name: str, trial: Callable, theta0, trials: int, *, model=None, **opti
     **options
         The chosen learner's own keyword arguments.
     """
-    if name not in ALL_LEARNERS:
-        raise InputError("learner", f"must be one of {', '.join(ALL_LEARNERS)}; got {name!r}")
+    validate.one_of("learner", name, ALL_LEARNERS)
     if name != "identified-model":
         if model is not None:
             raise InputError("model", f"the {name} learner sees only the measured cost; it takes no model")
@@ -104,8 +103,7 @@ class ReferenceAdaptation:
 
     def __init__(self, learner: str = "algorithm1", theta0=(0.2, 0.3), trials: int = 10, eta: float = 1.0,
                  probe: float = 0.05, radius: float = 0.1, seed: int = 0):
-        if learner not in ALL_LEARNERS:
-            raise InputError("learner", f"must be one of {', '.join(ALL_LEARNERS)}; got {learner!r}")
+        validate.one_of("learner", learner, ALL_LEARNERS)
         self.learner, self.theta0 = learner, validate.vector("theta0", theta0)
         self.trials = budget(trials, MAX_TRIALS if learner in ("algorithm1", "quadratic-model", "cobyqa")
                               else BAYESIAN_MAX_TRIALS)
