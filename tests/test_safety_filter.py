@@ -363,6 +363,7 @@ def test_the_invariance_tolerance_comes_from_the_model_not_from_the_trace():
     widened the old tolerance dt max|h''| / (2 gamma) to hide the entry (cbf-crowd held at h = -0.090 m with a
     0.18 m tolerance).  The model's bound on |h''| over a step does not move with the trace: the entry is violated."""
     import copy
+    import dataclasses
 
     from ricl.verify import scenarios
     from ricl.verify.scenarios import cbf
@@ -371,11 +372,12 @@ def test_the_invariance_tolerance_comes_from_the_model_not_from_the_trace():
     r = sc.run(sc.resolve(["horizon=5"]))
     clean = cbf._invariance(r)
     assert clean.margin >= 0
-    kinked = copy.copy(r)
-    kinked.trace = copy.copy(r.trace)
-    h = r.trace.signals["h_filter"].copy()
+    kept = r.zones["h_filter"]
+    h = kept.step_min.copy()                                     # the one zone's h at each step
     h[len(h) // 2] = -0.05                                       # one step 5 cm inside, then out again
-    kinked.trace.signals = {**r.trace.signals, "h_filter": h}
+    kinked = copy.copy(r)
+    kinked.zones = {**r.zones, "h_filter": dataclasses.replace(kept, step_min=h,
+                                                              zone_min=np.minimum(kept.zone_min, -0.05))}
     old_tol = r.cfg["dt"] * np.abs(np.diff(h, 2, axis=0)).max() / r.cfg["dt"] ** 2 / (2 * r.cfg["filter"]["gamma"])
     assert old_tol > 0.05                                        # the trace-based tolerance would have hidden it
     c = cbf._invariance(kinked)

@@ -29,9 +29,9 @@ def margins(r):
     look-ahead barrier h."""
     fig, ax = axes()
     tr = r.trace
-    ax.plot(tr.t, tr.signals["margin_robot"].min(axis=1), label="robot margin (filter)")
-    if "h_filter" in tr.signals:
-        ax.plot(tr.t, tr.signals["h_filter"].min(axis=1), ":", label="look-ahead barrier h")
+    ax.plot(tr.t, tr.signals["min_margin_robot"], label="robot margin (filter)")
+    if "min_h_filter" in tr.signals:
+        ax.plot(tr.t, tr.signals["min_h_filter"], ":", label="look-ahead barrier h")
     if r.blf is not None:
         ax.plot(r.blf.trace.t, r.blf.trace.signals["margin_robot"].min(axis=1), label="robot margin (blf)")
     ax.axhline(0.0, color="k", lw=0.8)

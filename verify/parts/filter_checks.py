@@ -11,21 +11,70 @@ import numpy as np
 from ricl.controllers.safety_filter import STATUS
 from ricl.ocp.simulate import Trace
 from ricl.verify.claims import Check
+from ricl.verify.parts.zones import Stream, ZoneExtremes
 
 
-def record_filter(tr: Trace, results: list, h_end: np.ndarray) -> None:
-    """Per-step filter outcomes into the trace's signals (status code, slack, violation, time,
-    barrier values h with the final state's appended)."""
-    tr.signals["filter_status"] = np.array([STATUS.index(r.status) for r in results])
-    for key in ("slack", "violation", "time_us"):
-        tr.signals[f"filter_{key}"] = np.array([getattr(r, key) for r in results], float)
-    tr.signals["h_filter"] = np.vstack([r.h for r in results] + [h_end])
+class FilterRecord:
+    """Per-step filter outcomes, a call at a time (:meth:`add`), into the trace's signals (:meth:`finish`): status
+    code, slack, violation and time of each step, and the barrier values h of each zone (with the final state's
+    appended) as the (steps, zones) signal ``h_filter`` (``rows``) or, for a crowd, as their
+    :class:`ricl.verify.parts.zones.ZoneExtremes` alone (the signal ``min_h_filter``, the least over the zones).
+
+    Parameters
+    ----------
+    steps : int
+        The number of calls.
+    zones : int
+        The number of barrier values per call.
+    rows : bool, optional
+        Keep every value (True) or only the extremes.
+    """
+
+    def __init__(self, steps: int, zones: int, rows: bool = True):
+        self.status, self._k = np.empty(steps, int), 0
+        self.values = {key: np.empty(steps) for key in ("slack", "violation", "time_us")}
+        self._rows = [] if rows else None
+        self._h = Stream(zones)
+
+    def add(self, r) -> None:
+        """One call's :class:`ricl.controllers.safety_filter.FilterResult`."""
+        k = self._k
+        self.status[k] = STATUS.index(r.status)
+        for key, a in self.values.items():
+            a[k] = getattr(r, key)
+        if self._rows is not None:
+            self._rows.append(r.h)
+        self._h.append(r.h)
+        self._k = k + 1
+
+    def finish(self, tr: Trace, h_end: np.ndarray) -> ZoneExtremes:
+        """The signals into ``tr``; the extremes of h (with the final state's ``h_end``)."""
+        tr.signals["filter_status"] = self.status[:self._k]
+        for key, a in self.values.items():
+            tr.signals[f"filter_{key}"] = a[:self._k]
+        self._h.append(h_end)
+        h = self._h.done()
+        if self._rows is not None:
+            tr.signals["h_filter"] = np.vstack([*self._rows, h_end])
+        else:
+            tr.signals["min_h_filter"] = h.step_min
+        return h
 
 
-def filter_summary(tr: Trace) -> dict:
+def record_filter(tr: Trace, results: list, h_end: np.ndarray) -> ZoneExtremes:
+    """:class:`FilterRecord` of the calls ``results``, every barrier value kept (``h_filter``)."""
+    rec = FilterRecord(len(results), int(np.size(h_end)))
+    for r in results:
+        rec.add(r)
+    return rec.finish(tr, h_end)
+
+
+def filter_summary(tr: Trace, h: ZoneExtremes | None = None) -> dict:
     """The filter fields of the summary (README, "JSON fields"), the relaxed/failed split, and the steps called with
-    the state outside the safe set (whatever their status said)."""
+    the state outside the safe set (whatever their status said); ``h`` the barrier's extremes where the trace does
+    not keep ``h_filter``."""
     s = tr.signals
+    h = ZoneExtremes.of(s["h_filter"]) if h is None else h
     st = s["filter_status"]
     return {"filter_active_steps": int(np.sum(st != 0)),
             "filter_fallback_steps": int(np.sum(st == STATUS.index("fallback"))),
@@ -36,8 +85,8 @@ def filter_summary(tr: Trace) -> dict:
             "max_constraint_violation": float(np.max(s["filter_violation"], initial=0.0)),
             "filter_median_us": float(np.median(s["filter_time_us"])),
             "filter_median_active_us": float(np.median(s["filter_time_us"][st != 0])) if np.any(st != 0) else None,
-            "min_barrier_h_filter": float(s["h_filter"].min()),
-            "filter_steps_inside": int(np.sum(s["h_filter"][:-1].min(axis=1) < 0))}
+            "min_barrier_h_filter": h.min(),
+            "filter_steps_inside": int(np.sum(h.step_min[:-1] < 0))}
 
 
 #: steps per chunk of the recomputed rows: memory bounded by the chunk, whatever the run's length and zones

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import copy
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -25,6 +25,7 @@ from ricl.ocp.simulate import Trace, evaluate_signals, rk4_step
 from ricl.ocp.unicycle import H_matrix, kanayama_error
 from ricl.verify import config, schema
 from ricl.verify.parts import barrier_loop, filter_checks, mobile, social
+from ricl.verify.parts.zones import CHUNK, Stream, ZoneExtremes
 from ricl.verify.schema import RUN, Field, choice, flag, pick
 
 #: the nominal laws the filter can guard
@@ -73,12 +74,18 @@ def crowd(n: int = 10, seed: int = 4, speed: float = 0.05, radius: float = 0.45)
 
 @dataclass
 class CbfRun:
+    """A run of the loop.  ``zones``: the per-zone quantities' extremes (:class:`ricl.verify.parts.zones.ZoneExtremes`)
+    by signal name, margin_robot, margin_reference, g and h_filter, kept instead of (steps, zones) signals so that a
+    crowd's memory does not grow with zones x steps; the trace keeps their least values over the zones
+    (``min_margin_robot``, ...)."""
+
     cfg: dict
     humans: list
     trace: Trace
     filt: UnicycleSafetyFilter | None
     blf: barrier_loop.Ch5Run | None
     wall_time_s: float
+    zones: dict = field(default_factory=dict)
 
 
 def _social_config(cfg: dict) -> dict:
@@ -156,14 +163,14 @@ def run(cfg: dict) -> CbfRun:
     X[0] = np.concatenate([pose0, np.zeros(len(names) - 3)])
     if cfg["nominal"] == "social":  # the reference starts at the robot, with the desired velocity
         X[0, 3:] = social.initial_reference(_social_config(cfg), humans, pose0)
-    results = []
+    record = None if filt is None else filter_checks.FilterRecord(n, filt.n_humans, rows=False)
     for k in range(n):
         Z[k] = nominal(np.concatenate(((T[k],), X[k])))
         if filt is None:
             U[k] = Z[k]
         else:
             r = filt.filter(X[k, :3], Z[k], T[k])
-            results.append(r)
+            record.add(r)
             U[k] = r.u
         X[k + 1] = step(np.concatenate((X[k], (T[k],), U[k])))
     tr = Trace(T, X, U, names)
@@ -171,23 +178,33 @@ def run(cfg: dict) -> CbfRun:
     tr.signals["z_c"] = np.vstack([tr.u, tr.u[-1:]])
     tr.signals["z"] = tr.signals["z_c"]
     tr.signals["u_nom"] = Z
+    zones = {}
     if filt is not None:
-        filter_checks.record_filter(tr, results, filt.qp.constraints(X[-1, :3], T[-1], filt.parameters(T[-1]))[0])
-    tr.signals["margin_robot"] = _margins(humans, tr.x[:, :2], tr.t)
-    tr.signals["margin_reference"] = _margins(humans, tr.signals["p_r"][:, :2], tr.t)
-    tr.signals["g"] = _margins(humans, tr.x[:, :2], tr.t, g=True)
+        zones["h_filter"] = record.finish(tr, filt.qp.constraints(X[-1, :3], T[-1], filt.parameters(T[-1]))[0])
+    for key, xi, kind in (("margin_robot", tr.x[:, :2], "margin"), ("margin_reference", tr.signals["p_r"][:, :2],
+                                                                     "margin"), ("g", tr.x[:, :2], "g")):
+        zones[key] = _extremes(humans, xi, tr.t, kind)
+        tr.signals[f"min_{key}"] = zones[key].step_min
     blf = None
     if cfg["compare_blf"]:
         blf = barrier_loop.run(_blf_config(cfg))
-    return CbfRun(cfg, humans, tr, filt, blf, time.perf_counter() - t0)
+    return CbfRun(cfg, humans, tr, filt, blf, time.perf_counter() - t0, zones)
 
 
-def _margins(humans, xi: np.ndarray, t: np.ndarray, g: bool = False) -> np.ndarray:
-    """(N, humans) distance to each zone's boundary [m] (Human.margin), or g of (5.9), along a trace."""
+def _extremes(humans, xi: np.ndarray, t: np.ndarray, kind: str) -> ZoneExtremes:
+    """The extremes of each zone's distance to its boundary [m] (Human.margin, ``kind`` "margin") or of its g of
+    (5.9) (``kind`` "g") along a trace, evaluated a chunk of steps at a time."""
+    out = Stream(len(humans))
     if not humans:
-        return np.zeros((t.size, 0))
-    values = zone_function(humans, "g" if g else "margin").map(t.size)(xi.T, t[None, :])
-    return np.asarray(values).reshape(len(humans), t.size).T
+        out.add(np.zeros((t.size, 0)))
+        return out.done()
+    f = zone_function(humans, kind)
+    mapped = {}
+    for a in range(0, t.size, CHUNK):
+        e = min(a + CHUNK, t.size)
+        fn = mapped.setdefault(e - a, f.map(e - a))
+        out.add(np.asarray(fn(xi[a:e].T, t[None, a:e])).reshape(len(humans), e - a).T)
+    return out.done()
 
 
 def gain_documents(cfg: dict) -> list[dict]:

@@ -20,6 +20,7 @@ from ricl.ocp.simulate import Trace, rk4
 from ricl.ocp.unicycle import H_matrix, kanayama_error, sine_reference
 from ricl.verify import config
 from ricl.verify.claims import Check, Claim
+from ricl.verify.parts.zones import ZoneExtremes
 from ricl.verify.schema import Field, nonnegative, number, positive, vector
 
 #: what the mobile-robot parameters mean (:mod:`ricl.verify.schema`)
@@ -310,32 +311,45 @@ def _reference_barriers(cfg: dict, humans, n: int) -> ca.Function:
     return _reference_barrier_map((float(ref["speed"]), float(ref["phase"])), Qs, n)
 
 
-def mobile_summary(cfg: dict, tr: Trace) -> dict:
-    """The mobile-robot summary fields (README, "JSON fields") of a kinematic (perfect inner loop) run."""
+def zone_extremes(r_or_trace, key: str) -> ZoneExtremes:
+    """The extremes of the per-zone signal ``key`` (margin_robot, margin_reference, g) of a run or a trace: those
+    the run keeps (a filter loop's ``zones``), else those of the trace's (steps, zones) signal."""
+    kept = getattr(r_or_trace, "zones", None) or {}
+    if key in kept:
+        return kept[key]
+    tr = getattr(r_or_trace, "trace", r_or_trace)
+    return ZoneExtremes.of(tr.signals[key])
+
+
+def mobile_summary(cfg: dict, tr: Trace, zones: dict | None = None) -> dict:
+    """The mobile-robot summary fields (README, "JSON fields") of a kinematic (perfect inner loop) run; ``zones``
+    the run's kept extremes (:func:`zone_extremes`)."""
     err = np.linalg.norm(tr.signals["p_r"][:, :2] - tr.x[:, :2], axis=1)
     zc = tr.signals["z_c"]
     k = np.array([cfg["v_max"], cfg["omega_max"]])
-    mr, mb, g = tr.signals["margin_robot"], tr.signals["margin_reference"], tr.signals["g"]
-    return {"min_zone_margin_robot": float(mr.min()) if mr.size else None,
-            "min_zone_margin_reference": float(mb.min()) if mb.size else None,
-            "min_zone_margin_robot_per_human": mr.min(axis=0).tolist() if mr.size else [],
+    mr, mb, g = (zones[key] if zones and key in zones else ZoneExtremes.of(tr.signals[key])
+                 for key in ("margin_robot", "margin_reference", "g"))
+    return {"min_zone_margin_robot": mr.min() if mr.zones else None,
+            "min_zone_margin_reference": mb.min() if mb.zones else None,
+            "min_zone_margin_robot_per_human": mr.zone_min.tolist(),
             "max_abs_v_c": float(np.abs(zc[:, 0]).max()), "max_abs_omega_c": float(np.abs(zc[:, 1]).max()),
             "max_abs_v": float(np.abs(zc[:, 0]).max()), "max_abs_omega": float(np.abs(zc[:, 1]).max()),
             "final_tracking_error": float(err[-1]), "rms_tracking_error": float(np.sqrt(np.mean(err**2))),
-            "min_barrier_g": float(g.min()) if g.size else None, "max_velocity_ratio": float(np.max(np.abs(zc) / k))}
+            "min_barrier_g": g.min() if g.zones else None, "max_velocity_ratio": float(np.max(np.abs(zc) / k))}
 
 
 def robot_keepout(r) -> Check:
     """The robot's least margin to any zone along the run, whatever the controller (g of (5.9))."""
-    m = r.trace.signals["margin_robot"]
-    k = np.unravel_index(int(np.argmin(m)), m.shape)
-    rows = (m < 0).any(axis=1)
+    m = zone_extremes(r, "margin_robot")
+    k = m.argmin()
+    least = float(m.step_min[k[0]])
+    rows = m.step_min < 0
     when = (f"; inside from t = {r.trace.t[np.argmax(rows)]:.3f} s for {rows.sum() * r.cfg['dt']:.3g} s, "
-            f"{-m.min():.3f} m deep" if rows.any() else "")
+            f"{-least:.3f} m deep" if rows.any() else "")
     who = (getattr(r, "controller", None) or r.cfg.get("controller")
            or f"{r.cfg.get('nominal', 'kanayama')} + CBF filter")
-    return Check(float(m[k]), f"{who}: min robot margin to human {k[1]}'s zone = {m[k]:.4f} m at "
-                 f"t = {r.trace.t[k[0]]:.3f} s{when}", {"min_margin": float(m[k])})
+    return Check(least, f"{who}: min robot margin to human {k[1]}'s zone = {least:.4f} m at "
+                 f"t = {r.trace.t[k[0]]:.3f} s{when}", {"min_margin": least})
 
 
 def kinematic_gain_document(cfg: dict, v_max: float, omega_max: float, blf: bool = False) -> dict:

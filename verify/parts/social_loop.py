@@ -307,13 +307,13 @@ def _summary(r: SocialRun) -> dict:
 def _side(x) -> dict:
     """What a user compares between laws on the same task."""
     tr = x.trace
-    mr, mb = tr.signals["margin_robot"], tr.signals["margin_reference"]
+    mr, mb = (mobile.zone_extremes(x, key) for key in ("margin_robot", "margin_reference"))
     ref = tr.x[:, 0:2] if isinstance(x, SocialRun) else tr.signals["p_r"][:, 0:2]
     robot = tr.x[:, 5:7] if isinstance(x, SocialRun) else tr.x[:, 0:2]
     err = np.linalg.norm(ref - robot, axis=1)
     zc = tr.signals["z_c"]
-    return {"min_zone_margin_robot": float(mr.min()) if mr.size else None,
-            "min_zone_margin_reference": float(mb.min()) if mb.size else None,
+    return {"min_zone_margin_robot": mr.min() if mr.zones else None,
+            "min_zone_margin_reference": mb.min() if mb.zones else None,
             "rms_tracking_error": float(np.sqrt(np.mean(err**2))),
             "max_abs_v_c": float(np.abs(zc[:, 0]).max()), "max_abs_omega_c": float(np.abs(zc[:, 1]).max()),
             "wall_time_s": x.wall_time_s}

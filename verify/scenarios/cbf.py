@@ -28,14 +28,14 @@ def smoothness(t: np.ndarray, z: np.ndarray) -> dict:
             "max_rate_v": float(np.abs(rate[:, 0]).max()), "max_rate_omega": float(np.abs(rate[:, 1]).max())}
 
 
-def _side_summary(cfg, tr: Trace) -> dict:
-    return {**mobile.mobile_summary(cfg, tr), **smoothness(tr.t, tr.signals["z_c"])}
+def _side_summary(cfg, tr: Trace, zones: dict | None = None) -> dict:
+    return {**mobile.mobile_summary(cfg, tr, zones), **smoothness(tr.t, tr.signals["z_c"])}
 
 
 def summary(r: CbfRun) -> dict:
-    out = _side_summary(r.cfg, r.trace)
+    out = _side_summary(r.cfg, r.trace, r.zones)
     if r.filt is not None:
-        out.update(filter_checks.filter_summary(r.trace))
+        out.update(filter_checks.filter_summary(r.trace, r.zones["h_filter"]))
     if r.blf is not None:
         out["blf"] = _side_summary(r.cfg, r.blf.trace)
     out.update({"dt": r.cfg["dt"], "seed": r.cfg["seed"], "wall_time_s": r.wall_time_s})
@@ -48,7 +48,7 @@ def trace(r: CbfRun) -> Trace:
 
 # -- claims ------------------------------------------------------------------------------------
 def _filtered(r: CbfRun) -> str | None:
-    h0 = r.trace.signals["h_filter"][0]
+    h0 = r.zones["h_filter"].first
     if np.any(h0 < 0):
         return (f"h(x(0)) = {h0.min():.4g} < 0 for human {int(np.argmin(h0))}: the robot's look-ahead point starts "
                 "inside an (inflated) zone, so forward invariance is not asserted")
@@ -68,7 +68,7 @@ def step_curvature_bound(r: CbfRun) -> np.ndarray:
     |xi_l''|, with |d|_Q at least its least value along the run."""
     l, vm, wm = r.cfg["filter"]["lookahead"], r.cfg["v_max"], r.cfg["omega_max"]
     s = float(np.hypot(vm, l * wm))
-    h_min = r.trace.signals["h_filter"].min(axis=0)
+    h_min = r.zones["h_filter"].zone_min
     out = []
     for k, hum in enumerate(r.humans):
         lam = float(np.linalg.eigvalsh(np.asarray(hum.Q, float)).max())
@@ -82,13 +82,14 @@ def _invariance(r: CbfRun) -> Check:
     """h(x_k) >= -tol: between samples the held command lets h drop below the continuous-time bound by at most
     dt B / (2 gamma) (h_{k+1} >= (1 - gamma dt) h_k - dt^2 B / 2), B >= |h''| over a step from the model
     (:func:`step_curvature_bound`), so that a kink in the trace (a relaxed step into a zone) cannot widen it."""
-    h, dt, gam = r.trace.signals["h_filter"], r.cfg["dt"], r.cfg["filter"]["gamma"]
+    h, dt, gam = r.zones["h_filter"], r.cfg["dt"], r.cfg["filter"]["gamma"]
     bound = step_curvature_bound(r)
-    k = np.unravel_index(int(np.argmin(h)), h.shape)
+    k = h.argmin()
+    least = float(h.step_min[k[0]])
     tol = float(dt * bound[k[1]] / (2 * gam))
-    return Check(float(h[k] + tol), f"min_t h(x(t)) = {h[k]:.3g} m (human {k[1]}, t = {r.trace.t[k[0]]:.3f} s), "
+    return Check(least + tol, f"min_t h(x(t)) = {least:.3g} m (human {k[1]}, t = {r.trace.t[k[0]]:.3f} s), "
                  f"ZOH tolerance dt B/(2 gamma) = {tol:.2g} m with B = {bound[k[1]]:.3g} m/s^2 >= |h''| over a step "
-                 "(the model's bound)", {"min_h": float(h[k]), "tolerance": tol, "curvature_bound": float(bound[k[1]])})
+                 "(the model's bound)", {"min_h": least, "tolerance": tol, "curvature_bound": float(bound[k[1]])})
 
 
 #: what ``ricl report --sweep`` varies by default
