@@ -101,6 +101,8 @@ def real(field: str, value) -> None:
     value : object
         The value about to be read as numbers.
     """
+    if type(value) is float:   # the common case (a step's t, a gain): nothing to walk
+        return
     kinds = _leaves(field, value)
     if "bool" in kinds:
         raise InputError(field, f"expected numbers, got a boolean ({value!r:.60}); write 1.0 or 0.0 if a number "

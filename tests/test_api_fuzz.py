@@ -28,6 +28,7 @@ from ricl import controllers
 from ricl.controllers.specs import SPECS
 from ricl.ocp.errors import InputError, NumericalError
 from ricl.verify.cli import main
+from tests.test_boundary_fuzz import _assert_one_line
 from tests.test_factory import NEEDS, STEP_INPUTS, _good
 
 EXAMPLES = int(os.environ.get("RICL_FUZZ_EXAMPLES", "25"))
@@ -140,14 +141,6 @@ def _mutated(data, raw: bytes) -> bytes:
         return raw[:data.draw(st.integers(0, len(raw)), label="length")]
     depth = data.draw(st.integers(1, 3000), label="depth")
     return raw + f"\n[deep]\nx = {'[' * depth}1{']' * depth}\n".encode()
-
-
-def _assert_one_line(code: int, err: str) -> None:
-    assert code in (0, 1, 2), code
-    lines = [x for x in err.splitlines() if x.strip()]
-    if code == 2:
-        assert len(lines) == 1 and lines[0].startswith("ricl: error: "), err
-    assert "Traceback" not in err, err
 
 
 @FUZZ
