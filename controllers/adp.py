@@ -414,9 +414,11 @@ def _iterate(ev: _Evaluator, K0, tol, max_iter, P0):
         sv = np.linalg.svd(Theta, compute_uv=False)
         if sv[-1] <= 1e-12 * sv[0]:
             raise InputError(
-                "reference.U", "policy evaluation is singular (Theta_k loses rank) although the "
-                "rank condition (2.11) holds: U has eigenvalues with lambda_i + lambda_j ~ 0 "
-                "(e.g. U = 0 or an undamped oscillator); use a slightly damped U",
+                "adp", f"policy evaluation is singular (Theta_k loses rank: sigma_min / sigma_max = "
+                f"{sv[-1] / sv[0]:.2g}) although the rank condition (2.11) holds: either the reference "
+                "generator U has eigenvalues with lambda_i + lambda_j ~ 0 (e.g. U = 0 or an undamped "
+                "oscillator: use a slightly damped U), or the data span more than 12 orders of magnitude "
+                "(an initial state far larger than the exploration: scale it down or raise exploration_scale)",
             )
         r = Theta @ sol - Xi
         resid = float(np.linalg.norm(r) / max(np.linalg.norm(Xi), 1e-300))

@@ -91,6 +91,19 @@ class BuiltProblem:
     def running_cost(self) -> ca.Function:
         return self._built["cost"]
 
+    #: the inputs an unstabilisable (A, B) comes from, as the user gives them
+    PLANT_FIELDS = "A, B"
+
+    def plant_fields(self, modes) -> str:
+        """The fields to name for the unstabilisable modes of (A, B) (default :data:`PLANT_FIELDS`).
+
+        Parameters
+        ----------
+        modes : list of complex
+            The eigenvalues of A with Re >= 0 that the input does not affect.
+        """
+        return self.PLANT_FIELDS
+
 
 @dataclass(frozen=True)
 class InteractionProblem(BuiltProblem):
@@ -182,6 +195,20 @@ class InteractionProblem(BuiltProblem):
         """Initial augmented state."""
         parts = ([self.xdot0] if self.mass else []) + [self.x0, self.reference.z0]
         return np.concatenate(parts)
+
+    def plant_fields(self, modes) -> str:
+        """reference.U where an unstabilisable mode is one of U's (not Hurwitz, (2.17)); else the environment (a
+        mode of the environment the force cannot move).
+
+        Parameters
+        ----------
+        modes : list of complex
+            The eigenvalues of A with Re >= 0 that the input does not affect.
+        """
+        eig_u = np.linalg.eigvals(np.asarray(self.reference.U, float))
+        if any(np.min(np.abs(eig_u - m)) <= 1e-9 * max(1.0, abs(m)) for m in modes):
+            return "reference.U"
+        return "environment"
 
     def _build(self) -> dict:
         env, ref, w = self.environment, self.reference, self.weights

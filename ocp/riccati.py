@@ -190,6 +190,27 @@ def riccati_residual(A, B, Q, R, P) -> float:
     return float(np.linalg.norm(res) / scale)
 
 
+def solve_problem(problem, **options) -> CareSolution:
+    """:func:`solve_care` of a problem's A, B, Q, R (an interaction problem of chapter 2 or a
+    :class:`ricl.ocp.lti.LinearPlant`); a non-stabilisable (A, B) is refused naming the inputs it comes from
+    (the problem's ``plant_fields``: reference.U, the environment, system.A and system.B).
+
+    Parameters
+    ----------
+    problem : object
+        With ``A``, ``B``, ``Q``, ``R`` and ``plant_fields(modes)``.
+    **options
+        Passed on to :func:`solve_care` (e.g. ``crosscheck``).
+    """
+    try:
+        return solve_care(problem.A, problem.B, problem.Q, problem.R, **options)
+    except InputError as exc:
+        if exc.field != "A, B":
+            raise
+        raise InputError(problem.plant_fields(uncontrollable_unstable_modes(problem.A, problem.B)),
+                         exc.message) from None
+
+
 def solve_care(*args, crosscheck: tuple[str, ...] = ("kleinman",)) -> CareSolution:
     """Solve (2.22) for the stabilising P; refuse problems without one.
 
@@ -223,8 +244,7 @@ def solve_care(*args, crosscheck: tuple[str, ...] = ("kleinman",)) -> CareSoluti
     if bad:
         raise InputError(
             "A, B", f"not stabilisable: mode(s) {np.round(bad, 6).tolist()} with Re >= 0 are not "
-            "affected by the input (in ricl's interaction problems: a reference generator U that is "
-            "not Hurwitz)",
+            "affected by the input",
         )
     bad = unobservable_unstable_modes(A, Q, modes=modes)
     if bad:
@@ -234,7 +254,13 @@ def solve_care(*args, crosscheck: tuple[str, ...] = ("kleinman",)) -> CareSoluti
         )
     solvers = ("slycot", "scipy") if _slycot() is not None else ("scipy",)
     for solver in solvers:   # SLICOT is faster but does not balance: a badly scaled problem falls to scipy
-        sol = _certified(A, B, Q, R, _care(solver, A, B, Q, R), solver, crosscheck)
+        try:
+            P = _care(solver, A, B, Q, R)
+        except NumericalError:
+            if solver == solvers[-1]:
+                raise
+            continue   # SLICOT refused it (e.g. its Schur form failed): scipy's balanced method next
+        sol = _certified(A, B, Q, R, P, solver, crosscheck)
         worst = max([sol.residual, *sol.crosscheck.values()])
         if worst <= 1e-8:
             return sol
@@ -311,8 +337,15 @@ def _lyapunov(Ak, C) -> np.ndarray:
     """X with Ak^T X + X Ak = C (Bartels-Stewart: SLICOT SB03MD, else scipy)."""
     slycot = _slycot()
     if slycot is not None:
-        _, _, X, scale, *_ = slycot.sb03md57(Ak.copy(), C=C.copy(), dico="C", job="X", trana="N")
-        return X / scale
+        try:
+            _, _, X, scale, *_ = slycot.sb03md57(Ak.copy(), C=C.copy(), dico="C", job="X", trana="N")
+            return X / scale
+        except Exception:   # slycot's own errors (an ill-conditioned Ak): scipy's Bartels-Stewart instead
+            pass
+    import warnings
+
     from scipy.linalg import solve_continuous_lyapunov
 
-    return solve_continuous_lyapunov(Ak.T, C)
+    with warnings.catch_warnings():   # near-singular Ak: scipy perturbs and warns; the cross-check's difference says it
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return solve_continuous_lyapunov(Ak.T, C)

@@ -40,12 +40,26 @@ VALUES = st.one_of(st.sampled_from(EXTREMES), st.floats(allow_nan=True, allow_in
 
 
 def _short(name: str) -> list[str]:
-    if name in SHORT:
-        return SHORT[name]
-    family = name.split("-")[0]
-    if family in SHORT:
-        return SHORT[family]
-    return ["horizon=0.2"]
+    """The overrides of :data:`SHORT` that this scenario has keys for (a family's list may name a key one member
+    lacks: ch3-7dof has no ``compare``, mj-ch3-experiment no ``horizon``)."""
+    sets = SHORT.get(name) or SHORT.get(name.split("-")[0]) or ["horizon=0.2"]
+    have = set(_paths(scenarios.get(name).parameters()))
+    return [s for s in sets if s.split("=", 1)[0] in have]
+
+
+#: refusals that name the knob fixing them rather than the key set: ADP's rank condition (2.11) after a reference or
+#: an environment that does not excite the regressor names ``adp`` (its exploration) and says what to change; the
+#: cap on a run's recorded size names ``horizon`` whatever made the step small (a stiff environment)
+CONSEQUENCES = {"adp", "horizon"}
+
+
+def _names_the_key(code: int, err: str, key: str) -> None:
+    """A refusal (exit 2) names the key set, a key of its table, or (:data:`CONSEQUENCES`) the knob that fixes it."""
+    if code != 2:
+        return
+    field = err.strip().removeprefix("ricl: error: ").split(": ")[0]
+    named = {f.strip().split(".")[0] for f in field.split(",")}
+    assert key.split(".")[0] in named or key in err or named & CONSEQUENCES, (key, err)
 
 
 def _paths(tree, prefix: str = "") -> list[str]:
@@ -82,7 +96,9 @@ def test_simulate_never_shows_a_traceback(data, capsys):
     key = data.draw(st.sampled_from(_keys(scenarios.get(name).parameters())), label="key")
     value = data.draw(VALUES, label="value")
     code = main(["simulate", name, *[a for s in _short(name) for a in ("--set", s)], "--set", f"{key}={value}"])
-    _assert_one_line(code, capsys.readouterr().err)
+    err = capsys.readouterr().err
+    _assert_one_line(code, err)
+    _names_the_key(code, err, key)
 
 
 @FUZZ

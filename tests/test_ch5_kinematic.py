@@ -64,10 +64,10 @@ def test_zone_on_the_unconstrained_path():
 
 
 @pytest.mark.parametrize("scenario,sets,field", [
-    ("ch5-kobuki", ["initial_pose=[1.0, -0.3, 0.0]"], "initial_pose"),
+    ("ch5-kobuki", ["initial_pose=[1.0, -0.3, 0.0]"], "initial_pose, humans.0"),
     ("ch5-kobuki", ['humans=[{center = [1.0, 0.84], radius = 0.3}]'], "humans.0"),
     ("ch5-kobuki", ['humans=[{center = [1.0, -0.3], radius = 0.4}, {center = [3.0, 0.1], radius = 0.3}]'], "humans.1"),
-    ("ch5-sim", ['humans=[{center = [-0.2, 1.0], radius = 0.3}]'], "initial_pose"),
+    ("ch5-sim", ['humans=[{center = [-0.2, 1.0], radius = 0.3}]'], "initial_pose, humans.0"),
     ("ch5-sim", ['humans=[{center = [1.5, 0.07], radius = 0.3}]'], "humans.0"),
     ("ch5-sim", ["k_a=[0.15, -0.1]"], "k_a"),
 ])

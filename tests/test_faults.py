@@ -59,8 +59,8 @@ def _care_off(mp):   # P of the Riccati solver 3e-9 off: inside solve_care's ref
 
 
 def _lqr_gain_off(mp):   # the "optimal" loop simulated with a gain 1 % off the Riccati solution's
-    solve = adp_phases.solve_care
-    mp.setattr(adp_phases, "solve_care", lambda *a, **k: dataclasses.replace(s := solve(*a, **k), K=1.01 * s.K))
+    solve = adp_phases.solve_problem
+    mp.setattr(adp_phases, "solve_problem", lambda *a, **k: dataclasses.replace(s := solve(*a, **k), K=1.01 * s.K))
 
 
 def _learner_weights(mp):   # the learner is handed 2 R instead of R

@@ -108,7 +108,7 @@ def test_cli_lqr_and_adp_on_a_system_table(tmp_path):
     (MOTOR_TOML.replace("[system]", "[environment]\nkind = \"damping-stiffness\"\n[system]"), "environment"),
     (MOTOR_TOML.replace("A = [[-10.0, 1.0], [-0.02, -2.0]]\n", ""), "system.A"),
     (MOTOR_TOML.replace("-10.0", "nan"), "system.A"),
-    ("[system]\nA = [[1.0]]\nB = [[0.0]]\n", "A, B"),                            # not stabilisable
+    ("[system]\nA = [[1.0]]\nB = [[0.0]]\n", "system.A, system.B"),              # not stabilisable
     ("[system]\nA = [[1.0, 0.0], [0.0, -1.0]]\nB = [[1.0], [1.0]]\n[weights]\nQ = [[0.0, 0.0], [0.0, 1.0]]\n",
      "Q"),                                                                      # (Q, A) not detectable
 ])

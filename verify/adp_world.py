@@ -45,9 +45,9 @@ def resolve_dt(problem: Problem, K0: np.ndarray, settings: AdpSettings) -> float
     """The world's RK4 step: ``settings.dt`` or an automatic one resolving the fastest mode."""
     if settings.dt is not None:
         return settings.dt
-    from ricl.ocp.riccati import solve_care
+    from ricl.ocp.riccati import solve_problem
 
-    K_star = solve_care(problem.A, problem.B, problem.Q, problem.R, crosscheck=()).K
+    K_star = solve_problem(problem, crosscheck=()).K
     fastest = max(np.abs(np.linalg.eigvals(problem.A - problem.B @ K)).max() for K in (K0, K_star))
     dt_max = min(1e-3, 0.05 / max(fastest, 1e-12))
     per = settings.interval / dt_max

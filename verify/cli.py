@@ -37,10 +37,10 @@ def _problem_cfg(args):
 
 
 def cmd_lqr(args) -> int:
-    from ricl.ocp.riccati import solve_care
+    from ricl.ocp.riccati import solve_problem
 
     cfg, pr = _problem_cfg(args)
-    sol = solve_care(pr.A, pr.B, pr.Q, pr.R, crosscheck=("kleinman",) + (("control",) if args.control else ()))
+    sol = solve_problem(pr, crosscheck=("kleinman",) + (("control",) if args.control else ()))
     if "system" in cfg:   # a user's LTI plant: no impedance to report
         out = {"K": sol.K, "P": sol.P, "residual": sol.residual, "eigenvalues": list(sol.eigenvalues),
                "crosscheck": sol.crosscheck, "solver": sol.solver, "state": pr.state_names,
@@ -70,13 +70,13 @@ def _lqr_text(sol) -> str:
 def cmd_adp(args) -> int:
     import numpy as np
 
-    from ricl.ocp.riccati import solve_care
+    from ricl.ocp.riccati import solve_problem
     from ricl.verify import adp_world, interaction_input
 
     t0 = time.perf_counter()
     cfg, pr = _problem_cfg(args)
     settings = interaction_input.adp_settings(cfg)
-    sol = solve_care(pr.A, pr.B, pr.Q, pr.R)
+    sol = solve_problem(pr)
     data, res, _ = adp_world.adapt(pr, settings)
     nK = np.linalg.norm(sol.K)
     its = [{"k": it.k, "K": it.K, "P": it.P, "error": float(np.linalg.norm(it.K - sol.K) / nK)}

@@ -70,6 +70,19 @@ def vector(size: int | None = None) -> Check:
     return check
 
 
+def angles(size: int | None = None) -> Check:
+    """A vector of joint angles (of ``size`` entries) within the controllers' physical range of an angle
+    (:data:`ricl.controllers.specs.ANGLE`): beyond it the first step would refuse the measured q, not this key."""
+    def check(key: str, value) -> None:
+        from ricl.controllers.specs import ANGLE
+
+        v = validate.vector(key, value, size)
+        if np.abs(v).max(initial=0.0) > ANGLE:
+            raise InputError(key, f"|angle| at most {ANGLE:g} rad (the controllers' physical range); got "
+                                  f"{float(np.abs(v).max()):.6g}")
+    return check
+
+
 def values(most: int) -> Check:
     """A list of at most ``most`` finite numbers (each is a run of its own: a limit on the run's size)."""
     def check(key: str, value) -> None:

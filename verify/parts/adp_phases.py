@@ -16,7 +16,7 @@ from ricl.controllers import adp
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
 from ricl.ocp.interaction import InteractionProblem
-from ricl.ocp.riccati import CareSolution, kleinman, solve_care
+from ricl.ocp.riccati import CareSolution, kleinman, solve_problem
 from ricl.ocp.simulate import Trace
 from ricl.verify import adp_world, interaction_input, schema
 from ricl.verify.schema import RUN
@@ -67,7 +67,7 @@ def run(cfg: dict) -> Ch2Run:
     t_explore = adp_world.explore_time(pr, settings)
     if horizon <= t_explore:
         raise InputError("horizon", f"must be > the exploration time {t_explore:g} s, got {cfg['horizon']}")
-    lqr = solve_care(pr.A, pr.B, pr.Q, pr.R)
+    lqr = solve_problem(pr)
     K0 = adp_world.initial_gain(pr, settings)
     validate.steps("horizon", horizon, adp_world.resolve_dt(pr, K0, settings))   # a run that fits, before any runs
     data, result, loop = adp_world.adapt(pr, settings)

@@ -27,7 +27,7 @@ from ricl.ocp.trajectory import PARAMETRISATIONS, reference_path, task_path
 from ricl.verify import config, schema
 from ricl.verify.claims import Check
 from ricl.verify.parts import compiled
-from ricl.verify.schema import RUN, Field, choice, integer, nonnegative, positive, vector
+from ricl.verify.schema import RUN, Field, angles, choice, integer, nonnegative, positive, vector
 
 
 @dataclass
@@ -285,7 +285,7 @@ TRIAL_SCHEMA = {
 TRIAL_FIELDS = {
     "dt": RUN["dt"], "seed": RUN["seed"],
     "arm": Field(None, "the arm's parameter set: 'table-3.1', 'table-3.2' or 'chapter-2'", choice(*NAMED)),
-    "q0": Field("rad", "initial joint angles [q1, q2]; positions are relative to the end effector there", vector(2)),
+    "q0": Field("rad", "initial joint angles [q1, q2]; positions are relative to the end effector there", angles(2)),
     "environment": Field(None, "'field' (the radial force field (3.49)) or 'wall' (a one-sided spring, 3.5)",
                          choice("field", "wall", what=" ((3.49), or the wall of 3.5)")),
     "field.center": Field("m", "centre of the force field (3.49), relative to the start"),
@@ -333,6 +333,12 @@ def setup(cfg: dict) -> TrialSetup:
     if sv < SINGULAR * (arm.params.l1 + arm.params.l2):
         raise InputError("q0", f"{q0.tolist()} is (nearly) singular: sigma_min(J) = {sv:.3g} m, needs >= "
                          f"{SINGULAR * (arm.params.l1 + arm.params.l2):.3g} m (bend the elbow: |sin q2| > 0)")
+    home, l1, l2 = np.asarray(arm.fk(q0), float).ravel(), arm.params.l1, arm.params.l2
+    for key in ("start", "end"):   # the task's straight line lies in the reach disc when its ends do
+        d = float(np.linalg.norm(home + np.asarray(task[key], float)))
+        if not abs(l1 - l2) <= d <= l1 + l2:
+            raise InputError(f"task.{key}", f"{list(task[key])} (relative to the start, the tip at q0) puts the tip "
+                             f"{d:.4g} m from the shoulder; the arm reaches [{abs(l1 - l2):.4g}, {l1 + l2:.4g}] m")
     dt, duration = float(cfg["dt"]), float(task["duration"])
     validate.steps("task.duration", duration, dt)   # at least one and at most validate.MAX_STEPS steps
     return TrialSetup(arm, env, g, q0, np.asarray(task["start"], float), np.asarray(task["end"], float), duration, Q,

@@ -281,8 +281,8 @@ def check_preconditions(cfg: dict, humans, pose: np.ndarray, horizon: float, dt:
     for i, h in enumerate(humans):
         g0 = float(h.g(ca.DM(pose[:2]), 0.0))
         if g0 <= 0:
-            raise InputError("initial_pose", f"starts inside human {i}'s zone (g(xi(0)) = {g0:.3g} <= 0): Theorem 4 "
-                             "needs g(xi(0)) > 0")
+            raise InputError(f"initial_pose, humans.{i}", f"the robot starts inside human {i}'s zone (g(xi(0)) = "
+                             f"{g0:.3g} <= 0): Theorem 4 needs g(xi(0)) > 0; move the start or the zone")
     if not humans:
         return
     times = dt * np.arange(int(round(horizon / dt)) + 1)

@@ -24,12 +24,12 @@ from ricl.controllers.slotine_li import SlotineLiController, lyapunov
 from ricl.ocp.arm import NAMED, TwoLinkArm
 from ricl.ocp.errors import InputError, NumericalError
 from ricl.ocp.loop import Loop
-from ricl.ocp.riccati import solve_care
+from ricl.ocp.riccati import solve_problem
 from ricl.ocp.simulate import Simulator, Trace, evaluate_signals
 from ricl.verify import config, schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.parts import adp_phases
-from ricl.verify.schema import Field, choice, nonnegative, positive, vector
+from ricl.verify.schema import Field, angles, choice, nonnegative, positive
 
 SCHEMA = {**adp_phases.SCHEMA, "arm": "chapter-2", "q0": [float(-np.pi / 3), float(2 * np.pi / 3)],
           "inner": {"Lambda_q": 20.0, "K_D": 2.0, "Gamma": 0.05, "psi_hat0_scale": 0.5},
@@ -39,7 +39,7 @@ SCHEMA = {**adp_phases.SCHEMA, "arm": "chapter-2", "q0": [float(-np.pi / 3), flo
 FIELDS = {
     **adp_phases.FIELDS,
     "arm": Field(None, "the arm's parameter set: 'chapter-2' (2.3.1), 'table-3.1' or 'table-3.2'", choice(*NAMED)),
-    "q0": Field("rad", "initial joint angles [q1, q2]", vector(2)),
+    "q0": Field("rad", "initial joint angles [q1, q2]", angles(2)),
     "inner.Lambda_q": Field("1/s", "Lambda of the Slotine-Li inner loop (2.3.1; not stated, ricl's)"),
     "inner.K_D": Field("N m s", "K_D of the Slotine-Li inner loop (not stated, ricl's)"),
     "inner.Gamma": Field("1", "adaptation gain of the Slotine-Li inner loop (not stated, ricl's)"),
@@ -157,7 +157,7 @@ def run(cfg: dict) -> ArmAdpRun:
     n_rest = max(int(round((ideal.horizon - ideal.explore_time) / dt)), 1)
     learned = sim.run(explore.x[-1], n_rest, t0=explore.t[-1], p=par1)
     learned.signals.update(evaluate_signals(sig, learned, par1))
-    K_star = solve_care(pr.A, pr.B, pr.Q, pr.R).K
+    K_star = solve_problem(pr).K
     return ArmAdpRun(cfg, ideal, explore, learned, result, K_star, time.perf_counter() - t0)
 
 

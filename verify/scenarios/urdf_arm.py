@@ -41,7 +41,7 @@ from ricl.ocp.urdf import SHIPPED, SerialArm, load, shipped
 from ricl.verify import config, schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.parts import arm_trial, compiled, filter_checks
-from ricl.verify.schema import RUN, Field, choice, flag, integer, nonnegative, positive, vector
+from ricl.verify.schema import RUN, Field, angles, choice, flag, integer, nonnegative, positive, vector
 
 SCHEMA = {
     "arm": {"urdf": "ricl_7dof", "base": "", "tip": ""},
@@ -81,7 +81,7 @@ FIELDS = {
     "arm.tip": Field(None, "the chain's tip link, whose origin is the end effector ('': the URDF's only leaf)",
                      _text),
     "q0": Field("rad", "initial joint angles (one per moving joint); also the posture the null space is held to",
-                vector()),
+                angles()),
     "field.center": Field("m", "centre of the radial force field (3.49), a ball in 3-D, relative to the start",
                           vector(3)),
     "field.radius": Field("m", "radius r_0 of the force field (3.49)", positive),
@@ -208,9 +208,9 @@ def run(cfg: dict, *, half_dt: bool = True) -> UrdfArmRun:
     cfg = schema.parse(cfg, FIELDS)
     arm = arm_of(cfg)
     ri.require_task(arm, "arm.urdf")
-    if len(cfg["q0"]) != arm.n:
+    if np.size(cfg["q0"]) != arm.n or np.ndim(cfg["q0"]) != 1:   # (a bare number is a vector of one here)
         raise InputError("q0", f"the arm has {arm.n} moving joints ({', '.join(arm.joint_names)}); got "
-                               f"{len(cfg['q0'])} angles")
+                               f"{np.size(cfg['q0'])} angles")
     _reachable(cfg, arm)
     ode, signals, x_home, Kq, g = _functions(cfg, arm)
     dt, n = cfg["dt"], int(round(cfg["horizon"] / cfg["dt"]))
