@@ -27,11 +27,23 @@ import casadi as ca
 import numpy as np
 
 from ricl.ocp import validate
+from ricl.ocp.errors import InputError
 
 from . import asymmetric_blf
 from .discrete import DiscreteLaw
 from .rbf import RBFLayer, gl_product
 from .robust_dynamic import dynamic_inputs
+
+#: the most RBF nodes per network element (the scenario's limit too): 2000 nodes are 12,000 weights in the step
+MAX_NODES = 2000
+
+
+def _nodes(value) -> int:
+    """The RBF nodes per element, an integer in [1, :data:`MAX_NODES`] (a limit on the law's size)."""
+    n = validate.integer("nodes", value, 1)
+    if n > MAX_NODES:
+        raise InputError("nodes", f"at most {MAX_NODES} RBF nodes per element (a limit on the law's size); got {n}")
+    return n
 
 
 @dataclass(frozen=True)
@@ -82,8 +94,8 @@ class NeuralGains:
         return NeuralGains(validate.vector("L_ez", L_ez, 2, broadcast=True),
                            pos("c", c), pos("Gamma", Gamma), pos("Lambda", Lambda), pos("gamma", gamma),
                            pos("beta", beta), pos("s_M", s_M, allow_zero=True), pos("s_P", s_P, allow_zero=True),
-                           pos("mu", mu), RBFLayer.grid(validate.integer("nodes", nodes, 1), 3, low, high, seed),
-                           RBFLayer.grid(nodes, 5, low, high, seed + 1), pos("floor", floor, allow_zero=True))
+                           pos("mu", mu), RBFLayer.grid(n := _nodes(nodes), 3, low, high, seed),
+                           RBFLayer.grid(n, 5, low, high, seed + 1), pos("floor", floor, allow_zero=True))
 
 
 def pd_guard(A, floor: float):

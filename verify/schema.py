@@ -76,11 +76,26 @@ def angles(size: int | None = None) -> Check:
     def check(key: str, value) -> None:
         from ricl.controllers.specs import ANGLE
 
-        v = validate.vector(key, value, size)
-        if np.abs(v).max(initial=0.0) > ANGLE:
-            raise InputError(key, f"|angle| at most {ANGLE:g} rad (the controllers' physical range); got "
-                                  f"{float(np.abs(v).max()):.6g}")
+        _within(key, validate.vector(key, value, size), ANGLE, "|angle|", "rad")
     return check
+
+
+def pose() -> Check:
+    """A unicycle's pose [x, y, theta] within the controllers' physical ranges (:data:`ricl.controllers.specs`
+    POSITION, ANGLE): beyond them the first step would refuse the measured pose, not this key."""
+    def check(key: str, value) -> None:
+        from ricl.controllers.specs import ANGLE, POSITION
+
+        v = validate.vector(key, value, 3)
+        _within(key, v[:2], POSITION, "|x|, |y|", "m")
+        _within(key, v[2:], ANGLE, "|theta|", "rad")
+    return check
+
+
+def _within(key: str, v: np.ndarray, limit: float, what: str, unit: str) -> None:
+    if np.abs(v).max(initial=0.0) > limit:
+        raise InputError(key, f"{what} at most {limit:g} {unit} (the controllers' physical range); got "
+                              f"{float(np.abs(v).max()):.6g}")
 
 
 def values(most: int) -> Check:

@@ -21,7 +21,7 @@ from ricl.ocp.unicycle import H_matrix, kanayama_error, sine_reference
 from ricl.verify import config
 from ricl.verify.claims import Check, Claim
 from ricl.verify.parts.zones import ZoneExtremes
-from ricl.verify.schema import Field, nonnegative, number, positive, vector
+from ricl.verify.schema import Field, nonnegative, number, pose, positive, vector
 
 #: what the mobile-robot parameters mean (:mod:`ricl.verify.schema`)
 #: the simulation's names of the auxiliary state eta (4.27)/(5.12), one per component of e = [e_x, e_y, e_theta]
@@ -29,7 +29,7 @@ from ricl.verify.schema import Field, nonnegative, number, positive, vector
 ETA_STATES = ["eta_x", "eta_y", "eta_theta"]
 
 FIELDS = {
-    "initial_pose": Field(None, "the robot's initial pose [x m, y m, theta rad]", vector(3)),
+    "initial_pose": Field(None, "the robot's initial pose [x m, y m, theta rad]", pose()),
     "v_max": Field("m/s", "command limit k_1 on |v_c|, (4.24)/(5.6)", positive),
     "omega_max": Field("rad/s", "command limit k_2 on |omega_c|, (4.24)/(5.6)", positive),
     "reference.speed": Field("m/s", "c of the sine path x_r = c t, y_r = sin(c t + phase), (4.46)/(5.6)", positive),

@@ -23,7 +23,7 @@ from ricl.ocp.loop import Loop
 from ricl.ocp.simulate import Simulator, Trace
 from ricl.verify import schema
 from ricl.verify.parts import filter_loop, mobile, plant_gap, social, tracking
-from ricl.verify.schema import Field, choice, names_among, optional, positive, values, vector
+from ricl.verify.schema import Field, choice, names_among, optional, pose, positive, values
 
 #: ricl's laws, run beside the thesis's least-squares (4.30) on the same task when ``compare`` names them
 ALTERNATIVES = ("kanayama-saturated", "cbf-guard")
@@ -43,7 +43,7 @@ SCHEMA = {**tracking.SCHEMA,
 FIELDS = {
     **tracking.FIELDS, "humans": mobile.FIELDS["humans"],
     "initial_pose": Field(None, "the robot's initial pose [x m, y m, theta rad] (null: at xi_d(0), heading along it)",
-                          optional(vector(3))),
+                          optional(pose())),
     **social.FIELDS,
     "alpha_values": Field(None, "the alphas of the alpha sweep (4.4 case 1), as social.alpha, at most 20",
                           values(20)),
