@@ -179,8 +179,7 @@ class RobustDynamicController(DiscreteLaw):
                  adaptation: str = "printed", psi_bounds=None):
         from ricl.ocp.unicycle import H_matrix
 
-        if not isinstance(adaptation, str) or adaptation not in ADAPTATION:
-            raise InputError("adaptation", f"must be one of {sorted(ADAPTATION)}; got {adaptation!r}")
+        validate.one_of("adaptation", adaptation, sorted(ADAPTATION))
         self.gains = RobustGains.make(K, b, a0, decay)
         pose, z, z_c, zc_dot = (ca.SX.sym(n, k) for n, k in (("pose", 3), ("z", 2), ("z_c", 2), ("zc_dot", 2)))
         H = H_matrix(pose[2])

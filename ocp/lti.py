@@ -104,7 +104,8 @@ class LinearPlant(BuiltProblem):
     D: np.ndarray | None = None
     x0: np.ndarray | None = None
     _built: dict = field(init=False, repr=False, compare=False)
-    #: the inputs an unstabilisable (A, B) comes from (:meth:`BuiltProblem.care`), as ricl's files name them
+    #: the inputs an unstabilisable (A, B) comes from (:func:`ricl.ocp.riccati.solve_problem`), as ricl's files
+    #: name them
     PLANT_FIELDS = "system.A, system.B"
 
     def __post_init__(self):

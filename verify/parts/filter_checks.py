@@ -1,8 +1,8 @@
 """The safety filters' checks, shared by the scenarios that run a filter (cbf-keepout, cbf-crowd, cbf-vs-blf on
 the unicycle; cbf-arm and cbf-arm-7dof on the arms): each step's outcome recorded into the trace, the summary's
 filter fields, and the claims' checks on a run ``r`` with ``r.trace`` (its signals ``filter_status``,
-``filter_slack``, ``h_filter``, ``u_nom``, and ``filter_p`` where the loop keeps it), ``r.filt`` (its ``qp``, its
-``parameters(t)``) and ``r.cfg``."""
+``filter_slack``, ``u_nom``, the barrier ``h_filter`` or, on the unicycle, its extremes ``r.zones["h_filter"]``,
+and ``filter_p`` where the loop keeps it), ``r.filt`` (its ``qp``, its ``parameters(t)``) and ``r.cfg``."""
 
 from __future__ import annotations
 

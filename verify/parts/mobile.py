@@ -311,14 +311,10 @@ def _reference_barriers(cfg: dict, humans, n: int) -> ca.Function:
     return _reference_barrier_map((float(ref["speed"]), float(ref["phase"])), Qs, n)
 
 
-def zone_extremes(r_or_trace, key: str) -> ZoneExtremes:
-    """The extremes of the per-zone signal ``key`` (margin_robot, margin_reference, g) of a run or a trace: those
-    the run keeps (a filter loop's ``zones``), else those of the trace's (steps, zones) signal."""
-    kept = getattr(r_or_trace, "zones", None) or {}
-    if key in kept:
-        return kept[key]
-    tr = getattr(r_or_trace, "trace", r_or_trace)
-    return ZoneExtremes.of(tr.signals[key])
+def zone_extremes(tr: Trace, key: str, zones: dict | None = None) -> ZoneExtremes:
+    """The extremes of the per-zone signal ``key`` (margin_robot, margin_reference, g) of a run: those the run
+    keeps (``zones``, a filter loop's), else those of the trace's (steps, zones) signal."""
+    return zones[key] if zones and key in zones else ZoneExtremes.of(tr.signals[key])
 
 
 def mobile_summary(cfg: dict, tr: Trace, zones: dict | None = None) -> dict:
@@ -327,8 +323,7 @@ def mobile_summary(cfg: dict, tr: Trace, zones: dict | None = None) -> dict:
     err = np.linalg.norm(tr.signals["p_r"][:, :2] - tr.x[:, :2], axis=1)
     zc = tr.signals["z_c"]
     k = np.array([cfg["v_max"], cfg["omega_max"]])
-    mr, mb, g = (zones[key] if zones and key in zones else ZoneExtremes.of(tr.signals[key])
-                 for key in ("margin_robot", "margin_reference", "g"))
+    mr, mb, g = (zone_extremes(tr, key, zones) for key in ("margin_robot", "margin_reference", "g"))
     return {"min_zone_margin_robot": mr.min() if mr.zones else None,
             "min_zone_margin_reference": mb.min() if mb.zones else None,
             "min_zone_margin_robot_per_human": mr.zone_min.tolist(),
@@ -340,7 +335,7 @@ def mobile_summary(cfg: dict, tr: Trace, zones: dict | None = None) -> dict:
 
 def robot_keepout(r) -> Check:
     """The robot's least margin to any zone along the run, whatever the controller (g of (5.9))."""
-    m = zone_extremes(r, "margin_robot")
+    m = zone_extremes(r.trace, "margin_robot", getattr(r, "zones", None))
     k = m.argmin()
     least = float(m.step_min[k[0]])
     rows = m.step_min < 0

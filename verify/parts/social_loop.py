@@ -307,7 +307,7 @@ def _summary(r: SocialRun) -> dict:
 def _side(x) -> dict:
     """What a user compares between laws on the same task."""
     tr = x.trace
-    mr, mb = (mobile.zone_extremes(x, key) for key in ("margin_robot", "margin_reference"))
+    mr, mb = (mobile.zone_extremes(tr, key, getattr(x, "zones", None)) for key in ("margin_robot", "margin_reference"))
     ref = tr.x[:, 0:2] if isinstance(x, SocialRun) else tr.signals["p_r"][:, 0:2]
     robot = tr.x[:, 5:7] if isinstance(x, SocialRun) else tr.x[:, 0:2]
     err = np.linalg.norm(ref - robot, axis=1)

@@ -22,7 +22,7 @@ def _certified_line(index: dict) -> str:
     status = {k: sum(c["status"] == k for c in tried) for k in ("certified", "counterexample", "undecided")}
     return (f"- certified: {n} statement{'s' * (n != 1)}; the certifier's answers over {len(tried)} region "
             "inequalities: " + ", ".join(f"{v} {k}" for k, v in status.items())
-            + " (each certificate beside its scenario)")
+            + " (each proved one's file beside its scenario)")
 
 
 def headline(index: dict) -> list[str]:
