@@ -69,3 +69,25 @@ def test_a_table_the_run_does_not_read_is_refused_by_name(name, sets, field, mes
     with pytest.raises(InputError) as err:
         sc.run(sc.resolve(sets))
     assert err.value.field == field and message in err.value.message
+
+
+#: values no key of any scenario takes: text where numbers go, NaN, beyond validate.MAGNITUDE, nesting past DEPTH
+_NOT_NUMBERS = ['"abc"', "nan", "1e300", "[" * 40 + "1" + "]" * 40]
+
+
+def test_every_key_is_checked_at_the_boundary_before_any_run():
+    """Each key of each scenario, given a value of the wrong kind, is refused by ``resolve`` naming the key (not
+    later, by the law or library that reads it): a quantity's kind, nesting and magnitude, a flag's, a choice's.
+    Only names checked against a file (a URDF link's) take any text here."""
+    from ricl.verify import scenarios
+
+    takes_text = {"arm.base", "arm.tip"}
+    for name in scenarios.names():
+        sc = scenarios.get(name)
+        for key in sc.fields():
+            for value in _NOT_NUMBERS:
+                if value == '"abc"' and key in takes_text:
+                    continue
+                with pytest.raises(InputError) as err:
+                    sc.resolve([f"{key}={value}"])
+                assert key in err.value.field, (name, key, value, err.value.field)

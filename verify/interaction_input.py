@@ -11,13 +11,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ricl.controllers.adp import ESTIMATORS
 from ricl.ocp import validate
 from ricl.ocp.environment import KINDS, Environment
 from ricl.ocp.errors import InputError
 from ricl.ocp.interaction import InteractionProblem, Weights
 from ricl.ocp.lti import LinearPlant
 from ricl.ocp.reference import Exosystem
-from ricl.verify.schema import Field
+from ricl.verify.schema import Field, choice, integer, nonnegative, numeric
 
 SCHEMA = {
     "environment": {"kind": KINDS[0], "M": None, "C": 1.0, "G": 1.0, "x0": None, "xdot0": None},
@@ -31,7 +32,7 @@ SCHEMA = {
 
 #: what each key means (:mod:`ricl.verify.schema`)
 FIELDS = {
-    "environment.kind": Field(None, "'mass-damping-stiffness' (2.4) or 'damping-stiffness' (2.5)"),
+    "environment.kind": Field(None, "'mass-damping-stiffness' (2.4) or 'damping-stiffness' (2.5)", choice(*KINDS)),
     "environment.M": Field("kg", "mass M_E of (2.4) (a scalar is that multiple of I_n; none for (2.5))"),
     "environment.C": Field("N s/m", "damping C_E of (2.4)/(2.5)"),
     "environment.G": Field("N/m", "stiffness G_E of (2.4)/(2.5)"),
@@ -44,17 +45,19 @@ FIELDS = {
     "weights.Q2": Field("1", "weight of x - x_d in the cost (2.15)/(2.25)"),
     "weights.R": Field("1", "weight of the force f in the cost (2.15)/(2.25)"),
     "adp.K0": Field(None, "initial stabilising gain, f = -K0 xi, N s/m on x' and N/m on x, z (default: unit damping "
-                    "and stiffness about x_d)"),
+                    "and stiffness about x_d)", numeric),
     "adp.explore_time": Field("s", "length of Step 1, the exploration (default 2 s, or what (2.11) needs)"),
     "adp.interval": Field("s", "length of one data interval of (2.13)"),
     "adp.exploration_scale": Field("1", "multiplies the exploration signal nu of 2.3.1 (0: none)"),
-    "adp.noise_std": Field(None, "std of Gaussian measurement noise on x [m], x' [m/s] and f [N], per sample"),
+    "adp.noise_std": Field(None, "std of Gaussian measurement noise on x [m], x' [m/s] and f [N], per sample",
+                           nonnegative),
     "adp.tol": Field("1", "stop rule ||P_k - P_k-1||_F < tol of Step 3"),
     "adp.max_iter": Field("1", "most policy iterations (2.12)-(2.14)"),
-    "adp.seed": Field(None, "seed of the measurement noise"),
+    "adp.seed": Field(None, "seed of the measurement noise", integer(0)),
     "adp.dt": Field("s", "RK4 step and sensor period of the world (default: from the loop's fastest mode)"),
     "adp.estimator": Field(None, "'lstsq' (point samples, as printed), 'window' (ricl's averaged ends) or 'overlap' "
-                                 "(ricl's: averaged ends, rows over 2 intervals every half interval)"),
+                                 "(ricl's: averaged ends, rows over 2 intervals every half interval)",
+                           choice(*ESTIMATORS)),
     "adp.window": Field("s", "averaging length of the 'window' and 'overlap' estimators (default interval / 2)"),
 }
 
@@ -63,13 +66,14 @@ FIELDS = {
 SYSTEM_SCHEMA = {"system": {"A": None, "B": None, "C": None, "D": None, "x0": None},
                  "weights": {"Q": 1.0, "R": 1.0}, "adp": SCHEMA["adp"]}
 SYSTEM_FIELDS = {
-    "system.A": Field(None, "state matrix A of x' = A x + B u (nested lists, p x p)"),
-    "system.B": Field(None, "input matrix B (p x q)"),
-    "system.C": Field(None, "output matrix C of y = C x + D u (optional; r x p)"),
-    "system.D": Field(None, "feed-through D (optional, needs C; r x q)"),
-    "system.x0": Field(None, "initial state of the simulated exploration (default 0)"),
-    "weights.Q": Field(None, "state weight Q of the cost int x'Qx + u'Ru (p x p PSD; a scalar: that multiple of I)"),
-    "weights.R": Field(None, "input weight R (q x q PD; a scalar: that multiple of I)"),
+    "system.A": Field(None, "state matrix A of x' = A x + B u (nested lists, p x p)", numeric),
+    "system.B": Field(None, "input matrix B (p x q)", numeric),
+    "system.C": Field(None, "output matrix C of y = C x + D u (optional; r x p)", numeric),
+    "system.D": Field(None, "feed-through D (optional, needs C; r x q)", numeric),
+    "system.x0": Field(None, "initial state of the simulated exploration (default 0)", numeric),
+    "weights.Q": Field(None, "state weight Q of the cost int x'Qx + u'Ru (p x p PSD; a scalar: that multiple of I)",
+                       numeric),
+    "weights.R": Field(None, "input weight R (q x q PD; a scalar: that multiple of I)", numeric),
     **{k: f for k, f in FIELDS.items() if k.startswith("adp.")},
 }
 #: the most states a [system] may have (the CARE and the learner's least squares grow as p^3 and p^6)

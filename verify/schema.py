@@ -28,7 +28,9 @@ class Field:
     """``unit``: SI unit of a number (``"1"``: dimensionless), or None for a choice, a flag, a table, or
     a matrix of mixed units (which ``doc`` then states).
     ``doc``: one line, with the thesis's equation where the parameter enters one.
-    ``check``: what the value must be (None: checked where it is used, e.g. by a gains factory)."""
+    ``check``: what the value must be.  None: a quantity (a ``unit`` given) is checked by :func:`numeric` here, its
+    range and shape where it is used, by the constructor the Python API calls too (a gains factory: one place per
+    law's parameter); a field of no unit, by its nesting only (:func:`ricl.ocp.validate.nesting`)."""
 
     unit: str | None
     doc: str
@@ -105,6 +107,19 @@ def values(most: int) -> Check:
         if v.size > most:
             raise InputError(key, f"at most {most} values (each is a run of its own); got {v.size}")
     return check
+
+
+def numeric(key: str, value) -> None:
+    """None (absent: computed), or finite real numbers of any shape: a number, a vector, a matrix; their kind,
+    nesting and magnitude checked before a library reads them (:func:`ricl.ocp.validate.numbers`)."""
+    if value is None:
+        return
+    a = validate.numbers(key, value)
+    if not np.isfinite(a).all():
+        raise InputError(key, f"must be finite; got {value!r:.80}")
+    if np.abs(a).max() > validate.MAGNITUDE:
+        raise InputError(key, f"magnitude {np.abs(a).max():.3g}; at most {validate.MAGNITUDE:g} (beyond, a law's "
+                              "arithmetic overflows)")
 
 
 def flag(key: str, value) -> None:
@@ -194,12 +209,10 @@ def parse(cfg: dict, fields: dict[str, Field]) -> Config:
     if isinstance(cfg, Config):
         return cfg
     for key, f in fields.items():
-        if f.check is None:
-            continue
         node = cfg
         for part in key.split("."):
             node = node[part]
-        f.check(key, node)
+        (f.check or (numeric if f.unit else validate.nesting))(key, node)
     return _config(cfg)
 
 

@@ -27,7 +27,7 @@ from ricl.ocp.trajectory import PARAMETRISATIONS, reference_path, task_path
 from ricl.verify import config, schema
 from ricl.verify.claims import Check
 from ricl.verify.parts import compiled
-from ricl.verify.schema import RUN, Field, angles, choice, integer, nonnegative, positive, vector
+from ricl.verify.schema import RUN, Field, angles, choice, integer, nonnegative, numeric, positive, vector
 
 
 @dataclass
@@ -350,8 +350,9 @@ GROUND_TRUTH_SCHEMA = {"lower": [-0.3, -0.2], "upper": [0.6, 0.8], "grid": 7}
 
 #: what each key of ``ground_truth`` means
 GROUND_TRUTH_FIELDS = {
-    "ground_truth.lower": Field(None, "lower corner of the box that seeds the search for theta*, in theta's units"),
-    "ground_truth.upper": Field(None, "upper corner of that box"),
+    "ground_truth.lower": Field(None, "lower corner of the box that seeds the search for theta*, in theta's units",
+                                numeric),
+    "ground_truth.upper": Field(None, "upper corner of that box", numeric),
     "ground_truth.grid": Field("1", "grid points per axis of that box, at most 50", integer(2, 50)),
 }
 

@@ -55,8 +55,8 @@ FIELDS = {
     "filter.enabled": Field(None, "run the CBF safety filter (false: the nominal law alone)", flag),
     "filter.lookahead": Field("m", "look-ahead distance of the point the barrier is placed on"),
     "filter.gamma": Field("1/s", "class-K rate gamma of the barrier condition h' >= -gamma h"),
-    "filter.reverse": Field(None, "allow v < 0 (down to -v_max)"),
-    "compare_blf": Field(None, "also run chapter 5's barrier-Lyapunov controller on the same task"),
+    "filter.reverse": Field(None, "allow v < 0 (down to -v_max)", flag),
+    "compare_blf": Field(None, "also run chapter 5's barrier-Lyapunov controller on the same task", flag),
 }
 
 

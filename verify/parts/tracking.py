@@ -18,7 +18,7 @@ from ricl.verify import config, region, schema
 from ricl.verify.claims import Check
 from ricl.verify.parts import mobile
 from ricl.verify.properties import unicycle as unicycle_properties
-from ricl.verify.schema import RUN, Field, choice
+from ricl.verify.schema import RUN, Field, choice, numeric
 
 SCHEMA = {
     "dt": 1e-3, "horizon": 60.0, "seed": 0, "initial_pose": [-0.5, 0.5, float(np.pi / 3)], "eta0": [0.0, 0.0, 0.0],
@@ -43,7 +43,7 @@ FIELDS = {
     "nominal": Field(None, "z_0: 'least-squares' (4.30) or 'kanayama' (ricl's alternative inside the saturation)",
                      choice("least-squares", "kanayama", what=" ((4.30) or Kanayama's law inside the saturation)")),
     "gains.K": Field(None, "K of the robust law (4.39), torque per velocity error: N s on v, N m s on omega (a scalar "
-                           "is that multiple of I)"),
+                           "is that multiple of I)", numeric),
     "gains.b": Field("1", "b_j of the adaptation law (4.40), one per regressor norm"),
     "gains.a0": Field("1", "a_j(0) = sigma_j(0) of (4.39)-(4.40)"),
     "gains.decay": Field("1/s", "rate of a_j(t) = sigma_j(t) = a0 e^(-decay t)"),

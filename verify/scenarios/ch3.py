@@ -28,7 +28,7 @@ from ricl.verify.parts.arm_trial import SINGULAR, TRIAL_SCHEMA, ArmTrial, TrialS
 from ricl.verify.parts.trial_model import TrialModel
 from ricl.verify.progress import Progress
 from ricl.verify.properties import arm as arm_properties
-from ricl.verify.schema import Field, choice, integer, names_among, optional, positive
+from ricl.verify.schema import Field, choice, integer, names_among, numeric, optional, positive
 
 LEARNERS = ra.ALL_LEARNERS
 
@@ -49,7 +49,7 @@ SCHEMA = {
 FIELDS = {
     **arm_trial.TRIAL_FIELDS,
     "theta0": Field(None, "the first trial's reference parameter theta: the control point [m] of (3.45), or the "
-                          "scale [1] of (3.50)"),
+                          "scale [1] of (3.50)", numeric),
     "trials": Field("1", "closed-loop runs of the learners (Algorithm 1: iterates), at most 1000", integer(2, 1000)),
     "learner": Field(None, "the primary learner: 'algorithm1' (the thesis's) or one of ricl's", choice(*LEARNERS)),
     "learner_radius": Field(None, "the model-based learners' initial trust radius, in theta's units (default 40 % of "
