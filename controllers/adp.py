@@ -110,6 +110,9 @@ class AdpSettings:
     def steps(self, duration: float, field_name: str, dt: float) -> int:
         """Number of dt steps in ``duration``; refuses durations that are not multiples of dt."""
         k = duration / dt
+        if round(k) < 1:
+            raise InputError(f"adp.{field_name}, adp.dt", f"{duration:g} s is shorter than one step of dt = {dt:g} s; "
+                                                          f"give adp.dt <= adp.{field_name}")
         if abs(k - round(k)) > 1e-6 * max(1.0, k):
             raise InputError(f"adp.{field_name}", f"must be a multiple of dt = {dt:g} s, got {duration}")
         return int(round(k))

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import validate
+from . import dense, validate
 from .errors import InputError, NumericalError
 
 
@@ -103,10 +103,10 @@ def uncontrollable_unstable_modes(A, B, tol: float = 1e-8, modes=None) -> list[c
     """
     p = A.shape[0]
     out = []
-    for mu in np.linalg.eigvals(A) if modes is None else modes:
+    for mu in dense.eigenvalues(A) if modes is None else modes:
         if mu.real < -tol or mu.imag < 0:
             continue
-        s = np.linalg.svd(np.hstack([A - mu * np.eye(p), B]), compute_uv=False)
+        s = dense.singular_values(np.hstack([A - (mu if mu.imag else mu.real) * np.eye(p), B]))
         if s[p - 1] <= tol * max(1.0, s[0]):
             out += [complex(mu)] + ([complex(np.conj(mu))] if mu.imag > 0 else [])
     return out
@@ -190,6 +190,14 @@ def riccati_residual(A, B, Q, R, P) -> float:
     return float(np.linalg.norm(res) / scale)
 
 
+def _symmetric_residual(A, Q, R, P, K) -> float:
+    """:func:`riccati_residual` of a symmetric P with K = R^-1 B^T P given: P B R^-1 B^T P = K^T R K, and
+    A^T P = (P A)^T."""
+    PA = P @ A
+    res = PA + PA.T - K.T @ (R @ K) + Q
+    return dense.frobenius(res) / max(dense.frobenius(Q), dense.frobenius(PA), 1e-300)
+
+
 def solve_problem(problem, **options) -> CareSolution:
     """:func:`solve_care` of a problem's A, B, Q, R (an interaction problem of chapter 2 or a
     :class:`ricl.ocp.lti.LinearPlant`); a non-stabilisable (A, B) is refused naming the inputs it comes from
@@ -239,15 +247,10 @@ def solve_care(*args, crosscheck: tuple[str, ...] = ("kleinman",)) -> CareSoluti
     """
     A, B, Q, R = _arguments(args)
     A, B, Q, R = check_problem(A, B, Q, R)
-    modes = np.linalg.eigvals(A)
-    bad = uncontrollable_unstable_modes(A, B, modes=modes)
+    modes = None if _observable(A, Q) else dense.eigenvalues(A)   # A's modes: for the PBH tests, when they run
+    bad = [] if modes is None else unobservable_unstable_modes(A, Q, _PBH_TOL, modes=modes)
     if bad:
-        raise InputError(
-            "A, B", f"not stabilisable: mode(s) {np.round(bad, 6).tolist()} with Re >= 0 are not "
-            "affected by the input",
-        )
-    bad = unobservable_unstable_modes(A, Q, modes=modes)
-    if bad:
+        _stabilisable(A, B, modes)   # the first of the two refusals when both hold
         raise InputError(
             "Q", f"(Q, A) not detectable: mode(s) {np.round(bad, 6).tolist()} with Re >= 0 have no cost; "
             "add weight on them",
@@ -258,12 +261,18 @@ def solve_care(*args, crosscheck: tuple[str, ...] = ("kleinman",)) -> CareSoluti
             P = _care(solver, A, B, Q, R)
         except NumericalError:
             if solver == solvers[-1]:
+                _stabilisable(A, B, modes)
                 raise
             continue   # SLICOT refused it (e.g. its Schur form failed): scipy's balanced method next
         sol = _certified(A, B, Q, R, P, solver, crosscheck)
         worst = max([sol.residual, *sol.crosscheck.values()])
         if worst <= 1e-8:
+            # a K with A - B K Hurwitz proves (A, B) stabilisable; the PBH test runs where that proof does not
+            # reach the test's own margin (a closed-loop mode with Re >= -1e-8, which the test calls unstable)
+            if sol.eigenvalues.real.max() >= -_PBH_TOL:
+                _stabilisable(A, B, modes)
             return sol
+    _stabilisable(A, B, modes)
     if not np.all(sol.eigenvalues.real < 0):
         raise NumericalError(f"CARE solver ({solver}) returned a P whose loop A - B K is not Hurwitz (max Re "
                              f"{sol.eigenvalues.real.max():.3g}): not the stabilising solution")
@@ -274,25 +283,48 @@ def solve_care(*args, crosscheck: tuple[str, ...] = ("kleinman",)) -> CareSoluti
                          f"{np.linalg.cond(sol.P):.3g}; rescale its states or inputs (e.g. other units)")
 
 
+def _stabilisable(A, B, modes) -> None:
+    """Refuse a non-stabilisable (A, B) (the PBH test, :func:`uncontrollable_unstable_modes`) by ``A, B``."""
+    bad = uncontrollable_unstable_modes(A, B, _PBH_TOL, modes=modes)
+    if bad:
+        raise InputError(
+            "A, B", f"not stabilisable: mode(s) {np.round(bad, 6).tolist()} with Re >= 0 are not "
+            "affected by the input",
+        )
+
+
+#: the PBH tests' margin: a mode with Re >= -_PBH_TOL counts as unstable
+_PBH_TOL = 1e-8
+
+
+def _observable(A, Q) -> bool:
+    """Whether Q alone proves (Q, A) observable for the PBH test: every singular value of [A - mu I; Q] is at least
+    lambda_min(Q), and the largest at most 2 ||A||_F + ||Q||_F for an eigenvalue mu of A, so a lambda_min(Q) above
+    the test's threshold on that bound (Q - threshold I has a Cholesky factor) leaves the test no mode to find, and
+    its SVDs, one per unstable mode, are skipped."""
+    floor = _PBH_TOL * max(1.0, 2.0 * dense.frobenius(A) + dense.frobenius(Q))
+    return dense.positive_definite(Q - floor * np.eye(Q.shape[0]))
+
+
 def _certified(A, B, Q, R, P, solver: str, crosscheck: tuple[str, ...]) -> CareSolution:
     """P with its certificates: residual, closed-loop eigenvalues (inf residual unless Hurwitz), cross-checks."""
     P = 0.5 * (P + P.T)
-    K = np.linalg.solve(R, B.T @ P)
+    K = dense.solve_positive_definite(R, B.T @ P)
     Ak = A - B @ K
-    eig = np.linalg.eigvals(Ak)
-    sol = CareSolution(P, K, riccati_residual(A, B, Q, R, P), eig, solver=solver)
-    if not np.all(eig.real < 0):
+    eig = dense.eigenvalues(Ak)
+    sol = CareSolution(P, K, _symmetric_residual(A, Q, R, P, K), eig, solver=solver)
+    if not eig.real.max() < 0:
         sol.residual = float("inf")   # a solution of (2.22), but not the stabilising one
         return sol
-    scale = max(np.linalg.norm(P), 1e-300)
+    scale = max(dense.frobenius(P), 1e-300)
     if "kleinman" in crosscheck:
         P1 = _lyapunov(Ak, -(Q + K.T @ R @ K))
-        sol.crosscheck["kleinman"] = float(np.linalg.norm(0.5 * (P1 + P1.T) - P) / scale)
+        sol.crosscheck["kleinman"] = dense.frobenius(0.5 * (P1 + P1.T) - P) / scale
     if "control" in crosscheck:
         import control
 
         Pc, _, _ = control.care(A, B, Q, R)
-        sol.crosscheck["control"] = float(np.linalg.norm(np.asarray(Pc) - P) / scale)
+        sol.crosscheck["control"] = dense.frobenius(np.asarray(Pc) - P) / scale
     return sol
 
 
@@ -324,7 +356,7 @@ def _care(solver: str, A, B, Q, R) -> np.ndarray:
     """P of (2.22) from SLICOT's SB02MD (``solver="slycot"``) or scipy's balanced Schur method."""
     try:
         if solver == "slycot":
-            G = B @ np.linalg.solve(R, B.T)
+            G = B @ dense.solve_positive_definite(R, B.T)
             return _slycot().sb02md(A.shape[0], A.copy(), 0.5 * (G + G.T), Q.copy(), "C")[0]
         from scipy.linalg import solve_continuous_are
 

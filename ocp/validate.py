@@ -54,6 +54,17 @@ def _leaves(field: str, value) -> set[str]:
     return kinds
 
 
+def _largest(a: np.ndarray) -> float:
+    """max |entry| of ``a`` (0 when empty, NaN when an entry is NaN); a tiny array through a Python list, where a
+    numpy reduction costs more than the walk."""
+    if a.size > 16:
+        return float(abs(a).max())
+    flat = a.ravel().tolist()
+    if not all(map(math.isfinite, flat)):
+        return math.nan if any(map(math.isnan, flat)) else math.inf
+    return max(map(abs, flat), default=0.0)
+
+
 def one_of(field: str, value, allowed, what: str = "") -> str:
     """``value`` if it is one of the names ``allowed`` (a text compared as such, not an array compared entry by
     entry or a list that cannot be hashed), else refused by ``field``.
@@ -133,22 +144,26 @@ def matrix(field: str, value, shape: tuple[int | None, int | None] | None = None
     magnitude : float, optional
         The largest |entry| allowed (default :data:`MAGNITUDE`; a direction, scaled before use, takes any).
     """
-    real(field, value)
-    try:
-        a = np.array(value, dtype=float)
-    except (TypeError, ValueError, OverflowError) as exc:
-        raise InputError(field, f"expected a number or nested list of numbers ({exc})") from None
+    if type(value) is np.ndarray and value.dtype == np.float64:   # nothing a float conversion would take silently
+        a = value.copy()
+    else:
+        real(field, value)
+        try:
+            a = np.array(value, dtype=float)
+        except (TypeError, ValueError, OverflowError) as exc:
+            raise InputError(field, f"expected a number or nested list of numbers ({exc})") from None
     if a.ndim == 0:
         a = a.reshape(1, 1)
     elif a.ndim == 1:
         a = a.reshape(1, -1) if shape is not None and shape[0] == 1 else a.reshape(-1, 1)
     if a.ndim != 2:
         raise InputError(field, f"expected a matrix (nested list), got {a.ndim} dimensions")
-    if not np.all(np.isfinite(a)):
-        raise InputError(field, "contains NaN or infinite entries; all entries must be finite")
-    if a.size and float(np.abs(a).max()) > magnitude:
-        raise InputError(field, f"an entry of magnitude {float(np.abs(a).max()):.3g}; at most {magnitude:g} (beyond, "
-                                "the law's arithmetic overflows)")
+    big = _largest(a)   # NaN when an entry is NaN
+    if not (big <= magnitude and big < math.inf):
+        if not np.all(np.isfinite(a)):
+            raise InputError(field, "contains NaN or infinite entries; all entries must be finite")
+        raise InputError(field, f"an entry of magnitude {big:.3g}; at most {magnitude:g} (beyond, the law's "
+                                "arithmetic overflows)")
     if shape is not None:
         rows, cols = shape
         if (rows is not None and a.shape[0] != rows) or (cols is not None and a.shape[1] != cols):
@@ -245,13 +260,22 @@ def symmetric(field: str, a: np.ndarray, rtol: float = 1e-10) -> np.ndarray:
     rtol : float, optional
         Tolerance relative to the largest entry.
     """
-    scale = max(1.0, float(np.max(np.abs(a))))
-    asym = float(np.max(np.abs(a - a.T)))
-    if not np.isfinite(scale) or not np.isfinite(asym):
+    scale = max(1.0, _largest(a))
+    asym = _largest(a - a.T)
+    if not math.isfinite(scale) or not math.isfinite(asym):
         raise InputError(field, "has entries that are not finite (an overflow of the values given)")
     if asym > rtol * scale:
         raise InputError(field, f"must be symmetric; max |A - A^T| = {asym:.3g}")
-    return 0.5 * (a + a.T)
+    return a.copy() if asym == 0.0 else 0.5 * (a + a.T)
+
+
+def _extreme_eigenvalues(a: np.ndarray) -> tuple[float, float]:
+    """The smallest eigenvalue of the symmetric ``a`` and the largest magnitude of one."""
+    from .dense import symmetric_eigenvalues
+
+    lam = symmetric_eigenvalues(a) if a.shape != (1, 1) else a[0]   # ascending
+    low, high = float(lam[0]), float(lam[-1])
+    return low, max(-low, high)
 
 
 def positive_semidefinite(field: str, a: np.ndarray) -> np.ndarray:
@@ -265,9 +289,9 @@ def positive_semidefinite(field: str, a: np.ndarray) -> np.ndarray:
         The matrix.
     """
     a = symmetric(field, a)
-    lam = np.linalg.eigvalsh(a)
-    if lam.min() < -1e-12 * max(1.0, abs(lam).max()):
-        raise InputError(field, f"must be positive semidefinite; smallest eigenvalue {lam.min():.3g}")
+    low, big = _extreme_eigenvalues(a)
+    if low < -1e-12 * max(1.0, big):
+        raise InputError(field, f"must be positive semidefinite; smallest eigenvalue {low:.3g}")
     return a
 
 
@@ -282,9 +306,9 @@ def positive_definite(field: str, a: np.ndarray) -> np.ndarray:
         The matrix.
     """
     a = symmetric(field, a)
-    lam = np.linalg.eigvalsh(a)
-    if lam.min() <= 1e-12 * max(1.0, abs(lam).max()):
-        raise InputError(field, f"must be positive definite; smallest eigenvalue {lam.min():.3g}")
+    low, big = _extreme_eigenvalues(a)
+    if low <= 1e-12 * max(1.0, big):
+        raise InputError(field, f"must be positive definite; smallest eigenvalue {low:.3g}")
     return a
 
 

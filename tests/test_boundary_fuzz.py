@@ -108,7 +108,9 @@ def test_check_never_shows_a_traceback(data, capsys):
     key = data.draw(st.sampled_from(_keys(config.load(path))), label="key")
     value = data.draw(VALUES, label="value")
     code = main(["check", path, "--set", f"{key}={value}"])
-    _assert_one_line(code, capsys.readouterr().err)
+    err = capsys.readouterr().err
+    _assert_one_line(code, err)
+    _names_the_key(code, err, key)
 
 
 from test_cli import MDS  # noqa: E402  (the tests' own input files)
@@ -138,4 +140,6 @@ def test_lqr_and_adp_never_show_a_traceback(command, kind, data, tmp_path_factor
     key = data.draw(st.sampled_from(keys), label="key")
     value = data.draw(VALUES, label="value")
     code = main([command, str(path), "--set", f"{key}={value}"])
-    _assert_one_line(code, capsys.readouterr().err)
+    err = capsys.readouterr().err
+    _assert_one_line(code, err)
+    _names_the_key(code, err, key)

@@ -133,3 +133,38 @@ def test_the_result_indexes_as_control_lqrs_tuple():
     K, S, E = r
     assert len(r) == 3 and r[0] is K and r[1] is S and r[2] is E and r[-1] is E
     assert all(a is b for a, b in zip(r[:2], (K, S), strict=True))
+
+
+def test_the_observability_shortcut_never_hides_a_mode_the_pbh_test_finds():
+    """``_observable`` skips the PBH SVDs when lambda_min(Q) proves them useless; over random problems (Q definite,
+    nearly singular and singular) it never says observable where the full test finds an unobservable mode."""
+    from ricl.ocp.riccati import _observable, unobservable_unstable_modes
+
+    rng = np.random.default_rng(7)
+    skipped = 0
+    for _ in range(400):
+        n = int(rng.integers(1, 7))
+        A = rng.standard_normal((n, n)) * 10.0 ** rng.uniform(-3, 3)
+        C = rng.standard_normal((int(rng.integers(1, n + 1)), n)) * 10.0 ** rng.uniform(-6, 1)
+        Q = C.T @ C + np.eye(n) * rng.choice([0.0, 1e-12, 1e-9, 1e-6, 1.0])
+        if _observable(A, Q):
+            skipped += 1
+            assert unobservable_unstable_modes(A, Q) == [], (A, Q)
+    assert 50 < skipped < 400   # both branches were taken
+
+
+def test_the_lapack_helpers_agree_with_numpy():
+    from ricl.ocp import dense
+
+    rng = np.random.default_rng(3)
+    for n in (1, 2, 5, 12):
+        a = rng.standard_normal((n, n))
+        s = a @ a.T + np.eye(n)
+        m = rng.standard_normal((n, n + 2)) + 1j * rng.standard_normal((n, n + 2))
+        assert np.allclose(np.sort_complex(dense.eigenvalues(a)), np.sort_complex(np.linalg.eigvals(a)))
+        assert np.allclose(dense.symmetric_eigenvalues(s), np.linalg.eigvalsh(s))
+        assert np.allclose(dense.singular_values(m), np.linalg.svd(m, compute_uv=False))
+        assert np.allclose(dense.singular_values(m.real), np.linalg.svd(m.real, compute_uv=False))
+        assert np.allclose(dense.solve_positive_definite(s, a), np.linalg.solve(s, a))
+        assert dense.positive_definite(s) and not dense.positive_definite(-s)
+        assert np.isclose(dense.frobenius(a), np.linalg.norm(a))

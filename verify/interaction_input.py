@@ -145,12 +145,14 @@ def resolve(file, sets) -> tuple[dict, InteractionProblem | LinearPlant]:
     if lti:
         clash = sorted({"environment", "reference"} & set(doc))
         if clash:
-            raise InputError(clash[0], "a [system] (your LTI plant) replaces [environment] and [reference]; give one "
-                             "or the other")
-    schema = SYSTEM_SCHEMA if lti else SCHEMA
-    cfg = config.merge(schema, doc)
+            raise InputError(", ".join(["system", *clash]), "a [system] (your LTI plant) replaces [environment] and "
+                             "[reference]; give one or the other")
+    from ricl.verify.schema import parse
+
+    tables, fields = (SYSTEM_SCHEMA, SYSTEM_FIELDS) if lti else (SCHEMA, FIELDS)
+    cfg = config.merge(tables, doc)
     config.apply_sets(cfg, sets or [])
-    cfg = config.merge(schema, cfg)
+    cfg = parse(config.merge(tables, cfg), fields)   # every key's check, as a chapter-2 scenario's
     pr = problem(cfg)
     adp_settings(cfg)   # checked whichever command reads it: ricl lqr does not, but the file is one problem
     return cfg, pr
