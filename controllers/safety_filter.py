@@ -227,31 +227,41 @@ class SafetyFilter:
     def _filter(self, x, u_nom: np.ndarray, t: float, p, t0: float) -> FilterResult:
         """:meth:`filter` for a ``u_nom`` already checked (m finite float64 numbers); ``t0``: the call's start."""
         out = self._rows(np.concatenate([x, (t,), () if p is None else p]))
-        if self._scalar:
+        h, A, b = self._split(out)
+        if self._scalar:   # the inactive test and the closed form tried in scalar arithmetic: the QP is left
             done = self._scalar_step(out, u_nom, t0)
             if done is not None:
                 return done
-        elif not np.isfinite(out).all():
-            raise InputError("x", "the barrier or its Lie derivatives are not finite here (e.g. at a zone's centre)")
-        h, A, b = self._split(out)
-        k2 = self.k * (self.m + 2)
-        gap = A @ u_nom - b
-        in_box = all(lo <= v <= hi for lo, v, hi in zip(self._box[0], u_nom.tolist(), self._box[1], strict=True))
-        if in_box and gap.min() >= 0:
-            return FilterResult(u_nom.copy(), "inactive", 0.0, 0.0, h, (time.perf_counter() - t0) * 1e6, 0)
-        W = out[k2:].reshape((self.m, self.m)) if self.W_varies else self.W
-        if self.projection and not self.W_varies:
-            u = self._projection(A, b, gap, u_nom, W)
-            if u is not None:   # in the box, KKT for its active set: the solution if it keeps every row
-                worst = float((b - A @ u).max())
-                if worst <= 1e-12 * (1.0 + float(np.abs(b).max())):
-                    return FilterResult(u, "solved", 0.0, max(worst, 0.0), h, (time.perf_counter() - t0) * 1e6, 0)
+            W = self.W
+        else:
+            if not np.isfinite(out).all():
+                raise InputError("x", "the barrier or its Lie derivatives are not finite here (e.g. at a zone's "
+                                      "centre)")
+            gap = A @ u_nom - b
+            in_box = all(lo <= v <= hi for lo, v, hi in zip(self._box[0], u_nom.tolist(), self._box[1], strict=True))
+            if in_box and gap.min() >= 0:
+                return FilterResult(u_nom.copy(), "inactive", 0.0, 0.0, h, (time.perf_counter() - t0) * 1e6, 0)
+            W = out[self.k * (self.m + 2):].reshape((self.m, self.m)) if self.W_varies else self.W
+            if self.projection and not self.W_varies:
+                u = self._projection(A, b, gap, u_nom, W)
+                if u is not None:   # in the box, KKT for its active set: the solution if it keeps every row
+                    worst = float((b - A @ u).max())
+                    if worst <= 1e-12 * (1.0 + float(np.abs(b).max())):
+                        return FilterResult(u, "solved", 0.0, max(worst, 0.0), h, (time.perf_counter() - t0) * 1e6,
+                                            0)
         q = -2 * W @ u_nom
         Wv = W if self.W_varies else None
-        # rows no command of the box breaks cannot bind: the QP is solved over the others
-        reach = np.flatnonzero(np.minimum(A * self.u_min, A * self.u_max).sum(axis=1) < b)
+        # over the box, row i's a_i u ranges over [low_i, high_i]: a row no command breaks (low_i >= b_i) cannot
+        # bind, and the QP is solved over the others; a row no command meets (high_i < b_i) makes the hard QP
+        # infeasible, and the relaxed one is solved at once
+        Al, Ah = A * self.u_min, A * self.u_max
+        low = np.minimum(Al, Ah).sum(axis=1)
+        reach = np.flatnonzero(low < b)
         Ar, br = (A, b) if reach.size == self.k else (A[reach], b[reach])
-        status_val, iters, z = self._qp(reach.size).solve(Ar, br, q, Wv)
+        if ((Al + Ah).sum(axis=1) - low < b).any():   # high_i = low_i + the other corner's sum
+            status_val, iters, z = self._infeasible[0], 0, None
+        else:
+            status_val, iters, z = self._qp(reach.size).solve(Ar, br, q, Wv)
         status = "solved"
         if status_val in self._infeasible:
             status_val, it2, z = self._qp(reach.size, relaxed=True).solve(Ar, br, q, Wv)
@@ -260,10 +270,13 @@ class SafetyFilter:
             u, status = self._fallback(A, b, u_nom, W, z)
             slack = np.nan
         else:
-            u = np.clip(z[:self.m], self.u_min, self.u_max)   # the box exactly; polishing leaves ~1e-12
+            # the box exactly (polishing leaves ~1e-12)
+            u = np.array([min(max(v, lo), hi) for v, lo, hi in zip(z[:self.m].tolist(), *self._box, strict=True)])
             slack = max(float(z[self.m:].max()), 0.0) if status == "relaxed" else 0.0
-            if status == "solved" and (b - A @ u).max() > 1e-9 * (1.0 + np.abs(b).max()):
-                u = self._face(A, b, u_nom, W, u)
+            if status == "solved":
+                worst = float((b - A @ u).max())
+                if worst > 1e-9 * (1.0 + float(abs(b).max())):
+                    u = self._face(A, b, u_nom, W, u)
         violation = max(float((b - A @ u).max()), 0.0)
         return FilterResult(u, status, slack, violation, h, (time.perf_counter() - t0) * 1e6, int(iters))
 
@@ -283,12 +296,15 @@ class SafetyFilter:
             return FilterResult(u_nom.copy(), "inactive", 0.0, 0.0, out[:1], (time.perf_counter() - t0) * 1e6, 0)
         if not self.projection:
             return None
-        if need <= 0:   # the box alone: in a diagonal metric its projection is the clip
-            u = [min(max(n0, l0), h0), min(max(n1, l1), h1)]
-        else:
-            u = self._projection_2d(a0, a1, b, need, n0, n1)
+        if max(a0 * l0, a0 * h0) + max(a1 * l1, a1 * h1) < b:   # no command of the box meets the row: relaxed
+            u = self._relaxed_2d(a0, a1, b, n0, n1)
             if u is None:
                 return None
+            s = b - a0 * u[0] - a1 * u[1]
+            return FilterResult(np.array(u), "relaxed", s, s, out[:1], (time.perf_counter() - t0) * 1e6, 0)
+        u = self._projection_2d(a0, a1, b, need, n0, n1)
+        if u is None:
+            return None
         worst = b - a0 * u[0] - a1 * u[1]
         if worst > 1e-12 * (1.0 + abs(b)):
             return None
@@ -337,29 +353,69 @@ class SafetyFilter:
         return u
 
     def _projection_2d(self, a0: float, a1: float, b_i: float, need: float, n0: float, n1: float) -> list | None:
-        """:meth:`_projection` for two commands and a diagonal W, in scalar arithmetic: u_nom = [n0, n1] projected
-        onto a'u >= b_i (``need`` = b_i - a'u_nom > 0); if it leaves the box, row i with the face of coordinate j
-        it crosses (u_j at its bound, the other coordinate from a'u = b_i), accepted when both KKT multipliers are
-        >= 0 and the other coordinate keeps its bounds.  The rows are checked by the caller."""
+        """:meth:`_projection` for two commands and a diagonal W, in scalar arithmetic: the minimiser of
+        (u - u_nom)' W (u - u_nom) over the box and a'u >= b_i (``need`` = b_i - a'u_nom), u_nom = [n0, n1], by its
+        active set, each candidate kept only when it meets the KKT conditions (then it is the QP's solution): the
+        box alone (the clip, the box's minimiser in a diagonal metric) where it keeps the row; the row alone
+        (u_nom projected onto it, multiplier need > 0) inside the box; the row with one face, u_j at a bound and
+        the other coordinate from a'u = b_i inside its bounds, both multipliers >= 0.  None where none is (the row
+        through a corner of the box, or no command meets it): the QP is solved."""
         (w0, w1), (l0, l1), (h0, h1) = self._w, *self._box
-        lam = need / (a0 * a0 / w0 + a1 * a1 / w1)
-        u0, u1 = n0 + lam * a0 / w0, n1 + lam * a1 / w1
-        if l0 <= u0 <= h0 and l1 <= u1 <= h1:
-            return [u0, u1]
+        c0, c1 = min(max(n0, l0), h0), min(max(n1, l1), h1)
+        if a0 * c0 + a1 * c1 >= b_i:
+            return [c0, c1]
+        if need > 0:
+            lam = need / (a0 * a0 / w0 + a1 * a1 / w1)
+            u0, u1 = n0 + lam * a0 / w0, n1 + lam * a1 / w1
+            if l0 <= u0 <= h0 and l1 <= u1 <= h1:
+                return [u0, u1]
         lo, hi, un, w = (l0, l1), (h0, h1), (n0, n1), (w0, w1)
-        for j, uj in ((0, u0), (1, u1)):
-            if lo[j] <= uj <= hi[j]:
-                continue
+        for j in (0, 1):
             o = 1 - j
             aj, ao = (a0, a1) if j == 0 else (a1, a0)
             if ao == 0.0:
                 continue
-            bound, s = (lo[j], 1.0) if uj < lo[j] else (hi[j], -1.0)
-            uo = (b_i - aj * bound) / ao
-            lam_row = 2.0 * w[o] * (uo - un[o]) / ao
-            mu = s * (2.0 * w[j] * (bound - un[j]) - lam_row * aj)
-            if lam_row >= 0.0 and mu >= 0.0 and lo[o] <= uo <= hi[o]:
-                return [bound, uo] if j == 0 else [uo, bound]
+            for bound, s in ((lo[j], 1.0), (hi[j], -1.0)):   # u_j >= lo_j, or -u_j >= -hi_j
+                uo = (b_i - aj * bound) / ao
+                lam_row = 2.0 * w[o] * (uo - un[o]) / ao
+                mu = s * (2.0 * w[j] * (bound - un[j]) - lam_row * aj)
+                if lam_row >= 0.0 and mu >= 0.0 and lo[o] <= uo <= hi[o]:
+                    return [bound, uo] if j == 0 else [uo, bound]
+        return None
+
+    def _relaxed_2d(self, a0: float, a1: float, b_i: float, n0: float, n1: float) -> list | None:
+        """The relaxed QP's solution for two commands, a diagonal W and one row no command of the box meets, in
+        scalar arithmetic.  Its slack is then s = b_i - a'u > 0 wherever u lies, so the QP is min over the box
+        of F(u) = (u - u_nom)' W (u - u_nom) + rho (s^2 + s) (the relaxed QP's cost, rho the slack weight), a
+        convex quadratic in u with Hessian H = 2 W + 2 rho a a' and gradient H u + g, g = -2 W u_nom - rho (2 b_i
+        + 1) a.  The candidates of its active set (the unconstrained minimiser, each face's, each corner), each
+        kept only when it is in the box with the gradient pointing out of the faces it lies on (KKT); None where
+        rounding leaves none (the QP is solved)."""
+        (w0, w1), (l0, l1), (h0, h1) = self._w, *self._box
+        rho = self._slack_weight
+        H00, H01, H11 = 2.0 * w0 + 2.0 * rho * a0 * a0, 2.0 * rho * a0 * a1, 2.0 * w1 + 2.0 * rho * a1 * a1
+        c = rho * (2.0 * b_i + 1.0)
+        g0, g1 = -2.0 * w0 * n0 - c * a0, -2.0 * w1 * n1 - c * a1
+        tol = 1e-9 * (abs(g0) + abs(g1) + 1.0)
+
+        def kkt(u0: float, u1: float) -> bool:
+            d0, d1 = H00 * u0 + H01 * u1 + g0, H01 * u0 + H11 * u1 + g1
+            return all(lo <= u <= hi and (d <= tol if u == hi else True) and (d >= -tol if u == lo else True)
+                       and (abs(d) <= tol or u in (lo, hi)) for u, d, lo, hi in ((u0, d0, l0, h0), (u1, d1, l1, h1)))
+
+        det = H00 * H11 - H01 * H01
+        if det > 0:
+            u0, u1 = (-g0 * H11 + g1 * H01) / det, (-g1 * H00 + g0 * H01) / det
+            if l0 <= u0 <= h0 and l1 <= u1 <= h1:
+                return [u0, u1]
+        for u0 in (l0, h0):   # the faces u_0 at a bound, u_1 minimising there
+            u1 = min(max(-(g1 + H01 * u0) / H11, l1), h1)
+            if kkt(u0, u1):
+                return [u0, u1]
+        for u1 in (l1, h1):
+            u0 = min(max(-(g0 + H01 * u1) / H00, l0), h0)
+            if kkt(u0, u1):
+                return [u0, u1]
         return None
 
     def _face(self, A, b, u_nom, W, u) -> np.ndarray:

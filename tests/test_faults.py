@@ -195,11 +195,17 @@ def _box_only(mp):   # the unicycle filter keeps its command box and ignores the
     mp.setattr(unicycle_cbf.UnicycleSafetyFilter, "filter", box)
 
 
-def _failing_solver(mp):   # OSQP at its iteration limit on every solve, with a useless iterate
+#: what _failing_solver plants
+SOLVE_FAILS = "the QP solve failing on every call (OSQP, no closed form)"
+
+
+def _failing_solver(mp):   # every QP to OSQP (no closed form), and OSQP at its iteration limit with a useless iterate
     from ricl.controllers import safety_filter
 
     mp.setattr(safety_filter._FixedPatternQP, "solve",
                lambda self, A, b, q_u, W=None: (-2, 4000, np.full(self.q.size, np.nan)))
+    mp.setattr(safety_filter.SafetyFilter, "_projection", lambda self, *a: None)
+    mp.setattr(safety_filter.SafetyFilter, "_scalar_step", lambda self, *a: None)
 
 
 def _wide_box(mp):   # the unicycle filter built with ten times the velocity limits
@@ -364,7 +370,7 @@ FAULTS = {
                                     _pass_through),
     "cbf-arm-urdf.commands": Fault("a filter that passes the nominal through", "cbf-arm-7dof", FILTER_7DOF,
                                    _pass_through),
-    "cbf-arm-urdf.solver": Fault("OSQP failing on every solve", "cbf-arm-7dof", FILTER_7DOF, _failing_solver),
+    "cbf-arm-urdf.solver": Fault(SOLVE_FAILS, "cbf-arm-7dof", FILTER_7DOF, _failing_solver),
     "cbf-arm-urdf.inactive": Fault("a filter that changes a safe command", "cbf-arm-7dof", FILTER_7DOF, _meddling),
     "cbf-arm-urdf.torque-limits": Fault("the filter's torque box 100 times the limit", "cbf-arm-7dof", FILTER_7DOF,
                                         _wide_torque_box),
@@ -456,8 +462,8 @@ FAULTS = {
     "cbf.forward-invariance": Fault("a filter that passes the nominal through", "cbf-keepout", KEEPOUT,
                                     _pass_through),
     "cbf.commands": Fault("a filter that passes the nominal through", "cbf-keepout", KEEPOUT, _pass_through),
-    "cbf.solver": Fault("OSQP failing on every solve", "cbf-keepout", KEEPOUT, _failing_solver),
-    "cbf-arm.solver": Fault("OSQP failing on every solve", "cbf-arm", (), _failing_solver),
+    "cbf.solver": Fault(SOLVE_FAILS, "cbf-keepout", KEEPOUT, _failing_solver),
+    "cbf-arm.solver": Fault(SOLVE_FAILS, "cbf-arm", (), _failing_solver),
     "cbf.inactive": Fault("a filter that changes a safe command", "cbf-keepout", KEEPOUT, _meddling),
     "cbf.velocity-limits": Fault("the filter's box ten times the limits", "cbf-keepout", ("horizon=20",), _wide_box),
     "cbf-arm.workspace": Fault("a filter that passes the nominal through", "cbf-arm", (), _pass_through,

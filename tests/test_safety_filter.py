@@ -325,7 +325,9 @@ def test_a_failing_solver_falls_back_to_certified_commands(name, sets, keep, mon
 @pytest.mark.parametrize("seed", range(3))
 def test_the_scalar_one_row_path_equals_the_array_path(seed):
     """A one-row, two-command filter with a diagonal W runs its inactive test and closed-form step in scalar
-    arithmetic; the array path (the one every other filter takes) gives the same status and command."""
+    arithmetic; the array path (the one every other filter takes) gives the same status and command: the same
+    arithmetic where both use the closed form, OSQP's answer (to its tolerance) where only the scalar path has one
+    (the row with a face the nominal command does not cross, and the relaxed QP)."""
     rng = np.random.default_rng(seed)
     x, u = ca.SX.sym("x", 2), ca.SX.sym("u", 2)
     a = rng.normal(size=2)
@@ -335,14 +337,16 @@ def test_the_scalar_one_row_path_equals_the_array_path(seed):
     array._scalar = False
     assert fast._scalar
     seen = set()
-    for _ in range(300):
-        xs, u_nom = rng.normal(size=2) * 0.5, rng.uniform(-2.0, 2.0, 2)
+    for _ in range(1000):
+        xs, u_nom = rng.normal(size=2) * 1.5, rng.uniform(-2.0, 2.0, 2)
         r, ref = fast.filter(xs, u_nom), array.filter(xs, u_nom)
-        seen.add((r.status, r.iterations == 0))
-        assert r.status == ref.status and r.iterations == ref.iterations
-        np.testing.assert_allclose(r.u, ref.u, rtol=0, atol=1e-15)   # the same arithmetic, in another order
-        assert r.violation == pytest.approx(ref.violation, abs=1e-15) and np.array_equal(r.h, ref.h)
-    assert {("inactive", True), ("solved", True)} <= seen
+        seen.add((r.status, r.iterations == 0, ref.iterations == 0))
+        assert r.status == ref.status and r.iterations == 0 and np.array_equal(r.h, ref.h)
+        tol = 1e-15 if ref.iterations == 0 else 1e-6   # the same arithmetic in another order, or OSQP's eps_abs
+        np.testing.assert_allclose(r.u, ref.u, rtol=0, atol=tol)
+        assert r.violation == pytest.approx(ref.violation, abs=tol)
+    assert {("inactive", True, True), ("solved", True, True), ("solved", True, False),
+            ("relaxed", True, False)} <= seen
 
 
 @pytest.mark.parametrize("rows", [1, 2])
