@@ -239,6 +239,59 @@ class _Dask:
             self.cluster.close()
 
 
+class _LocalStart:
+    """A LocalCluster of ``workers`` processes started in a thread, so that this process runs samples itself while
+    the workers start (their imports take about a second, a sample of ch5-kobuki less).
+
+    Ctrl-C is ignored only until the workers' processes exist: they inherit the ignored SIGINT at their fork (and
+    then Python installs no KeyboardInterrupt handler of their own, see :class:`_Dask`), and this process answers
+    it from then on, while it runs samples and while the cluster is still coming up."""
+
+    def __init__(self, workers: int):
+        self._box: dict = {}
+        self._thread = threading.Thread(target=self._start, args=(workers,), daemon=True, name="ricl-dask-start")
+        main = threading.current_thread() is threading.main_thread()
+        before = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+        try:
+            self._thread.start()
+            self._forked(workers)
+        finally:
+            if before is not None:
+                signal.signal(signal.SIGINT, before)
+
+    def _start(self, workers: int) -> None:
+        try:
+            self._box["executor"] = _Dask(workers, None)
+        except BaseException as exc:   # handed to result(), in the caller's thread
+            self._box["error"] = exc
+
+    def _forked(self, workers: int, timeout: float = 60.0) -> None:
+        """Wait until ``workers`` worker processes (multiprocessing's spawn_main) are children of this process."""
+        import psutil
+
+        me, deadline = psutil.Process(), time.monotonic() + timeout
+        while self._thread.is_alive() and time.monotonic() < deadline:
+            spawned = 0
+            for child in me.children():
+                try:
+                    spawned += "spawn_main" in " ".join(child.cmdline())
+                except psutil.Error:   # exited, or not readable yet
+                    pass
+            if spawned >= workers:
+                return
+            time.sleep(0.005)
+
+    def done(self) -> bool:
+        return not self._thread.is_alive()
+
+    def result(self) -> _Dask:
+        """The started executor (waiting for it); the start's own exception if it failed."""
+        self._thread.join()
+        if "error" in self._box:
+            raise self._box["error"]
+        return self._box["executor"]
+
+
 def worker_environ() -> dict:
     """The environment Dask's nanny sets before it starts a local worker, without MALLOC_TRIM_THRESHOLD_.
 
@@ -265,15 +318,25 @@ def check_scheduler(address: str) -> bool:
     return m.group(2) in ("localhost", "127.0.0.1", "[::1]") or m.group(2).startswith("127.")
 
 
-def executor(workers: int = 1, scheduler: str | None = None, notes: list | None = None):
-    """Dask when asked for (workers > 1 or a scheduler) and installed; else the serial path."""
+#: what a sweep says when Dask is asked for but missing
+NO_DASK = ("dask.distributed is not installed (pip install 'dask[distributed]>=2024.1'; from a clone of ricl: pip "
+           "install '.[dist]'): running serially")
+
+
+def executor(workers: int = 1, scheduler: str | None = None, notes: list | None = None, *,
+             overlap: bool = False):
+    """Dask when asked for (workers > 1 or a scheduler) and installed; else the serial path.  With ``overlap`` a
+    local cluster is returned while it starts (:class:`_LocalStart`)."""
     if workers > 1 or scheduler:
         try:
+            if overlap and not scheduler:
+                import distributed  # noqa: F401  (missing: the serial path, said at once)
+
+                return _LocalStart(workers)
             return _Dask(workers, scheduler)
         except ImportError:
             if notes is not None:
-                notes.append("dask.distributed is not installed (pip install 'dask[distributed]>=2024.1'; from a "
-                             "clone of ricl: pip install '.[dist]'): running serially")
+                notes.append(NO_DASK)
     return _Serial()
 
 
@@ -410,7 +473,7 @@ def run(spec: SweepSpec, *, workers: int = 1, scheduler: str | None = None, out:
         done = {}
     todo = [i for i in range(spec.samples) if i not in done]
     try:
-        ex = executor(workers, scheduler, notes)
+        ex = executor(workers, scheduler, notes, overlap=len(todo) > 1)
     except BaseException:
         if fh:
             fh.close()
@@ -424,7 +487,8 @@ def run(spec: SweepSpec, *, workers: int = 1, scheduler: str | None = None, out:
             if new:
                 fh.write(json.dumps({"sweep": {k: v for k, v in asdict(spec).items() if k != "samples"}}) + "\n")
         pace = Progress(spec.samples, "samples", progress if todo else None, done=spec.samples - len(todo))
-        for recs in ex.map_unordered(evaluate_batch, [(asdict(spec), b) for b in batches]):
+
+        def keep(recs: list[dict]) -> None:
             for r in recs:
                 done[r["index"]] = r
                 if fh:
@@ -434,9 +498,25 @@ def run(spec: SweepSpec, *, workers: int = 1, scheduler: str | None = None, out:
                 fh.flush()
                 os.fsync(fh.fileno())
             pace.update(len(recs))
+
+        if isinstance(ex, _LocalStart):   # this process runs samples while the workers start
+            while batches and not ex.done():
+                keep(evaluate_batch(asdict(spec), batches.pop(0)))
+            try:
+                ex = ex.result()
+            except ImportError:
+                notes.append(NO_DASK)
+                ex = _Serial()
+        for recs in ex.map_unordered(evaluate_batch, [(asdict(spec), b) for b in batches]):
+            keep(recs)
     finally:
         if fh:
             fh.close()
+        if isinstance(ex, _LocalStart):   # interrupted while the workers started: the cluster, once up, closed
+            try:
+                ex = ex.result()
+            except BaseException:
+                ex = _Serial()
         ex.close()
     agg = aggregate(spec, [done[i] for i in sorted(done) if i < spec.samples])
     agg.update({"workers": ex.workers, "path": "dask" if isinstance(ex, _Dask) else "serial",
