@@ -129,7 +129,8 @@ class DiscreteLaw:
         """u for an argument already checked ([t, dt, inputs, state]); the state advances by dt, unless the command
         or the new state is not finite (then NumericalError, the state as it was)."""
         out = self._fn(arg)
-        if not math.isfinite(sum(out.tolist())):
+        # one sum: NaN and inf propagate into it (a short output summed in Python, where numpy's call costs more)
+        if not math.isfinite(sum(out.tolist()) if out.size <= 64 else float(out.sum())):
             raise NumericalError(f"{type(self).__name__}.step gave a non-finite command or state at t = {arg[0]:g} s "
                                  "with these inputs; the controller's state is kept as it was before the step")
         self.state = out[self._n_u:]

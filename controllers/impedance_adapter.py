@@ -10,6 +10,7 @@ The learner never needs A or B.
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 
 from ricl.controllers.specs import input_limits
@@ -53,6 +54,7 @@ class ImpedanceAdapter:
         self._prev = None
         self._acc = None
         self._dt = []
+        self._tick = None   # the compiled tick (:func:`tick_function`), built at the first step
         #: the physical range of each measured input (|entry| at most this, in its units; ricl.controllers.specs)
         self.input_limits = input_limits(type(self).__name__)
 
@@ -80,9 +82,15 @@ class ImpedanceAdapter:
             validate.in_range(name, v, self.input_limits.get(name, np.inf))
         if not self.learning:
             return -self.K @ xi
-        if self._t0 is None:
+        if self._tick is None:
+            from ricl.ocp.native import NativeFunction
+
+            self._tick = NativeFunction(tick_function(self.K0, self.settings.exploration_scale))
+        p, q = self.p, self.q
+        if self._t0 is None:   # a tick over h = 0 from xi itself: the integrals stay 0, the command is nu(0)'s
             self._t0, self._bar0 = t, self._bar(xi)
-            self._acc = [np.zeros(self.p * self.p), np.zeros(self.p * self.q), np.zeros(self.q)]
+            self._acc = np.zeros(p * p + p * q + q)
+            h, xp = 0.0, xi
         else:
             tp, xp = self._prev
             h = t - tp
@@ -90,21 +98,23 @@ class ImpedanceAdapter:
                 raise InputError("t", f"must increase from call to call (the integrals (2.13) step by it); got {t} "
                                  f"after {tp}")
             self._dt.append(h)
-            self._acc[0] += 0.5 * h * (np.kron(xp, xp) + np.kron(xi, xi))
-            self._acc[1] += 0.5 * h * np.kron(xp + xi, f)
-            self._acc[2] += h * f * f
+        out = self._tick(np.concatenate([(h, t - self._t0), xi, xp, f, self._acc]))
+        n = self._acc.size
+        self._acc = out[:n]
+        if h > 0:
             s = self.settings
             if t - self._t0 >= (len(self._rows) + 1) * s.interval - 1e-9:
                 bar = self._bar(xi)
-                self._rows.append((bar - self._bar0, *[a.copy() for a in self._acc]))
+                acc = self._acc
+                self._rows.append((bar - self._bar0, acc[:p * p].copy(), acc[p * p:p * p + p * q].copy(),
+                                   acc[p * p + p * q:].copy()))
                 self._bar0 = bar
-                for a in self._acc:
-                    a[:] = 0.0
+                acc[:] = 0.0
             if t - self._t0 >= s.explore_time - 1e-9:
                 self._learn()
                 return -self.K @ xi
         self._prev = (t, xi)
-        return -self.K0 @ xi + np.asarray(exploration(t - self._t0, self.q, self.settings.exploration_scale)).ravel()
+        return out[n:]
 
     def _learn(self) -> None:
         cols = list(zip(*self._rows, strict=True))
@@ -112,3 +122,27 @@ class ImpedanceAdapter:
                        dt=float(np.median(self._dt)), interval=self.settings.interval)
         self.result = learn(data, self.Q, self.R, self.K0, self.settings)
         self.K = self.result.K
+
+
+def tick_function(K0: np.ndarray, scale: float) -> ca.Function:
+    """One tick of :class:`ImpedanceAdapter` while it explores, one call: [h, tau, xi, xp, f, acc] -> [acc', f_cmd],
+    the interval integrals (2.13) advanced over the sample period h by the trapezoid in xi (the force f held),
+    acc = [int xi (x) xi; int xi (x) f; int f^2] (Kronecker products, as :class:`ricl.controllers.adp.AdpData`
+    stores them), and the command f_cmd = -K0 xi + nu(tau) of Step 1 (nu of 2.3.1, tau the time since the start).
+
+    Parameters
+    ----------
+    K0 : (q, p) ndarray
+        The initial gain.
+    scale : float
+        The exploration's amplitude factor.
+    """
+    q, p = K0.shape
+    h, tau = ca.SX.sym("h"), ca.SX.sym("tau")
+    xi, xp, f = ca.SX.sym("xi", p), ca.SX.sym("xp", p), ca.SX.sym("f", q)
+    acc = ca.SX.sym("acc", p * p + p * q + q)
+    a, b = p * p, p * p + p * q
+    new = ca.vertcat(acc[:a] + 0.5 * h * (ca.kron(xp, xp) + ca.kron(xi, xi)),
+                     acc[a:b] + 0.5 * h * ca.kron(xp + xi, f), acc[b:] + h * f * f)
+    command = -ca.mtimes(ca.DM(K0), xi) + exploration(tau, q, scale)
+    return ca.Function("impedance_adaptation_tick", [ca.vertcat(h, tau, xi, xp, f, acc)], [ca.vertcat(new, command)])

@@ -224,6 +224,7 @@ class NeuralDynamicController(DiscreteLaw):
                  nodes: int = 250, low: float = -10.0, high: float = 10.0, seed: int = 0, init_scale: float = 0.01,
                  floor: float = 0.3):
         self.k_a = validate.vector("k_a", k_a, 2)
+        self._k_a = tuple(self.k_a.tolist())   # the barrier checked on every step, in scalar arithmetic
         self.gains = NeuralGains.make(L_ez, c, Gamma, Lambda, gamma, beta, s_M, s_P, mu, nodes, low, high,
                                       validate.integer("seed", seed, 0), floor)
         n = self.gains.layer_M.n
@@ -250,7 +251,7 @@ class NeuralDynamicController(DiscreteLaw):
         fields = dynamic_inputs(pose, z, z_c, zc_dot)
         arg = validate.step_arguments(t, dt, fields, self.state, self._bounds(fields))
         z = arg[5:7]
-        if np.any(np.abs(z) >= self.k_a):
+        if abs(arg[5]) >= self._k_a[0] or abs(arg[6]) >= self._k_a[1]:
             raise InputError("z", f"|z| = {np.abs(z).tolist()} is outside the velocity barrier k_a = "
                              f"{self.k_a.tolist()} (Theorem 5 needs |z_i| < k_a,i)")
         return self._advance(arg)

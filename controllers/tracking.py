@@ -170,9 +170,11 @@ class BarrierLyapunovController(_KinematicController):
         return self._barriers(np.concatenate([[float(t)], xi])) if self.humans else np.zeros(0)
 
     def step(self, t: float, pose, p_r, z_r, dt: float = 1e-3) -> np.ndarray:
-        t, dt = validate.clock(t, dt)
-        g = self.barrier(pose, t)
-        if np.any(g <= 0):
-            raise InputError("pose", f"inside human {int(np.argmin(g))}'s zone (g = {g.min():.3g} <= 0): (5.9) "
-                             "is undefined there (Theorem 4 needs g(xi(0)) > 0)")
-        return super().step(t, pose, p_r, z_r, dt)
+        fields = ("pose", pose, 3), ("p_r", p_r, 3), ("z_r", z_r, 2)
+        arg = validate.step_arguments(t, dt, fields, self.state, self._bounds(fields))   # [t, dt, pose, ...]
+        if self.humans:
+            g = self._barriers(arg[[0, 2, 3]])
+            if min(g.tolist()) <= 0:
+                raise InputError("pose", f"inside human {int(np.argmin(g))}'s zone (g = {g.min():.3g} <= 0): (5.9) "
+                                 "is undefined there (Theorem 4 needs g(xi(0)) > 0)")
+        return self._advance(arg)
