@@ -67,6 +67,20 @@ def _bare_osqp(f: UnicycleSafetyFilter, X, T, Z) -> list[float]:
     return out
 
 
+def _bare_kept(f: UnicycleSafetyFilter, X, T, Z) -> list[float]:
+    """OSQP's update + solve of the rows the filter keeps (those some command of the box breaks), with A, b computed
+    and pruned beforehand, on the QP objects of the filter ``f`` (its warm starts, a filter of its own)."""
+    qp, out = f.qp, []
+    for x, t, z in zip(X, T, Z, strict=True):
+        _, A, b = qp.constraints(x, t, f.parameters(t))
+        keep = np.flatnonzero(np.minimum(A * qp.u_min, A * qp.u_max).sum(axis=1) < b)
+        Ar, br, q, solver = A[keep], b[keep], -2 * qp.W @ z, qp._qp(keep.size)
+        t0 = time.perf_counter()
+        solver.solve(Ar, br, q)
+        out.append((time.perf_counter() - t0) * 1e6)
+    return out
+
+
 def _closed_form(f: UnicycleSafetyFilter, X, T, Z) -> list[float]:
     """The projection onto one half-space in the W-norm (box ignored): the floor."""
     rows = [f.qp.constraints(x, t, f.parameters(t)) for x, t in zip(X, T, strict=True)]
@@ -154,6 +168,18 @@ def filter_rows() -> list[dict]:
         if floor:
             out.append(timing.row("3", f"filter() active, {what}", [s * 1e-6 for s in ricl],
                                   [s * 1e-6 for s in floor], "closed-form projection", unit="µs", scale=1e6))
+        solved = np.array([f.filter(x, z, t).iterations > 0 for x, t, z in zip(X[ia], T[ia], Z[ia], strict=True)])
+        iq = ia[solved]
+        if iq.size:   # the calls the closed form does not settle: through OSQP, against its update + solve alone
+            fresh = UnicycleSafetyFilter(r.humans, v_max=r.cfg["v_max"], omega_max=r.cfg["omega_max"],
+                                         lookahead=r.cfg["filter"]["lookahead"], gamma=r.cfg["filter"]["gamma"])
+            ricl, bare = [], []
+            for _ in range(3):
+                ricl += _time_filter(f, X[iq], T[iq], Z[iq])
+                bare += _bare_kept(fresh, X[iq], T[iq], Z[iq])
+            out.append(timing.row("3", f"filter() through OSQP, {what}, {iq.size} of {ia.size} active calls",
+                                  [s * 1e-6 for s in ricl], [s * 1e-6 for s in bare],
+                                  "OSQP update + solve of the kept rows", unit="µs", scale=1e6, goal="<= 1.5"))
         ricl, floor = [], []
         for _ in range(3):
             ricl += _time_filter(f, X[ii], T[ii], Z[ii])

@@ -1,7 +1,7 @@
 """The README's performance table, generated from the benchmarks' stored results.
 
 ``python benchmarks/performance_table.py`` reads ``benchmarks/results/*.json`` (written by ``bench_care.py``,
-``bench_cli.py``, ``bench_scenario.py``, ``bench_cbf.py``, ``bench_ch5.py``, ``bench_sweep.py``,
+``bench_step.py``, ``bench_cli.py``, ``bench_scenario.py``, ``bench_cbf.py``, ``bench_ch5.py``, ``bench_sweep.py``,
 ``bench_report.py``, ``bench_crowd.py`` and ``bench_adp_noise.py`` through ``timing.emit``) and rewrites the block
 between the README's ``<!-- performance:begin -->`` and ``<!-- performance:end -->`` lines (to a temporary file,
 then renamed), and every inline figure ``<!-- figure:NAME -->...<!-- /figure -->`` in the README's prose
@@ -21,7 +21,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 README = HERE.parent / "README.md"
 BEGIN, END = "<!-- performance:begin -->", "<!-- performance:end -->"
-ORDER = ("newcomer", "scenario", "ch5", "filter", "crowd", "cli", "care", "report", "sweep", "adp_noise")
+ORDER = ("newcomer", "scenario", "ch5", "step", "filter", "crowd", "cli", "care", "report", "sweep", "adp_noise")
 FIGURE = re.compile(r"<!-- figure:([\w.-]+) -->(.*?)<!-- /figure -->", re.S)
 
 
