@@ -15,7 +15,13 @@ from scipy.linalg import lapack
 
 
 def eigenvalues(a: np.ndarray) -> np.ndarray:
-    """The eigenvalues of the real square matrix ``a`` (complex; LAPACK ``dgeev``, no eigenvectors)."""
+    """The eigenvalues of the real square matrix ``a`` (complex; LAPACK ``dgeev``, no eigenvectors).
+
+    Parameters
+    ----------
+    a : (n, n) ndarray
+        A real float64 matrix.
+    """
     wr, wi, _, _, info = lapack.dgeev(a, compute_vl=0, compute_vr=0)
     if info != 0:
         return np.linalg.eigvals(a)
@@ -23,7 +29,13 @@ def eigenvalues(a: np.ndarray) -> np.ndarray:
 
 
 def symmetric_eigenvalues(a: np.ndarray) -> np.ndarray:
-    """The eigenvalues, ascending, of the real symmetric matrix ``a`` (LAPACK ``dsyev``, its lower triangle)."""
+    """The eigenvalues, ascending, of the real symmetric matrix ``a`` (LAPACK ``dsyev``, its lower triangle).
+
+    Parameters
+    ----------
+    a : (n, n) ndarray
+        A real symmetric float64 matrix.
+    """
     w, _, info = lapack.dsyev(a, compute_v=0, lower=1)
     if info != 0:
         return np.linalg.eigvalsh(a)
@@ -31,7 +43,13 @@ def symmetric_eigenvalues(a: np.ndarray) -> np.ndarray:
 
 
 def singular_values(m: np.ndarray) -> np.ndarray:
-    """The singular values, descending, of the real or complex matrix ``m`` (LAPACK ``dgesdd`` / ``zgesdd``)."""
+    """The singular values, descending, of the real or complex matrix ``m`` (LAPACK ``dgesdd`` / ``zgesdd``).
+
+    Parameters
+    ----------
+    m : (r, c) ndarray
+        A float64 or complex128 matrix.
+    """
     _, s, _, info = (lapack.zgesdd if np.iscomplexobj(m) else lapack.dgesdd)(m, compute_uv=0)
     if info != 0:
         return np.linalg.svd(m, compute_uv=False)
@@ -39,12 +57,26 @@ def singular_values(m: np.ndarray) -> np.ndarray:
 
 
 def positive_definite(a: np.ndarray) -> bool:
-    """Whether the symmetric ``a`` is positive definite: its Cholesky factorisation exists (LAPACK ``dpotrf``)."""
+    """Whether the symmetric ``a`` is positive definite: its Cholesky factorisation exists (LAPACK ``dpotrf``).
+
+    Parameters
+    ----------
+    a : (n, n) ndarray
+        A real symmetric float64 matrix.
+    """
     return lapack.dpotrf(a)[1] == 0
 
 
 def solve_positive_definite(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """X with ``a`` X = ``b`` for a symmetric positive definite ``a`` (LAPACK ``dposv``: Cholesky)."""
+    """X with ``a`` X = ``b`` for a symmetric positive definite ``a`` (LAPACK ``dposv``: Cholesky).
+
+    Parameters
+    ----------
+    a : (n, n) ndarray
+        A real symmetric positive definite float64 matrix.
+    b : (n,) or (n, k) ndarray
+        The right-hand side(s).
+    """
     _, x, info = lapack.dposv(a, b)
     if info != 0:
         return np.linalg.solve(a, b)
@@ -52,6 +84,12 @@ def solve_positive_definite(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def frobenius(a: np.ndarray) -> float:
-    """||a||_F of a real array (one dot product, no copy)."""
+    """||a||_F of a real array (one dot product, no copy).
+
+    Parameters
+    ----------
+    a : ndarray
+        A real float64 array of any shape.
+    """
     v = a.ravel()
     return math.sqrt(float(np.dot(v, v)))
