@@ -22,7 +22,7 @@ from ricl import controllers
 from ricl.controllers import reference_adaptation as ra
 from ricl.controllers.impedance import lyapunov
 from ricl.ocp import mujoco_plants, validate
-from ricl.ocp.errors import InputError
+from ricl.ocp.errors import InputError, NumericalError
 from ricl.ocp.plant import serial_arm
 from ricl.verify import schema
 from ricl.verify.claims import Check, Claim
@@ -123,7 +123,17 @@ class MujocoTrial:
             x[k], f[k], ft[k], q[k], qd[k] = m["x"] - self.x_home, m["f"], m["f_true"], m["q"], m["qd"]
             w[k] = getattr(ctrl, "state", 0)
             if k < n:
-                tau[k] = ctrl.step(self.T[k], m["q"], m["qd"], m["f"], X_r[k], dt)
+                try:
+                    tau[k] = ctrl.step(self.T[k], m["q"], m["qd"], m["f"], X_r[k], dt)
+                except (InputError, NumericalError):
+                    if k == 0:   # the configuration's own start, not a run that left the range
+                        raise
+                    # the arm left the controller's range (a measurement beyond it, a non-finite law): the trial
+                    # diverged, its V NaN and its samples NaN from here, as ricl's model's trials give
+                    # (:class:`ricl.verify.parts.plant_trial.PlantTrial`)
+                    for a in (x, f, ft, tau, q, qd, w):
+                        a[k:] = np.nan
+                    break
                 plant.apply(tau[k], dt)
         e = x - X_t
         dV = np.einsum("ki,ij,kj->k", e, st.Q, e) + np.einsum("ki,ij,kj->k", f, st.R, f)
