@@ -49,6 +49,8 @@ BIG = "9" * 400
     ("ch5-sim", "neural.nodes=100000000", "neural.nodes"),            # a network that never builds
     ("ch3-ke110", "trials=100000", "trials"),
     ("ch3-trends", "stiffness_values=[" + ", ".join(["1.0"] * 30) + "]", "stiffness_values"),
+    ("mj-ch4-lumibot", "robot.l=1", "robot.l"),                        # the MuJoCo base's wheels, set by robot
+    ("mj-ch4-lumibot", "robot.m0=0.01", "robot.m0"),
 ])
 def test_extreme_scenario_values_are_refused_by_key(name, setting, key, capsys):
     _refused(["simulate", name, "--set", setting], key, capsys)

@@ -208,6 +208,11 @@ def social_targets(cfg, humans, pose, n: int, dt: float):
     return R.x, np.asarray(out.map(n + 1)(R.t[None, :], R.x.T), float).T
 
 
+#: the MuJoCo base's parameters that the robot table sets (mj-ch4-lumibot), by the base's key
+FROM_ROBOT = {"lumibot.mass": "robot.m0", "lumibot.yaw_inertia": "robot.I0", "lumibot.wheel_base": "robot.l",
+              "lumibot.wheel_radius": "robot.r"}
+
+
 def _run_mujoco(cfg, controller=None) -> SocialMujocoRun:
     """4.4-4.5 on a plant ricl did not write: the social reference (4.17) planned by ricl (as on the robot's
     computer), the factory's ``saturated-kinematic`` (or a user's kinematic controller, reset between the runs) and
@@ -245,7 +250,13 @@ def _run_mujoco(cfg, controller=None) -> SocialMujocoRun:
     params = {**dict(cfg["lumibot"]), "mass": rb["m0"], "yaw_inertia": rb["I0"], "wheel_base": rb["l"],
               "wheel_radius": rb["r"]}
     with_radius = [h.radius for h in humans]
-    mj = mujoco_plants.DifferentialDrive(pose, params, actuation="torque", humans=with_radius)
+    try:
+        mj = mujoco_plants.DifferentialDrive(pose, params, actuation="torque", humans=with_radius)
+    except InputError as exc:   # the base's mass, inertia and wheels are the robot table's: named by its keys
+        key = FROM_ROBOT.get(exc.field)
+        if key is None:
+            raise
+        raise InputError(key, exc.message) from None
     user = controller is not None
 
     def controllers():   # fresh for each plant
