@@ -227,13 +227,14 @@ class SafetyFilter:
     def _filter(self, x, u_nom: np.ndarray, t: float, p, t0: float) -> FilterResult:
         """:meth:`filter` for a ``u_nom`` already checked (m finite float64 numbers); ``t0``: the call's start."""
         out = self._rows(np.concatenate([x, (t,), () if p is None else p]))
-        h, A, b = self._split(out)
         if self._scalar:   # the inactive test and the closed form tried in scalar arithmetic: the QP is left
             done = self._scalar_step(out, u_nom, t0)
             if done is not None:
                 return done
+            h, A, b = self._split(out)
             W = self.W
         else:
+            h, A, b = self._split(out)
             if not np.isfinite(out).all():
                 raise InputError("x", "the barrier or its Lie derivatives are not finite here (e.g. at a zone's "
                                       "centre)")
