@@ -19,6 +19,7 @@ import casadi as ca
 import numpy as np
 
 from . import validate
+from .errors import InputError, NumericalError
 from .simulate import BufferedCall, densified, rk4_step
 from .unicycle import H_matrix, RobotParameters, Unicycle
 
@@ -31,6 +32,29 @@ class Plant(Protocol):
 
     def apply(self, command: np.ndarray, duration: float) -> None:
         """Hold ``command`` for ``duration`` seconds (the controller's period) and advance the plant."""
+
+
+def diverged(exc: InputError, t: float, k: int) -> InputError | NumericalError:
+    """What a controller's refusal of a measurement at period ``k`` (time ``t`` [s]) means in a plant's loop: at
+    k = 0 the refusal of the initial state (``exc`` itself, an input error); later, the plant's run left the
+    controller's physical range (``controller.input_limits``: a plant step, gains or a plant too stiff for each
+    other), a :class:`NumericalError` saying when, as a run of ricl's model whose state turns non-finite
+    (:meth:`ricl.ocp.simulate.Trace.require_finite`).
+
+    Parameters
+    ----------
+    exc : InputError
+        The controller's refusal.
+    t : float
+        The period's time [s].
+    k : int
+        The period's index.
+    """
+    if k == 0:
+        return exc
+    return NumericalError(f"the closed loop diverged: at t = {t:.4g} s (period {k}) the controller refused the "
+                          f"plant's measurement ({exc}); the plant's step is too large for gains or a plant this "
+                          "stiff (set it smaller, or milder gains)")
 
 
 class CompiledPlant:

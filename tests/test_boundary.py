@@ -56,6 +56,17 @@ def test_extreme_scenario_values_are_refused_by_key(name, setting, key, capsys):
     _refused(["simulate", name, "--set", setting], key, capsys)
 
 
+@pytest.mark.parametrize("name, setting", [("mj-ch4-lumibot", "robot.friction_omega=1411"),   # MuJoCo's base spins up
+                                           ("mj-ch4-lumibot", "robot.friction_omega=1e9")])
+def test_a_plant_that_leaves_the_controllers_range_is_a_diverged_run(name, setting, capsys):
+    """A measurement the controller refuses after the first period is the plant's run diverging (exit 1, when),
+    not a refusal of an input the user never set (found by the simulate property at 5000 examples)."""
+    pytest.importorskip("mujoco")
+    assert main(["simulate", name, "--set", "horizon=0.2", "--set", setting, "--json"]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("ricl: numerical failure: the closed loop diverged: at t = ") and err.count("\n") == 1, err
+
+
 def test_a_key_set_twice_is_refused(capsys):
     _refused(["simulate", "ch4-tracking", "--set", "v_max=0.3", "--set", "v_max=0.2"], "--set", capsys)
 

@@ -10,6 +10,8 @@ import time
 
 import numpy as np
 
+from ricl.ocp.errors import InputError
+from ricl.ocp.plant import diverged
 from ricl.ocp.simulate import Trace
 from ricl.verify.parts import mobile
 
@@ -44,13 +46,16 @@ def drive(plant, kin, dyn, reference: np.ndarray, targets: np.ndarray, humans, d
         t_plant += t1 - t0
         if k == n:
             break
-        z_c = Zc[k] = kin.step(T[k], m["pose"], targets[k, :3], targets[k, 3:], dt)
-        if dyn is None:
-            U[k] = z_c
-        else:
-            zc_dot = np.zeros(2) if zc_prev is None else (z_c - zc_prev) / dt
-            zc_prev = z_c
-            U[k] = dyn.step(T[k], m["pose"], m["z"], z_c, zc_dot, dt)
+        try:
+            z_c = Zc[k] = kin.step(T[k], m["pose"], targets[k, :3], targets[k, 3:], dt)
+            if dyn is None:
+                U[k] = z_c
+            else:
+                zc_dot = np.zeros(2) if zc_prev is None else (z_c - zc_prev) / dt
+                zc_prev = z_c
+                U[k] = dyn.step(T[k], m["pose"], m["z"], z_c, zc_dot, dt)
+        except InputError as exc:
+            raise diverged(exc, T[k], k) from None
         t2 = time.perf_counter()
         t_ctrl += t2 - t1
         plant.apply(U[k], dt)

@@ -11,6 +11,8 @@ import time
 import casadi as ca
 import numpy as np
 
+from ricl.ocp.errors import InputError
+from ricl.ocp.plant import diverged
 from ricl.ocp.simulate import Trace
 from ricl.verify.parts import mobile, plant_gap
 
@@ -36,7 +38,10 @@ def drive(plant, ctrl, reference: ca.Function, n: int, dt: float) -> tuple[Trace
         if k == n:
             t_plant += t1 - t0
             break
-        U[k] = ctrl.step(T[k], m["pose"], R[k, :3], R[k, 3:], dt)
+        try:
+            U[k] = ctrl.step(T[k], m["pose"], R[k, :3], R[k, 3:], dt)
+        except InputError as exc:
+            raise diverged(exc, T[k], k) from None
         t2 = time.perf_counter()
         plant.apply(U[k], dt)
         t_plant += time.perf_counter() - t2 + t1 - t0
