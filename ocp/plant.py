@@ -34,12 +34,13 @@ class Plant(Protocol):
         """Hold ``command`` for ``duration`` seconds (the controller's period) and advance the plant."""
 
 
-def diverged(exc: InputError, t: float, k: int) -> InputError | NumericalError:
-    """What a controller's refusal of a measurement at period ``k`` (time ``t`` [s]) means in a plant's loop: at
-    k = 0 the refusal of the initial state (``exc`` itself, an input error); later, the plant's run left the
-    controller's physical range (``controller.input_limits``: a plant step, gains or a plant too stiff for each
-    other), a :class:`NumericalError` saying when, as a run of ricl's model whose state turns non-finite
-    (:meth:`ricl.ocp.simulate.Trace.require_finite`).
+def refusal(exc: InputError, t: float, k: int, measured, reference: str) -> InputError | NumericalError:
+    """What a controller's refusal at period ``k`` (time ``t`` [s]) of a plant's loop means.  A refusal of the
+    reference (an input not in ``measured``) is the reference's: an :class:`InputError` naming ``reference``, the
+    configuration keys that set it.  A refusal of a measurement at k = 0 is the initial state's (``exc``); later,
+    the plant's run left the controller's physical range (``controller.input_limits``: a plant step, gains or a
+    plant too stiff for each other), a :class:`NumericalError` saying when, as a run of ricl's model whose state
+    turns non-finite (:meth:`ricl.ocp.simulate.Trace.require_finite`).
 
     Parameters
     ----------
@@ -49,7 +50,13 @@ def diverged(exc: InputError, t: float, k: int) -> InputError | NumericalError:
         The period's time [s].
     k : int
         The period's index.
+    measured : collection of str
+        The names of the plant's measurements.
+    reference : str
+        The keys that set the reference, for the message (e.g. ``"desired, social"``).
     """
+    if exc.field not in measured:
+        return InputError(reference, f"the reference they set is refused by the controller at t = {t:.4g} s: {exc}")
     if k == 0:
         return exc
     return NumericalError(f"the closed loop diverged: at t = {t:.4g} s (period {k}) the controller refused the "

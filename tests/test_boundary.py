@@ -51,6 +51,8 @@ BIG = "9" * 400
     ("ch3-trends", "stiffness_values=[" + ", ".join(["1.0"] * 30) + "]", "stiffness_values"),
     ("mj-ch4-lumibot", "robot.l=1", "robot.l"),                        # the MuJoCo base's wheels, set by robot
     ("mj-ch4-lumibot", "robot.m0=0.01", "robot.m0"),
+    ("mj-ch4-lumibot", "desired.speed=71", "desired"),                  # its social reference beyond z_r's range
+    ("mj-ch5-kobuki", "reference.speed=80", "reference"),
 ])
 def test_extreme_scenario_values_are_refused_by_key(name, setting, key, capsys):
     _refused(["simulate", name, "--set", setting], key, capsys)

@@ -190,7 +190,7 @@ def _run_user(cfg, controller) -> SocialRun:
         plant, dyn = unicycle_dynamics(RobotParameters(**cfg["robot"]), pose, dt), tracking.controllers_of(cfg)[1]
     else:
         plant, dyn = unicycle_kinematics(pose, dt), None
-    tr, measured, _ = drive(plant, controller, dyn, reference, targets, humans, dt)
+    tr, measured, _ = drive(plant, controller, dyn, reference, targets, humans, dt, SOURCE)
     tr = _plant_signals(tr.require_finite(dt), sig, measured, user=True)
     alternatives = {name: _alternative(name, schema.plain(cfg), pose) for name in _compared(cfg)}
     return SocialRun(cfg, humans, tr, time.perf_counter() - t0, alternatives, who)
@@ -209,6 +209,8 @@ def social_targets(cfg, humans, pose, n: int, dt: float):
 
 
 #: the MuJoCo base's parameters that the robot table sets (mj-ch4-lumibot), by the base's key
+#: the keys that set the social reference (4.17) the loops' controllers follow: the desired path, the social forces
+SOURCE = "desired, social"
 FROM_ROBOT = {"lumibot.mass": "robot.m0", "lumibot.yaw_inertia": "robot.I0", "lumibot.wheel_base": "robot.l",
               "lumibot.wheel_radius": "robot.r"}
 
@@ -265,10 +267,10 @@ def _run_mujoco(cfg, controller=None) -> SocialMujocoRun:
             controller.reset()
         return (controller if user else kin), dyn
 
-    tr, measured, (physics, control) = drive(mj, *controllers(), reference, targets, humans, dt)
+    tr, measured, (physics, control) = drive(mj, *controllers(), reference, targets, humans, dt, SOURCE)
     tr = _plant_signals(tr.require_finite(dt), sig, measured, user)
     model, m_measured, _ = drive(unicycle_dynamics(RobotParameters(**rb), pose, dt), *controllers(), reference,
-                                 targets, humans, dt)
+                                 targets, humans, dt, SOURCE)
     model = _plant_signals(model.require_finite(dt), sig, m_measured, user)
     return SocialMujocoRun(cfg, humans, tr, time.perf_counter() - t0, {}, who, model, physics, control)
 

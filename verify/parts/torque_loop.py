@@ -11,12 +11,12 @@ import time
 import numpy as np
 
 from ricl.ocp.errors import InputError
-from ricl.ocp.plant import diverged
+from ricl.ocp.plant import refusal
 from ricl.ocp.simulate import Trace
 from ricl.verify.parts import mobile
 
 
-def drive(plant, kin, dyn, reference: np.ndarray, targets: np.ndarray, humans, dt: float):
+def drive(plant, kin, dyn, reference: np.ndarray, targets: np.ndarray, humans, dt: float, source: str = "reference"):
     """The loop of a torque-driven base: at each period, the humans' bodies moved, the pose and velocities
     measured, z_c from the kinematic law, tau from the dynamic law (z_c' by backward difference), held on the
     plant for dt (the trace's psi the dynamic law's estimate where it has robust-dynamic's, zeros otherwise); with
@@ -25,7 +25,8 @@ def drive(plant, kin, dyn, reference: np.ndarray, targets: np.ndarray, humans, d
     None (a reference without state: ch4-tracking's); ``targets``: [p_r, z_r] per sample (n+1, 5).  Returns the
     trace in ch4-keepout's state layout (ch4-tracking's without ``reference``), u = the command
     applied (tau, or z_c), its signal ``z_c`` the kinematic law's commands (the last held), the measurements, and
-    the time [s] in [plant, controllers]."""
+    the time [s] in [plant, controllers].  A controller's refusal is :func:`ricl.ocp.plant.refusal`'s: of the
+    reference, named by ``source`` (the keys that set it); of a measurement after the first period, a diverged run."""
     n = targets.shape[0] - 1
     T = dt * np.arange(n + 1)
     ref = np.zeros((n + 1, 0)) if reference is None else reference
@@ -55,7 +56,7 @@ def drive(plant, kin, dyn, reference: np.ndarray, targets: np.ndarray, humans, d
                 zc_prev = z_c
                 U[k] = dyn.step(T[k], m["pose"], m["z"], z_c, zc_dot, dt)
         except InputError as exc:
-            raise diverged(exc, T[k], k) from None
+            raise refusal(exc, T[k], k, m, source) from None
         t2 = time.perf_counter()
         t_ctrl += t2 - t1
         plant.apply(U[k], dt)

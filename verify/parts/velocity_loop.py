@@ -12,16 +12,18 @@ import casadi as ca
 import numpy as np
 
 from ricl.ocp.errors import InputError
-from ricl.ocp.plant import diverged
+from ricl.ocp.plant import refusal
 from ricl.ocp.simulate import Trace
 from ricl.verify.parts import mobile, plant_gap
 
 
-def drive(plant, ctrl, reference: ca.Function, n: int, dt: float) -> tuple[Trace, dict, list]:
+def drive(plant, ctrl, reference: ca.Function, n: int, dt: float,
+          source: str = "reference") -> tuple[Trace, dict, list]:
     """At each of ``n`` periods dt, measure the pose, ask ``ctrl.step(t, pose, p_r, z_r, dt)`` for z_c (p_r, z_r of
     ``reference(t)``), hold it on ``plant`` (:class:`ricl.ocp.plant.Plant`) for dt.  Returns the trace (state
     [pose, eta] at each sample, eta the controller's where it has one, u = z_c), the measurements per sample (the
-    velocities z, and ``slip`` where the plant reports it), and the time [s] spent in [plant, controller]."""
+    velocities z, and ``slip`` where the plant reports it), and the time [s] spent in [plant, controller].  A
+    controller's refusal is :func:`ricl.ocp.plant.refusal`'s (``source``: the keys that set the reference)."""
     T = dt * np.arange(n + 1)
     X, U = np.empty((n + 1, 6)), np.empty((n, 2))
     measured: dict[str, list] = {}
@@ -41,7 +43,7 @@ def drive(plant, ctrl, reference: ca.Function, n: int, dt: float) -> tuple[Trace
         try:
             U[k] = ctrl.step(T[k], m["pose"], R[k, :3], R[k, 3:], dt)
         except InputError as exc:
-            raise diverged(exc, T[k], k) from None
+            raise refusal(exc, T[k], k, m, source) from None
         t2 = time.perf_counter()
         plant.apply(U[k], dt)
         t_plant += time.perf_counter() - t2 + t1 - t0
