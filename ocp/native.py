@@ -16,8 +16,10 @@ rebuilt, never loaded.
 from __future__ import annotations
 
 import ctypes
+import functools
 import hashlib
 import os
+import platform
 import shutil
 import stat
 import subprocess
@@ -168,6 +170,28 @@ def _verified(lib: Path) -> bool:
         return False
 
 
+#: the flags of the simulators' loops (:func:`ricl.ocp.simulate.compiled`): optimised and vectorised for this
+#: processor, with no multiply-add contracted into a fused one (-ffp-contract=off) and no -ffast-math, so that the
+#: results are the generated code's IEEE operations in its order, bit for bit those of a plain -O1 build
+#: (benchmarks/bench_ch5.py compares them); -fno-math-errno lets sqrt be the instruction (errno is never read).  A
+#: library built for this processor is cached under the processor's identity (:func:`_processor`); a compiler that
+#: refuses -march=native builds without it.
+LOOP_FLAGS = ("-O3", "-march=native", "-ffp-contract=off", "-fno-math-errno")
+
+
+@functools.cache
+def _processor() -> str:
+    """The processor -march=native builds for: its model and feature flags (Linux), else what platform says."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as fh:
+            lines = [ln for ln in fh.read(1 << 16).splitlines() if ln.startswith(("model name", "flags", "Features"))]
+        if lines:
+            return "\n".join(sorted(set(lines)))
+    except OSError:
+        pass
+    return f"{platform.machine()} {platform.processor()}"
+
+
 def compile_library(f: ca.Function, flags=("-O2",), also: tuple[ca.Function, ...] = ()) -> Path:
     """Generate ``f``'s C code and compile it into a shared library, cached in :func:`cache_folder`
     by the content of the code and the flags (a second call hashes the code and the library).  A
@@ -195,12 +219,21 @@ def compile_library(f: ca.Function, flags=("-O2",), also: tuple[ca.Function, ...
             cg.add(g)
         cg.generate(str(Path(work)) + os.sep)
         src = Path(work) / f"{f.name()}.c"
-        digest = hashlib.sha256(src.read_bytes() + " ".join(flags).encode()).hexdigest()[:16]
+        native = "-march=native" in flags
+        key = " ".join(flags) + (_processor() if native else "")
+        digest = hashlib.sha256(src.read_bytes() + key.encode()).hexdigest()[:16]
         lib = folder / f"{f.name()}_{digest}.so"
         if not _verified(lib):
             tmp = Path(work) / lib.name
-            subprocess.run([cc, *flags, "-shared", "-fPIC", "-o", str(tmp), str(src)], check=True,
-                           capture_output=True)
+            try:
+                subprocess.run([cc, *flags, "-shared", "-fPIC", "-o", str(tmp), str(src)], check=True,
+                               capture_output=True)
+            except subprocess.CalledProcessError:
+                if not native:
+                    raise
+                portable = [x for x in flags if x != "-march=native"]   # a compiler without -march=native
+                subprocess.run([cc, *portable, "-shared", "-fPIC", "-o", str(tmp), str(src)], check=True,
+                               capture_output=True)
             record = Path(work) / (lib.name + ".sha256")
             record.write_text(_digest_file(tmp) + "\n")
             # atomic, record first: a concurrent reader sees an old pair, a new pair, or a mismatch it rebuilds

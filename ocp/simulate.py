@@ -194,7 +194,7 @@ def rk4_step(ode: ca.Function, dt: float, jit: bool = False, signals: ca.Functio
     A small SX ``ode`` is inlined into the step (SX runs faster in CasADi's interpreter); a large
     one (> INLINE_LIMIT instructions, e.g. the 1500-weight neural loop of chapter 5) is called four
     times from an MX step, so its C code appears once.  ``jit`` compiles the step to C with the
-    system compiler (gcc -O1) into a shared library cached by content in the temporary directory
+    system compiler (:func:`compiled`) into a shared library cached by content in the temporary directory
     (:mod:`ricl.ocp.native`), so that a
     model compiled once is loaded, not recompiled, by later runs and processes; without a usable
     compiler the interpreted step is returned.
@@ -229,8 +229,8 @@ def rk4_step(ode: ca.Function, dt: float, jit: bool = False, signals: ca.Functio
 
 
 def compiled(f: ca.Function, *also: ca.Function) -> list[ca.Function]:
-    """``f`` and ``also`` compiled to C in one library (gcc -O1, :mod:`ricl.ocp.native`'s cache) and loaded;
-    the functions themselves when no usable C compiler is found.
+    """``f`` and ``also`` compiled to C in one library (:data:`ricl.ocp.native.LOOP_FLAGS`, :mod:`ricl.ocp.native`'s
+    cache) and loaded; the functions themselves when no usable C compiler is found.
 
     Parameters
     ----------
@@ -239,10 +239,10 @@ def compiled(f: ca.Function, *also: ca.Function) -> list[ca.Function]:
     *also : casadi.Function
         Further functions compiled into the same library.
     """
-    from .native import compile_library
+    from .native import LOOP_FLAGS, compile_library
 
     try:
-        lib = str(compile_library(f, flags=("-O1",), also=also))
+        lib = str(compile_library(f, flags=LOOP_FLAGS, also=also))
     except (OSError, RuntimeError, FileNotFoundError, subprocess.CalledProcessError):
         return [f, *also]   # no usable C compiler: the interpreter
     return [ca.external(g.name(), lib) for g in (f, *also)]

@@ -124,3 +124,44 @@ def test_a_cached_library_without_its_symbols_is_said_and_the_code_still_runs(ca
         f = native.NativeFunction(_probe("cache_probe_empty"))
     assert not f.native
     np.testing.assert_allclose(f(np.array([1.0, 3.0])), [3.0, np.sin(1.0)], rtol=1e-15)
+
+
+def _loop_chain():
+    """A chain of 200 RK4 steps of a small nonlinear ODE with sums a compiler could reassociate or contract."""
+    from ricl.ocp.simulate import rk4_step
+
+    x, t = ca.SX.sym("x", 8), ca.SX.sym("t")
+    u, p = ca.SX.sym("u", 1), ca.SX.sym("p", 1)
+    rhs = ca.vertcat(*[ca.exp(-x[i] ** 2) * x[(i + 1) % 8] - 0.3 * x[i] + 0.1 * ca.sin(t + i) for i in range(8)])
+    ode = ca.Function("probe_ode", [t, x, u, p], [rhs + ca.sum1(x) * 1e-3])
+    return rk4_step(ode, 1e-2).mapaccum("probe_chain", 200)
+
+
+def test_the_loops_flags_give_the_plain_builds_results_bit_for_bit(cache):
+    """LOOP_FLAGS vectorise for this processor but contract no multiply-add and reassociate nothing: the chain's
+    states equal a -O0 build's exactly (-ffast-math or -ffp-contract=fast in LOOP_FLAGS fails this on FMA hardware)."""
+    chain = _loop_chain()
+    args = [np.linspace(0.1, 0.8, 8), 1e-2 * np.arange(200)[None, :], np.zeros((1, 200)), np.zeros((1, 200))]
+    plain = ca.external(chain.name(), str(native.compile_library(chain, flags=("-O0",))))(*args).full()
+    tuned = ca.external(chain.name(), str(native.compile_library(chain, flags=native.LOOP_FLAGS)))(*args).full()
+    assert np.array_equal(plain, tuned)
+    assert np.array_equal(plain, chain(*args).full())   # and CasADi's virtual machine's
+
+
+def test_a_compiler_without_march_native_builds_the_portable_library(cache, tmp_path, monkeypatch):
+    cc = shutil.which("gcc") or shutil.which("cc")
+    wrapper = tmp_path / "cc"
+    wrapper.write_text(f'#!/bin/sh\nfor a in "$@"; do [ "$a" = "-march=native" ] && exit 1; done\nexec {cc} "$@"\n')
+    wrapper.chmod(0o755)
+    monkeypatch.setenv("CC", str(wrapper))
+    lib = native.compile_library(_probe("portable_probe"), flags=native.LOOP_FLAGS)
+    f = ca.external("portable_probe", str(lib))
+    assert np.allclose(f([2.0, 3.0]).full().ravel(), [6.0, np.sin(2.0)])
+
+
+def test_a_library_for_this_processor_is_cached_under_its_identity(cache, monkeypatch):
+    a = native.compile_library(_probe("cpu_probe"), flags=native.LOOP_FLAGS)
+    monkeypatch.setattr(native, "_processor", lambda: "another processor")
+    b = native.compile_library(_probe("cpu_probe"), flags=native.LOOP_FLAGS)
+    c = native.compile_library(_probe("cpu_probe"), flags=("-O2",))
+    assert a != b and c not in (a, b)
