@@ -53,7 +53,7 @@ class DiscreteLaw:
     """The compiled step of a law (module docstring); subclasses call :meth:`_compile` once, then :meth:`_call`."""
 
     def _compile(self, name: str, inputs: list, state0: np.ndarray, law: Callable, *, shared: bool = False,
-                 flags: tuple = (), parameters: tuple | None = None, bounds: tuple | None = None) -> None:
+                 parameters: tuple | None = None, bounds: tuple | None = None) -> None:
         """``law(t, w) -> (u, w')`` or ``(u, w', signals)`` in CasADi SX over the symbols ``inputs`` (held over the
         step, each named as ``step`` names it) and the state ``w``; ``state0`` its initial value.  The law is kept as
         :attr:`law`.  ``shared``: the law is one SX Function called by an MX RK4 step,
@@ -92,7 +92,7 @@ class DiscreteLaw:
             if bounds is not None:
                 w_next = projection.clip(w_next, *bounds)
             fn = ca.Function(name, [ca.vertcat(t, dt, *inputs, w)], [ca.densify(ca.vertcat(u, w_next))])
-        self._step_function, self._flags = fn, flags
+        self._step_function = fn
         self._native = None   # compiled at the first step: a loop that only reads ``law`` compiles nothing
         self._state0 = state0.copy()
         self.state = state0.copy()
@@ -108,7 +108,7 @@ class DiscreteLaw:
         if self._native is None:
             from ricl.ocp.native import NativeFunction
 
-            self._native = NativeFunction(self._step_function, flags=self._flags or None)
+            self._native = NativeFunction(self._step_function)
         return self._native
 
     def _forget_bound(self) -> None:

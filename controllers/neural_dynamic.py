@@ -238,7 +238,7 @@ class NeuralDynamicController(DiscreteLaw):
         rng = np.random.default_rng(validate.integer("seed", seed, 0))
         W0 = validate.positive("init_scale", init_scale, allow_zero=True) * rng.random(6 * n)
         # the law once as SX, called four times by an MX RK4 step: its C code appears once
-        self._compile("neural_step", [pose, z, z_c, zc_dot], W0, rates, shared=True, flags=("-O1",))
+        self._compile("neural_step", [pose, z, z_c, zc_dot], W0, rates, shared=True)
 
     @property
     def W(self) -> np.ndarray:

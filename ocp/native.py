@@ -48,7 +48,7 @@ class NativeFunction:
     compile : bool, optional
         Compile ``f`` to C (default); ``False`` evaluates it in CasADi's virtual machine.
     flags : tuple of str, optional
-        Compiler flags (default ``("-O2",)``).
+        Compiler flags (default :data:`FLAGS`).
     """
 
     def __init__(self, f: ca.Function, *, compile: bool = True, flags: tuple | None = None):
@@ -61,9 +61,7 @@ class NativeFunction:
         self.native = False
         if compile:
             try:
-                # -O2 for small functions, -O1 for large ones (benchmarks/ has the trade-off)
-                big = f.is_a("SXFunction") and f.n_instructions() > 5000
-                self._load(compile_library(f, flags=flags or (("-O1",) if big else ("-O2",))))
+                self._load(compile_library(f, flags=flags or FLAGS))
                 self.native = True
             except CacheUnusable as exc:   # the folder the user gave: said once, then CasADi's virtual machine
                 _say_once(str(exc))
@@ -170,13 +168,13 @@ def _verified(lib: Path) -> bool:
         return False
 
 
-#: the flags of the simulators' loops (:func:`ricl.ocp.simulate.compiled`): optimised and vectorised for this
-#: processor, with no multiply-add contracted into a fused one (-ffp-contract=off) and no -ffast-math, so that the
-#: results are the generated code's IEEE operations in its order, bit for bit those of a plain -O1 build
-#: (benchmarks/bench_ch5.py compares them); -fno-math-errno lets sqrt be the instruction (errno is never read).  A
-#: library built for this processor is cached under the processor's identity (:func:`_processor`); a compiler that
-#: refuses -march=native builds without it.
-LOOP_FLAGS = ("-O3", "-march=native", "-ffp-contract=off", "-fno-math-errno")
+#: the flags of every library ricl compiles (the simulators' loops, the controllers' steps): optimised and
+#: vectorised for this processor, with no multiply-add contracted into a fused one (-ffp-contract=off) and no
+#: -ffast-math, so that the results are the generated code's IEEE operations in its order, bit for bit those of a
+#: plain -O0 build (tests/test_native.py compares them); -fno-math-errno lets sqrt be the instruction (errno is never
+#: read).  A library built for this processor is cached under the processor's identity (:func:`_processor`); a
+#: compiler that refuses -march=native builds without it.
+FLAGS = ("-O3", "-march=native", "-ffp-contract=off", "-fno-math-errno")
 
 
 @functools.cache
@@ -192,7 +190,7 @@ def _processor() -> str:
     return f"{platform.machine()} {platform.processor()}"
 
 
-def compile_library(f: ca.Function, flags=("-O2",), also: tuple[ca.Function, ...] = ()) -> Path:
+def compile_library(f: ca.Function, flags=FLAGS, also: tuple[ca.Function, ...] = ()) -> Path:
     """Generate ``f``'s C code and compile it into a shared library, cached in :func:`cache_folder`
     by the content of the code and the flags (a second call hashes the code and the library).  A
     cached library whose SHA-256 differs from the one recorded at build time is rebuilt.  The
@@ -203,7 +201,7 @@ def compile_library(f: ca.Function, flags=("-O2",), also: tuple[ca.Function, ...
     f : casadi.Function
         The library's main function (its name is the library's symbol).
     flags : tuple of str, optional
-        Compiler flags.
+        Compiler flags (default :data:`FLAGS`).
     also : tuple of casadi.Function, optional
         Further functions compiled into the same library.
     """

@@ -229,7 +229,7 @@ def rk4_step(ode: ca.Function, dt: float, jit: bool = False, signals: ca.Functio
 
 
 def compiled(f: ca.Function, *also: ca.Function) -> list[ca.Function]:
-    """``f`` and ``also`` compiled to C in one library (:data:`ricl.ocp.native.LOOP_FLAGS`, :mod:`ricl.ocp.native`'s
+    """``f`` and ``also`` compiled to C in one library (:data:`ricl.ocp.native.FLAGS`, :mod:`ricl.ocp.native`'s
     cache) and loaded; the functions themselves when no usable C compiler is found.
 
     Parameters
@@ -239,10 +239,10 @@ def compiled(f: ca.Function, *also: ca.Function) -> list[ca.Function]:
     *also : casadi.Function
         Further functions compiled into the same library.
     """
-    from .native import LOOP_FLAGS, compile_library
+    from .native import compile_library
 
     try:
-        lib = str(compile_library(f, flags=LOOP_FLAGS, also=also))
+        lib = str(compile_library(f, also=also))
     except (OSError, RuntimeError, FileNotFoundError, subprocess.CalledProcessError):
         return [f, *also]   # no usable C compiler: the interpreter
     return [ca.external(g.name(), lib) for g in (f, *also)]

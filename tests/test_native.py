@@ -138,12 +138,12 @@ def _loop_chain():
 
 
 def test_the_loops_flags_give_the_plain_builds_results_bit_for_bit(cache):
-    """LOOP_FLAGS vectorise for this processor but contract no multiply-add and reassociate nothing: the chain's
-    states equal a -O0 build's exactly (-ffast-math or -ffp-contract=fast in LOOP_FLAGS fails this on FMA hardware)."""
+    """FLAGS vectorise for this processor but contract no multiply-add and reassociate nothing: the chain's
+    states equal a -O0 build's exactly (-ffast-math or -ffp-contract=fast in FLAGS fails this on FMA hardware)."""
     chain = _loop_chain()
     args = [np.linspace(0.1, 0.8, 8), 1e-2 * np.arange(200)[None, :], np.zeros((1, 200)), np.zeros((1, 200))]
     plain = ca.external(chain.name(), str(native.compile_library(chain, flags=("-O0",))))(*args).full()
-    tuned = ca.external(chain.name(), str(native.compile_library(chain, flags=native.LOOP_FLAGS)))(*args).full()
+    tuned = ca.external(chain.name(), str(native.compile_library(chain, flags=native.FLAGS)))(*args).full()
     assert np.array_equal(plain, tuned)
     assert np.array_equal(plain, chain(*args).full())   # and CasADi's virtual machine's
 
@@ -154,14 +154,14 @@ def test_a_compiler_without_march_native_builds_the_portable_library(cache, tmp_
     wrapper.write_text(f'#!/bin/sh\nfor a in "$@"; do [ "$a" = "-march=native" ] && exit 1; done\nexec {cc} "$@"\n')
     wrapper.chmod(0o755)
     monkeypatch.setenv("CC", str(wrapper))
-    lib = native.compile_library(_probe("portable_probe"), flags=native.LOOP_FLAGS)
+    lib = native.compile_library(_probe("portable_probe"), flags=native.FLAGS)
     f = ca.external("portable_probe", str(lib))
     assert np.allclose(f([2.0, 3.0]).full().ravel(), [6.0, np.sin(2.0)])
 
 
 def test_a_library_for_this_processor_is_cached_under_its_identity(cache, monkeypatch):
-    a = native.compile_library(_probe("cpu_probe"), flags=native.LOOP_FLAGS)
+    a = native.compile_library(_probe("cpu_probe"), flags=native.FLAGS)
     monkeypatch.setattr(native, "_processor", lambda: "another processor")
-    b = native.compile_library(_probe("cpu_probe"), flags=native.LOOP_FLAGS)
+    b = native.compile_library(_probe("cpu_probe"), flags=native.FLAGS)
     c = native.compile_library(_probe("cpu_probe"), flags=("-O2",))
     assert a != b and c not in (a, b)
