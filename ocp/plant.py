@@ -64,6 +64,24 @@ def refusal(exc: InputError, t: float, k: int, measured, reference: str) -> Inpu
                           "stiff (set it smaller, or milder gains)")
 
 
+def ends_trial(exc: InputError | NumericalError, k: int, measured) -> bool:
+    """Whether a controller's refusal at period ``k`` of a trial ends that trial as diverged (its cost NaN, as a run of
+    ricl's model that goes non-finite) rather than being the configuration's error: a refusal of an input not in
+    ``measured`` (the trial's reference, set by the parameter tried) at any period, of anything after the first.
+
+    Parameters
+    ----------
+    exc : InputError or NumericalError
+        The controller's refusal.
+    k : int
+        The period's index.
+    measured : collection of str
+        The names of the plant's measurements the controller takes.
+    """
+    field = getattr(exc, "field", None)
+    return k > 0 or (field is not None and field not in measured)
+
+
 class CompiledPlant:
     """x' = ode(t, x, u, p) integrated by RK4 steps of ``dt`` with u held; ``outputs(x, u)`` (a CasADi
     Function with named outputs) gives the measurements.

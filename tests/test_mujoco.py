@@ -193,3 +193,20 @@ def test_mj_ch3_learns_theta_as_ricls_model_does():
     assert s["runs"] == 4 and abs(s["theta"][0] - s["theta_model"][0]) < 1e-3
     im = s["learners"]["identified-model"]                  # ricl's learner, through the sensor's noise
     assert im["runs"] == 15 and abs(im["theta"][0] - im["theta_model"][0]) < 0.01
+
+
+@pytest.mark.parametrize("model", [False, True])
+def test_a_theta_whose_reference_leaves_the_controllers_range_is_a_failed_trial(model):
+    """A learner's theta that makes the reference x_r non-finite or beyond the controller's range is that trial's
+    failure (V NaN, as a run that diverges), not a refusal of the configuration (found by the simulate property at
+    5000 examples: mj-ch3-experiment with mujoco.force_noise = 110 stopped on 'x_r: contains NaN')."""
+    from ricl.verify.parts import arm_trial
+    from ricl.verify.scenarios.mj_ch3 import FIELDS, MujocoTrial
+    from ricl.verify.schema import parse
+
+    sc = scenarios.get("mj-ch3-experiment")
+    cfg = parse(sc.resolve(["task.duration=0.2"]), FIELDS)
+    st = arm_trial.setup({k: cfg[k] for k in arm_trial.TRIAL_SCHEMA})
+    trial = MujocoTrial(cfg, st, model=model)
+    assert np.isnan(trial([1e300])) and np.isnan(trial([np.nan]))
+    assert np.isfinite(trial(cfg["theta0"]))

@@ -16,7 +16,7 @@ import casadi as ca
 import numpy as np
 
 from ricl.ocp.errors import InputError, NumericalError
-from ricl.ocp.plant import serial_arm
+from ricl.ocp.plant import ends_trial, serial_arm
 from ricl.ocp.simulate import Trace
 from ricl.verify.parts.arm_trial import ArmTrial, TrialSetup
 
@@ -74,7 +74,7 @@ class PlantTrial:
             try:
                 tau[k] = c.step(self.T[k], m["q"], m["qd"], m["f"], X_r[k], dt)
             except (InputError, NumericalError) as exc:
-                if k == 0:
+                if not ends_trial(exc, k, m):   # the configuration's own start
                     raise
                 return self._diverged(x, X_r, X_t, f, tau, q, qd, k, str(exc))
             plant.apply(tau[k], dt)

@@ -23,7 +23,7 @@ from ricl.controllers import reference_adaptation as ra
 from ricl.controllers.impedance import lyapunov
 from ricl.ocp import mujoco_plants, validate
 from ricl.ocp.errors import InputError, NumericalError
-from ricl.ocp.plant import serial_arm
+from ricl.ocp.plant import ends_trial, serial_arm
 from ricl.verify import schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.parts import arm_trial
@@ -125,12 +125,12 @@ class MujocoTrial:
             if k < n:
                 try:
                     tau[k] = ctrl.step(self.T[k], m["q"], m["qd"], m["f"], X_r[k], dt)
-                except (InputError, NumericalError):
-                    if k == 0:   # the configuration's own start, not a run that left the range
+                except (InputError, NumericalError) as exc:
+                    if not ends_trial(exc, k, m):   # the configuration's own start
                         raise
-                    # the arm left the controller's range (a measurement beyond it, a non-finite law): the trial
-                    # diverged, its V NaN and its samples NaN from here, as ricl's model's trials give
-                    # (:class:`ricl.verify.parts.plant_trial.PlantTrial`)
+                    # the arm left the controller's range (a measurement beyond it, a non-finite law) or the theta
+                    # tried gave a reference beyond it: the trial diverged, its V NaN and its samples NaN from here,
+                    # as ricl's model's trials give (:class:`ricl.verify.parts.plant_trial.PlantTrial`)
                     for a in (x, f, ft, tau, q, qd, w):
                         a[k:] = np.nan
                     break
