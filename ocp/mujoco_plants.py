@@ -349,6 +349,18 @@ class PlanarArm(_MujocoPlant):
         self._next += 1
         return self._noise[self._next - 1]
 
+    def noise_ahead(self, count: int) -> np.ndarray:
+        """The sensor's next ``count`` noise draws (count, 2), those ``count`` measurements would add, not yet taken
+        (:meth:`noise_taken` takes them): for a loop that measures natively (:mod:`ricl.ocp.mujoco_loop`)."""
+        while len(self._noise) - self._next < count:   # more blocks, drawn as measure() would draw them
+            more = self._rng.normal(0.0, self.bench["force_noise"], (4096, 2))
+            self._noise, self._next = np.vstack([self._noise[self._next:], more]), 0
+        return np.ascontiguousarray(self._noise[self._next:self._next + count])
+
+    def noise_taken(self, count: int) -> None:
+        """``count`` draws of :meth:`noise_ahead` taken by measurements."""
+        self._next += count
+
     def measure(self) -> dict[str, np.ndarray]:
         s = self.data.sensordata.tolist()      # one read, scalar arithmetic: this runs every step
         w, x, y, z = s[self._frame:self._frame + 4]

@@ -205,9 +205,6 @@ def compile_library(f: ca.Function, flags=FLAGS, also: tuple[ca.Function, ...] =
     also : tuple of casadi.Function, optional
         Further functions compiled into the same library.
     """
-    cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
-    if cc is None:
-        raise FileNotFoundError("no C compiler")
     folder = cache_folder()
     with tempfile.TemporaryDirectory(dir=folder) as work:
         # the C file goes to the build folder by the generator's prefix: the process's working directory, which
@@ -216,27 +213,54 @@ def compile_library(f: ca.Function, flags=FLAGS, also: tuple[ca.Function, ...] =
         for g in (f, *also):
             cg.add(g)
         cg.generate(str(Path(work)) + os.sep)
-        src = Path(work) / f"{f.name()}.c"
-        native = "-march=native" in flags
-        key = " ".join(flags) + (_processor() if native else "")
-        digest = hashlib.sha256(src.read_bytes() + key.encode()).hexdigest()[:16]
-        lib = folder / f"{f.name()}_{digest}.so"
-        if not _verified(lib):
-            tmp = Path(work) / lib.name
-            try:
-                subprocess.run([cc, *flags, "-shared", "-fPIC", "-o", str(tmp), str(src)], check=True,
-                               capture_output=True)
-            except subprocess.CalledProcessError:
-                if not native:
-                    raise
-                portable = [x for x in flags if x != "-march=native"]   # a compiler without -march=native
-                subprocess.run([cc, *portable, "-shared", "-fPIC", "-o", str(tmp), str(src)], check=True,
-                               capture_output=True)
-            record = Path(work) / (lib.name + ".sha256")
-            record.write_text(_digest_file(tmp) + "\n")
-            # atomic, record first: a concurrent reader sees an old pair, a new pair, or a mismatch it rebuilds
-            os.replace(record, lib.with_name(lib.name + ".sha256"))
-            os.replace(tmp, lib)
-            if not _verified(lib):   # another builder replaced it in between: ours is as good, so retry once
-                raise RuntimeError(f"{lib}: the library changed while it was built")
+        return _built(Path(work) / f"{f.name()}.c", flags, folder)
+
+
+def compile_source(name: str, source: str, flags=FLAGS) -> Path:
+    """The C text ``source`` compiled into a shared library named ``name``, cached as :func:`compile_library`'s.
+
+    Parameters
+    ----------
+    name : str
+        The library's name (its file's stem, before the digest).
+    source : str
+        The C source.
+    flags : tuple of str, optional
+        Compiler flags (default :data:`FLAGS`).
+    """
+    folder = cache_folder()
+    with tempfile.TemporaryDirectory(dir=folder) as work:
+        src = Path(work) / f"{name}.c"
+        src.write_text(source, encoding="utf-8")
+        return _built(src, flags, folder)
+
+
+def _built(src: Path, flags, folder: Path) -> Path:
+    """The library of the C file ``src`` in ``folder``: the cached one if verified, else compiled next to ``src``
+    and moved in (record first)."""
+    cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
+    if cc is None:
+        raise FileNotFoundError("no C compiler")
+    native = "-march=native" in flags
+    key = " ".join(flags) + (_processor() if native else "")
+    digest = hashlib.sha256(src.read_bytes() + key.encode()).hexdigest()[:16]
+    lib = folder / f"{src.stem}_{digest}.so"
+    if not _verified(lib):
+        tmp = src.with_name(lib.name)
+        try:
+            subprocess.run([cc, *flags, "-shared", "-fPIC", "-o", str(tmp), str(src)], check=True,
+                           capture_output=True)
+        except subprocess.CalledProcessError:
+            if not native:
+                raise
+            portable = [x for x in flags if x != "-march=native"]   # a compiler without -march=native
+            subprocess.run([cc, *portable, "-shared", "-fPIC", "-o", str(tmp), str(src)], check=True,
+                           capture_output=True)
+        record = src.with_name(lib.name + ".sha256")
+        record.write_text(_digest_file(tmp) + "\n")
+        # atomic, record first: a concurrent reader sees an old pair, a new pair, or a mismatch it rebuilds
+        os.replace(record, lib.with_name(lib.name + ".sha256"))
+        os.replace(tmp, lib)
+        if not _verified(lib):   # another builder replaced it in between: ours is as good, so retry once
+            raise RuntimeError(f"{lib}: the library changed while it was built")
     return lib

@@ -210,3 +210,41 @@ def test_a_theta_whose_reference_leaves_the_controllers_range_is_a_failed_trial(
     trial = MujocoTrial(cfg, st, model=model)
     assert np.isnan(trial([1e300])) and np.isnan(trial([np.nan]))
     assert np.isfinite(trial(cfg["theta0"]))
+
+
+def _mj_trial(overrides=()):
+    from ricl.verify.parts import arm_trial
+    from ricl.verify.scenarios.mj_ch3 import FIELDS, MujocoTrial
+    from ricl.verify.schema import parse
+
+    cfg = parse(scenarios.get("mj-ch3-experiment").resolve(["task.duration=0.5", *overrides]), FIELDS)
+    return MujocoTrial(cfg, arm_trial.setup({k: cfg[k] for k in arm_trial.TRIAL_SCHEMA})), cfg
+
+
+@pytest.mark.parametrize("overrides, cut", [((), None), ((), 200), (("mujoco.force_noise=0",), None)])
+def test_the_native_arm_loop_gives_the_python_loops_samples_bit_for_bit(overrides, cut, monkeypatch):
+    """ricl.ocp.mujoco_loop runs the periods in C with the same operations in the same order as the Python loop
+    (the plant's measure, the controller's step and checks, apply): every sample equal, also where it stops at a
+    reference the controller refuses (``cut``: x_r NaN from that period) and hands the period back."""
+    from ricl.ocp import mujoco_loop
+
+    trial, cfg = _mj_trial(overrides)
+    if cut is not None:
+        paths = trial._paths
+
+        def cut_paths(T, theta):
+            X_r, X_t = (np.array(v, float) for v in paths(T, theta))
+            X_r[:, cut:] = np.nan
+            return X_r, X_t
+        trial._paths = cut_paths
+    theta = np.asarray(cfg["theta0"], float)
+    calls = []
+    native = mujoco_loop.arm_trial
+    monkeypatch.setattr(mujoco_loop, "arm_trial", lambda *a: calls.append(native(*a)) or calls[-1])
+    a = trial._samples(theta)
+    monkeypatch.setattr(mujoco_loop, "arm_trial", lambda *a: None)
+    b = trial._samples(theta)
+    assert calls == [trial.n + 1 if cut is None else cut]                   # it ran, and stopped where refused
+    for key, value in a.items():
+        assert np.array_equal(value, b[key], equal_nan=True), key
+    assert (cut is None) == np.isfinite(a["V"])

@@ -21,7 +21,7 @@ import numpy as np
 from ricl import controllers
 from ricl.controllers import reference_adaptation as ra
 from ricl.controllers.impedance import lyapunov
-from ricl.ocp import mujoco_plants, validate
+from ricl.ocp import mujoco_loop, mujoco_plants, validate
 from ricl.ocp.errors import InputError, NumericalError
 from ricl.ocp.plant import ends_trial, serial_arm
 from ricl.verify import schema
@@ -118,10 +118,17 @@ class MujocoTrial:
         n, dt = self.n, st.dt
         x, f, ft, tau, q, qd = (np.zeros((n + 1, 2)) for _ in range(6))
         w = np.zeros((n + 1, np.size(getattr(ctrl, "state", 0))))    # the controller's [x_l, Psi_hat]
-        for k in range(n + 1):
-            m = plant.measure()
-            x[k], f[k], ft[k], q[k], qd[k] = m["x"] - self.x_home, m["f"], m["f_true"], m["q"], m["qd"]
-            w[k] = getattr(ctrl, "state", 0)
+        start = None
+        if not self.model and self.controller is None:   # the factory's controller on MuJoCo: the periods in C
+            start = mujoco_loop.arm_trial(plant, ctrl, self.T, X_r, dt, self.x_home,
+                                          {"x": x, "f": f, "f_true": ft, "q": q, "qd": qd, "w": w, "tau": tau})
+        for k in range(start or 0, n + 1):
+            if k == start:   # measured by the native loop, which left this period's step to this loop
+                m = {"q": q[k], "qd": qd[k], "f": f[k]}
+            else:
+                m = plant.measure()
+                x[k], f[k], ft[k], q[k], qd[k] = m["x"] - self.x_home, m["f"], m["f_true"], m["q"], m["qd"]
+                w[k] = getattr(ctrl, "state", 0)
             if k < n:
                 try:
                     tau[k] = ctrl.step(self.T[k], m["q"], m["qd"], m["f"], X_r[k], dt)
