@@ -1,89 +1,124 @@
-"""MuJoCo experiment speed figures (medians of 3): run ``python benchmarks/bench_mujoco.py``.
+"""MuJoCo loops against bare stepping: ``python benchmarks/bench_mujoco.py`` (rows in ``results/mujoco.json``).
 
-Target (issue 24): each MuJoCo experiment scenario runs faster than real time.  For each: the real-time
-factor of the whole scenario run (the MuJoCo loop, the same controller on ricl's model for the comparison,
-and the claims' signals), of the MuJoCo loop alone, and where the loop's time goes: MuJoCo's physics
-(``mj_step``, its sensors read), the controller's ``step`` (compiled), and the Python glue around them.  For
-mj-ch3-experiment, simulated trial time (all trials on MuJoCo) per wall second, and one MuJoCo trial alone.
+Issue 42, item 2: a control period of each MuJoCo experiment (measure, the controller's step, apply) against the
+floor, MuJoCo's own ``mj_step`` for the same physics steps on the same model with nothing else, interleaved
+(3 repeats).  mj-ch3-experiment: one trial of Algorithm 1 on the bench (its periods in C, ricl.ocp.mujoco_loop) and
+the same trial through the Python loop of the Plant interface; mj-ch5-kobuki and mj-ch4-lumibot: the scenario's
+MuJoCo loop (velocity_loop.drive, torque_loop.drive).  Also the real-time factor of each whole scenario run.
 """
 
 from __future__ import annotations
 
-import json
-import time
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import casadi as ca
-from bench_ch3 import median_time  # the sibling script's timer (benchmarks run from this folder)
+import mujoco
+import numpy as np
+import timing
 
-from ricl.ocp import mujoco_plants
-from ricl.verify import scenarios
-from ricl.verify.parts import arm_trial, barrier_loop, mobile
+from ricl.ocp import mujoco_loop, mujoco_plants
+from ricl.verify import scenarios, schema
+from ricl.verify.parts import arm_trial, barrier_loop, mobile, social_loop, torque_loop, tracking
 from ricl.verify.parts.velocity_loop import drive
 from ricl.verify.scenarios import mj_ch3
 
 
-def _kobuki() -> dict:
+def _bare(plant, steps: int):
+    """``steps`` mj_step calls on ``plant``'s model from its start, nothing else."""
+    def run():
+        data = mujoco.MjData(plant.model)
+        mujoco.mj_forward(plant.model, data)
+        mujoco.mj_step(plant.model, data, steps)
+    return run
+
+
+def _arm() -> list[dict]:
+    cfg = schema.parse(scenarios.get("mj-ch3-experiment").resolve(), mj_ch3.FIELDS)
+    st = arm_trial.setup({k: cfg[k] for k in arm_trial.TRIAL_SCHEMA})
+    trial = mj_ch3.MujocoTrial(cfg, st)
+    theta = np.asarray(cfg["theta0"], float)
+    plant = mujoco_plants.PlanarArm(st.arm.params, st.q0, trial.x_home[0] + st.environment.position,
+                                    st.environment.stiffness, dict(cfg["mujoco"]))
+    native = mujoco_loop.arm_trial
+
+    def python_loop():
+        mujoco_loop.arm_trial = lambda *a: None
+        try:
+            trial(theta)
+        finally:
+            mujoco_loop.arm_trial = native
+
+    n = trial.n
+    s = timing.interleaved({"native": lambda: trial(theta), "python": python_loop,
+                            "bare": _bare(plant, n * plant._steps(st.dt))}, 3)
+    what = f"mj-ch3-experiment, one trial ({n} periods): per period"
+    return [timing.row("2", f"{what}, periods in C", s["native"], s["bare"], "bare mj_step, same steps", unit="us",
+                       scale=1e6 / n, goal="<= 2"),
+            timing.row("2", f"{what}, Python loop (Plant interface)", s["python"], s["bare"],
+                       "bare mj_step, same steps", unit="us", scale=1e6 / n)]
+
+
+def _kobuki() -> list[dict]:
     sc = scenarios.get("mj-ch5-kobuki")
     cfg = sc.resolve()
-    sc.run(cfg)                                           # warm: compiled code cached
-    horizon = float(cfg["horizon"])
-    out = {"real_time_factor_scenario": horizon / median_time(lambda: sc.run(cfg), 3)}
     humans = mobile.humans_of(cfg)
     t = ca.SX.sym("t")
     reference = ca.Function("reference", [t], [ca.vertcat(*mobile.configured_reference(cfg, t))])
-    n, dt = int(round(horizon / cfg["dt"])), float(cfg["dt"])
-    parts = []
+    dt = float(cfg["dt"])
+    n = int(round(float(cfg["horizon"]) / dt))
+    plant = mujoco_plants.DifferentialDrive(cfg["initial_pose"], dict(cfg["kobuki"]))
 
     def loop():
-        base = mujoco_plants.DifferentialDrive(cfg["initial_pose"], dict(cfg["kobuki"]))
-        t0 = time.perf_counter()
-        _, _, (plant, ctrl) = drive(base, barrier_loop.controller_of(cfg, humans), reference, n, dt)
-        parts.append((time.perf_counter() - t0, plant, ctrl))
+        drive(mujoco_plants.DifferentialDrive(cfg["initial_pose"], dict(cfg["kobuki"])),
+              barrier_loop.controller_of(cfg, humans), reference, n, dt)
 
-    loop()
-    wall = median_time(loop, 3)
-    total, plant, ctrl = sorted(parts)[len(parts) // 2]
-    out.update({"real_time_factor_mujoco_loop": horizon / wall, "physics_and_sensors_s": plant,
-                "controller_s": ctrl, "glue_s": total - plant - ctrl, "loop_s": total, "control_steps": n,
-                "us_per_step": 1e6 * total / n})
-    return out
+    s = timing.interleaved({"loop": loop, "bare": _bare(plant, n * plant._steps(dt)),
+                            "scenario": lambda: sc.run(cfg)}, 3)
+    return [timing.row("2", f"mj-ch5-kobuki loop ({n} periods): per period", s["loop"], s["bare"],
+                       "bare mj_step, same steps", unit="us", scale=1e6 / n, goal="<= 2"),
+            _real_time("mj-ch5-kobuki", s["scenario"], float(cfg["horizon"]))]
 
 
-def _lumibot() -> dict:
+def _lumibot() -> list[dict]:
     sc = scenarios.get("mj-ch4-lumibot")
-    cfg = sc.resolve()
-    sc.run(cfg)
-    horizon = float(cfg["horizon"])
-    runs = []
-
-    def once():
-        runs.append(sc.run(cfg))
-
-    wall = median_time(once, 3)
-    r = sorted(runs, key=lambda x: x.wall_time_s)[len(runs) // 2]
+    given = sc.resolve()
+    r = sc.run(given)
+    cfg = r.cfg                                   # parsed
     n = r.trace.u.shape[0]
-    return {"real_time_factor_scenario": horizon / wall, "physics_and_sensors_s": r.physics_s,
-            "controller_s": r.controller_s, "real_time_factor_mujoco_loop": horizon / (r.physics_s + r.controller_s),
-            "control_steps": n, "us_per_step_physics": 1e6 * r.physics_s / n,
-            "us_per_step_controller": 1e6 * r.controller_s / n}
+    dt = float(cfg["dt"])
+    humans = mobile.humans_of(cfg)
+    ref0 = social_loop.social.initial_reference(cfg, humans)
+    pose = ref0[[0, 1, 4]] if cfg["initial_pose"] is None else np.asarray(cfg["initial_pose"], float)
+    reference, targets = social_loop.social_targets(cfg, humans, pose, n, dt)
+    rb = cfg["robot"]
+    params = {**dict(cfg["lumibot"]), "mass": rb["m0"], "yaw_inertia": rb["I0"], "wheel_base": rb["l"],
+              "wheel_radius": rb["r"]}
+
+    def base():
+        return mujoco_plants.DifferentialDrive(pose, params, actuation="torque", humans=[h.radius for h in humans])
+
+    def loop():
+        torque_loop.drive(base(), *tracking.controllers_of(cfg), reference, targets, humans, dt)
+
+    plant = base()
+    s = timing.interleaved({"loop": loop, "bare": _bare(plant, n * plant._steps(dt)),
+                            "scenario": lambda: sc.run(given)}, 3)
+    return [timing.row("2", f"mj-ch4-lumibot loop ({n} periods): per period", s["loop"], s["bare"],
+                       "bare mj_step, same steps", unit="us", scale=1e6 / n, goal="<= 2"),
+            _real_time("mj-ch4-lumibot", s["scenario"], float(cfg["horizon"]))]
 
 
-def _arm() -> dict:
-    sc = scenarios.get("mj-ch3-experiment")
-    cfg = sc.resolve()
-    r = sc.run(cfg)
-    simulated = len(r.learning.V) * float(cfg["task"]["duration"])
-    wall = median_time(lambda: sc.run(cfg), 3)
-    trial = mj_ch3.MujocoTrial(cfg, arm_trial.setup({k: cfg[k] for k in arm_trial.TRIAL_SCHEMA}))
-    one = median_time(lambda: trial(r.learning.theta), 3)
-    return {"real_time_factor_scenario": simulated / wall, "real_time_factor_one_mujoco_trial":
-            float(cfg["task"]["duration"]) / one, "mujoco_trials": len(r.learning.V),
-            "us_per_step_mujoco_trial": 1e6 * one / trial.n}
+def _real_time(name: str, wall: list[float], horizon: float) -> dict:
+    """The whole scenario run (its MuJoCo loop, ricl's model beside it, the signals) against its simulated time."""
+    return timing.row("2", f"{name}: whole scenario run", wall, [horizon], "simulated time", unit="s", scale=1.0,
+                      goal="< 1 (faster than real time)")
 
 
 def main() -> dict:
-    return {"mj-ch3-experiment": _arm(), "mj-ch5-kobuki": _kobuki(), "mj-ch4-lumibot": _lumibot()}
+    return timing.emit("mujoco", [*_arm(), *_kobuki(), *_lumibot()])
 
 
 if __name__ == "__main__":
-    print(json.dumps(main(), indent=2))
+    main()

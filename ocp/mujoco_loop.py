@@ -29,16 +29,39 @@ _SOURCE = r"""
 typedef int (*law_t)(const double**, double**, void*, double*, int);
 typedef void (*mj_step_t)(const void*, void*);
 
+/* A compiled controller (its CasADi function and buffers, as ricl.ocp.native.NativeFunction holds them). */
+typedef struct { law_t f; const double** arg; double** res; void* iw; double* work; double* in; const double* out; }
+  law_call;
+
+/* The step of `c` on its inputs in[2 .. 2 + n_checked) (after t, dt), each within `bound` first (a NaN fails), and
+   its output's left-to-right sum finite after (DiscreteLaw's checks): 0, else 1 (the step not to be taken). */
+static int checked_step(const law_call* c, int n_checked, const double* bound, int n_out) {
+  int i;
+  for (i = 0; i < n_checked; ++i)
+    if (!(fabs(c->in[2 + i]) <= bound[i])) return 1;
+  if (c->f(c->arg, c->res, c->iw, c->work, 0)) return 1;
+  double sum = 0;
+  for (i = 0; i < n_out; ++i) sum += c->out[i];
+  return !isfinite(sum);
+}
+
+/* Python's float remainder x % m: the sign of m (fmod's is x's). */
+static double py_mod(double x, double m) {
+  double r = fmod(x, m);
+  if (r) { if ((m < 0) != (r < 0)) r += m; } else r = copysign(0.0, m);
+  return r;
+}
+
 /* The arm bench's periods k = 0..n: row k measured (q, qd, f with the sensor's noise, f_true, x - x_home, the
    controller's state), then, for k < n, the controller's step on [t, dt, q, qd, f, x_r, state] and the torques held
    for `substeps` MuJoCo steps.  Returns n + 1 when every period ran, else the period whose check failed (its row
    measured, its step not taken). */
 int ricl_arm_trial(int n, int substeps, double timestep, double dt, mj_step_t mj_step, const void* model,
                    void* data, const double* s, double* ctrl, const int* at, const double* noise, const double* T,
-                   const double* X_r, const double* x_home, law_t law, const double** arg, double** res, void* iw,
-                   double* work, double* in, const double* out, int n_state, const double* bound, double* X,
-                   double* F, double* FT, double* Q, double* QD, double* W, double* TAU, double* time) {
+                   const double* X_r, const double* x_home, const law_call* c, int n_state, const double* bound,
+                   double* X, double* F, double* FT, double* Q, double* QD, double* W, double* TAU, double* time) {
   int k, i, j;
+  double* in = c->in;
   for (k = 0; k <= n; ++k) {
     const double qw = s[at[6]], qx = s[at[6] + 1], qy = s[at[6] + 2], qz = s[at[6] + 3];
     const double fx = s[at[4]], fy = s[at[4] + 1];
@@ -66,15 +89,66 @@ int ricl_arm_trial(int n, int substeps, double timestep, double dt, mj_step_t mj
     in[7] = F[2 * k + 1];
     in[8] = X_r[2 * k];
     in[9] = X_r[2 * k + 1];
+    if (checked_step(c, 8, bound, 2 + n_state)) return k;
+    TAU[2 * k] = ctrl[0] = c->out[0];
+    TAU[2 * k + 1] = ctrl[1] = c->out[1];
+    for (i = 0; i < n_state; ++i) in[10 + i] = c->out[2 + i];
+    for (j = 0; j < substeps; ++j) mj_step(model, data);
+    *time += substeps * timestep;
+  }
+  return n + 1;
+}
+
+/* The velocity-commanded base's periods k = 0..n (ricl.verify.parts.velocity_loop): row k measured as
+   DifferentialDrive.measure does (pose with the heading unwrapped in *theta, z, wheels, slip; X = [pose, eta or 0]),
+   then, for k < n, the kinematic controller's step on [t, dt, pose, p_r, z_r, eta] (R's row k: p_r, z_r), after
+   its zones' barriers at [t, x, y] (`guard`, when given: each > 0), and the command as wheel-speed targets held for
+   `substeps` MuJoCo steps.  Returns as ricl_arm_trial. */
+int ricl_base_velocity(int n, int substeps, double timestep, double dt, mj_step_t mj_step, const void* model,
+                       void* data, const double* s, double* ctrl, const int* at, double wheel_radius,
+                       double wheel_base, double* theta, const double* T, const double* R, const law_call* c,
+                       int n_state, const double* bound, const law_call* guard, int n_guard, double* X, double* U,
+                       double* POSE, double* Z, double* WHEELS, double* SLIP, double* time) {
+  const double pi = 3.141592653589793;
+  int k, i, j;
+  double* in = c->in;
+  for (k = 0; k <= n; ++k) {
+    const double qw = s[at[0]], qx = s[at[0] + 1], qy = s[at[0] + 2], qz = s[at[0] + 3];
+    const double yaw = atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz));
+    *theta += py_mod(yaw - *theta + pi, 2 * pi) - pi;
+    const double v = s[at[1]], omega = s[at[2] + 2], wl = s[at[3]], wr = s[at[4]];
+    POSE[3 * k] = X[6 * k] = s[at[5]];
+    POSE[3 * k + 1] = X[6 * k + 1] = s[at[5] + 1];
+    POSE[3 * k + 2] = X[6 * k + 2] = *theta;
+    Z[2 * k] = v;
+    Z[2 * k + 1] = omega;
+    WHEELS[2 * k] = wl;
+    WHEELS[2 * k + 1] = wr;
+    SLIP[2 * k] = wl * wheel_radius - (v - omega * wheel_base / 2);
+    SLIP[2 * k + 1] = wr * wheel_radius - (v + omega * wheel_base / 2);
+    for (i = 0; i < 3; ++i) X[6 * k + 3 + i] = n_state == 3 ? in[10 + i] : 0.0;
+    if (k == n) break;
+    in[0] = T[k];
+    in[1] = dt;
+    for (i = 0; i < 3; ++i) in[2 + i] = POSE[3 * k + i];
+    for (i = 0; i < 5; ++i) in[5 + i] = R[5 * k + i];
     for (i = 0; i < 8; ++i)
       if (!(fabs(in[2 + i]) <= bound[i])) return k;
-    if (law(arg, res, iw, work, 0)) return k;
-    double sum = 0;
-    for (i = 0; i < 2 + n_state; ++i) sum += out[i];
-    if (!isfinite(sum)) return k;
-    TAU[2 * k] = ctrl[0] = out[0];
-    TAU[2 * k + 1] = ctrl[1] = out[1];
-    for (i = 0; i < n_state; ++i) in[10 + i] = out[2 + i];
+    if (guard) {
+      guard->in[0] = T[k];
+      guard->in[1] = in[2];
+      guard->in[2] = in[3];
+      if (guard->f(guard->arg, guard->res, guard->iw, guard->work, 0)) return k;
+      for (i = 0; i < n_guard; ++i)
+        if (!(guard->out[i] > 0)) return k;
+    }
+    if (checked_step(c, 0, bound, 2 + n_state)) return k;
+    const double a = c->out[0], b = c->out[1];
+    U[2 * k] = a;
+    U[2 * k + 1] = b;
+    for (i = 0; i < n_state; ++i) in[10 + i] = c->out[2 + i];
+    ctrl[0] = (a - b * wheel_base / 2) / wheel_radius;
+    ctrl[1] = (a + b * wheel_base / 2) / wheel_radius;
     for (j = 0; j < substeps; ++j) mj_step(model, data);
     *time += substeps * timestep;
   }
@@ -86,9 +160,21 @@ int ricl_arm_trial(int n, int substeps, double timestep, double dt, mj_step_t mj
 _MOST_OUTPUTS = 64
 
 
+class _LawCall(ctypes.Structure):
+    """A compiled function and its buffers (:class:`ricl.ocp.native.NativeFunction`'s), as the C loops call it."""
+
+    _fields_ = [(name, ctypes.c_void_p) for name in ("f", "arg", "res", "iw", "work", "in_", "out")]
+
+    @classmethod
+    def of(cls, fn) -> _LawCall:
+        v = ctypes.c_void_p
+        return cls(ctypes.cast(fn._fn, v), ctypes.cast(fn._arg, v), ctypes.cast(fn._res, v), ctypes.cast(fn._iw, v),
+                   fn._w.ctypes.data, fn._in.ctypes.data, fn._out.ctypes.data)
+
+
 @functools.cache
-def _loop():
-    """The compiled loop and MuJoCo's ``mj_step`` (ctypes), or None where either is unavailable."""
+def _loops():
+    """The compiled loops and MuJoCo's ``mj_step`` (ctypes), or None where either is unavailable."""
     import mujoco
 
     from .native import compile_source
@@ -96,17 +182,33 @@ def _loop():
     here = Path(mujoco.__file__).parent
     found = sorted(here.glob("libmujoco.so*")) + sorted(here.glob("libmujoco*.dylib")) + sorted(here.glob("mujoco.dll"))
     try:
-        lib = ctypes.CDLL(str(compile_source("ricl_arm_trial", _SOURCE)))
+        lib = ctypes.CDLL(str(compile_source("ricl_mujoco_loops", _SOURCE)))
         mj = ctypes.CDLL(str(found[0]))
     except (IndexError, OSError, RuntimeError, subprocess.CalledProcessError):   # no compiler, cache or library
         return None
-    fn = lib.ricl_arm_trial
-    fn.restype = ctypes.c_int
-    return fn, ctypes.cast(mj.mj_step, ctypes.c_void_p)
+    for fn in (lib.ricl_arm_trial, lib.ricl_base_velocity):
+        fn.restype = ctypes.c_int
+    return lib, ctypes.cast(mj.mj_step, ctypes.c_void_p)
 
 
-def _ptr(a) -> int:
-    return a.ctypes.data
+def _ptr(a) -> ctypes.c_void_p:
+    return ctypes.c_void_p(None if a is None else a.ctypes.data)
+
+
+def _compiled(controller, n_inputs: int):
+    """The controller's compiled step taking [t, dt, ``n_inputs`` numbers, state], or None (not compiled, another
+    layout, or an output whose finiteness check the loops do not repeat)."""
+    fn = getattr(controller, "_fn", None)
+    state = np.asarray(getattr(controller, "state", np.zeros(0)), float)
+    if (fn is None or not getattr(fn, "native", False) or fn.n_in != 2 + n_inputs + state.size
+            or fn.n_out != 2 + state.size or fn.n_out > _MOST_OUTPUTS):
+        return None
+    fn._in[2 + n_inputs:] = state
+    return fn
+
+
+def _clock(T: np.ndarray, dt: float) -> bool:
+    return math.isfinite(dt) and dt > 0 and bool(np.isfinite(T).all())
 
 
 def arm_trial(plant, controller, T: np.ndarray, X_r: np.ndarray, dt: float, x_home: np.ndarray, rows: dict):
@@ -134,34 +236,77 @@ def arm_trial(plant, controller, T: np.ndarray, X_r: np.ndarray, dt: float, x_ho
     rows : dict of ndarray
         The trial's sample arrays, filled from row 0.
     """
-    fn = getattr(controller, "_fn", None)
-    loop = _loop()
-    n = T.size - 1
-    state = np.asarray(getattr(controller, "state", np.zeros(0)), float)
-    if (loop is None or fn is None or not fn.native or fn.n_in != 10 + state.size
-            or fn.n_out != 2 + state.size or fn.n_out > _MOST_OUTPUTS or not (math.isfinite(dt) and dt > 0)
-            or not np.isfinite(T).all()):
+    loops, fn = _loops(), _compiled(controller, 8)
+    if loops is None or fn is None or not _clock(T, dt):
         return None
-    run, mj_step = loop
+    (lib, mj_step), n, n_state = loops, T.size - 1, fn.n_out - 2
     bound = np.ascontiguousarray(controller._bounds([("q", None, 2), ("qd", None, 2), ("f", None, 2),
                                                       ("x_r", None, 2)]), float)
     substeps = plant._steps(dt)
     noise = plant.noise_ahead(n + 1) if plant.bench["force_noise"] else None
     at = np.array([plant._q[0], plant._q[1], plant._qd[0], plant._qd[1], plant._f.start, plant._x.start,
                    plant._frame], dtype=np.intc)
-    fn._in[10:] = state
     time = np.array([plant.time])
     X_r, T, x_home = (np.ascontiguousarray(a, float) for a in (X_r, T, x_home))
-    v = ctypes.c_void_p
-    k = run(ctypes.c_int(n), ctypes.c_int(substeps), ctypes.c_double(plant.model.opt.timestep), ctypes.c_double(dt),
-            mj_step, v(plant.model._address), v(plant.data._address), v(_ptr(plant.data.sensordata)),
-            v(_ptr(plant.data.ctrl)), v(_ptr(at)), v(None if noise is None else _ptr(noise)), v(_ptr(T)),
-            v(_ptr(X_r)), v(_ptr(x_home)), ctypes.cast(fn._fn, v), ctypes.cast(fn._arg, v), ctypes.cast(fn._res, v),
-            ctypes.cast(fn._iw, v), v(_ptr(fn._w)), v(_ptr(fn._in)), v(_ptr(fn._out)), ctypes.c_int(state.size),
-            v(_ptr(bound)), *(v(_ptr(rows[key])) for key in ("x", "f", "f_true", "q", "qd", "w", "tau")),
-            v(_ptr(time)))
+    call = _LawCall.of(fn)
+    k = lib.ricl_arm_trial(
+        ctypes.c_int(n), ctypes.c_int(substeps), ctypes.c_double(plant.model.opt.timestep), ctypes.c_double(dt),
+        mj_step, ctypes.c_void_p(plant.model._address), ctypes.c_void_p(plant.data._address),
+        _ptr(plant.data.sensordata), _ptr(plant.data.ctrl), _ptr(at), _ptr(noise), _ptr(T), _ptr(X_r), _ptr(x_home),
+        ctypes.byref(call), ctypes.c_int(n_state), _ptr(bound),
+        *(_ptr(rows[key]) for key in ("x", "f", "f_true", "q", "qd", "w", "tau")), _ptr(time))
     plant.time = float(time[0])
     if noise is not None:
         plant.noise_taken(min(k, n) + 1)
+    controller.state = fn._in[10:].copy()
+    return k
+
+
+def base_velocity(plant, controller, T: np.ndarray, R: np.ndarray, dt: float, rows: dict):
+    """Run ``plant`` (:class:`ricl.ocp.mujoco_plants.DifferentialDrive`, velocity actuation) under ``controller``
+    (the factory's ``blf-kinematic`` or ``kanayama``, compiled) for the periods of ``T`` (n + 1), its reference
+    rows ``R`` (n + 1, 5: p_r, z_r), recording into ``rows`` (``X`` (n + 1, 6): pose, eta or 0; ``U`` (n, 2);
+    ``pose`` (n + 1, 3), ``z``, ``wheels``, ``slip`` (n + 1, 2)), as :func:`ricl.verify.parts.velocity_loop.drive`
+    does.  Returns as :func:`arm_trial`.
+
+    Parameters
+    ----------
+    plant : DifferentialDrive
+        The MuJoCo base, at the run's start.
+    controller : KanayamaController or BarrierLyapunovController
+        The factory's controller, reset.
+    T : (n + 1,) ndarray
+        The periods' times [s].
+    R : (n + 1, 5) ndarray
+        The reference [p_r (m, m, rad), z_r (m/s, rad/s)] per period.
+    dt : float
+        The controller's period [s].
+    rows : dict of ndarray
+        The run's arrays, filled from row 0.
+    """
+    loops, fn = _loops(), _compiled(controller, 8)
+    if (loops is None or fn is None or plant.actuation != "velocity" or fn.n_out - 2 not in (0, 3)
+            or not _clock(T, dt)):
+        return None
+    guard = getattr(controller, "_barriers", None) if getattr(controller, "humans", None) else None
+    if guard is not None and not guard.native:
+        return None
+    (lib, mj_step), n, n_state = loops, T.size - 1, fn.n_out - 2
+    bound = np.ascontiguousarray(controller._bounds([("pose", None, 3), ("p_r", None, 3), ("z_r", None, 2)]), float)
+    a = plant._at
+    at = np.array([a["orientation"], a["velocity"], a["rate"], a["wheel_left"], a["wheel_right"], a["position"]],
+                  dtype=np.intc)
+    time, theta = np.array([plant.time]), np.array([plant._theta])
+    T, R = (np.ascontiguousarray(x, float) for x in (T, R))
+    call, guarded = _LawCall.of(fn), None if guard is None else _LawCall.of(guard)
+    k = lib.ricl_base_velocity(
+        ctypes.c_int(n), ctypes.c_int(plant._steps(dt)), ctypes.c_double(plant.model.opt.timestep),
+        ctypes.c_double(dt), mj_step, ctypes.c_void_p(plant.model._address), ctypes.c_void_p(plant.data._address),
+        _ptr(plant.data.sensordata), _ptr(plant.data.ctrl), _ptr(at), ctypes.c_double(plant.params["wheel_radius"]),
+        ctypes.c_double(plant.params["wheel_base"]), _ptr(theta), _ptr(T), _ptr(R), ctypes.byref(call),
+        ctypes.c_int(n_state), _ptr(bound), None if guarded is None else ctypes.byref(guarded),
+        ctypes.c_int(0 if guard is None else guard.n_out),
+        *(_ptr(rows[key]) for key in ("X", "U", "pose", "z", "wheels", "slip")), _ptr(time))
+    plant.time, plant._theta = float(time[0]), float(theta[0])
     controller.state = fn._in[10:].copy()
     return k

@@ -248,3 +248,41 @@ def test_the_native_arm_loop_gives_the_python_loops_samples_bit_for_bit(override
     for key, value in a.items():
         assert np.array_equal(value, b[key], equal_nan=True), key
     assert (cut is None) == np.isfinite(a["V"])
+
+
+@pytest.mark.parametrize("controller", ["blf", "kanayama"])
+def test_the_native_base_loop_gives_the_python_loops_trace_bit_for_bit(controller, monkeypatch):
+    """velocity_loop.drive on the MuJoCo base runs its periods in C (ricl.ocp.mujoco_loop.base_velocity) with the
+    Python loop's operations: the trace and every measurement equal; a reference the controller refuses mid-run
+    (NaN from period 300) stops the C loop there and the Python loop refuses it with the same message."""
+    import casadi as ca
+
+    from ricl.ocp import mujoco_loop
+    from ricl.verify.parts import barrier_loop, mobile
+    from ricl.verify.parts.velocity_loop import drive
+
+    cfg = scenarios.get("mj-ch5-kobuki").resolve(["horizon=1.0", f"controller={controller}"])
+    humans = mobile.humans_of(cfg)
+    t = ca.SX.sym("t")
+    good = ca.vertcat(*mobile.configured_reference(cfg, t))
+    cut = ca.Function("cut", [t], [ca.if_else(t < 0.2995, good, np.nan * ca.DM.ones(5))])
+    good = ca.Function("reference", [t], [good])
+    native = mujoco_loop.base_velocity
+    calls = []
+
+    def runs(reference, with_native: bool):
+        monkeypatch.setattr(mujoco_loop, "base_velocity",
+                            (lambda *a: calls.append(native(*a)) or calls[-1]) if with_native else (lambda *a: None))
+        base = mujoco_plants.DifferentialDrive(cfg["initial_pose"], dict(cfg["kobuki"]))
+        return drive(base, barrier_loop.controller_of(cfg, humans), reference, 1000, float(cfg["dt"]))
+
+    (a, ma, _), (b, mb, _) = runs(good, True), runs(good, False)
+    assert calls == [1001]
+    assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u)
+    assert ma.keys() == mb.keys() and all(np.array_equal(ma[k], mb[k]) for k in ma)
+    errors = []
+    for with_native in (True, False):
+        with pytest.raises(InputError) as exc:
+            runs(cut, with_native)
+        errors.append(str(exc.value))
+    assert calls[-1] == 300 and errors[0] == errors[1] and "reference" in errors[0]

@@ -11,6 +11,7 @@ import time
 import casadi as ca
 import numpy as np
 
+from ricl.ocp import mujoco_loop, mujoco_plants
 from ricl.ocp.errors import InputError
 from ricl.ocp.plant import refusal
 from ricl.ocp.simulate import Trace
@@ -23,19 +24,27 @@ def drive(plant, ctrl, reference: ca.Function, n: int, dt: float,
     ``reference(t)``), hold it on ``plant`` (:class:`ricl.ocp.plant.Plant`) for dt.  Returns the trace (state
     [pose, eta] at each sample, eta the controller's where it has one, u = z_c), the measurements per sample (the
     velocities z, and ``slip`` where the plant reports it), and the time [s] spent in [plant, controller].  A
-    controller's refusal is :func:`ricl.ocp.plant.refusal`'s (``source``: the keys that set the reference)."""
+    controller's refusal is :func:`ricl.ocp.plant.refusal`'s (``source``: the keys that set the reference).  On a
+    MuJoCo base under a factory controller the periods run in C (:func:`ricl.ocp.mujoco_loop.base_velocity`, the same
+    samples), their time counted as the plant's."""
     T = dt * np.arange(n + 1)
     X, U = np.empty((n + 1, 6)), np.empty((n, 2))
     measured: dict[str, list] = {}
     t_plant = t_ctrl = 0.0
     R = np.asarray(reference.map(n + 1)(T[None, :]), float).T                 # [p_r (3), z_r (2)] per sample
-    for k in range(n + 1):
+    t0 = time.perf_counter()
+    start = _native(plant, ctrl, T, R, dt, X, U, measured)
+    t_plant += time.perf_counter() - t0
+    for k in range(start or 0, n + 1):
         t0 = time.perf_counter()
-        m = plant.measure()
-        for key, v in m.items():
-            measured.setdefault(key, []).append(v)
-        X[k, :3] = m["pose"]
-        X[k, 3:] = ctrl.eta if getattr(ctrl, "n_eta", 0) else 0.0
+        if k == start:   # measured by the native loop, which left this period's step to this loop
+            m = {"pose": X[k, :3].copy()}
+        else:
+            m = plant.measure()
+            for key, v in m.items():
+                measured.setdefault(key, []).append(v)
+            X[k, :3] = m["pose"]
+            X[k, 3:] = ctrl.eta if getattr(ctrl, "n_eta", 0) else 0.0
         t1 = time.perf_counter()
         if k == n:
             t_plant += t1 - t0
@@ -50,6 +59,21 @@ def drive(plant, ctrl, reference: ca.Function, n: int, dt: float,
         t_ctrl += t2 - t1
     tr = Trace(T, X, U, ["x", "y", "theta", *mobile.ETA_STATES])
     return tr, {k: np.array(v) for k, v in measured.items()}, [t_plant, t_ctrl]
+
+
+def _native(plant, ctrl, T, R, dt, X, U, measured: dict) -> int | None:
+    """The periods :func:`ricl.ocp.mujoco_loop.base_velocity` runs in C for a MuJoCo base and a factory controller
+    (their rows into X, U and ``measured``): the first period it left to the Python loop, or None (none run)."""
+    if not isinstance(plant, mujoco_plants.DifferentialDrive):
+        return None
+    n = T.size - 1
+    rows = {"X": X, "U": U, "pose": np.empty((n + 1, 3)), "z": np.empty((n + 1, 2)), "wheels": np.empty((n + 1, 2)),
+            "slip": np.empty((n + 1, 2))}
+    start = mujoco_loop.base_velocity(plant, ctrl, T, R, dt, rows)
+    if start is not None:
+        for key in ("pose", "z", "wheels", "slip"):
+            measured[key] = list(rows[key][:min(start, n) + 1])
+    return start
 
 
 def signals_on(tr: Trace, sig: ca.Function, measured: dict) -> Trace:
