@@ -154,6 +154,91 @@ int ricl_base_velocity(int n, int substeps, double timestep, double dt, mj_step_
   }
   return n + 1;
 }
+
+/* DifferentialDrive.measure at row k into POSE, Z, WHEELS, SLIP (the heading unwrapped in *theta). */
+static void base_measure(int k, const double* s, const int* at, double r, double b, double* theta, double* POSE,
+                         double* Z, double* WHEELS, double* SLIP) {
+  const double pi = 3.141592653589793;
+  const double qw = s[at[0]], qx = s[at[0] + 1], qy = s[at[0] + 2], qz = s[at[0] + 3];
+  const double yaw = atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz));
+  *theta += py_mod(yaw - *theta + pi, 2 * pi) - pi;
+  const double v = s[at[1]], omega = s[at[2] + 2], wl = s[at[3]], wr = s[at[4]];
+  POSE[3 * k] = s[at[5]];
+  POSE[3 * k + 1] = s[at[5] + 1];
+  POSE[3 * k + 2] = *theta;
+  Z[2 * k] = v;
+  Z[2 * k + 1] = omega;
+  WHEELS[2 * k] = wl;
+  WHEELS[2 * k + 1] = wr;
+  SLIP[2 * k] = wl * r - (v - omega * b / 2);
+  SLIP[2 * k + 1] = wr * r - (v + omega * b / 2);
+}
+
+/* The torque-driven base's periods k = 0..n (ricl.verify.parts.torque_loop): the humans' bodies placed (H's row
+   k, n_h of them), row k measured (X = [ref row k (n_ref), pose, z, eta or 0, psi_hat or 0]), then, for k < n, the
+   kinematic controller's step on [t, dt, pose, p_r, z_r, eta] (targets' row k), z_c' the backward difference (0
+   at k = 0), the dynamic controller's on [t, dt, pose, z, z_c, z_c', psi_hat], and tau as wheel torques, each
+   MuJoCo step clipped to the motors' torque-speed lines.  Returns as ricl_arm_trial. */
+int ricl_base_torque(int n, int substeps, double timestep, double dt, mj_step_t mj_step, const void* model,
+                     void* data, const double* s, double* ctrl, const double* qvel, const int* dofs, const int* at,
+                     double r, double b, double ts, double w0, double* theta, double* mocap, int n_h,
+                     const double* H, const double* T, const double* ref, int n_ref, const double* targets,
+                     const law_call* kin, int n_eta, const double* bound_kin, const law_call* dyn, int n_psi,
+                     const double* bound_dyn, double* X, double* U, double* ZC, double* POSE, double* Z,
+                     double* WHEELS, double* SLIP, double* time) {
+  int k, i, j;
+  const int w = n_ref + 12;
+  double* ki = kin->in;
+  double* di = dyn->in;
+  for (k = 0; k <= n; ++k) {
+    for (i = 0; i < n_h; ++i) {
+      mocap[3 * i] = H[2 * (k * n_h + i)];
+      mocap[3 * i + 1] = H[2 * (k * n_h + i) + 1];
+    }
+    base_measure(k, s, at, r, b, theta, POSE, Z, WHEELS, SLIP);
+    for (i = 0; i < n_ref; ++i) X[w * k + i] = ref[n_ref * k + i];
+    for (i = 0; i < 3; ++i) X[w * k + n_ref + i] = POSE[3 * k + i];
+    X[w * k + n_ref + 3] = Z[2 * k];
+    X[w * k + n_ref + 4] = Z[2 * k + 1];
+    for (i = 0; i < 3; ++i) X[w * k + n_ref + 5 + i] = n_eta == 3 ? ki[10 + i] : 0.0;
+    for (i = 0; i < 4; ++i) X[w * k + n_ref + 8 + i] = n_psi == 4 ? di[11 + i] : 0.0;
+    if (k == n) break;
+    ki[0] = T[k];
+    ki[1] = dt;
+    for (i = 0; i < 3; ++i) ki[2 + i] = POSE[3 * k + i];
+    for (i = 0; i < 5; ++i) ki[5 + i] = targets[5 * k + i];
+    if (checked_step(kin, 8, bound_kin, 2 + n_eta)) return k;
+    di[0] = T[k];
+    di[1] = dt;
+    for (i = 0; i < 3; ++i) di[2 + i] = POSE[3 * k + i];
+    di[5] = Z[2 * k];
+    di[6] = Z[2 * k + 1];
+    di[7] = kin->out[0];
+    di[8] = kin->out[1];
+    di[9] = k == 0 ? 0.0 : (kin->out[0] - ZC[2 * (k - 1)]) / dt;
+    di[10] = k == 0 ? 0.0 : (kin->out[1] - ZC[2 * (k - 1) + 1]) / dt;
+    if (checked_step(dyn, 9, bound_dyn, 2 + n_psi)) return k;   /* neither controller's state has moved yet */
+    ZC[2 * k] = kin->out[0];
+    ZC[2 * k + 1] = kin->out[1];
+    for (i = 0; i < n_eta; ++i) ki[10 + i] = kin->out[2 + i];
+    for (i = 0; i < n_psi; ++i) di[11 + i] = dyn->out[2 + i];
+    const double a = dyn->out[0], c = dyn->out[1];
+    U[2 * k] = a;
+    U[2 * k + 1] = c;
+    const double u0 = r / 2 * a - r / b * c, u1 = r / 2 * a + r / b * c;
+    for (j = 0; j < substeps; ++j) {
+      for (i = 0; i < 2; ++i) {
+        const double wi = qvel[dofs[i]], ui = i ? u1 : u0;
+        const double lo = -ts * (1 + wi / w0), hi = ts * (1 - wi / w0);
+        const double m = lo > ui ? lo : ui;
+        ctrl[i] = hi < m ? hi : m;
+      }
+      mj_step(model, data);
+    }
+    *time += substeps * timestep;
+  }
+  return n + 1;
+}
 """
 
 #: the sums of the controller's output stay Python's left-to-right ones only up to this size (DiscreteLaw's check)
@@ -186,7 +271,7 @@ def _loops():
         mj = ctypes.CDLL(str(found[0]))
     except (IndexError, OSError, RuntimeError, subprocess.CalledProcessError):   # no compiler, cache or library
         return None
-    for fn in (lib.ricl_arm_trial, lib.ricl_base_velocity):
+    for fn in (lib.ricl_arm_trial, lib.ricl_base_velocity, lib.ricl_base_torque):
         fn.restype = ctypes.c_int
     return lib, ctypes.cast(mj.mj_step, ctypes.c_void_p)
 
@@ -309,4 +394,68 @@ def base_velocity(plant, controller, T: np.ndarray, R: np.ndarray, dt: float, ro
         *(_ptr(rows[key]) for key in ("X", "U", "pose", "z", "wheels", "slip")), _ptr(time))
     plant.time, plant._theta = float(time[0]), float(theta[0])
     controller.state = fn._in[10:].copy()
+    return k
+
+
+def base_torque(plant, kin, dyn, T: np.ndarray, ref: np.ndarray, targets: np.ndarray, H: np.ndarray | None,
+                dt: float, rows: dict):
+    """Run ``plant`` (:class:`ricl.ocp.mujoco_plants.DifferentialDrive`, torque actuation) under the factory's
+    kinematic controller ``kin`` and ``robust-dynamic`` ``dyn`` (both compiled) for the periods of ``T`` (n + 1),
+    as :func:`ricl.verify.parts.torque_loop.drive` does: the humans' bodies at ``H`` (n + 1, humans, 2) each
+    period, the social reference state ``ref`` (n + 1, n_ref) and the targets [p_r, z_r] (n + 1, 5); recording
+    into ``rows`` (``X`` (n + 1, n_ref + 12), ``U``, ``Zc`` (n, 2); ``pose`` (n + 1, 3), ``z``, ``wheels``,
+    ``slip`` (n + 1, 2)).  Returns as :func:`arm_trial` (at a returned period neither controller has stepped).
+
+    Parameters
+    ----------
+    plant : DifferentialDrive
+        The MuJoCo base, at the run's start.
+    kin : KanayamaController or SaturatedController
+        The factory's kinematic controller, reset.
+    dyn : RobustDynamicController
+        The factory's dynamic controller, reset.
+    T : (n + 1,) ndarray
+        The periods' times [s].
+    ref : (n + 1, n_ref) ndarray
+        The reference's state per period (n_ref = 0 without one).
+    targets : (n + 1, 5) ndarray
+        [p_r (m, m, rad), z_r (m/s, rad/s)] per period.
+    H : (n + 1, humans, 2) ndarray or None
+        The humans' positions [m] per period.
+    dt : float
+        The controller's period [s].
+    rows : dict of ndarray
+        The run's arrays, filled from row 0.
+    """
+    loops, fk, fd = _loops(), _compiled(kin, 8), _compiled(dyn, 9)
+    if (loops is None or fk is None or fd is None or plant.actuation != "torque" or fk.n_out - 2 not in (0, 3)
+            or fd.n_out - 2 != 4 or not hasattr(dyn, "psi_hat") or not _clock(T, dt)):
+        return None
+    (lib, mj_step), n = loops, T.size - 1
+    n_h = 0 if H is None else H.shape[1]
+    if n_h > plant.data.mocap_pos.shape[0]:
+        return None
+    bound_k = np.ascontiguousarray(kin._bounds([("pose", None, 3), ("p_r", None, 3), ("z_r", None, 2)]), float)
+    bound_d = np.ascontiguousarray(dyn._bounds([("pose", None, 3), ("z", None, 2), ("z_c", None, 2),
+                                                ("zc_dot", None, 2)]), float)
+    a = plant._at
+    at = np.array([a["orientation"], a["velocity"], a["rate"], a["wheel_left"], a["wheel_right"], a["position"]],
+                  dtype=np.intc)
+    dofs = np.array(plant._wheel_dofs, dtype=np.intc)
+    time, theta = np.array([plant.time]), np.array([plant._theta])
+    T, ref, targets = (np.ascontiguousarray(x, float) for x in (T, ref, targets))
+    H = None if H is None else np.ascontiguousarray(H, float)
+    ck, cd = _LawCall.of(fk), _LawCall.of(fd)
+    p = plant.params
+    k = lib.ricl_base_torque(
+        ctypes.c_int(n), ctypes.c_int(plant._steps(dt)), ctypes.c_double(plant.model.opt.timestep),
+        ctypes.c_double(dt), mj_step, ctypes.c_void_p(plant.model._address), ctypes.c_void_p(plant.data._address),
+        _ptr(plant.data.sensordata), _ptr(plant.data.ctrl), _ptr(plant.data.qvel), _ptr(dofs), _ptr(at),
+        ctypes.c_double(p["wheel_radius"]), ctypes.c_double(p["wheel_base"]), ctypes.c_double(p["torque_limit"]),
+        ctypes.c_double(p["no_load_speed"]), _ptr(theta), _ptr(plant.data.mocap_pos), ctypes.c_int(n_h), _ptr(H),
+        _ptr(T), _ptr(ref), ctypes.c_int(ref.shape[1]), _ptr(targets), ctypes.byref(ck), ctypes.c_int(fk.n_out - 2),
+        _ptr(bound_k), ctypes.byref(cd), ctypes.c_int(4), _ptr(bound_d),
+        *(_ptr(rows[key]) for key in ("X", "U", "Zc", "pose", "z", "wheels", "slip")), _ptr(time))
+    plant.time, plant._theta = float(time[0]), float(theta[0])
+    kin.state, dyn.state = fk._in[10:].copy(), fd._in[11:].copy()
     return k

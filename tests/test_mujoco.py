@@ -13,7 +13,7 @@ from ricl.ocp import mujoco_plants
 from ricl.ocp.errors import InputError
 from ricl.verify import scenarios
 from ricl.verify.cli import main
-from ricl.verify.parts import tracking
+from ricl.verify.parts import mobile, tracking
 from ricl.verify.scenarios import ch5_kinematic
 
 pytest.importorskip("mujoco")
@@ -286,3 +286,37 @@ def test_the_native_base_loop_gives_the_python_loops_trace_bit_for_bit(controlle
             runs(cut, with_native)
         errors.append(str(exc.value))
     assert calls[-1] == 300 and errors[0] == errors[1] and "reference" in errors[0]
+
+
+def test_the_native_torque_base_loop_gives_the_python_loops_trace_bit_for_bit(monkeypatch):
+    """torque_loop.drive on the MuJoCo torque-driven base (mj-ch4-lumibot: the human a moving body, two controllers,
+    the motors' torque-speed lines every MuJoCo step) in C (ricl.ocp.mujoco_loop.base_torque): the same trace, its
+    commands and every measurement, bit for bit."""
+    from ricl.ocp import mujoco_loop
+    from ricl.verify.parts import social, social_loop, torque_loop, tracking
+
+    sc = scenarios.get("mj-ch4-lumibot")
+    cfg = sc.run(sc.resolve(["horizon=2.0", "humans.0.velocity=[0.05, 0.02]"])).cfg
+    humans = mobile.humans_of(cfg)
+    dt = float(cfg["dt"])
+    n = int(round(2.0 / dt))
+    ref0 = social.initial_reference(cfg, humans)
+    pose = ref0[[0, 1, 4]] if cfg["initial_pose"] is None else np.asarray(cfg["initial_pose"], float)
+    reference, targets = social_loop.social_targets(cfg, humans, pose, n, dt)
+    rb = cfg["robot"]
+    params = {**dict(cfg["lumibot"]), "mass": rb["m0"], "yaw_inertia": rb["I0"], "wheel_base": rb["l"],
+              "wheel_radius": rb["r"]}
+    native = mujoco_loop.base_torque
+    calls = []
+
+    def run(with_native: bool):
+        monkeypatch.setattr(mujoco_loop, "base_torque",
+                            (lambda *a: calls.append(native(*a)) or calls[-1]) if with_native else (lambda *a: None))
+        base = mujoco_plants.DifferentialDrive(pose, params, actuation="torque", humans=[h.radius for h in humans])
+        return (*torque_loop.drive(base, *tracking.controllers_of(cfg), reference, targets, humans, dt)[:2],
+                base.data.mocap_pos.copy())
+
+    (a, ma, ha), (b, mb, hb) = run(True), run(False)
+    assert calls == [n + 1] and np.array_equal(ha, hb)                      # the human's body where it walked
+    assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u) and np.array_equal(a.signals["z_c"], b.signals["z_c"])
+    assert ma.keys() == mb.keys() and all(np.array_equal(ma[k], mb[k]) for k in ma)
