@@ -21,7 +21,8 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 README = HERE.parent / "README.md"
 BEGIN, END = "<!-- performance:begin -->", "<!-- performance:end -->"
-ORDER = ("newcomer", "scenario", "ch5", "step", "filter", "crowd", "cli", "care", "report", "sweep", "adp_noise")
+ORDER = ("newcomer", "scenario", "ch5", "step", "mujoco", "filter", "crowd", "cli", "care", "report", "sweep",
+         "adp_noise")
 FIGURE = re.compile(r"<!-- figure:([\w.-]+) -->(.*?)<!-- /figure -->", re.S)
 
 

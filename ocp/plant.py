@@ -82,6 +82,24 @@ def ends_trial(exc: InputError | NumericalError, k: int, measured) -> bool:
     return k > 0 or (field is not None and field not in measured)
 
 
+def start_refused(exc: InputError | NumericalError, keys: dict) -> InputError | NumericalError:
+    """A controller's refusal of a trial's first measurement (:func:`ends_trial` False), named by the configuration
+    keys that set the trial's start: ``keys`` maps a measurement to them (e.g. the force to the environment's).
+
+    Parameters
+    ----------
+    exc : InputError or NumericalError
+        The controller's refusal.
+    keys : dict
+        Measurement name -> the keys that set it at the start.
+    """
+    field = getattr(exc, "field", None)
+    if field not in keys:
+        return exc
+    return InputError(keys[field], "the trial's start they set gives a first measurement the controller refuses: "
+                                   f"{exc}")
+
+
 class CompiledPlant:
     """x' = ode(t, x, u, p) integrated by RK4 steps of ``dt`` with u held; ``outputs(x, u)`` (a CasADi
     Function with named outputs) gives the measurements.

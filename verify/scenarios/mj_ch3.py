@@ -23,7 +23,7 @@ from ricl.controllers import reference_adaptation as ra
 from ricl.controllers.impedance import lyapunov
 from ricl.ocp import mujoco_loop, mujoco_plants, validate
 from ricl.ocp.errors import InputError, NumericalError
-from ricl.ocp.plant import ends_trial, serial_arm
+from ricl.ocp.plant import ends_trial, serial_arm, start_refused
 from ricl.verify import schema
 from ricl.verify.claims import Check, Claim
 from ricl.verify.parts import arm_trial
@@ -66,6 +66,10 @@ class MjCh3Run:
     others: dict                         # name -> (LearningResult on MuJoCo, on ricl's model) of ``compare``
     controller: str | None = None        # the user's controller that ran the trials (None: the factory's)
     skipped: dict = field(default_factory=dict)   # learner -> why it did not run
+
+
+#: the keys that set each measurement of a trial's start: the wall (the force), the initial joints
+START = {"f": "wall", "q": "q0", "qd": "q0"}
 
 
 class MujocoTrial:
@@ -134,7 +138,7 @@ class MujocoTrial:
                     tau[k] = ctrl.step(self.T[k], m["q"], m["qd"], m["f"], X_r[k], dt)
                 except (InputError, NumericalError) as exc:
                     if not ends_trial(exc, k, m):   # the configuration's own start
-                        raise
+                        raise start_refused(exc, START) from None
                     # the arm left the controller's range (a measurement beyond it, a non-finite law) or the theta
                     # tried gave a reference beyond it: the trial diverged, its V NaN and its samples NaN from here,
                     # as ricl's model's trials give (:class:`ricl.verify.parts.plant_trial.PlantTrial`)
