@@ -168,13 +168,20 @@ def _verified(lib: Path) -> bool:
         return False
 
 
-#: the flags of every library ricl compiles (the simulators' loops, the controllers' steps): optimised and
-#: vectorised for this processor, with no multiply-add contracted into a fused one (-ffp-contract=off) and no
-#: -ffast-math, so that the results are the generated code's IEEE operations in its order, bit for bit those of a
-#: plain -O0 build (tests/test_native.py compares them); -fno-math-errno lets sqrt be the instruction (errno is never
-#: read).  A library built for this processor is cached under the processor's identity (:func:`_processor`); a
-#: compiler that refuses -march=native builds without it.
-FLAGS = ("-O3", "-march=native", "-ffp-contract=off", "-fno-math-errno")
+def _flags() -> tuple[str, ...]:
+    """The flags of every library ricl compiles (:data:`FLAGS`): optimised, and on x86-64 vectorised for this
+    processor, but with no instruction that fuses a multiply and an add (-mno-fma, -mno-fma4, -mno-avx512f: GCC's
+    vectoriser forms fused multiply-add-subtracts even under -ffp-contract=off) and no -ffast-math, so that the
+    results are the generated code's IEEE operations in its order, bit for bit those of a plain -O0 build
+    (tests/test_native.py compares them); -fno-math-errno lets sqrt be the instruction (errno is never read)."""
+    if platform.machine().lower() in ("x86_64", "amd64"):
+        return ("-O3", "-march=native", "-mno-fma", "-mno-fma4", "-mno-avx512f", "-ffp-contract=off", "-fno-math-errno")
+    return ("-O3", "-ffp-contract=off", "-fno-math-errno")
+
+
+#: the compiler flags (:func:`_flags`); a library built for this processor (-march=native) is cached under the
+#: processor's identity (:func:`_processor`), and a compiler that refuses the processor's flags builds without them
+FLAGS = _flags()
 
 
 @functools.cache
@@ -253,7 +260,7 @@ def _built(src: Path, flags, folder: Path) -> Path:
         except subprocess.CalledProcessError:
             if not native:
                 raise
-            portable = [x for x in flags if x != "-march=native"]   # a compiler without -march=native
+            portable = [x for x in flags if not x.startswith("-m")]   # a compiler without the processor's flags
             subprocess.run([cc, *portable, "-shared", "-fPIC", "-o", str(tmp), str(src)], check=True,
                            capture_output=True)
         record = src.with_name(lib.name + ".sha256")

@@ -127,19 +127,26 @@ def test_a_cached_library_without_its_symbols_is_said_and_the_code_still_runs(ca
 
 
 def _loop_chain():
-    """A chain of 200 RK4 steps of a small nonlinear ODE with sums a compiler could reassociate or contract."""
+    """A chain of 200 RK4 steps of a small nonlinear ODE with what a compiler could fuse or reassociate: sums of
+    products and, as a serial arm's kinematics has them, planar rotations [c a - s b, c b + s a] (the pattern GCC's
+    vectoriser turns into fused multiply-add-subtracts)."""
     from ricl.ocp.simulate import rk4_step
 
     x, t = ca.SX.sym("x", 8), ca.SX.sym("t")
     u, p = ca.SX.sym("u", 1), ca.SX.sym("p", 1)
-    rhs = ca.vertcat(*[ca.exp(-x[i] ** 2) * x[(i + 1) % 8] - 0.3 * x[i] + 0.1 * ca.sin(t + i) for i in range(8)])
-    ode = ca.Function("probe_ode", [t, x, u, p], [rhs + ca.sum1(x) * 1e-3])
+    rhs = []
+    for i in range(0, 8, 2):
+        c, s = ca.cos(x[(i + 2) % 8]), ca.sin(x[(i + 2) % 8])
+        rhs += [c * x[i] - s * x[i + 1] - 0.3 * x[i] + 0.1 * ca.sin(t + i),
+                c * x[i + 1] + s * x[i] - 0.2 * x[i + 1] + ca.exp(-x[i] ** 2) * 1e-2]
+    ode = ca.Function("probe_ode", [t, x, u, p], [ca.vertcat(*rhs) + ca.sum1(x) * 1e-3])
     return rk4_step(ode, 1e-2).mapaccum("probe_chain", 200)
 
 
 def test_the_loops_flags_give_the_plain_builds_results_bit_for_bit(cache):
-    """FLAGS vectorise for this processor but contract no multiply-add and reassociate nothing: the chain's
-    states equal a -O0 build's exactly (-ffast-math or -ffp-contract=fast in FLAGS fails this on FMA hardware)."""
+    """FLAGS vectorise for this processor but fuse no multiply-add and reassociate nothing: the chain's states equal
+    a -O0 build's exactly (-ffast-math, -ffp-contract=fast, or -march=native without -mno-fma on an FMA processor,
+    fail this)."""
     chain = _loop_chain()
     args = [np.linspace(0.1, 0.8, 8), 1e-2 * np.arange(200)[None, :], np.zeros((1, 200)), np.zeros((1, 200))]
     plain = ca.external(chain.name(), str(native.compile_library(chain, flags=("-O0",))))(*args).full()
@@ -165,3 +172,32 @@ def test_a_library_for_this_processor_is_cached_under_its_identity(cache, monkey
     b = native.compile_library(_probe("cpu_probe"), flags=native.FLAGS)
     c = native.compile_library(_probe("cpu_probe"), flags=("-O2",))
     assert a != b and c not in (a, b)
+
+
+def _arm_chain(steps: int = 5000):
+    """ch3-7dof's closed loop (a 7-joint URDF arm's dynamics under the adaptive impedance law) as its simulator
+    compiles it (the RK4 step and its chain of ``steps`` in one library: the same C code, so the compiler's same
+    choices), the start and the parameters its run uses."""
+    from ricl.ocp.simulate import rk4_step
+    from ricl.verify import scenarios, schema
+    from ricl.verify.scenarios import urdf_arm
+
+    cfg = schema.parse(scenarios.get("ch3-7dof").resolve([]), urdf_arm.FIELDS)
+    arm = urdf_arm.arm_of(cfg)
+    ode = urdf_arm._functions(cfg, arm)[0]
+    s0 = np.concatenate([cfg["q0"], np.zeros(arm.n + 3), cfg["psi_hat0_scale"] * arm.psi, [0.0, 0.0]])
+    step = rk4_step(ode, cfg["dt"])
+    p = np.tile(np.r_[0.0, np.asarray(cfg["theta"], float)][:, None], (1, steps))
+    return step, step.mapaccum("rk4_chain", steps), [s0, cfg["dt"] * np.arange(steps)[None, :],
+                                                     np.zeros((ode.size1_in(2), steps)), p]
+
+
+def test_the_flags_give_a_7_joint_arms_loop_bit_for_bit(cache):
+    """The same on a loop of the size ricl compiles (the 7-joint arm's kinematics, where GCC's vectoriser fused
+    multiply-add-subtracts with -march=native alone: ch3-7dof's V moved in its 16th digit)."""
+    step, chain, args = _arm_chain()
+    out = {}
+    for name, flags in (("plain", ("-O0",)), ("tuned", native.FLAGS)):
+        lib = str(native.compile_library(step, flags=flags, also=(chain,)))
+        out[name] = ca.external(chain.name(), lib)(*args).full()
+    assert np.isfinite(out["plain"]).all() and np.array_equal(out["plain"], out["tuned"])
