@@ -54,6 +54,7 @@ BIG = "9" * 400
     ("mj-ch4-lumibot", "desired.speed=71", "desired"),                  # its social reference beyond z_r's range
     ("mj-ch5-kobuki", "reference.speed=80", "reference"),
     ("mj-ch3-experiment", "wall.position=-1e12", "wall"),               # the tip starts 1e12 m into the plate
+    ("ch3-ke110", "q0.0=2.0", "task.end, q0"),                          # the task, relative to the start, unreachable
 ])
 def test_extreme_scenario_values_are_refused_by_key(name, setting, key, capsys):
     _refused(["simulate", name, "--set", setting], key, capsys)

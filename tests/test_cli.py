@@ -130,8 +130,8 @@ def test_bad_input_exits_2_with_one_line(mds_file, sets, field):
     ("ch2-mds-2d", "environment.C=[1]", "environment.C"),  # 1x1 in a 2-D problem: C named, not G
     ("ch4-keepout-alpha", "alpha_values=[1, -1]", "alpha_values.1"),   # before any of the runs
     ("ch3-experiment", "wall.position=[1]", "wall.position"),
-    ("ch3-ke110", "task.end=[0, 5]", "task.end"),            # beyond the arm's reach: refused before a trial runs
-    ("mj-ch3-experiment", "task.start=[-1117, 0]", "task.start"),   # (it flung the arm past |qd| <= 100 rad/s)
+    ("ch3-ke110", "task.end=[0, 5]", "task.end, q0"),            # beyond the arm's reach: refused before a trial runs
+    ("mj-ch3-experiment", "task.start=[-1117, 0]", "task.start, q0"),   # (it flung the arm past |qd| <= 100 rad/s)
     ("cbf-arm", "workspace.0.normal=[0, 0]", "workspace.0.normal"),
     ("ch4-tracking", "horizon=1e9", "horizon"),            # 1e12 steps: refused, not a MemoryError traceback
     ("ch2-mds", "horizon=1e9", "horizon"),

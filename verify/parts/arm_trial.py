@@ -337,7 +337,9 @@ def setup(cfg: dict) -> TrialSetup:
     for key in ("start", "end"):   # the task's straight line lies in the reach disc when its ends do
         d = float(np.linalg.norm(home + np.asarray(task[key], float)))
         if not abs(l1 - l2) <= d <= l1 + l2:
-            raise InputError(f"task.{key}", f"{list(task[key])} (relative to the start, the tip at q0) puts the tip "
+            # the task is relative to the start, so q0 moves it as much as the task's own keys do
+            raise InputError(f"task.{key}, q0", f"{list(task[key])} (relative to the start, the tip at q0 = "
+                             f"{np.round(q0, 4).tolist()}) puts the tip "
                              f"{d:.4g} m from the shoulder; the arm reaches [{abs(l1 - l2):.4g}, {l1 + l2:.4g}] m")
     dt, duration = float(cfg["dt"]), float(task["duration"])
     validate.steps("task.duration", duration, dt)   # at least one and at most validate.MAX_STEPS steps

@@ -260,7 +260,8 @@ def _reachable(cfg, arm: SerialArm) -> None:
         d = np.linalg.norm(home + np.asarray(points) - center, axis=1)
         if d.max() > radius:
             k = int(np.argmax(d))
-            raise InputError(key, f"puts the tip at {np.round(home + np.asarray(points)[k], 4).tolist()} m, "
+            raise InputError(f"{key}, q0", f"puts the tip (relative to the start, the tip at q0) at "
+                                           f"{np.round(home + np.asarray(points)[k], 4).tolist()} m, "
                                   f"{d[k]:.3g} m from the arm's first joint, beyond its reach {radius:.3g} m")
 
 
