@@ -45,14 +45,15 @@ def _ode_evaluations(ode: ca.Function, x0: np.ndarray, evaluations: int, per_cal
 
     x, t = ca.MX.sym("x", ode.size1_in(1)), ca.MX.sym("t")
     u, p = ca.MX.sym("u", ode.size1_in(2)), ca.MX.sym("p", ode.size1_in(3))
-    chain = ca.Function("ode_eval", [x, t, u, p], [x + 1e-300 * ode(t, x, u, p)]).mapaccum("ode_evals", per_call)
+    # fold: the chain keeps only its last state (a mapaccum would store every one, 1510 numbers a step)
+    chain = ca.Function("ode_eval", [x, t, u, p], [x + 1e-300 * ode(t, x, u, p)]).fold(per_call)
     T, U, P = ca.MX.sym("T", 1, per_call), ca.MX.sym("U", u.numel(), per_call), ca.MX.sym("P", p.numel(), per_call)
-    last = ca.Function("ode_evals_last", [x, T, U, P], [chain(x, T, U, P)[:, -1]])
+    last = ca.Function("ode_evals_last", [x, T, U, P], [chain(x, T, U, P)])
     call = BufferedCall(compiled(last)[0])
     args = [x0.copy(), np.zeros((1, per_call)), np.zeros((u.numel(), per_call)), np.zeros((p.numel(), per_call))]
     evaluate = call.bind(args, [np.empty(x0.size)])
 
-    def run():
+    def run(keep=call):   # the buffer lives as long as the callable (BufferedCall.bind)
         for _ in range(evaluations // per_call):
             evaluate()
     return run
