@@ -99,6 +99,25 @@ int ricl_arm_trial(int n, int substeps, double timestep, double dt, mj_step_t mj
   return n + 1;
 }
 
+/* DifferentialDrive.measure at row k into POSE, Z, WHEELS, SLIP (the heading unwrapped in *theta). */
+static void base_measure(int k, const double* s, const int* at, double r, double b, double* theta, double* POSE,
+                         double* Z, double* WHEELS, double* SLIP) {
+  const double pi = 3.141592653589793;
+  const double qw = s[at[0]], qx = s[at[0] + 1], qy = s[at[0] + 2], qz = s[at[0] + 3];
+  const double yaw = atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz));
+  *theta += py_mod(yaw - *theta + pi, 2 * pi) - pi;
+  const double v = s[at[1]], omega = s[at[2] + 2], wl = s[at[3]], wr = s[at[4]];
+  POSE[3 * k] = s[at[5]];
+  POSE[3 * k + 1] = s[at[5] + 1];
+  POSE[3 * k + 2] = *theta;
+  Z[2 * k] = v;
+  Z[2 * k + 1] = omega;
+  WHEELS[2 * k] = wl;
+  WHEELS[2 * k + 1] = wr;
+  SLIP[2 * k] = wl * r - (v - omega * b / 2);
+  SLIP[2 * k + 1] = wr * r - (v + omega * b / 2);
+}
+
 /* The velocity-commanded base's periods k = 0..n (ricl.verify.parts.velocity_loop): row k measured as
    DifferentialDrive.measure does (pose with the heading unwrapped in *theta, z, wheels, slip; X = [pose, eta or 0]),
    then, for k < n, the kinematic controller's step on [t, dt, pose, p_r, z_r, eta] (R's row k: p_r, z_r), after
@@ -109,23 +128,11 @@ int ricl_base_velocity(int n, int substeps, double timestep, double dt, mj_step_
                        double wheel_base, double* theta, const double* T, const double* R, const law_call* c,
                        int n_state, const double* bound, const law_call* guard, int n_guard, double* X, double* U,
                        double* POSE, double* Z, double* WHEELS, double* SLIP, double* time) {
-  const double pi = 3.141592653589793;
   int k, i, j;
   double* in = c->in;
   for (k = 0; k <= n; ++k) {
-    const double qw = s[at[0]], qx = s[at[0] + 1], qy = s[at[0] + 2], qz = s[at[0] + 3];
-    const double yaw = atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz));
-    *theta += py_mod(yaw - *theta + pi, 2 * pi) - pi;
-    const double v = s[at[1]], omega = s[at[2] + 2], wl = s[at[3]], wr = s[at[4]];
-    POSE[3 * k] = X[6 * k] = s[at[5]];
-    POSE[3 * k + 1] = X[6 * k + 1] = s[at[5] + 1];
-    POSE[3 * k + 2] = X[6 * k + 2] = *theta;
-    Z[2 * k] = v;
-    Z[2 * k + 1] = omega;
-    WHEELS[2 * k] = wl;
-    WHEELS[2 * k + 1] = wr;
-    SLIP[2 * k] = wl * wheel_radius - (v - omega * wheel_base / 2);
-    SLIP[2 * k + 1] = wr * wheel_radius - (v + omega * wheel_base / 2);
+    base_measure(k, s, at, wheel_radius, wheel_base, theta, POSE, Z, WHEELS, SLIP);
+    for (i = 0; i < 3; ++i) X[6 * k + i] = POSE[3 * k + i];
     for (i = 0; i < 3; ++i) X[6 * k + 3 + i] = n_state == 3 ? in[10 + i] : 0.0;
     if (k == n) break;
     in[0] = T[k];
@@ -153,25 +160,6 @@ int ricl_base_velocity(int n, int substeps, double timestep, double dt, mj_step_
     *time += substeps * timestep;
   }
   return n + 1;
-}
-
-/* DifferentialDrive.measure at row k into POSE, Z, WHEELS, SLIP (the heading unwrapped in *theta). */
-static void base_measure(int k, const double* s, const int* at, double r, double b, double* theta, double* POSE,
-                         double* Z, double* WHEELS, double* SLIP) {
-  const double pi = 3.141592653589793;
-  const double qw = s[at[0]], qx = s[at[0] + 1], qy = s[at[0] + 2], qz = s[at[0] + 3];
-  const double yaw = atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz));
-  *theta += py_mod(yaw - *theta + pi, 2 * pi) - pi;
-  const double v = s[at[1]], omega = s[at[2] + 2], wl = s[at[3]], wr = s[at[4]];
-  POSE[3 * k] = s[at[5]];
-  POSE[3 * k + 1] = s[at[5] + 1];
-  POSE[3 * k + 2] = *theta;
-  Z[2 * k] = v;
-  Z[2 * k + 1] = omega;
-  WHEELS[2 * k] = wl;
-  WHEELS[2 * k + 1] = wr;
-  SLIP[2 * k] = wl * r - (v - omega * b / 2);
-  SLIP[2 * k + 1] = wr * r - (v + omega * b / 2);
 }
 
 /* The torque-driven base's periods k = 0..n (ricl.verify.parts.torque_loop): the humans' bodies placed (H's row
