@@ -75,18 +75,18 @@ class ImpedanceAdapter:
         on the first call.  Returns the prescribed interaction force (q,).  ``dt`` is unused (the spacing of the
         calls is taken from ``t``) and accepted for the common ``step(t, measurement, dt)`` form.
         """
-        t = validate.number("t", t)
-        xi = validate.vector("xi", xi, self.p)
-        f = validate.vector("f", f, self.q)
-        for name, v in (("xi", xi), ("f", f)):   # a glitch is refused before it enters the learner's integrals
-            validate.in_range(name, v, self.input_limits.get(name, np.inf))
+        p, q = self.p, self.q
+        # one pass over the inputs (finite, their sizes, within their physical ranges): a glitch is refused by name
+        # before it enters the learner's integrals
+        bound = [float(self.input_limits.get("xi", np.inf))] * p + [float(self.input_limits.get("f", np.inf))] * q
+        arg = validate.step_arguments(t, 1.0, (("xi", xi, p), ("f", f, q)), np.zeros(0), bound)
+        t, xi, f = float(arg[0]), arg[2:2 + p], arg[2 + p:]
         if not self.learning:
             return -self.K @ xi
         if self._tick is None:
             from ricl.ocp.native import NativeFunction
 
             self._tick = NativeFunction(tick_function(self.K0, self.settings.exploration_scale))
-        p, q = self.p, self.q
         if self._t0 is None:   # a tick over h = 0 from xi itself: the integrals stay 0, the command is nu(0)'s
             self._t0, self._bar0 = t, self._bar(xi)
             self._acc = np.zeros(p * p + p * q + q)
