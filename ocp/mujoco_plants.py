@@ -66,6 +66,25 @@ def require() -> None:
         raise MissingDependency("mujoco", "this scenario runs on MuJoCo", "mujoco>=3.1")
 
 
+def check_timestep(key: str, timestep: float, dt: float) -> None:
+    """Refuse, naming ``key``, a MuJoCo time step [s] that does not divide the controller's period ``dt`` [s] into a
+    whole number (at least one) of physics steps.
+
+    Parameters
+    ----------
+    key : str
+        The configuration key of the time step.
+    timestep : float
+        MuJoCo's time step [s].
+    dt : float
+        The controller's period [s].
+    """
+    ratio = float(dt) / float(timestep)
+    if not (round(ratio) >= 1 and math.isclose(ratio, round(ratio), rel_tol=0, abs_tol=1e-9)):
+        raise InputError(key, f"must divide the controller's dt = {dt:g} s (a whole number of MuJoCo steps per "
+                              f"period); got {timestep:g}")
+
+
 def base_xml(params: dict, pose0, actuation: str = "velocity", humans=()) -> str:
     """The MJCF text of the base at ``pose0`` = [x, y, theta] (floor at z = 0), with one mocap cylinder of each
     radius in ``humans`` (a zone's size, 1.7 m tall, colliding with nothing).

@@ -55,6 +55,9 @@ BIG = "9" * 400
     ("mj-ch5-kobuki", "reference.speed=80", "reference"),
     ("mj-ch3-experiment", "wall.position=-1e12", "wall"),               # the tip starts 1e12 m into the plate
     ("ch3-ke110", "q0.0=2.0", "task.end, q0"),                          # the task, relative to the start, unreachable
+    ("mj-ch5-kobuki", "kobuki.timestep=1000000.0", "kobuki.timestep"),  # no MuJoCo step fits in a period
+    ("mj-ch4-lumibot", "lumibot.timestep=1.5", "lumibot.timestep"),
+    ("mj-ch3-experiment", "mujoco.timestep=0.01", "mujoco.timestep"),
 ])
 def test_extreme_scenario_values_are_refused_by_key(name, setting, key, capsys):
     _refused(["simulate", name, "--set", setting], key, capsys)

@@ -210,9 +210,7 @@ def _run_mujoco(cfg, controller=None) -> Ch5MujocoRun:
     pose = np.asarray(cfg["initial_pose"], float)
     if cfg["controller"] == "blf" and controller is None:   # the law's premises
         mobile.check_preconditions(cfg, humans, pose, n * dt, dt)
-    if not np.isclose(dt / cfg["kobuki"]["timestep"], round(dt / cfg["kobuki"]["timestep"]), rtol=0, atol=1e-9):
-        raise InputError("kobuki.timestep", f"must divide the controller's dt = {dt:g} s; got "
-                                            f"{cfg['kobuki']['timestep']:g}")
+    mujoco_plants.check_timestep("kobuki.timestep", cfg["kobuki"]["timestep"], dt)
     t = ca.SX.sym("t")
     p_r, z_r = mobile.configured_reference(cfg, t)
     reference = ca.Function("reference", [t], [ca.vertcat(p_r, z_r)])

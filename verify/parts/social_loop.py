@@ -242,9 +242,7 @@ def _run_mujoco(cfg, controller=None) -> SocialMujocoRun:
     _, sig, _ = loop_functions(cfg, humans)
     dt = float(cfg["dt"])
     n = validate.steps("horizon", cfg["horizon"], dt)
-    ts = float(cfg["lumibot"]["timestep"])
-    if not np.isclose(dt / ts, round(dt / ts), rtol=0, atol=1e-9):
-        raise InputError("lumibot.timestep", f"must divide the controller's dt = {dt:g} s; got {ts:g}")
+    mujoco_plants.check_timestep("lumibot.timestep", cfg["lumibot"]["timestep"], dt)
     ref0 = social.initial_reference(cfg, humans)
     pose = ref0[[0, 1, 4]] if cfg["initial_pose"] is None else np.asarray(cfg["initial_pose"], float)
     reference, targets = social_targets(cfg, humans, pose, n, dt)

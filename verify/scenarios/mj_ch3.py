@@ -166,9 +166,7 @@ def run(cfg: dict, controller=None) -> MjCh3Run:
     mujoco_plants.require()
     if cfg["environment"] != "wall" or cfg["parametrisation"] != "minimum-jerk":
         raise InputError("environment", "the MuJoCo bench is the wall of 3.5 with the minimum-jerk reference (3.50)")
-    ts = float(cfg["mujoco"]["timestep"])
-    if not np.isclose(cfg["dt"] / ts, round(cfg["dt"] / ts), rtol=0, atol=1e-9):
-        raise InputError("mujoco.timestep", f"must divide the controller's dt = {cfg['dt']:g} s; got {ts:g}")
+    mujoco_plants.check_timestep("mujoco.timestep", cfg["mujoco"]["timestep"], cfg["dt"])
     full = {k: copy.deepcopy(cfg[k]) for k in arm_trial.TRIAL_SCHEMA}
     st = arm_trial.setup(full)
     theta0 = np.asarray(cfg["theta0"], float)
