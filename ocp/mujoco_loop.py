@@ -1,17 +1,19 @@
 """A MuJoCo plant's control periods in one native call: measure, the controller's compiled step, apply.
 
-Through the :class:`ricl.ocp.plant.Plant` interface a period of the arm bench costs MuJoCo's own steps (~6 us)
-plus ~20 us of Python around them: the sensor dictionary, the controller's argument checks and its ctypes call,
-the command written back.  :func:`arm_trial` runs a whole trial's periods in C instead, with the same operations in
-the same order: the sensors read as :meth:`ricl.ocp.mujoco_plants.PlanarArm.measure` reads them (the same noise
-sequence), the factory controller's compiled step called on the same argument vector after the same range checks
-(:func:`ricl.ocp.validate.step_arguments`), its finiteness check, ``mj_step`` the same number of times.  So the
-samples are bit for bit those of the Python loop (a test compares them).  At the first period whose check fails it
-stops before the step and returns that period, so that the caller's Python loop takes it over and refuses or
-handles it as it always does; the controller's state is then the one before that step.
+Through the :class:`ricl.ocp.plant.Plant` interface a control period costs MuJoCo's own steps plus the Python
+around them (the sensor dictionary, the controller's argument checks and its ctypes call, the command written
+back), several times the physics (``benchmarks/bench_mujoco.py``).  :func:`arm_trial` (the arm bench of
+mj-ch3-experiment), :func:`base_velocity` (mj-ch5-kobuki's base) and :func:`base_torque` (mj-ch4-lumibot's) run a
+run's periods in C instead, with the same operations in the same order: the sensors read as the plant's
+``measure`` reads them (the same noise sequence, the same heading unwrap), the factory controller's compiled step
+called on the same argument vector after the same range checks (:func:`ricl.ocp.validate.step_arguments`), its
+finiteness check, ``mj_step`` the same number of times.  So the samples are bit for bit those of the Python loop
+(tests compare them).  At the first period whose check fails the loop stops before the step and returns that
+period, so that the caller's Python loop takes it over and refuses or handles it as it always does; the
+controllers' states are then those before that step.
 
-It needs a C compiler (:mod:`ricl.ocp.native`), the MuJoCo library the ``mujoco`` package loaded, and a controller
-whose step is compiled; otherwise :func:`arm_trial` returns None and the caller's loop runs.
+It needs a C compiler (:mod:`ricl.ocp.native`), the MuJoCo library the ``mujoco`` package loaded, and controllers
+whose steps are compiled; otherwise each function returns None and the caller's loop runs.
 """
 
 from __future__ import annotations
