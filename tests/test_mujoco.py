@@ -320,3 +320,31 @@ def test_the_native_torque_base_loop_gives_the_python_loops_trace_bit_for_bit(mo
     assert calls == [n + 1] and np.array_equal(ha, hb)                      # the human's body where it walked
     assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u) and np.array_equal(a.signals["z_c"], b.signals["z_c"])
     assert ma.keys() == mb.keys() and all(np.array_equal(ma[k], mb[k]) for k in ma)
+
+
+def test_the_native_base_loop_unwraps_the_heading_through_pi_as_python_does(monkeypatch):
+    """A base turning through theta = pi: the C loop's heading unwrap (Python's float remainder, whose sign is the
+    divisor's, unlike fmod's) gives the Python loop's poses bit for bit."""
+    import casadi as ca
+
+    from ricl import controllers
+    from ricl.ocp import mujoco_loop
+    from ricl.verify.parts.velocity_loop import drive
+
+    t = ca.SX.sym("t")
+    w, radius, theta0 = 0.4, 0.5, 3.0                      # a circle whose heading starts at 3.0 rad and grows
+    ref = ca.Function("turn", [t], [ca.vertcat(radius * ca.cos(theta0 - np.pi / 2 + w * t),
+                                               radius * ca.sin(theta0 - np.pi / 2 + w * t), theta0 + w * t,
+                                               w * radius, w)])
+    start = np.array(ref(0.0).full().ravel()[:3])
+    native = mujoco_loop.base_velocity
+    calls = []
+
+    def run(with_native: bool):
+        monkeypatch.setattr(mujoco_loop, "base_velocity",
+                            (lambda *a: calls.append(native(*a)) or calls[-1]) if with_native else (lambda *a: None))
+        return drive(mujoco_plants.DifferentialDrive(start, {}), controllers.make("kanayama"), ref, 3000, 1e-3)[0]
+
+    a, b = run(True), run(False)
+    assert calls == [3001] and a.x[-1, 2] > np.pi + 0.5                   # it ran, and the heading crossed pi
+    assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u)
