@@ -53,7 +53,7 @@ def refusal(exc: InputError, t: float, k: int, measured, reference: str) -> Inpu
     measured : collection of str
         The names of the plant's measurements.
     reference : str
-        The keys that set the reference, for the message (e.g. ``"desired, social"``).
+        The keys that set the reference, for the message (e.g. ``"desired, social, humans"``).
     """
     if exc.field not in measured:
         return InputError(reference, f"the reference they set is refused by the controller at t = {t:.4g} s: {exc}")

@@ -52,6 +52,7 @@ BIG = "9" * 400
     ("mj-ch4-lumibot", "robot.l=1", "robot.l"),                        # the MuJoCo base's wheels, set by robot
     ("mj-ch4-lumibot", "robot.m0=0.01", "robot.m0"),
     ("mj-ch4-lumibot", "desired.speed=71", "desired"),                  # its social reference beyond z_r's range
+    ("mj-ch4-lumibot", "humans.0.radius=3", "desired, social, humans"),  # the zone pushes the reference beyond it
     ("mj-ch5-kobuki", "reference.speed=80", "reference"),
     ("mj-ch3-experiment", "wall.position=-1e12", "wall"),               # the tip starts 1e12 m into the plate
     ("ch3-ke110", "q0.0=2.0", "task.end, q0"),                          # the task, relative to the start, unreachable

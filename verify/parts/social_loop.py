@@ -210,7 +210,8 @@ def social_targets(cfg, humans, pose, n: int, dt: float):
 
 #: the MuJoCo base's parameters that the robot table sets (mj-ch4-lumibot), by the base's key
 #: the keys that set the social reference (4.17) the loops' controllers follow: the desired path, the social forces
-SOURCE = "desired, social"
+#: and the humans whose zones push it
+SOURCE = "desired, social, humans"
 FROM_ROBOT = {"lumibot.mass": "robot.m0", "lumibot.yaw_inertia": "robot.I0", "lumibot.wheel_base": "robot.l",
               "lumibot.wheel_radius": "robot.r"}
 
