@@ -523,3 +523,13 @@ def test_a_full_disk_is_said_with_the_path(tmp_path, monkeypatch, capsys):
     out = tmp_path / "rep"
     assert main(["report", "--only", "ch4-tracking", "--out", str(out)]) == 2
     assert capsys.readouterr().err.strip() == f"ricl: error: --out: {out}: No space left on device"
+
+
+def test_a_zero_lqr_gain_gives_the_absolute_gain_error(capsys):
+    """A zero state weight makes the LQR gain K* = 0: the relative error ||K - K*|| / ||K*|| has nothing to scale by,
+    and the run reports the absolute error, finite, in valid JSON (found by the simulate property at 5000 examples:
+    ch2-ds with weights.Q2 = -0.0 divided by zero and printed inf)."""
+    assert main(["simulate", "ch2-ds", "--set", "adp.explore_time=1.0", "--set", "horizon=1.5", "--set",
+                 "weights.Q2=-0.0", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["K_lqr"] == [[0.0, 0.0]] and 0 <= out["error"] < 1e-12

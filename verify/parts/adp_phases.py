@@ -54,7 +54,10 @@ class Ch2Run:
 
 
 def rel_error(K, K_star) -> float:
-    return float(np.linalg.norm(K - K_star) / np.linalg.norm(K_star))
+    """||K - K*|| / ||K*||, the gain's error relative to the LQR gain; where K* = 0 (a problem whose optimal gain
+    is zero, e.g. a zero state weight: nothing to scale by) the absolute error ||K - K*||."""
+    d, scale = float(np.linalg.norm(K - K_star)), float(np.linalg.norm(K_star))
+    return d / scale if scale > 0 else d
 
 
 def run(cfg: dict) -> Ch2Run:
