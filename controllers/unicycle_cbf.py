@@ -24,7 +24,7 @@ import numpy as np
 
 from ricl.ocp import validate
 from ricl.ocp.errors import InputError
-from ricl.ocp.proxemics import Human, humans_list
+from ricl.ocp.proxemics import MAX_HUMANS, Human, humans_list
 
 from .safety_filter import FilterResult, SafetyFilter
 
@@ -91,6 +91,9 @@ class UnicycleSafetyFilter:
         if n_humans is None:
             n_humans = 1 if humans is None else len(humans)
         self.n_humans = validate.integer("n_humans", n_humans, 1)
+        if self.n_humans > MAX_HUMANS:
+            raise InputError("n_humans", f"at most {MAX_HUMANS} zones (a limit on the filter's size); got "
+                                         f"{self.n_humans}")
         self._rows0 = self._rows_rate = self._motions = None
         self.v_max = validate.positive("v_max", v_max)
         self.omega_max = validate.positive("omega_max", omega_max)

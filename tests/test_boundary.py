@@ -533,3 +533,16 @@ def test_a_zero_lqr_gain_gives_the_absolute_gain_error(capsys):
                  "weights.Q2=-0.0", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["K_lqr"] == [[0.0, 0.0]] and 0 <= out["error"] < 1e-12
+
+
+@pytest.mark.parametrize("name, params, key", [("robust-dynamic", {"b": 5e-324}, "b"),   # 1 / b overflowed
+                                               ("cbf-unicycle", {"n_humans": np.int64(2**62)}, "n_humans")])
+def test_make_refuses_a_denormal_gain_and_an_absurd_zone_count_by_name(name, params, key):
+    """Found by the API property at 10,000 examples: b = 5e-324 made 1 / b overflow (a RuntimeWarning), and
+    n_humans = 2**62 reached CasADi's symbol constructor (a NotImplementedError)."""
+    from ricl import controllers
+    from ricl.ocp.errors import InputError
+
+    with pytest.raises(InputError) as exc:
+        controllers.make(name, **params)
+    assert exc.value.field == key
