@@ -45,7 +45,7 @@ class RobustGains:
     @staticmethod
     def make(K, b, a0=1.0, decay=0.01) -> RobustGains:
         b = validate.vector("b", b, 4, broadcast=True)
-        if np.any(b * np.finfo(float).max < 1.0):   # b > 0 with 1 / b finite: it weighs psi's error in V
+        if np.any(b < 1.0 / np.finfo(float).max):   # b > 0 with 1 / b finite: it weighs psi's error in V
             raise InputError("b", f"every b_j must be > 0 with a finite inverse (its Lyapunov weight), got "
                                   f"{b.tolist()}")
         return RobustGains(validate.positive_definite("K", validate.square("K", K, 2)), b,

@@ -546,3 +546,14 @@ def test_make_refuses_a_denormal_gain_and_an_absurd_zone_count_by_name(name, par
     with pytest.raises(InputError) as exc:
         controllers.make(name, **params)
     assert exc.value.field == key
+
+
+def test_a_large_b_is_taken_without_an_overflow_warning():
+    """The check on b's inverse does no arithmetic on b (b = 1e20 overflowed b * max in a first version)."""
+    import warnings
+
+    from ricl import controllers
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        controllers.make("robust-dynamic", b=1e20)
