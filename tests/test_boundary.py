@@ -75,6 +75,17 @@ def test_a_plant_that_leaves_the_controllers_range_is_a_diverged_run(name, setti
     assert err.startswith("ricl: numerical failure: the closed loop diverged: at t = ") and err.count("\n") == 1, err
 
 
+@pytest.mark.parametrize("name, length", [("cbf-arm", []), ("cbf-arm-7dof", ["--set", "horizon=0.2"])])
+def test_a_filtered_arm_whose_state_turns_non_finite_is_a_diverged_run(name, length, capsys):
+    """A torque limit of 1e12 N m lets the filter's torques blow the RK4 step up: the run diverged (exit 1, when),
+    not the filter refusing the state q it was handed (found by the simulate property at 10,000 examples)."""
+    assert main(["simulate", name, *length, "--set", "filter.enabled=true",
+                 "--set", "filter.tau_max=1e12", "--json"]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("ricl: numerical failure: the closed loop diverged: its state is not finite at t = "), err
+    assert err.count("\n") == 1, err
+
+
 def test_a_key_set_twice_is_refused(capsys):
     _refused(["simulate", "ch4-tracking", "--set", "v_max=0.3", "--set", "v_max=0.2"], "--set", capsys)
 

@@ -129,7 +129,11 @@ def run(cfg: dict, *, half_dt: bool = True) -> ArmCbfRun:
         else:
             U[k] = Z[k]
         S[k + 1] = step(np.concatenate((S[k], (T[k],), U[k])))
-    tr = Trace(T, S, U, ["q1", "q2", "qd1", "qd2", "xl1", "xl2", *[f"psi_hat{i}" for i in range(5)]])
+        if not np.isfinite(S[k + 1]).all():   # diverged: require_finite says when
+            S[k + 2:], U[k + 1:] = np.nan, np.nan
+            break
+    tr = Trace(T, S, U, ["q1", "q2", "qd1", "qd2", "xl1", "xl2", *[f"psi_hat{i}" for i in range(5)]]).require_finite(
+        st.dt)
     tr.signals.update({"tau_nom": Z, "u_nom": Z, "tau": np.vstack([U, U[-1:]]), "f": out[:, 2:4], "x": out[:, 4:6],
                        "x_r": out[:, 6:8], "filter_p": P,
                        "h_workspace": np.array(filt.position_barrier.map(n + 1)(S[:, 0:2].T)).T})

@@ -308,6 +308,9 @@ def _filtered(cfg, arm, ode, signals, filt, s0, n, names, theta) -> Trace:
         results.append(r)
         U[k] = r.u
         S[k + 1] = step(np.concatenate((S[k], (T[k],), U[k])))
+        if not np.isfinite(S[k + 1]).all():   # diverged: require_finite says when
+            S[k + 2:], U[k + 1:] = np.nan, np.nan
+            break
     tr = Trace(T, S, U, names).require_finite(dt)
     tr.signals["u_nom"], tr.signals["filter_p"] = Z, P
     f_end = ctrl(np.concatenate(((T[-1],), S[-1])))[k_n:]
