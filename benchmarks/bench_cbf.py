@@ -3,7 +3,10 @@
 Issue 26, item 3 (rows in ``results/filter.json``): ``filter()`` on the active calls against OSQP's
 compiled update + solve of the same QP (the solver path) and against the closed-form projection (the
 floor); the inactive calls against the rows and the check alone; and the build of a 1000-human
-filter (its rows mapped over the crowd) against a 10-human one.
+filter (its rows mapped over the crowd) against a 10-human one.  Issue 42, item 3: the calls that go
+through OSQP (the closed form does not settle them), with 10 zones and with 1000 (cbf-crowd's
+``crowd(1000)`` for 10 s), against OSQP's update + solve of the rows the filter keeps, and against that
+plus the rows' evaluation.
 
 Targets (issue 6): one call, everything included (Lie derivatives, QP update, solve), with 1 zone
 + velocity box <= 100 us and with 10 zones <= 200 us; the same filter on CVXPY (the peer
@@ -31,14 +34,19 @@ import numpy as np
 import timing
 
 from ricl.controllers.unicycle_cbf import UnicycleSafetyFilter
-from ricl.verify import scenarios
+from ricl.verify import scenarios, schema
+from ricl.verify.parts.filter_loop import crowd
 
 CALLS = 2000
 
 
-def _replay(name: str, horizon: float):
+def _replay(name: str, horizon: float, humans: list | None = None):
     sc = scenarios.get(name)
-    r = sc.run(sc.resolve([f"horizon={horizon}"]))
+    cfg = sc.resolve([f"horizon={horizon}"])
+    if humans is not None:
+        cfg = schema.plain(cfg)
+        cfg["humans"] = humans
+    r = sc.run(cfg)
     tr = r.trace
     n = tr.u.shape[0]
     active = tr.signals["filter_status"] != 0
@@ -76,6 +84,22 @@ def _bare_kept(f: UnicycleSafetyFilter, X, T, Z) -> list[float]:
         keep = np.flatnonzero(np.minimum(A * qp.u_min, A * qp.u_max).sum(axis=1) < b)
         Ar, br, q, solver = A[keep], b[keep], -2 * qp.W @ z, qp._qp(keep.size)
         t0 = time.perf_counter()
+        solver.solve(Ar, br, q)
+        out.append((time.perf_counter() - t0) * 1e6)
+    return out
+
+
+def _rows_and_kept(f: UnicycleSafetyFilter, X, T, Z) -> list[float]:
+    """The rows' evaluation (the filter's compiled call) and OSQP's update + solve of the rows the filter keeps
+    (pruned beforehand), per call: the work no filter of these rows can skip."""
+    qp, out = f.qp, []
+    for x, t, z in zip(X, T, Z, strict=True):
+        p = f.parameters(t)
+        _, A, b = qp.constraints(x, t, p)
+        keep = np.flatnonzero(np.minimum(A * qp.u_min, A * qp.u_max).sum(axis=1) < b)
+        Ar, br, q, solver = A[keep], b[keep], -2 * qp.W @ z, qp._qp(keep.size)
+        t0 = time.perf_counter()
+        qp._rows(np.concatenate([x, (t,), p, z]))
         solver.solve(Ar, br, q)
         out.append((time.perf_counter() - t0) * 1e6)
     return out
@@ -151,20 +175,22 @@ def _crowd_build(n: int) -> float:
 def filter_rows() -> list[dict]:
     """Issue 26 item 3's comparisons, from the replayed closed loops."""
     out = []
-    for name, horizon in (("cbf-keepout", 40.0), ("cbf-crowd", 60.0)):
-        r, X, T, Z, active = _replay(name, horizon)
+    for name, horizon, humans in (("cbf-keepout", 40.0, None), ("cbf-crowd", 60.0, None),
+                                  ("cbf-crowd", 10.0, crowd(1000))):
+        r, X, T, Z, active = _replay(name, horizon, humans)
         f = UnicycleSafetyFilter(r.humans, v_max=r.cfg["v_max"], omega_max=r.cfg["omega_max"],
                                  lookahead=r.cfg["filter"]["lookahead"], gamma=r.cfg["filter"]["gamma"])
         ia, ii = np.flatnonzero(active)[:CALLS], np.flatnonzero(~active)[:CALLS]
         what = f"{name} ({len(r.humans)} zones)"
         ricl, bare, floor = [], [], []
-        for _ in range(3):   # the sequences alternate, so that load falls on all alike
-            ricl += _time_filter(f, X[ia], T[ia], Z[ia])
+        for _ in range(3 if len(r.humans) <= 10 else 0):   # alternating, so that load falls on all alike; the
+            ricl += _time_filter(f, X[ia], T[ia], Z[ia])       # whole QP of 1000 rows takes ms, and is left out
             bare += _bare_osqp(f, X[ia], T[ia], Z[ia])
             if len(r.humans) == 1:
                 floor += _closed_form(f, X[ia], T[ia], Z[ia])
-        out.append(timing.row("3", f"filter() active, {what}", [s * 1e-6 for s in ricl], [s * 1e-6 for s in bare],
-                              "OSQP update + solve", unit="µs", scale=1e6, goal="<= 1.5"))
+        if bare:
+            out.append(timing.row("3", f"filter() active, {what}", [s * 1e-6 for s in ricl],
+                                  [s * 1e-6 for s in bare], "OSQP update + solve", unit="µs", scale=1e6, goal="<= 1.5"))
         if floor:
             out.append(timing.row("3", f"filter() active, {what}", [s * 1e-6 for s in ricl],
                                   [s * 1e-6 for s in floor], "closed-form projection", unit="µs", scale=1e6))
@@ -173,13 +199,16 @@ def filter_rows() -> list[dict]:
         if iq.size:   # the calls the closed form does not settle: through OSQP, against its update + solve alone
             fresh = UnicycleSafetyFilter(r.humans, v_max=r.cfg["v_max"], omega_max=r.cfg["omega_max"],
                                          lookahead=r.cfg["filter"]["lookahead"], gamma=r.cfg["filter"]["gamma"])
-            ricl, bare = [], []
+            ricl, bare, floor = [], [], []
             for _ in range(3):
                 ricl += _time_filter(f, X[iq], T[iq], Z[iq])
                 bare += _bare_kept(fresh, X[iq], T[iq], Z[iq])
-            out.append(timing.row("3", f"filter() through OSQP, {what}, {iq.size} of {ia.size} active calls",
-                                  [s * 1e-6 for s in ricl], [s * 1e-6 for s in bare],
+                floor += _rows_and_kept(fresh, X[iq], T[iq], Z[iq])
+            what_q = f"filter() through OSQP, {what}, {iq.size} of {ia.size} active calls"
+            out.append(timing.row("3", what_q, [s * 1e-6 for s in ricl], [s * 1e-6 for s in bare],
                                   "OSQP update + solve of the kept rows", unit="µs", scale=1e6, goal="<= 1.5"))
+            out.append(timing.row("3", what_q, [s * 1e-6 for s in ricl], [s * 1e-6 for s in floor],
+                                  "the rows' evaluation + OSQP update + solve of the kept rows", unit="µs", scale=1e6))
         ricl, floor = [], []
         for _ in range(3):
             ricl += _time_filter(f, X[ii], T[ii], Z[ii])

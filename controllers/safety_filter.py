@@ -160,14 +160,21 @@ class SafetyFilter:
         b = -hdot0 - ca.DM(gam) * h                                # A u >= b
         arg = ca.vertcat(x, t, p)
         # one packed input and output: each CasADi call from Python costs its conversions once
-        rows = [h, ca.vec(A), b] + ([ca.vec(W_expr)] if self.W_varies else [])
-        self.rows_function = ca.Function("cbf_rows", [arg], [ca.densify(ca.vertcat(*rows))], ["x_t_p"], ["h_A_b_W"])
+        packed = ca.densify(ca.vertcat(h, ca.vec(A), b, *([ca.vec(W_expr)] if self.W_varies else [])))
+        self.rows_function = ca.Function("cbf_rows", [arg], [packed], ["x_t_p"], ["h_A_b_W"])
+        # the compiled call of every filter step: the rows and the tests that decide the step, for the command u
+        u_t = ca.SX.sym("u", self.m)
+        step = ca.Function("cbf_rows_tests", [ca.vertcat(arg, u_t)],
+                           [ca.vertcat(packed, _tests(A, b, packed, u_t, self.u_min, self.u_max))],
+                           ["x_t_p_u"], ["rows_tests"])
         if zones is not None:
             self.n_p = self.n_p * zones
-            self.rows_function = _mapped_rows(self.rows_function, self.n + 1, zones)
-        self._rows = NativeFunction(self.rows_function, compile=native)
+            self.rows_function = _mapped(self.rows_function, self.n + 1, zones)
+            step = _mapped(step, self.n + 1, zones, tail=self.m, summed=4)
+        self._rows = NativeFunction(step, compile=native)
         self._setup_qp(slack_weight)
         self._W_inv = None if self.W_varies else np.linalg.inv(self.W)
+        self._q_W = -2 * self.W   # the QP's linear term is this times u_nom
         self._W_diagonal = not self.W_varies and not np.any(self.W - np.diag(np.diag(self.W)))
         self._box = (self.u_min.tolist(), self.u_max.tolist())
         # one row, two commands, a constant diagonal W (a unicycle with one zone): the inactive test and the
@@ -210,11 +217,17 @@ class SafetyFilter:
 
     def constraints(self, x, t: float = 0.0, p=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """h (k,), A (k x m), b (k,) at (x, t, p): the command is safe when A u >= b."""
-        return self._split(self._rows(np.concatenate([x, [t], () if p is None else p])))
+        return self._split(self._rows(np.concatenate([x, [t], () if p is None else p, np.zeros(self.m)])))
 
     def _split(self, out: np.ndarray):
+        """h, A, b of the packed output of :func:`_with_tests` (views)."""
         k, m = self.k, self.m
         return out[:k], out[k:k + k * m].reshape((k, m), order="F"), out[k + k * m:k + k * m + k]
+
+    def _rows_W(self, out: np.ndarray) -> np.ndarray:
+        """The state-dependent W of the packed output (its entries after h, A, b)."""
+        at = self.k * (self.m + 2)
+        return out[at:at + self.m * self.m].reshape((self.m, self.m))
 
     def filter(self, x, u_nom, t: float = 0.0, p=None) -> FilterResult:
         """The safe command closest to ``u_nom`` at state ``x`` (n,), time ``t``, parameters ``p``."""
@@ -226,7 +239,8 @@ class SafetyFilter:
 
     def _filter(self, x, u_nom: np.ndarray, t: float, p, t0: float) -> FilterResult:
         """:meth:`filter` for a ``u_nom`` already checked (m finite float64 numbers); ``t0``: the call's start."""
-        out = self._rows(np.concatenate([x, (t,), () if p is None else p]))
+        out = self._rows(np.concatenate([x, (t,), () if p is None else p, u_nom]))
+        not_finite, n_broken, n_reach, n_dead = out[-4:].tolist()
         if self._scalar:   # the inactive test and the closed form tried in scalar arithmetic: the QP is left
             done = self._scalar_step(out, u_nom, t0)
             if done is not None:
@@ -235,58 +249,62 @@ class SafetyFilter:
             W = self.W
         else:
             h, A, b = self._split(out)
-            if not np.isfinite(out).all():
+            if not_finite:
                 raise InputError("x", "the barrier or its Lie derivatives are not finite here (e.g. at a zone's "
                                       "centre)")
-            gap = A @ u_nom - b
             in_box = all(lo <= v <= hi for lo, v, hi in zip(self._box[0], u_nom.tolist(), self._box[1], strict=True))
-            if in_box and gap.min() >= 0:
+            if in_box and n_broken == 0:
                 return FilterResult(u_nom.copy(), "inactive", 0.0, 0.0, h, (time.perf_counter() - t0) * 1e6, 0)
-            W = out[self.k * (self.m + 2):].reshape((self.m, self.m)) if self.W_varies else self.W
-            if self.projection and not self.W_varies:
+            W = self._rows_W(out) if self.W_varies else self.W
+            if self.projection and not self.W_varies and n_broken <= 1:
+                gap = A @ u_nom - b
                 u = self._projection(A, b, gap, u_nom, W)
                 if u is not None:   # in the box, KKT for its active set: the solution if it keeps every row
                     worst = float((b - A @ u).max())
                     if worst <= 1e-12 * (1.0 + float(np.abs(b).max())):
                         return FilterResult(u, "solved", 0.0, max(worst, 0.0), h, (time.perf_counter() - t0) * 1e6,
                                             0)
-        q = -2 * W @ u_nom
+        q = -2 * W @ u_nom if self.W_varies else self._q_W @ u_nom
         Wv = W if self.W_varies else None
         # over the box, row i's a_i u ranges over [low_i, high_i]: a row no command breaks (low_i >= b_i) cannot
         # bind, and the QP is solved over the others; a row no command meets (high_i < b_i) makes the hard QP
-        # infeasible, and the relaxed one is solved at once
-        Al, Ah = A * self.u_min, A * self.u_max
-        low = np.minimum(Al, Ah).sum(axis=1)
-        reach = np.flatnonzero(low < b)
-        Ar, br = (A, b) if reach.size == self.k else (A[reach], b[reach])
-        if ((Al + Ah).sum(axis=1) - low < b).any():   # high_i = low_i + the other corner's sum
+        # infeasible, and the relaxed one is solved at once (the counts and low_i from :func:`_with_tests`)
+        k, n_kept = self.k, int(n_reach)
+        if n_kept == k:
+            Ar, br = A, b
+        else:
+            kept = np.flatnonzero(out[out.size - 4 - 2 * k:out.size - 4 - k] < b)
+            Ar, br = A[kept], b[kept]
+        if n_dead:
             status_val, iters, z = self._infeasible[0], 0, None
         else:
-            status_val, iters, z = self._qp(reach.size).solve(Ar, br, q, Wv)
+            status_val, iters, z = self._qp(n_kept).solve(Ar, br, q, Wv)
         status = "solved"
         if status_val in self._infeasible:
-            status_val, it2, z = self._qp(reach.size, relaxed=True).solve(Ar, br, q, Wv)
+            status_val, it2, z = self._qp(n_kept, relaxed=True).solve(Ar, br, q, Wv)
             status, iters = "relaxed", iters + it2
-        if status_val != self._solved or not np.isfinite(z).all():
+        zs = None if z is None else z.tolist()
+        if status_val != self._solved or not all(map(math.isfinite, zs)):
             u, status = self._fallback(A, b, u_nom, W, z)
             slack = np.nan
+            worst = float((b - A @ u).max())
         else:
             # the box exactly (polishing leaves ~1e-12)
-            u = np.array([min(max(v, lo), hi) for v, lo, hi in zip(z[:self.m].tolist(), *self._box, strict=True)])
-            slack = max(float(z[self.m:].max()), 0.0) if status == "relaxed" else 0.0
-            if status == "solved":
+            u = np.array([min(max(v, lo), hi) for v, lo, hi in zip(zs[:self.m], *self._box, strict=True)])
+            slack = max(max(zs[self.m:]), 0.0) if status == "relaxed" else 0.0
+            worst = float((b - A @ u).max())
+            # (1 + max |b|) >= 1: the first test settles most calls without computing it
+            if status == "solved" and worst > 1e-9 and worst > 1e-9 * (1.0 + float(abs(b).max())):
+                u = self._face(A, b, u_nom, W, u)
                 worst = float((b - A @ u).max())
-                if worst > 1e-9 * (1.0 + float(abs(b).max())):
-                    u = self._face(A, b, u_nom, W, u)
-        violation = max(float((b - A @ u).max()), 0.0)
-        return FilterResult(u, status, slack, violation, h, (time.perf_counter() - t0) * 1e6, int(iters))
+        return FilterResult(u, status, slack, max(worst, 0.0), h, (time.perf_counter() - t0) * 1e6, int(iters))
 
 
     def _scalar_step(self, out: np.ndarray, u_nom: np.ndarray, t0: float) -> FilterResult | None:
         """:meth:`_filter`'s inactive test and closed-form step for one row h, a = [a0, a1], b of a two-command
         filter with a constant diagonal W, in scalar arithmetic (the same tests as the array path); None when
         the QP must be solved."""
-        h, a0, a1, b = out.tolist()
+        h, a0, a1, b = out[:4].tolist()
         if not (math.isfinite(h) and math.isfinite(a0) and math.isfinite(a1) and math.isfinite(b)):
             raise InputError("x", "the barrier or its Lie derivatives are not finite here (e.g. at a zone's centre)")
         n0, n1 = u_nom.tolist()
@@ -476,14 +494,37 @@ class SafetyFilter:
         return C[int(np.argmin(worst))].copy(), "failed"
 
 
-def _mapped_rows(one: ca.Function, shared: int, zones: int) -> ca.Function:
-    """The packed rows [h; vec(A); b] of ``zones`` zones from one zone's packed rows ``one`` (input
-    [x; t; p_i], ``shared`` = len([x; t])): ``one`` mapped over the zones' stacked parameters."""
-    n_p = one.size1_in(0) - shared
-    arg = ca.MX.sym("x_t_p", shared + zones * n_p)
-    P = ca.reshape(arg[shared:], n_p, zones)
-    cols = one.map("cbf_rows_zones", "serial", zones, [], []).call([ca.vertcat(ca.repmat(arg[:shared], 1, zones), P)])
-    return ca.Function("cbf_rows", [arg], [ca.vec(cols[0].T)], ["x_t_p"], ["h_A_b"])
+def _tests(A: ca.SX, b: ca.SX, numbers: ca.SX, u: ca.SX, u_min: np.ndarray, u_max: np.ndarray) -> ca.SX:
+    """The tests :meth:`SafetyFilter._filter` reads, for the rows A u >= b (k x m, k) and the command ``u`` (m):
+    per row the gap a_i u - b_i, low_i and high_i (the least and greatest a_i u over the box [u_min, u_max]);
+    then four counts: the entries of ``numbers`` and of u that are not finite, the rows u breaks (gap < 0), the
+    rows some command of the box breaks (low < b: those the QP keeps) and the rows no command of the box meets
+    (high < b: the hard QP is infeasible)."""
+    gap = ca.mtimes(A, u) - b
+    corners = [(A[:, j] * float(u_min[j]), A[:, j] * float(u_max[j])) for j in range(A.shape[1])]
+    low = sum((ca.fmin(lo, hi) for lo, hi in corners[1:]), ca.fmin(*corners[0]))
+    high = sum((ca.fmax(lo, hi) for lo, hi in corners[1:]), ca.fmax(*corners[0]))
+    big = float(np.finfo(float).max)
+    not_finite = ca.sum1(ca.logic_not(ca.fabs(ca.vertcat(numbers, u)) <= big))   # NaN <= big is false too
+    return ca.densify(ca.vertcat(gap, low, high, not_finite, ca.sum1(gap < 0), ca.sum1(low < b), ca.sum1(high < b)))
+
+
+def _mapped(one: ca.Function, shared: int, zones: int, tail: int = 0, summed: int = 0) -> ca.Function:
+    """``one`` zone's packed function (input [x; t; p_i; v], ``shared`` = len([x; t]), ``tail`` = len(v); one
+    output) for ``zones`` zones: mapped over the zones' stacked parameters (input [x; t; p_1 ... p_zones; v]),
+    each output entry's values over the zones contiguous, except the last ``summed`` entries (counts), summed
+    over the zones."""
+    n_p = one.size1_in(0) - shared - tail
+    arg = ca.MX.sym(one.name_in(0), shared + zones * n_p + tail)
+    cols = [ca.repmat(arg[:shared], 1, zones), ca.reshape(arg[shared:shared + zones * n_p], n_p, zones)]
+    if tail:
+        cols.append(ca.repmat(arg[arg.numel() - tail:], 1, zones))
+    Y = one.map(one.name() + "_zones", "serial", zones, [], []).call([ca.vertcat(*cols)])[0].T   # zones x outputs
+    n_out = Y.size2()
+    out = ca.vec(Y[:, :n_out - summed])
+    if summed:
+        out = ca.vertcat(out, ca.sum1(Y[:, n_out - summed:]).T)
+    return ca.Function(one.name(), [arg], [out], one.name_in(), one.name_out())
 
 
 def osqp_status(name: str) -> int:
