@@ -166,12 +166,13 @@ class SafetyFilter:
         u_t = ca.SX.sym("u", self.m)
         step = ca.Function("cbf_rows_tests", [ca.vertcat(arg, u_t)],
                            [ca.vertcat(packed, _tests(A, b, packed, u_t, self.u_min, self.u_max))],
-                           ["x_t_p_u"], ["rows_tests"])
+                           ["x_t_p_u"], ["rows_tests"], {"cse": True})   # e.g. cos(heading) once, not per use
         if zones is not None:
             self.n_p = self.n_p * zones
             self.rows_function = _mapped(self.rows_function, self.n + 1, zones)
             step = _mapped(step, self.n + 1, zones, tail=self.m, summed=4)
         self._rows = NativeFunction(step, compile=native)
+        self._n_packed = packed.numel() * (zones or 1)   # h, A, b (and W) at the start of the step's output
         self._setup_qp(slack_weight)
         self._W_inv = None if self.W_varies else np.linalg.inv(self.W)
         self._q_W = -2 * self.W   # the QP's linear term is this times u_nom
@@ -220,7 +221,7 @@ class SafetyFilter:
         return self._split(self._rows(np.concatenate([x, [t], () if p is None else p, np.zeros(self.m)])))
 
     def _split(self, out: np.ndarray):
-        """h, A, b of the packed output of :func:`_with_tests` (views)."""
+        """h, A, b of the step's packed output (views)."""
         k, m = self.k, self.m
         return out[:k], out[k:k + k * m].reshape((k, m), order="F"), out[k + k * m:k + k * m + k]
 
@@ -240,7 +241,7 @@ class SafetyFilter:
     def _filter(self, x, u_nom: np.ndarray, t: float, p, t0: float) -> FilterResult:
         """:meth:`filter` for a ``u_nom`` already checked (m finite float64 numbers); ``t0``: the call's start."""
         out = self._rows(np.concatenate([x, (t,), () if p is None else p, u_nom]))
-        not_finite, n_broken, n_reach, n_dead = out[-4:].tolist()
+        total, n_broken, n_reach, n_dead = out[-4:].tolist()
         if self._scalar:   # the inactive test and the closed form tried in scalar arithmetic: the QP is left
             done = self._scalar_step(out, u_nom, t0)
             if done is not None:
@@ -249,7 +250,7 @@ class SafetyFilter:
             W = self.W
         else:
             h, A, b = self._split(out)
-            if not_finite:
+            if not math.isfinite(total) and not np.isfinite(out[:self._n_packed]).all():   # (an overflowed sum)
                 raise InputError("x", "the barrier or its Lie derivatives are not finite here (e.g. at a zone's "
                                       "centre)")
             in_box = all(lo <= v <= hi for lo, v, hi in zip(self._box[0], u_nom.tolist(), self._box[1], strict=True))
@@ -268,12 +269,12 @@ class SafetyFilter:
         Wv = W if self.W_varies else None
         # over the box, row i's a_i u ranges over [low_i, high_i]: a row no command breaks (low_i >= b_i) cannot
         # bind, and the QP is solved over the others; a row no command meets (high_i < b_i) makes the hard QP
-        # infeasible, and the relaxed one is solved at once (the counts and low_i from :func:`_with_tests`)
+        # infeasible, and the relaxed one is solved at once (the counts and low_i from :func:`_tests`)
         k, n_kept = self.k, int(n_reach)
         if n_kept == k:
             Ar, br = A, b
         else:
-            kept = np.flatnonzero(out[out.size - 4 - 2 * k:out.size - 4 - k] < b)
+            kept = np.flatnonzero(out[out.size - 4 - k:out.size - 4] < b)
             Ar, br = A[kept], b[kept]
         if n_dead:
             status_val, iters, z = self._infeasible[0], 0, None
@@ -496,35 +497,33 @@ class SafetyFilter:
 
 def _tests(A: ca.SX, b: ca.SX, numbers: ca.SX, u: ca.SX, u_min: np.ndarray, u_max: np.ndarray) -> ca.SX:
     """The tests :meth:`SafetyFilter._filter` reads, for the rows A u >= b (k x m, k) and the command ``u`` (m):
-    per row the gap a_i u - b_i, low_i and high_i (the least and greatest a_i u over the box [u_min, u_max]);
-    then four counts: the entries of ``numbers`` and of u that are not finite, the rows u breaks (gap < 0), the
-    rows some command of the box breaks (low < b: those the QP keeps) and the rows no command of the box meets
-    (high < b: the hard QP is infeasible)."""
+    per row low_i, the least a_i u over the box [u_min, u_max]; then the sum of ``numbers`` (finite only if each
+    of them is: a non-finite entry makes it inf or NaN) and three counts: the rows u breaks (a_i u < b_i), the
+    rows some command of the box breaks (low_i < b_i: those the QP keeps) and the rows no command of the box
+    meets (high_i < b_i, high_i the greatest a_i u over the box: the hard QP is infeasible)."""
     gap = ca.mtimes(A, u) - b
     corners = [(A[:, j] * float(u_min[j]), A[:, j] * float(u_max[j])) for j in range(A.shape[1])]
     low = sum((ca.fmin(lo, hi) for lo, hi in corners[1:]), ca.fmin(*corners[0]))
     high = sum((ca.fmax(lo, hi) for lo, hi in corners[1:]), ca.fmax(*corners[0]))
-    big = float(np.finfo(float).max)
-    not_finite = ca.sum1(ca.logic_not(ca.fabs(ca.vertcat(numbers, u)) <= big))   # NaN <= big is false too
-    return ca.densify(ca.vertcat(gap, low, high, not_finite, ca.sum1(gap < 0), ca.sum1(low < b), ca.sum1(high < b)))
+    return ca.densify(ca.vertcat(low, ca.sum1(numbers), ca.sum1(gap < 0), ca.sum1(low < b), ca.sum1(high < b)))
 
 
 def _mapped(one: ca.Function, shared: int, zones: int, tail: int = 0, summed: int = 0) -> ca.Function:
     """``one`` zone's packed function (input [x; t; p_i; v], ``shared`` = len([x; t]), ``tail`` = len(v); one
     output) for ``zones`` zones: mapped over the zones' stacked parameters (input [x; t; p_1 ... p_zones; v]),
     each output entry's values over the zones contiguous, except the last ``summed`` entries (counts), summed
-    over the zones."""
-    n_p = one.size1_in(0) - shared - tail
+    over the zones.  The map passes [x; t] and v once (not repeated per zone) and gives each entry its own
+    output, so that no input or output is copied into another layout."""
+    n_p, n_out = one.size1_in(0) - shared - tail, one.size1_out(0)
+    xt, p, v = ca.SX.sym("x_t", shared), ca.SX.sym("p", n_p), ca.SX.sym("v", tail)
+    y = one(ca.vertcat(xt, p, v))
+    each = ca.Function(one.name() + "_zone", [xt, p, v],
+                       [y[i] for i in range(n_out - summed)] + ([y[n_out - summed:]] if summed else []), {"cse": True})
+    mapped = each.map(one.name() + "_zones", "serial", zones, [0, 2], [n_out - summed] if summed else [])
     arg = ca.MX.sym(one.name_in(0), shared + zones * n_p + tail)
-    cols = [ca.repmat(arg[:shared], 1, zones), ca.reshape(arg[shared:shared + zones * n_p], n_p, zones)]
-    if tail:
-        cols.append(ca.repmat(arg[arg.numel() - tail:], 1, zones))
-    Y = one.map(one.name() + "_zones", "serial", zones, [], []).call([ca.vertcat(*cols)])[0].T   # zones x outputs
-    n_out = Y.size2()
-    out = ca.vec(Y[:, :n_out - summed])
-    if summed:
-        out = ca.vertcat(out, ca.sum1(Y[:, n_out - summed:]).T)
-    return ca.Function(one.name(), [arg], [out], one.name_in(), one.name_out())
+    res = mapped(arg[:shared], ca.reshape(arg[shared:shared + zones * n_p], n_p, zones), arg[shared + zones * n_p:])
+    return ca.Function(one.name(), [arg], [ca.vertcat(*(r.T for r in res[:n_out - summed]), *res[n_out - summed:])],
+                       one.name_in(), one.name_out())
 
 
 def osqp_status(name: str) -> int:

@@ -349,6 +349,16 @@ def test_the_scalar_one_row_path_equals_the_array_path(seed):
             ("relaxed", True, False)} <= seen
 
 
+def test_rows_whose_sum_overflows_are_not_taken_for_non_finite():
+    """Two barriers near 1e308 (finite): the sum of the rows, the compiled call's fast test, overflows, and the
+    exact test then finds every number finite; the filter runs on."""
+    x, u = ca.SX.sym("x", 2), ca.SX.sym("u", 2)
+    h = ca.vertcat(1e308 + x[0], 1e308 + x[1])
+    f = SafetyFilter(x, u, ca.DM.zeros(2), ca.DM.eye(2), h, gamma=1.0, u_min=[-1.0] * 2, u_max=[1.0] * 2)
+    r = f.filter(np.array([0.0, 1.0]), np.array([0.1, 0.1]))
+    assert r.status == "inactive" and np.array_equal(r.u, [0.1, 0.1])
+
+
 @pytest.mark.parametrize("rows", [1, 2])
 def test_rows_that_are_not_finite_are_refused(rows):
     """At x_0 = 0 the barrier log(x_0) and its Lie derivative are not finite: refused, naming the state, on the
