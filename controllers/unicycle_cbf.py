@@ -104,10 +104,12 @@ class UnicycleSafetyFilter:
         rate = ca.vertcat(q[2:4], ca.DM.zeros(HUMAN_PARAMS - 2))   # c' = velocity; the rest is constant
         g = ca.vertcat(ca.horzcat(ca.cos(pose[2]), 0), ca.horzcat(ca.sin(pose[2]), 0), ca.horzcat(0, 1))
         if W is None:
-            if not self.lookahead**2 > 1e-12:   # the default metric's omega weight would vanish
-                raise InputError("lookahead", f"{self.lookahead:.3g} m leaves the default W = diag(1, lookahead^2) "
-                                              "singular; give a look-ahead of at least 1e-6 m, or W")
             W = np.diag([1.0, self.lookahead**2])
+            low, big = sorted(np.diag(W))
+            if not low > 1e-12 * big:   # validate.positive_definite's test of W, said in the look-ahead's terms
+                raise InputError("lookahead", f"{self.lookahead:.3g} m makes the default W = diag(1, lookahead^2) "
+                                              "singular to the QP (its eigenvalues' ratio at most 1e-12); give a "
+                                              "look-ahead above 1e-6 m and below 1e6 m, or W")
         v_min = -self.v_max if reverse else 0.0
         self.qp = SafetyFilter(pose, z, ca.DM.zeros(3), g, h, p=q, p_dot=rate, zones=self.n_humans,
                                gamma=validate.positive("gamma", gamma), u_min=[v_min, -self.omega_max],

@@ -308,7 +308,8 @@ def positive_definite(field: str, a: np.ndarray) -> np.ndarray:
     a = symmetric(field, a)
     low, big = _extreme_eigenvalues(a)
     if low <= 1e-12 * max(1.0, big):
-        raise InputError(field, f"must be positive definite; smallest eigenvalue {low:.3g}")
+        raise InputError(field, f"must be positive definite (its smallest eigenvalue above 1e-12 times the largest "
+                                f"magnitude, or 1e-12); smallest eigenvalue {low:.3g}, largest magnitude {big:.3g}")
     return a
 
 

@@ -59,6 +59,7 @@ BIG = "9" * 400
     ("mj-ch5-kobuki", "kobuki.timestep=1000000.0", "kobuki.timestep"),  # no MuJoCo step fits in a period
     ("mj-ch4-lumibot", "lumibot.timestep=1.5", "lumibot.timestep"),
     ("mj-ch3-experiment", "mujoco.timestep=0.01", "mujoco.timestep"),
+    ("cbf-keepout", "filter.lookahead=1000000", "filter.lookahead"),     # the default W = diag(1, 1e12) singular
 ])
 def test_extreme_scenario_values_are_refused_by_key(name, setting, key, capsys):
     _refused(["simulate", name, "--set", setting], key, capsys)
