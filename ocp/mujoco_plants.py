@@ -114,7 +114,8 @@ def base_xml(params: dict, pose0, actuation: str = "velocity", humans=()) -> str
         validate.positive(f"{table}.{k}", v)
     R, h, r, b = p["chassis_radius"], p["chassis_height"], p["wheel_radius"], p["wheel_base"]
     if b / 2 + 0.01 > R:
-        raise InputError(f"{table}.wheel_base", f"the wheels ({b} m apart) must fit under the chassis (radius {R} m)")
+        raise InputError(f"{table}.wheel_base, {table}.chassis_radius",
+                         f"the wheels ({b} m apart) must fit under the chassis (radius {R} m)")
     m_body = p["mass"] - 2 * p["wheel_mass"]
     if m_body <= 0:
         raise InputError(f"{table}.mass", f"must exceed the two wheels' mass ({2 * p['wheel_mass']} kg)")
@@ -175,12 +176,18 @@ def base_xml(params: dict, pose0, actuation: str = "velocity", humans=()) -> str
 class _MujocoPlant:
     """What both MuJoCo plants share: the model from MJCF text, its sensors by name, the clock."""
 
-    def _load(self, xml: str, qpos=None) -> None:
+    def _load(self, xml: str, fields: str, qpos=None) -> None:
+        """The model of ``xml``; one MuJoCo refuses (e.g. a body's mass or inertia below its least, 1e-15) is
+        refused by ``fields``, the parameters it was built from."""
         require()
         import mujoco
 
         self._mj = mujoco
-        self.model = mujoco.MjModel.from_xml_string(xml)
+        try:
+            self.model = mujoco.MjModel.from_xml_string(xml)
+        except ValueError as exc:
+            raise InputError(fields, "MuJoCo refuses the model these parameters build: "
+                                     + " ".join(str(exc).removeprefix("Error: ").split())) from None
         self.data = mujoco.MjData(self.model)
         if qpos is not None:
             self.data.qpos[:len(qpos)] = qpos
@@ -222,7 +229,7 @@ class DifferentialDrive(_MujocoPlant):
     def __init__(self, pose0, params: dict | None = None, actuation: str = "velocity", humans=()):
         xml = base_xml(params or {}, pose0, actuation, humans)
         self.params, self.actuation = {**ACTUATIONS[actuation], **(params or {})}, actuation
-        self._load(xml)
+        self._load(xml, "kobuki" if actuation == "velocity" else "lumibot")
         self._wheel_dofs = [int(self.model.jnt_dofadr[self.model.joint(s).id]) for s in ("left", "right")]
         self._theta = float(validate.vector("initial_pose", pose0, 3)[2])
         self._at = {k: self._adr[k][0] for k in ("orientation", "velocity", "rate", "wheel_left", "wheel_right",
@@ -353,7 +360,7 @@ class PlanarArm(_MujocoPlant):
 
     def __init__(self, arm, q0, wall_x: float, stiffness: float, bench: dict | None = None, seed: int = 0):
         self.bench = {**BENCH, **(bench or {})}
-        self._load(arm_xml(arm, wall_x, stiffness, bench or {}), validate.vector("q0", q0, 2))
+        self._load(arm_xml(arm, wall_x, stiffness, bench or {}), "arm, mujoco", validate.vector("q0", q0, 2))
         self._rng = np.random.default_rng(seed)
         self._noise, self._next = np.zeros((0, 2)), 0   # the sensor noise, drawn in blocks (the same sequence)
         at = {k: self._adr[k][0] for k in ("q1", "q2", "qd1", "qd2", "force", "tip", "tip_frame")}

@@ -60,6 +60,9 @@ BIG = "9" * 400
     ("mj-ch4-lumibot", "lumibot.timestep=1.5", "lumibot.timestep"),
     ("mj-ch3-experiment", "mujoco.timestep=0.01", "mujoco.timestep"),
     ("cbf-keepout", "filter.lookahead=1000000", "filter.lookahead"),     # the default W = diag(1, 1e12) singular
+    ("mj-ch4-lumibot", "lumibot.wheel_mass=1e-15", "lumibot, robot"),    # MuJoCo refuses a wheel's inertia
+    ("mj-ch5-kobuki", "kobuki.wheel_mass=1e-15", "kobuki"),
+    ("mj-ch4-lumibot", "lumibot.chassis_radius=1e-15", "robot.l, lumibot.chassis_radius"),   # wheels outside it
 ])
 def test_extreme_scenario_values_are_refused_by_key(name, setting, key, capsys):
     _refused(["simulate", name, "--set", setting], key, capsys)

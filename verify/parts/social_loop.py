@@ -254,10 +254,8 @@ def _run_mujoco(cfg, controller=None) -> SocialMujocoRun:
     try:
         mj = mujoco_plants.DifferentialDrive(pose, params, actuation="torque", humans=with_radius)
     except InputError as exc:   # the base's mass, inertia and wheels are the robot table's: named by its keys
-        key = FROM_ROBOT.get(exc.field)
-        if key is None:
-            raise
-        raise InputError(key, exc.message) from None
+        fields = [FROM_ROBOT.get(f, f) for f in exc.field.split(", ")]
+        raise InputError(", ".join(fields + (["robot"] if exc.field == "lumibot" else [])), exc.message) from None
     user = controller is not None
 
     def controllers():   # fresh for each plant
