@@ -12,6 +12,7 @@ error.  python-control's ``care`` can be asked for as a further opinion.
 
 from __future__ import annotations
 
+import functools
 import warnings
 from dataclasses import dataclass, field
 
@@ -75,6 +76,9 @@ def check_problem(A, B, Q, R) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.nd
     R : (q, q) array_like
         Input weight, symmetric PD.
     """
+    fast = _checked_at_once(A, B, Q, R)
+    if fast is not None:
+        return fast
     A = validate.square("A", A)
     p = A.shape[0]
     B = validate.matrix("B", B, (p, None))
@@ -82,6 +86,29 @@ def check_problem(A, B, Q, R) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.nd
     Q = validate.positive_semidefinite("Q", validate.square("Q", Q, p))
     R = validate.positive_definite("R", validate.square("R", R, q))
     return A, B, Q, R
+
+
+def _checked_at_once(A, B, Q, R) -> tuple | None:
+    """:func:`check_problem`'s tests, where they plainly pass, in one pass: float64 matrices of conforming shapes
+    (at most 64 states), every entry finite and within :data:`validate.MAGNITUDE`, Q and R exactly symmetric, Q
+    with a Cholesky factor (then its least eigenvalue is at least -c n eps ||Q||, within the semidefinite test's
+    -1e-12 max(1, ||Q||)) and R - 2e-12 max(1, ||R||_F) I with one (then R's least eigenvalue exceeds the
+    definite test's 1e-12 max(1, ||R||)).  Copies of the four, or None where any test is in doubt: the tests one
+    by one then decide, and say which input fails."""
+    mats = (A, B, Q, R)
+    if not all(type(a) is np.ndarray and a.dtype == np.float64 and a.ndim == 2 for a in mats):
+        return None
+    p, q = B.shape
+    if not (A.shape == Q.shape == (p, p) and R.shape == (q, q) and 0 < p <= 64 and q > 0):
+        return None
+    if not max(map(validate._largest, mats)) <= validate.MAGNITUDE:   # NaN fails it too
+        return None
+    if validate._largest(Q - Q.T) or validate._largest(R - R.T):
+        return None
+    shift = 2e-12 * max(1.0, dense.frobenius(R))
+    if not (dense.positive_definite(Q) and dense.positive_definite(R - shift * np.eye(q))):
+        return None
+    return A.copy(), B.copy(), Q.copy(), R.copy()
 
 
 def uncontrollable_unstable_modes(A, B, tol: float = 1e-8, modes=None) -> list[complex]:
@@ -303,7 +330,9 @@ def _observable(A, Q) -> bool:
     the test's threshold on that bound (Q - threshold I has a Cholesky factor) leaves the test no mode to find, and
     its SVDs, one per unstable mode, are skipped."""
     floor = _PBH_TOL * max(1.0, 2.0 * dense.frobenius(A) + dense.frobenius(Q))
-    return dense.positive_definite(Q - floor * np.eye(Q.shape[0]))
+    shifted = Q.copy()
+    shifted.flat[::Q.shape[0] + 1] -= floor   # Q - floor I
+    return dense.positive_definite(shifted)
 
 
 def _certified(A, B, Q, R, P, solver: str, crosscheck: tuple[str, ...]) -> CareSolution:
@@ -330,6 +359,8 @@ def _certified(A, B, Q, R, P, solver: str, crosscheck: tuple[str, ...]) -> CareS
 
 def _arguments(args: tuple) -> tuple:
     """(A, B, Q, R) of ``solve_care``'s two call forms."""
+    if len(args) == 4 and type(args[0]) is np.ndarray:   # the common form: nothing to convert
+        return args
     from .lti import is_control_system, matrices, weight
 
     if args and is_control_system(args[0]):
@@ -343,8 +374,9 @@ def _arguments(args: tuple) -> tuple:
     return args
 
 
+@functools.cache
 def _slycot():
-    """The slycot module, or None when it is not installed."""
+    """The slycot module, or None when it is not installed (looked up once)."""
     try:
         import slycot
     except ImportError:

@@ -168,3 +168,52 @@ def test_the_lapack_helpers_agree_with_numpy():
         assert np.allclose(dense.solve_positive_definite(s, a), np.linalg.solve(s, a))
         assert dense.positive_definite(s) and not dense.positive_definite(-s)
         assert np.isclose(dense.frobenius(a), np.linalg.norm(a))
+
+
+def test_the_one_pass_input_check_decides_as_the_checks_one_by_one(monkeypatch):
+    """Weights at the edges of the semidefinite and definite tests (least eigenvalue -1e-10 ... 1 times the scale,
+    scales 1e-6 ... 1e6), symmetric and 1e-14 off, NaN and 1e101 entries: check_problem's one-pass test accepts
+    only what the tests one by one accept, and returns the same arrays (a planted fast path that skips R's shift,
+    or the symmetry test, fails it)."""
+    from ricl.ocp import riccati
+
+    rng = np.random.default_rng(3)
+
+    def decide(fast, *args):
+        if not fast:
+            monkeypatch.setattr(riccati, "_checked_at_once", lambda *a: None)
+        try:
+            return riccati.check_problem(*args)
+        except InputError as exc:
+            return exc.field
+        finally:
+            monkeypatch.undo()
+
+    seen = set()
+    for _ in range(400):
+        n, m = int(rng.integers(1, 5)), int(rng.integers(1, 3))
+        A, B = rng.standard_normal((n, n)), rng.standard_normal((n, m))
+
+        def weight(k):
+            U = np.linalg.qr(rng.standard_normal((k, k)))[0]
+            lam = rng.uniform(0.5, 2.0, k) * 10.0 ** rng.uniform(-6, 6)
+            lam[0] = lam.max() * rng.choice([-1e-10, -1e-13, 0.0, 1e-13, 5e-13, 1.5e-12, 3e-12, 1e-10, 1.0])
+            W = U @ np.diag(lam) @ U.T
+            W = 0.5 * (W + W.T)
+            kind = rng.integers(6)
+            if kind == 1 and k > 1:
+                W[0, -1] += 1e-14 * abs(W).max()
+            elif kind == 2:
+                W[0, 0] = np.nan
+            elif kind == 3:
+                W[-1, -1] = 1e101
+            return W
+
+        Q, R = weight(n), weight(m)
+        fast, slow = decide(True, A, B, Q, R), decide(False, A, B, Q, R)
+        seen.add(isinstance(slow, str))
+        if isinstance(slow, str):
+            assert fast == slow
+        else:
+            assert all(np.array_equal(x, y) for x, y in zip(fast, slow, strict=True))
+    assert seen == {True, False}
