@@ -118,7 +118,8 @@ def base_xml(params: dict, pose0, actuation: str = "velocity", humans=()) -> str
                          f"the wheels ({b} m apart) must fit under the chassis (radius {R} m)")
     m_body = p["mass"] - 2 * p["wheel_mass"]
     if m_body <= 0:
-        raise InputError(f"{table}.mass", f"must exceed the two wheels' mass ({2 * p['wheel_mass']} kg)")
+        raise InputError(f"{table}.mass, {table}.wheel_mass",
+                         f"the mass must exceed the two wheels' ({2 * p['wheel_mass']} kg)")
     x, y, th = validate.vector("initial_pose", pose0, 3)
     c = 0.6 * r                                           # caster radius: their bottoms on the floor
     zc = 0.01 + h / 2 - r                                 # chassis centre above the axle (1 cm ground clearance)
@@ -126,7 +127,8 @@ def base_xml(params: dict, pose0, actuation: str = "velocity", humans=()) -> str
     if "yaw_inertia" in p:    # the chassis's own inertia: the total about z less the wheels' (spheres r, at b/2)
         Izz = p["yaw_inertia"] - 2 * p["wheel_mass"] * (b**2 / 4 + 0.4 * r**2)
         if Izz <= 0:
-            raise InputError(f"{table}.yaw_inertia", f"must exceed the wheels' share ({p['yaw_inertia'] - Izz:.3g})")
+            raise InputError(f"{table}.yaw_inertia, {table}.wheel_mass, {table}.wheel_base, {table}.wheel_radius",
+                             f"the yaw inertia must exceed the wheels' share ({p['yaw_inertia'] - Izz:.3g} kg m^2)")
         inertial = f'<inertial pos="0 0 {zc}" mass="{m_body}" diaginertia="{0.55 * Izz} {0.55 * Izz} {Izz}"/>'
     chassis_mass = "" if inertial else f'mass="{m_body}"'
     # a wheel's contact is a sphere of its radius (one point under the axle, as a tyre's patch)

@@ -63,6 +63,8 @@ BIG = "9" * 400
     ("mj-ch4-lumibot", "lumibot.wheel_mass=1e-15", "lumibot, robot"),    # MuJoCo refuses a wheel's inertia
     ("mj-ch5-kobuki", "kobuki.wheel_mass=1e-15", "kobuki"),
     ("mj-ch4-lumibot", "lumibot.chassis_radius=1e-15", "robot.l, lumibot.chassis_radius"),   # wheels outside it
+    ("mj-ch4-lumibot", "lumibot.wheel_mass=1e12", "robot.m0, lumibot.wheel_mass"),   # wheels heavier than the base
+    ("mj-ch5-kobuki", "kobuki.wheel_mass=1e3", "kobuki.mass, kobuki.wheel_mass"),
 ])
 def test_extreme_scenario_values_are_refused_by_key(name, setting, key, capsys):
     _refused(["simulate", name, "--set", setting], key, capsys)
