@@ -296,7 +296,7 @@ def solve_care(*args, crosscheck: tuple[str, ...] = ("kleinman",)) -> CareSoluti
         if worst <= 1e-8:
             # a K with A - B K Hurwitz proves (A, B) stabilisable; the PBH test runs where that proof does not
             # reach the test's own margin (a closed-loop mode with Re >= -1e-8, which the test calls unstable)
-            if sol.eigenvalues.real.max() >= -_PBH_TOL:
+            if not all(v < -_PBH_TOL for v in sol.eigenvalues.real.tolist()):
                 _stabilisable(A, B, modes)
             return sol
     _stabilisable(A, B, modes)
@@ -342,7 +342,7 @@ def _certified(A, B, Q, R, P, solver: str, crosscheck: tuple[str, ...]) -> CareS
     Ak = A - B @ K
     eig = dense.eigenvalues(Ak)
     sol = CareSolution(P, K, _symmetric_residual(A, Q, R, P, K), eig, solver=solver)
-    if not eig.real.max() < 0:
+    if not all(v < 0 for v in eig.real.tolist()):   # (NaN fails it)
         sol.residual = float("inf")   # a solution of (2.22), but not the stabilising one
         return sol
     scale = max(dense.frobenius(P), 1e-300)
@@ -403,7 +403,7 @@ def _lyapunov(Ak, C) -> np.ndarray:
     if slycot is not None:
         try:
             _, _, X, scale, *_ = slycot.sb03md57(Ak.copy(), C=C.copy(), dico="C", job="X", trana="N")
-            return X / scale
+            return X if scale == 1.0 else X / scale
         except Exception:   # slycot's own errors (an ill-conditioned Ak): scipy's Bartels-Stewart instead
             pass
     import warnings
