@@ -337,6 +337,23 @@ def arm_trial(plant, controller, T: np.ndarray, X_r: np.ndarray, dt: float, x_ho
     return k
 
 
+#: the base's measurements a native loop records per period, with their widths
+BASE_MEASURED = {"pose": 3, "z": 2, "wheels": 2, "slip": 2}
+
+
+def base_rows(n: int, **given: np.ndarray) -> dict:
+    """The ``rows`` of :func:`base_velocity` and :func:`base_torque`: the run's arrays ``given`` (``X``, ``U``, ...)
+    and one empty array per base measurement (:data:`BASE_MEASURED`) for the n + 1 periods."""
+    return {**given, **{key: np.empty((n + 1, width)) for key, width in BASE_MEASURED.items()}}
+
+
+def measured_until(rows: dict, start: int, measured: dict) -> None:
+    """The base's measurements of ``rows`` up to period ``start`` (the first one the native loop left to the
+    Python loop; at most the last) as ``measured``'s lists, which the Python loop extends."""
+    for key in BASE_MEASURED:
+        measured[key] = list(rows[key][:min(start, rows[key].shape[0] - 1) + 1])
+
+
 def base_velocity(plant, controller, T: np.ndarray, R: np.ndarray, dt: float, rows: dict):
     """Run ``plant`` (:class:`ricl.ocp.mujoco_plants.DifferentialDrive`, velocity actuation) under ``controller``
     (the factory's ``blf-kinematic`` or ``kanayama``, compiled) for the periods of ``T`` (n + 1), its reference

@@ -85,10 +85,8 @@ def _native(plant, kin, dyn, T, ref, targets, humans, dt, X, U, Zc, measured: di
         return None
     n = T.size - 1
     H = np.array([[h.motion.position(T[k]) for h in humans] for k in range(n + 1)], float) if humans else None
-    rows = {"X": X, "U": U, "Zc": Zc, "pose": np.empty((n + 1, 3)), "z": np.empty((n + 1, 2)),
-            "wheels": np.empty((n + 1, 2)), "slip": np.empty((n + 1, 2))}
+    rows = mujoco_loop.base_rows(n, X=X, U=U, Zc=Zc)
     start = mujoco_loop.base_torque(plant, kin, dyn, T, ref, targets, H, dt, rows)
     if start is not None:
-        for key in ("pose", "z", "wheels", "slip"):
-            measured[key] = list(rows[key][:min(start, n) + 1])
+        mujoco_loop.measured_until(rows, start, measured)
     return start

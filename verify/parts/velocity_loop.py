@@ -66,13 +66,10 @@ def _native(plant, ctrl, T, R, dt, X, U, measured: dict) -> int | None:
     (their rows into X, U and ``measured``): the first period it left to the Python loop, or None (none run)."""
     if not isinstance(plant, mujoco_plants.DifferentialDrive):
         return None
-    n = T.size - 1
-    rows = {"X": X, "U": U, "pose": np.empty((n + 1, 3)), "z": np.empty((n + 1, 2)), "wheels": np.empty((n + 1, 2)),
-            "slip": np.empty((n + 1, 2))}
+    rows = mujoco_loop.base_rows(T.size - 1, X=X, U=U)
     start = mujoco_loop.base_velocity(plant, ctrl, T, R, dt, rows)
     if start is not None:
-        for key in ("pose", "z", "wheels", "slip"):
-            measured[key] = list(rows[key][:min(start, n) + 1])
+        mujoco_loop.measured_until(rows, start, measured)
     return start
 
 
