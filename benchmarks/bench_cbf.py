@@ -3,10 +3,11 @@
 Issue 26, item 3 (rows in ``results/filter.json``): ``filter()`` on the active calls against OSQP's
 compiled update + solve of the same QP (the solver path) and against the closed-form projection (the
 floor); the inactive calls against the rows and the check alone; and the build of a 1000-human
-filter (its rows mapped over the crowd) against a 10-human one.  Issue 42, item 3: the calls that go
-through OSQP (the closed form does not settle them), with 10 zones and with 1000 (cbf-crowd's
-``crowd(1000)`` for 10 s), against OSQP's update + solve of the rows the filter keeps, and against that
-plus the rows' evaluation.
+filter (its rows mapped over the crowd) against a 10-human one.  Issue 42, item 3: the QP path, every
+active call through OSQP (the closed form switched off: ``projection = False``), with 1, 10 and 1000 zones
+(cbf-crowd's ``crowd(1000)`` for 10 s), against OSQP's update + solve of the rows the filter keeps, and
+against that plus the rows' evaluation; its label says how many active calls need OSQP with the closed
+form on.
 
 Targets (issue 6): one call, everything included (Lie derivatives, QP update, solve), with 1 zone
 + velocity box <= 100 us and with 10 zones <= 200 us; the same filter on CVXPY (the peer
@@ -194,21 +195,23 @@ def filter_rows() -> list[dict]:
         if floor:
             out.append(timing.row("3", f"filter() active, {what}", [s * 1e-6 for s in ricl],
                                   [s * 1e-6 for s in floor], "closed-form projection", unit="µs", scale=1e6))
-        solved = np.array([f.filter(x, z, t).iterations > 0 for x, t, z in zip(X[ia], T[ia], Z[ia], strict=True)])
-        iq = ia[solved]
-        if iq.size:   # the calls the closed form does not settle: through OSQP, against its update + solve alone
-            fresh = UnicycleSafetyFilter(r.humans, v_max=r.cfg["v_max"], omega_max=r.cfg["omega_max"],
-                                         lookahead=r.cfg["filter"]["lookahead"], gamma=r.cfg["filter"]["gamma"])
-            ricl, bare, floor = [], [], []
-            for _ in range(3):
-                ricl += _time_filter(f, X[iq], T[iq], Z[iq])
-                bare += _bare_kept(fresh, X[iq], T[iq], Z[iq])
-                floor += _rows_and_kept(fresh, X[iq], T[iq], Z[iq])
-            what_q = f"filter() through OSQP, {what}, {iq.size} of {ia.size} active calls"
-            out.append(timing.row("3", what_q, [s * 1e-6 for s in ricl], [s * 1e-6 for s in bare],
-                                  "OSQP update + solve of the kept rows", unit="µs", scale=1e6, goal="<= 1.5"))
-            out.append(timing.row("3", what_q, [s * 1e-6 for s in ricl], [s * 1e-6 for s in floor],
-                                  "the rows' evaluation + OSQP update + solve of the kept rows", unit="µs", scale=1e6))
+        through = sum(f.filter(x, z, t).iterations > 0 for x, t, z in zip(X[ia], T[ia], Z[ia], strict=True))
+        # the QP path: every active call through OSQP (the closed form off), against OSQP's update + solve of the
+        # rows the filter keeps, and against that plus the rows' evaluation
+        qp_only, fresh = (UnicycleSafetyFilter(r.humans, v_max=r.cfg["v_max"], omega_max=r.cfg["omega_max"],
+                                               lookahead=r.cfg["filter"]["lookahead"], gamma=r.cfg["filter"]["gamma"])
+                          for _ in range(2))
+        qp_only.projection = False
+        ricl, bare, floor = [], [], []
+        for _ in range(3):
+            ricl += _time_filter(qp_only, X[ia], T[ia], Z[ia])
+            bare += _bare_kept(fresh, X[ia], T[ia], Z[ia])
+            floor += _rows_and_kept(fresh, X[ia], T[ia], Z[ia])
+        what_q = f"filter() through OSQP (closed form off), {what}; {through} of {ia.size} active calls need OSQP"
+        out.append(timing.row("3", what_q, [s * 1e-6 for s in ricl], [s * 1e-6 for s in bare],
+                              "OSQP update + solve of the kept rows", unit="µs", scale=1e6, goal="<= 1.5"))
+        out.append(timing.row("3", what_q, [s * 1e-6 for s in ricl], [s * 1e-6 for s in floor],
+                              "the rows' evaluation + OSQP update + solve of the kept rows", unit="µs", scale=1e6))
         ricl, floor = [], []
         for _ in range(3):
             ricl += _time_filter(f, X[ii], T[ii], Z[ii])

@@ -257,9 +257,16 @@ class SafetyFilter:
             if in_box and n_broken == 0:
                 return FilterResult(u_nom.copy(), "inactive", 0.0, 0.0, h, (time.perf_counter() - t0) * 1e6, 0)
             W = self._rows_W(out) if self.W_varies else self.W
-            if self.projection and not self.W_varies and n_broken <= 1:
-                gap = A @ u_nom - b
-                u = self._projection(A, b, gap, u_nom, W)
+        # over the box, row i's a_i u ranges over [low_i, high_i]: a row no command breaks (low_i >= b_i) cannot
+        # bind, and the QP is solved over the others; a row no command meets (high_i < b_i) makes the hard QP
+        # infeasible, and the relaxed one is solved at once (the counts and low_i from :func:`_tests`)
+        n_kept = int(n_reach)
+        if not self._scalar and self.projection and not self.W_varies:
+            # the closed form for one row: the one u_nom breaks, or the only one the QP keeps (a u_nom outside the
+            # box may break rows no command of the box breaks; the QP over the kept row is then the whole QP)
+            one = (A, b) if n_broken <= 1 else self._kept(out, A, b, n_kept) if n_kept <= 1 and not n_dead else None
+            if one is not None:
+                u = self._projection(*one, one[0] @ u_nom - one[1], u_nom, W)
                 if u is not None:   # in the box, KKT for its active set: the solution if it keeps every row
                     worst = float((b - A @ u).max())
                     if worst <= 1e-12 * (1.0 + float(np.abs(b).max())):
@@ -267,15 +274,7 @@ class SafetyFilter:
                                             0)
         q = -2 * W @ u_nom if self.W_varies else self._q_W @ u_nom
         Wv = W if self.W_varies else None
-        # over the box, row i's a_i u ranges over [low_i, high_i]: a row no command breaks (low_i >= b_i) cannot
-        # bind, and the QP is solved over the others; a row no command meets (high_i < b_i) makes the hard QP
-        # infeasible, and the relaxed one is solved at once (the counts and low_i from :func:`_tests`)
-        k, n_kept = self.k, int(n_reach)
-        if n_kept == k:
-            Ar, br = A, b
-        else:
-            kept = np.flatnonzero(out[out.size - 4 - k:out.size - 4] < b)
-            Ar, br = A[kept], b[kept]
+        Ar, br = self._kept(out, A, b, n_kept)
         if n_dead:
             status_val, iters, z = self._infeasible[0], 0, None
         else:
@@ -300,6 +299,15 @@ class SafetyFilter:
                 worst = float((b - A @ u).max())
         return FilterResult(u, status, slack, max(worst, 0.0), h, (time.perf_counter() - t0) * 1e6, int(iters))
 
+
+    def _kept(self, out: np.ndarray, A: np.ndarray, b: np.ndarray, n_kept: int) -> tuple[np.ndarray, np.ndarray]:
+        """The rows of A u >= b some command of the box breaks (low_i < b_i, low_i from the step's output), the
+        ``n_kept`` the QP keeps."""
+        if n_kept == self.k:
+            return A, b
+        k = self.k
+        kept = np.flatnonzero(out[out.size - 4 - k:out.size - 4] < b)
+        return A[kept], b[kept]
 
     def _scalar_step(self, out: np.ndarray, u_nom: np.ndarray, t0: float) -> FilterResult | None:
         """:meth:`_filter`'s inactive test and closed-form step for one row h, a = [a0, a1], b of a two-command

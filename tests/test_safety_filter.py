@@ -68,6 +68,23 @@ def test_the_one_row_projection_is_the_qps_solution(seed, W):
     assert paths == {"projection", "osqp"}
 
 
+def test_one_kept_row_is_projected_in_closed_form():
+    """u_nom outside the box breaks two rows, one of which every command of the box meets (u_1 >= -2 over the box
+    [-1, 1]^2): the QP keeps one row, u_0 >= 0.5, and its closed form is the QP's solution (no OSQP iteration),
+    equal to OSQP's and the brute force's."""
+    x, u = ca.SX.sym("x", 2), ca.SX.sym("u", 2)
+    h = ca.vertcat(x[0] - 0.5, x[1] + 2.0)
+    kw = dict(gamma=1.0, u_min=[-1.0, -1.0], u_max=[1.0, 1.0])
+    fast = SafetyFilter(x, u, ca.DM.zeros(2), ca.DM.eye(2), h, **kw)
+    osqp_only = SafetyFilter(x, u, ca.DM.zeros(2), ca.DM.eye(2), h, **kw)
+    osqp_only.projection = False
+    xs, u_nom = np.zeros(2), np.array([0.0, -3.0])
+    r, ref = fast.filter(xs, u_nom), osqp_only.filter(xs, u_nom)
+    assert r.status == ref.status == "solved" and r.iterations == 0 < ref.iterations
+    np.testing.assert_allclose(r.u, [0.5, -1.0], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(ref.u, r.u, atol=1e-9)
+
+
 def _brute_force_qp(A, b, W, u_nom, lo, hi):
     """min (u - u_nom)'W(u - u_nom) s.t. A u >= b, lo <= u <= hi, by enumerating every active set."""
     import itertools
