@@ -125,10 +125,12 @@ class SafetyFilter:
     """
 
     def __init__(self, x, u, f, g, h, *, t=None, p=None, p_dot=None, gamma=1.0, u_min, u_max, W=None,
-                 slack_weight: float = 1e6, native: bool = True, zones: int | None = None):
+                 slack_weight: float = 1e6, native: bool = True, zones: int | None = None, through=None):
         zones = None if zones is None else validate.integer("zones", zones, 1)
         if zones is not None and (h.numel() != 1 or isinstance(W, (ca.SX, ca.MX))):
             raise InputError("zones", "replicates a scalar barrier h with a constant W")
+        if through is not None and zones is None:
+            raise InputError("through", "passes the state to the zones' rows through y = phi(x, t): give zones")
         self.n, self.m, self.k = x.numel(), u.numel(), h.numel() * (zones or 1)
         if g.shape != (self.n, self.m):
             raise InputError("g", f"must be {self.n} x {self.m} (states x commands); got {g.shape}")
@@ -151,14 +153,24 @@ class SafetyFilter:
         t = ca.SX.sym("t") if t is None else t
         p = ca.SX.zeros(0) if p is None else p
         self.n_p = p.numel()
-        dh_dx = ca.jacobian(h, x)
-        hdot0 = ca.mtimes(dh_dx, f) + ca.jacobian(h, t)
+        pre = None
+        if through is None:   # L_f h and L_g h from h's derivative in x
+            dh_dx, drift, lift, shared = ca.jacobian(h, x), f, g, ca.vertcat(x, t)
+        else:   # h depends on x through y = phi(x, t): dh/dx f = dh/dy (dphi/dx f + dphi/dt), dh/dx g = dh/dy dphi/dx g
+            y, phi = through
+            J = ca.jacobian(phi, x)
+            lift, drift = ca.SX.sym("dphi_g", y.numel(), self.m), ca.SX.sym("dphi_f", y.numel())
+            dh_dx, shared = ca.jacobian(h, y), ca.vertcat(y, ca.vec(lift), drift, t)
+            # evaluated once per call, before the zones' rows
+            pre = ca.Function("cbf_through", [ca.vertcat(x, t)], [ca.vertcat(
+                phi, ca.vec(ca.mtimes(J, g)), ca.mtimes(J, f) + ca.jacobian(phi, t), t)], {"cse": True})
+        hdot0 = ca.mtimes(dh_dx, drift) + ca.jacobian(h, t)
         if self.n_p:
             p_dot = ca.DM.zeros(self.n_p) if p_dot is None else p_dot
             hdot0 = hdot0 + ca.mtimes(ca.jacobian(h, p), p_dot)
-        A = ca.mtimes(dh_dx, g)                                    # L_g h (k x m)
+        A = ca.mtimes(dh_dx, lift)                                 # L_g h (k x m)
         b = -hdot0 - ca.DM(gam) * h                                # A u >= b
-        arg = ca.vertcat(x, t, p)
+        arg = ca.vertcat(shared, p)
         # one packed input and output: each CasADi call from Python costs its conversions once
         packed = ca.densify(ca.vertcat(h, ca.vec(A), b, *([ca.vec(W_expr)] if self.W_varies else [])))
         self.rows_function = ca.Function("cbf_rows", [arg], [packed], ["x_t_p"], ["h_A_b_W"])
@@ -169,8 +181,8 @@ class SafetyFilter:
                            ["x_t_p_u"], ["rows_tests"], {"cse": True})   # e.g. cos(heading) once, not per use
         if zones is not None:
             self.n_p = self.n_p * zones
-            self.rows_function = _mapped(self.rows_function, self.n + 1, zones)
-            step = _mapped(step, self.n + 1, zones, tail=self.m, summed=4)
+            self.rows_function = _mapped(self.rows_function, shared.numel(), zones, pre=pre)
+            step = _mapped(step, shared.numel(), zones, tail=self.m, summed=4, pre=pre)
         self._rows = NativeFunction(step, compile=native)
         self._n_packed = packed.numel() * (zones or 1)   # h, A, b (and W) at the start of the step's output
         self._setup_qp(slack_weight)
@@ -516,20 +528,23 @@ def _tests(A: ca.SX, b: ca.SX, numbers: ca.SX, u: ca.SX, u_min: np.ndarray, u_ma
     return ca.densify(ca.vertcat(low, ca.sum1(numbers), ca.sum1(gap < 0), ca.sum1(low < b), ca.sum1(high < b)))
 
 
-def _mapped(one: ca.Function, shared: int, zones: int, tail: int = 0, summed: int = 0) -> ca.Function:
-    """``one`` zone's packed function (input [x; t; p_i; v], ``shared`` = len([x; t]), ``tail`` = len(v); one
-    output) for ``zones`` zones: mapped over the zones' stacked parameters (input [x; t; p_1 ... p_zones; v]),
-    each output entry's values over the zones contiguous, except the last ``summed`` entries (counts), summed
-    over the zones.  The map passes [x; t] and v once (not repeated per zone) and gives each entry its own
-    output, so that no input or output is copied into another layout."""
+def _mapped(one: ca.Function, shared: int, zones: int, tail: int = 0, summed: int = 0,
+            pre: ca.Function | None = None) -> ca.Function:
+    """``one`` zone's packed function (input [s; p_i; v], ``shared`` = len(s), ``tail`` = len(v); one output) for
+    ``zones`` zones: mapped over the zones' stacked parameters (input [x; t; p_1 ... p_zones; v], s = [x; t], or
+    s = ``pre``([x; t])), each output entry's values over the zones contiguous, except the last ``summed`` entries
+    (counts), summed over the zones.  The map passes s and v once (not repeated per zone) and gives each entry
+    its own output, so that no input or output is copied into another layout."""
     n_p, n_out = one.size1_in(0) - shared - tail, one.size1_out(0)
     xt, p, v = ca.SX.sym("x_t", shared), ca.SX.sym("p", n_p), ca.SX.sym("v", tail)
     y = one(ca.vertcat(xt, p, v))
     each = ca.Function(one.name() + "_zone", [xt, p, v],
                        [y[i] for i in range(n_out - summed)] + ([y[n_out - summed:]] if summed else []), {"cse": True})
     mapped = each.map(one.name() + "_zones", "serial", zones, [0, 2], [n_out - summed] if summed else [])
-    arg = ca.MX.sym(one.name_in(0), shared + zones * n_p + tail)
-    res = mapped(arg[:shared], ca.reshape(arg[shared:shared + zones * n_p], n_p, zones), arg[shared + zones * n_p:])
+    given = shared if pre is None else pre.size1_in(0)
+    arg = ca.MX.sym(one.name_in(0), given + zones * n_p + tail)
+    s = arg[:given] if pre is None else pre(arg[:given])
+    res = mapped(s, ca.reshape(arg[given:given + zones * n_p], n_p, zones), arg[given + zones * n_p:])
     return ca.Function(one.name(), [arg], [ca.vertcat(*(r.T for r in res[:n_out - summed]), *res[n_out - summed:])],
                        one.name_in(), one.name_out())
 

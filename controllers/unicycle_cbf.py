@@ -100,7 +100,8 @@ class UnicycleSafetyFilter:
         self.lookahead = validate.positive("lookahead", lookahead)
         pose, z = ca.SX.sym("pose", 3), ca.SX.sym("z", 2)
         q = ca.SX.sym("human", HUMAN_PARAMS)   # one zone's; the filter maps its row over the crowd
-        h = zone_barrier(lookahead_point(pose, self.lookahead), q[0:2], q[4], q[5], q[6], q[7], self.lookahead)
+        point = ca.SX.sym("point", 2)   # the look-ahead point: the pose reaches every zone's row through it
+        h = zone_barrier(point, q[0:2], q[4], q[5], q[6], q[7], self.lookahead)
         rate = ca.vertcat(q[2:4], ca.DM.zeros(HUMAN_PARAMS - 2))   # c' = velocity; the rest is constant
         g = ca.vertcat(ca.horzcat(ca.cos(pose[2]), 0), ca.horzcat(ca.sin(pose[2]), 0), ca.horzcat(0, 1))
         if W is None:
@@ -113,7 +114,8 @@ class UnicycleSafetyFilter:
         v_min = -self.v_max if reverse else 0.0
         self.qp = SafetyFilter(pose, z, ca.DM.zeros(3), g, h, p=q, p_dot=rate, zones=self.n_humans,
                                gamma=validate.positive("gamma", gamma), u_min=[v_min, -self.omega_max],
-                               u_max=[self.v_max, self.omega_max], W=W)
+                               u_max=[self.v_max, self.omega_max], W=W,
+                               through=(point, lookahead_point(pose, self.lookahead)))
         if humans is not None:
             self.set_humans(humans)
 
