@@ -425,3 +425,12 @@ def test_a_call_inside_a_zone_says_so_whatever_its_status():
     inside = f.filter([0.8, 0.0, np.pi], [0.3, 0.0], 0.0)      # at 0.2 m from the centre, heading out
     assert inside.inside and inside.status in ("solved", "inactive", "relaxed")
     assert not f.filter([-2.0, 0.0, 0.0], [0.0, 0.0], 0.0).inside
+
+
+def test_through_is_refused_without_zones():
+    """``through`` passes the state to the zones' mapped rows; without zones it is refused by name."""
+    x, u, y = ca.SX.sym("x", 2), ca.SX.sym("u", 2), ca.SX.sym("y", 2)
+    with pytest.raises(InputError) as e:
+        SafetyFilter(x, u, ca.DM.zeros(2), ca.DM.eye(2), y[0] + 1.0, u_min=[-1.0] * 2, u_max=[1.0] * 2,
+                     through=(y, x))
+    assert e.value.field == "through"
