@@ -574,3 +574,12 @@ def test_a_large_b_is_taken_without_an_overflow_warning():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         controllers.make("robust-dynamic", b=1e20)
+
+
+def test_a_report_whose_folder_cannot_be_made_is_refused_by_out(tmp_path, capsys):
+    """--out under a regular file: refused by --out and the folder it could not write in, not by a temporary
+    path the user never gave."""
+    (tmp_path / "file").write_text("mine")
+    line = _refused(["report", "--out", str(tmp_path / "file" / "rep"), "--only", "ch2-mds"], "--out", capsys)
+    assert ".partial" not in line and str(tmp_path / "file") in line
+    assert (tmp_path / "file").read_text() == "mine"

@@ -235,8 +235,11 @@ def write(names: list[str], out: str | Path, progress=None, sweep_samples: int =
     cores or more, 1 with a sweep, which brings its own workers); the report does not depend on it."""
     final = Path(out)
     check_destination(final)
-    final.parent.mkdir(parents=True, exist_ok=True)
-    out = Path(tempfile.mkdtemp(prefix=f".{final.name}.", suffix=".partial", dir=final.parent))
+    try:   # the report is written beside its destination, then moved into place
+        final.parent.mkdir(parents=True, exist_ok=True)
+        out = Path(tempfile.mkdtemp(prefix=f".{final.name}.", suffix=".partial", dir=final.parent))
+    except OSError as exc:
+        raise InputError("--out", f"cannot write a folder in {final.parent}: {exc.strerror or exc}") from None
     try:
         index = _write(names, out, final, progress, sweep_samples, workers, certify)
         (out / MANIFEST).write_text(json.dumps({"ricl-report": 2, "files": {
