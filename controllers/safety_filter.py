@@ -16,11 +16,12 @@ The slack ``s`` is bounded to 0 (a hard QP); only when OSQP reports that QP infe
 ``s_max`` lifted to +inf and the QP solved again, so that the command is the one of least
 violation and the step is flagged ``"relaxed"`` with its slack.  When the nominal command
 already satisfies every constraint it is returned unchanged, without a solve (``"inactive"``).
-When W is constant and the nominal command breaks exactly one constraint, its projection onto
-that constraint's half-space in W's metric (joined by the box faces it crosses) is computed in
-closed form; if it keeps the box and every other constraint with non-negative multipliers, it is
-the QP's solution (its KKT conditions) and no QP is solved.  Rows that every command of the box
-satisfies cannot bind and are left out of the QP.  When OSQP fails (its iteration limit, an
+Rows that every command of the box satisfies cannot bind and are left out of the QP.  When W is
+constant and the nominal command breaks exactly one constraint, or the QP keeps only one, the
+nominal command's projection onto that constraint's half-space in W's metric (joined by the box
+faces it crosses) is computed in closed form; if it keeps the box and every other constraint with
+non-negative multipliers, it is the QP's solution (its KKT conditions) and no QP is solved.  When
+OSQP fails (its iteration limit, an
 inaccurate solution), the filter never passes the nominal command on: it returns a command the
 constraints certify, such as braking (``"fallback"``), or, if none is found, the candidate of
 least violation (``"failed"``).
@@ -119,6 +120,9 @@ class SafetyFilter:
         are one zone's: the filter then has ``zones`` rows and takes the zones' parameters stacked
         (zones x p.numel()); the rows are one zone's rows mapped over the crowd (``Function.map``), so
         their code does not grow with the number of zones.  Needs a constant W.
+    through : (y, phi), casadi.SX, with ``zones``: the barrier ``h`` is an expression in y (not x), and
+        y = phi(x, t) (e.g. the point the zones guard); y, dphi/dx g and dphi/dx f + dphi/dt are then
+        evaluated once per call for all zones, and each zone's L_g h = dh/dy dphi/dx g (the chain rule).
 
     Rows that every command of the box satisfies (the zone cannot be reached within one step of the
     barrier's rate) are left out of the QP, which is solved over the others only.
@@ -178,7 +182,7 @@ class SafetyFilter:
         u_t = ca.SX.sym("u", self.m)
         step = ca.Function("cbf_rows_tests", [ca.vertcat(arg, u_t)],
                            [ca.vertcat(packed, _tests(A, b, packed, u_t, self.u_min, self.u_max))],
-                           ["x_t_p_u"], ["rows_tests"], {"cse": True})   # e.g. cos(heading) once, not per use
+                           ["x_t_p_u"], ["rows_tests"], {"cse": True})   # a common subexpression once, not per use
         if zones is not None:
             self.n_p = self.n_p * zones
             self.rows_function = _mapped(self.rows_function, shared.numel(), zones, pre=pre)
@@ -310,7 +314,6 @@ class SafetyFilter:
                 u = self._face(A, b, u_nom, W, u)
                 worst = float((b - A @ u).max())
         return FilterResult(u, status, slack, max(worst, 0.0), h, (time.perf_counter() - t0) * 1e6, int(iters))
-
 
     def _kept(self, out: np.ndarray, A: np.ndarray, b: np.ndarray, n_kept: int) -> tuple[np.ndarray, np.ndarray]:
         """The rows of A u >= b some command of the box breaks (low_i < b_i, low_i from the step's output), the
