@@ -343,13 +343,31 @@ BASE_MEASURED = {"pose": 3, "z": 2, "wheels": 2, "slip": 2}
 
 def base_rows(n: int, **given: np.ndarray) -> dict:
     """The ``rows`` of :func:`base_velocity` and :func:`base_torque`: the run's arrays ``given`` (``X``, ``U``, ...)
-    and one empty array per base measurement (:data:`BASE_MEASURED`) for the n + 1 periods."""
+    and one empty array per base measurement (:data:`BASE_MEASURED`) for the n + 1 periods.
+
+    Parameters
+    ----------
+    n : int
+        The run's periods.
+    **given : ndarray
+        The run's own arrays, filled by the loop as they are.
+    """
     return {**given, **{key: np.empty((n + 1, width)) for key, width in BASE_MEASURED.items()}}
 
 
 def measured_until(rows: dict, start: int, measured: dict) -> None:
     """The base's measurements of ``rows`` up to period ``start`` (the first one the native loop left to the
-    Python loop; at most the last) as ``measured``'s lists, which the Python loop extends."""
+    Python loop; at most the last) as ``measured``'s lists, which the Python loop extends.
+
+    Parameters
+    ----------
+    rows : dict of ndarray
+        The native loop's rows (:func:`base_rows`).
+    start : int
+        The period the native loop returned.
+    measured : dict
+        The Python loop's measurements by name, set here.
+    """
     for key in BASE_MEASURED:
         measured[key] = list(rows[key][:min(start, rows[key].shape[0] - 1) + 1])
 
