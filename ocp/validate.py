@@ -343,7 +343,7 @@ def number(field: str, value) -> float:
     value : float
         The number.
     """
-    if isinstance(value, float) and math.isfinite(value):
+    if isinstance(value, float) and abs(value) <= MAGNITUDE:   # (NaN fails it)
         return float(value)   # the common case in a robot loop (a Python or NumPy float)
     if not isinstance(value, bool | str):
         real(field, value)

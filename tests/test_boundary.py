@@ -583,3 +583,18 @@ def test_a_report_whose_folder_cannot_be_made_is_refused_by_out(tmp_path, capsys
     line = _refused(["report", "--out", str(tmp_path / "file" / "rep"), "--only", "ch2-mds"], "--out", capsys)
     assert ".partial" not in line and str(tmp_path / "file") in line
     assert (tmp_path / "file").read_text() == "mine"
+
+
+@pytest.mark.parametrize("value", [1e308, np.float64(-1e101), float("nan"), float("inf")])
+def test_a_float_beyond_the_magnitude_limit_is_refused_by_number(value):
+    """validate.number's fast path for floats keeps the limit (a neural-dynamic ``high`` of 1e308 reached the RBF
+    centres and was refused by their name; found by the API property at 10,000 examples)."""
+    import ricl
+    from ricl.ocp import validate
+
+    with pytest.raises(ricl.InputError) as e:
+        validate.number("high", value)
+    assert e.value.field == "high"
+    with pytest.raises(ricl.InputError) as e:
+        ricl.make("neural-dynamic", high=value)
+    assert e.value.field == "high"
