@@ -499,11 +499,17 @@ def test_ctrl_c_of_a_dask_sweep_is_one_line(tmp_path):
     p = subprocess.Popen([sys.executable, "-m", "ricl", "sweep", "ch4-tracking", "--samples", "40", "--vary",
                           "initial_pose.0=uniform(-0.7,-0.3)", "--set", "horizon=5", "--workers", "2", "--out",
                           str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True, text=True)
-    deadline = time.monotonic() + 90
-    while time.monotonic() < deadline and p.poll() is None and (not out.exists() or out.read_text().count("\n") < 3):
-        time.sleep(0.2)
-    os.killpg(p.pid, signal.SIGINT)
-    _, err = p.communicate(timeout=60)
+    try:
+        deadline = time.monotonic() + 90
+        while time.monotonic() < deadline and p.poll() is None and (not out.exists()
+                                                                    or out.read_text().count("\n") < 3):
+            time.sleep(0.2)
+        os.killpg(p.pid, signal.SIGINT)
+        _, err = p.communicate(timeout=60)
+    finally:   # a sweep that outlives the test (a failure) is killed, its pipes closed: nothing leaks into later tests
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.communicate()
     lines = [x for x in err.strip().splitlines() if not PROGRESS.match(x)]
     assert p.returncode == 130 and lines == ["ricl: interrupted; what had finished is kept"], err[-2000:]
 

@@ -189,8 +189,22 @@ class _Serial:
         for a in args:
             yield fn(*a)
 
-    def close(self) -> None:
+    def close(self, timeout: float | None = None) -> None:
         pass
+
+
+def _stop_children() -> None:
+    """SIGKILL the local cluster's worker processes (multiprocessing's spawn_main children of this process, as
+    :meth:`_LocalStart._forked` counts them) and what they started; multiprocessing's own helpers are left."""
+    import psutil
+
+    for child in psutil.Process().children():
+        try:
+            if "spawn_main" in " ".join(child.cmdline()):
+                for p in [*child.children(recursive=True), child]:
+                    p.kill()
+        except psutil.Error:   # already gone
+            pass
 
 
 class _Dask:
@@ -233,10 +247,16 @@ class _Dask:
         for fut in as_completed(futures):
             yield fut.result()
 
-    def close(self) -> None:
-        self.client.close()
-        if self.cluster is not None:
-            self.cluster.close()
+    def close(self, timeout: float | None = None) -> None:
+        """Close the client and the local cluster; with ``timeout`` [s], each close waits at most that long (after an
+        interruption, when the workers are already stopped)."""
+        try:
+            self.client.close(**({} if timeout is None else {"timeout": timeout}))
+            if self.cluster is not None:
+                self.cluster.close(**({} if timeout is None else {"timeout": timeout}))
+        except Exception:
+            if timeout is None:
+                raise
 
 
 class _LocalStart:
@@ -284,9 +304,12 @@ class _LocalStart:
     def done(self) -> bool:
         return not self._thread.is_alive()
 
-    def result(self) -> _Dask:
-        """The started executor (waiting for it); the start's own exception if it failed."""
-        self._thread.join()
+    def result(self, timeout: float | None = None) -> _Dask | _Serial:
+        """The started executor (waiting for it); the start's own exception if it failed.  With ``timeout`` [s]
+        (after an interruption), a start that has not ended by then, or that failed, gives a serial executor."""
+        self._thread.join(timeout)
+        if timeout is not None and (self._thread.is_alive() or "executor" not in self._box):
+            return _Serial()
         if "error" in self._box:
             raise self._box["error"]
         return self._box["executor"]
@@ -479,6 +502,7 @@ def run(spec: SweepSpec, *, workers: int = 1, scheduler: str | None = None, out:
             fh.close()
         raise
     t0 = time.perf_counter()
+    interrupted = False
     try:
         size = batch or 1   # one sample per task: each finished sample is written and flushed at once
         batches = [todo[k:k + size] for k in range(0, len(todo), size)]
@@ -509,15 +533,22 @@ def run(spec: SweepSpec, *, workers: int = 1, scheduler: str | None = None, out:
                 ex = _Serial()
         for recs in ex.map_unordered(evaluate_batch, [(asdict(spec), b) for b in batches]):
             keep(recs)
+    except KeyboardInterrupt:
+        # what had finished is written and flushed: the local workers are stopped at once, not asked to finish the
+        # sample they run nor waited for while they start (on a loaded machine that wait outlasted a minute)
+        interrupted = True
+        _stop_children()
+        raise
     finally:
         if fh:
             fh.close()
+        wait = 10.0 if interrupted else None
         if isinstance(ex, _LocalStart):   # interrupted while the workers started: the cluster, once up, closed
             try:
-                ex = ex.result()
+                ex = ex.result(wait)
             except BaseException:
                 ex = _Serial()
-        ex.close()
+        ex.close(wait)
     agg = aggregate(spec, [done[i] for i in sorted(done) if i < spec.samples])
     agg.update({"workers": ex.workers, "path": "dask" if isinstance(ex, _Dask) else "serial",
                 "resumed": spec.samples - len(todo), "wall_time_s": time.perf_counter() - t0, "notes": notes})
