@@ -498,7 +498,10 @@ def test_ctrl_c_of_a_dask_sweep_is_one_line(tmp_path):
     out = tmp_path / "s.jsonl"
     p = subprocess.Popen([sys.executable, "-m", "ricl", "sweep", "ch4-tracking", "--samples", "40", "--vary",
                           "initial_pose.0=uniform(-0.7,-0.3)", "--set", "horizon=5", "--workers", "2", "--out",
-                          str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True, text=True)
+                          str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True, text=True,
+                         # a terminal's process answers Ctrl-C: a test run started in the background (nohup, `&` in a
+                         # script) ignores SIGINT, and the sweep would inherit that and run on (seen in CI)
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 90
         while time.monotonic() < deadline and p.poll() is None and (not out.exists()
