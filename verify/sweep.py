@@ -193,16 +193,29 @@ class _Serial:
         pass
 
 
-def _stop_children() -> None:
-    """SIGKILL the local cluster's worker processes (multiprocessing's spawn_main children of this process, as
-    :meth:`_LocalStart._forked` counts them) and what they started; multiprocessing's own helpers are left."""
+def _spawned() -> list:
+    """This process's children that multiprocessing spawned (``spawn_main``): a local cluster's worker processes,
+    not multiprocessing's own helpers (its resource tracker)."""
     import psutil
 
+    out = []
     for child in psutil.Process().children():
         try:
             if "spawn_main" in " ".join(child.cmdline()):
-                for p in [*child.children(recursive=True), child]:
-                    p.kill()
+                out.append(child)
+        except psutil.Error:   # exited, or not readable yet
+            pass
+    return out
+
+
+def _stop_children() -> None:
+    """SIGKILL the local cluster's worker processes (:func:`_spawned`) and what they started."""
+    import psutil
+
+    for child in _spawned():
+        try:
+            for p in [*child.children(recursive=True), child]:
+                p.kill()
         except psutil.Error:   # already gone
             pass
 
@@ -287,17 +300,9 @@ class _LocalStart:
 
     def _forked(self, workers: int, timeout: float = 60.0) -> None:
         """Wait until ``workers`` worker processes (multiprocessing's spawn_main) are children of this process."""
-        import psutil
-
-        me, deadline = psutil.Process(), time.monotonic() + timeout
+        deadline = time.monotonic() + timeout
         while self._thread.is_alive() and time.monotonic() < deadline:
-            spawned = 0
-            for child in me.children():
-                try:
-                    spawned += "spawn_main" in " ".join(child.cmdline())
-                except psutil.Error:   # exited, or not readable yet
-                    pass
-            if spawned >= workers:
+            if len(_spawned()) >= workers:
                 return
             time.sleep(0.005)
 
