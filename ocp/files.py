@@ -33,7 +33,10 @@ def staged(path: str | Path) -> Iterator[Path]:
         The file to write; its folder must exist.
     """
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix or ".tmp", dir=path.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix or ".tmp", dir=path.parent)
+    except OSError as exc:   # named by the user's file, not by the temporary one it could not create
+        raise OSError(exc.errno, f"cannot write a file in {path.parent} ({exc.strerror or exc})", str(path)) from None
     os.close(fd)
     try:
         yield Path(tmp)

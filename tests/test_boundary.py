@@ -607,3 +607,60 @@ def test_a_float_beyond_the_magnitude_limit_is_refused_by_number(value):
     with pytest.raises(ricl.InputError) as e:
         ricl.make("neural-dynamic", high=value)
     assert e.value.field == "high"
+
+
+def test_an_endless_or_nested_certificate_is_unreadable_not_a_crash(tmp_path, capsys):
+    """``ricl certify --recheck`` reads at most MAX_CERTIFICATE bytes (/dev/zero would fill the memory), and names
+    nesting and a too-long integer as what they are: exit 2, one line."""
+    from ricl.verify.certify import recheck
+
+    big = tmp_path / "big.json"
+    with open(big, "wb") as fh:
+        fh.truncate(recheck.MAX_CERTIFICATE + 1)
+    deep = tmp_path / "deep.json"
+    deep.write_text("[" * 100_000)
+    long = tmp_path / "long.json"
+    long.write_text('{"format": 1' + "0" * 5000 + "}")
+    for path, words in ((big, "larger than 256 MB"), (deep, "nested too deeply"), (long, "holds a number")):
+        assert main(["certify", "--recheck", str(path)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and words in err and "Traceback" not in err, err
+
+
+def test_an_out_file_in_a_folder_that_cannot_hold_it_is_named_by_out(tmp_path, capsys):
+    """The temporary file beside --out is ricl's, not the user's: a folder where it cannot be created is reported
+    by --out; an empty path is refused, not taken as no path."""
+    plain = tmp_path / "file"
+    plain.write_text("")
+    assert "is not a folder" in _refused(["simulate", "ch4-tracking", "--set", "horizon=1", "--out", f"{plain}/t.csv"],
+                                         "--out", capsys)
+    if sys.platform.startswith("linux"):   # a folder that is writable by its mode (root) and holds no new files
+        line = _refused(["simulate", "ch4-tracking", "--set", "horizon=1", "--out", "/proc/t.csv"], "--out", capsys)
+        assert "cannot write a file in /proc" in line
+    _refused(["simulate", "ch4-tracking", "--set", "horizon=1", "--out", ""], "--out", capsys)
+    _refused(["certify", "--recheck", ""], "--recheck", capsys)
+
+
+@pytest.mark.parametrize("controller, setting, field", [
+    ("kanayama", "k_x = [1, 2]", "gains.k_x"),
+    ("neural-dynamic", "nodes = 2.5", "gains.nodes"),
+    ("neural-dynamic", "nodes = 1000000000", "gains.nodes"),
+])
+def test_gains_that_pass_the_conditions_are_gains_the_factory_takes(controller, setting, field, tmp_path, capsys):
+    """A check that passes builds the controller: what ``ricl.make`` refuses (a vector for a scalar gain, a
+    fractional or absurd node count) is refused by ``ricl check`` by the same field, not reported as passing."""
+    path = tmp_path / "g.toml"
+    path.write_text(f'controller = "{controller}"\n[gains]\n{setting}\n')
+    _refused(["check", str(path)], field, capsys)
+
+
+def test_a_byte_order_mark_is_read_and_a_json_key_given_twice_is_refused(tmp_path, capsys):
+    bom = tmp_path / "bom.toml"
+    bom.write_bytes(b'\xef\xbb\xbfcontroller = "kanayama"\n[gains]\nk_x = 10.0\n')
+    assert main(["check", str(bom)]) == 0
+    capsys.readouterr()
+    twice = tmp_path / "twice.json"
+    twice.write_text('{"controller": "kanayama", "gains": {"k_x": 10.0, "k_x": -1.0}}')
+    assert "'k_x' is given twice" in _refused(["check", str(twice)], "FILE", capsys)
+    assert "'a' is given twice" in _refused(["simulate", "ch2-mds", "--set", 'horizon={"a": 1, "a": 2}'], "horizon",
+                                            capsys)

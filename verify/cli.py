@@ -322,7 +322,7 @@ def _output_file(path: str) -> None:
     if os.path.isdir(path):
         raise InputError("--out", f"{path} is a folder; give a file name")
     if not os.path.isdir(parent):
-        raise InputError("--out", f"folder {parent} does not exist")
+        raise InputError("--out", f"{parent} {'is not a folder' if os.path.exists(parent) else 'does not exist'}")
     if not os.access(parent, os.W_OK) or (os.path.exists(path) and not os.access(path, os.W_OK)):
         raise InputError("--out", f"{path} is not writable")
 
@@ -643,6 +643,9 @@ def main(argv: list[str] | None = None) -> int:
     os.environ["MPLBACKEND"] = "Agg"   # the command only writes figures (its report workers inherit this)
     args = parser().parse_args(argv)
     try:
+        for name in ("out", "plot", "certificates", "recheck"):   # a path argument given as '' is not "no path"
+            if getattr(args, name, None) == "":
+                raise InputError(f"--{name}", "is empty; give a path")
         from ricl.verify import progress
 
         # a single run's long parts (chapter 3's ground truth) report on stderr; a report's or a sweep's runs do not
@@ -660,7 +663,10 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     except OSError as exc:   # what the checks above could not foresee: permissions, a full disk, a lost network
         out = getattr(args, "out", None)
-        where = (f"{exc.filename}: " if exc.filename else f"--out: {out}: " if out else "")
+        if out and (not exc.filename or str(exc.filename) == str(out)):
+            where = f"--out: {out}: "
+        else:
+            where = f"{exc.filename}: " if exc.filename else ""
         print(f"ricl: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
     except MemoryError as exc:

@@ -25,12 +25,21 @@ from ricl.ocp.errors import InputError
 MAX_FILE = 16 * 2**20
 
 
-def _decode(text: str, kind: str, field: str):
-    """``text`` parsed as TOML or JSON (``kind``); a too-long integer or too-deep nesting refused by ``field``, as
-    a malformed file is by the caller."""
+def decode(text: str, kind: str, field: str):
+    """``text`` parsed as TOML or JSON (``kind``); a too-long integer, too-deep nesting or (JSON) a key given twice
+    in one object (TOML refuses that itself) refused by ``field``, as a malformed file is by the caller."""
+
+    def once(pairs):
+        table = dict(pairs)
+        if len(table) < len(pairs):
+            seen = set()
+            twice = next(k for k, _ in pairs if k in seen or seen.add(k))
+            raise InputError(field, f"the key {twice!r:.60} is given twice in one object; give it once")
+        return table
+
     try:
-        return tomllib.loads(text) if kind == "toml" else json.loads(text)
-    except (tomllib.TOMLDecodeError, json.JSONDecodeError):
+        return tomllib.loads(text) if kind == "toml" else json.loads(text, object_pairs_hook=once)
+    except (tomllib.TOMLDecodeError, json.JSONDecodeError, InputError):
         raise
     except RecursionError:
         raise InputError(field, "is nested too deeply (more than about 1000 levels of lists or tables)") from None
@@ -53,12 +62,12 @@ def load(path: str | Path) -> dict:
     if len(data) > MAX_FILE:
         raise InputError("FILE", f"{path} is larger than {MAX_FILE // 2**20} MB; ricl's input files are a few kB")
     try:
-        text = data.decode("utf-8")
+        text = data.decode("utf-8-sig")   # a byte-order mark (some Windows editors write one) is not content
     except UnicodeDecodeError as exc:
         raise InputError("FILE", f"{path} is not UTF-8 text (byte {exc.start}: {data[exc.start:exc.start + 1]!r}); "
                          "save it as UTF-8") from None
     try:
-        data = _decode(text, "json" if path.suffix == ".json" else "toml", "FILE")
+        data = decode(text, "json" if path.suffix == ".json" else "toml", "FILE")
     except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:
         raise InputError("FILE", f"{path} is not valid {'JSON' if path.suffix == '.json' else 'TOML'}: {exc}") from None
     if not isinstance(data, dict):
@@ -71,11 +80,11 @@ def parse_value(text: str, field: str = "--set"):
     JSON (``[{"center": [1, 0]}]``), else a bare string; a list or table that is neither is refused, and so are a
     too-long integer and too-deep nesting (by ``field``, the key)."""
     try:
-        return _decode(f"v = {text}", "toml", field)["v"]
+        return decode(f"v = {text}", "toml", field)["v"]
     except tomllib.TOMLDecodeError:
         pass
     try:
-        return _decode(text, "json", field)
+        return decode(text, "json", field)
     except json.JSONDecodeError:
         if text.lstrip()[:1] in "[{" and text.strip():
             raise InputError(field, f"value {text!r} is neither a TOML nor a JSON list/table") from None

@@ -568,19 +568,35 @@ EXTRA_GAINS = {"reference-adaptation": ("sigma", "gradient_lower", "gradient_upp
                "neural-dynamic": ("W_star_bound",)}
 
 
+def _constructible(name: str, given: dict) -> None:
+    """The controller built from the given gains, so that gains every condition passes are gains ``ricl.make``
+    takes: its constructor is the one place that knows each field's kind, size and limit (``k_x = [1, 2]``, 2.5
+    nodes), refused by ``gains.KEY``.  Humans given as tables are built as the law reads them."""
+    plain = {k: v for k, v in given.items() if k not in EXTRA_GAINS.get(name, ())}
+    if name == "impedance-adaptation" or not plain:   # an LTI plant's learner: its fields are read with the plant
+        return
+    if isinstance(plain.get("humans"), list):
+        plain["humans"] = _humans(plain)
+    with config.within("gains", plain):
+        controllers.make(name, **plain)
+
+
 def label(condition: dict) -> str:
     """How a condition of :func:`check` reads: ``pass``, ``finding`` (the thesis's printed form fails where its
     proof's holds: reported only) or ``FAIL``."""
     return "pass" if condition["holds"] else ("finding" if condition["kind"] == "finding" else "FAIL")
 
 
-def check(doc: dict) -> dict:
+def check(doc: dict, *, build: bool = True) -> dict:
     """Evaluate every gain condition of a controller.
 
     Parameters
     ----------
     doc : the document a gain file holds: ``controller`` (a name of :func:`ricl.controllers.available`)
         and ``gains`` (its parameters, in the units its class docstring states); see the module docstring.
+    build : when every required condition holds, also build the controller from the gains (refusing, by
+        ``gains.KEY``, what its constructor refuses); a search over many candidates (``ricl tune``) builds only
+        its answer.
 
     Returns
     -------
@@ -642,6 +658,8 @@ def check(doc: dict) -> dict:
         raise
     except (TypeError, ValueError) as exc:   # gains of the right kinds whose shapes do not fit together
         raise InputError("gains", f"values that do not fit together: {exc}") from None
+    if build and all(c.holds for c in conds if c.kind == "required"):
+        _constructible(name, given)
     if "certify" in doc:
         if reg is None and name != "cbf-unicycle":
             raise InputError("certify", "certifies the region inequality: give a [region] table too (or ricl check "

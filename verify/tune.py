@@ -126,7 +126,7 @@ def _checked(doc: dict, ids: list[str]) -> tuple[np.ndarray, dict | None]:
     """The check's result of ``doc`` and the margins of the conditions ``ids`` (-1e6 where one is missing, or all
     where the gains are refused outright: the result is then None)."""
     try:
-        out = gain_check.check(doc)
+        out = gain_check.check(doc, build=False)
     except InputError:
         return np.full(len(ids), -1e6), None
     by_id = {c["id"]: c["margin"] for c in out["conditions"]}
@@ -385,7 +385,7 @@ def tune_region(doc: dict, keep=(), within: float | None = None, time_limit: flo
             raise _Stop
         d = _apply(quick, slots, x0, scales, np.asarray(y, float))
         try:
-            out = gain_check.check(d)
+            out = gain_check.check(d, build=False)
         except InputError:
             return -1.0, -1e6, None
         reg = [c for c in _required(out) if c["id"].startswith("region-")][0]
@@ -408,7 +408,7 @@ def tune_region(doc: dict, keep=(), within: float | None = None, time_limit: flo
     best_full, new = (-1.0, -math.inf), full
     for t in feasible[:3]:
         cand = _rounded(doc, _apply(full, slots, x0, scales, np.clip(t[3], -bound, bound)), names, lambda d: True)
-        out = gain_check.check(cand)
+        out = gain_check.check(cand, build=False)
         reg = [c for c in _required(out) if c["id"].startswith("region-")][0]
         score_full = (out.get("region", {}).get("largest_fraction") or 0.0, reg["margin"])
         if score_full > best_full and (score_full[0] > 0 or score_full[1] >= 0):

@@ -17,14 +17,15 @@ Nothing here imports the search (:mod:`ricl.verify.certify.search`, :mod:`ricl.v
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from fractions import Fraction
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
+
+from ricl.ocp.errors import InputError
+from ricl.verify.config import decode
 
 FORMAT = "ricl-certificate"
 
@@ -361,10 +362,22 @@ def _vector(doc, key, n=None) -> list[float]:
     return [float(x) for x in v]
 
 
+#: the largest certificate :func:`read` reads [bytes]: the search's default limit of 200,000 boxes writes about 100 MB
+#: in 8 dimensions (about 500 bytes a box); more is refused before it is read whole (/dev/zero)
+MAX_CERTIFICATE = 256 * 2**20
+
+
 def read(path) -> dict:
     """The certificate at ``path`` as a dict, or :class:`Unreadable` saying why."""
     try:
-        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_CERTIFICATE + 1)
+        if len(data) > MAX_CERTIFICATE:
+            raise Unreadable(f"{path}: larger than {MAX_CERTIFICATE // 2**20} MB, more than any certificate the "
+                             "search writes")
+        doc = decode(data.decode("utf-8"), "json", "certificate")
+    except InputError as exc:   # an integer too long, nesting too deep
+        raise Unreadable(f"{path}: {exc.message}") from None
     except (OSError, UnicodeDecodeError, ValueError) as exc:
         raise Unreadable(f"{path}: {exc}") from None
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
