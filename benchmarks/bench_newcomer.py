@@ -30,16 +30,22 @@ import timing
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _timed(cmd: str | list[str], cwd: Path, env: dict, tail: int = 0) -> float:
-    """Wall seconds of ``cmd``; ``tail`` > 0 prints the last lines of its output (the tests' durations)."""
+def _timed(cmd: str | list[str], cwd: Path, env: dict, tail: int = 0, log: Path | None = None) -> float:
+    """Wall seconds of ``cmd``; ``tail`` > 0 prints the last lines of its output (the tests' durations) and every
+    line that reports a failure; ``log`` keeps its whole output (stdout, then stderr)."""
     t0 = time.perf_counter()
     r = subprocess.run(cmd, cwd=cwd, env=env, shell=isinstance(cmd, str), capture_output=True, text=True)
     took = time.perf_counter() - t0
+    if log is not None:
+        log.write_text(r.stdout + "\n" + r.stderr)
     if r.returncode not in (0, 1):   # a falsification that finds its counterexample exits 1
         raise SystemExit(f"{cmd} exited {r.returncode}:\n{r.stderr[-2000:]}")
     print(f"  {took:8.1f} s  {cmd if isinstance(cmd, str) else ' '.join(cmd)}", flush=True)
     if tail:
-        print("\n".join(r.stdout.splitlines()[-tail:]), flush=True)
+        lines = r.stdout.splitlines()
+        print("\n".join([x for x in lines[:-tail] if x.startswith(("FAILED", "ERROR"))] + lines[-tail:]), flush=True)
+    if log is not None:
+        print(f"  (the whole output: {log})", flush=True)
     return took
 
 
@@ -74,7 +80,8 @@ def main() -> dict:
         shutil.rmtree(clone / ".venv")
         venv_install, run_tests = _readme_line(2)
         dev = _timed(venv_install, clone, env)
-        tests = _timed(f"{run_tests} -p no:cacheprovider --durations=30", clone, env, tail=40)
+        tests = _timed(f"{run_tests} -p no:cacheprovider --durations=30 -rf", clone, env, tail=40,
+                       log=Path(tempfile.gettempdir()) / "ricl-newcomer-tests.log")
         ricl = str(clone / ".venv" / "bin" / "ricl")
         falsify = _timed([ricl, *_readme_falsification()], clone, env)
         one = _timed([ricl, "verify", "ch4-tracking", "--set", "horizon=5"], clone, env)

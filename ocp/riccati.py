@@ -62,6 +62,10 @@ class CareSolution:
         return (self.K, self.P, self.eigenvalues)[i]
 
 
+#: the most states (and inputs) :func:`check_problem` takes (the command line's own limit is smaller)
+MAX_STATES = 2000
+
+
 def check_problem(A, B, Q, R) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Shared validation: finite, conforming shapes, Q symmetric PSD, R symmetric PD.
 
@@ -81,8 +85,13 @@ def check_problem(A, B, Q, R) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.nd
         return fast
     A = validate.square("A", A)
     p = A.shape[0]
+    if not 0 < p <= MAX_STATES:
+        raise InputError("A", f"{p} states; between 1 and {MAX_STATES} (a limit on the solve's size: the CARE, its "
+                              "certificates and the stabilisability test each cost O(n^3))")
     B = validate.matrix("B", B, (p, None))
     q = B.shape[1]
+    if not 0 < q <= MAX_STATES:
+        raise InputError("B", f"{q} inputs (columns); between 1 and {MAX_STATES}")
     Q = validate.positive_semidefinite("Q", validate.square("Q", Q, p))
     R = validate.positive_definite("R", validate.square("R", R, q))
     return A, B, Q, R
@@ -129,12 +138,16 @@ def uncontrollable_unstable_modes(A, B, tol: float = 1e-8, modes=None) -> list[c
         The eigenvalues of A [1/s], when already computed.
     """
     p = A.shape[0]
-    out = []
+    out, tested = [], []   # a repeated eigenvalue (A = I) is one rank test, its verdict given to each copy
     for mu in dense.eigenvalues(A) if modes is None else modes:
         if mu.real < -tol or mu.imag < 0:
             continue
-        s = dense.singular_values(np.hstack([A - (mu if mu.imag else mu.real) * np.eye(p), B]))
-        if s[p - 1] <= tol * max(1.0, s[0]):
+        same = next((t for t in tested if abs(t[0] - mu) <= tol * max(1.0, abs(mu))), None)
+        if same is None:
+            s = dense.singular_values(np.hstack([A - (mu if mu.imag else mu.real) * np.eye(p), B]))
+            same = (mu, bool(s[p - 1] <= tol * max(1.0, s[0])))
+            tested.append(same)
+        if same[1]:
             out += [complex(mu)] + ([complex(np.conj(mu))] if mu.imag > 0 else [])
     return out
 
@@ -279,7 +292,7 @@ def solve_care(*args, crosscheck: tuple[str, ...] = ("kleinman",)) -> CareSoluti
     if bad:
         _stabilisable(A, B, modes)   # the first of the two refusals when both hold
         raise InputError(
-            "Q", f"(Q, A) not detectable: mode(s) {np.round(bad, 6).tolist()} with Re >= 0 have no cost; "
+            "Q", f"(Q, A) not detectable: mode(s) {_modes(bad)} with Re >= 0 have no cost; "
             "add weight on them",
         )
     solvers = ("slycot", "scipy") if _slycot() is not None else ("scipy",)
@@ -310,12 +323,20 @@ def solve_care(*args, crosscheck: tuple[str, ...] = ("kleinman",)) -> CareSoluti
                          f"{np.linalg.cond(sol.P):.3g}; rescale its states or inputs (e.g. other units)")
 
 
+def _modes(modes: list[complex], shown: int = 8) -> str:
+    """Modes as a message lists them: rounded to 6 digits, a repeated one once with its count."""
+    values, counts = np.unique(np.round(np.asarray(modes), 6), return_counts=True)
+    text = [f"{v.real:g}" if v.imag == 0 else f"{complex(v):g}" for v in values[:shown]]
+    text = [t if c == 1 else f"{t} ({c} times)" for t, c in zip(text, counts, strict=False)]
+    return "[" + ", ".join(text) + (f", and {len(values) - shown} more" if len(values) > shown else "") + "]"
+
+
 def _stabilisable(A, B, modes) -> None:
     """Refuse a non-stabilisable (A, B) (the PBH test, :func:`uncontrollable_unstable_modes`) by ``A, B``."""
     bad = uncontrollable_unstable_modes(A, B, _PBH_TOL, modes=modes)
     if bad:
         raise InputError(
-            "A, B", f"not stabilisable: mode(s) {np.round(bad, 6).tolist()} with Re >= 0 are not "
+            "A, B", f"not stabilisable: mode(s) {_modes(bad)} with Re >= 0 are not "
             "affected by the input",
         )
 

@@ -28,6 +28,8 @@ from .errors import InputError
 MOVING = ("revolute", "continuous", "prismatic")
 #: the arm descriptions ricl ships (``ocp/robots/<name>.urdf``): the thesis's Table 3.1 arm and a 7-joint arm
 SHIPPED = ("table_3_1", "ricl_7dof")
+#: the largest link mass [kg] and inertia entry [kg m^2] a URDF may give (the input range of every SI number)
+MAX_INERTIAL = 1e12
 
 
 def shipped(name: str) -> Path:
@@ -192,6 +194,9 @@ def parse(source: str | Path) -> tuple[dict[str, Inertial | None], list[Joint]]:
         R = T[:3, :3]
         moments = np.linalg.eigvalsh(Ic)
         tol = 1e-12 * max(1.0, np.abs(Ic).max())
+        if not max(mass, np.abs(Ic).max()) <= MAX_INERTIAL:
+            raise InputError(where, f"mass {mass:g} kg or an inertia entry of {np.abs(Ic).max():g} kg m^2: at most "
+                                    f"{MAX_INERTIAL:g} (beyond, the dynamics' arithmetic overflows)")
         if not mass > 0 or moments.min() <= tol:
             raise InputError(where, f"needs mass > 0 and a positive definite inertia (a link without mass has no "
                                     f"<inertial>); got m = {mass}, principal moments {moments.tolist()}")
@@ -213,8 +218,22 @@ def parse(source: str | Path) -> tuple[dict[str, Inertial | None], list[Joint]]:
                        [1, 0, 0])
         if kind in MOVING and np.linalg.norm(axis) == 0:
             raise InputError(f"{where} axis", "must be nonzero")
+        if el.find("mimic") is not None:
+            raise InputError(f"{where} mimic", f"couples it to joint {el.find('mimic').get('joint')!r}; ricl's arm "
+                                               "has independent joints only (make it fixed, or remove <mimic>)")
+        limit = el.find("limit")
+        if limit is not None and kind in ("revolute", "prismatic") and None not in (limit.get("lower"),
+                                                                                    limit.get("upper")):
+            lower, upper = (float(_floats(limit.get(k), 1, f"{where} limit {k}")[0]) for k in ("lower", "upper"))
+            if lower > upper:
+                raise InputError(f"{where} limit", f"lower {lower:g} is above upper {upper:g}")
         joints.append(Joint(name, kind, parent.get("link"), child.get("link"), _origin(el.find("origin"),
                             f"{where} origin"), axis / max(np.linalg.norm(axis), 1e-300)))
+    for j in joints:
+        for end in ("parent", "child"):
+            if getattr(j, end) not in links:
+                raise InputError(f"arm.urdf joint {j.name!r}", f"its {end} link {getattr(j, end)!r} is not a <link> "
+                                                              "of the URDF")
     _tree(joints)
     return links, joints
 
@@ -317,6 +336,11 @@ class SerialArm:
                                     "about as the cube of the joints)")
         self.n, self.joint_names = len(moving), [j.name for j in moving]
         bodies = [j.child for j in path if links.get(j.child) is not None]
+        carried = [links.get(j.child) is not None for j in path]
+        for k, j in enumerate(path):   # a joint that moves no mass is a zero column of M(q): no dynamics exist
+            if j.kind in MOVING and not any(carried[k:]):
+                raise InputError("arm.urdf", f"no link from joint {j.name!r} to the tip {tip!r} has an <inertial>: "
+                                             "the joint moves no mass, so the arm's mass matrix is singular")
         self.psi = np.concatenate([links[b].parameters() for b in bodies]) if bodies else np.zeros(0)
         self._build(path, links, bodies, np.asarray(g, float))
 

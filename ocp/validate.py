@@ -22,8 +22,8 @@ def _huge(v) -> bool:
 
 
 def _leaves(field: str, value) -> set[str]:
-    """The kinds a float conversion would take silently ("bool", "complex", "masked") anywhere in a value and its
-    (nested) lists, tuples, dicts and arrays, walked without recursion; nesting deeper than :data:`DEPTH` and
+    """The kinds a float conversion would take silently ("bool", "complex", "masked", "text") anywhere in a value
+    and its (nested) lists, tuples, dicts and arrays, walked without recursion; nesting deeper than :data:`DEPTH` and
     integers beyond :data:`MAGNITUDE` are refused by ``field``."""
     kinds: set[str] = set()
     stack = [([value], 0)]
@@ -42,8 +42,8 @@ def _leaves(field: str, value) -> set[str]:
             elif isinstance(v, np.ndarray):
                 if v.dtype.kind == "O":
                     stack.append((v.ravel().tolist(), depth + 1))
-                elif v.dtype.kind in "bc":
-                    kinds.add("bool" if v.dtype.kind == "b" else "complex")
+                elif v.dtype.kind in "bcUS":
+                    kinds.add({"b": "bool", "c": "complex"}.get(v.dtype.kind, "text"))
             elif _huge(v):
                 raise InputError(field, f"an integer of about {int(int(v).bit_length() * 0.30103)} digits; at most "
                                         f"{MAGNITUDE:g} in magnitude")
@@ -51,6 +51,8 @@ def _leaves(field: str, value) -> set[str]:
                 kinds.add("bool")
             elif isinstance(v, complex | np.complexfloating):
                 kinds.add("complex")
+            elif isinstance(v, str | bytes):   # "1.5" is text, though float() would read it
+                kinds.add("text")
     return kinds
 
 
@@ -123,7 +125,7 @@ def real(field: str, value) -> None:
                                 "(np.ma.filled, or drop the masked entries)")
     if "complex" in kinds:
         raise InputError(field, "complex values: ricl works with real numbers (the imaginary part would be dropped)")
-    if isinstance(value, np.ndarray) and value.dtype.kind in "USO" and value.dtype.kind != "O":
+    if "text" in kinds:
         raise InputError(field, f"text, not numbers ({value!r:.60})")
 
 

@@ -664,3 +664,45 @@ def test_a_byte_order_mark_is_read_and_a_json_key_given_twice_is_refused(tmp_pat
     assert "'k_x' is given twice" in _refused(["check", str(twice)], "FILE", capsys)
     assert "'a' is given twice" in _refused(["simulate", "ch2-mds", "--set", 'horizon={"a": 1, "a": 2}'], "horizon",
                                             capsys)
+
+
+@pytest.mark.parametrize("A, B, field, words", [
+    ([["0", "1"], ["0", "0"]], [[0.0], [1.0]], "A", "text, not numbers"),
+    (np.zeros((0, 0)), np.zeros((0, 1)), "A", "0 states"),
+    (np.zeros((2, 2)), np.zeros((2, 0)), "B", "0 inputs"),
+    (np.zeros((2001, 2001)), np.ones((2001, 1)), "A", "2001 states"),
+])
+def test_lqr_refuses_text_empty_and_oversized_problems_by_name(A, B, field, words):
+    import ricl
+    from ricl.ocp.errors import InputError
+
+    n = np.shape(A)[0]
+    with pytest.raises(InputError) as exc:
+        ricl.lqr(A, B, np.eye(n), np.eye(max(np.shape(B)[1], 1)))
+    assert exc.value.field == field and words in exc.value.message
+
+
+def test_a_repeated_unstable_mode_is_one_rank_test_and_one_entry_of_the_refusal():
+    """A = I with one input: 300 copies of the mode 1, none stabilisable.  Tested once (a rank test per copy took
+    minutes at 3000 states), listed once with its count."""
+    import ricl
+    from ricl.ocp.errors import InputError
+
+    with pytest.raises(InputError) as exc:
+        ricl.lqr(np.eye(300), np.ones((300, 1)), np.eye(300), [[1.0]])
+    assert exc.value.field == "A, B" and "[1 (300 times)]" in exc.value.message
+
+
+def test_numpy_numbers_are_parameters_as_a_files_numbers_are():
+    """A Python caller's np.float32, np.int64 and real arrays are read as numbers; boolean, complex and text
+    arrays are still refused."""
+    import ricl
+    from ricl.ocp.errors import InputError
+
+    sc = ricl.scenario("ch4-tracking")
+    a = sc.run({"horizon": np.int64(1), "initial_pose": np.array([0.1, 0.0, 0.0], np.float32)})
+    b = sc.run({"horizon": 1, "initial_pose": [float(np.float32(0.1)), 0.0, 0.0]})
+    assert np.array_equal(a.trace.x, b.trace.x)
+    for bad in (np.array([True, False, True]), np.array([0.1, 0, 0]) + 0j, np.array(["0.1", "0", "0"])):
+        with pytest.raises(InputError, match="initial_pose"):
+            sc.run({"horizon": 1, "initial_pose": bad})

@@ -126,10 +126,19 @@ def _joint(name, parent, child):
      "defined twice"),
     (_urdf(_link("a", m=0.0), ""), "arm.urdf link 'a' inertial", "mass > 0"),
     (_urdf(_link("a", a=0.1, b=0.1, c=0.5), ""), "arm.urdf link 'a' inertial", "triangle inequality"),
+    (_urdf(_link("a", m=1e300), ""), "arm.urdf link 'a' inertial", "at most 1e\\+12"),
+    (_urdf(_link("a"), _joint("j1", "a", "ghost")), "arm.urdf joint 'j1'", "'ghost' is not a <link>"),
+    (_urdf(_link("a") + _link("b"), _joint("j1", "a", "b").replace("</joint>", '<mimic joint="j0"/></joint>')),
+     "arm.urdf joint 'j1' mimic", "independent joints only"),
+    (_urdf(_link("a") + _link("b"), _joint("j1", "a", "b").replace(
+        "</joint>", '<limit lower="3" upper="-3" effort="1" velocity="1"/></joint>')), "arm.urdf joint 'j1' limit",
+     "above upper"),
 ])
 def test_a_urdf_that_is_not_a_physical_tree_is_refused_at_once(text, field, words):
-    """Cycles, self-loops, duplicate names, a link with two parents, a massless or unphysical inertial: refused by
-    the element at fault, before any walk along the chain (a cycle looped forever with growing memory)."""
+    """Cycles, self-loops, duplicate names, a link with two parents, a joint to a link that does not exist, a
+    massless, unphysical or absurdly heavy inertial, a mimic joint (not modelled: the arm would be another robot),
+    inverted limits: refused by the element at fault, before any walk along the chain (a cycle looped forever with
+    growing memory)."""
     from ricl.ocp.urdf import parse
 
     with pytest.raises(InputError, match=words) as e:
@@ -144,4 +153,17 @@ def test_a_urdf_file_that_is_not_utf8_is_refused_by_name(tmp_path):
     path.write_bytes(b"\xff\xfe<robot/>")
     with pytest.raises(InputError, match="not UTF-8") as e:
         parse(path)
+    assert e.value.field == "arm.urdf"
+
+
+def test_a_chain_whose_joint_moves_no_mass_is_refused(tmp_path):
+    """Links without <inertial> are massless (a URDF's frames); a moving joint with none below it is a zero
+    column of M(q), which no law can invert: refused when the arm is built, by arm.urdf."""
+    from ricl.ocp.urdf import SerialArm
+
+    text = _urdf('<link name="a"/><link name="b"/>' + _link("c"),
+                 _joint("j1", "a", "b") + _joint("j2", "b", "c").replace('"0 0 1"', '"0 1 0"'))
+    SerialArm(text)   # c's mass is below both joints
+    with pytest.raises(InputError, match="moves no mass") as e:
+        SerialArm(text.replace(_link("c"), '<link name="c"/>'))
     assert e.value.field == "arm.urdf"

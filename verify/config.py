@@ -238,6 +238,30 @@ def within(table: str, keys) -> Iterator[None]:
         raise
 
 
+def plain(value):
+    """``value`` (a Python API caller's parameters) with NumPy's real numbers as Python's: a float or integer
+    scalar as float or int, a real array as its nested list, so that they are read as a file's numbers are;
+    what would be cast silently (booleans, complex, masked or text arrays) is left for the checks to refuse."""
+    import numpy as np
+
+    from ricl.ocp import validate
+
+    validate.nesting("cfg", value)   # the walk below is then at most DEPTH deep
+
+    def walk(v):
+        if isinstance(v, dict):
+            return {k: walk(x) for k, x in v.items()}
+        if isinstance(v, list | tuple):
+            return [walk(x) for x in v]
+        if isinstance(v, np.ndarray) and not np.ma.isMaskedArray(v) and v.dtype.kind in "iuf":
+            return v.tolist()
+        if isinstance(v, np.floating | np.integer):
+            return v.item()
+        return v
+
+    return walk(value)
+
+
 def merge(schema: dict, given: dict, prefix: str = "") -> dict:
     """Defaults of ``schema`` overridden by ``given``; a key not in ``schema`` is refused by name."""
     out = copy.deepcopy(schema)

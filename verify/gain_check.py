@@ -606,6 +606,7 @@ def check(doc: dict, *, build: bool = True) -> dict:
         [1/s].  Bad input raises
         :class:`ricl.InputError`.
     """
+    doc = config.plain(doc)
     if isinstance(doc, dict) and "controller" not in doc and {"environment", "system", "adp"} & set(doc):
         doc = {**doc, "controller": "impedance-adaptation"}   # a plant file of ricl lqr / ricl adp
     if not isinstance(doc, dict) or "controller" not in doc:

@@ -57,7 +57,7 @@ class Scenario:
             if not isinstance(cfg, dict):
                 raise InputError("cfg", f"must be a dict of parameters (see ricl.scenario({self.name!r})"
                                         f".parameters()) or None for the defaults, got {type(cfg).__name__}")
-            cfg = schema.parse(config.merge(self.parameters(), cfg), self._mod().FIELDS)
+            cfg = schema.parse(config.merge(self.parameters(), config.plain(cfg)), self._mod().FIELDS)
         if controller is None:
             result = self._mod().run(cfg)
         elif not self.takes_controller():
