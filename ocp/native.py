@@ -64,10 +64,10 @@ class NativeFunction:
                 self._load(compile_library(f, flags=flags or FLAGS))
                 self.native = True
             except CacheUnusable as exc:   # the folder the user gave: said once, then CasADi's virtual machine
-                _say_once(str(exc))
+                say_once(str(exc))
                 self.native = False
             except AttributeError as exc:   # a cached library without this function's symbols
-                _say_once(f"ricl: the compiled library for {f.name()} lacks its symbols ({exc}); it runs in CasADi's "
+                say_once(f"ricl: the compiled library for {f.name()} lacks its symbols ({exc}); it runs in CasADi's "
                           f"virtual machine instead, slower (clear the folder {cache_folder()} to rebuild it)")
                 self.native = False
             except (OSError, subprocess.CalledProcessError, RuntimeError, FileNotFoundError):
@@ -106,7 +106,8 @@ class CacheUnusable(OSError):
 _SAID: set = set()
 
 
-def _say_once(message: str) -> None:
+def say_once(message: str) -> None:
+    """``message`` as a RuntimeWarning, the first time it is said in this process."""
     if message not in _SAID:
         _SAID.add(message)
         warnings.warn(message, RuntimeWarning, stacklevel=3)
@@ -127,6 +128,8 @@ def cache_folder() -> Path:
     else:
         folder = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "ricl" / "native"
     try:
+        if folder.exists() and not folder.is_dir():
+            raise NotADirectoryError(f"{folder} is not a folder")
         folder.mkdir(mode=0o700, parents=True, exist_ok=True)
         if not os.access(folder, os.W_OK | os.X_OK):
             raise PermissionError(f"no permission to write to {folder}")

@@ -706,3 +706,21 @@ def test_numpy_numbers_are_parameters_as_a_files_numbers_are():
     for bad in (np.array([True, False, True]), np.array([0.1, 0, 0]) + 0j, np.array(["0.1", "0", "0"])):
         with pytest.raises(InputError, match="initial_pose"):
             sc.run({"horizon": 1, "initial_pose": bad})
+
+
+@pytest.mark.parametrize("folder", ["file", "missing-parent/under-a-file"])
+def test_a_cache_folder_that_cannot_be_used_is_said_once_in_one_line(folder, tmp_path):
+    """RICL_CACHE_DIR naming a file (or a folder under one): the run goes on in CasADi's virtual machine and says
+    so once, as one line, whether the simulator, a controller or the report's workers would have compiled."""
+    import subprocess
+
+    (tmp_path / "file").write_text("")
+    (tmp_path / "missing-parent").write_text("")
+    env = {**__import__("os").environ, "RICL_CACHE_DIR": str(tmp_path / folder)}
+    for argv in (["simulate", "ch4-tracking", "--set", "horizon=0.5"],
+                 ["report", "--only", "ch2-mds", "--out", str(tmp_path / "rep")]):
+        r = subprocess.run([sys.executable, "-m", "ricl.verify.cli", *argv], capture_output=True, text=True,
+                           env=env, timeout=300)
+        said = [x for x in r.stderr.splitlines() if "cannot use RICL_CACHE_DIR" in x]
+        assert r.returncode == 0 and len(said) == 1 and said[0].startswith("ricl: cannot use"), r.stderr
+        assert "Traceback" not in r.stderr and "RuntimeWarning" not in r.stderr, r.stderr

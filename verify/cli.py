@@ -12,6 +12,7 @@ import contextlib
 import os
 import sys
 import time
+import warnings
 from pathlib import Path
 
 from ricl.ocp.errors import InputError, NumericalError
@@ -256,6 +257,7 @@ def cmd_sweep(args) -> int:
     from ricl.verify import sweep
 
     spec = sweep.SweepSpec(args.name, sweep.parse_vary(args.vary), args.samples, args.seed, list(args.set))
+    _cache_said()
     from ricl.verify import scenarios
 
     scenarios.get(args.name).resolve(spec.sets)   # bad base overrides fail before any work
@@ -467,6 +469,17 @@ def _machine_workers(n: int) -> int:
     return min(n, cores)
 
 
+def _cache_said() -> None:
+    """The compiled-code cache's folder checked in this process, so that a folder that cannot be used is said here,
+    once, and not (unseen) in each worker."""
+    from ricl.ocp import native
+
+    try:
+        native.cache_folder()
+    except native.CacheUnusable as exc:
+        native.say_once(str(exc))
+
+
 def cmd_report(args) -> int:
     from ricl.verify import report, scenarios
     from ricl.verify.claims import failing
@@ -480,6 +493,7 @@ def cmd_report(args) -> int:
                              "`ricl scenarios`")
     for n in names:
         scenarios.get(n)
+    _cache_said()
     if args.workers is not None and args.workers < 1:
         raise InputError("--workers", f"must be >= 1, got {args.workers}")
     workers = None if args.workers is None else min(_machine_workers(args.workers), len(names))
@@ -639,8 +653,15 @@ def _c_output_to_stderr(enabled: bool):
         os.close(saved)
 
 
+def _one_line(message, category, filename, lineno, line=None) -> str:
+    """A warning as the command prints it: ricl's own (they begin "ricl:") as their text, others with their kind."""
+    text = str(message)
+    return f"{text}\n" if text.startswith("ricl:") else f"ricl: warning: {category.__name__}: {text}\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     os.environ["MPLBACKEND"] = "Agg"   # the command only writes figures (its report workers inherit this)
+    warnings.formatwarning = _one_line   # a user of the command reads sentences, not ricl's source lines
     args = parser().parse_args(argv)
     try:
         for name in ("out", "plot", "certificates", "recheck"):   # a path argument given as '' is not "no path"
