@@ -107,7 +107,13 @@ _SAID: set = set()
 
 
 def say_once(message: str) -> None:
-    """``message`` as a RuntimeWarning, the first time it is said in this process."""
+    """``message`` as a RuntimeWarning, the first time it is said in this process.
+
+    Parameters
+    ----------
+    message : str
+        What to say (ricl's messages begin "ricl:").
+    """
     if message not in _SAID:
         _SAID.add(message)
         warnings.warn(message, RuntimeWarning, stacklevel=3)

@@ -724,3 +724,17 @@ def test_a_cache_folder_that_cannot_be_used_is_said_once_in_one_line(folder, tmp
         said = [x for x in r.stderr.splitlines() if "cannot use RICL_CACHE_DIR" in x]
         assert r.returncode == 0 and len(said) == 1 and said[0].startswith("ricl: cannot use"), r.stderr
         assert "Traceback" not in r.stderr and "RuntimeWarning" not in r.stderr, r.stderr
+
+
+@pytest.mark.skipif(not __import__("os").path.exists("/dev/full"), reason="needs /dev/full")
+@pytest.mark.parametrize("argv", [["scenarios"], ["examples", "ch3-adaptive-impedance.toml"],
+                                  ["check", "examples/gains/ch5-neural-dynamic.toml", "--json"]])
+def test_a_full_disk_behind_stdout_is_one_line_naming_stdout(argv):
+    """stdout on a full device: exit 2 with "stdout: No space left on device", and nothing more when Python
+    flushes at exit (the --json path's own copy of stdout printed "Exception ignored" and exited 120)."""
+    import subprocess
+
+    with open("/dev/full", "w") as full:
+        r = subprocess.run([sys.executable, "-m", "ricl.verify.cli", *argv], stdout=full, stderr=subprocess.PIPE,
+                           text=True, timeout=120)
+    assert r.returncode == 2 and r.stderr.strip() == "ricl: error: stdout: No space left on device", r.stderr

@@ -369,3 +369,25 @@ def test_ricl_report_certify_writes_rechecked_certificates_beside_the_scenario(t
     assert st["evidence"] == "certified"
     assert "certified: 1 statement;" in (out / "index.md").read_text()
     assert main(["report", "--certify", "0"]) == 2
+
+
+def test_an_exact_zero_end_stays_in_sqrts_domain_in_the_recheck():
+    """sqrt(x0^2 + x1^2) - 1.5 < 0 on [-1, 1]^2 (at most sqrt 2 - 1.5): the sum's lower end is exactly 0, which the
+    recheck stepped one ulp below, out of sqrt's domain, and so refused the search's certificate."""
+    for expr in (ca.sqrt(X[0] ** 2 + X[1] ** 2) - 1.5, ca.norm_2(X) - 1.5):
+        c = certify(_g(expr), [-1, -1], [1, 1], time_limit=10)
+        assert c.status == "certified" and c.rechecked.endswith("each bound holds (g < 0)"), c.summary()
+
+
+def test_a_region_with_a_fixed_coordinate_is_covered_by_the_boxes_that_hold_it():
+    """A region of zero volume (x0 = 1 fixed): certified where g < 0 on the segment, refuted where it is not, and
+    the recheck's cover test finds a segment no box holds."""
+    from ricl.verify.certify.recheck import uncovered
+
+    ok = certify(_g(X[0] ** 2 + X[1] ** 2 - 2.5), [1, -1], [1, 1], time_limit=10)
+    assert ok.status == "certified", ok.summary()
+    assert certify(_g(X[0] ** 2 + X[1] ** 2 - 1.9), [1, -1], [1, 1], time_limit=10).status == "counterexample"
+    boxes_lo, boxes_hi = np.array([[0.0, -1.0], [1.0, 0.0]]), np.array([[1.0, 0.0], [2.0, 1.0]])
+    assert uncovered([1.0, -1.0], [1.0, 1.0], boxes_lo, boxes_hi, None) is None
+    gap = uncovered([1.0, -1.0], [1.0, 1.0], boxes_lo[:1] + [0.5, 0.0], boxes_hi[:1] + [0.5, 0.0], None)
+    assert gap is not None

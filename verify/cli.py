@@ -645,12 +645,13 @@ def _c_output_to_stderr(enabled: bool):
     sys.stdout = os.fdopen(os.dup(saved), "w", encoding=py_stdout.encoding)
     try:
         yield
+        sys.stdout.flush()   # inside: a full disk or a closed reader is the command's error (main says it)
     finally:
-        sys.stdout.flush()
-        sys.stdout.close()
-        sys.stdout = py_stdout
+        ours, sys.stdout = sys.stdout, py_stdout
         os.dup2(saved, 1)
         os.close(saved)
+        with contextlib.suppress(OSError):   # what could not be written is said once, not again at exit
+            ours.close()
 
 
 def _one_line(message, category, filename, lineno, line=None) -> str:
@@ -663,6 +664,10 @@ def main(argv: list[str] | None = None) -> int:
     os.environ["MPLBACKEND"] = "Agg"   # the command only writes figures (its report workers inherit this)
     warnings.formatwarning = _one_line   # a user of the command reads sentences, not ricl's source lines
     args = parser().parse_args(argv)
+    if sys.stdout is None:   # started with descriptor 1 closed: what the command prints would be lost unsaid
+        if sys.stderr is not None:
+            print("ricl: error: stdout: is closed; give the command somewhere to write (e.g. > FILE)", file=sys.stderr)
+        return 2
     try:
         for name in ("out", "plot", "certificates", "recheck"):   # a path argument given as '' is not "no path"
             if getattr(args, name, None) == "":
@@ -672,7 +677,9 @@ def main(argv: list[str] | None = None) -> int:
         # a single run's long parts (chapter 3's ground truth) report on stderr; a report's or a sweep's runs do not
         with _c_output_to_stderr(getattr(args, "json", False)), progress.reporting(
                 sys.stderr if args.command in ("simulate", "verify") else None):
-            return args.func(args)
+            code = args.func(args)
+        sys.stdout.flush()   # here, so that a full disk behind stdout is reported as the command's error
+        return code
     except InputError as exc:
         print(f"ricl: error: {exc}", file=sys.stderr)
         return 2
@@ -686,8 +693,12 @@ def main(argv: list[str] | None = None) -> int:
         out = getattr(args, "out", None)
         if out and (not exc.filename or str(exc.filename) == str(out)):
             where = f"--out: {out}: "
-        else:
-            where = f"{exc.filename}: " if exc.filename else ""
+        elif exc.filename:
+            where = f"{exc.filename}: "
+        else:   # a write without a file of its own: the command's output
+            where = "stdout: "
+            with contextlib.suppress(OSError, ValueError):   # and not once more when Python flushes it at exit
+                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         print(f"ricl: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
     except MemoryError as exc:

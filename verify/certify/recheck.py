@@ -62,14 +62,18 @@ WHOLE = (-math.inf, math.inf)
 
 
 def _lo(x) -> float:
-    """A float <= every point of the arb ball ``x``."""
-    v = float(x.lower())
-    return math.nextafter(v, -math.inf) if math.isfinite(v) else v
+    """A float <= every point of the arb ball ``x``: its lower end rounded to the nearest float, stepped down one
+    ulp unless that float is the end exactly (an exact 0 stays 0, inside sqrt's and log's domains)."""
+    end = x.lower()
+    v = float(end)
+    return math.nextafter(v, -math.inf) if math.isfinite(v) and not ARB(v) <= end else v
 
 
 def _hi(x) -> float:
-    v = float(x.upper())
-    return math.nextafter(v, math.inf) if math.isfinite(v) else v
+    """A float >= every point of the arb ball ``x`` (as :func:`_lo`, upward)."""
+    end = x.upper()
+    v = float(end)
+    return math.nextafter(v, math.inf) if math.isfinite(v) and not ARB(v) >= end else v
 
 
 def _finite(*intervals) -> bool:
@@ -328,13 +332,15 @@ def _inside_ball(lo, hi, center, r2) -> bool:
 
 def uncovered(lower, upper, boxes_lo: np.ndarray, boxes_hi: np.ndarray, exclude) -> tuple | None:
     """A sub-box of the region [lower, upper] that no box covers and the ball does not hold, or None: the region is
-    split at the faces of the boxes that cut it (exact comparisons of the file's floats)."""
+    split at the faces of the boxes that cut it (exact comparisons of the file's floats); in a coordinate the region
+    fixes (lower = upper), a box covers what it holds."""
     center, r2 = (None, None) if exclude is None else (exclude[0], Fraction(exclude[1]) ** 2)
     stack = [(np.asarray(lower, float), np.asarray(upper, float), np.arange(boxes_lo.shape[0]))]
     while stack:
         lo, hi, cand = stack.pop()
         bl, bh = boxes_lo[cand], boxes_hi[cand]
-        meets = np.all((bl < hi) & (bh > lo), axis=1)        # a positive-volume intersection
+        flat = lo == hi   # a coordinate the region fixes: a box meets the piece there if it holds that value
+        meets = np.all(np.where(flat, (bl <= lo) & (bh >= hi), (bl < hi) & (bh > lo)), axis=1)
         cand, bl, bh = cand[meets], bl[meets], bh[meets]
         if np.any(np.all((bl <= lo) & (bh >= hi), axis=1)):
             continue
