@@ -738,3 +738,29 @@ def test_a_full_disk_behind_stdout_is_one_line_naming_stdout(argv):
         r = subprocess.run([sys.executable, "-m", "ricl.verify.cli", *argv], stdout=full, stderr=subprocess.PIPE,
                            text=True, timeout=120)
     assert r.returncode == 2 and r.stderr.strip() == "ricl: error: stdout: No space left on device", r.stderr
+
+
+@pytest.mark.parametrize("vary, words", [("horizon=choice(0.1,0.2)", "is also given by --set"),
+                                         ("=uniform(0,1)", "no key before '='")])
+def test_a_key_both_set_and_varied_or_missing_is_named_as_what_it_is(vary, words, capsys):
+    """Was "--set: horizon is set twice ('horizon=0.05', then 'horizon=0.1')" and "--vary : --set: malformed key"."""
+    line = _refused(["sweep", "ch4-tracking", "--set", "horizon=0.05", "--samples", "2", "--vary", vary], "--vary",
+                    capsys)
+    assert words in line and "--set:" not in line, line
+
+
+@pytest.mark.parametrize("text, words", [("[" * 3000, "nested too deeply"), ("1" * 5000, "cannot read"),
+                                         ('{"index": 0, "index": 1}', "given twice")])
+def test_a_record_line_no_parser_should_see_is_refused_by_its_line(text, words, finished_sweep, tmp_path, capsys):
+    """A resumed sweep file whose line 2 is nested 3000 deep, a 5000-digit integer or a key twice: refused by the
+    line (a RecursionError and a ValueError traceback before); the same values in --vary's choice(...) too."""
+    f = tmp_path / "s.jsonl"
+    lines = finished_sweep.splitlines()
+    lines[1] = text
+    f.write_text("\n".join(lines) + "\n")
+    line = _refused([*_SWEEP, "--out", str(f)], "--out", capsys)
+    assert "line 2" in line and words in line, line
+    if not text.startswith("{"):
+        line = _refused([*_SWEEP[:4], "--samples", "2", "--vary", f"initial_pose.0=choice({text})"],
+                        "--vary initial_pose.0", capsys)
+        assert words in line, line

@@ -434,3 +434,15 @@ def test_through_is_refused_without_zones():
         SafetyFilter(x, u, ca.DM.zeros(2), ca.DM.eye(2), y[0] + 1.0, u_min=[-1.0] * 2, u_max=[1.0] * 2,
                      through=(y, x))
     assert e.value.field == "through"
+
+
+def test_a_claim_about_steps_a_run_never_made_is_not_a_hold():
+    """cbf.inactive over a run that starts inside the zone (no step with a safe nominal command) and cbf.solver over
+    one whose zone is never near (no active step) judge nothing: precondition-failed with the reason, not "holds"
+    from an empty set of steps.  Where those steps exist, the claims are judged."""
+    _, inside = _verdicts("cbf-keepout", horizon=5, humans="[{center=[0.05,0.0],velocity=[0,0],Q=1.0,radius=1.2}]")
+    assert inside["cbf.inactive"].verdict == "precondition-failed", inside["cbf.inactive"]
+    assert "no step of 5000 had a safe nominal command" in inside["cbf.inactive"].detail
+    _, far = _verdicts("cbf-keepout", horizon=5, humans="[{center=[50,50],velocity=[0,0],Q=1.0,radius=0.3}]")
+    assert far["cbf.solver"].verdict == "precondition-failed" and "never ran" in far["cbf.solver"].detail
+    assert far["cbf.inactive"].verdict == "holds" and inside["cbf.solver"].verdict == "holds"

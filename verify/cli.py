@@ -298,7 +298,7 @@ def cmd_sweep(args) -> int:
     for cid, c in out["claims"].items():
         frac = "-" if c["fraction_holds"] is None else f"{100 * c['fraction_holds']:.1f} %"
         worst = "" if c["worst_margin"] is None else f", worst margin {c['worst_margin']:.4g}"
-        lines.append(f"  {cid:<28} holds {frac:>7} ({c['holds']} holds, {c['violated']} violated, "
+        lines.append(f"  {cid:<28} holds in {frac:>7} of the samples ({c['holds']} holds, {c['violated']} violated, "
                      f"{c['precondition_failed']} precondition failed{worst})")
         if c["violated"]:
             lines.append(f"    worst: {c['worst'][0]['command']}")

@@ -38,7 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from ricl.ocp.errors import InputError
-from ricl.verify.config import MAX_NUMBER
+from ricl.verify.config import MAX_NUMBER, decode
 from ricl.verify.jsonout import plain
 from ricl.verify.progress import Progress
 
@@ -62,8 +62,8 @@ class Dist:
             raise InputError(f"--vary {key}", f"expected uniform(a,b), normal(m,s), choice(v1,...) or grid(a,b,n); "
                              f"got {text!r}")
         kind = m.group(1)
-        try:
-            args = tuple(json.loads(f"[{m.group(2)}]"))
+        try:   # decode: a 5000-digit integer or 3000 brackets are refused by the key, not a traceback
+            args = tuple(decode(f"[{m.group(2)}]", "json", f"--vary {key}"))
         except json.JSONDecodeError:
             raise InputError(f"--vary {key}", f"arguments of {kind}(...) must be numbers or JSON values; "
                              f"got {m.group(2)!r}") from None
@@ -135,7 +135,11 @@ class SweepSpec:
         from ricl.verify import scenarios
 
         sc = scenarios.get(self.name)
+        given = {x.split("=", 1)[0].strip() for x in self.sets}
         for key, d in self.dists().items():
+            if key in given:
+                raise InputError(f"--vary {key}", f"is also given by --set ({key}=...): a key is set or varied, "
+                                                  "not both")
             if d.kind == "choice":
                 values = d.args
             else:   # normal(m, s): m; uniform(a, b) and grid(a, b, n): their centre
@@ -395,9 +399,11 @@ def _read(path: Path, spec: SweepSpec) -> dict[int, dict]:
         os.truncate(path, 0)
         return done
     try:
-        head = json.loads(lines[0])
+        head = decode(lines[0], "json", "line 1")
     except json.JSONDecodeError:
         refuse(f"line 1 is not JSON: {lines[0][:40]!r}")
+    except InputError as exc:
+        refuse(f"line 1 {exc.message}")
     if not isinstance(head, dict) or not isinstance(head.get("sweep"), dict):
         refuse("line 1 is not a sweep header")
     mine = {k: v for k, v in asdict(spec).items() if k != "samples"}
@@ -405,9 +411,11 @@ def _read(path: Path, spec: SweepSpec) -> dict[int, dict]:
         raise InputError("--out", f"{path} holds another sweep ({head['sweep']}); use another file")
     for n, line in enumerate(lines[1:], start=2):
         try:
-            rec = json.loads(line)
+            rec = decode(line, "json", f"line {n}")
         except json.JSONDecodeError:
             refuse(f"line {n} is not JSON")
+        except InputError as exc:   # an integer too long, nesting too deep, a key twice
+            refuse(f"line {n} {exc.message}")
         why = _record_problem(rec, spec)
         if why:
             refuse(f"line {n} is not a sample record of this sweep: {why}")
@@ -665,6 +673,8 @@ def parse_vary(items: Iterable[str]) -> dict:
         if "=" not in item:
             raise InputError("--vary", f"expected KEY=DIST, e.g. initial_pose.0=uniform(-0.5,0.5); got {item!r}")
         k, v = item.split("=", 1)
+        if not k.strip():
+            raise InputError("--vary", f"no key before '=' in {item!r}; expected KEY=DIST")
         Dist.parse(k.strip(), v)
         if k.strip() in out:
             raise InputError(f"--vary {k.strip()}", f"is varied twice ({out[k.strip()]!r}, then {v.strip()!r}); "

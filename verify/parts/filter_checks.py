@@ -139,6 +139,13 @@ def commands_check(r) -> Check:
                  {"max_violation": viol, "max_box_violation": box, "infeasible_steps": bad})
 
 
+def solver_exercised(r) -> str | None:
+    """cbf.solver's precondition: some step was active (the QP ran); with none, "holds" would rest on nothing."""
+    if not np.any(r.trace.signals["filter_status"] != 0):
+        return "no step was active (the nominal command was safe at every step): the QP never ran"
+    return None
+
+
 def solver_check(r) -> Check:
     """OSQP solved the filter's QP at every active step: no step fell back to a certified command or
     failed (-count of those steps)."""
@@ -150,12 +157,25 @@ def solver_check(r) -> Check:
                  f"{int(np.sum(st == STATUS.index('failed')))} to none)", {"fallback_steps": fell})
 
 
+def _safe_nominal(r) -> np.ndarray:
+    """The steps whose nominal command already satisfies the recomputed rows and the box."""
+    qp, un = r.filt.qp, r.trace.signals["u_nom"]
+    return row_checks(r)[1] & np.all(un >= qp.u_min, axis=1) & np.all(un <= qp.u_max, axis=1)
+
+
+def inactive_exercised(r) -> str | None:
+    """cbf.inactive's precondition: some step had a safe nominal command; with none, "holds" would rest on nothing."""
+    if not _safe_nominal(r).any():
+        return (f"no step of {r.trace.u.shape[0]} had a safe nominal command (e.g. the robot starts inside a zone): "
+                "the filter never had one to pass through")
+    return None
+
+
 def inactive_check(r) -> Check:
     """u = u_nom wherever u_nom already satisfies the recomputed rows and the box."""
-    tr, qp = r.trace, r.filt.qp
-    _, nominal_ok = row_checks(r)
+    tr = r.trace
     un = tr.signals["u_nom"]
-    ok = nominal_ok & np.all(un >= qp.u_min, axis=1) & np.all(un <= qp.u_max, axis=1)
+    ok = _safe_nominal(r)
     dev = float(np.abs(tr.u[ok] - un[ok]).max(initial=0.0))
     return Check(1e-9 - dev, f"{int(ok.sum())} of {tr.u.shape[0]} steps had a safe nominal command; max |u - u_nom| "
                  f"there = {dev:.2g} (tolerance 1e-9)", {"steps": int(ok.sum()), "max_deviation": dev})

@@ -291,7 +291,7 @@ def _listed(folder: Path) -> dict | None:
         if isinstance(files, dict):
             return {str(f): str(d) for f, d in files.items()}
         return dict.fromkeys((str(f) for f in files), None)
-    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+    except (OSError, ValueError, KeyError, TypeError, AttributeError, RecursionError):
         return None
 
 

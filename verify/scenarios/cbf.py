@@ -105,9 +105,9 @@ CLAIMS = [
     Claim("cbf.commands", "ricl CBF filter", "every returned command satisfies the CBF rows and the box",
           "1e-6; relaxed or failed steps violate", filter_checks.commands_check, kind="ricl", judges="filter.enabled"),
     Claim("cbf.solver", "ricl CBF filter", "OSQP solves the filter's QP at every active step", "no fallback",
-          filter_checks.solver_check, kind="ricl", judges="filter.enabled"),
+          filter_checks.solver_check, filter_checks.solver_exercised, kind="ricl", judges="filter.enabled"),
     Claim("cbf.inactive", "ricl CBF filter", "u = u_nom whenever u_nom already satisfies the constraints", "1e-9",
-          filter_checks.inactive_check, kind="ricl", judges="filter.enabled"),
+          filter_checks.inactive_check, filter_checks.inactive_exercised, kind="ricl", judges="filter.enabled"),
     Claim("cbf.velocity-limits", "(4.46)", "|v_c| <= v_max and |omega_c| <= omega_max at every step", "exact",
           mobile.velocity_limits, kind="ricl", judges="filter.enabled"),
 ]

@@ -197,9 +197,9 @@ CLAIMS = [
     Claim("cbf-arm.commands", "ricl CBF filter", "every returned torque satisfies the CBF rows and the box",
           "1e-6; relaxed or failed steps violate", filter_checks.commands_check, kind="ricl", judges="filter.enabled"),
     Claim("cbf-arm.solver", "ricl CBF filter", "OSQP solves the filter's QP at every active step", "no fallback",
-          filter_checks.solver_check, kind="ricl", judges="filter.enabled"),
+          filter_checks.solver_check, filter_checks.solver_exercised, kind="ricl", judges="filter.enabled"),
     Claim("cbf-arm.inactive", "ricl CBF filter", "tau = tau_nom whenever tau_nom already satisfies the constraints",
-          "1e-9", filter_checks.inactive_check, kind="ricl", judges="filter.enabled"),
+          "1e-9", filter_checks.inactive_check, filter_checks.inactive_exercised, kind="ricl", judges="filter.enabled"),
     Claim("cbf-arm.torque-limits", "ricl CBF filter", "|tau_i| <= tau_max at every step", "exact", _torques,
           kind="ricl", judges="filter.enabled"),
 ]
