@@ -180,10 +180,17 @@ class _MujocoPlant:
 
     def _load(self, xml: str, fields: str, qpos=None) -> None:
         """The model of ``xml``; one MuJoCo refuses (e.g. a body's mass or inertia below its least, 1e-15) is
-        refused by ``fields``, the parameters it was built from."""
+        refused by ``fields``, the parameters it was built from.  MuJoCo's warnings (an unstable simulation's "Nan,
+        Inf or huge value in QPOS") are said once each as ``ricl: MuJoCo: ...`` (:func:`ricl.ocp.native.say_once`)
+        rather than written to ``MUJOCO_LOG.TXT`` in the working directory, unless the process already installed
+        its own handler (``mujoco.set_mju_user_warning``), which is kept."""
         require()
         import mujoco
 
+        from .native import say_once
+
+        if mujoco.get_mju_user_warning() is None:   # process-wide in MuJoCo: installed once, a user's kept
+            mujoco.set_mju_user_warning(lambda message: say_once(f"ricl: MuJoCo: {message}"))
         self._mj = mujoco
         try:
             self.model = mujoco.MjModel.from_xml_string(xml)

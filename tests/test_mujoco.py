@@ -348,3 +348,29 @@ def test_the_native_base_loop_unwraps_the_heading_through_pi_as_python_does(monk
     a, b = run(True), run(False)
     assert calls == [3001] and a.x[-1, 2] > np.pi + 0.5                   # it ran, and the heading crossed pi
     assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u)
+
+
+def test_mujocos_warnings_are_said_not_written_into_the_working_directory(tmp_path, monkeypatch):
+    """An unstable step ("Nan, Inf or huge value in QVEL") is said once as a ricl warning, and no MUJOCO_LOG.TXT
+    appears in the working directory (MuJoCo's default writes one there); a handler the process had is kept."""
+    import subprocess
+    import sys
+
+    code = """
+import warnings, mujoco
+from ricl.ocp import mujoco_plants
+base = mujoco_plants.DifferentialDrive([0.0, 0.0, 0.0])
+base.data.qvel[:] = 1e300
+with warnings.catch_warnings(record=True) as said:
+    warnings.simplefilter("always")
+    base.apply([0.1, 0.0], 0.01)
+print(sum("ricl: MuJoCo: Nan, Inf or huge value" in str(w.message) for w in said))
+mine = lambda message: None
+mujoco.set_mju_user_warning(mine)
+mujoco_plants.DifferentialDrive([0.0, 0.0, 0.0])
+print(mujoco.get_mju_user_warning() is mine)
+"""
+    r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["1", "True"], r.stdout
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
