@@ -2,7 +2,7 @@
 
 A refactoring must leave every verdict and every number of ``ricl report`` as it was. This script
 walks both documents and lists each difference by its path; it ignores what is not a result of the
-computation: wall times and other timings (keys ending in ``wall_time_s`` or ``_us``), the
+computation: wall times and other timings (keys ending in ``wall_time_s`` or ``_us``, and :data:`TIMINGS`), the
 ``reproducibility`` block (versions, git revision) and the report's own ``path``. Floats must be
 equal to ``--rtol`` (default 0: bit-identical). Exit status 0 when nothing differs, 1 otherwise.
 """
@@ -17,8 +17,13 @@ import sys
 IGNORED = ("reproducibility", "path")
 
 
+#: what the MuJoCo scenarios time of their own runs (seconds of physics and of the controller, simulated seconds
+#: per wall second)
+TIMINGS = ("physics_s", "controller_s", "real_time_factor")
+
+
 def _ignored(key: str) -> bool:
-    return key in IGNORED or key.endswith("wall_time_s") or key.endswith("_us")
+    return key in IGNORED or key in TIMINGS or key.endswith("wall_time_s") or key.endswith("_us")
 
 
 def differences(old, new, rtol: float = 0.0, path: str = "") -> list[str]:
