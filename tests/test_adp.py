@@ -218,3 +218,14 @@ def test_closed_form_jackknife_matches_the_re_fits(problem_factory, kind):
     assert res.diagnostics["jackknife"] == pytest.approx(
         np.linalg.norm(np.sqrt((data.l - 1) / data.l * np.sum((brute - brute.mean(0)) ** 2, axis=0)))
         / np.linalg.norm(res.K), rel=0.01)
+
+
+def test_adapt_refuses_what_is_not_a_problem_or_settings_by_name():
+    """ricl.adapt(None, ...) raised an AttributeError ('NoneType' object has no attribute 'default_K0')."""
+    import ricl
+    from ricl.controllers.adp import AdpSettings
+    from ricl.ocp.errors import InputError
+
+    with pytest.raises(InputError) as e:
+        ricl.adapt(None, AdpSettings())
+    assert e.value.field == "problem"

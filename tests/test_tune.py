@@ -9,7 +9,8 @@ from pathlib import Path
 import pytest
 
 import ricl
-from ricl.verify import config
+from ricl.ocp.errors import InputError
+from ricl.verify import config, tune
 from ricl.verify.cli import main
 from ricl.verify.gain_check import check
 
@@ -148,3 +149,20 @@ def test_convex_conditions_are_said_so_and_solved_to_their_nearest_point():
     assert 0 < fact["margin"] < 0.05 * 31.0      # on the boundary's near side (the margin was -31), not beyond
     robust = ricl.tune({"controller": "robust-dynamic", "gains": {"K": 15.0, "b": 0.01, "a0": 1.0, "decay": -0.01}})
     assert robust.passes and "a local result" in robust.message
+
+
+@pytest.mark.parametrize("call, field", [
+    (lambda d: tune.tune(None), "doc"),
+    (lambda d: tune.tune(d, keep="M_D"), "--keep"),
+    (lambda d: tune.tune(d, target=-1.0), "target"),
+    (lambda d: tune.tune(d, target=float("nan")), "target"),
+    (lambda d: tune.tune(d, findings="yes"), "findings"),
+    (lambda d: tune.tune_region(None), "doc"),
+])
+def test_the_python_callers_arguments_are_refused_by_name(call, field):
+    """What the command cannot pass but a Python caller can: no document, a bare string for keep (it was read
+    letter by letter: "D is not a gain"), a negative or NaN target (taken), a string for findings (taken as true)."""
+    doc = {"controller": "adaptive-impedance", "gains": {"M_D": 0.1, "C_D": 0.1, "G_D": 1.0}}
+    with pytest.raises(InputError) as e:
+        call(doc)
+    assert e.value.field == field

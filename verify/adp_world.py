@@ -180,6 +180,11 @@ def adapt(problem: Problem, settings: AdpSettings) -> tuple[AdpData, AdpResult, 
     the RK4 error of the recorded integrals; the world then records again at dt/4 (RK4 error
     /256) and the learner starts over (docs/deviations.md, "The simulated world's time step").
     """
+    if not isinstance(problem, Problem):
+        raise InputError("problem", "must be an interaction problem (ricl.verify.interaction_input.problem) or an "
+                                    f"LTI plant (ricl.ocp.lti.LinearPlant), got {type(problem).__name__}")
+    if not isinstance(settings, AdpSettings):
+        raise InputError("settings", f"must be ricl.controllers.adp.AdpSettings, got {type(settings).__name__}")
     K0 = initial_gain(problem, settings)
     dt = resolve_dt(problem, K0, settings)
     loop = Loop(problem, dt)

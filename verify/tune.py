@@ -142,6 +142,16 @@ def _margins(doc: dict, ids: list[str]) -> np.ndarray:
 MAXIMISE = ("rho", "margin")
 
 
+def _request(doc, keep) -> set[str]:
+    """The checks every tuning makes of its caller's arguments first: a document that is a table, ``keep`` a
+    collection of gain names (a bare string is refused, not read letter by letter)."""
+    if not isinstance(doc, dict):
+        raise InputError("doc", f"must be a gain document (a dict: controller, gains, ...), got {type(doc).__name__}")
+    if isinstance(keep, str | bytes) or not all(isinstance(k, str) for k in keep):
+        raise InputError("--keep", f"a list of gain names, e.g. ['M_D'], got {keep!r:.60}")
+    return set(keep)
+
+
 def tune(doc: dict, keep=(), target: float = 0.01, maximise: str | None = None, within: float | None = None,
          findings: bool = False) -> Tuned:
     """The nearest gains to ``doc``'s that pass every required condition of ``ricl check`` (see the module
@@ -176,7 +186,14 @@ def _tune(doc: dict, keep, target: float, maximise: str | None, within: float | 
 
     from scipy.optimize import minimize
 
-    keep = set(keep)
+    from ricl.ocp import validate
+
+    keep = _request(doc, keep)
+    if not validate.positive("target", target) <= 100:
+        raise InputError("target", f"the margin asked of each condition, a fraction of its size in (0, 100]; got "
+                                   f"{target!r}")
+    if not isinstance(findings, bool):
+        raise InputError("findings", f"must be true or false, got {findings!r:.40}")
     given = doc.get("gains", {})
     unknown = sorted(keep - set(given))
     if unknown:
@@ -363,6 +380,7 @@ def tune_region(doc: dict, keep=(), within: float | None = None, time_limit: flo
 
     from scipy.optimize import minimize
 
+    keep = _request(doc, keep)
     if doc.get("controller") not in gain_check.REGIONS:
         raise InputError("--region", f"region inequalities exist for {', '.join(gain_check.REGIONS)}, not for "
                                      f"{doc.get('controller')}")
@@ -371,7 +389,7 @@ def tune_region(doc: dict, keep=(), within: float | None = None, time_limit: flo
     quick["region"].setdefault("samples", 1024)
     quick["region"].setdefault("searches", 1)
     bound = 0.5 if within is None else float(within)
-    given, keep = doc.get("gains", {}), set(keep)
+    given = doc.get("gains", {})
     slots, x0, scales, names = _slots(doc, keep, factory.parameters(doc["controller"]))
     before = gain_check.check(full)
     pointwise = [c["id"] for c in _required(before) if not c["id"].startswith("region-")]
