@@ -22,9 +22,9 @@ def _huge(v) -> bool:
 
 
 def _leaves(field: str, value) -> set[str]:
-    """The kinds a float conversion would take silently ("bool", "complex", "masked", "text") anywhere in a value
-    and its (nested) lists, tuples, dicts and arrays, walked without recursion; nesting deeper than :data:`DEPTH` and
-    integers beyond :data:`MAGNITUDE` are refused by ``field``."""
+    """The kinds a float conversion would take silently ("bool", "complex", "masked", "text", "none") anywhere in a
+    value and its (nested) lists, tuples, dicts and arrays, walked without recursion; nesting deeper than
+    :data:`DEPTH` and integers beyond :data:`MAGNITUDE` are refused by ``field``."""
     kinds: set[str] = set()
     stack = [([value], 0)]
     while stack:
@@ -53,6 +53,8 @@ def _leaves(field: str, value) -> set[str]:
                 kinds.add("complex")
             elif isinstance(v, str | bytes):   # "1.5" is text, though float() would read it
                 kinds.add("text")
+            elif v is None:   # NumPy reads it as NaN
+                kinds.add("none")
     return kinds
 
 
@@ -127,6 +129,8 @@ def real(field: str, value) -> None:
         raise InputError(field, "complex values: ricl works with real numbers (the imaginary part would be dropped)")
     if "text" in kinds:
         raise InputError(field, f"text, not numbers ({value!r:.60})")
+    if "none" in kinds:
+        raise InputError(field, f"expected numbers, got None ({value!r:.60})")
 
 
 def matrix(field: str, value, shape: tuple[int | None, int | None] | None = None, *,

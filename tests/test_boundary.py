@@ -440,6 +440,8 @@ def test_an_endless_input_file_is_refused_before_it_is_read_whole(tmp_path, caps
     (np.array(["a", "b", "c"]), "text"),
     ([True, 0.2, 0.3], "boolean"),
     (np.array([True, False, True]), "boolean"),
+    ([0.1, None, 0.3], "got None"),                      # NumPy reads None as NaN ("contains NaN" before)
+    (["0.1", "0.2", "0.3"], "text"),                     # float() reads "0.1" (taken before)
 ])
 def test_no_silent_cast_of_complex_masked_text_or_boolean_values(bad, words):
     """What a float conversion takes silently (the imaginary part dropped, the mask ignored, True read as 1.0) is
