@@ -252,16 +252,13 @@ def _loops():
     """The compiled loops and MuJoCo's ``mj_step`` (ctypes), or None where either is unavailable."""
     import mujoco
 
-    from .native import CacheUnusable, compile_source, say_once
+    from .native import compile_source
 
     here = Path(mujoco.__file__).parent
     found = sorted(here.glob("libmujoco.so*")) + sorted(here.glob("libmujoco*.dylib")) + sorted(here.glob("mujoco.dll"))
     try:
         lib = ctypes.CDLL(str(compile_source("ricl_mujoco_loops", _SOURCE)))
         mj = ctypes.CDLL(str(found[0]))
-    except CacheUnusable as exc:   # the folder the user gave: said once, then the Python loop
-        say_once(str(exc))
-        return None
     except (IndexError, OSError, RuntimeError, subprocess.CalledProcessError):   # no compiler, cache or library
         return None
     for fn in (lib.ricl_arm_trial, lib.ricl_base_velocity, lib.ricl_base_torque):

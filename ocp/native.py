@@ -63,9 +63,6 @@ class NativeFunction:
             try:
                 self._load(compile_library(f, flags=flags or FLAGS))
                 self.native = True
-            except CacheUnusable as exc:   # the folder the user gave: said once, then CasADi's virtual machine
-                say_once(str(exc))
-                self.native = False
             except AttributeError as exc:   # a cached library without this function's symbols
                 say_once(f"ricl: the compiled library for {f.name()} lacks its symbols ({exc}); it runs in CasADi's "
                           f"virtual machine instead, slower (clear the folder {cache_folder()} to rebuild it)")
@@ -123,7 +120,9 @@ def cache_folder() -> Path:
     """The per-user folder of compiled libraries: ``$RICL_CACHE_DIR`` if set, else ``ricl/native`` in
     the platform's user cache directory ($XDG_CACHE_HOME or ~/.cache; ~/Library/Caches on macOS;
     %LOCALAPPDATA% on Windows).  Created with mode 0700; refused (:class:`InputError` on
-    ``RICL_CACHE_DIR``) unless this user owns it and nobody else can write to it."""
+    ``RICL_CACHE_DIR``) unless this user owns it and nobody else can write to it.  One that cannot be made or
+    written is said once (:func:`say_once`) and raised as :class:`CacheUnusable`, an OSError its callers fall
+    back on."""
     env = os.environ.get("RICL_CACHE_DIR")
     if env:
         folder = Path(env)
@@ -139,11 +138,13 @@ def cache_folder() -> Path:
         folder.mkdir(mode=0o700, parents=True, exist_ok=True)
         if not os.access(folder, os.W_OK | os.X_OK):
             raise PermissionError(f"no permission to write to {folder}")
-    except OSError as exc:
+    except OSError as exc:   # said here, once, for every caller that then falls back (an OSError to each)
         where = "RICL_CACHE_DIR" if env else "the user cache folder"
-        raise CacheUnusable(f"ricl: cannot use {where} {folder} for compiled code ({exc.strerror or exc}); controllers "
-                            "and loops run in CasADi's virtual machine instead, slower (set RICL_CACHE_DIR to a "
-                            "private folder you can write to)") from None
+        message = (f"ricl: cannot use {where} {folder} for compiled code ({exc.strerror or exc}); controllers and "
+                   "loops run in CasADi's virtual machine instead, slower (set RICL_CACHE_DIR to a private folder "
+                   "you can write to)")
+        say_once(message)
+        raise CacheUnusable(message) from None
     why = _not_private(folder)
     if why:
         raise InputError("RICL_CACHE_DIR", f"ricl loads no compiled code from {folder}: {why}; make it private "

@@ -239,13 +239,10 @@ def compiled(f: ca.Function, *also: ca.Function) -> list[ca.Function]:
     *also : casadi.Function
         Further functions compiled into the same library.
     """
-    from .native import CacheUnusable, compile_library, say_once
+    from .native import compile_library
 
     try:
         lib = str(compile_library(f, also=also))
-    except CacheUnusable as exc:   # the folder the user gave: said once, then the interpreter
-        say_once(str(exc))
-        return [f, *also]
     except (OSError, RuntimeError, FileNotFoundError, subprocess.CalledProcessError):
         return [f, *also]   # no usable C compiler: the interpreter
     return [ca.external(g.name(), lib) for g in (f, *also)]

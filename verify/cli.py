@@ -474,10 +474,8 @@ def _cache_said() -> None:
     once, and not (unseen) in each worker."""
     from ricl.ocp import native
 
-    try:
+    with contextlib.suppress(native.CacheUnusable):   # cache_folder says it
         native.cache_folder()
-    except native.CacheUnusable as exc:
-        native.say_once(str(exc))
 
 
 def cmd_report(args) -> int:
@@ -705,7 +703,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"ricl: error: not enough memory ({exc}); shorten the run or coarsen it", file=sys.stderr)
         return 2
     except (ArithmeticError, _linalg_error()) as exc:   # extreme values the field checks let through
-        given = ", ".join(s.split("=", 1)[0] for s in getattr(args, "set", None) or []) or "the input"
+        from ricl.verify.config import set_key
+
+        given = ", ".join(set_key(s) for s in getattr(args, "set", None) or []) or "the input"
         print(f"ricl: error: {given}: the computation failed with these values ({type(exc).__name__}: "
               f"{str(exc).splitlines()[0] if str(exc) else 'no detail'}); a number may be too large or too small "
               "for this run", file=sys.stderr)

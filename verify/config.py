@@ -47,6 +47,19 @@ def decode(text: str, kind: str, field: str):
         raise InputError(field, f"holds a number ricl cannot read: {exc}".split("; use sys.")[0]) from None
 
 
+def read_at_most(path: str | Path, limit: int) -> bytes | None:
+    """The bytes of ``path``, or None where it holds more than ``limit``: a regular file, a pipe or a process
+    substitution is read once, at most ``limit`` + 1 bytes (/dev/zero is not read whole)."""
+    with open(path, "rb") as fh:
+        data = fh.read(limit + 1)
+    return data if len(data) <= limit else None
+
+
+def set_key(assignment: str) -> str:
+    """The key of a ``KEY=VALUE`` assignment (``--set``), as :func:`apply_sets` compares keys."""
+    return assignment.split("=", 1)[0].strip()
+
+
 def load(path: str | Path) -> dict:
     """Read a TOML (``.toml``) or JSON (``.json``) file into a dict (at most :data:`MAX_FILE` bytes)."""
     path = Path(path)
@@ -54,12 +67,11 @@ def load(path: str | Path) -> dict:
         raise InputError("FILE", f"{path} is a folder; give a TOML or JSON file")
     if not path.exists():
         raise InputError("FILE", f"no such file: {path}")
-    try:   # a regular file, or a pipe / process substitution (read once, at most MAX_FILE + 1 bytes)
-        with open(path, "rb") as fh:
-            data = fh.read(MAX_FILE + 1)
+    try:
+        data = read_at_most(path, MAX_FILE)
     except OSError as exc:
         raise InputError("FILE", f"cannot read {path}: {exc.strerror or exc}") from None
-    if len(data) > MAX_FILE:
+    if data is None:
         raise InputError("FILE", f"{path} is larger than {MAX_FILE // 2**20} MB; ricl's input files are a few kB")
     try:
         text = data.decode("utf-8-sig")   # a byte-order mark (some Windows editors write one) is not content
@@ -115,7 +127,7 @@ def apply_sets(data: dict, sets: list[str]) -> None:
     """Apply ``--set`` assignments in order; a key given twice is refused (the first would be lost)."""
     seen: dict[str, str] = {}
     for s in sets:
-        key = s.split("=", 1)[0].strip()
+        key = set_key(s)
         if key in seen:
             raise InputError("--set", f"{key} is set twice ({seen[key]!r}, then {s!r}); give it once")
         seen[key] = s

@@ -38,7 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from ricl.ocp.errors import InputError
-from ricl.verify.config import MAX_NUMBER, decode
+from ricl.verify.config import MAX_NUMBER, decode, set_key
 from ricl.verify.jsonout import plain
 from ricl.verify.progress import Progress
 
@@ -135,7 +135,7 @@ class SweepSpec:
         from ricl.verify import scenarios
 
         sc = scenarios.get(self.name)
-        given = {x.split("=", 1)[0].strip() for x in self.sets}
+        given = {set_key(x) for x in self.sets}
         for key, d in self.dists().items():
             if key in given:
                 raise InputError(f"--vary {key}", f"is also given by --set ({key}=...): a key is set or varied, "

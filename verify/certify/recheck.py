@@ -25,7 +25,7 @@ import casadi as ca
 import numpy as np
 
 from ricl.ocp.errors import InputError
-from ricl.verify.config import decode
+from ricl.verify.config import decode, read_at_most
 
 FORMAT = "ricl-certificate"
 
@@ -376,9 +376,8 @@ MAX_CERTIFICATE = 256 * 2**20
 def read(path) -> dict:
     """The certificate at ``path`` as a dict, or :class:`Unreadable` saying why."""
     try:
-        with open(path, "rb") as fh:
-            data = fh.read(MAX_CERTIFICATE + 1)
-        if len(data) > MAX_CERTIFICATE:
+        data = read_at_most(path, MAX_CERTIFICATE)
+        if data is None:
             raise Unreadable(f"{path}: larger than {MAX_CERTIFICATE // 2**20} MB, more than any certificate the "
                              "search writes")
         doc = decode(data.decode("utf-8"), "json", "certificate")
