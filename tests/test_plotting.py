@@ -154,7 +154,7 @@ def test_a_laid_out_figure_keeps_every_sample_and_is_reduced_at_its_final_geomet
     t, y = _signal("random walk")
     fig, ax = plotting.axes()
     line, = ax.plot(t, y, marker="o", markevery=500)
-    plotting.titled(plotting.finish(fig, ax, "t [s]", legend=False), "a title")   # two layouts, each reduced
+    plotting.titled(plotting.finish(fig, ax, "t [s]", legend=False), "a title")   # laid out, its lines reduced for it
     assert line.get_xdata().size == t.size and line.get_markevery() == 500
     full = _column_spans(line, plotting.DPI)
     saved = []

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ricl.verify.figures.ch5 import paths as zone_paths
-from ricl.verify.figures.plotting import axes, caption, finish, layout, limits, plt
+from ricl.verify.figures.plotting import axes, caption, finish, limits, plt
 
 
 @caption("Reference and robot paths with the zones (walking humans at stamped times)",
@@ -18,7 +18,6 @@ def paths(r):
     if r.blf is not None:
         ax.plot(r.blf.trace.x[:, 0], r.blf.trace.x[:, 1], label="robot (blf, chapter 5)")
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
-    layout(fig)
     return fig
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ricl.verify.figures.plotting import caption, layout
+from ricl.verify.figures.plotting import caption
 
 
 def _styled(r):
@@ -48,7 +48,6 @@ def _paths(r, signal: str, title: str):
     ax.set_ylabel("y [m]")
     ax.set_title(title)
     ax.legend(fontsize=7)
-    layout(fig)
     return fig
 
 
@@ -69,7 +68,6 @@ def _positions_in_time(r, signal: str, title: str):
     ax.set_ylabel("x [m] (relative to the start)")
     ax.set_title(title)
     ax.legend(fontsize=7)
-    layout(fig)
     return fig
 
 
@@ -102,7 +100,6 @@ def force(r):
     ax.set_xlabel("t [s]")
     ax.set_ylabel("|f| [N]")
     ax.legend(fontsize=7)
-    layout(fig)
     return fig
 
 
@@ -124,7 +121,6 @@ def cost(r):
     a2.set_xlabel("run")
     a2.set_ylabel("theta [-]" if r.trial.setup.parametrisation == "minimum-jerk" else "theta [m]")
     a2.legend(fontsize=7)
-    layout(fig)
     return fig
 
 
@@ -152,7 +148,6 @@ def theorem1_region(r, n: int = 81):
     ax.set_xlabel("q'_1 [rad/s]")
     ax.set_ylabel("q'_2 [rad/s]")
     ax.legend(fontsize=7)
-    layout(fig)
     return fig
 
 
@@ -181,7 +176,6 @@ def trend_paths(r):
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.legend(fontsize=7)
-    layout(fig)
     return fig
 
 

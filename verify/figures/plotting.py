@@ -28,19 +28,24 @@ def caption(title: str, look: str, thesis: str | None = None):
 
 
 def titled(fig, title: str):
-    """``fig`` with ``title`` above its axes (the layout redone so that nothing overlaps)."""
+    """``fig`` with ``title`` above its axes, laid out (:func:`layout`) so that nothing overlaps: the last step of
+    every figure (:meth:`ricl.verify.scenarios.Scenario.draw`)."""
     fig.suptitle(title, fontsize=9)
     return layout(fig)
 
 
 def layout(fig):
-    """``fig`` laid out (``tight_layout``).  The layout draws the figure, legends' ``loc="best"`` search
-    included, so its long lines are reduced (:func:`reduce_lines`) for that draw and then given back every
+    """``fig`` laid out (matplotlib's tight layout), once: :func:`titled` calls it, after the figure is complete.
+    The layout measures the figure's text and legends (their ``loc="best"`` search included) with the drawing
+    itself disabled, so its long lines are reduced (:func:`reduce_lines`) for that pass and then given back every
     sample: the figure keeps all its data (a caller may zoom in), and :func:`save` reduces at the final
-    geometry."""
+    geometry.  The engine is run, not attached to the figure (``Figure.tight_layout`` leaves a placeholder
+    engine, for which ``savefig`` measures the whole figure again before drawing it)."""
+    from matplotlib.layout_engine import TightLayoutEngine
+
     whole = reduce_lines(fig, fig.dpi)
     try:
-        fig.tight_layout()
+        TightLayoutEngine().execute(fig)
     finally:
         for line, x, y, every in whole:
             line.set_data(x, y)
@@ -55,7 +60,7 @@ def axes(size=(6.4, 3.6)):
 
 def finish(fig, ax, xlabel: str, ylabel: str | None = None, *, legend: bool | str = True, equal: bool = False,
            title: str | None = None):
-    """Labels, optional equal aspect / legend / title, tight layout; returns the figure."""
+    """Labels, optional equal aspect / legend / title; returns the figure (laid out by :func:`titled`)."""
     ax.set_xlabel(xlabel)
     if ylabel:
         ax.set_ylabel(ylabel)
@@ -67,7 +72,7 @@ def finish(fig, ax, xlabel: str, ylabel: str | None = None, *, legend: bool | st
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     elif legend:
         ax.legend(fontsize=7)
-    return layout(fig)
+    return fig
 
 
 def limits(ax, limits_and_styles):
