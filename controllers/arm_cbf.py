@@ -46,7 +46,10 @@ class ArmWorkspaceFilter:
         acceleration across a limit and the arm slides along it (with W = I, torque-space
         projection couples through M and the arm stalls at the limit).  With more joints than
         task coordinates A is singular; then W = A + 1e-3 tr(A) / tr(M^-1) M^-1 (the joint
-        accelerations' kinetic metric, weighted a thousandth) makes the change unique.
+        accelerations' kinetic metric, weighted a thousandth) makes the change unique.  With the default
+        metric and as many joints as task coordinates, a step that breaks one row is solved in closed form
+        (:attr:`ricl.controllers.safety_filter.SafetyFilter.projection`, checked against the QP's conditions);
+        every other step, and every step with a redundant arm's default metric, by OSQP.
     """
 
     def __init__(self, arm: TwoLinkArm | SerialArm | str = "table-3.1", planes=(((1.0, 0.0), 0.1),), *,
@@ -82,12 +85,15 @@ class ArmWorkspaceFilter:
             psis.append(ca.jtimes(h, s, drift) + a1 * h)   # h' (independent of tau) + alpha1 h
         self.position_barrier = ca.Function("workspace_h", [q], [ca.vertcat(*[d - ca.dot(ca.DM(n), x)
                                                                               for n, d in self.planes])])
+        user_W = W is not None
         if W is None:   # the end effector's acceleration change |J M^-1 (tau - tau_nom)|^2 (see above)
             JMi = ca.mtimes(J, Mi)
             W = ca.mtimes(JMi.T, JMi)
             if n_q > m:
                 W = W + 1e-3 * ca.trace(W) / ca.trace(Mi) * Mi
         self.qp = SafetyFilter(s, tau, drift, g, ca.vertcat(*psis), p=f, gamma=a2, u_min=-tmax, u_max=tmax, W=W)
+        if not user_W and n_q == m:   # the default metric is A itself: the closed-form step (a redundant arm's
+            self.qp.projection = True  # regularised metric is left to OSQP, see SafetyFilter.projection)
 
     def filter(self, q, qd, tau_nom, f=0.0) -> FilterResult:
         """The safe torque closest to ``tau_nom`` at (q, q'), with the measured force ``f``."""

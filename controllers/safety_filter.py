@@ -198,9 +198,10 @@ class SafetyFilter:
         # closed-form step in scalar arithmetic (:meth:`_scalar_step`)
         self._scalar = self.k == 1 and self.m == 2 and self._W_diagonal
         self._w = tuple(np.diag(self.W).tolist()) if self._W_diagonal else None
-        # the closed-form step for one broken row (False: OSQP every time); not with a state-dependent W, whose
-        # ill-conditioned metric (a redundant arm's) needs OSQP's warm start kept continuous from step to step
-        self.projection = True
+        # the closed-form step for one broken row (False: OSQP every time); off by default with a state-dependent W,
+        # whose ill-conditioned metric (a redundant arm's) needs OSQP's warm start kept continuous from step to step;
+        # a caller whose W stays well conditioned (a non-redundant arm's) turns it on
+        self.projection = not self.W_varies
         self._solved = osqp_status("OSQP_SOLVED")
         self._infeasible = (osqp_status("OSQP_PRIMAL_INFEASIBLE"), osqp_status("OSQP_PRIMAL_INFEASIBLE_INACCURATE"))
 
@@ -277,7 +278,7 @@ class SafetyFilter:
         # bind, and the QP is solved over the others; a row no command meets (high_i < b_i) makes the hard QP
         # infeasible, and the relaxed one is solved at once (the counts and low_i from :func:`_tests`)
         n_kept = int(n_reach)
-        if not self._scalar and self.projection and not self.W_varies:
+        if not self._scalar and self.projection:
             # the closed form for one row: the one u_nom breaks, or the only one the QP keeps (a u_nom outside the
             # box may break rows no command of the box breaks; the QP over the kept row is then the whole QP)
             one = (A, b) if n_broken <= 1 else self._kept(out, A, b, n_kept) if n_kept <= 1 and not n_dead else None
@@ -371,7 +372,20 @@ class SafetyFilter:
             u = self._projection_2d(float(A[i, 0]), float(A[i, 1]), float(b[i]), float(-gap[i]), *u_nom.tolist())
             return None if u is None else np.array(u)
         a = A[i]
-        Wi_a = self._W_inv @ a if self._W_inv is not None else np.linalg.solve(W, a)
+        if self._W_inv is not None:
+            Wi_a = self._W_inv @ a
+        elif self.m == 2:   # a state-dependent 2 x 2 W, solved in scalars (numpy's solve costs more than the rest)
+            (w00, w01), (w10, w11) = W.tolist()
+            det = w00 * w11 - w01 * w10
+            if not (det > 0 and math.isfinite(det)):   # singular here (an arm at a singular posture): OSQP
+                return None
+            a0, a1 = a.tolist()
+            Wi_a = np.array([w11 * a0 - w01 * a1, w00 * a1 - w10 * a0]) / det
+        else:
+            try:
+                Wi_a = np.linalg.solve(W, a)
+            except np.linalg.LinAlgError:   # singular here: OSQP
+                return None
         u = u_nom + (-gap[i] / float(a @ Wi_a)) * Wi_a
         lo, hi = u < self.u_min, u > self.u_max
         if lo.any() or hi.any():   # row i and the crossed faces active: [2W, -E'; E, 0] [u; mu] = [2W u_nom; e]

@@ -284,6 +284,39 @@ def test_arm_filter_changes_the_acceleration_only_across_the_limit(rng):
     assert n_active >= 5
 
 
+
+def test_the_arms_closed_form_step_with_its_state_dependent_metric_is_the_qps_solution(rng):
+    """The two-link arm's default metric W(q) = (J M^-1)'(J M^-1) varies with the posture; where one row breaks,
+    the closed-form step (its 2 x 2 solve in scalars) is taken, and it equals OSQP's polished solution and the
+    brute-force QP of the same W, also where the torque box binds.  The 7-joint arm's regularised metric stays
+    with OSQP (projection off)."""
+    from ricl.controllers.arm_cbf import ArmWorkspaceFilter
+    from ricl.ocp.arm import TABLE_3_1, TwoLinkArm
+
+    arm = TwoLinkArm(TABLE_3_1)
+    q0 = np.array([np.pi / 3, -2 * np.pi / 3])
+    x_home = np.asarray(arm.fk(q0)).ravel()
+    kw = dict(x_home=x_home, tau_max=[30.0, 20.0])
+    planes = [(np.array([1.0, 0.0]), 0.02), (np.array([0.0, 1.0]), 0.3)]
+    fast, osqp_only = ArmWorkspaceFilter(arm, planes, **kw), ArmWorkspaceFilter(arm, planes, **kw)
+    assert fast.qp.projection
+    osqp_only.qp.projection = False
+    paths = set()
+    for _ in range(200):
+        q, qd, tau = q0 + rng.normal(0, 0.05, 2), rng.normal(0, 0.5, 2), rng.normal(0, 25, 2)
+        r, ref = fast.filter(q, qd, tau), osqp_only.filter(q, qd, tau)
+        if r.status != "solved" or not r.active:
+            continue
+        paths.add("projection" if r.iterations == 0 else "osqp")
+        out = fast.qp._rows(np.concatenate([q, qd, [0.0], np.zeros(2), tau]))
+        _, A, b = fast.qp._split(out)
+        W = fast.qp._rows_W(out)
+        scale = 1 + np.abs(tau).max()
+        np.testing.assert_allclose(r.u, ref.u, atol=1e-7 * scale)   # OSQP polished, in an uneven metric
+        np.testing.assert_allclose(r.u, _brute_force_qp(A, b, W, tau, fast.qp.u_min, fast.qp.u_max),
+                                   atol=1e-9 * scale)
+    assert paths == {"projection", "osqp"}
+
 def test_arm_scenario_keeps_the_workspace_limit_the_reference_crosses():
     from ricl.verify.scenarios import cbf_arm
 
