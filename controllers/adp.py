@@ -18,6 +18,7 @@ integrals are extra ODE states integrated with the plant by the same RK4 step.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -353,14 +354,23 @@ def rank_condition(data: AdpData, p: int, q: int) -> dict:
             "floor": float(floor), "holds": rank >= need}
 
 
-def _unpack_P(x: np.ndarray, p: int) -> np.ndarray:
-    """P from P_hat = [P11, 2P12, ..., 2P1p, P22, ...] of (2.14)."""
+@functools.cache
+def _packing(p: int) -> tuple[np.ndarray, np.ndarray]:
+    """The packing of P_hat in (2.14): the index in P_hat of each entry of P (p x p, symmetric) and its factor (1 on
+    the diagonal, 1/2 off it: P_hat holds 2 P_ij), read-only."""
     iu = np.triu_indices(p)
-    P = np.zeros((p, p))
-    P[iu] = x
-    off = ~np.eye(p, dtype=bool)
-    P[off] *= 0.5
-    return np.triu(P) + np.triu(P, 1).T
+    at = np.empty((p, p), dtype=np.intp)
+    at[iu] = at[iu[1], iu[0]] = np.arange(iu[0].size)
+    factor = np.where(np.eye(p, dtype=bool), 1.0, 0.5)
+    at.flags.writeable = factor.flags.writeable = False
+    return at, factor
+
+
+def _unpack_P(x: np.ndarray, p: int) -> np.ndarray:
+    """P from P_hat = [P11, 2P12, ..., 2P1p, P22, ...] of (2.14); ``x`` (c,) gives P (p, p), ``x`` (c, n) the n
+    matrices of its columns (n, p, p)."""
+    at, factor = _packing(p)
+    return (x[at] if x.ndim == 1 else np.moveaxis(x[at], -1, 0)) * factor
 
 
 class _Evaluator:
@@ -523,7 +533,7 @@ def jackknife(data: AdpData, Q, R, K) -> tuple[np.ndarray, int, int]:
     X = x[:, None] + np.linalg.solve(RT, (QT[ok] * (r[ok] / (1.0 - h[ok]))[:, None]).T)   # (c, l - skipped)
     c = ev.p * (ev.p + 1) // 2
     _, std = _min_eig_std(Theta, r, _unpack_P(x[:c], ev.p), ev.p)
-    lam = np.array([np.linalg.eigvalsh(_unpack_P(X[:c, j], ev.p))[0] for j in range(X.shape[1])])
+    lam = np.linalg.eigvalsh(_unpack_P(X[:c], ev.p))[:, 0]
     pd = lam > -3.0 * std if std > 0 else lam > 0
     return X[c:, pd].T, int(np.sum(~pd)), int(np.sum(~ok))
 
