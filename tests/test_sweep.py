@@ -145,6 +145,15 @@ def test_cli_refuses_bad_vary_and_unknown_claim(capsys):
     assert "ch9.nothing" in capsys.readouterr().err
 
 
+def test_unquoted_text_in_choice_is_refused_with_an_example_that_works(capsys):
+    """choice(kanayama, social) is not JSON: the message shows the quoted form, which then runs."""
+    assert main(["sweep", "cbf-keepout", "--samples", "2", "--vary", "nominal=choice(kanayama,social)"]) == 2
+    err = capsys.readouterr().err
+    example = err.split("e.g. ")[1].split(" or ")[0]
+    assert example == 'choice("kanayama", "social")'
+    assert main(["sweep", "cbf-keepout", "--samples", "2", "--vary", f"nominal={example}"]) == 0
+
+
 @pytest.mark.parametrize("vary, names", [
     ("gains.L9=uniform(0,1)", "gains.L9"),                 # misspelt: every sample would be refused
     ("humans.5.center.0=uniform(0,1)", "humans"),          # ch4-tracking has no humans
