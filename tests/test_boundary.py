@@ -5,6 +5,7 @@ number passes silently."""
 from __future__ import annotations
 
 import json
+import os
 import re
 import sys
 
@@ -335,6 +336,35 @@ def test_an_interrupted_report_leaves_the_earlier_one_whole(tmp_path, monkeypatc
     assert main(["report", "--only", "ch4-tracking", "--out", str(rep)]) == 130
     assert {p.name: p.stat().st_mtime_ns for p in rep.iterdir()} == before
     assert "report was not written" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/stat"), reason="process start times from Linux's /proc")
+def test_an_abandoned_partial_report_is_named_and_kept_and_a_live_one_is_not_judged(tmp_path):
+    """A report killed before it could clean up leaves its .partial folder; the next report to the same folder names
+    it (its writer's pid no longer runs the process that wrote it) and keeps it, as it keeps a folder another report
+    is writing now or one without ricl's record.  The installed report holds no writer record."""
+    import subprocess
+
+    from ricl.verify import report
+
+    rep = tmp_path / "rep"
+    child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(0.2)"])
+    dead = report._process_identity(child.pid)
+    child.wait()
+    folders = {}
+    pid, start = report._process_identity(os.getpid()).split()
+    for name, record in (("dead", dead), ("live", f"{pid} {start}"), ("reused", f"{pid} {int(start) - 1}"),
+                         ("none", None)):
+        folders[name] = tmp_path / f".rep.{name}.partial"
+        folders[name].mkdir()
+        if record is not None:
+            (folders[name] / report.WRITER).write_text(record)
+    assert report.abandoned(rep) == [folders["dead"], folders["reused"]]   # a pid now running another process
+    with pytest.warns(RuntimeWarning) as said:
+        assert main(["report", "--only", "ch2-mds", "--out", str(rep)]) == 0
+    assert [str(w.message).split(" holds ")[0] for w in said] == [str(folders["dead"]), str(folders["reused"])]
+    assert all(f.is_dir() for f in folders.values())
+    assert not list(rep.rglob(report.WRITER))
 
 
 def test_simulate_out_replaces_a_file_only_when_told(tmp_path, capsys):

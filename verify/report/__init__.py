@@ -25,6 +25,7 @@ import shutil
 import subprocess
 import tempfile
 import time
+import warnings
 from pathlib import Path
 
 from ricl.ocp.errors import InputError, MissingDependency
@@ -238,10 +239,16 @@ def write(names: list[str], out: str | Path, progress=None, sweep_samples: int =
     try:   # the report is written beside its destination, then moved into place
         final.parent.mkdir(parents=True, exist_ok=True)
         out = Path(tempfile.mkdtemp(prefix=f".{final.name}.", suffix=".partial", dir=final.parent))
+        (out / WRITER).write_text(_process_identity(os.getpid()))
     except OSError as exc:
         raise InputError("--out", f"cannot write a folder in {final.parent}: {exc.strerror or exc}") from None
+    for old in abandoned(final):
+        warnings.warn(f"{old} holds the unfinished report of an earlier run that was stopped (interrupted or "
+                      "killed); ricl does not use it: look inside for its finished scenarios, or remove it",
+                      RuntimeWarning, stacklevel=2)
     try:
         index = _write(names, out, final, progress, sweep_samples, workers, certify)
+        (out / WRITER).unlink()
         (out / MANIFEST).write_text(json.dumps({"ricl-report": 2, "files": {
             str(p.relative_to(out)): _digest(p) for p in sorted(out.rglob("*")) if p.is_file() and p.name != MANIFEST}},
             indent=1))
@@ -258,6 +265,48 @@ def write(names: list[str], out: str | Path, progress=None, sweep_samples: int =
 
 #: the file listing what ricl wrote in a report folder
 MANIFEST = ".ricl-report"
+#: the file naming the process that writes a report's ``.partial`` folder (removed before the report is installed)
+WRITER = ".ricl-writer"
+
+
+def _process_identity(pid: int) -> str:
+    """``pid`` and its start time (Linux's /proc; "-" elsewhere): a pid the system reuses for another process is not
+    taken for the writer."""
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii", errors="replace") as fh:
+            return f"{pid} {fh.read().rsplit(')', 1)[1].split()[19]}"   # field 22, after the command's name
+    except (OSError, IndexError):
+        return f"{pid} -"
+
+
+def _alive(identity: str) -> bool:
+    """The process of ``identity`` (:func:`_process_identity`) is still running."""
+    pid, start = identity.split()
+    try:
+        os.kill(int(pid), 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:   # the pid is in use by another user's process: its start time says whose
+        pass
+    return start == "-" or _process_identity(int(pid)) == identity
+
+
+def abandoned(final: Path) -> list[Path]:
+    """The ``.partial`` folders of earlier reports to ``final`` whose writer is gone (a run killed before it could
+    remove its folder); a folder without a readable writer record is not judged (an older ricl's, or one being
+    made)."""
+    import glob
+
+    out = []
+    for folder in sorted(final.parent.glob(f".{glob.escape(final.name)}.*.partial")):
+        try:
+            identity = (folder / WRITER).read_text(encoding="ascii").strip()
+            gone = not _alive(identity)
+        except (OSError, ValueError, OverflowError, UnicodeDecodeError):   # no record, or not one ricl wrote
+            continue
+        if gone:
+            out.append(folder)
+    return out
 
 
 def check_destination(out: Path) -> None:
