@@ -67,8 +67,8 @@ class Dist:
         except json.JSONDecodeError:
             example = {"choice": 'choice("kanayama", "social") or choice(0.5, 1, 2)', "uniform": "uniform(-0.5, 0.5)",
                        "normal": "normal(0, 0.1)", "grid": "grid(0.5, 2, 4)"}[kind]
-            raise InputError(f"--vary {key}", f"arguments of {kind}(...) must be numbers or JSON values (text in double "
-                             f"quotes), e.g. {example}; got {m.group(2)!r}") from None
+            raise InputError(f"--vary {key}", f"arguments of {kind}(...) must be numbers or JSON values (text in "
+                             f"double quotes), e.g. {example}; got {m.group(2)!r}") from None
         need = {"uniform": 2, "normal": 2, "grid": 3}
         if kind in need and (len(args) != need[kind] or not all(isinstance(a, (int, float)) and not isinstance(a, bool)
                                                                  for a in args)):
