@@ -49,37 +49,57 @@ class _Limits(dict):
         self._changed()
 
 
+def _substituted(u, w_dot, signals: dict | None, sym, expr):
+    """u, w' and the named signals with the symbol ``sym`` replaced by ``expr``."""
+    keys = list(signals or {})
+    u, w_dot, *values = ca.substitute([u, w_dot, *(signals[k] for k in keys)], [sym], [expr])
+    return u, w_dot, (dict(zip(keys, values, strict=True)) if signals is not None else None)
+
+
 class DiscreteLaw:
     """The compiled step of a law (module docstring); subclasses call :meth:`_compile` once, then :meth:`_call`."""
 
     def _compile(self, name: str, inputs: list, state0: np.ndarray, law: Callable, *, shared: bool = False,
-                 parameters: tuple | None = None, bounds: tuple | None = None) -> None:
+                 parameters: tuple | None = None, bounds: tuple | None = None, held: tuple | None = None) -> None:
         """``law(t, w) -> (u, w')`` or ``(u, w', signals)`` in CasADi SX over the symbols ``inputs`` (held over the
         step, each named as ``step`` names it) and the state ``w``; ``state0`` its initial value.  The law is kept as
         :attr:`law`.  ``shared``: the law is one SX Function called by an MX RK4 step,
         so that its C code appears once (a large law: the neural controller's 250-node networks).  ``parameters``:
         a symbol the law reads and its value (:class:`ricl.ocp.loop.Law`), the value substituted in the step.
         ``bounds``: (lower, upper) of the state, -inf/inf where free: the law's rate is projected onto that box and
-        each step's new state clipped to it (:mod:`ricl.controllers.projection`)."""
+        each step's new state clipped to it (:mod:`ricl.controllers.projection`).  ``held``: (symbol, expression),
+        a quantity of the held inputs alone that the law reads through ``symbol`` (the neural networks' basis
+        vectors), evaluated once per shared step instead of at each of RK4's four stages; :attr:`law` reads the
+        expression itself."""
         t, dt = ca.SX.sym("t"), ca.SX.sym("dt")
         state0 = np.asarray(state0, float).ravel()
         w = ca.SX.sym("w", state0.size) if state0.size else ca.SX.zeros(0)
         u, w_dot, *signals = law(t, w)
         if bounds is not None:
             w_dot = projection.rate(w, w_dot, *bounds)
+        named = signals[0] if signals else None
+        h_sym, h_expr = held if held is not None else (ca.SX(0, 1), ca.SX(0, 1))
+        # the continuous-time law reads the held quantity's expression; a shared step its symbol, evaluated once
+        if held is not None and (ca.depends_on(h_expr, t) or (w.numel() and ca.depends_on(h_expr, w))):
+            raise ValueError("a held quantity depends on the held inputs alone, not on t or the state")
+        law_u, law_w_dot, named = (_substituted(u, w_dot, named, h_sym, h_expr) if held is not None
+                                   else (u, w_dot, named))
+        if not shared:
+            u, w_dot = law_u, law_w_dot
         #: the continuous-time law this object steps, for a closed loop (:class:`ricl.ocp.loop.Loop`)
-        self.law = Law(name, t, inputs, w, u, w_dot, state0, signals[0] if signals else None, parameters)
+        self.law = Law(name, t, inputs, w, law_u, law_w_dot, state0, named, parameters)
         if parameters:   # the step reads their values
-            u, w_dot = ca.substitute([u, w_dot], [parameters[0]], [ca.DM(self.law.parameter_values)])
+            u, w_dot, h_expr = ca.substitute([u, w_dot, h_expr], [parameters[0]], [ca.DM(self.law.parameter_values)])
         n_in = [int(x.numel()) for x in inputs]
         if shared:
-            F = ca.Function(f"{name}_law", [t, *inputs, w], [u, w_dot])
+            F = ca.Function(f"{name}_law", [t, *inputs, h_sym, w], [u, w_dot])
             arg = ca.MX.sym("arg", 2 + sum(n_in) + state0.size)
             cut = np.cumsum([2, *n_in]).tolist()
             tm, dtm, wm = arg[0], arg[1], arg[cut[-1]:]
             ins = [arg[a:b] for a, b in zip(cut[:-1], cut[1:], strict=True)]
-            u_m, k1 = F(tm, *ins, wm)
-            w_next = rk4(lambda tt, ww: F(tt, *ins, ww)[1], tm, wm, dtm, k1) if state0.size else ca.MX(0, 1)
+            hm = ca.Function(f"{name}_held", inputs, [h_expr])(*ins)   # once: the inputs are held over the step
+            u_m, k1 = F(tm, *ins, hm, wm)
+            w_next = rk4(lambda tt, ww: F(tt, *ins, hm, ww)[1], tm, wm, dtm, k1) if state0.size else ca.MX(0, 1)
             if bounds is not None:
                 w_next = projection.clip(w_next, *bounds)
             fn = ca.Function(name, [arg], [ca.vertcat(u_m, w_next)])

@@ -119,7 +119,12 @@ def pd_guard(A, floor: float):
     return S + raised + K
 
 
-def law(g: NeuralGains, k_a, p, z, z_c, zc_dot, W_M, W_P):
+def basis(g: NeuralGains, p, z):
+    """The networks' basis vectors (Phi_M(p), Phi_P(p, z)) of (5.38) (docs/deviations.md: which input each takes)."""
+    return g.layer_M.phi(p), g.layer_P.phi(ca.vertcat(p, z))
+
+
+def law(g: NeuralGains, k_a, p, z, z_c, zc_dot, W_M, W_P, phi: tuple | None = None):
     """Returns (tau, W_M', W_P', B_1, V_2) for the 4 x n M-weights and 2 x n P-weights.
 
     Parameters
@@ -140,6 +145,9 @@ def law(g: NeuralGains, k_a, p, z, z_c, zc_dot, W_M, W_P):
         Weights of the M network.
     W_P : (2, n) casadi.SX
         Weights of the P network.
+    phi : (casadi.SX, casadi.SX), optional
+        The basis vectors (Phi_M(p), Phi_P(p, z)) of (5.38) where a caller evaluates them itself (the discrete step,
+        once per step: p and z are held over it); default: evaluated here.
     """
     e_z = z - z_c
     k1, k2 = asymmetric_blf.bounds(k_a, z_c)
@@ -147,8 +155,7 @@ def law(g: NeuralGains, k_a, p, z, z_c, zc_dot, W_M, W_P):
     B1, B2 = asymmetric_blf.derivative_terms(e_z, k1, k2, k1d, k2d)
     ci = ca.sqrt((k1d / k1) ** 2 + (k2d / k2) ** 2) + g.c
     H = -(ca.DM(g.L_ez) + ci) * e_z                                               # (5.43)
-    phi_M = g.layer_M.phi(p)
-    phi_P = g.layer_P.phi(ca.vertcat(p, z))
+    phi_M, phi_P = basis(g, p, z) if phi is None else phi
     P_hat = ca.sum2(W_P * ca.repmat(phi_P.T, 2, 1))                               # {W_P}' . {Phi_P}
     b = B1.T
     delta_P = -ca.sign(b) * g.s_P
@@ -230,15 +237,19 @@ class NeuralDynamicController(DiscreteLaw):
         n = self.gains.layer_M.n
         pose, z, z_c, zc_dot = (ca.SX.sym(nm, 2 if nm != "pose" else 3) for nm in ("pose", "z", "z_c", "zc_dot"))
 
+        phi = ca.SX.sym("phi_M", n), ca.SX.sym("phi_P", n)
+
         def rates(t, w):
             tau, WM_dot, WP_dot, _, V2 = law(self.gains, self.k_a, pose, z, z_c, zc_dot,
-                                             ca.reshape(w[:4 * n], n, 4).T, ca.reshape(w[4 * n:], n, 2).T)
+                                             ca.reshape(w[:4 * n], n, 4).T, ca.reshape(w[4 * n:], n, 2).T, phi)
             return tau, ca.vertcat(ca.vec(WM_dot.T), ca.vec(WP_dot.T)), {"V2": V2}
 
         rng = np.random.default_rng(validate.integer("seed", seed, 0))
         W0 = validate.positive("init_scale", init_scale, allow_zero=True) * rng.random(6 * n)
-        # the law once as SX, called four times by an MX RK4 step: its C code appears once
-        self._compile("neural_step", [pose, z, z_c, zc_dot], W0, rates, shared=True)
+        # the law once as SX, called four times by an MX RK4 step: its C code appears once; the pose and velocities
+        # are held over the step, so the 2 n Gaussians of the bases are evaluated once, not at each stage
+        self._compile("neural_step", [pose, z, z_c, zc_dot], W0, rates, shared=True,
+                      held=(ca.vertcat(*phi), ca.vertcat(*basis(self.gains, pose, z))))
 
     @property
     def W(self) -> np.ndarray:

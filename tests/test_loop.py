@@ -33,13 +33,15 @@ def test_a_law_takes_its_inputs_by_the_names_and_sizes_step_takes(name):
     assert [int(x.numel()) for x in law.inputs] == [i.size for i in SPECS[name].inputs]
 
 
-@pytest.mark.parametrize("name", ["robust-dynamic", "saturated-kinematic", "slotine-li"])
+@pytest.mark.parametrize("name", ["robust-dynamic", "saturated-kinematic", "slotine-li", "neural-dynamic"])
 def test_a_law_in_a_loop_with_its_inputs_held_advances_as_the_object_steps(name):
     """The loop's RK4 of the law's state with the inputs held (constants of the loop) equals one step of the
-    factory's object: the two are one law.  Distinct inputs, so that a wiring that swaps two fails."""
+    factory's object: the two are one law.  Distinct inputs, so that a wiring that swaps two fails.  The neural
+    law's step evaluates its bases once per step (``held``), the loop at every stage from the held inputs."""
     c = controllers.make(name)
     rng = np.random.default_rng(3)
-    values = {i.name: 0.3 * rng.standard_normal(i.size) for i in SPECS[name].inputs}
+    scale = 0.05 if name == "neural-dynamic" else 0.3   # inside the neural law's velocity barrier
+    values = {i.name: scale * rng.standard_normal(i.size) for i in SPECS[name].inputs}
     c.state = c.state + 0.05 * rng.standard_normal(c.state.size)   # eta outside the dead zone: its law acts
     w0 = c.state.copy()
     dt = 1e-3
