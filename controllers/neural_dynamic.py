@@ -120,7 +120,17 @@ def pd_guard(A, floor: float):
 
 
 def basis(g: NeuralGains, p, z):
-    """The networks' basis vectors (Phi_M(p), Phi_P(p, z)) of (5.38) (docs/deviations.md: which input each takes)."""
+    """The networks' basis vectors (Phi_M(p), Phi_P(p, z)) of (5.38) (docs/deviations.md: which input each takes).
+
+    Parameters
+    ----------
+    g : NeuralGains
+        The gains (their two RBF layers).
+    p : (3,) casadi.SX
+        Pose [m, m, rad].
+    z : (2,) casadi.SX
+        Velocities [v [m/s], omega [rad/s]].
+    """
     return g.layer_M.phi(p), g.layer_P.phi(ca.vertcat(p, z))
 
 
