@@ -239,14 +239,14 @@ def write(names: list[str], out: str | Path, progress=None, sweep_samples: int =
     try:   # the report is written beside its destination, then moved into place
         final.parent.mkdir(parents=True, exist_ok=True)
         out = Path(tempfile.mkdtemp(prefix=f".{final.name}.", suffix=".partial", dir=final.parent))
-        (out / WRITER).write_text(_process_identity(os.getpid()))
     except OSError as exc:
         raise InputError("--out", f"cannot write a folder in {final.parent}: {exc.strerror or exc}") from None
-    for old in abandoned(final):
-        warnings.warn(f"{old} holds the unfinished report of an earlier run that was stopped (interrupted or "
-                      "killed); ricl does not use it: look inside for its finished scenarios, or remove it",
-                      RuntimeWarning, stacklevel=2)
     try:
+        (out / WRITER).write_text(_process_identity(os.getpid()))   # inside the try: a failure removes the folder
+        for old in abandoned(final):
+            warnings.warn(f"{old} holds the unfinished report of an earlier run that was stopped (interrupted or "
+                          "killed); ricl does not use it: look inside for its finished scenarios, or remove it",
+                          RuntimeWarning, stacklevel=2)
         index = _write(names, out, final, progress, sweep_samples, workers, certify)
         (out / WRITER).unlink()
         (out / MANIFEST).write_text(json.dumps({"ricl-report": 2, "files": {
