@@ -25,6 +25,7 @@ import stat
 import subprocess
 import sys
 import tempfile
+import time
 import warnings
 from pathlib import Path
 
@@ -223,7 +224,7 @@ def compile_library(f: ca.Function, flags=FLAGS, also: tuple[ca.Function, ...] =
         Further functions compiled into the same library.
     """
     folder = cache_folder()
-    with tempfile.TemporaryDirectory(dir=folder) as work:
+    with _build_folder(folder) as work:
         # the C file goes to the build folder by the generator's prefix: the process's working directory, which
         # other threads may be using, is never changed
         cg = ca.CodeGenerator(f"{f.name()}.c")
@@ -246,10 +247,33 @@ def compile_source(name: str, source: str, flags=FLAGS) -> Path:
         Compiler flags (default :data:`FLAGS`).
     """
     folder = cache_folder()
-    with tempfile.TemporaryDirectory(dir=folder) as work:
+    with _build_folder(folder) as work:
         src = Path(work) / f"{name}.c"
         src.write_text(source, encoding="utf-8")
         return _built(src, flags, folder)
+
+
+#: a build folder in the cache older than this [s] was left by a compilation killed before it could remove it
+ABANDONED_BUILD = 24 * 3600.0
+
+
+def _build_folder(folder: Path) -> tempfile.TemporaryDirectory:
+    """A temporary build folder in the cache ``folder``; the first call of a process for that folder also removes the
+    build folders a killed compilation left there (older than :data:`ABANDONED_BUILD`: no compilation takes a day;
+    "tmp*" are the names ricl's earlier versions gave them)."""
+    if str(folder) not in _SWEPT:
+        _SWEPT.add(str(folder))
+        now = time.time()
+        for old in (*folder.glob(".build-*"), *folder.glob("tmp*")):
+            try:
+                if old.is_dir() and not old.is_symlink() and now - old.stat().st_mtime > ABANDONED_BUILD:
+                    shutil.rmtree(old, ignore_errors=True)
+            except OSError:
+                pass
+    return tempfile.TemporaryDirectory(prefix=".build-", dir=folder)
+
+
+_SWEPT: set = set()
 
 
 def _built(src: Path, flags, folder: Path) -> Path:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
+import time
 
 import casadi as ca
 import numpy as np
@@ -75,6 +76,25 @@ def test_a_library_without_its_record_is_rebuilt(cache):
     before = lib.stat().st_ino
     assert native.compile_library(_probe("cache_probe_record")) == lib
     assert lib.stat().st_ino != before and native._verified(lib)
+
+
+def test_build_folders_a_killed_compilation_left_are_removed_and_nothing_else(cache, monkeypatch):
+    """A compilation killed mid-build (SIGKILL) leaves its temporary build folder in the cache; the process's first
+    compilation removes those older than a day, ricl's names only, and keeps a recent one (another process may be
+    building in it), a file and its own build's products."""
+    cache.mkdir(mode=0o700)
+    old = time.time() - native.ABANDONED_BUILD - 60
+    made = {}
+    for name, is_dir, age in ((".build-killed", True, old), ("tmpkilled", True, old), (".build-now", True, None),
+                              ("tmpfile", False, old), ("notes", True, old)):
+        made[name] = cache / name
+        made[name].mkdir() if is_dir else made[name].write_text("x")
+        if age is not None:
+            os.utime(made[name], (age, age))
+    monkeypatch.setattr(native, "_SWEPT", set())
+    lib = native.compile_library(_probe("cache_probe_sweep"))
+    assert sorted(p.name for p in made.values() if p.exists()) == [".build-now", "notes", "tmpfile"]
+    assert native._verified(lib) and not list(cache.glob(".build-[!n]*"))   # its own build folder removed too
 
 
 def test_compiling_never_changes_the_working_directory(cache, monkeypatch):
