@@ -97,7 +97,8 @@ class DiscreteLaw:
             cut = np.cumsum([2, *n_in]).tolist()
             tm, dtm, wm = arg[0], arg[1], arg[cut[-1]:]
             ins = [arg[a:b] for a, b in zip(cut[:-1], cut[1:], strict=True)]
-            hm = ca.Function(f"{name}_held", inputs, [h_expr])(*ins)   # once: the inputs are held over the step
+            # once: the inputs are held over the step
+            hm = ca.Function(f"{name}_held", inputs, [h_expr])(*ins) if held is not None else ca.MX(0, 1)
             u_m, k1 = F(tm, *ins, hm, wm)
             w_next = rk4(lambda tt, ww: F(tt, *ins, hm, ww)[1], tm, wm, dtm, k1) if state0.size else ca.MX(0, 1)
             if bounds is not None:

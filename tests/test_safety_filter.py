@@ -312,7 +312,7 @@ def test_the_arms_closed_form_step_with_its_state_dependent_metric_is_the_qps_so
         _, A, b = fast.qp._split(out)
         W = fast.qp._rows_W(out)
         scale = 1 + np.abs(tau).max()
-        np.testing.assert_allclose(r.u, ref.u, atol=1e-7 * scale)   # OSQP polished, in an uneven metric
+        np.testing.assert_allclose(r.u, ref.u, atol=1e-9 * scale)   # polished OSQP, as the file's other QP tests
         np.testing.assert_allclose(r.u, _brute_force_qp(A, b, W, tau, fast.qp.u_min, fast.qp.u_max),
                                    atol=1e-9 * scale)
     assert paths == {"projection", "osqp"}
